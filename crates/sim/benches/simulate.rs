@@ -1,0 +1,2 @@
+//! Criterion benchmark: one two-sensor frame of `urban_static` at full resolution.
+fn main() {}

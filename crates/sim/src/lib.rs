@@ -1,0 +1,50 @@
+//! # dsgrid-sim — scenario files and a ray-cast Velodyne VLP-16 simulator
+//!
+//! **What it is.** A scenario file ([`Scenario`], RON) describes a world — ground plane,
+//! boxes, cylinders, cones, capsules — movers on trajectories, and an ego vehicle carrying
+//! one or more VLP-16 LiDARs. The [`Simulator`] turns it into [`Frame`]s, one per sensor
+//! revolution, at the sensor's full resolution: 1800 azimuth steps × 16 lasers at 10 Hz,
+//! fired in the VLP-16's order and timing (see [`lidar`]). Each frame carries every return
+//! in the world and the sensor frame with its laser origin, ring, laser id, azimuth, firing
+//! time and range; the true and the estimated ego pose; and the pose, velocity and footprint
+//! of every mover — the ground truth of the dynamic experiments.
+//!
+//! **How.** Rays are cast with parry3d: static objects in one BVH, the ground plane
+//! analytically, movers directly (they are few). Work is parallel over azimuth columns with
+//! one seeded random stream per column, so output is bit-identical for any thread count.
+//! rapier3d is deliberately not used: a plain parry BVH measured several times faster for
+//! the ray casts, and movers follow prescribed trajectories, so no dynamics are needed.
+//!
+//! **Limits.** Surfaces are ideal diffuse reflectors (every ray that hits returns, unless a
+//! dropout is configured); the sensor's own vehicle is not in the scene; lasers share the
+//! sensor origin (the real unit has ~1 cm offsets). With rotation skew on, the 16 rays of one
+//! firing sequence share the pose of its first laser (37 µs apart: 0.4 mm at 10 m/s).
+//!
+//! ```
+//! use dsgrid_sim::{Scenario, Simulator};
+//! let text = r#"Scenario(
+//!     name: "demo", duration: 0.1,
+//!     ego: (trajectory: Stationary((x: 0, y: 0))),
+//!     sensors: [(name: "top", position: (0, 0, 1.9), range_noise_std: 0)],
+//! )"#;
+//! let scenario = Scenario::from_bytes(text.as_bytes(), "demo.ron").unwrap();
+//! let frame = Simulator::new(&scenario).frame(0);
+//! // On open flat ground only the downward lasers return, and the −1° laser meets the
+//! // ground 1.9 m / sin 1° = 109 m away, beyond the 100 m range: 7 × 1800 points.
+//! assert_eq!(frame.scans[0].len(), 7 * 1800);
+//! ```
+
+pub mod error;
+pub mod export;
+pub mod lidar;
+pub mod motion;
+pub mod pcd;
+pub mod scenario;
+pub mod simulator;
+pub mod validate;
+pub mod world;
+
+pub use error::{FieldError, OutputError, ScenarioError};
+pub use pcd::{PcdCloud, VelodynePoint};
+pub use scenario::Scenario;
+pub use simulator::{Frame, MoverTruth, Scan, Simulator};

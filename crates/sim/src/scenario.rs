@@ -1,0 +1,427 @@
+//! The scenario file schema (RON) and its loader.
+//!
+//! A scenario describes a world (ground plane and static objects), movers with their
+//! trajectories, the ego vehicle with its sensors, and the run's duration and seed.
+//! Units: metres, seconds, metres per second; **angles in degrees** (converted to radians
+//! where the simulator uses them). Every field that has a default says so; every struct
+//! rejects unknown fields, so a misspelt field is an error, not a silent default.
+//!
+//! The full reference with an example is in the project README ("Scenario format").
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ScenarioError;
+use crate::validate;
+
+/// A complete scenario: what `dsgrid check` validates and `dsgrid simulate` runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short identifier, used in output folder names.
+    pub name: String,
+    /// Free text describing the scene (default: empty).
+    #[serde(default)]
+    pub description: String,
+    /// Simulated time span in seconds (> 0).
+    pub duration: f64,
+    /// Time of the first frame in seconds (default 0). A negative start lets an object stand
+    /// still before a step at t = 0.
+    #[serde(default)]
+    pub start_time: f64,
+    /// Seed of every random draw of the run (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// The static world (default: flat ground at z = 0, no objects).
+    #[serde(default)]
+    pub world: World,
+    /// Moving objects (default: none).
+    #[serde(default)]
+    pub movers: Vec<Mover>,
+    /// The ego vehicle carrying the sensors.
+    pub ego: Ego,
+    /// The LiDARs mounted on the ego vehicle (at least one).
+    pub sensors: Vec<Vlp16>,
+}
+
+/// The static world.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct World {
+    /// Height of the infinite ground plane in metres (default 0).
+    #[serde(default)]
+    pub ground_height: f32,
+    /// Named static objects (default: none).
+    #[serde(default)]
+    pub objects: Vec<Object>,
+}
+
+/// A named static object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// Unique name (unique across objects, movers and sensors).
+    pub name: String,
+    /// Geometry in the world frame.
+    pub shape: Shape,
+}
+
+/// A solid primitive. Coordinates are in the world frame for static objects and in the
+/// mover's own frame (origin on the ground under its reference point, x forward) for movers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Shape {
+    /// An oriented box (buildings, cars, the moving box).
+    Box {
+        /// Centre in metres.
+        center: [f32; 3],
+        /// Half extents along the box's own x, y, z in metres (each > 0).
+        half_extents: [f32; 3],
+        /// Rotation about the vertical axis in degrees (default 0).
+        #[serde(default)]
+        yaw: f32,
+    },
+    /// An upright cylinder (poles, trees, bushes, pedestrians).
+    Cylinder {
+        /// Centre of the bottom disc in metres.
+        base: [f32; 3],
+        /// Radius in metres (> 0).
+        radius: f32,
+        /// Height in metres (> 0).
+        height: f32,
+    },
+    /// An upright cone standing on its base (traffic cones, ~0.3–0.5 m tall).
+    Cone {
+        /// Centre of the base disc in metres.
+        base: [f32; 3],
+        /// Base radius in metres (> 0).
+        radius: f32,
+        /// Height in metres (> 0).
+        height: f32,
+    },
+    /// A capsule: all points within `radius` of the segment `a`–`b`.
+    Capsule {
+        /// First end of the axis segment in metres.
+        a: [f32; 3],
+        /// Second end of the axis segment in metres.
+        b: [f32; 3],
+        /// Radius in metres (> 0).
+        radius: f32,
+    },
+}
+
+/// A moving object: a shape carried along a trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mover {
+    /// Unique name; the mover's id in the ground truth is its index in `movers`.
+    pub name: String,
+    /// Geometry in the mover's own frame.
+    pub shape: Shape,
+    /// How the mover's frame moves over the ground.
+    pub trajectory: Trajectory,
+}
+
+/// A planar pose on the ground.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose2 {
+    /// x in metres.
+    pub x: f32,
+    /// y in metres.
+    pub y: f32,
+    /// Heading in degrees, counter-clockwise from +x (default 0).
+    #[serde(default)]
+    pub yaw: f32,
+}
+
+/// One waypoint of a path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// x in metres.
+    pub x: f32,
+    /// y in metres.
+    pub y: f32,
+    /// Speed in m/s on the leg that starts here (default: the trajectory's `speed`).
+    #[serde(default)]
+    pub speed: Option<f32>,
+}
+
+/// A trajectory of a mover or of the ego vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Trajectory {
+    /// Standing still at a pose.
+    Stationary(Pose2),
+    /// Piecewise-linear path through waypoints at constant speed per leg, each inner corner
+    /// optionally rounded by a circular arc; the heading follows the path. After the last
+    /// waypoint the object stands still.
+    Waypoints {
+        /// At least two waypoints; consecutive ones distinct.
+        points: Vec<Waypoint>,
+        /// Default speed in m/s (> 0).
+        speed: f32,
+        /// Radius of the arcs that round the inner corners in metres (default 0: sharp
+        /// corners, the heading jumps).
+        #[serde(default)]
+        turn_radius: f32,
+        /// Time in seconds at which the motion starts; before it the object waits at the
+        /// first waypoint (default 0).
+        #[serde(default)]
+        depart: f64,
+    },
+    /// Per-axis velocity profiles integrated in closed form from a start pose.
+    Velocity {
+        /// Pose at t = 0.
+        start: Pose2,
+        /// Velocity along world x over time.
+        vx: Profile,
+        /// Velocity along world y over time.
+        vy: Profile,
+        /// Whether the heading turns to the direction of motion (default false: the
+        /// object translates and keeps `start.yaw`).
+        #[serde(default)]
+        face_motion: bool,
+    },
+}
+
+/// A scalar velocity profile v(t) in m/s; t in seconds of scenario time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Profile {
+    /// v(t) = value.
+    Constant(f32),
+    /// v(t) = offset + amplitude · sin(2π t / period + phase).
+    Sine {
+        /// Amplitude in m/s.
+        amplitude: f32,
+        /// Period in seconds (> 0).
+        period: f32,
+        /// Phase in degrees (default 0).
+        #[serde(default)]
+        phase: f32,
+        /// Constant added in m/s (default 0).
+        #[serde(default)]
+        offset: f32,
+    },
+    /// v(t) = offset + amplitude · cos(2π t / period + phase).
+    Cosine {
+        /// Amplitude in m/s.
+        amplitude: f32,
+        /// Period in seconds (> 0).
+        period: f32,
+        /// Phase in degrees (default 0).
+        #[serde(default)]
+        phase: f32,
+        /// Constant added in m/s (default 0).
+        #[serde(default)]
+        offset: f32,
+    },
+    /// v(t) = before for t < t0, after for t ≥ t0.
+    Step {
+        /// Switching time in seconds.
+        t0: f64,
+        /// Velocity before t0 in m/s (default 0).
+        #[serde(default)]
+        before: f32,
+        /// Velocity from t0 on in m/s.
+        after: f32,
+    },
+}
+
+/// The ego vehicle. Its frame `base_link` lies on the ground below the reference point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ego {
+    /// Planar motion of `base_link`.
+    pub trajectory: Trajectory,
+    /// Roll and pitch of the body (default: level).
+    #[serde(default)]
+    pub attitude: Attitude,
+    /// Error of the pose estimate handed to the fusion (default: none). Rays always use
+    /// the true pose.
+    #[serde(default)]
+    pub pose_error: PoseError,
+    /// Whether the estimate is planar — x, y, yaw only, roll and pitch dropped — as a 2-D
+    /// localisation reports it (default false). The thesis's roll-in-a-turn failure of the
+    /// cubic ground filter (Fig. 4.6) appears with a planar estimate.
+    #[serde(default)]
+    pub planar_estimate: bool,
+}
+
+/// Roll/pitch model of the vehicle body.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Attitude {
+    /// Always level.
+    #[default]
+    Level,
+    /// Constant roll and pitch in degrees.
+    Constant {
+        /// Roll in degrees (positive: left side up).
+        roll: f32,
+        /// Pitch in degrees (positive: nose down, REP-103).
+        pitch: f32,
+    },
+    /// The body rolls with the lateral acceleration v·ω of the path (thesis Fig. 4.6):
+    /// roll = gain · a_lat, clamped to ±max.
+    LateralAcceleration {
+        /// Roll per lateral acceleration in degrees per m/s² (≥ 0).
+        gain: f32,
+        /// Largest roll magnitude in degrees (> 0).
+        max: f32,
+    },
+}
+
+/// Error model of the estimated ego pose.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum PoseError {
+    /// The estimate equals the truth.
+    #[default]
+    None,
+    /// Independent Gaussian error per frame.
+    Gaussian {
+        /// Standard deviation of x and y in metres (≥ 0).
+        position_std: f32,
+        /// Standard deviation of the heading in degrees (≥ 0).
+        yaw_std: f32,
+    },
+    /// Random-walk drift: the error accumulates Gaussian increments every frame.
+    RandomWalk {
+        /// Position diffusion in m/√s (≥ 0).
+        position_std: f32,
+        /// Heading diffusion in degrees/√s (≥ 0).
+        yaw_std: f32,
+    },
+}
+
+/// How the intensity value of a return is formed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Intensity {
+    /// The same value for every return (0–255).
+    Constant(f32),
+    /// 255 · |cos(incidence angle)|: bright when the beam hits a surface head-on.
+    Incidence,
+}
+
+impl Default for Intensity {
+    fn default() -> Self {
+        Intensity::Constant(100.0)
+    }
+}
+
+/// A Velodyne VLP-16 mounted on the ego vehicle (SPEC §1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vlp16 {
+    /// Unique name, used in output file names.
+    pub name: String,
+    /// Position of the sensor origin in `base_link` in metres (z > 0: above the ground).
+    pub position: [f32; 3],
+    /// Roll of the mount in degrees (default 0).
+    #[serde(default)]
+    pub roll: f32,
+    /// Pitch of the mount in degrees (default 0; positive tilts the sensor forward-down).
+    #[serde(default)]
+    pub pitch: f32,
+    /// Yaw of the mount in degrees (default 0).
+    #[serde(default)]
+    pub yaw: f32,
+    /// Rotation rate in Hz, 5–20 (default 10). All sensors of a scenario share it.
+    #[serde(default = "default_rotation_hz")]
+    pub rotation_hz: f32,
+    /// Standard deviation of the Gaussian range noise in metres (default 0.015).
+    #[serde(default = "default_range_noise")]
+    pub range_noise_std: f32,
+    /// Shortest range reported in metres (default 0.4).
+    #[serde(default = "default_min_range")]
+    pub min_range: f32,
+    /// Longest range reported in metres, ≤ 100 (default 100).
+    #[serde(default = "default_max_range")]
+    pub max_range: f32,
+    /// Probability that a return is lost, in [0, 1) (default 0).
+    #[serde(default)]
+    pub dropout: f32,
+    /// Cast every ray at its own firing time, with the ego and movers where they are then
+    /// (default false: the world is frozen at the frame time, as in the thesis).
+    #[serde(default)]
+    pub skew: bool,
+    /// Intensity model (default `Constant(100)`).
+    #[serde(default)]
+    pub intensity: Intensity,
+}
+
+fn default_rotation_hz() -> f32 {
+    10.0
+}
+fn default_range_noise() -> f32 {
+    0.015
+}
+fn default_min_range() -> f32 {
+    0.4
+}
+fn default_max_range() -> f32 {
+    100.0
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let bytes = std::fs::read(path).map_err(|source| ScenarioError::Io {
+            file: path.display().to_string(),
+            source,
+        })?;
+        Scenario::from_bytes(&bytes, &path.display().to_string())
+    }
+
+    /// Parses and validates scenario text; `file` names the source in error messages.
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> {
+        let text = std::str::from_utf8(bytes).map_err(|e| ScenarioError::NotText {
+            file: file.to_string(),
+            byte: e.valid_up_to(),
+        })?;
+        if text.trim().is_empty() {
+            return Err(ScenarioError::Empty {
+                file: file.to_string(),
+            });
+        }
+        let scenario: Scenario =
+            ron::Options::default()
+                .from_str(text)
+                .map_err(|e| ScenarioError::Syntax {
+                    file: file.to_string(),
+                    line: e.span.start.line,
+                    column: e.span.start.col,
+                    message: e.code.to_string(),
+                })?;
+        let errors = validate::validate(&scenario);
+        if errors.is_empty() {
+            Ok(scenario)
+        } else {
+            Err(ScenarioError::Invalid {
+                file: file.to_string(),
+                errors,
+            })
+        }
+    }
+
+    /// Serialises the scenario back to pretty RON (used to record the resolved input).
+    pub fn to_ron(&self) -> String {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .expect("a Scenario always serialises")
+    }
+
+    /// Common rotation rate of the sensors in Hz.
+    pub fn rotation_hz(&self) -> f32 {
+        self.sensors.first().map_or(10.0, |s| s.rotation_hz)
+    }
+
+    /// Number of frames (revolutions) the scenario spans.
+    pub fn frame_count(&self) -> usize {
+        (self.duration * f64::from(self.rotation_hz()) + 1e-9).floor() as usize
+    }
+}

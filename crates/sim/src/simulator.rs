@@ -1,0 +1,515 @@
+//! Stepping a scenario: one [`Frame`] per sensor revolution.
+//!
+//! Each frame casts `steps × 16` rays per sensor (57,600 for two VLP-16 at 10 Hz) in
+//! parallel over azimuth columns. Every random draw of a column comes from its own ChaCha8
+//! stream seeded by (scenario seed, frame, sensor, column), so frames are bit-identical
+//! whatever the number of threads and whatever order frames are computed in.
+
+use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d::query::Ray;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+
+use crate::lidar::{ring_of_laser, Firing, LASERS};
+use crate::motion::{attitude, ground_pose, Motion};
+use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Shape, Vlp16};
+use crate::world::{footprint, Placed, World};
+
+/// The returns of one sensor in one frame, struct-of-arrays: index `i` of every vector
+/// describes the same point. Points without a return (miss, dropout, out of range) are
+/// absent, so the arrays are shorter than the number of rays.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scan {
+    /// Index of the sensor in the scenario.
+    pub sensor: usize,
+    /// Name of the sensor.
+    pub sensor_name: String,
+    /// True sensor pose at the frame time.
+    pub world_from_sensor: Isometry3<f32>,
+    /// Sensor pose the fusion would use: estimated ego pose × mount.
+    pub world_from_sensor_estimated: Isometry3<f32>,
+    /// Return positions in the world frame (true pose of the firing instant).
+    pub points_in_world: Vec<Point3<f32>>,
+    /// Return positions in the sensor frame.
+    pub points_in_sensor: Vec<Point3<f32>>,
+    /// Laser origin in the world frame at the firing instant.
+    pub origins_in_world: Vec<Point3<f32>>,
+    /// Ring: elevation order, 0 = −15°.
+    pub ring: Vec<u8>,
+    /// Laser id in firing order.
+    pub laser: Vec<u8>,
+    /// Azimuth in the sensor frame, radians in [0, 2π), counter-clockwise from +x.
+    pub azimuth: Vec<f32>,
+    /// Firing time in seconds after the frame time.
+    pub time_offset: Vec<f32>,
+    /// Measured range in metres (with noise).
+    pub range: Vec<f32>,
+    /// Intensity 0–255.
+    pub intensity: Vec<f32>,
+}
+
+impl Scan {
+    /// Number of returns.
+    pub fn len(&self) -> usize {
+        self.range.len()
+    }
+
+    /// Whether the scan holds no return.
+    pub fn is_empty(&self) -> bool {
+        self.range.is_empty()
+    }
+}
+
+/// Ground truth of one mover at the frame time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MoverTruth {
+    /// Index in the scenario's `movers`.
+    pub id: usize,
+    /// Name.
+    pub name: String,
+    /// Pose of the mover's frame (on the ground).
+    pub pose: Isometry3<f32>,
+    /// Velocity in m/s, world frame.
+    pub velocity: Vector3<f32>,
+    /// Heading rate in rad/s.
+    pub yaw_rate: f32,
+    /// Outline of the vertical projection in world x, y (counter-clockwise).
+    pub footprint: Vec<Point2<f32>>,
+}
+
+/// Everything the simulator produces for one revolution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Frame number from 0.
+    pub index: usize,
+    /// Scenario time of the frame start in seconds.
+    pub time: f64,
+    /// True pose of `base_link`.
+    pub ego_true: Isometry3<f32>,
+    /// Estimated pose of `base_link` (what a localisation would report).
+    pub ego_estimated: Isometry3<f32>,
+    /// One scan per sensor, in scenario order.
+    pub scans: Vec<Scan>,
+    /// Ground truth of every mover.
+    pub movers: Vec<MoverTruth>,
+}
+
+struct MoverModel {
+    name: String,
+    local: Placed,
+    outline: Vec<Point2<f32>>,
+    motion: Motion,
+}
+
+struct SensorModel {
+    params: Vlp16,
+    mount: Isometry3<f64>,
+    /// Unit ray directions in the sensor frame, column-major (`step * 16 + laser`).
+    directions: Vec<Vector3<f32>>,
+    azimuths: Vec<f32>,
+    time_offsets: Vec<f32>,
+}
+
+/// Pose-estimate error of one frame.
+#[derive(Debug, Clone, Copy, Default)]
+struct PoseOffset {
+    dx: f64,
+    dy: f64,
+    dyaw: f64,
+}
+
+/// A compiled scenario that produces frames.
+pub struct Simulator {
+    scenario: Scenario,
+    world: World,
+    movers: Vec<MoverModel>,
+    ego: Motion,
+    attitude: Attitude,
+    sensors: Vec<SensorModel>,
+    firing: Firing,
+    pose_offsets: Vec<PoseOffset>,
+}
+
+/// Columns per parallel work item.
+const CHUNK_COLUMNS: usize = 60;
+
+/// Random stream tags, so that different uses of the seed never share draws.
+const STREAM_RAYS: u64 = 1;
+const STREAM_POSE: u64 = 2;
+
+/// SplitMix64 finaliser: a well-mixed 64-bit hash.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Seed of the random stream identified by `parts`.
+pub(crate) fn stream_seed(seed: u64, parts: &[u64]) -> u64 {
+    parts.iter().fold(mix(seed), |h, &p| mix(h ^ p))
+}
+
+fn to_f32(iso: &Isometry3<f64>) -> Isometry3<f32> {
+    iso.cast::<f32>()
+}
+
+fn mount_pose(s: &Vlp16) -> Isometry3<f64> {
+    let p = s.position.map(f64::from);
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_euler_angles(
+            f64::from(s.roll).to_radians(),
+            f64::from(s.pitch).to_radians(),
+            f64::from(s.yaw).to_radians(),
+        ),
+    )
+}
+
+impl Simulator {
+    /// Compiles a validated scenario (see [`Scenario::load`]).
+    pub fn new(scenario: &Scenario) -> Simulator {
+        let firing = Firing::new(scenario.rotation_hz());
+        let sensors = scenario
+            .sensors
+            .iter()
+            .map(|s| {
+                let n = firing.rays();
+                let (mut directions, mut azimuths, mut time_offsets) = (
+                    Vec::with_capacity(n),
+                    Vec::with_capacity(n),
+                    Vec::with_capacity(n),
+                );
+                for step in 0..firing.steps {
+                    for laser in 0..LASERS {
+                        directions.push(firing.direction(step, laser).cast::<f32>());
+                        azimuths.push(firing.azimuth(step, laser) as f32);
+                        time_offsets.push(firing.time_offset(step, laser) as f32);
+                    }
+                }
+                SensorModel {
+                    params: s.clone(),
+                    mount: mount_pose(s),
+                    directions,
+                    azimuths,
+                    time_offsets,
+                }
+            })
+            .collect();
+        let movers = scenario
+            .movers
+            .iter()
+            .map(|m| MoverModel {
+                name: m.name.clone(),
+                local: Placed::from_shape(&m.shape),
+                outline: footprint(&m.shape),
+                motion: Motion::new(&m.trajectory),
+            })
+            .collect();
+        let mut sim = Simulator {
+            scenario: scenario.clone(),
+            world: World::new(&scenario.world),
+            movers,
+            ego: Motion::new(&scenario.ego.trajectory),
+            attitude: scenario.ego.attitude,
+            sensors,
+            firing,
+            pose_offsets: Vec::new(),
+        };
+        sim.pose_offsets = sim.draw_pose_offsets();
+        sim
+    }
+
+    /// The scenario being simulated.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The static world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Firing timing shared by all sensors.
+    pub fn firing(&self) -> Firing {
+        self.firing
+    }
+
+    /// Number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.scenario.frame_count()
+    }
+
+    /// Scenario time of frame `index`.
+    pub fn frame_time(&self, index: usize) -> f64 {
+        self.scenario.start_time + index as f64 * self.firing.revolution_s()
+    }
+
+    fn draw_pose_offsets(&self) -> Vec<PoseOffset> {
+        let n = self.frame_count();
+        let seed = self.scenario.seed;
+        let draw = |k: usize| -> (f64, f64, f64) {
+            let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, &[STREAM_POSE, k as u64]));
+            (
+                rng.sample(StandardNormal),
+                rng.sample(StandardNormal),
+                rng.sample(StandardNormal),
+            )
+        };
+        match self.scenario.ego.pose_error {
+            PoseError::None => vec![PoseOffset::default(); n],
+            PoseError::Gaussian {
+                position_std,
+                yaw_std,
+            } => (0..n)
+                .map(|k| {
+                    let (a, b, c) = draw(k);
+                    let s = f64::from(position_std);
+                    PoseOffset {
+                        dx: a * s,
+                        dy: b * s,
+                        dyaw: c * f64::from(yaw_std).to_radians(),
+                    }
+                })
+                .collect(),
+            PoseError::RandomWalk {
+                position_std,
+                yaw_std,
+            } => {
+                let sqrt_dt = self.firing.revolution_s().sqrt();
+                let mut acc = PoseOffset::default();
+                (0..n)
+                    .map(|k| {
+                        if k > 0 {
+                            let (a, b, c) = draw(k);
+                            acc.dx += a * f64::from(position_std) * sqrt_dt;
+                            acc.dy += b * f64::from(position_std) * sqrt_dt;
+                            acc.dyaw += c * f64::from(yaw_std).to_radians() * sqrt_dt;
+                        }
+                        acc
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// True pose of `base_link` at scenario time `t`.
+    pub fn ego_pose(&self, t: f64) -> Isometry3<f64> {
+        let state = self.ego.state(t);
+        let (roll, pitch) = attitude(&self.attitude, &state);
+        ground_pose(&state, self.world.ground_height(), roll, pitch)
+    }
+
+    fn estimated(&self, true_pose: &Isometry3<f64>, frame: usize) -> Isometry3<f64> {
+        let e = self.pose_offsets.get(frame).copied().unwrap_or_default();
+        let rotation = if self.scenario.ego.planar_estimate {
+            let yaw = true_pose.rotation.euler_angles().2;
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+        } else {
+            true_pose.rotation
+        };
+        Isometry3::from_parts(
+            Translation3::from(true_pose.translation.vector + Vector3::new(e.dx, e.dy, 0.0)),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), e.dyaw) * rotation,
+        )
+    }
+
+    /// Movers placed at time `t` into `out` (cleared first).
+    fn place_movers(&self, t: f64, out: &mut Vec<Placed>) {
+        out.clear();
+        let g = self.world.ground_height();
+        out.extend(self.movers.iter().map(|m| {
+            let pose = to_f32(&ground_pose(&m.motion.state(t), g, 0.0, 0.0));
+            m.local.moved(&pose)
+        }));
+    }
+
+    /// Ground truth of all movers at time `t`.
+    pub fn mover_truth(&self, t: f64) -> Vec<MoverTruth> {
+        let g = self.world.ground_height();
+        self.movers
+            .iter()
+            .enumerate()
+            .map(|(id, m)| {
+                let state = m.motion.state(t);
+                let pose = to_f32(&ground_pose(&state, g, 0.0, 0.0));
+                MoverTruth {
+                    id,
+                    name: m.name.clone(),
+                    pose,
+                    velocity: Vector3::new(state.velocity.x as f32, state.velocity.y as f32, 0.0),
+                    yaw_rate: state.yaw_rate as f32,
+                    footprint: m
+                        .outline
+                        .iter()
+                        .map(|p| {
+                            let w = pose * Point3::new(p.x, p.y, 0.0);
+                            Point2::new(w.x, w.y)
+                        })
+                        .collect(),
+                }
+            })
+            .collect()
+    }
+
+    /// Simulates frame `index` (any order; results do not depend on it).
+    pub fn frame(&self, index: usize) -> Frame {
+        let time = self.frame_time(index);
+        let ego = self.ego_pose(time);
+        let ego_est = self.estimated(&ego, index);
+        let scans = (0..self.sensors.len())
+            .map(|s| self.scan(index, time, s, &ego, &ego_est))
+            .collect();
+        Frame {
+            index,
+            time,
+            ego_true: to_f32(&ego),
+            ego_estimated: to_f32(&ego_est),
+            scans,
+            movers: self.mover_truth(time),
+        }
+    }
+
+    fn scan(
+        &self,
+        frame: usize,
+        time: f64,
+        sensor_index: usize,
+        ego: &Isometry3<f64>,
+        ego_est: &Isometry3<f64>,
+    ) -> Scan {
+        let sensor = &self.sensors[sensor_index];
+        let p = &sensor.params;
+        let steps = self.firing.steps;
+        let world_from_sensor = to_f32(&(ego * sensor.mount));
+        let mut ranges = vec![f32::NAN; steps * LASERS];
+        let mut intensity = vec![0.0f32; steps * LASERS];
+        let mut poses = vec![world_from_sensor; if p.skew { steps } else { 0 }];
+        let mut frozen_movers = Vec::new();
+        if !p.skew {
+            self.place_movers(time, &mut frozen_movers);
+        }
+        let want_normal = matches!(p.intensity, Intensity::Incidence);
+        let seed = self.scenario.seed;
+
+        let cast_chunk = |chunk: usize,
+                          ranges: &mut [f32],
+                          intensity: &mut [f32],
+                          poses: &mut [Isometry3<f32>]| {
+            let mut movers_now = Vec::new();
+            for c in 0..ranges.len() / LASERS {
+                let step = chunk * CHUNK_COLUMNS + c;
+                let tag = [STREAM_RAYS, frame as u64, sensor_index as u64, step as u64];
+                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, &tag));
+                let (pose, movers) = if p.skew {
+                    let t = time + f64::from(sensor.time_offsets[step * LASERS]);
+                    poses[c] = to_f32(&(self.ego_pose(t) * sensor.mount));
+                    self.place_movers(t, &mut movers_now);
+                    (poses[c], movers_now.as_slice())
+                } else {
+                    (world_from_sensor, frozen_movers.as_slice())
+                };
+                for laser in 0..LASERS {
+                    let i = step * LASERS + laser;
+                    let ray = Ray::new(
+                        pose.translation.vector.into(),
+                        pose.rotation * sensor.directions[i],
+                    );
+                    let lost = p.dropout > 0.0 && rng.random::<f32>() < p.dropout;
+                    let noise: f32 = if p.range_noise_std > 0.0 {
+                        p.range_noise_std * rng.sample::<f32, _>(StandardNormal)
+                    } else {
+                        0.0
+                    };
+                    if lost {
+                        continue;
+                    }
+                    if let Some(hit) = self.world.cast(&ray, p.max_range, movers, want_normal) {
+                        let measured = hit.range + noise;
+                        if measured >= p.min_range && measured <= p.max_range {
+                            ranges[c * LASERS + laser] = measured;
+                            intensity[c * LASERS + laser] = match p.intensity {
+                                Intensity::Constant(v) => v,
+                                Intensity::Incidence => 255.0 * hit.cos_incidence,
+                            };
+                        }
+                    }
+                }
+            }
+        };
+        let chunk_rays = CHUNK_COLUMNS * LASERS;
+        if p.skew {
+            ranges
+                .par_chunks_mut(chunk_rays)
+                .zip(intensity.par_chunks_mut(chunk_rays))
+                .zip(poses.par_chunks_mut(CHUNK_COLUMNS))
+                .enumerate()
+                .for_each(|(k, ((r, i), q))| cast_chunk(k, r, i, q));
+        } else {
+            ranges
+                .par_chunks_mut(chunk_rays)
+                .zip(intensity.par_chunks_mut(chunk_rays))
+                .enumerate()
+                .for_each(|(k, (r, i))| cast_chunk(k, r, i, &mut []));
+        }
+
+        let mut scan = Scan {
+            sensor: sensor_index,
+            sensor_name: p.name.clone(),
+            world_from_sensor,
+            world_from_sensor_estimated: to_f32(&(ego_est * sensor.mount)),
+            ..Scan::default()
+        };
+        let hits = ranges.iter().filter(|r| !r.is_nan()).count();
+        scan.reserve(hits);
+        for (i, &r) in ranges.iter().enumerate() {
+            if r.is_nan() {
+                continue;
+            }
+            let (step, laser) = (i / LASERS, i % LASERS);
+            let pose = if p.skew {
+                &poses[step]
+            } else {
+                &world_from_sensor
+            };
+            let in_sensor = Point3::from(sensor.directions[i] * r);
+            scan.points_in_world.push(pose * in_sensor);
+            scan.points_in_sensor.push(in_sensor);
+            scan.origins_in_world.push(pose.translation.vector.into());
+            scan.ring.push(ring_of_laser(laser));
+            scan.laser.push(laser as u8);
+            scan.azimuth.push(sensor.azimuths[i]);
+            scan.time_offset.push(sensor.time_offsets[i]);
+            scan.range.push(r);
+            scan.intensity.push(intensity[i]);
+        }
+        scan
+    }
+}
+
+impl Scan {
+    fn reserve(&mut self, n: usize) {
+        self.points_in_world.reserve_exact(n);
+        self.points_in_sensor.reserve_exact(n);
+        self.origins_in_world.reserve_exact(n);
+        self.ring.reserve_exact(n);
+        self.laser.reserve_exact(n);
+        self.azimuth.reserve_exact(n);
+        self.time_offset.reserve_exact(n);
+        self.range.reserve_exact(n);
+        self.intensity.reserve_exact(n);
+    }
+}
+
+/// Whether a mover shape placed at `pose2` (x, y, yaw in degrees) overlaps any static object;
+/// returns the index of the first such object.
+pub(crate) fn overlapping_object(
+    world: &World,
+    shape: &Shape,
+    pose: &Isometry3<f32>,
+) -> Option<usize> {
+    let placed = Placed::from_shape(shape).moved(pose);
+    world.objects().iter().position(|o| o.intersects(&placed))
+}

@@ -1,0 +1,547 @@
+//! Semantic rules of a scenario, checked once when it is loaded.
+//!
+//! Every violation is reported with its field path (`sensors[1].rotation_hz`) and the rule;
+//! all violations are collected, not just the first. Numbers must be finite and inside
+//! physically sensible bounds, so nothing downstream can overflow into infinities or NaN.
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
+
+use crate::error::FieldError;
+use crate::motion::{fillet_tangent, Motion};
+use crate::scenario::{
+    Attitude, Intensity, Pose2, PoseError, Profile, Scenario, Shape, Trajectory,
+};
+use crate::simulator::overlapping_object;
+use crate::world::World;
+
+/// Largest coordinate magnitude accepted, metres.
+pub const MAX_COORDINATE_M: f32 = 1.0e5;
+/// Largest object size accepted, metres.
+pub const MAX_SIZE_M: f32 = 1.0e4;
+/// Largest speed accepted, m/s.
+pub const MAX_SPEED_MPS: f32 = 100.0;
+/// Longest scenario accepted, seconds (one day).
+pub const MAX_DURATION_S: f64 = 86_400.0;
+
+struct Checker {
+    errors: Vec<FieldError>,
+}
+
+impl Checker {
+    fn fail(&mut self, path: impl Into<String>, rule: impl Into<String>) {
+        self.errors.push(FieldError {
+            path: path.into(),
+            rule: rule.into(),
+        });
+    }
+
+    fn finite(&mut self, path: &str, v: f32, bound: f32) -> bool {
+        if !v.is_finite() {
+            self.fail(path, format!("expected a finite number, found {v}"));
+            false
+        } else if v.abs() > bound {
+            self.fail(
+                path,
+                format!("expected a magnitude of at most {bound}, found {v}"),
+            );
+            false
+        } else {
+            true
+        }
+    }
+
+    fn coord(&mut self, path: &str, v: f32) -> bool {
+        self.finite(path, v, MAX_COORDINATE_M)
+    }
+
+    fn point(&mut self, path: &str, p: [f32; 3]) -> bool {
+        ["x", "y", "z"].iter().zip(p).fold(true, |ok, (axis, v)| {
+            self.coord(&format!("{path}.{axis}"), v) && ok
+        })
+    }
+
+    fn positive(&mut self, path: &str, v: f32, bound: f32) -> bool {
+        if self.finite(path, v, bound) && v <= 0.0 {
+            self.fail(path, format!("expected a size > 0, found {v}"));
+            return false;
+        }
+        v.is_finite() && v > 0.0
+    }
+
+    fn range(&mut self, path: &str, v: f32, lo: f32, hi: f32, what: &str) -> bool {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            self.fail(path, format!("expected {what}, found {v}"));
+            return false;
+        }
+        true
+    }
+
+    fn shape(&mut self, path: &str, shape: &Shape) -> bool {
+        match *shape {
+            Shape::Box {
+                center,
+                half_extents,
+                yaw,
+            } => {
+                let a = self.point(&format!("{path}.center"), center);
+                let b = ["x", "y", "z"]
+                    .iter()
+                    .zip(half_extents)
+                    .fold(true, |ok, (axis, v)| {
+                        self.positive(&format!("{path}.half_extents.{axis}"), v, MAX_SIZE_M) && ok
+                    });
+                let c = self.finite(&format!("{path}.yaw"), yaw, 1.0e4);
+                a && b && c
+            }
+            Shape::Cylinder {
+                base,
+                radius,
+                height,
+            }
+            | Shape::Cone {
+                base,
+                radius,
+                height,
+            } => {
+                let a = self.point(&format!("{path}.base"), base);
+                let b = self.positive(&format!("{path}.radius"), radius, MAX_SIZE_M);
+                let c = self.positive(&format!("{path}.height"), height, MAX_SIZE_M);
+                a && b && c
+            }
+            Shape::Capsule { a, b, radius } => {
+                let x = self.point(&format!("{path}.a"), a);
+                let y = self.point(&format!("{path}.b"), b);
+                let z = self.positive(&format!("{path}.radius"), radius, MAX_SIZE_M);
+                x && y && z
+            }
+        }
+    }
+
+    fn pose2(&mut self, path: &str, p: &Pose2) -> bool {
+        let a = self.coord(&format!("{path}.x"), p.x);
+        let b = self.coord(&format!("{path}.y"), p.y);
+        let c = self.finite(&format!("{path}.yaw"), p.yaw, 1.0e4);
+        a && b && c
+    }
+
+    fn speed(&mut self, path: &str, v: f32) -> bool {
+        self.range(
+            path,
+            v,
+            f32::MIN_POSITIVE,
+            MAX_SPEED_MPS,
+            &format!("a speed in (0, {MAX_SPEED_MPS}] m/s"),
+        )
+    }
+
+    fn profile(&mut self, path: &str, p: &Profile) -> bool {
+        let speed = |c: &mut Checker, field: &str, v: f32| {
+            c.range(
+                &format!("{path}.{field}"),
+                v,
+                -MAX_SPEED_MPS,
+                MAX_SPEED_MPS,
+                &format!("a velocity within ±{MAX_SPEED_MPS} m/s"),
+            )
+        };
+        match *p {
+            Profile::Constant(v) => speed(self, "0", v),
+            Profile::Sine {
+                amplitude,
+                period,
+                phase,
+                offset,
+            }
+            | Profile::Cosine {
+                amplitude,
+                period,
+                phase,
+                offset,
+            } => {
+                let a = speed(self, "amplitude", amplitude);
+                let b = speed(self, "offset", offset);
+                let c = self.range(
+                    &format!("{path}.period"),
+                    period,
+                    1e-3,
+                    1e6,
+                    "a period in [0.001, 1e6] s",
+                );
+                let d = self.finite(&format!("{path}.phase"), phase, 1.0e4);
+                a && b && c && d
+            }
+            Profile::Step { t0, before, after } => {
+                let a = speed(self, "before", before);
+                let b = speed(self, "after", after);
+                let c = t0.is_finite() && t0.abs() <= MAX_DURATION_S;
+                if !c {
+                    self.fail(
+                        format!("{path}.t0"),
+                        format!("expected a finite time, found {t0}"),
+                    );
+                }
+                a && b && c
+            }
+        }
+    }
+
+    fn trajectory(&mut self, path: &str, t: &Trajectory) -> bool {
+        match t {
+            Trajectory::Stationary(p) => self.pose2(&format!("{path}.0"), p),
+            Trajectory::Waypoints {
+                points,
+                speed,
+                turn_radius,
+                depart,
+            } => {
+                let mut ok = self.speed(&format!("{path}.speed"), *speed);
+                if !depart.is_finite() || depart.abs() > MAX_DURATION_S {
+                    self.fail(
+                        format!("{path}.depart"),
+                        format!("expected a finite time, found {depart}"),
+                    );
+                    ok = false;
+                }
+                ok &= self.range(
+                    &format!("{path}.turn_radius"),
+                    *turn_radius,
+                    0.0,
+                    MAX_SIZE_M,
+                    "a radius ≥ 0 m",
+                );
+                if points.len() < 2 {
+                    self.fail(
+                        format!("{path}.points"),
+                        format!("expected at least 2 waypoints, found {}", points.len()),
+                    );
+                    return false;
+                }
+                for (i, w) in points.iter().enumerate() {
+                    let p = format!("{path}.points[{i}]");
+                    ok &= self.coord(&format!("{p}.x"), w.x);
+                    ok &= self.coord(&format!("{p}.y"), w.y);
+                    if let Some(s) = w.speed {
+                        ok &= self.speed(&format!("{p}.speed"), s);
+                    }
+                }
+                if !ok {
+                    return false;
+                }
+                let v: Vec<Vector2<f64>> = points
+                    .iter()
+                    .map(|w| Vector2::new(f64::from(w.x), f64::from(w.y)))
+                    .collect();
+                for i in 1..v.len() {
+                    if (v[i] - v[i - 1]).norm() < 1e-6 {
+                        self.fail(
+                            format!("{path}.points[{i}]"),
+                            "expected a waypoint distinct from the previous one",
+                        );
+                        ok = false;
+                    }
+                }
+                if !ok {
+                    return false;
+                }
+                let r = f64::from(*turn_radius);
+                let cuts: Vec<f64> = (0..v.len())
+                    .map(|i| {
+                        if i == 0 || i == v.len() - 1 {
+                            0.0
+                        } else {
+                            let d_in = (v[i] - v[i - 1]).normalize();
+                            let d_out = (v[i + 1] - v[i]).normalize();
+                            fillet_tangent(d_in, d_out, r).unwrap_or(0.0)
+                        }
+                    })
+                    .collect();
+                for i in 0..v.len() - 1 {
+                    let leg = (v[i + 1] - v[i]).norm();
+                    if cuts[i] + cuts[i + 1] > leg + 1e-9 {
+                        self.fail(
+                            format!("{path}.turn_radius"),
+                            format!(
+                                "the arcs rounding waypoints {i} and {} need {:.2} m but the leg between them is {:.2} m long: use a smaller radius or farther waypoints",
+                                i + 1,
+                                cuts[i] + cuts[i + 1],
+                                leg
+                            ),
+                        );
+                        return false;
+                    }
+                }
+                true
+            }
+            Trajectory::Velocity { start, vx, vy, .. } => {
+                let a = self.pose2(&format!("{path}.start"), start);
+                let b = self.profile(&format!("{path}.vx"), vx);
+                let c = self.profile(&format!("{path}.vy"), vy);
+                a && b && c
+            }
+        }
+    }
+
+    fn names<'a>(&mut self, items: impl Iterator<Item = (String, &'a str)>) {
+        let mut seen: HashMap<&str, String> = HashMap::new();
+        for (path, name) in items {
+            if name.trim().is_empty() {
+                self.fail(path, "expected a non-empty name");
+            } else if let Some(first) = seen.get(name) {
+                self.fail(
+                    path,
+                    format!("duplicate name \"{name}\" (first used at {first})"),
+                );
+            } else {
+                seen.insert(name, path);
+            }
+        }
+    }
+}
+
+/// All rule violations of a parsed scenario (empty when it is valid).
+pub fn validate(s: &Scenario) -> Vec<FieldError> {
+    let mut c = Checker { errors: Vec::new() };
+    if s.name.trim().is_empty() {
+        c.fail("name", "expected a non-empty name");
+    }
+    if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= MAX_DURATION_S) {
+        c.fail(
+            "duration",
+            format!(
+                "expected a duration in (0, {MAX_DURATION_S}] s, found {}",
+                s.duration
+            ),
+        );
+    }
+    if !(s.start_time.is_finite() && s.start_time.abs() <= MAX_DURATION_S) {
+        c.fail(
+            "start_time",
+            format!("expected a finite time, found {}", s.start_time),
+        );
+    }
+    let ground_ok = c.coord("world.ground_height", s.world.ground_height);
+    let mut objects_ok = ground_ok;
+    for (i, o) in s.world.objects.iter().enumerate() {
+        objects_ok &= c.shape(&format!("world.objects[{i}].shape"), &o.shape);
+    }
+    let mut movers_ok = Vec::new();
+    for (i, m) in s.movers.iter().enumerate() {
+        let a = c.shape(&format!("movers[{i}].shape"), &m.shape);
+        let b = c.trajectory(&format!("movers[{i}].trajectory"), &m.trajectory);
+        movers_ok.push(a && b);
+    }
+    let ego_ok = c.trajectory("ego.trajectory", &s.ego.trajectory);
+    match s.ego.attitude {
+        Attitude::Level => {}
+        Attitude::Constant { roll, pitch } => {
+            c.range("ego.attitude.roll", roll, -45.0, 45.0, "a roll within ±45°");
+            c.range(
+                "ego.attitude.pitch",
+                pitch,
+                -45.0,
+                45.0,
+                "a pitch within ±45°",
+            );
+        }
+        Attitude::LateralAcceleration { gain, max } => {
+            c.range(
+                "ego.attitude.gain",
+                gain,
+                0.0,
+                10.0,
+                "a gain in [0, 10] °/(m/s²)",
+            );
+            c.range(
+                "ego.attitude.max",
+                max,
+                1e-6,
+                45.0,
+                "a largest roll in (0, 45]°",
+            );
+        }
+    }
+    match s.ego.pose_error {
+        PoseError::None => {}
+        PoseError::Gaussian {
+            position_std,
+            yaw_std,
+        }
+        | PoseError::RandomWalk {
+            position_std,
+            yaw_std,
+        } => {
+            c.range(
+                "ego.pose_error.position_std",
+                position_std,
+                0.0,
+                100.0,
+                "a standard deviation in [0, 100] m",
+            );
+            c.range(
+                "ego.pose_error.yaw_std",
+                yaw_std,
+                0.0,
+                180.0,
+                "a standard deviation in [0, 180]°",
+            );
+        }
+    }
+    let mut sensors_ok = true;
+    if s.sensors.is_empty() {
+        c.fail("sensors", "expected at least one sensor");
+    }
+    for (i, l) in s.sensors.iter().enumerate() {
+        let p = format!("sensors[{i}]");
+        let mut ok = c.point(&format!("{p}.position"), l.position);
+        if ok && l.position[2] <= 0.0 {
+            c.fail(
+                format!("{p}.position.z"),
+                format!(
+                    "a sensor must be above the ground: expected z > 0 m in base_link, found {}",
+                    l.position[2]
+                ),
+            );
+            ok = false;
+        }
+        for (field, v) in [("roll", l.roll), ("pitch", l.pitch), ("yaw", l.yaw)] {
+            ok &= c.finite(&format!("{p}.{field}"), v, 360.0);
+        }
+        ok &= c.range(
+            &format!("{p}.rotation_hz"),
+            l.rotation_hz,
+            5.0,
+            20.0,
+            "a rotation rate in [5, 20] Hz (VLP-16)",
+        );
+        if i > 0 && l.rotation_hz != s.sensors[0].rotation_hz {
+            c.fail(
+                format!("{p}.rotation_hz"),
+                format!(
+                    "all sensors share one rotation rate (a frame is one revolution): expected {}, found {}",
+                    s.sensors[0].rotation_hz, l.rotation_hz
+                ),
+            );
+        }
+        ok &= c.range(
+            &format!("{p}.range_noise_std"),
+            l.range_noise_std,
+            0.0,
+            1.0,
+            "a noise in [0, 1] m",
+        );
+        ok &= c.range(
+            &format!("{p}.min_range"),
+            l.min_range,
+            0.0,
+            100.0,
+            "a range in [0, 100] m",
+        );
+        let hi = crate::lidar::MAX_RANGE_M;
+        if !(l.max_range.is_finite() && l.max_range > l.min_range && l.max_range <= hi) {
+            c.fail(
+                format!("{p}.max_range"),
+                format!(
+                    "expected a range in (min_range = {}, {hi}] m, found {}",
+                    l.min_range, l.max_range
+                ),
+            );
+            ok = false;
+        }
+        ok &= c.range(
+            &format!("{p}.dropout"),
+            l.dropout,
+            0.0,
+            0.999_999,
+            "a probability in [0, 1)",
+        );
+        if let Intensity::Constant(v) = l.intensity {
+            ok &= c.range(
+                &format!("{p}.intensity.0"),
+                v,
+                0.0,
+                255.0,
+                "an intensity in [0, 255]",
+            );
+        }
+        sensors_ok &= ok;
+    }
+    c.names(
+        s.world
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| (format!("world.objects[{i}].name"), o.name.as_str()))
+            .chain(
+                s.movers
+                    .iter()
+                    .enumerate()
+                    .map(|(i, m)| (format!("movers[{i}].name"), m.name.as_str())),
+            )
+            .chain(
+                s.sensors
+                    .iter()
+                    .enumerate()
+                    .map(|(i, l)| (format!("sensors[{i}].name"), l.name.as_str())),
+            ),
+    );
+    if c.errors.is_empty() && s.frame_count() == 0 {
+        c.fail(
+            "duration",
+            format!(
+                "expected at least one revolution ({} s), found {} s",
+                1.0 / s.rotation_hz(),
+                s.duration
+            ),
+        );
+    }
+    // Geometric rules need every number to be sane first.
+    if objects_ok && !s.world.objects.is_empty() {
+        geometry(&mut c, s, &movers_ok, ego_ok && sensors_ok);
+    }
+    c.errors
+}
+
+fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
+    let world = World::new(&s.world);
+    let g = s.world.ground_height;
+    for (i, m) in s.movers.iter().enumerate() {
+        if !movers_ok[i] {
+            continue;
+        }
+        let st = Motion::new(&m.trajectory).state(s.start_time);
+        let pose = Isometry3::from_parts(
+            Translation3::new(st.position.x as f32, st.position.y as f32, g),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), st.yaw as f32),
+        );
+        if let Some(k) = overlapping_object(&world, &m.shape, &pose) {
+            c.fail(
+                format!("movers[{i}].trajectory"),
+                format!(
+                    "the mover starts inside static object \"{}\" (world.objects[{k}]) at t = {} s",
+                    s.world.objects[k].name, s.start_time
+                ),
+            );
+        }
+    }
+    if ego_ok {
+        let st = Motion::new(&s.ego.trajectory).state(s.start_time);
+        let ego = Isometry3::from_parts(
+            Translation3::new(st.position.x as f32, st.position.y as f32, g),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), st.yaw as f32),
+        );
+        for (i, l) in s.sensors.iter().enumerate() {
+            let p = ego * Point3::from(l.position);
+            if let Some(k) = world.objects().iter().position(|o| o.contains(&p)) {
+                c.fail(
+                    format!("sensors[{i}].position"),
+                    format!(
+                        "the sensor starts inside static object \"{}\" (world.objects[{k}])",
+                        s.world.objects[k].name
+                    ),
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,321 @@
+//! The scene geometry and its ray casts.
+//!
+//! Static objects become parry3d shapes indexed by one parry [`Bvh`] (built once, PLOC
+//! strategy, which parry recommends for ray casting). The ground is an infinite plane
+//! intersected analytically, so the most common hit costs a division. Movers are few; they
+//! are placed at the query time and tested directly after an AABB check.
+//!
+//! Why parry and not rapier's query pipeline: a plain parry BVH measured several times faster
+//! for the same scene and nothing in the simulator needs rigid-body dynamics — movers follow
+//! prescribed trajectories — so rapier3d is not a dependency.
+
+use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d::bounding_volume::Aabb;
+use parry3d::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d::query::{Ray, RayCast};
+use parry3d::shape::{Capsule, Cone, Cuboid, Cylinder, Shape as ParryShape};
+
+use crate::scenario::{self, Shape};
+
+/// A parry primitive (static dispatch on the hot path).
+#[derive(Debug, Clone, Copy)]
+pub enum Solid {
+    /// Box.
+    Cuboid(Cuboid),
+    /// Upright cylinder (parry's axis is y; rotated to z by the placement).
+    Cylinder(Cylinder),
+    /// Upright cone, apex up.
+    Cone(Cone),
+    /// Capsule around a segment.
+    Capsule(Capsule),
+}
+
+impl Solid {
+    /// The primitive as a parry trait object (for queries other than ray casts).
+    pub fn as_parry(&self) -> &dyn ParryShape {
+        match self {
+            Solid::Cuboid(s) => s,
+            Solid::Cylinder(s) => s,
+            Solid::Cone(s) => s,
+            Solid::Capsule(s) => s,
+        }
+    }
+
+    fn cast_local(&self, ray: &Ray, max: f32) -> Option<f32> {
+        match self {
+            Solid::Cuboid(s) => s.cast_local_ray(ray, max, true),
+            Solid::Cylinder(s) => s.cast_local_ray(ray, max, true),
+            Solid::Cone(s) => s.cast_local_ray(ray, max, true),
+            Solid::Capsule(s) => s.cast_local_ray(ray, max, true),
+        }
+    }
+
+    fn cast_local_normal(&self, ray: &Ray, max: f32) -> Option<(f32, Vector3<f32>)> {
+        let hit = match self {
+            Solid::Cuboid(s) => s.cast_local_ray_and_get_normal(ray, max, true),
+            Solid::Cylinder(s) => s.cast_local_ray_and_get_normal(ray, max, true),
+            Solid::Cone(s) => s.cast_local_ray_and_get_normal(ray, max, true),
+            Solid::Capsule(s) => s.cast_local_ray_and_get_normal(ray, max, true),
+        }?;
+        Some((hit.time_of_impact, hit.normal))
+    }
+}
+
+/// A primitive placed in some frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Placed {
+    /// The primitive in its own frame.
+    pub solid: Solid,
+    /// Pose of the primitive's frame.
+    pub pose: Isometry3<f32>,
+    /// Bounding box in the placing frame.
+    pub aabb: Aabb,
+}
+
+fn yaw_rotation(deg: f32) -> UnitQuaternion<f32> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg.to_radians())
+}
+
+/// Rotation taking parry's y axis to z.
+fn y_to_z() -> UnitQuaternion<f32> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f32::consts::FRAC_PI_2)
+}
+
+fn p3(a: [f32; 3]) -> Point3<f32> {
+    Point3::new(a[0], a[1], a[2])
+}
+
+impl Placed {
+    /// Converts a scenario shape (validated: positive sizes) into a placed primitive.
+    pub fn from_shape(shape: &Shape) -> Placed {
+        let (solid, pose) = match *shape {
+            Shape::Box {
+                center,
+                half_extents,
+                yaw,
+            } => (
+                Solid::Cuboid(Cuboid::new(p3(half_extents).coords)),
+                Isometry3::from_parts(p3(center).into(), yaw_rotation(yaw)),
+            ),
+            Shape::Cylinder {
+                base,
+                radius,
+                height,
+            } => (
+                Solid::Cylinder(Cylinder::new(height / 2.0, radius)),
+                upright(base, height),
+            ),
+            Shape::Cone {
+                base,
+                radius,
+                height,
+            } => (
+                Solid::Cone(Cone::new(height / 2.0, radius)),
+                upright(base, height),
+            ),
+            Shape::Capsule { a, b, radius } => (
+                Solid::Capsule(Capsule::new(p3(a), p3(b), radius)),
+                Isometry3::identity(),
+            ),
+        };
+        Placed::new(solid, pose)
+    }
+
+    fn new(solid: Solid, pose: Isometry3<f32>) -> Placed {
+        let aabb = solid.as_parry().compute_aabb(&pose);
+        Placed { solid, pose, aabb }
+    }
+
+    /// The same primitive carried by a frame at `frame_pose`.
+    pub fn moved(&self, frame_pose: &Isometry3<f32>) -> Placed {
+        Placed::new(self.solid, frame_pose * self.pose)
+    }
+
+    /// Distance along `ray` to the first hit within `max`, if any.
+    pub fn cast(&self, ray: &Ray, max: f32) -> Option<f32> {
+        let local = ray.inverse_transform_by(&self.pose);
+        self.solid.cast_local(&local, max)
+    }
+
+    /// Like [`Placed::cast`], with the surface normal in the placing frame.
+    pub fn cast_with_normal(&self, ray: &Ray, max: f32) -> Option<(f32, Vector3<f32>)> {
+        let local = ray.inverse_transform_by(&self.pose);
+        let (t, n) = self.solid.cast_local_normal(&local, max)?;
+        Some((t, self.pose.rotation * n))
+    }
+
+    /// Whether this primitive and `other` overlap.
+    pub fn intersects(&self, other: &Placed) -> bool {
+        parry3d::query::intersection_test(
+            &self.pose,
+            self.solid.as_parry(),
+            &other.pose,
+            other.solid.as_parry(),
+        )
+        .unwrap_or(false)
+    }
+
+    /// Whether a point lies inside (or on) the primitive.
+    pub fn contains(&self, point: &Point3<f32>) -> bool {
+        self.solid.as_parry().contains_point(&self.pose, point)
+    }
+}
+
+fn upright(base: [f32; 3], height: f32) -> Isometry3<f32> {
+    Isometry3::from_parts(
+        Translation3::new(base[0], base[1], base[2] + height / 2.0),
+        y_to_z(),
+    )
+}
+
+/// Ground-plane footprint of a shape in its own frame, as a counter-clockwise polygon
+/// (the outline of its vertical projection; round shapes with 16 vertices).
+pub fn footprint(shape: &Shape) -> Vec<Point2<f32>> {
+    const N: usize = 16;
+    let circle = |cx: f32, cy: f32, r: f32| -> Vec<Point2<f32>> {
+        (0..N)
+            .map(|i| {
+                let a = std::f32::consts::TAU * i as f32 / N as f32;
+                Point2::new(cx + r * a.cos(), cy + r * a.sin())
+            })
+            .collect()
+    };
+    match *shape {
+        Shape::Box {
+            center,
+            half_extents,
+            yaw,
+        } => {
+            let (s, c) = yaw.to_radians().sin_cos();
+            [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+                .iter()
+                .map(|&(sx, sy)| {
+                    let (x, y) = (sx * half_extents[0], sy * half_extents[1]);
+                    Point2::new(center[0] + c * x - s * y, center[1] + s * x + c * y)
+                })
+                .collect()
+        }
+        Shape::Cylinder { base, radius, .. } | Shape::Cone { base, radius, .. } => {
+            circle(base[0], base[1], radius)
+        }
+        Shape::Capsule { a, b, radius } => {
+            // Stadium: half circles around both ends, joined (convex hull of two circles).
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let heading = dy.atan2(dx);
+            let half = |cx: f32, cy: f32, from: f32| -> Vec<Point2<f32>> {
+                (0..=N / 2)
+                    .map(|i| {
+                        let ang = from + std::f32::consts::PI * i as f32 / (N / 2) as f32;
+                        Point2::new(cx + radius * ang.cos(), cy + radius * ang.sin())
+                    })
+                    .collect()
+            };
+            let hf = std::f32::consts::FRAC_PI_2;
+            let mut pts = half(b[0], b[1], heading - hf);
+            pts.extend(half(a[0], a[1], heading + hf));
+            pts
+        }
+    }
+}
+
+/// The result of one ray cast.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Distance from the ray origin in metres.
+    pub range: f32,
+    /// |cos| of the angle between the ray and the surface normal (1 head-on).
+    pub cos_incidence: f32,
+}
+
+/// The static scene: ground plane plus BVH-indexed primitives.
+#[derive(Debug, Clone)]
+pub struct World {
+    ground_height: f32,
+    objects: Vec<Placed>,
+    bvh: Bvh,
+}
+
+impl World {
+    /// Builds the static scene of a (validated) scenario world.
+    pub fn new(world: &scenario::World) -> World {
+        let objects: Vec<Placed> = world
+            .objects
+            .iter()
+            .map(|o| Placed::from_shape(&o.shape))
+            .collect();
+        let aabbs: Vec<Aabb> = objects.iter().map(|o| o.aabb).collect();
+        World {
+            ground_height: world.ground_height,
+            bvh: Bvh::from_leaves(BvhBuildStrategy::Ploc, &aabbs),
+            objects,
+        }
+    }
+
+    /// Height of the ground plane.
+    pub fn ground_height(&self) -> f32 {
+        self.ground_height
+    }
+
+    /// The placed static objects, in scenario order.
+    pub fn objects(&self) -> &[Placed] {
+        &self.objects
+    }
+
+    /// Casts `ray` (unit direction) against ground, static objects and `movers`; returns the
+    /// nearest hit closer than `max_range`. With `want_normal` the incidence is computed,
+    /// otherwise `cos_incidence` is 1.
+    pub fn cast(
+        &self,
+        ray: &Ray,
+        max_range: f32,
+        movers: &[Placed],
+        want_normal: bool,
+    ) -> Option<Hit> {
+        let mut best = max_range;
+        let mut cos_incidence = 1.0;
+        let mut found = false;
+        // Ground plane z = ground_height, analytically.
+        if ray.dir.z < -1e-9 {
+            let t = (self.ground_height - ray.origin.z) / ray.dir.z;
+            if (0.0..best).contains(&t) {
+                best = t;
+                cos_incidence = -ray.dir.z;
+                found = true;
+            }
+        }
+        if !self.objects.is_empty() {
+            if let Some((leaf, t)) = self.bvh.cast_ray(ray, best, |leaf, so_far| {
+                self.objects[leaf as usize].cast(ray, so_far)
+            }) {
+                if t < best {
+                    best = t;
+                    found = true;
+                    if want_normal {
+                        cos_incidence = self.objects[leaf as usize]
+                            .cast_with_normal(ray, max_range)
+                            .map_or(1.0, |(_, n)| n.dot(&ray.dir).abs());
+                    }
+                }
+            }
+        }
+        for m in movers {
+            if m.aabb.cast_local_ray(ray, best, true).is_none() {
+                continue;
+            }
+            if want_normal {
+                if let Some((t, n)) = m.cast_with_normal(ray, best) {
+                    best = t;
+                    cos_incidence = n.dot(&ray.dir).abs();
+                    found = true;
+                }
+            } else if let Some(t) = m.cast(ray, best) {
+                best = t;
+                found = true;
+            }
+        }
+        found.then_some(Hit {
+            range: best,
+            cos_incidence,
+        })
+    }
+}
