@@ -36,6 +36,7 @@
 
 pub mod error;
 pub mod export;
+pub mod fastcast;
 pub mod lidar;
 pub mod motion;
 pub mod pcd;

@@ -37,9 +37,20 @@ pub const BEAM_DIVERGENCE_DEG: f32 = 0.17;
 /// Largest range of the sensor, metres.
 pub const MAX_RANGE_M: f32 = 100.0;
 
+/// Ring (elevation order, 0 = −15°) of each laser id.
+pub const RINGS: [u8; LASERS] = {
+    let mut rings = [0u8; LASERS];
+    let mut k = 0;
+    while k < LASERS {
+        rings[k] = ((ELEVATIONS_DEG[k] as i32 + 15) / 2) as u8;
+        k += 1;
+    }
+    rings
+};
+
 /// Ring (elevation order, 0 = −15°) of a laser id.
 pub fn ring_of_laser(laser: usize) -> u8 {
-    ((ELEVATIONS_DEG[laser] + 15.0) / 2.0).round() as u8
+    RINGS[laser]
 }
 
 /// Number of azimuth steps (firing sequences) per revolution at a rotation rate:

@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
-use crate::lidar::{ring_of_laser, Firing, LASERS};
+use crate::lidar::{Firing, LASERS, RINGS};
 use crate::motion::{attitude, ground_pose, Motion};
 use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Shape, Vlp16};
 use crate::world::{footprint, Placed, World};
@@ -399,6 +399,7 @@ impl Simulator {
                           intensity: &mut [f32],
                           poses: &mut [Isometry3<f32>]| {
             let mut movers_now = Vec::new();
+            let mut candidates = Vec::new();
             for c in 0..ranges.len() / LASERS {
                 let step = chunk * CHUNK_COLUMNS + c;
                 let tag = [STREAM_RAYS, frame as u64, sensor_index as u64, step as u64];
@@ -411,12 +412,15 @@ impl Simulator {
                 } else {
                     (world_from_sensor, frozen_movers.as_slice())
                 };
-                for laser in 0..LASERS {
-                    let i = step * LASERS + laser;
-                    let ray = Ray::new(
-                        pose.translation.vector.into(),
-                        pose.rotation * sensor.directions[i],
-                    );
+                let origin: Point3<f32> = pose.translation.vector.into();
+                let mut dirs = [Vector3::zeros(); LASERS];
+                for (laser, d) in dirs.iter_mut().enumerate() {
+                    *d = pose.rotation * sensor.directions[step * LASERS + laser];
+                }
+                self.world
+                    .fan_candidates(&origin, &dirs, p.max_range, &mut candidates);
+                for (laser, dir) in dirs.iter().enumerate() {
+                    let ray = Ray::new(origin, *dir);
                     let lost = p.dropout > 0.0 && rng.random::<f32>() < p.dropout;
                     let noise: f32 = if p.range_noise_std > 0.0 {
                         p.range_noise_std * rng.sample::<f32, _>(StandardNormal)
@@ -426,7 +430,10 @@ impl Simulator {
                     if lost {
                         continue;
                     }
-                    if let Some(hit) = self.world.cast(&ray, p.max_range, movers, want_normal) {
+                    if let Some(hit) =
+                        self.world
+                            .cast_among(&ray, p.max_range, &candidates, movers, want_normal)
+                    {
                         let measured = hit.range + noise;
                         if measured >= p.min_range && measured <= p.max_range {
                             ranges[c * LASERS + laser] = measured;
@@ -455,51 +462,43 @@ impl Simulator {
                 .for_each(|(k, (r, i))| cast_chunk(k, r, i, &mut []));
         }
 
-        let mut scan = Scan {
+        // Assemble the returns: indices of the rays that returned, then every field by an
+        // indexed parallel map (exact sizes, no per-point capacity checks).
+        let hits: Vec<u32> = (0..ranges.len() as u32)
+            .filter(|&i| !ranges[i as usize].is_nan())
+            .collect();
+        let pose_of = |i: usize| {
+            if p.skew {
+                &poses[i / LASERS]
+            } else {
+                &world_from_sensor
+            }
+        };
+        let in_sensor = |i: usize| Point3::from(sensor.directions[i] * ranges[i]);
+        let field = |f: &(dyn Fn(usize) -> f32 + Sync)| -> Vec<f32> {
+            hits.par_iter().map(|&i| f(i as usize)).collect()
+        };
+        Scan {
             sensor: sensor_index,
             sensor_name: p.name.clone(),
             world_from_sensor,
             world_from_sensor_estimated: to_f32(&(ego_est * sensor.mount)),
-            ..Scan::default()
-        };
-        let hits = ranges.iter().filter(|r| !r.is_nan()).count();
-        scan.reserve(hits);
-        for (i, &r) in ranges.iter().enumerate() {
-            if r.is_nan() {
-                continue;
-            }
-            let (step, laser) = (i / LASERS, i % LASERS);
-            let pose = if p.skew {
-                &poses[step]
-            } else {
-                &world_from_sensor
-            };
-            let in_sensor = Point3::from(sensor.directions[i] * r);
-            scan.points_in_world.push(pose * in_sensor);
-            scan.points_in_sensor.push(in_sensor);
-            scan.origins_in_world.push(pose.translation.vector.into());
-            scan.ring.push(ring_of_laser(laser));
-            scan.laser.push(laser as u8);
-            scan.azimuth.push(sensor.azimuths[i]);
-            scan.time_offset.push(sensor.time_offsets[i]);
-            scan.range.push(r);
-            scan.intensity.push(intensity[i]);
+            points_in_world: hits
+                .par_iter()
+                .map(|&i| pose_of(i as usize) * in_sensor(i as usize))
+                .collect(),
+            points_in_sensor: hits.par_iter().map(|&i| in_sensor(i as usize)).collect(),
+            origins_in_world: hits
+                .par_iter()
+                .map(|&i| pose_of(i as usize).translation.vector.into())
+                .collect(),
+            ring: hits.iter().map(|&i| RINGS[i as usize % LASERS]).collect(),
+            laser: hits.iter().map(|&i| (i as usize % LASERS) as u8).collect(),
+            azimuth: field(&|i| sensor.azimuths[i]),
+            time_offset: field(&|i| sensor.time_offsets[i]),
+            range: field(&|i| ranges[i]),
+            intensity: field(&|i| intensity[i]),
         }
-        scan
-    }
-}
-
-impl Scan {
-    fn reserve(&mut self, n: usize) {
-        self.points_in_world.reserve_exact(n);
-        self.points_in_sensor.reserve_exact(n);
-        self.origins_in_world.reserve_exact(n);
-        self.ring.reserve_exact(n);
-        self.laser.reserve_exact(n);
-        self.azimuth.reserve_exact(n);
-        self.time_offset.reserve_exact(n);
-        self.range.reserve_exact(n);
-        self.intensity.reserve_exact(n);
     }
 }
 

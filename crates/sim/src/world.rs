@@ -11,10 +11,11 @@
 
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d::bounding_volume::Aabb;
-use parry3d::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d::partitioning::{Bvh, BvhBuildStrategy, BvhNode, TraversalAction};
 use parry3d::query::{Ray, RayCast};
 use parry3d::shape::{Capsule, Cone, Cuboid, Cylinder, Shape as ParryShape};
 
+use crate::fastcast::{self, SlabRay};
 use crate::scenario::{self, Shape};
 
 /// A parry primitive (static dispatch on the hot path).
@@ -41,12 +42,24 @@ impl Solid {
         }
     }
 
-    fn cast_local(&self, ray: &Ray, max: f32) -> Option<f32> {
+    /// Ray cast in the primitive's z-up frame (see [`Placed::zup`]), in closed form.
+    fn cast_zup(&self, ray: &Ray, max: f32) -> Option<f32> {
         match self {
-            Solid::Cuboid(s) => s.cast_local_ray(ray, max, true),
-            Solid::Cylinder(s) => s.cast_local_ray(ray, max, true),
-            Solid::Cone(s) => s.cast_local_ray(ray, max, true),
-            Solid::Capsule(s) => s.cast_local_ray(ray, max, true),
+            Solid::Cuboid(s) => fastcast::cast_box(&ray.origin, &ray.dir, &s.half_extents, max),
+            Solid::Cylinder(s) => {
+                fastcast::cast_cylinder(&ray.origin, &ray.dir, s.radius, s.half_height, max)
+            }
+            Solid::Cone(s) => {
+                fastcast::cast_cone(&ray.origin, &ray.dir, s.radius, s.half_height, max)
+            }
+            Solid::Capsule(s) => fastcast::cast_capsule(
+                &ray.origin,
+                &ray.dir,
+                &s.segment.a,
+                &s.segment.b,
+                s.radius,
+                max,
+            ),
         }
     }
 
@@ -68,6 +81,9 @@ pub struct Placed {
     pub solid: Solid,
     /// Pose of the primitive's frame.
     pub pose: Isometry3<f32>,
+    /// Frame in which the primitive stands upright with z up (equal to `pose` except for
+    /// cylinders and cones, whose parry frame is y-up).
+    pub zup: Isometry3<f32>,
     /// Bounding box in the placing frame.
     pub aabb: Aabb,
 }
@@ -123,7 +139,16 @@ impl Placed {
 
     fn new(solid: Solid, pose: Isometry3<f32>) -> Placed {
         let aabb = solid.as_parry().compute_aabb(&pose);
-        Placed { solid, pose, aabb }
+        let zup = match solid {
+            Solid::Cylinder(_) | Solid::Cone(_) => pose * y_to_z().inverse(),
+            Solid::Cuboid(_) | Solid::Capsule(_) => pose,
+        };
+        Placed {
+            solid,
+            pose,
+            zup,
+            aabb,
+        }
     }
 
     /// The same primitive carried by a frame at `frame_pose`.
@@ -133,8 +158,8 @@ impl Placed {
 
     /// Distance along `ray` to the first hit within `max`, if any.
     pub fn cast(&self, ray: &Ray, max: f32) -> Option<f32> {
-        let local = ray.inverse_transform_by(&self.pose);
-        self.solid.cast_local(&local, max)
+        let local = ray.inverse_transform_by(&self.zup);
+        self.solid.cast_zup(&local, max)
     }
 
     /// Like [`Placed::cast`], with the surface normal in the placing frame.
@@ -263,13 +288,110 @@ impl World {
 
     /// Casts `ray` (unit direction) against ground, static objects and `movers`; returns the
     /// nearest hit closer than `max_range`. With `want_normal` the incidence is computed,
-    /// otherwise `cos_incidence` is 1.
+    /// otherwise `cos_incidence` is 1. Static objects are found by a best-first BVH search.
     pub fn cast(
         &self,
         ray: &Ray,
         max_range: f32,
         movers: &[Placed],
         want_normal: bool,
+    ) -> Option<Hit> {
+        self.cast_with(ray, max_range, movers, want_normal, |slab, best| {
+            self.bvh.find_best(
+                best,
+                |node: &BvhNode, so_far| slab.enter_box(&node.mins(), &node.maxs(), so_far),
+                |leaf, so_far| self.objects[leaf as usize].cast(ray, so_far),
+            )
+        })
+    }
+
+    /// Like [`World::cast`], testing only the static objects in `candidates` (from
+    /// [`World::fan_candidates`]).
+    pub fn cast_among(
+        &self,
+        ray: &Ray,
+        max_range: f32,
+        candidates: &[u32],
+        movers: &[Placed],
+        want_normal: bool,
+    ) -> Option<Hit> {
+        self.cast_with(ray, max_range, movers, want_normal, |slab, mut best| {
+            let mut found = None;
+            for &k in candidates {
+                let o = &self.objects[k as usize];
+                if slab.enter_box(&o.aabb.mins, &o.aabb.maxs, best) == f32::MAX {
+                    continue;
+                }
+                if let Some(t) = o.cast(ray, best) {
+                    best = t;
+                    found = Some((k, t));
+                }
+            }
+            found
+        })
+    }
+
+    /// Collects into `out` (cleared first) every static object that a ray from `origin`
+    /// along one of the unit vectors `dirs` could hit within `max_range`, using the BVH.
+    ///
+    /// A VLP-16 column — the 16 rays of one firing sequence — lies in a plane through the
+    /// sensor up to the small azimuth drift within the sequence, so the objects it can hit are
+    /// those whose box meets that plane, thickened by the drift, in front of the sensor and
+    /// within range: typically a handful. One BVH traversal per column then replaces sixteen.
+    pub fn fan_candidates(
+        &self,
+        origin: &Point3<f32>,
+        dirs: &[Vector3<f32>],
+        max_range: f32,
+        out: &mut Vec<u32>,
+    ) {
+        out.clear();
+        let (Some(first), Some(last)) = (
+            dirs.iter().min_by(|a, b| a.z.total_cmp(&b.z)),
+            dirs.iter().max_by(|a, b| a.z.total_cmp(&b.z)),
+        ) else {
+            return;
+        };
+        let normal = first.cross(last);
+        let forward = first + last;
+        if normal.norm() < 1e-6 || forward.norm() < 1e-6 {
+            // Degenerate fan: fall back to every object.
+            out.extend(0..self.objects.len() as u32);
+            return;
+        }
+        let normal = normal.normalize();
+        let forward = forward.normalize();
+        let drift = dirs
+            .iter()
+            .map(|d| normal.dot(d).abs())
+            .fold(0.0f32, f32::max);
+        let thickness = drift * max_range + 1e-3;
+        let (abs_n, abs_f) = (normal.abs(), forward.abs());
+        let r2 = max_range * max_range;
+        self.bvh.traverse(|node: &BvhNode| {
+            let (mins, maxs) = (node.mins(), node.maxs());
+            let half = (maxs - mins) * 0.5;
+            let rel = nalgebra::center(&mins, &maxs) - origin;
+            let outside = normal.dot(&rel).abs() > half.dot(&abs_n) + thickness
+                || forward.dot(&rel) + half.dot(&abs_f) < 0.0
+                || (rel.abs() - half).sup(&Vector3::zeros()).norm_squared() > r2;
+            if outside {
+                return TraversalAction::Prune;
+            }
+            if let Some(leaf) = node.leaf_data() {
+                out.push(leaf);
+            }
+            TraversalAction::Continue
+        });
+    }
+
+    fn cast_with(
+        &self,
+        ray: &Ray,
+        max_range: f32,
+        movers: &[Placed],
+        want_normal: bool,
+        statics: impl FnOnce(&SlabRay, f32) -> Option<(u32, f32)>,
     ) -> Option<Hit> {
         let mut best = max_range;
         let mut cos_incidence = 1.0;
@@ -283,10 +405,9 @@ impl World {
                 found = true;
             }
         }
+        let slab = SlabRay::new(ray.origin, ray.dir);
         if !self.objects.is_empty() {
-            if let Some((leaf, t)) = self.bvh.cast_ray(ray, best, |leaf, so_far| {
-                self.objects[leaf as usize].cast(ray, so_far)
-            }) {
+            if let Some((leaf, t)) = statics(&slab, best) {
                 if t < best {
                     best = t;
                     found = true;
@@ -299,18 +420,19 @@ impl World {
             }
         }
         for m in movers {
-            if m.aabb.cast_local_ray(ray, best, true).is_none() {
+            if slab.enter_box(&m.aabb.mins, &m.aabb.maxs, best) == f32::MAX {
                 continue;
             }
-            if want_normal {
-                if let Some((t, n)) = m.cast_with_normal(ray, best) {
+            if let Some(t) = m.cast(ray, best) {
+                if t < best {
                     best = t;
-                    cos_incidence = n.dot(&ray.dir).abs();
                     found = true;
+                    if want_normal {
+                        cos_incidence = m
+                            .cast_with_normal(ray, max_range)
+                            .map_or(1.0, |(_, n)| n.dot(&ray.dir).abs());
+                    }
                 }
-            } else if let Some(t) = m.cast(ray, best) {
-                best = t;
-                found = true;
             }
         }
         found.then_some(Hit {
