@@ -1,2 +1,43 @@
-//! Criterion benchmark: one two-sensor frame of `urban_static` at full resolution.
-fn main() {}
+//! Criterion benchmarks of the simulator.
+//!
+//! `frame/urban_static` — one two-sensor frame (2 × 28,800 rays) of the bundled street scene
+//! at full VLP-16 resolution, at three points of the drive. Target (issue 2): ≤ 5 ms per
+//! frame on a 2-core machine, i.e. ≥ 11.5 M rays/s. `frame/open_ground` is the same rig on
+//! empty ground, the floor set by the per-ray work that does not depend on the scene.
+//! Run: `cargo bench -p dsgrid-sim --bench simulate`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use dsgrid_sim::{Scenario, Simulator};
+
+fn bundled(name: &str) -> Scenario {
+    let path = format!("{}/../../scenarios/{name}.ron", env!("CARGO_MANIFEST_DIR"));
+    Scenario::load(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn frames(c: &mut Criterion) {
+    let mut group = c.benchmark_group("frame");
+    for (name, scenario) in [
+        ("urban_static", bundled("urban_static")),
+        ("open_ground", bundled("roll_turn")),
+    ] {
+        let sim = Simulator::new(&scenario);
+        let rays = (scenario.sensors.len() * sim.firing().rays()) as u64;
+        group.throughput(Throughput::Elements(rays));
+        let picks = [0, sim.frame_count() / 2, sim.frame_count() - 1];
+        group.bench_function(name, |b| {
+            let mut k = 0;
+            b.iter(|| {
+                k += 1;
+                sim.frame(picks[k % picks.len()])
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
+    targets = frames
+}
+criterion_main!(benches);

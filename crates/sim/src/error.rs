@@ -21,12 +21,12 @@ impl fmt::Display for FieldError {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read: {cause}")]
     Io {
         /// File name.
         file: String,
         /// The operating-system error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file is not UTF-8 text.
     #[error("{file}: not a text file (invalid UTF-8 at byte {byte}); expected a RON scenario")]
@@ -76,12 +76,12 @@ fn list(errors: &[FieldError]) -> String {
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// An I/O error on a named path.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The path being written or read.
         path: String,
         /// The operating-system error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A PCD file that does not follow the format.
     #[error("{path}: malformed PCD: {message}")]

@@ -13,9 +13,9 @@ use crate::simulator::{Frame, Simulator};
 
 /// Writes `bytes` to `path` atomically: `path.tmp` first, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let io = |source| OutputError::Io {
+    let io = |cause| OutputError::Io {
         path: path.display().to_string(),
-        source,
+        cause,
     };
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
@@ -26,9 +26,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 
 /// Creates a directory and its parents, naming it in the error.
 pub fn create_dir(path: &Path) -> Result<(), OutputError> {
-    std::fs::create_dir_all(path).map_err(|source| OutputError::Io {
+    std::fs::create_dir_all(path).map_err(|cause| OutputError::Io {
         path: path.display().to_string(),
-        source,
+        cause,
     })
 }
 
@@ -54,12 +54,12 @@ fn pose_columns(out: &mut String, p: &Isometry3<f32>) {
     let _ = write!(
         out,
         ",{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
-        t.x,
-        t.y,
-        t.z,
-        r.to_degrees(),
-        pi.to_degrees(),
-        y.to_degrees()
+        t.x + 0.0,
+        t.y + 0.0,
+        t.z + 0.0,
+        r.to_degrees() + 0.0,
+        pi.to_degrees() + 0.0,
+        y.to_degrees() + 0.0
     );
 }
 

@@ -81,9 +81,9 @@ impl PcdCloud {
 
     /// Reads a PCD file.
     pub fn read(path: &Path) -> Result<PcdCloud, OutputError> {
-        let bytes = std::fs::read(path).map_err(|source| OutputError::Io {
+        let bytes = std::fs::read(path).map_err(|cause| OutputError::Io {
             path: path.display().to_string(),
-            source,
+            cause,
         })?;
         PcdCloud::decode(&bytes).map_err(|message| OutputError::Pcd {
             path: path.display().to_string(),

@@ -371,9 +371,9 @@ fn default_max_range() -> f32 {
 impl Scenario {
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let bytes = std::fs::read(path).map_err(|source| ScenarioError::Io {
+        let bytes = std::fs::read(path).map_err(|cause| ScenarioError::Io {
             file: path.display().to_string(),
-            source,
+            cause,
         })?;
         Scenario::from_bytes(&bytes, &path.display().to_string())
     }

@@ -1,0 +1,260 @@
+//! One test per class of scenario error: each is a message naming the file and the position
+//! or field path, never a panic.
+
+use dsgrid_sim::{Scenario, ScenarioError};
+use proptest::prelude::*;
+
+const VALID: &str = r#"Scenario(
+    name: "ok",
+    duration: 1.0,
+    world: (objects: [(name: "house", shape: Box(center: (10, 0, 2), half_extents: (2, 2, 2)))]),
+    movers: [(name: "walker", shape: Cylinder(base: (0, 0, 0), radius: 0.3, height: 1.8),
+              trajectory: Waypoints(points: [(x: 5, y: -3), (x: 5, y: 3)], speed: 1.0))],
+    ego: (trajectory: Stationary((x: 0, y: 0))),
+    sensors: [(name: "lidar", position: (0, 0, 1.9))],
+)"#;
+
+fn load(text: &str) -> Result<Scenario, ScenarioError> {
+    Scenario::from_bytes(text.as_bytes(), "scene.ron")
+}
+
+/// The error message of an invalid scenario.
+fn error(text: &str) -> String {
+    match load(text) {
+        Ok(_) => panic!("accepted an invalid scenario:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn with(from: &str, to: &str) -> String {
+    assert!(VALID.contains(from), "{from}");
+    VALID.replacen(from, to, 1)
+}
+
+#[test]
+fn the_reference_scenario_is_valid() {
+    let s = load(VALID).unwrap();
+    assert_eq!(s.sensors[0].rotation_hz, 10.0);
+    assert_eq!(s.sensors[0].range_noise_std, 0.015);
+    assert_eq!(s.frame_count(), 10);
+}
+
+#[test]
+fn syntax_error_names_file_line_and_column() {
+    let e = error(&with("duration: 1.0,", "duration: 1.0"));
+    assert!(e.starts_with("scene.ron:4:5:"), "{e}");
+    assert!(e.to_lowercase().contains("expected"), "{e}");
+}
+
+#[test]
+fn unknown_field_is_rejected_with_the_expected_names() {
+    let e = error(&with(
+        "position: (0, 0, 1.9)",
+        "position: (0, 0, 1.9), rotaton_hz: 10",
+    ));
+    assert!(e.starts_with("scene.ron:8:"), "{e}");
+    assert!(e.contains("rotaton_hz") && e.contains("rotation_hz"), "{e}");
+}
+
+#[test]
+fn negative_and_zero_sizes() {
+    let e = error(&with("half_extents: (2, 2, 2)", "half_extents: (2, -1, 2)"));
+    assert!(
+        e.contains("world.objects[0].shape.half_extents.y: expected a size > 0, found -1"),
+        "{e}"
+    );
+    let e = error(&with("radius: 0.3", "radius: 0"));
+    assert!(
+        e.contains("movers[0].shape.radius: expected a size > 0"),
+        "{e}"
+    );
+}
+
+#[test]
+fn rotation_rate_outside_5_to_20_hz() {
+    let e = error(&with(
+        "position: (0, 0, 1.9)",
+        "position: (0, 0, 1.9), rotation_hz: 25",
+    ));
+    assert!(
+        e.contains("sensors[0].rotation_hz: expected a rotation rate in [5, 20] Hz"),
+        "{e}"
+    );
+}
+
+#[test]
+fn sensor_below_the_ground() {
+    let e = error(&with("position: (0, 0, 1.9)", "position: (0, 0, -0.5)"));
+    assert!(
+        e.contains("sensors[0].position.z: a sensor must be above the ground"),
+        "{e}"
+    );
+}
+
+#[test]
+fn mover_starting_inside_a_static_object() {
+    let e = error(&with(
+        "(x: 5, y: -3), (x: 5, y: 3)",
+        "(x: 10, y: 0), (x: 5, y: 3)",
+    ));
+    assert!(
+        e.contains("movers[0].trajectory: the mover starts inside static object \"house\""),
+        "{e}"
+    );
+}
+
+#[test]
+fn duplicate_names() {
+    let e = error(&with("name: \"walker\"", "name: \"house\""));
+    assert!(
+        e.contains(
+            "movers[0].name: duplicate name \"house\" (first used at world.objects[0].name)"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn every_violation_is_reported_at_once() {
+    let text = with("radius: 0.3", "radius: -1").replace("duration: 1.0", "duration: -2");
+    let e = error(&text);
+    assert!(
+        e.contains("duration:") && e.contains("movers[0].shape.radius"),
+        "{e}"
+    );
+}
+
+#[test]
+fn empty_binary_and_non_utf8_files() {
+    assert!(error("").contains("empty file"));
+    assert!(error("  \n\t ").contains("empty file"));
+    let e = Scenario::from_bytes(&[0x53, 0xff, 0xfe, 0x00, 0x01], "blob.bin")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("blob.bin: not a text file"), "{e}");
+    let e = Scenario::from_bytes(b"\x00\x01\x02\x03", "zeros.bin")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("zeros.bin:1:1:"), "{e}");
+}
+
+#[test]
+fn huge_numbers_nan_and_infinity() {
+    let e = error(&with("duration: 1.0", "duration: 1e400"));
+    assert!(e.contains("duration"), "{e}");
+    let e = error(&with("center: (10, 0, 2)", "center: (1e30, 0, 2)"));
+    assert!(
+        e.contains("world.objects[0].shape.center.x: expected a magnitude of at most"),
+        "{e}"
+    );
+    let e = error(&with("center: (10, 0, 2)", "center: (NaN, 0, 2)"));
+    assert!(
+        e.contains("center.x: expected a finite number, found NaN"),
+        "{e}"
+    );
+    let e = error(&with("speed: 1.0", "speed: inf"));
+    assert!(e.contains("movers[0].trajectory.speed"), "{e}");
+    let e = error(&with(
+        "name: \"ok\",",
+        "name: \"ok\", seed: 99999999999999999999999,",
+    ));
+    assert!(e.starts_with("scene.ron:2:"), "{e}");
+}
+
+#[test]
+fn waypoint_rules() {
+    let e = error(&with("(x: 5, y: -3), (x: 5, y: 3)", "(x: 5, y: -3)"));
+    assert!(
+        e.contains("movers[0].trajectory.points: expected at least 2 waypoints"),
+        "{e}"
+    );
+    let e = error(&with(
+        "(x: 5, y: -3), (x: 5, y: 3)",
+        "(x: 5, y: -3), (x: 5, y: -3)",
+    ));
+    assert!(e.contains("points[1]: expected a waypoint distinct"), "{e}");
+    let e = error(&with(
+        "(x: 5, y: -3), (x: 5, y: 3)], speed: 1.0",
+        "(x: 5, y: -3), (x: 5, y: 3), (x: 6, y: 3)], speed: 1.0, turn_radius: 4.0",
+    ));
+    assert!(
+        e.contains("movers[0].trajectory.turn_radius: the arcs rounding waypoints"),
+        "{e}"
+    );
+}
+
+#[test]
+fn sensors_share_one_rotation_rate_and_ranges_are_ordered() {
+    let e = error(&with(
+        "sensors: [(name: \"lidar\", position: (0, 0, 1.9))]",
+        "sensors: [(name: \"a\", position: (0, 0, 1.9)), (name: \"b\", position: (0, 1, 1.9), rotation_hz: 20, min_range: 5, max_range: 2)]",
+    ));
+    assert!(
+        e.contains("sensors[1].rotation_hz: all sensors share one rotation rate"),
+        "{e}"
+    );
+    assert!(
+        e.contains("sensors[1].max_range: expected a range in (min_range = 5"),
+        "{e}"
+    );
+    let e = error(&with(
+        "sensors: [(name: \"lidar\", position: (0, 0, 1.9))]",
+        "sensors: []",
+    ));
+    assert!(e.contains("sensors: expected at least one sensor"), "{e}");
+}
+
+#[test]
+fn a_sensor_inside_an_object() {
+    let e = error(&with(
+        "Stationary((x: 0, y: 0))",
+        "Stationary((x: 10, y: 0))",
+    ));
+    assert!(
+        e.contains("sensors[0].position: the sensor starts inside static object \"house\""),
+        "{e}"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Arbitrary bytes never panic.
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        let _ = Scenario::from_bytes(&bytes, "fuzz.ron");
+    }
+
+    /// Mutating one number of a valid file to anything never panics, and whatever is
+    /// accepted simulates without panicking or producing NaN.
+    #[test]
+    fn mutated_numbers_never_panic(pos in 0usize..40, value in prop_oneof![
+        Just("NaN".to_string()), Just("-inf".to_string()), Just("1e38".to_string()),
+        Just("-0".to_string()), Just("0".to_string()), (-1e6f64..1e6).prop_map(|v| format!("{v}")),
+    ]) {
+        let spans: Vec<(usize, usize)> = {
+            let b = VALID.as_bytes();
+            let mut out = Vec::new();
+            let mut i = 0;
+            while i < b.len() {
+                if b[i].is_ascii_digit() && (i == 0 || !b[i - 1].is_ascii_alphanumeric()) {
+                    let j = (i..b.len()).find(|&j| !(b[j].is_ascii_digit() || b[j] == b'.')).unwrap_or(b.len());
+                    out.push((i, j));
+                    i = j;
+                } else {
+                    i += 1;
+                }
+            }
+            out
+        };
+        let (a, b) = spans[pos % spans.len()];
+        let text = format!("{}{}{}", &VALID[..a], value, &VALID[b..]);
+        if let Ok(s) = Scenario::from_bytes(text.as_bytes(), "m.ron") {
+            let sim = dsgrid_sim::Simulator::new(&s);
+            let f = sim.frame(sim.frame_count() - 1);
+            for scan in &f.scans {
+                prop_assert!(scan.points_in_world.iter().all(|p| p.coords.iter().all(|v| v.is_finite())));
+            }
+        }
+    }
+}

@@ -1,0 +1,410 @@
+//! Simulator tests against analytic answers: ray geometry, firing pattern, noise, mover truth,
+//! determinism and the PCD round trip.
+
+use dsgrid_sim::lidar::{Firing, ELEVATIONS_DEG, LASERS};
+use dsgrid_sim::{PcdCloud, Scenario, Simulator};
+
+fn scenario(body: &str) -> Scenario {
+    let text = format!("Scenario({body})");
+    Scenario::from_bytes(text.as_bytes(), "test.ron").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// One level sensor at height `h` over open ground, noise-free.
+fn flat(h: f32, sensor_extra: &str, objects: &str) -> Scenario {
+    scenario(&format!(
+        r#"name: "t", duration: 0.1, world: (objects: [{objects}]),
+        ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "s", position: (0, 0, {h}), range_noise_std: 0{sensor_extra})]"#
+    ))
+}
+
+#[test]
+fn level_sensor_over_flat_ground_ranges_are_h_over_sin_elevation() {
+    let h = 1.9f32;
+    let frame = Simulator::new(&flat(h, "", "")).frame(0);
+    let scan = &frame.scans[0];
+    let mut per_laser = [0usize; LASERS];
+    for i in 0..scan.len() {
+        let k = scan.laser[i] as usize;
+        let el = ELEVATIONS_DEG[k].to_radians();
+        assert!(el < 0.0, "an upward laser returned on open ground");
+        let expected = h / (-el).sin();
+        assert!(
+            (scan.range[i] - expected).abs() < 1e-3,
+            "laser {k}: {} vs {expected}",
+            scan.range[i]
+        );
+        assert!(scan.points_in_world[i].z.abs() < 1e-3);
+        per_laser[k] += 1;
+    }
+    // Every downward laser within range returns in every column; −1° reaches 109 m > 100 m.
+    for (k, &count) in per_laser.iter().enumerate() {
+        let el = ELEVATIONS_DEG[k];
+        let in_range = el < 0.0 && h / (-el).to_radians().sin() <= 100.0;
+        assert_eq!(count, if in_range { 1800 } else { 0 }, "laser {k} ({el}°)");
+    }
+}
+
+#[test]
+fn wall_at_known_distance() {
+    // A wall 10 m ahead, 40 m wide, 20 m tall; sensor at 1 m.
+    let objects =
+        r#"(name: "wall", shape: Box(center: (10.1, 0, 10), half_extents: (0.1, 20, 10)))"#;
+    let frame = Simulator::new(&flat(1.0, "", objects)).frame(0);
+    let scan = &frame.scans[0];
+    let mut checked = 0;
+    for i in 0..scan.len() {
+        let p = scan.points_in_sensor[i];
+        let az = scan.azimuth[i];
+        let el = ELEVATIONS_DEG[scan.laser[i] as usize].to_radians();
+        let (dx, dz) = (el.cos() * az.cos(), el.sin());
+        if dx <= 0.0 {
+            continue;
+        }
+        let t_wall = 10.0 / dx;
+        let t_ground = if dz < 0.0 { 1.0 / -dz } else { f32::INFINITY };
+        // Only rays that meet the wall's face inside its extent.
+        let y = t_wall * el.cos() * az.sin();
+        if t_wall < t_ground && y.abs() < 19.0 && t_wall <= 100.0 {
+            assert!(
+                (scan.range[i] - t_wall).abs() < 1e-3,
+                "az {az}: {} vs {t_wall}",
+                scan.range[i]
+            );
+            assert!((p.x - 10.0).abs() < 1e-3);
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000, "only {checked} wall returns");
+}
+
+#[test]
+fn tilted_mount_meets_the_ground_where_the_rotated_beam_does() {
+    let (h, pitch) = (2.0f32, 10.0f32);
+    let frame = Simulator::new(&flat(h, &format!(", pitch: {pitch}"), "")).frame(0);
+    let scan = &frame.scans[0];
+    let th = pitch.to_radians();
+    let mut n = 0;
+    for i in 0..scan.len() {
+        let el = ELEVATIONS_DEG[scan.laser[i] as usize].to_radians();
+        let az = scan.azimuth[i];
+        // z of the beam after pitching the sensor forward-down by θ (rotation about +y).
+        let z_world = -th.sin() * el.cos() * az.cos() + th.cos() * el.sin();
+        let expected = h / -z_world;
+        assert!(
+            (scan.range[i] - expected).abs() < 2e-3 * expected.max(1.0),
+            "{} vs {expected}",
+            scan.range[i]
+        );
+        n += 1;
+    }
+    // The forward tilt lets upward lasers (+1°… +9°) reach the ground ahead.
+    assert!(scan.laser.iter().any(|&k| ELEVATIONS_DEG[k as usize] > 0.0));
+    assert!(n > 10_000);
+}
+
+#[test]
+fn elevations_and_azimuth_steps_recovered_from_points() {
+    let frame = Simulator::new(&flat(1.9, "", "")).frame(0);
+    let scan = &frame.scans[0];
+    let firing = Firing::new(10.0);
+    for i in 0..scan.len() {
+        let p = scan.points_in_sensor[i];
+        let el = p.z.atan2((p.x * p.x + p.y * p.y).sqrt()).to_degrees();
+        assert!((el - ELEVATIONS_DEG[scan.laser[i] as usize]).abs() < 1e-3);
+        let az = p.y.atan2(p.x).rem_euclid(std::f32::consts::TAU);
+        let d = (az - scan.azimuth[i]).abs();
+        assert!(d.min(std::f32::consts::TAU - d) < 1e-4);
+    }
+    // Laser 0 of consecutive columns: 0.2° apart, turning clockwise, 1/18000 s apart.
+    let col0: Vec<usize> = (0..scan.len()).filter(|&i| scan.laser[i] == 0).collect();
+    assert_eq!(col0.len(), firing.steps);
+    for w in col0.windows(2) {
+        let (a, b) = (scan.azimuth[w[0]], scan.azimuth[w[1]]);
+        let step = (a - b).rem_euclid(std::f32::consts::TAU).to_degrees();
+        assert!((step - 0.2).abs() < 1e-3, "step {step}");
+        let dt = scan.time_offset[w[1]] - scan.time_offset[w[0]];
+        assert!((dt - 0.1 / 1800.0).abs() < 1e-7);
+    }
+    // Lasers of one sequence fire 2.304 µs apart (laser 3, +3°, sees no ground).
+    let i = (0..scan.len()).find(|&i| scan.laser[i] == 2).unwrap();
+    assert_eq!(scan.laser[i + 1], 4);
+    assert!((scan.time_offset[i + 1] - scan.time_offset[i] - 2.0 * 2.304e-6).abs() < 1e-9);
+}
+
+#[test]
+fn rotation_rate_sets_the_horizontal_resolution() {
+    for (hz, steps) in [(5.0, 3600usize), (20.0, 900)] {
+        let s = scenario(&format!(
+            r#"name: "t", duration: 0.2, ego: (trajectory: Stationary((x: 0, y: 0))),
+            sensors: [(name: "s", position: (0, 0, 1.9), rotation_hz: {hz})]"#
+        ));
+        let scan = Simulator::new(&s).frame(0).scans.remove(0);
+        assert_eq!(scan.laser.iter().filter(|&&k| k == 0).count(), steps);
+    }
+}
+
+#[test]
+fn range_noise_has_the_configured_spread() {
+    let sigma = 0.05f32;
+    let s = scenario(&format!(
+        r#"name: "t", duration: 0.5, ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "s", position: (0, 0, 2.0), range_noise_std: {sigma})]"#
+    ));
+    let sim = Simulator::new(&s);
+    let mut residuals = Vec::new();
+    for k in 0..sim.frame_count() {
+        let scan = sim.frame(k).scans.remove(0);
+        for i in 0..scan.len() {
+            let el = ELEVATIONS_DEG[scan.laser[i] as usize].to_radians();
+            residuals.push(f64::from(scan.range[i] - 2.0 / (-el).sin()));
+        }
+    }
+    let n = residuals.len() as f64;
+    let mean = residuals.iter().sum::<f64>() / n;
+    let std = (residuals.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n).sqrt();
+    assert!(n > 50_000.0);
+    assert!(mean.abs() < 1e-3, "mean {mean}");
+    assert!((std / f64::from(sigma) - 1.0).abs() < 0.02, "std {std}");
+    // Roughly Gaussian: ~68 % within one σ.
+    let within = residuals
+        .iter()
+        .filter(|r| r.abs() < f64::from(sigma))
+        .count() as f64
+        / n;
+    assert!((within - 0.6827).abs() < 0.01, "{within}");
+}
+
+#[test]
+fn dropout_loses_the_configured_fraction() {
+    let full = Simulator::new(&flat(1.9, "", ""))
+        .frame(0)
+        .scans
+        .remove(0)
+        .len();
+    let lossy = Simulator::new(&flat(1.9, ", dropout: 0.25", ""))
+        .frame(0)
+        .scans
+        .remove(0)
+        .len();
+    let kept = lossy as f64 / full as f64;
+    assert!((kept - 0.75).abs() < 0.02, "kept {kept}");
+}
+
+#[test]
+fn mover_truth_follows_its_trajectory_definition() {
+    let s = scenario(
+        r#"name: "t", duration: 5.0,
+        movers: [(name: "box", shape: Box(center: (0, 0, 0.5), half_extents: (0.25, 0.25, 0.5)),
+            trajectory: Velocity(start: (x: 8, y: 1), vx: Sine(amplitude: 2.0, period: 20.0),
+                                 vy: Cosine(amplitude: 1.5, period: 13.0, phase: 30)))],
+        ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "s", position: (0, 0, 1.9))]"#,
+    );
+    let sim = Simulator::new(&s);
+    let (w1, w2, phase) = (
+        std::f64::consts::TAU / 20.0,
+        std::f64::consts::TAU / 13.0,
+        30f64.to_radians(),
+    );
+    for k in [0usize, 7, 23, 49] {
+        let t = sim.frame_time(k);
+        let m = &sim.mover_truth(t)[0];
+        // Reference: numerical integration of the profile definition (midpoint rule).
+        let steps = 20_000;
+        let (mut x, mut y) = (8.0f64, 1.0f64);
+        for j in 0..steps {
+            let s = (j as f64 + 0.5) * t / steps as f64;
+            x += 2.0 * (w1 * s).sin() * t / steps as f64;
+            y += 1.5 * (w2 * s + phase).cos() * t / steps as f64;
+        }
+        let p = m.pose.translation.vector;
+        assert!(
+            (f64::from(p.x) - x).abs() < 1e-4 && (f64::from(p.y) - y).abs() < 1e-4,
+            "t {t}: {p:?} vs ({x}, {y})"
+        );
+        assert!((f64::from(m.velocity.x) - 2.0 * (w1 * t).sin()).abs() < 1e-5);
+        assert!((f64::from(m.velocity.y) - 1.5 * (w2 * t + phase).cos()).abs() < 1e-5);
+        // The footprint is the 0.5 m square around the pose.
+        assert_eq!(m.footprint.len(), 4);
+        for c in &m.footprint {
+            assert!(
+                ((c.x - p.x).abs() - 0.25).abs() < 1e-5 && ((c.y - p.y).abs() - 0.25).abs() < 1e-5
+            );
+        }
+    }
+}
+
+#[test]
+fn a_mover_occludes_and_is_seen_where_it_is() {
+    let s = scenario(
+        r#"name: "t", duration: 1.0,
+        movers: [(name: "ped", shape: Cylinder(base: (0, 0, 0), radius: 0.3, height: 1.8),
+            trajectory: Waypoints(points: [(x: 5, y: -2), (x: 5, y: 2)], speed: 1.0))],
+        ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "s", position: (0, 0, 1.0), range_noise_std: 0)]"#,
+    );
+    let sim = Simulator::new(&s);
+    for k in [0usize, 5, 9] {
+        let f = sim.frame(k);
+        let c = f.movers[0].pose.translation.vector;
+        assert!((c.y - (-2.0 + f.time as f32)).abs() < 1e-5);
+        let on_mover = f.scans[0]
+            .points_in_world
+            .iter()
+            .filter(|p| p.z > 0.05 && ((p.x - c.x).powi(2) + (p.y - c.y).powi(2)).sqrt() < 0.301)
+            .count();
+        assert!(
+            on_mover > 50,
+            "frame {k}: {on_mover} returns on the pedestrian"
+        );
+    }
+}
+
+#[test]
+fn waypoint_path_rounds_corners_and_rolls_in_the_turn() {
+    let s = scenario(
+        r#"name: "t", duration: 12.0,
+        ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 20, y: 0), (x: 20, y: 20)], speed: 4.0, turn_radius: 5.0),
+              attitude: LateralAcceleration(gain: 1.0, max: 10.0)),
+        sensors: [(name: "s", position: (0, 0, 1.9))]"#,
+    );
+    let sim = Simulator::new(&s);
+    // Length: 15 + quarter circle (7.85 m) + 15 = 37.85 m at 4 m/s.
+    let mut prev = sim.ego_pose(0.0);
+    let mut max_roll = 0f64;
+    for k in 1..=1200 {
+        let t = k as f64 * 0.01;
+        let pose = sim.ego_pose(t);
+        let step = (pose.translation.vector - prev.translation.vector).norm();
+        let arrival = (30.0 + 5.0 * std::f64::consts::FRAC_PI_2) / 4.0;
+        if (t - arrival).abs() > 0.011 {
+            let expected = if t < arrival { 0.04 } else { 0.0 };
+            assert!((step - expected).abs() < 1e-4, "t {t}: step {step}");
+        }
+        max_roll = max_roll.max(pose.rotation.euler_angles().0);
+        prev = pose;
+    }
+    // In the arc: a_lat = v²/r = 3.2 m/s² → 3.2° of roll.
+    assert!(
+        (max_roll.to_degrees() - 3.2).abs() < 1e-6,
+        "{}",
+        max_roll.to_degrees()
+    );
+    let end = sim.ego_pose(11.0).translation.vector;
+    assert!((end.x - 20.0).abs() < 1e-9 && (end.y - 20.0).abs() < 1e-9);
+}
+
+#[test]
+fn skew_casts_each_firing_where_the_vehicle_is_then() {
+    // Driving at 10 m/s towards a wall 20 m ahead: the last firings of a revolution see the
+    // wall ~1 m closer than the first ones with skew; all the same without.
+    let body = |skew: bool| {
+        format!(
+            r#"name: "t", duration: 0.1,
+            world: (objects: [(name: "wall", shape: Box(center: (20.1, 0, 10), half_extents: (0.1, 50, 10)))]),
+            ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 15, y: 0)], speed: 10.0)),
+            sensors: [(name: "s", position: (0, 0, 1.0), range_noise_std: 0, skew: {skew})]"#
+        )
+    };
+    for skew in [false, true] {
+        let f = Simulator::new(&scenario(&body(skew))).frame(0);
+        let scan = &f.scans[0];
+        // Horizontal-ish rays straight ahead (laser 1, +1°) near the start and end of the sweep.
+        let ahead: Vec<(f32, f32)> = (0..scan.len())
+            .filter(|&i| scan.laser[i] == 1)
+            .filter(|&i| {
+                let a = scan.azimuth[i];
+                a < 0.004 || a > std::f32::consts::TAU - 0.004
+            })
+            .map(|i| {
+                (
+                    scan.time_offset[i],
+                    scan.points_in_world[i].x - scan.origins_in_world[i].x,
+                )
+            })
+            .collect();
+        let first = ahead.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+        let last = ahead.iter().max_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+        let shrink = first.1 - last.1;
+        let expected = if skew { 10.0 * (last.0 - first.0) } else { 0.0 };
+        assert!(
+            (shrink - expected).abs() < 0.01,
+            "skew {skew}: {shrink} vs {expected}"
+        );
+        assert!(!skew || expected > 0.9);
+    }
+}
+
+fn bits(frame: &dsgrid_sim::Frame) -> Vec<u32> {
+    let mut out = Vec::new();
+    for s in &frame.scans {
+        for (p, q) in s.points_in_world.iter().zip(&s.points_in_sensor) {
+            out.extend([p.x, p.y, p.z, q.x, q.y, q.z].map(f32::to_bits));
+        }
+        out.extend(s.range.iter().map(|r| r.to_bits()));
+        out.extend(s.intensity.iter().map(|r| r.to_bits()));
+    }
+    out
+}
+
+#[test]
+fn frames_are_bit_identical_for_any_thread_count() {
+    let s = scenario(
+        r#"name: "t", duration: 0.3, seed: 99,
+        world: (objects: [(name: "b", shape: Box(center: (6, 2, 1), half_extents: (1, 1, 1))),
+                          (name: "c", shape: Cone(base: (4, -3, 0), radius: 0.2, height: 0.5))]),
+        movers: [(name: "m", shape: Capsule(a: (0, 0, 0.3), b: (0, 0, 1.5), radius: 0.3),
+                  trajectory: Waypoints(points: [(x: -5, y: 5), (x: 5, y: 5)], speed: 3.0))],
+        ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 10, y: 0)], speed: 5.0),
+              pose_error: RandomWalk(position_std: 0.1, yaw_std: 0.5)),
+        sensors: [(name: "sa", position: (1, 0.5, 1.9), pitch: 3, yaw: 20, dropout: 0.1, skew: true, intensity: Incidence),
+                  (name: "sb", position: (1, -0.5, 1.9), pitch: 3, yaw: -20, dropout: 0.05)]"#,
+    );
+    let sim = Simulator::new(&s);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            (0..sim.frame_count())
+                .map(|k| sim.frame(k))
+                .collect::<Vec<_>>()
+        })
+    };
+    let (one, four) = (run(1), run(4));
+    assert_eq!(one.len(), 3);
+    for (a, b) in one.iter().zip(&four) {
+        assert_eq!(bits(a), bits(b));
+        assert_eq!(a, b);
+    }
+    // A different seed changes the noise.
+    let mut other = s.clone();
+    other.seed = 100;
+    assert_ne!(bits(&Simulator::new(&other).frame(0)), bits(&one[0]));
+    // Frames computed out of order equal frames computed in order.
+    assert_eq!(sim.frame(2), one[2]);
+}
+
+#[test]
+fn pcd_round_trip_keeps_every_point() {
+    let objects = r#"(name: "b", shape: Box(center: (6, 2, 1), half_extents: (1, 1, 1)))"#;
+    let s = scenario(&format!(
+        r#"name: "t", duration: 0.1, world: (objects: [{objects}]),
+        ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "s", position: (0, 0, 1.9), pitch: 5, intensity: Incidence, range_noise_std: 0.02)]"#
+    ));
+    let scan = Simulator::new(&s).frame(0).scans.remove(0);
+    let dir = std::env::temp_dir().join(format!("dsgrid-pcd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("scan.pcd");
+    let cloud = PcdCloud::from_scan(&scan);
+    cloud.write(&path).unwrap();
+    let back = PcdCloud::read(&path).unwrap();
+    assert_eq!(back, cloud);
+    assert_eq!(back.points.len(), scan.len());
+    assert_eq!(back.points[10].ring, u16::from(scan.ring[10]));
+    assert!((back.viewpoint.translation.vector.z - 1.9).abs() < 1e-6);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
