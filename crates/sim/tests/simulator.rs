@@ -315,7 +315,7 @@ fn skew_casts_each_firing_where_the_vehicle_is_then() {
             .filter(|&i| scan.laser[i] == 1)
             .filter(|&i| {
                 let a = scan.azimuth[i];
-                a < 0.004 || a > std::f32::consts::TAU - 0.004
+                !(0.004..=std::f32::consts::TAU - 0.004).contains(&a)
             })
             .map(|i| {
                 (
