@@ -1,0 +1,251 @@
+//! The pipeline configuration: one documented parameter struct per component, thesis values
+//! as defaults, read from RON (`configs/thesis.ron`). Unknown fields and out-of-range values
+//! are errors that name the field.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::baseline::{LogOddsParams, ZDiffDetectorParams};
+use crate::ground::{Band, CubicParams, GroundMethod, RansacParams, ZDiffParams};
+use crate::sensor_model::{AlphaMdMode, FaultTolerantParams, Vlp16Params};
+use crate::FusionError;
+
+/// Size and resolution of the evaluation grid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GridParams {
+    /// Cell edge in metres (default 0.1, thesis).
+    pub resolution: f64,
+    /// Extent along x in metres (default 60).
+    pub size_x: f64,
+    /// Extent along y in metres (default 60).
+    pub size_y: f64,
+    /// World x of the grid centre in metres (default 0).
+    pub center_x: f64,
+    /// World y of the grid centre in metres (default 0).
+    pub center_y: f64,
+}
+
+impl Default for GridParams {
+    fn default() -> Self {
+        GridParams {
+            resolution: 0.1,
+            size_x: 60.0,
+            size_y: 60.0,
+            center_x: 0.0,
+            center_y: 0.0,
+        }
+    }
+}
+
+impl GridParams {
+    /// The grid geometry.
+    pub fn geometry(&self) -> crate::grid::GridGeometry {
+        crate::grid::GridGeometry::centered(self.center_x, self.center_y, self.size_x, self.size_y, self.resolution)
+    }
+}
+
+/// Ground separation settings.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GroundParams {
+    /// The method the DS pipeline uses (default `Cubic`).
+    pub method: GroundMethod,
+    /// Cubic filter parameters.
+    pub cubic: CubicParams,
+    /// Z-difference separation parameters.
+    pub zdiff: ZDiffParams,
+    /// RANSAC plane parameters.
+    pub ransac: RansacParams,
+}
+
+/// Decay of the evidential grid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DecayParams {
+    /// Factor β in (0, 1] applied to m(O) and m(F) once per cycle (default 0.98 [2.3]).
+    pub beta: f64,
+}
+
+impl Default for DecayParams {
+    fn default() -> Self {
+        DecayParams { beta: 0.98 }
+    }
+}
+
+/// Everything the fusion pipeline and its baselines need.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PipelineConfig {
+    /// Evaluation grid.
+    pub grid: GridParams,
+    /// Ground separation.
+    pub ground: GroundParams,
+    /// VLP-16 sensor model.
+    pub sensor_model: Vlp16Params,
+    /// Fault-tolerant model settings (used when `use_fault_tolerant`).
+    pub fault_tolerant: FaultTolerantParams,
+    /// Whether the DS pipeline spreads points with the fault-tolerant kernel (default false).
+    pub use_fault_tolerant: bool,
+    /// Decay.
+    pub decay: DecayParams,
+    /// Bayesian log-odds baseline.
+    pub log_odds: LogOddsParams,
+    /// Z-difference detector baseline.
+    pub zdiff_detector: ZDiffDetectorParams,
+}
+
+struct Rules<'a> {
+    file: &'a str,
+}
+
+impl Rules<'_> {
+    fn check(&self, ok: bool, field: &str, rule: &str, value: impl std::fmt::Display) -> Result<(), FusionError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(FusionError::Config {
+                file: self.file.to_string(),
+                field: field.to_string(),
+                message: format!("expected {rule}, found {value}"),
+            })
+        }
+    }
+
+    fn open01(&self, v: f64, field: &str) -> Result<(), FusionError> {
+        self.check(v > 0.0 && v < 1.0, field, "a value in (0, 1)", v)
+    }
+
+    fn positive(&self, v: f64, field: &str) -> Result<(), FusionError> {
+        self.check(v > 0.0 && v.is_finite(), field, "a finite value > 0", v)
+    }
+
+    fn band(&self, b: &Band, field: &str) -> Result<(), FusionError> {
+        self.check(b.ground_z.is_finite(), &format!("{field}.ground_z"), "a finite height", b.ground_z)?;
+        self.check(
+            b.ground_max.is_finite() && b.obstacle_max.is_finite() && b.ground_max < b.obstacle_max,
+            &format!("{field}.obstacle_max"),
+            &format!("a height above ground_max = {}", b.ground_max),
+            b.obstacle_max,
+        )
+    }
+}
+
+impl PipelineConfig {
+    /// Reads and validates a RON config file.
+    pub fn load(path: &Path) -> Result<PipelineConfig, FusionError> {
+        let text = crate::io::read_text(path)?;
+        PipelineConfig::from_str(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates RON text; `file` names the source in errors.
+    pub fn from_str(text: &str, file: &str) -> Result<PipelineConfig, FusionError> {
+        let config: PipelineConfig = ron::Options::default().from_str(text).map_err(|e| FusionError::Syntax {
+            file: file.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        config.validate(file)?;
+        Ok(config)
+    }
+
+    /// Pretty RON of the resolved configuration (written next to every result).
+    pub fn to_ron(&self) -> String {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default()).expect("a config always serialises")
+    }
+
+    /// Checks every range rule; the error names the first offending field.
+    pub fn validate(&self, file: &str) -> Result<(), FusionError> {
+        let r = Rules { file };
+        let g = &self.grid;
+        r.positive(g.resolution, "grid.resolution")?;
+        r.positive(g.size_x, "grid.size_x")?;
+        r.positive(g.size_y, "grid.size_y")?;
+        r.check(
+            g.size_x / g.resolution * (g.size_y / g.resolution) <= 4.0e9,
+            "grid.resolution",
+            "at most 4·10⁹ cells",
+            g.resolution,
+        )?;
+        r.check(g.center_x.is_finite() && g.center_y.is_finite(), "grid.center_x", "a finite centre", g.center_x)?;
+        r.band(&self.ground.cubic.band, "ground.cubic.band")?;
+        r.band(&self.ground.zdiff.band, "ground.zdiff.band")?;
+        r.band(&self.ground.ransac.band, "ground.ransac.band")?;
+        r.positive(f64::from(self.ground.zdiff.lambda), "ground.zdiff.lambda")?;
+        r.positive(self.ground.zdiff.cell_size, "ground.zdiff.cell_size")?;
+        let rs = &self.ground.ransac;
+        r.check(rs.iterations >= 1, "ground.ransac.iterations", "at least 1", rs.iterations)?;
+        r.check(rs.sample_size >= 3, "ground.ransac.sample_size", "at least 3", rs.sample_size)?;
+        r.positive(f64::from(rs.inlier_distance), "ground.ransac.inlier_distance")?;
+        r.check(
+            rs.max_tilt_deg > 0.0 && rs.max_tilt_deg < 90.0,
+            "ground.ransac.max_tilt_deg",
+            "an angle in (0, 90)°",
+            rs.max_tilt_deg,
+        )?;
+        for (m, field) in [(&self.sensor_model, "sensor_model"), (&self.fault_tolerant.model, "fault_tolerant.model")] {
+            r.open01(m.alpha_fa, &format!("{field}.alpha_fa"))?;
+            r.check(
+                m.beam_divergence_deg > 0.0 && m.beam_divergence_deg < 10.0,
+                &format!("{field}.beam_divergence_deg"),
+                "an angle in (0, 10)°",
+                m.beam_divergence_deg,
+            )?;
+            if let AlphaMdMode::Mean { from, to } = m.alpha_md {
+                r.check(from >= 0.0 && to > from && to.is_finite(), &format!("{field}.alpha_md.to"), &format!("a distance > from = {from}"), to)?;
+            }
+        }
+        r.positive(self.fault_tolerant.sigma, "fault_tolerant.sigma")?;
+        r.positive(self.fault_tolerant.radius_sigmas, "fault_tolerant.radius_sigmas")?;
+        r.check(self.decay.beta > 0.0 && self.decay.beta <= 1.0, "decay.beta", "a value in (0, 1]", self.decay.beta)?;
+        let lo = &self.log_odds;
+        r.check(lo.p_hit > 0.5 && lo.p_hit < 1.0, "log_odds.p_hit", "a probability in (0.5, 1)", lo.p_hit)?;
+        r.check(lo.p_miss > 0.0 && lo.p_miss < 0.5, "log_odds.p_miss", "a probability in (0, 0.5)", lo.p_miss)?;
+        r.check(lo.p_min > 0.0 && lo.p_min < 0.5, "log_odds.p_min", "a probability in (0, 0.5)", lo.p_min)?;
+        r.check(lo.p_max > 0.5 && lo.p_max < 1.0, "log_odds.p_max", "a probability in (0.5, 1)", lo.p_max)?;
+        r.positive(f64::from(self.zdiff_detector.lambda), "zdiff_detector.lambda")?;
+        r.band(&self.zdiff_detector.band, "zdiff_detector.band")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_thesis_values() {
+        let c = PipelineConfig::default();
+        assert_eq!(c.grid.resolution, 0.1);
+        assert_eq!(c.sensor_model.alpha_fa, 0.15);
+        assert_eq!(c.sensor_model.alpha_md, AlphaMdMode::Mean { from: 2.0, to: 30.0 });
+        assert_eq!(c.sensor_model.beam_divergence_deg, 0.17);
+        assert_eq!(c.decay.beta, 0.98);
+        assert_eq!(c.ground.method, GroundMethod::Cubic);
+        assert_eq!((c.ground.cubic.band.ground_max, c.ground.cubic.band.obstacle_max), (0.15, 2.0));
+        assert_eq!((c.log_odds.p_hit, c.log_odds.p_miss, c.log_odds.p_min, c.log_odds.p_max), (0.7, 0.4, 0.12, 0.97));
+        c.validate("defaults").unwrap();
+    }
+
+    #[test]
+    fn bundled_thesis_config_is_the_defaults() {
+        let text = include_str!("../../../configs/thesis.ron");
+        assert_eq!(PipelineConfig::from_str(text, "configs/thesis.ron").unwrap(), PipelineConfig::default());
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let err = |t: &str| PipelineConfig::from_str(t, "c.ron").unwrap_err().to_string();
+        let e = err("(sensor_model: (alpha_fa: 1.5))");
+        assert!(e.contains("c.ron: sensor_model.alpha_fa: expected a value in (0, 1), found 1.5"), "{e}");
+        let e = err("(decay: (beta: 0))");
+        assert!(e.contains("decay.beta: expected a value in (0, 1]"), "{e}");
+        let e = err("(grid: (resolution: -0.1))");
+        assert!(e.contains("grid.resolution: expected a finite value > 0"), "{e}");
+        let e = err("(grid: (resolutoin: 0.1))");
+        assert!(e.starts_with("c.ron:1:") && e.contains("resolutoin"), "{e}");
+        let e = err("(decay: (beta: 0.98)");
+        assert!(e.starts_with("c.ron:1:"), "{e}");
+    }
+}

@@ -1,0 +1,416 @@
+//! The evidential grid: one Dempster–Shafer mass per cell, fused frame by frame.
+//!
+//! **Storage that scales.** Cells live in square tiles of [`TILE`] × [`TILE`] cells, allocated
+//! the first time a measurement touches them; inside a tile, m(O), m(F) and the decay stamp
+//! are separate arrays (struct of arrays, 12 bytes per cell). A 1 km × 200 m map at 0.1 m
+//! (20 M cells) costs memory only where the sensors have looked.
+//!
+//! **Lazy decay** (SPEC §3.4). Decay multiplies m(O) and m(F) by β once per cycle, so β can
+//! be applied when a cell is next read or fused: each cell stores the number of decays that
+//! had happened when it was written, and a read applies β^(decays now − decays then). The
+//! cyclic decay step is then O(1) instead of a pass over the whole map — the thesis's main
+//! bottleneck. [`EvidentialGrid::decay_dense`] is the per-cycle pass it replaces, kept as the
+//! reference the tests and benchmarks compare against.
+
+use std::io::Write as _;
+use std::path::Path;
+
+use rayon::prelude::*;
+
+use crate::grid::GridGeometry;
+use crate::mass::{CellState, Mass};
+use crate::FusionError;
+
+/// Edge length of a storage tile in cells.
+pub const TILE: usize = 64;
+const TILE_CELLS: usize = TILE * TILE;
+/// Stamp of a cell that was never written.
+const NEVER: u32 = u32::MAX;
+/// β^n is tabulated up to this n.
+const POW_TABLE: usize = 4096;
+
+/// One cell's new evidence: the row-major cell index and the measured mass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellMass {
+    /// Row-major index in the grid geometry.
+    pub index: u32,
+    /// The measurement's mass for the cell.
+    pub mass: Mass,
+}
+
+/// Statistics of one fusion call.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FuseStats {
+    /// Cells fused.
+    pub cells: usize,
+    /// Cells whose combination was in total conflict (the measurement replaced the prior).
+    pub total_conflicts: usize,
+    /// Sum of the conflict K over the fused cells.
+    pub conflict_sum: f64,
+}
+
+struct Tile {
+    occupied: Vec<f32>,
+    free: Vec<f32>,
+    stamp: Vec<u32>,
+    written: u32,
+}
+
+impl Tile {
+    fn new() -> Box<Tile> {
+        Box::new(Tile {
+            occupied: vec![0.0; TILE_CELLS],
+            free: vec![0.0; TILE_CELLS],
+            stamp: vec![NEVER; TILE_CELLS],
+            written: 0,
+        })
+    }
+}
+
+/// A Dempster–Shafer occupancy grid with tiled storage and lazy decay.
+pub struct EvidentialGrid {
+    geometry: GridGeometry,
+    beta: f64,
+    tiles_x: usize,
+    tiles: Vec<Option<Box<Tile>>>,
+    decays: u32,
+    pow: Vec<f64>,
+}
+
+impl EvidentialGrid {
+    /// An empty (all unknown) grid with decay factor `beta` (thesis: 0.98).
+    pub fn new(geometry: GridGeometry, beta: f64) -> EvidentialGrid {
+        let tiles_x = geometry.width.div_ceil(TILE);
+        let tiles_y = geometry.height.div_ceil(TILE);
+        let pow = (0..POW_TABLE).map(|n| beta.powi(n as i32)).collect();
+        EvidentialGrid {
+            geometry,
+            beta,
+            tiles_x,
+            tiles: (0..tiles_x * tiles_y).map(|_| None).collect(),
+            decays: 0,
+            pow,
+        }
+    }
+
+    /// The grid geometry.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    /// Decay factor β.
+    pub fn beta(&self) -> f64 {
+        self.beta
+    }
+
+    /// Decay cycles applied so far.
+    pub fn cycles(&self) -> u32 {
+        self.decays
+    }
+
+    #[inline]
+    fn locate(&self, index: usize) -> (usize, usize) {
+        let (ix, iy) = (index % self.geometry.width, index / self.geometry.width);
+        let tile = (iy / TILE) * self.tiles_x + ix / TILE;
+        (tile, (iy % TILE) * TILE + ix % TILE)
+    }
+
+    #[inline]
+    fn factor(&self, stamp: u32) -> f64 {
+        decay_factor(&self.pow, self.beta, self.decays, stamp)
+    }
+
+    #[inline]
+    fn read(&self, tile: &Tile, cell: usize) -> Mass {
+        let stamp = tile.stamp[cell];
+        if stamp == NEVER {
+            return Mass::VACUOUS;
+        }
+        Mass::new(f64::from(tile.occupied[cell]), f64::from(tile.free[cell])).scaled(self.factor(stamp))
+    }
+
+    /// The current (decayed) mass of the cell with row-major `index`.
+    pub fn mass_at(&self, index: usize) -> Mass {
+        let (t, c) = self.locate(index);
+        self.tiles[t].as_ref().map_or(Mass::VACUOUS, |tile| self.read(tile, c))
+    }
+
+    /// The current mass of cell (ix, iy).
+    pub fn mass(&self, ix: usize, iy: usize) -> Mass {
+        self.mass_at(iy * self.geometry.width + ix)
+    }
+
+    /// The state (OCC/EMP/UNK) of the cell with row-major `index`.
+    pub fn state_at(&self, index: usize) -> CellState {
+        self.mass_at(index).state()
+    }
+
+    /// Fuses one measurement into the grid by Dempster's rule; cells outside the grid are
+    /// ignored. Measurements of several sensors in one cycle are fused one after the other.
+    pub fn fuse(&mut self, measurement: &[CellMass]) -> FuseStats {
+        let mut stats = FuseStats::default();
+        let n = self.geometry.len();
+        for z in measurement {
+            let index = z.index as usize;
+            if index >= n {
+                continue;
+            }
+            let (t, c) = self.locate(index);
+            let tile = self.tiles[t].get_or_insert_with(Tile::new);
+            let stamp = tile.stamp[c];
+            let prior = if stamp == NEVER {
+                tile.written += 1;
+                Mass::VACUOUS
+            } else {
+                let k = decay_factor(&self.pow, self.beta, self.decays, stamp);
+                Mass::new(f64::from(tile.occupied[c]), f64::from(tile.free[c])).scaled(k)
+            };
+            let combined = prior.dempster(&z.mass);
+            tile.occupied[c] = combined.mass.occupied as f32;
+            tile.free[c] = combined.mass.free as f32;
+            tile.stamp[c] = self.decays;
+            stats.cells += 1;
+            stats.total_conflicts += usize::from(combined.total_conflict);
+            stats.conflict_sum += combined.conflict;
+        }
+        stats
+    }
+
+    /// The cyclic decay step, lazily: O(1), applied to each cell when it is next read.
+    pub fn decay(&mut self) {
+        self.decays = self.decays.wrapping_add(1);
+        if self.decays == NEVER {
+            // After 4·10⁹ cycles: fold the decay into the stored masses and restart.
+            self.decays = 0;
+            self.decay_dense();
+        }
+    }
+
+    /// The per-cycle dense decay pass over every stored cell (the thesis's method): same
+    /// result as [`EvidentialGrid::decay`], at a cost proportional to the allocated map.
+    pub fn decay_dense(&mut self) {
+        let beta = self.beta;
+        let decays = self.decays;
+        let pow = &self.pow;
+        let factor = |stamp: u32| decay_factor(pow, beta, decays, stamp);
+        self.tiles.par_iter_mut().flatten().for_each(|tile| {
+            for c in 0..TILE_CELLS {
+                if tile.stamp[c] == NEVER {
+                    continue;
+                }
+                let k = factor(tile.stamp[c]) * beta;
+                let m = Mass::new(f64::from(tile.occupied[c]), f64::from(tile.free[c])).scaled(k);
+                tile.occupied[c] = m.occupied as f32;
+                tile.free[c] = m.free as f32;
+                tile.stamp[c] = decays;
+            }
+        });
+    }
+
+    /// Cells that have received at least one measurement.
+    pub fn observed_cells(&self) -> usize {
+        self.tiles.iter().flatten().map(|t| t.written as usize).sum()
+    }
+
+    /// Allocated tiles.
+    pub fn allocated_tiles(&self) -> usize {
+        self.tiles.iter().flatten().count()
+    }
+
+    /// Heap bytes held by the grid (tiles, tile table and the decay table).
+    pub fn memory_bytes(&self) -> usize {
+        let tile_bytes = TILE_CELLS * (4 + 4 + 4) + std::mem::size_of::<Tile>();
+        self.allocated_tiles() * tile_bytes
+            + self.tiles.len() * std::mem::size_of::<Option<Box<Tile>>>()
+            + self.pow.len() * 8
+    }
+
+    /// Row-major indices of all cells in allocated tiles with the current mass of each,
+    /// skipping cells never written. For metrics and renderings.
+    pub fn for_each_observed(&self, mut f: impl FnMut(usize, Mass)) {
+        let w = self.geometry.width;
+        for (t, tile) in self.tiles.iter().enumerate() {
+            let Some(tile) = tile else { continue };
+            let (tx, ty) = (t % self.tiles_x, t / self.tiles_x);
+            for c in 0..TILE_CELLS {
+                if tile.stamp[c] == NEVER {
+                    continue;
+                }
+                let (ix, iy) = (tx * TILE + c % TILE, ty * TILE + c / TILE);
+                if ix < w && iy < self.geometry.height {
+                    f(iy * w + ix, self.read(tile, c));
+                }
+            }
+        }
+    }
+
+    /// The "get grid" export pass: every cell's state and value in the nav_msgs/OccupancyGrid
+    /// convention, row-major from the origin cell. UNK cells are −1; OCC and EMP cells carry
+    /// 100 · m(O) / (m(O) + m(F)), the occupancy of the committed mass, so OCC ⇔ > 50.
+    pub fn to_occupancy_grid(&self) -> Vec<i8> {
+        let w = self.geometry.width;
+        let mut out = vec![-1i8; self.geometry.len()];
+        out.par_chunks_mut(w).enumerate().for_each(|(iy, row)| {
+            let ty = iy / TILE;
+            let cy = iy % TILE;
+            for tx in 0..self.tiles_x {
+                let Some(tile) = &self.tiles[ty * self.tiles_x + tx] else {
+                    continue;
+                };
+                let x0 = tx * TILE;
+                let x1 = (x0 + TILE).min(w);
+                for (ix, v) in (x0..x1).zip(row[x0..x1].iter_mut()) {
+                    let m = self.read(tile, cy * TILE + ix - x0);
+                    *v = occupancy_value(&m);
+                }
+            }
+        });
+        out
+    }
+
+    /// The binary obstacle map for a path planner: `true` where the cell state is OCC.
+    pub fn obstacle_map(&self) -> Vec<bool> {
+        self.to_occupancy_grid().iter().map(|&v| v > 50).collect()
+    }
+
+    /// Writes a map_server map: `<stem>.pgm` (P5, trinary: 0 occupied, 254 free, 205
+    /// unknown; first row is the top, i.e. the largest y) and `<stem>.yaml`.
+    pub fn write_map_server(&self, stem: &Path) -> Result<(), FusionError> {
+        let grid = self.to_occupancy_grid();
+        write_map_server(stem, &self.geometry, &grid)
+    }
+}
+
+/// β^(decays − stamp), from the table when short.
+#[inline]
+fn decay_factor(pow: &[f64], beta: f64, decays: u32, stamp: u32) -> f64 {
+    let n = decays.wrapping_sub(stamp) as usize;
+    if n < pow.len() {
+        pow[n]
+    } else {
+        beta.powf(n as f64)
+    }
+}
+
+/// nav_msgs/OccupancyGrid value of a mass: −1 when UNK, else 100 · m(O) / (m(O) + m(F)).
+pub fn occupancy_value(m: &Mass) -> i8 {
+    match m.state() {
+        CellState::Unknown => -1,
+        _ => (100.0 * m.occupied / (m.occupied + m.free)).round() as i8,
+    }
+}
+
+/// State of a nav_msgs/OccupancyGrid value as exported by [`occupancy_value`].
+pub fn state_of_value(v: i8) -> CellState {
+    match v {
+        v if v < 0 => CellState::Unknown,
+        v if v > 50 => CellState::Occupied,
+        _ => CellState::Empty,
+    }
+}
+
+/// Writes a map_server PGM + YAML pair from an occupancy grid (nav_msgs values).
+pub fn write_map_server(stem: &Path, geometry: &GridGeometry, grid: &[i8]) -> Result<(), FusionError> {
+    let (w, h) = (geometry.width, geometry.height);
+    let mut pgm = Vec::with_capacity(w * h + 32);
+    let _ = write!(pgm, "P5\n{w} {h}\n255\n");
+    for iy in (0..h).rev() {
+        pgm.extend(grid[iy * w..(iy + 1) * w].iter().map(|&v| match state_of_value(v) {
+            CellState::Occupied => 0u8,
+            CellState::Empty => 254,
+            CellState::Unknown => 205,
+        }));
+    }
+    let name = stem
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "map".into());
+    let yaml = format!(
+        "image: {name}.pgm\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        geometry.resolution, geometry.origin_x, geometry.origin_y
+    );
+    crate::io::write_atomic(&stem.with_extension("pgm"), &pgm)?;
+    crate::io::write_atomic(&stem.with_extension("yaml"), yaml.as_bytes())
+}
+
+/// Reads a map_server PGM + YAML pair back into cell states (row-major from the origin
+/// cell), with the YAML's thresholds: p = (255 − pixel)/255, OCC if p > occupied_thresh,
+/// EMP if p < free_thresh, else UNK.
+pub fn read_map_server(stem: &Path) -> Result<(GridGeometry, Vec<CellState>), FusionError> {
+    let bad = |what: String| FusionError::Map {
+        path: stem.display().to_string(),
+        message: what,
+    };
+    let yaml = crate::io::read_text(&stem.with_extension("yaml"))?;
+    let field = |key: &str| -> Result<&str, FusionError> {
+        yaml.lines()
+            .find_map(|l| l.strip_prefix(key).and_then(|r| r.strip_prefix(':')))
+            .map(str::trim)
+            .ok_or_else(|| bad(format!("YAML has no `{key}`")))
+    };
+    let num = |key: &str| -> Result<f64, FusionError> {
+        field(key)?.parse().map_err(|_| bad(format!("YAML `{key}` is not a number")))
+    };
+    let resolution = num("resolution")?;
+    let occ_t = num("occupied_thresh")?;
+    let free_t = num("free_thresh")?;
+    let origin: Vec<f64> = field("origin")?
+        .trim_matches(|c| c == '[' || c == ']')
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad("YAML `origin` is not [x, y, yaw]".into()))?;
+    if origin.len() != 3 {
+        return Err(bad("YAML `origin` is not [x, y, yaw]".into()));
+    }
+    let bytes = std::fs::read(stem.with_extension("pgm")).map_err(|cause| FusionError::Io {
+        path: stem.with_extension("pgm").display().to_string(),
+        cause,
+    })?;
+    let mut fields = Vec::new();
+    let mut pos = 0;
+    while fields.len() < 4 {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        let start = pos;
+        while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        if start == pos {
+            return Err(bad("PGM header ends early".into()));
+        }
+        fields.push(String::from_utf8_lossy(&bytes[start..pos]).into_owned());
+    }
+    pos += 1;
+    if fields[0] != "P5" || fields[3] != "255" {
+        return Err(bad("expected a binary 8-bit PGM (P5, maxval 255)".into()));
+    }
+    let w: usize = fields[1].parse().map_err(|_| bad("PGM width".into()))?;
+    let h: usize = fields[2].parse().map_err(|_| bad("PGM height".into()))?;
+    let data = bytes
+        .get(pos..pos + w * h)
+        .ok_or_else(|| bad(format!("PGM holds fewer than {w} × {h} pixels")))?;
+    let mut states = vec![CellState::Unknown; w * h];
+    for iy in 0..h {
+        let row = &data[(h - 1 - iy) * w..(h - iy) * w];
+        for (ix, &px) in row.iter().enumerate() {
+            let p = (255.0 - f64::from(px)) / 255.0;
+            states[iy * w + ix] = if p > occ_t {
+                CellState::Occupied
+            } else if p < free_t {
+                CellState::Empty
+            } else {
+                CellState::Unknown
+            };
+        }
+    }
+    let geometry = GridGeometry {
+        origin_x: origin[0],
+        origin_y: origin[1],
+        resolution,
+        width: w,
+        height: h,
+    };
+    Ok((geometry, states))
+}
