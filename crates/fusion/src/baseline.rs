@@ -61,13 +61,20 @@ impl ZDiffDetector {
             })
             .collect();
         let mut order = Vec::new();
-        let cells = cell_height_ranges(&shifted, |i| shifted[i].z <= top, geometry.resolution, &mut order);
+        let cells = cell_height_ranges(
+            &shifted,
+            |i| shifted[i].z <= top,
+            geometry.resolution,
+            &mut order,
+        );
         let mut out: Vec<u32> = cells
             .iter()
             .filter(|c| c.z_max - c.z_min > self.params.lambda)
             .filter_map(|c| {
                 let p = &points[c.top];
-                geometry.index_of(f64::from(p.x), f64::from(p.y)).map(|i| i as u32)
+                geometry
+                    .index_of(f64::from(p.x), f64::from(p.y))
+                    .map(|i| i as u32)
             })
             .collect();
         out.sort_unstable();
@@ -185,7 +192,13 @@ mod tests {
 
     #[test]
     fn log_odds_clamps_at_the_configured_probabilities() {
-        let g = GridGeometry { origin_x: 0.0, origin_y: 0.0, resolution: 1.0, width: 2, height: 1 };
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 1.0,
+            width: 2,
+            height: 1,
+        };
         let mut grid = LogOddsGrid::new(g, LogOddsParams::default());
         let pts = [Point3::new(0.5f32, 0.5, 0.5), Point3::new(1.5, 0.5, 0.0)];
         let labels = [Label::Obstacle, Label::Ground];
@@ -198,7 +211,10 @@ mod tests {
         }
         assert!((grid.probability(0) - 0.97).abs() < 1e-6);
         assert!((grid.probability(1) - 0.12).abs() < 1e-6);
-        assert_eq!((grid.state(0), grid.state(1)), (CellState::Occupied, CellState::Empty));
+        assert_eq!(
+            (grid.state(0), grid.state(1)),
+            (CellState::Occupied, CellState::Empty)
+        );
         // Back from the upper clamp: one miss lowers by |logit(0.4)|.
         grid.update(&pts[..1], &[Label::Ground]);
         let expected = 1.0 - 1.0 / (1.0 + (logit(0.97) + logit(0.4)).exp());
@@ -211,9 +227,18 @@ mod tests {
 
     #[test]
     fn zdiff_detector_marks_tall_cells_only() {
-        let g = GridGeometry { origin_x: -1.0, origin_y: -1.0, resolution: 0.5, width: 4, height: 4 };
+        let g = GridGeometry {
+            origin_x: -1.0,
+            origin_y: -1.0,
+            resolution: 0.5,
+            width: 4,
+            height: 4,
+        };
         let pole = [Point3::new(0.2f32, 0.2, 0.0), Point3::new(0.3, 0.1, 1.0)];
-        let flat = [Point3::new(-0.8f32, -0.8, 0.0), Point3::new(-0.7, -0.9, 0.05)];
+        let flat = [
+            Point3::new(-0.8f32, -0.8, 0.0),
+            Point3::new(-0.7, -0.9, 0.05),
+        ];
         let occ = ZDiffDetector::default().detect(&[&pole, &flat], &g);
         assert_eq!(occ, vec![g.index_of(0.2, 0.2).unwrap() as u32]);
     }

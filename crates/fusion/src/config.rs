@@ -42,7 +42,13 @@ impl Default for GridParams {
 impl GridParams {
     /// The grid geometry.
     pub fn geometry(&self) -> crate::grid::GridGeometry {
-        crate::grid::GridGeometry::centered(self.center_x, self.center_y, self.size_x, self.size_y, self.resolution)
+        crate::grid::GridGeometry::centered(
+            self.center_x,
+            self.center_y,
+            self.size_x,
+            self.size_y,
+            self.resolution,
+        )
     }
 }
 
@@ -101,7 +107,13 @@ struct Rules<'a> {
 }
 
 impl Rules<'_> {
-    fn check(&self, ok: bool, field: &str, rule: &str, value: impl std::fmt::Display) -> Result<(), FusionError> {
+    fn check(
+        &self,
+        ok: bool,
+        field: &str,
+        rule: &str,
+        value: impl std::fmt::Display,
+    ) -> Result<(), FusionError> {
         if ok {
             Ok(())
         } else {
@@ -122,7 +134,12 @@ impl Rules<'_> {
     }
 
     fn band(&self, b: &Band, field: &str) -> Result<(), FusionError> {
-        self.check(b.ground_z.is_finite(), &format!("{field}.ground_z"), "a finite height", b.ground_z)?;
+        self.check(
+            b.ground_z.is_finite(),
+            &format!("{field}.ground_z"),
+            "a finite height",
+            b.ground_z,
+        )?;
         self.check(
             b.ground_max.is_finite() && b.obstacle_max.is_finite() && b.ground_max < b.obstacle_max,
             &format!("{field}.obstacle_max"),
@@ -141,19 +158,23 @@ impl PipelineConfig {
 
     /// Parses and validates RON text; `file` names the source in errors.
     pub fn from_str(text: &str, file: &str) -> Result<PipelineConfig, FusionError> {
-        let config: PipelineConfig = ron::Options::default().from_str(text).map_err(|e| FusionError::Syntax {
-            file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
+        let config: PipelineConfig =
+            ron::Options::default()
+                .from_str(text)
+                .map_err(|e| FusionError::Syntax {
+                    file: file.to_string(),
+                    line: e.span.start.line,
+                    column: e.span.start.col,
+                    message: e.code.to_string(),
+                })?;
         config.validate(file)?;
         Ok(config)
     }
 
     /// Pretty RON of the resolved configuration (written next to every result).
     pub fn to_ron(&self) -> String {
-        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default()).expect("a config always serialises")
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .expect("a config always serialises")
     }
 
     /// Checks every range rule; the error names the first offending field.
@@ -169,23 +190,44 @@ impl PipelineConfig {
             "at most 4·10⁹ cells",
             g.resolution,
         )?;
-        r.check(g.center_x.is_finite() && g.center_y.is_finite(), "grid.center_x", "a finite centre", g.center_x)?;
+        r.check(
+            g.center_x.is_finite() && g.center_y.is_finite(),
+            "grid.center_x",
+            "a finite centre",
+            g.center_x,
+        )?;
         r.band(&self.ground.cubic.band, "ground.cubic.band")?;
         r.band(&self.ground.zdiff.band, "ground.zdiff.band")?;
         r.band(&self.ground.ransac.band, "ground.ransac.band")?;
         r.positive(f64::from(self.ground.zdiff.lambda), "ground.zdiff.lambda")?;
         r.positive(self.ground.zdiff.cell_size, "ground.zdiff.cell_size")?;
         let rs = &self.ground.ransac;
-        r.check(rs.iterations >= 1, "ground.ransac.iterations", "at least 1", rs.iterations)?;
-        r.check(rs.sample_size >= 3, "ground.ransac.sample_size", "at least 3", rs.sample_size)?;
-        r.positive(f64::from(rs.inlier_distance), "ground.ransac.inlier_distance")?;
+        r.check(
+            rs.iterations >= 1,
+            "ground.ransac.iterations",
+            "at least 1",
+            rs.iterations,
+        )?;
+        r.check(
+            rs.sample_size >= 3,
+            "ground.ransac.sample_size",
+            "at least 3",
+            rs.sample_size,
+        )?;
+        r.positive(
+            f64::from(rs.inlier_distance),
+            "ground.ransac.inlier_distance",
+        )?;
         r.check(
             rs.max_tilt_deg > 0.0 && rs.max_tilt_deg < 90.0,
             "ground.ransac.max_tilt_deg",
             "an angle in (0, 90)°",
             rs.max_tilt_deg,
         )?;
-        for (m, field) in [(&self.sensor_model, "sensor_model"), (&self.fault_tolerant.model, "fault_tolerant.model")] {
+        for (m, field) in [
+            (&self.sensor_model, "sensor_model"),
+            (&self.fault_tolerant.model, "fault_tolerant.model"),
+        ] {
             r.open01(m.alpha_fa, &format!("{field}.alpha_fa"))?;
             r.check(
                 m.beam_divergence_deg > 0.0 && m.beam_divergence_deg < 10.0,
@@ -194,18 +236,54 @@ impl PipelineConfig {
                 m.beam_divergence_deg,
             )?;
             if let AlphaMdMode::Mean { from, to } = m.alpha_md {
-                r.check(from >= 0.0 && to > from && to.is_finite(), &format!("{field}.alpha_md.to"), &format!("a distance > from = {from}"), to)?;
+                r.check(
+                    from >= 0.0 && to > from && to.is_finite(),
+                    &format!("{field}.alpha_md.to"),
+                    &format!("a distance > from = {from}"),
+                    to,
+                )?;
             }
         }
         r.positive(self.fault_tolerant.sigma, "fault_tolerant.sigma")?;
-        r.positive(self.fault_tolerant.radius_sigmas, "fault_tolerant.radius_sigmas")?;
-        r.check(self.decay.beta > 0.0 && self.decay.beta <= 1.0, "decay.beta", "a value in (0, 1]", self.decay.beta)?;
+        r.positive(
+            self.fault_tolerant.radius_sigmas,
+            "fault_tolerant.radius_sigmas",
+        )?;
+        r.check(
+            self.decay.beta > 0.0 && self.decay.beta <= 1.0,
+            "decay.beta",
+            "a value in (0, 1]",
+            self.decay.beta,
+        )?;
         let lo = &self.log_odds;
-        r.check(lo.p_hit > 0.5 && lo.p_hit < 1.0, "log_odds.p_hit", "a probability in (0.5, 1)", lo.p_hit)?;
-        r.check(lo.p_miss > 0.0 && lo.p_miss < 0.5, "log_odds.p_miss", "a probability in (0, 0.5)", lo.p_miss)?;
-        r.check(lo.p_min > 0.0 && lo.p_min < 0.5, "log_odds.p_min", "a probability in (0, 0.5)", lo.p_min)?;
-        r.check(lo.p_max > 0.5 && lo.p_max < 1.0, "log_odds.p_max", "a probability in (0.5, 1)", lo.p_max)?;
-        r.positive(f64::from(self.zdiff_detector.lambda), "zdiff_detector.lambda")?;
+        r.check(
+            lo.p_hit > 0.5 && lo.p_hit < 1.0,
+            "log_odds.p_hit",
+            "a probability in (0.5, 1)",
+            lo.p_hit,
+        )?;
+        r.check(
+            lo.p_miss > 0.0 && lo.p_miss < 0.5,
+            "log_odds.p_miss",
+            "a probability in (0, 0.5)",
+            lo.p_miss,
+        )?;
+        r.check(
+            lo.p_min > 0.0 && lo.p_min < 0.5,
+            "log_odds.p_min",
+            "a probability in (0, 0.5)",
+            lo.p_min,
+        )?;
+        r.check(
+            lo.p_max > 0.5 && lo.p_max < 1.0,
+            "log_odds.p_max",
+            "a probability in (0.5, 1)",
+            lo.p_max,
+        )?;
+        r.positive(
+            f64::from(self.zdiff_detector.lambda),
+            "zdiff_detector.lambda",
+        )?;
         r.band(&self.zdiff_detector.band, "zdiff_detector.band")
     }
 }
@@ -219,30 +297,63 @@ mod tests {
         let c = PipelineConfig::default();
         assert_eq!(c.grid.resolution, 0.1);
         assert_eq!(c.sensor_model.alpha_fa, 0.15);
-        assert_eq!(c.sensor_model.alpha_md, AlphaMdMode::Mean { from: 2.0, to: 30.0 });
+        assert_eq!(
+            c.sensor_model.alpha_md,
+            AlphaMdMode::Mean {
+                from: 2.0,
+                to: 30.0
+            }
+        );
         assert_eq!(c.sensor_model.beam_divergence_deg, 0.17);
         assert_eq!(c.decay.beta, 0.98);
         assert_eq!(c.ground.method, GroundMethod::Cubic);
-        assert_eq!((c.ground.cubic.band.ground_max, c.ground.cubic.band.obstacle_max), (0.15, 2.0));
-        assert_eq!((c.log_odds.p_hit, c.log_odds.p_miss, c.log_odds.p_min, c.log_odds.p_max), (0.7, 0.4, 0.12, 0.97));
+        assert_eq!(
+            (
+                c.ground.cubic.band.ground_max,
+                c.ground.cubic.band.obstacle_max
+            ),
+            (0.15, 2.0)
+        );
+        assert_eq!(
+            (
+                c.log_odds.p_hit,
+                c.log_odds.p_miss,
+                c.log_odds.p_min,
+                c.log_odds.p_max
+            ),
+            (0.7, 0.4, 0.12, 0.97)
+        );
         c.validate("defaults").unwrap();
     }
 
     #[test]
     fn bundled_thesis_config_is_the_defaults() {
         let text = include_str!("../../../configs/thesis.ron");
-        assert_eq!(PipelineConfig::from_str(text, "configs/thesis.ron").unwrap(), PipelineConfig::default());
+        assert_eq!(
+            PipelineConfig::from_str(text, "configs/thesis.ron").unwrap(),
+            PipelineConfig::default()
+        );
     }
 
     #[test]
     fn errors_name_the_field() {
-        let err = |t: &str| PipelineConfig::from_str(t, "c.ron").unwrap_err().to_string();
+        let err = |t: &str| {
+            PipelineConfig::from_str(t, "c.ron")
+                .unwrap_err()
+                .to_string()
+        };
         let e = err("(sensor_model: (alpha_fa: 1.5))");
-        assert!(e.contains("c.ron: sensor_model.alpha_fa: expected a value in (0, 1), found 1.5"), "{e}");
+        assert!(
+            e.contains("c.ron: sensor_model.alpha_fa: expected a value in (0, 1), found 1.5"),
+            "{e}"
+        );
         let e = err("(decay: (beta: 0))");
         assert!(e.contains("decay.beta: expected a value in (0, 1]"), "{e}");
         let e = err("(grid: (resolution: -0.1))");
-        assert!(e.contains("grid.resolution: expected a finite value > 0"), "{e}");
+        assert!(
+            e.contains("grid.resolution: expected a finite value > 0"),
+            "{e}"
+        );
         let e = err("(grid: (resolutoin: 0.1))");
         assert!(e.starts_with("c.ron:1:") && e.contains("resolutoin"), "{e}");
         let e = err("(decay: (beta: 0.98)");

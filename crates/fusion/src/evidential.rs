@@ -126,13 +126,16 @@ impl EvidentialGrid {
         if stamp == NEVER {
             return Mass::VACUOUS;
         }
-        Mass::new(f64::from(tile.occupied[cell]), f64::from(tile.free[cell])).scaled(self.factor(stamp))
+        Mass::new(f64::from(tile.occupied[cell]), f64::from(tile.free[cell]))
+            .scaled(self.factor(stamp))
     }
 
     /// The current (decayed) mass of the cell with row-major `index`.
     pub fn mass_at(&self, index: usize) -> Mass {
         let (t, c) = self.locate(index);
-        self.tiles[t].as_ref().map_or(Mass::VACUOUS, |tile| self.read(tile, c))
+        self.tiles[t]
+            .as_ref()
+            .map_or(Mass::VACUOUS, |tile| self.read(tile, c))
     }
 
     /// The current mass of cell (ix, iy).
@@ -209,7 +212,11 @@ impl EvidentialGrid {
 
     /// Cells that have received at least one measurement.
     pub fn observed_cells(&self) -> usize {
-        self.tiles.iter().flatten().map(|t| t.written as usize).sum()
+        self.tiles
+            .iter()
+            .flatten()
+            .map(|t| t.written as usize)
+            .sum()
     }
 
     /// Allocated tiles.
@@ -310,16 +317,24 @@ pub fn state_of_value(v: i8) -> CellState {
 }
 
 /// Writes a map_server PGM + YAML pair from an occupancy grid (nav_msgs values).
-pub fn write_map_server(stem: &Path, geometry: &GridGeometry, grid: &[i8]) -> Result<(), FusionError> {
+pub fn write_map_server(
+    stem: &Path,
+    geometry: &GridGeometry,
+    grid: &[i8],
+) -> Result<(), FusionError> {
     let (w, h) = (geometry.width, geometry.height);
     let mut pgm = Vec::with_capacity(w * h + 32);
     let _ = write!(pgm, "P5\n{w} {h}\n255\n");
     for iy in (0..h).rev() {
-        pgm.extend(grid[iy * w..(iy + 1) * w].iter().map(|&v| match state_of_value(v) {
-            CellState::Occupied => 0u8,
-            CellState::Empty => 254,
-            CellState::Unknown => 205,
-        }));
+        pgm.extend(
+            grid[iy * w..(iy + 1) * w]
+                .iter()
+                .map(|&v| match state_of_value(v) {
+                    CellState::Occupied => 0u8,
+                    CellState::Empty => 254,
+                    CellState::Unknown => 205,
+                }),
+        );
     }
     let name = stem
         .file_name()
@@ -349,7 +364,9 @@ pub fn read_map_server(stem: &Path) -> Result<(GridGeometry, Vec<CellState>), Fu
             .ok_or_else(|| bad(format!("YAML has no `{key}`")))
     };
     let num = |key: &str| -> Result<f64, FusionError> {
-        field(key)?.parse().map_err(|_| bad(format!("YAML `{key}` is not a number")))
+        field(key)?
+            .parse()
+            .map_err(|_| bad(format!("YAML `{key}` is not a number")))
     };
     let resolution = num("resolution")?;
     let occ_t = num("occupied_thresh")?;

@@ -24,7 +24,13 @@ pub struct GridGeometry {
 
 impl GridGeometry {
     /// A grid of `size_x × size_y` metres centred on (`center_x`, `center_y`).
-    pub fn centered(center_x: f64, center_y: f64, size_x: f64, size_y: f64, resolution: f64) -> GridGeometry {
+    pub fn centered(
+        center_x: f64,
+        center_y: f64,
+        size_x: f64,
+        size_y: f64,
+        resolution: f64,
+    ) -> GridGeometry {
         let width = (size_x / resolution).round().max(1.0) as usize;
         let height = (size_y / resolution).round().max(1.0) as usize;
         GridGeometry {

@@ -102,18 +102,26 @@ pub enum FusionError {
 /// The ground separator a config selects.
 pub fn separator(config: &PipelineConfig, geometry: &GridGeometry) -> Box<dyn GroundSeparator> {
     match config.ground.method {
-        GroundMethod::Cubic => Box::new(CubicFilter { params: config.ground.cubic }),
+        GroundMethod::Cubic => Box::new(CubicFilter {
+            params: config.ground.cubic,
+        }),
         GroundMethod::ZDifference => Box::new(ZDifference::for_grid(config.ground.zdiff, geometry)),
-        GroundMethod::Ransac => Box::new(RansacPlane { params: config.ground.ransac }),
+        GroundMethod::Ransac => Box::new(RansacPlane {
+            params: config.ground.ransac,
+        }),
     }
 }
 
 /// The sensor model a config selects.
 pub fn sensor_model(config: &PipelineConfig) -> Box<dyn SensorModel> {
     if config.use_fault_tolerant {
-        Box::new(FaultTolerant { params: config.fault_tolerant })
+        Box::new(FaultTolerant {
+            params: config.fault_tolerant,
+        })
     } else {
-        Box::new(Vlp16Model { params: config.sensor_model })
+        Box::new(Vlp16Model {
+            params: config.sensor_model,
+        })
     }
 }
 
@@ -151,7 +159,8 @@ impl Pipeline {
             origins,
             ground_z: self.ground_z,
         };
-        self.model.measure(&scan, self.grid.geometry(), &mut self.measurement);
+        self.model
+            .measure(&scan, self.grid.geometry(), &mut self.measurement);
         self.grid.fuse(&self.measurement)
     }
 

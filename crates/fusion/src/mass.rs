@@ -208,11 +208,15 @@ mod tests {
     use proptest::prelude::*;
 
     fn close(a: &Mass, b: &Mass, eps: f64) -> bool {
-        (a.occupied - b.occupied).abs() < eps && (a.free - b.free).abs() < eps && (a.unknown - b.unknown).abs() < eps
+        (a.occupied - b.occupied).abs() < eps
+            && (a.free - b.free).abs() < eps
+            && (a.unknown - b.unknown).abs() < eps
     }
 
     fn valid(m: &Mass) -> bool {
-        [m.occupied, m.free, m.unknown].iter().all(|v| (0.0..=1.0).contains(v))
+        [m.occupied, m.free, m.unknown]
+            .iter()
+            .all(|v| (0.0..=1.0).contains(v))
             && (m.occupied + m.free + m.unknown - 1.0).abs() < 1e-6
     }
 
@@ -227,7 +231,15 @@ mod tests {
         // Con = ln(1/0.68) = 0.385662
         let c = Mass::new(0.6, 0.1).dempster(&Mass::new(0.2, 0.5));
         assert!((c.conflict - 0.32).abs() < 1e-12);
-        assert!(close(&c.mass, &Mass { occupied: 0.36 / 0.68, free: 0.23 / 0.68, unknown: 0.09 / 0.68 }, 1e-12));
+        assert!(close(
+            &c.mass,
+            &Mass {
+                occupied: 0.36 / 0.68,
+                free: 0.23 / 0.68,
+                unknown: 0.09 / 0.68
+            },
+            1e-12
+        ));
         assert!((c.mass.occupied - 0.529412).abs() < 1e-6);
         assert!((conflict_measure(c.conflict) - 0.385662).abs() < 1e-6);
         assert!(!c.total_conflict);
@@ -252,7 +264,7 @@ mod tests {
         assert_eq!(Mass::VACUOUS.state(), CellState::Unknown);
         assert_eq!(Mass::new(0.4, 0.4).state(), CellState::Unknown); // tie O = F
         assert_eq!(Mass::new(0.45, 0.1).state(), CellState::Unknown); // tie O = Ω
-        // Bel(Ω) = 1 always: the literal Eq. 2.16 would never say occupied.
+                                                                      // Bel(Ω) = 1 always: the literal Eq. 2.16 would never say occupied.
         assert!(Mass::new(0.45, 0.1).unknown > 0.0);
     }
 

@@ -87,7 +87,10 @@ impl Default for Vlp16Params {
     fn default() -> Self {
         Vlp16Params {
             alpha_fa: 0.15,
-            alpha_md: AlphaMdMode::Mean { from: 2.0, to: 30.0 },
+            alpha_md: AlphaMdMode::Mean {
+                from: 2.0,
+                to: 30.0,
+            },
             beam_divergence_deg: 0.17,
         }
     }
@@ -182,7 +185,13 @@ fn scan_height(scan: &ScanInput<'_>) -> f64 {
 }
 
 /// Contribution of point `i` with weight `w`.
-fn point_counts(params: &Vlp16Params, scan: &ScanInput<'_>, i: usize, w: f64, cell_area: f64) -> Option<Counts> {
+fn point_counts(
+    params: &Vlp16Params,
+    scan: &ScanInput<'_>,
+    i: usize,
+    w: f64,
+    cell_area: f64,
+) -> Option<Counts> {
     match scan.labels[i] {
         Label::Obstacle => Some(Counts {
             obstacle: w,
@@ -193,7 +202,9 @@ fn point_counts(params: &Vlp16Params, scan: &ScanInput<'_>, i: usize, w: f64, ce
                 let o = scan.origin(i);
                 let l = f64::from((scan.points[i] - o).norm());
                 let h = f64::from(o.z - scan.ground_z).max(0.01);
-                w * alpha_md(l, h, params.beam_divergence_deg, cell_area).max(1e-12).ln()
+                w * alpha_md(l, h, params.beam_divergence_deg, cell_area)
+                    .max(1e-12)
+                    .ln()
             } else {
                 0.0
             };
@@ -210,7 +221,13 @@ fn point_counts(params: &Vlp16Params, scan: &ScanInput<'_>, i: usize, w: f64, ce
 fn mean_ln(params: &Vlp16Params, scan: &ScanInput<'_>, geometry: &GridGeometry) -> f64 {
     match params.alpha_md {
         AlphaMdMode::Mean { from, to } => {
-            let a = mean_alpha_md(from, to, scan_height(scan), params.beam_divergence_deg, geometry.cell_area());
+            let a = mean_alpha_md(
+                from,
+                to,
+                scan_height(scan),
+                params.beam_divergence_deg,
+                geometry.cell_area(),
+            );
             a.max(1e-12).ln()
         }
         AlphaMdMode::PerPoint => 0.0,
@@ -229,12 +246,19 @@ impl SensorModel for Vlp16Model {
         let area = geometry.cell_area();
         let mut contributions: Vec<(u32, Counts)> = Vec::with_capacity(scan.points.len());
         for (i, p) in scan.points.iter().enumerate() {
-            let Some(cell) = geometry.index_of(f64::from(p.x), f64::from(p.y)) else { continue };
+            let Some(cell) = geometry.index_of(f64::from(p.x), f64::from(p.y)) else {
+                continue;
+            };
             if let Some(c) = point_counts(&self.params, scan, i, 1.0, area) {
                 contributions.push((cell as u32, c));
             }
         }
-        reduce(&self.params, &mut contributions, mean_ln(&self.params, scan, geometry), out);
+        reduce(
+            &self.params,
+            &mut contributions,
+            mean_ln(&self.params, scan, geometry),
+            out,
+        );
     }
 }
 
@@ -281,7 +305,9 @@ impl FaultTolerant {
         let axis = |c: f64, origin: f64, n: usize| -> Vec<(usize, f64)> {
             let lo = ((c - r - origin) / res).floor().max(0.0) as i64;
             let hi = (((c + r - origin) / res).floor() as i64).min(n as i64 - 1);
-            let cdf = |v: f64| 0.5 * (1.0 + erf((v.clamp(c - r, c + r) - c) / (s * std::f64::consts::SQRT_2)));
+            let cdf = |v: f64| {
+                0.5 * (1.0 + erf((v.clamp(c - r, c + r) - c) / (s * std::f64::consts::SQRT_2)))
+            };
             let total = cdf(c + r) - cdf(c - r);
             (lo..=hi)
                 .filter(|&k| k >= 0)
@@ -314,7 +340,9 @@ impl SensorModel for FaultTolerant {
         let mut contributions = Vec::new();
         let mut kernel = Vec::new();
         for (i, p) in scan.points.iter().enumerate() {
-            let Some(unit) = point_counts(model, scan, i, 1.0, area) else { continue };
+            let Some(unit) = point_counts(model, scan, i, 1.0, area) else {
+                continue;
+            };
             self.kernel(geometry, f64::from(p.x), f64::from(p.y), &mut kernel);
             for &(cell, w) in &kernel {
                 let c = Counts {
@@ -325,14 +353,22 @@ impl SensorModel for FaultTolerant {
                 contributions.push((cell, c));
             }
         }
-        reduce(model, &mut contributions, mean_ln(model, scan, geometry), out);
+        reduce(
+            model,
+            &mut contributions,
+            mean_ln(model, scan, geometry),
+            out,
+        );
     }
 }
 
 /// The error function, Abramowitz & Stegun 7.1.26 (|error| < 1.5·10⁻⁷).
 pub fn erf(x: f64) -> f64 {
     let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
-    let poly = t * (0.254_829_592 + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
     let y = 1.0 - poly * (-x * x).exp();
     if x >= 0.0 {
         y
@@ -357,7 +393,12 @@ mod tests {
         assert!((a50 - 0.737265).abs() < 1e-5, "{a50}");
         // Straight down (l = h, φ = 0) the footprint is the circle of radius h sin δ.
         let s = 0.17f64.to_radians().sin();
-        assert!((alpha_md(1.9, 1.9, 0.17, 0.01) - (1.0 - std::f64::consts::PI * 1.9 * 1.9 * s * s / 0.01)).abs() < 1e-12);
+        assert!(
+            (alpha_md(1.9, 1.9, 0.17, 0.01)
+                - (1.0 - std::f64::consts::PI * 1.9 * 1.9 * s * s / 0.01))
+                .abs()
+                < 1e-12
+        );
         let mean = mean_alpha_md(2.0, 30.0, 1.9, 0.17, 0.01);
         assert!(mean > alpha_md(30.0, 1.9, 0.17, 0.01) && mean < alpha_md(2.0, 1.9, 0.17, 0.01));
     }
@@ -366,7 +407,16 @@ mod tests {
     fn bpa_table_for_given_counts() {
         let p = Vlp16Params::default();
         let ln_a = 0.9f64.ln();
-        let bpa = |g: f64, o: f64| p.bpa(&Counts { ground: g, obstacle: o, ln_alpha_md: 0.0 }, ln_a);
+        let bpa = |g: f64, o: f64| {
+            p.bpa(
+                &Counts {
+                    ground: g,
+                    obstacle: o,
+                    ln_alpha_md: 0.0,
+                },
+                ln_a,
+            )
+        };
         assert_eq!(bpa(0.0, 0.0), Mass::VACUOUS);
         // Ground only, 3 points: m(F) = 1 − 0.9³ = 0.271.
         let m = bpa(3.0, 0.0);
@@ -377,15 +427,31 @@ mod tests {
         // Both: conservative, counts as obstacle (case 4).
         assert_eq!(bpa(5.0, 1.0), Mass::occupied(0.85));
         // Per-point mode multiplies the points' own α.
-        let pp = Vlp16Params { alpha_md: AlphaMdMode::PerPoint, ..p };
+        let pp = Vlp16Params {
+            alpha_md: AlphaMdMode::PerPoint,
+            ..p
+        };
         let ln = 0.9f64.ln() + 0.8f64.ln();
-        let m = pp.bpa(&Counts { ground: 2.0, obstacle: 0.0, ln_alpha_md: ln }, 0.0);
+        let m = pp.bpa(
+            &Counts {
+                ground: 2.0,
+                obstacle: 0.0,
+                ln_alpha_md: ln,
+            },
+            0.0,
+        );
         assert!((m.free - (1.0 - 0.72)).abs() < 1e-12);
     }
 
     #[test]
     fn model_counts_points_per_cell() {
-        let g = GridGeometry { origin_x: 0.0, origin_y: 0.0, resolution: 1.0, width: 4, height: 4 };
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 1.0,
+            width: 4,
+            height: 4,
+        };
         let pts = [
             Point3::new(0.5f32, 0.5, 0.0),
             Point3::new(0.6, 0.4, 0.0),
@@ -394,7 +460,12 @@ mod tests {
         ];
         let labels = [Label::Ground, Label::Ground, Label::Obstacle, Label::Ground];
         let origin = [Point3::new(0.0f32, 0.0, 1.9)];
-        let scan = ScanInput { points: &pts, labels: &labels, origins: &origin, ground_z: 0.0 };
+        let scan = ScanInput {
+            points: &pts,
+            labels: &labels,
+            origins: &origin,
+            ground_z: 0.0,
+        };
         let mut out = Vec::new();
         let model = Vlp16Model::default();
         model.measure(&scan, &g, &mut out);
@@ -408,8 +479,19 @@ mod tests {
 
     #[test]
     fn fault_tolerant_kernel_conserves_the_point_count() {
-        let g = GridGeometry { origin_x: -5.0, origin_y: -5.0, resolution: 0.1, width: 100, height: 100 };
-        let ft = FaultTolerant { params: FaultTolerantParams { sigma: 0.25, ..Default::default() } };
+        let g = GridGeometry {
+            origin_x: -5.0,
+            origin_y: -5.0,
+            resolution: 0.1,
+            width: 100,
+            height: 100,
+        };
+        let ft = FaultTolerant {
+            params: FaultTolerantParams {
+                sigma: 0.25,
+                ..Default::default()
+            },
+        };
         let mut k = Vec::new();
         ft.kernel(&g, 0.123, -0.456, &mut k);
         let total: f64 = k.iter().map(|c| c.1).sum();
@@ -419,7 +501,13 @@ mod tests {
         let peak = k.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
         assert_eq!(peak.0 as usize, g.index_of(0.123, -0.456).unwrap());
         // 1-D grid.
-        let line = GridGeometry { origin_x: 0.0, origin_y: -0.05, resolution: 0.1, width: 50, height: 1 };
+        let line = GridGeometry {
+            origin_x: 0.0,
+            origin_y: -0.05,
+            resolution: 0.1,
+            width: 50,
+            height: 1,
+        };
         ft.kernel(&line, 2.5, 0.0, &mut k);
         assert!((k.iter().map(|c| c.1).sum::<f64>() - 1.0).abs() < 1e-9);
         assert!((erf(0.5) - 0.520_499_877_8).abs() < 2e-7);

@@ -15,7 +15,7 @@ mod zdiff;
 
 pub use cubic::{CubicFilter, CubicParams};
 pub use ransac::{Plane, RansacParams, RansacPlane};
-pub use zdiff::{cell_height_ranges, CellHeights, ZDifference, ZDiffParams};
+pub use zdiff::{cell_height_ranges, CellHeights, ZDiffParams, ZDifference};
 
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};

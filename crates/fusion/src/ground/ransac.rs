@@ -75,7 +75,7 @@ impl Plane {
     fn through(a: &Point3<f32>, b: &Point3<f32>, c: &Point3<f32>) -> Option<Plane> {
         let n = (b - a).cross(&(c - a));
         let len = n.norm();
-        if !(len > 1e-6) {
+        if len.is_nan() || len <= 1e-6 {
             return None;
         }
         let n = if n.z < 0.0 { -n / len } else { n / len };
@@ -114,7 +114,9 @@ impl RansacPlane {
         for _ in 0..p.iterations {
             let pick = |rng: &mut ChaCha8Rng| sample[rng.random_range(0..sample.len())];
             let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
-            let Some(plane) = Plane::through(a, b, c) else { continue };
+            let Some(plane) = Plane::through(a, b, c) else {
+                continue;
+            };
             if plane.normal.z < min_nz {
                 continue;
             }
@@ -133,7 +135,11 @@ impl RansacPlane {
             .copied()
             .filter(|q| plane.height(q).abs() <= p.inlier_distance)
             .collect();
-        Some(refine(&inliers).filter(|r| r.normal.z >= min_nz).unwrap_or(plane))
+        Some(
+            refine(&inliers)
+                .filter(|r| r.normal.z >= min_nz)
+                .unwrap_or(plane),
+        )
     }
 }
 
@@ -144,14 +150,21 @@ fn refine(points: &[&Point3<f32>]) -> Option<Plane> {
         return None;
     }
     let n = points.len() as f64;
-    let mean = points.iter().fold(Vector3::<f64>::zeros(), |s, p| s + p.coords.cast::<f64>()) / n;
+    let mean = points
+        .iter()
+        .fold(Vector3::<f64>::zeros(), |s, p| s + p.coords.cast::<f64>())
+        / n;
     let mut cov = Matrix3::<f64>::zeros();
     for p in points {
         let d = p.coords.cast::<f64>() - mean;
         cov += d * d.transpose();
     }
     let eig = SymmetricEigen::new(cov / n);
-    let (k, _) = eig.eigenvalues.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1))?;
+    let (k, _) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
     let mut normal = eig.eigenvectors.column(k).into_owned();
     if normal.z < 0.0 {
         normal = -normal;
@@ -183,14 +196,19 @@ mod tests {
     #[test]
     fn recovers_a_tilted_plane_with_30_percent_outliers() {
         // Ground tilted 4° about x and 2° about y, 0.3 m below the origin, 3 cm noise.
-        let normal = Vector3::new(2f32.to_radians().sin(), -4f32.to_radians().sin(), 1.0).normalize();
+        let normal =
+            Vector3::new(2f32.to_radians().sin(), -4f32.to_radians().sin(), 1.0).normalize();
         let offset = -0.3f32;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut pts = Vec::new();
         for i in 0..7000 {
-            let (x, y) = (rng.random_range(-30.0f32..30.0), rng.random_range(-30.0f32..30.0));
+            let (x, y) = (
+                rng.random_range(-30.0f32..30.0),
+                rng.random_range(-30.0f32..30.0),
+            );
             // z so that n·p = offset, plus noise.
-            let z = (offset - normal.x * x - normal.y * y) / normal.z + rng.random_range(-0.03..0.03);
+            let z =
+                (offset - normal.x * x - normal.y * y) / normal.z + rng.random_range(-0.03..0.03);
             pts.push(Point3::new(x, y, z));
             if i % 7 < 3 {
                 // Outliers: boxes and poles up to 0.9 m above the plane, inside the fit band.
@@ -201,9 +219,18 @@ mod tests {
         assert!((outliers as f64 / pts.len() as f64 - 0.3).abs() < 0.01);
         let r = RansacPlane::default();
         let plane = r.fit(&pts).unwrap();
-        let angle = plane.normal.dot(&normal).clamp(-1.0, 1.0).acos().to_degrees();
+        let angle = plane
+            .normal
+            .dot(&normal)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
         assert!(angle < 0.1, "normal off by {angle}°");
-        assert!((plane.offset - offset).abs() < 0.01, "offset {}", plane.offset);
+        assert!(
+            (plane.offset - offset).abs() < 0.01,
+            "offset {}",
+            plane.offset
+        );
         // Deterministic for a seed.
         assert_eq!(r.fit(&pts), Some(plane));
         let mut labels = Vec::new();

@@ -123,7 +123,11 @@ impl GroundSeparator for ZDifference {
         let cells = cell_height_ranges(points, |i| points[i].z <= top, p.cell_size, &mut order);
         let mut start = 0;
         for c in &cells {
-            let label = if c.z_max - c.z_min > p.lambda { Label::Obstacle } else { Label::Ground };
+            let label = if c.z_max - c.z_min > p.lambda {
+                Label::Obstacle
+            } else {
+                Label::Ground
+            };
             if p.summarize {
                 labels[c.top] = label;
             } else {
@@ -156,9 +160,15 @@ mod tests {
         all.params.summarize = false;
         all.separate(&pts, &mut labels);
         use Label::*;
-        assert_eq!(labels, vec![Ground, Ground, Obstacle, Obstacle, Obstacle, Dropped]);
+        assert_eq!(
+            labels,
+            vec![Ground, Ground, Obstacle, Obstacle, Obstacle, Dropped]
+        );
         ZDifference::default().separate(&pts, &mut labels);
         // One summary point (the highest) per cell.
-        assert_eq!(labels, vec![Dropped, Ground, Dropped, Dropped, Obstacle, Dropped]);
+        assert_eq!(
+            labels,
+            vec![Dropped, Ground, Dropped, Dropped, Obstacle, Dropped]
+        );
     }
 }

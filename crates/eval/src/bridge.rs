@@ -1,0 +1,13 @@
+//! The seam between simulator and fusion: a simulated scan becomes the plain inputs the
+//! fusion takes — points in the world frame as the *estimated* pose places them, and the
+//! laser origins — exactly what a recorded scan with a localisation would give.
+
+use dsgrid_sim::Scan;
+use nalgebra::Point3;
+
+/// Points and laser origin of a scan in the world frame of the estimated sensor pose.
+pub fn estimated_world_points(scan: &Scan) -> (Vec<Point3<f32>>, [Point3<f32>; 1]) {
+    let pose = &scan.world_from_sensor_estimated;
+    let points = scan.points_in_sensor.iter().map(|p| pose * p).collect();
+    (points, [pose.translation.vector.into()])
+}

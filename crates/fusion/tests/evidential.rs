@@ -1,0 +1,172 @@
+//! Evidential grid: lazy decay equals dense decay, tiles, export round trips.
+
+use std::collections::HashMap;
+
+use dsgrid_fusion::evidential::{read_map_server, state_of_value, CellMass, EvidentialGrid};
+use dsgrid_fusion::{CellState, GridGeometry, Mass};
+use proptest::prelude::*;
+
+fn geometry() -> GridGeometry {
+    GridGeometry {
+        origin_x: -10.0,
+        origin_y: -5.0,
+        resolution: 0.1,
+        width: 300,
+        height: 150,
+    }
+}
+
+fn mass() -> impl Strategy<Value = Mass> {
+    (0.0f64..=1.0, 0.0f64..=1.0, 0u8..4).prop_map(|(a, b, kind)| match kind {
+        0 => Mass::occupied(a),
+        1 => Mass::free(a),
+        _ => Mass::new(a * 0.6, b * 0.4),
+    })
+}
+
+/// Cycles of measurements on cells drawn from a small set (so cells are revisited).
+fn cycles() -> impl Strategy<Value = Vec<Vec<(u32, Mass)>>> {
+    let cell = prop_oneof![0u32..40, 40_000u32..40_040, Just(44_999u32)];
+    prop::collection::vec(prop::collection::vec((cell, mass()), 0..12), 1..40)
+}
+
+fn as_measurement(cycle: &[(u32, Mass)]) -> Vec<CellMass> {
+    let mut sorted: Vec<(u32, Mass)> = cycle.to_vec();
+    sorted.sort_by_key(|c| c.0);
+    sorted.dedup_by_key(|c| c.0);
+    sorted
+        .into_iter()
+        .map(|(index, mass)| CellMass { index, mass })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Lazy decay gives the same masses as a dense per-cycle decay (the grid's own dense
+    /// pass and an independent f64 reference model), within 1e-6, over random sequences.
+    #[test]
+    fn lazy_decay_equals_dense_decay(cycles in cycles(), read_every in 1usize..5) {
+        let beta = 0.98;
+        let mut lazy = EvidentialGrid::new(geometry(), beta);
+        let mut dense = EvidentialGrid::new(geometry(), beta);
+        let mut reference: HashMap<u32, Mass> = HashMap::new();
+        for (k, cycle) in cycles.iter().enumerate() {
+            let z = as_measurement(cycle);
+            lazy.fuse(&z);
+            dense.fuse(&z);
+            for c in &z {
+                let prior = reference.get(&c.index).copied().unwrap_or(Mass::VACUOUS);
+                reference.insert(c.index, prior.dempster(&c.mass).mass);
+            }
+            lazy.decay();
+            dense.decay_dense();
+            for m in reference.values_mut() {
+                *m = m.decayed(beta, 1);
+            }
+            if k % read_every == 0 {
+                for (&cell, m) in &reference {
+                    for grid in [&lazy, &dense] {
+                        let g = grid.mass_at(cell as usize);
+                        prop_assert!((g.occupied - m.occupied).abs() < 1e-6 && (g.free - m.free).abs() < 1e-6,
+                            "cell {cell} cycle {k}: {g:?} vs {m:?}");
+                        prop_assert!((g.occupied + g.free + g.unknown - 1.0).abs() < 1e-6);
+                    }
+                }
+            }
+        }
+        prop_assert_eq!(lazy.mass_at(20_000), Mass::VACUOUS);
+    }
+}
+
+#[test]
+fn tiles_are_allocated_on_first_touch_only() {
+    // 1 km × 200 m at 0.1 m: 20 M cells.
+    let g = GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: 0.1,
+        width: 10_000,
+        height: 2_000,
+    };
+    let mut grid = EvidentialGrid::new(g, 0.98);
+    assert_eq!(grid.allocated_tiles(), 0);
+    assert!(grid.memory_bytes() < 200_000, "{}", grid.memory_bytes());
+    // 100 cells 64 apart along the first row: one per 64 × 64 tile.
+    let z: Vec<CellMass> = (0..100u32)
+        .map(|i| CellMass {
+            index: i * 64,
+            mass: Mass::occupied(0.5),
+        })
+        .collect();
+    let stats = grid.fuse(&z);
+    assert_eq!(stats.cells, 100);
+    assert_eq!(grid.observed_cells(), 100);
+    assert_eq!(grid.allocated_tiles(), 100);
+    let tile_bytes = 64 * 64 * 12;
+    assert!(
+        grid.memory_bytes() >= 100 * tile_bytes && grid.memory_bytes() < 100 * tile_bytes + 200_000
+    );
+    // m(O) = 0.5 = m(Ω): a tie, UNK.
+    assert_eq!(grid.state_at(z[7].index as usize), CellState::Unknown);
+    assert_eq!(grid.mass_at(z[7].index as usize).occupied, 0.5);
+}
+
+#[test]
+fn total_conflict_is_counted_not_nan() {
+    let mut grid = EvidentialGrid::new(geometry(), 1.0);
+    grid.fuse(&[CellMass {
+        index: 5,
+        mass: Mass::occupied(1.0),
+    }]);
+    let stats = grid.fuse(&[CellMass {
+        index: 5,
+        mass: Mass::free(1.0),
+    }]);
+    assert_eq!(stats.total_conflicts, 1);
+    assert_eq!(grid.mass_at(5), Mass::free(1.0));
+}
+
+#[test]
+fn occupancy_grid_and_map_server_export_round_trip() {
+    let g = geometry();
+    let mut grid = EvidentialGrid::new(g, 0.98);
+    let mut z = Vec::new();
+    for i in 0..g.len() as u32 {
+        let mass = match i % 7 {
+            0 => Mass::occupied(0.9),
+            1 => Mass::free(0.8),
+            2 => Mass::new(0.3, 0.35), // EMP, a close call
+            3 => Mass::new(0.2, 0.1),  // UNK
+            _ => continue,
+        };
+        z.push(CellMass { index: i, mass });
+    }
+    grid.fuse(&z);
+    grid.decay();
+    let og = grid.to_occupancy_grid();
+    assert_eq!(og.len(), g.len());
+    for (i, &v) in og.iter().enumerate() {
+        let state = grid.state_at(i);
+        assert_eq!(state_of_value(v), state, "cell {i}: value {v}");
+        if state == CellState::Occupied {
+            assert_eq!(v, 100);
+        }
+    }
+    assert_eq!(og[1], 0);
+    assert_eq!(og[4], -1);
+    let dir = std::env::temp_dir().join(format!("dsgrid-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let stem = dir.join("map");
+    grid.write_map_server(&stem).unwrap();
+    let (g2, states) = read_map_server(&stem).unwrap();
+    assert_eq!(g2, g);
+    let expected: Vec<CellState> = (0..g.len()).map(|i| grid.state_at(i)).collect();
+    assert_eq!(states, expected);
+    let yaml = std::fs::read_to_string(stem.with_extension("yaml")).unwrap();
+    assert!(
+        yaml.contains("image: map.pgm") && yaml.contains("origin: [-10, -5, 0.0]"),
+        "{yaml}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
