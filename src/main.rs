@@ -6,9 +6,16 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-use dsgrid_eval::{scenarios, simulation};
+use std::collections::HashMap;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use dsgrid_eval::experiments::{self, mapping};
+use dsgrid_eval::output::OutDir;
+use dsgrid_eval::report;
+use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::{export, Scenario, Simulator};
 
 /// LiDAR perception research toolkit: VLP-16 simulator, Dempster–Shafer grids, HBOF tracking.
@@ -38,7 +45,7 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
-    /// Run every experiment and write the report (for now: the simulation summary).
+    /// Run every experiment and write DIR/report.md and DIR/report.html.
     Reproduce {
         /// Output folder.
         #[arg(long, value_name = "DIR", default_value = "out")]
@@ -46,9 +53,23 @@ enum Command {
         /// Comma-separated experiment ids to run (default: all).
         #[arg(long, value_name = "ID,…", value_delimiter = ',')]
         only: Vec<String>,
-        /// Shorten every run to a smoke test (20 frames per scenario).
+        /// Shorten every run to a smoke test.
         #[arg(long)]
         quick: bool,
+        /// Pipeline parameters (RON; default: the thesis values, configs/thesis.ron).
+        #[arg(long, value_name = "CONFIG.ron")]
+        config: Option<PathBuf>,
+    },
+    /// One scenario end to end: simulate, fuse with every algorithm, score, draw.
+    Run {
+        /// Scenario file (RON).
+        file: PathBuf,
+        /// Pipeline parameters (RON; default: the thesis values).
+        #[arg(long, value_name = "CONFIG.ron")]
+        config: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, value_name = "DIR", default_value = "out/run")]
+        out: PathBuf,
     },
 }
 
@@ -95,40 +116,99 @@ fn simulate(file: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn reproduce(out: &Path, only: &[String], quick: bool) -> Result<()> {
-    let known: Vec<&str> = scenarios::BUNDLED.iter().map(|(n, _)| *n).collect();
-    for id in only {
-        if !known.contains(&id.as_str()) {
-            bail!(
-                "--only: unknown experiment {id:?}; expected one of {}",
-                known.join(", ")
-            );
+/// Progress bars keyed by stage, shared by experiments running in parallel.
+struct Bars {
+    multi: MultiProgress,
+    bars: Mutex<HashMap<String, ProgressBar>>,
+}
+
+impl Bars {
+    fn new() -> Bars {
+        Bars {
+            multi: MultiProgress::new(),
+            bars: Mutex::new(HashMap::new()),
         }
     }
-    let mut rows = Vec::new();
-    for name in known
-        .iter()
-        .filter(|n| only.is_empty() || only.iter().any(|o| o == *n))
-    {
-        let scenario = scenarios::bundled(name)
-            .context("bundled scenario list is inconsistent")?
-            .with_context(|| format!("bundled scenario {name}"))?;
-        let frames = quick.then_some(20);
-        let n = frames.unwrap_or(usize::MAX).min(scenario.frame_count());
-        let bar = progress_bar(n, name);
-        rows.push(simulation::summarize(&scenario, frames, &|| bar.inc(1)));
-        bar.finish_and_clear();
+
+    fn update(&self, stage: &str, done: u64, total: u64) {
+        let Ok(mut bars) = self.bars.lock() else { return };
+        let bar = bars
+            .entry(stage.to_string())
+            .or_insert_with(|| self.multi.add(progress_bar(total as usize, stage)));
+        bar.set_length(total);
+        bar.set_position(done);
+        if done >= total {
+            bar.finish_and_clear();
+        }
     }
-    let dir = out.join("simulation");
-    simulation::write_summaries(&dir, &rows)?;
-    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap_or_default();
-    let report = format!(
-        "# dsgrid reproduce\n\n{}\n## Simulation (SPEC §1)\n\nFull VLP-16 resolution, two sensors per frame.\n\n{md}",
-        if quick { "Quick smoke run (`--quick`): 20 frames per scenario.\n" } else { "" }
+}
+
+fn load_config(path: Option<&Path>) -> Result<PipelineConfig> {
+    Ok(match path {
+        Some(p) => PipelineConfig::load(p)?,
+        None => PipelineConfig::default(),
+    })
+}
+
+fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) -> Result<()> {
+    for id in only {
+        if !experiments::IDS.contains(&id.as_str()) {
+            bail!("--only: unknown experiment {id:?}; expected one of {}", experiments::IDS.join(", "));
+        }
+    }
+    let ids: Vec<&str> = experiments::IDS
+        .iter()
+        .copied()
+        .filter(|id| only.is_empty() || only.iter().any(|o| o == id))
+        .collect();
+    let opts = experiments::Options {
+        quick,
+        config: load_config(config)?,
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let start = Instant::now();
+    let bars = Bars::new();
+    let reports = experiments::run_all(&ids, out, &opts, &|s: &str, d: u64, t: u64| bars.update(s, d, t))?;
+    let secs = start.elapsed().as_secs_f64();
+    let preface = format!(
+        "Reproduction of Högger (2016) with dsgrid {}: experiments {} in {:.0} s{}.",
+        env!("CARGO_PKG_VERSION"),
+        ids.join(", "),
+        secs,
+        if quick { " (quick smoke run: shortened durations)" } else { "" }
     );
-    export::write_atomic(&out.join("report.md"), report.as_bytes())?;
-    print!("{md}");
-    println!("report: {}", out.join("report.md").display());
+    report::write(out, "dsgrid reproduce", &preface, &reports)?;
+    for r in &reports {
+        for (q, v) in &r.headline {
+            println!("{:<16} {q}: {v}", r.id);
+        }
+    }
+    println!("report: {} ({secs:.0} s)", out.join("report.html").display());
+    Ok(())
+}
+
+fn run_scenario(file: &Path, config: Option<&Path>, out: &Path) -> Result<()> {
+    let scenario = Scenario::load(file)?;
+    let config = load_config(config)?;
+    let sim = Simulator::new(&scenario);
+    let geometry = mapping::scene_geometry(&sim, config.grid.resolution, 20.0);
+    let n = sim.frame_count();
+    let setup = mapping::MappingSetup {
+        scenario: scenario.clone(),
+        config,
+        geometry,
+        frames: None,
+        render_frames: vec![n / 2, n - 1],
+        gif_every: (n / 100).max(1),
+    };
+    let dir = OutDir::new(out, &scenario.name)?;
+    let bars = Bars::new();
+    let (report, _) = mapping::run(&setup, &dir, &|s: &str, d: u64, t: u64| bars.update(s, d, t))?;
+    report::write(out, &format!("dsgrid run {}", scenario.name), &format!("Scenario {}", file.display()), &[report.clone()])?;
+    for (q, v) in &report.headline {
+        println!("{q}: {v}");
+    }
+    println!("report: {}", out.join("report.html").display());
     Ok(())
 }
 
@@ -145,7 +225,8 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { files } => check(&files),
         Command::Simulate { file, out } => simulate(&file, &out),
-        Command::Reproduce { out, only, quick } => reproduce(&out, &only, quick),
+        Command::Reproduce { out, only, quick, config } => reproduce(&out, &only, quick, config.as_deref()),
+        Command::Run { file, config, out } => run_scenario(&file, config.as_deref(), &out),
     }
 }
 

@@ -1,9 +1,44 @@
-//! # dsgrid-eval — experiments, metrics and reports
+//! # dsgrid-eval — experiments, metrics, figures and the report
 //!
-//! What users run to get numbers: it wires `dsgrid-sim` into `dsgrid-fusion`, compares with
-//! ground truth and writes CSV tables and figures. So far it holds the bundled scenarios and
-//! the simulation summary that `dsgrid reproduce` writes; the experiments of SPEC §5 follow.
-
+//! What users run to get numbers. It wires `dsgrid-sim` into `dsgrid-fusion`
+//! ([`bridge`]), scores the maps against ground truth ([`truth`], [`metrics`]) and writes
+//! each experiment of SPEC §5 ([`experiments`]) as a self-describing folder — the resolved
+//! config, CSV tables with units in the column names, PNG and SVG figures ([`plot`]), map
+//! renderings in the thesis's colours ([`render`]) — and one report ([`report`]) that puts
+//! every figure next to the thesis figure it reproduces.
 pub mod bridge;
+pub mod experiments;
+pub mod metrics;
+pub mod output;
+pub mod truth;
 pub mod scenarios;
 pub mod simulation;
+
+pub mod plot;
+pub mod render;
+pub mod report;
+
+/// Errors of the evaluation harness.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// A figure could not be drawn or written.
+    #[error("{path}: cannot draw the figure: {message}")]
+    Plot {
+        /// The figure file.
+        path: String,
+        /// The backend's message.
+        message: String,
+    },
+    /// An output file could not be written.
+    #[error(transparent)]
+    Output(#[from] dsgrid_sim::OutputError),
+    /// A fusion-side error (config, map files).
+    #[error(transparent)]
+    Fusion(#[from] dsgrid_fusion::FusionError),
+    /// A scenario could not be loaded.
+    #[error(transparent)]
+    Scenario(#[from] dsgrid_sim::ScenarioError),
+    /// An experiment id that does not exist.
+    #[error("unknown experiment {0:?}; expected one of {list}", list = experiments::IDS.join(", "))]
+    UnknownExperiment(String),
+}

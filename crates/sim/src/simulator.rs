@@ -316,6 +316,13 @@ impl Simulator {
         )
     }
 
+    /// The movers' solids placed where they are at time `t` (for ground-truth rasters).
+    pub fn movers_at(&self, t: f64) -> Vec<Placed> {
+        let mut out = Vec::new();
+        self.place_movers(t, &mut out);
+        out
+    }
+
     /// Movers placed at time `t` into `out` (cleared first).
     fn place_movers(&self, t: f64, out: &mut Vec<Placed>) {
         out.clear();

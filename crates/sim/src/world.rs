@@ -12,7 +12,8 @@
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d::bounding_volume::Aabb;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy, BvhNode, TraversalAction};
-use parry3d::query::{Ray, RayCast};
+pub use parry3d::query::Ray;
+use parry3d::query::RayCast;
 use parry3d::shape::{Capsule, Cone, Cuboid, Cylinder, Shape as ParryShape};
 
 use crate::fastcast::{self, SlabRay};

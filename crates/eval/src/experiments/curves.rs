@@ -1,0 +1,109 @@
+//! Formula curves: α_MD over ground distance (thesis Fig. 2.2) and the vertical beam
+//! spacing of the VLP-16 over target distance (Fig. C.1).
+
+use dsgrid_fusion::sensor_model::{alpha_md, mean_alpha_md};
+use dsgrid_fusion::PipelineConfig;
+use dsgrid_sim::lidar::ELEVATIONS_DEG;
+
+use crate::output::{f, ExperimentReport, OutDir};
+use crate::plot::{write_figure, LineChart, Series, PALETTE};
+use crate::EvalError;
+
+/// α_MD(d) for ground distances 0–50 m, at the sensor height of the bundled rigs (1.9 m).
+pub fn alpha_md_experiment(config: &PipelineConfig, out: &OutDir) -> Result<ExperimentReport, EvalError> {
+    let h = 1.9;
+    let m = &config.sensor_model;
+    let area = config.grid.resolution * config.grid.resolution;
+    let pts: Vec<(f64, f64)> = (0..=500)
+        .map(|k| {
+            let d = k as f64 * 0.1;
+            (d, alpha_md((d * d + h * h).sqrt(), h, m.beam_divergence_deg, area))
+        })
+        .collect();
+    let mean = mean_alpha_md(2.0, 30.0, h, m.beam_divergence_deg, area);
+    out.csv(
+        "alpha_md.csv",
+        &["ground_distance_m", "alpha_md"],
+        &pts.iter().map(|(d, a)| vec![f(*d, 1), f(*a, 6)]).collect::<Vec<_>>(),
+    )?;
+    let chart = LineChart {
+        title: format!("Missed-detection rate α_MD (h = {h} m, δ = {}°, {} m cells)", m.beam_divergence_deg, config.grid.resolution),
+        x_label: "ground distance (m)".into(),
+        y_label: "α_MD".into(),
+        series: vec![Series { label: "α_MD = 1 − A_beam / A_cell".into(), points: pts.clone(), color: PALETTE[0] }],
+        reference_lines: vec![(mean, format!("mean over 2–30 m = {mean:.4}"))],
+        log_y: false,
+    };
+    write_figure(&out.stem("alpha_md"), (900, 560), &chart)?;
+    let at50 = pts.last().map_or(0.0, |p| p.1);
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Missed-detection rate α_MD".into(),
+        figures: vec![out.figure(
+            "alpha_md",
+            "Fig. 2.2",
+            &format!("α_MD falls linearly with distance (A_beam = π h l sin²δ); with h = {h} m it reaches {at50:.3} at 50 m, below the thesis's 85 %."),
+        )],
+        headline: vec![
+            ("α_MD mean over 2–30 m".into(), f(mean, 4)),
+            ("α_MD at 50 m".into(), f(at50, 4)),
+        ],
+        notes: vec![],
+    })
+}
+
+/// Spacing between adjacent VLP-16 channels on a target at distance 0–120 m.
+pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalError> {
+    let mut el: Vec<f64> = ELEVATIONS_DEG.iter().map(|&e| f64::from(e)).collect();
+    el.sort_by(f64::total_cmp);
+    // Symmetric pairs: (−1, 1) is the centre, (13, 15) the outermost.
+    let pairs: Vec<(f64, f64)> = (0..el.len() - 1).map(|k| (el[k], el[k + 1])).filter(|p| p.0 >= -1.0).collect();
+    let series: Vec<Series> = pairs
+        .iter()
+        .enumerate()
+        .map(|(i, &(a, b))| Series {
+            label: format!("{a:+.0}° / {b:+.0}°"),
+            points: (0..=120)
+                .map(|d| {
+                    let d = f64::from(d);
+                    (d, d * (b.to_radians().tan() - a.to_radians().tan()))
+                })
+                .collect(),
+            color: PALETTE[i % PALETTE.len()],
+        })
+        .collect();
+    let header: Vec<String> = std::iter::once("distance_m".to_string())
+        .chain(pairs.iter().map(|(a, b)| format!("spacing_{a:+.0}_{b:+.0}_deg_m")))
+        .collect();
+    let rows: Vec<Vec<String>> = (0..=120)
+        .map(|d| {
+            std::iter::once(d.to_string())
+                .chain(series.iter().map(|s| f(s.points[d].1, 4)))
+                .collect()
+        })
+        .collect();
+    out.csv("beam_spacing.csv", &header.iter().map(String::as_str).collect::<Vec<_>>(), &rows)?;
+    let chart = LineChart {
+        title: "Vertical beam spacing on an obstacle (level VLP-16)".into(),
+        x_label: "distance (m)".into(),
+        y_label: "spacing (m)".into(),
+        series,
+        ..Default::default()
+    };
+    write_figure(&out.stem("beam_spacing"), (900, 560), &chart)?;
+    let at = |d: f64| d * (1f64.to_radians().tan() - (-1f64).to_radians().tan());
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Vertical beam spacing".into(),
+        figures: vec![out.figure(
+            "beam_spacing",
+            "Fig. C.1",
+            "Spacing grows linearly with distance and is larger for the outer channels: at 50 m adjacent beams are ~1.75 m apart, so a pedestrian is hit by one or two lasers.",
+        )],
+        headline: vec![
+            ("central beam spacing at 20 m, m".into(), f(at(20.0), 3)),
+            ("central beam spacing at 100 m, m".into(), f(at(100.0), 3)),
+        ],
+        notes: vec![],
+    })
+}

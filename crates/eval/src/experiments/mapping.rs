@@ -1,0 +1,291 @@
+//! Static mapping comparison (thesis §4.1, Fig. 4.3): one drive, four algorithms fed from
+//! the same cubic-filtered points — DS with α_MD `mean`, DS with α_MD `per_point`, the
+//! Z-difference detector and the Bayesian log-odds grid — scored per frame against the
+//! thesis-style truth (noise-free ideal fusion) and the analytic truth (scene geometry).
+
+use dsgrid_fusion::baseline::{LogOddsGrid, ZDiffDetector};
+use dsgrid_fusion::ground::{CubicFilter, GroundSeparator};
+use dsgrid_fusion::sensor_model::AlphaMdMode;
+use dsgrid_fusion::{CellState, GridGeometry, Pipeline, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+
+use crate::metrics::{ds_states, Confusion, STATE_NAMES};
+use crate::output::{f, ExperimentReport, OutDir, Progress};
+use crate::plot::{write_panels, LineChart, Series, PALETTE};
+use crate::render::{self, View};
+use crate::truth::{analytic, analytic_static, IdealFusion};
+use crate::{bridge, EvalError};
+
+/// The algorithms compared, in table order.
+pub const ALGORITHMS: [&str; 4] = ["ds_mean", "ds_per_point", "zdiff", "log_odds"];
+/// The truths, in table order.
+pub const TRUTHS: [&str; 2] = ["thesis", "analytic"];
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct MappingSetup {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Pipeline parameters (the grid is placed by `geometry`).
+    pub config: PipelineConfig,
+    /// The evaluated map.
+    pub geometry: GridGeometry,
+    /// Frames to run (all when `None`).
+    pub frames: Option<usize>,
+    /// Frames to render as PNG.
+    pub render_frames: Vec<usize>,
+    /// Render an animated GIF of the run (every `gif_every`-th frame; 0: none).
+    pub gif_every: usize,
+}
+
+/// Per-frame confusion of every algorithm against every truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MappingResult {
+    /// Frame times in seconds.
+    pub times: Vec<f64>,
+    /// `confusion[frame][truth][algorithm]`.
+    pub confusion: Vec<[[Confusion; 4]; 2]>,
+    /// Cell area in m².
+    pub cell_area: f64,
+}
+
+impl MappingResult {
+    /// Mean over frames of a quantity of one truth/algorithm pair.
+    pub fn mean(&self, truth: usize, algo: usize, q: impl Fn(&Confusion) -> f64) -> f64 {
+        let n = self.confusion.len().max(1) as f64;
+        self.confusion.iter().map(|c| q(&c[truth][algo])).sum::<f64>() / n
+    }
+}
+
+/// A geometry that covers the scenario's objects and ego path with a margin.
+pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeometry {
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    let mut grow = |x: f64, y: f64| {
+        x0 = x0.min(x);
+        y0 = y0.min(y);
+        x1 = x1.max(x);
+        y1 = y1.max(y);
+    };
+    for o in sim.world().objects() {
+        grow(f64::from(o.aabb.mins.x), f64::from(o.aabb.mins.y));
+        grow(f64::from(o.aabb.maxs.x), f64::from(o.aabb.maxs.y));
+    }
+    for k in 0..sim.frame_count() {
+        let p = sim.ego_pose(sim.frame_time(k)).translation.vector;
+        grow(p.x, p.y);
+        for m in sim.mover_truth(sim.frame_time(k)) {
+            grow(f64::from(m.pose.translation.x), f64::from(m.pose.translation.y));
+        }
+    }
+    GridGeometry::centered(
+        (x0 + x1) / 2.0,
+        (y0 + y1) / 2.0,
+        (x1 - x0) + 2.0 * margin,
+        (y1 - y0) + 2.0 * margin,
+        resolution,
+    )
+}
+
+/// Runs the comparison and writes its folder: `confusion.csv`, `summary.csv`, the four
+/// panels of Fig. 4.3 per truth, map renderings, `config.ron`, `scenario.ron`.
+pub fn run(setup: &MappingSetup, out: &OutDir, progress: Progress<'_>) -> Result<(ExperimentReport, MappingResult), EvalError> {
+    let sim = Simulator::new(&setup.scenario);
+    let g = setup.geometry;
+    let n = setup.frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+    let mut config = setup.config;
+    config.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
+    let mut per_point = config;
+    per_point.sensor_model.alpha_md = AlphaMdMode::PerPoint;
+    let mut ds_mean = Pipeline::new(&config, g);
+    let mut ds_pp = Pipeline::new(&per_point, g);
+    let mut log_odds = LogOddsGrid::new(g, config.log_odds);
+    let zdiff = ZDiffDetector { params: config.zdiff_detector };
+    let cubic = CubicFilter { params: config.ground.cubic };
+    let band = config.ground.cubic.band;
+    let mut ideal = IdealFusion::new(&setup.scenario, &config, g);
+    let static_truth = analytic_static(&sim, &band, &g);
+    let mut result = MappingResult {
+        times: Vec::new(),
+        confusion: Vec::new(),
+        cell_area: g.cell_area(),
+    };
+    let mut labels = Vec::new();
+    let mut gif = Vec::new();
+    for k in 0..n {
+        let frame = sim.frame(k);
+        let clouds: Vec<_> = frame.scans.iter().map(bridge::estimated_world_points).collect();
+        for (points, origin) in &clouds {
+            ds_mean.add_scan(points, origin);
+            ds_pp.add_scan(points, origin);
+            cubic.separate(points, &mut labels);
+            log_odds.update(points, &labels);
+        }
+        ds_mean.end_cycle();
+        ds_pp.end_cycle();
+        let refs: Vec<&[nalgebra::Point3<f32>]> = clouds.iter().map(|c| c.0.as_slice()).collect();
+        let mut zd = vec![CellState::Empty; g.len()];
+        for i in zdiff.detect(&refs, &g) {
+            zd[i as usize] = CellState::Occupied;
+        }
+        let lo: Vec<CellState> = (0..g.len()).map(|i| log_odds.state(i)).collect();
+        let states = [ds_states(ds_mean.grid()), ds_states(ds_pp.grid()), zd, lo];
+        let truths = [ideal.step(k), analytic(&sim, &static_truth, &band, &g, frame.time)];
+        let mut row = [[Confusion::default(); 4]; 2];
+        for (t, truth) in truths.iter().enumerate() {
+            for (a, s) in states.iter().enumerate() {
+                row[t][a] = Confusion::of(truth, s);
+            }
+        }
+        result.times.push(frame.time);
+        result.confusion.push(row);
+        let ego = frame.ego_true.translation.vector;
+        let all_points: Vec<_> = clouds.iter().flat_map(|c| c.0.iter().copied()).collect();
+        if setup.render_frames.contains(&k) {
+            let view = View { center_x: f64::from(ego.x) + 10.0, center_y: f64::from(ego.y), size_m: 50.0, scale: 2 };
+            let img = render::render(ds_mean.grid(), &all_points, &view);
+            render::write_png(&out.path(&format!("map_{k:04}.png")), &img)?;
+        }
+        if setup.gif_every > 0 && k % setup.gif_every == 0 {
+            let view = View { center_x: f64::from(ego.x) + 10.0, center_y: f64::from(ego.y), size_m: 40.0, scale: 1 };
+            gif.push(render::render(ds_mean.grid(), &all_points, &view));
+        }
+        progress(&setup.scenario.name, k as u64 + 1, n as u64);
+    }
+    if !gif.is_empty() {
+        render::write_gif(&out.path("run.gif"), &gif, 100 * setup.gif_every as u32)?;
+    }
+    out.write("config.ron", &config.to_ron())?;
+    out.write("scenario.ron", &setup.scenario.to_ron())?;
+    write_tables(&result, out)?;
+    let report = figures(setup, &result, out)?;
+    Ok((report, result))
+}
+
+fn write_tables(r: &MappingResult, out: &OutDir) -> Result<(), EvalError> {
+    let mut header = vec!["frame".to_string(), "time_s".to_string(), "truth".to_string(), "algorithm".to_string()];
+    for t in STATE_NAMES {
+        for a in STATE_NAMES {
+            header.push(format!("truth_{t}_algo_{a}_cells"));
+        }
+    }
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut rows = Vec::new();
+    for (k, c) in r.confusion.iter().enumerate() {
+        for (t, truth) in TRUTHS.iter().enumerate() {
+            for (a, algo) in ALGORITHMS.iter().enumerate() {
+                let mut row = vec![k.to_string(), f(r.times[k], 3), truth.to_string(), algo.to_string()];
+                row.extend(c[t][a].counts.iter().flatten().map(|v| v.to_string()));
+                rows.push(row);
+            }
+        }
+    }
+    out.csv("confusion.csv", &header, &rows)?;
+    let mut rows = Vec::new();
+    for (t, truth) in TRUTHS.iter().enumerate() {
+        for (a, algo) in ALGORITHMS.iter().enumerate() {
+            let last = r.confusion.last().map(|c| c[t][a]).unwrap_or_default();
+            rows.push(vec![
+                truth.to_string(),
+                algo.to_string(),
+                f(r.mean(t, a, |c| c.get(CellState::Occupied, CellState::Occupied) as f64), 1),
+                f(r.mean(t, a, |c| c.get(CellState::Empty, CellState::Empty) as f64), 1),
+                f(r.mean(t, a, |c| c.get(CellState::Occupied, CellState::Empty) as f64), 1),
+                f(r.mean(t, a, |c| c.get(CellState::Empty, CellState::Occupied) as f64), 1),
+                f(r.mean(t, a, |c| c.occupied_read_as_empty_m2(r.cell_area)), 3),
+                f(r.mean(t, a, |c| c.known_free_m2(r.cell_area)), 1),
+                f(last.occ_precision(), 4),
+                f(last.occ_recall(), 4),
+            ]);
+        }
+    }
+    out.csv(
+        "summary.csv",
+        &[
+            "truth",
+            "algorithm",
+            "mean_occ_occ_cells",
+            "mean_emp_emp_cells",
+            "mean_occ_read_emp_cells",
+            "mean_emp_read_occ_cells",
+            "mean_occupied_read_as_empty_m2",
+            "mean_known_free_m2",
+            "final_occ_precision",
+            "final_occ_recall",
+        ],
+        &rows,
+    )
+}
+
+const LABELS: [&str; 4] = ["DS (α_MD mean)", "DS (α_MD per point)", "Z-difference", "log-odds"];
+
+fn figures(setup: &MappingSetup, r: &MappingResult, out: &OutDir) -> Result<ExperimentReport, EvalError> {
+    use CellState::*;
+    let panels = [
+        ("truth OCC / algorithm OCC", Occupied, Occupied),
+        ("truth EMP / algorithm EMP", Empty, Empty),
+        ("truth OCC / algorithm EMP", Occupied, Empty),
+        ("truth EMP / algorithm OCC", Empty, Occupied),
+    ];
+    let mut report = ExperimentReport {
+        id: out.id.clone(),
+        title: format!("Static mapping: {}", setup.scenario.name),
+        ..Default::default()
+    };
+    for (t, truth) in TRUTHS.iter().enumerate() {
+        let charts: Vec<LineChart> = panels
+            .iter()
+            .map(|(title, ts, als)| LineChart {
+                title: format!("{title} ({truth} truth)"),
+                x_label: "time (s)".into(),
+                y_label: "cells".into(),
+                series: (0..4)
+                    .map(|a| Series {
+                        label: LABELS[a].into(),
+                        points: r.times.iter().zip(&r.confusion).map(|(t0, c)| (*t0, c[t][a].get(*ts, *als) as f64)).collect(),
+                        color: PALETTE[a],
+                    })
+                    .collect(),
+                ..Default::default()
+            })
+            .collect();
+        let name = format!("fig4_3_{truth}_truth");
+        write_panels(&out.stem(&name), &charts, 2, (620, 420))?;
+        report.figures.push(out.figure(
+            &name,
+            "Fig. 4.3",
+            &format!(
+                "Confusion cells over the drive against the {truth} truth: top row higher is better, bottom row lower is better; Z-difference reads all unknown space as empty."
+            ),
+        ));
+    }
+    for k in &setup.render_frames {
+        if *k < r.times.len() {
+            report.figures.push(crate::output::FigureEntry {
+                png: format!("{}/map_{k:04}.png", out.id),
+                thesis: "Fig. 4.1/4.4".into(),
+                caption: format!(
+                    "DS map (α_MD mean) at t = {:.1} s: orange→yellow belief of empty, blue→red→turquoise→yellow belief of occupied, grey unknown, green points, 1 m grid.",
+                    r.times[*k]
+                ),
+            });
+        }
+    }
+    for (t, truth) in TRUTHS.iter().enumerate() {
+        for (a, algo) in ALGORITHMS.iter().enumerate() {
+            report.headline.push((
+                format!("{algo}: mean OCC/OCC cells ({truth} truth)"),
+                f(r.mean(t, a, |c| c.get(Occupied, Occupied) as f64), 0),
+            ));
+        }
+        for (a, algo) in ALGORITHMS.iter().enumerate() {
+            report.headline.push((
+                format!("{algo}: mean occupied read as empty, m² ({truth} truth)"),
+                f(r.mean(t, a, |c| c.occupied_read_as_empty_m2(r.cell_area)), 2),
+            ));
+        }
+    }
+    for (a, algo) in ALGORITHMS.iter().enumerate() {
+        report.headline.push((format!("{algo}: mean known free area, m²"), f(r.mean(1, a, |c| c.known_free_m2(r.cell_area)), 0)));
+    }
+    Ok(report)
+}

@@ -1,0 +1,120 @@
+//! Roll in a turn (thesis §4.2.3, Fig. 4.6): the vehicle rolls a few degrees while the pose
+//! estimate stays planar. The cubic filter compares world heights with a fixed threshold,
+//! so the tilted ground far from the vehicle rises above 0.15 m and becomes "obstacle";
+//! the RANSAC plane fit follows the tilt. Open flat ground: every OCC cell is false.
+
+use dsgrid_fusion::ground::GroundMethod;
+use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+
+use crate::metrics::ds_states;
+use crate::output::{f, ExperimentReport, OutDir, Progress};
+use crate::plot::{write_figure, LineChart, Series, PALETTE};
+use crate::render::{self, Image, View};
+use crate::{bridge, EvalError};
+
+use super::mapping::scene_geometry;
+
+/// Runs both separators over the drive; `frames` limits the run.
+pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, out: &OutDir, progress: Progress<'_>) -> Result<ExperimentReport, EvalError> {
+    let sim = Simulator::new(scenario);
+    let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+    let g = scene_geometry(&sim, config.grid.resolution, 25.0);
+    let methods = [("cubic", GroundMethod::Cubic), ("ransac", GroundMethod::Ransac)];
+    let mut pipelines: Vec<Pipeline> = methods
+        .iter()
+        .map(|(_, m)| {
+            let mut c = *config;
+            c.ground.method = *m;
+            Pipeline::new(&c, g)
+        })
+        .collect();
+    let mut rows = Vec::new();
+    let mut series: Vec<Vec<(f64, f64)>> = vec![Vec::new(); 2];
+    let mut roll = Vec::new();
+    for k in 0..n {
+        let frame = sim.frame(k);
+        let clouds: Vec<_> = frame.scans.iter().map(bridge::estimated_world_points).collect();
+        let mut counts = Vec::new();
+        for (i, p) in pipelines.iter_mut().enumerate() {
+            for (pts, origin) in &clouds {
+                p.add_scan(pts, origin);
+            }
+            p.end_cycle();
+            let occ = ds_states(p.grid()).iter().filter(|s| **s == CellState::Occupied).count();
+            series[i].push((frame.time, occ as f64));
+            counts.push(occ);
+        }
+        let r = f64::from(frame.ego_true.rotation.euler_angles().0).to_degrees();
+        roll.push((frame.time, r));
+        rows.push(vec![k.to_string(), f(frame.time, 3), f(r, 3), counts[0].to_string(), counts[1].to_string()]);
+        progress(&scenario.name, k as u64 + 1, n as u64);
+    }
+    out.write("config.ron", &config.to_ron())?;
+    out.write("scenario.ron", &scenario.to_ron())?;
+    out.csv("false_obstacles.csv", &["frame", "time_s", "roll_deg", "cubic_false_obstacle_cells", "ransac_false_obstacle_cells"], &rows)?;
+    let chart = LineChart {
+        title: "False obstacle cells while the vehicle rolls in a turn".into(),
+        x_label: "time (s)".into(),
+        y_label: "OCC cells on open ground".into(),
+        series: methods
+            .iter()
+            .enumerate()
+            .map(|(i, (name, _))| Series { label: format!("{name} ground separation"), points: series[i].clone(), color: PALETTE[i] })
+            .collect(),
+        ..Default::default()
+    };
+    write_figure(&out.stem("false_obstacles"), (900, 560), &chart)?;
+    let roll_chart = LineChart {
+        title: "Vehicle roll (not in the planar pose estimate)".into(),
+        x_label: "time (s)".into(),
+        y_label: "roll (°)".into(),
+        series: vec![Series { label: "true roll".into(), points: roll.clone(), color: PALETTE[3] }],
+        ..Default::default()
+    };
+    write_figure(&out.stem("roll"), (900, 360), &roll_chart)?;
+    // Final obstacle maps side by side.
+    let last = sim.frame(n - 1).ego_true.translation.vector;
+    let view = View { center_x: f64::from(last.x), center_y: f64::from(last.y), size_m: 60.0, scale: 1 };
+    let imgs: Vec<Image> = pipelines.iter().map(|p| render::render(p.grid(), &[], &view)).collect();
+    render::write_png(&out.path("final_maps.png"), &side_by_side(&imgs))?;
+    let total = |i: usize| series[i].iter().map(|p| p.1).sum::<f64>() / n.max(1) as f64;
+    let max_roll = roll.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Ground separation under roll".into(),
+        figures: vec![
+            out.figure("false_obstacles", "Fig. 4.6", "False obstacle cells over time: the cubic filter's count jumps while the body rolls in the turns; RANSAC stays near zero."),
+            out.figure("roll", "Fig. 4.6", "The true roll of the body (the planar pose estimate reports zero)."),
+            crate::output::FigureEntry {
+                png: format!("{}/final_maps.png", out.id),
+                thesis: "Fig. 4.6".into(),
+                caption: "Final DS maps around the vehicle, cubic filter (left) and RANSAC (right): red-yellow cells are false obstacles.".into(),
+            },
+        ],
+        headline: vec![
+            ("largest roll, °".into(), f(max_roll, 2)),
+            ("cubic: mean false obstacle cells".into(), f(total(0), 1)),
+            ("RANSAC: mean false obstacle cells".into(), f(total(1), 1)),
+        ],
+        notes: vec![],
+    })
+}
+
+/// Joins images left to right with a 4 px white gap.
+pub fn side_by_side(imgs: &[Image]) -> Image {
+    let gap = 4;
+    let h = imgs.iter().map(|i| i.height).max().unwrap_or(1);
+    let w = imgs.iter().map(|i| i.width).sum::<u32>() + gap * imgs.len().saturating_sub(1) as u32;
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    let mut x0 = 0;
+    for img in imgs {
+        for y in 0..img.height {
+            let src = &img.rgb[(y * img.width * 3) as usize..((y + 1) * img.width * 3) as usize];
+            let start = ((y * w + x0) * 3) as usize;
+            rgb[start..start + src.len()].copy_from_slice(src);
+        }
+        x0 += img.width + gap;
+    }
+    Image { width: w, height: h, rgb }
+}

@@ -1,0 +1,295 @@
+//! Thesis-style figures with plotters, each written as PNG and SVG.
+//!
+//! Text is drawn with a bundled font (Ubuntu Light, from `epaint_default_fonts`), so no
+//! system font or graphics library is needed.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::EvalError;
+
+/// One curve of a line chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// Colour (RGB).
+    pub color: (u8, u8, u8),
+}
+
+/// A line chart.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LineChart {
+    /// Title above the plot.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Horizontal reference lines (y, label), drawn dashed in grey.
+    pub reference_lines: Vec<(f64, String)>,
+    /// Logarithmic y axis (values ≤ 0 are left out).
+    pub log_y: bool,
+}
+
+/// A heat map over a regular (x, y) grid: `values[row][col]`, row = y index from the bottom.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HeatMap {
+    /// Title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// x range covered by the columns.
+    pub x_range: (f64, f64),
+    /// y range covered by the rows.
+    pub y_range: (f64, f64),
+    /// Values, rows bottom to top.
+    pub values: Vec<Vec<f64>>,
+    /// Value mapped to the lowest and highest colour.
+    pub value_range: (f64, f64),
+}
+
+/// Colours used across figures, one per algorithm or variant.
+pub const PALETTE: [(u8, u8, u8); 8] = [
+    (31, 119, 180),
+    (214, 39, 40),
+    (44, 160, 44),
+    (148, 103, 189),
+    (255, 127, 14),
+    (140, 86, 75),
+    (227, 119, 194),
+    (23, 190, 207),
+];
+
+const FONT: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        for style in [FontStyle::Normal, FontStyle::Bold, FontStyle::Italic, FontStyle::Oblique] {
+            // The bundled font is valid TrueType; a failure would only drop text.
+            let _ = plotters::style::register_font(FONT, style, epaint_default_fonts::UBUNTU_LIGHT);
+        }
+    });
+}
+
+fn err(path: &Path, e: impl std::fmt::Display) -> EvalError {
+    EvalError::Plot {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Something drawable on any plotters backend.
+pub trait Figure {
+    /// Draws into `area`.
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Writes a figure as `<stem>.png` (width × height px) and `<stem>.svg`, each under a
+/// temporary name first.
+pub fn write_figure(stem: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), EvalError> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let tmp_png = stem.with_extension("tmp.png");
+    let tmp_svg = stem.with_extension("tmp.svg");
+    {
+        let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&png, e))?;
+        figure.draw(&root).map_err(|e| err(&png, e))?;
+        root.present().map_err(|e| err(&png, e))?;
+    }
+    {
+        let root = SVGBackend::new(&tmp_svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&svg, e))?;
+        figure.draw(&root).map_err(|e| err(&svg, e))?;
+        root.present().map_err(|e| err(&svg, e))?;
+    }
+    std::fs::rename(&tmp_png, &png).map_err(|e| err(&png, e))?;
+    std::fs::rename(&tmp_svg, &svg).map_err(|e| err(&svg, e))?;
+    Ok(())
+}
+
+/// Figures laid out in a grid of panels.
+pub struct Panels<'a, T> {
+    /// The panels, row by row.
+    pub items: &'a [T],
+    /// Panels per row.
+    pub columns: usize,
+}
+
+impl<T: Figure> Figure for Panels<'_, T> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let cols = self.columns.max(1);
+        let rows = self.items.len().div_ceil(cols).max(1);
+        for (a, item) in area.split_evenly((rows, cols)).iter().zip(self.items) {
+            item.draw(a)?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes figures as panels of one image, `columns` per row, each panel `panel` px.
+pub fn write_panels<T: Figure>(stem: &Path, items: &[T], columns: usize, panel: (u32, u32)) -> Result<(), EvalError> {
+    let cols = columns.max(1);
+    let rows = items.len().div_ceil(cols).max(1);
+    write_figure(stem, (panel.0 * cols as u32, panel.1 * rows as u32), &Panels { items, columns: cols })
+}
+
+fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
+    let pts = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite() && (!chart.log_y || p.1 > 0.0));
+    let refs = chart.reference_lines.iter().map(|r| r.0).filter(|v| !chart.log_y || *v > 0.0);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in pts {
+        x0 = x0.min(p.0);
+        x1 = x1.max(p.0);
+        y0 = y0.min(p.1);
+        y1 = y1.max(p.1);
+    }
+    for v in refs {
+        y0 = y0.min(v);
+        y1 = y1.max(v);
+    }
+    if x0 > x1 {
+        (x0, x1) = (0.0, 1.0);
+    }
+    if y0 > y1 {
+        (y0, y1) = (if chart.log_y { 1e-3 } else { 0.0 }, 1.0);
+    }
+    if x1 - x0 < 1e-12 {
+        x1 = x0 + 1.0;
+    }
+    if chart.log_y {
+        (y0, y1) = (y0 / 2.0, y1 * 2.0);
+    } else {
+        let pad = ((y1 - y0) * 0.05).max(1e-9);
+        (y0, y1) = (if y0 >= 0.0 { 0.0f64.max(y0 - pad) } else { y0 - pad }, y1 + pad);
+    }
+    ((x0, x1), (y0, y1))
+}
+
+impl Figure for LineChart {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_line_chart(area, self)
+    }
+}
+
+fn draw_line_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &LineChart) -> Result<(), String> {
+    let ((x0, x1), (y0, y1)) = bounds(chart);
+    let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(&chart.title, (FONT, 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64);
+    macro_rules! body {
+        ($ctx:expr) => {{
+            let mut ctx = $ctx;
+            ctx.configure_mesh()
+                .x_desc(&chart.x_label)
+                .y_desc(&chart.y_label)
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(s)?;
+            for (v, label) in &chart.reference_lines {
+                let style = ShapeStyle::from(&RGBColor(110, 110, 110)).stroke_width(1);
+                ctx.draw_series(DashedLineSeries::new(vec![(x0, *v), (x1, *v)], 6, 4, style))
+                    .map_err(s)?
+                    .label(label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(110, 110, 110)));
+            }
+            for series in &chart.series {
+                let (r, g, b) = series.color;
+                let color = RGBColor(r, g, b);
+                let pts: Vec<(f64, f64)> = series
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite() && (!chart.log_y || p.1 > 0.0))
+                    .collect();
+                ctx.draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .map_err(s)?
+                    .label(series.label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            }
+            if chart.series.len() + chart.reference_lines.len() > 1 || chart.series.iter().any(|x| !x.label.is_empty()) {
+                ctx.configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(RGBColor(180, 180, 180))
+                    .label_font((FONT, 13))
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(s)?;
+            }
+        }};
+    }
+    if chart.log_y {
+        body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(s)?);
+    } else {
+        body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(s)?);
+    }
+    Ok(())
+}
+
+impl Figure for HeatMap {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_heat_map(area, self)
+    }
+}
+
+fn draw_heat_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, map: &HeatMap) -> Result<(), String> {
+    let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (x0, x1) = map.x_range;
+    let (y0, y1) = map.y_range;
+    let mut ctx = ChartBuilder::on(area)
+        .caption(&map.title, (FONT, 16))
+        .margin(10)
+        .x_label_area_size(38)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(s)?;
+    ctx.configure_mesh()
+        .disable_mesh()
+        .x_desc(&map.x_label)
+        .y_desc(&map.y_label)
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .draw()
+        .map_err(s)?;
+    let rows = map.values.len().max(1);
+    let (lo, hi) = map.value_range;
+    let span = (hi - lo).max(1e-12);
+    for (r, row) in map.values.iter().enumerate() {
+        let cols = row.len().max(1);
+        let dy = (y1 - y0) / rows as f64;
+        let dx = (x1 - x0) / cols as f64;
+        ctx.draw_series(row.iter().enumerate().map(|(c, v)| {
+            let t = ((v - lo) / span).clamp(0.0, 1.0);
+            let color = ViridisRGB::get_color(t);
+            let a = (x0 + c as f64 * dx, y0 + r as f64 * dy);
+            let b = (a.0 + dx, a.1 + dy);
+            Rectangle::new([a, b], color.filled())
+        }))
+        .map_err(s)?;
+    }
+    Ok(())
+}
+

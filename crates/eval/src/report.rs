@@ -1,0 +1,65 @@
+//! The report: `report.md` and `report.html` listing every figure next to the thesis figure
+//! it reproduces, a one-line caption, and the headline numbers. The HTML page references
+//! the PNGs by relative path and needs nothing online.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use dsgrid_sim::export::write_atomic;
+
+use crate::output::ExperimentReport;
+use crate::EvalError;
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Writes `root/report.md` and `root/report.html`.
+pub fn write(root: &Path, title: &str, preface: &str, reports: &[ExperimentReport]) -> Result<(), EvalError> {
+    let mut md = format!("# {title}\n\n{preface}\n\n## Headline numbers\n\n| experiment | quantity | value |\n|---|---|---:|\n");
+    for r in reports {
+        for (q, v) in &r.headline {
+            let _ = writeln!(md, "| {} | {} | {} |", r.id, q, v);
+        }
+    }
+    for r in reports {
+        let _ = write!(md, "\n## {} (`{}`)\n\n", r.title, r.id);
+        for n in &r.notes {
+            let _ = writeln!(md, "{n}\n");
+        }
+        for fig in &r.figures {
+            let _ = write!(md, "**{}** — {}\n\n![{}]({})\n\n", fig.thesis, fig.caption, fig.thesis, fig.png);
+        }
+    }
+    let mut html = format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}td.v{{text-align:right}}figure{{margin:1.5em 0}}img{{max-width:100%;border:1px solid #ddd}}figcaption{{color:#444}}</style></head><body>\n<h1>{t}</h1>\n<p>{p}</p>\n<h2>Headline numbers</h2>\n<table><tr><th>experiment</th><th>quantity</th><th>value</th></tr>\n",
+        t = escape(title),
+        p = escape(preface)
+    );
+    for r in reports {
+        for (q, v) in &r.headline {
+            let _ = writeln!(html, "<tr><td>{}</td><td>{}</td><td class=\"v\">{}</td></tr>", escape(&r.id), escape(q), escape(v));
+        }
+    }
+    html.push_str("</table>\n");
+    for r in reports {
+        let _ = writeln!(html, "<h2>{} (<code>{}</code>)</h2>", escape(&r.title), escape(&r.id));
+        for n in &r.notes {
+            let _ = writeln!(html, "<p>{}</p>", escape(n));
+        }
+        for fig in &r.figures {
+            let _ = writeln!(
+                html,
+                "<figure><img src=\"{}\" alt=\"{}\"><figcaption><b>{}</b> — {}</figcaption></figure>",
+                escape(&fig.png),
+                escape(&fig.thesis),
+                escape(&fig.thesis),
+                escape(&fig.caption)
+            );
+        }
+    }
+    html.push_str("</body></html>\n");
+    write_atomic(&root.join("report.md"), md.as_bytes())?;
+    write_atomic(&root.join("report.html"), html.as_bytes())?;
+    Ok(())
+}
