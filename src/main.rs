@@ -131,7 +131,9 @@ impl Bars {
     }
 
     fn update(&self, stage: &str, done: u64, total: u64) {
-        let Ok(mut bars) = self.bars.lock() else { return };
+        let Ok(mut bars) = self.bars.lock() else {
+            return;
+        };
         let bar = bars
             .entry(stage.to_string())
             .or_insert_with(|| self.multi.add(progress_bar(total as usize, stage)));
@@ -153,7 +155,10 @@ fn load_config(path: Option<&Path>) -> Result<PipelineConfig> {
 fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) -> Result<()> {
     for id in only {
         if !experiments::IDS.contains(&id.as_str()) {
-            bail!("--only: unknown experiment {id:?}; expected one of {}", experiments::IDS.join(", "));
+            bail!(
+                "--only: unknown experiment {id:?}; expected one of {}",
+                experiments::IDS.join(", ")
+            );
         }
     }
     let ids: Vec<&str> = experiments::IDS
@@ -168,14 +173,20 @@ fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) ->
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let start = Instant::now();
     let bars = Bars::new();
-    let reports = experiments::run_all(&ids, out, &opts, &|s: &str, d: u64, t: u64| bars.update(s, d, t))?;
+    let reports = experiments::run_all(&ids, out, &opts, &|s: &str, d: u64, t: u64| {
+        bars.update(s, d, t)
+    })?;
     let secs = start.elapsed().as_secs_f64();
     let preface = format!(
         "Reproduction of Högger (2016) with dsgrid {}: experiments {} in {:.0} s{}.",
         env!("CARGO_PKG_VERSION"),
         ids.join(", "),
         secs,
-        if quick { " (quick smoke run: shortened durations)" } else { "" }
+        if quick {
+            " (quick smoke run: shortened durations)"
+        } else {
+            ""
+        }
     );
     report::write(out, "dsgrid reproduce", &preface, &reports)?;
     for r in &reports {
@@ -183,7 +194,10 @@ fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) ->
             println!("{:<16} {q}: {v}", r.id);
         }
     }
-    println!("report: {} ({secs:.0} s)", out.join("report.html").display());
+    println!(
+        "report: {} ({secs:.0} s)",
+        out.join("report.html").display()
+    );
     Ok(())
 }
 
@@ -203,8 +217,15 @@ fn run_scenario(file: &Path, config: Option<&Path>, out: &Path) -> Result<()> {
     };
     let dir = OutDir::new(out, &scenario.name)?;
     let bars = Bars::new();
-    let (report, _) = mapping::run(&setup, &dir, &|s: &str, d: u64, t: u64| bars.update(s, d, t))?;
-    report::write(out, &format!("dsgrid run {}", scenario.name), &format!("Scenario {}", file.display()), &[report.clone()])?;
+    let (report, _) = mapping::run(&setup, &dir, &|s: &str, d: u64, t: u64| {
+        bars.update(s, d, t)
+    })?;
+    report::write(
+        out,
+        &format!("dsgrid run {}", scenario.name),
+        &format!("Scenario {}", file.display()),
+        std::slice::from_ref(&report),
+    )?;
     for (q, v) in &report.headline {
         println!("{q}: {v}");
     }
@@ -225,7 +246,12 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { files } => check(&files),
         Command::Simulate { file, out } => simulate(&file, &out),
-        Command::Reproduce { out, only, quick, config } => reproduce(&out, &only, quick, config.as_deref()),
+        Command::Reproduce {
+            out,
+            only,
+            quick,
+            config,
+        } => reproduce(&out, &only, quick, config.as_deref()),
         Command::Run { file, config, out } => run_scenario(&file, config.as_deref(), &out),
     }
 }

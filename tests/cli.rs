@@ -110,7 +110,7 @@ fn simulate_writes_clouds_poses_and_truth() {
 }
 
 #[test]
-fn reproduce_quick_writes_the_summary() {
+fn reproduce_quick_writes_the_report() {
     let dir = temp_dir("reproduce");
     let out = dsgrid(&[
         "--threads",
@@ -118,20 +118,18 @@ fn reproduce_quick_writes_the_summary() {
         "reproduce",
         "--quick",
         "--only",
-        "calibration,pedestrians",
+        "alpha_md,beam_spacing",
         "--out",
         dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let csv = std::fs::read_to_string(dir.join("simulation/summary.csv")).unwrap();
-    let rows: Vec<&str> = csv.lines().collect();
-    assert_eq!(rows.len(), 3);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("Fig. 2.2") && md.contains("Fig. C.1"), "{md}");
+    assert!(dir.join("report.html").exists());
     assert!(
-        rows[1].starts_with("pedestrians,20,2,57600,"),
-        "{}",
-        rows[1]
+        dir.join("alpha_md/alpha_md.png").exists()
+            && dir.join("beam_spacing/beam_spacing.svg").exists()
     );
-    assert!(dir.join("report.md").exists());
     let out = dsgrid(&[
         "reproduce",
         "--only",
@@ -141,4 +139,60 @@ fn reproduce_quick_writes_the_summary() {
     ]);
     assert!(!out.status.success());
     assert!(stderr(&out).contains("unknown experiment \"nonsense\""));
+    let bad = dir.join("bad.ron");
+    std::fs::write(&bad, "(decay: (beta: 2.0))").unwrap();
+    let out = dsgrid(&[
+        "reproduce",
+        "--only",
+        "alpha_md",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&out).contains("decay.beta: expected a value in (0, 1]"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn run_maps_a_small_scenario_end_to_end() {
+    let dir = temp_dir("run");
+    let out = dsgrid(&[
+        "run",
+        &repo("tests/data/small_street.ron"),
+        "--config",
+        &repo("configs/thesis.ron"),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let run = dir.join("small_street");
+    for f in [
+        "confusion.csv",
+        "summary.csv",
+        "config.ron",
+        "scenario.ron",
+        "fig4_3_thesis_truth.png",
+        "fig4_3_analytic_truth.svg",
+        "run.gif",
+        "map_0014.png",
+    ] {
+        assert!(run.join(f).exists(), "{f} missing");
+    }
+    let confusion = std::fs::read_to_string(run.join("confusion.csv")).unwrap();
+    assert_eq!(confusion.lines().count(), 1 + 15 * 2 * 4);
+    let summary = std::fs::read_to_string(run.join("summary.csv")).unwrap();
+    // The DS grid found some of the cars (analytic truth OCC read as OCC).
+    let ds = summary
+        .lines()
+        .find(|l| l.starts_with("analytic,ds_mean,"))
+        .unwrap();
+    let occ_occ: f64 = ds.split(',').nth(2).unwrap().parse().unwrap();
+    assert!(occ_occ > 50.0, "{ds}");
+    assert!(std::fs::read_to_string(dir.join("report.html"))
+        .unwrap()
+        .contains("small_street/fig4_3_thesis_truth.png"));
 }

@@ -13,9 +13,8 @@ use dsgrid_fusion::baseline::LogOddsGrid;
 use dsgrid_fusion::ground::{CubicFilter, GroundMethod, GroundSeparator};
 use dsgrid_fusion::{Pipeline, PipelineConfig};
 use dsgrid_sim::Simulator;
-use nalgebra::Point3;
 
-type Clouds = Vec<(Vec<Point3<f32>>, [Point3<f32>; 1])>;
+type Clouds = Vec<bridge::WorldScan>;
 
 fn frames(c: &mut Criterion) {
     let scenario = scenarios::bundled("urban_static").unwrap().unwrap();

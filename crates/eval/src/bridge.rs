@@ -5,8 +5,11 @@
 use dsgrid_sim::Scan;
 use nalgebra::Point3;
 
+/// A scan as the fusion takes it: world points and the laser origin.
+pub type WorldScan = (Vec<Point3<f32>>, [Point3<f32>; 1]);
+
 /// Points and laser origin of a scan in the world frame of the estimated sensor pose.
-pub fn estimated_world_points(scan: &Scan) -> (Vec<Point3<f32>>, [Point3<f32>; 1]) {
+pub fn estimated_world_points(scan: &Scan) -> WorldScan {
     let pose = &scan.world_from_sensor_estimated;
     let points = scan.points_in_sensor.iter().map(|p| pose * p).collect();
     (points, [pose.translation.vector.into()])

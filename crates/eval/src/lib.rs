@@ -10,9 +10,9 @@ pub mod bridge;
 pub mod experiments;
 pub mod metrics;
 pub mod output;
-pub mod truth;
 pub mod scenarios;
 pub mod simulation;
+pub mod truth;
 
 pub mod plot;
 pub mod render;

@@ -27,7 +27,11 @@ pub struct Confusion {
 impl Confusion {
     /// Counts `algorithm` against `truth` (same length, same geometry).
     pub fn of(truth: &[CellState], algorithm: &[CellState]) -> Confusion {
-        assert_eq!(truth.len(), algorithm.len(), "truth and algorithm rasters differ in size");
+        assert_eq!(
+            truth.len(),
+            algorithm.len(),
+            "truth and algorithm rasters differ in size"
+        );
         truth
             .par_chunks(1 << 16)
             .zip(algorithm.par_chunks(1 << 16))
@@ -90,7 +94,10 @@ fn ratio(a: u64, b: u64) -> f64 {
 
 /// States of every cell of an evidential grid (the export pass).
 pub fn ds_states(grid: &EvidentialGrid) -> Vec<CellState> {
-    grid.to_occupancy_grid().into_iter().map(state_of_value).collect()
+    grid.to_occupancy_grid()
+        .into_iter()
+        .map(state_of_value)
+        .collect()
 }
 
 #[cfg(test)]
@@ -100,8 +107,12 @@ mod tests {
 
     #[test]
     fn hand_made_grids() {
-        let truth = [Occupied, Occupied, Occupied, Empty, Empty, Empty, Unknown, Empty];
-        let algo = [Occupied, Empty, Unknown, Occupied, Empty, Empty, Empty, Unknown];
+        let truth = [
+            Occupied, Occupied, Occupied, Empty, Empty, Empty, Unknown, Empty,
+        ];
+        let algo = [
+            Occupied, Empty, Unknown, Occupied, Empty, Empty, Empty, Unknown,
+        ];
         let c = Confusion::of(&truth, &algo);
         assert_eq!(c.counts, [[1, 1, 1], [1, 2, 1], [0, 1, 0]]);
         assert_eq!(c.total(), 8);

@@ -85,10 +85,18 @@ impl OutDir {
 
     /// Writes a CSV table: `header` column names (with units), rows of cells.
     pub fn csv(&self, name: &str, header: &[&str], rows: &[Vec<String>]) -> Result<(), EvalError> {
-        let mut text = header.iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",");
+        let mut text = header
+            .iter()
+            .map(|h| csv_field(h))
+            .collect::<Vec<_>>()
+            .join(",");
         text.push('\n');
         for r in rows {
-            let _ = writeln!(text, "{}", r.iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(","));
+            let _ = writeln!(
+                text,
+                "{}",
+                r.iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(",")
+            );
         }
         self.write(name, &text)
     }

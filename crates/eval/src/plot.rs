@@ -38,6 +38,8 @@ pub struct LineChart {
     pub reference_lines: Vec<(f64, String)>,
     /// Logarithmic y axis (values ≤ 0 are left out).
     pub log_y: bool,
+    /// Logarithmic x axis (values ≤ 0 are left out).
+    pub log_x: bool,
 }
 
 /// A heat map over a regular (x, y) grid: `values[row][col]`, row = y index from the bottom.
@@ -76,7 +78,12 @@ const FONT: &str = "sans-serif";
 fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
-        for style in [FontStyle::Normal, FontStyle::Bold, FontStyle::Italic, FontStyle::Oblique] {
+        for style in [
+            FontStyle::Normal,
+            FontStyle::Bold,
+            FontStyle::Italic,
+            FontStyle::Oblique,
+        ] {
             // The bundled font is valid TrueType; a failure would only drop text.
             let _ = plotters::style::register_font(FONT, style, epaint_default_fonts::UBUNTU_LIGHT);
         }
@@ -141,10 +148,22 @@ impl<T: Figure> Figure for Panels<'_, T> {
 }
 
 /// Writes figures as panels of one image, `columns` per row, each panel `panel` px.
-pub fn write_panels<T: Figure>(stem: &Path, items: &[T], columns: usize, panel: (u32, u32)) -> Result<(), EvalError> {
+pub fn write_panels<T: Figure>(
+    stem: &Path,
+    items: &[T],
+    columns: usize,
+    panel: (u32, u32),
+) -> Result<(), EvalError> {
     let cols = columns.max(1);
     let rows = items.len().div_ceil(cols).max(1);
-    write_figure(stem, (panel.0 * cols as u32, panel.1 * rows as u32), &Panels { items, columns: cols })
+    write_figure(
+        stem,
+        (panel.0 * cols as u32, panel.1 * rows as u32),
+        &Panels {
+            items,
+            columns: cols,
+        },
+    )
 }
 
 fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
@@ -152,8 +171,17 @@ fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
         .series
         .iter()
         .flat_map(|s| s.points.iter())
-        .filter(|p| p.0.is_finite() && p.1.is_finite() && (!chart.log_y || p.1 > 0.0));
-    let refs = chart.reference_lines.iter().map(|r| r.0).filter(|v| !chart.log_y || *v > 0.0);
+        .filter(|p| {
+            p.0.is_finite()
+                && p.1.is_finite()
+                && (!chart.log_y || p.1 > 0.0)
+                && (!chart.log_x || p.0 > 0.0)
+        });
+    let refs = chart
+        .reference_lines
+        .iter()
+        .map(|r| r.0)
+        .filter(|v| !chart.log_y || *v > 0.0);
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in pts {
         x0 = x0.min(p.0);
@@ -174,11 +202,21 @@ fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
     if x1 - x0 < 1e-12 {
         x1 = x0 + 1.0;
     }
+    if chart.log_x {
+        (x0, x1) = (x0 / 1.2, x1 * 1.2);
+    }
     if chart.log_y {
         (y0, y1) = (y0 / 2.0, y1 * 2.0);
     } else {
         let pad = ((y1 - y0) * 0.05).max(1e-9);
-        (y0, y1) = (if y0 >= 0.0 { 0.0f64.max(y0 - pad) } else { y0 - pad }, y1 + pad);
+        (y0, y1) = (
+            if y0 >= 0.0 {
+                0.0f64.max(y0 - pad)
+            } else {
+                y0 - pad
+            },
+            y1 + pad,
+        );
     }
     ((x0, x1), (y0, y1))
 }
@@ -189,7 +227,10 @@ impl Figure for LineChart {
     }
 }
 
-fn draw_line_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &LineChart) -> Result<(), String> {
+fn draw_line_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &LineChart,
+) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = bounds(chart);
     let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let mut builder = ChartBuilder::on(area);
@@ -201,9 +242,13 @@ fn draw_line_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Li
     macro_rules! body {
         ($ctx:expr) => {{
             let mut ctx = $ctx;
+            let y_span = (y1 - y0).abs();
+            let x_span = (x1 - x0).abs();
             ctx.configure_mesh()
                 .x_desc(&chart.x_label)
                 .y_desc(&chart.y_label)
+                .x_label_formatter(&|v: &f64| tick(*v, x_span, chart.log_x))
+                .y_label_formatter(&|v: &f64| tick(*v, y_span, chart.log_y))
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 14))
                 .light_line_style(RGBColor(235, 235, 235))
@@ -214,7 +259,9 @@ fn draw_line_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Li
                 ctx.draw_series(DashedLineSeries::new(vec![(x0, *v), (x1, *v)], 6, 4, style))
                     .map_err(s)?
                     .label(label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(110, 110, 110)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(110, 110, 110))
+                    });
             }
             for series in &chart.series {
                 let (r, g, b) = series.color;
@@ -223,14 +270,23 @@ fn draw_line_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Li
                     .points
                     .iter()
                     .copied()
-                    .filter(|p| p.0.is_finite() && p.1.is_finite() && (!chart.log_y || p.1 > 0.0))
+                    .filter(|p| {
+                        p.0.is_finite()
+                            && p.1.is_finite()
+                            && (!chart.log_y || p.1 > 0.0)
+                            && (!chart.log_x || p.0 > 0.0)
+                    })
                     .collect();
                 ctx.draw_series(LineSeries::new(pts, color.stroke_width(2)))
                     .map_err(s)?
                     .label(series.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                    });
             }
-            if chart.series.len() + chart.reference_lines.len() > 1 || chart.series.iter().any(|x| !x.label.is_empty()) {
+            if chart.series.len() + chart.reference_lines.len() > 1
+                || chart.series.iter().any(|x| !x.label.is_empty())
+            {
                 ctx.configure_series_labels()
                     .background_style(WHITE.mix(0.85))
                     .border_style(RGBColor(180, 180, 180))
@@ -241,12 +297,36 @@ fn draw_line_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Li
             }
         }};
     }
-    if chart.log_y {
-        body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(s)?);
-    } else {
-        body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(s)?);
+    match (chart.log_x, chart.log_y) {
+        (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(s)?),
+        (false, true) => body!(builder
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(s)?),
+        (true, false) => body!(builder
+            .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+            .map_err(s)?),
+        (true, true) => body!(builder
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(s)?),
     }
     Ok(())
+}
+
+/// Tick label: integers for wide linear ranges, significant digits otherwise.
+fn tick(v: f64, span: f64, log: bool) -> String {
+    if log {
+        if v >= 1.0 {
+            format!("{v:.0}")
+        } else {
+            format!("{v}")
+        }
+    } else if span >= 20.0 {
+        format!("{v:.0}")
+    } else if span >= 2.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.3}")
+    }
 }
 
 impl Figure for HeatMap {
@@ -255,7 +335,10 @@ impl Figure for HeatMap {
     }
 }
 
-fn draw_heat_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, map: &HeatMap) -> Result<(), String> {
+fn draw_heat_map<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    map: &HeatMap,
+) -> Result<(), String> {
     let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let (x0, x1) = map.x_range;
     let (y0, y1) = map.y_range;
@@ -292,4 +375,3 @@ fn draw_heat_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, map: &HeatMa
     }
     Ok(())
 }
-

@@ -106,7 +106,11 @@ pub fn render(grid: &EvidentialGrid, points: &[Point3<f32>], view: &View) -> Ima
             };
             for dy in 0..view.scale {
                 for dx in 0..view.scale {
-                    img.put(cx * view.scale + dx, size - 1 - (cy * view.scale + dy), color);
+                    img.put(
+                        cx * view.scale + dx,
+                        size - 1 - (cy * view.scale + dy),
+                        color,
+                    );
                 }
             }
         }
@@ -167,8 +171,8 @@ pub fn write_gif(path: &Path, frames: &[Image], delay_ms: u32) -> Result<(), Eva
     };
     let tmp = path.with_extension("tmp.gif");
     {
-        let mut backend =
-            BitMapBackend::gif(&tmp, (first.width, first.height), delay_ms).map_err(|e| err(path, e))?;
+        let mut backend = BitMapBackend::gif(&tmp, (first.width, first.height), delay_ms)
+            .map_err(|e| err(path, e))?;
         for img in frames {
             backend
                 .blit_bitmap((0, 0), (img.width, img.height), &img.rgb)
@@ -191,15 +195,40 @@ mod tests {
         let occ = g.index_of(0.55, 0.55).unwrap() as u32;
         let free = g.index_of(-1.05, -1.05).unwrap() as u32;
         grid.fuse(&[
-            CellMass { index: occ.min(free), mass: if occ < free { Mass::occupied(0.9) } else { Mass::free(0.9) } },
-            CellMass { index: occ.max(free), mass: if occ < free { Mass::free(0.9) } else { Mass::occupied(0.9) } },
+            CellMass {
+                index: occ.min(free),
+                mass: if occ < free {
+                    Mass::occupied(0.9)
+                } else {
+                    Mass::free(0.9)
+                },
+            },
+            CellMass {
+                index: occ.max(free),
+                mass: if occ < free {
+                    Mass::free(0.9)
+                } else {
+                    Mass::occupied(0.9)
+                },
+            },
         ]);
-        let view = View { center_x: 0.0, center_y: 0.0, size_m: 4.0, scale: 1 };
+        let view = View {
+            center_x: 0.0,
+            center_y: 0.0,
+            size_m: 4.0,
+            scale: 1,
+        };
         let img = render(&grid, &[Point3::new(1.55, -1.55, 0.0)], &view);
         assert_eq!((img.width, img.height), (40, 40));
         // Cell (0.5..0.6, 0.5..0.6) → column 25, row from the top 40 − 1 − 25 = 14.
-        assert_eq!(img.get(25, 14), occupied_color(grid.mass_at(occ as usize).occupied));
-        assert_eq!(img.get(9, 40 - 1 - 9), empty_color(grid.mass_at(free as usize).free));
+        assert_eq!(
+            img.get(25, 14),
+            occupied_color(grid.mass_at(occ as usize).occupied)
+        );
+        assert_eq!(
+            img.get(9, 40 - 1 - 9),
+            empty_color(grid.mass_at(free as usize).free)
+        );
         assert_ne!(occupied_color(0.9), empty_color(0.9));
         assert_eq!(img.get(5, 3), UNKNOWN);
         assert_eq!(img.get(35, 40 - 1 - 4), POINT);

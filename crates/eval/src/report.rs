@@ -11,11 +11,18 @@ use crate::output::ExperimentReport;
 use crate::EvalError;
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Writes `root/report.md` and `root/report.html`.
-pub fn write(root: &Path, title: &str, preface: &str, reports: &[ExperimentReport]) -> Result<(), EvalError> {
+pub fn write(
+    root: &Path,
+    title: &str,
+    preface: &str,
+    reports: &[ExperimentReport],
+) -> Result<(), EvalError> {
     let mut md = format!("# {title}\n\n{preface}\n\n## Headline numbers\n\n| experiment | quantity | value |\n|---|---|---:|\n");
     for r in reports {
         for (q, v) in &r.headline {
@@ -28,7 +35,11 @@ pub fn write(root: &Path, title: &str, preface: &str, reports: &[ExperimentRepor
             let _ = writeln!(md, "{n}\n");
         }
         for fig in &r.figures {
-            let _ = write!(md, "**{}** — {}\n\n![{}]({})\n\n", fig.thesis, fig.caption, fig.thesis, fig.png);
+            let _ = write!(
+                md,
+                "**{}** — {}\n\n![{}]({})\n\n",
+                fig.thesis, fig.caption, fig.thesis, fig.png
+            );
         }
     }
     let mut html = format!(
@@ -38,12 +49,23 @@ pub fn write(root: &Path, title: &str, preface: &str, reports: &[ExperimentRepor
     );
     for r in reports {
         for (q, v) in &r.headline {
-            let _ = writeln!(html, "<tr><td>{}</td><td>{}</td><td class=\"v\">{}</td></tr>", escape(&r.id), escape(q), escape(v));
+            let _ = writeln!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td class=\"v\">{}</td></tr>",
+                escape(&r.id),
+                escape(q),
+                escape(v)
+            );
         }
     }
     html.push_str("</table>\n");
     for r in reports {
-        let _ = writeln!(html, "<h2>{} (<code>{}</code>)</h2>", escape(&r.title), escape(&r.id));
+        let _ = writeln!(
+            html,
+            "<h2>{} (<code>{}</code>)</h2>",
+            escape(&r.title),
+            escape(&r.id)
+        );
         for n in &r.notes {
             let _ = writeln!(html, "<p>{}</p>", escape(n));
         }

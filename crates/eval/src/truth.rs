@@ -18,18 +18,38 @@ use crate::bridge;
 /// Marks as OCC every cell whose centre's vertical segment through the obstacle band meets
 /// one of `solids`; other cells keep their state. Only cells under each solid's bounding
 /// box are tested.
-pub fn rasterize(solids: &[Placed], band: &Band, geometry: &GridGeometry, states: &mut [CellState]) {
-    let (lo, hi) = (band.ground_z + band.ground_max, band.ground_z + band.obstacle_max);
+pub fn rasterize(
+    solids: &[Placed],
+    band: &Band,
+    geometry: &GridGeometry,
+    states: &mut [CellState],
+) {
+    let (lo, hi) = (
+        band.ground_z + band.ground_max,
+        band.ground_z + band.obstacle_max,
+    );
     for s in solids {
         if s.aabb.maxs.z < lo || s.aabb.mins.z > hi {
             continue;
         }
         let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64 - 1.0) as usize;
         let r = geometry.resolution;
-        let x0 = clamp((f64::from(s.aabb.mins.x) - geometry.origin_x) / r, geometry.width);
-        let x1 = clamp((f64::from(s.aabb.maxs.x) - geometry.origin_x) / r, geometry.width);
-        let y0 = clamp((f64::from(s.aabb.mins.y) - geometry.origin_y) / r, geometry.height);
-        let y1 = clamp((f64::from(s.aabb.maxs.y) - geometry.origin_y) / r, geometry.height);
+        let x0 = clamp(
+            (f64::from(s.aabb.mins.x) - geometry.origin_x) / r,
+            geometry.width,
+        );
+        let x1 = clamp(
+            (f64::from(s.aabb.maxs.x) - geometry.origin_x) / r,
+            geometry.width,
+        );
+        let y0 = clamp(
+            (f64::from(s.aabb.mins.y) - geometry.origin_y) / r,
+            geometry.height,
+        );
+        let y1 = clamp(
+            (f64::from(s.aabb.maxs.y) - geometry.origin_y) / r,
+            geometry.height,
+        );
         for iy in y0..=y1 {
             for ix in x0..=x1 {
                 let (x, y) = geometry.center_of(ix, iy);
@@ -50,7 +70,13 @@ pub fn analytic_static(sim: &Simulator, band: &Band, geometry: &GridGeometry) ->
 }
 
 /// Analytic truth at time `t`: the static truth plus the movers where they are then.
-pub fn analytic(sim: &Simulator, static_truth: &[CellState], band: &Band, geometry: &GridGeometry, t: f64) -> Vec<CellState> {
+pub fn analytic(
+    sim: &Simulator,
+    static_truth: &[CellState],
+    band: &Band,
+    geometry: &GridGeometry,
+    t: f64,
+) -> Vec<CellState> {
     let mut states = static_truth.to_vec();
     rasterize(&sim.movers_at(t), band, geometry, &mut states);
     states
@@ -77,7 +103,11 @@ pub struct IdealFusion {
 impl IdealFusion {
     /// An ideal fusion of `scenario` on `geometry` with `config`'s ground separation and
     /// sensor model, β = 1.
-    pub fn new(scenario: &Scenario, config: &PipelineConfig, geometry: GridGeometry) -> IdealFusion {
+    pub fn new(
+        scenario: &Scenario,
+        config: &PipelineConfig,
+        geometry: GridGeometry,
+    ) -> IdealFusion {
         let mut ideal = *config;
         ideal.decay.beta = 1.0;
         IdealFusion {

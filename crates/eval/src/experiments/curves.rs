@@ -10,29 +10,44 @@ use crate::plot::{write_figure, LineChart, Series, PALETTE};
 use crate::EvalError;
 
 /// α_MD(d) for ground distances 0–50 m, at the sensor height of the bundled rigs (1.9 m).
-pub fn alpha_md_experiment(config: &PipelineConfig, out: &OutDir) -> Result<ExperimentReport, EvalError> {
+pub fn alpha_md_experiment(
+    config: &PipelineConfig,
+    out: &OutDir,
+) -> Result<ExperimentReport, EvalError> {
     let h = 1.9;
     let m = &config.sensor_model;
     let area = config.grid.resolution * config.grid.resolution;
     let pts: Vec<(f64, f64)> = (0..=500)
         .map(|k| {
             let d = k as f64 * 0.1;
-            (d, alpha_md((d * d + h * h).sqrt(), h, m.beam_divergence_deg, area))
+            (
+                d,
+                alpha_md((d * d + h * h).sqrt(), h, m.beam_divergence_deg, area),
+            )
         })
         .collect();
     let mean = mean_alpha_md(2.0, 30.0, h, m.beam_divergence_deg, area);
     out.csv(
         "alpha_md.csv",
         &["ground_distance_m", "alpha_md"],
-        &pts.iter().map(|(d, a)| vec![f(*d, 1), f(*a, 6)]).collect::<Vec<_>>(),
+        &pts.iter()
+            .map(|(d, a)| vec![f(*d, 1), f(*a, 6)])
+            .collect::<Vec<_>>(),
     )?;
     let chart = LineChart {
-        title: format!("Missed-detection rate α_MD (h = {h} m, δ = {}°, {} m cells)", m.beam_divergence_deg, config.grid.resolution),
+        title: format!(
+            "Missed-detection rate α_MD (h = {h} m, δ = {}°, {} m cells)",
+            m.beam_divergence_deg, config.grid.resolution
+        ),
         x_label: "ground distance (m)".into(),
         y_label: "α_MD".into(),
-        series: vec![Series { label: "α_MD = 1 − A_beam / A_cell".into(), points: pts.clone(), color: PALETTE[0] }],
+        series: vec![Series {
+            label: "α_MD = 1 − A_beam / A_cell".into(),
+            points: pts.clone(),
+            color: PALETTE[0],
+        }],
         reference_lines: vec![(mean, format!("mean over 2–30 m = {mean:.4}"))],
-        log_y: false,
+        ..Default::default()
     };
     write_figure(&out.stem("alpha_md"), (900, 560), &chart)?;
     let at50 = pts.last().map_or(0.0, |p| p.1);
@@ -57,7 +72,10 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
     let mut el: Vec<f64> = ELEVATIONS_DEG.iter().map(|&e| f64::from(e)).collect();
     el.sort_by(f64::total_cmp);
     // Symmetric pairs: (−1, 1) is the centre, (13, 15) the outermost.
-    let pairs: Vec<(f64, f64)> = (0..el.len() - 1).map(|k| (el[k], el[k + 1])).filter(|p| p.0 >= -1.0).collect();
+    let pairs: Vec<(f64, f64)> = (0..el.len() - 1)
+        .map(|k| (el[k], el[k + 1]))
+        .filter(|p| p.0 >= -1.0)
+        .collect();
     let series: Vec<Series> = pairs
         .iter()
         .enumerate()
@@ -73,7 +91,11 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
         })
         .collect();
     let header: Vec<String> = std::iter::once("distance_m".to_string())
-        .chain(pairs.iter().map(|(a, b)| format!("spacing_{a:+.0}_{b:+.0}_deg_m")))
+        .chain(
+            pairs
+                .iter()
+                .map(|(a, b)| format!("spacing_{a:+.0}_{b:+.0}_deg_m")),
+        )
         .collect();
     let rows: Vec<Vec<String>> = (0..=120)
         .map(|d| {
@@ -82,7 +104,11 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
                 .collect()
         })
         .collect();
-    out.csv("beam_spacing.csv", &header.iter().map(String::as_str).collect::<Vec<_>>(), &rows)?;
+    out.csv(
+        "beam_spacing.csv",
+        &header.iter().map(String::as_str).collect::<Vec<_>>(),
+        &rows,
+    )?;
     let chart = LineChart {
         title: "Vertical beam spacing on an obstacle (level VLP-16)".into(),
         x_label: "distance (m)".into(),

@@ -53,7 +53,11 @@ impl MappingResult {
     /// Mean over frames of a quantity of one truth/algorithm pair.
     pub fn mean(&self, truth: usize, algo: usize, q: impl Fn(&Confusion) -> f64) -> f64 {
         let n = self.confusion.len().max(1) as f64;
-        self.confusion.iter().map(|c| q(&c[truth][algo])).sum::<f64>() / n
+        self.confusion
+            .iter()
+            .map(|c| q(&c[truth][algo]))
+            .sum::<f64>()
+            / n
     }
 }
 
@@ -74,7 +78,10 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
         let p = sim.ego_pose(sim.frame_time(k)).translation.vector;
         grow(p.x, p.y);
         for m in sim.mover_truth(sim.frame_time(k)) {
-            grow(f64::from(m.pose.translation.x), f64::from(m.pose.translation.y));
+            grow(
+                f64::from(m.pose.translation.x),
+                f64::from(m.pose.translation.y),
+            );
         }
     }
     GridGeometry::centered(
@@ -88,10 +95,16 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
 
 /// Runs the comparison and writes its folder: `confusion.csv`, `summary.csv`, the four
 /// panels of Fig. 4.3 per truth, map renderings, `config.ron`, `scenario.ron`.
-pub fn run(setup: &MappingSetup, out: &OutDir, progress: Progress<'_>) -> Result<(ExperimentReport, MappingResult), EvalError> {
+pub fn run(
+    setup: &MappingSetup,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<(ExperimentReport, MappingResult), EvalError> {
     let sim = Simulator::new(&setup.scenario);
     let g = setup.geometry;
-    let n = setup.frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+    let n = setup
+        .frames
+        .map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let mut config = setup.config;
     config.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
     let mut per_point = config;
@@ -99,8 +112,12 @@ pub fn run(setup: &MappingSetup, out: &OutDir, progress: Progress<'_>) -> Result
     let mut ds_mean = Pipeline::new(&config, g);
     let mut ds_pp = Pipeline::new(&per_point, g);
     let mut log_odds = LogOddsGrid::new(g, config.log_odds);
-    let zdiff = ZDiffDetector { params: config.zdiff_detector };
-    let cubic = CubicFilter { params: config.ground.cubic };
+    let zdiff = ZDiffDetector {
+        params: config.zdiff_detector,
+    };
+    let cubic = CubicFilter {
+        params: config.ground.cubic,
+    };
     let band = config.ground.cubic.band;
     let mut ideal = IdealFusion::new(&setup.scenario, &config, g);
     let static_truth = analytic_static(&sim, &band, &g);
@@ -113,7 +130,11 @@ pub fn run(setup: &MappingSetup, out: &OutDir, progress: Progress<'_>) -> Result
     let mut gif = Vec::new();
     for k in 0..n {
         let frame = sim.frame(k);
-        let clouds: Vec<_> = frame.scans.iter().map(bridge::estimated_world_points).collect();
+        let clouds: Vec<_> = frame
+            .scans
+            .iter()
+            .map(bridge::estimated_world_points)
+            .collect();
         for (points, origin) in &clouds {
             ds_mean.add_scan(points, origin);
             ds_pp.add_scan(points, origin);
@@ -129,7 +150,10 @@ pub fn run(setup: &MappingSetup, out: &OutDir, progress: Progress<'_>) -> Result
         }
         let lo: Vec<CellState> = (0..g.len()).map(|i| log_odds.state(i)).collect();
         let states = [ds_states(ds_mean.grid()), ds_states(ds_pp.grid()), zd, lo];
-        let truths = [ideal.step(k), analytic(&sim, &static_truth, &band, &g, frame.time)];
+        let truths = [
+            ideal.step(k),
+            analytic(&sim, &static_truth, &band, &g, frame.time),
+        ];
         let mut row = [[Confusion::default(); 4]; 2];
         for (t, truth) in truths.iter().enumerate() {
             for (a, s) in states.iter().enumerate() {
@@ -141,12 +165,22 @@ pub fn run(setup: &MappingSetup, out: &OutDir, progress: Progress<'_>) -> Result
         let ego = frame.ego_true.translation.vector;
         let all_points: Vec<_> = clouds.iter().flat_map(|c| c.0.iter().copied()).collect();
         if setup.render_frames.contains(&k) {
-            let view = View { center_x: f64::from(ego.x) + 10.0, center_y: f64::from(ego.y), size_m: 50.0, scale: 2 };
+            let view = View {
+                center_x: f64::from(ego.x) + 10.0,
+                center_y: f64::from(ego.y),
+                size_m: 50.0,
+                scale: 2,
+            };
             let img = render::render(ds_mean.grid(), &all_points, &view);
             render::write_png(&out.path(&format!("map_{k:04}.png")), &img)?;
         }
         if setup.gif_every > 0 && k % setup.gif_every == 0 {
-            let view = View { center_x: f64::from(ego.x) + 10.0, center_y: f64::from(ego.y), size_m: 40.0, scale: 1 };
+            let view = View {
+                center_x: f64::from(ego.x) + 10.0,
+                center_y: f64::from(ego.y),
+                size_m: 40.0,
+                scale: 1,
+            };
             gif.push(render::render(ds_mean.grid(), &all_points, &view));
         }
         progress(&setup.scenario.name, k as u64 + 1, n as u64);
@@ -162,7 +196,12 @@ pub fn run(setup: &MappingSetup, out: &OutDir, progress: Progress<'_>) -> Result
 }
 
 fn write_tables(r: &MappingResult, out: &OutDir) -> Result<(), EvalError> {
-    let mut header = vec!["frame".to_string(), "time_s".to_string(), "truth".to_string(), "algorithm".to_string()];
+    let mut header = vec![
+        "frame".to_string(),
+        "time_s".to_string(),
+        "truth".to_string(),
+        "algorithm".to_string(),
+    ];
     for t in STATE_NAMES {
         for a in STATE_NAMES {
             header.push(format!("truth_{t}_algo_{a}_cells"));
@@ -173,7 +212,12 @@ fn write_tables(r: &MappingResult, out: &OutDir) -> Result<(), EvalError> {
     for (k, c) in r.confusion.iter().enumerate() {
         for (t, truth) in TRUTHS.iter().enumerate() {
             for (a, algo) in ALGORITHMS.iter().enumerate() {
-                let mut row = vec![k.to_string(), f(r.times[k], 3), truth.to_string(), algo.to_string()];
+                let mut row = vec![
+                    k.to_string(),
+                    f(r.times[k], 3),
+                    truth.to_string(),
+                    algo.to_string(),
+                ];
                 row.extend(c[t][a].counts.iter().flatten().map(|v| v.to_string()));
                 rows.push(row);
             }
@@ -187,11 +231,32 @@ fn write_tables(r: &MappingResult, out: &OutDir) -> Result<(), EvalError> {
             rows.push(vec![
                 truth.to_string(),
                 algo.to_string(),
-                f(r.mean(t, a, |c| c.get(CellState::Occupied, CellState::Occupied) as f64), 1),
-                f(r.mean(t, a, |c| c.get(CellState::Empty, CellState::Empty) as f64), 1),
-                f(r.mean(t, a, |c| c.get(CellState::Occupied, CellState::Empty) as f64), 1),
-                f(r.mean(t, a, |c| c.get(CellState::Empty, CellState::Occupied) as f64), 1),
-                f(r.mean(t, a, |c| c.occupied_read_as_empty_m2(r.cell_area)), 3),
+                f(
+                    r.mean(t, a, |c| {
+                        c.get(CellState::Occupied, CellState::Occupied) as f64
+                    }),
+                    1,
+                ),
+                f(
+                    r.mean(t, a, |c| c.get(CellState::Empty, CellState::Empty) as f64),
+                    1,
+                ),
+                f(
+                    r.mean(t, a, |c| {
+                        c.get(CellState::Occupied, CellState::Empty) as f64
+                    }),
+                    1,
+                ),
+                f(
+                    r.mean(t, a, |c| {
+                        c.get(CellState::Empty, CellState::Occupied) as f64
+                    }),
+                    1,
+                ),
+                f(
+                    r.mean(t, a, |c| c.occupied_read_as_empty_m2(r.cell_area)),
+                    3,
+                ),
                 f(r.mean(t, a, |c| c.known_free_m2(r.cell_area)), 1),
                 f(last.occ_precision(), 4),
                 f(last.occ_recall(), 4),
@@ -216,9 +281,18 @@ fn write_tables(r: &MappingResult, out: &OutDir) -> Result<(), EvalError> {
     )
 }
 
-const LABELS: [&str; 4] = ["DS (α_MD mean)", "DS (α_MD per point)", "Z-difference", "log-odds"];
+const LABELS: [&str; 4] = [
+    "DS (α_MD mean)",
+    "DS (α_MD per point)",
+    "Z-difference",
+    "log-odds",
+];
 
-fn figures(setup: &MappingSetup, r: &MappingResult, out: &OutDir) -> Result<ExperimentReport, EvalError> {
+fn figures(
+    setup: &MappingSetup,
+    r: &MappingResult,
+    out: &OutDir,
+) -> Result<ExperimentReport, EvalError> {
     use CellState::*;
     let panels = [
         ("truth OCC / algorithm OCC", Occupied, Occupied),
@@ -241,7 +315,12 @@ fn figures(setup: &MappingSetup, r: &MappingResult, out: &OutDir) -> Result<Expe
                 series: (0..4)
                     .map(|a| Series {
                         label: LABELS[a].into(),
-                        points: r.times.iter().zip(&r.confusion).map(|(t0, c)| (*t0, c[t][a].get(*ts, *als) as f64)).collect(),
+                        points: r
+                            .times
+                            .iter()
+                            .zip(&r.confusion)
+                            .map(|(t0, c)| (*t0, c[t][a].get(*ts, *als) as f64))
+                            .collect(),
                         color: PALETTE[a],
                     })
                     .collect(),
@@ -280,12 +359,18 @@ fn figures(setup: &MappingSetup, r: &MappingResult, out: &OutDir) -> Result<Expe
         for (a, algo) in ALGORITHMS.iter().enumerate() {
             report.headline.push((
                 format!("{algo}: mean occupied read as empty, m² ({truth} truth)"),
-                f(r.mean(t, a, |c| c.occupied_read_as_empty_m2(r.cell_area)), 2),
+                f(
+                    r.mean(t, a, |c| c.occupied_read_as_empty_m2(r.cell_area)),
+                    2,
+                ),
             ));
         }
     }
     for (a, algo) in ALGORITHMS.iter().enumerate() {
-        report.headline.push((format!("{algo}: mean known free area, m²"), f(r.mean(1, a, |c| c.known_free_m2(r.cell_area)), 0)));
+        report.headline.push((
+            format!("{algo}: mean known free area, m²"),
+            f(r.mean(1, a, |c| c.known_free_m2(r.cell_area)), 0),
+        ));
     }
     Ok(report)
 }

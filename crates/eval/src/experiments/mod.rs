@@ -18,7 +18,15 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::{scenarios, simulation, EvalError};
 
 /// Experiment ids in report order.
-pub const IDS: [&str; 7] = ["simulation", "urban_static", "roll_turn", "fault_tolerant", "alpha_md", "beam_spacing", "timing"];
+pub const IDS: [&str; 7] = [
+    "simulation",
+    "urban_static",
+    "roll_turn",
+    "fault_tolerant",
+    "alpha_md",
+    "beam_spacing",
+    "timing",
+];
 
 /// Options shared by all experiments.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,7 +45,12 @@ fn bundled(name: &str) -> Result<dsgrid_sim::Scenario, EvalError> {
 }
 
 /// Runs one experiment by id into `root/<id>`.
-pub fn run_one(id: &str, root: &Path, opts: &Options, progress: Progress<'_>) -> Result<ExperimentReport, EvalError> {
+pub fn run_one(
+    id: &str,
+    root: &Path,
+    opts: &Options,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
     if !IDS.contains(&id) {
         return Err(EvalError::UnknownExperiment(id.to_string()));
     }
@@ -60,21 +73,48 @@ pub fn run_one(id: &str, root: &Path, opts: &Options, progress: Progress<'_>) ->
             };
             Ok(mapping::run(&setup, &out, progress)?.0)
         }
-        "roll_turn" => roll_turn::run(&bundled("roll_turn")?, &opts.config, frames(40), &out, progress),
-        "fault_tolerant" => fault_tolerant::run(&opts.config, if opts.quick { 60 } else { fault_tolerant::FRAMES }, &out),
+        "roll_turn" => roll_turn::run(
+            &bundled("roll_turn")?,
+            &opts.config,
+            frames(40),
+            &out,
+            progress,
+        ),
+        "fault_tolerant" => fault_tolerant::run(
+            &opts.config,
+            if opts.quick {
+                60
+            } else {
+                fault_tolerant::FRAMES
+            },
+            &out,
+        ),
         "alpha_md" => curves::alpha_md_experiment(&opts.config, &out),
         "beam_spacing" => curves::beam_spacing_experiment(&out),
-        "timing" => timing::run(&bundled("urban_static")?, &opts.config, frames(20), &out, progress),
+        "timing" => timing::run(
+            &bundled("urban_static")?,
+            &opts.config,
+            frames(20),
+            &out,
+            progress,
+        ),
         other => Err(EvalError::UnknownExperiment(other.to_string())),
     }
 }
 
 /// Runs the experiments `ids` (report order kept): the independent ones in parallel, the
 /// timing experiment alone afterwards so nothing disturbs its clocks.
-pub fn run_all(ids: &[&str], root: &Path, opts: &Options, progress: Progress<'_>) -> Result<Vec<ExperimentReport>, EvalError> {
+pub fn run_all(
+    ids: &[&str],
+    root: &Path,
+    opts: &Options,
+    progress: Progress<'_>,
+) -> Result<Vec<ExperimentReport>, EvalError> {
     let (timed, parallel): (Vec<&str>, Vec<&str>) = ids.iter().partition(|id| **id == "timing");
-    let mut reports: Vec<ExperimentReport> =
-        parallel.par_iter().map(|id| run_one(id, root, opts, progress)).collect::<Result<_, _>>()?;
+    let mut reports: Vec<ExperimentReport> = parallel
+        .par_iter()
+        .map(|id| run_one(id, root, opts, progress))
+        .collect::<Result<_, _>>()?;
     for id in timed {
         reports.push(run_one(id, root, opts, progress)?);
     }
@@ -82,11 +122,19 @@ pub fn run_all(ids: &[&str], root: &Path, opts: &Options, progress: Progress<'_>
     Ok(reports)
 }
 
-fn simulation_experiment(out: &OutDir, quick: bool, progress: Progress<'_>) -> Result<ExperimentReport, EvalError> {
+fn simulation_experiment(
+    out: &OutDir,
+    quick: bool,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
     let mut rows = Vec::new();
     for (name, _) in scenarios::BUNDLED {
         let s = bundled(name)?;
-        let n = if quick { 20usize.min(s.frame_count()) } else { s.frame_count() };
+        let n = if quick {
+            20usize.min(s.frame_count())
+        } else {
+            s.frame_count()
+        };
         let done = std::sync::atomic::AtomicU64::new(0);
         rows.push(simulation::summarize(&s, Some(n), &|| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -98,7 +146,11 @@ fn simulation_experiment(out: &OutDir, quick: bool, progress: Progress<'_>) -> R
     for r in &rows {
         headline.push((
             format!("{}: ms per two-sensor frame (× real time)", r.scenario),
-            format!("{} ({})", f(r.mean_ms_per_frame, 2), f(r.real_time_factor, 1)),
+            format!(
+                "{} ({})",
+                f(r.mean_ms_per_frame, 2),
+                f(r.real_time_factor, 1)
+            ),
         ));
     }
     Ok(ExperimentReport {

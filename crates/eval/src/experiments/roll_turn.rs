@@ -16,11 +16,20 @@ use crate::{bridge, EvalError};
 use super::mapping::scene_geometry;
 
 /// Runs both separators over the drive; `frames` limits the run.
-pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, out: &OutDir, progress: Progress<'_>) -> Result<ExperimentReport, EvalError> {
+pub fn run(
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    frames: Option<usize>,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let g = scene_geometry(&sim, config.grid.resolution, 25.0);
-    let methods = [("cubic", GroundMethod::Cubic), ("ransac", GroundMethod::Ransac)];
+    let methods = [
+        ("cubic", GroundMethod::Cubic),
+        ("ransac", GroundMethod::Ransac),
+    ];
     let mut pipelines: Vec<Pipeline> = methods
         .iter()
         .map(|(_, m)| {
@@ -34,25 +43,48 @@ pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, 
     let mut roll = Vec::new();
     for k in 0..n {
         let frame = sim.frame(k);
-        let clouds: Vec<_> = frame.scans.iter().map(bridge::estimated_world_points).collect();
+        let clouds: Vec<_> = frame
+            .scans
+            .iter()
+            .map(bridge::estimated_world_points)
+            .collect();
         let mut counts = Vec::new();
         for (i, p) in pipelines.iter_mut().enumerate() {
             for (pts, origin) in &clouds {
                 p.add_scan(pts, origin);
             }
             p.end_cycle();
-            let occ = ds_states(p.grid()).iter().filter(|s| **s == CellState::Occupied).count();
+            let occ = ds_states(p.grid())
+                .iter()
+                .filter(|s| **s == CellState::Occupied)
+                .count();
             series[i].push((frame.time, occ as f64));
             counts.push(occ);
         }
         let r = f64::from(frame.ego_true.rotation.euler_angles().0).to_degrees();
         roll.push((frame.time, r));
-        rows.push(vec![k.to_string(), f(frame.time, 3), f(r, 3), counts[0].to_string(), counts[1].to_string()]);
+        rows.push(vec![
+            k.to_string(),
+            f(frame.time, 3),
+            f(r, 3),
+            counts[0].to_string(),
+            counts[1].to_string(),
+        ]);
         progress(&scenario.name, k as u64 + 1, n as u64);
     }
     out.write("config.ron", &config.to_ron())?;
     out.write("scenario.ron", &scenario.to_ron())?;
-    out.csv("false_obstacles.csv", &["frame", "time_s", "roll_deg", "cubic_false_obstacle_cells", "ransac_false_obstacle_cells"], &rows)?;
+    out.csv(
+        "false_obstacles.csv",
+        &[
+            "frame",
+            "time_s",
+            "roll_deg",
+            "cubic_false_obstacle_cells",
+            "ransac_false_obstacle_cells",
+        ],
+        &rows,
+    )?;
     let chart = LineChart {
         title: "False obstacle cells while the vehicle rolls in a turn".into(),
         x_label: "time (s)".into(),
@@ -60,7 +92,11 @@ pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, 
         series: methods
             .iter()
             .enumerate()
-            .map(|(i, (name, _))| Series { label: format!("{name} ground separation"), points: series[i].clone(), color: PALETTE[i] })
+            .map(|(i, (name, _))| Series {
+                label: format!("{name} ground separation"),
+                points: series[i].clone(),
+                color: PALETTE[i],
+            })
             .collect(),
         ..Default::default()
     };
@@ -69,14 +105,26 @@ pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, 
         title: "Vehicle roll (not in the planar pose estimate)".into(),
         x_label: "time (s)".into(),
         y_label: "roll (°)".into(),
-        series: vec![Series { label: "true roll".into(), points: roll.clone(), color: PALETTE[3] }],
+        series: vec![Series {
+            label: "true roll".into(),
+            points: roll.clone(),
+            color: PALETTE[3],
+        }],
         ..Default::default()
     };
     write_figure(&out.stem("roll"), (900, 360), &roll_chart)?;
     // Final obstacle maps side by side.
     let last = sim.frame(n - 1).ego_true.translation.vector;
-    let view = View { center_x: f64::from(last.x), center_y: f64::from(last.y), size_m: 60.0, scale: 1 };
-    let imgs: Vec<Image> = pipelines.iter().map(|p| render::render(p.grid(), &[], &view)).collect();
+    let view = View {
+        center_x: f64::from(last.x),
+        center_y: f64::from(last.y),
+        size_m: 60.0,
+        scale: 1,
+    };
+    let imgs: Vec<Image> = pipelines
+        .iter()
+        .map(|p| render::render(p.grid(), &[], &view))
+        .collect();
     render::write_png(&out.path("final_maps.png"), &side_by_side(&imgs))?;
     let total = |i: usize| series[i].iter().map(|p| p.1).sum::<f64>() / n.max(1) as f64;
     let max_roll = roll.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
@@ -116,5 +164,9 @@ pub fn side_by_side(imgs: &[Image]) -> Image {
         }
         x0 += img.width + gap;
     }
-    Image { width: w, height: h, rgb }
+    Image {
+        width: w,
+        height: h,
+        rgb,
+    }
 }

@@ -13,7 +13,6 @@ use dsgrid_fusion::ground::{CubicFilter, GroundSeparator, RansacPlane};
 use dsgrid_fusion::sensor_model::{ScanInput, SensorModel, Vlp16Model};
 use dsgrid_fusion::{EvidentialGrid, GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
-use nalgebra::Point3;
 
 use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_figure, LineChart, Series, PALETTE};
@@ -52,18 +51,33 @@ fn ms(start: Instant) -> f64 {
 }
 
 /// Times every task at every resolution over `frames` frames of `scenario`.
-pub fn measure(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, progress: Progress<'_>) -> Vec<TaskTimes> {
+pub fn measure(
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    frames: Option<usize>,
+    progress: Progress<'_>,
+) -> Vec<TaskTimes> {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
-    let clouds: Vec<Vec<(Vec<Point3<f32>>, [Point3<f32>; 1])>> = (0..n)
+    let clouds: Vec<Vec<bridge::WorldScan>> = (0..n)
         .map(|k| {
             progress("timing: simulate", k as u64 + 1, n as u64);
-            sim.frame(k).scans.iter().map(bridge::estimated_world_points).collect()
+            sim.frame(k)
+                .scans
+                .iter()
+                .map(bridge::estimated_world_points)
+                .collect()
         })
         .collect();
-    let cubic = CubicFilter { params: config.ground.cubic };
-    let ransac = RansacPlane { params: config.ground.ransac };
-    let model = Vlp16Model { params: config.sensor_model };
+    let cubic = CubicFilter {
+        params: config.ground.cubic,
+    };
+    let ransac = RansacPlane {
+        params: config.ground.ransac,
+    };
+    let model = Vlp16Model {
+        params: config.sensor_model,
+    };
     let (export_every, dense_every) = (10, 20);
     RESOLUTIONS
         .iter()
@@ -77,7 +91,11 @@ pub fn measure(scenario: &Scenario, config: &PipelineConfig, frames: Option<usiz
                 height: (200.0 / res).round() as usize,
             };
             let mut grid = EvidentialGrid::new(g, config.decay.beta);
-            let mut t = TaskTimes { resolution: res, cells: g.len(), ..Default::default() };
+            let mut t = TaskTimes {
+                resolution: res,
+                cells: g.len(),
+                ..Default::default()
+            };
             let (mut scans, mut exports, mut denses) = (0usize, 0usize, 0usize);
             let mut labels = Vec::new();
             let mut ransac_labels = Vec::new();
@@ -90,7 +108,12 @@ pub fn measure(scenario: &Scenario, config: &PipelineConfig, frames: Option<usiz
                     let s = Instant::now();
                     ransac.separate(points, &mut ransac_labels);
                     t.ground_ransac_ms += ms(s);
-                    let scan = ScanInput { points, labels: &labels, origins: origin, ground_z: config.ground.cubic.band.ground_z };
+                    let scan = ScanInput {
+                        points,
+                        labels: &labels,
+                        origins: origin,
+                        ground_z: config.ground.cubic.band.ground_z,
+                    };
                     let s = Instant::now();
                     model.measure(&scan, &g, &mut measurement);
                     t.sensor_model_ms += ms(s);
@@ -117,7 +140,11 @@ pub fn measure(scenario: &Scenario, config: &PipelineConfig, frames: Option<usiz
                     t.get_grid_ms += ms(s);
                     exports += 1;
                 }
-                progress(&format!("timing: {res} m"), (ri * n + k) as u64 + 1, (RESOLUTIONS.len() * n) as u64);
+                progress(
+                    &format!("timing: {res} m"),
+                    (ri * n + k) as u64 + 1,
+                    (RESOLUTIONS.len() * n) as u64,
+                );
             }
             let per = |v: f64, c: usize| v / c.max(1) as f64;
             t.ground_cubic_ms = per(t.ground_cubic_ms, scans);
@@ -134,7 +161,13 @@ pub fn measure(scenario: &Scenario, config: &PipelineConfig, frames: Option<usiz
 }
 
 /// Runs the measurement and writes `timing.csv` and both figures.
-pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, out: &OutDir, progress: Progress<'_>) -> Result<ExperimentReport, EvalError> {
+pub fn run(
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    frames: Option<usize>,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
     let times = measure(scenario, config, frames, progress);
     let rows: Vec<Vec<String>> = times
         .iter()
@@ -155,7 +188,18 @@ pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, 
         .collect();
     out.csv(
         "timing.csv",
-        &["resolution_m", "cells", "ground_cubic_ms", "ground_ransac_ms", "sensor_model_ms", "fusion_ms", "decay_lazy_ms", "decay_dense_ms", "get_grid_ms", "memory_mb"],
+        &[
+            "resolution_m",
+            "cells",
+            "ground_cubic_ms",
+            "ground_ransac_ms",
+            "sensor_model_ms",
+            "fusion_ms",
+            "decay_lazy_ms",
+            "decay_dense_ms",
+            "get_grid_ms",
+            "memory_mb",
+        ],
         &rows,
     )?;
     out.write("config.ron", &config.to_ron())?;
@@ -179,6 +223,7 @@ pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, 
             ],
             reference_lines: budget.clone(),
             log_y: true,
+            log_x: true,
         },
     )?;
     write_figure(
@@ -196,6 +241,7 @@ pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, 
             ],
             reference_lines: budget,
             log_y: true,
+            log_x: true,
         },
     )?;
     let fine = times.first().copied().unwrap_or_default();
@@ -203,7 +249,7 @@ pub fn run(scenario: &Scenario, config: &PipelineConfig, frames: Option<usize>, 
         id: out.id.clone(),
         title: "Timing".into(),
         figures: vec![
-            out.figure("fig4_14_cyclic", "Fig. 4.14", "Cyclic tasks against resolution (log scale): lazy decay costs nanoseconds at every size; the dense pass the thesis ran grows with the map; get grid stays under the 100 ms line."),
+            out.figure("fig4_14_cyclic", "Fig. 4.14", "Cyclic tasks against resolution (log scale): lazy decay costs nanoseconds at every size; the dense pass (the thesis's method, here over the allocated tiles only) grows with the map; get grid stays under the 100 ms line."),
             out.figure("fig4_15_sensor", "Fig. 4.15", "Sensor tasks per scan against resolution: proportional to the points, not the map; RANSAC adds about a millisecond over the cubic filter."),
         ],
         headline: vec![

@@ -1,0 +1,182 @@
+//! Every experiment in quick mode writes its files and they parse; the thesis's qualitative
+//! claims that hold are asserted from the CSV; the analytic truth of a one-box scene.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use dsgrid_eval::experiments::{self, Options};
+use dsgrid_eval::output::quiet;
+use dsgrid_eval::{report, truth};
+use dsgrid_fusion::ground::Band;
+use dsgrid_fusion::{CellState, GridGeometry, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dsgrid-eval-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// (header, rows) of a CSV file.
+fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    for r in &rows {
+        assert_eq!(
+            r.len(),
+            header.len(),
+            "{}: ragged row {r:?}",
+            path.display()
+        );
+    }
+    (header, rows)
+}
+
+/// Width and height from a PNG's IHDR chunk.
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    assert_eq!(&b[12..16], b"IHDR");
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn quick_run_of_every_experiment_writes_parsable_files() {
+    let root = temp("quick");
+    let opts = Options {
+        quick: true,
+        config: PipelineConfig::default(),
+    };
+    let reports = experiments::run_all(&experiments::IDS, &root, &opts, &quiet).unwrap();
+    assert_eq!(
+        reports.iter().map(|r| r.id.as_str()).collect::<Vec<_>>(),
+        experiments::IDS
+    );
+    report::write(&root, "test", "quick", &reports).unwrap();
+    let md = std::fs::read_to_string(root.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(root.join("report.html")).unwrap();
+    for r in &reports {
+        assert!(!r.headline.is_empty(), "{} has no headline numbers", r.id);
+        for fig in &r.figures {
+            let png = root.join(&fig.png);
+            let (w, h) = png_size(&png);
+            assert!(w >= 300 && h >= 200, "{}: {w} × {h}", fig.png);
+            assert!(md.contains(&fig.png) && html.contains(&fig.png));
+            assert!(md.contains(&fig.thesis));
+            let svg = png.with_extension("svg");
+            if svg.exists() {
+                assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+            }
+        }
+    }
+    // Column names carry units; row counts match the run lengths.
+    let (h, rows) = csv(&root.join("urban_static/confusion.csv"));
+    assert_eq!(h[..4], ["frame", "time_s", "truth", "algorithm"]);
+    assert!(h.contains(&"truth_occ_algo_emp_cells".to_string()));
+    assert_eq!(rows.len(), 30 * 2 * 4);
+    let (h, rows) = csv(&root.join("roll_turn/false_obstacles.csv"));
+    assert_eq!(
+        h,
+        [
+            "frame",
+            "time_s",
+            "roll_deg",
+            "cubic_false_obstacle_cells",
+            "ransac_false_obstacle_cells"
+        ]
+    );
+    assert_eq!(rows.len(), 40);
+    let (h, rows) = csv(&root.join("timing/timing.csv"));
+    assert_eq!(h[0], "resolution_m");
+    assert_eq!(rows.len(), 9);
+    assert_eq!(rows[0][1], "20000000");
+    let (_, rows) = csv(&root.join("alpha_md/alpha_md.csv"));
+    assert_eq!(rows.len(), 501);
+    let (h, _) = csv(&root.join("beam_spacing/beam_spacing.csv"));
+    assert_eq!(h.len(), 1 + 8);
+    let (_, rows) = csv(&root.join("fault_tolerant/summary.csv"));
+    assert_eq!(rows.len(), 2);
+    assert!(root.join("urban_static/run.gif").exists());
+    assert!(root.join("urban_static/config.ron").exists());
+    // The resolved config reloads to what ran.
+    let config = PipelineConfig::load(&root.join("urban_static/config.ron")).unwrap();
+    assert_eq!(config, PipelineConfig::default());
+
+    // Thesis claims that hold (§4.1.2), from the CSV: DS finds at least as many truly
+    // occupied cells as Z-difference, and reads fewer occupied cells as empty.
+    let (h, rows) = csv(&root.join("urban_static/summary.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let get: HashMap<(String, String), Vec<String>> = rows
+        .into_iter()
+        .map(|r| ((r[0].clone(), r[1].clone()), r))
+        .collect();
+    for truth in ["thesis", "analytic"] {
+        let v = |algo: &str, c: &str| -> f64 {
+            get[&(truth.to_string(), algo.to_string())][col(c)]
+                .parse()
+                .unwrap()
+        };
+        assert!(
+            v("ds_mean", "mean_occ_occ_cells") >= v("zdiff", "mean_occ_occ_cells"),
+            "{truth}"
+        );
+        assert!(
+            v("ds_mean", "mean_occ_read_emp_cells") < v("zdiff", "mean_occ_read_emp_cells"),
+            "{truth}"
+        );
+    }
+    // Roll: the cubic filter sees false obstacles that RANSAC does not.
+    let (_, rows) = csv(&root.join("roll_turn/false_obstacles.csv"));
+    let sum = |c: usize| {
+        rows.iter()
+            .map(|r| r[c].parse::<f64>().unwrap())
+            .sum::<f64>()
+    };
+    assert!(
+        sum(3) > 10.0 * (sum(4) + 1.0),
+        "cubic {} vs ransac {}",
+        sum(3),
+        sum(4)
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn analytic_truth_of_a_scene_with_one_box() {
+    let text = r#"Scenario(name: "box", duration: 0.1,
+        world: (objects: [
+            (name: "box", shape: Box(center: (5, 0, 0.5), half_extents: (0.5, 1.0, 0.5))),
+            (name: "canopy", shape: Box(center: (-5, 0, 4.5), half_extents: (1, 1, 0.2))),
+            (name: "curb", shape: Box(center: (0, 5, 0.05), half_extents: (2, 0.1, 0.05))),
+        ]),
+        ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "s", position: (0, 0, 1.9))])"#;
+    let s = Scenario::from_bytes(text.as_bytes(), "box.ron").unwrap();
+    let sim = Simulator::new(&s);
+    let g = GridGeometry::centered(0.0, 0.0, 20.0, 20.0, 0.1);
+    let t = truth::analytic_static(&sim, &Band::default(), &g);
+    // 1 m × 2 m footprint = 10 × 20 cells; the canopy (above 2 m) and the 10 cm curb (below
+    // 0.15 m) are not obstacles.
+    let occ: Vec<usize> = (0..g.len())
+        .filter(|&i| t[i] == CellState::Occupied)
+        .collect();
+    assert_eq!(occ.len(), 200);
+    for &i in &occ {
+        let (ix, iy) = g.cell_of_index(i);
+        let (x, y) = g.center_of(ix, iy);
+        assert!(
+            (4.5..5.5).contains(&x) && (-1.0..1.0).contains(&y),
+            "({x}, {y})"
+        );
+    }
+    assert_eq!(
+        t.iter().filter(|s| **s == CellState::Empty).count(),
+        g.len() - 200
+    );
+}
