@@ -243,6 +243,27 @@ impl PipelineConfig {
                     to,
                 )?;
             }
+            if let Some(fs) = &m.free_space {
+                r.open01(fs.mass, &format!("{field}.free_space.mass"))?;
+                r.check(
+                    (1..=100_000).contains(&fs.azimuth_bins),
+                    &format!("{field}.free_space.azimuth_bins"),
+                    "a count in 1..=100000",
+                    fs.azimuth_bins as f64,
+                )?;
+                r.check(
+                    fs.margin >= 0.0 && fs.margin.is_finite(),
+                    &format!("{field}.free_space.margin"),
+                    "a distance ≥ 0",
+                    fs.margin,
+                )?;
+                r.check(
+                    fs.min_range >= 0.0 && fs.max_range > fs.min_range && fs.max_range.is_finite(),
+                    &format!("{field}.free_space.max_range"),
+                    &format!("a distance > min_range = {}", fs.min_range),
+                    fs.max_range,
+                )?;
+            }
         }
         r.positive(self.fault_tolerant.sigma, "fault_tolerant.sigma")?;
         r.positive(

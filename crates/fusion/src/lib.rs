@@ -38,12 +38,15 @@
 //! ```
 
 pub mod baseline;
+pub mod cluster;
 pub mod config;
 pub mod evidential;
 pub mod grid;
 pub mod ground;
+pub mod hbof;
 pub mod io;
 pub mod mass;
+pub mod rng;
 pub mod sensor_model;
 
 pub use config::PipelineConfig;

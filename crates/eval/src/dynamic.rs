@@ -1,0 +1,142 @@
+//! The dynamic pipeline: evidential mapping plus cell-level tracking, frame by frame.
+//!
+//! Per frame: each scan is ground-separated and turned into evidence; the scans' evidence is
+//! combined per cell (Dempster) into one measurement; the tracker steps with that
+//! measurement and the grid's prior at the measured cells (after decay, before fusion —
+//! K_App needs the prior); then the grid fuses the measurement and decays.
+
+use dsgrid_fusion::ground::{GroundSeparator, Label};
+use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
+use dsgrid_fusion::sensor_model::{ScanInput, SensorModel};
+use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Mass, PipelineConfig};
+use nalgebra::Point2;
+
+use crate::bridge::WorldScan;
+
+/// Evidential grid + HBOF tracker.
+pub struct DynamicMapper {
+    grid: EvidentialGrid,
+    separator: Box<dyn GroundSeparator>,
+    model: Box<dyn SensorModel>,
+    ground_z: f32,
+    /// The tracker.
+    pub tracker: Hbof,
+    dt: f64,
+    labels: Vec<Label>,
+    scratch: Vec<CellMass>,
+}
+
+/// Combines per-scan measurements (each sorted by cell) into one, Dempster per cell.
+pub fn combine_measurements(parts: &[Vec<CellMass>]) -> Vec<CellMass> {
+    let mut all: Vec<CellMass> = parts.iter().flatten().copied().collect();
+    all.sort_by_key(|c| c.index);
+    let mut out: Vec<CellMass> = Vec::with_capacity(all.len());
+    for c in all {
+        match out.last_mut() {
+            Some(last) if last.index == c.index => last.mass = last.mass.dempster(&c.mass).mass,
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+impl DynamicMapper {
+    /// A mapper on `geometry` running at `dt` seconds per frame.
+    pub fn new(
+        config: &PipelineConfig,
+        hbof: HbofParams,
+        geometry: GridGeometry,
+        dt: f64,
+    ) -> DynamicMapper {
+        DynamicMapper {
+            grid: EvidentialGrid::new(geometry, config.decay.beta),
+            separator: dsgrid_fusion::separator(config, &geometry),
+            model: dsgrid_fusion::sensor_model(config),
+            ground_z: config.ground.cubic.band.ground_z,
+            tracker: Hbof::new(geometry, hbof),
+            dt,
+            labels: Vec::new(),
+            scratch: Vec::new(),
+        }
+    }
+
+    /// The evidential grid.
+    pub fn grid(&self) -> &EvidentialGrid {
+        &self.grid
+    }
+
+    /// Processes one frame's scans.
+    pub fn add_frame(&mut self, scans: &[WorldScan]) {
+        let g = *self.grid.geometry();
+        let mut parts = Vec::new();
+        for (points, origin) in scans {
+            self.separator.separate(points, &mut self.labels);
+            let scan = ScanInput {
+                points,
+                labels: &self.labels,
+                origins: origin,
+                ground_z: self.ground_z,
+            };
+            self.model.measure(&scan, &g, &mut self.scratch);
+            parts.push(self.scratch.clone());
+        }
+        let measurement = combine_measurements(&parts);
+        let prior: Vec<Mass> = measurement
+            .iter()
+            .map(|c| self.grid.mass_at(c.index as usize))
+            .collect();
+        self.tracker.step(&TrackerInput {
+            measurement: &measurement,
+            prior: &prior,
+            dt: self.dt,
+        });
+        self.grid.fuse(&measurement);
+        self.grid.decay();
+    }
+}
+
+/// Row-major indices of the cells whose centres lie inside a polygon (world x, y).
+pub fn cells_in_polygon(polygon: &[Point2<f32>], g: &GridGeometry) -> Vec<u32> {
+    if polygon.len() < 3 {
+        return Vec::new();
+    }
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for p in polygon {
+        x0 = x0.min(f64::from(p.x));
+        y0 = y0.min(f64::from(p.y));
+        x1 = x1.max(f64::from(p.x));
+        y1 = y1.max(f64::from(p.y));
+    }
+    let inside = |x: f64, y: f64| {
+        let mut c = false;
+        let n = polygon.len();
+        for i in 0..n {
+            let (a, b) = (polygon[i], polygon[(i + n - 1) % n]);
+            let (ax, ay, bx, by) = (
+                f64::from(a.x),
+                f64::from(a.y),
+                f64::from(b.x),
+                f64::from(b.y),
+            );
+            if (ay > y) != (by > y) && x < (bx - ax) * (y - ay) / (by - ay) + ax {
+                c = !c;
+            }
+        }
+        c
+    };
+    let mut out = Vec::new();
+    let r = g.resolution;
+    let ix0 = ((x0 - g.origin_x) / r).floor().max(0.0) as usize;
+    let iy0 = ((y0 - g.origin_y) / r).floor().max(0.0) as usize;
+    let ix1 = (((x1 - g.origin_x) / r).floor().max(0.0) as usize).min(g.width.saturating_sub(1));
+    let iy1 = (((y1 - g.origin_y) / r).floor().max(0.0) as usize).min(g.height.saturating_sub(1));
+    for iy in iy0..=iy1 {
+        for ix in ix0..=ix1 {
+            let (x, y) = g.center_of(ix, iy);
+            if inside(x, y) {
+                out.push((iy * g.width + ix) as u32);
+            }
+        }
+    }
+    out
+}

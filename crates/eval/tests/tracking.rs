@@ -1,0 +1,88 @@
+//! HBOF on simulated data: a box moving at 3 m/s is tracked; invariants and determinism.
+
+use dsgrid_eval::bridge;
+use dsgrid_eval::dynamic::{cells_in_polygon, DynamicMapper};
+use dsgrid_fusion::hbof::{HbofParams, Tracker};
+use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+
+fn box_scenario() -> Scenario {
+    let text = r#"Scenario(name: "box3", duration: 2.0, seed: 3,
+        movers: [(name: "box", shape: Box(center: (0, 0, 0.5), half_extents: (0.25, 0.25, 0.5)),
+                  trajectory: Velocity(start: (x: 4.0, y: 3.0), vx: Constant(3.0), vy: Constant(0.0)))],
+        ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "l", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),
+                  (name: "r", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20)])"#;
+    Scenario::from_bytes(text.as_bytes(), "box3.ron").unwrap()
+}
+
+fn run(threads: usize, params: HbofParams) -> (Vec<Option<[f64; 2]>>, DynamicMapper) {
+    let s = box_scenario();
+    let sim = Simulator::new(&s);
+    let g = GridGeometry::centered(10.0, 0.0, 30.0, 30.0, 0.1);
+    let mut config = PipelineConfig::default();
+    config.sensor_model.free_space = Some(Default::default());
+    let mut mapper = DynamicMapper::new(&config, params, g, 0.1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut estimates = Vec::new();
+    pool.install(|| {
+        for k in 0..sim.frame_count() {
+            let f = sim.frame(k);
+            let scans: Vec<_> = f.scans.iter().map(bridge::estimated_world_points).collect();
+            mapper.add_frame(&scans);
+            let cells = cells_in_polygon(&f.movers[0].footprint, &g);
+            let v = mapper.tracker.velocity_of(&cells);
+            if std::env::var("DIAG").is_ok() {
+                let st = mapper.tracker.stats();
+                let dm: f64 = cells
+                    .iter()
+                    .map(|&c| mapper.tracker.dynamic_mass(c as usize))
+                    .sum();
+                eprintln!("frame {k}: {v:?} box dyn mass {dm:.2} stats {st:?}");
+            }
+            estimates.push(v.map(|v| v.0));
+        }
+    });
+    (estimates, mapper)
+}
+
+#[test]
+fn a_box_at_3_mps_is_tracked_within_half_a_metre_per_second_after_one_second() {
+    let params = HbofParams {
+        particles: 40_000,
+        seed: 1,
+        ..Default::default()
+    };
+    let (est, mapper) = run(2, params);
+    for (k, e) in est.iter().enumerate().skip(10) {
+        let v = e.unwrap_or_else(|| panic!("frame {k}: no particles on the box"));
+        let err = ((v[0] - 3.0).powi(2) + v[1].powi(2)).sqrt();
+        assert!(err < 0.5, "frame {k}: estimate {v:?}, error {err:.2} m/s");
+    }
+    // The particle total stays N.
+    assert_eq!(mapper.tracker.particles().len(), 40_000);
+    // p_occ0 + p_emp0 + Σw = 1 in every cell.
+    let g = *mapper.tracker.geometry();
+    for c in 0..g.len() {
+        let (o, e) = mapper.tracker.static_part(c);
+        let sum = o + e + mapper.tracker.dynamic_mass(c);
+        assert!((sum - 1.0).abs() < 1e-3, "cell {c}: {sum}");
+    }
+}
+
+#[test]
+fn tracking_is_identical_for_any_thread_count() {
+    let params = HbofParams {
+        particles: 10_000,
+        cross_punishment: true,
+        seed: 5,
+        ..Default::default()
+    };
+    let (a, ma) = run(1, params);
+    let (b, mb) = run(3, params);
+    assert_eq!(a, b);
+    assert_eq!(ma.tracker.particles(), mb.tracker.particles());
+}

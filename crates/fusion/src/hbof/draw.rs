@@ -1,0 +1,155 @@
+//! Drawing the next particle set (thesis §3.3.1–3.3.3) and weight normalisation (Eq. 3.12).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::{Hbof, Particles};
+use crate::rng::stream;
+
+const STREAM_DRAW: u64 = 0x4452_4157;
+
+/// Splits `s` into consecutive pieces of the given lengths.
+pub(crate) fn split_lengths<T>(
+    mut s: &mut [T],
+    lens: impl Iterator<Item = usize>,
+) -> Vec<&mut [T]> {
+    let mut out = Vec::new();
+    for len in lens {
+        let (head, tail) = std::mem::take(&mut s).split_at_mut(len);
+        out.push(head);
+        s = tail;
+    }
+    out
+}
+
+struct CellDraw {
+    cell: u32,
+    /// Σw of the cell's current particles.
+    existing: f64,
+    /// Unknown-velocity mass.
+    newborn: f64,
+    /// Particles to draw.
+    count: usize,
+}
+
+/// Draws N particles: cells by dynamic mass (systematic allocation), particles within a
+/// cell by weight; newborn mass becomes particles with velocities uniform in ±v_max. New
+/// weights of a cell sum to its dynamic mass (Eq. 3.12). A cell that receives no particle
+/// returns its dynamic mass to P(occupied, v = 0), so every cell keeps
+/// p_occ0 + p_emp0 + Σw = 1. Returns the total dynamic mass.
+pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
+    let n = h.geometry.len();
+    let start = &h.cell_start;
+    let w = &h.particles.w;
+    let mut cells: Vec<CellDraw> = Vec::new();
+    let mut nb = newborn.iter().peekable();
+    for c in 0..n {
+        let (a, b) = (start[c] as usize, start[c + 1] as usize);
+        let born = match nb.peek() {
+            Some(&&(cell, m)) if cell as usize == c => {
+                nb.next();
+                m
+            }
+            _ => 0.0,
+        };
+        if b > a || born > 0.0 {
+            let existing = w[a..b].iter().map(|&v| f64::from(v)).sum();
+            cells.push(CellDraw {
+                cell: c as u32,
+                existing,
+                newborn: born,
+                count: 0,
+            });
+        }
+    }
+    let total: f64 = cells.iter().map(|c| c.existing + c.newborn).sum();
+    let budget = h.params.particles;
+    if total > 0.0 && budget > 0 {
+        let mut rng = ChaCha8Rng::seed_from_u64(stream(h.params.seed, &[STREAM_DRAW, h.cycle]));
+        let u0: f64 = rng.random();
+        let mut cum = 0.0;
+        let mut prev = 0usize;
+        for c in &mut cells {
+            cum += c.existing + c.newborn;
+            let upto = ((cum / total * budget as f64 + u0).floor() as usize).min(budget);
+            c.count = upto - prev;
+            prev = upto;
+        }
+    }
+    for c in cells.iter().filter(|c| c.count == 0) {
+        let i = c.cell as usize;
+        h.p_occ0[i] = (f64::from(h.p_occ0[i]) + c.existing + c.newborn).min(1.0) as f32;
+    }
+    let drawn: Vec<&CellDraw> = cells.iter().filter(|c| c.count > 0).collect();
+    let total_new: usize = drawn.iter().map(|c| c.count).sum();
+    let mut next = Particles {
+        x: vec![0.0; total_new],
+        y: vec![0.0; total_new],
+        vx: vec![0.0; total_new],
+        vy: vec![0.0; total_new],
+        w: vec![0.0; total_new],
+    };
+    let lens = || drawn.iter().map(|c| c.count);
+    let xs = split_lengths(&mut next.x, lens());
+    let ys = split_lengths(&mut next.y, lens());
+    let vxs = split_lengths(&mut next.vx, lens());
+    let vys = split_lengths(&mut next.vy, lens());
+    let ws = split_lengths(&mut next.w, lens());
+    let old = &h.particles;
+    let g = h.geometry;
+    let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
+    drawn
+        .par_iter()
+        .zip(xs)
+        .zip(ys)
+        .zip(vxs)
+        .zip(vys)
+        .zip(ws)
+        .for_each(|(((((c, x), y), vx), vy), w)| {
+            let mut rng =
+                ChaCha8Rng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, u64::from(c.cell)]));
+            let (a, b) = (
+                start[c.cell as usize] as usize,
+                start[c.cell as usize + 1] as usize,
+            );
+            let mut cumulative = Vec::with_capacity(b - a);
+            let mut s = 0.0f64;
+            for &v in &old.w[a..b] {
+                s += f64::from(v);
+                cumulative.push(s);
+            }
+            let mass = c.existing + c.newborn;
+            let weight = (mass / c.count as f64) as f32;
+            let (ix, iy) = g.cell_of_index(c.cell as usize);
+            let (cx, cy) = g.center_of(ix, iy);
+            for k in 0..c.count {
+                let u: f64 = rng.random::<f64>() * mass;
+                if u < c.newborn || s <= 0.0 {
+                    // Unknown velocity (§3.3.3): anywhere in the cell, v uniform in ±v_max.
+                    x[k] = (cx + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
+                    y[k] = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
+                    vx[k] = rng.random_range(-v_max..=v_max) as f32;
+                    vy[k] = rng.random_range(-v_max..=v_max) as f32;
+                } else {
+                    let target = (u - c.newborn).min(s);
+                    let j = a + cumulative.partition_point(|&q| q < target).min(b - a - 1);
+                    x[k] = old.x[j];
+                    y[k] = old.y[j];
+                    vx[k] = old.vx[j];
+                    vy[k] = old.vy[j];
+                }
+                w[k] = weight;
+            }
+        });
+    // The new particles are written in cell order: rebuild the cell ranges.
+    h.cell_start.iter_mut().for_each(|v| *v = 0);
+    for c in &drawn {
+        h.cell_start[c.cell as usize + 1] = c.count as u32;
+    }
+    for k in 1..h.cell_start.len() {
+        h.cell_start[k] += h.cell_start[k - 1];
+    }
+    h.particles = next;
+    total
+}

@@ -1,0 +1,359 @@
+//! Hybrid Bayesian Occupancy Filter (HBOF) with continuous velocity particles (thesis ch. 3,
+//! SPEC §4): association-free tracking of dynamic objects at the cell level.
+//!
+//! **The concept.** Every cell holds a static part — P(occupied, v = 0) and P(empty, v = 0)
+//! — and a set of velocity particles whose weights add up to P(occupied, v ≠ 0). Particles
+//! carry mass from cell to cell as they move; measurements confirm or refute the cells they
+//! land in; a conflict between a free prior and an occupied measurement (K_App, Eq. 3.2) is
+//! the sign that something moved in, and becomes new particles of unknown velocity. A fixed
+//! total of N particles is redrawn every cycle, concentrated where the dynamic mass is, so
+//! the cost per cycle is constant. No object is ever segmented or associated: velocities
+//! are per cell, and [`crate::cluster`] groups dynamic cells into objects afterwards.
+//!
+//! [`Hbof::step`] reads as thesis Algorithm 1. Particles are stored struct-of-arrays and
+//! grouped by cell every cycle with a counting sort; cells are processed in parallel, and
+//! every random draw comes from a stream identified by (seed, cycle, cell or block), so
+//! results are identical for any number of threads.
+//!
+//! **Limitations.** The grid is fixed in the world (no ego-motion compensation); the
+//! measurement likelihood comes from the evidential measurement through the plausibility
+//! (SPEC §4 decision), not from a dedicated sensor model.
+
+mod cross_punish;
+mod draw;
+mod predict;
+mod update;
+
+use serde::{Deserialize, Serialize};
+
+use crate::evidential::CellMass;
+use crate::grid::GridGeometry;
+use crate::mass::Mass;
+
+pub use cross_punish::punish;
+pub use update::{update_cell, CellUpdate};
+
+/// Parameters of the HBOF tracker.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HbofParams {
+    /// Total particles N drawn per cycle (default 200,000).
+    pub particles: usize,
+    /// Transition probability ε between occupied and empty per cycle (default 0.02; the
+    /// thesis uses 0.01–0.05).
+    pub epsilon: f64,
+    /// Standard deviation of the Gaussian acceleration per axis, m/s² (default 2.0).
+    pub accel_std: f64,
+    /// Largest speed per axis of new particles, m/s (default 15 [1.1.3]).
+    pub v_max: f64,
+    /// Punish particles on a collision course (Eq. 3.16; default false).
+    pub cross_punishment: bool,
+    /// Weight factor of a collision at t = 0, in (0, 1] (default 0.5).
+    pub gamma_max: f64,
+    /// Collision horizon T_max in seconds (default 1.0).
+    pub t_max: f64,
+    /// Candidates per particle in the cross-punishment search (default 8).
+    pub punish_candidates: usize,
+    /// Dynamic mass above which a cell counts as dynamic for outputs and clusters
+    /// (default 0.3).
+    pub dynamic_threshold: f64,
+    /// Seed of every random draw (default 0).
+    pub seed: u64,
+}
+
+impl Default for HbofParams {
+    fn default() -> Self {
+        HbofParams {
+            particles: 200_000,
+            epsilon: 0.02,
+            accel_std: 2.0,
+            v_max: 15.0,
+            cross_punishment: false,
+            gamma_max: 0.5,
+            t_max: 1.0,
+            punish_candidates: 8,
+            dynamic_threshold: 0.3,
+            seed: 0,
+        }
+    }
+}
+
+/// Velocity particles, struct of arrays; index `i` of every vector is one particle.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Particles {
+    /// World x, metres.
+    pub x: Vec<f32>,
+    /// World y, metres.
+    pub y: Vec<f32>,
+    /// Velocity x, m/s.
+    pub vx: Vec<f32>,
+    /// Velocity y, m/s.
+    pub vy: Vec<f32>,
+    /// Weight (a share of its cell's P(occupied, v ≠ 0)).
+    pub w: Vec<f32>,
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends one particle.
+    pub fn push(&mut self, x: f32, y: f32, vx: f32, vy: f32, w: f32) {
+        self.x.push(x);
+        self.y.push(y);
+        self.vx.push(vx);
+        self.vy.push(vy);
+        self.w.push(w);
+    }
+}
+
+/// Velocity estimate of one dynamic cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellVelocity {
+    /// Row-major cell index.
+    pub index: u32,
+    /// P(occupied, v ≠ 0).
+    pub dynamic_mass: f64,
+    /// Weighted mean velocity (vx, vy), m/s.
+    pub mean: [f64; 2],
+    /// Weighted covariance [[xx, xy], [xy, yy]], (m/s)².
+    pub covariance: [[f64; 2]; 2],
+}
+
+/// One cycle's input: the evidential measurement and the grid's prior at the same cells.
+#[derive(Debug, Clone, Copy)]
+pub struct TrackerInput<'a> {
+    /// The frame's measurement, sorted by cell, one entry per cell.
+    pub measurement: &'a [CellMass],
+    /// The evidential grid's mass at each measured cell before this measurement (after
+    /// decay), aligned with `measurement`.
+    pub prior: &'a [Mass],
+    /// Time since the previous cycle, seconds.
+    pub dt: f64,
+}
+
+/// A cell-level tracker on the evidential grid. HBOF implements it; a second tracker
+/// (e.g. the random-finite-set dynamic grid) can implement the same interface.
+pub trait Tracker {
+    /// One cycle: predict, update with the measurement, resample.
+    fn step(&mut self, input: &TrackerInput<'_>);
+    /// Velocity estimates of the cells whose dynamic mass exceeds the threshold.
+    fn cell_velocities(&self) -> Vec<CellVelocity>;
+    /// The grid the tracker works on.
+    fn geometry(&self) -> &GridGeometry;
+}
+
+/// Statistics of one cycle.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// Particles after the motion model that stayed in the grid.
+    pub particles_in_grid: usize,
+    /// Total dynamic mass before drawing.
+    pub dynamic_mass: f64,
+    /// Mass newly identified as dynamic this cycle (from K_App).
+    pub newborn_mass: f64,
+    /// Particles punished by cross-punishment.
+    pub punished: usize,
+}
+
+/// The HBOF tracker.
+pub struct Hbof {
+    params: HbofParams,
+    geometry: GridGeometry,
+    /// P(occupied, v = 0) per cell.
+    p_occ0: Vec<f32>,
+    /// P(empty, v = 0) per cell.
+    p_emp0: Vec<f32>,
+    particles: Particles,
+    /// Particle index range of each cell after the last draw: `cell_start[c]..cell_start[c+1]`.
+    cell_start: Vec<u32>,
+    cycle: u64,
+    stats: StepStats,
+}
+
+impl Hbof {
+    /// A tracker on `geometry` with every cell unknown (P(occ, 0) = P(emp, 0) = ½) and no
+    /// particles.
+    pub fn new(geometry: GridGeometry, params: HbofParams) -> Hbof {
+        let n = geometry.len();
+        Hbof {
+            params,
+            geometry,
+            p_occ0: vec![0.5; n],
+            p_emp0: vec![0.5; n],
+            particles: Particles::default(),
+            cell_start: vec![0; n + 1],
+            cycle: 0,
+            stats: StepStats::default(),
+        }
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &HbofParams {
+        &self.params
+    }
+
+    /// The particles (grouped by cell after each step).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Replaces the particles (for experiments and tests that place them by hand).
+    pub fn set_particles(&mut self, particles: Particles) {
+        self.particles = particles;
+        self.regroup();
+    }
+
+    /// Static part (P(occ, 0), P(emp, 0)) of a cell.
+    pub fn static_part(&self, index: usize) -> (f64, f64) {
+        (f64::from(self.p_occ0[index]), f64::from(self.p_emp0[index]))
+    }
+
+    /// Dynamic mass Σw of a cell.
+    pub fn dynamic_mass(&self, index: usize) -> f64 {
+        let (a, b) = (
+            self.cell_start[index] as usize,
+            self.cell_start[index + 1] as usize,
+        );
+        self.particles.w[a..b].iter().map(|&w| f64::from(w)).sum()
+    }
+
+    /// Statistics of the last step.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+
+    /// Cycles run.
+    pub fn cycles(&self) -> u64 {
+        self.cycle
+    }
+
+    /// Groups particles by cell (counting sort), dropping those outside the grid.
+    fn regroup(&mut self) {
+        let cells = predict::cell_indices(&self.particles, &self.geometry);
+        predict::counting_sort(&mut self.particles, &cells, &mut self.cell_start);
+    }
+
+    /// Velocity estimate of one cell from its particles (None without particles).
+    pub fn cell_velocity(&self, index: usize) -> Option<CellVelocity> {
+        let (a, b) = (
+            self.cell_start[index] as usize,
+            self.cell_start[index + 1] as usize,
+        );
+        let p = &self.particles;
+        let sw: f64 = p.w[a..b].iter().map(|&w| f64::from(w)).sum();
+        if b == a || sw <= 0.0 {
+            return None;
+        }
+        let (mut mx, mut my) = (0.0, 0.0);
+        for i in a..b {
+            let w = f64::from(p.w[i]);
+            mx += w * f64::from(p.vx[i]);
+            my += w * f64::from(p.vy[i]);
+        }
+        mx /= sw;
+        my /= sw;
+        let mut cov = [[0.0; 2]; 2];
+        for i in a..b {
+            let w = f64::from(p.w[i]) / sw;
+            let (dx, dy) = (f64::from(p.vx[i]) - mx, f64::from(p.vy[i]) - my);
+            cov[0][0] += w * dx * dx;
+            cov[0][1] += w * dx * dy;
+            cov[1][1] += w * dy * dy;
+        }
+        cov[1][0] = cov[0][1];
+        Some(CellVelocity {
+            index: index as u32,
+            dynamic_mass: sw,
+            mean: [mx, my],
+            covariance: cov,
+        })
+    }
+
+    /// Weight-averaged velocity and weighted spread (RMS distance of the particle velocities
+    /// from the mean) of the particles in `cells`; None without particles.
+    pub fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
+        let p = &self.particles;
+        let (mut sw, mut mx, mut my) = (0.0, 0.0, 0.0);
+        for &c in cells {
+            let c = c as usize;
+            if c >= self.geometry.len() {
+                continue;
+            }
+            for i in self.cell_start[c] as usize..self.cell_start[c + 1] as usize {
+                let w = f64::from(p.w[i]);
+                sw += w;
+                mx += w * f64::from(p.vx[i]);
+                my += w * f64::from(p.vy[i]);
+            }
+        }
+        if sw <= 0.0 {
+            return None;
+        }
+        let mean = [mx / sw, my / sw];
+        let mut var = 0.0;
+        for &c in cells {
+            let c = c as usize;
+            if c >= self.geometry.len() {
+                continue;
+            }
+            for i in self.cell_start[c] as usize..self.cell_start[c + 1] as usize {
+                let (dx, dy) = (f64::from(p.vx[i]) - mean[0], f64::from(p.vy[i]) - mean[1]);
+                var += f64::from(p.w[i]) * (dx * dx + dy * dy);
+            }
+        }
+        Some((mean, (var / sw).sqrt()))
+    }
+}
+
+impl Tracker for Hbof {
+    /// Thesis Algorithm 1.
+    fn step(&mut self, input: &TrackerInput<'_>) {
+        self.cycle += 1;
+        let mut stats = StepStats::default();
+        // Eq. 3.8: Gaussian acceleration, then constant-velocity motion.
+        predict::apply_motion_model(&mut self.particles, input.dt, &self.params, self.cycle);
+        // Particles belong to the cell they are in now; those leaving the grid are dropped.
+        self.regroup();
+        stats.particles_in_grid = self.particles.len();
+        // Eq. 3.16: punish particles on a collision course (optional).
+        if self.params.cross_punishment {
+            stats.punished = cross_punish::punish(
+                &mut self.particles,
+                &self.cell_start,
+                &self.geometry,
+                &self.params,
+                self.cycle,
+            );
+        }
+        // Eq. 3.7, 3.9–3.11 and 3.2: static and dynamic update per cell, dynamics
+        // identification from the appearing conflict K_App.
+        let newborn = update::update_cells(self, input);
+        stats.newborn_mass = newborn.iter().map(|&(_, m)| m).sum();
+        // Draw N particles: cells by dynamic mass, particles by weight; new mass gets
+        // velocities uniform in ±v_max; weights normalised to the cell's dynamic mass
+        // (Eq. 3.12).
+        stats.dynamic_mass = draw::draw_particles(self, &newborn);
+        self.stats = stats;
+    }
+
+    fn cell_velocities(&self) -> Vec<CellVelocity> {
+        let t = self.params.dynamic_threshold;
+        (0..self.geometry.len())
+            .filter(|&c| self.cell_start[c + 1] > self.cell_start[c])
+            .filter_map(|c| self.cell_velocity(c))
+            .filter(|v| v.dynamic_mass > t)
+            .collect()
+    }
+
+    fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+}
