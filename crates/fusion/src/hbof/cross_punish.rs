@@ -5,22 +5,23 @@
 //! collision, the stronger the punishment. Particles of one rigid object move in parallel
 //! and never collide.
 //!
-//! Candidates come from a spatial hash with buckets of 2·v_max·T_max, the farthest two
-//! particles can be and still meet within T_max; each particle is compared with a fixed
-//! number of particles drawn from its bucket and the eight around it, so the cost is
-//! O(N · candidates), never O(N²). A particle colliding with several candidates takes the
-//! strongest (smallest) γ.
+//! Candidates come from a space-time hash: at each of 2K sample times τ = ±T_max·k/K
+//! (k = 1..K) every particle is put in the bucket (two cells wide) of its position
+//! x + v·τ, and compared with its `punish_candidates` neighbours before and after it in
+//! that bucket (particles in bucket order by index). Two particles that meet within T_max
+//! are close at the nearest sample time, so they share a bucket there; the exact test
+//! ([`collision_time`]) then decides. The cost is O(N · K · candidates), never O(N²), and
+//! no random draw is involved: the pairing is symmetric (if i finds j, j finds i) and
+//! independent of the thread count. A particle colliding with several others takes the
+//! strongest (smallest) γ. Positions that leave the grid at time τ are not hashed there.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::{HbofParams, Particles};
 use crate::grid::GridGeometry;
-use crate::rng::stream;
 
-const STREAM_PUNISH: u64 = 0x5055_4E49;
-const BLOCK: usize = 4096;
+/// Sample times per sign (K).
+const SAMPLES: usize = 4;
 
 /// γ of a collision at time `t` (|t| ≤ T_max).
 pub fn gamma(t: f64, gamma_max: f64, t_max: f64) -> f64 {
@@ -49,96 +50,95 @@ pub fn collision_time(
 }
 
 /// Punishes colliding particles in place; returns how many were punished.
-pub fn punish(
-    p: &mut Particles,
-    _cell_start: &[u32],
-    g: &GridGeometry,
-    params: &HbofParams,
-    cycle: u64,
-) -> usize {
+pub fn punish(p: &mut Particles, g: &GridGeometry, params: &HbofParams) -> usize {
     let n = p.len();
     if n < 2 || params.punish_candidates == 0 {
         return 0;
     }
-    let size = (2.0 * params.v_max * params.t_max).max(g.resolution);
+    let size = 2.0 * g.resolution;
     let bw = ((g.width as f64 * g.resolution) / size).ceil().max(1.0) as usize;
     let bh = ((g.height as f64 * g.resolution) / size).ceil().max(1.0) as usize;
-    let bucket_of = |i: usize| -> usize {
-        let bx = ((f64::from(p.x[i]) - g.origin_x) / size)
-            .floor()
-            .clamp(0.0, bw as f64 - 1.0) as usize;
-        let by = ((f64::from(p.y[i]) - g.origin_y) / size)
-            .floor()
-            .clamp(0.0, bh as f64 - 1.0) as usize;
-        by * bw + bx
-    };
-    let buckets: Vec<usize> = (0..n).into_par_iter().map(bucket_of).collect();
-    // Counting sort of particle indices by bucket.
-    let mut start = vec![0usize; bw * bh + 1];
-    for &b in &buckets {
-        start[b + 1] += 1;
-    }
-    for k in 1..start.len() {
-        start[k] += start[k - 1];
-    }
-    let mut fill = start.clone();
+    let buckets_total = bw * bh;
+    let mut gammas = vec![1.0f32; n];
+    let mut start = vec![0u32; buckets_total + 1];
     let mut members = vec![0u32; n];
-    for (i, &b) in buckets.iter().enumerate() {
-        members[fill[b]] = i as u32;
-        fill[b] += 1;
-    }
-    let gammas: Vec<f32> = (0..n)
-        .into_par_iter()
-        .chunks(BLOCK)
-        .enumerate()
-        .flat_map_iter(|(blk, idx)| {
-            let mut rng =
-                ChaCha8Rng::seed_from_u64(stream(params.seed, &[STREAM_PUNISH, cycle, blk as u64]));
-            let mut out = Vec::with_capacity(idx.len());
-            for i in idx {
-                let b = buckets[i];
-                let (bx, by) = (b % bw, b / bw);
-                let neighbours: Vec<usize> = (by.saturating_sub(1)..=(by + 1).min(bh - 1))
-                    .flat_map(|y| {
-                        (bx.saturating_sub(1)..=(bx + 1).min(bw - 1)).map(move |x| y * bw + x)
-                    })
-                    .collect();
-                let pool: usize = neighbours.iter().map(|&k| start[k + 1] - start[k]).sum();
-                let mut best = 1.0f64;
-                if pool > 1 {
-                    for _ in 0..params.punish_candidates {
-                        let mut r = rng.random_range(0..pool);
-                        let mut j = i;
-                        for &k in &neighbours {
-                            let len = start[k + 1] - start[k];
-                            if r < len {
-                                j = members[start[k] + r] as usize;
-                                break;
-                            }
-                            r -= len;
-                        }
-                        if j == i {
-                            continue;
-                        }
-                        let pos = |k: usize| [f64::from(p.x[k]), f64::from(p.y[k])];
-                        let vel = |k: usize| [f64::from(p.vx[k]), f64::from(p.vy[k])];
-                        if let Some(t) = collision_time(
-                            pos(i),
-                            vel(i),
-                            pos(j),
-                            vel(j),
-                            g.resolution,
-                            params.t_max,
-                        ) {
-                            best = best.min(gamma(t, params.gamma_max, params.t_max));
-                        }
+    let mut slot = vec![0u32; n];
+    for k in 1..=SAMPLES {
+        for sign in [-1.0, 1.0] {
+            let tau = sign * params.t_max * k as f64 / SAMPLES as f64;
+            let tau32 = tau as f32;
+            let bucket: Vec<u32> = (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    let x = (f64::from(p.x[i] + p.vx[i] * tau32) - g.origin_x) / size;
+                    let y = (f64::from(p.y[i] + p.vy[i] * tau32) - g.origin_y) / size;
+                    if x < 0.0 || y < 0.0 || x >= bw as f64 || y >= bh as f64 {
+                        u32::MAX
+                    } else {
+                        (y as usize * bw + x as usize) as u32
+                    }
+                })
+                .collect();
+            // Stable counting sort of particle indices by bucket.
+            start.iter_mut().for_each(|s| *s = 0);
+            for &b in &bucket {
+                if b != u32::MAX {
+                    start[b as usize + 1] += 1;
+                }
+            }
+            for j in 1..start.len() {
+                start[j] += start[j - 1];
+            }
+            let hashed = start[buckets_total] as usize;
+            let mut fill: Vec<u32> = start[..buckets_total].to_vec();
+            for (i, &b) in bucket.iter().enumerate() {
+                if b != u32::MAX {
+                    let f = &mut fill[b as usize];
+                    members[*f as usize] = i as u32;
+                    slot[i] = *f;
+                    *f += 1;
+                }
+            }
+            let members = &members[..hashed];
+            let (slot, start, bucket) = (&slot, &start, &bucket);
+            let pp = &*p;
+            gammas.par_iter_mut().enumerate().for_each(|(i, gm)| {
+                let b = bucket[i];
+                if b == u32::MAX {
+                    return;
+                }
+                let (lo, hi) = (start[b as usize] as usize, start[b as usize + 1] as usize);
+                if hi - lo < 2 {
+                    return;
+                }
+                let me = slot[i] as usize;
+                let c = params.punish_candidates.min(hi - lo - 1);
+                let pos = [f64::from(pp.x[i]), f64::from(pp.y[i])];
+                let vel = [f64::from(pp.vx[i]), f64::from(pp.vy[i])];
+                let mut best = f64::from(*gm);
+                for d in 1..=c {
+                    // Neighbours after and before, cyclically within the bucket; an odd
+                    // offset alternates sides so both directions are covered.
+                    let off = d.div_ceil(2);
+                    let j_slot = if d % 2 == 1 {
+                        lo + (me - lo + off) % (hi - lo)
+                    } else {
+                        lo + (me - lo + (hi - lo) - off % (hi - lo)) % (hi - lo)
+                    };
+                    let j = members[j_slot] as usize;
+                    if j == i {
+                        continue;
+                    }
+                    let q = [f64::from(pp.x[j]), f64::from(pp.y[j])];
+                    let u = [f64::from(pp.vx[j]), f64::from(pp.vy[j])];
+                    if let Some(t) = collision_time(pos, vel, q, u, g.resolution, params.t_max) {
+                        best = best.min(gamma(t, params.gamma_max, params.t_max));
                     }
                 }
-                out.push(best as f32);
-            }
-            out
-        })
-        .collect();
+                *gm = best as f32;
+            });
+        }
+    }
     let mut punished = 0;
     for (w, g) in p.w.iter_mut().zip(&gammas) {
         if *g < 1.0 {
@@ -200,7 +200,7 @@ mod tests {
             cross_punishment: true,
             ..Default::default()
         };
-        let punished = punish(&mut p, &[], &g, &params, 1);
+        let punished = punish(&mut p, &g, &params);
         assert_eq!(punished, 2);
         assert!((p.w[0] - 0.75).abs() < 1e-6 && (p.w[1] - 0.75).abs() < 1e-6);
         assert_eq!((p.w[2], p.w[3]), (1.0, 1.0));

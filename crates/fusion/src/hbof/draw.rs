@@ -4,7 +4,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::{Hbof, Particles};
+use super::Hbof;
 use crate::rng::stream;
 
 const STREAM_DRAW: u64 = 0x4452_4157;
@@ -23,6 +23,7 @@ pub(crate) fn split_lengths<T>(
     out
 }
 
+#[derive(Clone, Copy)]
 struct CellDraw {
     cell: u32,
     /// Σw of the cell's current particles.
@@ -33,36 +34,47 @@ struct CellDraw {
     count: usize,
 }
 
-/// Draws N particles: cells by dynamic mass (systematic allocation), particles within a
-/// cell by weight; newborn mass becomes particles with velocities uniform in ±v_max. New
+/// Draws N particles: cells by dynamic mass, particles within a cell by weight (both
+/// systematic resampling: one uniform offset per cycle and per cell, low variance); newborn mass becomes particles with velocities uniform in ±v_max. New
 /// weights of a cell sum to its dynamic mass (Eq. 3.12). A cell that receives no particle
 /// returns its dynamic mass to P(occupied, v = 0), so every cell keeps
 /// p_occ0 + p_emp0 + Σw = 1. Returns the total dynamic mass.
 pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
+    const CHUNK: usize = 16_384;
     let n = h.geometry.len();
     let start = &h.cell_start;
     let w = &h.particles.w;
-    let mut cells: Vec<CellDraw> = Vec::new();
-    let mut nb = newborn.iter().peekable();
-    for c in 0..n {
-        let (a, b) = (start[c] as usize, start[c + 1] as usize);
-        let born = match nb.peek() {
-            Some(&&(cell, m)) if cell as usize == c => {
-                nb.next();
-                m
+    let mut cells: Vec<CellDraw> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|k| {
+            let (c0, c1) = (k * CHUNK, ((k + 1) * CHUNK).min(n));
+            let mut nb = newborn[newborn.partition_point(|b| (b.0 as usize) < c0)..]
+                .iter()
+                .peekable();
+            let mut out = Vec::new();
+            for c in c0..c1 {
+                let (a, b) = (start[c] as usize, start[c + 1] as usize);
+                let born = match nb.peek() {
+                    Some(&&(cell, m)) if cell as usize == c => {
+                        nb.next();
+                        m
+                    }
+                    _ => 0.0,
+                };
+                if b > a || born > 0.0 {
+                    let existing = w[a..b].iter().map(|&v| f64::from(v)).sum();
+                    out.push(CellDraw {
+                        cell: c as u32,
+                        existing,
+                        newborn: born,
+                        count: 0,
+                    });
+                }
             }
-            _ => 0.0,
-        };
-        if b > a || born > 0.0 {
-            let existing = w[a..b].iter().map(|&v| f64::from(v)).sum();
-            cells.push(CellDraw {
-                cell: c as u32,
-                existing,
-                newborn: born,
-                count: 0,
-            });
-        }
-    }
+            out
+        })
+        .collect::<Vec<_>>()
+        .concat();
     let total: f64 = cells.iter().map(|c| c.existing + c.newborn).sum();
     let budget = h.params.particles;
     if total > 0.0 && budget > 0 {
@@ -83,13 +95,8 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
     }
     let drawn: Vec<&CellDraw> = cells.iter().filter(|c| c.count > 0).collect();
     let total_new: usize = drawn.iter().map(|c| c.count).sum();
-    let mut next = Particles {
-        x: vec![0.0; total_new],
-        y: vec![0.0; total_new],
-        vx: vec![0.0; total_new],
-        vy: vec![0.0; total_new],
-        w: vec![0.0; total_new],
-    };
+    let mut next = std::mem::take(&mut h.scratch.spare);
+    super::predict::resize(&mut next, total_new);
     let lens = || drawn.iter().map(|c| c.count);
     let xs = split_lengths(&mut next.x, lens());
     let ys = split_lengths(&mut next.y, lens());
@@ -113,27 +120,31 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                 start[c.cell as usize] as usize,
                 start[c.cell as usize + 1] as usize,
             );
-            let mut cumulative = Vec::with_capacity(b - a);
-            let mut s = 0.0f64;
-            for &v in &old.w[a..b] {
-                s += f64::from(v);
-                cumulative.push(s);
-            }
+            let s: f64 = old.w[a..b].iter().map(|&v| f64::from(v)).sum();
             let mass = c.existing + c.newborn;
             let weight = (mass / c.count as f64) as f32;
             let (ix, iy) = g.cell_of_index(c.cell as usize);
             let (cx, cy) = g.center_of(ix, iy);
+            // Systematic resampling within the cell: the k-th draw sits at (k + u0)/count
+            // of the cell's mass — the newborn mass first, then the particles' cumulative
+            // weights, walked once.
+            let u0: f64 = rng.random();
+            let spacing = mass / c.count as f64;
+            let (mut j, mut below) = (a, 0.0f64);
             for k in 0..c.count {
-                let u: f64 = rng.random::<f64>() * mass;
-                if u < c.newborn || s <= 0.0 {
+                let u = (k as f64 + u0) * spacing;
+                if u < c.newborn || s <= 0.0 || b == a {
                     // Unknown velocity (§3.3.3): anywhere in the cell, v uniform in ±v_max.
                     x[k] = (cx + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
                     y[k] = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
                     vx[k] = rng.random_range(-v_max..=v_max) as f32;
                     vy[k] = rng.random_range(-v_max..=v_max) as f32;
                 } else {
-                    let target = (u - c.newborn).min(s);
-                    let j = a + cumulative.partition_point(|&q| q < target).min(b - a - 1);
+                    let target = u - c.newborn;
+                    while j + 1 < b && below + f64::from(old.w[j]) <= target {
+                        below += f64::from(old.w[j]);
+                        j += 1;
+                    }
                     x[k] = old.x[j];
                     y[k] = old.y[j];
                     vx[k] = old.vx[j];
@@ -150,6 +161,6 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
     for k in 1..h.cell_start.len() {
         h.cell_start[k] += h.cell_start[k - 1];
     }
-    h.particles = next;
+    h.scratch.spare = std::mem::replace(&mut h.particles, next);
     total
 }

@@ -52,7 +52,8 @@ pub struct HbofParams {
     pub gamma_max: f64,
     /// Collision horizon T_max in seconds (default 1.0).
     pub t_max: f64,
-    /// Candidates per particle in the cross-punishment search (default 8).
+    /// Neighbours in the space-time hash bucket each particle is tested against, per
+    /// sample time, in the cross-punishment search (default 4; even keeps it symmetric).
     pub punish_candidates: usize,
     /// Dynamic mass above which a cell counts as dynamic for outputs and clusters
     /// (default 0.3).
@@ -71,7 +72,7 @@ impl Default for HbofParams {
             cross_punishment: false,
             gamma_max: 0.5,
             t_max: 1.0,
-            punish_candidates: 8,
+            punish_candidates: 4,
             dynamic_threshold: 0.3,
             seed: 0,
         }
@@ -176,6 +177,7 @@ pub struct Hbof {
     cell_start: Vec<u32>,
     cycle: u64,
     stats: StepStats,
+    pub(crate) scratch: predict::Scratch,
 }
 
 impl Hbof {
@@ -192,6 +194,7 @@ impl Hbof {
             cell_start: vec![0; n + 1],
             cycle: 0,
             stats: StepStats::default(),
+            scratch: predict::Scratch::default(),
         }
     }
 
@@ -237,8 +240,8 @@ impl Hbof {
 
     /// Groups particles by cell (counting sort), dropping those outside the grid.
     fn regroup(&mut self) {
-        let cells = predict::cell_indices(&self.particles, &self.geometry);
-        predict::counting_sort(&mut self.particles, &cells, &mut self.cell_start);
+        predict::cell_indices(&self.particles, &self.geometry, &mut self.scratch.cells);
+        predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
     }
 
     /// Velocity estimate of one cell from its particles (None without particles).
@@ -319,19 +322,21 @@ impl Tracker for Hbof {
         self.cycle += 1;
         let mut stats = StepStats::default();
         // Eq. 3.8: Gaussian acceleration, then constant-velocity motion.
-        predict::apply_motion_model(&mut self.particles, input.dt, &self.params, self.cycle);
+        predict::apply_motion_model(
+            &mut self.particles,
+            input.dt,
+            &self.params,
+            self.cycle,
+            &self.geometry,
+            &mut self.scratch.cells,
+        );
         // Particles belong to the cell they are in now; those leaving the grid are dropped.
-        self.regroup();
+        predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
         stats.particles_in_grid = self.particles.len();
         // Eq. 3.16: punish particles on a collision course (optional).
         if self.params.cross_punishment {
-            stats.punished = cross_punish::punish(
-                &mut self.particles,
-                &self.cell_start,
-                &self.geometry,
-                &self.params,
-                self.cycle,
-            );
+            stats.punished =
+                cross_punish::punish(&mut self.particles, &self.geometry, &self.params);
         }
         // Eq. 3.7, 3.9–3.11 and 3.2: static and dynamic update per cell, dynamics
         // identification from the appearing conflict K_App.

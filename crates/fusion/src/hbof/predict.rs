@@ -1,7 +1,7 @@
 //! Prediction: the motion model (Eq. 3.8) and the reallocation of particles to cells.
 
+use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
@@ -13,44 +13,94 @@ use crate::rng::stream;
 const BLOCK: usize = 4096;
 const STREAM_MOTION: u64 = 0x4D4F_5449;
 
-/// v ← v + a·dt with a ~ N(0, σ_a²) per axis, then x ← x + v·dt (Eq. 3.8).
-pub fn apply_motion_model(p: &mut Particles, dt: f64, params: &HbofParams, cycle: u64) {
-    let sigma = (params.accel_std * dt) as f32;
-    let dt = dt as f32;
-    let seed = params.seed;
-    p.x.par_chunks_mut(BLOCK)
-        .zip(p.y.par_chunks_mut(BLOCK))
-        .zip(p.vx.par_chunks_mut(BLOCK))
-        .zip(p.vy.par_chunks_mut(BLOCK))
-        .enumerate()
-        .for_each(|(b, (((x, y), vx), vy))| {
-            let mut rng =
-                ChaCha8Rng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
-            for i in 0..x.len() {
-                if sigma > 0.0 {
-                    vx[i] += sigma * rng.sample::<f32, _>(StandardNormal);
-                    vy[i] += sigma * rng.sample::<f32, _>(StandardNormal);
-                }
-                x[i] += vx[i] * dt;
-                y[i] += vy[i] * dt;
-            }
-        });
+/// Buffers reused from cycle to cycle (fresh multi-megabyte allocations cost more in page
+/// faults than the work done in them).
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    /// The other half of the particle double buffer.
+    pub spare: Particles,
+    /// Cell of every particle.
+    pub cells: Vec<u32>,
+    /// Sort permutation.
+    pub order: Vec<u32>,
+    /// Next free slot per cell.
+    pub next: Vec<u32>,
 }
 
-/// Cell index of every particle (`u32::MAX` outside the grid).
-pub fn cell_indices(p: &Particles, g: &GridGeometry) -> Vec<u32> {
+/// Cell index of (x, y), `u32::MAX` outside the grid (no libm call: truncation after the
+/// sign test is the floor).
+#[inline]
+fn cell_index(g: &GridGeometry, inv_res: f64, x: f32, y: f32) -> u32 {
+    let fx = (f64::from(x) - g.origin_x) * inv_res;
+    let fy = (f64::from(y) - g.origin_y) * inv_res;
+    if fx >= 0.0 && fy >= 0.0 && fx < g.width as f64 && fy < g.height as f64 {
+        (fy as usize * g.width + fx as usize) as u32
+    } else {
+        u32::MAX
+    }
+}
+
+/// v ← v + a·dt with a ~ N(0, σ_a²) per axis, then x ← x + v·dt (Eq. 3.8); writes each
+/// particle's new cell (`u32::MAX` outside the grid) into `cells`.
+pub fn apply_motion_model(
+    p: &mut Particles,
+    dt: f64,
+    params: &HbofParams,
+    cycle: u64,
+    g: &GridGeometry,
+    cells: &mut Vec<u32>,
+) {
+    let sigma = (params.accel_std * dt) as f32;
+    let seed = params.seed;
+    if sigma > 0.0 {
+        p.vx.par_chunks_mut(BLOCK)
+            .zip(p.vy.par_chunks_mut(BLOCK))
+            .enumerate()
+            .for_each(|(b, (vx, vy))| {
+                let mut rng =
+                    SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
+                for (u, v) in vx.iter_mut().zip(vy.iter_mut()) {
+                    *u += sigma * rng.sample::<f32, _>(StandardNormal);
+                    *v += sigma * rng.sample::<f32, _>(StandardNormal);
+                }
+            });
+    }
+    let dt = dt as f32;
+    let step = |x: &mut [f32], v: &[f32]| {
+        x.par_chunks_mut(BLOCK)
+            .zip(v.par_chunks(BLOCK))
+            .for_each(|(x, v)| x.iter_mut().zip(v).for_each(|(x, v)| *x += v * dt));
+    };
+    step(&mut p.x, &p.vx);
+    step(&mut p.y, &p.vy);
+    cell_indices(p, g, cells);
+}
+
+/// Cell index of every particle (`u32::MAX` outside the grid) into `cells`.
+pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut Vec<u32>) {
+    let inv_res = 1.0 / g.resolution;
+    cells.clear();
     p.x.par_iter()
         .zip(p.y.par_iter())
-        .map(|(&x, &y)| {
-            g.index_of(f64::from(x), f64::from(y))
-                .map_or(u32::MAX, |i| i as u32)
-        })
-        .collect()
+        .map(|(&x, &y)| cell_index(g, inv_res, x, y))
+        .collect_into_vec(cells);
 }
 
-/// Stable counting sort of the particles by cell; particles outside the grid are dropped.
-/// `cell_start` (length cells + 1) receives each cell's start offset.
-pub fn counting_sort(p: &mut Particles, cells: &[u32], cell_start: &mut [u32]) {
+/// Resizes every vector of `p` to `n` (contents unspecified), keeping capacity.
+pub fn resize(p: &mut Particles, n: usize) {
+    for v in [&mut p.x, &mut p.y, &mut p.vx, &mut p.vy, &mut p.w] {
+        v.resize(n, 0.0);
+        v.truncate(n);
+    }
+}
+
+/// Stable counting sort of the particles by cell (`scratch.cells`); particles outside the
+/// grid are dropped. `cell_start` (length cells + 1) receives each cell's start offset.
+/// The counting passes are serial: particles arrive grouped by their previous cell and move
+/// a few cells at most, so the counters they touch stay in cache (a two-level parallel
+/// variant measured slower on 2 cores).
+pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Scratch) {
+    let cells = &scratch.cells;
     cell_start.iter_mut().for_each(|c| *c = 0);
     for &c in cells {
         if c != u32::MAX {
@@ -61,24 +111,33 @@ pub fn counting_sort(p: &mut Particles, cells: &[u32], cell_start: &mut [u32]) {
         cell_start[k] += cell_start[k - 1];
     }
     let total = *cell_start.last().unwrap_or(&0) as usize;
-    let mut next: Vec<u32> = cell_start[..cell_start.len() - 1].to_vec();
-    let mut order = vec![0u32; total];
+    scratch.next.clear();
+    scratch
+        .next
+        .extend_from_slice(&cell_start[..cell_start.len() - 1]);
+    scratch.order.resize(total, 0);
+    scratch.order.truncate(total);
     for (i, &c) in cells.iter().enumerate() {
         if c != u32::MAX {
-            let slot = &mut next[c as usize];
-            order[*slot as usize] = i as u32;
+            let slot = &mut scratch.next[c as usize];
+            scratch.order[*slot as usize] = i as u32;
             *slot += 1;
         }
     }
-    let gather = |v: &Vec<f32>| -> Vec<f32> { order.par_iter().map(|&i| v[i as usize]).collect() };
-    let sorted = Particles {
-        x: gather(&p.x),
-        y: gather(&p.y),
-        vx: gather(&p.vx),
-        vy: gather(&p.vy),
-        w: gather(&p.w),
+    let order = &scratch.order;
+    let spare = &mut scratch.spare;
+    resize(spare, total);
+    let gather = |dst: &mut Vec<f32>, src: &Vec<f32>| {
+        dst.par_iter_mut()
+            .zip(order.par_iter())
+            .for_each(|(d, &i)| *d = src[i as usize]);
     };
-    *p = sorted;
+    gather(&mut spare.x, &p.x);
+    gather(&mut spare.y, &p.y);
+    gather(&mut spare.vx, &p.vx);
+    gather(&mut spare.vy, &p.vy);
+    gather(&mut spare.w, &p.w);
+    std::mem::swap(p, spare);
 }
 
 #[cfg(test)]
@@ -103,13 +162,16 @@ mod tests {
             accel_std: 0.0,
             ..Default::default()
         };
-        apply_motion_model(&mut p, 1.0, &params, 1);
+        let mut scratch = Scratch::default();
+        apply_motion_model(&mut p, 1.0, &params, 1, &g, &mut scratch.cells);
         assert_eq!((p.x[0], p.y[0]), (1.5, 0.5));
         assert_eq!((p.x[2], p.y[2]), (1.5, 1.5));
-        let cells = cell_indices(&p, &g);
-        assert_eq!(cells, vec![1, u32::MAX, 5, 1]);
+        assert_eq!(scratch.cells, vec![1, u32::MAX, 5, 1]);
+        let mut again = Vec::new();
+        cell_indices(&p, &g, &mut again);
+        assert_eq!(again, scratch.cells);
         let mut start = vec![0u32; g.len() + 1];
-        counting_sort(&mut p, &cells, &mut start);
+        counting_sort(&mut p, &mut start, &mut scratch);
         assert_eq!(p.len(), 3);
         assert_eq!(start, vec![0, 0, 2, 2, 2, 2, 3, 3, 3]);
         // Stable: cell 1 keeps the order of arrival.
@@ -126,7 +188,14 @@ mod tests {
             accel_std: 2.0,
             ..Default::default()
         };
-        apply_motion_model(&mut p, 0.1, &params, 3);
+        let g = GridGeometry {
+            origin_x: -1.0,
+            origin_y: -1.0,
+            resolution: 1.0,
+            width: 2,
+            height: 2,
+        };
+        apply_motion_model(&mut p, 0.1, &params, 3, &g, &mut Vec::new());
         let var = p.vx.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>() / p.len() as f64;
         assert!((var.sqrt() - 0.2).abs() < 0.005, "{}", var.sqrt());
     }

@@ -1,0 +1,166 @@
+//! Criterion benchmarks of one HBOF cycle (issue 5):
+//!
+//! - (a) N = 2·10⁵ particles on a 60 m × 60 m grid at 0.1 m (360,000 cells);
+//! - (b) N = 2·10⁶ particles on a 120 m × 120 m grid at 0.1 m (1.44 M cells), the
+//!   configuration for which Nuss et al. (2018) report 50 ms per cycle on a GPU;
+//!
+//! each with cross-punishment off and on. The scene: 0.5 m × 0.5 m objects (one per 36 m²
+//! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
+//! around that region, seen with dense free space around them — the measurement every cell
+//! in view receives with swept free space on. The tracker runs 20 warm-up cycles first so
+//! the particles sit on the objects. Building each cycle's measurement is not timed.
+//!
+//! Target: (b) ≤ 50 ms per cycle with cross-punishment off, on this 2-core machine.
+//! Run: `cargo bench -p dsgrid-fusion --bench hbof`.
+
+use std::cell::Cell;
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
+use dsgrid_fusion::{CellMass, GridGeometry, Mass};
+
+struct Scene {
+    geometry: GridGeometry,
+    objects: Vec<([f64; 2], [f64; 2])>,
+    lo: f64,
+    hi: f64,
+}
+
+impl Scene {
+    fn new(size: f64) -> Scene {
+        let geometry = GridGeometry::centered(0.0, 0.0, size, size, 0.1);
+        let (lo, hi) = (-size / 6.0, size / 6.0);
+        let count = ((hi - lo) * (hi - lo) / 36.0).round() as usize;
+        let objects = (0..count)
+            .map(|k| {
+                let a = k as f64 * 2.399_963; // golden angle: spread positions and headings
+                let r = (k as f64 + 0.5) / count as f64;
+                let p = [
+                    lo + (hi - lo) * r,
+                    lo + (hi - lo) * ((k as f64 * 0.618_034) % 1.0),
+                ];
+                let speed = 1.0 + 9.0 * ((k * 7 % 10) as f64 / 9.0);
+                (p, [speed * a.cos(), speed * a.sin()])
+            })
+            .collect();
+        Scene {
+            geometry,
+            objects,
+            lo,
+            hi,
+        }
+    }
+
+    /// Object cells at time `t`.
+    fn object_cells(&self, t: f64) -> Vec<u32> {
+        let span = self.hi - self.lo;
+        let mut cells = Vec::new();
+        for (p, v) in &self.objects {
+            let x = self.lo + (p[0] + v[0] * t - self.lo).rem_euclid(span);
+            let y = self.lo + (p[1] + v[1] * t - self.lo).rem_euclid(span);
+            for dy in -2..=2 {
+                for dx in -2..=2 {
+                    if let Some(i) = self
+                        .geometry
+                        .index_of(x + 0.1 * f64::from(dx), y + 0.1 * f64::from(dy))
+                    {
+                        cells.push(i as u32);
+                    }
+                }
+            }
+        }
+        cells.sort_unstable();
+        cells.dedup();
+        cells
+    }
+
+    /// Measurement and prior of cycle `k`: free everywhere in view, occupied on the objects;
+    /// the prior is free except where the objects were one cycle earlier.
+    fn input(&self, k: usize) -> (Vec<CellMass>, Vec<Mass>) {
+        let now = self.object_cells(k as f64 * 0.1);
+        let before = self.object_cells((k as f64 - 1.0) * 0.1);
+        let n = self.geometry.len();
+        let mut measurement = Vec::with_capacity(n);
+        let mut prior = Vec::with_capacity(n);
+        let (mut i, mut j) = (0, 0);
+        for c in 0..n as u32 {
+            let occupied = i < now.len() && now[i] == c;
+            if occupied {
+                i += 1;
+            }
+            let was = j < before.len() && before[j] == c;
+            if was {
+                j += 1;
+            }
+            measurement.push(CellMass {
+                index: c,
+                mass: if occupied {
+                    Mass::occupied(0.97)
+                } else {
+                    Mass::free(0.5)
+                },
+            });
+            prior.push(if was {
+                Mass::occupied(0.9)
+            } else {
+                Mass::free(0.9)
+            });
+        }
+        (measurement, prior)
+    }
+}
+
+fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
+    let scene = Scene::new(size);
+    let mut group = c.benchmark_group(format!("hbof_cycle/{name}"));
+    group.sample_size(10);
+    for cross in [false, true] {
+        let params = HbofParams {
+            particles,
+            cross_punishment: cross,
+            seed: 1,
+            ..Default::default()
+        };
+        let mut tracker: Option<Hbof> = None;
+        let k = Cell::new(20usize);
+        let label = if cross {
+            "cross_punishment_on"
+        } else {
+            "cross_punishment_off"
+        };
+        group.bench_function(label, |b| {
+            let t = tracker.get_or_insert_with(|| {
+                let mut t = Hbof::new(scene.geometry, params);
+                for k in 0..20 {
+                    let (m, p) = scene.input(k);
+                    t.step(&TrackerInput { measurement: &m, prior: &p, dt: 0.1 });
+                }
+                eprintln!(
+                    "{name}: {} objects, {} cells, {} particles, {} dynamic cells, cross-punishment {cross}",
+                    scene.objects.len(),
+                    scene.geometry.len(),
+                    t.particles().len(),
+                    t.cell_velocities().len()
+                );
+                t
+            });
+            b.iter_batched(
+                || {
+                    k.set(k.get() + 1);
+                    scene.input(k.get())
+                },
+                |(m, p)| t.step(&TrackerInput { measurement: &m, prior: &p, dt: 0.1 }),
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    group.finish();
+}
+
+fn cycles(c: &mut Criterion) {
+    bench_case(c, "a_2e5_particles_60m", 60.0, 200_000);
+    bench_case(c, "b_2e6_particles_120m", 120.0, 2_000_000);
+}
+
+criterion_group!(benches, cycles);
+criterion_main!(benches);
