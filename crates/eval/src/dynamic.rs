@@ -22,6 +22,8 @@ pub struct DynamicMapper {
     /// The tracker.
     pub tracker: Hbof,
     dt: f64,
+    /// Wall time of the last tracker step, milliseconds.
+    pub last_step_ms: f64,
     labels: Vec<Label>,
     scratch: Vec<CellMass>,
 }
@@ -55,6 +57,7 @@ impl DynamicMapper {
             ground_z: config.ground.cubic.band.ground_z,
             tracker: Hbof::new(geometry, hbof),
             dt,
+            last_step_ms: 0.0,
             labels: Vec::new(),
             scratch: Vec::new(),
         }
@@ -85,11 +88,13 @@ impl DynamicMapper {
             .iter()
             .map(|c| self.grid.mass_at(c.index as usize))
             .collect();
+        let t0 = std::time::Instant::now();
         self.tracker.step(&TrackerInput {
             measurement: &measurement,
             prior: &prior,
             dt: self.dt,
         });
+        self.last_step_ms = t0.elapsed().as_secs_f64() * 1e3;
         self.grid.fuse(&measurement);
         self.grid.decay();
     }

@@ -144,6 +144,57 @@ pub fn render(grid: &EvidentialGrid, points: &[Point3<f32>], view: &View) -> Ima
     img
 }
 
+/// Colour of velocity arrows (thesis: green arrows).
+pub const ARROW: (u8, u8, u8) = (0, 110, 0);
+
+/// Draws a line from world `a` to world `b` onto an image made by [`render`] with `view`
+/// on a grid of cell edge `resolution`, three pixels wide, with an arrow head at `b` when
+/// `head` is set.
+pub fn draw_arrow(
+    img: &mut Image,
+    view: &View,
+    resolution: f64,
+    a: (f64, f64),
+    b: (f64, f64),
+    color: (u8, u8, u8),
+    head: bool,
+) {
+    let px_per_m = f64::from(view.scale) / resolution;
+    let x0 = view.center_x - view.size_m / 2.0;
+    let y0 = view.center_y - view.size_m / 2.0;
+    let height = f64::from(img.height);
+    let to_px = |p: (f64, f64)| ((p.0 - x0) * px_per_m, height - 1.0 - (p.1 - y0) * px_per_m);
+    let mut line = |p: (f64, f64), q: (f64, f64)| {
+        let steps = ((q.0 - p.0).abs().max((q.1 - p.1).abs()).ceil() as usize).max(1);
+        for k in 0..=steps {
+            let t = k as f64 / steps as f64;
+            let (x, y) = (p.0 + (q.0 - p.0) * t, p.1 + (q.1 - p.1) * t);
+            // Three pixels wide.
+            for (ox, oy) in [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                let (px, py) = (x + ox, y + oy);
+                if px >= 0.0 && py >= 0.0 {
+                    img.put(px.round() as u32, py.round() as u32, color);
+                }
+            }
+        }
+    };
+    let (pa, pb) = (to_px(a), to_px(b));
+    line(pa, pb);
+    let (dx, dy) = (pb.0 - pa.0, pb.1 - pa.1);
+    let len = (dx * dx + dy * dy).sqrt();
+    if head && len > 2.0 {
+        let (ux, uy) = (dx / len, dy / len);
+        let h = (len * 0.3).clamp(2.0, 8.0);
+        for s in [-1.0, 1.0] {
+            let tip = (
+                pb.0 - h * (ux * 0.866 - s * uy * 0.5),
+                pb.1 - h * (uy * 0.866 + s * ux * 0.5),
+            );
+            line(pb, tip);
+        }
+    }
+}
+
 fn err(path: &Path, e: impl std::fmt::Display) -> EvalError {
     EvalError::Plot {
         path: path.display().to_string(),

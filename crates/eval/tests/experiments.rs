@@ -102,6 +102,43 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     assert_eq!(h.len(), 1 + 8);
     let (_, rows) = csv(&root.join("fault_tolerant/summary.csv"));
     assert_eq!(rows.len(), 2);
+    // Dynamic experiments: truth against estimate, with units.
+    let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
+    assert_eq!(
+        h[..6],
+        [
+            "frame",
+            "time_s",
+            "true_vx_mps",
+            "true_vy_mps",
+            "est_vx_mps",
+            "est_vy_mps"
+        ]
+    );
+    assert_eq!(rows.len(), 40);
+    // The box is tracked: after 1.5 s the vx estimate is within 1 m/s of the truth on
+    // average (the references are 2 sin(2πt/20) and 1.5 cos(2πt/13)).
+    let late: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[1].parse::<f64>().unwrap() >= 1.5)
+        .map(|r| (r[4].parse::<f64>().unwrap() - r[2].parse::<f64>().unwrap()).abs())
+        .collect();
+    assert!(
+        late.iter().sum::<f64>() / (late.len() as f64) < 1.0,
+        "{late:?}"
+    );
+    let (h, rows) = csv(&root.join("pedestrians/velocity.csv"));
+    assert_eq!(h[2..5], ["pedestrian", "true_speed_mps", "est_speed_mps"]);
+    assert_eq!(rows.len(), 3 * 30);
+    assert!(root.join("pedestrians/clustered_velocities.png").exists());
+    let (h, rows) = csv(&root.join("step_response/sigma.csv"));
+    assert_eq!(h.len(), 11);
+    assert_eq!(rows.len(), 45);
+    let (_, rows) = csv(&root.join("step_response/convergence.csv"));
+    assert_eq!(rows.len(), 2);
+    let (h, rows) = csv(&root.join("particle_sweep/sweep.csv"));
+    assert_eq!(h, ["particles", "rms_velocity_error_mps", "mean_cycle_ms"]);
+    assert_eq!(rows.len(), 2);
     assert!(root.join("urban_static/run.gif").exists());
     assert!(root.join("urban_static/config.ron").exists());
     // The resolved config reloads to what ran.

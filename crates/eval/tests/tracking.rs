@@ -35,14 +35,6 @@ fn run(threads: usize, params: HbofParams) -> (Vec<Option<[f64; 2]>>, DynamicMap
             mapper.add_frame(&scans);
             let cells = cells_in_polygon(&f.movers[0].footprint, &g);
             let v = mapper.tracker.velocity_of(&cells);
-            if std::env::var("DIAG").is_ok() {
-                let st = mapper.tracker.stats();
-                let dm: f64 = cells
-                    .iter()
-                    .map(|&c| mapper.tracker.dynamic_mass(c as usize))
-                    .sum();
-                eprintln!("frame {k}: {v:?} box dyn mass {dm:.2} stats {st:?}");
-            }
             estimates.push(v.map(|v| v.0));
         }
     });
@@ -85,4 +77,26 @@ fn tracking_is_identical_for_any_thread_count() {
     let (b, mb) = run(3, params);
     assert_eq!(a, b);
     assert_eq!(ma.tracker.particles(), mb.tracker.particles());
+}
+
+#[test]
+fn bundled_tracker_configs_parse_and_bad_ones_name_the_field() {
+    use dsgrid_eval::experiments::tracking::{TrackingConfig, BUNDLED_CONFIGS};
+    for (id, _) in BUNDLED_CONFIGS {
+        let c = TrackingConfig::bundled(id).unwrap();
+        assert!(c.hbof.particles >= 10_000, "{id}");
+    }
+    assert_eq!(TrackingConfig::bundled("step_response").unwrap().runs, 100);
+    let e = TrackingConfig::from_str("TrackingConfig(hbof: (particls: 5))", "x.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("x.ron:1:") && e.contains("particls"), "{e}");
+    let e = TrackingConfig::from_str("TrackingConfig(hbof: (t_max: -1.0))", "x.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("hbof.t_max"), "{e}");
+    let e = TrackingConfig::from_str("TrackingConfig(grid_size: 0.0)", "x.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("grid_size"), "{e}");
 }

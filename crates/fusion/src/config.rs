@@ -102,12 +102,12 @@ pub struct PipelineConfig {
     pub zdiff_detector: ZDiffDetectorParams,
 }
 
-struct Rules<'a> {
-    file: &'a str,
+pub(crate) struct Rules<'a> {
+    pub(crate) file: &'a str,
 }
 
 impl Rules<'_> {
-    fn check(
+    pub(crate) fn check(
         &self,
         ok: bool,
         field: &str,
@@ -125,11 +125,11 @@ impl Rules<'_> {
         }
     }
 
-    fn open01(&self, v: f64, field: &str) -> Result<(), FusionError> {
+    pub(crate) fn open01(&self, v: f64, field: &str) -> Result<(), FusionError> {
         self.check(v > 0.0 && v < 1.0, field, "a value in (0, 1)", v)
     }
 
-    fn positive(&self, v: f64, field: &str) -> Result<(), FusionError> {
+    pub(crate) fn positive(&self, v: f64, field: &str) -> Result<(), FusionError> {
         self.check(v > 0.0 && v.is_finite(), field, "a finite value > 0", v)
     }
 

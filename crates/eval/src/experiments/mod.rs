@@ -7,6 +7,7 @@ pub mod fault_tolerant;
 pub mod mapping;
 pub mod roll_turn;
 pub mod timing;
+pub mod tracking;
 
 use std::path::Path;
 
@@ -18,15 +19,22 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::{scenarios, simulation, EvalError};
 
 /// Experiment ids in report order.
-pub const IDS: [&str; 7] = [
+pub const IDS: [&str; 11] = [
     "simulation",
     "urban_static",
     "roll_turn",
     "fault_tolerant",
     "alpha_md",
     "beam_spacing",
+    "moving_box",
+    "pedestrians",
+    "step_response",
+    "particle_sweep",
     "timing",
 ];
+
+/// Experiments that measure wall time: run alone, after the others.
+const TIMED: [&str; 2] = ["particle_sweep", "timing"];
 
 /// Options shared by all experiments.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +64,14 @@ pub fn run_one(
     }
     let out = OutDir::new(root, id)?;
     let frames = |quick: usize| opts.quick.then_some(quick);
+    // Quick runs track with at most 20,000 particles.
+    let tracker = |id: &str| -> Result<tracking::TrackingConfig, EvalError> {
+        let mut tc = tracking::TrackingConfig::bundled(id)?;
+        if opts.quick {
+            tc.hbof.particles = tc.hbof.particles.min(20_000);
+        }
+        Ok(tc)
+    };
     match id {
         "simulation" => simulation_experiment(&out, opts.quick, progress),
         "urban_static" => {
@@ -98,19 +114,64 @@ pub fn run_one(
             &out,
             progress,
         ),
+        "moving_box" => tracking::moving_box(
+            &bundled("moving_box")?,
+            &opts.config,
+            &tracker("moving_box")?,
+            frames(40),
+            &out,
+            progress,
+        ),
+        "pedestrians" => tracking::pedestrians(
+            &bundled("pedestrians")?,
+            &opts.config,
+            &tracker("pedestrians")?,
+            frames(30),
+            &out,
+            progress,
+        ),
+        "step_response" => {
+            let tc = tracker("step_response")?;
+            let runs = if opts.quick { 4 } else { tc.runs };
+            tracking::step_response(
+                &bundled("step_response")?,
+                &opts.config,
+                &tc,
+                runs,
+                &out,
+                progress,
+            )
+        }
+        "particle_sweep" => {
+            let tc = tracker("pedestrians")?;
+            let counts = if opts.quick {
+                vec![2_000, 10_000]
+            } else {
+                tc.particle_sweep.clone()
+            };
+            tracking::particle_sweep(
+                &bundled("pedestrians")?,
+                &opts.config,
+                &tc,
+                &counts,
+                frames(20),
+                &out,
+                progress,
+            )
+        }
         other => Err(EvalError::UnknownExperiment(other.to_string())),
     }
 }
 
 /// Runs the experiments `ids` (report order kept): the independent ones in parallel, the
-/// timing experiment alone afterwards so nothing disturbs its clocks.
+/// timed ones (timing, particle_sweep) alone afterwards so nothing disturbs their clocks.
 pub fn run_all(
     ids: &[&str],
     root: &Path,
     opts: &Options,
     progress: Progress<'_>,
 ) -> Result<Vec<ExperimentReport>, EvalError> {
-    let (timed, parallel): (Vec<&str>, Vec<&str>) = ids.iter().partition(|id| **id == "timing");
+    let (timed, parallel): (Vec<&str>, Vec<&str>) = ids.iter().partition(|id| TIMED.contains(id));
     let mut reports: Vec<ExperimentReport> = parallel
         .par_iter()
         .map(|id| run_one(id, root, opts, progress))

@@ -50,7 +50,18 @@ pub fn collision_time(
 }
 
 /// Punishes colliding particles in place; returns how many were punished.
-pub fn punish(p: &mut Particles, g: &GridGeometry, params: &HbofParams) -> usize {
+///
+/// With `cell_start` (particles grouped by cell), each cell's weights are rescaled
+/// afterwards so its total dynamic mass is unchanged: punishment reshapes the cell's
+/// velocity distribution but does not take belief away from "dynamic". (Taken away, the
+/// lost mass returns as appearing conflict K_App and is redrawn as unknown-velocity
+/// particles — the opposite of what cross-punishment is for; measured on step_response.)
+pub fn punish(
+    p: &mut Particles,
+    cell_start: Option<&[u32]>,
+    g: &GridGeometry,
+    params: &HbofParams,
+) -> usize {
     let n = p.len();
     if n < 2 || params.punish_candidates == 0 {
         return 0;
@@ -140,11 +151,37 @@ pub fn punish(p: &mut Particles, g: &GridGeometry, params: &HbofParams) -> usize
         }
     }
     let mut punished = 0;
-    for (w, g) in p.w.iter_mut().zip(&gammas) {
-        if *g < 1.0 {
-            *w *= g;
-            punished += 1;
+    let apply = |w: &mut [f32], gm: &[f32]| {
+        let before: f64 = w.iter().map(|&v| f64::from(v)).sum();
+        let mut after = 0.0f64;
+        let mut count = 0;
+        for (v, g) in w.iter_mut().zip(gm) {
+            if *g < 1.0 {
+                *v *= g;
+                count += 1;
+            }
+            after += f64::from(*v);
         }
+        (before, after, count)
+    };
+    match cell_start {
+        Some(start) => {
+            for c in 0..start.len() - 1 {
+                let (a, b) = (start[c] as usize, start[c + 1] as usize);
+                if b - a < 2 {
+                    // A lone particle cannot be reshaped against others in its cell.
+                    punished += usize::from(b == a + 1 && gammas[a] < 1.0);
+                    continue;
+                }
+                let (before, after, count) = apply(&mut p.w[a..b], &gammas[a..b]);
+                punished += count;
+                if count > 0 && after > 0.0 {
+                    let k = (before / after) as f32;
+                    p.w[a..b].iter_mut().for_each(|v| *v *= k);
+                }
+            }
+        }
+        None => punished = apply(&mut p.w, &gammas).2,
     }
     punished
 }
@@ -200,7 +237,7 @@ mod tests {
             cross_punishment: true,
             ..Default::default()
         };
-        let punished = punish(&mut p, &g, &params);
+        let punished = punish(&mut p, None, &g, &params);
         assert_eq!(punished, 2);
         assert!((p.w[0] - 0.75).abs() < 1e-6 && (p.w[1] - 0.75).abs() < 1e-6);
         assert_eq!((p.w[2], p.w[3]), (1.0, 1.0));

@@ -32,6 +32,8 @@ struct CellDraw {
     newborn: f64,
     /// Particles to draw.
     count: usize,
+    /// Weight of each new particle.
+    weight: f32,
 }
 
 /// Draws N particles: cells by dynamic mass, particles within a cell by weight (both
@@ -68,6 +70,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                         existing,
                         newborn: born,
                         count: 0,
+                        weight: 0.0,
                     });
                 }
             }
@@ -92,6 +95,21 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
     for c in cells.iter().filter(|c| c.count == 0) {
         let i = c.cell as usize;
         h.p_occ0[i] = (f64::from(h.p_occ0[i]) + c.existing + c.newborn).min(1.0) as f32;
+    }
+    let scaling = h.params.thesis_weight_scaling;
+    for c in cells.iter_mut().filter(|c| c.count > 0) {
+        let mass = c.existing + c.newborn;
+        if scaling {
+            // Raw weights 1/N · N/3 each, then the cell normalised with its static part.
+            let i = c.cell as usize;
+            let raw = c.count as f64 / 3.0;
+            let total = f64::from(h.p_occ0[i]) + f64::from(h.p_emp0[i]) + raw;
+            h.p_occ0[i] = (f64::from(h.p_occ0[i]) / total) as f32;
+            h.p_emp0[i] = (f64::from(h.p_emp0[i]) / total) as f32;
+            c.weight = (1.0 / 3.0 / total) as f32;
+        } else {
+            c.weight = (mass / c.count as f64) as f32;
+        }
     }
     let drawn: Vec<&CellDraw> = cells.iter().filter(|c| c.count > 0).collect();
     let total_new: usize = drawn.iter().map(|c| c.count).sum();
@@ -122,7 +140,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
             );
             let s: f64 = old.w[a..b].iter().map(|&v| f64::from(v)).sum();
             let mass = c.existing + c.newborn;
-            let weight = (mass / c.count as f64) as f32;
+            let weight = c.weight;
             let (ix, iy) = g.cell_of_index(c.cell as usize);
             let (cx, cy) = g.center_of(ix, iy);
             // Systematic resampling within the cell: the k-th draw sits at (k + u0)/count

@@ -58,8 +58,56 @@ pub struct HbofParams {
     /// Dynamic mass above which a cell counts as dynamic for outputs and clusters
     /// (default 0.3).
     pub dynamic_threshold: f64,
+    /// The thesis's weight scaling before normalisation (§3.3.2): a cell's new particles
+    /// get raw weights summing to count / 3 (each 1/N scaled by N/3) and the cell is then
+    /// normalised with its static part, so a cell that drew ≥ 3 particles becomes mostly
+    /// dynamic whatever its mass was — the dynamic mass then follows the particle count,
+    /// not the evidence. Default false: plain normalisation, the new weights sum to the
+    /// cell's dynamic mass (Eq. 3.12).
+    pub thesis_weight_scaling: bool,
     /// Seed of every random draw (default 0).
     pub seed: u64,
+}
+
+impl HbofParams {
+    /// Checks every range rule; the error names `prefix.field` in `file`.
+    pub fn validate(&self, file: &str, prefix: &str) -> Result<(), crate::FusionError> {
+        let r = crate::config::Rules { file };
+        let f = |name: &str| format!("{prefix}.{name}");
+        r.check(
+            (1..=100_000_000).contains(&self.particles),
+            &f("particles"),
+            "a count in 1..=10⁸",
+            self.particles,
+        )?;
+        r.check(
+            (0.0..0.5).contains(&self.epsilon),
+            &f("epsilon"),
+            "a probability in [0, 0.5)",
+            self.epsilon,
+        )?;
+        r.check(
+            self.accel_std >= 0.0 && self.accel_std.is_finite(),
+            &f("accel_std"),
+            "an acceleration ≥ 0 m/s²",
+            self.accel_std,
+        )?;
+        r.positive(self.v_max, &f("v_max"))?;
+        r.check(
+            self.gamma_max > 0.0 && self.gamma_max <= 1.0,
+            &f("gamma_max"),
+            "a factor in (0, 1]",
+            self.gamma_max,
+        )?;
+        r.positive(self.t_max, &f("t_max"))?;
+        r.check(
+            self.punish_candidates <= 1024,
+            &f("punish_candidates"),
+            "a count ≤ 1024",
+            self.punish_candidates,
+        )?;
+        r.open01(self.dynamic_threshold, &f("dynamic_threshold"))
+    }
 }
 
 impl Default for HbofParams {
@@ -74,6 +122,7 @@ impl Default for HbofParams {
             t_max: 1.0,
             punish_candidates: 4,
             dynamic_threshold: 0.3,
+            thesis_weight_scaling: false,
             seed: 0,
         }
     }
@@ -335,8 +384,12 @@ impl Tracker for Hbof {
         stats.particles_in_grid = self.particles.len();
         // Eq. 3.16: punish particles on a collision course (optional).
         if self.params.cross_punishment {
-            stats.punished =
-                cross_punish::punish(&mut self.particles, &self.geometry, &self.params);
+            stats.punished = cross_punish::punish(
+                &mut self.particles,
+                Some(&self.cell_start),
+                &self.geometry,
+                &self.params,
+            );
         }
         // Eq. 3.7, 3.9–3.11 and 3.2: static and dynamic update per cell, dynamics
         // identification from the appearing conflict K_App.
@@ -360,5 +413,93 @@ impl Tracker for Hbof {
 
     fn geometry(&self) -> &GridGeometry {
         &self.geometry
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_cell_appears(scaling: bool) -> Hbof {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.1,
+            width: 20,
+            height: 20,
+        };
+        let params = HbofParams {
+            particles: 300,
+            thesis_weight_scaling: scaling,
+            ..Default::default()
+        };
+        let mut h = Hbof::new(g, params);
+        // Cell 210 turns occupied where the grid believed it free: K_App = 0.9 · 0.8.
+        let measurement = [CellMass {
+            index: 210,
+            mass: Mass::occupied(0.9),
+        }];
+        let prior = [Mass::free(0.8)];
+        h.step(&TrackerInput {
+            measurement: &measurement,
+            prior: &prior,
+            dt: 0.1,
+        });
+        h
+    }
+
+    #[test]
+    fn an_appearing_obstacle_becomes_unknown_velocity_particles() {
+        let h = one_cell_appears(false);
+        assert!((h.stats().newborn_mass - 0.72).abs() < 1e-9);
+        assert_eq!(h.particles().len(), 300);
+        assert!((h.dynamic_mass(210) - 0.72).abs() < 1e-5);
+        let (o, e) = h.static_part(210);
+        assert!((o + e + h.dynamic_mass(210) - 1.0).abs() < 1e-5);
+        // Unknown velocities: uniform in ±v_max, so the mean is near zero and the spread
+        // near v_max/√3 per axis.
+        let v = h.cell_velocity(210).unwrap();
+        assert!(
+            v.mean[0].abs() < 2.0 && v.mean[1].abs() < 2.0,
+            "{:?}",
+            v.mean
+        );
+        assert!((v.covariance[0][0].sqrt() - 15.0 / 3f64.sqrt()).abs() < 1.5);
+        // Every other cell: unchanged static part, no particles.
+        for c in (0..h.geometry().len()).filter(|&c| c != 210) {
+            assert_eq!(h.dynamic_mass(c), 0.0);
+            let (o, e) = h.static_part(c);
+            assert!((o - 0.5).abs() < 1e-6 && (e - 0.5).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn thesis_weight_scaling_follows_the_particle_count() {
+        let h = one_cell_appears(true);
+        // 300 particles → raw dynamic weight 100 against a static part of 0.28.
+        let dynamic = h.dynamic_mass(210);
+        assert!((dynamic - 100.0 / 100.28).abs() < 1e-4, "{dynamic}");
+        let (o, e) = h.static_part(210);
+        assert!((o + e + dynamic - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn parameters_are_validated_with_the_field_named() {
+        assert!(HbofParams::default().validate("t.ron", "hbof").is_ok());
+        let bad = HbofParams {
+            gamma_max: 1.5,
+            ..Default::default()
+        };
+        let e = bad.validate("t.ron", "hbof").unwrap_err().to_string();
+        assert!(e.contains("t.ron") && e.contains("hbof.gamma_max"), "{e}");
+        let bad = HbofParams {
+            particles: 0,
+            ..Default::default()
+        };
+        assert!(bad
+            .validate("t.ron", "hbof")
+            .unwrap_err()
+            .to_string()
+            .contains("hbof.particles"));
     }
 }
