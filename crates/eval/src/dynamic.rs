@@ -25,21 +25,34 @@ pub struct DynamicMapper {
     /// Wall time of the last tracker step, milliseconds.
     pub last_step_ms: f64,
     labels: Vec<Label>,
-    scratch: Vec<CellMass>,
 }
 
-/// Combines per-scan measurements (each sorted by cell) into one, Dempster per cell.
+/// Combines per-scan measurements (each sorted by cell) into one, Dempster per cell: a
+/// linear merge, pairwise.
 pub fn combine_measurements(parts: &[Vec<CellMass>]) -> Vec<CellMass> {
-    let mut all: Vec<CellMass> = parts.iter().flatten().copied().collect();
-    all.sort_by_key(|c| c.index);
-    let mut out: Vec<CellMass> = Vec::with_capacity(all.len());
-    for c in all {
-        match out.last_mut() {
-            Some(last) if last.index == c.index => last.mass = last.mass.dempster(&c.mass).mass,
-            _ => out.push(c),
+    let mut acc: Vec<CellMass> = parts.first().cloned().unwrap_or_default();
+    for part in parts.iter().skip(1) {
+        let mut out = Vec::with_capacity(acc.len() + part.len());
+        let (mut i, mut j) = (0, 0);
+        while i < acc.len() || j < part.len() {
+            if j >= part.len() || (i < acc.len() && acc[i].index < part[j].index) {
+                out.push(acc[i]);
+                i += 1;
+            } else if i >= acc.len() || part[j].index < acc[i].index {
+                out.push(part[j]);
+                j += 1;
+            } else {
+                out.push(CellMass {
+                    index: acc[i].index,
+                    mass: acc[i].mass.dempster(&part[j].mass).mass,
+                });
+                i += 1;
+                j += 1;
+            }
         }
+        acc = out;
     }
-    out
+    acc
 }
 
 impl DynamicMapper {
@@ -59,7 +72,6 @@ impl DynamicMapper {
             dt,
             last_step_ms: 0.0,
             labels: Vec::new(),
-            scratch: Vec::new(),
         }
     }
 
@@ -80,8 +92,9 @@ impl DynamicMapper {
                 origins: origin,
                 ground_z: self.ground_z,
             };
-            self.model.measure(&scan, &g, &mut self.scratch);
-            parts.push(self.scratch.clone());
+            let mut part = Vec::new();
+            self.model.measure(&scan, &g, &mut part);
+            parts.push(part);
         }
         let measurement = combine_measurements(&parts);
         let prior: Vec<Mass> = measurement
@@ -144,4 +157,40 @@ pub fn cells_in_polygon(polygon: &[Point2<f32>], g: &GridGeometry) -> Vec<u32> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combined_measurement_is_dempster_per_cell_in_cell_order() {
+        let cm = |index: u32, mass: Mass| CellMass { index, mass };
+        let a = vec![
+            cm(1, Mass::free(0.3)),
+            cm(4, Mass::occupied(0.6)),
+            cm(9, Mass::free(0.5)),
+        ];
+        let b = vec![
+            cm(0, Mass::occupied(0.2)),
+            cm(4, Mass::occupied(0.5)),
+            cm(9, Mass::free(0.5)),
+        ];
+        let c = vec![cm(4, Mass::free(0.1)), cm(12, Mass::free(0.9))];
+        let out = combine_measurements(&[a, b, c]);
+        assert_eq!(
+            out.iter().map(|c| c.index).collect::<Vec<_>>(),
+            vec![0, 1, 4, 9, 12]
+        );
+        let m4 = Mass::occupied(0.6)
+            .dempster(&Mass::occupied(0.5))
+            .mass
+            .dempster(&Mass::free(0.1))
+            .mass;
+        assert!((out[2].mass.occupied - m4.occupied).abs() < 1e-12);
+        assert!((out[2].mass.free - m4.free).abs() < 1e-12);
+        // Two free 0.5 masses: m(F) = 1 − 0.5·0.5.
+        assert!((out[3].mass.free - 0.75).abs() < 1e-12);
+        assert!(combine_measurements(&[]).is_empty());
+    }
 }

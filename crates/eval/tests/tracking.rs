@@ -95,7 +95,7 @@ fn bundled_tracker_configs_parse_and_bad_ones_name_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("hbof.t_max"), "{e}");
-    let e = TrackingConfig::from_str("TrackingConfig(grid_size: 0.0)", "x.ron")
+    let e = TrackingConfig::from_str("TrackingConfig(grid_size: (0.0, 10.0))", "x.ron")
         .unwrap_err()
         .to_string();
     assert!(e.contains("grid_size"), "{e}");

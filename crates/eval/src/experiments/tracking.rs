@@ -39,8 +39,8 @@ pub struct TrackingConfig {
     pub hbof: HbofParams,
     /// Beam-swept free space given to the sensor model.
     pub free_space: FreeSpaceParams,
-    /// Edge of the square tracking grid, metres (default 30).
-    pub grid_size: f64,
+    /// Extent (x, y) of the tracking grid, metres (default (30, 30)).
+    pub grid_size: (f64, f64),
     /// World (x, y) of the grid centre, metres (default (10, 0)).
     pub grid_center: (f64, f64),
     /// Monte-Carlo runs per variant (step_response; default 100).
@@ -54,7 +54,7 @@ impl Default for TrackingConfig {
         TrackingConfig {
             hbof: HbofParams::default(),
             free_space: FreeSpaceParams::default(),
-            grid_size: 30.0,
+            grid_size: (30.0, 30.0),
             grid_center: (10.0, 0.0),
             runs: 100,
             particle_sweep: vec![5_000, 10_000, 20_000, 50_000, 100_000, 200_000],
@@ -96,10 +96,14 @@ impl TrackingConfig {
             field: field.to_string(),
             message,
         };
-        if !(c.grid_size > 0.0 && c.grid_size <= 2_000.0) {
+        let edge_ok = |e: f64| e > 0.0 && e <= 2_000.0;
+        if !(edge_ok(c.grid_size.0) && edge_ok(c.grid_size.1)) {
             return Err(bad(
                 "grid_size",
-                format!("expected an edge in (0, 2000] m, found {}", c.grid_size),
+                format!(
+                    "expected extents in (0, 2000] m, found ({}, {})",
+                    c.grid_size.0, c.grid_size.1
+                ),
             ));
         }
         if !(c.grid_center.0.is_finite() && c.grid_center.1.is_finite()) {
@@ -144,8 +148,8 @@ impl TrackingConfig {
         GridGeometry::centered(
             self.grid_center.0,
             self.grid_center.1,
-            self.grid_size,
-            self.grid_size,
+            self.grid_size.0,
+            self.grid_size.1,
             resolution,
         )
     }

@@ -121,6 +121,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
     let vxs = split_lengths(&mut next.vx, lens());
     let vys = split_lengths(&mut next.vy, lens());
     let ws = split_lengths(&mut next.w, lens());
+    let us = split_lengths(&mut next.unknown, lens());
     let old = &h.particles;
     let g = h.geometry;
     let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
@@ -131,7 +132,8 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
         .zip(vxs)
         .zip(vys)
         .zip(ws)
-        .for_each(|(((((c, x), y), vx), vy), w)| {
+        .zip(us)
+        .for_each(|((((((c, x), y), vx), vy), w), unknown)| {
             let mut rng =
                 ChaCha8Rng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, u64::from(c.cell)]));
             let (a, b) = (
@@ -157,6 +159,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                     y[k] = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
                     vx[k] = rng.random_range(-v_max..=v_max) as f32;
                     vy[k] = rng.random_range(-v_max..=v_max) as f32;
+                    unknown[k] = 1;
                 } else {
                     let target = u - c.newborn;
                     while j + 1 < b && below + f64::from(old.w[j]) <= target {
@@ -167,6 +170,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                     y[k] = old.y[j];
                     vx[k] = old.vx[j];
                     vy[k] = old.vy[j];
+                    unknown[k] = 0;
                 }
                 w[k] = weight;
             }

@@ -141,6 +141,13 @@ pub struct Particles {
     pub vy: Vec<f32>,
     /// Weight (a share of its cell's P(occupied, v ≠ 0)).
     pub w: Vec<f32>,
+    /// 1 for a particle of *unknown velocity* (§3.3.3) drawn this cycle, its velocity a
+    /// uniform guess; 0 once it has been through a measurement update and redrawn.
+    /// Velocity estimates leave unknown-velocity particles out: they carry no information
+    /// yet, so a new track has its first estimate one cycle after its particles are born
+    /// (the thesis: "the algorithm takes two frames to generate the first velocity
+    /// estimation").
+    pub unknown: Vec<u8>,
 }
 
 impl Particles {
@@ -161,6 +168,7 @@ impl Particles {
         self.vx.push(vx);
         self.vy.push(vy);
         self.w.push(w);
+        self.unknown.push(0);
     }
 }
 
@@ -293,19 +301,22 @@ impl Hbof {
         predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
     }
 
-    /// Velocity estimate of one cell from its particles (None without particles).
+    /// Velocity estimate of one cell from its particles of known velocity (None without
+    /// any); `dynamic_mass` counts all of them.
     pub fn cell_velocity(&self, index: usize) -> Option<CellVelocity> {
         let (a, b) = (
             self.cell_start[index] as usize,
             self.cell_start[index + 1] as usize,
         );
         let p = &self.particles;
-        let sw: f64 = p.w[a..b].iter().map(|&w| f64::from(w)).sum();
-        if b == a || sw <= 0.0 {
+        let dynamic: f64 = p.w[a..b].iter().map(|&w| f64::from(w)).sum();
+        let known = || (a..b).filter(|&i| p.unknown[i] == 0);
+        let sw: f64 = known().map(|i| f64::from(p.w[i])).sum();
+        if sw <= 0.0 {
             return None;
         }
         let (mut mx, mut my) = (0.0, 0.0);
-        for i in a..b {
+        for i in known() {
             let w = f64::from(p.w[i]);
             mx += w * f64::from(p.vx[i]);
             my += w * f64::from(p.vy[i]);
@@ -313,7 +324,7 @@ impl Hbof {
         mx /= sw;
         my /= sw;
         let mut cov = [[0.0; 2]; 2];
-        for i in a..b {
+        for i in known() {
             let w = f64::from(p.w[i]) / sw;
             let (dx, dy) = (f64::from(p.vx[i]) - mx, f64::from(p.vy[i]) - my);
             cov[0][0] += w * dx * dx;
@@ -323,14 +334,14 @@ impl Hbof {
         cov[1][0] = cov[0][1];
         Some(CellVelocity {
             index: index as u32,
-            dynamic_mass: sw,
+            dynamic_mass: dynamic,
             mean: [mx, my],
             covariance: cov,
         })
     }
 
     /// Weight-averaged velocity and weighted spread (RMS distance of the particle velocities
-    /// from the mean) of the particles in `cells`; None without particles.
+    /// from the mean) of the particles of known velocity in `cells`; None without any.
     pub fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
         let p = &self.particles;
         let (mut sw, mut mx, mut my) = (0.0, 0.0, 0.0);
@@ -340,6 +351,9 @@ impl Hbof {
                 continue;
             }
             for i in self.cell_start[c] as usize..self.cell_start[c + 1] as usize {
+                if p.unknown[i] != 0 {
+                    continue;
+                }
                 let w = f64::from(p.w[i]);
                 sw += w;
                 mx += w * f64::from(p.vx[i]);
@@ -357,6 +371,9 @@ impl Hbof {
                 continue;
             }
             for i in self.cell_start[c] as usize..self.cell_start[c + 1] as usize {
+                if p.unknown[i] != 0 {
+                    continue;
+                }
                 let (dx, dy) = (f64::from(p.vx[i]) - mean[0], f64::from(p.vy[i]) - mean[1]);
                 var += f64::from(p.w[i]) * (dx * dx + dy * dy);
             }
@@ -456,15 +473,24 @@ mod tests {
         assert!((h.dynamic_mass(210) - 0.72).abs() < 1e-5);
         let (o, e) = h.static_part(210);
         assert!((o + e + h.dynamic_mass(210) - 1.0).abs() < 1e-5);
-        // Unknown velocities: uniform in ±v_max, so the mean is near zero and the spread
-        // near v_max/√3 per axis.
-        let v = h.cell_velocity(210).unwrap();
+        // Unknown velocities: uniform in ±v_max (mean near zero, spread near v_max/√3 per
+        // axis), flagged, and left out of the estimate until they have been weighed once.
+        let p = h.particles();
+        assert!(p.unknown.iter().all(|&u| u == 1));
+        let n = p.len() as f64;
+        let mean = p.vx.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+        let sd = (p
+            .vx
+            .iter()
+            .map(|&v| (f64::from(v) - mean).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
         assert!(
-            v.mean[0].abs() < 2.0 && v.mean[1].abs() < 2.0,
-            "{:?}",
-            v.mean
+            mean.abs() < 2.0 && (sd - 15.0 / 3f64.sqrt()).abs() < 1.5,
+            "{mean} {sd}"
         );
-        assert!((v.covariance[0][0].sqrt() - 15.0 / 3f64.sqrt()).abs() < 1.5);
+        assert_eq!(h.cell_velocity(210), None);
         // Every other cell: unchanged static part, no particles.
         for c in (0..h.geometry().len()).filter(|&c| c != 210) {
             assert_eq!(h.dynamic_mass(c), 0.0);

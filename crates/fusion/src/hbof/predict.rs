@@ -92,6 +92,8 @@ pub fn resize(p: &mut Particles, n: usize) {
         v.resize(n, 0.0);
         v.truncate(n);
     }
+    p.unknown.resize(n, 0);
+    p.unknown.truncate(n);
 }
 
 /// Stable counting sort of the particles by cell (`scratch.cells`); particles outside the
@@ -137,6 +139,11 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
     gather(&mut spare.vx, &p.vx);
     gather(&mut spare.vy, &p.vy);
     gather(&mut spare.w, &p.w);
+    spare
+        .unknown
+        .par_iter_mut()
+        .zip(order.par_iter())
+        .for_each(|(d, &i)| *d = p.unknown[i as usize]);
     std::mem::swap(p, spare);
 }
 
