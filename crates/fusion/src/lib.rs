@@ -12,6 +12,14 @@
 //! each cycle the grid decays towards unknown. [`baseline`] holds the two methods it is
 //! compared with (the thesis's Z-difference detector and a Bayesian log-odds grid).
 //!
+//! **Dynamic objects.** [`hbof`] tracks velocities per cell without segmenting or
+//! associating objects: velocity particles carry occupancy from cell to cell, an occupied
+//! measurement where the grid believed free space (the appearing conflict) spawns particles
+//! of unknown velocity, and a fixed number of particles is redrawn every cycle where the
+//! dynamic mass is. [`cluster`] groups dynamic cells into objects afterwards. The tracker
+//! sits behind [`hbof::Tracker`], so a second one (e.g. a random-finite-set grid) can take
+//! its place.
+//!
 //! **Plain inputs.** Everything takes points in the world frame, laser origins and a ground
 //! height — never simulator types — so recorded data flows through unchanged.
 //!

@@ -567,7 +567,7 @@ pub fn pedestrians(
         &chart("Pedestrian heading", "heading (°)", heading),
     )?;
     let mut figures = vec![
-        out.figure("speed", "Fig. 4.9", "Speed of Front, Middle and Back: estimate (dark) against reference (light); Back slows down in its turn near t = 8 s."),
+        out.figure("speed", "Fig. 4.9", "Speed of Front, Middle and Back: estimate (dark) against reference (light, 0.75 m/s for all three). The estimates rise to the reference within about 2 s; Back's drops where it turns back near t = 8 s, as the thesis observes for quick direction changes."),
         out.figure("heading", "Fig. 4.9", "Heading of the three pedestrians (estimate only where particles sit on the pedestrian): Front walks +y (90°), Middle −y (−90°), Back turns."),
     ];
     if images.len() == 2 {
