@@ -14,3 +14,130 @@ fn mix(mut z: u64) -> u64 {
 pub fn stream(seed: u64, parts: &[u64]) -> u64 {
     parts.iter().fold(mix(seed), |h, &p| mix(h ^ p))
 }
+
+/// Standard normal samples by the ziggurat method of Marsaglia & Tsang (2000), 128 layers,
+/// in `f32`, with the layer index and the sample drawn from separate bits of one 64-bit
+/// word (Doornik 2005: sharing them correlates the two). The motion model draws two per
+/// particle and cycle — millions per cycle — so this is several times cheaper than the
+/// `f64` ziggurat behind `rand_distr::StandardNormal`.
+pub struct Ziggurat {
+    k: [u32; 128],
+    w: [f32; 128],
+    f: [f32; 128],
+}
+
+const R: f64 = 3.442_619_855_899;
+
+impl Ziggurat {
+    fn build() -> Ziggurat {
+        let m1 = 2_147_483_648.0f64;
+        let v = 9.912_563_035_262_17e-3;
+        let mut dn = R;
+        let mut tn = dn;
+        let q = v / (-0.5 * dn * dn).exp();
+        let mut k = [0u32; 128];
+        let mut w = [0f32; 128];
+        let mut f = [0f32; 128];
+        k[0] = ((dn / q) * m1) as u32;
+        k[1] = 0;
+        w[0] = (q / m1) as f32;
+        w[127] = (dn / m1) as f32;
+        f[0] = 1.0;
+        f[127] = (-0.5 * dn * dn).exp() as f32;
+        for i in (1..=126).rev() {
+            dn = (-2.0 * (v / dn + (-0.5 * dn * dn).exp()).ln()).sqrt();
+            k[i + 1] = ((dn / tn) * m1) as u32;
+            tn = dn;
+            f[i] = (-0.5 * dn * dn).exp() as f32;
+            w[i] = (dn / m1) as f32;
+        }
+        Ziggurat { k, w, f }
+    }
+
+    /// The shared tables.
+    pub fn get() -> &'static Ziggurat {
+        static TABLES: std::sync::OnceLock<Ziggurat> = std::sync::OnceLock::new();
+        TABLES.get_or_init(Ziggurat::build)
+    }
+
+    /// One N(0, 1) sample.
+    #[inline]
+    pub fn sample<G: rand::RngCore + ?Sized>(&self, rng: &mut G) -> f32 {
+        loop {
+            let bits = rng.next_u64();
+            let hz = bits as u32 as i32;
+            let iz = ((bits >> 32) & 127) as usize;
+            if hz.unsigned_abs() < self.k[iz] {
+                return hz as f32 * self.w[iz];
+            }
+            let x = hz as f32 * self.w[iz];
+            if iz == 0 {
+                // The base strip's tail beyond R.
+                loop {
+                    let u1 = unit(rng.next_u64());
+                    let u2 = unit(rng.next_u64());
+                    let xt = -u1.ln() / R;
+                    let y = -u2.ln();
+                    if y + y >= xt * xt {
+                        let t = (R + xt) as f32;
+                        return if hz > 0 { t } else { -t };
+                    }
+                }
+            }
+            let u = unit(rng.next_u64()) as f32;
+            if self.f[iz] + u * (self.f[iz - 1] - self.f[iz]) < (-0.5 * x * x).exp() {
+                return x;
+            }
+        }
+    }
+}
+
+/// A uniform in (0, 1] from 53 bits.
+fn unit(bits: u64) -> f64 {
+    ((bits >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn ziggurat_samples_are_standard_normal() {
+        let z = Ziggurat::get();
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(7);
+        let n = 2_000_000;
+        let (mut s1, mut s2, mut s4) = (0.0f64, 0.0f64, 0.0f64);
+        let mut tail = 0usize;
+        let mut bins = [0usize; 8];
+        for _ in 0..n {
+            let x = f64::from(z.sample(&mut rng));
+            s1 += x;
+            s2 += x * x;
+            s4 += x.powi(4);
+            if x.abs() > 3.0 {
+                tail += 1;
+            }
+            if (0.0..4.0).contains(&x) {
+                bins[(x * 2.0) as usize] += 1;
+            }
+        }
+        let nf = n as f64;
+        let (m, v, k) = (s1 / nf, s2 / nf, s4 / nf);
+        assert!(m.abs() < 0.003, "mean {m}");
+        assert!((v - 1.0).abs() < 0.005, "variance {v}");
+        assert!((k - 3.0).abs() < 0.03, "fourth moment {k}");
+        // P(|x| > 3) = 0.0027.
+        assert!((tail as f64 / nf - 0.0027).abs() < 0.0003, "tail {tail}");
+        // Half-unit bins on [0, 4) against Φ differences (via erf).
+        let phi = |x: f64| 0.5 * (1.0 + crate::sensor_model::erf(x / 2f64.sqrt()));
+        for (i, &c) in bins.iter().enumerate() {
+            let p = phi((i as f64 + 1.0) / 2.0) - phi(i as f64 / 2.0);
+            let got = c as f64 / nf;
+            assert!(
+                (got - p).abs() < 4.0 * (p / nf).sqrt() + 1e-4,
+                "bin {i}: {got} vs {p}"
+            );
+        }
+    }
+}

@@ -1,13 +1,12 @@
 //! Prediction: the motion model (Eq. 3.8) and the reallocation of particles to cells.
 
 use rand::rngs::SmallRng;
-use rand::{Rng, SeedableRng};
-use rand_distr::StandardNormal;
+use rand::SeedableRng;
 use rayon::prelude::*;
 
 use super::{HbofParams, Particles};
 use crate::grid::GridGeometry;
-use crate::rng::stream;
+use crate::rng::{stream, Ziggurat};
 
 /// Particles per random stream of the motion model.
 const BLOCK: usize = 4096;
@@ -53,6 +52,7 @@ pub fn apply_motion_model(
     let sigma = (params.accel_std * dt) as f32;
     let seed = params.seed;
     if sigma > 0.0 {
+        let normal = Ziggurat::get();
         p.vx.par_chunks_mut(BLOCK)
             .zip(p.vy.par_chunks_mut(BLOCK))
             .enumerate()
@@ -60,8 +60,8 @@ pub fn apply_motion_model(
                 let mut rng =
                     SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
                 for (u, v) in vx.iter_mut().zip(vy.iter_mut()) {
-                    *u += sigma * rng.sample::<f32, _>(StandardNormal);
-                    *v += sigma * rng.sample::<f32, _>(StandardNormal);
+                    *u += sigma * normal.sample(&mut rng);
+                    *v += sigma * normal.sample(&mut rng);
                 }
             });
     }
