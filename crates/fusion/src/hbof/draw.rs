@@ -1,5 +1,6 @@
 //! Drawing the next particle set (thesis §3.3.1–3.3.3) and weight normalisation (Eq. 3.12).
 
+use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -135,7 +136,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
         .zip(us)
         .for_each(|((((((c, x), y), vx), vy), w), unknown)| {
             let mut rng =
-                ChaCha8Rng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, u64::from(c.cell)]));
+                SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, u64::from(c.cell)]));
             let (a, b) = (
                 start[c.cell as usize] as usize,
                 start[c.cell as usize + 1] as usize,
@@ -176,13 +177,15 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
             }
         });
     // The new particles are written in cell order: rebuild the cell ranges.
-    h.cell_start.iter_mut().for_each(|v| *v = 0);
-    for c in &drawn {
-        h.cell_start[c.cell as usize + 1] = c.count as u32;
+    let (mut k, mut offset) = (0usize, 0u32);
+    for (c, start) in h.cell_start[..n].iter_mut().enumerate() {
+        *start = offset;
+        if k < drawn.len() && drawn[k].cell as usize == c {
+            offset += drawn[k].count as u32;
+            k += 1;
+        }
     }
-    for k in 1..h.cell_start.len() {
-        h.cell_start[k] += h.cell_start[k - 1];
-    }
+    h.cell_start[n] = offset;
     h.scratch.spare = std::mem::replace(&mut h.particles, next);
     total
 }
