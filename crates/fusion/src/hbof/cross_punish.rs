@@ -130,12 +130,15 @@ pub fn punish(
                 for d in 1..=c {
                     // Neighbours after and before, cyclically within the bucket; an odd
                     // offset alternates sides so both directions are covered.
+                    // off ≤ c < len, so one conditional wrap replaces a modulo.
+                    let (len, pos_in) = (hi - lo, me - lo);
                     let off = d.div_ceil(2);
-                    let j_slot = if d % 2 == 1 {
-                        lo + (me - lo + off) % (hi - lo)
+                    let k = if d % 2 == 1 {
+                        pos_in + off
                     } else {
-                        lo + (me - lo + (hi - lo) - off % (hi - lo)) % (hi - lo)
+                        pos_in + len - off
                     };
+                    let j_slot = lo + if k >= len { k - len } else { k };
                     let j = members[j_slot] as usize;
                     if j == i {
                         continue;
