@@ -46,7 +46,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
     const CHUNK: usize = 16_384;
     let n = h.geometry.len();
     let start = &h.cell_start;
-    let w = &h.particles.w;
+    let w = &h.scratch.sorted_w;
     let mut cells: Vec<CellDraw> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|k| {
@@ -123,7 +123,10 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
     let vys = split_lengths(&mut next.vy, lens());
     let ws = split_lengths(&mut next.w, lens());
     let us = split_lengths(&mut next.unknown, lens());
+    // Old particles in source order, reached through the sort permutation; their weights
+    // in sorted order.
     let old = &h.particles;
+    let (order, old_w) = (&h.scratch.order, &h.scratch.sorted_w);
     let g = h.geometry;
     let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
     drawn
@@ -141,7 +144,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                 start[c.cell as usize] as usize,
                 start[c.cell as usize + 1] as usize,
             );
-            let s: f64 = old.w[a..b].iter().map(|&v| f64::from(v)).sum();
+            let s: f64 = old_w[a..b].iter().map(|&v| f64::from(v)).sum();
             let mass = c.existing + c.newborn;
             let weight = c.weight;
             let (ix, iy) = g.cell_of_index(c.cell as usize);
@@ -163,14 +166,15 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                     unknown[k] = 1;
                 } else {
                     let target = u - c.newborn;
-                    while j + 1 < b && below + f64::from(old.w[j]) <= target {
-                        below += f64::from(old.w[j]);
+                    while j + 1 < b && below + f64::from(old_w[j]) <= target {
+                        below += f64::from(old_w[j]);
                         j += 1;
                     }
-                    x[k] = old.x[j];
-                    y[k] = old.y[j];
-                    vx[k] = old.vx[j];
-                    vy[k] = old.vy[j];
+                    let src = order[j] as usize;
+                    x[k] = old.x[src];
+                    y[k] = old.y[src];
+                    vx[k] = old.vx[src];
+                    vy[k] = old.vy[src];
                     unknown[k] = 0;
                 }
                 w[k] = weight;

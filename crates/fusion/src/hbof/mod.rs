@@ -397,17 +397,23 @@ impl Tracker for Hbof {
             &mut self.scratch.cells,
         );
         // Particles belong to the cell they are in now; those leaving the grid are dropped.
-        predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
-        stats.particles_in_grid = self.particles.len();
-        // Eq. 3.16: punish particles on a collision course (optional).
+        // The cycle works on the sort permutation and the weights in sorted order; with
+        // cross-punishment on, the particles are moved into cell order first.
         if self.params.cross_punishment {
+            predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
+            // Eq. 3.16: punish particles on a collision course (optional).
             stats.punished = cross_punish::punish(
                 &mut self.particles,
                 Some(&self.cell_start),
                 &self.geometry,
                 &self.params,
             );
+            predict::identity_order(&self.particles, &mut self.scratch);
+        } else {
+            predict::sort_order(&mut self.cell_start, &mut self.scratch);
+            predict::gather_weights(&self.particles, &mut self.scratch);
         }
+        stats.particles_in_grid = self.scratch.order.len();
         // Eq. 3.7, 3.9–3.11 and 3.2: static and dynamic update per cell, dynamics
         // identification from the appearing conflict K_App.
         let newborn = update::update_cells(self, input);

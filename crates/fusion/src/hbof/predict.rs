@@ -24,6 +24,8 @@ pub struct Scratch {
     pub order: Vec<u32>,
     /// Next free slot per cell.
     pub next: Vec<u32>,
+    /// Particle weights in sorted order during a cycle.
+    pub sorted_w: Vec<f32>,
 }
 
 /// Cell index of (x, y), `u32::MAX` outside the grid (no libm call: truncation after the
@@ -96,12 +98,13 @@ pub fn resize(p: &mut Particles, n: usize) {
     p.unknown.truncate(n);
 }
 
-/// Stable counting sort of the particles by cell (`scratch.cells`); particles outside the
-/// grid are dropped. `cell_start` (length cells + 1) receives each cell's start offset.
-/// The counting passes are serial: particles arrive grouped by their previous cell and move
-/// a few cells at most, so the counters they touch stay in cache (a two-level parallel
-/// variant measured slower on 2 cores).
-pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Scratch) {
+/// The stable sort permutation of the particles by cell (`scratch.cells`) into
+/// `scratch.order` (sorted slot → particle index), particles outside the grid left out;
+/// `cell_start` (length cells + 1) receives each cell's first slot. The counting passes
+/// are serial: particles arrive grouped by their previous cell and move a few cells at
+/// most, so the counters they touch stay in cache (a two-level parallel variant measured
+/// slower on 2 cores).
+pub fn sort_order(cell_start: &mut [u32], scratch: &mut Scratch) {
     let cells = &scratch.cells;
     cell_start.iter_mut().for_each(|c| *c = 0);
     for &c in cells {
@@ -126,7 +129,37 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
             *slot += 1;
         }
     }
+}
+
+/// The particle weights in sorted order (`scratch.order`) into `scratch.sorted_w`. The
+/// tracker's cycle reads everything else through the permutation, which saves moving
+/// the other five arrays.
+pub fn gather_weights(p: &Particles, scratch: &mut Scratch) {
     let order = &scratch.order;
+    scratch.sorted_w.resize(order.len(), 0.0);
+    scratch.sorted_w.truncate(order.len());
+    scratch
+        .sorted_w
+        .par_iter_mut()
+        .zip(order.par_iter())
+        .for_each(|(d, &i)| *d = p.w[i as usize]);
+}
+
+/// After a full [`counting_sort`]: the identity permutation and the weights as they are.
+pub fn identity_order(p: &Particles, scratch: &mut Scratch) {
+    scratch.order.clear();
+    scratch.order.extend(0..p.len() as u32);
+    scratch.sorted_w.clear();
+    scratch.sorted_w.extend_from_slice(&p.w);
+}
+
+/// Stable counting sort of the particles by cell (`scratch.cells`), moving every array;
+/// particles outside the grid are dropped. `cell_start` (length cells + 1) receives each
+/// cell's start offset.
+pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Scratch) {
+    sort_order(cell_start, scratch);
+    let order = &scratch.order;
+    let total = order.len();
     let spare = &mut scratch.spare;
     resize(spare, total);
     let gather = |dst: &mut Vec<f32>, src: &Vec<f32>| {

@@ -82,7 +82,7 @@ pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<(u32, f64)> {
     let start = &h.cell_start;
     // Split the particle weights at chunk boundaries so chunks own their particles.
     let mut weights: Vec<&mut [f32]> = Vec::with_capacity(n.div_ceil(CHUNK));
-    let mut rest: &mut [f32] = &mut h.particles.w;
+    let mut rest: &mut [f32] = &mut h.scratch.sorted_w;
     for c0 in (0..n).step_by(CHUNK) {
         let c1 = (c0 + CHUNK).min(n);
         let len = (start[c1] - start[c0]) as usize;
