@@ -121,4 +121,38 @@ mod tests {
         assert_eq!(comps, vec![vec![0, 6], vec![4], vec![18]]);
         assert_eq!(connected_components(&[], &g).len(), 0);
     }
+
+    #[test]
+    fn clusters_carry_mass_weighted_velocity_centroid_and_footprint() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.5,
+            width: 10,
+            height: 10,
+        };
+        let cv = |index: u32, m: f64, v: [f64; 2]| CellVelocity {
+            index,
+            dynamic_mass: m,
+            mean: v,
+            covariance: [[0.0; 2]; 2],
+        };
+        // Object A: cells (1,1) and (2,1); object B: cell (7,7).
+        let cells = [
+            cv(11, 0.75, [2.0, 0.0]),
+            cv(12, 0.25, [6.0, 4.0]),
+            cv(77, 0.5, [-1.0, 1.0]),
+        ];
+        let clusters = cluster_velocities(&cells, &g);
+        assert_eq!(clusters.len(), 2);
+        let a = &clusters[0];
+        assert_eq!(a.cells, vec![11, 12]);
+        assert!((a.mass - 1.0).abs() < 1e-12);
+        assert!((a.velocity[0] - 3.0).abs() < 1e-12 && (a.velocity[1] - 1.0).abs() < 1e-12);
+        // Centres (0.75, 0.75) and (1.25, 0.75), weighted 3:1.
+        assert!((a.centroid[0] - 0.875).abs() < 1e-12 && (a.centroid[1] - 0.75).abs() < 1e-12);
+        assert_eq!(a.footprint, [0.5, 0.5, 1.5, 1.0]);
+        assert_eq!(clusters[1].cells, vec![77]);
+        assert_eq!(clusters[1].velocity, [-1.0, 1.0]);
+    }
 }
