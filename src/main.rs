@@ -12,6 +12,7 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 use std::time::Instant;
 
+use dsgrid_eval::experiments::tracking::{self, TrackingConfig};
 use dsgrid_eval::experiments::{self, mapping};
 use dsgrid_eval::output::OutDir;
 use dsgrid_eval::report;
@@ -67,6 +68,10 @@ enum Command {
         /// Pipeline parameters (RON; default: the thesis values).
         #[arg(long, value_name = "CONFIG.ron")]
         config: Option<PathBuf>,
+        /// Tracker settings (RON, the shape of configs/pedestrians.ron) for scenarios with
+        /// movers (default: the HBOF defaults on the scene's grid).
+        #[arg(long, value_name = "TRACKER.ron")]
+        tracker: Option<PathBuf>,
         /// Output folder.
         #[arg(long, value_name = "DIR", default_value = "out/run")]
         out: PathBuf,
@@ -201,9 +206,15 @@ fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) ->
     Ok(())
 }
 
-fn run_scenario(file: &Path, config: Option<&Path>, out: &Path) -> Result<()> {
+fn run_scenario(
+    file: &Path,
+    config: Option<&Path>,
+    tracker: Option<&Path>,
+    out: &Path,
+) -> Result<()> {
     let scenario = Scenario::load(file)?;
     let config = load_config(config)?;
+    let tracker = tracker.map(TrackingConfig::load).transpose()?;
     let sim = Simulator::new(&scenario);
     let geometry = mapping::scene_geometry(&sim, config.grid.resolution, 20.0);
     let n = sim.frame_count();
@@ -217,16 +228,30 @@ fn run_scenario(file: &Path, config: Option<&Path>, out: &Path) -> Result<()> {
     };
     let dir = OutDir::new(out, &scenario.name)?;
     let bars = Bars::new();
-    let (report, _) = mapping::run(&setup, &dir, &|s: &str, d: u64, t: u64| {
-        bars.update(s, d, t)
-    })?;
+    let progress = |s: &str, d: u64, t: u64| bars.update(s, d, t);
+    let (report, _) = mapping::run(&setup, &dir, &progress)?;
+    let mut reports = vec![report];
+    // Scenarios with movers: track them too.
+    if !scenario.movers.is_empty() {
+        let (tc, grid) = match tracker {
+            Some(tc) => {
+                let g = tc.geometry(config.grid.resolution);
+                (tc, g)
+            }
+            None => (TrackingConfig::default(), geometry),
+        };
+        let dir = OutDir::new(out, &format!("{}_tracking", scenario.name))?;
+        reports.push(tracking::movers(
+            &scenario, &config, &tc, grid, &dir, &progress,
+        )?);
+    }
     report::write(
         out,
         &format!("dsgrid run {}", scenario.name),
         &format!("Scenario {}", file.display()),
-        std::slice::from_ref(&report),
+        &reports,
     )?;
-    for (q, v) in &report.headline {
+    for (q, v) in reports.iter().flat_map(|r| &r.headline) {
         println!("{q}: {v}");
     }
     println!("report: {}", out.join("report.html").display());
@@ -252,7 +277,12 @@ fn run(cli: Cli) -> Result<()> {
             quick,
             config,
         } => reproduce(&out, &only, quick, config.as_deref()),
-        Command::Run { file, config, out } => run_scenario(&file, config.as_deref(), &out),
+        Command::Run {
+            file,
+            config,
+            tracker,
+            out,
+        } => run_scenario(&file, config.as_deref(), tracker.as_deref(), &out),
     }
 }
 

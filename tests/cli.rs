@@ -196,3 +196,55 @@ fn run_maps_a_small_scenario_end_to_end() {
         .unwrap()
         .contains("small_street/fig4_3_thesis_truth.png"));
 }
+
+#[test]
+fn run_tracks_the_movers_of_a_dynamic_scenario() {
+    let dir = temp_dir("run_dynamic");
+    let out = dsgrid(&[
+        "run",
+        &repo("tests/data/crossing.ron"),
+        "--tracker",
+        &repo("configs/pedestrians.ron"),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.join("crossing_tracking/tracking.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("frame,time_s,mover,true_vx_mps"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            vec![
+                c[1].parse().unwrap(),
+                c[4].parse().unwrap(),
+                c[6].parse().unwrap(),
+            ]
+        })
+        .collect();
+    assert_eq!(rows.len(), 25);
+    // The box crosses at vy = 2 m/s: tracked within 0.5 m/s over the last second.
+    for r in rows.iter().filter(|r| r[0] >= 1.5) {
+        assert!((r[1] - 2.0).abs() < 1e-6);
+        assert!((r[2] - 2.0).abs() < 0.5, "t = {}: vy {}", r[0], r[2]);
+    }
+    assert!(dir.join("crossing_tracking/speed.png").exists());
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("crossing_tracking/speed.png"));
+    // A missing tracker file is an error before any work, naming the file.
+    let out = dsgrid(&[
+        "run",
+        &repo("tests/data/crossing.ron"),
+        "--tracker",
+        "/nonexistent/tracker.ron",
+        "--out",
+        dir.join("again").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("/nonexistent/tracker.ron"));
+    assert!(!dir.join("again").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
