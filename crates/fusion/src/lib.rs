@@ -7,7 +7,7 @@
 //! unexplored space (thesis ch. 2, SPEC §3).
 //!
 //! **The pipeline** for one scan: [`ground`] separation labels points as ground or
-//! obstacle → a [`sensor_model`] turns the labelled points into evidence per cell →
+//! obstacle → a [`sensor_model`](mod@sensor_model) turns the labelled points into evidence per cell →
 //! [`evidential::EvidentialGrid::fuse`] combines it with the prior by Dempster's rule → after
 //! each cycle the grid decays towards unknown. [`baseline`] holds the two methods it is
 //! compared with (the thesis's Z-difference detector and a Bayesian log-odds grid).
