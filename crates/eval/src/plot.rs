@@ -313,19 +313,34 @@ fn draw_line_chart<DB: DrawingBackend>(
 }
 
 /// Tick label: integers for wide linear ranges, significant digits otherwise.
+/// Tick label: on a log axis only the 1-2-3-5 values are labelled (the minor ticks stay
+/// unlabelled so labels never overlap); on a linear axis one more decimal than the span
+/// needs.
 fn tick(v: f64, span: f64, log: bool) -> String {
     if log {
-        if v >= 1.0 {
-            format!("{v:.0}")
-        } else {
-            format!("{v}")
+        if v <= 0.0 {
+            return String::new();
         }
-    } else if span >= 20.0 {
-        format!("{v:.0}")
-    } else if span >= 2.0 {
-        format!("{v:.1}")
+        let mantissa = v / 10f64.powf(v.log10().floor());
+        if [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .any(|m| (mantissa - m).abs() < 1e-6)
+        {
+            if v >= 1.0 {
+                format!("{v:.0}")
+            } else {
+                format!("{v}")
+            }
+        } else {
+            String::new()
+        }
     } else {
-        format!("{v:.3}")
+        let decimals = if span > 0.0 {
+            (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
+        } else {
+            3
+        };
+        format!("{v:.decimals$}")
     }
 }
 
