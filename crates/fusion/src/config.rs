@@ -149,6 +149,18 @@ impl Rules<'_> {
     }
 }
 
+/// Parses RON text into `T`; a syntax error or unknown field names `file`, line and column.
+pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, FusionError> {
+    ron::Options::default()
+        .from_str(text)
+        .map_err(|e| FusionError::Syntax {
+            file: file.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })
+}
+
 impl PipelineConfig {
     /// Reads and validates a RON config file.
     pub fn load(path: &Path) -> Result<PipelineConfig, FusionError> {
@@ -158,15 +170,7 @@ impl PipelineConfig {
 
     /// Parses and validates RON text; `file` names the source in errors.
     pub fn from_str(text: &str, file: &str) -> Result<PipelineConfig, FusionError> {
-        let config: PipelineConfig =
-            ron::Options::default()
-                .from_str(text)
-                .map_err(|e| FusionError::Syntax {
-                    file: file.to_string(),
-                    line: e.span.start.line,
-                    column: e.span.start.col,
-                    message: e.code.to_string(),
-                })?;
+        let config: PipelineConfig = parse_ron(text, file)?;
         config.validate(file)?;
         Ok(config)
     }

@@ -81,15 +81,7 @@ pub const BUNDLED_CONFIGS: &[(&str, &str)] = &[
 impl TrackingConfig {
     /// Parses and validates RON text; `file` names the source in errors.
     pub fn from_str(text: &str, file: &str) -> Result<TrackingConfig, FusionError> {
-        let c: TrackingConfig =
-            ron::Options::default()
-                .from_str(text)
-                .map_err(|e| FusionError::Syntax {
-                    file: file.to_string(),
-                    line: e.span.start.line,
-                    column: e.span.start.col,
-                    message: e.code.to_string(),
-                })?;
+        let c: TrackingConfig = dsgrid_fusion::config::parse_ron(text, file)?;
         c.hbof.validate(file, "hbof")?;
         let bad = |field: &str, message: String| FusionError::Config {
             file: file.to_string(),
