@@ -218,6 +218,22 @@ pub fn track(
     TrackRun { samples, cycle_ms }
 }
 
+/// Writes the resolved settings next to a result: `config.ron` (pipeline), `tracker.ron`
+/// and, where given, `scenario.ron`.
+fn write_settings(
+    out: &OutDir,
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    scenario: Option<&Scenario>,
+) -> Result<(), EvalError> {
+    out.write("config.ron", &pipeline.to_ron())?;
+    out.write("tracker.ron", &tc.to_ron())?;
+    if let Some(s) = scenario {
+        out.write("scenario.ron", &s.to_ron())?;
+    }
+    Ok(())
+}
+
 fn rms(values: impl Iterator<Item = f64>) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for v in values {
@@ -260,18 +276,14 @@ pub fn moving_box(
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
     let g = tc.geometry(pipeline.grid.resolution);
-    let total = frames
-        .unwrap_or(usize::MAX)
-        .min(Simulator::new(scenario).frame_count());
+    let total = frames.unwrap_or(usize::MAX).min(scenario.frame_count());
     let mut k = 0u64;
     let run = track(scenario, &pipeline, tc.hbof, g, frames, &mut |_, _| {
         k += 1;
         progress("moving_box", k, total as u64);
     });
     let s = &run.samples[0];
-    out.write("config.ron", &pipeline.to_ron())?;
-    out.write("tracker.ron", &tc.to_ron())?;
-    out.write("scenario.ron", &scenario.to_ron())?;
+    write_settings(out, &pipeline, tc, Some(scenario))?;
     let rows: Vec<Vec<String>> = s
         .iter()
         .enumerate()
@@ -376,9 +388,7 @@ pub fn pedestrians(
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
     let g = tc.geometry(pipeline.grid.resolution);
-    let total = frames
-        .unwrap_or(usize::MAX)
-        .min(Simulator::new(scenario).frame_count());
+    let total = frames.unwrap_or(usize::MAX).min(scenario.frame_count());
     let render_at = total / 2;
     let view = View {
         center_x: 10.0,
@@ -455,9 +465,7 @@ pub fn pedestrians(
             progress("pedestrians", k as u64, total as u64);
         },
     );
-    out.write("config.ron", &pipeline.to_ron())?;
-    out.write("tracker.ron", &tc.to_ron())?;
-    out.write("scenario.ron", &scenario.to_ron())?;
+    write_settings(out, &pipeline, tc, Some(scenario))?;
     let names: Vec<String> = scenario.movers.iter().map(|m| m.name.clone()).collect();
     let mut rows = Vec::new();
     for (m, s) in run.samples.iter().enumerate() {
@@ -684,9 +692,7 @@ pub fn step_response(
     let seconds = started.elapsed().as_secs_f64();
     let (off, on) = results.split_at(runs);
     let stats = [step_statistics(off), step_statistics(on)];
-    out.write("config.ron", &pipeline.to_ron())?;
-    out.write("tracker.ron", &tc.to_ron())?;
-    out.write("scenario.ron", &scenario.to_ron())?;
+    write_settings(out, &pipeline, tc, Some(scenario))?;
     let rows: Vec<Vec<String>> = stats[0]
         .iter()
         .zip(&stats[1])
@@ -846,8 +852,7 @@ pub fn particle_sweep(
         ms_pts.push((n as f64, ms));
         progress("particle_sweep", i as u64 + 1, counts.len() as u64);
     }
-    out.write("config.ron", &pipeline.to_ron())?;
-    out.write("tracker.ron", &tc.to_ron())?;
+    write_settings(out, &pipeline, tc, None)?;
     out.csv(
         "sweep.csv",
         &["particles", "rms_velocity_error_mps", "mean_cycle_ms"],
@@ -911,13 +916,13 @@ pub fn movers(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
-    let total = Simulator::new(scenario).frame_count();
+    let total = scenario.frame_count();
     let mut k = 0u64;
     let run = track(scenario, &pipeline, tc.hbof, geometry, None, &mut |_, _| {
         k += 1;
         progress("tracking", k, total as u64);
     });
-    out.write("tracker.ron", &tc.to_ron())?;
+    write_settings(out, &pipeline, tc, None)?;
     let mut rows = Vec::new();
     let mut speed = Vec::new();
     let mut headline = Vec::new();
