@@ -301,84 +301,58 @@ impl Hbof {
         predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
     }
 
-    /// Velocity estimate of one cell from its particles of known velocity (None without
-    /// any); `dynamic_mass` counts all of them.
-    pub fn cell_velocity(&self, index: usize) -> Option<CellVelocity> {
-        let (a, b) = (
-            self.cell_start[index] as usize,
-            self.cell_start[index + 1] as usize,
-        );
+    /// Weighted mean velocity and covariance of the particles of known velocity in `cells`
+    /// (indices outside the grid ignored); None without any.
+    fn weighted_velocity(&self, cells: &[u32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
         let p = &self.particles;
-        let dynamic: f64 = p.w[a..b].iter().map(|&w| f64::from(w)).sum();
-        let known = || (a..b).filter(|&i| p.unknown[i] == 0);
-        let sw: f64 = known().map(|i| f64::from(p.w[i])).sum();
-        if sw <= 0.0 {
-            return None;
-        }
-        let (mut mx, mut my) = (0.0, 0.0);
+        let known = || {
+            cells
+                .iter()
+                .map(|&c| c as usize)
+                .filter(|&c| c < self.geometry.len())
+                .flat_map(|c| self.cell_start[c] as usize..self.cell_start[c + 1] as usize)
+                .filter(|&i| p.unknown[i] == 0)
+        };
+        let (mut sw, mut mx, mut my) = (0.0, 0.0, 0.0);
         for i in known() {
             let w = f64::from(p.w[i]);
+            sw += w;
             mx += w * f64::from(p.vx[i]);
             my += w * f64::from(p.vy[i]);
         }
-        mx /= sw;
-        my /= sw;
+        if sw <= 0.0 {
+            return None;
+        }
+        let mean = [mx / sw, my / sw];
         let mut cov = [[0.0; 2]; 2];
         for i in known() {
             let w = f64::from(p.w[i]) / sw;
-            let (dx, dy) = (f64::from(p.vx[i]) - mx, f64::from(p.vy[i]) - my);
+            let (dx, dy) = (f64::from(p.vx[i]) - mean[0], f64::from(p.vy[i]) - mean[1]);
             cov[0][0] += w * dx * dx;
             cov[0][1] += w * dx * dy;
             cov[1][1] += w * dy * dy;
         }
         cov[1][0] = cov[0][1];
+        Some((mean, cov))
+    }
+
+    /// Velocity estimate of one cell from its particles of known velocity (None without
+    /// any); `dynamic_mass` counts all of them.
+    pub fn cell_velocity(&self, index: usize) -> Option<CellVelocity> {
+        let (mean, covariance) = self.weighted_velocity(&[index as u32])?;
         Some(CellVelocity {
             index: index as u32,
-            dynamic_mass: dynamic,
-            mean: [mx, my],
-            covariance: cov,
+            dynamic_mass: self.dynamic_mass(index),
+            mean,
+            covariance,
         })
     }
 
     /// Weight-averaged velocity and weighted spread (RMS distance of the particle velocities
     /// from the mean) of the particles of known velocity in `cells`; None without any.
     pub fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
-        let p = &self.particles;
-        let (mut sw, mut mx, mut my) = (0.0, 0.0, 0.0);
-        for &c in cells {
-            let c = c as usize;
-            if c >= self.geometry.len() {
-                continue;
-            }
-            for i in self.cell_start[c] as usize..self.cell_start[c + 1] as usize {
-                if p.unknown[i] != 0 {
-                    continue;
-                }
-                let w = f64::from(p.w[i]);
-                sw += w;
-                mx += w * f64::from(p.vx[i]);
-                my += w * f64::from(p.vy[i]);
-            }
-        }
-        if sw <= 0.0 {
-            return None;
-        }
-        let mean = [mx / sw, my / sw];
-        let mut var = 0.0;
-        for &c in cells {
-            let c = c as usize;
-            if c >= self.geometry.len() {
-                continue;
-            }
-            for i in self.cell_start[c] as usize..self.cell_start[c + 1] as usize {
-                if p.unknown[i] != 0 {
-                    continue;
-                }
-                let (dx, dy) = (f64::from(p.vx[i]) - mean[0], f64::from(p.vy[i]) - mean[1]);
-                var += f64::from(p.w[i]) * (dx * dx + dy * dy);
-            }
-        }
-        Some((mean, (var / sw).sqrt()))
+        let (mean, cov) = self.weighted_velocity(cells)?;
+        Some((mean, (cov[0][0] + cov[1][1]).max(0.0).sqrt()))
     }
 }
 
