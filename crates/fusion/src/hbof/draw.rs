@@ -144,7 +144,6 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                 start[c.cell as usize] as usize,
                 start[c.cell as usize + 1] as usize,
             );
-            let s: f64 = old_w[a..b].iter().map(|&v| f64::from(v)).sum();
             let mass = c.existing + c.newborn;
             let weight = c.weight;
             let (ix, iy) = g.cell_of_index(c.cell as usize);
@@ -157,7 +156,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
             let (mut j, mut below) = (a, 0.0f64);
             for k in 0..c.count {
                 let u = (k as f64 + u0) * spacing;
-                if u < c.newborn || s <= 0.0 || b == a {
+                if u < c.newborn || c.existing <= 0.0 || b == a {
                     // Unknown velocity (§3.3.3): anywhere in the cell, v uniform in ±v_max.
                     x[k] = (cx + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
                     y[k] = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
