@@ -8,15 +8,14 @@
 //! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
 //! around that region, seen with dense free space around them — the measurement every cell
 //! in view receives with swept free space on. The tracker runs 20 warm-up cycles first so
-//! the particles sit on the objects. Building each cycle's measurement is not timed.
+//! the particles sit on the objects. Building each cycle's measurement (and freeing it) is not timed; the mean time of each
+//! phase is printed after each case.
 //!
 //! Target: (b) ≤ 50 ms per cycle with cross-punishment off, on this 2-core machine.
 //! Run: `cargo bench -p dsgrid-fusion --bench hbof`.
 
-use std::cell::Cell;
-
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
+use criterion::{criterion_group, criterion_main, Criterion};
+use dsgrid_fusion::hbof::{Hbof, HbofParams, StepTimings, Tracker, TrackerInput};
 use dsgrid_fusion::{CellMass, GridGeometry, Mass};
 
 struct Scene {
@@ -76,38 +75,77 @@ impl Scene {
 
     /// Measurement and prior of cycle `k`: free everywhere in view, occupied on the objects;
     /// the prior is free except where the objects were one cycle earlier.
-    fn input(&self, k: usize) -> (Vec<CellMass>, Vec<Mass>) {
-        let now = self.object_cells(k as f64 * 0.1);
-        let before = self.object_cells((k as f64 - 1.0) * 0.1);
+    fn input(&self, k: usize) -> Input {
         let n = self.geometry.len();
-        let mut measurement = Vec::with_capacity(n);
-        let mut prior = Vec::with_capacity(n);
-        let (mut i, mut j) = (0, 0);
-        for c in 0..n as u32 {
-            let occupied = i < now.len() && now[i] == c;
-            if occupied {
-                i += 1;
-            }
-            let was = j < before.len() && before[j] == c;
-            if was {
-                j += 1;
-            }
-            measurement.push(CellMass {
-                index: c,
-                mass: if occupied {
-                    Mass::occupied(0.97)
-                } else {
-                    Mass::free(0.5)
-                },
-            });
-            prior.push(if was {
-                Mass::occupied(0.9)
-            } else {
-                Mass::free(0.9)
-            });
-        }
-        (measurement, prior)
+        let mut input = Input {
+            measurement: (0..n as u32)
+                .map(|index| CellMass {
+                    index,
+                    mass: FREE_Z,
+                })
+                .collect(),
+            prior: vec![FREE_PRIOR; n],
+            k,
+            now: self.object_cells(k as f64 * 0.1),
+            before: self.object_cells((k as f64 - 1.0) * 0.1),
+        };
+        input
+            .now
+            .iter()
+            .for_each(|&c| input.measurement[c as usize].mass = OCC_Z);
+        input
+            .before
+            .iter()
+            .for_each(|&c| input.prior[c as usize] = OCC_PRIOR);
+        input
     }
+
+    /// Moves `input` on to the next cycle, touching only the object cells.
+    fn advance(&self, input: &mut Input) {
+        input.k += 1;
+        let next = self.object_cells(input.k as f64 * 0.1);
+        input
+            .before
+            .iter()
+            .for_each(|&c| input.prior[c as usize] = FREE_PRIOR);
+        input.now.iter().for_each(|&c| {
+            input.measurement[c as usize].mass = FREE_Z;
+            input.prior[c as usize] = OCC_PRIOR;
+        });
+        next.iter()
+            .for_each(|&c| input.measurement[c as usize].mass = OCC_Z);
+        input.before = std::mem::replace(&mut input.now, next);
+    }
+}
+
+const FREE_Z: Mass = Mass {
+    occupied: 0.0,
+    free: 0.5,
+    unknown: 0.5,
+};
+const OCC_Z: Mass = Mass {
+    occupied: 0.97,
+    free: 0.0,
+    unknown: 0.03,
+};
+const FREE_PRIOR: Mass = Mass {
+    occupied: 0.0,
+    free: 0.9,
+    unknown: 0.1,
+};
+const OCC_PRIOR: Mass = Mass {
+    occupied: 0.9,
+    free: 0.0,
+    unknown: 0.1,
+};
+
+/// One cycle's measurement and prior, and the object cells they were made from.
+struct Input {
+    measurement: Vec<CellMass>,
+    prior: Vec<Mass>,
+    k: usize,
+    now: Vec<u32>,
+    before: Vec<u32>,
 }
 
 fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
@@ -121,19 +159,24 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
             seed: 1,
             ..Default::default()
         };
-        let mut tracker: Option<Hbof> = None;
-        let k = Cell::new(20usize);
+        let mut tracker: Option<(Hbof, Input)> = None;
         let label = if cross {
             "cross_punishment_on"
         } else {
             "cross_punishment_off"
         };
+        let mut phases = (StepTimings::default(), 0u32);
         group.bench_function(label, |b| {
-            let t = tracker.get_or_insert_with(|| {
+            let (t, input) = tracker.get_or_insert_with(|| {
                 let mut t = Hbof::new(scene.geometry, params);
-                for k in 0..20 {
-                    let (m, p) = scene.input(k);
-                    t.step(&TrackerInput { measurement: &m, prior: &p, dt: 0.1 });
+                let mut input = scene.input(0);
+                for _ in 0..20 {
+                    t.step(&TrackerInput {
+                        measurement: &input.measurement,
+                        prior: &input.prior,
+                        dt: 0.1,
+                    });
+                    scene.advance(&mut input);
                 }
                 eprintln!(
                     "{name}: {} objects, {} cells, {} particles, {} dynamic cells, cross-punishment {cross}",
@@ -142,17 +185,34 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
                     t.particles().len(),
                     t.cell_velocities().len()
                 );
-                t
+                (t, input)
             });
-            b.iter_batched(
-                || {
-                    k.set(k.get() + 1);
-                    scene.input(k.get())
-                },
-                |(m, p)| t.step(&TrackerInput { measurement: &m, prior: &p, dt: 0.1 }),
-                BatchSize::PerIteration,
-            )
+            b.iter(|| {
+                scene.advance(input);
+                t.step(&TrackerInput {
+                    measurement: &input.measurement,
+                    prior: &input.prior,
+                    dt: 0.1,
+                });
+                let s = t.timings();
+                let a = &mut phases.0;
+                a.motion += s.motion;
+                a.sort += s.sort;
+                a.punish += s.punish;
+                a.update += s.update;
+                a.draw += s.draw;
+                phases.1 += 1;
+            })
         });
+        let (a, n) = phases;
+        if n == 0 {
+            continue;
+        }
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / f64::from(n.max(1));
+        eprintln!(
+            "{name} {label}: mean phases over {n} cycles: motion {:.1} ms, sort {:.1}, punish {:.1}, update {:.1}, draw {:.1}",
+            ms(a.motion), ms(a.sort), ms(a.punish), ms(a.update), ms(a.draw)
+        );
     }
     group.finish();
 }

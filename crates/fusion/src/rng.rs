@@ -61,7 +61,7 @@ impl Ziggurat {
     }
 
     /// One N(0, 1) sample.
-    #[inline]
+    #[inline(always)]
     pub fn sample<G: rand::RngCore + ?Sized>(&self, rng: &mut G) -> f32 {
         loop {
             let bits = rng.next_u64();

@@ -221,6 +221,22 @@ pub struct StepStats {
     pub punished: usize,
 }
 
+/// Wall-clock time of each phase of the last cycle (for choosing N and for profiling; not
+/// part of the results, which never depend on timing).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimings {
+    /// Motion model and the new cell of every particle.
+    pub motion: std::time::Duration,
+    /// Grouping the particles by cell.
+    pub sort: std::time::Duration,
+    /// Cross-punishment (zero when off).
+    pub punish: std::time::Duration,
+    /// Per-cell update and dynamics identification.
+    pub update: std::time::Duration,
+    /// Drawing the next particle set.
+    pub draw: std::time::Duration,
+}
+
 /// The HBOF tracker.
 pub struct Hbof {
     params: HbofParams,
@@ -234,6 +250,7 @@ pub struct Hbof {
     cell_start: Vec<u32>,
     cycle: u64,
     stats: StepStats,
+    timings: StepTimings,
     pub(crate) scratch: predict::Scratch,
 }
 
@@ -251,6 +268,7 @@ impl Hbof {
             cell_start: vec![0; n + 1],
             cycle: 0,
             stats: StepStats::default(),
+            timings: StepTimings::default(),
             scratch: predict::Scratch::default(),
         }
     }
@@ -288,6 +306,11 @@ impl Hbof {
     /// Statistics of the last step.
     pub fn stats(&self) -> StepStats {
         self.stats
+    }
+
+    /// Phase timings of the last step.
+    pub fn timings(&self) -> StepTimings {
+        self.timings
     }
 
     /// Cycles run.
@@ -361,6 +384,14 @@ impl Tracker for Hbof {
     fn step(&mut self, input: &TrackerInput<'_>) {
         self.cycle += 1;
         let mut stats = StepStats::default();
+        let mut timings = StepTimings::default();
+        let mut clock = std::time::Instant::now();
+        let mut lap = || {
+            let now = std::time::Instant::now();
+            let d = now - clock;
+            clock = now;
+            d
+        };
         // Eq. 3.8: Gaussian acceleration, then constant-velocity motion.
         predict::apply_motion_model(
             &mut self.particles,
@@ -370,11 +401,13 @@ impl Tracker for Hbof {
             &self.geometry,
             &mut self.scratch.cells,
         );
+        timings.motion = lap();
         // Particles belong to the cell they are in now; those leaving the grid are dropped.
         // The cycle works on the sort permutation and the weights in sorted order; with
         // cross-punishment on, the particles are moved into cell order first.
         if self.params.cross_punishment {
             predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
+            timings.sort = lap();
             // Eq. 3.16: punish particles on a collision course (optional).
             stats.punished = cross_punish::punish(
                 &mut self.particles,
@@ -383,20 +416,25 @@ impl Tracker for Hbof {
                 &self.params,
             );
             predict::identity_order(&self.particles, &mut self.scratch);
+            timings.punish = lap();
         } else {
             predict::sort_order(&mut self.cell_start, &mut self.scratch);
             predict::gather_weights(&self.particles, &mut self.scratch);
+            timings.sort = lap();
         }
         stats.particles_in_grid = self.scratch.order.len();
         // Eq. 3.7, 3.9–3.11 and 3.2: static and dynamic update per cell, dynamics
         // identification from the appearing conflict K_App.
         let newborn = update::update_cells(self, input);
         stats.newborn_mass = newborn.iter().map(|&(_, m)| m).sum();
+        timings.update = lap();
         // Draw N particles: cells by dynamic mass, particles by weight; new mass gets
         // velocities uniform in ±v_max; weights normalised to the cell's dynamic mass
         // (Eq. 3.12).
         stats.dynamic_mass = draw::draw_particles(self, &newborn);
+        timings.draw = lap();
         self.stats = stats;
+        self.timings = timings;
     }
 
     fn cell_velocities(&self) -> Vec<CellVelocity> {

@@ -22,23 +22,8 @@ pub struct Scratch {
     pub cells: Vec<u32>,
     /// Sort permutation.
     pub order: Vec<u32>,
-    /// Next free slot per cell.
-    pub next: Vec<u32>,
     /// Particle weights in sorted order during a cycle.
     pub sorted_w: Vec<f32>,
-}
-
-/// Cell index of (x, y), `u32::MAX` outside the grid (no libm call: truncation after the
-/// sign test is the floor).
-#[inline]
-fn cell_index(g: &GridGeometry, inv_res: f64, x: f32, y: f32) -> u32 {
-    let fx = (f64::from(x) - g.origin_x) * inv_res;
-    let fy = (f64::from(y) - g.origin_y) * inv_res;
-    if fx >= 0.0 && fy >= 0.0 && fx < g.width as f64 && fy < g.height as f64 {
-        (fy as usize * g.width + fx as usize) as u32
-    } else {
-        u32::MAX
-    }
 }
 
 /// v ← v + a·dt with a ~ N(0, σ_a²) per axis, then x ← x + v·dt (Eq. 3.8); writes each
@@ -53,39 +38,59 @@ pub fn apply_motion_model(
 ) {
     let sigma = (params.accel_std * dt) as f32;
     let seed = params.seed;
-    if sigma > 0.0 {
-        let normal = Ziggurat::get();
-        p.vx.par_chunks_mut(BLOCK)
-            .zip(p.vy.par_chunks_mut(BLOCK))
-            .enumerate()
-            .for_each(|(b, (vx, vy))| {
+    let normal = Ziggurat::get();
+    let dt = dt as f32;
+    cells.resize(p.len(), 0);
+    cells.truncate(p.len());
+    // One pass per block of particles (noise, move, index), so each block's arrays are
+    // read from memory once; one random stream per block.
+    cells
+        .par_chunks_mut(BLOCK)
+        .zip(p.x.par_chunks_mut(BLOCK))
+        .zip(p.y.par_chunks_mut(BLOCK))
+        .zip(p.vx.par_chunks_mut(BLOCK).zip(p.vy.par_chunks_mut(BLOCK)))
+        .enumerate()
+        .for_each(|(b, (((out, x), y), (vx, vy)))| {
+            if sigma > 0.0 {
                 let mut rng =
                     SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
                 for (u, v) in vx.iter_mut().zip(vy.iter_mut()) {
                     *u += sigma * normal.sample(&mut rng);
                     *v += sigma * normal.sample(&mut rng);
                 }
-            });
-    }
-    let dt = dt as f32;
-    let step = |x: &mut [f32], v: &[f32]| {
-        x.par_chunks_mut(BLOCK)
-            .zip(v.par_chunks(BLOCK))
-            .for_each(|(x, v)| x.iter_mut().zip(v).for_each(|(x, v)| *x += v * dt));
-    };
-    step(&mut p.x, &p.vx);
-    step(&mut p.y, &p.vy);
-    cell_indices(p, g, cells);
+            }
+            x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);
+            y.iter_mut().zip(vy.iter()).for_each(|(y, v)| *y += v * dt);
+            index_block(g, x, y, out);
+        });
 }
 
 /// Cell index of every particle (`u32::MAX` outside the grid) into `cells`.
 pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut Vec<u32>) {
+    cells.resize(p.len(), 0);
+    cells.truncate(p.len());
+    cells
+        .par_chunks_mut(BLOCK)
+        .zip(p.x.par_chunks(BLOCK))
+        .zip(p.y.par_chunks(BLOCK))
+        .for_each(|((out, x), y)| index_block(g, x, y, out));
+}
+
+/// Cell index of each position (`u32::MAX` outside the grid), branch-free so it vectorises
+/// (the range test comes first, so the truncating casts are the floor).
+fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
     let inv_res = 1.0 / g.resolution;
-    cells.clear();
-    p.x.par_iter()
-        .zip(p.y.par_iter())
-        .map(|(&x, &y)| cell_index(g, inv_res, x, y))
-        .collect_into_vec(cells);
+    let (w, h) = (g.width as f64, g.height as f64);
+    let width = g.width as u32;
+    for ((o, &x), &y) in out.iter_mut().zip(x).zip(y) {
+        let fx = (f64::from(x) - g.origin_x) * inv_res;
+        let fy = (f64::from(y) - g.origin_y) * inv_res;
+        let inside = (fx >= 0.0) & (fy >= 0.0) & (fx < w) & (fy < h);
+        let index = (fy as i32 as u32)
+            .wrapping_mul(width)
+            .wrapping_add(fx as i32 as u32);
+        *o = if inside { index } else { u32::MAX };
+    }
 }
 
 /// Resizes every vector of `p` to `n` (contents unspecified), keeping capacity.
@@ -98,37 +103,138 @@ pub fn resize(p: &mut Particles, n: usize) {
     p.unknown.truncate(n);
 }
 
+/// Splits `0..cells` into `parts` consecutive cell ranges holding about equal numbers of
+/// particles according to `hint` (a previous `cell_start`; equal ranges if it is empty).
+fn balanced_splits(hint: &[u32], parts: usize) -> Vec<usize> {
+    let n = hint.len() - 1;
+    let total = u64::from(hint[n]);
+    let mut splits: Vec<usize> = (0..=parts)
+        .map(|k| {
+            if total == 0 {
+                n * k / parts
+            } else {
+                let goal = (total * k as u64 / parts as u64) as u32;
+                hint[..n].partition_point(|&v| v < goal)
+            }
+        })
+        .collect();
+    splits[0] = 0;
+    splits[parts] = n;
+    splits
+}
+
 /// The stable sort permutation of the particles by cell (`scratch.cells`) into
 /// `scratch.order` (sorted slot → particle index), particles outside the grid left out;
-/// `cell_start` (length cells + 1) receives each cell's first slot. The counting passes
-/// are serial: particles arrive grouped by their previous cell and move a few cells at
-/// most, so the counters they touch stay in cache (a two-level parallel variant measured
-/// slower on 2 cores).
+/// `cell_start` (length cells + 1) receives each cell's first slot.
+///
+/// A counting sort, parallel by *target* range: the cells are split into one range per
+/// thread (balanced by the previous cycle's particle counts, still in `cell_start`), and
+/// each thread scans every particle's cell but counts and places only those of its own
+/// range, so no two threads touch the same counter or slot and no per-thread histograms
+/// are merged. The counters double as placement cursors: counts are kept one position
+/// ahead (`cell_start[c + 2]`), so after the prefix sum `cell_start[c + 1]` is the first
+/// slot of cell c, and after placement it is the first slot of cell c + 1 — the final
+/// array. The permutation is the unique stable one, whatever the number of threads.
 pub fn sort_order(cell_start: &mut [u32], scratch: &mut Scratch) {
+    let n = cell_start.len() - 1;
     let cells = &scratch.cells;
-    cell_start.iter_mut().for_each(|c| *c = 0);
-    for &c in cells {
-        if c != u32::MAX {
-            cell_start[c as usize + 1] += 1;
-        }
+    let parts = rayon::current_num_threads().clamp(1, n.max(1));
+    let splits = balanced_splits(cell_start, parts);
+    // Counting: part k owns cell_start[s_k + 2 .. s_{k+1} + 2] (cut at the array's end).
+    let count_parts = split_at_all(&mut cell_start[..], &splits, 2);
+    count_parts
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(k, counts)| {
+            counts.iter_mut().for_each(|c| *c = 0);
+            let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
+            let off = splits[k] + 2;
+            for &c in cells {
+                if c >= lo && c < hi && (c as usize + 2) < n + 1 {
+                    counts[c as usize + 2 - off] += 1;
+                }
+            }
+        });
+    cell_start[0] = 0;
+    if n >= 1 {
+        cell_start[1] = 0;
     }
-    for k in 1..cell_start.len() {
-        cell_start[k] += cell_start[k - 1];
-    }
-    let total = *cell_start.last().unwrap_or(&0) as usize;
-    scratch.next.clear();
-    scratch
-        .next
-        .extend_from_slice(&cell_start[..cell_start.len() - 1]);
+    // Prefix sum over cell_start[2..], in parallel by part: local sums, then offsets.
+    let prefix_parts = split_at_all(&mut cell_start[..], &splits, 2);
+    let totals: Vec<u32> = prefix_parts
+        .into_par_iter()
+        .map(|s| {
+            let mut acc = 0u32;
+            for v in s.iter_mut() {
+                acc += *v;
+                *v = acc;
+            }
+            acc
+        })
+        .collect();
+    let bases: Vec<u32> = totals
+        .iter()
+        .scan(0u32, |b, &t| {
+            let out = *b;
+            *b += t;
+            Some(out)
+        })
+        .collect();
+    split_at_all(&mut cell_start[..], &splits, 2)
+        .into_par_iter()
+        .zip(bases.par_iter())
+        .for_each(|(s, &base)| s.iter_mut().for_each(|v| *v += base));
+    // cell_start[c + 1] is now cell c's first slot; the last cell's count was not kept.
+    let total = cells.par_iter().filter(|&&c| c != u32::MAX).count();
     scratch.order.resize(total, 0);
     scratch.order.truncate(total);
-    for (i, &c) in cells.iter().enumerate() {
-        if c != u32::MAX {
-            let slot = &mut scratch.next[c as usize];
-            scratch.order[*slot as usize] = i as u32;
-            *slot += 1;
-        }
+    // Placement: part k owns the cursors cell_start[s_k + 1 .. s_{k+1} + 1] and the slots
+    // from cell s_k's first slot to cell s_{k+1}'s.
+    let firsts: Vec<usize> = splits
+        .iter()
+        .map(|&s| {
+            if s == n {
+                total
+            } else {
+                cell_start[s + 1] as usize
+            }
+        })
+        .collect();
+    let slot_parts = split_at_all(&mut scratch.order[..], &firsts, 0);
+    let cursor_parts = split_at_all(&mut cell_start[..], &splits, 1);
+    cursor_parts
+        .into_par_iter()
+        .zip(slot_parts)
+        .enumerate()
+        .for_each(|(k, (cursors, slots))| {
+            let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
+            let (coff, soff) = (splits[k] + 1, firsts[k]);
+            for (i, &c) in cells.iter().enumerate() {
+                if c >= lo && c < hi {
+                    let cur = &mut cursors[c as usize + 1 - coff];
+                    slots[*cur as usize - soff] = i as u32;
+                    *cur += 1;
+                }
+            }
+        });
+}
+
+/// Splits `s` into the pieces `[b_k + shift, b_{k+1} + shift)` for consecutive bounds
+/// `b` (each bound clamped to the slice's length).
+fn split_at_all<'a, T>(s: &'a mut [T], bounds: &[usize], shift: usize) -> Vec<&'a mut [T]> {
+    let len = s.len();
+    let clamp = |b: usize| (b + shift).min(len);
+    let mut rest = &mut s[clamp(bounds[0])..];
+    let mut at = clamp(bounds[0]);
+    let mut out = Vec::with_capacity(bounds.len());
+    for &b in &bounds[1..] {
+        let end = clamp(b).max(at);
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(end - at);
+        out.push(head);
+        rest = tail;
+        at = end;
     }
+    out
 }
 
 /// The particle weights in sorted order (`scratch.order`) into `scratch.sorted_w`. The
@@ -238,5 +344,52 @@ mod tests {
         apply_motion_model(&mut p, 0.1, &params, 3, &g, &mut Vec::new());
         let var = p.vx.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>() / p.len() as f64;
         assert!((var.sqrt() - 0.2).abs() < 0.005, "{}", var.sqrt());
+    }
+
+    #[test]
+    fn the_parallel_counting_sort_is_the_stable_sort_for_any_thread_count() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(5);
+        let n_cells = 97;
+        // Clustered cells as the tracker has them, some outside the grid, the last cell used.
+        let cells: Vec<u32> = (0..5000)
+            .map(|i| match i % 50 {
+                0 => u32::MAX,
+                1 => n_cells as u32 - 1,
+                _ => ((i / 60) as u32 + rng.random_range(0..4)).min(n_cells as u32 - 1),
+            })
+            .collect();
+        let mut expected: Vec<u32> = (0..cells.len() as u32)
+            .filter(|&i| cells[i as usize] != u32::MAX)
+            .collect();
+        expected.sort_by_key(|&i| cells[i as usize]);
+        let mut expected_start = vec![0u32; n_cells + 1];
+        for &i in &expected {
+            expected_start[cells[i as usize] as usize + 1] += 1;
+        }
+        for c in 0..n_cells {
+            expected_start[c + 1] += expected_start[c];
+        }
+        for threads in [1, 2, 3, 7] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            // A stale hint in cell_start (as left by the previous cycle) only moves the
+            // split points.
+            for hint in [
+                vec![0u32; n_cells + 1],
+                expected_start.iter().map(|v| v / 3).collect(),
+            ] {
+                let mut scratch = Scratch {
+                    cells: cells.clone(),
+                    ..Default::default()
+                };
+                let mut start = hint;
+                pool.install(|| sort_order(&mut start, &mut scratch));
+                assert_eq!(scratch.order, expected, "{threads} threads");
+                assert_eq!(start, expected_start, "{threads} threads");
+            }
+        }
     }
 }

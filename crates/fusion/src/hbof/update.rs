@@ -3,6 +3,7 @@
 use rayon::prelude::*;
 
 use super::{Hbof, TrackerInput};
+use crate::evidential::CellMass;
 use crate::mass::Mass;
 
 /// The outcome of one cell's update.
@@ -35,39 +36,92 @@ pub fn update_cell(
     z: Option<(Mass, Mass)>,
     epsilon: f64,
 ) -> CellUpdate {
+    let (l_o, l_e, k_app) = z.map_or((1.0, 1.0, 0.0), likelihoods);
+    let (o, e, weight_factor, newborn) =
+        update_math(p_occ0, p_emp0, dynamic, l_o, l_e, k_app, epsilon);
+    CellUpdate {
+        p_occ0: o,
+        p_emp0: e,
+        weight_factor,
+        newborn,
+    }
+}
+
+/// P(Z|OCC), P(Z|EMP) and K_App of a cell's (measured mass, prior grid mass).
+#[inline(always)]
+fn likelihoods((m, prior): (Mass, Mass)) -> (f64, f64, f64) {
+    (
+        m.plausibility_occupied(),
+        m.plausibility_free(),
+        m.occupied * prior.free,
+    )
+}
+
+/// The arithmetic of [`update_cell`] on (likelihoods, K_App), returning (p_occ0, p_emp0,
+/// weight factor, newborn).
+#[inline(always)]
+fn update_math(
+    p_occ0: f64,
+    p_emp0: f64,
+    dynamic: f64,
+    l_o: f64,
+    l_e: f64,
+    k_app: f64,
+    epsilon: f64,
+) -> (f64, f64, f64, f64) {
     let a_o = p_occ0 * (1.0 - epsilon) + p_emp0 * epsilon;
     let a_e = p_occ0 * epsilon + p_emp0 * (1.0 - epsilon);
     let a_d = dynamic * (1.0 - epsilon);
-    let (l_o, l_e) = z.map_or((1.0, 1.0), |(m, _)| {
-        (m.plausibility_occupied(), m.plausibility_free())
-    });
     let (b_o, b_e, b_d) = (l_o * a_o, l_e * a_e, l_o * a_d);
     let d = b_o + b_e + b_d;
-    let (mut o, mut e, factor, dyn_after) = if d > 1e-12 {
-        (b_o / d, b_e / d, (1.0 - epsilon) * l_o / d, b_d / d)
+    // d ≤ 1e-12: nothing is consistent with the measurement (cannot happen with masses
+    // summing to one): keep the prediction, normalised.
+    let ok = d > 1e-12;
+    let s = (a_o + a_e + a_d).max(1e-12);
+    let inv = 1.0 / if ok { d } else { s };
+    let (o, e, l, dy) = if ok {
+        (b_o, b_e, l_o, b_d)
     } else {
-        // Nothing is consistent with the measurement (cannot happen with masses summing
-        // to one): keep the prediction.
-        let s = (a_o + a_e + a_d).max(1e-12);
-        (a_o / s, a_e / s, (1.0 - epsilon) / s, a_d / s)
+        (a_o, a_e, 1.0, a_d)
     };
-    let mut newborn = 0.0;
-    if let Some((m, prior)) = z {
-        let k_app = m.occupied * prior.free;
-        let statics = o + e;
-        if k_app > dyn_after && statics > 0.0 {
-            let delta = (k_app - dyn_after).min(statics);
-            o -= delta * o / statics;
-            e -= delta * e / statics;
-            newborn = delta;
-        }
+    let (o, e, factor, dyn_after) = (o * inv, e * inv, (1.0 - epsilon) * l * inv, dy * inv);
+    let statics = o + e;
+    if k_app > dyn_after && statics > 0.0 {
+        let delta = (k_app - dyn_after).min(statics);
+        let share = delta / statics;
+        let (o, e) = (o - o * share, e - e * share);
+        (o.max(0.0), e.max(0.0), factor, delta)
+    } else {
+        (o.max(0.0), e.max(0.0), factor, 0.0)
     }
-    CellUpdate {
-        p_occ0: o.max(0.0),
-        p_emp0: e.max(0.0),
-        weight_factor: factor,
-        newborn,
-    }
+}
+
+/// [`update_math`] of a cell without particles, without branches (selects only, both
+/// divisions always done), so a run of such cells vectorises; the same results bit for
+/// bit (tested).
+#[inline(always)]
+fn static_math(
+    p_occ0: f64,
+    p_emp0: f64,
+    l_o: f64,
+    l_e: f64,
+    k_app: f64,
+    epsilon: f64,
+) -> (f64, f64, f64) {
+    let a_o = p_occ0 * (1.0 - epsilon) + p_emp0 * epsilon;
+    let a_e = p_occ0 * epsilon + p_emp0 * (1.0 - epsilon);
+    let (b_o, b_e) = (l_o * a_o, l_e * a_e);
+    let d = b_o + b_e + 0.0;
+    let ok = d > 1e-12;
+    let s = (a_o + a_e + 0.0).max(1e-12);
+    let inv = 1.0 / if ok { d } else { s };
+    let (o, e) = if ok { (b_o, b_e) } else { (a_o, a_e) };
+    let (o, e) = (o * inv, e * inv);
+    let statics = o + e;
+    let born = k_app > 0.0 && statics > 0.0;
+    let delta = if born { k_app.min(statics) } else { 0.0 };
+    let share = delta / statics.max(f64::MIN_POSITIVE);
+    ((o - o * share).max(0.0), (e - e * share).max(0.0), delta)
 }
 
 /// Cells per parallel work item.
@@ -97,38 +151,132 @@ pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<(u32, f64)> {
         .enumerate()
         .map(|(k, ((occ, emp), w))| {
             let c0 = k * CHUNK;
-            let base = start[c0] as usize;
-            let mut zi = z.partition_point(|m| (m.index as usize) < c0);
-            let mut born = Vec::new();
-            for j in 0..occ.len() {
-                let c = c0 + j;
-                let (a, b) = (start[c] as usize - base, start[c + 1] as usize - base);
-                let dynamic: f64 = w[a..b].iter().map(|&v| f64::from(v)).sum();
-                let meas = if zi < z.len() && z[zi].index as usize == c {
-                    zi += 1;
-                    Some((
-                        z[zi - 1].mass,
-                        prior.get(zi - 1).copied().unwrap_or(Mass::VACUOUS),
-                    ))
-                } else {
-                    None
-                };
-                if meas.is_none() && b == a && eps == 0.0 {
-                    continue;
-                }
-                let u = update_cell(f64::from(occ[j]), f64::from(emp[j]), dynamic, meas, eps);
-                occ[j] = u.p_occ0 as f32;
-                emp[j] = u.p_emp0 as f32;
-                let f = u.weight_factor as f32;
-                w[a..b].iter_mut().for_each(|v| *v *= f);
-                if u.newborn > 0.0 {
-                    born.push((c as u32, u.newborn));
-                }
+            let chunk = Chunk {
+                c0,
+                start: &start[c0..c0 + occ.len() + 1],
+                occ,
+                emp,
+                w,
+            };
+            let zi = z.partition_point(|m| (m.index as usize) < c0);
+            let len = chunk.occ.len();
+            // A chunk measured in every cell (the usual case with swept free space) reads
+            // the measurement and prior side by side, without matching indices.
+            if zi + len <= z.len().min(prior.len())
+                && z[zi + len - 1].index as usize == c0 + len - 1
+            {
+                chunk.update_dense(&z[zi..zi + len], &prior[zi..zi + len], eps)
+            } else {
+                chunk.update_sparse(&z[zi..], prior.get(zi..).unwrap_or(&[]), eps)
             }
-            born
         })
         .collect::<Vec<_>>()
         .concat()
+}
+
+/// One parallel work item of [`update_cells`]: consecutive cells from `c0`, their static
+/// parts, their particle ranges (`start`, global slots) and their weights.
+struct Chunk<'a> {
+    c0: usize,
+    start: &'a [u32],
+    occ: &'a mut [f32],
+    emp: &'a mut [f32],
+    w: &'a mut [f32],
+}
+
+impl Chunk<'_> {
+    /// The full update of local cell `j` with likelihoods and K_App; scales its weights.
+    fn update_one(&mut self, j: usize, (l_o, l_e, k_app): (f64, f64, f64), eps: f64) -> f64 {
+        let base = self.start[0] as usize;
+        let (a, b) = (
+            self.start[j] as usize - base,
+            self.start[j + 1] as usize - base,
+        );
+        let w = &mut self.w[a..b];
+        let dynamic: f64 = w.iter().map(|&v| f64::from(v)).sum();
+        let (o, e, factor, newborn) = update_math(
+            f64::from(self.occ[j]),
+            f64::from(self.emp[j]),
+            dynamic,
+            l_o,
+            l_e,
+            k_app,
+            eps,
+        );
+        if !w.is_empty() {
+            let f = factor as f32;
+            w.iter_mut().for_each(|v| *v *= f);
+        }
+        self.occ[j] = o as f32;
+        self.emp[j] = e as f32;
+        newborn
+    }
+
+    /// Every cell measured: `z` and `prior` are aligned with the chunk's cells. The cells
+    /// without particles — nearly all — go through one loop without branches on the
+    /// particles, so consecutive cells' arithmetic overlaps; the few cells with particles
+    /// are updated first, on their own, and their results put back afterwards.
+    fn update_dense(mut self, z: &[CellMass], prior: &[Mass], eps: f64) -> Vec<(u32, f64)> {
+        let len = self.occ.len();
+        let mut with_particles = Vec::new();
+        for j in (0..len).filter(|&j| self.start[j + 1] > self.start[j]) {
+            let nb = self.update_one(j, likelihoods((z[j].mass, prior[j])), eps);
+            with_particles.push((j, self.occ[j], self.emp[j], nb));
+        }
+        let mut newborn = vec![0.0f64; len];
+        for j in 0..len {
+            let (l_o, l_e, k_app) = likelihoods((z[j].mass, prior[j]));
+            let (o, e, nb) = static_math(
+                f64::from(self.occ[j]),
+                f64::from(self.emp[j]),
+                l_o,
+                l_e,
+                k_app,
+                eps,
+            );
+            self.occ[j] = o as f32;
+            self.emp[j] = e as f32;
+            newborn[j] = nb;
+        }
+        for &(j, o, e, nb) in &with_particles {
+            self.occ[j] = o;
+            self.emp[j] = e;
+            newborn[j] = nb;
+        }
+        let c0 = self.c0;
+        newborn
+            .iter()
+            .enumerate()
+            .filter(|(_, &m)| m > 0.0)
+            .map(|(j, &m)| ((c0 + j) as u32, m))
+            .collect()
+    }
+
+    /// The general case: `z` (sorted by cell, from this chunk's first cell on) and its
+    /// `prior` are matched to the cells; a cell without measurement is updated as one with
+    /// the vacuous measurement (likelihoods 1, no appearing conflict), and skipped when
+    /// that changes nothing (ε = 0, no particles).
+    fn update_sparse(mut self, z: &[CellMass], prior: &[Mass], eps: f64) -> Vec<(u32, f64)> {
+        let mut born = Vec::new();
+        let mut zi = 0;
+        for j in 0..self.occ.len() {
+            let c = self.c0 + j;
+            let lik = if zi < z.len() && z[zi].index as usize == c {
+                zi += 1;
+                let pr = prior.get(zi - 1).copied().unwrap_or(Mass::VACUOUS);
+                likelihoods((z[zi - 1].mass, pr))
+            } else if self.start[j + 1] == self.start[j] && eps == 0.0 {
+                continue;
+            } else {
+                (1.0, 1.0, 0.0)
+            };
+            let nb = self.update_one(j, lik, eps);
+            if nb > 0.0 {
+                born.push((c as u32, nb));
+            }
+        }
+        born
+    }
 }
 
 #[cfg(test)]
@@ -170,5 +318,29 @@ mod tests {
             0.0,
         );
         assert!((v.p_occ0 - 0.25).abs() < 1e-12 && v.newborn == 0.0);
+    }
+
+    proptest::proptest! {
+        /// The branch-free arithmetic of cells without particles gives the general
+        /// arithmetic's results bit for bit, so a cell's update does not depend on which
+        /// loop ran it.
+        #[test]
+        fn static_arithmetic_matches_the_general_one(
+            occ in 0.0f64..1.0,
+            share in 0.0f64..1.0,
+            z_occ in 0.0f64..1.0,
+            z_share in 0.0f64..1.0,
+            p_free in 0.0f64..1.0,
+            eps in 0.0f64..0.5,
+        ) {
+            let emp = (1.0 - occ) * share;
+            let z = Mass::new(z_occ, (1.0 - z_occ) * z_share);
+            let (l_o, l_e, k_app) = likelihoods((z, Mass::new(0.0, p_free)));
+            let (o, e, _, nb) = update_math(occ, emp, 0.0, l_o, l_e, k_app, eps);
+            let (o2, e2, nb2) = static_math(occ, emp, l_o, l_e, k_app, eps);
+            proptest::prop_assert_eq!(o.to_bits(), o2.to_bits());
+            proptest::prop_assert_eq!(e.to_bits(), e2.to_bits());
+            proptest::prop_assert_eq!(nb.to_bits(), nb2.to_bits());
+        }
     }
 }
