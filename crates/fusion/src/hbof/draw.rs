@@ -5,10 +5,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use super::update::DynamicCell;
 use super::Hbof;
 use crate::rng::stream;
 
 const STREAM_DRAW: u64 = 0x4452_4157;
+static BUSY: [std::sync::atomic::AtomicU64; 3] =
+    [const { std::sync::atomic::AtomicU64::new(0) }; 3];
 
 /// Splits `s` into consecutive pieces of the given lengths.
 pub(crate) fn split_lengths<T>(
@@ -42,43 +45,19 @@ struct CellDraw {
 /// weights of a cell sum to its dynamic mass (Eq. 3.12). A cell that receives no particle
 /// returns its dynamic mass to P(occupied, v = 0), so every cell keeps
 /// p_occ0 + p_emp0 + Σw = 1. Returns the total dynamic mass.
-pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
-    const CHUNK: usize = 16_384;
+pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     let n = h.geometry.len();
     let start = &h.cell_start;
-    let w = &h.scratch.sorted_w;
-    let mut cells: Vec<CellDraw> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|k| {
-            let (c0, c1) = (k * CHUNK, ((k + 1) * CHUNK).min(n));
-            let mut nb = newborn[newborn.partition_point(|b| (b.0 as usize) < c0)..]
-                .iter()
-                .peekable();
-            let mut out = Vec::new();
-            for c in c0..c1 {
-                let (a, b) = (start[c] as usize, start[c + 1] as usize);
-                let born = match nb.peek() {
-                    Some(&&(cell, m)) if cell as usize == c => {
-                        nb.next();
-                        m
-                    }
-                    _ => 0.0,
-                };
-                if b > a || born > 0.0 {
-                    let existing = w[a..b].iter().map(|&v| f64::from(v)).sum();
-                    out.push(CellDraw {
-                        cell: c as u32,
-                        existing,
-                        newborn: born,
-                        count: 0,
-                        weight: 0.0,
-                    });
-                }
-            }
-            out
+    let mut cells: Vec<CellDraw> = dynamic
+        .iter()
+        .map(|d| CellDraw {
+            cell: d.cell,
+            existing: d.existing,
+            newborn: d.newborn,
+            count: 0,
+            weight: 0.0,
         })
-        .collect::<Vec<_>>()
-        .concat();
+        .collect();
     let total: f64 = cells.iter().map(|c| c.existing + c.newborn).sum();
     let budget = h.params.particles;
     if total > 0.0 && budget > 0 {
@@ -123,12 +102,12 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
     let vys = split_lengths(&mut next.vy, lens());
     let ws = split_lengths(&mut next.w, lens());
     let us = split_lengths(&mut next.unknown, lens());
-    // Old particles in source order, reached through the sort permutation; their weights
-    // in sorted order.
+    // The old particles, grouped by cell.
     let old = &h.particles;
-    let (order, old_w) = (&h.scratch.order, &h.scratch.sorted_w);
+    let old_w = &old.w;
     let g = h.geometry;
     let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
+    let t0 = std::time::Instant::now();
     drawn
         .par_iter()
         .zip(xs)
@@ -138,6 +117,7 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
         .zip(ws)
         .zip(us)
         .for_each(|((((((c, x), y), vx), vy), w), unknown)| {
+            let tq = std::time::Instant::now();
             let mut rng =
                 SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, u64::from(c.cell)]));
             let (a, b) = (
@@ -169,16 +149,31 @@ pub fn draw_particles(h: &mut Hbof, newborn: &[(u32, f64)]) -> f64 {
                         below += f64::from(old_w[j]);
                         j += 1;
                     }
-                    let src = order[j] as usize;
-                    x[k] = old.x[src];
-                    y[k] = old.y[src];
-                    vx[k] = old.vx[src];
-                    vy[k] = old.vy[src];
+                    x[k] = old.x[j];
+                    y[k] = old.y[j];
+                    vx[k] = old.vx[j];
+                    vy[k] = old.vy[j];
                     unknown[k] = 0;
                 }
                 w[k] = weight;
             }
+            let i = rayon::current_thread_index().unwrap_or(2);
+            BUSY[i].fetch_add(
+                tq.elapsed().as_nanos() as u64,
+                std::sync::atomic::Ordering::Relaxed,
+            );
         });
+    let tt = t0.elapsed();
+    if h.cycle % 10 == 0 {
+        eprintln!(
+            "TMP draw loop wall {:?} busy {:?} {:?}",
+            tt,
+            BUSY[0].swap(0, std::sync::atomic::Ordering::Relaxed) as f64 / 1e6,
+            BUSY[1].swap(0, std::sync::atomic::Ordering::Relaxed) as f64 / 1e6
+        );
+    }
+    BUSY[0].store(0, std::sync::atomic::Ordering::Relaxed);
+    BUSY[1].store(0, std::sync::atomic::Ordering::Relaxed);
     // The new particles are written in cell order: rebuild the cell ranges.
     let (mut k, mut offset) = (0usize, 0u32);
     for (c, start) in h.cell_start[..n].iter_mut().enumerate() {

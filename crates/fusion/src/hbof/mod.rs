@@ -403,11 +403,9 @@ impl Tracker for Hbof {
         );
         timings.motion = lap();
         // Particles belong to the cell they are in now; those leaving the grid are dropped.
-        // The cycle works on the sort permutation and the weights in sorted order; with
-        // cross-punishment on, the particles are moved into cell order first.
+        predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
+        timings.sort = lap();
         if self.params.cross_punishment {
-            predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
-            timings.sort = lap();
             // Eq. 3.16: punish particles on a collision course (optional).
             stats.punished = cross_punish::punish(
                 &mut self.particles,
@@ -415,23 +413,18 @@ impl Tracker for Hbof {
                 &self.geometry,
                 &self.params,
             );
-            predict::identity_order(&self.particles, &mut self.scratch);
             timings.punish = lap();
-        } else {
-            predict::sort_order(&mut self.cell_start, &mut self.scratch);
-            predict::gather_weights(&self.particles, &mut self.scratch);
-            timings.sort = lap();
         }
-        stats.particles_in_grid = self.scratch.order.len();
+        stats.particles_in_grid = self.particles.len();
         // Eq. 3.7, 3.9–3.11 and 3.2: static and dynamic update per cell, dynamics
         // identification from the appearing conflict K_App.
-        let newborn = update::update_cells(self, input);
-        stats.newborn_mass = newborn.iter().map(|&(_, m)| m).sum();
+        let cells = update::update_cells(self, input);
+        stats.newborn_mass = cells.iter().map(|c| c.newborn).sum();
         timings.update = lap();
         // Draw N particles: cells by dynamic mass, particles by weight; new mass gets
         // velocities uniform in ±v_max; weights normalised to the cell's dynamic mass
         // (Eq. 3.12).
-        stats.dynamic_mass = draw::draw_particles(self, &newborn);
+        stats.dynamic_mass = draw::draw_particles(self, &cells);
         timings.draw = lap();
         self.stats = stats;
         self.timings = timings;

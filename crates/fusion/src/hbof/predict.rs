@@ -19,11 +19,44 @@ pub struct Scratch {
     /// The other half of the particle double buffer.
     pub spare: Particles,
     /// Cell of every particle.
+    pub cells: ParticleCells,
+}
+
+/// The cell of every particle (`u32::MAX` outside the grid) and, per block of [`BLOCK`]
+/// particles, the range of cells they are in — particles arrive grouped by their previous
+/// cell and move a few cells, so a block's range is narrow and the counting sort skips
+/// the blocks that cannot hold a thread's cells.
+#[derive(Debug, Clone, Default)]
+pub struct ParticleCells {
+    /// Cell per particle.
     pub cells: Vec<u32>,
-    /// Sort permutation.
-    pub order: Vec<u32>,
-    /// Particle weights in sorted order during a cycle.
-    pub sorted_w: Vec<f32>,
+    /// Per block: (smallest cell, largest cell + 1); (u32::MAX, 0) for a block entirely
+    /// outside the grid.
+    pub spans: Vec<(u32, u32)>,
+}
+
+impl ParticleCells {
+    /// From given cells.
+    #[cfg(test)]
+    pub fn from_cells(cells: Vec<u32>) -> ParticleCells {
+        let spans = cells.chunks(BLOCK).map(span).collect();
+        ParticleCells { cells, spans }
+    }
+
+    fn resize(&mut self, n: usize) {
+        self.cells.resize(n, 0);
+        self.cells.truncate(n);
+        self.spans.resize(n.div_ceil(BLOCK), (0, 0));
+        self.spans.truncate(n.div_ceil(BLOCK));
+    }
+}
+
+/// (smallest, largest + 1) of the cells in the grid; (u32::MAX, 0) without any.
+fn span(cells: &[u32]) -> (u32, u32) {
+    let lo = cells.iter().copied().min().unwrap_or(u32::MAX);
+    // u32::MAX wraps to 0, so it never wins the maximum.
+    let hi = cells.iter().map(|c| c.wrapping_add(1)).max().unwrap_or(0);
+    (lo, hi)
 }
 
 /// v ← v + a·dt with a ~ N(0, σ_a²) per axis, then x ← x + v·dt (Eq. 3.8); writes each
@@ -34,23 +67,24 @@ pub fn apply_motion_model(
     params: &HbofParams,
     cycle: u64,
     g: &GridGeometry,
-    cells: &mut Vec<u32>,
+    cells: &mut ParticleCells,
 ) {
     let sigma = (params.accel_std * dt) as f32;
     let seed = params.seed;
     let normal = Ziggurat::get();
     let dt = dt as f32;
-    cells.resize(p.len(), 0);
-    cells.truncate(p.len());
+    cells.resize(p.len());
     // One pass per block of particles (noise, move, index), so each block's arrays are
     // read from memory once; one random stream per block.
     cells
+        .cells
         .par_chunks_mut(BLOCK)
+        .zip(cells.spans.par_iter_mut())
         .zip(p.x.par_chunks_mut(BLOCK))
         .zip(p.y.par_chunks_mut(BLOCK))
         .zip(p.vx.par_chunks_mut(BLOCK).zip(p.vy.par_chunks_mut(BLOCK)))
         .enumerate()
-        .for_each(|(b, (((out, x), y), (vx, vy)))| {
+        .for_each(|(b, ((((out, span), x), y), (vx, vy)))| {
             if sigma > 0.0 {
                 let mut rng =
                     SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
@@ -61,24 +95,26 @@ pub fn apply_motion_model(
             }
             x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);
             y.iter_mut().zip(vy.iter()).for_each(|(y, v)| *y += v * dt);
-            index_block(g, x, y, out);
+            *span = index_block(g, x, y, out);
         });
 }
 
 /// Cell index of every particle (`u32::MAX` outside the grid) into `cells`.
-pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut Vec<u32>) {
-    cells.resize(p.len(), 0);
-    cells.truncate(p.len());
+pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut ParticleCells) {
+    cells.resize(p.len());
     cells
+        .cells
         .par_chunks_mut(BLOCK)
+        .zip(cells.spans.par_iter_mut())
         .zip(p.x.par_chunks(BLOCK))
         .zip(p.y.par_chunks(BLOCK))
-        .for_each(|((out, x), y)| index_block(g, x, y, out));
+        .for_each(|(((out, span), x), y)| *span = index_block(g, x, y, out));
 }
 
 /// Cell index of each position (`u32::MAX` outside the grid), branch-free so it vectorises
 /// (the range test comes first, so the truncating casts are the floor).
-fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
+/// Returns the block's [`span`].
+fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) -> (u32, u32) {
     let inv_res = 1.0 / g.resolution;
     let (w, h) = (g.width as f64, g.height as f64);
     let width = g.width as u32;
@@ -91,6 +127,7 @@ fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
             .wrapping_add(fx as i32 as u32);
         *o = if inside { index } else { u32::MAX };
     }
+    span(out)
 }
 
 /// Resizes every vector of `p` to `n` (contents unspecified), keeping capacity.
@@ -123,9 +160,9 @@ fn balanced_splits(hint: &[u32], parts: usize) -> Vec<usize> {
     splits
 }
 
-/// The stable sort permutation of the particles by cell (`scratch.cells`) into
-/// `scratch.order` (sorted slot → particle index), particles outside the grid left out;
-/// `cell_start` (length cells + 1) receives each cell's first slot.
+/// Stable counting sort of the particles by cell (`scratch.cells`), moving every array
+/// (through `scratch.spare`); particles outside the grid are dropped. `cell_start`
+/// (length cells + 1) receives each cell's first slot.
 ///
 /// A counting sort, parallel by *target* range: the cells are split into one range per
 /// thread (balanced by the previous cycle's particle counts, still in `cell_start`), and
@@ -134,10 +171,22 @@ fn balanced_splits(hint: &[u32], parts: usize) -> Vec<usize> {
 /// are merged. The counters double as placement cursors: counts are kept one position
 /// ahead (`cell_start[c + 2]`), so after the prefix sum `cell_start[c + 1]` is the first
 /// slot of cell c, and after placement it is the first slot of cell c + 1 — the final
-/// array. The permutation is the unique stable one, whatever the number of threads.
-pub fn sort_order(cell_start: &mut [u32], scratch: &mut Scratch) {
+/// array. Each particle is written once, to its slot, in all six arrays (scattered
+/// writes, sequential reads): the rest of the cycle then reads the particles in cell
+/// order, sequentially. The order is the unique stable one, whatever the number of
+/// threads.
+pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Scratch) {
     let n = cell_start.len() - 1;
-    let cells = &scratch.cells;
+    let ParticleCells { cells, spans } = &scratch.cells;
+    // The blocks of particles that may hold cells in [lo, hi), with their offset.
+    let blocks = |lo: u32, hi: u32| {
+        cells
+            .chunks(BLOCK)
+            .zip(spans)
+            .enumerate()
+            .filter(move |(_, (_, &(a, b)))| a < hi && b > lo)
+            .map(|(k, (c, _))| (k * BLOCK, c))
+    };
     let parts = rayon::current_num_threads().clamp(1, n.max(1));
     let splits = balanced_splits(cell_start, parts);
     // Counting: part k owns cell_start[s_k + 2 .. s_{k+1} + 2] (cut at the array's end).
@@ -147,11 +196,15 @@ pub fn sort_order(cell_start: &mut [u32], scratch: &mut Scratch) {
         .enumerate()
         .for_each(|(k, counts)| {
             counts.iter_mut().for_each(|c| *c = 0);
-            let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
+            // The last cell's count is not kept (only its start is needed).
+            let (lo, hi) = (splits[k] as u32, splits[k + 1].min(n - 1) as u32);
             let off = splits[k] + 2;
-            for &c in cells {
-                if c >= lo && c < hi && (c as usize + 2) < n + 1 {
-                    counts[c as usize + 2 - off] += 1;
+            for (_, block) in blocks(lo, hi) {
+                for &c in block {
+                    // One comparison: cells below lo wrap around to large values.
+                    if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
+                        counts[c as usize + 2 - off] += 1;
+                    }
                 }
             }
         });
@@ -186,8 +239,8 @@ pub fn sort_order(cell_start: &mut [u32], scratch: &mut Scratch) {
         .for_each(|(s, &base)| s.iter_mut().for_each(|v| *v += base));
     // cell_start[c + 1] is now cell c's first slot; the last cell's count was not kept.
     let total = cells.par_iter().filter(|&&c| c != u32::MAX).count();
-    scratch.order.resize(total, 0);
-    scratch.order.truncate(total);
+    let spare = &mut scratch.spare;
+    resize(spare, total);
     // Placement: part k owns the cursors cell_start[s_k + 1 .. s_{k+1} + 1] and the slots
     // from cell s_k's first slot to cell s_{k+1}'s.
     let firsts: Vec<usize> = splits
@@ -200,23 +253,59 @@ pub fn sort_order(cell_start: &mut [u32], scratch: &mut Scratch) {
             }
         })
         .collect();
-    let slot_parts = split_at_all(&mut scratch.order[..], &firsts, 0);
-    let cursor_parts = split_at_all(&mut cell_start[..], &splits, 1);
-    cursor_parts
+    let dest = {
+        let mut x = split_at_all(&mut spare.x[..], &firsts, 0).into_iter();
+        let mut y = split_at_all(&mut spare.y[..], &firsts, 0).into_iter();
+        let mut vx = split_at_all(&mut spare.vx[..], &firsts, 0).into_iter();
+        let mut vy = split_at_all(&mut spare.vy[..], &firsts, 0).into_iter();
+        let mut w = split_at_all(&mut spare.w[..], &firsts, 0).into_iter();
+        let mut u = split_at_all(&mut spare.unknown[..], &firsts, 0).into_iter();
+        (0..parts)
+            .map(|_| Slots {
+                x: x.next().unwrap_or_default(),
+                y: y.next().unwrap_or_default(),
+                vx: vx.next().unwrap_or_default(),
+                vy: vy.next().unwrap_or_default(),
+                w: w.next().unwrap_or_default(),
+                unknown: u.next().unwrap_or_default(),
+            })
+            .collect::<Vec<_>>()
+    };
+    let src = &*p;
+    split_at_all(&mut cell_start[..], &splits, 1)
         .into_par_iter()
-        .zip(slot_parts)
+        .zip(dest)
         .enumerate()
-        .for_each(|(k, (cursors, slots))| {
+        .for_each(|(k, (cursors, d))| {
             let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
             let (coff, soff) = (splits[k] + 1, firsts[k]);
-            for (i, &c) in cells.iter().enumerate() {
-                if c >= lo && c < hi {
+            for (i, c) in blocks(lo, hi).flat_map(|(first, block)| {
+                block.iter().enumerate().map(move |(i, &c)| (first + i, c))
+            }) {
+                if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
                     let cur = &mut cursors[c as usize + 1 - coff];
-                    slots[*cur as usize - soff] = i as u32;
+                    let s = *cur as usize - soff;
                     *cur += 1;
+                    d.x[s] = src.x[i];
+                    d.y[s] = src.y[i];
+                    d.vx[s] = src.vx[i];
+                    d.vy[s] = src.vy[i];
+                    d.w[s] = src.w[i];
+                    d.unknown[s] = src.unknown[i];
                 }
             }
         });
+    std::mem::swap(p, spare);
+}
+
+/// One part's destination slots in the six particle arrays.
+struct Slots<'a> {
+    x: &'a mut [f32],
+    y: &'a mut [f32],
+    vx: &'a mut [f32],
+    vy: &'a mut [f32],
+    w: &'a mut [f32],
+    unknown: &'a mut [u8],
 }
 
 /// Splits `s` into the pieces `[b_k + shift, b_{k+1} + shift)` for consecutive bounds
@@ -235,55 +324,6 @@ fn split_at_all<'a, T>(s: &'a mut [T], bounds: &[usize], shift: usize) -> Vec<&'
         at = end;
     }
     out
-}
-
-/// The particle weights in sorted order (`scratch.order`) into `scratch.sorted_w`. The
-/// tracker's cycle reads everything else through the permutation, which saves moving
-/// the other five arrays.
-pub fn gather_weights(p: &Particles, scratch: &mut Scratch) {
-    let order = &scratch.order;
-    scratch.sorted_w.resize(order.len(), 0.0);
-    scratch.sorted_w.truncate(order.len());
-    scratch
-        .sorted_w
-        .par_iter_mut()
-        .zip(order.par_iter())
-        .for_each(|(d, &i)| *d = p.w[i as usize]);
-}
-
-/// After a full [`counting_sort`]: the identity permutation and the weights as they are.
-pub fn identity_order(p: &Particles, scratch: &mut Scratch) {
-    scratch.order.clear();
-    scratch.order.extend(0..p.len() as u32);
-    scratch.sorted_w.clear();
-    scratch.sorted_w.extend_from_slice(&p.w);
-}
-
-/// Stable counting sort of the particles by cell (`scratch.cells`), moving every array;
-/// particles outside the grid are dropped. `cell_start` (length cells + 1) receives each
-/// cell's start offset.
-pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Scratch) {
-    sort_order(cell_start, scratch);
-    let order = &scratch.order;
-    let total = order.len();
-    let spare = &mut scratch.spare;
-    resize(spare, total);
-    let gather = |dst: &mut Vec<f32>, src: &Vec<f32>| {
-        dst.par_iter_mut()
-            .zip(order.par_iter())
-            .for_each(|(d, &i)| *d = src[i as usize]);
-    };
-    gather(&mut spare.x, &p.x);
-    gather(&mut spare.y, &p.y);
-    gather(&mut spare.vx, &p.vx);
-    gather(&mut spare.vy, &p.vy);
-    gather(&mut spare.w, &p.w);
-    spare
-        .unknown
-        .par_iter_mut()
-        .zip(order.par_iter())
-        .for_each(|(d, &i)| *d = p.unknown[i as usize]);
-    std::mem::swap(p, spare);
 }
 
 #[cfg(test)]
@@ -312,10 +352,11 @@ mod tests {
         apply_motion_model(&mut p, 1.0, &params, 1, &g, &mut scratch.cells);
         assert_eq!((p.x[0], p.y[0]), (1.5, 0.5));
         assert_eq!((p.x[2], p.y[2]), (1.5, 1.5));
-        assert_eq!(scratch.cells, vec![1, u32::MAX, 5, 1]);
-        let mut again = Vec::new();
+        assert_eq!(scratch.cells.cells, vec![1, u32::MAX, 5, 1]);
+        let mut again = ParticleCells::default();
         cell_indices(&p, &g, &mut again);
-        assert_eq!(again, scratch.cells);
+        assert_eq!(again.cells, scratch.cells.cells);
+        assert_eq!(again.spans, vec![(1, 6)]);
         let mut start = vec![0u32; g.len() + 1];
         counting_sort(&mut p, &mut start, &mut scratch);
         assert_eq!(p.len(), 3);
@@ -341,7 +382,7 @@ mod tests {
             width: 2,
             height: 2,
         };
-        apply_motion_model(&mut p, 0.1, &params, 3, &g, &mut Vec::new());
+        apply_motion_model(&mut p, 0.1, &params, 3, &g, &mut ParticleCells::default());
         let var = p.vx.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>() / p.len() as f64;
         assert!((var.sqrt() - 0.2).abs() < 0.005, "{}", var.sqrt());
     }
@@ -350,9 +391,10 @@ mod tests {
     fn the_parallel_counting_sort_is_the_stable_sort_for_any_thread_count() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand::rngs::SmallRng::seed_from_u64(5);
-        let n_cells = 97;
-        // Clustered cells as the tracker has them, some outside the grid, the last cell used.
-        let cells: Vec<u32> = (0..5000)
+        let n_cells = 1000;
+        // Clustered cells as the tracker has them (many blocks of narrow spans), some
+        // outside the grid, the last cell used.
+        let cells: Vec<u32> = (0..50_000)
             .map(|i| match i % 50 {
                 0 => u32::MAX,
                 1 => n_cells as u32 - 1,
@@ -382,12 +424,19 @@ mod tests {
                 expected_start.iter().map(|v| v / 3).collect(),
             ] {
                 let mut scratch = Scratch {
-                    cells: cells.clone(),
+                    cells: ParticleCells::from_cells(cells.clone()),
                     ..Default::default()
                 };
+                // Each particle's weight is its index, to see where it went.
+                let mut p = Particles::default();
+                for i in 0..cells.len() {
+                    p.push(i as f32, 0.0, 0.0, 0.0, i as f32);
+                }
                 let mut start = hint;
-                pool.install(|| sort_order(&mut start, &mut scratch));
-                assert_eq!(scratch.order, expected, "{threads} threads");
+                pool.install(|| counting_sort(&mut p, &mut start, &mut scratch));
+                let order: Vec<u32> = p.w.iter().map(|&w| w as u32).collect();
+                assert_eq!(order, expected, "{threads} threads");
+                assert_eq!(p.x, p.w);
                 assert_eq!(start, expected_start, "{threads} threads");
             }
         }

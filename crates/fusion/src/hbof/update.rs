@@ -78,17 +78,18 @@ fn update_math(
     // summing to one): keep the prediction, normalised.
     let ok = d > 1e-12;
     let s = (a_o + a_e + a_d).max(1e-12);
-    let inv = 1.0 / if ok { d } else { s };
-    let (o, e, l, dy) = if ok {
-        (b_o, b_e, l_o, b_d)
+    let (den, o, e, l, dy) = if ok {
+        (d, b_o, b_e, l_o, b_d)
     } else {
-        (a_o, a_e, 1.0, a_d)
+        (s, a_o, a_e, 1.0, a_d)
     };
+    // 1/statics as den/(o + e) before normalising: its division need not wait for inv's.
+    let (inv, statics_inv) = (1.0 / den, den / (o + e));
     let (o, e, factor, dyn_after) = (o * inv, e * inv, (1.0 - epsilon) * l * inv, dy * inv);
     let statics = o + e;
     if k_app > dyn_after && statics > 0.0 {
         let delta = (k_app - dyn_after).min(statics);
-        let share = delta / statics;
+        let share = delta * statics_inv;
         let (o, e) = (o - o * share, e - e * share);
         (o.max(0.0), e.max(0.0), factor, delta)
     } else {
@@ -114,21 +115,46 @@ fn static_math(
     let d = b_o + b_e + 0.0;
     let ok = d > 1e-12;
     let s = (a_o + a_e + 0.0).max(1e-12);
-    let inv = 1.0 / if ok { d } else { s };
-    let (o, e) = if ok { (b_o, b_e) } else { (a_o, a_e) };
+    let (den, o, e) = if ok { (d, b_o, b_e) } else { (s, a_o, a_e) };
+    let (inv, statics_inv) = (1.0 / den, den / (o + e).max(f64::MIN_POSITIVE));
     let (o, e) = (o * inv, e * inv);
     let statics = o + e;
     let born = k_app > 0.0 && statics > 0.0;
     let delta = if born { k_app.min(statics) } else { 0.0 };
-    let share = delta / statics.max(f64::MIN_POSITIVE);
+    let share = delta * statics_inv;
     ((o - o * share).max(0.0), (e - e * share).max(0.0), delta)
+}
+
+/// The dynamic mass of a cell after the update, for the draw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicCell {
+    /// Row-major cell index.
+    pub cell: u32,
+    /// Σw of the cell's particles after the update.
+    pub existing: f64,
+    /// Mass newly identified as dynamic (to become unknown-velocity particles).
+    pub newborn: f64,
+}
+
+/// Σ of f32 values in f64, in four interleaved partial sums (a single running sum makes
+/// every addition wait for the previous one).
+pub(crate) fn sum_f64(v: &[f32]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut quads = v.chunks_exact(4);
+    for q in &mut quads {
+        for (a, &x) in acc.iter_mut().zip(q) {
+            *a += f64::from(x);
+        }
+    }
+    let tail: f64 = quads.remainder().iter().map(|&x| f64::from(x)).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Cells per parallel work item.
 const CHUNK: usize = 4096;
 
-/// Updates every cell; returns the (cell, newborn mass) pairs, sorted by cell.
-pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<(u32, f64)> {
+/// Updates every cell; returns the cells with particles or newborn mass, sorted by cell.
+pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<DynamicCell> {
     let n = h.geometry.len();
     let eps = h.params.epsilon;
     let z = input.measurement;
@@ -136,7 +162,7 @@ pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<(u32, f64)> {
     let start = &h.cell_start;
     // Split the particle weights at chunk boundaries so chunks own their particles.
     let mut weights: Vec<&mut [f32]> = Vec::with_capacity(n.div_ceil(CHUNK));
-    let mut rest: &mut [f32] = &mut h.scratch.sorted_w;
+    let mut rest: &mut [f32] = &mut h.particles.w;
     for c0 in (0..n).step_by(CHUNK) {
         let c1 = (c0 + CHUNK).min(n);
         let len = (start[c1] - start[c0]) as usize;
@@ -186,14 +212,20 @@ struct Chunk<'a> {
 
 impl Chunk<'_> {
     /// The full update of local cell `j` with likelihoods and K_App; scales its weights.
-    fn update_one(&mut self, j: usize, (l_o, l_e, k_app): (f64, f64, f64), eps: f64) -> f64 {
+    /// Returns the cell's dynamic mass after the update and its newborn mass.
+    fn update_one(
+        &mut self,
+        j: usize,
+        (l_o, l_e, k_app): (f64, f64, f64),
+        eps: f64,
+    ) -> DynamicCell {
         let base = self.start[0] as usize;
         let (a, b) = (
             self.start[j] as usize - base,
             self.start[j + 1] as usize - base,
         );
         let w = &mut self.w[a..b];
-        let dynamic: f64 = w.iter().map(|&v| f64::from(v)).sum();
+        let dynamic = sum_f64(w);
         let (o, e, factor, newborn) = update_math(
             f64::from(self.occ[j]),
             f64::from(self.emp[j]),
@@ -203,25 +235,31 @@ impl Chunk<'_> {
             k_app,
             eps,
         );
+        let mut existing = 0.0;
         if !w.is_empty() {
             let f = factor as f32;
             w.iter_mut().for_each(|v| *v *= f);
+            existing = sum_f64(w);
         }
         self.occ[j] = o as f32;
         self.emp[j] = e as f32;
-        newborn
+        DynamicCell {
+            cell: (self.c0 + j) as u32,
+            existing,
+            newborn,
+        }
     }
 
     /// Every cell measured: `z` and `prior` are aligned with the chunk's cells. The cells
     /// without particles — nearly all — go through one loop without branches on the
     /// particles, so consecutive cells' arithmetic overlaps; the few cells with particles
     /// are updated first, on their own, and their results put back afterwards.
-    fn update_dense(mut self, z: &[CellMass], prior: &[Mass], eps: f64) -> Vec<(u32, f64)> {
+    fn update_dense(mut self, z: &[CellMass], prior: &[Mass], eps: f64) -> Vec<DynamicCell> {
         let len = self.occ.len();
         let mut with_particles = Vec::new();
         for j in (0..len).filter(|&j| self.start[j + 1] > self.start[j]) {
-            let nb = self.update_one(j, likelihoods((z[j].mass, prior[j])), eps);
-            with_particles.push((j, self.occ[j], self.emp[j], nb));
+            let d = self.update_one(j, likelihoods((z[j].mass, prior[j])), eps);
+            with_particles.push((j, self.occ[j], self.emp[j], d));
         }
         let mut newborn = vec![0.0f64; len];
         for j in 0..len {
@@ -238,25 +276,43 @@ impl Chunk<'_> {
             self.emp[j] = e as f32;
             newborn[j] = nb;
         }
-        for &(j, o, e, nb) in &with_particles {
+        // Put back the cells with particles, merged with the newborn-only cells.
+        let mut out = Vec::with_capacity(with_particles.len());
+        let mut next = 0;
+        for &(j, o, e, d) in &with_particles {
+            out.extend(self.newborn_only(&newborn[next..j], next));
             self.occ[j] = o;
             self.emp[j] = e;
-            newborn[j] = nb;
+            out.push(d);
+            next = j + 1;
         }
-        let c0 = self.c0;
+        out.extend(self.newborn_only(&newborn[next..], next));
+        out
+    }
+
+    /// The cells of `newborn` (local cells from `from` on) with newborn mass.
+    fn newborn_only<'b>(
+        &self,
+        newborn: &'b [f64],
+        from: usize,
+    ) -> impl Iterator<Item = DynamicCell> + 'b {
+        let c0 = self.c0 + from;
         newborn
             .iter()
             .enumerate()
             .filter(|(_, &m)| m > 0.0)
-            .map(|(j, &m)| ((c0 + j) as u32, m))
-            .collect()
+            .map(move |(j, &m)| DynamicCell {
+                cell: (c0 + j) as u32,
+                existing: 0.0,
+                newborn: m,
+            })
     }
 
     /// The general case: `z` (sorted by cell, from this chunk's first cell on) and its
     /// `prior` are matched to the cells; a cell without measurement is updated as one with
     /// the vacuous measurement (likelihoods 1, no appearing conflict), and skipped when
     /// that changes nothing (ε = 0, no particles).
-    fn update_sparse(mut self, z: &[CellMass], prior: &[Mass], eps: f64) -> Vec<(u32, f64)> {
+    fn update_sparse(mut self, z: &[CellMass], prior: &[Mass], eps: f64) -> Vec<DynamicCell> {
         let mut born = Vec::new();
         let mut zi = 0;
         for j in 0..self.occ.len() {
@@ -270,9 +326,9 @@ impl Chunk<'_> {
             } else {
                 (1.0, 1.0, 0.0)
             };
-            let nb = self.update_one(j, lik, eps);
-            if nb > 0.0 {
-                born.push((c as u32, nb));
+            let d = self.update_one(j, lik, eps);
+            if d.newborn > 0.0 || self.start[j + 1] > self.start[j] {
+                born.push(d);
             }
         }
         born
