@@ -16,10 +16,12 @@ pub fn stream(seed: u64, parts: &[u64]) -> u64 {
 }
 
 /// Standard normal samples by the ziggurat method of Marsaglia & Tsang (2000), 128 layers,
-/// in `f32`, with the layer index and the sample drawn from separate bits of one 64-bit
-/// word (Doornik 2005: sharing them correlates the two). The motion model draws two per
-/// particle and cycle — millions per cycle — so this is several times cheaper than the
-/// `f64` ziggurat behind `rand_distr::StandardNormal`.
+/// in `f32`. One 32-bit word makes a sample: the layer index from bits 0–6, a signed 24-bit
+/// abscissa from bits 8–31 (separate bits: Doornik 2005 shows that sharing them correlates
+/// the two; 24 bits are what an `f32` holds), so one 64-bit draw makes two samples
+/// ([`Ziggurat::sample_pair`]). The motion model draws two per particle and cycle —
+/// millions per cycle — so this is several times cheaper than the `f64` ziggurat behind
+/// `rand_distr::StandardNormal`.
 pub struct Ziggurat {
     k: [u32; 128],
     w: [f32; 128],
@@ -30,7 +32,8 @@ const R: f64 = 3.442_619_855_899;
 
 impl Ziggurat {
     fn build() -> Ziggurat {
-        let m1 = 2_147_483_648.0f64;
+        // Abscissae are signed 24-bit integers: |hz| < 2²³.
+        let m1 = 8_388_608.0f64;
         let v = 9.912_563_035_262_17e-3;
         let mut dn = R;
         let mut tn = dn;
@@ -60,13 +63,42 @@ impl Ziggurat {
         TABLES.get_or_init(Ziggurat::build)
     }
 
-    /// One N(0, 1) sample.
+    /// One N(0, 1) sample (from the low half of one 64-bit draw, more on rejection).
     #[inline(always)]
     pub fn sample<G: rand::RngCore + ?Sized>(&self, rng: &mut G) -> f32 {
+        let h = rng.next_u64() as u32;
+        self.fast(h).unwrap_or_else(|| self.slow(h, rng))
+    }
+
+    /// Two independent N(0, 1) samples from one 64-bit draw (more on rejection).
+    #[inline(always)]
+    pub fn sample_pair<G: rand::RngCore + ?Sized>(&self, rng: &mut G) -> (f32, f32) {
+        let bits = rng.next_u64();
+        let (h1, h2) = (bits as u32, (bits >> 32) as u32);
+        let a = self.fast(h1).unwrap_or_else(|| self.slow(h1, rng));
+        let b = self.fast(h2).unwrap_or_else(|| self.slow(h2, rng));
+        (a, b)
+    }
+
+    /// Layer index and abscissa of a word.
+    #[inline(always)]
+    fn split(h: u32) -> (usize, i32) {
+        ((h & 127) as usize, (h as i32) >> 8)
+    }
+
+    /// The sample of word `h` if it falls inside its layer's rectangle (≈ 99 %).
+    #[inline(always)]
+    fn fast(&self, h: u32) -> Option<f32> {
+        let (iz, hz) = Self::split(h);
+        (hz.unsigned_abs() < self.k[iz]).then(|| hz as f32 * self.w[iz])
+    }
+
+    /// The rest of the method for a word `h` that missed the rectangle: the base strip's
+    /// tail, or the wedge test, drawing new words until one is accepted.
+    #[cold]
+    fn slow<G: rand::RngCore + ?Sized>(&self, mut h: u32, rng: &mut G) -> f32 {
         loop {
-            let bits = rng.next_u64();
-            let hz = bits as u32 as i32;
-            let iz = ((bits >> 32) & 127) as usize;
+            let (iz, hz) = Self::split(h);
             if hz.unsigned_abs() < self.k[iz] {
                 return hz as f32 * self.w[iz];
             }
@@ -88,6 +120,7 @@ impl Ziggurat {
             if self.f[iz] + u * (self.f[iz - 1] - self.f[iz]) < (-0.5 * x * x).exp() {
                 return x;
             }
+            h = rng.next_u64() as u32;
         }
     }
 }
@@ -107,11 +140,30 @@ mod tests {
         let z = Ziggurat::get();
         let mut rng = rand::rngs::SmallRng::seed_from_u64(7);
         let n = 2_000_000;
+        // Half the samples one by one, half in pairs; the pairs' halves uncorrelated.
+        let mut samples = Vec::with_capacity(n);
+        let mut cross = 0.0f64;
+        while samples.len() < n / 2 {
+            samples.push(z.sample(&mut rng));
+        }
+        while samples.len() < n {
+            let (a, b) = z.sample_pair(&mut rng);
+            cross += f64::from(a) * f64::from(b);
+            samples.push(a);
+            samples.push(b);
+        }
+        let pairs = (n / 4) as f64;
+        assert!(
+            (cross / pairs).abs() < 4.0 / pairs.sqrt(),
+            "pair correlation {}",
+            cross / pairs
+        );
+        let mut samples = samples.into_iter();
         let (mut s1, mut s2, mut s4) = (0.0f64, 0.0f64, 0.0f64);
         let mut tail = 0usize;
         let mut bins = [0usize; 8];
         for _ in 0..n {
-            let x = f64::from(z.sample(&mut rng));
+            let x = f64::from(samples.next().unwrap());
             s1 += x;
             s2 += x * x;
             s4 += x.powi(4);

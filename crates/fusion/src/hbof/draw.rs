@@ -10,8 +10,6 @@ use super::Hbof;
 use crate::rng::stream;
 
 const STREAM_DRAW: u64 = 0x4452_4157;
-static BUSY: [std::sync::atomic::AtomicU64; 3] =
-    [const { std::sync::atomic::AtomicU64::new(0) }; 3];
 
 /// Splits `s` into consecutive pieces of the given lengths.
 pub(crate) fn split_lengths<T>(
@@ -30,8 +28,10 @@ pub(crate) fn split_lengths<T>(
 #[derive(Clone, Copy)]
 struct CellDraw {
     cell: u32,
-    /// Σw of the cell's current particles.
+    /// Σw of the cell's current particles after the update.
     existing: f64,
+    /// 1 / the update's weight factor: stored weights → updated weights.
+    inv_factor: f64,
     /// Unknown-velocity mass.
     newborn: f64,
     /// Particles to draw.
@@ -53,6 +53,7 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         .map(|d| CellDraw {
             cell: d.cell,
             existing: d.existing,
+            inv_factor: if d.factor > 0.0 { 1.0 / d.factor } else { 0.0 },
             newborn: d.newborn,
             count: 0,
             weight: 0.0,
@@ -65,9 +66,11 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         let u0: f64 = rng.random();
         let mut cum = 0.0;
         let mut prev = 0usize;
+        let scale = budget as f64 / total;
         for c in &mut cells {
             cum += c.existing + c.newborn;
-            let upto = ((cum / total * budget as f64 + u0).floor() as usize).min(budget);
+            // The argument is ≥ 0, so truncation is the floor.
+            let upto = ((cum * scale + u0) as usize).min(budget);
             c.count = upto - prev;
             prev = upto;
         }
@@ -107,7 +110,6 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     let old_w = &old.w;
     let g = h.geometry;
     let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
-    let t0 = std::time::Instant::now();
     drawn
         .par_iter()
         .zip(xs)
@@ -117,7 +119,6 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         .zip(ws)
         .zip(us)
         .for_each(|((((((c, x), y), vx), vy), w), unknown)| {
-            let tq = std::time::Instant::now();
             let mut rng =
                 SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, u64::from(c.cell)]));
             let (a, b) = (
@@ -144,7 +145,8 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
                     vy[k] = rng.random_range(-v_max..=v_max) as f32;
                     unknown[k] = 1;
                 } else {
-                    let target = u - c.newborn;
+                    // In units of the stored weights.
+                    let target = (u - c.newborn) * c.inv_factor;
                     while j + 1 < b && below + f64::from(old_w[j]) <= target {
                         below += f64::from(old_w[j]);
                         j += 1;
@@ -157,33 +159,33 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
                 }
                 w[k] = weight;
             }
-            let i = rayon::current_thread_index().unwrap_or(2);
-            BUSY[i].fetch_add(
-                tq.elapsed().as_nanos() as u64,
-                std::sync::atomic::Ordering::Relaxed,
-            );
         });
-    let tt = t0.elapsed();
-    if h.cycle % 10 == 0 {
-        eprintln!(
-            "TMP draw loop wall {:?} busy {:?} {:?}",
-            tt,
-            BUSY[0].swap(0, std::sync::atomic::Ordering::Relaxed) as f64 / 1e6,
-            BUSY[1].swap(0, std::sync::atomic::Ordering::Relaxed) as f64 / 1e6
-        );
-    }
-    BUSY[0].store(0, std::sync::atomic::Ordering::Relaxed);
-    BUSY[1].store(0, std::sync::atomic::Ordering::Relaxed);
-    // The new particles are written in cell order: rebuild the cell ranges.
-    let (mut k, mut offset) = (0usize, 0u32);
-    for (c, start) in h.cell_start[..n].iter_mut().enumerate() {
-        *start = offset;
-        if k < drawn.len() && drawn[k].cell as usize == c {
-            offset += drawn[k].count as u32;
-            k += 1;
-        }
-    }
-    h.cell_start[n] = offset;
+    // The new particles are written in cell order: rebuild the cell ranges, in parallel
+    // from each drawn cell's first slot.
+    let firsts: Vec<u32> = drawn
+        .iter()
+        .scan(0u32, |at, c| {
+            let first = *at;
+            *at += c.count as u32;
+            Some(first)
+        })
+        .collect();
+    const RANGES: usize = 65_536;
+    h.cell_start[..n]
+        .par_chunks_mut(RANGES)
+        .enumerate()
+        .for_each(|(r, starts)| {
+            let c0 = r * RANGES;
+            let mut k = drawn.partition_point(|d| (d.cell as usize) < c0);
+            for (c, start) in (c0..).zip(starts.iter_mut()) {
+                // The first slot of the first drawn cell at or after c.
+                while k < drawn.len() && (drawn[k].cell as usize) < c {
+                    k += 1;
+                }
+                *start = firsts.get(k).copied().unwrap_or(total_new as u32);
+            }
+        });
+    h.cell_start[n] = total_new as u32;
     h.scratch.spare = std::mem::replace(&mut h.particles, next);
     total
 }

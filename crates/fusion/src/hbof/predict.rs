@@ -89,8 +89,9 @@ pub fn apply_motion_model(
                 let mut rng =
                     SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
                 for (u, v) in vx.iter_mut().zip(vy.iter_mut()) {
-                    *u += sigma * normal.sample(&mut rng);
-                    *v += sigma * normal.sample(&mut rng);
+                    let (a, b) = normal.sample_pair(&mut rng);
+                    *u += sigma * a;
+                    *v += sigma * b;
                 }
             }
             x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);

@@ -132,6 +132,9 @@ pub struct DynamicCell {
     pub cell: u32,
     /// Σw of the cell's particles after the update.
     pub existing: f64,
+    /// The update's weight factor: the particles' weights after the update are their
+    /// stored weights times this (the draw applies it; the weights are not rewritten).
+    pub factor: f64,
     /// Mass newly identified as dynamic (to become unknown-velocity particles).
     pub newborn: f64,
 }
@@ -155,27 +158,16 @@ const CHUNK: usize = 4096;
 
 /// Updates every cell; returns the cells with particles or newborn mass, sorted by cell.
 pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<DynamicCell> {
-    let n = h.geometry.len();
     let eps = h.params.epsilon;
     let z = input.measurement;
     let prior = input.prior;
     let start = &h.cell_start;
-    // Split the particle weights at chunk boundaries so chunks own their particles.
-    let mut weights: Vec<&mut [f32]> = Vec::with_capacity(n.div_ceil(CHUNK));
-    let mut rest: &mut [f32] = &mut h.particles.w;
-    for c0 in (0..n).step_by(CHUNK) {
-        let c1 = (c0 + CHUNK).min(n);
-        let len = (start[c1] - start[c0]) as usize;
-        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
-        weights.push(head);
-        rest = tail;
-    }
+    let w = &h.particles.w;
     h.p_occ0
         .par_chunks_mut(CHUNK)
         .zip(h.p_emp0.par_chunks_mut(CHUNK))
-        .zip(weights.into_par_iter())
         .enumerate()
-        .map(|(k, ((occ, emp), w))| {
+        .map(|(k, (occ, emp))| {
             let c0 = k * CHUNK;
             let chunk = Chunk {
                 c0,
@@ -201,18 +193,18 @@ pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<DynamicCell> 
 }
 
 /// One parallel work item of [`update_cells`]: consecutive cells from `c0`, their static
-/// parts, their particle ranges (`start`, global slots) and their weights.
+/// parts, their particle ranges (`start`, slots in `w`) and all particle weights.
 struct Chunk<'a> {
     c0: usize,
     start: &'a [u32],
     occ: &'a mut [f32],
     emp: &'a mut [f32],
-    w: &'a mut [f32],
+    w: &'a [f32],
 }
 
 impl Chunk<'_> {
-    /// The full update of local cell `j` with likelihoods and K_App; scales its weights.
-    /// Returns the cell's dynamic mass after the update and its newborn mass.
+    /// The full update of local cell `j` with likelihoods and K_App. Returns the cell's
+    /// dynamic mass after the update, the weight factor and its newborn mass.
     fn update_one(
         &mut self,
         j: usize,
@@ -224,8 +216,7 @@ impl Chunk<'_> {
             self.start[j] as usize - base,
             self.start[j + 1] as usize - base,
         );
-        let w = &mut self.w[a..b];
-        let dynamic = sum_f64(w);
+        let dynamic = sum_f64(&self.w[a..b]);
         let (o, e, factor, newborn) = update_math(
             f64::from(self.occ[j]),
             f64::from(self.emp[j]),
@@ -235,17 +226,12 @@ impl Chunk<'_> {
             k_app,
             eps,
         );
-        let mut existing = 0.0;
-        if !w.is_empty() {
-            let f = factor as f32;
-            w.iter_mut().for_each(|v| *v *= f);
-            existing = sum_f64(w);
-        }
         self.occ[j] = o as f32;
         self.emp[j] = e as f32;
         DynamicCell {
             cell: (self.c0 + j) as u32,
-            existing,
+            existing: factor * dynamic,
+            factor,
             newborn,
         }
     }
@@ -304,6 +290,7 @@ impl Chunk<'_> {
             .map(move |(j, &m)| DynamicCell {
                 cell: (c0 + j) as u32,
                 existing: 0.0,
+                factor: 0.0,
                 newborn: m,
             })
     }
