@@ -5,25 +5,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use super::predict::Slots;
 use super::update::DynamicCell;
-use super::Hbof;
+use super::{Hbof, Particles};
+use crate::grid::GridGeometry;
 use crate::rng::stream;
 
 const STREAM_DRAW: u64 = 0x4452_4157;
-
-/// Splits `s` into consecutive pieces of the given lengths.
-pub(crate) fn split_lengths<T>(
-    mut s: &mut [T],
-    lens: impl Iterator<Item = usize>,
-) -> Vec<&mut [T]> {
-    let mut out = Vec::new();
-    for len in lens {
-        let (head, tail) = std::mem::take(&mut s).split_at_mut(len);
-        out.push(head);
-        s = tail;
-    }
-    out
-}
 
 #[derive(Clone, Copy)]
 struct CellDraw {
@@ -95,73 +83,7 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         }
     }
     let drawn: Vec<&CellDraw> = cells.iter().filter(|c| c.count > 0).collect();
-    let total_new: usize = drawn.iter().map(|c| c.count).sum();
-    let mut next = std::mem::take(&mut h.scratch.spare);
-    super::predict::resize(&mut next, total_new);
-    let lens = || drawn.iter().map(|c| c.count);
-    let xs = split_lengths(&mut next.x, lens());
-    let ys = split_lengths(&mut next.y, lens());
-    let vxs = split_lengths(&mut next.vx, lens());
-    let vys = split_lengths(&mut next.vy, lens());
-    let ws = split_lengths(&mut next.w, lens());
-    let us = split_lengths(&mut next.unknown, lens());
-    // The old particles, grouped by cell.
-    let old = &h.particles;
-    let old_w = &old.w;
-    let g = h.geometry;
-    let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
-    drawn
-        .par_iter()
-        .zip(xs)
-        .zip(ys)
-        .zip(vxs)
-        .zip(vys)
-        .zip(ws)
-        .zip(us)
-        .for_each(|((((((c, x), y), vx), vy), w), unknown)| {
-            let mut rng =
-                SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, u64::from(c.cell)]));
-            let (a, b) = (
-                start[c.cell as usize] as usize,
-                start[c.cell as usize + 1] as usize,
-            );
-            let mass = c.existing + c.newborn;
-            let weight = c.weight;
-            let (ix, iy) = g.cell_of_index(c.cell as usize);
-            let (cx, cy) = g.center_of(ix, iy);
-            // Systematic resampling within the cell: the k-th draw sits at (k + u0)/count
-            // of the cell's mass — the newborn mass first, then the particles' cumulative
-            // weights, walked once.
-            let u0: f64 = rng.random();
-            let spacing = mass / c.count as f64;
-            let (mut j, mut below) = (a, 0.0f64);
-            for k in 0..c.count {
-                let u = (k as f64 + u0) * spacing;
-                if u < c.newborn || c.existing <= 0.0 || b == a {
-                    // Unknown velocity (§3.3.3): anywhere in the cell, v uniform in ±v_max.
-                    x[k] = (cx + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
-                    y[k] = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
-                    vx[k] = rng.random_range(-v_max..=v_max) as f32;
-                    vy[k] = rng.random_range(-v_max..=v_max) as f32;
-                    unknown[k] = 1;
-                } else {
-                    // In units of the stored weights.
-                    let target = (u - c.newborn) * c.inv_factor;
-                    while j + 1 < b && below + f64::from(old_w[j]) <= target {
-                        below += f64::from(old_w[j]);
-                        j += 1;
-                    }
-                    x[k] = old.x[j];
-                    y[k] = old.y[j];
-                    vx[k] = old.vx[j];
-                    vy[k] = old.vy[j];
-                    unknown[k] = 0;
-                }
-                w[k] = weight;
-            }
-        });
-    // The new particles are written in cell order: rebuild the cell ranges, in parallel
-    // from each drawn cell's first slot.
+    // First slot of each drawn cell.
     let firsts: Vec<u32> = drawn
         .iter()
         .scan(0u32, |at, c| {
@@ -170,6 +92,39 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
             Some(first)
         })
         .collect();
+    let total_new: usize = drawn.iter().map(|c| c.count).sum();
+    let mut next = std::mem::take(&mut h.scratch.spare);
+    super::predict::resize(&mut next, total_new);
+    // Work items: runs of consecutive drawn cells with about equal numbers of particles
+    // (the cells' random streams make the split irrelevant to the result).
+    const ITEMS: usize = 64;
+    let cuts: Vec<usize> = (0..=ITEMS)
+        .map(|k| firsts.partition_point(|&f| (f as usize) < total_new * k / ITEMS))
+        .collect();
+    let slot_cuts: Vec<usize> = cuts
+        .iter()
+        .map(|&i| firsts.get(i).map_or(total_new, |&f| f as usize))
+        .collect();
+    let pieces = Slots::split(&mut next, &slot_cuts);
+    // The old particles, grouped by cell.
+    let old = &h.particles;
+    let g = h.geometry;
+    let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
+    pieces
+        .into_par_iter()
+        .zip(cuts.par_windows(2))
+        .for_each(|(mut slots, range)| {
+            for c in &drawn[range[0]..range[1]] {
+                let cell = c.cell as usize;
+                let (a, b) = (start[cell] as usize, start[cell + 1] as usize);
+                let out = slots.take(c.count);
+                let mut rng =
+                    SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, c.cell.into()]));
+                draw_cell(c, old, a..b, &g, v_max, &mut rng, out);
+            }
+        });
+    // The new particles are written in cell order: rebuild the cell ranges, in parallel
+    // from each drawn cell's first slot.
     const RANGES: usize = 65_536;
     h.cell_start[..n]
         .par_chunks_mut(RANGES)
@@ -188,4 +143,65 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     h.cell_start[n] = total_new as u32;
     h.scratch.spare = std::mem::replace(&mut h.particles, next);
     total
+}
+
+/// Draws cell `c`'s new particles into `out` from its old particles `old[range]`.
+///
+/// Systematic resampling within the cell: the k-th draw sits at (k + u0)/count of the
+/// cell's mass — the newborn mass first (unknown velocity, §3.3.3: anywhere in the cell, v
+/// uniform in ±v_max), then the particles' cumulative weights, walked once.
+fn draw_cell(
+    c: &CellDraw,
+    old: &Particles,
+    range: std::ops::Range<usize>,
+    g: &GridGeometry,
+    v_max: f64,
+    rng: &mut SmallRng,
+    out: Slots<'_>,
+) {
+    let (a, b) = (range.start, range.end);
+    let (ix, iy) = g.cell_of_index(c.cell as usize);
+    let (cx, cy) = g.center_of(ix, iy);
+    let u0: f64 = rng.random();
+    let spacing = (c.existing + c.newborn) / c.count as f64;
+    let all_new = c.existing <= 0.0 || b == a;
+    let (mut j, mut below) = (a, 0.0f64);
+    let Slots {
+        x,
+        y,
+        vx,
+        vy,
+        w,
+        unknown,
+    } = out;
+    for (k, ((((x, y), vx), vy), unknown)) in x
+        .iter_mut()
+        .zip(y.iter_mut())
+        .zip(vx.iter_mut())
+        .zip(vy.iter_mut())
+        .zip(unknown.iter_mut())
+        .enumerate()
+    {
+        let u = (k as f64 + u0) * spacing;
+        if all_new || u < c.newborn {
+            *x = (cx + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
+            *y = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
+            *vx = rng.random_range(-v_max..=v_max) as f32;
+            *vy = rng.random_range(-v_max..=v_max) as f32;
+            *unknown = 1;
+        } else {
+            // In units of the stored weights.
+            let target = (u - c.newborn) * c.inv_factor;
+            while j + 1 < b && below + f64::from(old.w[j]) <= target {
+                below += f64::from(old.w[j]);
+                j += 1;
+            }
+            *x = old.x[j];
+            *y = old.y[j];
+            *vx = old.vx[j];
+            *vy = old.vy[j];
+            *unknown = 0;
+        }
+    }
+    w.fill(c.weight);
 }

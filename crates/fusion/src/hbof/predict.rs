@@ -254,24 +254,7 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
             }
         })
         .collect();
-    let dest = {
-        let mut x = split_at_all(&mut spare.x[..], &firsts, 0).into_iter();
-        let mut y = split_at_all(&mut spare.y[..], &firsts, 0).into_iter();
-        let mut vx = split_at_all(&mut spare.vx[..], &firsts, 0).into_iter();
-        let mut vy = split_at_all(&mut spare.vy[..], &firsts, 0).into_iter();
-        let mut w = split_at_all(&mut spare.w[..], &firsts, 0).into_iter();
-        let mut u = split_at_all(&mut spare.unknown[..], &firsts, 0).into_iter();
-        (0..parts)
-            .map(|_| Slots {
-                x: x.next().unwrap_or_default(),
-                y: y.next().unwrap_or_default(),
-                vx: vx.next().unwrap_or_default(),
-                vy: vy.next().unwrap_or_default(),
-                w: w.next().unwrap_or_default(),
-                unknown: u.next().unwrap_or_default(),
-            })
-            .collect::<Vec<_>>()
-    };
+    let dest = Slots::split(spare, &firsts);
     let src = &*p;
     split_at_all(&mut cell_start[..], &splits, 1)
         .into_par_iter()
@@ -300,13 +283,52 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
 }
 
 /// One part's destination slots in the six particle arrays.
-struct Slots<'a> {
-    x: &'a mut [f32],
-    y: &'a mut [f32],
-    vx: &'a mut [f32],
-    vy: &'a mut [f32],
-    w: &'a mut [f32],
-    unknown: &'a mut [u8],
+pub(crate) struct Slots<'a> {
+    pub x: &'a mut [f32],
+    pub y: &'a mut [f32],
+    pub vx: &'a mut [f32],
+    pub vy: &'a mut [f32],
+    pub w: &'a mut [f32],
+    pub unknown: &'a mut [u8],
+}
+
+impl<'a> Slots<'a> {
+    /// `p`'s slots split at consecutive `bounds` (`bounds.len() - 1` pieces).
+    pub fn split(p: &'a mut Particles, bounds: &[usize]) -> Vec<Slots<'a>> {
+        let mut x = split_at_all(&mut p.x[..], bounds, 0).into_iter();
+        let mut y = split_at_all(&mut p.y[..], bounds, 0).into_iter();
+        let mut vx = split_at_all(&mut p.vx[..], bounds, 0).into_iter();
+        let mut vy = split_at_all(&mut p.vy[..], bounds, 0).into_iter();
+        let mut w = split_at_all(&mut p.w[..], bounds, 0).into_iter();
+        let mut u = split_at_all(&mut p.unknown[..], bounds, 0).into_iter();
+        (1..bounds.len())
+            .map(|_| Slots {
+                x: x.next().unwrap_or_default(),
+                y: y.next().unwrap_or_default(),
+                vx: vx.next().unwrap_or_default(),
+                vy: vy.next().unwrap_or_default(),
+                w: w.next().unwrap_or_default(),
+                unknown: u.next().unwrap_or_default(),
+            })
+            .collect()
+    }
+
+    /// The first `n` slots, leaving the rest in `self`.
+    pub fn take(&mut self, n: usize) -> Slots<'a> {
+        fn cut<'b, T>(s: &mut &'b mut [T], n: usize) -> &'b mut [T] {
+            let (head, tail) = std::mem::take(s).split_at_mut(n);
+            *s = tail;
+            head
+        }
+        Slots {
+            x: cut(&mut self.x, n),
+            y: cut(&mut self.y, n),
+            vx: cut(&mut self.vx, n),
+            vy: cut(&mut self.vy, n),
+            w: cut(&mut self.w, n),
+            unknown: cut(&mut self.unknown, n),
+        }
+    }
 }
 
 /// Splits `s` into the pieces `[b_k + shift, b_{k+1} + shift)` for consecutive bounds
