@@ -167,8 +167,8 @@ fn balanced_splits(hint: &[u32], parts: usize) -> Vec<usize> {
 ///
 /// A counting sort, parallel by *target* range: the cells are split into one range per
 /// thread (balanced by the previous cycle's particle counts, still in `cell_start`), and
-/// each thread scans every particle's cell but counts and places only those of its own
-/// range, so no two threads touch the same counter or slot and no per-thread histograms
+/// each thread scans the cells of the particle blocks whose span meets its range but
+/// counts and places only those of its own range, so no two threads touch the same counter or slot and no per-thread histograms
 /// are merged. The counters double as placement cursors: counts are kept one position
 /// ahead (`cell_start[c + 2]`), so after the prefix sum `cell_start[c + 1]` is the first
 /// slot of cell c, and after placement it is the first slot of cell c + 1 — the final
