@@ -67,16 +67,18 @@ fn a_box_at_3_mps_is_tracked_within_half_a_metre_per_second_after_one_second() {
 
 #[test]
 fn tracking_is_identical_for_any_thread_count() {
-    let params = HbofParams {
-        particles: 10_000,
-        cross_punishment: true,
-        seed: 5,
-        ..Default::default()
-    };
-    let (a, ma) = run(1, params);
-    let (b, mb) = run(3, params);
-    assert_eq!(a, b);
-    assert_eq!(ma.tracker.particles(), mb.tracker.particles());
+    for cross_punishment in [false, true] {
+        let params = HbofParams {
+            particles: 10_000,
+            cross_punishment,
+            seed: 5,
+            ..Default::default()
+        };
+        let (a, ma) = run(1, params);
+        let (b, mb) = run(3, params);
+        assert_eq!(a, b, "cross-punishment {cross_punishment}");
+        assert_eq!(ma.tracker.particles(), mb.tracker.particles());
+    }
 }
 
 #[test]

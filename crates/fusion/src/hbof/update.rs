@@ -211,11 +211,7 @@ impl Chunk<'_> {
         (l_o, l_e, k_app): (f64, f64, f64),
         eps: f64,
     ) -> DynamicCell {
-        let base = self.start[0] as usize;
-        let (a, b) = (
-            self.start[j] as usize - base,
-            self.start[j + 1] as usize - base,
-        );
+        let (a, b) = (self.start[j] as usize, self.start[j + 1] as usize);
         let dynamic = sum_f64(&self.w[a..b]);
         let (o, e, factor, newborn) = update_math(
             f64::from(self.occ[j]),
@@ -325,6 +321,98 @@ impl Chunk<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::GridGeometry;
+    use crate::hbof::{HbofParams, Particles};
+    use rand::{Rng, SeedableRng};
+
+    /// Every cell of `update_cells` — dense chunks, sparse chunks, cells with and without
+    /// particles — against [`update_cell`] on the same inputs.
+    #[test]
+    fn every_cell_is_updated_as_update_cell_says() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.1,
+            width: 100,
+            height: 100, // 10,000 cells: two full chunks and a partial one
+        };
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(11);
+        let mut h = Hbof::new(g, HbofParams::default());
+        let mut p = Particles::default();
+        for _ in 0..3000 {
+            let (x, y) = (rng.random_range(3.0..6.0), rng.random_range(0.0..10.0));
+            p.push(x, y, 0.0, 0.0, rng.random_range(0.0..0.001));
+        }
+        h.set_particles(p);
+        for c in 0..g.len() {
+            let o = rng.random_range(0.0..0.5f32);
+            h.p_occ0[c] = o;
+            h.p_emp0[c] = (1.0 - o - h.dynamic_mass(c) as f32) * rng.random_range(0.0..1.0);
+        }
+        let mass = |rng: &mut rand::rngs::SmallRng| {
+            let o = rng.random_range(0.0..1.0);
+            Mass::new(o, (1.0 - o) * rng.random_range(0.0..1.0))
+        };
+        // Chunk 0 measured everywhere (dense), chunk 1 in every third cell, chunk 2 not.
+        let (mut z, mut prior) = (Vec::new(), Vec::new());
+        for c in (0..CHUNK).chain((CHUNK..2 * CHUNK).step_by(3)) {
+            z.push(CellMass {
+                index: c as u32,
+                mass: mass(&mut rng),
+            });
+            prior.push(mass(&mut rng));
+        }
+        for eps in [0.0, 0.02] {
+            let mut after = Hbof::new(
+                g,
+                HbofParams {
+                    epsilon: eps,
+                    ..Default::default()
+                },
+            );
+            after.p_occ0.clone_from(&h.p_occ0);
+            after.p_emp0.clone_from(&h.p_emp0);
+            after.set_particles(h.particles.clone());
+            assert_eq!(after.particles, h.particles);
+            assert_eq!(after.cell_start, h.cell_start);
+            let input = TrackerInput {
+                measurement: &z,
+                prior: &prior,
+                dt: 0.1,
+            };
+            let cells = update_cells(&mut after, &input);
+            let mut listed = cells.iter().peekable();
+            for c in 0..g.len() {
+                let meas = z
+                    .iter()
+                    .position(|m| m.index as usize == c)
+                    .map(|k| (z[k].mass, prior[k]));
+                let dynamic =
+                    sum_f64(&h.particles.w[h.cell_start[c] as usize..h.cell_start[c + 1] as usize]);
+                let u = update_cell(
+                    f64::from(h.p_occ0[c]),
+                    f64::from(h.p_emp0[c]),
+                    dynamic,
+                    meas,
+                    eps,
+                );
+                if meas.is_none() && dynamic == 0.0 && eps == 0.0 {
+                    assert_eq!(after.p_occ0[c], h.p_occ0[c]);
+                } else {
+                    assert_eq!(after.p_occ0[c], u.p_occ0 as f32, "cell {c}, ε {eps}");
+                    assert_eq!(after.p_emp0[c], u.p_emp0 as f32, "cell {c}, ε {eps}");
+                }
+                let has_particles = h.cell_start[c + 1] > h.cell_start[c];
+                if has_particles || u.newborn > 0.0 {
+                    let d = listed.next().expect("a listed cell");
+                    assert_eq!(d.cell as usize, c);
+                    assert_eq!(d.newborn, u.newborn, "cell {c}");
+                    assert!((d.existing - u.weight_factor * dynamic).abs() < 1e-15);
+                }
+            }
+            assert!(listed.next().is_none());
+        }
+    }
 
     #[test]
     fn static_update_against_a_hand_computation() {
