@@ -263,19 +263,28 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
         .for_each(|(k, (cursors, d))| {
             let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
             let (coff, soff) = (splits[k] + 1, firsts[k]);
-            for (i, c) in blocks(lo, hi).flat_map(|(first, block)| {
-                block.iter().enumerate().map(move |(i, &c)| (first + i, c))
-            }) {
-                if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
-                    let cur = &mut cursors[c as usize + 1 - coff];
-                    let s = *cur as usize - soff;
-                    *cur += 1;
-                    d.x[s] = src.x[i];
-                    d.y[s] = src.y[i];
-                    d.vx[s] = src.vx[i];
-                    d.vy[s] = src.vy[i];
-                    d.w[s] = src.w[i];
-                    d.unknown[s] = src.unknown[i];
+            for (first, block) in blocks(lo, hi) {
+                let r = first..first + block.len();
+                let from = block
+                    .iter()
+                    .zip(&src.x[r.clone()])
+                    .zip(&src.y[r.clone()])
+                    .zip(&src.vx[r.clone()])
+                    .zip(&src.vy[r.clone()])
+                    .zip(&src.w[r.clone()])
+                    .zip(&src.unknown[r]);
+                for ((((((&c, &x), &y), &vx), &vy), &w), &u) in from {
+                    if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
+                        let cur = &mut cursors[c as usize + 1 - coff];
+                        let s = *cur as usize - soff;
+                        *cur += 1;
+                        d.x[s] = x;
+                        d.y[s] = y;
+                        d.vx[s] = vx;
+                        d.vy[s] = vy;
+                        d.w[s] = w;
+                        d.unknown[s] = u;
+                    }
                 }
             }
         });
