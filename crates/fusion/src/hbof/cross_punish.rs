@@ -17,6 +17,9 @@
 
 use rayon::prelude::*;
 
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+
+use super::predict::{sort_indices, ParticleCells};
 use super::{HbofParams, Particles};
 use crate::grid::GridGeometry;
 
@@ -44,9 +47,13 @@ pub fn collision_time(
     if dist2 <= cell * cell || dv2 < 1e-12 {
         return None;
     }
-    let t = (-(dp[0] * dv[0] + dp[1] * dv[1]) / dv2).clamp(-t_max, t_max);
-    let (cx, cy) = (dp[0] + dv[0] * t, dp[1] + dv[1] * t);
-    (cx * cx + cy * cy < cell * cell).then_some(t)
+    // Closest approach at t = −(dp·dv)/|dv|², clamped to [−T_max, T_max]. With
+    // t = s/|dv|², |dp + dv·t|² < cell² ⇔ |dp|²|dv|² + 2s(dp·dv) + s² < cell²|dv|²: no
+    // division unless they do collide (most candidate pairs do not).
+    let dot = dp[0] * dv[0] + dp[1] * dv[1];
+    let lim = t_max * dv2;
+    let s = (-dot).clamp(-lim, lim);
+    (dist2 * dv2 + 2.0 * s * dot + s * s < cell * cell * dv2).then(|| s / dv2)
 }
 
 /// Punishes colliding particles in place; returns how many were punished.
@@ -72,46 +79,30 @@ pub fn punish(
     let buckets_total = bw * bh;
     let mut gammas = vec![1.0f32; n];
     let mut start = vec![0u32; buckets_total + 1];
-    let mut members = vec![0u32; n];
-    let mut slot = vec![0u32; n];
+    let mut members = Vec::with_capacity(n);
+    let slot: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+    let mut keys = ParticleCells::default();
+    let inv = 1.0 / size;
     for k in 1..=SAMPLES {
         for sign in [-1.0, 1.0] {
             let tau = sign * params.t_max * k as f64 / SAMPLES as f64;
             let tau32 = tau as f32;
-            let bucket: Vec<u32> = (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    let x = (f64::from(p.x[i] + p.vx[i] * tau32) - g.origin_x) / size;
-                    let y = (f64::from(p.y[i] + p.vy[i] * tau32) - g.origin_y) / size;
-                    if x < 0.0 || y < 0.0 || x >= bw as f64 || y >= bh as f64 {
-                        u32::MAX
-                    } else {
-                        (y as usize * bw + x as usize) as u32
-                    }
-                })
-                .collect();
+            // Bucket of every particle's position at τ (u32::MAX outside the grid).
+            keys.fill(n, |i0, out| {
+                for (i, o) in (i0..).zip(out.iter_mut()) {
+                    let x = (f64::from(p.x[i] + p.vx[i] * tau32) - g.origin_x) * inv;
+                    let y = (f64::from(p.y[i] + p.vy[i] * tau32) - g.origin_y) * inv;
+                    let inside = (x >= 0.0) & (y >= 0.0) & (x < bw as f64) & (y < bh as f64);
+                    let b = (y as i32 as u32)
+                        .wrapping_mul(bw as u32)
+                        .wrapping_add(x as i32 as u32);
+                    *o = if inside { b } else { u32::MAX };
+                }
+            });
             // Stable counting sort of particle indices by bucket.
-            start.iter_mut().for_each(|s| *s = 0);
-            for &b in &bucket {
-                if b != u32::MAX {
-                    start[b as usize + 1] += 1;
-                }
-            }
-            for j in 1..start.len() {
-                start[j] += start[j - 1];
-            }
-            let hashed = start[buckets_total] as usize;
-            let mut fill: Vec<u32> = start[..buckets_total].to_vec();
-            for (i, &b) in bucket.iter().enumerate() {
-                if b != u32::MAX {
-                    let f = &mut fill[b as usize];
-                    members[*f as usize] = i as u32;
-                    slot[i] = *f;
-                    *f += 1;
-                }
-            }
-            let members = &members[..hashed];
-            let (slot, start, bucket) = (&slot, &start, &bucket);
+            sort_indices(&keys, &mut start, &mut members, &slot);
+            let bucket = &keys.cells;
+            let (members, slot, start) = (&members, &slot, &start);
             let pp = &*p;
             gammas.par_iter_mut().enumerate().for_each(|(i, gm)| {
                 let b = bucket[i];
@@ -122,7 +113,7 @@ pub fn punish(
                 if hi - lo < 2 {
                     return;
                 }
-                let me = slot[i] as usize;
+                let me = slot[i].load(Relaxed) as usize;
                 let c = params.punish_candidates.min(hi - lo - 1);
                 let pos = [f64::from(pp.x[i]), f64::from(pp.y[i])];
                 let vel = [f64::from(pp.vx[i]), f64::from(pp.vy[i])];

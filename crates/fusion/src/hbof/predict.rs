@@ -43,6 +43,20 @@ impl ParticleCells {
         ParticleCells { cells, spans }
     }
 
+    /// Resizes to `n` particles and sets every block's keys with `f(first index, keys)`,
+    /// in parallel, and its span.
+    pub fn fill(&mut self, n: usize, f: impl Fn(usize, &mut [u32]) + Sync) {
+        self.resize(n);
+        self.cells
+            .par_chunks_mut(BLOCK)
+            .zip(self.spans.par_iter_mut())
+            .enumerate()
+            .for_each(|(b, (out, s))| {
+                f(b * BLOCK, out);
+                *s = span(out);
+            });
+    }
+
     fn resize(&mut self, n: usize) {
         self.cells.resize(n, 0);
         self.cells.truncate(n);
@@ -161,61 +175,56 @@ fn balanced_splits(hint: &[u32], parts: usize) -> Vec<usize> {
     splits
 }
 
-/// Stable counting sort of the particles by cell (`scratch.cells`), moving every array
-/// (through `scratch.spare`); particles outside the grid are dropped. `cell_start`
-/// (length cells + 1) receives each cell's first slot.
-///
-/// A counting sort, parallel by *target* range: the cells are split into one range per
-/// thread (balanced by the previous cycle's particle counts, still in `cell_start`), and
-/// each thread scans the cells of the particle blocks whose span meets its range but
-/// counts and places only those of its own range, so no two threads touch the same counter or slot and no per-thread histograms
-/// are merged. The counters double as placement cursors: counts are kept one position
-/// ahead (`cell_start[c + 2]`), so after the prefix sum `cell_start[c + 1]` is the first
-/// slot of cell c, and after placement it is the first slot of cell c + 1 — the final
-/// array. Each particle is written once, to its slot, in all six arrays (scattered
-/// writes, sequential reads): the rest of the cycle then reads the particles in cell
-/// order, sequentially. The order is the unique stable one, whatever the number of
-/// threads.
-pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Scratch) {
-    let n = cell_start.len() - 1;
-    let ParticleCells { cells, spans } = &scratch.cells;
-    // The blocks of particles that may hold cells in [lo, hi), with their offset.
-    let blocks = |lo: u32, hi: u32| {
-        cells
+/// How a counting sort's placement is split: part k places the keys in
+/// `splits[k]..splits[k + 1]` into the slots from `firsts[k]`; `total` keys are placed.
+struct SortPlan {
+    splits: Vec<usize>,
+    firsts: Vec<usize>,
+    total: usize,
+}
+
+impl ParticleCells {
+    /// The blocks of particles that may hold keys in [lo, hi), with their first index.
+    fn blocks(&self, lo: u32, hi: u32) -> impl Iterator<Item = (usize, &[u32])> + '_ {
+        self.cells
             .chunks(BLOCK)
-            .zip(spans)
+            .zip(&self.spans)
             .enumerate()
             .filter(move |(_, (_, &(a, b)))| a < hi && b > lo)
             .map(|(k, (c, _))| (k * BLOCK, c))
-    };
+    }
+}
+
+/// The counting and the prefix sum of the stable counting sorts below: afterwards
+/// `start[c + 1]` is key c's first slot (see [`counting_sort`]).
+fn count_keys(start: &mut [u32], keys: &ParticleCells) -> SortPlan {
+    let n = start.len() - 1;
     let parts = rayon::current_num_threads().clamp(1, n.max(1));
-    let splits = balanced_splits(cell_start, parts);
-    // Counting: part k owns cell_start[s_k + 2 .. s_{k+1} + 2] (cut at the array's end).
-    let count_parts = split_at_all(&mut cell_start[..], &splits, 2);
-    count_parts
+    let splits = balanced_splits(start, parts);
+    // Counting: part k owns start[s_k + 2 .. s_{k+1} + 2] (cut at the array's end).
+    split_at_all(&mut start[..], &splits, 2)
         .into_par_iter()
         .enumerate()
         .for_each(|(k, counts)| {
             counts.iter_mut().for_each(|c| *c = 0);
-            // The last cell's count is not kept (only its start is needed).
+            // The last key's count is not kept (only its start is needed).
             let (lo, hi) = (splits[k] as u32, splits[k + 1].min(n - 1) as u32);
             let off = splits[k] + 2;
-            for (_, block) in blocks(lo, hi) {
+            for (_, block) in keys.blocks(lo, hi) {
                 for &c in block {
-                    // One comparison: cells below lo wrap around to large values.
+                    // One comparison: keys below lo wrap around to large values.
                     if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
                         counts[c as usize + 2 - off] += 1;
                     }
                 }
             }
         });
-    cell_start[0] = 0;
+    start[0] = 0;
     if n >= 1 {
-        cell_start[1] = 0;
+        start[1] = 0;
     }
-    // Prefix sum over cell_start[2..], in parallel by part: local sums, then offsets.
-    let prefix_parts = split_at_all(&mut cell_start[..], &splits, 2);
-    let totals: Vec<u32> = prefix_parts
+    // Prefix sum over start[2..], in parallel by part: local sums, then offsets.
+    let totals: Vec<u32> = split_at_all(&mut start[..], &splits, 2)
         .into_par_iter()
         .map(|s| {
             let mut acc = 0u32;
@@ -234,26 +243,88 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
             Some(out)
         })
         .collect();
-    split_at_all(&mut cell_start[..], &splits, 2)
+    split_at_all(&mut start[..], &splits, 2)
         .into_par_iter()
         .zip(bases.par_iter())
         .for_each(|(s, &base)| s.iter_mut().for_each(|v| *v += base));
-    // cell_start[c + 1] is now cell c's first slot; the last cell's count was not kept.
-    let total = cells.par_iter().filter(|&&c| c != u32::MAX).count();
+    // start[c + 1] is now key c's first slot; the last key's count was not kept.
+    let total = keys.cells.par_iter().filter(|&&c| c != u32::MAX).count();
+    let firsts = splits
+        .iter()
+        .map(|&s| if s == n { total } else { start[s + 1] as usize })
+        .collect();
+    SortPlan {
+        splits,
+        firsts,
+        total,
+    }
+}
+
+/// The stable order of `keys` (`u32::MAX` left out): `members[slot]` is the index placed
+/// at `slot`, `slot_of[index]` the slot of `index` (untouched for keys left out), and
+/// `start` (length keys + 1) each key's first slot — the counting sort of
+/// [`counting_sort`] on indices. (`slot_of` is atomic only so that threads may write
+/// disjoint but interleaved entries; the stores are plain.)
+pub fn sort_indices(
+    keys: &ParticleCells,
+    start: &mut [u32],
+    members: &mut Vec<u32>,
+    slot_of: &[std::sync::atomic::AtomicU32],
+) {
+    use std::sync::atomic::Ordering::Relaxed;
+    let SortPlan {
+        splits,
+        firsts,
+        total,
+    } = count_keys(start, keys);
+    members.resize(total, 0);
+    members.truncate(total);
+    let slots = split_at_all(&mut members[..], &firsts, 0);
+    split_at_all(&mut start[..], &splits, 1)
+        .into_par_iter()
+        .zip(slots)
+        .enumerate()
+        .for_each(|(k, (cursors, slots))| {
+            let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
+            let (coff, soff) = (splits[k] + 1, firsts[k]);
+            for (first, block) in keys.blocks(lo, hi) {
+                for (i, &c) in (first..).zip(block) {
+                    if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
+                        let cur = &mut cursors[c as usize + 1 - coff];
+                        slots[*cur as usize - soff] = i as u32;
+                        slot_of[i].store(*cur, Relaxed);
+                        *cur += 1;
+                    }
+                }
+            }
+        });
+}
+
+/// Stable counting sort of the particles by cell (`scratch.cells`), moving every array
+/// (through `scratch.spare`); particles outside the grid are dropped. `cell_start`
+/// (length cells + 1) receives each cell's first slot.
+///
+/// A counting sort, parallel by *target* range: the cells are split into one range per
+/// thread (balanced by the previous cycle's particle counts, still in `cell_start`), and
+/// each thread scans the cells of the particle blocks whose span meets its range but
+/// counts and places only those of its own range, so no two threads touch the same counter or slot and no per-thread histograms
+/// are merged. The counters double as placement cursors: counts are kept one position
+/// ahead (`cell_start[c + 2]`), so after the prefix sum `cell_start[c + 1]` is the first
+/// slot of cell c, and after placement it is the first slot of cell c + 1 — the final
+/// array. Each particle is written once, to its slot, in all six arrays (scattered
+/// writes, sequential reads): the rest of the cycle then reads the particles in cell
+/// order, sequentially. The order is the unique stable one, whatever the number of
+/// threads.
+pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Scratch) {
+    let SortPlan {
+        splits,
+        firsts,
+        total,
+    } = count_keys(cell_start, &scratch.cells);
     let spare = &mut scratch.spare;
     resize(spare, total);
     // Placement: part k owns the cursors cell_start[s_k + 1 .. s_{k+1} + 1] and the slots
     // from cell s_k's first slot to cell s_{k+1}'s.
-    let firsts: Vec<usize> = splits
-        .iter()
-        .map(|&s| {
-            if s == n {
-                total
-            } else {
-                cell_start[s + 1] as usize
-            }
-        })
-        .collect();
     let dest = Slots::split(spare, &firsts);
     let src = &*p;
     split_at_all(&mut cell_start[..], &splits, 1)
@@ -263,7 +334,7 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
         .for_each(|(k, (cursors, d))| {
             let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
             let (coff, soff) = (splits[k] + 1, firsts[k]);
-            for (first, block) in blocks(lo, hi) {
+            for (first, block) in scratch.cells.blocks(lo, hi) {
                 let r = first..first + block.len();
                 let from = block
                     .iter()
