@@ -541,6 +541,20 @@ mod tests {
                 assert_eq!(order, expected, "{threads} threads");
                 assert_eq!(p.x, p.w);
                 assert_eq!(start, expected_start, "{threads} threads");
+                // The same order as indices, with each index's slot.
+                let keys = ParticleCells::from_cells(cells.clone());
+                let slot_of: Vec<std::sync::atomic::AtomicU32> =
+                    (0..cells.len()).map(|_| Default::default()).collect();
+                let (mut start, mut members) = (vec![0u32; n_cells + 1], Vec::new());
+                pool.install(|| sort_indices(&keys, &mut start, &mut members, &slot_of));
+                assert_eq!(members, expected, "{threads} threads");
+                for (s, &i) in members.iter().enumerate() {
+                    assert_eq!(
+                        slot_of[i as usize].load(std::sync::atomic::Ordering::Relaxed),
+                        s as u32
+                    );
+                }
+                assert_eq!(start, expected_start, "{threads} threads");
             }
         }
     }
