@@ -176,7 +176,13 @@ pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<DynamicCell> 
                 emp,
                 w,
             };
-            let zi = z.partition_point(|m| (m.index as usize) < c0);
+            // The measurement's first entry at or after c0 (z is sorted and unique, so an
+            // entry c0 at position c0 means every earlier cell is measured).
+            let zi = if z.get(c0).is_some_and(|m| m.index as usize == c0) {
+                c0
+            } else {
+                z.partition_point(|m| (m.index as usize) < c0)
+            };
             let len = chunk.occ.len();
             // A chunk measured in every cell (the usual case with swept free space) reads
             // the measurement and prior side by side, without matching indices.
