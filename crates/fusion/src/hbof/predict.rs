@@ -39,7 +39,7 @@ impl ParticleCells {
     /// From given cells.
     #[cfg(test)]
     pub fn from_cells(cells: Vec<u32>) -> ParticleCells {
-        let spans = cells.chunks(BLOCK).map(span).collect();
+        let spans = cells.chunks(BLOCK).map(span_of).collect();
         ParticleCells { cells, spans }
     }
 
@@ -53,7 +53,7 @@ impl ParticleCells {
             .enumerate()
             .for_each(|(b, (out, s))| {
                 f(b * BLOCK, out);
-                *s = span(out);
+                *s = span_of(out);
             });
     }
 
@@ -66,7 +66,7 @@ impl ParticleCells {
 }
 
 /// (smallest, largest + 1) of the cells in the grid; (u32::MAX, 0) without any.
-fn span(cells: &[u32]) -> (u32, u32) {
+fn span_of(cells: &[u32]) -> (u32, u32) {
     let lo = cells.iter().copied().min().unwrap_or(u32::MAX);
     // u32::MAX wraps to 0, so it never wins the maximum.
     let hi = cells.iter().map(|c| c.wrapping_add(1)).max().unwrap_or(0);
@@ -110,26 +110,22 @@ pub fn apply_motion_model(
             }
             x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);
             y.iter_mut().zip(vy.iter()).for_each(|(y, v)| *y += v * dt);
-            *span = index_block(g, x, y, out);
+            index_block(g, x, y, out);
+            *span = span_of(out);
         });
 }
 
 /// Cell index of every particle (`u32::MAX` outside the grid) into `cells`.
 pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut ParticleCells) {
-    cells.resize(p.len());
-    cells
-        .cells
-        .par_chunks_mut(BLOCK)
-        .zip(cells.spans.par_iter_mut())
-        .zip(p.x.par_chunks(BLOCK))
-        .zip(p.y.par_chunks(BLOCK))
-        .for_each(|(((out, span), x), y)| *span = index_block(g, x, y, out));
+    cells.fill(p.len(), |i0, out| {
+        let r = i0..i0 + out.len();
+        index_block(g, &p.x[r.clone()], &p.y[r], out);
+    });
 }
 
 /// Cell index of each position (`u32::MAX` outside the grid), branch-free so it vectorises
 /// (the range test comes first, so the truncating casts are the floor).
-/// Returns the block's [`span`].
-fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) -> (u32, u32) {
+fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
     let inv_res = 1.0 / g.resolution;
     let (w, h) = (g.width as f64, g.height as f64);
     let width = g.width as u32;
@@ -142,7 +138,6 @@ fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) -> (u32,
             .wrapping_add(fx as i32 as u32);
         *o = if inside { index } else { u32::MAX };
     }
-    span(out)
 }
 
 /// Resizes every vector of `p` to `n` (contents unspecified), keeping capacity.
