@@ -8,8 +8,10 @@
 //! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
 //! around that region, seen with dense free space around them — the measurement every cell
 //! in view receives with swept free space on. The tracker runs 20 warm-up cycles first so
-//! the particles sit on the objects. Building each cycle's measurement (and freeing it) is not timed; the mean time of each
-//! phase is printed after each case.
+//! the particles sit on the objects; then cycles run back to back on one measurement
+//! buffer that is moved on in place (only the object cells change; that is timed too, and
+//! is microseconds). The mean time of each phase (`Hbof::timings`) is printed after each
+//! case.
 //!
 //! Target: (b) ≤ 50 ms per cycle with cross-punishment off, on this 2-core machine.
 //! Run: `cargo bench -p dsgrid-fusion --bench hbof`.
