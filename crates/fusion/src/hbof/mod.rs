@@ -511,6 +511,38 @@ mod tests {
     }
 
     #[test]
+    fn a_one_cell_grid_is_tracked_without_trouble() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.1,
+            width: 1,
+            height: 1,
+        };
+        for cross_punishment in [false, true] {
+            let params = HbofParams {
+                particles: 50,
+                cross_punishment,
+                ..Default::default()
+            };
+            let mut h = Hbof::new(g, params);
+            let measurement = [CellMass {
+                index: 0,
+                mass: Mass::occupied(0.9),
+            }];
+            for _ in 0..3 {
+                h.step(&TrackerInput {
+                    measurement: &measurement,
+                    prior: &[Mass::free(0.8)],
+                    dt: 0.1,
+                });
+                let (o, e) = h.static_part(0);
+                assert!((o + e + h.dynamic_mass(0) - 1.0).abs() < 1e-5);
+            }
+        }
+    }
+
+    #[test]
     fn thesis_weight_scaling_follows_the_particle_count() {
         let h = one_cell_appears(true);
         // 300 particles → raw dynamic weight 100 against a static part of 0.28.

@@ -203,7 +203,10 @@ fn count_keys(start: &mut [u32], keys: &ParticleCells) -> SortPlan {
         .for_each(|(k, counts)| {
             counts.iter_mut().for_each(|c| *c = 0);
             // The last key's count is not kept (only its start is needed).
-            let (lo, hi) = (splits[k] as u32, splits[k + 1].min(n - 1) as u32);
+            let (lo, hi) = (
+                splits[k] as u32,
+                splits[k + 1].min(n.saturating_sub(1)) as u32,
+            );
             let off = splits[k] + 2;
             for (_, block) in keys.blocks(lo, hi) {
                 for &c in block {
