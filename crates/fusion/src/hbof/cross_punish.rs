@@ -77,10 +77,11 @@ pub fn punish(
     let bw = ((g.width as f64 * g.resolution) / size).ceil().max(1.0) as usize;
     let bh = ((g.height as f64 * g.resolution) / size).ceil().max(1.0) as usize;
     let buckets_total = bw * bh;
-    let mut gammas = vec![1.0f32; n];
+    // γ per particle as f32 bits (atomic only so that threads may write disjoint but
+    // interleaved entries; the loads and stores are plain).
+    let gammas: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(1.0f32.to_bits())).collect();
     let mut start = vec![0u32; buckets_total + 1];
     let mut members = Vec::with_capacity(n);
-    let slot: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
     let mut keys = ParticleCells::default();
     let inv = 1.0 / size;
     for k in 1..=SAMPLES {
@@ -89,9 +90,12 @@ pub fn punish(
             let tau32 = tau as f32;
             // Bucket of every particle's position at τ (u32::MAX outside the grid).
             keys.fill(n, |i0, out| {
-                for (i, o) in (i0..).zip(out.iter_mut()) {
-                    let x = (f64::from(p.x[i] + p.vx[i] * tau32) - g.origin_x) * inv;
-                    let y = (f64::from(p.y[i] + p.vy[i] * tau32) - g.origin_y) * inv;
+                let r = i0..i0 + out.len();
+                let xs = p.x[r.clone()].iter().zip(&p.vx[r.clone()]);
+                let ys = p.y[r.clone()].iter().zip(&p.vy[r]);
+                let xs = xs.map(|(&x, &v)| (f64::from(x + v * tau32) - g.origin_x) * inv);
+                let ys = ys.map(|(&y, &v)| (f64::from(y + v * tau32) - g.origin_y) * inv);
+                for ((o, x), y) in out.iter_mut().zip(xs).zip(ys) {
                     let inside = (x >= 0.0) & (y >= 0.0) & (x < bw as f64) & (y < bh as f64);
                     let b = (y as i32 as u32)
                         .wrapping_mul(bw as u32)
@@ -100,50 +104,67 @@ pub fn punish(
                 }
             });
             // Stable counting sort of particle indices by bucket.
-            sort_indices(&keys, &mut start, &mut members, &slot);
-            let bucket = &keys.cells;
-            let (members, slot, start) = (&members, &slot, &start);
-            let pp = &*p;
-            gammas.par_iter_mut().enumerate().for_each(|(i, gm)| {
-                let b = bucket[i];
-                if b == u32::MAX {
-                    return;
-                }
-                let (lo, hi) = (start[b as usize] as usize, start[b as usize + 1] as usize);
-                if hi - lo < 2 {
-                    return;
-                }
-                let me = slot[i].load(Relaxed) as usize;
-                let c = params.punish_candidates.min(hi - lo - 1);
-                let pos = [f64::from(pp.x[i]), f64::from(pp.y[i])];
-                let vel = [f64::from(pp.vx[i]), f64::from(pp.vy[i])];
-                let mut best = f64::from(*gm);
-                for d in 1..=c {
-                    // Neighbours after and before, cyclically within the bucket; an odd
-                    // offset alternates sides so both directions are covered.
-                    // off ≤ c < len, so one conditional wrap replaces a modulo.
-                    let (len, pos_in) = (hi - lo, me - lo);
-                    let off = d.div_ceil(2);
-                    let k = if d % 2 == 1 {
-                        pos_in + off
-                    } else {
-                        pos_in + len - off
-                    };
-                    let j_slot = lo + if k >= len { k - len } else { k };
-                    let j = members[j_slot] as usize;
-                    if j == i {
+            sort_indices(&keys, &mut start, &mut members);
+            // Buckets in parallel, in runs of about equal member counts; within a bucket
+            // each member is tested against its neighbours in bucket order.
+            const RUNS: usize = 64;
+            let hashed = members.len();
+            let runs: Vec<usize> = (0..=RUNS)
+                .map(|r| start[1..].partition_point(|&v| (v as usize) < hashed * r / RUNS))
+                .collect();
+            let (members, start, pp) = (&members, &start, &*p);
+            runs.par_windows(2).for_each(|run| {
+                for b in run[0]..run[1] {
+                    let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                    if hi - lo < 2 {
                         continue;
                     }
-                    let q = [f64::from(pp.x[j]), f64::from(pp.y[j])];
-                    let u = [f64::from(pp.vx[j]), f64::from(pp.vy[j])];
-                    if let Some(t) = collision_time(pos, vel, q, u, g.resolution, params.t_max) {
-                        best = best.min(gamma(t, params.gamma_max, params.t_max));
+                    let bucket = &members[lo..hi];
+                    let len = bucket.len();
+                    let c = params.punish_candidates.min(len - 1);
+                    for (pos_in, &i) in bucket.iter().enumerate() {
+                        let i = i as usize;
+                        let pos = [f64::from(pp.x[i]), f64::from(pp.y[i])];
+                        let vel = [f64::from(pp.vx[i]), f64::from(pp.vy[i])];
+                        // The earliest collision (smallest |t|) punishes most: γ grows
+                        // with |t|.
+                        let mut earliest = f64::INFINITY;
+                        // Neighbours after and before, cyclically within the bucket,
+                        // alternating sides (c odd: one more after), so both directions
+                        // are covered; off ≤ c < len, so one conditional wrap replaces a
+                        // modulo.
+                        for d in 0..c {
+                            let off = d / 2 + 1;
+                            let k = if d % 2 == 0 {
+                                pos_in + off
+                            } else {
+                                pos_in + len - off
+                            };
+                            let j = bucket[if k >= len { k - len } else { k }] as usize;
+                            let q = [f64::from(pp.x[j]), f64::from(pp.y[j])];
+                            let u = [f64::from(pp.vx[j]), f64::from(pp.vy[j])];
+                            if let Some(t) =
+                                collision_time(pos, vel, q, u, g.resolution, params.t_max)
+                            {
+                                earliest = earliest.min(t.abs());
+                            }
+                        }
+                        if earliest.is_finite() {
+                            // Each particle is in one bucket per sample time: its entry
+                            // has one writer at a time.
+                            let punished = gamma(earliest, params.gamma_max, params.t_max);
+                            let old = f32::from_bits(gammas[i].load(Relaxed));
+                            gammas[i].store(old.min(punished as f32).to_bits(), Relaxed);
+                        }
                     }
                 }
-                *gm = best as f32;
             });
         }
     }
+    let gammas: Vec<f32> = gammas
+        .into_iter()
+        .map(|g| f32::from_bits(g.into_inner()))
+        .collect();
     let mut punished = 0;
     let apply = |w: &mut [f32], gm: &[f32]| {
         let before: f64 = w.iter().map(|&v| f64::from(v)).sum();

@@ -259,17 +259,9 @@ fn count_keys(start: &mut [u32], keys: &ParticleCells) -> SortPlan {
 }
 
 /// The stable order of `keys` (`u32::MAX` left out): `members[slot]` is the index placed
-/// at `slot`, `slot_of[index]` the slot of `index` (untouched for keys left out), and
-/// `start` (length keys + 1) each key's first slot — the counting sort of
-/// [`counting_sort`] on indices. (`slot_of` is atomic only so that threads may write
-/// disjoint but interleaved entries; the stores are plain.)
-pub fn sort_indices(
-    keys: &ParticleCells,
-    start: &mut [u32],
-    members: &mut Vec<u32>,
-    slot_of: &[std::sync::atomic::AtomicU32],
-) {
-    use std::sync::atomic::Ordering::Relaxed;
+/// at `slot`, and `start` (length keys + 1) each key's first slot — the counting sort of
+/// [`counting_sort`] on indices.
+pub fn sort_indices(keys: &ParticleCells, start: &mut [u32], members: &mut Vec<u32>) {
     let SortPlan {
         splits,
         firsts,
@@ -290,7 +282,6 @@ pub fn sort_indices(
                     if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
                         let cur = &mut cursors[c as usize + 1 - coff];
                         slots[*cur as usize - soff] = i as u32;
-                        slot_of[i].store(*cur, Relaxed);
                         *cur += 1;
                     }
                 }
@@ -539,19 +530,11 @@ mod tests {
                 assert_eq!(order, expected, "{threads} threads");
                 assert_eq!(p.x, p.w);
                 assert_eq!(start, expected_start, "{threads} threads");
-                // The same order as indices, with each index's slot.
+                // The same order as indices.
                 let keys = ParticleCells::from_cells(cells.clone());
-                let slot_of: Vec<std::sync::atomic::AtomicU32> =
-                    (0..cells.len()).map(|_| Default::default()).collect();
                 let (mut start, mut members) = (vec![0u32; n_cells + 1], Vec::new());
-                pool.install(|| sort_indices(&keys, &mut start, &mut members, &slot_of));
+                pool.install(|| sort_indices(&keys, &mut start, &mut members));
                 assert_eq!(members, expected, "{threads} threads");
-                for (s, &i) in members.iter().enumerate() {
-                    assert_eq!(
-                        slot_of[i as usize].load(std::sync::atomic::Ordering::Relaxed),
-                        s as u32
-                    );
-                }
                 assert_eq!(start, expected_start, "{threads} threads");
             }
         }
