@@ -28,10 +28,11 @@ struct CellDraw {
     weight: f32,
 }
 
-/// Draws N particles: cells by dynamic mass, particles within a cell by weight (both
-/// systematic resampling: one uniform offset per cycle and per cell, low variance); newborn mass becomes particles with velocities uniform in ±v_max. New
-/// weights of a cell sum to its dynamic mass (Eq. 3.12). A cell that receives no particle
-/// returns its dynamic mass to P(occupied, v = 0), so every cell keeps
+/// Draws N particles from the update's `dynamic` cells: cells by dynamic mass, particles
+/// within a cell by weight (both systematic resampling: one uniform offset per cycle and
+/// per cell, low variance); newborn mass becomes particles with velocities uniform in
+/// ±v_max. New weights of a cell sum to its dynamic mass (Eq. 3.12). A cell that receives
+/// no particle returns its dynamic mass to P(occupied, v = 0), so every cell keeps
 /// p_occ0 + p_emp0 + Σw = 1. Returns the total dynamic mass.
 pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     let n = h.geometry.len();
