@@ -13,15 +13,10 @@ use crate::rng::stream;
 
 const STREAM_DRAW: u64 = 0x4452_4157;
 
+/// A cell to draw from: its masses after the update, and what the draw decides.
 #[derive(Clone, Copy)]
 struct CellDraw {
-    cell: u32,
-    /// Σw of the cell's current particles after the update.
-    existing: f64,
-    /// 1 / the update's weight factor: stored weights → updated weights.
-    inv_factor: f64,
-    /// Unknown-velocity mass.
-    newborn: f64,
+    d: DynamicCell,
     /// Particles to draw.
     count: usize,
     /// Weight of each new particle.
@@ -39,16 +34,13 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     let start = &h.cell_start;
     let mut cells: Vec<CellDraw> = dynamic
         .iter()
-        .map(|d| CellDraw {
-            cell: d.cell,
-            existing: d.existing,
-            inv_factor: if d.factor > 0.0 { 1.0 / d.factor } else { 0.0 },
-            newborn: d.newborn,
+        .map(|&d| CellDraw {
+            d,
             count: 0,
             weight: 0.0,
         })
         .collect();
-    let total: f64 = cells.iter().map(|c| c.existing + c.newborn).sum();
+    let total: f64 = cells.iter().map(|c| c.d.mass()).sum();
     let budget = h.params.particles;
     if total > 0.0 && budget > 0 {
         let mut rng = ChaCha8Rng::seed_from_u64(stream(h.params.seed, &[STREAM_DRAW, h.cycle]));
@@ -57,7 +49,7 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         let mut prev = 0usize;
         let scale = budget as f64 / total;
         for c in &mut cells {
-            cum += c.existing + c.newborn;
+            cum += c.d.mass();
             // The argument is ≥ 0, so truncation is the floor.
             let upto = ((cum * scale + u0) as usize).min(budget);
             c.count = upto - prev;
@@ -65,15 +57,15 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         }
     }
     for c in cells.iter().filter(|c| c.count == 0) {
-        let i = c.cell as usize;
-        h.p_occ0[i] = (f64::from(h.p_occ0[i]) + c.existing + c.newborn).min(1.0) as f32;
+        let i = c.d.cell as usize;
+        h.p_occ0[i] = (f64::from(h.p_occ0[i]) + c.d.mass()).min(1.0) as f32;
     }
     let scaling = h.params.thesis_weight_scaling;
     for c in cells.iter_mut().filter(|c| c.count > 0) {
-        let mass = c.existing + c.newborn;
+        let mass = c.d.mass();
         if scaling {
             // Raw weights 1/N · N/3 each, then the cell normalised with its static part.
-            let i = c.cell as usize;
+            let i = c.d.cell as usize;
             let raw = c.count as f64 / 3.0;
             let total = f64::from(h.p_occ0[i]) + f64::from(h.p_emp0[i]) + raw;
             h.p_occ0[i] = (f64::from(h.p_occ0[i]) / total) as f32;
@@ -116,11 +108,11 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         .zip(cuts.par_windows(2))
         .for_each(|(mut slots, range)| {
             for c in &drawn[range[0]..range[1]] {
-                let cell = c.cell as usize;
+                let cell = c.d.cell as usize;
                 let (a, b) = (start[cell] as usize, start[cell + 1] as usize);
                 let out = slots.take(c.count);
                 let mut rng =
-                    SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, c.cell.into()]));
+                    SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, c.d.cell.into()]));
                 draw_cell(c, old, a..b, &g, v_max, &mut rng, out);
             }
         });
@@ -132,10 +124,10 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         .enumerate()
         .for_each(|(r, starts)| {
             let c0 = r * RANGES;
-            let mut k = drawn.partition_point(|d| (d.cell as usize) < c0);
+            let mut k = drawn.partition_point(|c| (c.d.cell as usize) < c0);
             for (c, start) in (c0..).zip(starts.iter_mut()) {
                 // The first slot of the first drawn cell at or after c.
-                while k < drawn.len() && (drawn[k].cell as usize) < c {
+                while k < drawn.len() && (drawn[k].d.cell as usize) < c {
                     k += 1;
                 }
                 *start = firsts.get(k).copied().unwrap_or(total_new as u32);
@@ -161,11 +153,13 @@ fn draw_cell(
     out: Slots<'_>,
 ) {
     let (a, b) = (range.start, range.end);
-    let (ix, iy) = g.cell_of_index(c.cell as usize);
+    let (ix, iy) = g.cell_of_index(c.d.cell as usize);
     let (cx, cy) = g.center_of(ix, iy);
     let u0: f64 = rng.random();
-    let spacing = (c.existing + c.newborn) / c.count as f64;
-    let all_new = c.existing <= 0.0 || b == a;
+    let spacing = c.d.mass() / c.count as f64;
+    let all_new = c.d.existing <= 0.0 || b == a;
+    // Stored weights → updated weights (existing > 0 where used, so the factor is too).
+    let inv_factor = 1.0 / c.d.factor;
     let (mut j, mut below) = (a, 0.0f64);
     let Slots {
         x,
@@ -184,7 +178,7 @@ fn draw_cell(
         .enumerate()
     {
         let u = (k as f64 + u0) * spacing;
-        if all_new || u < c.newborn {
+        if all_new || u < c.d.newborn {
             *x = (cx + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
             *y = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
             *vx = rng.random_range(-v_max..=v_max) as f32;
@@ -192,7 +186,7 @@ fn draw_cell(
             *unknown = 1;
         } else {
             // In units of the stored weights.
-            let target = (u - c.newborn) * c.inv_factor;
+            let target = (u - c.d.newborn) * inv_factor;
             while j + 1 < b && below + f64::from(old.w[j]) <= target {
                 below += f64::from(old.w[j]);
                 j += 1;

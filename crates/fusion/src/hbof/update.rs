@@ -139,6 +139,13 @@ pub struct DynamicCell {
     pub newborn: f64,
 }
 
+impl DynamicCell {
+    /// The cell's dynamic mass to draw: existing plus newborn.
+    pub fn mass(&self) -> f64 {
+        self.existing + self.newborn
+    }
+}
+
 /// Σ of f32 values in f64, in four interleaved partial sums (a single running sum makes
 /// every addition wait for the previous one).
 pub(crate) fn sum_f64(v: &[f32]) -> f64 {
