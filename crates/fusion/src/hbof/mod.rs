@@ -511,6 +511,54 @@ mod tests {
     }
 
     #[test]
+    fn the_draw_follows_the_updated_weights_within_a_cell() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.1,
+            width: 10,
+            height: 10,
+        };
+        let params = HbofParams {
+            particles: 400,
+            accel_std: 0.0,
+            ..Default::default()
+        };
+        let mut h = Hbof::new(g, params);
+        // Cell 55: two particles, weights 0.3 (vx = +1) and 0.1 (vx = −1), static 0.3/0.3.
+        let mut p = Particles::default();
+        p.push(0.55, 0.55, 1.0, 0.0, 0.3);
+        p.push(0.55, 0.55, -1.0, 0.0, 0.1);
+        h.set_particles(p);
+        h.p_occ0[55] = 0.3;
+        h.p_emp0[55] = 0.3;
+        // An occupied measurement scales the dynamic part by ≈ 1.36 (no newborn: the prior
+        // holds no free evidence); the other cells have no mass to draw.
+        let z = Mass::occupied(0.9);
+        let expected = update_cell(0.3, 0.3, 0.4, Some((z, Mass::VACUOUS)), 0.02);
+        assert!(expected.weight_factor > 1.3);
+        h.step(&TrackerInput {
+            measurement: &[CellMass { index: 55, mass: z }],
+            prior: &[Mass::VACUOUS],
+            dt: 0.001,
+        });
+        let p = h.particles();
+        assert_eq!(p.len(), 400);
+        // Systematic resampling within the cell: 3 : 1, as the weights.
+        let forward = p.vx.iter().filter(|&&v| v > 0.0).count();
+        assert!((299..=301).contains(&forward), "{forward} of 400 forward");
+        assert!(p.unknown.iter().all(|&u| u == 0));
+        let dynamic = h.dynamic_mass(55);
+        assert!(
+            (dynamic - 0.4 * expected.weight_factor).abs() < 1e-5,
+            "{dynamic}"
+        );
+        let (o, e) = h.static_part(55);
+        assert!((o - expected.p_occ0).abs() < 1e-6 && (e - expected.p_emp0).abs() < 1e-6);
+        assert!((o + e + dynamic - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
     fn a_one_cell_grid_is_tracked_without_trouble() {
         let g = GridGeometry {
             origin_x: 0.0,
