@@ -177,15 +177,15 @@ pub struct TrackRun {
     pub cycle_ms: Vec<f64>,
 }
 
-/// Runs the simulator and the dynamic pipeline over `frames` frames, calling `visit` after
-/// every frame.
+/// Runs the simulator and the dynamic pipeline over `frames` frames (all without), calling
+/// `visit(k, n, frame, mapper)` after frame k of n.
 pub fn track(
     scenario: &Scenario,
     pipeline: &PipelineConfig,
     hbof: HbofParams,
     geometry: GridGeometry,
     frames: Option<usize>,
-    visit: &mut dyn FnMut(&Frame, &DynamicMapper),
+    visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
 ) -> TrackRun {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
@@ -213,7 +213,7 @@ pub fn track(
                 spread: est.map_or(0.0, |e| e.1),
             });
         }
-        visit(&frame, &mapper);
+        visit(k, n, &frame, &mapper);
     }
     TrackRun { samples, cycle_ms }
 }
@@ -276,12 +276,16 @@ pub fn moving_box(
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
     let g = tc.geometry(pipeline.grid.resolution);
-    let total = frames.unwrap_or(usize::MAX).min(scenario.frame_count());
-    let mut k = 0u64;
-    let run = track(scenario, &pipeline, tc.hbof, g, frames, &mut |_, _| {
-        k += 1;
-        progress("moving_box", k, total as u64);
-    });
+    let run = track(
+        scenario,
+        &pipeline,
+        tc.hbof,
+        g,
+        frames,
+        &mut |k, n, _, _| {
+            progress("moving_box", k as u64 + 1, n as u64);
+        },
+    );
     let s = &run.samples[0];
     write_settings(out, &pipeline, tc, Some(scenario))?;
     let rows: Vec<Vec<String>> = s
@@ -388,8 +392,6 @@ pub fn pedestrians(
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
     let g = tc.geometry(pipeline.grid.resolution);
-    let total = frames.unwrap_or(usize::MAX).min(scenario.frame_count());
-    let render_at = total / 2;
     let view = View {
         center_x: 10.0,
         center_y: 0.0,
@@ -398,7 +400,6 @@ pub fn pedestrians(
     };
     let mut images = Vec::new();
     let mut clusters_rows = Vec::new();
-    let mut k = 0usize;
     let threshold = tc.hbof.dynamic_threshold;
     let run = track(
         scenario,
@@ -406,7 +407,7 @@ pub fn pedestrians(
         tc.hbof,
         g,
         frames,
-        &mut |frame, mapper| {
+        &mut |k, n, frame, mapper| {
             let cells = mapper.tracker.cell_velocities();
             let clusters = cluster_velocities(&cells, &g);
             let occupied: Vec<u32> = crate::metrics::ds_states(mapper.grid())
@@ -422,7 +423,8 @@ pub fn pedestrians(
                 clusters.len().to_string(),
                 objects.to_string(),
             ]);
-            if k == render_at {
+            // The map renderings at mid-run.
+            if k == n / 2 {
                 let points: Vec<_> = frame
                     .scans
                     .iter()
@@ -461,8 +463,7 @@ pub fn pedestrians(
                 images.push(per_cell);
                 images.push(clustered);
             }
-            k += 1;
-            progress("pedestrians", k as u64, total as u64);
+            progress("pedestrians", k as u64 + 1, n as u64);
         },
     );
     write_settings(out, &pipeline, tc, Some(scenario))?;
@@ -683,7 +684,7 @@ pub fn step_response(
                 seed: tc.hbof.seed.wrapping_add(r as u64),
                 ..tc.hbof
             };
-            let run = track(&s, &pipeline, hbof, g, None, &mut |_, _| {});
+            let run = track(&s, &pipeline, hbof, g, None, &mut |_, _, _, _| {});
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress("step_response", k, jobs.len() as u64);
             run.samples.into_iter().next().unwrap_or_default()
@@ -839,7 +840,7 @@ pub fn particle_sweep(
             particles: n,
             ..tc.hbof
         };
-        let run = track(scenario, &pipeline, hbof, g, frames, &mut |_, _| {});
+        let run = track(scenario, &pipeline, hbof, g, frames, &mut |_, _, _, _| {});
         let err = rms(run
             .samples
             .iter()
@@ -916,12 +917,16 @@ pub fn movers(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
-    let total = scenario.frame_count();
-    let mut k = 0u64;
-    let run = track(scenario, &pipeline, tc.hbof, geometry, None, &mut |_, _| {
-        k += 1;
-        progress("tracking", k, total as u64);
-    });
+    let run = track(
+        scenario,
+        &pipeline,
+        tc.hbof,
+        geometry,
+        None,
+        &mut |k, n, _, _| {
+            progress("tracking", k as u64 + 1, n as u64);
+        },
+    );
     write_settings(out, &pipeline, tc, None)?;
     let mut rows = Vec::new();
     let mut speed = Vec::new();
