@@ -5,6 +5,7 @@
 //! measurement and the grid's prior at the measured cells (after decay, before fusion —
 //! K_App needs the prior); then the grid fuses the measurement and decays.
 
+use dsgrid_fusion::evidential::merge_by_cell;
 use dsgrid_fusion::ground::{GroundSeparator, Label};
 use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
 use dsgrid_fusion::sensor_model::{ScanInput, SensorModel};
@@ -31,26 +32,10 @@ pub struct DynamicMapper {
 /// linear merge, pairwise.
 pub fn combine_measurements(parts: &[Vec<CellMass>]) -> Vec<CellMass> {
     let mut acc: Vec<CellMass> = parts.first().cloned().unwrap_or_default();
+    let mut out = Vec::new();
     for part in parts.iter().skip(1) {
-        let mut out = Vec::with_capacity(acc.len() + part.len());
-        let (mut i, mut j) = (0, 0);
-        while i < acc.len() || j < part.len() {
-            if j >= part.len() || (i < acc.len() && acc[i].index < part[j].index) {
-                out.push(acc[i]);
-                i += 1;
-            } else if i >= acc.len() || part[j].index < acc[i].index {
-                out.push(part[j]);
-                j += 1;
-            } else {
-                out.push(CellMass {
-                    index: acc[i].index,
-                    mass: acc[i].mass.dempster(&part[j].mass).mass,
-                });
-                i += 1;
-                j += 1;
-            }
-        }
-        acc = out;
+        merge_by_cell(&acc, part, |a, b| a.dempster(&b).mass, &mut out);
+        std::mem::swap(&mut acc, &mut out);
     }
     acc
 }

@@ -38,6 +38,41 @@ pub struct CellMass {
     pub mass: Mass,
 }
 
+/// Merges two measurements sorted by cell (one entry per cell each) into `out`, sorted by
+/// cell: a cell in one of them is copied, a cell in both gets `both(a's mass, b's mass)`.
+pub fn merge_by_cell(
+    a: &[CellMass],
+    b: &[CellMass],
+    both: impl Fn(Mass, Mass) -> Mass,
+    out: &mut Vec<CellMass>,
+) {
+    out.clear();
+    out.reserve(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        match a[i].index.cmp(&b[j].index) {
+            std::cmp::Ordering::Less => {
+                out.push(a[i]);
+                i += 1;
+            }
+            std::cmp::Ordering::Greater => {
+                out.push(b[j]);
+                j += 1;
+            }
+            std::cmp::Ordering::Equal => {
+                out.push(CellMass {
+                    index: a[i].index,
+                    mass: both(a[i].mass, b[j].mass),
+                });
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+}
+
 /// Statistics of one fusion call.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FuseStats {

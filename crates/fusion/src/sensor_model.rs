@@ -225,30 +225,6 @@ pub fn sweep_free_space(
     }
 }
 
-/// Merges swept free space into a point measurement (both ordered by cell): cells with
-/// obstacle evidence keep it, free masses combine by Dempster's rule.
-fn merge_free(points: &[CellMass], free: &[CellMass], out: &mut Vec<CellMass>) {
-    out.clear();
-    let (mut i, mut j) = (0, 0);
-    while i < points.len() || j < free.len() {
-        let take_point = j >= free.len() || (i < points.len() && points[i].index <= free[j].index);
-        if take_point {
-            let mut c = points[i];
-            if j < free.len() && free[j].index == c.index {
-                if c.mass.occupied == 0.0 {
-                    c.mass = c.mass.dempster(&free[j].mass).mass;
-                }
-                j += 1;
-            }
-            out.push(c);
-            i += 1;
-        } else {
-            out.push(free[j]);
-            j += 1;
-        }
-    }
-}
-
 impl Default for Vlp16Params {
     fn default() -> Self {
         Vlp16Params {
@@ -430,7 +406,19 @@ impl SensorModel for Vlp16Model {
             let mut free = Vec::new();
             sweep_free_space(fs, scan, geometry, &mut free);
             let points = std::mem::take(out);
-            merge_free(&points, &free, out);
+            // Cells with obstacle evidence keep it; free masses combine by Dempster's rule.
+            crate::evidential::merge_by_cell(
+                &points,
+                &free,
+                |p, f| {
+                    if p.occupied == 0.0 {
+                        p.dempster(&f).mass
+                    } else {
+                        p
+                    }
+                },
+                out,
+            );
         }
     }
 }

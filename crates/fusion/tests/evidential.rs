@@ -170,3 +170,33 @@ fn occupancy_grid_and_map_server_export_round_trip() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn merge_by_cell_copies_single_cells_and_combines_shared_ones() {
+    use dsgrid_fusion::evidential::merge_by_cell;
+    let cm = |index, occupied| CellMass {
+        index,
+        mass: Mass::new(occupied, 0.1),
+    };
+    let a = [cm(1, 0.2), cm(4, 0.3), cm(9, 0.4)];
+    let b = [cm(0, 0.5), cm(4, 0.6), cm(7, 0.7), cm(12, 0.8)];
+    let mut out = vec![cm(99, 0.0)]; // cleared first
+    merge_by_cell(
+        &a,
+        &b,
+        |x, y| Mass::new(x.occupied + y.occupied, 0.0),
+        &mut out,
+    );
+    let got: Vec<(u32, f64)> = out.iter().map(|c| (c.index, c.mass.occupied)).collect();
+    assert_eq!(
+        got,
+        vec![
+            (0, 0.5),
+            (1, 0.2),
+            (4, 0.3 + 0.6),
+            (7, 0.7),
+            (9, 0.4),
+            (12, 0.8)
+        ]
+    );
+}
