@@ -4,13 +4,15 @@
 //! holds the previous frames). One benchmark per ground separator, and the Bayesian
 //! log-odds baseline on the same labelled points for comparison.
 //!
-//! Target (issue 3): ≤ 3 ms per frame with the cubic filter on 2 cores.
+//! Targets: ≤ 3 ms per frame with the cubic filter on 2 cores (issue 3); the fault-tolerant
+//! model with σ = 0.2 m ≤ 4× the plain cubic frame measured in the same run (issue 9).
 //! Run: `cargo bench -p dsgrid-eval --bench fusion`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dsgrid_eval::{bridge, scenarios};
 use dsgrid_fusion::baseline::LogOddsGrid;
-use dsgrid_fusion::ground::{CubicFilter, GroundMethod, GroundSeparator};
+use dsgrid_fusion::ground::{CubicFilter, GroundMethod, GroundSeparator, Label};
+use dsgrid_fusion::sensor_model::{self, ScanInput, SensorModel};
 use dsgrid_fusion::{Pipeline, PipelineConfig};
 use dsgrid_sim::Simulator;
 
@@ -51,6 +53,10 @@ fn frames(c: &mut Criterion) {
             }
             pipeline.end_cycle();
         }
+        eprintln!(
+            "{name}: {} measured cells in the last scan",
+            pipeline.measurement().len()
+        );
         group.bench_function(name, |b| {
             b.iter(|| {
                 for (pts, origin) in &clouds[10] {
@@ -60,7 +66,68 @@ fn frames(c: &mut Criterion) {
             })
         });
     }
+    // The fault-tolerant model (issue 9 target: ≤ 4× the plain model, `cubic` above).
+    config.ground.method = GroundMethod::Cubic;
+    config.use_fault_tolerant = true;
+    config.fault_tolerant.sigma = 0.2;
+    config.fault_tolerant.model = config.sensor_model;
+    let mut pipeline = Pipeline::new(&config, geometry);
+    for frame in &clouds[..10] {
+        for (pts, origin) in frame {
+            pipeline.add_scan(pts, origin);
+        }
+        pipeline.end_cycle();
+    }
+    eprintln!(
+        "fault-tolerant σ = 0.2 m: {} measured cells in the last scan",
+        pipeline.measurement().len()
+    );
+    group.bench_function("cubic_fault_tolerant_sigma0.2", |b| {
+        b.iter(|| {
+            for (pts, origin) in &clouds[10] {
+                pipeline.add_scan(pts, origin);
+            }
+            pipeline.end_cycle();
+        })
+    });
+    // The sensor models alone on the same labelled scans (no fusion): where the
+    // fault-tolerant frame's time goes.
     let cubic = CubicFilter::default();
+    let mut label_sets = Vec::new();
+    for (pts, _) in &clouds[10] {
+        let mut l: Vec<Label> = Vec::new();
+        cubic.separate(pts, &mut l);
+        label_sets.push(l);
+    }
+    let plain_model = sensor_model::Vlp16Model {
+        params: config.sensor_model,
+    };
+    let ft_model = sensor_model::FaultTolerant {
+        params: config.fault_tolerant,
+    };
+    let mut measurement = Vec::new();
+    for (name, model) in [
+        ("model_plain", &plain_model as &dyn SensorModel),
+        ("model_fault_tolerant_sigma0.2", &ft_model),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut cells = 0;
+                for ((pts, origin), labels) in clouds[10].iter().zip(&label_sets) {
+                    let scan = ScanInput {
+                        points: pts,
+                        labels,
+                        origins: origin,
+                        ground_z: 0.0,
+                    };
+                    model.measure(&scan, &geometry, &mut measurement);
+                    cells += measurement.len();
+                }
+                cells
+            })
+        });
+    }
+    config.use_fault_tolerant = false;
     let mut log_odds = LogOddsGrid::new(geometry, config.log_odds);
     let mut labels = Vec::new();
     group.bench_function("log_odds_cubic", |b| {

@@ -25,6 +25,50 @@ pub struct FigureEntry {
     pub caption: String,
 }
 
+/// How a claim of the thesis fares in dsgrid's measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The measured numbers agree with the claim.
+    Holds,
+    /// Part of the claim holds, part does not (the measured text says which).
+    Partly,
+    /// The measured numbers contradict the claim.
+    DoesNotHold,
+}
+
+impl Verdict {
+    /// The verdict in words, as the report and the tests read it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Partly => "partly",
+            Verdict::DoesNotHold => "does not hold",
+        }
+    }
+
+    /// `Holds` when `ok`, else `DoesNotHold`.
+    pub fn of(ok: bool) -> Verdict {
+        if ok {
+            Verdict::Holds
+        } else {
+            Verdict::DoesNotHold
+        }
+    }
+}
+
+/// One claim of the thesis checked against this run's numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    /// The claim in a few words.
+    pub claim: String,
+    /// The thesis figure or section it rests on.
+    pub figure: String,
+    /// What dsgrid measured, in numbers from this run.
+    pub measured: String,
+    /// Whether the numbers bear the claim out.
+    pub verdict: Verdict,
+}
+
 /// What one experiment contributes to the report.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ExperimentReport {
@@ -38,6 +82,8 @@ pub struct ExperimentReport {
     pub headline: Vec<(String, String)>,
     /// Notes worth reading next to the numbers.
     pub notes: Vec<String>,
+    /// The thesis's claims this experiment checks.
+    pub claims: Vec<Claim>,
 }
 
 /// An experiment's output folder.

@@ -23,14 +23,33 @@ pub fn write(
     preface: &str,
     reports: &[ExperimentReport],
 ) -> Result<(), EvalError> {
-    let mut md = format!("# {title}\n\n{preface}\n\n## Headline numbers\n\n| experiment | quantity | value |\n|---|---|---:|\n");
+    let mut md = format!("# {title}\n\n{preface}\n\n## The thesis's claims\n\n| claim | thesis | measured in this run | verdict | section |\n|---|---|---|---|---|\n");
+    for r in reports {
+        for c in &r.claims {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | **{}** | [{}](#{}) |",
+                c.claim,
+                c.figure,
+                c.measured,
+                c.verdict.as_str(),
+                r.id,
+                r.id
+            );
+        }
+    }
+    md.push_str("\n## Headline numbers\n\n| experiment | quantity | value |\n|---|---|---:|\n");
     for r in reports {
         for (q, v) in &r.headline {
             let _ = writeln!(md, "| {} | {} | {} |", r.id, q, v);
         }
     }
     for r in reports {
-        let _ = write!(md, "\n## {} (`{}`)\n\n", r.title, r.id);
+        let _ = write!(
+            md,
+            "\n<a id=\"{}\"></a>\n\n## {} (`{}`)\n\n",
+            r.id, r.title, r.id
+        );
         for n in &r.notes {
             let _ = writeln!(md, "{n}\n");
         }
@@ -43,10 +62,25 @@ pub fn write(
         }
     }
     let mut html = format!(
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}td.v{{text-align:right}}figure{{margin:1.5em 0}}img{{max-width:100%;border:1px solid #ddd}}figcaption{{color:#444}}</style></head><body>\n<h1>{t}</h1>\n<p>{p}</p>\n<h2>Headline numbers</h2>\n<table><tr><th>experiment</th><th>quantity</th><th>value</th></tr>\n",
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}td.v{{text-align:right}}figure{{margin:1.5em 0}}img{{max-width:100%;border:1px solid #ddd}}figcaption{{color:#444}}</style></head><body>\n<h1>{t}</h1>\n<p>{p}</p>\n<h2>The thesis's claims</h2>\n<table><tr><th>claim</th><th>thesis</th><th>measured in this run</th><th>verdict</th><th>section</th></tr>\n",
         t = escape(title),
         p = escape(preface)
     );
+    for r in reports {
+        for c in &r.claims {
+            let _ = writeln!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td><a href=\"#{}\">{}</a></td></tr>",
+                escape(&c.claim),
+                escape(&c.figure),
+                escape(&c.measured),
+                c.verdict.as_str(),
+                escape(&r.id),
+                escape(&r.id)
+            );
+        }
+    }
+    html.push_str("</table>\n<h2>Headline numbers</h2>\n<table><tr><th>experiment</th><th>quantity</th><th>value</th></tr>\n");
     for r in reports {
         for (q, v) in &r.headline {
             let _ = writeln!(
@@ -62,7 +96,8 @@ pub fn write(
     for r in reports {
         let _ = writeln!(
             html,
-            "<h2>{} (<code>{}</code>)</h2>",
+            "<h2 id=\"{}\">{} (<code>{}</code>)</h2>",
+            escape(&r.id),
             escape(&r.title),
             escape(&r.id)
         );

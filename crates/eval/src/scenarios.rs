@@ -26,6 +26,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../../scenarios/step_response.ron"),
     ),
     (
+        "pose_error",
+        include_str!("../../../scenarios/pose_error.ron"),
+    ),
+    (
         "calibration",
         include_str!("../../../scenarios/calibration.ron"),
     ),

@@ -4,8 +4,8 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use dsgrid_eval::experiments::{self, Options};
-use dsgrid_eval::output::quiet;
+use dsgrid_eval::experiments::{self, fault_tolerant, pose_error, Options};
+use dsgrid_eval::output::{quiet, ExperimentReport, Verdict};
 use dsgrid_eval::{report, truth};
 use dsgrid_fusion::ground::Band;
 use dsgrid_fusion::{CellState, GridGeometry, PipelineConfig};
@@ -100,8 +100,8 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     assert_eq!(rows.len(), 501);
     let (h, _) = csv(&root.join("beam_spacing/beam_spacing.csv"));
     assert_eq!(h.len(), 1 + 8);
-    let (_, rows) = csv(&root.join("fault_tolerant/summary.csv"));
-    assert_eq!(rows.len(), 2);
+    check_fault_tolerant_claims(&root, &reports);
+    check_pose_error_claims(&root, &reports);
     // Dynamic experiments: truth against estimate, with units.
     let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
     assert_eq!(
@@ -182,6 +182,104 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
         sum(4)
     );
     let _ = std::fs::remove_dir_all(&root);
+}
+
+/// The report entry of experiment `id`.
+fn entry<'a>(reports: &'a [ExperimentReport], id: &str) -> &'a ExperimentReport {
+    reports.iter().find(|r| r.id == id).unwrap()
+}
+
+/// The fault-tolerant claims and caption say what `fault_tolerant/summary.csv` says.
+fn check_fault_tolerant_claims(root: &Path, reports: &[ExperimentReport]) {
+    let (h, rows) = csv(&root.join("fault_tolerant/summary.csv"));
+    assert_eq!(rows.len(), 2 * fault_tolerant::SIGMAS.len());
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let row = |model: &str| {
+        rows.iter()
+            .find(|r| r[0] == "0.50" && r[1] == model)
+            .unwrap()
+            .clone()
+    };
+    let (plain, ft) = (row("plain"), row("fault_tolerant"));
+    let settled = |r: &[String]| r[col("settled_frame")].parse::<usize>().ok();
+    let num = |r: &[String], c: &str| r[col(c)].parse::<f64>().unwrap();
+    let report = entry(reports, "fault_tolerant");
+    let claim = |word: &str| {
+        report
+            .claims
+            .iter()
+            .find(|c| c.claim.contains(word))
+            .unwrap()
+    };
+    // Delay: holds in the thesis's window, partly if later than plain, else not.
+    let (lo, hi) = fault_tolerant::THESIS_DELAY;
+    let expected = match (settled(&plain), settled(&ft)) {
+        (_, Some(k)) if (lo..=hi).contains(&k) => Verdict::Holds,
+        (Some(p), Some(k)) if k > p => Verdict::Partly,
+        _ => Verdict::DoesNotHold,
+    };
+    assert_eq!(claim("frames").verdict, expected);
+    let settled_text = |r: &[String]| r[col("settled_frame")].clone();
+    assert!(claim("frames").measured.contains(&format!(
+        "settles OCC at frame {} (plain: {})",
+        settled_text(&ft),
+        settled_text(&plain)
+    )));
+    // Uniform: steadier profile and fewer false cells.
+    let steadier = num(&ft, "mean_frame_change_m_occ") < num(&plain, "mean_frame_change_m_occ");
+    let fewer = num(&ft, "mean_false_obstacle_cells") < num(&plain, "mean_false_obstacle_cells");
+    let expected = match (steadier, fewer) {
+        (true, true) => Verdict::Holds,
+        (false, false) => Verdict::DoesNotHold,
+        _ => Verdict::Partly,
+    };
+    assert_eq!(claim("uniform").verdict, expected);
+    // The caption quotes the CSV's numbers.
+    let caption = &report.figures[0].caption;
+    for (r, name) in [(&plain, "plain"), (&ft, "fault_tolerant")] {
+        let w = format!("{:.2} m wide", num(r, "mean_occ_width_m"));
+        assert!(caption.contains(&w), "{name}: {w} not in {caption}");
+        assert!(
+            caption.contains(&format!("settles OCC at frame {}", settled_text(r)))
+                || caption.contains(&format!("settles at frame {}", settled_text(r)))
+        );
+    }
+}
+
+/// The pose-error claim says what `pose_error/bands.csv` says.
+fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
+    let (h, rows) = csv(&root.join("pose_error/bands.csv"));
+    assert_eq!(rows.len(), 2 * pose_error::BANDS.len());
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let recall = |model: &str, from: &str| -> f64 {
+        rows.iter().find(|r| r[0] == model && r[1] == from).unwrap()[col("occ_recall")]
+            .parse()
+            .unwrap()
+    };
+    let gain = |from: &str| recall("fault_tolerant", from) - recall("plain", from);
+    let (near, far) = (gain("10"), gain("50"));
+    let expected = if far > near && near < 0.5 * far {
+        Verdict::Holds
+    } else if far > near {
+        Verdict::Partly
+    } else {
+        Verdict::DoesNotHold
+    };
+    let report = entry(reports, "pose_error");
+    assert_eq!(report.claims.len(), 1);
+    assert_eq!(report.claims[0].verdict, expected);
+    // The claim quotes the gains (to 0.1 point; the CSV's shares have 4 decimals).
+    let m = &report.claims[0].measured;
+    let quoted = |unit: &str| -> f64 {
+        let end = m.find(unit).unwrap_or_else(|| panic!("{unit} not in {m}"));
+        let start = m[..end].trim_end().rfind(' ').unwrap();
+        m[start..end].trim().parse().unwrap()
+    };
+    assert!(
+        (quoted(" points at 10–20 m") - 100.0 * near).abs() <= 0.06,
+        "{m}"
+    );
+    assert!((quoted(" at 50–60 m") - 100.0 * far).abs() <= 0.06, "{m}");
 }
 
 #[test]

@@ -269,10 +269,24 @@ impl PipelineConfig {
                 )?;
             }
         }
-        r.positive(self.fault_tolerant.sigma, "fault_tolerant.sigma")?;
-        r.positive(
-            self.fault_tolerant.radius_sigmas,
+        let ft = &self.fault_tolerant;
+        r.positive(ft.sigma, "fault_tolerant.sigma")?;
+        r.check(
+            (0.0..=5.0).contains(&ft.heading_sigma_deg),
+            "fault_tolerant.heading_sigma_deg",
+            "an angle in [0, 5]°",
+            ft.heading_sigma_deg,
+        )?;
+        r.positive(ft.radius_sigmas, "fault_tolerant.radius_sigmas")?;
+        let radius = ft.radius_sigmas * ft.sigma_at(crate::sensor_model::MAX_RANGE);
+        r.check(
+            radius <= 10.0,
             "fault_tolerant.radius_sigmas",
+            &format!(
+                "a kernel radius radius_sigmas·σ(100 m) ≤ 10 m (σ(100 m) = {:.3} m)",
+                ft.sigma_at(crate::sensor_model::MAX_RANGE)
+            ),
+            ft.radius_sigmas,
         )?;
         r.check(
             self.decay.beta > 0.0 && self.decay.beta <= 1.0,
@@ -381,6 +395,13 @@ mod tests {
         );
         let e = err("(grid: (resolutoin: 0.1))");
         assert!(e.starts_with("c.ron:1:") && e.contains("resolutoin"), "{e}");
+        let e = err("(fault_tolerant: (sigma: 100, radius_sigmas: 100))");
+        assert!(
+            e.contains("fault_tolerant.radius_sigmas: expected a kernel radius"),
+            "{e}"
+        );
+        let e = err("(fault_tolerant: (heading_sigma_deg: -1))");
+        assert!(e.contains("fault_tolerant.heading_sigma_deg"), "{e}");
         let e = err("(decay: (beta: 0.98)");
         assert!(e.starts_with("c.ron:1:"), "{e}");
     }

@@ -188,12 +188,24 @@ impl EvidentialGrid {
     pub fn fuse(&mut self, measurement: &[CellMass]) -> FuseStats {
         let mut stats = FuseStats::default();
         let n = self.geometry.len();
+        let w = self.geometry.width;
+        // Measurements come in cell order: the row of the previous cell saves the division
+        // (any order stays correct).
+        let (mut row_start, mut iy) = (0usize, 0usize);
         for z in measurement {
             let index = z.index as usize;
             if index >= n {
                 continue;
             }
-            let (t, c) = self.locate(index);
+            if index < row_start || index - row_start >= w {
+                iy = index / w;
+                row_start = iy * w;
+            }
+            let ix = index - row_start;
+            let (t, c) = (
+                (iy / TILE) * self.tiles_x + ix / TILE,
+                (iy % TILE) * TILE + ix % TILE,
+            );
             let tile = self.tiles[t].get_or_insert_with(Tile::new);
             let stamp = tile.stamp[c];
             let prior = if stamp == NEVER {

@@ -200,3 +200,39 @@ fn merge_by_cell_copies_single_cells_and_combines_shared_ones() {
         ]
     );
 }
+
+proptest! {
+    /// `fuse` caches the row of the previous cell: any order of the same cells (across
+    /// rows, tiles and the grid's last cell) gives the masses of a cell-by-cell reference.
+    #[test]
+    fn fuse_in_any_order_matches_cell_by_cell(
+        cells in prop::collection::vec(
+            (prop_oneof![0u32..700, 44_000u32..45_000, Just(44_999u32), Just(45_000u32)], mass()),
+            1..60,
+        ),
+    ) {
+        let g = geometry();
+        let mut cells = cells;
+        cells.sort_by_key(|c| c.0);
+        cells.dedup_by_key(|c| c.0);
+        let mut shuffled: Vec<CellMass> =
+            cells.iter().map(|&(index, mass)| CellMass { index, mass }).collect();
+        // A fixed permutation that jumps between rows and back.
+        shuffled.reverse();
+        let half = shuffled.len() / 2;
+        shuffled[..half].rotate_left(half / 3);
+        let mut grid = EvidentialGrid::new(g, 0.98);
+        let stats = grid.fuse(&shuffled);
+        let inside = cells.iter().filter(|c| (c.0 as usize) < g.len()).count();
+        prop_assert_eq!(stats.cells, inside);
+        for &(index, mass) in &cells {
+            let i = index as usize;
+            if i >= g.len() {
+                continue;
+            }
+            let mut one = EvidentialGrid::new(g, 0.98);
+            one.fuse(&[CellMass { index, mass }]);
+            prop_assert_eq!(grid.mass_at(i), one.mass_at(i));
+        }
+    }
+}

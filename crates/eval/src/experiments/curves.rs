@@ -64,6 +64,7 @@ pub fn alpha_md_experiment(
             ("α_MD at 50 m".into(), f(at50, 4)),
         ],
         notes: vec![],
+        claims: Vec::new(),
     })
 }
 
@@ -131,5 +132,6 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
             ("central beam spacing at 100 m, m".into(), f(at(100.0), 3)),
         ],
         notes: vec![],
+        claims: Vec::new(),
     })
 }

@@ -1,10 +1,16 @@
 //! The fault-tolerant sensor model in 1-D (thesis §2.2.3, Fig. 2.3–2.4, SPEC §3.3).
 //!
-//! A line of 0.1 m cells from 0 to 5 m, a 10 cm obstacle at 2.5 m, 200 frames. Every frame
-//! the whole measurement is shifted by one pose error drawn from N(0, 0.5 m): one ground
-//! point per cell, five obstacle points. Without the kernel the obstacle's evidence lands
-//! wherever the pose error puts it; with the kernel (σ = 0.5 m) each point's count is spread
-//! over the cells it may belong to, so evidence accumulates at the true position, slowly.
+//! A line of 0.1 m cells from 0 to 5 m, a 10 cm obstacle at 2.5 m (cell 25, 2.5–2.6 m),
+//! 200 frames. Every frame the whole measurement is shifted by one pose error drawn from
+//! N(0, σ): one ground point per cell, five obstacle points. Without the kernel the
+//! obstacle's evidence lands wherever the pose error puts it; with the kernel (its σ equal
+//! to the pose error's) each point's count is spread over the cells it may belong to.
+//!
+//! The thesis runs σ = 0.5 m and reads its figure as "a more uniform distribution" with
+//! "the obstacle invisible for the first 20 frames". Measured here, per σ ∈ {0.1, 0.25,
+//! 0.5} m and model: the first frame from which the true cell stays OCC, the width of the
+//! OCC run around it, the false obstacle cells, and the frame-to-frame change of the m(O)
+//! profile (lower: steadier, "more uniform").
 
 use dsgrid_fusion::ground::Label;
 use dsgrid_fusion::sensor_model::{
@@ -16,14 +22,22 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use crate::output::{f, ExperimentReport, OutDir};
-use crate::plot::{write_panels, HeatMap};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Verdict};
+use crate::plot::{write_panels, HeatMap, LineChart, Series, PALETTE};
 use crate::EvalError;
 
 /// Frames of the experiment.
 pub const FRAMES: usize = 200;
-/// Standard deviation of the per-frame position error, metres.
+/// Standard deviation of the per-frame position error in the thesis's figure, metres.
 pub const SIGMA: f64 = 0.5;
+/// The pose errors swept (the kernel's σ equal to each), metres.
+pub const SIGMAS: [f64; 3] = [0.1, 0.25, 0.5];
+/// The cell holding the obstacle.
+pub const OBSTACLE_CELL: usize = 25;
+/// Cells of the line.
+pub const CELLS: usize = 50;
+/// Seed of the pose errors (the same sequence, scaled, for every σ).
+pub const SEED: u64 = 11;
 
 /// m(O) per frame and cell for one model.
 pub struct Run {
@@ -33,18 +47,34 @@ pub struct Run {
     pub states: Vec<Vec<CellState>>,
 }
 
+/// What the report and the tests read of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// First frame from which the true obstacle cell stays OCC to the end (None: never).
+    pub settled: Option<usize>,
+    /// Mean over frames of the width of the OCC run containing the true cell (0 when the
+    /// true cell is not OCC), metres.
+    pub occ_width_m: f64,
+    /// Mean over frames of OCC cells other than the true one.
+    pub false_cells: f64,
+    /// Mean over frames of Σ_x |m(O)_k(x) − m(O)_{k−1}(x)|: how much the profile moves.
+    pub frame_change: f64,
+    /// m(O) of the true cell in the last frame.
+    pub final_m_occ: f64,
+}
+
 fn geometry() -> GridGeometry {
     GridGeometry {
         origin_x: 0.0,
         origin_y: -0.05,
         resolution: 0.1,
-        width: 50,
+        width: CELLS,
         height: 1,
     }
 }
 
-/// Runs one model over `frames` frames with the shared seed.
-pub fn simulate(model: &dyn SensorModel, beta: f64, frames: usize, seed: u64) -> Run {
+/// Runs one model over `frames` frames, the scene shifted by N(0, `sigma`) per frame.
+pub fn simulate(model: &dyn SensorModel, beta: f64, frames: usize, sigma: f64, seed: u64) -> Run {
     let g = geometry();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut grid = EvidentialGrid::new(g, beta);
@@ -55,11 +85,11 @@ pub fn simulate(model: &dyn SensorModel, beta: f64, frames: usize, seed: u64) ->
     let origin = [Point3::new(0.0f32, 0.0, 1.9)];
     let mut out = Vec::new();
     for _ in 0..frames {
-        let bias = SIGMA * rng.sample::<f64, _>(StandardNormal);
+        let bias = sigma * rng.sample::<f64, _>(StandardNormal);
         let mut points = Vec::new();
         let mut labels = Vec::new();
         for c in 0..g.width {
-            if c == 25 {
+            if c == OBSTACLE_CELL {
                 continue;
             }
             points.push(Point3::new((0.05 + 0.1 * c as f64 + bias) as f32, 0.0, 0.0));
@@ -95,7 +125,7 @@ pub fn settled_frame(run: &Run) -> Option<usize> {
     let n = run.states.len();
     let last_bad = (0..n)
         .rev()
-        .find(|&k| run.states[k][25] != CellState::Occupied);
+        .find(|&k| run.states[k][OBSTACLE_CELL] != CellState::Occupied);
     match last_bad {
         None => Some(0),
         Some(k) if k + 1 < n => Some(k + 1),
@@ -103,30 +133,95 @@ pub fn settled_frame(run: &Run) -> Option<usize> {
     }
 }
 
-/// Runs both models and writes heat maps, CSVs and the delay.
+/// The numbers of one run.
+pub fn summarize(run: &Run) -> Summary {
+    let n = run.states.len().max(1) as f64;
+    let occ = |s: &CellState| *s == CellState::Occupied;
+    let width = |r: &[CellState]| -> f64 {
+        if !occ(&r[OBSTACLE_CELL]) {
+            return 0.0;
+        }
+        let lo = (0..OBSTACLE_CELL).rev().take_while(|&c| occ(&r[c])).count();
+        let hi = (OBSTACLE_CELL + 1..r.len())
+            .take_while(|&c| occ(&r[c]))
+            .count();
+        0.1 * (lo + hi + 1) as f64
+    };
+    let frame_change = run
+        .occupied
+        .windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(a, b)| (a - b).abs())
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        / (run.occupied.len().saturating_sub(1).max(1)) as f64;
+    Summary {
+        settled: settled_frame(run),
+        occ_width_m: run.states.iter().map(|r| width(r)).sum::<f64>() / n,
+        false_cells: run
+            .states
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .enumerate()
+                    .filter(|(c, s)| *c != OBSTACLE_CELL && occ(s))
+                    .count()
+            })
+            .sum::<usize>() as f64
+            / n,
+        frame_change,
+        final_m_occ: run.occupied.last().map_or(0.0, |v| v[OBSTACLE_CELL]),
+    }
+}
+
+fn settled_text(s: Option<usize>) -> String {
+    s.map_or("never".to_string(), |k| k.to_string())
+}
+
+/// The two models of one σ.
+fn models(config: &PipelineConfig, sigma: f64) -> (Vlp16Model, FaultTolerant) {
+    (
+        Vlp16Model {
+            params: config.sensor_model,
+        },
+        FaultTolerant {
+            params: FaultTolerantParams {
+                model: config.sensor_model,
+                sigma,
+                heading_sigma_deg: 0.0,
+                radius_sigmas: config.fault_tolerant.radius_sigmas,
+            },
+        },
+    )
+}
+
+/// Runs both models at every σ and writes heat maps (σ = 0.5 m), the sweep figure, CSVs
+/// and the claims.
 pub fn run(
     config: &PipelineConfig,
     frames: usize,
     out: &OutDir,
 ) -> Result<ExperimentReport, EvalError> {
-    let plain = Vlp16Model {
-        params: config.sensor_model,
-    };
-    let ft = FaultTolerant {
-        params: FaultTolerantParams {
-            model: config.sensor_model,
-            sigma: SIGMA,
-            radius_sigmas: 3.0,
-        },
-    };
     let beta = config.decay.beta;
-    let runs = [
-        simulate(&plain, beta, frames, 11),
-        simulate(&ft, beta, frames, 11),
-    ];
     let names = ["plain", "fault_tolerant"];
+    let mut summaries = Vec::new();
+    let mut figure_runs = Vec::new();
+    for sigma in SIGMAS {
+        let (plain, ft) = models(config, sigma);
+        let runs = [
+            simulate(&plain, beta, frames, sigma, SEED),
+            simulate(&ft, beta, frames, sigma, SEED),
+        ];
+        summaries.push((sigma, [summarize(&runs[0]), summarize(&runs[1])]));
+        if sigma == SIGMA {
+            figure_runs = runs.into_iter().collect();
+        }
+    }
     let mut maps = Vec::new();
-    for (run, name) in runs.iter().zip(names) {
+    for (run, name) in figure_runs.iter().zip(names) {
         let rows: Vec<Vec<String>> = run
             .occupied
             .iter()
@@ -138,7 +233,7 @@ pub fn run(
             })
             .collect();
         let header: Vec<String> = std::iter::once("frame".to_string())
-            .chain((0..50).map(|c| format!("m_occ_x{:.2}_m", 0.05 + 0.1 * c as f64)))
+            .chain((0..CELLS).map(|c| format!("m_occ_x{:.2}_m", 0.05 + 0.1 * c as f64)))
             .collect();
         out.csv(
             &format!("m_occupied_{name}.csv"),
@@ -146,10 +241,12 @@ pub fn run(
             &rows,
         )?;
         let transpose = |v: &Vec<Vec<f64>>| -> Vec<Vec<f64>> {
-            (0..50).map(|c| v.iter().map(|r| r[c]).collect()).collect()
+            (0..CELLS)
+                .map(|c| v.iter().map(|r| r[c]).collect())
+                .collect()
         };
         maps.push(HeatMap {
-            title: format!("m(O), {name}"),
+            title: format!("m(O), {name}, σ = {SIGMA} m"),
             x_label: "frame".into(),
             y_label: "x (m)".into(),
             x_range: (0.0, frames as f64),
@@ -177,55 +274,204 @@ pub fn run(
         });
     }
     write_panels(&out.stem("fault_tolerant"), &maps, 2, (560, 420))?;
-    let false_occ = |run: &Run| {
-        run.states
-            .iter()
-            .map(|r| {
-                r.iter()
-                    .enumerate()
-                    .filter(|(c, s)| *c != 25 && **s == CellState::Occupied)
-                    .count()
-            })
-            .sum::<usize>() as f64
-            / run.states.len().max(1) as f64
-    };
-    let delay = |run: &Run| settled_frame(run).map_or("never".to_string(), |k| k.to_string());
+    let mut rows = Vec::new();
+    for (sigma, s) in &summaries {
+        for (m, name) in s.iter().zip(names) {
+            rows.push(vec![
+                f(*sigma, 2),
+                name.to_string(),
+                settled_text(m.settled),
+                f(m.occ_width_m, 3),
+                f(m.false_cells, 3),
+                f(m.frame_change, 4),
+                f(m.final_m_occ, 4),
+            ]);
+        }
+    }
     out.csv(
         "summary.csv",
         &[
+            "sigma_m",
             "model",
             "settled_frame",
+            "mean_occ_width_m",
             "mean_false_obstacle_cells",
+            "mean_frame_change_m_occ",
             "final_m_occ_true_cell",
         ],
-        &runs
-            .iter()
-            .zip(names)
-            .map(|(r, n)| {
-                vec![
-                    n.to_string(),
-                    delay(r),
-                    f(false_occ(r), 3),
-                    f(r.occupied.last().map_or(0.0, |v| v[25]), 4),
-                ]
-            })
-            .collect::<Vec<_>>(),
+        &rows,
     )?;
+    // The sweep figure: settled frame (frames never settled drawn at the run's length),
+    // OCC width and false cells against σ.
+    let series = |q: &dyn Fn(&Summary) -> f64| -> Vec<Series> {
+        names
+            .iter()
+            .enumerate()
+            .map(|(m, name)| Series {
+                label: (*name).into(),
+                points: summaries.iter().map(|(s, v)| (*s, q(&v[m]))).collect(),
+                color: PALETTE[m],
+            })
+            .collect()
+    };
+    let never = frames as f64;
+    let charts = [
+        LineChart {
+            title: format!("frame from which 2.5 m stays OCC ({never} = never)"),
+            x_label: "σ (m)".into(),
+            y_label: "frame".into(),
+            series: series(&|s| s.settled.map_or(never, |k| k as f64)),
+            ..Default::default()
+        },
+        LineChart {
+            title: "OCC width around 2.5 m".into(),
+            x_label: "σ (m)".into(),
+            y_label: "m".into(),
+            series: series(&|s| s.occ_width_m),
+            ..Default::default()
+        },
+        LineChart {
+            title: "false obstacle cells per frame".into(),
+            x_label: "σ (m)".into(),
+            y_label: "cells".into(),
+            series: series(&|s| s.false_cells),
+            ..Default::default()
+        },
+        LineChart {
+            title: "frame-to-frame change of m(O)".into(),
+            x_label: "σ (m)".into(),
+            y_label: "Σ|Δm(O)|".into(),
+            series: series(&|s| s.frame_change),
+            ..Default::default()
+        },
+    ];
+    write_panels(&out.stem("sigma_sweep"), &charts, 2, (560, 380))?;
     out.write("config.ron", &config.to_ron())?;
+    let thesis = summaries
+        .iter()
+        .find(|(s, _)| *s == SIGMA)
+        .map(|(_, v)| *v)
+        .expect("SIGMAS holds SIGMA");
+    let [plain, ft] = thesis;
+    let caption = format!(
+        "m(O) over (frame, x) and the OCC cells at σ = {SIGMA} m, without (top) and with (bottom) the kernel. Without it the true cell at 2.5 m settles OCC at frame {}, the OCC run around it is {:.2} m wide on average and {:.1} other cells are OCC per frame; with it it settles at frame {}, {:.2} m wide, {:.1} false cells; the m(O) profile changes by {:.3} vs {:.3} per frame.",
+        settled_text(plain.settled),
+        plain.occ_width_m,
+        plain.false_cells,
+        settled_text(ft.settled),
+        ft.occ_width_m,
+        ft.false_cells,
+        plain.frame_change,
+        ft.frame_change
+    );
+    let sweep = summaries
+        .iter()
+        .map(|(s, v)| {
+            format!(
+                "σ = {s} m: settles at {} / {}, {:.1} / {:.1} false cells",
+                settled_text(v[0].settled),
+                settled_text(v[1].settled),
+                v[0].false_cells,
+                v[1].false_cells
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let mut headline = Vec::new();
+    for (sigma, v) in &summaries {
+        for (m, name) in v.iter().zip(names) {
+            headline.push((
+                format!("σ = {sigma} m, {name}: frame from which 2.5 m stays OCC"),
+                settled_text(m.settled),
+            ));
+            headline.push((
+                format!("σ = {sigma} m, {name}: mean OCC width around 2.5 m, m"),
+                f(m.occ_width_m, 2),
+            ));
+            headline.push((
+                format!("σ = {sigma} m, {name}: mean false obstacle cells"),
+                f(m.false_cells, 2),
+            ));
+        }
+    }
     Ok(ExperimentReport {
         id: out.id.clone(),
         title: "Fault-tolerant sensor model (1-D)".into(),
-        figures: vec![out.figure(
-            "fault_tolerant",
-            "Fig. 2.3, 2.4",
-            "m(O) over (frame, x) and the OCC cells, without (top) and with (bottom) the kernel: without it the obstacle smears over ±1 m; with it evidence builds at 2.5 m after a delay.",
-        )],
-        headline: vec![
-            ("plain: frame from which the obstacle stays OCC".into(), delay(&runs[0])),
-            ("fault-tolerant: frame from which the obstacle stays OCC".into(), delay(&runs[1])),
-            ("plain: mean false obstacle cells".into(), f(false_occ(&runs[0]), 2)),
-            ("fault-tolerant: mean false obstacle cells".into(), f(false_occ(&runs[1]), 2)),
+        figures: vec![
+            out.figure("fault_tolerant", "Fig. 2.3, 2.4", &caption),
+            out.figure(
+                "sigma_sweep",
+                "—",
+                &format!("The same experiment at each pose error σ, the kernel's σ equal to it, plain vs fault-tolerant: {sweep}."),
+            ),
         ],
-        notes: vec!["The thesis observes a ~20-frame delay with the fault-tolerant model.".into()],
+        headline,
+        notes: vec![format!(
+            "The fault-tolerant measurement is the Dempster combination of a cell's fractional obstacle and ground support (SPEC §3.3, corrected); the kernel radius is {} σ.",
+            config.fault_tolerant.radius_sigmas
+        )],
+        claims: claims(&summaries),
     })
+}
+
+/// Delay window read as "the first 20 frames": the true cell settles OCC within 10–40
+/// frames.
+pub const THESIS_DELAY: (usize, usize) = (10, 40);
+
+/// The thesis's two readings of Fig. 2.3/2.4, checked at σ = 0.5 m; the σ dependence of
+/// the delay stated from the sweep.
+pub fn claims(summaries: &[(f64, [Summary; 2])]) -> Vec<Claim> {
+    let Some((_, [plain, ft])) = summaries.iter().find(|(s, _)| *s == SIGMA) else {
+        return Vec::new();
+    };
+    let delayed = ft
+        .settled
+        .is_some_and(|k| (THESIS_DELAY.0..=THESIS_DELAY.1).contains(&k));
+    let later = matches!((plain.settled, ft.settled), (Some(p), Some(q)) if q > p);
+    // Partly: delayed against the plain model, but not by about 20 frames.
+    let delay_verdict = if delayed {
+        Verdict::Holds
+    } else if later {
+        Verdict::Partly
+    } else {
+        Verdict::DoesNotHold
+    };
+    let steadier = ft.frame_change < plain.frame_change;
+    let fewer_false = ft.false_cells < plain.false_cells;
+    let uniform_verdict = match (steadier, fewer_false) {
+        (true, true) => Verdict::Holds,
+        (false, false) => Verdict::DoesNotHold,
+        _ => Verdict::Partly,
+    };
+    let by_sigma = summaries
+        .iter()
+        .map(|(s, v)| format!("{} at σ = {s} m", settled_text(v[1].settled)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    vec![
+        Claim {
+            claim: "with the fault-tolerant model the obstacle appears after ~20 frames".into(),
+            figure: "Fig. 2.4".into(),
+            measured: format!(
+                "at σ = {SIGMA} m the cell at 2.5 m settles OCC at frame {} (plain: {}); by σ: {by_sigma}",
+                settled_text(ft.settled),
+                settled_text(plain.settled)
+            ),
+            verdict: delay_verdict,
+        },
+        Claim {
+            claim: "the fault-tolerant model gives a more uniform distribution".into(),
+            figure: "Fig. 2.3".into(),
+            measured: format!(
+                "m(O) profile changes by {:.3} per frame (plain {:.3}); {:.1} false OCC cells per frame (plain {:.1}); OCC run {:.2} m wide (plain {:.2} m)",
+                ft.frame_change,
+                plain.frame_change,
+                ft.false_cells,
+                plain.false_cells,
+                ft.occ_width_m,
+                plain.occ_width_m
+            ),
+            verdict: uniform_verdict,
+        },
+    ]
 }

@@ -5,6 +5,7 @@
 pub mod curves;
 pub mod fault_tolerant;
 pub mod mapping;
+pub mod pose_error;
 pub mod roll_turn;
 pub mod timing;
 pub mod tracking;
@@ -19,11 +20,12 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::{scenarios, simulation, EvalError};
 
 /// Experiment ids in report order.
-pub const IDS: [&str; 11] = [
+pub const IDS: [&str; 12] = [
     "simulation",
     "urban_static",
     "roll_turn",
     "fault_tolerant",
+    "pose_error",
     "alpha_md",
     "beam_spacing",
     "moving_box",
@@ -104,6 +106,13 @@ pub fn run_one(
                 fault_tolerant::FRAMES
             },
             &out,
+        ),
+        "pose_error" => pose_error::run(
+            &bundled("pose_error")?,
+            &opts.config,
+            frames(20),
+            &out,
+            progress,
         ),
         "alpha_md" => curves::alpha_md_experiment(&opts.config, &out),
         "beam_spacing" => curves::beam_spacing_experiment(&out),
@@ -220,5 +229,6 @@ fn simulation_experiment(
         figures: vec![],
         headline,
         notes: vec!["Frames, points per scan and simulation time per frame of every bundled scenario: simulation/summary.csv.".into()],
+        claims: Vec::new(),
     })
 }

@@ -146,6 +146,7 @@ pub fn run(
             ("RANSAC: mean false obstacle cells".into(), f(total(1), 1)),
         ],
         notes: vec![],
+        claims: Vec::new(),
     })
 }
 

@@ -260,5 +260,6 @@ pub fn run(
             ("0.1 m: map memory after the drive, MB".into(), f(fine.memory_mb, 1)),
         ],
         notes: vec![],
+        claims: Vec::new(),
     })
 }

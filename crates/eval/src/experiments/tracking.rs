@@ -366,6 +366,7 @@ pub fn moving_box(
             ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
         ],
         notes: vec![],
+        claims: Vec::new(),
     })
 }
 
@@ -592,6 +593,7 @@ pub fn pedestrians(
         figures,
         headline,
         notes: vec!["Per-frame cluster counts (dynamic clusters and objects on the static obstacle map): pedestrians/clusters.csv.".into()],
+        claims: Vec::new(),
     })
 }
 
@@ -817,6 +819,7 @@ pub fn step_response(
             ("wall time of all runs, s".into(), f(seconds, 1)),
         ],
         notes: vec!["Convergence time: the first time after which the RMS velocity error over the runs stays below 0.5 m/s (also 1 m/s; step_response/convergence.csv); \"never\" when it does not settle by the end of the run. Each frame the 0.5 m object advances 5 cells, so half its footprint is new cells whose appearing conflict creates unknown-velocity particles; their zero-mean velocities pull the footprint estimate down in bursts.".into()],
+        claims: Vec::new(),
     })
 }
 
@@ -893,6 +896,7 @@ pub fn particle_sweep(
         )],
         headline: vec![("error and cycle time per N".into(), best)],
         notes: vec![],
+        claims: Vec::new(),
     })
 }
 
@@ -1005,5 +1009,6 @@ pub fn movers(
         )],
         headline,
         notes: vec![format!("Per frame and mover: {}/tracking.csv.", out.id)],
+        claims: Vec::new(),
     })
 }

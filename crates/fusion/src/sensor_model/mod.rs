@@ -13,8 +13,15 @@
 //! with the false-alarm rate α_FA and the missed-detection rate α_MD = 1 − A_beam / A_cell
 //! of the beam footprint on the ground (Eq. 2.12–2.13), either averaged over 2–30 m
 //! (`Mean`, what the thesis ran) or per ground point (`PerPoint`: m(F) = 1 − Π α_MD,i).
-//! The [`FaultTolerant`] variant spreads each point over the cells around it with a
-//! Gaussian of the pose uncertainty (Eq. 2.14), giving fractional counts.
+//! The [`FaultTolerant`] variant ([`fault_tolerant`]) spreads each point over the cells
+//! around it with a Gaussian of the pose uncertainty (Eq. 2.14), giving fractional counts.
+
+mod fault_tolerant;
+
+pub use fault_tolerant::{
+    erf, FaultTolerant, FaultTolerantParams, COUNT_CUTOFF, MAX_RANGE, OFFSETS, RANGE_BAND,
+    STRIPE_CELLS,
+};
 
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
@@ -402,140 +409,36 @@ impl SensorModel for Vlp16Model {
             mean_ln(&self.params, scan, geometry),
             out,
         );
-        if let Some(fs) = &self.params.free_space {
-            let mut free = Vec::new();
-            sweep_free_space(fs, scan, geometry, &mut free);
-            let points = std::mem::take(out);
-            // Cells with obstacle evidence keep it; free masses combine by Dempster's rule.
-            crate::evidential::merge_by_cell(
-                &points,
-                &free,
-                |p, f| {
-                    if p.occupied == 0.0 {
-                        p.dempster(&f).mass
-                    } else {
-                        p
-                    }
-                },
-                out,
-            );
-        }
+        add_free_space(&self.params, scan, geometry, out);
     }
 }
 
-/// Parameters of the fault-tolerant model.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FaultTolerantParams {
-    /// The underlying VLP-16 model.
-    pub model: Vlp16Params,
-    /// Standard deviation of the position uncertainty in metres (default 0.1).
-    pub sigma: f64,
-    /// Kernel radius in standard deviations (default 3).
-    pub radius_sigmas: f64,
-}
-
-impl Default for FaultTolerantParams {
-    fn default() -> Self {
-        FaultTolerantParams {
-            model: Vlp16Params::default(),
-            sigma: 0.1,
-            radius_sigmas: 3.0,
-        }
-    }
-}
-
-/// The fault-tolerant model of SPEC §3.3: each point's count is spread over the cells of a
-/// truncated Gaussian kernel (σ = pose uncertainty), each cell receiving the probability
-/// mass of the kernel it covers, renormalised over the truncation so a point still counts
-/// once. The fractional counts feed the same BPA table.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct FaultTolerant {
-    /// Parameters.
-    pub params: FaultTolerantParams,
-}
-
-impl FaultTolerant {
-    /// Kernel weights of a point at `(x, y)` as `(cell index, weight)` into `out`: they sum
-    /// to 1, less only where the kernel reaches past the grid's edge.
-    pub fn kernel(&self, geometry: &GridGeometry, x: f64, y: f64, out: &mut Vec<(u32, f64)>) {
-        out.clear();
-        let s = self.params.sigma.max(1e-9);
-        let r = self.params.radius_sigmas * s;
-        let res = geometry.resolution;
-        let axis = |c: f64, origin: f64, n: usize| -> Vec<(usize, f64)> {
-            let lo = ((c - r - origin) / res).floor().max(0.0) as i64;
-            let hi = (((c + r - origin) / res).floor() as i64).min(n as i64 - 1);
-            let cdf = |v: f64| {
-                0.5 * (1.0 + erf((v.clamp(c - r, c + r) - c) / (s * std::f64::consts::SQRT_2)))
-            };
-            let total = cdf(c + r) - cdf(c - r);
-            (lo..=hi)
-                .filter(|&k| k >= 0)
-                .map(|k| {
-                    let a = origin + k as f64 * res;
-                    (k as usize, (cdf(a + res) - cdf(a)) / total)
-                })
-                .filter(|&(_, w)| w > 0.0)
-                .collect()
-        };
-        let xs = axis(x, geometry.origin_x, geometry.width);
-        let ys = if geometry.height == 1 {
-            // A 1-D grid: the whole kernel falls on its single row.
-            vec![(0usize, 1.0)]
-        } else {
-            axis(y, geometry.origin_y, geometry.height)
-        };
-        for &(iy, wy) in &ys {
-            for &(ix, wx) in &xs {
-                out.push(((iy * geometry.width + ix) as u32, wx * wy));
+/// Adds the swept free space of `params.free_space` (if any) to the point measurement
+/// `out`: cells with obstacle evidence keep it, free masses combine by Dempster's rule.
+fn add_free_space(
+    params: &Vlp16Params,
+    scan: &ScanInput<'_>,
+    geometry: &GridGeometry,
+    out: &mut Vec<CellMass>,
+) {
+    let Some(fs) = &params.free_space else {
+        return;
+    };
+    let mut free = Vec::new();
+    sweep_free_space(fs, scan, geometry, &mut free);
+    let points = std::mem::take(out);
+    crate::evidential::merge_by_cell(
+        &points,
+        &free,
+        |p, f| {
+            if p.occupied == 0.0 {
+                p.dempster(&f).mass
+            } else {
+                p
             }
-        }
-    }
-}
-
-impl SensorModel for FaultTolerant {
-    fn measure(&self, scan: &ScanInput<'_>, geometry: &GridGeometry, out: &mut Vec<CellMass>) {
-        let area = geometry.cell_area();
-        let model = &self.params.model;
-        let mut contributions = Vec::new();
-        let mut kernel = Vec::new();
-        for (i, p) in scan.points.iter().enumerate() {
-            let Some(unit) = point_counts(model, scan, i, 1.0, area) else {
-                continue;
-            };
-            self.kernel(geometry, f64::from(p.x), f64::from(p.y), &mut kernel);
-            for &(cell, w) in &kernel {
-                let c = Counts {
-                    ground: unit.ground * w,
-                    obstacle: unit.obstacle * w,
-                    ln_alpha_md: unit.ln_alpha_md * w,
-                };
-                contributions.push((cell, c));
-            }
-        }
-        reduce(
-            model,
-            &mut contributions,
-            mean_ln(model, scan, geometry),
-            out,
-        );
-    }
-}
-
-/// The error function, Abramowitz & Stegun 7.1.26 (|error| < 1.5·10⁻⁷).
-pub fn erf(x: f64) -> f64 {
-    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
-    let poly = t
-        * (0.254_829_592
-            + t * (-0.284_496_736
-                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
-    let y = 1.0 - poly * (-x * x).exp();
-    if x >= 0.0 {
-        y
-    } else {
-        -y
-    }
+        },
+        out,
+    );
 }
 
 #[cfg(test)]
@@ -729,41 +632,5 @@ mod tests {
         assert!((out[0].mass.free - (1.0 - a * a)).abs() < 1e-9);
         assert_eq!(out[1].index, 2 * 4 + 2);
         assert!((out[1].mass.occupied - 0.85).abs() < 1e-12);
-    }
-
-    #[test]
-    fn fault_tolerant_kernel_conserves_the_point_count() {
-        let g = GridGeometry {
-            origin_x: -5.0,
-            origin_y: -5.0,
-            resolution: 0.1,
-            width: 100,
-            height: 100,
-        };
-        let ft = FaultTolerant {
-            params: FaultTolerantParams {
-                sigma: 0.25,
-                ..Default::default()
-            },
-        };
-        let mut k = Vec::new();
-        ft.kernel(&g, 0.123, -0.456, &mut k);
-        let total: f64 = k.iter().map(|c| c.1).sum();
-        assert!((total - 1.0).abs() < 1e-9, "{total}");
-        // 3σ = 0.75 m radius: about 16 × 16 cells, symmetric peak at the point's cell.
-        assert!(k.len() >= 15 * 15 && k.len() <= 17 * 17, "{}", k.len());
-        let peak = k.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
-        assert_eq!(peak.0 as usize, g.index_of(0.123, -0.456).unwrap());
-        // 1-D grid.
-        let line = GridGeometry {
-            origin_x: 0.0,
-            origin_y: -0.05,
-            resolution: 0.1,
-            width: 50,
-            height: 1,
-        };
-        ft.kernel(&line, 2.5, 0.0, &mut k);
-        assert!((k.iter().map(|c| c.1).sum::<f64>() - 1.0).abs() < 1e-9);
-        assert!((erf(0.5) - 0.520_499_877_8).abs() < 2e-7);
     }
 }

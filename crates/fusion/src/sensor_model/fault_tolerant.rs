@@ -1,0 +1,1044 @@
+//! The fault-tolerant sensor model (thesis §2.2.3, Eq. 2.14; SPEC §3.3 as corrected).
+//!
+//! **The concept.** A point is only as well placed as the pose it was transformed with. With
+//! a position uncertainty of density P(x, μ), a point does not count for one cell but for
+//! every cell in proportion to the probability that it belongs there:
+//! n(C) = ∫∫_C Σ_i P(x, z_i) dx. Here P is an isotropic Gaussian truncated to a disc of
+//! radius `radius_sigmas`·σ (the cells whose centres lie in it) and renormalised over the
+//! disc, so a point still counts once (less where the disc reaches past the grid's edge). σ may grow with range:
+//! σ(r) = √(σ₀² + (r·σ_θ)²) for a heading error σ_θ, which moves a point at range r by
+//! about r·σ_θ.
+//!
+//! **The measurement** of a cell is the Dempster combination of its obstacle support
+//! (m(O) = 1 − α_FA^{n_O}) and its ground support (m(F) = 1 − α_MD^{n_G}), both with
+//! fractional counts. The integer model's case 4 ("a cell with both counts is an obstacle")
+//! is not used: with a kernel nearly every cell near an obstacle has some n_O > 0, and
+//! case 4 would throw its ground evidence away (the correction of SPEC §3.3). Cells whose
+//! counts are both below [`COUNT_CUTOFF`] give no measurement.
+//!
+//! **Speed.** The Gaussian is separable. Its weights along each axis, their prefix sums and
+//! the disc's half-chords are tabulated once per scan for [`OFFSETS`] sub-cell positions of
+//! the point (the point is placed at the centre of its 1/64-cell slot: at most res/128 off,
+//! 0.8 mm at 0.1 m cells) and, with a heading error, per 0.5 m range band. Each point then
+//! adds, row by row of the disc, a scaled table row into a dense accumulator over the scan's bounding box (in row stripes of at most
+//! [`STRIPE_CELLS`] cells, so memory stays bounded), and the touched part of each row is
+//! read out in cell order. Accumulation runs in point order: the result is deterministic.
+
+use serde::{Deserialize, Serialize};
+
+use super::{mean_ln, point_counts, Counts, ScanInput, SensorModel, Vlp16Params};
+use crate::evidential::CellMass;
+use crate::grid::GridGeometry;
+use crate::mass::Mass;
+
+/// Counts (in points) below which a cell's support is no measurement: a cell whose n_O and
+/// n_G are both under 10⁻⁴ of a point is left out (its m(O) would be below 2·10⁻⁴). It
+/// must stay far below the kernel's peak weight per cell, (res / (σ√(2π)))², or a lone
+/// far point with a wide kernel (σ = 0.5 m: 0.6 % of the point in its peak cell at 0.1 m)
+/// would vanish; the kernel's own truncation at `radius_sigmas` bounds its extent.
+pub const COUNT_CUTOFF: f64 = 1e-4;
+
+/// Sub-cell positions per axis at which the kernel weights are tabulated.
+pub const OFFSETS: usize = 64;
+
+/// Width of the range bands in which σ(r) is evaluated (at the band's centre), metres.
+pub const RANGE_BAND: f64 = 0.5;
+
+/// Range up to which σ(r) grows (the VLP-16's maximum range), metres; farther points use
+/// σ(100 m).
+pub const MAX_RANGE: f64 = 100.0;
+
+/// Most accumulator cells held at once; larger bounding boxes are processed in stripes.
+pub const STRIPE_CELLS: usize = 1 << 22;
+
+/// Parameters of the fault-tolerant model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultTolerantParams {
+    /// The underlying VLP-16 model.
+    pub model: Vlp16Params,
+    /// Standard deviation σ₀ of the position uncertainty in metres (default 0.1).
+    pub sigma: f64,
+    /// Standard deviation σ_θ of the heading uncertainty in degrees (default 0): σ grows
+    /// with the range r as √(σ₀² + (r·σ_θ)²).
+    pub heading_sigma_deg: f64,
+    /// Kernel radius in standard deviations (default 3).
+    pub radius_sigmas: f64,
+}
+
+impl Default for FaultTolerantParams {
+    fn default() -> Self {
+        FaultTolerantParams {
+            model: Vlp16Params::default(),
+            sigma: 0.1,
+            heading_sigma_deg: 0.0,
+            radius_sigmas: 3.0,
+        }
+    }
+}
+
+impl FaultTolerantParams {
+    /// σ of a point at horizontal range `r` metres from its sensor.
+    pub fn sigma_at(&self, r: f64) -> f64 {
+        let t = r.clamp(0.0, MAX_RANGE) * self.heading_sigma_deg.to_radians();
+        (self.sigma * self.sigma + t * t).sqrt()
+    }
+}
+
+/// The fault-tolerant model: see the module documentation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FaultTolerant {
+    /// Parameters.
+    pub params: FaultTolerantParams,
+}
+
+/// Weights of a truncated Gaussian along one axis, for the cells `−half..=half` around the
+/// point's cell, tabulated per sub-cell offset, with what the disc truncation needs.
+struct AxisKernel {
+    half: usize,
+    /// `OFFSETS` rows of `2·half + 1` weights.
+    weights: Vec<f32>,
+    /// `OFFSETS` rows of `2·half + 2` prefix sums of the weights.
+    prefix: Vec<f64>,
+    /// `OFFSETS` rows of `2·half + 1` half-chords of the disc, in cells: for a point at that
+    /// offset, how far along the other axis the disc reaches at the centre of that cell;
+    /// negative where the cell's centre is outside the disc.
+    chord: Vec<f64>,
+    /// `OFFSETS × OFFSETS` reciprocals of the disc's total weight for a point at offsets
+    /// (qx, qy) (2-D kernels only).
+    inv_total: Vec<f64>,
+    /// `OFFSETS × OFFSETS` rows of `2·half + 1` column ranges of the disc (what
+    /// [`AxisKernel::within`] gives) for kernels up to [`TABULATED_WIDTH`] cells wide; empty
+    /// for wider ones, which compute them per point.
+    spans: Vec<(u8, u8)>,
+}
+
+/// Widest kernel (cells) whose disc column ranges are tabulated (64² × 31 × 2 bytes = 254 kB).
+const TABULATED_WIDTH: usize = 31;
+
+/// Offset of sub-cell slot `q` inside its cell, in cells.
+fn offset(q: usize) -> f64 {
+    (q as f64 + 0.5) / OFFSETS as f64
+}
+
+impl AxisKernel {
+    /// The table for σ, truncation radius `radius` and cell edge `res`.
+    fn new(sigma: f64, radius: f64, res: f64) -> AxisKernel {
+        let half = (radius / res).ceil() as usize + 1;
+        let width = 2 * half + 1;
+        let mut weights = Vec::with_capacity(OFFSETS * width);
+        let mut prefix = Vec::with_capacity(OFFSETS * (width + 1));
+        let mut chord = Vec::with_capacity(OFFSETS * width);
+        let r = radius / res;
+        for q in 0..OFFSETS {
+            let row = axis_weights(
+                offset(q) * res,
+                sigma,
+                radius,
+                res,
+                -(half as i64)..=half as i64,
+            );
+            let mut sum = 0.0;
+            prefix.push(0.0);
+            for &w in &row {
+                let w = f64::from(w as f32);
+                sum += w;
+                prefix.push(sum);
+            }
+            weights.extend(row.iter().map(|&w| w as f32));
+            for k in 0..width {
+                let d = k as f64 - half as f64 + 0.5 - offset(q);
+                let r2 = r * r - d * d;
+                chord.push(if r2 >= 0.0 { r2.sqrt() } else { -1.0 });
+            }
+        }
+        let mut kernel = AxisKernel {
+            half,
+            weights,
+            prefix,
+            chord,
+            inv_total: Vec::new(),
+            spans: Vec::new(),
+        };
+        let tabulate = width <= TABULATED_WIDTH;
+        let mut inv_total = Vec::with_capacity(OFFSETS * OFFSETS);
+        let mut spans = Vec::with_capacity(if tabulate {
+            OFFSETS * OFFSETS * width
+        } else {
+            0
+        });
+        for qx in 0..OFFSETS {
+            for qy in 0..OFFSETS {
+                let mut total = 0.0;
+                for k in 0..width {
+                    let ch = kernel.chords(qy)[k];
+                    let (lo, hi) = if ch < 0.0 {
+                        (0, 0)
+                    } else {
+                        kernel.within(qx, ch)
+                    };
+                    total += f64::from(kernel.row(qy)[k]) * kernel.sum(qx, lo, hi);
+                    if tabulate {
+                        spans.push((lo as u8, hi as u8));
+                    }
+                }
+                inv_total.push(if total > 0.0 { 1.0 / total } else { 0.0 });
+            }
+        }
+        kernel.inv_total = inv_total;
+        kernel.spans = spans;
+        kernel
+    }
+
+    /// The kernel of a 1-D grid's single row: all weight on it, no disc.
+    fn unit() -> AxisKernel {
+        AxisKernel {
+            half: 0,
+            weights: vec![1.0; OFFSETS],
+            prefix: (0..OFFSETS).flat_map(|_| [0.0, 1.0]).collect(),
+            chord: vec![f64::INFINITY; OFFSETS],
+            inv_total: Vec::new(),
+            spans: Vec::new(),
+        }
+    }
+
+    fn width(&self) -> usize {
+        2 * self.half + 1
+    }
+
+    fn row(&self, q: usize) -> &[f32] {
+        let w = self.width();
+        &self.weights[q * w..(q + 1) * w]
+    }
+
+    fn chords(&self, q: usize) -> &[f64] {
+        let w = self.width();
+        &self.chord[q * w..(q + 1) * w]
+    }
+
+    /// Σ of the weights of offset `q` over the cells `lo..hi`.
+    fn sum(&self, q: usize, lo: usize, hi: usize) -> f64 {
+        let p = &self.prefix[q * (self.width() + 1)..];
+        p[hi] - p[lo]
+    }
+
+    /// Kernel cells (indices into a row) whose centres lie within `chord` cells of a point
+    /// at offset `q` along this axis.
+    fn within(&self, q: usize, chord: f64) -> (usize, usize) {
+        if chord.is_infinite() {
+            return (0, self.width());
+        }
+        // Both bounds are ≥ 0 here, where truncation is floor: i32 conversions are single
+        // instructions on baseline x86-64, unlike floor(), ceil() and usize ↔ f64.
+        let c = offset(q) - 0.5 + self.half as f64;
+        let v = (c - chord).max(0.0);
+        let t = v as i32;
+        let lo = t + i32::from(f64::from(t) < v);
+        let hi = ((c + chord + 1.0).max(0.0) as i32).min(self.width() as i32);
+        (lo.min(hi) as usize, hi as usize)
+    }
+}
+
+/// Kernels built for earlier scans, by (σ, radius, cell edge) bits: a scan reuses them.
+type KernelCache = Vec<((u64, u64, u64), std::rc::Rc<AxisKernel>)>;
+
+/// Most kernels kept per thread (201 range bands of one model fit).
+const CACHED_KERNELS: usize = 512;
+
+thread_local! {
+    static KERNELS: std::cell::RefCell<KernelCache> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The kernel for σ, `radius` and `res`, from the cache or built.
+fn cached_kernel(sigma: f64, radius: f64, res: f64) -> std::rc::Rc<AxisKernel> {
+    let key = (sigma.to_bits(), radius.to_bits(), res.to_bits());
+    KERNELS.with_borrow_mut(|cache| {
+        if let Some((_, k)) = cache.iter().find(|(k, _)| *k == key) {
+            return k.clone();
+        }
+        if cache.len() >= CACHED_KERNELS {
+            cache.clear();
+        }
+        let k = std::rc::Rc::new(AxisKernel::new(sigma, radius, res));
+        cache.push((key, k.clone()));
+        k
+    })
+}
+
+/// Weights of the cells `cells` (cell k spans [k·res, (k+1)·res)) under a Gaussian centred
+/// at `c`, truncated to [c − radius, c + radius] and renormalised over it.
+fn axis_weights(
+    c: f64,
+    sigma: f64,
+    radius: f64,
+    res: f64,
+    cells: std::ops::RangeInclusive<i64>,
+) -> Vec<f64> {
+    let cdf = |v: f64| {
+        0.5 * (1.0
+            + erf((v.clamp(c - radius, c + radius) - c) / (sigma * std::f64::consts::SQRT_2)))
+    };
+    let total = cdf(c + radius) - cdf(c - radius);
+    cells
+        .map(|k| {
+            let a = k as f64 * res;
+            ((cdf(a + res) - cdf(a)) / total).max(0.0)
+        })
+        .collect()
+}
+
+/// One point ready for accumulation.
+struct Spread {
+    /// Cell of the point (may lie outside the grid).
+    ix: i64,
+    iy: i64,
+    /// Sub-cell offsets.
+    qx: usize,
+    qy: usize,
+    /// Kernel table index.
+    kernel: usize,
+    /// Unit counts of the point: which channel and how much.
+    counts: Counts,
+}
+
+/// Sub-cell slot of a coordinate `f` in cells.
+fn slot(f: f64) -> (i64, usize) {
+    let i = f.floor();
+    let q = (((f - i) * OFFSETS as f64) as usize).min(OFFSETS - 1);
+    (i as i64, q)
+}
+
+impl FaultTolerant {
+    /// The exact kernel weights (no tabulation) of a point at `(x, y)` with standard
+    /// deviation `sigma`, as `(cell index, weight)` into `out`: the Gaussian over the cells
+    /// whose centres lie within `radius_sigmas`·σ of the point (a disc), renormalised over
+    /// the disc, so they sum to 1, less only where the disc reaches past the grid's edge.
+    /// The reference the fast path is tested against.
+    pub fn kernel(
+        &self,
+        geometry: &GridGeometry,
+        x: f64,
+        y: f64,
+        sigma: f64,
+        out: &mut Vec<(u32, f64)>,
+    ) {
+        out.clear();
+        let s = sigma.max(1e-9);
+        let r = self.params.radius_sigmas * s;
+        let res = geometry.resolution;
+        // Cells around the point on one axis, unclipped: (index, centre offset, weight).
+        let axis = |c: f64, origin: f64| -> Vec<(i64, f64, f64)> {
+            let u = c - origin;
+            let lo = ((u - r) / res).floor() as i64;
+            let hi = ((u + r) / res).floor() as i64;
+            let w = axis_weights(u, s, r, res, lo..=hi);
+            (lo..=hi)
+                .zip(w)
+                .map(|(k, w)| (k, (k as f64 + 0.5) * res - u, w))
+                .collect()
+        };
+        let xs = axis(x, geometry.origin_x);
+        let ys = if geometry.height == 1 {
+            // A 1-D grid: the whole kernel falls on its single row, no disc.
+            vec![(0i64, 0.0, 1.0)]
+        } else {
+            axis(y, geometry.origin_y)
+        };
+        let mut cells = Vec::new();
+        for &(iy, dy, wy) in &ys {
+            for &(ix, dx, wx) in &xs {
+                if dx * dx + dy * dy <= r * r && wx * wy > 0.0 {
+                    cells.push((ix, iy, wx * wy));
+                }
+            }
+        }
+        let total: f64 = cells.iter().map(|c| c.2).sum();
+        let (w, h) = (geometry.width as i64, geometry.height as i64);
+        for (ix, iy, wt) in cells {
+            if (0..w).contains(&ix) && (0..h).contains(&iy) {
+                out.push(((iy * w + ix) as u32, wt / total));
+            }
+        }
+    }
+
+    /// The measurement of one cell's fractional counts: the Dempster combination of its
+    /// obstacle support and its ground support (module documentation); `mean_ln_alpha_md` is
+    /// ln α_MD in `Mean` mode. Vacuous when both counts are below [`COUNT_CUTOFF`].
+    pub fn bpa(&self, c: &Counts, mean_ln_alpha_md: f64) -> Mass {
+        if c.obstacle < COUNT_CUTOFF && c.ground < COUNT_CUTOFF {
+            return Mass::VACUOUS;
+        }
+        let m = &self.params.model;
+        // Both supports stay below certainty, so their conflict K stays below 1.
+        const CAP: f64 = 1.0 - 1e-9;
+        let occupied = (-(c.obstacle * m.alpha_fa.ln()).exp_m1()).min(CAP);
+        let ln_md = match m.alpha_md {
+            super::AlphaMdMode::Mean { .. } => c.ground * mean_ln_alpha_md,
+            super::AlphaMdMode::PerPoint => c.ln_alpha_md,
+        };
+        let free = (-ln_md.exp_m1()).min(CAP);
+        Mass::occupied(occupied).dempster(&Mass::free(free)).mass
+    }
+
+    /// Kernel tables for every σ level the scan needs, and the points to spread.
+    fn prepare(
+        &self,
+        scan: &ScanInput<'_>,
+        g: &GridGeometry,
+    ) -> (Vec<std::rc::Rc<AxisKernel>>, Vec<Spread>) {
+        let p = &self.params;
+        let area = g.cell_area();
+        let res = g.resolution;
+        let one_row = g.height == 1;
+        let by_range = p.heading_sigma_deg > 0.0;
+        let levels = if by_range {
+            (MAX_RANGE / RANGE_BAND).ceil() as usize + 1
+        } else {
+            1
+        };
+        let mut table: Vec<Option<usize>> = vec![None; levels];
+        let mut kernels: Vec<std::rc::Rc<AxisKernel>> = Vec::new();
+        let mut spreads = Vec::with_capacity(scan.points.len());
+        for (i, pt) in scan.points.iter().enumerate() {
+            let Some(counts) = point_counts(&p.model, scan, i, 1.0, area) else {
+                continue;
+            };
+            let level = if by_range {
+                let o = scan.origin(i);
+                let r = f64::from((pt.x - o.x).hypot(pt.y - o.y));
+                ((r / RANGE_BAND) as usize).min(levels - 1)
+            } else {
+                0
+            };
+            let k = *table[level].get_or_insert_with(|| {
+                let sigma = p.sigma_at((level as f64 + 0.5) * RANGE_BAND).max(1e-9);
+                kernels.push(cached_kernel(sigma, p.radius_sigmas * sigma, res));
+                kernels.len() - 1
+            });
+            let half = kernels[k].half as i64;
+            let (ix, qx) = slot((f64::from(pt.x) - g.origin_x) / res);
+            let (iy, qy) = if one_row {
+                (0, 0)
+            } else {
+                slot((f64::from(pt.y) - g.origin_y) / res)
+            };
+            let hy = if one_row { 0 } else { half };
+            if ix + half < 0
+                || ix - half >= g.width as i64
+                || iy + hy < 0
+                || iy - hy >= g.height as i64
+            {
+                continue;
+            }
+            spreads.push(Spread {
+                ix,
+                iy,
+                qx,
+                qy,
+                kernel: k,
+                counts,
+            });
+        }
+        (kernels, spreads)
+    }
+}
+
+impl SensorModel for FaultTolerant {
+    fn measure(&self, scan: &ScanInput<'_>, g: &GridGeometry, out: &mut Vec<CellMass>) {
+        out.clear();
+        let model = &self.params.model;
+        let (kernels, spreads) = self.prepare(scan, g);
+        if spreads.is_empty() {
+            super::add_free_space(model, scan, g, out);
+            return;
+        }
+        let unit = AxisKernel::unit();
+        let one_row = g.height == 1;
+        let ykernel = |k: usize| if one_row { &unit } else { &kernels[k] };
+        let (w, h) = (g.width as i64, g.height as i64);
+        // Bounding box of all kernels, clipped to the grid.
+        let (mut x0, mut x1, mut y0, mut y1) = (w, 0i64, h, 0i64);
+        for s in &spreads {
+            let hx = kernels[s.kernel].half as i64;
+            let hy = ykernel(s.kernel).half as i64;
+            x0 = x0.min((s.ix - hx).max(0));
+            x1 = x1.max((s.ix + hx + 1).min(w));
+            y0 = y0.min((s.iy - hy).max(0));
+            y1 = y1.max((s.iy + hy + 1).min(h));
+        }
+        let bw = (x1 - x0) as usize;
+        let stripe_rows = (STRIPE_CELLS / bw).max(1) as i64;
+        let per_point = matches!(model.alpha_md, super::AlphaMdMode::PerPoint);
+        let mean = mean_ln(model, scan, g);
+        let rows = (stripe_rows.min(y1 - y0)) as usize;
+        let ln_fa = model.alpha_fa.ln();
+        SCRATCH.with_borrow_mut(|scratch| {
+            let [obstacle, ground, ln_md] = &mut scratch.channels;
+            for (c, on) in [
+                (&mut *obstacle, true),
+                (&mut *ground, true),
+                (&mut *ln_md, per_point),
+            ] {
+                // Cleared after each use, so only growth needs zeroing.
+                if on && c.len() < rows * bw {
+                    c.resize(rows * bw, 0.0);
+                }
+            }
+            let touched = &mut scratch.touched;
+            touched.clear();
+            touched.resize(rows, (usize::MAX, 0));
+            self.accumulate(
+                &Accumulation {
+                    kernels: &kernels,
+                    unit: &unit,
+                    one_row,
+                    spreads: &spreads,
+                    bbox: (x0, x1, y0, y1),
+                    stripe_rows,
+                    per_point,
+                    mean,
+                    ln_fa,
+                    row_width: g.width,
+                },
+                obstacle,
+                ground,
+                ln_md,
+                touched,
+                out,
+            );
+        });
+        super::add_free_space(model, scan, g, out);
+    }
+}
+
+/// Reused accumulators (per thread): zero outside a call.
+#[derive(Default)]
+struct Scratch {
+    channels: [Vec<f32>; 3],
+    touched: Vec<(usize, usize)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+/// What one accumulation pass reads.
+struct Accumulation<'a> {
+    kernels: &'a [std::rc::Rc<AxisKernel>],
+    unit: &'a AxisKernel,
+    one_row: bool,
+    spreads: &'a [Spread],
+    /// Columns x0..x1, rows y0..y1 of the grid.
+    bbox: (i64, i64, i64, i64),
+    stripe_rows: i64,
+    per_point: bool,
+    mean: f64,
+    ln_fa: f64,
+    row_width: usize,
+}
+
+impl FaultTolerant {
+    /// Spreads every point into the accumulators, stripe by stripe, and reads each stripe
+    /// out into `out` in cell order (clearing what it read).
+    #[allow(clippy::too_many_arguments)]
+    fn accumulate(
+        &self,
+        a: &Accumulation<'_>,
+        obstacle: &mut [f32],
+        ground: &mut [f32],
+        ln_md: &mut [f32],
+        touched: &mut [(usize, usize)],
+        out: &mut Vec<CellMass>,
+    ) {
+        let (x0, x1, y0, y1) = a.bbox;
+        let bw = (x1 - x0) as usize;
+        let (kernels, spreads, per_point, stripe_rows) =
+            (a.kernels, a.spreads, a.per_point, a.stripe_rows);
+        let ykernel = |k: usize| if a.one_row { a.unit } else { &kernels[k] };
+        let mut sy0 = y0;
+        while sy0 < y1 {
+            let sy1 = (sy0 + stripe_rows).min(y1);
+            for s in spreads {
+                let kx = &kernels[s.kernel];
+                let ky = ykernel(s.kernel);
+                let (hx, hy) = (kx.half as i64, ky.half as i64);
+                if s.iy + hy < sy0 || s.iy - hy >= sy1 {
+                    continue;
+                }
+                let wx = kx.row(s.qx);
+                let wy = ky.row(s.qy);
+                let chords = ky.chords(s.qy);
+                // The disc: per kernel row, the kernel columns inside it; normalised over
+                // the whole disc so the point counts once.
+                let inv_total = if a.one_row {
+                    let t = kx.sum(s.qx, 0, kx.width());
+                    if t > 0.0 {
+                        1.0 / t
+                    } else {
+                        0.0
+                    }
+                } else {
+                    kx.inv_total[s.qx * OFFSETS + s.qy]
+                };
+                if inv_total == 0.0 {
+                    continue;
+                }
+                // Columns of the kernel inside the grid.
+                let gx0 = (x0 - (s.ix - hx)).max(0) as usize;
+                let gx1 = (x1 - (s.ix - hx)).max(0) as usize;
+                let ky0 = (sy0 - (s.iy - hy)).max(0) as usize;
+                let ky1 = ((sy1 - (s.iy - hy)).max(0) as usize).min(wy.len());
+                let c = &s.counts;
+                let (value, channel) = if c.obstacle > 0.0 {
+                    (c.obstacle * inv_total, &mut *obstacle)
+                } else {
+                    (c.ground * inv_total, &mut *ground)
+                };
+                let ln_value = c.ln_alpha_md * inv_total;
+                let table = if kx.spans.is_empty() || a.one_row {
+                    &[][..]
+                } else {
+                    let w = kx.width();
+                    &kx.spans[(s.qx * OFFSETS + s.qy) * w..][..w]
+                };
+                for k in ky0..ky1 {
+                    let (lo, hi) = if let Some(&(lo, hi)) = table.get(k) {
+                        (usize::from(lo), usize::from(hi))
+                    } else {
+                        let ch = chords[k];
+                        if ch < 0.0 {
+                            continue;
+                        }
+                        kx.within(s.qx, ch)
+                    };
+                    let (lo, hi) = (lo.max(gx0), hi.min(gx1));
+                    if lo >= hi {
+                        continue;
+                    }
+                    let c0 = (s.ix - hx + lo as i64 - x0) as usize;
+                    let c1 = c0 + (hi - lo);
+                    let row = (s.iy - hy + k as i64 - sy0) as usize;
+                    let base = row * bw;
+                    let t = &mut touched[row];
+                    *t = (t.0.min(c0), t.1.max(c1));
+                    let wyk = wy[k];
+                    let scale = (value * f64::from(wyk)) as f32;
+                    for (a, &wk) in channel[base + c0..base + c1].iter_mut().zip(&wx[lo..hi]) {
+                        *a += scale * wk;
+                    }
+                    if per_point && c.ground > 0.0 {
+                        let scale = (ln_value * f64::from(wyk)) as f32;
+                        for (a, &wk) in ln_md[base + c0..base + c1].iter_mut().zip(&wx[lo..hi]) {
+                            *a += scale * wk;
+                        }
+                    }
+                }
+            }
+            // Read the touched part of each row out in cell order, and clear it.
+            for (row, t) in touched.iter_mut().enumerate().take((sy1 - sy0) as usize) {
+                let (lo, hi) = *t;
+                if lo >= hi {
+                    continue;
+                }
+                let base = row * bw;
+                let gy = (sy0 as usize + row) * a.row_width + x0 as usize;
+                let cut = COUNT_CUTOFF as f32;
+                for col in lo..hi {
+                    let k = base + col;
+                    let (o, gr) = (obstacle[k], ground[k]);
+                    if o < cut && gr < cut {
+                        continue;
+                    }
+                    let ln = if per_point { ln_md[k] } else { 0.0 };
+                    let mass = self.bpa_fast(f64::from(o), f64::from(gr), f64::from(ln), a);
+                    out.push(CellMass {
+                        index: (gy + col) as u32,
+                        mass,
+                    });
+                }
+                obstacle[base + lo..base + hi].fill(0.0);
+                ground[base + lo..base + hi].fill(0.0);
+                if per_point {
+                    ln_md[base + lo..base + hi].fill(0.0);
+                }
+                *t = (usize::MAX, 0);
+            }
+            sy0 = sy1;
+        }
+    }
+
+    /// [`FaultTolerant::bpa`] of counts at or above the cut-off, with ln α_FA precomputed
+    /// and the combination skipped where one support is zero.
+    fn bpa_fast(&self, obstacle: f64, ground: f64, ln_alpha_md: f64, a: &Accumulation<'_>) -> Mass {
+        const CAP: f64 = 1.0 - 1e-9;
+        let ln_md = if a.per_point {
+            ln_alpha_md
+        } else {
+            ground * a.mean
+        };
+        if obstacle == 0.0 {
+            return Mass::free((-ln_md.exp_m1()).min(CAP));
+        }
+        let occupied = (-(obstacle * a.ln_fa).exp_m1()).min(CAP);
+        if ground == 0.0 {
+            return Mass::occupied(occupied);
+        }
+        let free = (-ln_md.exp_m1()).min(CAP);
+        Mass::occupied(occupied).dempster(&Mass::free(free)).mass
+    }
+}
+
+/// The error function, Abramowitz & Stegun 7.1.26 (|error| < 1.5·10⁻⁷).
+pub fn erf(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let y = 1.0 - poly * (-x * x).exp();
+    if x >= 0.0 {
+        y
+    } else {
+        -y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ground::Label;
+    use crate::sensor_model::AlphaMdMode;
+    use nalgebra::Point3;
+
+    fn grid() -> GridGeometry {
+        GridGeometry {
+            origin_x: -5.0,
+            origin_y: -5.0,
+            resolution: 0.1,
+            width: 100,
+            height: 100,
+        }
+    }
+
+    #[test]
+    fn exact_kernel_conserves_the_point_count() {
+        let g = grid();
+        let ft = FaultTolerant::default();
+        let mut k = Vec::new();
+        ft.kernel(&g, 0.123, -0.456, 0.25, &mut k);
+        let total: f64 = k.iter().map(|c| c.1).sum();
+        assert!((total - 1.0).abs() < 1e-9, "{total}");
+        // A disc of 3σ = 0.75 m radius: about π · 7.5² ≈ 177 cells, peak at the point's cell.
+        assert!(k.len() >= 165 && k.len() <= 190, "{}", k.len());
+        let peak = k.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        assert_eq!(peak.0 as usize, g.index_of(0.123, -0.456).unwrap());
+        // Near the edge, the part past the grid is lost.
+        ft.kernel(&g, -4.98, 0.0, 0.25, &mut k);
+        let total: f64 = k.iter().map(|c| c.1).sum();
+        assert!(total > 0.4 && total < 0.6, "{total}");
+        // 1-D grid.
+        let line = GridGeometry {
+            origin_x: 0.0,
+            origin_y: -0.05,
+            resolution: 0.1,
+            width: 50,
+            height: 1,
+        };
+        ft.kernel(&line, 2.5, 0.0, 0.25, &mut k);
+        assert!((k.iter().map(|c| c.1).sum::<f64>() - 1.0).abs() < 1e-9);
+        assert!((erf(0.5) - 0.520_499_877_8).abs() < 2e-7);
+        assert!((erf(-0.5) + 0.520_499_877_8).abs() < 2e-7);
+    }
+
+    #[test]
+    fn bpa_is_the_dempster_combination_of_both_supports() {
+        let ft = FaultTolerant::default();
+        let ln_md = 0.9f64.ln();
+        let counts = |o: f64, gr: f64| Counts {
+            obstacle: o,
+            ground: gr,
+            ln_alpha_md: 0.0,
+        };
+        // n_O = 0.5, n_G = 2: o = 1 − 0.15^0.5, f = 1 − 0.81, K = o·f.
+        let o = 1.0 - 0.15f64.sqrt();
+        let f = 1.0 - 0.81;
+        let k = o * f;
+        let m = ft.bpa(&counts(0.5, 2.0), ln_md);
+        assert!(
+            (m.occupied - o * (1.0 - f) / (1.0 - k)).abs() < 1e-12,
+            "{m:?}"
+        );
+        assert!((m.free - f * (1.0 - o) / (1.0 - k)).abs() < 1e-12, "{m:?}");
+        assert!((m.unknown - (1.0 - o) * (1.0 - f) / (1.0 - k)).abs() < 1e-12);
+        // Integer counts with both kinds are not case 4: the ground evidence stays.
+        let m = ft.bpa(&counts(1.0, 5.0), ln_md);
+        assert!(m.free > 0.0 && m.occupied < 0.85, "{m:?}");
+        // One kind alone is the plain model's BPA.
+        let m = ft.bpa(&counts(2.0, 0.0), ln_md);
+        assert!((m.occupied - 0.9775).abs() < 1e-12 && m.free == 0.0);
+        let m = ft.bpa(&counts(0.0, 3.0), ln_md);
+        assert!((m.free - 0.271).abs() < 1e-12 && m.occupied == 0.0);
+        // Below the cut-off: no measurement; one count above it is enough.
+        let (below, above) = (0.9 * COUNT_CUTOFF, 1.1 * COUNT_CUTOFF);
+        assert!(ft.bpa(&counts(below, below), ln_md).is_vacuous());
+        assert!(!ft.bpa(&counts(0.0, above), ln_md).is_vacuous());
+        assert!(!ft.bpa(&counts(above, 0.0), ln_md).is_vacuous());
+        assert!(!ft.bpa(&counts(COUNT_CUTOFF, 0.0), ln_md).is_vacuous());
+        // Saturated supports on both sides: defined, equal, no NaN.
+        let m = ft.bpa(&counts(1e4, 1e4), ln_md);
+        assert!(
+            m.occupied.is_finite() && (m.occupied - m.free).abs() < 1e-6,
+            "{m:?}"
+        );
+        // Per-point mode takes the accumulated ln α.
+        let pp = FaultTolerant {
+            params: FaultTolerantParams {
+                model: Vlp16Params {
+                    alpha_md: AlphaMdMode::PerPoint,
+                    ..Vlp16Params::default()
+                },
+                ..FaultTolerantParams::default()
+            },
+        };
+        let m = pp.bpa(
+            &Counts {
+                obstacle: 0.0,
+                ground: 2.0,
+                ln_alpha_md: 0.72f64.ln(),
+            },
+            0.0,
+        );
+        assert!((m.free - 0.28).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sigma_grows_with_range_by_the_heading_error() {
+        let p = FaultTolerantParams {
+            sigma: 0.1,
+            heading_sigma_deg: 0.5,
+            ..Default::default()
+        };
+        let t = 40.0 * 0.5f64.to_radians();
+        assert!((p.sigma_at(40.0) - (0.01 + t * t).sqrt()).abs() < 1e-12);
+        assert_eq!(p.sigma_at(0.0), 0.1);
+        assert_eq!(p.sigma_at(500.0), p.sigma_at(MAX_RANGE));
+        assert_eq!(FaultTolerantParams::default().sigma_at(80.0), 0.1);
+    }
+
+    /// The reference: exact kernels, counts summed per cell, the same BPA.
+    fn reference(ft: &FaultTolerant, scan: &ScanInput<'_>, g: &GridGeometry) -> Vec<CellMass> {
+        let mut acc = std::collections::BTreeMap::<u32, Counts>::new();
+        let mut k = Vec::new();
+        for (i, p) in scan.points.iter().enumerate() {
+            let Some(unit) = point_counts(&ft.params.model, scan, i, 1.0, g.cell_area()) else {
+                continue;
+            };
+            let o = scan.origin(i);
+            let r = f64::from((p.x - o.x).hypot(p.y - o.y));
+            let sigma = if ft.params.heading_sigma_deg > 0.0 {
+                ft.params
+                    .sigma_at(((r / RANGE_BAND).floor() + 0.5) * RANGE_BAND)
+            } else {
+                ft.params.sigma
+            };
+            ft.kernel(g, f64::from(p.x), f64::from(p.y), sigma, &mut k);
+            for &(cell, w) in &k {
+                let c = acc.entry(cell).or_default();
+                c.obstacle += unit.obstacle * w;
+                c.ground += unit.ground * w;
+                c.ln_alpha_md += unit.ln_alpha_md * w;
+            }
+        }
+        let mean = mean_ln(&ft.params.model, scan, g);
+        acc.into_iter()
+            .map(|(index, c)| CellMass {
+                index,
+                mass: ft.bpa(&c, mean),
+            })
+            .filter(|c| !c.mass.is_vacuous())
+            .collect()
+    }
+
+    fn scene() -> (Vec<Point3<f32>>, Vec<Label>) {
+        // Ground in a fan, a wall at x = 3 m, points just outside the grid's edges, one
+        // far outside, one dropped.
+        let mut points = Vec::new();
+        let mut labels = Vec::new();
+        for k in 0..400 {
+            let a = k as f32 * 0.0157;
+            let r = 1.0 + (k % 37) as f32 * 0.11;
+            points.push(Point3::new(r * a.cos(), r * a.sin(), 0.0));
+            labels.push(Label::Ground);
+        }
+        for k in 0..60 {
+            points.push(Point3::new(
+                3.0,
+                -1.0 + 0.033 * k as f32,
+                0.4 + (k % 5) as f32 * 0.3,
+            ));
+            labels.push(Label::Obstacle);
+        }
+        for p in [(-5.1f32, 0.0f32), (4.95, 4.95), (0.0, -5.05), (40.0, 0.0)] {
+            points.push(Point3::new(p.0, p.1, 0.5));
+            labels.push(Label::Obstacle);
+        }
+        points.push(Point3::new(1.0, 1.0, 3.0));
+        labels.push(Label::Dropped);
+        (points, labels)
+    }
+
+    fn assert_matches(fast: &[CellMass], slow: &[CellMass], sigma: f64) {
+        assert!(fast.windows(2).all(|w| w[0].index < w[1].index));
+        // The tabulated offsets move a point by δ ≤ res/128 = 0.8 mm, which changes a
+        // cell's weight by up to about δ/σ of the peak (masses agree to ~5e-4/σ) and may
+        // move a cell at the disc's edge in or out, which changes the normalisation of the
+        // point's ~π(3σ/res)² cells by about 1 % of the peak, (res/σ)²/(2π) · 1 %.
+        let tol = 5e-4 / sigma + 0.01 * (0.1 / sigma).powi(2);
+        let big: Vec<_> = slow
+            .iter()
+            .filter(|c| c.mass.occupied + c.mass.free > 0.05)
+            .collect();
+        assert!(big.len() > 50, "{}", big.len());
+        for c in big {
+            let f = fast
+                .iter()
+                .find(|x| x.index == c.index)
+                .unwrap_or_else(|| panic!("cell {} missing", c.index));
+            assert!(
+                (f.mass.occupied - c.mass.occupied).abs() < tol
+                    && (f.mass.free - c.mass.free).abs() < tol,
+                "cell {}: {:?} vs {:?}",
+                c.index,
+                f.mass,
+                c.mass
+            );
+        }
+        assert!((fast.len() as f64 - slow.len() as f64).abs() < 0.05 * slow.len() as f64);
+    }
+
+    #[test]
+    fn fast_path_matches_the_exact_kernels() {
+        let g = grid();
+        let (points, labels) = scene();
+        let origins = [Point3::new(0.0f32, 0.0, 1.9)];
+        let scan = ScanInput {
+            points: &points,
+            labels: &labels,
+            origins: &origins,
+            ground_z: 0.0,
+        };
+        for (sigma, heading, alpha_md) in [
+            (
+                0.2,
+                0.0,
+                AlphaMdMode::Mean {
+                    from: 2.0,
+                    to: 30.0,
+                },
+            ),
+            (0.1, 0.0, AlphaMdMode::PerPoint),
+            (
+                0.1,
+                2.0,
+                AlphaMdMode::Mean {
+                    from: 2.0,
+                    to: 30.0,
+                },
+            ),
+        ] {
+            let ft = FaultTolerant {
+                params: FaultTolerantParams {
+                    model: Vlp16Params {
+                        alpha_md,
+                        ..Default::default()
+                    },
+                    sigma,
+                    heading_sigma_deg: heading,
+                    radius_sigmas: 3.0,
+                },
+            };
+            let mut fast = Vec::new();
+            ft.measure(&scan, &g, &mut fast);
+            assert_matches(&fast, &reference(&ft, &scan, &g), sigma);
+        }
+    }
+
+    #[test]
+    fn stripes_give_the_same_measurement() {
+        // A grid wide enough that STRIPE_CELLS rows split the bounding box.
+        let g = GridGeometry {
+            origin_x: -3000.0,
+            origin_y: -5.0,
+            resolution: 0.1,
+            width: 60_000,
+            height: 100,
+        };
+        let (mut points, mut labels) = scene();
+        points.push(Point3::new(2990.0, 2.0, 0.5));
+        labels.push(Label::Obstacle);
+        points.push(Point3::new(-2990.0, -2.0, 0.5));
+        labels.push(Label::Obstacle);
+        let origins = [Point3::new(0.0f32, 0.0, 1.9)];
+        let scan = ScanInput {
+            points: &points,
+            labels: &labels,
+            origins: &origins,
+            ground_z: 0.0,
+        };
+        const { assert!(STRIPE_CELLS / 60_000 < 100) };
+        let ft = FaultTolerant {
+            params: FaultTolerantParams {
+                sigma: 0.15,
+                ..Default::default()
+            },
+        };
+        let mut fast = Vec::new();
+        ft.measure(&scan, &g, &mut fast);
+        assert_matches(&fast, &reference(&ft, &scan, &g), 0.15);
+    }
+
+    #[test]
+    fn one_dimensional_grid_takes_the_whole_kernel_on_its_row() {
+        let line = GridGeometry {
+            origin_x: 0.0,
+            origin_y: -0.05,
+            resolution: 0.1,
+            width: 50,
+            height: 1,
+        };
+        let points = [Point3::new(2.55f32, 0.3, 0.5)];
+        let labels = [Label::Obstacle];
+        let origins = [Point3::new(0.0f32, 0.0, 1.9)];
+        let scan = ScanInput {
+            points: &points,
+            labels: &labels,
+            origins: &origins,
+            ground_z: 0.0,
+        };
+        let ft = FaultTolerant {
+            params: FaultTolerantParams {
+                sigma: 0.25,
+                ..Default::default()
+            },
+        };
+        let mut out = Vec::new();
+        ft.measure(&scan, &line, &mut out);
+        // m(O) = 1 − 0.15^w per cell; recover w and check it sums to the point's weight in
+        // the cells at or above the cut-off.
+        let total: f64 = out
+            .iter()
+            .map(|c| (1.0 - c.mass.occupied).ln() / 0.15f64.ln())
+            .sum();
+        let mut k = Vec::new();
+        ft.kernel(&line, 2.55, 0.3, 0.25, &mut k);
+        let expected: f64 = k.iter().map(|c| c.1).filter(|&w| w >= COUNT_CUTOFF).sum();
+        assert!((total - expected).abs() < 1e-3, "{total} {expected}");
+        assert_eq!(out.len(), k.iter().filter(|c| c.1 >= COUNT_CUTOFF).count());
+        let peak = out
+            .iter()
+            .max_by(|a, b| a.mass.occupied.total_cmp(&b.mass.occupied))
+            .unwrap();
+        assert_eq!(peak.index, 25);
+        assert!(out.iter().all(|c| c.mass.free == 0.0));
+    }
+}
