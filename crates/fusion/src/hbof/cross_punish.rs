@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 use super::predict::{sort_indices, ParticleCells};
-use super::{HbofParams, Particles};
+use super::{HbofParams, Particles, PunishMode};
 use crate::grid::GridGeometry;
 
 /// Sample times per sign (K).
@@ -56,22 +56,26 @@ pub fn collision_time(
     (dist2 * dv2 + 2.0 * s * dot + s * s < cell * cell * dv2).then(|| s / dv2)
 }
 
-/// Punishes colliding particles in place; returns how many were punished.
-///
-/// With `cell_start` (particles grouped by cell), each cell's weights are rescaled
-/// afterwards so its total dynamic mass is unchanged: punishment reshapes the cell's
-/// velocity distribution but does not take belief away from "dynamic". (Taken away, the
-/// lost mass returns as appearing conflict K_App and is redrawn as unknown-velocity
-/// particles — the opposite of what cross-punishment is for; measured on step_response.)
-pub fn punish(
-    p: &mut Particles,
-    cell_start: Option<&[u32]>,
-    g: &GridGeometry,
-    params: &HbofParams,
-) -> usize {
+/// What one cross-punishment pass did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PunishStats {
+    /// Particles whose weight was multiplied by a γ < 1.
+    pub punished: usize,
+    /// Cells holding at least one punished particle (0 without `cell_start`).
+    pub cells: usize,
+    /// Σ w·(1 − γ) over the punished particles: the weight the factors took away, before
+    /// any per-cell rescaling.
+    pub weight_moved: f64,
+    /// Σ w over all particles before the pass.
+    pub weight_total: f64,
+}
+
+/// γ per particle (1 where it collides with no candidate) from the space-time hash (module
+/// documentation).
+pub fn hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Vec<f32> {
     let n = p.len();
     if n < 2 || params.punish_candidates == 0 {
-        return 0;
+        return vec![1.0; n];
     }
     let size = 2.0 * g.resolution;
     let bw = ((g.width as f64 * g.resolution) / size).ceil().max(1.0) as usize;
@@ -109,10 +113,14 @@ pub fn punish(
             // each member is tested against its neighbours in bucket order.
             const RUNS: usize = 64;
             let hashed = members.len();
-            let runs: Vec<usize> = (0..=RUNS)
+            // Run r ends before the first bucket that reaches member hashed·r/RUNS; the
+            // last run ends after the last bucket (else the last non-empty bucket, whose
+            // end is `hashed`, would be left out).
+            let mut runs: Vec<usize> = (0..=RUNS)
                 .map(|r| start[1..].partition_point(|&v| (v as usize) < hashed * r / RUNS))
                 .collect();
-            let (members, start, pp) = (&members, &start, &*p);
+            runs[RUNS] = start.len() - 1;
+            let (members, start, pp) = (&members, &start, p);
             runs.par_windows(2).for_each(|run| {
                 for b in run[0]..run[1] {
                     let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
@@ -161,44 +169,121 @@ pub fn punish(
             });
         }
     }
-    let gammas: Vec<f32> = gammas
+    gammas
         .into_iter()
         .map(|g| f32::from_bits(g.into_inner()))
-        .collect();
-    let mut punished = 0;
-    let apply = |w: &mut [f32], gm: &[f32]| {
-        let before: f64 = w.iter().map(|&v| f64::from(v)).sum();
-        let mut after = 0.0f64;
-        let mut count = 0;
+        .collect()
+}
+
+/// γ of particle `i` from every other particle (O(N)): the reference the hashed search is
+/// measured and tested against. A particle colliding with several others takes the
+/// smallest γ.
+pub fn exhaustive_gamma(p: &Particles, i: usize, g: &GridGeometry, params: &HbofParams) -> f32 {
+    let pos = |i: usize| [f64::from(p.x[i]), f64::from(p.y[i])];
+    let vel = |i: usize| [f64::from(p.vx[i]), f64::from(p.vy[i])];
+    let earliest = (0..p.len())
+        .filter(|&j| j != i)
+        .filter_map(|j| collision_time(pos(i), vel(i), pos(j), vel(j), g.resolution, params.t_max))
+        .map(f64::abs)
+        .fold(f64::INFINITY, f64::min);
+    if earliest.is_finite() {
+        gamma(earliest, params.gamma_max, params.t_max) as f32
+    } else {
+        1.0
+    }
+}
+
+/// [`exhaustive_gamma`] of every particle (O(N²)).
+pub fn exhaustive_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Vec<f32> {
+    (0..p.len())
+        .into_par_iter()
+        .map(|i| exhaustive_gamma(p, i, g, params))
+        .collect()
+}
+
+/// Multiplies each particle's weight by its γ. With `cell_start` (particles grouped by
+/// cell) the punished cells are counted, and with `rescale` each cell's weights are then
+/// rescaled so its total dynamic mass is unchanged ([`PunishMode::Reshape`]); otherwise
+/// the weight is lost ([`PunishMode::Lose`]).
+pub fn apply_gammas(
+    p: &mut Particles,
+    gammas: &[f32],
+    cell_start: Option<&[u32]>,
+    rescale: bool,
+) -> PunishStats {
+    /// (weight before, weight after, particles punished, weight moved) of one range.
+    fn apply(w: &mut [f32], gm: &[f32]) -> (f64, f64, usize, f64) {
+        let (mut before, mut after, mut count, mut moved) = (0.0f64, 0.0f64, 0, 0.0f64);
         for (v, g) in w.iter_mut().zip(gm) {
+            before += f64::from(*v);
             if *g < 1.0 {
+                moved += f64::from(*v) * (1.0 - f64::from(*g));
                 *v *= g;
                 count += 1;
             }
             after += f64::from(*v);
         }
-        (before, after, count)
+        (before, after, count, moved)
+    }
+    let mut stats = PunishStats {
+        weight_total: p.w.iter().map(|&v| f64::from(v)).sum(),
+        ..PunishStats::default()
     };
     match cell_start {
         Some(start) => {
             for c in 0..start.len() - 1 {
                 let (a, b) = (start[c] as usize, start[c + 1] as usize);
-                if b - a < 2 {
-                    // A lone particle cannot be reshaped against others in its cell.
-                    punished += usize::from(b == a + 1 && gammas[a] < 1.0);
+                if b == a {
                     continue;
                 }
-                let (before, after, count) = apply(&mut p.w[a..b], &gammas[a..b]);
-                punished += count;
-                if count > 0 && after > 0.0 {
-                    let k = (before / after) as f32;
-                    p.w[a..b].iter_mut().for_each(|v| *v *= k);
+                if b == a + 1 && rescale {
+                    // A lone particle cannot be reshaped against others in its cell.
+                    if gammas[a] < 1.0 {
+                        stats.punished += 1;
+                        stats.cells += 1;
+                        stats.weight_moved += f64::from(p.w[a]) * (1.0 - f64::from(gammas[a]));
+                    }
+                    continue;
+                }
+                let (before, after, count, moved) = apply(&mut p.w[a..b], &gammas[a..b]);
+                if count > 0 {
+                    stats.punished += count;
+                    stats.cells += 1;
+                    stats.weight_moved += moved;
+                    if rescale && after > 0.0 {
+                        let k = (before / after) as f32;
+                        p.w[a..b].iter_mut().for_each(|v| *v *= k);
+                    }
                 }
             }
         }
-        None => punished = apply(&mut p.w, &gammas).2,
+        None => {
+            let (_, _, count, moved) = apply(&mut p.w, gammas);
+            stats.punished = count;
+            stats.weight_moved = moved;
+        }
     }
-    punished
+    stats
+}
+
+/// Punishes colliding particles in place (hashed search, then [`apply_gammas`]).
+///
+/// With `cell_start` (particles grouped by cell) and [`PunishMode::Reshape`], each cell's
+/// weights are rescaled afterwards so its total dynamic mass is unchanged: punishment
+/// reshapes the cell's velocity distribution but does not take belief away from
+/// "dynamic". With [`PunishMode::Lose`] (or ungrouped particles) the punished weight is
+/// lost, as the thesis has it (Eq. 3.16 multiplies the weights; the cell's update then
+/// renormalises it with its static part, Eq. 3.12) — the lost mass can come back as
+/// appearing conflict K_App and be redrawn as unknown-velocity particles.
+pub fn punish(
+    p: &mut Particles,
+    cell_start: Option<&[u32]>,
+    g: &GridGeometry,
+    params: &HbofParams,
+) -> PunishStats {
+    let gammas = hashed_gammas(p, g, params);
+    let rescale = params.punish_mode == PunishMode::Reshape;
+    apply_gammas(p, &gammas, cell_start, rescale)
 }
 
 #[cfg(test)]
@@ -252,9 +337,153 @@ mod tests {
             cross_punishment: true,
             ..Default::default()
         };
-        let punished = punish(&mut p, None, &g, &params);
-        assert_eq!(punished, 2);
+        let stats = punish(&mut p, None, &g, &params);
+        assert_eq!(stats.punished, 2);
+        assert!((stats.weight_moved - 0.5).abs() < 1e-6 && stats.weight_total == 4.0);
         assert!((p.w[0] - 0.75).abs() < 1e-6 && (p.w[1] - 0.75).abs() < 1e-6);
         assert_eq!((p.w[2], p.w[3]), (1.0, 1.0));
+    }
+
+    /// Particles in a 4 m × 4 m patch, velocities in ±3 m/s, drawn from a seeded stream.
+    fn patch(n: usize, seed: u64) -> Particles {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut p = Particles::default();
+        for _ in 0..n {
+            p.push(
+                rng.random_range(8.0..12.0),
+                rng.random_range(8.0..12.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(0.1..1.0),
+            );
+        }
+        p
+    }
+
+    fn field() -> GridGeometry {
+        GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.1,
+            width: 200,
+            height: 200,
+        }
+    }
+
+    #[test]
+    fn the_hash_finds_a_subset_of_the_exhaustive_collisions_with_their_exact_gamma() {
+        let g = field();
+        for (n, candidates) in [(60, 4), (400, 4), (400, 64)] {
+            let p = patch(n, n as u64);
+            let params = HbofParams {
+                punish_candidates: candidates,
+                cross_punishment: true,
+                t_max: 0.7,
+                ..Default::default()
+            };
+            let hashed = hashed_gammas(&p, &g, &params);
+            let exact = exhaustive_gammas(&p, &g, &params);
+            let mut found = 0;
+            for (i, (h, e)) in hashed.iter().zip(&exact).enumerate() {
+                // The hash tests fewer pairs: never a stronger punishment than the truth.
+                assert!(*h >= *e - 1e-6, "particle {i}: hashed {h} < exact {e}");
+                if *h < 1.0 {
+                    assert!(*e < 1.0, "particle {i} punished without a collision");
+                    found += 1;
+                }
+            }
+            let colliding = exact.iter().filter(|&&e| e < 1.0).count();
+            assert!(
+                colliding > n / 10,
+                "{colliding} of {n}: the patch must collide"
+            );
+            assert!(found > 0 && found <= colliding);
+        }
+    }
+
+    #[test]
+    fn exhaustive_gammas_of_hand_computed_pairs() {
+        let g = field();
+        let params = HbofParams {
+            t_max: 1.0,
+            gamma_max: 0.5,
+            ..Default::default()
+        };
+        let mut p = Particles::default();
+        // Head-on along y (motion in y), 2 m apart at 2 m/s each: meet at t = 0.5 s.
+        p.push(5.0, 5.0, 0.0, 2.0, 1.0);
+        p.push(5.0, 7.0, 0.0, -2.0, 1.0);
+        // Met 0.25 s ago (a collision in the past), diagonal: 0.5 m/s each way.
+        p.push(15.0, 15.0, 1.0, 1.0, 1.0);
+        p.push(14.5, 14.5, -1.0, -1.0, 1.0);
+        // A near miss just over one cell: closest approach 0.11 m.
+        p.push(3.0, 15.0, 1.0, 0.0, 1.0);
+        p.push(4.0, 15.11, -1.0, 0.0, 1.0);
+        let e = exhaustive_gammas(&p, &g, &params);
+        assert!(
+            (e[0] - 0.75).abs() < 1e-6 && (e[1] - 0.75).abs() < 1e-6,
+            "{e:?}"
+        );
+        // |t| = 0.25 s (they were together then): γ = 1 − 0.5 · 0.75.
+        assert!(
+            (e[2] - 0.625).abs() < 1e-6 && (e[3] - 0.625).abs() < 1e-6,
+            "{e:?}"
+        );
+        assert_eq!((e[4], e[5]), (1.0, 1.0));
+        // Exactly two particles: the hash finds the head-on pair in y too.
+        let mut two = Particles::default();
+        two.push(5.0, 5.0, 0.0, 2.0, 1.0);
+        two.push(5.0, 7.0, 0.0, -2.0, 1.0);
+        let h = hashed_gammas(&two, &g, &params);
+        assert!(
+            (h[0] - 0.75).abs() < 1e-6 && (h[1] - 0.75).abs() < 1e-6,
+            "{h:?}"
+        );
+        // A pair that meets just after T_max is not punished; T_max ≠ 1 changes γ.
+        assert_eq!(
+            collision_time([0.0, 0.0], [1.0, 0.0], [2.2, 0.0], [-1.0, 0.0], 0.1, 1.0),
+            None
+        );
+        let t = collision_time([0.0, 0.0], [1.0, 0.0], [2.2, 0.0], [-1.0, 0.0], 0.1, 2.0).unwrap();
+        assert!((t - 1.1).abs() < 1e-9, "{t}");
+        assert!((gamma(t, 0.5, 2.0) - 0.775).abs() < 1e-12);
+        // Particles leaving the grid at a sample time are not hashed there, and nothing
+        // outside collides.
+        let mut out = Particles::default();
+        out.push(0.05, 0.05, -30.0, 0.0, 1.0);
+        out.push(0.05, 0.05, -30.0, 0.0, 1.0);
+        assert_eq!(hashed_gammas(&out, &g, &params), vec![1.0, 1.0]);
+    }
+
+    #[test]
+    fn apply_gammas_reshapes_per_cell_or_loses_the_weight() {
+        // Cell 0: three particles (one lone-cell case in cell 1), grouped by cell.
+        let mut p = Particles::default();
+        p.push(0.0, 0.0, 0.0, 0.0, 0.2);
+        p.push(0.0, 0.0, 0.0, 0.0, 0.3);
+        p.push(0.0, 0.0, 0.0, 0.0, 0.5);
+        p.push(0.0, 0.0, 0.0, 0.0, 0.4);
+        let start = [0u32, 3, 4, 4];
+        let gammas = [0.5f32, 1.0, 0.8, 0.6];
+        let mut reshaped = p.clone();
+        let s = apply_gammas(&mut reshaped, &gammas, Some(&start), true);
+        assert_eq!((s.punished, s.cells), (3, 2));
+        let moved = 0.2 * 0.5 + 0.5 * 0.2 + 0.4 * 0.4;
+        assert!((s.weight_moved - moved).abs() < 1e-6 && (s.weight_total - 1.4).abs() < 1e-6);
+        // Cell 0 keeps its total 1.0, reshaped 0.1 : 0.3 : 0.4; the lone particle keeps its.
+        let cell0: f32 = reshaped.w[..3].iter().sum();
+        assert!((cell0 - 1.0).abs() < 1e-6, "{cell0}");
+        assert!((reshaped.w[0] / reshaped.w[1] - 1.0 / 3.0).abs() < 1e-6);
+        assert!((reshaped.w[3] - 0.4).abs() < 1e-6);
+        let mut lost = p.clone();
+        let s = apply_gammas(&mut lost, &gammas, Some(&start), false);
+        assert_eq!((s.punished, s.cells), (3, 2));
+        let total: f32 = lost.w.iter().sum();
+        assert!((f64::from(total) - (1.4 - moved)).abs() < 1e-6, "{total}");
+        let mut ungrouped = p;
+        let s = apply_gammas(&mut ungrouped, &gammas, None, true);
+        assert_eq!((s.punished, s.cells), (3, 0));
+        assert_eq!(ungrouped.w, lost.w);
     }
 }

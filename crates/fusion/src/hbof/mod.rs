@@ -30,7 +30,10 @@ use crate::evidential::CellMass;
 use crate::grid::GridGeometry;
 use crate::mass::Mass;
 
-pub use cross_punish::punish;
+pub use cross_punish::{
+    apply_gammas, collision_time, exhaustive_gamma, exhaustive_gammas, gamma, hashed_gammas,
+    punish, PunishStats,
+};
 pub use update::{update_cell, CellUpdate};
 
 /// Parameters of the HBOF tracker.
@@ -48,6 +51,8 @@ pub struct HbofParams {
     pub v_max: f64,
     /// Punish particles on a collision course (Eq. 3.16; default false).
     pub cross_punishment: bool,
+    /// What happens to the weight cross-punishment takes away (default `Reshape`).
+    pub punish_mode: PunishMode,
     /// Weight factor of a collision at t = 0, in (0, 1] (default 0.5).
     pub gamma_max: f64,
     /// Collision horizon T_max in seconds (default 1.0).
@@ -118,6 +123,7 @@ impl Default for HbofParams {
             accel_std: 2.0,
             v_max: 15.0,
             cross_punishment: false,
+            punish_mode: PunishMode::Reshape,
             gamma_max: 0.5,
             t_max: 1.0,
             punish_candidates: 4,
@@ -126,6 +132,17 @@ impl Default for HbofParams {
             seed: 0,
         }
     }
+}
+
+/// Where the weight taken by cross-punishment goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PunishMode {
+    /// Each cell's weights are rescaled afterwards so its dynamic mass is unchanged: the
+    /// punishment reshapes the cell's velocity distribution only (dsgrid's default).
+    Reshape,
+    /// The punished weight is lost: the cell's update renormalises it with the static part
+    /// (Eq. 3.12), as the thesis describes (§3.4: γ "multiplied with every particle").
+    Lose,
 }
 
 /// Velocity particles, struct of arrays; index `i` of every vector is one particle.
@@ -219,6 +236,12 @@ pub struct StepStats {
     pub newborn_mass: f64,
     /// Particles punished by cross-punishment.
     pub punished: usize,
+    /// Cells holding a punished particle.
+    pub punished_cells: usize,
+    /// Weight cross-punishment took away, Σ w·(1 − γ) (before any per-cell rescaling).
+    pub punished_weight: f64,
+    /// Total particle weight when cross-punishment ran.
+    pub particle_weight: f64,
 }
 
 /// Wall-clock time of each phase of the last cycle (for choosing N and for profiling; not
@@ -407,12 +430,16 @@ impl Tracker for Hbof {
         timings.sort = lap();
         if self.params.cross_punishment {
             // Eq. 3.16: punish particles on a collision course (optional).
-            stats.punished = cross_punish::punish(
+            let p = cross_punish::punish(
                 &mut self.particles,
                 Some(&self.cell_start),
                 &self.geometry,
                 &self.params,
             );
+            stats.punished = p.punished;
+            stats.punished_cells = p.cells;
+            stats.punished_weight = p.weight_moved;
+            stats.particle_weight = p.weight_total;
             timings.punish = lap();
         }
         stats.particles_in_grid = self.particles.len();
