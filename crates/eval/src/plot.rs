@@ -277,12 +277,15 @@ fn draw_line_chart<DB: DrawingBackend>(
                             && (!chart.log_x || p.0 > 0.0)
                     })
                     .collect();
-                ctx.draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                    .map_err(s)?
-                    .label(series.label.as_str())
-                    .legend(move |(x, y)| {
+                let drawn = ctx
+                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .map_err(s)?;
+                // A series without a label stays out of the legend.
+                if !series.label.is_empty() {
+                    drawn.label(series.label.as_str()).legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
                     });
+                }
             }
             if chart.series.len() + chart.reference_lines.len() > 1
                 || chart.series.iter().any(|x| !x.label.is_empty())

@@ -25,6 +25,7 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "step_response",
         include_str!("../../../scenarios/step_response.ron"),
     ),
+    ("crossing", include_str!("../../../scenarios/crossing.ron")),
     (
         "pose_error",
         include_str!("../../../scenarios/pose_error.ron"),

@@ -102,6 +102,10 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     assert_eq!(h.len(), 1 + 8);
     check_fault_tolerant_claims(&root, &reports);
     check_pose_error_claims(&root, &reports);
+    check_roll_claim(&root, &reports);
+    check_moving_box_claim(&root, &reports);
+    check_step_and_cross_punishment_claims(&root, &reports);
+    check_urban_static_claims(&root, &reports);
     // Dynamic experiments: truth against estimate, with units.
     let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
     assert_eq!(
@@ -280,6 +284,148 @@ fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
         "{m}"
     );
     assert!((quoted(" at 50–60 m") - 100.0 * far).abs() <= 0.06, "{m}");
+}
+
+/// A numbered column of a CSV row.
+fn num(h: &[String], r: &[String], name: &str) -> f64 {
+    r[h.iter().position(|c| c == name).unwrap()]
+        .parse()
+        .unwrap()
+}
+
+/// The roll claim from `roll_turn/false_obstacles.csv`.
+fn check_roll_claim(root: &Path, reports: &[ExperimentReport]) {
+    let (h, rows) = csv(&root.join("roll_turn/false_obstacles.csv"));
+    let mean = |col: &str, rolled: bool| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| (num(&h, r, "roll_deg").abs() >= 1.0) == rolled)
+            .map(|r| num(&h, r, col))
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let (cr, cl) = (
+        mean("cubic_false_obstacle_cells", true),
+        mean("cubic_false_obstacle_cells", false),
+    );
+    let rr = mean("ransac_false_obstacle_cells", true);
+    let expected = match (cr > cl, rr < 0.1 * cr) {
+        (true, true) => Verdict::Holds,
+        (false, false) => Verdict::DoesNotHold,
+        _ => Verdict::Partly,
+    };
+    let c = &entry(reports, "roll_turn").claims[0];
+    assert_eq!(c.verdict, expected, "{}", c.measured);
+    assert!(
+        c.measured.contains(&format!("cubic {cr:.1}")),
+        "{}",
+        c.measured
+    );
+}
+
+/// The zero-crossing claim from `moving_box/velocity.csv`.
+fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
+    let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
+    let rms = |axis: &str, near: bool| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| num(&h, r, "time_s") >= 1.0)
+            .filter(|r| (num(&h, r, &format!("true_{axis}_mps")).abs() <= 0.5) == near)
+            .map(|r| {
+                num(&h, r, &format!("est_{axis}_mps")) - num(&h, r, &format!("true_{axis}_mps"))
+            })
+            .collect();
+        (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
+    };
+    let worst_near = ["vx", "vy"].iter().all(|a| rms(a, true) > rms(a, false));
+    let report = entry(reports, "moving_box");
+    assert_eq!(report.claims[0].verdict, Verdict::of(worst_near));
+    // The CSV has 4 decimals; the caption 3.
+    let quoted = format!("{:.3} m/s (vx)", rms("vx", true));
+    let caption = &report.figures[0].caption;
+    let close = (-1..=1).any(|d| {
+        caption.contains(&format!(
+            "{:.3} m/s (vx)",
+            rms("vx", true) + f64::from(d) * 1e-3
+        ))
+    });
+    assert!(close, "{quoted} not in {caption}");
+}
+
+/// The step-response and cross-punishment claims from their CSVs.
+fn check_step_and_cross_punishment_claims(root: &Path, reports: &[ExperimentReport]) {
+    let (h, rows) = csv(&root.join("step_response/convergence.csv"));
+    let conv = |r: &[String]| {
+        r[h.iter()
+            .position(|c| c == "convergence_time_0.5mps_s")
+            .unwrap()]
+        .parse::<f64>()
+        .ok()
+    };
+    let expected = match (conv(&rows[0]), conv(&rows[1])) {
+        (Some(off), Some(on)) => on < off - 0.1 + 1e-9,
+        (None, Some(_)) => true,
+        _ => false,
+    };
+    assert_eq!(
+        entry(reports, "step_response").claims[0].verdict,
+        Verdict::of(expected)
+    );
+    let (h, rows) = csv(&root.join("cross_punishment/conditions.csv"));
+    assert_eq!(rows.len(), 3 * 11);
+    let median = |i: usize| num(&h, &rows[i], "median_convergence_s");
+    let better = (0..rows.len() / 3)
+        .filter(|c| {
+            let off = median(3 * c);
+            median(3 * c + 1) < off - 0.1 || median(3 * c + 2) < off - 0.1
+        })
+        .count();
+    let expected = match better {
+        11 => Verdict::Holds,
+        0 => Verdict::DoesNotHold,
+        _ => Verdict::Partly,
+    };
+    let c = &entry(reports, "cross_punishment").claims[0];
+    assert_eq!(c.verdict, expected);
+    assert!(
+        c.measured
+            .contains(&format!("in {better} of 11 conditions")),
+        "{}",
+        c.measured
+    );
+    // Without cross-punishment nothing is punished; with it something is.
+    for (i, r) in rows.iter().enumerate() {
+        let punished = num(&h, r, "mean_punished_particles");
+        assert_eq!(punished == 0.0, i % 3 == 0, "{r:?}");
+    }
+    let (_, recall) = csv(&root.join("cross_punishment/hash_recall.csv"));
+    assert_eq!(recall.len(), 11);
+}
+
+/// The urban_static claims from `urban_static/summary.csv`.
+fn check_urban_static_claims(root: &Path, reports: &[ExperimentReport]) {
+    let (h, rows) = csv(&root.join("urban_static/summary.csv"));
+    let v = |truth: &str, algo: &str, c: &str| {
+        num(
+            &h,
+            rows.iter().find(|r| r[0] == truth && r[1] == algo).unwrap(),
+            c,
+        )
+    };
+    let count = |q: &dyn Fn(&str) -> bool| ["thesis", "analytic"].iter().filter(|t| q(t)).count();
+    let verdict = |n: usize| match n {
+        2 => Verdict::Holds,
+        0 => Verdict::DoesNotHold,
+        _ => Verdict::Partly,
+    };
+    let more =
+        count(&|t| v(t, "ds_mean", "mean_occ_occ_cells") > v(t, "zdiff", "mean_occ_occ_cells"));
+    let fewer = count(&|t| {
+        v(t, "ds_mean", "mean_occ_read_emp_cells") < v(t, "zdiff", "mean_occ_read_emp_cells")
+    });
+    let claims = &entry(reports, "urban_static").claims;
+    assert_eq!(claims[0].verdict, verdict(more));
+    assert_eq!(claims[1].verdict, verdict(fewer));
 }
 
 #[test]

@@ -125,7 +125,17 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
         figures: vec![out.figure(
             "beam_spacing",
             "Fig. C.1",
-            "Spacing grows linearly with distance and is larger for the outer channels: at 50 m adjacent beams are ~1.75 m apart, so a pedestrian is hit by one or two lasers.",
+            &{
+                let outer = pairs.last().map_or(0.0, |&(a, b)| {
+                    50.0 * (b.to_radians().tan() - a.to_radians().tan())
+                });
+                let hits = (1.75 / at(50.0)).floor() as usize;
+                format!(
+                    "Spacing grows linearly with distance and is larger for the outer channels: at 50 m the central beams are {:.2} m apart (the outermost {outer:.2} m), so a 1.75 m pedestrian there is hit by {hits} or {} lasers.",
+                    at(50.0),
+                    hits + 1
+                )
+            },
         )],
         headline: vec![
             ("central beam spacing at 20 m, m".into(), f(at(20.0), 3)),

@@ -10,7 +10,7 @@ use dsgrid_fusion::{CellState, GridGeometry, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::metrics::{ds_states, Confusion, STATE_NAMES};
-use crate::output::{f, ExperimentReport, OutDir, Progress};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
 use crate::render::{self, View};
 use crate::truth::{analytic, analytic_static, IdealFusion};
@@ -372,5 +372,47 @@ fn figures(
             f(r.mean(1, a, |c| c.known_free_m2(r.cell_area)), 0),
         ));
     }
+    report.claims = claims(r);
     Ok(report)
+}
+
+/// Thesis §4.1.2, checked against both truths: the DS grid (α_MD mean) finds more truly
+/// occupied cells than the Z-difference detector and reads fewer occupied cells as empty.
+pub fn claims(r: &MappingResult) -> Vec<Claim> {
+    use CellState::*;
+    let (ds, zd) = (0, 2);
+    let occ = |t: usize, a: usize| r.mean(t, a, |c| c.get(Occupied, Occupied) as f64);
+    let missed = |t: usize, a: usize| r.mean(t, a, |c| c.get(Occupied, Empty) as f64);
+    let text = |q: &dyn Fn(usize, usize) -> f64| {
+        TRUTHS
+            .iter()
+            .enumerate()
+            .map(|(t, name)| format!("{:.0} vs {:.0} ({name} truth)", q(t, ds), q(t, zd)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let count = |ok: &dyn Fn(usize) -> bool| (0..TRUTHS.len()).filter(|&t| ok(t)).count();
+    let verdict = |n: usize| match n {
+        2 => Verdict::Holds,
+        0 => Verdict::DoesNotHold,
+        _ => Verdict::Partly,
+    };
+    vec![
+        Claim {
+            claim: "fusion finds more of the occupied cells than the Z-difference detector".into(),
+            figure: "Fig. 4.3".into(),
+            measured: format!("mean OCC/OCC cells, DS vs Z-difference: {}", text(&occ)),
+            verdict: verdict(count(&|t| occ(t, ds) > occ(t, zd))),
+        },
+        Claim {
+            claim: "fusion reads fewer occupied cells as empty than the Z-difference detector"
+                .into(),
+            figure: "Fig. 4.3".into(),
+            measured: format!(
+                "mean OCC read as EMP, DS vs Z-difference: {}",
+                text(&missed)
+            ),
+            verdict: verdict(count(&|t| missed(t, ds) < missed(t, zd))),
+        },
+    ]
 }

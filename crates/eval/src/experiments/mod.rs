@@ -2,6 +2,7 @@
 //! writes its own folder (resolved config, CSVs with units in the column names, PNG and SVG
 //! figures) and returns what the report shows.
 
+pub mod cross_punishment;
 pub mod curves;
 pub mod fault_tolerant;
 pub mod mapping;
@@ -20,7 +21,7 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::{scenarios, simulation, EvalError};
 
 /// Experiment ids in report order.
-pub const IDS: [&str; 12] = [
+pub const IDS: [&str; 13] = [
     "simulation",
     "urban_static",
     "roll_turn",
@@ -31,6 +32,7 @@ pub const IDS: [&str; 12] = [
     "moving_box",
     "pedestrians",
     "step_response",
+    "cross_punishment",
     "particle_sweep",
     "timing",
 ];
@@ -147,6 +149,22 @@ pub fn run_one(
                 &opts.config,
                 &tc,
                 runs,
+                &out,
+                progress,
+            )
+        }
+        "cross_punishment" => {
+            let tc = tracker("step_response")?;
+            let (runs, cap) = if opts.quick {
+                (2, 10_000)
+            } else {
+                (tc.runs, usize::MAX)
+            };
+            cross_punishment::run(
+                &bundled("crossing")?,
+                &opts.config,
+                &tc,
+                (runs, cap),
                 &out,
                 progress,
             )

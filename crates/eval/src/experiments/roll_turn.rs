@@ -8,7 +8,7 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::metrics::ds_states;
-use crate::output::{f, ExperimentReport, OutDir, Progress};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
 use crate::plot::{write_figure, LineChart, Series, PALETTE};
 use crate::render::{self, Image, View};
 use crate::{bridge, EvalError};
@@ -128,11 +128,14 @@ pub fn run(
     render::write_png(&out.path("final_maps.png"), &side_by_side(&imgs))?;
     let total = |i: usize| series[i].iter().map(|p| p.1).sum::<f64>() / n.max(1) as f64;
     let max_roll = roll.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    let split = split_by_roll(&roll, &series);
+    let claims = claims(&split);
+    let [[cubic_rolled, cubic_level], [ransac_rolled, ransac_level]] = split;
     Ok(ExperimentReport {
         id: out.id.clone(),
         title: "Ground separation under roll".into(),
         figures: vec![
-            out.figure("false_obstacles", "Fig. 4.6", "False obstacle cells over time: the cubic filter's count jumps while the body rolls in the turns; RANSAC stays near zero."),
+            out.figure("false_obstacles", "Fig. 4.6", &format!("False obstacle cells over time: in frames with the body rolled by ≥ {ROLLED_DEG}° the cubic filter reads {cubic_rolled:.1} cells of open ground as obstacles on average ({cubic_level:.1} in frames rolled < {ROLLED_DEG}°); RANSAC {ransac_rolled:.1} and {ransac_level:.1}.")),
             out.figure("roll", "Fig. 4.6", "The true roll of the body (the planar pose estimate reports zero)."),
             crate::output::FigureEntry {
                 png: format!("{}/final_maps.png", out.id),
@@ -146,7 +149,7 @@ pub fn run(
             ("RANSAC: mean false obstacle cells".into(), f(total(1), 1)),
         ],
         notes: vec![],
-        claims: Vec::new(),
+        claims,
     })
 }
 
@@ -170,4 +173,51 @@ pub fn side_by_side(imgs: &[Image]) -> Image {
         height: h,
         rgb,
     }
+}
+
+/// Roll (°) from which a frame counts as rolled.
+pub const ROLLED_DEG: f64 = 1.0;
+
+/// Mean false obstacle cells per method in rolled and level frames:
+/// `[[cubic rolled, cubic level], [ransac rolled, ransac level]]`.
+pub fn split_by_roll(roll: &[(f64, f64)], series: &[Vec<(f64, f64)>]) -> [[f64; 2]; 2] {
+    let mut out = [[0.0; 2]; 2];
+    for (m, s) in series.iter().take(2).enumerate() {
+        for (k, rolled) in [true, false].into_iter().enumerate() {
+            let v: Vec<f64> = s
+                .iter()
+                .zip(roll)
+                .filter(|(_, r)| (r.1.abs() >= ROLLED_DEG) == rolled)
+                .map(|(p, _)| p.1)
+                .collect();
+            out[m][k] = if v.is_empty() {
+                0.0
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            };
+        }
+    }
+    out
+}
+
+/// Thesis Fig. 4.6: roll makes the cubic filter read ground as obstacles; a fitted plane
+/// (RANSAC) does not. Holds when the cubic filter's rolled frames have more false cells than
+/// its level ones and RANSAC's rolled frames fewer than a tenth of the cubic filter's.
+pub fn claims(split: &[[f64; 2]; 2]) -> Vec<Claim> {
+    let [[cr, cl], [rr, _]] = *split;
+    let roll_hurts = cr > cl;
+    let ransac_fixes = rr < 0.1 * cr;
+    let verdict = match (roll_hurts, ransac_fixes) {
+        (true, true) => Verdict::Holds,
+        (false, false) => Verdict::DoesNotHold,
+        _ => Verdict::Partly,
+    };
+    vec![Claim {
+        claim: "roll makes the cubic filter see false obstacles; RANSAC removes them".into(),
+        figure: "Fig. 4.6".into(),
+        measured: format!(
+            "false obstacle cells per rolled frame: cubic {cr:.1} (level frames {cl:.1}), RANSAC {rr:.1}"
+        ),
+        verdict,
+    }]
 }

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamic::{cells_in_polygon, DynamicMapper};
-use crate::output::{f, ExperimentReport, FigureEntry, OutDir, Progress};
+use crate::output::{f, Claim, ExperimentReport, FigureEntry, OutDir, Progress, Verdict};
 use crate::plot::{write_figure, write_panels, LineChart, Series, PALETTE};
 use crate::render::{self, View};
 use crate::{bridge, EvalError};
@@ -153,6 +153,9 @@ impl TrackingConfig {
         c
     }
 }
+
+/// The window around Back's turn in `pedestrians`, seconds.
+pub const TURN: (f64, f64) = (7.5, 9.5);
 
 /// One mover in one frame: truth and estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -349,13 +352,39 @@ pub fn moving_box(
     });
     write_panels(&out.stem("velocity"), &panels, 1, (1000, 380))?;
     let detected = s.iter().filter(|x| x.detected).count() as f64 / s.len().max(1) as f64;
+    // Near the zero crossings: the samples the "outside" error leaves out.
+    let near = |axis: usize| {
+        rms(settled
+            .iter()
+            .filter(|x| x.truth[axis].abs() <= 0.5)
+            .map(|x| x.estimate[axis] - x.truth[axis]))
+    };
+    let worst_near = (0..2).all(|a| near(a) > err(a, true));
+    let claim = Claim {
+        claim: "velocity estimates are worst near zero velocity (the cells turn static)".into(),
+        figure: "Fig. 4.7".into(),
+        measured: format!(
+            "RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s, vy {:.3} / {:.3} m/s",
+            near(0),
+            err(0, true),
+            near(1),
+            err(1, true)
+        ),
+        verdict: Verdict::of(worst_near),
+    };
     Ok(ExperimentReport {
         id: out.id.clone(),
         title: "Moving box: velocity tracking".into(),
         figures: vec![out.figure(
             "velocity",
             "Fig. 4.7",
-            "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references: the estimate follows after a short delay and is noisiest near the zero crossings, where the cells tend to the static state.",
+            &format!(
+                "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references. After 1 s the RMS error is {:.3} m/s (vx) and {:.3} m/s (vy) within ±0.5 m/s of the zero crossings, {:.3} and {:.3} m/s elsewhere.",
+                near(0),
+                near(1),
+                err(0, true),
+                err(1, true)
+            ),
         )],
         headline: vec![
             ("RMSE vx after 1 s, m/s".into(), f(err(0, false), 3)),
@@ -366,7 +395,7 @@ pub fn moving_box(
             ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
         ],
         notes: vec![],
-        claims: Vec::new(),
+        claims: vec![claim],
     })
 }
 
@@ -568,8 +597,60 @@ pub fn pedestrians(
         (1000, 500),
         &chart("Pedestrian heading", "heading (°)", heading),
     )?;
+    // Rise time: the first time the speed estimate reaches 80 % of the reference.
+    let rise: Vec<String> = run
+        .samples
+        .iter()
+        .zip(&names)
+        .map(|(s, name)| {
+            let t = s
+                .iter()
+                .find(|x| {
+                    let ts = x.truth[0].hypot(x.truth[1]);
+                    ts > 0.0 && x.estimate[0].hypot(x.estimate[1]) >= 0.8 * ts
+                })
+                .map_or("never".to_string(), |x| format!("{:.1} s", x.time));
+            format!("{name} {t}")
+        })
+        .collect();
+    // The turn of the last pedestrian (Back) near t = 8 s.
+    let turn = run.samples.last().map(|s| {
+        let err = |keep: &dyn Fn(f64) -> bool| {
+            rms(s
+                .iter()
+                .filter(|x| x.time >= 1.0 && keep(x.time))
+                .map(|x| x.estimate[0].hypot(x.estimate[1]) - x.truth[0].hypot(x.truth[1])))
+        };
+        (
+            err(&|t| (TURN.0..=TURN.1).contains(&t)),
+            err(&|t| !(TURN.0..=TURN.1).contains(&t)),
+        )
+    });
+    let turn_text = match turn {
+        Some((a, b)) if a.is_finite() && b.is_finite() => format!(
+            " Around {}'s turn ({}–{} s) its RMS speed error is {a:.2} m/s, {b:.2} m/s elsewhere after 1 s.",
+            names.last().map_or("", String::as_str),
+            TURN.0,
+            TURN.1
+        ),
+        _ => String::new(),
+    };
+    let mut claims = Vec::new();
+    if let Some((a, b)) = turn.filter(|(a, b)| a.is_finite() && b.is_finite()) {
+        claims.push(Claim {
+            claim: "quick direction changes are tracked with a lag".into(),
+            figure: "Fig. 4.9".into(),
+            measured: format!(
+                "{}'s RMS speed error {a:.2} m/s around its turn ({}–{} s), {b:.2} m/s elsewhere",
+                names.last().map_or("", String::as_str),
+                TURN.0,
+                TURN.1
+            ),
+            verdict: Verdict::of(a > b),
+        });
+    }
     let mut figures = vec![
-        out.figure("speed", "Fig. 4.9", "Speed of Front, Middle and Back: estimate (dark) against reference (light, 0.75 m/s for all three). The estimates rise to the reference within about 2 s; Back's drops where it turns back near t = 8 s, as the thesis observes for quick direction changes."),
+        out.figure("speed", "Fig. 4.9", &format!("Speed of {}: estimate (dark) against reference (light). The estimates first reach 80 % of the reference at: {}.{turn_text}", names.join(", "), rise.join(", "))),
         out.figure("heading", "Fig. 4.9", "Heading of the three pedestrians (estimate only where particles sit on the pedestrian): Front walks +y (90°), Middle −y (−90°), Back turns."),
     ];
     if images.len() == 2 {
@@ -593,11 +674,12 @@ pub fn pedestrians(
         figures,
         headline,
         notes: vec!["Per-frame cluster counts (dynamic clusters and objects on the static obstacle map): pedestrians/clusters.csv.".into()],
-        claims: Vec::new(),
+        claims,
     })
 }
 
-fn lighten(c: (u8, u8, u8)) -> (u8, u8, u8) {
+/// A lighter shade of `c` (for secondary curves).
+pub fn lighten(c: (u8, u8, u8)) -> (u8, u8, u8) {
     let l = |x: u8| x + (255 - x) / 2;
     (l(c.0), l(c.1), l(c.2))
 }
@@ -819,7 +901,20 @@ pub fn step_response(
             ("wall time of all runs, s".into(), f(seconds, 1)),
         ],
         notes: vec!["Convergence time: the first time after which the RMS velocity error over the runs stays below 0.5 m/s (also 1 m/s; step_response/convergence.csv); \"never\" when it does not settle by the end of the run. Each frame the 0.5 m object advances 5 cells, so half its footprint is new cells whose appearing conflict creates unknown-velocity particles; their zero-mean velocities pull the footprint estimate down in bursts.".into()],
-        claims: Vec::new(),
+        claims: vec![Claim {
+            claim: "cross-punishment shortens the step response's convergence".into(),
+            figure: "Fig. 4.11".into(),
+            measured: format!(
+                "RMS error over {runs} runs stays below 0.5 m/s from {} s without, {} s with",
+                show(conv[0]),
+                show(conv[1])
+            ),
+            verdict: Verdict::of(match (conv[0], conv[1]) {
+                (Some(off), Some(on)) => on < off - 0.1 + 1e-9,
+                (None, Some(_)) => true,
+                _ => false,
+            }),
+        }],
     })
 }
 

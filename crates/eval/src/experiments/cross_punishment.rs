@@ -1,0 +1,584 @@
+//! When does cross-punishment help, and what does it do? (issue 9, thesis §3.4)
+//!
+//! The thesis proposes cross-punishment (Eq. 3.16) to shorten the convergence time and
+//! shows one step response (Fig. 4.11). Here the step response is varied along the axes
+//! on which convergence could be slow enough for it to matter — the particle count N, the
+//! object's speed, its size (the 0.5 m box and a 4.5 m × 1.8 m car) — and a scene where two
+//! objects pass each other closely (`scenarios/crossing.ron`). Each condition runs `runs`
+//! Monte-Carlo seeds in three variants: without cross-punishment, with it as dsgrid does it
+//! by default (each cell's punished weight is redistributed in the cell, `Reshape`), and as
+//! the thesis describes it (the punished weight is lost, `Lose`). One simulation per seed
+//! feeds all three trackers.
+//!
+//! Measured per condition and variant: the convergence time of every run (the first time
+//! after which that run's velocity error stays below 0.5 m/s; the run's length when it
+//! never does) — median and quartiles over the runs —, the RMS-error convergence time over
+//! the runs (as `step_response`), and what cross-punishment did per cycle: particles
+//! punished, cells touched, share of the particle weight moved. Once per condition the
+//! hashed candidate search is checked against the exhaustive O(N²) reference on a sample of
+//! particles: the share of truly colliding particles it finds.
+
+use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, HbofParams, PunishMode, Tracker};
+use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_sim::Scenario;
+use rayon::prelude::*;
+
+use super::tracking::{convergence_time, step_statistics, Sample, TrackingConfig};
+use crate::dynamic::{cells_in_polygon, DynamicMapper};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
+use crate::plot::{write_panels, LineChart, Series, PALETTE};
+use crate::{bridge, EvalError};
+
+/// The three variants, in table order.
+pub const VARIANTS: [&str; 3] = ["off", "reshape", "lose"];
+
+/// Convergence limit, m/s.
+pub const LIMIT: f64 = 0.5;
+
+/// Particle counts swept (speed 5 m/s, 0.5 m box).
+pub const PARTICLES: [usize; 4] = [5_000, 15_000, 30_000, 100_000];
+/// Speeds swept, m/s (N = 30,000, 0.5 m box).
+pub const SPEEDS: [f64; 4] = [1.0, 5.0, 10.0, 15.0];
+
+/// One condition of the sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    /// Which axis it belongs to: "particles", "speed", "size" or "crossing".
+    pub axis: &'static str,
+    /// The swept value (particles, m/s, object length in m; 0 for crossing).
+    pub value: f64,
+    /// Human label.
+    pub label: String,
+    /// The scene.
+    pub scenario: Scenario,
+    /// Tracker particles.
+    pub particles: usize,
+    /// The tracking grid.
+    pub geometry: GridGeometry,
+}
+
+/// A step-response scene: an object of half extents `half` (m) at rest at (4, y), moving
+/// in +x at `speed` from t = 0 for `motion` seconds.
+fn step_scene(speed: f64, half: [f64; 3], y: f64, motion: f64) -> Result<Scenario, EvalError> {
+    let text = format!(
+        r#"Scenario(
+    name: "cross_punishment_step",
+    duration: {duration},
+    start_time: -1.0,
+    seed: 5,
+    movers: [(
+        name: "object",
+        shape: Box(center: (0, 0, {hz}), half_extents: ({hx}, {hy}, {hz})),
+        trajectory: Velocity(start: (x: 4.0, y: {y}), vx: Step(t0: 0.0, after: {speed}), vy: Constant(0.0)),
+    )],
+    ego: (trajectory: Stationary((x: 0, y: 0))),
+    sensors: [
+        (name: "front_left", position: (1.2, 0.7, 1.9), pitch: 4.0, yaw: 20.0),
+        (name: "front_right", position: (1.2, -0.7, 1.9), pitch: 4.0, yaw: -20.0),
+    ],
+)"#,
+        duration = 1.0 + motion,
+        hx = half[0],
+        hy = half[1],
+        hz = half[2],
+    );
+    Ok(Scenario::from_bytes(
+        text.as_bytes(),
+        "cross_punishment step scene",
+    )?)
+}
+
+/// The grid over a step scene's path.
+fn path_grid(speed: f64, motion: f64, y: f64, resolution: f64) -> GridGeometry {
+    let x1 = 4.0 + speed * motion + 4.0;
+    GridGeometry::centered((1.0 + x1) / 2.0, y, x1 - 1.0, 10.0, resolution)
+}
+
+/// Every condition of the sweep; `crossing` is the bundled two-object scene; particle
+/// counts above `max_particles` are capped (smoke tests).
+pub fn conditions(
+    tc: &TrackingConfig,
+    crossing: &Scenario,
+    resolution: f64,
+    max_particles: usize,
+) -> Result<Vec<Condition>, EvalError> {
+    let base_n = 30_000usize.min(max_particles);
+    let motion = |v: f64| (40.0 / v).min(3.5);
+    let box_half = [0.25, 0.25, 0.5];
+    let mut out = Vec::new();
+    for n in PARTICLES {
+        let n = n.min(max_particles);
+        out.push(Condition {
+            axis: "particles",
+            value: n as f64,
+            label: format!("N = {n}"),
+            scenario: step_scene(5.0, box_half, 2.0, motion(5.0))?,
+            particles: n,
+            geometry: path_grid(5.0, motion(5.0), 2.0, resolution),
+        });
+    }
+    for v in SPEEDS {
+        out.push(Condition {
+            axis: "speed",
+            value: v,
+            label: format!("{v} m/s"),
+            scenario: step_scene(v, box_half, 2.0, motion(v))?,
+            particles: base_n,
+            geometry: path_grid(v, motion(v), 2.0, resolution),
+        });
+    }
+    for (length, half, y) in [(0.5, box_half, 2.0), (4.5, [2.25, 0.9, 0.75], 3.0)] {
+        out.push(Condition {
+            axis: "size",
+            value: length,
+            label: format!("{length} m object"),
+            scenario: step_scene(5.0, half, y, motion(5.0))?,
+            particles: base_n,
+            geometry: path_grid(5.0, motion(5.0), y, resolution),
+        });
+    }
+    out.push(Condition {
+        axis: "crossing",
+        value: 0.0,
+        label: "two objects passing".into(),
+        scenario: crossing.clone(),
+        particles: base_n,
+        geometry: tc.geometry(resolution),
+    });
+    Ok(out)
+}
+
+/// What one run of one variant gives.
+#[derive(Debug, Clone, Default)]
+struct VariantRun {
+    /// `samples[mover][frame]`.
+    samples: Vec<Vec<Sample>>,
+    /// Per frame: (punished particles, punished cells, weight moved / total weight).
+    punishment: Vec<(f64, f64, f64)>,
+}
+
+/// One seed's result: the three variants and the hash recall (found, colliding) if asked.
+type SeedResult = ([VariantRun; 3], Option<(usize, usize)>);
+
+/// One seed of a condition, all variants on one simulation; `recall_at` asks for the hash's
+/// recall on the `on` tracker's particles at that frame.
+fn run_seed(
+    c: &Condition,
+    pipeline: &PipelineConfig,
+    hbof: &HbofParams,
+    seed: u64,
+    recall_at: Option<usize>,
+) -> SeedResult {
+    let mut s = c.scenario.clone();
+    s.seed = c.scenario.seed.wrapping_add(seed);
+    let sim = dsgrid_sim::Simulator::new(&s);
+    let dt = 1.0 / f64::from(s.rotation_hz());
+    let params = |cp: bool, mode: PunishMode| HbofParams {
+        particles: c.particles,
+        cross_punishment: cp,
+        punish_mode: mode,
+        seed: hbof.seed.wrapping_add(seed),
+        ..*hbof
+    };
+    let mut mappers = [
+        DynamicMapper::new(pipeline, params(false, PunishMode::Reshape), c.geometry, dt),
+        DynamicMapper::new(pipeline, params(true, PunishMode::Reshape), c.geometry, dt),
+        DynamicMapper::new(pipeline, params(true, PunishMode::Lose), c.geometry, dt),
+    ];
+    let mut runs: [VariantRun; 3] = Default::default();
+    for r in &mut runs {
+        r.samples = vec![Vec::new(); s.movers.len()];
+    }
+    let mut recall = None;
+    for k in 0..sim.frame_count() {
+        let frame = sim.frame(k);
+        let scans: Vec<_> = frame
+            .scans
+            .iter()
+            .map(bridge::estimated_world_points)
+            .collect();
+        for (mapper, run) in mappers.iter_mut().zip(&mut runs) {
+            mapper.add_frame(&scans);
+            let st = mapper.tracker.stats();
+            run.punishment.push((
+                st.punished as f64,
+                st.punished_cells as f64,
+                if st.particle_weight > 0.0 {
+                    st.punished_weight / st.particle_weight
+                } else {
+                    0.0
+                },
+            ));
+            for (m, truth) in frame.movers.iter().enumerate() {
+                let cells = cells_in_polygon(&truth.footprint, &c.geometry);
+                let est = mapper.tracker.velocity_of(&cells);
+                run.samples[m].push(Sample {
+                    time: frame.time,
+                    truth: [f64::from(truth.velocity.x), f64::from(truth.velocity.y)],
+                    estimate: est.map_or([0.0, 0.0], |e| e.0),
+                    detected: est.is_some(),
+                    spread: est.map_or(0.0, |e| e.1),
+                });
+            }
+        }
+        if recall_at == Some(k) {
+            recall = Some(hash_recall(&mappers[1], &params(true, PunishMode::Reshape)));
+        }
+    }
+    (runs, recall)
+}
+
+/// Particles sampled for the recall check.
+const RECALL_SAMPLE: usize = 1_000;
+
+/// (particles the hash punishes, particles that collide) among an evenly spaced sample of
+/// the tracker's particles — before this cycle's motion, as they stand after the draw.
+fn hash_recall(mapper: &DynamicMapper, params: &HbofParams) -> (usize, usize) {
+    let p = mapper.tracker.particles();
+    let g = mapper.tracker.geometry();
+    let hashed = hashed_gammas(p, g, params);
+    let step = (p.len() / RECALL_SAMPLE).max(1);
+    let sample: Vec<usize> = (0..p.len()).step_by(step).collect();
+    let exact: Vec<f32> = sample
+        .par_iter()
+        .map(|&i| exhaustive_gamma(p, i, g, params))
+        .collect();
+    let colliding = exact.iter().filter(|&&e| e < 1.0).count();
+    let found = sample
+        .iter()
+        .zip(&exact)
+        .filter(|(&i, &e)| e < 1.0 && hashed[i] < 1.0)
+        .count();
+    (found, colliding)
+}
+
+/// Convergence time of one run's samples (all movers): the first time t ≥ 0 after which
+/// every mover's error stays below [`LIMIT`]; the run's last time + one frame when never.
+fn run_convergence(samples: &[Vec<Sample>]) -> f64 {
+    let frames = samples.iter().map(Vec::len).min().unwrap_or(0);
+    let mut since = None;
+    let mut last = 0.0;
+    for k in 0..frames {
+        let t = samples[0][k].time;
+        if t < 0.0 {
+            continue;
+        }
+        last = t;
+        let ok = samples.iter().all(|m| {
+            let s = &m[k];
+            (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1]) < LIMIT
+        });
+        if ok {
+            since.get_or_insert(t);
+        } else {
+            since = None;
+        }
+    }
+    since.unwrap_or(last + 0.1)
+}
+
+/// The `q`-quantile of `v` (sorted copy, nearest rank).
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
+}
+
+/// The numbers of one condition and variant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VariantResult {
+    /// Median, first and third quartile of the per-run convergence times, s.
+    pub quartiles: [f64; 3],
+    /// Runs that never converged.
+    pub never: usize,
+    /// RMS-error convergence time over the runs (None: never).
+    pub rms_convergence: Option<f64>,
+    /// Mean per cycle of particles punished, cells touched, weight share moved.
+    pub punishment: (f64, f64, f64),
+}
+
+/// Runs the sweep (`runs` seeds per condition, particle counts capped at `max_particles`)
+/// and writes its folder.
+pub fn run(
+    crossing: &Scenario,
+    base: &PipelineConfig,
+    tc: &TrackingConfig,
+    (runs, max_particles): (usize, usize),
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
+    let pipeline = tc.pipeline(base);
+    let conds = conditions(tc, crossing, pipeline.grid.resolution, max_particles)?;
+    let jobs: Vec<(usize, usize)> = (0..conds.len())
+        .flat_map(|c| (0..runs).map(move |r| (c, r)))
+        .collect();
+    let done = std::sync::atomic::AtomicU64::new(0);
+    // The recall check: run 0 of each condition, 1 s after the step (frame 20).
+    let results: Vec<SeedResult> = jobs
+        .par_iter()
+        .map(|&(c, r)| {
+            let res = run_seed(
+                &conds[c],
+                &pipeline,
+                &tc.hbof,
+                r as u64,
+                (r == 0).then_some(20),
+            );
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress("cross_punishment", k, jobs.len() as u64);
+            res
+        })
+        .collect();
+    let mut table = Vec::new();
+    let mut summary_rows = Vec::new();
+    let mut recall_rows = Vec::new();
+    for (ci, c) in conds.iter().enumerate() {
+        let mine: Vec<&SeedResult> = jobs
+            .iter()
+            .zip(&results)
+            .filter(|((cj, _), _)| *cj == ci)
+            .map(|(_, res)| res)
+            .collect();
+        let mut per_variant = Vec::new();
+        for (v, variant) in VARIANTS.iter().enumerate() {
+            let times: Vec<f64> = mine
+                .iter()
+                .map(|r| run_convergence(&r.0[v].samples))
+                .collect();
+            let end = mine
+                .first()
+                .and_then(|r| r.0[v].samples[0].last())
+                .map_or(0.0, |s| s.time + 0.1);
+            let never = times.iter().filter(|&&t| t >= end - 1e-9).count();
+            // Every mover of every run counts as one sample of the RMS statistics.
+            let all: Vec<Vec<Sample>> = mine
+                .iter()
+                .flat_map(|r| r.0[v].samples.iter().cloned())
+                .collect();
+            let rms_convergence = convergence_time(&step_statistics(&all), LIMIT);
+            let frames = mine
+                .iter()
+                .map(|r| r.0[v].punishment.len())
+                .sum::<usize>()
+                .max(1) as f64;
+            let sum = mine
+                .iter()
+                .flat_map(|r| r.0[v].punishment.iter())
+                .fold((0.0, 0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1, a.2 + p.2));
+            let res = VariantResult {
+                quartiles: [
+                    quantile(&times, 0.5),
+                    quantile(&times, 0.25),
+                    quantile(&times, 0.75),
+                ],
+                never,
+                rms_convergence,
+                punishment: (sum.0 / frames, sum.1 / frames, sum.2 / frames),
+            };
+            summary_rows.push(vec![
+                c.axis.to_string(),
+                f(c.value, 2),
+                c.label.clone(),
+                variant.to_string(),
+                runs.to_string(),
+                f(res.quartiles[0], 2),
+                f(res.quartiles[1], 2),
+                f(res.quartiles[2], 2),
+                never.to_string(),
+                res.rms_convergence.map_or("never".into(), |t| f(t, 2)),
+                f(res.punishment.0, 1),
+                f(res.punishment.1, 1),
+                f(res.punishment.2, 5),
+            ]);
+            per_variant.push(res);
+        }
+        if let Some((found, colliding)) = mine.first().and_then(|r| r.1) {
+            recall_rows.push(vec![
+                c.axis.to_string(),
+                f(c.value, 2),
+                c.label.clone(),
+                colliding.to_string(),
+                found.to_string(),
+                f(found as f64 / colliding.max(1) as f64, 4),
+            ]);
+        }
+        table.push((c.clone(), per_variant));
+    }
+    out.csv(
+        "conditions.csv",
+        &[
+            "axis",
+            "value",
+            "condition",
+            "variant",
+            "runs",
+            "median_convergence_s",
+            "q25_convergence_s",
+            "q75_convergence_s",
+            "runs_never_converged",
+            "rms_convergence_s",
+            "mean_punished_particles",
+            "mean_punished_cells",
+            "mean_weight_share_moved",
+        ],
+        &summary_rows,
+    )?;
+    out.csv(
+        "hash_recall.csv",
+        &[
+            "axis",
+            "value",
+            "condition",
+            "colliding_particles_in_sample",
+            "found_by_hash",
+            "recall",
+        ],
+        &recall_rows,
+    )?;
+    out.write("tracker.ron", &tc.to_ron())?;
+    out.write("config.ron", &pipeline.to_ron())?;
+    out.write("crossing.ron", &crossing.to_ron())?;
+    // One figure: median convergence time (quartiles as thin lines) per swept axis.
+    let mut charts = Vec::new();
+    for (axis, x_label, log_x) in [
+        ("particles", "particles N", true),
+        ("speed", "speed (m/s)", false),
+        ("size", "object length (m)", false),
+    ] {
+        let rows: Vec<&(Condition, Vec<VariantResult>)> =
+            table.iter().filter(|(c, _)| c.axis == axis).collect();
+        let mut series = Vec::new();
+        for (v, name) in VARIANTS.iter().enumerate() {
+            let pts = |q: usize| -> Vec<(f64, f64)> {
+                rows.iter()
+                    .map(|(c, r)| (c.value, r[v].quartiles[q]))
+                    .collect()
+            };
+            series.push(Series {
+                label: format!("{name}: median"),
+                points: pts(0),
+                color: PALETTE[v],
+            });
+            series.push(Series {
+                label: format!("{name}: quartiles"),
+                points: pts(1),
+                color: super::tracking::lighten(PALETTE[v]),
+            });
+            series.push(Series {
+                label: String::new(),
+                points: pts(2),
+                color: super::tracking::lighten(PALETTE[v]),
+            });
+        }
+        charts.push(LineChart {
+            title: format!("convergence time to {LIMIT} m/s against {axis}"),
+            x_label: x_label.into(),
+            y_label: "s".into(),
+            series,
+            log_x,
+            ..Default::default()
+        });
+    }
+    write_panels(&out.stem("conditions"), &charts, 3, (520, 400))?;
+    let sentences = findings(&table);
+    let recall_text = recall_rows
+        .iter()
+        .map(|r| format!("{}: {} of {}", r[2], r[4], r[3]))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut headline = Vec::new();
+    for (c, r) in &table {
+        headline.push((
+            format!("{}: median convergence off / reshape / lose, s", c.label),
+            format!(
+                "{} / {} / {}",
+                f(r[0].quartiles[0], 2),
+                f(r[1].quartiles[0], 2),
+                f(r[2].quartiles[0], 2)
+            ),
+        ));
+    }
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Cross-punishment: conditions, variants, what it does".into(),
+        figures: vec![out.figure(
+            "conditions",
+            "Fig. 4.11 (extended)",
+            &format!("Per-run convergence time to {LIMIT} m/s ({runs} runs per point): median (dark) and quartiles (light), without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis). {}", sentences.join(" ")),
+        )],
+        headline,
+        notes: vec![
+            format!("The hashed candidate search against the exhaustive reference, on {RECALL_SAMPLE} sampled particles 1 s after the step in run 0 (colliding particles found by the hash): {recall_text}."),
+            "The thesis multiplies the weights of colliding particles by γ (Eq. 3.16) and normalises each cell afterwards (Eq. 3.12): the punished weight is lost to the cell's static part. That is the `lose` variant; dsgrid's default `reshape` keeps each cell's dynamic mass. Per cycle: conditions.csv (particles punished, cells, share of the weight moved).".into(),
+        ],
+        claims: claims(&table),
+    })
+}
+
+/// One sentence per condition, from its numbers.
+pub fn findings(table: &[(Condition, Vec<VariantResult>)]) -> Vec<String> {
+    table
+        .iter()
+        .map(|(c, r)| {
+            let (off, on, lose) = (r[0].quartiles[0], r[1].quartiles[0], r[2].quartiles[0]);
+            let verdict = |x: f64| {
+                if x < off - 0.05 {
+                    "faster"
+                } else if x > off + 0.05 {
+                    "slower"
+                } else {
+                    "no different"
+                }
+            };
+            format!(
+                "{}: {:.2} s without, {:.2} s reshaping ({}), {:.2} s losing weight ({}).",
+                c.label,
+                off,
+                on,
+                verdict(on),
+                lose,
+                verdict(lose)
+            )
+        })
+        .collect()
+}
+
+/// The thesis's claim (Fig. 4.11: cross-punishment improves the convergence time), checked
+/// in every condition: holds if the median is shorter by more than one frame (0.1 s)
+/// everywhere with either variant, partly if somewhere, otherwise not.
+pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
+    let better = |r: &[VariantResult]| {
+        let off = r[0].quartiles[0];
+        r[1].quartiles[0] < off - 0.1 || r[2].quartiles[0] < off - 0.1
+    };
+    let n = table.iter().filter(|(_, r)| better(r)).count();
+    let verdict = if n == table.len() && n > 0 {
+        Verdict::Holds
+    } else if n > 0 {
+        Verdict::Partly
+    } else {
+        Verdict::DoesNotHold
+    };
+    let which = table
+        .iter()
+        .filter(|(_, r)| better(r))
+        .map(|(c, _)| c.label.clone())
+        .collect::<Vec<_>>();
+    vec![Claim {
+        claim: "cross-punishment improves the convergence time".into(),
+        figure: "Fig. 4.11".into(),
+        measured: format!(
+            "median convergence shorter by more than one frame in {n} of {} conditions{}",
+            table.len(),
+            if which.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", which.join(", "))
+            }
+        ),
+        verdict,
+    }]
+}
