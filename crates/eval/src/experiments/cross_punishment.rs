@@ -512,10 +512,35 @@ pub fn run(
         headline,
         notes: vec![
             format!("The hashed candidate search against the exhaustive reference, on {RECALL_SAMPLE} sampled particles 1 s after the step in run 0 (colliding particles found by the hash): {recall_text}."),
+            colliding_sentence(&recall_rows),
             "The thesis multiplies the weights of colliding particles by γ (Eq. 3.16) and normalises each cell afterwards (Eq. 3.12): the punished weight is lost to the cell's static part. That is the `lose` variant; dsgrid's default `reshape` keeps each cell's dynamic mass. Per cycle: conditions.csv (particles punished, cells, share of the weight moved).".into(),
         ],
         claims: claims(&table),
     })
+}
+
+/// How selective the collision criterion is, from the recall rows (sample size, colliding).
+fn colliding_sentence(rows: &[Vec<String>]) -> String {
+    let shares: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r[3].parse::<f64>().ok())
+        .map(|c| c / RECALL_SAMPLE as f64)
+        .collect();
+    if shares.is_empty() {
+        return String::new();
+    }
+    let lo = shares.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = shares.iter().copied().fold(0.0, f64::max);
+    let reading = if lo >= 0.9 {
+        "nearly every particle crosses some other (the unknown-velocity particles of a new object spread uniformly over ±v_max), so Eq. 3.16 does not single out the wrong velocities: it lowers almost all of them alike"
+    } else {
+        "the criterion separates colliding from non-colliding particles"
+    };
+    format!(
+        "By the exhaustive test, {:.0}–{:.0} % of the sampled particles are on a collision course with at least one other particle within T_max: {reading}.",
+        100.0 * lo,
+        100.0 * hi
+    )
 }
 
 /// One sentence per condition, from its numbers.
