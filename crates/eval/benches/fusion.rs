@@ -40,13 +40,9 @@ fn frames(c: &mut Criterion) {
     eprintln!("frame {mid}: {points} returns in 2 scans");
 
     let mut group = c.benchmark_group("frame");
-    for (name, method) in [
-        ("cubic", GroundMethod::Cubic),
-        ("ransac", GroundMethod::Ransac),
-        ("zdiff", GroundMethod::ZDifference),
-    ] {
-        config.ground.method = method;
-        let mut pipeline = Pipeline::new(&config, geometry);
+    // The configuration, a pipeline in steady state (10 frames fused), one frame timed.
+    let mut bench_frame = |name: &str, config: &PipelineConfig| {
+        let mut pipeline = Pipeline::new(config, geometry);
         for frame in &clouds[..10] {
             for (pts, origin) in frame {
                 pipeline.add_scan(pts, origin);
@@ -65,31 +61,21 @@ fn frames(c: &mut Criterion) {
                 pipeline.end_cycle();
             })
         });
+    };
+    for (name, method) in [
+        ("cubic", GroundMethod::Cubic),
+        ("ransac", GroundMethod::Ransac),
+        ("zdiff", GroundMethod::ZDifference),
+    ] {
+        config.ground.method = method;
+        bench_frame(name, &config);
     }
     // The fault-tolerant model (issue 9 target: ≤ 4× the plain model, `cubic` above).
     config.ground.method = GroundMethod::Cubic;
     config.use_fault_tolerant = true;
     config.fault_tolerant.sigma = 0.2;
     config.fault_tolerant.model = config.sensor_model;
-    let mut pipeline = Pipeline::new(&config, geometry);
-    for frame in &clouds[..10] {
-        for (pts, origin) in frame {
-            pipeline.add_scan(pts, origin);
-        }
-        pipeline.end_cycle();
-    }
-    eprintln!(
-        "fault-tolerant σ = 0.2 m: {} measured cells in the last scan",
-        pipeline.measurement().len()
-    );
-    group.bench_function("cubic_fault_tolerant_sigma0.2", |b| {
-        b.iter(|| {
-            for (pts, origin) in &clouds[10] {
-                pipeline.add_scan(pts, origin);
-            }
-            pipeline.end_cycle();
-        })
-    });
+    bench_frame("cubic_fault_tolerant_sigma0.2", &config);
     // The sensor models alone on the same labelled scans (no fusion): where the
     // fault-tolerant frame's time goes.
     let cubic = CubicFilter::default();

@@ -24,7 +24,7 @@ use dsgrid_sim::Scenario;
 use rayon::prelude::*;
 
 use super::tracking::{convergence_time, step_statistics, Sample, TrackingConfig};
-use crate::dynamic::{cells_in_polygon, DynamicMapper};
+use crate::dynamic::DynamicMapper;
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
 use crate::{bridge, EvalError};
@@ -210,15 +210,7 @@ fn run_seed(
                 },
             ));
             for (m, truth) in frame.movers.iter().enumerate() {
-                let cells = cells_in_polygon(&truth.footprint, &c.geometry);
-                let est = mapper.tracker.velocity_of(&cells);
-                run.samples[m].push(Sample {
-                    time: frame.time,
-                    truth: [f64::from(truth.velocity.x), f64::from(truth.velocity.y)],
-                    estimate: est.map_or([0.0, 0.0], |e| e.0),
-                    detected: est.is_some(),
-                    spread: est.map_or(0.0, |e| e.1),
-                });
+                run.samples[m].push(Sample::of(frame.time, truth, &mapper.tracker, &c.geometry));
             }
         }
         if recall_at == Some(k) {

@@ -18,10 +18,10 @@
 use std::time::Instant;
 
 use dsgrid_fusion::cluster::{cluster_velocities, connected_components};
-use dsgrid_fusion::hbof::{HbofParams, Tracker};
+use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker};
 use dsgrid_fusion::sensor_model::FreeSpaceParams;
 use dsgrid_fusion::{CellState, FusionError, GridGeometry, PipelineConfig};
-use dsgrid_sim::{Frame, Scenario, Simulator};
+use dsgrid_sim::{Frame, MoverTruth, Scenario, Simulator};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -172,6 +172,21 @@ pub struct Sample {
     pub spread: f64,
 }
 
+impl Sample {
+    /// The tracker's estimate on a mover's ground-truth footprint at `time`.
+    pub fn of(time: f64, truth: &MoverTruth, tracker: &Hbof, geometry: &GridGeometry) -> Sample {
+        let cells = cells_in_polygon(&truth.footprint, geometry);
+        let est = tracker.velocity_of(&cells);
+        Sample {
+            time,
+            truth: [f64::from(truth.velocity.x), f64::from(truth.velocity.y)],
+            estimate: est.map_or([0.0, 0.0], |e| e.0),
+            detected: est.is_some(),
+            spread: est.map_or(0.0, |e| e.1),
+        }
+    }
+}
+
 /// Result of one tracked run.
 pub struct TrackRun {
     /// `samples[mover][frame]`.
@@ -206,15 +221,7 @@ pub fn track(
         mapper.add_frame(&scans);
         cycle_ms.push(mapper.last_step_ms);
         for (m, truth) in frame.movers.iter().enumerate() {
-            let cells = cells_in_polygon(&truth.footprint, &geometry);
-            let est = mapper.tracker.velocity_of(&cells);
-            samples[m].push(Sample {
-                time: frame.time,
-                truth: [f64::from(truth.velocity.x), f64::from(truth.velocity.y)],
-                estimate: est.map_or([0.0, 0.0], |e| e.0),
-                detected: est.is_some(),
-                spread: est.map_or(0.0, |e| e.1),
-            });
+            samples[m].push(Sample::of(frame.time, truth, &mapper.tracker, &geometry));
         }
         visit(k, n, &frame, &mapper);
     }
