@@ -369,15 +369,11 @@ impl FaultTolerant {
             return Mass::VACUOUS;
         }
         let m = &self.params.model;
-        // Both supports stay below certainty, so their conflict K stays below 1.
-        const CAP: f64 = 1.0 - 1e-9;
-        let occupied = (-(c.obstacle * m.alpha_fa.ln()).exp_m1()).min(CAP);
         let ln_md = match m.alpha_md {
             super::AlphaMdMode::Mean { .. } => c.ground * mean_ln_alpha_md,
             super::AlphaMdMode::PerPoint => c.ln_alpha_md,
         };
-        let free = (-ln_md.exp_m1()).min(CAP);
-        Mass::occupied(occupied).dempster(&Mass::free(free)).mass
+        combine(c.obstacle, m.alpha_fa.ln(), ln_md)
     }
 
     /// Kernel tables for every σ level the scan needs, and the points to spread.
@@ -667,25 +663,31 @@ impl FaultTolerant {
         }
     }
 
-    /// [`FaultTolerant::bpa`] of counts at or above the cut-off, with ln α_FA precomputed
-    /// and the combination skipped where one support is zero.
+    /// [`FaultTolerant::bpa`] of counts at or above the cut-off, with ln α_FA precomputed.
     fn bpa_fast(&self, obstacle: f64, ground: f64, ln_alpha_md: f64, a: &Accumulation<'_>) -> Mass {
-        const CAP: f64 = 1.0 - 1e-9;
         let ln_md = if a.per_point {
             ln_alpha_md
         } else {
             ground * a.mean
         };
-        if obstacle == 0.0 {
-            return Mass::free((-ln_md.exp_m1()).min(CAP));
-        }
-        let occupied = (-(obstacle * a.ln_fa).exp_m1()).min(CAP);
-        if ground == 0.0 {
-            return Mass::occupied(occupied);
-        }
-        let free = (-ln_md.exp_m1()).min(CAP);
-        Mass::occupied(occupied).dempster(&Mass::free(free)).mass
+        combine(obstacle, a.ln_fa, ln_md)
     }
+}
+
+/// The Dempster combination of the obstacle support 1 − α_FA^{n_O} (from n_O and ln α_FA)
+/// and the ground support 1 − e^{ln_md} (ln_md = ln α_MD^{n_G}); a zero count's support is
+/// vacuous and skipped. Both supports stay below certainty, so their conflict stays below 1.
+fn combine(obstacle: f64, ln_alpha_fa: f64, ln_md: f64) -> Mass {
+    const CAP: f64 = 1.0 - 1e-9;
+    let free = (-ln_md.exp_m1()).min(CAP);
+    if obstacle == 0.0 {
+        return Mass::free(free);
+    }
+    let occupied = (-(obstacle * ln_alpha_fa).exp_m1()).min(CAP);
+    if ln_md == 0.0 {
+        return Mass::occupied(occupied);
+    }
+    Mass::occupied(occupied).dempster(&Mass::free(free)).mass
 }
 
 /// The error function, Abramowitz & Stegun 7.1.26 (|error| < 1.5·10⁻⁷).
@@ -784,6 +786,7 @@ mod tests {
         assert!(!ft.bpa(&counts(0.0, above), ln_md).is_vacuous());
         assert!(!ft.bpa(&counts(above, 0.0), ln_md).is_vacuous());
         assert!(!ft.bpa(&counts(COUNT_CUTOFF, 0.0), ln_md).is_vacuous());
+        assert!(!ft.bpa(&counts(0.0, COUNT_CUTOFF), ln_md).is_vacuous());
         // Saturated supports on both sides: defined, equal, no NaN.
         let m = ft.bpa(&counts(1e4, 1e4), ln_md);
         assert!(
@@ -878,6 +881,15 @@ mod tests {
             ));
             labels.push(Label::Obstacle);
         }
+        // A dense ground patch (as near a ring): many points per cell, free evidence.
+        for k in 0..900 {
+            points.push(Point3::new(
+                -2.0 + (k % 30) as f32 * 0.02,
+                -3.0 + (k / 30) as f32 * 0.02,
+                0.0,
+            ));
+            labels.push(Label::Ground);
+        }
         for p in [(-5.1f32, 0.0f32), (4.95, 4.95), (0.0, -5.05), (40.0, 0.0)] {
             points.push(Point3::new(p.0, p.1, 0.5));
             labels.push(Label::Obstacle);
@@ -894,11 +906,18 @@ mod tests {
         // move a cell at the disc's edge in or out, which changes the normalisation of the
         // point's ~π(3σ/res)² cells by about 1 % of the peak, (res/σ)²/(2π) · 1 %.
         let tol = 5e-4 / sigma + 0.01 * (0.1 / sigma).powi(2);
+        assert!(fast.iter().all(|c| !c.mass.is_vacuous()));
         let big: Vec<_> = slow
             .iter()
             .filter(|c| c.mass.occupied + c.mass.free > 0.05)
             .collect();
         assert!(big.len() > 50, "{}", big.len());
+        // Ground-only cells with real free evidence are among them.
+        let free_only = big
+            .iter()
+            .filter(|c| c.mass.occupied == 0.0 && c.mass.free > 0.1)
+            .count();
+        assert!(free_only > 10, "{free_only}");
         for c in big {
             let f = fast
                 .iter()
@@ -1040,5 +1059,32 @@ mod tests {
             .unwrap();
         assert_eq!(peak.index, 25);
         assert!(out.iter().all(|c| c.mass.free == 0.0));
+    }
+
+    #[test]
+    fn disc_column_ranges_are_the_cells_whose_centres_lie_within_the_chord() {
+        let k = AxisKernel::new(0.2, 0.6, 0.1);
+        let h = k.half as f64;
+        for q in [0, 1, 17, 31, 32, 63] {
+            let c = offset(q) - 0.5 + h;
+            // Chords of every size, and ones that put a bound exactly on a cell centre.
+            let mut chords: Vec<f64> = (0..70).map(|i| f64::from(i) * 0.1).collect();
+            chords.extend([c - c.floor(), c - c.floor() + 1.0, c.ceil() - c + 2.0]);
+            for ch in chords {
+                let (lo, hi) = k.within(q, ch);
+                // Cell j's centre lies |j − c| cells from the point.
+                let inside: Vec<usize> = (0..k.width())
+                    .filter(|&j| (j as f64 - c).abs() <= ch)
+                    .collect();
+                let expected = match (inside.first(), inside.last()) {
+                    (Some(&a), Some(&b)) => (a, b + 1),
+                    _ => (lo.min(hi), hi),
+                };
+                assert_eq!((lo, hi), expected, "q {q} chord {ch}");
+                assert!(hi <= k.width() && lo <= hi);
+            }
+        }
+        // The 1-D kernel's row takes every cell.
+        assert_eq!(AxisKernel::unit().within(5, f64::INFINITY), (0, 1));
     }
 }
