@@ -458,32 +458,36 @@ mod tests {
 
     #[test]
     fn apply_gammas_reshapes_per_cell_or_loses_the_weight() {
-        // Cell 0: three particles (one lone-cell case in cell 1), grouped by cell.
+        // Grouped by cell: 0 — three particles, two punished; 1 — a lone punished one;
+        // 2 — empty; 3 — two particles, none punished; 4 — two of zero weight, punished;
+        // 5 — a lone particle, not punished.
         let mut p = Particles::default();
-        p.push(0.0, 0.0, 0.0, 0.0, 0.2);
-        p.push(0.0, 0.0, 0.0, 0.0, 0.3);
-        p.push(0.0, 0.0, 0.0, 0.0, 0.5);
-        p.push(0.0, 0.0, 0.0, 0.0, 0.4);
-        let start = [0u32, 3, 4, 4];
-        let gammas = [0.5f32, 1.0, 0.8, 0.6];
+        for w in [0.2, 0.3, 0.5, 0.4, 0.1, 0.2, 0.0, 0.0, 0.7] {
+            p.push(0.0, 0.0, 0.0, 0.0, w);
+        }
+        let start = [0u32, 3, 4, 4, 6, 8, 9];
+        let gammas = [0.5f32, 1.0, 0.8, 0.6, 1.0, 1.0, 0.5, 0.5, 1.0];
         let mut reshaped = p.clone();
         let s = apply_gammas(&mut reshaped, &gammas, Some(&start), true);
-        assert_eq!((s.punished, s.cells), (3, 2));
+        // Punished: 2 + 1 + 0 + 2 (zero weight) + 0; cells 0, 1 and 4.
+        assert_eq!((s.punished, s.cells), (5, 3));
         let moved = 0.2 * 0.5 + 0.5 * 0.2 + 0.4 * 0.4;
-        assert!((s.weight_moved - moved).abs() < 1e-6 && (s.weight_total - 1.4).abs() < 1e-6);
-        // Cell 0 keeps its total 1.0, reshaped 0.1 : 0.3 : 0.4; the lone particle keeps its.
+        assert!((s.weight_moved - moved).abs() < 1e-6 && (s.weight_total - 2.4).abs() < 1e-6);
+        // Cell 0 keeps its total 1.0, reshaped 0.1 : 0.3 : 0.4; the lone particle keeps its
+        // weight exactly; unpunished cells are untouched; zero weights stay zero (no NaN).
         let cell0: f32 = reshaped.w[..3].iter().sum();
         assert!((cell0 - 1.0).abs() < 1e-6, "{cell0}");
         assert!((reshaped.w[0] / reshaped.w[1] - 1.0 / 3.0).abs() < 1e-6);
-        assert!((reshaped.w[3] - 0.4).abs() < 1e-6);
+        assert_eq!(reshaped.w[3..], p.w[3..]);
         let mut lost = p.clone();
         let s = apply_gammas(&mut lost, &gammas, Some(&start), false);
-        assert_eq!((s.punished, s.cells), (3, 2));
+        assert_eq!((s.punished, s.cells), (5, 3));
         let total: f32 = lost.w.iter().sum();
-        assert!((f64::from(total) - (1.4 - moved)).abs() < 1e-6, "{total}");
+        assert!((f64::from(total) - (2.4 - moved)).abs() < 1e-6, "{total}");
+        assert!((lost.w[3] - 0.24).abs() < 1e-7 && lost.w[4..] == p.w[4..]);
         let mut ungrouped = p;
         let s = apply_gammas(&mut ungrouped, &gammas, None, true);
-        assert_eq!((s.punished, s.cells), (3, 0));
+        assert_eq!((s.punished, s.cells), (5, 0));
         assert_eq!(ungrouped.w, lost.w);
     }
 }
