@@ -339,6 +339,14 @@ fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
     };
     let worst_near = ["vx", "vy"].iter().all(|a| rms(a, true) > rms(a, false));
     let report = entry(reports, "moving_box");
+    let measured = ["vx", "vy"]
+        .iter()
+        .all(|a| rms(a, true).is_finite() && rms(a, false).is_finite());
+    if !measured {
+        // Too short to cross zero on both axes: no claim either way.
+        assert!(report.claims.is_empty());
+        return;
+    }
     assert_eq!(report.claims[0].verdict, Verdict::of(worst_near));
     // The CSV has 4 decimals; the caption 3.
     let quoted = format!("{:.3} m/s (vx)", rms("vx", true));

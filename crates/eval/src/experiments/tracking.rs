@@ -367,7 +367,9 @@ pub fn moving_box(
             .map(|x| x.estimate[axis] - x.truth[axis]))
     };
     let worst_near = (0..2).all(|a| near(a) > err(a, true));
-    let claim = Claim {
+    // A run too short to cross zero on both axes says nothing either way.
+    let measured = (0..2).all(|a| near(a).is_finite() && err(a, true).is_finite());
+    let claim = measured.then(|| Claim {
         claim: "velocity estimates are worst near zero velocity (the cells turn static)".into(),
         figure: "Fig. 4.7".into(),
         measured: format!(
@@ -378,7 +380,7 @@ pub fn moving_box(
             err(1, true)
         ),
         verdict: Verdict::of(worst_near),
-    };
+    });
     Ok(ExperimentReport {
         id: out.id.clone(),
         title: "Moving box: velocity tracking".into(),
@@ -402,7 +404,7 @@ pub fn moving_box(
             ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
         ],
         notes: vec![],
-        claims: vec![claim],
+        claims: claim.into_iter().collect(),
     })
 }
 
