@@ -16,7 +16,7 @@
 //! The [`FaultTolerant`] variant ([`fault_tolerant`]) spreads each point over the cells
 //! around it with a Gaussian of the pose uncertainty (Eq. 2.14), giving fractional counts.
 
-mod fault_tolerant;
+pub mod fault_tolerant;
 
 pub use fault_tolerant::{
     erf, FaultTolerant, FaultTolerantParams, COUNT_CUTOFF, MAX_RANGE, OFFSETS, RANGE_BAND,
