@@ -326,6 +326,14 @@ impl FaultTolerant {
         let s = sigma.max(1e-9);
         let r = self.params.radius_sigmas * s;
         let res = geometry.resolution;
+        // A point whose disc misses the grid (or that is not finite) adds nothing.
+        let (w, h) = (geometry.width as f64 * res, geometry.height as f64 * res);
+        let (u, v) = (x - geometry.origin_x, y - geometry.origin_y);
+        if !(u > -r - res && u < w + r + res)
+            || (geometry.height > 1 && !(v > -r - res && v < h + r + res))
+        {
+            return;
+        }
         // Cells around the point on one axis, unclipped: (index, centre offset, weight).
         let axis = |c: f64, origin: f64| -> Vec<(i64, f64, f64)> {
             let u = c - origin;
@@ -354,6 +362,9 @@ impl FaultTolerant {
         }
         let total: f64 = cells.iter().map(|c| c.2).sum();
         let (w, h) = (geometry.width as i64, geometry.height as i64);
+        if total <= 0.0 {
+            return;
+        }
         for (ix, iy, wt) in cells {
             if (0..w).contains(&ix) && (0..h).contains(&iy) {
                 out.push(((iy * w + ix) as u32, wt / total));
@@ -412,12 +423,22 @@ impl FaultTolerant {
                 kernels.len() - 1
             });
             let half = kernels[k].half as i64;
-            let (ix, qx) = slot((f64::from(pt.x) - g.origin_x) / res);
-            let (iy, qy) = if one_row {
-                (0, 0)
+            let fx = (f64::from(pt.x) - g.origin_x) / res;
+            let fy = if one_row {
+                0.5
             } else {
-                slot((f64::from(pt.y) - g.origin_y) / res)
+                (f64::from(pt.y) - g.origin_y) / res
             };
+            // Far outside the grid (or not finite): no kernel reaches in, and cell numbers
+            // stay far from overflow.
+            let reach = half as f64 + 2.0;
+            if !(fx > -reach && fx < g.width as f64 + reach)
+                || !(fy > -reach && fy < g.height as f64 + reach)
+            {
+                continue;
+            }
+            let (ix, qx) = slot(fx);
+            let (iy, qy) = if one_row { (0, 0) } else { slot(fy) };
             let hy = if one_row { 0 } else { half };
             if ix + half < 0
                 || ix - half >= g.width as i64
@@ -890,7 +911,15 @@ mod tests {
             ));
             labels.push(Label::Ground);
         }
-        for p in [(-5.1f32, 0.0f32), (4.95, 4.95), (0.0, -5.05), (40.0, 0.0)] {
+        for p in [
+            (-5.1f32, 0.0f32),
+            (4.95, 4.95),
+            (0.0, -5.05),
+            (40.0, 0.0),
+            (f32::NAN, 0.0),
+            (0.0, f32::INFINITY),
+            (-3.0e38, 1.0),
+        ] {
             points.push(Point3::new(p.0, p.1, 0.5));
             labels.push(Label::Obstacle);
         }
