@@ -432,9 +432,11 @@ impl FaultTolerant {
             // Far outside the grid (or not finite): no kernel reaches in, and cell numbers
             // stay far from overflow.
             let reach = half as f64 + 2.0;
-            if !(fx > -reach && fx < g.width as f64 + reach)
-                || !(fy > -reach && fy < g.height as f64 + reach)
-            {
+            let near = fx > -reach
+                && fx < g.width as f64 + reach
+                && fy > -reach
+                && fy < g.height as f64 + reach;
+            if !near {
                 continue;
             }
             let (ix, qx) = slot(fx);
