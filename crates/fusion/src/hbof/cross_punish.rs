@@ -8,12 +8,19 @@
 //! Candidates come from a space-time hash: at each of 2K sample times τ = ±T_max·k/K
 //! (k = 1..K) every particle is put in the bucket (two cells wide) of its position
 //! x + v·τ, and compared with its `punish_candidates` neighbours before and after it in
-//! that bucket (particles in bucket order by index). Two particles that meet within T_max
-//! are close at the nearest sample time, so they share a bucket there; the exact test
-//! ([`collision_time`]) then decides. The cost is O(N · K · candidates), never O(N²), and
-//! no random draw is involved: the pairing is symmetric (if i finds j, j finds i) and
-//! independent of the thread count. A particle colliding with several others takes the
-//! strongest (smallest) γ. Positions that leave the grid at time τ are not hashed there.
+//! that bucket (particles in bucket order by index); the exact test ([`collision_time`])
+//! then decides. The cost is O(N · K · candidates), never O(N²), and no random draw is
+//! involved: with an even candidate count the pairing is symmetric (if i finds j, j finds
+//! i), and it is independent of the thread count. A particle colliding with several others
+//! takes the strongest (smallest) γ. Positions that leave the grid at time τ are not hashed
+//! there.
+//!
+//! **The search is a sample, not exact.** Two particles that meet within T_max can be up to
+//! |Δv|·T_max/(2K) apart at the nearest sample time (1.25 m at 10 m/s) or straddle a bucket
+//! edge, and a bucket holding more than `punish_candidates + 1` particles is not searched
+//! pair by pair. Against [`exhaustive_gammas`] it finds 27–68 % of the colliding particles in
+//! the `cross_punishment` experiment (`hash_recall.csv`); the tests check that it never
+//! punishes a particle that does not collide, nor more strongly than the exhaustive γ.
 
 use rayon::prelude::*;
 
