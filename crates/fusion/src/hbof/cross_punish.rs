@@ -10,8 +10,8 @@
 //! x + v·τ, and compared with its `punish_candidates` neighbours before and after it in
 //! that bucket (particles in bucket order by index); the exact test ([`collision_time`])
 //! then decides. The cost is O(N · K · candidates), never O(N²), and no random draw is
-//! involved: with an even candidate count the pairing is symmetric (if i finds j, j finds
-//! i), and it is independent of the thread count. A particle colliding with several others
+//! involved: the pairing is symmetric (each pair is tested once and punishes both), and it
+//! is independent of the thread count. A particle colliding with several others
 //! takes the strongest (smallest) γ. Positions that leave the grid at time τ are not hashed
 //! there.
 //!
@@ -137,39 +137,34 @@ pub fn hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Ve
                     let bucket = &members[lo..hi];
                     let len = bucket.len();
                     let c = params.punish_candidates.min(len - 1);
+                    // Each pair once: a member is tested against the ⌈c/2⌉ members after
+                    // it (cyclically; off ≤ c < len, so one conditional wrap replaces a
+                    // modulo), and a collision punishes both — the same pairs as c
+                    // neighbours alternating after and before (exactly so for even c),
+                    // at half the tests. γ grows with |t|, so each particle keeps the γ of
+                    // its earliest collision. Each particle is in one bucket per sample
+                    // time, and a bucket is in one run: its entries have one writer.
+                    let half = c.div_ceil(2);
+                    let punish = |k: usize, gm: f32| {
+                        let old = f32::from_bits(gammas[k].load(Relaxed));
+                        gammas[k].store(old.min(gm).to_bits(), Relaxed);
+                    };
                     for (pos_in, &i) in bucket.iter().enumerate() {
                         let i = i as usize;
                         let pos = [f64::from(pp.x[i]), f64::from(pp.y[i])];
                         let vel = [f64::from(pp.vx[i]), f64::from(pp.vy[i])];
-                        // The earliest collision (smallest |t|) punishes most: γ grows
-                        // with |t|.
-                        let mut earliest = f64::INFINITY;
-                        // Neighbours after and before, cyclically within the bucket,
-                        // alternating sides (c odd: one more after), so both directions
-                        // are covered; off ≤ c < len, so one conditional wrap replaces a
-                        // modulo.
-                        for d in 0..c {
-                            let off = d / 2 + 1;
-                            let k = if d % 2 == 0 {
-                                pos_in + off
-                            } else {
-                                pos_in + len - off
-                            };
+                        for off in 1..=half {
+                            let k = pos_in + off;
                             let j = bucket[if k >= len { k - len } else { k }] as usize;
                             let q = [f64::from(pp.x[j]), f64::from(pp.y[j])];
                             let u = [f64::from(pp.vx[j]), f64::from(pp.vy[j])];
                             if let Some(t) =
                                 collision_time(pos, vel, q, u, g.resolution, params.t_max)
                             {
-                                earliest = earliest.min(t.abs());
+                                let gm = gamma(t.abs(), params.gamma_max, params.t_max) as f32;
+                                punish(i, gm);
+                                punish(j, gm);
                             }
-                        }
-                        if earliest.is_finite() {
-                            // Each particle is in one bucket per sample time: its entry
-                            // has one writer at a time.
-                            let punished = gamma(earliest, params.gamma_max, params.t_max);
-                            let old = f32::from_bits(gammas[i].load(Relaxed));
-                            gammas[i].store(old.min(punished as f32).to_bits(), Relaxed);
                         }
                     }
                 }

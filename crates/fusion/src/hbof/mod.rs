@@ -58,7 +58,8 @@ pub struct HbofParams {
     /// Collision horizon T_max in seconds (default 1.0).
     pub t_max: f64,
     /// Neighbours in the space-time hash bucket each particle is tested against, per
-    /// sample time, in the cross-punishment search (default 4; even keeps it symmetric).
+    /// sample time, in the cross-punishment search (default 4: the two before and the two
+    /// after; an odd count acts as the next even one).
     pub punish_candidates: usize,
     /// Dynamic mass above which a cell counts as dynamic for outputs and clusters
     /// (default 0.3).
