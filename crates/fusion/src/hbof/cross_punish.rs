@@ -492,4 +492,95 @@ mod tests {
         assert_eq!((s.punished, s.cells), (5, 0));
         assert_eq!(ungrouped.w, lost.w);
     }
+
+    /// The hashed search written plainly: per sample time, buckets in index order, each
+    /// member tested against `c` neighbours alternating after and before (the search as
+    /// first written, before pairs were tested once).
+    fn plain_hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Vec<f32> {
+        let n = p.len();
+        let mut out = vec![1.0f32; n];
+        let size = 2.0 * g.resolution;
+        let bw = ((g.width as f64 * g.resolution) / size).ceil().max(1.0) as usize;
+        let bh = ((g.height as f64 * g.resolution) / size).ceil().max(1.0) as usize;
+        for k in 1..=SAMPLES {
+            for sign in [-1.0, 1.0] {
+                let tau32 = (sign * params.t_max * k as f64 / SAMPLES as f64) as f32;
+                let mut buckets = std::collections::BTreeMap::<usize, Vec<usize>>::new();
+                for i in 0..n {
+                    let x = (f64::from(p.x[i] + p.vx[i] * tau32) - g.origin_x) / size;
+                    let y = (f64::from(p.y[i] + p.vy[i] * tau32) - g.origin_y) / size;
+                    if x >= 0.0 && y >= 0.0 && x < bw as f64 && y < bh as f64 {
+                        buckets
+                            .entry(y as usize * bw + x as usize)
+                            .or_default()
+                            .push(i);
+                    }
+                }
+                for members in buckets.values().filter(|m| m.len() >= 2) {
+                    let len = members.len();
+                    let c = params.punish_candidates.min(len - 1);
+                    for (pos, &i) in members.iter().enumerate() {
+                        for d in 0..c {
+                            let off = d / 2 + 1;
+                            let j = members[if d % 2 == 0 {
+                                (pos + off) % len
+                            } else {
+                                (pos + len - off) % len
+                            }];
+                            let t = collision_time(
+                                [f64::from(p.x[i]), f64::from(p.y[i])],
+                                [f64::from(p.vx[i]), f64::from(p.vy[i])],
+                                [f64::from(p.x[j]), f64::from(p.y[j])],
+                                [f64::from(p.vx[j]), f64::from(p.vy[j])],
+                                g.resolution,
+                                params.t_max,
+                            );
+                            if let Some(t) = t {
+                                let gm = gamma(t.abs(), params.gamma_max, params.t_max) as f32;
+                                out[i] = out[i].min(gm);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_hash_tests_exactly_the_pairs_of_its_plain_description() {
+        // Crowded buckets (hundreds of particles in 4 m × 4 m), sparse ones, the grid's
+        // edge (a patch that drifts out), a non-zero origin, T_max ≠ 1, candidate counts
+        // from 2 to 8.
+        let g = GridGeometry {
+            origin_x: 5.0,
+            origin_y: -3.0,
+            resolution: 0.1,
+            width: 120,
+            height: 120,
+        };
+        for (n, seed, candidates, t_max) in [
+            (60, 1, 4, 0.7),
+            (400, 2, 4, 1.3),
+            (300, 3, 2, 1.0),
+            (300, 4, 8, 0.5),
+        ] {
+            let mut p = patch(n, seed);
+            for x in &mut p.x {
+                *x += 3.0; // 11–15 m: the grid ends at 17 m, the fast ones leave it
+            }
+            for y in &mut p.y {
+                *y -= 8.0;
+            }
+            let params = HbofParams {
+                punish_candidates: candidates,
+                t_max,
+                ..Default::default()
+            };
+            let hashed = hashed_gammas(&p, &g, &params);
+            let plain = plain_hashed_gammas(&p, &g, &params);
+            assert_eq!(hashed, plain, "n {n} candidates {candidates}");
+            assert!(hashed.iter().filter(|&&v| v < 1.0).count() > n / 10);
+        }
+    }
 }
