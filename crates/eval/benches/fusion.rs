@@ -23,13 +23,7 @@ fn frames(c: &mut Criterion) {
     let sim = Simulator::new(&scenario);
     let mid = sim.frame_count() / 2;
     let clouds: Vec<Clouds> = (mid - 10..=mid)
-        .map(|k| {
-            sim.frame(k)
-                .scans
-                .iter()
-                .map(bridge::estimated_world_points)
-                .collect()
-        })
+        .map(|k| bridge::estimated_scans(&sim.frame(k)))
         .collect();
     let ego = sim.frame(mid).ego_true.translation.vector;
     let mut config = PipelineConfig::default();

@@ -2,7 +2,7 @@
 //! fusion takes — points in the world frame as the *estimated* pose places them, and the
 //! laser origins — exactly what a recorded scan with a localisation would give.
 
-use dsgrid_sim::Scan;
+use dsgrid_sim::{Frame, Scan};
 use nalgebra::Point3;
 
 /// A scan as the fusion takes it: world points and the laser origin.
@@ -13,4 +13,9 @@ pub fn estimated_world_points(scan: &Scan) -> WorldScan {
     let pose = &scan.world_from_sensor_estimated;
     let points = scan.points_in_sensor.iter().map(|p| pose * p).collect();
     (points, [pose.translation.vector.into()])
+}
+
+/// Every scan of a frame as [`estimated_world_points`] gives it.
+pub fn estimated_scans(frame: &Frame) -> Vec<WorldScan> {
+    frame.scans.iter().map(estimated_world_points).collect()
 }

@@ -31,7 +31,7 @@ fn run(threads: usize, params: HbofParams) -> (Vec<Option<[f64; 2]>>, DynamicMap
     pool.install(|| {
         for k in 0..sim.frame_count() {
             let f = sim.frame(k);
-            let scans: Vec<_> = f.scans.iter().map(bridge::estimated_world_points).collect();
+            let scans = bridge::estimated_scans(&f);
             mapper.add_frame(&scans);
             let cells = cells_in_polygon(&f.movers[0].footprint, &g);
             let v = mapper.tracker.velocity_of(&cells);

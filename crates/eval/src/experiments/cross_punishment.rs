@@ -192,11 +192,7 @@ fn run_seed(
     let mut recall = None;
     for k in 0..sim.frame_count() {
         let frame = sim.frame(k);
-        let scans: Vec<_> = frame
-            .scans
-            .iter()
-            .map(bridge::estimated_world_points)
-            .collect();
+        let scans = bridge::estimated_scans(&frame);
         for (mapper, run) in mappers.iter_mut().zip(&mut runs) {
             mapper.add_frame(&scans);
             let st = mapper.tracker.stats();

@@ -130,11 +130,7 @@ pub fn run(
     let mut gif = Vec::new();
     for k in 0..n {
         let frame = sim.frame(k);
-        let clouds: Vec<_> = frame
-            .scans
-            .iter()
-            .map(bridge::estimated_world_points)
-            .collect();
+        let clouds = bridge::estimated_scans(&frame);
         for (points, origin) in &clouds {
             ds_mean.add_scan(points, origin);
             ds_pp.add_scan(points, origin);

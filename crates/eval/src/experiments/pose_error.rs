@@ -135,11 +135,7 @@ pub fn run(
     let mut last_points = Vec::new();
     for k in 0..n {
         let frame = sim.frame(k);
-        let clouds: Vec<_> = frame
-            .scans
-            .iter()
-            .map(bridge::estimated_world_points)
-            .collect();
+        let clouds = bridge::estimated_scans(&frame);
         for p in &mut pipelines {
             for (points, origin) in &clouds {
                 p.add_scan(points, origin);

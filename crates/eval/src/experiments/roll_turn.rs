@@ -43,11 +43,7 @@ pub fn run(
     let mut roll = Vec::new();
     for k in 0..n {
         let frame = sim.frame(k);
-        let clouds: Vec<_> = frame
-            .scans
-            .iter()
-            .map(bridge::estimated_world_points)
-            .collect();
+        let clouds = bridge::estimated_scans(&frame);
         let mut counts = Vec::new();
         for (i, p) in pipelines.iter_mut().enumerate() {
             for (pts, origin) in &clouds {

@@ -62,11 +62,7 @@ pub fn measure(
     let clouds: Vec<Vec<bridge::WorldScan>> = (0..n)
         .map(|k| {
             progress("timing: simulate", k as u64 + 1, n as u64);
-            sim.frame(k)
-                .scans
-                .iter()
-                .map(bridge::estimated_world_points)
-                .collect()
+            bridge::estimated_scans(&sim.frame(k))
         })
         .collect();
     let cubic = CubicFilter {

@@ -213,11 +213,7 @@ pub fn track(
     let mut cycle_ms = Vec::with_capacity(n);
     for k in 0..n {
         let frame = sim.frame(k);
-        let scans: Vec<_> = frame
-            .scans
-            .iter()
-            .map(bridge::estimated_world_points)
-            .collect();
+        let scans = bridge::estimated_scans(&frame);
         mapper.add_frame(&scans);
         cycle_ms.push(mapper.last_step_ms);
         for (m, truth) in frame.movers.iter().enumerate() {
