@@ -298,6 +298,24 @@ pub enum PoseError {
     },
 }
 
+impl PoseError {
+    /// (position, heading) standard deviations — metres and degrees per frame for
+    /// `Gaussian`, per √s for `RandomWalk` — or None without an error.
+    pub fn stds(&self) -> Option<(f32, f32)> {
+        match *self {
+            PoseError::None => None,
+            PoseError::Gaussian {
+                position_std,
+                yaw_std,
+            }
+            | PoseError::RandomWalk {
+                position_std,
+                yaw_std,
+            } => Some((position_std, yaw_std)),
+        }
+    }
+}
+
 /// How the intensity value of a return is formed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

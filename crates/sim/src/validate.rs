@@ -10,9 +10,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3
 
 use crate::error::FieldError;
 use crate::motion::{fillet_tangent, Motion};
-use crate::scenario::{
-    Attitude, Intensity, Pose2, PoseError, Profile, Scenario, Shape, Trajectory,
-};
+use crate::scenario::{Attitude, Intensity, Pose2, Profile, Scenario, Shape, Trajectory};
 use crate::simulator::overlapping_object;
 use crate::world::World;
 
@@ -362,31 +360,21 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
             );
         }
     }
-    match s.ego.pose_error {
-        PoseError::None => {}
-        PoseError::Gaussian {
+    if let Some((position_std, yaw_std)) = s.ego.pose_error.stds() {
+        c.range(
+            "ego.pose_error.position_std",
             position_std,
+            0.0,
+            100.0,
+            "a standard deviation in [0, 100] m",
+        );
+        c.range(
+            "ego.pose_error.yaw_std",
             yaw_std,
-        }
-        | PoseError::RandomWalk {
-            position_std,
-            yaw_std,
-        } => {
-            c.range(
-                "ego.pose_error.position_std",
-                position_std,
-                0.0,
-                100.0,
-                "a standard deviation in [0, 100] m",
-            );
-            c.range(
-                "ego.pose_error.yaw_std",
-                yaw_std,
-                0.0,
-                180.0,
-                "a standard deviation in [0, 180]°",
-            );
-        }
+            0.0,
+            180.0,
+            "a standard deviation in [0, 180]°",
+        );
     }
     let mut sensors_ok = true;
     if s.sensors.is_empty() {

@@ -13,7 +13,6 @@
 //! analytic truth).
 
 use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
-use dsgrid_sim::scenario::PoseError;
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::metrics::ds_states;
@@ -55,17 +54,8 @@ impl BandScore {
 
 /// The pose error of the scenario as (σ₀ in m, σ_θ in °).
 pub fn pose_sigmas(scenario: &Scenario) -> (f64, f64) {
-    match scenario.ego.pose_error {
-        PoseError::None => (0.0, 0.0),
-        PoseError::Gaussian {
-            position_std,
-            yaw_std,
-        }
-        | PoseError::RandomWalk {
-            position_std,
-            yaw_std,
-        } => (f64::from(position_std), f64::from(yaw_std)),
-    }
+    let (p, y) = scenario.ego.pose_error.stds().unwrap_or((0.0, 0.0));
+    (f64::from(p), f64::from(y))
 }
 
 /// Runs both pipelines over `frames` frames (all when `None`) and writes the folder.
