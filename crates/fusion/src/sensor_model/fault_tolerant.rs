@@ -422,33 +422,24 @@ impl FaultTolerant {
                 kernels.push(cached_kernel(sigma, p.radius_sigmas * sigma, res));
                 kernels.len() - 1
             });
-            let half = kernels[k].half as i64;
             let fx = (f64::from(pt.x) - g.origin_x) / res;
             let fy = if one_row {
                 0.5
             } else {
                 (f64::from(pt.y) - g.origin_y) / res
             };
-            // Far outside the grid (or not finite): no kernel reaches in, and cell numbers
-            // stay far from overflow.
-            let reach = half as f64 + 2.0;
-            let near = fx > -reach
-                && fx < g.width as f64 + reach
-                && fy > -reach
-                && fy < g.height as f64 + reach;
-            if !near {
+            // The kernel spans the cells floor(f) ± half: it reaches the grid exactly when
+            // −half ≤ f < n + half. Tested on the float, so a point that is not finite or
+            // far away is skipped before any cell arithmetic could overflow.
+            let hx = kernels[k].half as f64;
+            let hy = if one_row { 0.0 } else { hx };
+            let reaches =
+                fx >= -hx && fx < g.width as f64 + hx && fy >= -hy && fy < g.height as f64 + hy;
+            if !reaches {
                 continue;
             }
             let (ix, qx) = slot(fx);
             let (iy, qy) = if one_row { (0, 0) } else { slot(fy) };
-            let hy = if one_row { 0 } else { half };
-            if ix + half < 0
-                || ix - half >= g.width as i64
-                || iy + hy < 0
-                || iy - hy >= g.height as i64
-            {
-                continue;
-            }
             spreads.push(Spread {
                 ix,
                 iy,
