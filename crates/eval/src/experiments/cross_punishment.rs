@@ -32,6 +32,9 @@ use crate::{bridge, EvalError};
 /// The three variants, in table order.
 pub const VARIANTS: [&str; 3] = ["off", "reshape", "lose"];
 
+/// The axes the figure plots, one panel each.
+pub const PLOTTED: [&str; 3] = ["particles", "speed", "size"];
+
 /// Convergence limit, m/s.
 pub const LIMIT: f64 = 0.5;
 
@@ -282,6 +285,8 @@ pub struct VariantResult {
     pub quartiles: [f64; 3],
     /// Runs that never converged.
     pub never: usize,
+    /// Runs of this condition and variant.
+    pub runs: usize,
     /// RMS-error convergence time over the runs (None: never).
     pub rms_convergence: Option<f64>,
     /// Mean per cycle of particles punished, cells touched, weight share moved.
@@ -363,6 +368,7 @@ pub fn run(
                     quantile(&times, 0.75),
                 ],
                 never,
+                runs,
                 rms_convergence,
                 punishment: (sum.0 / frames, sum.1 / frames, sum.2 / frames),
             };
@@ -431,11 +437,11 @@ pub fn run(
     out.write("crossing.ron", &crossing.to_ron())?;
     // One figure: median convergence time (quartiles as thin lines) per swept axis.
     let mut charts = Vec::new();
-    for (axis, x_label, log_x) in [
-        ("particles", "particles N", true),
-        ("speed", "speed (m/s)", false),
-        ("size", "object length (m)", false),
-    ] {
+    for (&axis, (x_label, log_x)) in PLOTTED.iter().zip([
+        ("particles N", true),
+        ("speed (m/s)", false),
+        ("object length (m)", false),
+    ]) {
         let rows: Vec<&(Condition, Vec<VariantResult>)> =
             table.iter().filter(|(c, _)| c.axis == axis).collect();
         let mut series = Vec::new();
@@ -471,7 +477,13 @@ pub fn run(
         });
     }
     write_panels(&out.stem("conditions"), &charts, 3, (520, 400))?;
-    let sentences = findings(&table);
+    // The figure plots the swept axes; the two-object scene is a single point, in the notes.
+    let (plotted, single): (Vec<_>, Vec<_>) = findings(&table)
+        .into_iter()
+        .zip(&table)
+        .partition(|(_, (c, _))| PLOTTED.contains(&c.axis));
+    let sentences: Vec<String> = plotted.into_iter().map(|(s, _)| s).collect();
+    let single: Vec<String> = single.into_iter().map(|(s, _)| s).collect();
     let recall_text = recall_rows
         .iter()
         .map(|r| format!("{}: {} of {}", r[2], r[4], r[3]))
@@ -480,12 +492,12 @@ pub fn run(
     let mut headline = Vec::new();
     for (c, r) in &table {
         headline.push((
-            format!("{}: median convergence off / reshape / lose, s", c.label),
+            format!("{}: median convergence off / reshape / lose", c.label),
             format!(
                 "{} / {} / {}",
-                f(r[0].quartiles[0], 2),
-                f(r[1].quartiles[0], 2),
-                f(r[2].quartiles[0], 2)
+                median_text(&r[0]),
+                median_text(&r[1]),
+                median_text(&r[2])
             ),
         ));
     }
@@ -495,12 +507,13 @@ pub fn run(
         figures: vec![out.figure(
             "conditions",
             "Fig. 4.11 (extended)",
-            &format!("Per-run convergence time to {LIMIT} m/s ({runs} runs per point): median (dark) and quartiles (light), without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis). {}", sentences.join(" ")),
+            &format!("Per-run convergence time to {LIMIT} m/s ({runs} runs per point): median (dark) and quartiles (light), without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); a run that never converges counts at the run's end. {}", sentences.join(" ")),
         )],
         headline,
         notes: vec![
             format!("The hashed candidate search against the exhaustive reference, on {RECALL_SAMPLE} sampled particles 1 s after the step in run 0 (colliding particles found by the hash): {recall_text}."),
             colliding_sentence(&recall_rows),
+            format!("Not in the figure: {}", single.join(" ")),
             "The thesis multiplies the weights of colliding particles by γ (Eq. 3.16) and normalises each cell afterwards (Eq. 3.12): the punished weight is lost to the cell's static part. That is the `lose` variant; dsgrid's default `reshape` keeps each cell's dynamic mass. Per cycle: conditions.csv (particles punished, cells, share of the weight moved).".into(),
         ],
         claims: claims(&table),
@@ -531,6 +544,16 @@ fn colliding_sentence(rows: &[Vec<String>]) -> String {
     )
 }
 
+/// The median convergence time in words: "never in k of n runs" when more than half of the
+/// runs never converge (the median is then the run's end, not a time).
+pub fn median_text(v: &VariantResult) -> String {
+    if 2 * v.never > v.runs {
+        format!("never in {} of {} runs", v.never, v.runs)
+    } else {
+        format!("{:.2} s", v.quartiles[0])
+    }
+}
+
 /// One sentence per condition, from its numbers.
 pub fn findings(table: &[(Condition, Vec<VariantResult>)]) -> Vec<String> {
     table
@@ -546,13 +569,14 @@ pub fn findings(table: &[(Condition, Vec<VariantResult>)]) -> Vec<String> {
                     "no different"
                 }
             };
+            let time = median_text;
             format!(
-                "{}: {:.2} s without, {:.2} s reshaping ({}), {:.2} s losing weight ({}).",
+                "{}: {} without, {} reshaping ({}), {} losing weight ({}).",
                 c.label,
-                off,
-                on,
+                time(&r[0]),
+                time(&r[1]),
                 verdict(on),
-                lose,
+                time(&r[2]),
                 verdict(lose)
             )
         })
