@@ -238,16 +238,25 @@ fn check_fault_tolerant_claims(root: &Path, reports: &[ExperimentReport]) {
         _ => Verdict::Partly,
     };
     assert_eq!(claim("uniform").verdict, expected);
-    // The caption quotes the CSV's numbers.
+    // The caption quotes the CSV's numbers, each model's in its own clause.
     let caption = &report.figures[0].caption;
-    for (r, name) in [(&plain, "plain"), (&ft, "fault_tolerant")] {
-        let w = format!("{:.2} m wide", num(r, "mean_occ_width_m"));
-        assert!(caption.contains(&w), "{name}: {w} not in {caption}");
-        assert!(
-            caption.contains(&format!("settles OCC at frame {}", settled_text(r)))
-                || caption.contains(&format!("settles at frame {}", settled_text(r)))
-        );
-    }
+    let plain_clause = format!(
+        "Without it the true cell at 2.5 m settles OCC at frame {}, the OCC run around it is {:.2} m wide on average and {:.1} other cells are OCC per frame",
+        settled_text(&plain),
+        num(&plain, "mean_occ_width_m"),
+        num(&plain, "mean_false_obstacle_cells")
+    );
+    let ft_clause = format!(
+        "with it it settles at frame {}, {:.2} m wide, {:.1} false cells",
+        settled_text(&ft),
+        num(&ft, "mean_occ_width_m"),
+        num(&ft, "mean_false_obstacle_cells")
+    );
+    assert!(
+        caption.contains(&plain_clause),
+        "{plain_clause} not in {caption}"
+    );
+    assert!(caption.contains(&ft_clause), "{ft_clause} not in {caption}");
 }
 
 /// The pose-error claim says what `pose_error/bands.csv` says.
