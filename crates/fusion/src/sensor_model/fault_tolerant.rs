@@ -14,7 +14,9 @@
 //! fractional counts. The integer model's case 4 ("a cell with both counts is an obstacle")
 //! is not used: with a kernel nearly every cell near an obstacle has some n_O > 0, and
 //! case 4 would throw its ground evidence away (the correction of SPEC §3.3). Cells whose
-//! counts are both below [`COUNT_CUTOFF`] give no measurement.
+//! counts are both below [`COUNT_CUTOFF`] give no measurement. With `model.free_space` set,
+//! the swept free space is added as in the plain model (cells with obstacle support keep
+//! it; the others combine both free masses).
 //!
 //! **Speed.** The Gaussian is separable. Its weights along each axis, their prefix sums and
 //! the disc's half-chords are tabulated once per scan for [`OFFSETS`] sub-cell positions of
