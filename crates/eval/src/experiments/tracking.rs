@@ -384,11 +384,18 @@ pub fn moving_box(
             "velocity",
             "Fig. 4.7",
             &format!(
-                "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references. After 1 s the RMS error is {:.3} m/s (vx) and {:.3} m/s (vy) within ±0.5 m/s of the zero crossings, {:.3} and {:.3} m/s elsewhere.",
-                near(0),
-                near(1),
-                err(0, true),
-                err(1, true)
+                "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references.{}",
+                if measured {
+                    format!(
+                        " After 1 s the RMS error is {:.3} m/s (vx) and {:.3} m/s (vy) within ±0.5 m/s of the zero crossings, {:.3} and {:.3} m/s elsewhere.",
+                        near(0),
+                        near(1),
+                        err(0, true),
+                        err(1, true)
+                    )
+                } else {
+                    String::new()
+                }
             ),
         )],
         headline: vec![
