@@ -6,6 +6,8 @@
 use std::path::Path;
 use std::sync::Once;
 
+use dsgrid_io::temp::TempFile;
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -90,10 +92,21 @@ fn register_font() {
     });
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> EvalError {
+/// A drawing error on `path`, in words: a backend's I/O failure (a full disk, a missing
+/// folder) reads as the operating system's message, not as the backend's debug text
+/// (`Drawing backend error: ImageError(IoError(Os { … message: "No space left on device" }))`).
+pub(crate) fn err(path: &Path, e: impl std::fmt::Display) -> EvalError {
+    let text = e.to_string();
+    let message = match text.split_once("message: \"") {
+        Some((_, rest)) if text.contains("IoError") || text.contains("Os {") => {
+            let os = rest.split('"').next().unwrap_or(rest);
+            format!("cannot write: {os}")
+        }
+        _ => text,
+    };
     EvalError::Plot {
         path: path.display().to_string(),
-        message: e.to_string(),
+        message,
     }
 }
 
@@ -109,23 +122,21 @@ pub fn write_figure(stem: &Path, size: (u32, u32), figure: &impl Figure) -> Resu
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    let tmp_png = stem.with_extension("tmp.png");
-    let tmp_svg = stem.with_extension("tmp.svg");
+    let (tmp_png, tmp_svg) = (TempFile::new(&png), TempFile::new(&svg));
     {
-        let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
+        let root = BitMapBackend::new(tmp_png.path(), size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&png, e))?;
         figure.draw(&root).map_err(|e| err(&png, e))?;
         root.present().map_err(|e| err(&png, e))?;
     }
     {
-        let root = SVGBackend::new(&tmp_svg, size).into_drawing_area();
+        let root = SVGBackend::new(tmp_svg.path(), size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&svg, e))?;
         figure.draw(&root).map_err(|e| err(&svg, e))?;
         root.present().map_err(|e| err(&svg, e))?;
     }
-    std::fs::rename(&tmp_png, &png).map_err(|e| err(&png, e))?;
-    std::fs::rename(&tmp_svg, &svg).map_err(|e| err(&svg, e))?;
-    Ok(())
+    tmp_png.commit().map_err(|e| err(&png, e))?;
+    tmp_svg.commit().map_err(|e| err(&svg, e))
 }
 
 /// Figures laid out in a grid of panels.
@@ -392,4 +403,19 @@ fn draw_heat_map<DB: DrawingBackend>(
         .map_err(s)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_reads_as_the_os_message() {
+        let debug = r#"Drawing backend error: ImageError(IoError(Os { code: 28, kind: StorageFull, message: "No space left on device" }))"#;
+        let e = err(Path::new("out/a.png"), debug).to_string();
+        assert!(e.contains("out/a.png") && e.contains("cannot write: No space left on device"), "{e}");
+        assert!(!e.contains("ImageError"), "{e}");
+        let e = err(Path::new("a.png"), "no frames").to_string();
+        assert!(e.contains("no frames"), "{e}");
+    }
 }

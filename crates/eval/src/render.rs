@@ -8,6 +8,9 @@ use dsgrid_fusion::{CellState, EvidentialGrid};
 use nalgebra::Point3;
 use plotters::prelude::*;
 
+use dsgrid_io::temp::TempFile;
+
+use crate::plot::err;
 use crate::EvalError;
 
 /// The window of the map to draw.
@@ -195,24 +198,18 @@ pub fn draw_arrow(
     }
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> EvalError {
-    EvalError::Plot {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
-}
 
 /// Writes an image as PNG (atomically).
 pub fn write_png(path: &Path, img: &Image) -> Result<(), EvalError> {
-    let tmp = path.with_extension("tmp.png");
+    let tmp = TempFile::new(path);
     {
-        let mut backend = BitMapBackend::new(&tmp, (img.width, img.height));
+        let mut backend = BitMapBackend::new(tmp.path(), (img.width, img.height));
         backend
             .blit_bitmap((0, 0), (img.width, img.height), &img.rgb)
             .map_err(|e| err(path, e))?;
         backend.present().map_err(|e| err(path, e))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(path, e))
+    tmp.commit().map_err(|e| err(path, e))
 }
 
 /// Writes images of equal size as an animated GIF, `delay_ms` per frame (atomically).
@@ -220,9 +217,9 @@ pub fn write_gif(path: &Path, frames: &[Image], delay_ms: u32) -> Result<(), Eva
     let Some(first) = frames.first() else {
         return Err(err(path, "no frames"));
     };
-    let tmp = path.with_extension("tmp.gif");
+    let tmp = TempFile::new(path);
     {
-        let mut backend = BitMapBackend::gif(&tmp, (first.width, first.height), delay_ms)
+        let mut backend = BitMapBackend::gif(tmp.path(), (first.width, first.height), delay_ms)
             .map_err(|e| err(path, e))?;
         for img in frames {
             backend
@@ -231,7 +228,7 @@ pub fn write_gif(path: &Path, frames: &[Image], delay_ms: u32) -> Result<(), Eva
             backend.present().map_err(|e| err(path, e))?;
         }
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(path, e))
+    tmp.commit().map_err(|e| err(path, e))
 }
 
 #[cfg(test)]

@@ -427,10 +427,8 @@ pub fn read_map_server(stem: &Path) -> Result<(GridGeometry, Vec<CellState>), Fu
     if origin.len() != 3 {
         return Err(bad("YAML `origin` is not [x, y, yaw]".into()));
     }
-    let bytes = std::fs::read(stem.with_extension("pgm")).map_err(|cause| FusionError::Io {
-        path: stem.with_extension("pgm").display().to_string(),
-        cause,
-    })?;
+    let bytes =
+        dsgrid_io::read::input_bytes(&stem.with_extension("pgm")).map_err(FusionError::Read)?;
     let mut fields = Vec::new();
     let mut pos = 0;
     while fields.len() < 4 {

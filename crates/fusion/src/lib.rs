@@ -100,6 +100,9 @@ pub enum FusionError {
         /// What is wrong.
         message: String,
     },
+    /// An input file could not be read (missing, not a regular file, over the input cap).
+    #[error("{0}")]
+    Read(dsgrid_io::read::ReadError),
     /// An I/O error on a named path.
     #[error("{path}: {cause}")]
     Io {

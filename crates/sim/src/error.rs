@@ -20,14 +20,9 @@ impl fmt::Display for FieldError {
 /// Why a scenario could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("{file}: cannot read: {cause}")]
-    Io {
-        /// File name.
-        file: String,
-        /// The operating-system error.
-        cause: std::io::Error,
-    },
+    /// The file could not be read (missing, not a regular file, over the input cap).
+    #[error("{0}")]
+    Read(dsgrid_io::read::ReadError),
     /// The file is not UTF-8 text.
     #[error("{file}: not a text file (invalid UTF-8 at byte {byte}); expected a RON scenario")]
     NotText {
@@ -83,6 +78,9 @@ pub enum OutputError {
         /// The operating-system error.
         cause: std::io::Error,
     },
+    /// An input file could not be read (missing, not a regular file, over the input cap).
+    #[error("{0}")]
+    Read(dsgrid_io::read::ReadError),
     /// A PCD file that does not follow the format.
     #[error("{path}: malformed PCD: {message}")]
     Pcd {

@@ -3,7 +3,7 @@
 //! so an interrupted run never leaves a half-written file under a final name.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::Isometry3;
 
@@ -11,17 +11,13 @@ use crate::error::OutputError;
 use crate::pcd::PcdCloud;
 use crate::simulator::{Frame, Simulator};
 
-/// Writes `bytes` to `path` atomically: `path.tmp` first, then a rename.
+/// Writes `bytes` to `path` atomically: a unique temporary name first, then a rename
+/// ([`dsgrid_io::temp`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let io = |cause| OutputError::Io {
+    dsgrid_io::temp::write_atomic(path, bytes).map_err(|cause| OutputError::Io {
         path: path.display().to_string(),
         cause,
-    };
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    })
 }
 
 /// Creates a directory and its parents, naming it in the error.

@@ -81,10 +81,7 @@ impl PcdCloud {
 
     /// Reads a PCD file.
     pub fn read(path: &Path) -> Result<PcdCloud, OutputError> {
-        let bytes = std::fs::read(path).map_err(|cause| OutputError::Io {
-            path: path.display().to_string(),
-            cause,
-        })?;
+        let bytes = dsgrid_io::read::input_bytes(path).map_err(OutputError::Read)?;
         PcdCloud::decode(&bytes).map_err(|message| OutputError::Pcd {
             path: path.display().to_string(),
             message,

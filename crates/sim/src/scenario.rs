@@ -389,10 +389,7 @@ fn default_max_range() -> f32 {
 impl Scenario {
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let bytes = std::fs::read(path).map_err(|cause| ScenarioError::Io {
-            file: path.display().to_string(),
-            cause,
-        })?;
+        let bytes = dsgrid_io::read::input_bytes(path).map_err(ScenarioError::Read)?;
         Scenario::from_bytes(&bytes, &path.display().to_string())
     }
 
@@ -402,6 +399,7 @@ impl Scenario {
             file: file.to_string(),
             byte: e.valid_up_to(),
         })?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         if text.trim().is_empty() {
             return Err(ScenarioError::Empty {
                 file: file.to_string(),
