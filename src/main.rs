@@ -1,6 +1,8 @@
 //! `dsgrid` — the command-line program: parses arguments, shows progress, calls the
 //! libraries. No algorithms live here.
 
+mod outdir;
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -23,9 +25,22 @@ use dsgrid_sim::{export, Scenario, Simulator};
 #[derive(Parser)]
 #[command(name = "dsgrid", version, about, long_about = None)]
 struct Cli {
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads (default: all cores; at most 4 × the cores). Results do not depend
+    /// on it.
     #[arg(long, global = true, value_name = "N")]
     threads: Option<usize>,
+    /// Memory budget of a run's largest structures, e.g. 4G (default: half the RAM).
+    #[arg(long, global = true, value_name = "SIZE", value_parser = dsgrid_io::budget::parse_size)]
+    max_memory: Option<u64>,
+    /// Bytes a run may write, e.g. 100G (default 50G).
+    #[arg(long, global = true, value_name = "SIZE", value_parser = dsgrid_io::budget::parse_size)]
+    max_output: Option<u64>,
+    /// Largest input file read, e.g. 1G (default 256M).
+    #[arg(long, global = true, value_name = "SIZE", value_parser = dsgrid_io::budget::parse_size)]
+    max_input: Option<u64>,
+    /// Replace an earlier dsgrid run in the output folder (its files are removed first).
+    #[arg(long, global = true)]
+    force: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -105,12 +120,29 @@ fn check(files: &[PathBuf]) -> Result<()> {
     Ok(())
 }
 
-fn simulate(file: &Path, out: &Path) -> Result<()> {
+fn simulate(file: &Path, out: &Path, force: bool) -> Result<()> {
     let scenario = Scenario::load(file)?;
+    dsgrid_io::budget::output(
+        "the simulation output",
+        &format!(
+            "{} frames × {} sensors of at most {} per scan: duration = {} s in {}",
+            scenario.frame_count(),
+            scenario.sensors.len(),
+            dsgrid_io::num::bytes(
+                export::estimated_bytes(&scenario)
+                    / (scenario.frame_count() * scenario.sensors.len()).max(1) as u64
+            ),
+            scenario.duration,
+            file.display()
+        ),
+        export::estimated_bytes(&scenario),
+    )?;
+    let folder = outdir::claim(out, force)?;
     let sim = Simulator::new(&scenario);
     let bar = progress_bar(sim.frame_count(), &scenario.name);
     export::write_simulation(&sim, out, |k| bar.set_position(k as u64))?;
     bar.finish_and_clear();
+    folder.finish("simulate")?;
     println!(
         "{}: {} frames × {} sensors written to {}",
         scenario.name,
@@ -157,7 +189,13 @@ fn load_config(path: Option<&Path>) -> Result<PipelineConfig> {
     })
 }
 
-fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) -> Result<()> {
+fn reproduce(
+    out: &Path,
+    only: &[String],
+    quick: bool,
+    config: Option<&Path>,
+    force: bool,
+) -> Result<()> {
     for id in only {
         if !experiments::IDS.contains(&id.as_str()) {
             bail!(
@@ -175,7 +213,7 @@ fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) ->
         quick,
         config: load_config(config)?,
     };
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let folder = outdir::claim(out, force)?;
     let start = Instant::now();
     let bars = Bars::new();
     let reports = experiments::run_all(&ids, out, &opts, &|s: &str, d: u64, t: u64| {
@@ -194,6 +232,7 @@ fn reproduce(out: &Path, only: &[String], quick: bool, config: Option<&Path>) ->
         }
     );
     report::write(out, "dsgrid reproduce", &preface, &reports)?;
+    folder.finish("reproduce")?;
     for r in &reports {
         for (q, v) in &r.headline {
             println!("{:<16} {q}: {v}", r.id);
@@ -211,6 +250,7 @@ fn run_scenario(
     config: Option<&Path>,
     tracker: Option<&Path>,
     out: &Path,
+    force: bool,
 ) -> Result<()> {
     let scenario = Scenario::load(file)?;
     let config = load_config(config)?;
@@ -226,6 +266,8 @@ fn run_scenario(
         render_frames: vec![n / 2, n - 1],
         gif_every: (n / 100).max(1),
     };
+    mapping::check_budget(&geometry)?;
+    let folder = outdir::claim(out, force)?;
     let dir = OutDir::new(out, &scenario.name)?;
     let bars = Bars::new();
     let progress = |s: &str, d: u64, t: u64| bars.update(s, d, t);
@@ -251,6 +293,7 @@ fn run_scenario(
         &format!("Scenario {}", file.display()),
         &reports,
     )?;
+    folder.finish("run")?;
     for (q, v) in reports.iter().flat_map(|r| &r.headline) {
         println!("{q}: {v}");
     }
@@ -259,9 +302,20 @@ fn run_scenario(
 }
 
 fn run(cli: Cli) -> Result<()> {
+    let defaults = dsgrid_io::budget::Budget::default();
+    dsgrid_io::budget::set(dsgrid_io::budget::Budget {
+        memory: cli.max_memory.unwrap_or(defaults.memory),
+        output: cli.max_output.unwrap_or(defaults.output),
+        input: cli.max_input.unwrap_or(defaults.input),
+    });
     if let Some(n) = cli.threads {
-        if n == 0 {
-            bail!("--threads: expected at least 1");
+        let cap = dsgrid_io::budget::max_threads();
+        if n == 0 || n > cap {
+            bail!(
+                "--threads: expected 1..={cap} ({} × the {} cores), found {n}",
+                dsgrid_io::budget::THREADS_PER_CORE,
+                cap / dsgrid_io::budget::THREADS_PER_CORE
+            );
         }
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -270,23 +324,35 @@ fn run(cli: Cli) -> Result<()> {
     }
     match cli.command {
         Command::Check { files } => check(&files),
-        Command::Simulate { file, out } => simulate(&file, &out),
+        Command::Simulate { file, out } => simulate(&file, &out, cli.force),
         Command::Reproduce {
             out,
             only,
             quick,
             config,
-        } => reproduce(&out, &only, quick, config.as_deref()),
+        } => reproduce(&out, &only, quick, config.as_deref(), cli.force),
         Command::Run {
             file,
             config,
             tracker,
             out,
-        } => run_scenario(&file, config.as_deref(), tracker.as_deref(), &out),
+        } => run_scenario(
+            &file,
+            config.as_deref(),
+            tracker.as_deref(),
+            &out,
+            cli.force,
+        ),
     }
 }
 
 fn main() -> ExitCode {
+    // SIGINT/SIGTERM: remove this run's temporary files, then exit 130.
+    let _ = ctrlc::set_handler(|| {
+        let removed = dsgrid_io::temp::remove_pending();
+        eprintln!("\ninterrupted: {removed} temporary files removed; finished files are kept");
+        std::process::exit(130);
+    });
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

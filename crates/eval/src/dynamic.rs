@@ -40,6 +40,37 @@ pub fn combine_measurements(parts: &[Vec<CellMass>]) -> Vec<CellMass> {
     acc
 }
 
+/// Memory of the dynamic pipeline per grid cell, bytes, from its structures: the DS grid
+/// (24), the tracker's static probabilities and cell index (12), the measurement and prior
+/// of a cycle (52), its cell updates (32).
+pub const BYTES_PER_CELL: u64 = 120;
+/// Memory per particle, bytes: five f32 arrays, double-buffered (40), its cell (4), the
+/// draw's and the cross-punishment's scratch (12).
+pub const BYTES_PER_PARTICLE: u64 = 56;
+
+/// Refuses, before anything is allocated, a tracking grid and particle set whose memory
+/// exceeds the budget ([`dsgrid_io::budget`]), naming the inputs that drive it.
+pub fn check_budget(
+    g: &GridGeometry,
+    particles: usize,
+    what: &str,
+) -> Result<(), crate::EvalError> {
+    let cells = g.width as f64 * g.height as f64;
+    let need = dsgrid_io::budget::product(&[cells, BYTES_PER_CELL as f64]).saturating_add(
+        dsgrid_io::budget::product(&[particles as f64, BYTES_PER_PARTICLE as f64]),
+    );
+    let driver = format!(
+        "{what}: {} × {} cells ({:.0} m × {:.0} m at {} m) and {particles} particles",
+        g.width,
+        g.height,
+        g.width as f64 * g.resolution,
+        g.height as f64 * g.resolution,
+        dsgrid_io::num::readable(g.resolution)
+    );
+    dsgrid_io::budget::memory("the tracker", &driver, need)?;
+    Ok(())
+}
+
 impl DynamicMapper {
     /// A mapper on `geometry` running at `dt` seconds per frame.
     pub fn new(

@@ -39,6 +39,9 @@ pub enum EvalError {
     /// A scenario could not be loaded.
     #[error(transparent)]
     Scenario(#[from] dsgrid_sim::ScenarioError),
+    /// A run that would exceed a resource budget ([`dsgrid_io::budget`]).
+    #[error(transparent)]
+    Budget(#[from] dsgrid_io::budget::OverBudget),
     /// An experiment id that does not exist.
     #[error("unknown experiment {0:?}; expected one of {list}", list = experiments::IDS.join(", "))]
     UnknownExperiment(String),

@@ -413,7 +413,10 @@ mod tests {
     fn a_full_disk_reads_as_the_os_message() {
         let debug = r#"Drawing backend error: ImageError(IoError(Os { code: 28, kind: StorageFull, message: "No space left on device" }))"#;
         let e = err(Path::new("out/a.png"), debug).to_string();
-        assert!(e.contains("out/a.png") && e.contains("cannot write: No space left on device"), "{e}");
+        assert!(
+            e.contains("out/a.png") && e.contains("cannot write: No space left on device"),
+            "{e}"
+        );
         assert!(!e.contains("ImageError"), "{e}");
         let e = err(Path::new("a.png"), "no frames").to_string();
         assert!(e.contains("no frames"), "{e}");

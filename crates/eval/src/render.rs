@@ -198,7 +198,6 @@ pub fn draw_arrow(
     }
 }
 
-
 /// Writes an image as PNG (atomically).
 pub fn write_png(path: &Path, img: &Image) -> Result<(), EvalError> {
     let tmp = TempFile::new(path);

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::baseline::{LogOddsParams, ZDiffDetectorParams};
 use crate::ground::{Band, CubicParams, GroundMethod, RansacParams, ZDiffParams};
-use crate::sensor_model::{AlphaMdMode, FaultTolerantParams, Vlp16Params};
+use crate::sensor_model::{AlphaMdMode, FaultTolerantParams, FreeSpaceParams, Vlp16Params};
 use crate::FusionError;
 
 /// Size and resolution of the evaluation grid.
@@ -102,6 +102,28 @@ pub struct PipelineConfig {
     pub zdiff_detector: ZDiffDetectorParams,
 }
 
+/// Largest grid-centre coordinate accepted, metres.
+pub const MAX_COORDINATE_M: f64 = 1.0e6;
+/// Longest free-space sweep accepted, metres (twice the VLP-16's range).
+pub const MAX_SWEEP_M: f64 = 200.0;
+/// Most RANSAC iterations accepted (a scan takes about 1 ms per 100 at the defaults).
+pub const MAX_RANSAC_ITERATIONS: usize = 100_000;
+/// Finest evaluation grid accepted, metres (the VLP-16 measures range to ±3 cm).
+pub const MIN_RESOLUTION_M: f64 = 0.01;
+
+/// Validates one free-space setting outside a pipeline config (the tracker's): the same rule
+/// as [`PipelineConfig::validate`] applies to `sensor_model.free_space`.
+pub fn check_free_space(fs: &FreeSpaceParams, file: &str, field: &str) -> Result<(), FusionError> {
+    Rules { file }.free_space(fs, field)
+}
+
+/// Validates a grid centre outside a pipeline config (the tracker's).
+pub fn check_center(x: f64, y: f64, file: &str, field: &str) -> Result<(), FusionError> {
+    let r = Rules { file };
+    r.coordinate(x, &format!("{field}.0"))?;
+    r.coordinate(y, &format!("{field}.1"))
+}
+
 pub(crate) struct Rules<'a> {
     pub(crate) file: &'a str,
 }
@@ -112,7 +134,7 @@ impl Rules<'_> {
         ok: bool,
         field: &str,
         rule: &str,
-        value: impl std::fmt::Display,
+        value: impl Into<f64>,
     ) -> Result<(), FusionError> {
         if ok {
             Ok(())
@@ -120,9 +142,54 @@ impl Rules<'_> {
             Err(FusionError::Config {
                 file: self.file.to_string(),
                 field: field.to_string(),
-                message: format!("expected {rule}, found {value}"),
+                message: format!(
+                    "expected {rule}, found {}",
+                    dsgrid_io::num::readable(value.into())
+                ),
             })
         }
+    }
+
+    /// A finite coordinate of magnitude ≤ [`MAX_COORDINATE_M`].
+    pub(crate) fn coordinate(&self, v: f64, field: &str) -> Result<(), FusionError> {
+        self.check(
+            v.is_finite() && v.abs() <= MAX_COORDINATE_M,
+            field,
+            "a finite coordinate within ±10⁶ m",
+            v,
+        )
+    }
+
+    /// The free-space sweep's settings (the pipeline's and the tracker's, one rule).
+    pub(crate) fn free_space(&self, fs: &FreeSpaceParams, field: &str) -> Result<(), FusionError> {
+        self.open01(fs.mass, &format!("{field}.mass"))?;
+        self.check(
+            (1..=100_000).contains(&fs.azimuth_bins),
+            &format!("{field}.azimuth_bins"),
+            "a count in 1..=100000",
+            fs.azimuth_bins as f64,
+        )?;
+        self.check(
+            fs.margin >= 0.0 && fs.margin <= 10.0,
+            &format!("{field}.margin"),
+            "a distance in [0, 10] m",
+            fs.margin,
+        )?;
+        self.check(
+            fs.min_range >= 0.0 && fs.min_range <= MAX_SWEEP_M,
+            &format!("{field}.min_range"),
+            "a distance in [0, 200] m",
+            fs.min_range,
+        )?;
+        self.check(
+            fs.max_range > fs.min_range && fs.max_range <= MAX_SWEEP_M,
+            &format!("{field}.max_range"),
+            &format!(
+                "a distance in (min_range = {}, 200] m",
+                dsgrid_io::num::readable(fs.min_range)
+            ),
+            fs.max_range,
+        )
     }
 
     pub(crate) fn open01(&self, v: f64, field: &str) -> Result<(), FusionError> {
@@ -151,13 +218,19 @@ impl Rules<'_> {
 
 /// Parses RON text into `T`; a syntax error or unknown field names `file`, line and column.
 pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, FusionError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     ron::Options::default()
         .from_str(text)
         .map_err(|e| FusionError::Syntax {
             file: file.to_string(),
             line: e.span.start.line,
             column: e.span.start.col,
-            message: e.code.to_string(),
+            message: dsgrid_io::syntax::explain(
+                text,
+                e.span.start.line,
+                e.span.start.col,
+                &e.code.to_string(),
+            ),
         })
 }
 
@@ -185,21 +258,22 @@ impl PipelineConfig {
     pub fn validate(&self, file: &str) -> Result<(), FusionError> {
         let r = Rules { file };
         let g = &self.grid;
-        r.positive(g.resolution, "grid.resolution")?;
-        r.positive(g.size_x, "grid.size_x")?;
-        r.positive(g.size_y, "grid.size_y")?;
         r.check(
-            g.size_x / g.resolution * (g.size_y / g.resolution) <= 4.0e9,
+            (MIN_RESOLUTION_M..=10.0).contains(&g.resolution),
             "grid.resolution",
-            "at most 4·10⁹ cells",
+            "a cell edge in [0.01, 10] m",
             g.resolution,
         )?;
-        r.check(
-            g.center_x.is_finite() && g.center_y.is_finite(),
-            "grid.center_x",
-            "a finite centre",
-            g.center_x,
-        )?;
+        for (v, field) in [(g.size_x, "grid.size_x"), (g.size_y, "grid.size_y")] {
+            r.check(
+                v > 0.0 && v <= 2.0 * MAX_COORDINATE_M,
+                field,
+                "an extent in (0, 2·10⁶] m",
+                v,
+            )?;
+        }
+        r.coordinate(g.center_x, "grid.center_x")?;
+        r.coordinate(g.center_y, "grid.center_y")?;
         r.band(&self.ground.cubic.band, "ground.cubic.band")?;
         r.band(&self.ground.zdiff.band, "ground.zdiff.band")?;
         r.band(&self.ground.ransac.band, "ground.ransac.band")?;
@@ -207,16 +281,16 @@ impl PipelineConfig {
         r.positive(self.ground.zdiff.cell_size, "ground.zdiff.cell_size")?;
         let rs = &self.ground.ransac;
         r.check(
-            rs.iterations >= 1,
+            (1..=MAX_RANSAC_ITERATIONS).contains(&rs.iterations),
             "ground.ransac.iterations",
-            "at least 1",
-            rs.iterations,
+            "a count in 1..=100000",
+            rs.iterations as f64,
         )?;
         r.check(
-            rs.sample_size >= 3,
+            (3..=1_000_000).contains(&rs.sample_size),
             "ground.ransac.sample_size",
-            "at least 3",
-            rs.sample_size,
+            "a count in 3..=10⁶",
+            rs.sample_size as f64,
         )?;
         r.positive(
             f64::from(rs.inlier_distance),
@@ -241,32 +315,20 @@ impl PipelineConfig {
             )?;
             if let AlphaMdMode::Mean { from, to } = m.alpha_md {
                 r.check(
-                    from >= 0.0 && to > from && to.is_finite(),
+                    (0.0..=crate::sensor_model::MAX_RANGE).contains(&from),
+                    &format!("{field}.alpha_md.from"),
+                    "a distance in [0, 100] m",
+                    from,
+                )?;
+                r.check(
+                    to > from && to <= crate::sensor_model::MAX_RANGE,
                     &format!("{field}.alpha_md.to"),
-                    &format!("a distance > from = {from}"),
+                    &format!("a distance in (from = {from}, 100] m"),
                     to,
                 )?;
             }
             if let Some(fs) = &m.free_space {
-                r.open01(fs.mass, &format!("{field}.free_space.mass"))?;
-                r.check(
-                    (1..=100_000).contains(&fs.azimuth_bins),
-                    &format!("{field}.free_space.azimuth_bins"),
-                    "a count in 1..=100000",
-                    fs.azimuth_bins as f64,
-                )?;
-                r.check(
-                    fs.margin >= 0.0 && fs.margin.is_finite(),
-                    &format!("{field}.free_space.margin"),
-                    "a distance ≥ 0",
-                    fs.margin,
-                )?;
-                r.check(
-                    fs.min_range >= 0.0 && fs.max_range > fs.min_range && fs.max_range.is_finite(),
-                    &format!("{field}.free_space.max_range"),
-                    &format!("a distance > min_range = {}", fs.min_range),
-                    fs.max_range,
-                )?;
+                r.free_space(fs, &format!("{field}.free_space"))?;
             }
         }
         let ft = &self.fault_tolerant;

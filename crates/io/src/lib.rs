@@ -13,6 +13,8 @@
 //! - [`budget`]: what a run will allocate or write is estimated before the work starts and
 //!   refused, naming the input that drives it, when it exceeds a documented budget.
 //! - [`num`]: numbers in messages are printed readably (`1e308`, not 309 digits).
+//! - [`syntax`]: plainer words for parser messages that mislead ("Expected comma" for
+//!   `seed: 7.5`).
 //!
 //! The crate depends on nothing but `std`, so the simulator and the fusion library can
 //! share it without depending on each other.
@@ -21,4 +23,5 @@ pub mod budget;
 pub mod name;
 pub mod num;
 pub mod read;
+pub mod syntax;
 pub mod temp;

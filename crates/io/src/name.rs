@@ -52,7 +52,9 @@ mod tests {
         for ok in ["urban_static", "front-left", "v1.2", "A"] {
             assert_eq!(check(ok), Ok(ok));
         }
-        for bad in ["", "../x", "/abs", "a/b", "a\\b", "a\0b", ".hidden", "a b", "é"] {
+        for bad in [
+            "", "../x", "/abs", "a/b", "a\\b", "a\0b", ".hidden", "a b", "é",
+        ] {
             assert!(check(bad).is_err(), "{bad:?}");
         }
         assert!(check(&"x".repeat(65)).is_err());

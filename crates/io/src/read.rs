@@ -181,9 +181,14 @@ mod tests {
         #[cfg(unix)]
         {
             let e = text(Path::new("/dev/zero"), 100).unwrap_err().to_string();
-            assert!(e.contains("/dev/zero: expected a regular file, found a device"), "{e}");
+            assert!(
+                e.contains("/dev/zero: expected a regular file, found a device"),
+                "{e}"
+            );
         }
-        let e = text(Path::new("/nonexistent/x.ron"), 100).unwrap_err().to_string();
+        let e = text(Path::new("/nonexistent/x.ron"), 100)
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("/nonexistent/x.ron: cannot read"), "{e}");
         let _ = std::fs::remove_file(p);
         let _ = std::fs::remove_file(q);

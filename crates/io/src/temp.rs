@@ -116,7 +116,9 @@ pub fn owner_pid(file_name: &str) -> Option<u32> {
     let (head, n) = file_name[..at].rsplit_once('-')?;
     let (_, pid) = head.rsplit_once('.')?;
     let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    (digits(n) && digits(pid)).then(|| pid.parse().ok()).flatten()
+    (digits(n) && digits(pid))
+        .then(|| pid.parse().ok())
+        .flatten()
 }
 
 /// Whether process `pid` still runs (Linux `/proc`; elsewhere it is assumed to run, so
@@ -163,7 +165,10 @@ mod tests {
         let (a, b) = (TempFile::new(target), TempFile::new(target));
         assert_ne!(a.path(), b.path());
         let name = a.path().file_name().unwrap().to_str().unwrap();
-        assert!(name.starts_with("fig.") && name.ends_with(".tmp.png"), "{name}");
+        assert!(
+            name.starts_with("fig.") && name.ends_with(".tmp.png"),
+            "{name}"
+        );
         assert_eq!(owner_pid(name), Some(std::process::id()));
         assert_eq!(owner_pid("fig.png"), None);
         assert_eq!(owner_pid("a.12-3.tmp"), Some(12));

@@ -96,6 +96,26 @@ pub fn pcd_name(frame: usize, sensor: &str) -> String {
     format!("{frame:06}_{sensor}.pcd")
 }
 
+/// Bytes of one point in a PCD file (`x y z intensity ring time`).
+pub const PCD_POINT_BYTES: u64 = 22;
+
+/// An upper bound of the bytes `dsgrid simulate` writes for `scenario`: every beam of every
+/// firing returns (a real scene returns fewer), plus 1 KiB of header per file and the CSV
+/// rows.
+pub fn estimated_bytes(scenario: &crate::Scenario) -> u64 {
+    let hz = f64::from(scenario.rotation_hz());
+    let firings = (1.0 / (hz * crate::lidar::FIRING_CYCLE_S)).ceil();
+    let per_scan = firings * crate::lidar::LASERS as f64 * PCD_POINT_BYTES as f64 + 1024.0;
+    let frames = scenario.frame_count() as f64;
+    let rows = frames * (200.0 + 150.0 * scenario.movers.len() as f64);
+    let total = frames * scenario.sensors.len() as f64 * per_scan + rows;
+    if total < u64::MAX as f64 {
+        total as u64
+    } else {
+        u64::MAX
+    }
+}
+
 /// Simulates every frame and writes the output folder:
 /// `scenario.ron`, `pcd/<frame>_<sensor>.pcd`, `poses.csv`, `movers.csv`.
 /// `progress` is called after each frame with the number of frames done.

@@ -412,7 +412,12 @@ impl Scenario {
                     file: file.to_string(),
                     line: e.span.start.line,
                     column: e.span.start.col,
-                    message: e.code.to_string(),
+                    message: dsgrid_io::syntax::explain(
+                        text,
+                        e.span.start.line,
+                        e.span.start.col,
+                        &e.code.to_string(),
+                    ),
                 })?;
         let errors = validate::validate(&scenario);
         if errors.is_empty() {

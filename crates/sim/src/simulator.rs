@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::lidar::{Firing, LASERS, RINGS};
 use crate::motion::{attitude, ground_pose, Motion};
-use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Shape, Vlp16};
+use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Vlp16};
 use crate::world::{footprint, Placed, World};
 
 /// The returns of one sensor in one frame, struct-of-arrays: index `i` of every vector
@@ -507,15 +507,4 @@ impl Simulator {
             intensity: field(&|i| intensity[i]),
         }
     }
-}
-
-/// Whether a mover shape placed at `pose2` (x, y, yaw in degrees) overlaps any static object;
-/// returns the index of the first such object.
-pub(crate) fn overlapping_object(
-    world: &World,
-    shape: &Shape,
-    pose: &Isometry3<f32>,
-) -> Option<usize> {
-    let placed = Placed::from_shape(shape).moved(pose);
-    world.objects().iter().position(|o| o.intersects(&placed))
 }

@@ -6,13 +6,12 @@
 
 use std::collections::HashMap;
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Point3, Vector2};
 
 use crate::error::FieldError;
-use crate::motion::{fillet_tangent, Motion};
+use crate::motion::fillet_tangent;
 use crate::scenario::{Attitude, Intensity, Pose2, Profile, Scenario, Shape, Trajectory};
-use crate::simulator::overlapping_object;
-use crate::world::World;
+use crate::simulator::Simulator;
 
 /// Largest coordinate magnitude accepted, metres.
 pub const MAX_COORDINATE_M: f32 = 1.0e5;
@@ -22,6 +21,22 @@ pub const MAX_SIZE_M: f32 = 1.0e4;
 pub const MAX_SPEED_MPS: f32 = 100.0;
 /// Longest scenario accepted, seconds (one day).
 pub const MAX_DURATION_S: f64 = 86_400.0;
+
+/// A number as a message prints it (`1e20`, not 21 digits).
+fn num(v: f32) -> String {
+    dsgrid_io::num::readable32(v)
+}
+
+/// A time or other f64 as a message prints it: `1e308`, not 309 digits; `1.9`, not
+/// `1.9000000000000001`.
+fn num64(v: f64) -> String {
+    let r = if v.is_finite() && v.abs() < 1e9 {
+        (v * 1e6).round() / 1e6
+    } else {
+        v
+    };
+    dsgrid_io::num::readable(r)
+}
 
 struct Checker {
     errors: Vec<FieldError>,
@@ -37,12 +52,16 @@ impl Checker {
 
     fn finite(&mut self, path: &str, v: f32, bound: f32) -> bool {
         if !v.is_finite() {
-            self.fail(path, format!("expected a finite number, found {v}"));
+            self.fail(path, format!("expected a finite number, found {}", num(v)));
             false
         } else if v.abs() > bound {
             self.fail(
                 path,
-                format!("expected a magnitude of at most {bound}, found {v}"),
+                format!(
+                    "expected a magnitude of at most {}, found {}",
+                    num(bound),
+                    num(v)
+                ),
             );
             false
         } else {
@@ -61,16 +80,19 @@ impl Checker {
     }
 
     fn positive(&mut self, path: &str, v: f32, bound: f32) -> bool {
-        if self.finite(path, v, bound) && v <= 0.0 {
-            self.fail(path, format!("expected a size > 0, found {v}"));
+        if !self.finite(path, v, bound) {
             return false;
         }
-        v.is_finite() && v > 0.0
+        if v <= 0.0 {
+            self.fail(path, format!("expected a size > 0, found {}", num(v)));
+            return false;
+        }
+        true
     }
 
     fn range(&mut self, path: &str, v: f32, lo: f32, hi: f32, what: &str) -> bool {
         if !(v.is_finite() && v >= lo && v <= hi) {
-            self.fail(path, format!("expected {what}, found {v}"));
+            self.fail(path, format!("expected {what}, found {}", num(v)));
             return false;
         }
         true
@@ -177,7 +199,7 @@ impl Checker {
                 if !c {
                     self.fail(
                         format!("{path}.t0"),
-                        format!("expected a finite time, found {t0}"),
+                        format!("expected a finite time, found {}", num64(t0)),
                     );
                 }
                 a && b && c
@@ -198,7 +220,7 @@ impl Checker {
                 if !depart.is_finite() || depart.abs() > MAX_DURATION_S {
                     self.fail(
                         format!("{path}.depart"),
-                        format!("expected a finite time, found {depart}"),
+                        format!("expected a finite time, found {}", num64(*depart)),
                     );
                     ok = false;
                 }
@@ -301,22 +323,28 @@ impl Checker {
 /// All rule violations of a parsed scenario (empty when it is valid).
 pub fn validate(s: &Scenario) -> Vec<FieldError> {
     let mut c = Checker { errors: Vec::new() };
-    if s.name.trim().is_empty() {
-        c.fail("name", "expected a non-empty name");
+    // The scenario's name names its output folder, a sensor's its PCD files.
+    if let Some(p) = dsgrid_io::name::problem(&s.name) {
+        c.fail("name", p);
+    }
+    for (i, l) in s.sensors.iter().enumerate() {
+        if let Some(p) = dsgrid_io::name::problem(&l.name) {
+            c.fail(format!("sensors[{i}].name"), p);
+        }
     }
     if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= MAX_DURATION_S) {
         c.fail(
             "duration",
             format!(
                 "expected a duration in (0, {MAX_DURATION_S}] s, found {}",
-                s.duration
+                num64(s.duration)
             ),
         );
     }
     if !(s.start_time.is_finite() && s.start_time.abs() <= MAX_DURATION_S) {
         c.fail(
             "start_time",
-            format!("expected a finite time, found {}", s.start_time),
+            format!("expected a finite time, found {}", num64(s.start_time)),
         );
     }
     let ground_ok = c.coord("world.ground_height", s.world.ground_height);
@@ -484,50 +512,108 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
             ),
         );
     }
-    // Geometric rules need every number to be sane first.
-    if objects_ok && !s.world.objects.is_empty() {
+    // Geometric rules need every number to be sane first: a field that failed its own
+    // rule is not used by a later one.
+    if c.errors.is_empty() && objects_ok {
         geometry(&mut c, s, &movers_ok, ego_ok && sensors_ok);
     }
     c.errors
 }
 
+/// Most times at which the geometric rules are checked: every frame of a shorter run,
+/// this many evenly spaced frames (first and last included) of a longer one.
+pub const GEOMETRY_SAMPLES: usize = 2_000;
+
+/// The frame times the geometric rules look at.
+fn sample_times(sim: &Simulator) -> Vec<f64> {
+    let n = sim.frame_count();
+    if n <= GEOMETRY_SAMPLES {
+        (0..n).map(|k| sim.frame_time(k)).collect()
+    } else {
+        (0..GEOMETRY_SAMPLES)
+            .map(|k| sim.frame_time(k * (n - 1) / (GEOMETRY_SAMPLES - 1)))
+            .collect()
+    }
+}
+
+/// Rules on where things are, checked at every frame (sampled, [`GEOMETRY_SAMPLES`]) of the
+/// run, each reported once at the first time it breaks: a mover overlapping a static
+/// object; a sensor (placed by the ego's full pose, its roll and pitch included) inside a
+/// static object, inside a mover or below the ground; the ego's `base_link` (0.1 m above
+/// the ground) inside a static object or a mover.
 fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
-    let world = World::new(&s.world);
-    let g = s.world.ground_height;
-    for (i, m) in s.movers.iter().enumerate() {
-        if !movers_ok[i] {
+    let sim = Simulator::new(s);
+    let world = sim.world();
+    let g = f64::from(s.world.ground_height);
+    let objects = &s.world.objects;
+    let mut mover_hit = vec![false; s.movers.len()];
+    let mut sensor_hit = vec![false; s.sensors.len()];
+    let mut base_hit = false;
+    for t in sample_times(&sim) {
+        let movers = sim.movers_at(t);
+        for (i, m) in s.movers.iter().enumerate() {
+            if !movers_ok[i] || mover_hit[i] {
+                continue;
+            }
+            if let Some(k) = world
+                .objects()
+                .iter()
+                .position(|o| o.intersects(&movers[i]))
+            {
+                mover_hit[i] = true;
+                c.fail(
+                    format!("movers[{i}].trajectory"),
+                    format!(
+                        "mover \"{}\" overlaps static object \"{}\" (world.objects[{k}]) at t = {} s",
+                        m.name, objects[k].name, num64(t)
+                    ),
+                );
+            }
+        }
+        if !ego_ok {
             continue;
         }
-        let st = Motion::new(&m.trajectory).state(s.start_time);
-        let pose = Isometry3::from_parts(
-            Translation3::new(st.position.x as f32, st.position.y as f32, g),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), st.yaw as f32),
-        );
-        if let Some(k) = overlapping_object(&world, &m.shape, &pose) {
-            c.fail(
-                format!("movers[{i}].trajectory"),
-                format!(
-                    "the mover starts inside static object \"{}\" (world.objects[{k}]) at t = {} s",
-                    s.world.objects[k].name, s.start_time
-                ),
-            );
-        }
-    }
-    if ego_ok {
-        let st = Motion::new(&s.ego.trajectory).state(s.start_time);
-        let ego = Isometry3::from_parts(
-            Translation3::new(st.position.x as f32, st.position.y as f32, g),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), st.yaw as f32),
-        );
+        let ego = sim.ego_pose(t);
+        let inside = |p: &Point3<f32>| -> Option<String> {
+            if let Some(k) = world.objects().iter().position(|o| o.contains(p)) {
+                return Some(format!(
+                    "static object \"{}\" (world.objects[{k}])",
+                    objects[k].name
+                ));
+            }
+            let j = movers.iter().position(|m| m.contains(p))?;
+            Some(format!("mover \"{}\" (movers[{j}])", s.movers[j].name))
+        };
         for (i, l) in s.sensors.iter().enumerate() {
-            let p = ego * Point3::from(l.position);
-            if let Some(k) = world.objects().iter().position(|o| o.contains(&p)) {
+            if sensor_hit[i] {
+                continue;
+            }
+            let p = ego * Point3::from(l.position.map(f64::from));
+            if p.z <= g {
+                sensor_hit[i] = true;
                 c.fail(
                     format!("sensors[{i}].position"),
                     format!(
-                        "the sensor starts inside static object \"{}\" (world.objects[{k}])",
-                        s.world.objects[k].name
+                        "the ego's roll and pitch put the sensor below the ground at t = {} s (z = {:.2} m, ground at {} m)",
+                        num64(t), p.z, num64(g)
                     ),
+                );
+            } else if let Some(what) = inside(&p.cast::<f32>()) {
+                sensor_hit[i] = true;
+                c.fail(
+                    format!("sensors[{i}].position"),
+                    format!("the sensor is inside {what} at t = {} s", num64(t)),
+                );
+            }
+        }
+        if !base_hit {
+            let base = ego.translation.vector;
+            let p = Point3::new(base.x as f32, base.y as f32, (g + 0.1) as f32);
+            if let Some(what) = inside(&p) {
+                base_hit = true;
+                c.fail(
+                    "ego.trajectory",
+                    format!("the ego drives through {what} at t = {} s", num64(t)),
                 );
             }
         }

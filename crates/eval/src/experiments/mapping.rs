@@ -61,6 +61,32 @@ impl MappingResult {
     }
 }
 
+/// Peak memory of a mapping run per grid cell, bytes: measured as the growth of the peak
+/// resident size of `dsgrid run scenarios/urban_static.ron` from 0.1 m to 0.05 m cells
+/// (72 B per cell: two DS grids, the log-odds grid, the truth rasters, the renderings),
+/// rounded up.
+pub const BYTES_PER_CELL: u64 = 80;
+
+/// Refuses, before anything is allocated, a mapping grid whose memory exceeds the budget
+/// ([`dsgrid_io::budget`]), naming the extent and resolution that drive it.
+pub fn check_budget(g: &GridGeometry) -> Result<(), EvalError> {
+    let cells = g.width as f64 * g.height as f64;
+    let driver = format!(
+        "{} × {} cells: the scene's extent {:.0} m × {:.0} m (objects, ego and movers over the whole run, plus margin) at grid.resolution = {} m",
+        g.width,
+        g.height,
+        g.width as f64 * g.resolution,
+        g.height as f64 * g.resolution,
+        dsgrid_io::num::readable(g.resolution)
+    );
+    dsgrid_io::budget::memory(
+        "the mapping grids",
+        &driver,
+        dsgrid_io::budget::product(&[cells, BYTES_PER_CELL as f64]),
+    )?;
+    Ok(())
+}
+
 /// A geometry that covers the scenario's objects and ego path with a margin.
 pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeometry {
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
@@ -100,6 +126,7 @@ pub fn run(
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<(ExperimentReport, MappingResult), EvalError> {
+    check_budget(&setup.geometry)?;
     let sim = Simulator::new(&setup.scenario);
     let g = setup.geometry;
     let n = setup

@@ -98,15 +98,8 @@ impl TrackingConfig {
                 ),
             ));
         }
-        if !(c.grid_center.0.is_finite() && c.grid_center.1.is_finite()) {
-            return Err(bad("grid_center", "expected a finite point".into()));
-        }
-        if !(c.free_space.mass > 0.0 && c.free_space.mass < 1.0) {
-            return Err(bad(
-                "free_space.mass",
-                format!("expected a value in (0, 1), found {}", c.free_space.mass),
-            ));
-        }
+        dsgrid_fusion::config::check_center(c.grid_center.0, c.grid_center.1, file, "grid_center")?;
+        dsgrid_fusion::config::check_free_space(&c.free_space, file, "free_space")?;
         if c.runs == 0 || c.runs > 100_000 {
             return Err(bad(
                 "runs",
@@ -1027,6 +1020,11 @@ pub fn movers(
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
+    crate::dynamic::check_budget(
+        &geometry,
+        tc.hbof.particles,
+        "grid_size, grid_center and hbof.particles",
+    )?;
     let pipeline = tc.pipeline(base);
     let run = track(
         scenario,

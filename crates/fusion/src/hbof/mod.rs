@@ -84,7 +84,7 @@ impl HbofParams {
             (1..=100_000_000).contains(&self.particles),
             &f("particles"),
             "a count in 1..=10⁸",
-            self.particles,
+            self.particles as f64,
         )?;
         r.check(
             (0.0..0.5).contains(&self.epsilon),
@@ -93,24 +93,34 @@ impl HbofParams {
             self.epsilon,
         )?;
         r.check(
-            self.accel_std >= 0.0 && self.accel_std.is_finite(),
+            (0.0..=100.0).contains(&self.accel_std),
             &f("accel_std"),
-            "an acceleration ≥ 0 m/s²",
+            "an acceleration in [0, 100] m/s²",
             self.accel_std,
         )?;
-        r.positive(self.v_max, &f("v_max"))?;
+        r.check(
+            self.v_max > 0.0 && self.v_max <= 100.0,
+            &f("v_max"),
+            "a speed in (0, 100] m/s",
+            self.v_max,
+        )?;
         r.check(
             self.gamma_max > 0.0 && self.gamma_max <= 1.0,
             &f("gamma_max"),
             "a factor in (0, 1]",
             self.gamma_max,
         )?;
-        r.positive(self.t_max, &f("t_max"))?;
+        r.check(
+            self.t_max > 0.0 && self.t_max <= 10.0,
+            &f("t_max"),
+            "a time in (0, 10] s",
+            self.t_max,
+        )?;
         r.check(
             self.punish_candidates <= 1024,
             &f("punish_candidates"),
             "a count ≤ 1024",
-            self.punish_candidates,
+            self.punish_candidates as f64,
         )?;
         r.open01(self.dynamic_threshold, &f("dynamic_threshold"))
     }
