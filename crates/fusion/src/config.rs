@@ -452,9 +452,27 @@ mod tests {
         assert!(e.contains("decay.beta: expected a value in (0, 1]"), "{e}");
         let e = err("(grid: (resolution: -0.1))");
         assert!(
-            e.contains("grid.resolution: expected a finite value > 0"),
+            e.contains("grid.resolution: expected a cell edge in [0.01, 10] m, found -0.1"),
             "{e}"
         );
+        // Each case of issue 10 names its own field and prints the number readably.
+        for (text, expect) in [
+            ("(grid: (resolution: 0.001))", "grid.resolution: expected a cell edge in [0.01, 10] m, found 0.001"),
+            ("(grid: (center_y: inf))", "grid.center_y: expected a finite coordinate within ±10⁶ m, found inf"),
+            ("(grid: (center_x: 1e300))", "grid.center_x: expected a finite coordinate within ±10⁶ m, found 1e300"),
+            ("(sensor_model: (alpha_md: Mean(from: -1, to: 30)))", "sensor_model.alpha_md.from: expected a distance in [0, 100] m, found -1"),
+            ("(sensor_model: (alpha_md: Mean(from: 2, to: 1)))", "sensor_model.alpha_md.to: expected a distance in (from = 2, 100] m, found 1"),
+            ("(decay: (beta: NaN))", "decay.beta: expected a value in (0, 1], found NaN"),
+            ("(ground: (ransac: (iterations: 1000000000000)))", "ground.ransac.iterations: expected a count in 1..=100000, found 1e12"),
+            ("(sensor_model: (free_space: Some((azimuth_bins: 0))))", "sensor_model.free_space.azimuth_bins: expected a count in 1..=100000, found 0"),
+            ("(sensor_model: (free_space: Some((margin: NaN))))", "sensor_model.free_space.margin: expected a distance in [0, 10] m, found NaN"),
+            ("(sensor_model: (free_space: Some((min_range: 50, max_range: 10))))", "sensor_model.free_space.max_range: expected a distance in (min_range = 50, 200] m, found 10"),
+            ("(ground: (ransac: (iterations: 7.5)))", "this field takes a whole number"),
+            ("\u{feff}(decay: (beta: 2))", "decay.beta: expected a value in (0, 1], found 2"),
+        ] {
+            let e = err(text);
+            assert!(e.contains(expect), "{text}: {e}");
+        }
         let e = err("(grid: (resolutoin: 0.1))");
         assert!(e.starts_with("c.ron:1:") && e.contains("resolutoin"), "{e}");
         let e = err("(fault_tolerant: (sigma: 100, radius_sigmas: 100))");

@@ -98,7 +98,71 @@ fn mover_starting_inside_a_static_object() {
         "(x: 10, y: 0), (x: 5, y: 3)",
     ));
     assert!(
-        e.contains("movers[0].trajectory: the mover starts inside static object \"house\""),
+        e.contains("movers[0].trajectory: mover \"walker\" overlaps static object \"house\" (world.objects[0]) at t = 0 s"),
+        "{e}"
+    );
+}
+
+/// Issue 10: the geometric rules look at the whole run, not only at t = 0.
+#[test]
+fn geometry_is_checked_over_the_whole_run() {
+    // The walker reaches the house after 4 s of a 6 s run.
+    let e = error(
+        &with("(x: 5, y: -3), (x: 5, y: 3)", "(x: 3, y: 0), (x: 12, y: 0)")
+            .replace("duration: 1.0", "duration: 6.0"),
+    );
+    assert!(
+        e.contains(
+            "mover \"walker\" overlaps static object \"house\" (world.objects[0]) at t = 4."
+        ),
+        "{e}"
+    );
+    // The ego drives into the house.
+    let e = error(
+        &with(
+            "Stationary((x: 0, y: 0))",
+            "Waypoints(points: [(x: 0, y: 1), (x: 20, y: 0)], speed: 5)",
+        )
+        .replace("duration: 1.0", "duration: 4.0")
+        .replace(
+            "(x: 5, y: -3), (x: 5, y: 3)",
+            "(x: -5, y: -3), (x: -5, y: 3)",
+        ),
+    );
+    assert!(
+        e.contains("ego.trajectory: the ego drives through static object \"house\"")
+            && e.contains("sensors[0].position: the sensor is inside static object \"house\""),
+        "{e}"
+    );
+    // A mover walks through the stationary rig's sensor.
+    let e = error(
+        &with("(x: 5, y: -3), (x: 5, y: 3)", "(x: 0, y: -3), (x: 0, y: 3)")
+            .replace("duration: 1.0", "duration: 4.0")
+            .replace("(0, 0, 1.9)", "(0, 0, 1.0)"),
+    );
+    assert!(
+        e.contains(
+            "sensors[0].position: the sensor is inside mover \"walker\" (movers[0]) at t = 2."
+        ) && e.contains("ego.trajectory: the ego drives through mover \"walker\""),
+        "{e}"
+    );
+    // Roll from lateral acceleration in a tight turn puts a low side sensor under ground.
+    let e = error(
+        &with(
+            "Stationary((x: 0, y: 0))",
+            "Waypoints(points: [(x: -20, y: -20), (x: -20, y: -10), (x: -30, y: -10)], speed: 8, turn_radius: 3)",
+        )
+        .replace("duration: 1.0", "duration: 3.0")
+        .replace("position: (0, 0, 1.9)", "position: (0, -1.5, 0.05)")
+        .replace(
+            "ego: (trajectory:",
+            "ego: (attitude: LateralAcceleration(gain: 2, max: 20), trajectory:",
+        ),
+    );
+    assert!(
+        e.contains(
+            "sensors[0].position: the ego's roll and pitch put the sensor below the ground at t = "
+        ),
         "{e}"
     );
 }
@@ -211,7 +275,7 @@ fn a_sensor_inside_an_object() {
         "Stationary((x: 10, y: 0))",
     ));
     assert!(
-        e.contains("sensors[0].position: the sensor starts inside static object \"house\""),
+        e.contains("sensors[0].position: the sensor is inside static object \"house\" (world.objects[0]) at t = 0 s"),
         "{e}"
     );
 }
