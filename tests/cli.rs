@@ -248,3 +248,255 @@ fn run_tracks_the_movers_of_a_dynamic_scenario() {
     assert!(!dir.join("again").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A small valid scenario with `edit` applied (`from` → `to` pairs).
+fn scene(edits: &[(&str, &str)]) -> String {
+    let mut s = String::from(
+        r#"Scenario(
+    name: "hostile",
+    duration: 1.0,
+    world: (objects: [(name: "b", shape: Box(center: (10, 0, 0.5), half_extents: (0.5, 0.5, 0.5)))]),
+    movers: [],
+    ego: (trajectory: Stationary((x: 0, y: 0))),
+    sensors: [(name: "s", position: (1.2, 0.7, 1.9))],
+)"#,
+    );
+    for (from, to) in edits {
+        assert!(s.contains(from), "{from}");
+        s = s.replacen(from, to, 1);
+    }
+    s
+}
+
+fn no_temporary_files(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return found;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            found.extend(no_temporary_files(&p));
+        } else if p.to_string_lossy().contains(".tmp") {
+            found.push(p);
+        }
+    }
+    found
+}
+
+/// Issue 10: hostile inputs give one clear message and exit 1 — no panic, no hang, no
+/// allocation until the machine dies.
+#[test]
+fn hostile_inputs_get_a_clear_error() {
+    let dir = temp_dir("hostile");
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let far = write(
+        "far.ron",
+        &scene(&[("center: (10, 0, 0.5)", "center: (99999, 0, 0.5)")]),
+    );
+    let day = write("day.ron", &scene(&[("duration: 1.0", "duration: 86400")]));
+    let dotdot = write("dotdot.ron", &scene(&[("\"hostile\"", "\"../x\"")]));
+    let slash = write("slash.ron", &scene(&[("name: \"s\"", "name: \"a/b\"")]));
+    let bom = write("bom.ron", &format!("\u{feff}{}", scene(&[])));
+    let big = write("big.ron", "(grid_size: (2000, 2000))");
+    let fine = write("fine.ron", "(grid: (resolution: 0.001))");
+    let movers = repo("scenarios/step_response.ron");
+    let fifo = dir.join("fifo");
+    let made_fifo = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    let out = |n: &str| dir.join(n).display().to_string();
+    let mut cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["run".into(), far, "--out".into(), out("far")],
+            "the mapping grids would need",
+        ),
+        (
+            vec!["simulate".into(), day, "--out".into(), out("day")],
+            "the simulation output would need",
+        ),
+        (
+            vec![
+                "run".into(),
+                movers.clone(),
+                "--tracker".into(),
+                big,
+                "--out".into(),
+                out("big"),
+            ],
+            "the tracker would need",
+        ),
+        (
+            vec![
+                "run".into(),
+                movers,
+                "--config".into(),
+                fine,
+                "--out".into(),
+                out("fine"),
+            ],
+            "grid.resolution: expected a cell edge in [0.01, 10] m, found 0.001",
+        ),
+        (
+            vec!["check".into(), dotdot],
+            "name: expected a name that does not start with '.'",
+        ),
+        (
+            vec!["check".into(), slash],
+            "sensors[0].name: expected only letters",
+        ),
+        (
+            vec!["check".into(), "/dev/zero".into()],
+            "/dev/zero: expected a regular file, found a device",
+        ),
+        (
+            vec![
+                "--threads".into(),
+                "100000".into(),
+                "check".into(),
+                bom.clone(),
+            ],
+            "--threads: expected 1..=",
+        ),
+        (
+            vec![
+                "--max-memory".into(),
+                "1K".into(),
+                "run".into(),
+                bom.clone(),
+                "--out".into(),
+                out("tiny"),
+            ],
+            "over the budget of 1.0 KiB; change the input or raise --max-memory",
+        ),
+        (
+            vec![
+                "--max-input".into(),
+                "100".into(),
+                "check".into(),
+                bom.clone(),
+            ],
+            "over the input cap of 100 B",
+        ),
+    ];
+    if made_fifo {
+        cases.push((
+            vec!["check".into(), fifo.display().to_string()],
+            "expected a regular file, found a FIFO",
+        ));
+    }
+    for (args, expect) in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let started = std::time::Instant::now();
+        let o = dsgrid(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(
+            e.contains(expect) && !e.contains("panicked"),
+            "{args:?}: {e}"
+        );
+        assert!(
+            started.elapsed().as_secs() < 30,
+            "{args:?} took {:?}",
+            started.elapsed()
+        );
+    }
+    // A BOM is not an error.
+    let o = dsgrid(&["check", &bom]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Usage errors exit 2 (README, "Command line").
+    assert_eq!(dsgrid(&["bogus"]).status.code(), Some(2));
+    assert!(!dir.parent().unwrap().join("x").exists());
+}
+
+/// Issue 10: an output folder holding an earlier run is refused unless --force, which
+/// replaces that run; a folder that is not dsgrid's is refused even with --force; stale
+/// temporary files of a killed run are removed.
+#[test]
+fn output_folders_are_claimed() {
+    let dir = temp_dir("claim");
+    let file = dir.join("s.ron");
+    std::fs::write(&file, scene(&[("duration: 1.0", "duration: 0.3")])).unwrap();
+    let file = file.display().to_string();
+    let out = dir.join("out");
+    let o = out.display().to_string();
+    assert!(dsgrid(&["simulate", &file, "--out", &o]).status.success());
+    let manifest = std::fs::read_to_string(out.join("dsgrid-manifest.txt")).unwrap();
+    assert!(
+        manifest.contains("simulate: 6 files") && manifest.contains("pcd/000002_s.pcd"),
+        "{manifest}"
+    );
+    let again = dsgrid(&["simulate", &file, "--out", &o]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        stderr(&again).contains("holds an earlier run (dsgrid"),
+        "{}",
+        stderr(&again)
+    );
+    // A stale temporary file of a process that cannot exist, and a stale cloud of a longer run.
+    std::fs::write(out.join("pcd/000009_s.4294967295-0.tmp.pcd"), b"x").unwrap();
+    std::fs::write(out.join("pcd/000009_s.pcd"), b"x").unwrap();
+    let forced = dsgrid(&["simulate", &file, "--out", &o, "--force"]);
+    assert!(forced.status.success(), "{}", stderr(&forced));
+    let pcds = std::fs::read_dir(out.join("pcd")).unwrap().count();
+    assert_eq!(pcds, 3, "only this run's clouds are left");
+    let foreign = dir.join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("thesis.tex"), b"keep me").unwrap();
+    let f = dsgrid(&[
+        "simulate",
+        &file,
+        "--out",
+        foreign.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(f.status.code(), Some(1));
+    assert!(
+        stderr(&f).contains("not a dsgrid output folder"),
+        "{}",
+        stderr(&f)
+    );
+    assert!(foreign.join("thesis.tex").exists());
+}
+
+/// Issue 10: SIGINT removes the run's temporary files and exits 130.
+#[test]
+fn an_interrupted_run_leaves_no_temporary_files() {
+    let dir = temp_dir("sigint");
+    let file = dir.join("long.ron");
+    std::fs::write(&file, scene(&[("duration: 1.0", "duration: 600")])).unwrap();
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dsgrid"))
+        .args([
+            "simulate",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it writes clouds, then interrupt it.
+    let started = std::time::Instant::now();
+    while std::fs::read_dir(out.join("pcd")).map_or(0, |d| d.count()) < 3 {
+        assert!(started.elapsed().as_secs() < 60, "no clouds written");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert_eq!(no_temporary_files(&out), Vec::<PathBuf>::new());
+    assert!(
+        !out.join("poses.csv").exists(),
+        "no partial poses.csv under its final name"
+    );
+}
