@@ -246,6 +246,12 @@ impl Header {
                 counts.len()
             ));
         }
+        if let Some(i) = counts.iter().position(|&c| c == 0 || c > 65_536) {
+            return Err(format!(
+                "COUNT of field {}: expected 1..=65536, found {}",
+                self.fields[i], counts[i]
+            ));
+        }
         if self.points != self.width.saturating_mul(self.height.max(1)) && self.width != 0 {
             return Err(format!(
                 "POINTS {} differs from WIDTH × HEIGHT = {} × {}",
