@@ -500,3 +500,29 @@ fn an_interrupted_run_leaves_no_temporary_files() {
         "no partial poses.csv under its final name"
     );
 }
+
+/// Issue 10: a run shorter than one second writes no NaN into its report.
+#[test]
+fn a_run_shorter_than_a_second_reports_no_nan() {
+    let dir = temp_dir("short");
+    let text = std::fs::read_to_string(repo("scenarios/step_response.ron"))
+        .unwrap()
+        .replace("duration: 4.5", "duration: 0.5");
+    assert!(text.contains("duration: 0.5"));
+    let file = dir.join("short.ron");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let o = dsgrid(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(!report.contains("NaN"), "{report}");
+    assert!(
+        report.contains("the run ends within its first second"),
+        "{report}"
+    );
+}

@@ -1076,7 +1076,11 @@ pub fn movers(
             .map(|x| (x.estimate[0] - x.truth[0]).hypot(x.estimate[1] - x.truth[1])));
         headline.push((
             format!("{name}: RMS velocity error after the first second, m/s"),
-            f(err, 3),
+            if err.is_nan() {
+                "— (the run ends within its first second)".into()
+            } else {
+                f(err, 3)
+            },
         ));
     }
     out.csv(
