@@ -424,14 +424,18 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
         for (field, v) in [("roll", l.roll), ("pitch", l.pitch), ("yaw", l.yaw)] {
             ok &= c.finite(&format!("{p}.{field}"), v, 360.0);
         }
-        ok &= c.range(
+        let rate_ok = c.range(
             &format!("{p}.rotation_hz"),
             l.rotation_hz,
             5.0,
             20.0,
             "a rotation rate in [5, 20] Hz (VLP-16)",
         );
-        if i > 0 && l.rotation_hz != s.sensors[0].rotation_hz {
+        ok &= rate_ok;
+        // Compared with the first sensor's only when both passed their own rule.
+        let first = s.sensors[0].rotation_hz;
+        let first_ok = (5.0..=20.0).contains(&first);
+        if i > 0 && rate_ok && first_ok && l.rotation_hz != first {
             c.fail(
                 format!("{p}.rotation_hz"),
                 format!(
@@ -447,20 +451,27 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
             1.0,
             "a noise in [0, 1] m",
         );
-        ok &= c.range(
+        let min_ok = c.range(
             &format!("{p}.min_range"),
             l.min_range,
             0.0,
             100.0,
             "a range in [0, 100] m",
         );
+        ok &= min_ok;
         let hi = crate::lidar::MAX_RANGE_M;
-        if !(l.max_range.is_finite() && l.max_range > l.min_range && l.max_range <= hi) {
+        let lo = if min_ok { l.min_range } else { 0.0 };
+        if !(l.max_range.is_finite() && l.max_range > lo && l.max_range <= hi) {
+            let bound = if min_ok {
+                format!("min_range = {}", num(lo))
+            } else {
+                "0".into()
+            };
             c.fail(
                 format!("{p}.max_range"),
                 format!(
-                    "expected a range in (min_range = {}, {hi}] m, found {}",
-                    l.min_range, l.max_range
+                    "expected a range in ({bound}, {hi}] m, found {}",
+                    num(l.max_range)
                 ),
             );
             ok = false;

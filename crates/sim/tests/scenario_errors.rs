@@ -322,3 +322,39 @@ proptest! {
         }
     }
 }
+
+/// Issue 10: a field that failed its own rule is not used by a later rule (no bogus second
+/// error, no panic), and numbers print readably.
+#[test]
+fn failed_fields_are_not_reused_and_numbers_read_well() {
+    for start in ["NaN", "inf", "1e308", "-1e308"] {
+        let text = with(
+            "duration: 1.0,",
+            &format!("duration: 1.0, start_time: {start},"),
+        );
+        let e = error(&text);
+        assert!(e.contains("start_time: expected a finite time"), "{e}");
+        assert_eq!(e.matches("\n  - ").count(), 1, "one error only: {e}");
+        assert!(e.len() < 200, "{e}");
+    }
+    let e = error(&with(
+        "sensors: [(name: \"lidar\", position: (0, 0, 1.9))]",
+        "sensors: [(name: \"a\", position: (0, 0, 1.9), rotation_hz: NaN, min_range: NaN), (name: \"b\", position: (0, 0, 1.5), rotation_hz: NaN)]",
+    ));
+    assert!(!e.contains("expected NaN"), "{e}");
+    assert!(!e.contains("share one rotation rate"), "{e}");
+    assert!(
+        e.contains("sensors[0].min_range: expected a range in [0, 100] m, found NaN")
+            && !e.contains("max_range"),
+        "{e}"
+    );
+    let e = error(&with(
+        "half_extents: (2, 2, 2)",
+        "half_extents: (1e20, 2, 2)",
+    ));
+    assert!(e.contains("found 1e20") && e.len() < 200, "{e}");
+    let e = error(&VALID.replace("duration: 1.0,", "duration: 1.0, seed: 7.5,"));
+    assert!(e.contains("this field takes a whole number"), "{e}");
+    let bom = format!("\u{feff}{VALID}");
+    assert!(load(&bom).is_ok());
+}
