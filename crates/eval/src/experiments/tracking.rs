@@ -1026,6 +1026,8 @@ pub fn movers(
         "grid_size, grid_center and hbof.particles",
     )?;
     let pipeline = tc.pipeline(base);
+    // The merged config passes the same rules as any other.
+    pipeline.validate("the pipeline config with the tracker's free_space")?;
     let run = track(
         scenario,
         &pipeline,
