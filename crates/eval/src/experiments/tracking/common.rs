@@ -1,0 +1,80 @@
+//! Helpers shared by the tracking experiments: settings files, RMS, chart series.
+
+use dsgrid_fusion::PipelineConfig;
+use dsgrid_sim::Scenario;
+
+use crate::output::OutDir;
+use crate::plot::{LineChart, Series};
+use crate::EvalError;
+
+use super::*;
+
+/// Writes the resolved settings next to a result: `config.ron` (pipeline), `tracker.ron`
+/// and, where given, `scenario.ron`.
+pub(super) fn write_settings(
+    out: &OutDir,
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    scenario: Option<&Scenario>,
+) -> Result<(), EvalError> {
+    out.write("config.ron", &pipeline.to_ron())?;
+    out.write("tracker.ron", &tc.to_ron())?;
+    if let Some(s) = scenario {
+        out.write("scenario.ron", &s.to_ron())?;
+    }
+    Ok(())
+}
+
+pub(super) fn rms(values: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for v in values {
+        s += v * v;
+        n += 1;
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
+
+pub(super) fn series(label: &str, points: Vec<(f64, f64)>, color: (u8, u8, u8)) -> Series {
+    Series {
+        label: label.into(),
+        points,
+        color,
+    }
+}
+
+pub(super) fn chart(title: &str, y: &str, series: Vec<Series>) -> LineChart {
+    LineChart {
+        title: title.into(),
+        x_label: "time (s)".into(),
+        y_label: y.into(),
+        series,
+        ..Default::default()
+    }
+}
+
+pub(super) fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+pub(super) fn heading_deg(v: [f64; 2]) -> f64 {
+    v[1].atan2(v[0]).to_degrees()
+}
+
+pub(super) fn angle_diff_deg(a: f64, b: f64) -> f64 {
+    (a - b + 540.0).rem_euclid(360.0) - 180.0
+}
+
+/// A lighter shade of `c` (for secondary curves).
+pub fn lighten(c: (u8, u8, u8)) -> (u8, u8, u8) {
+    let l = |x: u8| x + (255 - x) / 2;
+    (l(c.0), l(c.1), l(c.2))
+}
+
+pub(super) fn std_dev(v: &[f64]) -> f64 {
+    let m = mean(v);
+    (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}

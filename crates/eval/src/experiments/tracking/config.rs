@@ -1,0 +1,130 @@
+//! The tracker settings of the dynamic experiments and of `dsgrid run` (`TrackingConfig`, RON).
+
+use dsgrid_fusion::hbof::HbofParams;
+use dsgrid_fusion::sensor_model::FreeSpaceParams;
+use dsgrid_fusion::{FusionError, GridGeometry, PipelineConfig};
+use serde::{Deserialize, Serialize};
+
+/// Settings of one dynamic experiment (files `configs/<experiment>.ron`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackingConfig {
+    /// Tracker parameters.
+    pub hbof: HbofParams,
+    /// Beam-swept free space given to the sensor model.
+    pub free_space: FreeSpaceParams,
+    /// Extent (x, y) of the tracking grid, metres (default (30, 30)).
+    pub grid_size: (f64, f64),
+    /// World (x, y) of the grid centre, metres (default (10, 0)).
+    pub grid_center: (f64, f64),
+    /// Monte-Carlo runs per variant (step_response; default 100).
+    pub runs: usize,
+    /// Particle counts of the sweep (particle_sweep).
+    pub particle_sweep: Vec<usize>,
+}
+
+impl Default for TrackingConfig {
+    fn default() -> Self {
+        TrackingConfig {
+            hbof: HbofParams::default(),
+            free_space: FreeSpaceParams::default(),
+            grid_size: (30.0, 30.0),
+            grid_center: (10.0, 0.0),
+            runs: 100,
+            particle_sweep: vec![5_000, 10_000, 20_000, 50_000, 100_000, 200_000],
+        }
+    }
+}
+
+/// The bundled tracker settings: (experiment, RON text).
+pub const BUNDLED_CONFIGS: &[(&str, &str)] = &[
+    (
+        "moving_box",
+        include_str!("../../../../../configs/moving_box.ron"),
+    ),
+    (
+        "pedestrians",
+        include_str!("../../../../../configs/pedestrians.ron"),
+    ),
+    (
+        "step_response",
+        include_str!("../../../../../configs/step_response.ron"),
+    ),
+];
+
+impl TrackingConfig {
+    /// Parses and validates RON text; `file` names the source in errors.
+    pub fn from_str(text: &str, file: &str) -> Result<TrackingConfig, FusionError> {
+        let c: TrackingConfig = dsgrid_fusion::config::parse_ron(text, file)?;
+        c.hbof.validate(file, "hbof")?;
+        let bad = |field: &str, message: String| FusionError::Config {
+            file: file.to_string(),
+            field: field.to_string(),
+            message,
+        };
+        let edge_ok = |e: f64| e > 0.0 && e <= 2_000.0;
+        if !(edge_ok(c.grid_size.0) && edge_ok(c.grid_size.1)) {
+            return Err(bad(
+                "grid_size",
+                format!(
+                    "expected extents in (0, 2000] m, found ({}, {})",
+                    c.grid_size.0, c.grid_size.1
+                ),
+            ));
+        }
+        dsgrid_fusion::config::check_center(c.grid_center.0, c.grid_center.1, file, "grid_center")?;
+        dsgrid_fusion::config::check_free_space(&c.free_space, file, "free_space")?;
+        if c.runs == 0 || c.runs > 100_000 {
+            return Err(bad(
+                "runs",
+                format!("expected a count in 1..=100000, found {}", c.runs),
+            ));
+        }
+        if c.particle_sweep.iter().any(|&n| n == 0 || n > 100_000_000) {
+            return Err(bad("particle_sweep", "expected counts in 1..=10⁸".into()));
+        }
+        Ok(c)
+    }
+
+    /// The bundled settings of an experiment.
+    pub fn bundled(experiment: &str) -> Result<TrackingConfig, FusionError> {
+        let (_, text) = BUNDLED_CONFIGS
+            .iter()
+            .find(|(id, _)| *id == experiment)
+            .copied()
+            .unwrap_or(("", ""));
+        TrackingConfig::from_str(text, &format!("configs/{experiment}.ron"))
+    }
+
+    /// Pretty RON (written next to every result).
+    pub fn to_ron(&self) -> String {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .expect("a config always serialises")
+    }
+
+    /// The tracking grid at `resolution`.
+    pub fn geometry(&self, resolution: f64) -> GridGeometry {
+        GridGeometry::centered(
+            self.grid_center.0,
+            self.grid_center.1,
+            self.grid_size.0,
+            self.grid_size.1,
+            resolution,
+        )
+    }
+
+    /// The pipeline with the free-space sweep switched on.
+    pub fn pipeline(&self, base: &PipelineConfig) -> PipelineConfig {
+        let mut c = *base;
+        c.sensor_model.free_space = Some(self.free_space);
+        c
+    }
+}
+
+impl TrackingConfig {
+    /// Reads and validates a tracker settings file.
+    pub fn load(path: &std::path::Path) -> Result<TrackingConfig, FusionError> {
+        let text = dsgrid_fusion::io::read_text(path)?;
+        TrackingConfig::from_str(&text, &path.display().to_string())
+    }
+}

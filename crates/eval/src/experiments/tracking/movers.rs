@@ -1,0 +1,126 @@
+//! Tracking every mover of a user scenario (`dsgrid run`).
+
+use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_sim::Scenario;
+
+use crate::output::{f, ExperimentReport, OutDir, Progress};
+use crate::plot::{write_figure, PALETTE};
+use crate::EvalError;
+
+use super::*;
+
+/// Tracks every mover of a user scenario (`dsgrid run`): per frame and mover the true and
+/// estimated velocity into `tracking.csv`, speed over time into `speed.png/svg`, the RMS
+/// velocity error per mover as headline. The grid is `geometry` (the scene's), unless
+/// `tc` was given with its own extent.
+pub fn movers(
+    scenario: &Scenario,
+    base: &PipelineConfig,
+    tc: &TrackingConfig,
+    geometry: GridGeometry,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
+    crate::dynamic::check_budget(
+        &geometry,
+        tc.hbof.particles,
+        "grid_size, grid_center and hbof.particles",
+    )?;
+    let pipeline = tc.pipeline(base);
+    // The merged config passes the same rules as any other.
+    pipeline.validate("the pipeline config with the tracker's free_space")?;
+    let run = track(
+        scenario,
+        &pipeline,
+        tc.hbof,
+        geometry,
+        None,
+        &mut |k, n, _, _| {
+            progress("tracking", k as u64 + 1, n as u64);
+        },
+    );
+    write_settings(out, &pipeline, tc, None)?;
+    let mut rows = Vec::new();
+    let mut speed = Vec::new();
+    let mut headline = Vec::new();
+    for (m, s) in run.samples.iter().enumerate() {
+        let name = &scenario.movers[m].name;
+        for (i, x) in s.iter().enumerate() {
+            rows.push(vec![
+                i.to_string(),
+                f(x.time, 3),
+                name.clone(),
+                f(x.truth[0], 4),
+                f(x.truth[1], 4),
+                f(x.estimate[0], 4),
+                f(x.estimate[1], 4),
+                f(x.spread, 4),
+                u8::from(x.detected).to_string(),
+            ]);
+        }
+        let c = PALETTE[m % PALETTE.len()];
+        speed.push(series(
+            &format!("{name} reference"),
+            s.iter()
+                .map(|x| (x.time, x.truth[0].hypot(x.truth[1])))
+                .collect(),
+            lighten(c),
+        ));
+        speed.push(series(
+            &format!("{name} HBOF"),
+            s.iter()
+                .map(|x| (x.time, x.estimate[0].hypot(x.estimate[1])))
+                .collect(),
+            c,
+        ));
+        let err = rms(s
+            .iter()
+            .filter(|x| x.time >= s[0].time + 1.0)
+            .map(|x| (x.estimate[0] - x.truth[0]).hypot(x.estimate[1] - x.truth[1])));
+        headline.push((
+            format!("{name}: RMS velocity error after the first second, m/s"),
+            if err.is_nan() {
+                "— (the run ends within its first second)".into()
+            } else {
+                f(err, 3)
+            },
+        ));
+    }
+    out.csv(
+        "tracking.csv",
+        &[
+            "frame",
+            "time_s",
+            "mover",
+            "true_vx_mps",
+            "true_vy_mps",
+            "est_vx_mps",
+            "est_vy_mps",
+            "particle_spread_mps",
+            "detected",
+        ],
+        &rows,
+    )?;
+    write_figure(
+        &out.stem("speed"),
+        (1000, 500),
+        &chart(
+            "Mover speed: HBOF estimate against truth",
+            "speed (m/s)",
+            speed,
+        ),
+    )?;
+    headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: format!("{}: velocity tracking", scenario.name),
+        figures: vec![out.figure(
+            "speed",
+            "Fig. 4.9",
+            "Speed of every mover: HBOF estimate (dark) against the scenario's truth (light).",
+        )],
+        headline,
+        notes: vec![format!("Per frame and mover: {}/tracking.csv.", out.id)],
+        claims: Vec::new(),
+    })
+}

@@ -1,0 +1,150 @@
+//! `moving_box` (thesis Fig. 4.7): tracked vx, vy of a 0.5 m box against its sine/cosine references.
+
+use dsgrid_fusion::PipelineConfig;
+use dsgrid_sim::Scenario;
+
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
+use crate::plot::{write_panels, PALETTE};
+use crate::EvalError;
+
+use super::*;
+
+/// Thesis Fig. 4.7: the moving box.
+pub fn moving_box(
+    scenario: &Scenario,
+    base: &PipelineConfig,
+    tc: &TrackingConfig,
+    frames: Option<usize>,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
+    let pipeline = tc.pipeline(base);
+    let g = tc.geometry(pipeline.grid.resolution);
+    let run = track(
+        scenario,
+        &pipeline,
+        tc.hbof,
+        g,
+        frames,
+        &mut |k, n, _, _| {
+            progress("moving_box", k as u64 + 1, n as u64);
+        },
+    );
+    let s = &run.samples[0];
+    write_settings(out, &pipeline, tc, Some(scenario))?;
+    let rows: Vec<Vec<String>> = s
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            vec![
+                i.to_string(),
+                f(x.time, 3),
+                f(x.truth[0], 4),
+                f(x.truth[1], 4),
+                f(x.estimate[0], 4),
+                f(x.estimate[1], 4),
+                f(x.spread, 4),
+                u8::from(x.detected).to_string(),
+            ]
+        })
+        .collect();
+    out.csv(
+        "velocity.csv",
+        &[
+            "frame",
+            "time_s",
+            "true_vx_mps",
+            "true_vy_mps",
+            "est_vx_mps",
+            "est_vy_mps",
+            "particle_spread_mps",
+            "detected",
+        ],
+        &rows,
+    )?;
+    // RMSE after the first second (the tracker starts with no particles), and outside the
+    // zero-crossing windows: samples whose true component is within ±0.5 m/s of zero are
+    // left out, where the cells tend to the static state (thesis §4.3.1).
+    let settled: Vec<&Sample> = s.iter().filter(|x| x.time >= 1.0).collect();
+    let err = |axis: usize, outside: bool| {
+        rms(settled
+            .iter()
+            .filter(|x| !outside || x.truth[axis].abs() > 0.5)
+            .map(|x| x.estimate[axis] - x.truth[axis]))
+    };
+    let panels = [0usize, 1].map(|axis| {
+        let name = ["vx", "vy"][axis];
+        chart(
+            &format!("Moving box: {name}"),
+            &format!("{name} (m/s)"),
+            vec![
+                series(
+                    "reference",
+                    s.iter().map(|x| (x.time, x.truth[axis])).collect(),
+                    PALETTE[7],
+                ),
+                series(
+                    "HBOF estimate",
+                    s.iter().map(|x| (x.time, x.estimate[axis])).collect(),
+                    PALETTE[axis],
+                ),
+            ],
+        )
+    });
+    write_panels(&out.stem("velocity"), &panels, 1, (1000, 380))?;
+    let detected = s.iter().filter(|x| x.detected).count() as f64 / s.len().max(1) as f64;
+    // Near the zero crossings: the samples the "outside" error leaves out.
+    let near = |axis: usize| {
+        rms(settled
+            .iter()
+            .filter(|x| x.truth[axis].abs() <= 0.5)
+            .map(|x| x.estimate[axis] - x.truth[axis]))
+    };
+    let worst_near = (0..2).all(|a| near(a) > err(a, true));
+    // A run too short to cross zero on both axes says nothing either way.
+    let measured = (0..2).all(|a| near(a).is_finite() && err(a, true).is_finite());
+    let claim = measured.then(|| Claim {
+        claim: "velocity estimates are worst near zero velocity (the cells turn static)".into(),
+        figure: "Fig. 4.7".into(),
+        measured: format!(
+            "RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s, vy {:.3} / {:.3} m/s",
+            near(0),
+            err(0, true),
+            near(1),
+            err(1, true)
+        ),
+        verdict: Verdict::of(worst_near),
+    });
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Moving box: velocity tracking".into(),
+        figures: vec![out.figure(
+            "velocity",
+            "Fig. 4.7",
+            &format!(
+                "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references.{}",
+                if measured {
+                    format!(
+                        " After 1 s the RMS error is {:.3} m/s (vx) and {:.3} m/s (vy) within ±0.5 m/s of the zero crossings, {:.3} and {:.3} m/s elsewhere.",
+                        near(0),
+                        near(1),
+                        err(0, true),
+                        err(1, true)
+                    )
+                } else {
+                    String::new()
+                }
+            ),
+        )],
+        headline: vec![
+            ("RMSE vx after 1 s, m/s".into(), f(err(0, false), 3)),
+            ("RMSE vy after 1 s, m/s".into(), f(err(1, false), 3)),
+            ("RMSE vx outside zero crossings (|vx| > 0.5), m/s".into(), f(err(0, true), 3)),
+            ("RMSE vy outside zero crossings (|vy| > 0.5), m/s".into(), f(err(1, true), 3)),
+            ("frames with particles on the box".into(), f(100.0 * detected, 1) + " %"),
+            ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
+        ],
+        notes: vec![],
+        claims: claim.into_iter().collect(),
+    })
+}

@@ -1,0 +1,88 @@
+//! `particle_sweep`: velocity error and cycle time against the particle count N.
+
+use dsgrid_fusion::hbof::HbofParams;
+use dsgrid_fusion::PipelineConfig;
+use dsgrid_sim::Scenario;
+
+use crate::output::{f, ExperimentReport, OutDir, Progress};
+use crate::plot::{write_panels, LineChart, PALETTE};
+use crate::EvalError;
+
+use super::*;
+
+/// Velocity error and cycle time against the particle count, on `pedestrians`.
+pub fn particle_sweep(
+    scenario: &Scenario,
+    base: &PipelineConfig,
+    tc: &TrackingConfig,
+    counts: &[usize],
+    frames: Option<usize>,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
+    let pipeline = tc.pipeline(base);
+    let g = tc.geometry(pipeline.grid.resolution);
+    let mut rows = Vec::new();
+    let mut err_pts = Vec::new();
+    let mut ms_pts = Vec::new();
+    for (i, &n) in counts.iter().enumerate() {
+        let hbof = HbofParams {
+            particles: n,
+            ..tc.hbof
+        };
+        let run = track(scenario, &pipeline, hbof, g, frames, &mut |_, _, _, _| {});
+        let err = rms(run
+            .samples
+            .iter()
+            .flatten()
+            .filter(|x| x.time >= 1.0)
+            .map(|x| (x.estimate[0] - x.truth[0]).hypot(x.estimate[1] - x.truth[1])));
+        let ms = mean(&run.cycle_ms);
+        rows.push(vec![n.to_string(), f(err, 4), f(ms, 3)]);
+        err_pts.push((n as f64, err));
+        ms_pts.push((n as f64, ms));
+        progress("particle_sweep", i as u64 + 1, counts.len() as u64);
+    }
+    write_settings(out, &pipeline, tc, None)?;
+    out.csv(
+        "sweep.csv",
+        &["particles", "rms_velocity_error_mps", "mean_cycle_ms"],
+        &rows,
+    )?;
+    let mut e = LineChart {
+        title: "Velocity error against particle count (pedestrians)".into(),
+        x_label: "particles N".into(),
+        y_label: "RMS velocity error (m/s)".into(),
+        series: vec![series("three pedestrians, after 1 s", err_pts, PALETTE[0])],
+        log_x: true,
+        ..Default::default()
+    };
+    e.reference_lines = vec![];
+    let t = LineChart {
+        title: "Tracker cycle time against particle count".into(),
+        x_label: "particles N".into(),
+        y_label: "cycle time (ms)".into(),
+        series: vec![series("HBOF step", ms_pts, PALETTE[1])],
+        log_x: true,
+        reference_lines: vec![(100.0, "100 ms (10 Hz)".into())],
+        ..Default::default()
+    };
+    write_panels(&out.stem("sweep"), &[e, t], 2, (700, 480))?;
+    let best = rows
+        .iter()
+        .map(|r| format!("N = {}: {} m/s, {} ms", r[0], r[1], r[2]))
+        .collect::<Vec<_>>()
+        .join("; ");
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Particle count: accuracy against cost".into(),
+        figures: vec![out.figure(
+            "sweep",
+            "—",
+            "RMS velocity error of the three pedestrians (left) and the mean HBOF cycle time (right) against the particle count N: choose the smallest N where the error has levelled off.",
+        )],
+        headline: vec![("error and cycle time per N".into(), best)],
+        notes: vec![],
+        claims: Vec::new(),
+    })
+}

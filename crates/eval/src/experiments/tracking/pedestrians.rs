@@ -1,0 +1,283 @@
+//! `pedestrians` (thesis Fig. 4.8–4.10): speed and heading of three pedestrians, maps with per-cell and clustered velocity arrows.
+
+use dsgrid_fusion::cluster::{cluster_velocities, connected_components};
+use dsgrid_fusion::hbof::Tracker;
+use dsgrid_fusion::{CellState, PipelineConfig};
+use dsgrid_sim::Scenario;
+
+use crate::output::{f, Claim, ExperimentReport, FigureEntry, OutDir, Progress, Verdict};
+use crate::plot::{write_figure, PALETTE};
+use crate::render::{self, View};
+use crate::{bridge, EvalError};
+
+use super::*;
+
+/// The window around Back's turn in `pedestrians`, seconds.
+pub const TURN: (f64, f64) = (7.5, 9.5);
+
+/// Thesis Fig. 4.8–4.10: three pedestrians.
+pub fn pedestrians(
+    scenario: &Scenario,
+    base: &PipelineConfig,
+    tc: &TrackingConfig,
+    frames: Option<usize>,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
+    let pipeline = tc.pipeline(base);
+    let g = tc.geometry(pipeline.grid.resolution);
+    let view = View {
+        center_x: 10.0,
+        center_y: 0.0,
+        size_m: 16.0,
+        scale: 4,
+    };
+    let mut images = Vec::new();
+    let mut clusters_rows = Vec::new();
+    let threshold = tc.hbof.dynamic_threshold;
+    let run = track(
+        scenario,
+        &pipeline,
+        tc.hbof,
+        g,
+        frames,
+        &mut |k, n, frame, mapper| {
+            let cells = mapper.tracker.cell_velocities();
+            let clusters = cluster_velocities(&cells, &g);
+            let occupied: Vec<u32> = crate::metrics::ds_states(mapper.grid())
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| **s == CellState::Occupied)
+                .map(|(i, _)| i as u32)
+                .collect();
+            let objects = connected_components(&occupied, &g).len();
+            clusters_rows.push(vec![
+                k.to_string(),
+                f(frame.time, 3),
+                clusters.len().to_string(),
+                objects.to_string(),
+            ]);
+            // The map renderings at mid-run.
+            if k == n / 2 {
+                let points: Vec<_> = frame
+                    .scans
+                    .iter()
+                    .flat_map(|s| bridge::estimated_world_points(s).0)
+                    .collect();
+                let base_img = render::render(mapper.grid(), &points, &view);
+                let mut per_cell = base_img.clone();
+                for c in cells.iter().filter(|c| c.dynamic_mass > threshold) {
+                    let (ix, iy) = g.cell_of_index(c.index as usize);
+                    let (x, y) = g.center_of(ix, iy);
+                    let to = (x + 0.5 * c.mean[0], y + 0.5 * c.mean[1]);
+                    render::draw_arrow(
+                        &mut per_cell,
+                        &view,
+                        g.resolution,
+                        (x, y),
+                        to,
+                        render::ARROW,
+                        false,
+                    );
+                }
+                let mut clustered = base_img;
+                for c in &clusters {
+                    let (x, y) = (c.centroid[0], c.centroid[1]);
+                    let to = (x + 2.0 * c.velocity[0], y + 2.0 * c.velocity[1]);
+                    render::draw_arrow(
+                        &mut clustered,
+                        &view,
+                        g.resolution,
+                        (x, y),
+                        to,
+                        render::ARROW,
+                        true,
+                    );
+                }
+                images.push(per_cell);
+                images.push(clustered);
+            }
+            progress("pedestrians", k as u64 + 1, n as u64);
+        },
+    );
+    write_settings(out, &pipeline, tc, Some(scenario))?;
+    let names: Vec<String> = scenario.movers.iter().map(|m| m.name.clone()).collect();
+    let mut rows = Vec::new();
+    for (m, s) in run.samples.iter().enumerate() {
+        for (i, x) in s.iter().enumerate() {
+            let (ts, es) = (
+                x.truth[0].hypot(x.truth[1]),
+                x.estimate[0].hypot(x.estimate[1]),
+            );
+            rows.push(vec![
+                i.to_string(),
+                f(x.time, 3),
+                names[m].clone(),
+                f(ts, 4),
+                f(es, 4),
+                f(heading_deg(x.truth), 2),
+                f(heading_deg(x.estimate), 2),
+                f(x.spread, 4),
+                u8::from(x.detected).to_string(),
+            ]);
+        }
+    }
+    out.csv(
+        "velocity.csv",
+        &[
+            "frame",
+            "time_s",
+            "pedestrian",
+            "true_speed_mps",
+            "est_speed_mps",
+            "true_heading_deg",
+            "est_heading_deg",
+            "particle_spread_mps",
+            "detected",
+        ],
+        &rows,
+    )?;
+    out.csv(
+        "clusters.csv",
+        &["frame", "time_s", "dynamic_clusters", "static_map_objects"],
+        &clusters_rows,
+    )?;
+    let mut speed = Vec::new();
+    let mut heading = Vec::new();
+    let mut headline = Vec::new();
+    for (m, s) in run.samples.iter().enumerate() {
+        let c = PALETTE[m % PALETTE.len()];
+        speed.push(series(
+            &format!("{} reference", names[m]),
+            s.iter()
+                .map(|x| (x.time, x.truth[0].hypot(x.truth[1])))
+                .collect(),
+            lighten(c),
+        ));
+        speed.push(series(
+            &format!("{} HBOF", names[m]),
+            s.iter()
+                .map(|x| (x.time, x.estimate[0].hypot(x.estimate[1])))
+                .collect(),
+            c,
+        ));
+        heading.push(series(
+            &format!("{} reference", names[m]),
+            s.iter().map(|x| (x.time, heading_deg(x.truth))).collect(),
+            lighten(c),
+        ));
+        heading.push(series(
+            &format!("{} HBOF", names[m]),
+            s.iter()
+                .filter(|x| x.detected)
+                .map(|x| (x.time, heading_deg(x.estimate)))
+                .collect(),
+            c,
+        ));
+        let settled: Vec<&Sample> = s.iter().filter(|x| x.time >= 1.0).collect();
+        let speed_err = rms(settled
+            .iter()
+            .map(|x| x.estimate[0].hypot(x.estimate[1]) - x.truth[0].hypot(x.truth[1])));
+        let heading_err = rms(settled
+            .iter()
+            .filter(|x| x.detected)
+            .map(|x| angle_diff_deg(heading_deg(x.estimate), heading_deg(x.truth))));
+        headline.push((
+            format!("{}: RMS speed error after 1 s, m/s", names[m]),
+            f(speed_err, 3),
+        ));
+        headline.push((
+            format!("{}: RMS heading error after 1 s, °", names[m]),
+            f(heading_err, 1),
+        ));
+    }
+    write_figure(
+        &out.stem("speed"),
+        (1000, 500),
+        &chart("Pedestrian speed", "speed (m/s)", speed),
+    )?;
+    write_figure(
+        &out.stem("heading"),
+        (1000, 500),
+        &chart("Pedestrian heading", "heading (°)", heading),
+    )?;
+    // Rise time: the first time the speed estimate reaches 80 % of the reference.
+    let rise: Vec<String> = run
+        .samples
+        .iter()
+        .zip(&names)
+        .map(|(s, name)| {
+            let t = s
+                .iter()
+                .find(|x| {
+                    let ts = x.truth[0].hypot(x.truth[1]);
+                    ts > 0.0 && x.estimate[0].hypot(x.estimate[1]) >= 0.8 * ts
+                })
+                .map_or("never".to_string(), |x| format!("{:.1} s", x.time));
+            format!("{name} {t}")
+        })
+        .collect();
+    // The turn of the last pedestrian (Back) near t = 8 s.
+    let turn = run.samples.last().map(|s| {
+        let err = |keep: &dyn Fn(f64) -> bool| {
+            rms(s
+                .iter()
+                .filter(|x| x.time >= 1.0 && keep(x.time))
+                .map(|x| x.estimate[0].hypot(x.estimate[1]) - x.truth[0].hypot(x.truth[1])))
+        };
+        (
+            err(&|t| (TURN.0..=TURN.1).contains(&t)),
+            err(&|t| !(TURN.0..=TURN.1).contains(&t)),
+        )
+    });
+    let turn_text = match turn {
+        Some((a, b)) if a.is_finite() && b.is_finite() => format!(
+            " Around {}'s turn ({}–{} s) its RMS speed error is {a:.2} m/s, {b:.2} m/s elsewhere after 1 s.",
+            names.last().map_or("", String::as_str),
+            TURN.0,
+            TURN.1
+        ),
+        _ => String::new(),
+    };
+    let mut claims = Vec::new();
+    if let Some((a, b)) = turn.filter(|(a, b)| a.is_finite() && b.is_finite()) {
+        claims.push(Claim {
+            claim: "quick direction changes are tracked with a lag".into(),
+            figure: "Fig. 4.9".into(),
+            measured: format!(
+                "{}'s RMS speed error {a:.2} m/s around its turn ({}–{} s), {b:.2} m/s elsewhere",
+                names.last().map_or("", String::as_str),
+                TURN.0,
+                TURN.1
+            ),
+            verdict: Verdict::of(a > b),
+        });
+    }
+    let mut figures = vec![
+        out.figure("speed", "Fig. 4.9", &format!("Speed of {}: estimate (dark) against reference (light). The estimates first reach 80 % of the reference at: {}.{turn_text}", names.join(", "), rise.join(", "))),
+        out.figure("heading", "Fig. 4.9", "Heading of the three pedestrians (estimate only where particles sit on the pedestrian): Front walks +y (90°), Middle −y (−90°), Back turns."),
+    ];
+    if images.len() == 2 {
+        render::write_png(&out.path("cell_velocities.png"), &images[0])?;
+        render::write_png(&out.path("clustered_velocities.png"), &images[1])?;
+        figures.push(FigureEntry {
+            png: format!("{}/cell_velocities.png", out.id),
+            thesis: "Fig. 4.8".into(),
+            caption: "The map at mid-run with the mean velocity of every dynamic cell as a green line (0.5 s of motion).".into(),
+        });
+        figures.push(FigureEntry {
+            png: format!("{}/clustered_velocities.png", out.id),
+            thesis: "Fig. 4.10".into(),
+            caption: "The same frame with the velocity distributions clustered to one arrow per object (2 s of motion).".into(),
+        });
+    }
+    headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Pedestrians: speed and heading".into(),
+        figures,
+        headline,
+        notes: vec!["Per-frame cluster counts (dynamic clusters and objects on the static obstacle map): pedestrians/clusters.csv.".into()],
+        claims,
+    })
+}

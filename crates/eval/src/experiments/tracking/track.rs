@@ -1,0 +1,75 @@
+//! The tracking loop: simulate, map, track, and sample each mover's estimate per frame.
+
+use dsgrid_fusion::hbof::{Hbof, HbofParams};
+use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_sim::{Frame, MoverTruth, Scenario, Simulator};
+
+use crate::bridge;
+use crate::dynamic::{cells_in_polygon, DynamicMapper};
+
+/// One mover in one frame: truth and estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Frame time, seconds.
+    pub time: f64,
+    /// True velocity (vx, vy), m/s.
+    pub truth: [f64; 2],
+    /// Estimated velocity, m/s (zero where no particle is on the object).
+    pub estimate: [f64; 2],
+    /// Whether particles were on the object.
+    pub detected: bool,
+    /// Weighted RMS spread of the object's particle velocities, m/s.
+    pub spread: f64,
+}
+
+impl Sample {
+    /// The tracker's estimate on a mover's ground-truth footprint at `time`.
+    pub fn of(time: f64, truth: &MoverTruth, tracker: &Hbof, geometry: &GridGeometry) -> Sample {
+        let cells = cells_in_polygon(&truth.footprint, geometry);
+        let est = tracker.velocity_of(&cells);
+        Sample {
+            time,
+            truth: [f64::from(truth.velocity.x), f64::from(truth.velocity.y)],
+            estimate: est.map_or([0.0, 0.0], |e| e.0),
+            detected: est.is_some(),
+            spread: est.map_or(0.0, |e| e.1),
+        }
+    }
+}
+
+/// Result of one tracked run.
+pub struct TrackRun {
+    /// `samples[mover][frame]`.
+    pub samples: Vec<Vec<Sample>>,
+    /// Tracker cycle wall time per frame, ms.
+    pub cycle_ms: Vec<f64>,
+}
+
+/// Runs the simulator and the dynamic pipeline over `frames` frames (all without), calling
+/// `visit(k, n, frame, mapper)` after frame k of n.
+pub fn track(
+    scenario: &Scenario,
+    pipeline: &PipelineConfig,
+    hbof: HbofParams,
+    geometry: GridGeometry,
+    frames: Option<usize>,
+    visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
+) -> TrackRun {
+    let sim = Simulator::new(scenario);
+    let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+    let dt = 1.0 / f64::from(scenario.rotation_hz());
+    let mut mapper = DynamicMapper::new(pipeline, hbof, geometry, dt);
+    let mut samples = vec![Vec::with_capacity(n); scenario.movers.len()];
+    let mut cycle_ms = Vec::with_capacity(n);
+    for k in 0..n {
+        let frame = sim.frame(k);
+        let scans = bridge::estimated_scans(&frame);
+        mapper.add_frame(&scans);
+        cycle_ms.push(mapper.last_step_ms);
+        for (m, truth) in frame.movers.iter().enumerate() {
+            samples[m].push(Sample::of(frame.time, truth, &mapper.tracker, &geometry));
+        }
+        visit(k, n, &frame, &mapper);
+    }
+    TrackRun { samples, cycle_ms }
+}
