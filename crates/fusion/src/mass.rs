@@ -178,11 +178,6 @@ impl Mass {
             CellState::Unknown
         }
     }
-
-    /// Pignistic probability of occupied, BetP(O) = m(O) + m(Ω)/2.
-    pub fn pignistic_occupied(&self) -> f64 {
-        self.occupied + 0.5 * self.unknown
-    }
 }
 
 /// The conflict measure Con = log(1 / (1 − K)) (Eq. 2.7); +∞ for total conflict.

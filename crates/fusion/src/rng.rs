@@ -1,6 +1,6 @@
-//! Seeded random streams: every random draw of the fusion crate comes from a ChaCha8 stream
-//! whose seed hashes (seed, purpose, cycle, cell or block), so results never depend on the
-//! thread count or on the order work is scheduled in.
+//! Seeded random streams: every random draw of the fusion crate comes from a generator
+//! seeded by [`stream`], a SplitMix64 hash of (seed, purpose, cycle, cell or block), so
+//! results never depend on the thread count or on the order work is scheduled in.
 
 /// SplitMix64 finaliser.
 fn mix(mut z: u64) -> u64 {

@@ -3,9 +3,9 @@
 //! parry's generic ray casts are exact but built for generality: its ray–AABB test computes
 //! hit normals and handles many special cases, and cylinders and cones go through GJK. In a
 //! profile of `urban_static` they took two thirds of the time. The simulator's primitives are
-//! simple — boxes, and cylinders and cones whose axis is always vertical (scenario shapes are
-//! upright and movers only yaw) — so they have short closed forms. parry still builds and
-//! stores the BVH and answers everything else (capsules, normals, overlap tests); the tests
+//! simple — boxes, capsules, and cylinders and cones whose axis is always vertical (scenario
+//! shapes are upright and movers only yaw) — so they have short closed forms. parry still
+//! builds and stores the BVH and answers everything else (normals, overlap tests); the tests
 //! check every closed form here against parry's own answer on random rays.
 
 use nalgebra::{Point3, Vector3};

@@ -5,7 +5,7 @@
 //! analytically, waypoint paths are parametrised by arc length with constant speed per leg
 //! and corners rounded by circular arcs.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2};
 
@@ -394,14 +394,4 @@ pub fn ground_pose(
         Translation3::new(state.position.x, state.position.y, f64::from(ground_height)),
         UnitQuaternion::from_euler_angles(roll, pitch, state.yaw),
     )
-}
-
-/// Wraps an angle into (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let w = (a + PI).rem_euclid(TAU) - PI;
-    if w <= -PI {
-        w + TAU
-    } else {
-        w
-    }
 }

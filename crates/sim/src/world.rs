@@ -287,26 +287,8 @@ impl World {
         &self.objects
     }
 
-    /// Casts `ray` (unit direction) against ground, static objects and `movers`; returns the
-    /// nearest hit closer than `max_range`. With `want_normal` the incidence is computed,
-    /// otherwise `cos_incidence` is 1. Static objects are found by a best-first BVH search.
-    pub fn cast(
-        &self,
-        ray: &Ray,
-        max_range: f32,
-        movers: &[Placed],
-        want_normal: bool,
-    ) -> Option<Hit> {
-        self.cast_with(ray, max_range, movers, want_normal, |slab, best| {
-            self.bvh.find_best(
-                best,
-                |node: &BvhNode, so_far| slab.enter_box(&node.mins(), &node.maxs(), so_far),
-                |leaf, so_far| self.objects[leaf as usize].cast(ray, so_far),
-            )
-        })
-    }
-
-    /// Like [`World::cast`], testing only the static objects in `candidates` (from
+    /// Casts `ray` (unit direction) against ground, static objects and `movers`, testing only
+    /// the static objects in `candidates` (from
     /// [`World::fan_candidates`]).
     pub fn cast_among(
         &self,
