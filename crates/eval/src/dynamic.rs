@@ -5,7 +5,7 @@
 //! measurement and the grid's prior at the measured cells (after decay, before fusion —
 //! K_App needs the prior); then the grid fuses the measurement and decays.
 
-use dsgrid_fusion::evidential::merge_by_cell;
+use dsgrid_fusion::cell_mass::merge_by_cell;
 use dsgrid_fusion::ground::{GroundSeparator, Label};
 use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
 use dsgrid_fusion::sensor_model::{ScanInput, SensorModel};

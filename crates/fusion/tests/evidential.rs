@@ -2,7 +2,9 @@
 
 use std::collections::HashMap;
 
-use dsgrid_fusion::evidential::{read_map_server, state_of_value, CellMass, EvidentialGrid};
+use dsgrid_fusion::evidential::EvidentialGrid;
+use dsgrid_fusion::map_server::{read_map_server, state_of_value};
+use dsgrid_fusion::CellMass;
 use dsgrid_fusion::{CellState, GridGeometry, Mass};
 use proptest::prelude::*;
 
@@ -173,7 +175,7 @@ fn occupancy_grid_and_map_server_export_round_trip() {
 
 #[test]
 fn merge_by_cell_copies_single_cells_and_combines_shared_ones() {
-    use dsgrid_fusion::evidential::merge_by_cell;
+    use dsgrid_fusion::cell_mass::merge_by_cell;
     let cm = |index, occupied| CellMass {
         index,
         mass: Mass::new(occupied, 0.1),

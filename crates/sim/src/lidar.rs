@@ -31,7 +31,6 @@ pub const LASER_INTERVAL_S: f64 = 2.304e-6;
 /// Period of one 16-laser firing sequence of the real sensor (two per data block), seconds.
 pub const FIRING_CYCLE_S: f64 = 55.296e-6;
 
-
 /// Largest range of the sensor, metres.
 pub const MAX_RANGE_M: f32 = 100.0;
 

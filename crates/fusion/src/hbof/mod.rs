@@ -26,7 +26,7 @@ mod update;
 
 use serde::{Deserialize, Serialize};
 
-use crate::evidential::CellMass;
+use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use crate::mass::Mass;
 

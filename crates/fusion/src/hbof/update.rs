@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 
 use super::{Hbof, TrackerInput};
-use crate::evidential::CellMass;
+use crate::cell_mass::CellMass;
 use crate::mass::Mass;
 
 /// The outcome of one cell's update.

@@ -29,7 +29,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{mean_ln, point_counts, Counts, ScanInput, SensorModel, Vlp16Params};
-use crate::evidential::CellMass;
+use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use crate::mass::Mass;
 

@@ -26,7 +26,7 @@ pub use fault_tolerant::{
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use crate::evidential::CellMass;
+use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use crate::ground::Label;
 use crate::mass::Mass;
@@ -427,7 +427,7 @@ fn add_free_space(
     let mut free = Vec::new();
     sweep_free_space(fs, scan, geometry, &mut free);
     let points = std::mem::take(out);
-    crate::evidential::merge_by_cell(
+    crate::cell_mass::merge_by_cell(
         &points,
         &free,
         |p, f| {

@@ -1,0 +1,96 @@
+//! The DS mapping pipeline of one scan — ground separation, sensor model, Dempster fusion
+//! — and the factories that build a config's separator and sensor model.
+
+use nalgebra::Point3;
+
+use crate::cell_mass::CellMass;
+use crate::evidential::{EvidentialGrid, FuseStats};
+use crate::ground::{CubicFilter, GroundMethod, GroundSeparator, Label, RansacPlane, ZDifference};
+use crate::sensor_model::{FaultTolerant, ScanInput, SensorModel, Vlp16Model};
+use crate::{GridGeometry, PipelineConfig};
+
+/// The ground separator a config selects.
+pub fn separator(config: &PipelineConfig, geometry: &GridGeometry) -> Box<dyn GroundSeparator> {
+    match config.ground.method {
+        GroundMethod::Cubic => Box::new(CubicFilter {
+            params: config.ground.cubic,
+        }),
+        GroundMethod::ZDifference => Box::new(ZDifference::for_grid(config.ground.zdiff, geometry)),
+        GroundMethod::Ransac => Box::new(RansacPlane {
+            params: config.ground.ransac,
+        }),
+    }
+}
+
+/// The sensor model a config selects.
+pub fn sensor_model(config: &PipelineConfig) -> Box<dyn SensorModel> {
+    if config.use_fault_tolerant {
+        Box::new(FaultTolerant {
+            params: config.fault_tolerant,
+        })
+    } else {
+        Box::new(Vlp16Model {
+            params: config.sensor_model,
+        })
+    }
+}
+
+/// The DS mapping pipeline: ground separation → sensor model → Dempster fusion, with decay
+/// once per cycle.
+pub struct Pipeline {
+    grid: EvidentialGrid,
+    separator: Box<dyn GroundSeparator>,
+    model: Box<dyn SensorModel>,
+    ground_z: f32,
+    labels: Vec<Label>,
+    measurement: Vec<CellMass>,
+}
+
+impl Pipeline {
+    /// A pipeline on an empty grid.
+    pub fn new(config: &PipelineConfig, geometry: GridGeometry) -> Pipeline {
+        Pipeline {
+            grid: EvidentialGrid::new(geometry, config.decay.beta),
+            separator: separator(config, &geometry),
+            model: sensor_model(config),
+            ground_z: config.ground.cubic.band.ground_z,
+            labels: Vec::new(),
+            measurement: Vec::new(),
+        }
+    }
+
+    /// Fuses one scan: points in the world frame, laser origins (one per point or one for
+    /// all). Several scans of one cycle are added one after the other.
+    pub fn add_scan(&mut self, points: &[Point3<f32>], origins: &[Point3<f32>]) -> FuseStats {
+        self.separator.separate(points, &mut self.labels);
+        let scan = ScanInput {
+            points,
+            labels: &self.labels,
+            origins,
+            ground_z: self.ground_z,
+        };
+        self.model
+            .measure(&scan, self.grid.geometry(), &mut self.measurement);
+        self.grid.fuse(&self.measurement)
+    }
+
+    /// Ends a cycle: the decay step.
+    pub fn end_cycle(&mut self) {
+        self.grid.decay();
+    }
+
+    /// The evidential grid.
+    pub fn grid(&self) -> &EvidentialGrid {
+        &self.grid
+    }
+
+    /// Labels of the last scan's points.
+    pub fn labels(&self) -> &[Label] {
+        &self.labels
+    }
+
+    /// The last scan's measurement.
+    pub fn measurement(&self) -> &[CellMass] {
+        &self.measurement
+    }
+}
