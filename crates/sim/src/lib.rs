@@ -38,6 +38,7 @@ pub mod error;
 pub mod export;
 pub mod fastcast;
 pub mod lidar;
+mod load;
 pub mod motion;
 pub mod pcd;
 pub mod scenario;

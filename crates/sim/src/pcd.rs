@@ -76,7 +76,10 @@ impl PcdCloud {
 
     /// Writes the cloud atomically (temporary name, then rename).
     pub fn write(&self, path: &Path) -> Result<(), OutputError> {
-        crate::export::write_atomic(path, &self.encode())
+        dsgrid_io::temp::write_atomic(path, &self.encode()).map_err(|cause| OutputError::Io {
+            path: path.display().to_string(),
+            cause,
+        })
     }
 
     /// Reads a PCD file.

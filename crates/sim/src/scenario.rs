@@ -8,12 +8,7 @@
 //!
 //! The full reference with an example is in the project README ("Scenario format").
 
-use std::path::Path;
-
 use serde::{Deserialize, Serialize};
-
-use crate::error::ScenarioError;
-use crate::validate;
 
 /// A complete scenario: what `dsgrid check` validates and `dsgrid simulate` runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -387,49 +382,6 @@ fn default_max_range() -> f32 {
 }
 
 impl Scenario {
-    /// Reads, parses and validates a scenario file.
-    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let bytes = dsgrid_io::read::input_bytes(path).map_err(ScenarioError::Read)?;
-        Scenario::from_bytes(&bytes, &path.display().to_string())
-    }
-
-    /// Parses and validates scenario text; `file` names the source in error messages.
-    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> {
-        let text = std::str::from_utf8(bytes).map_err(|e| ScenarioError::NotText {
-            file: file.to_string(),
-            byte: e.valid_up_to(),
-        })?;
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        if text.trim().is_empty() {
-            return Err(ScenarioError::Empty {
-                file: file.to_string(),
-            });
-        }
-        let scenario: Scenario =
-            ron::Options::default()
-                .from_str(text)
-                .map_err(|e| ScenarioError::Syntax {
-                    file: file.to_string(),
-                    line: e.span.start.line,
-                    column: e.span.start.col,
-                    message: dsgrid_io::syntax::explain(
-                        text,
-                        e.span.start.line,
-                        e.span.start.col,
-                        &e.code.to_string(),
-                    ),
-                })?;
-        let errors = validate::validate(&scenario);
-        if errors.is_empty() {
-            Ok(scenario)
-        } else {
-            Err(ScenarioError::Invalid {
-                file: file.to_string(),
-                errors,
-            })
-        }
-    }
-
     /// Serialises the scenario back to pretty RON (used to record the resolved input).
     pub fn to_ron(&self) -> String {
         ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())

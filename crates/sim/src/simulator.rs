@@ -103,7 +103,7 @@ struct MoverModel {
     motion: Motion,
 }
 
-struct SensorModel {
+struct SensorRig {
     params: Vlp16,
     mount: Isometry3<f64>,
     /// Unit ray directions in the sensor frame, column-major (`step * 16 + laser`).
@@ -127,7 +127,7 @@ pub struct Simulator {
     movers: Vec<MoverModel>,
     ego: Motion,
     attitude: Attitude,
-    sensors: Vec<SensorModel>,
+    sensors: Vec<SensorRig>,
     firing: Firing,
     pose_offsets: Vec<PoseOffset>,
 }
@@ -189,7 +189,7 @@ impl Simulator {
                         time_offsets.push(firing.time_offset(step, laser) as f32);
                     }
                 }
-                SensorModel {
+                SensorRig {
                     params: s.clone(),
                     mount: mount_pose(s),
                     directions,

@@ -15,7 +15,7 @@ use super::*;
 
 /// Per-frame statistics over the runs of one step-response variant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepStats {
+pub struct StepSpread {
     /// Frame time, s.
     pub time: f64,
     /// RMS over runs of the vx error, m/s.
@@ -31,14 +31,14 @@ pub struct StepStats {
 }
 
 /// Aggregates runs (`runs[r][frame]`) frame by frame.
-pub fn step_statistics(runs: &[Vec<Sample>]) -> Vec<StepStats> {
+pub fn step_statistics(runs: &[Vec<Sample>]) -> Vec<StepSpread> {
     let frames = runs.iter().map(Vec::len).min().unwrap_or(0);
     (0..frames)
         .map(|k| {
             let at: Vec<&Sample> = runs.iter().map(|r| &r[k]).collect();
             let ex: Vec<f64> = at.iter().map(|s| s.estimate[0]).collect();
             let ey: Vec<f64> = at.iter().map(|s| s.estimate[1]).collect();
-            StepStats {
+            StepSpread {
                 time: at[0].time,
                 rms_vx: rms(at.iter().map(|s| s.estimate[0] - s.truth[0])),
                 rms_vy: rms(at.iter().map(|s| s.estimate[1] - s.truth[1])),
@@ -52,8 +52,8 @@ pub fn step_statistics(runs: &[Vec<Sample>]) -> Vec<StepStats> {
 
 /// First time t ≥ 0 after which the RMS velocity error stays below `limit` (None if it
 /// never settles).
-pub fn convergence_time(stats: &[StepStats], limit: f64) -> Option<f64> {
-    let ok = |s: &StepStats| s.rms_vx.hypot(s.rms_vy) < limit;
+pub fn convergence_time(stats: &[StepSpread], limit: f64) -> Option<f64> {
+    let ok = |s: &StepSpread| s.rms_vx.hypot(s.rms_vy) < limit;
     let mut since = None;
     for s in stats.iter().filter(|s| s.time >= 0.0) {
         if ok(s) {
@@ -169,7 +169,7 @@ pub fn step_response(
         ],
     )?;
     for (axis, name) in ["vx", "vy"].iter().enumerate() {
-        let pick = |s: &StepStats, rmse: bool| match (axis, rmse) {
+        let pick = |s: &StepSpread, rmse: bool| match (axis, rmse) {
             (0, true) => s.rms_vx,
             (0, false) => s.std_vx,
             (_, true) => s.rms_vy,

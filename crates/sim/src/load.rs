@@ -1,0 +1,54 @@
+//! Loading a scenario: read (through the capped input reader), parse, validate. Kept apart
+//! from the schema (`scenario.rs`) so the schema depends on nothing and validation, which
+//! compiles a `Simulator` to check geometry over the run, sits above both.
+
+use std::path::Path;
+
+use crate::error::ScenarioError;
+use crate::scenario::Scenario;
+use crate::validate;
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let bytes = dsgrid_io::read::input_bytes(path).map_err(ScenarioError::Read)?;
+        Scenario::from_bytes(&bytes, &path.display().to_string())
+    }
+
+    /// Parses and validates scenario text; `file` names the source in error messages.
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> {
+        let text = std::str::from_utf8(bytes).map_err(|e| ScenarioError::NotText {
+            file: file.to_string(),
+            byte: e.valid_up_to(),
+        })?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if text.trim().is_empty() {
+            return Err(ScenarioError::Empty {
+                file: file.to_string(),
+            });
+        }
+        let scenario: Scenario =
+            ron::Options::default()
+                .from_str(text)
+                .map_err(|e| ScenarioError::Syntax {
+                    file: file.to_string(),
+                    line: e.span.start.line,
+                    column: e.span.start.col,
+                    message: dsgrid_io::syntax::explain(
+                        text,
+                        e.span.start.line,
+                        e.span.start.col,
+                        &e.code.to_string(),
+                    ),
+                })?;
+        let errors = validate::validate(&scenario);
+        if errors.is_empty() {
+            Ok(scenario)
+        } else {
+            Err(ScenarioError::Invalid {
+                file: file.to_string(),
+                errors,
+            })
+        }
+    }
+}
