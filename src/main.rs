@@ -14,10 +14,10 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use dsgrid_eval::experiments::tracking::{self, TrackingConfig};
-use dsgrid_eval::experiments::{self, mapping};
-use dsgrid_eval::output::OutDir;
+use dsgrid_eval::experiments;
+use dsgrid_eval::experiments::tracking::TrackingConfig;
 use dsgrid_eval::report;
+use dsgrid_eval::user_run::UserRun;
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::{export, Scenario, Simulator};
 
@@ -255,44 +255,11 @@ fn run_scenario(
     let scenario = Scenario::load(file)?;
     let config = load_config(config)?;
     let tracker = tracker.map(TrackingConfig::load).transpose()?;
-    let sim = Simulator::new(&scenario);
-    let geometry = mapping::scene_geometry(&sim, config.grid.resolution, 20.0);
-    let n = sim.frame_count();
-    let setup = mapping::MappingSetup {
-        scenario: scenario.clone(),
-        config,
-        geometry,
-        frames: None,
-        render_frames: vec![n / 2, n - 1],
-        gif_every: (n / 100).max(1),
-    };
-    mapping::check_budget(&geometry)?;
+    let plan = UserRun::plan(scenario, config, tracker)?;
     let folder = outdir::claim(out, force)?;
-    let dir = OutDir::new(out, &scenario.name)?;
     let bars = Bars::new();
     let progress = |s: &str, d: u64, t: u64| bars.update(s, d, t);
-    let (report, _) = mapping::run(&setup, &dir, &progress)?;
-    let mut reports = vec![report];
-    // Scenarios with movers: track them too.
-    if !scenario.movers.is_empty() {
-        let (tc, grid) = match tracker {
-            Some(tc) => {
-                let g = tc.geometry(config.grid.resolution);
-                (tc, g)
-            }
-            None => (TrackingConfig::default(), geometry),
-        };
-        let dir = OutDir::new(out, &format!("{}_tracking", scenario.name))?;
-        reports.push(tracking::movers(
-            &scenario, &config, &tc, grid, &dir, &progress,
-        )?);
-    }
-    report::write(
-        out,
-        &format!("dsgrid run {}", scenario.name),
-        &format!("Scenario {}", file.display()),
-        &reports,
-    )?;
+    let reports = plan.run(out, &file.display().to_string(), &progress)?;
     folder.finish("run")?;
     for (q, v) in reports.iter().flat_map(|r| &r.headline) {
         println!("{q}: {v}");

@@ -14,6 +14,7 @@ pub mod output;
 pub mod scenarios;
 pub mod simulation;
 pub mod truth;
+pub mod user_run;
 
 pub mod plot;
 pub mod render;

@@ -1,0 +1,98 @@
+//! `dsgrid run`: one user scenario end to end — simulate, fuse with every algorithm, score,
+//! draw; a scenario with movers is tracked too. Planned first ([`UserRun::plan`]: grids sized
+//! and budgeted before anything is allocated or written), then run.
+
+use std::path::Path;
+
+use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+
+use crate::experiments::mapping::{self, MappingSetup};
+use crate::experiments::tracking::{self, TrackingConfig};
+use crate::output::{ExperimentReport, OutDir, Progress};
+use crate::{report, EvalError};
+
+/// Free margin around the scene's extent (objects, ego and movers over the run), metres.
+pub const SCENE_MARGIN_M: f64 = 20.0;
+
+/// A planned `dsgrid run`: its mapping setup and, for scenarios with movers, the tracker's
+/// settings and grid.
+pub struct UserRun {
+    setup: MappingSetup,
+    tracking: Option<(TrackingConfig, GridGeometry)>,
+}
+
+impl UserRun {
+    /// Sizes the grids (the scene's extent at `config.grid.resolution`, or the tracker
+    /// config's own extent) and checks them against the memory budget.
+    pub fn plan(
+        scenario: Scenario,
+        config: PipelineConfig,
+        tracker: Option<TrackingConfig>,
+    ) -> Result<UserRun, EvalError> {
+        let sim = Simulator::new(&scenario);
+        let geometry = mapping::scene_geometry(&sim, config.grid.resolution, SCENE_MARGIN_M);
+        mapping::check_budget(&geometry)?;
+        let n = sim.frame_count();
+        let tracking = if scenario.movers.is_empty() {
+            None
+        } else {
+            let (tc, grid) = match tracker {
+                Some(tc) => {
+                    let g = tc.geometry(config.grid.resolution);
+                    (tc, g)
+                }
+                None => (TrackingConfig::default(), geometry),
+            };
+            crate::dynamic::check_budget(
+                &grid,
+                tc.hbof.particles,
+                "grid_size, grid_center and hbof.particles",
+            )?;
+            Some((tc, grid))
+        };
+        Ok(UserRun {
+            setup: MappingSetup {
+                scenario,
+                config,
+                geometry,
+                frames: None,
+                render_frames: vec![n / 2, n.saturating_sub(1)],
+                gif_every: (n / 100).max(1),
+            },
+            tracking,
+        })
+    }
+
+    /// Runs it into `out` (`<name>/` for the maps, `<name>_tracking/` for the tracker, the
+    /// report at the top); `source` names the scenario in the report.
+    pub fn run(
+        &self,
+        out: &Path,
+        source: &str,
+        progress: Progress<'_>,
+    ) -> Result<Vec<ExperimentReport>, EvalError> {
+        let scenario = &self.setup.scenario;
+        let dir = OutDir::new(out, &scenario.name)?;
+        let (report, _) = mapping::run(&self.setup, &dir, progress)?;
+        let mut reports = vec![report];
+        if let Some((tc, grid)) = &self.tracking {
+            let dir = OutDir::new(out, &format!("{}_tracking", scenario.name))?;
+            reports.push(tracking::movers(
+                scenario,
+                &self.setup.config,
+                tc,
+                *grid,
+                &dir,
+                progress,
+            )?);
+        }
+        report::write(
+            out,
+            &format!("dsgrid run {}", scenario.name),
+            &format!("Scenario {source}"),
+            &reports,
+        )?;
+        Ok(reports)
+    }
+}
