@@ -59,14 +59,7 @@ pub fn check_budget(
     let need = dsgrid_io::budget::product(&[cells, BYTES_PER_CELL as f64]).saturating_add(
         dsgrid_io::budget::product(&[particles as f64, BYTES_PER_PARTICLE as f64]),
     );
-    let driver = format!(
-        "{what}: {} × {} cells ({:.0} m × {:.0} m at {} m) and {particles} particles",
-        g.width,
-        g.height,
-        g.width as f64 * g.resolution,
-        g.height as f64 * g.resolution,
-        dsgrid_io::num::readable(g.resolution)
-    );
+    let driver = format!("{what}: {} and {particles} particles", g.describe());
     dsgrid_io::budget::memory("the tracker", &driver, need)?;
     Ok(())
 }

@@ -23,6 +23,18 @@ pub struct GridGeometry {
 }
 
 impl GridGeometry {
+    /// The grid in words for messages: `W × H cells (X m × Y m at R m)`.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} × {} cells ({:.0} m × {:.0} m at {} m)",
+            self.width,
+            self.height,
+            self.width as f64 * self.resolution,
+            self.height as f64 * self.resolution,
+            dsgrid_io::num::readable(self.resolution)
+        )
+    }
+
     /// A grid of `size_x × size_y` metres centred on (`center_x`, `center_y`).
     pub fn centered(
         center_x: f64,

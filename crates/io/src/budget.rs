@@ -105,36 +105,34 @@ impl fmt::Display for OverBudget {
 
 impl std::error::Error for OverBudget {}
 
+/// Ok when `needed` fits `budget`, else the [`OverBudget`] that `flag` raises.
+fn fits(
+    what: &str,
+    driver: &str,
+    needed: u64,
+    budget: u64,
+    flag: &'static str,
+) -> Result<(), OverBudget> {
+    if needed <= budget {
+        return Ok(());
+    }
+    Err(OverBudget {
+        what: what.into(),
+        driver: driver.into(),
+        needed,
+        budget,
+        flag,
+    })
+}
+
 /// Ok when `needed` bytes of memory fit the budget.
 pub fn memory(what: &str, driver: &str, needed: u64) -> Result<(), OverBudget> {
-    let budget = get().memory;
-    if needed <= budget {
-        Ok(())
-    } else {
-        Err(OverBudget {
-            what: what.into(),
-            driver: driver.into(),
-            needed,
-            budget,
-            flag: "--max-memory",
-        })
-    }
+    fits(what, driver, needed, get().memory, "--max-memory")
 }
 
 /// Ok when `needed` bytes of output fit the budget.
 pub fn output(what: &str, driver: &str, needed: u64) -> Result<(), OverBudget> {
-    let budget = get().output;
-    if needed <= budget {
-        Ok(())
-    } else {
-        Err(OverBudget {
-            what: what.into(),
-            driver: driver.into(),
-            needed,
-            budget,
-            flag: "--max-output",
-        })
-    }
+    fits(what, driver, needed, get().output, "--max-output")
 }
 
 /// `a × b × c` bytes, saturating (estimates of absurd inputs must not overflow).

@@ -72,12 +72,8 @@ pub const BYTES_PER_CELL: u64 = 80;
 pub fn check_budget(g: &GridGeometry) -> Result<(), EvalError> {
     let cells = g.width as f64 * g.height as f64;
     let driver = format!(
-        "{} × {} cells: the scene's extent {:.0} m × {:.0} m (objects, ego and movers over the whole run, plus margin) at grid.resolution = {} m",
-        g.width,
-        g.height,
-        g.width as f64 * g.resolution,
-        g.height as f64 * g.resolution,
-        dsgrid_io::num::readable(g.resolution)
+        "{}: the scene's extent (objects, ego and movers over the whole run, plus margin) at grid.resolution",
+        g.describe()
     );
     dsgrid_io::budget::memory(
         "the mapping grids",
