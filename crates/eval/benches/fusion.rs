@@ -68,7 +68,6 @@ fn frames(c: &mut Criterion) {
     config.ground.method = GroundMethod::Cubic;
     config.use_fault_tolerant = true;
     config.fault_tolerant.sigma = 0.2;
-    config.fault_tolerant.model = config.sensor_model;
     bench_frame("cubic_fault_tolerant_sigma0.2", &config);
     // The sensor models alone on the same labelled scans (no fusion): where the
     // fault-tolerant frame's time goes.
@@ -84,6 +83,7 @@ fn frames(c: &mut Criterion) {
     };
     let ft_model = sensor_model::FaultTolerant {
         params: config.fault_tolerant,
+        model: config.sensor_model,
     };
     let mut measurement = Vec::new();
     for (name, model) in [

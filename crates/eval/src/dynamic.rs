@@ -76,7 +76,7 @@ impl DynamicMapper {
             grid: EvidentialGrid::new(geometry, config.decay.beta),
             separator: dsgrid_fusion::separator(config, &geometry),
             model: dsgrid_fusion::sensor_model(config),
-            ground_z: config.ground.cubic.band.ground_z,
+            ground_z: config.ground.band.ground_z,
             tracker: Hbof::new(geometry, hbof),
             dt,
             last_step_ms: 0.0,

@@ -23,16 +23,11 @@ use crate::mass::CellState;
 pub struct ZDiffDetectorParams {
     /// Height-spread threshold λ in metres (default 0.15; the thesis gives no value).
     pub lambda: f32,
-    /// Points above the band are ignored.
-    pub band: Band,
 }
 
 impl Default for ZDiffDetectorParams {
     fn default() -> Self {
-        ZDiffDetectorParams {
-            lambda: 0.15,
-            band: Band::default(),
-        }
+        ZDiffDetectorParams { lambda: 0.15 }
     }
 }
 
@@ -41,6 +36,8 @@ impl Default for ZDiffDetectorParams {
 pub struct ZDiffDetector {
     /// Parameters.
     pub params: ZDiffDetectorParams,
+    /// The obstacle band (`ground.band`): points above it are ignored.
+    pub band: Band,
 }
 
 impl ZDiffDetector {
@@ -48,7 +45,7 @@ impl ZDiffDetector {
     /// sorted and unique. Every other cell is UNKNOWN.
     pub fn detect(&self, clouds: &[&[Point3<f32>]], geometry: &GridGeometry) -> Vec<u32> {
         let points: Vec<Point3<f32>> = clouds.iter().flat_map(|c| c.iter().copied()).collect();
-        let top = self.params.band.ground_z + self.params.band.obstacle_max;
+        let top = self.band.ground_z + self.band.obstacle_max;
         // Bin on the grid's own cells: shift to the grid origin so keys are cell indices.
         let shifted: Vec<Point3<f32>> = points
             .iter()

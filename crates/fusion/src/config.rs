@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::baseline::{LogOddsParams, ZDiffDetectorParams};
-use crate::ground::{Band, CubicParams, GroundMethod, RansacParams, ZDiffParams};
+use crate::ground::{Band, GroundMethod, RansacParams, ZDiffParams};
 use crate::sensor_model::{AlphaMdMode, FaultTolerantParams, FreeSpaceParams, Vlp16Params};
 use crate::FusionError;
 
@@ -58,8 +58,10 @@ impl GridParams {
 pub struct GroundParams {
     /// The method the DS pipeline uses (default `Cubic`).
     pub method: GroundMethod,
-    /// Cubic filter parameters.
-    pub cubic: CubicParams,
+    /// The obstacle band every separator, the Z-difference detector and the ground truth
+    /// use: ground level (the one home of the ground height), the largest ground height and
+    /// the largest obstacle height above it (defaults 0, 0.15 m, 2.0 m).
+    pub band: Band,
     /// Z-difference separation parameters.
     pub zdiff: ZDiffParams,
     /// RANSAC plane parameters.
@@ -90,7 +92,8 @@ pub struct PipelineConfig {
     pub ground: GroundParams,
     /// VLP-16 sensor model.
     pub sensor_model: Vlp16Params,
-    /// Fault-tolerant model settings (used when `use_fault_tolerant`).
+    /// Fault-tolerant kernel settings (used when `use_fault_tolerant`; the model's α_FA,
+    /// α_MD and free space are `sensor_model`'s).
     pub fault_tolerant: FaultTolerantParams,
     /// Whether the DS pipeline spreads points with the fault-tolerant kernel (default false).
     pub use_fault_tolerant: bool,
@@ -274,11 +277,8 @@ impl PipelineConfig {
         }
         r.coordinate(g.center_x, "grid.center_x")?;
         r.coordinate(g.center_y, "grid.center_y")?;
-        r.band(&self.ground.cubic.band, "ground.cubic.band")?;
-        r.band(&self.ground.zdiff.band, "ground.zdiff.band")?;
-        r.band(&self.ground.ransac.band, "ground.ransac.band")?;
+        r.band(&self.ground.band, "ground.band")?;
         r.positive(f64::from(self.ground.zdiff.lambda), "ground.zdiff.lambda")?;
-        r.positive(self.ground.zdiff.cell_size, "ground.zdiff.cell_size")?;
         let rs = &self.ground.ransac;
         r.check(
             (1..=MAX_RANSAC_ITERATIONS).contains(&rs.iterations),
@@ -302,10 +302,8 @@ impl PipelineConfig {
             "an angle in (0, 90)°",
             rs.max_tilt_deg,
         )?;
-        for (m, field) in [
-            (&self.sensor_model, "sensor_model"),
-            (&self.fault_tolerant.model, "fault_tolerant.model"),
-        ] {
+        {
+            let (m, field) = (&self.sensor_model, "sensor_model");
             r.open01(m.alpha_fa, &format!("{field}.alpha_fa"))?;
             r.check(
                 m.beam_divergence_deg > 0.0 && m.beam_divergence_deg < 10.0,
@@ -384,8 +382,7 @@ impl PipelineConfig {
         r.positive(
             f64::from(self.zdiff_detector.lambda),
             "zdiff_detector.lambda",
-        )?;
-        r.band(&self.zdiff_detector.band, "zdiff_detector.band")
+        )
     }
 }
 
@@ -409,10 +406,7 @@ mod tests {
         assert_eq!(c.decay.beta, 0.98);
         assert_eq!(c.ground.method, GroundMethod::Cubic);
         assert_eq!(
-            (
-                c.ground.cubic.band.ground_max,
-                c.ground.cubic.band.obstacle_max
-            ),
+            (c.ground.band.ground_max, c.ground.band.obstacle_max),
             (0.15, 2.0)
         );
         assert_eq!(

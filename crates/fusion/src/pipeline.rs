@@ -13,11 +13,16 @@ use crate::{GridGeometry, PipelineConfig};
 pub fn separator(config: &PipelineConfig, geometry: &GridGeometry) -> Box<dyn GroundSeparator> {
     match config.ground.method {
         GroundMethod::Cubic => Box::new(CubicFilter {
-            params: config.ground.cubic,
+            band: config.ground.band,
         }),
-        GroundMethod::ZDifference => Box::new(ZDifference::for_grid(config.ground.zdiff, geometry)),
+        GroundMethod::ZDifference => Box::new(ZDifference::for_grid(
+            config.ground.zdiff,
+            config.ground.band,
+            geometry,
+        )),
         GroundMethod::Ransac => Box::new(RansacPlane {
             params: config.ground.ransac,
+            band: config.ground.band,
         }),
     }
 }
@@ -27,6 +32,7 @@ pub fn sensor_model(config: &PipelineConfig) -> Box<dyn SensorModel> {
     if config.use_fault_tolerant {
         Box::new(FaultTolerant {
             params: config.fault_tolerant,
+            model: config.sensor_model,
         })
     } else {
         Box::new(Vlp16Model {
@@ -53,7 +59,7 @@ impl Pipeline {
             grid: EvidentialGrid::new(geometry, config.decay.beta),
             separator: separator(config, &geometry),
             model: sensor_model(config),
-            ground_z: config.ground.cubic.band.ground_z,
+            ground_z: config.ground.band.ground_z,
             labels: Vec::new(),
             measurement: Vec::new(),
         }

@@ -188,8 +188,8 @@ fn models(config: &PipelineConfig, sigma: f64) -> (Vlp16Model, FaultTolerant) {
             params: config.sensor_model,
         },
         FaultTolerant {
+            model: config.sensor_model,
             params: FaultTolerantParams {
-                model: config.sensor_model,
                 sigma,
                 heading_sigma_deg: 0.0,
                 radius_sigmas: config.fault_tolerant.radius_sigmas,

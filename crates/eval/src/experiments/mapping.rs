@@ -137,11 +137,12 @@ pub fn run(
     let mut log_odds = LogOddsGrid::new(g, config.log_odds);
     let zdiff = ZDiffDetector {
         params: config.zdiff_detector,
+        band: config.ground.band,
     };
     let cubic = CubicFilter {
-        params: config.ground.cubic,
+        band: config.ground.band,
     };
-    let band = config.ground.cubic.band;
+    let band = config.ground.band;
     let mut ideal = IdealFusion::new(&setup.scenario, &config, g);
     let static_truth = analytic_static(&sim, &band, &g);
     let mut result = MappingResult {

@@ -75,7 +75,6 @@ pub fn run(
     plain_config.use_fault_tolerant = false;
     let mut ft_config = plain_config;
     ft_config.use_fault_tolerant = true;
-    ft_config.fault_tolerant.model = plain_config.sensor_model;
     // A pose without error still gets the smallest kernel the grid can resolve.
     ft_config.fault_tolerant.sigma = sigma0.max(0.25 * g.resolution);
     ft_config.fault_tolerant.heading_sigma_deg = sigma_yaw;
@@ -84,7 +83,7 @@ pub fn run(
         Pipeline::new(&plain_config, g),
         Pipeline::new(&ft_config, g),
     ];
-    let band = config.ground.cubic.band;
+    let band = config.ground.band;
     // Occupied: what a noise-free sensor with the exact pose sees occupied after the whole
     // run (the thesis-style truth; the scene stands still, so it is one map). False: read
     // OCC where that truth is not OCC and the scene geometry has no object.

@@ -66,10 +66,11 @@ pub fn measure(
         })
         .collect();
     let cubic = CubicFilter {
-        params: config.ground.cubic,
+        band: config.ground.band,
     };
     let ransac = RansacPlane {
         params: config.ground.ransac,
+        band: config.ground.band,
     };
     let model = Vlp16Model {
         params: config.sensor_model,
@@ -108,7 +109,7 @@ pub fn measure(
                         points,
                         labels: &labels,
                         origins: origin,
-                        ground_z: config.ground.cubic.band.ground_z,
+                        ground_z: config.ground.band.ground_z,
                     };
                     let s = Instant::now();
                     model.measure(&scan, &g, &mut measurement);

@@ -1,24 +1,15 @@
 //! The cubic filter: ground below 0.15 m, obstacles from 0.15 m to 2 m, world heights.
 
 use nalgebra::Point3;
-use serde::{Deserialize, Serialize};
 
 use super::{Band, GroundSeparator, Label};
-
-/// Parameters of the [`CubicFilter`].
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CubicParams {
-    /// The obstacle band (defaults: ground at z = 0, 0.15 m, 2.0 m).
-    pub band: Band,
-}
 
 /// Static height thresholds in the world frame (SPEC §2.1). Fast, and wrong whenever the
 /// pose used to transform the points lacks the vehicle's roll or pitch.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CubicFilter {
-    /// Parameters.
-    pub params: CubicParams,
+    /// The obstacle band (`ground.band`), in world heights.
+    pub band: Band,
 }
 
 impl GroundSeparator for CubicFilter {
@@ -27,7 +18,7 @@ impl GroundSeparator for CubicFilter {
     }
 
     fn separate(&self, points: &[Point3<f32>], labels: &mut Vec<Label>) {
-        let band = self.params.band;
+        let band = self.band;
         labels.clear();
         labels.extend(points.iter().map(|p| band.label(p.z - band.ground_z)));
     }

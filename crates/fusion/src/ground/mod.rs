@@ -13,7 +13,7 @@ mod cubic;
 mod ransac;
 mod zdiff;
 
-pub use cubic::{CubicFilter, CubicParams};
+pub use cubic::CubicFilter;
 pub use ransac::{Plane, RansacParams, RansacPlane};
 pub use zdiff::{cell_height_ranges, CellHeights, ZDiffParams, ZDifference};
 

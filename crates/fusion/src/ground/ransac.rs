@@ -30,8 +30,6 @@ pub struct RansacParams {
     pub fit_max_height: f32,
     /// Seed of the hypothesis stream (default 0).
     pub seed: u64,
-    /// The obstacle band, measured from the fitted plane.
-    pub band: Band,
 }
 
 impl Default for RansacParams {
@@ -43,7 +41,6 @@ impl Default for RansacParams {
             max_tilt_deg: 20.0,
             fit_max_height: 1.0,
             seed: 0,
-            band: Band::default(),
         }
     }
 }
@@ -91,13 +88,15 @@ impl Plane {
 pub struct RansacPlane {
     /// Parameters.
     pub params: RansacParams,
+    /// The obstacle band (`ground.band`), measured from the fitted plane.
+    pub band: Band,
 }
 
 impl RansacPlane {
     /// Fits the ground plane; `None` when no acceptable plane has three inliers.
     pub fn fit(&self, points: &[Point3<f32>]) -> Option<Plane> {
         let p = &self.params;
-        let top = p.band.ground_z + p.fit_max_height;
+        let top = self.band.ground_z + p.fit_max_height;
         let candidates: Vec<&Point3<f32>> = points
             .iter()
             .filter(|q| q.z <= top && q.coords.iter().all(|v| v.is_finite()))
@@ -182,7 +181,7 @@ impl GroundSeparator for RansacPlane {
     }
 
     fn separate(&self, points: &[Point3<f32>], labels: &mut Vec<Label>) {
-        let band = self.params.band;
+        let band = self.band;
         let plane = self.fit(points).unwrap_or(Plane::horizontal(band.ground_z));
         labels.clear();
         labels.extend(points.iter().map(|p| band.label(plane.height(p))));

@@ -14,21 +14,15 @@ pub struct ZDiffParams {
     /// Height-spread threshold λ in metres (default 0.15: the thesis gives no value; the
     /// lower edge of the obstacle band is used).
     pub lambda: f32,
-    /// Cell size of the height binning in metres (default 0.1, the grid resolution).
-    pub cell_size: f64,
     /// Keep one point per cell, as Algorithm 2 summarises the raw points (default true).
     pub summarize: bool,
-    /// Points above the band are dropped before binning.
-    pub band: Band,
 }
 
 impl Default for ZDiffParams {
     fn default() -> Self {
         ZDiffParams {
             lambda: 0.15,
-            cell_size: 0.1,
             summarize: true,
-            band: Band::default(),
         }
     }
 }
@@ -95,17 +89,35 @@ pub fn cell_height_ranges(
 }
 
 /// Per-cell height-spread separation.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ZDifference {
     /// Parameters.
     pub params: ZDiffParams,
+    /// The obstacle band (`ground.band`): points above it are dropped before binning.
+    pub band: Band,
+    /// Cell size of the height binning in metres: the grid's resolution.
+    pub cell_size: f64,
+}
+
+impl Default for ZDifference {
+    /// The default parameters and band, binning at the thesis's 0.1 m cells.
+    fn default() -> Self {
+        ZDifference {
+            params: ZDiffParams::default(),
+            band: Band::default(),
+            cell_size: 0.1,
+        }
+    }
 }
 
 impl ZDifference {
     /// Separator binning at `geometry`'s resolution.
-    pub fn for_grid(mut params: ZDiffParams, geometry: &GridGeometry) -> ZDifference {
-        params.cell_size = geometry.resolution;
-        ZDifference { params }
+    pub fn for_grid(params: ZDiffParams, band: Band, geometry: &GridGeometry) -> ZDifference {
+        ZDifference {
+            params,
+            band,
+            cell_size: geometry.resolution,
+        }
     }
 }
 
@@ -116,11 +128,11 @@ impl GroundSeparator for ZDifference {
 
     fn separate(&self, points: &[Point3<f32>], labels: &mut Vec<Label>) {
         let p = &self.params;
-        let top = p.band.ground_z + p.band.obstacle_max;
+        let top = self.band.ground_z + self.band.obstacle_max;
         labels.clear();
         labels.resize(points.len(), Label::Dropped);
         let mut order = Vec::new();
-        let cells = cell_height_ranges(points, |i| points[i].z <= top, p.cell_size, &mut order);
+        let cells = cell_height_ranges(points, |i| points[i].z <= top, self.cell_size, &mut order);
         let mut start = 0;
         for c in &cells {
             let label = if c.z_max - c.z_min > p.lambda {

@@ -57,8 +57,6 @@ pub const STRIPE_CELLS: usize = 1 << 22;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FaultTolerantParams {
-    /// The underlying VLP-16 model.
-    pub model: Vlp16Params,
     /// Standard deviation σ₀ of the position uncertainty in metres (default 0.1).
     pub sigma: f64,
     /// Standard deviation σ_θ of the heading uncertainty in degrees (default 0): σ grows
@@ -71,7 +69,6 @@ pub struct FaultTolerantParams {
 impl Default for FaultTolerantParams {
     fn default() -> Self {
         FaultTolerantParams {
-            model: Vlp16Params::default(),
             sigma: 0.1,
             heading_sigma_deg: 0.0,
             radius_sigmas: 3.0,
@@ -90,8 +87,11 @@ impl FaultTolerantParams {
 /// The fault-tolerant model: see the module documentation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FaultTolerant {
-    /// Parameters.
+    /// The kernel's parameters.
     pub params: FaultTolerantParams,
+    /// The underlying VLP-16 model (α_FA, α_MD, free space): the pipeline's
+    /// `sensor_model`, so both models always share one set of sensor parameters.
+    pub model: Vlp16Params,
 }
 
 /// Weights of a truncated Gaussian along one axis, for the cells `−half..=half` around the
@@ -381,7 +381,7 @@ impl FaultTolerant {
         if c.obstacle < COUNT_CUTOFF && c.ground < COUNT_CUTOFF {
             return Mass::VACUOUS;
         }
-        let m = &self.params.model;
+        let m = &self.model;
         let ln_md = match m.alpha_md {
             super::AlphaMdMode::Mean { .. } => c.ground * mean_ln_alpha_md,
             super::AlphaMdMode::PerPoint => c.ln_alpha_md,
@@ -409,7 +409,7 @@ impl FaultTolerant {
         let mut kernels: Vec<std::rc::Rc<AxisKernel>> = Vec::new();
         let mut spreads = Vec::with_capacity(scan.points.len());
         for (i, pt) in scan.points.iter().enumerate() {
-            let Some(counts) = point_counts(&p.model, scan, i, 1.0, area) else {
+            let Some(counts) = point_counts(&self.model, scan, i, 1.0, area) else {
                 continue;
             };
             let level = if by_range {
@@ -458,7 +458,7 @@ impl FaultTolerant {
 impl SensorModel for FaultTolerant {
     fn measure(&self, scan: &ScanInput<'_>, g: &GridGeometry, out: &mut Vec<CellMass>) {
         out.clear();
-        let model = &self.params.model;
+        let model = &self.model;
         let (kernels, spreads) = self.prepare(scan, g);
         if spreads.is_empty() {
             super::add_free_space(model, scan, g, out);
@@ -811,12 +811,10 @@ mod tests {
         );
         // Per-point mode takes the accumulated ln α.
         let pp = FaultTolerant {
-            params: FaultTolerantParams {
-                model: Vlp16Params {
-                    alpha_md: AlphaMdMode::PerPoint,
-                    ..Vlp16Params::default()
-                },
-                ..FaultTolerantParams::default()
+            params: FaultTolerantParams::default(),
+            model: Vlp16Params {
+                alpha_md: AlphaMdMode::PerPoint,
+                ..Vlp16Params::default()
             },
         };
         let m = pp.bpa(
@@ -849,7 +847,7 @@ mod tests {
         let mut acc = std::collections::BTreeMap::<u32, Counts>::new();
         let mut k = Vec::new();
         for (i, p) in scan.points.iter().enumerate() {
-            let Some(unit) = point_counts(&ft.params.model, scan, i, 1.0, g.cell_area()) else {
+            let Some(unit) = point_counts(&ft.model, scan, i, 1.0, g.cell_area()) else {
                 continue;
             };
             let o = scan.origin(i);
@@ -868,7 +866,7 @@ mod tests {
                 c.ln_alpha_md += unit.ln_alpha_md * w;
             }
         }
-        let mean = mean_ln(&ft.params.model, scan, g);
+        let mean = mean_ln(&ft.model, scan, g);
         acc.into_iter()
             .map(|(index, c)| CellMass {
                 index,
@@ -990,11 +988,11 @@ mod tests {
             ),
         ] {
             let ft = FaultTolerant {
+                model: Vlp16Params {
+                    alpha_md,
+                    ..Default::default()
+                },
                 params: FaultTolerantParams {
-                    model: Vlp16Params {
-                        alpha_md,
-                        ..Default::default()
-                    },
                     sigma,
                     heading_sigma_deg: heading,
                     radius_sigmas: 3.0,
@@ -1034,6 +1032,7 @@ mod tests {
                 sigma: 0.15,
                 ..Default::default()
             },
+            model: Vlp16Params::default(),
         };
         let mut fast = Vec::new();
         ft.measure(&scan, &g, &mut fast);
@@ -1063,6 +1062,7 @@ mod tests {
                 sigma: 0.25,
                 ..Default::default()
             },
+            model: Vlp16Params::default(),
         };
         let mut out = Vec::new();
         ft.measure(&scan, &line, &mut out);
