@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
-use super::predict::{sort_indices, ParticleCells};
+use super::sort::{sort_indices, ParticleCells};
 use super::{HbofParams, Particles, PunishMode};
 use crate::grid::GridGeometry;
 

@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::predict::Slots;
+use super::storage::Slots;
 use super::update::DynamicCell;
 use super::{Hbof, Particles};
 use crate::grid::GridGeometry;
@@ -87,7 +87,7 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         .collect();
     let total_new: usize = drawn.iter().map(|c| c.count).sum();
     let mut next = std::mem::take(&mut h.scratch.spare);
-    super::predict::resize(&mut next, total_new);
+    super::storage::resize(&mut next, total_new);
     // Work items: runs of consecutive drawn cells with about equal numbers of particles
     // (the cells' random streams make the split irrelevant to the result).
     const ITEMS: usize = 64;

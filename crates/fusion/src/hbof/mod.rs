@@ -21,7 +21,9 @@
 
 mod cross_punish;
 mod draw;
-mod predict;
+mod motion;
+mod sort;
+mod storage;
 mod update;
 
 use serde::{Deserialize, Serialize};
@@ -285,7 +287,7 @@ pub struct Hbof {
     cycle: u64,
     stats: StepStats,
     timings: StepTimings,
-    pub(crate) scratch: predict::Scratch,
+    pub(crate) scratch: sort::Scratch,
 }
 
 impl Hbof {
@@ -303,7 +305,7 @@ impl Hbof {
             cycle: 0,
             stats: StepStats::default(),
             timings: StepTimings::default(),
-            scratch: predict::Scratch::default(),
+            scratch: sort::Scratch::default(),
         }
     }
 
@@ -354,8 +356,8 @@ impl Hbof {
 
     /// Groups particles by cell (counting sort), dropping those outside the grid.
     fn regroup(&mut self) {
-        predict::cell_indices(&self.particles, &self.geometry, &mut self.scratch.cells);
-        predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
+        motion::cell_indices(&self.particles, &self.geometry, &mut self.scratch.cells);
+        sort::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
     }
 
     /// Weighted mean velocity and covariance of the particles of known velocity in `cells`
@@ -413,57 +415,84 @@ impl Hbof {
     }
 }
 
-impl Tracker for Hbof {
-    /// Thesis Algorithm 1.
-    fn step(&mut self, input: &TrackerInput<'_>) {
-        self.cycle += 1;
-        let mut stats = StepStats::default();
-        let mut timings = StepTimings::default();
-        let mut clock = std::time::Instant::now();
-        let mut lap = || {
-            let now = std::time::Instant::now();
-            let d = now - clock;
-            clock = now;
-            d
-        };
-        // Eq. 3.8: Gaussian acceleration, then constant-velocity motion.
-        predict::apply_motion_model(
+/// Wall time of consecutive phases.
+struct PhaseClock(std::time::Instant);
+
+impl PhaseClock {
+    fn start() -> PhaseClock {
+        PhaseClock(std::time::Instant::now())
+    }
+
+    /// Time since the last lap (or the start).
+    fn lap(&mut self) -> std::time::Duration {
+        let now = std::time::Instant::now();
+        let d = now - self.0;
+        self.0 = now;
+        d
+    }
+}
+
+/// The phases of [`Tracker::step`], in the order of thesis Algorithm 1.
+impl Hbof {
+    /// Prediction (Eq. 3.8): Gaussian acceleration, then constant-velocity motion over
+    /// `dt`; each particle's new cell into the scratch.
+    fn predict(&mut self, dt: f64) {
+        motion::apply_motion_model(
             &mut self.particles,
-            input.dt,
+            dt,
             &self.params,
             self.cycle,
             &self.geometry,
             &mut self.scratch.cells,
         );
-        timings.motion = lap();
-        // Particles belong to the cell they are in now; those leaving the grid are dropped.
-        predict::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
-        timings.sort = lap();
+    }
+
+    /// Reallocation: particles belong to the cell they are in now (counting sort by cell);
+    /// those leaving the grid are dropped.
+    fn reallocate(&mut self) {
+        sort::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
+    }
+
+    /// Cross-punishment (Eq. 3.16, optional): particles on a collision course are
+    /// down-weighted; what it did goes into `stats`.
+    fn cross_punish(&mut self, stats: &mut StepStats) {
+        let p = cross_punish::punish(
+            &mut self.particles,
+            Some(&self.cell_start),
+            &self.geometry,
+            &self.params,
+        );
+        stats.punished = p.punished;
+        stats.punished_cells = p.cells;
+        stats.punished_weight = p.weight_moved;
+        stats.particle_weight = p.weight_total;
+    }
+}
+
+impl Tracker for Hbof {
+    /// Thesis Algorithm 1: predict, reallocate, (cross-punish), update, draw and normalise.
+    fn step(&mut self, input: &TrackerInput<'_>) {
+        self.cycle += 1;
+        let mut stats = StepStats::default();
+        let mut timings = StepTimings::default();
+        let mut clock = PhaseClock::start();
+        self.predict(input.dt);
+        timings.motion = clock.lap();
+        self.reallocate();
+        timings.sort = clock.lap();
         if self.params.cross_punishment {
-            // Eq. 3.16: punish particles on a collision course (optional).
-            let p = cross_punish::punish(
-                &mut self.particles,
-                Some(&self.cell_start),
-                &self.geometry,
-                &self.params,
-            );
-            stats.punished = p.punished;
-            stats.punished_cells = p.cells;
-            stats.punished_weight = p.weight_moved;
-            stats.particle_weight = p.weight_total;
-            timings.punish = lap();
+            self.cross_punish(&mut stats);
+            timings.punish = clock.lap();
         }
         stats.particles_in_grid = self.particles.len();
-        // Eq. 3.7, 3.9–3.11 and 3.2: static and dynamic update per cell, dynamics
-        // identification from the appearing conflict K_App.
+        // Update (Eq. 3.7, 3.9–3.11, 3.2): static and dynamic parts per cell, births from
+        // the appearing conflict K_App.
         let cells = update::update_cells(self, input);
         stats.newborn_mass = cells.iter().map(|c| c.newborn).sum();
-        timings.update = lap();
-        // Draw N particles: cells by dynamic mass, particles by weight; new mass gets
-        // velocities uniform in ±v_max; weights normalised to the cell's dynamic mass
-        // (Eq. 3.12).
+        timings.update = clock.lap();
+        // Draw N particles and normalise each cell's weights to its dynamic mass (Eq. 3.12).
         stats.dynamic_mass = draw::draw_particles(self, &cells);
-        timings.draw = lap();
+        timings.draw = clock.lap();
         self.stats = stats;
         self.timings = timings;
     }

@@ -1,17 +1,13 @@
-//! Prediction: the motion model (Eq. 3.8) and the reallocation of particles to cells.
+//! Prediction, part two: the reallocation of particles to cells — a stable, parallel
+//! counting sort by cell that moves every particle array into cell order.
 
-use rand::rngs::SmallRng;
-use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::{HbofParams, Particles};
-use crate::grid::GridGeometry;
-use crate::rng::{stream, Ziggurat};
+use super::storage::{resize, split_at_all, Slots};
+use super::Particles;
 
 /// Particles per random stream of the motion model.
-const BLOCK: usize = 4096;
-const STREAM_MOTION: u64 = 0x4D4F_5449;
-
+pub(super) const BLOCK: usize = 4096;
 /// Buffers reused from cycle to cycle (fresh multi-megabyte allocations cost more in page
 /// faults than the work done in them).
 #[derive(Debug, Clone, Default)]
@@ -57,7 +53,7 @@ impl ParticleCells {
             });
     }
 
-    fn resize(&mut self, n: usize) {
+    pub(super) fn resize(&mut self, n: usize) {
         self.cells.resize(n, 0);
         self.cells.truncate(n);
         self.spans.resize(n.div_ceil(BLOCK), (0, 0));
@@ -66,88 +62,11 @@ impl ParticleCells {
 }
 
 /// (smallest, largest + 1) of the cells in the grid; (u32::MAX, 0) without any.
-fn span_of(cells: &[u32]) -> (u32, u32) {
+pub(super) fn span_of(cells: &[u32]) -> (u32, u32) {
     let lo = cells.iter().copied().min().unwrap_or(u32::MAX);
     // u32::MAX wraps to 0, so it never wins the maximum.
     let hi = cells.iter().map(|c| c.wrapping_add(1)).max().unwrap_or(0);
     (lo, hi)
-}
-
-/// v ← v + a·dt with a ~ N(0, σ_a²) per axis, then x ← x + v·dt (Eq. 3.8); writes each
-/// particle's new cell (`u32::MAX` outside the grid) into `cells`.
-pub fn apply_motion_model(
-    p: &mut Particles,
-    dt: f64,
-    params: &HbofParams,
-    cycle: u64,
-    g: &GridGeometry,
-    cells: &mut ParticleCells,
-) {
-    let sigma = (params.accel_std * dt) as f32;
-    let seed = params.seed;
-    let normal = Ziggurat::get();
-    let dt = dt as f32;
-    cells.resize(p.len());
-    // One pass per block of particles (noise, move, index), so each block's arrays are
-    // read from memory once; one random stream per block.
-    cells
-        .cells
-        .par_chunks_mut(BLOCK)
-        .zip(cells.spans.par_iter_mut())
-        .zip(p.x.par_chunks_mut(BLOCK))
-        .zip(p.y.par_chunks_mut(BLOCK))
-        .zip(p.vx.par_chunks_mut(BLOCK).zip(p.vy.par_chunks_mut(BLOCK)))
-        .enumerate()
-        .for_each(|(b, ((((out, span), x), y), (vx, vy)))| {
-            if sigma > 0.0 {
-                let mut rng =
-                    SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
-                for (u, v) in vx.iter_mut().zip(vy.iter_mut()) {
-                    let (a, b) = normal.sample_pair(&mut rng);
-                    *u += sigma * a;
-                    *v += sigma * b;
-                }
-            }
-            x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);
-            y.iter_mut().zip(vy.iter()).for_each(|(y, v)| *y += v * dt);
-            index_block(g, x, y, out);
-            *span = span_of(out);
-        });
-}
-
-/// Cell index of every particle (`u32::MAX` outside the grid) into `cells`.
-pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut ParticleCells) {
-    cells.fill(p.len(), |i0, out| {
-        let r = i0..i0 + out.len();
-        index_block(g, &p.x[r.clone()], &p.y[r], out);
-    });
-}
-
-/// Cell index of each position (`u32::MAX` outside the grid), branch-free so it vectorises
-/// (the range test comes first, so the truncating casts are the floor).
-fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
-    let inv_res = 1.0 / g.resolution;
-    let (w, h) = (g.width as f64, g.height as f64);
-    let width = g.width as u32;
-    for ((o, &x), &y) in out.iter_mut().zip(x).zip(y) {
-        let fx = (f64::from(x) - g.origin_x) * inv_res;
-        let fy = (f64::from(y) - g.origin_y) * inv_res;
-        let inside = (fx >= 0.0) & (fy >= 0.0) & (fx < w) & (fy < h);
-        let index = (fy as i32 as u32)
-            .wrapping_mul(width)
-            .wrapping_add(fx as i32 as u32);
-        *o = if inside { index } else { u32::MAX };
-    }
-}
-
-/// Resizes every vector of `p` to `n` (contents unspecified), keeping capacity.
-pub fn resize(p: &mut Particles, n: usize) {
-    for v in [&mut p.x, &mut p.y, &mut p.vx, &mut p.vy, &mut p.w] {
-        v.resize(n, 0.0);
-        v.truncate(n);
-    }
-    p.unknown.resize(n, 0);
-    p.unknown.truncate(n);
 }
 
 /// Splits `0..cells` into `parts` consecutive cell ranges holding about equal numbers of
@@ -351,134 +270,9 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
     std::mem::swap(p, spare);
 }
 
-/// One part's destination slots in the six particle arrays.
-pub(crate) struct Slots<'a> {
-    pub x: &'a mut [f32],
-    pub y: &'a mut [f32],
-    pub vx: &'a mut [f32],
-    pub vy: &'a mut [f32],
-    pub w: &'a mut [f32],
-    pub unknown: &'a mut [u8],
-}
-
-impl<'a> Slots<'a> {
-    /// `p`'s slots split at consecutive `bounds` (`bounds.len() - 1` pieces).
-    pub fn split(p: &'a mut Particles, bounds: &[usize]) -> Vec<Slots<'a>> {
-        let mut x = split_at_all(&mut p.x[..], bounds, 0).into_iter();
-        let mut y = split_at_all(&mut p.y[..], bounds, 0).into_iter();
-        let mut vx = split_at_all(&mut p.vx[..], bounds, 0).into_iter();
-        let mut vy = split_at_all(&mut p.vy[..], bounds, 0).into_iter();
-        let mut w = split_at_all(&mut p.w[..], bounds, 0).into_iter();
-        let mut u = split_at_all(&mut p.unknown[..], bounds, 0).into_iter();
-        (1..bounds.len())
-            .map(|_| Slots {
-                x: x.next().unwrap_or_default(),
-                y: y.next().unwrap_or_default(),
-                vx: vx.next().unwrap_or_default(),
-                vy: vy.next().unwrap_or_default(),
-                w: w.next().unwrap_or_default(),
-                unknown: u.next().unwrap_or_default(),
-            })
-            .collect()
-    }
-
-    /// The first `n` slots, leaving the rest in `self`.
-    pub fn take(&mut self, n: usize) -> Slots<'a> {
-        fn cut<'b, T>(s: &mut &'b mut [T], n: usize) -> &'b mut [T] {
-            let (head, tail) = std::mem::take(s).split_at_mut(n);
-            *s = tail;
-            head
-        }
-        Slots {
-            x: cut(&mut self.x, n),
-            y: cut(&mut self.y, n),
-            vx: cut(&mut self.vx, n),
-            vy: cut(&mut self.vy, n),
-            w: cut(&mut self.w, n),
-            unknown: cut(&mut self.unknown, n),
-        }
-    }
-}
-
-/// Splits `s` into the pieces `[b_k + shift, b_{k+1} + shift)` for consecutive bounds
-/// `b` (each bound clamped to the slice's length).
-fn split_at_all<'a, T>(s: &'a mut [T], bounds: &[usize], shift: usize) -> Vec<&'a mut [T]> {
-    let len = s.len();
-    let clamp = |b: usize| (b + shift).min(len);
-    let mut rest = &mut s[clamp(bounds[0])..];
-    let mut at = clamp(bounds[0]);
-    let mut out = Vec::with_capacity(bounds.len());
-    for &b in &bounds[1..] {
-        let end = clamp(b).max(at);
-        let (head, tail) = std::mem::take(&mut rest).split_at_mut(end - at);
-        out.push(head);
-        rest = tail;
-        at = end;
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn motion_and_reallocation_of_hand_placed_particles() {
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            resolution: 1.0,
-            width: 4,
-            height: 2,
-        };
-        let mut p = Particles::default();
-        p.push(0.5, 0.5, 1.0, 0.0, 0.1); // → (1.5, 0.5): cell 1
-        p.push(3.5, 1.5, 2.0, 0.0, 0.2); // → (5.5, 1.5): leaves the grid
-        p.push(2.5, 0.5, -1.0, 1.0, 0.3); // → (1.5, 1.5): cell 5
-        p.push(1.2, 0.2, 0.0, 0.0, 0.4); // stays in cell 1
-        let params = HbofParams {
-            accel_std: 0.0,
-            ..Default::default()
-        };
-        let mut scratch = Scratch::default();
-        apply_motion_model(&mut p, 1.0, &params, 1, &g, &mut scratch.cells);
-        assert_eq!((p.x[0], p.y[0]), (1.5, 0.5));
-        assert_eq!((p.x[2], p.y[2]), (1.5, 1.5));
-        assert_eq!(scratch.cells.cells, vec![1, u32::MAX, 5, 1]);
-        let mut again = ParticleCells::default();
-        cell_indices(&p, &g, &mut again);
-        assert_eq!(again.cells, scratch.cells.cells);
-        assert_eq!(again.spans, vec![(1, 6)]);
-        let mut start = vec![0u32; g.len() + 1];
-        counting_sort(&mut p, &mut start, &mut scratch);
-        assert_eq!(p.len(), 3);
-        assert_eq!(start, vec![0, 0, 2, 2, 2, 2, 3, 3, 3]);
-        // Stable: cell 1 keeps the order of arrival.
-        assert_eq!(p.w, vec![0.1, 0.4, 0.3]);
-    }
-
-    #[test]
-    fn acceleration_noise_has_the_configured_spread() {
-        let mut p = Particles::default();
-        for _ in 0..20_000 {
-            p.push(0.0, 0.0, 0.0, 0.0, 1.0);
-        }
-        let params = HbofParams {
-            accel_std: 2.0,
-            ..Default::default()
-        };
-        let g = GridGeometry {
-            origin_x: -1.0,
-            origin_y: -1.0,
-            resolution: 1.0,
-            width: 2,
-            height: 2,
-        };
-        apply_motion_model(&mut p, 0.1, &params, 3, &g, &mut ParticleCells::default());
-        let var = p.vx.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>() / p.len() as f64;
-        assert!((var.sqrt() - 0.2).abs() < 0.005, "{}", var.sqrt());
-    }
-
     #[test]
     fn the_parallel_counting_sort_is_the_stable_sort_for_any_thread_count() {
         use rand::{Rng, SeedableRng};

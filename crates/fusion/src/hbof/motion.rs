@@ -1,0 +1,143 @@
+//! Prediction, part one: the motion model (Eq. 3.8) — Gaussian acceleration noise, then
+//! constant-velocity motion — and each particle's new cell.
+
+use rand::rngs::SmallRng;
+use rand::SeedableRng;
+use rayon::prelude::*;
+
+use super::sort::{span_of, ParticleCells, BLOCK};
+use super::{HbofParams, Particles};
+use crate::grid::GridGeometry;
+use crate::rng::{stream, Ziggurat};
+
+pub(super) const STREAM_MOTION: u64 = 0x4D4F_5449;
+
+/// v ← v + a·dt with a ~ N(0, σ_a²) per axis, then x ← x + v·dt (Eq. 3.8); writes each
+/// particle's new cell (`u32::MAX` outside the grid) into `cells`.
+pub fn apply_motion_model(
+    p: &mut Particles,
+    dt: f64,
+    params: &HbofParams,
+    cycle: u64,
+    g: &GridGeometry,
+    cells: &mut ParticleCells,
+) {
+    let sigma = (params.accel_std * dt) as f32;
+    let seed = params.seed;
+    let normal = Ziggurat::get();
+    let dt = dt as f32;
+    cells.resize(p.len());
+    // One pass per block of particles (noise, move, index), so each block's arrays are
+    // read from memory once; one random stream per block.
+    cells
+        .cells
+        .par_chunks_mut(BLOCK)
+        .zip(cells.spans.par_iter_mut())
+        .zip(p.x.par_chunks_mut(BLOCK))
+        .zip(p.y.par_chunks_mut(BLOCK))
+        .zip(p.vx.par_chunks_mut(BLOCK).zip(p.vy.par_chunks_mut(BLOCK)))
+        .enumerate()
+        .for_each(|(b, ((((out, span), x), y), (vx, vy)))| {
+            if sigma > 0.0 {
+                let mut rng =
+                    SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
+                for (u, v) in vx.iter_mut().zip(vy.iter_mut()) {
+                    let (a, b) = normal.sample_pair(&mut rng);
+                    *u += sigma * a;
+                    *v += sigma * b;
+                }
+            }
+            x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);
+            y.iter_mut().zip(vy.iter()).for_each(|(y, v)| *y += v * dt);
+            index_block(g, x, y, out);
+            *span = span_of(out);
+        });
+}
+
+/// Cell index of every particle (`u32::MAX` outside the grid) into `cells`.
+pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut ParticleCells) {
+    cells.fill(p.len(), |i0, out| {
+        let r = i0..i0 + out.len();
+        index_block(g, &p.x[r.clone()], &p.y[r], out);
+    });
+}
+
+/// Cell index of each position (`u32::MAX` outside the grid), branch-free so it vectorises
+/// (the range test comes first, so the truncating casts are the floor).
+fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
+    let inv_res = 1.0 / g.resolution;
+    let (w, h) = (g.width as f64, g.height as f64);
+    let width = g.width as u32;
+    for ((o, &x), &y) in out.iter_mut().zip(x).zip(y) {
+        let fx = (f64::from(x) - g.origin_x) * inv_res;
+        let fy = (f64::from(y) - g.origin_y) * inv_res;
+        let inside = (fx >= 0.0) & (fy >= 0.0) & (fx < w) & (fy < h);
+        let index = (fy as i32 as u32)
+            .wrapping_mul(width)
+            .wrapping_add(fx as i32 as u32);
+        *o = if inside { index } else { u32::MAX };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::sort::{counting_sort, Scratch};
+    use super::*;
+
+    #[test]
+    fn motion_and_reallocation_of_hand_placed_particles() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 1.0,
+            width: 4,
+            height: 2,
+        };
+        let mut p = Particles::default();
+        p.push(0.5, 0.5, 1.0, 0.0, 0.1); // → (1.5, 0.5): cell 1
+        p.push(3.5, 1.5, 2.0, 0.0, 0.2); // → (5.5, 1.5): leaves the grid
+        p.push(2.5, 0.5, -1.0, 1.0, 0.3); // → (1.5, 1.5): cell 5
+        p.push(1.2, 0.2, 0.0, 0.0, 0.4); // stays in cell 1
+        let params = HbofParams {
+            accel_std: 0.0,
+            ..Default::default()
+        };
+        let mut scratch = Scratch::default();
+        apply_motion_model(&mut p, 1.0, &params, 1, &g, &mut scratch.cells);
+        assert_eq!((p.x[0], p.y[0]), (1.5, 0.5));
+        assert_eq!((p.x[2], p.y[2]), (1.5, 1.5));
+        assert_eq!(scratch.cells.cells, vec![1, u32::MAX, 5, 1]);
+        let mut again = ParticleCells::default();
+        cell_indices(&p, &g, &mut again);
+        assert_eq!(again.cells, scratch.cells.cells);
+        assert_eq!(again.spans, vec![(1, 6)]);
+        let mut start = vec![0u32; g.len() + 1];
+        counting_sort(&mut p, &mut start, &mut scratch);
+        assert_eq!(p.len(), 3);
+        assert_eq!(start, vec![0, 0, 2, 2, 2, 2, 3, 3, 3]);
+        // Stable: cell 1 keeps the order of arrival.
+        assert_eq!(p.w, vec![0.1, 0.4, 0.3]);
+    }
+
+    #[test]
+    fn acceleration_noise_has_the_configured_spread() {
+        let mut p = Particles::default();
+        for _ in 0..20_000 {
+            p.push(0.0, 0.0, 0.0, 0.0, 1.0);
+        }
+        let params = HbofParams {
+            accel_std: 2.0,
+            ..Default::default()
+        };
+        let g = GridGeometry {
+            origin_x: -1.0,
+            origin_y: -1.0,
+            resolution: 1.0,
+            width: 2,
+            height: 2,
+        };
+        apply_motion_model(&mut p, 0.1, &params, 3, &g, &mut ParticleCells::default());
+        let var = p.vx.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>() / p.len() as f64;
+        assert!((var.sqrt() - 0.2).abs() < 0.005, "{}", var.sqrt());
+    }
+}
