@@ -393,6 +393,11 @@ impl Scenario {
         self.sensors.first().map_or(10.0, |s| s.rotation_hz)
     }
 
+    /// Time between frames (one revolution) in seconds: the `dt` of every per-frame filter.
+    pub fn frame_period(&self) -> f64 {
+        1.0 / f64::from(self.rotation_hz())
+    }
+
     /// Number of frames (revolutions) the scenario spans.
     pub fn frame_count(&self) -> usize {
         (self.duration * f64::from(self.rotation_hz()) + 1e-9).floor() as usize

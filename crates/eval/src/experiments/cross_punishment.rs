@@ -175,7 +175,7 @@ fn run_seed(
     let mut s = c.scenario.clone();
     s.seed = c.scenario.seed.wrapping_add(seed);
     let sim = dsgrid_sim::Simulator::new(&s);
-    let dt = 1.0 / f64::from(s.rotation_hz());
+    let dt = s.frame_period();
     let params = |cp: bool, mode: PunishMode| HbofParams {
         particles: c.particles,
         cross_punishment: cp,

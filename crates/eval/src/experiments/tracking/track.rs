@@ -57,7 +57,7 @@ pub fn track(
 ) -> TrackRun {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
-    let dt = 1.0 / f64::from(scenario.rotation_hz());
+    let dt = scenario.frame_period();
     let mut mapper = DynamicMapper::new(pipeline, hbof, geometry, dt);
     let mut samples = vec![Vec::with_capacity(n); scenario.movers.len()];
     let mut cycle_ms = Vec::with_capacity(n);
