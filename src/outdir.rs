@@ -34,7 +34,7 @@ pub fn claim(dir: &Path, force: bool) -> Result<Claimed> {
     if !entries.is_empty() {
         if !manifest.is_file() {
             bail!(
-                "{}: the folder is not empty and holds no {MANIFEST}, so it is not a dsgrid output folder; choose a new or empty folder with --out",
+                "{}: the folder is not empty and holds no {MANIFEST}, so it is not a dsgrid output folder (or was written by a dsgrid from before output manifests: remove it yourself); choose a new or empty folder with --out",
                 dir.display()
             );
         }
