@@ -78,8 +78,17 @@ pub fn read_map_server(stem: &Path) -> Result<(GridGeometry, Vec<CellState>), Fu
             .map_err(|_| bad(format!("YAML `{key}` is not a number")))
     };
     let resolution = num("resolution")?;
+    if !(resolution.is_finite() && resolution > 0.0) {
+        return Err(bad(format!(
+            "YAML `resolution`: expected a cell size > 0 m, found {}",
+            dsgrid_io::num::readable(resolution)
+        )));
+    }
     let occ_t = num("occupied_thresh")?;
     let free_t = num("free_thresh")?;
+    if !((0.0..=1.0).contains(&occ_t) && (0.0..=1.0).contains(&free_t)) {
+        return Err(bad("YAML thresholds: expected values in [0, 1]".into()));
+    }
     let origin: Vec<f64> = field("origin")?
         .trim_matches(|c| c == '[' || c == ']')
         .split(',')
@@ -112,8 +121,9 @@ pub fn read_map_server(stem: &Path) -> Result<(GridGeometry, Vec<CellState>), Fu
     }
     let w: usize = fields[1].parse().map_err(|_| bad("PGM width".into()))?;
     let h: usize = fields[2].parse().map_err(|_| bad("PGM height".into()))?;
-    let data = bytes
-        .get(pos..pos + w * h)
+    let data = w
+        .checked_mul(h)
+        .and_then(|n| bytes.get(pos..pos.checked_add(n)?))
         .ok_or_else(|| bad(format!("PGM holds fewer than {w} × {h} pixels")))?;
     let mut states = vec![CellState::Unknown; w * h];
     for iy in 0..h {

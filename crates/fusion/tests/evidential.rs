@@ -238,3 +238,67 @@ proptest! {
         }
     }
 }
+
+/// The nav_msgs values of a few masses, and the value ↔ state boundaries as the readers
+/// take them (the boundary defect near m(O) ≈ m(F) is issue 16's).
+#[test]
+fn occupancy_values_and_their_states() {
+    use dsgrid_fusion::map_server::occupancy_value;
+    let m = |o: f64, f: f64| Mass {
+        occupied: o,
+        free: f,
+        unknown: 1.0 - o - f,
+    };
+    assert_eq!(occupancy_value(&m(0.3, 0.5)), 38);
+    assert_eq!(occupancy_value(&m(0.6, 0.2)), 75);
+    assert_eq!(occupancy_value(&m(0.0, 0.9)), 0);
+    assert_eq!(occupancy_value(&Mass::VACUOUS), -1);
+    assert_eq!(state_of_value(-1), CellState::Unknown);
+    assert_eq!(state_of_value(0), CellState::Empty);
+    assert_eq!(state_of_value(50), CellState::Empty);
+    assert_eq!(state_of_value(51), CellState::Occupied);
+    assert_eq!(state_of_value(100), CellState::Occupied);
+}
+
+/// Malformed or edge-case map_server pairs: clear errors, never a panic; pixels exactly at
+/// a threshold are unknown (p > occupied_thresh is OCC, p < free_thresh is EMP).
+#[test]
+fn map_server_reader_edges() {
+    let dir = std::env::temp_dir().join(format!("dsgrid-map-edges-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let stem = dir.join("m");
+    let write = |yaml: &str, pgm: &[u8]| {
+        std::fs::write(stem.with_extension("yaml"), yaml).unwrap();
+        std::fs::write(stem.with_extension("pgm"), pgm).unwrap();
+    };
+    let yaml = |occ: &str, free: &str| {
+        format!("image: m.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: {occ}\nfree_thresh: {free}\n")
+    };
+    // p = (255 − px)/255: px 204 → p = 0.2 exactly at both thresholds; px 0 → 1; px 255 → 0.
+    let mut pgm = b"P5\n3 1\n255\n".to_vec();
+    pgm.extend([204u8, 0, 255]);
+    write(&yaml("0.2", "0.2"), &pgm);
+    let (g, states) = read_map_server(&stem).unwrap();
+    assert_eq!((g.width, g.height), (3, 1));
+    assert_eq!(
+        states,
+        vec![CellState::Unknown, CellState::Occupied, CellState::Empty]
+    );
+    let err = |yaml: &str, pgm: &[u8]| {
+        write(yaml, pgm);
+        read_map_server(&stem).unwrap_err().to_string()
+    };
+    let ok = yaml("0.65", "0.196");
+    assert!(err(&ok, b"P5\n4").contains("PGM header ends early"));
+    assert!(err(&ok, b"P5 4 ").contains("PGM header ends early"));
+    assert!(err(&ok, b"P2\n3 1\n255\n000").contains("expected a binary 8-bit PGM"));
+    assert!(err(&ok, b"P5\n3 1\n65535\n000000").contains("expected a binary 8-bit PGM"));
+    assert!(err(&ok, b"P5\n3 1\n255\n00").contains("fewer than 3 × 1 pixels"));
+    let huge = b"P5\n18446744073709551615 18446744073709551615\n255\n0";
+    assert!(err(&ok, huge).contains("fewer than"));
+    let e = err(&ok.replace("resolution: 0.1", "resolution: -1"), &pgm);
+    assert!(e.contains("expected a cell size > 0 m, found -1"), "{e}");
+    let e = err(&yaml("1.5", "0.2"), &pgm);
+    assert!(e.contains("thresholds"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
