@@ -298,6 +298,8 @@ fn map_server_reader_edges() {
     assert!(err(&ok, huge).contains("fewer than"));
     let e = err(&ok.replace("resolution: 0.1", "resolution: -1"), &pgm);
     assert!(e.contains("expected a cell size > 0 m, found -1"), "{e}");
+    let e = err(&ok.replace("resolution: 0.1", "resolution: 0"), &pgm);
+    assert!(e.contains("expected a cell size > 0 m, found 0"), "{e}");
     let e = err(&yaml("1.5", "0.2"), &pgm);
     assert!(e.contains("thresholds"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
