@@ -152,13 +152,11 @@ pub fn cells_in_polygon(polygon: &[Point2<f32>], g: &GridGeometry) -> Vec<u32> {
         c
     };
     let mut out = Vec::new();
-    let r = g.resolution;
-    let ix0 = ((x0 - g.origin_x) / r).floor().max(0.0) as usize;
-    let iy0 = ((y0 - g.origin_y) / r).floor().max(0.0) as usize;
-    let ix1 = (((x1 - g.origin_x) / r).floor().max(0.0) as usize).min(g.width.saturating_sub(1));
-    let iy1 = (((y1 - g.origin_y) / r).floor().max(0.0) as usize).min(g.height.saturating_sub(1));
-    for iy in iy0..=iy1 {
-        for ix in ix0..=ix1 {
+    let Some((cols, rows)) = g.cell_span(x0, y0, x1, y1) else {
+        return out;
+    };
+    for iy in rows {
+        for ix in cols.clone() {
             let (x, y) = g.center_of(ix, iy);
             if inside(x, y) {
                 out.push((iy * g.width + ix) as u32);

@@ -32,26 +32,16 @@ pub fn rasterize(
         if s.aabb.maxs.z < lo || s.aabb.mins.z > hi {
             continue;
         }
-        let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64 - 1.0) as usize;
-        let r = geometry.resolution;
-        let x0 = clamp(
-            (f64::from(s.aabb.mins.x) - geometry.origin_x) / r,
-            geometry.width,
-        );
-        let x1 = clamp(
-            (f64::from(s.aabb.maxs.x) - geometry.origin_x) / r,
-            geometry.width,
-        );
-        let y0 = clamp(
-            (f64::from(s.aabb.mins.y) - geometry.origin_y) / r,
-            geometry.height,
-        );
-        let y1 = clamp(
-            (f64::from(s.aabb.maxs.y) - geometry.origin_y) / r,
-            geometry.height,
-        );
-        for iy in y0..=y1 {
-            for ix in x0..=x1 {
+        let Some((cols, rows)) = geometry.cell_span(
+            f64::from(s.aabb.mins.x),
+            f64::from(s.aabb.mins.y),
+            f64::from(s.aabb.maxs.x),
+            f64::from(s.aabb.maxs.y),
+        ) else {
+            continue;
+        };
+        for iy in rows {
+            for ix in cols.clone() {
                 let (x, y) = geometry.center_of(ix, iy);
                 let ray = Ray::new(Point3::new(x as f32, y as f32, lo), Vector3::z());
                 if s.cast(&ray, hi - lo).is_some() {

@@ -4,6 +4,8 @@
 //! Cells are numbered row-major from the origin cell: `index = iy · width + ix`, the
 //! convention of nav_msgs/OccupancyGrid.
 
+use std::ops::RangeInclusive;
+
 use serde::{Deserialize, Serialize};
 
 /// Position and size of a grid.
@@ -23,6 +25,31 @@ pub struct GridGeometry {
 }
 
 impl GridGeometry {
+    /// The inclusive column and row ranges of the cells that the box [x0, x1] × [y0, y1]
+    /// (world metres) overlaps, clamped to the grid; `None` when it lies entirely outside
+    /// (or the grid is empty).
+    pub fn cell_span(
+        &self,
+        x0: f64,
+        y0: f64,
+        x1: f64,
+        y1: f64,
+    ) -> Option<(RangeInclusive<usize>, RangeInclusive<usize>)> {
+        let (w, h) = (self.width, self.height);
+        if w == 0 || h == 0 {
+            return None;
+        }
+        let col = |x: f64| ((x - self.origin_x) / self.resolution).floor();
+        let row = |y: f64| ((y - self.origin_y) / self.resolution).floor();
+        let (c0, c1, r0, r1) = (col(x0), col(x1), row(y0), row(y1));
+        let (wl, hl) = ((w - 1) as f64, (h - 1) as f64);
+        if !(c1 >= 0.0 && r1 >= 0.0 && c0 <= wl && r0 <= hl) {
+            return None;
+        }
+        let c = |v: f64, hi: f64| v.clamp(0.0, hi) as usize;
+        Some((c(c0, wl)..=c(c1, wl), c(r0, hl)..=c(r1, hl)))
+    }
+
     /// The grid in words for messages: `W × H cells (X m × Y m at R m)`.
     pub fn describe(&self) -> String {
         format!(
@@ -123,5 +150,29 @@ mod tests {
         assert_eq!(g.index_of(x, y), Some(456 * 600 + 123));
         assert_eq!(g.cell_of_index(456 * 600 + 123), (123, 456));
         assert!(g.is_in_grid(0.0, 0.0) && !g.is_in_grid(0.0, -30.01));
+    }
+
+    #[test]
+    fn cell_span_clamps_to_the_grid_and_skips_boxes_outside() {
+        let g = GridGeometry {
+            origin_x: -1.0,
+            origin_y: 2.0,
+            resolution: 0.5,
+            width: 4,
+            height: 3,
+        };
+        // Inside: [−0.9, 0.2] → columns 0..=2; [2.6, 3.0] → rows 1..=2.
+        assert_eq!(g.cell_span(-0.9, 2.6, 0.2, 3.0), Some((0..=2, 1..=2)));
+        // Overhanging every edge: clamped.
+        assert_eq!(g.cell_span(-10.0, -10.0, 10.0, 10.0), Some((0..=3, 0..=2)));
+        // Exactly on a cell edge: the cell that begins there.
+        assert_eq!(g.cell_span(0.0, 2.0, 0.0, 2.0), Some((2..=2, 0..=0)));
+        // Entirely outside on each side, and an empty grid.
+        assert_eq!(g.cell_span(-3.0, 2.0, -1.1, 3.0), None);
+        assert_eq!(g.cell_span(1.01, 2.0, 5.0, 3.0), None);
+        assert_eq!(g.cell_span(0.0, 0.0, 0.5, 1.9), None);
+        assert_eq!(g.cell_span(0.0, 3.6, 0.5, 9.0), None);
+        let empty = GridGeometry { width: 0, ..g };
+        assert_eq!(empty.cell_span(0.0, 2.0, 0.5, 3.0), None);
     }
 }
