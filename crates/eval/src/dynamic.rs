@@ -1,31 +1,26 @@
 //! The dynamic pipeline: evidential mapping plus cell-level tracking, frame by frame.
 //!
-//! Per frame: each scan is ground-separated and turned into evidence; the scans' evidence is
+//! Per frame: each scan is ground-separated and turned into evidence (the mapping
+//! [`Pipeline`]'s own separate-and-measure, not a copy of it); the scans' evidence is
 //! combined per cell (Dempster) into one measurement; the tracker steps with that
 //! measurement and the grid's prior at the measured cells (after decay, before fusion —
 //! K_App needs the prior); then the grid fuses the measurement and decays.
 
 use dsgrid_fusion::cell_mass::merge_by_cell;
-use dsgrid_fusion::ground::{GroundSeparator, Label};
 use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
-use dsgrid_fusion::sensor_model::{ScanInput, SensorModel};
-use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Mass, PipelineConfig};
+use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Mass, Pipeline, PipelineConfig};
 use nalgebra::Point2;
 
 use crate::bridge::WorldScan;
 
 /// Evidential grid + HBOF tracker.
 pub struct DynamicMapper {
-    grid: EvidentialGrid,
-    separator: Box<dyn GroundSeparator>,
-    model: Box<dyn SensorModel>,
-    ground_z: f32,
+    pipeline: Pipeline,
     /// The tracker.
     pub tracker: Hbof,
     dt: f64,
     /// Wall time of the last tracker step, milliseconds.
     pub last_step_ms: f64,
-    labels: Vec<Label>,
 }
 
 /// Combines per-scan measurements (each sorted by cell) into one, Dempster per cell: a
@@ -73,42 +68,30 @@ impl DynamicMapper {
         dt: f64,
     ) -> DynamicMapper {
         DynamicMapper {
-            grid: EvidentialGrid::new(geometry, config.decay.beta),
-            separator: dsgrid_fusion::separator(config, &geometry),
-            model: dsgrid_fusion::sensor_model(config),
-            ground_z: config.ground.band.ground_z,
+            pipeline: Pipeline::new(config, geometry),
             tracker: Hbof::new(geometry, hbof),
             dt,
             last_step_ms: 0.0,
-            labels: Vec::new(),
         }
     }
 
     /// The evidential grid.
     pub fn grid(&self) -> &EvidentialGrid {
-        &self.grid
+        self.pipeline.grid()
     }
 
     /// Processes one frame's scans.
     pub fn add_frame(&mut self, scans: &[WorldScan]) {
-        let g = *self.grid.geometry();
         let mut parts = Vec::new();
         for (points, origin) in scans {
-            self.separator.separate(points, &mut self.labels);
-            let scan = ScanInput {
-                points,
-                labels: &self.labels,
-                origins: origin,
-                ground_z: self.ground_z,
-            };
             let mut part = Vec::new();
-            self.model.measure(&scan, &g, &mut part);
+            self.pipeline.measure(points, origin, &mut part);
             parts.push(part);
         }
         let measurement = combine_measurements(&parts);
         let prior: Vec<Mass> = measurement
             .iter()
-            .map(|c| self.grid.mass_at(c.index as usize))
+            .map(|c| self.pipeline.grid().mass_at(c.index as usize))
             .collect();
         let t0 = std::time::Instant::now();
         self.tracker.step(&TrackerInput {
@@ -117,8 +100,8 @@ impl DynamicMapper {
             dt: self.dt,
         });
         self.last_step_ms = t0.elapsed().as_secs_f64() * 1e3;
-        self.grid.fuse(&measurement);
-        self.grid.decay();
+        self.pipeline.fuse(&measurement);
+        self.pipeline.end_cycle();
     }
 }
 

@@ -68,6 +68,21 @@ impl Pipeline {
     /// Fuses one scan: points in the world frame, laser origins (one per point or one for
     /// all). Several scans of one cycle are added one after the other.
     pub fn add_scan(&mut self, points: &[Point3<f32>], origins: &[Point3<f32>]) -> FuseStats {
+        let mut measurement = std::mem::take(&mut self.measurement);
+        self.measure(points, origins, &mut measurement);
+        let stats = self.grid.fuse(&measurement);
+        self.measurement = measurement;
+        stats
+    }
+
+    /// Separates and measures one scan without fusing it: its evidence per cell into `out`
+    /// (for callers that combine several scans, or hand the measurement to a tracker, first).
+    pub fn measure(
+        &mut self,
+        points: &[Point3<f32>],
+        origins: &[Point3<f32>],
+        out: &mut Vec<CellMass>,
+    ) {
         self.separator.separate(points, &mut self.labels);
         let scan = ScanInput {
             points,
@@ -75,9 +90,12 @@ impl Pipeline {
             origins,
             ground_z: self.ground_z,
         };
-        self.model
-            .measure(&scan, self.grid.geometry(), &mut self.measurement);
-        self.grid.fuse(&self.measurement)
+        self.model.measure(&scan, self.grid.geometry(), out);
+    }
+
+    /// Fuses a measurement (sorted by cell) into the grid.
+    pub fn fuse(&mut self, measurement: &[CellMass]) -> FuseStats {
+        self.grid.fuse(measurement)
     }
 
     /// Ends a cycle: the decay step.
