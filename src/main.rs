@@ -122,20 +122,19 @@ fn check(files: &[PathBuf]) -> Result<()> {
 
 fn simulate(file: &Path, out: &Path, force: bool) -> Result<()> {
     let scenario = Scenario::load(file)?;
+    let bytes = export::estimated_bytes(&scenario);
+    let scans = (scenario.frame_count() * scenario.sensors.len()).max(1) as u64;
     dsgrid_io::budget::output(
         "the simulation output",
         &format!(
             "{} frames × {} sensors of at most {} per scan: duration = {} s in {}",
             scenario.frame_count(),
             scenario.sensors.len(),
-            dsgrid_io::num::bytes(
-                export::estimated_bytes(&scenario)
-                    / (scenario.frame_count() * scenario.sensors.len()).max(1) as u64
-            ),
+            dsgrid_io::num::bytes(bytes / scans),
             scenario.duration,
             file.display()
         ),
-        export::estimated_bytes(&scenario),
+        bytes,
     )?;
     let folder = outdir::claim(out, force)?;
     let sim = Simulator::new(&scenario);

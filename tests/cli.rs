@@ -343,7 +343,9 @@ fn hostile_inputs_get_a_clear_error() {
             "grid.resolution: expected a cell edge in [0.01, 10] m, found 0.001",
         ),
         (
-            vec!["check".into(), dotdot],
+            // `run` names its output folder after the scenario: `../x` would write
+            // beside --out.
+            vec!["run".into(), dotdot, "--out".into(), out("dotdot")],
             "name: expected a name that does not start with '.'",
         ),
         (
@@ -411,7 +413,7 @@ fn hostile_inputs_get_a_clear_error() {
     assert!(o.status.success(), "{}", stderr(&o));
     // Usage errors exit 2 (README, "Command line").
     assert_eq!(dsgrid(&["bogus"]).status.code(), Some(2));
-    assert!(!dir.parent().unwrap().join("x").exists());
+    assert!(!dir.join("x").exists(), "a name wrote outside --out");
 }
 
 /// Issue 10: an output folder holding an earlier run is refused unless --force, which

@@ -221,7 +221,7 @@ impl Rules<'_> {
 
 /// Parses RON text into `T`; a syntax error or unknown field names `file`, line and column.
 pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, FusionError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let text = dsgrid_io::read::without_bom(text);
     ron::Options::default()
         .from_str(text)
         .map_err(|e| FusionError::Syntax {

@@ -129,15 +129,19 @@ pub fn bytes(path: &Path, cap: u64) -> Result<Vec<u8>, ReadError> {
     Ok(out)
 }
 
+/// `text` without a leading UTF-8 byte-order mark (the one BOM rule of every parser).
+pub fn without_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
 /// UTF-8 text of `bytes` without a leading byte-order mark.
 pub fn text_of(bytes: Vec<u8>, path: &str) -> Result<String, ReadError> {
     let mut text = String::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
         path: path.to_string(),
         offset: e.utf8_error().valid_up_to(),
     })?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..'\u{feff}'.len_utf8());
-    }
+    let bom = text.len() - without_bom(&text).len();
+    text.drain(..bom);
     Ok(text)
 }
 

@@ -21,7 +21,7 @@ impl Scenario {
             file: file.to_string(),
             byte: e.valid_up_to(),
         })?;
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let text = dsgrid_io::read::without_bom(text);
         if text.trim().is_empty() {
             return Err(ScenarioError::Empty {
                 file: file.to_string(),
