@@ -4,7 +4,10 @@
 //! - (b) N = 2·10⁶ particles on a 120 m × 120 m grid at 0.1 m (1.44 M cells), the
 //!   configuration for which Nuss et al. (2018) report 50 ms per cycle on a GPU;
 //!
-//! each with cross-punishment off and on. The scene: 0.5 m × 0.5 m objects (one per 36 m²
+//! each with cross-punishment off, on (K = 4 sample times per sign, the default) and on with
+//! K = 1 (the cheapest space-time hash: two sample times), and `floor_one_keys_pass`, one
+//! streaming pass that reads every particle's position and velocity and writes a bucket key
+//! (the memory-bandwidth floor of one sample time). The scene: 0.5 m × 0.5 m objects (one per 36 m²
 //! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
 //! around that region, seen with dense free space around them — the measurement every cell
 //! in view receives with swept free space on. The tracker runs 20 warm-up cycles first so
@@ -154,19 +157,19 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
     let scene = Scene::new(size);
     let mut group = c.benchmark_group(format!("hbof_cycle/{name}"));
     group.sample_size(10);
-    for cross in [false, true] {
+    for (label, cross, samples) in [
+        ("cross_punishment_off", false, 4),
+        ("cross_punishment_on", true, 4),
+        ("cross_punishment_on_k1", true, 1),
+    ] {
         let params = HbofParams {
             particles,
             cross_punishment: cross,
+            punish_samples: samples,
             seed: 1,
             ..Default::default()
         };
         let mut tracker: Option<(Hbof, Input)> = None;
-        let label = if cross {
-            "cross_punishment_on"
-        } else {
-            "cross_punishment_off"
-        };
         let mut phases = (StepTimings::default(), 0u32);
         group.bench_function(label, |b| {
             let (t, input) = tracker.get_or_insert_with(|| {
@@ -181,7 +184,7 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
                     scene.advance(&mut input);
                 }
                 eprintln!(
-                    "{name}: {} objects, {} cells, {} particles, {} dynamic cells, cross-punishment {cross}",
+                    "{name}: {} objects, {} cells, {} particles, {} dynamic cells, cross-punishment {cross} (K = {samples})",
                     scene.objects.len(),
                     scene.geometry.len(),
                     t.particles().len(),
@@ -206,6 +209,11 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
                 phases.1 += 1;
             })
         });
+        if label == "cross_punishment_off" {
+            if let Some((t, _)) = &tracker {
+                floor(&mut group, t, &scene.geometry);
+            }
+        }
         let (a, n) = phases;
         if n == 0 {
             continue;
@@ -217,6 +225,38 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
         );
     }
     group.finish();
+}
+
+/// The cheapest pass any collision search makes over the particles: read every particle's
+/// position and velocity once and write one bucket key per particle (here the key of the
+/// position at τ = T_max, in parallel as the search does) — the memory-bandwidth floor of
+/// one sample time, before any sorting or pair test.
+fn floor(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    t: &Hbof,
+    g: &GridGeometry,
+) {
+    use rayon::prelude::*;
+    let p = t.particles();
+    let mut keys = vec![0u32; p.len()];
+    let inv = 1.0 / (2.0 * g.resolution);
+    let bw = (g.width as f64 / 2.0).ceil() as u32;
+    group.bench_function("floor_one_keys_pass", |b| {
+        b.iter(|| {
+            keys.par_chunks_mut(1 << 16)
+                .enumerate()
+                .for_each(|(c, out)| {
+                    let i0 = c << 16;
+                    for (k, o) in out.iter_mut().enumerate() {
+                        let i = i0 + k;
+                        let x = (f64::from(p.x[i] + p.vx[i]) - g.origin_x) * inv;
+                        let y = (f64::from(p.y[i] + p.vy[i]) - g.origin_y) * inv;
+                        *o = (y as u32).wrapping_mul(bw).wrapping_add(x as u32);
+                    }
+                });
+            std::hint::black_box(&keys);
+        })
+    });
 }
 
 fn cycles(c: &mut Criterion) {

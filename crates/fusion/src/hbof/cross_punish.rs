@@ -6,7 +6,7 @@
 //! and never collide.
 //!
 //! Candidates come from a space-time hash: at each of 2K sample times τ = ±T_max·k/K
-//! (k = 1..K) every particle is put in the bucket (two cells wide) of its position
+//! (k = 1..K, K = `punish_samples`) every particle is put in the bucket (two cells wide) of its position
 //! x + v·τ, and compared with its `punish_candidates` neighbours before and after it in
 //! that bucket (particles in bucket order by index); the exact test ([`collision_time`])
 //! then decides. The cost is O(N · K · candidates), never O(N²), and no random draw is
@@ -29,9 +29,6 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 use super::sort::{sort_indices, ParticleCells};
 use super::{HbofParams, Particles, PunishMode};
 use crate::grid::GridGeometry;
-
-/// Sample times per sign (K).
-const SAMPLES: usize = 4;
 
 /// γ of a collision at time `t` (|t| ≤ T_max).
 pub fn gamma(t: f64, gamma_max: f64, t_max: f64) -> f64 {
@@ -95,9 +92,10 @@ pub fn hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Ve
     let mut members = Vec::with_capacity(n);
     let mut keys = ParticleCells::default();
     let inv = 1.0 / size;
-    for k in 1..=SAMPLES {
+    let samples = params.punish_samples.max(1);
+    for k in 1..=samples {
         for sign in [-1.0, 1.0] {
-            let tau = sign * params.t_max * k as f64 / SAMPLES as f64;
+            let tau = sign * params.t_max * k as f64 / samples as f64;
             let tau32 = tau as f32;
             // Bucket of every particle's position at τ (u32::MAX outside the grid).
             keys.fill(n, |i0, out| {
@@ -502,9 +500,10 @@ mod tests {
         let size = 2.0 * g.resolution;
         let bw = ((g.width as f64 * g.resolution) / size).ceil().max(1.0) as usize;
         let bh = ((g.height as f64 * g.resolution) / size).ceil().max(1.0) as usize;
-        for k in 1..=SAMPLES {
+        let samples = params.punish_samples;
+        for k in 1..=samples {
             for sign in [-1.0, 1.0] {
-                let tau32 = (sign * params.t_max * k as f64 / SAMPLES as f64) as f32;
+                let tau32 = (sign * params.t_max * k as f64 / samples as f64) as f32;
                 let mut buckets = std::collections::BTreeMap::<usize, Vec<usize>>::new();
                 for i in 0..n {
                     let x = (f64::from(p.x[i] + p.vx[i] * tau32) - g.origin_x) / size;
@@ -559,11 +558,11 @@ mod tests {
             width: 120,
             height: 120,
         };
-        for (n, seed, candidates, t_max) in [
-            (60, 1, 4, 0.7),
-            (400, 2, 4, 1.3),
-            (300, 3, 2, 1.0),
-            (300, 4, 8, 0.5),
+        for (n, seed, candidates, t_max, samples) in [
+            (60, 1, 4, 0.7, 4),
+            (400, 2, 4, 1.3, 4),
+            (300, 3, 2, 1.0, 1),
+            (300, 4, 8, 0.5, 3),
         ] {
             let mut p = patch(n, seed);
             for x in &mut p.x {
@@ -574,6 +573,7 @@ mod tests {
             }
             let params = HbofParams {
                 punish_candidates: candidates,
+                punish_samples: samples,
                 t_max,
                 ..Default::default()
             };

@@ -63,6 +63,10 @@ pub struct HbofParams {
     /// sample time, in the cross-punishment search (default 4: the two before and the two
     /// after; an odd count acts as the next even one).
     pub punish_candidates: usize,
+    /// Sample times K per sign of the space-time hash, τ = ±T_max·k/K for k = 1..K
+    /// (default 4). Fewer is cheaper and finds fewer collisions: each sample time costs
+    /// one pass that buckets every particle and one of pair tests.
+    pub punish_samples: usize,
     /// Dynamic mass above which a cell counts as dynamic for outputs and clusters
     /// (default 0.3).
     pub dynamic_threshold: f64,
@@ -124,6 +128,12 @@ impl HbofParams {
             "a count ≤ 1024",
             self.punish_candidates as f64,
         )?;
+        r.check(
+            (1..=64).contains(&self.punish_samples),
+            &f("punish_samples"),
+            "a count in 1..=64",
+            self.punish_samples as f64,
+        )?;
         r.open01(self.dynamic_threshold, &f("dynamic_threshold"))
     }
 }
@@ -140,6 +150,7 @@ impl Default for HbofParams {
             gamma_max: 0.5,
             t_max: 1.0,
             punish_candidates: 4,
+            punish_samples: 4,
             dynamic_threshold: 0.3,
             thesis_weight_scaling: false,
             seed: 0,
@@ -685,5 +696,20 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("hbof.particles"));
+        for samples in [0, 65] {
+            let bad = HbofParams {
+                punish_samples: samples,
+                ..Default::default()
+            };
+            let e = bad.validate("t.ron", "hbof").unwrap_err().to_string();
+            assert!(e.contains("hbof.punish_samples"), "{e}");
+        }
+        for samples in [1, 64] {
+            let ok = HbofParams {
+                punish_samples: samples,
+                ..Default::default()
+            };
+            assert!(ok.validate("t.ron", "hbof").is_ok());
+        }
     }
 }
