@@ -55,7 +55,7 @@ pub fn rasterize(
 /// Analytic truth of the static world: OCC under objects in the band, EMP elsewhere.
 pub fn analytic_static(sim: &Simulator, band: &Band, geometry: &GridGeometry) -> Vec<CellState> {
     let mut states = vec![CellState::Empty; geometry.len()];
-    rasterize(sim.world().objects(), band, geometry, &mut states);
+    rasterize(sim.scene().objects(), band, geometry, &mut states);
     states
 }
 

@@ -12,9 +12,6 @@ use crate::experiments::tracking::{self, TrackingConfig};
 use crate::output::{ExperimentReport, OutDir, Progress};
 use crate::{report, EvalError};
 
-/// Free margin around the scene's extent (objects, ego and movers over the run), metres.
-pub const SCENE_MARGIN_M: f64 = 20.0;
-
 /// A planned `dsgrid run`: its mapping setup and, for scenarios with movers, the tracker's
 /// settings and grid.
 pub struct UserRun {
@@ -31,7 +28,8 @@ impl UserRun {
         tracker: Option<TrackingConfig>,
     ) -> Result<UserRun, EvalError> {
         let sim = Simulator::new(&scenario);
-        let geometry = mapping::scene_geometry(&sim, config.grid.resolution, SCENE_MARGIN_M);
+        let geometry =
+            mapping::scene_geometry(&sim, config.grid.resolution, mapping::margin::USER_RUN);
         mapping::check_budget(&geometry)?;
         let n = sim.frame_count();
         let tracking = if scenario.movers.is_empty() {

@@ -114,25 +114,17 @@ pub const MAX_RANSAC_ITERATIONS: usize = 100_000;
 /// Finest evaluation grid accepted, metres (the VLP-16 measures range to ±3 cm).
 pub const MIN_RESOLUTION_M: f64 = 0.01;
 
-/// Validates one free-space setting outside a pipeline config (the tracker's): the same rule
-/// as [`PipelineConfig::validate`] applies to `sensor_model.free_space`.
-pub fn check_free_space(fs: &FreeSpaceParams, file: &str, field: &str) -> Result<(), FusionError> {
-    Rules { file }.free_space(fs, field)
-}
-
-/// Validates a grid centre outside a pipeline config (the tracker's).
-pub fn check_center(x: f64, y: f64, file: &str, field: &str) -> Result<(), FusionError> {
-    let r = Rules { file };
-    r.coordinate(x, &format!("{field}.0"))?;
-    r.coordinate(y, &format!("{field}.1"))
-}
-
-pub(crate) struct Rules<'a> {
-    pub(crate) file: &'a str,
+/// The range rules of config files, one message form for every config that dsgrid reads
+/// (the pipeline's, the tracker's, the experiments'): each check names the file, the field
+/// and the rule, and prints the value found readably.
+pub struct Rules<'a> {
+    /// The file the values came from, named in every error.
+    pub file: &'a str,
 }
 
 impl Rules<'_> {
-    pub(crate) fn check(
+    /// `ok`, or an error saying that `field` expected `rule` and found `value`.
+    pub fn check(
         &self,
         ok: bool,
         field: &str,
@@ -154,7 +146,7 @@ impl Rules<'_> {
     }
 
     /// A finite coordinate of magnitude ≤ [`MAX_COORDINATE_M`].
-    pub(crate) fn coordinate(&self, v: f64, field: &str) -> Result<(), FusionError> {
+    pub fn coordinate(&self, v: f64, field: &str) -> Result<(), FusionError> {
         self.check(
             v.is_finite() && v.abs() <= MAX_COORDINATE_M,
             field,
@@ -163,8 +155,14 @@ impl Rules<'_> {
         )
     }
 
+    /// A grid centre: both coordinates finite and within ±10⁶ m (`field.0`, `field.1`).
+    pub fn center(&self, x: f64, y: f64, field: &str) -> Result<(), FusionError> {
+        self.coordinate(x, &format!("{field}.0"))?;
+        self.coordinate(y, &format!("{field}.1"))
+    }
+
     /// The free-space sweep's settings (the pipeline's and the tracker's, one rule).
-    pub(crate) fn free_space(&self, fs: &FreeSpaceParams, field: &str) -> Result<(), FusionError> {
+    pub fn free_space(&self, fs: &FreeSpaceParams, field: &str) -> Result<(), FusionError> {
         self.open01(fs.mass, &format!("{field}.mass"))?;
         self.check(
             (1..=100_000).contains(&fs.azimuth_bins),
@@ -195,11 +193,13 @@ impl Rules<'_> {
         )
     }
 
-    pub(crate) fn open01(&self, v: f64, field: &str) -> Result<(), FusionError> {
+    /// A value strictly between 0 and 1.
+    pub fn open01(&self, v: f64, field: &str) -> Result<(), FusionError> {
         self.check(v > 0.0 && v < 1.0, field, "a value in (0, 1)", v)
     }
 
-    pub(crate) fn positive(&self, v: f64, field: &str) -> Result<(), FusionError> {
+    /// A finite value > 0.
+    pub fn positive(&self, v: f64, field: &str) -> Result<(), FusionError> {
         self.check(v > 0.0 && v.is_finite(), field, "a finite value > 0", v)
     }
 

@@ -13,6 +13,9 @@
 //! - [`budget`]: what a run will allocate or write is estimated before the work starts and
 //!   refused, naming the input that drives it, when it exceeds a documented budget.
 //! - [`num`]: numbers in messages are printed readably (`1e308`, not 309 digits).
+//! - [`seed`]: the seeds of independent random streams, one definition for the simulator
+//!   and the fusion library (the one thing here not about files: it is shared by both and
+//!   needs nothing but `std`).
 //! - [`syntax`]: plainer words for parser messages that mislead ("Expected comma" for
 //!   `seed: 7.5`).
 //!
@@ -23,5 +26,6 @@ pub mod budget;
 pub mod name;
 pub mod num;
 pub mod read;
+pub mod seed;
 pub mod syntax;
 pub mod temp;

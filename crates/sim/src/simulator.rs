@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use crate::lidar::{Firing, LASERS, RINGS};
 use crate::motion::{attitude, ground_pose, Motion};
 use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Vlp16};
-use crate::world::{footprint, Placed, World};
+use crate::world::{footprint, Placed, Scene};
 
 /// The returns of one sensor in one frame, struct-of-arrays: index `i` of every vector
 /// describes the same point. Points without a return (miss, dropout, out of range) are
@@ -123,7 +123,7 @@ struct PoseOffset {
 /// A compiled scenario that produces frames.
 pub struct Simulator {
     scenario: Scenario,
-    world: World,
+    scene: Scene,
     movers: Vec<MoverModel>,
     ego: Motion,
     attitude: Attitude,
@@ -138,19 +138,6 @@ const CHUNK_COLUMNS: usize = 60;
 /// Random stream tags, so that different uses of the seed never share draws.
 const STREAM_RAYS: u64 = 1;
 const STREAM_POSE: u64 = 2;
-
-/// SplitMix64 finaliser: a well-mixed 64-bit hash.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// Seed of the random stream identified by `parts`.
-pub(crate) fn stream_seed(seed: u64, parts: &[u64]) -> u64 {
-    parts.iter().fold(mix(seed), |h, &p| mix(h ^ p))
-}
 
 fn to_f32(iso: &Isometry3<f64>) -> Isometry3<f32> {
     iso.cast::<f32>()
@@ -210,7 +197,7 @@ impl Simulator {
             .collect();
         let mut sim = Simulator {
             scenario: scenario.clone(),
-            world: World::new(&scenario.world),
+            scene: Scene::new(&scenario.world),
             movers,
             ego: Motion::new(&scenario.ego.trajectory),
             attitude: scenario.ego.attitude,
@@ -227,9 +214,10 @@ impl Simulator {
         &self.scenario
     }
 
-    /// The static world.
-    pub fn world(&self) -> &World {
-        &self.world
+    /// The static scene the rays are cast into (ground and objects, built from the
+    /// scenario's `world`).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
     }
 
     /// Firing timing shared by all sensors.
@@ -251,7 +239,8 @@ impl Simulator {
         let n = self.frame_count();
         let seed = self.scenario.seed;
         let draw = |k: usize| -> (f64, f64, f64) {
-            let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, &[STREAM_POSE, k as u64]));
+            let mut rng =
+                ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &[STREAM_POSE, k as u64]));
             (
                 rng.sample(StandardNormal),
                 rng.sample(StandardNormal),
@@ -299,7 +288,7 @@ impl Simulator {
     pub fn ego_pose(&self, t: f64) -> Isometry3<f64> {
         let state = self.ego.state(t);
         let (roll, pitch) = attitude(&self.attitude, &state);
-        ground_pose(&state, self.world.ground_height(), roll, pitch)
+        ground_pose(&state, self.scene.ground_height(), roll, pitch)
     }
 
     fn estimated(&self, true_pose: &Isometry3<f64>, frame: usize) -> Isometry3<f64> {
@@ -326,7 +315,7 @@ impl Simulator {
     /// Movers placed at time `t` into `out` (cleared first).
     fn place_movers(&self, t: f64, out: &mut Vec<Placed>) {
         out.clear();
-        let g = self.world.ground_height();
+        let g = self.scene.ground_height();
         out.extend(self.movers.iter().map(|m| {
             let pose = to_f32(&ground_pose(&m.motion.state(t), g, 0.0, 0.0));
             m.local.moved(&pose)
@@ -335,7 +324,7 @@ impl Simulator {
 
     /// Ground truth of all movers at time `t`.
     pub fn mover_truth(&self, t: f64) -> Vec<MoverTruth> {
-        let g = self.world.ground_height();
+        let g = self.scene.ground_height();
         self.movers
             .iter()
             .enumerate()
@@ -410,7 +399,7 @@ impl Simulator {
             for c in 0..ranges.len() / LASERS {
                 let step = chunk * CHUNK_COLUMNS + c;
                 let tag = [STREAM_RAYS, frame as u64, sensor_index as u64, step as u64];
-                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, &tag));
+                let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &tag));
                 let (pose, movers) = if p.skew {
                     let t = time + f64::from(sensor.time_offsets[step * LASERS]);
                     poses[c] = to_f32(&(self.ego_pose(t) * sensor.mount));
@@ -424,7 +413,7 @@ impl Simulator {
                 for (laser, d) in dirs.iter_mut().enumerate() {
                     *d = pose.rotation * sensor.directions[step * LASERS + laser];
                 }
-                self.world
+                self.scene
                     .fan_candidates(&origin, &dirs, p.max_range, &mut candidates);
                 for (laser, dir) in dirs.iter().enumerate() {
                     let ray = Ray::new(origin, *dir);
@@ -438,7 +427,7 @@ impl Simulator {
                         continue;
                     }
                     if let Some(hit) =
-                        self.world
+                        self.scene
                             .cast_among(&ray, p.max_range, &candidates, movers, want_normal)
                     {
                         let measured = hit.range + noise;

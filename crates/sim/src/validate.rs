@@ -554,7 +554,7 @@ fn sample_times(sim: &Simulator) -> Vec<f64> {
 /// the ground) inside a static object or a mover.
 fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
     let sim = Simulator::new(s);
-    let world = sim.world();
+    let world = sim.scene();
     let g = f64::from(s.world.ground_height);
     let objects = &s.world.objects;
     let mut mover_hit = vec![false; s.movers.len()];

@@ -255,22 +255,22 @@ pub struct Hit {
 
 /// The static scene: ground plane plus BVH-indexed primitives.
 #[derive(Debug, Clone)]
-pub struct World {
+pub struct Scene {
     ground_height: f32,
     objects: Vec<Placed>,
     bvh: Bvh,
 }
 
-impl World {
+impl Scene {
     /// Builds the static scene of a (validated) scenario world.
-    pub fn new(world: &scenario::World) -> World {
+    pub fn new(world: &scenario::World) -> Scene {
         let objects: Vec<Placed> = world
             .objects
             .iter()
             .map(|o| Placed::from_shape(&o.shape))
             .collect();
         let aabbs: Vec<Aabb> = objects.iter().map(|o| o.aabb).collect();
-        World {
+        Scene {
             ground_height: world.ground_height,
             bvh: Bvh::from_leaves(BvhBuildStrategy::Ploc, &aabbs),
             objects,
@@ -289,7 +289,7 @@ impl World {
 
     /// Casts `ray` (unit direction) against ground, static objects and `movers`, testing only
     /// the static objects in `candidates` (from
-    /// [`World::fan_candidates`]).
+    /// [`Scene::fan_candidates`]).
     pub fn cast_among(
         &self,
         ray: &Ray,

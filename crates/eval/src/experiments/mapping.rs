@@ -83,7 +83,21 @@ pub fn check_budget(g: &GridGeometry) -> Result<(), EvalError> {
     Ok(())
 }
 
-/// A geometry that covers the scenario's objects and ego path with a margin.
+/// How far past the scene's extent (objects, ego and movers over the run) each use of
+/// [`scene_geometry`] reaches, metres: the one home of these margins.
+pub mod margin {
+    /// `dsgrid run` on a user's scenario: room for ground returns past the outermost
+    /// object, whatever the scene.
+    pub const USER_RUN: f64 = 20.0;
+    /// The bundled `urban_static` street, closed by buildings on both sides.
+    pub const URBAN_STATIC: f64 = 10.0;
+    /// `roll_turn`: the rolled body throws the low rings' ground returns far to the side.
+    pub const ROLL_TURN: f64 = 25.0;
+    /// `pose_error`: scored per range band around the objects only.
+    pub const POSE_ERROR: f64 = 5.0;
+}
+
+/// A geometry that covers the scenario's objects and ego path with a margin ([`margin`]).
 pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeometry {
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     let mut grow = |x: f64, y: f64| {
@@ -92,7 +106,7 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
         x1 = x1.max(x);
         y1 = y1.max(y);
     };
-    for o in sim.world().objects() {
+    for o in sim.scene().objects() {
         grow(f64::from(o.aabb.mins.x), f64::from(o.aabb.mins.y));
         grow(f64::from(o.aabb.maxs.x), f64::from(o.aabb.maxs.y));
     }

@@ -81,7 +81,11 @@ pub fn run_one(
         "urban_static" => {
             let scenario = bundled("urban_static")?;
             let sim = Simulator::new(&scenario);
-            let geometry = mapping::scene_geometry(&sim, opts.config.grid.resolution, 10.0);
+            let geometry = mapping::scene_geometry(
+                &sim,
+                opts.config.grid.resolution,
+                mapping::margin::URBAN_STATIC,
+            );
             let n = if opts.quick { 30 } else { sim.frame_count() };
             let setup = mapping::MappingSetup {
                 scenario,

@@ -67,7 +67,11 @@ pub fn run(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let sim = Simulator::new(scenario);
-    let g = super::mapping::scene_geometry(&sim, config.grid.resolution, 5.0);
+    let g = super::mapping::scene_geometry(
+        &sim,
+        config.grid.resolution,
+        super::mapping::margin::POSE_ERROR,
+    );
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let (sigma0, sigma_yaw) = pose_sigmas(scenario);
     let mut plain_config = *config;
@@ -241,7 +245,7 @@ pub fn run(
     write_panels(&out.stem("bands"), &charts, 2, (560, 400))?;
     // The farthest object, close up.
     let (fx, fy) = sim
-        .world()
+        .scene()
         .objects()
         .iter()
         .map(|o| {

@@ -25,7 +25,11 @@ pub fn run(
 ) -> Result<ExperimentReport, EvalError> {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
-    let g = scene_geometry(&sim, config.grid.resolution, 25.0);
+    let g = scene_geometry(
+        &sim,
+        config.grid.resolution,
+        super::mapping::margin::ROLL_TURN,
+    );
     let methods = [
         ("cubic", GroundMethod::Cubic),
         ("ransac", GroundMethod::Ransac),

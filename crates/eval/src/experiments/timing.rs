@@ -18,6 +18,12 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_figure, LineChart, Series, PALETTE};
 use crate::{bridge, EvalError};
 
+/// The thesis's largest locally fixed map (§4.4: 1 km × 200 m), metres.
+pub const THESIS_MAP_M: (f64, f64) = (1000.0, 200.0);
+/// World (x, y) of the corner of [`THESIS_MAP_M`], metres: the urban_static drive lies
+/// inside the map.
+pub const THESIS_MAP_ORIGIN_M: (f64, f64) = (-400.0, -100.0);
+
 /// Resolutions of Fig. 4.14–4.15, metres.
 pub const RESOLUTIONS: [f64; 9] = [0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 2.5, 5.0, 10.0];
 
@@ -80,12 +86,13 @@ pub fn measure(
         .iter()
         .enumerate()
         .map(|(ri, &res)| {
+            let (w, h) = THESIS_MAP_M;
             let g = GridGeometry {
-                origin_x: -400.0,
-                origin_y: -100.0,
+                origin_x: THESIS_MAP_ORIGIN_M.0,
+                origin_y: THESIS_MAP_ORIGIN_M.1,
                 resolution: res,
-                width: (1000.0 / res).round() as usize,
-                height: (200.0 / res).round() as usize,
+                width: (w / res).round() as usize,
+                height: (h / res).round() as usize,
             };
             let mut grid = EvidentialGrid::new(g, config.decay.beta);
             let mut t = TaskTimes {

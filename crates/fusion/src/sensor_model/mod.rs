@@ -326,12 +326,12 @@ fn reduce(
     }
 }
 
-/// Sensor height above the ground of a scan (from its first origin).
-fn scan_height(scan: &ScanInput<'_>) -> f64 {
+/// Sensor height above the ground of a scan (from its first origin); `None` for a scan
+/// without origins, which has no points either.
+fn scan_height(scan: &ScanInput<'_>) -> Option<f64> {
     scan.origins
         .first()
-        .map_or(1.9, |o| f64::from(o.z - scan.ground_z))
-        .max(0.01)
+        .map(|o| f64::from(o.z - scan.ground_z).max(0.01))
 }
 
 /// Contribution of point `i` with weight `w`.
@@ -371,10 +371,13 @@ fn point_counts(
 fn mean_ln(params: &Vlp16Params, scan: &ScanInput<'_>, geometry: &GridGeometry) -> f64 {
     match params.alpha_md {
         AlphaMdMode::Mean { from, to } => {
+            let Some(h) = scan_height(scan) else {
+                return 0.0; // no origin, no points: α_MD is never used
+            };
             let a = mean_alpha_md(
                 from,
                 to,
-                scan_height(scan),
+                h,
                 params.beam_divergence_deg,
                 geometry.cell_area(),
             );

@@ -57,31 +57,35 @@ impl TrackingConfig {
     pub fn from_str(text: &str, file: &str) -> Result<TrackingConfig, FusionError> {
         let c: TrackingConfig = dsgrid_fusion::config::parse_ron(text, file)?;
         c.hbof.validate(file, "hbof")?;
-        let bad = |field: &str, message: String| FusionError::Config {
-            file: file.to_string(),
-            field: field.to_string(),
-            message,
-        };
+        let r = dsgrid_fusion::config::Rules { file };
         let edge_ok = |e: f64| e > 0.0 && e <= 2_000.0;
-        if !(edge_ok(c.grid_size.0) && edge_ok(c.grid_size.1)) {
-            return Err(bad(
-                "grid_size",
-                format!(
-                    "expected extents in (0, 2000] m, found ({}, {})",
-                    c.grid_size.0, c.grid_size.1
-                ),
-            ));
-        }
-        dsgrid_fusion::config::check_center(c.grid_center.0, c.grid_center.1, file, "grid_center")?;
-        dsgrid_fusion::config::check_free_space(&c.free_space, file, "free_space")?;
-        if c.runs == 0 || c.runs > 100_000 {
-            return Err(bad(
-                "runs",
-                format!("expected a count in 1..=100000, found {}", c.runs),
-            ));
-        }
-        if c.particle_sweep.iter().any(|&n| n == 0 || n > 100_000_000) {
-            return Err(bad("particle_sweep", "expected counts in 1..=10⁸".into()));
+        r.check(
+            edge_ok(c.grid_size.0),
+            "grid_size.0",
+            "an extent in (0, 2000] m",
+            c.grid_size.0,
+        )?;
+        r.check(
+            edge_ok(c.grid_size.1),
+            "grid_size.1",
+            "an extent in (0, 2000] m",
+            c.grid_size.1,
+        )?;
+        r.center(c.grid_center.0, c.grid_center.1, "grid_center")?;
+        r.free_space(&c.free_space, "free_space")?;
+        r.check(
+            (1..=100_000).contains(&c.runs),
+            "runs",
+            "a count in 1..=100000",
+            c.runs as f64,
+        )?;
+        for (k, &n) in c.particle_sweep.iter().enumerate() {
+            r.check(
+                (1..=100_000_000).contains(&n),
+                &format!("particle_sweep[{k}]"),
+                "a count in 1..=10⁸",
+                n as f64,
+            )?;
         }
         Ok(c)
     }
