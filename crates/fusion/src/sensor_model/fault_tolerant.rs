@@ -28,7 +28,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{mean_ln, point_counts, Counts, ScanInput, SensorModel, Vlp16Params};
+use super::vlp16::{mean_ln, point_counts};
+use super::{Counts, ScanInput, SensorModel, Vlp16Params};
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use crate::mass::Mass;
@@ -461,7 +462,7 @@ impl SensorModel for FaultTolerant {
         let model = &self.model;
         let (kernels, spreads) = self.prepare(scan, g);
         if spreads.is_empty() {
-            super::add_free_space(model, scan, g, out);
+            super::free_space::add_free_space(model, scan, g, out);
             return;
         }
         let unit = AxisKernel::unit();
@@ -519,7 +520,7 @@ impl SensorModel for FaultTolerant {
                 out,
             );
         });
-        super::add_free_space(model, scan, g, out);
+        super::free_space::add_free_space(model, scan, g, out);
     }
 }
 

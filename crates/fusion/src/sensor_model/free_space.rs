@@ -1,0 +1,275 @@
+//! The swept free space of a scan: the cells its beams passed through before their first
+//! return (see [`FreeSpaceParams`]).
+
+use serde::{Deserialize, Serialize};
+
+use super::{Label, ScanInput, Vlp16Params};
+use crate::cell_mass::CellMass;
+use crate::grid::GridGeometry;
+use crate::mass::Mass;
+
+/// Free space between the sensor and its returns — an extension beyond the thesis, whose
+/// model has free evidence only in the cells where ground points land (16 thin rings per
+/// sensor; most of the ground in view stays unknown). The beams of one azimuth column pass
+/// through the obstacle band (the sensor sits below its top) all the way to their first
+/// obstacle return, or to the farthest ground return if the column hit no obstacle, so every
+/// cell whose centre lies in that column closer than that distance (less a margin) is free.
+/// Cells holding points keep the BPA of their counts; ground-only cells combine both free
+/// masses. The dynamic tracker needs this dense free space: without it a particle with a
+/// wrong velocity lands in an unmeasured cell and is never refuted, and K_App (which needs
+/// prior free mass) fires only on the rings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FreeSpaceParams {
+    /// m(F) given to a swept cell per scan, in (0, 1) (default 0.5).
+    pub mass: f64,
+    /// Azimuth columns per revolution (default 1800, the VLP-16's at 10 Hz).
+    pub azimuth_bins: usize,
+    /// Distance kept before the first obstacle return, metres (default 0.3).
+    pub margin: f64,
+    /// Cells closer to the sensor than this are not swept, metres (default 1.0: the vehicle).
+    pub min_range: f64,
+    /// Cells farther than this are not swept, metres (default 40).
+    pub max_range: f64,
+}
+
+impl Default for FreeSpaceParams {
+    fn default() -> Self {
+        FreeSpaceParams {
+            mass: 0.5,
+            azimuth_bins: 1800,
+            margin: 0.3,
+            min_range: 1.0,
+            max_range: 40.0,
+        }
+    }
+}
+
+/// atan2 to within 2e-5 rad (a minimax polynomial on [0, 1] plus octant folding): the free
+/// space sweep evaluates it once per cell in range.
+fn fast_atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (mn, mx) = if ax < ay { (ax, ay) } else { (ay, ax) };
+    if mx == 0.0 {
+        return 0.0;
+    }
+    let a = mn / mx;
+    let s = a * a;
+    let mut r = a
+        * (0.999_977_26
+            + s * (-0.332_623_47
+                + s * (0.193_543_46
+                    + s * (-0.116_432_87 + s * (0.052_653_32 + s * -0.011_721_2)))));
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    if y < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
+/// Appends the free space swept by `scan` (see [`FreeSpaceParams`]) as `(cell, m(F))`
+/// pairs into `out`, ordered by cell.
+pub fn sweep_free_space(
+    params: &FreeSpaceParams,
+    scan: &ScanInput<'_>,
+    geometry: &GridGeometry,
+    out: &mut Vec<CellMass>,
+) {
+    out.clear();
+    let Some(o) = scan.origins.first() else {
+        return;
+    };
+    let bins = params.azimuth_bins.max(1);
+    let per_rad = bins as f32 / std::f32::consts::TAU;
+    let bin = |dx: f32, dy: f32| -> usize {
+        let a = fast_atan2(dy, dx) + std::f32::consts::PI;
+        ((a * per_rad) as usize).min(bins - 1)
+    };
+    let mut obstacle = vec![f32::INFINITY; bins];
+    let mut ground = vec![0.0f32; bins];
+    for (p, l) in scan.points.iter().zip(scan.labels) {
+        let (dx, dy) = (p.x - o.x, p.y - o.y);
+        let r = (dx * dx + dy * dy).sqrt();
+        match l {
+            Label::Obstacle => {
+                let b = bin(dx, dy);
+                obstacle[b] = obstacle[b].min(r);
+            }
+            Label::Ground => {
+                let b = bin(dx, dy);
+                ground[b] = ground[b].max(r);
+            }
+            Label::Dropped => {}
+        }
+    }
+    let max_range = params.max_range as f32;
+    let margin = params.margin as f32;
+    let extent: Vec<f32> = obstacle
+        .iter()
+        .zip(&ground)
+        .map(|(&ob, &gr)| if ob.is_finite() { ob - margin } else { gr }.min(max_range))
+        .collect();
+    let reach = extent.iter().copied().fold(0.0f32, f32::max);
+    if reach <= params.min_range as f32 {
+        return;
+    }
+    let res = geometry.resolution;
+    let (ox, oy) = (f64::from(o.x), f64::from(o.y));
+    let r = f64::from(reach);
+    let Some((cols, rows)) = geometry.cell_span(ox - r, oy - r, ox + r, oy + r) else {
+        return;
+    };
+    let min2 = (params.min_range * params.min_range) as f32;
+    let free = Mass::free(params.mass);
+    for iy in rows {
+        let dy = (geometry.origin_y + (iy as f64 + 0.5) * res - oy) as f32;
+        for ix in cols.clone() {
+            let dx = (geometry.origin_x + (ix as f64 + 0.5) * res - ox) as f32;
+            let d2 = dx * dx + dy * dy;
+            if d2 < min2 || d2 >= reach * reach {
+                continue;
+            }
+            let e = extent[bin(dx, dy)];
+            if d2 < e * e && e > 0.0 {
+                out.push(CellMass {
+                    index: (iy * geometry.width + ix) as u32,
+                    mass: free,
+                });
+            }
+        }
+    }
+}
+
+/// Adds the swept free space of `params.free_space` (if any) to the point measurement
+/// `out`: cells with obstacle evidence keep it, free masses combine by Dempster's rule.
+pub(super) fn add_free_space(
+    params: &Vlp16Params,
+    scan: &ScanInput<'_>,
+    geometry: &GridGeometry,
+    out: &mut Vec<CellMass>,
+) {
+    let Some(fs) = &params.free_space else {
+        return;
+    };
+    let mut free = Vec::new();
+    sweep_free_space(fs, scan, geometry, &mut free);
+    let points = std::mem::take(out);
+    crate::cell_mass::merge_by_cell(
+        &points,
+        &free,
+        |p, f| {
+            if p.occupied == 0.0 {
+                p.dempster(&f).mass
+            } else {
+                p
+            }
+        },
+        out,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensor_model::{SensorModel, Vlp16Model};
+    use nalgebra::Point3;
+
+    #[test]
+    fn fast_atan2_matches_std() {
+        let mut worst = 0.0f32;
+        for k in 0..10_000 {
+            let a = k as f32 * 0.000_628_3;
+            for r in [0.01f32, 1.0, 37.0] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                for (yy, xx) in [(y, x), (-y, x), (y, -x), (-y, -x)] {
+                    // Compared modulo 2π: ±0 on the negative x axis may give ±π.
+                    let d = (fast_atan2(yy, xx) - yy.atan2(xx)).abs();
+                    worst = worst.max(d.min((d - std::f32::consts::TAU).abs()));
+                }
+            }
+        }
+        assert!(worst < 2e-5, "{worst}");
+        assert_eq!(fast_atan2(0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn free_space_is_swept_up_to_the_first_obstacle_and_not_behind_it() {
+        // Sensor at (0, 0, 1.9); ground points every 0.5° out to 10 m; a wall at x = 5 m
+        // covering azimuths within ±10°.
+        let g = GridGeometry {
+            origin_x: -15.0,
+            origin_y: -15.0,
+            resolution: 0.1,
+            width: 300,
+            height: 300,
+        };
+        let mut points = Vec::new();
+        let mut labels = Vec::new();
+        for k in 0..720 {
+            let a = (k as f32 * 0.5).to_radians();
+            if a.cos() > 0.0 && a.tan().abs() < 10f32.to_radians().tan() {
+                points.push(Point3::new(5.0, 5.0 * a.tan(), 0.5));
+                labels.push(Label::Obstacle);
+            } else {
+                points.push(Point3::new(10.0 * a.cos(), 10.0 * a.sin(), 0.0));
+                labels.push(Label::Ground);
+            }
+        }
+        let origins = [Point3::new(0.0f32, 0.0, 1.9)];
+        let scan = ScanInput {
+            points: &points,
+            labels: &labels,
+            origins: &origins,
+            ground_z: 0.0,
+        };
+        let params = FreeSpaceParams {
+            azimuth_bins: 720,
+            ..Default::default()
+        };
+        let mut free = Vec::new();
+        sweep_free_space(&params, &scan, &g, &mut free);
+        let is_free = |x: f64, y: f64| {
+            let i = g.index_of(x, y).unwrap() as u32;
+            free.binary_search_by_key(&i, |c| c.index).is_ok()
+        };
+        assert!(
+            is_free(3.0, 0.05) && is_free(4.55, 0.05),
+            "in front of the wall"
+        );
+        assert!(
+            !is_free(4.85, 0.05) && !is_free(5.05, 0.05) && !is_free(7.0, 0.05),
+            "wall and behind it"
+        );
+        assert!(
+            is_free(-7.0, 0.05) && is_free(0.05, 9.5),
+            "open ground up to the returns"
+        );
+        assert!(
+            !is_free(0.0, 10.5) && !is_free(0.35, 0.05),
+            "beyond the returns, inside min_range"
+        );
+        assert!(free.windows(2).all(|w| w[0].index < w[1].index));
+        // In the model: the wall cell keeps its obstacle mass, open cells become free.
+        let model = Vlp16Model {
+            params: Vlp16Params {
+                free_space: Some(params),
+                ..Default::default()
+            },
+        };
+        let mut out = Vec::new();
+        model.measure(&scan, &g, &mut out);
+        let at = |x: f64, y: f64| {
+            let i = g.index_of(x, y).unwrap() as u32;
+            out.iter().find(|c| c.index == i).map(|c| c.mass)
+        };
+        assert!(at(5.0, 0.05).unwrap().occupied > 0.8);
+        assert!((at(3.0, 0.05).unwrap().free - 0.5).abs() < 1e-12);
+        assert!(out.windows(2).all(|w| w[0].index < w[1].index));
+    }
+}
