@@ -1041,6 +1041,49 @@ mod tests {
     }
 
     #[test]
+    fn the_measurement_is_bit_identical_for_any_thread_count() {
+        // The kernel runs in the calling thread; whatever pool calls it, the measurement is
+        // the same. Per-point α_MD (the third channel) and a heading error (several
+        // kernels) included.
+        let g = grid();
+        let (points, labels) = scene();
+        let origins = [Point3::new(0.0f32, 0.0, 1.9)];
+        let scan = ScanInput {
+            points: &points,
+            labels: &labels,
+            origins: &origins,
+            ground_z: 0.0,
+        };
+        let ft = FaultTolerant {
+            params: FaultTolerantParams {
+                sigma: 0.2,
+                heading_sigma_deg: 0.5,
+                ..Default::default()
+            },
+            model: Vlp16Params {
+                alpha_md: AlphaMdMode::PerPoint,
+                ..Default::default()
+            },
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut out = Vec::new();
+            pool.install(|| ft.measure(&scan, &g, &mut out));
+            out
+        };
+        let one = run(1);
+        assert!(one.len() > 500, "{}", one.len());
+        assert!(one.windows(2).all(|w| w[0].index < w[1].index));
+        for threads in [2, 5] {
+            assert_eq!(run(threads), one, "{threads} threads");
+        }
+        assert_matches(&one, &reference(&ft, &scan, &g), 0.2);
+    }
+
+    #[test]
     fn one_dimensional_grid_takes_the_whole_kernel_on_its_row() {
         let line = GridGeometry {
             origin_x: 0.0,
