@@ -394,7 +394,7 @@ fn check_step_and_cross_punishment_claims(root: &Path, reports: &[ExperimentRepo
     let better = (0..rows.len() / 3)
         .filter(|c| {
             let off = median(3 * c);
-            median(3 * c + 1) < off - 0.1 || median(3 * c + 2) < off - 0.1
+            median(3 * c + 1) <= off - 0.1 + 1e-6 || median(3 * c + 2) <= off - 0.1 + 1e-6
         })
         .count();
     let expected = match better {

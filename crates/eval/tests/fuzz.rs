@@ -57,6 +57,17 @@ fn cases() -> u32 {
         .unwrap_or(128)
 }
 
+/// The fuzz seed: fixed, so CI runs the same cases every time; `DSGRID_FUZZ_SEED=N` runs
+/// another set.
+fn seed() -> proptest::test_runner::RngSeed {
+    proptest::test_runner::RngSeed::Fixed(
+        std::env::var("DSGRID_FUZZ_SEED")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0x5eed),
+    )
+}
+
 fn mutate(base: &[u8], ops: &[Op]) -> Vec<u8> {
     let mut b = base.to_vec();
     for &(kind, at, k) in ops {
@@ -118,7 +129,7 @@ const SCENARIOS: &[&str] = &[
 ];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), rng_seed: seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn scenarios(which in 0usize..SCENARIOS.len(), ops in ops()) {

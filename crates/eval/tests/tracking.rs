@@ -6,18 +6,20 @@ use dsgrid_fusion::hbof::{HbofParams, Tracker};
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
-fn box_scenario() -> Scenario {
+/// The box scenario; `skew` as the sensors' setting.
+fn box_scenario(skew: bool) -> Scenario {
     let text = r#"Scenario(name: "box3", duration: 2.0, seed: 3,
         movers: [(name: "box", shape: Box(center: (0, 0, 0.5), half_extents: (0.25, 0.25, 0.5)),
                   trajectory: Velocity(start: (x: 4.0, y: 3.0), vx: Constant(3.0), vy: Constant(0.0)))],
         ego: (trajectory: Stationary((x: 0, y: 0))),
-        sensors: [(name: "l", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),
-                  (name: "r", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20)])"#;
+        sensors: [(name: "l", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20, skew: SKEW),
+                  (name: "r", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20, skew: SKEW)])"#;
+    let text = text.replace("SKEW", if skew { "true" } else { "false" });
     Scenario::from_bytes(text.as_bytes(), "box3.ron").unwrap()
 }
 
-fn run(threads: usize, params: HbofParams) -> (Vec<Option<[f64; 2]>>, DynamicMapper) {
-    let s = box_scenario();
+fn run(threads: usize, params: HbofParams, skew: bool) -> (Vec<Option<[f64; 2]>>, DynamicMapper) {
+    let s = box_scenario(skew);
     let sim = Simulator::new(&s);
     let g = GridGeometry::centered(10.0, 0.0, 30.0, 30.0, 0.1);
     let mut config = PipelineConfig::default();
@@ -48,11 +50,18 @@ fn a_box_at_3_mps_is_tracked_within_half_a_metre_per_second_after_one_second() {
         seed: 1,
         ..Default::default()
     };
-    let (est, mapper) = run(2, params);
-    for (k, e) in est.iter().enumerate().skip(10) {
-        let v = e.unwrap_or_else(|| panic!("frame {k}: no particles on the box"));
-        let err = ((v[0] - 3.0).powi(2) + v[1].powi(2)).sqrt();
-        assert!(err < 0.5, "frame {k}: estimate {v:?}, error {err:.2} m/s");
+    // With the world frozen at the frame time (skew off) the box is tracked within
+    // 0.5 m/s from 1 s on. With skew (the default) its points are fired along the 0.1 s
+    // sweep while the tracker takes them at the frame time, and the estimate settles a
+    // frame later (measured: 0.51 m/s at 1.0 s, 0.33 at 1.1 s).
+    let (frozen, _) = run(2, params, false);
+    let (est, mapper) = run(2, params, true);
+    for (series, from) in [(&frozen, 10), (&est, 11)] {
+        for (k, e) in series.iter().enumerate().skip(from) {
+            let v = e.unwrap_or_else(|| panic!("frame {k}: no particles on the box"));
+            let err = ((v[0] - 3.0).powi(2) + v[1].powi(2)).sqrt();
+            assert!(err < 0.5, "frame {k}: estimate {v:?}, error {err:.2} m/s");
+        }
     }
     // The particle total stays N.
     assert_eq!(mapper.tracker.particles().len(), 40_000);
@@ -74,8 +83,8 @@ fn tracking_is_identical_for_any_thread_count() {
             seed: 5,
             ..Default::default()
         };
-        let (a, ma) = run(1, params);
-        let (b, mb) = run(3, params);
+        let (a, ma) = run(1, params, true);
+        let (b, mb) = run(3, params, true);
         assert_eq!(a, b, "cross-punishment {cross_punishment}");
         assert_eq!(ma.tracker.particles(), mb.tracker.particles());
     }

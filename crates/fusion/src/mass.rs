@@ -275,6 +275,7 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed), ..proptest::test_runner::Config::default() })]
         #[test]
         fn fusions_and_decays_stay_valid(ops in prop::collection::vec((mass(), any::<bool>(), 0u32..5), 1..60)) {
             let mut m = Mass::VACUOUS;

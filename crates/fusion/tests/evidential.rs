@@ -43,7 +43,7 @@ fn as_measurement(cycle: &[(u32, Mass)]) -> Vec<CellMass> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed), ..ProptestConfig::default() })]
 
     /// Lazy decay gives the same masses as a dense per-cycle decay (the grid's own dense
     /// pass and an independent f64 reference model), within 1e-6, over random sequences.
@@ -204,6 +204,7 @@ fn merge_by_cell_copies_single_cells_and_combines_shared_ones() {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed), ..ProptestConfig::default() })]
     /// `fuse` caches the row of the previous cell: any order of the same cells (across
     /// rows, tiles and the grid's last cell) gives the masses of a cell-by-cell reference.
     #[test]

@@ -3,8 +3,9 @@
 //! **What it is.** A scenario file ([`Scenario`], RON) describes a world — ground plane,
 //! boxes, cylinders, cones, capsules — movers on trajectories, and an ego vehicle carrying
 //! one or more VLP-16 LiDARs. The [`Simulator`] turns it into [`Frame`]s, one per sensor
-//! revolution, at the sensor's full resolution: 1800 azimuth steps × 16 lasers at 10 Hz,
-//! fired in the VLP-16's order and timing (see [`lidar`]). Each frame carries every return
+//! revolution, at the sensor's full resolution: a firing cycle of 16 lasers every
+//! 55.296 µs, 1808 or 1809 of them per turn at 10 Hz, in the VLP-16's order and timing
+//! (see [`lidar`]). Each frame carries every return
 //! in the world and the sensor frame with its laser origin, ring, laser id, azimuth, firing
 //! time and range; the true and the estimated ego pose; and the pose, velocity and footprint
 //! of every mover — the ground truth of the dynamic experiments.
@@ -18,7 +19,7 @@
 //! **Limits.** Surfaces are ideal diffuse reflectors (every ray that hits returns, unless a
 //! dropout is configured); the sensor's own vehicle is not in the scene; lasers share the
 //! sensor origin (the real unit has ~1 cm offsets). With rotation skew on, the 16 rays of one
-//! firing sequence share the pose of its first laser (37 µs apart: 0.4 mm at 10 m/s).
+//! firing cycle share the pose of its first laser (37 µs apart: 0.4 mm at 10 m/s).
 //!
 //! ```
 //! use dsgrid_sim::{Scenario, Simulator};
@@ -30,8 +31,9 @@
 //! let scenario = Scenario::from_bytes(text.as_bytes(), "demo.ron").unwrap();
 //! let frame = Simulator::new(&scenario).frame(0);
 //! // On open flat ground only the downward lasers return, and the −1° laser meets the
-//! // ground 1.9 m / sin 1° = 109 m away, beyond the 100 m range: 7 × 1800 points.
-//! assert_eq!(frame.scans[0].len(), 7 * 1800);
+//! // ground 1.9 m / sin 1° = 109 m away, beyond the 100 m range: 7 lasers × the 1809
+//! // firing cycles of the first turn.
+//! assert_eq!(frame.scans[0].len(), 7 * 1809);
 //! ```
 
 pub mod error;

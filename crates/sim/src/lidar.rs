@@ -1,13 +1,16 @@
-//! Velodyne VLP-16 geometry and firing timing (SPEC §1, thesis App. C).
+//! Velodyne VLP-16 geometry and firing timing (SPEC §1, thesis App. C, the VLP-16 datasheet).
 //!
-//! The sensor spins clockwise seen from above. One *firing sequence* fires the 16 lasers one
-//! after the other, 2.304 µs apart, in the order of [`ELEVATIONS_DEG`]; a revolution holds
-//! `azimuth_steps(rotation_hz)` sequences: 1800 at 10 Hz (0.2°), 3600 at 5 Hz, 900 at 20 Hz,
-//! because the sensor fires at a fixed rate (horizontal resolution = 0.02° · rotation_hz).
-//! The real sensor's sequence period is 55.296 µs; here the period is one revolution divided
-//! by the number of steps (55.56 µs at 10 Hz) so that one frame is exactly one revolution
-//! with an integral number of columns. Within a sequence each laser's azimuth advances with
-//! the rotation, as the real sensor's interpolated azimuths do.
+//! The sensor spins clockwise seen from above. One *firing cycle* fires the 16 lasers one
+//! after the other, 2.304 µs apart, in the order of [`ELEVATIONS_DEG`]; the cycles follow
+//! each other every [`FIRING_CYCLE_S`] = 55.296 µs whatever the rotation rate, so the
+//! horizontal resolution is 360° · rotation_hz · 55.296 µs (0.199° at 10 Hz) and a
+//! revolution holds 1 / (rotation_hz · 55.296 µs) cycles — 1808.45 at 10 Hz, not a whole
+//! number. The cycles run on from frame to frame: cycle c fires at c · 55.296 µs after the
+//! first frame's start, and a frame (one revolution) is the cycles that fire within it, so it
+//! holds 1808 or 1809 of them at 10 Hz and its firing azimuths drift from one turn to the
+//! next, as a real sensor's do. Within a cycle each laser's azimuth advances with the
+//! rotation, as the real sensor's interpolated azimuths do. Every count and time of the
+//! firing derives from [`Firing`].
 //!
 //! Frames: the sensor frame is x forward, y left, z up; azimuth is measured in its xy plane
 //! counter-clockwise from +x (REP-103), in radians in [0, 2π). Ring numbers follow the usual
@@ -50,19 +53,11 @@ pub fn ring_of_laser(laser: usize) -> u8 {
     RINGS[laser]
 }
 
-/// Number of azimuth steps (firing sequences) per revolution at a rotation rate:
-/// 360° / (0.02° · rotation_hz), i.e. 1800 at 10 Hz.
-pub fn azimuth_steps(rotation_hz: f32) -> usize {
-    (360.0 / (0.02 * f64::from(rotation_hz))).round() as usize
-}
-
 /// Firing timing of one sensor at a rotation rate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Firing {
     /// Rotations per second.
     pub rotation_hz: f64,
-    /// Firing sequences (azimuth steps) per revolution.
-    pub steps: usize,
 }
 
 impl Firing {
@@ -70,35 +65,126 @@ impl Firing {
     pub fn new(rotation_hz: f32) -> Firing {
         Firing {
             rotation_hz: f64::from(rotation_hz),
-            steps: azimuth_steps(rotation_hz),
         }
     }
 
-    /// Duration of one revolution in seconds.
+    /// Duration of one revolution (one frame) in seconds.
     pub fn revolution_s(&self) -> f64 {
         1.0 / self.rotation_hz
     }
 
-    /// Rays per revolution (steps × 16).
+    /// Firing cycles per revolution (1808.45 at 10 Hz).
+    pub fn cycles_per_revolution(&self) -> f64 {
+        self.revolution_s() / FIRING_CYCLE_S
+    }
+
+    /// Horizontal angle between two cycles in degrees (0.199° at 10 Hz).
+    pub fn resolution_deg(&self) -> f64 {
+        360.0 * self.rotation_hz * FIRING_CYCLE_S
+    }
+
+    /// The global indices of the cycles of frame `frame`: those that fire in
+    /// [frame · T, (frame + 1) · T) after the first frame's start, T one revolution. A cycle
+    /// exactly at a frame's start belongs to that frame (within 10⁻⁷ of a cycle: the
+    /// boundary is computed in floating point).
+    pub fn frame_cycles(&self, frame: usize) -> std::ops::Range<u64> {
+        let r = self.cycles_per_revolution();
+        let first = |k: usize| (k as f64 * r - 1e-7).ceil().max(0.0) as u64;
+        first(frame)..first(frame + 1)
+    }
+
+    /// Most cycles any frame holds (⌈cycles per revolution⌉).
+    pub fn max_columns(&self) -> usize {
+        self.cycles_per_revolution().ceil() as usize
+    }
+
+    /// Most rays any frame holds (columns × 16).
     pub fn rays(&self) -> usize {
-        self.steps * LASERS
+        self.max_columns() * LASERS
     }
 
-    /// Firing time of laser `laser` in column `step`, seconds after the frame start.
-    pub fn time_offset(&self, step: usize, laser: usize) -> f64 {
-        step as f64 * self.revolution_s() / self.steps as f64 + laser as f64 * LASER_INTERVAL_S
+    /// Firing time of laser `laser` of global cycle `cycle`, seconds after the start of
+    /// frame `frame`.
+    pub fn time_offset(&self, frame: usize, cycle: u64, laser: usize) -> f64 {
+        cycle as f64 * FIRING_CYCLE_S - frame as f64 * self.revolution_s()
+            + laser as f64 * LASER_INTERVAL_S
     }
 
-    /// Azimuth of a firing, radians in [0, 2π): clockwise rotation from +x at the frame start.
-    pub fn azimuth(&self, step: usize, laser: usize) -> f64 {
-        (-TAU * self.rotation_hz * self.time_offset(step, laser)).rem_euclid(TAU)
+    /// Azimuth of a firing `offset` seconds after a frame's start, radians in [0, 2π):
+    /// clockwise rotation from +x (every frame starts at azimuth 0).
+    pub fn azimuth_at(&self, offset: f64) -> f64 {
+        (-TAU * self.rotation_hz * offset).rem_euclid(TAU)
     }
 
-    /// Unit direction of a firing in the sensor frame.
-    pub fn direction(&self, step: usize, laser: usize) -> Vector3<f64> {
-        let az = self.azimuth(step, laser);
+    /// Unit direction in the sensor frame of laser `laser` at azimuth `azimuth`.
+    pub fn direction(azimuth: f64, laser: usize) -> Vector3<f64> {
         let el = f64::from(ELEVATIONS_DEG[laser]).to_radians();
-        Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin())
+        Vector3::new(el.cos() * azimuth.cos(), el.cos() * azimuth.sin(), el.sin())
+    }
+}
+
+/// The rays of one sensor in one frame, column by column (one column per firing cycle):
+/// directions, azimuths and firing times, computed with one sine and cosine per column.
+#[derive(Debug, Clone)]
+pub struct FrameRays {
+    /// Global indices of the frame's cycles ([`Firing::frame_cycles`]).
+    pub cycles: std::ops::Range<u64>,
+    /// Per column: firing time of its first laser after the frame start (s), and the cosine
+    /// and sine of that laser's azimuth.
+    columns: Vec<(f64, f64, f64)>,
+    /// Per laser: (time after the column's first laser, cos and sin of its azimuth lag,
+    /// cos and sin of its elevation).
+    lasers: [(f64, f64, f64, f64, f64); LASERS],
+    rotation_hz: f64,
+}
+
+impl FrameRays {
+    /// The rays of frame `frame` under `firing`.
+    pub fn new(firing: &Firing, frame: usize) -> FrameRays {
+        let cycles = firing.frame_cycles(frame);
+        let columns = cycles
+            .clone()
+            .map(|c| {
+                let t = firing.time_offset(frame, c, 0);
+                let (s, co) = firing.azimuth_at(t).sin_cos();
+                (t, co, s)
+            })
+            .collect();
+        let lasers = std::array::from_fn(|l| {
+            let dt = l as f64 * LASER_INTERVAL_S;
+            let (ls, lc) = (-TAU * firing.rotation_hz * dt).sin_cos();
+            let (es, ec) = f64::from(ELEVATIONS_DEG[l]).to_radians().sin_cos();
+            (dt, lc, ls, ec, es)
+        });
+        FrameRays {
+            cycles,
+            columns,
+            lasers,
+            rotation_hz: firing.rotation_hz,
+        }
+    }
+
+    /// Columns (firing cycles) in the frame.
+    pub fn columns(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Firing time of laser `laser` of column `column`, seconds after the frame start.
+    pub fn time_offset(&self, column: usize, laser: usize) -> f64 {
+        self.columns[column].0 + self.lasers[laser].0
+    }
+
+    /// Azimuth of a ray, radians in [0, 2π) ([`Firing::azimuth_at`] of its time).
+    pub fn azimuth(&self, column: usize, laser: usize) -> f64 {
+        (-TAU * self.rotation_hz * self.time_offset(column, laser)).rem_euclid(TAU)
+    }
+
+    /// Unit direction of a ray in the sensor frame.
+    pub fn direction(&self, column: usize, laser: usize) -> Vector3<f64> {
+        let (_, c0, s0) = self.columns[column];
+        let (_, lc, ls, ec, es) = self.lasers[laser];
+        let (c, s) = (c0 * lc - s0 * ls, s0 * lc + c0 * ls);
+        Vector3::new(ec * c, ec * s, es)
     }
 }
 
@@ -117,18 +203,64 @@ mod tests {
     }
 
     #[test]
-    fn resolution_scales_with_rotation_rate() {
-        assert_eq!(azimuth_steps(10.0), 1800);
-        assert_eq!(azimuth_steps(5.0), 3600);
-        assert_eq!(azimuth_steps(20.0), 900);
+    fn datasheet_timing_cycles_run_on_across_frames() {
         let f = Firing::new(10.0);
-        let step = f.azimuth(0, 0) - f.azimuth(1, 0) + TAU;
-        assert!(
-            (step.to_degrees() - 0.2).abs() < 1e-9,
-            "{}",
-            step.to_degrees()
+        assert!((f.cycles_per_revolution() - 1808.449_074).abs() < 1e-6);
+        assert!((f.resolution_deg() - 0.199_066).abs() < 1e-6);
+        assert_eq!(f.max_columns(), 1809);
+        // Frames tile the cycles without gap or overlap and hold 1808 or 1809 of them;
+        // 216 frames hold exactly 390,625 (216 · 1e8 / 55,296).
+        let mut next = 0;
+        let mut counts = std::collections::BTreeMap::new();
+        for k in 0..216 {
+            let c = f.frame_cycles(k);
+            assert_eq!(c.start, next, "frame {k}");
+            next = c.end;
+            *counts.entry(c.end - c.start).or_insert(0) += 1;
+        }
+        assert_eq!(next, 390_625);
+        assert_eq!(
+            counts.keys().copied().collect::<Vec<u64>>(),
+            vec![1808, 1809]
         );
-        // The sequence fits well inside one column.
-        assert!(f.time_offset(0, 15) < f.time_offset(1, 0));
+        // Frame 216 starts exactly on a cycle: that cycle is its first, at offset 0.
+        assert_eq!(f.frame_cycles(216).start, 390_625);
+        assert!(f.time_offset(216, 390_625, 0).abs() < 1e-9);
+        // The first azimuths drift from turn to turn (cycle 1809 fires 0.449 cycles late
+        // into frame 1).
+        let c1 = f.frame_cycles(1).start;
+        assert_eq!(c1, 1809);
+        let az = f.azimuth_at(f.time_offset(1, c1, 0));
+        assert!(
+            ((TAU - az).to_degrees() - 0.551 * 0.199_066).abs() < 1e-3,
+            "{az}"
+        );
+        // Lasers of a cycle are 2.304 µs apart, consecutive cycles 55.296 µs.
+        assert!((f.time_offset(0, 0, 15) - 15.0 * 2.304e-6).abs() < 1e-15);
+        assert!((f.time_offset(0, 1, 0) - 55.296e-6).abs() < 1e-15);
+        // Other rates: the same cycle period, other resolutions.
+        assert!((Firing::new(5.0).resolution_deg() - 0.099_533).abs() < 1e-6);
+        assert_eq!(Firing::new(20.0).max_columns(), 905);
+    }
+
+    #[test]
+    fn frame_rays_follow_the_firing() {
+        let f = Firing::new(10.0);
+        for frame in [0usize, 1, 7, 215, 216] {
+            let rays = FrameRays::new(&f, frame);
+            let cycles = f.frame_cycles(frame);
+            assert_eq!(rays.columns() as u64, cycles.end - cycles.start);
+            for (col, cycle) in cycles.enumerate().step_by(97) {
+                for laser in 0..LASERS {
+                    let t = f.time_offset(frame, cycle, laser);
+                    assert!((rays.time_offset(col, laser) - t).abs() < 1e-12);
+                    let az = f.azimuth_at(t);
+                    let d = (rays.azimuth(col, laser) - az).abs();
+                    assert!(d.min(TAU - d) < 1e-9);
+                    let exact = Firing::direction(az, laser);
+                    assert!((rays.direction(col, laser) - exact).norm() < 1e-12);
+                }
+            }
+        }
     }
 }

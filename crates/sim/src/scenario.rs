@@ -359,15 +359,19 @@ pub struct Vlp16 {
     /// Probability that a return is lost, in [0, 1) (default 0).
     #[serde(default)]
     pub dropout: f32,
-    /// Cast every ray at its own firing time, with the ego and movers where they are then
-    /// (default false: the world is frozen at the frame time, as in the thesis).
-    #[serde(default)]
+    /// Cast every ray at its own firing time, with the ego and movers where they are then,
+    /// as a real sensor sees them (default true). `false` is an idealisation — the world
+    /// frozen at the frame time, as in the thesis — and every point's `time` is then 0.
+    #[serde(default = "default_skew")]
     pub skew: bool,
     /// Intensity model (default `Constant(100)`).
     #[serde(default)]
     pub intensity: Intensity,
 }
 
+fn default_skew() -> bool {
+    true
+}
 fn default_rotation_hz() -> f32 {
     10.0
 }

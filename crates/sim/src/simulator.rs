@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
-use crate::lidar::{Firing, LASERS, RINGS};
+use crate::lidar::{Firing, FrameRays, LASERS, RINGS};
 use crate::motion::{attitude, ground_pose, Motion};
 use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Vlp16};
 use crate::world::{footprint, Placed, Scene};
@@ -106,10 +106,6 @@ struct MoverModel {
 struct SensorRig {
     params: Vlp16,
     mount: Isometry3<f64>,
-    /// Unit ray directions in the sensor frame, column-major (`step * 16 + laser`).
-    directions: Vec<Vector3<f32>>,
-    azimuths: Vec<f32>,
-    time_offsets: Vec<f32>,
 }
 
 /// Pose-estimate error of one frame.
@@ -162,27 +158,9 @@ impl Simulator {
         let sensors = scenario
             .sensors
             .iter()
-            .map(|s| {
-                let n = firing.rays();
-                let (mut directions, mut azimuths, mut time_offsets) = (
-                    Vec::with_capacity(n),
-                    Vec::with_capacity(n),
-                    Vec::with_capacity(n),
-                );
-                for step in 0..firing.steps {
-                    for laser in 0..LASERS {
-                        directions.push(firing.direction(step, laser).cast::<f32>());
-                        azimuths.push(firing.azimuth(step, laser) as f32);
-                        time_offsets.push(firing.time_offset(step, laser) as f32);
-                    }
-                }
-                SensorRig {
-                    params: s.clone(),
-                    mount: mount_pose(s),
-                    directions,
-                    azimuths,
-                    time_offsets,
-                }
+            .map(|s| SensorRig {
+                params: s.clone(),
+                mount: mount_pose(s),
             })
             .collect();
         let movers = scenario
@@ -378,7 +356,9 @@ impl Simulator {
     ) -> Scan {
         let sensor = &self.sensors[sensor_index];
         let p = &sensor.params;
-        let steps = self.firing.steps;
+        let rays = FrameRays::new(&self.firing, frame);
+        let steps = rays.columns();
+        let direction = |i: usize| rays.direction(i / LASERS, i % LASERS).cast::<f32>();
         let world_from_sensor = to_f32(&(ego * sensor.mount));
         let mut ranges = vec![f32::NAN; steps * LASERS];
         let mut intensity = vec![0.0f32; steps * LASERS];
@@ -401,7 +381,7 @@ impl Simulator {
                 let tag = [STREAM_RAYS, frame as u64, sensor_index as u64, step as u64];
                 let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &tag));
                 let (pose, movers) = if p.skew {
-                    let t = time + f64::from(sensor.time_offsets[step * LASERS]);
+                    let t = time + rays.time_offset(step, 0);
                     poses[c] = to_f32(&(self.ego_pose(t) * sensor.mount));
                     self.place_movers(t, &mut movers_now);
                     (poses[c], movers_now.as_slice())
@@ -411,7 +391,7 @@ impl Simulator {
                 let origin: Point3<f32> = pose.translation.vector.into();
                 let mut dirs = [Vector3::zeros(); LASERS];
                 for (laser, d) in dirs.iter_mut().enumerate() {
-                    *d = pose.rotation * sensor.directions[step * LASERS + laser];
+                    *d = pose.rotation * direction(step * LASERS + laser);
                 }
                 self.scene
                     .fan_candidates(&origin, &dirs, p.max_range, &mut candidates);
@@ -470,7 +450,7 @@ impl Simulator {
                 &world_from_sensor
             }
         };
-        let in_sensor = |i: usize| Point3::from(sensor.directions[i] * ranges[i]);
+        let in_sensor = |i: usize| Point3::from(direction(i) * ranges[i]);
         let field = |f: &(dyn Fn(usize) -> f32 + Sync)| -> Vec<f32> {
             hits.par_iter().map(|&i| f(i as usize)).collect()
         };
@@ -490,8 +470,13 @@ impl Simulator {
                 .collect(),
             ring: hits.iter().map(|&i| RINGS[i as usize % LASERS]).collect(),
             laser: hits.iter().map(|&i| (i as usize % LASERS) as u8).collect(),
-            azimuth: field(&|i| sensor.azimuths[i]),
-            time_offset: field(&|i| sensor.time_offsets[i]),
+            azimuth: field(&|i| rays.azimuth(i / LASERS, i % LASERS) as f32),
+            // Without skew every ray is cast at the frame time, and its time says so.
+            time_offset: if p.skew {
+                field(&|i| rays.time_offset(i / LASERS, i % LASERS) as f32)
+            } else {
+                vec![0.0; hits.len()]
+            },
             range: field(&|i| ranges[i]),
             intensity: field(&|i| intensity[i]),
         }

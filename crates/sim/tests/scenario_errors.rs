@@ -281,7 +281,7 @@ fn a_sensor_inside_an_object() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig { cases: 300, rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed), ..ProptestConfig::default() })]
 
     /// Arbitrary bytes never panic.
     #[test]

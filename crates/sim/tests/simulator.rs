@@ -41,7 +41,13 @@ fn level_sensor_over_flat_ground_ranges_are_h_over_sin_elevation() {
     for (k, &count) in per_laser.iter().enumerate() {
         let el = ELEVATIONS_DEG[k];
         let in_range = el < 0.0 && h / (-el).to_radians().sin() <= 100.0;
-        assert_eq!(count, if in_range { 1800 } else { 0 }, "laser {k} ({el}°)");
+        let columns = Firing::new(10.0).frame_cycles(0).count();
+        assert_eq!(columns, 1809);
+        assert_eq!(
+            count,
+            if in_range { columns } else { 0 },
+            "laser {k} ({el}°)"
+        );
     }
 }
 
@@ -116,15 +122,19 @@ fn elevations_and_azimuth_steps_recovered_from_points() {
         let d = (az - scan.azimuth[i]).abs();
         assert!(d.min(std::f32::consts::TAU - d) < 1e-4);
     }
-    // Laser 0 of consecutive columns: 0.2° apart, turning clockwise, 1/18000 s apart.
+    // Laser 0 of consecutive columns: one datasheet firing cycle (55.296 µs) apart,
+    // 0.199° apart turning clockwise; the frame holds the 1809 cycles that fire in it.
     let col0: Vec<usize> = (0..scan.len()).filter(|&i| scan.laser[i] == 0).collect();
-    assert_eq!(col0.len(), firing.steps);
+    assert_eq!(col0.len(), firing.frame_cycles(0).count());
     for w in col0.windows(2) {
         let (a, b) = (scan.azimuth[w[0]], scan.azimuth[w[1]]);
         let step = (a - b).rem_euclid(std::f32::consts::TAU).to_degrees();
-        assert!((step - 0.2).abs() < 1e-3, "step {step}");
+        assert!(
+            (f64::from(step) - firing.resolution_deg()).abs() < 1e-3,
+            "step {step}"
+        );
         let dt = scan.time_offset[w[1]] - scan.time_offset[w[0]];
-        assert!((dt - 0.1 / 1800.0).abs() < 1e-7);
+        assert!((dt - 55.296e-6).abs() < 1e-7, "{dt}");
     }
     // Lasers of one sequence fire 2.304 µs apart (laser 3, +3°, sees no ground).
     let i = (0..scan.len()).find(|&i| scan.laser[i] == 2).unwrap();
@@ -134,7 +144,8 @@ fn elevations_and_azimuth_steps_recovered_from_points() {
 
 #[test]
 fn rotation_rate_sets_the_horizontal_resolution() {
-    for (hz, steps) in [(5.0, 3600usize), (20.0, 900)] {
+    // 1 / (rate · 55.296 µs) cycles per turn, rounded up for the first frame.
+    for (hz, steps) in [(5.0, 3617usize), (20.0, 905)] {
         let s = scenario(&format!(
             r#"name: "t", duration: 0.2, ego: (trajectory: Stationary((x: 0, y: 0))),
             sensors: [(name: "s", position: (0, 0, 1.9), rotation_hz: {hz})]"#

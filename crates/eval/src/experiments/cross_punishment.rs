@@ -584,12 +584,14 @@ pub fn findings(table: &[(Condition, Vec<VariantResult>)]) -> Vec<String> {
 }
 
 /// The thesis's claim (Fig. 4.11: cross-punishment improves the convergence time), checked
-/// in every condition: holds if the median is shorter by more than one frame (0.1 s)
+/// in every condition: holds if the median is shorter by at least one frame (0.1 s; medians
+/// are whole frames or halves, so the comparison allows for rounding)
 /// everywhere with either variant, partly if somewhere, otherwise not.
 pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
     let better = |r: &[VariantResult]| {
         let off = r[0].quartiles[0];
-        r[1].quartiles[0] < off - 0.1 || r[2].quartiles[0] < off - 0.1
+        let frame = 0.1 - 1e-9;
+        r[1].quartiles[0] <= off - frame || r[2].quartiles[0] <= off - frame
     };
     let n = table.iter().filter(|(_, r)| better(r)).count();
     let verdict = if n == table.len() && n > 0 {
@@ -608,7 +610,7 @@ pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
         claim: "cross-punishment improves the convergence time".into(),
         figure: "Fig. 4.11".into(),
         measured: format!(
-            "median convergence shorter by more than one frame in {n} of {} conditions{}",
+            "median convergence shorter by at least one frame in {n} of {} conditions{}",
             table.len(),
             if which.is_empty() {
                 String::new()

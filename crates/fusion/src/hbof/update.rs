@@ -465,6 +465,7 @@ mod tests {
     }
 
     proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed), ..proptest::test_runner::Config::default() })]
         /// The branch-free arithmetic of cells without particles gives the general
         /// arithmetic's results bit for bit, so a cell's update does not depend on which
         /// loop ran it.
