@@ -122,21 +122,23 @@ pub fn write_figure(stem: &Path, size: (u32, u32), figure: &impl Figure) -> Resu
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    let (tmp_png, tmp_svg) = (TempFile::new(&png), TempFile::new(&svg));
+    let tmp_png = TempFile::new(&png);
     {
         let root = BitMapBackend::new(tmp_png.path(), size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&png, e))?;
         figure.draw(&root).map_err(|e| err(&png, e))?;
         root.present().map_err(|e| err(&png, e))?;
     }
+    // The SVG is drawn in memory and written through an open temporary file.
+    let mut text = String::new();
     {
-        let root = SVGBackend::new(tmp_svg.path(), size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&svg, e))?;
         figure.draw(&root).map_err(|e| err(&svg, e))?;
         root.present().map_err(|e| err(&svg, e))?;
     }
     tmp_png.commit().map_err(|e| err(&png, e))?;
-    tmp_svg.commit().map_err(|e| err(&svg, e))
+    dsgrid_io::temp::write_atomic(&svg, text.as_bytes()).map_err(|e| err(&svg, e))
 }
 
 /// Figures laid out in a grid of panels.

@@ -20,6 +20,8 @@ use std::sync::Mutex;
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Set by [`remove_pending`]: the process is exiting and creates no more temporary files.
+static CLOSING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 static WRITTEN: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
 fn lock<T>(m: &'static Mutex<T>) -> std::sync::MutexGuard<'static, T> {
@@ -59,9 +61,26 @@ impl TempFile {
         }
     }
 
-    /// The temporary path to write.
+    /// The temporary path to write. Writers that can take an open file should use
+    /// [`TempFile::create`] instead: a file opened by path after [`remove_pending`] ran
+    /// would outlive the process.
     pub fn path(&self) -> &Path {
         &self.tmp
+    }
+
+    /// Creates the temporary file and opens it for writing. It is created while no signal
+    /// handler can be removing the pending files, and not at all once one has (an
+    /// `Interrupted` error): whatever is written through the handle afterwards goes to a
+    /// file that is either pending or already unlinked, so an interrupted run leaves none.
+    pub fn create(&self) -> io::Result<std::fs::File> {
+        let _pending = lock(&PENDING);
+        if CLOSING.load(Ordering::SeqCst) {
+            return Err(io::Error::new(
+                io::ErrorKind::Interrupted,
+                "the program is exiting",
+            ));
+        }
+        std::fs::File::create(&self.tmp)
     }
 
     /// Renames the temporary file onto the target.
@@ -86,18 +105,23 @@ impl Drop for TempFile {
 /// all.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let tmp = TempFile::new(path);
-    std::fs::write(tmp.path(), bytes)?;
+    io::Write::write_all(&mut tmp.create()?, bytes)?;
     tmp.commit()
 }
 
-/// Removes every temporary file of this process that is not committed yet (for a signal
-/// handler, just before the process exits). Returns how many existed.
+/// Removes every temporary file of this process that is not committed yet, for a signal
+/// handler just before the process exits, and makes every later [`TempFile::create`] fail
+/// (or wait until the exit): the pending list stays locked. Returns how many existed.
+/// Call it once, at the very end.
 pub fn remove_pending() -> usize {
     let pending = lock(&PENDING);
-    pending
+    CLOSING.store(true, Ordering::SeqCst);
+    let removed = pending
         .iter()
         .filter(|p| std::fs::remove_file(p).is_ok())
-        .count()
+        .count();
+    std::mem::forget(pending);
+    removed
 }
 
 /// The targets committed since the last call, in order.

@@ -39,6 +39,7 @@
 pub mod error;
 pub mod export;
 pub mod fastcast;
+pub mod ground;
 pub mod lidar;
 mod load;
 pub mod motion;

@@ -205,7 +205,7 @@ mod tests {
     #[test]
     fn datasheet_timing_cycles_run_on_across_frames() {
         let f = Firing::new(10.0);
-        assert!((f.cycles_per_revolution() - 1808.449_074).abs() < 1e-6);
+        assert!((f.cycles_per_revolution() - 1_808.449_074).abs() < 1e-6);
         assert!((f.resolution_deg() - 0.199_066).abs() < 1e-6);
         assert_eq!(f.max_columns(), 1809);
         // Frames tile the cycles without gap or overlap and hold 1808 or 1809 of them;

@@ -382,16 +382,16 @@ pub fn attitude(attitude: &Attitude, state: &MotionState) -> (f64, f64) {
     }
 }
 
-/// The 3-D pose of a frame on the ground: translation (x, y, ground height), rotation
+/// The 3-D pose of a frame on the ground: translation (x, y, ground height there), rotation
 /// yaw · pitch · roll (intrinsic Z-Y-X, REP-103).
 pub fn ground_pose(
     state: &MotionState,
-    ground_height: f32,
+    ground_height: f64,
     roll: f64,
     pitch: f64,
 ) -> Isometry3<f64> {
     Isometry3::from_parts(
-        Translation3::new(state.position.x, state.position.y, f64::from(ground_height)),
+        Translation3::new(state.position.x, state.position.y, ground_height),
         UnitQuaternion::from_euler_angles(roll, pitch, state.yaw),
     )
 }

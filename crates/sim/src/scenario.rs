@@ -44,12 +44,120 @@ pub struct Scenario {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct World {
-    /// Height of the infinite ground plane in metres (default 0).
+    /// Height of the ground's reference plane in metres (default 0).
     #[serde(default)]
     pub ground_height: f32,
+    /// The ground's shape and material: slope, camber, relief, curbs (default: a flat
+    /// plane of asphalt).
+    #[serde(default)]
+    pub ground: Ground,
     /// Named static objects (default: none).
     #[serde(default)]
     pub objects: Vec<Object>,
+}
+
+/// The ground: the reference plane tilted by `slope`, lowered towards the sides of a road
+/// by its `camber`, roughened by seeded `relief`, with `curbs` along the road edges.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ground {
+    /// Slope of the reference plane as rise per metre along world x and y (default
+    /// (0, 0); |each| ≤ 0.3).
+    #[serde(default)]
+    pub slope: [f32; 2],
+    /// The road's crown (default none).
+    #[serde(default)]
+    pub camber: Option<Camber>,
+    /// Seeded multi-scale height noise (default none: smooth).
+    #[serde(default)]
+    pub relief: Option<Relief>,
+    /// Curbs: low steps along the road edges (default none).
+    #[serde(default)]
+    pub curbs: Vec<Curb>,
+    /// Diffuse reflectivity of the surface, 0–1 (default 0.12, asphalt).
+    #[serde(default = "default_ground_reflectivity")]
+    pub reflectivity: f32,
+}
+
+impl Default for Ground {
+    fn default() -> Self {
+        Ground {
+            slope: [0.0, 0.0],
+            camber: None,
+            relief: None,
+            curbs: Vec::new(),
+            reflectivity: default_ground_reflectivity(),
+        }
+    }
+}
+
+fn default_ground_reflectivity() -> f32 {
+    0.12
+}
+
+/// A road's crown: the road rises from its edges, at the reference height, by `slope` per
+/// metre towards its centre line (`slope · half_width` at the centre); off the road the
+/// ground is the reference plane.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Camber {
+    /// A point of the road's centre line, (x, y) in metres.
+    pub center: [f32; 2],
+    /// Direction of the centre line in degrees, counter-clockwise from +x (default 0).
+    #[serde(default)]
+    pub heading: f32,
+    /// Cross slope, rise per metre (default 0.02, a typical 2 % crown; ≤ 0.2).
+    #[serde(default = "default_camber_slope")]
+    pub slope: f32,
+    /// Half the road's width in metres (> 0).
+    pub half_width: f32,
+}
+
+fn default_camber_slope() -> f32 {
+    0.02
+}
+
+/// Seeded height noise: `octaves` layers of value noise, each at half the wavelength and
+/// half the amplitude of the one before, scaled so the heights have the stated RMS.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Relief {
+    /// RMS height in metres (0–0.5; a road: about 0.01–0.03).
+    pub rms: f32,
+    /// Wavelength (lattice spacing) of the coarsest layer in metres, 0.05–1000: the
+    /// correlation length of the heights.
+    pub wavelength: f32,
+    /// Layers, 1–8 (default 3): finer texture down to wavelength / 2^(octaves − 1).
+    #[serde(default = "default_octaves")]
+    pub octaves: u32,
+}
+
+fn default_octaves() -> u32 {
+    3
+}
+
+/// A curb: a step of `height` and `width` along the segment `from`–`to`, standing on the
+/// ground at its middle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Curb {
+    /// Start of the curb's centre line, (x, y) in metres.
+    pub from: [f32; 2],
+    /// End of the curb's centre line, (x, y) in metres.
+    pub to: [f32; 2],
+    /// Height in metres (default 0.12; 0–1).
+    #[serde(default = "default_curb_height")]
+    pub height: f32,
+    /// Width in metres (default 0.3; 0–5).
+    #[serde(default = "default_curb_width")]
+    pub width: f32,
+}
+
+fn default_curb_height() -> f32 {
+    0.12
+}
+fn default_curb_width() -> f32 {
+    0.3
 }
 
 /// A named static object.
@@ -60,6 +168,15 @@ pub struct Object {
     pub name: String,
     /// Geometry in the world frame.
     pub shape: Shape,
+    /// Reflectivity of the surface (default 0.5): 0–1 the diffuse albedo at the laser's
+    /// 905 nm (asphalt ≈ 0.1, concrete ≈ 0.3, foliage ≈ 0.5, white paint ≈ 0.8); 1–2.55 a
+    /// retroreflector (signs, plates), reported as 101–255 as the VLP-16 does.
+    #[serde(default = "default_reflectivity")]
+    pub reflectivity: f32,
+}
+
+fn default_reflectivity() -> f32 {
+    0.5
 }
 
 /// A solid primitive. Coordinates are in the world frame for static objects and in the
@@ -116,6 +233,9 @@ pub struct Mover {
     pub shape: Shape,
     /// How the mover's frame moves over the ground.
     pub trajectory: Trajectory,
+    /// Reflectivity of its surface, as for static objects (default 0.5).
+    #[serde(default = "default_reflectivity")]
+    pub reflectivity: f32,
 }
 
 /// A planar pose on the ground.
@@ -312,20 +432,22 @@ impl PoseError {
 }
 
 /// How the intensity value of a return is formed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Intensity {
+    /// The VLP-16's calibrated reflectivity (default): a diffuse surface of reflectivity
+    /// ρ ≤ 1 seen at incidence θ and range r reads 100 · ρ · |cos θ| · min(1, (50 m / r)²)
+    /// — calibrated, so independent of range, up to 50 m, and falling off as an
+    /// uncalibrated return beyond — rounded to 0–100; a retroreflector (ρ > 1) reads
+    /// 100 · ρ, up to 255, at any incidence.
+    #[default]
+    Reflectivity,
     /// The same value for every return (0–255).
     Constant(f32),
     /// 255 · |cos(incidence angle)|: bright when the beam hits a surface head-on.
     Incidence,
 }
 
-impl Default for Intensity {
-    fn default() -> Self {
-        Intensity::Constant(100.0)
-    }
-}
 
 /// A Velodyne VLP-16 mounted on the ego vehicle (SPEC §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -135,6 +135,23 @@ const CHUNK_COLUMNS: usize = 60;
 const STREAM_RAYS: u64 = 1;
 const STREAM_POSE: u64 = 2;
 
+/// Range up to which the VLP-16's reflectivity is calibrated (independent of range), metres.
+pub const CALIBRATED_RANGE_M: f32 = 50.0;
+
+/// The calibrated reflectivity the sensor reports for `hit` at measured range `range`
+/// (`Intensity::Reflectivity`): 100 · ρ · |cos θ| · min(1, (50 m / r)²), rounded, for a
+/// diffuse surface; 100 · ρ up to 255 for a retroreflector (ρ > 1).
+pub fn reflectivity_reading(hit: &crate::world::Hit, range: f32) -> f32 {
+    let rho = hit.reflectivity;
+    if rho > 1.0 {
+        return (100.0 * rho).round().min(255.0);
+    }
+    let falloff = (CALIBRATED_RANGE_M / range.max(1e-3)).powi(2).min(1.0);
+    (100.0 * rho * hit.cos_incidence * falloff)
+        .round()
+        .clamp(0.0, 100.0)
+}
+
 fn to_f32(iso: &Isometry3<f64>) -> Isometry3<f32> {
     iso.cast::<f32>()
 }
@@ -168,14 +185,14 @@ impl Simulator {
             .iter()
             .map(|m| MoverModel {
                 name: m.name.clone(),
-                local: Placed::from_shape(&m.shape),
+                local: Placed::from_shape(&m.shape).with_reflectivity(m.reflectivity),
                 outline: footprint(&m.shape),
                 motion: Motion::new(&m.trajectory),
             })
             .collect();
         let mut sim = Simulator {
             scenario: scenario.clone(),
-            scene: Scene::new(&scenario.world),
+            scene: Scene::new(&scenario.world, scenario.seed),
             movers,
             ego: Motion::new(&scenario.ego.trajectory),
             attitude: scenario.ego.attitude,
@@ -266,7 +283,17 @@ impl Simulator {
     pub fn ego_pose(&self, t: f64) -> Isometry3<f64> {
         let state = self.ego.state(t);
         let (roll, pitch) = attitude(&self.attitude, &state);
-        ground_pose(&state, self.scene.ground_height(), roll, pitch)
+        let (z, grad) = self
+            .scene
+            .ground()
+            .smooth(state.position.x, state.position.y);
+        // The body follows the smooth ground's slope: pitch from the rise along the
+        // heading (uphill: nose up, negative pitch in REP-103), roll from the rise to the
+        // left (left side up: positive roll).
+        let (s, c) = state.yaw.sin_cos();
+        let ahead = grad[0] * c + grad[1] * s;
+        let left = -grad[0] * s + grad[1] * c;
+        ground_pose(&state, z, roll + left.atan(), pitch - ahead.atan())
     }
 
     fn estimated(&self, true_pose: &Isometry3<f64>, frame: usize) -> Isometry3<f64> {
@@ -283,6 +310,15 @@ impl Simulator {
         )
     }
 
+    /// A mover's frame: on the smooth ground under its reference point, level.
+    fn mover_pose(&self, state: &crate::motion::MotionState) -> Isometry3<f64> {
+        let (z, _) = self
+            .scene
+            .ground()
+            .smooth(state.position.x, state.position.y);
+        ground_pose(state, z, 0.0, 0.0)
+    }
+
     /// The movers' solids placed where they are at time `t` (for ground-truth rasters).
     pub fn movers_at(&self, t: f64) -> Vec<Placed> {
         let mut out = Vec::new();
@@ -293,22 +329,20 @@ impl Simulator {
     /// Movers placed at time `t` into `out` (cleared first).
     fn place_movers(&self, t: f64, out: &mut Vec<Placed>) {
         out.clear();
-        let g = self.scene.ground_height();
         out.extend(self.movers.iter().map(|m| {
-            let pose = to_f32(&ground_pose(&m.motion.state(t), g, 0.0, 0.0));
+            let pose = to_f32(&self.mover_pose(&m.motion.state(t)));
             m.local.moved(&pose)
         }));
     }
 
     /// Ground truth of all movers at time `t`.
     pub fn mover_truth(&self, t: f64) -> Vec<MoverTruth> {
-        let g = self.scene.ground_height();
         self.movers
             .iter()
             .enumerate()
             .map(|(id, m)| {
                 let state = m.motion.state(t);
-                let pose = to_f32(&ground_pose(&state, g, 0.0, 0.0));
+                let pose = to_f32(&self.mover_pose(&state));
                 MoverTruth {
                     id,
                     name: m.name.clone(),
@@ -367,7 +401,7 @@ impl Simulator {
         if !p.skew {
             self.place_movers(time, &mut frozen_movers);
         }
-        let want_normal = matches!(p.intensity, Intensity::Incidence);
+        let want_normal = matches!(p.intensity, Intensity::Incidence | Intensity::Reflectivity);
         let seed = self.scenario.seed;
 
         let cast_chunk = |chunk: usize,
@@ -414,6 +448,7 @@ impl Simulator {
                         if measured >= p.min_range && measured <= p.max_range {
                             ranges[c * LASERS + laser] = measured;
                             intensity[c * LASERS + laser] = match p.intensity {
+                                Intensity::Reflectivity => reflectivity_reading(&hit, measured),
                                 Intensity::Constant(v) => v,
                                 Intensity::Incidence => 255.0 * hit.cos_incidence,
                             };

@@ -98,6 +98,98 @@ impl Checker {
         true
     }
 
+    /// A surface reflectivity: 0–1 diffuse, up to 2.55 retroreflective.
+    fn reflectivity(&mut self, path: &str, v: f32) -> bool {
+        self.range(
+            path,
+            v,
+            0.0,
+            2.55,
+            "a reflectivity in [0, 2.55] (0–1 diffuse, above 1 a retroreflector)",
+        )
+    }
+
+    /// The ground model's fields.
+    fn ground(&mut self, path: &str, g: &crate::scenario::Ground) -> bool {
+        let mut ok = true;
+        for (axis, v) in ["0", "1"].iter().zip(g.slope) {
+            ok &= self.range(
+                &format!("{path}.slope.{axis}"),
+                v,
+                -0.3,
+                0.3,
+                "a slope within ±0.3 (rise per metre)",
+            );
+        }
+        if let Some(cb) = &g.camber {
+            let p = format!("{path}.camber");
+            ok &= self.coord(&format!("{p}.center.0"), cb.center[0]);
+            ok &= self.coord(&format!("{p}.center.1"), cb.center[1]);
+            ok &= self.finite(&format!("{p}.heading"), cb.heading, 360.0);
+            ok &= self.range(
+                &format!("{p}.slope"),
+                cb.slope,
+                0.0,
+                0.2,
+                "a cross slope in [0, 0.2]",
+            );
+            ok &= self.positive(&format!("{p}.half_width"), cb.half_width, 1000.0);
+        }
+        if let Some(r) = &g.relief {
+            let p = format!("{path}.relief");
+            ok &= self.range(
+                &format!("{p}.rms"),
+                r.rms,
+                0.0,
+                0.5,
+                "an RMS height in [0, 0.5] m",
+            );
+            ok &= self.range(
+                &format!("{p}.wavelength"),
+                r.wavelength,
+                0.05,
+                1000.0,
+                "a wavelength in [0.05, 1000] m",
+            );
+            if !(1..=8).contains(&r.octaves) {
+                self.fail(
+                    format!("{p}.octaves"),
+                    format!("expected a count in 1..=8, found {}", r.octaves),
+                );
+                ok = false;
+            }
+        }
+        for (i, cb) in g.curbs.iter().enumerate() {
+            let p = format!("{path}.curbs[{i}]");
+            for (name, pt) in [("from", cb.from), ("to", cb.to)] {
+                ok &= self.coord(&format!("{p}.{name}.0"), pt[0]);
+                ok &= self.coord(&format!("{p}.{name}.1"), pt[1]);
+            }
+            ok &= self.range(
+                &format!("{p}.height"),
+                cb.height,
+                0.01,
+                1.0,
+                "a height in [0.01, 1] m",
+            );
+            ok &= self.range(
+                &format!("{p}.width"),
+                cb.width,
+                0.01,
+                5.0,
+                "a width in [0.01, 5] m",
+            );
+            if ok && (cb.from[0] - cb.to[0]).hypot(cb.from[1] - cb.to[1]) < 0.01 {
+                self.fail(
+                    format!("{p}.to"),
+                    "expected an end at least 1 cm from `from`",
+                );
+                ok = false;
+            }
+        }
+        ok & self.reflectivity(&format!("{path}.reflectivity"), g.reflectivity)
+    }
+
     fn shape(&mut self, path: &str, shape: &Shape) -> bool {
         match *shape {
             Shape::Box {
@@ -347,15 +439,18 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
             format!("expected a finite time, found {}", num64(s.start_time)),
         );
     }
-    let ground_ok = c.coord("world.ground_height", s.world.ground_height);
+    let ground_ok = c.coord("world.ground_height", s.world.ground_height)
+        & c.ground("world.ground", &s.world.ground);
     let mut objects_ok = ground_ok;
     for (i, o) in s.world.objects.iter().enumerate() {
         objects_ok &= c.shape(&format!("world.objects[{i}].shape"), &o.shape);
+        c.reflectivity(&format!("world.objects[{i}].reflectivity"), o.reflectivity);
     }
     let mut movers_ok = Vec::new();
     for (i, m) in s.movers.iter().enumerate() {
         let a = c.shape(&format!("movers[{i}].shape"), &m.shape);
         let b = c.trajectory(&format!("movers[{i}].trajectory"), &m.trajectory);
+        c.reflectivity(&format!("movers[{i}].reflectivity"), m.reflectivity);
         movers_ok.push(a && b);
     }
     let ego_ok = c.trajectory("ego.trajectory", &s.ego.trajectory);
@@ -555,7 +650,7 @@ fn sample_times(sim: &Simulator) -> Vec<f64> {
 fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
     let sim = Simulator::new(s);
     let world = sim.scene();
-    let g = f64::from(s.world.ground_height);
+    let ground = world.ground();
     let objects = &s.world.objects;
     let mut mover_hit = vec![false; s.movers.len()];
     let mut sensor_hit = vec![false; s.sensors.len()];
@@ -600,6 +695,7 @@ fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
                 continue;
             }
             let p = ego * Point3::from(l.position.map(f64::from));
+            let g = ground.height(p.x, p.y).0;
             if p.z <= g {
                 sensor_hit[i] = true;
                 c.fail(
@@ -619,7 +715,7 @@ fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
         }
         if !base_hit {
             let base = ego.translation.vector;
-            let p = Point3::new(base.x as f32, base.y as f32, (g + 0.1) as f32);
+            let p = Point3::new(base.x as f32, base.y as f32, (base.z + 0.1) as f32);
             if let Some(what) = inside(&p) {
                 base_hit = true;
                 c.fail(

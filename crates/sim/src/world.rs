@@ -1,8 +1,10 @@
 //! The scene geometry and its ray casts.
 //!
 //! Static objects become parry3d shapes indexed by one parry [`Bvh`] (built once, PLOC
-//! strategy, which parry recommends for ray casting). The ground is an infinite plane
-//! intersected analytically, so the most common hit costs a division. Movers are few; they
+//! strategy, which parry recommends for ray casting). The ground ([`crate::ground`]) is an
+//! infinite plane intersected analytically — the most common hit costs a division — or, with
+//! slope, crown or relief, a height field met by a bracketed Newton search; curbs are boxes
+//! on it, tested directly. Movers are few; they
 //! are placed at the query time and tested directly after an AABB check.
 //!
 //! Why parry and not rapier's query pipeline: a plain parry BVH measured several times faster
@@ -17,6 +19,7 @@ use parry3d::query::RayCast;
 use parry3d::shape::{Capsule, Cone, Cuboid, Cylinder, Shape as ParryShape};
 
 use crate::fastcast::{self, SlabRay};
+use crate::ground::GroundSurface;
 use crate::scenario::{self, Shape};
 
 /// A parry primitive (static dispatch on the hot path).
@@ -87,6 +90,8 @@ pub struct Placed {
     pub zup: Isometry3<f32>,
     /// Bounding box in the placing frame.
     pub aabb: Aabb,
+    /// Reflectivity of the surface (see `scenario::Object::reflectivity`).
+    pub reflectivity: f32,
 }
 
 fn yaw_rotation(deg: f32) -> UnitQuaternion<f32> {
@@ -149,12 +154,19 @@ impl Placed {
             pose,
             zup,
             aabb,
+            reflectivity: 0.5,
         }
+    }
+
+    /// The same primitive with surface reflectivity `r`.
+    pub fn with_reflectivity(mut self, r: f32) -> Placed {
+        self.reflectivity = r;
+        self
     }
 
     /// The same primitive carried by a frame at `frame_pose`.
     pub fn moved(&self, frame_pose: &Isometry3<f32>) -> Placed {
-        Placed::new(self.solid, frame_pose * self.pose)
+        Placed::new(self.solid, frame_pose * self.pose).with_reflectivity(self.reflectivity)
     }
 
     /// Distance along `ray` to the first hit within `max`, if any.
@@ -244,6 +256,22 @@ pub fn footprint(shape: &Shape) -> Vec<Point2<f32>> {
     }
 }
 
+/// Reflectivity of curbs (concrete).
+pub const CURB_REFLECTIVITY: f32 = 0.3;
+
+/// A curb as a box standing on the smooth ground at its middle.
+fn curb(c: &scenario::Curb, ground: &GroundSurface) -> Placed {
+    let (a, b) = (c.from, c.to);
+    let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let z = ground.smooth(f64::from(mid[0]), f64::from(mid[1])).0 as f32;
+    Placed::from_shape(&Shape::Box {
+        center: [mid[0], mid[1], z + c.height / 2.0],
+        half_extents: [dx.hypot(dy) / 2.0, c.width / 2.0, c.height / 2.0],
+        yaw: dy.atan2(dx).to_degrees(),
+    })
+}
+
 /// The result of one ray cast.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
@@ -251,35 +279,51 @@ pub struct Hit {
     pub range: f32,
     /// |cos| of the angle between the ray and the surface normal (1 head-on).
     pub cos_incidence: f32,
+    /// Reflectivity of the surface hit.
+    pub reflectivity: f32,
 }
 
-/// The static scene: ground plane plus BVH-indexed primitives.
+/// The static scene: the ground surface, its curbs, and BVH-indexed primitives.
 #[derive(Debug, Clone)]
 pub struct Scene {
-    ground_height: f32,
+    ground: GroundSurface,
+    curbs: Vec<Placed>,
     objects: Vec<Placed>,
     bvh: Bvh,
 }
 
 impl Scene {
-    /// Builds the static scene of a (validated) scenario world.
-    pub fn new(world: &scenario::World) -> Scene {
+    /// Builds the static scene of a (validated) scenario world; `seed` draws its relief.
+    pub fn new(world: &scenario::World, seed: u64) -> Scene {
         let objects: Vec<Placed> = world
             .objects
             .iter()
-            .map(|o| Placed::from_shape(&o.shape))
+            .map(|o| Placed::from_shape(&o.shape).with_reflectivity(o.reflectivity))
             .collect();
         let aabbs: Vec<Aabb> = objects.iter().map(|o| o.aabb).collect();
+        let ground = GroundSurface::new(world, seed);
+        let curbs = world
+            .ground
+            .curbs
+            .iter()
+            .map(|c| curb(c, &ground).with_reflectivity(CURB_REFLECTIVITY))
+            .collect();
         Scene {
-            ground_height: world.ground_height,
+            ground,
+            curbs,
             bvh: Bvh::from_leaves(BvhBuildStrategy::Ploc, &aabbs),
             objects,
         }
     }
 
-    /// Height of the ground plane.
-    pub fn ground_height(&self) -> f32 {
-        self.ground_height
+    /// The ground surface.
+    pub fn ground(&self) -> &GroundSurface {
+        &self.ground
+    }
+
+    /// The curbs, placed on the ground.
+    pub fn curbs(&self) -> &[Placed] {
+        &self.curbs
     }
 
     /// The placed static objects, in scenario order.
@@ -378,22 +422,37 @@ impl Scene {
     ) -> Option<Hit> {
         let mut best = max_range;
         let mut cos_incidence = 1.0;
+        let mut reflectivity = self.ground.reflectivity;
         let mut found = false;
-        // Ground plane z = ground_height, analytically.
-        if ray.dir.z < -1e-9 {
-            let t = (self.ground_height - ray.origin.z) / ray.dir.z;
-            if (0.0..best).contains(&t) {
-                best = t;
-                cos_incidence = -ray.dir.z;
-                found = true;
-            }
+        if let Some((t, cos)) = self.ground.cast(&ray.origin, &ray.dir, best) {
+            best = t;
+            cos_incidence = cos;
+            found = true;
         }
         let slab = SlabRay::new(ray.origin, ray.dir);
+        for c in &self.curbs {
+            if slab.enter_box(&c.aabb.mins, &c.aabb.maxs, best) == f32::MAX {
+                continue;
+            }
+            if let Some(t) = c.cast(ray, best) {
+                if t < best {
+                    best = t;
+                    found = true;
+                    reflectivity = c.reflectivity;
+                    if want_normal {
+                        cos_incidence = c
+                            .cast_with_normal(ray, max_range)
+                            .map_or(1.0, |(_, n)| n.dot(&ray.dir).abs());
+                    }
+                }
+            }
+        }
         if !self.objects.is_empty() {
             if let Some((leaf, t)) = statics(&slab, best) {
                 if t < best {
                     best = t;
                     found = true;
+                    reflectivity = self.objects[leaf as usize].reflectivity;
                     if want_normal {
                         cos_incidence = self.objects[leaf as usize]
                             .cast_with_normal(ray, max_range)
@@ -410,6 +469,7 @@ impl Scene {
                 if t < best {
                     best = t;
                     found = true;
+                    reflectivity = m.reflectivity;
                     if want_normal {
                         cos_incidence = m
                             .cast_with_normal(ray, max_range)
@@ -421,6 +481,7 @@ impl Scene {
         found.then_some(Hit {
             range: best,
             cos_incidence,
+            reflectivity,
         })
     }
 }

@@ -419,3 +419,67 @@ fn pcd_round_trip_keeps_every_point() {
     assert!((back.viewpoint.translation.vector.z - 1.9).abs() < 1e-6);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn returns_lie_on_a_rough_sloped_cambered_ground_and_the_car_rides_it() {
+    // A 2 % slope along x, a crowned road along x, 2 cm relief; the car drives up the slope.
+    let s = scenario(
+        r#"name: "t", duration: 0.3, seed: 5,
+        world: (ground: (slope: (0.02, 0), camber: Some((center: (0, 0), half_width: 4)),
+                         relief: Some((rms: 0.02, wavelength: 2))),
+                objects: [(name: "wall", shape: Box(center: (0, 12, 1), half_extents: (30, 0.1, 1)),
+                           reflectivity: 0.8)]),
+        ego: (trajectory: Waypoints(points: [(x: 0, y: 1), (x: 50, y: 1)], speed: 5)),
+        sensors: [(name: "s", position: (0, 0, 1.9), range_noise_std: 0)]"#,
+    );
+    let sim = Simulator::new(&s);
+    let ground = sim.scene().ground();
+    for k in 0..sim.frame_count() {
+        let frame = sim.frame(k);
+        // base_link on the smooth ground, pitched nose-up by atan(0.02) (negative pitch),
+        // and rolled by the crown: 1 m left of the centre line the road falls to the left
+        // by 2 %, left side down (negative roll).
+        let p = frame.ego_true.translation.vector;
+        let (z, _) = ground.smooth(f64::from(p.x), f64::from(p.y));
+        assert!((f64::from(p.z) - z).abs() < 1e-5);
+        let (roll, pitch, _) = frame.ego_true.rotation.euler_angles();
+        assert!((f64::from(pitch) + 0.02f64.atan()).abs() < 1e-5, "{pitch}");
+        assert!((f64::from(roll) + 0.02f64.atan()).abs() < 1e-5, "{roll}");
+        let scan = &frame.scans[0];
+        let (mut on_ground, mut on_wall) = (0, 0);
+        let (mut ground_sum, mut wall_sum) = (0.0, 0.0);
+        for i in 0..scan.len() {
+            let q = scan.points_in_world[i];
+            let (h, _) = ground.height(f64::from(q.x), f64::from(q.y));
+            if (q.y - 11.9).abs() < 1e-3 {
+                on_wall += 1;
+                // White paint (0.8) seen at incidence θ: 100 · 0.8 · |cos θ|.
+                assert!(scan.intensity[i] <= 80.0);
+                wall_sum += scan.intensity[i];
+            } else if (f64::from(q.z) - h).abs() < 1e-3 {
+                on_ground += 1;
+                // Asphalt (0.12) at incidence θ within the calibrated 50 m.
+                assert!(scan.intensity[i] <= 12.0, "{}", scan.intensity[i]);
+                ground_sum += scan.intensity[i];
+            }
+        }
+        // Every return is on the ground or on the wall (the search's tolerance is 0.1 mm).
+        assert!(
+            on_ground > 10_000 && on_wall > 1_000,
+            "{on_ground} {on_wall}"
+        );
+        assert_eq!(on_ground + on_wall, scan.len());
+        // Materials tell apart: the wall reads brighter than the road on average.
+        assert!(wall_sum / on_wall as f32 > 3.0 * ground_sum / on_ground as f32);
+    }
+    // The relief is there: ground heights above the smooth surface spread by ~2 cm.
+    let frame = sim.frame(0);
+    let dev: Vec<f64> = frame.scans[0]
+        .points_in_world
+        .iter()
+        .map(|q| f64::from(q.z) - ground.smooth(f64::from(q.x), f64::from(q.y)).0)
+        .filter(|d| d.abs() < 0.2)
+        .collect();
+    let rms = (dev.iter().map(|d| d * d).sum::<f64>() / dev.len() as f64).sqrt();
+    assert!(rms > 0.01 && rms < 0.03, "{rms}");
+}
