@@ -1,9 +1,12 @@
 //! Criterion benchmarks of the simulator.
 //!
-//! `frame/urban_static` — one two-sensor frame (2 × 28,800 rays) of the bundled street scene
-//! at full VLP-16 resolution, at three points of the drive. Target (issue 2): ≤ 5 ms per
-//! frame on a 2-core machine, i.e. ≥ 11.5 M rays/s. `frame/open_ground` is the same rig on
-//! empty ground, the floor set by the per-ray work that does not depend on the scene.
+//! `frame/urban_static` — one two-sensor frame (2 × 1809 × 16 rays) of the bundled street
+//! scene at full VLP-16 resolution, at three points of the drive, as bundled: ground relief,
+//! crown and curbs, materials, skew. Target (issue 12): ≤ 5 ms per frame on a 2-core
+//! machine. `frame/urban_static_ideal` is the same scene idealised as before issue 12 — flat
+//! ground, no curbs, constant intensity, the world frozen at the frame time — the baseline
+//! measured in the same run. `frame/open_ground` is the rig on empty flat ground, the floor
+//! set by the per-ray work that does not depend on the scene.
 //! Run: `cargo bench -p dsgrid-sim --bench simulate`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -16,8 +19,15 @@ fn bundled(name: &str) -> Scenario {
 
 fn frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame");
+    let mut ideal = bundled("urban_static");
+    ideal.world.ground = Default::default();
+    for s in &mut ideal.sensors {
+        s.skew = false;
+        s.intensity = dsgrid_sim::scenario::Intensity::Constant(100.0);
+    }
     for (name, scenario) in [
         ("urban_static", bundled("urban_static")),
+        ("urban_static_ideal", ideal),
         ("open_ground", bundled("roll_turn")),
     ] {
         let sim = Simulator::new(&scenario);

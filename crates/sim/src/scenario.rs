@@ -448,7 +448,6 @@ pub enum Intensity {
     Incidence,
 }
 
-
 /// A Velodyne VLP-16 mounted on the ego vehicle (SPEC §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

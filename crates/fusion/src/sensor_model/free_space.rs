@@ -196,6 +196,105 @@ mod tests {
         }
         assert!(worst < 2e-5, "{worst}");
         assert_eq!(fast_atan2(0.0, 0.0), 0.0);
+        // The negative x axis is +π (as std's atan2(+0, x < 0)), not −π.
+        assert_eq!(fast_atan2(0.0, -1.0), std::f32::consts::PI);
+    }
+
+    #[test]
+    fn the_sweep_is_the_cells_in_front_of_each_columns_first_return() {
+        // A reference written plainly (std atan2 in f64, every cell of the grid) on a grid
+        // with an offset origin and a sensor away from it: obstacles at 6–9 m in some
+        // columns, ground returns out to 11 m in the others.
+        let g = GridGeometry {
+            origin_x: -7.3,
+            origin_y: 4.1,
+            resolution: 0.1,
+            width: 300,
+            height: 280,
+        };
+        let o = Point3::new(6.2f32, 16.7, 1.8);
+        let (mut points, mut labels) = (Vec::new(), Vec::new());
+        for k in 0..3600 {
+            // Between the 0.4° column edges, so both references bin every return alike.
+            let a = ((k as f32 + 0.5) * 0.1).to_radians();
+            let (r, label) = match k % 360 {
+                0..=59 => (6.0 + (k % 7) as f32 * 0.5, Label::Obstacle),
+                60..=89 => (4.0, Label::Dropped),
+                _ => (11.0 - (k % 5) as f32 * 0.3, Label::Ground),
+            };
+            points.push(Point3::new(o.x + r * a.cos(), o.y + r * a.sin(), 0.0));
+            labels.push(label);
+        }
+        let origins = [o];
+        let scan = ScanInput {
+            points: &points,
+            labels: &labels,
+            origins: &origins,
+            ground_z: 0.0,
+        };
+        let params = FreeSpaceParams {
+            azimuth_bins: 900,
+            margin: 0.3,
+            min_range: 1.0,
+            max_range: 10.0,
+            mass: 0.4,
+        };
+        let mut swept = Vec::new();
+        sweep_free_space(&params, &scan, &g, &mut swept);
+        // Reference.
+        let bins = params.azimuth_bins;
+        let bin = |dx: f64, dy: f64| {
+            let a = dy.atan2(dx) + std::f64::consts::PI;
+            ((a * bins as f64 / std::f64::consts::TAU) as usize).min(bins - 1)
+        };
+        let (ox, oy) = (f64::from(o.x), f64::from(o.y));
+        let mut obstacle = vec![f64::INFINITY; bins];
+        let mut ground = vec![0.0f64; bins];
+        for (p, l) in points.iter().zip(&labels) {
+            let (dx, dy) = (f64::from(p.x) - ox, f64::from(p.y) - oy);
+            let b = bin(dx, dy);
+            match l {
+                Label::Obstacle => obstacle[b] = obstacle[b].min(dx.hypot(dy)),
+                Label::Ground => ground[b] = ground[b].max(dx.hypot(dy)),
+                Label::Dropped => {}
+            }
+        }
+        let mut expected = Vec::new();
+        for iy in 0..g.height {
+            for ix in 0..g.width {
+                let dx = g.origin_x + (ix as f64 + 0.5) * 0.1 - ox;
+                let dy = g.origin_y + (iy as f64 + 0.5) * 0.1 - oy;
+                let d = dx.hypot(dy);
+                let b = bin(dx, dy);
+                let reach = if obstacle[b].is_finite() {
+                    obstacle[b] - 0.3
+                } else {
+                    ground[b]
+                }
+                .min(10.0);
+                if d >= 1.0 && d < reach {
+                    expected.push((iy * g.width + ix) as u32);
+                }
+            }
+        }
+        let got: Vec<u32> = swept.iter().map(|c| c.index).collect();
+        assert!(swept.iter().all(|c| c.mass == Mass::free(0.4)));
+        assert!(got.windows(2).all(|w| w[0] < w[1]));
+        // Cells on a column boundary or at a reach within float rounding may differ.
+        let missing = expected
+            .iter()
+            .filter(|i| got.binary_search(i).is_err())
+            .count();
+        let extra = got
+            .iter()
+            .filter(|i| expected.binary_search(i).is_err())
+            .count();
+        assert!(expected.len() > 20_000, "{}", expected.len());
+        assert!(
+            missing + extra < expected.len() / 500,
+            "{missing} missing, {extra} extra of {}",
+            expected.len()
+        );
     }
 
     #[test]
@@ -271,5 +370,23 @@ mod tests {
         assert!(at(5.0, 0.05).unwrap().occupied > 0.8);
         assert!((at(3.0, 0.05).unwrap().free - 0.5).abs() < 1e-12);
         assert!(out.windows(2).all(|w| w[0].index < w[1].index));
+        // A cell holding ground points inside the sweep combines both free masses; the
+        // wall cell keeps its obstacle mass unchanged.
+        let without = Vlp16Model {
+            params: Vlp16Params::default(),
+        };
+        let mut points_only = Vec::new();
+        without.measure(&scan, &g, &mut points_only);
+        let wall = g.index_of(5.0, 0.05).unwrap() as u32;
+        let only = |i: u32| points_only.iter().find(|c| c.index == i).unwrap().mass;
+        assert_eq!(at(5.0, 0.05).unwrap(), only(wall));
+        let ground_cell = g.index_of(-9.95, 0.05).unwrap() as u32;
+        let (x, y) = g.center_of(
+            ground_cell as usize % g.width,
+            ground_cell as usize / g.width,
+        );
+        let combined = only(ground_cell).dempster(&Mass::free(0.5)).mass;
+        assert!(only(ground_cell).free > 0.0 && is_free(x, y));
+        assert_eq!(at(x, y).unwrap(), combined);
     }
 }

@@ -252,6 +252,36 @@ mod tests {
     }
 
     #[test]
+    fn mean_alpha_md_averages_the_footprint_rate_over_ground_distances() {
+        // The mean over ground distances 2, 2.1, …, 30 m of α_MD at the beam range
+        // √(d² + h²), summed here term by term.
+        let (h, delta, area) = (1.9, 0.17, 0.01);
+        let terms: Vec<f64> = (0..=280)
+            .map(|k| {
+                let d = 2.0 + 0.1 * f64::from(k);
+                alpha_md((d * d + h * h).sqrt(), h, delta, area)
+            })
+            .collect();
+        let reference = terms.iter().sum::<f64>() / terms.len() as f64;
+        let mean = mean_alpha_md(2.0, 30.0, h, delta, area);
+        assert!((mean - reference).abs() < 1e-12, "{mean} vs {reference}");
+        // The rate falls with distance, so the mean lies between its ends.
+        assert!(mean < terms[0] && mean > terms[280]);
+        // Another span: 5–6 m in 10 steps.
+        let five: f64 = (0..=10)
+            .map(|k| {
+                let d = 5.0 + 0.1 * f64::from(k);
+                alpha_md((d * d + h * h).sqrt(), h, delta, area)
+            })
+            .sum::<f64>()
+            / 11.0;
+        assert!((mean_alpha_md(5.0, 6.0, h, delta, area) - five).abs() < 1e-12);
+        // A single distance: that distance's rate.
+        let one = alpha_md((16.0f64 + h * h).sqrt(), h, delta, area);
+        assert!((mean_alpha_md(4.0, 4.0, h, delta, area) - one).abs() < 1e-12);
+    }
+
+    #[test]
     fn bpa_table_for_given_counts() {
         let p = Vlp16Params::default();
         let ln_a = 0.9f64.ln();
