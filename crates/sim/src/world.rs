@@ -67,6 +67,55 @@ impl Solid {
         }
     }
 
+    /// Outward unit normal at a point `p` on the surface, in the z-up frame, in closed form
+    /// (of the face, side, cap or sphere nearest to `p`).
+    fn normal_zup(&self, p: &Point3<f32>) -> Vector3<f32> {
+        let unit = |v: Vector3<f32>| v.try_normalize(1e-12).unwrap_or_else(Vector3::z);
+        match self {
+            Solid::Cuboid(s) => {
+                let h = s.half_extents;
+                let r = [p.x / h.x, p.y / h.y, p.z / h.z].map(f32::abs);
+                let axis = if r[0] >= r[1] && r[0] >= r[2] {
+                    0
+                } else if r[1] >= r[2] {
+                    1
+                } else {
+                    2
+                };
+                let mut n = Vector3::zeros();
+                n[axis] = p[axis].signum();
+                n
+            }
+            Solid::Cylinder(s) => {
+                let rho = p.x.hypot(p.y);
+                if s.half_height - p.z.abs() < s.radius - rho {
+                    Vector3::new(0.0, 0.0, p.z.signum())
+                } else {
+                    unit(Vector3::new(p.x, p.y, 0.0))
+                }
+            }
+            Solid::Cone(s) => {
+                // Side ρ = k (h − z), apex at z = h, base disc at z = −h.
+                let k = s.radius / (2.0 * s.half_height);
+                let rho = p.x.hypot(p.y);
+                let side = (rho - k * (s.half_height - p.z)).abs() / (1.0 + k * k).sqrt();
+                if (p.z + s.half_height).abs() < side {
+                    -Vector3::z()
+                } else if rho < 1e-9 {
+                    Vector3::z()
+                } else {
+                    unit(Vector3::new(p.x / rho, p.y / rho, k))
+                }
+            }
+            Solid::Capsule(s) => {
+                let (a, b) = (s.segment.a, s.segment.b);
+                let ab = b - a;
+                let u = ((p - a).dot(&ab) / ab.norm_squared().max(1e-12)).clamp(0.0, 1.0);
+                unit(p - (a + ab * u))
+            }
+        }
+    }
+
     fn cast_local_normal(&self, ray: &Ray, max: f32) -> Option<(f32, Vector3<f32>)> {
         let hit = match self {
             Solid::Cuboid(s) => s.cast_local_ray_and_get_normal(ray, max, true),
@@ -180,6 +229,12 @@ impl Placed {
         let local = ray.inverse_transform_by(&self.pose);
         let (t, n) = self.solid.cast_local_normal(&local, max)?;
         Some((t, self.pose.rotation * n))
+    }
+
+    /// Outward unit normal at a point on the surface (placing frame), in closed form.
+    pub fn normal_at(&self, point: &Point3<f32>) -> Vector3<f32> {
+        let local = self.zup.inverse_transform_point(point);
+        self.zup.rotation * self.solid.normal_zup(&local)
     }
 
     /// Whether this primitive and `other` overlap.
@@ -424,10 +479,19 @@ impl Scene {
         let mut cos_incidence = 1.0;
         let mut reflectivity = self.ground.reflectivity;
         let mut found = false;
-        if let Some((t, cos)) = self.ground.cast(&ray.origin, &ray.dir, best) {
-            best = t;
-            cos_incidence = cos;
-            found = true;
+        // A flat ground is cast first (a division) and bounds the object search; a shaped
+        // ground is bounded first by its envelope — the ray is under it by `exit` — and cast
+        // last, within the nearest object's range (often not at all: a wall is nearer).
+        let flat = self.ground.is_flat();
+        if flat {
+            if let Some((t, cos)) = self.ground.cast(&ray.origin, &ray.dir, best) {
+                best = t;
+                cos_incidence = cos;
+                found = true;
+            }
+        } else if let Some(exit) = self.ground.exit_bound(&ray.origin, &ray.dir) {
+            // Slightly beyond, so that a ground hit at the bound itself is not cut off.
+            best = best.min(exit * (1.0 + 1e-4) + 1e-4);
         }
         let slab = SlabRay::new(ray.origin, ray.dir);
         for c in &self.curbs {
@@ -440,9 +504,7 @@ impl Scene {
                     found = true;
                     reflectivity = c.reflectivity;
                     if want_normal {
-                        cos_incidence = c
-                            .cast_with_normal(ray, max_range)
-                            .map_or(1.0, |(_, n)| n.dot(&ray.dir).abs());
+                        cos_incidence = c.normal_at(&ray.point_at(t)).dot(&ray.dir).abs();
                     }
                 }
             }
@@ -455,8 +517,9 @@ impl Scene {
                     reflectivity = self.objects[leaf as usize].reflectivity;
                     if want_normal {
                         cos_incidence = self.objects[leaf as usize]
-                            .cast_with_normal(ray, max_range)
-                            .map_or(1.0, |(_, n)| n.dot(&ray.dir).abs());
+                            .normal_at(&ray.point_at(t))
+                            .dot(&ray.dir)
+                            .abs();
                     }
                 }
             }
@@ -471,10 +534,18 @@ impl Scene {
                     found = true;
                     reflectivity = m.reflectivity;
                     if want_normal {
-                        cos_incidence = m
-                            .cast_with_normal(ray, max_range)
-                            .map_or(1.0, |(_, n)| n.dot(&ray.dir).abs());
+                        cos_incidence = m.normal_at(&ray.point_at(t)).dot(&ray.dir).abs();
                     }
+                }
+            }
+        }
+        if !flat {
+            if let Some((t, cos)) = self.ground.cast(&ray.origin, &ray.dir, best.min(max_range)) {
+                if t < best || !found {
+                    best = t;
+                    cos_incidence = cos;
+                    reflectivity = self.ground.reflectivity;
+                    found = true;
                 }
             }
         }
@@ -483,5 +554,72 @@ impl Scene {
             cos_incidence,
             reflectivity,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn closed_form_normals_agree_with_parry() {
+        let shapes = [
+            Shape::Box {
+                center: [1.0, 2.0, 0.8],
+                half_extents: [1.5, 0.6, 0.8],
+                yaw: 30.0,
+            },
+            Shape::Cylinder {
+                base: [-1.0, 0.5, 0.0],
+                radius: 0.7,
+                height: 2.0,
+            },
+            Shape::Cone {
+                base: [0.5, -1.0, 0.0],
+                radius: 0.9,
+                height: 1.2,
+            },
+            Shape::Capsule {
+                a: [-1.0, -1.0, 0.5],
+                b: [1.5, 0.5, 1.5],
+                radius: 0.4,
+            },
+        ];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for shape in &shapes {
+            let placed = Placed::from_shape(shape);
+            let (mut hits, mut agree) = (0, 0);
+            for _ in 0..4000 {
+                let origin = Point3::new(
+                    rng.random_range(-6.0..6.0),
+                    rng.random_range(-6.0..6.0),
+                    rng.random_range(-1.0..4.0),
+                );
+                let target = placed.aabb.center()
+                    + Vector3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    );
+                let dir = (target - origin).normalize();
+                let ray = Ray::new(origin, dir);
+                let Some((t, n)) = placed.cast_with_normal(&ray, 50.0) else {
+                    continue;
+                };
+                if t == 0.0 {
+                    continue;
+                }
+                hits += 1;
+                let ours = placed.normal_at(&ray.point_at(t));
+                assert!((ours.norm() - 1.0).abs() < 1e-4);
+                // Edges and rims have two normals; away from them they agree.
+                if (ours - n).norm() < 5e-2 {
+                    agree += 1;
+                }
+            }
+            assert!(hits > 1000, "{shape:?}: {hits}");
+            assert!(agree * 100 >= hits * 97, "{shape:?}: {agree} of {hits}");
+        }
     }
 }
