@@ -36,6 +36,7 @@
 //! assert_eq!(frame.scans[0].len(), 7 * 1809);
 //! ```
 
+pub mod body;
 pub mod error;
 pub mod export;
 pub mod fastcast;

@@ -369,7 +369,8 @@ impl Motion {
     }
 }
 
-/// Roll and pitch in radians of a body in a given motion state.
+/// Roll and pitch in radians of a body in a given motion state (`Suspension`: 0 here; its
+/// attitude depends on the history, see `body::BodyMotion`).
 pub fn attitude(attitude: &Attitude, state: &MotionState) -> (f64, f64) {
     match *attitude {
         Attitude::Level => (0.0, 0.0),
@@ -379,6 +380,8 @@ pub fn attitude(attitude: &Attitude, state: &MotionState) -> (f64, f64) {
             let roll = (rad(gain) * state.lateral_acceleration()).clamp(-max, max);
             (roll, 0.0)
         }
+        // Integrated over the run by `body::BodyMotion`, not a function of one state.
+        Attitude::Suspension(_) => (0.0, 0.0),
     }
 }
 

@@ -381,13 +381,71 @@ pub enum Attitude {
         pitch: f32,
     },
     /// The body rolls with the lateral acceleration v·ω of the path (thesis Fig. 4.6):
-    /// roll = gain · a_lat, clamped to ±max.
+    /// roll = gain · a_lat, clamped to ±max, instantly (an idealisation: a step in the
+    /// path's curvature steps the roll between two frames).
     LateralAcceleration {
         /// Roll per lateral acceleration in degrees per m/s² (≥ 0).
         gain: f32,
         /// Largest roll magnitude in degrees (> 0).
         max: f32,
     },
+    /// A body on springs (see [`Suspension`]): roll and pitch follow the lateral and
+    /// longitudinal acceleration through a damped second-order lag, plus vibration.
+    Suspension(Suspension),
+}
+
+/// The suspension model of `Attitude::Suspension` (the simulator's `body` module).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suspension {
+    /// Steady-state roll per lateral acceleration, degrees per m/s² (default 0.4, a
+    /// passenger car's ~4°/g; 0–5). Positive: the body rolls outwards.
+    #[serde(default = "default_roll_gain")]
+    pub roll_gain: f32,
+    /// Steady-state pitch per longitudinal acceleration, degrees per m/s² (default 0.25;
+    /// 0–5): nose up when speeding up, down when braking.
+    #[serde(default = "default_pitch_gain")]
+    pub pitch_gain: f32,
+    /// Natural frequency of the body's roll and pitch, Hz (default 1.5; 0.3–10).
+    #[serde(default = "default_body_hz")]
+    pub frequency_hz: f32,
+    /// Damping ratio (default 0.5; 0.05–2).
+    #[serde(default = "default_damping")]
+    pub damping: f32,
+    /// Vibration of the body (default none).
+    #[serde(default)]
+    pub vibration: Option<Vibration>,
+}
+
+/// Body vibration: per axis, seeded sines in a frequency band with a stated total RMS.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vibration {
+    /// RMS of roll and of pitch, degrees (default 0.03; 0–2).
+    #[serde(default = "default_vibration_rms")]
+    pub rms_deg: f32,
+    /// Frequency band (low, high) in Hz (default (8, 20); 0 < low ≤ high ≤ 200).
+    #[serde(default = "default_vibration_band")]
+    pub band_hz: [f32; 2],
+}
+
+fn default_roll_gain() -> f32 {
+    0.4
+}
+fn default_pitch_gain() -> f32 {
+    0.25
+}
+fn default_body_hz() -> f32 {
+    1.5
+}
+fn default_damping() -> f32 {
+    0.5
+}
+fn default_vibration_rms() -> f32 {
+    0.03
+}
+fn default_vibration_band() -> [f32; 2] {
+    [8.0, 20.0]
 }
 
 /// Error model of the estimated ego pose.

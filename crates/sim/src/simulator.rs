@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
+use crate::body::BodyMotion;
 use crate::lidar::{Firing, FrameRays, LASERS, RINGS};
 use crate::motion::{attitude, ground_pose, Motion};
 use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Vlp16};
@@ -123,6 +124,7 @@ pub struct Simulator {
     movers: Vec<MoverModel>,
     ego: Motion,
     attitude: Attitude,
+    body: Option<BodyMotion>,
     sensors: Vec<SensorRig>,
     firing: Firing,
     pose_offsets: Vec<PoseOffset>,
@@ -196,6 +198,20 @@ impl Simulator {
             movers,
             ego: Motion::new(&scenario.ego.trajectory),
             attitude: scenario.ego.attitude,
+            body: match &scenario.ego.attitude {
+                Attitude::Suspension(s) => {
+                    let ego = Motion::new(&scenario.ego.trajectory);
+                    let t0 = scenario.start_time;
+                    Some(BodyMotion::new(
+                        s,
+                        &ego,
+                        t0,
+                        t0 + scenario.duration,
+                        scenario.seed,
+                    ))
+                }
+                _ => None,
+            },
             sensors,
             firing,
             pose_offsets: Vec::new(),
@@ -282,7 +298,10 @@ impl Simulator {
     /// True pose of `base_link` at scenario time `t`.
     pub fn ego_pose(&self, t: f64) -> Isometry3<f64> {
         let state = self.ego.state(t);
-        let (roll, pitch) = attitude(&self.attitude, &state);
+        let (roll, pitch) = match &self.body {
+            Some(body) => body.at(t),
+            None => attitude(&self.attitude, &state),
+        };
         let (z, grad) = self
             .scene
             .ground()

@@ -482,6 +482,66 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
                 "a largest roll in (0, 45]°",
             );
         }
+        Attitude::Suspension(sp) => {
+            let p = "ego.attitude";
+            c.range(
+                &format!("{p}.roll_gain"),
+                sp.roll_gain,
+                0.0,
+                5.0,
+                "a gain in [0, 5] °/(m/s²)",
+            );
+            c.range(
+                &format!("{p}.pitch_gain"),
+                sp.pitch_gain,
+                0.0,
+                5.0,
+                "a gain in [0, 5] °/(m/s²)",
+            );
+            c.range(
+                &format!("{p}.frequency_hz"),
+                sp.frequency_hz,
+                0.3,
+                10.0,
+                "a frequency in [0.3, 10] Hz",
+            );
+            c.range(
+                &format!("{p}.damping"),
+                sp.damping,
+                0.05,
+                2.0,
+                "a damping ratio in [0.05, 2]",
+            );
+            if let Some(v) = sp.vibration {
+                c.range(
+                    &format!("{p}.vibration.rms_deg"),
+                    v.rms_deg,
+                    0.0,
+                    2.0,
+                    "an RMS in [0, 2]°",
+                );
+                let [lo, hi] = v.band_hz;
+                if c.range(
+                    &format!("{p}.vibration.band_hz.0"),
+                    lo,
+                    1e-3,
+                    200.0,
+                    "a frequency in (0, 200] Hz",
+                ) && c.range(
+                    &format!("{p}.vibration.band_hz.1"),
+                    hi,
+                    1e-3,
+                    200.0,
+                    "a frequency in (0, 200] Hz",
+                ) && hi < lo
+                {
+                    c.fail(
+                        format!("{p}.vibration.band_hz"),
+                        format!("expected low ≤ high, found ({}, {})", num(lo), num(hi)),
+                    );
+                }
+            }
+        }
     }
     if let Some((position_std, yaw_std)) = s.ego.pose_error.stds() {
         c.range(
