@@ -19,3 +19,21 @@ pub fn estimated_world_points(scan: &Scan) -> WorldScan {
 pub fn estimated_scans(frame: &Frame) -> Vec<WorldScan> {
     frame.scans.iter().map(estimated_world_points).collect()
 }
+
+/// The scans with the self-filter applied (the same points every algorithm gets).
+pub fn self_filtered(
+    scans: Vec<WorldScan>,
+    filter: &dsgrid_fusion::self_filter::SelfFilter,
+) -> Vec<WorldScan> {
+    if filter.is_off() {
+        return scans;
+    }
+    scans
+        .into_iter()
+        .map(|(points, origin)| {
+            let (mut kept, mut origins) = (Vec::new(), Vec::new());
+            filter.apply(&points, &origin, &mut kept, &mut origins);
+            (kept, origin)
+        })
+        .collect()
+}

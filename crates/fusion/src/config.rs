@@ -103,6 +103,8 @@ pub struct PipelineConfig {
     pub log_odds: LogOddsParams,
     /// Z-difference detector baseline.
     pub zdiff_detector: ZDiffDetectorParams,
+    /// The vehicle's own returns dropped before separation (default off).
+    pub self_filter: crate::self_filter::SelfFilter,
 }
 
 /// Largest grid-centre coordinate accepted, metres.
@@ -223,6 +225,7 @@ impl Rules<'_> {
 pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, FusionError> {
     let text = dsgrid_io::read::without_bom(text);
     ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str(text)
         .map_err(|e| FusionError::Syntax {
             file: file.to_string(),
@@ -277,6 +280,12 @@ impl PipelineConfig {
         }
         r.coordinate(g.center_x, "grid.center_x")?;
         r.coordinate(g.center_y, "grid.center_y")?;
+        r.check(
+            (0.0..=50.0).contains(&self.self_filter.min_range),
+            "self_filter.min_range",
+            "a range in [0, 50] m",
+            self.self_filter.min_range,
+        )?;
         r.band(&self.ground.band, "ground.band")?;
         r.positive(f64::from(self.ground.zdiff.lambda), "ground.zdiff.lambda")?;
         let rs = &self.ground.ransac;

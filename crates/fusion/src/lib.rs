@@ -59,6 +59,7 @@ pub mod map_server;
 pub mod mass;
 mod pipeline;
 pub mod rng;
+pub mod self_filter;
 pub mod sensor_model;
 
 pub use cell_mass::CellMass;

@@ -1,11 +1,12 @@
-//! The DS mapping pipeline of one scan — ground separation, sensor model, Dempster fusion
-//! — and the factories that build a config's separator and sensor model.
+//! The DS mapping pipeline of one scan — self-filter, ground separation, sensor model,
+//! Dempster fusion — and the factories that build a config's separator and sensor model.
 
 use nalgebra::Point3;
 
 use crate::cell_mass::CellMass;
 use crate::evidential::{EvidentialGrid, FuseStats};
 use crate::ground::{CubicFilter, GroundMethod, GroundSeparator, Label, RansacPlane, ZDifference};
+use crate::self_filter::SelfFilter;
 use crate::sensor_model::{FaultTolerant, ScanInput, SensorModel, Vlp16Model};
 use crate::{GridGeometry, PipelineConfig};
 
@@ -48,6 +49,9 @@ pub struct Pipeline {
     separator: Box<dyn GroundSeparator>,
     model: Box<dyn SensorModel>,
     ground_z: f32,
+    self_filter: SelfFilter,
+    /// The scan's points and origins after the self-filter (reused buffers).
+    kept: (Vec<Point3<f32>>, Vec<Point3<f32>>),
     labels: Vec<Label>,
     measurement: Vec<CellMass>,
 }
@@ -60,6 +64,8 @@ impl Pipeline {
             separator: separator(config, &geometry),
             model: sensor_model(config),
             ground_z: config.ground.band.ground_z,
+            self_filter: config.self_filter,
+            kept: (Vec::new(), Vec::new()),
             labels: Vec::new(),
             measurement: Vec::new(),
         }
@@ -83,6 +89,14 @@ impl Pipeline {
         origins: &[Point3<f32>],
         out: &mut Vec<CellMass>,
     ) {
+        let mut kept = std::mem::take(&mut self.kept);
+        let (points, origins) = if self.self_filter.is_off() {
+            (points, origins)
+        } else {
+            self.self_filter
+                .apply(points, origins, &mut kept.0, &mut kept.1);
+            (kept.0.as_slice(), kept.1.as_slice())
+        };
         self.separator.separate(points, &mut self.labels);
         let scan = ScanInput {
             points,
@@ -91,6 +105,7 @@ impl Pipeline {
             ground_z: self.ground_z,
         };
         self.model.measure(&scan, self.grid.geometry(), out);
+        self.kept = kept;
     }
 
     /// Fuses a measurement (sorted by cell) into the grid.

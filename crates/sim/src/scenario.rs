@@ -364,6 +364,11 @@ pub struct Ego {
     /// cubic ground filter (Fig. 4.6) appears with a planar estimate.
     #[serde(default)]
     pub planar_estimate: bool,
+    /// The vehicle's own body in `base_link`, which the sensors see where it is in their
+    /// view (default none: the sensors see through their vehicle). A box from the bumpers
+    /// to the roof is typical; the pipeline's `self_filter` drops its returns.
+    #[serde(default)]
+    pub body: Option<Shape>,
 }
 
 /// Roll/pitch model of the vehicle body.

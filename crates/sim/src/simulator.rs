@@ -125,6 +125,8 @@ pub struct Simulator {
     ego: Motion,
     attitude: Attitude,
     body: Option<BodyMotion>,
+    /// The ego's own body in `base_link` (paint: reflectivity 0.3).
+    ego_body: Option<Placed>,
     sensors: Vec<SensorRig>,
     firing: Firing,
     pose_offsets: Vec<PoseOffset>,
@@ -136,6 +138,9 @@ const CHUNK_COLUMNS: usize = 60;
 /// Random stream tags, so that different uses of the seed never share draws.
 const STREAM_RAYS: u64 = 1;
 const STREAM_POSE: u64 = 2;
+
+/// Reflectivity of the ego vehicle's body (car paint).
+pub const EGO_REFLECTIVITY: f32 = 0.3;
 
 /// Range up to which the VLP-16's reflectivity is calibrated (independent of range), metres.
 pub const CALIBRATED_RANGE_M: f32 = 50.0;
@@ -198,6 +203,11 @@ impl Simulator {
             movers,
             ego: Motion::new(&scenario.ego.trajectory),
             attitude: scenario.ego.attitude,
+            ego_body: scenario
+                .ego
+                .body
+                .as_ref()
+                .map(|b| Placed::from_shape(b).with_reflectivity(EGO_REFLECTIVITY)),
             body: match &scenario.ego.attitude {
                 Attitude::Suspension(s) => {
                     let ego = Motion::new(&scenario.ego.trajectory);
@@ -419,6 +429,7 @@ impl Simulator {
         let mut frozen_movers = Vec::new();
         if !p.skew {
             self.place_movers(time, &mut frozen_movers);
+            frozen_movers.extend(self.ego_body.iter().map(|b| b.moved(&to_f32(ego))));
         }
         let want_normal = matches!(p.intensity, Intensity::Incidence | Intensity::Reflectivity);
         let seed = self.scenario.seed;
@@ -435,8 +446,11 @@ impl Simulator {
                 let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &tag));
                 let (pose, movers) = if p.skew {
                     let t = time + rays.time_offset(step, 0);
-                    poses[c] = to_f32(&(self.ego_pose(t) * sensor.mount));
+                    let ego_t = self.ego_pose(t);
+                    poses[c] = to_f32(&(ego_t * sensor.mount));
                     self.place_movers(t, &mut movers_now);
+                    let ego_t = to_f32(&ego_t);
+                    movers_now.extend(self.ego_body.iter().map(|b| b.moved(&ego_t)));
                     (poses[c], movers_now.as_slice())
                 } else {
                     (world_from_sensor, frozen_movers.as_slice())

@@ -678,6 +678,20 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
             ),
         );
     }
+    if let Some(body) = &s.ego.body {
+        if c.shape("ego.body", body) && c.errors.is_empty() {
+            let placed = crate::world::Placed::from_shape(body);
+            for (i, l) in s.sensors.iter().enumerate() {
+                let p = nalgebra::Point3::from(l.position);
+                if placed.contains(&p) {
+                    c.fail(
+                        format!("sensors[{i}].position"),
+                        "the sensor is inside the ego's body (ego.body): mount it on or above the body",
+                    );
+                }
+            }
+        }
+    }
     // Geometric rules need every number to be sane first: a field that failed its own
     // rule is not used by a later one.
     if c.errors.is_empty() && objects_ok {

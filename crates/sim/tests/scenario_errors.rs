@@ -358,3 +358,31 @@ fn failed_fields_are_not_reused_and_numbers_read_well() {
     let bom = format!("\u{feff}{VALID}");
     assert!(load(&bom).is_ok());
 }
+
+/// The README's scenario example is a scenario `dsgrid check` accepts, and optional fields
+/// may be written with or without `Some(…)`.
+#[test]
+fn the_readme_example_loads_and_optionals_need_no_some() {
+    let readme = include_str!("../../../README.md");
+    let start = readme
+        .find("## Scenario format")
+        .expect("the README's scenario section");
+    let block = &readme[start..];
+    let open = block.find("```ron\n").expect("a ron block") + "```ron\n".len();
+    let text = &block[open..open + block[open..].find("```").unwrap()];
+    let s = Scenario::from_bytes(text.as_bytes(), "README.md").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.name, "demo");
+    assert!(s.world.ground.relief.is_some() && !s.world.ground.curbs.is_empty());
+    for speed in ["1.2", "Some(1.2)"] {
+        let t = format!(
+            r#"Scenario(name: "t", duration: 0.2,
+            ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 5, y: 0, speed: {speed})], speed: 1)),
+            sensors: [(name: "s", position: (0, 0, 1.9))])"#
+        );
+        let s =
+            Scenario::from_bytes(t.as_bytes(), "t.ron").unwrap_or_else(|e| panic!("{speed}: {e}"));
+        // The resolved scenario written back reads back the same.
+        let again = Scenario::from_bytes(s.to_ron().as_bytes(), "again.ron").unwrap();
+        assert_eq!(again, s);
+    }
+}

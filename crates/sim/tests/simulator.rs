@@ -483,3 +483,42 @@ fn returns_lie_on_a_rough_sloped_cambered_ground_and_the_car_rides_it() {
     let rms = (dev.iter().map(|d| d * d).sum::<f64>() / dev.len() as f64).sqrt();
     assert!(rms > 0.01 && rms < 0.03, "{rms}");
 }
+
+#[test]
+fn the_sensors_see_their_own_vehicle_body() {
+    let body = "body: Some(Box(center: (1.2, 0, 0.75), half_extents: (2.3, 0.9, 0.75)))";
+    let s = scenario(&format!(
+        r#"name: "t", duration: 0.2,
+        ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 20, y: 0)], speed: 3), {body}),
+        sensors: [(name: "s", position: (1.2, 0.7, 1.9), pitch: 4, range_noise_std: 0)]"#
+    ));
+    let sim = Simulator::new(&s);
+    for k in 0..sim.frame_count() {
+        let frame = sim.frame(k);
+        let scan = &frame.scans[0];
+        let inv = frame.ego_true.inverse();
+        let on_body: Vec<usize> = (0..scan.len())
+            .filter(|&i| {
+                let p = inv * scan.points_in_world[i];
+                (p.x - 1.2).abs() <= 2.301 && p.y.abs() <= 0.901 && (p.z - 0.75).abs() <= 0.751
+            })
+            .collect();
+        // The roof and bonnet hide the near ground: thousands of returns on the body, all
+        // within 3.6 m of the sensor (its farthest corner).
+        assert!(on_body.len() > 1_000, "{}", on_body.len());
+        assert!(on_body.iter().all(|&i| scan.range[i] < 3.6));
+    }
+    // A sensor inside the body is an error that names it.
+    let bad = format!(
+        r#"Scenario(name: "t", duration: 0.2,
+        ego: (trajectory: Stationary((x: 0, y: 0)), {body}),
+        sensors: [(name: "s", position: (1.2, 0.7, 1.2))])"#
+    );
+    let e = Scenario::from_bytes(bad.as_bytes(), "b.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("sensors[0].position") && e.contains("ego.body"),
+        "{e}"
+    );
+}

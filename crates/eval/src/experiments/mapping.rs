@@ -168,7 +168,7 @@ pub fn run(
     let mut gif = Vec::new();
     for k in 0..n {
         let frame = sim.frame(k);
-        let clouds = bridge::estimated_scans(&frame);
+        let clouds = bridge::self_filtered(bridge::estimated_scans(&frame), &config.self_filter);
         for (points, origin) in &clouds {
             ds_mean.add_scan(points, origin);
             ds_pp.add_scan(points, origin);
