@@ -37,3 +37,19 @@ pub fn self_filtered(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_sweeps_default_columns_are_the_simulators_firing_cycles() {
+        let firing = dsgrid_sim::lidar::Firing::new(10.0);
+        assert_eq!(
+            dsgrid_fusion::sensor_model::VLP16_COLUMNS,
+            firing.max_columns()
+        );
+        assert_eq!(
+            dsgrid_fusion::sensor_model::FreeSpaceParams::default().azimuth_bins,
+            firing.max_columns()
+        );
+    }
+}

@@ -23,7 +23,7 @@ use crate::mass::Mass;
 pub struct FreeSpaceParams {
     /// m(F) given to a swept cell per scan, in (0, 1) (default 0.5).
     pub mass: f64,
-    /// Azimuth columns per revolution (default 1800, the VLP-16's at 10 Hz).
+    /// Azimuth columns per revolution (default [`VLP16_COLUMNS`]).
     pub azimuth_bins: usize,
     /// Distance kept before the first obstacle return, metres (default 0.3).
     pub margin: f64,
@@ -37,13 +37,18 @@ impl Default for FreeSpaceParams {
     fn default() -> Self {
         FreeSpaceParams {
             mass: 0.5,
-            azimuth_bins: 1800,
+            azimuth_bins: VLP16_COLUMNS,
             margin: 0.3,
             min_range: 1.0,
             max_range: 40.0,
         }
     }
 }
+
+/// Firing cycles per turn of a VLP-16 at 10 Hz, ⌈1 / (10 Hz · 55.296 µs)⌉ = 1809: the
+/// sweep's default columns, one per firing cycle. (The simulator's `lidar::Firing` is the
+/// source; a test in dsgrid-eval, which sees both crates, checks that they agree.)
+pub const VLP16_COLUMNS: usize = 1809;
 
 /// atan2 to within 2e-5 rad (a minimax polynomial on [0, 1] plus octant folding): the free
 /// space sweep evaluates it once per cell in range.
