@@ -172,10 +172,10 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
             "{truth}"
         );
     }
-    // Roll: the cubic filter sees several times the false obstacles RANSAC sees. (Since the
-    // body rolls through a suspension and the sweep is skewed, RANSAC sees some too: in the
-    // quick run 32,716 cell-frames against the cubic filter's 250,378; the claim's verdict
-    // is checked against the CSV in `check_roll_claim`.)
+    // Roll: the cubic filter sees an order of magnitude more false obstacles than RANSAC.
+    // (Since the body rolls through a suspension and the sweep is skewed, RANSAC sees a few
+    // too: in the quick run 1,388 cell-frames against the cubic filter's 21,432; the claim's
+    // verdict is checked against the CSV in `check_roll_claim`.)
     let (_, rows) = csv(&root.join("roll_turn/false_obstacles.csv"));
     let sum = |c: usize| {
         rows.iter()
@@ -183,7 +183,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
             .sum::<f64>()
     };
     assert!(
-        sum(3) > 3.0 * (sum(4) + 1.0),
+        sum(3) > 10.0 * (sum(4) + 1.0),
         "cubic {} vs ransac {}",
         sum(3),
         sum(4)

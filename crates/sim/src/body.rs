@@ -76,17 +76,16 @@ impl BodyMotion {
         };
         let steps = ((end - start) / STEP_S).ceil().max(0.0) as usize + 2;
         let mut samples = Vec::with_capacity(steps);
-        // At rest in the steady state of the first time, its speed change taken forward (a
-        // drive that starts at full speed at the first time starts level).
-        let first = {
-            let dv = (ego.state(start + STEP_S).velocity.norm() - ego.state(start).velocity.norm())
-                / STEP_S;
-            let a = |v: f64| v.clamp(-MAX_ACCELERATION, MAX_ACCELERATION);
-            [
-                k_roll * a(ego.state(start).lateral_acceleration()),
-                -k_pitch * a(dv),
-            ]
-        };
+        // At rest in the steady state of the first time's turn, level in pitch (a drive that
+        // starts at full speed squats from level, as its 1 g start pulse says).
+        let first = [
+            k_roll
+                * ego
+                    .state(start)
+                    .lateral_acceleration()
+                    .clamp(-MAX_ACCELERATION, MAX_ACCELERATION),
+            0.0,
+        ];
         let (mut x, mut v) = (first, [0.0; 2]);
         for k in 0..steps {
             samples.push(x.map(|a| a as f32));
