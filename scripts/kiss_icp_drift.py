@@ -2,7 +2,8 @@
 """Runs KISS-ICP (Vizzo et al. 2023; `pip install kiss-icp`, default settings) on the clouds of
 one sensor of a `dsgrid simulate` folder and compares its trajectory with the sensor's true
 one (the clouds' VIEWPOINT). Prints one CSV line:
-folder,sensor,frames,true_path_m,estimated_path_m,ratio,final_position_error_m
+folder,sensor,frames,true_path_m,estimated_path_m,ratio,final_position_error_m,end_displacement_ratio
+(the last is |estimated end − start| / |true end − start|: 1 when the client tracks the drive)
 With DROP_BELOW_Z_M, returns below that world height are left out (the ground ablation).
 
 The clouds are read by this script's own PCD parser (binary, the fields dsgrid writes);
@@ -80,7 +81,11 @@ def main(folder, sensor, drop_ground_below=None):
     length = lambda p: float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
     true_len, est_len = length(truth), length(estimate)
     error = float(np.linalg.norm(truth[-1] - estimate[-1]))
-    print(f"{folder},{sensor},{len(files)},{true_len:.2f},{est_len:.2f},{est_len / max(true_len, 1e-9):.3f},{error:.2f}")
+    reach = float(np.linalg.norm(estimate[-1] - estimate[0]) / max(np.linalg.norm(truth[-1] - truth[0]), 1e-9))
+    print(
+        f"{folder},{sensor},{len(files)},{true_len:.2f},{est_len:.2f},"
+        f"{est_len / max(true_len, 1e-9):.3f},{error:.2f},{reach:.3f}"
+    )
 
 
 if __name__ == "__main__":

@@ -290,6 +290,9 @@ impl GroundSurface {
         }
         .clamp(a, b);
         let mut gradient = None;
+        // Newton while it converges: a step that leaves the bracket, or does not halve the
+        // step before the last (Newton cycling on a wavy surface), is a bisection instead.
+        let (mut step, mut step_before) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..MAX_ITERATIONS {
             let (f, fp, g) = at(t, &full);
             if f.abs() < HIT_TOLERANCE_M {
@@ -302,11 +305,15 @@ impl GroundSurface {
                 b = t;
             }
             let newton = t - f / fp;
-            t = if fp < 0.0 && newton > a && newton < b {
-                newton
-            } else {
-                0.5 * (a + b)
-            };
+            let next =
+                if fp < 0.0 && newton > a && newton < b && (newton - t).abs() < 0.5 * step_before {
+                    newton
+                } else {
+                    0.5 * (a + b)
+                };
+            step_before = step;
+            step = (next - t).abs();
+            t = next;
             if b - a < HIT_TOLERANCE_M {
                 break;
             }

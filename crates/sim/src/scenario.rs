@@ -369,6 +369,21 @@ pub struct Ego {
     /// to the roof is typical; the pipeline's `self_filter` drops its returns.
     #[serde(default)]
     pub body: Option<Shape>,
+    /// Distance from the rear axle (under `base_link`) to the front axle, metres (default
+    /// 2.7; 0.5–10): with `track`, where the wheels meet the ground, which sets the body's
+    /// height and its road-induced pitch and roll.
+    #[serde(default = "default_wheelbase")]
+    pub wheelbase: f32,
+    /// Distance between the left and right wheels, metres (default 1.6; 0.5–5).
+    #[serde(default = "default_track")]
+    pub track: f32,
+}
+
+fn default_wheelbase() -> f32 {
+    2.7
+}
+fn default_track() -> f32 {
+    1.6
 }
 
 /// Roll/pitch model of the vehicle body.

@@ -312,17 +312,35 @@ impl Simulator {
             Some(body) => body.at(t),
             None => attitude(&self.attitude, &state),
         };
-        let (z, grad) = self
-            .scene
-            .ground()
-            .smooth(state.position.x, state.position.y);
-        // The body follows the smooth ground's slope: pitch from the rise along the
-        // heading (uphill: nose up, negative pitch in REP-103), roll from the rise to the
-        // left (left side up: positive roll).
+        let (z, road_roll, road_pitch) = self.on_wheels(&state);
+        ground_pose(&state, z, roll + road_roll, pitch + road_pitch)
+    }
+
+    /// Where the ground puts the body: the height of `base_link` (on the ground under the
+    /// rear axle) and the roll and pitch of the plane through the four wheel contacts
+    /// (rear axle under `base_link`, front axle `wheelbase` ahead, wheels `track` apart),
+    /// on the ground with its relief: uphill is nose up (negative pitch, REP-103), ground
+    /// rising to the left is left side up (positive roll).
+    fn on_wheels(&self, state: &crate::motion::MotionState) -> (f64, f64, f64) {
+        let ground = self.scene.ground();
+        let (x, y) = (state.position.x, state.position.y);
+        if ground.is_flat() {
+            return (ground.base_height(), 0.0, 0.0);
+        }
         let (s, c) = state.yaw.sin_cos();
-        let ahead = grad[0] * c + grad[1] * s;
-        let left = -grad[0] * s + grad[1] * c;
-        ground_pose(&state, z, roll + left.atan(), pitch - ahead.atan())
+        let (wb, half) = (
+            f64::from(self.scenario.ego.wheelbase),
+            f64::from(self.scenario.ego.track) / 2.0,
+        );
+        let at = |ahead: f64, left: f64| {
+            ground
+                .height(x + ahead * c - left * s, y + ahead * s + left * c)
+                .0
+        };
+        let (rl, rr, fl, fr) = (at(0.0, half), at(0.0, -half), at(wb, half), at(wb, -half));
+        let pitch = -((fl + fr - rl - rr) / 2.0 / wb).atan();
+        let roll = ((fl + rl - fr - rr) / 2.0 / (2.0 * half)).atan();
+        ((rl + rr) / 2.0, roll, pitch)
     }
 
     fn estimated(&self, true_pose: &Isometry3<f64>, frame: usize) -> Isometry3<f64> {
@@ -396,8 +414,18 @@ impl Simulator {
         let time = self.frame_time(index);
         let ego = self.ego_pose(time);
         let ego_est = self.estimated(&ego, index);
+        // The sensors share the firing clock: one ego pose per column serves them all.
+        let rays = FrameRays::new(&self.firing, index);
+        let column_ego: Vec<Isometry3<f64>> = if self.sensors.iter().any(|s| s.params.skew) {
+            (0..rays.columns())
+                .into_par_iter()
+                .map(|c| self.ego_pose(time + rays.time_offset(c, 0)))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let scans = (0..self.sensors.len())
-            .map(|s| self.scan(index, time, s, &ego, &ego_est))
+            .map(|s| self.scan(index, time, s, (&ego, &ego_est), &rays, &column_ego))
             .collect();
         Frame {
             index,
@@ -414,12 +442,12 @@ impl Simulator {
         frame: usize,
         time: f64,
         sensor_index: usize,
-        ego: &Isometry3<f64>,
-        ego_est: &Isometry3<f64>,
+        (ego, ego_est): (&Isometry3<f64>, &Isometry3<f64>),
+        rays: &FrameRays,
+        column_ego: &[Isometry3<f64>],
     ) -> Scan {
         let sensor = &self.sensors[sensor_index];
         let p = &sensor.params;
-        let rays = FrameRays::new(&self.firing, frame);
         let steps = rays.columns();
         let direction = |i: usize| rays.direction(i / LASERS, i % LASERS).cast::<f32>();
         let world_from_sensor = to_f32(&(ego * sensor.mount));
@@ -446,7 +474,7 @@ impl Simulator {
                 let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &tag));
                 let (pose, movers) = if p.skew {
                     let t = time + rays.time_offset(step, 0);
-                    let ego_t = self.ego_pose(t);
+                    let ego_t = column_ego[step];
                     poses[c] = to_f32(&(ego_t * sensor.mount));
                     self.place_movers(t, &mut movers_now);
                     let ego_t = to_f32(&ego_t);

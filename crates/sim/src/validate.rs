@@ -678,6 +678,14 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
             ),
         );
     }
+    c.range(
+        "ego.wheelbase",
+        s.ego.wheelbase,
+        0.5,
+        10.0,
+        "a wheelbase in [0.5, 10] m",
+    );
+    c.range("ego.track", s.ego.track, 0.5, 5.0, "a track in [0.5, 5] m");
     if let Some(body) = &s.ego.body {
         if c.shape("ego.body", body) && c.errors.is_empty() {
             let placed = crate::world::Placed::from_shape(body);

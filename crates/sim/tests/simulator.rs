@@ -427,7 +427,7 @@ fn returns_lie_on_a_rough_sloped_cambered_ground_and_the_car_rides_it() {
         r#"name: "t", duration: 0.3, seed: 5,
         world: (ground: (slope: (0.02, 0), camber: Some((center: (0, 0), half_width: 4)),
                          relief: Some((rms: 0.02, wavelength: 2))),
-                objects: [(name: "wall", shape: Box(center: (0, 12, 1), half_extents: (30, 0.1, 1)),
+                objects: [(name: "wall", shape: Box(center: (0, 12, 1.5), half_extents: (30, 0.1, 1.5)),
                            reflectivity: 0.8)]),
         ego: (trajectory: Waypoints(points: [(x: 0, y: 1), (x: 50, y: 1)], speed: 5)),
         sensors: [(name: "s", position: (0, 0, 1.9), range_noise_std: 0)]"#,
@@ -436,15 +436,21 @@ fn returns_lie_on_a_rough_sloped_cambered_ground_and_the_car_rides_it() {
     let ground = sim.scene().ground();
     for k in 0..sim.frame_count() {
         let frame = sim.frame(k);
-        // base_link on the smooth ground, pitched nose-up by atan(0.02) (negative pitch),
-        // and rolled by the crown: 1 m left of the centre line the road falls to the left
-        // by 2 %, left side down (negative roll).
+        // base_link on the ground between the rear wheels; the body in the plane of its four
+        // wheel contacts (wheelbase 2.7 m, track 1.6 m): about −atan(0.02) of pitch up the
+        // slope and −atan(0.02) of roll on the crown's left half, plus the relief's share.
         let p = frame.ego_true.translation.vector;
-        let (z, _) = ground.smooth(f64::from(p.x), f64::from(p.y));
-        assert!((f64::from(p.z) - z).abs() < 1e-5);
+        let (x, y) = (f64::from(p.x), f64::from(p.y));
+        let h = |dx: f64, dy: f64| ground.height(x + dx, y + dy).0;
+        let (rl, rr, fl, fr) = (h(0.0, 0.8), h(0.0, -0.8), h(2.7, 0.8), h(2.7, -0.8));
+        assert!((f64::from(p.z) - (rl + rr) / 2.0).abs() < 1e-5);
         let (roll, pitch, _) = frame.ego_true.rotation.euler_angles();
-        assert!((f64::from(pitch) + 0.02f64.atan()).abs() < 1e-5, "{pitch}");
-        assert!((f64::from(roll) + 0.02f64.atan()).abs() < 1e-5, "{roll}");
+        let pitch_wheels = -((fl + fr - rl - rr) / 5.4).atan();
+        let roll_wheels = ((fl + rl - fr - rr) / 3.2).atan();
+        assert!((f64::from(pitch) - pitch_wheels).abs() < 1e-5, "{pitch}");
+        assert!((f64::from(roll) - roll_wheels).abs() < 1e-5, "{roll}");
+        assert!((f64::from(pitch) + 0.02f64.atan()).abs() < 0.02, "{pitch}");
+        assert!((f64::from(roll) + 0.02f64.atan()).abs() < 0.03, "{roll}");
         let scan = &frame.scans[0];
         let (mut on_ground, mut on_wall) = (0, 0);
         let (mut ground_sum, mut wall_sum) = (0.0, 0.0);
@@ -463,7 +469,8 @@ fn returns_lie_on_a_rough_sloped_cambered_ground_and_the_car_rides_it() {
                 ground_sum += scan.intensity[i];
             }
         }
-        // Every return is on the ground or on the wall (the search's tolerance is 0.1 mm).
+        // Every return is on the ground or on the wall's face (the search's tolerance is
+        // 0.5 mm; the wall is taller than the sensor, so its top is never seen).
         assert!(
             on_ground > 10_000 && on_wall > 1_000,
             "{on_ground} {on_wall}"
