@@ -135,18 +135,47 @@ impl BodyMotion {
 
     /// (roll, pitch) in radians at time `t` (held at the ends outside the run).
     pub fn at(&self, t: f64) -> (f64, f64) {
-        let u = ((t - self.start) / STEP_S).max(0.0);
-        let k = (u as usize).min(self.samples.len().saturating_sub(2));
-        let f = (u - k as f64).clamp(0.0, 1.0);
-        let (a, b) = (self.samples[k], self.samples[k + 1]);
-        let lerp = |i: usize| f64::from(a[i]) + f * f64::from(b[i] - a[i]);
+        let (r, p) = self.lag(t);
         let vib = |i: usize| -> f64 {
             self.tones[i]
                 .iter()
                 .map(|&(amp, w, phase)| amp * (w * t + phase).sin())
                 .sum()
         };
-        (lerp(0) + vib(0), lerp(1) + vib(1))
+        (r + vib(0), p + vib(1))
+    }
+
+    /// [`BodyMotion::at`] at the `n` times `t0 + k·dt`, the vibration's sines advanced by
+    /// rotation from one time to the next (one sine and cosine per tone, not per time: a
+    /// frame's firing columns are evenly spaced).
+    pub fn at_times(&self, t0: f64, dt: f64, n: usize) -> Vec<(f64, f64)> {
+        let mut out: Vec<(f64, f64)> = (0..n).map(|k| self.lag(t0 + k as f64 * dt)).collect();
+        for (axis, tones) in self.tones.iter().enumerate() {
+            for &(amp, w, phase) in tones {
+                let (mut s, mut c) = (w * t0 + phase).sin_cos();
+                let (sd, cd) = (w * dt).sin_cos();
+                for o in out.iter_mut() {
+                    let v = amp * s;
+                    if axis == 0 {
+                        o.0 += v;
+                    } else {
+                        o.1 += v;
+                    }
+                    (s, c) = (s * cd + c * sd, c * cd - s * sd);
+                }
+            }
+        }
+        out
+    }
+
+    /// The lag's (roll, pitch) at `t`, interpolated.
+    fn lag(&self, t: f64) -> (f64, f64) {
+        let u = ((t - self.start) / STEP_S).max(0.0);
+        let k = (u as usize).min(self.samples.len().saturating_sub(2));
+        let f = (u - k as f64).clamp(0.0, 1.0);
+        let (a, b) = (self.samples[k], self.samples[k + 1]);
+        let lerp = |i: usize| f64::from(a[i]) + f * f64::from(b[i] - a[i]);
+        (lerp(0), lerp(1))
     }
 }
 
@@ -273,6 +302,12 @@ mod tests {
         for ms in [r2, p2] {
             let rms = (ms / f64::from(n)).sqrt().to_degrees();
             assert!((rms / 0.05 - 1.0).abs() < 0.2, "{rms}");
+        }
+        // The series of a frame's columns is the same as pointwise.
+        let series = shaken.at_times(3.2, 55.296e-6, 1809);
+        for (k, v) in series.iter().enumerate().step_by(101) {
+            let (r, p) = shaken.at(3.2 + k as f64 * 55.296e-6);
+            assert!((v.0 - r).abs() < 1e-12 && (v.1 - p).abs() < 1e-12, "{k}");
         }
         let again = BodyMotion::new(&suspension(vib), &ego, 0.0, 30.0, 9);
         assert_eq!(again.at(7.3), shaken.at(7.3));

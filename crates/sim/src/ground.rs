@@ -36,6 +36,16 @@ const MAX_ITERATIONS: usize = 40;
 /// Stream tag of the relief's lattice values.
 const STREAM_RELIEF: u64 = 3;
 
+/// ⌊u⌋ for |u| < 2⁶³ without a libm call (`f64::floor` is one on baseline x86-64).
+fn floor(u: f64) -> i64 {
+    let i = u as i64;
+    if (i as f64) > u {
+        i - 1
+    } else {
+        i
+    }
+}
+
 /// Quintic fade 6u⁵ − 15u⁴ + 10u³ and its derivative.
 fn fade(u: f64) -> (f64, f64) {
     let u2 = u * u;
@@ -102,9 +112,8 @@ impl ReliefField {
         let (mut a, mut f) = (self.amplitude, self.frequency);
         for k in 0..self.octaves {
             let (u, v) = (x * f, y * f);
-            let (i, j) = (u.floor(), v.floor());
-            let (fu, fv) = (u - i, v - j);
-            let (i, j) = (i as i64, j as i64);
+            let (i, j) = (floor(u), floor(v));
+            let (fu, fv) = (u - i as f64, v - j as f64);
             let (v00, v10) = (self.lattice(k, i, j), self.lattice(k, i + 1, j));
             let (v01, v11) = (self.lattice(k, i, j + 1), self.lattice(k, i + 1, j + 1));
             let ((su, du), (sv, dv)) = (fade(fu), fade(fv));
@@ -241,13 +250,10 @@ impl GroundSurface {
         let o = origin.coords.map(f64::from);
         let d = dir.map(f64::from);
         // The ray's height above the surface at t, its derivative, and the gradient there.
-        let at = |t: f64, surface: &dyn Fn(f64, f64) -> (f64, [f64; 2])| {
-            let (x, y) = (o.x + t * d.x, o.y + t * d.y);
-            let (h, g) = surface(x, y);
-            (o.z + t * d.z - h, d.z - g[0] * d.x - g[1] * d.y, g)
-        };
-        let full = |x: f64, y: f64| self.height(x, y);
-        let smooth = |x: f64, y: f64| self.smooth(x, y);
+        let along =
+            |t: f64, (h, g): (f64, [f64; 2])| (o.z + t * d.z - h, d.z - g[0] * d.x - g[1] * d.y, g);
+        let at = |t: f64| along(t, self.height(o.x + t * d.x, o.y + t * d.y));
+        let at_smooth = |t: f64| along(t, self.smooth(o.x + t * d.x, o.y + t * d.y));
         // Height above the tilted plane along the ray: f0 + k·t.
         let f0 = o.z - (self.base + self.slope[0] * o.x + self.slope[1] * o.y);
         let k = d.z - self.slope[0] * d.x - self.slope[1] * d.y;
@@ -268,18 +274,18 @@ impl GroundSurface {
         let (mut a, mut b) = (enter, exit.min(max_t));
         // Above the surface at `enter` and below it at `exit` by the envelope, except where
         // the origin lies inside it or the range ends first.
-        if enter == 0.0 && at(0.0, &full).0 <= 0.0 {
+        if enter == 0.0 && at(0.0).0 <= 0.0 {
             // The origin is under the surface (a sensor is validated to be above it).
             return None;
         }
-        if exit > max_t && at(b, &full).0 > 0.0 {
+        if exit > max_t && at(b).0 > 0.0 {
             return None;
         }
         // Start from the smooth surface's crossing (one Newton step from the plane's, exact
         // within a piece of the crown): the relief then moves the root by centimetres.
         let mut t = if k < -1e-12 {
             let t1 = f0 / -k;
-            let (r, rp, _) = at(t1, &smooth);
+            let (r, rp, _) = at_smooth(t1);
             if rp < 0.0 {
                 t1 - r / rp
             } else {
@@ -294,7 +300,7 @@ impl GroundSurface {
         // step before the last (Newton cycling on a wavy surface), is a bisection instead.
         let (mut step, mut step_before) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..MAX_ITERATIONS {
-            let (f, fp, g) = at(t, &full);
+            let (f, fp, g) = at(t);
             if f.abs() < HIT_TOLERANCE_M {
                 gradient = Some(g);
                 break;
@@ -318,7 +324,7 @@ impl GroundSurface {
                 break;
             }
         }
-        let g = gradient.unwrap_or_else(|| at(t, &full).2);
+        let g = gradient.unwrap_or_else(|| at(t).2);
         let n = Vector3::new(-g[0], -g[1], 1.0).normalize();
         Some((t as f32, n.dot(&d).abs() as f32))
     }

@@ -307,11 +307,14 @@ impl Simulator {
 
     /// True pose of `base_link` at scenario time `t`.
     pub fn ego_pose(&self, t: f64) -> Isometry3<f64> {
+        let body = self.body.as_ref().map(|b| b.at(t));
+        self.ego_pose_with(t, body)
+    }
+
+    /// [`Simulator::ego_pose`] with the suspension's (roll, pitch) at `t` given.
+    fn ego_pose_with(&self, t: f64, body: Option<(f64, f64)>) -> Isometry3<f64> {
         let state = self.ego.state(t);
-        let (roll, pitch) = match &self.body {
-            Some(body) => body.at(t),
-            None => attitude(&self.attitude, &state),
-        };
+        let (roll, pitch) = body.unwrap_or_else(|| attitude(&self.attitude, &state));
         let (z, road_roll, road_pitch) = self.on_wheels(&state);
         ground_pose(&state, z, roll + road_roll, pitch + road_pitch)
     }
@@ -417,9 +420,18 @@ impl Simulator {
         // The sensors share the firing clock: one ego pose per column serves them all.
         let rays = FrameRays::new(&self.firing, index);
         let column_ego: Vec<Isometry3<f64>> = if self.sensors.iter().any(|s| s.params.skew) {
-            (0..rays.columns())
+            let n = rays.columns();
+            let t0 = time + rays.time_offset(0, 0);
+            let body = self
+                .body
+                .as_ref()
+                .map(|b| b.at_times(t0, crate::lidar::FIRING_CYCLE_S, n));
+            (0..n)
                 .into_par_iter()
-                .map(|c| self.ego_pose(time + rays.time_offset(c, 0)))
+                .map(|c| {
+                    let attitude = body.as_ref().map(|b| b[c]);
+                    self.ego_pose_with(time + rays.time_offset(c, 0), attitude)
+                })
                 .collect()
         } else {
             Vec::new()
