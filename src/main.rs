@@ -53,13 +53,17 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
-    /// Simulate a scenario: per frame one PCD per sensor, poses.csv, movers.csv.
+    /// Simulate a scenario: the clouds (PCD per frame and sensor, VLP-16 pcap per sensor,
+    /// KITTI folder per sensor), poses.csv, movers.csv.
     Simulate {
         /// Scenario file (RON).
         file: PathBuf,
         /// Output folder (created if missing).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Comma-separated output formats: pcd, pcap, kitti.
+        #[arg(long, value_name = "LIST", default_value = "pcd")]
+        format: String,
     },
     /// Run every experiment and write DIR/report.md and DIR/report.html.
     Reproduce {
@@ -120,9 +124,10 @@ fn check(files: &[PathBuf]) -> Result<()> {
     Ok(())
 }
 
-fn simulate(file: &Path, out: &Path, force: bool) -> Result<()> {
+fn simulate(file: &Path, out: &Path, format: &str, force: bool) -> Result<()> {
+    let formats = export::Formats::parse(format).map_err(|e| anyhow::anyhow!("--format: {e}"))?;
     let scenario = Scenario::load(file)?;
-    let bytes = export::estimated_bytes(&scenario);
+    let bytes = export::estimated_bytes_of(&scenario, &formats);
     let scans = (scenario.frame_count() * scenario.sensors.len()).max(1) as u64;
     dsgrid_io::budget::output(
         "the simulation output",
@@ -139,7 +144,7 @@ fn simulate(file: &Path, out: &Path, force: bool) -> Result<()> {
     let folder = outdir::claim(out, force)?;
     let sim = Simulator::new(&scenario);
     let bar = progress_bar(sim.frame_count(), &scenario.name);
-    export::write_simulation(&sim, out, |k| bar.set_position(k as u64))?;
+    export::write_simulation(&sim, out, &formats, |k| bar.set_position(k as u64))?;
     bar.finish_and_clear();
     folder.finish("simulate")?;
     println!(
@@ -290,7 +295,7 @@ fn run(cli: Cli) -> Result<()> {
     }
     match cli.command {
         Command::Check { files } => check(&files),
-        Command::Simulate { file, out } => simulate(&file, &out, cli.force),
+        Command::Simulate { file, out, format } => simulate(&file, &out, &format, cli.force),
         Command::Reproduce {
             out,
             only,

@@ -99,16 +99,85 @@ pub fn pcd_name(frame: usize, sensor: &str) -> String {
 /// Bytes of one point in a PCD file (`x y z intensity ring time`).
 pub const PCD_POINT_BYTES: u64 = 22;
 
-/// An upper bound of the bytes `dsgrid simulate` writes for `scenario`: every beam of every
-/// firing returns (a real scene returns fewer), plus 1 KiB of header per file and the CSV
-/// rows.
+/// An upper bound of the bytes `dsgrid simulate` writes for `scenario` as PCD: every beam of
+/// every firing returns (a real scene returns fewer), plus 1 KiB of header per file and the
+/// CSV rows.
 pub fn estimated_bytes(scenario: &crate::Scenario) -> u64 {
+    estimated_bytes_of(scenario, &Formats::default())
+}
+
+/// The output formats of `dsgrid simulate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Formats {
+    /// `pcd/<frame>_<sensor>.pcd` (the default).
+    pub pcd: bool,
+    /// `pcap/<sensor>.pcap`: VLP-16 UDP packets ([`crate::pcap_export`]).
+    pub pcap: bool,
+    /// `kitti/<sensor>/…`: a KITTI odometry sequence ([`crate::kitti_export`]).
+    pub kitti: bool,
+}
+
+impl Default for Formats {
+    fn default() -> Self {
+        Formats {
+            pcd: true,
+            pcap: false,
+            kitti: false,
+        }
+    }
+}
+
+impl Formats {
+    /// Parses a comma-separated list of `pcd`, `pcap`, `kitti`.
+    pub fn parse(list: &str) -> Result<Formats, String> {
+        let mut f = Formats {
+            pcd: false,
+            pcap: false,
+            kitti: false,
+        };
+        for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match name {
+                "pcd" => f.pcd = true,
+                "pcap" => f.pcap = true,
+                "kitti" => f.kitti = true,
+                other => {
+                    return Err(format!(
+                    "unknown format {other:?}; expected a comma-separated list of pcd, pcap, kitti"
+                ))
+                }
+            }
+        }
+        if !(f.pcd || f.pcap || f.kitti) {
+            return Err(
+                "no format given; expected a comma-separated list of pcd, pcap, kitti".into(),
+            );
+        }
+        Ok(f)
+    }
+}
+
+/// Bytes of one pcap record of a VLP-16 data packet: record header 16, frame headers 42,
+/// payload 1,206.
+pub const PCAP_PACKET_BYTES: u64 = 16 + 42 + 1206;
+
+/// An upper bound of the bytes `dsgrid simulate` writes for `scenario` in `formats`.
+pub fn estimated_bytes_of(scenario: &crate::Scenario, formats: &Formats) -> u64 {
     let hz = f64::from(scenario.rotation_hz());
     let firings = (1.0 / (hz * crate::lidar::FIRING_CYCLE_S)).ceil();
-    let per_scan = firings * crate::lidar::LASERS as f64 * PCD_POINT_BYTES as f64 + 1024.0;
-    let frames = scenario.frame_count() as f64;
-    let rows = frames * (200.0 + 150.0 * scenario.movers.len() as f64);
-    let total = frames * scenario.sensors.len() as f64 * per_scan + rows;
+    let rays = firings * crate::lidar::LASERS as f64;
+    let scans = scenario.frame_count() as f64 * scenario.sensors.len() as f64;
+    let mut per_scan = 0.0;
+    if formats.pcd {
+        per_scan += rays * PCD_POINT_BYTES as f64 + 1024.0;
+    }
+    if formats.pcap {
+        per_scan += (firings / 24.0 + 1.0) * PCAP_PACKET_BYTES as f64;
+    }
+    if formats.kitti {
+        per_scan += rays * 16.0 + 300.0;
+    }
+    let rows = scenario.frame_count() as f64 * (200.0 + 150.0 * scenario.movers.len() as f64);
+    let total = scans * per_scan + rows;
     if total < u64::MAX as f64 {
         total as u64
     } else {
@@ -116,30 +185,105 @@ pub fn estimated_bytes(scenario: &crate::Scenario) -> u64 {
     }
 }
 
-/// Simulates every frame and writes the output folder:
-/// `scenario.ron`, `pcd/<frame>_<sensor>.pcd`, `poses.csv`, `movers.csv`.
-/// `progress` is called after each frame with the number of frames done.
+/// Simulates every frame and writes the output folder: `scenario.ron`, `poses.csv`,
+/// `movers.csv` and the clouds in `formats`. `progress` is called after each frame with the
+/// number of frames done.
 pub fn write_simulation(
     sim: &Simulator,
     dir: &Path,
+    formats: &Formats,
     progress: impl Fn(usize),
 ) -> Result<(), OutputError> {
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |cause| OutputError::Io { path, cause }
+    };
     let pcd_dir = dir.join("pcd");
-    create_dir(&pcd_dir)?;
+    if formats.pcd {
+        create_dir(&pcd_dir)?;
+    }
     write_atomic(
         &dir.join("scenario.ron"),
         sim.scenario().to_ron().as_bytes(),
     )?;
+    let names: Vec<String> = sim
+        .scenario()
+        .sensors
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    // pcap: one stream per sensor into a temporary file, committed at the end.
+    let mut pcaps = Vec::new();
+    if formats.pcap {
+        create_dir(&dir.join("pcap"))?;
+        for (k, name) in names.iter().enumerate() {
+            let path = dir.join("pcap").join(format!("{name}.pcap"));
+            let tmp = dsgrid_io::temp::TempFile::new(&path);
+            let file = tmp.create().map_err(io(&path))?;
+            let stream = crate::pcap_export::PcapStream::new(
+                std::io::BufWriter::new(file),
+                k,
+                sim.firing(),
+                sim.scenario().start_time,
+            )
+            .map_err(io(&path))?;
+            pcaps.push((path, tmp, stream));
+        }
+    }
+    let kitti_dirs: Vec<std::path::PathBuf> =
+        names.iter().map(|n| dir.join("kitti").join(n)).collect();
+    if formats.kitti {
+        for d in &kitti_dirs {
+            create_dir(&d.join("velodyne"))?;
+        }
+    }
+    let mut kitti_poses = vec![String::new(); names.len()];
+    let mut kitti_times = String::new();
+    let mut first_poses = Vec::new();
     let mut poses = format!("{POSES_HEADER}\n");
     let mut movers = format!("{MOVERS_HEADER}\n");
     for k in 0..sim.frame_count() {
         let frame = sim.frame(k);
-        for scan in &frame.scans {
-            PcdCloud::from_scan(scan).write(&pcd_dir.join(pcd_name(k, &scan.sensor_name)))?;
+        let columns = {
+            let c = sim.firing().frame_cycles(k);
+            c.end - c.start
+        };
+        if k == 0 {
+            first_poses = frame.scans.iter().map(|s| s.world_from_sensor).collect();
+        }
+        for (s, scan) in frame.scans.iter().enumerate() {
+            if formats.pcd {
+                PcdCloud::from_scan(scan).write(&pcd_dir.join(pcd_name(k, &scan.sensor_name)))?;
+            }
+            if let Some((path, _, stream)) = pcaps.get_mut(s) {
+                stream.add_scan(scan, columns).map_err(io(path))?;
+            }
+            if formats.kitti {
+                let bin = kitti_dirs[s].join("velodyne").join(format!("{k:06}.bin"));
+                write_atomic(&bin, &crate::kitti_export::encode_bin(scan))?;
+                crate::kitti_export::pose_line(
+                    &mut kitti_poses[s],
+                    &first_poses[s],
+                    &scan.world_from_sensor,
+                );
+            }
+        }
+        if formats.kitti {
+            let _ = writeln!(kitti_times, "{:e}", frame.time - sim.frame_time(0));
         }
         pose_row(&mut poses, &frame);
         mover_rows(&mut movers, &frame);
         progress(k + 1);
+    }
+    for (path, tmp, stream) in pcaps {
+        stream.finish().map_err(io(&path))?;
+        tmp.commit().map_err(io(&path))?;
+    }
+    if formats.kitti {
+        for (d, p) in kitti_dirs.iter().zip(&kitti_poses) {
+            write_atomic(&d.join("poses.txt"), p.as_bytes())?;
+            write_atomic(&d.join("times.txt"), kitti_times.as_bytes())?;
+        }
     }
     write_atomic(&dir.join("poses.csv"), poses.as_bytes())?;
     write_atomic(&dir.join("movers.csv"), movers.as_bytes())

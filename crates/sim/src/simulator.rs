@@ -49,6 +49,10 @@ pub struct Scan {
     pub range: Vec<f32>,
     /// Intensity 0–255.
     pub intensity: Vec<f32>,
+    /// Firing column (cycle) of the return within the frame, from 0.
+    pub column: Vec<u16>,
+    /// Global index of the frame's first firing cycle ([`crate::lidar::Firing::frame_cycles`]).
+    pub first_cycle: u64,
 }
 
 impl Scan {
@@ -587,6 +591,8 @@ impl Simulator {
             },
             range: field(&|i| ranges[i]),
             intensity: field(&|i| intensity[i]),
+            column: hits.iter().map(|&i| (i as usize / LASERS) as u16).collect(),
+            first_cycle: rays.cycles.start,
         }
     }
 }

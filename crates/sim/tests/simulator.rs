@@ -529,3 +529,49 @@ fn the_sensors_see_their_own_vehicle_body() {
         "{e}"
     );
 }
+
+#[test]
+fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
+    use dsgrid_formats::vlp16::DataPacket;
+    use dsgrid_sim::pcap_export::{PcapStream, CYCLES_PER_PACKET};
+    let s = flat(1.9, "", "");
+    let sim = Simulator::new(&s);
+    let mut stream = PcapStream::new(Vec::new(), 0, sim.firing(), 0.0).unwrap();
+    let cycles = sim.firing().frame_cycles(0);
+    let scan = sim.frame(0).scans.remove(0);
+    stream.add_scan(&scan, cycles.end - cycles.start).unwrap();
+    let bytes = stream.finish().unwrap();
+    // 1809 cycles in 76 packets (75 full, the last partly filled) of 16 + 42 + 1206 bytes.
+    let packets = (cycles.end - cycles.start).div_ceil(CYCLES_PER_PACKET) as usize;
+    assert_eq!(packets, 76);
+    assert_eq!(bytes.len(), 24 + packets * (16 + 42 + 1206));
+    let mut distances = 0;
+    let mut previous: Option<DataPacket> = None;
+    for k in 0..packets {
+        let o = 24 + k * 1264;
+        let p = DataPacket::decode(&bytes[o + 16 + 42..o + 1264]).unwrap();
+        // Blocks two cycles apart: 2 × 0.199° clockwise.
+        for w in p.blocks.windows(2) {
+            let step = (i32::from(w[1].azimuth) - i32::from(w[0].azimuth)).rem_euclid(36_000);
+            assert!((39..=41).contains(&step), "packet {k}: {step}");
+        }
+        if let Some(q) = previous {
+            // 24 cycles of 55.296 µs: 1327 µs from packet to packet.
+            let dt = p.timestamp_us - q.timestamp_us;
+            assert!((1327..=1328).contains(&dt), "{dt}");
+        }
+        // On flat open ground the −15° laser (channel 0 and 16) returns at 1.9 / sin 15°.
+        for b in &p.blocks[..if k + 1 == packets { 4 } else { 12 }] {
+            for ch in [0, 16] {
+                let d = f64::from(b.distance[ch]) * 0.002;
+                assert!((d - 1.9 / 15f64.to_radians().sin()).abs() < 0.002, "{d}");
+                distances += 1;
+            }
+            // Upward lasers see nothing: distance 0.
+            assert_eq!(b.distance[1], 0);
+        }
+        previous = Some(p);
+    }
+    // 75 × 24 cycles, and the last packet's first 4 blocks (8 of its 9 cycles).
+    assert_eq!(distances, 75 * 24 + 8);
+}

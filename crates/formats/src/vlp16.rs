@@ -1,0 +1,216 @@
+//! The VLP-16 data packet: 1,206 bytes of UDP payload, sent to port 2368.
+//!
+//! Layout (VLP-16 user manual, §9.3): 12 data blocks of 100 bytes — the flag 0xFFEE, the
+//! azimuth of the block's first firing sequence in hundredths of a degree (0–35,999,
+//! clockwise seen from above, 0 = the sensor's front), then 32 channels of 3 bytes: distance
+//! in 2 mm units (0 = no return) and calibrated reflectivity (0–255). Channels 0–15 are the
+//! block's first firing sequence, 16–31 its second (whose azimuth decoders interpolate); a
+//! channel's index within a sequence is the laser id (elevations −15°, 1°, −13°, 3°, … 15°).
+//! Then a 4-byte timestamp, µs past the top of the hour of the packet's first firing, the
+//! return mode (0x37 strongest, 0x38 last, 0x39 dual) and the product id (0x22 VLP-16). All
+//! multi-byte fields are little-endian.
+
+/// Bytes of the UDP payload of a data packet.
+pub const PACKET_BYTES: usize = 1206;
+/// Data blocks per packet.
+pub const BLOCKS: usize = 12;
+/// Channels per block (two firing sequences of 16 lasers).
+pub const CHANNELS: usize = 32;
+/// Block start flag, as it appears on the wire (0xFF then 0xEE).
+pub const BLOCK_FLAG: [u8; 2] = [0xFF, 0xEE];
+/// Distance unit, metres.
+pub const DISTANCE_UNIT_M: f64 = 0.002;
+/// Return-mode byte of strongest return.
+pub const STRONGEST_RETURN: u8 = 0x37;
+/// Product-id byte of the VLP-16.
+pub const PRODUCT_VLP16: u8 = 0x22;
+/// UDP port the data packets are sent to (and from).
+pub const DATA_PORT: u16 = 2368;
+
+/// One data block: an azimuth and 32 channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    /// Azimuth of the first firing sequence, 0.01° clockwise from the front (0–35,999).
+    pub azimuth: u16,
+    /// Distance per channel in 2 mm units (0: no return).
+    pub distance: [u16; CHANNELS],
+    /// Reflectivity per channel.
+    pub reflectivity: [u8; CHANNELS],
+}
+
+impl Default for Block {
+    fn default() -> Self {
+        Block {
+            azimuth: 0,
+            distance: [0; CHANNELS],
+            reflectivity: [0; CHANNELS],
+        }
+    }
+}
+
+/// One data packet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DataPacket {
+    /// The 12 blocks.
+    pub blocks: [Block; BLOCKS],
+    /// µs past the top of the hour of the first firing.
+    pub timestamp_us: u32,
+    /// Return mode byte.
+    pub return_mode: u8,
+    /// Product id byte.
+    pub product: u8,
+}
+
+/// Why a payload is not a VLP-16 data packet.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PacketError {
+    /// Not 1,206 bytes.
+    Length(usize),
+    /// Block `block` does not start with 0xFFEE (byte offset `offset`).
+    Flag {
+        /// The block.
+        block: usize,
+        /// Its byte offset in the payload.
+        offset: usize,
+    },
+    /// An azimuth above 35,999.
+    Azimuth {
+        /// The block.
+        block: usize,
+        /// The value read.
+        value: u16,
+    },
+    /// Another product than the VLP-16.
+    Product(u8),
+}
+
+impl std::fmt::Display for PacketError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PacketError::Length(n) => write!(
+                f,
+                "{n} bytes, expected a {PACKET_BYTES}-byte VLP-16 data packet"
+            ),
+            PacketError::Flag { block, offset } => {
+                write!(
+                    f,
+                    "block {block} (byte {offset}) does not start with the flag 0xFFEE"
+                )
+            }
+            PacketError::Azimuth { block, value } => {
+                write!(f, "block {block}: azimuth {value} is above 35999 (0.01°)")
+            }
+            PacketError::Product(p) => write!(f, "product id 0x{p:02X}, expected 0x22 (VLP-16)"),
+        }
+    }
+}
+
+impl std::error::Error for PacketError {}
+
+impl DataPacket {
+    /// The payload bytes.
+    pub fn encode(&self) -> [u8; PACKET_BYTES] {
+        let mut out = [0u8; PACKET_BYTES];
+        for (b, block) in self.blocks.iter().enumerate() {
+            let o = b * 100;
+            out[o..o + 2].copy_from_slice(&BLOCK_FLAG);
+            out[o + 2..o + 4].copy_from_slice(&block.azimuth.to_le_bytes());
+            for c in 0..CHANNELS {
+                let k = o + 4 + 3 * c;
+                out[k..k + 2].copy_from_slice(&block.distance[c].to_le_bytes());
+                out[k + 2] = block.reflectivity[c];
+            }
+        }
+        out[1200..1204].copy_from_slice(&self.timestamp_us.to_le_bytes());
+        out[1204] = self.return_mode;
+        out[1205] = self.product;
+        out
+    }
+
+    /// Decodes a payload.
+    pub fn decode(bytes: &[u8]) -> Result<DataPacket, PacketError> {
+        if bytes.len() != PACKET_BYTES {
+            return Err(PacketError::Length(bytes.len()));
+        }
+        let mut p = DataPacket {
+            timestamp_us: u32::from_le_bytes([bytes[1200], bytes[1201], bytes[1202], bytes[1203]]),
+            return_mode: bytes[1204],
+            product: bytes[1205],
+            ..DataPacket::default()
+        };
+        if p.product != PRODUCT_VLP16 {
+            return Err(PacketError::Product(p.product));
+        }
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            let o = b * 100;
+            if bytes[o..o + 2] != BLOCK_FLAG {
+                return Err(PacketError::Flag {
+                    block: b,
+                    offset: o,
+                });
+            }
+            block.azimuth = u16::from_le_bytes([bytes[o + 2], bytes[o + 3]]);
+            if block.azimuth > 35_999 {
+                return Err(PacketError::Azimuth {
+                    block: b,
+                    value: block.azimuth,
+                });
+            }
+            for c in 0..CHANNELS {
+                let k = o + 4 + 3 * c;
+                block.distance[c] = u16::from_le_bytes([bytes[k], bytes[k + 1]]);
+                block.reflectivity[c] = bytes[k + 2];
+            }
+        }
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_layout_of_the_manual_and_a_round_trip() {
+        let mut p = DataPacket {
+            timestamp_us: 3_599_999_999,
+            return_mode: STRONGEST_RETURN,
+            product: PRODUCT_VLP16,
+            ..Default::default()
+        };
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            block.azimuth = (b as u16) * 40 + 35_000;
+            for c in 0..CHANNELS {
+                block.distance[c] = (b * 100 + c) as u16 * 7;
+                block.reflectivity[c] = (b + c) as u8;
+            }
+        }
+        let bytes = p.encode();
+        // Block 1 starts at byte 100 with FF EE, azimuth 35040 = 0x88E0 little-endian.
+        assert_eq!(bytes[100..104], [0xFF, 0xEE, 0xE0, 0x88]);
+        // Its channel 2: distance (100 + 2)·7 = 714 = 0x02CA, reflectivity 3.
+        assert_eq!(bytes[100 + 4 + 6..100 + 4 + 9], [0xCA, 0x02, 3]);
+        assert_eq!(bytes[1204..], [0x37, 0x22]);
+        assert_eq!(DataPacket::decode(&bytes), Ok(p));
+        // Errors name what is wrong and where.
+        assert_eq!(
+            DataPacket::decode(&bytes[..1000]),
+            Err(PacketError::Length(1000))
+        );
+        let mut bad = bytes;
+        bad[500] = 0;
+        assert_eq!(
+            DataPacket::decode(&bad),
+            Err(PacketError::Flag {
+                block: 5,
+                offset: 500
+            })
+        );
+        let mut other = bytes;
+        other[1205] = 0x28;
+        assert!(DataPacket::decode(&other)
+            .unwrap_err()
+            .to_string()
+            .contains("0x28"));
+    }
+}

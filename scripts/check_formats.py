@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Checks the recording formats `dsgrid simulate --format pcd,pcap,kitti` writes with the
+field's own readers: the pcap with velodyne_decoder (an independent VLP-16 decoder: it parses
+the capture, the packets and applies Velodyne's own VLP-16 calibration), the KITTI folder with
+numpy, both against the PCD clouds of the same run.
+
+usage: check_formats.py SIMULATE_FOLDER
+Exits non-zero, naming what differs, when a check fails.
+"""
+import csv
+import pathlib
+import sys
+
+import numpy as np
+import velodyne_decoder as vd
+
+EPOCH_S = 1_767_225_600.0  # dsgrid's capture time of scenario time 0 (pcap_export::EPOCH_S)
+
+
+def read_pcd(path):
+    raw = path.read_bytes()
+    end = raw.index(b"DATA binary\n") + len(b"DATA binary\n")
+    header = raw[:end].decode()
+    fields, sizes, types = None, None, None
+    for line in header.splitlines():
+        key, *rest = line.split()
+        if key == "FIELDS":
+            fields = rest
+        elif key == "SIZE":
+            sizes = [int(s) for s in rest]
+        elif key == "TYPE":
+            types = rest
+    kinds = {("F", 4): "<f4", ("U", 2): "<u2"}
+    dtype = np.dtype([(f, kinds[(t, s)]) for f, s, t in zip(fields, sizes, types)])
+    return np.frombuffer(raw[end:], dtype=dtype)
+
+
+def fail(message):
+    print(f"FAIL: {message}")
+    sys.exit(1)
+
+
+def main(folder):
+    folder = pathlib.Path(folder)
+    times = {}
+    with open(folder / "poses.csv") as f:
+        for row in csv.DictReader(f):
+            times[int(row["frame"])] = float(row["time_s"])
+    sensors = sorted(p.stem for p in (folder / "pcap").glob("*.pcap"))
+    if not sensors:
+        fail(f"{folder}/pcap: no capture")
+    for sensor in sensors:
+        # dsgrid's clouds: every return with its absolute firing time.
+        ours = []
+        for k in sorted(times):
+            cloud = read_pcd(folder / "pcd" / f"{k:06d}_{sensor}.pcd")
+            ours.append((cloud, times[k]))
+        xyz = np.concatenate([np.stack([c["x"], c["y"], c["z"]], 1) for c, _ in ours])
+        ring = np.concatenate([c["ring"] for c, _ in ours]).astype(int)
+        t = np.concatenate([c["time"].astype(np.float64) + t0 for c, t0 in ours])
+        inten = np.concatenate([c["intensity"] for c, _ in ours])
+        # velodyne_decoder's clouds of the capture.
+        config = vd.Config(model=vd.Model.VLP16)
+        decoded = list(vd.read_pcap(str(folder / "pcap" / f"{sensor}.pcap"), config, as_pcl_structs=True))
+        if not decoded:
+            fail(f"{sensor}.pcap: velodyne_decoder found no scan")
+        d = np.concatenate([p for _, p in decoded])
+        d_t = np.concatenate([np.full(len(p), s.device - EPOCH_S) + p["time"] for s, p in decoded])
+        d_xyz = np.stack([d["x"], d["y"], d["z"]], 1).astype(np.float64)
+        # Match every return by ring and firing time (lasers of one ring fire 55 µs apart).
+        matched, worst, gaps = 0, 0.0, []
+        for r in range(16):
+            mine = np.flatnonzero(ring == r)
+            theirs = np.flatnonzero(d["ring"] == r)
+            order = theirs[np.argsort(d_t[theirs])]
+            pos = np.searchsorted(d_t[order], t[mine])
+            for i, p in zip(mine, pos):
+                best = None
+                for q in (p - 1, p):
+                    if 0 <= q < len(order) and abs(d_t[order[q]] - t[i]) < 2e-6:
+                        best = order[q]
+                if best is None:
+                    continue
+                matched += 1
+                gap = float(np.linalg.norm(d_xyz[best] - xyz[i]))
+                gaps.append(gap)
+                if abs(float(d["intensity"][best]) - round(float(inten[i]))) > 0.5:
+                    fail(f"{sensor}: intensity {d['intensity'][best]} decoded for {inten[i]}")
+        gaps = np.array(gaps)
+        share = matched / len(xyz)
+        print(
+            f"{sensor}: {len(xyz)} returns written, {len(d)} decoded by velodyne_decoder, "
+            f"{share:.4%} matched by ring and firing time; position difference median "
+            f"{np.median(gaps) * 1000:.1f} mm, 99th percentile {np.quantile(gaps, 0.99) * 1000:.1f} mm, "
+            f"max {gaps.max() * 1000:.1f} mm"
+        )
+        if share < 0.999:
+            fail(f"{sensor}: only {share:.3%} of the returns decoded at their firing time")
+        if len(d) > len(xyz):
+            fail(f"{sensor}: {len(d)} points decoded, more than the {len(xyz)} written")
+        # 2 mm distance steps, 0.01° azimuth steps and the VLP-16 calibration's vertical
+        # offsets (≤ 11.2 mm per laser) that velodyne_decoder applies and dsgrid's lasers,
+        # sharing one origin, do not have.
+        if np.quantile(gaps, 0.99) > 0.02 or gaps.max() > 0.03:
+            fail(f"{sensor}: decoded positions differ by up to {gaps.max():.3f} m")
+        # KITTI: the same points, reflectance = intensity / 255, one pose per scan.
+        kitti = folder / "kitti" / sensor
+        for k, (cloud, _) in enumerate(ours):
+            b = np.fromfile(kitti / "velodyne" / f"{k:06d}.bin", dtype="<f4").reshape(-1, 4)
+            mine = np.stack([cloud["x"], cloud["y"], cloud["z"], cloud["intensity"] / 255.0], 1)
+            if b.shape != mine.shape or np.abs(b - mine).max() > 1e-6:
+                fail(f"{kitti}/velodyne/{k:06d}.bin differs from the PCD cloud")
+        poses = np.loadtxt(kitti / "poses.txt").reshape(-1, 12)
+        stamps = np.loadtxt(kitti / "times.txt").reshape(-1)
+        if len(poses) != len(ours) or len(stamps) != len(ours):
+            fail(f"{kitti}: {len(poses)} poses and {len(stamps)} times for {len(ours)} scans")
+        if np.abs(poses[0] - np.array([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])).max() > 1e-6:
+            fail(f"{kitti}/poses.txt: the first pose is not the identity")
+        print(f"{sensor}: KITTI folder of {len(ours)} scans matches the PCD clouds")
+    print("ok")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit("usage: check_formats.py SIMULATE_FOLDER")
+    main(sys.argv[1])
