@@ -6,6 +6,10 @@
 //! time in s and µs, captured and original length) followed by the frame: a 14-byte
 //! Ethernet header (destination, source MAC, ethertype 0x0800), a 20-byte IPv4 header (with
 //! its checksum), an 8-byte UDP header (checksum 0: none, which IPv4 allows) and the payload.
+//!
+//! [`PcapReader`] reads such files back — either byte order, µs or ns timestamps, Ethernet
+//! with or without 802.1Q VLAN tags — and yields the UDP datagrams with their capture time;
+//! frames that are not IPv4/UDP are counted, a truncated last record is counted, not fatal.
 
 use std::io::{self, Write};
 
@@ -94,6 +98,180 @@ impl<W: Write> PcapWriter<W> {
     }
 }
 
+/// A UDP datagram read from a capture.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Datagram<'a> {
+    /// Record number in the file, from 0.
+    pub record: usize,
+    /// Byte offset of the record header in the file.
+    pub offset: usize,
+    /// Capture time, µs after the Unix epoch.
+    pub time_us: u64,
+    /// Source IPv4 address.
+    pub source: [u8; 4],
+    /// Destination UDP port.
+    pub port: u16,
+    /// The payload.
+    pub payload: &'a [u8],
+}
+
+/// Why bytes are not a pcap file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PcapError {
+    /// The file is shorter than a global header or its magic number is unknown.
+    NotPcap(String),
+    /// A link type other than Ethernet.
+    LinkType(u32),
+}
+
+impl std::fmt::Display for PcapError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PcapError::NotPcap(why) => write!(f, "not a pcap capture: {why}"),
+            PcapError::LinkType(t) => {
+                write!(f, "link type {t}, expected 1 (Ethernet)")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PcapError {}
+
+/// Reads the datagrams of a capture held in memory.
+#[derive(Debug)]
+pub struct PcapReader<'a> {
+    bytes: &'a [u8],
+    big_endian: bool,
+    nanoseconds: bool,
+    at: usize,
+    record: usize,
+    /// Frames that were not IPv4/UDP (ARP, IPv6, fragments, …), skipped.
+    pub foreign: usize,
+    /// Whether the last record was cut short (a capture stopped mid-write).
+    pub truncated: bool,
+}
+
+impl<'a> PcapReader<'a> {
+    /// Checks the global header.
+    pub fn new(bytes: &'a [u8]) -> Result<PcapReader<'a>, PcapError> {
+        if bytes.len() < 24 {
+            return Err(PcapError::NotPcap(format!(
+                "{} bytes, shorter than the 24-byte header",
+                bytes.len()
+            )));
+        }
+        let magic = [bytes[0], bytes[1], bytes[2], bytes[3]];
+        let (big_endian, nanoseconds) = match magic {
+            [0xD4, 0xC3, 0xB2, 0xA1] => (false, false),
+            [0xA1, 0xB2, 0xC3, 0xD4] => (true, false),
+            [0x4D, 0x3C, 0xB2, 0xA1] => (false, true),
+            [0xA1, 0xB2, 0x3C, 0x4D] => (true, true),
+            _ => {
+                return Err(PcapError::NotPcap(format!(
+                    "magic number {magic:02X?} (pcapng and other formats are not read)"
+                )))
+            }
+        };
+        let r = PcapReader {
+            bytes,
+            big_endian,
+            nanoseconds,
+            at: 24,
+            record: 0,
+            foreign: 0,
+            truncated: false,
+        };
+        let link = r.u32(20);
+        if link != LINKTYPE_ETHERNET {
+            return Err(PcapError::LinkType(link));
+        }
+        Ok(r)
+    }
+
+    fn u32(&self, at: usize) -> u32 {
+        let b = [
+            self.bytes[at],
+            self.bytes[at + 1],
+            self.bytes[at + 2],
+            self.bytes[at + 3],
+        ];
+        if self.big_endian {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        }
+    }
+
+    /// The next UDP datagram, or `None` at the end of the file.
+    pub fn next_datagram(&mut self) -> Option<Datagram<'a>> {
+        loop {
+            let at = self.at;
+            if at + 16 > self.bytes.len() {
+                self.truncated |= at < self.bytes.len();
+                return None;
+            }
+            let (s, frac, len) = (self.u32(at), self.u32(at + 4), self.u32(at + 8) as usize);
+            if at + 16 + len > self.bytes.len() {
+                self.truncated = true;
+                self.at = self.bytes.len();
+                return None;
+            }
+            let frame = &self.bytes[at + 16..at + 16 + len];
+            self.at = at + 16 + len;
+            let record = self.record;
+            self.record += 1;
+            let sub = if self.nanoseconds {
+                u64::from(frac) / 1000
+            } else {
+                u64::from(frac)
+            };
+            let time_us = u64::from(s) * 1_000_000 + sub;
+            match udp(frame) {
+                Some((source, port, payload)) => {
+                    return Some(Datagram {
+                        record,
+                        offset: at,
+                        time_us,
+                        source,
+                        port,
+                        payload,
+                    })
+                }
+                None => self.foreign += 1,
+            }
+        }
+    }
+}
+
+/// (source address, destination port, payload) of an Ethernet frame holding an
+/// unfragmented IPv4/UDP datagram.
+fn udp(frame: &[u8]) -> Option<([u8; 4], u16, &[u8])> {
+    let mut o = 12;
+    let mut ethertype = u16::from_be_bytes([*frame.get(o)?, *frame.get(o + 1)?]);
+    while ethertype == 0x8100 {
+        o += 4; // 802.1Q tag
+        ethertype = u16::from_be_bytes([*frame.get(o)?, *frame.get(o + 1)?]);
+    }
+    if ethertype != 0x0800 {
+        return None;
+    }
+    let ip = frame.get(o + 2..)?;
+    let ihl = usize::from(*ip.first()? & 0x0F) * 4;
+    if *ip.first()? >> 4 != 4 || ihl < 20 || ip.len() < ihl + 8 || ip[9] != 17 {
+        return None;
+    }
+    let fragment = u16::from_be_bytes([ip[6], ip[7]]) & 0x3FFF;
+    if fragment != 0 {
+        return None;
+    }
+    let source = [ip[12], ip[13], ip[14], ip[15]];
+    let udp = &ip[ihl..];
+    let port = u16::from_be_bytes([udp[2], udp[3]]);
+    let len = usize::from(u16::from_be_bytes([udp[4], udp[5]]));
+    let payload = udp.get(8..len.max(8))?;
+    Some((source, port, payload))
+}
+
 /// The ones'-complement checksum of an IPv4 header (its checksum field zero).
 pub fn ipv4_checksum(header: &[u8; 20]) -> u16 {
     let mut sum: u32 = header
@@ -153,5 +331,27 @@ mod tests {
             0x01, 0xC0, 0xA8, 0x00, 0xC7,
         ];
         assert_eq!(ipv4_checksum(&h), 0xB861);
+        // Read back: one datagram; a cut-off second record is counted, not fatal.
+        let mut two = b.clone();
+        two.extend_from_slice(&b[24..24 + 20]);
+        let mut r = PcapReader::new(&two).unwrap();
+        let d = r.next_datagram().unwrap();
+        assert_eq!(
+            (d.record, d.offset, d.time_us),
+            (0, 24, 1_767_225_600_123_456)
+        );
+        assert_eq!(
+            (d.source, d.port, d.payload),
+            ([192, 168, 1, 201], 2368, &[1u8, 2, 3][..])
+        );
+        assert!(r.next_datagram().is_none() && r.truncated);
+        assert!(PcapReader::new(&b[..10])
+            .unwrap_err()
+            .to_string()
+            .contains("24-byte"));
+        assert!(PcapReader::new(&[0u8; 30])
+            .unwrap_err()
+            .to_string()
+            .contains("magic"));
     }
 }

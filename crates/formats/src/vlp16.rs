@@ -10,6 +10,20 @@
 //! return mode (0x37 strongest, 0x38 last, 0x39 dual) and the product id (0x22 VLP-16). All
 //! multi-byte fields are little-endian.
 
+/// Number of lasers.
+pub const LASERS: usize = 16;
+
+/// Elevation of each laser id in firing order, degrees (VLP-16 manual, Table 9-1).
+pub const ELEVATIONS_DEG: [f32; LASERS] = [
+    -15.0, 1.0, -13.0, 3.0, -11.0, 5.0, -9.0, 7.0, -7.0, 9.0, -5.0, 11.0, -3.0, 13.0, -1.0, 15.0,
+];
+
+/// Time between two lasers of one firing sequence, seconds.
+pub const LASER_INTERVAL_S: f64 = 2.304e-6;
+
+/// Period of one 16-laser firing sequence (two per data block), seconds.
+pub const FIRING_CYCLE_S: f64 = 55.296e-6;
+
 /// Bytes of the UDP payload of a data packet.
 pub const PACKET_BYTES: usize = 1206;
 /// Data blocks per packet.
@@ -166,6 +180,77 @@ impl DataPacket {
     }
 }
 
+/// One return decoded from a data packet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Return {
+    /// Position in the sensor frame (x forward, y left, z up; REP-103), metres.
+    pub point: [f32; 3],
+    /// Firing time, µs past the top of the hour.
+    pub time_us: f64,
+    /// Laser id (firing order).
+    pub laser: u8,
+    /// Calibrated reflectivity.
+    pub reflectivity: u8,
+    /// Azimuth in the sensor frame, radians in [0, 2π), counter-clockwise from +x.
+    pub azimuth: f32,
+    /// Distance, metres.
+    pub distance: f32,
+}
+
+impl DataPacket {
+    /// Appends the packet's returns (channels with a distance) to `out`, in firing order.
+    /// The second firing sequence of a block takes the azimuth halfway to the next block's
+    /// (the last block's: continued at the step before it), and every laser the share of
+    /// that step its firing delay gives (VLP-16 manual §9.5).
+    pub fn returns(&self, out: &mut Vec<Return>) {
+        let sequence_us = FIRING_CYCLE_S * 1e6;
+        let laser_us = LASER_INTERVAL_S * 1e6;
+        let elevation = ELEVATIONS_DEG.map(|e| f64::from(e).to_radians().sin_cos());
+        for b in 0..BLOCKS {
+            let az = f64::from(self.blocks[b].azimuth);
+            let next = if b + 1 < BLOCKS {
+                f64::from(self.blocks[b + 1].azimuth)
+            } else {
+                2.0 * az - f64::from(self.blocks[b - 1].azimuth)
+            };
+            // Hundredths of a degree per block, across the 0/36000 wrap.
+            let step = (next - az).rem_euclid(36_000.0);
+            let step = if step > 18_000.0 {
+                step - 36_000.0
+            } else {
+                step
+            };
+            for seq in 0..2 {
+                for laser in 0..LASERS {
+                    let ch = seq * LASERS + laser;
+                    let raw = self.blocks[b].distance[ch];
+                    if raw == 0 {
+                        continue;
+                    }
+                    let offset_us = seq as f64 * sequence_us + laser as f64 * laser_us;
+                    let cw = (az + step * offset_us / (2.0 * sequence_us)) / 100.0;
+                    // Velodyne's azimuth is clockwise from the front; REP-103's is
+                    // counter-clockwise from +x.
+                    let ccw = (-cw).to_radians().rem_euclid(std::f64::consts::TAU);
+                    let (s, c) = ccw.sin_cos();
+                    let (es, ec) = elevation[laser];
+                    let d = f64::from(raw) * DISTANCE_UNIT_M;
+                    out.push(Return {
+                        point: [(d * ec * c) as f32, (d * ec * s) as f32, (d * es) as f32],
+                        time_us: f64::from(self.timestamp_us)
+                            + b as f64 * 2.0 * sequence_us
+                            + offset_us,
+                        laser: laser as u8,
+                        reflectivity: self.blocks[b].reflectivity[ch],
+                        azimuth: ccw as f32,
+                        distance: d as f32,
+                    });
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,5 +297,39 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("0x28"));
+    }
+    #[test]
+    fn returns_at_the_manuals_azimuths_times_and_positions() {
+        let mut p = DataPacket {
+            timestamp_us: 1_000,
+            return_mode: STRONGEST_RETURN,
+            product: PRODUCT_VLP16,
+            ..Default::default()
+        };
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            // 0.4° per block, wrapping from 359.6° through 0.
+            block.azimuth = ((35_960 + 40 * b) % 36_000) as u16;
+        }
+        // Block 1, second sequence, laser 0 (−15°) at 10 m; block 0, laser 1 (+1°) at 5 m.
+        p.blocks[1].distance[16] = 5_000;
+        p.blocks[1].reflectivity[16] = 77;
+        p.blocks[0].distance[1] = 2_500;
+        let mut out = Vec::new();
+        p.returns(&mut out);
+        assert_eq!(out.len(), 2);
+        let (a, b) = (out[0], out[1]);
+        // Block 0, laser 1: azimuth 359.6° + 0.4°·2.304/110.592 clockwise.
+        let cw = 359.6 + 0.4 * 2.304 / 110.592;
+        assert!((f64::from(a.azimuth).to_degrees() - (360.0 - cw)).abs() < 1e-4);
+        assert!((a.time_us - (1_000.0 + 2.304)).abs() < 1e-9);
+        assert!((a.point[2] - 5.0 * 1f32.to_radians().sin()).abs() < 1e-5);
+        // Block 1, sequence 2: 0.0° + 0.2°, 10 m, −15°: x = 10 cos 15° cos 0.2°, y < 0 (to
+        // the right: clockwise).
+        assert!((b.time_us - (1_000.0 + 110.592 + 55.296)).abs() < 1e-9);
+        let ec = 15f32.to_radians().cos() * 10.0;
+        assert!((b.point[0] - ec * 0.2f32.to_radians().cos()).abs() < 1e-4);
+        assert!((b.point[1] + ec * 0.2f32.to_radians().sin()).abs() < 1e-4);
+        assert_eq!((b.laser, b.reflectivity), (0, 77));
+        assert!((b.distance - 10.0).abs() < 1e-6);
     }
 }

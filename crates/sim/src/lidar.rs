@@ -20,19 +20,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::Vector3;
 
-/// Number of lasers.
-pub const LASERS: usize = 16;
-
-/// Elevation of each laser id in firing order, degrees.
-pub const ELEVATIONS_DEG: [f32; LASERS] = [
-    -15.0, 1.0, -13.0, 3.0, -11.0, 5.0, -9.0, 7.0, -7.0, 9.0, -5.0, 11.0, -3.0, 13.0, -1.0, 15.0,
-];
-
-/// Time between two lasers of one firing sequence, seconds.
-pub const LASER_INTERVAL_S: f64 = 2.304e-6;
-
-/// Period of one 16-laser firing sequence of the real sensor (two per data block), seconds.
-pub const FIRING_CYCLE_S: f64 = 55.296e-6;
+pub use dsgrid_formats::vlp16::{ELEVATIONS_DEG, FIRING_CYCLE_S, LASERS, LASER_INTERVAL_S};
 
 /// Largest range of the sensor, metres.
 pub const MAX_RANGE_M: f32 = 100.0;

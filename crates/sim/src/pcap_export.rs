@@ -40,8 +40,9 @@ pub struct PcapStream<W: Write> {
     writer: PcapWriter<W>,
     from: Endpoint,
     firing: Firing,
-    /// µs after the Unix epoch of global cycle 0.
-    origin_us: f64,
+    /// Scenario time of global cycle 0, µs (kept apart from the epoch so that f64 keeps
+    /// sub-µs precision).
+    start_us: f64,
     packet: DataPacket,
     /// Index of the packet being filled.
     current: u64,
@@ -56,7 +57,7 @@ impl<W: Write> PcapStream<W> {
             writer: PcapWriter::new(out)?,
             from: endpoint(index),
             firing,
-            origin_us: (EPOCH_S + start_time) * 1e6,
+            start_us: start_time * 1e6,
             packet: DataPacket::default(),
             current: 0,
             packets: 0,
@@ -71,8 +72,7 @@ impl<W: Write> PcapStream<W> {
         self.packet = DataPacket {
             return_mode: STRONGEST_RETURN,
             product: PRODUCT_VLP16,
-            timestamp_us: (self.time_us(p * CYCLES_PER_PACKET).round() as u64 % 3_600_000_000)
-                as u32,
+            timestamp_us: (self.time_us(p * CYCLES_PER_PACKET) % 3_600_000_000) as u32,
             ..DataPacket::default()
         };
         for b in 0..BLOCKS {
@@ -83,9 +83,10 @@ impl<W: Write> PcapStream<W> {
         }
     }
 
-    /// µs after the epoch of global cycle `c`'s first firing.
-    fn time_us(&self, c: u64) -> f64 {
-        self.origin_us + c as f64 * FIRING_CYCLE_S * 1e6
+    /// µs after the Unix epoch of global cycle `c`'s first firing, rounded to the µs.
+    fn time_us(&self, c: u64) -> u64 {
+        let offset = (self.start_us + c as f64 * FIRING_CYCLE_S * 1e6).round() as i64;
+        (EPOCH_S as i64 * 1_000_000 + offset) as u64
     }
 
     /// Writes the packet being filled and begins packet `next`.
@@ -93,7 +94,7 @@ impl<W: Write> PcapStream<W> {
         let end = self.time_us((self.current + 1) * CYCLES_PER_PACKET);
         let payload = self.packet.encode();
         self.writer
-            .write_udp(end.round() as u64, &self.from, vlp16::DATA_PORT, &payload)?;
+            .write_udp(end, &self.from, vlp16::DATA_PORT, &payload)?;
         self.packets += 1;
         self.start(next);
         Ok(())

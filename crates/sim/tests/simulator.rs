@@ -575,3 +575,60 @@ fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
     // 75 × 24 cycles, and the last packet's first 4 blocks (8 of its 9 cycles).
     assert_eq!(distances, 75 * 24 + 8);
 }
+
+#[test]
+fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
+    use dsgrid_formats::pcap::PcapReader;
+    use dsgrid_formats::vlp16::DataPacket;
+    use dsgrid_sim::pcap_export::PcapStream;
+    let objects = r#"(name: "wall", shape: Box(center: (8, 2, 2), half_extents: (0.2, 6, 2), yaw: 30)),
+                     (name: "pole", shape: Cylinder(base: (-5, -3, 0), radius: 0.3, height: 4))"#;
+    let s = scenario(&format!(
+        r#"name: "t", duration: 0.3, world: (ground: (relief: Some((rms: 0.02, wavelength: 2))),
+           objects: [{objects}]),
+        ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 9, y: 9)], speed: 4)),
+        sensors: [(name: "s", position: (0, 0, 1.9), pitch: 3)]"#
+    ));
+    let sim = Simulator::new(&s);
+    let mut stream = PcapStream::new(Vec::new(), 0, sim.firing(), 0.0).unwrap();
+    let mut written = Vec::new();
+    for k in 0..sim.frame_count() {
+        let cycles = sim.firing().frame_cycles(k);
+        let frame = sim.frame(k);
+        let scan = &frame.scans[0];
+        stream.add_scan(scan, cycles.end - cycles.start).unwrap();
+        for i in 0..scan.len() {
+            let t_us = (frame.time + f64::from(scan.time_offset[i])) * 1e6;
+            written.push((
+                t_us,
+                scan.laser[i],
+                scan.range[i],
+                scan.azimuth[i],
+                scan.intensity[i],
+            ));
+        }
+    }
+    let bytes = stream.finish().unwrap();
+    let mut reader = PcapReader::new(&bytes).unwrap();
+    let mut read = Vec::new();
+    while let Some(d) = reader.next_datagram() {
+        DataPacket::decode(d.payload).unwrap().returns(&mut read);
+    }
+    assert!(!reader.truncated && reader.foreign == 0);
+    // Scenario time 0 is 2026-01-01 00:00 UTC: the top of an hour.
+    assert_eq!(read.len(), written.len());
+    for (r, w) in read.iter().zip(&written) {
+        assert!((r.time_us - w.0).abs() < 0.6, "{} vs {}", r.time_us, w.0);
+        assert_eq!(r.laser, w.1);
+        assert!((f64::from(r.distance) - f64::from(w.2)).abs() <= 0.001 + 1e-6);
+        let da = (r.azimuth - w.3).abs();
+        // Block azimuths are whole 0.01° (±0.005°); a firing's is interpolated from its
+        // block's and the next (the last block's step extrapolated from the one before:
+        // up to 0.005° + 0.81 · 0.01°).
+        assert!(
+            da.min(std::f32::consts::TAU - da).to_degrees() <= 0.0131,
+            "{da}"
+        );
+        assert_eq!(f32::from(r.reflectivity), w.4.round());
+    }
+}
