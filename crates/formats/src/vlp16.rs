@@ -221,7 +221,7 @@ impl DataPacket {
                 step
             };
             for seq in 0..2 {
-                for laser in 0..LASERS {
+                for (laser, &(es, ec)) in elevation.iter().enumerate() {
                     let ch = seq * LASERS + laser;
                     let raw = self.blocks[b].distance[ch];
                     if raw == 0 {
@@ -233,7 +233,6 @@ impl DataPacket {
                     // counter-clockwise from +x.
                     let ccw = (-cw).to_radians().rem_euclid(std::f64::consts::TAU);
                     let (s, c) = ccw.sin_cos();
-                    let (es, ec) = elevation[laser];
                     let d = f64::from(raw) * DISTANCE_UNIT_M;
                     out.push(Return {
                         point: [(d * ec * c) as f32, (d * ec * s) as f32, (d * es) as f32],
