@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Checks the recording formats `dsgrid simulate --format pcd,pcap,kitti` writes with the
-field's own readers: the pcap with velodyne_decoder (an independent VLP-16 decoder: it parses
-the capture, the packets and applies Velodyne's own VLP-16 calibration), the KITTI folder with
-numpy, both against the PCD clouds of the same run.
+field's own readers: the PCD clouds with pypcd4 (fields, types, point count, VIEWPOINT), the
+pcap with velodyne_decoder (an independent VLP-16 decoder: it parses the capture, the packets
+and applies Velodyne's own VLP-16 calibration) and the KITTI folder with numpy, the last two
+against the PCD clouds of the same run as pypcd4 reads them.
 
 usage: check_formats.py SIMULATE_FOLDER
 Exits non-zero, naming what differs, when a check fails.
@@ -13,26 +14,28 @@ import sys
 
 import numpy as np
 import velodyne_decoder as vd
+from pypcd4 import PointCloud
 
 EPOCH_S = 1_767_225_600.0  # dsgrid's capture time of scenario time 0 (pcap_export::EPOCH_S)
 
 
 def read_pcd(path):
-    raw = path.read_bytes()
-    end = raw.index(b"DATA binary\n") + len(b"DATA binary\n")
-    header = raw[:end].decode()
-    fields, sizes, types = None, None, None
-    for line in header.splitlines():
-        key, *rest = line.split()
-        if key == "FIELDS":
-            fields = rest
-        elif key == "SIZE":
-            sizes = [int(s) for s in rest]
-        elif key == "TYPE":
-            types = rest
-    kinds = {("F", 4): "<f4", ("U", 2): "<u2"}
-    dtype = np.dtype([(f, kinds[(t, s)]) for f, s, t in zip(fields, sizes, types)])
-    return np.frombuffer(raw[end:], dtype=dtype)
+    """The cloud as pypcd4 reads it, checked against what dsgrid writes."""
+    pc = PointCloud.from_path(path)
+    if pc.fields != ("x", "y", "z", "intensity", "ring", "time"):
+        fail(f"{path}: fields {pc.fields}")
+    if [np.dtype(t).name for t in pc.types] != ["float32"] * 4 + ["uint16", "float32"]:
+        fail(f"{path}: types {pc.types}")
+    quaternion = np.array(pc.metadata.viewpoint[3:])
+    if abs(np.linalg.norm(quaternion) - 1.0) > 1e-4:
+        fail(f"{path}: VIEWPOINT quaternion {quaternion} is not a unit quaternion")
+    a = pc.numpy(("x", "y", "z", "intensity", "ring", "time"))
+    if len(a) != pc.points:
+        fail(f"{path}: {len(a)} points read, POINTS says {pc.points}")
+    return {
+        "x": a[:, 0], "y": a[:, 1], "z": a[:, 2], "intensity": a[:, 3],
+        "ring": a[:, 4].astype(np.uint16), "time": a[:, 5],
+    }
 
 
 def fail(message):
