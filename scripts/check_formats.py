@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Checks the recording formats `dsgrid simulate --format pcd,pcap,kitti` writes with the
+"""Checks the recording formats `dsgrid simulate --format pcd,pcap,kitti,mcap` writes with the
 field's own readers: the PCD clouds with pypcd4 (fields, types, point count, VIEWPOINT), the
 pcap with velodyne_decoder (an independent VLP-16 decoder: it parses the capture, the packets
-and applies Velodyne's own VLP-16 calibration) and the KITTI folder with numpy, the last two
-against the PCD clouds of the same run as pypcd4 reads them.
+and applies Velodyne's own VLP-16 calibration), the KITTI folder with numpy and the ROS 2 bag
+with Foxglove's mcap-ros2-support (MCAP records, ros2msg schemas, CDR), the last three
+against the PCD clouds and poses.csv of the same run as pypcd4 and csv read them.
 
 usage: check_formats.py SIMULATE_FOLDER
 Exits non-zero, naming what differs, when a check fails.
@@ -14,6 +15,7 @@ import sys
 
 import numpy as np
 import velodyne_decoder as vd
+from mcap_ros2.reader import read_ros2_messages
 from pypcd4 import PointCloud
 
 EPOCH_S = 1_767_225_600.0  # dsgrid's capture time of scenario time 0 (pcap_export::EPOCH_S)
@@ -120,7 +122,52 @@ def main(folder):
         if np.abs(poses[0] - np.array([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])).max() > 1e-6:
             fail(f"{kitti}/poses.txt: the first pose is not the identity")
         print(f"{sensor}: KITTI folder of {len(ours)} scans matches the PCD clouds")
+    check_bag(folder, sensors, times)
     print("ok")
+
+
+def check_bag(folder, sensors, times):
+    """The bag's clouds are the PCD clouds; its /tf is poses.csv; /tf_static has the mounts."""
+    bag = folder / "bag" / "simulation.mcap"
+    truth = {}
+    with open(folder / "poses.csv") as f:
+        for row in csv.DictReader(f):
+            truth[int(row["frame"])] = [float(row[f"true_{a}_m"]) for a in "xyz"]
+    clouds = {s: [] for s in sensors}
+    tfs, statics = [], []
+    for m in read_ros2_messages(str(bag)):
+        topic = m.channel.topic
+        if topic == "/tf":
+            tfs.append(m.ros_msg)
+        elif topic == "/tf_static":
+            statics.append(m.ros_msg)
+        elif topic.endswith("/points"):
+            clouds[topic[1:-len("/points")]].append(m.ros_msg)
+    dtype = np.dtype({"names": ["x", "y", "z", "intensity", "ring", "time"],
+                      "formats": ["<f4", "<f4", "<f4", "<f4", "<u2", "<f4"],
+                      "offsets": [0, 4, 8, 12, 16, 18], "itemsize": 22})
+    for s in sensors:
+        if len(clouds[s]) != len(times):
+            fail(f"{bag}: {len(clouds[s])} clouds of {s} for {len(times)} frames")
+        for k, msg in enumerate(clouds[s]):
+            got = np.frombuffer(bytes(msg.data), dtype=dtype)
+            want = read_pcd(folder / "pcd" / f"{k:06d}_{s}.pcd")
+            if msg.header.frame_id != s or msg.point_step != 22 or len(got) != len(want["x"]):
+                fail(f"{bag}: cloud {k} of {s}: frame {msg.header.frame_id}, {len(got)} points")
+            for field in dtype.names:
+                if not np.array_equal(got[field], want[field]):
+                    fail(f"{bag}: cloud {k} of {s}: field {field} differs from the PCD")
+    if len(tfs) != len(times):
+        fail(f"{bag}: {len(tfs)} /tf messages for {len(times)} frames")
+    for k, msg in enumerate(tfs):
+        t = next(t for t in msg.transforms if t.child_frame_id == "base_link")
+        p = t.transform.translation
+        if t.header.frame_id != "map" or np.abs(np.array([p.x, p.y, p.z]) - truth[k]).max() > 1e-5:
+            fail(f"{bag}: /tf {k} is not poses.csv's true pose")
+    mounted = sorted(t.child_frame_id for m in statics for t in m.transforms)
+    if mounted != sensors:
+        fail(f"{bag}: /tf_static mounts {mounted}, expected {sensors}")
+    print(f"bag: {len(times)} frames of {len(sensors)} clouds, /tf and /tf_static match the run")
 
 
 if __name__ == "__main__":

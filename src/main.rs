@@ -61,7 +61,7 @@ enum Command {
         /// Output folder (created if missing).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Comma-separated output formats: pcd, pcap, kitti.
+        /// Comma-separated output formats: pcd, pcap, kitti, mcap.
         #[arg(long, value_name = "LIST", default_value = "pcd")]
         format: String,
     },

@@ -13,4 +13,5 @@
 //! recorded data can use it without pulling in either.
 
 pub mod pcap;
+pub mod ros2;
 pub mod vlp16;

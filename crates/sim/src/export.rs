@@ -115,6 +115,8 @@ pub struct Formats {
     pub pcap: bool,
     /// `kitti/<sensor>/…`: a KITTI odometry sequence ([`crate::kitti_export`]).
     pub kitti: bool,
+    /// `bag/simulation.mcap`: a ROS 2 bag ([`crate::mcap_export`]).
+    pub mcap: bool,
 }
 
 impl Default for Formats {
@@ -123,36 +125,47 @@ impl Default for Formats {
             pcd: true,
             pcap: false,
             kitti: false,
+            mcap: false,
         }
     }
 }
 
 impl Formats {
-    /// Parses a comma-separated list of `pcd`, `pcap`, `kitti`.
+    /// Parses a comma-separated list of `pcd`, `pcap`, `kitti`, `mcap`.
     pub fn parse(list: &str) -> Result<Formats, String> {
         let mut f = Formats {
             pcd: false,
             pcap: false,
             kitti: false,
+            mcap: false,
         };
         for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             match name {
                 "pcd" => f.pcd = true,
                 "pcap" => f.pcap = true,
                 "kitti" => f.kitti = true,
+                "mcap" => f.mcap = true,
                 other => {
                     return Err(format!(
-                    "unknown format {other:?}; expected a comma-separated list of pcd, pcap, kitti"
+                    "unknown format {other:?}; expected a comma-separated list of pcd, pcap, kitti, mcap"
                 ))
                 }
             }
         }
-        if !(f.pcd || f.pcap || f.kitti) {
+        if !(f.pcd || f.pcap || f.kitti || f.mcap) {
             return Err(
-                "no format given; expected a comma-separated list of pcd, pcap, kitti".into(),
+                "no format given; expected a comma-separated list of pcd, pcap, kitti, mcap".into(),
             );
         }
         Ok(f)
+    }
+}
+
+/// An MCAP writer's error as an output error naming the file.
+fn mcap_error(path: &Path, e: mcap::McapError) -> OutputError {
+    OutputError::Io {
+        path: path.display().to_string(),
+        cause: std::io::Error::other(e.to_string()),
     }
 }
 
@@ -175,6 +188,9 @@ pub fn estimated_bytes_of(scenario: &crate::Scenario, formats: &Formats) -> u64 
     }
     if formats.kitti {
         per_scan += rays * 16.0 + 300.0;
+    }
+    if formats.mcap {
+        per_scan += rays * dsgrid_formats::ros2::POINT_STEP as f64 + 1024.0;
     }
     let rows = scenario.frame_count() as f64 * (200.0 + 150.0 * scenario.movers.len() as f64);
     let total = scans * per_scan + rows;
@@ -230,6 +246,16 @@ pub fn write_simulation(
             pcaps.push((path, tmp, stream));
         }
     }
+    let mut bag = None;
+    if formats.mcap {
+        create_dir(&dir.join("bag"))?;
+        let path = dir.join("bag").join("simulation.mcap");
+        let tmp = dsgrid_io::temp::TempFile::new(&path);
+        let file = tmp.create().map_err(io(&path))?;
+        let stream = crate::mcap_export::McapStream::new(std::io::BufWriter::new(file), sim)
+            .map_err(|e| mcap_error(&path, e))?;
+        bag = Some((path, tmp, stream));
+    }
     let kitti_dirs: Vec<std::path::PathBuf> =
         names.iter().map(|n| dir.join("kitti").join(n)).collect();
     if formats.kitti {
@@ -271,9 +297,18 @@ pub fn write_simulation(
         if formats.kitti {
             let _ = writeln!(kitti_times, "{:e}", frame.time - sim.frame_time(0));
         }
+        if let Some((path, _, stream)) = bag.as_mut() {
+            stream.add_frame(&frame).map_err(|e| mcap_error(path, e))?;
+        }
         pose_row(&mut poses, &frame);
         mover_rows(&mut movers, &frame);
         progress(k + 1);
+    }
+    if let Some((path, tmp, stream)) = bag {
+        let mut out = stream.finish().map_err(|e| mcap_error(&path, e))?;
+        std::io::Write::flush(&mut out).map_err(io(&path))?;
+        drop(out);
+        tmp.commit().map_err(io(&path))?;
     }
     for (path, tmp, stream) in pcaps {
         stream.finish().map_err(io(&path))?;

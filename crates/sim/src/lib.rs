@@ -44,6 +44,7 @@ pub mod ground;
 pub mod kitti_export;
 pub mod lidar;
 mod load;
+pub mod mcap_export;
 pub mod motion;
 pub mod pcap_export;
 pub mod pcd;

@@ -167,6 +167,11 @@ fn to_f32(iso: &Isometry3<f64>) -> Isometry3<f32> {
     iso.cast::<f32>()
 }
 
+/// The mount of a sensor: its pose in `base_link`.
+pub fn mount_of(s: &Vlp16) -> Isometry3<f32> {
+    to_f32(&mount_pose(s))
+}
+
 fn mount_pose(s: &Vlp16) -> Isometry3<f64> {
     let p = s.position.map(f64::from);
     Isometry3::from_parts(

@@ -632,3 +632,39 @@ fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
         assert_eq!(f32::from(r.reflectivity), w.4.round());
     }
 }
+
+#[test]
+fn the_bag_holds_a_cloud_per_sensor_and_frame_and_the_poses() {
+    use dsgrid_sim::mcap_export::McapStream;
+    let s = flat(1.9, "", "");
+    let sim = Simulator::new(&s);
+    let mut bag = McapStream::new(std::io::Cursor::new(Vec::new()), &sim).unwrap();
+    let frame = sim.frame(0);
+    bag.add_frame(&frame).unwrap();
+    let bytes = bag.finish().unwrap().into_inner();
+    // Read with Foxglove's MCAP reader.
+    let mut topics = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let schema = m.channel.schema.as_ref().unwrap();
+        assert_eq!(
+            (
+                m.channel.message_encoding.as_str(),
+                schema.encoding.as_str()
+            ),
+            ("cdr", "ros2msg")
+        );
+        *topics.entry(m.channel.topic.clone()).or_insert(0) += 1;
+        if m.channel.topic == "/s/points" {
+            assert_eq!(schema.name, "sensor_msgs/msg/PointCloud2");
+            // The cloud's bytes end with its points: 22 per return, then is_dense.
+            assert!(m.data.len() > 22 * frame.scans[0].len());
+            assert_eq!(*m.data.last().unwrap(), 1);
+        }
+    }
+    let expected: std::collections::BTreeMap<String, i32> =
+        [("/s/points", 1), ("/tf", 1), ("/tf_static", 1)]
+            .map(|(t, n)| (t.to_string(), n))
+            .into();
+    assert_eq!(topics, expected);
+}

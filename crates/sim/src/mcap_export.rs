@@ -1,0 +1,146 @@
+//! A simulation as a ROS 2 bag in MCAP (`dsgrid simulate --format mcap`), which Foxglove,
+//! `ros2 bag`, rosbags and Rerun open without a ROS installation: per sensor a
+//! `sensor_msgs/msg/PointCloud2` on `/<sensor>/points` (fields x y z intensity ring time, the
+//! sensor frame, stamped at the frame time), `/tf` with `map → base_link` (the true pose)
+//! and `map → base_link_estimated` (the pose handed to the fusion) per frame, and
+//! `/tf_static` with `base_link → <sensor>` (the mounts) once. Messages are CDR with
+//! `ros2msg` schemas ([`dsgrid_formats::ros2`]); stamps count from scenario time 0 at
+//! [`crate::pcap_export::EPOCH_S`], as in the pcap.
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+use dsgrid_formats::ros2::{self, Transform, VelodynePoint};
+use mcap::records::MessageHeader;
+use nalgebra::Isometry3;
+
+use crate::{Frame, Simulator};
+
+/// Nanoseconds after the Unix epoch of scenario time `t`.
+pub fn stamp_ns(t: f64) -> u64 {
+    ((crate::pcap_export::EPOCH_S + t) * 1e9).round() as u64
+}
+
+fn transform(stamp: u64, parent: &str, child: &str, pose: &Isometry3<f32>) -> Transform {
+    let t = pose.translation.vector.map(f64::from);
+    let q = pose.rotation.quaternion().coords.map(f64::from);
+    Transform {
+        stamp_ns: stamp,
+        parent: parent.into(),
+        child: child.into(),
+        translation: [t.x, t.y, t.z],
+        rotation: [q.x, q.y, q.z, q.w],
+    }
+}
+
+/// The bag being written.
+pub struct McapStream<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    clouds: Vec<u16>,
+    tf: u16,
+    sequence: u32,
+}
+
+impl<W: Write + Seek> McapStream<W> {
+    /// Starts the bag: schemas, channels, and the mounts on `/tf_static`.
+    pub fn new(out: W, sim: &Simulator) -> mcap::McapResult<Self> {
+        let mut writer = mcap::WriteOptions::new()
+            .compression(None)
+            .profile("ros2")
+            .library("dsgrid")
+            .create(out)?;
+        let no_metadata = BTreeMap::new();
+        let cloud_schema = writer.add_schema(
+            "sensor_msgs/msg/PointCloud2",
+            "ros2msg",
+            ros2::point_cloud2_schema().as_bytes(),
+        )?;
+        let tf_schema = writer.add_schema(
+            "tf2_msgs/msg/TFMessage",
+            "ros2msg",
+            ros2::tf_message_schema().as_bytes(),
+        )?;
+        let clouds = sim
+            .scenario()
+            .sensors
+            .iter()
+            .map(|s| {
+                writer.add_channel(
+                    cloud_schema,
+                    &format!("/{}/points", s.name),
+                    "cdr",
+                    &no_metadata,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let tf = writer.add_channel(tf_schema, "/tf", "cdr", &no_metadata)?;
+        let tf_static = writer.add_channel(tf_schema, "/tf_static", "cdr", &no_metadata)?;
+        let stamp = stamp_ns(sim.frame_time(0));
+        let mounts: Vec<Transform> = sim
+            .scenario()
+            .sensors
+            .iter()
+            .map(|s| {
+                let mount = crate::simulator::mount_of(s);
+                transform(stamp, "base_link", &s.name, &mount)
+            })
+            .collect();
+        let mut stream = McapStream {
+            writer,
+            clouds,
+            tf,
+            sequence: 0,
+        };
+        stream.write(tf_static, stamp, &ros2::tf_message(&mounts))?;
+        Ok(stream)
+    }
+
+    fn write(&mut self, channel: u16, stamp: u64, data: &[u8]) -> mcap::McapResult<()> {
+        self.sequence += 1;
+        self.writer.write_to_known_channel(
+            &MessageHeader {
+                channel_id: channel,
+                sequence: self.sequence,
+                log_time: stamp,
+                publish_time: stamp,
+            },
+            data,
+        )
+    }
+
+    /// Adds a frame: its clouds and the ego's true and estimated pose.
+    pub fn add_frame(&mut self, frame: &Frame) -> mcap::McapResult<()> {
+        let stamp = stamp_ns(frame.time);
+        let poses = [
+            transform(stamp, "map", "base_link", &frame.ego_true),
+            transform(stamp, "map", "base_link_estimated", &frame.ego_estimated),
+        ];
+        self.write(self.tf, stamp, &ros2::tf_message(&poses))?;
+        for (k, scan) in frame.scans.iter().enumerate() {
+            let points: Vec<VelodynePoint> = (0..scan.len())
+                .map(|i| {
+                    let p = scan.points_in_sensor[i];
+                    VelodynePoint {
+                        xyz: [p.x, p.y, p.z],
+                        intensity: scan.intensity[i],
+                        ring: u16::from(scan.ring[i]),
+                        time: scan.time_offset[i],
+                    }
+                })
+                .collect();
+            let channel = self.clouds[k];
+            self.write(
+                channel,
+                stamp,
+                &ros2::point_cloud2(stamp, &scan.sensor_name, &points),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Writes the summary and returns the writer.
+    pub fn finish(mut self) -> mcap::McapResult<W> {
+        self.writer.finish()?;
+        Ok(self.writer.into_inner())
+    }
+}
