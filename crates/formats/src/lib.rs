@@ -13,5 +13,6 @@
 //! recorded data can use it without pulling in either.
 
 pub mod pcap;
+pub mod recording;
 pub mod ros2;
 pub mod vlp16;

@@ -668,3 +668,66 @@ fn the_bag_holds_a_cloud_per_sensor_and_frame_and_the_poses() {
             .into();
     assert_eq!(topics, expected);
 }
+
+#[test]
+fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
+    use dsgrid_formats::pcap::{PcapWriter, HEADERS};
+    use dsgrid_formats::recording::read_vlp16;
+    use dsgrid_sim::pcap_export::{endpoint, PcapStream};
+    let s = scenario(
+        r#"name: "t", duration: 0.3, world: (objects: [(name: "wall", shape: Box(center: (8, 2, 2), half_extents: (0.2, 6, 2)))]),
+        ego: (trajectory: Stationary((x: 0, y: 0))), sensors: [(name: "s", position: (0, 0, 1.9))]"#,
+    );
+    let sim = Simulator::new(&s);
+    let mut stream = PcapStream::new(Vec::new(), 0, sim.firing(), 0.0).unwrap();
+    let mut counts = Vec::new();
+    for k in 0..sim.frame_count() {
+        let c = sim.firing().frame_cycles(k);
+        let scan = sim.frame(k).scans.remove(0);
+        counts.push(scan.len());
+        stream.add_scan(&scan, c.end - c.start).unwrap();
+    }
+    let bytes = stream.finish().unwrap();
+    let capture = read_vlp16(&bytes, None).unwrap();
+    let read: Vec<usize> = capture.scans.iter().map(Vec::len).collect();
+    // One scan per simulated revolution; the first cycle of a turn fires within 0.2° of the
+    // front, so its lasers may decode on either side of the cut (azimuths are whole 0.01°):
+    // a turn may gain or lose up to one cycle's 16 returns, and the last may spill into a
+    // short tail.
+    assert_eq!(read.iter().sum::<usize>(), counts.iter().sum::<usize>());
+    assert!(
+        read.len() == counts.len() || (read.len() == counts.len() + 1 && read[counts.len()] <= 16),
+        "{read:?}"
+    );
+    for (r, c) in read.iter().zip(&counts) {
+        assert!(r.abs_diff(*c) <= 16, "{read:?} vs {counts:?}");
+    }
+    assert_eq!(
+        (capture.foreign, capture.position_packets, capture.truncated),
+        (0, 0, false)
+    );
+    // Another sensor's packets are left out by its address.
+    assert!(read_vlp16(&bytes, Some([192, 168, 1, 202]))
+        .unwrap()
+        .scans
+        .is_empty());
+    // A datagram to another port and a position packet are counted, a cut-off record too.
+    let mut w = PcapWriter::new(Vec::new()).unwrap();
+    w.write_udp(1, &endpoint(0), 9999, &[0; 10]).unwrap();
+    w.write_udp(2, &endpoint(0), 8308, &[0; 512]).unwrap();
+    let mut extra = w.finish().unwrap();
+    extra.extend_from_slice(&bytes[24..]);
+    extra.extend_from_slice(&bytes[24..24 + 100]);
+    let c = read_vlp16(&extra, None).unwrap();
+    assert_eq!((c.foreign, c.position_packets, c.truncated), (1, 1, true));
+    // A corrupt block flag in the third data packet: named by record and byte.
+    let mut bad = bytes.clone();
+    let record = 24 + 2 * (16 + HEADERS + 1206);
+    let at = record + 16 + HEADERS + 3 * 100;
+    bad[at] = 0;
+    let e = read_vlp16(&bad, None).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        format!("packet 2 (byte {at}): block 3 (byte 300) does not start with the flag 0xFFEE")
+    );
+}
