@@ -108,7 +108,9 @@ pub fn read_vlp16(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Vlp16Capture,
         for r in decoded.iter().copied() {
             let cw = clockwise(r.azimuth);
             if wraps(previous, cw) && !scan.is_empty() {
-                out.scans.push(std::mem::take(&mut scan));
+                let capacity = scan.len() + scan.len() / 8;
+                out.scans
+                    .push(std::mem::replace(&mut scan, Vec::with_capacity(capacity)));
             }
             previous = Some(cw);
             scan.push(r);

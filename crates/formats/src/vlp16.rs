@@ -220,30 +220,37 @@ impl DataPacket {
             } else {
                 step
             };
+            // Per laser the azimuth advances by the same angle: one sine and cosine per
+            // sequence, then rotations.
+            let per_laser = -(step * laser_us / (2.0 * sequence_us) / 100.0).to_radians();
+            let (sd, cd) = per_laser.sin_cos();
             for seq in 0..2 {
+                let base_us = seq as f64 * sequence_us;
+                let cw = (az + step * base_us / (2.0 * sequence_us)) / 100.0;
+                // Velodyne's azimuth is clockwise from the front; REP-103's is
+                // counter-clockwise from +x.
+                let base = (-cw).to_radians();
+                let (mut s, mut c) = base.sin_cos();
                 for (laser, &(es, ec)) in elevation.iter().enumerate() {
                     let ch = seq * LASERS + laser;
                     let raw = self.blocks[b].distance[ch];
-                    if raw == 0 {
-                        continue;
+                    if raw != 0 {
+                        let d = f64::from(raw) * DISTANCE_UNIT_M;
+                        let ccw =
+                            (base + laser as f64 * per_laser).rem_euclid(std::f64::consts::TAU);
+                        out.push(Return {
+                            point: [(d * ec * c) as f32, (d * ec * s) as f32, (d * es) as f32],
+                            time_us: f64::from(self.timestamp_us)
+                                + b as f64 * 2.0 * sequence_us
+                                + base_us
+                                + laser as f64 * laser_us,
+                            laser: laser as u8,
+                            reflectivity: self.blocks[b].reflectivity[ch],
+                            azimuth: ccw as f32,
+                            distance: d as f32,
+                        });
                     }
-                    let offset_us = seq as f64 * sequence_us + laser as f64 * laser_us;
-                    let cw = (az + step * offset_us / (2.0 * sequence_us)) / 100.0;
-                    // Velodyne's azimuth is clockwise from the front; REP-103's is
-                    // counter-clockwise from +x.
-                    let ccw = (-cw).to_radians().rem_euclid(std::f64::consts::TAU);
-                    let (s, c) = ccw.sin_cos();
-                    let d = f64::from(raw) * DISTANCE_UNIT_M;
-                    out.push(Return {
-                        point: [(d * ec * c) as f32, (d * ec * s) as f32, (d * es) as f32],
-                        time_us: f64::from(self.timestamp_us)
-                            + b as f64 * 2.0 * sequence_us
-                            + offset_us,
-                        laser: laser as u8,
-                        reflectivity: self.blocks[b].reflectivity[ch],
-                        azimuth: ccw as f32,
-                        distance: d as f32,
-                    });
+                    (s, c) = (s * cd + c * sd, c * cd - s * sd);
                 }
             }
         }

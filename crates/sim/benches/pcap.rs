@@ -1,13 +1,13 @@
 //! Criterion benchmark of reading a recording (issue 13): one minute of two-sensor VLP-16
-//! packets — urban_static's, written by `PcapStream` into memory — read back (pcap records,
-//! Ethernet/IPv4/UDP, the data packet) and decoded into returns with positions and firing
-//! times. Target: ≥ 100× real time on this 2-core machine, i.e. ≤ 600 ms for the minute;
+//! packets — urban_static's, written by `PcapStream` into memory — read back by
+//! `read_vlp16` (pcap records, Ethernet/IPv4/UDP, the data packet) into revolutions of returns
+//! with positions and firing times. Target: ≥ 100× real time on this 2-core machine, i.e.
+//! ≤ 600 ms for the minute;
 //! the streaming floor, one pass summing the same bytes, is measured beside it.
 //! Run: `cargo bench -p dsgrid-sim --bench pcap`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use dsgrid_formats::pcap::PcapReader;
-use dsgrid_formats::vlp16::DataPacket;
+use dsgrid_formats::recording::read_vlp16;
 use dsgrid_sim::pcap_export::PcapStream;
 use dsgrid_sim::{Scenario, Simulator};
 
@@ -42,19 +42,12 @@ fn read(c: &mut Criterion) {
     let mut group = c.benchmark_group("pcap_minute");
     group.sample_size(10);
     group.throughput(Throughput::Bytes(bytes as u64));
-    let mut returns = Vec::new();
-    group.bench_function("read_and_decode", |b| {
+    group.bench_function("read_vlp16", |b| {
         b.iter(|| {
-            let mut n = 0;
-            for pcap in &pcaps {
-                let mut reader = PcapReader::new(pcap).unwrap();
-                while let Some(d) = reader.next_datagram() {
-                    returns.clear();
-                    DataPacket::decode(d.payload).unwrap().returns(&mut returns);
-                    n += returns.len();
-                }
-            }
-            n
+            pcaps
+                .iter()
+                .map(|p| read_vlp16(p, None).unwrap().scans.len())
+                .sum::<usize>()
         })
     });
     group.bench_function("floor_sum_of_the_bytes", |b| {
