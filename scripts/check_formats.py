@@ -51,9 +51,9 @@ def main(folder):
     with open(folder / "poses.csv") as f:
         for row in csv.DictReader(f):
             times[int(row["frame"])] = float(row["time_s"])
-    sensors = sorted(p.stem for p in (folder / "pcap").glob("*.pcap"))
+    sensors = sorted({p.stem.split("_", 1)[1] for p in (folder / "pcd").glob("*.pcd")})
     if not sensors:
-        fail(f"{folder}/pcap: no capture")
+        fail(f"{folder}/pcd: no cloud (the checks need the PCD clouds: --format pcd,…)")
     for sensor in sensors:
         # dsgrid's clouds: every return with its absolute firing time.
         ours = []
@@ -64,6 +64,8 @@ def main(folder):
         ring = np.concatenate([c["ring"] for c, _ in ours]).astype(int)
         t = np.concatenate([c["time"].astype(np.float64) + t0 for c, t0 in ours])
         inten = np.concatenate([c["intensity"] for c, _ in ours])
+        if not (folder / "pcap").is_dir():
+            continue
         # velodyne_decoder's clouds of the capture.
         config = vd.Config(model=vd.Model.VLP16)
         decoded = list(vd.read_pcap(str(folder / "pcap" / f"{sensor}.pcap"), config, as_pcl_structs=True))
@@ -110,6 +112,8 @@ def main(folder):
             fail(f"{sensor}: decoded positions differ by up to {gaps.max():.3f} m")
         # KITTI: the same points, reflectance = intensity / 255, one pose per scan.
         kitti = folder / "kitti" / sensor
+        if not kitti.is_dir():
+            continue
         for k, (cloud, _) in enumerate(ours):
             b = np.fromfile(kitti / "velodyne" / f"{k:06d}.bin", dtype="<f4").reshape(-1, 4)
             mine = np.stack([cloud["x"], cloud["y"], cloud["z"], cloud["intensity"] / 255.0], 1)
@@ -122,7 +126,8 @@ def main(folder):
         if np.abs(poses[0] - np.array([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])).max() > 1e-6:
             fail(f"{kitti}/poses.txt: the first pose is not the identity")
         print(f"{sensor}: KITTI folder of {len(ours)} scans matches the PCD clouds")
-    check_bag(folder, sensors, times)
+    if (folder / "bag").is_dir():
+        check_bag(folder, sensors, times)
     print("ok")
 
 
@@ -134,13 +139,15 @@ def check_bag(folder, sensors, times):
         for row in csv.DictReader(f):
             truth[int(row["frame"])] = [float(row[f"true_{a}_m"]) for a in "xyz"]
     clouds = {s: [] for s in sensors}
-    tfs, statics = [], []
+    tfs, statics, markers = [], [], []
     for m in read_ros2_messages(str(bag)):
         topic = m.channel.topic
         if topic == "/tf":
             tfs.append(m.ros_msg)
         elif topic == "/tf_static":
             statics.append(m.ros_msg)
+        elif topic == "/movers":
+            markers.append((m.log_time_ns, m.ros_msg))
         elif topic.endswith("/points"):
             clouds[topic[1:-len("/points")]].append(m.ros_msg)
     dtype = np.dtype({"names": ["x", "y", "z", "intensity", "ring", "time"],
@@ -167,7 +174,24 @@ def check_bag(folder, sensors, times):
     mounted = sorted(t.child_frame_id for m in statics for t in m.transforms)
     if mounted != sensors:
         fail(f"{bag}: /tf_static mounts {mounted}, expected {sensors}")
-    print(f"bag: {len(times)} frames of {len(sensors)} clouds, /tf and /tf_static match the run")
+    # Movers: per frame one closed footprint per mover of movers.csv, named.
+    movers = {}
+    with open(folder / "movers.csv") as f:
+        for row in csv.DictReader(f):
+            movers.setdefault(int(row["frame"]), []).append((row["name"], float(row["x_m"]), float(row["y_m"])))
+    if len(markers) != len(movers):
+        fail(f"{bag}: {len(markers)} /movers messages for {len(movers)} frames with movers")
+    for k, (_, msg) in enumerate(markers):
+        names = [m.text for m in msg.markers]
+        if names != [n for n, _, _ in movers[k]]:
+            fail(f"{bag}: /movers {k} names {names}")
+        for m, (_, x, y) in zip(msg.markers, movers[k]):
+            cx = np.mean([p.x for p in m.points[:-1]])
+            cy = np.mean([p.y for p in m.points[:-1]])
+            if m.points[0] != m.points[-1] or np.hypot(cx - x, cy - y) > 1.0:
+                fail(f"{bag}: /movers {k}: {m.text}'s footprint is not around its pose")
+    print(f"bag: {len(times)} frames of {len(sensors)} clouds, /tf, /tf_static and "
+          f"{len(markers)} /movers messages match the run")
 
 
 if __name__ == "__main__":

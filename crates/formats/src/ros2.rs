@@ -1,8 +1,8 @@
 //! ROS 2 messages as MCAP stores them: CDR-encoded payloads (XCDR1, little-endian, the
 //! encoding `ros2 bag` writes) and `ros2msg` schema texts (the message definition followed by
 //! each nested type's, separated by a line of 80 `=` and `MSG: package/Type`, as rosbag2
-//! writes them). Only the messages dsgrid writes: `sensor_msgs/msg/PointCloud2` and
-//! `tf2_msgs/msg/TFMessage`.
+//! writes them). Only the messages dsgrid writes: `sensor_msgs/msg/PointCloud2`,
+//! `tf2_msgs/msg/TFMessage` and `visualization_msgs/msg/MarkerArray` (the Humble definition).
 
 /// A CDR (XCDR1, little-endian) encoder: primitives aligned to their size, counted from the
 /// first byte after the 4-byte encapsulation header.
@@ -70,6 +70,13 @@ impl Cdr {
     pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
         self.u32(b.len() as u32);
         self.buf.extend_from_slice(b);
+        self
+    }
+
+    /// A `float32`.
+    pub fn f32(&mut self, v: f32) -> &mut Self {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
         self
     }
 
@@ -170,6 +177,88 @@ pub fn tf_message(transforms: &[Transform]) -> Vec<u8> {
     c.finish()
 }
 
+/// One `visualization_msgs/Marker` of a [`marker_array`]: a box (`CUBE`) or a line strip
+/// (`LINE_STRIP`) added in a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    /// Stamp, ns after the Unix epoch.
+    pub stamp_ns: u64,
+    /// Frame of the pose and points.
+    pub frame_id: String,
+    /// Namespace.
+    pub ns: String,
+    /// Id within the namespace.
+    pub id: i32,
+    /// `CUBE` (1) or `LINE_STRIP` (4).
+    pub kind: i32,
+    /// Position (metres) and orientation (x, y, z, w).
+    pub pose: ([f64; 3], [f64; 4]),
+    /// Size of the box, or the line width in x, metres.
+    pub scale: [f64; 3],
+    /// Colour (r, g, b, a) in [0, 1].
+    pub color: [f32; 4],
+    /// How long it stays, ns (0: until replaced).
+    pub lifetime_ns: u64,
+    /// Line strip points, in `frame_id`.
+    pub points: Vec<[f64; 3]>,
+    /// A text shown with it.
+    pub text: String,
+}
+
+/// `Marker.type` of a box.
+pub const CUBE: i32 = 1;
+/// `Marker.type` of a line strip.
+pub const LINE_STRIP: i32 = 4;
+
+/// A `visualization_msgs/msg/MarkerArray` (action ADD for every marker).
+pub fn marker_array(markers: &[Marker]) -> Vec<u8> {
+    let mut c = Cdr::new();
+    c.u32(markers.len() as u32);
+    for m in markers {
+        c.header(m.stamp_ns, &m.frame_id)
+            .string(&m.ns)
+            .i32(m.id)
+            .i32(m.kind)
+            .i32(0); // ADD
+        for v in m.pose.0.iter().chain(&m.pose.1).chain(&m.scale) {
+            c.f64(*v);
+        }
+        for v in m.color {
+            c.f32(v);
+        }
+        c.i32((m.lifetime_ns / 1_000_000_000) as i32)
+            .u32((m.lifetime_ns % 1_000_000_000) as u32)
+            .u8(0) // frame_locked
+            .u32(m.points.len() as u32);
+        for p in &m.points {
+            for v in p {
+                c.f64(*v);
+            }
+        }
+        c.u32(0) // colors
+            .string(&m.text)
+            .string("") // mesh_resource
+            .u8(0); // mesh_use_embedded_materials
+    }
+    c.finish()
+}
+
+/// `ros2msg` schema of `visualization_msgs/msg/MarkerArray` (ROS 2 Humble's Marker).
+pub fn marker_array_schema() -> String {
+    format!(
+        "Marker[] markers\n\
+         {SEPARATOR}MSG: visualization_msgs/Marker\nint32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\nint32 LINE_LIST=5\nint32 CUBE_LIST=6\nint32 SPHERE_LIST=7\nint32 POINTS=8\nint32 TEXT_VIEW_FACING=9\nint32 MESH_RESOURCE=10\nint32 TRIANGLE_LIST=11\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\nstd_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\nstring text\nstring mesh_resource\nbool mesh_use_embedded_materials\n\
+         {SEPARATOR}MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n\
+         {SEPARATOR}MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n\
+         {SEPARATOR}MSG: geometry_msgs/Pose\nPoint position\nQuaternion orientation\n\
+         {SEPARATOR}MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n\
+         {SEPARATOR}MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n\
+         {SEPARATOR}MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n\
+         {SEPARATOR}MSG: std_msgs/ColorRGBA\nfloat32 r\nfloat32 g\nfloat32 b\nfloat32 a\n\
+         {SEPARATOR}MSG: builtin_interfaces/Duration\nint32 sec\nuint32 nanosec\n"
+    )
+}
+
 const SEPARATOR: &str =
     "================================================================================\n";
 
@@ -226,5 +315,47 @@ mod tests {
         assert_eq!(f64::from_le_bytes(b[44..52].try_into().unwrap()), 1.0);
         assert_eq!(f64::from_le_bytes(b[92..100].try_into().unwrap()), 1.0);
         assert_eq!(b.len(), 100);
+    }
+
+    #[test]
+    fn a_marker_array_by_hand() {
+        let m = Marker {
+            stamp_ns: 2_000_000_000,
+            frame_id: "map".into(),
+            ns: "m".into(),
+            id: 7,
+            kind: LINE_STRIP,
+            pose: ([0.0; 3], [0.0, 0.0, 0.0, 1.0]),
+            scale: [0.05, 0.0, 0.0],
+            color: [1.0, 0.5, 0.0, 1.0],
+            lifetime_ns: 100_000_000,
+            points: vec![[1.0, 2.0, 0.0], [3.0, 4.0, 0.0]],
+            text: "box".into(),
+        };
+        let b = marker_array(&[m]);
+        let u32_at = |o: usize| u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+        let f64_at = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+        // count, sec 2, nanosec 0, "map", "m" (len 2 at 24, 2 bytes, pad to 32), id 7 at 32,
+        // type 4, action 0, then the pose's doubles from payload offset 40 (byte 44).
+        assert_eq!((u32_at(4), u32_at(8), u32_at(12), u32_at(16)), (1, 2, 0, 4));
+        assert_eq!(
+            (u32_at(24), u32_at(32), u32_at(36), u32_at(40)),
+            (2, 7, 4, 0)
+        );
+        assert_eq!(f64_at(44 + 6 * 8), 1.0); // orientation w
+        assert_eq!(f64_at(44 + 7 * 8), 0.05); // scale x
+                                              // colour (4 × f32 at 124), lifetime (0 s, 1e8 ns), frame_locked, 2 points from 152.
+        assert_eq!(f32::from_le_bytes(b[128..132].try_into().unwrap()), 0.5);
+        assert_eq!((u32_at(140), u32_at(144), b[148]), (0, 100_000_000, 0));
+        assert_eq!(u32_at(152), 2);
+        assert_eq!((f64_at(156), f64_at(156 + 24 + 8)), (1.0, 4.0));
+        // colours 0, text "box", mesh_resource "", mesh_use_embedded_materials.
+        let tail = 156 + 48;
+        assert_eq!((u32_at(tail), u32_at(tail + 4)), (0, 4));
+        assert_eq!(&b[tail + 8..tail + 12], b"box\0");
+        assert_eq!(
+            (u32_at(tail + 12), b[tail + 16], b.len()),
+            (1, 0, tail + 18)
+        );
     }
 }

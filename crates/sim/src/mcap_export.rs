@@ -3,7 +3,9 @@
 //! `sensor_msgs/msg/PointCloud2` on `/<sensor>/points` (fields x y z intensity ring time, the
 //! sensor frame, stamped at the frame time), `/tf` with `map → base_link` (the true pose)
 //! and `map → base_link_estimated` (the pose handed to the fusion) per frame, and
-//! `/tf_static` with `base_link → <sensor>` (the mounts) once. Messages are CDR with
+//! `/tf_static` with `base_link → <sensor>` (the mounts) once, and the movers' ground truth on
+//! `/movers` (`visualization_msgs/msg/MarkerArray`: per mover its footprint as a closed line
+//! strip in `map`, named, lasting one frame). Messages are CDR with
 //! `ros2msg` schemas ([`dsgrid_formats::ros2`]); stamps count from scenario time 0 at
 //! [`crate::pcap_export::EPOCH_S`], as in the pcap.
 
@@ -38,6 +40,8 @@ pub struct McapStream<W: Write + Seek> {
     writer: mcap::Writer<W>,
     clouds: Vec<u16>,
     tf: u16,
+    movers: u16,
+    frame_ns: u64,
     sequence: u32,
 }
 
@@ -75,6 +79,12 @@ impl<W: Write + Seek> McapStream<W> {
             .collect::<Result<Vec<_>, _>>()?;
         let tf = writer.add_channel(tf_schema, "/tf", "cdr", &no_metadata)?;
         let tf_static = writer.add_channel(tf_schema, "/tf_static", "cdr", &no_metadata)?;
+        let marker_schema = writer.add_schema(
+            "visualization_msgs/msg/MarkerArray",
+            "ros2msg",
+            ros2::marker_array_schema().as_bytes(),
+        )?;
+        let movers = writer.add_channel(marker_schema, "/movers", "cdr", &no_metadata)?;
         let stamp = stamp_ns(sim.frame_time(0));
         let mounts: Vec<Transform> = sim
             .scenario()
@@ -89,6 +99,8 @@ impl<W: Write + Seek> McapStream<W> {
             writer,
             clouds,
             tf,
+            movers,
+            frame_ns: (sim.scenario().frame_period() * 1e9).round() as u64,
             sequence: 0,
         };
         stream.write(tf_static, stamp, &ros2::tf_message(&mounts))?;
@@ -116,6 +128,35 @@ impl<W: Write + Seek> McapStream<W> {
             transform(stamp, "map", "base_link_estimated", &frame.ego_estimated),
         ];
         self.write(self.tf, stamp, &ros2::tf_message(&poses))?;
+        if !frame.movers.is_empty() {
+            let markers: Vec<ros2::Marker> = frame
+                .movers
+                .iter()
+                .map(|m| {
+                    let mut points: Vec<[f64; 3]> = m
+                        .footprint
+                        .iter()
+                        .map(|p| [f64::from(p.x), f64::from(p.y), 0.05])
+                        .collect();
+                    points.extend(points.first().copied());
+                    ros2::Marker {
+                        stamp_ns: stamp,
+                        frame_id: "map".into(),
+                        ns: "movers".into(),
+                        id: m.id as i32,
+                        kind: ros2::LINE_STRIP,
+                        pose: ([0.0; 3], [0.0, 0.0, 0.0, 1.0]),
+                        scale: [0.05, 0.0, 0.0],
+                        color: [1.0, 0.3, 0.1, 1.0],
+                        lifetime_ns: self.frame_ns,
+                        points,
+                        text: m.name.clone(),
+                    }
+                })
+                .collect();
+            let channel = self.movers;
+            self.write(channel, stamp, &ros2::marker_array(&markers))?;
+        }
         for (k, scan) in frame.scans.iter().enumerate() {
             let points: Vec<VelodynePoint> = (0..scan.len())
                 .map(|i| {
