@@ -11,6 +11,7 @@ pub mod dynamic;
 pub mod experiments;
 pub mod metrics;
 pub mod output;
+pub mod recording;
 pub mod scenarios;
 pub mod simulation;
 pub mod truth;
@@ -43,6 +44,14 @@ pub enum EvalError {
     /// A run that would exceed a resource budget ([`dsgrid_io::budget`]).
     #[error(transparent)]
     Budget(#[from] dsgrid_io::budget::OverBudget),
+    /// A recording file, or a file it names, that cannot be used.
+    #[error("{file}: {message}")]
+    Recording {
+        /// The file.
+        file: String,
+        /// What is wrong, with its position.
+        message: String,
+    },
     /// An experiment id that does not exist.
     #[error("unknown experiment {0:?}; expected one of {list}", list = experiments::IDS.join(", "))]
     UnknownExperiment(String),

@@ -17,6 +17,9 @@ pub struct Vlp16Capture {
     /// The scans, each the returns of one revolution in firing order. The first and last
     /// may be partial revolutions.
     pub scans: Vec<Vec<Return>>,
+    /// Per scan, the firing time of its first return in µs after the Unix epoch: the packet
+    /// timestamp (µs past the hour) placed in the hour of the packet's capture time.
+    pub scan_start_us: Vec<f64>,
     /// Data packets decoded.
     pub packets: usize,
     /// Position packets skipped.
@@ -97,6 +100,16 @@ pub fn read_vlp16(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Vlp16Capture,
             }
         })?;
         out.packets += 1;
+        // The hour of the capture time that is nearest the packet's own timestamp.
+        let hour = 3_600_000_000u64;
+        let toh = u64::from(packet.timestamp_us);
+        let mut base = d.time_us - d.time_us % hour;
+        if base + toh > d.time_us + hour / 2 {
+            base = base.saturating_sub(hour);
+        } else if base + toh + hour / 2 < d.time_us {
+            base += hour;
+        }
+        let to_unix = |toh_us: f64| base as f64 + toh_us;
         decoded.clear();
         packet.returns(&mut decoded);
         // A revolution ends where the clockwise azimuth (Velodyne's, 0 at the front) wraps
@@ -113,6 +126,9 @@ pub fn read_vlp16(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Vlp16Capture,
                     .push(std::mem::replace(&mut scan, Vec::with_capacity(capacity)));
             }
             previous = Some(cw);
+            if scan.is_empty() {
+                out.scan_start_us.push(to_unix(r.time_us));
+            }
             scan.push(r);
         }
         if decoded.is_empty() {

@@ -118,6 +118,11 @@ impl Pipeline {
         self.grid.decay();
     }
 
+    /// The evidential grid, the pipeline ended.
+    pub fn into_grid(self) -> EvidentialGrid {
+        self.grid
+    }
+
     /// The evidential grid.
     pub fn grid(&self) -> &EvidentialGrid {
         &self.grid
