@@ -256,6 +256,10 @@ fn run_scenario(
     out: &Path,
     force: bool,
 ) -> Result<()> {
+    let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
+    if dsgrid_eval::recording::is_recording(&text) {
+        return run_recording(file, config, out, force);
+    }
     let scenario = Scenario::load(file)?;
     let config = load_config(config)?;
     let tracker = tracker.map(TrackingConfig::load).transpose()?;
@@ -271,6 +275,25 @@ fn run_scenario(
     println!("report: {}", out.join("report.html").display());
     Ok(())
 }
+
+/// `dsgrid run RECORDING.ron`: the recording's captures mapped with its poses.
+fn run_recording(file: &Path, config: Option<&Path>, out: &Path, force: bool) -> Result<()> {
+    let loaded = dsgrid_eval::recording::load(file)?;
+    let config = load_config(config)?;
+    let folder = outdir::claim(out, force)?;
+    let mapped = dsgrid_eval::recording::map(&loaded, &config, RECORDING_MARGIN_M)?;
+    let headline = dsgrid_eval::recording::write(&loaded, &mapped, out)?;
+    folder.finish("run")?;
+    for (q, v) in headline {
+        println!("{q}: {v}");
+    }
+    println!("report: {}", out.join("report.md").display());
+    Ok(())
+}
+
+/// How far past the poses' extent a recording's map reaches, metres (a VLP-16 sees the
+/// ground to about 40 m from 1.9 m up).
+const RECORDING_MARGIN_M: f64 = 40.0;
 
 fn run(cli: Cli) -> Result<()> {
     let defaults = dsgrid_io::budget::Budget::default();

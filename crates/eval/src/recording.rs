@@ -277,3 +277,87 @@ pub fn map(loaded: &Loaded, config: &PipelineConfig, margin: f64) -> Result<Mapp
         points,
     })
 }
+
+/// Whether `text` is a recording file (its first item is `Recording(`), not a scenario.
+pub fn is_recording(text: &str) -> bool {
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with("//"))
+        .is_some_and(|l| l.trim_start_matches('\u{feff}').starts_with("Recording"))
+}
+
+/// Writes the map of a recording into `out`: `map.pgm`/`map.yaml` (ROS map_server), `map.png`,
+/// `summary.csv` and `report.md`. Returns the headline numbers.
+pub fn write(
+    loaded: &Loaded,
+    mapped: &Mapped,
+    out: &Path,
+) -> Result<Vec<(String, String)>, EvalError> {
+    let grid = &mapped.grid;
+    let g = *grid.geometry();
+    grid.write_map_server(&out.join("map"))?;
+    let (cx, cy) = g.center_of(g.width / 2, g.height / 2);
+    let view = crate::render::View {
+        center_x: cx,
+        center_y: cy,
+        size_m: (g.width.max(g.height) as f64) * g.resolution,
+        scale: 1,
+    };
+    crate::render::write_png(
+        &out.join("map.png"),
+        &crate::render::render(grid, &[], &view),
+    )?;
+    let (mut occupied, mut free) = (0usize, 0usize);
+    for i in 0..g.len() {
+        match grid.state_at(i) {
+            dsgrid_fusion::CellState::Occupied => occupied += 1,
+            dsgrid_fusion::CellState::Empty => free += 1,
+            _ => {}
+        }
+    }
+    let mut csv = String::from("sensor,revolutions_fused,revolutions_without_pose\n");
+    for (k, s) in loaded.recording.sensors.iter().enumerate() {
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            dsgrid_sim::export::csv_field(&s.name),
+            mapped.scans[k],
+            mapped.unposed[k]
+        ));
+    }
+    dsgrid_io::temp::write_atomic(&out.join("summary.csv"), csv.as_bytes()).map_err(|cause| {
+        EvalError::Output(dsgrid_sim::OutputError::Io {
+            path: out.join("summary.csv").display().to_string(),
+            cause,
+        })
+    })?;
+    let headline = vec![
+        (
+            "revolutions fused".to_string(),
+            mapped.scans.iter().sum::<usize>().to_string(),
+        ),
+        ("returns fused".to_string(), mapped.points.to_string()),
+        ("occupied cells".to_string(), occupied.to_string()),
+        ("empty cells".to_string(), free.to_string()),
+    ];
+    let mut report = format!(
+        "# {} — map of a recording\n\n{} from {} sensors.\n\n| quantity | value |\n|---|---:|\n",
+        loaded.recording.name,
+        g.describe(),
+        loaded.recording.sensors.len()
+    );
+    for (q, v) in &headline {
+        report.push_str(&format!("| {q} | {v} |\n"));
+    }
+    report.push_str(
+        "\nA recording has no ground truth: the metrics that need one (confusion against the \
+         truth, tracking errors) are left out. Files: `map.pgm`/`map.yaml` (ROS map_server), \
+         `map.png`, `summary.csv`.\n",
+    );
+    dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes()).map_err(|cause| {
+        EvalError::Output(dsgrid_sim::OutputError::Io {
+            path: out.join("report.md").display().to_string(),
+            cause,
+        })
+    })?;
+    Ok(headline)
+}

@@ -120,6 +120,25 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
         a.len(),
         b.len()
     );
+    // `dsgrid run` on the recording writes the map and says what is left out.
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let headline = recording::write(&loaded, &mapped, &out).unwrap();
+    for f in ["map.pgm", "map.yaml", "map.png", "summary.csv", "report.md"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    assert!(headline
+        .iter()
+        .any(|(q, v)| q == "occupied cells" && v == &a.len().to_string()));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("no ground truth") && report.contains("from 2 sensors"),
+        "{report}"
+    );
+    assert!(recording::is_recording(
+        "// a drive\n  Recording(name: \"x\")"
+    ));
+    assert!(!recording::is_recording("Scenario(name: \"x\")"));
     // Errors name the file and the line.
     std::fs::write(
         dir.join("poses.tum"),
