@@ -528,3 +528,71 @@ fn a_run_shorter_than_a_second_reports_no_nan() {
         "{report}"
     );
 }
+
+/// Issue 13: `run` on a recording: a simulated capture with its poses is mapped; a missing
+/// capture or a foreign file is an error naming it.
+#[test]
+fn run_maps_a_recording_and_names_a_bad_capture() {
+    let dir = temp_dir("recording");
+    let scenario = dir.join("s.ron");
+    std::fs::write(&scenario, scene(&[])).unwrap();
+    let sim = dir.join("sim");
+    let o = dsgrid(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        sim.to_str().unwrap(),
+        "--format",
+        "pcap",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The true poses as TUM: the scene's ego stands at the origin, level.
+    std::fs::write(
+        sim.join("poses.tum"),
+        "1767225600.0 0 0 0 0 0 0 1\n1767225700.0 0 0 0 0 0 0 1\n",
+    )
+    .unwrap();
+    let sensors = |pcap: &str| {
+        format!(
+            "Recording(name: \"r\", sensors: [(name: \"s\", pcap: \"{pcap}\", position: (1.2, 0.7, 1.9))], poses: Tum(\"poses.tum\"))"
+        )
+    };
+    let rec = sim.join("r.ron");
+    std::fs::write(&rec, sensors("pcap/s.pcap")).unwrap();
+    let out = dir.join("out");
+    let o = dsgrid(&["run", rec.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    // Ten revolutions, and perhaps a tail of the last cycle's returns cut past the front.
+    assert!(
+        text.contains("revolutions fused: 10\n") || text.contains("revolutions fused: 11\n"),
+        "{text}"
+    );
+    assert!(out.join("map.pgm").is_file() && out.join("report.md").is_file());
+    // A capture that is not there, or not a pcap.
+    std::fs::write(&rec, sensors("pcap/missing.pcap")).unwrap();
+    let o = dsgrid(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("missing.pcap"), "{}", stderr(&o));
+    std::fs::write(sim.join("fake.pcap"), "not a capture at all, just text").unwrap();
+    std::fs::write(&rec, sensors("fake.pcap")).unwrap();
+    let o = dsgrid(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("fake.pcap") && e.contains("not a pcap capture"),
+        "{e}"
+    );
+}
