@@ -138,7 +138,8 @@ proptest! {
             Ok(s) => {
                 let sim = quick("Simulator::new", || Simulator::new(&s));
                 prop_assert_eq!(sim.frame_count(), s.frame_count());
-                let _ = dsgrid_sim::export::estimated_bytes(&s);
+                let all = dsgrid_sim::export::Formats::parse("pcd,pcap,kitti,mcap").unwrap();
+                let _ = dsgrid_sim::export::estimated_bytes_of(&s, &all);
             }
             Err(e) => {
                 let m = e.to_string();

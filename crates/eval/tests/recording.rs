@@ -8,6 +8,23 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::pcap_export::{PcapStream, EPOCH_S};
 use dsgrid_sim::Simulator;
 
+/// Appends the TUM line of a frame's true `base_link` pose.
+fn tum_line(tum: &mut String, frame: &dsgrid_sim::Frame) {
+    let p = frame.ego_true.translation.vector;
+    let q = frame.ego_true.rotation.quaternion().coords;
+    tum.push_str(&format!(
+        "{:.6} {} {} {} {} {} {} {}\n",
+        EPOCH_S + frame.time,
+        p.x,
+        p.y,
+        p.z,
+        q.x,
+        q.y,
+        q.z,
+        q.w
+    ));
+}
+
 #[test]
 fn a_recorded_drive_maps_as_its_simulation_does() {
     let mut scenario = scenarios::bundled("urban_static").unwrap().unwrap();
@@ -29,36 +46,11 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
         for (s, scan) in streams.iter_mut().zip(&frame.scans) {
             s.add_scan(scan, c.end - c.start).unwrap();
         }
-        let p = frame.ego_true.translation.vector;
-        let q = frame.ego_true.rotation.quaternion().coords;
-        tum.push_str(&format!(
-            "{:.6} {} {} {} {} {} {} {}\n",
-            EPOCH_S + frame.time,
-            p.x,
-            p.y,
-            p.z,
-            q.x,
-            q.y,
-            q.z,
-            q.w
-        ));
+        tum_line(&mut tum, &frame);
         frames.push(frame);
     }
     // A last pose one frame on, so the last revolution lies inside the poses' span.
-    let last = sim.frame(sim.frame_count());
-    let p = last.ego_true.translation.vector;
-    let q = last.ego_true.rotation.quaternion().coords;
-    tum.push_str(&format!(
-        "{:.6} {} {} {} {} {} {} {}\n",
-        EPOCH_S + last.time,
-        p.x,
-        p.y,
-        p.z,
-        q.x,
-        q.y,
-        q.z,
-        q.w
-    ));
+    tum_line(&mut tum, &sim.frame(sim.frame_count()));
     std::fs::write(dir.join("poses.tum"), &tum).unwrap();
     let mut sensors = String::new();
     for (s, stream) in scenario.sensors.iter().zip(streams) {

@@ -311,16 +311,10 @@ mod tests {
         let frame = &b[40..];
         assert_eq!(frame.len(), 45);
         assert_eq!(frame[12..14], [0x08, 0x00]);
-        // The IPv4 header sums to 0xFFFF with its checksum in place.
+        // The IPv4 header sums to 0xFFFF with its checksum in place: checksumming it again
+        // gives 0 (checked against the RFC 1071 example below).
         let ip: [u8; 20] = frame[14..34].try_into().unwrap();
-        let mut sum: u32 = ip
-            .chunks(2)
-            .map(|w| u32::from(u16::from_be_bytes([w[0], w[1]])))
-            .sum();
-        while sum > 0xFFFF {
-            sum = (sum & 0xFFFF) + (sum >> 16);
-        }
-        assert_eq!(sum, 0xFFFF);
+        assert_eq!(ipv4_checksum(&ip), 0);
         assert_eq!(ip[12..16], [192, 168, 1, 201]);
         // UDP: ports 2368 → 2368, length 11, then the payload.
         assert_eq!(frame[34..40], [0x09, 0x40, 0x09, 0x40, 0, 11]);

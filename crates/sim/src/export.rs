@@ -99,13 +99,6 @@ pub fn pcd_name(frame: usize, sensor: &str) -> String {
 /// Bytes of one point in a PCD file (`x y z intensity ring time`).
 pub const PCD_POINT_BYTES: u64 = 22;
 
-/// An upper bound of the bytes `dsgrid simulate` writes for `scenario` as PCD: every beam of
-/// every firing returns (a real scene returns fewer), plus 1 KiB of header per file and the
-/// CSV rows.
-pub fn estimated_bytes(scenario: &crate::Scenario) -> u64 {
-    estimated_bytes_of(scenario, &Formats::default())
-}
-
 /// The output formats of `dsgrid simulate`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Formats {
@@ -173,7 +166,8 @@ fn mcap_error(path: &Path, e: mcap::McapError) -> OutputError {
 /// payload 1,206.
 pub const PCAP_PACKET_BYTES: u64 = 16 + 42 + 1206;
 
-/// An upper bound of the bytes `dsgrid simulate` writes for `scenario` in `formats`.
+/// An upper bound of the bytes `dsgrid simulate` writes for `scenario` in `formats`: every
+/// beam of every firing returns (a real scene returns fewer), plus headers and the CSV rows.
 pub fn estimated_bytes_of(scenario: &crate::Scenario, formats: &Formats) -> u64 {
     let hz = f64::from(scenario.rotation_hz());
     let firings = (1.0 / (hz * crate::lidar::FIRING_CYCLE_S)).ceil();

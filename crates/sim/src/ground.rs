@@ -68,6 +68,8 @@ struct ReliefField {
     /// 1 / wavelength of the coarsest layer.
     frequency: f64,
     octaves: u32,
+    /// Largest |n|: the sum of the layers' amplitudes.
+    bound: f64,
 }
 
 impl ReliefField {
@@ -76,19 +78,16 @@ impl ReliefField {
         // axis); the layers are independent, amplitudes halving.
         let layers: f64 = (0..r.octaves).map(|k| 0.25f64.powi(k as i32)).sum();
         let unit_variance = FADE_SQUARED_WEIGHT * FADE_SQUARED_WEIGHT / 3.0 * layers;
+        let amplitude = f64::from(r.rms) / unit_variance.sqrt();
         ReliefField {
             seed: dsgrid_io::seed::stream(seed, &[STREAM_RELIEF]),
-            amplitude: f64::from(r.rms) / unit_variance.sqrt(),
+            amplitude,
             frequency: 1.0 / f64::from(r.wavelength),
             octaves: r.octaves,
+            bound: (0..r.octaves)
+                .map(|k| amplitude * 0.5f64.powi(k as i32))
+                .sum(),
         }
-    }
-
-    /// Largest |n|: the sum of the layers' amplitudes.
-    fn bound(&self) -> f64 {
-        (0..self.octaves)
-            .map(|k| self.amplitude * 0.5f64.powi(k as i32))
-            .sum()
     }
 
     /// Lattice value in [−1, 1] of layer `k` at (i, j): the 32-bit "lowbias32" integer hash
@@ -202,7 +201,7 @@ impl GroundSurface {
 
     /// Largest |relief| in metres (0 without relief).
     pub fn relief_bound(&self) -> f64 {
-        self.relief.map_or(0.0, |r| r.bound())
+        self.relief.map_or(0.0, |r| r.bound)
     }
 
     /// Height of the smooth surface (plane and crown, no relief) and its gradient: what a
@@ -230,11 +229,16 @@ impl GroundSurface {
     /// A distance along the ray `origin + t·dir` (unit `dir`) by which it is under the
     /// surface's envelope, so has met the ground (`None` if it never goes under it).
     pub fn exit_bound(&self, origin: &Point3<f32>, dir: &Vector3<f32>) -> Option<f32> {
-        let o = origin.coords.map(f64::from);
-        let d = dir.map(f64::from);
-        let f0 = o.z - (self.base + self.slope[0] * o.x + self.slope[1] * o.y);
-        let k = d.z - self.slope[0] * d.x - self.slope[1] * d.y;
+        let (f0, k) = self.above_plane(&origin.coords.map(f64::from), &dir.map(f64::from));
         (k < -1e-12).then(|| ((f0 + self.relief_bound()) / -k).max(0.0) as f32)
+    }
+
+    /// The ray's height above the tilted reference plane as f0 + k·t.
+    fn above_plane(&self, o: &Vector3<f64>, d: &Vector3<f64>) -> (f64, f64) {
+        (
+            o.z - (self.base + self.slope[0] * o.x + self.slope[1] * o.y),
+            d.z - self.slope[0] * d.x - self.slope[1] * d.y,
+        )
     }
 
     /// First crossing of the ray `origin + t·dir` (unit `dir`) with the ground for
@@ -254,9 +258,7 @@ impl GroundSurface {
             |t: f64, (h, g): (f64, [f64; 2])| (o.z + t * d.z - h, d.z - g[0] * d.x - g[1] * d.y, g);
         let at = |t: f64| along(t, self.height(o.x + t * d.x, o.y + t * d.y));
         let at_smooth = |t: f64| along(t, self.smooth(o.x + t * d.x, o.y + t * d.y));
-        // Height above the tilted plane along the ray: f0 + k·t.
-        let f0 = o.z - (self.base + self.slope[0] * o.x + self.slope[1] * o.y);
-        let k = d.z - self.slope[0] * d.x - self.slope[1] * d.y;
+        let (f0, k) = self.above_plane(&o, &d);
         let down = self.relief_bound();
         let up = down + self.crown.map_or(0.0, |c| c.height());
         // Above the envelope until t_enter, below it from t_exit.

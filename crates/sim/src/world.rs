@@ -467,89 +467,74 @@ impl Scene {
         });
     }
 
-    fn cast_with(
-        &self,
+    fn cast_with<'a>(
+        &'a self,
         ray: &Ray,
         max_range: f32,
-        movers: &[Placed],
+        movers: &'a [Placed],
         want_normal: bool,
         statics: impl FnOnce(&SlabRay, f32) -> Option<(u32, f32)>,
     ) -> Option<Hit> {
         let mut best = max_range;
-        let mut cos_incidence = 1.0;
-        let mut reflectivity = self.ground.reflectivity;
-        let mut found = false;
-        // A flat ground is cast first (a division) and bounds the object search; a shaped
-        // ground is bounded first by its envelope — the ray is under it by `exit` — and cast
-        // last, within the nearest object's range (often not at all: a wall is nearer).
+        // The nearest solid hit so far; its reflectivity and normal are taken once, at the end.
+        let mut solid: Option<&Placed> = None;
+        let mut ground: Option<f32> = None; // |cos incidence| of a ground hit at `best`
+                                            // A flat ground is cast first (a division) and bounds the object search; a shaped
+                                            // ground is bounded first by its envelope — the ray is under it by `exit` — and cast
+                                            // last, within the nearest object's range (often not at all: a wall is nearer).
         let flat = self.ground.is_flat();
         if flat {
             if let Some((t, cos)) = self.ground.cast(&ray.origin, &ray.dir, best) {
                 best = t;
-                cos_incidence = cos;
-                found = true;
+                ground = Some(cos);
             }
         } else if let Some(exit) = self.ground.exit_bound(&ray.origin, &ray.dir) {
             // Slightly beyond, so that a ground hit at the bound itself is not cut off.
             best = best.min(exit * (1.0 + 1e-4) + 1e-4);
         }
         let slab = SlabRay::new(ray.origin, ray.dir);
+        let try_solid = |p: &'a Placed, best: &mut f32, solid: &mut Option<&'a Placed>| {
+            if slab.enter_box(&p.aabb.mins, &p.aabb.maxs, *best) == f32::MAX {
+                return;
+            }
+            if let Some(t) = p.cast(ray, *best).filter(|&t| t < *best) {
+                *best = t;
+                *solid = Some(p);
+            }
+        };
         for c in &self.curbs {
-            if slab.enter_box(&c.aabb.mins, &c.aabb.maxs, best) == f32::MAX {
-                continue;
-            }
-            if let Some(t) = c.cast(ray, best) {
-                if t < best {
-                    best = t;
-                    found = true;
-                    reflectivity = c.reflectivity;
-                    if want_normal {
-                        cos_incidence = c.normal_at(&ray.point_at(t)).dot(&ray.dir).abs();
-                    }
-                }
-            }
+            try_solid(c, &mut best, &mut solid);
         }
         if !self.objects.is_empty() {
-            if let Some((leaf, t)) = statics(&slab, best) {
-                if t < best {
-                    best = t;
-                    found = true;
-                    reflectivity = self.objects[leaf as usize].reflectivity;
-                    if want_normal {
-                        cos_incidence = self.objects[leaf as usize]
-                            .normal_at(&ray.point_at(t))
-                            .dot(&ray.dir)
-                            .abs();
-                    }
-                }
+            if let Some((leaf, t)) = statics(&slab, best).filter(|&(_, t)| t < best) {
+                best = t;
+                solid = Some(&self.objects[leaf as usize]);
             }
         }
         for m in movers {
-            if slab.enter_box(&m.aabb.mins, &m.aabb.maxs, best) == f32::MAX {
-                continue;
-            }
-            if let Some(t) = m.cast(ray, best) {
-                if t < best {
-                    best = t;
-                    found = true;
-                    reflectivity = m.reflectivity;
-                    if want_normal {
-                        cos_incidence = m.normal_at(&ray.point_at(t)).dot(&ray.dir).abs();
-                    }
-                }
-            }
+            try_solid(m, &mut best, &mut solid);
         }
         if !flat {
-            if let Some((t, cos)) = self.ground.cast(&ray.origin, &ray.dir, best.min(max_range)) {
-                if t < best || !found {
-                    best = t;
-                    cos_incidence = cos;
-                    reflectivity = self.ground.reflectivity;
-                    found = true;
-                }
+            // Within `best`: nearer than any solid (cast returns t < its bound).
+            if let Some((t, cos)) = self.ground.cast(&ray.origin, &ray.dir, best) {
+                best = t;
+                ground = Some(cos);
+                solid = None;
             }
         }
-        found.then_some(Hit {
+        let (cos_incidence, reflectivity) = match (solid, ground) {
+            (Some(p), _) => {
+                let cos = if want_normal {
+                    p.normal_at(&ray.point_at(best)).dot(&ray.dir).abs()
+                } else {
+                    1.0
+                };
+                (cos, p.reflectivity)
+            }
+            (None, Some(cos)) => (cos, self.ground.reflectivity),
+            (None, None) => return None,
+        };
+        Some(Hit {
             range: best,
             cos_incidence,
             reflectivity,
