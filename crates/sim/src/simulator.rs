@@ -446,6 +446,7 @@ impl Simulator {
             Vec::new()
         };
         let scans = (0..self.sensors.len())
+            .into_par_iter()
             .map(|s| self.scan(index, time, s, (&ego, &ego_est), &rays, &column_ego))
             .collect();
         Frame {
