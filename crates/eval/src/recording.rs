@@ -1,15 +1,29 @@
-//! Recorded data through the same fusion: a recording file names, per sensor, a VLP-16
-//! capture and the sensor's mount, and a poses file of `base_link` in the map (TUM format:
-//! `t x y z qx qy qz qw` per line, `t` in seconds after the Unix epoch). Each revolution of
-//! each capture is placed with the pose at its first firing (linear in position, spherical
-//! in rotation, between the two nearest poses; no deskew) and fused by the DS pipeline of
-//! the config — the simulator is not involved.
+//! Recorded data through the same fusion: a recording file names, per sensor, its data — a
+//! VLP-16 capture (pcap) or a `sensor_msgs/PointCloud2` topic of a ROS 2 bag (MCAP) — and
+//! the sensor's mount, and where the poses of `base_link` in the map come from:
+//!
+//! - `Tum("poses.tum")`: a TUM trajectory, `t x y z qx qy qz qw` per line, `t` in seconds
+//!   after the Unix epoch;
+//! - `Kitti(poses: "poses.txt", times: "times.txt", start_time: T)`: KITTI odometry poses
+//!   (3 × 4 row-major per line) with their times in seconds after `start_time` (Unix
+//!   seconds, default 0); with `sensor: "front_left"` the poses are that sensor's, relative
+//!   to its first (what KISS-ICP writes for a KITTI folder), and `base_link` follows through
+//!   the mount;
+//! - `Bag(file: "drive.mcap", topic: "/tf")`: the transforms `map → base_link` (frames named
+//!   by `parent` and `child`) of a `tf2_msgs/TFMessage` topic, or every pose of a
+//!   `nav_msgs/Odometry` topic.
+//!
+//! Each revolution (pcap) or cloud (bag) is placed with the pose at its first firing or its
+//! stamp (linear in position, spherical in rotation, between the two nearest poses; no
+//! deskew) and fused by the DS pipeline of the config — the simulator is not involved.
 //!
 //! ```ron
 //! Recording(
 //!     name: "drive",
 //!     sensors: [
 //!         (name: "front_left", pcap: "pcap/front_left.pcap", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),
+//!         (name: "front_right", bag: (file: "drive.mcap", topic: "/front_right/points"),
+//!          position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20),
 //!     ],
 //!     poses: Tum("poses.tum"),   // paths relative to the recording file
 //! )
@@ -35,17 +49,21 @@ pub struct Recording {
     pub poses: PoseSource,
 }
 
-/// One sensor of a recording.
+/// One sensor of a recording: its data (exactly one of `pcap` and `bag`) and its mount.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecordedSensor {
     /// Name.
     pub name: String,
     /// Its VLP-16 capture (pcap), relative to the recording file.
-    pub pcap: PathBuf,
+    #[serde(default)]
+    pub pcap: Option<PathBuf>,
     /// Only the packets from this IPv4 source (default: all data packets in the file).
     #[serde(default)]
     pub source: Option<[u8; 4]>,
+    /// Its clouds on a topic of a ROS 2 bag, the points in the sensor's frame.
+    #[serde(default)]
+    pub bag: Option<BagTopic>,
     /// Mount position in `base_link`, metres.
     pub position: [f32; 3],
     /// Mount roll, degrees (default 0).
@@ -59,12 +77,56 @@ pub struct RecordedSensor {
     pub yaw: f32,
 }
 
-/// The pose source of a recording.
+/// A topic of a ROS 2 bag (MCAP).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BagTopic {
+    /// The bag, relative to the recording file.
+    pub file: PathBuf,
+    /// The topic.
+    pub topic: String,
+}
+
+/// The pose source of a recording (module documentation).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum PoseSource {
     /// A TUM trajectory file of `base_link` in the map.
     Tum(PathBuf),
+    /// KITTI odometry poses and their times.
+    Kitti {
+        /// The poses file (3 × 4 row-major per line).
+        poses: PathBuf,
+        /// The times file (seconds per line, one per pose).
+        times: PathBuf,
+        /// Unix time of time 0 of the times file, seconds.
+        #[serde(default)]
+        start_time: f64,
+        /// The poses are this sensor's, relative to its first pose (default: `base_link`'s).
+        #[serde(default)]
+        sensor: Option<String>,
+    },
+    /// A `/tf` or odometry topic of a bag.
+    Bag {
+        /// The bag, relative to the recording file.
+        file: PathBuf,
+        /// The topic (`tf2_msgs/TFMessage` or `nav_msgs/Odometry`).
+        topic: String,
+        /// The map frame of the transforms (default `map`).
+        #[serde(default = "map_frame")]
+        parent: String,
+        /// The vehicle frame of the transforms (default `base_link`).
+        #[serde(default = "base_frame")]
+        child: String,
+    },
+}
+
+fn map_frame() -> String {
+    "map".into()
+}
+
+fn base_frame() -> String {
+    "base_link".into()
 }
 
 /// Timed poses, interpolated.
@@ -126,6 +188,124 @@ impl Poses {
         Ok(Poses { times, poses })
     }
 
+    /// Parses a KITTI poses file (12 numbers per line: the 3 × 4 matrix row by row) and its
+    /// times file (one time per line, seconds after `start_time`).
+    pub fn kitti(
+        (poses_text, poses_file): (&str, &Path),
+        (times_text, times_file): (&str, &Path),
+        start_time: f64,
+    ) -> Result<Poses, EvalError> {
+        let numbers = |line: &str, k: usize, file: &Path, n: usize| {
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|_| bad(file, format!("line {}: expected {n} numbers", k + 1)))?;
+            if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+                return Err(bad(
+                    file,
+                    format!("line {}: expected {n} finite numbers", k + 1),
+                ));
+            }
+            Ok(v)
+        };
+        let lines = |text: &'_ str| -> Vec<(usize, String)> {
+            text.lines()
+                .enumerate()
+                .map(|(k, l)| (k, l.trim().to_string()))
+                .filter(|(_, l)| !l.is_empty())
+                .collect()
+        };
+        let (pose_lines, time_lines) = (lines(poses_text), lines(times_text));
+        if pose_lines.len() != time_lines.len() {
+            return Err(bad(
+                times_file,
+                format!(
+                    "{} times for the {} poses of {}",
+                    time_lines.len(),
+                    pose_lines.len(),
+                    poses_file.display()
+                ),
+            ));
+        }
+        let (mut times, mut poses) = (Vec::new(), Vec::new());
+        for ((kp, lp), (kt, lt)) in pose_lines.iter().zip(&time_lines) {
+            let m = numbers(lp, *kp, poses_file, 12)?;
+            let t = start_time + numbers(lt, *kt, times_file, 1)?[0];
+            if times.last().is_some_and(|&s| t <= s) {
+                return Err(bad(
+                    times_file,
+                    format!("line {}: times must increase", kt + 1),
+                ));
+            }
+            let r = nalgebra::Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
+            if (r.transpose() * r - nalgebra::Matrix3::identity()).norm() > 1e-3
+                || r.determinant() < 0.0
+            {
+                return Err(bad(
+                    poses_file,
+                    format!("line {}: the 3 × 3 part is not a rotation", kp + 1),
+                ));
+            }
+            let rotation = nalgebra::Rotation3::from_matrix_unchecked(r);
+            times.push(t);
+            poses.push(Isometry3::from_parts(
+                Translation3::new(m[3], m[7], m[11]),
+                UnitQuaternion::from_rotation_matrix(&rotation),
+            ));
+        }
+        if times.is_empty() {
+            return Err(bad(poses_file, "no pose".into()));
+        }
+        Ok(Poses { times, poses })
+    }
+
+    /// Poses read from a bag topic.
+    pub fn stamped(
+        list: &[dsgrid_formats::ros2_read::StampedPose],
+        file: &Path,
+    ) -> Result<Poses, EvalError> {
+        let (mut times, mut poses) = (Vec::new(), Vec::<Isometry3<f64>>::new());
+        for (k, p) in list.iter().enumerate() {
+            let t = p.stamp_ns as f64 * 1e-9;
+            let [x, y, z, w] = p.rotation;
+            let q = Quaternion::new(w, x, y, z);
+            let finite = p
+                .translation
+                .iter()
+                .chain(&p.rotation)
+                .all(|v| v.is_finite());
+            if !finite || (q.norm() - 1.0).abs() > 1e-3 {
+                return Err(bad(
+                    file,
+                    format!(
+                        "pose {k} ({} → {}): expected a finite translation and a unit quaternion",
+                        p.parent, p.child
+                    ),
+                ));
+            }
+            // Repeated stamps (a transform published twice) keep the first.
+            if times.last().is_some_and(|&s| t <= s) {
+                continue;
+            }
+            times.push(t);
+            poses.push(Isometry3::from_parts(
+                Translation3::new(p.translation[0], p.translation[1], p.translation[2]),
+                UnitQuaternion::from_quaternion(q),
+            ));
+        }
+        Ok(Poses { times, poses })
+    }
+
+    /// The poses of a sensor turned into those of `base_link`: `pose · mount⁻¹`.
+    fn through_mount(mut self, mount: &Isometry3<f64>) -> Poses {
+        let inverse = mount.inverse();
+        for p in &mut self.poses {
+            *p *= inverse;
+        }
+        self
+    }
+
     /// The pose at `t` (s after the epoch), or `None` outside the file's span.
     pub fn at(&self, t: f64) -> Option<Isometry3<f64>> {
         let k = self.times.partition_point(|&s| s <= t);
@@ -183,11 +363,65 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         if !finite {
             return Err(bad(path, format!("sensors[{i}]: expected a finite mount")));
         }
+        if s.pcap.is_some() == s.bag.is_some() {
+            return Err(bad(
+                path,
+                format!(
+                    "sensors[{i}] ({}): expected exactly one of pcap and bag",
+                    s.name
+                ),
+            ));
+        }
     }
     let poses = match &recording.poses {
         PoseSource::Tum(file) => {
             let file = dir.join(file);
             Poses::tum(&dsgrid_fusion::io::read_text(&file)?, &file)?
+        }
+        PoseSource::Kitti {
+            poses,
+            times,
+            start_time,
+            sensor,
+        } => {
+            let (pf, tf) = (dir.join(poses), dir.join(times));
+            if !start_time.is_finite() {
+                return Err(bad(path, "poses.start_time: expected a finite time".into()));
+            }
+            let p = Poses::kitti(
+                (&dsgrid_fusion::io::read_text(&pf)?, &pf),
+                (&dsgrid_fusion::io::read_text(&tf)?, &tf),
+                *start_time,
+            )?;
+            match sensor {
+                None => p,
+                Some(name) => {
+                    let s = recording
+                        .sensors
+                        .iter()
+                        .find(|s| s.name == *name)
+                        .ok_or_else(|| {
+                            bad(
+                                path,
+                                format!("poses.sensor: no sensor named {name:?} in sensors"),
+                            )
+                        })?;
+                    p.through_mount(&mount(s))
+                }
+            }
+        }
+        PoseSource::Bag {
+            file,
+            topic,
+            parent,
+            child,
+        } => {
+            let file = dir.join(file);
+            let bytes =
+                dsgrid_io::read::input_bytes(&file).map_err(dsgrid_fusion::FusionError::Read)?;
+            let list = dsgrid_formats::bag::read_poses(&bytes, topic, parent, child)
+                .map_err(|e| bad(&file, e.to_string()))?;
+            Poses::stamped(&list, &file)?
         }
     };
     Ok(Loaded {
@@ -195,6 +429,42 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         dir,
         poses,
     })
+}
+
+/// A scan's start time (s after the epoch) and its points in the sensor frame.
+type TimedScan = (f64, Vec<[f32; 3]>);
+
+/// The scans of a recorded sensor: (start time in s after the epoch, points in the sensor
+/// frame) per revolution of a capture or per cloud of a bag topic.
+fn sensor_scans(s: &RecordedSensor, dir: &Path) -> Result<Vec<TimedScan>, EvalError> {
+    let read = |file: &Path| {
+        dsgrid_io::read::input_bytes(file)
+            .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))
+    };
+    if let Some(pcap) = &s.pcap {
+        let file = dir.join(pcap);
+        let capture = dsgrid_formats::recording::read_vlp16(&read(&file)?, s.source)
+            .map_err(|e| bad(&file, e.to_string()))?;
+        return Ok(capture
+            .scans
+            .into_iter()
+            .zip(capture.scan_start_us)
+            .map(|(scan, t)| (t * 1e-6, scan.iter().map(|r| r.point).collect()))
+            .collect());
+    }
+    let bag = s.bag.as_ref().expect("validated: pcap or bag");
+    let file = dir.join(&bag.file);
+    let clouds = dsgrid_formats::bag::read_clouds(&read(&file)?, &bag.topic)
+        .map_err(|e| bad(&file, e.to_string()))?;
+    Ok(clouds
+        .into_iter()
+        .map(|c| {
+            (
+                c.stamp_ns as f64 * 1e-9,
+                c.points.iter().map(|p| p.xyz).collect(),
+            )
+        })
+        .collect())
 }
 
 /// The mount of a recorded sensor.
@@ -237,13 +507,8 @@ pub fn map(loaded: &Loaded, config: &PipelineConfig, margin: f64) -> Result<Mapp
     // Every revolution of every sensor: (time, sensor, scan).
     let mut scans = Vec::new();
     for (k, s) in loaded.recording.sensors.iter().enumerate() {
-        let file = loaded.dir.join(&s.pcap);
-        let bytes =
-            dsgrid_io::read::input_bytes(&file).map_err(dsgrid_fusion::FusionError::Read)?;
-        let capture = dsgrid_formats::recording::read_vlp16(&bytes, s.source)
-            .map_err(|e| bad(&file, e.to_string()))?;
-        for (scan, t) in capture.scans.into_iter().zip(capture.scan_start_us) {
-            scans.push((t * 1e-6, k, scan));
+        for (t, points) in sensor_scans(s, &loaded.dir)? {
+            scans.push((t, k, points));
         }
     }
     scans.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -257,10 +522,7 @@ pub fn map(loaded: &Loaded, config: &PipelineConfig, margin: f64) -> Result<Mapp
             continue;
         };
         let sensor = (pose * mounts[*k]).cast::<f32>();
-        let world: Vec<Point3<f32>> = scan
-            .iter()
-            .map(|r| sensor * Point3::from(r.point))
-            .collect();
+        let world: Vec<Point3<f32>> = scan.iter().map(|p| sensor * Point3::from(*p)).collect();
         let origin = [Point3::from(sensor.translation.vector)];
         pipeline.add_scan(&world, &origin);
         // One cycle per revolution of the first sensor (its decay step).

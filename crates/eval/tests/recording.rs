@@ -1,5 +1,6 @@
-//! A recording (VLP-16 pcaps + a TUM poses file) mapped by `recording::map` gives the map the
-//! same simulated scans give through the pipeline directly.
+//! A recording (VLP-16 pcaps + a TUM poses file, or a ROS 2 bag's clouds and `/tf`) mapped
+//! by `recording::map` gives the map the same simulated scans give through the pipeline
+//! directly; KITTI poses of a sensor give `base_link` through the mount.
 
 use std::io::Write;
 
@@ -40,6 +41,10 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
     let config = PipelineConfig::default();
     let loaded_geometry_margin = 40.0;
     let mut frames = Vec::new();
+    // The same drive as a ROS 2 bag, and the first sensor's KITTI poses and times.
+    let mut bag =
+        dsgrid_sim::mcap_export::McapStream::new(std::io::Cursor::new(Vec::new()), &sim).unwrap();
+    let (mut kitti_poses, mut kitti_times) = (String::new(), String::new());
     for k in 0..sim.frame_count() {
         let c = sim.firing().frame_cycles(k);
         let frame = sim.frame(k);
@@ -47,10 +52,23 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
             s.add_scan(scan, c.end - c.start).unwrap();
         }
         tum_line(&mut tum, &frame);
+        bag.add_frame(&frame).unwrap();
+        let first = frames.first().unwrap_or(&frame).scans[0].world_from_sensor;
+        dsgrid_sim::kitti_export::pose_line(
+            &mut kitti_poses,
+            &first,
+            &frame.scans[0].world_from_sensor,
+        );
+        kitti_times.push_str(&format!("{:.6}\n", frame.time - scenario.start_time));
         frames.push(frame);
     }
     // A last pose one frame on, so the last revolution lies inside the poses' span.
-    tum_line(&mut tum, &sim.frame(sim.frame_count()));
+    let after = sim.frame(sim.frame_count());
+    tum_line(&mut tum, &after);
+    bag.add_frame(&after).unwrap();
+    std::fs::write(dir.join("drive.mcap"), bag.finish().unwrap().into_inner()).unwrap();
+    std::fs::write(dir.join("poses.txt"), &kitti_poses).unwrap();
+    std::fs::write(dir.join("times.txt"), &kitti_times).unwrap();
     std::fs::write(dir.join("poses.tum"), &tum).unwrap();
     let mut sensors = String::new();
     for (s, stream) in scenario.sensors.iter().zip(streams) {
@@ -112,6 +130,84 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
         a.len(),
         b.len()
     );
+    // The bag: clouds per sensor and the poses from /tf, mapped to the same cells.
+    let mut bag_sensors = String::new();
+    for s in &scenario.sensors {
+        bag_sensors.push_str(&format!(
+            "(name: \"{0}\", bag: (file: \"drive.mcap\", topic: \"/{0}/points\"), position: ({1}, {2}, {3}), roll: {4}, pitch: {5}, yaw: {6}),",
+            s.name, s.position[0], s.position[1], s.position[2], s.roll, s.pitch, s.yaw
+        ));
+    }
+    let bag_file = dir.join("bag.ron");
+    std::fs::write(
+        &bag_file,
+        format!("Recording(name: \"bag\", sensors: [{bag_sensors}], poses: Bag(file: \"drive.mcap\", topic: \"/tf\"))"),
+    )
+    .unwrap();
+    let from_bag = recording::map(
+        &recording::load(&bag_file).unwrap(),
+        &config,
+        loaded_geometry_margin,
+    )
+    .unwrap();
+    assert_eq!(from_bag.unposed, vec![0, 0]);
+    assert_eq!(from_bag.scans, vec![frames.len() + 1; 2]);
+    let gb = *from_bag.grid.geometry();
+    assert!(
+        (gb.width, gb.height) == (g.width, g.height)
+            && (gb.origin_x - g.origin_x).abs() < 1e-6
+            && (gb.origin_y - g.origin_y).abs() < 1e-6,
+        "the same poses (as float32 in the bag) give the same grid: {gb:?} against {g:?}"
+    );
+    // The bag holds the frame after the last too (for its pose): so does this direct map.
+    let mut direct_after = Pipeline::new(&config, g);
+    for frame in frames.iter().chain([&after]) {
+        for (points, origin) in bridge::estimated_scans(frame) {
+            direct_after.add_scan(&points, &origin);
+        }
+        direct_after.end_cycle();
+    }
+    let b = occupied(direct_after.grid());
+    let c = occupied(&from_bag.grid);
+    let common_bag = c.iter().filter(|i| b.binary_search(i).is_ok()).count();
+    eprintln!("bag: {common_bag} common of {} / {}", c.len(), b.len());
+    assert!(
+        common_bag * 100 >= (c.len() + b.len() - common_bag) * 98,
+        "{common_bag} of {} / {}",
+        c.len(),
+        b.len()
+    );
+    // A topic that is not there is an error listing the bag's topics.
+    std::fs::write(
+        &bag_file,
+        format!("Recording(name: \"bag\", sensors: [{bag_sensors}], poses: Bag(file: \"drive.mcap\", topic: \"/odom\"))"),
+    )
+    .unwrap();
+    let e = recording::load(&bag_file).err().unwrap().to_string();
+    assert!(
+        e.contains("drive.mcap")
+            && e.contains("/odom")
+            && e.contains("/tf (tf2_msgs/msg/TFMessage"),
+        "{e}"
+    );
+    // KITTI poses of the first sensor relative to its first scan: base_link follows through
+    // the mount, in the frame of that first sensor pose.
+    let kitti_file = dir.join("kitti.ron");
+    let start = EPOCH_S + scenario.start_time;
+    std::fs::write(
+        &kitti_file,
+        format!("Recording(name: \"kitti\", sensors: [{sensors}], poses: Kitti(poses: \"poses.txt\", times: \"times.txt\", start_time: {start}, sensor: \"{}\"))", scenario.sensors[0].name),
+    )
+    .unwrap();
+    let kitti = recording::load(&kitti_file).unwrap();
+    let s0 = frames[0].scans[0].world_from_sensor.cast::<f64>();
+    for f in frames.iter().step_by(7) {
+        let got = kitti.poses.at(EPOCH_S + f.time).unwrap();
+        let want = s0.inverse() * f.ego_true.cast::<f64>();
+        let d = (got.translation.vector - want.translation.vector).norm();
+        let a = got.rotation.angle_to(&want.rotation);
+        assert!(d < 1e-4 && a < 1e-5, "frame {}: {d} m, {a} rad", f.index);
+    }
     // `dsgrid run` on the recording writes the map and says what is left out.
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
@@ -140,6 +236,18 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
     let e = recording::load(&file).err().unwrap().to_string();
     assert!(
         e.contains("poses.tum") && e.contains("line 2") && e.contains("increase"),
+        "{e}"
+    );
+    // A sensor needs exactly one source of data.
+    std::fs::write(
+        &file,
+        "Recording(name: \"d\", sensors: [(name: \"s\", position: (0, 0, 2))], poses: Tum(\"p.tum\"))",
+    )
+    .unwrap();
+    let e = recording::load(&file).err().unwrap().to_string();
+    assert!(
+        e.contains("drive.ron")
+            && e.contains("sensors[0] (s): expected exactly one of pcap and bag"),
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -7,12 +7,18 @@
 //!   of a 0xFFEE flag, an azimuth in 0.01° and 2 × 16 channels of distance (2 mm units) and
 //!   reflectivity, a timestamp in µs past the hour, the return mode and product bytes.
 //! - [`pcap`]: classic libpcap capture files of Ethernet/IPv4/UDP frames, as `tcpdump`,
-//!   Wireshark, VeloView and velodyne_decoder read them.
+//!   Wireshark, VeloView and velodyne_decoder read them; [`recording`] reads a VLP-16
+//!   capture back as revolutions.
+//! - [`ros2`]: the ROS 2 messages dsgrid writes, CDR-encoded with their `ros2msg` schemas;
+//!   [`ros2_read`] decodes the ones it reads (point clouds, transforms, odometry), and
+//!   [`bag`] reads them from a ROS 2 bag in MCAP.
 //!
-//! The crate depends on nothing but `std`: the simulator writes through it, and a reader of
-//! recorded data can use it without pulling in either.
+//! The crate depends on `std` and the `mcap` crate only: the simulator writes through it,
+//! and a reader of recorded data can use it without pulling in either.
 
+pub mod bag;
 pub mod pcap;
 pub mod recording;
 pub mod ros2;
+pub mod ros2_read;
 pub mod vlp16;
