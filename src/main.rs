@@ -94,6 +94,11 @@ enum Command {
         /// Output folder.
         #[arg(long, value_name = "DIR", default_value = "out/run")]
         out: PathBuf,
+        /// Also write the run as a ROS 2 bag, DIR/bag/run.mcap: the simulation's clouds and
+        /// poses, every algorithm's map (nav_msgs/OccupancyGrid), the DS cells and the
+        /// tracker's velocities and clusters (scenarios only)
+        #[arg(long)]
+        bag: bool,
     },
 }
 
@@ -255,9 +260,13 @@ fn run_scenario(
     tracker: Option<&Path>,
     out: &Path,
     force: bool,
+    bag: bool,
 ) -> Result<()> {
     let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
     if dsgrid_eval::recording::is_recording(&text) {
+        if bag {
+            bail!("--bag: the bag of a run is written for scenarios only, not yet for recordings");
+        }
         return run_recording(file, config, out, force);
     }
     let scenario = Scenario::load(file)?;
@@ -267,7 +276,7 @@ fn run_scenario(
     let folder = outdir::claim(out, force)?;
     let bars = Bars::new();
     let progress = |s: &str, d: u64, t: u64| bars.update(s, d, t);
-    let reports = plan.run(out, &file.display().to_string(), &progress)?;
+    let reports = plan.run(out, &file.display().to_string(), &progress, bag)?;
     folder.finish("run")?;
     for (q, v) in reports.iter().flat_map(|r| &r.headline) {
         println!("{q}: {v}");
@@ -330,12 +339,14 @@ fn run(cli: Cli) -> Result<()> {
             config,
             tracker,
             out,
+            bag,
         } => run_scenario(
             &file,
             config.as_deref(),
             tracker.as_deref(),
             &out,
             cli.force,
+            bag,
         ),
     }
 }

@@ -207,8 +207,33 @@ fn run_tracks_the_movers_of_a_dynamic_scenario() {
         &repo("configs/pedestrians.ron"),
         "--out",
         dir.to_str().unwrap(),
+        "--bag",
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
+    // The run's bag: clouds and poses per frame, four maps once a second and at the end, the
+    // tracker's markers per frame (scripts/check_run_bag.py checks the contents in CI).
+    let bag = std::fs::read(dir.join("bag/run.mcap")).unwrap();
+    let mut topics = std::collections::BTreeMap::<String, usize>::new();
+    for m in mcap::MessageStream::new(&bag).unwrap() {
+        *topics.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
+    }
+    for (topic, n) in [
+        ("/tf", 25),
+        ("/map/ds_mean", 4),
+        ("/map/log_odds", 4),
+        ("/cells", 4),
+        ("/tracking/velocities", 25),
+        ("/tracking/clusters", 25),
+        ("/tracking/cells", 4),
+    ] {
+        assert_eq!(topics.get(topic), Some(&n), "{topic}: {topics:?}");
+    }
+    // The cell layers are clouds in the map frame at 5 cm, at the last frame too.
+    let cells = dsgrid_formats::bag::read_clouds(&bag, "/tracking/cells").unwrap();
+    assert_eq!(cells.len(), 4);
+    assert!(cells.iter().all(|c| c.frame_id == "map"
+        && !c.points.is_empty()
+        && c.points.iter().all(|p| p.xyz[2] == 0.05)));
     let csv = std::fs::read_to_string(dir.join("crossing_tracking/tracking.csv")).unwrap();
     let mut lines = csv.lines();
     assert!(lines

@@ -12,6 +12,7 @@ pub mod experiments;
 pub mod metrics;
 pub mod output;
 pub mod recording;
+pub mod run_bag;
 pub mod scenarios;
 pub mod simulation;
 pub mod truth;

@@ -61,6 +61,10 @@ pub struct RecordedSensor {
     /// Only the packets from this IPv4 source (default: all data packets in the file).
     #[serde(default)]
     pub source: Option<[u8; 4]>,
+    /// Of a dual-return capture, which returns to map (default `Strongest`; a single-return
+    /// capture has one).
+    #[serde(default)]
+    pub returns: Returns,
     /// Its clouds on a topic of a ROS 2 bag, the points in the sensor's frame.
     #[serde(default)]
     pub bag: Option<BagTopic>,
@@ -75,6 +79,28 @@ pub struct RecordedSensor {
     /// Mount yaw, degrees (default 0).
     #[serde(default)]
     pub yaw: f32,
+}
+
+/// Which returns of a dual-return VLP-16 capture to map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+pub enum Returns {
+    /// The strongest.
+    #[default]
+    Strongest,
+    /// The last.
+    Last,
+    /// Both (a return both blocks repeat, once).
+    Both,
+}
+
+impl From<Returns> for dsgrid_formats::vlp16::ReturnChoice {
+    fn from(r: Returns) -> Self {
+        match r {
+            Returns::Strongest => Self::Strongest,
+            Returns::Last => Self::Last,
+            Returns::Both => Self::Both,
+        }
+    }
 }
 
 /// A topic of a ROS 2 bag (MCAP).
@@ -443,8 +469,9 @@ fn sensor_scans(s: &RecordedSensor, dir: &Path) -> Result<Vec<TimedScan>, EvalEr
     };
     if let Some(pcap) = &s.pcap {
         let file = dir.join(pcap);
-        let capture = dsgrid_formats::recording::read_vlp16(&read(&file)?, s.source)
-            .map_err(|e| bad(&file, e.to_string()))?;
+        let capture =
+            dsgrid_formats::recording::read_vlp16(&read(&file)?, s.source, s.returns.into())
+                .map_err(|e| bad(&file, e.to_string()))?;
         return Ok(capture
             .scans
             .into_iter()

@@ -63,16 +63,34 @@ impl UserRun {
     }
 
     /// Runs it into `out` (`<name>/` for the maps, `<name>_tracking/` for the tracker, the
-    /// report at the top); `source` names the scenario in the report.
+    /// report at the top); `source` names the scenario in the report. With `bag`, the run's
+    /// ROS 2 bag goes to `bag/run.mcap` ([`crate::run_bag`]).
     pub fn run(
         &self,
         out: &Path,
         source: &str,
         progress: Progress<'_>,
+        bag: bool,
     ) -> Result<Vec<ExperimentReport>, EvalError> {
         let scenario = &self.setup.scenario;
         let dir = OutDir::new(out, &scenario.name)?;
-        let (report, _) = mapping::run(&self.setup, &dir, progress)?;
+        let mut bag = if bag {
+            let folder = out.join("bag");
+            std::fs::create_dir_all(&folder).map_err(|cause| {
+                EvalError::Output(dsgrid_sim::OutputError::Io {
+                    path: folder.display().to_string(),
+                    cause,
+                })
+            })?;
+            let sim = dsgrid_sim::Simulator::new(scenario);
+            Some(crate::run_bag::RunBag::create(
+                &folder.join("run.mcap"),
+                &sim,
+            )?)
+        } else {
+            None
+        };
+        let (report, _) = mapping::run(&self.setup, &dir, progress, bag.as_mut())?;
         let mut reports = vec![report];
         if let Some((tc, grid)) = &self.tracking {
             let dir = OutDir::new(out, &format!("{}_tracking", scenario.name))?;
@@ -83,7 +101,11 @@ impl UserRun {
                 *grid,
                 &dir,
                 progress,
+                bag.as_mut(),
             )?);
+        }
+        if let Some(bag) = bag {
+            bag.finish()?;
         }
         report::write(
             out,

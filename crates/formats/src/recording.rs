@@ -6,7 +6,7 @@
 //! or with a corrupt block is an error naming its record number and byte offset in the file.
 
 use crate::pcap::{PcapError, PcapReader, HEADERS};
-use crate::vlp16::{DataPacket, PacketError, Return, DATA_PORT, PACKET_BYTES};
+use crate::vlp16::{DataPacket, PacketError, Return, ReturnChoice, DATA_PORT, PACKET_BYTES};
 
 /// UDP port of the VLP-16's position (GPS) packets.
 pub const POSITION_PORT: u16 = 8308;
@@ -28,6 +28,8 @@ pub struct Vlp16Capture {
     pub foreign: usize,
     /// Whether the capture's last record was cut short.
     pub truncated: bool,
+    /// The return-mode byte of the first data packet (0x37 strongest, 0x38 last, 0x39 dual).
+    pub return_mode: Option<u8>,
 }
 
 /// Why a capture cannot be read.
@@ -61,8 +63,13 @@ impl std::fmt::Display for CaptureError {
 
 impl std::error::Error for CaptureError {}
 
-/// Reads a capture held in memory; only datagrams from `source` (if given) are read.
-pub fn read_vlp16(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Vlp16Capture, CaptureError> {
+/// Reads a capture held in memory; only datagrams from `source` (if given) are read, and of
+/// dual-return packets the returns `choice` selects.
+pub fn read_vlp16(
+    bytes: &[u8],
+    source: Option<[u8; 4]>,
+    choice: ReturnChoice,
+) -> Result<Vlp16Capture, CaptureError> {
     let mut reader = PcapReader::new(bytes).map_err(CaptureError::Pcap)?;
     let mut out = Vlp16Capture::default();
     let mut scan: Vec<Return> = Vec::new();
@@ -91,6 +98,7 @@ pub fn read_vlp16(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Vlp16Capture,
                 PacketError::Flag { offset, .. } => payload_at + offset,
                 PacketError::Azimuth { block, .. } => payload_at + block * 100 + 2,
                 PacketError::Product(_) => payload_at + PACKET_BYTES - 1,
+                PacketError::ReturnMode(_) => payload_at + PACKET_BYTES - 2,
                 PacketError::Length(_) => payload_at,
             };
             CaptureError::Packet {
@@ -111,7 +119,8 @@ pub fn read_vlp16(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Vlp16Capture,
         }
         let to_unix = |toh_us: f64| base as f64 + toh_us;
         decoded.clear();
-        packet.returns(&mut decoded);
+        packet.returns_of(choice, &mut decoded);
+        out.return_mode.get_or_insert(packet.return_mode);
         // A revolution ends where the clockwise azimuth (Velodyne's, 0 at the front) wraps
         // back through 0; every packet's first block tells it even without returns.
         let clockwise = |ccw: f32| (std::f32::consts::TAU - ccw) % std::f32::consts::TAU;

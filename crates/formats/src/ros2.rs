@@ -2,7 +2,8 @@
 //! encoding `ros2 bag` writes) and `ros2msg` schema texts (the message definition followed by
 //! each nested type's, separated by a line of 80 `=` and `MSG: package/Type`, as rosbag2
 //! writes them). Only the messages dsgrid writes: `sensor_msgs/msg/PointCloud2`,
-//! `tf2_msgs/msg/TFMessage` and `visualization_msgs/msg/MarkerArray` (the Humble definition).
+//! `tf2_msgs/msg/TFMessage`, `visualization_msgs/msg/MarkerArray` (the Humble definition)
+//! and `nav_msgs/msg/OccupancyGrid`.
 
 /// A CDR (XCDR1, little-endian) encoder: primitives aligned to their size, counted from the
 /// first byte after the 4-byte encapsulation header.
@@ -146,6 +147,75 @@ pub fn point_cloud2(stamp_ns: u64, frame_id: &str, points: &[VelodynePoint]) -> 
     c.finish()
 }
 
+/// A `sensor_msgs/msg/PointCloud2` of float32 fields `names` (one row, dense): `values`
+/// holds the points one after the other, `names.len()` values each.
+pub fn point_cloud2_f32(stamp_ns: u64, frame_id: &str, names: &[&str], values: &[f32]) -> Vec<u8> {
+    let step = 4 * names.len();
+    let n = values.len() / names.len().max(1);
+    let mut c = Cdr::new();
+    c.header(stamp_ns, frame_id).u32(1).u32(n as u32);
+    c.u32(names.len() as u32);
+    for (k, name) in names.iter().enumerate() {
+        c.string(name).u32(4 * k as u32).u8(FLOAT32).u32(1);
+    }
+    c.u8(0).u32(step as u32).u32((step * n) as u32);
+    let mut data = Vec::with_capacity(4 * values.len());
+    for v in &values[..n * names.len()] {
+        data.extend_from_slice(&v.to_le_bytes());
+    }
+    c.bytes(&data).u8(1);
+    c.finish()
+}
+
+/// A map for a `nav_msgs/msg/OccupancyGrid`: row-major from the origin cell, rows along +y.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OccupancyGrid<'a> {
+    /// Stamp, ns after the Unix epoch (also the map load time).
+    pub stamp_ns: u64,
+    /// Frame of the map.
+    pub frame_id: &'a str,
+    /// Cell size, metres.
+    pub resolution: f32,
+    /// Cells per row.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Position of the corner of cell (0, 0), metres (the map is not rotated).
+    pub origin: [f64; 3],
+    /// Values: −1 unknown, 0–100 occupancy probability in percent.
+    pub data: &'a [i8],
+}
+
+/// A `nav_msgs/msg/OccupancyGrid`.
+pub fn occupancy_grid(map: &OccupancyGrid<'_>) -> Vec<u8> {
+    let mut c = Cdr::new();
+    c.header(map.stamp_ns, map.frame_id)
+        .i32((map.stamp_ns / 1_000_000_000) as i32)
+        .u32((map.stamp_ns % 1_000_000_000) as u32)
+        .f32(map.resolution)
+        .u32(map.width)
+        .u32(map.height);
+    for v in map.origin.iter().chain(&[0.0, 0.0, 0.0, 1.0]) {
+        c.f64(*v);
+    }
+    let data: Vec<u8> = map.data.iter().map(|&v| v as u8).collect();
+    c.bytes(&data);
+    c.finish()
+}
+
+/// `ros2msg` schema of `nav_msgs/msg/OccupancyGrid`.
+pub fn occupancy_grid_schema() -> String {
+    format!(
+        "std_msgs/Header header\nMapMetaData info\nint8[] data\n\
+         {SEPARATOR}MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n\
+         {SEPARATOR}MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n\
+         {SEPARATOR}MSG: nav_msgs/MapMetaData\nbuiltin_interfaces/Time map_load_time\nfloat32 resolution\nuint32 width\nuint32 height\ngeometry_msgs/Pose origin\n\
+         {SEPARATOR}MSG: geometry_msgs/Pose\nPoint position\nQuaternion orientation\n\
+         {SEPARATOR}MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n\
+         {SEPARATOR}MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+    )
+}
+
 /// One transform of a `tf2_msgs/msg/TFMessage`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Transform {
@@ -205,6 +275,9 @@ pub struct Marker {
     pub text: String,
 }
 
+/// `Marker.type` of an arrow (from `points[0]` to `points[1]`; scale: shaft diameter, head
+/// diameter, head length).
+pub const ARROW: i32 = 0;
 /// `Marker.type` of a box.
 pub const CUBE: i32 = 1;
 /// `Marker.type` of a line strip.
@@ -315,6 +388,42 @@ mod tests {
         assert_eq!(f64::from_le_bytes(b[44..52].try_into().unwrap()), 1.0);
         assert_eq!(f64::from_le_bytes(b[92..100].try_into().unwrap()), 1.0);
         assert_eq!(b.len(), 100);
+    }
+
+    #[test]
+    fn an_occupancy_grid_and_a_float_cloud_by_hand() {
+        let data = [-1i8, 0, 100, 37, 5, -1];
+        let b = occupancy_grid(&OccupancyGrid {
+            stamp_ns: 3_000_000_005,
+            frame_id: "map",
+            resolution: 0.1,
+            width: 3,
+            height: 2,
+            origin: [-4.0, 2.5, 0.0],
+            data: &data,
+        });
+        let u32_at = |o: usize| u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+        let f64_at = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+        // Header (3 s, 5 ns, "map"), load time 3 s 5 ns at 20, resolution at 28, width 3,
+        // height 2, the origin's doubles from payload offset 40 (byte 44).
+        assert_eq!((u32_at(4), u32_at(8), u32_at(12)), (3, 5, 4));
+        assert_eq!((u32_at(20), u32_at(24)), (3, 5));
+        assert_eq!(f32::from_le_bytes(b[28..32].try_into().unwrap()), 0.1);
+        assert_eq!((u32_at(32), u32_at(36)), (3, 2));
+        assert_eq!((f64_at(44), f64_at(52), f64_at(44 + 48)), (-4.0, 2.5, 1.0));
+        assert_eq!(u32_at(100), 6);
+        assert_eq!(b[104..110], [255, 0, 100, 37, 5, 255]);
+        assert_eq!(b.len(), 110);
+        let c = point_cloud2_f32(
+            7,
+            "map",
+            &["x", "y", "z", "intensity"],
+            &[1.0, 2.0, 0.5, 9.0, 3.0, 4.0, 0.25, 8.0],
+        );
+        let cloud = crate::ros2_read::decode_point_cloud2(&c).unwrap();
+        assert_eq!(cloud.points.len(), 2);
+        assert_eq!(cloud.points[1].xyz, [3.0, 4.0, 0.25]);
+        assert_eq!(cloud.points[1].intensity, 8.0);
     }
 
     #[test]

@@ -36,6 +36,24 @@ pub const BLOCK_FLAG: [u8; 2] = [0xFF, 0xEE];
 pub const DISTANCE_UNIT_M: f64 = 0.002;
 /// Return-mode byte of strongest return.
 pub const STRONGEST_RETURN: u8 = 0x37;
+/// Return-mode byte of last return.
+pub const LAST_RETURN: u8 = 0x38;
+/// Return-mode byte of dual return: blocks in pairs of one azimuth, the even block the last
+/// return, the odd block the strongest (the second strongest where the last is the
+/// strongest), each pair two firing sequences (VLP-16 manual §9.3.2).
+pub const DUAL_RETURN: u8 = 0x39;
+
+/// Which returns of a dual-return packet to decode (single-return packets hold one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReturnChoice {
+    /// The strongest return (dual: the odd blocks).
+    #[default]
+    Strongest,
+    /// The last return (dual: the even blocks).
+    Last,
+    /// Both (dual: the strongest where it differs from the last, after the last).
+    Both,
+}
 /// Product-id byte of the VLP-16.
 pub const PRODUCT_VLP16: u8 = 0x22;
 /// UDP port the data packets are sent to (and from).
@@ -96,6 +114,8 @@ pub enum PacketError {
     },
     /// Another product than the VLP-16.
     Product(u8),
+    /// A return-mode byte that is none of 0x37, 0x38, 0x39.
+    ReturnMode(u8),
 }
 
 impl std::fmt::Display for PacketError {
@@ -115,6 +135,10 @@ impl std::fmt::Display for PacketError {
                 write!(f, "block {block}: azimuth {value} is above 35999 (0.01°)")
             }
             PacketError::Product(p) => write!(f, "product id 0x{p:02X}, expected 0x22 (VLP-16)"),
+            PacketError::ReturnMode(m) => write!(
+                f,
+                "return mode 0x{m:02X}, expected 0x37 (strongest), 0x38 (last) or 0x39 (dual)"
+            ),
         }
     }
 }
@@ -154,6 +178,9 @@ impl DataPacket {
         };
         if p.product != PRODUCT_VLP16 {
             return Err(PacketError::Product(p.product));
+        }
+        if ![STRONGEST_RETURN, LAST_RETURN, DUAL_RETURN].contains(&p.return_mode) {
+            return Err(PacketError::ReturnMode(p.return_mode));
         }
         for (b, block) in p.blocks.iter_mut().enumerate() {
             let o = b * 100;
@@ -198,60 +225,94 @@ pub struct Return {
 }
 
 impl DataPacket {
-    /// Appends the packet's returns (channels with a distance) to `out`, in firing order.
-    /// The second firing sequence of a block takes the azimuth halfway to the next block's
-    /// (the last block's: continued at the step before it), and every laser the share of
-    /// that step its firing delay gives (VLP-16 manual §9.5).
+    /// Appends the packet's returns (channels with a distance) to `out`, in firing order: the
+    /// strongest of a dual-return packet ([`DataPacket::returns_of`] chooses).
     pub fn returns(&self, out: &mut Vec<Return>) {
+        self.returns_of(ReturnChoice::Strongest, out);
+    }
+
+    /// Appends the returns `choice` selects (a single-return packet gives its one return
+    /// whatever the choice). Each firing group — a block, or a dual packet's pair of blocks
+    /// — covers two firing sequences; the second takes the azimuth halfway to the next
+    /// group's (the last group's: continued at the step before it), and every laser the
+    /// share of that step its firing delay gives (VLP-16 manual §9.5).
+    pub fn returns_of(&self, choice: ReturnChoice, out: &mut Vec<Return>) {
+        let dual = self.return_mode == DUAL_RETURN;
+        let (groups, stride) = if dual { (BLOCKS / 2, 2) } else { (BLOCKS, 1) };
+        let azimuth = |g: usize| f64::from(self.blocks[g * stride].azimuth);
+        for g in 0..groups {
+            let az = azimuth(g);
+            let next = if g + 1 < groups {
+                azimuth(g + 1)
+            } else {
+                2.0 * az - azimuth(g - 1)
+            };
+            let blocks: &[usize] = match (dual, choice) {
+                (false, _) => &[g],
+                (true, ReturnChoice::Last) => &[2 * g],
+                (true, ReturnChoice::Strongest) => &[2 * g + 1],
+                (true, ReturnChoice::Both) => &[2 * g, 2 * g + 1],
+            };
+            let time_us = f64::from(self.timestamp_us) + g as f64 * 2.0 * FIRING_CYCLE_S * 1e6;
+            for &b in blocks {
+                // Both: the strongest block repeats the last where they are one return.
+                let skip = |ch: usize| {
+                    choice == ReturnChoice::Both
+                        && b % 2 == 1
+                        && self.blocks[b].distance[ch] == self.blocks[b - 1].distance[ch]
+                };
+                self.group_returns(b, (az, next), time_us, &skip, out);
+            }
+        }
+    }
+
+    /// The returns of block `b` starting at azimuth `az` (the next group's `next`) and time
+    /// `time_us`, leaving out the channels `skip` names.
+    fn group_returns(
+        &self,
+        b: usize,
+        (az, next): (f64, f64),
+        time_us: f64,
+        skip: &dyn Fn(usize) -> bool,
+        out: &mut Vec<Return>,
+    ) {
         let sequence_us = FIRING_CYCLE_S * 1e6;
         let laser_us = LASER_INTERVAL_S * 1e6;
         let elevation = ELEVATIONS_DEG.map(|e| f64::from(e).to_radians().sin_cos());
-        for b in 0..BLOCKS {
-            let az = f64::from(self.blocks[b].azimuth);
-            let next = if b + 1 < BLOCKS {
-                f64::from(self.blocks[b + 1].azimuth)
-            } else {
-                2.0 * az - f64::from(self.blocks[b - 1].azimuth)
-            };
-            // Hundredths of a degree per block, across the 0/36000 wrap.
-            let step = (next - az).rem_euclid(36_000.0);
-            let step = if step > 18_000.0 {
-                step - 36_000.0
-            } else {
-                step
-            };
-            // Per laser the azimuth advances by the same angle: one sine and cosine per
-            // sequence, then rotations.
-            let per_laser = -(step * laser_us / (2.0 * sequence_us) / 100.0).to_radians();
-            let (sd, cd) = per_laser.sin_cos();
-            for seq in 0..2 {
-                let base_us = seq as f64 * sequence_us;
-                let cw = (az + step * base_us / (2.0 * sequence_us)) / 100.0;
-                // Velodyne's azimuth is clockwise from the front; REP-103's is
-                // counter-clockwise from +x.
-                let base = (-cw).to_radians();
-                let (mut s, mut c) = base.sin_cos();
-                for (laser, &(es, ec)) in elevation.iter().enumerate() {
-                    let ch = seq * LASERS + laser;
-                    let raw = self.blocks[b].distance[ch];
-                    if raw != 0 {
-                        let d = f64::from(raw) * DISTANCE_UNIT_M;
-                        let ccw =
-                            (base + laser as f64 * per_laser).rem_euclid(std::f64::consts::TAU);
-                        out.push(Return {
-                            point: [(d * ec * c) as f32, (d * ec * s) as f32, (d * es) as f32],
-                            time_us: f64::from(self.timestamp_us)
-                                + b as f64 * 2.0 * sequence_us
-                                + base_us
-                                + laser as f64 * laser_us,
-                            laser: laser as u8,
-                            reflectivity: self.blocks[b].reflectivity[ch],
-                            azimuth: ccw as f32,
-                            distance: d as f32,
-                        });
-                    }
-                    (s, c) = (s * cd + c * sd, c * cd - s * sd);
+        // Hundredths of a degree per group, across the 0/36000 wrap.
+        let step = (next - az).rem_euclid(36_000.0);
+        let step = if step > 18_000.0 {
+            step - 36_000.0
+        } else {
+            step
+        };
+        // Per laser the azimuth advances by the same angle: one sine and cosine per
+        // sequence, then rotations.
+        let per_laser = -(step * laser_us / (2.0 * sequence_us) / 100.0).to_radians();
+        let (sd, cd) = per_laser.sin_cos();
+        for seq in 0..2 {
+            let base_us = seq as f64 * sequence_us;
+            let cw = (az + step * base_us / (2.0 * sequence_us)) / 100.0;
+            // Velodyne's azimuth is clockwise from the front; REP-103's is
+            // counter-clockwise from +x.
+            let base = (-cw).to_radians();
+            let (mut s, mut c) = base.sin_cos();
+            for (laser, &(es, ec)) in elevation.iter().enumerate() {
+                let ch = seq * LASERS + laser;
+                let raw = self.blocks[b].distance[ch];
+                if raw != 0 && !skip(ch) {
+                    let d = f64::from(raw) * DISTANCE_UNIT_M;
+                    let ccw = (base + laser as f64 * per_laser).rem_euclid(std::f64::consts::TAU);
+                    out.push(Return {
+                        point: [(d * ec * c) as f32, (d * ec * s) as f32, (d * es) as f32],
+                        time_us: time_us + base_us + laser as f64 * laser_us,
+                        laser: laser as u8,
+                        reflectivity: self.blocks[b].reflectivity[ch],
+                        azimuth: ccw as f32,
+                        distance: d as f32,
+                    });
                 }
+                (s, c) = (s * cd + c * sd, c * cd - s * sd);
             }
         }
     }
@@ -337,5 +398,58 @@ mod tests {
         assert!((b.point[1] + ec * 0.2f32.to_radians().sin()).abs() < 1e-4);
         assert_eq!((b.laser, b.reflectivity), (0, 77));
         assert!((b.distance - 10.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn dual_return_packets_pair_their_blocks() {
+        let mut p = DataPacket {
+            timestamp_us: 2_000,
+            return_mode: DUAL_RETURN,
+            product: PRODUCT_VLP16,
+            ..Default::default()
+        };
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            // Six azimuths, 0.4° apart, each twice.
+            block.azimuth = (1_000 + 40 * (b / 2)) as u16;
+        }
+        // Pair 1 (blocks 2, 3), second sequence, laser 0: last 20 m, strongest 8 m; laser 1
+        // of the first sequence: one return in both blocks.
+        p.blocks[2].distance[16] = 10_000;
+        p.blocks[3].distance[16] = 4_000;
+        p.blocks[2].distance[1] = 1_500;
+        p.blocks[3].distance[1] = 1_500;
+        let decode = |choice| {
+            let mut out = Vec::new();
+            p.returns_of(choice, &mut out);
+            out
+        };
+        let (last, strongest, both) = (
+            decode(ReturnChoice::Last),
+            decode(ReturnChoice::Strongest),
+            decode(ReturnChoice::Both),
+        );
+        assert_eq!(last.len(), 2);
+        assert_eq!(strongest.len(), 2);
+        assert_eq!(both.len(), 3, "the repeated return once");
+        let far = last.iter().find(|r| r.laser == 0).unwrap();
+        let near = strongest.iter().find(|r| r.laser == 0).unwrap();
+        assert!((far.distance - 20.0).abs() < 1e-6 && (near.distance - 8.0).abs() < 1e-6);
+        // Pair 1 fires 2 × 55.296 µs after the packet; its second sequence 55.296 µs later,
+        // at the azimuth halfway to pair 2's (10.4° + 0.2°).
+        for r in [far, near] {
+            assert!((r.time_us - (2_000.0 + 110.592 + 55.296)).abs() < 1e-9);
+            assert!((f64::from(r.azimuth).to_degrees() - (360.0 - 10.6)).abs() < 1e-4);
+        }
+        // A single-return packet ignores the choice; an unknown mode is an error.
+        p.return_mode = LAST_RETURN;
+        let mut out = Vec::new();
+        p.returns_of(ReturnChoice::Strongest, &mut out);
+        assert_eq!(out.len(), 4);
+        let mut bytes = p.encode();
+        bytes[1204] = 0x3A;
+        assert_eq!(
+            DataPacket::decode(&bytes),
+            Err(PacketError::ReturnMode(0x3A))
+        );
     }
 }

@@ -46,7 +46,7 @@ fn read(c: &mut Criterion) {
         b.iter(|| {
             pcaps
                 .iter()
-                .map(|p| read_vlp16(p, None).unwrap().scans.len())
+                .map(|p| read_vlp16(p, None, Default::default()).unwrap().scans.len())
                 .sum::<usize>()
         })
     });

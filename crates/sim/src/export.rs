@@ -246,8 +246,11 @@ pub fn write_simulation(
         let path = dir.join("bag").join("simulation.mcap");
         let tmp = dsgrid_io::temp::TempFile::new(&path);
         let file = tmp.create().map_err(io(&path))?;
-        let stream = crate::mcap_export::McapStream::new(std::io::BufWriter::new(file), sim)
-            .map_err(|e| mcap_error(&path, e))?;
+        let stream = crate::mcap_export::McapStream::new(
+            std::io::BufWriter::with_capacity(1 << 22, file),
+            sim,
+        )
+        .map_err(|e| mcap_error(&path, e))?;
         bag = Some((path, tmp, stream));
     }
     let kitti_dirs: Vec<std::path::PathBuf> =

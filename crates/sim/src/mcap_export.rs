@@ -38,6 +38,8 @@ fn transform(stamp: u64, parent: &str, child: &str, pose: &Isometry3<f32>) -> Tr
 /// The bag being written.
 pub struct McapStream<W: Write + Seek> {
     writer: mcap::Writer<W>,
+    /// Schemas added by [`McapStream::channel`], by name.
+    schemas: BTreeMap<String, u16>,
     clouds: Vec<u16>,
     tf: u16,
     movers: u16,
@@ -48,8 +50,11 @@ pub struct McapStream<W: Write + Seek> {
 impl<W: Write + Seek> McapStream<W> {
     /// Starts the bag: schemas, channels, and the mounts on `/tf_static`.
     pub fn new(out: W, sim: &Simulator) -> mcap::McapResult<Self> {
+        // The data section's CRC would be a second pass over every byte; MCAP allows 0 (not
+        // computed), and each chunk keeps its own CRC.
         let mut writer = mcap::WriteOptions::new()
             .compression(None)
+            .calculate_data_section_crc(false)
             .profile("ros2")
             .library("dsgrid")
             .create(out)?;
@@ -97,17 +102,40 @@ impl<W: Write + Seek> McapStream<W> {
             .collect();
         let mut stream = McapStream {
             writer,
+            schemas: BTreeMap::new(),
             clouds,
             tf,
             movers,
             frame_ns: (sim.scenario().frame_period() * 1e9).round() as u64,
             sequence: 0,
         };
-        stream.write(tf_static, stamp, &ros2::tf_message(&mounts))?;
+        stream.message(tf_static, stamp, &ros2::tf_message(&mounts))?;
         Ok(stream)
     }
 
-    fn write(&mut self, channel: u16, stamp: u64, data: &[u8]) -> mcap::McapResult<()> {
+    /// Adds a channel of CDR messages on `topic` whose type is `schema_name` (`ros2msg`
+    /// text `schema`); returns its id for [`McapStream::message`].
+    pub fn channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+    ) -> mcap::McapResult<u16> {
+        let id = match self.schemas.get(schema_name) {
+            Some(&id) => id,
+            None => {
+                let id = self
+                    .writer
+                    .add_schema(schema_name, "ros2msg", schema.as_bytes())?;
+                self.schemas.insert(schema_name.into(), id);
+                id
+            }
+        };
+        self.writer.add_channel(id, topic, "cdr", &BTreeMap::new())
+    }
+
+    /// Writes a message on `channel`, logged and published at `stamp` (ns after the epoch).
+    pub fn message(&mut self, channel: u16, stamp: u64, data: &[u8]) -> mcap::McapResult<()> {
         self.sequence += 1;
         self.writer.write_to_known_channel(
             &MessageHeader {
@@ -127,7 +155,7 @@ impl<W: Write + Seek> McapStream<W> {
             transform(stamp, "map", "base_link", &frame.ego_true),
             transform(stamp, "map", "base_link_estimated", &frame.ego_estimated),
         ];
-        self.write(self.tf, stamp, &ros2::tf_message(&poses))?;
+        self.message(self.tf, stamp, &ros2::tf_message(&poses))?;
         if !frame.movers.is_empty() {
             let markers: Vec<ros2::Marker> = frame
                 .movers
@@ -155,7 +183,7 @@ impl<W: Write + Seek> McapStream<W> {
                 })
                 .collect();
             let channel = self.movers;
-            self.write(channel, stamp, &ros2::marker_array(&markers))?;
+            self.message(channel, stamp, &ros2::marker_array(&markers))?;
         }
         for (k, scan) in frame.scans.iter().enumerate() {
             let points: Vec<VelodynePoint> = (0..scan.len())
@@ -170,7 +198,7 @@ impl<W: Write + Seek> McapStream<W> {
                 })
                 .collect();
             let channel = self.clouds[k];
-            self.write(
+            self.message(
                 channel,
                 stamp,
                 &ros2::point_cloud2(stamp, &scan.sensor_name, &points),

@@ -688,7 +688,7 @@ fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
         stream.add_scan(&scan, c.end - c.start).unwrap();
     }
     let bytes = stream.finish().unwrap();
-    let capture = read_vlp16(&bytes, None).unwrap();
+    let capture = read_vlp16(&bytes, None, Default::default()).unwrap();
     let read: Vec<usize> = capture.scans.iter().map(Vec::len).collect();
     // One scan per simulated revolution; the first cycle of a turn fires within 0.2° of the
     // front, so its lasers may decode on either side of the cut (azimuths are whole 0.01°):
@@ -707,10 +707,12 @@ fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
         (0, 0, false)
     );
     // Another sensor's packets are left out by its address.
-    assert!(read_vlp16(&bytes, Some([192, 168, 1, 202]))
-        .unwrap()
-        .scans
-        .is_empty());
+    assert!(
+        read_vlp16(&bytes, Some([192, 168, 1, 202]), Default::default())
+            .unwrap()
+            .scans
+            .is_empty()
+    );
     // A datagram to another port and a position packet are counted, a cut-off record too.
     let mut w = PcapWriter::new(Vec::new()).unwrap();
     w.write_udp(1, &endpoint(0), 9999, &[0; 10]).unwrap();
@@ -718,14 +720,16 @@ fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
     let mut extra = w.finish().unwrap();
     extra.extend_from_slice(&bytes[24..]);
     extra.extend_from_slice(&bytes[24..24 + 100]);
-    let c = read_vlp16(&extra, None).unwrap();
+    let c = read_vlp16(&extra, None, Default::default()).unwrap();
     assert_eq!((c.foreign, c.position_packets, c.truncated), (1, 1, true));
     // A corrupt block flag in the third data packet: named by record and byte.
     let mut bad = bytes.clone();
     let record = 24 + 2 * (16 + HEADERS + 1206);
     let at = record + 16 + HEADERS + 3 * 100;
     bad[at] = 0;
-    let e = read_vlp16(&bad, None).unwrap_err().to_string();
+    let e = read_vlp16(&bad, None, Default::default())
+        .unwrap_err()
+        .to_string();
     assert_eq!(
         e,
         format!("packet 2 (byte {at}): block 3 (byte 300) does not start with the flag 0xFFEE")

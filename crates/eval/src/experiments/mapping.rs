@@ -131,10 +131,13 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
 
 /// Runs the comparison and writes its folder: `confusion.csv`, `summary.csv`, the four
 /// panels of Fig. 4.3 per truth, map renderings, `config.ron`, `scenario.ron`.
+/// With `bag`, every frame and, once per [`crate::run_bag::MAP_PERIOD_S`], every
+/// algorithm's map and the DS grid's cells go into it too.
 pub fn run(
     setup: &MappingSetup,
     out: &OutDir,
     progress: Progress<'_>,
+    mut bag: Option<&mut crate::run_bag::RunBag>,
 ) -> Result<(ExperimentReport, MappingResult), EvalError> {
     check_budget(&setup.geometry)?;
     let sim = Simulator::new(&setup.scenario);
@@ -196,6 +199,36 @@ pub fn run(
         }
         result.times.push(frame.time);
         result.confusion.push(row);
+        if let Some(bag) = bag.as_deref_mut() {
+            bag.frame(&frame)?;
+            if bag.map_due(k, n) {
+                bag.map(
+                    ALGORITHMS[0],
+                    frame.time,
+                    &g,
+                    &ds_mean.grid().to_occupancy_grid(),
+                )?;
+                bag.map(
+                    ALGORITHMS[1],
+                    frame.time,
+                    &g,
+                    &ds_pp.grid().to_occupancy_grid(),
+                )?;
+                let detected: Vec<i8> = states[2]
+                    .iter()
+                    .map(|s| if *s == CellState::Occupied { 100 } else { 0 })
+                    .collect();
+                bag.map(ALGORITHMS[2], frame.time, &g, &detected)?;
+                let lo: Vec<i8> = (0..g.len())
+                    .map(|i| match log_odds.state(i) {
+                        CellState::Unknown => -1,
+                        _ => (100.0 * log_odds.probability(i)).round() as i8,
+                    })
+                    .collect();
+                bag.map(ALGORITHMS[3], frame.time, &g, &lo)?;
+                bag.cells(frame.time, ds_mean.grid())?;
+            }
+        }
         let ego = frame.ego_true.translation.vector;
         let all_points: Vec<_> = clouds.iter().flat_map(|c| c.0.iter().copied()).collect();
         if setup.render_frames.contains(&k) {

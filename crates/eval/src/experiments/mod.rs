@@ -95,7 +95,7 @@ pub fn run_one(
                 render_frames: vec![n / 4, n / 2, 3 * n / 4, n - 1],
                 gif_every: if opts.quick { 3 } else { 5 },
             };
-            Ok(mapping::run(&setup, &out, progress)?.0)
+            Ok(mapping::run(&setup, &out, progress, None)?.0)
         }
         "roll_turn" => roll_turn::run(
             &bundled("roll_turn")?,

@@ -12,7 +12,8 @@ use super::*;
 /// Tracks every mover of a user scenario (`dsgrid run`): per frame and mover the true and
 /// estimated velocity into `tracking.csv`, speed over time into `speed.png/svg`, the RMS
 /// velocity error per mover as headline. The grid is `geometry` (the scene's), unless
-/// `tc` was given with its own extent.
+/// `tc` was given with its own extent. With `bag`, the tracker's cell velocities, clusters
+/// and (once per [`crate::run_bag::MAP_PERIOD_S`]) cell layers go into it every frame.
 pub fn movers(
     scenario: &Scenario,
     base: &PipelineConfig,
@@ -20,6 +21,7 @@ pub fn movers(
     geometry: GridGeometry,
     out: &OutDir,
     progress: Progress<'_>,
+    mut bag: Option<&mut crate::run_bag::RunBag>,
 ) -> Result<ExperimentReport, EvalError> {
     crate::dynamic::check_budget(
         &geometry,
@@ -29,16 +31,30 @@ pub fn movers(
     let pipeline = tc.pipeline(base);
     // The merged config passes the same rules as any other.
     pipeline.validate("the pipeline config with the tracker's free_space")?;
+    let mut bag_error = None;
     let run = track(
         scenario,
         &pipeline,
         tc.hbof,
         geometry,
         None,
-        &mut |k, n, _, _| {
+        &mut |k, n, frame, mapper| {
             progress("tracking", k as u64 + 1, n as u64);
+            if let Some(bag) = bag.as_deref_mut() {
+                if bag_error.is_none() {
+                    let cells = dsgrid_fusion::hbof::Tracker::cell_velocities(&mapper.tracker);
+                    let clusters = dsgrid_fusion::cluster::cluster_velocities(&cells, &geometry);
+                    let layers = bag.map_due(k, n);
+                    bag_error = bag
+                        .tracking(frame.time, mapper.grid(), &cells, &clusters, layers)
+                        .err();
+                }
+            }
         },
     );
+    if let Some(e) = bag_error {
+        return Err(e);
+    }
     write_settings(out, &pipeline, tc, None)?;
     let mut rows = Vec::new();
     let mut speed = Vec::new();

@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""Checks the ROS 2 bag of `dsgrid run SCENARIO --bag` with Foxglove's mcap-ros2-support
+(it decodes every message from the `ros2msg` schema text in the bag, not from dsgrid's code)
+against the run's own CSVs:
+
+- /map/<algorithm> (nav_msgs/OccupancyGrid): one per second and at the last frame; size and
+  resolution those of the run's grid; per map the unknown (-1) and occupied (> 50) cells are
+  those the run's confusion.csv counts for that algorithm at that frame (a DS value of
+  exactly 50 may be either: issue 16's export boundary);
+- /cells and /tracking/cells (PointCloud2): cell centres on the map's lattice, masses in
+  [0, 1] with m(O) + m(F) <= 1; the tracker's dynamic cells are the arrows of the same frame;
+- /tracking/velocities and /tracking/clusters (MarkerArray): one per frame, arrows of two
+  points, closed footprints, a velocity arrow per footprint.
+
+usage: check_run_bag.py RUN_FOLDER SCENARIO_NAME
+Exits non-zero, naming what differs, when a check fails.
+"""
+import collections
+import csv
+import pathlib
+import sys
+
+import numpy as np
+from mcap_ros2.reader import read_ros2_messages
+
+EPOCH_S = 1_767_225_600.0  # dsgrid's time of scenario time 0 (pcap_export::EPOCH_S)
+
+
+def fail(message):
+    print(f"FAIL: {message}")
+    sys.exit(1)
+
+
+def cloud(msg, names):
+    if [f.name for f in msg.fields] != names or any(f.datatype != 7 for f in msg.fields):
+        fail(f"cloud fields {[f.name for f in msg.fields]}, expected float32 {names}")
+    a = np.frombuffer(bytes(msg.data), dtype="<f4").reshape(-1, len(names))
+    if len(a) != msg.width * msg.height:
+        fail(f"cloud of {len(a)} points, width × height {msg.width * msg.height}")
+    return a
+
+
+def main(folder, name):
+    folder = pathlib.Path(folder)
+    bag = folder / "bag" / "run.mcap"
+    frames = {}  # time -> frame
+    counts = collections.defaultdict(dict)  # (frame, algorithm) -> (occupied, unknown)
+    with open(folder / name / "confusion.csv") as f:
+        for row in csv.DictReader(f):
+            if row["truth"] != "thesis":
+                continue
+            k = int(row["frame"])
+            frames[round(float(row["time_s"]), 3)] = k
+            occ = sum(int(row[f"truth_{t}_algo_occ_cells"]) for t in ("occ", "emp", "unk"))
+            unk = sum(int(row[f"truth_{t}_algo_unk_cells"]) for t in ("occ", "emp", "unk"))
+            counts[k][row["algorithm"]] = (occ, unk)
+    n = len(frames)
+    by_topic = collections.defaultdict(list)
+    for m in read_ros2_messages(str(bag)):
+        t = round(m.log_time_ns * 1e-9 - EPOCH_S, 3)
+        by_topic[m.channel.topic].append((t, m.ros_msg))
+    algorithms = sorted(next(iter(counts.values())))
+    maps = [f"/map/{a}" for a in algorithms]
+    missing = [t for t in maps + ["/cells", "/tf"] if t not in by_topic]
+    if missing:
+        fail(f"{bag}: no {missing}; topics {sorted(by_topic)}")
+    grid = None
+    for a in algorithms:
+        stamps = []
+        for t, msg in by_topic[f"/map/{a}"]:
+            k = frames.get(t)
+            if k is None:
+                fail(f"{bag}: /map/{a} at {t} s is not a frame of the run")
+            stamps.append(k)
+            info = msg.info
+            shape = (info.width, info.height, round(info.resolution, 6),
+                     round(info.origin.position.x, 4), round(info.origin.position.y, 4))
+            grid = grid or shape
+            if shape != grid or len(msg.data) != info.width * info.height:
+                fail(f"{bag}: /map/{a} frame {k}: grid {shape}, {len(msg.data)} values; expected {grid}")
+            v = np.array(msg.data, dtype=np.int8)
+            if v.min() < -1 or v.max() > 100:
+                fail(f"{bag}: /map/{a} frame {k}: values outside -1..100")
+            occ, unk = counts[k][a]
+            lo, hi = int((v > 50).sum()), int((v >= 50).sum())
+            if a.startswith("ds_"):
+                ok = lo <= occ <= hi
+            else:
+                ok = lo == occ
+            if not ok or int((v == -1).sum()) != unk:
+                fail(f"{bag}: /map/{a} frame {k}: {lo}–{hi} occupied and {(v == -1).sum()} unknown "
+                     f"cells; confusion.csv counts {occ} and {unk}")
+        if stamps[-1] != n - 1 or stamps[0] != 0 or len(stamps) < min(n, 2):
+            fail(f"{bag}: /map/{a} at frames {stamps} (expected 0, one per second, {n - 1})")
+    width, height, res, x0, y0 = grid
+
+    def on_lattice(a):
+        i = (a[:, 0] - x0) / res - 0.5
+        j = (a[:, 1] - y0) / res - 0.5
+        inside = (i > -0.51) & (i < width) & (j > -0.51) & (j < height)
+        return inside.all() and np.abs(i - np.round(i)).max() < 1e-2 and np.abs(j - np.round(j)).max() < 1e-2
+
+    for t, msg in by_topic["/cells"]:
+        a = cloud(msg, ["x", "y", "z", "m_occupied", "m_free"])
+        if not on_lattice(a) or a[:, 3:].min() < 0 or (a[:, 3] + a[:, 4]).max() > 1 + 1e-5:
+            fail(f"{bag}: /cells at {t} s: off the lattice or masses outside [0, 1]")
+    arrows = {t: msg for t, msg in by_topic.get("/tracking/velocities", [])}
+    if "/tracking/velocities" in by_topic:
+        clusters = by_topic["/tracking/clusters"]
+        if len(arrows) != n or len(clusters) != n:
+            fail(f"{bag}: {len(arrows)} /tracking/velocities and {len(clusters)} /tracking/clusters for {n} frames")
+        for t, msg in arrows.items():
+            if any(m.type != 0 or len(m.points) != 2 for m in msg.markers):
+                fail(f"{bag}: /tracking/velocities at {t} s: a marker that is not a two-point arrow")
+        for t, msg in clusters:
+            rings = [m for m in msg.markers if m.ns == "footprints"]
+            heads = [m for m in msg.markers if m.ns == "velocities"]
+            if len(rings) != len(heads) or any(r.type != 4 or r.points[0] != r.points[-1] for r in rings):
+                fail(f"{bag}: /tracking/clusters at {t} s: footprints and velocities do not pair")
+        for t, msg in by_topic["/tracking/cells"]:
+            a = cloud(msg, ["x", "y", "z", "m_occupied", "m_free", "vx", "vy", "dynamic_mass"])
+            if (a[:, 7] > 0).sum() != len(arrows[t].markers):
+                fail(f"{bag}: /tracking/cells at {t} s: {(a[:, 7] > 0).sum()} dynamic cells, "
+                     f"{len(arrows[t].markers)} arrows")
+        print(f"tracking: {n} frames of arrows and clusters, {len(by_topic['/tracking/cells'])} cell layers")
+    print(f"run bag: {len(by_topic[maps[0]])} maps of {len(algorithms)} algorithms match confusion.csv; "
+          f"{len(by_topic['/cells'])} cell layers on the lattice")
+    print("ok")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit("usage: check_run_bag.py RUN_FOLDER SCENARIO_NAME")
+    main(sys.argv[1], sys.argv[2])
