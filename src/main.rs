@@ -88,7 +88,8 @@ enum Command {
         #[arg(long, value_name = "CONFIG.ron")]
         config: Option<PathBuf>,
         /// Tracker settings (RON, the shape of configs/pedestrians.ron) for scenarios with
-        /// movers (default: the HBOF defaults on the scene's grid).
+        /// movers (default: the HBOF defaults on the scene's grid); a recording is tracked
+        /// only with them, on their grid.
         #[arg(long, value_name = "TRACKER.ron")]
         tracker: Option<PathBuf>,
         /// Output folder.
@@ -96,7 +97,7 @@ enum Command {
         out: PathBuf,
         /// Also write the run as a ROS 2 bag, DIR/bag/run.mcap: the simulation's clouds and
         /// poses, every algorithm's map (nav_msgs/OccupancyGrid), the DS cells and the
-        /// tracker's velocities and clusters (scenarios only)
+        /// tracker's velocities and clusters
         #[arg(long)]
         bag: bool,
     },
@@ -264,10 +265,7 @@ fn run_scenario(
 ) -> Result<()> {
     let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
     if dsgrid_eval::recording::is_recording(&text) {
-        if bag {
-            bail!("--bag: the bag of a run is written for scenarios only, not yet for recordings");
-        }
-        return run_recording(file, config, out, force);
+        return run_recording(file, config, tracker, out, force, bag);
     }
     let scenario = Scenario::load(file)?;
     let config = load_config(config)?;
@@ -285,12 +283,34 @@ fn run_scenario(
     Ok(())
 }
 
-/// `dsgrid run RECORDING.ron`: the recording's captures mapped with its poses.
-fn run_recording(file: &Path, config: Option<&Path>, out: &Path, force: bool) -> Result<()> {
+/// `dsgrid run RECORDING.ron`: the recording's captures mapped with its poses; tracked with
+/// `--tracker`; its bag with `--bag`.
+fn run_recording(
+    file: &Path,
+    config: Option<&Path>,
+    tracker: Option<&Path>,
+    out: &Path,
+    force: bool,
+    bag: bool,
+) -> Result<()> {
     let loaded = dsgrid_eval::recording::load(file)?;
     let config = load_config(config)?;
+    let tracker = tracker.map(TrackingConfig::load).transpose()?;
     let folder = outdir::claim(out, force)?;
-    let mapped = dsgrid_eval::recording::map(&loaded, &config, RECORDING_MARGIN_M)?;
+    let bag_path = out.join("bag").join("run.mcap");
+    if bag {
+        std::fs::create_dir_all(out.join("bag"))
+            .with_context(|| out.join("bag").display().to_string())?;
+    }
+    let mapped = dsgrid_eval::recording::map(
+        &loaded,
+        dsgrid_eval::recording::MapOptions {
+            config: &config,
+            margin: RECORDING_MARGIN_M,
+            tracker: tracker.as_ref(),
+            bag: bag.then_some(bag_path.as_path()),
+        },
+    )?;
     let headline = dsgrid_eval::recording::write(&loaded, &mapped, out)?;
     folder.finish("run")?;
     for (q, v) in headline {

@@ -621,3 +621,96 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
         "{e}"
     );
 }
+
+/// Issue 13: a recording is tracked and written as a bag like a scenario: the crossing box
+/// of tests/data/crossing.ron, recorded as pcaps with the bag's /tf as poses, is found as a
+/// cluster moving at its 2 m/s.
+#[test]
+fn run_tracks_a_recording_and_writes_its_bag() {
+    let dir = temp_dir("recording_tracked");
+    let sim = dir.join("sim");
+    let o = dsgrid(&[
+        "simulate",
+        &repo("tests/data/crossing.ron"),
+        "--out",
+        sim.to_str().unwrap(),
+        "--format",
+        "pcap,mcap",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rec = sim.join("r.ron");
+    std::fs::write(
+        &rec,
+        "Recording(name: \"crossing\", sensors: [\
+         (name: \"front_left\", pcap: \"pcap/front_left.pcap\", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),\
+         (name: \"front_right\", pcap: \"pcap/front_right.pcap\", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20)],\
+         poses: Bag(file: \"bag/simulation.mcap\", topic: \"/tf\"))",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = dsgrid(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--tracker",
+        &repo("configs/pedestrians.ron"),
+        "--out",
+        out.to_str().unwrap(),
+        "--bag",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("tracking.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("frame,time_s,cluster,x_m,y_m,vx_mps,vy_mps,cells,dynamic_mass")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let t_end = rows.iter().map(|r| r[1]).fold(f64::MIN, f64::max);
+    // In the last second, the biggest cluster of each frame is the box at x ≈ 8 m moving
+    // at vy ≈ 2 m/s.
+    let mut frames = 0;
+    for k in rows
+        .iter()
+        .filter(|r| r[1] > t_end - 1.0)
+        .map(|r| r[0] as usize)
+        .collect::<std::collections::BTreeSet<_>>()
+    {
+        let biggest = rows
+            .iter()
+            .filter(|r| r[0] as usize == k)
+            .max_by(|a, b| a[8].total_cmp(&b[8]))
+            .unwrap();
+        assert!((biggest[3] - 8.0).abs() < 0.6, "frame {k}: {biggest:?}");
+        assert!(
+            (biggest[6] - 2.0).abs() < 0.5 && biggest[5].abs() < 0.5,
+            "frame {k}: {biggest:?}"
+        );
+        frames += 1;
+    }
+    assert!(
+        frames >= 9,
+        "{frames} frames with clusters in the last second"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("tracking.csv"), "{report}");
+    // The bag: the recorded clouds and poses, the DS map and the tracker's markers.
+    let bag = std::fs::read(out.join("bag/run.mcap")).unwrap();
+    let mut topics = std::collections::BTreeMap::<String, usize>::new();
+    for m in mcap::MessageStream::new(&bag).unwrap() {
+        *topics.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
+    }
+    let frames = topics["/tf"];
+    assert!((24..=26).contains(&frames), "{topics:?}");
+    for (topic, n) in [
+        ("/front_left/points", frames),
+        ("/map/ds", 4),
+        ("/cells", 4),
+        ("/tracking/velocities", frames),
+        ("/tracking/clusters", frames),
+    ] {
+        assert_eq!(topics.get(topic), Some(&n), "{topic}: {topics:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

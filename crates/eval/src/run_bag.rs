@@ -58,6 +58,14 @@ pub struct RunBag {
     maps: Vec<(String, u16)>,
     channels: std::collections::BTreeMap<&'static str, u16>,
     frame_period: f64,
+    /// Stamp (ns after the epoch) of a time: scenario seconds for a simulation, Unix seconds
+    /// for a recording.
+    stamp: fn(f64) -> u64,
+}
+
+/// Nanoseconds of Unix seconds.
+fn unix_ns(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
 }
 
 fn error(path: &Path, e: impl std::fmt::Display) -> EvalError {
@@ -70,18 +78,65 @@ fn error(path: &Path, e: impl std::fmt::Display) -> EvalError {
 impl RunBag {
     /// Starts `path` (its folder must exist) for the run of `sim`.
     pub fn create(path: &Path, sim: &Simulator) -> Result<RunBag, EvalError> {
+        Self::start(path, sim.scenario().frame_period(), stamp_ns, |w| {
+            McapStream::new(w, sim)
+        })
+    }
+
+    /// Starts `path` for a recording of `sensors` (name, mount), its first frame at `time`
+    /// (s after the epoch), `frame_period` seconds apart.
+    pub fn for_sensors(
+        path: &Path,
+        sensors: &[(String, nalgebra::Isometry3<f32>)],
+        time: f64,
+        frame_period: f64,
+    ) -> Result<RunBag, EvalError> {
+        let stamp = unix_ns(time);
+        Self::start(path, frame_period, unix_ns, |w| {
+            McapStream::for_sensors(w, sensors, stamp, frame_period)
+        })
+    }
+
+    fn start<E: std::fmt::Display>(
+        path: &Path,
+        frame_period: f64,
+        stamp: fn(f64) -> u64,
+        open: impl FnOnce(BufWriter<File>) -> Result<McapStream<BufWriter<File>>, E>,
+    ) -> Result<RunBag, EvalError> {
         let tmp = dsgrid_io::temp::TempFile::new(path);
         let file = tmp.create().map_err(|e| error(path, e))?;
-        let stream = McapStream::new(BufWriter::with_capacity(1 << 22, file), sim)
-            .map_err(|e| error(path, e))?;
+        let stream = open(BufWriter::with_capacity(1 << 22, file)).map_err(|e| error(path, e))?;
         Ok(RunBag {
             path: path.to_path_buf(),
             tmp,
             stream,
             maps: Vec::new(),
             channels: Default::default(),
-            frame_period: sim.scenario().frame_period(),
+            frame_period,
+            stamp,
         })
+    }
+
+    /// A recorded cloud of sensor `k` (named `name`) at `time` (s after the epoch).
+    pub fn cloud(
+        &mut self,
+        k: usize,
+        time: f64,
+        name: &str,
+        points: &[ros2::VelodynePoint],
+    ) -> Result<(), EvalError> {
+        let stamp = (self.stamp)(time);
+        self.stream
+            .cloud(k, stamp, name, points)
+            .map_err(|e| error(&self.path, e))
+    }
+
+    /// A recorded pose of `base_link` at `time`.
+    pub fn pose(&mut self, time: f64, pose: &nalgebra::Isometry3<f32>) -> Result<(), EvalError> {
+        let stamp = (self.stamp)(time);
+        self.stream
+            .poses(stamp, &[("base_link", pose)])
+            .map_err(|e| error(&self.path, e))
     }
 
     /// Whether frame `k` of `n` gets maps and cell layers: one per [`MAP_PERIOD_S`] and the
@@ -110,7 +165,7 @@ impl RunBag {
 
     fn write(&mut self, channel: u16, time: f64, data: &[u8]) -> Result<(), EvalError> {
         self.stream
-            .message(channel, stamp_ns(time), data)
+            .message(channel, (self.stamp)(time), data)
             .map_err(|e| error(&self.path, e))
     }
 
@@ -145,7 +200,7 @@ impl RunBag {
             }
         };
         let data = ros2::occupancy_grid(&ros2::OccupancyGrid {
-            stamp_ns: stamp_ns(time),
+            stamp_ns: (self.stamp)(time),
             frame_id: "map",
             resolution: g.resolution as f32,
             width: g.width as u32,
@@ -182,7 +237,7 @@ impl RunBag {
         self.write(
             c,
             time,
-            &ros2::point_cloud2_f32(stamp_ns(time), "map", &names, &values),
+            &ros2::point_cloud2_f32((self.stamp)(time), "map", &names, &values),
         )
     }
 
@@ -198,7 +253,7 @@ impl RunBag {
         layers: bool,
     ) -> Result<(), EvalError> {
         let g = *grid.geometry();
-        let stamp = stamp_ns(time);
+        let stamp = (self.stamp)(time);
         let lifetime = (self.frame_period * 1e9).round() as u64;
         let marker =
             |id: usize, ns: &str, kind: i32, points: Vec<[f64; 3]>, scale: [f64; 3], color| {

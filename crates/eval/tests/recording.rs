@@ -9,6 +9,16 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::pcap_export::{PcapStream, EPOCH_S};
 use dsgrid_sim::Simulator;
 
+/// Mapping without tracker or bag.
+fn options(config: &PipelineConfig, margin: f64) -> recording::MapOptions<'_> {
+    recording::MapOptions {
+        config,
+        margin,
+        tracker: None,
+        bag: None,
+    }
+}
+
 /// Appends the TUM line of a frame's true `base_link` pose.
 fn tum_line(tum: &mut String, frame: &dsgrid_sim::Frame) {
     let p = frame.ego_true.translation.vector;
@@ -89,7 +99,7 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
     )
     .unwrap();
     let loaded = recording::load(&file).unwrap();
-    let mapped = recording::map(&loaded, &config, loaded_geometry_margin).unwrap();
+    let mapped = recording::map(&loaded, options(&config, loaded_geometry_margin)).unwrap();
     assert_eq!(mapped.unposed, vec![0, 0]);
     assert!(
         mapped
@@ -146,8 +156,7 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
     .unwrap();
     let from_bag = recording::map(
         &recording::load(&bag_file).unwrap(),
-        &config,
-        loaded_geometry_margin,
+        options(&config, loaded_geometry_margin),
     )
     .unwrap();
     assert_eq!(from_bag.unposed, vec![0, 0]);

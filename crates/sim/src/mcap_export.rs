@@ -48,12 +48,35 @@ pub struct McapStream<W: Write + Seek> {
 }
 
 impl<W: Write + Seek> McapStream<W> {
-    /// Starts the bag: schemas, channels, and the mounts on `/tf_static`.
+    /// Starts the bag of a simulation: schemas, channels, and the mounts on `/tf_static`.
     pub fn new(out: W, sim: &Simulator) -> mcap::McapResult<Self> {
-        // The data section's CRC would be a second pass over every byte; MCAP allows 0 (not
-        // computed), and each chunk keeps its own CRC.
+        let sensors: Vec<(String, Isometry3<f32>)> = sim
+            .scenario()
+            .sensors
+            .iter()
+            .map(|s| (s.name.clone(), crate::simulator::mount_of(s)))
+            .collect();
+        Self::for_sensors(
+            out,
+            &sensors,
+            stamp_ns(sim.frame_time(0)),
+            sim.scenario().frame_period(),
+        )
+    }
+
+    /// Starts a bag of `sensors` (name, mount in `base_link`): a cloud channel per sensor,
+    /// `/tf`, `/movers`, and the mounts on `/tf_static` stamped `stamp`; markers last
+    /// `frame_period` seconds.
+    pub fn for_sensors(
+        out: W,
+        sensors: &[(String, Isometry3<f32>)],
+        stamp: u64,
+        frame_period: f64,
+    ) -> mcap::McapResult<Self> {
         let mut writer = mcap::WriteOptions::new()
             .compression(None)
+            // The data section's CRC would be a second pass over every byte; MCAP allows 0
+            // (not computed), and each chunk keeps its own CRC.
             .calculate_data_section_crc(false)
             .profile("ros2")
             .library("dsgrid")
@@ -69,14 +92,12 @@ impl<W: Write + Seek> McapStream<W> {
             "ros2msg",
             ros2::tf_message_schema().as_bytes(),
         )?;
-        let clouds = sim
-            .scenario()
-            .sensors
+        let clouds = sensors
             .iter()
-            .map(|s| {
+            .map(|(name, _)| {
                 writer.add_channel(
                     cloud_schema,
-                    &format!("/{}/points", s.name),
+                    &format!("/{name}/points"),
                     "cdr",
                     &no_metadata,
                 )
@@ -90,27 +111,50 @@ impl<W: Write + Seek> McapStream<W> {
             ros2::marker_array_schema().as_bytes(),
         )?;
         let movers = writer.add_channel(marker_schema, "/movers", "cdr", &no_metadata)?;
-        let stamp = stamp_ns(sim.frame_time(0));
-        let mounts: Vec<Transform> = sim
-            .scenario()
-            .sensors
+        let mounts: Vec<Transform> = sensors
             .iter()
-            .map(|s| {
-                let mount = crate::simulator::mount_of(s);
-                transform(stamp, "base_link", &s.name, &mount)
-            })
+            .map(|(name, mount)| transform(stamp, "base_link", name, mount))
             .collect();
+        let mut schemas = BTreeMap::new();
+        schemas.insert("sensor_msgs/msg/PointCloud2".to_string(), cloud_schema);
+        schemas.insert("tf2_msgs/msg/TFMessage".to_string(), tf_schema);
+        schemas.insert(
+            "visualization_msgs/msg/MarkerArray".to_string(),
+            marker_schema,
+        );
         let mut stream = McapStream {
             writer,
-            schemas: BTreeMap::new(),
+            schemas,
             clouds,
             tf,
             movers,
-            frame_ns: (sim.scenario().frame_period() * 1e9).round() as u64,
+            frame_ns: (frame_period * 1e9).round() as u64,
             sequence: 0,
         };
         stream.message(tf_static, stamp, &ros2::tf_message(&mounts))?;
         Ok(stream)
+    }
+
+    /// Adds the cloud of sensor `k` (its index in the sensors), in its frame.
+    pub fn cloud(
+        &mut self,
+        k: usize,
+        stamp: u64,
+        frame_id: &str,
+        points: &[VelodynePoint],
+    ) -> mcap::McapResult<()> {
+        let channel = self.clouds[k];
+        self.message(channel, stamp, &ros2::point_cloud2(stamp, frame_id, points))
+    }
+
+    /// Adds `map → child` transforms on `/tf`.
+    pub fn poses(&mut self, stamp: u64, poses: &[(&str, &Isometry3<f32>)]) -> mcap::McapResult<()> {
+        let list: Vec<Transform> = poses
+            .iter()
+            .map(|(child, pose)| transform(stamp, "map", child, pose))
+            .collect();
+        let tf = self.tf;
+        self.message(tf, stamp, &ros2::tf_message(&list))
     }
 
     /// Adds a channel of CDR messages on `topic` whose type is `schema_name` (`ros2msg`
@@ -151,11 +195,13 @@ impl<W: Write + Seek> McapStream<W> {
     /// Adds a frame: its clouds and the ego's true and estimated pose.
     pub fn add_frame(&mut self, frame: &Frame) -> mcap::McapResult<()> {
         let stamp = stamp_ns(frame.time);
-        let poses = [
-            transform(stamp, "map", "base_link", &frame.ego_true),
-            transform(stamp, "map", "base_link_estimated", &frame.ego_estimated),
-        ];
-        self.message(self.tf, stamp, &ros2::tf_message(&poses))?;
+        self.poses(
+            stamp,
+            &[
+                ("base_link", &frame.ego_true),
+                ("base_link_estimated", &frame.ego_estimated),
+            ],
+        )?;
         if !frame.movers.is_empty() {
             let markers: Vec<ros2::Marker> = frame
                 .movers
@@ -197,12 +243,7 @@ impl<W: Write + Seek> McapStream<W> {
                     }
                 })
                 .collect();
-            let channel = self.clouds[k];
-            self.message(
-                channel,
-                stamp,
-                &ros2::point_cloud2(stamp, &scan.sensor_name, &points),
-            )?;
+            self.cloud(k, stamp, &scan.sensor_name, &points)?;
         }
         Ok(())
     }
