@@ -1,0 +1,250 @@
+//! A recording fused (and tracked) frame by frame: its sensors' scans in time order, each
+//! placed with the interpolated pose, into the DS pipeline and, with a tracker, the HBOF.
+
+use std::path::Path;
+
+use dsgrid_formats::ros2::VelodynePoint;
+use dsgrid_fusion::{EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
+use nalgebra::{Isometry3, Point3};
+
+use super::{bad, mount, Loaded, RecordedSensor};
+use crate::EvalError;
+
+/// A scan's start time (s after the epoch) and its points in the sensor frame (intensity,
+/// ring and the time after the scan's start where the source has them, else 0).
+type TimedScan = (f64, Vec<VelodynePoint>);
+
+/// The scans of a recorded sensor: per revolution of a capture or per cloud of a bag topic.
+fn sensor_scans(s: &RecordedSensor, dir: &Path) -> Result<Vec<TimedScan>, EvalError> {
+    let read = |file: &Path| {
+        dsgrid_io::read::input_bytes(file)
+            .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))
+    };
+    if let Some(pcap) = &s.pcap {
+        let file = dir.join(pcap);
+        let capture =
+            dsgrid_formats::recording::read_vlp16(&read(&file)?, s.source, s.returns.into())
+                .map_err(|e| bad(&file, e.to_string()))?;
+        return Ok(capture
+            .scans
+            .into_iter()
+            .zip(capture.scan_start_us)
+            .map(|(scan, t)| {
+                let first = scan.first().map_or(0.0, |r| r.time_us);
+                let points = scan
+                    .iter()
+                    .map(|r| VelodynePoint {
+                        xyz: r.point,
+                        intensity: f32::from(r.reflectivity),
+                        ring: u16::from(dsgrid_sim::lidar::RINGS[usize::from(r.laser)]),
+                        time: ((r.time_us - first) * 1e-6) as f32,
+                    })
+                    .collect();
+                (t * 1e-6, points)
+            })
+            .collect());
+    }
+    let bag = s.bag.as_ref().expect("validated: pcap or bag");
+    let file = dir.join(&bag.file);
+    let clouds = dsgrid_formats::bag::read_clouds(&read(&file)?, &bag.topic)
+        .map_err(|e| bad(&file, e.to_string()))?;
+    Ok(clouds
+        .into_iter()
+        .map(|c| {
+            let points = c
+                .points
+                .iter()
+                .map(|p| VelodynePoint {
+                    xyz: p.xyz,
+                    intensity: p.intensity,
+                    ring: 0,
+                    time: p.time,
+                })
+                .collect();
+            (c.stamp_ns as f64 * 1e-9, points)
+        })
+        .collect())
+}
+
+/// What [`map`] made.
+pub struct Mapped {
+    /// The DS grid after every revolution.
+    pub grid: EvidentialGrid,
+    /// Revolutions fused, per sensor.
+    pub scans: Vec<usize>,
+    /// Revolutions left out, per sensor: outside the poses' time span.
+    pub unposed: Vec<usize>,
+    /// Returns fused.
+    pub points: usize,
+    /// Frames: revolutions of the first sensor, with the other sensors' scans since.
+    pub frames: usize,
+    /// With a tracker: per frame its clusters of dynamic cells, `(frame, time, cluster)`.
+    pub clusters: Option<Vec<(usize, f64, dsgrid_fusion::cluster::Cluster)>>,
+}
+
+/// How a recording is mapped: the DS pipeline, how far past the poses the map reaches, and
+/// optionally a tracker (its settings with their own grid) and a bag to write.
+pub struct MapOptions<'a> {
+    /// The DS pipeline.
+    pub config: &'a PipelineConfig,
+    /// Margin around the poses' extent, metres.
+    pub margin: f64,
+    /// Tracker settings: the HBOF runs on their grid, frame by frame.
+    pub tracker: Option<&'a crate::experiments::tracking::TrackingConfig>,
+    /// Where to write the run's bag (its folder must exist): clouds, poses, the map and
+    /// cells once a second, tracker markers ([`crate::run_bag`]).
+    pub bag: Option<&'a Path>,
+}
+
+/// The grid of a recording: the poses' extent plus `margin` metres.
+pub fn geometry(loaded: &Loaded, config: &PipelineConfig, margin: f64) -> GridGeometry {
+    let (x0, y0, x1, y1) = loaded.poses.extent();
+    GridGeometry::centered(
+        (x0 + x1) / 2.0,
+        (y0 + y1) / 2.0,
+        x1 - x0 + 2.0 * margin,
+        y1 - y0 + 2.0 * margin,
+        config.grid.resolution,
+    )
+}
+
+/// Every revolution of every sensor, in time order: (time, sensor, scan).
+pub fn scans(loaded: &Loaded) -> Result<Vec<(f64, usize, Vec<VelodynePoint>)>, EvalError> {
+    let mut scans = Vec::new();
+    for (k, s) in loaded.recording.sensors.iter().enumerate() {
+        for (t, points) in sensor_scans(s, &loaded.dir)? {
+            scans.push((t, k, points));
+        }
+    }
+    scans.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    Ok(scans)
+}
+
+/// The median time between revolutions of the first sensor (0.1 s with fewer than two).
+fn frame_period(scans: &[(f64, usize, Vec<VelodynePoint>)]) -> f64 {
+    let times: Vec<f64> = scans.iter().filter(|s| s.1 == 0).map(|s| s.0).collect();
+    let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    steps
+        .get(steps.len() / 2)
+        .copied()
+        .filter(|d| *d > 0.0)
+        .unwrap_or(0.1)
+}
+
+/// Fuses every revolution of every capture, in time order, into a DS grid over the poses'
+/// extent plus the margin; one cycle (decay step) per revolution of the first sensor. With
+/// a tracker, each such frame — the first sensor's revolution with the other sensors' scans
+/// since the last — also steps the HBOF on the tracker's grid.
+pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError> {
+    let MapOptions {
+        config,
+        margin,
+        tracker,
+        bag,
+    } = options;
+    let geometry = geometry(loaded, config, margin);
+    crate::experiments::mapping::check_budget(&geometry)?;
+    let scans = scans(loaded)?;
+    let dt = frame_period(&scans);
+    let mut bag = match bag {
+        Some(path) => {
+            let sensors: Vec<(String, nalgebra::Isometry3<f32>)> = loaded
+                .recording
+                .sensors
+                .iter()
+                .map(|s| (s.name.clone(), mount(s).cast::<f32>()))
+                .collect();
+            let start = scans.first().map_or(0.0, |s| s.0);
+            Some(crate::run_bag::RunBag::for_sensors(
+                path, &sensors, start, dt,
+            )?)
+        }
+        None => None,
+    };
+    let mut mapper = match tracker {
+        Some(tc) => {
+            let g = tc.geometry(config.grid.resolution);
+            crate::dynamic::check_budget(
+                &g,
+                tc.hbof.particles,
+                "the tracker's grid_size, grid_center and hbof.particles",
+            )?;
+            let pipeline = tc.pipeline(config);
+            pipeline.validate("the pipeline config with the tracker's free_space")?;
+            Some(crate::dynamic::DynamicMapper::new(
+                &pipeline, tc.hbof, g, dt,
+            ))
+        }
+        None => None,
+    };
+    let n = loaded.recording.sensors.len();
+    let (mut fused, mut unposed, mut points) = (vec![0; n], vec![0; n], 0);
+    let mut pipeline = Pipeline::new(config, geometry);
+    let mounts: Vec<Isometry3<f64>> = loaded.recording.sensors.iter().map(mount).collect();
+    let frames_total = scans
+        .iter()
+        .filter(|s| s.1 == 0 && loaded.poses.at(s.0).is_some())
+        .count();
+    let mut frame = 0;
+    let mut pending: Vec<crate::bridge::WorldScan> = Vec::new();
+    let mut clusters = tracker.map(|_| Vec::new());
+    for (t, k, scan) in &scans {
+        let Some(pose) = loaded.poses.at(*t) else {
+            unposed[*k] += 1;
+            continue;
+        };
+        let sensor = (pose * mounts[*k]).cast::<f32>();
+        let world: Vec<Point3<f32>> = scan.iter().map(|p| sensor * Point3::from(p.xyz)).collect();
+        let origin = [Point3::from(sensor.translation.vector)];
+        pipeline.add_scan(&world, &origin);
+        fused[*k] += 1;
+        points += world.len();
+        if let Some(bag) = bag.as_mut() {
+            if *k == 0 {
+                bag.pose(*t, &pose.cast::<f32>())?;
+            }
+            bag.cloud(*k, *t, &loaded.recording.sensors[*k].name, scan)?;
+        }
+        if mapper.is_some() {
+            pending.push((world, origin));
+        }
+        if *k != 0 {
+            continue;
+        }
+        // The end of a frame: the first sensor's revolution.
+        pipeline.end_cycle();
+        if let Some(m) = mapper.as_mut() {
+            m.add_frame(&pending);
+            pending.clear();
+            let cells = dsgrid_fusion::hbof::Tracker::cell_velocities(&m.tracker);
+            let tg = *m.grid().geometry();
+            let found = dsgrid_fusion::cluster::cluster_velocities(&cells, &tg);
+            if let Some(bag) = bag.as_mut() {
+                let layers = bag.map_due(frame, frames_total);
+                bag.tracking(*t, m.grid(), &cells, &found, layers)?;
+            }
+            if let Some(c) = clusters.as_mut() {
+                c.extend(found.into_iter().map(|cl| (frame, *t, cl)));
+            }
+        }
+        if let Some(bag) = bag.as_mut() {
+            if bag.map_due(frame, frames_total) {
+                bag.map("ds", *t, &geometry, &pipeline.grid().to_occupancy_grid())?;
+                bag.cells(*t, pipeline.grid())?;
+            }
+        }
+        frame += 1;
+    }
+    if let Some(bag) = bag {
+        bag.finish()?;
+    }
+    Ok(Mapped {
+        grid: pipeline.into_grid(),
+        scans: fused,
+        unposed,
+        points,
+        frames: frame,
+        clusters,
+    })
+}

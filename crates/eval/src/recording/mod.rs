@@ -1,0 +1,287 @@
+//! Recorded data through the same fusion: a recording file names, per sensor, its data — a
+//! VLP-16 capture (pcap) or a `sensor_msgs/PointCloud2` topic of a ROS 2 bag (MCAP) — and
+//! the sensor's mount, and where the poses of `base_link` in the map come from:
+//!
+//! - `Tum("poses.tum")`: a TUM trajectory, `t x y z qx qy qz qw` per line, `t` in seconds
+//!   after the Unix epoch;
+//! - `Kitti(poses: "poses.txt", times: "times.txt", start_time: T)`: KITTI odometry poses
+//!   (3 × 4 row-major per line) with their times in seconds after `start_time` (Unix
+//!   seconds, default 0); with `sensor: "front_left"` the poses are that sensor's, relative
+//!   to its first (what KISS-ICP writes for a KITTI folder), and `base_link` follows through
+//!   the mount;
+//! - `Bag(file: "drive.mcap", topic: "/tf")`: the transforms `map → base_link` (frames named
+//!   by `parent` and `child`) of a `tf2_msgs/TFMessage` topic, or every pose of a
+//!   `nav_msgs/Odometry` topic.
+//!
+//! Each revolution (pcap) or cloud (bag) is placed with the pose at its first firing or its
+//! stamp (linear in position, spherical in rotation, between the two nearest poses; no
+//! deskew) and fused by the DS pipeline of the config — the simulator is not involved.
+//!
+//! ```ron
+//! Recording(
+//!     name: "drive",
+//!     sensors: [
+//!         (name: "front_left", pcap: "pcap/front_left.pcap", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),
+//!         (name: "front_right", bag: (file: "drive.mcap", topic: "/front_right/points"),
+//!          position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20),
+//!     ],
+//!     poses: Tum("poses.tum"),   // paths relative to the recording file
+//! )
+//! ```
+
+mod map;
+mod poses;
+mod write;
+
+pub use map::{geometry, map, scans, MapOptions, Mapped};
+pub use poses::Poses;
+pub use write::write;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use serde::Deserialize;
+
+use crate::EvalError;
+
+/// A recording file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Recording {
+    /// Short identifier (a safe file name).
+    pub name: String,
+    /// The sensors and their captures.
+    pub sensors: Vec<RecordedSensor>,
+    /// Where the poses of `base_link` come from.
+    pub poses: PoseSource,
+}
+
+/// One sensor of a recording: its data (exactly one of `pcap` and `bag`) and its mount.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordedSensor {
+    /// Name.
+    pub name: String,
+    /// Its VLP-16 capture (pcap), relative to the recording file.
+    #[serde(default)]
+    pub pcap: Option<PathBuf>,
+    /// Only the packets from this IPv4 source (default: all data packets in the file).
+    #[serde(default)]
+    pub source: Option<[u8; 4]>,
+    /// Of a dual-return capture, which returns to map (default `Strongest`; a single-return
+    /// capture has one).
+    #[serde(default)]
+    pub returns: Returns,
+    /// Its clouds on a topic of a ROS 2 bag, the points in the sensor's frame.
+    #[serde(default)]
+    pub bag: Option<BagTopic>,
+    /// Mount position in `base_link`, metres.
+    pub position: [f32; 3],
+    /// Mount roll, degrees (default 0).
+    #[serde(default)]
+    pub roll: f32,
+    /// Mount pitch, degrees (default 0).
+    #[serde(default)]
+    pub pitch: f32,
+    /// Mount yaw, degrees (default 0).
+    #[serde(default)]
+    pub yaw: f32,
+}
+
+/// Which returns of a dual-return VLP-16 capture to map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+pub enum Returns {
+    /// The strongest.
+    #[default]
+    Strongest,
+    /// The last.
+    Last,
+    /// Both (a return both blocks repeat, once).
+    Both,
+}
+
+impl From<Returns> for dsgrid_formats::vlp16::ReturnChoice {
+    fn from(r: Returns) -> Self {
+        match r {
+            Returns::Strongest => Self::Strongest,
+            Returns::Last => Self::Last,
+            Returns::Both => Self::Both,
+        }
+    }
+}
+
+/// A topic of a ROS 2 bag (MCAP).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BagTopic {
+    /// The bag, relative to the recording file.
+    pub file: PathBuf,
+    /// The topic.
+    pub topic: String,
+}
+
+/// The pose source of a recording (module documentation).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum PoseSource {
+    /// A TUM trajectory file of `base_link` in the map.
+    Tum(PathBuf),
+    /// KITTI odometry poses and their times.
+    Kitti {
+        /// The poses file (3 × 4 row-major per line).
+        poses: PathBuf,
+        /// The times file (seconds per line, one per pose).
+        times: PathBuf,
+        /// Unix time of time 0 of the times file, seconds.
+        #[serde(default)]
+        start_time: f64,
+        /// The poses are this sensor's, relative to its first pose (default: `base_link`'s).
+        #[serde(default)]
+        sensor: Option<String>,
+    },
+    /// A `/tf` or odometry topic of a bag.
+    Bag {
+        /// The bag, relative to the recording file.
+        file: PathBuf,
+        /// The topic (`tf2_msgs/TFMessage` or `nav_msgs/Odometry`).
+        topic: String,
+        /// The map frame of the transforms (default `map`).
+        #[serde(default = "map_frame")]
+        parent: String,
+        /// The vehicle frame of the transforms (default `base_link`).
+        #[serde(default = "base_frame")]
+        child: String,
+    },
+}
+
+fn map_frame() -> String {
+    "map".into()
+}
+
+fn base_frame() -> String {
+    "base_link".into()
+}
+
+fn bad(file: &Path, message: String) -> EvalError {
+    EvalError::Recording {
+        file: file.display().to_string(),
+        message,
+    }
+}
+
+/// A loaded recording: the file, its folder, the poses.
+pub struct Loaded {
+    /// The recording.
+    pub recording: Recording,
+    /// The folder its paths are relative to.
+    pub dir: PathBuf,
+    /// The poses.
+    pub poses: Poses,
+}
+
+/// Reads and checks a recording file and its poses.
+pub fn load(path: &Path) -> Result<Loaded, EvalError> {
+    let text = dsgrid_fusion::io::read_text(path)?;
+    let recording: Recording =
+        dsgrid_fusion::config::parse_ron(&text, &path.display().to_string())?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    if recording.sensors.is_empty() {
+        return Err(bad(path, "sensors: expected at least one".into()));
+    }
+    for (i, s) in recording.sensors.iter().enumerate() {
+        let finite = s
+            .position
+            .iter()
+            .chain([&s.roll, &s.pitch, &s.yaw])
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(bad(path, format!("sensors[{i}]: expected a finite mount")));
+        }
+        if s.pcap.is_some() == s.bag.is_some() {
+            return Err(bad(
+                path,
+                format!(
+                    "sensors[{i}] ({}): expected exactly one of pcap and bag",
+                    s.name
+                ),
+            ));
+        }
+    }
+    let poses = match &recording.poses {
+        PoseSource::Tum(file) => {
+            let file = dir.join(file);
+            Poses::tum(&dsgrid_fusion::io::read_text(&file)?, &file)?
+        }
+        PoseSource::Kitti {
+            poses,
+            times,
+            start_time,
+            sensor,
+        } => {
+            let (pf, tf) = (dir.join(poses), dir.join(times));
+            if !start_time.is_finite() {
+                return Err(bad(path, "poses.start_time: expected a finite time".into()));
+            }
+            let p = Poses::kitti(
+                (&dsgrid_fusion::io::read_text(&pf)?, &pf),
+                (&dsgrid_fusion::io::read_text(&tf)?, &tf),
+                *start_time,
+            )?;
+            match sensor {
+                None => p,
+                Some(name) => {
+                    let s = recording
+                        .sensors
+                        .iter()
+                        .find(|s| s.name == *name)
+                        .ok_or_else(|| {
+                            bad(
+                                path,
+                                format!("poses.sensor: no sensor named {name:?} in sensors"),
+                            )
+                        })?;
+                    p.through_mount(&mount(s))
+                }
+            }
+        }
+        PoseSource::Bag {
+            file,
+            topic,
+            parent,
+            child,
+        } => {
+            let file = dir.join(file);
+            let bytes =
+                dsgrid_io::read::input_bytes(&file).map_err(dsgrid_fusion::FusionError::Read)?;
+            let list = dsgrid_formats::bag::read_poses(&bytes, topic, parent, child)
+                .map_err(|e| bad(&file, e.to_string()))?;
+            Poses::stamped(&list, &file)?
+        }
+    };
+    Ok(Loaded {
+        recording,
+        dir,
+        poses,
+    })
+}
+
+/// The mount of a recorded sensor.
+fn mount(s: &RecordedSensor) -> Isometry3<f64> {
+    let r = |d: f32| f64::from(d).to_radians();
+    Isometry3::from_parts(
+        Translation3::new(
+            f64::from(s.position[0]),
+            f64::from(s.position[1]),
+            f64::from(s.position[2]),
+        ),
+        UnitQuaternion::from_euler_angles(r(s.roll), r(s.pitch), r(s.yaw)),
+    )
+}
+
+/// Whether `text` is a recording file (its first item is `Recording(`), not a scenario.
+pub fn is_recording(text: &str) -> bool {
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with("//"))
+        .is_some_and(|l| l.trim_start_matches('\u{feff}').starts_with("Recording"))
+}

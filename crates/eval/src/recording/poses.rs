@@ -1,0 +1,208 @@
+//! The poses of a recording's `base_link` in the map — read from TUM, KITTI or a bag's
+//! transforms — and their interpolation in time.
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+use super::bad;
+use crate::EvalError;
+
+/// Timed poses, interpolated.
+#[derive(Debug, Clone)]
+pub struct Poses {
+    times: Vec<f64>,
+    poses: Vec<Isometry3<f64>>,
+}
+
+impl Poses {
+    /// Parses a TUM file: one pose per line, `#` comments, times increasing.
+    pub fn tum(text: &str, file: &Path) -> Result<Poses, EvalError> {
+        let (mut times, mut poses) = (Vec::new(), Vec::<Isometry3<f64>>::new());
+        for (k, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|_| bad(file, format!("line {}: expected 8 numbers", k + 1)))?;
+            if v.len() != 8 || v.iter().any(|x| !x.is_finite()) {
+                return Err(bad(
+                    file,
+                    format!(
+                        "line {}: expected 8 finite numbers (t x y z qx qy qz qw)",
+                        k + 1
+                    ),
+                ));
+            }
+            if times.last().is_some_and(|&t| v[0] <= t) {
+                return Err(bad(file, format!("line {}: times must increase", k + 1)));
+            }
+            let q = Quaternion::new(v[7], v[4], v[5], v[6]);
+            if (q.norm() - 1.0).abs() > 1e-3 {
+                return Err(bad(
+                    file,
+                    format!("line {}: the quaternion is not a unit one", k + 1),
+                ));
+            }
+            times.push(v[0]);
+            poses.push(Isometry3::from_parts(
+                Translation3::new(v[1], v[2], v[3]),
+                UnitQuaternion::from_quaternion(q),
+            ));
+        }
+        if times.is_empty() {
+            return Err(bad(file, "no pose".into()));
+        }
+        Ok(Poses { times, poses })
+    }
+
+    /// Parses a KITTI poses file (12 numbers per line: the 3 × 4 matrix row by row) and its
+    /// times file (one time per line, seconds after `start_time`).
+    pub fn kitti(
+        (poses_text, poses_file): (&str, &Path),
+        (times_text, times_file): (&str, &Path),
+        start_time: f64,
+    ) -> Result<Poses, EvalError> {
+        let numbers = |line: &str, k: usize, file: &Path, n: usize| {
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|_| bad(file, format!("line {}: expected {n} numbers", k + 1)))?;
+            if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+                return Err(bad(
+                    file,
+                    format!("line {}: expected {n} finite numbers", k + 1),
+                ));
+            }
+            Ok(v)
+        };
+        let lines = |text: &'_ str| -> Vec<(usize, String)> {
+            text.lines()
+                .enumerate()
+                .map(|(k, l)| (k, l.trim().to_string()))
+                .filter(|(_, l)| !l.is_empty())
+                .collect()
+        };
+        let (pose_lines, time_lines) = (lines(poses_text), lines(times_text));
+        if pose_lines.len() != time_lines.len() {
+            return Err(bad(
+                times_file,
+                format!(
+                    "{} times for the {} poses of {}",
+                    time_lines.len(),
+                    pose_lines.len(),
+                    poses_file.display()
+                ),
+            ));
+        }
+        let (mut times, mut poses) = (Vec::new(), Vec::new());
+        for ((kp, lp), (kt, lt)) in pose_lines.iter().zip(&time_lines) {
+            let m = numbers(lp, *kp, poses_file, 12)?;
+            let t = start_time + numbers(lt, *kt, times_file, 1)?[0];
+            if times.last().is_some_and(|&s| t <= s) {
+                return Err(bad(
+                    times_file,
+                    format!("line {}: times must increase", kt + 1),
+                ));
+            }
+            let r = nalgebra::Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
+            if (r.transpose() * r - nalgebra::Matrix3::identity()).norm() > 1e-3
+                || r.determinant() < 0.0
+            {
+                return Err(bad(
+                    poses_file,
+                    format!("line {}: the 3 × 3 part is not a rotation", kp + 1),
+                ));
+            }
+            let rotation = nalgebra::Rotation3::from_matrix_unchecked(r);
+            times.push(t);
+            poses.push(Isometry3::from_parts(
+                Translation3::new(m[3], m[7], m[11]),
+                UnitQuaternion::from_rotation_matrix(&rotation),
+            ));
+        }
+        if times.is_empty() {
+            return Err(bad(poses_file, "no pose".into()));
+        }
+        Ok(Poses { times, poses })
+    }
+
+    /// Poses read from a bag topic.
+    pub fn stamped(
+        list: &[dsgrid_formats::ros2_read::StampedPose],
+        file: &Path,
+    ) -> Result<Poses, EvalError> {
+        let (mut times, mut poses) = (Vec::new(), Vec::<Isometry3<f64>>::new());
+        for (k, p) in list.iter().enumerate() {
+            let t = p.stamp_ns as f64 * 1e-9;
+            let [x, y, z, w] = p.rotation;
+            let q = Quaternion::new(w, x, y, z);
+            let finite = p
+                .translation
+                .iter()
+                .chain(&p.rotation)
+                .all(|v| v.is_finite());
+            if !finite || (q.norm() - 1.0).abs() > 1e-3 {
+                return Err(bad(
+                    file,
+                    format!(
+                        "pose {k} ({} → {}): expected a finite translation and a unit quaternion",
+                        p.parent, p.child
+                    ),
+                ));
+            }
+            // Repeated stamps (a transform published twice) keep the first.
+            if times.last().is_some_and(|&s| t <= s) {
+                continue;
+            }
+            times.push(t);
+            poses.push(Isometry3::from_parts(
+                Translation3::new(p.translation[0], p.translation[1], p.translation[2]),
+                UnitQuaternion::from_quaternion(q),
+            ));
+        }
+        Ok(Poses { times, poses })
+    }
+
+    /// The poses of a sensor turned into those of `base_link`: `pose · mount⁻¹`.
+    pub(super) fn through_mount(mut self, mount: &Isometry3<f64>) -> Poses {
+        let inverse = mount.inverse();
+        for p in &mut self.poses {
+            *p *= inverse;
+        }
+        self
+    }
+
+    /// The pose at `t` (s after the epoch), or `None` outside the file's span.
+    pub fn at(&self, t: f64) -> Option<Isometry3<f64>> {
+        let k = self.times.partition_point(|&s| s <= t);
+        if k == 0 || (k == self.times.len() && t > self.times[k - 1]) {
+            return (self.times.first() == Some(&t)).then(|| self.poses[0]);
+        }
+        if k == self.times.len() {
+            return Some(self.poses[k - 1]);
+        }
+        let (t0, t1) = (self.times[k - 1], self.times[k]);
+        let f = (t - t0) / (t1 - t0);
+        let (a, b) = (&self.poses[k - 1], &self.poses[k]);
+        let p = a.translation.vector.lerp(&b.translation.vector, f);
+        let r = a.rotation.slerp(&b.rotation, f);
+        Some(Isometry3::from_parts(p.into(), r))
+    }
+
+    /// The (x, y) extent of the poses: (min x, min y, max x, max y).
+    pub fn extent(&self) -> (f64, f64, f64, f64) {
+        self.poses.iter().fold(
+            (f64::MAX, f64::MAX, f64::MIN, f64::MIN),
+            |(a, b, c, d), p| {
+                let v = p.translation.vector;
+                (a.min(v.x), b.min(v.y), c.max(v.x), d.max(v.y))
+            },
+        )
+    }
+}

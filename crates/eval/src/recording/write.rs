@@ -1,0 +1,120 @@
+//! The output folder of a mapped recording: the map files, the tracker's clusters, the
+//! summary and the report.
+
+use std::path::Path;
+
+use super::{Loaded, Mapped};
+use crate::EvalError;
+
+/// Writes the map of a recording into `out`: `map.pgm`/`map.yaml` (ROS map_server), `map.png`,
+/// `summary.csv` and `report.md`. Returns the headline numbers.
+pub fn write(
+    loaded: &Loaded,
+    mapped: &Mapped,
+    out: &Path,
+) -> Result<Vec<(String, String)>, EvalError> {
+    let grid = &mapped.grid;
+    let g = *grid.geometry();
+    grid.write_map_server(&out.join("map"))?;
+    let (cx, cy) = g.center_of(g.width / 2, g.height / 2);
+    let view = crate::render::View {
+        center_x: cx,
+        center_y: cy,
+        size_m: (g.width.max(g.height) as f64) * g.resolution,
+        scale: 1,
+    };
+    crate::render::write_png(
+        &out.join("map.png"),
+        &crate::render::render(grid, &[], &view),
+    )?;
+    let (mut occupied, mut free) = (0usize, 0usize);
+    for i in 0..g.len() {
+        match grid.state_at(i) {
+            dsgrid_fusion::CellState::Occupied => occupied += 1,
+            dsgrid_fusion::CellState::Empty => free += 1,
+            _ => {}
+        }
+    }
+    let mut csv = String::from("sensor,revolutions_fused,revolutions_without_pose\n");
+    for (k, s) in loaded.recording.sensors.iter().enumerate() {
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            dsgrid_sim::export::csv_field(&s.name),
+            mapped.scans[k],
+            mapped.unposed[k]
+        ));
+    }
+    dsgrid_io::temp::write_atomic(&out.join("summary.csv"), csv.as_bytes()).map_err(|cause| {
+        EvalError::Output(dsgrid_sim::OutputError::Io {
+            path: out.join("summary.csv").display().to_string(),
+            cause,
+        })
+    })?;
+    let mut files = String::from("`map.pgm`/`map.yaml` (ROS map_server), `map.png`, `summary.csv`");
+    let mut tracked = None;
+    if let Some(clusters) = &mapped.clusters {
+        let mut csv =
+            String::from("frame,time_s,cluster,x_m,y_m,vx_mps,vy_mps,cells,dynamic_mass\n");
+        let mut k_in_frame = (usize::MAX, 0);
+        for (frame, t, c) in clusters {
+            if k_in_frame.0 != *frame {
+                k_in_frame = (*frame, 0);
+            }
+            csv.push_str(&format!(
+                "{frame},{t:.6},{},{:.3},{:.3},{:.3},{:.3},{},{:.4}\n",
+                k_in_frame.1,
+                c.centroid[0],
+                c.centroid[1],
+                c.velocity[0],
+                c.velocity[1],
+                c.cells.len(),
+                c.mass
+            ));
+            k_in_frame.1 += 1;
+        }
+        let path = out.join("tracking.csv");
+        dsgrid_io::temp::write_atomic(&path, csv.as_bytes()).map_err(|cause| {
+            EvalError::Output(dsgrid_sim::OutputError::Io {
+                path: path.display().to_string(),
+                cause,
+            })
+        })?;
+        files.push_str(", `tracking.csv` (per frame the clusters of dynamic cells the HBOF found: centroid, mean velocity, cells, dynamic mass)");
+        tracked = Some(clusters.len() as f64 / mapped.frames.max(1) as f64);
+    }
+    let mut headline = vec![
+        (
+            "revolutions fused".to_string(),
+            mapped.scans.iter().sum::<usize>().to_string(),
+        ),
+        ("returns fused".to_string(), mapped.points.to_string()),
+        ("occupied cells".to_string(), occupied.to_string()),
+        ("empty cells".to_string(), free.to_string()),
+    ];
+    if let Some(per_frame) = tracked {
+        headline.push((
+            "clusters of dynamic cells per frame (mean)".to_string(),
+            format!("{per_frame:.2}"),
+        ));
+    }
+    let mut report = format!(
+        "# {} — map of a recording\n\n{} from {} sensors.\n\n| quantity | value |\n|---|---:|\n",
+        loaded.recording.name,
+        g.describe(),
+        loaded.recording.sensors.len()
+    );
+    for (q, v) in &headline {
+        report.push_str(&format!("| {q} | {v} |\n"));
+    }
+    report.push_str(&format!(
+        "\nA recording has no ground truth: the metrics that need one (confusion against the \
+         truth, tracking errors) are left out. Files: {files}.\n"
+    ));
+    dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes()).map_err(|cause| {
+        EvalError::Output(dsgrid_sim::OutputError::Io {
+            path: out.join("report.md").display().to_string(),
+            cause,
+        })
+    })?;
+    Ok(headline)
+}
