@@ -237,6 +237,7 @@ impl DataPacket {
     /// group's (the last group's: continued at the step before it), and every laser the
     /// share of that step its firing delay gives (VLP-16 manual §9.5).
     pub fn returns_of(&self, choice: ReturnChoice, out: &mut Vec<Return>) {
+        let elevation = ELEVATIONS_DEG.map(|e| f64::from(e).to_radians().sin_cos());
         let dual = self.return_mode == DUAL_RETURN;
         let (groups, stride) = if dual { (BLOCKS / 2, 2) } else { (BLOCKS, 1) };
         let azimuth = |g: usize| f64::from(self.blocks[g * stride].azimuth);
@@ -256,29 +257,25 @@ impl DataPacket {
             let time_us = f64::from(self.timestamp_us) + g as f64 * 2.0 * FIRING_CYCLE_S * 1e6;
             for &b in blocks {
                 // Both: the strongest block repeats the last where they are one return.
-                let skip = |ch: usize| {
-                    choice == ReturnChoice::Both
-                        && b % 2 == 1
-                        && self.blocks[b].distance[ch] == self.blocks[b - 1].distance[ch]
-                };
-                self.group_returns(b, (az, next), time_us, &skip, out);
+                let repeats = (choice == ReturnChoice::Both && b % 2 == 1).then(|| b - 1);
+                self.group_returns(b, (az, next), time_us, (&elevation, repeats), out);
             }
         }
     }
 
     /// The returns of block `b` starting at azimuth `az` (the next group's `next`) and time
-    /// `time_us`, leaving out the channels `skip` names.
+    /// `time_us`, with the lasers' elevation (sine, cosine), leaving out the channels whose
+    /// distance block `repeats` (if any) holds too.
     fn group_returns(
         &self,
         b: usize,
         (az, next): (f64, f64),
         time_us: f64,
-        skip: &dyn Fn(usize) -> bool,
+        (elevation, repeats): (&[(f64, f64); LASERS], Option<usize>),
         out: &mut Vec<Return>,
     ) {
         let sequence_us = FIRING_CYCLE_S * 1e6;
         let laser_us = LASER_INTERVAL_S * 1e6;
-        let elevation = ELEVATIONS_DEG.map(|e| f64::from(e).to_radians().sin_cos());
         // Hundredths of a degree per group, across the 0/36000 wrap.
         let step = (next - az).rem_euclid(36_000.0);
         let step = if step > 18_000.0 {
@@ -300,7 +297,8 @@ impl DataPacket {
             for (laser, &(es, ec)) in elevation.iter().enumerate() {
                 let ch = seq * LASERS + laser;
                 let raw = self.blocks[b].distance[ch];
-                if raw != 0 && !skip(ch) {
+                let repeated = repeats.is_some_and(|r| self.blocks[r].distance[ch] == raw);
+                if raw != 0 && !repeated {
                     let d = f64::from(raw) * DISTANCE_UNIT_M;
                     let ccw = (base + laser as f64 * per_laser).rem_euclid(std::f64::consts::TAU);
                     out.push(Return {
