@@ -65,6 +65,27 @@ enum Command {
         #[arg(long, value_name = "LIST", default_value = "pcd")]
         format: String,
     },
+    /// Calibrate two LiDARs from a ground plane and a wall (thesis App. B): a scenario's
+    /// first frames or a recording's first revolutions of a standing vehicle; prints the
+    /// mounts in the scenario's sensor syntax and their errors against the stated mounts.
+    Calibrate {
+        /// Scenario or recording file (RON) with two sensors.
+        file: PathBuf,
+        /// Also write mounts.ron, planes.csv and summary.txt here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Frames (revolutions) of each sensor to accumulate.
+        #[arg(long, value_name = "N", default_value_t = 5)]
+        frames: usize,
+        /// Measured distance between the two sensor centres, metres (default: the file's
+        /// mounts, as a tape measure gives it).
+        #[arg(long, value_name = "M")]
+        baseline: Option<f64>,
+        /// Side of the first sensor the second is on: right or left (default: as the file's
+        /// mounts have it).
+        #[arg(long, value_name = "SIDE")]
+        side: Option<String>,
+    },
     /// Run every experiment and write DIR/report.md and DIR/report.html.
     Reproduce {
         /// Output folder.
@@ -127,6 +148,42 @@ fn check(files: &[PathBuf]) -> Result<()> {
             s.rotation_hz()
         );
     }
+    Ok(())
+}
+
+fn calibrate(
+    file: &Path,
+    out: Option<&Path>,
+    frames: usize,
+    baseline: Option<f64>,
+    side: Option<&str>,
+    force: bool,
+) -> Result<()> {
+    use dsgrid_align::calibration::Side;
+    let side = match side {
+        None => None,
+        Some("right") => Some(Side::Right),
+        Some("left") => Some(Side::Left),
+        Some(other) => bail!("--side: expected right or left, found {other:?}"),
+    };
+    if frames == 0 {
+        bail!("--frames: expected at least 1");
+    }
+    let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
+    let input = file.display().to_string();
+    let run = if dsgrid_eval::recording::is_recording(&text) {
+        let loaded = dsgrid_eval::recording::load(file)?;
+        dsgrid_eval::calibrate::from_recording(&loaded, &input, frames, baseline, side)?
+    } else {
+        let scenario = Scenario::load(file)?;
+        dsgrid_eval::calibrate::from_scenario(&scenario, &input, frames, baseline, side)?
+    };
+    if let Some(out) = out {
+        let folder = outdir::claim(out, force)?;
+        run.write(out)?;
+        folder.finish("calibrate")?;
+    }
+    print!("{}", run.summary());
     Ok(())
 }
 
@@ -348,6 +405,20 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { files } => check(&files),
         Command::Simulate { file, out, format } => simulate(&file, &out, &format, cli.force),
+        Command::Calibrate {
+            file,
+            out,
+            frames,
+            baseline,
+            side,
+        } => calibrate(
+            &file,
+            out.as_deref(),
+            frames,
+            baseline,
+            side.as_deref(),
+            cli.force,
+        ),
         Command::Reproduce {
             out,
             only,

@@ -714,3 +714,57 @@ fn run_tracks_a_recording_and_writes_its_bag() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 14: `calibrate` recovers the bundled rig's relative mount from the calibration
+/// scene and writes paste-able mounts; a scene without a wall is an error naming it.
+#[test]
+fn calibrate_recovers_the_rig_and_names_a_missing_wall() {
+    let dir = temp_dir("calibrate");
+    let out = dir.join("cal");
+    let o = dsgrid(&[
+        "calibrate",
+        &repo("scenarios/calibration.ron"),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let number_after = |key: &str| -> f64 {
+        let at = text.find(key).unwrap_or_else(|| panic!("{key} in {text}")) + key.len();
+        text[at..]
+            .split(|c: char| c != '.' && c != '-' && !c.is_ascii_digit())
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(number_after("rotation error ") < 0.1, "{text}");
+    assert!(number_after("translation error ") < 2.0, "{text}");
+    let mounts = std::fs::read_to_string(out.join("mounts.ron")).unwrap();
+    assert!(
+        mounts.contains("(name: \"front_left\", position: (") && mounts.contains("yaw: -20.0"),
+        "{mounts}"
+    );
+    let planes = std::fs::read_to_string(out.join("planes.csv")).unwrap();
+    assert_eq!(planes.lines().count(), 5, "{planes}");
+    // Without the wall.
+    let scene = dir.join("no_wall.ron");
+    let text = std::fs::read_to_string(repo("scenarios/calibration.ron")).unwrap();
+    let start = text.find("objects: [").unwrap();
+    let end = start + text[start..].find("],").unwrap() + 2;
+    std::fs::write(
+        &scene,
+        format!("{}objects: [],{}", &text[..start], &text[end..]),
+    )
+    .unwrap();
+    let o = dsgrid(&["calibrate", scene.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("no_wall.ron")
+            && e.contains("front_left")
+            && e.contains("a wall must be in view"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

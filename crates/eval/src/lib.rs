@@ -7,6 +7,7 @@
 //! renderings in the thesis's colours ([`render`]) — and one report ([`report`]) that puts
 //! every figure next to the thesis figure it reproduces.
 pub mod bridge;
+pub mod calibrate;
 pub mod dynamic;
 pub mod experiments;
 pub mod metrics;

@@ -266,7 +266,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
 }
 
 /// The mount of a recorded sensor.
-fn mount(s: &RecordedSensor) -> Isometry3<f64> {
+pub fn mount(s: &RecordedSensor) -> Isometry3<f64> {
     let r = |d: f32| f64::from(d).to_radians();
     Isometry3::from_parts(
         Translation3::new(
