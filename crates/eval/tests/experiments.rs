@@ -106,6 +106,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     check_moving_box_claim(&root, &reports);
     check_step_and_cross_punishment_claims(&root, &reports);
     check_urban_static_claims(&root, &reports);
+    check_calibration(&root, &reports);
     // Dynamic experiments: truth against estimate, with units.
     let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
     assert_eq!(
@@ -479,5 +480,38 @@ fn analytic_truth_of_a_scene_with_one_box() {
     assert_eq!(
         t.iter().filter(|s| **s == CellState::Empty).count(),
         g.len() - 200
+    );
+}
+
+/// The calibration experiment: one row per quick run, every calibration succeeded within
+/// a degree and 5 cm on the simulated scene, and the note quotes map.csv.
+fn check_calibration(root: &Path, reports: &[dsgrid_eval::output::ExperimentReport]) {
+    let (h, rows) = csv(&root.join("calibration/trials.csv"));
+    assert_eq!(
+        h,
+        [
+            "run",
+            "rotation_error_deg",
+            "translation_error_cm",
+            "failure"
+        ]
+    );
+    assert_eq!(rows.len(), 10);
+    for r in &rows {
+        let (rot, tr): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+        assert!(rot < 1.0 && tr < 5.0, "{r:?}");
+    }
+    let (_, map) = csv(&root.join("calibration/map.csv"));
+    let r = reports.iter().find(|r| r.id == "calibration").unwrap();
+    let note = &r.notes[0];
+    assert!(
+        note.contains(&format!(
+            "to {} occupied cells against {} with the true mounts",
+            map[1][1], map[0][1]
+        )) && note.contains(&format!(
+            "false obstacles {} against {}",
+            map[1][2], map[0][2]
+        )),
+        "{note} vs {map:?}"
     );
 }

@@ -2,6 +2,7 @@
 //! writes its own folder (resolved config, CSVs with units in the column names, PNG and SVG
 //! figures) and returns what the report shows.
 
+pub mod calibration;
 pub mod cross_punishment;
 pub mod curves;
 pub mod fault_tolerant;
@@ -21,12 +22,13 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::{scenarios, simulation, EvalError};
 
 /// Experiment ids in report order.
-pub const IDS: [&str; 13] = [
+pub const IDS: [&str; 14] = [
     "simulation",
     "urban_static",
     "roll_turn",
     "fault_tolerant",
     "pose_error",
+    "calibration",
     "alpha_md",
     "beam_spacing",
     "moving_box",
@@ -117,6 +119,18 @@ pub fn run_one(
             &bundled("pose_error")?,
             &opts.config,
             frames(20),
+            &out,
+            progress,
+        ),
+        "calibration" => calibration::run(
+            &bundled("calibration")?,
+            &bundled("urban_static")?,
+            &opts.config,
+            if opts.quick {
+                (10, 2.0)
+            } else {
+                (calibration::RUNS, calibration::MAP_SECONDS)
+            },
             &out,
             progress,
         ),

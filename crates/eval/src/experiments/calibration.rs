@@ -1,0 +1,336 @@
+//! How well does the thesis's calibration (App. B) recover two mounts, and what does its
+//! error cost a map? (issue 14)
+//!
+//! Monte Carlo on the bundled `calibration` scene (standing vehicle, 1 cm relief, one wall
+//! 6–8 m ahead): per run both sensors' mounts are drawn around the bundled rig — roll and
+//! pitch ±5°, yaw ±20°, position ±10 cm per axis, uniform, from a seeded stream — the scene
+//! is simulated for a few frames with its range noise, and `dsgrid calibrate`'s method
+//! ([`dsgrid_align::calibration`]) recovers sensor 2 in sensor 1's frame from the
+//! accumulated clouds, the baseline measured from the drawn mounts. Scored: the rotation
+//! (°) and translation (cm) error of that relative transform, as CDFs.
+//!
+//! Map quality: the bundled rig is calibrated once; its calibrated mounts, placed with the
+//! calibrated vehicle frame at the true rig's (the convention the method cannot observe:
+//! where `base_link` lies relative to the sensors), map the first seconds of `urban_static`
+//! beside the true mounts, every scan placed with the same estimated ego pose. Scored: the
+//! occupied cells of both DS maps, their overlap, and the false obstacles of each against
+//! the analytic truth.
+
+use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::metrics::ds_states;
+use crate::output::{f, ExperimentReport, OutDir, Progress};
+use crate::plot::{write_panels, LineChart, Series, PALETTE};
+use crate::EvalError;
+
+/// Monte-Carlo runs of the full experiment.
+pub const RUNS: usize = 100;
+/// Frames accumulated per calibration.
+pub const FRAMES: usize = 5;
+/// Mount perturbation: roll and pitch (°), yaw (°), position per axis (m).
+pub const SPREAD: (f32, f32, f32) = (5.0, 20.0, 0.1);
+/// Seconds of urban_static mapped with the calibrated mounts.
+pub const MAP_SECONDS: f64 = 10.0;
+
+/// Stream tag of the drawn mounts.
+const STREAM_MOUNTS: u64 = 41;
+
+/// One Monte-Carlo run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trial {
+    /// Rotation error of the relative mount, degrees (None: the calibration failed).
+    pub rotation_deg: Option<f64>,
+    /// Translation error, centimetres.
+    pub translation_cm: Option<f64>,
+    /// The error message of a failed calibration.
+    pub failure: Option<String>,
+}
+
+/// The scenario with both mounts drawn for run `k`.
+pub fn perturbed(scenario: &Scenario, k: usize) -> Scenario {
+    let mut s = scenario.clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(
+        scenario.seed,
+        &[STREAM_MOUNTS, k as u64],
+    ));
+    let (angle, yaw, offset) = SPREAD;
+    for sensor in &mut s.sensors {
+        sensor.roll += rng.random_range(-angle..=angle);
+        sensor.pitch += rng.random_range(-angle..=angle);
+        sensor.yaw += rng.random_range(-yaw..=yaw);
+        for p in &mut sensor.position {
+            *p += rng.random_range(-offset..=offset);
+        }
+    }
+    s
+}
+
+/// The vehicle frame the calibration defines, for given mounts: on the ground (z = 0 of
+/// `base_link`) halfway between the sensors, x halfway between their x axes.
+fn midpoint_frame(mounts: &[Isometry3<f64>; 2]) -> Isometry3<f64> {
+    let heading = |m: &Isometry3<f64>| {
+        let x = m.rotation * Vector3::x();
+        x.y.atan2(x.x)
+    };
+    let (h1, h2) = (heading(&mounts[0]), heading(&mounts[1]));
+    let dh =
+        (h2 - h1 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let mid = (mounts[0].translation.vector + mounts[1].translation.vector) / 2.0;
+    Isometry3::from_parts(
+        Translation3::new(mid.x, mid.y, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h1 + dh / 2.0),
+    )
+}
+
+/// Runs the experiment: `runs` Monte-Carlo calibrations, then the map comparison over
+/// `map_seconds` of `urban`.
+pub fn run(
+    scenario: &Scenario,
+    urban: &Scenario,
+    config: &PipelineConfig,
+    (runs, map_seconds): (usize, f64),
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, EvalError> {
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let trials: Vec<Trial> = (0..runs)
+        .into_par_iter()
+        .map(|k| {
+            let s = perturbed(scenario, k);
+            let trial = match crate::calibrate::from_scenario(&s, "calibration", FRAMES, None, None)
+            {
+                Ok(r) => {
+                    let (rot, tr) = r.relative_error();
+                    Trial {
+                        rotation_deg: Some(rot),
+                        translation_cm: Some(100.0 * tr),
+                        failure: None,
+                    }
+                }
+                Err(e) => Trial {
+                    rotation_deg: None,
+                    translation_cm: None,
+                    failure: Some(e.to_string()),
+                },
+            };
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress("calibration", n, runs as u64);
+            trial
+        })
+        .collect();
+    let rows: Vec<Vec<String>> = trials
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            vec![
+                k.to_string(),
+                t.rotation_deg.map_or(String::new(), |v| f(v, 4)),
+                t.translation_cm.map_or(String::new(), |v| f(v, 3)),
+                t.failure.clone().unwrap_or_default().replace(',', ";"),
+            ]
+        })
+        .collect();
+    out.csv(
+        "trials.csv",
+        &[
+            "run",
+            "rotation_error_deg",
+            "translation_error_cm",
+            "failure",
+        ],
+        &rows,
+    )?;
+    let sorted = |get: &dyn Fn(&Trial) -> Option<f64>| {
+        let mut v: Vec<f64> = trials.iter().filter_map(get).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let rot = sorted(&|t| t.rotation_deg);
+    let tr = sorted(&|t| t.translation_cm);
+    let quantile = |v: &[f64], q: f64| -> f64 {
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v[((v.len() - 1) as f64 * q).round() as usize]
+        }
+    };
+    let cdf = |v: &[f64]| -> Vec<(f64, f64)> {
+        v.iter()
+            .enumerate()
+            .map(|(i, x)| (*x, (i + 1) as f64 / runs.max(1) as f64))
+            .collect()
+    };
+    let charts = [
+        LineChart {
+            title: "rotation error of sensor 2 in sensor 1's frame".into(),
+            x_label: "error (°)".into(),
+            y_label: "share of runs".into(),
+            series: vec![Series {
+                label: "planes (App. B)".into(),
+                points: cdf(&rot),
+                color: PALETTE[0],
+            }],
+            ..Default::default()
+        },
+        LineChart {
+            title: "translation error".into(),
+            x_label: "error (cm)".into(),
+            y_label: "share of runs".into(),
+            series: vec![Series {
+                label: "planes (App. B)".into(),
+                points: cdf(&tr),
+                color: PALETTE[0],
+            }],
+            ..Default::default()
+        },
+    ];
+    write_panels(&out.stem("cdf"), &charts, 2, (560, 400))?;
+    let failures = trials.iter().filter(|t| t.failure.is_some()).count();
+
+    // The map with the bundled rig's calibrated mounts against the true ones.
+    let bundled = crate::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
+    let truth_mounts = bundled.stated;
+    let frame = midpoint_frame(&truth_mounts);
+    let estimated = bundled.calibration.mounts.map(|m| frame * m);
+    let mut urban = urban.clone();
+    urban.duration = urban.duration.min(map_seconds);
+    let sim = Simulator::new(&urban);
+    let g = super::mapping::scene_geometry(
+        &sim,
+        config.grid.resolution,
+        super::mapping::margin::URBAN_STATIC,
+    );
+    super::mapping::check_budget(&g)?;
+    let mut cubic = *config;
+    cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
+    let mut maps = [Pipeline::new(&cubic, g), Pipeline::new(&cubic, g)];
+    let urban_mounts: Vec<Isometry3<f64>> = urban
+        .sensors
+        .iter()
+        .map(|s| dsgrid_sim::simulator::mount_of(s).cast::<f64>())
+        .collect();
+    // The calibrated mounts as offsets from the calibration rig's true ones, applied to
+    // urban_static's rig (the same bundled rig).
+    let offsets: Vec<Isometry3<f64>> = (0..2)
+        .map(|i| truth_mounts[i].inverse() * estimated[i])
+        .collect();
+    for k in 0..sim.frame_count() {
+        let fr = sim.frame(k);
+        let ego = fr.ego_estimated.cast::<f64>();
+        for (i, scan) in fr.scans.iter().enumerate() {
+            for (m, mount) in maps
+                .iter_mut()
+                .zip([urban_mounts[i], urban_mounts[i] * offsets[i.min(1)]])
+            {
+                let pose = (ego * mount).cast::<f32>();
+                let world: Vec<Point3<f32>> =
+                    scan.points_in_sensor.iter().map(|p| pose * p).collect();
+                m.add_scan(&world, &[Point3::from(pose.translation.vector)]);
+            }
+        }
+        for m in &mut maps {
+            m.end_cycle();
+        }
+    }
+    let band = config.ground.band;
+    let analytic = crate::truth::analytic_static(&sim, &band, &g);
+    let states = [ds_states(maps[0].grid()), ds_states(maps[1].grid())];
+    let occupied = |s: &[CellState]| s.iter().filter(|c| **c == CellState::Occupied).count();
+    let both = states[0]
+        .iter()
+        .zip(&states[1])
+        .filter(|(a, b)| **a == CellState::Occupied && **b == CellState::Occupied)
+        .count();
+    let false_obstacles = |s: &[CellState]| {
+        s.iter()
+            .zip(&analytic)
+            .filter(|(c, t)| **c == CellState::Occupied && **t == CellState::Empty)
+            .count()
+    };
+    let (occ_true, occ_est) = (occupied(&states[0]), occupied(&states[1]));
+    let jaccard = both as f64 / (occ_true + occ_est - both).max(1) as f64;
+    let (false_true, false_est) = (false_obstacles(&states[0]), false_obstacles(&states[1]));
+    out.csv(
+        "map.csv",
+        &["mounts", "occupied_cells", "false_obstacle_cells"],
+        &[
+            vec!["true".into(), occ_true.to_string(), false_true.to_string()],
+            vec![
+                "calibrated".into(),
+                occ_est.to_string(),
+                false_est.to_string(),
+            ],
+        ],
+    )?;
+    out.write("mounts.ron", &bundled.mounts_ron())?;
+    out.write("scenario.ron", &scenario.to_ron())?;
+    let (brot, btr) = bundled.relative_error();
+    let tilt = bundled.ground_errors().map(|(up, _)| up);
+    let headline = vec![
+        ("runs".to_string(), runs.to_string()),
+        ("failed calibrations".to_string(), failures.to_string()),
+        (
+            "rotation error, median, °".to_string(),
+            f(quantile(&rot, 0.5), 3),
+        ),
+        (
+            "rotation error, 95th percentile, °".to_string(),
+            f(quantile(&rot, 0.95), 3),
+        ),
+        (
+            "translation error, median, cm".to_string(),
+            f(quantile(&tr, 0.5), 2),
+        ),
+        (
+            "translation error, 95th percentile, cm".to_string(),
+            f(quantile(&tr, 0.95), 2),
+        ),
+        ("bundled rig: rotation error, °".to_string(), f(brot, 3)),
+        (
+            "bundled rig: translation error, cm".to_string(),
+            f(100.0 * btr, 2),
+        ),
+        (
+            "urban_static map: occupied cells, true / calibrated mounts".to_string(),
+            format!("{occ_true} / {occ_est}"),
+        ),
+        (
+            "urban_static map: occupied cells in both, share of either".to_string(),
+            f(jaccard, 4),
+        ),
+        (
+            "urban_static map: false obstacle cells, true / calibrated mounts".to_string(),
+            format!("{false_true} / {false_est}"),
+        ),
+    ];
+    let caption = format!(
+        "CDF over {runs} Monte-Carlo rigs (roll/pitch ±{}°, yaw ±{}°, position ±{} cm around the bundled rig; {FRAMES} frames each) of the error of sensor 2's mount in sensor 1's frame recovered by the thesis's plane method: median {} ° and {} cm, 95th percentile {} ° and {} cm; {failures} of {runs} calibrations failed.",
+        SPREAD.0,
+        SPREAD.1,
+        SPREAD.2 * 100.0,
+        f(quantile(&rot, 0.5), 3),
+        f(quantile(&tr, 0.5), 2),
+        f(quantile(&rot, 0.95), 3),
+        f(quantile(&tr, 0.95), 2),
+    );
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Two-LiDAR calibration from a ground plane and a wall (App. B)".into(),
+        figures: vec![out.figure("cdf", "App. B", &caption)],
+        headline,
+        notes: vec![
+            format!(
+                "The bundled rig's calibrated mounts map {map_seconds:.0} s of urban_static to {occ_est} occupied cells against {occ_true} with the true mounts, {both} of them in both maps; false obstacles {false_est} against {false_true}. The calibrated vehicle frame is placed at the true rig's: the method cannot observe where base_link lies relative to the sensors. Its sensors' roll/pitch over the ground is off by {} ° and {} ° against base_link: the planes give the attitude over the mean ground in view, while the vehicle stands tilted on its wheels over the scene's relief.",
+                f(tilt[0], 3),
+                f(tilt[1], 3)
+            ),
+            "Not yet measured: the refinement by ICP of the overlapping clouds (issue 14) — only the plane method is shown.".into(),
+        ],
+        claims: Vec::new(),
+    })
+}
