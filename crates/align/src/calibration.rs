@@ -5,7 +5,9 @@
 //! turned towards the sensor, so each plane's distance from the sensor is positive.
 //!
 //! 1. **Roll, pitch, height** (Eq. B.1–B.6): Rodrigues' formula turns the ground normal
-//!    p₁ into z: v = z × p₁, s = |v|, c = z·p₁, R = I + V + V² (1 − c)/s² with V the cross-product matrix of v. This
+//!    p₁ into z: v = p₁ × z, s = |v|, c = p₁·z, R = I + V + V² (1 − c)/s² with V the
+//!    cross-product matrix of v (the thesis writes v = z × p₁ for the rotation's inverse,
+//!    its frame names read the other way). This
 //!    takes sensor *i*'s frame to a temporary frame TMP′ᵢ whose origin lies on the ground
 //!    below the sensor, which sits at (0, 0, dᵢ), dᵢ its ground distance.
 //! 2. **Relative yaw** (Eq. B.7–B.9): the wall normal p₂ in TMP′₁ and TMP′₂, projected on
