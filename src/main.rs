@@ -121,6 +121,11 @@ enum Command {
         /// tracker's velocities and clusters
         #[arg(long)]
         bag: bool,
+        /// Where the maps' vehicle poses come from: truth, estimate (the scenario's
+        /// pose_error; default) or odometry (LiDAR odometry on the scans, from the true
+        /// first pose). Scenarios only.
+        #[arg(long, value_name = "SOURCE", default_value = "estimate")]
+        poses: String,
     },
 }
 
@@ -317,17 +322,21 @@ fn run_scenario(
     config: Option<&Path>,
     tracker: Option<&Path>,
     out: &Path,
-    force: bool,
-    bag: bool,
+    (force, bag, poses): (bool, bool, &str),
 ) -> Result<()> {
+    let poses = dsgrid_eval::poses::PoseChoice::parse(poses)
+        .map_err(|e| anyhow::anyhow!("--poses: {e}"))?;
     let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
     if dsgrid_eval::recording::is_recording(&text) {
+        if poses != dsgrid_eval::poses::PoseChoice::Estimate {
+            bail!("--poses: a recording's poses come from its file (its poses: entry)");
+        }
         return run_recording(file, config, tracker, out, force, bag);
     }
     let scenario = Scenario::load(file)?;
     let config = load_config(config)?;
     let tracker = tracker.map(TrackingConfig::load).transpose()?;
-    let plan = UserRun::plan(scenario, config, tracker)?;
+    let plan = UserRun::plan(scenario, config, tracker, poses)?;
     let folder = outdir::claim(out, force)?;
     let bars = Bars::new();
     let progress = |s: &str, d: u64, t: u64| bars.update(s, d, t);
@@ -431,13 +440,13 @@ fn run(cli: Cli) -> Result<()> {
             tracker,
             out,
             bag,
+            poses,
         } => run_scenario(
             &file,
             config.as_deref(),
             tracker.as_deref(),
             &out,
-            cli.force,
-            bag,
+            (cli.force, bag, &poses),
         ),
     }
 }

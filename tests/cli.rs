@@ -768,3 +768,41 @@ fn calibrate_recovers_the_rig_and_names_a_missing_wall() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 14: `run --poses` maps with the true, estimated or odometry poses and says how far
+/// they are from the truth; an unknown source is refused before any work.
+#[test]
+fn run_maps_with_odometry_poses() {
+    let dir = temp_dir("poses");
+    let scenario = dir.join("drive.ron");
+    let text = std::fs::read_to_string(repo("scenarios/urban_static.ron")).unwrap();
+    std::fs::write(&scenario, text.replace("duration: 60.0", "duration: 3.0")).unwrap();
+    let out = dir.join("odometry");
+    let o = dsgrid(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--poses",
+        "odometry",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let key = "poses (odometry): RMS position error against the truth, m: ";
+    let at = text.find(key).unwrap_or_else(|| panic!("{text}")) + key.len();
+    let rms: f64 = text[at..].lines().next().unwrap().parse().unwrap();
+    // 3 s of driving (6.9 m) tracked above the ground (measured 0.13 m RMS).
+    assert!(rms < 0.25, "{rms}");
+    let o = dsgrid(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--poses",
+        "gps",
+        "--out",
+        dir.join("gps").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--poses: expected truth, estimate or odometry, found \"gps\""));
+    assert!(!dir.join("gps").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -12,6 +12,7 @@ pub mod dynamic;
 pub mod experiments;
 pub mod metrics;
 pub mod output;
+pub mod poses;
 pub mod recording;
 pub mod run_bag;
 pub mod scenarios;

@@ -21,11 +21,13 @@ pub struct UserRun {
 
 impl UserRun {
     /// Sizes the grids (the scene's extent at `config.grid.resolution`, or the tracker
-    /// config's own extent) and checks them against the memory budget.
+    /// config's own extent) and checks them against the memory budget; the maps are made
+    /// with `poses` (the tracker keeps the estimated poses).
     pub fn plan(
         scenario: Scenario,
         config: PipelineConfig,
         tracker: Option<TrackingConfig>,
+        poses: crate::poses::PoseChoice,
     ) -> Result<UserRun, EvalError> {
         let sim = Simulator::new(&scenario);
         let geometry =
@@ -57,6 +59,7 @@ impl UserRun {
                 frames: None,
                 render_frames: vec![n / 2, n.saturating_sub(1)],
                 gif_every: (n / 100).max(1),
+                poses,
             },
             tracking,
         })

@@ -36,6 +36,8 @@ pub struct MappingSetup {
     pub render_frames: Vec<usize>,
     /// Render an animated GIF of the run (every `gif_every`-th frame; 0: none).
     pub gif_every: usize,
+    /// Where the vehicle poses come from (default: the scenario's estimated poses).
+    pub poses: crate::poses::PoseChoice,
 }
 
 /// Per-frame confusion of every algorithm against every truth.
@@ -169,9 +171,18 @@ pub fn run(
     };
     let mut labels = Vec::new();
     let mut gif = Vec::new();
+    let mut source = setup.poses.source(setup.scenario.frame_period());
+    let mut pose_sse = 0.0;
     for k in 0..n {
         let frame = sim.frame(k);
-        let clouds = bridge::self_filtered(bridge::estimated_scans(&frame), &config.self_filter);
+        let pose = source.pose(&frame);
+        pose_sse +=
+            f64::from((pose.translation.vector - frame.ego_true.translation.vector).norm_squared());
+        let placed = match setup.poses {
+            crate::poses::PoseChoice::Estimate => bridge::estimated_scans(&frame),
+            _ => crate::poses::scans_with_pose(&frame, &pose),
+        };
+        let clouds = bridge::self_filtered(placed, &config.self_filter);
         for (points, origin) in &clouds {
             ds_mean.add_scan(points, origin);
             ds_pp.add_scan(points, origin);
@@ -258,7 +269,14 @@ pub fn run(
     out.write("config.ron", &config.to_ron())?;
     out.write("scenario.ron", &setup.scenario.to_ron())?;
     write_tables(&result, out)?;
-    let report = figures(setup, &result, out)?;
+    let mut report = figures(setup, &result, out)?;
+    report.headline.push((
+        format!(
+            "poses ({}): RMS position error against the truth, m",
+            setup.poses.name()
+        ),
+        f((pose_sse / n.max(1) as f64).sqrt(), 3),
+    ));
     Ok((report, result))
 }
 
