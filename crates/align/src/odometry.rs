@@ -26,7 +26,8 @@
 //!    it are dropped.
 //!
 //! A registration that fails — fewer than [`MIN_CORRESPONDENCES`] correspondences, a
-//! Gauss–Newton step beyond the correspondence distance, a pose that is not finite — is
+//! Gauss–Newton step beyond the correspondence distance, a pose that is not finite or that
+//! deviates from the prediction by more than `max_range` — is
 //! counted in [`Odometry::rejected`] and the prediction stands (without this guard one
 //! ill-conditioned scan of urban_static sent the poses to infinity).
 //!
@@ -206,10 +207,13 @@ impl Odometry {
         }
         let kept = downsample(&frame, 0.5 * p.voxel_size);
         let source = downsample(&kept, 1.5 * p.voxel_size);
-        let prediction = self
+        let mut prediction = self
             .mean_poses
             .last()
             .map_or(Isometry3::identity(), |last| last * motion);
+        // Products of rotations drift off the unit sphere; kept on it, a long run of
+        // predictions cannot grow without bound.
+        prediction.rotation.renormalize();
         let sigma = self.sigma();
         let registered = if self.map.is_empty() {
             None
@@ -224,6 +228,9 @@ impl Odometry {
             deviation.translation.vector.norm()
                 + 2.0 * p.max_range * (deviation.rotation.angle() / 2.0).sin()
         };
+        // A result that moves farther from the prediction than the map reaches is no
+        // registration either (a scene without structure: open ground under a rolling body).
+        let registered = registered.filter(|pose| model_error(pose) <= p.max_range);
         self.rejected += usize::from(!self.map.is_empty() && registered.is_none());
         let pose = registered.unwrap_or(prediction);
         let error = if registered.is_some() {

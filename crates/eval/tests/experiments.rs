@@ -107,6 +107,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     check_step_and_cross_punishment_claims(&root, &reports);
     check_urban_static_claims(&root, &reports);
     check_calibration(&root, &reports);
+    check_odometry(&root, &reports);
     // Dynamic experiments: truth against estimate, with units.
     let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
     assert_eq!(
@@ -513,5 +514,52 @@ fn check_calibration(root: &Path, reports: &[dsgrid_eval::output::ExperimentRepo
             map[1][2], map[0][2]
         )),
         "{note} vs {map:?}"
+    );
+}
+
+/// The odometry experiment: seven variants on each of two drives, finite scores, the map
+/// note quoting map.csv, and the open-ground drive said to have nothing above the ground.
+fn check_odometry(root: &Path, reports: &[dsgrid_eval::output::ExperimentReport]) {
+    let (h, rows) = csv(&root.join("odometry/odometry.csv"));
+    assert_eq!(
+        h[..6],
+        [
+            "scenario",
+            "variant",
+            "sensors",
+            "deskew",
+            "min_height_m",
+            "ate_m"
+        ]
+    );
+    assert_eq!(rows.len(), 2 * 7);
+    for r in &rows {
+        for v in &r[5..10] {
+            assert!(v.parse::<f64>().unwrap().is_finite(), "{r:?}");
+        }
+    }
+    // On the street, the two sensors above the ground hold the path to decimetres in the
+    // quick run's 3 s.
+    let both = rows
+        .iter()
+        .find(|r| r[0] == "urban_static" && r[1] == "both; deskewed")
+        .unwrap();
+    assert!(both[5].parse::<f64>().unwrap() < 0.5, "{both:?}");
+    let (_, map) = csv(&root.join("odometry/map.csv"));
+    let r = reports.iter().find(|r| r.id == "odometry").unwrap();
+    assert!(
+        r.notes[0].contains(&format!(
+            "{} occupied and {} false obstacle cells, against {} and {}",
+            map[1][2], map[1][3], map[0][2], map[0][3]
+        )),
+        "{} vs {map:?}",
+        r.notes[0]
+    );
+    assert!(
+        r.notes
+            .iter()
+            .any(|n| n.starts_with("roll_turn: 30 of 30 frames have no return")),
+        "{:?}",
+        r.notes
     );
 }

@@ -7,6 +7,7 @@ pub mod cross_punishment;
 pub mod curves;
 pub mod fault_tolerant;
 pub mod mapping;
+pub mod odometry;
 pub mod pose_error;
 pub mod roll_turn;
 pub mod timing;
@@ -22,13 +23,14 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::{scenarios, simulation, EvalError};
 
 /// Experiment ids in report order.
-pub const IDS: [&str; 14] = [
+pub const IDS: [&str; 15] = [
     "simulation",
     "urban_static",
     "roll_turn",
     "fault_tolerant",
     "pose_error",
     "calibration",
+    "odometry",
     "alpha_md",
     "beam_spacing",
     "moving_box",
@@ -132,6 +134,13 @@ pub fn run_one(
             } else {
                 (calibration::RUNS, calibration::MAP_SECONDS)
             },
+            &out,
+            progress,
+        ),
+        "odometry" => odometry::run(
+            &[bundled("urban_static")?, bundled("roll_turn")?],
+            &opts.config,
+            frames(30),
             &out,
             progress,
         ),
