@@ -1,0 +1,59 @@
+//! Criterion benchmark of the LiDAR odometry (issue 14): registering one two-sensor
+//! urban_static frame (both sensors through their mounts, deskewed, above the ground — what
+//! `dsgrid run --poses odometry` does) against the local map of the 20 frames before it.
+//! Target: ≤ 15 ms per frame on a 2-core machine. Each iteration registers a copy of the
+//! odometry's state; `copy_only` measures that copy alone, the baseline to subtract.
+//! Run: `cargo bench -p dsgrid-eval --bench odometry`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dsgrid_align::odometry::{Odometry, OdometryParams};
+use dsgrid_sim::Simulator;
+use nalgebra::{Isometry3, Point3};
+
+fn frames(c: &mut Criterion) {
+    let mut scenario = dsgrid_eval::scenarios::bundled("urban_static")
+        .unwrap()
+        .unwrap();
+    scenario.duration = 3.0;
+    let sim = Simulator::new(&scenario);
+    let mounts: Vec<Isometry3<f64>> = scenario
+        .sensors
+        .iter()
+        .map(|s| dsgrid_sim::simulator::mount_of(s).cast::<f64>())
+        .collect();
+    let clouds: Vec<(Vec<Point3<f64>>, Vec<f64>)> = (0..sim.frame_count())
+        .map(|k| {
+            let frame = sim.frame(k);
+            let (mut points, mut times) = (Vec::new(), Vec::new());
+            for (scan, mount) in frame.scans.iter().zip(&mounts) {
+                for (p, &t) in scan.points_in_sensor.iter().zip(&scan.time_offset) {
+                    points.push(mount * p.cast::<f64>());
+                    times.push(f64::from(t));
+                }
+            }
+            (points, times)
+        })
+        .collect();
+    let mut odo = Odometry::new(OdometryParams {
+        min_height: Some(dsgrid_eval::poses::ODOMETRY_MIN_HEIGHT_M),
+        ..OdometryParams::default()
+    });
+    let period = scenario.frame_period();
+    for (points, times) in &clouds[..20] {
+        odo.register(points, times, period);
+    }
+    let (points, times) = &clouds[20];
+    let mut group = c.benchmark_group("odometry");
+    group.bench_function("register_two_sensor_frame", |b| {
+        b.iter(|| odo.clone().register(points, times, period))
+    });
+    group.bench_function("copy_only", |b| b.iter(|| odo.clone()));
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(4));
+    targets = frames
+}
+criterion_main!(benches);
