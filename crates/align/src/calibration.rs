@@ -258,6 +258,22 @@ fn heading(v: &Vector3<f64>) -> f64 {
     v.y.atan2(v.x)
 }
 
+/// The vehicle frame of two sensor poses given in a frame whose z = 0 is the ground: on the
+/// ground halfway between the sensors, its x axis halfway between theirs (Eq. B.14–B.15).
+pub fn vehicle_frame(sensors: &[Isometry3<f64>; 2]) -> Isometry3<f64> {
+    let (h1, h2) = (
+        heading(&(sensors[0].rotation * Vector3::x())),
+        heading(&(sensors[1].rotation * Vector3::x())),
+    );
+    let dh =
+        (h2 - h1 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let mid = (sensors[0].translation.vector + sensors[1].translation.vector) / 2.0;
+    Isometry3::from_parts(
+        Translation3::new(mid.x, mid.y, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h1 + dh / 2.0),
+    )
+}
+
 /// Calibrates two sensors from their clouds (each in its own frame, e.g. a few frames of a
 /// standing vehicle accumulated), the measured distance between their centres `baseline`
 /// (metres) and the side sensor 2 is on.
@@ -317,18 +333,7 @@ pub fn calibrate(
     ];
     // 4. The vehicle frame: halfway between the sensors on the ground, x halfway between
     // their x axes.
-    let (h1, h2) = (
-        heading(&(r[0] * Vector3::x())),
-        heading(&(r2 * Vector3::x())),
-    );
-    let dh =
-        (h2 - h1 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    let mid = (t[0] + t[1]) / 2.0;
-    let base = Isometry3::from_parts(
-        Translation3::new(mid.x, mid.y, 0.0),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h1 + dh / 2.0),
-    );
-    let inverse = base.inverse();
+    let inverse = vehicle_frame(&sensors).inverse();
     Ok(Calibration {
         mounts: [inverse * sensors[0], inverse * sensors[1]],
         planes: p,
@@ -442,6 +447,11 @@ mod tests {
                 .atan2((i.rotation * Vector3::x()).x)
         };
         assert!((yaw(&cal.mounts[0]) + yaw(&cal.mounts[1])).abs() < 1e-9);
+        // Refinement by ICP of the overlapping clouds keeps an exact solution where it is.
+        let refined = crate::refine::refine(&cal, [&clouds[0], &clouds[1]]);
+        let r = refined.relative();
+        assert!(r.rotation.angle_to(&want.rotation).to_degrees() < 0.3);
+        assert!((r.translation.vector - want.translation.vector).norm() < 0.02);
         // The mirror image on the other side.
         let left = calibrate(
             [&clouds[0], &clouds[1]],

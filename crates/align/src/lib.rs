@@ -9,7 +9,8 @@
 //! B.1–B.6); the wall's normal gives the second sensor's yaw relative to the first, and its
 //! distances with the measured baseline between the sensors the translation (Eq.
 //! B.7–B.13); the vehicle frame lies halfway between the sensors on the ground, its x axis
-//! halfway between theirs (Eq. B.14–B.15) ([`calibration`]). And it estimates the second
+//! halfway between theirs (Eq. B.14–B.15) ([`calibration`]); point-to-plane ICP of the
+//! overlapping clouds refines it ([`refine`]). And it estimates the second
 //! by LiDAR odometry in the manner of KISS-ICP: each scan registered by point-to-point ICP
 //! against a voxel-hash map of the scans before it ([`odometry`], [`voxel`]).
 //!
@@ -20,4 +21,5 @@
 pub mod calibration;
 pub mod odometry;
 pub mod plane;
+pub mod refine;
 pub mod voxel;

@@ -19,8 +19,12 @@ pub struct CalibrationRun {
     pub baseline: f64,
     /// Points per sensor.
     pub points: [usize; 2],
-    /// The result.
+    /// The plane method's result (thesis App. B).
     pub calibration: Calibration,
+    /// The plane result refined by point-to-plane ICP of the clouds
+    /// ([`dsgrid_align::refine`]), for comparison: on the simulated ground-and-wall scene it
+    /// does not improve on the planes, so the plane mounts are the ones written.
+    pub refined: Calibration,
 }
 
 fn bad(input: &str, message: String) -> EvalError {
@@ -70,12 +74,14 @@ pub fn run(
             .replace("sensor 1", &format!("sensor {}", names[1]));
         bad(input, e)
     })?;
+    let refined = dsgrid_align::refine::refine(&calibration, [&clouds[0], &clouds[1]]);
     Ok(CalibrationRun {
         names,
         stated,
         baseline,
         points: [clouds[0].len(), clouds[1].len()],
         calibration,
+        refined,
     })
 }
 
@@ -160,7 +166,7 @@ fn euler_deg(m: &Isometry3<f64>) -> (f64, f64, f64) {
 }
 
 impl CalibrationRun {
-    /// The calibrated mounts in the scenario's sensor syntax, paste-able.
+    /// The calibrated mounts (the plane method's) in the scenario's sensor syntax, paste-able.
     pub fn mounts_ron(&self) -> String {
         let mut s = String::from(
             "// dsgrid calibrate: the mounts in the calibrated vehicle frame (on the ground halfway\n// between the sensors, x halfway between their x axes; thesis Eq. B.14–B.15).\n",
@@ -177,10 +183,19 @@ impl CalibrationRun {
     }
 
     /// Rotation (degrees) and translation (metres) error of sensor 2 in sensor 1's frame
-    /// against the stated mounts.
+    /// against the stated mounts: of the plane method.
     pub fn relative_error(&self) -> (f64, f64) {
+        self.error_of(&self.calibration)
+    }
+
+    /// The same for the refined result.
+    pub fn refined_error(&self) -> (f64, f64) {
+        self.error_of(&self.refined)
+    }
+
+    fn error_of(&self, c: &Calibration) -> (f64, f64) {
         let want = self.stated[0].inverse() * self.stated[1];
-        let got = self.calibration.relative();
+        let got = c.relative();
         (
             got.rotation.angle_to(&want.rotation).to_degrees(),
             (got.translation.vector - want.translation.vector).norm(),
@@ -230,11 +245,13 @@ impl CalibrationRun {
             "\nclouds: {} and {} points; baseline {:.3} m\n",
             self.points[0], self.points[1], self.baseline
         ));
+        let (rrot, rtr) = self.refined_error();
         s.push_str(&format!(
-            "{} relative to {} against the stated mounts: rotation error {rot:.3}°, translation error {:.1} cm\n",
+            "{} relative to {} against the stated mounts: rotation error {rot:.3}°, translation error {:.1} cm (planes); refined by ICP {rrot:.3}°, {:.1} cm\n",
             self.names[1],
             self.names[0],
-            tr * 100.0
+            tr * 100.0,
+            rtr * 100.0
         ));
         for (name, (up, h)) in self.names.iter().zip(g) {
             s.push_str(&format!(

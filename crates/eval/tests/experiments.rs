@@ -484,8 +484,8 @@ fn analytic_truth_of_a_scene_with_one_box() {
     );
 }
 
-/// The calibration experiment: one row per quick run, every calibration succeeded within
-/// a degree and 5 cm on the simulated scene, and the note quotes map.csv.
+/// The calibration experiment: one row per quick run, every calibration (planes, and planes
+/// + ICP) within a degree and 5 cm on the simulated scene, and the notes quote the CSVs.
 fn check_calibration(root: &Path, reports: &[dsgrid_eval::output::ExperimentReport]) {
     let (h, rows) = csv(&root.join("calibration/trials.csv"));
     assert_eq!(
@@ -494,17 +494,21 @@ fn check_calibration(root: &Path, reports: &[dsgrid_eval::output::ExperimentRepo
             "run",
             "rotation_error_deg",
             "translation_error_cm",
+            "refined_rotation_error_deg",
+            "refined_translation_error_cm",
             "failure"
         ]
     );
     assert_eq!(rows.len(), 10);
     for r in &rows {
-        let (rot, tr): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
-        assert!(rot < 1.0 && tr < 5.0, "{r:?}");
+        for (rot, tr) in [(&r[1], &r[2]), (&r[3], &r[4])] {
+            let (rot, tr): (f64, f64) = (rot.parse().unwrap(), tr.parse().unwrap());
+            assert!(rot < 1.0 && tr < 5.0, "{r:?}");
+        }
     }
     let (_, map) = csv(&root.join("calibration/map.csv"));
     let r = reports.iter().find(|r| r.id == "calibration").unwrap();
-    let note = &r.notes[0];
+    let note = &r.notes[1];
     assert!(
         note.contains(&format!(
             "to {} occupied cells against {} with the true mounts",
@@ -515,6 +519,30 @@ fn check_calibration(root: &Path, reports: &[dsgrid_eval::output::ExperimentRepo
         )),
         "{note} vs {map:?}"
     );
+    // The refinement note quotes the medians of trials.csv (to the note's rounding).
+    let median = |c: usize| {
+        let mut v: Vec<f64> = rows.iter().map(|r| r[c].parse().unwrap()).collect();
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * 0.5).round() as usize]
+    };
+    let text = &r.notes[0];
+    let at = text.find("median ").unwrap() + "median ".len();
+    let quoted: Vec<f64> = text[at..]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter(|w| !w.is_empty() && w.contains('.'))
+        .take(4)
+        .map(|w| w.parse().unwrap())
+        .collect();
+    for (q, (c, tol)) in quoted
+        .iter()
+        .zip([(3, 6e-4), (4, 6e-3), (1, 6e-4), (2, 6e-3)])
+    {
+        assert!(
+            (q - median(c)).abs() <= tol,
+            "{text}: {q} vs column {c} median {}",
+            median(c)
+        );
+    }
 }
 
 /// The odometry experiment: seven variants on each of two drives, finite scores, the map

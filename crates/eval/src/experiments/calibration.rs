@@ -47,6 +47,8 @@ pub struct Trial {
     pub rotation_deg: Option<f64>,
     /// Translation error, centimetres.
     pub translation_cm: Option<f64>,
+    /// The same after the ICP refinement.
+    pub refined: Option<(f64, f64)>,
     /// The error message of a failed calibration.
     pub failure: Option<String>,
 }
@@ -106,15 +108,18 @@ pub fn run(
             {
                 Ok(r) => {
                     let (rot, tr) = r.relative_error();
+                    let (rrot, rtr) = r.refined_error();
                     Trial {
                         rotation_deg: Some(rot),
                         translation_cm: Some(100.0 * tr),
+                        refined: Some((rrot, 100.0 * rtr)),
                         failure: None,
                     }
                 }
                 Err(e) => Trial {
                     rotation_deg: None,
                     translation_cm: None,
+                    refined: None,
                     failure: Some(e.to_string()),
                 },
             };
@@ -131,6 +136,8 @@ pub fn run(
                 k.to_string(),
                 t.rotation_deg.map_or(String::new(), |v| f(v, 4)),
                 t.translation_cm.map_or(String::new(), |v| f(v, 3)),
+                t.refined.map_or(String::new(), |v| f(v.0, 4)),
+                t.refined.map_or(String::new(), |v| f(v.1, 3)),
                 t.failure.clone().unwrap_or_default().replace(',', ";"),
             ]
         })
@@ -141,6 +148,8 @@ pub fn run(
             "run",
             "rotation_error_deg",
             "translation_error_cm",
+            "refined_rotation_error_deg",
+            "refined_translation_error_cm",
             "failure",
         ],
         &rows,
@@ -152,6 +161,8 @@ pub fn run(
     };
     let rot = sorted(&|t| t.rotation_deg);
     let tr = sorted(&|t| t.translation_cm);
+    let rrot = sorted(&|t| t.refined.map(|r| r.0));
+    let rtr = sorted(&|t| t.refined.map(|r| r.1));
     let quantile = |v: &[f64], q: f64| -> f64 {
         if v.is_empty() {
             f64::NAN
@@ -170,22 +181,36 @@ pub fn run(
             title: "rotation error of sensor 2 in sensor 1's frame".into(),
             x_label: "error (°)".into(),
             y_label: "share of runs".into(),
-            series: vec![Series {
-                label: "planes (App. B)".into(),
-                points: cdf(&rot),
-                color: PALETTE[0],
-            }],
+            series: vec![
+                Series {
+                    label: "planes (App. B)".into(),
+                    points: cdf(&rot),
+                    color: PALETTE[0],
+                },
+                Series {
+                    label: "planes + ICP".into(),
+                    points: cdf(&rrot),
+                    color: PALETTE[1],
+                },
+            ],
             ..Default::default()
         },
         LineChart {
             title: "translation error".into(),
             x_label: "error (cm)".into(),
             y_label: "share of runs".into(),
-            series: vec![Series {
-                label: "planes (App. B)".into(),
-                points: cdf(&tr),
-                color: PALETTE[0],
-            }],
+            series: vec![
+                Series {
+                    label: "planes (App. B)".into(),
+                    points: cdf(&tr),
+                    color: PALETTE[0],
+                },
+                Series {
+                    label: "planes + ICP".into(),
+                    points: cdf(&rtr),
+                    color: PALETTE[1],
+                },
+            ],
             ..Default::default()
         },
     ];
@@ -290,6 +315,22 @@ pub fn run(
             "translation error, 95th percentile, cm".to_string(),
             f(quantile(&tr, 0.95), 2),
         ),
+        (
+            "planes + ICP: rotation error, median / 95th percentile, °".to_string(),
+            format!(
+                "{} / {}",
+                f(quantile(&rrot, 0.5), 3),
+                f(quantile(&rrot, 0.95), 3)
+            ),
+        ),
+        (
+            "planes + ICP: translation error, median / 95th percentile, cm".to_string(),
+            format!(
+                "{} / {}",
+                f(quantile(&rtr, 0.5), 2),
+                f(quantile(&rtr, 0.95), 2)
+            ),
+        ),
         ("bundled rig: rotation error, °".to_string(), f(brot, 3)),
         (
             "bundled rig: translation error, cm".to_string(),
@@ -309,7 +350,7 @@ pub fn run(
         ),
     ];
     let caption = format!(
-        "CDF over {runs} Monte-Carlo rigs (roll/pitch ±{}°, yaw ±{}°, position ±{} cm around the bundled rig; {FRAMES} frames each) of the error of sensor 2's mount in sensor 1's frame recovered by the thesis's plane method: median {} ° and {} cm, 95th percentile {} ° and {} cm; {failures} of {runs} calibrations failed.",
+        "CDF over {runs} Monte-Carlo rigs (roll/pitch ±{}°, yaw ±{}°, position ±{} cm around the bundled rig; {FRAMES} frames each) of the error of sensor 2's mount in sensor 1's frame recovered by the thesis's plane method: median {} ° and {} cm, 95th percentile {} ° and {} cm; refined by ICP of the clouds: median {} ° and {} cm; {failures} of {runs} calibrations failed.",
         SPREAD.0,
         SPREAD.1,
         SPREAD.2 * 100.0,
@@ -317,6 +358,8 @@ pub fn run(
         f(quantile(&tr, 0.5), 2),
         f(quantile(&rot, 0.95), 3),
         f(quantile(&tr, 0.95), 2),
+        f(quantile(&rrot, 0.5), 3),
+        f(quantile(&rtr, 0.5), 2),
     );
     Ok(ExperimentReport {
         id: out.id.clone(),
@@ -325,11 +368,17 @@ pub fn run(
         headline,
         notes: vec![
             format!(
+                "The ICP refinement of the overlapping clouds (point-to-plane, seeded by the planes) does not improve on the plane method on this simulated scene: median {} ° and {} cm against {} ° and {} cm. A ground and one wall leave the translation along their intersection unobserved, and the sensors' different ring patterns on the ground bias the pairing; the mounts written are the plane method's.",
+                f(quantile(&rrot, 0.5), 3),
+                f(quantile(&rtr, 0.5), 2),
+                f(quantile(&rot, 0.5), 3),
+                f(quantile(&tr, 0.5), 2)
+            ),
+            format!(
                 "The bundled rig's calibrated mounts map {map_seconds:.0} s of urban_static to {occ_est} occupied cells against {occ_true} with the true mounts, {both} of them in both maps; false obstacles {false_est} against {false_true}. The calibrated vehicle frame is placed at the true rig's: the method cannot observe where base_link lies relative to the sensors. Its sensors' roll/pitch over the ground is off by {} ° and {} ° against base_link: the planes give the attitude over the mean ground in view, while the vehicle stands tilted on its wheels over the scene's relief.",
                 f(tilt[0], 3),
                 f(tilt[1], 3)
             ),
-            "Not yet measured: the refinement by ICP of the overlapping clouds (issue 14) — only the plane method is shown.".into(),
         ],
         claims: Vec::new(),
     })
