@@ -217,6 +217,24 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
         let a = got.rotation.angle_to(&want.rotation);
         assert!(d < 1e-4 && a < 1e-5, "frame {}: {d} m, {a} rad", f.index);
     }
+    // Odometry on the recording's own scans: base_link relative to the first frame.
+    let odo_file = dir.join("odometry.ron");
+    std::fs::write(
+        &odo_file,
+        format!("Recording(name: \"odo\", sensors: [{sensors}], poses: Odometry)"),
+    )
+    .unwrap();
+    let odo = recording::load(&odo_file).unwrap();
+    let first = frames[0].ego_true.cast::<f64>().inverse();
+    for f in [&frames[5], &frames[12], &frames[19]] {
+        let got = odo.poses.at(EPOCH_S + f.time).unwrap();
+        let want = first * f.ego_true.cast::<f64>();
+        let d = (got.translation.vector - want.translation.vector).norm();
+        // Measured 0.17 m at frame 12 (2.8 m driven): the early frames, as on the direct scans.
+        assert!(d < 0.3, "frame {}: {d} m from the truth", f.index);
+    }
+    let mapped_odo = recording::map(&odo, options(&config, loaded_geometry_margin)).unwrap();
+    assert!(occupied(&mapped_odo.grid).len() > 1_000);
     // `dsgrid run` on the recording writes the map and says what is left out.
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();

@@ -11,7 +11,9 @@
 //!   the mount;
 //! - `Bag(file: "drive.mcap", topic: "/tf")`: the transforms `map → base_link` (frames named
 //!   by `parent` and `child`) of a `tf2_msgs/TFMessage` topic, or every pose of a
-//!   `nav_msgs/Odometry` topic.
+//!   `nav_msgs/Odometry` topic;
+//! - `Odometry`: LiDAR odometry on the recording's own scans (the map is then the first
+//!   frame's `base_link`).
 //!
 //! Each revolution (pcap) or cloud (bag) is placed with the pose at its first firing or its
 //! stamp (linear in position, spherical in rotation, between the two nearest poses; no
@@ -126,6 +128,10 @@ pub struct BagTopic {
 pub enum PoseSource {
     /// A TUM trajectory file of `base_link` in the map.
     Tum(PathBuf),
+    /// LiDAR odometry on the recording's own scans ([`dsgrid_align::odometry`]): every
+    /// sensor's scans through their mounts, one frame per revolution of the first sensor;
+    /// the map is the first frame's `base_link`.
+    Odometry,
     /// KITTI odometry poses and their times.
     Kitti {
         /// The poses file (3 × 4 row-major per line).
@@ -256,6 +262,15 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
             let list = dsgrid_formats::bag::read_poses(&bytes, topic, parent, child)
                 .map_err(|e| bad(&file, e.to_string()))?;
             Poses::stamped(&list, &file)?
+        }
+        PoseSource::Odometry => {
+            let mut loaded = Loaded {
+                recording,
+                dir,
+                poses: Poses::default(),
+            };
+            loaded.poses = Poses::odometry(&loaded, path)?;
+            return Ok(loaded);
         }
     };
     Ok(Loaded {

@@ -9,7 +9,7 @@ use super::bad;
 use crate::EvalError;
 
 /// Timed poses, interpolated.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Poses {
     times: Vec<f64>,
     poses: Vec<Isometry3<f64>>,
@@ -165,6 +165,48 @@ impl Poses {
                 Translation3::new(p.translation[0], p.translation[1], p.translation[2]),
                 UnitQuaternion::from_quaternion(q),
             ));
+        }
+        Ok(Poses { times, poses })
+    }
+
+    /// Poses from LiDAR odometry on the recording's scans: a frame per revolution of the
+    /// first sensor, holding every sensor's scans that start within one revolution period
+    /// after it, each point's time counted from the frame's start (so the deskewing places
+    /// the other sensors' scans too); above the ground as `dsgrid run --poses odometry`.
+    pub fn odometry(loaded: &super::Loaded, file: &Path) -> Result<Poses, EvalError> {
+        let scans = super::scans(loaded)?;
+        let starts: Vec<f64> = scans.iter().filter(|s| s.1 == 0).map(|s| s.0).collect();
+        if starts.is_empty() {
+            return Err(bad(
+                file,
+                "poses: Odometry: the first sensor has no scan".into(),
+            ));
+        }
+        let mut steps: Vec<f64> = starts.windows(2).map(|w| w[1] - w[0]).collect();
+        steps.sort_by(f64::total_cmp);
+        let period = steps
+            .get(steps.len() / 2)
+            .copied()
+            .filter(|d| *d > 0.0)
+            .unwrap_or(0.1);
+        let mounts: Vec<Isometry3<f64>> =
+            loaded.recording.sensors.iter().map(super::mount).collect();
+        let mut odometry =
+            dsgrid_align::odometry::Odometry::new(dsgrid_align::odometry::OdometryParams {
+                min_height: Some(crate::poses::ODOMETRY_MIN_HEIGHT_M),
+                ..Default::default()
+            });
+        let (mut times, mut poses) = (Vec::new(), Vec::new());
+        for &t0 in &starts {
+            let (mut points, mut stamps) = (Vec::new(), Vec::new());
+            for (t, k, scan) in scans.iter().filter(|s| s.0 >= t0 && s.0 < t0 + period) {
+                for p in scan {
+                    points.push(mounts[*k] * nalgebra::Point3::from(p.xyz).cast::<f64>());
+                    stamps.push(t - t0 + f64::from(p.time));
+                }
+            }
+            times.push(t0);
+            poses.push(odometry.register(&points, &stamps, period));
         }
         Ok(Poses { times, poses })
     }
