@@ -806,3 +806,46 @@ fn run_maps_with_odometry_poses() {
     assert!(!dir.join("gps").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 14: `calibrate` on a recording — the calibration scene captured as two pcaps —
+/// gives the same relative mount as on the scenario.
+#[test]
+fn calibrate_reads_a_recording() {
+    let dir = temp_dir("calibrate_recording");
+    let sim = dir.join("sim");
+    let o = dsgrid(&[
+        "simulate",
+        &repo("scenarios/calibration.ron"),
+        "--out",
+        sim.to_str().unwrap(),
+        "--format",
+        "pcap",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(
+        sim.join("poses.tum"),
+        "1767225600.0 0 0 0 0 0 0 1\n1767225700.0 0 0 0 0 0 0 1\n",
+    )
+    .unwrap();
+    let rec = sim.join("r.ron");
+    std::fs::write(
+        &rec,
+        "Recording(name: \"cal\", sensors: [\
+         (name: \"front_left\", pcap: \"pcap/front_left.pcap\", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),\
+         (name: \"front_right\", pcap: \"pcap/front_right.pcap\", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20)],\
+         poses: Tum(\"poses.tum\"))",
+    )
+    .unwrap();
+    let o = dsgrid(&["calibrate", rec.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let key = "rotation error ";
+    let at = text.find(key).unwrap() + key.len();
+    let rot: f64 = text[at..].split('°').next().unwrap().parse().unwrap();
+    let key = "translation error ";
+    let at = text.find(key).unwrap() + key.len();
+    let tr: f64 = text[at..].split(' ').next().unwrap().parse().unwrap();
+    // 2 mm distances and 0.01° azimuths: as on the scenario, to a tenth of a degree and cm.
+    assert!(rot < 0.1 && tr < 1.0, "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
