@@ -8,7 +8,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dsgrid_align::odometry::{Odometry, OdometryParams};
 use dsgrid_sim::Simulator;
-use nalgebra::{Isometry3, Point3};
+use nalgebra::Point3;
 
 fn frames(c: &mut Criterion) {
     let mut scenario = dsgrid_eval::scenarios::bundled("urban_static")
@@ -16,23 +16,8 @@ fn frames(c: &mut Criterion) {
         .unwrap();
     scenario.duration = 3.0;
     let sim = Simulator::new(&scenario);
-    let mounts: Vec<Isometry3<f64>> = scenario
-        .sensors
-        .iter()
-        .map(|s| dsgrid_sim::simulator::mount_of(s).cast::<f64>())
-        .collect();
     let clouds: Vec<(Vec<Point3<f64>>, Vec<f64>)> = (0..sim.frame_count())
-        .map(|k| {
-            let frame = sim.frame(k);
-            let (mut points, mut times) = (Vec::new(), Vec::new());
-            for (scan, mount) in frame.scans.iter().zip(&mounts) {
-                for (p, &t) in scan.points_in_sensor.iter().zip(&scan.time_offset) {
-                    points.push(mount * p.cast::<f64>());
-                    times.push(f64::from(t));
-                }
-            }
-            (points, times)
-        })
+        .map(|k| dsgrid_eval::poses::base_link_cloud(&sim.frame(k), None))
         .collect();
     let mut odo = Odometry::new(OdometryParams {
         min_height: Some(dsgrid_eval::poses::ODOMETRY_MIN_HEIGHT_M),

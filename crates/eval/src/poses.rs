@@ -68,16 +68,26 @@ fn mount_of(frame: &Frame, k: usize) -> Isometry3<f32> {
     frame.ego_true.inverse() * frame.scans[k].world_from_sensor
 }
 
+/// The frame's points in base_link through their sensors' mounts, with each point's time
+/// after the frame time — the odometry's input; `only` keeps one sensor's.
+pub fn base_link_cloud(frame: &Frame, only: Option<usize>) -> (Vec<Point3<f64>>, Vec<f64>) {
+    let (mut points, mut times) = (Vec::new(), Vec::new());
+    for (k, scan) in frame.scans.iter().enumerate() {
+        if only.is_some_and(|s| s != k) {
+            continue;
+        }
+        let mount = mount_of(frame, k).cast::<f64>();
+        for (p, &t) in scan.points_in_sensor.iter().zip(&scan.time_offset) {
+            points.push(mount * p.cast::<f64>());
+            times.push(f64::from(t));
+        }
+    }
+    (points, times)
+}
+
 impl PoseSource for OdometryPoses {
     fn pose(&mut self, frame: &Frame) -> Isometry3<f32> {
-        let (mut points, mut times) = (Vec::new(), Vec::new());
-        for (k, scan) in frame.scans.iter().enumerate() {
-            let mount = mount_of(frame, k).cast::<f64>();
-            for (p, &t) in scan.points_in_sensor.iter().zip(&scan.time_offset) {
-                points.push(mount * p.cast::<f64>());
-                times.push(f64::from(t));
-            }
-        }
+        let (points, times) = base_link_cloud(frame, None);
         let relative = self.odometry.register(&points, &times, self.period);
         let anchor = *self.anchor.get_or_insert(frame.ego_true.cast::<f64>());
         (anchor * relative).cast::<f32>()

@@ -4,7 +4,6 @@
 use dsgrid_align::odometry::{Odometry, OdometryParams};
 use dsgrid_eval::scenarios;
 use dsgrid_sim::Simulator;
-use nalgebra::Isometry3;
 
 /// (worst position error as a share of the path, end displacement ratio, registration ms
 /// per frame) over the first `seconds` of urban_static.
@@ -12,23 +11,12 @@ fn drive(seconds: f64, params: OdometryParams) -> (f64, f64, f64) {
     let mut scenario = scenarios::bundled("urban_static").unwrap().unwrap();
     scenario.duration = seconds;
     let sim = Simulator::new(&scenario);
-    let mounts: Vec<Isometry3<f64>> = scenario
-        .sensors
-        .iter()
-        .map(|s| dsgrid_sim::simulator::mount_of(s).cast::<f64>())
-        .collect();
     let mut odo = Odometry::new(params);
     let mut truth = Vec::new();
     let mut spent = std::time::Duration::ZERO;
     for k in 0..sim.frame_count() {
         let frame = sim.frame(k);
-        let (mut points, mut times) = (Vec::new(), Vec::new());
-        for (scan, mount) in frame.scans.iter().zip(&mounts) {
-            for (p, &t) in scan.points_in_sensor.iter().zip(&scan.time_offset) {
-                points.push(mount * p.cast::<f64>());
-                times.push(f64::from(t));
-            }
-        }
+        let (points, times) = dsgrid_eval::poses::base_link_cloud(&frame, None);
         let t0 = std::time::Instant::now();
         odo.register(&points, &times, scenario.frame_period());
         spent += t0.elapsed();

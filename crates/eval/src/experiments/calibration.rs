@@ -18,7 +18,7 @@
 
 use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -70,23 +70,6 @@ pub fn perturbed(scenario: &Scenario, k: usize) -> Scenario {
         }
     }
     s
-}
-
-/// The vehicle frame the calibration defines, for given mounts: on the ground (z = 0 of
-/// `base_link`) halfway between the sensors, x halfway between their x axes.
-fn midpoint_frame(mounts: &[Isometry3<f64>; 2]) -> Isometry3<f64> {
-    let heading = |m: &Isometry3<f64>| {
-        let x = m.rotation * Vector3::x();
-        x.y.atan2(x.x)
-    };
-    let (h1, h2) = (heading(&mounts[0]), heading(&mounts[1]));
-    let dh =
-        (h2 - h1 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    let mid = (mounts[0].translation.vector + mounts[1].translation.vector) / 2.0;
-    Isometry3::from_parts(
-        Translation3::new(mid.x, mid.y, 0.0),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h1 + dh / 2.0),
-    )
 }
 
 /// Runs the experiment: `runs` Monte-Carlo calibrations, then the map comparison over
@@ -220,7 +203,7 @@ pub fn run(
     // The map with the bundled rig's calibrated mounts against the true ones.
     let bundled = crate::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
     let truth_mounts = bundled.stated;
-    let frame = midpoint_frame(&truth_mounts);
+    let frame = dsgrid_align::calibration::vehicle_frame(&truth_mounts);
     let estimated = bundled.calibration.mounts.map(|m| frame * m);
     let mut urban = urban.clone();
     urban.duration = urban.duration.min(map_seconds);

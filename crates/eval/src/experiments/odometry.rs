@@ -149,11 +149,6 @@ pub fn run(
         let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
         let period = scenario.frame_period();
         let names: Vec<String> = scenario.sensors.iter().map(|s| s.name.clone()).collect();
-        let mounts: Vec<Isometry3<f64>> = scenario
-            .sensors
-            .iter()
-            .map(|s| dsgrid_sim::simulator::mount_of(s).cast::<f64>())
-            .collect();
         let mut odometries: Vec<Odometry> = variants
             .iter()
             .map(|v| {
@@ -186,25 +181,15 @@ pub fn run(
             .expect("listed");
         for k in 0..n {
             let frame = sim.frame(k);
-            let above = frame.scans.iter().zip(&mounts).any(|(scan, mount)| {
-                scan.points_in_sensor
-                    .iter()
-                    .any(|p| (mount * p.cast::<f64>()).z >= crate::poses::ODOMETRY_MIN_HEIGHT_M)
-            });
+            let above = crate::poses::base_link_cloud(&frame, None)
+                .0
+                .iter()
+                .any(|p| p.z >= crate::poses::ODOMETRY_MIN_HEIGHT_M);
             bare += usize::from(!above);
             let true_pose = frame.ego_true.cast::<f64>();
             truth.push(true_pose);
             for (v, (odo, t)) in variants.iter().zip(odometries.iter_mut().zip(&mut spent)) {
-                let (mut points, mut times) = (Vec::new(), Vec::new());
-                for (s, (scan, mount)) in frame.scans.iter().zip(&mounts).enumerate() {
-                    if v.sensor.is_some_and(|only| only != s) {
-                        continue;
-                    }
-                    for (p, &tt) in scan.points_in_sensor.iter().zip(&scan.time_offset) {
-                        points.push(mount * p.cast::<f64>());
-                        times.push(f64::from(tt));
-                    }
-                }
+                let (points, times) = crate::poses::base_link_cloud(&frame, v.sensor);
                 let t0 = std::time::Instant::now();
                 odo.register(&points, &times, period);
                 *t += t0.elapsed();
