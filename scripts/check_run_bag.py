@@ -10,7 +10,11 @@ against the run's own CSVs:
 - /cells and /tracking/cells (PointCloud2): cell centres on the map's lattice, masses in
   [0, 1] with m(O) + m(F) <= 1; the tracker's dynamic cells are the arrows of the same frame;
 - /tracking/velocities and /tracking/clusters (MarkerArray): one per frame, arrows of two
-  points, closed footprints, a velocity arrow per footprint.
+  points, closed footprints, a velocity arrow per footprint;
+- the maps users take away (SCENARIO/maps/): per algorithm ALG_occupancy.npy (numpy) is the
+  last /map/ALG message's data, ALG.pgm + ALG.yaml the map_server pair of the same size and
+  resolution, and the DS grids' ALG_masses.npy hold m(O), m(F) in [0, 1] whose committed
+  occupancy 100 m(O)/(m(O) + m(F)) is the exported value (to rounding).
 
 usage: check_run_bag.py RUN_FOLDER SCENARIO_NAME
 Exits non-zero, naming what differs, when a check fails.
@@ -123,9 +127,37 @@ def main(folder, name):
                 fail(f"{bag}: /tracking/cells at {t} s: {(a[:, 7] > 0).sum()} dynamic cells, "
                      f"{len(arrows[t].markers)} arrows")
         print(f"tracking: {n} frames of arrows and clusters, {len(by_topic['/tracking/cells'])} cell layers")
+    check_map_files(folder / name / "maps", algorithms, by_topic, grid)
     print(f"run bag: {len(by_topic[maps[0]])} maps of {len(algorithms)} algorithms match confusion.csv; "
           f"{len(by_topic['/cells'])} cell layers on the lattice")
     print("ok")
+
+
+def check_map_files(maps, algorithms, by_topic, grid):
+    width, height, res, x0, y0 = grid
+    for a in algorithms:
+        occupancy = np.load(maps / f"{a}_occupancy.npy")
+        last = np.array(by_topic[f"/map/{a}"][-1][1].data, dtype=np.int8).reshape(height, width)
+        if occupancy.dtype != np.int8 or occupancy.shape != (height, width) or not np.array_equal(occupancy, last):
+            fail(f"{maps}/{a}_occupancy.npy: {occupancy.dtype} {occupancy.shape} is not the last /map/{a}")
+        fields = dict(line.split(": ", 1) for line in (maps / f"{a}.yaml").read_text().splitlines())
+        origin = [float(v) for v in fields["origin"].strip("[]").split(",")]
+        if (fields["image"] != f"{a}.pgm" or abs(float(fields["resolution"]) - res) > 1e-9
+                or abs(origin[0] - x0) > 1e-3 or abs(origin[1] - y0) > 1e-3):
+            fail(f"{maps}/{a}.yaml: {fields}, expected {a}.pgm at {res} m from ({x0}, {y0})")
+        pgm = (maps / f"{a}.pgm").read_bytes()
+        if not pgm.startswith(f"P5\n{width} {height}\n255\n".encode()) or len(pgm) != len(f"P5\n{width} {height}\n255\n") + width * height:
+            fail(f"{maps}/{a}.pgm: not a {width} × {height} map_server image")
+        if a.startswith("ds_"):
+            m = np.load(maps / f"{a}_masses.npy")
+            if m.dtype != np.float32 or m.shape != (height, width, 2) or m.min() < 0 or (m.sum(axis=2) > 1 + 1e-5).any():
+                fail(f"{maps}/{a}_masses.npy: {m.dtype} {m.shape}, masses outside [0, 1]")
+            known = occupancy >= 0
+            committed = m[..., 0] + m[..., 1]
+            value = np.round(100 * m[..., 0][known] / committed[known])
+            if np.abs(value - occupancy[known]).max() > 1:
+                fail(f"{maps}/{a}_masses.npy: masses do not give the exported occupancy")
+    print(f"maps: {len(algorithms)} algorithms as npy, pgm + yaml; the DS masses match their export")
 
 
 if __name__ == "__main__":

@@ -195,6 +195,15 @@ fn run_maps_a_small_scenario_end_to_end() {
     assert!(std::fs::read_to_string(dir.join("report.html"))
         .unwrap()
         .contains("small_street/fig4_3_thesis_truth.png"));
+    // The maps users take away: map_server pairs and NumPy arrays per algorithm.
+    for algo in ["ds_mean", "ds_per_point", "zdiff", "log_odds"] {
+        for suffix in [".pgm", ".yaml", "_occupancy.npy"] {
+            let f = dir.join(format!("small_street/maps/{algo}{suffix}"));
+            assert!(f.is_file(), "{}", f.display());
+        }
+    }
+    let npy = std::fs::read(dir.join("small_street/maps/ds_mean_masses.npy")).unwrap();
+    assert_eq!(&npy[..8], b"\x93NUMPY\x01\x00");
 }
 
 #[test]

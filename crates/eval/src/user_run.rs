@@ -60,6 +60,7 @@ impl UserRun {
                 render_frames: vec![n / 2, n.saturating_sub(1)],
                 gif_every: (n / 100).max(1),
                 poses,
+                export_maps: true,
             },
             tracking,
         })

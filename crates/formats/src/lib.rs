@@ -12,11 +12,13 @@
 //! - [`ros2`]: the ROS 2 messages dsgrid writes, CDR-encoded with their `ros2msg` schemas;
 //!   [`ros2_read`] decodes the ones it reads (point clouds, transforms, odometry), and
 //!   [`bag`] reads them from a ROS 2 bag in MCAP.
+//! - [`npy`]: NumPy `.npy` array files, for maps users take away.
 //!
 //! The crate depends on `std` and the `mcap` crate only: the simulator writes through it,
 //! and a reader of recorded data can use it without pulling in either.
 
 pub mod bag;
+pub mod npy;
 pub mod pcap;
 pub mod recording;
 pub mod ros2;

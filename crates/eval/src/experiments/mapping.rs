@@ -38,6 +38,81 @@ pub struct MappingSetup {
     pub gif_every: usize,
     /// Where the vehicle poses come from (default: the scenario's estimated poses).
     pub poses: crate::poses::PoseChoice,
+    /// Write every algorithm's final map into `maps/` ([`export_maps`]).
+    pub export_maps: bool,
+}
+
+/// Every algorithm's map as nav_msgs/OccupancyGrid values (row-major from the origin cell),
+/// in [`ALGORITHMS`] order: the DS grids as their map_server export, the Z-difference
+/// detector 100 / 0, the log-odds grid its probability in percent (−1 never observed).
+pub fn occupancy_values(
+    ds: [&dsgrid_fusion::EvidentialGrid; 2],
+    zdiff: &[CellState],
+    log_odds: &LogOddsGrid,
+) -> [Vec<i8>; 4] {
+    [
+        ds[0].to_occupancy_grid(),
+        ds[1].to_occupancy_grid(),
+        zdiff
+            .iter()
+            .map(|s| if *s == CellState::Occupied { 100 } else { 0 })
+            .collect(),
+        (0..zdiff.len())
+            .map(|i| match log_odds.state(i) {
+                CellState::Unknown => -1,
+                _ => (100.0 * log_odds.probability(i)).round() as i8,
+            })
+            .collect(),
+    ]
+}
+
+/// Writes the final maps into `out/maps/`: per algorithm `ALG.pgm` + `ALG.yaml` (ROS
+/// map_server), `ALG_occupancy.npy` (int8, shape (height, width), row 0 the origin's row:
+/// the nav_msgs/OccupancyGrid data), and for the DS grids `ALG_masses.npy` (float32,
+/// shape (height, width, 2): m(O), m(F)); the resolution and origin are in the YAML.
+pub fn export_maps(
+    out: &OutDir,
+    g: &GridGeometry,
+    values: &[Vec<i8>; 4],
+    ds: [&dsgrid_fusion::EvidentialGrid; 2],
+) -> Result<(), EvalError> {
+    let dir = out.path("maps");
+    std::fs::create_dir_all(&dir).map_err(|cause| {
+        EvalError::Output(dsgrid_sim::OutputError::Io {
+            path: dir.display().to_string(),
+            cause,
+        })
+    })?;
+    let npy = |name: String, bytes: Option<Vec<u8>>| -> Result<(), EvalError> {
+        let path = dir.join(name);
+        let bytes = bytes.expect("shape from the grid");
+        dsgrid_io::temp::write_atomic(&path, &bytes).map_err(|cause| {
+            EvalError::Output(dsgrid_sim::OutputError::Io {
+                path: path.display().to_string(),
+                cause,
+            })
+        })
+    };
+    for (algo, v) in ALGORITHMS.iter().zip(values) {
+        dsgrid_fusion::map_server::write_map_server(&dir.join(algo), g, v)?;
+        npy(
+            format!("{algo}_occupancy.npy"),
+            dsgrid_formats::npy::encode(&[g.height, g.width], v),
+        )?;
+    }
+    for (algo, grid) in ALGORITHMS.iter().zip(ds) {
+        let mut masses = vec![0.0f32; 2 * g.len()];
+        for i in 0..g.len() {
+            let m = grid.mass_at(i);
+            masses[2 * i] = m.occupied as f32;
+            masses[2 * i + 1] = m.free as f32;
+        }
+        npy(
+            format!("{algo}_masses.npy"),
+            dsgrid_formats::npy::encode(&[g.height, g.width, 2], &masses),
+        )?;
+    }
+    Ok(())
 }
 
 /// Per-frame confusion of every algorithm against every truth.
@@ -210,35 +285,22 @@ pub fn run(
         }
         result.times.push(frame.time);
         result.confusion.push(row);
-        if let Some(bag) = bag.as_deref_mut() {
-            bag.frame(&frame)?;
-            if bag.map_due(k, n) {
-                bag.map(
-                    ALGORITHMS[0],
-                    frame.time,
-                    &g,
-                    &ds_mean.grid().to_occupancy_grid(),
-                )?;
-                bag.map(
-                    ALGORITHMS[1],
-                    frame.time,
-                    &g,
-                    &ds_pp.grid().to_occupancy_grid(),
-                )?;
-                let detected: Vec<i8> = states[2]
-                    .iter()
-                    .map(|s| if *s == CellState::Occupied { 100 } else { 0 })
-                    .collect();
-                bag.map(ALGORITHMS[2], frame.time, &g, &detected)?;
-                let lo: Vec<i8> = (0..g.len())
-                    .map(|i| match log_odds.state(i) {
-                        CellState::Unknown => -1,
-                        _ => (100.0 * log_odds.probability(i)).round() as i8,
-                    })
-                    .collect();
-                bag.map(ALGORITHMS[3], frame.time, &g, &lo)?;
+        let last = k + 1 == n;
+        let bag_maps = bag.as_deref_mut().is_some_and(|b| b.map_due(k, n));
+        if bag_maps || (last && setup.export_maps) {
+            let values = occupancy_values([ds_mean.grid(), ds_pp.grid()], &states[2], &log_odds);
+            if let Some(bag) = bag.as_deref_mut().filter(|_| bag_maps) {
+                for (algo, v) in ALGORITHMS.iter().zip(&values) {
+                    bag.map(algo, frame.time, &g, v)?;
+                }
                 bag.cells(frame.time, ds_mean.grid())?;
             }
+            if last && setup.export_maps {
+                export_maps(out, &g, &values, [ds_mean.grid(), ds_pp.grid()])?;
+            }
+        }
+        if let Some(bag) = bag.as_deref_mut() {
+            bag.frame(&frame)?;
         }
         let ego = frame.ego_true.translation.vector;
         let all_points: Vec<_> = clouds.iter().flat_map(|c| c.0.iter().copied()).collect();

@@ -99,6 +99,7 @@ pub fn run_one(
                 render_frames: vec![n / 4, n / 2, 3 * n / 4, n - 1],
                 gif_every: if opts.quick { 3 } else { 5 },
                 poses: Default::default(),
+                export_maps: false,
             };
             Ok(mapping::run(&setup, &out, progress, None)?.0)
         }
