@@ -1,11 +1,12 @@
 //! Criterion benchmark of one two-sensor frame through the DS mapping pipeline: ground
-//! separation + sensor model + Dempster fusion of 2 × ~16,000 returns (of 2 × 28,800 rays)
+//! separation + sensor model + Dempster fusion of 2 × ~16,000 returns (of 2 × 28,944 rays)
 //! of `urban_static` into a 60 m × 60 m grid at 0.1 m, in steady state (the grid already
 //! holds the previous frames). One benchmark per ground separator, and the Bayesian
 //! log-odds baseline on the same labelled points for comparison.
 //!
 //! Targets: ≤ 3 ms per frame with the cubic filter on 2 cores (issue 3); the fault-tolerant
-//! model with σ = 0.2 m ≤ 4× the plain cubic frame measured in the same run (issue 9).
+//! model with σ = 0.2 m ≤ 4× the plain cubic frame measured in the same run (issue 9); the
+//! swept free space (`cubic_swept_free_space`) reported against `cubic` (issue 15).
 //! Run: `cargo bench -p dsgrid-eval --bench fusion`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -69,6 +70,11 @@ fn frames(c: &mut Criterion) {
     config.use_fault_tolerant = true;
     config.fault_tolerant.sigma = 0.2;
     bench_frame("cubic_fault_tolerant_sigma0.2", &config);
+    // The swept free space of the sensor model (issue 15: its cost against `cubic`).
+    config.use_fault_tolerant = false;
+    config.sensor_model.free_space = Some(Default::default());
+    bench_frame("cubic_swept_free_space", &config);
+    config.sensor_model.free_space = None;
     // The sensor models alone on the same labelled scans (no fusion): where the
     // fault-tolerant frame's time goes.
     let cubic = CubicFilter::default();
