@@ -190,21 +190,26 @@ impl Odometry {
                 && r.is_finite()
                 && p.min_height.is_none_or(|h| q.z >= h)
         };
-        let mut frame: Vec<Point3<f64>> = points.iter().copied().filter(|q| usable(q)).collect();
         let timed = times.len() == points.len() && period > 0.0 && !points.is_empty();
         let mean_time = if timed {
             times.iter().sum::<f64>() / times.len() as f64
         } else {
             0.0
         };
-        if p.deskew && timed {
-            frame = points
-                .iter()
-                .zip(times)
-                .filter(|(q, _)| usable(q))
-                .map(|(q, &t)| fraction(&motion, (t - mean_time) / period) * q)
-                .collect();
-        }
+        // One pass: the usable points, each deskewed by its share of the last motion.
+        let deskew = p.deskew && timed;
+        let frame: Vec<Point3<f64>> = points
+            .iter()
+            .enumerate()
+            .filter(|(_, q)| usable(q))
+            .map(|(i, q)| {
+                if deskew {
+                    fraction(&motion, (times[i] - mean_time) / period) * q
+                } else {
+                    *q
+                }
+            })
+            .collect();
         let kept = downsample(&frame, 0.5 * p.voxel_size);
         let source = downsample(&kept, 1.5 * p.voxel_size);
         let mut prediction = self
