@@ -173,13 +173,19 @@ pub fn mount_of(s: &Vlp16) -> Isometry3<f32> {
 }
 
 fn mount_pose(s: &Vlp16) -> Isometry3<f64> {
-    let p = s.position.map(f64::from);
+    mount_from(s.position, [s.roll, s.pitch, s.yaw])
+}
+
+/// A mount in the scenario's sensor syntax — position in metres, roll, pitch and yaw in
+/// degrees — as the pose of the sensor in `base_link` (a recording's sensors use it too).
+pub fn mount_from(position: [f32; 3], [roll, pitch, yaw]: [f32; 3]) -> Isometry3<f64> {
+    let p = position.map(f64::from);
     Isometry3::from_parts(
         Translation3::new(p[0], p[1], p[2]),
         UnitQuaternion::from_euler_angles(
-            f64::from(s.roll).to_radians(),
-            f64::from(s.pitch).to_radians(),
-            f64::from(s.yaw).to_radians(),
+            f64::from(roll).to_radians(),
+            f64::from(pitch).to_radians(),
+            f64::from(yaw).to_radians(),
         ),
     )
 }

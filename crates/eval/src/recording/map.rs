@@ -121,7 +121,7 @@ pub fn scans(loaded: &Loaded) -> Result<Vec<(f64, usize, Vec<VelodynePoint>)>, E
 }
 
 /// The median time between revolutions of the first sensor (0.1 s with fewer than two).
-fn frame_period(scans: &[(f64, usize, Vec<VelodynePoint>)]) -> f64 {
+pub(super) fn frame_period(scans: &[(f64, usize, Vec<VelodynePoint>)]) -> f64 {
     let times: Vec<f64> = scans.iter().filter(|s| s.1 == 0).map(|s| s.0).collect();
     let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
     steps.sort_by(f64::total_cmp);

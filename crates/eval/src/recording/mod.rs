@@ -41,7 +41,7 @@ pub use write::write;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::Isometry3;
 use serde::Deserialize;
 
 use crate::EvalError;
@@ -282,15 +282,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
 
 /// The mount of a recorded sensor.
 pub fn mount(s: &RecordedSensor) -> Isometry3<f64> {
-    let r = |d: f32| f64::from(d).to_radians();
-    Isometry3::from_parts(
-        Translation3::new(
-            f64::from(s.position[0]),
-            f64::from(s.position[1]),
-            f64::from(s.position[2]),
-        ),
-        UnitQuaternion::from_euler_angles(r(s.roll), r(s.pitch), r(s.yaw)),
-    )
+    dsgrid_sim::simulator::mount_from(s.position, [s.roll, s.pitch, s.yaw])
 }
 
 /// Whether `text` is a recording file (its first item is `Recording(`), not a scenario.

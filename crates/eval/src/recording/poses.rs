@@ -182,13 +182,7 @@ impl Poses {
                 "poses: Odometry: the first sensor has no scan".into(),
             ));
         }
-        let mut steps: Vec<f64> = starts.windows(2).map(|w| w[1] - w[0]).collect();
-        steps.sort_by(f64::total_cmp);
-        let period = steps
-            .get(steps.len() / 2)
-            .copied()
-            .filter(|d| *d > 0.0)
-            .unwrap_or(0.1);
+        let period = super::map::frame_period(&scans);
         let mounts: Vec<Isometry3<f64>> =
             loaded.recording.sensors.iter().map(super::mount).collect();
         let mut odometry =
