@@ -110,30 +110,38 @@ pub enum CalibrationError {
     },
 }
 
-impl std::fmt::Display for CalibrationError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl CalibrationError {
+    /// The message with the sensors called by `names` (index 0 and 1) — what
+    /// [`Display`](std::fmt::Display) writes with the names "0" and "1".
+    pub fn describe(&self, names: [&str; 2]) -> String {
+        let name = |sensor: &usize| names.get(*sensor).copied().unwrap_or("?");
         match self {
-            CalibrationError::TooFewPoints { sensor, found, needed } => write!(
-                f,
-                "sensor {sensor}: {found} points, expected at least {needed} (accumulate more frames)"
+            CalibrationError::TooFewPoints { sensor, found, needed } => format!(
+                "sensor {}: {found} points, expected at least {needed} (accumulate more frames)",
+                name(sensor)
             ),
-            CalibrationError::NoGround { sensor, inliers, needed } => write!(
-                f,
-                "sensor {sensor}: no ground plane below the sensor ({inliers} inliers, expected at least {needed}); the vehicle must stand on flat ground"
+            CalibrationError::NoGround { sensor, inliers, needed } => format!(
+                "sensor {}: no ground plane below the sensor ({inliers} inliers, expected at least {needed}); the vehicle must stand on flat ground",
+                name(sensor)
             ),
-            CalibrationError::NoSecondPlane { sensor, inliers, needed } => write!(
-                f,
-                "sensor {sensor}: no second plane besides the ground ({inliers} inliers, expected at least {needed}); a wall must be in view of both sensors"
+            CalibrationError::NoSecondPlane { sensor, inliers, needed } => format!(
+                "sensor {}: no second plane besides the ground ({inliers} inliers, expected at least {needed}); a wall must be in view of both sensors",
+                name(sensor)
             ),
-            CalibrationError::Parallel { sensor, angle_deg, needed_deg } => write!(
-                f,
-                "sensor {sensor}: the second plane is {angle_deg:.1}° from the ground, expected at least {needed_deg}° (a wall, not a second ground)"
+            CalibrationError::Parallel { sensor, angle_deg, needed_deg } => format!(
+                "sensor {}: the second plane is {angle_deg:.1}° from the ground, expected at least {needed_deg}° (a wall, not a second ground)",
+                name(sensor)
             ),
-            CalibrationError::Baseline { baseline, offset } => write!(
-                f,
+            CalibrationError::Baseline { baseline, offset } => format!(
                 "the baseline {baseline:.3} m is shorter than the sensors' offset {offset:.3} m that the planes give; measure the distance between the sensor centres"
             ),
         }
+    }
+}
+
+impl std::fmt::Display for CalibrationError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(["0", "1"]))
     }
 }
 

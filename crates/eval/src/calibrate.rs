@@ -67,13 +67,7 @@ pub fn run(
         side,
         &CalibrationParams::default(),
     )
-    .map_err(|e| {
-        let e = e.to_string();
-        let e = e
-            .replace("sensor 0", &format!("sensor {}", names[0]))
-            .replace("sensor 1", &format!("sensor {}", names[1]));
-        bad(input, e)
-    })?;
+    .map_err(|e| bad(input, e.describe([&names[0], &names[1]])))?;
     let refined = dsgrid_align::refine::refine(&calibration, [&clouds[0], &clouds[1]]);
     Ok(CalibrationRun {
         names,
