@@ -213,10 +213,29 @@ impl RunBag {
 
     /// The DS grid's observed cells on `/cells`.
     pub fn cells(&mut self, time: f64, grid: &EvidentialGrid) -> Result<(), EvalError> {
+        self.layers("/cells", time, grid, None)
+    }
+
+    /// The cell layers of `grid` on `topic`: x y z m_occupied m_free per cell with evidence,
+    /// and with `velocities` also vx vy dynamic_mass (0 where the cell is not dynamic; a
+    /// dynamic cell is kept whatever its evidence).
+    fn layers(
+        &mut self,
+        topic: &'static str,
+        time: f64,
+        grid: &EvidentialGrid,
+        velocities: Option<&[CellVelocity]>,
+    ) -> Result<(), EvalError> {
         let g = *grid.geometry();
+        let velocity: std::collections::HashMap<u32, &CellVelocity> = velocities
+            .unwrap_or_default()
+            .iter()
+            .map(|c| (c.index, c))
+            .collect();
         let mut values = Vec::new();
         grid.for_each_observed(|i, m| {
-            if m.occupied + m.free < LAYER_MIN_MASS {
+            let v = velocity.get(&(i as u32));
+            if v.is_none() && m.occupied + m.free < LAYER_MIN_MASS {
                 return;
             }
             let (x, y) = g.center_of(i % g.width, i / g.width);
@@ -227,17 +246,36 @@ impl RunBag {
                 m.occupied as f32,
                 m.free as f32,
             ]);
+            if velocities.is_some() {
+                let (vx, vy, dm) =
+                    v.map_or((0.0, 0.0, 0.0), |v| (v.mean[0], v.mean[1], v.dynamic_mass));
+                values.extend([vx as f32, vy as f32, dm as f32]);
+            }
         });
-        let names = ["x", "y", "z", "m_occupied", "m_free"];
+        let names: &[&str] = if velocities.is_some() {
+            &[
+                "x",
+                "y",
+                "z",
+                "m_occupied",
+                "m_free",
+                "vx",
+                "vy",
+                "dynamic_mass",
+            ]
+        } else {
+            &["x", "y", "z", "m_occupied", "m_free"]
+        };
         let c = self.channel(
-            "/cells",
+            topic,
             "sensor_msgs/msg/PointCloud2",
             ros2::point_cloud2_schema,
         )?;
+        let stamp = (self.stamp)(time);
         self.write(
             c,
             time,
-            &ros2::point_cloud2_f32((self.stamp)(time), "map", &names, &values),
+            &ros2::point_cloud2_f32(stamp, "map", names, &values),
         )
     }
 
@@ -331,48 +369,7 @@ impl RunBag {
         if !layers {
             return Ok(());
         }
-        let velocity: std::collections::HashMap<u32, &CellVelocity> =
-            cells.iter().map(|c| (c.index, c)).collect();
-        let mut values = Vec::new();
-        grid.for_each_observed(|i, m| {
-            let v = velocity.get(&(i as u32));
-            if v.is_none() && m.occupied + m.free < LAYER_MIN_MASS {
-                return;
-            }
-            let (x, y) = g.center_of(i % g.width, i / g.width);
-            let (vx, vy, dm) =
-                v.map_or((0.0, 0.0, 0.0), |v| (v.mean[0], v.mean[1], v.dynamic_mass));
-            values.extend([
-                x as f32,
-                y as f32,
-                LAYER_Z_M,
-                m.occupied as f32,
-                m.free as f32,
-                vx as f32,
-                vy as f32,
-                dm as f32,
-            ]);
-        });
-        let names = [
-            "x",
-            "y",
-            "z",
-            "m_occupied",
-            "m_free",
-            "vx",
-            "vy",
-            "dynamic_mass",
-        ];
-        let c = self.channel(
-            "/tracking/cells",
-            "sensor_msgs/msg/PointCloud2",
-            ros2::point_cloud2_schema,
-        )?;
-        self.write(
-            c,
-            time,
-            &ros2::point_cloud2_f32(stamp, "map", &names, &values),
-        )
+        self.layers("/tracking/cells", time, grid, Some(cells))
     }
 
     /// Writes the summary and renames the bag into place.
