@@ -28,6 +28,27 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Messages per topic of a bag.
+fn bag_topics(path: &Path) -> std::collections::BTreeMap<String, usize> {
+    let bag = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut topics = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bag).unwrap() {
+        *topics.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
+    }
+    topics
+}
+
+/// The number printed right after `key` in `text`.
+fn number_after(text: &str, key: &str) -> f64 {
+    let at = text.find(key).unwrap_or_else(|| panic!("{key} in {text}")) + key.len();
+    text[at..]
+        .split(|c: char| c != '.' && c != '-' && !c.is_ascii_digit())
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|e| panic!("{key} in {text}: {e}"))
+}
+
 #[test]
 fn check_accepts_every_bundled_scenario() {
     let files: Vec<String> = std::fs::read_dir(repo("scenarios"))
@@ -221,11 +242,8 @@ fn run_tracks_the_movers_of_a_dynamic_scenario() {
     assert!(out.status.success(), "{}", stderr(&out));
     // The run's bag: clouds and poses per frame, four maps once a second and at the end, the
     // tracker's markers per frame (scripts/check_run_bag.py checks the contents in CI).
+    let topics = bag_topics(&dir.join("bag/run.mcap"));
     let bag = std::fs::read(dir.join("bag/run.mcap")).unwrap();
-    let mut topics = std::collections::BTreeMap::<String, usize>::new();
-    for m in mcap::MessageStream::new(&bag).unwrap() {
-        *topics.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
-    }
     for (topic, n) in [
         ("/tf", 25),
         ("/map/ds_mean", 4),
@@ -705,11 +723,7 @@ fn run_tracks_a_recording_and_writes_its_bag() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("tracking.csv"), "{report}");
     // The bag: the recorded clouds and poses, the DS map and the tracker's markers.
-    let bag = std::fs::read(out.join("bag/run.mcap")).unwrap();
-    let mut topics = std::collections::BTreeMap::<String, usize>::new();
-    for m in mcap::MessageStream::new(&bag).unwrap() {
-        *topics.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
-    }
+    let topics = bag_topics(&out.join("bag/run.mcap"));
     let frames = topics["/tf"];
     assert!((24..=26).contains(&frames), "{topics:?}");
     for (topic, n) in [
@@ -738,17 +752,8 @@ fn calibrate_recovers_the_rig_and_names_a_missing_wall() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout).to_string();
-    let number_after = |key: &str| -> f64 {
-        let at = text.find(key).unwrap_or_else(|| panic!("{key} in {text}")) + key.len();
-        text[at..]
-            .split(|c: char| c != '.' && c != '-' && !c.is_ascii_digit())
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap()
-    };
-    assert!(number_after("rotation error ") < 0.1, "{text}");
-    assert!(number_after("translation error ") < 2.0, "{text}");
+    assert!(number_after(&text, "rotation error ") < 0.1, "{text}");
+    assert!(number_after(&text, "translation error ") < 2.0, "{text}");
     let mounts = std::fs::read_to_string(out.join("mounts.ron")).unwrap();
     assert!(
         mounts.contains("(name: \"front_left\", position: (") && mounts.contains("yaw: -20.0"),
@@ -797,9 +802,10 @@ fn run_maps_with_odometry_poses() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout).to_string();
-    let key = "poses (odometry): RMS position error against the truth, m: ";
-    let at = text.find(key).unwrap_or_else(|| panic!("{text}")) + key.len();
-    let rms: f64 = text[at..].lines().next().unwrap().parse().unwrap();
+    let rms = number_after(
+        &text,
+        "poses (odometry): RMS position error against the truth, m: ",
+    );
     // 3 s of driving (6.9 m) tracked above the ground (measured 0.13 m RMS).
     assert!(rms < 0.25, "{rms}");
     let o = dsgrid(&[
@@ -848,12 +854,8 @@ fn calibrate_reads_a_recording() {
     let o = dsgrid(&["calibrate", rec.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout).to_string();
-    let key = "rotation error ";
-    let at = text.find(key).unwrap() + key.len();
-    let rot: f64 = text[at..].split('°').next().unwrap().parse().unwrap();
-    let key = "translation error ";
-    let at = text.find(key).unwrap() + key.len();
-    let tr: f64 = text[at..].split(' ').next().unwrap().parse().unwrap();
+    let rot = number_after(&text, "rotation error ");
+    let tr = number_after(&text, "translation error ");
     // 2 mm distances and 0.01° azimuths: as on the scenario, to a tenth of a degree and cm.
     assert!(rot < 0.1 && tr < 1.0, "{text}");
     let _ = std::fs::remove_dir_all(&dir);
