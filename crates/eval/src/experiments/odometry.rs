@@ -181,7 +181,14 @@ pub fn run(
             .expect("listed");
         for k in 0..n {
             let frame = sim.frame(k);
-            let above = crate::poses::base_link_cloud(&frame, None)
+            // Each sensor's cloud and both together, once per frame for all variants.
+            let clouds: Vec<_> = (0..frame.scans.len())
+                .map(Some)
+                .chain([None])
+                .map(|only| crate::poses::base_link_cloud(&frame, only))
+                .collect();
+            let cloud_of = |sensor: Option<usize>| &clouds[sensor.unwrap_or(frame.scans.len())];
+            let above = cloud_of(None)
                 .0
                 .iter()
                 .any(|p| p.z >= crate::poses::ODOMETRY_MIN_HEIGHT_M);
@@ -189,9 +196,9 @@ pub fn run(
             let true_pose = frame.ego_true.cast::<f64>();
             truth.push(true_pose);
             for (v, (odo, t)) in variants.iter().zip(odometries.iter_mut().zip(&mut spent)) {
-                let (points, times) = crate::poses::base_link_cloud(&frame, v.sensor);
+                let (points, times) = cloud_of(v.sensor);
                 let t0 = std::time::Instant::now();
-                odo.register(&points, &times, period);
+                odo.register(points, times, period);
                 *t += t0.elapsed();
             }
             if let Some(maps) = maps.as_mut() {
