@@ -460,6 +460,22 @@ mod tests {
         let r = refined.relative();
         assert!(r.rotation.angle_to(&want.rotation).to_degrees() < 0.3);
         assert!((r.translation.vector - want.translation.vector).norm() < 0.02);
+        // From a start 1° and 5 cm off it comes back: rotation and the offsets the ground
+        // and the wall observe.
+        let off = Isometry3::from_parts(
+            Translation3::new(0.03, 0.0, 0.04),
+            UnitQuaternion::from_euler_angles(
+                0.6f64.to_radians(),
+                -0.5f64.to_radians(),
+                0.6f64.to_radians(),
+            ),
+        );
+        let start = want * off;
+        let before = start.rotation.angle_to(&want.rotation).to_degrees();
+        let back = crate::refine::refine_relative([&clouds[0], &clouds[1]], &start);
+        let after = back.rotation.angle_to(&want.rotation).to_degrees();
+        assert!(before > 0.9 && after < 0.1, "{before}° → {after}°");
+        assert!((back.translation.vector.z - want.translation.vector.z).abs() < 0.01);
         // The mirror image on the other side.
         let left = calibrate(
             [&clouds[0], &clouds[1]],
