@@ -233,7 +233,7 @@ pub fn run(
         for (i, scan) in fr.scans.iter().enumerate() {
             for (m, mount) in maps
                 .iter_mut()
-                .zip([urban_mounts[i], urban_mounts[i] * offsets[i.min(1)]])
+                .zip([urban_mounts[i], urban_mounts[i] * offsets[i]])
             {
                 let pose = (ego * mount).cast::<f32>();
                 let world: Vec<Point3<f32>> =

@@ -253,6 +253,9 @@ pub fn run(
         let pose = source.pose(&frame);
         pose_sse +=
             f64::from((pose.translation.vector - frame.ego_true.translation.vector).norm_squared());
+        // The estimate keeps the simulator's own placement (each scan's estimated sensor
+        // pose, bit for bit what every experiment's CSVs were made with); another source
+        // places the scans through the mounts.
         let placed = match setup.poses {
             crate::poses::PoseChoice::Estimate => bridge::estimated_scans(&frame),
             _ => crate::poses::scans_with_pose(&frame, &pose),
