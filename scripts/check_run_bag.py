@@ -5,8 +5,7 @@ against the run's own CSVs:
 
 - /map/<algorithm> (nav_msgs/OccupancyGrid): one per second and at the last frame; size and
   resolution those of the run's grid; per map the unknown (-1) and occupied (> 50) cells are
-  those the run's confusion.csv counts for that algorithm at that frame (a DS value of
-  exactly 50 may be either: issue 16's export boundary);
+  those the run's confusion.csv counts for that algorithm at that frame;
 - /cells and /tracking/cells (PointCloud2): cell centres on the map's lattice, masses in
   [0, 1] with m(O) + m(F) <= 1; the tracker's dynamic cells are the arrows of the same frame;
 - /tracking/velocities and /tracking/clusters (MarkerArray): one per frame, arrows of two
@@ -86,13 +85,9 @@ def main(folder, name):
             if v.min() < -1 or v.max() > 100:
                 fail(f"{bag}: /map/{a} frame {k}: values outside -1..100")
             occ, unk = counts[k][a]
-            lo, hi = int((v > 50).sum()), int((v >= 50).sum())
-            if a.startswith("ds_"):
-                ok = lo <= occ <= hi
-            else:
-                ok = lo == occ
-            if not ok or int((v == -1).sum()) != unk:
-                fail(f"{bag}: /map/{a} frame {k}: {lo}–{hi} occupied and {(v == -1).sum()} unknown "
+            lo = int((v > 50).sum())
+            if lo != occ or int((v == -1).sum()) != unk:
+                fail(f"{bag}: /map/{a} frame {k}: {lo} occupied and {(v == -1).sum()} unknown "
                      f"cells; confusion.csv counts {occ} and {unk}")
         if stamps[-1] != n - 1 or stamps[0] != 0 or len(stamps) < min(n, 2):
             fail(f"{bag}: /map/{a} at frames {stamps} (expected 0, one per second, {n - 1})")

@@ -8,19 +8,27 @@ use crate::grid::GridGeometry;
 use crate::mass::{CellState, Mass};
 use crate::FusionError;
 
-/// nav_msgs/OccupancyGrid value of a mass: −1 when UNK, else 100 · m(O) / (m(O) + m(F)).
+/// nav_msgs/OccupancyGrid value of a mass: −1 when UNK, else 100 · m(O) / (m(O) + m(F))
+/// rounded, kept on its state's side of [`state_of_value`]'s threshold: an OCC cell is at
+/// least 51 (m(O) just above m(F) would round to 50, which reads as EMP), an EMP cell at
+/// most 50 (it is already: m(F) > m(O) gives less than 50 before rounding).
 pub fn occupancy_value(m: &Mass) -> i8 {
+    let ratio = || (100.0 * m.occupied / (m.occupied + m.free)).round() as i8;
     match m.state() {
         CellState::Unknown => -1,
-        _ => (100.0 * m.occupied / (m.occupied + m.free)).round() as i8,
+        CellState::Occupied => ratio().max(OCCUPIED_MIN),
+        CellState::Empty => ratio().min(OCCUPIED_MIN - 1),
     }
 }
+
+/// The smallest nav_msgs value [`state_of_value`] reads as occupied.
+pub const OCCUPIED_MIN: i8 = 51;
 
 /// State of a nav_msgs/OccupancyGrid value as exported by [`occupancy_value`].
 pub fn state_of_value(v: i8) -> CellState {
     match v {
         v if v < 0 => CellState::Unknown,
-        v if v > 50 => CellState::Occupied,
+        v if v >= OCCUPIED_MIN => CellState::Occupied,
         _ => CellState::Empty,
     }
 }

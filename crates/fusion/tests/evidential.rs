@@ -138,8 +138,9 @@ fn occupancy_grid_and_map_server_export_round_trip() {
         let mass = match i % 7 {
             0 => Mass::occupied(0.9),
             1 => Mass::free(0.8),
-            2 => Mass::new(0.3, 0.35), // EMP, a close call
-            3 => Mass::new(0.2, 0.1),  // UNK
+            2 => Mass::new(0.45, 0.451), // EMP, a close call: 100 m(O)/(m(O)+m(F)) ≈ 49.9
+            3 => Mass::new(0.2, 0.1),    // UNK
+            4 => Mass::new(0.451, 0.45), // OCC, a close call: ≈ 50.06 rounds to 50
             _ => continue,
         };
         z.push(CellMass { index: i, mass });
@@ -151,12 +152,11 @@ fn occupancy_grid_and_map_server_export_round_trip() {
     for (i, &v) in og.iter().enumerate() {
         let state = grid.state_at(i);
         assert_eq!(state_of_value(v), state, "cell {i}: value {v}");
-        if state == CellState::Occupied {
-            assert_eq!(v, 100);
-        }
     }
+    assert_eq!(og[0], 100);
     assert_eq!(og[1], 0);
-    assert_eq!(og[4], -1);
+    assert_eq!((og[2], og[4]), (50, 51));
+    assert_eq!(og[5], -1);
     let dir = std::env::temp_dir().join(format!("dsgrid-map-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let stem = dir.join("map");
@@ -241,7 +241,7 @@ proptest! {
 }
 
 /// The nav_msgs values of a few masses, and the value ↔ state boundaries as the readers
-/// take them (the boundary defect near m(O) ≈ m(F) is issue 16's).
+/// take them; the exported value reads back as the cell's state at every boundary.
 #[test]
 fn occupancy_values_and_their_states() {
     use dsgrid_fusion::map_server::occupancy_value;
@@ -259,6 +259,43 @@ fn occupancy_values_and_their_states() {
     assert_eq!(state_of_value(50), CellState::Empty);
     assert_eq!(state_of_value(51), CellState::Occupied);
     assert_eq!(state_of_value(100), CellState::Occupied);
+    // The boundaries: m(O) ≈ m(F) on both sides, m(F) ≈ m(Ω), m(O) ≈ m(Ω), ties.
+    let cases = [
+        (m(0.4, 0.399), CellState::Occupied, 51),
+        (m(0.399, 0.4), CellState::Empty, 50),
+        (m(0.4, 0.4), CellState::Unknown, -1),
+        (m(0.34, 0.331), CellState::Occupied, 51),
+        (m(0.0, 0.5 + 1e-9), CellState::Empty, 0),
+        (m(0.0, 0.5), CellState::Unknown, -1),
+        (m(0.5 + 1e-9, 0.0), CellState::Occupied, 100),
+        (m(0.2, 0.4), CellState::Unknown, -1),
+        (m(0.2, 0.4001), CellState::Empty, 33),
+        (m(0.004, 0.996), CellState::Empty, 0),
+        (m(0.996, 0.004), CellState::Occupied, 100),
+        (m(0.505, 0.495), CellState::Occupied, 51),
+        (m(0.495, 0.505), CellState::Empty, 50),
+    ];
+    for (mass, state, value) in cases {
+        assert_eq!(mass.state(), state, "{mass:?}");
+        assert_eq!(occupancy_value(&mass), value, "{mass:?}");
+        assert_eq!(state_of_value(occupancy_value(&mass)), state, "{mass:?}");
+    }
+}
+
+proptest::proptest! {
+    /// Any mass: its exported value reads back as its state.
+    #[test]
+    fn exported_value_reads_back_as_the_state(o in 0.0f64..1.0, f in 0.0f64..1.0, near in 0usize..3) {
+        use dsgrid_fusion::map_server::occupancy_value;
+        // Half the cases near a boundary: m(F) within 1e-3 of m(O) or of m(Ω).
+        let f = match near {
+            0 => f * (1.0 - o),
+            1 => (o + (f - 0.5) * 2e-3).clamp(0.0, 1.0 - o),
+            _ => ((1.0 - o) / 2.0 + (f - 0.5) * 2e-3).clamp(0.0, 1.0 - o),
+        };
+        let mass = Mass::new(o, f);
+        proptest::prop_assert_eq!(state_of_value(occupancy_value(&mass)), mass.state());
+    }
 }
 
 /// Malformed or edge-case map_server pairs: clear errors, never a panic; pixels exactly at
