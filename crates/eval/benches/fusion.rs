@@ -6,12 +6,14 @@
 //!
 //! Targets: ≤ 3 ms per frame with the cubic filter on 2 cores (issue 3); the fault-tolerant
 //! model with σ = 0.2 m ≤ 4× the plain cubic frame measured in the same run (issue 9); the
-//! swept free space (`cubic_swept_free_space`) reported against `cubic` (issue 15).
+//! swept free space (`cubic_swept_free_space`) reported against `cubic`, and the log-odds
+//! grid's clearing along every beam (`log_odds_cubic_beams`, OctoMap's model) and along
+//! the DS sweep (`log_odds_cubic_swept`) against `log_odds_cubic` (issue 15).
 //! Run: `cargo bench -p dsgrid-eval --bench fusion`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dsgrid_eval::{bridge, scenarios};
-use dsgrid_fusion::baseline::LogOddsGrid;
+use dsgrid_fusion::baseline::{LogOddsGrid, LogOddsParams, Misses};
 use dsgrid_fusion::ground::{CubicFilter, GroundMethod, GroundSeparator, Label};
 use dsgrid_fusion::sensor_model::{self, ScanInput, SensorModel};
 use dsgrid_fusion::{Pipeline, PipelineConfig};
@@ -114,16 +116,34 @@ fn frames(c: &mut Criterion) {
         });
     }
     config.use_fault_tolerant = false;
-    let mut log_odds = LogOddsGrid::new(geometry, config.log_odds);
+    // The log-odds grid on the same points: ground cells only (the DS model's
+    // information), OctoMap's clearing along every beam, the DS model's swept free space.
     let mut labels = Vec::new();
-    group.bench_function("log_odds_cubic", |b| {
-        b.iter(|| {
-            for (pts, _) in &clouds[10] {
-                cubic.separate(pts, &mut labels);
-                log_odds.update(pts, &labels);
-            }
-        })
-    });
+    for (name, misses) in [
+        ("log_odds_cubic", Misses::Cells),
+        ("log_odds_cubic_beams", Misses::Beams),
+        ("log_odds_cubic_swept", Misses::Swept(Default::default())),
+    ] {
+        let params = LogOddsParams {
+            misses,
+            ..config.log_odds
+        };
+        let mut log_odds = LogOddsGrid::new(geometry, params);
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                for (pts, origin) in &clouds[10] {
+                    cubic.separate(pts, &mut labels);
+                    log_odds.update(&ScanInput {
+                        points: pts,
+                        labels: &labels,
+                        origins: origin,
+                        ground_z: 0.0,
+                    });
+                }
+                log_odds.end_cycle();
+            })
+        });
+    }
     group.finish();
 }
 

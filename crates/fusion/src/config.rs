@@ -388,6 +388,15 @@ impl PipelineConfig {
             "a probability in (0.5, 1)",
             lo.p_max,
         )?;
+        r.check(
+            lo.forgetting > 0.0 && lo.forgetting <= 1.0,
+            "log_odds.forgetting",
+            "a fraction kept per cycle in (0, 1]",
+            lo.forgetting,
+        )?;
+        if let crate::baseline::Misses::Swept(fs) = &lo.misses {
+            r.free_space(fs, "log_odds.misses.Swept")?;
+        }
         r.positive(
             f64::from(self.zdiff_detector.lambda),
             "zdiff_detector.lambda",
@@ -468,6 +477,9 @@ mod tests {
             ("(decay: (beta: NaN))", "decay.beta: expected a value in (0, 1], found NaN"),
             ("(ground: (ransac: (iterations: 1000000000000)))", "ground.ransac.iterations: expected a count in 1..=100000, found 1e12"),
             ("(sensor_model: (free_space: Some((azimuth_bins: 0))))", "sensor_model.free_space.azimuth_bins: expected a count in 1..=100000, found 0"),
+            ("(log_odds: (forgetting: 0))", "log_odds.forgetting: expected a fraction kept per cycle in (0, 1], found 0"),
+            ("(log_odds: (forgetting: 1.5))", "log_odds.forgetting: expected a fraction kept per cycle in (0, 1], found 1.5"),
+            ("(log_odds: (misses: Swept((margin: -1))))", "log_odds.misses.Swept.margin: expected a distance in [0, 10] m, found -1"),
             ("(sensor_model: (free_space: Some((margin: NaN))))", "sensor_model.free_space.margin: expected a distance in [0, 10] m, found NaN"),
             ("(sensor_model: (free_space: Some((min_range: 50, max_range: 10))))", "sensor_model.free_space.max_range: expected a distance in (min_range = 50, 200] m, found 10"),
             ("(ground: (ransac: (iterations: 7.5)))", "this field takes a whole number"),

@@ -49,6 +49,7 @@ pub mod baseline;
 pub mod cell_mass;
 pub mod cluster;
 pub mod config;
+pub mod decision;
 mod error;
 pub mod evidential;
 pub mod grid;

@@ -265,10 +265,16 @@ pub fn run(
             ds_mean.add_scan(points, origin);
             ds_pp.add_scan(points, origin);
             cubic.separate(points, &mut labels);
-            log_odds.update(points, &labels);
+            log_odds.update(&dsgrid_fusion::sensor_model::ScanInput {
+                points,
+                labels: &labels,
+                origins: origin,
+                ground_z: band.ground_z,
+            });
         }
         ds_mean.end_cycle();
         ds_pp.end_cycle();
+        log_odds.end_cycle();
         let refs: Vec<&[nalgebra::Point3<f32>]> = clouds.iter().map(|c| c.0.as_slice()).collect();
         let mut zd = vec![CellState::Empty; g.len()];
         for i in zdiff.detect(&refs, &g) {

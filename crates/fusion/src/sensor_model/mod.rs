@@ -51,7 +51,8 @@ pub struct ScanInput<'a> {
 }
 
 impl ScanInput<'_> {
-    fn origin(&self, i: usize) -> &Point3<f32> {
+    /// The laser origin of point `i`: its own, or the scan's single origin.
+    pub fn origin(&self, i: usize) -> &Point3<f32> {
         if self.origins.len() == self.points.len() {
             &self.origins[i]
         } else {
