@@ -204,7 +204,7 @@ fn run_maps_a_small_scenario_end_to_end() {
         assert!(run.join(f).exists(), "{f} missing");
     }
     let confusion = std::fs::read_to_string(run.join("confusion.csv")).unwrap();
-    assert_eq!(confusion.lines().count(), 1 + 15 * 2 * 4);
+    assert_eq!(confusion.lines().count(), 1 + 15 * 2 * 5);
     let summary = std::fs::read_to_string(run.join("summary.csv")).unwrap();
     // The DS grid found some of the cars (analytic truth OCC read as OCC).
     let ds = summary
@@ -217,7 +217,7 @@ fn run_maps_a_small_scenario_end_to_end() {
         .unwrap()
         .contains("small_street/fig4_3_thesis_truth.png"));
     // The maps users take away: map_server pairs and NumPy arrays per algorithm.
-    for algo in ["ds_mean", "ds_per_point", "zdiff", "log_odds"] {
+    for algo in ["ds_mean", "ds_per_point", "zdiff", "log_odds", "octomap"] {
         for suffix in [".pgm", ".yaml", "_occupancy.npy"] {
             let f = dir.join(format!("small_street/maps/{algo}{suffix}"));
             assert!(f.is_file(), "{}", f.display());

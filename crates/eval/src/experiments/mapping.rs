@@ -1,9 +1,10 @@
-//! Static mapping comparison (thesis §4.1, Fig. 4.3): one drive, four algorithms fed from
+//! Static mapping comparison (thesis §4.1, Fig. 4.3): one drive, five algorithms fed from
 //! the same cubic-filtered points — DS with α_MD `mean`, DS with α_MD `per_point`, the
-//! Z-difference detector and the Bayesian log-odds grid — scored per frame against the
-//! thesis-style truth (noise-free ideal fusion) and the analytic truth (scene geometry).
+//! Z-difference detector, the Bayesian log-odds grid and the same grid clearing every
+//! beam's path as OctoMap does — scored per frame against the thesis-style truth
+//! (noise-free ideal fusion) and the analytic truth (scene geometry).
 
-use dsgrid_fusion::baseline::{LogOddsGrid, ZDiffDetector};
+use dsgrid_fusion::baseline::{LogOddsGrid, OctoMapGrid, ZDiffDetector};
 use dsgrid_fusion::ground::{CubicFilter, GroundSeparator};
 use dsgrid_fusion::sensor_model::AlphaMdMode;
 use dsgrid_fusion::{CellState, GridGeometry, Pipeline, PipelineConfig};
@@ -17,7 +18,10 @@ use crate::truth::{analytic, analytic_static, IdealFusion};
 use crate::{bridge, EvalError};
 
 /// The algorithms compared, in table order.
-pub const ALGORITHMS: [&str; 4] = ["ds_mean", "ds_per_point", "zdiff", "log_odds"];
+pub const ALGORITHMS: [&str; ALGORITHM_COUNT] =
+    ["ds_mean", "ds_per_point", "zdiff", "log_odds", "octomap"];
+/// How many algorithms are compared.
+pub const ALGORITHM_COUNT: usize = 5;
 /// The truths, in table order.
 pub const TRUTHS: [&str; 2] = ["thesis", "analytic"];
 
@@ -44,12 +48,18 @@ pub struct MappingSetup {
 
 /// Every algorithm's map as nav_msgs/OccupancyGrid values (row-major from the origin cell),
 /// in [`ALGORITHMS`] order: the DS grids as their map_server export, the Z-difference
-/// detector 100 / 0, the log-odds grid its probability in percent (−1 never observed).
+/// detector 100 / 0, the log-odds grids their probability in percent (−1 never observed).
 pub fn occupancy_values(
     ds: [&dsgrid_fusion::EvidentialGrid; 2],
     zdiff: &[CellState],
     log_odds: &LogOddsGrid,
-) -> [Vec<i8>; 4] {
+    octomap: &OctoMapGrid,
+) -> [Vec<i8>; ALGORITHM_COUNT] {
+    let percent = |state: &dyn Fn(usize) -> CellState, p: &dyn Fn(usize) -> f64| -> Vec<i8> {
+        (0..zdiff.len())
+            .map(|i| log_odds_value(state(i), p(i)))
+            .collect()
+    };
     [
         ds[0].to_occupancy_grid(),
         ds[1].to_occupancy_grid(),
@@ -57,13 +67,21 @@ pub fn occupancy_values(
             .iter()
             .map(|s| if *s == CellState::Occupied { 100 } else { 0 })
             .collect(),
-        (0..zdiff.len())
-            .map(|i| match log_odds.state(i) {
-                CellState::Unknown => -1,
-                _ => (100.0 * log_odds.probability(i)).round() as i8,
-            })
-            .collect(),
+        percent(&|i| log_odds.state(i), &|i| log_odds.probability(i)),
+        percent(&|i| octomap.state(i), &|i| octomap.probability(i)),
     ]
+}
+
+/// A log-odds cell as a nav_msgs value: −1 unobserved, else its probability in percent,
+/// kept on its state's side of 50 as the DS export is
+/// ([`dsgrid_fusion::map_server::occupancy_value`]).
+fn log_odds_value(state: CellState, p: f64) -> i8 {
+    let v = (100.0 * p).round() as i8;
+    match state {
+        CellState::Unknown => -1,
+        CellState::Occupied => v.max(dsgrid_fusion::map_server::OCCUPIED_MIN),
+        CellState::Empty => v.min(dsgrid_fusion::map_server::OCCUPIED_MIN - 1),
+    }
 }
 
 /// Writes the final maps into `out/maps/`: per algorithm `ALG.pgm` + `ALG.yaml` (ROS
@@ -73,7 +91,7 @@ pub fn occupancy_values(
 pub fn export_maps(
     out: &OutDir,
     g: &GridGeometry,
-    values: &[Vec<i8>; 4],
+    values: &[Vec<i8>; ALGORITHM_COUNT],
     ds: [&dsgrid_fusion::EvidentialGrid; 2],
 ) -> Result<(), EvalError> {
     let dir = out.path("maps");
@@ -121,7 +139,7 @@ pub struct MappingResult {
     /// Frame times in seconds.
     pub times: Vec<f64>,
     /// `confusion[frame][truth][algorithm]`.
-    pub confusion: Vec<[[Confusion; 4]; 2]>,
+    pub confusion: Vec<[[Confusion; ALGORITHM_COUNT]; 2]>,
     /// Cell area in m².
     pub cell_area: f64,
 }
@@ -174,7 +192,8 @@ pub mod margin {
     pub const POSE_ERROR: f64 = 5.0;
 }
 
-/// A geometry that covers the scenario's objects and ego path with a margin ([`margin`]).
+/// A geometry that covers the scenario's objects and ego path with a margin ([`margin`]),
+/// its origin at a multiple of the resolution.
 pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeometry {
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     let mut grow = |x: f64, y: f64| {
@@ -197,13 +216,18 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
             );
         }
     }
-    GridGeometry::centered(
+    let mut g = GridGeometry::centered(
         (x0 + x1) / 2.0,
         (y0 + y1) / 2.0,
         (x1 - x0) + 2.0 * margin,
         (y1 - y0) + 2.0 * margin,
         resolution,
-    )
+    );
+    // Cell borders at multiples of the resolution, as OctoMap's voxel keys and most map
+    // tools have them (the shift is less than a cell; the margin absorbs it).
+    g.origin_x = (g.origin_x / resolution).floor() * resolution;
+    g.origin_y = (g.origin_y / resolution).floor() * resolution;
+    g
 }
 
 /// Runs the comparison and writes its folder: `confusion.csv`, `summary.csv`, the four
@@ -229,6 +253,7 @@ pub fn run(
     let mut ds_mean = Pipeline::new(&config, g);
     let mut ds_pp = Pipeline::new(&per_point, g);
     let mut log_odds = LogOddsGrid::new(g, config.log_odds);
+    let mut octomap = OctoMapGrid::new(g, &config.ground.band, &config.log_odds);
     let zdiff = ZDiffDetector {
         params: config.zdiff_detector,
         band: config.ground.band,
@@ -265,12 +290,14 @@ pub fn run(
             ds_mean.add_scan(points, origin);
             ds_pp.add_scan(points, origin);
             cubic.separate(points, &mut labels);
-            log_odds.update(&dsgrid_fusion::sensor_model::ScanInput {
+            let scan = dsgrid_fusion::sensor_model::ScanInput {
                 points,
                 labels: &labels,
                 origins: origin,
                 ground_z: band.ground_z,
-            });
+            };
+            log_odds.update(&scan);
+            octomap.update(&scan);
         }
         ds_mean.end_cycle();
         ds_pp.end_cycle();
@@ -281,12 +308,13 @@ pub fn run(
             zd[i as usize] = CellState::Occupied;
         }
         let lo: Vec<CellState> = (0..g.len()).map(|i| log_odds.state(i)).collect();
-        let states = [ds_states(ds_mean.grid()), ds_states(ds_pp.grid()), zd, lo];
+        let om: Vec<CellState> = (0..g.len()).map(|i| octomap.state(i)).collect();
+        let states = [ds_states(ds_mean.grid()), ds_states(ds_pp.grid()), zd, lo, om];
         let truths = [
             ideal.step(k),
             analytic(&sim, &static_truth, &band, &g, frame.time),
         ];
-        let mut row = [[Confusion::default(); 4]; 2];
+        let mut row = [[Confusion::default(); ALGORITHM_COUNT]; 2];
         for (t, truth) in truths.iter().enumerate() {
             for (a, s) in states.iter().enumerate() {
                 row[t][a] = Confusion::of(truth, s);
@@ -297,7 +325,12 @@ pub fn run(
         let last = k + 1 == n;
         let bag_maps = bag.as_deref_mut().is_some_and(|b| b.map_due(k, n));
         if bag_maps || (last && setup.export_maps) {
-            let values = occupancy_values([ds_mean.grid(), ds_pp.grid()], &states[2], &log_odds);
+            let values = occupancy_values(
+                [ds_mean.grid(), ds_pp.grid()],
+                &states[2],
+                &log_odds,
+                &octomap,
+            );
             if let Some(bag) = bag.as_deref_mut().filter(|_| bag_maps) {
                 for (algo, v) in ALGORITHMS.iter().zip(&values) {
                     bag.map(algo, frame.time, &g, v)?;
@@ -437,11 +470,12 @@ fn write_tables(r: &MappingResult, out: &OutDir) -> Result<(), EvalError> {
     )
 }
 
-const LABELS: [&str; 4] = [
+const LABELS: [&str; ALGORITHM_COUNT] = [
     "DS (α_MD mean)",
     "DS (α_MD per point)",
     "Z-difference",
     "log-odds",
+    "OctoMap (voxels of the band)",
 ];
 
 fn figures(
@@ -468,7 +502,7 @@ fn figures(
                 title: format!("{title} ({truth} truth)"),
                 x_label: "time (s)".into(),
                 y_label: "cells".into(),
-                series: (0..4)
+                series: (0..ALGORITHM_COUNT)
                     .map(|a| Series {
                         label: LABELS[a].into(),
                         points: r

@@ -59,7 +59,8 @@ impl Default for LogOddsParams {
     }
 }
 
-fn logit(p: f64) -> f64 {
+/// logit(p) = ln(p / (1 − p)).
+pub(crate) fn logit(p: f64) -> f64 {
     (p / (1.0 - p)).ln()
 }
 

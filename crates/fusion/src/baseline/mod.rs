@@ -12,12 +12,18 @@
 //!   points land in (the DS model's information), OctoMap's clearing along each beam
 //!   ([`beam::cells_before`]), or the DS model's swept free space; [`LogOddsParams::forgetting`]
 //!   gives it the DS grid's decay.
+//! - [`OctoMapGrid`] — OctoMap itself: the same log-odds on 3-D voxels of the obstacle band,
+//!   every beam clearing the voxels it passes through, projected to 2-D. A 2-D grid that
+//!   clears along beams ([`Misses::Beams`]) erases what beams pass over; the voxels do not.
 //!
-//! Files: [`zdiff`] (the detector), [`log_odds`] (the grid), [`beam`] (the 2-D traversal).
+//! Files: [`zdiff`] (the detector), [`log_odds`] (the 2-D grid), [`beam`] (the 2-D
+//! traversal), [`octomap`] (the voxel band).
 
 pub mod beam;
 pub mod log_odds;
+pub mod octomap;
 pub mod zdiff;
 
 pub use log_odds::{LogOddsGrid, LogOddsParams, Misses};
+pub use octomap::OctoMapGrid;
 pub use zdiff::{ZDiffDetector, ZDiffDetectorParams};
