@@ -61,6 +61,7 @@ impl UserRun {
                 gif_every: (n / 100).max(1),
                 poses,
                 export_maps: true,
+                ablation: false,
             },
             tracking,
         })

@@ -448,6 +448,49 @@ fn check_urban_static_claims(root: &Path, reports: &[ExperimentReport]) {
     let claims = &entry(reports, "urban_static").claims;
     assert_eq!(claims[0].verdict, verdict(more));
     assert_eq!(claims[1].verdict, verdict(fewer));
+    // The ablation (issue 15): per measure, DS against log-odds with equal information
+    // and decision, in both information settings; DS wins by more than 5 %.
+    let (h, rows) = csv(&root.join("urban_static/ablation.csv"));
+    let a = |variant: &str, c: &str| num(&h, rows.iter().find(|r| r[0] == variant).unwrap(), c);
+    let measures = [
+        ("mean_occ_occ_cells", true),
+        ("mean_known_free_m2", true),
+        ("mean_occupied_read_as_empty_m2", false),
+        ("mean_false_obstacle_cells", false),
+    ];
+    for (k, (m, higher)) in measures.iter().enumerate() {
+        let wins = [
+            ("ds_no_decay_pignistic", "log_odds"),
+            ("ds_swept_no_decay_pignistic", "log_odds_swept"),
+        ]
+        .iter()
+        .filter(|(d, l)| {
+            let (x, y) = (a(d, m), a(l, m));
+            if *higher {
+                x > y * 1.05
+            } else {
+                x < y * 0.95
+            }
+        })
+        .count();
+        let expected = match wins {
+            0 => Verdict::Holds,
+            1 => Verdict::Partly,
+            _ => Verdict::DoesNotHold,
+        };
+        let claim = &claims[2 + k];
+        assert!(claim.claim.contains(m), "{claim:?}");
+        assert_eq!(claim.verdict, expected, "{m}");
+    }
+    // The decomposition adds up: algebra + decision + decay = ds − log_odds.
+    let (h, steps) = csv(&root.join("urban_static/decomposition.csv"));
+    assert_eq!(steps.len(), 3);
+    for (m, _) in measures {
+        let sum: f64 = steps.iter().map(|r| num(&h, r, m)).sum();
+        let total = a("ds", m) - a("log_odds", m);
+        assert!((sum - total).abs() < 0.01, "{m}: {sum} vs {total}");
+    }
+    assert_eq!(rows.len(), 12);
 }
 
 #[test]

@@ -44,6 +44,8 @@ pub struct MappingSetup {
     pub poses: crate::poses::PoseChoice,
     /// Write every algorithm's final map into `maps/` ([`export_maps`]).
     pub export_maps: bool,
+    /// Run the DS-against-Bayes ablation alongside ([`super::ablation`]).
+    pub ablation: bool,
 }
 
 /// Every algorithm's map as nav_msgs/OccupancyGrid values (row-major from the origin cell),
@@ -271,6 +273,9 @@ pub fn run(
     };
     let mut labels = Vec::new();
     let mut gif = Vec::new();
+    let mut ablation = setup
+        .ablation
+        .then(|| super::ablation::Ablation::new(&config, g));
     let mut source = setup.poses.source(setup.scenario.frame_period());
     let mut pose_sse = 0.0;
     for k in 0..n {
@@ -298,6 +303,12 @@ pub fn run(
             };
             log_odds.update(&scan);
             octomap.update(&scan);
+            if let Some(a) = ablation.as_mut() {
+                a.add_scan(points, origin, &labels, band.ground_z);
+            }
+        }
+        if let Some(a) = ablation.as_mut() {
+            a.end_cycle();
         }
         ds_mean.end_cycle();
         ds_pp.end_cycle();
@@ -309,7 +320,13 @@ pub fn run(
         }
         let lo: Vec<CellState> = (0..g.len()).map(|i| log_odds.state(i)).collect();
         let om: Vec<CellState> = (0..g.len()).map(|i| octomap.state(i)).collect();
-        let states = [ds_states(ds_mean.grid()), ds_states(ds_pp.grid()), zd, lo, om];
+        let states = [
+            ds_states(ds_mean.grid()),
+            ds_states(ds_pp.grid()),
+            zd,
+            lo,
+            om,
+        ];
         let truths = [
             ideal.step(k),
             analytic(&sim, &static_truth, &band, &g, frame.time),
@@ -319,6 +336,14 @@ pub fn run(
             for (a, s) in states.iter().enumerate() {
                 row[t][a] = Confusion::of(truth, s);
             }
+        }
+        if let Some(a) = ablation.as_mut() {
+            let shared = super::ablation::Shared {
+                ds: ds_mean.grid(),
+                log_odds: &log_odds,
+                octomap: &octomap,
+            };
+            a.score(&shared, &truths[1], frame.time);
         }
         result.times.push(frame.time);
         result.confusion.push(row);
@@ -374,6 +399,13 @@ pub fn run(
     out.write("scenario.ron", &setup.scenario.to_ron())?;
     write_tables(&result, out)?;
     let mut report = figures(setup, &result, out)?;
+    if let Some(a) = &ablation {
+        let extra = a.write(out)?;
+        report.figures.extend(extra.figure);
+        report.headline.extend(extra.headline);
+        report.notes.extend(extra.notes);
+        report.claims.extend(extra.claims);
+    }
     report.headline.push((
         format!(
             "poses ({}): RMS position error against the truth, m",

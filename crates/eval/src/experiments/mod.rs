@@ -2,6 +2,7 @@
 //! writes its own folder (resolved config, CSVs with units in the column names, PNG and SVG
 //! figures) and returns what the report shows.
 
+pub mod ablation;
 pub mod calibration;
 pub mod cross_punishment;
 pub mod curves;
@@ -100,6 +101,7 @@ pub fn run_one(
                 gif_every: if opts.quick { 3 } else { 5 },
                 poses: Default::default(),
                 export_maps: false,
+                ablation: true,
             };
             Ok(mapping::run(&setup, &out, progress, None)?.0)
         }

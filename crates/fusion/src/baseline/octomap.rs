@@ -108,9 +108,7 @@ impl OctoMapGrid {
 
     /// Log-odds of voxel `layer` of column `index` (None unobserved).
     pub fn voxel(&self, index: usize, layer: usize) -> Option<f32> {
-        self.column(index)
-            .map(|c| c[layer])
-            .filter(|l| !l.is_nan())
+        self.column(index).map(|c| c[layer]).filter(|l| !l.is_nan())
     }
 
     /// The largest log-odds of an observed voxel in the column (None: none observed).
@@ -149,9 +147,15 @@ impl OctoMapGrid {
             self.beam(from, to);
         }
         for &(t, c) in &self.touched {
-            let tile = self.tiles[t as usize].as_mut().expect("touched tiles exist");
+            let tile = self.tiles[t as usize]
+                .as_mut()
+                .expect("touched tiles exist");
             let c = c as usize;
-            let step = if tile.mark[c] == HIT { self.hit } else { self.miss };
+            let step = if tile.mark[c] == HIT {
+                self.hit
+            } else {
+                self.miss
+            };
             let l = &mut tile.log_odds[c];
             let prior = if l.is_nan() { 0.0 } else { *l };
             *l = (prior + step).clamp(self.min, self.max);
@@ -205,7 +209,13 @@ impl OctoMapGrid {
         if !a.iter().chain(&b).all(|v| v.is_finite()) {
             return;
         }
-        let key = |p: [f64; 3]| [p[0].floor() as i64, p[1].floor() as i64, p[2].floor() as i64];
+        let key = |p: [f64; 3]| {
+            [
+                p[0].floor() as i64,
+                p[1].floor() as i64,
+                p[2].floor() as i64,
+            ]
+        };
         let end = key(b);
         self.put([end[0], end[1], end[2] + self.key0], HIT);
         let start = key(a);
@@ -392,7 +402,10 @@ mod tests {
         let mut m = grid();
         insert(
             &mut m,
-            &[Point3::new(100.0, 1.25, 1.75), Point3::new(f32::NAN, 0.0, 1.0)],
+            &[
+                Point3::new(100.0, 1.25, 1.75),
+                Point3::new(f32::NAN, 0.0, 1.0),
+            ],
             Point3::new(-20.0, 1.25, 1.75),
         );
         for ix in 0..12 {
