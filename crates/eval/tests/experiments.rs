@@ -79,7 +79,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     let (h, rows) = csv(&root.join("urban_static/confusion.csv"));
     assert_eq!(h[..4], ["frame", "time_s", "truth", "algorithm"]);
     assert!(h.contains(&"truth_occ_algo_emp_cells".to_string()));
-    assert_eq!(rows.len(), 30 * 2 * 4);
+    assert_eq!(rows.len(), 30 * 2 * 5);
     let (h, rows) = csv(&root.join("roll_turn/false_obstacles.csv"));
     assert_eq!(
         h,

@@ -1,0 +1,218 @@
+//! Cross-punishment against a brute-force reference that shares no code with it: every
+//! pair's closest approach on [−T_max, T_max] searched numerically (issue 16). Random particle sets
+//! (50–500 particles, 2-D velocities, a grid with a non-zero origin, T_max ≠ 1, particles
+//! near the border and many in one bucket) check the exact pair test and γ
+//! ([`exhaustive_gammas`]), the hashed search against it (a subset, never a stronger γ,
+//! punished particles in pairs), and the per-cell reshaping of [`punish`].
+
+use dsgrid_fusion::hbof::{
+    exhaustive_gammas, hashed_gammas, punish, HbofParams, Particles, PunishMode,
+};
+use dsgrid_fusion::GridGeometry;
+use proptest::prelude::*;
+
+/// Golden-section steps per pair of the reference (the bracket shrinks 0.618× per step).
+const GOLDEN_STEPS: usize = 60;
+
+/// The reference γ of every particle and whether it is decided (no pair lies within 1e-6 m
+/// of the one-cell boundary): per pair the closest approach on [−T, T] found by a
+/// golden-section search of the distance (no closed form).
+fn reference(p: &Particles, cell: f64, t_max: f64, gamma_max: f64) -> (Vec<f64>, Vec<bool>) {
+    let n = p.len();
+    let mut gammas = vec![1.0f64; n];
+    let mut decided = vec![true; n];
+    let at = |i: usize, t: f64| {
+        (
+            f64::from(p.x[i]) + f64::from(p.vx[i]) * t,
+            f64::from(p.y[i]) + f64::from(p.vy[i]) * t,
+        )
+    };
+    for i in 0..n {
+        for j in i + 1..n {
+            let d = |t: f64| {
+                let (a, b) = (at(i, t), at(j, t));
+                ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
+            };
+            // d² is convex in t: golden-section search for its minimum on [−T, T].
+            let (mut lo, mut hi) = (-t_max, t_max);
+            let r = (5f64.sqrt() - 1.0) / 2.0;
+            for _ in 0..GOLDEN_STEPS {
+                let (a, b) = (hi - r * (hi - lo), lo + r * (hi - lo));
+                if d(a) < d(b) {
+                    hi = b;
+                } else {
+                    lo = a;
+                }
+            }
+            let best_t = (lo + hi) / 2.0;
+            let best_d = d(best_t);
+            let dv = (f64::from(p.vx[i] - p.vx[j]).powi(2) + f64::from(p.vy[i] - p.vy[j]).powi(2))
+                .sqrt();
+            let tol = 1e-6;
+            let now = d(0.0);
+            let ambiguous = (now - cell).abs() < 1e-6 || (best_d - cell).abs() < tol;
+            if ambiguous {
+                decided[i] = false;
+                decided[j] = false;
+                continue;
+            }
+            if now > cell && best_d < cell && dv > 1e-6 {
+                let g = 1.0 - (1.0 - gamma_max) * (t_max - best_t.abs()) / t_max;
+                gammas[i] = gammas[i].min(g);
+                gammas[j] = gammas[j].min(g);
+            }
+        }
+    }
+    (gammas, decided)
+}
+
+/// A grid with a non-zero origin, and a particle set: a cluster in a few buckets, a band
+/// along the grid's left border, and scattered particles.
+fn scene() -> impl Strategy<Value = (GridGeometry, Particles, f64, f64)> {
+    (
+        50usize..500,
+        -50.0f64..50.0,
+        -50.0f64..50.0,
+        0.4f64..2.5,
+        0.1f64..0.9,
+        any::<u64>(),
+    )
+        .prop_map(|(n, ox, oy, t_max, gamma_max, seed)| {
+            use rand::{Rng, SeedableRng};
+            let g = GridGeometry {
+                origin_x: ox,
+                origin_y: oy,
+                resolution: 0.1,
+                width: 120,
+                height: 90,
+            };
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut p = Particles::default();
+            for k in 0..n {
+                let (x, y) = match k % 3 {
+                    // Many in one bucket (0.2 m) or a few next to each other.
+                    0 => (
+                        ox + 6.0 + rng.random_range(0.0..0.5),
+                        oy + 4.5 + rng.random_range(0.0..0.5),
+                    ),
+                    // Near the left and bottom borders.
+                    1 => (
+                        ox + rng.random_range(0.0..0.4),
+                        oy + rng.random_range(0.0..9.0),
+                    ),
+                    _ => (
+                        ox + rng.random_range(0.0..12.0),
+                        oy + rng.random_range(0.0..9.0),
+                    ),
+                };
+                p.push(
+                    x as f32,
+                    y as f32,
+                    rng.random_range(-6.0..6.0),
+                    rng.random_range(-6.0..6.0),
+                    rng.random_range(0.05..1.0),
+                );
+            }
+            (g, p, t_max, gamma_max)
+        })
+}
+
+fn params(t_max: f64, gamma_max: f64) -> HbofParams {
+    HbofParams {
+        t_max,
+        gamma_max,
+        punish_candidates: 8,
+        punish_samples: 6,
+        ..HbofParams::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    /// The exact test: the same punished set and γ as the sampled reference.
+    #[test]
+    fn exhaustive_gammas_are_the_brute_force_reference((g, p, t_max, gamma_max) in scene()) {
+        let exact = exhaustive_gammas(&p, &g, &params(t_max, gamma_max));
+        let (reference, decided) = reference(&p, g.resolution, t_max, gamma_max);
+        let step = 1e-5;
+        let mut punished = 0;
+        for i in 0..p.len() {
+            if !decided[i] {
+                continue;
+            }
+            prop_assert!(
+                (f64::from(exact[i]) - reference[i]).abs() <= step,
+                "particle {i}: exact γ {} vs reference {}", exact[i], reference[i]
+            );
+            punished += usize::from(reference[i] < 1.0);
+        }
+        // The scenes do collide: the cluster holds fast crossing particles.
+        prop_assert!(punished > 0);
+    }
+
+    /// The hashed search: only colliding particles, never more strongly than their exact
+    /// γ, and punished in pairs (no particle punished alone).
+    #[test]
+    fn hashed_gammas_are_a_subset_of_the_reference((g, p, t_max, gamma_max) in scene()) {
+        let hp = params(t_max, gamma_max);
+        let hashed = hashed_gammas(&p, &g, &hp);
+        let exact = exhaustive_gammas(&p, &g, &hp);
+        let mut count = 0;
+        for i in 0..p.len() {
+            prop_assert!(hashed[i] >= exact[i] - 1e-6, "particle {i}: {} < {}", hashed[i], exact[i]);
+            if hashed[i] < 1.0 {
+                prop_assert!(exact[i] < 1.0);
+                count += 1;
+            }
+        }
+        prop_assert!(count != 1);
+        // Every punished particle's γ is that of a collision with another punished one.
+        for i in (0..p.len()).filter(|&i| hashed[i] < 1.0) {
+            let partner = (0..p.len()).any(|j| j != i && hashed[j] <= hashed[i] + 1e-6 && {
+                let t = dsgrid_fusion::hbof::collision_time(
+                    [f64::from(p.x[i]), f64::from(p.y[i])], [f64::from(p.vx[i]), f64::from(p.vy[i])],
+                    [f64::from(p.x[j]), f64::from(p.y[j])], [f64::from(p.vx[j]), f64::from(p.vy[j])],
+                    g.resolution, t_max);
+                t.is_some_and(|t| (dsgrid_fusion::hbof::gamma(t, gamma_max, t_max) as f32 - hashed[i]).abs() < 1e-6)
+            });
+            prop_assert!(partner, "particle {i} punished with γ {} by no partner", hashed[i]);
+        }
+    }
+
+    /// Reshaping per cell keeps each cell's weight and lowers the colliding particles
+    /// against their cell-mates; losing takes exactly Σ w(1 − γ).
+    #[test]
+    fn reshaping_keeps_cell_totals((g, p, t_max, gamma_max) in scene()) {
+        // Group into cells of 10 particles in index order.
+        let starts: Vec<u32> = (0..=p.len().div_ceil(10)).map(|c| (10 * c).min(p.len()) as u32).collect();
+        let hp = HbofParams { punish_mode: PunishMode::Reshape, ..params(t_max, gamma_max) };
+        let gammas = hashed_gammas(&p, &g, &hp);
+        let mut q = p.clone();
+        let stats = punish(&mut q, Some(&starts), &g, &hp);
+        prop_assert_eq!(stats.punished, gammas.iter().filter(|&&x| x < 1.0).count());
+        for c in starts.windows(2) {
+            let (a, b) = (c[0] as usize, c[1] as usize);
+            let before: f64 = p.w[a..b].iter().map(|&v| f64::from(v)).sum();
+            let after: f64 = q.w[a..b].iter().map(|&v| f64::from(v)).sum();
+            prop_assert!((before - after).abs() <= 1e-5 * before.max(1.0), "cell {a}..{b}: {before} → {after}");
+            for i in a..b {
+                for j in a..b {
+                    if gammas[i] < gammas[j] {
+                        let (ri, rj) = (q.w[i] / p.w[i], q.w[j] / p.w[j]);
+                        prop_assert!(ri < rj, "{i} (γ {}) kept {ri}, {j} (γ {}) kept {rj}", gammas[i], gammas[j]);
+                    }
+                }
+            }
+        }
+        let lose = HbofParams { punish_mode: PunishMode::Lose, ..hp };
+        let mut r = p.clone();
+        let stats = punish(&mut r, Some(&starts), &g, &lose);
+        let moved: f64 = (0..p.len()).map(|i| f64::from(p.w[i]) * (1.0 - f64::from(gammas[i]))).sum();
+        prop_assert!((stats.weight_moved - moved).abs() < 1e-4, "{} vs {moved}", stats.weight_moved);
+        let total_before: f64 = p.w.iter().map(|&v| f64::from(v)).sum();
+        let total_after: f64 = r.w.iter().map(|&v| f64::from(v)).sum();
+        prop_assert!((total_before - total_after - moved).abs() < 1e-3);
+        prop_assert!((stats.weight_total - total_before).abs() < 1e-4);
+    }
+}
