@@ -8,12 +8,13 @@
 //! model with σ = 0.2 m ≤ 4× the plain cubic frame measured in the same run (issue 9); the
 //! swept free space (`cubic_swept_free_space`) reported against `cubic`, and the log-odds
 //! grid's clearing along every beam (`log_odds_cubic_beams`, OctoMap's model) and along
-//! the DS sweep (`log_odds_cubic_swept`) against `log_odds_cubic` (issue 15).
+//! the DS sweep (`log_odds_cubic_swept`) against `log_odds_cubic`, and OctoMap's model on
+//! the band's voxels (`octomap`) (issue 15).
 //! Run: `cargo bench -p dsgrid-eval --bench fusion`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dsgrid_eval::{bridge, scenarios};
-use dsgrid_fusion::baseline::{LogOddsGrid, LogOddsParams, Misses};
+use dsgrid_fusion::baseline::{LogOddsGrid, LogOddsParams, Misses, OctoMapGrid};
 use dsgrid_fusion::ground::{CubicFilter, GroundMethod, GroundSeparator, Label};
 use dsgrid_fusion::sensor_model::{self, ScanInput, SensorModel};
 use dsgrid_fusion::{Pipeline, PipelineConfig};
@@ -144,6 +145,30 @@ fn frames(c: &mut Criterion) {
             })
         });
     }
+    // OctoMap's model on the band's voxels: every return's beam walked in 3-D.
+    let mut octomap = OctoMapGrid::new(geometry, &config.ground.band, &config.log_odds);
+    for frame in &clouds[..10] {
+        for (pts, origin) in frame {
+            octomap.update(&ScanInput {
+                points: pts,
+                labels: &[],
+                origins: origin,
+                ground_z: 0.0,
+            });
+        }
+    }
+    group.bench_function("octomap", |b| {
+        b.iter(|| {
+            for (pts, origin) in &clouds[10] {
+                octomap.update(&ScanInput {
+                    points: pts,
+                    labels: &[],
+                    origins: origin,
+                    ground_z: 0.0,
+                });
+            }
+        })
+    });
     group.finish();
 }
 
