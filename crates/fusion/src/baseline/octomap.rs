@@ -27,15 +27,13 @@ use crate::sensor_model::ScanInput;
 /// Columns per tile side: voxels are stored in tiles of 16 × 16 columns, allocated when a
 /// beam first reaches them.
 const TILE: usize = 16;
-const MISS: u8 = 1;
-const HIT: u8 = 2;
+/// Layers per mask word.
+const WORD: usize = 64;
 
 #[derive(Debug, Clone)]
 struct Tile {
     /// Log-odds per voxel (column-major: the layers of a column together); NaN unobserved.
     log_odds: Box<[f32]>,
-    /// This scan's update per voxel: 0, [`MISS`] or [`HIT`].
-    mark: Box<[u8]>,
 }
 
 /// The voxel band and its 2-D projection (see the module docs).
@@ -47,9 +45,15 @@ pub struct OctoMapGrid {
     layers: usize,
     tiles_x: usize,
     tiles: Vec<Option<Tile>>,
-    touched: Vec<(u32, u32)>,
-    hit: f32,
-    miss: f32,
+    /// This scan's misses and hits: one bit per layer, `words` words per column (dense,
+    /// so a beam's walk touches memory as a 2-D grid's would).
+    miss: Vec<u64>,
+    hit: Vec<u64>,
+    words: usize,
+    /// The columns marked this scan.
+    touched: Vec<u32>,
+    hit_step: f32,
+    miss_step: f32,
     min: f32,
     max: f32,
 }
@@ -69,15 +73,19 @@ impl OctoMapGrid {
         let layers = (key1 - key0).max(0) as usize;
         let tiles_x = geometry.width.div_ceil(TILE);
         let tiles_y = geometry.height.div_ceil(TILE);
+        let words = layers.div_ceil(WORD).max(1);
         OctoMapGrid {
             geometry,
             key0,
             layers,
             tiles_x,
             tiles: vec![None; tiles_x * tiles_y],
+            miss: vec![0; geometry.len() * words],
+            hit: vec![0; geometry.len() * words],
+            words,
             touched: Vec::new(),
-            hit: logit(params.p_hit) as f32,
-            miss: logit(params.p_miss) as f32,
+            hit_step: logit(params.p_hit) as f32,
+            miss_step: logit(params.p_miss) as f32,
             min: logit(params.p_min) as f32,
             max: logit(params.p_max) as f32,
         }
@@ -93,10 +101,10 @@ impl OctoMapGrid {
         (self.key0 as f64 * self.geometry.resolution, self.layers)
     }
 
-    /// Bytes held by the voxel tiles.
+    /// Bytes held by the voxel tiles and the scan masks.
     pub fn memory_bytes(&self) -> usize {
-        let per_tile = TILE * TILE * self.layers * 5;
-        self.tiles.iter().flatten().count() * per_tile
+        let per_tile = TILE * TILE * self.layers * 4;
+        self.tiles.iter().flatten().count() * per_tile + (self.miss.len() + self.hit.len()) * 8
     }
 
     fn column(&self, index: usize) -> Option<&[f32]> {
@@ -146,26 +154,38 @@ impl OctoMapGrid {
             let to = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
             self.beam(from, to);
         }
-        for &(t, c) in &self.touched {
-            let tile = self.tiles[t as usize]
-                .as_mut()
-                .expect("touched tiles exist");
-            let c = c as usize;
-            let step = if tile.mark[c] == HIT {
-                self.hit
-            } else {
-                self.miss
-            };
-            let l = &mut tile.log_odds[c];
-            let prior = if l.is_nan() { 0.0 } else { *l };
-            *l = (prior + step).clamp(self.min, self.max);
-            tile.mark[c] = 0;
+        let (w, words, layers) = (self.geometry.width, self.words, self.layers);
+        let n = TILE * TILE * layers;
+        for &col in &self.touched {
+            let col = col as usize;
+            let (ix, iy) = (col % w, col / w);
+            let tile =
+                self.tiles[(iy / TILE) * self.tiles_x + ix / TILE].get_or_insert_with(|| Tile {
+                    log_odds: vec![f32::NAN; n].into_boxed_slice(),
+                });
+            let base = ((iy % TILE) * TILE + ix % TILE) * layers;
+            for k in 0..words {
+                let m = col * words + k;
+                let (hits, misses) = (self.hit[m], self.miss[m] & !self.hit[m]);
+                for (mut bits, step) in [(hits, self.hit_step), (misses, self.miss_step)] {
+                    while bits != 0 {
+                        let layer = k * WORD + bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        let l = &mut tile.log_odds[base + layer];
+                        let prior = if l.is_nan() { 0.0 } else { *l };
+                        *l = (prior + step).clamp(self.min, self.max);
+                    }
+                }
+                self.hit[m] = 0;
+                self.miss[m] = 0;
+            }
         }
         self.touched.clear();
     }
 
-    /// Marks voxel (ix, iy, layer) with `v` for this scan, if it lies in the band.
-    fn put(&mut self, key: [i64; 3], v: u8) {
+    /// Marks voxel (ix, iy, world z key) as hit this scan, if it lies in the band.
+    #[inline]
+    fn put_hit(&mut self, key: [i64; 3]) {
         let g = &self.geometry;
         let kz = key[2] - self.key0;
         if key[0] < 0
@@ -177,53 +197,47 @@ impl OctoMapGrid {
         {
             return;
         }
-        let (ix, iy, kz) = (key[0] as usize, key[1] as usize, kz as usize);
-        let t = (iy / TILE) * self.tiles_x + ix / TILE;
-        let n = TILE * TILE * self.layers;
-        let tile = self.tiles[t].get_or_insert_with(|| Tile {
-            log_odds: vec![f32::NAN; n].into_boxed_slice(),
-            mark: vec![0; n].into_boxed_slice(),
-        });
-        let c = ((iy % TILE) * TILE + ix % TILE) * self.layers + kz;
-        if tile.mark[c] == 0 {
-            self.touched.push((t as u32, c as u32));
+        let col = key[1] as usize * g.width + key[0] as usize;
+        let kz = kz as usize;
+        let words = &mut [&mut self.miss, &mut self.hit];
+        let first = col * self.words;
+        let fresh = (first..first + self.words).all(|m| words[0][m] | words[1][m] == 0);
+        if fresh {
+            self.touched.push(col as u32);
         }
-        tile.mark[c] = tile.mark[c].max(v);
+        words[1][first + kz / WORD] |= 1u64 << (kz % WORD);
     }
 
-    /// OctoMap's `computeRayKeys` from `from` to `to` (world coordinates): the voxels
-    /// before the end voxel get a miss, the end voxel a hit. The walk is clipped to the
-    /// band's box first (voxels outside it are not stored), so it takes at most
-    /// width + height + layers steps.
+    /// One beam from `from` to `to` (world coordinates): the end voxel gets a hit, every
+    /// voxel of the band the segment passes through a miss (the end voxel's miss loses to
+    /// its hit, as in OctoMap's `computeRayKeys`, which leaves the end key out). The
+    /// segment is clipped to the band's box, then walked column by column (the 2-D
+    /// Amanatides–Woo walk); in each column the layers between the heights where the
+    /// segment enters and leaves it are the voxels it crosses — the voxels a 3-D walk
+    /// visits (tested against one), at the cost of a 2-D walk. At most width + height
+    /// steps.
     fn beam(&mut self, from: [f64; 3], to: [f64; 3]) {
         let g = self.geometry;
         let res = g.resolution;
-        let grid = |p: [f64; 3]| {
-            [
-                (p[0] - g.origin_x) / res,
-                (p[1] - g.origin_y) / res,
-                p[2] / res - self.key0 as f64,
-            ]
-        };
-        let (a, b) = (grid(from), grid(to));
+        let a = [
+            (from[0] - g.origin_x) / res,
+            (from[1] - g.origin_y) / res,
+            from[2] / res - self.key0 as f64,
+        ];
+        let b = [
+            (to[0] - g.origin_x) / res,
+            (to[1] - g.origin_y) / res,
+            to[2] / res - self.key0 as f64,
+        ];
         if !a.iter().chain(&b).all(|v| v.is_finite()) {
             return;
         }
-        let key = |p: [f64; 3]| {
-            [
-                p[0].floor() as i64,
-                p[1].floor() as i64,
-                p[2].floor() as i64,
-            ]
-        };
-        let end = key(b);
-        self.put([end[0], end[1], end[2] + self.key0], HIT);
-        let start = key(a);
-        if start == end {
+        let floor = floor_i64;
+        self.put_hit([floor(b[0]), floor(b[1]), floor(b[2]) + self.key0]);
+        if [floor(a[0]), floor(a[1]), floor(a[2])] == [floor(b[0]), floor(b[1]), floor(b[2])] {
             return;
         }
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        // The part t ∈ [t0, t1] of the segment inside the box.
         let size = [g.width as f64, g.height as f64, self.layers as f64];
         let (mut t0, mut t1) = (0.0f64, 1.0f64);
         for i in 0..3 {
@@ -244,6 +258,153 @@ impl OctoMapGrid {
         }
         if t0 > t1 {
             return;
+        }
+        let at = |i: usize, t: f64| a[i] + t * d[i];
+        let clamp = |v: f64, n: usize| floor_i64(v).clamp(0, n as i64 - 1);
+        let (mut ix, mut iy) = (clamp(at(0, t0), g.width), clamp(at(1, t0), g.height));
+        let axis = |i: usize, cell: i64| -> (i64, f64, f64) {
+            if d[i] > 0.0 {
+                (1, (cell as f64 + 1.0 - a[i]) / d[i], 1.0 / d[i])
+            } else if d[i] < 0.0 {
+                (-1, (cell as f64 - a[i]) / d[i], -1.0 / d[i])
+            } else {
+                (0, f64::INFINITY, f64::INFINITY)
+            }
+        };
+        let (sx, mut tx, dtx) = axis(0, ix);
+        let (sy, mut ty, dty) = axis(1, iy);
+        let top = self.layers as i64 - 1;
+        let mut enter = t0;
+        for _ in 0..=(g.width + g.height) {
+            let leave = tx.min(ty).min(t1);
+            let (za, zb) = (at(2, enter), at(2, leave));
+            let lo = floor_i64(za.min(zb)).clamp(0, top) as usize;
+            let hi = floor_i64(za.max(zb)).clamp(0, top) as usize;
+            self.miss_layers(iy as usize * g.width + ix as usize, lo, hi);
+            if leave >= t1 {
+                return;
+            }
+            if tx < ty || (tx == ty && sx != 0) {
+                ix += sx;
+                tx += dtx;
+            } else {
+                iy += sy;
+                ty += dty;
+            }
+            if ix < 0 || iy < 0 || ix >= g.width as i64 || iy >= g.height as i64 {
+                return;
+            }
+            enter = leave;
+        }
+    }
+
+    /// Marks layers `lo..=hi` of column `col` as missed this scan.
+    #[inline]
+    fn miss_layers(&mut self, col: usize, lo: usize, hi: usize) {
+        let first = col * self.words;
+        if (first..first + self.words).all(|m| self.miss[m] | self.hit[m] == 0) {
+            self.touched.push(col as u32);
+        }
+        for k in lo / WORD..=hi / WORD {
+            let from = if k == lo / WORD { lo % WORD } else { 0 };
+            let to = if k == hi / WORD { hi % WORD } else { WORD - 1 };
+            let bits = (u64::MAX >> (WORD - 1 - to)) & (u64::MAX << from);
+            self.miss[first + k] |= bits;
+        }
+    }
+}
+
+/// ⌊v⌋ for finite v within ±2⁶³ (without the libm call `f64::floor` makes on a baseline
+/// x86-64 target; the walk takes two per column).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let i = v as i64;
+    if (i as f64) > v {
+        i - 1
+    } else {
+        i
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ground::Label;
+    use nalgebra::Point3;
+    use std::collections::BTreeSet;
+
+    fn grid() -> OctoMapGrid {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.5,
+            width: 12,
+            height: 4,
+        };
+        OctoMapGrid::new(g, &Band::default(), &LogOddsParams::default())
+    }
+
+    fn insert(m: &mut OctoMapGrid, points: &[Point3<f32>], origin: Point3<f32>) {
+        let labels = vec![Label::Obstacle; points.len()];
+        m.update(&ScanInput {
+            points,
+            labels: &labels,
+            origins: &[origin],
+            ground_z: 0.0,
+        });
+    }
+
+    /// OctoMap's `computeRayKeys` as a 3-D Amanatides–Woo walk (the reference the
+    /// column-by-column walk is tested against): the band voxels before the end voxel.
+    fn ray_keys(m: &OctoMapGrid, from: [f64; 3], to: [f64; 3]) -> BTreeSet<[i64; 3]> {
+        let mut keys = BTreeSet::new();
+        let g = m.geometry;
+        let res = g.resolution;
+        let grid = |p: [f64; 3]| {
+            [
+                (p[0] - g.origin_x) / res,
+                (p[1] - g.origin_y) / res,
+                p[2] / res - m.key0 as f64,
+            ]
+        };
+        let (a, b) = (grid(from), grid(to));
+        if !a.iter().chain(&b).all(|v| v.is_finite()) {
+            return keys;
+        }
+        let key = |p: [f64; 3]| {
+            [
+                p[0].floor() as i64,
+                p[1].floor() as i64,
+                p[2].floor() as i64,
+            ]
+        };
+        let end = key(b);
+        let start = key(a);
+        if start == end {
+            return keys;
+        }
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        // The part t ∈ [t0, t1] of the segment inside the box.
+        let size = [g.width as f64, g.height as f64, m.layers as f64];
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for i in 0..3 {
+            for (p, q) in [(-d[i], a[i]), (d[i], size[i] - a[i])] {
+                if p == 0.0 {
+                    if q < 0.0 {
+                        return keys;
+                    }
+                } else {
+                    let r = q / p;
+                    if p < 0.0 {
+                        t0 = t0.max(r);
+                    } else {
+                        t1 = t1.min(r);
+                    }
+                }
+            }
+        }
+        if t0 > t1 {
+            return keys;
         }
         // Start where the segment enters the box (the origin's voxel when inside).
         let mut cur = if t0 == 0.0 {
@@ -269,12 +430,12 @@ impl OctoMapGrid {
                 t_delta[i] = -1.0 / d[i];
             }
         }
-        let offset = [0, 0, self.key0];
-        for _ in 0..=(g.width + g.height + self.layers) {
+        let offset = [0, 0, m.key0];
+        for _ in 0..=(g.width + g.height + m.layers) {
             if cur == end {
-                return;
+                return keys;
             }
-            self.put([cur[0], cur[1], cur[2] + offset[2]], MISS);
+            keys.insert([cur[0], cur[1], cur[2] + offset[2]]);
             // OctoMap: x only when strictly below both, y when strictly below z, else z.
             let dim = if t_max[0] < t_max[1] {
                 if t_max[0] < t_max[2] {
@@ -288,42 +449,92 @@ impl OctoMapGrid {
                 2
             };
             if t_max[dim] > t1 {
-                return;
+                return keys;
             }
             cur[dim] += step[dim];
             t_max[dim] += t_delta[dim];
             if cur[dim] < 0 || cur[dim] >= size[dim] as i64 {
-                return;
+                return keys;
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::ground::Label;
-    use nalgebra::Point3;
-
-    fn grid() -> OctoMapGrid {
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            resolution: 0.5,
-            width: 12,
-            height: 4,
-        };
-        OctoMapGrid::new(g, &Band::default(), &LogOddsParams::default())
+        keys
     }
 
-    fn insert(m: &mut OctoMapGrid, points: &[Point3<f32>], origin: Point3<f32>) {
-        let labels = vec![Label::Obstacle; points.len()];
-        m.update(&ScanInput {
-            points,
-            labels: &labels,
-            origins: &[origin],
-            ground_z: 0.0,
-        });
+    /// The voxels the column walk marks for one beam, the end voxel left out.
+    fn marked(m: &mut OctoMapGrid, from: [f64; 3], to: [f64; 3]) -> BTreeSet<[i64; 3]> {
+        m.beam(from, to);
+        let res = m.geometry.resolution;
+        let end = [
+            ((to[0] - m.geometry.origin_x) / res).floor() as i64,
+            ((to[1] - m.geometry.origin_y) / res).floor() as i64,
+            (to[2] / res).floor() as i64,
+        ];
+        let mut out = BTreeSet::new();
+        for &col in &m.touched {
+            let col = col as usize;
+            for layer in 0..m.layers {
+                let w = col * m.words + layer / WORD;
+                if m.miss[w] >> (layer % WORD) & 1 == 1 {
+                    let key = [
+                        (col % m.geometry.width) as i64,
+                        (col / m.geometry.width) as i64,
+                        layer as i64 + m.key0,
+                    ];
+                    if key != end {
+                        out.insert(key);
+                    }
+                }
+            }
+        }
+        for w in m.miss.iter_mut().chain(m.hit.iter_mut()) {
+            *w = 0;
+        }
+        m.touched.clear();
+        out
+    }
+
+    /// The column walk visits the voxels of the 3-D walk, for random beams from inside and
+    /// outside the box, at 0.1 m (18 layers) and 0.02 m (92 layers: two mask words).
+    #[test]
+    fn column_walk_visits_the_voxels_of_the_3d_walk() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for res in [0.1, 0.02] {
+            let g = GridGeometry {
+                origin_x: -3.0,
+                origin_y: 2.0,
+                resolution: res,
+                width: (8.0 / res) as usize,
+                height: (6.0 / res) as usize,
+            };
+            let mut m = OctoMapGrid::new(g, &Band::default(), &LogOddsParams::default());
+            let mut total = 0;
+            for _ in 0..400 {
+                let mut p = || {
+                    [
+                        rng.random_range(-4.0..6.0),
+                        rng.random_range(1.0..9.0),
+                        rng.random_range(-0.5..2.6),
+                    ]
+                };
+                let (from, to) = (p(), p());
+                let reference = ray_keys(&m, from, to);
+                total += reference.len();
+                assert_eq!(
+                    marked(&mut m, from, to),
+                    reference,
+                    "{from:?} → {to:?} at {res} m"
+                );
+            }
+            assert!(total > 10_000, "{total}");
+        }
+    }
+
+    #[test]
+    fn floor_of_negative_and_positive_values() {
+        for v in [-2.5, -2.0, -0.1, -0.0, 0.0, 0.3, 1.0, 7.99, 1e12, -1e12] {
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+        }
     }
 
     #[test]
