@@ -263,6 +263,47 @@ mod tests {
         assert!(Mass::new(0.45, 0.1).unknown > 0.0);
     }
 
+    /// Eq. 2.9 term by term on a case where every product differs (a wrong operand or
+    /// operator in any term changes a component), and the F = Ω tie of `state`.
+    #[test]
+    fn conjunctive_terms_and_the_free_tie() {
+        let (a, b) = (Mass::new(0.5, 0.2), Mass::new(0.1, 0.7));
+        // a = (0.5, 0.2, 0.3), b = (0.1, 0.7, 0.2)
+        let c = a.conjunctive(&b);
+        let o = 0.5 * 0.1 + 0.5 * 0.2 + 0.3 * 0.1; // 0.18
+        let f = 0.2 * 0.7 + 0.2 * 0.2 + 0.3 * 0.7; // 0.39
+        let u = 0.3 * 0.2; // 0.06
+        let k = 0.5 * 0.7 + 0.2 * 0.1; // 0.37
+        for (got, want) in [
+            (c.occupied, o),
+            (c.free, f),
+            (c.unknown, u),
+            (c.conflict, k),
+        ] {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        assert!((c.occupied + c.free + c.unknown + c.conflict - 1.0).abs() < 1e-12);
+        // Swapped: the same (the rule is commutative term by term).
+        let d = b.conjunctive(&a);
+        assert!((d.occupied - o).abs() < 1e-12 && (d.free - f).abs() < 1e-12);
+        // Ties (binary fractions, so the sums are exact): F = Ω is UNK, F just above Ω
+        // is EMP, O just above both OCC, O = Ω UNK.
+        assert_eq!(Mass::new(0.25, 0.375).state(), CellState::Unknown);
+        assert_eq!(Mass::new(0.25, 0.38).state(), CellState::Empty);
+        assert_eq!(Mass::new(0.38, 0.25).state(), CellState::Occupied);
+        assert_eq!(Mass::new(0.375, 0.25).state(), CellState::Unknown);
+        assert_eq!(Mass::new(0.0, 0.5).state(), CellState::Unknown);
+        assert_eq!(Mass::new(0.5, 0.0).state(), CellState::Unknown);
+        // Belief and plausibility of each state.
+        let m = Mass::new(0.3, 0.45);
+        assert!((m.belief_occupied() - 0.3).abs() < 1e-12);
+        assert!((m.belief_free() - 0.45).abs() < 1e-12);
+        assert!((m.plausibility_occupied() - 0.55).abs() < 1e-12);
+        assert!((m.plausibility_free() - 0.7).abs() < 1e-12);
+        assert!(Mass::VACUOUS.is_vacuous() && !m.is_vacuous() && !Mass::free(0.1).is_vacuous());
+        assert!(!Mass::occupied(0.1).is_vacuous());
+    }
+
     #[test]
     fn decay_preserves_the_sum() {
         let m = Mass::new(0.7, 0.2).decayed(0.98, 1);

@@ -216,3 +216,77 @@ proptest! {
         prop_assert!((stats.weight_total - total_before).abs() < 1e-4);
     }
 }
+
+/// `collision_time` in 2-D, hand-computed: a diagonal approach, a near miss just over one
+/// cell, a meeting just past T_max (and just inside it), a collision in the past, and
+/// particles that are already within a cell.
+#[test]
+fn collision_time_cases() {
+    use dsgrid_fusion::hbof::collision_time;
+    let cell = 0.1;
+    // Diagonal: p at (0, 0) moving (1, 1), q at (1, 1) still: they meet at t = 1.
+    let t = collision_time([0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [0.0, 0.0], cell, 2.0).unwrap();
+    assert!((t - 1.0).abs() < 1e-12, "{t}");
+    // Head-on in y at 2 m/s closing speed 4, 2 m apart: t = 0.5.
+    let t = collision_time([5.0, 0.0], [0.0, 2.0], [5.0, 2.0], [0.0, -2.0], cell, 1.0).unwrap();
+    assert!((t - 0.5).abs() < 1e-12, "{t}");
+    // A miss by 0.1001 m (closest approach just over one cell): no collision; by 0.0999: one.
+    assert!(collision_time([0.0, 0.0], [1.0, 0.0], [1.0, 0.1001], [0.0, 0.0], cell, 2.0).is_none());
+    let t = collision_time([0.0, 0.0], [1.0, 0.0], [1.0, 0.0999], [0.0, 0.0], cell, 2.0).unwrap();
+    assert!((t - 1.0).abs() < 1e-12);
+    // The closest approach at t = 1.01 with T_max = 1: clamped to t = 1, where they are
+    // still 0.01 + apart in x and 0.05 in y — within a cell, so it counts at T_max.
+    let t = collision_time([0.0, 0.0], [1.0, 0.0], [1.01, 0.05], [0.0, 0.0], cell, 1.0).unwrap();
+    assert!((t - 1.0).abs() < 1e-12, "{t}");
+    // Closest approach at 1.2 s, 0.2 m short at T_max = 1: no collision within the horizon.
+    assert!(collision_time([0.0, 0.0], [1.0, 0.0], [1.2, 0.0], [0.0, 0.0], cell, 1.0).is_none());
+    // In the past: they met 0.5 s ago.
+    let t = collision_time([0.5, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 0.0], cell, 1.0).unwrap();
+    assert!((t + 0.5).abs() < 1e-12, "{t}");
+    // Already within a cell, or moving in parallel: never a collision.
+    assert!(collision_time([0.0, 0.0], [1.0, 0.0], [0.05, 0.0], [0.0, 0.0], cell, 1.0).is_none());
+    assert!(collision_time([0.0, 0.0], [1.0, 2.0], [3.0, 0.0], [1.0, 2.0], cell, 1.0).is_none());
+}
+
+/// Exactly two particles: a collision 0.4 s ahead with T_max = 2 punishes both with
+/// γ = 1 − (1 − γ_max)(2 − 0.4)/2, found by the exact test and by the hash at the sample
+/// time they meet; a meeting 0.4 s ago punishes as strongly.
+#[test]
+fn two_particles() {
+    let g = GridGeometry {
+        origin_x: -5.0,
+        origin_y: 3.0,
+        resolution: 0.1,
+        width: 100,
+        height: 60,
+    };
+    let mut p = Particles::default();
+    p.push(-1.0, 6.0, 0.0, 2.5, 1.0);
+    p.push(-1.0, 8.0, 0.0, -2.5, 1.0);
+    let hp = HbofParams {
+        t_max: 2.0,
+        gamma_max: 0.3,
+        punish_candidates: 1,
+        // Sample times ±0.4·k: the hash sees the pair in one bucket at τ = 0.4.
+        punish_samples: 5,
+        ..HbofParams::default()
+    };
+    let expected = 1.0 - 0.7 * (2.0 - 0.4) / 2.0;
+    let exact = exhaustive_gammas(&p, &g, &hp);
+    let hashed = hashed_gammas(&p, &g, &hp);
+    for v in [exact, hashed] {
+        assert!(
+            (f64::from(v[0]) - expected).abs() < 1e-6 && v[0] == v[1],
+            "{v:?}"
+        );
+    }
+    // Moving apart (the meeting 0.4 s ago) punishes just as strongly.
+    p.vy = vec![-2.5, 2.5];
+    p.y = vec![8.0, 6.0];
+    let v = exhaustive_gammas(&p, &g, &hp);
+    assert!((f64::from(v[0]) - expected).abs() < 1e-6, "{v:?}");
+    // One particle: nothing to collide with.
+    let mut one = Particles::default();
+    one.push(0.0, 5.0, 1.0, 0.0, 1.0);
+    assert_eq!(hashed_gammas(&one, &g, &hp), vec![1.0]);
+}

@@ -342,3 +342,87 @@ fn map_server_reader_edges() {
     assert!(e.contains("thresholds"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `FuseStats`: cells, total conflicts and the sum of K over one fusion, on hand-computed
+/// pairs; `cycles()` counts decays.
+#[test]
+fn fuse_statistics_and_cycle_count() {
+    let mut grid = EvidentialGrid::new(geometry(), 0.98);
+    assert_eq!(grid.cycles(), 0);
+    grid.fuse(&[
+        CellMass {
+            index: 1,
+            mass: Mass::new(0.6, 0.1),
+        },
+        CellMass {
+            index: 2,
+            mass: Mass::occupied(1.0),
+        },
+    ]);
+    let stats = grid.fuse(&[
+        CellMass {
+            index: 1,
+            mass: Mass::new(0.2, 0.5),
+        }, // K = 0.32 (the worked example)
+        CellMass {
+            index: 2,
+            mass: Mass::free(1.0),
+        }, // K = 1, total conflict
+        CellMass {
+            index: 3,
+            mass: Mass::free(0.5),
+        }, // K = 0 on a vacuous prior
+    ]);
+    assert_eq!(stats.cells, 3);
+    assert_eq!(stats.total_conflicts, 1);
+    assert!(
+        (stats.conflict_sum - 1.32).abs() < 1e-6,
+        "{}",
+        stats.conflict_sum
+    );
+    for k in 1..=3 {
+        grid.decay();
+        assert_eq!(grid.cycles(), k);
+    }
+    // Lazy decay is O(1): the stored masses are untouched until read; a read applies β³.
+    let m = grid.mass_at(3);
+    assert!((m.free - 0.5 * 0.98f64.powi(3)).abs() < 1e-6, "{m:?}");
+}
+
+/// Past the 4,096 tabulated powers of β the decay falls back to β^n computed: a cell
+/// last written 5,000 cycles ago reads β^5000 of its mass (and exactly at the table's end
+/// β^4096), never out of bounds.
+#[test]
+fn decay_beyond_the_power_table() {
+    let beta = 0.9995;
+    for n in [4095u32, 4096, 4097, 5000] {
+        let mut grid = EvidentialGrid::new(geometry(), beta);
+        grid.fuse(&[CellMass {
+            index: 7,
+            mass: Mass::new(0.6, 0.3),
+        }]);
+        for _ in 0..n {
+            grid.decay();
+        }
+        let m = grid.mass_at(7);
+        let k = beta.powi(n as i32);
+        assert!(
+            (m.occupied - 0.6 * k).abs() < 1e-6 && (m.free - 0.3 * k).abs() < 1e-6,
+            "n = {n}: {m:?}"
+        );
+        // Fusing after the long gap starts from the decayed prior.
+        let stats = grid.fuse(&[CellMass {
+            index: 7,
+            mass: Mass::occupied(0.5),
+        }]);
+        assert_eq!(stats.cells, 1);
+        let expected = Mass::new(0.6 * k, 0.3 * k)
+            .dempster(&Mass::occupied(0.5))
+            .mass;
+        let got = grid.mass_at(7);
+        assert!(
+            (got.occupied - expected.occupied).abs() < 1e-6,
+            "n = {n}: {got:?} vs {expected:?}"
+        );
+    }
+}
