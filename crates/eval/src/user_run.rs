@@ -32,7 +32,7 @@ impl UserRun {
         let sim = Simulator::new(&scenario);
         let geometry =
             mapping::scene_geometry(&sim, config.grid.resolution, mapping::margin::USER_RUN);
-        mapping::check_budget(&geometry)?;
+        mapping::check_budget(&geometry, Some(&config.ground.band))?;
         let n = sim.frame_count();
         let tracking = if scenario.movers.is_empty() {
             None

@@ -10,14 +10,14 @@ use crate::FusionError;
 
 /// nav_msgs/OccupancyGrid value of a mass: −1 when UNK, else 100 · m(O) / (m(O) + m(F))
 /// rounded, kept on its state's side of [`state_of_value`]'s threshold: an OCC cell is at
-/// least 51 (m(O) just above m(F) would round to 50, which reads as EMP), an EMP cell at
-/// most 50 (it is already: m(F) > m(O) gives less than 50 before rounding).
+/// least 51 (m(O) just above m(F) would round to 50, which reads as EMP). An EMP cell needs
+/// no clamp: m(F) > m(O) puts the ratio below 50, so it rounds to at most 50.
 pub fn occupancy_value(m: &Mass) -> i8 {
     let ratio = || (100.0 * m.occupied / (m.occupied + m.free)).round() as i8;
     match m.state() {
         CellState::Unknown => -1,
         CellState::Occupied => ratio().max(OCCUPIED_MIN),
-        CellState::Empty => ratio().min(OCCUPIED_MIN - 1),
+        CellState::Empty => ratio(),
     }
 }
 

@@ -213,7 +213,7 @@ pub fn run(
         config.grid.resolution,
         super::mapping::margin::URBAN_STATIC,
     );
-    super::mapping::check_budget(&g)?;
+    super::mapping::check_budget(&g, Some(&config.ground.band))?;
     let mut cubic = *config;
     cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
     let mut maps = [Pipeline::new(&cubic, g), Pipeline::new(&cubic, g)];

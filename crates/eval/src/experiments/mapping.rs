@@ -75,14 +75,15 @@ pub fn occupancy_values(
 }
 
 /// A log-odds cell as a nav_msgs value: −1 unobserved, else its probability in percent,
-/// kept on its state's side of 50 as the DS export is
-/// ([`dsgrid_fusion::map_server::occupancy_value`]).
+/// an occupied cell at least 51 as the DS export has it
+/// ([`dsgrid_fusion::map_server::occupancy_value`]; a free cell's p < 1/2 rounds to at
+/// most 50).
 fn log_odds_value(state: CellState, p: f64) -> i8 {
     let v = (100.0 * p).round() as i8;
     match state {
         CellState::Unknown => -1,
         CellState::Occupied => v.max(dsgrid_fusion::map_server::OCCUPIED_MIN),
-        CellState::Empty => v.min(dsgrid_fusion::map_server::OCCUPIED_MIN - 1),
+        CellState::Empty => v,
     }
 }
 
@@ -158,16 +159,23 @@ impl MappingResult {
     }
 }
 
-/// Peak memory of a mapping run per grid cell, bytes: measured as the growth of the peak
-/// resident size of `dsgrid run scenarios/urban_static.ron` from 0.1 m to 0.05 m cells
-/// (72 B per cell: two DS grids, the log-odds grid, the truth rasters, the renderings),
-/// rounded up.
+/// Peak memory of a mapping run per grid cell besides the OctoMap grid's, bytes: measured
+/// as the growth of the peak resident size of `dsgrid run scenarios/urban_static.ron` from
+/// 0.1 m to 0.05 m cells (72 B per cell: two DS grids, the log-odds grid, the truth rasters,
+/// the renderings), rounded up.
 pub const BYTES_PER_CELL: u64 = 80;
 
 /// Refuses, before anything is allocated, a mapping grid whose memory exceeds the budget
-/// ([`dsgrid_io::budget`]), naming the extent and resolution that drive it.
-pub fn check_budget(g: &GridGeometry) -> Result<(), EvalError> {
+/// ([`dsgrid_io::budget`]), naming the extent and resolution that drive it: per cell
+/// [`BYTES_PER_CELL`] and, where an OctoMap grid over `octomap_band` is kept, its voxel
+/// column ([`OctoMapGrid::bytes_per_column`], every column observed).
+pub fn check_budget(
+    g: &GridGeometry,
+    octomap_band: Option<&dsgrid_fusion::ground::Band>,
+) -> Result<(), EvalError> {
     let cells = g.width as f64 * g.height as f64;
+    let voxels = octomap_band.map_or(0, |b| OctoMapGrid::bytes_per_column(g.resolution, b));
+    let per_cell = (BYTES_PER_CELL as usize + voxels) as f64;
     let driver = format!(
         "{}: the scene's extent (objects, ego and movers over the whole run, plus margin) at grid.resolution",
         g.describe()
@@ -175,7 +183,7 @@ pub fn check_budget(g: &GridGeometry) -> Result<(), EvalError> {
     dsgrid_io::budget::memory(
         "the mapping grids",
         &driver,
-        dsgrid_io::budget::product(&[cells, BYTES_PER_CELL as f64]),
+        dsgrid_io::budget::product(&[cells, per_cell]),
     )?;
     Ok(())
 }
@@ -242,7 +250,7 @@ pub fn run(
     progress: Progress<'_>,
     mut bag: Option<&mut crate::run_bag::RunBag>,
 ) -> Result<(ExperimentReport, MappingResult), EvalError> {
-    check_budget(&setup.geometry)?;
+    check_budget(&setup.geometry, Some(&setup.config.ground.band))?;
     let sim = Simulator::new(&setup.scenario);
     let g = setup.geometry;
     let n = setup
@@ -637,4 +645,28 @@ pub fn claims(r: &MappingResult) -> Vec<Claim> {
             verdict: verdict(count(&|t| missed(t, ds) < missed(t, zd))),
         },
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dsgrid_fusion::map_server::state_of_value;
+
+    /// A log-odds or OctoMap cell's value reads back as its state, at p just above and
+    /// below 1/2 too.
+    #[test]
+    fn log_odds_values_read_back_as_their_states() {
+        let cases = [
+            (CellState::Occupied, 0.502, 51),
+            (CellState::Occupied, 0.5, 51),
+            (CellState::Occupied, 0.97, 97),
+            (CellState::Empty, 0.497, 50),
+            (CellState::Empty, 0.12, 12),
+            (CellState::Unknown, 0.5, -1),
+        ];
+        for (state, p, value) in cases {
+            assert_eq!(log_odds_value(state, p), value, "{state:?} {p}");
+            assert_eq!(state_of_value(value), state);
+        }
+    }
 }

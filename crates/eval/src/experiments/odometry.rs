@@ -170,7 +170,7 @@ pub fn run(
         );
         let mapped = d == 0;
         if mapped {
-            super::mapping::check_budget(&g)?;
+            super::mapping::check_budget(&g, Some(&config.ground.band))?;
         }
         let mut cubic = *config;
         cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;

@@ -144,7 +144,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         bag,
     } = options;
     let geometry = geometry(loaded, config, margin);
-    crate::experiments::mapping::check_budget(&geometry)?;
+    crate::experiments::mapping::check_budget(&geometry, None)?;
     let scans = scans(loaded)?;
     let dt = frame_period(&scans);
     let mut bag = match bag {

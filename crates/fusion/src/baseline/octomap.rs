@@ -59,18 +59,30 @@ pub struct OctoMapGrid {
 }
 
 impl OctoMapGrid {
-    /// An unobserved map over `geometry`, the layers inside `band`, OctoMap's parameters
-    /// from `params` (its `misses` and `forgetting` do not apply).
-    pub fn new(geometry: GridGeometry, band: &Band, params: &LogOddsParams) -> OctoMapGrid {
-        let res = geometry.resolution;
+    /// The layers [`OctoMapGrid::new`] keeps at `resolution` inside `band`: (world z key of
+    /// the lowest, how many).
+    fn band_layers(resolution: f64, band: &Band) -> (i64, usize) {
         let lo = f64::from(band.ground_z) + f64::from(band.ground_max);
         let hi = f64::from(band.ground_z) + f64::from(band.obstacle_max);
         // Layers [k·res, (k+1)·res) wholly inside [lo, hi] (a hair of tolerance for the
         // decimal band limits).
-        let eps = 1e-9 * res;
-        let key0 = ((lo - eps) / res).ceil() as i64;
-        let key1 = ((hi + eps) / res).floor() as i64;
-        let layers = (key1 - key0).max(0) as usize;
+        let eps = 1e-9 * resolution;
+        let key0 = ((lo - eps) / resolution).ceil() as i64;
+        let key1 = ((hi + eps) / resolution).floor() as i64;
+        (key0, (key1 - key0).max(0) as usize)
+    }
+
+    /// Bytes per column when every column is observed (the voxels' log-odds and the scan
+    /// masks): what a memory budget reserves.
+    pub fn bytes_per_column(resolution: f64, band: &Band) -> usize {
+        let layers = Self::band_layers(resolution, band).1;
+        4 * layers + 16 * layers.div_ceil(WORD).max(1)
+    }
+
+    /// An unobserved map over `geometry`, the layers inside `band`, OctoMap's parameters
+    /// from `params` (its `misses` and `forgetting` do not apply).
+    pub fn new(geometry: GridGeometry, band: &Band, params: &LogOddsParams) -> OctoMapGrid {
+        let (key0, layers) = Self::band_layers(geometry.resolution, band);
         let tiles_x = geometry.width.div_ceil(TILE);
         let tiles_y = geometry.height.div_ceil(TILE);
         let words = layers.div_ceil(WORD).max(1);
@@ -547,6 +559,15 @@ mod tests {
         // 0.1 m voxels: [0.2, 0.3) … [1.9, 2.0).
         assert_eq!(m.layers().1, 18);
         assert!((m.layers().0 - 0.2).abs() < 1e-12);
+        assert_eq!(
+            OctoMapGrid::bytes_per_column(0.1, &Band::default()),
+            4 * 18 + 16
+        );
+        // 0.02 m: 92 layers in two mask words.
+        assert_eq!(
+            OctoMapGrid::bytes_per_column(0.02, &Band::default()),
+            4 * 92 + 32
+        );
     }
 
     /// A beam over a low wall to a high one: the low wall's column keeps its hit, the
