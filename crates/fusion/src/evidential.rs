@@ -145,19 +145,12 @@ impl EvidentialGrid {
         let mut stats = FuseStats::default();
         let n = self.geometry.len();
         let w = self.geometry.width;
-        // Measurements come in cell order: the row of the previous cell saves the division
-        // (any order stays correct).
-        let (mut row_start, mut iy) = (0usize, 0usize);
         for z in measurement {
             let index = z.index as usize;
             if index >= n {
                 continue;
             }
-            if index < row_start || index - row_start >= w {
-                iy = index / w;
-                row_start = iy * w;
-            }
-            let ix = index - row_start;
+            let (ix, iy) = (index % w, index / w);
             let (t, c) = (
                 (iy / TILE) * self.tiles_x + ix / TILE,
                 (iy % TILE) * TILE + ix % TILE,
@@ -246,10 +239,10 @@ impl EvidentialGrid {
                 if tile.stamp[c] == NEVER {
                     continue;
                 }
+                // A written cell lies inside the grid (`fuse` writes only those), so the
+                // partial tiles' padding is never visited.
                 let (ix, iy) = (tx * TILE + c % TILE, ty * TILE + c / TILE);
-                if ix < w && iy < self.geometry.height {
-                    f(iy * w + ix, self.read(tile, c));
-                }
+                f(iy * w + ix, self.read(tile, c));
             }
         }
     }
@@ -299,5 +292,39 @@ fn decay_factor(pow: &[f64], beta: f64, decays: u32, stamp: u32) -> f64 {
         pow[n]
     } else {
         beta.powf(n as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The memory figure is the tiles' arrays and headers, the tile table and the power
+    /// table, exactly.
+    #[test]
+    fn memory_bytes_counts_tiles_table_and_powers() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.1,
+            width: 200,
+            height: 100,
+        };
+        let mut grid = EvidentialGrid::new(g, 0.98);
+        let table = 4 * 2 * std::mem::size_of::<Option<Box<Tile>>>();
+        assert_eq!(grid.memory_bytes(), table + POW_TABLE * 8);
+        grid.fuse(&[
+            CellMass {
+                index: 5,
+                mass: Mass::occupied(0.5),
+            },
+            CellMass {
+                index: 150,
+                mass: Mass::free(0.5),
+            },
+        ]);
+        let tile = TILE_CELLS * 12 + std::mem::size_of::<Tile>();
+        assert_eq!(grid.allocated_tiles(), 2);
+        assert_eq!(grid.memory_bytes(), 2 * tile + table + POW_TABLE * 8);
     }
 }

@@ -348,7 +348,7 @@ fn map_server_reader_edges() {
 #[test]
 fn fuse_statistics_and_cycle_count() {
     let mut grid = EvidentialGrid::new(geometry(), 0.98);
-    assert_eq!(grid.cycles(), 0);
+    assert_eq!((grid.cycles(), grid.beta()), (0, 0.98));
     grid.fuse(&[
         CellMass {
             index: 1,
@@ -387,6 +387,16 @@ fn fuse_statistics_and_cycle_count() {
     // Lazy decay is O(1): the stored masses are untouched until read; a read applies β³.
     let m = grid.mass_at(3);
     assert!((m.free - 0.5 * 0.98f64.powi(3)).abs() < 1e-6, "{m:?}");
+    // (ix, iy) addresses the row-major index iy·width + ix.
+    let w = geometry().width;
+    let index = 3 * w + 5;
+    grid.fuse(&[CellMass {
+        index: index as u32,
+        mass: Mass::occupied(0.7),
+    }]);
+    assert_eq!(grid.mass(5, 3), grid.mass_at(index));
+    assert_eq!(grid.state_at(index), CellState::Occupied);
+    assert_eq!(grid.mass(3, 5), Mass::VACUOUS);
 }
 
 /// Past the 4,096 tabulated powers of β the decay falls back to β^n computed: a cell
@@ -423,6 +433,48 @@ fn decay_beyond_the_power_table() {
         assert!(
             (got.occupied - expected.occupied).abs() < 1e-6,
             "n = {n}: {got:?} vs {expected:?}"
+        );
+    }
+}
+
+/// `for_each_observed` visits exactly the cells ever written, with their current masses,
+/// across tiles and in the partial tiles at the grid's right and top edges (300 × 150
+/// cells: 64-cell tiles end at 320 and 192).
+#[test]
+fn for_each_observed_visits_the_written_cells() {
+    let g = geometry();
+    let mut grid = EvidentialGrid::new(g, 0.9);
+    let cells = [
+        (0usize, 0usize),
+        (63, 0),
+        (64, 1),
+        (299, 0),
+        (5, 149),
+        (299, 149),
+        (130, 70),
+    ];
+    let z: Vec<CellMass> = cells
+        .iter()
+        .enumerate()
+        .map(|(k, &(ix, iy))| CellMass {
+            index: (iy * g.width + ix) as u32,
+            mass: Mass::new(0.1 * (k + 1) as f64, 0.05),
+        })
+        .collect();
+    let mut sorted = z.clone();
+    sorted.sort_by_key(|c| c.index);
+    grid.fuse(&sorted);
+    grid.decay();
+    let mut seen = Vec::new();
+    grid.for_each_observed(|i, m| seen.push((i, m)));
+    seen.sort_by_key(|s| s.0);
+    assert_eq!(seen.len(), cells.len());
+    for ((i, m), c) in seen.iter().zip(&sorted) {
+        assert_eq!(*i, c.index as usize);
+        assert_eq!(*m, grid.mass_at(*i));
+        assert!(
+            (m.occupied - 0.9 * c.mass.occupied).abs() < 1e-6,
+            "{i}: {m:?}"
         );
     }
 }
