@@ -273,7 +273,10 @@ impl EvidentialGrid {
 
     /// The binary obstacle map for a path planner: `true` where the cell state is OCC.
     pub fn obstacle_map(&self) -> Vec<bool> {
-        self.to_occupancy_grid().iter().map(|&v| v > 50).collect()
+        self.to_occupancy_grid()
+            .into_iter()
+            .map(|v| crate::map_server::state_of_value(v) == CellState::Occupied)
+            .collect()
     }
 
     /// Writes a map_server map: `<stem>.pgm` (P5, trinary: 0 occupied, 254 free, 205

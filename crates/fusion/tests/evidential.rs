@@ -155,6 +155,12 @@ fn occupancy_grid_and_map_server_export_round_trip() {
     }
     assert_eq!(og[0], 100);
     assert_eq!(og[1], 0);
+    // The planner's obstacle map is the OCC cells, the close calls included.
+    let obstacles = grid.obstacle_map();
+    for (i, &o) in obstacles.iter().enumerate() {
+        assert_eq!(o, grid.state_at(i) == CellState::Occupied, "cell {i}");
+    }
+    assert!(obstacles[4] && !obstacles[2] && obstacles.len() == g.len());
     assert_eq!((og[2], og[4]), (50, 51));
     assert_eq!(og[5], -1);
     let dir = std::env::temp_dir().join(format!("dsgrid-map-{}", std::process::id()));
