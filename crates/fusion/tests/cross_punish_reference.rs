@@ -243,6 +243,15 @@ fn collision_time_cases() {
     // In the past: they met 0.5 s ago.
     let t = collision_time([0.5, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 0.0], cell, 1.0).unwrap();
     assert!((t + 0.5).abs() < 1e-12, "{t}");
+    // Exactly one cell apart at the closest approach (binary fractions: exact) is not a
+    // collision; a hair closer is. Exactly one cell apart now is "already within".
+    let c = 0.125;
+    assert!(collision_time([0.0, 0.0], [1.0, 0.0], [1.0, 0.125], [0.0, 0.0], c, 2.0).is_none());
+    assert!(collision_time([0.0, 0.0], [1.0, 0.0], [1.0, 0.124], [0.0, 0.0], c, 2.0).is_some());
+    assert!(collision_time([0.0, 0.0], [1.0, 0.0], [0.125, 0.0], [0.0, 0.0], c, 2.0).is_none());
+    // Slow relative motion still counts when it closes the gap within T_max.
+    let t = collision_time([0.0, 0.0], [0.0, 0.0], [0.2, 0.0], [-0.1, 0.0], c, 2.0).unwrap();
+    assert!((t - 2.0).abs() < 1e-12, "{t}");
     // Already within a cell, or moving in parallel: never a collision.
     assert!(collision_time([0.0, 0.0], [1.0, 0.0], [0.05, 0.0], [0.0, 0.0], cell, 1.0).is_none());
     assert!(collision_time([0.0, 0.0], [1.0, 2.0], [3.0, 0.0], [1.0, 2.0], cell, 1.0).is_none());

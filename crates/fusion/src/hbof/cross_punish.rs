@@ -48,12 +48,13 @@ pub fn collision_time(
     let dv = [u[0] - v[0], u[1] - v[1]];
     let dist2 = dp[0] * dp[0] + dp[1] * dp[1];
     let dv2 = dv[0] * dv[0] + dv[1] * dv[1];
-    if dist2 <= cell * cell || dv2 < 1e-12 {
+    if dist2 <= cell * cell {
         return None;
     }
     // Closest approach at t = −(dp·dv)/|dv|², clamped to [−T_max, T_max]. With
     // t = s/|dv|², |dp + dv·t|² < cell² ⇔ |dp|²|dv|² + 2s(dp·dv) + s² < cell²|dv|²: no
-    // division unless they do collide (most candidate pairs do not).
+    // division unless they do collide (most candidate pairs do not). Parallel motion
+    // (|dv|² = 0) gives 0 < 0: no collision, and no division.
     let dot = dp[0] * dv[0] + dp[1] * dv[1];
     let lim = t_max * dv2;
     let s = (-dot).clamp(-lim, lim);
