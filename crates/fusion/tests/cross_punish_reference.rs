@@ -299,3 +299,79 @@ fn two_particles() {
     one.push(0.0, 5.0, 1.0, 0.0, 1.0);
     assert_eq!(hashed_gammas(&one, &g, &hp), vec![1.0]);
 }
+
+/// Positions that leave the grid at a sample time are not hashed there: two particles that
+/// meet just outside each edge of the grid at τ = 0.5 (a sample time) are not punished by
+/// the hash although they collide (the exact test says so), while the same pair meeting
+/// just inside is.
+#[test]
+fn meetings_outside_the_grid_are_not_hashed() {
+    let g = GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: 0.1,
+        width: 100,
+        height: 80,
+    };
+    let hp = HbofParams {
+        t_max: 1.0,
+        gamma_max: 0.5,
+        punish_candidates: 2,
+        punish_samples: 2,
+        ..HbofParams::default()
+    };
+    // A pair meeting at `at` at t = 0.5, approaching along `dir` at 1.1 m/s each.
+    let pair = |at: (f32, f32), dir: (f32, f32)| {
+        let mut p = Particles::default();
+        p.push(
+            at.0 - 0.55 * dir.0,
+            at.1 - 0.55 * dir.1,
+            1.1 * dir.0,
+            1.1 * dir.1,
+            1.0,
+        );
+        p.push(
+            at.0 + 0.55 * dir.0,
+            at.1 + 0.55 * dir.1,
+            -1.1 * dir.0,
+            -1.1 * dir.1,
+            1.0,
+        );
+        p
+    };
+    for (name, at, dir) in [
+        ("right", (10.5f32, 4.0f32), (1.0f32, 0.0f32)),
+        ("top", (5.0, 8.5), (0.0, 1.0)),
+        ("left", (-0.5, 4.0), (1.0, 0.0)),
+        ("bottom", (5.0, -0.5), (0.0, 1.0)),
+    ] {
+        let p = pair(at, dir);
+        let exact = exhaustive_gammas(&p, &g, &hp);
+        assert!(exact[0] < 1.0 && exact[1] < 1.0, "{name}: {exact:?}");
+        assert_eq!(hashed_gammas(&p, &g, &hp), vec![1.0, 1.0], "{name}");
+        // Moved inside by a metre: found.
+        let inside = (
+            at.0 - dir.1
+                + if at.0 < 0.0 {
+                    1.0
+                } else if at.0 > 10.0 {
+                    -1.0
+                } else {
+                    0.0
+                },
+            at.1 + if at.1 < 0.0 {
+                1.0
+            } else if at.1 > 8.0 {
+                -1.0
+            } else {
+                0.0
+            },
+        );
+        let q = pair(inside, dir);
+        let hashed = hashed_gammas(&q, &g, &hp);
+        assert!(
+            hashed[0] < 1.0 && hashed[0] == hashed[1],
+            "{name} inside {inside:?}: {hashed:?}"
+        );
+    }
+}
