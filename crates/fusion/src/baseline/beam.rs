@@ -25,37 +25,12 @@ pub fn cells_before(
         return;
     }
     let (du, dv) = (u1 - u0, v1 - v0);
-    // Liang–Barsky: the part t ∈ [t0, t1] of the segment inside [0, w] × [0, h].
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (p, q) in [(-du, u0), (du, w - u0), (-dv, v0), (dv, h - v0)] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return;
-            }
-        } else {
-            let r = q / p;
-            if p < 0.0 {
-                t0 = t0.max(r);
-            } else {
-                t1 = t1.min(r);
-            }
-        }
-    }
-    if t0 > t1 {
+    let Some((t0, t1)) = clip([u0, v0], [du, dv], [w, h]) else {
         return;
-    }
+    };
     let cell = |u: f64, n: usize| (u.floor() as i64).clamp(0, n as i64 - 1);
     let (mut ix, mut iy) = (cell(u0 + t0 * du, g.width), cell(v0 + t0 * dv, g.height));
     let end = (u1.floor(), v1.floor());
-    let axis = |d: f64, i: i64, start: f64| -> (i64, f64, f64) {
-        if d > 0.0 {
-            (1, (i as f64 + 1.0 - start) / d, 1.0 / d)
-        } else if d < 0.0 {
-            (-1, (i as f64 - start) / d, -1.0 / d)
-        } else {
-            (0, f64::INFINITY, f64::INFINITY)
-        }
-    };
     let (sx, mut tx, dtx) = axis(du, ix, u0);
     let (sy, mut ty, dty) = axis(dv, iy, v0);
     for _ in 0..=(g.width + g.height) {
@@ -79,6 +54,41 @@ pub fn cells_before(
         if ix < 0 || iy < 0 || ix >= g.width as i64 || iy >= g.height as i64 {
             return;
         }
+    }
+}
+
+/// Liang–Barsky: the part t ∈ [t0, t1] ⊂ [0, 1] of the segment `a + t·d` inside the box
+/// [0, size) on every axis (grid units), or None when it misses the box.
+pub(crate) fn clip<const N: usize>(a: [f64; N], d: [f64; N], size: [f64; N]) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for i in 0..N {
+        for (p, q) in [(-d[i], a[i]), (d[i], size[i] - a[i])] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    return None;
+                }
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+    }
+    (t0 <= t1).then_some((t0, t1))
+}
+
+/// One axis of the Amanatides–Woo walk from `start` (grid units) in cell `cell` along `d`
+/// per unit t: (step, t of the first border crossing, t between crossings).
+pub(crate) fn axis(d: f64, cell: i64, start: f64) -> (i64, f64, f64) {
+    if d > 0.0 {
+        (1, (cell as f64 + 1.0 - start) / d, 1.0 / d)
+    } else if d < 0.0 {
+        (-1, (cell as f64 - start) / d, -1.0 / d)
+    } else {
+        (0, f64::INFINITY, f64::INFINITY)
     }
 }
 

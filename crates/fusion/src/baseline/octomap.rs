@@ -18,6 +18,7 @@
 //! Unlike the 2-D [`super::Misses::Beams`] clearing, a beam that passes over a low obstacle
 //! (a car's roof) does not clear it: it crosses the voxels above.
 
+use super::beam::{axis, clip};
 use super::log_odds::{logit, LogOddsParams};
 use crate::grid::GridGeometry;
 use crate::ground::Band;
@@ -251,40 +252,14 @@ impl OctoMapGrid {
         }
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let size = [g.width as f64, g.height as f64, self.layers as f64];
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for i in 0..3 {
-            for (p, q) in [(-d[i], a[i]), (d[i], size[i] - a[i])] {
-                if p == 0.0 {
-                    if q < 0.0 {
-                        return;
-                    }
-                } else {
-                    let r = q / p;
-                    if p < 0.0 {
-                        t0 = t0.max(r);
-                    } else {
-                        t1 = t1.min(r);
-                    }
-                }
-            }
-        }
-        if t0 > t1 {
+        let Some((t0, t1)) = clip(a, d, size) else {
             return;
-        }
+        };
         let at = |i: usize, t: f64| a[i] + t * d[i];
         let clamp = |v: f64, n: usize| floor_i64(v).clamp(0, n as i64 - 1);
         let (mut ix, mut iy) = (clamp(at(0, t0), g.width), clamp(at(1, t0), g.height));
-        let axis = |i: usize, cell: i64| -> (i64, f64, f64) {
-            if d[i] > 0.0 {
-                (1, (cell as f64 + 1.0 - a[i]) / d[i], 1.0 / d[i])
-            } else if d[i] < 0.0 {
-                (-1, (cell as f64 - a[i]) / d[i], -1.0 / d[i])
-            } else {
-                (0, f64::INFINITY, f64::INFINITY)
-            }
-        };
-        let (sx, mut tx, dtx) = axis(0, ix);
-        let (sy, mut ty, dty) = axis(1, iy);
+        let (sx, mut tx, dtx) = axis(d[0], ix, a[0]);
+        let (sy, mut ty, dty) = axis(d[1], iy, a[1]);
         let top = self.layers as i64 - 1;
         let mut enter = t0;
         for _ in 0..=(g.width + g.height) {
