@@ -200,3 +200,144 @@ fn draw_cell(
     }
     w.fill(c.weight);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hbof::HbofParams;
+
+    /// The draw against its description: the budget N split over the cells within one of
+    /// N·m/Σm, all of it drawn; each drawn cell's new weights summing to its dynamic mass;
+    /// a cell drawing nothing returning its mass to P(occupied, v = 0); within a cell the
+    /// newborn share and each old particle's copies within one of their share of the
+    /// cell's draws; newborn particles in their cell with velocities in ±v_max.
+    #[test]
+    fn draw_follows_its_description() {
+        let g = GridGeometry {
+            origin_x: -1.0,
+            origin_y: 2.0,
+            resolution: 0.5,
+            width: 8,
+            height: 4,
+        };
+        let params = HbofParams {
+            particles: 1000,
+            thesis_weight_scaling: false,
+            v_max: 4.0,
+            ..HbofParams::default()
+        };
+        let mut h = Hbof::new(g, params);
+        let centre = |cell: usize| g.center_of(cell % 8, cell / 8);
+        let mut p = Particles::default();
+        // Cell 3: four particles, stored weights 0.1–0.4 (Σ 1), told apart by vx.
+        let (x3, y3) = centre(3);
+        for (k, w) in [0.1f32, 0.2, 0.3, 0.4].into_iter().enumerate() {
+            p.push(x3 as f32, y3 as f32, 10.0 + k as f32, 0.0, w);
+        }
+        // Cell 10: two particles, Σ 0.2.
+        let (x10, y10) = centre(10);
+        p.push(x10 as f32, y10 as f32, 20.0, 0.0, 0.05);
+        p.push(x10 as f32, y10 as f32, 21.0, 0.0, 0.15);
+        h.set_particles(p);
+        let dynamic = [
+            DynamicCell {
+                cell: 3,
+                existing: 0.5,
+                factor: 0.5,
+                newborn: 0.1,
+            },
+            DynamicCell {
+                cell: 10,
+                existing: 0.2,
+                factor: 1.0,
+                newborn: 0.0,
+            },
+            DynamicCell {
+                cell: 20,
+                existing: 0.0,
+                factor: 1.0,
+                newborn: 0.3,
+            },
+            DynamicCell {
+                cell: 25,
+                existing: 0.0,
+                factor: 1.0,
+                newborn: 1e-5,
+            },
+        ];
+        let sum: f64 = dynamic.iter().map(DynamicCell::mass).sum();
+        let total = draw_particles(&mut h, &dynamic);
+        assert!((total - sum).abs() < 1e-12);
+        let q = &h.particles;
+        assert_eq!(q.len(), 1000);
+        assert_eq!(h.cell_start[g.len()] as usize, 1000);
+        for d in &dynamic {
+            let c = d.cell as usize;
+            let (a, b) = (h.cell_start[c] as usize, h.cell_start[c + 1] as usize);
+            let count = b - a;
+            let expected = 1000.0 * d.mass() / sum;
+            assert!(
+                (count as f64 - expected).abs() <= 1.0,
+                "cell {c}: {count} vs {expected}"
+            );
+            if count == 0 {
+                assert!(
+                    (f64::from(h.p_occ0[c]) - (0.5 + d.mass())).abs() < 1e-6,
+                    "cell {c}"
+                );
+                continue;
+            }
+            let w: f64 = q.w[a..b].iter().map(|&v| f64::from(v)).sum();
+            assert!(
+                (w - d.mass()).abs() < 1e-5,
+                "cell {c}: Σw {w} vs {}",
+                d.mass()
+            );
+            let newborn = (a..b).filter(|&i| q.unknown[i] == 1).count();
+            let share = count as f64 * d.newborn / d.mass();
+            assert!(
+                (newborn as f64 - share).abs() <= 1.0,
+                "cell {c}: {newborn} newborn vs {share}"
+            );
+            let (cx, cy) = centre(c);
+            for i in (a..b).filter(|&i| q.unknown[i] == 1) {
+                assert!(
+                    (f64::from(q.x[i]) - cx).abs() <= 0.25
+                        && (f64::from(q.y[i]) - cy).abs() <= 0.25
+                );
+                assert!(q.vx[i].abs() <= 4.0 && q.vy[i].abs() <= 4.0);
+            }
+        }
+        // Copies of each old particle: its updated weight's share of the cell's draws.
+        for (c, vxs, ws, factor, newborn) in [
+            (
+                3usize,
+                vec![10.0f32, 11.0, 12.0, 13.0],
+                vec![0.1, 0.2, 0.3, 0.4],
+                0.5,
+                0.1,
+            ),
+            (10, vec![20.0, 21.0], vec![0.05, 0.15], 1.0, 0.0),
+        ] {
+            let (a, b) = (h.cell_start[c] as usize, h.cell_start[c + 1] as usize);
+            let mass: f64 = ws.iter().sum::<f64>() * factor + newborn;
+            for (vx, w) in vxs.iter().zip(&ws) {
+                let copies = (a..b)
+                    .filter(|&i| q.unknown[i] == 0 && q.vx[i] == *vx)
+                    .count();
+                let share = (b - a) as f64 * w * factor / mass;
+                assert!(
+                    (copies as f64 - share).abs() <= 1.0,
+                    "cell {c} vx {vx}: {copies} vs {share}"
+                );
+            }
+        }
+        // Cells not drawn are empty, and the ranges are in cell order.
+        for c in 0..g.len() {
+            assert!(h.cell_start[c] <= h.cell_start[c + 1]);
+            if !dynamic.iter().any(|d| d.cell as usize == c) {
+                assert_eq!(h.cell_start[c], h.cell_start[c + 1], "cell {c}");
+            }
+        }
+    }
+}
