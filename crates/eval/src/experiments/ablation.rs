@@ -25,7 +25,9 @@
 //! `ds_no_decay_pignistic` against `log_odds` (and `ds_swept_no_decay_pignistic` against
 //! `log_odds_swept`) isolates the algebra: the information is equal.
 
-use dsgrid_fusion::baseline::{LogOddsGrid, LogOddsParams, Misses, OctoMapGrid};
+use std::borrow::Cow;
+
+use dsgrid_fusion::baseline::{LogOddsGrid, LogOddsParams, Misses};
 use dsgrid_fusion::decision::Decision;
 use dsgrid_fusion::ground::Label;
 use dsgrid_fusion::sensor_model::ScanInput;
@@ -200,14 +202,17 @@ pub struct Ablation {
     pub times: Vec<f64>,
 }
 
-/// The comparison's grids the ablation reads besides its own.
+/// The comparison's grids the ablation reads besides its own, with the states the
+/// comparison already scored (not computed twice per frame).
 pub struct Shared<'a> {
-    /// DS, α_MD mean.
+    /// DS, α_MD mean (read with the other decision rules).
     pub ds: &'a EvidentialGrid,
-    /// Log-odds, ground cells.
-    pub log_odds: &'a LogOddsGrid,
-    /// OctoMap.
-    pub octomap: &'a OctoMapGrid,
+    /// Its argmax states.
+    pub ds_states: &'a [CellState],
+    /// Log-odds, ground cells: its states.
+    pub log_odds: &'a [CellState],
+    /// OctoMap: its states.
+    pub octomap: &'a [CellState],
 }
 
 impl Ablation {
@@ -284,25 +289,28 @@ impl Ablation {
     /// Scores every variant against `truth` at time `t`.
     pub fn score(&mut self, shared: &Shared<'_>, truth: &[CellState], t: f64) {
         let n = self.geometry.len();
-        let states = |v: &Variant| -> Vec<CellState> {
-            let ds = |g: &EvidentialGrid| -> Vec<CellState> {
+        let states = |v: &Variant| -> Cow<'_, [CellState]> {
+            let ds = |g: &EvidentialGrid| -> Cow<'_, [CellState]> {
                 (0..n)
                     .into_par_iter()
                     .map(|i| v.decision.state(&g.mass_at(i)))
-                    .collect()
-            };
-            let lo = |g: &LogOddsGrid| -> Vec<CellState> {
-                (0..n).into_par_iter().map(|i| g.state(i)).collect()
+                    .collect::<Vec<_>>()
+                    .into()
             };
             match v.source {
+                Source::Ds if v.decision == Decision::Argmax => shared.ds_states.into(),
                 Source::Ds => ds(shared.ds),
                 Source::DsExtra(k) => ds(self.ds[k].grid()),
-                Source::LogOdds => lo(shared.log_odds),
-                Source::LogOddsExtra(k) => lo(&self.log_odds[k]),
-                Source::OctoMap => (0..n)
-                    .into_par_iter()
-                    .map(|i| shared.octomap.state(i))
-                    .collect(),
+                Source::LogOdds => shared.log_odds.into(),
+                Source::LogOddsExtra(k) => {
+                    let g = &self.log_odds[k];
+                    (0..n)
+                        .into_par_iter()
+                        .map(|i| g.state(i))
+                        .collect::<Vec<_>>()
+                        .into()
+                }
+                Source::OctoMap => shared.octomap.into(),
             }
         };
         let mut row = [Confusion::default(); 12];

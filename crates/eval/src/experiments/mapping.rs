@@ -348,8 +348,9 @@ pub fn run(
         if let Some(a) = ablation.as_mut() {
             let shared = super::ablation::Shared {
                 ds: ds_mean.grid(),
-                log_odds: &log_odds,
-                octomap: &octomap,
+                ds_states: &states[0],
+                log_odds: &states[3],
+                octomap: &states[4],
             };
             a.score(&shared, &truths[1], frame.time);
         }
