@@ -56,14 +56,13 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
             prev = upto;
         }
     }
-    for c in cells.iter().filter(|c| c.count == 0) {
-        let i = c.d.cell as usize;
-        h.p_occ0[i] = (f64::from(h.p_occ0[i]) + c.d.mass()).min(1.0) as f32;
-    }
     let scaling = h.params.thesis_weight_scaling;
-    for c in cells.iter_mut().filter(|c| c.count > 0) {
+    for c in &mut cells {
         let mass = c.d.mass();
-        if scaling {
+        if c.count == 0 {
+            let i = c.d.cell as usize;
+            h.p_occ0[i] = (f64::from(h.p_occ0[i]) + mass).min(1.0) as f32;
+        } else if scaling {
             // Raw weights 1/N · N/3 each, then the cell normalised with its static part.
             let i = c.d.cell as usize;
             let raw = c.count as f64 / 3.0;
@@ -154,7 +153,11 @@ fn draw_cell(
 ) {
     let (a, b) = (range.start, range.end);
     let (ix, iy) = g.cell_of_index(c.d.cell as usize);
-    let (cx, cy) = g.center_of(ix, iy);
+    // The cell's lower corner.
+    let (x0, y0) = (
+        g.origin_x + ix as f64 * g.resolution,
+        g.origin_y + iy as f64 * g.resolution,
+    );
     let u0: f64 = rng.random();
     let spacing = c.d.mass() / c.count as f64;
     let all_new = c.d.existing <= 0.0 || b == a;
@@ -179,8 +182,8 @@ fn draw_cell(
     {
         let u = (k as f64 + u0) * spacing;
         if all_new || u < c.d.newborn {
-            *x = (cx + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
-            *y = (cy + (rng.random::<f64>() - 0.5) * g.resolution) as f32;
+            *x = (x0 + rng.random::<f64>() * g.resolution) as f32;
+            *y = (y0 + rng.random::<f64>() * g.resolution) as f32;
             *vx = rng.random_range(-v_max..=v_max) as f32;
             *vy = rng.random_range(-v_max..=v_max) as f32;
             *unknown = 1;
@@ -339,5 +342,92 @@ mod tests {
                 assert_eq!(h.cell_start[c], h.cell_start[c + 1], "cell {c}");
             }
         }
+    }
+
+    /// On a grid of more cells than one range-rebuild chunk (65,536): the cell ranges of
+    /// drawn cells in both chunks; newborn particles spread over their whole cell and over
+    /// ±v_max in both axes, not only inside the bounds; a cell whose update claims
+    /// existing mass but holds no particle draws newborn particles only.
+    #[test]
+    fn draw_on_a_large_grid_spreads_newborn_particles() {
+        let g = GridGeometry {
+            origin_x: 3.0,
+            origin_y: -7.0,
+            resolution: 0.25,
+            width: 300,
+            height: 250,
+        };
+        let v_max = 5.0;
+        let params = HbofParams {
+            particles: 4000,
+            thesis_weight_scaling: false,
+            v_max,
+            ..HbofParams::default()
+        };
+        let mut h = Hbof::new(g, params);
+        let newborn = |cell: u32, m: f64| DynamicCell {
+            cell,
+            existing: 0.0,
+            factor: 1.0,
+            newborn: m,
+        };
+        let dynamic = [
+            newborn(100, 0.2),
+            DynamicCell {
+                cell: 500,
+                existing: 0.2,
+                factor: 1.0,
+                newborn: 0.0,
+            },
+            newborn(70_000, 0.5),
+            newborn(74_999, 0.1),
+        ];
+        draw_particles(&mut h, &dynamic);
+        let q = &h.particles;
+        assert_eq!(q.len(), 4000);
+        // Each cell's expected start: the expected counts of the drawn cells before it.
+        let mut at = 0;
+        let expected_start: Vec<u32> = (0..=g.len())
+            .map(|c| {
+                let start = at;
+                if let Some(d) = dynamic.iter().find(|d| d.cell as usize == c) {
+                    at += (4000.0 * d.mass()).round() as u32;
+                }
+                start
+            })
+            .collect();
+        for (c, (&start, &expected)) in h.cell_start.iter().zip(&expected_start).enumerate() {
+            assert!(
+                start.abs_diff(expected) <= 1,
+                "cell {c}: start {start} vs {expected}"
+            );
+        }
+        let range = |c: usize| h.cell_start[c] as usize..h.cell_start[c + 1] as usize;
+        assert!(range(500).all(|i| q.unknown[i] == 1));
+        let cell = 70_000;
+        let r = range(cell);
+        assert!(r.len() >= 1999);
+        let (ix, iy) = g.cell_of_index(cell);
+        let (x0, y0) = (3.0 + ix as f64 * 0.25, -7.0 + iy as f64 * 0.25);
+        let spread = |v: &[f32], lo: f64, hi: f64| {
+            let v: Vec<f64> = v[r.clone()].iter().map(|&a| f64::from(a)).collect();
+            let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let span = hi - lo;
+            assert!(
+                min >= lo - 1e-5 && max <= hi + 1e-5,
+                "[{min}, {max}] in [{lo}, {hi}]"
+            );
+            assert!(
+                min < lo + 0.05 * span && max > hi - 0.05 * span,
+                "[{min}, {max}]"
+            );
+            assert!((mean - (lo + hi) / 2.0).abs() < 0.05 * span, "mean {mean}");
+        };
+        spread(&q.x, x0, x0 + 0.25);
+        spread(&q.y, y0, y0 + 0.25);
+        spread(&q.vx, -v_max, v_max);
+        spread(&q.vy, -v_max, v_max);
     }
 }
