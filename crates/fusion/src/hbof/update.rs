@@ -83,18 +83,20 @@ fn update_math(
     } else {
         (s, a_o, a_e, 1.0, a_d)
     };
-    // 1/statics as den/(o + e) before normalising: its division need not wait for inv's.
-    let (inv, statics_inv) = (1.0 / den, den / (o + e));
+    // 1/statics as den/(o + e) before normalising: its division need not wait for inv's
+    // (finite where the static part is empty: δ is 0 there).
+    let (inv, statics_inv) = (1.0 / den, den / (o + e).max(f64::MIN_POSITIVE));
     let (o, e, factor, dyn_after) = (o * inv, e * inv, (1.0 - epsilon) * l * inv, dy * inv);
     let statics = o + e;
-    if k_app > dyn_after && statics > 0.0 {
-        let delta = (k_app - dyn_after).min(statics);
-        let share = delta * statics_inv;
-        let (o, e) = (o - o * share, e - e * share);
-        (o.max(0.0), e.max(0.0), factor, delta)
-    } else {
-        (o.max(0.0), e.max(0.0), factor, 0.0)
-    }
+    // The appearing conflict beyond the dynamic mass, at most the static part.
+    let delta = (k_app - dyn_after).max(0.0).min(statics);
+    let share = delta * statics_inv;
+    (
+        (o - o * share).max(0.0),
+        (e - e * share).max(0.0),
+        factor,
+        delta,
+    )
 }
 
 /// [`update_math`] of a cell without particles, without branches (selects only, both
@@ -111,16 +113,16 @@ fn static_math(
 ) -> (f64, f64, f64) {
     let a_o = p_occ0 * (1.0 - epsilon) + p_emp0 * epsilon;
     let a_e = p_occ0 * epsilon + p_emp0 * (1.0 - epsilon);
+    // The general sums with the dynamic terms 0 (x + 0 = x: the terms are ≥ 0, never −0).
     let (b_o, b_e) = (l_o * a_o, l_e * a_e);
-    let d = b_o + b_e + 0.0;
+    let d = b_o + b_e;
     let ok = d > 1e-12;
-    let s = (a_o + a_e + 0.0).max(1e-12);
+    let s = (a_o + a_e).max(1e-12);
     let (den, o, e) = if ok { (d, b_o, b_e) } else { (s, a_o, a_e) };
     let (inv, statics_inv) = (1.0 / den, den / (o + e).max(f64::MIN_POSITIVE));
     let (o, e) = (o * inv, e * inv);
     let statics = o + e;
-    let born = k_app > 0.0 && statics > 0.0;
-    let delta = if born { k_app.min(statics) } else { 0.0 };
+    let delta = k_app.max(0.0).min(statics);
     let share = delta * statics_inv;
     ((o - o * share).max(0.0), (e - e * share).max(0.0), delta)
 }
@@ -362,20 +364,42 @@ mod tests {
             h.p_occ0[c] = o;
             h.p_emp0[c] = (1.0 - o - h.dynamic_mass(c) as f32) * rng.random_range(0.0..1.0);
         }
+        // One measured mass in five has no occupied mass (no newborn mass: the cell is
+        // listed only if it has particles).
         let mass = |rng: &mut rand::rngs::SmallRng| {
-            let o = rng.random_range(0.0..1.0);
+            let o = if rng.random_bool(0.2) {
+                0.0
+            } else {
+                rng.random_range(0.0..1.0)
+            };
             Mass::new(o, (1.0 - o) * rng.random_range(0.0..1.0))
         };
-        // Chunk 0 measured everywhere (dense), chunk 1 in every third cell, chunk 2 not.
-        let (mut z, mut prior) = (Vec::new(), Vec::new());
-        for c in (0..CHUNK).chain((CHUNK..2 * CHUNK).step_by(3)) {
-            z.push(CellMass {
-                index: c as u32,
-                mass: mass(&mut rng),
-            });
-            prior.push(mass(&mut rng));
-        }
-        for eps in [0.0, 0.02] {
+        // Which cells are measured: (1) chunk 0 everywhere (dense), chunk 1 in every third
+        // cell, chunk 2 not; (2) chunk 0 but one cell and chunk 1 but two, so a chunk's
+        // last measured entry is the next chunk's first or second cell and its first cell
+        // is measured at another position than its index; chunk 2 in its first two cells,
+        // then every third.
+        let patterns: [Vec<usize>; 2] = [
+            (0..CHUNK).chain((CHUNK..2 * CHUNK).step_by(3)).collect(),
+            (0..g.len())
+                .filter(|&c| match c / CHUNK {
+                    0 => c != 1000,
+                    1 => c != 5000 && c != 5001,
+                    _ => c < 2 * CHUNK + 2 || c % 3 == 0,
+                })
+                .collect(),
+        ];
+        for (cells, eps) in patterns.iter().flat_map(|p| [(p, 0.0), (p, 0.02)]) {
+            let (z, prior): (Vec<CellMass>, Vec<Mass>) = cells
+                .iter()
+                .map(|&c| {
+                    let m = CellMass {
+                        index: c as u32,
+                        mass: mass(&mut rng),
+                    };
+                    (m, mass(&mut rng))
+                })
+                .unzip();
             let mut after = Hbof::new(
                 g,
                 HbofParams {
@@ -397,8 +421,8 @@ mod tests {
             let mut listed = cells.iter().peekable();
             for c in 0..g.len() {
                 let meas = z
-                    .iter()
-                    .position(|m| m.index as usize == c)
+                    .binary_search_by_key(&(c as u32), |m| m.index)
+                    .ok()
                     .map(|k| (z[k].mass, prior[k]));
                 let dynamic =
                     sum_f64(&h.particles.w[h.cell_start[c] as usize..h.cell_start[c + 1] as usize]);
@@ -462,6 +486,79 @@ mod tests {
             0.0,
         );
         assert!((v.p_occ0 - 0.25).abs() < 1e-12 && v.newborn == 0.0);
+    }
+
+    /// A measurement in total conflict with the prediction (d = 0) leaves the prediction,
+    /// normalised, and the appearing conflict still moves static mass to newborn.
+    #[test]
+    fn a_measurement_in_total_conflict_keeps_the_prediction() {
+        // Certainly empty, measured certainly occupied where the prior was free: nothing
+        // consistent (d = 0); K_App = 1 moves the whole static part to newborn.
+        let u = update_cell(
+            0.0,
+            1.0,
+            0.0,
+            Some((Mass::occupied(1.0), Mass::free(1.0))),
+            0.0,
+        );
+        assert_eq!((u.p_occ0, u.p_emp0, u.newborn), (0.0, 0.0, 1.0));
+        assert_eq!(u.weight_factor, 1.0);
+        // Certainly not empty (0.7 static, 0.3 dynamic), measured certainly free: the
+        // prediction stays as it was, no newborn (K_App = 0).
+        let v = update_cell(0.7, 0.0, 0.3, Some((Mass::free(1.0), Mass::free(1.0))), 0.0);
+        assert!((v.p_occ0 - 0.7).abs() < 1e-12 && v.p_emp0 == 0.0, "{v:?}");
+        assert!(
+            (v.weight_factor - 1.0).abs() < 1e-12 && v.newborn == 0.0,
+            "{v:?}"
+        );
+    }
+
+    /// The four interleaved partial sums against a plain sum, for every remainder length
+    /// (values exact in binary, so any order gives the same sum).
+    #[test]
+    fn sum_f64_is_the_plain_sum() {
+        for len in 0..14 {
+            let v: Vec<f32> = (0..len).map(|k| (k * k + 1) as f32 / 1024.0).collect();
+            let plain: f64 = v.iter().map(|&x| f64::from(x)).sum();
+            assert_eq!(sum_f64(&v), plain, "length {len}");
+        }
+        assert_eq!(sum_f64(&[0.5, -0.25, 2.0, 1.0, 0.125]), 3.375);
+    }
+
+    /// The branch-free arithmetic equals the general one bit for bit also where the
+    /// random cases never go: total conflict, a static part below 1e-12, an empty cell,
+    /// no appearing conflict.
+    #[test]
+    fn static_arithmetic_matches_the_general_one_at_the_edges() {
+        let certain_o = Mass::occupied(1.0);
+        for (occ, emp, z, prior, eps) in [
+            (0.0, 1.0, certain_o, Mass::free(1.0), 0.0),
+            (0.0, 1e-13, certain_o, Mass::free(1.0), 0.0),
+            (0.0, 1e-13, certain_o, Mass::free(0.5), 0.0),
+            (0.0, 0.0, certain_o, Mass::free(1.0), 0.0),
+            (0.0, 0.0, Mass::new(0.3, 0.3), Mass::free(1.0), 0.1),
+            (0.6, 0.4, Mass::free(0.7), Mass::free(1.0), 0.05),
+            (0.6, 0.4, Mass::VACUOUS, Mass::free(1.0), 0.0),
+        ] {
+            let (l_o, l_e, k_app) = likelihoods((z, prior));
+            let (o, e, _, nb) = update_math(occ, emp, 0.0, l_o, l_e, k_app, eps);
+            let (o2, e2, nb2) = static_math(occ, emp, l_o, l_e, k_app, eps);
+            let case = format!("{occ} {emp} {z:?} {prior:?} {eps}");
+            assert_eq!(o.to_bits(), o2.to_bits(), "{case}");
+            assert_eq!(e.to_bits(), e2.to_bits(), "{case}");
+            assert_eq!(nb.to_bits(), nb2.to_bits(), "{case}");
+            assert!(o.is_finite() && e.is_finite() && nb.is_finite(), "{case}");
+        }
+        // A static part of 1e-13 measured certainly occupied where the prior was free:
+        // normalised to 0.1 of empty, all of it newborn.
+        let (o, e, nb) = static_math(0.0, 1e-13, 1.0, 0.0, 1.0, 0.0);
+        assert_eq!((o, e), (0.0, 0.0));
+        assert!((nb - 0.1).abs() < 1e-12, "{nb}");
+        let (_, e, nb) = static_math(0.0, 1e-13, 1.0, 0.0, 0.05, 0.0);
+        assert!(
+            (e - 0.05).abs() < 1e-12 && (nb - 0.05).abs() < 1e-12,
+            "{e} {nb}"
+        );
     }
 
     proptest::proptest! {
