@@ -358,7 +358,9 @@ impl FaultTolerant {
         let mut cells = Vec::new();
         for &(iy, dy, wy) in &ys {
             for &(ix, dx, wx) in &xs {
-                if dx * dx + dy * dy <= r * r && wx * wy > 0.0 {
+                // (A cell in the disc overlaps the ±r box by at least half a cell on
+                // each axis, so its weights are positive.)
+                if dx * dx + dy * dy <= r * r {
                     cells.push((ix, iy, wx * wy));
                 }
             }
@@ -1154,5 +1156,228 @@ mod tests {
         }
         // The 1-D kernel's row takes every cell.
         assert_eq!(AxisKernel::unit().within(5, f64::INFINITY), (0, 1));
+    }
+
+    /// The Gaussian written out, sharing nothing with the model (no erf, no tables): the
+    /// density integrated over each cell clipped to the point's ±r box by a 48 × 48
+    /// midpoint rule, kept for the cells whose centres lie within r, renormalised over them,
+    /// then the cells inside the grid.
+    fn gaussian_by_quadrature(
+        g: &GridGeometry,
+        x: f64,
+        y: f64,
+        sigma: f64,
+        radius: f64,
+    ) -> std::collections::BTreeMap<u32, f64> {
+        const N: usize = 48;
+        let res = g.resolution;
+        let (lo_x, hi_x) = (
+            ((x - radius - g.origin_x) / res).floor() as i64 - 1,
+            ((x + radius - g.origin_x) / res).ceil() as i64 + 1,
+        );
+        let (lo_y, hi_y) = (
+            ((y - radius - g.origin_y) / res).floor() as i64 - 1,
+            ((y + radius - g.origin_y) / res).ceil() as i64 + 1,
+        );
+        let mut cells = Vec::new();
+        for iy in lo_y..=hi_y {
+            for ix in lo_x..=hi_x {
+                let (x0, y0) = (g.origin_x + ix as f64 * res, g.origin_y + iy as f64 * res);
+                let (cx, cy) = (x0 + 0.5 * res - x, y0 + 0.5 * res - y);
+                if cx * cx + cy * cy > radius * radius {
+                    continue;
+                }
+                // The cell clipped to the box [x − r, x + r] × [y − r, y + r].
+                let (ax, bx) = (x0.max(x - radius), (x0 + res).min(x + radius));
+                let (ay, by) = (y0.max(y - radius), (y0 + res).min(y + radius));
+                if ax >= bx || ay >= by {
+                    continue;
+                }
+                let (hx, hy) = ((bx - ax) / N as f64, (by - ay) / N as f64);
+                let mut sum = 0.0;
+                for j in 0..N {
+                    let dy = ay + (j as f64 + 0.5) * hy - y;
+                    for i in 0..N {
+                        let dx = ax + (i as f64 + 0.5) * hx - x;
+                        sum += (-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp();
+                    }
+                }
+                cells.push((ix, iy, sum * hx * hy));
+            }
+        }
+        let total: f64 = cells.iter().map(|c| c.2).sum();
+        let (w, h) = (g.width as i64, g.height as i64);
+        cells
+            .into_iter()
+            .filter(|&(ix, iy, _)| (0..w).contains(&ix) && (0..h).contains(&iy))
+            .map(|(ix, iy, v)| ((iy * w + ix) as u32, v / total))
+            .collect()
+    }
+
+    /// The exact kernel against the Gaussian by quadrature: inside the grid, on and just
+    /// inside each edge, just outside each edge with the disc reaching in, and far enough
+    /// outside that it does not; and on a 1-D grid, where the point's y does not matter.
+    #[test]
+    fn exact_kernel_is_the_truncated_gaussian() {
+        let g = GridGeometry {
+            origin_x: -2.3,
+            origin_y: 1.7,
+            resolution: 0.1,
+            width: 60,
+            height: 50,
+        };
+        let ft = FaultTolerant::default();
+        let (w, h) = (6.0, 5.0);
+        let mut k = Vec::new();
+        for sigma in [0.1, 0.25] {
+            let r = 3.0 * sigma;
+            let res = 0.1;
+            let near = [0.03, -r + 0.7 * res, -r - 2.0 * res, -r + 0.2 * res];
+            let mut points = vec![(1.234, 3.987)];
+            for d in near {
+                points.extend([
+                    (-2.3 + d, 4.0),
+                    (-2.3 + w - d, 4.0),
+                    (0.5, 1.7 + d),
+                    (0.5, 1.7 + h - d),
+                ]);
+            }
+            for (x, y) in points {
+                ft.kernel(&g, x, y, sigma, &mut k);
+                let reference = gaussian_by_quadrature(&g, x, y, sigma, r);
+                let cells: Vec<u32> = k.iter().map(|c| c.0).collect();
+                let expected: Vec<u32> = reference.keys().copied().collect();
+                assert_eq!(cells, expected, "σ {sigma} at ({x}, {y})");
+                for &(cell, wt) in &k {
+                    let r = reference[&cell];
+                    assert!(wt > 0.0, "cell {cell}");
+                    assert!(
+                        // The midpoint rule's error, (h/σ)²/24 ≈ 2e-5 relative, and
+                        // erf's 1.5e-7.
+                        (wt - r).abs() < 1e-4 * r + 1e-6,
+                        "σ {sigma} at ({x}, {y}) cell {cell}: {wt} vs {r}"
+                    );
+                }
+            }
+        }
+        // A 1-D grid takes the whole 1-D Gaussian on its row, wherever the point's y is.
+        let line = GridGeometry {
+            origin_x: 0.0,
+            origin_y: -0.05,
+            resolution: 0.1,
+            width: 50,
+            height: 1,
+        };
+        for y in [0.0, 10.0, -7.5] {
+            ft.kernel(&line, 2.5, y, 0.25, &mut k);
+            assert!(
+                (k.iter().map(|c| c.1).sum::<f64>() - 1.0).abs() < 1e-9,
+                "y {y}"
+            );
+            assert_eq!(k.len(), 16, "y {y}"); // [1.75, 3.25] m over 0.1 m cells
+        }
+    }
+
+    /// The fast path's counts against the exact kernel for points placed on the centres of
+    /// their sub-cell slots (where tabulation moves them by nothing): each cell's count,
+    /// recovered from m(O) = 1 − α_FA^n, equals the kernel's weight to f32 precision.
+    #[test]
+    fn fast_path_counts_are_the_exact_kernel_at_slot_centres() {
+        let res = 0.125;
+        let g = GridGeometry {
+            origin_x: -4.0,
+            origin_y: -4.0,
+            resolution: res,
+            width: 64,
+            height: 64,
+        };
+        // (cell, slot) per axis; discs of 3σ = 0.6 m (4.8 cells) at σ(0); points inside,
+        // in the first column, near the last, and just outside each edge.
+        let at = |i: i64, q: usize| -4.0 + (i as f64 + (q as f64 + 0.5) / 64.0) * res;
+        let placed = [
+            (10, 0, 10, 63),
+            (40, 17, 12, 5),
+            (20, 40, 45, 31),
+            (50, 63, 50, 0),
+            (0, 3, 30, 48),
+            (62, 20, 20, 20),
+            (30, 22, 65, 9),
+            (65, 5, 40, 40),
+            (30, 22, -2, 9),
+            (-3, 10, 55, 50),
+        ];
+        let points: Vec<Point3<f32>> = placed
+            .iter()
+            .map(|&(ix, qx, iy, qy)| Point3::new(at(ix, qx) as f32, at(iy, qy) as f32, 0.5))
+            .collect();
+        assert!(points
+            .iter()
+            .zip(&placed)
+            .all(|(p, &(ix, qx, iy, qy))| f64::from(p.x) == at(ix, qx)
+                && f64::from(p.y) == at(iy, qy)));
+        let labels = vec![Label::Obstacle; points.len()];
+        // One scan origin; then each point with its own origin, off in x and y, at ranges
+        // from 3 m to past the 100 m where σ(r) stops growing (with a heading error).
+        let one = vec![Point3::new(0.0f32, 0.0, 1.9)];
+        let ranges = [
+            3.1f32, 17.3, 30.2, 45.6, 60.4, 77.7, 99.6, 104.2, 150.3, 8.8,
+        ];
+        let own: Vec<Point3<f32>> = points
+            .iter()
+            .zip(ranges)
+            .enumerate()
+            .map(|(i, (p, r))| {
+                let a = 0.7 + i as f32;
+                Point3::new(p.x - r * a.cos(), p.y - r * a.sin(), 1.9)
+            })
+            .collect();
+        for (origins, heading) in [(&one, 0.0), (&own, 0.0), (&own, 0.5)] {
+            let ft = FaultTolerant {
+                params: FaultTolerantParams {
+                    sigma: 0.2,
+                    heading_sigma_deg: heading,
+                    ..Default::default()
+                },
+                model: Vlp16Params::default(),
+            };
+            let scan = ScanInput {
+                points: &points,
+                labels: &labels,
+                origins,
+                ground_z: 0.0,
+            };
+            let mut fast = Vec::new();
+            ft.measure(&scan, &g, &mut fast);
+            let mut exact = std::collections::BTreeMap::<u32, f64>::new();
+            let mut k = Vec::new();
+            for (i, p) in points.iter().enumerate() {
+                let o = scan.origin(i);
+                let r = f64::from((p.x - o.x).hypot(p.y - o.y));
+                // σ at the centre of the point's range band.
+                let sigma = ft
+                    .params
+                    .sigma_at(((r / RANGE_BAND).floor() + 0.5) * RANGE_BAND);
+                ft.kernel(&g, f64::from(p.x), f64::from(p.y), sigma, &mut k);
+                for &(cell, w) in &k {
+                    *exact.entry(cell).or_default() += w;
+                }
+            }
+            exact.retain(|_, w| *w >= COUNT_CUTOFF);
+            let cells: Vec<u32> = fast.iter().map(|c| c.index).collect();
+            assert_eq!(
+                cells,
+                exact.keys().copied().collect::<Vec<_>>(),
+                "heading {heading}"
+            );
+            for c in &fast {
+                let n = (-c.mass.occupied).ln_1p() / 0.15f64.ln();
+                let e = exact[&c.index];
+                assert!(
+                    (n - e).abs() < 1e-6 * e.max(0.01),
+                    "heading {heading}, cell {}: {n} vs {e}",
+                    c.index
+                );
+            }
+        }
     }
 }
