@@ -210,96 +210,107 @@ mod tests {
         // A reference written plainly (std atan2 in f64, every cell of the grid) on a grid
         // with an offset origin and a sensor away from it: obstacles at 6–9 m in some
         // columns, ground returns out to 11 m in the others.
-        let g = GridGeometry {
-            origin_x: -7.3,
-            origin_y: 4.1,
-            resolution: 0.1,
-            width: 300,
-            height: 280,
-        };
-        let o = Point3::new(6.2f32, 16.7, 1.8);
-        let (mut points, mut labels) = (Vec::new(), Vec::new());
-        for k in 0..3600 {
-            // Between the 0.4° column edges, so both references bin every return alike.
-            let a = ((k as f32 + 0.5) * 0.1).to_radians();
-            let (r, label) = match k % 360 {
-                0..=59 => (6.0 + (k % 7) as f32 * 0.5, Label::Obstacle),
-                60..=89 => (4.0, Label::Dropped),
-                _ => (11.0 - (k % 5) as f32 * 0.3, Label::Ground),
+        // Second: the sensor just above the grid's x axis with rows far below it, and
+        // a longer min_range.
+        let setups = [
+            (-7.3, 4.1, Point3::new(6.2f32, 16.7, 1.8), 1.0),
+            (-12.2, -9.9, Point3::new(0.4f32, 1.3, 1.8), 1.5),
+        ];
+        for (origin_x, origin_y, o, min_range) in setups {
+            let g = GridGeometry {
+                origin_x,
+                origin_y,
+                resolution: 0.1,
+                width: 300,
+                height: 280,
             };
-            points.push(Point3::new(o.x + r * a.cos(), o.y + r * a.sin(), 0.0));
-            labels.push(label);
-        }
-        let origins = [o];
-        let scan = ScanInput {
-            points: &points,
-            labels: &labels,
-            origins: &origins,
-            ground_z: 0.0,
-        };
-        let params = FreeSpaceParams {
-            azimuth_bins: 900,
-            margin: 0.3,
-            min_range: 1.0,
-            max_range: 10.0,
-            mass: 0.4,
-        };
-        let mut swept = Vec::new();
-        sweep_free_space(&params, &scan, &g, &mut swept);
-        // Reference.
-        let bins = params.azimuth_bins;
-        let bin = |dx: f64, dy: f64| {
-            let a = dy.atan2(dx) + std::f64::consts::PI;
-            ((a * bins as f64 / std::f64::consts::TAU) as usize).min(bins - 1)
-        };
-        let (ox, oy) = (f64::from(o.x), f64::from(o.y));
-        let mut obstacle = vec![f64::INFINITY; bins];
-        let mut ground = vec![0.0f64; bins];
-        for (p, l) in points.iter().zip(&labels) {
-            let (dx, dy) = (f64::from(p.x) - ox, f64::from(p.y) - oy);
-            let b = bin(dx, dy);
-            match l {
-                Label::Obstacle => obstacle[b] = obstacle[b].min(dx.hypot(dy)),
-                Label::Ground => ground[b] = ground[b].max(dx.hypot(dy)),
-                Label::Dropped => {}
+            let (mut points, mut labels) = (Vec::new(), Vec::new());
+            for k in 0..3600 {
+                // Between the 0.4° column edges, so both references bin every return alike.
+                let a = ((k as f32 + 0.5) * 0.1).to_radians();
+                let (r, label) = match k % 360 {
+                    0..=59 => (6.0 + (k % 7) as f32 * 0.5, Label::Obstacle),
+                    60..=89 => (4.0, Label::Dropped),
+                    _ => (11.0 - (k % 5) as f32 * 0.3, Label::Ground),
+                };
+                points.push(Point3::new(o.x + r * a.cos(), o.y + r * a.sin(), 0.0));
+                labels.push(label);
             }
-        }
-        let mut expected = Vec::new();
-        for iy in 0..g.height {
-            for ix in 0..g.width {
-                let dx = g.origin_x + (ix as f64 + 0.5) * 0.1 - ox;
-                let dy = g.origin_y + (iy as f64 + 0.5) * 0.1 - oy;
-                let d = dx.hypot(dy);
+            // A ground return exactly on the sensor's negative x axis (azimuth π: the last
+            // column, not one past it).
+            points.push(Point3::new(o.x - 6.0, o.y, 0.0));
+            labels.push(Label::Ground);
+            let origins = [o];
+            let scan = ScanInput {
+                points: &points,
+                labels: &labels,
+                origins: &origins,
+                ground_z: 0.0,
+            };
+            let params = FreeSpaceParams {
+                azimuth_bins: 900,
+                margin: 0.3,
+                min_range,
+                max_range: 10.0,
+                mass: 0.4,
+            };
+            let mut swept = Vec::new();
+            sweep_free_space(&params, &scan, &g, &mut swept);
+            // Reference.
+            let bins = params.azimuth_bins;
+            let bin = |dx: f64, dy: f64| {
+                let a = dy.atan2(dx) + std::f64::consts::PI;
+                ((a * bins as f64 / std::f64::consts::TAU) as usize).min(bins - 1)
+            };
+            let (ox, oy) = (f64::from(o.x), f64::from(o.y));
+            let mut obstacle = vec![f64::INFINITY; bins];
+            let mut ground = vec![0.0f64; bins];
+            for (p, l) in points.iter().zip(&labels) {
+                let (dx, dy) = (f64::from(p.x) - ox, f64::from(p.y) - oy);
                 let b = bin(dx, dy);
-                let reach = if obstacle[b].is_finite() {
-                    obstacle[b] - 0.3
-                } else {
-                    ground[b]
-                }
-                .min(10.0);
-                if d >= 1.0 && d < reach {
-                    expected.push((iy * g.width + ix) as u32);
+                match l {
+                    Label::Obstacle => obstacle[b] = obstacle[b].min(dx.hypot(dy)),
+                    Label::Ground => ground[b] = ground[b].max(dx.hypot(dy)),
+                    Label::Dropped => {}
                 }
             }
+            let mut expected = Vec::new();
+            for iy in 0..g.height {
+                for ix in 0..g.width {
+                    let dx = g.origin_x + (ix as f64 + 0.5) * 0.1 - ox;
+                    let dy = g.origin_y + (iy as f64 + 0.5) * 0.1 - oy;
+                    let d = dx.hypot(dy);
+                    let b = bin(dx, dy);
+                    let reach = if obstacle[b].is_finite() {
+                        obstacle[b] - 0.3
+                    } else {
+                        ground[b]
+                    }
+                    .min(10.0);
+                    if d >= min_range && d < reach {
+                        expected.push((iy * g.width + ix) as u32);
+                    }
+                }
+            }
+            let got: Vec<u32> = swept.iter().map(|c| c.index).collect();
+            assert!(swept.iter().all(|c| c.mass == Mass::free(0.4)));
+            assert!(got.windows(2).all(|w| w[0] < w[1]));
+            // Cells on a column boundary or at a reach within float rounding may differ.
+            let missing = expected
+                .iter()
+                .filter(|i| got.binary_search(i).is_err())
+                .count();
+            let extra = got
+                .iter()
+                .filter(|i| expected.binary_search(i).is_err())
+                .count();
+            assert!(expected.len() > 20_000, "{}", expected.len());
+            assert!(
+                missing + extra < expected.len() / 500,
+                "{missing} missing, {extra} extra of {}",
+                expected.len()
+            );
         }
-        let got: Vec<u32> = swept.iter().map(|c| c.index).collect();
-        assert!(swept.iter().all(|c| c.mass == Mass::free(0.4)));
-        assert!(got.windows(2).all(|w| w[0] < w[1]));
-        // Cells on a column boundary or at a reach within float rounding may differ.
-        let missing = expected
-            .iter()
-            .filter(|i| got.binary_search(i).is_err())
-            .count();
-        let extra = got
-            .iter()
-            .filter(|i| expected.binary_search(i).is_err())
-            .count();
-        assert!(expected.len() > 20_000, "{}", expected.len());
-        assert!(
-            missing + extra < expected.len() / 500,
-            "{missing} missing, {extra} extra of {}",
-            expected.len()
-        );
     }
 
     #[test]

@@ -354,4 +354,57 @@ mod tests {
         assert_eq!(out[1].index, 2 * 4 + 2);
         assert!((out[1].mass.occupied - 0.85).abs() < 1e-12);
     }
+
+    /// The sensor's height is its origin above the scan's ground level, not above z = 0:
+    /// with the ground at z = −1.5 and the laser at 0.4, α_MD is the 1.9 m one. Per point,
+    /// a cell's ground points multiply their own α_MD (the counts add up per cell).
+    #[test]
+    fn alpha_md_uses_the_height_above_the_ground_and_multiplies_per_point() {
+        let g = GridGeometry {
+            origin_x: -10.0,
+            origin_y: -10.0,
+            resolution: 0.5,
+            width: 40,
+            height: 40,
+        };
+        let origin = [Point3::new(1.0f32, 2.0, 0.4)];
+        // Two ground points in one cell at 5.3 and 5.45 m ground distance, one alone.
+        let pts = [
+            Point3::new(6.3f32, 2.1, -1.5),
+            Point3::new(6.45, 2.2, -1.5),
+            Point3::new(1.1, -4.9, -1.5),
+        ];
+        let labels = [Label::Ground; 3];
+        let scan = ScanInput {
+            points: &pts,
+            labels: &labels,
+            origins: &origin,
+            ground_z: -1.5,
+        };
+        let area = 0.25;
+        let mut out = Vec::new();
+        Vlp16Model::default().measure(&scan, &g, &mut out);
+        assert_eq!(out.len(), 2);
+        let a = mean_alpha_md(2.0, 30.0, 1.9, 0.17, area);
+        let pair = g.index_of(6.35, 2.15).unwrap() as u32;
+        let m = out.iter().find(|c| c.index == pair).unwrap().mass;
+        assert!((m.free - (1.0 - a * a)).abs() < 1e-9, "{m:?} vs α {a}");
+        let per_point = Vlp16Model {
+            params: Vlp16Params {
+                alpha_md: AlphaMdMode::PerPoint,
+                ..Vlp16Params::default()
+            },
+        };
+        per_point.measure(&scan, &g, &mut out);
+        let alpha = |p: &Point3<f32>| {
+            let l = f64::from((p - origin[0]).norm());
+            alpha_md(l, 1.9, 0.17, area)
+        };
+        let m = out.iter().find(|c| c.index == pair).unwrap().mass;
+        let expected = 1.0 - alpha(&pts[0]) * alpha(&pts[1]);
+        assert!((m.free - expected).abs() < 1e-6, "{m:?} vs {expected}");
+        let lone = g.index_of(1.1, -4.9).unwrap() as u32;
+        let m = out.iter().find(|c| c.index == lone).unwrap().mass;
+        assert!((m.free - (1.0 - alpha(&pts[2]))).abs() < 1e-6, "{m:?}");
+    }
 }
