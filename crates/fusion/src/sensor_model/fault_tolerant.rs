@@ -99,6 +99,8 @@ pub struct FaultTolerant {
 /// point's cell, tabulated per sub-cell offset, with what the disc truncation needs.
 struct AxisKernel {
     half: usize,
+    /// The truncation radius in cells (infinite for the unit kernel).
+    radius: f64,
     /// `OFFSETS` rows of `2·half + 1` weights.
     weights: Vec<f32>,
     /// `OFFSETS` rows of `2·half + 2` prefix sums of the weights.
@@ -157,6 +159,7 @@ impl AxisKernel {
         }
         let mut kernel = AxisKernel {
             half,
+            radius: r,
             weights,
             prefix,
             chord,
@@ -197,6 +200,7 @@ impl AxisKernel {
     fn unit() -> AxisKernel {
         AxisKernel {
             half: 0,
+            radius: f64::INFINITY,
             weights: vec![1.0; OFFSETS],
             prefix: (0..OFFSETS).flat_map(|_| [0.0, 1.0]).collect(),
             chord: vec![f64::INFINITY; OFFSETS],
@@ -269,7 +273,8 @@ fn cached_kernel(sigma: f64, radius: f64, res: f64) -> std::rc::Rc<AxisKernel> {
 }
 
 /// Weights of the cells `cells` (cell k spans [k·res, (k+1)·res)) under a Gaussian centred
-/// at `c`, truncated to [c − radius, c + radius] and renormalised over it.
+/// at `c`: the probability of each cell's part of [c − radius, c + radius]. Not renormalised
+/// here: both the exact kernel and the tables renormalise over the disc.
 fn axis_weights(
     c: f64,
     sigma: f64,
@@ -277,15 +282,13 @@ fn axis_weights(
     res: f64,
     cells: std::ops::RangeInclusive<i64>,
 ) -> Vec<f64> {
-    let cdf = |v: f64| {
-        0.5 * (1.0
-            + erf((v.clamp(c - radius, c + radius) - c) / (sigma * std::f64::consts::SQRT_2)))
-    };
-    let total = cdf(c + radius) - cdf(c - radius);
+    // erf of the standardised offset, clipped to the window: Φ(b) − Φ(a) = ½(erf_b − erf_a).
+    let erf_at =
+        |v: f64| erf((v.clamp(c - radius, c + radius) - c) / (sigma * std::f64::consts::SQRT_2));
     cells
         .map(|k| {
             let a = k as f64 * res;
-            ((cdf(a + res) - cdf(a)) / total).max(0.0)
+            (0.5 * (erf_at(a + res) - erf_at(a))).max(0.0)
         })
         .collect()
 }
@@ -586,7 +589,10 @@ impl FaultTolerant {
                 // The disc: per kernel row, the kernel columns inside it; normalised over
                 // the whole disc so the point counts once.
                 let inv_total = if a.one_row {
-                    let t = kx.sum(s.qx, 0, kx.width());
+                    // A 1-D grid: the cells whose centres lie within the radius, as in
+                    // the exact kernel.
+                    let (lo, hi) = kx.within(s.qx, kx.radius);
+                    let t = kx.sum(s.qx, lo, hi);
                     if t > 0.0 {
                         1.0 / t
                     } else {
@@ -620,7 +626,7 @@ impl FaultTolerant {
                     let (lo, hi) = if let Some(&(lo, hi)) = table.get(k) {
                         (usize::from(lo), usize::from(hi))
                     } else {
-                        let ch = chords[k];
+                        let ch = if a.one_row { kx.radius } else { chords[k] };
                         if ch < 0.0 {
                             continue;
                         }
@@ -1219,28 +1225,40 @@ mod tests {
     /// outside that it does not; and on a 1-D grid, where the point's y does not matter.
     #[test]
     fn exact_kernel_is_the_truncated_gaussian() {
-        let g = GridGeometry {
-            origin_x: -2.3,
-            origin_y: 1.7,
-            resolution: 0.1,
-            width: 60,
-            height: 50,
-        };
         let ft = FaultTolerant::default();
-        let (w, h) = (6.0, 5.0);
         let mut k = Vec::new();
-        for sigma in [0.1, 0.25] {
+        // A fine grid and a coarse one (cells wider than a metre).
+        for (res, sigma) in [(0.1, 0.1), (0.1, 0.25), (2.0, 1.5)] {
+            let (width, height) = (60, 50);
+            let g = GridGeometry {
+                origin_x: -2.3,
+                origin_y: 1.7,
+                resolution: res,
+                width,
+                height,
+            };
+            let (w, h) = (width as f64 * res, height as f64 * res);
             let r = 3.0 * sigma;
-            let res = 0.1;
-            let near = [0.03, -r + 0.7 * res, -r - 2.0 * res, -r + 0.2 * res];
-            let mut points = vec![(1.234, 3.987)];
+            let near = [0.3 * res, -r + 0.7 * res, -r - 2.0 * res, -r + 0.2 * res];
+            let (mx, my) = (-2.3 + 0.4123 * w, 1.7 + 0.4571 * h);
+            let mut points = vec![(mx, my)];
             for d in near {
                 points.extend([
-                    (-2.3 + d, 4.0),
-                    (-2.3 + w - d, 4.0),
-                    (0.5, 1.7 + d),
-                    (0.5, 1.7 + h - d),
+                    (-2.3 + d, my),
+                    (-2.3 + w - d, my),
+                    (mx, 1.7 + d),
+                    (mx, 1.7 + h - d),
                 ]);
+            }
+            // Points that are not finite or absurdly far give nothing.
+            for (x, y) in [
+                (f64::NAN, my),
+                (mx, f64::NAN),
+                (f64::INFINITY, my),
+                (mx, -3e38),
+            ] {
+                ft.kernel(&g, x, y, sigma, &mut k);
+                assert!(k.is_empty(), "({x}, {y})");
             }
             for (x, y) in points {
                 ft.kernel(&g, x, y, sigma, &mut k);
@@ -1375,6 +1393,126 @@ mod tests {
                 assert!(
                     (n - e).abs() < 1e-6 * e.max(0.01),
                     "heading {heading}, cell {}: {n} vs {e}",
+                    c.index
+                );
+            }
+        }
+    }
+
+    /// More of the fast path against the exact kernel at slot centres: a 1-D grid (the
+    /// row's own normalisation), ground points in per-point mode (the ln α_MD channel),
+    /// and a large scan after a small one on the same thread (the reused accumulators
+    /// must grow).
+    #[test]
+    fn fast_path_rows_per_point_alpha_and_growing_accumulators() {
+        let res = 0.125;
+        let at = |i: i64, q: usize| -4.0 + (i as f64 + (q as f64 + 0.5) / 64.0) * res;
+        let square = GridGeometry {
+            origin_x: -4.0,
+            origin_y: -4.0,
+            resolution: res,
+            width: 64,
+            height: 64,
+        };
+        let line = GridGeometry {
+            height: 1,
+            ..square
+        };
+        let model = |alpha_md| FaultTolerant {
+            params: FaultTolerantParams {
+                sigma: 0.2,
+                ..Default::default()
+            },
+            model: Vlp16Params {
+                alpha_md,
+                ..Vlp16Params::default()
+            },
+        };
+        let origins = [Point3::new(0.3f32, -0.2, 1.9)];
+        // (grid, points, label, model); the small scan first.
+        let spread = |n: i64| -> Vec<Point3<f32>> {
+            (0..n)
+                .map(|k| {
+                    let (ix, iy) = (3 + 11 * k % 60, 5 + 17 * k % 58);
+                    Point3::new(
+                        at(ix, (7 * k as usize) % 64) as f32,
+                        at(iy, (13 * k as usize) % 64) as f32,
+                        0.0,
+                    )
+                })
+                .collect()
+        };
+        let one = vec![Point3::new(at(30, 10) as f32, at(30, 50) as f32, 0.0)];
+        let cases = [
+            (
+                square,
+                one,
+                Label::Obstacle,
+                model(AlphaMdMode::Mean {
+                    from: 2.0,
+                    to: 30.0,
+                }),
+            ),
+            (
+                square,
+                spread(12),
+                Label::Obstacle,
+                model(AlphaMdMode::Mean {
+                    from: 2.0,
+                    to: 30.0,
+                }),
+            ),
+            (
+                square,
+                spread(12),
+                Label::Ground,
+                model(AlphaMdMode::PerPoint),
+            ),
+            (
+                line,
+                spread(5),
+                Label::Obstacle,
+                model(AlphaMdMode::Mean {
+                    from: 2.0,
+                    to: 30.0,
+                }),
+            ),
+        ];
+        for (n, (g, points, label, ft)) in cases.iter().enumerate() {
+            let labels = vec![*label; points.len()];
+            let scan = ScanInput {
+                points,
+                labels: &labels,
+                origins: &origins,
+                ground_z: 0.0,
+            };
+            let mut fast = Vec::new();
+            ft.measure(&scan, g, &mut fast);
+            // Per cell: the obstacle count, or Σ w·ln α_MD of the ground points.
+            let mut exact = std::collections::BTreeMap::<u32, (f64, f64)>::new();
+            let mut k = Vec::new();
+            for (i, p) in points.iter().enumerate() {
+                let unit = point_counts(&ft.model, &scan, i, 1.0, g.cell_area()).unwrap();
+                ft.kernel(g, f64::from(p.x), f64::from(p.y), 0.2, &mut k);
+                for &(cell, w) in &k {
+                    let e = exact.entry(cell).or_default();
+                    e.0 += w * (unit.obstacle + unit.ground);
+                    e.1 += w * unit.ln_alpha_md;
+                }
+            }
+            exact.retain(|_, e| e.0 >= COUNT_CUTOFF);
+            let cells: Vec<u32> = fast.iter().map(|c| c.index).collect();
+            assert_eq!(cells, exact.keys().copied().collect::<Vec<_>>(), "case {n}");
+            for c in &fast {
+                let (count, ln_md) = exact[&c.index];
+                let (got, want) = if *label == Label::Obstacle {
+                    ((-c.mass.occupied).ln_1p() / 0.15f64.ln(), count)
+                } else {
+                    ((-c.mass.free).ln_1p(), ln_md)
+                };
+                assert!(
+                    (got - want).abs() < 1e-6 * want.abs().max(0.01),
+                    "case {n}, cell {}: {got} vs {want}",
                     c.index
                 );
             }
