@@ -1442,11 +1442,24 @@ mod tests {
                 })
                 .collect()
         };
-        let one = vec![Point3::new(at(30, 10) as f32, at(30, 50) as f32, 0.0)];
+        // A lone point late in its cell on both axes: its disc reaches the kernel's
+        // last-but-one column and row, which the bounding box must keep.
+        let one = vec![Point3::new(at(30, 60) as f32, at(30, 60) as f32, 0.0)];
+        // A lone point in the first cell: the box is its kernel's, clipped at 0.
+        let corner = vec![Point3::new(at(0, 40) as f32, at(0, 40) as f32, 0.0)];
         let cases = [
             (
                 square,
                 one,
+                Label::Obstacle,
+                model(AlphaMdMode::Mean {
+                    from: 2.0,
+                    to: 30.0,
+                }),
+            ),
+            (
+                square,
+                corner,
                 Label::Obstacle,
                 model(AlphaMdMode::Mean {
                     from: 2.0,
