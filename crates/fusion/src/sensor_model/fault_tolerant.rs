@@ -1447,49 +1447,21 @@ mod tests {
         let one = vec![Point3::new(at(30, 60) as f32, at(30, 60) as f32, 0.0)];
         // A lone point in the first cell: the box is its kernel's, clipped at 0.
         let corner = vec![Point3::new(at(0, 40) as f32, at(0, 40) as f32, 0.0)];
+        let mean = model(AlphaMdMode::Mean {
+            from: 2.0,
+            to: 30.0,
+        });
         let cases = [
-            (
-                square,
-                one,
-                Label::Obstacle,
-                model(AlphaMdMode::Mean {
-                    from: 2.0,
-                    to: 30.0,
-                }),
-            ),
-            (
-                square,
-                corner,
-                Label::Obstacle,
-                model(AlphaMdMode::Mean {
-                    from: 2.0,
-                    to: 30.0,
-                }),
-            ),
-            (
-                square,
-                spread(12),
-                Label::Obstacle,
-                model(AlphaMdMode::Mean {
-                    from: 2.0,
-                    to: 30.0,
-                }),
-            ),
+            (square, one, Label::Obstacle, mean),
+            (square, corner, Label::Obstacle, mean),
+            (square, spread(12), Label::Obstacle, mean),
             (
                 square,
                 spread(12),
                 Label::Ground,
                 model(AlphaMdMode::PerPoint),
             ),
-            (
-                line,
-                spread(5),
-                Label::Obstacle,
-                model(AlphaMdMode::Mean {
-                    from: 2.0,
-                    to: 30.0,
-                }),
-            ),
+            (line, spread(5), Label::Obstacle, mean),
         ];
         for (n, (g, points, label, ft)) in cases.iter().enumerate() {
             let labels = vec![*label; points.len()];
