@@ -87,16 +87,18 @@ fn update_math(
     // (finite where the static part is empty: δ is 0 there).
     let (inv, statics_inv) = (1.0 / den, den / (o + e).max(f64::MIN_POSITIVE));
     let (o, e, factor, dyn_after) = (o * inv, e * inv, (1.0 - epsilon) * l * inv, dy * inv);
-    let statics = o + e;
-    // The appearing conflict beyond the dynamic mass, at most the static part.
-    let delta = (k_app - dyn_after).max(0.0).min(statics);
+    let (o, e, delta) = to_newborn(o, e, statics_inv, k_app - dyn_after);
+    (o, e, factor, delta)
+}
+
+/// Dynamics identification's last step: the appearing conflict beyond the dynamic mass,
+/// `excess`, at most the static part o + e, moves from the static part to newborn mass in
+/// proportion (`statics_inv` = 1/(o + e)). Returns (o, e, δ).
+#[inline(always)]
+fn to_newborn(o: f64, e: f64, statics_inv: f64, excess: f64) -> (f64, f64, f64) {
+    let delta = excess.max(0.0).min(o + e);
     let share = delta * statics_inv;
-    (
-        (o - o * share).max(0.0),
-        (e - e * share).max(0.0),
-        factor,
-        delta,
-    )
+    ((o - o * share).max(0.0), (e - e * share).max(0.0), delta)
 }
 
 /// [`update_math`] of a cell without particles, without branches (selects only, both
@@ -120,11 +122,7 @@ fn static_math(
     let s = (a_o + a_e).max(1e-12);
     let (den, o, e) = if ok { (d, b_o, b_e) } else { (s, a_o, a_e) };
     let (inv, statics_inv) = (1.0 / den, den / (o + e).max(f64::MIN_POSITIVE));
-    let (o, e) = (o * inv, e * inv);
-    let statics = o + e;
-    let delta = k_app.max(0.0).min(statics);
-    let share = delta * statics_inv;
-    ((o - o * share).max(0.0), (e - e * share).max(0.0), delta)
+    to_newborn(o * inv, e * inv, statics_inv, k_app)
 }
 
 /// The dynamic mass of a cell after the update, for the draw.

@@ -747,6 +747,17 @@ mod tests {
         }
     }
 
+    /// A 1-D grid: one row of 50 cells of 0.1 m.
+    fn line() -> GridGeometry {
+        GridGeometry {
+            origin_x: 0.0,
+            origin_y: -0.05,
+            resolution: 0.1,
+            width: 50,
+            height: 1,
+        }
+    }
+
     #[test]
     fn exact_kernel_conserves_the_point_count() {
         let g = grid();
@@ -764,13 +775,7 @@ mod tests {
         let total: f64 = k.iter().map(|c| c.1).sum();
         assert!(total > 0.4 && total < 0.6, "{total}");
         // 1-D grid.
-        let line = GridGeometry {
-            origin_x: 0.0,
-            origin_y: -0.05,
-            resolution: 0.1,
-            width: 50,
-            height: 1,
-        };
+        let line = line();
         ft.kernel(&line, 2.5, 0.0, 0.25, &mut k);
         assert!((k.iter().map(|c| c.1).sum::<f64>() - 1.0).abs() < 1e-9);
         assert!((erf(0.5) - 0.520_499_877_8).abs() < 2e-7);
@@ -1093,13 +1098,7 @@ mod tests {
 
     #[test]
     fn one_dimensional_grid_takes_the_whole_kernel_on_its_row() {
-        let line = GridGeometry {
-            origin_x: 0.0,
-            origin_y: -0.05,
-            resolution: 0.1,
-            width: 50,
-            height: 1,
-        };
+        let line = line();
         let points = [Point3::new(2.55f32, 0.3, 0.5)];
         let labels = [Label::Obstacle];
         let origins = [Point3::new(0.0f32, 0.0, 1.9)];
@@ -1279,13 +1278,7 @@ mod tests {
             }
         }
         // A 1-D grid takes the whole 1-D Gaussian on its row, wherever the point's y is.
-        let line = GridGeometry {
-            origin_x: 0.0,
-            origin_y: -0.05,
-            resolution: 0.1,
-            width: 50,
-            height: 1,
-        };
+        let line = line();
         for y in [0.0, 10.0, -7.5] {
             ft.kernel(&line, 2.5, y, 0.25, &mut k);
             assert!(
