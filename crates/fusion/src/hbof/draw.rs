@@ -430,4 +430,46 @@ mod tests {
         spread(&q.vx, -v_max, v_max);
         spread(&q.vy, -v_max, v_max);
     }
+
+    /// The walk over a cell's old particles stops at its last particle even when a
+    /// target lies past their stored weights (rounding can put the last targets there):
+    /// here the update says the cell holds mass 1 while its particles' stored weights sum
+    /// to 0.5, so half the targets lie past them. Every copy is of the cell's own particles
+    /// (old[1..3]), the later half of the last one — never of old[3], the next cell's.
+    #[test]
+    fn the_walk_stays_within_the_cell_past_its_stored_weights() {
+        let old = Particles {
+            x: vec![9.0, 1.0, 2.0, 7.0],
+            y: vec![9.0, 1.0, 2.0, 7.0],
+            vx: vec![0.0; 4],
+            vy: vec![0.0; 4],
+            w: vec![0.1, 0.25, 0.25, 0.3],
+            unknown: vec![0; 4],
+        };
+        let c = CellDraw {
+            d: DynamicCell {
+                cell: 0,
+                existing: 1.0,
+                factor: 1.0,
+                newborn: 0.0,
+            },
+            count: 8,
+            weight: 0.125,
+        };
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 1.0,
+            width: 4,
+            height: 4,
+        };
+        let mut next = Particles::default();
+        super::super::storage::resize(&mut next, 8);
+        let mut pieces = Slots::split(&mut next, &[0, 8]);
+        let out = pieces.pop().unwrap();
+        draw_cell(&c, &old, 1..3, &g, 1.0, &mut SmallRng::seed_from_u64(3), out);
+        assert_eq!(next.x[..2], [1.0, 1.0], "{:?}", next.x);
+        assert!(next.x[2..].iter().all(|&x| x == 2.0), "{:?}", next.x);
+        assert!(next.unknown.iter().all(|&u| u == 0));
+    }
 }

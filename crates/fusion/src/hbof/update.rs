@@ -511,6 +511,26 @@ mod tests {
         );
     }
 
+    /// The consistency threshold of both arithmetics: at d = b_o + b_e + b_d = 1e-12
+    /// exactly the measurement is taken as inconsistent and the prediction kept (0.5,
+    /// 0.5); at twice it the measurement is applied (0.75, 0.25).
+    #[test]
+    fn consistency_threshold_is_exclusive() {
+        // b_o = 0.5·l_o, b_e = 0.5·l_e = 1e-12 − b_o exactly (Sterbenz: b_o in
+        // [0.5e-12, 1e-12]), so d = 1e-12 to the bit.
+        let l_o = 1.5e-12;
+        let l_e = 2.0 * (1e-12 - 0.5 * l_o);
+        assert_eq!(0.5 * l_o + 0.5 * l_e, 1e-12);
+        let (o, e, factor, newborn) = update_math(0.5, 0.5, 0.0, l_o, l_e, 0.0, 0.0);
+        assert_eq!((o, e, factor, newborn), (0.5, 0.5, 1.0, 0.0));
+        assert_eq!(static_math(0.5, 0.5, l_o, l_e, 0.0, 0.0), (0.5, 0.5, 0.0));
+        let up = 4.0 * 1e-12;
+        let (o, e, _, _) = update_math(0.5, 0.5, 0.0, up * 0.75, up * 0.25, 0.0, 0.0);
+        assert!((o - 0.75).abs() < 1e-12 && (e - 0.25).abs() < 1e-12, "{o} {e}");
+        let (o, e, _) = static_math(0.5, 0.5, up * 0.75, up * 0.25, 0.0, 0.0);
+        assert!((o - 0.75).abs() < 1e-12 && (e - 0.25).abs() < 1e-12, "{o} {e}");
+    }
+
     /// The four interleaved partial sums against a plain sum, for every remainder length
     /// (values exact in binary, so any order gives the same sum).
     #[test]

@@ -1496,4 +1496,99 @@ mod tests {
             }
         }
     }
+
+    /// A point a hair left of a cell boundary: f − ⌊f⌋ rounds to 1.0 in f64 for f in
+    /// [−2⁻⁵⁴, 0), so its slot would be 64 without `slot`'s clamp (and index past the
+    /// kernel table). It is the last slot of cell −1, and counts as the exact kernel says.
+    #[test]
+    fn a_point_just_left_of_a_cell_boundary_takes_the_last_slot() {
+        assert_eq!(slot(-1e-29), (-1, OFFSETS - 1));
+        assert_eq!(slot(-0.0), (0, 0));
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.125,
+            width: 40,
+            height: 40,
+        };
+        let ft = FaultTolerant {
+            params: FaultTolerantParams {
+                sigma: 0.2,
+                ..Default::default()
+            },
+            model: Vlp16Params::default(),
+        };
+        // y at a slot centre (exact in binary), x a hair left of the grid's origin.
+        let y = (16.0 + 31.5 / OFFSETS as f64) * 0.125;
+        let points = [Point3::new(-1e-30f32, y as f32, 0.5)];
+        let scan = ScanInput {
+            points: &points,
+            labels: &[Label::Obstacle],
+            origins: &[Point3::new(2.0f32, 2.0, 1.9)],
+            ground_z: 0.0,
+        };
+        let mut fast = Vec::new();
+        ft.measure(&scan, &g, &mut fast);
+        // The fast path places the point at its slot's centre: cell −1, slot 63.
+        let centre = (-1.0 + (OFFSETS as f64 - 0.5) / OFFSETS as f64) * g.resolution;
+        let mut k = Vec::new();
+        ft.kernel(&g, centre, y, 0.2, &mut k);
+        k.retain(|&(_, w)| w >= COUNT_CUTOFF);
+        assert!(!k.is_empty());
+        assert_eq!(
+            fast.iter().map(|c| c.index).collect::<Vec<_>>(),
+            k.iter().map(|c| c.0).collect::<Vec<_>>()
+        );
+        for (c, (_, w)) in fast.iter().zip(&k) {
+            let n = (-c.mass.occupied).ln_1p() / 0.15f64.ln();
+            assert!((n - w).abs() < 1e-6 * w.max(0.01), "cell {}: {n} vs {w}", c.index);
+        }
+    }
+
+    /// Points at and past the reach of their kernel beyond the grid's right edge (the
+    /// kernel's first cell the first past the grid) give no cell: the bounding box of the
+    /// points that reach the grid is never empty, and these do not reach it.
+    #[test]
+    fn points_just_out_of_reach_past_the_right_edge_give_no_cell() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.125,
+            width: 64,
+            height: 64,
+        };
+        let ft = FaultTolerant {
+            params: FaultTolerantParams {
+                sigma: 0.2,
+                ..Default::default()
+            },
+            model: Vlp16Params::default(),
+        };
+        let (kernels, _) = ft.prepare(
+            &ScanInput {
+                points: &[Point3::new(4.0f32, 4.0, 0.5)],
+                labels: &[Label::Obstacle],
+                origins: &[Point3::new(4.0f32, 0.0, 1.9)],
+                ground_z: 0.0,
+            },
+            &g,
+        );
+        let half = kernels[0].half as f64;
+        assert!(half >= 2.0, "{half}");
+        // Exactly on the reach (f = width + half), and beyond it but short of width·half.
+        for cells in [64.0 + half, 64.0 + half + 3.5, 64.0 * half - 1.0] {
+            let x = (cells * g.resolution) as f32;
+            assert_eq!(f64::from(x), cells * g.resolution);
+            let points = [Point3::new(x, 4.0, 0.5)];
+            let scan = ScanInput {
+                points: &points,
+                labels: &[Label::Obstacle],
+                origins: &[Point3::new(4.0f32, 4.0, 1.9)],
+                ground_z: 0.0,
+            };
+            let mut out = Vec::new();
+            ft.measure(&scan, &g, &mut out);
+            assert!(out.is_empty(), "{cells} cells: {:?}", &out[..out.len().min(3)]);
+        }
+    }
 }
