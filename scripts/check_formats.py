@@ -40,6 +40,19 @@ def read_pcd(path):
     }
 
 
+def viewpoint(path):
+    """The 4 × 4 pose of a PCD's VIEWPOINT (tx ty tz qw qx qy qz) as pypcd4 reads it."""
+    tx, ty, tz, qw, qx, qy, qz = PointCloud.from_path(path).metadata.viewpoint
+    m = np.eye(4)
+    m[:3, :3] = [
+        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+        [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+        [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+    ]
+    m[:3, 3] = [tx, ty, tz]
+    return m
+
+
 def fail(message):
     print(f"FAIL: {message}")
     sys.exit(1)
@@ -125,6 +138,16 @@ def main(folder):
             fail(f"{kitti}: {len(poses)} poses and {len(stamps)} times for {len(ours)} scans")
         if np.abs(poses[0] - np.array([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])).max() > 1e-6:
             fail(f"{kitti}/poses.txt: the first pose is not the identity")
+        # Each pose is the sensor's true pose relative to its first scan: the PCD's
+        # VIEWPOINT (the true sensor pose, as pypcd4 reads it) composed with the first's
+        # inverse.
+        views = [viewpoint(folder / "pcd" / f"{k:06d}_{sensor}.pcd") for k in sorted(times)]
+        first_inv = np.linalg.inv(views[0])
+        worst = max(np.abs((first_inv @ v)[:3, :4].reshape(-1) - p).max() for v, p in zip(views, poses))
+        if worst > 1e-4:
+            fail(f"{kitti}/poses.txt: differs from the PCD viewpoints relative to the first by {worst:.2e}")
+        if abs(stamps[0]) > 1e-9 or np.abs(np.diff(stamps) - np.diff([times[k] for k in sorted(times)])).max() > 1e-6:
+            fail(f"{kitti}/times.txt: not the frame times of poses.csv from the first")
         print(f"{sensor}: KITTI folder of {len(ours)} scans matches the PCD clouds")
     if (folder / "bag").is_dir():
         check_bag(folder, sensors, times)
@@ -188,8 +211,11 @@ def check_bag(folder, sensors, times):
         for m, (_, x, y) in zip(msg.markers, movers[k]):
             cx = np.mean([p.x for p in m.points[:-1]])
             cy = np.mean([p.y for p in m.points[:-1]])
-            if m.points[0] != m.points[-1] or np.hypot(cx - x, cy - y) > 1.0:
-                fail(f"{bag}: /movers {k}: {m.text}'s footprint is not around its pose")
+            # The footprints are symmetric about the mover's pose (a box's corners, a
+            # cylinder's polygon): their vertices' mean is the pose to float32 rounding.
+            if m.points[0] != m.points[-1] or np.hypot(cx - x, cy - y) > 1e-3:
+                fail(f"{bag}: /movers {k}: {m.text}'s footprint is centred "
+                     f"{np.hypot(cx - x, cy - y):.4f} m from its pose in movers.csv")
     print(f"bag: {len(times)} frames of {len(sensors)} clouds, /tf, /tf_static and "
           f"{len(markers)} /movers messages match the run")
 

@@ -12,8 +12,11 @@ log-odds parameters. The tree's voxels lying wholly inside the run's obstacle ba
 projected to 2-D as octomap_server does (a column is occupied when one of its voxels is,
 free when one was observed and none is occupied) and compared cell by cell with the run's
 `maps/octomap_occupancy.npy` (> 50 occupied, 0..50 free, -1 unknown). Prints the agreement
-on the cells both observed, and the cells only one observed; fails below MIN_AGREEMENT
-(default 0.99).
+on the cells both observed, the agreement on the cells either calls occupied (almost all
+observed cells are free, so the pooled agreement alone would pass with most occupied cells
+wrong), and the cells only one observed; fails when either agreement is below
+MIN_AGREEMENT (default 0.99), when fewer than 100 cells are occupied for either, or when
+more than 1 % of the cells are observed by one only.
 """
 import glob
 import math
@@ -129,15 +132,24 @@ def main(sim_dir, run_dir, name, min_agreement):
     occ_free = int((both & (theirs == 1) & (mine == 0)).sum())
     free_occ = int((both & (theirs == 0) & (mine == 1)).sum())
     agreement = agree / max(n_both, 1)
+    either_occ = occ_occ + occ_free + free_occ
+    occ_agreement = occ_occ / max(either_occ, 1)
     print(f"OctoMap {octomap.__name__} on {scans} scans ({leaves} leaves in the band): "
           f"{n_both} cells observed by both, agreement {agreement:.5f} "
           f"({occ_occ} both occupied; OctoMap occupied, dsgrid free {occ_free}; "
-          f"OctoMap free, dsgrid occupied {free_occ}); observed by dsgrid only {only_ours}, "
+          f"OctoMap free, dsgrid occupied {free_occ}; agreement on the {either_occ} cells either "
+          f"calls occupied {occ_agreement:.5f}); observed by dsgrid only {only_ours}, "
           f"by OctoMap only {only_theirs}")
     if n_both < 1000:
         fail(f"only {n_both} cells observed by both")
     if agreement < min_agreement:
         fail(f"agreement {agreement:.5f} below {min_agreement}")
+    if min(occ_occ + occ_free, occ_occ + free_occ) < 100:
+        fail(f"{occ_occ + occ_free} cells occupied for OctoMap, {occ_occ + free_occ} for dsgrid: "
+             f"too few to check the occupied cells")
+    if occ_agreement < min_agreement:
+        fail(f"agreement on the {either_occ} cells either calls occupied {occ_agreement:.5f} "
+             f"below {min_agreement} ({occ_free} occupied for OctoMap only, {free_occ} for dsgrid only)")
     if (only_ours + only_theirs) > 0.01 * n_both:
         fail(f"{only_ours} + {only_theirs} cells observed by one only (> 1 % of {n_both})")
     print("OK: dsgrid's OctoMap baseline agrees with OctoMap")

@@ -11,12 +11,16 @@ against the run's own CSVs:
 - /tracking/velocities and /tracking/clusters (MarkerArray): one per frame, arrows of two
   points, closed footprints, a velocity arrow per footprint;
 - the maps users take away (SCENARIO/maps/): per algorithm ALG_occupancy.npy (numpy) is the
-  last /map/ALG message's data, ALG.pgm + ALG.yaml the map_server pair of the same size and
-  resolution, and the DS grids' ALG_masses.npy hold m(O), m(F) in [0, 1] whose committed
-  occupancy 100 m(O)/(m(O) + m(F)) is the exported value (to rounding).
+  last /map/ALG message's data; ALG.pgm + ALG.yaml the map_server pair of the same size and
+  resolution whose every pixel, read as map_server reads it (trinary mode, the YAML's
+  negate and thresholds, the image's top row the map's last), gives the cell's state in the
+  array (occupied > 50, free 0..50, unknown -1); the DS grids' ALG_masses.npy hold m(O),
+  m(F) in [0, 1] whose committed occupancy 100 m(O)/(m(O) + m(F)) is the exported value (to
+  rounding).
 
-usage: check_run_bag.py RUN_FOLDER SCENARIO_NAME
-Exits non-zero, naming what differs, when a check fails.
+usage: check_run_bag.py RUN_FOLDER SCENARIO_NAME [--tracking]
+With --tracking (a scenario with movers) the tracking topics must be in the bag; without it
+they must not be. Exits non-zero, naming what differs, when a check fails.
 """
 import collections
 import csv
@@ -43,7 +47,7 @@ def cloud(msg, names):
     return a
 
 
-def main(folder, name):
+def main(folder, name, tracking):
     folder = pathlib.Path(folder)
     bag = folder / "bag" / "run.mcap"
     frames = {}  # time -> frame
@@ -103,8 +107,14 @@ def main(folder, name):
         a = cloud(msg, ["x", "y", "z", "m_occupied", "m_free"])
         if not on_lattice(a) or a[:, 3:].min() < 0 or (a[:, 3] + a[:, 4]).max() > 1 + 1e-5:
             fail(f"{bag}: /cells at {t} s: off the lattice or masses outside [0, 1]")
+    tracking_topics = ["/tracking/velocities", "/tracking/clusters", "/tracking/cells"]
+    present = [t for t in tracking_topics if t in by_topic]
+    if tracking and len(present) != len(tracking_topics):
+        fail(f"{bag}: a run with movers, but the tracking topics {sorted(set(tracking_topics) - set(present))} are missing")
+    if not tracking and present:
+        fail(f"{bag}: a run without movers, but tracking topics {present} are in the bag")
     arrows = {t: msg for t, msg in by_topic.get("/tracking/velocities", [])}
-    if "/tracking/velocities" in by_topic:
+    if tracking:
         clusters = by_topic["/tracking/clusters"]
         if len(arrows) != n or len(clusters) != n:
             fail(f"{bag}: {len(arrows)} /tracking/velocities and {len(clusters)} /tracking/clusters for {n} frames")
@@ -141,8 +151,28 @@ def check_map_files(maps, algorithms, by_topic, grid):
                 or abs(origin[0] - x0) > 1e-3 or abs(origin[1] - y0) > 1e-3):
             fail(f"{maps}/{a}.yaml: {fields}, expected {a}.pgm at {res} m from ({x0}, {y0})")
         pgm = (maps / f"{a}.pgm").read_bytes()
-        if not pgm.startswith(f"P5\n{width} {height}\n255\n".encode()) or len(pgm) != len(f"P5\n{width} {height}\n255\n") + width * height:
+        header = f"P5\n{width} {height}\n255\n".encode()
+        if not pgm.startswith(header) or len(pgm) != len(header) + width * height:
             fail(f"{maps}/{a}.pgm: not a {width} × {height} map_server image")
+        # map_server's trinary reading: p = (255 - pixel) / 255 (1 - that with negate),
+        # occupied above occupied_thresh, free below free_thresh, unknown between.
+        if fields.get("mode", "trinary").strip() != "trinary":
+            fail(f"{maps}/{a}.yaml: mode {fields['mode']}, expected trinary")
+        pixels = np.frombuffer(pgm[len(header):], dtype=np.uint8).reshape(height, width)[::-1]
+        p = (255.0 - pixels) / 255.0
+        if int(fields.get("negate", "0")) != 0:
+            p = 1.0 - p
+        read = np.where(p > float(fields["occupied_thresh"]), 1,
+                        np.where(p < float(fields["free_thresh"]), 0, -1))
+        state = np.where(occupancy > 50, 1, np.where(occupancy >= 0, 0, -1))
+        wrong = int((read != state).sum())
+        if wrong:
+            iy, ix = np.argwhere(read != state)[0]
+            fail(f"{maps}/{a}.pgm: {wrong} pixels read by map_server differ from {a}_occupancy.npy "
+                 f"(first at cell ({ix}, {iy}): pixel {pixels[iy, ix]}, value {occupancy[iy, ix]})")
+        counts = {s: int((state == v).sum()) for s, v in (("occupied", 1), ("free", 0), ("unknown", -1))}
+        if counts["occupied"] == 0 or counts["free"] == 0:
+            fail(f"{maps}/{a}.pgm: {counts}: a map with no occupied or no free cell checks nothing")
         if a.startswith("ds_"):
             m = np.load(maps / f"{a}_masses.npy")
             if m.dtype != np.float32 or m.shape != (height, width, 2) or m.min() < 0 or (m.sum(axis=2) > 1 + 1e-5).any():
@@ -152,10 +182,14 @@ def check_map_files(maps, algorithms, by_topic, grid):
             value = np.round(100 * m[..., 0][known] / committed[known])
             if np.abs(value - occupancy[known]).max() > 1:
                 fail(f"{maps}/{a}_masses.npy: masses do not give the exported occupancy")
-    print(f"maps: {len(algorithms)} algorithms as npy, pgm + yaml; the DS masses match their export")
+    print(f"maps: {len(algorithms)} algorithms as npy, pgm + yaml (every pixel as map_server reads it); "
+          f"the DS masses match their export")
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: check_run_bag.py RUN_FOLDER SCENARIO_NAME")
-    main(sys.argv[1], sys.argv[2])
+    args = sys.argv[1:]
+    tracking = "--tracking" in args
+    args = [a for a in args if a != "--tracking"]
+    if len(args) != 2:
+        sys.exit("usage: check_run_bag.py RUN_FOLDER SCENARIO_NAME [--tracking]")
+    main(args[0], args[1], tracking)
