@@ -19,6 +19,7 @@ pub mod scenarios;
 pub mod simulation;
 pub mod truth;
 pub mod user_run;
+pub mod verdict;
 
 pub mod plot;
 pub mod render;

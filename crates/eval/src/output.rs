@@ -25,36 +25,7 @@ pub struct FigureEntry {
     pub caption: String,
 }
 
-/// How a claim of the thesis fares in dsgrid's measurement.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    /// The measured numbers agree with the claim.
-    Holds,
-    /// Part of the claim holds, part does not (the measured text says which).
-    Partly,
-    /// The measured numbers contradict the claim.
-    DoesNotHold,
-}
-
-impl Verdict {
-    /// The verdict in words, as the report and the tests read it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Verdict::Holds => "holds",
-            Verdict::Partly => "partly",
-            Verdict::DoesNotHold => "does not hold",
-        }
-    }
-
-    /// `Holds` when `ok`, else `DoesNotHold`.
-    pub fn of(ok: bool) -> Verdict {
-        if ok {
-            Verdict::Holds
-        } else {
-            Verdict::DoesNotHold
-        }
-    }
-}
+pub use crate::verdict::Verdict;
 
 /// One claim of the thesis checked against this run's numbers.
 #[derive(Debug, Clone, PartialEq)]

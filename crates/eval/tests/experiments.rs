@@ -104,6 +104,8 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     check_pose_error_claims(&root, &reports);
     check_roll_claim(&root, &reports);
     check_moving_box_claim(&root, &reports);
+    // The quick run (3 s) ends before Back's turn (7.5–9.5 s): no lag claim either way.
+    assert!(entry(&reports, "pedestrians").claims.is_empty());
     check_step_and_cross_punishment_claims(&root, &reports);
     check_urban_static_claims(&root, &reports);
     check_calibration(&root, &reports);
@@ -230,18 +232,24 @@ fn check_fault_tolerant_claims(root: &Path, reports: &[ExperimentReport]) {
     assert_eq!(claim("frames").verdict, expected);
     let settled_text = |r: &[String]| r[col("settled_frame")].clone();
     assert!(claim("frames").measured.contains(&format!(
-        "settles OCC at frame {} (plain: {})",
+        "settles OCC at frame {} (plain: {}; ~20 read as {lo}–{hi})",
         settled_text(&ft),
         settled_text(&plain)
     )));
     // Uniform: steadier profile and fewer false cells.
-    let steadier = num(&ft, "mean_frame_change_m_occ") < num(&plain, "mean_frame_change_m_occ");
-    let fewer = num(&ft, "mean_false_obstacle_cells") < num(&plain, "mean_false_obstacle_cells");
-    let expected = match (steadier, fewer) {
-        (true, true) => Verdict::Holds,
-        (false, false) => Verdict::DoesNotHold,
-        _ => Verdict::Partly,
-    };
+    let share = fault_tolerant::UNIFORM_MARGIN;
+    let expected = combined(&[
+        lower_by(
+            num(&ft, "mean_frame_change_m_occ"),
+            num(&plain, "mean_frame_change_m_occ"),
+            share,
+        ),
+        lower_by(
+            num(&ft, "mean_false_obstacle_cells"),
+            num(&plain, "mean_false_obstacle_cells"),
+            share,
+        ),
+    ]);
     assert_eq!(claim("uniform").verdict, expected);
     // The caption quotes the CSV's numbers, each model's in its own clause.
     let caption = &report.figures[0].caption;
@@ -274,14 +282,24 @@ fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
             .parse()
             .unwrap()
     };
+    let row =
+        |model: &str, from: &str| rows.iter().find(|r| r[0] == model && r[1] == from).unwrap();
     let gain = |from: &str| recall("fault_tolerant", from) - recall("plain", from);
     let (near, far) = (gain("10"), gain("50"));
-    let expected = if far > near && near < 0.5 * far {
-        Verdict::Holds
-    } else if far > near {
-        Verdict::Partly
-    } else {
+    // Cells found and false cells added per frame in the far band, from the CSV's counts.
+    let far_found = num(&h, row("fault_tolerant", "50"), "mean_occ_occ_cells")
+        - num(&h, row("plain", "50"), "mean_occ_occ_cells");
+    let far_false = num(&h, row("fault_tolerant", "50"), "mean_false_obstacle_cells")
+        - num(&h, row("plain", "50"), "mean_false_obstacle_cells");
+    let margin = pose_error::GAIN_MARGIN;
+    let expected = if far <= -margin {
         Verdict::DoesNotHold
+    } else if far < margin {
+        Verdict::Undecided
+    } else if far_found > far_false && 2.0 * near < far {
+        Verdict::Holds
+    } else {
+        Verdict::Partly
     };
     let report = entry(reports, "pose_error");
     assert_eq!(report.claims.len(), 1);
@@ -298,6 +316,44 @@ fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
         "{m}"
     );
     assert!((quoted(" at 50–60 m") - 100.0 * far).abs() <= 0.06, "{m}");
+}
+
+/// The verdict of "a is lower than b by at least `share` of b", written out: holds at or
+/// beyond the share, does not hold when a exceeds b by the share, undecided between.
+fn lower_by(a: f64, b: f64, share: f64) -> Verdict {
+    let (holds, contradicted) = if b > 0.0 {
+        (a <= b * (1.0 - share), a >= b * (1.0 + share))
+    } else {
+        (a < 0.0, a > 0.0)
+    };
+    if holds {
+        Verdict::Holds
+    } else if contradicted {
+        Verdict::DoesNotHold
+    } else {
+        Verdict::Undecided
+    }
+}
+
+/// Parts into one verdict, written out.
+fn combined(parts: &[Verdict]) -> Verdict {
+    if parts.iter().all(|&v| v == parts[0]) {
+        parts[0]
+    } else {
+        Verdict::Partly
+    }
+}
+
+#[test]
+fn the_tests_rules_fail_where_they_must() {
+    assert_eq!(lower_by(79.0, 100.0, 0.2), Verdict::Holds);
+    assert_eq!(lower_by(81.0, 100.0, 0.2), Verdict::Undecided);
+    assert_eq!(lower_by(121.0, 100.0, 0.2), Verdict::DoesNotHold);
+    assert_eq!(
+        combined(&[Verdict::Holds, Verdict::Undecided]),
+        Verdict::Partly
+    );
+    assert_eq!(combined(&[Verdict::DoesNotHold; 2]), Verdict::DoesNotHold);
 }
 
 /// A numbered column of a CSV row.
@@ -323,11 +379,15 @@ fn check_roll_claim(root: &Path, reports: &[ExperimentReport]) {
         mean("cubic_false_obstacle_cells", false),
     );
     let rr = mean("ransac_false_obstacle_cells", true);
-    let expected = match (cr > cl, rr < 0.1 * cr) {
-        (true, true) => Verdict::Holds,
-        (false, false) => Verdict::DoesNotHold,
-        _ => Verdict::Partly,
+    let fixes = if rr < 0.1 * cr {
+        Verdict::Holds
+    } else {
+        Verdict::DoesNotHold
     };
+    let expected = combined(&[
+        lower_by(cl, cr, dsgrid_eval::experiments::roll_turn::ROLL_MARGIN),
+        fixes,
+    ]);
     let c = &entry(reports, "roll_turn").claims[0];
     assert_eq!(c.verdict, expected, "{}", c.measured);
     assert!(
@@ -351,7 +411,11 @@ fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
             .collect();
         (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
     };
-    let worst_near = ["vx", "vy"].iter().all(|a| rms(a, true) > rms(a, false));
+    let share = dsgrid_eval::experiments::tracking::NEAR_ZERO_MARGIN;
+    let parts: Vec<Verdict> = ["vx", "vy"]
+        .iter()
+        .map(|a| lower_by(rms(a, false), rms(a, true), share))
+        .collect();
     let report = entry(reports, "moving_box");
     let measured = ["vx", "vy"]
         .iter()
@@ -361,7 +425,7 @@ fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
         assert!(report.claims.is_empty());
         return;
     }
-    assert_eq!(report.claims[0].verdict, Verdict::of(worst_near));
+    assert_eq!(report.claims[0].verdict, combined(&parts));
     // The CSV has 4 decimals; the caption 3.
     let quoted = format!("{:.3} m/s (vx)", rms("vx", true));
     let caption = &report.figures[0].caption;
@@ -434,20 +498,26 @@ fn check_urban_static_claims(root: &Path, reports: &[ExperimentReport]) {
             c,
         )
     };
-    let count = |q: &dyn Fn(&str) -> bool| ["thesis", "analytic"].iter().filter(|t| q(t)).count();
-    let verdict = |n: usize| match n {
-        2 => Verdict::Holds,
-        0 => Verdict::DoesNotHold,
-        _ => Verdict::Partly,
-    };
-    let more =
-        count(&|t| v(t, "ds_mean", "mean_occ_occ_cells") > v(t, "zdiff", "mean_occ_occ_cells"));
-    let fewer = count(&|t| {
-        v(t, "ds_mean", "mean_occ_read_emp_cells") < v(t, "zdiff", "mean_occ_read_emp_cells")
+    let share = dsgrid_eval::experiments::mapping::MAPPING_MARGIN;
+    let per_truth = |q: &dyn Fn(&str) -> Verdict| combined(&["thesis", "analytic"].map(q));
+    // More OCC/OCC cells: Z-difference's count lower than DS's by the share.
+    let more = per_truth(&|t| {
+        lower_by(
+            v(t, "zdiff", "mean_occ_occ_cells"),
+            v(t, "ds_mean", "mean_occ_occ_cells"),
+            share,
+        )
+    });
+    let fewer = per_truth(&|t| {
+        lower_by(
+            v(t, "ds_mean", "mean_occ_read_emp_cells"),
+            v(t, "zdiff", "mean_occ_read_emp_cells"),
+            share,
+        )
     });
     let claims = &entry(reports, "urban_static").claims;
-    assert_eq!(claims[0].verdict, verdict(more));
-    assert_eq!(claims[1].verdict, verdict(fewer));
+    assert_eq!(claims[0].verdict, more);
+    assert_eq!(claims[1].verdict, fewer);
     // The ablation (issue 15): per measure, DS against log-odds with equal information
     // and decision, in both information settings; DS wins by more than 5 %.
     let (h, rows) = csv(&root.join("urban_static/ablation.csv"));

@@ -58,6 +58,7 @@ pub mod hbof;
 pub mod io;
 pub mod map_server;
 pub mod mass;
+pub mod math;
 mod pipeline;
 pub mod rng;
 pub mod self_filter;

@@ -171,7 +171,7 @@ mod tests {
         // P(|x| > 3) = 0.0027.
         assert!((tail as f64 / nf - 0.0027).abs() < 0.0003, "tail {tail}");
         // Half-unit bins on [0, 4) against Φ differences (via erf).
-        let phi = |x: f64| 0.5 * (1.0 + crate::sensor_model::erf(x / 2f64.sqrt()));
+        let phi = |x: f64| 0.5 * (1.0 + crate::math::erf(x / 2f64.sqrt()));
         for (i, &c) in bins.iter().enumerate() {
             let p = phi((i as f64 + 1.0) / 2.0) - phi(i as f64 / 2.0);
             let got = c as f64 / nf;

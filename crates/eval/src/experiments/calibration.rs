@@ -350,12 +350,9 @@ pub fn run(
         figures: vec![out.figure("cdf", "App. B", &caption)],
         headline,
         notes: vec![
-            format!(
-                "The ICP refinement of the overlapping clouds (point-to-plane, seeded by the planes) does not improve on the plane method on this simulated scene: median {} ° and {} cm against {} ° and {} cm. A ground and one wall leave the translation along their intersection unobserved, and the sensors' different ring patterns on the ground bias the pairing; the mounts written are the plane method's.",
-                f(quantile(&rrot, 0.5), 3),
-                f(quantile(&rtr, 0.5), 2),
-                f(quantile(&rot, 0.5), 3),
-                f(quantile(&tr, 0.5), 2)
+            refinement_note(
+                [quantile(&rrot, 0.5), quantile(&rtr, 0.5)],
+                [quantile(&rot, 0.5), quantile(&tr, 0.5)],
             ),
             format!(
                 "The bundled rig's calibrated mounts map {map_seconds:.0} s of urban_static to {occ_est} occupied cells against {occ_true} with the true mounts, {both} of them in both maps; false obstacles {false_est} against {false_true}. The calibrated vehicle frame is placed at the true rig's: the method cannot observe where base_link lies relative to the sensors. Its sensors' roll/pitch over the ground is off by {} ° and {} ° against base_link: the planes give the attitude over the mean ground in view, while the vehicle stands tilted on its wheels over the scene's relief.",
@@ -365,4 +362,26 @@ pub fn run(
         ],
         claims: Vec::new(),
     })
+}
+
+/// The note on the ICP refinement, its verdict read from the medians (rotation °,
+/// translation cm) of the refined and the plane-method mounts: it improves on the plane
+/// method when both medians are lower, is worse when both are higher, and is mixed else.
+pub fn refinement_note(refined: [f64; 2], planes: [f64; 2]) -> String {
+    let better = refined[0] < planes[0] && refined[1] < planes[1];
+    let worse = refined[0] > planes[0] && refined[1] > planes[1];
+    let verdict = if better {
+        "improves on the plane method"
+    } else if worse {
+        "does not improve on the plane method (both medians are higher)"
+    } else {
+        "improves on the plane method in one of rotation and translation only"
+    };
+    format!(
+        "The ICP refinement of the overlapping clouds (point-to-plane, seeded by the planes) {verdict} on this simulated scene: median {} ° and {} cm against {} ° and {} cm. A ground and one wall leave the translation along their intersection unobserved by either method. The mounts written are the plane method's.",
+        f(refined[0], 3),
+        f(refined[1], 2),
+        f(planes[0], 3),
+        f(planes[1], 2)
+    )
 }

@@ -57,7 +57,10 @@ pub fn alpha_md_experiment(
         figures: vec![out.figure(
             "alpha_md",
             "Fig. 2.2",
-            &format!("α_MD falls linearly with distance (A_beam = π h l sin²δ); with h = {h} m it reaches {at50:.3} at 50 m, below the thesis's 85 %."),
+            &format!(
+                "α_MD falls linearly with distance (A_beam = π h l sin²δ); with h = {h} m it reaches {at50:.3} at 50 m, {} the thesis's 85 %.",
+                if at50 < 0.85 { "below" } else if at50 > 0.85 { "above" } else { "at" }
+            ),
         )],
         headline: vec![
             ("α_MD mean over 2–30 m".into(), f(mean, 4)),

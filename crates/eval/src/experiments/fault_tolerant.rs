@@ -22,8 +22,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use crate::output::{f, Claim, ExperimentReport, OutDir, Verdict};
+use crate::output::{f, Claim, ExperimentReport, OutDir};
 use crate::plot::{write_panels, HeatMap, LineChart, Series, PALETTE};
+use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
 
 /// Frames of the experiment.
@@ -414,9 +415,13 @@ pub fn run(
     })
 }
 
-/// Delay window read as "the first 20 frames": the true cell settles OCC within 10–40
+/// The thesis's "~20 frames", read as 20 ± 5: the true cell settles OCC within 15–25
 /// frames.
-pub const THESIS_DELAY: (usize, usize) = (10, 40);
+pub const THESIS_DELAY: (usize, usize) = (15, 25);
+
+/// The share by which the fault-tolerant model must lower the frame-to-frame change of the
+/// m(O) profile, and the false OCC cells, for "more uniform" (10 %).
+pub const UNIFORM_MARGIN: f64 = 0.1;
 
 /// The thesis's two readings of Fig. 2.3/2.4, checked at σ = 0.5 m; the σ dependence of
 /// the delay stated from the sweep.
@@ -436,13 +441,9 @@ pub fn claims(summaries: &[(f64, [Summary; 2])]) -> Vec<Claim> {
     } else {
         Verdict::DoesNotHold
     };
-    let steadier = ft.frame_change < plain.frame_change;
-    let fewer_false = ft.false_cells < plain.false_cells;
-    let uniform_verdict = match (steadier, fewer_false) {
-        (true, true) => Verdict::Holds,
-        (false, false) => Verdict::DoesNotHold,
-        _ => Verdict::Partly,
-    };
+    let steadier = Effect::lower(ft.frame_change, plain.frame_change, UNIFORM_MARGIN);
+    let fewer_false = Effect::lower(ft.false_cells, plain.false_cells, UNIFORM_MARGIN);
+    let uniform_verdict = Verdict::all(&[steadier.verdict(), fewer_false.verdict()]);
     let by_sigma = summaries
         .iter()
         .map(|(s, v)| format!("{} at σ = {s} m", settled_text(v[1].settled)))
@@ -453,9 +454,11 @@ pub fn claims(summaries: &[(f64, [Summary; 2])]) -> Vec<Claim> {
             claim: "with the fault-tolerant model the obstacle appears after ~20 frames".into(),
             figure: "Fig. 2.4".into(),
             measured: format!(
-                "at σ = {SIGMA} m the cell at 2.5 m settles OCC at frame {} (plain: {}); by σ: {by_sigma}",
+                "at σ = {SIGMA} m the cell at 2.5 m settles OCC at frame {} (plain: {}; ~20 read as {}–{}); by σ: {by_sigma}",
                 settled_text(ft.settled),
-                settled_text(plain.settled)
+                settled_text(plain.settled),
+                THESIS_DELAY.0,
+                THESIS_DELAY.1
             ),
             verdict: delay_verdict,
         },
@@ -463,11 +466,13 @@ pub fn claims(summaries: &[(f64, [Summary; 2])]) -> Vec<Claim> {
             claim: "the fault-tolerant model gives a more uniform distribution".into(),
             figure: "Fig. 2.3".into(),
             measured: format!(
-                "m(O) profile changes by {:.3} per frame (plain {:.3}); {:.1} false OCC cells per frame (plain {:.1}); OCC run {:.2} m wide (plain {:.2} m)",
+                "m(O) profile changes by {:.3} per frame (plain {:.3}: {}); {:.1} false OCC cells per frame (plain {:.1}: {}); OCC run {:.2} m wide (plain {:.2} m)",
                 ft.frame_change,
                 plain.frame_change,
+                steadier.describe_share(),
                 ft.false_cells,
                 plain.false_cells,
+                fewer_false.describe_share(),
                 ft.occ_width_m,
                 plain.occ_width_m
             ),

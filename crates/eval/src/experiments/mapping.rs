@@ -11,10 +11,11 @@ use dsgrid_fusion::{CellState, GridGeometry, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::metrics::{ds_states, Confusion, STATE_NAMES};
-use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
 use crate::render::{self, View};
 use crate::truth::{analytic, analytic_static, IdealFusion};
+use crate::verdict::{Effect, Verdict};
 use crate::{bridge, EvalError};
 
 /// The algorithms compared, in table order.
@@ -607,8 +608,14 @@ fn figures(
     Ok(report)
 }
 
+/// The share by which one algorithm's count must beat the other's for the mapping claims
+/// (5 %).
+pub const MAPPING_MARGIN: f64 = 0.05;
+
 /// Thesis §4.1.2, checked against both truths: the DS grid (α_MD mean) finds more truly
-/// occupied cells than the Z-difference detector and reads fewer occupied cells as empty.
+/// occupied cells than the Z-difference detector and reads fewer occupied cells as empty,
+/// each by at least [`MAPPING_MARGIN`] of the other's count; per truth a part, both parts
+/// holding holds.
 pub fn claims(r: &MappingResult) -> Vec<Claim> {
     use CellState::*;
     let (ds, zd) = (0, 2);
@@ -619,21 +626,26 @@ pub fn claims(r: &MappingResult) -> Vec<Claim> {
             .iter()
             .enumerate()
             .map(|(t, name)| format!("{:.0} vs {:.0} ({name} truth)", q(t, ds), q(t, zd)))
+            .chain(std::iter::once(format!(
+                "margin {:.0} %",
+                100.0 * MAPPING_MARGIN
+            )))
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let count = |ok: &dyn Fn(usize) -> bool| (0..TRUTHS.len()).filter(|&t| ok(t)).count();
-    let verdict = |n: usize| match n {
-        2 => Verdict::Holds,
-        0 => Verdict::DoesNotHold,
-        _ => Verdict::Partly,
+    let verdict = |effect: &dyn Fn(usize) -> Effect| {
+        Verdict::all(
+            &(0..TRUTHS.len())
+                .map(|t| effect(t).verdict())
+                .collect::<Vec<_>>(),
+        )
     };
     vec![
         Claim {
             claim: "fusion finds more of the occupied cells than the Z-difference detector".into(),
             figure: "Fig. 4.3".into(),
             measured: format!("mean OCC/OCC cells, DS vs Z-difference: {}", text(&occ)),
-            verdict: verdict(count(&|t| occ(t, ds) > occ(t, zd))),
+            verdict: verdict(&|t| Effect::lower(occ(t, zd), occ(t, ds), MAPPING_MARGIN)),
         },
         Claim {
             claim: "fusion reads fewer occupied cells as empty than the Z-difference detector"
@@ -643,7 +655,7 @@ pub fn claims(r: &MappingResult) -> Vec<Claim> {
                 "mean OCC read as EMP, DS vs Z-difference: {}",
                 text(&missed)
             ),
-            verdict: verdict(count(&|t| missed(t, ds) < missed(t, zd))),
+            verdict: verdict(&|t| Effect::lower(missed(t, ds), missed(t, zd), MAPPING_MARGIN)),
         },
     ]
 }

@@ -16,10 +16,11 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::metrics::ds_states;
-use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
 use crate::render::{self, View};
 use crate::truth::{analytic_static, IdealFusion};
+use crate::verdict::{Effect, Verdict};
 use crate::{bridge, EvalError};
 
 /// Range bands scored, metres from the vehicle: [10, 20), …, [50, 60].
@@ -338,36 +339,107 @@ pub fn run(
     })
 }
 
-/// The thesis's claim, checked from the band scores: the fault-tolerant model's gain in
-/// truly occupied cells found grows from the nearest band to the farthest, and at the
-/// nearest band it is less than half of the farthest's ("pays only at large distances").
+/// The smallest gain in the share of truly occupied cells found that counts: 2 points.
+pub const GAIN_MARGIN: f64 = 0.02;
+
+/// The thesis's claim, checked from the band scores. It holds when, in the farthest band,
+/// the fault-tolerant model finds a larger share of the truly occupied cells than the
+/// plain one by at least [`GAIN_MARGIN`] *and* the cells it gains there outnumber the false
+/// obstacle cells it adds there, while its gain in the nearest band is less than half of
+/// the farthest's ("pays only at large distances"). A far gain within the margin is
+/// undecided, one below −margin does not hold; a real far gain with a near gain as large,
+/// or paid for with more false cells than it finds, holds partly.
 pub fn claims(scores: &[[BandScore; BANDS.len()]; 2]) -> Vec<Claim> {
     let gain = |b: usize| scores[1][b].recall() - scores[0][b].recall();
     let cost = |b: usize| scores[1][b].false_occ - scores[0][b].false_occ;
     let (near, far) = (0, BANDS.len() - 1);
-    let grows = gain(far) > gain(near);
-    let only_far = grows && gain(near) < 0.5 * gain(far);
-    let verdict = if only_far {
-        Verdict::Holds
-    } else if grows {
-        Verdict::Partly
-    } else {
-        Verdict::DoesNotHold
+    // Cells gained per frame in the far band against the false cells added there.
+    let gained = gain(far) * scores[0][far].truth_occ as f64;
+    let far_effect = Effect::single(gain(far), GAIN_MARGIN);
+    let pays = gained > cost(far);
+    let only_far = gain(near) < 0.5 * gain(far);
+    let verdict = match far_effect.verdict() {
+        Verdict::Holds if pays && only_far => Verdict::Holds,
+        Verdict::Holds => Verdict::Partly,
+        v => v,
     };
     vec![Claim {
         claim: "the fault-tolerant model pays only at large distances (heading errors)".into(),
         figure: "§2.2.3".into(),
         measured: format!(
-            "share of occupied cells found, fault-tolerant minus plain: {:+.1} points at {}–{} m, {:+.1} at {}–{} m; false obstacle cells {:+.0} and {:+.0} per frame",
+            "share of occupied cells found, fault-tolerant minus plain: {:+.1} points at {}–{} m, {:+.1} at {}–{} m (margin {:.0}); at {}–{} m {:+.1} cells found against {:+.1} false obstacle cells per frame ({:+.1} at {}–{} m)",
             100.0 * gain(near),
             BANDS[near].0,
             BANDS[near].1,
             100.0 * gain(far),
             BANDS[far].0,
             BANDS[far].1,
+            100.0 * GAIN_MARGIN,
+            BANDS[far].0,
+            BANDS[far].1,
+            gained,
+            cost(far),
             cost(near),
-            cost(far)
+            BANDS[near].0,
+            BANDS[near].1,
         ),
         verdict,
     }]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Band scores with the given recalls (truly occupied cells 1,000 per band) and false
+    /// obstacle cells, plain then fault-tolerant.
+    fn scores(recall: [[f64; 2]; 2], false_occ: [[f64; 2]; 2]) -> [[BandScore; BANDS.len()]; 2] {
+        let mut s = [[BandScore::default(); BANDS.len()]; 2];
+        for m in 0..2 {
+            for (b, band) in [0, BANDS.len() - 1].into_iter().enumerate() {
+                s[m][band] = BandScore {
+                    truth_occ: 1000,
+                    occ_occ: 1000.0 * recall[m][b],
+                    false_occ: false_occ[m][b],
+                };
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn the_rule_needs_a_real_far_gain_that_pays_for_its_false_cells() {
+        let v = |r, c| claims(&scores(r, c))[0].verdict;
+        // Near +1 point, far +10 (100 cells), 20 false cells more far: holds.
+        assert_eq!(
+            v([[0.5, 0.3], [0.51, 0.4]], [[5.0, 5.0], [6.0, 25.0]]),
+            Verdict::Holds
+        );
+        // Fewer cells everywhere (−2 near, −1 far): the far gain is below zero but
+        // within the margin, so it cannot hold (the old rule read "holds" here).
+        assert_eq!(
+            v([[0.5, 0.3], [0.48, 0.29]], [[5.0, 5.0], [5.0, 5.0]]),
+            Verdict::Undecided
+        );
+        // −5 points far: does not hold.
+        assert_eq!(
+            v([[0.5, 0.3], [0.5, 0.25]], [[5.0, 5.0], [5.0, 5.0]]),
+            Verdict::DoesNotHold
+        );
+        // +10 far bought with 150 false cells against 100 found: partly.
+        assert_eq!(
+            v([[0.5, 0.3], [0.51, 0.4]], [[5.0, 5.0], [6.0, 155.0]]),
+            Verdict::Partly
+        );
+        // +10 far but +8 near: not "only far": partly.
+        assert_eq!(
+            v([[0.5, 0.3], [0.58, 0.4]], [[5.0, 5.0], [6.0, 25.0]]),
+            Verdict::Partly
+        );
+        // +1.5 far: within the margin.
+        assert_eq!(
+            v([[0.5, 0.3], [0.5, 0.315]], [[5.0, 5.0], [5.0, 5.0]]),
+            Verdict::Undecided
+        );
+    }
 }

@@ -8,9 +8,10 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::metrics::ds_states;
-use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_figure, LineChart, Series, PALETTE};
 use crate::render::{self, Image, View};
+use crate::verdict::{Effect, Verdict};
 use crate::{bridge, EvalError};
 
 use super::mapping::scene_geometry;
@@ -200,23 +201,26 @@ pub fn split_by_roll(roll: &[(f64, f64)], series: &[Vec<(f64, f64)>]) -> [[f64; 
     out
 }
 
+/// The share by which the cubic filter's level frames must have fewer false cells than its
+/// rolled ones for roll to count as the cause.
+pub const ROLL_MARGIN: f64 = 1.0 / 3.0;
+
 /// Thesis Fig. 4.6: roll makes the cubic filter read ground as obstacles; a fitted plane
-/// (RANSAC) does not. Holds when the cubic filter's rolled frames have more false cells than
-/// its level ones and RANSAC's rolled frames fewer than a tenth of the cubic filter's.
+/// (RANSAC) does not. Two parts: the cubic filter's level frames have at least a third fewer
+/// false cells than its rolled frames (so roll hurts beyond the frame-to-frame spread), and
+/// RANSAC's rolled frames fewer than a tenth of the cubic filter's (an order of magnitude).
 pub fn claims(split: &[[f64; 2]; 2]) -> Vec<Claim> {
     let [[cr, cl], [rr, _]] = *split;
-    let roll_hurts = cr > cl;
-    let ransac_fixes = rr < 0.1 * cr;
-    let verdict = match (roll_hurts, ransac_fixes) {
-        (true, true) => Verdict::Holds,
-        (false, false) => Verdict::DoesNotHold,
-        _ => Verdict::Partly,
-    };
+    let roll_hurts = Effect::lower(cl, cr, ROLL_MARGIN);
+    let ransac_fixes = Verdict::of(rr < 0.1 * cr);
+    let verdict = Verdict::all(&[roll_hurts.verdict(), ransac_fixes]);
     vec![Claim {
         claim: "roll makes the cubic filter see false obstacles; RANSAC removes them".into(),
         figure: "Fig. 4.6".into(),
         measured: format!(
-            "false obstacle cells per rolled frame: cubic {cr:.1} (level frames {cl:.1}), RANSAC {rr:.1}"
+            "false obstacle cells per rolled frame: cubic {cr:.1} (level frames {cl:.1}: {}), RANSAC {rr:.1} (needs < {:.1})",
+            roll_hurts.describe_share(),
+            0.1 * cr
         ),
         verdict,
     }]

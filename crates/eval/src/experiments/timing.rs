@@ -249,21 +249,87 @@ pub fn run(
         },
     )?;
     let fine = times.first().copied().unwrap_or_default();
+    let (cyclic, sensor) = (cyclic_caption(&times), sensor_caption(&times));
     Ok(ExperimentReport {
         id: out.id.clone(),
         title: "Timing".into(),
         figures: vec![
-            out.figure("fig4_14_cyclic", "Fig. 4.14", "Cyclic tasks against resolution (log scale): lazy decay costs nanoseconds at every size; the dense pass (the thesis's method, here over the allocated tiles only) grows with the map; get grid stays under the 100 ms line."),
-            out.figure("fig4_15_sensor", "Fig. 4.15", "Sensor tasks per scan against resolution: proportional to the points, not the map; RANSAC adds about a millisecond over the cubic filter."),
+            out.figure("fig4_14_cyclic", "Fig. 4.14", &cyclic),
+            out.figure("fig4_15_sensor", "Fig. 4.15", &sensor),
         ],
         headline: vec![
-            ("0.1 m: ground separation cubic / RANSAC per scan, ms".into(), format!("{:.3} / {:.3}", fine.ground_cubic_ms, fine.ground_ransac_ms)),
-            ("0.1 m: sensor model + fusion per scan, ms".into(), format!("{:.3} + {:.3}", fine.sensor_model_ms, fine.fusion_ms)),
-            ("0.1 m: decay lazy / dense per cycle, ms".into(), format!("{:.6} / {:.2}", fine.decay_lazy_ms, fine.decay_dense_ms)),
-            ("0.1 m: get grid (20 M cells), ms".into(), f(fine.get_grid_ms, 2)),
-            ("0.1 m: map memory after the drive, MB".into(), f(fine.memory_mb, 1)),
+            (
+                "0.1 m: ground separation cubic / RANSAC per scan, ms".into(),
+                format!("{:.3} / {:.3}", fine.ground_cubic_ms, fine.ground_ransac_ms),
+            ),
+            (
+                "0.1 m: sensor model + fusion per scan, ms".into(),
+                format!("{:.3} + {:.3}", fine.sensor_model_ms, fine.fusion_ms),
+            ),
+            (
+                "0.1 m: decay lazy / dense per cycle, ms".into(),
+                format!("{:.6} / {:.2}", fine.decay_lazy_ms, fine.decay_dense_ms),
+            ),
+            (
+                "0.1 m: get grid (20 M cells), ms".into(),
+                f(fine.get_grid_ms, 2),
+            ),
+            (
+                "0.1 m: map memory after the drive, MB".into(),
+                f(fine.memory_mb, 1),
+            ),
         ],
         notes: vec![],
         claims: Vec::new(),
     })
+}
+
+/// Fig. 4.14's caption from the run's times: the lazy and dense decay and get grid at the
+/// finest and coarsest resolution, and how get grid stands to the 100 ms line.
+pub fn cyclic_caption(times: &[TaskTimes]) -> String {
+    let (Some(fine), Some(coarse)) = (times.first(), times.last()) else {
+        return "Cyclic tasks against resolution (log scale).".into();
+    };
+    let over: Vec<String> = times
+        .iter()
+        .filter(|t| t.get_grid_ms >= 100.0)
+        .map(|t| format!("{} m", f(t.resolution, 2)))
+        .collect();
+    let line = if over.is_empty() {
+        "under the 100 ms line at every resolution".to_string()
+    } else {
+        format!("at or over the 100 ms line at {}", over.join(", "))
+    };
+    format!(
+        "Cyclic tasks against resolution (log scale). Lazy decay: {} ms per cycle at {} m, {} ms at {} m; the dense pass (the thesis's method, here over the allocated tiles only): {} ms and {} ms; get grid {} ms and {} ms, {line}.",
+        f(fine.decay_lazy_ms, 6),
+        f(fine.resolution, 2),
+        f(coarse.decay_lazy_ms, 6),
+        f(coarse.resolution, 2),
+        f(fine.decay_dense_ms, 2),
+        f(coarse.decay_dense_ms, 2),
+        f(fine.get_grid_ms, 2),
+        f(coarse.get_grid_ms, 2),
+    )
+}
+
+/// Fig. 4.15's caption from the run's times: the sensor model at the finest and coarsest
+/// resolution, and what RANSAC adds over the cubic filter on average over the resolutions.
+pub fn sensor_caption(times: &[TaskTimes]) -> String {
+    let (Some(fine), Some(coarse)) = (times.first(), times.last()) else {
+        return "Sensor tasks per scan against resolution.".into();
+    };
+    let extra = times
+        .iter()
+        .map(|t| t.ground_ransac_ms - t.ground_cubic_ms)
+        .sum::<f64>()
+        / times.len() as f64;
+    format!(
+        "Sensor tasks per scan against resolution. The sensor model takes {} ms at {} m and {} ms at {} m; RANSAC takes {} ms more than the cubic filter per scan on average over the resolutions.",
+        f(fine.sensor_model_ms, 3),
+        f(fine.resolution, 2),
+        f(coarse.sensor_model_ms, 3),
+        f(coarse.resolution, 2),
+        f(extra, 3),
+    )
 }

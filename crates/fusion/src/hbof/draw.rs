@@ -467,7 +467,15 @@ mod tests {
         super::super::storage::resize(&mut next, 8);
         let mut pieces = Slots::split(&mut next, &[0, 8]);
         let out = pieces.pop().unwrap();
-        draw_cell(&c, &old, 1..3, &g, 1.0, &mut SmallRng::seed_from_u64(3), out);
+        draw_cell(
+            &c,
+            &old,
+            1..3,
+            &g,
+            1.0,
+            &mut SmallRng::seed_from_u64(3),
+            out,
+        );
         assert_eq!(next.x[..2], [1.0, 1.0], "{:?}", next.x);
         assert!(next.x[2..].iter().all(|&x| x == 2.0), "{:?}", next.x);
         assert!(next.unknown.iter().all(|&u| u == 0));

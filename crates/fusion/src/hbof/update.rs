@@ -526,9 +526,15 @@ mod tests {
         assert_eq!(static_math(0.5, 0.5, l_o, l_e, 0.0, 0.0), (0.5, 0.5, 0.0));
         let up = 4.0 * 1e-12;
         let (o, e, _, _) = update_math(0.5, 0.5, 0.0, up * 0.75, up * 0.25, 0.0, 0.0);
-        assert!((o - 0.75).abs() < 1e-12 && (e - 0.25).abs() < 1e-12, "{o} {e}");
+        assert!(
+            (o - 0.75).abs() < 1e-12 && (e - 0.25).abs() < 1e-12,
+            "{o} {e}"
+        );
         let (o, e, _) = static_math(0.5, 0.5, up * 0.75, up * 0.25, 0.0, 0.0);
-        assert!((o - 0.75).abs() < 1e-12 && (e - 0.25).abs() < 1e-12, "{o} {e}");
+        assert!(
+            (o - 0.75).abs() < 1e-12 && (e - 0.25).abs() < 1e-12,
+            "{o} {e}"
+        );
     }
 
     /// The four interleaved partial sums against a plain sum, for every remainder length

@@ -25,8 +25,7 @@ pub mod free_space;
 pub mod vlp16;
 
 pub use fault_tolerant::{
-    erf, FaultTolerant, FaultTolerantParams, COUNT_CUTOFF, MAX_RANGE, OFFSETS, RANGE_BAND,
-    STRIPE_CELLS,
+    FaultTolerant, FaultTolerantParams, COUNT_CUTOFF, MAX_RANGE, OFFSETS, RANGE_BAND, STRIPE_CELLS,
 };
 pub use free_space::{sweep_free_space, FreeSpaceParams, VLP16_COLUMNS};
 pub use vlp16::{alpha_md, mean_alpha_md, AlphaMdMode, Counts, Vlp16Model, Vlp16Params};

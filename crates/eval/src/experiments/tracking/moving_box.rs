@@ -3,11 +3,16 @@
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
 
-use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, PALETTE};
+use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
 
 use super::*;
+
+/// The share by which the error away from zero velocity must be below the error near it
+/// for "worst near zero" (20 %).
+pub const NEAR_ZERO_MARGIN: f64 = 0.2;
 
 /// Thesis Fig. 4.7: the moving box.
 pub fn moving_box(
@@ -100,20 +105,25 @@ pub fn moving_box(
             .filter(|x| x.truth[axis].abs() <= 0.5)
             .map(|x| x.estimate[axis] - x.truth[axis]))
     };
-    let worst_near = (0..2).all(|a| near(a) > err(a, true));
+    // Worst near zero: on each axis the error elsewhere at least a fifth lower than near.
+    let effects: Vec<Effect> = (0..2)
+        .map(|a| Effect::lower(err(a, true), near(a), NEAR_ZERO_MARGIN))
+        .collect();
     // A run too short to cross zero on both axes says nothing either way.
     let measured = (0..2).all(|a| near(a).is_finite() && err(a, true).is_finite());
     let claim = measured.then(|| Claim {
         claim: "velocity estimates are worst near zero velocity (the cells turn static)".into(),
         figure: "Fig. 4.7".into(),
         measured: format!(
-            "RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s, vy {:.3} / {:.3} m/s",
+            "RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s (elsewhere {}), vy {:.3} / {:.3} m/s ({})",
             near(0),
             err(0, true),
+            effects[0].describe_share(),
             near(1),
-            err(1, true)
+            err(1, true),
+            effects[1].describe_share()
         ),
-        verdict: Verdict::of(worst_near),
+        verdict: Verdict::all(&[effects[0].verdict(), effects[1].verdict()]),
     });
     Ok(ExperimentReport {
         id: out.id.clone(),

@@ -5,15 +5,47 @@ use dsgrid_fusion::hbof::Tracker;
 use dsgrid_fusion::{CellState, PipelineConfig};
 use dsgrid_sim::Scenario;
 
-use crate::output::{f, Claim, ExperimentReport, FigureEntry, OutDir, Progress, Verdict};
+use crate::output::{f, Claim, ExperimentReport, FigureEntry, OutDir, Progress};
 use crate::plot::{write_figure, PALETTE};
 use crate::render::{self, View};
+use crate::verdict::Effect;
 use crate::{bridge, EvalError};
 
 use super::*;
 
 /// The window around Back's turn in `pedestrians`, seconds.
 pub const TURN: (f64, f64) = (7.5, 9.5);
+
+/// Largest lag tried, seconds either way.
+pub const MAX_LAG_S: f64 = 1.5;
+
+/// The lag of the velocity estimate behind the reference within `window` (seconds): the
+/// shift τ, a whole number of frames in ±[`MAX_LAG_S`], that minimises the mean squared
+/// difference between the estimate at t and the reference at t − τ over the window's
+/// frames (positive: the estimate follows late). `None` when the window holds no frame
+/// with a reference τ earlier.
+pub fn turn_lag(samples: &[Sample], window: (f64, f64), dt: f64) -> Option<f64> {
+    let max = (MAX_LAG_S / dt).round() as i64;
+    let inside: Vec<usize> = (0..samples.len())
+        .filter(|&k| (window.0..=window.1).contains(&samples[k].time))
+        .collect();
+    let cost = |tau: i64| -> Option<f64> {
+        let pairs: Vec<f64> = inside
+            .iter()
+            .filter_map(|&k| {
+                let j = usize::try_from(k as i64 - tau).ok()?;
+                let (e, t) = (samples[k].estimate, samples.get(j)?.truth);
+                Some((e[0] - t[0]).powi(2) + (e[1] - t[1]).powi(2))
+            })
+            .collect();
+        (pairs.len() == inside.len() && !pairs.is_empty())
+            .then(|| pairs.iter().sum::<f64>() / pairs.len() as f64)
+    };
+    (-max..=max)
+        .filter_map(|tau| cost(tau).map(|c| (tau, c)))
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.abs().cmp(&b.0.abs())))
+        .map(|(tau, _)| tau as f64 * dt)
+}
 
 /// Thesis Fig. 4.8–4.10: three pedestrians.
 pub fn pedestrians(
@@ -240,17 +272,21 @@ pub fn pedestrians(
         _ => String::new(),
     };
     let mut claims = Vec::new();
-    if let Some((a, b)) = turn.filter(|(a, b)| a.is_finite() && b.is_finite()) {
+    let dt = scenario.frame_period();
+    let lag = run.samples.last().and_then(|s| turn_lag(s, TURN, dt));
+    if let (Some(lag), Some((a, b))) = (lag, turn.filter(|(a, b)| a.is_finite() && b.is_finite())) {
+        let effect = Effect::single(lag, dt);
         claims.push(Claim {
             claim: "quick direction changes are tracked with a lag".into(),
             figure: "Fig. 4.9".into(),
             measured: format!(
-                "{}'s RMS speed error {a:.2} m/s around its turn ({}–{} s), {b:.2} m/s elsewhere",
+                "around {}'s turn ({}–{} s) its velocity estimate is closest to the reference delayed by {} (one seed; margin one frame); RMS speed error {a:.2} m/s there, {b:.2} m/s elsewhere",
                 names.last().map_or("", String::as_str),
                 TURN.0,
-                TURN.1
+                TURN.1,
+                effect.describe("s", 1),
             ),
-            verdict: Verdict::of(a > b),
+            verdict: effect.verdict(),
         });
     }
     let mut figures = vec![
@@ -280,4 +316,46 @@ pub fn pedestrians(
         notes: vec!["Per-frame cluster counts (dynamic clusters and objects on the static obstacle map): pedestrians/clusters.csv.".into()],
         claims,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reference turning at 8 s and an estimate that follows it `delay` frames late.
+    fn delayed(delay: i64) -> Vec<Sample> {
+        let truth = |k: i64| {
+            let t = k as f64 * 0.1;
+            let a = if t < 8.0 {
+                0.0
+            } else {
+                (t - 8.0).min(1.0) * 3.0
+            };
+            [1.2 * a.cos(), 1.2 * a.sin()]
+        };
+        (0..100)
+            .map(|k| Sample {
+                time: k as f64 * 0.1,
+                truth: truth(k),
+                estimate: truth(k - delay),
+                detected: true,
+                spread: 0.0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_lag_is_the_delay_that_best_aligns_estimate_and_reference() {
+        for delay in [-3, 0, 2, 5] {
+            let lag = turn_lag(&delayed(delay), TURN, 0.1).unwrap();
+            assert!((lag - delay as f64 * 0.1).abs() < 1e-9, "{delay}: {lag}");
+        }
+        // Holds from one frame of lag; an estimate on time or ahead does not.
+        let verdict = |d| Effect::single(turn_lag(&delayed(d), TURN, 0.1).unwrap(), 0.1).verdict();
+        assert_eq!(verdict(2), crate::verdict::Verdict::Holds);
+        assert_eq!(verdict(0), crate::verdict::Verdict::Undecided);
+        assert_eq!(verdict(-2), crate::verdict::Verdict::DoesNotHold);
+        // A run that ends before the window: no lag.
+        assert_eq!(turn_lag(&delayed(0)[..60], TURN, 0.1), None);
+    }
 }

@@ -224,7 +224,7 @@ pub fn step_response(
             ("Monte-Carlo runs per variant".into(), runs.to_string()),
             ("wall time of all runs, s".into(), f(seconds, 1)),
         ],
-        notes: vec!["Convergence time: the first time after which the RMS velocity error over the runs stays below 0.5 m/s (also 1 m/s; step_response/convergence.csv); \"never\" when it does not settle by the end of the run. Each frame the 0.5 m object advances 5 cells, so half its footprint is new cells whose appearing conflict creates unknown-velocity particles; their zero-mean velocities pull the footprint estimate down in bursts.".into()],
+        notes: vec!["Convergence time: the first time after which the RMS velocity error over the runs stays below 0.5 m/s (also 1 m/s; step_response/convergence.csv); \"never\" when it does not settle by the end of the run.".into()],
         claims: vec![Claim {
             claim: "cross-punishment shortens the step response's convergence".into(),
             figure: "Fig. 4.11".into(),
