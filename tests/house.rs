@@ -216,3 +216,38 @@ fn architecture_names_only_paths_that_exist() {
     assert!(named > 40, "only {named} paths found in ARCHITECTURE.md");
     assert!(missing.is_empty(), "ARCHITECTURE.md names {missing:?}");
 }
+
+#[test]
+fn method_citations_name_sections_that_exist() {
+    let method = std::fs::read_to_string(root().join("METHOD.md")).unwrap();
+    let sections: Vec<String> = method
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .filter_map(|l| l.split_whitespace().find(|w| w.starts_with('§')))
+        .map(str::to_string)
+        .collect();
+    assert!(sections.len() >= 12, "{sections:?}");
+    let mut files = Vec::new();
+    rust_files(&root().join("crates"), &mut files);
+    rust_files(&root().join("src"), &mut files);
+    files.push(root().join("README.md"));
+    let mut cited = 0;
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for (i, _) in text.match_indices("METHOD.md §") {
+            let s: String = text[i + "METHOD.md ".len()..]
+                .chars()
+                .take_while(|c| *c == '§' || c.is_ascii_digit() || *c == '.')
+                .collect();
+            let s = s.trim_end_matches('.');
+            // §3.2–3.3 cites its first section.
+            assert!(
+                sections.iter().any(|x| x == s),
+                "{}: METHOD.md {s} is not a section ({sections:?})",
+                f.display()
+            );
+            cited += 1;
+        }
+    }
+    assert!(cited >= 25, "only {cited} citations");
+}

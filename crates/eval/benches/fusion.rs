@@ -4,12 +4,12 @@
 //! holds the previous frames). One benchmark per ground separator, and the Bayesian
 //! log-odds baseline on the same labelled points for comparison.
 //!
-//! Targets: ≤ 3 ms per frame with the cubic filter on 2 cores (issue 3); the fault-tolerant
-//! model with σ = 0.2 m ≤ 4× the plain cubic frame measured in the same run (issue 9); the
+//! Targets: ≤ 3 ms per frame with the cubic filter on 2 cores; the fault-tolerant
+//! model with σ = 0.2 m ≤ 4× the plain cubic frame measured in the same run; the
 //! swept free space (`cubic_swept_free_space`) reported against `cubic`, and the log-odds
 //! grid's clearing along every beam (`log_odds_cubic_beams`, OctoMap's model) and along
 //! the DS sweep (`log_odds_cubic_swept`) against `log_odds_cubic`, and OctoMap's model on
-//! the band's voxels (`octomap`) (issue 15).
+//! the band's voxels (`octomap`).
 //! Run: `cargo bench -p dsgrid-eval --bench fusion`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -68,12 +68,12 @@ fn frames(c: &mut Criterion) {
         config.ground.method = method;
         bench_frame(name, &config);
     }
-    // The fault-tolerant model (issue 9 target: ≤ 4× the plain model, `cubic` above).
+    // The fault-tolerant model (target: ≤ 4× the plain model, `cubic` above).
     config.ground.method = GroundMethod::Cubic;
     config.use_fault_tolerant = true;
     config.fault_tolerant.sigma = 0.2;
     bench_frame("cubic_fault_tolerant_sigma0.2", &config);
-    // The swept free space of the sensor model (issue 15: its cost against `cubic`).
+    // The swept free space of the sensor model (its cost against `cubic`).
     config.use_fault_tolerant = false;
     config.sensor_model.free_space = Some(Default::default());
     bench_frame("cubic_swept_free_space", &config);

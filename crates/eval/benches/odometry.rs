@@ -1,4 +1,4 @@
-//! Criterion benchmark of the LiDAR odometry (issue 14): registering one two-sensor
+//! Criterion benchmark of the LiDAR odometry: registering one two-sensor
 //! urban_static frame (both sensors through their mounts, deskewed, above the ground — what
 //! `dsgrid run --poses odometry` does) against the local map of the 20 frames before it.
 //! Target: ≤ 15 ms per frame on a 2-core machine. Each iteration registers a copy of the

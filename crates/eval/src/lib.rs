@@ -2,7 +2,7 @@
 //!
 //! What users run to get numbers. It wires `dsgrid-sim` into `dsgrid-fusion`
 //! ([`bridge`]), scores the maps against ground truth ([`truth`], [`metrics`]) and writes
-//! each experiment of SPEC §5 ([`experiments`]) as a self-describing folder — the resolved
+//! each experiment of METHOD.md §5 ([`experiments`]) as a self-describing folder — the resolved
 //! config, CSV tables with units in the column names, PNG and SVG figures ([`plot`]), map
 //! renderings in the thesis's colours ([`render`]) — and one report ([`report`]) that puts
 //! every figure next to the thesis figure it reproduces.

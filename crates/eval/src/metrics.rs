@@ -1,5 +1,5 @@
 //! Metrics: 3 × 3 confusion counts of cell states against a truth, and what follows from
-//! them (SPEC §5, thesis Fig. 4.3).
+//! them (METHOD.md §5, thesis Fig. 4.3).
 
 use dsgrid_fusion::evidential::EvidentialGrid;
 use dsgrid_fusion::map_server::state_of_value;

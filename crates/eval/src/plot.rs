@@ -42,6 +42,24 @@ pub struct LineChart {
     pub log_y: bool,
     /// Logarithmic x axis (values ≤ 0 are left out).
     pub log_x: bool,
+    /// Every point drawn as a marker; a series of fewer than three points then gets no
+    /// line (a line through two measured points would invent the values between them).
+    pub markers: bool,
+    /// Results that have no value on the y axis (a run that never converged): drawn as a
+    /// labelled triangle at the top edge, past the data, each in the legend.
+    pub off_scale: Vec<OffScale>,
+}
+
+/// A result off the chart's y scale at `x`: drawn at the top edge, labelled in the legend
+/// (e.g. "never converged: 99 of 100 runs").
+#[derive(Debug, Clone, PartialEq)]
+pub struct OffScale {
+    /// Where on the x axis.
+    pub x: f64,
+    /// What it stands for, with its count.
+    pub label: String,
+    /// Marker colour.
+    pub color: (u8, u8, u8),
 }
 
 /// A heat map over a regular (x, y) grid: `values[row][col]`, row = y index from the bottom.
@@ -202,6 +220,14 @@ fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
         y0 = y0.min(p.1);
         y1 = y1.max(p.1);
     }
+    for o in chart
+        .off_scale
+        .iter()
+        .filter(|o| o.x.is_finite() && (!chart.log_x || o.x > 0.0))
+    {
+        x0 = x0.min(o.x);
+        x1 = x1.max(o.x);
+    }
     for v in refs {
         y0 = y0.min(v);
         y1 = y1.max(v);
@@ -290,8 +316,17 @@ fn draw_line_chart<DB: DrawingBackend>(
                             && (!chart.log_x || p.0 > 0.0)
                     })
                     .collect();
+                let line = !chart.markers || pts.len() >= 3;
+                let markers = if chart.markers {
+                    pts.clone()
+                } else {
+                    Vec::new()
+                };
                 let drawn = ctx
-                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        if line { pts } else { Vec::new() },
+                        color.stroke_width(2),
+                    ))
                     .map_err(s)?;
                 // A series without a label stays out of the legend.
                 if !series.label.is_empty() {
@@ -299,8 +334,32 @@ fn draw_line_chart<DB: DrawingBackend>(
                         PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
                     });
                 }
+                ctx.draw_series(
+                    markers
+                        .into_iter()
+                        .map(|p| Circle::new(p, 4, color.filled())),
+                )
+                .map_err(s)?;
             }
-            if chart.series.len() + chart.reference_lines.len() > 1
+            // Off-scale results: a triangle at the top edge, each labelled.
+            for o in &chart.off_scale {
+                let (r, g, b) = o.color;
+                let color = RGBColor(r, g, b);
+                let top = if chart.log_y {
+                    y1 / 1.15
+                } else {
+                    y1 - 0.03 * (y1 - y0)
+                };
+                ctx.draw_series(std::iter::once(TriangleMarker::new(
+                    (o.x, top),
+                    7,
+                    color.filled(),
+                )))
+                .map_err(s)?
+                .label(o.label.as_str())
+                .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 5, color.filled()));
+            }
+            if chart.series.len() + chart.reference_lines.len() + chart.off_scale.len() > 1
                 || chart.series.iter().any(|x| !x.label.is_empty())
             {
                 ctx.configure_series_labels()

@@ -1,6 +1,8 @@
-//! Top-down map images in the thesis's colours (SPEC §5, thesis §4.2): LiDAR points green,
-//! belief of empty orange → yellow, belief of occupied blue → red → turquoise → yellow,
-//! unknown dark grey, light-grey grid lines every metre. PNG per frame, animated GIF per run.
+//! Top-down map images in the thesis's colours (METHOD.md §5, thesis §4.2): LiDAR points
+//! green, belief of empty orange → yellow, belief of occupied blue → red → turquoise →
+//! magenta (the thesis ends it in yellow too, the top of the empty scale: here the two scales
+//! share no colour), unknown dark grey, light-grey grid lines every metre. PNG per frame,
+//! animated GIF per run.
 
 use std::path::Path;
 
@@ -76,9 +78,9 @@ pub fn empty_color(m: f64) -> (u8, u8, u8) {
     lerp((255, 140, 0), (255, 255, 0), m.clamp(0.0, 1.0))
 }
 
-/// Belief of occupied m(O) ∈ [0, 1] as blue → red → turquoise → yellow.
+/// Belief of occupied m(O) ∈ [0, 1] as blue → red → turquoise → magenta.
 pub fn occupied_color(m: f64) -> (u8, u8, u8) {
-    let stops = [(0, 0, 255), (255, 0, 0), (64, 224, 208), (255, 255, 0)];
+    let stops = [(0, 0, 255), (255, 0, 0), (64, 224, 208), (255, 0, 255)];
     let t = m.clamp(0.0, 1.0) * 3.0;
     let k = (t.floor() as usize).min(2);
     lerp(stops[k], stops[k + 1], t - k as f64)
@@ -234,6 +236,24 @@ pub fn write_gif(path: &Path, frames: &[Image], delay_ms: u32) -> Result<(), Eva
 mod tests {
     use super::*;
     use dsgrid_fusion::{CellMass, GridGeometry, Mass};
+
+    /// No belief of empty looks like any belief of occupied: every pair of the two scales
+    /// (and unknown against both) lies at least 100 apart in RGB.
+    #[test]
+    fn the_empty_and_occupied_scales_share_no_colour() {
+        let d = |a: (u8, u8, u8), b: (u8, u8, u8)| {
+            let c = |x: u8, y: u8| (f64::from(x) - f64::from(y)).powi(2);
+            (c(a.0, b.0) + c(a.1, b.1) + c(a.2, b.2)).sqrt()
+        };
+        let scale = |f: fn(f64) -> (u8, u8, u8)| (0..=256).map(move |k| f(k as f64 / 256.0));
+        let nearest = scale(empty_color)
+            .flat_map(|e| scale(occupied_color).map(move |o| d(e, o)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest >= 100.0, "{nearest}");
+        for c in scale(empty_color).chain(scale(occupied_color)) {
+            assert!(d(c, UNKNOWN) >= 100.0, "{c:?}");
+        }
+    }
 
     #[test]
     fn colours_follow_the_states() {

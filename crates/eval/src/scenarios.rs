@@ -1,4 +1,4 @@
-//! The scenarios bundled with dsgrid, one per experiment of SPEC §5 (the files in
+//! The scenarios bundled with dsgrid, one per experiment of METHOD.md §5 (the files in
 //! `scenarios/`, compiled into the program so `dsgrid reproduce` runs from anywhere).
 
 use dsgrid_sim::{Scenario, ScenarioError};

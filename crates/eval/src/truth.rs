@@ -1,4 +1,4 @@
-//! Ground truth for the static and dynamic mapping experiments (SPEC §5).
+//! Ground truth for the static and dynamic mapping experiments (METHOD.md §5).
 //!
 //! - [`analytic`]: rasterised from the scene geometry. A cell is OCC where an object's
 //!   cross-section inside the obstacle band (0.15–2 m above the ground) covers the cell's

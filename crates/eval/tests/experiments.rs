@@ -518,7 +518,7 @@ fn check_urban_static_claims(root: &Path, reports: &[ExperimentReport]) {
     let claims = &entry(reports, "urban_static").claims;
     assert_eq!(claims[0].verdict, more);
     assert_eq!(claims[1].verdict, fewer);
-    // The ablation (issue 15): per measure, DS against log-odds with equal information
+    // The ablation: per measure, DS against log-odds with equal information
     // and decision, in both information settings; DS wins by more than 5 %.
     let (h, rows) = csv(&root.join("urban_static/ablation.csv"));
     let a = |variant: &str, c: &str| num(&h, rows.iter().find(|r| r[0] == variant).unwrap(), c);

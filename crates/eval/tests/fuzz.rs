@@ -1,4 +1,4 @@
-//! Fuzz suite (issue 10): every parser that reads a user's bytes — scenario, pipeline config,
+//! Fuzz suite: every parser that reads a user's bytes — scenario, pipeline config,
 //! tracker config, PCD — is fed mutations of the bundled files (bytes flipped, ranges cut
 //! or doubled, numbers replaced by `NaN`, `1e308`, `-1`, `0`, huge integers, fractions,
 //! brackets and quotes inserted, the text truncated). Each must return `Ok` or a clear

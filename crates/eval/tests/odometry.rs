@@ -61,9 +61,10 @@ fn urban_static_is_tracked_above_the_ground() {
         worst < 0.05 && (ratio - 1.0).abs() < 0.03,
         "{worst} {ratio}"
     );
-    // Every point, as KISS-ICP: the ground's rings pull towards standing still (the end
-    // ratio is reported, not bounded), but the poses stay finite — a registration that
-    // leaves the correspondence distance is rejected.
+    // Every point, as KISS-ICP: the ground's rings pull towards standing still — the end
+    // displacement falls well short of the true one (0.74 here, the README's figure) —
+    // while the poses stay finite and moving (a registration that leaves the
+    // correspondence distance is rejected).
     let (_, ratio, _) = drive(6.0, OdometryParams::default());
-    assert!(ratio.is_finite() && ratio > 0.0);
+    assert!(ratio > 0.5 && ratio < 0.9, "{ratio}");
 }

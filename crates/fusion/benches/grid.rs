@@ -7,7 +7,7 @@
 //!   thesis's method, ~1 s per cycle at this size in Fig. 4.14);
 //! - `cyclic/export`: the "get grid" pass to a 20 M-cell nav_msgs/OccupancyGrid.
 //!
-//! Targets (issue 3): decay ≤ 5 ms amortised, export ≤ 40 ms, on 2 cores.
+//! Targets: decay ≤ 5 ms amortised, export ≤ 40 ms, on 2 cores.
 //! Run: `cargo bench -p dsgrid-fusion --bench grid`.
 
 use criterion::{criterion_group, criterion_main, Criterion};

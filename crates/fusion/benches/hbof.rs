@@ -1,4 +1,4 @@
-//! Criterion benchmarks of one HBOF cycle (issue 5):
+//! Criterion benchmarks of one HBOF cycle:
 //!
 //! - (a) N = 2·10⁵ particles on a 60 m × 60 m grid at 0.1 m (360,000 cells);
 //! - (b) N = 2·10⁶ particles on a 120 m × 120 m grid at 0.1 m (1.44 M cells), the

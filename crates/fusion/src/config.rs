@@ -467,7 +467,7 @@ mod tests {
             e.contains("grid.resolution: expected a cell edge in [0.01, 10] m, found -0.1"),
             "{e}"
         );
-        // Each case of issue 10 names its own field and prints the number readably.
+        // Each case names its own field and prints the number readably.
         for (text, expect) in [
             ("(grid: (resolution: 0.001))", "grid.resolution: expected a cell edge in [0.01, 10] m, found 0.001"),
             ("(grid: (center_y: inf))", "grid.center_y: expected a finite coordinate within ±10⁶ m, found inf"),

@@ -5,7 +5,7 @@
 //! are separate arrays (struct of arrays, 12 bytes per cell). A 1 km × 200 m map at 0.1 m
 //! (20 M cells) costs memory only where the sensors have looked.
 //!
-//! **Lazy decay** (SPEC §3.4). Decay multiplies m(O) and m(F) by β once per cycle, so β can
+//! **Lazy decay** (METHOD.md §3.4). Decay multiplies m(O) and m(F) by β once per cycle, so β can
 //! be applied when a cell is next read or fused: each cell stores the number of decays that
 //! had happened when it was written, and a read applies β^(decays now − decays then). The
 //! cyclic decay step is then O(1) instead of a pass over the whole map — the thesis's main

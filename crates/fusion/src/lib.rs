@@ -4,7 +4,7 @@
 //! *occupied*, how much says *free*, and how much is still *unknown* ([`mass::Mass`]).
 //! Unlike a Bayesian grid, "unknown" is explicit: a cell no sensor has seen is not 50 %
 //! occupied, it is unobserved — and a path planner can tell known free space from
-//! unexplored space (thesis ch. 2, SPEC §3).
+//! unexplored space (thesis ch. 2, METHOD.md §3).
 //!
 //! **The pipeline** for one scan: [`ground`] separation labels points as ground or
 //! obstacle → a [`sensor_model`](mod@sensor_model) turns the labelled points into evidence per cell →

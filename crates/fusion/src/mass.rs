@@ -1,4 +1,4 @@
-//! Dempster–Shafer masses on the frame of discernment {O, F} (SPEC §3.1, thesis §2.1).
+//! Dempster–Shafer masses on the frame of discernment {O, F} (METHOD.md §3.1, thesis §2.1).
 //!
 //! A cell's belief is a mass triple m = (m(O), m(F), m(Ω)) with Ω = {O, F} meaning "unknown",
 //! m(∅) = 0 and m(O) + m(F) + m(Ω) = 1. Two independent pieces of evidence are combined by
@@ -23,7 +23,7 @@ pub struct Mass {
     pub unknown: f64,
 }
 
-/// Cell state: the argmax of the masses (SPEC §3.5 erratum), ties → unknown.
+/// Cell state: the argmax of the masses (METHOD.md §3.5 erratum), ties → unknown.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum CellState {
     /// m(O) is the largest mass.
@@ -152,7 +152,7 @@ impl Mass {
         }
     }
 
-    /// Decay (SPEC §3.4, corrected Eq. 2.15) applied `cycles` times with factor `beta`:
+    /// Decay (METHOD.md §3.4, corrected Eq. 2.15) applied `cycles` times with factor `beta`:
     /// m(O) ← βⁿ m(O), m(F) ← βⁿ m(F), m(Ω) ← 1 − m(O) − m(F).
     pub fn decayed(&self, beta: f64, cycles: u32) -> Mass {
         if cycles == 0 {

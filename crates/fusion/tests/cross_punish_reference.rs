@@ -1,5 +1,5 @@
 //! Cross-punishment against a brute-force reference that shares no code with it: every
-//! pair's closest approach on [−T_max, T_max] searched numerically (issue 16). Random particle sets
+//! pair's closest approach on [−T_max, T_max] searched numerically. Random particle sets
 //! (50–500 particles, 2-D velocities, a grid with a non-zero origin, T_max ≠ 1, particles
 //! near the border and many in one bucket) check the exact pair test and γ
 //! ([`exhaustive_gammas`]), the hashed search against it (a subset, never a stronger γ,

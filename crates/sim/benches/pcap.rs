@@ -1,4 +1,4 @@
-//! Criterion benchmark of reading a recording (issue 13): one minute of two-sensor VLP-16
+//! Criterion benchmark of reading a recording: one minute of two-sensor VLP-16
 //! packets — urban_static's, written by `PcapStream` into memory — read back by
 //! `read_vlp16` (pcap records, Ethernet/IPv4/UDP, the data packet) into revolutions of returns
 //! with positions and firing times. Target: ≥ 100× real time on this 2-core machine, i.e.

@@ -2,8 +2,8 @@
 //!
 //! `frame/urban_static` — one two-sensor frame (2 × 1809 × 16 rays) of the bundled street
 //! scene at full VLP-16 resolution, at three points of the drive, as bundled: ground relief,
-//! crown and curbs, materials, skew. Target (issue 12): ≤ 5 ms per frame on a 2-core
-//! machine. `frame/urban_static_ideal` is the same scene idealised as before issue 12 — flat
+//! crown and curbs, materials, skew. Target: ≤ 5 ms per frame on a 2-core
+//! machine. `frame/urban_static_ideal` is the same scene idealised as before the ground relief was modelled — flat
 //! ground, no curbs, constant intensity, the world frozen at the frame time — the baseline
 //! measured in the same run. `frame/open_ground` is the rig on empty flat ground, the floor
 //! set by the per-ray work that does not depend on the scene.

@@ -1,4 +1,4 @@
-//! Velodyne VLP-16 geometry and firing timing (SPEC §1, thesis App. C, the VLP-16 datasheet).
+//! Velodyne VLP-16 geometry and firing timing (METHOD.md §1, thesis App. C, the VLP-16 datasheet).
 //!
 //! The sensor spins clockwise seen from above. One *firing cycle* fires the 16 lasers one
 //! after the other, 2.304 µs apart, in the order of [`ELEVATIONS_DEG`]; the cycles follow

@@ -526,7 +526,7 @@ pub enum Intensity {
     Incidence,
 }
 
-/// A Velodyne VLP-16 mounted on the ego vehicle (SPEC §1).
+/// A Velodyne VLP-16 mounted on the ego vehicle (METHOD.md §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Vlp16 {

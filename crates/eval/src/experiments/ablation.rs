@@ -1,4 +1,4 @@
-//! DS against Bayes, fairly (issue 15): where the difference between the DS grid and the
+//! DS against Bayes, fairly: where the difference between the DS grid and the
 //! log-odds grid of the static comparison comes from.
 //!
 //! Both grids get the same ground-separated points, yet differ in four things at once:

@@ -1,5 +1,5 @@
 //! How well does the thesis's calibration (App. B) recover two mounts, and what does its
-//! error cost a map? (issue 14)
+//! error cost a map?
 //!
 //! Monte Carlo on the bundled `calibration` scene (standing vehicle, 1 cm relief, one wall
 //! 6–8 m ahead): per run both sensors' mounts are drawn around the bundled rig — roll and

@@ -1,4 +1,4 @@
-//! When does cross-punishment help, and what does it do? (issue 9, thesis §3.4)
+//! When does cross-punishment help, and what does it do? (thesis §3.4)
 //!
 //! The thesis proposes cross-punishment (Eq. 3.16) to shorten the convergence time and
 //! shows one step response (Fig. 4.11). Here the step response is varied along the axes
@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use super::tracking::{convergence_time, step_statistics, Sample, TrackingConfig};
 use crate::dynamic::DynamicMapper;
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
-use crate::plot::{write_panels, LineChart, Series, PALETTE};
+use crate::plot::{write_panels, LineChart, OffScale, Series, PALETTE};
 use crate::{bridge, EvalError};
 
 /// The three variants, in table order.
@@ -278,6 +278,15 @@ fn quantile(v: &[f64], q: f64) -> f64 {
     s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
 }
 
+/// The quantiles kept per condition and variant, in `quartiles` order.
+const QUANTILES: [f64; 3] = [0.5, 0.25, 0.75];
+
+/// Whether the `q`-quantile of a variant's runs (nearest rank, as [`quantile`]) is a run
+/// that never converged (those sort last: their time is the run's end).
+pub fn quantile_never(r: &VariantResult, q: f64) -> bool {
+    r.runs > 0 && ((q * (r.runs - 1) as f64).round() as usize) >= r.runs - r.never
+}
+
 /// The numbers of one condition and variant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VariantResult {
@@ -362,11 +371,7 @@ pub fn run(
                 .flat_map(|r| r.0[v].punishment.iter())
                 .fold((0.0, 0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1, a.2 + p.2));
             let res = VariantResult {
-                quartiles: [
-                    quantile(&times, 0.5),
-                    quantile(&times, 0.25),
-                    quantile(&times, 0.75),
-                ],
+                quartiles: QUANTILES.map(|q| quantile(&times, q)),
                 never,
                 runs,
                 rms_convergence,
@@ -445,9 +450,12 @@ pub fn run(
         let rows: Vec<&(Condition, Vec<VariantResult>)> =
             table.iter().filter(|(c, _)| c.axis == axis).collect();
         let mut series = Vec::new();
+        let mut off_scale = Vec::new();
         for (v, name) in VARIANTS.iter().enumerate() {
+            // Only quantiles of runs that converged are times; the others are off scale.
             let pts = |q: usize| -> Vec<(f64, f64)> {
                 rows.iter()
+                    .filter(|(_, r)| !quantile_never(&r[v], QUANTILES[q]))
                     .map(|(c, r)| (c.value, r[v].quartiles[q]))
                     .collect()
             };
@@ -466,6 +474,16 @@ pub fn run(
                 points: pts(2),
                 color: super::tracking::lighten(PALETTE[v]),
             });
+            for (c, r) in rows.iter().filter(|(_, r)| quantile_never(&r[v], 0.5)) {
+                off_scale.push(OffScale {
+                    x: c.value,
+                    label: format!(
+                        "{name}, {}: never converged in {} of {} runs",
+                        c.label, r[v].never, r[v].runs
+                    ),
+                    color: PALETTE[v],
+                });
+            }
         }
         charts.push(LineChart {
             title: format!("convergence time to {LIMIT} m/s against {axis}"),
@@ -473,6 +491,8 @@ pub fn run(
             y_label: "s".into(),
             series,
             log_x,
+            markers: true,
+            off_scale,
             ..Default::default()
         });
     }
@@ -507,7 +527,7 @@ pub fn run(
         figures: vec![out.figure(
             "conditions",
             "Fig. 4.11 (extended)",
-            &format!("Per-run convergence time to {LIMIT} m/s ({runs} runs per point): median (dark) and quartiles (light), without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); a run that never converges counts at the run's end. {}", sentences.join(" ")),
+            &format!("Per-run convergence time to {LIMIT} m/s ({runs} runs per point): median (dark) and quartiles (light) of the runs that converged, without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); a condition whose median run never converges is a triangle at the top edge, its count in the legend. {}", sentences.join(" ")),
         )],
         headline,
         notes: vec![
@@ -620,4 +640,34 @@ pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
         ),
         verdict,
     }]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(runs: usize, never: usize) -> VariantResult {
+        VariantResult {
+            quartiles: [0.0; 3],
+            never,
+            runs,
+            rms_convergence: None,
+            punishment: (0.0, 0.0, 0.0),
+        }
+    }
+
+    /// A quantile is off scale exactly when its nearest-rank run is one that never
+    /// converged (they sort last).
+    #[test]
+    fn quantiles_of_runs_that_never_converged_are_off_scale() {
+        assert!(quantile_never(&result(100, 99), 0.5));
+        assert!(!quantile_never(&result(100, 0), 0.75));
+        // 25 never: the 75 % quantile (index 74) is the last run that converged.
+        assert!(!quantile_never(&result(100, 25), 0.75));
+        assert!(quantile_never(&result(100, 26), 0.75));
+        // The median's nearest rank is round(49.5) = 50: 49 never leave it a time.
+        assert!(!quantile_never(&result(100, 49), 0.5));
+        assert!(quantile_never(&result(100, 50), 0.5));
+        assert!(!quantile_never(&result(0, 0), 0.5));
+    }
 }

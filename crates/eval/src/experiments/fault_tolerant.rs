@@ -1,4 +1,4 @@
-//! The fault-tolerant sensor model in 1-D (thesis §2.2.3, Fig. 2.3–2.4, SPEC §3.3).
+//! The fault-tolerant sensor model in 1-D (thesis §2.2.3, Fig. 2.3–2.4, METHOD.md §3.3).
 //!
 //! A line of 0.1 m cells from 0 to 5 m, a 10 cm obstacle at 2.5 m (cell 25, 2.5–2.6 m),
 //! 200 frames. Every frame the whole measurement is shifted by one pose error drawn from
@@ -408,7 +408,7 @@ pub fn run(
         ],
         headline,
         notes: vec![format!(
-            "The fault-tolerant measurement is the Dempster combination of a cell's fractional obstacle and ground support (SPEC §3.3, corrected); the kernel radius is {} σ.",
+            "The fault-tolerant measurement is the Dempster combination of a cell's fractional obstacle and ground support (METHOD.md §3.3); the kernel radius is {} σ.",
             config.fault_tolerant.radius_sigmas
         )],
         claims: claims(&summaries),

@@ -1,4 +1,4 @@
-//! The experiments of SPEC §5, each a function from scenario + config to a result that
+//! The experiments of METHOD.md §5, each a function from scenario + config to a result that
 //! writes its own folder (resolved config, CSVs with units in the column names, PNG and SVG
 //! figures) and returns what the report shows.
 

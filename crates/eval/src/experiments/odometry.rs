@@ -1,4 +1,4 @@
-//! How well does LiDAR odometry give the poses? (issue 14)
+//! How well does LiDAR odometry give the poses?
 //!
 //! The odometry of [`dsgrid_align::odometry`] on the bundled `urban_static` and `roll_turn`
 //! drives, per sensor and both together (through their mounts), with and without

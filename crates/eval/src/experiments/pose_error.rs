@@ -1,4 +1,4 @@
-//! Does the fault-tolerant model pay at long range? (issue 9, thesis §2.2.3)
+//! Does the fault-tolerant model pay at long range? (thesis §2.2.3)
 //!
 //! The thesis says the fault-tolerant model is worth its cost only "for very large
 //! measurement distances, as small heading errors result in position errors of multiple

@@ -228,6 +228,7 @@ pub fn run(
             reference_lines: budget.clone(),
             log_y: true,
             log_x: true,
+            ..Default::default()
         },
     )?;
     write_figure(
@@ -246,6 +247,7 @@ pub fn run(
             reference_lines: budget,
             log_y: true,
             log_x: true,
+            ..Default::default()
         },
     )?;
     let fine = times.first().copied().unwrap_or_default();

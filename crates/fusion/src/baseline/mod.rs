@@ -1,4 +1,4 @@
-//! Baselines the evidential grid is compared with (SPEC §3.6), fed from the same
+//! Baselines the evidential grid is compared with (METHOD.md §3.6), fed from the same
 //! ground-separated points.
 //!
 //! - [`ZDiffDetector`] — thesis Algorithm 2 as an obstacle detector: per frame, a cell whose

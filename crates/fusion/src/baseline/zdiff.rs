@@ -1,4 +1,4 @@
-//! The thesis's Algorithm 2 as a memoryless obstacle detector (SPEC §3.6).
+//! The thesis's Algorithm 2 as a memoryless obstacle detector (METHOD.md §3.6).
 
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};

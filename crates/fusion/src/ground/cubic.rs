@@ -4,7 +4,7 @@ use nalgebra::Point3;
 
 use super::{Band, GroundSeparator, Label};
 
-/// Static height thresholds in the world frame (SPEC §2.1). Fast, and wrong whenever the
+/// Static height thresholds in the world frame (METHOD.md §2). Fast, and wrong whenever the
 /// pose used to transform the points lacks the vehicle's roll or pitch.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CubicFilter {

@@ -1,4 +1,4 @@
-//! Ground separation (SPEC §2): split a point cloud into ground and obstacle points.
+//! Ground separation (METHOD.md §2): split a point cloud into ground and obstacle points.
 //!
 //! Three interchangeable methods behind one trait, [`GroundSeparator`]:
 //! - [`CubicFilter`] — static height thresholds in the world frame (thesis default);

@@ -1,5 +1,5 @@
 //! Hybrid Bayesian Occupancy Filter (HBOF) with continuous velocity particles (thesis ch. 3,
-//! SPEC §4): association-free tracking of dynamic objects at the cell level.
+//! METHOD.md §4): association-free tracking of dynamic objects at the cell level.
 //!
 //! **The concept.** Every cell holds a static part — P(occupied, v = 0) and P(empty, v = 0)
 //! — and a set of velocity particles whose weights add up to P(occupied, v ≠ 0). Particles
@@ -17,7 +17,7 @@
 //!
 //! **Limitations.** The grid is fixed in the world (no ego-motion compensation); the
 //! measurement likelihood comes from the evidential measurement through the plausibility
-//! (SPEC §4 decision), not from a dedicated sensor model.
+//! (METHOD.md §4, a choice), not from a dedicated sensor model.
 
 mod cross_punish;
 mod draw;

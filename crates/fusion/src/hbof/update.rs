@@ -25,7 +25,7 @@ pub struct CellUpdate {
 /// Prediction (Eq. 3.7, 3.9) with T = [[1−ε, ε], [ε, 1−ε]]:
 /// α(OCC,0) = p_occ0(1−ε) + p_emp0 ε, α(EMP,0) = p_occ0 ε + p_emp0(1−ε), α(OCC,v_i) = w_i(1−ε),
 /// normalised. Measurement (Eq. 3.10–3.11): β = P(Z|state)·α with P(Z|OCC) ∝ m_z(O) + m_z(Ω)
-/// and P(Z|EMP) ∝ m_z(F) + m_z(Ω) (SPEC §4 decision), normalised by d = Σβ; without a
+/// and P(Z|EMP) ∝ m_z(F) + m_z(Ω) (METHOD.md §4, a choice), normalised by d = Σβ; without a
 /// measurement the likelihoods are 1 and this step changes nothing. Dynamics identification
 /// (Eq. 3.2): K_App = m_z(O)·m_prior(F); where it exceeds the cell's dynamic mass the
 /// difference moves from the static part (proportionally) to new unknown-velocity mass.

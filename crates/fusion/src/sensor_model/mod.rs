@@ -1,4 +1,4 @@
-//! Sensor models: one labelled scan → sparse (cell, mass) measurements (SPEC §3.2–3.3).
+//! Sensor models: one labelled scan → sparse (cell, mass) measurements (METHOD.md §3.2–3.3).
 //!
 //! The grid knows nothing about sensors; a [`SensorModel`] turns a scan into evidence per
 //! cell (thesis "Sensor Model Base", App. D). Cells are independent. Per cell and scan the

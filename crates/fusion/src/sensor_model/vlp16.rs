@@ -1,4 +1,4 @@
-//! The VLP-16 count model (SPEC §3.2, thesis Eq. 2.12–2.13): per cell and scan the ground
+//! The VLP-16 count model (METHOD.md §3.2, thesis Eq. 2.12–2.13): per cell and scan the ground
 //! points n_G and obstacle points n_O, turned into a mass by the BPA table of the module
 //! above, with α_MD from the beam footprint on the ground.
 
@@ -90,7 +90,7 @@ pub struct Counts {
 }
 
 impl Vlp16Params {
-    /// The BPA of one cell's counts (the table of SPEC §3.2); `mean_ln_alpha_md` is ln α_MD
+    /// The BPA of one cell's counts (the table of METHOD.md §3.2); `mean_ln_alpha_md` is ln α_MD
     /// in `Mean` mode.
     pub fn bpa(&self, c: &Counts, mean_ln_alpha_md: f64) -> Mass {
         if c.obstacle > 0.0 {
@@ -195,7 +195,7 @@ pub(super) fn mean_ln(params: &Vlp16Params, scan: &ScanInput<'_>, geometry: &Gri
     }
 }
 
-/// The VLP-16 model of SPEC §3.2.
+/// The VLP-16 model of METHOD.md §3.2.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Vlp16Model {
     /// Parameters.
@@ -236,7 +236,7 @@ mod tests {
         // l = 10 m: A = π·1.9·10·8.8035e-6 = 5.2547e-4 ⇒ α = 0.947453.
         let a10 = alpha_md(10.0, 1.9, 0.17, 0.01);
         assert!((a10 - 0.947453).abs() < 1e-5, "{a10}");
-        // l = 50 m: A = 2.62735e-3 ⇒ α = 0.737265 (below the thesis's 85 %, see SPEC).
+        // l = 50 m: A = 2.62735e-3 ⇒ α = 0.737265 (below the thesis's 85 %, see METHOD.md §3.2).
         let a50 = alpha_md(50.0, 1.9, 0.17, 0.01);
         assert!((a50 - 0.737265).abs() < 1e-5, "{a50}");
         // Straight down (l = h, φ = 0) the footprint is the circle of radius h sin δ.

@@ -1,4 +1,4 @@
-//! The dynamic experiments of SPEC §5 (thesis §4.3): HBOF velocity tracking on simulated
+//! The dynamic experiments of METHOD.md §5 (thesis §4.3): HBOF velocity tracking on simulated
 //! movers against their ground-truth velocity.
 //!
 //! - `moving_box` (Fig. 4.7): tracked vx, vy of a 0.5 m box against its sine/cosine
@@ -10,7 +10,7 @@
 //! - `particle_sweep`: velocity error and cycle time against the particle count N.
 //!
 //! An object's estimate is the weight-averaged velocity of the particles in the cells of its
-//! ground-truth footprint (SPEC §5); where those cells hold no particle the tracker has not
+//! ground-truth footprint (METHOD.md §5); where those cells hold no particle the tracker has not
 //! detected motion and the estimate is zero. The tracker's measurement comes from the DS
 //! sensor model with beam-swept free space on (see `FreeSpaceParams`): with ground-point
 //! free evidence alone most cells stay unmeasured and wrong velocities are never refuted.

@@ -1,4 +1,4 @@
-//! The fault-tolerant sensor model (thesis §2.2.3, Eq. 2.14; SPEC §3.3 as corrected).
+//! The fault-tolerant sensor model (thesis §2.2.3, Eq. 2.14; METHOD.md §3.3).
 //!
 //! **The concept.** A point is only as well placed as the pose it was transformed with. With
 //! a position uncertainty of density P(x, μ), a point does not count for one cell but for
@@ -13,7 +13,7 @@
 //! (m(O) = 1 − α_FA^{n_O}) and its ground support (m(F) = 1 − α_MD^{n_G}), both with
 //! fractional counts. The integer model's case 4 ("a cell with both counts is an obstacle")
 //! is not used: with a kernel nearly every cell near an obstacle has some n_O > 0, and
-//! case 4 would throw its ground evidence away (the correction of SPEC §3.3). Cells whose
+//! case 4 would throw its ground evidence away (the correction of METHOD.md §3.3). Cells whose
 //! counts are both below [`COUNT_CUTOFF`] give no measurement. With `model.free_space` set,
 //! the swept free space is added as in the plain model (cells with obstacle support keep
 //! it; the others combine both free masses).
