@@ -264,12 +264,7 @@ impl CalibrationRun {
             ("summary.txt", self.summary()),
         ] {
             let path = out.join(file);
-            dsgrid_io::temp::write_atomic(&path, text.as_bytes()).map_err(|cause| {
-                EvalError::Output(dsgrid_sim::OutputError::Io {
-                    path: path.display().to_string(),
-                    cause,
-                })
-            })?;
+            dsgrid_io::temp::write_atomic(&path, text.as_bytes())?;
         }
         Ok(())
     }

@@ -39,6 +39,9 @@ pub enum EvalError {
     /// An output file could not be written.
     #[error(transparent)]
     Output(#[from] dsgrid_sim::OutputError),
+    /// A file that could not be written.
+    #[error(transparent)]
+    Write(#[from] dsgrid_io::temp::WriteError),
     /// A fusion-side error (config, map files).
     #[error(transparent)]
     Fusion(#[from] dsgrid_fusion::FusionError),

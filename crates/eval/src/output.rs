@@ -4,7 +4,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use dsgrid_sim::export::{create_dir, csv_field, write_atomic};
+use dsgrid_io::temp::write_atomic;
+use dsgrid_sim::export::{create_dir, csv_field};
 
 use crate::EvalError;
 

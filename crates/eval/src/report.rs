@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use dsgrid_sim::export::write_atomic;
+use dsgrid_io::temp::write_atomic;
 
 use crate::output::ExperimentReport;
 use crate::EvalError;

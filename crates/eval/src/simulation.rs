@@ -90,6 +90,9 @@ pub fn write_summaries(dir: &Path, rows: &[SimulationSummary]) -> Result<(), Out
             r.real_time_factor
         );
     }
-    export::write_atomic(&dir.join("summary.csv"), csv.as_bytes())?;
-    export::write_atomic(&dir.join("summary.md"), md.as_bytes())
+    dsgrid_io::temp::write_atomic(&dir.join("summary.csv"), csv.as_bytes())?;
+    Ok(dsgrid_io::temp::write_atomic(
+        &dir.join("summary.md"),
+        md.as_bytes(),
+    )?)
 }

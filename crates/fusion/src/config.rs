@@ -221,23 +221,10 @@ impl Rules<'_> {
     }
 }
 
-/// Parses RON text into `T`; a syntax error or unknown field names `file`, line and column.
+/// Parses RON text into `T`; a syntax error or unknown field names `file`, line and column
+/// ([`dsgrid_io::syntax::parse_ron`], the one RON parse).
 pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, FusionError> {
-    let text = dsgrid_io::read::without_bom(text);
-    ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-        .from_str(text)
-        .map_err(|e| FusionError::Syntax {
-            file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: dsgrid_io::syntax::explain(
-                text,
-                e.span.start.line,
-                e.span.start.col,
-                &e.code.to_string(),
-            ),
-        })
+    Ok(dsgrid_io::syntax::parse_ron(text, file)?)
 }
 
 impl PipelineConfig {
@@ -263,144 +250,259 @@ impl PipelineConfig {
     /// Checks every range rule; the error names the first offending field.
     pub fn validate(&self, file: &str) -> Result<(), FusionError> {
         let r = Rules { file };
-        let g = &self.grid;
+        r.component(&self.grid, "grid")?;
+        r.component(&self.self_filter, "self_filter")?;
+        r.component(&self.ground, "ground")?;
+        r.component(&self.sensor_model, "sensor_model")?;
+        r.component(&self.fault_tolerant, "fault_tolerant")?;
+        r.component(&self.decay, "decay")?;
+        r.component(&self.log_odds, "log_odds")?;
+        r.component(&self.zdiff_detector, "zdiff_detector")
+    }
+}
+
+/// The range rules of one component of a config, written the same way for every component
+/// (the pipeline's and the tracker's alike): [`Rules`] names the file, `field` is the
+/// component's path in it (`sensor_model`, `hbof`), and the first rule broken is the error.
+pub trait Validate {
+    /// Checks every range rule of `self`, found at `field` of `r`'s file.
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError>;
+}
+
+impl Rules<'_> {
+    /// The range rules of a component at `field`.
+    pub fn component(&self, c: &impl Validate, field: &str) -> Result<(), FusionError> {
+        c.validate_in(self, field)
+    }
+}
+
+impl Validate for GridParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let f = |name: &str| format!("{field}.{name}");
         r.check(
-            (MIN_RESOLUTION_M..=10.0).contains(&g.resolution),
-            "grid.resolution",
+            (MIN_RESOLUTION_M..=10.0).contains(&self.resolution),
+            &f("resolution"),
             "a cell edge in [0.01, 10] m",
-            g.resolution,
+            self.resolution,
         )?;
-        for (v, field) in [(g.size_x, "grid.size_x"), (g.size_y, "grid.size_y")] {
+        for (v, name) in [(self.size_x, "size_x"), (self.size_y, "size_y")] {
             r.check(
                 v > 0.0 && v <= 2.0 * MAX_COORDINATE_M,
-                field,
+                &f(name),
                 "an extent in (0, 2·10⁶] m",
                 v,
             )?;
         }
-        r.coordinate(g.center_x, "grid.center_x")?;
-        r.coordinate(g.center_y, "grid.center_y")?;
+        r.coordinate(self.center_x, &f("center_x"))?;
+        r.coordinate(self.center_y, &f("center_y"))
+    }
+}
+
+impl Validate for crate::self_filter::SelfFilter {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
         r.check(
-            (0.0..=50.0).contains(&self.self_filter.min_range),
-            "self_filter.min_range",
+            (0.0..=50.0).contains(&self.min_range),
+            &format!("{field}.min_range"),
             "a range in [0, 50] m",
-            self.self_filter.min_range,
-        )?;
-        r.band(&self.ground.band, "ground.band")?;
-        r.positive(f64::from(self.ground.zdiff.lambda), "ground.zdiff.lambda")?;
-        let rs = &self.ground.ransac;
+            self.min_range,
+        )
+    }
+}
+
+impl Validate for GroundParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let f = |name: &str| format!("{field}.{name}");
+        r.band(&self.band, &f("band"))?;
+        r.positive(f64::from(self.zdiff.lambda), &f("zdiff.lambda"))?;
+        let rs = &self.ransac;
         r.check(
             (1..=MAX_RANSAC_ITERATIONS).contains(&rs.iterations),
-            "ground.ransac.iterations",
+            &f("ransac.iterations"),
             "a count in 1..=100000",
             rs.iterations as f64,
         )?;
         r.check(
             (3..=1_000_000).contains(&rs.sample_size),
-            "ground.ransac.sample_size",
+            &f("ransac.sample_size"),
             "a count in 3..=10⁶",
             rs.sample_size as f64,
         )?;
-        r.positive(
-            f64::from(rs.inlier_distance),
-            "ground.ransac.inlier_distance",
-        )?;
+        r.positive(f64::from(rs.inlier_distance), &f("ransac.inlier_distance"))?;
         r.check(
             rs.max_tilt_deg > 0.0 && rs.max_tilt_deg < 90.0,
-            "ground.ransac.max_tilt_deg",
+            &f("ransac.max_tilt_deg"),
             "an angle in (0, 90)°",
             rs.max_tilt_deg,
+        )
+    }
+}
+
+impl Validate for Vlp16Params {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let m = self;
+        r.open01(m.alpha_fa, &format!("{field}.alpha_fa"))?;
+        r.check(
+            m.beam_divergence_deg > 0.0 && m.beam_divergence_deg < 10.0,
+            &format!("{field}.beam_divergence_deg"),
+            "an angle in (0, 10)°",
+            m.beam_divergence_deg,
         )?;
-        {
-            let (m, field) = (&self.sensor_model, "sensor_model");
-            r.open01(m.alpha_fa, &format!("{field}.alpha_fa"))?;
+        if let AlphaMdMode::Mean { from, to } = m.alpha_md {
             r.check(
-                m.beam_divergence_deg > 0.0 && m.beam_divergence_deg < 10.0,
-                &format!("{field}.beam_divergence_deg"),
-                "an angle in (0, 10)°",
-                m.beam_divergence_deg,
+                (0.0..=crate::sensor_model::MAX_RANGE).contains(&from),
+                &format!("{field}.alpha_md.from"),
+                "a distance in [0, 100] m",
+                from,
             )?;
-            if let AlphaMdMode::Mean { from, to } = m.alpha_md {
-                r.check(
-                    (0.0..=crate::sensor_model::MAX_RANGE).contains(&from),
-                    &format!("{field}.alpha_md.from"),
-                    "a distance in [0, 100] m",
-                    from,
-                )?;
-                r.check(
-                    to > from && to <= crate::sensor_model::MAX_RANGE,
-                    &format!("{field}.alpha_md.to"),
-                    &format!("a distance in (from = {from}, 100] m"),
-                    to,
-                )?;
-            }
-            if let Some(fs) = &m.free_space {
-                r.free_space(fs, &format!("{field}.free_space"))?;
-            }
+            r.check(
+                to > from && to <= crate::sensor_model::MAX_RANGE,
+                &format!("{field}.alpha_md.to"),
+                &format!("a distance in (from = {from}, 100] m"),
+                to,
+            )?;
         }
-        let ft = &self.fault_tolerant;
-        r.positive(ft.sigma, "fault_tolerant.sigma")?;
+        if let Some(fs) = &m.free_space {
+            r.free_space(fs, &format!("{field}.free_space"))?;
+        }
+        Ok(())
+    }
+}
+
+impl Validate for FaultTolerantParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let ft = self;
+        let f = |name: &str| format!("{field}.{name}");
+        r.positive(ft.sigma, &f("sigma"))?;
         r.check(
             (0.0..=5.0).contains(&ft.heading_sigma_deg),
-            "fault_tolerant.heading_sigma_deg",
+            &f("heading_sigma_deg"),
             "an angle in [0, 5]°",
             ft.heading_sigma_deg,
         )?;
-        r.positive(ft.radius_sigmas, "fault_tolerant.radius_sigmas")?;
+        r.positive(ft.radius_sigmas, &f("radius_sigmas"))?;
         let radius = ft.radius_sigmas * ft.sigma_at(crate::sensor_model::MAX_RANGE);
         r.check(
             radius <= 10.0,
-            "fault_tolerant.radius_sigmas",
+            &f("radius_sigmas"),
             &format!(
                 "a kernel radius radius_sigmas·σ(100 m) ≤ 10 m (σ(100 m) = {:.3} m)",
                 ft.sigma_at(crate::sensor_model::MAX_RANGE)
             ),
             ft.radius_sigmas,
-        )?;
+        )
+    }
+}
+
+impl Validate for DecayParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
         r.check(
-            self.decay.beta > 0.0 && self.decay.beta <= 1.0,
-            "decay.beta",
+            self.beta > 0.0 && self.beta <= 1.0,
+            &format!("{field}.beta"),
             "a value in (0, 1]",
-            self.decay.beta,
-        )?;
-        let lo = &self.log_odds;
+            self.beta,
+        )
+    }
+}
+
+impl Validate for LogOddsParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let lo = self;
+        let f = |name: &str| format!("{field}.{name}");
         r.check(
             lo.p_hit > 0.5 && lo.p_hit < 1.0,
-            "log_odds.p_hit",
+            &f("p_hit"),
             "a probability in (0.5, 1)",
             lo.p_hit,
         )?;
         r.check(
             lo.p_miss > 0.0 && lo.p_miss < 0.5,
-            "log_odds.p_miss",
+            &f("p_miss"),
             "a probability in (0, 0.5)",
             lo.p_miss,
         )?;
         r.check(
             lo.p_min > 0.0 && lo.p_min < 0.5,
-            "log_odds.p_min",
+            &f("p_min"),
             "a probability in (0, 0.5)",
             lo.p_min,
         )?;
         r.check(
             lo.p_max > 0.5 && lo.p_max < 1.0,
-            "log_odds.p_max",
+            &f("p_max"),
             "a probability in (0.5, 1)",
             lo.p_max,
         )?;
         r.check(
             lo.forgetting > 0.0 && lo.forgetting <= 1.0,
-            "log_odds.forgetting",
+            &f("forgetting"),
             "a fraction kept per cycle in (0, 1]",
             lo.forgetting,
         )?;
         if let crate::baseline::Misses::Swept(fs) = &lo.misses {
-            r.free_space(fs, "log_odds.misses.Swept")?;
+            r.free_space(fs, &f("misses.Swept"))?;
         }
-        r.positive(
-            f64::from(self.zdiff_detector.lambda),
-            "zdiff_detector.lambda",
-        )
+        Ok(())
+    }
+}
+
+impl Validate for ZDiffDetectorParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        r.positive(f64::from(self.lambda), &format!("{field}.lambda"))
+    }
+}
+
+impl Validate for crate::hbof::HbofParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let f = |name: &str| format!("{field}.{name}");
+        r.check(
+            (1..=100_000_000).contains(&self.particles),
+            &f("particles"),
+            "a count in 1..=10⁸",
+            self.particles as f64,
+        )?;
+        r.check(
+            (0.0..0.5).contains(&self.epsilon),
+            &f("epsilon"),
+            "a probability in [0, 0.5)",
+            self.epsilon,
+        )?;
+        r.check(
+            (0.0..=100.0).contains(&self.accel_std),
+            &f("accel_std"),
+            "an acceleration in [0, 100] m/s²",
+            self.accel_std,
+        )?;
+        r.check(
+            self.v_max > 0.0 && self.v_max <= 100.0,
+            &f("v_max"),
+            "a speed in (0, 100] m/s",
+            self.v_max,
+        )?;
+        r.check(
+            self.gamma_max > 0.0 && self.gamma_max <= 1.0,
+            &f("gamma_max"),
+            "a factor in (0, 1]",
+            self.gamma_max,
+        )?;
+        r.check(
+            self.t_max > 0.0 && self.t_max <= 10.0,
+            &f("t_max"),
+            "a time in (0, 10] s",
+            self.t_max,
+        )?;
+        r.check(
+            self.punish_candidates <= 1024,
+            &f("punish_candidates"),
+            "a count ≤ 1024",
+            self.punish_candidates as f64,
+        )?;
+        r.check(
+            (1..=64).contains(&self.punish_samples),
+            &f("punish_samples"),
+            "a count in 1..=64",
+            self.punish_samples as f64,
+        )?;
+        r.open01(self.dynamic_threshold, &f("dynamic_threshold"))
     }
 }
 

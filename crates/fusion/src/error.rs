@@ -4,17 +4,8 @@
 #[derive(Debug, thiserror::Error)]
 pub enum FusionError {
     /// A config file does not parse.
-    #[error("{file}:{line}:{column}: {message}")]
-    Syntax {
-        /// File name.
-        file: String,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What the parser expected.
-        message: String,
-    },
+    #[error(transparent)]
+    Syntax(#[from] dsgrid_io::syntax::SyntaxError),
     /// A config value is out of range.
     #[error("{file}: {field}: {message}")]
     Config {
@@ -36,6 +27,9 @@ pub enum FusionError {
     /// An input file could not be read (missing, not a regular file, over the input cap).
     #[error("{0}")]
     Read(dsgrid_io::read::ReadError),
+    /// A file that could not be written.
+    #[error(transparent)]
+    Write(#[from] dsgrid_io::temp::WriteError),
     /// An I/O error on a named path.
     #[error("{path}: {cause}")]
     Io {

@@ -61,8 +61,11 @@ pub fn write_map_server(
         "image: {name}.pgm\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
         geometry.resolution, geometry.origin_x, geometry.origin_y
     );
-    crate::io::write_atomic(&stem.with_extension("pgm"), &pgm)?;
-    crate::io::write_atomic(&stem.with_extension("yaml"), yaml.as_bytes())
+    dsgrid_io::temp::write_atomic(&stem.with_extension("pgm"), &pgm)?;
+    Ok(dsgrid_io::temp::write_atomic(
+        &stem.with_extension("yaml"),
+        yaml.as_bytes(),
+    )?)
 }
 
 /// Reads a map_server PGM + YAML pair back into cell states (row-major from the origin

@@ -7,8 +7,9 @@
 //! - [`name`]: a user-chosen name (a scenario's, a sensor's) becomes part of a file name
 //!   only if it is made of a safe character set, so no name writes outside the output
 //!   folder.
-//! - [`temp`]: outputs are written under a unique temporary name and renamed when complete;
-//!   temporary files are removed on error, on SIGINT/SIGTERM (through
+//! - [`temp`]: outputs are written under a unique temporary name and renamed when complete
+//!   ([`temp::write_atomic`], the one writer of every crate's files, whose error names the
+//!   path); temporary files are removed on error, on SIGINT/SIGTERM (through
 //!   [`temp::remove_pending`]) and, after a SIGKILL, by the next run into the same folder.
 //! - [`budget`]: what a run will allocate or write is estimated before the work starts and
 //!   refused, naming the input that drives it, when it exceeds a documented budget.
@@ -16,11 +17,12 @@
 //! - [`seed`]: the seeds of independent random streams, one definition for the simulator
 //!   and the fusion library (the one thing here not about files: it is shared by both and
 //!   needs nothing but `std`).
-//! - [`syntax`]: plainer words for parser messages that mislead ("Expected comma" for
-//!   `seed: 7.5`).
+//! - [`syntax`]: the one RON parse of scenarios and configs ([`syntax::parse_ron`]: a
+//!   syntax error names file, line and column), with plainer words for parser messages that
+//!   mislead ("Expected comma" for `seed: 7.5`).
 //!
-//! The crate depends on nothing but `std`, so the simulator and the fusion library can
-//! share it without depending on each other.
+//! The crate depends on nothing but `std`, `serde` and `ron` (for the one parse), so the
+//! simulator and the fusion library can share it without depending on each other.
 
 pub mod budget;
 pub mod name;

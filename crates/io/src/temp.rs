@@ -101,12 +101,39 @@ impl Drop for TempFile {
     }
 }
 
+/// A file that could not be written, with the path it was for.
+#[derive(Debug)]
+pub struct WriteError {
+    /// The target path.
+    pub path: PathBuf,
+    /// The operating-system error.
+    pub cause: io::Error,
+}
+
+impl std::fmt::Display for WriteError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.cause)
+    }
+}
+
+impl std::error::Error for WriteError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.cause)
+    }
+}
+
 /// Writes `bytes` to `path` through a [`TempFile`]: the target appears complete or not at
-/// all.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let tmp = TempFile::new(path);
-    io::Write::write_all(&mut tmp.create()?, bytes)?;
-    tmp.commit()
+/// all. The one atomic writer of dsgrid: every crate writes its files through it.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let write = || -> io::Result<()> {
+        let tmp = TempFile::new(path);
+        io::Write::write_all(&mut tmp.create()?, bytes)?;
+        tmp.commit()
+    };
+    write().map_err(|cause| WriteError {
+        path: path.to_path_buf(),
+        cause,
+    })
 }
 
 /// Removes every temporary file of this process that is not committed yet, for a signal

@@ -38,17 +38,8 @@ pub enum ScenarioError {
         file: String,
     },
     /// The RON text does not parse into the schema.
-    #[error("{file}:{line}:{column}: {message}")]
-    Syntax {
-        /// File name.
-        file: String,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What the parser expected.
-        message: String,
-    },
+    #[error(transparent)]
+    Syntax(#[from] dsgrid_io::syntax::SyntaxError),
     /// The scenario parses but breaks one or more rules.
     #[error("{file}: invalid scenario:\n{}", list(errors))]
     Invalid {
@@ -70,6 +61,9 @@ fn list(errors: &[FieldError]) -> String {
 /// Errors while writing simulator output files.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// A file that could not be written.
+    #[error(transparent)]
+    Write(#[from] dsgrid_io::temp::WriteError),
     /// An I/O error on a named path.
     #[error("{path}: {cause}")]
     Io {

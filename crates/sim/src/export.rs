@@ -10,15 +10,7 @@ use nalgebra::Isometry3;
 use crate::error::OutputError;
 use crate::pcd::PcdCloud;
 use crate::simulator::{Frame, Simulator};
-
-/// Writes `bytes` to `path` atomically: a unique temporary name first, then a rename
-/// ([`dsgrid_io::temp`]).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    dsgrid_io::temp::write_atomic(path, bytes).map_err(|cause| OutputError::Io {
-        path: path.display().to_string(),
-        cause,
-    })
-}
+use dsgrid_io::temp::write_atomic;
 
 /// Creates a directory and its parents, naming it in the error.
 pub fn create_dir(path: &Path) -> Result<(), OutputError> {
@@ -318,5 +310,5 @@ pub fn write_simulation(
         }
     }
     write_atomic(&dir.join("poses.csv"), poses.as_bytes())?;
-    write_atomic(&dir.join("movers.csv"), movers.as_bytes())
+    Ok(write_atomic(&dir.join("movers.csv"), movers.as_bytes())?)
 }

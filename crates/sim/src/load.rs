@@ -27,20 +27,7 @@ impl Scenario {
                 file: file.to_string(),
             });
         }
-        let scenario: Scenario = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str(text)
-            .map_err(|e| ScenarioError::Syntax {
-                file: file.to_string(),
-                line: e.span.start.line,
-                column: e.span.start.col,
-                message: dsgrid_io::syntax::explain(
-                    text,
-                    e.span.start.line,
-                    e.span.start.col,
-                    &e.code.to_string(),
-                ),
-            })?;
+        let scenario: Scenario = dsgrid_io::syntax::parse_ron(text, file)?;
         let errors = validate::validate(&scenario);
         if errors.is_empty() {
             Ok(scenario)

@@ -76,10 +76,7 @@ impl PcdCloud {
 
     /// Writes the cloud atomically (temporary name, then rename).
     pub fn write(&self, path: &Path) -> Result<(), OutputError> {
-        dsgrid_io::temp::write_atomic(path, &self.encode()).map_err(|cause| OutputError::Io {
-            path: path.display().to_string(),
-            cause,
-        })
+        Ok(dsgrid_io::temp::write_atomic(path, &self.encode())?)
     }
 
     /// Reads a PCD file.

@@ -99,21 +99,11 @@ pub fn export_maps(
     ds: [&dsgrid_fusion::EvidentialGrid; 2],
 ) -> Result<(), EvalError> {
     let dir = out.path("maps");
-    std::fs::create_dir_all(&dir).map_err(|cause| {
-        EvalError::Output(dsgrid_sim::OutputError::Io {
-            path: dir.display().to_string(),
-            cause,
-        })
-    })?;
+    dsgrid_sim::export::create_dir(&dir)?;
     let npy = |name: String, bytes: Option<Vec<u8>>| -> Result<(), EvalError> {
         let path = dir.join(name);
         let bytes = bytes.expect("shape from the grid");
-        dsgrid_io::temp::write_atomic(&path, &bytes).map_err(|cause| {
-            EvalError::Output(dsgrid_sim::OutputError::Io {
-                path: path.display().to_string(),
-                cause,
-            })
-        })
+        Ok(dsgrid_io::temp::write_atomic(&path, &bytes)?)
     };
     for (algo, v) in ALGORITHMS.iter().zip(values) {
         dsgrid_fusion::map_server::write_map_server(&dir.join(algo), g, v)?;

@@ -44,12 +44,7 @@ pub fn write(
             mapped.unposed[k]
         ));
     }
-    dsgrid_io::temp::write_atomic(&out.join("summary.csv"), csv.as_bytes()).map_err(|cause| {
-        EvalError::Output(dsgrid_sim::OutputError::Io {
-            path: out.join("summary.csv").display().to_string(),
-            cause,
-        })
-    })?;
+    dsgrid_io::temp::write_atomic(&out.join("summary.csv"), csv.as_bytes())?;
     let mut files = String::from("`map.pgm`/`map.yaml` (ROS map_server), `map.png`, `summary.csv`");
     let mut tracked = None;
     if let Some(clusters) = &mapped.clusters {
@@ -73,12 +68,7 @@ pub fn write(
             k_in_frame.1 += 1;
         }
         let path = out.join("tracking.csv");
-        dsgrid_io::temp::write_atomic(&path, csv.as_bytes()).map_err(|cause| {
-            EvalError::Output(dsgrid_sim::OutputError::Io {
-                path: path.display().to_string(),
-                cause,
-            })
-        })?;
+        dsgrid_io::temp::write_atomic(&path, csv.as_bytes())?;
         files.push_str(", `tracking.csv` (per frame the clusters of dynamic cells the HBOF found: centroid, mean velocity, cells, dynamic mass)");
         tracked = Some(clusters.len() as f64 / mapped.frames.max(1) as f64);
     }
@@ -110,11 +100,6 @@ pub fn write(
         "\nA recording has no ground truth: the metrics that need one (confusion against the \
          truth, tracking errors) are left out. Files: {files}.\n"
     ));
-    dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes()).map_err(|cause| {
-        EvalError::Output(dsgrid_sim::OutputError::Io {
-            path: out.join("report.md").display().to_string(),
-            cause,
-        })
-    })?;
+    dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes())?;
     Ok(headline)
 }

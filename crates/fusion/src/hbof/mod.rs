@@ -82,59 +82,10 @@ pub struct HbofParams {
 }
 
 impl HbofParams {
-    /// Checks every range rule; the error names `prefix.field` in `file`.
+    /// Checks every range rule ([`crate::config::Validate`]); the error names
+    /// `prefix.field` in `file`.
     pub fn validate(&self, file: &str, prefix: &str) -> Result<(), crate::FusionError> {
-        let r = crate::config::Rules { file };
-        let f = |name: &str| format!("{prefix}.{name}");
-        r.check(
-            (1..=100_000_000).contains(&self.particles),
-            &f("particles"),
-            "a count in 1..=10⁸",
-            self.particles as f64,
-        )?;
-        r.check(
-            (0.0..0.5).contains(&self.epsilon),
-            &f("epsilon"),
-            "a probability in [0, 0.5)",
-            self.epsilon,
-        )?;
-        r.check(
-            (0.0..=100.0).contains(&self.accel_std),
-            &f("accel_std"),
-            "an acceleration in [0, 100] m/s²",
-            self.accel_std,
-        )?;
-        r.check(
-            self.v_max > 0.0 && self.v_max <= 100.0,
-            &f("v_max"),
-            "a speed in (0, 100] m/s",
-            self.v_max,
-        )?;
-        r.check(
-            self.gamma_max > 0.0 && self.gamma_max <= 1.0,
-            &f("gamma_max"),
-            "a factor in (0, 1]",
-            self.gamma_max,
-        )?;
-        r.check(
-            self.t_max > 0.0 && self.t_max <= 10.0,
-            &f("t_max"),
-            "a time in (0, 10] s",
-            self.t_max,
-        )?;
-        r.check(
-            self.punish_candidates <= 1024,
-            &f("punish_candidates"),
-            "a count ≤ 1024",
-            self.punish_candidates as f64,
-        )?;
-        r.check(
-            (1..=64).contains(&self.punish_samples),
-            &f("punish_samples"),
-            "a count in 1..=64",
-            self.punish_samples as f64,
-        )?;
-        r.open01(self.dynamic_threshold, &f("dynamic_threshold"))
+        crate::config::Rules { file }.component(self, prefix)
     }
 }
 
