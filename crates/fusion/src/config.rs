@@ -230,7 +230,7 @@ pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Resu
 impl PipelineConfig {
     /// Reads and validates a RON config file.
     pub fn load(path: &Path) -> Result<PipelineConfig, FusionError> {
-        let text = crate::io::read_text(path)?;
+        let text = dsgrid_io::read::input_text(path)?;
         PipelineConfig::from_str(&text, &path.display().to_string())
     }
 

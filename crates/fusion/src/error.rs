@@ -26,7 +26,7 @@ pub enum FusionError {
     },
     /// An input file could not be read (missing, not a regular file, over the input cap).
     #[error("{0}")]
-    Read(dsgrid_io::read::ReadError),
+    Read(#[from] dsgrid_io::read::ReadError),
     /// A file that could not be written.
     #[error(transparent)]
     Write(#[from] dsgrid_io::temp::WriteError),

@@ -55,7 +55,6 @@ pub mod evidential;
 pub mod grid;
 pub mod ground;
 pub mod hbof;
-pub mod io;
 pub mod map_server;
 pub mod mass;
 pub mod math;

@@ -76,7 +76,7 @@ pub fn read_map_server(stem: &Path) -> Result<(GridGeometry, Vec<CellState>), Fu
         path: stem.display().to_string(),
         message: what,
     };
-    let yaml = crate::io::read_text(&stem.with_extension("yaml"))?;
+    let yaml = dsgrid_io::read::input_text(&stem.with_extension("yaml"))?;
     let field = |key: &str| -> Result<&str, FusionError> {
         yaml.lines()
             .find_map(|l| l.strip_prefix(key).and_then(|r| r.strip_prefix(':')))

@@ -187,7 +187,7 @@ pub struct Loaded {
 
 /// Reads and checks a recording file and its poses.
 pub fn load(path: &Path) -> Result<Loaded, EvalError> {
-    let text = dsgrid_fusion::io::read_text(path)?;
+    let text = dsgrid_io::read::input_text(path).map_err(dsgrid_fusion::FusionError::from)?;
     let recording: Recording =
         dsgrid_fusion::config::parse_ron(&text, &path.display().to_string())?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -216,7 +216,10 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
     let poses = match &recording.poses {
         PoseSource::Tum(file) => {
             let file = dir.join(file);
-            Poses::tum(&dsgrid_fusion::io::read_text(&file)?, &file)?
+            Poses::tum(
+                &dsgrid_io::read::input_text(&file).map_err(dsgrid_fusion::FusionError::from)?,
+                &file,
+            )?
         }
         PoseSource::Kitti {
             poses,
@@ -229,8 +232,14 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                 return Err(bad(path, "poses.start_time: expected a finite time".into()));
             }
             let p = Poses::kitti(
-                (&dsgrid_fusion::io::read_text(&pf)?, &pf),
-                (&dsgrid_fusion::io::read_text(&tf)?, &tf),
+                (
+                    &dsgrid_io::read::input_text(&pf).map_err(dsgrid_fusion::FusionError::from)?,
+                    &pf,
+                ),
+                (
+                    &dsgrid_io::read::input_text(&tf).map_err(dsgrid_fusion::FusionError::from)?,
+                    &tf,
+                ),
                 *start_time,
             )?;
             match sensor {

@@ -128,7 +128,7 @@ impl TrackingConfig {
 impl TrackingConfig {
     /// Reads and validates a tracker settings file.
     pub fn load(path: &std::path::Path) -> Result<TrackingConfig, FusionError> {
-        let text = dsgrid_fusion::io::read_text(path)?;
+        let text = dsgrid_io::read::input_text(path).map_err(dsgrid_fusion::FusionError::from)?;
         TrackingConfig::from_str(&text, &path.display().to_string())
     }
 }
