@@ -268,15 +268,16 @@ fn reproduce(
     config: Option<&Path>,
     force: bool,
 ) -> Result<()> {
+    let all = experiments::ids();
     for id in only {
-        if !experiments::IDS.contains(&id.as_str()) {
+        if !all.contains(&id.as_str()) {
             bail!(
                 "--only: unknown experiment {id:?}; expected one of {}",
-                experiments::IDS.join(", ")
+                all.join(", ")
             );
         }
     }
-    let ids: Vec<&str> = experiments::IDS
+    let ids: Vec<&str> = all
         .iter()
         .copied()
         .filter(|id| only.is_empty() || only.iter().any(|o| o == id))

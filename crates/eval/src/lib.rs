@@ -60,6 +60,9 @@ pub enum EvalError {
         message: String,
     },
     /// An experiment id that does not exist.
-    #[error("unknown experiment {0:?}; expected one of {list}", list = experiments::IDS.join(", "))]
+    #[error("unknown experiment {0:?}; expected one of {list}", list = experiments::ids().join(", "))]
     UnknownExperiment(String),
+    /// A scenario name that is not bundled.
+    #[error("no bundled scenario {0:?}; bundled are {list}", list = scenarios::BUNDLED.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "))]
+    UnknownScenario(String),
 }

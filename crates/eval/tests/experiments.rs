@@ -53,11 +53,48 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
         quick: true,
         config: PipelineConfig::default(),
     };
-    let reports = experiments::run_all(&experiments::IDS, &root, &opts, &quiet).unwrap();
+    let ids = experiments::ids();
+    // Every experiment found without a list, once each, in the report's order.
+    assert_eq!(
+        ids,
+        [
+            "simulation",
+            "urban_static",
+            "roll_turn",
+            "fault_tolerant",
+            "pose_error",
+            "calibration",
+            "odometry",
+            "alpha_md",
+            "beam_spacing",
+            "moving_box",
+            "pedestrians",
+            "step_response",
+            "cross_punishment",
+            "particle_sweep",
+            "timing"
+        ]
+    );
+    let reports = experiments::run_all(&ids, &root, &opts, &quiet).unwrap();
     assert_eq!(
         reports.iter().map(|r| r.id.as_str()).collect::<Vec<_>>(),
-        experiments::IDS
+        ids
     );
+    for e in experiments::all() {
+        let r = reports.iter().find(|r| r.id == e.id).unwrap();
+        assert!(!e.title.is_empty() && !e.runs.is_empty() && !e.thesis.is_empty());
+        // The declared thesis figure or section is what its figures or claims cite (or "—").
+        let cites = |t: &str| e.thesis.contains(t) || t.contains(e.thesis);
+        assert!(
+            e.thesis == "—"
+                || r.figures.iter().any(|f| cites(&f.thesis))
+                || r.claims.iter().any(|c| cites(&c.figure)),
+            "{}: declares {}, figures {:?}",
+            e.id,
+            e.thesis,
+            r.figures.iter().map(|f| &f.thesis).collect::<Vec<_>>()
+        );
+    }
     report::write(&root, "test", "quick", &reports).unwrap();
     let md = std::fs::read_to_string(root.join("report.md")).unwrap();
     let html = std::fs::read_to_string(root.join("report.html")).unwrap();

@@ -385,3 +385,24 @@ pub fn refinement_note(refined: [f64; 2], planes: [f64; 2]) -> String {
         f(planes[1], 2)
     )
 }
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "calibration",
+        title: "Two-LiDAR calibration from a ground plane and a wall",
+        thesis: "App. B",
+        runs: "scenario calibration, Monte-Carlo rigs, and urban_static mapped with the calibrated mounts (10 rigs and 2 s when quick)",
+        order: 50,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            run(
+                &ctx.scenario("calibration")?,
+                &ctx.scenario("urban_static")?,
+                &ctx.config,
+                if ctx.quick { (10, 2.0) } else { (RUNS, MAP_SECONDS) },
+                &ctx.out,
+                ctx.progress,
+            )
+        },
+    }
+}

@@ -642,6 +642,22 @@ pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
     }]
 }
 
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "cross_punishment",
+        title: "Cross-punishment: conditions, variants, what it does",
+        thesis: "Fig. 4.11, §3.4",
+        runs: "scenario crossing and the step-response object over N, speed and size, 100 runs per condition (2 runs of at most 10,000 particles when quick)",
+        order: 120,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            let tc = ctx.tracker("step_response")?;
+            let (runs, cap) = if ctx.quick { (2, 10_000) } else { (tc.runs, usize::MAX) };
+            run(&ctx.scenario("crossing")?, &ctx.config, &tc, (runs, cap), &ctx.out, ctx.progress)
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -480,3 +480,17 @@ pub fn claims(summaries: &[(f64, [Summary; 2])]) -> Vec<Claim> {
         },
     ]
 }
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "fault_tolerant",
+        title: "The fault-tolerant model in 1-D",
+        thesis: "Fig. 2.3, 2.4",
+        runs: "the 1-D grid of METHOD.md §3.3 at three pose errors (60 frames when quick)",
+        order: 30,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            run(&ctx.config, if ctx.quick { 60 } else { FRAMES }, &ctx.out)
+        },
+    }
+}

@@ -1,49 +1,71 @@
-//! The experiments of METHOD.md §5, each a function from scenario + config to a result that
-//! writes its own folder (resolved config, CSVs with units in the column names, PNG and SVG
-//! figures) and returns what the report shows.
+//! The experiments of METHOD.md §5 and beyond, each in its own file that declares itself —
+//! id, title, thesis figure, what it runs, its place in the report — with
+//! `inventory::submit!` of an [`Experiment`]. `reproduce` finds them all through
+//! [`all`]: there is no list to keep. Each receives one [`Context`] (the configs, quick or
+//! full, its output folder, progress), writes its own folder (resolved config, CSVs with
+//! units in the column names, PNG and SVG figures) and returns what the report shows.
+//! Adding an experiment costs one file (and its `mod` line below).
 
 pub mod ablation;
+pub mod alpha_md;
+pub mod beam_spacing;
 pub mod calibration;
 pub mod cross_punishment;
-pub mod curves;
 pub mod fault_tolerant;
 pub mod mapping;
 pub mod odometry;
 pub mod pose_error;
 pub mod roll_turn;
+pub mod simulation;
 pub mod timing;
 pub mod tracking;
+pub mod urban_static;
 
 use std::path::Path;
 
 use dsgrid_fusion::PipelineConfig;
-use dsgrid_sim::Simulator;
+use dsgrid_sim::Scenario;
 use rayon::prelude::*;
 
-use crate::output::{f, ExperimentReport, OutDir, Progress};
-use crate::{scenarios, simulation, EvalError};
+use crate::output::{ExperimentReport, OutDir, Progress};
+use crate::{scenarios, EvalError};
 
-/// Experiment ids in report order.
-pub const IDS: [&str; 15] = [
-    "simulation",
-    "urban_static",
-    "roll_turn",
-    "fault_tolerant",
-    "pose_error",
-    "calibration",
-    "odometry",
-    "alpha_md",
-    "beam_spacing",
-    "moving_box",
-    "pedestrians",
-    "step_response",
-    "cross_punishment",
-    "particle_sweep",
-    "timing",
-];
+/// An experiment as it declares itself.
+pub struct Experiment {
+    /// Id: the folder name and what `--only` takes.
+    pub id: &'static str,
+    /// Title in the report.
+    pub title: &'static str,
+    /// The thesis figure or section it reproduces ("—" for new ones).
+    pub thesis: &'static str,
+    /// What it runs, in a few words.
+    pub runs: &'static str,
+    /// Its place in the report: ascending.
+    pub order: u32,
+    /// Measures wall time: runs alone, after the others.
+    pub timed: bool,
+    /// Runs it.
+    pub run: fn(&Context<'_>) -> Result<ExperimentReport, EvalError>,
+}
 
-/// Experiments that measure wall time: run alone, after the others.
-const TIMED: [&str; 2] = ["particle_sweep", "timing"];
+inventory::collect!(Experiment);
+
+/// Every experiment, in report order.
+pub fn all() -> Vec<&'static Experiment> {
+    let mut v: Vec<&'static Experiment> = inventory::iter::<Experiment>.into_iter().collect();
+    v.sort_by_key(|e| (e.order, e.id));
+    v
+}
+
+/// Every experiment's id, in report order.
+pub fn ids() -> Vec<&'static str> {
+    all().iter().map(|e| e.id).collect()
+}
+
+/// The experiment `id`.
+pub fn find(id: &str) -> Option<&'static Experiment> {
+    all().into_iter().find(|e| e.id == id)
+}
 
 /// Options shared by all experiments.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,10 +76,39 @@ pub struct Options {
     pub config: PipelineConfig,
 }
 
-fn bundled(name: &str) -> Result<dsgrid_sim::Scenario, EvalError> {
-    match scenarios::bundled(name) {
-        Some(s) => Ok(s?),
-        None => Err(EvalError::UnknownExperiment(name.to_string())),
+/// What one experiment receives.
+pub struct Context<'a> {
+    /// Shorten the run to a smoke test.
+    pub quick: bool,
+    /// Pipeline parameters.
+    pub config: PipelineConfig,
+    /// Its output folder.
+    pub out: OutDir,
+    /// Progress callback.
+    pub progress: Progress<'a>,
+}
+
+impl Context<'_> {
+    /// A bundled scenario by name.
+    pub fn scenario(&self, name: &str) -> Result<Scenario, EvalError> {
+        match scenarios::bundled(name) {
+            Some(s) => Ok(s?),
+            None => Err(EvalError::UnknownScenario(name.to_string())),
+        }
+    }
+
+    /// `Some(quick)` frames in a quick run, all otherwise.
+    pub fn frames(&self, quick: usize) -> Option<usize> {
+        self.quick.then_some(quick)
+    }
+
+    /// A bundled tracker config; quick runs track with at most 20,000 particles.
+    pub fn tracker(&self, name: &str) -> Result<tracking::TrackingConfig, EvalError> {
+        let mut tc = tracking::TrackingConfig::bundled(name)?;
+        if self.quick {
+            tc.hbof.particles = tc.hbof.particles.min(20_000);
+        }
+        Ok(tc)
     }
 }
 
@@ -68,168 +119,26 @@ pub fn run_one(
     opts: &Options,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
-    if !IDS.contains(&id) {
-        return Err(EvalError::UnknownExperiment(id.to_string()));
-    }
-    let out = OutDir::new(root, id)?;
-    let frames = |quick: usize| opts.quick.then_some(quick);
-    // Quick runs track with at most 20,000 particles.
-    let tracker = |id: &str| -> Result<tracking::TrackingConfig, EvalError> {
-        let mut tc = tracking::TrackingConfig::bundled(id)?;
-        if opts.quick {
-            tc.hbof.particles = tc.hbof.particles.min(20_000);
-        }
-        Ok(tc)
+    let e = find(id).ok_or_else(|| EvalError::UnknownExperiment(id.to_string()))?;
+    let ctx = Context {
+        quick: opts.quick,
+        config: opts.config,
+        out: OutDir::new(root, id)?,
+        progress,
     };
-    match id {
-        "simulation" => simulation_experiment(&out, opts.quick, progress),
-        "urban_static" => {
-            let scenario = bundled("urban_static")?;
-            let sim = Simulator::new(&scenario);
-            let geometry = mapping::scene_geometry(
-                &sim,
-                opts.config.grid.resolution,
-                mapping::margin::URBAN_STATIC,
-            );
-            let n = if opts.quick { 30 } else { sim.frame_count() };
-            let setup = mapping::MappingSetup {
-                scenario,
-                config: opts.config,
-                geometry,
-                frames: Some(n),
-                render_frames: vec![n / 4, n / 2, 3 * n / 4, n - 1],
-                gif_every: if opts.quick { 3 } else { 5 },
-                poses: Default::default(),
-                export_maps: false,
-                ablation: true,
-            };
-            Ok(mapping::run(&setup, &out, progress, None)?.0)
-        }
-        "roll_turn" => roll_turn::run(
-            &bundled("roll_turn")?,
-            &opts.config,
-            frames(40),
-            &out,
-            progress,
-        ),
-        "fault_tolerant" => fault_tolerant::run(
-            &opts.config,
-            if opts.quick {
-                60
-            } else {
-                fault_tolerant::FRAMES
-            },
-            &out,
-        ),
-        "pose_error" => pose_error::run(
-            &bundled("pose_error")?,
-            &opts.config,
-            frames(20),
-            &out,
-            progress,
-        ),
-        "calibration" => calibration::run(
-            &bundled("calibration")?,
-            &bundled("urban_static")?,
-            &opts.config,
-            if opts.quick {
-                (10, 2.0)
-            } else {
-                (calibration::RUNS, calibration::MAP_SECONDS)
-            },
-            &out,
-            progress,
-        ),
-        "odometry" => odometry::run(
-            &[bundled("urban_static")?, bundled("roll_turn")?],
-            &opts.config,
-            frames(30),
-            &out,
-            progress,
-        ),
-        "alpha_md" => curves::alpha_md_experiment(&opts.config, &out),
-        "beam_spacing" => curves::beam_spacing_experiment(&out),
-        "timing" => timing::run(
-            &bundled("urban_static")?,
-            &opts.config,
-            frames(20),
-            &out,
-            progress,
-        ),
-        "moving_box" => tracking::moving_box(
-            &bundled("moving_box")?,
-            &opts.config,
-            &tracker("moving_box")?,
-            frames(40),
-            &out,
-            progress,
-        ),
-        "pedestrians" => tracking::pedestrians(
-            &bundled("pedestrians")?,
-            &opts.config,
-            &tracker("pedestrians")?,
-            frames(30),
-            &out,
-            progress,
-        ),
-        "step_response" => {
-            let tc = tracker("step_response")?;
-            let runs = if opts.quick { 4 } else { tc.runs };
-            tracking::step_response(
-                &bundled("step_response")?,
-                &opts.config,
-                &tc,
-                runs,
-                &out,
-                progress,
-            )
-        }
-        "cross_punishment" => {
-            let tc = tracker("step_response")?;
-            let (runs, cap) = if opts.quick {
-                (2, 10_000)
-            } else {
-                (tc.runs, usize::MAX)
-            };
-            cross_punishment::run(
-                &bundled("crossing")?,
-                &opts.config,
-                &tc,
-                (runs, cap),
-                &out,
-                progress,
-            )
-        }
-        "particle_sweep" => {
-            let tc = tracker("pedestrians")?;
-            let counts = if opts.quick {
-                vec![2_000, 10_000]
-            } else {
-                tc.particle_sweep.clone()
-            };
-            tracking::particle_sweep(
-                &bundled("pedestrians")?,
-                &opts.config,
-                &tc,
-                &counts,
-                frames(20),
-                &out,
-                progress,
-            )
-        }
-        other => Err(EvalError::UnknownExperiment(other.to_string())),
-    }
+    (e.run)(&ctx)
 }
 
 /// Runs the experiments `ids` (report order kept): the independent ones in parallel, the
-/// timed ones (timing, particle_sweep) alone afterwards so nothing disturbs their clocks.
+/// timed ones alone afterwards so nothing disturbs their clocks.
 pub fn run_all(
     ids: &[&str],
     root: &Path,
     opts: &Options,
     progress: Progress<'_>,
 ) -> Result<Vec<ExperimentReport>, EvalError> {
-    let (timed, parallel): (Vec<&str>, Vec<&str>) = ids.iter().partition(|id| TIMED.contains(id));
+    let (timed, parallel): (Vec<&str>, Vec<&str>) =
+        ids.iter().partition(|id| find(id).is_some_and(|e| e.timed));
     let mut reports: Vec<ExperimentReport> = parallel
         .par_iter()
         .map(|id| run_one(id, root, opts, progress))
@@ -237,47 +146,7 @@ pub fn run_all(
     for id in timed {
         reports.push(run_one(id, root, opts, progress)?);
     }
-    reports.sort_by_key(|r| IDS.iter().position(|i| *i == r.id).unwrap_or(usize::MAX));
+    let order = self::ids();
+    reports.sort_by_key(|r| order.iter().position(|i| *i == r.id).unwrap_or(usize::MAX));
     Ok(reports)
-}
-
-fn simulation_experiment(
-    out: &OutDir,
-    quick: bool,
-    progress: Progress<'_>,
-) -> Result<ExperimentReport, EvalError> {
-    let mut rows = Vec::new();
-    for (name, _) in scenarios::BUNDLED {
-        let s = bundled(name)?;
-        let n = if quick {
-            20usize.min(s.frame_count())
-        } else {
-            s.frame_count()
-        };
-        let done = std::sync::atomic::AtomicU64::new(0);
-        rows.push(simulation::summarize(&s, Some(n), &|| {
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(&format!("simulate {name}"), k, n as u64);
-        }));
-    }
-    simulation::write_summaries(&out.root.join(&out.id), &rows)?;
-    let mut headline = Vec::new();
-    for r in &rows {
-        headline.push((
-            format!("{}: ms per two-sensor frame (× real time)", r.scenario),
-            format!(
-                "{} ({})",
-                f(r.mean_ms_per_frame, 2),
-                f(r.real_time_factor, 1)
-            ),
-        ));
-    }
-    Ok(ExperimentReport {
-        id: out.id.clone(),
-        title: "Simulation at full VLP-16 resolution".into(),
-        figures: vec![],
-        headline,
-        notes: vec!["Frames, points per scan and simulation time per frame of every bundled scenario: simulation/summary.csv.".into()],
-        claims: Vec::new(),
-    })
 }

@@ -361,6 +361,26 @@ pub fn run(
     })
 }
 
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "odometry",
+        title: "LiDAR odometry as a pose source",
+        thesis: "—",
+        runs: "scenarios urban_static and roll_turn (30 frames when quick)",
+        order: 60,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            run(
+                &[ctx.scenario("urban_static")?, ctx.scenario("roll_turn")?],
+                &ctx.config,
+                ctx.frames(30),
+                &ctx.out,
+                ctx.progress,
+            )
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

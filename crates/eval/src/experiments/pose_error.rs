@@ -387,6 +387,20 @@ pub fn claims(scores: &[[BandScore; BANDS.len()]; 2]) -> Vec<Claim> {
     }]
 }
 
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "pose_error",
+        title: "Fault-tolerant model against a heading error (2-D)",
+        thesis: "§2.2.3",
+        runs: "scenario pose_error (20 frames when quick)",
+        order: 40,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            run(&ctx.scenario("pose_error")?, &ctx.config, ctx.frames(20), &ctx.out, ctx.progress)
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

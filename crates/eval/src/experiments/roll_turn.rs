@@ -225,3 +225,17 @@ pub fn claims(split: &[[f64; 2]; 2]) -> Vec<Claim> {
         verdict,
     }]
 }
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "roll_turn",
+        title: "Roll in a turn: cubic filter against RANSAC",
+        thesis: "Fig. 4.6",
+        runs: "scenario roll_turn (40 frames when quick)",
+        order: 20,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            run(&ctx.scenario("roll_turn")?, &ctx.config, ctx.frames(40), &ctx.out, ctx.progress)
+        },
+    }
+}

@@ -335,3 +335,17 @@ pub fn sensor_caption(times: &[TaskTimes]) -> String {
         f(extra, 3),
     )
 }
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "timing",
+        title: "Timing",
+        thesis: "Fig. 4.14, 4.15",
+        runs: "urban_static on a 1 km × 200 m map at nine resolutions (20 frames when quick)",
+        order: 140,
+        timed: true,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            run(&ctx.scenario("urban_static")?, &ctx.config, ctx.frames(20), &ctx.out, ctx.progress)
+        },
+    }
+}

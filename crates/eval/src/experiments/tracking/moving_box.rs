@@ -158,3 +158,24 @@ pub fn moving_box(
         claims: claim.into_iter().collect(),
     })
 }
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "moving_box",
+        title: "Moving box: velocity tracking",
+        thesis: "Fig. 4.7",
+        runs: "scenario moving_box with its tracker config (40 frames when quick)",
+        order: 90,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            moving_box(
+                &ctx.scenario("moving_box")?,
+                &ctx.config,
+                &ctx.tracker("moving_box")?,
+                ctx.frames(40),
+                &ctx.out,
+                ctx.progress,
+            )
+        },
+    }
+}

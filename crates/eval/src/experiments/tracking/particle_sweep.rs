@@ -86,3 +86,19 @@ pub fn particle_sweep(
         claims: Vec::new(),
     })
 }
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "particle_sweep",
+        title: "Velocity error and cycle time against the particle count",
+        thesis: "—",
+        runs: "scenario pedestrians at each particle count of its tracker config (2,000 and 10,000, 20 frames, when quick)",
+        order: 130,
+        timed: true,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            let tc = ctx.tracker("pedestrians")?;
+            let counts = if ctx.quick { vec![2_000, 10_000] } else { tc.particle_sweep.clone() };
+            particle_sweep(&ctx.scenario("pedestrians")?, &ctx.config, &tc, &counts, ctx.frames(20), &ctx.out, ctx.progress)
+        },
+    }
+}

@@ -318,6 +318,27 @@ pub fn pedestrians(
     })
 }
 
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "pedestrians",
+        title: "Pedestrians: speed, heading, clustered velocities",
+        thesis: "Fig. 4.8–4.10",
+        runs: "scenario pedestrians with its tracker config (30 frames when quick)",
+        order: 100,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            pedestrians(
+                &ctx.scenario("pedestrians")?,
+                &ctx.config,
+                &ctx.tracker("pedestrians")?,
+                ctx.frames(30),
+                &ctx.out,
+                ctx.progress,
+            )
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -241,3 +241,19 @@ pub fn step_response(
         }],
     })
 }
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "step_response",
+        title: "Step response with and without cross-punishment",
+        thesis: "Fig. 4.11",
+        runs: "scenario step_response, Monte-Carlo runs with and without cross-punishment (4 when quick)",
+        order: 110,
+        timed: false,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            let tc = ctx.tracker("step_response")?;
+            let runs = if ctx.quick { 4 } else { tc.runs };
+            step_response(&ctx.scenario("step_response")?, &ctx.config, &tc, runs, &ctx.out, ctx.progress)
+        },
+    }
+}

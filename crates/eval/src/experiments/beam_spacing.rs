@@ -1,75 +1,12 @@
-//! Formula curves: α_MD over ground distance (thesis Fig. 2.2) and the vertical beam
-//! spacing of the VLP-16 over target distance (Fig. C.1).
+//! `beam_spacing` (thesis Fig. C.1): the vertical spacing of adjacent VLP-16 channels on a
+//! target over its distance.
 
-use dsgrid_fusion::sensor_model::{alpha_md, mean_alpha_md};
-use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::lidar::ELEVATIONS_DEG;
 
+use super::{Context, Experiment};
 use crate::output::{f, ExperimentReport, OutDir};
 use crate::plot::{write_figure, LineChart, Series, PALETTE};
 use crate::EvalError;
-
-/// α_MD(d) for ground distances 0–50 m, at the sensor height of the bundled rigs (1.9 m).
-pub fn alpha_md_experiment(
-    config: &PipelineConfig,
-    out: &OutDir,
-) -> Result<ExperimentReport, EvalError> {
-    let h = 1.9;
-    let m = &config.sensor_model;
-    let area = config.grid.resolution * config.grid.resolution;
-    let pts: Vec<(f64, f64)> = (0..=500)
-        .map(|k| {
-            let d = k as f64 * 0.1;
-            (
-                d,
-                alpha_md((d * d + h * h).sqrt(), h, m.beam_divergence_deg, area),
-            )
-        })
-        .collect();
-    let mean = mean_alpha_md(2.0, 30.0, h, m.beam_divergence_deg, area);
-    out.csv(
-        "alpha_md.csv",
-        &["ground_distance_m", "alpha_md"],
-        &pts.iter()
-            .map(|(d, a)| vec![f(*d, 1), f(*a, 6)])
-            .collect::<Vec<_>>(),
-    )?;
-    let chart = LineChart {
-        title: format!(
-            "Missed-detection rate α_MD (h = {h} m, δ = {}°, {} m cells)",
-            m.beam_divergence_deg, config.grid.resolution
-        ),
-        x_label: "ground distance (m)".into(),
-        y_label: "α_MD".into(),
-        series: vec![Series {
-            label: "α_MD = 1 − A_beam / A_cell".into(),
-            points: pts.clone(),
-            color: PALETTE[0],
-        }],
-        reference_lines: vec![(mean, format!("mean over 2–30 m = {mean:.4}"))],
-        ..Default::default()
-    };
-    write_figure(&out.stem("alpha_md"), (900, 560), &chart)?;
-    let at50 = pts.last().map_or(0.0, |p| p.1);
-    Ok(ExperimentReport {
-        id: out.id.clone(),
-        title: "Missed-detection rate α_MD".into(),
-        figures: vec![out.figure(
-            "alpha_md",
-            "Fig. 2.2",
-            &format!(
-                "α_MD falls linearly with distance (A_beam = π h l sin²δ); with h = {h} m it reaches {at50:.3} at 50 m, {} the thesis's 85 %.",
-                if at50 < 0.85 { "below" } else if at50 > 0.85 { "above" } else { "at" }
-            ),
-        )],
-        headline: vec![
-            ("α_MD mean over 2–30 m".into(), f(mean, 4)),
-            ("α_MD at 50 m".into(), f(at50, 4)),
-        ],
-        notes: vec![],
-        claims: Vec::new(),
-    })
-}
 
 /// Spacing between adjacent VLP-16 channels on a target at distance 0–120 m.
 pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalError> {
@@ -147,4 +84,16 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
         notes: vec![],
         claims: Vec::new(),
     })
+}
+
+inventory::submit! {
+    Experiment {
+        id: "beam_spacing",
+        title: "Vertical beam spacing of the VLP-16",
+        thesis: "Fig. C.1",
+        runs: "the sensor's elevations",
+        order: 80,
+        timed: false,
+        run: |ctx: &Context<'_>| beam_spacing_experiment(&ctx.out),
+    }
 }
