@@ -14,10 +14,10 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 use std::time::Instant;
 
+use dsgrid_eval::commands::run::UserRun;
 use dsgrid_eval::experiments;
 use dsgrid_eval::experiments::tracking::TrackingConfig;
 use dsgrid_eval::report;
-use dsgrid_eval::user_run::UserRun;
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::{export, Scenario, Simulator};
 
@@ -176,12 +176,12 @@ fn calibrate(
     }
     let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
     let input = file.display().to_string();
-    let run = if dsgrid_eval::recording::is_recording(&text) {
-        let loaded = dsgrid_eval::recording::load(file)?;
-        dsgrid_eval::calibrate::from_recording(&loaded, &input, frames, baseline, side)?
+    let run = if dsgrid_eval::commands::recording::is_recording(&text) {
+        let loaded = dsgrid_eval::commands::recording::load(file)?;
+        dsgrid_eval::commands::calibrate::from_recording(&loaded, &input, frames, baseline, side)?
     } else {
         let scenario = Scenario::load(file)?;
-        dsgrid_eval::calibrate::from_scenario(&scenario, &input, frames, baseline, side)?
+        dsgrid_eval::commands::calibrate::from_scenario(&scenario, &input, frames, baseline, side)?
     };
     if let Some(out) = out {
         let folder = outdir::claim(out, force)?;
@@ -328,7 +328,7 @@ fn run_scenario(
     let poses = dsgrid_eval::poses::PoseChoice::parse(poses)
         .map_err(|e| anyhow::anyhow!("--poses: {e}"))?;
     let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
-    if dsgrid_eval::recording::is_recording(&text) {
+    if dsgrid_eval::commands::recording::is_recording(&text) {
         if poses != dsgrid_eval::poses::PoseChoice::Estimate {
             bail!("--poses: a recording's poses come from its file (its poses: entry)");
         }
@@ -360,7 +360,7 @@ fn run_recording(
     force: bool,
     bag: bool,
 ) -> Result<()> {
-    let loaded = dsgrid_eval::recording::load(file)?;
+    let loaded = dsgrid_eval::commands::recording::load(file)?;
     let config = load_config(config)?;
     let tracker = tracker.map(TrackingConfig::load).transpose()?;
     let folder = outdir::claim(out, force)?;
@@ -369,16 +369,16 @@ fn run_recording(
         std::fs::create_dir_all(out.join("bag"))
             .with_context(|| out.join("bag").display().to_string())?;
     }
-    let mapped = dsgrid_eval::recording::map(
+    let mapped = dsgrid_eval::commands::recording::map(
         &loaded,
-        dsgrid_eval::recording::MapOptions {
+        dsgrid_eval::commands::recording::MapOptions {
             config: &config,
             margin: RECORDING_MARGIN_M,
             tracker: tracker.as_ref(),
             bag: bag.then_some(bag_path.as_path()),
         },
     )?;
-    let headline = dsgrid_eval::recording::write(&loaded, &mapped, out)?;
+    let headline = dsgrid_eval::commands::recording::write(&loaded, &mapped, out)?;
     folder.finish("run")?;
     for (q, v) in headline {
         println!("{q}: {v}");

@@ -6,19 +6,22 @@
 //! config, CSV tables with units in the column names, PNG and SVG figures ([`plot`]), map
 //! renderings in the thesis's colours ([`render`]) — and one report ([`report`]) that puts
 //! every figure next to the thesis figure it reproduces.
+//!
+//! Three layers: [`drive`] is the machinery (map a scenario or recording with every
+//! algorithm, track it, score it, export it); [`experiments`] are the thesis's experiments
+//! and dsgrid's own, each declaring itself in one file; [`commands`] are `dsgrid run` and
+//! `dsgrid calibrate`. Experiments and commands both use `drive`, never each other.
 pub mod bridge;
-pub mod calibrate;
+pub mod commands;
+pub mod drive;
 pub mod dynamic;
 pub mod experiments;
 pub mod metrics;
 pub mod output;
 pub mod poses;
-pub mod recording;
-pub mod run_bag;
 pub mod scenarios;
 pub mod simulation;
 pub mod truth;
-pub mod user_run;
 pub mod verdict;
 
 pub mod plot;

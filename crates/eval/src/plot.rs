@@ -342,13 +342,15 @@ fn draw_line_chart<DB: DrawingBackend>(
                 .map_err(s)?;
             }
             // Off-scale results: a triangle at the top edge, each labelled.
-            for o in &chart.off_scale {
+            for (k, o) in chart.off_scale.iter().enumerate() {
                 let (r, g, b) = o.color;
                 let color = RGBColor(r, g, b);
+                // Results at the same x stack downwards from the top edge.
+                let below = chart.off_scale[..k].iter().filter(|p| p.x == o.x).count() as f64;
                 let top = if chart.log_y {
-                    y1 / 1.15
+                    y1 / 1.15f64.powf(1.0 + below)
                 } else {
-                    y1 - 0.03 * (y1 - y0)
+                    y1 - (0.03 + 0.05 * below) * (y1 - y0)
                 };
                 ctx.draw_series(std::iter::once(TriangleMarker::new(
                     (o.x, top),

@@ -535,7 +535,7 @@ fn check_urban_static_claims(root: &Path, reports: &[ExperimentReport]) {
             c,
         )
     };
-    let share = dsgrid_eval::experiments::mapping::MAPPING_MARGIN;
+    let share = dsgrid_eval::drive::mapping::MAPPING_MARGIN;
     let per_truth = |q: &dyn Fn(&str) -> Verdict| combined(&["thesis", "analytic"].map(q));
     // More OCC/OCC cells: Z-difference's count lower than DS's by the share.
     let more = per_truth(&|t| {

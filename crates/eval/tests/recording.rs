@@ -4,7 +4,8 @@
 
 use std::io::Write;
 
-use dsgrid_eval::{bridge, recording, scenarios};
+use dsgrid_eval::commands::recording;
+use dsgrid_eval::{bridge, scenarios};
 use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::pcap_export::{PcapStream, EPOCH_S};
 use dsgrid_sim::Simulator;

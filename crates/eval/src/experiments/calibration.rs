@@ -87,8 +87,13 @@ pub fn run(
         .into_par_iter()
         .map(|k| {
             let s = perturbed(scenario, k);
-            let trial = match crate::calibrate::from_scenario(&s, "calibration", FRAMES, None, None)
-            {
+            let trial = match crate::commands::calibrate::from_scenario(
+                &s,
+                "calibration",
+                FRAMES,
+                None,
+                None,
+            ) {
                 Ok(r) => {
                     let (rot, tr) = r.relative_error();
                     let (rrot, rtr) = r.refined_error();
@@ -201,19 +206,20 @@ pub fn run(
     let failures = trials.iter().filter(|t| t.failure.is_some()).count();
 
     // The map with the bundled rig's calibrated mounts against the true ones.
-    let bundled = crate::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
+    let bundled =
+        crate::commands::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
     let truth_mounts = bundled.stated;
     let frame = dsgrid_align::calibration::vehicle_frame(&truth_mounts);
     let estimated = bundled.calibration.mounts.map(|m| frame * m);
     let mut urban = urban.clone();
     urban.duration = urban.duration.min(map_seconds);
     let sim = Simulator::new(&urban);
-    let g = super::mapping::scene_geometry(
+    let g = crate::drive::mapping::scene_geometry(
         &sim,
         config.grid.resolution,
-        super::mapping::margin::URBAN_STATIC,
+        crate::drive::mapping::margin::URBAN_STATIC,
     );
-    super::mapping::check_budget(&g, Some(&config.ground.band))?;
+    crate::drive::mapping::check_budget(&g, Some(&config.ground.band))?;
     let mut cubic = *config;
     cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
     let mut maps = [Pipeline::new(&cubic, g), Pipeline::new(&cubic, g)];

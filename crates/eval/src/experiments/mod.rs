@@ -6,13 +6,12 @@
 //! units in the column names, PNG and SVG figures) and returns what the report shows.
 //! Adding an experiment costs one file (and its `mod` line below).
 
-pub mod ablation;
 pub mod alpha_md;
 pub mod beam_spacing;
 pub mod calibration;
 pub mod cross_punishment;
 pub mod fault_tolerant;
-pub mod mapping;
+
 pub mod odometry;
 pub mod pose_error;
 pub mod roll_turn;

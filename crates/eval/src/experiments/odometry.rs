@@ -163,14 +163,14 @@ pub fn run(
         // Frames without a point above the ground: nothing for the default odometry to hold.
         let mut bare = 0usize;
         let mut truth = Vec::new();
-        let g = super::mapping::scene_geometry(
+        let g = crate::drive::mapping::scene_geometry(
             &sim,
             config.grid.resolution,
-            super::mapping::margin::URBAN_STATIC,
+            crate::drive::mapping::margin::URBAN_STATIC,
         );
         let mapped = d == 0;
         if mapped {
-            super::mapping::check_budget(&g, Some(&config.ground.band))?;
+            crate::drive::mapping::check_budget(&g, Some(&config.ground.band))?;
         }
         let mut cubic = *config;
         cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;

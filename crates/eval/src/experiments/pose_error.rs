@@ -68,10 +68,10 @@ pub fn run(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let sim = Simulator::new(scenario);
-    let g = super::mapping::scene_geometry(
+    let g = crate::drive::mapping::scene_geometry(
         &sim,
         config.grid.resolution,
-        super::mapping::margin::POSE_ERROR,
+        crate::drive::mapping::margin::POSE_ERROR,
     );
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let (sigma0, sigma_yaw) = pose_sigmas(scenario);

@@ -14,7 +14,7 @@ use crate::render::{self, Image, View};
 use crate::verdict::{Effect, Verdict};
 use crate::{bridge, EvalError};
 
-use super::mapping::scene_geometry;
+use crate::drive::mapping::scene_geometry;
 
 /// Runs both separators over the drive; `frames` limits the run.
 pub fn run(
@@ -29,7 +29,7 @@ pub fn run(
     let g = scene_geometry(
         &sim,
         config.grid.resolution,
-        super::mapping::margin::ROLL_TURN,
+        crate::drive::mapping::margin::ROLL_TURN,
     );
     let methods = [
         ("cubic", GroundMethod::Cubic),

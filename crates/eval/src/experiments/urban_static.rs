@@ -2,7 +2,8 @@
 //! algorithm against both truths, map renderings, `run.gif`, and DS against Bayes one
 //! change at a time (the ablation).
 
-use super::{mapping, Context};
+use super::Context;
+use crate::drive::mapping;
 use crate::output::ExperimentReport;
 use crate::EvalError;
 use dsgrid_sim::Simulator;

@@ -15,21 +15,13 @@
 //! sensor model with beam-swept free space on (see `FreeSpaceParams`): with ground-point
 //! free evidence alone most cells stay unmeasured and wrong velocities are never refuted.
 
-mod common;
-mod config;
-mod movers;
 mod moving_box;
 mod particle_sweep;
 mod pedestrians;
 mod step_response;
-mod track;
 
-pub use common::lighten;
-use common::*;
-pub use config::*;
-pub use movers::*;
+pub use crate::drive::tracking::*;
 pub use moving_box::*;
 pub use particle_sweep::*;
 pub use pedestrians::*;
 pub use step_response::*;
-pub use track::*;

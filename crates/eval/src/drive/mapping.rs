@@ -45,7 +45,7 @@ pub struct MappingSetup {
     pub poses: crate::poses::PoseChoice,
     /// Write every algorithm's final map into `maps/` ([`export_maps`]).
     pub export_maps: bool,
-    /// Run the DS-against-Bayes ablation alongside ([`super::ablation`]).
+    /// Run the DS-against-Bayes ablation alongside ([`crate::drive::ablation`]).
     pub ablation: bool,
 }
 
@@ -233,13 +233,13 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
 
 /// Runs the comparison and writes its folder: `confusion.csv`, `summary.csv`, the four
 /// panels of Fig. 4.3 per truth, map renderings, `config.ron`, `scenario.ron`.
-/// With `bag`, every frame and, once per [`crate::run_bag::MAP_PERIOD_S`], every
+/// With `bag`, every frame and, once per [`crate::commands::run_bag::MAP_PERIOD_S`], every
 /// algorithm's map and the DS grid's cells go into it too.
 pub fn run(
     setup: &MappingSetup,
     out: &OutDir,
     progress: Progress<'_>,
-    mut bag: Option<&mut crate::run_bag::RunBag>,
+    mut bag: Option<&mut crate::commands::run_bag::RunBag>,
 ) -> Result<(ExperimentReport, MappingResult), EvalError> {
     check_budget(&setup.geometry, Some(&setup.config.ground.band))?;
     let sim = Simulator::new(&setup.scenario);
@@ -274,7 +274,7 @@ pub fn run(
     let mut gif = Vec::new();
     let mut ablation = setup
         .ablation
-        .then(|| super::ablation::Ablation::new(&config, g));
+        .then(|| crate::drive::ablation::Ablation::new(&config, g));
     let mut source = setup.poses.source(setup.scenario.frame_period());
     let mut pose_sse = 0.0;
     for k in 0..n {
@@ -337,7 +337,7 @@ pub fn run(
             }
         }
         if let Some(a) = ablation.as_mut() {
-            let shared = super::ablation::Shared {
+            let shared = crate::drive::ablation::Shared {
                 ds: ds_mean.grid(),
                 ds_states: &states[0],
                 log_odds: &states[3],

@@ -13,7 +13,7 @@ use super::*;
 /// estimated velocity into `tracking.csv`, speed over time into `speed.png/svg`, the RMS
 /// velocity error per mover as headline. The grid is `geometry` (the scene's), unless
 /// `tc` was given with its own extent. With `bag`, the tracker's cell velocities, clusters
-/// and (once per [`crate::run_bag::MAP_PERIOD_S`]) cell layers go into it every frame.
+/// and (once per [`crate::commands::run_bag::MAP_PERIOD_S`]) cell layers go into it every frame.
 pub fn movers(
     scenario: &Scenario,
     base: &PipelineConfig,
@@ -21,7 +21,7 @@ pub fn movers(
     geometry: GridGeometry,
     out: &OutDir,
     progress: Progress<'_>,
-    mut bag: Option<&mut crate::run_bag::RunBag>,
+    mut bag: Option<&mut crate::commands::run_bag::RunBag>,
 ) -> Result<ExperimentReport, EvalError> {
     crate::dynamic::check_budget(
         &geometry,

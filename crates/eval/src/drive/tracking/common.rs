@@ -11,7 +11,7 @@ use super::*;
 
 /// Writes the resolved settings next to a result: `config.ron` (pipeline), `tracker.ron`
 /// and, where given, `scenario.ron`.
-pub(super) fn write_settings(
+pub(crate) fn write_settings(
     out: &OutDir,
     pipeline: &PipelineConfig,
     tc: &TrackingConfig,
@@ -25,7 +25,7 @@ pub(super) fn write_settings(
     Ok(())
 }
 
-pub(super) fn rms(values: impl Iterator<Item = f64>) -> f64 {
+pub(crate) fn rms(values: impl Iterator<Item = f64>) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for v in values {
         s += v * v;
@@ -38,7 +38,7 @@ pub(super) fn rms(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-pub(super) fn series(label: &str, points: Vec<(f64, f64)>, color: (u8, u8, u8)) -> Series {
+pub(crate) fn series(label: &str, points: Vec<(f64, f64)>, color: (u8, u8, u8)) -> Series {
     Series {
         label: label.into(),
         points,
@@ -46,7 +46,7 @@ pub(super) fn series(label: &str, points: Vec<(f64, f64)>, color: (u8, u8, u8)) 
     }
 }
 
-pub(super) fn chart(title: &str, y: &str, series: Vec<Series>) -> LineChart {
+pub(crate) fn chart(title: &str, y: &str, series: Vec<Series>) -> LineChart {
     LineChart {
         title: title.into(),
         x_label: "time (s)".into(),
@@ -56,15 +56,15 @@ pub(super) fn chart(title: &str, y: &str, series: Vec<Series>) -> LineChart {
     }
 }
 
-pub(super) fn mean(v: &[f64]) -> f64 {
+pub(crate) fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-pub(super) fn heading_deg(v: [f64; 2]) -> f64 {
+pub(crate) fn heading_deg(v: [f64; 2]) -> f64 {
     v[1].atan2(v[0]).to_degrees()
 }
 
-pub(super) fn angle_diff_deg(a: f64, b: f64) -> f64 {
+pub(crate) fn angle_diff_deg(a: f64, b: f64) -> f64 {
     (a - b + 540.0).rem_euclid(360.0) - 180.0
 }
 
@@ -74,7 +74,7 @@ pub fn lighten(c: (u8, u8, u8)) -> (u8, u8, u8) {
     (l(c.0), l(c.1), l(c.2))
 }
 
-pub(super) fn std_dev(v: &[f64]) -> f64 {
+pub(crate) fn std_dev(v: &[f64]) -> f64 {
     let m = mean(v);
     (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }

@@ -119,7 +119,7 @@ pub fn from_scenario(
 
 /// The first `frames` revolutions (or clouds) of each sensor of a two-sensor recording.
 pub fn from_recording(
-    loaded: &crate::recording::Loaded,
+    loaded: &crate::commands::recording::Loaded,
     input: &str,
     frames: usize,
     baseline: Option<f64>,
@@ -134,7 +134,7 @@ pub fn from_recording(
     }
     let mut clouds = [Vec::new(), Vec::new()];
     let mut taken = [0usize; 2];
-    for (_, k, scan) in crate::recording::scans(loaded)? {
+    for (_, k, scan) in crate::commands::recording::scans(loaded)? {
         if taken[k] < frames {
             taken[k] += 1;
             clouds[k].extend(scan.iter().map(|p| Point3::from(p.xyz).cast::<f64>()));
@@ -145,8 +145,8 @@ pub fn from_recording(
         [sensors[0].name.clone(), sensors[1].name.clone()],
         clouds,
         [
-            crate::recording::mount(&sensors[0]),
-            crate::recording::mount(&sensors[1]),
+            crate::commands::recording::mount(&sensors[0]),
+            crate::commands::recording::mount(&sensors[1]),
         ],
         baseline,
         side,

@@ -90,9 +90,9 @@ pub struct MapOptions<'a> {
     /// Margin around the poses' extent, metres.
     pub margin: f64,
     /// Tracker settings: the HBOF runs on their grid, frame by frame.
-    pub tracker: Option<&'a crate::experiments::tracking::TrackingConfig>,
+    pub tracker: Option<&'a crate::drive::tracking::TrackingConfig>,
     /// Where to write the run's bag (its folder must exist): clouds, poses, the map and
-    /// cells once a second, tracker markers ([`crate::run_bag`]).
+    /// cells once a second, tracker markers ([`crate::commands::run_bag`]).
     pub bag: Option<&'a Path>,
 }
 
@@ -144,7 +144,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         bag,
     } = options;
     let geometry = geometry(loaded, config, margin);
-    crate::experiments::mapping::check_budget(&geometry, None)?;
+    crate::drive::mapping::check_budget(&geometry, None)?;
     let scans = scans(loaded)?;
     let dt = frame_period(&scans);
     let mut bag = match bag {
@@ -156,7 +156,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
                 .map(|s| (s.name.clone(), mount(s).cast::<f32>()))
                 .collect();
             let start = scans.first().map_or(0.0, |s| s.0);
-            Some(crate::run_bag::RunBag::for_sensors(
+            Some(crate::commands::run_bag::RunBag::for_sensors(
                 path, &sensors, start, dt,
             )?)
         }

@@ -7,7 +7,7 @@ use std::path::Path;
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
-use crate::experiments::mapping::{self, MappingSetup};
+use crate::drive::mapping::{self, MappingSetup};
 use crate::experiments::tracking::{self, TrackingConfig};
 use crate::output::{ExperimentReport, OutDir, Progress};
 use crate::{report, EvalError};
@@ -69,7 +69,7 @@ impl UserRun {
 
     /// Runs it into `out` (`<name>/` for the maps, `<name>_tracking/` for the tracker, the
     /// report at the top); `source` names the scenario in the report. With `bag`, the run's
-    /// ROS 2 bag goes to `bag/run.mcap` ([`crate::run_bag`]).
+    /// ROS 2 bag goes to `bag/run.mcap` ([`crate::commands::run_bag`]).
     pub fn run(
         &self,
         out: &Path,
@@ -88,7 +88,7 @@ impl UserRun {
                 })
             })?;
             let sim = dsgrid_sim::Simulator::new(scenario);
-            Some(crate::run_bag::RunBag::create(
+            Some(crate::commands::run_bag::RunBag::create(
                 &folder.join("run.mcap"),
                 &sim,
             )?)
