@@ -47,6 +47,39 @@ pub fn turn_lag(samples: &[Sample], window: (f64, f64), dt: f64) -> Option<f64> 
         .map(|(tau, _)| tau as f64 * dt)
 }
 
+/// Runs behind the lag claim: the experiment's own and `LAG_SEEDS − 1` more.
+pub const LAG_SEEDS: usize = 5;
+
+/// The turn lag of the last pedestrian in `LAG_SEEDS − 1` more runs, each with the
+/// scenario's and the tracker's seeds moved on by 1, 2, … (in parallel; each run is
+/// deterministic, so the list is too).
+fn other_seed_lags(
+    scenario: &Scenario,
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    g: dsgrid_fusion::GridGeometry,
+    frames: Option<usize>,
+    dt: f64,
+) -> Result<Vec<f64>, EvalError> {
+    use rayon::prelude::*;
+    Ok((1..LAG_SEEDS as u64)
+        .into_par_iter()
+        .map(|r| {
+            let mut s = scenario.clone();
+            s.seed = scenario.seed.wrapping_add(r);
+            let hbof = dsgrid_fusion::hbof::HbofParams {
+                seed: tc.hbof.seed.wrapping_add(r),
+                ..tc.hbof
+            };
+            let run = track(&s, pipeline, hbof, g, frames, &mut |_, _, _, _| {});
+            run.samples
+                .last()
+                .and_then(|m| turn_lag(m, TURN, dt))
+                .unwrap_or(f64::NAN)
+        })
+        .collect())
+}
+
 /// Thesis Fig. 4.8–4.10: three pedestrians.
 pub fn pedestrians(
     scenario: &Scenario,
@@ -275,16 +308,29 @@ pub fn pedestrians(
     let dt = scenario.frame_period();
     let lag = run.samples.last().and_then(|s| turn_lag(s, TURN, dt));
     if let (Some(lag), Some((a, b))) = (lag, turn.filter(|(a, b)| a.is_finite() && b.is_finite())) {
-        let effect = Effect::single(lag, dt);
+        // The lag is a whole number of frames near one frame: decided over LAG_SEEDS runs
+        // (this one and runs with the scenario's and the tracker's seeds moved on).
+        let mut lags = vec![lag];
+        lags.extend(other_seed_lags(scenario, &pipeline, tc, g, frames, dt)?);
+        out.csv(
+            "turn_lag.csv",
+            &["seed_offset", "lag_s"],
+            &lags
+                .iter()
+                .enumerate()
+                .map(|(r, l)| vec![r.to_string(), f(*l, 2)])
+                .collect::<Vec<_>>(),
+        )?;
+        let effect = Effect::over_seeds(&lags, dt);
         claims.push(Claim {
             claim: "quick direction changes are tracked with a lag".into(),
             figure: "Fig. 4.9".into(),
             measured: format!(
-                "around {}'s turn ({}–{} s) its velocity estimate is closest to the reference delayed by {} (one seed; margin one frame); RMS speed error {a:.2} m/s there, {b:.2} m/s elsewhere",
+                "around {}'s turn ({}–{} s) its velocity estimate is closest to the reference delayed by {}: the margin is one frame (pedestrians/turn_lag.csv); RMS speed error {a:.2} m/s there, {b:.2} m/s elsewhere in the first run",
                 names.last().map_or("", String::as_str),
                 TURN.0,
                 TURN.1,
-                effect.describe("s", 1),
+                effect.describe("s", 2),
             ),
             verdict: effect.verdict(),
         });
