@@ -74,6 +74,28 @@ pub fn run(
         crate::drive::mapping::margin::POSE_ERROR,
     );
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+    let (plain_config, ft_config) = model_configs(scenario, config, g.resolution)?;
+    let mut pipelines = [
+        Pipeline::new(&plain_config, g),
+        Pipeline::new(&ft_config, g),
+    ];
+    let truth = BandTruth::new(scenario, &sim, &plain_config, g, n);
+    let (scores, per_frame, last_points) =
+        score_frames(scenario, &sim, &mut pipelines, &truth, n, progress);
+    write_tables(out, &ft_config, &scores, &per_frame)?;
+    let far_range = write_figures(out, &sim, &scores, &pipelines, &last_points, truth.ego)?;
+    out.write("config.ron", &ft_config.to_ron())?;
+    out.write("scenario.ron", &scenario.to_ron())?;
+    Ok(report(out, scenario, n, &ft_config, &scores, far_range))
+}
+
+/// The plain and the fault-tolerant pipeline: both on cubic-filtered points, the second
+/// spreading each point with σ(r) from the scenario's pose error.
+fn model_configs(
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    resolution: f64,
+) -> Result<(PipelineConfig, PipelineConfig), EvalError> {
     let (sigma0, sigma_yaw) = pose_sigmas(scenario);
     let mut plain_config = *config;
     plain_config.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
@@ -81,42 +103,86 @@ pub fn run(
     let mut ft_config = plain_config;
     ft_config.use_fault_tolerant = true;
     // A pose without error still gets the smallest kernel the grid can resolve.
-    ft_config.fault_tolerant.sigma = sigma0.max(0.25 * g.resolution);
+    ft_config.fault_tolerant.sigma = sigma0.max(0.25 * resolution);
     ft_config.fault_tolerant.heading_sigma_deg = sigma_yaw;
     ft_config.validate("pose_error")?;
-    let mut pipelines = [
-        Pipeline::new(&plain_config, g),
-        Pipeline::new(&ft_config, g),
-    ];
-    let band = config.ground.band;
-    // Occupied: what a noise-free sensor with the exact pose sees occupied after the whole
-    // run (the thesis-style truth; the scene stands still, so it is one map). False: read
-    // OCC where that truth is not OCC and the scene geometry has no object.
-    let mut ideal = IdealFusion::new(scenario, &plain_config, g);
-    let mut visible = Vec::new();
-    for k in 0..n {
-        visible = ideal.step(k);
+    Ok((plain_config, ft_config))
+}
+
+/// What every cell is scored against: its truth state and its range band.
+struct BandTruth {
+    /// OCC where a noise-free sensor with the exact pose sees it, EMP where the scene has
+    /// no object, else unknown.
+    states: Vec<CellState>,
+    /// The band of every cell (None: outside all bands).
+    band: Vec<Option<usize>>,
+    /// The vehicle's position.
+    ego: nalgebra::Vector3<f64>,
+}
+
+impl BandTruth {
+    fn new(
+        scenario: &Scenario,
+        sim: &Simulator,
+        plain_config: &PipelineConfig,
+        g: dsgrid_fusion::GridGeometry,
+        n: usize,
+    ) -> BandTruth {
+        let band = plain_config.ground.band;
+        // Occupied: what a noise-free sensor with the exact pose sees occupied after the whole
+        // run (the thesis-style truth; the scene stands still, so it is one map). False: read
+        // OCC where that truth is not OCC and the scene geometry has no object.
+        let mut ideal = IdealFusion::new(scenario, plain_config, g);
+        let mut visible = Vec::new();
+        for k in 0..n {
+            visible = ideal.step(k);
+        }
+        let analytic = analytic_static(sim, &band, &g);
+        let truth: Vec<CellState> = visible
+            .iter()
+            .zip(&analytic)
+            .map(|(v, a)| match (v, a) {
+                (CellState::Occupied, _) => CellState::Occupied,
+                (_, CellState::Empty) => CellState::Empty,
+                _ => CellState::Unknown,
+            })
+            .collect();
+        let ego = sim.ego_pose(sim.frame_time(0)).translation.vector;
+        // Band of every cell (None: outside all bands).
+        let cell_band: Vec<Option<usize>> = (0..g.len())
+            .map(|i| {
+                let (ix, iy) = g.cell_of_index(i);
+                let (x, y) = g.center_of(ix, iy);
+                let r = (x - ego.x).hypot(y - ego.y);
+                BANDS.iter().position(|&(a, b)| r >= a && r < b)
+            })
+            .collect();
+        BandTruth {
+            states: truth,
+            band: cell_band,
+            ego,
+        }
     }
-    let analytic = analytic_static(&sim, &band, &g);
-    let truth: Vec<CellState> = visible
-        .iter()
-        .zip(&analytic)
-        .map(|(v, a)| match (v, a) {
-            (CellState::Occupied, _) => CellState::Occupied,
-            (_, CellState::Empty) => CellState::Empty,
-            _ => CellState::Unknown,
-        })
-        .collect();
-    let ego = sim.ego_pose(sim.frame_time(0)).translation.vector;
-    // Band of every cell (None: outside all bands).
-    let cell_band: Vec<Option<usize>> = (0..g.len())
-        .map(|i| {
-            let (ix, iy) = g.cell_of_index(i);
-            let (x, y) = g.center_of(ix, iy);
-            let r = (x - ego.x).hypot(y - ego.y);
-            BANDS.iter().position(|&(a, b)| r >= a && r < b)
-        })
-        .collect();
+}
+
+/// Per-frame rows of `per_frame.csv`.
+type Rows = Vec<Vec<String>>;
+
+/// Both pipelines over `n` frames, scored per frame in every band: the mean scores, the
+/// per-frame rows, and the last frame's points.
+fn score_frames(
+    scenario: &Scenario,
+    sim: &Simulator,
+    pipelines: &mut [Pipeline; 2],
+    truth: &BandTruth,
+    n: usize,
+    progress: Progress<'_>,
+) -> (
+    [[BandScore; BANDS.len()]; 2],
+    Rows,
+    Vec<nalgebra::Point3<f32>>,
+) {
+    let (truth, cell_band) = (&truth.states, &truth.band);
     let mut scores = [[BandScore::default(); BANDS.len()]; 2];
     for (i, b) in cell_band.iter().enumerate() {
         if let (Some(b), CellState::Occupied) = (b, truth[i]) {
@@ -130,7 +196,7 @@ pub fn run(
     for k in 0..n {
         let frame = sim.frame(k);
         let clouds = bridge::estimated_scans(&frame);
-        for p in &mut pipelines {
+        for p in pipelines.iter_mut() {
             for (points, origin) in &clouds {
                 p.add_scan(points, origin);
             }
@@ -140,7 +206,7 @@ pub fn run(
             let states = ds_states(p.grid());
             let mut occ = [0u64; BANDS.len()];
             let mut false_occ = [0u64; BANDS.len()];
-            for ((s, t), b) in states.iter().zip(&truth).zip(&cell_band) {
+            for ((s, t), b) in states.iter().zip(truth).zip(cell_band) {
                 if let (Some(b), CellState::Occupied) = (b, s) {
                     match t {
                         CellState::Occupied => occ[*b] += 1,
@@ -168,6 +234,16 @@ pub fn run(
         }
         progress(&scenario.name, k as u64 + 1, n as u64);
     }
+    (scores, per_frame, last_points)
+}
+
+/// `per_frame.csv` and `bands.csv`.
+fn write_tables(
+    out: &OutDir,
+    ft_config: &PipelineConfig,
+    scores: &[[BandScore; BANDS.len()]; 2],
+    per_frame: &[Vec<String>],
+) -> Result<(), EvalError> {
     out.csv(
         "per_frame.csv",
         &[
@@ -179,7 +255,7 @@ pub fn run(
             "occ_occ_cells",
             "false_obstacle_cells",
         ],
-        &per_frame,
+        per_frame,
     )?;
     let mut rows = Vec::new();
     for (m, name) in MODELS.iter().enumerate() {
@@ -211,6 +287,19 @@ pub fn run(
         ],
         &rows,
     )?;
+    Ok(())
+}
+
+/// The band figure and the two close-up maps; returns the distance of the farthest object
+/// (the maps' centre).
+fn write_figures(
+    out: &OutDir,
+    sim: &Simulator,
+    scores: &[[BandScore; BANDS.len()]; 2],
+    pipelines: &[Pipeline; 2],
+    last_points: &[nalgebra::Point3<f32>],
+    ego: nalgebra::Vector3<f64>,
+) -> Result<f64, EvalError> {
     let centres: Vec<f64> = BANDS.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
     let series = |q: &dyn Fn(&BandScore) -> f64| -> Vec<Series> {
         MODELS
@@ -267,11 +356,23 @@ pub fn run(
         scale: 6,
     };
     for (m, name) in MODELS.iter().enumerate() {
-        let img = render::render(pipelines[m].grid(), &last_points, &view);
+        let img = render::render(pipelines[m].grid(), last_points, &view);
         render::write_png(&out.path(&format!("map_{name}.png")), &img)?;
     }
-    out.write("config.ron", &ft_config.to_ron())?;
-    out.write("scenario.ron", &scenario.to_ron())?;
+    Ok(far_range)
+}
+
+/// The report entry: captions, headline numbers and the claim from the scores.
+fn report(
+    out: &OutDir,
+    scenario: &Scenario,
+    n: usize,
+    ft_config: &PipelineConfig,
+    scores: &[[BandScore; BANDS.len()]; 2],
+    far_range: f64,
+) -> ExperimentReport {
+    let (sigma0, sigma_yaw) = pose_sigmas(scenario);
+    let centres: Vec<f64> = BANDS.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
     let band_text = |b: usize| {
         format!(
             "{}–{} m: {:.0} % / {:.0} % found, {:.0} / {:.0} false cells",
@@ -306,7 +407,7 @@ pub fn run(
             ));
         }
     }
-    Ok(ExperimentReport {
+    ExperimentReport {
         id: out.id.clone(),
         title: "Fault-tolerant model against a heading error (2-D)".into(),
         figures: vec![
@@ -335,8 +436,8 @@ pub fn run(
             "Scene: {} ({} frames). Occupied truth: what a noise-free sensor with the exact pose sees occupied; false obstacles: OCC where that truth is not and no object stands. Bands by distance from the vehicle.",
             scenario.name, n
         )],
-        claims: claims(&scores),
-    })
+        claims: claims(scores),
+    }
 }
 
 /// The smallest gain in the share of truly occupied cells found that counts: 2 points.
