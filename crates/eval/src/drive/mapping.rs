@@ -231,6 +231,100 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
     g
 }
 
+/// The five maps of a run (DS with α_MD mean and per point, Z-difference, log-odds,
+/// OctoMap), fed the same scans.
+struct Maps {
+    ds_mean: Pipeline,
+    ds_pp: Pipeline,
+    log_odds: LogOddsGrid,
+    octomap: OctoMapGrid,
+    zdiff: ZDiffDetector,
+    cubic: CubicFilter,
+    band: dsgrid_fusion::ground::Band,
+    labels: Vec<dsgrid_fusion::ground::Label>,
+    g: GridGeometry,
+}
+
+impl Maps {
+    /// The maps of `config` (its ground separation the cubic filter) on `g`.
+    fn new(config: &PipelineConfig, g: GridGeometry) -> Maps {
+        let mut per_point = *config;
+        per_point.sensor_model.alpha_md = AlphaMdMode::PerPoint;
+        Maps {
+            ds_mean: Pipeline::new(config, g),
+            ds_pp: Pipeline::new(&per_point, g),
+            log_odds: LogOddsGrid::new(g, config.log_odds),
+            octomap: OctoMapGrid::new(g, &config.ground.band, &config.log_odds),
+            zdiff: ZDiffDetector {
+                params: config.zdiff_detector,
+                band: config.ground.band,
+            },
+            cubic: CubicFilter {
+                band: config.ground.band,
+            },
+            band: config.ground.band,
+            labels: Vec::new(),
+            g,
+        }
+    }
+
+    /// One frame's scans into every map (and the ablation's); the five maps' cell states
+    /// after it, in [`ALGORITHMS`] order.
+    fn add_frame(
+        &mut self,
+        clouds: &[bridge::WorldScan],
+        mut ablation: Option<&mut crate::drive::ablation::Ablation>,
+    ) -> [Vec<CellState>; ALGORITHM_COUNT] {
+        let (g, band) = (self.g, self.band);
+        for (points, origin) in clouds {
+            self.ds_mean.add_scan(points, origin);
+            self.ds_pp.add_scan(points, origin);
+            self.cubic.separate(points, &mut self.labels);
+            let scan = dsgrid_fusion::sensor_model::ScanInput {
+                points,
+                labels: &self.labels,
+                origins: origin,
+                ground_z: band.ground_z,
+            };
+            self.log_odds.update(&scan);
+            self.octomap.update(&scan);
+            if let Some(a) = ablation.as_deref_mut() {
+                a.add_scan(points, origin, &self.labels, band.ground_z);
+            }
+        }
+        if let Some(a) = ablation {
+            a.end_cycle();
+        }
+        self.ds_mean.end_cycle();
+        self.ds_pp.end_cycle();
+        self.log_odds.end_cycle();
+        let refs: Vec<&[nalgebra::Point3<f32>]> = clouds.iter().map(|c| c.0.as_slice()).collect();
+        let mut zd = vec![CellState::Empty; g.len()];
+        for i in self.zdiff.detect(&refs, &g) {
+            zd[i as usize] = CellState::Occupied;
+        }
+        let lo: Vec<CellState> = (0..g.len()).map(|i| self.log_odds.state(i)).collect();
+        let om: Vec<CellState> = (0..g.len()).map(|i| self.octomap.state(i)).collect();
+        [
+            ds_states(self.ds_mean.grid()),
+            ds_states(self.ds_pp.grid()),
+            zd,
+            lo,
+            om,
+        ]
+    }
+
+    /// The five maps as nav_msgs values (Z-difference from its `states`).
+    fn values(&self, states: &[Vec<CellState>; ALGORITHM_COUNT]) -> [Vec<i8>; ALGORITHM_COUNT] {
+        occupancy_values(
+            [self.ds_mean.grid(), self.ds_pp.grid()],
+            &states[2],
+            &self.log_odds,
+            &self.octomap,
+        )
+    }
+}
+
 /// Runs the comparison and writes its folder: `confusion.csv`, `summary.csv`, the four
 /// panels of Fig. 4.3 per truth, map renderings, `config.ron`, `scenario.ron`.
 /// With `bag`, every frame and, once per [`crate::commands::run_bag::MAP_PERIOD_S`], every
@@ -249,19 +343,7 @@ pub fn run(
         .map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let mut config = setup.config;
     config.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
-    let mut per_point = config;
-    per_point.sensor_model.alpha_md = AlphaMdMode::PerPoint;
-    let mut ds_mean = Pipeline::new(&config, g);
-    let mut ds_pp = Pipeline::new(&per_point, g);
-    let mut log_odds = LogOddsGrid::new(g, config.log_odds);
-    let mut octomap = OctoMapGrid::new(g, &config.ground.band, &config.log_odds);
-    let zdiff = ZDiffDetector {
-        params: config.zdiff_detector,
-        band: config.ground.band,
-    };
-    let cubic = CubicFilter {
-        band: config.ground.band,
-    };
+    let mut maps = Maps::new(&config, g);
     let band = config.ground.band;
     let mut ideal = IdealFusion::new(&setup.scenario, &config, g);
     let static_truth = analytic_static(&sim, &band, &g);
@@ -270,7 +352,6 @@ pub fn run(
         confusion: Vec::new(),
         cell_area: g.cell_area(),
     };
-    let mut labels = Vec::new();
     let mut gif = Vec::new();
     let mut ablation = setup
         .ablation
@@ -290,106 +371,32 @@ pub fn run(
             _ => crate::poses::scans_with_pose(&frame, &pose),
         };
         let clouds = bridge::self_filtered(placed, &config.self_filter);
-        for (points, origin) in &clouds {
-            ds_mean.add_scan(points, origin);
-            ds_pp.add_scan(points, origin);
-            cubic.separate(points, &mut labels);
-            let scan = dsgrid_fusion::sensor_model::ScanInput {
-                points,
-                labels: &labels,
-                origins: origin,
-                ground_z: band.ground_z,
-            };
-            log_odds.update(&scan);
-            octomap.update(&scan);
-            if let Some(a) = ablation.as_mut() {
-                a.add_scan(points, origin, &labels, band.ground_z);
-            }
-        }
-        if let Some(a) = ablation.as_mut() {
-            a.end_cycle();
-        }
-        ds_mean.end_cycle();
-        ds_pp.end_cycle();
-        log_odds.end_cycle();
-        let refs: Vec<&[nalgebra::Point3<f32>]> = clouds.iter().map(|c| c.0.as_slice()).collect();
-        let mut zd = vec![CellState::Empty; g.len()];
-        for i in zdiff.detect(&refs, &g) {
-            zd[i as usize] = CellState::Occupied;
-        }
-        let lo: Vec<CellState> = (0..g.len()).map(|i| log_odds.state(i)).collect();
-        let om: Vec<CellState> = (0..g.len()).map(|i| octomap.state(i)).collect();
-        let states = [
-            ds_states(ds_mean.grid()),
-            ds_states(ds_pp.grid()),
-            zd,
-            lo,
-            om,
-        ];
+        let states = maps.add_frame(&clouds, ablation.as_mut());
         let truths = [
             ideal.step(k),
             analytic(&sim, &static_truth, &band, &g, frame.time),
         ];
-        let mut row = [[Confusion::default(); ALGORITHM_COUNT]; 2];
-        for (t, truth) in truths.iter().enumerate() {
-            for (a, s) in states.iter().enumerate() {
-                row[t][a] = Confusion::of(truth, s);
-            }
-        }
+        result.times.push(frame.time);
+        result.confusion.push(confusion(&truths, &states));
         if let Some(a) = ablation.as_mut() {
             let shared = crate::drive::ablation::Shared {
-                ds: ds_mean.grid(),
+                ds: maps.ds_mean.grid(),
                 ds_states: &states[0],
                 log_odds: &states[3],
                 octomap: &states[4],
             };
             a.score(&shared, &truths[1], frame.time);
         }
-        result.times.push(frame.time);
-        result.confusion.push(row);
-        let last = k + 1 == n;
-        let bag_maps = bag.as_deref_mut().is_some_and(|b| b.map_due(k, n));
-        if bag_maps || (last && setup.export_maps) {
-            let values = occupancy_values(
-                [ds_mean.grid(), ds_pp.grid()],
-                &states[2],
-                &log_odds,
-                &octomap,
-            );
-            if let Some(bag) = bag.as_deref_mut().filter(|_| bag_maps) {
-                for (algo, v) in ALGORITHMS.iter().zip(&values) {
-                    bag.map(algo, frame.time, &g, v)?;
-                }
-                bag.cells(frame.time, ds_mean.grid())?;
-            }
-            if last && setup.export_maps {
-                export_maps(out, &g, &values, [ds_mean.grid(), ds_pp.grid()])?;
-            }
-        }
-        if let Some(bag) = bag.as_deref_mut() {
-            bag.frame(&frame)?;
-        }
-        let ego = frame.ego_true.translation.vector;
-        let all_points: Vec<_> = clouds.iter().flat_map(|c| c.0.iter().copied()).collect();
-        if setup.render_frames.contains(&k) {
-            let view = View {
-                center_x: f64::from(ego.x) + 10.0,
-                center_y: f64::from(ego.y),
-                size_m: 50.0,
-                scale: 2,
-            };
-            let img = render::render(ds_mean.grid(), &all_points, &view);
-            render::write_png(&out.path(&format!("map_{k:04}.png")), &img)?;
-        }
-        if setup.gif_every > 0 && k % setup.gif_every == 0 {
-            let view = View {
-                center_x: f64::from(ego.x) + 10.0,
-                center_y: f64::from(ego.y),
-                size_m: 40.0,
-                scale: 1,
-            };
-            gif.push(render::render(ds_mean.grid(), &all_points, &view));
-        }
+        export_frame(
+            setup,
+            out,
+            &maps,
+            &states,
+            bag.as_deref_mut(),
+            &frame,
+            (k, n),
+        )?;
+        render_frame(setup, out, &maps, &clouds, &frame, k, &mut gif)?;
         progress(&setup.scenario.name, k as u64 + 1, n as u64);
     }
     if !gif.is_empty() {
@@ -414,6 +421,86 @@ pub fn run(
         f((pose_sse / n.max(1) as f64).sqrt(), 3),
     ));
     Ok((report, result))
+}
+
+/// One frame's confusion counts: per truth and algorithm.
+fn confusion(
+    truths: &[Vec<CellState>; 2],
+    states: &[Vec<CellState>; ALGORITHM_COUNT],
+) -> [[Confusion; ALGORITHM_COUNT]; 2] {
+    let mut row = [[Confusion::default(); ALGORITHM_COUNT]; 2];
+    for (t, truth) in truths.iter().enumerate() {
+        for (a, s) in states.iter().enumerate() {
+            row[t][a] = Confusion::of(truth, s);
+        }
+    }
+    row
+}
+
+/// Frame `k` of `n` into the bag (its maps when due), and the maps' files after the last.
+fn export_frame(
+    setup: &MappingSetup,
+    out: &OutDir,
+    maps: &Maps,
+    states: &[Vec<CellState>; ALGORITHM_COUNT],
+    mut bag: Option<&mut crate::commands::run_bag::RunBag>,
+    frame: &dsgrid_sim::Frame,
+    (k, n): (usize, usize),
+) -> Result<(), EvalError> {
+    let g = maps.g;
+    let last = k + 1 == n;
+    let bag_maps = bag.as_deref_mut().is_some_and(|b| b.map_due(k, n));
+    if bag_maps || (last && setup.export_maps) {
+        let values = maps.values(states);
+        if let Some(bag) = bag.as_deref_mut().filter(|_| bag_maps) {
+            for (algo, v) in ALGORITHMS.iter().zip(&values) {
+                bag.map(algo, frame.time, &g, v)?;
+            }
+            bag.cells(frame.time, maps.ds_mean.grid())?;
+        }
+        if last && setup.export_maps {
+            export_maps(out, &g, &values, [maps.ds_mean.grid(), maps.ds_pp.grid()])?;
+        }
+    }
+    if let Some(bag) = bag {
+        bag.frame(frame)?;
+    }
+    Ok(())
+}
+
+/// The DS map rendered at the setup's render frames, and every `gif_every`-th frame into
+/// the animation.
+fn render_frame(
+    setup: &MappingSetup,
+    out: &OutDir,
+    maps: &Maps,
+    clouds: &[bridge::WorldScan],
+    frame: &dsgrid_sim::Frame,
+    k: usize,
+    gif: &mut Vec<render::Image>,
+) -> Result<(), EvalError> {
+    let ego = frame.ego_true.translation.vector;
+    let all_points: Vec<_> = clouds.iter().flat_map(|c| c.0.iter().copied()).collect();
+    if setup.render_frames.contains(&k) {
+        let view = View {
+            center_x: f64::from(ego.x) + 10.0,
+            center_y: f64::from(ego.y),
+            size_m: 50.0,
+            scale: 2,
+        };
+        let img = render::render(maps.ds_mean.grid(), &all_points, &view);
+        render::write_png(&out.path(&format!("map_{k:04}.png")), &img)?;
+    }
+    if setup.gif_every > 0 && k % setup.gif_every == 0 {
+        let view = View {
+            center_x: f64::from(ego.x) + 10.0,
+            center_y: f64::from(ego.y),
+            size_m: 40.0,
+            scale: 1,
+        };
+        gif.push(render::render(maps.ds_mean.grid(), &all_points, &view));
+    }
+    Ok(())
 }
 
 fn write_tables(r: &MappingResult, out: &OutDir) -> Result<(), EvalError> {
