@@ -82,8 +82,31 @@ pub fn run(
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
+    let trials = monte_carlo(scenario, runs, progress);
+    write_trials(out, &trials)?;
+    let errors = Errors::of(&trials);
+    write_cdf(out, &errors, runs)?;
+    let bundled =
+        crate::commands::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
+    let map = MapComparison::run(&bundled, urban, config, map_seconds)?;
+    map.write(out)?;
+    out.write("mounts.ron", &bundled.mounts_ron())?;
+    out.write("scenario.ron", &scenario.to_ron())?;
+    Ok(report(
+        out,
+        &trials,
+        &errors,
+        &bundled,
+        &map,
+        (runs, map_seconds),
+    ))
+}
+
+/// `runs` calibrations of rigs drawn around `scenario`'s (in parallel, each from its own
+/// random stream).
+fn monte_carlo(scenario: &Scenario, runs: usize, progress: Progress<'_>) -> Vec<Trial> {
     let done = std::sync::atomic::AtomicU64::new(0);
-    let trials: Vec<Trial> = (0..runs)
+    (0..runs)
         .into_par_iter()
         .map(|k| {
             let s = perturbed(scenario, k);
@@ -115,7 +138,11 @@ pub fn run(
             progress("calibration", n, runs as u64);
             trial
         })
-        .collect();
+        .collect()
+}
+
+/// `trials.csv`: one row per run.
+fn write_trials(out: &OutDir, trials: &[Trial]) -> Result<(), EvalError> {
     let rows: Vec<Vec<String>> = trials
         .iter()
         .enumerate()
@@ -141,23 +168,46 @@ pub fn run(
             "failure",
         ],
         &rows,
-    )?;
-    let sorted = |get: &dyn Fn(&Trial) -> Option<f64>| {
-        let mut v: Vec<f64> = trials.iter().filter_map(get).collect();
-        v.sort_by(f64::total_cmp);
-        v
-    };
-    let rot = sorted(&|t| t.rotation_deg);
-    let tr = sorted(&|t| t.translation_cm);
-    let rrot = sorted(&|t| t.refined.map(|r| r.0));
-    let rtr = sorted(&|t| t.refined.map(|r| r.1));
-    let quantile = |v: &[f64], q: f64| -> f64 {
-        if v.is_empty() {
-            f64::NAN
-        } else {
-            v[((v.len() - 1) as f64 * q).round() as usize]
+    )
+}
+
+/// The sorted errors of the runs that succeeded: plane method and refined, rotation (°)
+/// and translation (cm).
+struct Errors {
+    rot: Vec<f64>,
+    tr: Vec<f64>,
+    rrot: Vec<f64>,
+    rtr: Vec<f64>,
+}
+
+impl Errors {
+    fn of(trials: &[Trial]) -> Errors {
+        let sorted = |get: &dyn Fn(&Trial) -> Option<f64>| {
+            let mut v: Vec<f64> = trials.iter().filter_map(get).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        Errors {
+            rot: sorted(&|t| t.rotation_deg),
+            tr: sorted(&|t| t.translation_cm),
+            rrot: sorted(&|t| t.refined.map(|r| r.0)),
+            rtr: sorted(&|t| t.refined.map(|r| r.1)),
         }
-    };
+    }
+}
+
+/// The `q`-quantile of sorted `v` (nearest rank; NaN for none).
+fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[((v.len() - 1) as f64 * q).round() as usize]
+    }
+}
+
+/// The CDF figure of both methods' errors.
+fn write_cdf(out: &OutDir, e: &Errors, runs: usize) -> Result<(), EvalError> {
+    let (rot, tr, rrot, rtr) = (&e.rot, &e.tr, &e.rrot, &e.rtr);
     let cdf = |v: &[f64]| -> Vec<(f64, f64)> {
         v.iter()
             .enumerate()
@@ -172,12 +222,12 @@ pub fn run(
             series: vec![
                 Series {
                     label: "planes (App. B)".into(),
-                    points: cdf(&rot),
+                    points: cdf(rot),
                     color: PALETTE[0],
                 },
                 Series {
                     label: "planes + ICP".into(),
-                    points: cdf(&rrot),
+                    points: cdf(rrot),
                     color: PALETTE[1],
                 },
             ],
@@ -190,99 +240,148 @@ pub fn run(
             series: vec![
                 Series {
                     label: "planes (App. B)".into(),
-                    points: cdf(&tr),
+                    points: cdf(tr),
                     color: PALETTE[0],
                 },
                 Series {
                     label: "planes + ICP".into(),
-                    points: cdf(&rtr),
+                    points: cdf(rtr),
                     color: PALETTE[1],
                 },
             ],
             ..Default::default()
         },
     ];
-    write_panels(&out.stem("cdf"), &charts, 2, (560, 400))?;
-    let failures = trials.iter().filter(|t| t.failure.is_some()).count();
+    write_panels(&out.stem("cdf"), &charts, 2, (560, 400))
+}
 
-    // The map with the bundled rig's calibrated mounts against the true ones.
-    let bundled =
-        crate::commands::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
-    let truth_mounts = bundled.stated;
-    let frame = dsgrid_align::calibration::vehicle_frame(&truth_mounts);
-    let estimated = bundled.calibration.mounts.map(|m| frame * m);
-    let mut urban = urban.clone();
-    urban.duration = urban.duration.min(map_seconds);
-    let sim = Simulator::new(&urban);
-    let g = crate::drive::mapping::scene_geometry(
-        &sim,
-        config.grid.resolution,
-        crate::drive::mapping::margin::URBAN_STATIC,
-    );
-    crate::drive::mapping::check_budget(&g, Some(&config.ground.band))?;
-    let mut cubic = *config;
-    cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
-    let mut maps = [Pipeline::new(&cubic, g), Pipeline::new(&cubic, g)];
-    let urban_mounts: Vec<Isometry3<f64>> = urban
-        .sensors
-        .iter()
-        .map(|s| dsgrid_sim::simulator::mount_of(s).cast::<f64>())
-        .collect();
-    // The calibrated mounts as offsets from the calibration rig's true ones, applied to
-    // urban_static's rig (the same bundled rig).
-    let offsets: Vec<Isometry3<f64>> = (0..2)
-        .map(|i| truth_mounts[i].inverse() * estimated[i])
-        .collect();
-    for k in 0..sim.frame_count() {
-        let fr = sim.frame(k);
-        let ego = fr.ego_estimated.cast::<f64>();
-        for (i, scan) in fr.scans.iter().enumerate() {
-            for (m, mount) in maps
-                .iter_mut()
-                .zip([urban_mounts[i], urban_mounts[i] * offsets[i]])
-            {
-                let pose = (ego * mount).cast::<f32>();
-                let world: Vec<Point3<f32>> =
-                    scan.points_in_sensor.iter().map(|p| pose * p).collect();
-                m.add_scan(&world, &[Point3::from(pose.translation.vector)]);
+/// 10 s of urban_static mapped with the bundled rig's calibrated mounts and with the true
+/// ones.
+struct MapComparison {
+    occ_true: usize,
+    occ_est: usize,
+    both: usize,
+    false_true: usize,
+    false_est: usize,
+    jaccard: f64,
+}
+
+impl MapComparison {
+    fn run(
+        bundled: &crate::commands::calibrate::CalibrationRun,
+        urban: &Scenario,
+        config: &PipelineConfig,
+        map_seconds: f64,
+    ) -> Result<MapComparison, EvalError> {
+        let truth_mounts = bundled.stated;
+        let frame = dsgrid_align::calibration::vehicle_frame(&truth_mounts);
+        let estimated = bundled.calibration.mounts.map(|m| frame * m);
+        let mut urban = urban.clone();
+        urban.duration = urban.duration.min(map_seconds);
+        let sim = Simulator::new(&urban);
+        let g = crate::drive::mapping::scene_geometry(
+            &sim,
+            config.grid.resolution,
+            crate::drive::mapping::margin::URBAN_STATIC,
+        );
+        crate::drive::mapping::check_budget(&g, Some(&config.ground.band))?;
+        let mut cubic = *config;
+        cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
+        let mut maps = [Pipeline::new(&cubic, g), Pipeline::new(&cubic, g)];
+        let urban_mounts: Vec<Isometry3<f64>> = urban
+            .sensors
+            .iter()
+            .map(|s| dsgrid_sim::simulator::mount_of(s).cast::<f64>())
+            .collect();
+        // The calibrated mounts as offsets from the calibration rig's true ones, applied to
+        // urban_static's rig (the same bundled rig).
+        let offsets: Vec<Isometry3<f64>> = (0..2)
+            .map(|i| truth_mounts[i].inverse() * estimated[i])
+            .collect();
+        for k in 0..sim.frame_count() {
+            let fr = sim.frame(k);
+            let ego = fr.ego_estimated.cast::<f64>();
+            for (i, scan) in fr.scans.iter().enumerate() {
+                for (m, mount) in maps
+                    .iter_mut()
+                    .zip([urban_mounts[i], urban_mounts[i] * offsets[i]])
+                {
+                    let pose = (ego * mount).cast::<f32>();
+                    let world: Vec<Point3<f32>> =
+                        scan.points_in_sensor.iter().map(|p| pose * p).collect();
+                    m.add_scan(&world, &[Point3::from(pose.translation.vector)]);
+                }
+            }
+            for m in &mut maps {
+                m.end_cycle();
             }
         }
-        for m in &mut maps {
-            m.end_cycle();
-        }
+        let band = config.ground.band;
+        let analytic = crate::truth::analytic_static(&sim, &band, &g);
+        let states = [ds_states(maps[0].grid()), ds_states(maps[1].grid())];
+        let occupied = |s: &[CellState]| s.iter().filter(|c| **c == CellState::Occupied).count();
+        let both = states[0]
+            .iter()
+            .zip(&states[1])
+            .filter(|(a, b)| **a == CellState::Occupied && **b == CellState::Occupied)
+            .count();
+        let false_obstacles = |s: &[CellState]| {
+            s.iter()
+                .zip(&analytic)
+                .filter(|(c, t)| **c == CellState::Occupied && **t == CellState::Empty)
+                .count()
+        };
+        let (occ_true, occ_est) = (occupied(&states[0]), occupied(&states[1]));
+        let jaccard = both as f64 / (occ_true + occ_est - both).max(1) as f64;
+        let (false_true, false_est) = (false_obstacles(&states[0]), false_obstacles(&states[1]));
+        Ok(MapComparison {
+            occ_true,
+            occ_est,
+            both,
+            false_true,
+            false_est,
+            jaccard,
+        })
     }
-    let band = config.ground.band;
-    let analytic = crate::truth::analytic_static(&sim, &band, &g);
-    let states = [ds_states(maps[0].grid()), ds_states(maps[1].grid())];
-    let occupied = |s: &[CellState]| s.iter().filter(|c| **c == CellState::Occupied).count();
-    let both = states[0]
-        .iter()
-        .zip(&states[1])
-        .filter(|(a, b)| **a == CellState::Occupied && **b == CellState::Occupied)
-        .count();
-    let false_obstacles = |s: &[CellState]| {
-        s.iter()
-            .zip(&analytic)
-            .filter(|(c, t)| **c == CellState::Occupied && **t == CellState::Empty)
-            .count()
-    };
-    let (occ_true, occ_est) = (occupied(&states[0]), occupied(&states[1]));
-    let jaccard = both as f64 / (occ_true + occ_est - both).max(1) as f64;
-    let (false_true, false_est) = (false_obstacles(&states[0]), false_obstacles(&states[1]));
-    out.csv(
-        "map.csv",
-        &["mounts", "occupied_cells", "false_obstacle_cells"],
-        &[
-            vec!["true".into(), occ_true.to_string(), false_true.to_string()],
-            vec![
-                "calibrated".into(),
-                occ_est.to_string(),
-                false_est.to_string(),
+
+    /// `map.csv`.
+    fn write(&self, out: &OutDir) -> Result<(), EvalError> {
+        let (occ_true, occ_est, false_true, false_est) =
+            (self.occ_true, self.occ_est, self.false_true, self.false_est);
+        out.csv(
+            "map.csv",
+            &["mounts", "occupied_cells", "false_obstacle_cells"],
+            &[
+                vec!["true".into(), occ_true.to_string(), false_true.to_string()],
+                vec![
+                    "calibrated".into(),
+                    occ_est.to_string(),
+                    false_est.to_string(),
+                ],
             ],
-        ],
-    )?;
-    out.write("mounts.ron", &bundled.mounts_ron())?;
-    out.write("scenario.ron", &scenario.to_ron())?;
+        )
+    }
+}
+
+/// The report entry: headline numbers, the CDF caption and the notes from the run.
+fn report(
+    out: &OutDir,
+    trials: &[Trial],
+    e: &Errors,
+    bundled: &crate::commands::calibrate::CalibrationRun,
+    map: &MapComparison,
+    (runs, map_seconds): (usize, f64),
+) -> ExperimentReport {
+    let (rot, tr, rrot, rtr) = (&e.rot, &e.tr, &e.rrot, &e.rtr);
+    let failures = trials.iter().filter(|t| t.failure.is_some()).count();
+    let MapComparison {
+        occ_true,
+        occ_est,
+        both,
+        false_true,
+        false_est,
+        jaccard,
+    } = *map;
     let (brot, btr) = bundled.relative_error();
     let tilt = bundled.ground_errors().map(|(up, _)| up);
     let headline = vec![
@@ -290,34 +389,34 @@ pub fn run(
         ("failed calibrations".to_string(), failures.to_string()),
         (
             "rotation error, median, °".to_string(),
-            f(quantile(&rot, 0.5), 3),
+            f(quantile(rot, 0.5), 3),
         ),
         (
             "rotation error, 95th percentile, °".to_string(),
-            f(quantile(&rot, 0.95), 3),
+            f(quantile(rot, 0.95), 3),
         ),
         (
             "translation error, median, cm".to_string(),
-            f(quantile(&tr, 0.5), 2),
+            f(quantile(tr, 0.5), 2),
         ),
         (
             "translation error, 95th percentile, cm".to_string(),
-            f(quantile(&tr, 0.95), 2),
+            f(quantile(tr, 0.95), 2),
         ),
         (
             "planes + ICP: rotation error, median / 95th percentile, °".to_string(),
             format!(
                 "{} / {}",
-                f(quantile(&rrot, 0.5), 3),
-                f(quantile(&rrot, 0.95), 3)
+                f(quantile(rrot, 0.5), 3),
+                f(quantile(rrot, 0.95), 3)
             ),
         ),
         (
             "planes + ICP: translation error, median / 95th percentile, cm".to_string(),
             format!(
                 "{} / {}",
-                f(quantile(&rtr, 0.5), 2),
-                f(quantile(&rtr, 0.95), 2)
+                f(quantile(rtr, 0.5), 2),
+                f(quantile(rtr, 0.95), 2)
             ),
         ),
         ("bundled rig: rotation error, °".to_string(), f(brot, 3)),
@@ -343,22 +442,22 @@ pub fn run(
         SPREAD.0,
         SPREAD.1,
         SPREAD.2 * 100.0,
-        f(quantile(&rot, 0.5), 3),
-        f(quantile(&tr, 0.5), 2),
-        f(quantile(&rot, 0.95), 3),
-        f(quantile(&tr, 0.95), 2),
-        f(quantile(&rrot, 0.5), 3),
-        f(quantile(&rtr, 0.5), 2),
+        f(quantile(rot, 0.5), 3),
+        f(quantile(tr, 0.5), 2),
+        f(quantile(rot, 0.95), 3),
+        f(quantile(tr, 0.95), 2),
+        f(quantile(rrot, 0.5), 3),
+        f(quantile(rtr, 0.5), 2),
     );
-    Ok(ExperimentReport {
+    ExperimentReport {
         id: out.id.clone(),
         title: "Two-LiDAR calibration from a ground plane and a wall (App. B)".into(),
         figures: vec![out.figure("cdf", "App. B", &caption)],
         headline,
         notes: vec![
             refinement_note(
-                [quantile(&rrot, 0.5), quantile(&rtr, 0.5)],
-                [quantile(&rot, 0.5), quantile(&tr, 0.5)],
+                [quantile(rrot, 0.5), quantile(rtr, 0.5)],
+                [quantile(rot, 0.5), quantile(tr, 0.5)],
             ),
             format!(
                 "The bundled rig's calibrated mounts map {map_seconds:.0} s of urban_static to {occ_est} occupied cells against {occ_true} with the true mounts, {both} of them in both maps; false obstacles {false_est} against {false_true}. The calibrated vehicle frame is placed at the true rig's: the method cannot observe where base_link lies relative to the sensors. Its sensors' roll/pitch over the ground is off by {} ° and {} ° against base_link: the planes give the attitude over the mean ground in view, while the vehicle stands tilted on its wheels over the scene's relief.",
@@ -367,7 +466,7 @@ pub fn run(
             ),
         ],
         claims: Vec::new(),
-    })
+    }
 }
 
 /// The note on the ICP refinement, its verdict read from the medians (rotation °,
