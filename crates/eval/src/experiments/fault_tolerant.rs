@@ -23,7 +23,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::output::{f, Claim, ExperimentReport, OutDir};
-use crate::plot::{write_panels, HeatMap, LineChart, Series, PALETTE};
+use crate::plot::{write_panels, HeatMap, LineChart, OffScale, Series, PALETTE};
 use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
 
@@ -206,8 +206,21 @@ pub fn run(
     frames: usize,
     out: &OutDir,
 ) -> Result<ExperimentReport, EvalError> {
+    let (summaries, figure_runs) = sweep(config, frames);
+    write_maps(out, &figure_runs, frames)?;
+    write_summary(out, &summaries)?;
+    write_sweep(out, &summaries, frames)?;
+    out.write("config.ron", &config.to_ron())?;
+    Ok(report(out, config, &summaries))
+}
+
+/// The two models.
+const NAMES: [&str; 2] = ["plain", "fault_tolerant"];
+
+/// Both models at every σ of [`SIGMAS`]: the summaries, and the runs at [`SIGMA`] (the
+/// figure's).
+fn sweep(config: &PipelineConfig, frames: usize) -> (Vec<(f64, [Summary; 2])>, Vec<Run>) {
     let beta = config.decay.beta;
-    let names = ["plain", "fault_tolerant"];
     let mut summaries = Vec::new();
     let mut figure_runs = Vec::new();
     for sigma in SIGMAS {
@@ -221,6 +234,13 @@ pub fn run(
             figure_runs = runs.into_iter().collect();
         }
     }
+    (summaries, figure_runs)
+}
+
+/// Per model at σ = [`SIGMA`]: m(O) over (frame, x) as CSV, and the figure of it and of the
+/// OCC cells.
+fn write_maps(out: &OutDir, figure_runs: &[Run], frames: usize) -> Result<(), EvalError> {
+    let names = NAMES;
     let mut maps = Vec::new();
     for (run, name) in figure_runs.iter().zip(names) {
         let rows: Vec<Vec<String>> = run
@@ -274,9 +294,14 @@ pub fn run(
             value_range: (0.0, 1.0),
         });
     }
-    write_panels(&out.stem("fault_tolerant"), &maps, 2, (560, 420))?;
+    write_panels(&out.stem("fault_tolerant"), &maps, 2, (560, 420))
+}
+
+/// `summary.csv`: per σ and model.
+fn write_summary(out: &OutDir, summaries: &[(f64, [Summary; 2])]) -> Result<(), EvalError> {
+    let names = NAMES;
     let mut rows = Vec::new();
-    for (sigma, s) in &summaries {
+    for (sigma, s) in summaries {
         for (m, name) in s.iter().zip(names) {
             rows.push(vec![
                 f(*sigma, 2),
@@ -301,53 +326,91 @@ pub fn run(
             "final_m_occ_true_cell",
         ],
         &rows,
-    )?;
-    // The sweep figure: settled frame (frames never settled drawn at the run's length),
-    // OCC width and false cells against σ.
-    let series = |q: &dyn Fn(&Summary) -> f64| -> Vec<Series> {
+    )
+}
+
+/// The sweep figure: settled frame, OCC width, false cells and frame-to-frame change against
+/// σ, as markers; a model that never settles is a labelled triangle at the top edge.
+fn write_sweep(
+    out: &OutDir,
+    summaries: &[(f64, [Summary; 2])],
+    frames: usize,
+) -> Result<(), EvalError> {
+    let names = NAMES;
+    // A measure that is None (never settled) has no point: it is drawn off scale.
+    let series = |q: &dyn Fn(&Summary) -> Option<f64>| -> Vec<Series> {
         names
             .iter()
             .enumerate()
             .map(|(m, name)| Series {
                 label: (*name).into(),
-                points: summaries.iter().map(|(s, v)| (*s, q(&v[m]))).collect(),
+                points: summaries
+                    .iter()
+                    .filter_map(|(s, v)| q(&v[m]).map(|y| (*s, y)))
+                    .collect(),
                 color: PALETTE[m],
             })
             .collect()
     };
-    let never = frames as f64;
+    let never: Vec<OffScale> = summaries
+        .iter()
+        .flat_map(|(s, v)| {
+            names
+                .iter()
+                .enumerate()
+                .filter(move |(m, _)| v[*m].settled.is_none())
+                .map(move |(m, name)| OffScale {
+                    x: *s,
+                    label: format!("{name}, σ = {s} m: never settles in {frames} frames"),
+                    color: PALETTE[m],
+                })
+        })
+        .collect();
     let charts = [
         LineChart {
-            title: format!("frame from which 2.5 m stays OCC ({never} = never)"),
+            title: "frame from which 2.5 m stays OCC".into(),
             x_label: "σ (m)".into(),
             y_label: "frame".into(),
-            series: series(&|s| s.settled.map_or(never, |k| k as f64)),
+            series: series(&|s| s.settled.map(|k| k as f64)),
+            markers: true,
+            off_scale: never,
             ..Default::default()
         },
         LineChart {
             title: "OCC width around 2.5 m".into(),
             x_label: "σ (m)".into(),
             y_label: "m".into(),
-            series: series(&|s| s.occ_width_m),
+            series: series(&|s| Some(s.occ_width_m)),
+            markers: true,
             ..Default::default()
         },
         LineChart {
             title: "false obstacle cells per frame".into(),
             x_label: "σ (m)".into(),
             y_label: "cells".into(),
-            series: series(&|s| s.false_cells),
+            series: series(&|s| Some(s.false_cells)),
+            markers: true,
             ..Default::default()
         },
         LineChart {
             title: "frame-to-frame change of m(O)".into(),
             x_label: "σ (m)".into(),
             y_label: "Σ|Δm(O)|".into(),
-            series: series(&|s| s.frame_change),
+            series: series(&|s| Some(s.frame_change)),
+            markers: true,
             ..Default::default()
         },
     ];
-    write_panels(&out.stem("sigma_sweep"), &charts, 2, (560, 380))?;
-    out.write("config.ron", &config.to_ron())?;
+    write_panels(&out.stem("sigma_sweep"), &charts, 2, (560, 380))
+}
+
+/// The report entry: captions, headline numbers, the claims.
+fn report(
+    out: &OutDir,
+    config: &PipelineConfig,
+    summaries: &[(f64, [Summary; 2])],
+) -> ExperimentReport {
+    let names = NAMES;
     let thesis = summaries
         .iter()
         .find(|(s, _)| *s == SIGMA)
@@ -379,7 +442,7 @@ pub fn run(
         .collect::<Vec<_>>()
         .join("; ");
     let mut headline = Vec::new();
-    for (sigma, v) in &summaries {
+    for (sigma, v) in summaries {
         for (m, name) in v.iter().zip(names) {
             headline.push((
                 format!("σ = {sigma} m, {name}: frame from which 2.5 m stays OCC"),
@@ -395,7 +458,7 @@ pub fn run(
             ));
         }
     }
-    Ok(ExperimentReport {
+    ExperimentReport {
         id: out.id.clone(),
         title: "Fault-tolerant sensor model (1-D)".into(),
         figures: vec![
@@ -411,8 +474,8 @@ pub fn run(
             "The fault-tolerant measurement is the Dempster combination of a cell's fractional obstacle and ground support (METHOD.md §3.3); the kernel radius is {} σ.",
             config.fault_tolerant.radius_sigmas
         )],
-        claims: claims(&summaries),
-    })
+        claims: claims(summaries),
+    }
 }
 
 /// The thesis's "~20 frames", read as 20 ± 5: the true cell settles OCC within 15–25
