@@ -145,130 +145,14 @@ pub fn run(
     let mut map_note = String::new();
     let mut notes = Vec::new();
     for (d, scenario) in drives.iter().enumerate() {
-        let sim = Simulator::new(scenario);
-        let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
-        let period = scenario.frame_period();
-        let names: Vec<String> = scenario.sensors.iter().map(|s| s.name.clone()).collect();
-        let mut odometries: Vec<Odometry> = variants
-            .iter()
-            .map(|v| {
-                Odometry::new(OdometryParams {
-                    deskew: v.deskew,
-                    min_height: v.min_height,
-                    ..OdometryParams::default()
-                })
-            })
-            .collect();
-        let mut spent = vec![std::time::Duration::ZERO; variants.len()];
-        // Frames without a point above the ground: nothing for the default odometry to hold.
-        let mut bare = 0usize;
-        let mut truth = Vec::new();
-        let g = crate::drive::mapping::scene_geometry(
-            &sim,
-            config.grid.resolution,
-            crate::drive::mapping::margin::URBAN_STATIC,
-        );
-        let mapped = d == 0;
-        if mapped {
-            crate::drive::mapping::check_budget(&g, Some(&config.ground.band))?;
-        }
-        let mut cubic = *config;
-        cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
-        let mut maps = mapped.then(|| [Pipeline::new(&cubic, g), Pipeline::new(&cubic, g)]);
-        let both = variants
-            .iter()
-            .position(|v| v.sensor.is_none() && v.deskew && v.min_height.is_some())
-            .expect("listed");
-        for k in 0..n {
-            let frame = sim.frame(k);
-            // Each sensor's cloud and both together, once per frame for all variants.
-            let clouds: Vec<_> = (0..frame.scans.len())
-                .map(Some)
-                .chain([None])
-                .map(|only| crate::poses::base_link_cloud(&frame, only))
-                .collect();
-            let cloud_of = |sensor: Option<usize>| &clouds[sensor.unwrap_or(frame.scans.len())];
-            let above = cloud_of(None)
-                .0
-                .iter()
-                .any(|p| p.z >= crate::poses::ODOMETRY_MIN_HEIGHT_M);
-            bare += usize::from(!above);
-            let true_pose = frame.ego_true.cast::<f64>();
-            truth.push(true_pose);
-            for (v, (odo, t)) in variants.iter().zip(odometries.iter_mut().zip(&mut spent)) {
-                let (points, times) = cloud_of(v.sensor);
-                let t0 = std::time::Instant::now();
-                odo.register(points, times, period);
-                *t += t0.elapsed();
-            }
-            if let Some(maps) = maps.as_mut() {
-                let estimated = (truth[0] * odometries[both].poses()[k]).cast::<f32>();
-                for (m, pose) in maps.iter_mut().zip([frame.ego_true, estimated]) {
-                    for (points, origin) in crate::poses::scans_with_pose(&frame, &pose) {
-                        m.add_scan(&points, &origin);
-                    }
-                    m.end_cycle();
-                }
-            }
-            progress(&scenario.name, k as u64 + 1, n as u64);
-        }
-        let mut series = vec![Series {
-            label: "truth".into(),
-            points: truth
-                .iter()
-                .map(|p| (p.translation.x, p.translation.y))
-                .collect(),
-            color: (60, 60, 60),
-        }];
-        for (i, (v, odo)) in variants.iter().zip(&odometries).enumerate() {
-            let poses: Vec<Isometry3<f64>> = odo.poses().iter().map(|p| truth[0] * p).collect();
-            let (ate, rpe_t, rpe_r, segment) = score(&poses, &truth);
-            let ms = spent[i].as_secs_f64() * 1e3 / n.max(1) as f64;
-            rows.push(vec![
-                scenario.name.clone(),
-                v.label(&names).replace(',', ";"),
-                v.sensor.map_or("both".into(), |k| names[k].clone()),
-                u8::from(v.deskew).to_string(),
-                v.min_height.map_or(String::new(), |h| f(h, 2)),
-                f(ate, 4),
-                f(rpe_t, 3),
-                f(rpe_r, 3),
-                f(segment, 1),
-                f(ms, 2),
-                odo.rejected.to_string(),
-            ]);
-            headline.push((
-                format!(
-                    "{}, {}: ATE m / RPE % / RPE °/100 m",
-                    scenario.name,
-                    v.label(&names)
-                ),
-                format!("{} / {} / {}", f(ate, 3), f(rpe_t, 2), f(rpe_r, 2)),
-            ));
-            if i == both {
-                headline.push((
-                    format!(
-                        "{}, both sensors deskewed: registration ms per frame",
-                        scenario.name
-                    ),
-                    f(ms, 2),
-                ));
-            }
-            if v.sensor.is_none() {
-                series.push(Series {
-                    label: v.label(&names),
-                    points: poses
-                        .iter()
-                        .map(|p| (p.translation.x, p.translation.y))
-                        .collect(),
-                    color: PALETTE[(i + 1) % PALETTE.len()],
-                });
-            }
-        }
-        if bare > 0 {
+        let drive = register(scenario, d == 0, config, frames, &variants, progress)?;
+        let series = score_variants(scenario, &variants, &drive, &mut rows, &mut headline);
+        if drive.bare > 0 {
             notes.push(format!(
-                "{}: {bare} of {n} frames have no return {} m or more above the ground — nothing above it for the odometry to hold, so it keeps its prediction there.",
+                "{}: {} of {} frames have no return {} m or more above the ground — nothing above it for the odometry to hold, so it keeps its prediction there.",
                 scenario.name,
+                drive.bare,
+                drive.truth.len(),
                 crate::poses::ODOMETRY_MIN_HEIGHT_M
             ));
         }
@@ -279,54 +163,8 @@ pub fn run(
             series,
             ..Default::default()
         });
-        if let Some(maps) = maps {
-            let band = config.ground.band;
-            let analytic = crate::truth::analytic_static(&sim, &band, &g);
-            let states = [ds_states(maps[0].grid()), ds_states(maps[1].grid())];
-            let occupied =
-                |s: &[CellState]| s.iter().filter(|c| **c == CellState::Occupied).count();
-            let false_obstacles = |s: &[CellState]| {
-                s.iter()
-                    .zip(&analytic)
-                    .filter(|(c, t)| **c == CellState::Occupied && **t == CellState::Empty)
-                    .count()
-            };
-            let [a, b] = [occupied(&states[0]), occupied(&states[1])];
-            let [fa, fb] = [false_obstacles(&states[0]), false_obstacles(&states[1])];
-            out.csv(
-                "map.csv",
-                &[
-                    "scenario",
-                    "poses",
-                    "occupied_cells",
-                    "false_obstacle_cells",
-                ],
-                &[
-                    vec![
-                        scenario.name.clone(),
-                        "truth".into(),
-                        a.to_string(),
-                        fa.to_string(),
-                    ],
-                    vec![
-                        scenario.name.clone(),
-                        "odometry".into(),
-                        b.to_string(),
-                        fb.to_string(),
-                    ],
-                ],
-            )?;
-            map_note = format!(
-                "{} mapped with the two-sensor deskewed odometry poses: {b} occupied and {fb} false obstacle cells, against {a} and {fa} with the true poses.",
-                scenario.name
-            );
-            headline.push((
-                format!(
-                    "{}: false obstacle cells, true / odometry poses",
-                    scenario.name
-                ),
-                format!("{fa} / {fb}"),
-            ));
+        if let Some(maps) = &drive.maps {
+            map_note = score_maps(out, scenario, config, &drive, maps, &mut headline)?;
         }
     }
     out.csv(
@@ -359,6 +197,238 @@ pub fn run(
         notes: std::iter::once(map_note).chain(notes).collect(),
         claims: Vec::new(),
     })
+}
+
+/// One drive registered by every variant, with the first drive also mapped with the true
+/// and the odometry poses.
+struct Drive {
+    odometries: Vec<Odometry>,
+    /// Registration time per variant.
+    spent: Vec<std::time::Duration>,
+    truth: Vec<Isometry3<f64>>,
+    /// Frames without a point above the ground.
+    bare: usize,
+    /// The variant whose poses map the drive (both sensors, deskewed, above the ground).
+    both: usize,
+    /// With the true poses, with the odometry's.
+    maps: Option<[Pipeline; 2]>,
+    sim: Simulator,
+    g: dsgrid_fusion::GridGeometry,
+    names: Vec<String>,
+}
+
+/// Every frame of `scenario` registered by every variant (and mapped, when `mapped`).
+fn register(
+    scenario: &Scenario,
+    mapped: bool,
+    config: &PipelineConfig,
+    frames: Option<usize>,
+    variants: &[Variant],
+    progress: Progress<'_>,
+) -> Result<Drive, EvalError> {
+    let sim = Simulator::new(scenario);
+    let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+    let period = scenario.frame_period();
+    let names: Vec<String> = scenario.sensors.iter().map(|s| s.name.clone()).collect();
+    let mut odometries: Vec<Odometry> = variants
+        .iter()
+        .map(|v| {
+            Odometry::new(OdometryParams {
+                deskew: v.deskew,
+                min_height: v.min_height,
+                ..OdometryParams::default()
+            })
+        })
+        .collect();
+    let mut spent = vec![std::time::Duration::ZERO; variants.len()];
+    // Frames without a point above the ground: nothing for the default odometry to hold.
+    let mut bare = 0usize;
+    let mut truth = Vec::new();
+    let g = crate::drive::mapping::scene_geometry(
+        &sim,
+        config.grid.resolution,
+        crate::drive::mapping::margin::URBAN_STATIC,
+    );
+    if mapped {
+        crate::drive::mapping::check_budget(&g, Some(&config.ground.band))?;
+    }
+    let mut cubic = *config;
+    cubic.ground.method = dsgrid_fusion::ground::GroundMethod::Cubic;
+    let mut maps = mapped.then(|| [Pipeline::new(&cubic, g), Pipeline::new(&cubic, g)]);
+    let both = variants
+        .iter()
+        .position(|v| v.sensor.is_none() && v.deskew && v.min_height.is_some())
+        .expect("listed");
+    for k in 0..n {
+        let frame = sim.frame(k);
+        // Each sensor's cloud and both together, once per frame for all variants.
+        let clouds: Vec<_> = (0..frame.scans.len())
+            .map(Some)
+            .chain([None])
+            .map(|only| crate::poses::base_link_cloud(&frame, only))
+            .collect();
+        let cloud_of = |sensor: Option<usize>| &clouds[sensor.unwrap_or(frame.scans.len())];
+        let above = cloud_of(None)
+            .0
+            .iter()
+            .any(|p| p.z >= crate::poses::ODOMETRY_MIN_HEIGHT_M);
+        bare += usize::from(!above);
+        let true_pose = frame.ego_true.cast::<f64>();
+        truth.push(true_pose);
+        for (v, (odo, t)) in variants.iter().zip(odometries.iter_mut().zip(&mut spent)) {
+            let (points, times) = cloud_of(v.sensor);
+            let t0 = std::time::Instant::now();
+            odo.register(points, times, period);
+            *t += t0.elapsed();
+        }
+        if let Some(maps) = maps.as_mut() {
+            let estimated = (truth[0] * odometries[both].poses()[k]).cast::<f32>();
+            for (m, pose) in maps.iter_mut().zip([frame.ego_true, estimated]) {
+                for (points, origin) in crate::poses::scans_with_pose(&frame, &pose) {
+                    m.add_scan(&points, &origin);
+                }
+                m.end_cycle();
+            }
+        }
+        progress(&scenario.name, k as u64 + 1, n as u64);
+    }
+    Ok(Drive {
+        odometries,
+        spent,
+        truth,
+        bare,
+        both,
+        maps,
+        sim,
+        g,
+        names,
+    })
+}
+
+/// Per variant: ATE and KITTI RPE into `rows` and `headline`; the paths of the two-sensor
+/// variants (and the truth) as series.
+fn score_variants(
+    scenario: &Scenario,
+    variants: &[Variant],
+    drive: &Drive,
+    rows: &mut Vec<Vec<String>>,
+    headline: &mut Vec<(String, String)>,
+) -> Vec<Series> {
+    let (truth, names, both) = (&drive.truth, &drive.names, drive.both);
+    let n = truth.len();
+    let mut series = vec![Series {
+        label: "truth".into(),
+        points: truth
+            .iter()
+            .map(|p| (p.translation.x, p.translation.y))
+            .collect(),
+        color: (60, 60, 60),
+    }];
+    for (i, (v, odo)) in variants.iter().zip(&drive.odometries).enumerate() {
+        let poses: Vec<Isometry3<f64>> = odo.poses().iter().map(|p| truth[0] * p).collect();
+        let (ate, rpe_t, rpe_r, segment) = score(&poses, truth);
+        let ms = drive.spent[i].as_secs_f64() * 1e3 / n.max(1) as f64;
+        rows.push(vec![
+            scenario.name.clone(),
+            v.label(names).replace(',', ";"),
+            v.sensor.map_or("both".into(), |k| names[k].clone()),
+            u8::from(v.deskew).to_string(),
+            v.min_height.map_or(String::new(), |h| f(h, 2)),
+            f(ate, 4),
+            f(rpe_t, 3),
+            f(rpe_r, 3),
+            f(segment, 1),
+            f(ms, 2),
+            odo.rejected.to_string(),
+        ]);
+        headline.push((
+            format!(
+                "{}, {}: ATE m / RPE % / RPE °/100 m",
+                scenario.name,
+                v.label(names)
+            ),
+            format!("{} / {} / {}", f(ate, 3), f(rpe_t, 2), f(rpe_r, 2)),
+        ));
+        if i == both {
+            headline.push((
+                format!(
+                    "{}, both sensors deskewed: registration ms per frame",
+                    scenario.name
+                ),
+                f(ms, 2),
+            ));
+        }
+        if v.sensor.is_none() {
+            series.push(Series {
+                label: v.label(names),
+                points: poses
+                    .iter()
+                    .map(|p| (p.translation.x, p.translation.y))
+                    .collect(),
+                color: PALETTE[(i + 1) % PALETTE.len()],
+            });
+        }
+    }
+    series
+}
+
+/// The first drive's maps against the analytic truth: `map.csv`, a headline, and the note.
+fn score_maps(
+    out: &OutDir,
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    drive: &Drive,
+    maps: &[Pipeline; 2],
+    headline: &mut Vec<(String, String)>,
+) -> Result<String, EvalError> {
+    let (sim, g) = (&drive.sim, drive.g);
+    let band = config.ground.band;
+    let analytic = crate::truth::analytic_static(sim, &band, &g);
+    let states = [ds_states(maps[0].grid()), ds_states(maps[1].grid())];
+    let occupied = |s: &[CellState]| s.iter().filter(|c| **c == CellState::Occupied).count();
+    let false_obstacles = |s: &[CellState]| {
+        s.iter()
+            .zip(&analytic)
+            .filter(|(c, t)| **c == CellState::Occupied && **t == CellState::Empty)
+            .count()
+    };
+    let [a, b] = [occupied(&states[0]), occupied(&states[1])];
+    let [fa, fb] = [false_obstacles(&states[0]), false_obstacles(&states[1])];
+    out.csv(
+        "map.csv",
+        &[
+            "scenario",
+            "poses",
+            "occupied_cells",
+            "false_obstacle_cells",
+        ],
+        &[
+            vec![
+                scenario.name.clone(),
+                "truth".into(),
+                a.to_string(),
+                fa.to_string(),
+            ],
+            vec![
+                scenario.name.clone(),
+                "odometry".into(),
+                b.to_string(),
+                fb.to_string(),
+            ],
+        ],
+    )?;
+    let note = format!(
+        "{} mapped with the two-sensor deskewed odometry poses: {b} occupied and {fb} false obstacle cells, against {a} and {fa} with the true poses.",
+        scenario.name
+    );
+    headline.push((
+        format!(
+            "{}: false obstacle cells, true / odometry poses",
+            scenario.name
+        ),
+        format!("{fa} / {fb}"),
+    ));
+    Ok(note)
 }
 
 inventory::submit! {
