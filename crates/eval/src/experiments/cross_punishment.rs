@@ -314,17 +314,35 @@ pub fn run(
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
     let conds = conditions(tc, crossing, pipeline.grid.resolution, max_particles)?;
+    let results = run_seeds(&conds, &pipeline, tc, runs, progress);
+    let (table, summary_rows, recall_rows) = tabulate(&conds, &results, runs);
+    write_tables(out, &summary_rows, &recall_rows)?;
+    out.write("tracker.ron", &tc.to_ron())?;
+    out.write("config.ron", &pipeline.to_ron())?;
+    out.write("crossing.ron", &crossing.to_ron())?;
+    write_figure(out, &table)?;
+    Ok(report(out, &table, &recall_rows, runs))
+}
+
+/// Every condition's `runs` seeds (in parallel), grouped by condition; run 0 of each also
+/// checks the hash's recall 1 s after the step (frame 20).
+fn run_seeds(
+    conds: &[Condition],
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    runs: usize,
+    progress: Progress<'_>,
+) -> Vec<Vec<SeedResult>> {
     let jobs: Vec<(usize, usize)> = (0..conds.len())
         .flat_map(|c| (0..runs).map(move |r| (c, r)))
         .collect();
     let done = std::sync::atomic::AtomicU64::new(0);
-    // The recall check: run 0 of each condition, 1 s after the step (frame 20).
     let results: Vec<SeedResult> = jobs
         .par_iter()
         .map(|&(c, r)| {
             let res = run_seed(
                 &conds[c],
-                &pipeline,
+                pipeline,
                 &tc.hbof,
                 r as u64,
                 (r == 0).then_some(20),
@@ -334,49 +352,68 @@ pub fn run(
             res
         })
         .collect();
+    let mut grouped: Vec<Vec<SeedResult>> = (0..conds.len()).map(|_| Vec::new()).collect();
+    for ((c, _), res) in jobs.into_iter().zip(results) {
+        grouped[c].push(res);
+    }
+    grouped
+}
+
+/// One variant's numbers over a condition's runs.
+fn summarize_variant(mine: &[SeedResult], v: usize, runs: usize) -> VariantResult {
+    let times: Vec<f64> = mine
+        .iter()
+        .map(|r| run_convergence(&r.0[v].samples))
+        .collect();
+    let end = mine
+        .first()
+        .and_then(|r| r.0[v].samples[0].last())
+        .map_or(0.0, |s| s.time + 0.1);
+    let never = times.iter().filter(|&&t| t >= end - 1e-9).count();
+    // Every mover of every run counts as one sample of the RMS statistics.
+    let all: Vec<Vec<Sample>> = mine
+        .iter()
+        .flat_map(|r| r.0[v].samples.iter().cloned())
+        .collect();
+    let rms_convergence = convergence_time(&step_statistics(&all), LIMIT);
+    let frames = mine
+        .iter()
+        .map(|r| r.0[v].punishment.len())
+        .sum::<usize>()
+        .max(1) as f64;
+    let sum = mine
+        .iter()
+        .flat_map(|r| r.0[v].punishment.iter())
+        .fold((0.0, 0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1, a.2 + p.2));
+    VariantResult {
+        quartiles: QUANTILES.map(|q| quantile(&times, q)),
+        never,
+        runs,
+        rms_convergence,
+        punishment: (sum.0 / frames, sum.1 / frames, sum.2 / frames),
+    }
+}
+
+/// Per condition and variant: the table the figure and claims read, the rows of
+/// `conditions.csv`, and the rows of `hash_recall.csv`.
+#[allow(clippy::type_complexity)]
+fn tabulate(
+    conds: &[Condition],
+    results: &[Vec<SeedResult>],
+    runs: usize,
+) -> (
+    Vec<(Condition, Vec<VariantResult>)>,
+    Vec<Vec<String>>,
+    Vec<Vec<String>>,
+) {
     let mut table = Vec::new();
     let mut summary_rows = Vec::new();
     let mut recall_rows = Vec::new();
-    for (ci, c) in conds.iter().enumerate() {
-        let mine: Vec<&SeedResult> = jobs
-            .iter()
-            .zip(&results)
-            .filter(|((cj, _), _)| *cj == ci)
-            .map(|(_, res)| res)
-            .collect();
+    for (c, mine) in conds.iter().zip(results) {
         let mut per_variant = Vec::new();
         for (v, variant) in VARIANTS.iter().enumerate() {
-            let times: Vec<f64> = mine
-                .iter()
-                .map(|r| run_convergence(&r.0[v].samples))
-                .collect();
-            let end = mine
-                .first()
-                .and_then(|r| r.0[v].samples[0].last())
-                .map_or(0.0, |s| s.time + 0.1);
-            let never = times.iter().filter(|&&t| t >= end - 1e-9).count();
-            // Every mover of every run counts as one sample of the RMS statistics.
-            let all: Vec<Vec<Sample>> = mine
-                .iter()
-                .flat_map(|r| r.0[v].samples.iter().cloned())
-                .collect();
-            let rms_convergence = convergence_time(&step_statistics(&all), LIMIT);
-            let frames = mine
-                .iter()
-                .map(|r| r.0[v].punishment.len())
-                .sum::<usize>()
-                .max(1) as f64;
-            let sum = mine
-                .iter()
-                .flat_map(|r| r.0[v].punishment.iter())
-                .fold((0.0, 0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1, a.2 + p.2));
-            let res = VariantResult {
-                quartiles: QUANTILES.map(|q| quantile(&times, q)),
-                never,
-                runs,
-                rms_convergence,
-                punishment: (sum.0 / frames, sum.1 / frames, sum.2 / frames),
-            };
+            let res = summarize_variant(mine, v, runs);
+            let never = res.never;
             summary_rows.push(vec![
                 c.axis.to_string(),
                 f(c.value, 2),
@@ -406,6 +443,15 @@ pub fn run(
         }
         table.push((c.clone(), per_variant));
     }
+    (table, summary_rows, recall_rows)
+}
+
+/// `conditions.csv` and `hash_recall.csv`.
+fn write_tables(
+    out: &OutDir,
+    summary_rows: &[Vec<String>],
+    recall_rows: &[Vec<String>],
+) -> Result<(), EvalError> {
     out.csv(
         "conditions.csv",
         &[
@@ -423,7 +469,7 @@ pub fn run(
             "mean_punished_cells",
             "mean_weight_share_moved",
         ],
-        &summary_rows,
+        summary_rows,
     )?;
     out.csv(
         "hash_recall.csv",
@@ -435,11 +481,12 @@ pub fn run(
             "found_by_hash",
             "recall",
         ],
-        &recall_rows,
-    )?;
-    out.write("tracker.ron", &tc.to_ron())?;
-    out.write("config.ron", &pipeline.to_ron())?;
-    out.write("crossing.ron", &crossing.to_ron())?;
+        recall_rows,
+    )
+}
+
+/// The conditions figure: convergence time against each swept axis.
+fn write_figure(out: &OutDir, table: &[(Condition, Vec<VariantResult>)]) -> Result<(), EvalError> {
     // One figure: median convergence time (quartiles as thin lines) per swept axis.
     let mut charts = Vec::new();
     for (&axis, (x_label, log_x)) in PLOTTED.iter().zip([
@@ -496,11 +543,20 @@ pub fn run(
             ..Default::default()
         });
     }
-    write_panels(&out.stem("conditions"), &charts, 3, (520, 400))?;
+    write_panels(&out.stem("conditions"), &charts, 3, (520, 400))
+}
+
+/// The report entry: the caption's findings, headline, notes and claims.
+fn report(
+    out: &OutDir,
+    table: &[(Condition, Vec<VariantResult>)],
+    recall_rows: &[Vec<String>],
+    runs: usize,
+) -> ExperimentReport {
     // The figure plots the swept axes; the two-object scene is a single point, in the notes.
-    let (plotted, single): (Vec<_>, Vec<_>) = findings(&table)
+    let (plotted, single): (Vec<_>, Vec<_>) = findings(table)
         .into_iter()
-        .zip(&table)
+        .zip(table)
         .partition(|(_, (c, _))| PLOTTED.contains(&c.axis));
     let sentences: Vec<String> = plotted.into_iter().map(|(s, _)| s).collect();
     let single: Vec<String> = single.into_iter().map(|(s, _)| s).collect();
@@ -510,7 +566,7 @@ pub fn run(
         .collect::<Vec<_>>()
         .join(", ");
     let mut headline = Vec::new();
-    for (c, r) in &table {
+    for (c, r) in table {
         headline.push((
             format!("{}: median convergence off / reshape / lose", c.label),
             format!(
@@ -521,7 +577,7 @@ pub fn run(
             ),
         ));
     }
-    Ok(ExperimentReport {
+    ExperimentReport {
         id: out.id.clone(),
         title: "Cross-punishment: conditions, variants, what it does".into(),
         figures: vec![out.figure(
@@ -532,12 +588,12 @@ pub fn run(
         headline,
         notes: vec![
             format!("The hashed candidate search against the exhaustive reference, on {RECALL_SAMPLE} sampled particles 1 s after the step in run 0 (colliding particles found by the hash): {recall_text}."),
-            colliding_sentence(&recall_rows),
+            colliding_sentence(recall_rows),
             format!("Not in the figure: {}", single.join(" ")),
             "The thesis multiplies the weights of colliding particles by γ (Eq. 3.16) and normalises each cell afterwards (Eq. 3.12): the punished weight is lost to the cell's static part. That is the `lose` variant; dsgrid's default `reshape` keeps each cell's dynamic mass. Per cycle: conditions.csv (particles punished, cells, share of the weight moved).".into(),
         ],
-        claims: claims(&table),
-    })
+        claims: claims(table),
+    }
 }
 
 /// How selective the collision criterion is, from the recall rows (sample size, colliding).
