@@ -91,6 +91,37 @@ pub fn pedestrians(
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
     let g = tc.geometry(pipeline.grid.resolution);
+    let (run, images, clusters_rows) =
+        track_and_render(scenario, &pipeline, tc, g, frames, progress);
+    write_settings(out, &pipeline, tc, Some(scenario))?;
+    let names: Vec<String> = scenario.movers.iter().map(|m| m.name.clone()).collect();
+    write_velocity(out, &run, &names, &clusters_rows)?;
+    let mut headline = write_speed_heading(out, &run, &names)?;
+    let (rise, turn_text, claims) =
+        turn_findings(scenario, &pipeline, tc, g, frames, out, &run, &names)?;
+    let figures = write_figures(out, &names, &rise, &turn_text, &images)?;
+    headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Pedestrians: speed and heading".into(),
+        figures,
+        headline,
+        notes: vec!["Per-frame cluster counts (dynamic clusters and objects on the static obstacle map): pedestrians/clusters.csv.".into()],
+        claims,
+    })
+}
+
+/// Tracks the pedestrians over `frames` frames; at mid-run renders the map with per-cell
+/// and with clustered velocity arrows; per frame counts the dynamic clusters and the static
+/// map's objects.
+fn track_and_render(
+    scenario: &Scenario,
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    g: dsgrid_fusion::GridGeometry,
+    frames: Option<usize>,
+    progress: Progress<'_>,
+) -> (TrackRun, Vec<render::Image>, Vec<Vec<String>>) {
     let view = View {
         center_x: 10.0,
         center_y: 0.0,
@@ -102,7 +133,7 @@ pub fn pedestrians(
     let threshold = tc.hbof.dynamic_threshold;
     let run = track(
         scenario,
-        &pipeline,
+        pipeline,
         tc.hbof,
         g,
         frames,
@@ -165,8 +196,16 @@ pub fn pedestrians(
             progress("pedestrians", k as u64 + 1, n as u64);
         },
     );
-    write_settings(out, &pipeline, tc, Some(scenario))?;
-    let names: Vec<String> = scenario.movers.iter().map(|m| m.name.clone()).collect();
+    (run, images, clusters_rows)
+}
+
+/// `velocity.csv` (per frame and pedestrian) and `clusters.csv`.
+fn write_velocity(
+    out: &OutDir,
+    run: &TrackRun,
+    names: &[String],
+    clusters_rows: &[Vec<String>],
+) -> Result<(), EvalError> {
     let mut rows = Vec::new();
     for (m, s) in run.samples.iter().enumerate() {
         for (i, x) in s.iter().enumerate() {
@@ -205,8 +244,16 @@ pub fn pedestrians(
     out.csv(
         "clusters.csv",
         &["frame", "time_s", "dynamic_clusters", "static_map_objects"],
-        &clusters_rows,
-    )?;
+        clusters_rows,
+    )
+}
+
+/// The speed and heading figures; their RMS errors after 1 s as headline numbers.
+fn write_speed_heading(
+    out: &OutDir,
+    run: &TrackRun,
+    names: &[String],
+) -> Result<Vec<(String, String)>, EvalError> {
     let mut speed = Vec::new();
     let mut heading = Vec::new();
     let mut headline = Vec::new();
@@ -266,11 +313,27 @@ pub fn pedestrians(
         (1000, 500),
         &chart("Pedestrian heading", "heading (°)", heading),
     )?;
+    Ok(headline)
+}
+
+/// Around Back's turn: each pedestrian's rise time, the turn's RMS speed error (as caption
+/// text), and the lag claim over `LAG_SEEDS` runs.
+#[allow(clippy::too_many_arguments)]
+fn turn_findings(
+    scenario: &Scenario,
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    g: dsgrid_fusion::GridGeometry,
+    frames: Option<usize>,
+    out: &OutDir,
+    run: &TrackRun,
+    names: &[String],
+) -> Result<(Vec<String>, String, Vec<Claim>), EvalError> {
     // Rise time: the first time the speed estimate reaches 80 % of the reference.
     let rise: Vec<String> = run
         .samples
         .iter()
-        .zip(&names)
+        .zip(names)
         .map(|(s, name)| {
             let t = s
                 .iter()
@@ -311,7 +374,7 @@ pub fn pedestrians(
         // The lag is a whole number of frames near one frame: decided over LAG_SEEDS runs
         // (this one and runs with the scenario's and the tracker's seeds moved on).
         let mut lags = vec![lag];
-        lags.extend(other_seed_lags(scenario, &pipeline, tc, g, frames, dt)?);
+        lags.extend(other_seed_lags(scenario, pipeline, tc, g, frames, dt)?);
         out.csv(
             "turn_lag.csv",
             &["seed_offset", "lag_s"],
@@ -335,6 +398,17 @@ pub fn pedestrians(
             verdict: effect.verdict(),
         });
     }
+    Ok((rise, turn_text, claims))
+}
+
+/// The figure entries: speed, heading, and the two mid-run maps (written here).
+fn write_figures(
+    out: &OutDir,
+    names: &[String],
+    rise: &[String],
+    turn_text: &str,
+    images: &[render::Image],
+) -> Result<Vec<FigureEntry>, EvalError> {
     let mut figures = vec![
         out.figure("speed", "Fig. 4.9", &format!("Speed of {}: estimate (dark) against reference (light). The estimates first reach 80 % of the reference at: {}.{turn_text}", names.join(", "), rise.join(", "))),
         out.figure("heading", "Fig. 4.9", "Heading of the three pedestrians (estimate only where particles sit on the pedestrian): Front walks +y (90°), Middle −y (−90°), Back turns."),
@@ -353,15 +427,7 @@ pub fn pedestrians(
             caption: "The same frame with the velocity distributions clustered to one arrow per object (2 s of motion).".into(),
         });
     }
-    headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
-    Ok(ExperimentReport {
-        id: out.id.clone(),
-        title: "Pedestrians: speed and heading".into(),
-        figures,
-        headline,
-        notes: vec!["Per-frame cluster counts (dynamic clusters and objects on the static obstacle map): pedestrians/clusters.csv.".into()],
-        claims,
-    })
+    Ok(figures)
 }
 
 inventory::submit! {
