@@ -485,15 +485,16 @@ fn check_step_and_cross_punishment_claims(root: &Path, reports: &[ExperimentRepo
         .parse::<f64>()
         .ok()
     };
+    // Shorter by at least a frame holds, longer by at least a frame does not, within a
+    // frame undecided; only one variant converging decides for it.
     let expected = match (conv(&rows[0]), conv(&rows[1])) {
-        (Some(off), Some(on)) => on < off - 0.1 + 1e-9,
-        (None, Some(_)) => true,
-        _ => false,
+        (Some(off), Some(on)) if on <= off - 0.1 + 1e-6 => Verdict::Holds,
+        (Some(off), Some(on)) if on >= off + 0.1 - 1e-6 => Verdict::DoesNotHold,
+        (Some(_), Some(_)) | (None, None) => Verdict::Undecided,
+        (None, Some(_)) => Verdict::Holds,
+        (Some(_), None) => Verdict::DoesNotHold,
     };
-    assert_eq!(
-        entry(reports, "step_response").claims[0].verdict,
-        Verdict::of(expected)
-    );
+    assert_eq!(entry(reports, "step_response").claims[0].verdict, expected);
     let (h, rows) = csv(&root.join("cross_punishment/conditions.csv"));
     assert_eq!(rows.len(), 3 * 11);
     let median = |i: usize| num(&h, &rows[i], "median_convergence_s");

@@ -7,8 +7,9 @@ use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
 use rayon::prelude::*;
 
-use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_figure, PALETTE};
+use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
 
 use super::*;
@@ -75,15 +76,47 @@ pub fn step_response(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
-    let g = tc.geometry(pipeline.grid.resolution);
     let started = Instant::now();
+    let results = run_variants(scenario, &pipeline, tc, runs, progress);
+    let seconds = started.elapsed().as_secs_f64();
+    let (off, on) = results.split_at(runs);
+    let stats = [step_statistics(off), step_statistics(on)];
+    write_settings(out, &pipeline, tc, Some(scenario))?;
+    write_sigma(out, &stats)?;
+    let conv = [
+        convergence_time(&stats[0], 0.5),
+        convergence_time(&stats[1], 0.5),
+    ];
+    let conv1 = [
+        convergence_time(&stats[0], 1.0),
+        convergence_time(&stats[1], 1.0),
+    ];
+    write_convergence(out, runs, conv, conv1)?;
+    write_figures(out, &stats, runs)?;
+    Ok(report(out, runs, conv, conv1, seconds))
+}
+
+/// "never" or the time in seconds.
+fn show(c: Option<f64>) -> String {
+    c.map_or("never".to_string(), |t| f(t, 2))
+}
+
+/// `runs` seeded runs without, then `runs` with cross-punishment (in parallel); each run's
+/// samples of the object.
+fn run_variants(
+    scenario: &Scenario,
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    runs: usize,
+    progress: Progress<'_>,
+) -> Vec<Vec<Sample>> {
+    let g = tc.geometry(pipeline.grid.resolution);
     let jobs: Vec<(bool, usize)> = [false, true]
         .iter()
         .flat_map(|&cp| (0..runs).map(move |r| (cp, r)))
         .collect();
     let done = std::sync::atomic::AtomicU64::new(0);
-    let results: Vec<Vec<Sample>> = jobs
-        .par_iter()
+    jobs.par_iter()
         .map(|&(cp, r)| {
             let mut s = scenario.clone();
             s.seed = scenario.seed.wrapping_add(r as u64);
@@ -92,16 +125,17 @@ pub fn step_response(
                 seed: tc.hbof.seed.wrapping_add(r as u64),
                 ..tc.hbof
             };
-            let run = track(&s, &pipeline, hbof, g, None, &mut |_, _, _, _| {});
+            let run = track(&s, pipeline, hbof, g, None, &mut |_, _, _, _| {});
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress("step_response", k, jobs.len() as u64);
             run.samples.into_iter().next().unwrap_or_default()
         })
-        .collect();
-    let seconds = started.elapsed().as_secs_f64();
-    let (off, on) = results.split_at(runs);
-    let stats = [step_statistics(off), step_statistics(on)];
-    write_settings(out, &pipeline, tc, Some(scenario))?;
+        .collect()
+}
+
+/// `sigma.csv`: per frame the RMS error, the spread over runs and the particles' spread of
+/// both variants.
+fn write_sigma(out: &OutDir, stats: &[Vec<StepSpread>; 2]) -> Result<(), EvalError> {
     let rows: Vec<Vec<String>> = stats[0]
         .iter()
         .zip(&stats[1])
@@ -135,16 +169,16 @@ pub fn step_response(
             "on_particle_spread_mps",
         ],
         &rows,
-    )?;
-    let conv = [
-        convergence_time(&stats[0], 0.5),
-        convergence_time(&stats[1], 0.5),
-    ];
-    let conv1 = [
-        convergence_time(&stats[0], 1.0),
-        convergence_time(&stats[1], 1.0),
-    ];
-    let show = |c: Option<f64>| c.map_or("never".to_string(), |t| f(t, 2));
+    )
+}
+
+/// `convergence.csv`: both variants' convergence times to 0.5 and 1 m/s.
+fn write_convergence(
+    out: &OutDir,
+    runs: usize,
+    conv: [Option<f64>; 2],
+    conv1: [Option<f64>; 2],
+) -> Result<(), EvalError> {
     out.csv(
         "convergence.csv",
         &[
@@ -167,7 +201,11 @@ pub fn step_response(
                 show(conv1[1]),
             ],
         ],
-    )?;
+    )
+}
+
+/// The σ_vx and σ_vy figures.
+fn write_figures(out: &OutDir, stats: &[Vec<StepSpread>; 2], runs: usize) -> Result<(), EvalError> {
     for (axis, name) in ["vx", "vy"].iter().enumerate() {
         let pick = |s: &StepSpread, rmse: bool| match (axis, rmse) {
             (0, true) => s.rms_vx,
@@ -207,10 +245,36 @@ pub fn step_response(
         c.reference_lines = vec![(0.5, "0.5 m/s".into())];
         write_figure(&out.stem(&format!("sigma_{name}")), (1000, 520), &c)?;
     }
+    Ok(())
+}
+
+/// The smallest gain in convergence time that counts: one frame (0.1 s; the times are frame
+/// times, so less than a frame is no difference).
+pub const CONVERGENCE_MARGIN_S: f64 = 0.1 - 1e-9;
+
+/// The claim from both convergence times: the time saved, `off − on`, against one frame. A
+/// variant that never converges loses to one that does; neither converging is undecided.
+pub fn convergence_verdict(conv: [Option<f64>; 2]) -> Verdict {
+    match conv {
+        [Some(off), Some(on)] => Effect::single(off - on, CONVERGENCE_MARGIN_S).verdict(),
+        [None, Some(_)] => Verdict::Holds,
+        [Some(_), None] => Verdict::DoesNotHold,
+        [None, None] => Verdict::Undecided,
+    }
+}
+
+/// The report entry.
+fn report(
+    out: &OutDir,
+    runs: usize,
+    conv: [Option<f64>; 2],
+    conv1: [Option<f64>; 2],
+    seconds: f64,
+) -> ExperimentReport {
     let caption = |name: &str| {
         format!("σ_{name}(t) after the object starts at 5 m/s in +x, {runs} runs per variant: dark curves are the RMS error of the estimate against the truth over the runs, light curves the standard deviation of the estimate over the runs (the spread Fig. 4.11 plots); the dashed line is the 0.5 m/s convergence limit.")
     };
-    Ok(ExperimentReport {
+    ExperimentReport {
         id: out.id.clone(),
         title: "Step response with and without cross-punishment".into(),
         figures: vec![
@@ -229,17 +293,13 @@ pub fn step_response(
             claim: "cross-punishment shortens the step response's convergence".into(),
             figure: "Fig. 4.11".into(),
             measured: format!(
-                "RMS error over {runs} runs stays below 0.5 m/s from {} s without, {} s with",
+                "RMS error over {runs} runs stays below 0.5 m/s from {} s without, {} s with (margin one frame)",
                 show(conv[0]),
                 show(conv[1])
             ),
-            verdict: Verdict::of(match (conv[0], conv[1]) {
-                (Some(off), Some(on)) => on < off - 0.1 + 1e-9,
-                (None, Some(_)) => true,
-                _ => false,
-            }),
+            verdict: convergence_verdict(conv),
         }],
-    })
+    }
 }
 
 inventory::submit! {
@@ -255,5 +315,32 @@ inventory::submit! {
             let runs = if ctx.quick { 4 } else { tc.runs };
             step_response(&ctx.scenario("step_response")?, &ctx.config, &tc, runs, &ctx.out, ctx.progress)
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame faster holds, equal is undecided, a frame slower does not hold; never
+    /// converging loses.
+    #[test]
+    fn convergence_is_decided_by_one_frame() {
+        assert_eq!(convergence_verdict([Some(1.2), Some(1.1)]), Verdict::Holds);
+        assert_eq!(
+            convergence_verdict([Some(1.2), Some(1.2)]),
+            Verdict::Undecided
+        );
+        assert_eq!(
+            convergence_verdict([Some(1.2), Some(1.15)]),
+            Verdict::Undecided
+        );
+        assert_eq!(
+            convergence_verdict([Some(1.1), Some(1.2)]),
+            Verdict::DoesNotHold
+        );
+        assert_eq!(convergence_verdict([None, Some(3.0)]), Verdict::Holds);
+        assert_eq!(convergence_verdict([Some(3.0), None]), Verdict::DoesNotHold);
+        assert_eq!(convergence_verdict([None, None]), Verdict::Undecided);
     }
 }
