@@ -198,9 +198,15 @@ fn architecture_names_only_paths_that_exist() {
             .collect();
         for w in words {
             named += 1;
-            let found = rel
-                .iter()
-                .any(|r| format!("/{r}").ends_with(&format!("/{w}")) || r.contains(w.as_str()));
+            let found = rel.iter().any(|r| {
+                // A file by its path's tail; a folder (`ground/`) as a whole component.
+                let r = format!("/{r}");
+                if w.ends_with('/') {
+                    r.contains(&format!("/{w}"))
+                } else {
+                    r.ends_with(&format!("/{w}"))
+                }
+            });
             if !found {
                 missing.push(format!("{}/{w}", dir.display()));
             }

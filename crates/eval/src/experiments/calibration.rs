@@ -263,7 +263,6 @@ struct MapComparison {
     both: usize,
     false_true: usize,
     false_est: usize,
-    jaccard: f64,
 }
 
 impl MapComparison {
@@ -332,7 +331,6 @@ impl MapComparison {
                 .count()
         };
         let (occ_true, occ_est) = (occupied(&states[0]), occupied(&states[1]));
-        let jaccard = both as f64 / (occ_true + occ_est - both).max(1) as f64;
         let (false_true, false_est) = (false_obstacles(&states[0]), false_obstacles(&states[1]));
         Ok(MapComparison {
             occ_true,
@@ -340,8 +338,12 @@ impl MapComparison {
             both,
             false_true,
             false_est,
-            jaccard,
         })
+    }
+
+    /// Occupied cells in both maps as a share of those in either.
+    fn jaccard(&self) -> f64 {
+        self.both as f64 / (self.occ_true + self.occ_est - self.both).max(1) as f64
     }
 
     /// `map.csv`.
@@ -380,8 +382,8 @@ fn report(
         both,
         false_true,
         false_est,
-        jaccard,
     } = *map;
+    let jaccard = map.jaccard();
     let (brot, btr) = bundled.relative_error();
     let tilt = bundled.ground_errors().map(|(up, _)| up);
     let headline = vec![

@@ -557,3 +557,46 @@ inventory::submit! {
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(settled: Option<usize>, frame_change: f64, false_cells: f64) -> Summary {
+        Summary {
+            settled,
+            occ_width_m: 1.0,
+            false_cells,
+            frame_change,
+            final_m_occ: 0.9,
+        }
+    }
+
+    fn verdicts(plain: Summary, ft: Summary) -> (Verdict, Verdict) {
+        let c = claims(&[(SIGMA, [plain, ft])]);
+        (c[0].verdict, c[1].verdict)
+    }
+
+    #[test]
+    fn the_delay_and_uniformity_rules_fail_where_they_must() {
+        let plain = summary(Some(5), 1.0, 20.0);
+        // Settles at 20 (in 15–25), steadier and fewer false cells by more than 10 %.
+        assert_eq!(
+            verdicts(plain, summary(Some(20), 0.8, 15.0)),
+            (Verdict::Holds, Verdict::Holds)
+        );
+        // Settles at 40: later than plain but not ~20; 5 % steadier (within the margin),
+        // 50 % more false cells.
+        assert_eq!(
+            verdicts(plain, summary(Some(40), 0.95, 30.0)),
+            (Verdict::Partly, Verdict::Partly)
+        );
+        // Never settles; less steady and more false cells beyond the margin.
+        assert_eq!(
+            verdicts(plain, summary(None, 1.2, 30.0)),
+            (Verdict::DoesNotHold, Verdict::DoesNotHold)
+        );
+        // No σ = SIGMA in the sweep: no claim either way.
+        assert!(claims(&[(0.1, [plain, plain])]).is_empty());
+    }
+}

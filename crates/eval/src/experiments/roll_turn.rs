@@ -239,3 +239,27 @@ inventory::submit! {
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [[cubic rolled, cubic level], [RANSAC rolled, RANSAC level]] → the verdict.
+    fn verdict(split: [[f64; 2]; 2]) -> Verdict {
+        claims(&split)[0].verdict
+    }
+
+    #[test]
+    fn roll_must_hurt_beyond_its_margin_and_ransac_remove_an_order_of_magnitude() {
+        assert_eq!(verdict([[1000.0, 100.0], [50.0, 40.0]]), Verdict::Holds);
+        // Level frames only 20 % lower than rolled: roll is not shown to be the cause.
+        assert_eq!(verdict([[1000.0, 800.0], [50.0, 40.0]]), Verdict::Partly);
+        // Level frames worse than rolled, RANSAC no better than a tenth: does not hold.
+        assert_eq!(
+            verdict([[1000.0, 1500.0], [200.0, 40.0]]),
+            Verdict::DoesNotHold
+        );
+        // Roll hurts but RANSAC keeps a fifth of the false cells.
+        assert_eq!(verdict([[1000.0, 100.0], [200.0, 40.0]]), Verdict::Partly);
+    }
+}
