@@ -16,6 +16,12 @@ use crate::{bridge, EvalError};
 
 use crate::drive::mapping::scene_geometry;
 
+/// The two ground separators compared.
+const METHODS: [(&str, GroundMethod); 2] = [
+    ("cubic", GroundMethod::Cubic),
+    ("ransac", GroundMethod::Ransac),
+];
+
 /// Runs both separators over the drive; `frames` limits the run.
 pub fn run(
     scenario: &Scenario,
@@ -26,132 +32,183 @@ pub fn run(
 ) -> Result<ExperimentReport, EvalError> {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
-    let g = scene_geometry(
-        &sim,
-        config.grid.resolution,
-        crate::drive::mapping::margin::ROLL_TURN,
-    );
-    let methods = [
-        ("cubic", GroundMethod::Cubic),
-        ("ransac", GroundMethod::Ransac),
-    ];
-    let mut pipelines: Vec<Pipeline> = methods
-        .iter()
-        .map(|(_, m)| {
-            let mut c = *config;
-            c.ground.method = *m;
-            Pipeline::new(&c, g)
-        })
-        .collect();
-    let mut rows = Vec::new();
-    let mut series: Vec<Vec<(f64, f64)>> = vec![Vec::new(); 2];
-    let mut roll = Vec::new();
-    for k in 0..n {
-        let frame = sim.frame(k);
-        let clouds = bridge::estimated_scans(&frame);
-        let mut counts = Vec::new();
-        for (i, p) in pipelines.iter_mut().enumerate() {
-            for (pts, origin) in &clouds {
-                p.add_scan(pts, origin);
-            }
-            p.end_cycle();
-            let occ = ds_states(p.grid())
-                .iter()
-                .filter(|s| **s == CellState::Occupied)
-                .count();
-            series[i].push((frame.time, occ as f64));
-            counts.push(occ);
-        }
-        let r = f64::from(frame.ego_true.rotation.euler_angles().0).to_degrees();
-        roll.push((frame.time, r));
-        rows.push(vec![
-            k.to_string(),
-            f(frame.time, 3),
-            f(r, 3),
-            counts[0].to_string(),
-            counts[1].to_string(),
-        ]);
+    let drive = Drive::map(&sim, config, n, &mut |k| {
         progress(&scenario.name, k as u64 + 1, n as u64);
-    }
+    });
     out.write("config.ron", &config.to_ron())?;
     out.write("scenario.ron", &scenario.to_ron())?;
-    out.csv(
-        "false_obstacles.csv",
-        &[
-            "frame",
-            "time_s",
-            "roll_deg",
-            "cubic_false_obstacle_cells",
-            "ransac_false_obstacle_cells",
-        ],
-        &rows,
-    )?;
-    let chart = LineChart {
-        title: "False obstacle cells while the vehicle rolls in a turn".into(),
-        x_label: "time (s)".into(),
-        y_label: "OCC cells on open ground".into(),
-        series: methods
+    drive.write_table(out)?;
+    drive.write_charts(out)?;
+    drive.write_final_maps(out, &sim, n)?;
+    Ok(drive.report(out))
+}
+
+/// Both separators' maps over the drive, with per frame the false obstacle cells of each
+/// and the body's true roll.
+struct Drive {
+    pipelines: Vec<Pipeline>,
+    /// Per method, (time, OCC cells) per frame.
+    series: Vec<Vec<(f64, f64)>>,
+    /// (time, roll in degrees) per frame.
+    roll: Vec<(f64, f64)>,
+}
+
+impl Drive {
+    /// Maps the first `n` frames with each separator; `step(k)` after frame k.
+    fn map(
+        sim: &Simulator,
+        config: &PipelineConfig,
+        n: usize,
+        step: &mut dyn FnMut(usize),
+    ) -> Self {
+        let g = scene_geometry(
+            sim,
+            config.grid.resolution,
+            crate::drive::mapping::margin::ROLL_TURN,
+        );
+        let mut pipelines: Vec<Pipeline> = METHODS
+            .iter()
+            .map(|(_, m)| {
+                let mut c = *config;
+                c.ground.method = *m;
+                Pipeline::new(&c, g)
+            })
+            .collect();
+        let mut series: Vec<Vec<(f64, f64)>> = vec![Vec::new(); METHODS.len()];
+        let mut roll = Vec::new();
+        for k in 0..n {
+            let frame = sim.frame(k);
+            let clouds = bridge::estimated_scans(&frame);
+            for (p, line) in pipelines.iter_mut().zip(&mut series) {
+                for (pts, origin) in &clouds {
+                    p.add_scan(pts, origin);
+                }
+                p.end_cycle();
+                let occ = ds_states(p.grid())
+                    .iter()
+                    .filter(|s| **s == CellState::Occupied)
+                    .count();
+                line.push((frame.time, occ as f64));
+            }
+            let r = f64::from(frame.ego_true.rotation.euler_angles().0).to_degrees();
+            roll.push((frame.time, r));
+            step(k);
+        }
+        Self {
+            pipelines,
+            series,
+            roll,
+        }
+    }
+
+    /// `false_obstacles.csv`: per frame the roll and each separator's OCC cells.
+    fn write_table(&self, out: &OutDir) -> Result<(), EvalError> {
+        let rows: Vec<Vec<String>> = self
+            .roll
             .iter()
             .enumerate()
-            .map(|(i, (name, _))| Series {
-                label: format!("{name} ground separation"),
-                points: series[i].clone(),
-                color: PALETTE[i],
+            .map(|(k, &(time, r))| {
+                vec![
+                    k.to_string(),
+                    f(time, 3),
+                    f(r, 3),
+                    (self.series[0][k].1 as usize).to_string(),
+                    (self.series[1][k].1 as usize).to_string(),
+                ]
             })
-            .collect(),
-        ..Default::default()
-    };
-    write_figure(&out.stem("false_obstacles"), (900, 560), &chart)?;
-    let roll_chart = LineChart {
-        title: "Vehicle roll (not in the planar pose estimate)".into(),
-        x_label: "time (s)".into(),
-        y_label: "roll (°)".into(),
-        series: vec![Series {
-            label: "true roll".into(),
-            points: roll.clone(),
-            color: PALETTE[3],
-        }],
-        ..Default::default()
-    };
-    write_figure(&out.stem("roll"), (900, 360), &roll_chart)?;
-    // Final obstacle maps side by side.
-    let last = sim.frame(n - 1).ego_true.translation.vector;
-    let view = View {
-        center_x: f64::from(last.x),
-        center_y: f64::from(last.y),
-        size_m: 60.0,
-        scale: 1,
-    };
-    let imgs: Vec<Image> = pipelines
-        .iter()
-        .map(|p| render::render(p.grid(), &[], &view))
-        .collect();
-    render::write_png(&out.path("final_maps.png"), &side_by_side(&imgs))?;
-    let total = |i: usize| series[i].iter().map(|p| p.1).sum::<f64>() / n.max(1) as f64;
-    let max_roll = roll.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
-    let split = split_by_roll(&roll, &series);
-    let claims = claims(&split);
-    let [[cubic_rolled, cubic_level], [ransac_rolled, ransac_level]] = split;
-    Ok(ExperimentReport {
-        id: out.id.clone(),
-        title: "Ground separation under roll".into(),
-        figures: vec![
-            out.figure("false_obstacles", "Fig. 4.6", &format!("False obstacle cells over time: in frames with the body rolled by ≥ {ROLLED_DEG}° the cubic filter reads {cubic_rolled:.1} cells of open ground as obstacles on average ({cubic_level:.1} in frames rolled < {ROLLED_DEG}°); RANSAC {ransac_rolled:.1} and {ransac_level:.1}.")),
-            out.figure("roll", "Fig. 4.6", "The true roll of the body (the planar pose estimate reports zero)."),
-            crate::output::FigureEntry {
-                png: format!("{}/final_maps.png", out.id),
-                thesis: "Fig. 4.6".into(),
-                caption: "Final DS maps around the vehicle, cubic filter (left) and RANSAC (right): red-yellow cells are false obstacles.".into(),
-            },
-        ],
-        headline: vec![
-            ("largest roll, °".into(), f(max_roll, 2)),
-            ("cubic: mean false obstacle cells".into(), f(total(0), 1)),
-            ("RANSAC: mean false obstacle cells".into(), f(total(1), 1)),
-        ],
-        notes: vec![],
-        claims,
-    })
+            .collect();
+        out.csv(
+            "false_obstacles.csv",
+            &[
+                "frame",
+                "time_s",
+                "roll_deg",
+                "cubic_false_obstacle_cells",
+                "ransac_false_obstacle_cells",
+            ],
+            &rows,
+        )
+    }
+
+    /// The false obstacle cells over time and the roll over time.
+    fn write_charts(&self, out: &OutDir) -> Result<(), EvalError> {
+        let chart = LineChart {
+            title: "False obstacle cells while the vehicle rolls in a turn".into(),
+            x_label: "time (s)".into(),
+            y_label: "OCC cells on open ground".into(),
+            series: METHODS
+                .iter()
+                .enumerate()
+                .map(|(i, (name, _))| Series {
+                    label: format!("{name} ground separation"),
+                    points: self.series[i].clone(),
+                    color: PALETTE[i],
+                })
+                .collect(),
+            ..Default::default()
+        };
+        write_figure(&out.stem("false_obstacles"), (900, 560), &chart)?;
+        let roll_chart = LineChart {
+            title: "Vehicle roll (not in the planar pose estimate)".into(),
+            x_label: "time (s)".into(),
+            y_label: "roll (°)".into(),
+            series: vec![Series {
+                label: "true roll".into(),
+                points: self.roll.clone(),
+                color: PALETTE[3],
+            }],
+            ..Default::default()
+        };
+        write_figure(&out.stem("roll"), (900, 360), &roll_chart)?;
+        Ok(())
+    }
+
+    /// The final maps side by side, 60 m around the vehicle's last position.
+    fn write_final_maps(&self, out: &OutDir, sim: &Simulator, n: usize) -> Result<(), EvalError> {
+        let last = sim.frame(n - 1).ego_true.translation.vector;
+        let view = View {
+            center_x: f64::from(last.x),
+            center_y: f64::from(last.y),
+            size_m: 60.0,
+            scale: 1,
+        };
+        let imgs: Vec<Image> = self
+            .pipelines
+            .iter()
+            .map(|p| render::render(p.grid(), &[], &view))
+            .collect();
+        render::write_png(&out.path("final_maps.png"), &side_by_side(&imgs))?;
+        Ok(())
+    }
+
+    /// The report entry: captions from the rolled/level split, the headline and the claim.
+    fn report(&self, out: &OutDir) -> ExperimentReport {
+        let frames = self.roll.len().max(1) as f64;
+        let mean = |i: usize| self.series[i].iter().map(|p| p.1).sum::<f64>() / frames;
+        let max_roll = self.roll.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+        let split = split_by_roll(&self.roll, &self.series);
+        let [[cubic_rolled, cubic_level], [ransac_rolled, ransac_level]] = split;
+        ExperimentReport {
+            id: out.id.clone(),
+            title: "Ground separation under roll".into(),
+            figures: vec![
+                out.figure("false_obstacles", "Fig. 4.6", &format!("False obstacle cells over time: in frames with the body rolled by ≥ {ROLLED_DEG}° the cubic filter reads {cubic_rolled:.1} cells of open ground as obstacles on average ({cubic_level:.1} in frames rolled < {ROLLED_DEG}°); RANSAC {ransac_rolled:.1} and {ransac_level:.1}.")),
+                out.figure("roll", "Fig. 4.6", "The true roll of the body (the planar pose estimate reports zero)."),
+                crate::output::FigureEntry {
+                    png: format!("{}/final_maps.png", out.id),
+                    thesis: "Fig. 4.6".into(),
+                    caption: "Final DS maps around the vehicle, cubic filter (left) and RANSAC (right): red-yellow cells are false obstacles.".into(),
+                },
+            ],
+            headline: vec![
+                ("largest roll, °".into(), f(max_roll, 2)),
+                ("cubic: mean false obstacle cells".into(), f(mean(0), 1)),
+                ("RANSAC: mean false obstacle cells".into(), f(mean(1), 1)),
+            ],
+            notes: vec![],
+            claims: claims(&split),
+        }
+    }
 }
 
 /// Joins images left to right with a 4 px white gap.

@@ -173,6 +173,14 @@ pub fn run(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let times = measure(scenario, config, frames, progress);
+    write_table(out, &times)?;
+    out.write("config.ron", &config.to_ron())?;
+    write_figures(out, &times)?;
+    Ok(report(out, &times))
+}
+
+/// `timing.csv`: per resolution each task's mean duration and the map's memory.
+fn write_table(out: &OutDir, times: &[TaskTimes]) -> Result<(), EvalError> {
     let rows: Vec<Vec<String>> = times
         .iter()
         .map(|t| {
@@ -205,8 +213,11 @@ pub fn run(
             "memory_mb",
         ],
         &rows,
-    )?;
-    out.write("config.ron", &config.to_ron())?;
+    )
+}
+
+/// Thesis Figs. 4.14 (cyclic tasks) and 4.15 (sensor tasks) against the resolution.
+fn write_figures(out: &OutDir, times: &[TaskTimes]) -> Result<(), EvalError> {
     let curve = |label: &str, i: usize, q: fn(&TaskTimes) -> f64| Series {
         label: label.into(),
         points: times.iter().map(|t| (t.resolution, q(t))).collect(),
@@ -250,9 +261,14 @@ pub fn run(
             ..Default::default()
         },
     )?;
+    Ok(())
+}
+
+/// The report entry: captions from the measured times, the finest resolution's headline.
+fn report(out: &OutDir, times: &[TaskTimes]) -> ExperimentReport {
     let fine = times.first().copied().unwrap_or_default();
-    let (cyclic, sensor) = (cyclic_caption(&times), sensor_caption(&times));
-    Ok(ExperimentReport {
+    let (cyclic, sensor) = (cyclic_caption(times), sensor_caption(times));
+    ExperimentReport {
         id: out.id.clone(),
         title: "Timing".into(),
         figures: vec![
@@ -283,7 +299,7 @@ pub fn run(
         ],
         notes: vec![],
         claims: Vec::new(),
-    })
+    }
 }
 
 /// Fig. 4.14's caption from the run's times: the lazy and dense decay and get grid at the

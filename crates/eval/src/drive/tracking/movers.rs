@@ -56,16 +56,47 @@ pub fn movers(
         return Err(e);
     }
     write_settings(out, &pipeline, tc, None)?;
+    let names: Vec<&str> = scenario.movers.iter().map(|m| m.name.as_str()).collect();
+    write_tracking(out, &names, &run.samples)?;
+    write_figure(
+        &out.stem("speed"),
+        (1000, 500),
+        &chart(
+            "Mover speed: HBOF estimate against truth",
+            "speed (m/s)",
+            speed_series(&names, &run.samples),
+        ),
+    )?;
+    let mut headline: Vec<(String, String)> = names
+        .iter()
+        .zip(&run.samples)
+        .map(|(name, s)| error_after_first_second(name, s))
+        .collect();
+    headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: format!("{}: velocity tracking", scenario.name),
+        figures: vec![out.figure(
+            "speed",
+            "Fig. 4.9",
+            "Speed of every mover: HBOF estimate (dark) against the scenario's truth (light).",
+        )],
+        headline,
+        notes: vec![format!("Per frame and mover: {}/tracking.csv.", out.id)],
+        claims: Vec::new(),
+    })
+}
+
+/// `tracking.csv`: per frame and mover the true and estimated velocity, the particles'
+/// spread and whether particles were on the mover.
+fn write_tracking(out: &OutDir, names: &[&str], samples: &[Vec<Sample>]) -> Result<(), EvalError> {
     let mut rows = Vec::new();
-    let mut speed = Vec::new();
-    let mut headline = Vec::new();
-    for (m, s) in run.samples.iter().enumerate() {
-        let name = &scenario.movers[m].name;
+    for (name, s) in names.iter().zip(samples) {
         for (i, x) in s.iter().enumerate() {
             rows.push(vec![
                 i.to_string(),
                 f(x.time, 3),
-                name.clone(),
+                (*name).to_string(),
                 f(x.truth[0], 4),
                 f(x.truth[1], 4),
                 f(x.estimate[0], 4),
@@ -74,33 +105,6 @@ pub fn movers(
                 u8::from(x.detected).to_string(),
             ]);
         }
-        let c = PALETTE[m % PALETTE.len()];
-        speed.push(series(
-            &format!("{name} reference"),
-            s.iter()
-                .map(|x| (x.time, x.truth[0].hypot(x.truth[1])))
-                .collect(),
-            lighten(c),
-        ));
-        speed.push(series(
-            &format!("{name} HBOF"),
-            s.iter()
-                .map(|x| (x.time, x.estimate[0].hypot(x.estimate[1])))
-                .collect(),
-            c,
-        ));
-        let err = rms(s
-            .iter()
-            .filter(|x| x.time >= s[0].time + 1.0)
-            .map(|x| (x.estimate[0] - x.truth[0]).hypot(x.estimate[1] - x.truth[1])));
-        headline.push((
-            format!("{name}: RMS velocity error after the first second, m/s"),
-            if err.is_nan() {
-                "— (the run ends within its first second)".into()
-            } else {
-                f(err, 3)
-            },
-        ));
     }
     out.csv(
         "tracking.csv",
@@ -116,27 +120,44 @@ pub fn movers(
             "detected",
         ],
         &rows,
-    )?;
-    write_figure(
-        &out.stem("speed"),
-        (1000, 500),
-        &chart(
-            "Mover speed: HBOF estimate against truth",
-            "speed (m/s)",
-            speed,
-        ),
-    )?;
-    headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
-    Ok(ExperimentReport {
-        id: out.id.clone(),
-        title: format!("{}: velocity tracking", scenario.name),
-        figures: vec![out.figure(
-            "speed",
-            "Fig. 4.9",
-            "Speed of every mover: HBOF estimate (dark) against the scenario's truth (light).",
-        )],
-        headline,
-        notes: vec![format!("Per frame and mover: {}/tracking.csv.", out.id)],
-        claims: Vec::new(),
-    })
+    )
+}
+
+/// Per mover two speed lines: the reference (light) and the estimate (dark).
+fn speed_series(names: &[&str], samples: &[Vec<Sample>]) -> Vec<crate::plot::Series> {
+    let mut speed = Vec::new();
+    for (m, (name, s)) in names.iter().zip(samples).enumerate() {
+        let c = PALETTE[m % PALETTE.len()];
+        speed.push(series(
+            &format!("{name} reference"),
+            s.iter()
+                .map(|x| (x.time, x.truth[0].hypot(x.truth[1])))
+                .collect(),
+            lighten(c),
+        ));
+        speed.push(series(
+            &format!("{name} HBOF"),
+            s.iter()
+                .map(|x| (x.time, x.estimate[0].hypot(x.estimate[1])))
+                .collect(),
+            c,
+        ));
+    }
+    speed
+}
+
+/// A mover's headline entry: its RMS velocity error after its first second tracked.
+fn error_after_first_second(name: &str, s: &[Sample]) -> (String, String) {
+    let err = rms(s
+        .iter()
+        .filter(|x| x.time >= s[0].time + 1.0)
+        .map(|x| (x.estimate[0] - x.truth[0]).hypot(x.estimate[1] - x.truth[1])));
+    (
+        format!("{name}: RMS velocity error after the first second, m/s"),
+        if err.is_nan() {
+            "— (the run ends within its first second)".into()
+        } else {
+            f(err, 3)
+        },
+    )
 }

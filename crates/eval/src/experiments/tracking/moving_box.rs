@@ -37,6 +37,69 @@ pub fn moving_box(
     );
     let s = &run.samples[0];
     write_settings(out, &pipeline, tc, Some(scenario))?;
+    write_velocity(out, s)?;
+    write_figure(out, s)?;
+    let errors = [0, 1].map(|axis| AxisErrors::of(s, axis));
+    let detected = s.iter().filter(|x| x.detected).count() as f64 / s.len().max(1) as f64;
+    Ok(ExperimentReport {
+        id: out.id.clone(),
+        title: "Moving box: velocity tracking".into(),
+        figures: vec![out.figure("velocity", "Fig. 4.7", &caption(&errors))],
+        headline: vec![
+            ("RMSE vx after 1 s, m/s".into(), f(errors[0].all, 3)),
+            ("RMSE vy after 1 s, m/s".into(), f(errors[1].all, 3)),
+            (
+                "RMSE vx outside zero crossings (|vx| > 0.5), m/s".into(),
+                f(errors[0].elsewhere, 3),
+            ),
+            (
+                "RMSE vy outside zero crossings (|vy| > 0.5), m/s".into(),
+                f(errors[1].elsewhere, 3),
+            ),
+            (
+                "frames with particles on the box".into(),
+                f(100.0 * detected, 1) + " %",
+            ),
+            ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
+        ],
+        notes: vec![],
+        claims: claim(&errors).into_iter().collect(),
+    })
+}
+
+/// One axis's RMS velocity errors after the first second (the tracker starts with no
+/// particles): over all samples, within ±0.5 m/s of zero true velocity (where the cells
+/// tend to the static state, thesis §4.3.1), and elsewhere.
+struct AxisErrors {
+    all: f64,
+    near: f64,
+    elsewhere: f64,
+}
+
+impl AxisErrors {
+    fn of(s: &[Sample], axis: usize) -> Self {
+        let settled = || s.iter().filter(|x| x.time >= 1.0);
+        let rms_of = |keep: &dyn Fn(f64) -> bool| {
+            rms(settled()
+                .filter(|x| keep(x.truth[axis]))
+                .map(|x| x.estimate[axis] - x.truth[axis]))
+        };
+        Self {
+            all: rms_of(&|_| true),
+            near: rms_of(&|v| v.abs() <= 0.5),
+            elsewhere: rms_of(&|v| v.abs() > 0.5),
+        }
+    }
+
+    /// Whether the run crossed zero on this axis and also left it (a short run may not).
+    fn measured(&self) -> bool {
+        self.near.is_finite() && self.elsewhere.is_finite()
+    }
+}
+
+/// `velocity.csv`: per frame the true and estimated velocity, the particles' spread and
+/// whether particles were on the box.
+fn write_velocity(out: &OutDir, s: &[Sample]) -> Result<(), EvalError> {
     let rows: Vec<Vec<String>> = s
         .iter()
         .enumerate()
@@ -66,17 +129,11 @@ pub fn moving_box(
             "detected",
         ],
         &rows,
-    )?;
-    // RMSE after the first second (the tracker starts with no particles), and outside the
-    // zero-crossing windows: samples whose true component is within ±0.5 m/s of zero are
-    // left out, where the cells tend to the static state (thesis §4.3.1).
-    let settled: Vec<&Sample> = s.iter().filter(|x| x.time >= 1.0).collect();
-    let err = |axis: usize, outside: bool| {
-        rms(settled
-            .iter()
-            .filter(|x| !outside || x.truth[axis].abs() > 0.5)
-            .map(|x| x.estimate[axis] - x.truth[axis]))
-    };
+    )
+}
+
+/// The figure: vx and vy, each estimate against its reference.
+fn write_figure(out: &OutDir, s: &[Sample]) -> Result<(), EvalError> {
     let panels = [0usize, 1].map(|axis| {
         let name = ["vx", "vy"][axis];
         chart(
@@ -97,65 +154,45 @@ pub fn moving_box(
         )
     });
     write_panels(&out.stem("velocity"), &panels, 1, (1000, 380))?;
-    let detected = s.iter().filter(|x| x.detected).count() as f64 / s.len().max(1) as f64;
-    // Near the zero crossings: the samples the "outside" error leaves out.
-    let near = |axis: usize| {
-        rms(settled
-            .iter()
-            .filter(|x| x.truth[axis].abs() <= 0.5)
-            .map(|x| x.estimate[axis] - x.truth[axis]))
-    };
-    // Worst near zero: on each axis the error elsewhere at least a fifth lower than near.
-    let effects: Vec<Effect> = (0..2)
-        .map(|a| Effect::lower(err(a, true), near(a), NEAR_ZERO_MARGIN))
-        .collect();
-    // A run too short to cross zero on both axes says nothing either way.
-    let measured = (0..2).all(|a| near(a).is_finite() && err(a, true).is_finite());
-    let claim = measured.then(|| Claim {
+    Ok(())
+}
+
+/// The caption, with the errors near and away from zero where the run measured both.
+fn caption(e: &[AxisErrors; 2]) -> String {
+    let mut text =
+        "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references."
+            .to_string();
+    if e.iter().all(AxisErrors::measured) {
+        text += &format!(
+            " After 1 s the RMS error is {:.3} m/s (vx) and {:.3} m/s (vy) within ±0.5 m/s of the zero crossings, {:.3} and {:.3} m/s elsewhere.",
+            e[0].near, e[1].near, e[0].elsewhere, e[1].elsewhere
+        );
+    }
+    text
+}
+
+/// "Worst near zero": on each axis the error elsewhere at least [`NEAR_ZERO_MARGIN`] lower
+/// than near zero. A run too short to cross zero on both axes says nothing either way.
+fn claim(e: &[AxisErrors; 2]) -> Option<Claim> {
+    if !e.iter().all(AxisErrors::measured) {
+        return None;
+    }
+    let effects = e
+        .each_ref()
+        .map(|a| Effect::lower(a.elsewhere, a.near, NEAR_ZERO_MARGIN));
+    Some(Claim {
         claim: "velocity estimates are worst near zero velocity (the cells turn static)".into(),
         figure: "Fig. 4.7".into(),
         measured: format!(
             "RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s (elsewhere {}), vy {:.3} / {:.3} m/s ({})",
-            near(0),
-            err(0, true),
+            e[0].near,
+            e[0].elsewhere,
             effects[0].describe_share(),
-            near(1),
-            err(1, true),
+            e[1].near,
+            e[1].elsewhere,
             effects[1].describe_share()
         ),
         verdict: Verdict::all(&[effects[0].verdict(), effects[1].verdict()]),
-    });
-    Ok(ExperimentReport {
-        id: out.id.clone(),
-        title: "Moving box: velocity tracking".into(),
-        figures: vec![out.figure(
-            "velocity",
-            "Fig. 4.7",
-            &format!(
-                "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references.{}",
-                if measured {
-                    format!(
-                        " After 1 s the RMS error is {:.3} m/s (vx) and {:.3} m/s (vy) within ±0.5 m/s of the zero crossings, {:.3} and {:.3} m/s elsewhere.",
-                        near(0),
-                        near(1),
-                        err(0, true),
-                        err(1, true)
-                    )
-                } else {
-                    String::new()
-                }
-            ),
-        )],
-        headline: vec![
-            ("RMSE vx after 1 s, m/s".into(), f(err(0, false), 3)),
-            ("RMSE vy after 1 s, m/s".into(), f(err(1, false), 3)),
-            ("RMSE vx outside zero crossings (|vx| > 0.5), m/s".into(), f(err(0, true), 3)),
-            ("RMSE vy outside zero crossings (|vy| > 0.5), m/s".into(), f(err(1, true), 3)),
-            ("frames with particles on the box".into(), f(100.0 * detected, 1) + " %"),
-            ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
-        ],
-        notes: vec![],
-        claims: claim.into_iter().collect(),
     })
 }
 
