@@ -3,12 +3,14 @@
 //! **What it is.** The byte layouts that LiDAR recordings and the tools around them use, as
 //! plain encoders and decoders that neither the simulator nor the fusion library owns:
 //!
-//! - [`vlp16`]: the Velodyne VLP-16 UDP data packet (VLP-16 user manual, ch. 9): 12 blocks
-//!   of a 0xFFEE flag, an azimuth in 0.01° and 2 × 16 channels of distance (2 mm units) and
-//!   reflectivity, a timestamp in µs past the hour, the return mode and product bytes.
-//! - [`pcap`]: classic libpcap capture files of Ethernet/IPv4/UDP frames, as `tcpdump`,
-//!   Wireshark, VeloView and velodyne_decoder read them; [`recording`] reads a VLP-16
-//!   capture back as revolutions.
+//! - [`velodyne`]: the Velodyne UDP data packet (12 blocks of a 0xFFEE flag, an azimuth in
+//!   0.01° and 32 channels of distance and reflectivity, a timestamp in µs past the hour,
+//!   the return mode and product bytes) and the laser tables of the VLP-16, HDL-32E and
+//!   VLP-32C that turn it into points; which model a capture holds; the `$GPRMC` sentences
+//!   of the position packets.
+//! - [`pcap`]: classic libpcap and pcapng capture files of Ethernet/IPv4/UDP frames, as
+//!   `tcpdump`, Wireshark, VeloView and velodyne_decoder read them; [`recording`] reads a
+//!   Velodyne capture back as revolutions, counting what it skips.
 //! - [`ros2`]: the ROS 2 messages dsgrid writes, CDR-encoded with their `ros2msg` schemas;
 //!   [`ros2_read`] decodes the ones it reads (point clouds, transforms, odometry), and
 //!   [`bag`] reads them from a ROS 2 bag in MCAP.
@@ -23,4 +25,4 @@ pub mod pcap;
 pub mod recording;
 pub mod ros2;
 pub mod ros2_read;
-pub mod vlp16;
+pub mod velodyne;

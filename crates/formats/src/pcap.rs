@@ -10,6 +10,17 @@
 //! [`PcapReader`] reads such files back — either byte order, µs or ns timestamps, Ethernet
 //! with or without 802.1Q VLAN tags — and yields the UDP datagrams with their capture time;
 //! frames that are not IPv4/UDP are counted, a truncated last record is counted, not fatal.
+//!
+//! It reads pcapng too (Wireshark's default; IETF draft-ietf-opsawg-pcapng): a sequence of
+//! blocks, each `type, total length, body, total length` (32-bit words in the byte order
+//! of its section, bodies padded to 4 bytes). A Section Header Block (type 0x0A0D0D0A,
+//! byte-order magic 0x1A2B3C4D) opens each section; Interface Description Blocks (type 1)
+//! give each interface's link type and timestamp resolution (option `if_tsresol`, code 9:
+//! 10⁻ⁿ s, or 2⁻ⁿ s with the high bit set; µs by default); Enhanced Packet Blocks (type 6:
+//! interface, 64-bit timestamp, captured and original length, the frame) and Simple Packet
+//! Blocks (type 3: original length, the frame, interface 0, no time) hold the frames. Other
+//! blocks (names, statistics, comments) are skipped; frames of an interface that is not
+//! Ethernet are counted with the foreign ones.
 
 use std::io::{self, Write};
 
@@ -103,8 +114,10 @@ impl<W: Write> PcapWriter<W> {
 pub struct Datagram<'a> {
     /// Record number in the file, from 0.
     pub record: usize,
-    /// Byte offset of the record header in the file.
+    /// Byte offset of the record header (pcapng: the block) in the file.
     pub offset: usize,
+    /// Byte offset of the UDP payload in the file.
+    pub payload_offset: usize,
     /// Capture time, µs after the Unix epoch.
     pub time_us: u64,
     /// Source IPv4 address.
@@ -137,12 +150,30 @@ impl std::fmt::Display for PcapError {
 
 impl std::error::Error for PcapError {}
 
+/// Which of the two container formats a capture is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CaptureFormat {
+    /// Classic libpcap.
+    Pcap,
+    /// pcapng.
+    PcapNg,
+}
+
+/// A pcapng interface: its link type and timestamp units per second.
+#[derive(Debug, Clone, Copy)]
+struct Interface {
+    link: u16,
+    units_per_s: u64,
+}
+
 /// Reads the datagrams of a capture held in memory.
 #[derive(Debug)]
 pub struct PcapReader<'a> {
     bytes: &'a [u8],
     big_endian: bool,
     nanoseconds: bool,
+    /// pcapng: the current section's interfaces (`None`: classic pcap).
+    interfaces: Option<Vec<Interface>>,
     at: usize,
     record: usize,
     /// Frames that were not IPv4/UDP (ARP, IPv6, fragments, …), skipped.
@@ -161,6 +192,9 @@ impl<'a> PcapReader<'a> {
             )));
         }
         let magic = [bytes[0], bytes[1], bytes[2], bytes[3]];
+        if magic == [0x0A, 0x0D, 0x0D, 0x0A] {
+            return Self::new_ng(bytes);
+        }
         let (big_endian, nanoseconds) = match magic {
             [0xD4, 0xC3, 0xB2, 0xA1] => (false, false),
             [0xA1, 0xB2, 0xC3, 0xD4] => (true, false),
@@ -168,7 +202,7 @@ impl<'a> PcapReader<'a> {
             [0xA1, 0xB2, 0x3C, 0x4D] => (true, true),
             _ => {
                 return Err(PcapError::NotPcap(format!(
-                    "magic number {magic:02X?} (pcapng and other formats are not read)"
+                    "magic number {magic:02X?}, expected a pcap (D4 C3 B2 A1 or 4D 3C B2 A1, either byte order) or pcapng (0A 0D 0D 0A) capture"
                 )))
             }
         };
@@ -176,6 +210,7 @@ impl<'a> PcapReader<'a> {
             bytes,
             big_endian,
             nanoseconds,
+            interfaces: None,
             at: 24,
             record: 0,
             foreign: 0,
@@ -186,6 +221,60 @@ impl<'a> PcapReader<'a> {
             return Err(PcapError::LinkType(link));
         }
         Ok(r)
+    }
+
+    /// A pcapng capture: checks its first Section Header Block.
+    fn new_ng(bytes: &'a [u8]) -> Result<PcapReader<'a>, PcapError> {
+        let mut r = PcapReader {
+            bytes,
+            big_endian: false,
+            nanoseconds: false,
+            interfaces: Some(Vec::new()),
+            at: 0,
+            record: 0,
+            foreign: 0,
+            truncated: false,
+        };
+        if bytes.len() < 28 {
+            return Err(PcapError::NotPcap(format!(
+                "pcapng of {} bytes, shorter than a 28-byte section header",
+                bytes.len()
+            )));
+        }
+        r.section_byte_order(0)?;
+        Ok(r)
+    }
+
+    /// Takes the byte order of the section whose header block starts at `at`.
+    fn section_byte_order(&mut self, at: usize) -> Result<(), PcapError> {
+        self.big_endian = match self.bytes.get(at + 8..at + 12) {
+            Some([0x4D, 0x3C, 0x2B, 0x1A]) => false,
+            Some([0x1A, 0x2B, 0x3C, 0x4D]) => true,
+            other => {
+                return Err(PcapError::NotPcap(format!(
+                    "pcapng section header at byte {at}: byte-order magic {other:02X?}, expected 4D 3C 2B 1A or 1A 2B 3C 4D"
+                )))
+            }
+        };
+        Ok(())
+    }
+
+    /// Which container format the capture is in.
+    pub fn format(&self) -> CaptureFormat {
+        if self.interfaces.is_some() {
+            CaptureFormat::PcapNg
+        } else {
+            CaptureFormat::Pcap
+        }
+    }
+
+    fn u16(&self, at: usize) -> u16 {
+        let b = [self.bytes[at], self.bytes[at + 1]];
+        if self.big_endian {
+            u16::from_be_bytes(b)
+        } else {
+            u16::from_le_bytes(b)
+        }
     }
 
     fn u32(&self, at: usize) -> u32 {
@@ -204,6 +293,9 @@ impl<'a> PcapReader<'a> {
 
     /// The next UDP datagram, or `None` at the end of the file.
     pub fn next_datagram(&mut self) -> Option<Datagram<'a>> {
+        if self.interfaces.is_some() {
+            return self.next_ng_datagram();
+        }
         loop {
             let at = self.at;
             if at + 16 > self.bytes.len() {
@@ -227,10 +319,11 @@ impl<'a> PcapReader<'a> {
             };
             let time_us = u64::from(s) * 1_000_000 + sub;
             match udp(frame) {
-                Some((source, port, payload)) => {
+                Some((source, port, payload, within)) => {
                     return Some(Datagram {
                         record,
                         offset: at,
+                        payload_offset: at + 16 + within,
                         time_us,
                         source,
                         port,
@@ -241,11 +334,132 @@ impl<'a> PcapReader<'a> {
             }
         }
     }
+
+    /// The next datagram of a pcapng capture: blocks in order, sections and interfaces
+    /// taken as they come, packet blocks of Ethernet interfaces opened.
+    fn next_ng_datagram(&mut self) -> Option<Datagram<'a>> {
+        loop {
+            let at = self.at;
+            if at + 12 > self.bytes.len() {
+                self.truncated |= at < self.bytes.len();
+                return None;
+            }
+            let kind = self.u32(at);
+            if kind == 0x0A0D_0D0A && self.section_byte_order(at).is_err() {
+                // A new section whose byte order cannot be read: nothing after it can be.
+                self.truncated = true;
+                self.at = self.bytes.len();
+                return None;
+            }
+            let len = self.u32(at + 4) as usize;
+            if len < 12 || len % 4 != 0 || at + len > self.bytes.len() {
+                self.truncated = true;
+                self.at = self.bytes.len();
+                return None;
+            }
+            self.at = at + len;
+            let body = at + 8..at + len - 4;
+            match kind {
+                0x0A0D_0D0A => self.interfaces = Some(Vec::new()),
+                1 => {
+                    let interface = self.interface(body);
+                    self.interfaces.get_or_insert_with(Vec::new).push(interface);
+                }
+                3 | 6 => {
+                    let record = self.record;
+                    self.record += 1;
+                    if let Some(d) = self.packet_block(kind, at, body, record) {
+                        return Some(d);
+                    }
+                    self.foreign += 1;
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// An Interface Description Block's link type and timestamp resolution.
+    fn interface(&self, body: std::ops::Range<usize>) -> Interface {
+        let mut interface = Interface {
+            link: if body.len() >= 8 {
+                self.u16(body.start)
+            } else {
+                0
+            },
+            units_per_s: 1_000_000,
+        };
+        // Options after link type (2), reserved (2), snap length (4): code, length, value.
+        let mut o = body.start + 8;
+        while o + 4 <= body.end {
+            let (code, n) = (self.u16(o), usize::from(self.u16(o + 2)));
+            if code == 0 || o + 4 + n > body.end {
+                break;
+            }
+            if code == 9 && n >= 1 {
+                let v = self.bytes[o + 4];
+                let exp = u32::from(v & 0x7F);
+                let base: u64 = if v & 0x80 == 0 { 10 } else { 2 };
+                if let Some(units) = base.checked_pow(exp) {
+                    interface.units_per_s = units.max(1);
+                }
+            }
+            o += 4 + n.div_ceil(4) * 4;
+        }
+        interface
+    }
+
+    /// The datagram of an Enhanced (6) or Simple (3) Packet Block, if it holds an Ethernet
+    /// frame of IPv4/UDP.
+    fn packet_block(
+        &mut self,
+        kind: u32,
+        at: usize,
+        body: std::ops::Range<usize>,
+        record: usize,
+    ) -> Option<Datagram<'a>> {
+        let (interface, time_units, frame_at, captured) = if kind == 6 {
+            if body.len() < 20 {
+                return None;
+            }
+            let b = body.start;
+            let units = (u64::from(self.u32(b + 4)) << 32) | u64::from(self.u32(b + 8));
+            (
+                self.u32(b) as usize,
+                Some(units),
+                b + 20,
+                self.u32(b + 12) as usize,
+            )
+        } else {
+            if body.len() < 4 {
+                return None;
+            }
+            (0, None, body.start + 4, body.len() - 4)
+        };
+        let captured = captured.min(body.end.saturating_sub(frame_at));
+        let iface = *self.interfaces.as_ref()?.get(interface)?;
+        if u32::from(iface.link) != LINKTYPE_ETHERNET {
+            return None;
+        }
+        let time_us = time_units.map_or(0, |u| {
+            (u128::from(u) * 1_000_000 / u128::from(iface.units_per_s)) as u64
+        });
+        let frame = &self.bytes[frame_at..frame_at + captured];
+        let (source, port, payload, within) = udp(frame)?;
+        Some(Datagram {
+            record,
+            offset: at,
+            payload_offset: frame_at + within,
+            time_us,
+            source,
+            port,
+            payload,
+        })
+    }
 }
 
-/// (source address, destination port, payload) of an Ethernet frame holding an
-/// unfragmented IPv4/UDP datagram.
-fn udp(frame: &[u8]) -> Option<([u8; 4], u16, &[u8])> {
+/// (source address, destination port, payload, the payload's offset in the frame) of an
+/// Ethernet frame holding an unfragmented IPv4/UDP datagram.
+fn udp(frame: &[u8]) -> Option<([u8; 4], u16, &[u8], usize)> {
     let mut o = 12;
     let mut ethertype = u16::from_be_bytes([*frame.get(o)?, *frame.get(o + 1)?]);
     while ethertype == 0x8100 {
@@ -269,7 +483,7 @@ fn udp(frame: &[u8]) -> Option<([u8; 4], u16, &[u8])> {
     let port = u16::from_be_bytes([udp[2], udp[3]]);
     let len = usize::from(u16::from_be_bytes([udp[4], udp[5]]));
     let payload = udp.get(8..len.max(8))?;
-    Some((source, port, payload))
+    Some((source, port, payload, o + 2 + ihl + 8))
 }
 
 /// The ones'-complement checksum of an IPv4 header (its checksum field zero).
@@ -347,5 +561,91 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("magic"));
+    }
+
+    /// A pcapng block: type, total length, body padded to 4 bytes, total length.
+    fn block(kind: u32, body: &[u8]) -> Vec<u8> {
+        let padded = body.len().div_ceil(4) * 4;
+        let len = (12 + padded) as u32;
+        let mut b = kind.to_le_bytes().to_vec();
+        b.extend_from_slice(&len.to_le_bytes());
+        b.extend_from_slice(body);
+        b.resize(8 + padded, 0);
+        b.extend_from_slice(&len.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn pcapng_gives_the_datagrams_of_the_same_frames() {
+        let from = Endpoint {
+            mac: [0x60, 0x76, 0x88, 0, 0, 1],
+            ip: [192, 168, 1, 201],
+            port: 2368,
+        };
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        w.write_udp(1_767_225_600_123_456, &from, 2368, &[7; 30])
+            .unwrap();
+        w.write_udp(1_767_225_600_223_456, &from, 8308, &[9; 12])
+            .unwrap();
+        let classic = w.finish().unwrap();
+        let frame = |k: usize| {
+            let mut at = 24;
+            for _ in 0..k {
+                at +=
+                    16 + u32::from_le_bytes(classic[at + 8..at + 12].try_into().unwrap()) as usize;
+            }
+            let len = u32::from_le_bytes(classic[at + 8..at + 12].try_into().unwrap()) as usize;
+            classic[at + 16..at + 16 + len].to_vec()
+        };
+        // Section header (byte-order magic, version 1.0, unknown section length), an
+        // Ethernet interface with if_tsresol 9 (ns), a comment block, two enhanced packets.
+        let mut shb = 0x1A2B_3C4Du32.to_le_bytes().to_vec();
+        shb.extend_from_slice(&[1, 0, 0, 0]);
+        shb.extend_from_slice(&u64::MAX.to_le_bytes());
+        let mut ng = block(0x0A0D_0D0A, &shb);
+        let mut idb = vec![1, 0, 0, 0, 0xFF, 0xFF, 0, 0];
+        idb.extend_from_slice(&[9, 0, 1, 0, 9, 0, 0, 0, 0, 0, 0, 0]);
+        ng.extend(block(1, &idb));
+        ng.extend(block(0x0000_0BAD, b"a custom block"));
+        for (k, t_us) in [
+            (0usize, 1_767_225_600_123_456u64),
+            (1, 1_767_225_600_223_456),
+        ] {
+            let f = frame(k);
+            let ns = t_us * 1000;
+            let mut epb = 0u32.to_le_bytes().to_vec();
+            epb.extend_from_slice(&((ns >> 32) as u32).to_le_bytes());
+            epb.extend_from_slice(&(ns as u32).to_le_bytes());
+            epb.extend_from_slice(&(f.len() as u32).to_le_bytes());
+            epb.extend_from_slice(&(f.len() as u32).to_le_bytes());
+            epb.extend_from_slice(&f);
+            ng.extend(block(6, &epb));
+        }
+        let read = |bytes: &[u8]| {
+            let mut r = PcapReader::new(bytes).unwrap();
+            let mut out = Vec::new();
+            while let Some(d) = r.next_datagram() {
+                assert_eq!(
+                    &bytes[d.payload_offset..d.payload_offset + d.payload.len()],
+                    d.payload
+                );
+                out.push((d.time_us, d.source, d.port, d.payload.to_vec()));
+            }
+            (out, r.format(), r.truncated)
+        };
+        let (a, fa, _) = read(&classic);
+        let (b, fb, truncated) = read(&ng);
+        assert_eq!((fa, fb), (CaptureFormat::Pcap, CaptureFormat::PcapNg));
+        assert_eq!(a, b);
+        assert!(!truncated && a.len() == 2);
+        // A block cut short: counted, not fatal; a wrong byte-order magic: an error.
+        let (cut, _, truncated) = read(&ng[..ng.len() - 10]);
+        assert_eq!((cut.len(), truncated), (1, true));
+        let mut bad = ng.clone();
+        bad[8] = 0;
+        assert!(PcapReader::new(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("byte-order magic"));
     }
 }

@@ -1,43 +1,158 @@
-//! A VLP-16 capture read back as revolutions: the data packets of a pcap file decoded into
-//! returns ([`crate::vlp16::DataPacket::returns`]) and cut into scans where the azimuth wraps
-//! through the sensor's front (0°), as the sensor's own revolutions are counted. Position
-//! packets (port 8308) are skipped; frames that are not UDP, datagrams to other ports and a
-//! cut-off last record are counted and reported, not fatal; a data packet of another product
-//! or with a corrupt block is an error naming its record number and byte offset in the file.
+//! A Velodyne capture read back as revolutions, as VeloView and velodyne_decoder read one:
+//! the data packets of a pcap or pcapng file decoded with the capture's model
+//! ([`crate::velodyne::detect`]: declared, or from the product id and the packets' timing)
+//! and cut into scans where the azimuth wraps through the sensor's front (0°).
+//!
+//! What a real capture holds besides good data packets is counted, not fatal: position
+//! packets (port 8308; their `$GPRMC` sentences decoded), frames that are not UDP and
+//! datagrams to other ports, a cut-off last record, packets that are corrupt (a block
+//! without its 0xFFEE flag, an azimuth above 36,000, an unknown return mode, another
+//! product id than the capture's other packets, a wrong length) or out of order (earlier
+//! than the packet before: skipped), and gaps where packets were dropped (the time to the
+//! next packet more than 1.5 packet periods). With `strict` the first corrupt or
+//! out-of-order packet is an error naming its record number and byte offset in the file.
 
-use crate::pcap::{PcapError, PcapReader, HEADERS};
-use crate::vlp16::{DataPacket, PacketError, Return, ReturnChoice, DATA_PORT, PACKET_BYTES};
+use crate::pcap::{CaptureFormat, PcapError, PcapReader};
+use crate::velodyne::detect::{detect, Evidence};
+use crate::velodyne::nmea::{find_rmc, Rmc};
+use crate::velodyne::packet::{DUAL_RETURN, PACKET_BYTES};
+use crate::velodyne::{DataPacket, Decoder, Model, PacketError, Return, ReturnChoice};
 
-/// UDP port of the VLP-16's position (GPS) packets.
+/// UDP port of the data packets.
+pub const DATA_PORT: u16 = 2368;
+/// UDP port of the position (GPS) packets.
 pub const POSITION_PORT: u16 = 8308;
+/// Data packets whose timestamps time the capture for the model detection.
+pub const TIMED_PACKETS: usize = 2_000;
+/// Skipped packets whose reason a capture keeps (all are counted).
+pub const KEPT_REASONS: usize = 10;
 
-/// The revolutions of one sensor's capture.
+/// How to read a capture.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReadOptions {
+    /// Only the datagrams from this IPv4 source (default: all).
+    pub source: Option<[u8; 4]>,
+    /// Of dual-return packets, which returns.
+    pub choice: ReturnChoice,
+    /// The model, where the file says it (default: detected).
+    pub model: Option<Model>,
+    /// Refuse the first corrupt or out-of-order packet instead of skipping it.
+    pub strict: bool,
+}
+
+/// A position packet's sentence with the packet's capture time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Position {
+    /// Capture time of the packet, µs after the Unix epoch.
+    pub capture_us: u64,
+    /// The sentence.
+    pub rmc: Rmc,
+}
+
+/// A packet left out, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Skipped {
+    /// Record number in the file, from 0.
+    pub record: usize,
+    /// Byte offset in the file of what is wrong.
+    pub offset: usize,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// The revolutions of one sensor's capture, and what was read around them.
 #[derive(Debug, Clone, Default)]
-pub struct Vlp16Capture {
+pub struct Capture {
     /// The scans, each the returns of one revolution in firing order. The first and last
     /// may be partial revolutions.
     pub scans: Vec<Vec<Return>>,
     /// Per scan, the firing time of its first return in µs after the Unix epoch: the packet
     /// timestamp (µs past the hour) placed in the hour of the packet's capture time.
     pub scan_start_us: Vec<f64>,
+    /// The model the packets were decoded as.
+    pub model: Model,
+    /// Why that model.
+    pub model_reason: String,
+    /// pcap or pcapng.
+    pub format: Option<CaptureFormat>,
     /// Data packets decoded.
     pub packets: usize,
-    /// Position packets skipped.
+    /// Position packets read.
     pub position_packets: usize,
-    /// Frames that were not IPv4/UDP, or datagrams to other ports, skipped.
+    /// Their `$GPRMC` sentences, in file order.
+    pub positions: Vec<Position>,
+    /// Position packets whose sentence could not be read (bad checksum, fields).
+    pub bad_sentences: usize,
+    /// Frames that were not IPv4/UDP, or datagrams to other ports or sources, skipped.
     pub foreign: usize,
     /// Whether the capture's last record was cut short.
     pub truncated: bool,
-    /// The return-mode byte of the first data packet (0x37 strongest, 0x38 last, 0x39 dual).
+    /// The return-mode byte of the first decoded packet (0x37 strongest, 0x38 last, 0x39
+    /// dual).
     pub return_mode: Option<u8>,
+    /// Corrupt data packets skipped.
+    pub corrupt: usize,
+    /// Data packets earlier than the one before, skipped.
+    pub out_of_order: usize,
+    /// Places where packets are missing: the time to the next packet over 1.5 periods.
+    pub gaps: usize,
+    /// Packets missing in those gaps (each gap's time over the period, less one).
+    pub missing: usize,
+    /// The first [`KEPT_REASONS`] packets skipped, with their reasons.
+    pub skipped: Vec<Skipped>,
+}
+
+impl Capture {
+    /// One line per fact a user should know: the model and why, packets read and skipped.
+    pub fn summary(&self) -> Vec<String> {
+        let mut lines = vec![
+            format!(
+                "{} {}, read as {} ({})",
+                self.packets,
+                if self.format == Some(CaptureFormat::PcapNg) {
+                    "data packets (pcapng)"
+                } else {
+                    "data packets"
+                },
+                self.model,
+                self.model_reason
+            ),
+            format!(
+                "{} revolutions, {} returns; {} position packets ({} $GPRMC sentences, {} unreadable)",
+                self.scans.len(),
+                self.scans.iter().map(Vec::len).sum::<usize>(),
+                self.position_packets,
+                self.positions.len(),
+                self.bad_sentences
+            ),
+        ];
+        if self.corrupt + self.out_of_order + self.gaps + self.foreign > 0 || self.truncated {
+            lines.push(format!(
+                "skipped: {} corrupt and {} out-of-order data packets, {} other frames{}; {} gaps ({} packets missing)",
+                self.corrupt,
+                self.out_of_order,
+                self.foreign,
+                if self.truncated { ", a cut-off last record" } else { "" },
+                self.gaps,
+                self.missing
+            ));
+        }
+        for s in &self.skipped {
+            lines.push(format!(
+                "  packet {} (byte {}): {}",
+                s.record, s.offset, s.reason
+            ));
+        }
+        lines
+    }
 }
 
 /// Why a capture cannot be read.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum CaptureError {
-    /// Not a pcap of Ethernet frames.
+    /// Not a pcap or pcapng of Ethernet frames.
     Pcap(PcapError),
-    /// A data packet that is not a VLP-16's.
+    /// A data packet refused (strict reading).
     Packet {
         /// Record number of the packet in the file, from 0.
         record: usize,
@@ -46,6 +161,17 @@ pub enum CaptureError {
         /// What is wrong.
         error: PacketError,
     },
+    /// A packet out of order (strict reading).
+    OutOfOrder {
+        /// Record number of the packet in the file, from 0.
+        record: usize,
+        /// Byte offset of its timestamp in the file.
+        offset: usize,
+        /// How much earlier than the packet before, µs.
+        earlier_us: u64,
+    },
+    /// The model cannot be told.
+    Model(String),
 }
 
 impl std::fmt::Display for CaptureError {
@@ -57,32 +183,129 @@ impl std::fmt::Display for CaptureError {
                 offset,
                 error,
             } => write!(f, "packet {record} (byte {offset}): {error}"),
+            CaptureError::OutOfOrder {
+                record,
+                offset,
+                earlier_us,
+            } => write!(
+                f,
+                "packet {record} (byte {offset}): timestamp {earlier_us} µs earlier than the packet before"
+            ),
+            CaptureError::Model(why) => f.write_str(why),
         }
     }
 }
 
 impl std::error::Error for CaptureError {}
 
-/// Reads a capture held in memory; only datagrams from `source` (if given) are read, and of
-/// dual-return packets the returns `choice` selects.
-pub fn read_vlp16(
-    bytes: &[u8],
-    source: Option<[u8; 4]>,
-    choice: ReturnChoice,
-) -> Result<Vlp16Capture, CaptureError> {
+/// The hour of the capture time `capture_us` that is nearest the packet's own timestamp
+/// `toh_us` (µs past the hour): the packet's time in µs after the Unix epoch.
+fn packet_time_us(capture_us: u64, toh_us: u32) -> u64 {
+    let hour = 3_600_000_000u64;
+    let toh = u64::from(toh_us);
+    let mut base = capture_us - capture_us % hour;
+    if base + toh > capture_us + hour / 2 {
+        base = base.saturating_sub(hour);
+    } else if base + toh + hour / 2 < capture_us {
+        base += hour;
+    }
+    base + toh
+}
+
+/// First pass: the product id and return mode most packets carry, and the median time
+/// between the first [`TIMED_PACKETS`] data packets' timestamps.
+pub fn evidence(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Evidence, CaptureError> {
     let mut reader = PcapReader::new(bytes).map_err(CaptureError::Pcap)?;
-    let mut out = Vlp16Capture::default();
+    let mut products = [0usize; 256];
+    let (mut dual, mut single) = (0usize, 0usize);
+    let mut times: Vec<u64> = Vec::new();
+    while let Some(d) = reader.next_datagram() {
+        if d.port != DATA_PORT
+            || d.payload.len() != PACKET_BYTES
+            || source.is_some_and(|s| s != d.source)
+        {
+            continue;
+        }
+        let p = d.payload;
+        products[usize::from(p[1205])] += 1;
+        if p[1204] == DUAL_RETURN {
+            dual += 1;
+        } else {
+            single += 1;
+        }
+        if times.len() < TIMED_PACKETS {
+            let toh = u32::from_le_bytes([p[1200], p[1201], p[1202], p[1203]]);
+            times.push(packet_time_us(d.time_us, toh));
+        }
+    }
+    let product = (0..256)
+        .max_by_key(|&b| (products[b], std::cmp::Reverse(b)))
+        .filter(|&b| products[b] > 0)
+        .map(|b| b as u8);
+    let mut steps: Vec<u64> = times
+        .windows(2)
+        .filter(|w| w[1] > w[0] && w[1] - w[0] < 100_000)
+        .map(|w| w[1] - w[0])
+        .collect();
+    steps.sort_unstable();
+    // Timestamps are whole µs: the median of single steps is off by up to 1 µs; the mean
+    // over the steps within 10 % of the median is not.
+    let period_us = steps.get(steps.len() / 2).map(|&m| {
+        let near: Vec<u64> = steps
+            .iter()
+            .copied()
+            .filter(|&s| (s as f64 - m as f64).abs() <= 0.1 * m as f64)
+            .collect();
+        near.iter().sum::<u64>() as f64 / near.len() as f64
+    });
+    Ok(Evidence {
+        product,
+        period_us,
+        dual: dual > single,
+    })
+}
+
+/// Reads a capture held in memory ([`ReadOptions`] says which packets and returns).
+pub fn read_capture(bytes: &[u8], options: &ReadOptions) -> Result<Capture, CaptureError> {
+    let evidence = evidence(bytes, options.source)?;
+    let mut out = Capture::default();
+    let detection = if evidence.product.is_none() && options.model.is_none() {
+        // No data packet at all: nothing to decode, nothing to detect.
+        crate::velodyne::detect::Detection {
+            model: Model::default(),
+            reason: "no data packets".into(),
+        }
+    } else {
+        detect(options.model, &evidence).map_err(CaptureError::Model)?
+    };
+    out.model = detection.model;
+    out.model_reason = detection.reason;
+    let decoder = Decoder::new(out.model);
+    let period_us = evidence
+        .period_us
+        .unwrap_or_else(|| out.model.packet_us(evidence.dual));
+    let mut reader = PcapReader::new(bytes).map_err(CaptureError::Pcap)?;
+    out.format = Some(reader.format());
     let mut scan: Vec<Return> = Vec::new();
     let mut previous: Option<f32> = None;
+    let mut last_time: Option<u64> = None;
     let mut decoded = Vec::new();
     while let Some(d) = reader.next_datagram() {
-        if source.is_some_and(|s| s != d.source) {
+        if options.source.is_some_and(|s| s != d.source) {
             out.foreign += 1;
             continue;
         }
         match d.port {
             POSITION_PORT => {
                 out.position_packets += 1;
+                match find_rmc(d.payload) {
+                    Some(Ok(rmc)) => out.positions.push(Position {
+                        capture_us: d.time_us,
+                        rmc,
+                    }),
+                    Some(Err(_)) => out.bad_sentences += 1,
+                    None => {}
+                }
                 continue;
             }
             DATA_PORT => {}
@@ -91,62 +314,72 @@ pub fn read_vlp16(
                 continue;
             }
         }
-        // The payload starts after the record header and the frame's headers.
-        let payload_at = d.offset + 16 + HEADERS;
-        let packet = DataPacket::decode(d.payload).map_err(|error| {
-            let offset = match &error {
-                PacketError::Flag { offset, .. } => payload_at + offset,
-                PacketError::Azimuth { block, .. } => payload_at + block * 100 + 2,
-                PacketError::Product(_) => payload_at + PACKET_BYTES - 1,
-                PacketError::ReturnMode(_) => payload_at + PACKET_BYTES - 2,
-                PacketError::Length(_) => payload_at,
-            };
-            CaptureError::Packet {
-                record: d.record,
-                offset,
-                error,
+        let payload_at = d.payload_offset;
+        let checked = DataPacket::decode(d.payload).and_then(|p| {
+            p.check_mode(out.model)?;
+            match evidence.product {
+                Some(b) if b != p.product => Err(PacketError::Product {
+                    found: p.product,
+                    expected: b,
+                }),
+                _ => Ok(p),
             }
-        })?;
-        out.packets += 1;
-        // The hour of the capture time that is nearest the packet's own timestamp.
-        let hour = 3_600_000_000u64;
-        let toh = u64::from(packet.timestamp_us);
-        let mut base = d.time_us - d.time_us % hour;
-        if base + toh > d.time_us + hour / 2 {
-            base = base.saturating_sub(hour);
-        } else if base + toh + hour / 2 < d.time_us {
-            base += hour;
-        }
-        let to_unix = |toh_us: f64| base as f64 + toh_us;
-        decoded.clear();
-        packet.returns_of(choice, &mut decoded);
-        out.return_mode.get_or_insert(packet.return_mode);
-        // A revolution ends where the clockwise azimuth (Velodyne's, 0 at the front) wraps
-        // back through 0; every packet's first block tells it even without returns.
-        let clockwise = |ccw: f32| (std::f32::consts::TAU - ccw) % std::f32::consts::TAU;
-        let wraps = |previous: Option<f32>, cw: f32| {
-            previous.is_some_and(|p| cw + std::f32::consts::PI < p)
+        });
+        let packet = match checked {
+            Ok(p) => p,
+            Err(error) => {
+                let offset = match &error {
+                    PacketError::Flag { offset, .. } => payload_at + offset,
+                    PacketError::Azimuth { block, .. } => payload_at + block * 100 + 2,
+                    PacketError::Product { .. } => payload_at + PACKET_BYTES - 1,
+                    PacketError::ReturnMode(_) => payload_at + PACKET_BYTES - 2,
+                    PacketError::Length(_) => payload_at,
+                };
+                if options.strict {
+                    return Err(CaptureError::Packet {
+                        record: d.record,
+                        offset,
+                        error,
+                    });
+                }
+                out.corrupt += 1;
+                keep(&mut out.skipped, d.record, offset, error.to_string());
+                continue;
+            }
         };
-        for r in decoded.iter().copied() {
-            let cw = clockwise(r.azimuth);
-            if wraps(previous, cw) && !scan.is_empty() {
-                let capacity = scan.len() + scan.len() / 8;
-                out.scans
-                    .push(std::mem::replace(&mut scan, Vec::with_capacity(capacity)));
+        let time = packet_time_us(d.time_us, packet.timestamp_us);
+        if let Some(t0) = last_time {
+            if time < t0 {
+                let offset = payload_at + 1200;
+                if options.strict {
+                    return Err(CaptureError::OutOfOrder {
+                        record: d.record,
+                        offset,
+                        earlier_us: t0 - time,
+                    });
+                }
+                out.out_of_order += 1;
+                keep(
+                    &mut out.skipped,
+                    d.record,
+                    offset,
+                    format!("timestamp {} µs earlier than the packet before", t0 - time),
+                );
+                continue;
             }
-            previous = Some(cw);
-            if scan.is_empty() {
-                out.scan_start_us.push(to_unix(r.time_us));
+            let dt = (time - t0) as f64;
+            if dt > 1.5 * period_us {
+                out.gaps += 1;
+                out.missing += ((dt / period_us).round() as usize).saturating_sub(1);
             }
-            scan.push(r);
         }
-        if decoded.is_empty() {
-            let cw = (f32::from(packet.blocks[0].azimuth) / 100.0).to_radians();
-            if wraps(previous, cw) && !scan.is_empty() {
-                out.scans.push(std::mem::take(&mut scan));
-            }
-            previous = Some(cw);
-        }
+        last_time = Some(time);
+        out.packets += 1;
+        let base = time - u64::from(packet.timestamp_us);
+        decoded.clear();
+        decoder.returns(&packet, options.choice, &mut decoded);
+        out.return_mode.get_or_insert(packet.return_mode);
+        cut_revolutions(&mut out, &mut scan, &mut previous, &decoded, &packet, base);
     }
     if !scan.is_empty() {
         out.scans.push(scan);
@@ -154,4 +387,51 @@ pub fn read_vlp16(
     out.foreign += reader.foreign;
     out.truncated = reader.truncated;
     Ok(out)
+}
+
+/// Adds a packet's returns to the scan, starting a new one where the clockwise azimuth
+/// (Velodyne's, 0 at the front) wraps back through 0; a packet without returns tells it by
+/// its first block. `base` is the packet's top of the hour, µs after the epoch.
+fn cut_revolutions(
+    out: &mut Capture,
+    scan: &mut Vec<Return>,
+    previous: &mut Option<f32>,
+    decoded: &[Return],
+    packet: &DataPacket,
+    base: u64,
+) {
+    let clockwise = |ccw: f32| (std::f32::consts::TAU - ccw) % std::f32::consts::TAU;
+    let wraps =
+        |previous: Option<f32>, cw: f32| previous.is_some_and(|p| cw + std::f32::consts::PI < p);
+    for r in decoded.iter().copied() {
+        let cw = clockwise(r.azimuth);
+        if wraps(*previous, cw) && !scan.is_empty() {
+            let capacity = scan.len() + scan.len() / 8;
+            out.scans
+                .push(std::mem::replace(scan, Vec::with_capacity(capacity)));
+        }
+        *previous = Some(cw);
+        if scan.is_empty() {
+            out.scan_start_us.push(base as f64 + r.time_us);
+        }
+        scan.push(r);
+    }
+    if decoded.is_empty() {
+        let cw = (f32::from(packet.blocks[0].azimuth) / 100.0).to_radians();
+        if wraps(*previous, cw) && !scan.is_empty() {
+            out.scans.push(std::mem::take(scan));
+        }
+        *previous = Some(cw);
+    }
+}
+
+/// Keeps the first [`KEPT_REASONS`] skipped packets.
+fn keep(skipped: &mut Vec<Skipped>, record: usize, offset: usize, reason: String) {
+    if skipped.len() < KEPT_REASONS {
+        skipped.push(Skipped {
+            record,
+            offset,
+            reason,
+        });
+    }
 }

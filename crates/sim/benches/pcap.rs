@@ -1,13 +1,13 @@
 //! Criterion benchmark of reading a recording: one minute of two-sensor VLP-16
 //! packets — urban_static's, written by `PcapStream` into memory — read back by
-//! `read_vlp16` (pcap records, Ethernet/IPv4/UDP, the data packet) into revolutions of returns
+//! `read_capture` (pcap records, Ethernet/IPv4/UDP, the data packet) into revolutions of returns
 //! with positions and firing times. Target: ≥ 100× real time on this 2-core machine, i.e.
 //! ≤ 600 ms for the minute;
 //! the streaming floor, one pass summing the same bytes, is measured beside it.
 //! Run: `cargo bench -p dsgrid-sim --bench pcap`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use dsgrid_formats::recording::read_vlp16;
+use dsgrid_formats::recording::{read_capture, ReadOptions};
 use dsgrid_sim::pcap_export::PcapStream;
 use dsgrid_sim::{Scenario, Simulator};
 
@@ -46,7 +46,12 @@ fn read(c: &mut Criterion) {
         b.iter(|| {
             pcaps
                 .iter()
-                .map(|p| read_vlp16(p, None, Default::default()).unwrap().scans.len())
+                .map(|p| {
+                    read_capture(p, &ReadOptions::default())
+                        .unwrap()
+                        .scans
+                        .len()
+                })
                 .sum::<usize>()
         })
     });

@@ -20,7 +20,9 @@ use std::f64::consts::TAU;
 
 use nalgebra::Vector3;
 
-pub use dsgrid_formats::vlp16::{ELEVATIONS_DEG, FIRING_CYCLE_S, LASERS, LASER_INTERVAL_S};
+pub use dsgrid_formats::velodyne::model::vlp16::{
+    ELEVATIONS_DEG, FIRING_CYCLE_S, LASERS, LASER_INTERVAL_S,
+};
 
 /// Largest range of the sensor, metres.
 pub const MAX_RANGE_M: f32 = 100.0;

@@ -14,7 +14,10 @@
 use std::io::{self, Write};
 
 use dsgrid_formats::pcap::{Endpoint, PcapWriter};
-use dsgrid_formats::vlp16::{self, DataPacket, BLOCKS, PRODUCT_VLP16, STRONGEST_RETURN};
+use dsgrid_formats::recording::DATA_PORT;
+use dsgrid_formats::velodyne::packet::{
+    self as vlp16, DataPacket, BLOCKS, PRODUCT_VLP16, STRONGEST_RETURN,
+};
 
 use crate::lidar::{Firing, FIRING_CYCLE_S, LASERS};
 use crate::Scan;
@@ -31,7 +34,7 @@ pub fn endpoint(index: usize) -> Endpoint {
     Endpoint {
         mac: [0x60, 0x76, 0x88, 0, 0, (index as u8).wrapping_add(1)],
         ip: [192, 168, 1, 201u8.wrapping_add(index as u8)],
-        port: vlp16::DATA_PORT,
+        port: DATA_PORT,
     }
 }
 
@@ -94,7 +97,7 @@ impl<W: Write> PcapStream<W> {
         let end = self.time_us((self.current + 1) * CYCLES_PER_PACKET);
         let payload = self.packet.encode();
         self.writer
-            .write_udp(end, &self.from, vlp16::DATA_PORT, &payload)?;
+            .write_udp(end, &self.from, DATA_PORT, &payload)?;
         self.packets += 1;
         self.start(next);
         Ok(())

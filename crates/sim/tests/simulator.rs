@@ -532,7 +532,7 @@ fn the_sensors_see_their_own_vehicle_body() {
 
 #[test]
 fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
-    use dsgrid_formats::vlp16::DataPacket;
+    use dsgrid_formats::velodyne::DataPacket;
     use dsgrid_sim::pcap_export::{PcapStream, CYCLES_PER_PACKET};
     let s = flat(1.9, "", "");
     let sim = Simulator::new(&s);
@@ -579,7 +579,7 @@ fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
 #[test]
 fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
     use dsgrid_formats::pcap::PcapReader;
-    use dsgrid_formats::vlp16::DataPacket;
+    use dsgrid_formats::velodyne::{DataPacket, Decoder, Model};
     use dsgrid_sim::pcap_export::PcapStream;
     let objects = r#"(name: "wall", shape: Box(center: (8, 2, 2), half_extents: (0.2, 6, 2), yaw: 30)),
                      (name: "pole", shape: Cylinder(base: (-5, -3, 0), radius: 0.3, height: 4))"#;
@@ -611,8 +611,10 @@ fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
     let bytes = stream.finish().unwrap();
     let mut reader = PcapReader::new(&bytes).unwrap();
     let mut read = Vec::new();
+    let decoder = Decoder::new(Model::Vlp16);
     while let Some(d) = reader.next_datagram() {
-        DataPacket::decode(d.payload).unwrap().returns(&mut read);
+        let packet = DataPacket::decode(d.payload).unwrap();
+        decoder.returns(&packet, Default::default(), &mut read);
     }
     assert!(!reader.truncated && reader.foreign == 0);
     // Scenario time 0 is 2026-01-01 00:00 UTC: the top of an hour.
@@ -672,7 +674,7 @@ fn the_bag_holds_a_cloud_per_sensor_and_frame_and_the_poses() {
 #[test]
 fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
     use dsgrid_formats::pcap::{PcapWriter, HEADERS};
-    use dsgrid_formats::recording::read_vlp16;
+    use dsgrid_formats::recording::{read_capture, ReadOptions};
     use dsgrid_sim::pcap_export::{endpoint, PcapStream};
     let s = scenario(
         r#"name: "t", duration: 0.3, world: (objects: [(name: "wall", shape: Box(center: (8, 2, 2), half_extents: (0.2, 6, 2)))]),
@@ -688,7 +690,7 @@ fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
         stream.add_scan(&scan, c.end - c.start).unwrap();
     }
     let bytes = stream.finish().unwrap();
-    let capture = read_vlp16(&bytes, None, Default::default()).unwrap();
+    let capture = read_capture(&bytes, &ReadOptions::default()).unwrap();
     let read: Vec<usize> = capture.scans.iter().map(Vec::len).collect();
     // One scan per simulated revolution; the first cycle of a turn fires within 0.2° of the
     // front, so its lasers may decode on either side of the cut (azimuths are whole 0.01°):
@@ -707,12 +709,16 @@ fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
         (0, 0, false)
     );
     // Another sensor's packets are left out by its address.
-    assert!(
-        read_vlp16(&bytes, Some([192, 168, 1, 202]), Default::default())
-            .unwrap()
-            .scans
-            .is_empty()
-    );
+    assert!(read_capture(
+        &bytes,
+        &ReadOptions {
+            source: Some([192, 168, 1, 202]),
+            ..Default::default()
+        }
+    )
+    .unwrap()
+    .scans
+    .is_empty());
     // A datagram to another port and a position packet are counted, a cut-off record too.
     let mut w = PcapWriter::new(Vec::new()).unwrap();
     w.write_udp(1, &endpoint(0), 9999, &[0; 10]).unwrap();
@@ -720,18 +726,30 @@ fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
     let mut extra = w.finish().unwrap();
     extra.extend_from_slice(&bytes[24..]);
     extra.extend_from_slice(&bytes[24..24 + 100]);
-    let c = read_vlp16(&extra, None, Default::default()).unwrap();
+    let c = read_capture(&extra, &ReadOptions::default()).unwrap();
     assert_eq!((c.foreign, c.position_packets, c.truncated), (1, 1, true));
     // A corrupt block flag in the third data packet: named by record and byte.
     let mut bad = bytes.clone();
     let record = 24 + 2 * (16 + HEADERS + 1206);
     let at = record + 16 + HEADERS + 3 * 100;
     bad[at] = 0;
-    let e = read_vlp16(&bad, None, Default::default())
-        .unwrap_err()
-        .to_string();
+    let strict = ReadOptions {
+        strict: true,
+        ..Default::default()
+    };
+    let e = read_capture(&bad, &strict).unwrap_err().to_string();
     assert_eq!(
         e,
         format!("packet 2 (byte {at}): block 3 (byte 300) does not start with the flag 0xFFEE")
     );
+    // Read as VeloView reads it: the packet skipped and counted, its reason kept, the
+    // rest decoded (one packet's returns fewer).
+    let lenient = read_capture(&bad, &ReadOptions::default()).unwrap();
+    assert_eq!((lenient.corrupt, lenient.packets), (1, capture.packets - 1));
+    assert_eq!(lenient.skipped[0].offset, at);
+    assert!(lenient.summary().iter().any(|l| l.contains("1 corrupt")));
+    let returns =
+        |c: &dsgrid_formats::recording::Capture| c.scans.iter().map(Vec::len).sum::<usize>();
+    assert!(returns(&lenient) < returns(&capture));
+    assert_eq!(capture.model, dsgrid_formats::velodyne::Model::Vlp16);
 }

@@ -14,18 +14,47 @@ use crate::EvalError;
 /// ring and the time after the scan's start where the source has them, else 0).
 type TimedScan = (f64, Vec<VelodynePoint>);
 
-/// The scans of a recorded sensor: per revolution of a capture or per cloud of a bag topic.
-fn sensor_scans(s: &RecordedSensor, dir: &Path) -> Result<Vec<TimedScan>, EvalError> {
+/// What a capture held besides its scans: the reader's summary and the GPS sentences.
+#[derive(Debug, Clone)]
+pub struct CaptureInfo {
+    /// The sensor's name.
+    pub sensor: String,
+    /// The reader's summary lines ([`dsgrid_formats::recording::Capture::summary`]).
+    pub summary: Vec<String>,
+    /// The `$GPRMC` sentences of its position packets.
+    pub positions: Vec<dsgrid_formats::recording::Position>,
+}
+
+/// The scans of a recorded sensor: per revolution of a capture or per cloud of a bag topic;
+/// of a capture also what the reader counted.
+fn sensor_scans(
+    s: &RecordedSensor,
+    dir: &Path,
+) -> Result<(Vec<TimedScan>, Option<CaptureInfo>), EvalError> {
     let read = |file: &Path| {
         dsgrid_io::read::input_bytes(file)
             .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))
     };
     if let Some(pcap) = &s.pcap {
         let file = dir.join(pcap);
-        let capture =
-            dsgrid_formats::recording::read_vlp16(&read(&file)?, s.source, s.returns.into())
-                .map_err(|e| bad(&file, e.to_string()))?;
-        return Ok(capture
+        let options = dsgrid_formats::recording::ReadOptions {
+            source: s.source,
+            choice: s.returns.into(),
+            model: s
+                .model
+                .as_deref()
+                .and_then(dsgrid_formats::velodyne::Model::parse),
+            strict: s.strict,
+        };
+        let capture = dsgrid_formats::recording::read_capture(&read(&file)?, &options)
+            .map_err(|e| bad(&file, e.to_string()))?;
+        let info = CaptureInfo {
+            sensor: s.name.clone(),
+            summary: capture.summary(),
+            positions: capture.positions.clone(),
+        };
+        let model = capture.model;
+        let scans = capture
             .scans
             .into_iter()
             .zip(capture.scan_start_us)
@@ -36,34 +65,38 @@ fn sensor_scans(s: &RecordedSensor, dir: &Path) -> Result<Vec<TimedScan>, EvalEr
                     .map(|r| VelodynePoint {
                         xyz: r.point,
                         intensity: f32::from(r.reflectivity),
-                        ring: u16::from(dsgrid_sim::lidar::RINGS[usize::from(r.laser)]),
+                        ring: model.ring(usize::from(r.laser)),
                         time: ((r.time_us - first) * 1e-6) as f32,
                     })
                     .collect();
                 (t * 1e-6, points)
             })
-            .collect());
+            .collect();
+        return Ok((scans, Some(info)));
     }
     let bag = s.bag.as_ref().expect("validated: pcap or bag");
     let file = dir.join(&bag.file);
     let clouds = dsgrid_formats::bag::read_clouds(&read(&file)?, &bag.topic)
         .map_err(|e| bad(&file, e.to_string()))?;
-    Ok(clouds
-        .into_iter()
-        .map(|c| {
-            let points = c
-                .points
-                .iter()
-                .map(|p| VelodynePoint {
-                    xyz: p.xyz,
-                    intensity: p.intensity,
-                    ring: 0,
-                    time: p.time,
-                })
-                .collect();
-            (c.stamp_ns as f64 * 1e-9, points)
-        })
-        .collect())
+    Ok((
+        clouds
+            .into_iter()
+            .map(|c| {
+                let points = c
+                    .points
+                    .iter()
+                    .map(|p| VelodynePoint {
+                        xyz: p.xyz,
+                        intensity: p.intensity,
+                        ring: 0,
+                        time: p.time,
+                    })
+                    .collect();
+                (c.stamp_ns as f64 * 1e-9, points)
+            })
+            .collect(),
+        None,
+    ))
 }
 
 /// What [`map`] made.
@@ -80,6 +113,8 @@ pub struct Mapped {
     pub frames: usize,
     /// With a tracker: per frame its clusters of dynamic cells, `(frame, time, cluster)`.
     pub clusters: Option<Vec<(usize, f64, dsgrid_fusion::cluster::Cluster)>>,
+    /// What each capture's reader counted (bags have none).
+    pub captures: Vec<CaptureInfo>,
 }
 
 /// How a recording is mapped: the DS pipeline, how far past the poses the map reaches, and
@@ -108,20 +143,33 @@ pub fn geometry(loaded: &Loaded, config: &PipelineConfig, margin: f64) -> GridGe
     )
 }
 
-/// Every revolution of every sensor, in time order: (time, sensor, scan).
-pub fn scans(loaded: &Loaded) -> Result<Vec<(f64, usize, Vec<VelodynePoint>)>, EvalError> {
+/// One revolution of one sensor: (time, sensor, scan).
+pub type SensorScan = (f64, usize, Vec<VelodynePoint>);
+
+/// Every revolution of every sensor, in time order.
+pub fn scans(loaded: &Loaded) -> Result<Vec<SensorScan>, EvalError> {
+    Ok(scans_and_captures(loaded)?.0)
+}
+
+/// Every revolution of every sensor, in time order, and what each capture's reader counted.
+pub fn scans_and_captures(
+    loaded: &Loaded,
+) -> Result<(Vec<SensorScan>, Vec<CaptureInfo>), EvalError> {
     let mut scans = Vec::new();
+    let mut captures = Vec::new();
     for (k, s) in loaded.recording.sensors.iter().enumerate() {
-        for (t, points) in sensor_scans(s, &loaded.dir)? {
+        let (list, info) = sensor_scans(s, &loaded.dir)?;
+        for (t, points) in list {
             scans.push((t, k, points));
         }
+        captures.extend(info);
     }
     scans.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    Ok(scans)
+    Ok((scans, captures))
 }
 
 /// The median time between revolutions of the first sensor (0.1 s with fewer than two).
-pub(super) fn frame_period(scans: &[(f64, usize, Vec<VelodynePoint>)]) -> f64 {
+pub(super) fn frame_period(scans: &[SensorScan]) -> f64 {
     let times: Vec<f64> = scans.iter().filter(|s| s.1 == 0).map(|s| s.0).collect();
     let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
     steps.sort_by(f64::total_cmp);
@@ -145,7 +193,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     } = options;
     let geometry = geometry(loaded, config, margin);
     crate::drive::mapping::check_budget(&geometry, None)?;
-    let scans = scans(loaded)?;
+    let (scans, captures) = scans_and_captures(loaded)?;
     let dt = frame_period(&scans);
     let mut bag = match bag {
         Some(path) => {
@@ -246,5 +294,6 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         points,
         frames: frame,
         clusters,
+        captures,
     })
 }

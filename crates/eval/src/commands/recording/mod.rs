@@ -35,7 +35,9 @@ mod map;
 mod poses;
 mod write;
 
-pub use map::{geometry, map, scans, MapOptions, Mapped};
+pub use map::{
+    geometry, map, scans, scans_and_captures, CaptureInfo, MapOptions, Mapped, SensorScan,
+};
 pub use poses::Poses;
 pub use write::write;
 
@@ -64,9 +66,17 @@ pub struct Recording {
 pub struct RecordedSensor {
     /// Name.
     pub name: String,
-    /// Its VLP-16 capture (pcap), relative to the recording file.
+    /// Its Velodyne capture (pcap or pcapng), relative to the recording file.
     #[serde(default)]
     pub pcap: Option<PathBuf>,
+    /// The capture's Velodyne model, `"VLP-16"`, `"HDL-32E"` or `"VLP-32C"` (default: from
+    /// the packets' product id and timing; the run's report says which and why).
+    #[serde(default)]
+    pub model: Option<String>,
+    /// Refuse a capture with a corrupt or out-of-order packet, naming it (default: skip
+    /// and count such packets, as VeloView does).
+    #[serde(default)]
+    pub strict: bool,
     /// Only the packets from this IPv4 source (default: all data packets in the file).
     #[serde(default)]
     pub source: Option<[u8; 4]>,
@@ -102,7 +112,7 @@ pub enum Returns {
     Both,
 }
 
-impl From<Returns> for dsgrid_formats::vlp16::ReturnChoice {
+impl From<Returns> for dsgrid_formats::velodyne::ReturnChoice {
     fn from(r: Returns) -> Self {
         match r {
             Returns::Strongest => Self::Strongest,
@@ -211,6 +221,22 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                     s.name
                 ),
             ));
+        }
+        if let Some(m) = &s.model {
+            if dsgrid_formats::velodyne::Model::parse(m).is_none() {
+                return Err(bad(
+                    path,
+                    format!(
+                        "sensors[{i}].model: {m:?}, expected \"VLP-16\", \"HDL-32E\" or \"VLP-32C\""
+                    ),
+                ));
+            }
+            if s.pcap.is_none() {
+                return Err(bad(
+                    path,
+                    format!("sensors[{i}].model: only a pcap capture has a model to declare"),
+                ));
+            }
         }
     }
     let poses = match &recording.poses {

@@ -96,10 +96,55 @@ pub fn write(
     for (q, v) in &headline {
         report.push_str(&format!("| {q} | {v} |\n"));
     }
+    if !mapped.captures.is_empty() {
+        report.push_str("\n## Captures\n\n");
+        for c in &mapped.captures {
+            report.push_str(&format!("- **{}**:\n", c.sensor));
+            for line in &c.summary {
+                report.push_str(&format!("  - {}\n", line.trim()));
+            }
+        }
+        if mapped.captures.iter().any(|c| !c.positions.is_empty()) {
+            write_gps(&out.join("gps.csv"), &mapped.captures)?;
+            files.push_str(", `gps.csv` (the `$GPRMC` sentences of the position packets: time, fix, position, speed and course over ground)");
+        }
+    }
     report.push_str(&format!(
         "\nA recording has no ground truth: the metrics that need one (confusion against the \
          truth, tracking errors) are left out. Files: {files}.\n"
     ));
     dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes())?;
     Ok(headline)
+}
+
+/// `gps.csv`: per position packet its capture time and its sentence's fields.
+fn write_gps(path: &Path, captures: &[super::CaptureInfo]) -> Result<(), EvalError> {
+    let mut csv = String::from(
+        "sensor,capture_time_s,utc_time_of_day_s,fix,latitude_deg,longitude_deg,speed_mps,course_deg\n",
+    );
+    let num = |v: f64, digits: usize| {
+        if v.is_finite() {
+            format!("{v:.digits$}")
+        } else {
+            String::new()
+        }
+    };
+    for c in captures {
+        for p in &c.positions {
+            let r = &p.rmc;
+            csv.push_str(&format!(
+                "{},{:.6},{:.3},{},{},{},{},{}\n",
+                dsgrid_sim::export::csv_field(&c.sensor),
+                p.capture_us as f64 * 1e-6,
+                r.time_of_day_s,
+                u8::from(r.valid),
+                num(r.latitude_deg, 7),
+                num(r.longitude_deg, 7),
+                num(r.speed_mps, 3),
+                num(r.course_deg, 2)
+            ));
+        }
+    }
+    dsgrid_io::temp::write_atomic(path, csv.as_bytes())?;
+    Ok(())
 }

@@ -1,38 +1,29 @@
-//! The VLP-16 data packet: 1,206 bytes of UDP payload, sent to port 2368.
+//! The Velodyne data packet: 1,206 bytes of UDP payload, sent to port 2368, the same
+//! layout for the VLP-16, HDL-32E and VLP-32C ([`super::model`] says what differs).
 //!
-//! Layout (VLP-16 user manual, §9.3): 12 data blocks of 100 bytes — the flag 0xFFEE, the
-//! azimuth of the block's first firing sequence in hundredths of a degree (0–35,999,
-//! clockwise seen from above, 0 = the sensor's front), then 32 channels of 3 bytes: distance
-//! in 2 mm units (0 = no return) and calibrated reflectivity (0–255). Channels 0–15 are the
-//! block's first firing sequence, 16–31 its second (whose azimuth decoders interpolate); a
-//! channel's index within a sequence is the laser id (elevations −15°, 1°, −13°, 3°, … 15°).
-//! Then a 4-byte timestamp, µs past the top of the hour of the packet's first firing, the
-//! return mode (0x37 strongest, 0x38 last, 0x39 dual) and the product id (0x22 VLP-16). All
-//! multi-byte fields are little-endian.
+//! Layout (VLP-16 user manual §9.3): 12 data blocks of 100 bytes — the flag 0xFFEE, the
+//! azimuth of the block's first firing in hundredths of a degree (0–35,999, clockwise seen
+//! from above, 0 = the sensor's front; real sensors now and then send 36,000, which
+//! VeloView and velodyne_decoder read as 0, and so does this decoder), then 32 channels of
+//! 3 bytes: distance in the model's unit (0 = no return) and calibrated reflectivity
+//! (0–255). Then a 4-byte timestamp, µs past the top of the hour of the packet's first
+//! firing, the return mode (0x37 strongest, 0x38 last, 0x39 dual) and the product id (0x22
+//! VLP-16, 0x21 HDL-32E, 0x28 VLP-32C). All multi-byte fields are little-endian. A decoder
+//! ([`Decoder`]) turns a packet into returns with a model's laser table.
 
-/// Number of lasers.
-pub const LASERS: usize = 16;
+use super::model::Model;
 
-/// Elevation of each laser id in firing order, degrees (VLP-16 manual, Table 9-1).
-pub const ELEVATIONS_DEG: [f32; LASERS] = [
-    -15.0, 1.0, -13.0, 3.0, -11.0, 5.0, -9.0, 7.0, -7.0, 9.0, -5.0, 11.0, -3.0, 13.0, -1.0, 15.0,
-];
-
-/// Time between two lasers of one firing sequence, seconds.
-pub const LASER_INTERVAL_S: f64 = 2.304e-6;
-
-/// Period of one 16-laser firing sequence (two per data block), seconds.
-pub const FIRING_CYCLE_S: f64 = 55.296e-6;
+pub use super::model::vlp16::{ELEVATIONS_DEG, FIRING_CYCLE_S, LASERS, LASER_INTERVAL_S};
 
 /// Bytes of the UDP payload of a data packet.
 pub const PACKET_BYTES: usize = 1206;
 /// Data blocks per packet.
 pub const BLOCKS: usize = 12;
-/// Channels per block (two firing sequences of 16 lasers).
+/// Channels per block.
 pub const CHANNELS: usize = 32;
 /// Block start flag, as it appears on the wire (0xFF then 0xEE).
 pub const BLOCK_FLAG: [u8; 2] = [0xFF, 0xEE];
-/// Distance unit, metres.
+/// The VLP-16's distance unit, metres.
 pub const DISTANCE_UNIT_M: f64 = 0.002;
 /// Return-mode byte of strongest return.
 pub const STRONGEST_RETURN: u8 = 0x37;
@@ -40,7 +31,7 @@ pub const STRONGEST_RETURN: u8 = 0x37;
 pub const LAST_RETURN: u8 = 0x38;
 /// Return-mode byte of dual return: blocks in pairs of one azimuth, the even block the last
 /// return, the odd block the strongest (the second strongest where the last is the
-/// strongest), each pair two firing sequences (VLP-16 manual §9.3.2).
+/// strongest), each pair one firing group (VLP-16 manual §9.3.2).
 pub const DUAL_RETURN: u8 = 0x39;
 
 /// Which returns of a dual-return packet to decode (single-return packets hold one).
@@ -62,9 +53,9 @@ pub const DATA_PORT: u16 = 2368;
 /// One data block: an azimuth and 32 channels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Block {
-    /// Azimuth of the first firing sequence, 0.01° clockwise from the front (0–35,999).
+    /// Azimuth of the first firing, 0.01° clockwise from the front (0–35,999).
     pub azimuth: u16,
-    /// Distance per channel in 2 mm units (0: no return).
+    /// Distance per channel in the model's unit (0: no return).
     pub distance: [u16; CHANNELS],
     /// Reflectivity per channel.
     pub reflectivity: [u8; CHANNELS],
@@ -105,15 +96,20 @@ pub enum PacketError {
         /// Its byte offset in the payload.
         offset: usize,
     },
-    /// An azimuth above 35,999.
+    /// An azimuth above 36,000.
     Azimuth {
         /// The block.
         block: usize,
         /// The value read.
         value: u16,
     },
-    /// Another product than the VLP-16.
-    Product(u8),
+    /// Another product id than the capture's other packets carry.
+    Product {
+        /// The byte read.
+        found: u8,
+        /// The byte of the capture's other packets.
+        expected: u8,
+    },
     /// A return-mode byte that is none of 0x37, 0x38, 0x39.
     ReturnMode(u8),
 }
@@ -123,7 +119,7 @@ impl std::fmt::Display for PacketError {
         match self {
             PacketError::Length(n) => write!(
                 f,
-                "{n} bytes, expected a {PACKET_BYTES}-byte VLP-16 data packet"
+                "{n} bytes, expected a {PACKET_BYTES}-byte Velodyne data packet"
             ),
             PacketError::Flag { block, offset } => {
                 write!(
@@ -132,9 +128,12 @@ impl std::fmt::Display for PacketError {
                 )
             }
             PacketError::Azimuth { block, value } => {
-                write!(f, "block {block}: azimuth {value} is above 35999 (0.01°)")
+                write!(f, "block {block}: azimuth {value} is above 36000 (0.01°)")
             }
-            PacketError::Product(p) => write!(f, "product id 0x{p:02X}, expected 0x22 (VLP-16)"),
+            PacketError::Product { found, expected } => write!(
+                f,
+                "product id 0x{found:02X}, expected 0x{expected:02X} as the capture's other packets"
+            ),
             PacketError::ReturnMode(m) => write!(
                 f,
                 "return mode 0x{m:02X}, expected 0x37 (strongest), 0x38 (last) or 0x39 (dual)"
@@ -165,7 +164,9 @@ impl DataPacket {
         out
     }
 
-    /// Decodes a payload.
+    /// Decodes a payload: its length, block flags and azimuths are checked (36,000 read as
+    /// 0), its return-mode and product bytes are kept as they are for the reader to judge
+    /// ([`DataPacket::check_mode`]).
     pub fn decode(bytes: &[u8]) -> Result<DataPacket, PacketError> {
         if bytes.len() != PACKET_BYTES {
             return Err(PacketError::Length(bytes.len()));
@@ -176,12 +177,6 @@ impl DataPacket {
             product: bytes[1205],
             ..DataPacket::default()
         };
-        if p.product != PRODUCT_VLP16 {
-            return Err(PacketError::Product(p.product));
-        }
-        if ![STRONGEST_RETURN, LAST_RETURN, DUAL_RETURN].contains(&p.return_mode) {
-            return Err(PacketError::ReturnMode(p.return_mode));
-        }
         for (b, block) in p.blocks.iter_mut().enumerate() {
             let o = b * 100;
             if bytes[o..o + 2] != BLOCK_FLAG {
@@ -190,13 +185,13 @@ impl DataPacket {
                     offset: o,
                 });
             }
-            block.azimuth = u16::from_le_bytes([bytes[o + 2], bytes[o + 3]]);
-            if block.azimuth > 35_999 {
-                return Err(PacketError::Azimuth {
-                    block: b,
-                    value: block.azimuth,
-                });
-            }
+            block.azimuth = match u16::from_le_bytes([bytes[o + 2], bytes[o + 3]]) {
+                36_000 => 0,
+                a if a > 36_000 => {
+                    return Err(PacketError::Azimuth { block: b, value: a });
+                }
+                a => a,
+            };
             for c in 0..CHANNELS {
                 let k = o + 4 + 3 * c;
                 block.distance[c] = u16::from_le_bytes([bytes[k], bytes[k + 1]]);
@@ -204,6 +199,16 @@ impl DataPacket {
             }
         }
         Ok(p)
+    }
+
+    /// Whether the return-mode byte is one of the three modes; an HDL-32E before firmware
+    /// 2.2.20 (2016) leaves it 0, read as strongest.
+    pub fn check_mode(&self, model: Model) -> Result<(), PacketError> {
+        match self.return_mode {
+            STRONGEST_RETURN | LAST_RETURN | DUAL_RETURN => Ok(()),
+            0 if model == Model::Hdl32e => Ok(()),
+            m => Err(PacketError::ReturnMode(m)),
+        }
     }
 }
 
@@ -224,23 +229,73 @@ pub struct Return {
     pub distance: f32,
 }
 
-impl DataPacket {
-    /// Appends the packet's returns (channels with a distance) to `out`, in firing order: the
-    /// strongest of a dual-return packet ([`DataPacket::returns_of`] chooses).
-    pub fn returns(&self, out: &mut Vec<Return>) {
-        self.returns_of(ReturnChoice::Strongest, out);
+/// One channel of a decoder's table: what a return on it needs besides its distance.
+#[derive(Debug, Clone, Copy, Default)]
+struct Channel {
+    laser: u8,
+    sin_elevation: f64,
+    cos_elevation: f64,
+    vertical_offset: f64,
+    /// The laser's azimuth offset, radians.
+    azimuth_offset: f64,
+    /// Time after the block's first firing, µs.
+    firing_us: f64,
+}
+
+/// Decodes data packets of one model into returns: its laser table made ready per channel.
+#[derive(Debug, Clone)]
+pub struct Decoder {
+    model: Model,
+    channels: [Channel; CHANNELS],
+}
+
+/// sin and cos of a small angle (|x| ≤ 0.1 rad: error below 10⁻¹¹) by their series.
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    let x2 = x * x;
+    (
+        x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))),
+        1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0)),
+    )
+}
+
+impl Decoder {
+    /// The decoder of `model`.
+    pub fn new(model: Model) -> Decoder {
+        let lasers = model.lasers();
+        let mut channels = [Channel::default(); CHANNELS];
+        for (c, ch) in channels.iter_mut().enumerate() {
+            let laser = c % lasers.len();
+            let l = lasers[laser];
+            let (sin_elevation, cos_elevation) = f64::from(l.elevation_deg).to_radians().sin_cos();
+            *ch = Channel {
+                laser: laser as u8,
+                sin_elevation,
+                cos_elevation,
+                vertical_offset: f64::from(l.vertical_offset_m),
+                azimuth_offset: f64::from(l.azimuth_offset_deg).to_radians(),
+                firing_us: model.firing_us(c),
+            };
+        }
+        Decoder { model, channels }
+    }
+
+    /// The model decoded.
+    pub fn model(&self) -> Model {
+        self.model
     }
 
     /// Appends the returns `choice` selects (a single-return packet gives its one return
-    /// whatever the choice). Each firing group — a block, or a dual packet's pair of blocks
-    /// — covers two firing sequences; the second takes the azimuth halfway to the next
-    /// group's (the last group's: continued at the step before it), and every laser the
-    /// share of that step its firing delay gives (VLP-16 manual §9.5).
-    pub fn returns_of(&self, choice: ReturnChoice, out: &mut Vec<Return>) {
-        let elevation = ELEVATIONS_DEG.map(|e| f64::from(e).to_radians().sin_cos());
-        let dual = self.return_mode == DUAL_RETURN;
+    /// whatever the choice), in firing order. Each firing group — a block, or a dual packet's
+    /// pair of blocks — fires its channels at the model's times; a channel's azimuth is the
+    /// group's advanced by the share of the step to the next group's its firing time gives
+    /// (the last group's step continued from the one before; VLP-16 manual §9.5), minus the
+    /// laser's azimuth offset.
+    pub fn returns(&self, packet: &DataPacket, choice: ReturnChoice, out: &mut Vec<Return>) {
+        let dual = packet.return_mode == DUAL_RETURN;
         let (groups, stride) = if dual { (BLOCKS / 2, 2) } else { (BLOCKS, 1) };
-        let azimuth = |g: usize| f64::from(self.blocks[g * stride].azimuth);
+        let azimuth = |g: usize| f64::from(packet.blocks[g * stride].azimuth);
+        let group_us = self.model.block_us();
+        let unit = self.model.distance_unit_m();
         for g in 0..groups {
             let az = azimuth(g);
             let next = if g + 1 < groups {
@@ -248,69 +303,54 @@ impl DataPacket {
             } else {
                 2.0 * az - azimuth(g - 1)
             };
+            // Hundredths of a degree per group, across the 0/36000 wrap.
+            let step = (next - az).rem_euclid(36_000.0);
+            let step = if step > 18_000.0 {
+                step - 36_000.0
+            } else {
+                step
+            };
             let blocks: &[usize] = match (dual, choice) {
                 (false, _) => &[g],
                 (true, ReturnChoice::Last) => &[2 * g],
                 (true, ReturnChoice::Strongest) => &[2 * g + 1],
                 (true, ReturnChoice::Both) => &[2 * g, 2 * g + 1],
             };
-            let time_us = f64::from(self.timestamp_us) + g as f64 * 2.0 * FIRING_CYCLE_S * 1e6;
+            let time_us = f64::from(packet.timestamp_us) + g as f64 * group_us;
+            // Clockwise azimuth of the group, radians; per channel a small angle on top.
+            let base = (az / 100.0).to_radians();
+            let (sb, cb) = base.sin_cos();
+            let per_us = (step / 100.0).to_radians() / group_us;
             for &b in blocks {
                 // Both: the strongest block repeats the last where they are one return.
                 let repeats = (choice == ReturnChoice::Both && b % 2 == 1).then(|| b - 1);
-                self.group_returns(b, (az, next), time_us, (&elevation, repeats), out);
-            }
-        }
-    }
-
-    /// The returns of block `b` starting at azimuth `az` (the next group's `next`) and time
-    /// `time_us`, with the lasers' elevation (sine, cosine), leaving out the channels whose
-    /// distance block `repeats` (if any) holds too.
-    fn group_returns(
-        &self,
-        b: usize,
-        (az, next): (f64, f64),
-        time_us: f64,
-        (elevation, repeats): (&[(f64, f64); LASERS], Option<usize>),
-        out: &mut Vec<Return>,
-    ) {
-        let sequence_us = FIRING_CYCLE_S * 1e6;
-        let laser_us = LASER_INTERVAL_S * 1e6;
-        // Hundredths of a degree per group, across the 0/36000 wrap.
-        let step = (next - az).rem_euclid(36_000.0);
-        let step = if step > 18_000.0 {
-            step - 36_000.0
-        } else {
-            step
-        };
-        // Per laser the azimuth advances by the same angle: one sine and cosine per
-        // sequence, then rotations.
-        let per_laser = -(step * laser_us / (2.0 * sequence_us) / 100.0).to_radians();
-        let (sd, cd) = per_laser.sin_cos();
-        for seq in 0..2 {
-            let base_us = seq as f64 * sequence_us;
-            let cw = (az + step * base_us / (2.0 * sequence_us)) / 100.0;
-            // Velodyne's azimuth is clockwise from the front; REP-103's is
-            // counter-clockwise from +x.
-            let base = (-cw).to_radians();
-            let (mut s, mut c) = base.sin_cos();
-            for (laser, &(es, ec)) in elevation.iter().enumerate() {
-                let ch = seq * LASERS + laser;
-                let raw = self.blocks[b].distance[ch];
-                let repeated = repeats.is_some_and(|r| self.blocks[r].distance[ch] == raw);
-                if raw != 0 && !repeated {
-                    let d = f64::from(raw) * DISTANCE_UNIT_M;
-                    let ccw = (base + laser as f64 * per_laser).rem_euclid(std::f64::consts::TAU);
+                let block = &packet.blocks[b];
+                for (c, ch) in self.channels.iter().enumerate() {
+                    let raw = block.distance[c];
+                    if raw == 0 || repeats.is_some_and(|r| packet.blocks[r].distance[c] == raw) {
+                        continue;
+                    }
+                    let delta = per_us * ch.firing_us - ch.azimuth_offset;
+                    let (sd, cd) = small_sin_cos(delta);
+                    // cos and sin of the clockwise azimuth base + delta.
+                    let (s, co) = (sb * cd + cb * sd, cb * cd - sb * sd);
+                    let d = f64::from(raw) * unit;
+                    let xy = d * ch.cos_elevation;
+                    // Velodyne's azimuth is clockwise from the front; REP-103's is
+                    // counter-clockwise from +x.
                     out.push(Return {
-                        point: [(d * ec * c) as f32, (d * ec * s) as f32, (d * es) as f32],
-                        time_us: time_us + base_us + laser as f64 * laser_us,
-                        laser: laser as u8,
-                        reflectivity: self.blocks[b].reflectivity[ch],
-                        azimuth: ccw as f32,
+                        point: [
+                            (xy * co) as f32,
+                            (-xy * s) as f32,
+                            (d * ch.sin_elevation + ch.vertical_offset) as f32,
+                        ],
+                        time_us: time_us + ch.firing_us,
+                        laser: ch.laser,
+                        reflectivity: block.reflectivity[c],
+                        azimuth: (-(base + delta)).rem_euclid(std::f64::consts::TAU) as f32,
                         distance: d as f32,
                     });
                 }
-                (s, c) = (s * cd + c * sd, c * cd - s * sd);
             }
         }
     }
@@ -319,6 +359,7 @@ impl DataPacket {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::velodyne::model::Model;
 
     #[test]
     fn the_layout_of_the_manual_and_a_round_trip() {
@@ -356,12 +397,18 @@ mod tests {
                 offset: 500
             })
         );
+        // The product byte is kept for the reader to judge; azimuth 36000 reads as 0 (as
+        // VeloView and velodyne_decoder read it), above it is an error naming the block.
         let mut other = bytes;
         other[1205] = 0x28;
-        assert!(DataPacket::decode(&other)
-            .unwrap_err()
-            .to_string()
-            .contains("0x28"));
+        assert_eq!(DataPacket::decode(&other).unwrap().product, 0x28);
+        other[402..404].copy_from_slice(&36_000u16.to_le_bytes());
+        assert_eq!(DataPacket::decode(&other).unwrap().blocks[4].azimuth, 0);
+        other[402..404].copy_from_slice(&36_001u16.to_le_bytes());
+        assert_eq!(
+            DataPacket::decode(&other).unwrap_err().to_string(),
+            "block 4: azimuth 36001 is above 36000 (0.01°)"
+        );
     }
     #[test]
     fn returns_at_the_manuals_azimuths_times_and_positions() {
@@ -380,14 +427,16 @@ mod tests {
         p.blocks[1].reflectivity[16] = 77;
         p.blocks[0].distance[1] = 2_500;
         let mut out = Vec::new();
-        p.returns(&mut out);
+        Decoder::new(Model::Vlp16).returns(&p, ReturnChoice::Strongest, &mut out);
         assert_eq!(out.len(), 2);
         let (a, b) = (out[0], out[1]);
         // Block 0, laser 1: azimuth 359.6° + 0.4°·2.304/110.592 clockwise.
         let cw = 359.6 + 0.4 * 2.304 / 110.592;
         assert!((f64::from(a.azimuth).to_degrees() - (360.0 - cw)).abs() < 1e-4);
         assert!((a.time_us - (1_000.0 + 2.304)).abs() < 1e-9);
-        assert!((a.point[2] - 5.0 * 1f32.to_radians().sin()).abs() < 1e-5);
+        // Laser 1's origin sits 41.91 mm · tan(−1°) above the sensor's.
+        let offset = -0.04191 * 1f32.to_radians().tan();
+        assert!((a.point[2] - (5.0 * 1f32.to_radians().sin() + offset)).abs() < 1e-5);
         // Block 1, sequence 2: 0.0° + 0.2°, 10 m, −15°: x = 10 cos 15° cos 0.2°, y < 0 (to
         // the right: clockwise).
         assert!((b.time_us - (1_000.0 + 110.592 + 55.296)).abs() < 1e-9);
@@ -418,7 +467,7 @@ mod tests {
         p.blocks[3].distance[1] = 1_500;
         let decode = |choice| {
             let mut out = Vec::new();
-            p.returns_of(choice, &mut out);
+            Decoder::new(Model::Vlp16).returns(&p, choice, &mut out);
             out
         };
         let (last, strongest, both) = (
@@ -441,13 +490,18 @@ mod tests {
         // A single-return packet ignores the choice; an unknown mode is an error.
         p.return_mode = LAST_RETURN;
         let mut out = Vec::new();
-        p.returns_of(ReturnChoice::Strongest, &mut out);
+        Decoder::new(Model::Vlp16).returns(&p, ReturnChoice::Strongest, &mut out);
         assert_eq!(out.len(), 4);
         let mut bytes = p.encode();
         bytes[1204] = 0x3A;
+        let odd = DataPacket::decode(&bytes).unwrap();
         assert_eq!(
-            DataPacket::decode(&bytes),
+            odd.check_mode(Model::Vlp16),
             Err(PacketError::ReturnMode(0x3A))
         );
+        // An early HDL-32E leaves the byte 0: strongest.
+        bytes[1204] = 0;
+        let early = DataPacket::decode(&bytes).unwrap();
+        assert!(early.check_mode(Model::Hdl32e).is_ok() && early.check_mode(Model::Vlp16).is_err());
     }
 }

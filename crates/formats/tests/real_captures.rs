@@ -1,0 +1,178 @@
+//! Real Velodyne captures recorded by others (`../shared/real`, or the folder
+//! `DSGRID_REAL_DATA` names), read as VeloView and velodyne_decoder read them. Where the
+//! folder is absent the tests say so and pass: the captures are data, not the project's.
+
+use std::path::PathBuf;
+
+use dsgrid_formats::recording::{read_capture, Capture, ReadOptions};
+use dsgrid_formats::velodyne::Model;
+
+/// The folder of real captures, if present.
+fn real() -> Option<PathBuf> {
+    let dir = std::env::var_os("DSGRID_REAL_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/real"));
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!(
+            "NOTICE: {} is absent: real-capture tests skipped",
+            dir.display()
+        );
+        None
+    }
+}
+
+fn read(dir: &std::path::Path, name: &str) -> (Vec<u8>, Capture) {
+    let bytes = std::fs::read(dir.join(name)).unwrap();
+    let capture = read_capture(&bytes, &ReadOptions::default()).unwrap();
+    (bytes, capture)
+}
+
+/// The median returns of the whole revolutions (the first and last may be partial).
+fn median_revolution(c: &Capture) -> usize {
+    let mut n: Vec<usize> = c.scans[1..c.scans.len() - 1].iter().map(Vec::len).collect();
+    n.sort_unstable();
+    n[n.len() / 2]
+}
+
+#[test]
+fn every_real_capture_reads_as_its_model_with_its_revolutions() {
+    let Some(dir) = real() else { return };
+    // (file, model, whole revolutions at least, returns per revolution, position packets)
+    let expected = [
+        (
+            "veloview_vlp16_test_90deg_50frames.pcap",
+            Model::Vlp16,
+            50,
+            14_000,
+            367,
+        ),
+        (
+            "mrpt_sample_velodyne_vlp16_gps.pcap",
+            Model::Vlp16,
+            3,
+            18_700,
+            57,
+        ),
+        (
+            "rust_lidar_utils_hdl32e_driving.pcap",
+            Model::Hdl32e,
+            5,
+            44_300,
+            100,
+        ),
+    ];
+    for (name, model, revolutions, returns, positions) in expected {
+        let (_, c) = read(&dir, name);
+        assert_eq!(c.model, model, "{name}: {}", c.model_reason);
+        assert!(
+            c.scans.len() >= revolutions + 2,
+            "{name}: {} scans",
+            c.scans.len()
+        );
+        let m = median_revolution(&c) as f64;
+        assert!(
+            (m / returns as f64 - 1.0).abs() < 0.05,
+            "{name}: {m} returns per revolution"
+        );
+        assert_eq!(c.position_packets, positions, "{name}");
+        assert_eq!((c.corrupt, c.out_of_order, c.foreign), (0, 0, 0), "{name}");
+    }
+    // VeloView's capture says 0x21 (the HDL-32E's id) on VLP-16 data: the timing decides,
+    // and the reason says so.
+    let (_, v) = read(&dir, "veloview_vlp16_test_90deg_50frames.pcap");
+    assert!(
+        v.model_reason.contains("0x21 says HDL-32E"),
+        "{}",
+        v.model_reason
+    );
+    // The moving car's sentences: a fix at 28.8–29.5 kn, course about 158°.
+    let (_, h) = read(&dir, "rust_lidar_utils_hdl32e_driving.pcap");
+    assert_eq!(h.positions.len(), 100);
+    for p in &h.positions {
+        let kn = p.rmc.speed_mps / dsgrid_formats::velodyne::nmea::KNOT_MPS;
+        assert!(p.rmc.valid && (28.7..=29.6).contains(&kn), "{kn} kn");
+        assert!(
+            (p.rmc.course_deg - 158.0).abs() < 3.0,
+            "{}",
+            p.rmc.course_deg
+        );
+    }
+    // MRPT's: a fix, standing (0.03 kn).
+    let (_, m) = read(&dir, "mrpt_sample_velodyne_vlp16_gps.pcap");
+    assert!(m.positions.iter().all(|p| p.rmc.speed_mps < 0.1));
+    // The one-revolution capture: its returns, in at most two pieces of the cut.
+    let (_, one) = read(&dir, "rust_lidar_utils_vlp16_example.pcap");
+    let total: usize = one.scans.iter().map(Vec::len).sum();
+    assert!((total as f64 / 29_000.0 - 1.0).abs() < 0.1, "{total}");
+}
+
+#[test]
+fn damaged_copies_of_a_real_capture_are_read_with_the_damage_counted() {
+    let Some(dir) = real() else { return };
+    let bytes = std::fs::read(dir.join("mrpt_sample_velodyne_vlp16_gps.pcap")).unwrap();
+    let whole = read_capture(&bytes, &ReadOptions::default()).unwrap();
+    let returns = |c: &Capture| c.scans.iter().map(Vec::len).sum::<usize>();
+    let strict = ReadOptions {
+        strict: true,
+        ..Default::default()
+    };
+    // The data packets' payloads: (record, payload offset).
+    let mut payloads = Vec::new();
+    let mut r = dsgrid_formats::pcap::PcapReader::new(&bytes).unwrap();
+    while let Some(d) = r.next_datagram() {
+        if d.port == 2368 {
+            payloads.push((d.record, d.payload_offset));
+        }
+    }
+    // A seeded xorshift picks the packet and the damage.
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for copy_index in 0..40 {
+        let mut copy = bytes.clone();
+        let k = 1 + (next() as usize) % (payloads.len() - 1);
+        let (record, at) = payloads[k];
+        let block = (next() % 12) as usize;
+        // Five kinds of damage, as bit errors and bad firmware make them.
+        let wrong = match copy_index % 5 {
+            0 => at + block * 100,     // a block flag
+            1 => at + 1205,            // the product id
+            2 => at + 1204,            // the return mode
+            3 => at + block * 100 + 3, // an azimuth's high byte: above 36000
+            _ => at + 1203,            // the timestamp's high byte: out of order
+        };
+        copy[wrong] = match copy_index % 5 {
+            3 => 0xFF,
+            4 => copy[wrong].wrapping_sub(0x10),
+            _ => copy[wrong] ^ 0x5A,
+        };
+        let c = read_capture(&copy, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("copy {copy_index} refused: {e}"));
+        assert_eq!(
+            (c.corrupt + c.out_of_order, c.packets),
+            (1, whole.packets - 1),
+            "copy {copy_index}: {:?}",
+            c.summary()
+        );
+        assert!(returns(&c) < returns(&whole));
+        let e = read_capture(&copy, &strict).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("packet {record} (byte ")),
+            "copy {copy_index}: {e}"
+        );
+        // Random bytes anywhere past the file header: read, never a panic or a refusal.
+        let mut noisy = bytes.clone();
+        for _ in 0..3 {
+            let at = 24 + (next() as usize) % (noisy.len() - 24);
+            noisy[at] ^= 1 + (next() % 255) as u8;
+        }
+        read_capture(&noisy, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("a noisy copy refused: {e}"));
+    }
+}
