@@ -1,0 +1,129 @@
+"""dsgrid's decode of real Velodyne captures against velodyne_decoder's.
+
+Usage: check_real.py REAL_DIR RUNS_DIR
+
+REAL_DIR holds the captures (../shared/real); RUNS_DIR/<capture>/bag/run.mcap is the bag
+of `dsgrid run <capture>.ron --bag`, whose `/lidar/points` clouds are dsgrid's decode of
+the capture, one per revolution, the points in the sensor frame with their ring and their
+firing time after the cloud's stamp. velodyne_decoder (an independent C++ decoder, with
+each model's calibration and the lasers' vertical offsets) decodes the same capture; every
+return is matched by ring and firing time (within 2 µs) and the positions compared. Fails
+unless all returns are matched both ways (99.9 %) and the positions agree within 1 cm at
+the 99th percentile.
+"""
+
+import pathlib
+import sys
+import tempfile
+
+import numpy as np
+import velodyne_decoder as vd
+from mcap_ros2.reader import read_ros2_messages
+
+# Capture → velodyne_decoder's model. VeloView's 2014 capture carries the HDL-32E's
+# product id on VLP-16 data, which velodyne_decoder refuses even when told the model
+# ("Expected model ID <34> in packet, got <33>"): it reads a copy whose data packets say
+# 0x22, nothing else changed. dsgrid reads the file as it is.
+# The run `<name>_pcapng` read the capture rewritten as pcapng by dpkt (to_pcapng.py).
+CAPTURES = {
+    "veloview_vlp16_test_90deg_50frames": vd.Model.VLP16,
+    "mrpt_sample_velodyne_vlp16_gps": vd.Model.VLP16,
+    "mrpt_sample_velodyne_vlp16_gps_pcapng": vd.Model.VLP16,
+    "rust_lidar_utils_vlp16_example": vd.Model.VLP16,
+    "rust_lidar_utils_hdl32e_driving": vd.Model.HDL32E,
+}
+# What the bag's clouds hold per point (sim::mcap_export: VelodynePoint, 22 bytes).
+POINT = np.dtype({"names": ["x", "y", "z", "intensity", "ring", "time"],
+                  "formats": ["<f4", "<f4", "<f4", "<f4", "<u2", "<f4"],
+                  "offsets": [0, 4, 8, 12, 16, 18], "itemsize": 22})
+
+
+def fail(message):
+    print(f"FAIL: {message}")
+    sys.exit(1)
+
+
+def ours(bag):
+    xyz, ring, t = [], [], []
+    for m in read_ros2_messages(str(bag)):
+        if m.channel.topic != "/lidar/points":
+            continue
+        msg = m.ros_msg
+        p = np.frombuffer(bytes(msg.data), dtype=POINT)
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        xyz.append(np.stack([p["x"], p["y"], p["z"]], 1).astype(np.float64))
+        ring.append(p["ring"].astype(np.int64))
+        t.append(stamp + p["time"].astype(np.float64))
+    if not xyz:
+        fail(f"{bag}: no /lidar/points clouds")
+    return np.concatenate(xyz), np.concatenate(ring), np.concatenate(t)
+
+
+def with_product(pcap, product, out):
+    """A copy of a classic little-endian pcap whose data packets carry `product`."""
+    b = bytearray(pcap.read_bytes())
+    if b[:4] != bytes([0xD4, 0xC3, 0xB2, 0xA1]):
+        fail(f"{pcap}: expected a little-endian classic pcap")
+    at = 24
+    while at + 16 <= len(b):
+        n = int.from_bytes(b[at + 8:at + 12], "little")
+        frame = at + 16
+        if n == 42 + 1206 and int.from_bytes(b[frame + 36:frame + 38], "big") == 2368:
+            b[frame + 42 + 1205] = product
+        at = frame + n
+    out.write_bytes(bytes(b))
+    return out
+
+
+def theirs(pcap, model):
+    if pcap.stem.startswith("veloview_"):
+        pcap = with_product(pcap, 0x22, pathlib.Path(tempfile.mkdtemp()) / pcap.name)
+    config = vd.Config(model=model)
+    config.min_range = 0.0
+    config.max_range = 1000.0
+    scans = list(vd.read_pcap(str(pcap), config, as_pcl_structs=True))
+    if not scans:
+        fail(f"{pcap}: velodyne_decoder found no scan")
+    d = np.concatenate([p for _, p in scans])
+    t = np.concatenate([np.full(len(p), s.device) + p["time"] for s, p in scans])
+    xyz = np.stack([d["x"], d["y"], d["z"]], 1).astype(np.float64)
+    return xyz, d["ring"].astype(np.int64), t
+
+
+def main(real, runs):
+    real, runs = pathlib.Path(real), pathlib.Path(runs)
+    for name, model in CAPTURES.items():
+        xyz, ring, t = ours(runs / name / "bag" / "run.mcap")
+        d_xyz, d_ring, d_t = theirs(real / f"{name.removesuffix('_pcapng')}.pcap", model)
+        matched, gaps = 0, []
+        for r in np.unique(np.concatenate([ring, d_ring])):
+            mine = np.flatnonzero(ring == r)
+            other = np.flatnonzero(d_ring == r)
+            order = other[np.argsort(d_t[other])]
+            pos = np.searchsorted(d_t[order], t[mine])
+            for i, p in zip(mine, pos):
+                best, dt = None, 2e-6
+                for q in (p - 1, p):
+                    if 0 <= q < len(order) and abs(d_t[order[q]] - t[i]) < dt:
+                        best, dt = order[q], abs(d_t[order[q]] - t[i])
+                if best is not None:
+                    matched += 1
+                    gaps.append(float(np.linalg.norm(d_xyz[best] - xyz[i])))
+        gaps = np.array(gaps) if gaps else np.array([np.inf])
+        share = matched / max(len(xyz), len(d_xyz))
+        print(
+            f"{name}: dsgrid {len(xyz)} returns, velodyne_decoder {len(d_xyz)}; "
+            f"{share:.4%} matched by ring and firing time; position difference median "
+            f"{np.median(gaps) * 1000:.2f} mm, p99 {np.quantile(gaps, 0.99) * 1000:.2f} mm, "
+            f"max {gaps.max() * 1000:.2f} mm"
+        )
+        if share < 0.999:
+            fail(f"{name}: only {share:.3%} of the returns matched")
+        if np.quantile(gaps, 0.99) > 0.01:
+            fail(f"{name}: positions differ by {np.quantile(gaps, 0.99):.4f} m at the 99th percentile")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    main(sys.argv[1], sys.argv[2])
