@@ -278,5 +278,16 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
             && e.contains("sensors[0] (s): expected exactly one of pcap and bag"),
         "{e}"
     );
+    // A model that is none of the three, named with what is expected.
+    std::fs::write(
+        &file,
+        "Recording(name: \"d\", sensors: [(name: \"s\", pcap: \"a.pcap\", model: Some(\"VLP-64\"), position: (0, 0, 2))], poses: Tum(\"p.tum\"))",
+    )
+    .unwrap();
+    let e = recording::load(&file).err().unwrap().to_string();
+    assert!(
+        e.contains("sensors[0].model: \"VLP-64\", expected \"VLP-16\", \"HDL-32E\" or \"VLP-32C\""),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

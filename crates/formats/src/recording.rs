@@ -400,22 +400,29 @@ fn cut_revolutions(
     packet: &DataPacket,
     base: u64,
 ) {
-    let clockwise = |ccw: f32| (std::f32::consts::TAU - ccw) % std::f32::consts::TAU;
+    let clockwise = |ccw: f32| {
+        if ccw > 0.0 {
+            std::f32::consts::TAU - ccw
+        } else {
+            0.0
+        }
+    };
     let wraps =
         |previous: Option<f32>, cw: f32| previous.is_some_and(|p| cw + std::f32::consts::PI < p);
-    for r in decoded.iter().copied() {
+    // Runs of returns between wraps go into the scan whole.
+    let mut from = 0;
+    for (i, r) in decoded.iter().enumerate() {
         let cw = clockwise(r.azimuth);
-        if wraps(*previous, cw) && !scan.is_empty() {
+        if wraps(*previous, cw) && !(scan.is_empty() && i == from) {
+            extend(out, scan, &decoded[from..i], base);
             let capacity = scan.len() + scan.len() / 8;
             out.scans
                 .push(std::mem::replace(scan, Vec::with_capacity(capacity)));
+            from = i;
         }
         *previous = Some(cw);
-        if scan.is_empty() {
-            out.scan_start_us.push(base as f64 + r.time_us);
-        }
-        scan.push(r);
     }
+    extend(out, scan, &decoded[from..], base);
     if decoded.is_empty() {
         let cw = (f32::from(packet.blocks[0].azimuth) / 100.0).to_radians();
         if wraps(*previous, cw) && !scan.is_empty() {
@@ -423,6 +430,14 @@ fn cut_revolutions(
         }
         *previous = Some(cw);
     }
+}
+
+/// Appends returns to the scan, noting a new scan's start time.
+fn extend(out: &mut Capture, scan: &mut Vec<Return>, returns: &[Return], base: u64) {
+    if let (true, Some(first)) = (scan.is_empty(), returns.first()) {
+        out.scan_start_us.push(base as f64 + first.time_us);
+    }
+    scan.extend_from_slice(returns);
 }
 
 /// Keeps the first [`KEPT_REASONS`] skipped packets.

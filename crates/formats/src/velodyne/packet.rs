@@ -249,6 +249,20 @@ pub struct Decoder {
     channels: [Channel; CHANNELS],
 }
 
+/// The counter-clockwise angle in [0, 2π) of a clockwise one in (−2π, 4π) (a group's
+/// azimuth plus a channel's small delta), without a floating-point remainder.
+fn counter_clockwise(cw: f64) -> f64 {
+    use std::f64::consts::TAU;
+    let mut a = -cw;
+    while a < 0.0 {
+        a += TAU;
+    }
+    while a >= TAU {
+        a -= TAU;
+    }
+    a
+}
+
 /// sin and cos of a small angle (|x| ≤ 0.1 rad: error below 10⁻¹¹) by their series.
 fn small_sin_cos(x: f64) -> (f64, f64) {
     let x2 = x * x;
@@ -347,7 +361,7 @@ impl Decoder {
                         time_us: time_us + ch.firing_us,
                         laser: ch.laser,
                         reflectivity: block.reflectivity[c],
-                        azimuth: (-(base + delta)).rem_euclid(std::f64::consts::TAU) as f32,
+                        azimuth: counter_clockwise(base + delta) as f32,
                         distance: d as f32,
                     });
                 }
