@@ -15,9 +15,8 @@ use std::io::{self, Write};
 
 use dsgrid_formats::pcap::{Endpoint, PcapWriter};
 use dsgrid_formats::recording::DATA_PORT;
-use dsgrid_formats::velodyne::packet::{
-    self as vlp16, DataPacket, BLOCKS, PRODUCT_VLP16, STRONGEST_RETURN,
-};
+use dsgrid_formats::velodyne::packet::{DataPacket, BLOCKS, STRONGEST_RETURN};
+use dsgrid_formats::velodyne::Model;
 
 use crate::lidar::{Firing, FIRING_CYCLE_S, LASERS};
 use crate::Scan;
@@ -74,7 +73,7 @@ impl<W: Write> PcapStream<W> {
         self.current = p;
         self.packet = DataPacket {
             return_mode: STRONGEST_RETURN,
-            product: PRODUCT_VLP16,
+            product: Model::Vlp16.product_id(),
             timestamp_us: (self.time_us(p * CYCLES_PER_PACKET) % 3_600_000_000) as u32,
             ..DataPacket::default()
         };
@@ -118,7 +117,7 @@ impl<W: Write> PcapStream<W> {
             let block = &mut self.packet.blocks[q / 2];
             while i < scan.len() && u64::from(scan.column[i]) == col {
                 let ch = (q % 2) * LASERS + scan.laser[i] as usize;
-                let d = (f64::from(scan.range[i]) / vlp16::DISTANCE_UNIT_M).round();
+                let d = (f64::from(scan.range[i]) / Model::Vlp16.distance_unit_m()).round();
                 block.distance[ch] = d.clamp(1.0, f64::from(u16::MAX)) as u16;
                 block.reflectivity[ch] = scan.intensity[i].round().clamp(0.0, 255.0) as u8;
                 i += 1;

@@ -245,7 +245,10 @@ impl Model {
     /// Time from a block's first firing to channel `c`'s, µs.
     pub fn firing_us(self, c: usize) -> f64 {
         match self {
-            Model::Vlp16 => 55.296 * (c / 16) as f64 + 2.304 * (c % 16) as f64,
+            Model::Vlp16 => {
+                1e6 * (vlp16::FIRING_CYCLE_S * (c / 16) as f64
+                    + vlp16::LASER_INTERVAL_S * (c % 16) as f64)
+            }
             Model::Hdl32e => 1.152 * c as f64,
             Model::Vlp32c => 2.304 * (c / 2) as f64,
         }
@@ -254,7 +257,7 @@ impl Model {
     /// Time between two blocks' first firings (single return), µs.
     pub fn block_us(self) -> f64 {
         match self {
-            Model::Vlp16 => 110.592,
+            Model::Vlp16 => 2e6 * vlp16::FIRING_CYCLE_S,
             Model::Hdl32e => 46.08,
             Model::Vlp32c => 55.296,
         }
@@ -305,7 +308,7 @@ mod tests {
             v[0]
         );
         assert!((v[15].vertical_offset_m + 0.0112).abs() < 0.0001);
-        assert!((v[1].vertical_offset_m + 0.41910 * 1f32.to_radians().tan() / 10.0).abs() < 1e-6);
+        assert!((v[1].vertical_offset_m + 0.04191 * 1f32.to_radians().tan()).abs() < 1e-6);
         // The const tangent agrees with the library's over the VLP-32C's range.
         for l in Model::Vlp32c.lasers() {
             let exact = 0.0424 * (-l.elevation_deg).to_radians().tan();

@@ -13,8 +13,6 @@
 
 use super::model::Model;
 
-pub use super::model::vlp16::{ELEVATIONS_DEG, FIRING_CYCLE_S, LASERS, LASER_INTERVAL_S};
-
 /// Bytes of the UDP payload of a data packet.
 pub const PACKET_BYTES: usize = 1206;
 /// Data blocks per packet.
@@ -23,8 +21,6 @@ pub const BLOCKS: usize = 12;
 pub const CHANNELS: usize = 32;
 /// Block start flag, as it appears on the wire (0xFF then 0xEE).
 pub const BLOCK_FLAG: [u8; 2] = [0xFF, 0xEE];
-/// The VLP-16's distance unit, metres.
-pub const DISTANCE_UNIT_M: f64 = 0.002;
 /// Return-mode byte of strongest return.
 pub const STRONGEST_RETURN: u8 = 0x37;
 /// Return-mode byte of last return.
@@ -45,8 +41,6 @@ pub enum ReturnChoice {
     /// Both (dual: the strongest where it differs from the last, after the last).
     Both,
 }
-/// Product-id byte of the VLP-16.
-pub const PRODUCT_VLP16: u8 = 0x22;
 /// UDP port the data packets are sent to (and from).
 pub const DATA_PORT: u16 = 2368;
 
@@ -380,7 +374,7 @@ mod tests {
         let mut p = DataPacket {
             timestamp_us: 3_599_999_999,
             return_mode: STRONGEST_RETURN,
-            product: PRODUCT_VLP16,
+            product: Model::Vlp16.product_id(),
             ..Default::default()
         };
         for (b, block) in p.blocks.iter_mut().enumerate() {
@@ -429,7 +423,7 @@ mod tests {
         let mut p = DataPacket {
             timestamp_us: 1_000,
             return_mode: STRONGEST_RETURN,
-            product: PRODUCT_VLP16,
+            product: Model::Vlp16.product_id(),
             ..Default::default()
         };
         for (b, block) in p.blocks.iter_mut().enumerate() {
@@ -466,7 +460,7 @@ mod tests {
         let mut p = DataPacket {
             timestamp_us: 2_000,
             return_mode: DUAL_RETURN,
-            product: PRODUCT_VLP16,
+            product: Model::Vlp16.product_id(),
             ..Default::default()
         };
         for (b, block) in p.blocks.iter_mut().enumerate() {

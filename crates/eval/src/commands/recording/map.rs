@@ -53,7 +53,9 @@ fn sensor_scans(
             summary: capture.summary(),
             positions: capture.positions.clone(),
         };
-        let model = capture.model;
+        let rings: Vec<u16> = (0..capture.model.lasers().len())
+            .map(|k| capture.model.ring(k))
+            .collect();
         let scans = capture
             .scans
             .into_iter()
@@ -65,7 +67,7 @@ fn sensor_scans(
                     .map(|r| VelodynePoint {
                         xyz: r.point,
                         intensity: f32::from(r.reflectivity),
-                        ring: model.ring(usize::from(r.laser)),
+                        ring: rings[usize::from(r.laser)],
                         time: ((r.time_us - first) * 1e-6) as f32,
                     })
                     .collect();

@@ -3,7 +3,7 @@
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
 
-use crate::output::OutDir;
+use crate::output::{f, OutDir};
 use crate::plot::{LineChart, Series};
 use crate::EvalError;
 
@@ -23,6 +23,28 @@ pub(crate) fn write_settings(
         out.write("scenario.ron", &s.to_ron())?;
     }
     Ok(())
+}
+
+/// The velocity columns of a tracked sample's CSV row, after its frame, time (and name).
+pub(crate) const VELOCITY_COLUMNS: [&str; 6] = [
+    "true_vx_mps",
+    "true_vy_mps",
+    "est_vx_mps",
+    "est_vy_mps",
+    "particle_spread_mps",
+    "detected",
+];
+
+/// A sample's cells under [`VELOCITY_COLUMNS`].
+pub(crate) fn velocity_cells(x: &Sample) -> [String; 6] {
+    [
+        f(x.truth[0], 4),
+        f(x.truth[1], 4),
+        f(x.estimate[0], 4),
+        f(x.estimate[1], 4),
+        f(x.spread, 4),
+        u8::from(x.detected).to_string(),
+    ]
 }
 
 pub(crate) fn rms(values: impl Iterator<Item = f64>) -> f64 {

@@ -93,34 +93,14 @@ fn write_tracking(out: &OutDir, names: &[&str], samples: &[Vec<Sample>]) -> Resu
     let mut rows = Vec::new();
     for (name, s) in names.iter().zip(samples) {
         for (i, x) in s.iter().enumerate() {
-            rows.push(vec![
-                i.to_string(),
-                f(x.time, 3),
-                (*name).to_string(),
-                f(x.truth[0], 4),
-                f(x.truth[1], 4),
-                f(x.estimate[0], 4),
-                f(x.estimate[1], 4),
-                f(x.spread, 4),
-                u8::from(x.detected).to_string(),
-            ]);
+            let mut row = vec![i.to_string(), f(x.time, 3), (*name).to_string()];
+            row.extend(velocity_cells(x));
+            rows.push(row);
         }
     }
-    out.csv(
-        "tracking.csv",
-        &[
-            "frame",
-            "time_s",
-            "mover",
-            "true_vx_mps",
-            "true_vy_mps",
-            "est_vx_mps",
-            "est_vy_mps",
-            "particle_spread_mps",
-            "detected",
-        ],
-        &rows,
-    )
+    let mut header = vec!["frame", "time_s", "mover"];
+    header.extend(VELOCITY_COLUMNS);
+    out.csv("tracking.csv", &header, &rows)
 }
 
 /// Per mover two speed lines: the reference (light) and the estimate (dark).

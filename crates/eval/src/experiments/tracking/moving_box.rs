@@ -104,32 +104,14 @@ fn write_velocity(out: &OutDir, s: &[Sample]) -> Result<(), EvalError> {
         .iter()
         .enumerate()
         .map(|(i, x)| {
-            vec![
-                i.to_string(),
-                f(x.time, 3),
-                f(x.truth[0], 4),
-                f(x.truth[1], 4),
-                f(x.estimate[0], 4),
-                f(x.estimate[1], 4),
-                f(x.spread, 4),
-                u8::from(x.detected).to_string(),
-            ]
+            let mut row = vec![i.to_string(), f(x.time, 3)];
+            row.extend(velocity_cells(x));
+            row
         })
         .collect();
-    out.csv(
-        "velocity.csv",
-        &[
-            "frame",
-            "time_s",
-            "true_vx_mps",
-            "true_vy_mps",
-            "est_vx_mps",
-            "est_vy_mps",
-            "particle_spread_mps",
-            "detected",
-        ],
-        &rows,
-    )
+    let mut header = vec!["frame", "time_s"];
+    header.extend(VELOCITY_COLUMNS);
+    out.csv("velocity.csv", &header, &rows)
 }
 
 /// The figure: vx and vy, each estimate against its reference.
