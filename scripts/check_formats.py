@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Checks the recording formats `dsgrid simulate --format pcd,pcap,kitti,mcap` writes with the
 field's own readers: the PCD clouds with pypcd4 (fields, types, point count, VIEWPOINT), the
-pcap with velodyne_decoder (an independent VLP-16 decoder: it parses the capture, the packets
-and applies Velodyne's own VLP-16 calibration), the KITTI folder with numpy and the ROS 2 bag
+pcap with velodyne_decoder (an independent Velodyne decoder: it parses the capture, the packets
+and applies Velodyne's own calibration of the model the packets name — VLP-16, HDL-32E or
+VLP-32C, with each laser's vertical and azimuth offsets), the KITTI folder with numpy and the ROS 2 bag
 with Foxglove's mcap-ros2-support (MCAP records, ros2msg schemas, CDR), the last three
 against the PCD clouds and poses.csv of the same run as pypcd4 and csv read them.
 
@@ -19,6 +20,17 @@ from mcap_ros2.reader import read_ros2_messages
 from pypcd4 import PointCloud
 
 EPOCH_S = 1_767_225_600.0  # dsgrid's capture time of scenario time 0 (pcap_export::EPOCH_S)
+# The product byte of a data packet (its last) and the model velodyne_decoder calibrates for.
+MODELS = {0x22: (vd.Model.VLP16, 16), 0x21: (vd.Model.HDL32E, 32), 0x28: (vd.Model.VLP32C, 32)}
+
+
+def pcap_model(path):
+    """The model a classic pcap's first data packet names: (velodyne_decoder model, lasers)."""
+    b = pathlib.Path(path).read_bytes()
+    product = b[24 + 16 + 42 + 1205]
+    if product not in MODELS:
+        fail(f"{path}: product id 0x{product:02x} of no known model")
+    return MODELS[product]
 
 
 def read_pcd(path):
@@ -80,16 +92,18 @@ def main(folder):
         if not (folder / "pcap").is_dir():
             continue
         # velodyne_decoder's clouds of the capture.
-        config = vd.Config(model=vd.Model.VLP16)
-        decoded = list(vd.read_pcap(str(folder / "pcap" / f"{sensor}.pcap"), config, as_pcl_structs=True))
+        pcap = folder / "pcap" / f"{sensor}.pcap"
+        model, lasers = pcap_model(pcap)
+        config = vd.Config(model=model)
+        decoded = list(vd.read_pcap(str(pcap), config, as_pcl_structs=True))
         if not decoded:
             fail(f"{sensor}.pcap: velodyne_decoder found no scan")
         d = np.concatenate([p for _, p in decoded])
         d_t = np.concatenate([np.full(len(p), s.device - EPOCH_S) + p["time"] for s, p in decoded])
         d_xyz = np.stack([d["x"], d["y"], d["z"]], 1).astype(np.float64)
-        # Match every return by ring and firing time (lasers of one ring fire 55 µs apart).
+        # Match every return by ring and firing time (lasers of one ring fire ≥ 46 µs apart).
         matched, worst, gaps = 0, 0.0, []
-        for r in range(16):
+        for r in range(lasers):
             mine = np.flatnonzero(ring == r)
             theirs = np.flatnonzero(d["ring"] == r)
             order = theirs[np.argsort(d_t[theirs])]
@@ -109,7 +123,7 @@ def main(folder):
         gaps = np.array(gaps)
         share = matched / len(xyz)
         print(
-            f"{sensor}: {len(xyz)} returns written, {len(d)} decoded by velodyne_decoder, "
+            f"{sensor} ({model.name}): {len(xyz)} returns written, {len(d)} decoded by velodyne_decoder, "
             f"{share:.4%} matched by ring and firing time; position difference median "
             f"{np.median(gaps) * 1000:.1f} mm, 99th percentile {np.quantile(gaps, 0.99) * 1000:.1f} mm, "
             f"max {gaps.max() * 1000:.1f} mm"
@@ -118,10 +132,9 @@ def main(folder):
             fail(f"{sensor}: only {share:.3%} of the returns decoded at their firing time")
         if len(d) > len(xyz):
             fail(f"{sensor}: {len(d)} points decoded, more than the {len(xyz)} written")
-        # 2 mm distance steps, 0.01° azimuth steps and the VLP-16 calibration's vertical
-        # offsets (≤ 11.2 mm per laser) that velodyne_decoder applies and dsgrid's lasers,
-        # sharing one origin, do not have.
-        if np.quantile(gaps, 0.99) > 0.02 or gaps.max() > 0.03:
+        # The 2 mm (VLP-32C: 4 mm) distance steps and 0.01° azimuth steps; both place each
+        # laser at its own vertical offset.
+        if np.quantile(gaps, 0.99) > 0.01 or gaps.max() > 0.03:
             fail(f"{sensor}: decoded positions differ by up to {gaps.max():.3f} m")
         # KITTI: the same points, reflectance = intensity / 255, one pose per scan.
         kitti = folder / "kitti" / sensor

@@ -48,7 +48,7 @@ pub fn summarize(
         scenario: scenario.name.clone(),
         frames: n,
         sensors,
-        rays_per_frame: sensors * sim.firing().rays(),
+        rays_per_frame: sim.rays_per_frame(),
         mean_points_per_scan: points as f64 / (n * sensors).max(1) as f64,
         mean_ms_per_frame: 1e3 * secs / n.max(1) as f64,
         real_time_factor: n as f64 * sim.firing().revolution_s() / secs.max(1e-12),

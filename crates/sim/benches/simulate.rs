@@ -6,7 +6,10 @@
 //! machine. `frame/urban_static_ideal` is the same scene idealised as before the ground relief was modelled — flat
 //! ground, no curbs, constant intensity, the world frozen at the frame time — the baseline
 //! measured in the same run. `frame/open_ground` is the rig on empty flat ground, the floor
-//! set by the per-ray work that does not depend on the scene.
+//! set by the per-ray work that does not depend on the scene. `frame/urban_static_hdl32e` and
+//! `frame/urban_static_vlp32c` are the bundled scene with both sensors swapped for an HDL-32E
+//! (2171 × 32 rays each, 2.4× the VLP-16's) or a VLP-32C (1809 × 32, 2×): their times against
+//! `frame/urban_static` in the same run are the cost of the denser sensors.
 //! Run: `cargo bench -p dsgrid-sim --bench simulate`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -25,13 +28,23 @@ fn frames(c: &mut Criterion) {
         s.skew = false;
         s.intensity = dsgrid_sim::scenario::Intensity::Constant(100.0);
     }
+    let with = |model| {
+        let mut s = bundled("urban_static");
+        for sensor in &mut s.sensors {
+            sensor.model = model;
+        }
+        s
+    };
+    use dsgrid_sim::lidar::Model;
     for (name, scenario) in [
         ("urban_static", bundled("urban_static")),
+        ("urban_static_hdl32e", with(Model::Hdl32e)),
+        ("urban_static_vlp32c", with(Model::Vlp32c)),
         ("urban_static_ideal", ideal),
         ("open_ground", bundled("roll_turn")),
     ] {
         let sim = Simulator::new(&scenario);
-        let rays = (scenario.sensors.len() * sim.firing().rays()) as u64;
+        let rays = sim.rays_per_frame() as u64;
         group.throughput(Throughput::Elements(rays));
         let picks = [0, sim.frame_count() / 2, sim.frame_count() - 1];
         group.bench_function(name, |b| {

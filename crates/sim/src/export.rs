@@ -161,16 +161,26 @@ pub const PCAP_PACKET_BYTES: u64 = 16 + 42 + 1206;
 /// An upper bound of the bytes `dsgrid simulate` writes for `scenario` in `formats`: every
 /// beam of every firing returns (a real scene returns fewer), plus headers and the CSV rows.
 pub fn estimated_bytes_of(scenario: &crate::Scenario, formats: &Formats) -> u64 {
-    let hz = f64::from(scenario.rotation_hz());
-    let firings = (1.0 / (hz * crate::lidar::FIRING_CYCLE_S)).ceil();
-    let rays = firings * crate::lidar::LASERS as f64;
+    let hz = scenario.rotation_hz();
+    // The densest sensor bounds every scan.
+    let (firings, rays, per_packet) = scenario
+        .sensors
+        .iter()
+        .map(|s| {
+            let f = crate::lidar::Firing::of(s.model, hz);
+            let per_packet = crate::pcap_export::cycles_per_packet(&f) as f64;
+            (f.max_columns() as f64, f.rays() as f64, per_packet)
+        })
+        .fold((0.0f64, 0.0f64, 24.0f64), |a, b| {
+            (a.0.max(b.0), a.1.max(b.1), a.2.min(b.2))
+        });
     let scans = scenario.frame_count() as f64 * scenario.sensors.len() as f64;
     let mut per_scan = 0.0;
     if formats.pcd {
         per_scan += rays * PCD_POINT_BYTES as f64 + 1024.0;
     }
     if formats.pcap {
-        per_scan += (firings / 24.0 + 1.0) * PCAP_PACKET_BYTES as f64;
+        per_scan += (firings / per_packet + 1.0) * PCAP_PACKET_BYTES as f64;
     }
     if formats.kitti {
         per_scan += rays * 16.0 + 300.0;
@@ -225,7 +235,7 @@ pub fn write_simulation(
             let stream = crate::pcap_export::PcapStream::new(
                 std::io::BufWriter::new(file),
                 k,
-                sim.firing(),
+                sim.firing_of(k),
                 sim.scenario().start_time,
             )
             .map_err(io(&path))?;
@@ -259,10 +269,6 @@ pub fn write_simulation(
     let mut movers = format!("{MOVERS_HEADER}\n");
     for k in 0..sim.frame_count() {
         let frame = sim.frame(k);
-        let columns = {
-            let c = sim.firing().frame_cycles(k);
-            c.end - c.start
-        };
         if k == 0 {
             first_poses = frame.scans.iter().map(|s| s.world_from_sensor).collect();
         }
@@ -271,7 +277,9 @@ pub fn write_simulation(
                 PcdCloud::from_scan(scan).write(&pcd_dir.join(pcd_name(k, &scan.sensor_name)))?;
             }
             if let Some((path, _, stream)) = pcaps.get_mut(s) {
-                stream.add_scan(scan, columns).map_err(io(path))?;
+                stream
+                    .add_scan(scan, sim.columns_of(s, k))
+                    .map_err(io(path))?;
             }
             if formats.kitti {
                 let bin = kitti_dirs[s].join("velodyne").join(format!("{k:06}.bin"));

@@ -1,11 +1,12 @@
-//! # dsgrid-sim — scenario files and a ray-cast Velodyne VLP-16 simulator
+//! # dsgrid-sim — scenario files and a ray-cast Velodyne LiDAR simulator
 //!
 //! **What it is.** A scenario file ([`Scenario`], RON) describes a world — ground plane,
 //! boxes, cylinders, cones, capsules — movers on trajectories, and an ego vehicle carrying
-//! one or more VLP-16 LiDARs. The [`Simulator`] turns it into [`Frame`]s, one per sensor
-//! revolution, at the sensor's full resolution: a firing cycle of 16 lasers every
-//! 55.296 µs, 1808 or 1809 of them per turn at 10 Hz, in the VLP-16's order and timing
-//! (see [`lidar`]). Each frame carries every return
+//! one or more Velodyne LiDARs (VLP-16 by default; HDL-32E and VLP-32C by their `model`).
+//! The [`Simulator`] turns it into [`Frame`]s, one per sensor revolution, at the sensor's full
+//! resolution: for a VLP-16 a firing cycle of 16 lasers every 55.296 µs, 1808 or 1809 of them
+//! per turn at 10 Hz, in its order and timing, each laser from its own origin (see
+//! [`lidar`]). Each frame carries every return
 //! in the world and the sensor frame with its laser origin, ring, laser id, azimuth, firing
 //! time and range; the true and the estimated ego pose; and the pose, velocity and footprint
 //! of every mover — the ground truth of the dynamic experiments.
@@ -17,9 +18,9 @@
 //! the ray casts, and movers follow prescribed trajectories, so no dynamics are needed.
 //!
 //! **Limits.** Surfaces are ideal diffuse reflectors (every ray that hits returns, unless a
-//! dropout is configured); the sensor's own vehicle is not in the scene; lasers share the
-//! sensor origin (the real unit has ~1 cm offsets). With rotation skew on, the 16 rays of one
-//! firing cycle share the pose of its first laser (37 µs apart: 0.4 mm at 10 m/s).
+//! dropout is configured); the sensor's own vehicle is not in the scene. With rotation skew on,
+//! the rays of one firing cycle share the pose of its first laser (VLP-16: 35 µs apart,
+//! 0.4 mm at 10 m/s).
 //!
 //! ```
 //! use dsgrid_sim::{Scenario, Simulator};

@@ -1,20 +1,25 @@
-//! Velodyne VLP-16 geometry and firing timing (METHOD.md §1, thesis App. C, the VLP-16 datasheet).
+//! Velodyne geometry and firing timing (METHOD.md §1, thesis App. C, the sensors' manuals).
 //!
-//! The sensor spins clockwise seen from above. One *firing cycle* fires the 16 lasers one
-//! after the other, 2.304 µs apart, in the order of [`ELEVATIONS_DEG`]; the cycles follow
-//! each other every [`FIRING_CYCLE_S`] = 55.296 µs whatever the rotation rate, so the
-//! horizontal resolution is 360° · rotation_hz · 55.296 µs (0.199° at 10 Hz) and a
-//! revolution holds 1 / (rotation_hz · 55.296 µs) cycles — 1808.45 at 10 Hz, not a whole
-//! number. The cycles run on from frame to frame: cycle c fires at c · 55.296 µs after the
-//! first frame's start, and a frame (one revolution) is the cycles that fire within it, so it
-//! holds 1808 or 1809 of them at 10 Hz and its firing azimuths drift from one turn to the
-//! next, as a real sensor's do. Within a cycle each laser's azimuth advances with the
-//! rotation, as the real sensor's interpolated azimuths do. Every count and time of the
-//! firing derives from [`Firing`].
+//! The sensor spins clockwise seen from above. One *firing cycle* fires every laser once, in
+//! laser-id order at the model's offsets ([`Model::firing_us`]: 2.304 µs apart on the
+//! VLP-16, 1.152 µs on the HDL-32E, in pairs 2.304 µs apart on the VLP-32C); the cycles follow
+//! each other every [`Firing::cycle_s`] (55.296 µs on the VLP-16 and VLP-32C, 46.08 µs on the
+//! HDL-32E) whatever the rotation rate, so the horizontal resolution is
+//! 360° · rotation_hz · cycle (0.199° for a VLP-16 at 10 Hz) and a revolution holds
+//! 1 / (rotation_hz · cycle) cycles — 1808.45 for a VLP-16 at 10 Hz, not a whole number. The
+//! cycles run on from frame to frame: cycle c fires at c · cycle after the first frame's
+//! start, and a frame (one revolution) is the cycles that fire within it, so it holds 1808 or
+//! 1809 of them and its firing azimuths drift from one turn to the next, as a real sensor's
+//! do. Within a cycle each laser's azimuth advances with the rotation, as the real sensor's
+//! interpolated azimuths do, and is turned by the laser's azimuth offset (the VLP-32C's
+//! ±1.4° and ±4.2°); each laser fires from its own origin, on the sensor's axis at the
+//! laser's vertical offset (+11.2 mm for the VLP-16's −15° laser … −11.2 mm for +15°). Every
+//! count and time of the firing derives from [`Firing`]; the tables are
+//! [`dsgrid_formats::velodyne::model`]'s, the same the decoder reads.
 //!
 //! Frames: the sensor frame is x forward, y left, z up; azimuth is measured in its xy plane
 //! counter-clockwise from +x (REP-103), in radians in [0, 2π). Ring numbers follow the usual
-//! Velodyne point type: ordered by elevation, ring 0 = −15°, ring 15 = +15°.
+//! Velodyne point type: ordered by elevation, ring 0 the lowest laser.
 
 use std::f64::consts::TAU;
 
@@ -23,11 +28,15 @@ use nalgebra::Vector3;
 pub use dsgrid_formats::velodyne::model::vlp16::{
     ELEVATIONS_DEG, FIRING_CYCLE_S, LASERS, LASER_INTERVAL_S,
 };
+pub use dsgrid_formats::velodyne::Model;
 
 /// Largest range of the sensor, metres.
 pub const MAX_RANGE_M: f32 = 100.0;
 
-/// Ring (elevation order, 0 = −15°) of each laser id.
+/// Most lasers of any model (the packet's 32 channels).
+pub const MAX_LASERS: usize = 32;
+
+/// Ring (elevation order, 0 = −15°) of each VLP-16 laser id.
 pub const RINGS: [u8; LASERS] = {
     let mut rings = [0u8; LASERS];
     let mut k = 0;
@@ -38,24 +47,47 @@ pub const RINGS: [u8; LASERS] = {
     rings
 };
 
-/// Ring (elevation order, 0 = −15°) of a laser id.
+/// Ring (elevation order, 0 = −15°) of a VLP-16 laser id.
 pub fn ring_of_laser(laser: usize) -> u8 {
     RINGS[laser]
 }
 
-/// Firing timing of one sensor at a rotation rate.
+/// Firing timing of one sensor model at a rotation rate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Firing {
     /// Rotations per second.
     pub rotation_hz: f64,
+    /// The sensor model whose lasers fire.
+    pub model: Model,
 }
 
 impl Firing {
-    /// Timing at `rotation_hz`.
+    /// A VLP-16's timing at `rotation_hz`.
     pub fn new(rotation_hz: f32) -> Firing {
+        Firing::of(Model::Vlp16, rotation_hz)
+    }
+
+    /// `model`'s timing at `rotation_hz`.
+    pub fn of(model: Model, rotation_hz: f32) -> Firing {
         Firing {
             rotation_hz: f64::from(rotation_hz),
+            model,
         }
+    }
+
+    /// Lasers fired per cycle.
+    pub fn lasers(&self) -> usize {
+        self.model.lasers().len()
+    }
+
+    /// Time between two firing cycles, seconds (55.296 µs on the VLP-16).
+    pub fn cycle_s(&self) -> f64 {
+        self.model.block_us() * 1e-6 / self.model.sequences_per_block() as f64
+    }
+
+    /// Time from a cycle's first firing to laser `laser`'s, seconds.
+    pub fn laser_s(&self, laser: usize) -> f64 {
+        self.model.firing_us(laser) * 1e-6
     }
 
     /// Duration of one revolution (one frame) in seconds.
@@ -63,14 +95,14 @@ impl Firing {
         1.0 / self.rotation_hz
     }
 
-    /// Firing cycles per revolution (1808.45 at 10 Hz).
+    /// Firing cycles per revolution (1808.45 for a VLP-16 at 10 Hz).
     pub fn cycles_per_revolution(&self) -> f64 {
-        self.revolution_s() / FIRING_CYCLE_S
+        self.revolution_s() / self.cycle_s()
     }
 
-    /// Horizontal angle between two cycles in degrees (0.199° at 10 Hz).
+    /// Horizontal angle between two cycles in degrees (0.199° for a VLP-16 at 10 Hz).
     pub fn resolution_deg(&self) -> f64 {
-        360.0 * self.rotation_hz * FIRING_CYCLE_S
+        360.0 * self.rotation_hz * self.cycle_s()
     }
 
     /// The global indices of the cycles of frame `frame`: those that fire in
@@ -88,28 +120,49 @@ impl Firing {
         self.cycles_per_revolution().ceil() as usize
     }
 
-    /// Most rays any frame holds (columns × 16).
+    /// Most rays any frame holds (columns × lasers).
     pub fn rays(&self) -> usize {
-        self.max_columns() * LASERS
+        self.max_columns() * self.lasers()
     }
 
     /// Firing time of laser `laser` of global cycle `cycle`, seconds after the start of
     /// frame `frame`.
     pub fn time_offset(&self, frame: usize, cycle: u64, laser: usize) -> f64 {
-        cycle as f64 * FIRING_CYCLE_S - frame as f64 * self.revolution_s()
-            + laser as f64 * LASER_INTERVAL_S
+        cycle as f64 * self.cycle_s() - frame as f64 * self.revolution_s() + self.laser_s(laser)
     }
 
-    /// Azimuth of a firing `offset` seconds after a frame's start, radians in [0, 2π):
+    /// Azimuth of the rotation `offset` seconds after a frame's start, radians in [0, 2π):
     /// clockwise rotation from +x (every frame starts at azimuth 0).
     pub fn azimuth_at(&self, offset: f64) -> f64 {
         (-TAU * self.rotation_hz * offset).rem_euclid(TAU)
     }
 
-    /// Unit direction in the sensor frame of laser `laser` at azimuth `azimuth`.
-    pub fn direction(azimuth: f64, laser: usize) -> Vector3<f64> {
-        let el = f64::from(ELEVATIONS_DEG[laser]).to_radians();
-        Vector3::new(el.cos() * azimuth.cos(), el.cos() * azimuth.sin(), el.sin())
+    /// Unit direction in the sensor frame of laser `laser` fired when the rotation stands at
+    /// `azimuth` (its azimuth offset turns it from there).
+    pub fn direction(&self, azimuth: f64, laser: usize) -> Vector3<f64> {
+        let l = self.model.lasers()[laser];
+        let el = f64::from(l.elevation_deg).to_radians();
+        let az = azimuth + f64::from(l.azimuth_offset_deg).to_radians();
+        Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin())
+    }
+
+    /// Height of laser `laser`'s origin above the sensor's origin, metres.
+    pub fn vertical_offset(&self, laser: usize) -> f32 {
+        self.model.lasers()[laser].vertical_offset_m
+    }
+
+    /// Largest distance of a laser's origin from the sensor's origin, metres.
+    pub fn origin_spread(&self) -> f32 {
+        self.model
+            .lasers()
+            .iter()
+            .map(|l| l.vertical_offset_m.abs())
+            .fold(0.0, f32::max)
+    }
+
+    /// Ring (elevation order, 0 the lowest) of laser `laser`.
+    pub fn ring(&self, laser: usize) -> u8 {
+        self.model.ring(laser) as u8
     }
 }
 
@@ -120,11 +173,11 @@ pub struct FrameRays {
     /// Global indices of the frame's cycles ([`Firing::frame_cycles`]).
     pub cycles: std::ops::Range<u64>,
     /// Per column: firing time of its first laser after the frame start (s), and the cosine
-    /// and sine of that laser's azimuth.
+    /// and sine of the rotation's azimuth then.
     columns: Vec<(f64, f64, f64)>,
-    /// Per laser: (time after the column's first laser, cos and sin of its azimuth lag,
-    /// cos and sin of its elevation).
-    lasers: [(f64, f64, f64, f64, f64); LASERS],
+    /// Per laser: (time after the column's first laser, cos and sin of its azimuth lag and
+    /// offset, cos and sin of its elevation, its azimuth offset in radians).
+    lasers: Vec<(f64, f64, f64, f64, f64, f64)>,
     rotation_hz: f64,
 }
 
@@ -140,12 +193,19 @@ impl FrameRays {
                 (t, co, s)
             })
             .collect();
-        let lasers = std::array::from_fn(|l| {
-            let dt = l as f64 * LASER_INTERVAL_S;
-            let (ls, lc) = (-TAU * firing.rotation_hz * dt).sin_cos();
-            let (es, ec) = f64::from(ELEVATIONS_DEG[l]).to_radians().sin_cos();
-            (dt, lc, ls, ec, es)
-        });
+        let lasers = firing
+            .model
+            .lasers()
+            .iter()
+            .enumerate()
+            .map(|(l, laser)| {
+                let dt = firing.laser_s(l);
+                let offset = f64::from(laser.azimuth_offset_deg).to_radians();
+                let (ls, lc) = (-TAU * firing.rotation_hz * dt + offset).sin_cos();
+                let (es, ec) = f64::from(laser.elevation_deg).to_radians().sin_cos();
+                (dt, lc, ls, ec, es, offset)
+            })
+            .collect();
         FrameRays {
             cycles,
             columns,
@@ -159,20 +219,27 @@ impl FrameRays {
         self.columns.len()
     }
 
+    /// Lasers per column.
+    pub fn lasers(&self) -> usize {
+        self.lasers.len()
+    }
+
     /// Firing time of laser `laser` of column `column`, seconds after the frame start.
     pub fn time_offset(&self, column: usize, laser: usize) -> f64 {
         self.columns[column].0 + self.lasers[laser].0
     }
 
-    /// Azimuth of a ray, radians in [0, 2π) ([`Firing::azimuth_at`] of its time).
+    /// Azimuth of a ray, radians in [0, 2π): the rotation's at its firing time
+    /// ([`Firing::azimuth_at`]) turned by the laser's azimuth offset.
     pub fn azimuth(&self, column: usize, laser: usize) -> f64 {
-        (-TAU * self.rotation_hz * self.time_offset(column, laser)).rem_euclid(TAU)
+        (-TAU * self.rotation_hz * self.time_offset(column, laser) + self.lasers[laser].5)
+            .rem_euclid(TAU)
     }
 
     /// Unit direction of a ray in the sensor frame.
     pub fn direction(&self, column: usize, laser: usize) -> Vector3<f64> {
         let (_, c0, s0) = self.columns[column];
-        let (_, lc, ls, ec, es) = self.lasers[laser];
+        let (_, lc, ls, ec, es, _) = self.lasers[laser];
         let (c, s) = (c0 * lc - s0 * ls, s0 * lc + c0 * ls);
         Vector3::new(ec * c, ec * s, es)
     }
@@ -247,7 +314,7 @@ mod tests {
                     let az = f.azimuth_at(t);
                     let d = (rays.azimuth(col, laser) - az).abs();
                     assert!(d.min(TAU - d) < 1e-9);
-                    let exact = Firing::direction(az, laser);
+                    let exact = f.direction(az, laser);
                     assert!((rays.direction(col, laser) - exact).norm() < 1e-12);
                 }
             }

@@ -8,6 +8,7 @@
 //!
 //! The full reference with an example is in the project README ("Scenario format").
 
+use dsgrid_formats::velodyne::Model;
 use serde::{Deserialize, Serialize};
 
 /// A complete scenario: what `dsgrid check` validates and `dsgrid simulate` runs.
@@ -532,6 +533,14 @@ pub enum Intensity {
 pub struct Vlp16 {
     /// Unique name, used in output file names.
     pub name: String,
+    /// The Velodyne model: `"VLP-16"` (default), `"HDL-32E"` or `"VLP-32C"` — its lasers,
+    /// their origins and firing timing, and the packets a pcap export carries.
+    #[serde(
+        default,
+        with = "velodyne_model",
+        skip_serializing_if = "velodyne_model::is_default"
+    )]
+    pub model: Model,
     /// Position of the sensor origin in `base_link` in metres (z > 0: above the ground).
     pub position: [f32; 3],
     /// Roll of the mount in degrees (default 0).
@@ -566,6 +575,31 @@ pub struct Vlp16 {
     /// Intensity model (default `Constant(100)`).
     #[serde(default)]
     pub intensity: Intensity,
+}
+
+/// A [`Model`] in a scenario file by its name (`"HDL-32E"`).
+mod velodyne_model {
+    use dsgrid_formats::velodyne::Model;
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(model: &Model, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(model.name())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Model, D::Error> {
+        let name = String::deserialize(d)?;
+        Model::parse(&name).ok_or_else(|| {
+            let known: Vec<&str> = Model::ALL.iter().map(|m| m.name()).collect();
+            D::Error::custom(format!(
+                "unknown Velodyne model `{name}`: expected one of {}",
+                known.join(", ")
+            ))
+        })
+    }
+
+    pub fn is_default(model: &Model) -> bool {
+        *model == Model::default()
+    }
 }
 
 fn default_skew() -> bool {

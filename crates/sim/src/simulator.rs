@@ -1,6 +1,6 @@
 //! Stepping a scenario: one [`Frame`] per sensor revolution.
 //!
-//! Each frame casts `steps × 16` rays per sensor (57,600 for two VLP-16 at 10 Hz) in
+//! Each frame casts `steps × lasers` rays per sensor (57,888 for two VLP-16 at 10 Hz) in
 //! parallel over azimuth columns. Every random draw of a column comes from its own ChaCha8
 //! stream seeded by (scenario seed, frame, sensor, column), so frames are bit-identical
 //! whatever the number of threads and whatever order frames are computed in.
@@ -13,7 +13,7 @@ use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
 use crate::body::BodyMotion;
-use crate::lidar::{Firing, FrameRays, LASERS, RINGS};
+use crate::lidar::{Firing, FrameRays, Model, MAX_LASERS};
 use crate::motion::{attitude, ground_pose, Motion};
 use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Vlp16};
 use crate::world::{footprint, Placed, Scene};
@@ -111,6 +111,7 @@ struct MoverModel {
 struct SensorRig {
     params: Vlp16,
     mount: Isometry3<f64>,
+    firing: Firing,
 }
 
 /// Pose-estimate error of one frame.
@@ -200,6 +201,7 @@ impl Simulator {
             .map(|s| SensorRig {
                 params: s.clone(),
                 mount: mount_pose(s),
+                firing: Firing::of(s.model, s.rotation_hz),
             })
             .collect();
         let movers = scenario
@@ -256,9 +258,26 @@ impl Simulator {
         &self.scene
     }
 
-    /// Firing timing shared by all sensors.
+    /// Firing timing of the scenario's first sensor, or of a VLP-16 where it has none. Every
+    /// sensor shares its rotation rate and so its revolution, the frame period.
     pub fn firing(&self) -> Firing {
-        self.firing
+        self.sensors.first().map_or(self.firing, |s| s.firing)
+    }
+
+    /// Firing timing of sensor `index` (its model's lasers at the common rotation rate).
+    pub fn firing_of(&self, index: usize) -> Firing {
+        self.sensors[index].firing
+    }
+
+    /// Firing cycles (columns) of sensor `sensor` in frame `frame`.
+    pub fn columns_of(&self, sensor: usize, frame: usize) -> u64 {
+        let c = self.firing_of(sensor).frame_cycles(frame);
+        c.end - c.start
+    }
+
+    /// Rays of one frame of every sensor, at most.
+    pub fn rays_per_frame(&self) -> usize {
+        self.sensors.iter().map(|s| s.firing.rays()).sum()
     }
 
     /// Number of frames.
@@ -432,28 +451,40 @@ impl Simulator {
         let time = self.frame_time(index);
         let ego = self.ego_pose(time);
         let ego_est = self.estimated(&ego, index);
-        // The sensors share the firing clock: one ego pose per column serves them all.
-        let rays = FrameRays::new(&self.firing, index);
-        let column_ego: Vec<Isometry3<f64>> = if self.sensors.iter().any(|s| s.params.skew) {
-            let n = rays.columns();
-            let t0 = time + rays.time_offset(0, 0);
-            let body = self
-                .body
-                .as_ref()
-                .map(|b| b.at_times(t0, crate::lidar::FIRING_CYCLE_S, n));
-            (0..n)
-                .into_par_iter()
-                .map(|c| {
-                    let attitude = body.as_ref().map(|b| b[c]);
-                    self.ego_pose_with(time + rays.time_offset(c, 0), attitude)
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        // Sensors of one model share the firing clock: one set of rays, and one ego pose per
+        // column, serves them all.
+        let mut models: Vec<Model> = Vec::new();
+        for s in &self.sensors {
+            if !models.contains(&s.firing.model) {
+                models.push(s.firing.model);
+            }
+        }
+        let clocks: Vec<(FrameRays, Vec<Isometry3<f64>>)> = models
+            .iter()
+            .map(|&m| {
+                let firing = Firing::of(m, self.scenario.rotation_hz());
+                let rays = FrameRays::new(&firing, index);
+                let skewed = self
+                    .sensors
+                    .iter()
+                    .any(|s| s.params.skew && s.firing.model == m);
+                let column_ego = if skewed {
+                    self.column_poses(time, &rays, firing.cycle_s())
+                } else {
+                    Vec::new()
+                };
+                (rays, column_ego)
+            })
+            .collect();
         let scans = (0..self.sensors.len())
             .into_par_iter()
-            .map(|s| self.scan(index, time, s, (&ego, &ego_est), &rays, &column_ego))
+            .map(|s| {
+                let k = models
+                    .iter()
+                    .position(|&m| m == self.sensors[s].firing.model);
+                let (rays, column_ego) = &clocks[k.unwrap_or(0)];
+                self.scan(index, time, s, (&ego, &ego_est), rays, column_ego)
+            })
             .collect();
         Frame {
             index,
@@ -463,6 +494,20 @@ impl Simulator {
             scans,
             movers: self.mover_truth(time),
         }
+    }
+
+    /// The ego's pose at each column's first firing of a frame starting at `time`.
+    fn column_poses(&self, time: f64, rays: &FrameRays, cycle_s: f64) -> Vec<Isometry3<f64>> {
+        let n = rays.columns();
+        let t0 = time + rays.time_offset(0, 0);
+        let body = self.body.as_ref().map(|b| b.at_times(t0, cycle_s, n));
+        (0..n)
+            .into_par_iter()
+            .map(|c| {
+                let attitude = body.as_ref().map(|b| b[c]);
+                self.ego_pose_with(time + rays.time_offset(c, 0), attitude)
+            })
+            .collect()
     }
 
     fn scan(
@@ -477,10 +522,27 @@ impl Simulator {
         let sensor = &self.sensors[sensor_index];
         let p = &sensor.params;
         let steps = rays.columns();
-        let direction = |i: usize| rays.direction(i / LASERS, i % LASERS).cast::<f32>();
+        let firing = sensor.firing;
+        let lasers = rays.lasers();
+        let direction = |i: usize| rays.direction(i / lasers, i % lasers).cast::<f32>();
+        // Each laser fires from its own origin on the sensor's axis.
+        let lift: Vec<Vector3<f32>> = (0..lasers)
+            .map(|l| Vector3::new(0.0, 0.0, firing.vertical_offset(l)))
+            .collect();
+        let spread = firing.origin_spread();
+        // Lasers that share an azimuth offset form one fan (a plane through the sensor): one
+        // BVH traversal each (the VLP-32C has four, the others one).
+        let mut fans: Vec<(f32, Vec<usize>)> = Vec::new();
+        for (l, laser) in firing.model.lasers().iter().enumerate() {
+            match fans.iter_mut().find(|f| f.0 == laser.azimuth_offset_deg) {
+                Some(f) => f.1.push(l),
+                None => fans.push((laser.azimuth_offset_deg, vec![l])),
+            }
+        }
+        let rings: Vec<u8> = (0..lasers).map(|l| firing.ring(l)).collect();
         let world_from_sensor = to_f32(&(ego * sensor.mount));
-        let mut ranges = vec![f32::NAN; steps * LASERS];
-        let mut intensity = vec![0.0f32; steps * LASERS];
+        let mut ranges = vec![f32::NAN; steps * lasers];
+        let mut intensity = vec![0.0f32; steps * lasers];
         let mut poses = vec![world_from_sensor; if p.skew { steps } else { 0 }];
         let mut frozen_movers = Vec::new();
         if !p.skew {
@@ -496,7 +558,7 @@ impl Simulator {
                           poses: &mut [Isometry3<f32>]| {
             let mut movers_now = Vec::new();
             let mut candidates = Vec::new();
-            for c in 0..ranges.len() / LASERS {
+            for c in 0..ranges.len() / lasers {
                 let step = chunk * CHUNK_COLUMNS + c;
                 let tag = [STREAM_RAYS, frame as u64, sensor_index as u64, step as u64];
                 let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &tag));
@@ -512,41 +574,63 @@ impl Simulator {
                     (world_from_sensor, frozen_movers.as_slice())
                 };
                 let origin: Point3<f32> = pose.translation.vector.into();
-                let mut dirs = [Vector3::zeros(); LASERS];
+                let mut dirs = [Vector3::zeros(); MAX_LASERS];
+                let dirs = &mut dirs[..lasers];
                 for (laser, d) in dirs.iter_mut().enumerate() {
-                    *d = pose.rotation * direction(step * LASERS + laser);
+                    *d = pose.rotation * direction(step * lasers + laser);
                 }
-                self.scene
-                    .fan_candidates(&origin, &dirs, p.max_range, &mut candidates);
-                for (laser, dir) in dirs.iter().enumerate() {
-                    let ray = Ray::new(origin, *dir);
+                // The draws in laser order, whatever the fans.
+                let mut draws = [(false, 0.0f32); MAX_LASERS];
+                for d in &mut draws[..lasers] {
                     let lost = p.dropout > 0.0 && rng.random::<f32>() < p.dropout;
                     let noise: f32 = if p.range_noise_std > 0.0 {
                         p.range_noise_std * rng.sample::<f32, _>(StandardNormal)
                     } else {
                         0.0
                     };
-                    if lost {
-                        continue;
+                    *d = (lost, noise);
+                }
+                let mut fan_dirs = [Vector3::zeros(); MAX_LASERS];
+                for (_, members) in &fans {
+                    for (d, &l) in fan_dirs.iter_mut().zip(members) {
+                        *d = dirs[l];
                     }
-                    if let Some(hit) =
-                        self.scene
-                            .cast_among(&ray, p.max_range, &candidates, movers, want_normal)
-                    {
-                        let measured = hit.range + noise;
-                        if measured >= p.min_range && measured <= p.max_range {
-                            ranges[c * LASERS + laser] = measured;
-                            intensity[c * LASERS + laser] = match p.intensity {
-                                Intensity::Reflectivity => reflectivity_reading(&hit, measured),
-                                Intensity::Constant(v) => v,
-                                Intensity::Incidence => 255.0 * hit.cos_incidence,
-                            };
+                    self.scene.fan_candidates(
+                        &origin,
+                        &fan_dirs[..members.len()],
+                        p.max_range,
+                        spread,
+                        &mut candidates,
+                    );
+                    for &laser in members {
+                        let dir = &dirs[laser];
+                        let (lost, noise) = draws[laser];
+                        let ray = Ray::new(origin + pose.rotation * lift[laser], *dir);
+                        if lost {
+                            continue;
+                        }
+                        if let Some(hit) = self.scene.cast_among(
+                            &ray,
+                            p.max_range,
+                            &candidates,
+                            movers,
+                            want_normal,
+                        ) {
+                            let measured = hit.range + noise;
+                            if measured >= p.min_range && measured <= p.max_range {
+                                ranges[c * lasers + laser] = measured;
+                                intensity[c * lasers + laser] = match p.intensity {
+                                    Intensity::Reflectivity => reflectivity_reading(&hit, measured),
+                                    Intensity::Constant(v) => v,
+                                    Intensity::Incidence => 255.0 * hit.cos_incidence,
+                                };
+                            }
                         }
                     }
                 }
             }
         };
-        let chunk_rays = CHUNK_COLUMNS * LASERS;
+        let chunk_rays = CHUNK_COLUMNS * lasers;
         if p.skew {
             ranges
                 .par_chunks_mut(chunk_rays)
@@ -569,12 +653,12 @@ impl Simulator {
             .collect();
         let pose_of = |i: usize| {
             if p.skew {
-                &poses[i / LASERS]
+                &poses[i / lasers]
             } else {
                 &world_from_sensor
             }
         };
-        let in_sensor = |i: usize| Point3::from(direction(i) * ranges[i]);
+        let in_sensor = |i: usize| Point3::from(direction(i) * ranges[i] + lift[i % lasers]);
         let field = |f: &(dyn Fn(usize) -> f32 + Sync)| -> Vec<f32> {
             hits.par_iter().map(|&i| f(i as usize)).collect()
         };
@@ -590,20 +674,23 @@ impl Simulator {
             points_in_sensor: hits.par_iter().map(|&i| in_sensor(i as usize)).collect(),
             origins_in_world: hits
                 .par_iter()
-                .map(|&i| pose_of(i as usize).translation.vector.into())
+                .map(|&i| {
+                    let (i, pose) = (i as usize, pose_of(i as usize));
+                    Point3::from(pose.translation.vector + pose.rotation * lift[i % lasers])
+                })
                 .collect(),
-            ring: hits.iter().map(|&i| RINGS[i as usize % LASERS]).collect(),
-            laser: hits.iter().map(|&i| (i as usize % LASERS) as u8).collect(),
-            azimuth: field(&|i| rays.azimuth(i / LASERS, i % LASERS) as f32),
+            ring: hits.iter().map(|&i| rings[i as usize % lasers]).collect(),
+            laser: hits.iter().map(|&i| (i as usize % lasers) as u8).collect(),
+            azimuth: field(&|i| rays.azimuth(i / lasers, i % lasers) as f32),
             // Without skew every ray is cast at the frame time, and its time says so.
             time_offset: if p.skew {
-                field(&|i| rays.time_offset(i / LASERS, i % LASERS) as f32)
+                field(&|i| rays.time_offset(i / lasers, i % lasers) as f32)
             } else {
                 vec![0.0; hits.len()]
             },
             range: field(&|i| ranges[i]),
             intensity: field(&|i| intensity[i]),
-            column: hits.iter().map(|&i| (i as usize / LASERS) as u16).collect(),
+            column: hits.iter().map(|&i| (i as usize / lasers) as u16).collect(),
             first_cycle: rays.cycles.start,
         }
     }

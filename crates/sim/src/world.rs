@@ -413,18 +413,21 @@ impl Scene {
         })
     }
 
-    /// Collects into `out` (cleared first) every static object that a ray from `origin`
-    /// along one of the unit vectors `dirs` could hit within `max_range`, using the BVH.
+    /// Collects into `out` (cleared first) every static object that a ray along one of the
+    /// unit vectors `dirs` from a point within `spread` of `origin` could hit within
+    /// `max_range`, using the BVH.
     ///
-    /// A VLP-16 column — the 16 rays of one firing sequence — lies in a plane through the
-    /// sensor up to the small azimuth drift within the sequence, so the objects it can hit are
-    /// those whose box meets that plane, thickened by the drift, in front of the sensor and
-    /// within range: typically a handful. One BVH traversal per column then replaces sixteen.
+    /// A column — the rays of one firing cycle — lies in a plane through the sensor up to the
+    /// small azimuth drift within the cycle (and the lasers' azimuth offsets), so the objects
+    /// it can hit are those whose box meets that plane, thickened by the drift and the spread
+    /// of the lasers' origins, in front of the sensor and within range: typically a handful.
+    /// One BVH traversal per column then replaces one per laser.
     pub fn fan_candidates(
         &self,
         origin: &Point3<f32>,
         dirs: &[Vector3<f32>],
         max_range: f32,
+        spread: f32,
         out: &mut Vec<u32>,
     ) {
         out.clear();
@@ -447,16 +450,16 @@ impl Scene {
             .iter()
             .map(|d| normal.dot(d).abs())
             .fold(0.0f32, f32::max);
-        let thickness = drift * max_range + 1e-3;
+        let thickness = drift * max_range + spread + 1e-3;
         let (abs_n, abs_f) = (normal.abs(), forward.abs());
-        let r2 = max_range * max_range;
         self.bvh.traverse(|node: &BvhNode| {
             let (mins, maxs) = (node.mins(), node.maxs());
             let half = (maxs - mins) * 0.5;
             let rel = nalgebra::center(&mins, &maxs) - origin;
             let outside = normal.dot(&rel).abs() > half.dot(&abs_n) + thickness
-                || forward.dot(&rel) + half.dot(&abs_f) < 0.0
-                || (rel.abs() - half).sup(&Vector3::zeros()).norm_squared() > r2;
+                || forward.dot(&rel) + half.dot(&abs_f) + spread < 0.0
+                || (rel.abs() - half).sup(&Vector3::zeros()).norm_squared()
+                    > (max_range + spread) * (max_range + spread);
             if outside {
                 return TraversalAction::Prune;
             }

@@ -1,8 +1,14 @@
 //! Simulator tests against analytic answers: ray geometry, firing pattern, noise, mover truth,
 //! determinism and the PCD round trip.
 
-use dsgrid_sim::lidar::{Firing, ELEVATIONS_DEG, LASERS};
+use dsgrid_sim::lidar::{Firing, Model, ELEVATIONS_DEG, LASERS};
 use dsgrid_sim::{PcdCloud, Scenario, Simulator};
+
+/// Height of VLP-16 laser `k`'s origin above the sensor's (the manual's +11.2 mm at −15° …
+/// −11.2 mm at +15°).
+fn lift(k: usize) -> f32 {
+    Model::Vlp16.lasers()[k].vertical_offset_m
+}
 
 fn scenario(body: &str) -> Scenario {
     let text = format!("Scenario({body})");
@@ -28,7 +34,8 @@ fn level_sensor_over_flat_ground_ranges_are_h_over_sin_elevation() {
         let k = scan.laser[i] as usize;
         let el = ELEVATIONS_DEG[k].to_radians();
         assert!(el < 0.0, "an upward laser returned on open ground");
-        let expected = h / (-el).sin();
+        // Each laser fires from its own origin, `lift` above the sensor's.
+        let expected = (h + lift(k)) / (-el).sin();
         assert!(
             (scan.range[i] - expected).abs() < 1e-3,
             "laser {k}: {} vs {expected}",
@@ -40,7 +47,7 @@ fn level_sensor_over_flat_ground_ranges_are_h_over_sin_elevation() {
     // Every downward laser within range returns in every column; −1° reaches 109 m > 100 m.
     for (k, &count) in per_laser.iter().enumerate() {
         let el = ELEVATIONS_DEG[k];
-        let in_range = el < 0.0 && h / (-el).to_radians().sin() <= 100.0;
+        let in_range = el < 0.0 && (h + lift(k)) / (-el).to_radians().sin() <= 100.0;
         let columns = Firing::new(10.0).frame_cycles(0).count();
         assert_eq!(columns, 1809);
         assert_eq!(
@@ -96,7 +103,7 @@ fn tilted_mount_meets_the_ground_where_the_rotated_beam_does() {
         let az = scan.azimuth[i];
         // z of the beam after pitching the sensor forward-down by θ (rotation about +y).
         let z_world = -th.sin() * el.cos() * az.cos() + th.cos() * el.sin();
-        let expected = h / -z_world;
+        let expected = (h + th.cos() * lift(scan.laser[i] as usize)) / -z_world;
         assert!(
             (scan.range[i] - expected).abs() < 2e-3 * expected.max(1.0),
             "{} vs {expected}",
@@ -116,8 +123,14 @@ fn elevations_and_azimuth_steps_recovered_from_points() {
     let firing = Firing::new(10.0);
     for i in 0..scan.len() {
         let p = scan.points_in_sensor[i];
-        let el = p.z.atan2((p.x * p.x + p.y * p.y).sqrt()).to_degrees();
-        assert!((el - ELEVATIONS_DEG[scan.laser[i] as usize]).abs() < 1e-3);
+        let k = scan.laser[i] as usize;
+        let el = (p.z - lift(k))
+            .atan2((p.x * p.x + p.y * p.y).sqrt())
+            .to_degrees();
+        assert!((el - ELEVATIONS_DEG[k]).abs() < 1e-3);
+        // The laser's origin is where the sensor puts it.
+        let o = scan.origins_in_world[i] - scan.world_from_sensor.translation.vector;
+        assert!((o.z - lift(k)).abs() < 1e-6 && o.x.abs() < 1e-6 && o.y.abs() < 1e-6);
         let az = p.y.atan2(p.x).rem_euclid(std::f32::consts::TAU);
         let d = (az - scan.azimuth[i]).abs();
         assert!(d.min(std::f32::consts::TAU - d) < 1e-4);
@@ -167,8 +180,9 @@ fn range_noise_has_the_configured_spread() {
     for k in 0..sim.frame_count() {
         let scan = sim.frame(k).scans.remove(0);
         for i in 0..scan.len() {
-            let el = ELEVATIONS_DEG[scan.laser[i] as usize].to_radians();
-            residuals.push(f64::from(scan.range[i] - 2.0 / (-el).sin()));
+            let k = scan.laser[i] as usize;
+            let el = ELEVATIONS_DEG[k].to_radians();
+            residuals.push(f64::from(scan.range[i] - (2.0 + lift(k)) / (-el).sin()));
         }
     }
     let n = residuals.len() as f64;
@@ -533,7 +547,7 @@ fn the_sensors_see_their_own_vehicle_body() {
 #[test]
 fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
     use dsgrid_formats::velodyne::DataPacket;
-    use dsgrid_sim::pcap_export::{PcapStream, CYCLES_PER_PACKET};
+    use dsgrid_sim::pcap_export::{cycles_per_packet, PcapStream};
     let s = flat(1.9, "", "");
     let sim = Simulator::new(&s);
     let mut stream = PcapStream::new(Vec::new(), 0, sim.firing(), 0.0).unwrap();
@@ -542,7 +556,7 @@ fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
     stream.add_scan(&scan, cycles.end - cycles.start).unwrap();
     let bytes = stream.finish().unwrap();
     // 1809 cycles in 76 packets (75 full, the last partly filled) of 16 + 42 + 1206 bytes.
-    let packets = (cycles.end - cycles.start).div_ceil(CYCLES_PER_PACKET) as usize;
+    let packets = (cycles.end - cycles.start).div_ceil(cycles_per_packet(&sim.firing())) as usize;
     assert_eq!(packets, 76);
     assert_eq!(bytes.len(), 24 + packets * (16 + 42 + 1206));
     let mut distances = 0;
@@ -560,11 +574,12 @@ fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
             let dt = p.timestamp_us - q.timestamp_us;
             assert!((1327..=1328).contains(&dt), "{dt}");
         }
-        // On flat open ground the −15° laser (channel 0 and 16) returns at 1.9 / sin 15°.
+        // On flat open ground the −15° laser (channel 0 and 16) returns at (1.9 + 11.2 mm) / sin 15°.
         for b in &p.blocks[..if k + 1 == packets { 4 } else { 12 }] {
             for ch in [0, 16] {
                 let d = f64::from(b.distance[ch]) * 0.002;
-                assert!((d - 1.9 / 15f64.to_radians().sin()).abs() < 0.002, "{d}");
+                let expected = (1.9 + f64::from(lift(0))) / 15f64.to_radians().sin();
+                assert!((d - expected).abs() < 0.002, "{d}");
                 distances += 1;
             }
             // Upward lasers see nothing: distance 0.
@@ -578,8 +593,16 @@ fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
 
 #[test]
 fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
+    for model in Model::ALL {
+        pcap_read_back(model);
+    }
+}
+
+/// A drive of a simulated `model` written as pcap and decoded gives every return back: its
+/// time, laser, range (to half the model's distance unit), azimuth and reflectivity.
+fn pcap_read_back(model: Model) {
     use dsgrid_formats::pcap::PcapReader;
-    use dsgrid_formats::velodyne::{DataPacket, Decoder, Model};
+    use dsgrid_formats::velodyne::{DataPacket, Decoder};
     use dsgrid_sim::pcap_export::PcapStream;
     let objects = r#"(name: "wall", shape: Box(center: (8, 2, 2), half_extents: (0.2, 6, 2), yaw: 30)),
                      (name: "pole", shape: Cylinder(base: (-5, -3, 0), radius: 0.3, height: 4))"#;
@@ -587,9 +610,10 @@ fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
         r#"name: "t", duration: 0.3, world: (ground: (relief: Some((rms: 0.02, wavelength: 2))),
            objects: [{objects}]),
         ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 9, y: 9)], speed: 4)),
-        sensors: [(name: "s", position: (0, 0, 1.9), pitch: 3)]"#
+        sensors: [(name: "s", model: "{model}", position: (0, 0, 1.9), pitch: 3)]"#
     ));
     let sim = Simulator::new(&s);
+    assert_eq!(sim.firing().model, model);
     let mut stream = PcapStream::new(Vec::new(), 0, sim.firing(), 0.0).unwrap();
     let mut written = Vec::new();
     for k in 0..sim.frame_count() {
@@ -611,25 +635,28 @@ fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
     let bytes = stream.finish().unwrap();
     let mut reader = PcapReader::new(&bytes).unwrap();
     let mut read = Vec::new();
-    let decoder = Decoder::new(Model::Vlp16);
+    let decoder = Decoder::new(model);
     while let Some(d) = reader.next_datagram() {
         let packet = DataPacket::decode(d.payload).unwrap();
+        assert_eq!(packet.product, model.product_id());
         decoder.returns(&packet, Default::default(), &mut read);
     }
     assert!(!reader.truncated && reader.foreign == 0);
     // Scenario time 0 is 2026-01-01 00:00 UTC: the top of an hour.
-    assert_eq!(read.len(), written.len());
+    assert_eq!(read.len(), written.len(), "{model}");
+    assert!(written.len() > 20_000, "{model}: {}", written.len());
+    let half_unit = model.distance_unit_m() / 2.0;
     for (r, w) in read.iter().zip(&written) {
         assert!((r.time_us - w.0).abs() < 0.6, "{} vs {}", r.time_us, w.0);
         assert_eq!(r.laser, w.1);
-        assert!((f64::from(r.distance) - f64::from(w.2)).abs() <= 0.001 + 1e-6);
+        assert!((f64::from(r.distance) - f64::from(w.2)).abs() <= half_unit + 1e-6);
         let da = (r.azimuth - w.3).abs();
         // Block azimuths are whole 0.01° (±0.005°); a firing's is interpolated from its
         // block's and the next (the last block's step extrapolated from the one before:
         // up to 0.005° + 0.81 · 0.01°).
         assert!(
             da.min(std::f32::consts::TAU - da).to_degrees() <= 0.0131,
-            "{da}"
+            "{model}: {da}"
         );
         assert_eq!(f32::from(r.reflectivity), w.4.round());
     }
@@ -752,4 +779,73 @@ fn a_capture_reads_back_as_its_revolutions_and_bad_packets_are_named() {
         |c: &dsgrid_formats::recording::Capture| c.scans.iter().map(Vec::len).sum::<usize>();
     assert!(returns(&lenient) < returns(&capture));
     assert_eq!(capture.model, dsgrid_formats::velodyne::Model::Vlp16);
+}
+
+#[test]
+fn the_32_laser_models_fire_their_manuals_lasers_from_their_origins() {
+    for (model, cycle_us, columns, step_us) in [
+        (Model::Hdl32e, 46.08, 2171, 1.152),
+        (Model::Vlp32c, 55.296, 1809, 2.304),
+    ] {
+        let h = 1.9f32;
+        let s = flat(h, &format!(r#", model: "{model}""#), "");
+        let scan = Simulator::new(&s).frame(0).scans.remove(0);
+        let firing = Firing::of(model, 10.0);
+        assert_eq!(firing.lasers(), 32);
+        assert!((firing.cycle_s() * 1e6 - cycle_us).abs() < 1e-9);
+        assert_eq!(firing.frame_cycles(0).count(), columns, "{model}");
+        let lasers = model.lasers();
+        let mut per_laser = [0usize; 32];
+        for i in 0..scan.len() {
+            let k = scan.laser[i] as usize;
+            let l = lasers[k];
+            let el = l.elevation_deg.to_radians();
+            assert!(el < 0.0, "{model}: laser {k} upward on open ground");
+            let expected = (h + l.vertical_offset_m) / (-el).sin();
+            assert!((scan.range[i] - expected).abs() < 1e-3, "{model} laser {k}");
+            assert!(scan.points_in_world[i].z.abs() < 1e-3);
+            // The point lies along the laser's direction from its origin.
+            let p = scan.points_in_sensor[i];
+            let az = p.y.atan2(p.x).rem_euclid(std::f32::consts::TAU);
+            let d = (az - scan.azimuth[i]).abs();
+            assert!(d.min(std::f32::consts::TAU - d) < 1e-4);
+            assert_eq!(u16::from(scan.ring[i]), model.ring(k));
+            per_laser[k] += 1;
+        }
+        // Every downward laser within 100 m returns once per column.
+        for (k, l) in lasers.iter().enumerate() {
+            let reach = (h + l.vertical_offset_m) / (-l.elevation_deg.to_radians()).sin();
+            let in_range = l.elevation_deg < 0.0 && reach <= 100.0;
+            assert_eq!(
+                per_laser[k],
+                if in_range { columns } else { 0 },
+                "{model} {k}"
+            );
+        }
+        // Consecutive lasers of a column fire at the manual's spacing.
+        let lasers_of_col0: Vec<usize> = (0..scan.len()).filter(|&i| scan.column[i] == 0).collect();
+        for w in lasers_of_col0.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let dt = f64::from(scan.time_offset[b] - scan.time_offset[a]);
+            let expected =
+                firing.laser_s(scan.laser[b] as usize) - firing.laser_s(scan.laser[a] as usize);
+            assert!((dt - expected).abs() < 1e-9, "{model}");
+            assert!(expected >= 0.0 && expected <= 31.0 * step_us * 1e-6 + 1e-12);
+        }
+    }
+}
+
+#[test]
+fn an_unknown_model_is_refused_naming_the_known_ones() {
+    let text = r#"Scenario(name: "t", duration: 0.1, ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "s", model: "HDL-64E", position: (0, 0, 1.9))])"#;
+    let e = Scenario::from_bytes(text.as_bytes(), "t.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown Velodyne model `HDL-64E`")
+            && e.contains("VLP-16, HDL-32E, VLP-32C")
+            && e.contains("t.ron:2"),
+        "{e}"
+    );
 }
