@@ -2,7 +2,8 @@
 
 Usage: check_real.py REAL_DIR RUNS_DIR
 
-REAL_DIR holds the captures (../shared/real); RUNS_DIR/<capture>/bag/run.mcap is the bag
+REAL_DIR holds the captures (../shared/real: pcaps, and ROS 2 bags of the drivers'
+`velodyne_msgs/msg/VelodyneScan` packets); RUNS_DIR/<capture>/bag/run.mcap is the bag
 of `dsgrid run <capture>.ron --bag`, whose `/lidar/points` clouds are dsgrid's decode of
 the capture, one per revolution, the points in the sensor frame with their ring and their
 firing time after the cloud's stamp. velodyne_decoder (an independent C++ decoder, with
@@ -31,6 +32,12 @@ CAPTURES = {
     "mrpt_sample_velodyne_vlp16_gps_pcapng": vd.Model.VLP16,
     "rust_lidar_utils_vlp16_example": vd.Model.VLP16,
     "rust_lidar_utils_hdl32e_driving": vd.Model.HDL32E,
+}
+# Bags of VelodyneScan packets → (model, topic): each message's packets decoded by
+# velodyne_decoder's ScanDecoder; the dual-return VLP-16 run maps `returns: Both`.
+BAGS = {
+    "nebula_vlp16_dual": (vd.Model.VLP16, "/velodyne_packets"),
+    "nebula_vlp32c": (vd.Model.VLP32C, "/sensing/lidar/front/velodyne_packets"),
 }
 # What the bag's clouds hold per point (sim::mcap_export: VelodynePoint, 22 bytes).
 POINT = np.dtype({"names": ["x", "y", "z", "intensity", "ring", "time"],
@@ -87,14 +94,53 @@ def theirs(pcap, model):
     d = np.concatenate([p for _, p in scans])
     t = np.concatenate([np.full(len(p), s.device) + p["time"] for s, p in scans])
     xyz = np.stack([d["x"], d["y"], d["z"]], 1).astype(np.float64)
-    return xyz, d["ring"].astype(np.int64), t
+    return xyz, d["ring"].astype(np.int64), t, []
+
+
+def theirs_bag(bag, model, topic):
+    """velodyne_decoder's decode of every VelodyneScan message of `topic`."""
+    config = vd.Config(model=model)
+    config.min_range = 0.0
+    config.max_range = 1000.0
+    decoder = vd.ScanDecoder(config)
+    xyz, ring, t, spliced = [], [], [], []
+    for m in read_ros2_messages(str(bag)):
+        if m.channel.topic != topic:
+            continue
+        packets = vd.PacketVector()
+        for p in m.ros_msg.packets:
+            stamp = p.stamp.sec + p.stamp.nanosec * 1e-9
+            data = bytes(p.data)
+            packets.append(vd.VelodynePacket(stamp, data))
+            # A packet whose block azimuths jump (nebula's VLP-32C bag ends each message's
+            # field of view inside a packet): velodyne_decoder turns all of its blocks at
+            # the packet's mean rate, dsgrid each block at its own (the jump left out).
+            az = np.array([int.from_bytes(data[b * 100 + 2:b * 100 + 4], "little") for b in range(12)])
+            if np.any(np.mod(np.diff(az), 36000) > 200):
+                toh = int.from_bytes(data[1200:1204], "little") * 1e-6
+                spliced.append(stamp - stamp % 3600 + toh)
+        stamp, d = decoder.decode(packets, as_pcl_structs=True)
+        xyz.append(np.stack([d["x"], d["y"], d["z"]], 1).astype(np.float64))
+        ring.append(d["ring"].astype(np.int64))
+        t.append(stamp.device + d["time"].astype(np.float64))
+    if not xyz:
+        fail(f"{bag}: no {topic} messages")
+    return np.concatenate(xyz), np.concatenate(ring), np.concatenate(t), spliced
 
 
 def main(real, runs):
     real, runs = pathlib.Path(real), pathlib.Path(runs)
-    for name, model in CAPTURES.items():
+    inputs = [(n, lambda n=n, m=m: theirs(real / f"{n.removesuffix('_pcapng')}.pcap", m))
+              for n, m in CAPTURES.items()]
+    inputs += [(n, lambda n=n, m=m, tp=tp: theirs_bag(real / f"{n}.mcap", m, tp))
+               for n, (m, tp) in BAGS.items()]
+    for name, decode in inputs:
         xyz, ring, t = ours(runs / name / "bag" / "run.mcap")
-        d_xyz, d_ring, d_t = theirs(real / f"{name.removesuffix('_pcapng')}.pcap", model)
+        d_xyz, d_ring, d_t, spliced = decode()
+        # Returns of spliced packets are matched but their positions not compared.
+        compared = np.ones(len(t), bool)
+        for start in spliced:
+            compared &= ~((t >= start - 1e-6) & (t < start + 0.0007))
         matched, gaps = 0, []
         for r in np.unique(np.concatenate([ring, d_ring])):
             mine = np.flatnonzero(ring == r)
@@ -102,13 +148,13 @@ def main(real, runs):
             order = other[np.argsort(d_t[other])]
             pos = np.searchsorted(d_t[order], t[mine])
             for i, p in zip(mine, pos):
-                best, dt = None, 2e-6
-                for q in (p - 1, p):
-                    if 0 <= q < len(order) and abs(d_t[order[q]] - t[i]) < dt:
-                        best, dt = order[q], abs(d_t[order[q]] - t[i])
-                if best is not None:
+                # Of the returns fired within 2 µs (a dual-return firing has two), the nearest.
+                near = [order[q] for q in range(p - 2, p + 2)
+                        if 0 <= q < len(order) and abs(d_t[order[q]] - t[i]) < 2e-6]
+                if near:
                     matched += 1
-                    gaps.append(float(np.linalg.norm(d_xyz[best] - xyz[i])))
+                    if compared[i]:
+                        gaps.append(min(float(np.linalg.norm(d_xyz[q] - xyz[i])) for q in near))
         gaps = np.array(gaps) if gaps else np.array([np.inf])
         share = matched / max(len(xyz), len(d_xyz))
         print(
@@ -116,6 +162,7 @@ def main(real, runs):
             f"{share:.4%} matched by ring and firing time; position difference median "
             f"{np.median(gaps) * 1000:.2f} mm, p99 {np.quantile(gaps, 0.99) * 1000:.2f} mm, "
             f"max {gaps.max() * 1000:.2f} mm"
+            + (f" ({len(spliced)} spliced packets, {np.sum(~compared)} returns, not compared)" if spliced else "")
         )
         if share < 0.999:
             fail(f"{name}: only {share:.3%} of the returns matched")

@@ -105,7 +105,8 @@ enum Command {
     Run {
         /// Scenario file (RON).
         file: PathBuf,
-        /// Pipeline parameters (RON; default: the thesis values).
+        /// Pipeline parameters (RON; default: the thesis values, for a recording
+        /// configs/recording.ron: the thesis values with the swept free space).
         #[arg(long, value_name = "CONFIG.ron")]
         config: Option<PathBuf>,
         /// Tracker settings (RON, the shape of configs/pedestrians.ron) for scenarios with
@@ -361,7 +362,11 @@ fn run_recording(
     bag: bool,
 ) -> Result<()> {
     let loaded = dsgrid_eval::commands::recording::load(file)?;
-    let config = load_config(config)?;
+    // A recording's default: the thesis values with the swept free space.
+    let config = match config {
+        Some(p) => PipelineConfig::load(p)?,
+        None => PipelineConfig::recording(),
+    };
     let tracker = tracker.map(TrackingConfig::load).transpose()?;
     let folder = outdir::claim(out, force)?;
     let bag_path = out.join("bag").join("run.mcap");

@@ -621,6 +621,43 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
         "{text}"
     );
     assert!(out.join("map.pgm").is_file() && out.join("report.md").is_file());
+    // Per revolution its ground returns and cells by state, in the CSV and the report.
+    let csv = std::fs::read_to_string(out.join("revolutions.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let fused = text
+        .lines()
+        .find_map(|l| l.strip_prefix("revolutions fused: "))
+        .unwrap();
+    assert_eq!(rows.len().to_string(), fused);
+    // The scene is open ground: whole revolutions' returns are nearly all ground (a tail
+    // past the front may hold few).
+    let n = |r: &Vec<&str>, k: usize| r[k].parse::<usize>().unwrap();
+    assert!(n(&rows[0], 2) > 10_000, "{csv}");
+    assert!(rows.iter().all(|r| n(r, 3) * 10 >= n(r, 2) * 9), "{csv}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Revolutions") && report.contains("ground returns per revolution"));
+    // The recording default sweeps free space: more empty cells than the thesis model.
+    let empty = |o: &std::process::Output| -> usize {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .find_map(|l| l.strip_prefix("empty cells: ").map(|v| v.parse().unwrap()))
+            .unwrap()
+    };
+    let thesis = dir.join("thesis");
+    let t = dsgrid(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--config",
+        &repo("configs/thesis.ron"),
+        "--out",
+        thesis.to_str().unwrap(),
+    ]);
+    assert!(t.status.success(), "{}", stderr(&t));
+    assert!(empty(&o) > 2 * empty(&t), "{} vs {}", empty(&o), empty(&t));
     // A capture that is not there, or not a pcap.
     std::fs::write(&rec, sensors("pcap/missing.pcap")).unwrap();
     let o = dsgrid(&[

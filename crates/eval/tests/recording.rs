@@ -291,3 +291,69 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn height_auto_finds_the_mount_a_simulated_capture_was_made_with() {
+    // A sensor 1.7 m up, rolled 2° and pitched −3°, among boxes and a low platform (which
+    // must not be taken for the ground), over flat ground.
+    let text = r#"Scenario(name: "mount", duration: 0.3,
+        world: (objects: [
+            (name: "wall", shape: Box(center: (9, 0, 2), half_extents: (0.2, 8, 2))),
+            (name: "car", shape: Box(center: (3, -4, 0.75), half_extents: (2.2, 0.9, 0.75))),
+            (name: "platform", shape: Box(center: (-5, 3, 0.2), half_extents: (2, 2, 0.2))),
+        ]),
+        ego: (trajectory: Stationary((x: 0, y: 0))),
+        sensors: [(name: "lidar", position: (0.5, 0, 1.7), roll: 2, pitch: -3, yaw: 10)])"#;
+    let scenario = dsgrid_sim::Scenario::from_bytes(text.as_bytes(), "mount.ron").unwrap();
+    let sim = Simulator::new(&scenario);
+    let mut stream = PcapStream::new(Vec::new(), 0, sim.firing(), scenario.start_time).unwrap();
+    for k in 0..sim.frame_count() {
+        let frame = sim.frame(k);
+        stream
+            .add_scan(&frame.scans[0], sim.columns_of(0, k))
+            .unwrap();
+    }
+    let dir = std::env::temp_dir().join(format!("dsgrid-mount-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("lidar.pcap"), stream.finish().unwrap()).unwrap();
+    std::fs::write(
+        dir.join("still.tum"),
+        format!(
+            "{} 0 0 0 0 0 0 1\n{} 0 0 0 0 0 0 1\n",
+            EPOCH_S - 1.0,
+            EPOCH_S + 10.0
+        ),
+    )
+    .unwrap();
+    let recording = |height: &str| {
+        let path = dir.join("mount.ron");
+        std::fs::write(
+            &path,
+            format!(
+                r#"Recording(name: "mount", sensors: [(name: "lidar", pcap: "lidar.pcap",
+                   position: (0.5, 0, 9.9), roll: 7, pitch: 7, yaw: 10{height})],
+                   poses: Tum("still.tum"))"#
+            ),
+        )
+        .unwrap();
+        recording::load(&path)
+    };
+    let loaded = recording(", height: Auto").unwrap();
+    let m = loaded.mounts[0].unwrap();
+    let s = &loaded.recording.sensors[0];
+    // The estimate replaces the written height, roll and pitch; yaw stays.
+    assert_eq!(
+        (s.position[2], s.roll, s.pitch, s.yaw),
+        (m.height, m.roll_deg, m.pitch_deg, 10.0)
+    );
+    // The simulated range noise (σ 15 mm) and the packets' 2 mm steps stay in the fit.
+    assert!((m.height - 1.7).abs() < 0.01, "{m:?}");
+    assert!((m.roll_deg - 2.0).abs() < 0.2, "{m:?}");
+    assert!((m.pitch_deg + 3.0).abs() < 0.2, "{m:?}");
+    assert!(m.rms < 0.025 && m.inliers > 10_000, "{m:?}");
+    // Without Auto the file's mount stands.
+    let given = recording("").unwrap();
+    assert_eq!(given.mounts, vec![None]);
+    assert_eq!(given.recording.sensors[0].position[2], 9.9);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,5 +1,7 @@
 //! ROS 2 bags (MCAP, CDR) read as dsgrid's inputs: the point clouds of a
-//! `sensor_msgs/msg/PointCloud2` topic, and poses from a `tf2_msgs/msg/TFMessage` topic
+//! `sensor_msgs/msg/PointCloud2` topic, the raw data packets of a
+//! `velodyne_msgs/msg/VelodyneScan` topic (what the ROS Velodyne drivers record; decoded as a
+//! capture is, [`crate::recording::read_packets`]), and poses from a `tf2_msgs/msg/TFMessage` topic
 //! (`/tf`: the transforms from one parent frame to one child frame) or a
 //! `nav_msgs/msg/Odometry` topic. Messages are taken in the order of their header stamps.
 //!
@@ -137,9 +139,73 @@ fn payloads<'a>(
     Ok(out)
 }
 
+/// The message type of raw Velodyne packets.
+pub const VELODYNE_SCAN: &str = "velodyne_msgs/msg/VelodyneScan";
+/// The message type of point clouds.
+pub const POINT_CLOUD2: &str = "sensor_msgs/msg/PointCloud2";
+
+/// The data packets of a `VelodyneScan` topic, in message order (by header stamp).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct VelodynePackets {
+    /// The topic.
+    pub topic: String,
+    /// Per packet its stamp, µs after the epoch, and its 1,206 bytes.
+    pub packets: Vec<(u64, Vec<u8>)>,
+    /// Per message, the number of its first packet.
+    pub firsts: Vec<usize>,
+}
+
+/// What a sensor's topic carries: clouds or packets.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SensorTopic {
+    /// `sensor_msgs/msg/PointCloud2`, by stamp.
+    Clouds(Vec<Cloud>),
+    /// `velodyne_msgs/msg/VelodyneScan`.
+    Packets(VelodynePackets),
+}
+
+/// A sensor's topic: point clouds or Velodyne packets, whichever it carries.
+pub fn read_sensor_topic(bytes: &[u8], topic: &str) -> Result<SensorTopic, BagError> {
+    let all = payloads(bytes, topic, &[POINT_CLOUD2, VELODYNE_SCAN])?;
+    if all.iter().all(|(k, _)| *k == 0) {
+        return read_clouds(bytes, topic).map(SensorTopic::Clouds);
+    }
+    let mut scans = Vec::with_capacity(all.len());
+    for (index, (kind, data)) in all.iter().enumerate() {
+        let error = |error| BagError::Message {
+            topic: topic.into(),
+            index,
+            error,
+        };
+        if *kind != 1 {
+            return Err(BagError::WrongType {
+                topic: topic.into(),
+                found: format!("{POINT_CLOUD2} and {VELODYNE_SCAN}"),
+                expected: "one message type".into(),
+            });
+        }
+        let (stamp, packets) = ros2_read::decode_velodyne_scan(data).map_err(error)?;
+        let packets: Vec<(u64, Vec<u8>)> = packets
+            .iter()
+            .map(|p| (p.stamp_ns / 1_000, p.data.to_vec()))
+            .collect();
+        scans.push((stamp, index, packets));
+    }
+    scans.sort_by_key(|(stamp, index, _)| (*stamp, *index));
+    let mut out = VelodynePackets {
+        topic: topic.into(),
+        ..VelodynePackets::default()
+    };
+    for (_, _, packets) in scans {
+        out.firsts.push(out.packets.len());
+        out.packets.extend(packets);
+    }
+    Ok(SensorTopic::Packets(out))
+}
+
 /// The clouds of a `sensor_msgs/msg/PointCloud2` topic, by stamp.
 pub fn read_clouds(bytes: &[u8], topic: &str) -> Result<Vec<Cloud>, BagError> {
-    let mut clouds = payloads(bytes, topic, &["sensor_msgs/msg/PointCloud2"])?
+    let mut clouds = payloads(bytes, topic, &[POINT_CLOUD2])?
         .iter()
         .enumerate()
         .map(|(index, (_, data))| {

@@ -9,10 +9,11 @@
 //! without its 0xFFEE flag, an azimuth above 36,000, an unknown return mode, another
 //! product id than the capture's other packets, a wrong length) or out of order (earlier
 //! than the packet before: skipped), and gaps where packets were dropped (the time to the
-//! next packet more than 1.5 packet periods). With `strict` the first corrupt or
+//! next packet more than 1.5 packet periods; more than [`SCAN_GAP_PERIODS`] also ends the
+//! scan). With `strict` the first corrupt or
 //! out-of-order packet is an error naming its record number and byte offset in the file.
 
-use crate::pcap::{CaptureFormat, PcapError, PcapReader};
+use crate::pcap::{CaptureFormat, Datagram, PcapError, PcapReader};
 use crate::velodyne::detect::{detect, Evidence};
 use crate::velodyne::nmea::{find_rmc, Rmc};
 use crate::velodyne::packet::{DUAL_RETURN, PACKET_BYTES};
@@ -24,6 +25,9 @@ pub const DATA_PORT: u16 = 2368;
 pub const POSITION_PORT: u16 = 8308;
 /// Data packets whose timestamps time the capture for the model detection.
 pub const TIMED_PACKETS: usize = 2_000;
+/// A gap of more than this many packet periods ends a scan (a few lost packets do not; a
+/// bag that keeps only part of each revolution, or a capture paused, does).
+pub const SCAN_GAP_PERIODS: f64 = 10.0;
 /// Skipped packets whose reason a capture keeps (all are counted).
 pub const KEPT_REASONS: usize = 10;
 
@@ -64,7 +68,7 @@ pub struct Skipped {
 #[derive(Debug, Clone, Default)]
 pub struct Capture {
     /// The scans, each the returns of one revolution in firing order. The first and last
-    /// may be partial revolutions.
+    /// may be partial revolutions, and so may those a long gap cuts.
     pub scans: Vec<Vec<Return>>,
     /// Per scan, the firing time of its first return in µs after the Unix epoch: the packet
     /// timestamp (µs past the hour) placed in the hour of the packet's capture time.
@@ -73,8 +77,11 @@ pub struct Capture {
     pub model: Model,
     /// Why that model.
     pub model_reason: String,
-    /// pcap or pcapng.
+    /// pcap or pcapng (`None` for the packets of a bag).
     pub format: Option<CaptureFormat>,
+    /// For the packets of a bag: the topic, and the number of its messages' first packets
+    /// (packet numbers count over the topic; [`Capture::place`] names a message's).
+    pub bag: Option<(String, Vec<usize>)>,
     /// Data packets decoded.
     pub packets: usize,
     /// Position packets read.
@@ -103,16 +110,30 @@ pub struct Capture {
 }
 
 impl Capture {
+    /// Where packet `record` and byte `offset` are: "packet 17 (byte 1287)" in a pcap
+    /// (the record and the byte in the file), "message 2, packet 5 (byte 1205 of its
+    /// data)" in a bag.
+    pub fn place(&self, record: usize, offset: usize) -> String {
+        match &self.bag {
+            None => format!("packet {record} (byte {offset})"),
+            Some((_, firsts)) => {
+                let m = firsts.partition_point(|&f| f <= record).saturating_sub(1);
+                let k = record - firsts.get(m).copied().unwrap_or(0);
+                format!("message {m}, packet {k} (byte {offset} of its data)")
+            }
+        }
+    }
+
     /// One line per fact a user should know: the model and why, packets read and skipped.
     pub fn summary(&self) -> Vec<String> {
         let mut lines = vec![
             format!(
                 "{} {}, read as {} ({})",
                 self.packets,
-                if self.format == Some(CaptureFormat::PcapNg) {
-                    "data packets (pcapng)"
-                } else {
-                    "data packets"
+                match (&self.bag, self.format) {
+                    (Some((topic, _)), _) => format!("data packets (VelodyneScan on {topic})"),
+                    (None, Some(CaptureFormat::PcapNg)) => "data packets (pcapng)".into(),
+                    _ => "data packets".into(),
                 },
                 self.model,
                 self.model_reason
@@ -139,8 +160,9 @@ impl Capture {
         }
         for s in &self.skipped {
             lines.push(format!(
-                "  packet {} (byte {}): {}",
-                s.record, s.offset, s.reason
+                "  {}: {}",
+                self.place(s.record, s.offset),
+                s.reason
             ));
         }
         lines
@@ -172,6 +194,8 @@ pub enum CaptureError {
     },
     /// The model cannot be told.
     Model(String),
+    /// A packet of a bag refused (strict reading): where, and why.
+    Bag(String),
 }
 
 impl std::fmt::Display for CaptureError {
@@ -191,7 +215,7 @@ impl std::fmt::Display for CaptureError {
                 f,
                 "packet {record} (byte {offset}): timestamp {earlier_us} µs earlier than the packet before"
             ),
-            CaptureError::Model(why) => f.write_str(why),
+            CaptureError::Model(why) | CaptureError::Bag(why) => f.write_str(why),
         }
     }
 }
@@ -212,10 +236,48 @@ fn packet_time_us(capture_us: u64, toh_us: u32) -> u64 {
     base + toh
 }
 
+/// Where a capture's datagrams come from: a pcap or pcapng file, or the packets of a bag
+/// (as datagrams to [`DATA_PORT`], numbered over the topic, offsets within the packet).
+enum Datagrams<'a> {
+    File(PcapReader<'a>),
+    Packets(std::slice::Iter<'a, Datagram<'a>>),
+}
+
+impl<'a> Datagrams<'a> {
+    fn next_datagram(&mut self) -> Option<Datagram<'a>> {
+        match self {
+            Datagrams::File(r) => r.next_datagram(),
+            Datagrams::Packets(p) => p.next().cloned(),
+        }
+    }
+}
+
+/// What a capture is read from.
+#[derive(Debug, Clone, Copy)]
+enum Input<'a> {
+    File(&'a [u8]),
+    Packets(&'a [Datagram<'a>]),
+}
+
+impl<'a> Input<'a> {
+    fn datagrams(&self) -> Result<Datagrams<'a>, CaptureError> {
+        Ok(match *self {
+            Input::File(bytes) => {
+                Datagrams::File(PcapReader::new(bytes).map_err(CaptureError::Pcap)?)
+            }
+            Input::Packets(p) => Datagrams::Packets(p.iter()),
+        })
+    }
+}
+
 /// First pass: the product id and return mode most packets carry, and the median time
 /// between the first [`TIMED_PACKETS`] data packets' timestamps.
 pub fn evidence(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Evidence, CaptureError> {
-    let mut reader = PcapReader::new(bytes).map_err(CaptureError::Pcap)?;
+    evidence_of(Input::File(bytes), source)
+}
+
+fn evidence_of(input: Input<'_>, source: Option<[u8; 4]>) -> Result<Evidence, CaptureError> {
+    let mut reader = input.datagrams()?;
     let mut products = [0usize; 256];
     let (mut dual, mut single) = (0usize, 0usize);
     let mut times: Vec<u64> = Vec::new();
@@ -267,7 +329,62 @@ pub fn evidence(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Evidence, Captu
 
 /// Reads a capture held in memory ([`ReadOptions`] says which packets and returns).
 pub fn read_capture(bytes: &[u8], options: &ReadOptions) -> Result<Capture, CaptureError> {
-    let evidence = evidence(bytes, options.source)?;
+    read_input(Input::File(bytes), options)
+}
+
+/// Reads the data packets of a bag's `VelodyneScan` topic ([`crate::bag::read_sensor_topic`])
+/// as a capture; the summary and errors name the topic, the message and the packet.
+pub fn read_packets(
+    packets: &crate::bag::VelodynePackets,
+    options: &ReadOptions,
+) -> Result<Capture, CaptureError> {
+    let datagrams: Vec<Datagram<'_>> = packets
+        .packets
+        .iter()
+        .enumerate()
+        .map(|(record, (time_us, data))| Datagram {
+            record,
+            offset: 0,
+            payload_offset: 0,
+            time_us: *time_us,
+            source: [0; 4],
+            port: DATA_PORT,
+            payload: data,
+        })
+        .collect();
+    let bag = Some((packets.topic.clone(), packets.firsts.clone()));
+    let place = Capture {
+        bag: bag.clone(),
+        ..Capture::default()
+    };
+    let mut capture = read_input(Input::Packets(&datagrams), options).map_err(|e| match e {
+        CaptureError::Packet {
+            record,
+            offset,
+            error,
+        } => CaptureError::Bag(format!(
+            "topic {}, {}: {error}",
+            packets.topic,
+            place.place(record, offset)
+        )),
+        CaptureError::OutOfOrder {
+            record,
+            offset,
+            earlier_us,
+        } => CaptureError::Bag(format!(
+            "topic {}, {}: timestamp {earlier_us} µs earlier than the packet before",
+            packets.topic,
+            place.place(record, offset)
+        )),
+        e => e,
+    })?;
+    capture.format = None;
+    capture.bag = bag;
+    Ok(capture)
+}
+
+fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, CaptureError> {
+    let evidence = evidence_of(input, options.source)?;
     let mut out = Capture::default();
     let detection = if evidence.product.is_none() && options.model.is_none() {
         // No data packet at all: nothing to decode, nothing to detect.
@@ -281,11 +398,20 @@ pub fn read_capture(bytes: &[u8], options: &ReadOptions) -> Result<Capture, Capt
     out.model = detection.model;
     out.model_reason = detection.reason;
     let decoder = Decoder::new(out.model);
+    // Each laser's azimuth offset, radians: a return's azimuth less it is the rotation's.
+    let offsets: Vec<f32> = out
+        .model
+        .lasers()
+        .iter()
+        .map(|l| l.azimuth_offset_deg.to_radians())
+        .collect();
     let period_us = evidence
         .period_us
         .unwrap_or_else(|| out.model.packet_us(evidence.dual));
-    let mut reader = PcapReader::new(bytes).map_err(CaptureError::Pcap)?;
-    out.format = Some(reader.format());
+    let mut reader = input.datagrams()?;
+    if let Datagrams::File(r) = &reader {
+        out.format = Some(r.format());
+    }
     let mut scan: Vec<Return> = Vec::new();
     let mut previous: Option<f32> = None;
     let mut last_time: Option<u64> = None;
@@ -372,6 +498,10 @@ pub fn read_capture(bytes: &[u8], options: &ReadOptions) -> Result<Capture, Capt
                 out.gaps += 1;
                 out.missing += ((dt / period_us).round() as usize).saturating_sub(1);
             }
+            // A long gap ends the scan: returns on either side are not one sweep.
+            if dt > SCAN_GAP_PERIODS * period_us && !scan.is_empty() {
+                out.scans.push(std::mem::take(&mut scan));
+            }
         }
         last_time = Some(time);
         out.packets += 1;
@@ -379,28 +509,46 @@ pub fn read_capture(bytes: &[u8], options: &ReadOptions) -> Result<Capture, Capt
         decoded.clear();
         decoder.returns(&packet, options.choice, &mut decoded);
         out.return_mode.get_or_insert(packet.return_mode);
-        cut_revolutions(&mut out, &mut scan, &mut previous, &decoded, &packet, base);
+        let cut = Cut {
+            previous: &mut previous,
+            offsets: &offsets,
+        };
+        cut_revolutions(&mut out, &mut scan, cut, &decoded, &packet, base);
     }
     if !scan.is_empty() {
         out.scans.push(scan);
     }
-    out.foreign += reader.foreign;
-    out.truncated = reader.truncated;
+    if let Datagrams::File(r) = &reader {
+        out.foreign += r.foreign;
+        out.truncated = r.truncated;
+    }
     Ok(out)
 }
 
-/// Adds a packet's returns to the scan, starting a new one where the clockwise azimuth
-/// (Velodyne's, 0 at the front) wraps back through 0; a packet without returns tells it by
-/// its first block. `base` is the packet's top of the hour, µs after the epoch.
+/// The state of the revolution cutter: the rotation's clockwise azimuth at the last return,
+/// and the lasers' azimuth offsets.
+struct Cut<'a> {
+    previous: &'a mut Option<f32>,
+    offsets: &'a [f32],
+}
+
+/// Adds a packet's returns to the scan, starting a new one where the rotation's clockwise
+/// azimuth (Velodyne's, 0 at the front: a return's, its laser's azimuth offset taken off, so
+/// that the VLP-32C's ±4.2° lasers do not cut a revolution twice) wraps back through 0; a
+/// packet without returns tells it by its first block. `base` is the packet's top of the
+/// hour, µs after the epoch.
 fn cut_revolutions(
     out: &mut Capture,
     scan: &mut Vec<Return>,
-    previous: &mut Option<f32>,
+    cut: Cut<'_>,
     decoded: &[Return],
     packet: &DataPacket,
     base: u64,
 ) {
-    let clockwise = |ccw: f32| {
+    let Cut { previous, offsets } = cut;
+    let clockwise = |r: &Return| {
+        let ccw = r.azimuth - offsets.get(usize::from(r.laser)).copied().unwrap_or(0.0);
+        let ccw = ccw.rem_euclid(std::f32::consts::TAU);
         if ccw > 0.0 {
             std::f32::consts::TAU - ccw
         } else {
@@ -412,7 +560,7 @@ fn cut_revolutions(
     // Runs of returns between wraps go into the scan whole.
     let mut from = 0;
     for (i, r) in decoded.iter().enumerate() {
-        let cw = clockwise(r.azimuth);
+        let cw = clockwise(r);
         if wraps(*previous, cw) && !(scan.is_empty() && i == from) {
             extend(out, scan, &decoded[from..i], base);
             let capacity = scan.len() + scan.len() / 8;

@@ -129,6 +129,11 @@ impl<'a> CdrReader<'a> {
         self.take(n, 1, field)
     }
 
+    /// A `uint8[n]`: a fixed-size array, without a length.
+    pub fn array(&mut self, n: usize, field: &str) -> Result<&'a [u8], CdrError> {
+        self.take(n, 1, field)
+    }
+
     /// A `std_msgs/Header`: (stamp in ns after the epoch, frame id).
     pub fn header(&mut self) -> Result<(u64, String), CdrError> {
         let sec = self.i32("header.stamp.sec")?;
@@ -386,10 +391,88 @@ pub fn decode_odometry(payload: &[u8]) -> Result<StampedPose, CdrError> {
     })
 }
 
+/// One `velodyne_msgs/msg/VelodynePacket`: its stamp and the 1,206 bytes the sensor sent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelodynePacket<'a> {
+    /// The packet's stamp, ns after the epoch.
+    pub stamp_ns: u64,
+    /// The data packet.
+    pub data: &'a [u8],
+}
+
+/// Decodes a `velodyne_msgs/msg/VelodyneScan` (what the ROS Velodyne drivers record): a
+/// `std_msgs/Header` and `VelodynePacket[] packets`, each a `builtin_interfaces/Time stamp`
+/// and `uint8[1206] data`. Returns the header's stamp (ns) and the packets.
+pub fn decode_velodyne_scan(payload: &[u8]) -> Result<(u64, Vec<VelodynePacket<'_>>), CdrError> {
+    let mut r = CdrReader::new(payload)?;
+    let (stamp, _frame) = r.header()?;
+    let n = r.length("packets", 8 + crate::velodyne::packet::PACKET_BYTES)?;
+    let mut packets = Vec::with_capacity(n);
+    for _ in 0..n {
+        let sec = r.i32("packets[].stamp.sec")?;
+        let nanosec = r.u32("packets[].stamp.nanosec")?;
+        if sec < 0 || nanosec >= 1_000_000_000 {
+            return Err(r.error(
+                "packets[].stamp",
+                "a time after the epoch with nanosec below 10⁹",
+            ));
+        }
+        let data = r.array(crate::velodyne::packet::PACKET_BYTES, "packets[].data")?;
+        packets.push(VelodynePacket {
+            stamp_ns: sec as u64 * 1_000_000_000 + u64::from(nanosec),
+            data,
+        });
+    }
+    Ok((stamp, packets))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::ros2::{self, Cdr, VelodynePoint};
+
+    /// A `VelodyneScan` of `n` packets, packet k filled with byte k, as a driver writes it.
+    fn velodyne_scan(n: usize) -> Vec<u8> {
+        let mut b = vec![0, 1, 0, 0];
+        let align = |b: &mut Vec<u8>, a: usize| {
+            while (b.len() - 4) % a != 0 {
+                b.push(0);
+            }
+        };
+        b.extend_from_slice(&7i32.to_le_bytes());
+        b.extend_from_slice(&9u32.to_le_bytes());
+        b.extend_from_slice(&9u32.to_le_bytes());
+        b.extend_from_slice(b"velodyne\0");
+        align(&mut b, 4);
+        b.extend_from_slice(&(n as u32).to_le_bytes());
+        for k in 0..n {
+            align(&mut b, 4);
+            b.extend_from_slice(&(100 + k as i32).to_le_bytes());
+            b.extend_from_slice(&500u32.to_le_bytes());
+            b.extend(std::iter::repeat_n(k as u8, 1206));
+        }
+        b
+    }
+
+    #[test]
+    fn a_velodyne_scan_gives_its_packets_and_a_cut_one_names_the_field() {
+        let b = velodyne_scan(3);
+        // Packets 1 and 2 start 2 bytes after a 1,214-byte packet: aligned to 4.
+        assert_eq!(b.len(), 32 + 1214 + 2 * 1216);
+        let (stamp, packets) = decode_velodyne_scan(&b).unwrap();
+        assert_eq!(stamp, 7_000_000_009);
+        assert_eq!(packets.len(), 3);
+        for (k, p) in packets.iter().enumerate() {
+            assert_eq!(p.stamp_ns, (100 + k as u64) * 1_000_000_000 + 500);
+            assert!(p.data.len() == 1206 && p.data.iter().all(|&x| x == k as u8));
+        }
+        let e = decode_velodyne_scan(&b[..b.len() - 1]).unwrap_err();
+        assert_eq!(e.field, "packets[].data");
+        // A count the bytes cannot hold is refused before any allocation.
+        let mut lying = velodyne_scan(1);
+        lying[28..32].copy_from_slice(&1_000_000u32.to_le_bytes());
+        assert_eq!(decode_velodyne_scan(&lying).unwrap_err().field, "packets");
+    }
 
     fn cloud() -> Vec<VelodynePoint> {
         (0..5)

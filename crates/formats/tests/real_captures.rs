@@ -176,3 +176,75 @@ fn damaged_copies_of_a_real_capture_are_read_with_the_damage_counted() {
             .unwrap_or_else(|e| panic!("a noisy copy refused: {e}"));
     }
 }
+
+#[test]
+fn the_ros_drivers_packet_bags_read_as_captures() {
+    use dsgrid_formats::bag::{read_sensor_topic, SensorTopic};
+    use dsgrid_formats::recording::read_packets;
+    use dsgrid_formats::velodyne::ReturnChoice;
+    let Some(dir) = real() else { return };
+    // (bag, topic, model, messages, packets, returns with both of a dual return: the
+    // counts velodyne_decoder gives, checked in CI).
+    for (name, topic, model, messages, packets, returns) in [
+        (
+            "nebula_vlp16_dual.mcap",
+            "/velodyne_packets",
+            Model::Vlp16,
+            4,
+            603,
+            59_414,
+        ),
+        (
+            "nebula_vlp32c.mcap",
+            "/sensing/lidar/front/velodyne_packets",
+            Model::Vlp32c,
+            5,
+            379,
+            131_305,
+        ),
+    ] {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        let SensorTopic::Packets(p) = read_sensor_topic(&bytes, topic).unwrap() else {
+            panic!("{name}: expected packets");
+        };
+        assert_eq!(
+            (p.firsts.len(), p.packets.len()),
+            (messages, packets),
+            "{name}"
+        );
+        let options = ReadOptions {
+            choice: ReturnChoice::Both,
+            ..ReadOptions::default()
+        };
+        let c = read_packets(&p, &options).unwrap();
+        assert_eq!(c.model, model, "{name}");
+        assert_eq!(c.packets, packets);
+        assert_eq!(
+            c.scans.iter().map(Vec::len).sum::<usize>(),
+            returns,
+            "{name}"
+        );
+        assert!(c.summary()[0].contains(&format!("VelodyneScan on {topic}")));
+        // A bag's packet is named by its message.
+        assert_eq!(
+            c.place(p.firsts[2] + 5, 1205),
+            "message 2, packet 5 (byte 1205 of its data)"
+        );
+    }
+    // The VLP-16 bag is dual-return; the VLP-32C one keeps the front half of each turn
+    // (270° → 90°), a gap of 75 packets between messages: each message two scans, cut at
+    // the front and at the gap.
+    let bytes = std::fs::read(dir.join("nebula_vlp32c.mcap")).unwrap();
+    let SensorTopic::Packets(p) =
+        read_sensor_topic(&bytes, "/sensing/lidar/front/velodyne_packets").unwrap()
+    else {
+        panic!()
+    };
+    let c = read_packets(&p, &ReadOptions::default()).unwrap();
+    assert_eq!((c.gaps, c.missing), (4, 300));
+    assert!((10..=11).contains(&c.scans.len()), "{}", c.scans.len());
+    for scan in &c.scans {
+        let span = scan.last().unwrap().time_us - scan[0].time_us;
+        assert!(span < 30_000.0, "a scan across a gap: {span} µs");
+    }
+}

@@ -228,6 +228,15 @@ pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Resu
 }
 
 impl PipelineConfig {
+    /// The defaults of a recording's map (`configs/recording.ron`): the thesis values with
+    /// the swept free space ([`FreeSpaceParams`]) on, so that a real capture's floor is
+    /// seen free where its beams crossed it, not only where ground returns land.
+    pub fn recording() -> PipelineConfig {
+        let mut c = PipelineConfig::default();
+        c.sensor_model.free_space = Some(FreeSpaceParams::default());
+        c
+    }
+
     /// Reads and validates a RON config file.
     pub fn load(path: &Path) -> Result<PipelineConfig, FusionError> {
         let text = dsgrid_io::read::input_text(path)?;
@@ -548,6 +557,14 @@ mod tests {
             PipelineConfig::from_str(text, "configs/thesis.ron").unwrap(),
             PipelineConfig::default()
         );
+    }
+
+    #[test]
+    fn bundled_recording_config_is_the_recording_defaults() {
+        let text = include_str!("../../../configs/recording.ron");
+        let c = PipelineConfig::from_str(text, "configs/recording.ron").unwrap();
+        assert_eq!(c, PipelineConfig::recording());
+        assert_ne!(c, PipelineConfig::default());
     }
 
     #[test]

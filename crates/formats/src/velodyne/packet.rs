@@ -44,6 +44,9 @@ pub enum ReturnChoice {
 /// UDP port the data packets are sent to (and from).
 pub const DATA_PORT: u16 = 2368;
 
+/// The fastest rotation of the Velodyne sensors, Hz.
+pub const MAX_ROTATION_HZ: f64 = 20.0;
+
 /// One data block: an azimuth and 32 channels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Block {
@@ -296,28 +299,38 @@ impl Decoder {
     /// whatever the choice), in firing order. Each firing group — a block, or a dual packet's
     /// pair of blocks — fires its channels at the model's times; a channel's azimuth is the
     /// group's advanced by the share of the step to the next group's its firing time gives
-    /// (the last group's step continued from the one before; VLP-16 manual §9.5), minus the
-    /// laser's azimuth offset.
+    /// (the last group's step continued from the one before; VLP-16 manual §9.5; a step no
+    /// sensor turns taken from the nearest plausible one), minus the laser's azimuth offset.
     pub fn returns(&self, packet: &DataPacket, choice: ReturnChoice, out: &mut Vec<Return>) {
         let dual = packet.return_mode == DUAL_RETURN;
         let (groups, stride) = if dual { (BLOCKS / 2, 2) } else { (BLOCKS, 1) };
         let azimuth = |g: usize| f64::from(packet.blocks[g * stride].azimuth);
         let group_us = self.model.block_us();
         let unit = self.model.distance_unit_m();
+        // Hundredths of a degree from each group to the next, across the 0/36000 wrap. A
+        // step no sensor turns in a group's time (above 1.5 × 20 Hz, or backwards: a packet
+        // whose blocks jump, as where a driver or the sensor's field of view splices
+        // revolutions) is replaced by the nearest plausible one of the packet.
+        let max_step = 1.5 * MAX_ROTATION_HZ * group_us * 1e-6 * 36_000.0;
+        let mut steps = [f64::NAN; BLOCKS];
+        for (g, step) in steps.iter_mut().enumerate().take(groups - 1) {
+            let d = (azimuth(g + 1) - azimuth(g)).rem_euclid(36_000.0);
+            if d <= max_step {
+                *step = d;
+            }
+        }
+        let step_of = |g: usize| {
+            (0..groups - 1)
+                .flat_map(|k| [g.checked_sub(k), Some(g + k)])
+                .flatten()
+                .filter(|&j| j < groups - 1)
+                .map(|j| steps[j])
+                .find(|s| !s.is_nan())
+                .unwrap_or(0.0)
+        };
         for g in 0..groups {
             let az = azimuth(g);
-            let next = if g + 1 < groups {
-                azimuth(g + 1)
-            } else {
-                2.0 * az - azimuth(g - 1)
-            };
-            // Hundredths of a degree per group, across the 0/36000 wrap.
-            let step = (next - az).rem_euclid(36_000.0);
-            let step = if step > 18_000.0 {
-                step - 36_000.0
-            } else {
-                step
-            };
+            let step = step_of(g);
             let blocks: &[usize] = match (dual, choice) {
                 (false, _) => &[g],
                 (true, ReturnChoice::Last) => &[2 * g],
@@ -331,7 +344,7 @@ impl Decoder {
             let per_us = (step / 100.0).to_radians() / group_us;
             for &b in blocks {
                 // Both: the strongest block repeats the last where they are one return.
-                let repeats = (choice == ReturnChoice::Both && b % 2 == 1).then(|| b - 1);
+                let repeats = (dual && choice == ReturnChoice::Both && b % 2 == 1).then(|| b - 1);
                 let block = &packet.blocks[b];
                 for (c, ch) in self.channels.iter().enumerate() {
                     let raw = block.distance[c];
@@ -453,6 +466,61 @@ mod tests {
         assert!((b.point[1] + ec * 0.2f32.to_radians().sin()).abs() < 1e-4);
         assert_eq!((b.laser, b.reflectivity), (0, 77));
         assert!((b.distance - 10.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_block_before_a_jump_turns_at_the_packets_plausible_rate() {
+        // A VLP-32C packet whose azimuths jump after block 7 (90.95° → 270.17°), as where a
+        // bag keeps part of each turn: blocks 7 and 11 turn at the 0.2° step of the others.
+        let mut p = DataPacket {
+            timestamp_us: 0,
+            product: Model::Vlp32c.product_id(),
+            ..Default::default()
+        };
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            block.azimuth = if b < 8 {
+                9_000 + 20 * b
+            } else {
+                27_017 + 20 * (b - 8)
+            } as u16;
+            block.distance[31] = 1_000;
+        }
+        let mut out = Vec::new();
+        Decoder::new(Model::Vlp32c).returns(&p, ReturnChoice::Strongest, &mut out);
+        assert_eq!(out.len(), 12);
+        let lag = 0.2 * Model::Vlp32c.firing_us(31) / 55.296;
+        let offset = f64::from(Model::Vlp32c.lasers()[31].azimuth_offset_deg);
+        for (b, r) in out.iter().enumerate() {
+            let block = f64::from(p.blocks[b].azimuth) / 100.0;
+            let cw = (360.0 - f64::from(r.azimuth).to_degrees()).rem_euclid(360.0);
+            let expected = (block + lag - offset).rem_euclid(360.0);
+            assert!(
+                (cw - expected).abs() < 1e-3,
+                "block {b}: {cw} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_single_return_packet_gives_every_return_for_both() {
+        let mut p = DataPacket {
+            product: Model::Vlp16.product_id(),
+            ..Default::default()
+        };
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            block.azimuth = (40 * b) as u16;
+            // Blocks 2k and 2k + 1 alike: in a dual packet the second would repeat the first.
+            block.distance[0] = 1_000 + (b / 2) as u16;
+        }
+        for choice in [
+            ReturnChoice::Strongest,
+            ReturnChoice::Last,
+            ReturnChoice::Both,
+        ] {
+            let mut out = Vec::new();
+            Decoder::new(Model::Vlp16).returns(&p, choice, &mut out);
+            assert_eq!(out.len(), 12, "{choice:?}");
+        }
     }
 
     #[test]

@@ -25,80 +25,123 @@ pub struct CaptureInfo {
     pub positions: Vec<dsgrid_formats::recording::Position>,
 }
 
-/// The scans of a recorded sensor: per revolution of a capture or per cloud of a bag topic;
-/// of a capture also what the reader counted.
-fn sensor_scans(
+/// The scans of a recorded sensor: per revolution of a capture (a pcap, or the
+/// `VelodyneScan` packets of a bag topic) or per cloud of a `PointCloud2` topic; of a
+/// capture also what the reader counted.
+pub(super) fn sensor_scans(
     s: &RecordedSensor,
     dir: &Path,
 ) -> Result<(Vec<TimedScan>, Option<CaptureInfo>), EvalError> {
+    use dsgrid_formats::recording;
     let read = |file: &Path| {
         dsgrid_io::read::input_bytes(file)
             .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))
     };
-    if let Some(pcap) = &s.pcap {
+    let options = recording::ReadOptions {
+        source: s.source,
+        choice: s.returns.into(),
+        model: s
+            .model
+            .as_deref()
+            .and_then(dsgrid_formats::velodyne::Model::parse),
+        strict: s.strict,
+    };
+    let (file, capture) = if let Some(pcap) = &s.pcap {
         let file = dir.join(pcap);
-        let options = dsgrid_formats::recording::ReadOptions {
-            source: s.source,
-            choice: s.returns.into(),
-            model: s
-                .model
-                .as_deref()
-                .and_then(dsgrid_formats::velodyne::Model::parse),
-            strict: s.strict,
-        };
-        let capture = dsgrid_formats::recording::read_capture(&read(&file)?, &options)
-            .map_err(|e| bad(&file, e.to_string()))?;
-        let info = CaptureInfo {
-            sensor: s.name.clone(),
-            summary: capture.summary(),
-            positions: capture.positions.clone(),
-        };
-        let rings: Vec<u16> = (0..capture.model.lasers().len())
-            .map(|k| capture.model.ring(k))
-            .collect();
-        let scans = capture
-            .scans
-            .into_iter()
-            .zip(capture.scan_start_us)
-            .map(|(scan, t)| {
-                let first = scan.first().map_or(0.0, |r| r.time_us);
-                let points = scan
-                    .iter()
-                    .map(|r| VelodynePoint {
-                        xyz: r.point,
-                        intensity: f32::from(r.reflectivity),
-                        ring: rings[usize::from(r.laser)],
-                        time: ((r.time_us - first) * 1e-6) as f32,
-                    })
-                    .collect();
-                (t * 1e-6, points)
-            })
-            .collect();
-        return Ok((scans, Some(info)));
-    }
-    let bag = s.bag.as_ref().expect("validated: pcap or bag");
-    let file = dir.join(&bag.file);
-    let clouds = dsgrid_formats::bag::read_clouds(&read(&file)?, &bag.topic)
-        .map_err(|e| bad(&file, e.to_string()))?;
-    Ok((
-        clouds
-            .into_iter()
-            .map(|c| {
-                let points = c
-                    .points
-                    .iter()
-                    .map(|p| VelodynePoint {
-                        xyz: p.xyz,
-                        intensity: p.intensity,
-                        ring: 0,
-                        time: p.time,
-                    })
-                    .collect();
-                (c.stamp_ns as f64 * 1e-9, points)
-            })
-            .collect(),
-        None,
-    ))
+        let capture = recording::read_capture(&read(&file)?, &options);
+        (file, capture)
+    } else {
+        let bag = s.bag.as_ref().expect("validated: pcap or bag");
+        let file = dir.join(&bag.file);
+        let topic =
+            dsgrid_formats::bag::read_sensor_topic(&super::bag_file::read(&file)?, &bag.topic)
+                .map_err(|e| bad(&file, e.to_string()))?;
+        match topic {
+            dsgrid_formats::bag::SensorTopic::Clouds(clouds) => {
+                if s.model.is_some() {
+                    return Err(bad(
+                        &file,
+                        format!(
+                            "sensor {}: model: declares the model of Velodyne packets, and \
+                             topic {} carries point clouds",
+                            s.name, bag.topic
+                        ),
+                    ));
+                }
+                return Ok((clouds.into_iter().map(cloud_scan).collect(), None));
+            }
+            dsgrid_formats::bag::SensorTopic::Packets(packets) => {
+                let capture = recording::read_packets(&packets, &options);
+                (file, capture)
+            }
+        }
+    };
+    let capture = capture.map_err(|e| bad(&file, e.to_string()))?;
+    let info = CaptureInfo {
+        sensor: s.name.clone(),
+        summary: capture.summary(),
+        positions: capture.positions.clone(),
+    };
+    Ok((capture_scans(capture), Some(info)))
+}
+
+/// A capture's revolutions as timed scans, each point's ring from the model's table.
+fn capture_scans(capture: dsgrid_formats::recording::Capture) -> Vec<TimedScan> {
+    let rings: Vec<u16> = (0..capture.model.lasers().len())
+        .map(|k| capture.model.ring(k))
+        .collect();
+    capture
+        .scans
+        .into_iter()
+        .zip(capture.scan_start_us)
+        .map(|(scan, t)| {
+            let first = scan.first().map_or(0.0, |r| r.time_us);
+            let points = scan
+                .iter()
+                .map(|r| VelodynePoint {
+                    xyz: r.point,
+                    intensity: f32::from(r.reflectivity),
+                    ring: rings[usize::from(r.laser)],
+                    time: ((r.time_us - first) * 1e-6) as f32,
+                })
+                .collect();
+            (t * 1e-6, points)
+        })
+        .collect()
+}
+
+/// A bag's cloud as a timed scan (rings unknown: 0).
+fn cloud_scan(c: dsgrid_formats::ros2_read::Cloud) -> TimedScan {
+    let points = c
+        .points
+        .iter()
+        .map(|p| VelodynePoint {
+            xyz: p.xyz,
+            intensity: p.intensity,
+            ring: 0,
+            time: p.time,
+        })
+        .collect();
+    (c.stamp_ns as f64 * 1e-9, points)
+}
+
+/// One revolution fused: what the ground separation found in it, and the map's cells by
+/// state within the map's reach (the margin) of the sensor after it — why a map is unknown
+/// where it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Revolution {
+    /// The sensor (index in the recording).
+    pub sensor: usize,
+    /// Its start time, s after the epoch.
+    pub time: f64,
+    /// Returns.
+    pub returns: usize,
+    /// Of them labelled ground.
+    pub ground: usize,
+    /// Of them labelled obstacle.
+    pub obstacle: usize,
+    /// Cells within reach of the sensor: occupied, empty, unknown.
+    pub cells: [usize; 3],
 }
 
 /// What [`map`] made.
@@ -115,8 +158,10 @@ pub struct Mapped {
     pub frames: usize,
     /// With a tracker: per frame its clusters of dynamic cells, `(frame, time, cluster)`.
     pub clusters: Option<Vec<(usize, f64, dsgrid_fusion::cluster::Cluster)>>,
-    /// What each capture's reader counted (bags have none).
+    /// What each capture's reader counted (bags of point clouds have none).
     pub captures: Vec<CaptureInfo>,
+    /// Every revolution fused, in time order.
+    pub revolutions: Vec<Revolution>,
 }
 
 /// How a recording is mapped: the DS pipeline, how far past the poses the map reaches, and
@@ -239,6 +284,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     let mut frame = 0;
     let mut pending: Vec<crate::bridge::WorldScan> = Vec::new();
     let mut clusters = tracker.map(|_| Vec::new());
+    let mut revolutions = Vec::new();
     for (t, k, scan) in &scans {
         let Some(pose) = loaded.poses.at(*t) else {
             unposed[*k] += 1;
@@ -248,6 +294,16 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         let world: Vec<Point3<f32>> = scan.iter().map(|p| sensor * Point3::from(p.xyz)).collect();
         let origin = [Point3::from(sensor.translation.vector)];
         pipeline.add_scan(&world, &origin);
+        let labels = pipeline.labels();
+        let count = |l| labels.iter().filter(|&&x| x == l).count();
+        revolutions.push(Revolution {
+            sensor: *k,
+            time: *t,
+            returns: world.len(),
+            ground: count(dsgrid_fusion::ground::Label::Ground),
+            obstacle: count(dsgrid_fusion::ground::Label::Obstacle),
+            cells: cells_near(pipeline.grid(), &origin[0], margin),
+        });
         fused[*k] += 1;
         points += world.len();
         if let Some(bag) = bag.as_mut() {
@@ -297,5 +353,28 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         frames: frame,
         clusters,
         captures,
+        revolutions,
     })
+}
+
+/// The cells of `grid` by state — occupied, empty, unknown — in the square of half-side
+/// `reach` metres around `at`.
+fn cells_near(grid: &EvidentialGrid, at: &Point3<f32>, reach: f64) -> [usize; 3] {
+    let g = grid.geometry();
+    let (x, y) = (f64::from(at.x), f64::from(at.y));
+    let mut out = [0; 3];
+    let Some((cols, rows)) = g.cell_span(x - reach, y - reach, x + reach, y + reach) else {
+        return out;
+    };
+    for row in rows {
+        for col in cols.clone() {
+            let k = match grid.state_at(row * g.width + col) {
+                dsgrid_fusion::CellState::Occupied => 0,
+                dsgrid_fusion::CellState::Empty => 1,
+                dsgrid_fusion::CellState::Unknown => 2,
+            };
+            out[k] += 1;
+        }
+    }
+    out
 }

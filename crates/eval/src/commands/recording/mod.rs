@@ -1,6 +1,7 @@
 //! Recorded data through the same fusion: a recording file names, per sensor, its data — a
-//! VLP-16 capture (pcap) or a `sensor_msgs/PointCloud2` topic of a ROS 2 bag (MCAP) — and
-//! the sensor's mount, and where the poses of `base_link` in the map come from:
+//! Velodyne capture (pcap or pcapng), or a topic of a ROS 2 bag (MCAP) carrying
+//! `sensor_msgs/PointCloud2` clouds or the raw packets of `velodyne_msgs/VelodyneScan` —
+//! and the sensor's mount, and where the poses of `base_link` in the map come from:
 //!
 //! - `Tum("poses.tum")`: a TUM trajectory, `t x y z qx qy qz qw` per line, `t` in seconds
 //!   after the Unix epoch;
@@ -31,12 +32,15 @@
 //! )
 //! ```
 
+mod bag_file;
+pub mod ground_mount;
 mod map;
 mod poses;
 mod write;
 
 pub use map::{
-    geometry, map, scans, scans_and_captures, CaptureInfo, MapOptions, Mapped, SensorScan,
+    geometry, map, scans, scans_and_captures, CaptureInfo, MapOptions, Mapped, Revolution,
+    SensorScan,
 };
 pub use poses::Poses;
 pub use write::write;
@@ -84,11 +88,18 @@ pub struct RecordedSensor {
     /// capture has one).
     #[serde(default)]
     pub returns: Returns,
-    /// Its clouds on a topic of a ROS 2 bag, the points in the sensor's frame.
+    /// Its topic of a ROS 2 bag: `sensor_msgs/msg/PointCloud2` clouds, the points in the
+    /// sensor's frame, or the raw packets of `velodyne_msgs/msg/VelodyneScan` (what the ROS
+    /// Velodyne drivers record), read as a capture is.
     #[serde(default)]
     pub bag: Option<BagTopic>,
     /// Mount position in `base_link`, metres.
     pub position: [f32; 3],
+    /// `Auto`: the height (position's z), roll and pitch estimated from the sensor's own
+    /// ground plane ([`ground_mount`]), the report saying what was found (default `Given`:
+    /// as written).
+    #[serde(default)]
+    pub height: Height,
     /// Mount roll, degrees (default 0).
     #[serde(default)]
     pub roll: f32,
@@ -98,6 +109,16 @@ pub struct RecordedSensor {
     /// Mount yaw, degrees (default 0).
     #[serde(default)]
     pub yaw: f32,
+}
+
+/// Where a recorded sensor's mount height, roll and pitch come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+pub enum Height {
+    /// As the recording gives them.
+    #[default]
+    Given,
+    /// Estimated from the sensor's ground plane.
+    Auto,
 }
 
 /// Which returns of a dual-return VLP-16 capture to map.
@@ -193,12 +214,15 @@ pub struct Loaded {
     pub dir: PathBuf,
     /// The poses.
     pub poses: Poses,
+    /// Per sensor, the mount its ground gave (`height: Auto`), already in its position,
+    /// roll and pitch.
+    pub mounts: Vec<Option<ground_mount::GroundMount>>,
 }
 
 /// Reads and checks a recording file and its poses.
 pub fn load(path: &Path) -> Result<Loaded, EvalError> {
     let text = dsgrid_io::read::input_text(path).map_err(dsgrid_fusion::FusionError::from)?;
-    let recording: Recording =
+    let mut recording: Recording =
         dsgrid_fusion::config::parse_ron(&text, &path.display().to_string())?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     if recording.sensors.is_empty() {
@@ -231,13 +255,37 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                     ),
                 ));
             }
-            if s.pcap.is_none() {
-                return Err(bad(
-                    path,
-                    format!("sensors[{i}].model: only a pcap capture has a model to declare"),
-                ));
-            }
         }
+    }
+    let mut mounts = Vec::new();
+    for (i, s) in recording.sensors.iter_mut().enumerate() {
+        if s.height != Height::Auto {
+            mounts.push(None);
+            continue;
+        }
+        let (scans, _) = map::sensor_scans(s, &dir)?;
+        let Some(m) = ground_mount::estimate(scans.iter().map(|(_, p)| p.as_slice())) else {
+            return Err(bad(
+                path,
+                format!(
+                    "sensors[{i}].height: Auto: no ground plane (near-horizontal, {} m or more \
+                     below the sensor, {} returns within 5 cm) among the lowest of the {} \
+                     returns of the first {} revolutions; give position's z, roll and pitch",
+                    ground_mount::MIN_HEIGHT_M,
+                    ground_mount::MIN_INLIERS,
+                    scans
+                        .iter()
+                        .take(ground_mount::REVOLUTIONS)
+                        .map(|(_, p)| p.len())
+                        .sum::<usize>(),
+                    ground_mount::REVOLUTIONS
+                ),
+            ));
+        };
+        s.position[2] = m.height;
+        s.roll = m.roll_deg;
+        s.pitch = m.pitch_deg;
+        mounts.push(Some(m));
     }
     let poses = match &recording.poses {
         PoseSource::Tum(file) => {
@@ -292,8 +340,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
             child,
         } => {
             let file = dir.join(file);
-            let bytes =
-                dsgrid_io::read::input_bytes(&file).map_err(dsgrid_fusion::FusionError::Read)?;
+            let bytes = bag_file::read(&file)?;
             let list = dsgrid_formats::bag::read_poses(&bytes, topic, parent, child)
                 .map_err(|e| bad(&file, e.to_string()))?;
             Poses::stamped(&list, &file)?
@@ -303,6 +350,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                 recording,
                 dir,
                 poses: Poses::default(),
+                mounts,
             };
             loaded.poses = Poses::odometry(&loaded, path)?;
             return Ok(loaded);
@@ -312,6 +360,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         recording,
         dir,
         poses,
+        mounts,
     })
 }
 

@@ -109,12 +109,95 @@ pub fn write(
             files.push_str(", `gps.csv` (the `$GPRMC` sentences of the position packets: time, fix, position, speed and course over ground)");
         }
     }
+    let mounts: Vec<String> = loaded
+        .recording
+        .sensors
+        .iter()
+        .zip(&loaded.mounts)
+        .filter_map(|(s, m)| m.map(|m| (s, m)))
+        .map(|(s, m)| {
+            format!(
+                "- **{}** (`height: Auto`): {:.3} m above its ground plane, roll {:.2}°, pitch \
+                 {:.2}° — {} of {} low returns within 5 cm of the plane, RMS {:.1} mm\n",
+                s.name,
+                m.height,
+                m.roll_deg,
+                m.pitch_deg,
+                m.inliers,
+                m.candidates,
+                m.rms * 1e3
+            )
+        })
+        .collect();
+    if !mounts.is_empty() {
+        report.push_str("\n## Mounts from the ground\n\n");
+        report.push_str(&mounts.concat());
+    }
+    if !mapped.revolutions.is_empty() {
+        write_revolutions(&out.join("revolutions.csv"), loaded, mapped)?;
+        report.push_str(&revolution_lines(loaded, mapped));
+        files.push_str(", `revolutions.csv` (per revolution its returns, those labelled ground and obstacle, and the cells by state within reach of the sensor after it)");
+    }
     report.push_str(&format!(
         "\nA recording has no ground truth: the metrics that need one (confusion against the \
          truth, tracking errors) are left out. Files: {files}.\n"
     ));
     dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes())?;
     Ok(headline)
+}
+
+/// `revolutions.csv`: one row per revolution fused.
+fn write_revolutions(path: &Path, loaded: &Loaded, mapped: &Mapped) -> Result<(), EvalError> {
+    let mut csv = String::from(
+        "sensor,time_s,returns,ground,obstacle,occupied_cells,empty_cells,unknown_cells\n",
+    );
+    for r in &mapped.revolutions {
+        csv.push_str(&format!(
+            "{},{:.6},{},{},{},{},{},{}\n",
+            dsgrid_sim::export::csv_field(&loaded.recording.sensors[r.sensor].name),
+            r.time,
+            r.returns,
+            r.ground,
+            r.obstacle,
+            r.cells[0],
+            r.cells[1],
+            r.cells[2]
+        ));
+    }
+    Ok(dsgrid_io::temp::write_atomic(path, csv.as_bytes())?)
+}
+
+/// The report's lines on the revolutions: per sensor the ground returns per revolution
+/// and the cells by state within reach after its last.
+fn revolution_lines(loaded: &Loaded, mapped: &Mapped) -> String {
+    let mut text = String::from("\n## Revolutions\n\n");
+    for (k, s) in loaded.recording.sensors.iter().enumerate() {
+        let revs: Vec<&super::Revolution> = mapped
+            .revolutions
+            .iter()
+            .filter(|r| r.sensor == k)
+            .collect();
+        let Some(last) = revs.last() else { continue };
+        let mut ground: Vec<usize> = revs.iter().map(|r| r.ground).collect();
+        ground.sort_unstable();
+        let returns: usize = revs.iter().map(|r| r.returns).sum();
+        let share = |n: usize| 100.0 * n as f64 / last.cells.iter().sum::<usize>().max(1) as f64;
+        text.push_str(&format!(
+            "- **{}**: {} revolutions; ground returns per revolution median {} (min {}, max {}), \
+             {:.1} % of its returns; after its last revolution the cells within reach are \
+             {:.1} % occupied, {:.1} % empty, {:.1} % unknown\n",
+            s.name,
+            revs.len(),
+            ground[ground.len() / 2],
+            ground[0],
+            ground[ground.len() - 1],
+            100.0 * ground.iter().sum::<usize>() as f64 / returns.max(1) as f64,
+            share(last.cells[0]),
+            share(last.cells[1]),
+            share(last.cells[2])
+        ));
+    }
+    text
 }
 
 /// `gps.csv`: per position packet its capture time and its sentence's fields.
