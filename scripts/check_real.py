@@ -1,6 +1,6 @@
 """dsgrid's decode of real Velodyne captures against velodyne_decoder's.
 
-Usage: check_real.py REAL_DIR RUNS_DIR
+Usage: check_real.py REAL_DIR RUNS_DIR [REFERENCE.csv]
 
 REAL_DIR holds the captures (../shared/real: pcaps, and ROS 2 bags of the drivers'
 `velodyne_msgs/msg/VelodyneScan` packets); RUNS_DIR/<capture>/bag/run.mcap is the bag
@@ -10,7 +10,9 @@ firing time after the cloud's stamp. velodyne_decoder (an independent C++ decode
 each model's calibration and the lasers' vertical offsets) decodes the same capture; every
 return is matched by ring and firing time (within 2 µs) and the positions compared. Fails
 unless all returns are matched both ways (99.9 %) and the positions agree within 1 cm at
-the 99th percentile.
+the 99th percentile. With REFERENCE.csv it also writes, per capture, the returns each
+decoder gives and the position differences — what `dsgrid reproduce --only real_data`
+reports when DSGRID_DECODE_REFERENCE names that file.
 """
 
 import pathlib
@@ -128,8 +130,9 @@ def theirs_bag(bag, model, topic):
     return np.concatenate(xyz), np.concatenate(ring), np.concatenate(t), spliced
 
 
-def main(real, runs):
+def main(real, runs, reference=None):
     real, runs = pathlib.Path(real), pathlib.Path(runs)
+    rows = ["capture,dsgrid_returns,velodyne_decoder_returns,matched_share,median_mm,p99_mm,max_mm"]
     inputs = [(n, lambda n=n, m=m: theirs(real / f"{n.removesuffix('_pcapng')}.pcap", m))
               for n, m in CAPTURES.items()]
     inputs += [(n, lambda n=n, m=m, tp=tp: theirs_bag(real / f"{n}.mcap", m, tp))
@@ -164,13 +167,19 @@ def main(real, runs):
             f"max {gaps.max() * 1000:.2f} mm"
             + (f" ({len(spliced)} spliced packets, {np.sum(~compared)} returns, not compared)" if spliced else "")
         )
+        rows.append(f"{name},{len(xyz)},{len(d_xyz)},{share:.6f},{np.median(gaps) * 1000:.3f},"
+                    f"{np.quantile(gaps, 0.99) * 1000:.3f},{gaps.max() * 1000:.3f}")
         if share < 0.999:
             fail(f"{name}: only {share:.3%} of the returns matched")
         if np.quantile(gaps, 0.99) > 0.01:
             fail(f"{name}: positions differ by {np.quantile(gaps, 0.99):.4f} m at the 99th percentile")
 
 
+    if reference:
+        pathlib.Path(reference).write_text("\n".join(rows) + "\n")
+
+
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
+    if len(sys.argv) not in (3, 4):
         sys.exit(__doc__)
-    main(sys.argv[1], sys.argv[2])
+    main(*sys.argv[1:])

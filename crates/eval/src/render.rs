@@ -62,6 +62,22 @@ impl Image {
     }
 }
 
+/// Two images side by side, `a` left, 8 white pixels between, the shorter padded white
+/// below.
+pub fn side_by_side(a: &Image, b: &Image) -> Image {
+    let gap = 8;
+    let mut out = Image::new(a.width + gap + b.width, a.height.max(b.height));
+    out.rgb.fill(255);
+    for (img, x0) in [(a, 0), (b, a.width + gap)] {
+        for y in 0..img.height {
+            for x in 0..img.width {
+                out.put(x0 + x, y, img.get(x, y));
+            }
+        }
+    }
+    out
+}
+
 fn lerp(a: (u8, u8, u8), b: (u8, u8, u8), t: f64) -> (u8, u8, u8) {
     let m = |x: u8, y: u8| (f64::from(x) + (f64::from(y) - f64::from(x)) * t).round() as u8;
     (m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))

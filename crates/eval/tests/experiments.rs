@@ -65,6 +65,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
             "pose_error",
             "calibration",
             "odometry",
+            "real_data",
             "alpha_md",
             "beam_spacing",
             "moving_box",
@@ -147,6 +148,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     check_urban_static_claims(&root, &reports);
     check_calibration(&root, &reports);
     check_odometry(&root, &reports);
+    check_real_data(&root, &reports);
     // Dynamic experiments: truth against estimate, with units.
     let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
     assert_eq!(
@@ -740,5 +742,85 @@ fn check_odometry(root: &Path, reports: &[dsgrid_eval::output::ExperimentReport]
             .any(|n| n.starts_with("roll_turn: 30 of 30 frames have no return")),
         "{:?}",
         r.notes
+    );
+}
+
+/// The real captures' claims recomputed from `real_data/real_data.csv` with rules written
+/// out here (skipped, saying so, where the captures are absent).
+fn check_real_data(root: &Path, reports: &[ExperimentReport]) {
+    let r = entry(reports, "real_data");
+    let path = root.join("real_data/real_data.csv");
+    if !path.exists() {
+        assert!(r.notes[0].contains("is absent"), "{:?}", r.notes);
+        eprintln!("NOTICE: the real captures are absent: real_data not checked");
+        return;
+    }
+    let (h, rows) = csv(&path);
+    assert_eq!(rows.len(), 6);
+    // Every capture decoded into revolutions of returns, its mount and model named.
+    for row in &rows {
+        assert!(num(&h, row, "revolutions") >= 2.0 && num(&h, row, "returns") > 30_000.0);
+        assert!(
+            ["VLP-16", "HDL-32E", "VLP-32C"].contains(&row[1].as_str()),
+            "{row:?}"
+        );
+    }
+    // Claim 1: the default's EMP cells at least twice the thesis model's, margin a factor
+    // √2 either side (log₂ margin 0.5).
+    let ratio = rows
+        .iter()
+        .map(|r| num(&h, r, "empty_cells") / num(&h, r, "thesis_model_empty_cells").max(1.0))
+        .fold(f64::INFINITY, f64::min);
+    let by_factor = |x: f64, claim: f64, margin: f64| {
+        if x >= claim * margin {
+            Verdict::Holds
+        } else if x <= claim / margin {
+            Verdict::DoesNotHold
+        } else {
+            Verdict::Undecided
+        }
+    };
+    assert_eq!(r.claims[0].verdict, by_factor(ratio, 2.0, 2f64.sqrt()));
+    assert_eq!(by_factor(1.3, 2.0, 2f64.sqrt()), Verdict::DoesNotHold);
+    // Claim 2: static captures of ≥ 4 revolutions drift under 5 cm and 0.5° (margins 1 cm
+    // and 0.1°).
+    let still: Vec<&Vec<String>> = rows
+        .iter()
+        .filter(|r| r[2] == "true" && num(&h, r, "revolutions") >= 4.0)
+        .collect();
+    let worst = |c: &str| still.iter().map(|r| num(&h, r, c)).fold(0.0, f64::max);
+    let under = |x: f64, bound: f64, margin: f64| {
+        if x <= bound - margin {
+            Verdict::Holds
+        } else if x >= bound + margin {
+            Verdict::DoesNotHold
+        } else {
+            Verdict::Undecided
+        }
+    };
+    let parts = [
+        under(worst("odometry_drift_cm"), 5.0, 1.0),
+        under(worst("odometry_drift_deg"), 0.5, 0.1),
+    ];
+    assert_eq!(
+        r.claims[1].verdict,
+        combined(&parts),
+        "{}",
+        r.claims[1].measured
+    );
+    assert_eq!(under(6.5, 5.0, 1.0), Verdict::DoesNotHold);
+    // Claim 3: the drive's odometry speed within 10 % of the GPS's (margin 2 %).
+    let drive = rows.iter().find(|r| r[2] == "false").unwrap();
+    let share = (num(&h, drive, "odometry_speed_mps") - num(&h, drive, "gps_speed_mps")).abs()
+        / num(&h, drive, "gps_speed_mps");
+    assert!(
+        (num(&h, drive, "gps_speed_mps") - 14.9).abs() < 0.5,
+        "GPRMC ~29 kn"
+    );
+    assert_eq!(
+        r.claims[2].verdict,
+        under(share, 0.10, 0.02),
+        "{}",
+        r.claims[2].measured
     );
 }

@@ -14,6 +14,7 @@ pub mod fault_tolerant;
 
 pub mod odometry;
 pub mod pose_error;
+pub mod real_data;
 pub mod roll_turn;
 pub mod simulation;
 pub mod timing;

@@ -142,6 +142,8 @@ pub struct Revolution {
     pub obstacle: usize,
     /// Cells within reach of the sensor: occupied, empty, unknown.
     pub cells: [usize; 3],
+    /// Of them, those whose state this revolution changed (the map's stability).
+    pub changed: usize,
 }
 
 /// What [`map`] made.
@@ -285,6 +287,8 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     let mut pending: Vec<crate::bridge::WorldScan> = Vec::new();
     let mut clusters = tracker.map(|_| Vec::new());
     let mut revolutions = Vec::new();
+    // Every cell's state after the last revolution that reached it (2: unknown).
+    let mut states = vec![2u8; geometry.len()];
     for (t, k, scan) in &scans {
         let Some(pose) = loaded.poses.at(*t) else {
             unposed[*k] += 1;
@@ -294,6 +298,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         let world: Vec<Point3<f32>> = scan.iter().map(|p| sensor * Point3::from(p.xyz)).collect();
         let origin = [Point3::from(sensor.translation.vector)];
         pipeline.add_scan(&world, &origin);
+        let (cells, changed) = cells_near(pipeline.grid(), &origin[0], margin, &mut states);
         let labels = pipeline.labels();
         let count = |l| labels.iter().filter(|&&x| x == l).count();
         revolutions.push(Revolution {
@@ -302,7 +307,8 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
             returns: world.len(),
             ground: count(dsgrid_fusion::ground::Label::Ground),
             obstacle: count(dsgrid_fusion::ground::Label::Obstacle),
-            cells: cells_near(pipeline.grid(), &origin[0], margin),
+            cells,
+            changed,
         });
         fused[*k] += 1;
         points += world.len();
@@ -358,23 +364,32 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
 }
 
 /// The cells of `grid` by state — occupied, empty, unknown — in the square of half-side
-/// `reach` metres around `at`.
-fn cells_near(grid: &EvidentialGrid, at: &Point3<f32>, reach: f64) -> [usize; 3] {
+/// `reach` metres around `at`, and how many of them differ from `states` (each cell's state
+/// when last counted: 0 occupied, 1 empty, 2 unknown), which they then replace.
+fn cells_near(
+    grid: &EvidentialGrid,
+    at: &Point3<f32>,
+    reach: f64,
+    states: &mut [u8],
+) -> ([usize; 3], usize) {
     let g = grid.geometry();
     let (x, y) = (f64::from(at.x), f64::from(at.y));
-    let mut out = [0; 3];
+    let (mut out, mut changed) = ([0; 3], 0);
     let Some((cols, rows)) = g.cell_span(x - reach, y - reach, x + reach, y + reach) else {
-        return out;
+        return (out, changed);
     };
     for row in rows {
         for col in cols.clone() {
-            let k = match grid.state_at(row * g.width + col) {
+            let i = row * g.width + col;
+            let k = match grid.state_at(i) {
                 dsgrid_fusion::CellState::Occupied => 0,
                 dsgrid_fusion::CellState::Empty => 1,
                 dsgrid_fusion::CellState::Unknown => 2,
             };
-            out[k] += 1;
+            out[usize::from(k)] += 1;
+            changed += usize::from(states[i] != k);
+            states[i] = k;
         }
     }
-    out
+    (out, changed)
 }

@@ -214,6 +214,16 @@ impl Poses {
         self
     }
 
+    /// The times of the poses, s after the epoch.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The poses, one per time.
+    pub fn poses(&self) -> &[Isometry3<f64>] {
+        &self.poses
+    }
+
     /// The pose at `t` (s after the epoch), or `None` outside the file's span.
     pub fn at(&self, t: f64) -> Option<Isometry3<f64>> {
         let k = self.times.partition_point(|&s| s <= t);

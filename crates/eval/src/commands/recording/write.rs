@@ -136,7 +136,7 @@ pub fn write(
     if !mapped.revolutions.is_empty() {
         write_revolutions(&out.join("revolutions.csv"), loaded, mapped)?;
         report.push_str(&revolution_lines(loaded, mapped));
-        files.push_str(", `revolutions.csv` (per revolution its returns, those labelled ground and obstacle, and the cells by state within reach of the sensor after it)");
+        files.push_str(", `revolutions.csv` (per revolution its returns, those labelled ground and obstacle, and the cells by state within reach of the sensor after it, and how many of them it changed)");
     }
     report.push_str(&format!(
         "\nA recording has no ground truth: the metrics that need one (confusion against the \
@@ -149,11 +149,11 @@ pub fn write(
 /// `revolutions.csv`: one row per revolution fused.
 fn write_revolutions(path: &Path, loaded: &Loaded, mapped: &Mapped) -> Result<(), EvalError> {
     let mut csv = String::from(
-        "sensor,time_s,returns,ground,obstacle,occupied_cells,empty_cells,unknown_cells\n",
+        "sensor,time_s,returns,ground,obstacle,occupied_cells,empty_cells,unknown_cells,changed_cells\n",
     );
     for r in &mapped.revolutions {
         csv.push_str(&format!(
-            "{},{:.6},{},{},{},{},{},{}\n",
+            "{},{:.6},{},{},{},{},{},{},{}\n",
             dsgrid_sim::export::csv_field(&loaded.recording.sensors[r.sensor].name),
             r.time,
             r.returns,
@@ -161,7 +161,8 @@ fn write_revolutions(path: &Path, loaded: &Loaded, mapped: &Mapped) -> Result<()
             r.obstacle,
             r.cells[0],
             r.cells[1],
-            r.cells[2]
+            r.cells[2],
+            r.changed
         ));
     }
     Ok(dsgrid_io::temp::write_atomic(path, csv.as_bytes())?)
