@@ -415,7 +415,6 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
     let mut scan: Vec<Return> = Vec::new();
     let mut previous: Option<f32> = None;
     let mut last_time: Option<u64> = None;
-    let mut decoded = Vec::new();
     while let Some(d) = reader.next_datagram() {
         if options.source.is_some_and(|s| s != d.source) {
             out.foreign += 1;
@@ -506,14 +505,15 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
         last_time = Some(time);
         out.packets += 1;
         let base = time - u64::from(packet.timestamp_us);
-        decoded.clear();
-        decoder.returns(&packet, options.choice, &mut decoded);
+        // Decoded straight into the scan; the cutter moves what follows a wrap on.
+        let start = scan.len();
+        decoder.returns(&packet, options.choice, &mut scan);
         out.return_mode.get_or_insert(packet.return_mode);
         let cut = Cut {
             previous: &mut previous,
             offsets: &offsets,
         };
-        cut_revolutions(&mut out, &mut scan, cut, &decoded, &packet, base);
+        cut_revolutions(&mut out, &mut scan, start, cut, &packet, base);
     }
     if !scan.is_empty() {
         out.scans.push(scan);
@@ -532,60 +532,66 @@ struct Cut<'a> {
     offsets: &'a [f32],
 }
 
-/// Adds a packet's returns to the scan, starting a new one where the rotation's clockwise
-/// azimuth (Velodyne's, 0 at the front: a return's, its laser's azimuth offset taken off, so
-/// that the VLP-32C's ±4.2° lasers do not cut a revolution twice) wraps back through 0; a
-/// packet without returns tells it by its first block. `base` is the packet's top of the
-/// hour, µs after the epoch.
+/// Cuts the scan after a packet's returns were appended to it (from `start`): a new scan
+/// begins where the rotation's clockwise azimuth (Velodyne's, 0 at the front: a return's,
+/// its laser's azimuth offset taken off, so that the VLP-32C's ±4.2° lasers do not cut a
+/// revolution twice) wraps back through 0; a packet without returns tells it by its first
+/// block. `base` is the packet's top of the hour, µs after the epoch: a scan's start time
+/// is noted with its first return.
 fn cut_revolutions(
     out: &mut Capture,
     scan: &mut Vec<Return>,
+    start: usize,
     cut: Cut<'_>,
-    decoded: &[Return],
     packet: &DataPacket,
     base: u64,
 ) {
     let Cut { previous, offsets } = cut;
+    use std::f32::consts::TAU;
     let clockwise = |r: &Return| {
-        let ccw = r.azimuth - offsets.get(usize::from(r.laser)).copied().unwrap_or(0.0);
-        let ccw = ccw.rem_euclid(std::f32::consts::TAU);
+        // The offsets are a few degrees: one turn added or taken off brings it to [0, 2π).
+        let mut ccw = r.azimuth - offsets.get(usize::from(r.laser)).copied().unwrap_or(0.0);
+        if ccw < 0.0 {
+            ccw += TAU;
+        } else if ccw >= TAU {
+            ccw -= TAU;
+        }
         if ccw > 0.0 {
-            std::f32::consts::TAU - ccw
+            TAU - ccw
         } else {
             0.0
         }
     };
     let wraps =
         |previous: Option<f32>, cw: f32| previous.is_some_and(|p| cw + std::f32::consts::PI < p);
-    // Runs of returns between wraps go into the scan whole.
-    let mut from = 0;
-    for (i, r) in decoded.iter().enumerate() {
-        let cw = clockwise(r);
-        if wraps(*previous, cw) && !(scan.is_empty() && i == from) {
-            extend(out, scan, &decoded[from..i], base);
-            let capacity = scan.len() + scan.len() / 8;
-            out.scans
-                .push(std::mem::replace(scan, Vec::with_capacity(capacity)));
-            from = i;
+    if start == 0 {
+        if let Some(first) = scan.first() {
+            out.scan_start_us.push(base as f64 + first.time_us);
         }
-        *previous = Some(cw);
     }
-    extend(out, scan, &decoded[from..], base);
-    if decoded.is_empty() {
+    if scan.len() == start {
         let cw = (f32::from(packet.blocks[0].azimuth) / 100.0).to_radians();
         if wraps(*previous, cw) && !scan.is_empty() {
             out.scans.push(std::mem::take(scan));
         }
         *previous = Some(cw);
+        return;
     }
-}
-
-/// Appends returns to the scan, noting a new scan's start time.
-fn extend(out: &mut Capture, scan: &mut Vec<Return>, returns: &[Return], base: u64) {
-    if let (true, Some(first)) = (scan.is_empty(), returns.first()) {
-        out.scan_start_us.push(base as f64 + first.time_us);
+    let mut i = start;
+    while i < scan.len() {
+        let cw = clockwise(&scan[i]);
+        if wraps(*previous, cw) && i > 0 {
+            // The returns from the wrap on begin the next scan.
+            let mut next = Vec::with_capacity(i + i / 8);
+            next.extend_from_slice(&scan[i..]);
+            scan.truncate(i);
+            out.scan_start_us.push(base as f64 + next[0].time_us);
+            out.scans.push(std::mem::replace(scan, next));
+            i = 0;
+        }
+        *previous = Some(cw);
+        i += 1;
     }
-    scan.extend_from_slice(returns);
 }
 
 /// Keeps the first [`KEPT_REASONS`] skipped packets.

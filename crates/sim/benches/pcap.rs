@@ -4,12 +4,7 @@
 //! with positions and firing times. Target: ≥ 100× real time on this 2-core machine, i.e.
 //! ≤ 600 ms for the minute;
 //! the streaming floor, one pass summing the same bytes, is measured beside it.
-//!
-//! Second group, `real_capture`: VeloView's 50-revolution VLP-16 capture from
-//! `../shared/real` (2.47 s of data; skipped with a notice where absent) read whole
-//! (`read_capture`), its model detection alone (`evidence`, the first pass over the
-//! packets' product ids and timestamps) and the same floor. Targets: ≥ 100× real time
-//! (≤ 24.7 ms), the detection ≤ 5 % of the read.
+//! (A real capture's read is `cargo bench -p dsgrid-formats --bench real_capture`.)
 //! Run: `cargo bench -p dsgrid-sim --bench pcap`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -72,37 +67,5 @@ fn read(c: &mut Criterion) {
     group.finish();
 }
 
-fn real(c: &mut Criterion) {
-    let path = std::env::var_os("DSGRID_REAL_DATA")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| format!("{}/../../../shared/real", env!("CARGO_MANIFEST_DIR")).into())
-        .join("veloview_vlp16_test_90deg_50frames.pcap");
-    let Ok(bytes) = std::fs::read(&path) else {
-        eprintln!("NOTICE: {} is absent: real_capture skipped", path.display());
-        return;
-    };
-    let mut group = c.benchmark_group("real_capture");
-    group.throughput(Throughput::Bytes(bytes.len() as u64));
-    group.bench_function("read_capture", |b| {
-        b.iter(|| {
-            read_capture(&bytes, &ReadOptions::default())
-                .unwrap()
-                .scans
-                .len()
-        })
-    });
-    group.bench_function("model_detection", |b| {
-        b.iter(|| {
-            dsgrid_formats::recording::evidence(&bytes, None)
-                .unwrap()
-                .period_us
-        })
-    });
-    group.bench_function("floor_sum_of_the_bytes", |b| {
-        b.iter(|| bytes.iter().map(|&x| u64::from(x)).sum::<u64>())
-    });
-    group.finish();
-}
-
-criterion_group!(benches, read, real);
+criterion_group!(benches, read);
 criterion_main!(benches);

@@ -260,12 +260,15 @@ fn counter_clockwise(cw: f64) -> f64 {
     a
 }
 
-/// sin and cos of a small angle (|x| ≤ 0.1 rad: error below 10⁻¹¹) by their series.
+/// sin and cos of a small angle (|x| ≤ 0.1 rad: error below 10⁻¹¹) by their series, in
+/// multiplications only (a division costs several).
 fn small_sin_cos(x: f64) -> (f64, f64) {
+    const S: [f64; 3] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0];
+    const C: [f64; 3] = [0.5, 1.0 / 12.0, 1.0 / 30.0];
     let x2 = x * x;
     (
-        x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))),
-        1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0)),
+        x * (1.0 - x2 * S[0] * (1.0 - x2 * S[1] * (1.0 - x2 * S[2]))),
+        1.0 - x2 * C[0] * (1.0 - x2 * C[1] * (1.0 - x2 * C[2])),
     )
 }
 
@@ -310,7 +313,7 @@ impl Decoder {
         // Hundredths of a degree from each group to the next, across the 0/36000 wrap. A
         // step no sensor turns in a group's time (above 1.5 × 20 Hz, or backwards: a packet
         // whose blocks jump, as where a driver or the sensor's field of view splices
-        // revolutions) is replaced by the nearest plausible one of the packet.
+        // revolutions) is replaced by the plausible one before it (or after, at the start).
         let max_step = 1.5 * MAX_ROTATION_HZ * group_us * 1e-6 * 36_000.0;
         let mut steps = [f64::NAN; BLOCKS];
         for (g, step) in steps.iter_mut().enumerate().take(groups - 1) {
@@ -319,18 +322,24 @@ impl Decoder {
                 *step = d;
             }
         }
-        let step_of = |g: usize| {
-            (0..groups - 1)
-                .flat_map(|k| [g.checked_sub(k), Some(g + k)])
-                .flatten()
-                .filter(|&j| j < groups - 1)
-                .map(|j| steps[j])
-                .find(|s| !s.is_nan())
-                .unwrap_or(0.0)
-        };
-        for g in 0..groups {
+        // The last group continues the step before it; a missing step takes the one before
+        // it, or (at the start) the first one after.
+        let mut last = f64::NAN;
+        for step in steps.iter_mut().take(groups) {
+            if step.is_nan() {
+                *step = last;
+            } else {
+                last = *step;
+            }
+        }
+        let first = steps[..groups].iter().copied().find(|s| !s.is_nan());
+        for step in steps.iter_mut().take(groups) {
+            if step.is_nan() {
+                *step = first.unwrap_or(0.0);
+            }
+        }
+        for (g, &step) in steps.iter().enumerate().take(groups) {
             let az = azimuth(g);
-            let step = step_of(g);
             let blocks: &[usize] = match (dual, choice) {
                 (false, _) => &[g],
                 (true, ReturnChoice::Last) => &[2 * g],
