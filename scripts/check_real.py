@@ -16,6 +16,7 @@ reports when DSGRID_DECODE_REFERENCE names that file.
 """
 
 import pathlib
+import re
 import sys
 import tempfile
 
@@ -50,6 +51,13 @@ POINT = np.dtype({"names": ["x", "y", "z", "intensity", "ring", "time"],
 def fail(message):
     print(f"FAIL: {message}")
     sys.exit(1)
+
+
+def clock_shift(report):
+    """µs dsgrid added to the sensor's clock to time the scans on the capture's (its
+    report says so where the sensor's clock runs free), else 0."""
+    m = re.search(r"scans timed on the capture's clock \(shifted (-?\d+) µs\)", report.read_text())
+    return int(m.group(1)) if m else 0
 
 
 def ours(bag):
@@ -139,6 +147,9 @@ def main(real, runs, reference=None):
                for n, (m, tp) in BAGS.items()]
     for name, decode in inputs:
         xyz, ring, t = ours(runs / name / "bag" / "run.mcap")
+        # On the sensor's own clock, as velodyne_decoder's device times are.
+        shift = clock_shift(runs / name / "report.md")
+        t = t - shift * 1e-6
         d_xyz, d_ring, d_t, spliced = decode()
         # Returns of spliced packets are matched but their positions not compared.
         compared = np.ones(len(t), bool)
@@ -161,7 +172,8 @@ def main(real, runs, reference=None):
         gaps = np.array(gaps) if gaps else np.array([np.inf])
         share = matched / max(len(xyz), len(d_xyz))
         print(
-            f"{name}: dsgrid {len(xyz)} returns, velodyne_decoder {len(d_xyz)}; "
+            (f"{name} (sensor clock {-shift * 1e-6:+.3f} s from the capture's): " if shift else f"{name}: ")
+            + f"dsgrid {len(xyz)} returns, velodyne_decoder {len(d_xyz)}; "
             f"{share:.4%} matched by ring and firing time; position difference median "
             f"{np.median(gaps) * 1000:.2f} mm, p99 {np.quantile(gaps, 0.99) * 1000:.2f} mm, "
             f"max {gaps.max() * 1000:.2f} mm"

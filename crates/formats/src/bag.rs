@@ -260,3 +260,115 @@ pub fn read_poses(
     poses.sort_by_key(|p| p.stamp_ns);
     Ok(poses)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros2::{self, Cdr, VelodynePoint};
+    use std::collections::BTreeMap;
+
+    /// A `VelodyneScan` message of packets (stamp ns, fill byte), as a driver writes it.
+    fn velodyne_scan(stamp_ns: u64, packets: &[(u64, u8)]) -> Vec<u8> {
+        let mut c = Cdr::new();
+        c.header(stamp_ns, "velodyne");
+        c.u32(packets.len() as u32);
+        for &(t, fill) in packets {
+            c.i32((t / 1_000_000_000) as i32)
+                .u32((t % 1_000_000_000) as u32);
+            for _ in 0..1206 {
+                c.u8(fill);
+            }
+        }
+        c.finish()
+    }
+
+    /// A bag: `/points` clouds stamped 2 s then 1 s, `/packets` scans stamped 4 s then 3 s,
+    /// and `/mixed` carrying one of each.
+    fn bag() -> Vec<u8> {
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .profile("ros2")
+            .create(std::io::Cursor::new(Vec::new()))
+            .unwrap();
+        let none = BTreeMap::new();
+        let cloud = w
+            .add_schema(
+                POINT_CLOUD2,
+                "ros2msg",
+                ros2::point_cloud2_schema().as_bytes(),
+            )
+            .unwrap();
+        let scan = w.add_schema(VELODYNE_SCAN, "ros2msg", b"").unwrap();
+        let points = w.add_channel(cloud, "/points", "cdr", &none).unwrap();
+        let packets = w.add_channel(scan, "/packets", "cdr", &none).unwrap();
+        let mixed_cloud = w.add_channel(cloud, "/mixed", "cdr", &none).unwrap();
+        let mixed_scan = w.add_channel(scan, "/mixed", "cdr", &none).unwrap();
+        let p = |x: f32| VelodynePoint {
+            xyz: [x, 0.0, 0.0],
+            intensity: 1.0,
+            ring: 3,
+            time: 0.0,
+        };
+        let s = 1_000_000_000u64;
+        let messages: [(u16, u64, Vec<u8>); 6] = [
+            (points, 2 * s, ros2::point_cloud2(2 * s, "lidar", &[p(2.0)])),
+            (points, s, ros2::point_cloud2(s, "lidar", &[p(1.0), p(1.5)])),
+            (packets, 4 * s, velodyne_scan(4 * s, &[(4 * s + 7_000, 4)])),
+            (
+                packets,
+                3 * s,
+                velodyne_scan(3 * s, &[(3 * s, 1), (3 * s + 2_500, 2)]),
+            ),
+            (mixed_cloud, s, ros2::point_cloud2(s, "lidar", &[p(1.0)])),
+            (mixed_scan, s, velodyne_scan(s, &[])),
+        ];
+        for (k, (channel, t, data)) in messages.iter().enumerate() {
+            let header = mcap::records::MessageHeader {
+                channel_id: *channel,
+                sequence: k as u32,
+                log_time: *t,
+                publish_time: *t,
+            };
+            w.write_to_known_channel(&header, data).unwrap();
+        }
+        w.finish().unwrap();
+        w.into_inner().into_inner()
+    }
+
+    #[test]
+    fn a_sensor_topic_gives_its_clouds_or_its_packets_by_stamp() {
+        let b = bag();
+        let SensorTopic::Clouds(clouds) = read_sensor_topic(&b, "/points").unwrap() else {
+            panic!("clouds expected");
+        };
+        let stamps: Vec<u64> = clouds.iter().map(|c| c.stamp_ns).collect();
+        assert_eq!(stamps, [1_000_000_000, 2_000_000_000]);
+        assert_eq!(clouds[0].points.len(), 2);
+        assert_eq!(read_clouds(&b, "/points").unwrap(), clouds);
+        let SensorTopic::Packets(p) = read_sensor_topic(&b, "/packets").unwrap() else {
+            panic!("packets expected");
+        };
+        // By the messages' stamps; each packet's stamp in µs; message 1 starts at packet 2.
+        assert_eq!(p.topic, "/packets");
+        assert_eq!(p.firsts, [0, 2]);
+        let times: Vec<u64> = p.packets.iter().map(|(t, _)| *t).collect();
+        assert_eq!(times, [3_000_000, 3_000_002, 4_000_007]);
+        let fills: Vec<u8> = p.packets.iter().map(|(_, d)| d[0]).collect();
+        assert_eq!(fills, [1, 2, 4]);
+        assert!(p.packets.iter().all(|(_, d)| d.len() == 1206));
+        // A topic of two types, a missing topic: errors that say so.
+        let e = read_sensor_topic(&b, "/mixed").unwrap_err().to_string();
+        assert!(e.contains("/mixed") && e.contains(VELODYNE_SCAN), "{e}");
+        let e = read_sensor_topic(&b, "/nothing").unwrap_err().to_string();
+        assert!(
+            e.contains("/packets (velodyne_msgs/msg/VelodyneScan [cdr])"),
+            "{e}"
+        );
+        // Clouds asked of a packet topic: the type is named.
+        let e = read_clouds(&b, "/packets").unwrap_err().to_string();
+        assert!(
+            e.contains("carries velodyne_msgs/msg/VelodyneScan [cdr]"),
+            "{e}"
+        );
+    }
+}

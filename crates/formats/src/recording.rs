@@ -28,6 +28,10 @@ pub const TIMED_PACKETS: usize = 2_000;
 /// A gap of more than this many packet periods ends a scan (a few lost packets do not; a
 /// bag that keeps only part of each revolution, or a capture paused, does).
 pub const SCAN_GAP_PERIODS: f64 = 10.0;
+/// A sensor clock further than this from the capture's is taken as free-running, and the
+/// scans are timed on the capture's clock, µs (within it, as synchronised — by GPS or PTP —
+/// and kept: the sensor's own time is the more precise).
+pub const CLOCK_SYNC_US: i64 = 1_000_000;
 /// Skipped packets whose reason a capture keeps (all are counted).
 pub const KEPT_REASONS: usize = 10;
 
@@ -94,6 +98,9 @@ pub struct Capture {
     pub foreign: usize,
     /// Whether the capture's last record was cut short.
     pub truncated: bool,
+    /// µs added to the sensor's clock to time the scans on the capture's: its offset where
+    /// it is more than [`CLOCK_SYNC_US`] off (a sensor without GPS counts from power-on), else 0.
+    pub clock_shift_us: i64,
     /// The return-mode byte of the first decoded packet (0x37 strongest, 0x38 last, 0x39
     /// dual).
     pub return_mode: Option<u8>,
@@ -147,6 +154,13 @@ impl Capture {
                 self.bad_sentences
             ),
         ];
+        if self.clock_shift_us != 0 {
+            lines.push(format!(
+                "the sensor's clock is {:+.3} s from the capture's: scans timed on the capture's clock (shifted {} µs)",
+                -self.clock_shift_us as f64 * 1e-6,
+                self.clock_shift_us
+            ));
+        }
         if self.corrupt + self.out_of_order + self.gaps + self.foreign > 0 || self.truncated {
             lines.push(format!(
                 "skipped: {} corrupt and {} out-of-order data packets, {} other frames{}; {} gaps ({} packets missing)",
@@ -281,6 +295,7 @@ fn evidence_of(input: Input<'_>, source: Option<[u8; 4]>) -> Result<Evidence, Ca
     let mut products = [0usize; 256];
     let (mut dual, mut single) = (0usize, 0usize);
     let mut times: Vec<u64> = Vec::new();
+    let mut offsets: Vec<i64> = Vec::new();
     while let Some(d) = reader.next_datagram() {
         if d.port != DATA_PORT
             || d.payload.len() != PACKET_BYTES
@@ -297,7 +312,9 @@ fn evidence_of(input: Input<'_>, source: Option<[u8; 4]>) -> Result<Evidence, Ca
         }
         if times.len() < TIMED_PACKETS {
             let toh = u32::from_le_bytes([p[1200], p[1201], p[1202], p[1203]]);
-            times.push(packet_time_us(d.time_us, toh));
+            let device = packet_time_us(d.time_us, toh);
+            times.push(device);
+            offsets.push(d.time_us as i64 - device as i64);
         }
     }
     let product = (0..256)
@@ -320,10 +337,12 @@ fn evidence_of(input: Input<'_>, source: Option<[u8; 4]>) -> Result<Evidence, Ca
             .collect();
         near.iter().sum::<u64>() as f64 / near.len() as f64
     });
+    offsets.sort_unstable();
     Ok(Evidence {
         product,
         period_us,
         dual: dual > single,
+        clock_offset_us: offsets.get(offsets.len() / 2).copied(),
     })
 }
 
@@ -415,6 +434,11 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
     let mut scan: Vec<Return> = Vec::new();
     let mut previous: Option<f32> = None;
     let mut last_time: Option<u64> = None;
+    let mut clock: Option<(u32, u64)> = None;
+    out.clock_shift_us = evidence
+        .clock_offset_us
+        .filter(|o| o.abs() > CLOCK_SYNC_US)
+        .unwrap_or(0);
     while let Some(d) = reader.next_datagram() {
         if options.source.is_some_and(|s| s != d.source) {
             out.foreign += 1;
@@ -472,7 +496,22 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
                 continue;
             }
         };
-        let time = packet_time_us(d.time_us, packet.timestamp_us);
+        // The sensor's clock, unwrapped across the hour from packet to packet, then shifted.
+        let toh = packet.timestamp_us;
+        let device = match clock {
+            None => packet_time_us(d.time_us, toh),
+            Some((t0, d0)) => {
+                let hour = 3_600_000_000i64;
+                let mut delta = i64::from(toh) - i64::from(t0);
+                if delta > hour / 2 {
+                    delta -= hour;
+                } else if delta < -hour / 2 {
+                    delta += hour;
+                }
+                d0.saturating_add_signed(delta)
+            }
+        };
+        let time = device.saturating_add_signed(out.clock_shift_us);
         if let Some(t0) = last_time {
             if time < t0 {
                 let offset = payload_at + 1200;
@@ -503,6 +542,7 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
             }
         }
         last_time = Some(time);
+        clock = Some((toh, device));
         out.packets += 1;
         let base = time - u64::from(packet.timestamp_us);
         // Decoded straight into the scan; the cutter moves what follows a wrap on.
@@ -602,5 +642,138 @@ fn keep(skipped: &mut Vec<Skipped>, record: usize, offset: usize, reason: String
             offset,
             reason,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pcap::{Endpoint, PcapWriter};
+    use crate::velodyne::packet::{BLOCKS, STRONGEST_RETURN};
+
+    /// A VLP-16 capture of `n` full packets whose sensor clock reads `toh0` µs past its hour
+    /// at the first while the capture's reads `capture0` µs after the epoch; the sensor
+    /// stamps its packets 1327 µs apart, the capture `capture_step` µs.
+    fn capture(n: u32, toh0: u32, capture0: u64, capture_step: u64) -> Vec<u8> {
+        let from = Endpoint {
+            mac: [0; 6],
+            ip: [192, 168, 1, 201],
+            port: DATA_PORT,
+        };
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        for k in 0..n {
+            let mut p = DataPacket {
+                return_mode: STRONGEST_RETURN,
+                product: Model::Vlp16.product_id(),
+                timestamp_us: (toh0 + 1327 * k) % 3_600_000_000,
+                ..DataPacket::default()
+            };
+            for (b, block) in p.blocks.iter_mut().enumerate() {
+                block.azimuth = ((k as usize * BLOCKS + b) * 40 % 36_000) as u16;
+                block.distance[0] = 1_000;
+            }
+            let at = capture0 + capture_step * u64::from(k);
+            w.write_udp(at, &from, DATA_PORT, &p.encode()).unwrap();
+        }
+        w.finish().unwrap()
+    }
+
+    #[test]
+    fn a_free_running_sensor_clock_is_put_on_the_capture_clock_across_its_hour() {
+        // The sensor's hour ends 0.5 s into the capture; its clock is 29 min 59 s behind
+        // the capture's (as rust-lidar-utils' VLP-16 capture is, 1790 s).
+        let capture0 = 1_700_000_000_000_000u64;
+        let bytes = capture(1_000, 3_599_500_000, capture0, 1327);
+        let c = read_capture(&bytes, &ReadOptions::default()).unwrap();
+        assert_eq!(
+            (c.packets, c.out_of_order, c.gaps, c.corrupt),
+            (1_000, 0, 0, 0)
+        );
+        // Timed on the capture's clock: the first scan starts where the capture does.
+        let offset = c.clock_shift_us;
+        assert!(offset.abs() > CLOCK_SYNC_US, "{offset}");
+        assert!(
+            (c.scan_start_us[0] - capture0 as f64).abs() < 2_000.0,
+            "{c:?}"
+        );
+        // The scans follow each other across the sensor's hour, a revolution (≈ 0.1 s) apart.
+        for w in c.scan_start_us.windows(2) {
+            assert!((w[1] - w[0] - 99_600.0).abs() < 2_000.0, "{w:?}");
+        }
+        assert!(c
+            .summary()
+            .iter()
+            .any(|l| l.contains("scans timed on the capture's clock")));
+        // A sensor clock within a second of the capture's is kept as it is.
+        let synced = capture(
+            100,
+            1_000_000,
+            capture0 - capture0 % 3_600_000_000 + 1_400_000,
+            1327,
+        );
+        let c = read_capture(&synced, &ReadOptions::default()).unwrap();
+        assert_eq!(c.clock_shift_us, 0);
+        let hour = (capture0 - capture0 % 3_600_000_000) as f64;
+        assert!(
+            (c.scan_start_us[0] - (hour + 1_000_000.0)).abs() < 100.0,
+            "{c:?}"
+        );
+        // Half an hour apart to within 0.5 ms, the capture's clock 1 µs a packet faster: the
+        // nearest hour of each packet flips mid-capture; the sensor's clock, unwrapped from
+        // packet to packet, does not.
+        let toh0 = 1_000_000_000u32;
+        let start = capture0 - capture0 % 3_600_000_000 + u64::from(toh0) + 1_800_000_000 - 500;
+        let c = read_capture(&capture(1_000, toh0, start, 1328), &ReadOptions::default()).unwrap();
+        assert_eq!(
+            (c.packets, c.out_of_order, c.gaps),
+            (1_000, 0, 0),
+            "{:?}",
+            c.summary()
+        );
+        for w in c.scan_start_us.windows(2) {
+            assert!((w[1] - w[0] - 99_600.0).abs() < 2_000.0, "{w:?}");
+        }
+    }
+
+    #[test]
+    fn lost_packets_are_counted_and_a_long_gap_ends_a_scan() {
+        // 300 packets (4 revolutions): packets 100–102 lost (a gap of 4 periods: counted,
+        // the scan goes on), packets 160–189 lost (31 periods: the scan ends there too);
+        // a datagram to another port between them (a revolution is 75 packets: neither gap
+        // holds a wrap).
+        let whole = capture(300, 1_000_000, 1_700_000_000_000_000, 1327);
+        let mut r = crate::pcap::PcapReader::new(&whole).unwrap();
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        let from = Endpoint {
+            mac: [0; 6],
+            ip: [192, 168, 1, 201],
+            port: DATA_PORT,
+        };
+        let mut k = 0;
+        while let Some(d) = r.next_datagram() {
+            if !(100..103).contains(&k) && !(160..190).contains(&k) {
+                w.write_udp(d.time_us, &from, DATA_PORT, d.payload).unwrap();
+            }
+            if k == 150 {
+                w.write_udp(d.time_us + 10, &from, 9999, b"not lidar")
+                    .unwrap();
+            }
+            k += 1;
+        }
+        let bytes = w.finish().unwrap();
+        let full = read_capture(&whole, &ReadOptions::default()).unwrap();
+        let c = read_capture(&bytes, &ReadOptions::default()).unwrap();
+        assert_eq!((c.packets, c.gaps, c.missing, c.foreign), (267, 2, 33, 1));
+        // The first gap keeps its revolution whole; the second cuts one more scan.
+        assert_eq!(c.scans.len(), full.scans.len() + 1, "{:?}", c.scan_start_us);
+        assert!(c
+            .summary()
+            .iter()
+            .any(|l| l.contains("2 gaps (33 packets missing)")));
+        // The model detection on its own, as the reader's first pass.
+        let e = evidence(&bytes, None).unwrap();
+        assert_eq!(e.product, Some(Model::Vlp16.product_id()));
+        assert!((e.period_us.unwrap() - 1327.0).abs() < 0.5, "{e:?}");
+        assert_eq!(evidence(&bytes, Some([10, 0, 0, 1])).unwrap().product, None);
     }
 }

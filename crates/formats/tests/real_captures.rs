@@ -178,6 +178,46 @@ fn damaged_copies_of_a_real_capture_are_read_with_the_damage_counted() {
 }
 
 #[test]
+fn free_running_sensor_clocks_are_put_on_the_capture_clock() {
+    let Some(dir) = real() else { return };
+    // (capture, the sensor's clock less the capture's in s, or 0 where within a second)
+    for (name, sensor_less_capture) in [
+        ("veloview_vlp16_test_90deg_50frames.pcap", -1430.577),
+        ("rust_lidar_utils_vlp16_example.pcap", 1790.018),
+        ("mrpt_sample_velodyne_vlp16_gps.pcap", 0.0),
+        ("rust_lidar_utils_hdl32e_driving.pcap", 0.0),
+    ] {
+        let (bytes, c) = read(&dir, name);
+        let shift = c.clock_shift_us as f64 * 1e-6;
+        assert!(
+            (shift + sensor_less_capture).abs() < 0.01,
+            "{name}: {shift}"
+        );
+        if shift != 0.0 {
+            let line = format!(
+                "the sensor's clock is {:+.3} s from the capture's: scans timed on the capture's clock (shifted {} µs)",
+                -shift,
+                c.clock_shift_us
+            );
+            assert!(c.summary().contains(&line), "{:?}", c.summary());
+        }
+        // The first scan starts within a revolution of the capture's first record, and
+        // within a second more where the sensor's clock is kept.
+        let r = dsgrid_formats::pcap::PcapReader::new(&bytes)
+            .unwrap()
+            .next_datagram()
+            .unwrap();
+        let off = (c.scan_start_us[0] - r.time_us as f64).abs();
+        let bound = if sensor_less_capture == 0.0 {
+            1.15e6
+        } else {
+            1.5e5
+        };
+        assert!(off < bound, "{name}: {off} µs");
+    }
+}
+
+#[test]
 fn the_ros_drivers_packet_bags_read_as_captures() {
     use dsgrid_formats::bag::{read_sensor_topic, SensorTopic};
     use dsgrid_formats::recording::read_packets;
@@ -225,12 +265,46 @@ fn the_ros_drivers_packet_bags_read_as_captures() {
             "{name}"
         );
         assert!(c.summary()[0].contains(&format!("VelodyneScan on {topic}")));
+        // The scans start at the packets' own time, within the bag's span (its folder's name
+        // is its first stamp, in ns).
+        let first_s = p.packets[0].0 as f64 * 1e-6;
+        assert!(
+            (c.scan_start_us[0] * 1e-6 - first_s).abs() < 0.2,
+            "{name}: {} vs {first_s}",
+            c.scan_start_us[0] * 1e-6
+        );
+        assert!((1.67e9..1.72e9).contains(&first_s), "{name}: {first_s}");
         // A bag's packet is named by its message.
         assert_eq!(
             c.place(p.firsts[2] + 5, 1205),
             "message 2, packet 5 (byte 1205 of its data)"
         );
     }
+    // A damaged packet of a bag: skipped and named by its message; strict refuses it.
+    let bytes = std::fs::read(dir.join("nebula_vlp16_dual.mcap")).unwrap();
+    let SensorTopic::Packets(mut p) = read_sensor_topic(&bytes, "/velodyne_packets").unwrap()
+    else {
+        panic!()
+    };
+    let k = p.firsts[1] + 3;
+    p.packets[k].1[100] = 0;
+    let c = read_packets(&p, &ReadOptions::default()).unwrap();
+    assert_eq!(c.corrupt, 1);
+    let line = c
+        .summary()
+        .into_iter()
+        .find(|l| l.contains("message 1, packet 3"))
+        .unwrap();
+    assert!(line.contains("(byte 100 of its data)"), "{line}");
+    let strict = ReadOptions {
+        strict: true,
+        ..ReadOptions::default()
+    };
+    let e = read_packets(&p, &strict).unwrap_err().to_string();
+    assert!(
+        e.starts_with("topic /velodyne_packets, message 1, packet 3 (byte 100 of its data): "),
+        "{e}"
+    );
     // The VLP-16 bag is dual-return; the VLP-32C one keeps the front half of each turn
     // (270° → 90°), a gap of 75 packets between messages: each message two scans, cut at
     // the front and at the gap.

@@ -22,6 +22,9 @@ pub struct Evidence {
     pub period_us: Option<f64>,
     /// Whether most packets are dual-return.
     pub dual: bool,
+    /// The median of the capture time less the packet's own time over the timed packets,
+    /// µs: how far the sensor's clock is from the capture's.
+    pub clock_offset_us: Option<i64>,
 }
 
 /// The model a capture is read as, and why.
@@ -108,6 +111,7 @@ mod tests {
             product,
             period_us,
             dual,
+            clock_offset_us: None,
         }
     }
 
