@@ -20,6 +20,7 @@ pub mod metrics;
 pub mod output;
 pub mod poses;
 pub mod scenarios;
+pub mod sensor_stats;
 pub mod simulation;
 pub mod truth;
 pub mod verdict;

@@ -736,11 +736,70 @@ mod tests {
     }
 
     #[test]
+    fn a_late_packet_across_the_sensors_hour_is_out_of_order() {
+        // The sensor's hour ends between packets 20 and 21; packet 21 comes in before 20.
+        let bytes = capture(50, 3_599_973_000, 1_700_000_000_000_000, 1327);
+        let mut r = crate::pcap::PcapReader::new(&bytes).unwrap();
+        let d: Vec<(u64, Vec<u8>)> = std::iter::from_fn(|| r.next_datagram())
+            .map(|d| (d.time_us, d.payload.to_vec()))
+            .collect();
+        let from = Endpoint {
+            mac: [0; 6],
+            ip: [192, 168, 1, 201],
+            port: DATA_PORT,
+        };
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        let mut order: Vec<usize> = (0..50).collect();
+        order.swap(20, 21);
+        for k in order {
+            w.write_udp(d[k].0, &from, DATA_PORT, &d[k].1).unwrap();
+        }
+        let c = read_capture(&w.finish().unwrap(), &ReadOptions::default()).unwrap();
+        // 21 after 19 leaves a gap of one; 20, from before the sensor's hour ended, is late.
+        assert_eq!(
+            (c.packets, c.out_of_order, c.gaps, c.missing),
+            (49, 1, 1, 1)
+        );
+        assert_eq!(c.skipped[0].record, 21);
+    }
+
+    #[test]
+    fn a_vlp32c_capture_cuts_once_per_turn_whatever_its_lasers_azimuth_offsets() {
+        // 600 single-return VLP-32C packets, 0.2° per block (1800 blocks, 150 packets a
+        // turn; a block's last firing 0.125° on), every channel returning: four turns, cut
+        // at the front only.
+        let from = Endpoint {
+            mac: [0; 6],
+            ip: [192, 168, 1, 201],
+            port: DATA_PORT,
+        };
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        for k in 0..600u32 {
+            let mut p = DataPacket {
+                return_mode: STRONGEST_RETURN,
+                product: Model::Vlp32c.product_id(),
+                timestamp_us: 664 * k,
+                ..DataPacket::default()
+            };
+            for (b, block) in p.blocks.iter_mut().enumerate() {
+                block.azimuth = ((k as usize * BLOCKS + b) * 20 % 36_000) as u16;
+                block.distance = [1_000; 32];
+            }
+            let at = 1_700_000_000_000_000 + 664 * u64::from(k);
+            w.write_udp(at, &from, DATA_PORT, &p.encode()).unwrap();
+        }
+        let c = read_capture(&w.finish().unwrap(), &ReadOptions::default()).unwrap();
+        assert_eq!(c.model, Model::Vlp32c);
+        let sizes: Vec<usize> = c.scans.iter().map(Vec::len).collect();
+        assert_eq!(sizes, [1800 * 32; 4]);
+    }
+
+    #[test]
     fn lost_packets_are_counted_and_a_long_gap_ends_a_scan() {
         // 300 packets (4 revolutions): packets 100–102 lost (a gap of 4 periods: counted,
-        // the scan goes on), packets 160–189 lost (31 periods: the scan ends there too);
-        // a datagram to another port between them (a revolution is 75 packets: neither gap
-        // holds a wrap).
+        // the scan goes on), packets 160–189 lost (31 periods: the scan ends there too),
+        // packets 215–239 lost (a revolution is 75 packets: this gap holds one's end, the
+        // others none); a datagram to another port between them.
         let whole = capture(300, 1_000_000, 1_700_000_000_000_000, 1327);
         let mut r = crate::pcap::PcapReader::new(&whole).unwrap();
         let mut w = PcapWriter::new(Vec::new()).unwrap();
@@ -751,7 +810,8 @@ mod tests {
         };
         let mut k = 0;
         while let Some(d) = r.next_datagram() {
-            if !(100..103).contains(&k) && !(160..190).contains(&k) {
+            let lost = [100..103, 160..190, 215..240];
+            if !lost.iter().any(|l| l.contains(&k)) {
                 w.write_udp(d.time_us, &from, DATA_PORT, d.payload).unwrap();
             }
             if k == 150 {
@@ -760,16 +820,24 @@ mod tests {
             }
             k += 1;
         }
-        let bytes = w.finish().unwrap();
+        let mut bytes = w.finish().unwrap();
+        // And an ARP frame: not IPv4, counted by the pcap reader.
+        for v in [1_700_000_001u32, 0, 60, 60] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let mut arp = [0u8; 60];
+        arp[12..14].copy_from_slice(&[0x08, 0x06]);
+        bytes.extend_from_slice(&arp);
         let full = read_capture(&whole, &ReadOptions::default()).unwrap();
         let c = read_capture(&bytes, &ReadOptions::default()).unwrap();
-        assert_eq!((c.packets, c.gaps, c.missing, c.foreign), (267, 2, 33, 1));
-        // The first gap keeps its revolution whole; the second cuts one more scan.
+        assert_eq!((c.packets, c.gaps, c.missing, c.foreign), (242, 3, 58, 2));
+        // The first gap keeps its revolution whole; the second cuts one more scan; the
+        // third holds a revolution's end (packet 225): one cut, no empty scan.
         assert_eq!(c.scans.len(), full.scans.len() + 1, "{:?}", c.scan_start_us);
-        assert!(c
-            .summary()
-            .iter()
-            .any(|l| l.contains("2 gaps (33 packets missing)")));
+        assert!(c.scans.iter().all(|s| !s.is_empty()));
+        assert_eq!(c.scans.len(), c.scan_start_us.len());
+        let gaps = "3 gaps (58 packets missing)";
+        assert!(c.summary().iter().any(|l| l.contains(gaps)));
         // The model detection on its own, as the reader's first pass.
         let e = evidence(&bytes, None).unwrap();
         assert_eq!(e.product, Some(Model::Vlp16.product_id()));

@@ -472,6 +472,22 @@ mod tests {
         let mut lying = velodyne_scan(1);
         lying[28..32].copy_from_slice(&1_000_000u32.to_le_bytes());
         assert_eq!(decode_velodyne_scan(&lying).unwrap_err().field, "packets");
+        // A stamp before the epoch, or with 10⁹ ns or more, is refused.
+        for (at, value) in [(32, (-1i32) as u32), (36, 1_000_000_000u32)] {
+            let mut bad = velodyne_scan(1);
+            bad[at..at + 4].copy_from_slice(&value.to_le_bytes());
+            assert_eq!(
+                decode_velodyne_scan(&bad).unwrap_err().field,
+                "packets[].stamp"
+            );
+        }
+        let mut edge = velodyne_scan(1);
+        edge[36..40].copy_from_slice(&999_999_999u32.to_le_bytes());
+        edge[32..36].copy_from_slice(&0i32.to_le_bytes());
+        assert_eq!(
+            decode_velodyne_scan(&edge).unwrap().1[0].stamp_ns,
+            999_999_999
+        );
     }
 
     fn cloud() -> Vec<VelodynePoint> {

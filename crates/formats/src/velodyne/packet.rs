@@ -511,6 +511,50 @@ mod tests {
     }
 
     #[test]
+    fn the_small_angle_series_is_sin_and_cos() {
+        for x in [-0.1f64, -0.03, -1e-4, 0.0, 0.007, 0.05, 0.1] {
+            let (s, c) = small_sin_cos(x);
+            assert!(
+                (s - x.sin()).abs() < 1e-11 && (c - x.cos()).abs() < 1e-11,
+                "{x}"
+            );
+        }
+    }
+
+    #[test]
+    fn implausible_steps_take_the_plausible_one_before_or_after() {
+        // A VLP-16 at 20 Hz turns 79.6 units (0.01°) per block; 1.5 × that is plausible.
+        // Steps: block 0 → 1 jumps (implausible: block 0 takes the first plausible step
+        // after it, 100), then 100 per block (plausible), block 6 → 7 jumps 130 (block 6
+        // takes 100, the step before it).
+        let mut p = DataPacket {
+            product: Model::Vlp16.product_id(),
+            ..Default::default()
+        };
+        let mut az = [0u32; 12];
+        az[1] = 5_000;
+        for b in 2..12 {
+            az[b] = az[b - 1] + if b == 7 { 130 } else { 100 };
+        }
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            block.azimuth = az[b] as u16;
+            block.distance[16] = 1_000;
+        }
+        let mut out = Vec::new();
+        Decoder::new(Model::Vlp16).returns(&p, ReturnChoice::Strongest, &mut out);
+        assert_eq!(out.len(), 12);
+        for (b, r) in out.iter().enumerate() {
+            // Channel 16 fires 55.296 µs into its 110.592 µs block: half the block's step on.
+            let cw = (360.0 - f64::from(r.azimuth).to_degrees()).rem_euclid(360.0);
+            let expected = (f64::from(az[b]) + 50.0) / 100.0;
+            assert!(
+                (cw - expected).abs() < 1e-4,
+                "block {b}: {cw} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
     fn a_single_return_packet_gives_every_return_for_both() {
         let mut p = DataPacket {
             product: Model::Vlp16.product_id(),
