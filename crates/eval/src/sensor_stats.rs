@@ -280,7 +280,10 @@ mod tests {
         let spread = ((16.0 * 16.0 - 1.0) / 12.0 * 16.0 / 15.0f64).sqrt();
         assert!((s.intensity_laser_spread - spread).abs() < 1e-9, "{s:?}");
         // 2, 0, 0, 2, …: neighbours differ by −2, 0, +2 in turn; / √2 → std √(4/3).
-        assert!((s.intensity_ring_noise - (4.0f64 / 3.0).sqrt()).abs() < 0.01, "{s:?}");
+        assert!(
+            (s.intensity_ring_noise - (4.0f64 / 3.0).sqrt()).abs() < 0.01,
+            "{s:?}"
+        );
         assert!((s.min_range_m - 1.995).abs() < 1e-6);
         // Too few whole revolutions: nothing to say.
         assert_eq!(measure(&revolutions()[..4], 16), None);

@@ -301,6 +301,41 @@ mod tests {
     }
 
     #[test]
+    fn every_model_counts_its_rays_and_turns_its_lasers_by_their_offsets() {
+        assert_eq!(Firing::new(10.0).rays(), 1809 * 16);
+        assert_eq!(Firing::of(Model::Hdl32e, 10.0).rays(), 2171 * 32);
+        assert_eq!(Firing::of(Model::Vlp32c, 20.0).rays(), 905 * 32);
+        // The lasers' origins: the VLP-16's reach 11.2 mm from the sensor's.
+        assert!((Firing::new(10.0).origin_spread() - 0.01123).abs() < 1e-4);
+        let hdl = Firing::of(Model::Hdl32e, 10.0);
+        let widest = Model::Hdl32e
+            .lasers()
+            .iter()
+            .map(|l| l.vertical_offset_m.abs())
+            .fold(0.0, f32::max);
+        assert_eq!(hdl.origin_spread(), widest);
+        // A VLP-32C laser's ray is the rotation's azimuth turned by its offset (±1.4° or
+        // ±4.2°), from the frame's rays and from the firing alone.
+        let f = Firing::of(Model::Vlp32c, 10.0);
+        let rays = FrameRays::new(&f, 0);
+        for laser in [0, 1, 2, 3, 31] {
+            let offset = f64::from(Model::Vlp32c.lasers()[laser].azimuth_offset_deg);
+            assert!(offset.abs() > 1.0, "laser {laser}: {offset}");
+            let rotation = f.azimuth_at(rays.time_offset(7, laser));
+            let d = rays.direction(7, laser);
+            let az = d.y.atan2(d.x).rem_euclid(TAU);
+            let turned = (rotation + offset.to_radians()).rem_euclid(TAU);
+            let apart = |a: f64, b: f64| {
+                let d = (a - b).abs();
+                d.min(TAU - d)
+            };
+            assert!(apart(az, turned) < 1e-9, "laser {laser}");
+            assert!(apart(rays.azimuth(7, laser), turned) < 1e-9);
+            assert!((f.direction(rotation, laser) - d).norm() < 1e-12);
+        }
+    }
+
+    #[test]
     fn frame_rays_follow_the_firing() {
         let f = Firing::new(10.0);
         for frame in [0usize, 1, 7, 215, 216] {

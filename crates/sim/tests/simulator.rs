@@ -564,6 +564,12 @@ fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
     for k in 0..packets {
         let o = 24 + k * 1264;
         let p = DataPacket::decode(&bytes[o + 16 + 42..o + 1264]).unwrap();
+        // The record's capture time: the end of its packet's last firing cycle.
+        let sec = u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+        let usec = u32::from_le_bytes(bytes[o + 4..o + 8].try_into().unwrap());
+        let epoch_us = dsgrid_sim::pcap_export::EPOCH_S as u64 * 1_000_000;
+        let end = epoch_us + (((k + 1) * 24) as f64 * 55.296).round() as u64;
+        assert_eq!(u64::from(sec) * 1_000_000 + u64::from(usec), end);
         // Blocks two cycles apart: 2 × 0.199° clockwise.
         for w in p.blocks.windows(2) {
             let step = (i32::from(w[1].azimuth) - i32::from(w[0].azimuth)).rem_euclid(36_000);
