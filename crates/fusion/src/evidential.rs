@@ -237,19 +237,46 @@ impl EvidentialGrid {
 
     /// Row-major indices of all cells in allocated tiles with the current mass of each,
     /// skipping cells never written. For metrics and renderings.
-    pub fn for_each_observed(&self, mut f: impl FnMut(usize, Mass)) {
+    pub fn for_each_observed(&self, f: impl FnMut(usize, Mass)) {
+        let (w, h) = (self.geometry.width, self.geometry.height);
+        if w > 0 && h > 0 {
+            self.for_each_observed_in(0..=w - 1, 0..=h - 1, f);
+        }
+    }
+
+    /// [`EvidentialGrid::for_each_observed`] within the columns `cols` and rows `rows`:
+    /// only the allocated tiles the span overlaps are visited, so a window of a large map
+    /// costs its written cells, not its area (every other cell is unknown, never written).
+    pub fn for_each_observed_in(
+        &self,
+        cols: std::ops::RangeInclusive<usize>,
+        rows: std::ops::RangeInclusive<usize>,
+        mut f: impl FnMut(usize, Mass),
+    ) {
         let w = self.geometry.width;
-        for (t, tile) in self.tiles.iter().enumerate() {
-            let Some(tile) = tile else { continue };
-            let (tx, ty) = (t % self.tiles_x, t / self.tiles_x);
-            for c in 0..TILE_CELLS {
-                if tile.stamp[c] == NEVER {
+        let tiles_y = self.tiles.len() / self.tiles_x.max(1);
+        let (tx0, tx1) = (
+            *cols.start() / TILE,
+            (*cols.end() / TILE).min(self.tiles_x - 1),
+        );
+        let (ty0, ty1) = (
+            *rows.start() / TILE,
+            (*rows.end() / TILE).min(tiles_y.max(1) - 1),
+        );
+        for ty in ty0..=ty1 {
+            for tx in tx0..=tx1 {
+                let Some(tile) = &self.tiles[ty * self.tiles_x + tx] else {
                     continue;
+                };
+                for c in 0..TILE_CELLS {
+                    let (ix, iy) = (tx * TILE + c % TILE, ty * TILE + c / TILE);
+                    // A written cell lies inside the grid (`fuse` writes only those), so the
+                    // partial tiles' padding is never visited.
+                    if tile.stamp[c] == NEVER || !cols.contains(&ix) || !rows.contains(&iy) {
+                        continue;
+                    }
+                    f(iy * w + ix, self.read(tile, c));
                 }
-                // A written cell lies inside the grid (`fuse` writes only those), so the
-                // partial tiles' padding is never visited.
-                let (ix, iy) = (tx * TILE + c % TILE, ty * TILE + c / TILE);
-                f(iy * w + ix, self.read(tile, c));
             }
         }
     }
@@ -308,6 +335,45 @@ fn decay_factor(pow: &[f64], beta: f64, decays: u32, stamp: u32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A span's observed cells are the whole grid's that lie in it, with their masses.
+    #[test]
+    fn observed_cells_of_a_span_are_the_grids_in_it() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.1,
+            width: 150,
+            height: 130,
+        };
+        let mut grid = EvidentialGrid::new(g, 0.9);
+        let cells: Vec<CellMass> = (0..g.len() as u32)
+            .step_by(7)
+            .map(|index| CellMass {
+                index,
+                mass: Mass::occupied(0.6),
+            })
+            .collect();
+        grid.fuse(&cells);
+        grid.decay();
+        let mut all = Vec::new();
+        grid.for_each_observed(|i, m| all.push((i, m)));
+        assert_eq!(all.len(), cells.len());
+        for (cols, rows) in [(0..=149, 0..=129), (60..=130, 5..=70), (63..=64, 127..=129)] {
+            let mut got = Vec::new();
+            grid.for_each_observed_in(cols.clone(), rows.clone(), |i, m| got.push((i, m)));
+            got.sort_by_key(|p| p.0);
+            let mut want: Vec<(usize, Mass)> = all
+                .iter()
+                .copied()
+                .filter(|(i, _)| cols.contains(&(i % 150)) && rows.contains(&(i / 150)))
+                .collect();
+            want.sort_by_key(|p| p.0);
+            assert!(!want.is_empty());
+            assert_eq!(got, want, "{cols:?} × {rows:?}");
+            assert!(got.iter().all(|(i, m)| *m == grid.mass_at(*i)));
+        }
+    }
 
     /// The memory figure is the tiles' arrays and headers, the tile table and the power
     /// table, exactly.

@@ -365,7 +365,8 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
 
 /// The cells of `grid` by state — occupied, empty, unknown — in the square of half-side
 /// `reach` metres around `at`, and how many of them differ from `states` (each cell's state
-/// when last counted: 0 occupied, 1 empty, 2 unknown), which they then replace.
+/// when last counted: 0 occupied, 1 empty, 2 unknown), which they then replace. Only the
+/// written cells are visited: a cell never written is unknown and has always been.
 fn cells_near(
     grid: &EvidentialGrid,
     at: &Point3<f32>,
@@ -378,18 +379,18 @@ fn cells_near(
     let Some((cols, rows)) = g.cell_span(x - reach, y - reach, x + reach, y + reach) else {
         return (out, changed);
     };
-    for row in rows {
-        for col in cols.clone() {
-            let i = row * g.width + col;
-            let k = match grid.state_at(i) {
-                dsgrid_fusion::CellState::Occupied => 0,
-                dsgrid_fusion::CellState::Empty => 1,
-                dsgrid_fusion::CellState::Unknown => 2,
-            };
-            out[usize::from(k)] += 1;
-            changed += usize::from(states[i] != k);
-            states[i] = k;
-        }
-    }
+    let area = cols.clone().count() * rows.clone().count();
+    grid.for_each_observed_in(cols, rows, |i, m| {
+        let k = match m.state() {
+            dsgrid_fusion::CellState::Occupied => 0,
+            dsgrid_fusion::CellState::Empty => 1,
+            dsgrid_fusion::CellState::Unknown => 2,
+        };
+        out[usize::from(k)] += 1;
+        changed += usize::from(states[i] != k);
+        states[i] = k;
+    });
+    // Every cell not occupied or empty is unknown, written or not.
+    out[2] = area - out[0] - out[1];
     (out, changed)
 }
