@@ -828,15 +828,19 @@ fn the_32_laser_models_fire_their_manuals_lasers_from_their_origins() {
                 "{model} {k}"
             );
         }
-        // Consecutive lasers of a column fire at the manual's spacing.
+        // Consecutive lasers of a column fire at the manual's spacing: the HDL-32E's one
+        // after the other, the VLP-32C's in pairs.
+        let slot = |laser: usize| match model {
+            Model::Vlp32c => laser / 2,
+            _ => laser,
+        } as f64;
         let lasers_of_col0: Vec<usize> = (0..scan.len()).filter(|&i| scan.column[i] == 0).collect();
+        assert!(lasers_of_col0.len() > 10);
         for w in lasers_of_col0.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let dt = f64::from(scan.time_offset[b] - scan.time_offset[a]);
-            let expected =
-                firing.laser_s(scan.laser[b] as usize) - firing.laser_s(scan.laser[a] as usize);
-            assert!((dt - expected).abs() < 1e-9, "{model}");
-            assert!(expected >= 0.0 && expected <= 31.0 * step_us * 1e-6 + 1e-12);
+            let (a, b) = (scan.laser[w[0]] as usize, scan.laser[w[1]] as usize);
+            let dt = f64::from(scan.time_offset[w[1]] - scan.time_offset[w[0]]);
+            let expected = (slot(b) - slot(a)) * step_us * 1e-6;
+            assert!((dt - expected).abs() < 1e-9, "{model}: lasers {a}, {b}");
         }
     }
 }

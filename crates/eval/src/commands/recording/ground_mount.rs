@@ -106,7 +106,7 @@ pub fn estimate<'a>(scans: impl IntoIterator<Item = &'a [VelodynePoint]>) -> Opt
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
     /// A ring of ground returns seen by a sensor `h` above flat ground with a mount
     /// roll and pitch, plus a wall (which must not be taken for the ground).
@@ -145,7 +145,6 @@ mod tests {
             assert!((m.pitch_deg - pitch).abs() < 0.05, "{m:?}");
             assert!(m.inliers >= 2000 && m.rms < 1e-3, "{m:?}");
         }
-        let _ = Vector3::<f32>::z();
     }
 
     #[test]
