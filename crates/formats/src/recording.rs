@@ -236,8 +236,9 @@ impl std::fmt::Display for CaptureError {
 
 impl std::error::Error for CaptureError {}
 
-/// The hour of the capture time `capture_us` that is nearest the packet's own timestamp
-/// `toh_us` (µs past the hour): the packet's time in µs after the Unix epoch.
+/// The hour of the time `capture_us` that is nearest the packet's own timestamp `toh_us`
+/// (µs past the hour): the packet's time in µs after the Unix epoch. Placed near the packet
+/// before's time, it unwraps the sensor's clock across its hour.
 fn packet_time_us(capture_us: u64, toh_us: u32) -> u64 {
     let hour = 3_600_000_000u64;
     let toh = u64::from(toh_us);
@@ -434,7 +435,7 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
     let mut scan: Vec<Return> = Vec::new();
     let mut previous: Option<f32> = None;
     let mut last_time: Option<u64> = None;
-    let mut clock: Option<(u32, u64)> = None;
+    let mut clock: Option<u64> = None;
     out.clock_shift_us = evidence
         .clock_offset_us
         .filter(|o| o.abs() > CLOCK_SYNC_US)
@@ -496,21 +497,10 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
                 continue;
             }
         };
-        // The sensor's clock, unwrapped across the hour from packet to packet, then shifted.
+        // The sensor's clock, unwrapped across the hour from packet to packet (its time past
+        // the hour placed nearest the packet before's), then shifted.
         let toh = packet.timestamp_us;
-        let device = match clock {
-            None => packet_time_us(d.time_us, toh),
-            Some((t0, d0)) => {
-                let hour = 3_600_000_000i64;
-                let mut delta = i64::from(toh) - i64::from(t0);
-                if delta > hour / 2 {
-                    delta -= hour;
-                } else if delta < -hour / 2 {
-                    delta += hour;
-                }
-                d0.saturating_add_signed(delta)
-            }
-        };
+        let device = packet_time_us(clock.unwrap_or(d.time_us), toh);
         let time = device.saturating_add_signed(out.clock_shift_us);
         if let Some(t0) = last_time {
             if time < t0 {
@@ -542,7 +532,7 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
             }
         }
         last_time = Some(time);
-        clock = Some((toh, device));
+        clock = Some(device);
         out.packets += 1;
         let base = time - u64::from(packet.timestamp_us);
         // Decoded straight into the scan; the cutter moves what follows a wrap on.
