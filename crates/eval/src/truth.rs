@@ -72,12 +72,14 @@ pub fn analytic(
     states
 }
 
-/// The scenario as a noise-free sensor sees it: no range noise, no dropout, exact pose.
+/// The scenario as a noise-free sensor sees it: no range noise, no dropout, no error model
+/// (every ray that hits returns), exact pose.
 pub fn noise_free(scenario: &Scenario) -> Scenario {
     let mut s = scenario.clone();
     for l in &mut s.sensors {
         l.range_noise_std = 0.0;
         l.dropout = 0.0;
+        l.errors = None;
     }
     s.ego.pose_error = dsgrid_sim::scenario::PoseError::None;
     s.ego.planar_estimate = false;

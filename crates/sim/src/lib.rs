@@ -17,8 +17,15 @@
 //! rapier3d is deliberately not used: a plain parry BVH measured several times faster for
 //! the ray casts, and movers follow prescribed trajectories, so no dynamics are needed.
 //!
-//! **Limits.** Surfaces are ideal diffuse reflectors (every ray that hits returns, unless a
-//! dropout is configured); the sensor's own vehicle is not in the scene. With rotation skew on,
+//! **Errors.** A sensor's errors have a real unit's structure ([`sensor_errors`], fitted to
+//! real VLP-16 captures): fixed per-laser range biases and intensity gains, a range error
+//! along the azimuth that repeats every revolution, white noise growing with range and
+//! incidence, an encoder error and jitter in the reported azimuth, weak echoes (dark, far,
+//! grazing) lost, and at depth edges the beam's footprint split over two surfaces — mixed
+//! points and lost returns. `errors: None` gives an ideal sensor with white noise only.
+//!
+//! **Limits.** Surfaces are diffuse reflectors (or retroreflectors); the sensor's own vehicle
+//! is in the scene only as its `body`; the mount under the sensor is not. With rotation skew on,
 //! the rays of one firing cycle share the pose of its first laser (VLP-16: 35 µs apart,
 //! 0.4 mm at 10 m/s).
 //!
@@ -27,7 +34,7 @@
 //! let text = r#"Scenario(
 //!     name: "demo", duration: 0.1,
 //!     ego: (trajectory: Stationary((x: 0, y: 0))),
-//!     sensors: [(name: "top", position: (0, 0, 1.9), range_noise_std: 0)],
+//!     sensors: [(name: "top", position: (0, 0, 1.9), range_noise_std: 0, errors: None)],
 //! )"#;
 //! let scenario = Scenario::from_bytes(text.as_bytes(), "demo.ron").unwrap();
 //! let frame = Simulator::new(&scenario).frame(0);
@@ -50,6 +57,7 @@ pub mod motion;
 pub mod pcap_export;
 pub mod pcd;
 pub mod scenario;
+pub mod sensor_errors;
 pub mod simulator;
 pub mod validate;
 pub mod world;

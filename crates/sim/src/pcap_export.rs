@@ -6,7 +6,8 @@
 //! cycle by cycle across frame boundaries: a VLP-16's packet p holds global cycles
 //! 24p … 24p + 23, two per block; an HDL-32E's or VLP-32C's 12p … 12p + 11, one per block;
 //! strongest return, the model's product id and distance unit. A block's azimuth is the
-//! rotation's at its first cycle, clockwise from the front
+//! rotation's at its first cycle (plus the encoder's error the scan reports), clockwise from
+//! the front
 //! in 0.01° (dsgrid's azimuth is counter-clockwise: velodyne = 360° − dsgrid); a ray without
 //! return has distance 0. The packet's timestamp is its first firing in µs past the hour,
 //! counted from the scenario's time 0 at [`EPOCH_S`]; the record's capture time is the end of
@@ -127,6 +128,11 @@ impl<W: Write> PcapStream<W> {
             }
             let q = (c % self.per_packet) as usize;
             let block = &mut self.packet.blocks[q / sequences];
+            if let (0, Some(turn)) = (q % sequences, scan.azimuth_error.get(col as usize)) {
+                // The reported azimuth: velodyne's is clockwise.
+                let deg = f64::from(block.azimuth) / 100.0 - f64::from(*turn).to_degrees();
+                block.azimuth = ((deg.rem_euclid(360.0) * 100.0).round() as u32 % 36_000) as u16;
+            }
             while i < scan.len() && u64::from(scan.column[i]) == col {
                 let ch = (q % sequences) * lasers + scan.laser[i] as usize;
                 let d = (f64::from(scan.range[i]) / unit).round();

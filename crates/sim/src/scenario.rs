@@ -11,6 +11,8 @@
 use dsgrid_formats::velodyne::Model;
 use serde::{Deserialize, Serialize};
 
+pub use crate::sensor_errors::SensorErrors;
+
 /// A complete scenario: what `dsgrid check` validates and `dsgrid simulate` runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -555,10 +557,12 @@ pub struct Vlp16 {
     /// Rotation rate in Hz, 5–20 (default 10). All sensors of a scenario share it.
     #[serde(default = "default_rotation_hz")]
     pub rotation_hz: f32,
-    /// Standard deviation of the Gaussian range noise in metres (default 0.015).
+    /// Standard deviation of the white Gaussian range noise in metres (default 0.006): at
+    /// 0 m and head-on where `errors` is on (it grows with range and incidence there), at
+    /// every range where it is off.
     #[serde(default = "default_range_noise")]
     pub range_noise_std: f32,
-    /// Shortest range reported in metres (default 0.4).
+    /// Shortest range reported in metres (default 0.5, the VLP-16's hard cut).
     #[serde(default = "default_min_range")]
     pub min_range: f32,
     /// Longest range reported in metres, ≤ 100 (default 100).
@@ -572,9 +576,13 @@ pub struct Vlp16 {
     /// frozen at the frame time, as in the thesis — and every point's `time` is then 0.
     #[serde(default = "default_skew")]
     pub skew: bool,
-    /// Intensity model (default `Constant(100)`).
+    /// Intensity model (default `Reflectivity`).
     #[serde(default)]
     pub intensity: Intensity,
+    /// The unit's structured errors (default: fitted to real VLP-16 captures, see
+    /// [`SensorErrors`]); `None` for an ideal sensor with white noise only.
+    #[serde(default = "SensorErrors::fitted")]
+    pub errors: Option<SensorErrors>,
 }
 
 /// A [`Model`] in a scenario file by its name (`"HDL-32E"`).
@@ -609,10 +617,10 @@ fn default_rotation_hz() -> f32 {
     10.0
 }
 fn default_range_noise() -> f32 {
-    0.015
+    0.006
 }
 fn default_min_range() -> f32 {
-    0.4
+    0.5
 }
 fn default_max_range() -> f32 {
     100.0

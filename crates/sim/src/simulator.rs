@@ -16,7 +16,8 @@ use crate::body::BodyMotion;
 use crate::lidar::{Firing, FrameRays, Model, MAX_LASERS};
 use crate::motion::{attitude, ground_pose, Motion};
 use crate::scenario::{Attitude, Intensity, PoseError, Scenario, Vlp16};
-use crate::world::{footprint, Placed, Scene};
+use crate::sensor_errors::{echo_power, merge, Echo, Part, SensorErrors, Unit};
+use crate::world::{footprint, Hit, Placed, Scene};
 
 /// The returns of one sensor in one frame, struct-of-arrays: index `i` of every vector
 /// describes the same point. Points without a return (miss, dropout, out of range) are
@@ -53,6 +54,10 @@ pub struct Scan {
     pub column: Vec<u16>,
     /// Global index of the frame's first firing cycle ([`crate::lidar::Firing::frame_cycles`]).
     pub first_cycle: u64,
+    /// Per column, the azimuth the sensor reports less the rotation's, radians (counter-
+    /// clockwise): the encoder's error and jitter ([`crate::sensor_errors`]); empty where the
+    /// error model is off. A pcap export writes the reported azimuths.
+    pub azimuth_error: Vec<f32>,
 }
 
 impl Scan {
@@ -112,6 +117,8 @@ struct SensorRig {
     params: Vlp16,
     mount: Isometry3<f64>,
     firing: Firing,
+    /// The unit's fixed errors, where its error model is on.
+    unit: Option<Unit>,
 }
 
 /// Pose-estimate error of one frame.
@@ -143,6 +150,53 @@ const CHUNK_COLUMNS: usize = 60;
 /// Random stream tags, so that different uses of the seed never share draws.
 const STREAM_RAYS: u64 = 1;
 const STREAM_POSE: u64 = 2;
+const STREAM_JITTER: u64 = 3;
+
+/// Neighbouring returns of a ring further apart in range than this, metres, are a depth
+/// edge whose beams' footprints are probed (or one returns and the other not).
+pub const EDGE_M: f32 = 0.1;
+
+/// One ray of a column: where it goes, what it hit, its random draws.
+#[derive(Debug, Clone, Copy, Default)]
+struct Shot {
+    dir: Vector3<f32>,
+    origin: Point3<f32>,
+    hit: Option<Hit>,
+    /// Lost by `dropout` (not cast).
+    lost: bool,
+    /// With the error model: a standard normal draw for the range noise; without it, the
+    /// noise in metres.
+    noise: f32,
+    /// Standard normal draws of the detection threshold and the intensity noise.
+    detect: f32,
+    glow: f32,
+}
+
+/// No share of a footprint beyond an edge.
+const NO_PART: Part = Part {
+    fraction: 0.0,
+    echo: None,
+};
+
+/// Whether neighbouring shots `a` and `b` of one laser straddle a depth edge: both hit, more
+/// than [`EDGE_M`] apart, or only one hit (a lost shot is no evidence either way).
+fn is_edge(a: &Shot, b: &Shot) -> bool {
+    if a.lost || b.lost {
+        return false;
+    }
+    match (&a.hit, &b.hit) {
+        (Some(x), Some(y)) => (x.range - y.range).abs() > EDGE_M,
+        (None, None) => false,
+        _ => true,
+    }
+}
+
+/// A standard normal value from a 64-bit hash (Box–Muller on its two 32-bit halves).
+fn standard_normal(h: u64) -> f32 {
+    let u1 = ((h >> 32) as f64 + 0.5) / 4_294_967_296.0;
+    let u2 = ((h & 0xFFFF_FFFF) as f64 + 0.5) / 4_294_967_296.0;
+    ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32
+}
 
 /// Reflectivity of the ego vehicle's body (car paint).
 pub const EGO_REFLECTIVITY: f32 = 0.3;
@@ -198,10 +252,15 @@ impl Simulator {
         let sensors = scenario
             .sensors
             .iter()
-            .map(|s| SensorRig {
+            .enumerate()
+            .map(|(k, s)| SensorRig {
                 params: s.clone(),
                 mount: mount_pose(s),
                 firing: Firing::of(s.model, s.rotation_hz),
+                unit: s
+                    .errors
+                    .as_ref()
+                    .map(|e| Unit::draw(e, k, s.model.lasers().len())),
             })
             .collect();
         let movers = scenario
@@ -549,8 +608,222 @@ impl Simulator {
             self.place_movers(time, &mut frozen_movers);
             frozen_movers.extend(self.ego_body.iter().map(|b| b.moved(&to_f32(ego))));
         }
-        let want_normal = matches!(p.intensity, Intensity::Incidence | Intensity::Reflectivity);
+        let errors = p.errors.as_ref();
+        let unit = sensor.unit.as_ref();
+        let want_normal = errors.is_some()
+            || matches!(p.intensity, Intensity::Incidence | Intensity::Reflectivity);
         let seed = self.scenario.seed;
+        // The azimuth each column reports, less the rotation's: the encoder's repeating error
+        // and its block's jitter. The rays go where the sensor points; the points are placed
+        // at the reported azimuth, as a decoder places them.
+        let sequences = firing.model.sequences_per_block() as u64;
+        let turned: Vec<f32> = match (errors, unit) {
+            (Some(e), Some(u)) => {
+                let jitter = e.azimuth_jitter_deg.to_radians();
+                // A block's reported azimuth is its first cycle's; a decoder interpolates the
+                // block's other sequences between it and the next block's.
+                let block_turn = |b: u64| {
+                    let t = firing.time_offset(frame, b * sequences, 0);
+                    let tag = [STREAM_JITTER, sensor_index as u64, b];
+                    let z = standard_normal(dsgrid_io::seed::stream(seed, &tag));
+                    u.encoder_error(firing.azimuth_at(t) as f32) + jitter * z
+                };
+                (0..steps)
+                    .map(|c| {
+                        let cycle = rays.cycles.start + c as u64;
+                        let (b, k) = (cycle / sequences, cycle % sequences);
+                        let here = block_turn(b);
+                        if k == 0 {
+                            here
+                        } else {
+                            let w = k as f32 / sequences as f32;
+                            here + w * (block_turn(b + 1) - here)
+                        }
+                    })
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
+        let turn_of = |c: usize| turned.get(c).copied().unwrap_or(0.0);
+        let footprint = errors.filter(|e| e.has_footprint());
+        let reading_at = |hit: &Hit, range: f32| match p.intensity {
+            Intensity::Reflectivity => reflectivity_reading(hit, range),
+            Intensity::Constant(v) => v,
+            Intensity::Incidence => 255.0 * hit.cos_incidence,
+        };
+        let echo_of = |hit: &Hit| Echo {
+            range: hit.range,
+            power: echo_power(hit.reflectivity, hit.cos_incidence, hit.range),
+            reading: reading_at(hit, hit.range),
+        };
+
+        // One column's shots: its rays cast and their draws made; the pose it fired from.
+        let column = |step: usize,
+                      movers_now: &mut Vec<Placed>,
+                      candidates: &mut Vec<u32>|
+         -> ([Shot; MAX_LASERS], Isometry3<f32>) {
+            let tag = [STREAM_RAYS, frame as u64, sensor_index as u64, step as u64];
+            let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &tag));
+            let pose = if p.skew {
+                let t = time + rays.time_offset(step, 0);
+                let ego_t = column_ego[step];
+                self.place_movers(t, movers_now);
+                let ego_t32 = to_f32(&ego_t);
+                movers_now.extend(self.ego_body.iter().map(|b| b.moved(&ego_t32)));
+                to_f32(&(ego_t * sensor.mount))
+            } else {
+                world_from_sensor
+            };
+            let movers = if p.skew {
+                movers_now.as_slice()
+            } else {
+                frozen_movers.as_slice()
+            };
+            let origin: Point3<f32> = pose.translation.vector.into();
+            let mut shots = [Shot::default(); MAX_LASERS];
+            // The draws in laser order, whatever the fans.
+            for (laser, shot) in shots[..lasers].iter_mut().enumerate() {
+                shot.dir = pose.rotation * direction(step * lasers + laser);
+                shot.origin = origin + pose.rotation * lift[laser];
+                shot.lost = p.dropout > 0.0 && rng.random::<f32>() < p.dropout;
+                if errors.is_some() {
+                    shot.noise = rng.sample(StandardNormal);
+                    shot.detect = rng.sample(StandardNormal);
+                    shot.glow = rng.sample(StandardNormal);
+                } else if p.range_noise_std > 0.0 {
+                    shot.noise = p.range_noise_std * rng.sample::<f32, _>(StandardNormal);
+                }
+            }
+            let mut fan_dirs = [Vector3::zeros(); MAX_LASERS];
+            for (_, members) in &fans {
+                for (d, &l) in fan_dirs.iter_mut().zip(members) {
+                    *d = shots[l].dir;
+                }
+                self.scene.fan_candidates(
+                    &origin,
+                    &fan_dirs[..members.len()],
+                    p.max_range,
+                    spread,
+                    candidates,
+                );
+                for &laser in members {
+                    let shot = &mut shots[laser];
+                    if shot.lost {
+                        continue;
+                    }
+                    let ray = Ray::new(shot.origin, shot.dir);
+                    shot.hit =
+                        self.scene
+                            .cast_among(&ray, p.max_range, candidates, movers, want_normal);
+                }
+            }
+            (shots, pose)
+        };
+
+        // Beam `a`'s footprint toward its neighbour `b` across a depth edge: two probes at
+        // half and a quarter of the footprint's width find which share lies beyond.
+        let probe = |e: &SensorErrors,
+                     a: &Shot,
+                     b: &Shot,
+                     axis: &nalgebra::Unit<Vector3<f32>>,
+                     movers: &[Placed],
+                     candidates: &mut Vec<u32>|
+         -> Part {
+            let near = a.hit.or(b.hit).map_or(p.max_range, |h| h.range);
+            let width = e.footprint_rad(near);
+            let sign = if axis.dot(&a.dir.cross(&b.dir)) >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            let mut at = |angle: f32| -> Option<Hit> {
+                let d = UnitQuaternion::from_axis_angle(axis, sign * angle) * a.dir;
+                self.scene
+                    .fan_candidates(&a.origin, &[a.dir, d], p.max_range, spread, candidates);
+                self.scene.cast_among(
+                    &Ray::new(a.origin, d),
+                    p.max_range,
+                    candidates,
+                    movers,
+                    true,
+                )
+            };
+            // Whether a probe's hit lies on b's side of the edge: nearer b's range than a's
+            // (no hit counting as infinitely far).
+            let beyond = |h: &Option<Hit>| match (h, &a.hit, &b.hit) {
+                (None, _, other) => other.is_none(),
+                (Some(_), None, _) => false,
+                (Some(_), Some(_), None) => false,
+                (Some(h), Some(ha), Some(hb)) => {
+                    (h.range - ha.range).abs() > (h.range - hb.range).abs()
+                }
+            };
+            let echo = |h: Option<Hit>| h.map(|h| echo_of(&h));
+            let outer = at(0.5 * width);
+            if !beyond(&outer) {
+                return Part {
+                    fraction: 0.0,
+                    echo: None,
+                };
+            }
+            let inner = at(0.25 * width);
+            if beyond(&inner) {
+                Part {
+                    fraction: 0.375,
+                    echo: echo(inner),
+                }
+            } else {
+                Part {
+                    fraction: 0.125,
+                    echo: echo(outer),
+                }
+            }
+        };
+
+        // The returns of column `c` (within the chunk's buffers) from its shots and the
+        // footprint shares beyond its edges.
+        let resolve = |c: usize,
+                       step: usize,
+                       shots: &[Shot; MAX_LASERS],
+                       parts: &[[Part; 2]; MAX_LASERS],
+                       ranges: &mut [f32],
+                       intensity: &mut [f32]| {
+            for laser in 0..lasers {
+                let shot = &shots[laser];
+                if shot.lost {
+                    continue;
+                }
+                let out = match (errors, unit) {
+                    (Some(e), Some(u)) => {
+                        let own = shot.hit.map(|h| echo_of(&h));
+                        let Some((r, power, reading)) =
+                            merge(own, &parts[laser], e.mixing_length_m)
+                        else {
+                            continue;
+                        };
+                        if !e.detected(power, shot.detect) {
+                            continue;
+                        }
+                        let cos = shot.hit.map_or(1.0, |h| h.cos_incidence);
+                        let az = rays.azimuth(step, laser) as f32;
+                        let measured = r
+                            + u.range_offset(laser, az)
+                            + e.noise_std(p.range_noise_std, r, cos) * shot.noise;
+                        let reading = reading * u.gain(laser) + e.intensity_noise * shot.glow;
+                        (measured, reading.round().clamp(0.0, 255.0))
+                    }
+                    _ => {
+                        let Some(hit) = shot.hit else { continue };
+                        let measured = hit.range + shot.noise;
+                        (measured, reading_at(&hit, measured))
+                    }
+                };
+                if out.0 >= p.min_range && out.0 <= p.max_range {
+                    ranges[c * lasers + laser] = out.0;
+                    intensity[c * lasers + laser] = out.1;
+                }
+            }
+        };
 
         let cast_chunk = |chunk: usize,
                           ranges: &mut [f32],
@@ -558,75 +831,47 @@ impl Simulator {
                           poses: &mut [Isometry3<f32>]| {
             let mut movers_now = Vec::new();
             let mut candidates = Vec::new();
-            for c in 0..ranges.len() / lasers {
-                let step = chunk * CHUNK_COLUMNS + c;
-                let tag = [STREAM_RAYS, frame as u64, sensor_index as u64, step as u64];
-                let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(seed, &tag));
-                let (pose, movers) = if p.skew {
-                    let t = time + rays.time_offset(step, 0);
-                    let ego_t = column_ego[step];
-                    poses[c] = to_f32(&(ego_t * sensor.mount));
-                    self.place_movers(t, &mut movers_now);
-                    let ego_t = to_f32(&ego_t);
-                    movers_now.extend(self.ego_body.iter().map(|b| b.moved(&ego_t)));
-                    (poses[c], movers_now.as_slice())
-                } else {
-                    (world_from_sensor, frozen_movers.as_slice())
-                };
-                let origin: Point3<f32> = pose.translation.vector.into();
-                let mut dirs = [Vector3::zeros(); MAX_LASERS];
-                let dirs = &mut dirs[..lasers];
-                for (laser, d) in dirs.iter_mut().enumerate() {
-                    *d = pose.rotation * direction(step * lasers + laser);
+            let first = chunk * CHUNK_COLUMNS;
+            let inner = first..first + ranges.len() / lasers;
+            // With a footprint, the columns either side of the chunk are cast too: their
+            // edges with the chunk's first and last columns.
+            let cast = if footprint.is_some() {
+                inner.start.saturating_sub(1)..(inner.end + 1).min(steps)
+            } else {
+                inner.clone()
+            };
+            let mut prev: Option<(usize, [Shot; MAX_LASERS], [[Part; 2]; MAX_LASERS])> = None;
+            for step in cast {
+                let (shots, pose) = column(step, &mut movers_now, &mut candidates);
+                if p.skew && inner.contains(&step) {
+                    poses[step - first] = pose;
                 }
-                // The draws in laser order, whatever the fans.
-                let mut draws = [(false, 0.0f32); MAX_LASERS];
-                for d in &mut draws[..lasers] {
-                    let lost = p.dropout > 0.0 && rng.random::<f32>() < p.dropout;
-                    let noise: f32 = if p.range_noise_std > 0.0 {
-                        p.range_noise_std * rng.sample::<f32, _>(StandardNormal)
+                let mut parts = [[NO_PART; 2]; MAX_LASERS];
+                if let (Some(e), Some((_, before, before_parts))) = (footprint, prev.as_mut()) {
+                    let movers = if p.skew {
+                        movers_now.as_slice()
                     } else {
-                        0.0
+                        frozen_movers.as_slice()
                     };
-                    *d = (lost, noise);
+                    let axis = nalgebra::Unit::new_normalize(pose.rotation * Vector3::z());
+                    for l in 0..lasers {
+                        let (a, b) = (&before[l], &shots[l]);
+                        if is_edge(a, b) {
+                            before_parts[l][1] = probe(e, a, b, &axis, movers, &mut candidates);
+                            parts[l][0] = probe(e, b, a, &axis, movers, &mut candidates);
+                        }
+                    }
                 }
-                let mut fan_dirs = [Vector3::zeros(); MAX_LASERS];
-                for (_, members) in &fans {
-                    for (d, &l) in fan_dirs.iter_mut().zip(members) {
-                        *d = dirs[l];
+                if let Some((s, before, before_parts)) = prev.take() {
+                    if inner.contains(&s) {
+                        resolve(s - first, s, &before, &before_parts, ranges, intensity);
                     }
-                    self.scene.fan_candidates(
-                        &origin,
-                        &fan_dirs[..members.len()],
-                        p.max_range,
-                        spread,
-                        &mut candidates,
-                    );
-                    for &laser in members {
-                        let dir = &dirs[laser];
-                        let (lost, noise) = draws[laser];
-                        let ray = Ray::new(origin + pose.rotation * lift[laser], *dir);
-                        if lost {
-                            continue;
-                        }
-                        if let Some(hit) = self.scene.cast_among(
-                            &ray,
-                            p.max_range,
-                            &candidates,
-                            movers,
-                            want_normal,
-                        ) {
-                            let measured = hit.range + noise;
-                            if measured >= p.min_range && measured <= p.max_range {
-                                ranges[c * lasers + laser] = measured;
-                                intensity[c * lasers + laser] = match p.intensity {
-                                    Intensity::Reflectivity => reflectivity_reading(&hit, measured),
-                                    Intensity::Constant(v) => v,
-                                    Intensity::Incidence => 255.0 * hit.cos_incidence,
-                                };
-                            }
-                        }
-                    }
+                }
+                prev = Some((step, shots, parts));
+            }
+            if let Some((s, last, last_parts)) = prev {
+                if inner.contains(&s) {
+                    resolve(s - first, s, &last, &last_parts, ranges, intensity);
                 }
             }
         };
@@ -658,7 +903,13 @@ impl Simulator {
                 &world_from_sensor
             }
         };
-        let in_sensor = |i: usize| Point3::from(direction(i) * ranges[i] + lift[i % lasers]);
+        // Placed at the reported azimuth: the ray's direction turned about the axis.
+        let in_sensor = |i: usize| {
+            let d = direction(i);
+            let (s, c) = turn_of(i / lasers).sin_cos();
+            let d = Vector3::new(c * d.x - s * d.y, s * d.x + c * d.y, d.z);
+            Point3::from(d * ranges[i] + lift[i % lasers])
+        };
         let field = |f: &(dyn Fn(usize) -> f32 + Sync)| -> Vec<f32> {
             hits.par_iter().map(|&i| f(i as usize)).collect()
         };
@@ -681,7 +932,10 @@ impl Simulator {
                 .collect(),
             ring: hits.iter().map(|&i| rings[i as usize % lasers]).collect(),
             laser: hits.iter().map(|&i| (i as usize % lasers) as u8).collect(),
-            azimuth: field(&|i| rays.azimuth(i / lasers, i % lasers) as f32),
+            azimuth: field(&|i| {
+                (rays.azimuth(i / lasers, i % lasers) as f32 + turn_of(i / lasers))
+                    .rem_euclid(std::f32::consts::TAU)
+            }),
             // Without skew every ray is cast at the frame time, and its time says so.
             time_offset: if p.skew {
                 field(&|i| rays.time_offset(i / lasers, i % lasers) as f32)
@@ -692,6 +946,7 @@ impl Simulator {
             intensity: field(&|i| intensity[i]),
             column: hits.iter().map(|&i| (i as usize / lasers) as u16).collect(),
             first_cycle: rays.cycles.start,
+            azimuth_error: turned,
         }
     }
 }

@@ -647,6 +647,9 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
                 "an intensity in [0, 255]",
             );
         }
+        if let Some(e) = &l.errors {
+            ok &= sensor_errors(&mut c, &format!("{p}.errors"), e);
+        }
         sensors_ok &= ok;
     }
     c.names(
@@ -807,4 +810,121 @@ fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
             }
         }
     }
+}
+
+/// The fields of a sensor's error model: each finite and within the bounds that keep a
+/// simulated unit a plausible sensor.
+fn sensor_errors(c: &mut Checker, p: &str, e: &crate::sensor_errors::SensorErrors) -> bool {
+    let fields: [(&str, f32, f32, f32, &str); 15] = [
+        (
+            "laser_bias_m",
+            e.laser_bias_m,
+            0.0,
+            1.0,
+            "a bias spread in [0, 1] m",
+        ),
+        (
+            "laser_gain",
+            e.laser_gain,
+            0.0,
+            2.0,
+            "a log-gain spread in [0, 2]",
+        ),
+        (
+            "noise_per_m",
+            e.noise_per_m,
+            0.0,
+            0.1,
+            "a noise growth in [0, 0.1] m per m",
+        ),
+        (
+            "incidence_noise",
+            e.incidence_noise,
+            0.0,
+            10.0,
+            "a factor in [0, 10]",
+        ),
+        (
+            "pattern_m",
+            e.pattern_m,
+            0.0,
+            1.0,
+            "a pattern spread in [0, 1] m",
+        ),
+        (
+            "pattern_scale_deg",
+            e.pattern_scale_deg,
+            0.01,
+            90.0,
+            "a correlation length in [0.01, 90]°",
+        ),
+        (
+            "azimuth_error_deg",
+            e.azimuth_error_deg,
+            0.0,
+            5.0,
+            "an azimuth error in [0, 5]°",
+        ),
+        (
+            "azimuth_error_scale_deg",
+            e.azimuth_error_scale_deg,
+            0.01,
+            90.0,
+            "a correlation length in [0.01, 90]°",
+        ),
+        (
+            "azimuth_jitter_deg",
+            e.azimuth_jitter_deg,
+            0.0,
+            1.0,
+            "a jitter in [0, 1]°",
+        ),
+        (
+            "detection_power",
+            e.detection_power,
+            0.0,
+            1.0,
+            "an echo power in [0, 1]",
+        ),
+        (
+            "detection_spread",
+            e.detection_spread,
+            0.0,
+            5.0,
+            "a log-spread in [0, 5]",
+        ),
+        (
+            "beam_divergence_mrad",
+            e.beam_divergence_mrad,
+            0.0,
+            50.0,
+            "a divergence in [0, 50] mrad",
+        ),
+        (
+            "beam_aperture_m",
+            e.beam_aperture_m,
+            0.0,
+            0.2,
+            "an aperture in [0, 0.2] m",
+        ),
+        (
+            "mixing_length_m",
+            e.mixing_length_m,
+            0.0,
+            20.0,
+            "a length in [0, 20] m",
+        ),
+        (
+            "intensity_noise",
+            e.intensity_noise,
+            0.0,
+            100.0,
+            "a noise in [0, 100] reading units",
+        ),
+    ];
+    let mut ok = true;
+    for (name, v, lo, hi, what) in fields {
+        ok &= c.range(&format!("{p}.{name}"), v, lo, hi, what);
+    }
+    ok
 }

@@ -35,7 +35,12 @@ fn with(from: &str, to: &str) -> String {
 fn the_reference_scenario_is_valid() {
     let s = load(VALID).unwrap();
     assert_eq!(s.sensors[0].rotation_hz, 10.0);
-    assert_eq!(s.sensors[0].range_noise_std, 0.015);
+    assert_eq!(s.sensors[0].range_noise_std, 0.006);
+    assert_eq!(s.sensors[0].min_range, 0.5);
+    assert_eq!(
+        s.sensors[0].errors,
+        Some(dsgrid_sim::scenario::SensorErrors::default())
+    );
     assert_eq!(s.frame_count(), 10);
 }
 
@@ -385,4 +390,38 @@ fn the_readme_example_loads_and_optionals_need_no_some() {
         let again = Scenario::from_bytes(s.to_ron().as_bytes(), "again.ron").unwrap();
         assert_eq!(again, s);
     }
+}
+
+#[test]
+fn an_error_models_field_out_of_bounds_is_named_and_the_rest_keep_their_defaults() {
+    let e = error(&with(
+        r#"position: (0, 0, 1.9))"#,
+        r#"position: (0, 0, 1.9), errors: Some((pattern_m: -0.01)))"#,
+    ));
+    assert!(
+        e.contains("sensors[0].errors.pattern_m") && e.contains("expected a pattern spread"),
+        "{e}"
+    );
+    let e = error(&with(
+        r#"position: (0, 0, 1.9))"#,
+        r#"position: (0, 0, 1.9), errors: Some((detection_power: inf)))"#,
+    ));
+    assert!(e.contains("sensors[0].errors.detection_power"), "{e}");
+    let s = load(&with(
+        r#"position: (0, 0, 1.9))"#,
+        r#"position: (0, 0, 1.9), errors: Some((unit_seed: 7, mixing_length_m: 0.5)))"#,
+    ))
+    .unwrap();
+    let e = s.sensors[0].errors.as_ref().unwrap();
+    assert_eq!((e.unit_seed, e.mixing_length_m), (7, 0.5));
+    assert_eq!(
+        e.pattern_m,
+        dsgrid_sim::scenario::SensorErrors::default().pattern_m
+    );
+    let s = load(&with(
+        r#"position: (0, 0, 1.9))"#,
+        r#"position: (0, 0, 1.9), errors: None)"#,
+    ))
+    .unwrap();
+    assert_eq!(s.sensors[0].errors, None);
 }

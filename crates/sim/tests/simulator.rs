@@ -20,7 +20,7 @@ fn flat(h: f32, sensor_extra: &str, objects: &str) -> Scenario {
     scenario(&format!(
         r#"name: "t", duration: 0.1, world: (objects: [{objects}]),
         ego: (trajectory: Stationary((x: 0, y: 0))),
-        sensors: [(name: "s", position: (0, 0, {h}), range_noise_std: 0{sensor_extra})]"#
+        sensors: [(name: "s", position: (0, 0, {h}), range_noise_std: 0, errors: None{sensor_extra})]"#
     ))
 }
 
@@ -173,7 +173,7 @@ fn range_noise_has_the_configured_spread() {
     let sigma = 0.05f32;
     let s = scenario(&format!(
         r#"name: "t", duration: 0.5, ego: (trajectory: Stationary((x: 0, y: 0))),
-        sensors: [(name: "s", position: (0, 0, 2.0), range_noise_std: {sigma})]"#
+        sensors: [(name: "s", position: (0, 0, 2.0), range_noise_std: {sigma}, errors: None)]"#
     ));
     let sim = Simulator::new(&s);
     let mut residuals = Vec::new();
@@ -267,7 +267,7 @@ fn a_mover_occludes_and_is_seen_where_it_is() {
         movers: [(name: "ped", shape: Cylinder(base: (0, 0, 0), radius: 0.3, height: 1.8),
             trajectory: Waypoints(points: [(x: 5, y: -2), (x: 5, y: 2)], speed: 1.0))],
         ego: (trajectory: Stationary((x: 0, y: 0))),
-        sensors: [(name: "s", position: (0, 0, 1.0), range_noise_std: 0)]"#,
+        sensors: [(name: "s", position: (0, 0, 1.0), range_noise_std: 0, errors: None)]"#,
     );
     let sim = Simulator::new(&s);
     for k in [0usize, 5, 9] {
@@ -329,7 +329,7 @@ fn skew_casts_each_firing_where_the_vehicle_is_then() {
             r#"name: "t", duration: 0.1,
             world: (objects: [(name: "wall", shape: Box(center: (20.1, 0, 10), half_extents: (0.1, 50, 10)))]),
             ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 15, y: 0)], speed: 10.0)),
-            sensors: [(name: "s", position: (0, 0, 1.0), range_noise_std: 0, skew: {skew})]"#
+            sensors: [(name: "s", position: (0, 0, 1.0), range_noise_std: 0, errors: None, skew: {skew})]"#
         )
     };
     for skew in [false, true] {
@@ -444,7 +444,7 @@ fn returns_lie_on_a_rough_sloped_cambered_ground_and_the_car_rides_it() {
                 objects: [(name: "wall", shape: Box(center: (0, 12, 1.5), half_extents: (30, 0.1, 1.5)),
                            reflectivity: 0.8)]),
         ego: (trajectory: Waypoints(points: [(x: 0, y: 1), (x: 50, y: 1)], speed: 5)),
-        sensors: [(name: "s", position: (0, 0, 1.9), range_noise_std: 0)]"#,
+        sensors: [(name: "s", position: (0, 0, 1.9), range_noise_std: 0, errors: None)]"#,
     );
     let sim = Simulator::new(&s);
     let ground = sim.scene().ground();
@@ -511,7 +511,7 @@ fn the_sensors_see_their_own_vehicle_body() {
     let s = scenario(&format!(
         r#"name: "t", duration: 0.2,
         ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 20, y: 0)], speed: 3), {body}),
-        sensors: [(name: "s", position: (1.2, 0.7, 1.9), pitch: 4, range_noise_std: 0)]"#
+        sensors: [(name: "s", position: (1.2, 0.7, 1.9), pitch: 4, range_noise_std: 0, errors: None)]"#
     ));
     let sim = Simulator::new(&s);
     for k in 0..sim.frame_count() {
@@ -600,13 +600,17 @@ fn pcap_packets_carry_the_firing_cycles_as_a_vlp16_sends_them() {
 #[test]
 fn simulate_pcap_read_back_gives_the_returns_within_the_formats_resolution() {
     for model in Model::ALL {
-        pcap_read_back(model);
+        pcap_read_back(model, ", errors: None", 0.0);
     }
+    // With the error model the blocks carry the jittered, encoder-biased azimuths; the
+    // decoder interpolates a block's second sequence between two blocks' jitters, and
+    // extrapolates the last block's (up to 4 σ · √1.5 of the 0.004° jitter more).
+    pcap_read_back(Model::Vlp16, "", 4.0 * 0.004 * 1.5f32.sqrt());
 }
 
 /// A drive of a simulated `model` written as pcap and decoded gives every return back: its
 /// time, laser, range (to half the model's distance unit), azimuth and reflectivity.
-fn pcap_read_back(model: Model) {
+fn pcap_read_back(model: Model, errors: &str, jitter_deg: f32) {
     use dsgrid_formats::pcap::PcapReader;
     use dsgrid_formats::velodyne::{DataPacket, Decoder};
     use dsgrid_sim::pcap_export::PcapStream;
@@ -616,7 +620,7 @@ fn pcap_read_back(model: Model) {
         r#"name: "t", duration: 0.3, world: (ground: (relief: Some((rms: 0.02, wavelength: 2))),
            objects: [{objects}]),
         ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 9, y: 9)], speed: 4)),
-        sensors: [(name: "s", model: "{model}", position: (0, 0, 1.9), pitch: 3)]"#
+        sensors: [(name: "s", model: "{model}", position: (0, 0, 1.9), pitch: 3{errors})]"#
     ));
     let sim = Simulator::new(&s);
     assert_eq!(sim.firing().model, model);
@@ -661,7 +665,7 @@ fn pcap_read_back(model: Model) {
         // block's and the next (the last block's step extrapolated from the one before:
         // up to 0.005° + 0.81 · 0.01°).
         assert!(
-            da.min(std::f32::consts::TAU - da).to_degrees() <= 0.0131,
+            da.min(std::f32::consts::TAU - da).to_degrees() <= 0.0131 + jitter_deg,
             "{model}: {da}"
         );
         assert_eq!(f32::from(r.reflectivity), w.4.round());
