@@ -10,6 +10,9 @@
 //! `frame/urban_static_vlp32c` are the bundled scene with both sensors swapped for an HDL-32E
 //! (2171 × 32 rays each, 2.4× the VLP-16's) or a VLP-32C (1809 × 32, 2×): their times against
 //! `frame/urban_static` in the same run are the cost of the denser sensors.
+//! `frame/urban_static_errors_off` is the bundled scene with the sensors' error model off
+//! (`errors: None`): `frame/urban_static` against it in the same run is the error model's
+//! cost (target ≤ 1.3×).
 //! Run: `cargo bench -p dsgrid-sim --bench simulate`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -27,6 +30,11 @@ fn frames(c: &mut Criterion) {
     for s in &mut ideal.sensors {
         s.skew = false;
         s.intensity = dsgrid_sim::scenario::Intensity::Constant(100.0);
+        s.errors = None;
+    }
+    let mut errors_off = bundled("urban_static");
+    for s in &mut errors_off.sensors {
+        s.errors = None;
     }
     let with = |model| {
         let mut s = bundled("urban_static");
@@ -38,6 +46,7 @@ fn frames(c: &mut Criterion) {
     use dsgrid_sim::lidar::Model;
     for (name, scenario) in [
         ("urban_static", bundled("urban_static")),
+        ("urban_static_errors_off", errors_off),
         ("urban_static_hdl32e", with(Model::Hdl32e)),
         ("urban_static_vlp32c", with(Model::Vlp32c)),
         ("urban_static_ideal", ideal),

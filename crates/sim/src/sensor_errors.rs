@@ -127,7 +127,16 @@ impl SensorErrors {
     /// Whether an echo of `power` (ρ cos θ / r²) is detected, for the shot's standard
     /// normal draw `z`.
     pub fn detected(&self, power: f32, z: f32) -> bool {
-        power > 0.0 && (power / self.detection_power).ln() + self.detection_spread * z > 0.0
+        if power <= 0.0 {
+            return false;
+        }
+        // ln x ≥ 1 − 1/x decides most echoes without the logarithm.
+        let ratio = power / self.detection_power;
+        let need = -self.detection_spread * z;
+        if 1.0 - 1.0 / ratio > need {
+            return true;
+        }
+        ratio.ln() > need
     }
 
     /// Angular width of the beam's footprint at `range`, radians.

@@ -151,9 +151,10 @@ const CHUNK_COLUMNS: usize = 60;
 const STREAM_RAYS: u64 = 1;
 const STREAM_POSE: u64 = 2;
 const STREAM_JITTER: u64 = 3;
+const STREAM_EDGE: u64 = 4;
 
 /// Neighbouring returns of a ring further apart in range than this, metres, are a depth
-/// edge whose beams' footprints are probed (or one returns and the other not).
+/// edge that the beams' footprints may straddle (or one returns and the other not).
 pub const EDGE_M: f32 = 0.1;
 
 /// One ray of a column: where it goes, what it hit, its random draws.
@@ -720,64 +721,31 @@ impl Simulator {
             (shots, pose)
         };
 
-        // Beam `a`'s footprint toward its neighbour `b` across a depth edge: two probes at
-        // half and a quarter of the footprint's width find which share lies beyond.
-        let probe = |e: &SensorErrors,
-                     a: &Shot,
-                     b: &Shot,
-                     axis: &nalgebra::Unit<Vector3<f32>>,
-                     movers: &[Placed],
-                     candidates: &mut Vec<u32>|
-         -> Part {
-            let near = a.hit.or(b.hit).map_or(p.max_range, |h| h.range);
-            let width = e.footprint_rad(near);
-            let sign = if axis.dot(&a.dir.cross(&b.dir)) >= 0.0 {
-                1.0
-            } else {
-                -1.0
+        // Neighbouring beams `a` and `b` of one laser across a depth edge: the edge lies
+        // somewhere between them (at a seeded uniform share `u` of the angle between them —
+        // the firing azimuths drift against the scene from one revolution to the next), and
+        // each beam's footprint reaching past it falls on what the other beam hit. No cast:
+        // the neighbours already tell what lies beyond.
+        let split = |e: &SensorErrors, a: &Shot, b: &Shot, u: f32| -> (Part, Part) {
+            let step = a.dir.angle(&b.dir);
+            let edge = u * step;
+            let width = |s: &Shot, other: &Shot| {
+                e.footprint_rad(s.hit.or(other.hit).map_or(p.max_range, |h| h.range))
             };
-            let mut at = |angle: f32| -> Option<Hit> {
-                let d = UnitQuaternion::from_axis_angle(axis, sign * angle) * a.dir;
-                self.scene
-                    .fan_candidates(&a.origin, &[a.dir, d], p.max_range, spread, candidates);
-                self.scene.cast_among(
-                    &Ray::new(a.origin, d),
-                    p.max_range,
-                    candidates,
-                    movers,
-                    true,
-                )
-            };
-            // Whether a probe's hit lies on b's side of the edge: nearer b's range than a's
-            // (no hit counting as infinitely far).
-            let beyond = |h: &Option<Hit>| match (h, &a.hit, &b.hit) {
-                (None, _, other) => other.is_none(),
-                (Some(_), None, _) => false,
-                (Some(_), Some(_), None) => false,
-                (Some(h), Some(ha), Some(hb)) => {
-                    (h.range - ha.range).abs() > (h.range - hb.range).abs()
-                }
-            };
-            let echo = |h: Option<Hit>| h.map(|h| echo_of(&h));
-            let outer = at(0.5 * width);
-            if !beyond(&outer) {
-                return Part {
-                    fraction: 0.0,
-                    echo: None,
-                };
-            }
-            let inner = at(0.25 * width);
-            if beyond(&inner) {
+            let (wa, wb) = (width(a, b), width(b, a));
+            let fa = ((0.5 * wa - edge) / wa).clamp(0.0, 0.5);
+            let fb = ((0.5 * wb - (step - edge)) / wb).clamp(0.0, 0.5);
+            let echo = |s: &Shot| s.hit.map(|h| echo_of(&h));
+            (
                 Part {
-                    fraction: 0.375,
-                    echo: echo(inner),
-                }
-            } else {
+                    fraction: fa,
+                    echo: echo(b),
+                },
                 Part {
-                    fraction: 0.125,
-                    echo: echo(outer),
-                }
-            }
+                    fraction: fb,
+                    echo: echo(a),
+                },
+            )
         };
 
         // The returns of column `c` (within the chunk's buffers) from its shots and the
@@ -848,17 +816,19 @@ impl Simulator {
                 }
                 let mut parts = [[NO_PART; 2]; MAX_LASERS];
                 if let (Some(e), Some((_, before, before_parts))) = (footprint, prev.as_mut()) {
-                    let movers = if p.skew {
-                        movers_now.as_slice()
-                    } else {
-                        frozen_movers.as_slice()
-                    };
-                    let axis = nalgebra::Unit::new_normalize(pose.rotation * Vector3::z());
                     for l in 0..lasers {
                         let (a, b) = (&before[l], &shots[l]);
                         if is_edge(a, b) {
-                            before_parts[l][1] = probe(e, a, b, &axis, movers, &mut candidates);
-                            parts[l][0] = probe(e, b, a, &axis, movers, &mut candidates);
+                            let tag = [
+                                STREAM_EDGE,
+                                frame as u64,
+                                sensor_index as u64,
+                                step as u64,
+                                l as u64,
+                            ];
+                            let h = dsgrid_io::seed::stream(seed, &tag);
+                            let u = ((h >> 40) as f32 + 0.5) / (1u64 << 24) as f32;
+                            (before_parts[l][1], parts[l][0]) = split(e, a, b, u);
                         }
                     }
                 }
