@@ -34,6 +34,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "calibration",
         include_str!("../../../scenarios/calibration.ron"),
     ),
+    (
+        "sim_to_real",
+        include_str!("../../../scenarios/sim_to_real.ron"),
+    ),
 ];
 
 /// Parses a bundled scenario by name.

@@ -16,6 +16,7 @@ pub mod odometry;
 pub mod pose_error;
 pub mod real_data;
 pub mod roll_turn;
+pub mod sim_to_real;
 pub mod simulation;
 pub mod timing;
 pub mod tracking;
