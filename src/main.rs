@@ -101,6 +101,21 @@ enum Command {
         #[arg(long, value_name = "CONFIG.ron")]
         config: Option<PathBuf>,
     },
+    /// Fit the sensor error model to the real VLP-16 captures (experiment sim_to_real):
+    /// prints each statistic, real against the simulated room, and the fitted fields of the
+    /// sensor in scenario syntax.
+    FitErrors {
+        /// Folder of the real captures (default: ../shared/real or DSGRID_REAL_DATA).
+        #[arg(long, value_name = "DIR")]
+        real: Option<PathBuf>,
+        /// Error-model fields to simulate with instead of the defaults, in scenario syntax,
+        /// e.g. "gain_range_m: 45, mixing_length_m: 0.8".
+        #[arg(long, value_name = "FIELDS")]
+        set: Option<String>,
+        /// White range noise to simulate with, metres (default: the sensor's default).
+        #[arg(long, value_name = "M")]
+        range_noise_std: Option<f32>,
+    },
     /// One scenario end to end: simulate, fuse with every algorithm, score, draw.
     Run {
         /// Scenario file (RON).
@@ -154,6 +169,44 @@ fn check(files: &[PathBuf]) -> Result<()> {
             s.rotation_hz()
         );
     }
+    Ok(())
+}
+
+fn fit_errors(real: Option<&Path>, set: Option<&str>, range_noise_std: Option<f32>) -> Result<()> {
+    use dsgrid_eval::experiments::{real_data, sim_to_real};
+    let dir = match real {
+        Some(d) if d.is_dir() => d.to_path_buf(),
+        Some(d) => bail!("--real {}: not a folder", d.display()),
+        None => real_data::folder().context(
+            "no folder of real captures: ../shared/real is absent and DSGRID_REAL_DATA unset (give --real DIR)",
+        )?,
+    };
+    let (_, text) = dsgrid_eval::scenarios::BUNDLED
+        .iter()
+        .find(|(n, _)| *n == "sim_to_real")
+        .context("the bundled room sim_to_real")?;
+    // The overrides go into the room's sensor and through the scenario's own validation,
+    // so a bad field is named as the scenario names it.
+    let sensor = "(name: \"lidar\", position: (0.0, 0.0, 1.4))";
+    if !text.contains(sensor) {
+        bail!("the bundled room's sensor is not `{sensor}`");
+    }
+    let mut fields = String::new();
+    if let Some(n) = range_noise_std {
+        fields.push_str(&format!(", range_noise_std: {n}"));
+    }
+    if let Some(set) = set {
+        fields.push_str(&format!(", errors: Some(({set}))"));
+    }
+    let replaced = text.replace(
+        sensor,
+        &format!("(name: \"lidar\", position: (0.0, 0.0, 1.4){fields})"),
+    );
+    let room = Scenario::from_bytes(
+        replaced.as_bytes(),
+        "--set/--range-noise-std on scenarios/sim_to_real.ron",
+    )?;
+    print!("{}", sim_to_real::fit_report(&room, &dir)?);
     Ok(())
 }
 
@@ -440,6 +493,11 @@ fn run(cli: Cli) -> Result<()> {
             quick,
             config,
         } => reproduce(&out, &only, quick, config.as_deref(), cli.force),
+        Command::FitErrors {
+            real,
+            set,
+            range_noise_std,
+        } => fit_errors(real.as_deref(), set.as_deref(), range_noise_std),
         Command::Run {
             file,
             config,

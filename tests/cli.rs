@@ -792,8 +792,15 @@ fn calibrate_recovers_the_rig_and_names_a_missing_wall() {
     assert!(number_after(&text, "rotation error ") < 0.1, "{text}");
     assert!(number_after(&text, "translation error ") < 2.0, "{text}");
     let mounts = std::fs::read_to_string(out.join("mounts.ron")).unwrap();
+    // The relative yaw (20° each way) to within 0.05°: the sensors' range biases and
+    // repeating errors tilt each plane by a few hundredths.
+    let right = mounts
+        .lines()
+        .find(|l| l.contains("front_right"))
+        .unwrap_or("");
     assert!(
-        mounts.contains("(name: \"front_left\", position: (") && mounts.contains("yaw: -20.0"),
+        mounts.contains("(name: \"front_left\", position: (")
+            && (number_after(right, "yaw: ") + 20.0).abs() < 0.05,
         "{mounts}"
     );
     let planes = std::fs::read_to_string(out.join("planes.csv")).unwrap();

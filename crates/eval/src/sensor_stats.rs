@@ -26,7 +26,9 @@
 //!   tell a sensor's fixed errors from its noise;
 //! - *per-laser bias*: on vertical surfaces (a bin where four or more lasers' mean
 //!   horizontal distances agree within 3 cm), each laser's horizontal distance less the
-//!   bin's median; the standard deviation over the lasers of their median;
+//!   bin's median; the standard deviation over the lasers of their median, and the spread
+//!   of what is left along the azimuth (the fixed errors that vary along a ring: the
+//!   scene cancels between lasers on a vertical surface);
 //! - *depth edges*: along a ring, a step of more than 0.5 m between two flat sides (two
 //!   neighbours within 5 cm each); the share of edges with a *mixed point* — a return
 //!   between the sides, more than 15 cm from both;
@@ -83,6 +85,10 @@ pub struct SensorStats {
     /// Standard deviation over the lasers of their median horizontal-distance residual on
     /// vertical surfaces, metres (`None` with too few such bins).
     pub laser_bias_m: Option<f64>,
+    /// The spread along the azimuth of that residual less its laser's median (1.4826 ×
+    /// the median absolute deviation), metres: the fixed errors that vary along a ring,
+    /// and the white noise averaged over the revolutions.
+    pub vertical_residual_m: Option<f64>,
     /// Depth edges (> 0.5 m) along the rings, all revolutions.
     pub edges: usize,
     /// Their share with a mixed point.
@@ -263,6 +269,7 @@ pub fn measure(scans: &[Vec<Return>], lasers: usize) -> Option<SensorStats> {
         .map(|m| m.ln())
         .collect();
     let surface = surface(&image, revs);
+    let bias = laser_bias(&image, revs);
     let edges = edges(&image, revs);
     let (azimuth_residual_deg, azimuth_jitter_deg) = azimuth(whole);
     Some(SensorStats {
@@ -277,7 +284,8 @@ pub fn measure(scans: &[Vec<Return>], lasers: usize) -> Option<SensorStats> {
         residual_p95_m: surface.p95,
         residual_repeating: surface.repeating,
         residual_neighbours: surface.neighbours,
-        laser_bias_m: laser_bias(&image, revs),
+        laser_bias_m: bias.0,
+        vertical_residual_m: bias.1,
         edges: edges.edges,
         edges_mixed: edges.mixed,
         misses_at_edges: edges.misses_at_edges,
@@ -382,7 +390,9 @@ fn surface(image: &Image, revs: usize) -> Surface {
                 continue;
             }
             let (line, worst) = quadratic(&window);
-            if !(worst < SMOOTH_M) || (f64::from(at(0)) - line).abs() > 2.0 * SMOOTH_M {
+            // (A NaN fit is not smooth either.)
+            let smooth = worst < SMOOTH_M && (f64::from(at(0)) - line).abs() <= 2.0 * SMOOTH_M;
+            if !smooth {
                 continue;
             }
             let r: Vec<f64> = (0..revs)
@@ -448,8 +458,9 @@ fn correlation(pairs: &[(f64, f64)]) -> f64 {
     sxy / (sxx * syy).sqrt()
 }
 
-/// The per-laser bias on vertical surfaces.
-fn laser_bias(image: &Image, revs: usize) -> Option<f64> {
+/// The per-laser bias on vertical surfaces, and the spread along the azimuth of what is
+/// left after it (robust: 1.4826 × the median absolute deviation), metres.
+fn laser_bias(image: &Image, revs: usize) -> (Option<f64>, Option<f64>) {
     let (lasers, bins) = (image.lasers, image.bins);
     let h = means(image, revs, |c| c.2);
     let mut per_laser: Vec<Vec<f64>> = vec![Vec::new(); lasers];
@@ -464,7 +475,10 @@ fn laser_bias(image: &Image, revs: usize) -> Option<f64> {
         }
         v.sort_by(f32::total_cmp);
         let mid = v[v.len() / 2];
-        let wall: Vec<&(usize, f32)> = present.iter().filter(|p| (p.1 - mid).abs() < 0.03).collect();
+        let wall: Vec<&(usize, f32)> = present
+            .iter()
+            .filter(|p| (p.1 - mid).abs() < 0.03)
+            .collect();
         if wall.len() < 4 {
             continue;
         }
@@ -472,12 +486,20 @@ fn laser_bias(image: &Image, revs: usize) -> Option<f64> {
             per_laser[l].push(f64::from(d - mid));
         }
     }
-    let medians: Vec<f64> = per_laser
-        .into_iter()
-        .filter(|v| v.len() >= 20)
-        .filter_map(median)
+    let kept: Vec<Vec<f64>> = per_laser.into_iter().filter(|v| v.len() >= 20).collect();
+    let medians: Vec<f64> = kept.iter().cloned().filter_map(median).collect();
+    if medians.len() < 4 {
+        return (None, None);
+    }
+    let deviations: Vec<f64> = kept
+        .iter()
+        .zip(&medians)
+        .flat_map(|(v, m)| v.iter().map(move |x| (x - m).abs()))
         .collect();
-    (medians.len() >= 4).then(|| std_dev(&medians))
+    (
+        Some(std_dev(&medians)),
+        median(deviations).map(|m| 1.4826 * m),
+    )
 }
 
 /// The depth edges' statistics.
@@ -595,7 +617,10 @@ fn azimuth(whole: &[Vec<Return>]) -> (f64, f64) {
             .collect();
         jitter.push(std_dev(&steps));
     }
-    (median(residual).unwrap_or(0.0), median(jitter).unwrap_or(0.0))
+    (
+        median(residual).unwrap_or(0.0),
+        median(jitter).unwrap_or(0.0),
+    )
 }
 
 #[cfg(test)]

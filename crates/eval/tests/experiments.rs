@@ -66,6 +66,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
             "calibration",
             "odometry",
             "real_data",
+            "sim_to_real",
             "alpha_md",
             "beam_spacing",
             "moving_box",
@@ -149,6 +150,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     check_calibration(&root, &reports);
     check_odometry(&root, &reports);
     check_real_data(&root, &reports);
+    check_sim_to_real(&root, &reports);
     // Dynamic experiments: truth against estimate, with units.
     let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
     assert_eq!(
@@ -743,6 +745,98 @@ fn check_odometry(root: &Path, reports: &[dsgrid_eval::output::ExperimentReport]
         "{:?}",
         r.notes
     );
+}
+
+/// sim_to_real's verdicts recomputed from its CSVs: per statistic, each simulated run's
+/// tolerance less its distance outside the real captures' range (log terms for a factor,
+/// plain for an absolute width), over the runs with Student's t, against the margin (ln 1.1,
+/// or a quarter of an absolute width).
+fn check_sim_to_real(root: &Path, reports: &[ExperimentReport]) {
+    let r = entry(reports, "sim_to_real");
+    let path = root.join("sim_to_real/sim_to_real.csv");
+    if !path.exists() {
+        assert!(r.notes[0].contains("is absent"), "{:?}", r.notes);
+        eprintln!("NOTICE: the real captures are absent: sim_to_real not checked");
+        return;
+    }
+    let (h, rows) = csv(&path);
+    let (rh, runs) = csv(&root.join("sim_to_real/runs.csv"));
+    assert_eq!(rows.len(), 18);
+    // t quantiles (97.5 %) for 1–7 degrees of freedom.
+    let t95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365];
+    let decide = |values: &[f64], lo: f64, hi: f64, tol: f64, absolute: bool| {
+        let e: Vec<f64> = values
+            .iter()
+            .map(|&x| {
+                if absolute {
+                    tol - (lo - x).max(x - hi).max(0.0)
+                } else if x >= lo && x <= hi {
+                    tol.ln()
+                } else if x <= 0.0 {
+                    -10.0
+                } else {
+                    (tol.ln() - (lo / x).ln().max((x / hi).ln())).max(-10.0)
+                }
+            })
+            .collect();
+        let n = e.len() as f64;
+        let mean = e.iter().sum::<f64>() / n;
+        let sd = (e.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let half = if e.len() > 1 {
+            t95[e.len() - 2] * sd / n.sqrt()
+        } else {
+            0.0
+        };
+        let margin = if absolute { tol / 4.0 } else { 1.1f64.ln() };
+        if mean - half >= margin {
+            Verdict::Holds
+        } else if mean + half <= -margin {
+            Verdict::DoesNotHold
+        } else {
+            Verdict::Undecided
+        }
+    };
+    assert_eq!(
+        decide(&[1.0, 1.0], 2.0, 3.0, 1.5, false),
+        Verdict::DoesNotHold
+    );
+    assert_eq!(decide(&[2.5, 2.6], 2.0, 3.0, 1.5, false), Verdict::Holds);
+    let mut parts = [Vec::new(), Vec::new()];
+    for row in &rows {
+        let name = &row[0];
+        let (lo, hi) = (num(&h, row, "real_lo"), num(&h, row, "real_hi"));
+        let tol = num(&h, row, "tolerance");
+        let absolute = row[2] == "true";
+        let col = rh.iter().position(|c| c == name).unwrap();
+        for (k, variant) in ["errors", "before"].iter().enumerate() {
+            let values: Vec<f64> = runs
+                .iter()
+                .filter(|r| r[3] == *variant)
+                .map(|r| r[col].parse().unwrap())
+                .collect();
+            let v = decide(&values, lo, hi, tol, absolute);
+            let stated = &row[h
+                .iter()
+                .position(|c| c == &format!("verdict_{variant}"))
+                .unwrap()];
+            assert_eq!(v.as_str(), stated, "{name} {variant}");
+            parts[k].push(v);
+        }
+    }
+    assert_eq!(r.claims[0].verdict, combined(&parts[0]));
+    assert_eq!(r.claims[1].verdict, combined(&parts[1]));
+    let holds = |k: usize| parts[k].iter().filter(|&&v| v == Verdict::Holds).count();
+    assert!(r.claims[0]
+        .measured
+        .starts_with(&format!("{} of 18 within", holds(0))));
+    assert!(r.claims[1]
+        .measured
+        .starts_with(&format!("{} of 18 within", holds(1))));
+    // The minimum range: real captures cut at 0.5 m or later; as before (0.4 m) the room's
+    // desk returns nearer, with the model it does not.
+    let min = rows.iter().find(|r| r[0] == "min_range_m").unwrap();
+    assert!(num(&h, min, "real_lo") >= 0.5 && num(&h, min, "sim_before") < 0.45);
+    assert!((num(&h, min, "sim_errors_mean") - 0.5).abs() < 0.01);
 }
 
 /// The real captures' claims recomputed from `real_data/real_data.csv` with rules written

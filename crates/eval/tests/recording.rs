@@ -228,7 +228,21 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
     let odo = recording::load(&odo_file).unwrap();
     let first = frames[0].ego_true.cast::<f64>().inverse();
     for f in [&frames[5], &frames[12], &frames[19]] {
-        let got = odo.poses.at(EPOCH_S + f.time).unwrap();
+        // The pose of the revolution that starts with the frame: its first return's time,
+        // within a few µs of the frame's (the last one's may fall just before it).
+        let t = odo
+            .poses
+            .times()
+            .iter()
+            .copied()
+            .min_by(|a, b| {
+                (a - EPOCH_S - f.time)
+                    .abs()
+                    .total_cmp(&(b - EPOCH_S - f.time).abs())
+            })
+            .unwrap();
+        assert!((t - EPOCH_S - f.time).abs() < 1e-4, "{t}");
+        let got = odo.poses.at(t).unwrap();
         let want = first * f.ego_true.cast::<f64>();
         let d = (got.translation.vector - want.translation.vector).norm();
         // Measured 0.17 m at frame 12 (2.8 m driven): the early frames, as on the direct scans.

@@ -617,7 +617,7 @@ fn default_rotation_hz() -> f32 {
     10.0
 }
 fn default_range_noise() -> f32 {
-    0.006
+    0.0035
 }
 fn default_min_range() -> f32 {
     0.5

@@ -71,6 +71,9 @@ pub struct SensorErrors {
     /// reading of the datasheet's "up to 100 m"); asphalt (12 %) seen 1.9 m below at −5° is
     /// then detected (22 m), at −3° not (36 m).
     pub detection_power: f32,
+    /// Range up to which the receiver's gain ramps, metres: an echo from nearer is detected
+    /// as if from there (default 1).
+    pub gain_range_m: f32,
     /// Spread of the detection threshold from shot to shot, as the standard deviation of its
     /// natural logarithm (default 0.3): near the threshold returns come and go.
     pub detection_spread: f32,
@@ -91,21 +94,22 @@ impl Default for SensorErrors {
     fn default() -> Self {
         SensorErrors {
             unit_seed: 1,
-            laser_bias_m: 0.005,
-            laser_gain: 0.12,
-            noise_per_m: 0.0008,
+            laser_bias_m: 0.0088,
+            laser_gain: 0.20,
+            noise_per_m: 0.00125,
             incidence_noise: 0.4,
-            pattern_m: 0.010,
-            pattern_scale_deg: 0.3,
-            azimuth_error_deg: 0.038,
+            pattern_m: 0.0075,
+            pattern_scale_deg: 1.0,
+            azimuth_error_deg: 0.0136,
             azimuth_error_scale_deg: 10.0,
             azimuth_jitter_deg: 0.004,
             detection_power: 1e-5,
+            gain_range_m: 30.0,
             detection_spread: 0.3,
             beam_divergence_mrad: 3.0,
             beam_aperture_m: 0.0127,
-            mixing_length_m: 1.5,
-            intensity_noise: 3.5,
+            mixing_length_m: 0.9,
+            intensity_noise: 3.9,
         }
     }
 }
@@ -151,10 +155,12 @@ impl SensorErrors {
 }
 
 /// Power of an echo from a surface of reflectivity `rho` at incidence `cos θ` and range
-/// `range`: ρ cos θ / (r / 1 m)², ranges under 1 m counted as 1 m (the near field, where
-/// the detector saturates). A retroreflector (ρ > 1) returns ρ whatever its incidence.
-pub fn echo_power(rho: f32, cos_incidence: f32, range: f32) -> f32 {
-    let r = range.max(1.0);
+/// `range`, as the detector compares it with its threshold: ρ cos θ / (r / 1 m)², ranges
+/// under `gain_range_m` counted as that range (the receiver's gain ramps up over the first
+/// metres, so a near echo is no easier to detect than one from there). A retroreflector
+/// (ρ > 1) returns ρ whatever its incidence.
+pub fn echo_power(rho: f32, cos_incidence: f32, range: f32, gain_range_m: f32) -> f32 {
+    let r = range.max(gain_range_m).max(1e-3);
     let cos = if rho > 1.0 { 1.0 } else { cos_incidence };
     rho * cos / (r * r)
 }
@@ -328,7 +334,14 @@ mod tests {
 
     #[test]
     fn a_units_pattern_has_the_configured_spread_and_correlation_and_repeats() {
-        let e = SensorErrors::default();
+        let e = SensorErrors {
+            pattern_m: 0.01,
+            pattern_scale_deg: 0.3,
+            laser_bias_m: 0.005,
+            laser_gain: 0.12,
+            azimuth_error_deg: 0.038,
+            ..SensorErrors::default()
+        };
         let unit = Unit::draw(&e, 0, 16);
         let again = Unit::draw(&e, 0, 16);
         let other = Unit::draw(&e, 1, 16);
@@ -374,7 +387,16 @@ mod tests {
 
     #[test]
     fn noise_grows_with_range_and_incidence_and_weak_echoes_are_lost() {
-        let e = SensorErrors::default();
+        let e = SensorErrors {
+            noise_per_m: 0.0008,
+            incidence_noise: 0.4,
+            detection_power: 1e-5,
+            detection_spread: 0.3,
+            gain_range_m: 30.0,
+            beam_divergence_mrad: 3.0,
+            beam_aperture_m: 0.0127,
+            ..SensorErrors::default()
+        };
         assert!((e.noise_std(0.006, 0.0, 1.0) - 0.006).abs() < 1e-9);
         assert!((e.noise_std(0.006, 10.0, 1.0) - 0.014).abs() < 1e-7);
         // 75°: tan 3.73, √(1 + 1.49²) = 1.80.
@@ -386,21 +408,25 @@ mod tests {
             e.noise_std(0.006, 0.0, 0.0995)
         );
         // Head-on, a 10 % target is detected to 100 m (at the median shot).
-        assert!(e.detected(echo_power(0.1, 1.0, 99.0), 0.0));
-        assert!(!e.detected(echo_power(0.1, 1.0, 101.0), 0.0));
+        assert!(e.detected(echo_power(0.1, 1.0, 99.0, 1.0), 0.0));
+        assert!(!e.detected(echo_power(0.1, 1.0, 101.0, 1.0), 0.0));
         // A lucky shot reaches a little farther, an unlucky one not as far.
-        assert!(e.detected(echo_power(0.1, 1.0, 101.0), 1.0));
-        assert!(!e.detected(echo_power(0.1, 1.0, 99.0), -1.0));
-        // Asphalt 1.9 m below: the −5° ring's ground returns, the −3° ring's do not.
+        assert!(e.detected(echo_power(0.1, 1.0, 101.0, 1.0), 1.0));
+        assert!(!e.detected(echo_power(0.1, 1.0, 99.0, 1.0), -1.0));
+        // Asphalt 1.9 m below: the −5° ring's ground returns, the −3° ring's do not; nearer
+        // than the gain's 30 m an echo counts as from 30 m: a 0.5 % surface head-on at 2 m is
+        // lost (5e-3 / 900), a 10 % one kept.
+        assert!(!e.detected(echo_power(0.005, 1.0, 2.0, e.gain_range_m), 0.0));
+        assert!(e.detected(echo_power(0.1, 1.0, 2.0, e.gain_range_m), 0.0));
         let ground = |deg: f32| {
             let s = deg.to_radians().sin();
-            echo_power(0.12, s, 1.9 / s)
+            echo_power(0.12, s, 1.9 / s, e.gain_range_m)
         };
         assert!(e.detected(ground(5.0), 0.0) && !e.detected(ground(3.0), 0.0));
         assert!(!e.detected(0.0, 10.0));
         // Retroreflectors ignore incidence; the near field saturates at 1 m.
-        assert_eq!(echo_power(2.0, 0.1, 2.0), 0.5);
-        assert_eq!(echo_power(0.5, 0.5, 0.5), 0.25);
+        assert_eq!(echo_power(2.0, 0.1, 2.0, 1.0), 0.5);
+        assert_eq!(echo_power(0.5, 0.5, 0.5, 1.0), 0.25);
         // The footprint: 3 mrad plus the 12.7 mm aperture.
         assert!((e.footprint_rad(12.7) - 0.004).abs() < 1e-7);
     }

@@ -652,9 +652,10 @@ impl Simulator {
             Intensity::Constant(v) => v,
             Intensity::Incidence => 255.0 * hit.cos_incidence,
         };
+        let gain_range = errors.map_or(1.0, |e| e.gain_range_m);
         let echo_of = |hit: &Hit| Echo {
             range: hit.range,
-            power: echo_power(hit.reflectivity, hit.cos_incidence, hit.range),
+            power: echo_power(hit.reflectivity, hit.cos_incidence, hit.range, gain_range),
             reading: reading_at(hit, hit.range),
         };
 

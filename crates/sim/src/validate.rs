@@ -815,7 +815,7 @@ fn geometry(c: &mut Checker, s: &Scenario, movers_ok: &[bool], ego_ok: bool) {
 /// The fields of a sensor's error model: each finite and within the bounds that keep a
 /// simulated unit a plausible sensor.
 fn sensor_errors(c: &mut Checker, p: &str, e: &crate::sensor_errors::SensorErrors) -> bool {
-    let fields: [(&str, f32, f32, f32, &str); 15] = [
+    let fields: [(&str, f32, f32, f32, &str); 16] = [
         (
             "laser_bias_m",
             e.laser_bias_m,
@@ -885,6 +885,13 @@ fn sensor_errors(c: &mut Checker, p: &str, e: &crate::sensor_errors::SensorError
             0.0,
             1.0,
             "an echo power in [0, 1]",
+        ),
+        (
+            "gain_range_m",
+            e.gain_range_m,
+            0.0,
+            100.0,
+            "a range in [0, 100] m",
         ),
         (
             "detection_spread",

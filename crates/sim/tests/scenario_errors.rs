@@ -35,7 +35,7 @@ fn with(from: &str, to: &str) -> String {
 fn the_reference_scenario_is_valid() {
     let s = load(VALID).unwrap();
     assert_eq!(s.sensors[0].rotation_hz, 10.0);
-    assert_eq!(s.sensors[0].range_noise_std, 0.006);
+    assert_eq!(s.sensors[0].range_noise_std, 0.0035);
     assert_eq!(s.sensors[0].min_range, 0.5);
     assert_eq!(
         s.sensors[0].errors,

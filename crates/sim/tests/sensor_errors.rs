@@ -82,14 +82,14 @@ fn fixed_errors_repeat_every_revolution_and_belong_to_the_unit() {
     let real = frames(&room(1, n, ""));
     let cells = residuals(&real, &ideal);
     assert!(cells.len() > 5000, "{}", cells.len());
-    // Between revolutions: the white part, 6 mm + 0.8 mm/m at ~3.5 m, × √(1 + (0.4 tan θ)²)
-    // at the walls' mostly moderate incidence: 8.8–11 mm.
+    // Between revolutions: the white part, 3.5 mm + 1.25 mm/m at ~3.5 m, × √(1 + (0.4 tan θ)²)
+    // at the walls' mostly moderate incidence: 7.9–9.5 mm.
     let mut spread: Vec<f64> = cells.iter().map(|c| mean_std(c).1).collect();
     spread.sort_by(f64::total_cmp);
     let white = spread[spread.len() / 2];
-    assert!((0.0085..0.0115).contains(&white), "white {white}");
-    // Per cell the mean over revolutions: the fixed part, bias (5 mm) and pattern (10 mm):
-    // about 11 mm across cells, and most of the residual's variance.
+    assert!((0.0070..0.0095).contains(&white), "white {white}");
+    // Per cell the mean over revolutions: the fixed part, bias (8.8 mm) and pattern
+    // (7.5 mm): about 11.6 mm across cells, and most of the residual's variance.
     let means: Vec<f64> = cells.iter().map(|c| mean_std(c).0).collect();
     let fixed = mean_std(&means).1;
     assert!((0.008..0.015).contains(&fixed), "fixed {fixed}");
@@ -122,8 +122,9 @@ fn fixed_errors_repeat_every_revolution_and_belong_to_the_unit() {
 
 #[test]
 fn weak_echoes_are_lost_where_the_ground_grazes_far_away() {
-    // Open asphalt (12 %), the sensor 1.9 m up: the −5° ring meets it at 22 m, the −3° ring
-    // at 36 m, beyond the detection threshold.
+    // Open asphalt (12 %), the sensor 1.9 m up: the −7° ring meets it at 15.6 m (echo
+    // 1.6 × the threshold: 95 % detected), the −5° ring at 22 m (1.16 ×: 69 %), the −3° ring
+    // at 36 m (0.48 ×: under 1 %).
     let s = scenario(
         r#"name: "t", duration: 0.2, ego: (trajectory: Stationary((x: 0, y: 0))),
         sensors: [(name: "s", position: (0, 0, 1.9))]"#,
@@ -133,11 +134,12 @@ fn weak_echoes_are_lost_where_the_ground_grazes_far_away() {
     let share =
         |ring: u8| f[0].scans[0].ring.iter().filter(|&&r| r == ring).count() as f64 / columns;
     assert!(
-        share(0) > 0.99 && share(5) > 0.95,
+        share(0) > 0.99 && share(4) > 0.9,
         "{} {}",
         share(0),
-        share(5)
+        share(4)
     );
+    assert!((0.55..0.8).contains(&share(5)), "{}", share(5));
     assert!(share(6) < 0.05, "{}", share(6));
     let mut ideal = s.clone();
     ideal.sensors[0].errors = None;
@@ -147,7 +149,7 @@ fn weak_echoes_are_lost_where_the_ground_grazes_far_away() {
 }
 
 /// A board 2 m ahead in front of a wall `behind` m further; the returns' x between the two
-/// surfaces (more than 0.15 m from either), over `n` revolutions.
+/// surfaces (more than 0.1 m from either), over `n` revolutions.
 fn between(behind: f32, errors: &str, n: usize) -> usize {
     let wall = 2.0 + behind;
     let s = scenario(&format!(
@@ -167,7 +169,7 @@ fn between(behind: f32, errors: &str, n: usize) -> usize {
             (0..sc.len())
                 .filter(|&i| {
                     let p = sc.points_in_sensor[i];
-                    p.x > 2.15 && p.x < wall - 0.15 && p.y.abs() < 1.0 && p.z > -1.3
+                    p.x > 2.1 && p.x < wall - 0.1 && p.y.abs() < 1.0 && p.z > -1.3
                 })
                 .count()
         })
@@ -176,11 +178,12 @@ fn between(behind: f32, errors: &str, n: usize) -> usize {
 
 #[test]
 fn depth_edges_give_mixed_points_within_the_mixing_length_and_none_beyond() {
-    // 1 m behind the board (< 1.5 m): the beams at its two edges that the footprint splits
-    // merge into points between the surfaces — a few per laser and revolution.
-    let mixed = between(1.0, "", 4);
+    // 0.6 m behind the board (< the 0.9 m mixing length): the beams at its two edges that
+    // the footprint splits merge into points between the surfaces — a few per laser and
+    // revolution.
+    let mixed = between(0.6, "", 4);
     assert!(mixed >= 4 * 16, "{mixed}");
-    assert_eq!(between(1.0, ", range_noise_std: 0, errors: None", 4), 0);
+    assert_eq!(between(0.6, ", range_noise_std: 0, errors: None", 4), 0);
     // 4 m behind: two echoes, the stronger reported — no point in between.
     assert_eq!(between(4.0, "", 4), 0);
 }
@@ -203,14 +206,14 @@ fn points_sit_at_the_reported_azimuth_which_carries_the_encoders_error() {
             s.azimuth[i]
         );
     }
-    // The encoder's error (0.038°) and jitter (0.004°): their spread over the revolution.
+    // The encoder's error (0.0136°) and jitter (0.004°): their spread over the revolution.
     let deg: Vec<f64> = s
         .azimuth_error
         .iter()
         .map(|&e| f64::from(e).to_degrees())
         .collect();
     let (_, std) = mean_std(&deg);
-    assert!((0.02..0.06).contains(&std), "{std}");
+    assert!((0.008..0.025).contains(&std), "{std}");
     // Without the model the azimuth is the rotation's.
     let g = frames(&room(1, 2, ", errors: None"));
     assert!(g[1].scans[0].azimuth_error.is_empty());

@@ -9,7 +9,8 @@
 //! Each statistic has a *tolerance*, a factor k: the simulated value agrees when it lies in
 //! the real captures' range [lo, hi] widened to [lo / k, k · hi]. The effect is
 //! ln k − d, d the log-distance outside the range (0 inside), over the seeds against a
-//! margin of ln 1.1 (10 %); a value of zero where the real one is not is infinitely far.
+//! margin of ln 1.1 (10 %); a value of zero where the real one is not is infinitely far. A
+//! correlation has an absolute tolerance t instead ([lo − t, hi + t], margin t / 4).
 //!
 //! The fit: for the parameters that scale a statistic, the default times the real median
 //! over the simulated mean (`fit.csv`, and the `errors:` block in `fitted_errors.ron`) — the
@@ -21,6 +22,7 @@ use std::path::Path;
 use dsgrid_formats::bag::{read_sensor_topic, SensorTopic};
 use dsgrid_formats::recording::{read_capture, read_packets, Capture, ReadOptions};
 use dsgrid_sim::pcap_export::PcapStream;
+use dsgrid_sim::scenario::Vlp16;
 use dsgrid_sim::sensor_errors::SensorErrors;
 use dsgrid_sim::{Scenario, Simulator};
 use rayon::prelude::*;
@@ -40,150 +42,182 @@ pub const CAPTURES: [(&str, Option<&str>); 3] = [
 
 /// Seeds of the simulated runs with the error model.
 const SEEDS: [u64; 3] = [26, 27, 28];
-/// Whole revolutions simulated per run (two more are cast: the first and last are cut).
-const REVOLUTIONS: usize = 12;
 /// Margin of every verdict: 10 % in log terms.
 const MARGIN: f64 = 0.095_310_179_804_324_86; // ln 1.1
 
 /// One statistic: its name in the tables, unit, how it is read and scaled for display, the
-/// tolerance factor.
+/// tolerance.
 pub struct Statistic {
     /// Column name (with its unit).
     pub name: &'static str,
     /// Reads it from the statistics (display units).
     pub get: fn(&SensorStats) -> Option<f64>,
-    /// Tolerance factor k.
+    /// Tolerance: a factor k (the range widened to [lo / k, k · hi]) or, for a correlation
+    /// (which may be negative), an absolute width t ([lo − t, hi + t]).
     pub tolerance: f64,
+    /// Whether `tolerance` is absolute.
+    pub absolute: bool,
 }
 
 /// The statistics compared, display units in their names.
-pub const STATISTICS: [Statistic; 17] = [
+pub const STATISTICS: [Statistic; 18] = [
     Statistic {
         name: "range_spread_under_4m_mm",
         get: |s| s.range_spread_m[0].map(|v| 1e3 * v),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "range_spread_4_25m_mm",
         get: |s| s.range_spread_m[1].map(|v| 1e3 * v),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "residual_p95_mm",
         get: |s| (s.surface_cells > 0).then_some(1e3 * s.residual_p95_m),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "residual_repeating_share",
         get: |s| (s.surface_cells > 0).then_some(s.residual_repeating),
         tolerance: 1.3,
+        absolute: false,
     },
     Statistic {
         name: "residual_neighbour_correlation",
         get: |s| (s.surface_cells > 0).then_some(s.residual_neighbours),
-        tolerance: 1.3,
+        tolerance: 0.15,
+        absolute: true,
     },
     Statistic {
         name: "laser_bias_mm",
         get: |s| s.laser_bias_m.map(|v| 1e3 * v),
         tolerance: 2.0,
+        absolute: false,
+    },
+    Statistic {
+        name: "vertical_residual_mm",
+        get: |s| s.vertical_residual_m.map(|v| 1e3 * v),
+        tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "missing_pct",
         get: |s| Some(100.0 * s.missing_share),
         tolerance: 2.0,
+        absolute: false,
     },
     Statistic {
         name: "missing_in_runs_share",
         get: |s| Some(s.missing_in_runs),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "missing_repeating_share",
         get: |s| Some(s.missing_repeating),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "isolated_misses_at_edges_share",
         get: |s| Some(s.misses_at_edges),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "isolated_misses_by_dark_share",
         get: |s| Some(s.misses_by_dark),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "edges_with_mixed_point_share",
         get: |s| (s.edges > 0).then_some(s.edges_mixed),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "intensity_laser_spread",
         get: |s| Some(s.intensity_laser_spread),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "intensity_ring_noise",
         get: |s| Some(s.intensity_ring_noise),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "azimuth_residual_deg",
         get: |s| Some(s.azimuth_residual_deg),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "azimuth_jitter_deg",
         get: |s| Some(s.azimuth_jitter_deg),
         tolerance: 1.5,
+        absolute: false,
     },
     Statistic {
         name: "min_range_m",
         get: |s| Some(s.min_range_m),
         tolerance: 1.1,
+        absolute: false,
     },
 ];
 
-/// A parameter of the error model fitted by scaling: its name, the statistic it scales
-/// (an index into [`STATISTICS`]), and its place in [`SensorErrors`] (or the sensor's
-/// white noise).
+/// A parameter of the sensor fitted by scaling: its name, the statistic it scales (an index
+/// into [`STATISTICS`]), and how it is read from the sensor. The others are not fitted:
+/// the range noise's growth with range (the only far band is one capture's, and its 31 mm
+/// would need 3 mm/m — 7 cm at 20 m, beyond the datasheet's ±3 cm; the default 1.25 mm/m
+/// gives the ±3 cm at 20 m), the detection, footprint and mixing (chosen by the statistics
+/// of misses and mixed points with `dsgrid fit-errors --set`, not scaled), the pattern's
+/// and the encoder error's correlation lengths and the jitter.
 struct Fitted {
     name: &'static str,
     statistic: usize,
-    get: fn(&SensorErrors) -> f64,
+    get: fn(&Vlp16) -> f64,
+}
+
+fn errors_of(s: &Vlp16) -> SensorErrors {
+    s.errors.clone().unwrap_or_default()
 }
 
 const FITTED: [Fitted; 6] = [
     Fitted {
-        name: "noise_per_m",
-        statistic: 1,
-        get: |e| f64::from(e.noise_per_m),
+        name: "range_noise_std",
+        statistic: 0,
+        get: |s| f64::from(s.range_noise_std),
     },
     Fitted {
         name: "pattern_m",
-        statistic: 2,
-        get: |e| f64::from(e.pattern_m),
+        statistic: 6,
+        get: |s| f64::from(errors_of(s).pattern_m),
     },
     Fitted {
         name: "laser_bias_m",
         statistic: 5,
-        get: |e| f64::from(e.laser_bias_m),
+        get: |s| f64::from(errors_of(s).laser_bias_m),
     },
     Fitted {
         name: "laser_gain",
-        statistic: 12,
-        get: |e| f64::from(e.laser_gain),
+        statistic: 13,
+        get: |s| f64::from(errors_of(s).laser_gain),
     },
     Fitted {
         name: "intensity_noise",
-        statistic: 13,
-        get: |e| f64::from(e.intensity_noise),
+        statistic: 14,
+        get: |s| f64::from(errors_of(s).intensity_noise),
     },
     Fitted {
         name: "azimuth_error_deg",
-        statistic: 14,
-        get: |e| f64::from(e.azimuth_error_deg),
+        statistic: 15,
+        get: |s| f64::from(errors_of(s).azimuth_error_deg),
     },
 ];
 
@@ -195,6 +229,15 @@ pub struct Real {
     pub hz: f64,
     /// Its statistics (`None` with fewer than three whole revolutions).
     pub stats: Option<SensorStats>,
+}
+
+impl Real {
+    /// Whole revolutions to simulate for it: as many as it has, 8 to 50.
+    pub fn revolutions(&self) -> usize {
+        self.stats
+            .as_ref()
+            .map_or(8, |s| s.revolutions.clamp(8, 50))
+    }
 }
 
 fn recording_error(file: &Path, message: String) -> EvalError {
@@ -224,13 +267,18 @@ pub fn read_real(dir: &Path, file: &str, topic: Option<&str>) -> Result<Real, Ev
     let bytes = std::fs::read(&path).map_err(|e| recording_error(&path, e.to_string()))?;
     let options = ReadOptions::default();
     let capture = match topic {
-        None => read_capture(&bytes, &options).map_err(|e| recording_error(&path, e.to_string()))?,
+        None => {
+            read_capture(&bytes, &options).map_err(|e| recording_error(&path, e.to_string()))?
+        }
         Some(topic) => match read_sensor_topic(&bytes, topic) {
             Ok(SensorTopic::Packets(p)) => {
                 read_packets(&p, &options).map_err(|e| recording_error(&path, e.to_string()))?
             }
             Ok(SensorTopic::Clouds(_)) => {
-                return Err(recording_error(&path, format!("{topic} carries clouds, not packets")))
+                return Err(recording_error(
+                    &path,
+                    format!("{topic} carries clouds, not packets"),
+                ))
             }
             Err(e) => return Err(recording_error(&path, e.to_string())),
         },
@@ -243,7 +291,7 @@ pub fn read_real(dir: &Path, file: &str, topic: Option<&str>) -> Result<Real, Ev
 }
 
 /// The two simulated sensors compared.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variant {
     /// The defaults: the error model on.
     Errors,
@@ -251,24 +299,27 @@ pub enum Variant {
     Before,
 }
 
-/// The room at `hz`, seed `seed`, as `variant` simulates it, written as pcap, read back and
-/// measured.
+/// The room at `hz` for `revolutions` whole revolutions, seed `seed`, as `variant` simulates
+/// it, written as pcap, read back and measured.
 pub fn simulated(
     room: &Scenario,
-    hz: f64,
+    (hz, revolutions): (f64, usize),
     seed: u64,
     variant: Variant,
     errors: Option<&SensorErrors>,
 ) -> Result<Option<SensorStats>, EvalError> {
     let mut s = room.clone();
     s.seed = seed;
-    s.duration = (REVOLUTIONS + 2) as f64 / hz;
+    // Two more revolutions than measured: the first and last are cut.
+    s.duration = (revolutions + 2) as f64 / hz;
     for sensor in &mut s.sensors {
         sensor.rotation_hz = hz as f32;
         match variant {
             Variant::Errors => {
                 if let Some(e) = errors {
                     sensor.errors = Some(e.clone());
+                } else if sensor.errors.is_none() {
+                    sensor.errors = Some(SensorErrors::default());
                 }
             }
             Variant::Before => {
@@ -288,7 +339,8 @@ pub fn simulated(
         }
         stream.finish()
     };
-    let bytes = write().map_err(|e| recording_error(Path::new("sim_to_real.pcap"), e.to_string()))?;
+    let bytes =
+        write().map_err(|e| recording_error(Path::new("sim_to_real.pcap"), e.to_string()))?;
     let capture = read_capture(&bytes, &ReadOptions::default())
         .map_err(|e| recording_error(Path::new("sim_to_real.pcap"), e.to_string()))?;
     Ok(measure(&capture.scans, firing.lasers()))
@@ -308,8 +360,19 @@ fn outside(x: f64, lo: f64, hi: f64) -> f64 {
     }
 }
 
-/// The verdict effect of simulated `values` against the real range with tolerance `k`.
-pub fn agreement(values: &[f64], lo: f64, hi: f64, k: f64) -> Effect {
+/// The verdict effect of simulated `values` against the real range [lo, hi] with the
+/// tolerance of `st`: per value the tolerance less its distance outside the range — in log
+/// terms for a factor (margin ln 1.1), plainly for an absolute tolerance (margin a quarter
+/// of it) — over the values.
+pub fn agreement(values: &[f64], lo: f64, hi: f64, st: &Statistic) -> Effect {
+    let k = st.tolerance;
+    if st.absolute {
+        let e: Vec<f64> = values
+            .iter()
+            .map(|&x| k - (lo - x).max(x - hi).max(0.0))
+            .collect();
+        return Effect::over_seeds(&e, k / 4.0);
+    }
     let e: Vec<f64> = values
         .iter()
         .map(|&x| (k.ln() - outside(x, lo, hi)).max(-10.0))
@@ -325,6 +388,9 @@ pub struct Measured {
     pub errors: Vec<Vec<SensorStats>>,
     /// Per real capture with statistics, the run as before.
     pub before: Vec<SensorStats>,
+    /// Every simulated run: (capture index among those with statistics, rate Hz, seed,
+    /// variant, its statistics).
+    pub runs: Vec<(usize, f64, u64, Variant, SensorStats)>,
 }
 
 /// Measures the real captures in `dir` and the room at their rates with `errors` (the
@@ -338,7 +404,11 @@ pub fn run(
         .iter()
         .map(|(file, topic)| read_real(dir, file, *topic))
         .collect::<Result<_, _>>()?;
-    let rates: Vec<f64> = real.iter().filter(|r| r.stats.is_some()).map(|r| r.hz).collect();
+    let rates: Vec<(f64, usize)> = real
+        .iter()
+        .filter(|r| r.stats.is_some())
+        .map(|r| (r.hz, r.revolutions()))
+        .collect();
     let runs: Vec<(usize, u64, Variant)> = rates
         .iter()
         .enumerate()
@@ -355,19 +425,25 @@ pub fn run(
         .collect::<Result<_, _>>()?;
     let mut with_errors = vec![Vec::new(); rates.len()];
     let mut before = Vec::new();
-    for (&(c, _, variant), s) in runs.iter().zip(stats) {
+    let mut all = Vec::new();
+    for (&(c, seed, variant), s) in runs.iter().zip(stats) {
         let s = s.ok_or_else(|| {
-            recording_error(Path::new("sim_to_real.pcap"), "fewer than three whole revolutions".into())
+            recording_error(
+                Path::new("sim_to_real.pcap"),
+                "fewer than three whole revolutions".into(),
+            )
         })?;
         match variant {
-            Variant::Errors => with_errors[c].push(s),
-            Variant::Before => before.push(s),
+            Variant::Errors => with_errors[c].push(s.clone()),
+            Variant::Before => before.push(s.clone()),
         }
+        all.push((c, rates[c].0, seed, variant, s));
     }
     Ok(Measured {
         real,
         errors: with_errors,
         before,
+        runs: all,
     })
 }
 
@@ -411,35 +487,110 @@ pub fn rows(m: &Measured) -> Vec<Row> {
 /// The verdicts of one row: (with errors, before).
 pub fn verdicts(row: &Row) -> Option<(Effect, Effect)> {
     let (lo, hi, _) = row.real?;
-    let k = row.statistic.tolerance;
     Some((
-        agreement(&row.errors, lo, hi, k),
-        agreement(&row.before, lo, hi, k),
+        agreement(&row.errors, lo, hi, row.statistic),
+        agreement(&row.before, lo, hi, row.statistic),
     ))
 }
 
-/// The fit: per fitted parameter, (name, default, fitted value) with `defaults` the model
-/// simulated.
-pub fn fit(table: &[Row], defaults: &SensorErrors) -> Vec<(&'static str, f64, f64)> {
+/// The fit: per fitted parameter, (name, value simulated, fitted value) with `sensor` the
+/// sensor simulated.
+pub fn fit(table: &[Row], sensor: &Vlp16) -> Vec<(&'static str, f64, f64)> {
     FITTED
         .iter()
         .filter_map(|p| {
             let row = &table[p.statistic];
             let (_, _, real) = row.real?;
             let sim = row.errors.iter().sum::<f64>() / row.errors.len().max(1) as f64;
-            let d = (p.get)(defaults);
+            let d = (p.get)(sensor);
             (sim > 0.0).then(|| (p.name, d, d * real / sim))
         })
         .collect()
 }
 
-/// The fit as a sensor's `errors:` entry of a scenario file.
+/// The fit as a sensor's fields in a scenario file: `range_noise_std` and its `errors:`
+/// entry (the fitted fields; the others keep their defaults).
 pub fn fit_ron(fit: &[(&str, f64, f64)]) -> String {
+    let value = |(name, _, v): &(&str, f64, f64)| format!("{name}: {}", f(*v, 5));
+    let base: Vec<String> = fit
+        .iter()
+        .filter(|p| p.0 == "range_noise_std")
+        .map(value)
+        .collect();
     let fields: Vec<String> = fit
         .iter()
-        .map(|(name, _, v)| format!("{name}: {}", crate::output::f(*v, 5)))
+        .filter(|p| p.0 != "range_noise_std")
+        .map(value)
         .collect();
-    format!("errors: Some(({})),\n", fields.join(", "))
+    format!(
+        "{}, errors: Some(({}))\n",
+        base.join(", "),
+        fields.join(", ")
+    )
+}
+
+/// The room with its sensor's errors replaced by `errors` (the defaults where `None`) and
+/// its white noise by `range_noise_std`.
+pub fn room_with(
+    room: &Scenario,
+    errors: Option<&SensorErrors>,
+    range_noise_std: Option<f32>,
+) -> Scenario {
+    let mut r = room.clone();
+    for s in &mut r.sensors {
+        if let Some(e) = errors {
+            s.errors = Some(e.clone());
+        }
+        if let Some(n) = range_noise_std {
+            s.range_noise_std = n;
+        }
+    }
+    r
+}
+
+/// `dsgrid fit-errors`: the comparison and the fit as text — a table of every statistic
+/// (real range, simulated mean over the seeds, verdict) and the fitted fields.
+pub fn fit_report(room: &Scenario, dir: &Path) -> Result<String, EvalError> {
+    let m = run(room, dir, None)?;
+    let table = rows(&m);
+    let mut text = String::new();
+    for r in &m.real {
+        text.push_str(&format!(
+            "# {}: {} Hz, {}\n",
+            r.name,
+            r.hz,
+            r.stats
+                .as_ref()
+                .map_or("too few revolutions".to_string(), |s| format!(
+                    "{} whole revolutions",
+                    s.revolutions
+                ))
+        ));
+    }
+    text.push_str(&format!(
+        "{:34} {:>11} {:>11} {:>11}  verdict\n",
+        "statistic", "real_lo", "real_hi", "simulated"
+    ));
+    for row in &table {
+        let mean = row.errors.iter().sum::<f64>() / row.errors.len().max(1) as f64;
+        let (lo, hi) = row.real.map_or((f64::NAN, f64::NAN), |r| (r.0, r.1));
+        let verdict = verdicts(row).map_or("—", |v| v.0.verdict().as_str());
+        text.push_str(&format!(
+            "{:34} {lo:>11.5} {hi:>11.5} {mean:>11.5}  {verdict}\n",
+            row.statistic.name
+        ));
+    }
+    let fitted = fit(&table, &room.sensors[0]);
+    for (n, d, v) in &fitted {
+        text.push_str(&format!(
+            "# fit {n}: {} -> {} (x{})\n",
+            f(*d, 5),
+            f(*v, 5),
+            f(v / d, 3)
+        ));
+    }
+    text.push_str(&fit_ron(&fitted));
+    Ok(text)
 }
 
 fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalError> {
@@ -462,14 +613,16 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
     let room = ctx.scenario("sim_to_real")?;
     let m = run(&room, &dir, None)?;
     let table = rows(&m);
-    let defaults = SensorErrors::default();
-    let fitted = fit(&table, &defaults);
+    let fitted = fit(&table, &room.sensors[0]);
     write_tables(out, &m, &table, &fitted)?;
     let (mut after_ok, mut before_ok, mut decided) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut after_parts, mut before_parts) = (Vec::new(), Vec::new());
     let mut differs = Vec::new();
     for row in &table {
         if let Some((a, b)) = verdicts(row) {
             decided.push(row.statistic.name);
+            after_parts.push(a.verdict());
+            before_parts.push(b.verdict());
             if a.verdict() == Verdict::Holds {
                 after_ok.push(row.statistic.name);
             } else {
@@ -480,13 +633,6 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
             }
         }
     }
-    let parts = |ok: &[&str]| -> Vec<Verdict> {
-        table
-            .iter()
-            .filter_map(|r| verdicts(r).map(|_| r.statistic.name))
-            .map(|n| Verdict::of(ok.contains(&n)))
-            .collect()
-    };
     report.headline = vec![
         (
             "real captures measured".into(),
@@ -497,7 +643,11 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
                         "{} ({} Hz{})",
                         r.name,
                         r.hz,
-                        if r.stats.is_some() { "" } else { ", too few revolutions" }
+                        if r.stats.is_some() {
+                            ""
+                        } else {
+                            ", too few revolutions"
+                        }
                     )
                 })
                 .collect::<Vec<_>>()
@@ -505,7 +655,12 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
         ),
         (
             "statistics within tolerance: error model / before".into(),
-            format!("{} / {} of {}", after_ok.len(), before_ok.len(), decided.len()),
+            format!(
+                "{} / {} of {}",
+                after_ok.len(),
+                before_ok.len(),
+                decided.len()
+            ),
         ),
     ];
     report.claims.push(Claim {
@@ -518,18 +673,18 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
             SEEDS.len(),
             if differs.is_empty() { "none".into() } else { differs.join("; ") }
         ),
-        verdict: Verdict::all(&parts(&after_ok)),
+        verdict: Verdict::all(&after_parts),
     });
     report.claims.push(Claim {
         claim: "Without it (white noise of 15 mm, as before), every statistic falls within the real range".into(),
         figure: "—".into(),
         measured: format!("{} of {} within: {}", before_ok.len(), decided.len(), before_ok.join(", ")),
-        verdict: Verdict::all(&parts(&before_ok)),
+        verdict: Verdict::all(&before_parts),
     });
-    report.notes.push(format!(
-        "Each capture compared with the room `sim_to_real` simulated at its rotation rate, {} whole revolutions per run, read back from pcap by dsgrid's reader; tolerances and values in sim_to_real.csv, the fit in fit.csv and fitted_errors.ron.",
-        REVOLUTIONS
-    ));
+    report.notes.push(
+        "Each capture compared with the room `sim_to_real` simulated at its rotation rate for as many whole revolutions (8 to 50), read back from pcap by dsgrid's reader; tolerances and values in sim_to_real.csv, the fit in fit.csv and fitted_errors.ron."
+            .into(),
+    );
     report.notes.push(
         "Not compared: the floor's residual at grazing incidence and the intensity's correlation with cos θ (both need the scene's normals, which a real capture does not carry)."
             .into(),
@@ -542,11 +697,12 @@ fn describe(row: &Row, e: &Effect) -> String {
     let (lo, hi, _) = row.real.expect("decided");
     let mean = row.errors.iter().sum::<f64>() / row.errors.len().max(1) as f64;
     format!(
-        "{} {} vs real {}–{} (×{} tolerance; {})",
+        "{} {} vs real {}–{} ({}{} tolerance; {})",
         row.statistic.name,
         f(mean, 4),
         f(lo, 4),
         f(hi, 4),
+        if row.statistic.absolute { "±" } else { "×" },
         row.statistic.tolerance,
         e.describe("", 3)
     )
@@ -562,7 +718,11 @@ fn write_tables(
     let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     let mut rows = Vec::new();
     for row in table {
-        let mut r = vec![row.statistic.name.to_string(), f(row.statistic.tolerance, 2)];
+        let mut r = vec![
+            row.statistic.name.to_string(),
+            f(row.statistic.tolerance, 2),
+            row.statistic.absolute.to_string(),
+        ];
         for real in &m.real {
             r.push(opt(real.stats.as_ref().and_then(row.statistic.get)));
         }
@@ -581,7 +741,11 @@ fn write_tables(
         }
         rows.push(r);
     }
-    let mut header = vec!["statistic".to_string(), "tolerance_factor".to_string()];
+    let mut header = vec![
+        "statistic".to_string(),
+        "tolerance".to_string(),
+        "tolerance_absolute".to_string(),
+    ];
     header.extend(m.real.iter().map(|r| format!("real_{}", r.name)));
     header.extend(
         [
@@ -598,6 +762,27 @@ fn write_tables(
     );
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     out.csv("sim_to_real.csv", &header, &rows)?;
+    let run_rows: Vec<Vec<String>> = m
+        .runs
+        .iter()
+        .map(|(c, hz, seed, variant, st)| {
+            let mut r = vec![
+                c.to_string(),
+                f(*hz, 1),
+                seed.to_string(),
+                match variant {
+                    Variant::Errors => "errors",
+                    Variant::Before => "before",
+                }
+                .to_string(),
+            ];
+            r.extend(STATISTICS.iter().map(|x| opt((x.get)(st))));
+            r
+        })
+        .collect();
+    let mut run_header = vec!["capture", "rotation_hz", "seed", "variant"];
+    run_header.extend(STATISTICS.iter().map(|x| x.name));
+    out.csv("runs.csv", &run_header, &run_rows)?;
     let fit_rows: Vec<Vec<String>> = fitted
         .iter()
         .map(|(n, d, v)| vec![n.to_string(), f(*d, 6), f(*v, 6), f(v / d, 3)])
