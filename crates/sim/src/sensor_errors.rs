@@ -290,33 +290,45 @@ pub struct Part {
 /// The one return a beam reports (strongest-return mode): its centre's echo `own` with the
 /// footprint shares `parts` beyond depth edges taken out of it. The strongest echo is
 /// reported, merged with every other echo closer than `mixing_length_m` into one at their
-/// power-weighted range (a mixed point); the result is `(range, power, reading)`, `None`
-/// with no echo at all.
-pub fn merge(own: Option<Echo>, parts: &[Part], mixing_length_m: f32) -> Option<(f32, f32, f32)> {
+/// power-weighted range (a mixed point); the result is `(range, power, reading, share)` —
+/// the reading the shares' readings summed, `share` the footprint's share they cover —
+/// `None` with no echo at all.
+pub fn merge(
+    own: Option<Echo>,
+    parts: &[Part],
+    mixing_length_m: f32,
+) -> Option<(f32, f32, f32, f32)> {
     let own_share = 1.0 - parts.iter().map(|p| p.fraction).sum::<f32>();
-    let mut echoes = [(0.0f32, 0.0f32, 0.0f32); 3];
+    let mut echoes = [(0.0f32, 0.0f32, 0.0f32, 0.0f32); 3];
     let mut n = 0;
     for (share, echo) in
         std::iter::once((own_share, own)).chain(parts.iter().map(|p| (p.fraction, p.echo)))
     {
         if let Some(e) = echo {
             if share > 0.0 && n < echoes.len() {
-                echoes[n] = (share * e.power, e.range, share * e.reading);
+                echoes[n] = (share * e.power, e.range, share * e.reading, share);
                 n += 1;
             }
         }
     }
     let echoes = &echoes[..n];
     let strongest = echoes.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0))?;
-    let (mut power, mut moment, mut reading) = (0.0, 0.0, 0.0);
-    for &(p, r, i) in echoes {
+    let (mut power, mut moment, mut reading, mut covered) = (0.0, 0.0, 0.0, 0.0);
+    for &(p, r, i, s) in echoes {
         if (r - strongest.1).abs() < mixing_length_m {
             power += p;
             moment += p * r;
             reading += i;
+            covered += s;
         }
     }
-    Some((moment / power, power, reading))
+    // Echoes without power (a black surface) keep the strongest's range.
+    let range = if power > 0.0 {
+        moment / power
+    } else {
+        strongest.1
+    };
+    Some((range, power, reading, covered))
 }
 
 #[cfg(test)]
@@ -462,10 +474,10 @@ mod tests {
             reading: 60.0,
         };
         // Whole beam on one surface: that surface.
-        assert_eq!(merge(Some(near), &[], 1.5), Some((5.0, 0.02, 40.0)));
+        assert_eq!(merge(Some(near), &[], 1.5), Some((5.0, 0.02, 40.0, 1.0)));
         // 3/8 on a surface 0.8 m behind: one mixed point, 5/8·0.02 and 3/8·0.01 weighting.
         let (p_own, p_other) = (0.625 * 0.02, 0.375 * 0.01);
-        let (r, p, i) = merge(
+        let (r, p, i, share) = merge(
             Some(near),
             &[Part {
                 fraction: 0.375,
@@ -480,8 +492,9 @@ mod tests {
         );
         assert!((p - (p_own + p_other)).abs() < 1e-9);
         assert!((i - (0.625 * 40.0 + 0.375 * 60.0)).abs() < 1e-4);
+        assert_eq!(share, 1.0);
         // 4 m behind: two echoes, the stronger (own) one reported with its share only.
-        let (r, p, _) = merge(
+        let (r, p, _, _) = merge(
             Some(near),
             &[Part {
                 fraction: 0.375,
@@ -492,8 +505,18 @@ mod tests {
         .unwrap();
         assert_eq!(r, 5.0);
         assert!((p - p_own).abs() < 1e-9);
+        let (.., share) = merge(
+            Some(near),
+            &[Part {
+                fraction: 0.375,
+                echo: Some(far),
+            }],
+            1.5,
+        )
+        .unwrap();
+        assert_eq!(share, 0.625);
         // A beam whose centre missed returns from the share on the surface beside.
-        let (r, p, _) = merge(
+        let (r, p, _, _) = merge(
             None,
             &[Part {
                 fraction: 0.125,
@@ -509,8 +532,11 @@ mod tests {
             fraction: 0.375,
             echo: None,
         };
-        let (_, p, _) = merge(Some(near), &[nothing, nothing], 1.5).unwrap();
+        let (_, p, _, _) = merge(Some(near), &[nothing, nothing], 1.5).unwrap();
         assert!((p - 0.25 * 0.02).abs() < 1e-9);
         assert_eq!(merge(None, &[nothing], 1.5), None);
+        // A black surface (no power) keeps its range: no 0 / 0.
+        let black = Echo { power: 0.0, ..near };
+        assert_eq!(merge(Some(black), &[], 1.5).unwrap().0, 5.0);
     }
 }

@@ -765,7 +765,7 @@ impl Simulator {
                 let out = match (errors, unit) {
                     (Some(e), Some(u)) => {
                         let own = shot.hit.map(|h| echo_of(&h));
-                        let Some((r, power, reading)) =
+                        let Some((r, power, reading, share)) =
                             merge(own, &parts[laser], e.mixing_length_m)
                         else {
                             continue;
@@ -778,8 +778,17 @@ impl Simulator {
                         let measured = r
                             + u.range_offset(laser, az)
                             + e.noise_std(p.range_noise_std, r, cos) * shot.noise;
-                        let reading = reading * u.gain(laser) + e.intensity_noise * shot.glow;
-                        (measured, reading.round().clamp(0.0, 255.0))
+                        // The calibrated reading carries the laser's gain and noise; the
+                        // idealised modes stay as they are (a constant stays constant).
+                        let reading = match p.intensity {
+                            Intensity::Reflectivity => (reading * u.gain(laser)
+                                + e.intensity_noise * shot.glow)
+                                .round()
+                                .clamp(0.0, 255.0),
+                            Intensity::Constant(v) => v,
+                            Intensity::Incidence => reading / share,
+                        };
+                        (measured, reading)
                     }
                     _ => {
                         let Some(hit) = shot.hit else { continue };

@@ -218,3 +218,31 @@ fn points_sit_at_the_reported_azimuth_which_carries_the_encoders_error() {
     let g = frames(&room(1, 2, ", errors: None"));
     assert!(g[1].scans[0].azimuth_error.is_empty());
 }
+
+#[test]
+fn the_calibrated_reading_carries_the_lasers_gains_and_a_constant_stays_constant() {
+    let f = frames(&room(1, 2, ", intensity: Constant(77)"));
+    assert!(f[1].scans[0].intensity.iter().all(|&v| v == 77.0));
+    // The walls (60 %) read by each laser: medians that differ by the unit's gains.
+    let g = frames(&room(1, 2, ""));
+    let s = &g[1].scans[0];
+    let mut medians: Vec<f32> = (0..16u8)
+        .map(|l| {
+            let mut v: Vec<f32> = (0..s.len())
+                .filter(|&i| s.laser[i] == l && (2.0..4.0).contains(&s.range[i]))
+                .map(|i| s.intensity[i])
+                .collect();
+            v.sort_by(f32::total_cmp);
+            v[v.len() / 2]
+        })
+        .collect();
+    medians.sort_by(f32::total_cmp);
+    assert!(medians[15] - medians[0] > 10.0, "{medians:?}");
+    let ideal = frames(&room(1, 2, ", errors: None"));
+    let t = &ideal[1].scans[0];
+    let walls: Vec<f32> = (0..t.len())
+        .filter(|&i| t.laser[i] == 15 && (2.0..4.0).contains(&t.range[i]))
+        .map(|i| t.intensity[i])
+        .collect();
+    assert!(walls.iter().all(|&v| v <= 60.0), "100 ρ cos θ ≤ 60");
+}
