@@ -662,6 +662,20 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
                 decided.len()
             ),
         ),
+        (
+            "the fit against the defaults (largest departure)".into(),
+            fitted
+                .iter()
+                .max_by(|a, b| (a.2 / a.1 - 1.0).abs().total_cmp(&(b.2 / b.1 - 1.0).abs()))
+                .map_or("—".into(), |(n, d, v)| {
+                    format!(
+                        "{n}: {} fitted, {} default (×{})",
+                        f(*v, 5),
+                        f(*d, 5),
+                        f(v / d, 3)
+                    )
+                }),
+        ),
     ];
     report.claims.push(Claim {
         claim: "With the error model on (the defaults), every statistic of a simulated scan falls within the real VLP-16 captures' range widened by its tolerance".into(),
