@@ -3,7 +3,7 @@
 //! `DSGRID_REAL_DATA` names; skipped with a notice where absent) against the same statistics
 //! of the bundled room `sim_to_real` simulated at each capture's rotation rate, with the
 //! sensor's error model on (the defaults, three seeds) and as dsgrid simulated it before the
-//! model (white noise of 15 mm, 0.4 m minimum range, no error model: one seed). Both go the
+//! model (white noise of 15 mm, 0.4 m minimum range, no error model; the same seeds). Both go the
 //! same way: packets in a pcap, read back by dsgrid's reader.
 //!
 //! Each statistic has a *tolerance*, a factor k: the simulated value agrees when it lies in
@@ -40,7 +40,7 @@ pub const CAPTURES: [(&str, Option<&str>); 3] = [
     ("nebula_vlp16_dual.mcap", Some("/velodyne_packets")),
 ];
 
-/// Seeds of the simulated runs with the error model.
+/// Seeds of the simulated runs, with the error model and as before.
 const SEEDS: [u64; 3] = [26, 27, 28];
 /// Margin of every verdict: 10 % in log terms.
 const MARGIN: f64 = 0.095_310_179_804_324_86; // ln 1.1
@@ -386,7 +386,7 @@ pub struct Measured {
     pub real: Vec<Real>,
     /// Per real capture with statistics, its runs with the error model (one per seed).
     pub errors: Vec<Vec<SensorStats>>,
-    /// Per real capture with statistics, the run as before.
+    /// Per real capture with statistics, the runs as before (one per seed).
     pub before: Vec<SensorStats>,
     /// Every simulated run: (capture index among those with statistics, rate Hz, seed,
     /// variant, its statistics).
@@ -416,7 +416,7 @@ pub fn run(
             SEEDS
                 .iter()
                 .map(move |&s| (c, s, Variant::Errors))
-                .chain(std::iter::once((c, SEEDS[0], Variant::Before)))
+                .chain(SEEDS.iter().map(move |&s| (c, s, Variant::Before)))
         })
         .collect();
     let stats: Vec<Option<SensorStats>> = runs
@@ -455,7 +455,7 @@ pub struct Row {
     pub real: Option<(f64, f64, f64)>,
     /// Simulated with the error model, every capture's rate and seed.
     pub errors: Vec<f64>,
-    /// Simulated as before, one per capture's rate.
+    /// Simulated as before, every capture's rate and seed.
     pub before: Vec<f64>,
 }
 

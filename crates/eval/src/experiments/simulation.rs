@@ -41,7 +41,10 @@ fn simulation_experiment(
     let mut headline = Vec::new();
     for r in &rows {
         headline.push((
-            format!("{}: ms per two-sensor frame (× real time)", r.scenario),
+            format!(
+                "{}: ms per {}-sensor frame (× real time)",
+                r.scenario, r.sensors
+            ),
             format!(
                 "{} ({})",
                 f(r.mean_ms_per_frame, 2),
