@@ -383,6 +383,10 @@ mod tests {
         let (i, t) = (x.floor() as usize, x.fract());
         let want = unit.bias[0] + cells[i] * (1.0 - t) + cells[i + 1] * t;
         assert!((unit.range_offset(0, az) - want).abs() < 1e-7);
+        // Each laser has its own pattern.
+        let third = &unit.pattern[3 * PATTERN_CELLS..4 * PATTERN_CELLS];
+        let want = unit.bias[3] + third[i] * (1.0 - t) + third[i + 1] * t;
+        assert!((unit.range_offset(3, az) - want).abs() < 1e-7);
         assert_eq!(
             unit.range_offset(0, az + std::f32::consts::TAU),
             unit.range_offset(0, az)
@@ -438,6 +442,8 @@ mod tests {
         assert!(!e.detected(0.0, 10.0));
         // Retroreflectors ignore incidence; the near field saturates at 1 m.
         assert_eq!(echo_power(2.0, 0.1, 2.0, 1.0), 0.5);
+        // A white diffuse surface (ρ = 1) still depends on its incidence.
+        assert_eq!(echo_power(1.0, 0.5, 2.0, 1.0), 0.125);
         assert_eq!(echo_power(0.5, 0.5, 0.5, 1.0), 0.25);
         // The footprint: 3 mrad plus the 12.7 mm aperture.
         assert!((e.footprint_rad(12.7) - 0.004).abs() < 1e-7);

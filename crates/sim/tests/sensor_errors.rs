@@ -186,6 +186,12 @@ fn depth_edges_give_mixed_points_within_the_mixing_length_and_none_beyond() {
     assert_eq!(between(0.6, ", range_noise_std: 0, errors: None", 4), 0);
     // 4 m behind: two echoes, the stronger reported — no point in between.
     assert_eq!(between(4.0, "", 4), 0);
+    // The footprint is the divergence plus the aperture: either alone still splits beams,
+    // neither (a beam without width) none.
+    let only = |fields: &str| between(0.6, &format!(", errors: Some(({fields}))"), 4);
+    assert!(only("beam_divergence_mrad: 0") > 0);
+    assert!(only("beam_aperture_m: 0") > 0);
+    assert_eq!(only("beam_divergence_mrad: 0, beam_aperture_m: 0"), 0);
 }
 
 #[test]
