@@ -242,14 +242,14 @@ fn smooth(white: &[f32], scale_deg: f32, std: f32) -> Vec<f32> {
     let kernel: Vec<f32> = (-reach..=reach)
         .map(|k| (-0.5 * (k as f32 / sigma.max(1e-3)).powi(2)).exp())
         .collect();
-    let smoothed: Vec<f32> = (0..n as isize)
-        .map(|i| {
-            kernel
-                .iter()
-                .zip(-reach..=reach)
-                .map(|(w, k)| w * white[(i + k).rem_euclid(n as isize) as usize])
-                .sum()
-        })
+    // The revolution with `reach` samples of wrap-around either side: each output is a
+    // plain dot product over a contiguous window (no index arithmetic per tap).
+    let wrapped: Vec<f32> = (-reach..n as isize + reach)
+        .map(|i| white[i.rem_euclid(n as isize) as usize])
+        .collect();
+    let smoothed: Vec<f32> = wrapped
+        .windows(kernel.len())
+        .map(|window| kernel.iter().zip(window).map(|(w, x)| w * x).sum())
         .collect();
     let mean = smoothed.iter().sum::<f32>() / n as f32;
     let var = smoothed.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / n as f32;
