@@ -609,17 +609,17 @@ impl Simulator {
             self.place_movers(time, &mut frozen_movers);
             frozen_movers.extend(self.ego_body.iter().map(|b| b.moved(&to_f32(ego))));
         }
-        let errors = p.errors.as_ref();
-        let unit = sensor.unit.as_ref();
-        let want_normal = errors.is_some()
+        // The error model and the unit's fixed errors (drawn where the model is on).
+        let model = p.errors.as_ref().zip(sensor.unit.as_ref());
+        let want_normal = model.is_some()
             || matches!(p.intensity, Intensity::Incidence | Intensity::Reflectivity);
         let seed = self.scenario.seed;
         // The azimuth each column reports, less the rotation's: the encoder's repeating error
         // and its block's jitter. The rays go where the sensor points; the points are placed
         // at the reported azimuth, as a decoder places them.
         let sequences = firing.model.sequences_per_block() as u64;
-        let turned: Vec<f32> = match (errors, unit) {
-            (Some(e), Some(u)) => {
+        let turned: Vec<f32> = match model {
+            Some((e, u)) => {
                 let jitter = e.azimuth_jitter_deg.to_radians();
                 // A block's reported azimuth is its first cycle's; a decoder interpolates the
                 // block's other sequences between it and the next block's.
@@ -629,30 +629,30 @@ impl Simulator {
                     let z = standard_normal(dsgrid_io::seed::stream(seed, &tag));
                     u.encoder_error(firing.azimuth_at(t) as f32) + jitter * z
                 };
+                // Each block once: the frame's, and the one after its last.
+                let first = rays.cycles.start / sequences;
+                let blocks: Vec<f32> = (first..=rays.cycles.end / sequences + 1)
+                    .map(block_turn)
+                    .collect();
                 (0..steps)
                     .map(|c| {
                         let cycle = rays.cycles.start + c as u64;
-                        let (b, k) = (cycle / sequences, cycle % sequences);
-                        let here = block_turn(b);
-                        if k == 0 {
-                            here
-                        } else {
-                            let w = k as f32 / sequences as f32;
-                            here + w * (block_turn(b + 1) - here)
-                        }
+                        let (b, k) = ((cycle / sequences - first) as usize, cycle % sequences);
+                        let w = k as f32 / sequences as f32;
+                        blocks[b] + w * (blocks[b + 1] - blocks[b])
                     })
                     .collect()
             }
-            _ => Vec::new(),
+            None => Vec::new(),
         };
         let turn_of = |c: usize| turned.get(c).copied().unwrap_or(0.0);
-        let footprint = errors.filter(|e| e.has_footprint());
+        let footprint = model.map(|(e, _)| e).filter(|e| e.has_footprint());
         let reading_at = |hit: &Hit, range: f32| match p.intensity {
             Intensity::Reflectivity => reflectivity_reading(hit, range),
             Intensity::Constant(v) => v,
             Intensity::Incidence => 255.0 * hit.cos_incidence,
         };
-        let gain_range = errors.map_or(1.0, |e| e.gain_range_m);
+        let gain_range = model.map_or(1.0, |(e, _)| e.gain_range_m);
         let echo_of = |hit: &Hit| Echo {
             range: hit.range,
             power: echo_power(hit.reflectivity, hit.cos_incidence, hit.range, gain_range),
@@ -688,7 +688,7 @@ impl Simulator {
                 shot.dir = pose.rotation * direction(step * lasers + laser);
                 shot.origin = origin + pose.rotation * lift[laser];
                 shot.lost = p.dropout > 0.0 && rng.random::<f32>() < p.dropout;
-                if errors.is_some() {
+                if model.is_some() {
                     shot.noise = rng.sample(StandardNormal);
                     shot.detect = rng.sample(StandardNormal);
                     shot.glow = rng.sample(StandardNormal);
@@ -762,8 +762,8 @@ impl Simulator {
                 if shot.lost {
                     continue;
                 }
-                let out = match (errors, unit) {
-                    (Some(e), Some(u)) => {
+                let out = match model {
+                    Some((e, u)) => {
                         let own = shot.hit.map(|h| echo_of(&h));
                         let Some((r, power, reading, share)) =
                             merge(own, &parts[laser], e.mixing_length_m)
@@ -790,7 +790,7 @@ impl Simulator {
                         };
                         (measured, reading)
                     }
-                    _ => {
+                    None => {
                         let Some(hit) = shot.hit else { continue };
                         let measured = hit.range + shot.noise;
                         (measured, reading_at(&hit, measured))
