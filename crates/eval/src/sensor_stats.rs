@@ -68,14 +68,8 @@ pub struct SensorStats {
     pub intensity_ring_noise: f64,
     /// Shortest range returned, metres.
     pub min_range_m: f64,
-    /// Per band of [`BANDS_M`], the median range of its cells, metres.
-    pub band_range_m: [Option<f64>; 2],
-    /// Standard deviation of the logarithm of the lasers' median reflectivity.
-    pub intensity_log_gain: f64,
     /// Cells on smooth surfaces the residuals are taken over.
     pub surface_cells: usize,
-    /// Standard deviation of the surface residual, metres.
-    pub residual_m: f64,
     /// 95th percentile of the surface residual's magnitude, metres.
     pub residual_p95_m: f64,
     /// Share of the surface residual's variance that repeats every revolution.
@@ -191,7 +185,6 @@ pub fn measure(scans: &[Vec<Return>], lasers: usize) -> Option<SensorStats> {
     let revs = whole.len();
     // Range spread, per cell present in at least three revolutions.
     let mut spreads: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
-    let mut band_ranges: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     let mut present = vec![false; lasers * bins];
     for laser in 0..lasers {
         for bin in 0..bins {
@@ -208,12 +201,10 @@ pub fn measure(scans: &[Vec<Return>], lasers: usize) -> Option<SensorStats> {
                 .position(|&(lo, hi)| mean >= f64::from(lo) && mean < f64::from(hi))
             {
                 spreads[b].push(std_dev(&r));
-                band_ranges[b].push(mean);
             }
         }
     }
     let [near, far] = spreads;
-    let [near_r, far_r] = band_ranges;
     // Misses among the cells present in most revolutions.
     let (mut cells, mut misses, mut in_runs, mut repeating) = (0usize, 0usize, 0usize, 0usize);
     for k in 0..revs {
@@ -263,24 +254,12 @@ pub fn measure(scans: &[Vec<Return>], lasers: usize) -> Option<SensorStats> {
             }
         }
     }
-    let log_medians: Vec<f64> = laser_medians
-        .iter()
-        .filter(|&&m| m > 0.0)
-        .map(|m| m.ln())
-        .collect();
     let surface = surface(&image, revs);
     let bias = laser_bias(&image, revs);
     let edges = edges(&image, revs);
     let (azimuth_residual_deg, azimuth_jitter_deg) = azimuth(whole);
     Some(SensorStats {
-        band_range_m: [median(near_r), median(far_r)],
-        intensity_log_gain: if log_medians.len() > 1 {
-            std_dev(&log_medians)
-        } else {
-            0.0
-        },
         surface_cells: surface.cells,
-        residual_m: surface.std,
         residual_p95_m: surface.p95,
         residual_repeating: surface.repeating,
         residual_neighbours: surface.neighbours,
@@ -329,7 +308,6 @@ fn means(image: &Image, revs: usize, field: fn(&(f32, u8, f32)) -> f32) -> Vec<f
 /// The surface residuals' statistics.
 struct Surface {
     cells: usize,
-    std: f64,
     p95: f64,
     repeating: f64,
     neighbours: f64,
@@ -409,7 +387,6 @@ fn surface(image: &Image, revs: usize) -> Surface {
     if cells < 10 {
         return Surface {
             cells,
-            std: 0.0,
             p95: 0.0,
             repeating: 0.0,
             neighbours: 0.0,
@@ -429,7 +406,6 @@ fn surface(image: &Image, revs: usize) -> Surface {
         .collect();
     Surface {
         cells,
-        std: total.sqrt(),
         p95,
         repeating,
         neighbours: correlation(&pairs),

@@ -801,6 +801,12 @@ fn check_sim_to_real(root: &Path, reports: &[ExperimentReport]) {
         Verdict::DoesNotHold
     );
     assert_eq!(decide(&[2.5, 2.6], 2.0, 3.0, 1.5, false), Verdict::Holds);
+    // A correlation 0.2 below the range with ± 0.15: outside; inside: holds.
+    assert_eq!(
+        decide(&[0.0, 0.0], 0.2, 0.4, 0.15, true),
+        Verdict::DoesNotHold
+    );
+    assert_eq!(decide(&[0.3, 0.3], 0.2, 0.4, 0.15, true), Verdict::Holds);
     let mut parts = [Vec::new(), Vec::new()];
     for row in &rows {
         let name = &row[0];

@@ -223,11 +223,6 @@ impl Unit {
     pub fn gain(&self, laser: usize) -> f32 {
         self.gain[laser]
     }
-
-    /// The lasers' range biases, metres.
-    pub fn biases(&self) -> &[f32] {
-        &self.bias
-    }
 }
 
 /// `white` (a revolution of independent standard normal samples) smoothed circularly by a
@@ -266,7 +261,7 @@ fn sample(cells: &[f32], azimuth: f32) -> f32 {
     cells[i] * (1.0 - t) + cells[(i + 1) % n] * t
 }
 
-/// What the centre of a beam, or a probe of its footprint, hit.
+/// What a beam's centre hit, as an echo.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Echo {
     /// True range, metres.
@@ -500,7 +495,7 @@ mod tests {
         assert!((i - (0.625 * 40.0 + 0.375 * 60.0)).abs() < 1e-4);
         assert_eq!(share, 1.0);
         // 4 m behind: two echoes, the stronger (own) one reported with its share only.
-        let (r, p, _, _) = merge(
+        let (r, p, _, share) = merge(
             Some(near),
             &[Part {
                 fraction: 0.375,
@@ -511,15 +506,6 @@ mod tests {
         .unwrap();
         assert_eq!(r, 5.0);
         assert!((p - p_own).abs() < 1e-9);
-        let (.., share) = merge(
-            Some(near),
-            &[Part {
-                fraction: 0.375,
-                echo: Some(far),
-            }],
-            1.5,
-        )
-        .unwrap();
         assert_eq!(share, 0.625);
         // A beam whose centre missed returns from the share on the surface beside.
         let (r, p, _, _) = merge(

@@ -61,118 +61,100 @@ pub struct Statistic {
 
 /// The statistics compared, display units in their names.
 pub const STATISTICS: [Statistic; 18] = [
-    Statistic {
-        name: "range_spread_under_4m_mm",
-        get: |s| s.range_spread_m[0].map(|v| 1e3 * v),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "range_spread_4_25m_mm",
-        get: |s| s.range_spread_m[1].map(|v| 1e3 * v),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "residual_p95_mm",
-        get: |s| (s.surface_cells > 0).then_some(1e3 * s.residual_p95_m),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "residual_repeating_share",
-        get: |s| (s.surface_cells > 0).then_some(s.residual_repeating),
-        tolerance: 1.3,
-        absolute: false,
-    },
-    Statistic {
-        name: "residual_neighbour_correlation",
-        get: |s| (s.surface_cells > 0).then_some(s.residual_neighbours),
-        tolerance: 0.15,
-        absolute: true,
-    },
-    Statistic {
-        name: "laser_bias_mm",
-        get: |s| s.laser_bias_m.map(|v| 1e3 * v),
-        tolerance: 2.0,
-        absolute: false,
-    },
-    Statistic {
-        name: "vertical_residual_mm",
-        get: |s| s.vertical_residual_m.map(|v| 1e3 * v),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "missing_pct",
-        get: |s| Some(100.0 * s.missing_share),
-        tolerance: 2.0,
-        absolute: false,
-    },
-    Statistic {
-        name: "missing_in_runs_share",
-        get: |s| Some(s.missing_in_runs),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "missing_repeating_share",
-        get: |s| Some(s.missing_repeating),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "isolated_misses_at_edges_share",
-        get: |s| Some(s.misses_at_edges),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "isolated_misses_by_dark_share",
-        get: |s| Some(s.misses_by_dark),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "edges_with_mixed_point_share",
-        get: |s| (s.edges > 0).then_some(s.edges_mixed),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "intensity_laser_spread",
-        get: |s| Some(s.intensity_laser_spread),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "intensity_ring_noise",
-        get: |s| Some(s.intensity_ring_noise),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "azimuth_residual_deg",
-        get: |s| Some(s.azimuth_residual_deg),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "azimuth_jitter_deg",
-        get: |s| Some(s.azimuth_jitter_deg),
-        tolerance: 1.5,
-        absolute: false,
-    },
-    Statistic {
-        name: "min_range_m",
-        get: |s| Some(s.min_range_m),
-        tolerance: 1.1,
-        absolute: false,
-    },
+    within(
+        "range_spread_under_4m_mm",
+        |s| s.range_spread_m[0].map(|v| 1e3 * v),
+        1.5,
+    ),
+    within(
+        "range_spread_4_25m_mm",
+        |s| s.range_spread_m[1].map(|v| 1e3 * v),
+        1.5,
+    ),
+    within(
+        "residual_p95_mm",
+        |s| (s.surface_cells > 0).then_some(1e3 * s.residual_p95_m),
+        1.5,
+    ),
+    within(
+        "residual_repeating_share",
+        |s| (s.surface_cells > 0).then_some(s.residual_repeating),
+        1.3,
+    ),
+    plus_minus(
+        "residual_neighbour_correlation",
+        |s| (s.surface_cells > 0).then_some(s.residual_neighbours),
+        0.15,
+    ),
+    within("laser_bias_mm", |s| s.laser_bias_m.map(|v| 1e3 * v), 2.0),
+    within(
+        "vertical_residual_mm",
+        |s| s.vertical_residual_m.map(|v| 1e3 * v),
+        1.5,
+    ),
+    within("missing_pct", |s| Some(100.0 * s.missing_share), 2.0),
+    within("missing_in_runs_share", |s| Some(s.missing_in_runs), 1.5),
+    within(
+        "missing_repeating_share",
+        |s| Some(s.missing_repeating),
+        1.5,
+    ),
+    within(
+        "isolated_misses_at_edges_share",
+        |s| Some(s.misses_at_edges),
+        1.5,
+    ),
+    within(
+        "isolated_misses_by_dark_share",
+        |s| Some(s.misses_by_dark),
+        1.5,
+    ),
+    within(
+        "edges_with_mixed_point_share",
+        |s| (s.edges > 0).then_some(s.edges_mixed),
+        1.5,
+    ),
+    within(
+        "intensity_laser_spread",
+        |s| Some(s.intensity_laser_spread),
+        1.5,
+    ),
+    within(
+        "intensity_ring_noise",
+        |s| Some(s.intensity_ring_noise),
+        1.5,
+    ),
+    within(
+        "azimuth_residual_deg",
+        |s| Some(s.azimuth_residual_deg),
+        1.5,
+    ),
+    within("azimuth_jitter_deg", |s| Some(s.azimuth_jitter_deg), 1.5),
+    within("min_range_m", |s| Some(s.min_range_m), 1.1),
 ];
 
-/// A parameter of the sensor fitted by scaling: its name, the statistic it scales (an index
-/// into [`STATISTICS`]), and how it is read from the sensor. The others are not fitted:
+/// A statistic with a tolerance factor.
+const fn within(name: &'static str, get: fn(&SensorStats) -> Option<f64>, k: f64) -> Statistic {
+    Statistic {
+        name,
+        get,
+        tolerance: k,
+        absolute: false,
+    }
+}
+
+/// A statistic with an absolute tolerance.
+const fn plus_minus(name: &'static str, get: fn(&SensorStats) -> Option<f64>, t: f64) -> Statistic {
+    Statistic {
+        name,
+        get,
+        tolerance: t,
+        absolute: true,
+    }
+}
+
+/// A parameter of the sensor fitted by scaling: its name, the statistic it scales (by its
+/// name in [`STATISTICS`]), and how it is read from the sensor. The others are not fitted:
 /// the range noise's growth with range (the only far band is one capture's, and its 31 mm
 /// would need 3 mm/m — 7 cm at 20 m, beyond the datasheet's ±3 cm; the default 1.25 mm/m
 /// gives the ±3 cm at 20 m), the detection, footprint and mixing (chosen by the statistics
@@ -180,7 +162,7 @@ pub const STATISTICS: [Statistic; 18] = [
 /// and the encoder error's correlation lengths and the jitter.
 struct Fitted {
     name: &'static str,
-    statistic: usize,
+    statistic: &'static str,
     get: fn(&Vlp16) -> f64,
 }
 
@@ -191,32 +173,32 @@ fn errors_of(s: &Vlp16) -> SensorErrors {
 const FITTED: [Fitted; 6] = [
     Fitted {
         name: "range_noise_std",
-        statistic: 0,
+        statistic: "range_spread_under_4m_mm",
         get: |s| f64::from(s.range_noise_std),
     },
     Fitted {
         name: "pattern_m",
-        statistic: 6,
+        statistic: "vertical_residual_mm",
         get: |s| f64::from(errors_of(s).pattern_m),
     },
     Fitted {
         name: "laser_bias_m",
-        statistic: 5,
+        statistic: "laser_bias_mm",
         get: |s| f64::from(errors_of(s).laser_bias_m),
     },
     Fitted {
         name: "laser_gain",
-        statistic: 13,
+        statistic: "intensity_laser_spread",
         get: |s| f64::from(errors_of(s).laser_gain),
     },
     Fitted {
         name: "intensity_noise",
-        statistic: 14,
+        statistic: "intensity_ring_noise",
         get: |s| f64::from(errors_of(s).intensity_noise),
     },
     Fitted {
         name: "azimuth_error_deg",
-        statistic: 15,
+        statistic: "azimuth_residual_deg",
         get: |s| f64::from(errors_of(s).azimuth_error_deg),
     },
 ];
@@ -264,7 +246,8 @@ fn rotation_hz(capture: &Capture) -> f64 {
 /// Reads one real capture with dsgrid's reader and measures it.
 pub fn read_real(dir: &Path, file: &str, topic: Option<&str>) -> Result<Real, EvalError> {
     let path = dir.join(file);
-    let bytes = std::fs::read(&path).map_err(|e| recording_error(&path, e.to_string()))?;
+    let bytes = dsgrid_io::read::input_bytes(&path)
+        .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))?;
     let options = ReadOptions::default();
     let capture = match topic {
         None => {
@@ -306,7 +289,6 @@ pub fn simulated(
     (hz, revolutions): (f64, usize),
     seed: u64,
     variant: Variant,
-    errors: Option<&SensorErrors>,
 ) -> Result<Option<SensorStats>, EvalError> {
     let mut s = room.clone();
     s.seed = seed;
@@ -314,19 +296,11 @@ pub fn simulated(
     s.duration = (revolutions + 2) as f64 / hz;
     for sensor in &mut s.sensors {
         sensor.rotation_hz = hz as f32;
-        match variant {
-            Variant::Errors => {
-                if let Some(e) = errors {
-                    sensor.errors = Some(e.clone());
-                } else if sensor.errors.is_none() {
-                    sensor.errors = Some(SensorErrors::default());
-                }
-            }
-            Variant::Before => {
-                sensor.range_noise_std = 0.015;
-                sensor.min_range = 0.4;
-                sensor.errors = None;
-            }
+        // With the error model: the room's sensor as it stands.
+        if variant == Variant::Before {
+            sensor.range_noise_std = 0.015;
+            sensor.min_range = 0.4;
+            sensor.errors = None;
         }
     }
     let sim = Simulator::new(&s);
@@ -393,13 +367,9 @@ pub struct Measured {
     pub runs: Vec<(usize, f64, u64, Variant, SensorStats)>,
 }
 
-/// Measures the real captures in `dir` and the room at their rates with `errors` (the
-/// defaults where `None`).
-pub fn run(
-    room: &Scenario,
-    dir: &Path,
-    errors: Option<&SensorErrors>,
-) -> Result<Measured, EvalError> {
+/// Measures the real captures in `dir` and `room` at their rates (its sensor's errors as
+/// the room gives them, and as before).
+pub fn run(room: &Scenario, dir: &Path) -> Result<Measured, EvalError> {
     let real: Vec<Real> = CAPTURES
         .iter()
         .map(|(file, topic)| read_real(dir, file, *topic))
@@ -421,7 +391,7 @@ pub fn run(
         .collect();
     let stats: Vec<Option<SensorStats>> = runs
         .par_iter()
-        .map(|&(c, seed, variant)| simulated(room, rates[c], seed, variant, errors))
+        .map(|&(c, seed, variant)| simulated(room, rates[c], seed, variant))
         .collect::<Result<_, _>>()?;
     let mut with_errors = vec![Vec::new(); rates.len()];
     let mut before = Vec::new();
@@ -499,7 +469,7 @@ pub fn fit(table: &[Row], sensor: &Vlp16) -> Vec<(&'static str, f64, f64)> {
     FITTED
         .iter()
         .filter_map(|p| {
-            let row = &table[p.statistic];
+            let row = table.iter().find(|r| r.statistic.name == p.statistic)?;
             let (_, _, real) = row.real?;
             let sim = row.errors.iter().sum::<f64>() / row.errors.len().max(1) as f64;
             let d = (p.get)(sensor);
@@ -529,29 +499,10 @@ pub fn fit_ron(fit: &[(&str, f64, f64)]) -> String {
     )
 }
 
-/// The room with its sensor's errors replaced by `errors` (the defaults where `None`) and
-/// its white noise by `range_noise_std`.
-pub fn room_with(
-    room: &Scenario,
-    errors: Option<&SensorErrors>,
-    range_noise_std: Option<f32>,
-) -> Scenario {
-    let mut r = room.clone();
-    for s in &mut r.sensors {
-        if let Some(e) = errors {
-            s.errors = Some(e.clone());
-        }
-        if let Some(n) = range_noise_std {
-            s.range_noise_std = n;
-        }
-    }
-    r
-}
-
 /// `dsgrid fit-errors`: the comparison and the fit as text — a table of every statistic
 /// (real range, simulated mean over the seeds, verdict) and the fitted fields.
 pub fn fit_report(room: &Scenario, dir: &Path) -> Result<String, EvalError> {
-    let m = run(room, dir, None)?;
+    let m = run(room, dir)?;
     let table = rows(&m);
     let mut text = String::new();
     for r in &m.real {
@@ -611,7 +562,7 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
     };
     (ctx.progress)("sim_to_real", 0, 1);
     let room = ctx.scenario("sim_to_real")?;
-    let m = run(&room, &dir, None)?;
+    let m = run(&room, &dir)?;
     let table = rows(&m);
     let fitted = fit(&table, &room.sensors[0]);
     write_tables(out, &m, &table, &fitted)?;
