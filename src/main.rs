@@ -343,7 +343,7 @@ fn reproduce(
     let folder = outdir::claim(out, force)?;
     let start = Instant::now();
     let bars = Bars::new();
-    let reports = experiments::run_all(&ids, out, &opts, &|s: &str, d: u64, t: u64| {
+    let (reports, costs) = experiments::run_all(&ids, out, &opts, &|s: &str, d: u64, t: u64| {
         bars.update(s, d, t)
     })?;
     let secs = start.elapsed().as_secs_f64();
@@ -358,7 +358,7 @@ fn reproduce(
             ""
         }
     );
-    report::write(out, "dsgrid reproduce", &preface, &reports)?;
+    report::write(out, "dsgrid reproduce", &preface, &reports, &costs)?;
     folder.finish("reproduce")?;
     for r in &reports {
         for (q, v) in &r.headline {

@@ -8,19 +8,23 @@
 
 use dsgrid_fusion::cell_mass::merge_by_cell;
 use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
-use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Mass, Pipeline, PipelineConfig};
+use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
 use nalgebra::Point2;
 
 use crate::bridge::WorldScan;
+use crate::cost::Meter;
 
-/// Evidential grid + HBOF tracker.
+/// Evidential grid + HBOF trackers. The grid does not depend on the trackers, so several
+/// trackers (variants of one run: with and without cross-punishment, say) can share one
+/// grid: each is fed the same measurement and prior it would get alone, and is bit for bit
+/// the tracker of a mapper of its own.
 pub struct DynamicMapper {
     pipeline: Pipeline,
-    /// The tracker.
-    pub tracker: Hbof,
+    /// The trackers, in the order they were given.
+    pub trackers: Vec<Hbof>,
     dt: f64,
-    /// Wall time of the last tracker step, milliseconds.
-    pub last_step_ms: f64,
+    /// Wall time of each tracker's last step, milliseconds.
+    pub last_step_ms: Vec<f64>,
 }
 
 /// Combines per-scan measurements (each sorted by cell) into one, Dempster per cell: a
@@ -67,12 +71,27 @@ impl DynamicMapper {
         geometry: GridGeometry,
         dt: f64,
     ) -> DynamicMapper {
+        DynamicMapper::with_trackers(config, &[hbof], geometry, dt)
+    }
+
+    /// A mapper whose one grid feeds a tracker per entry of `hbofs`.
+    pub fn with_trackers(
+        config: &PipelineConfig,
+        hbofs: &[HbofParams],
+        geometry: GridGeometry,
+        dt: f64,
+    ) -> DynamicMapper {
         DynamicMapper {
             pipeline: Pipeline::new(config, geometry),
-            tracker: Hbof::new(geometry, hbof),
+            trackers: hbofs.iter().map(|&h| Hbof::new(geometry, h)).collect(),
             dt,
-            last_step_ms: 0.0,
+            last_step_ms: vec![0.0; hbofs.len()],
         }
+    }
+
+    /// The first tracker (the only one of a mapper made by [`DynamicMapper::new`]).
+    pub fn tracker(&self) -> &Hbof {
+        &self.trackers[0]
     }
 
     /// The evidential grid.
@@ -82,26 +101,46 @@ impl DynamicMapper {
 
     /// Processes one frame's scans.
     pub fn add_frame(&mut self, scans: &[WorldScan]) {
-        let mut parts = Vec::new();
-        for (points, origin) in scans {
-            let mut part = Vec::new();
-            self.pipeline.measure(points, origin, &mut part);
-            parts.push(part);
-        }
-        let measurement = combine_measurements(&parts);
-        let prior: Vec<Mass> = measurement
-            .iter()
-            .map(|c| self.pipeline.grid().mass_at(c.index as usize))
-            .collect();
-        let t0 = std::time::Instant::now();
-        self.tracker.step(&TrackerInput {
+        self.add_frame_metered(scans, None);
+    }
+
+    /// [`DynamicMapper::add_frame`], its grid's work and its trackers' counted as the tasks
+    /// `grid` and `track` of `meter` ([`crate::cost`]).
+    pub fn add_frame_metered(&mut self, scans: &[WorldScan], meter: Option<&Meter>) {
+        let task = |stage: &'static str, f: &mut dyn FnMut()| match meter {
+            Some(m) => m.task(stage, f),
+            None => f(),
+        };
+        let (mut measurement, mut prior) = (Vec::new(), Vec::new());
+        task("grid", &mut || {
+            let mut parts = Vec::new();
+            for (points, origin) in scans {
+                let mut part = Vec::new();
+                self.pipeline.measure(points, origin, &mut part);
+                parts.push(part);
+            }
+            measurement = combine_measurements(&parts);
+            prior = measurement
+                .iter()
+                .map(|c| self.pipeline.grid().mass_at(c.index as usize))
+                .collect();
+        });
+        let input = TrackerInput {
             measurement: &measurement,
             prior: &prior,
             dt: self.dt,
+        };
+        task("track", &mut || {
+            for (tracker, ms) in self.trackers.iter_mut().zip(&mut self.last_step_ms) {
+                let t0 = std::time::Instant::now();
+                tracker.step(&input);
+                *ms = t0.elapsed().as_secs_f64() * 1e3;
+            }
         });
-        self.last_step_ms = t0.elapsed().as_secs_f64() * 1e3;
-        self.pipeline.fuse(&measurement);
-        self.pipeline.end_cycle();
+        task("grid", &mut || {
+            self.pipeline.fuse(&measurement);
+            self.pipeline.end_cycle();
+        });
     }
 }
 
@@ -152,6 +191,7 @@ pub fn cells_in_polygon(polygon: &[Point2<f32>], g: &GridGeometry) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dsgrid_fusion::Mass;
 
     #[test]
     fn combined_measurement_is_dempster_per_cell_in_cell_order() {

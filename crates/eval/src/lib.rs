@@ -13,6 +13,7 @@
 //! `dsgrid calibrate`. Experiments and commands both use `drive`, never each other.
 pub mod bridge;
 pub mod commands;
+pub mod cost;
 pub mod drive;
 pub mod dynamic;
 pub mod experiments;

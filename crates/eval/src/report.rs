@@ -1,5 +1,6 @@
 //! The report: `report.md` and `report.html` listing every figure next to the thesis figure
-//! it reproduces, a one-line caption, and the headline numbers. The HTML page references
+//! it reproduces, a one-line caption, the headline numbers and what each experiment cost
+//! (wall and CPU time, by stage; also in `cost.csv`). The HTML page references
 //! the PNGs by relative path and needs nothing online.
 
 use std::fmt::Write as _;
@@ -7,6 +8,7 @@ use std::path::Path;
 
 use dsgrid_io::temp::write_atomic;
 
+use crate::cost::Cost;
 use crate::output::ExperimentReport;
 use crate::EvalError;
 
@@ -16,13 +18,54 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// Writes `root/report.md` and `root/report.html`.
+/// The headline rows of each experiment's cost: (quantity, value).
+fn cost_rows(c: &Cost) -> Vec<(String, String)> {
+    let mut rows = vec![(
+        "cost: wall / CPU time, s".to_string(),
+        format!("{:.1} / {:.1}", c.wall_s, c.cpu_s),
+    )];
+    if !c.stages.is_empty() {
+        rows.push((
+            "cost by stage: CPU time, s".to_string(),
+            crate::cost::stages_summary(c),
+        ));
+    }
+    rows
+}
+
+/// The Markdown table of what each experiment cost, with the sum.
+fn cost_table(costs: &[Cost]) -> String {
+    let mut md = String::from(
+        "\n## What each experiment cost\n\n| experiment | wall, s | CPU, s | stages: CPU, s |\n|---|---:|---:|---|\n",
+    );
+    for c in costs {
+        let _ = writeln!(
+            md,
+            "| {} | {:.1} | {:.1} | {} |",
+            c.id,
+            c.wall_s,
+            c.cpu_s,
+            crate::cost::stages_summary(c)
+        );
+    }
+    let (w, u): (f64, f64) = costs
+        .iter()
+        .map(|c| (c.wall_s, c.cpu_s))
+        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let _ = writeln!(md, "| all | {w:.1} | {u:.1} | |");
+    md
+}
+
+/// Writes `root/report.md`, `root/report.html` and `root/cost.csv` (what each experiment
+/// cost, [`crate::cost`]; its rows also in the headline table).
 pub fn write(
     root: &Path,
     title: &str,
     preface: &str,
     reports: &[ExperimentReport],
+    costs: &[Cost],
 ) -> Result<(), EvalError> {
+    let cost_of = |id: &str| costs.iter().find(|c| c.id == id).map(cost_rows);
     let mut md = format!("# {title}\n\n{preface}\n\n## The thesis's claims\n\n| claim | thesis | measured in this run | verdict | section |\n|---|---|---|---|---|\n");
     for r in reports {
         for c in &r.claims {
@@ -40,10 +83,11 @@ pub fn write(
     }
     md.push_str("\n## Headline numbers\n\n| experiment | quantity | value |\n|---|---|---:|\n");
     for r in reports {
-        for (q, v) in &r.headline {
+        for (q, v) in r.headline.iter().chain(&cost_of(&r.id).unwrap_or_default()) {
             let _ = writeln!(md, "| {} | {} | {} |", r.id, q, v);
         }
     }
+    md.push_str(&cost_table(costs));
     for r in reports {
         let _ = write!(
             md,
@@ -82,7 +126,7 @@ pub fn write(
     }
     html.push_str("</table>\n<h2>Headline numbers</h2>\n<table><tr><th>experiment</th><th>quantity</th><th>value</th></tr>\n");
     for r in reports {
-        for (q, v) in &r.headline {
+        for (q, v) in r.headline.iter().chain(&cost_of(&r.id).unwrap_or_default()) {
             let _ = writeln!(
                 html,
                 "<tr><td>{}</td><td>{}</td><td class=\"v\">{}</td></tr>",
@@ -91,6 +135,17 @@ pub fn write(
                 escape(v)
             );
         }
+    }
+    html.push_str("</table>\n<h2>What each experiment cost</h2>\n<table><tr><th>experiment</th><th>wall, s</th><th>CPU, s</th><th>stages: CPU, s</th></tr>\n");
+    for c in costs {
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td class=\"v\">{:.1}</td><td class=\"v\">{:.1}</td><td>{}</td></tr>",
+            escape(&c.id),
+            c.wall_s,
+            c.cpu_s,
+            escape(&crate::cost::stages_summary(c))
+        );
     }
     html.push_str("</table>\n");
     for r in reports {
@@ -118,5 +173,6 @@ pub fn write(
     html.push_str("</body></html>\n");
     write_atomic(&root.join("report.md"), md.as_bytes())?;
     write_atomic(&root.join("report.html"), html.as_bytes())?;
+    write_atomic(&root.join("cost.csv"), crate::cost::csv(costs).as_bytes())?;
     Ok(())
 }

@@ -77,7 +77,9 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
             "timing"
         ]
     );
-    let reports = experiments::run_all(&ids, &root, &opts, &quiet).unwrap();
+    let (reports, costs) = experiments::run_all(&ids, &root, &opts, &quiet).unwrap();
+    assert_eq!(costs.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(), ids);
+    assert!(costs.iter().all(|c| c.wall_s > 0.0 && c.cpu_s >= 0.0));
     assert_eq!(
         reports.iter().map(|r| r.id.as_str()).collect::<Vec<_>>(),
         ids
@@ -97,7 +99,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
             r.figures.iter().map(|f| &f.thesis).collect::<Vec<_>>()
         );
     }
-    report::write(&root, "test", "quick", &reports).unwrap();
+    report::write(&root, "test", "quick", &reports, &costs).unwrap();
     let md = std::fs::read_to_string(root.join("report.md")).unwrap();
     let html = std::fs::read_to_string(root.join("report.html")).unwrap();
     for r in &reports {

@@ -36,7 +36,7 @@ fn run(threads: usize, params: HbofParams, skew: bool) -> (Vec<Option<[f64; 2]>>
             let scans = bridge::estimated_scans(&f);
             mapper.add_frame(&scans);
             let cells = cells_in_polygon(&f.movers[0].footprint, &g);
-            let v = mapper.tracker.velocity_of(&cells);
+            let v = mapper.tracker().velocity_of(&cells);
             estimates.push(v.map(|v| v.0));
         }
     });
@@ -64,12 +64,12 @@ fn a_box_at_3_mps_is_tracked_within_half_a_metre_per_second_after_one_second() {
         }
     }
     // The particle total stays N.
-    assert_eq!(mapper.tracker.particles().len(), 40_000);
+    assert_eq!(mapper.tracker().particles().len(), 40_000);
     // p_occ0 + p_emp0 + Σw = 1 in every cell.
-    let g = *mapper.tracker.geometry();
+    let g = *mapper.tracker().geometry();
     for c in 0..g.len() {
-        let (o, e) = mapper.tracker.static_part(c);
-        let sum = o + e + mapper.tracker.dynamic_mass(c);
+        let (o, e) = mapper.tracker().static_part(c);
+        let sum = o + e + mapper.tracker().dynamic_mass(c);
         assert!((sum - 1.0).abs() < 1e-3, "cell {c}: {sum}");
     }
 }
@@ -86,8 +86,59 @@ fn tracking_is_identical_for_any_thread_count() {
         let (a, ma) = run(1, params, true);
         let (b, mb) = run(3, params, true);
         assert_eq!(a, b, "cross-punishment {cross_punishment}");
-        assert_eq!(ma.tracker.particles(), mb.tracker.particles());
+        assert_eq!(ma.tracker().particles(), mb.tracker().particles());
     }
+}
+
+#[test]
+fn trackers_sharing_one_grid_are_those_run_alone() {
+    // Three variants on one simulation and one grid, as cross_punishment and step_response
+    // run them, against each on a mapper of its own: bit for bit.
+    let variants: Vec<HbofParams> = [(false, 0), (true, 0), (true, 1)]
+        .iter()
+        .map(|&(cross_punishment, lose)| HbofParams {
+            particles: 8_000,
+            cross_punishment,
+            punish_mode: if lose == 1 {
+                dsgrid_fusion::hbof::PunishMode::Lose
+            } else {
+                dsgrid_fusion::hbof::PunishMode::Reshape
+            },
+            seed: 9,
+            ..Default::default()
+        })
+        .collect();
+    let s = box_scenario(true);
+    let sim = Simulator::new(&s);
+    let g = GridGeometry::centered(10.0, 0.0, 30.0, 30.0, 0.1);
+    let config = PipelineConfig::default();
+    let mut shared = DynamicMapper::with_trackers(&config, &variants, g, 0.1);
+    let mut alone: Vec<DynamicMapper> = variants
+        .iter()
+        .map(|&v| DynamicMapper::new(&config, v, g, 0.1))
+        .collect();
+    for k in 0..12 {
+        let scans = bridge::estimated_scans(&sim.frame(k));
+        shared.add_frame(&scans);
+        for m in &mut alone {
+            m.add_frame(&scans);
+        }
+    }
+    for (t, m) in shared.trackers.iter().zip(&alone) {
+        assert_eq!(t.particles(), m.tracker().particles());
+        assert_eq!(t.stats(), m.tracker().stats());
+        assert_eq!(t.cell_velocities(), m.tracker().cell_velocities());
+    }
+    // The variants differ (else the comparison proves nothing).
+    assert_ne!(
+        shared.trackers[0].particles(),
+        shared.trackers[1].particles()
+    );
+    assert_ne!(
+        shared.trackers[1].particles(),
+        shared.trackers[2].particles()
+    );
+    assert!((0..g.len()).all(|i| shared.grid().mass_at(i) == alone[2].grid().mass_at(i)));
 }
 
 #[test]

@@ -7,6 +7,7 @@ use std::path::Path;
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
+use crate::cost::Meter;
 use crate::drive::mapping::{self, MappingSetup};
 use crate::experiments::tracking::{self, TrackingConfig};
 use crate::output::{ExperimentReport, OutDir, Progress};
@@ -95,10 +96,14 @@ impl UserRun {
         } else {
             None
         };
-        let (report, _) = mapping::run(&self.setup, &dir, progress, bag.as_mut())?;
+        let meter = Meter::start();
+        let (report, _) = mapping::run(&self.setup, &dir, progress, bag.as_mut(), &meter)?;
+        let mut costs = vec![meter.finish(&scenario.name)];
         let mut reports = vec![report];
         if let Some((tc, grid)) = &self.tracking {
-            let dir = OutDir::new(out, &format!("{}_tracking", scenario.name))?;
+            let id = format!("{}_tracking", scenario.name);
+            let dir = OutDir::new(out, &id)?;
+            let meter = Meter::start();
             reports.push(tracking::movers(
                 scenario,
                 &self.setup.config,
@@ -108,6 +113,7 @@ impl UserRun {
                 progress,
                 bag.as_mut(),
             )?);
+            costs.push(meter.finish(&id));
         }
         if let Some(bag) = bag {
             bag.finish()?;
@@ -117,6 +123,7 @@ impl UserRun {
             &format!("dsgrid run {}", scenario.name),
             &format!("Scenario {source}"),
             &reports,
+            &costs,
         )?;
         Ok(reports)
     }

@@ -10,6 +10,7 @@ use dsgrid_fusion::sensor_model::AlphaMdMode;
 use dsgrid_fusion::{CellState, GridGeometry, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
+use crate::cost::Meter;
 use crate::metrics::{ds_states, Confusion, STATE_NAMES};
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
@@ -273,31 +274,62 @@ impl Maps {
     fn add_frame(
         &mut self,
         clouds: &[bridge::WorldScan],
-        mut ablation: Option<&mut crate::drive::ablation::Ablation>,
+        ablation: Option<&mut crate::drive::ablation::Ablation>,
     ) -> [Vec<CellState>; ALGORITHM_COUNT] {
         let (g, band) = (self.g, self.band);
-        for (points, origin) in clouds {
-            self.ds_mean.add_scan(points, origin);
-            self.ds_pp.add_scan(points, origin);
-            self.cubic.separate(points, &mut self.labels);
-            let scan = dsgrid_fusion::sensor_model::ScanInput {
-                points,
-                labels: &self.labels,
-                origins: origin,
-                ground_z: band.ground_z,
-            };
-            self.log_odds.update(&scan);
-            self.octomap.update(&scan);
-            if let Some(a) = ablation.as_deref_mut() {
-                a.add_scan(points, origin, &self.labels, band.ground_z);
+        // Every map takes the frame's scans in order; the maps are independent of each
+        // other and run in parallel (each one's updates in the order they had alone).
+        let labels: Vec<Vec<dsgrid_fusion::ground::Label>> = clouds
+            .iter()
+            .map(|(points, _)| {
+                self.cubic.separate(points, &mut self.labels);
+                self.labels.clone()
+            })
+            .collect();
+        let scans: Vec<dsgrid_fusion::sensor_model::ScanInput<'_>> = clouds
+            .iter()
+            .zip(&labels)
+            .map(
+                |((points, origin), labels)| dsgrid_fusion::sensor_model::ScanInput {
+                    points,
+                    labels,
+                    origins: origin,
+                    ground_z: band.ground_z,
+                },
+            )
+            .collect();
+        let ds = |p: &mut Pipeline| {
+            for (points, origin) in clouds {
+                p.add_scan(points, origin);
             }
-        }
-        if let Some(a) = ablation {
-            a.end_cycle();
-        }
-        self.ds_mean.end_cycle();
-        self.ds_pp.end_cycle();
-        self.log_odds.end_cycle();
+            p.end_cycle();
+        };
+        let (ds_mean, ds_pp) = (&mut self.ds_mean, &mut self.ds_pp);
+        let (log_odds, octomap) = (&mut self.log_odds, &mut self.octomap);
+        rayon::join(
+            || rayon::join(|| ds(ds_mean), || ds(ds_pp)),
+            || {
+                rayon::join(
+                    || {
+                        for scan in &scans {
+                            octomap.update(scan);
+                        }
+                    },
+                    || {
+                        for scan in &scans {
+                            log_odds.update(scan);
+                        }
+                        log_odds.end_cycle();
+                        if let Some(a) = ablation {
+                            for scan in &scans {
+                                a.add_scan(scan.points, scan.origins, scan.labels, band.ground_z);
+                            }
+                            a.end_cycle();
+                        }
+                    },
+                )
+            },
+        );
         let refs: Vec<&[nalgebra::Point3<f32>]> = clouds.iter().map(|c| c.0.as_slice()).collect();
         let mut zd = vec![CellState::Empty; g.len()];
         for i in self.zdiff.detect(&refs, &g) {
@@ -334,6 +366,7 @@ pub fn run(
     out: &OutDir,
     progress: Progress<'_>,
     mut bag: Option<&mut crate::commands::run_bag::RunBag>,
+    meter: &Meter,
 ) -> Result<(ExperimentReport, MappingResult), EvalError> {
     check_budget(&setup.geometry, Some(&setup.config.ground.band))?;
     let sim = Simulator::new(&setup.scenario);
@@ -359,55 +392,70 @@ pub fn run(
     let mut source = setup.poses.source(setup.scenario.frame_period());
     let mut pose_sse = 0.0;
     for k in 0..n {
-        let frame = sim.frame(k);
-        let pose = source.pose(&frame);
+        let (frame, clouds, pose) = meter.phase("simulate", || {
+            let frame = sim.frame(k);
+            let pose = source.pose(&frame);
+            // The estimate keeps the simulator's own placement (each scan's estimated
+            // sensor pose, bit for bit what every experiment's CSVs were made with);
+            // another source places the scans through the mounts.
+            let placed = match setup.poses {
+                crate::poses::PoseChoice::Estimate => bridge::estimated_scans(&frame),
+                _ => crate::poses::scans_with_pose(&frame, &pose),
+            };
+            let clouds = bridge::self_filtered(placed, &config.self_filter);
+            (frame, clouds, pose)
+        });
         pose_sse +=
             f64::from((pose.translation.vector - frame.ego_true.translation.vector).norm_squared());
-        // The estimate keeps the simulator's own placement (each scan's estimated sensor
-        // pose, bit for bit what every experiment's CSVs were made with); another source
-        // places the scans through the mounts.
-        let placed = match setup.poses {
-            crate::poses::PoseChoice::Estimate => bridge::estimated_scans(&frame),
-            _ => crate::poses::scans_with_pose(&frame, &pose),
-        };
-        let clouds = bridge::self_filtered(placed, &config.self_filter);
-        let states = maps.add_frame(&clouds, ablation.as_mut());
-        let truths = [
-            ideal.step(k),
-            analytic(&sim, &static_truth, &band, &g, frame.time),
-        ];
-        result.times.push(frame.time);
-        result.confusion.push(confusion(&truths, &states));
-        if let Some(a) = ablation.as_mut() {
-            let shared = crate::drive::ablation::Shared {
-                ds: maps.ds_mean.grid(),
-                ds_states: &states[0],
-                log_odds: &states[3],
-                octomap: &states[4],
-            };
-            a.score(&shared, &truths[1], frame.time);
-        }
-        export_frame(
-            setup,
-            out,
-            &maps,
-            &states,
-            bag.as_deref_mut(),
-            &frame,
-            (k, n),
-        )?;
-        render_frame(setup, out, &maps, &clouds, &frame, k, &mut gif)?;
+        let states = meter.phase("fuse", || maps.add_frame(&clouds, ablation.as_mut()));
+        let truths = meter.phase("truth", || {
+            [
+                ideal.step(k),
+                analytic(&sim, &static_truth, &band, &g, frame.time),
+            ]
+        });
+        meter.phase("score", || {
+            result.times.push(frame.time);
+            result.confusion.push(confusion(&truths, &states));
+            if let Some(a) = ablation.as_mut() {
+                let shared = crate::drive::ablation::Shared {
+                    ds: maps.ds_mean.grid(),
+                    ds_states: &states[0],
+                    log_odds: &states[3],
+                    octomap: &states[4],
+                };
+                a.score(&shared, &truths[1], frame.time);
+            }
+        });
+        meter.phase("write", || {
+            export_frame(
+                setup,
+                out,
+                &maps,
+                &states,
+                bag.as_deref_mut(),
+                &frame,
+                (k, n),
+            )
+        })?;
+        meter.phase("draw", || {
+            render_frame(setup, out, &maps, &clouds, &frame, k, &mut gif)
+        })?;
         progress(&setup.scenario.name, k as u64 + 1, n as u64);
     }
     if !gif.is_empty() {
-        render::write_gif(&out.path("run.gif"), &gif, 100 * setup.gif_every as u32)?;
+        meter.phase("draw", || {
+            render::write_gif(&out.path("run.gif"), &gif, 100 * setup.gif_every as u32)
+        })?;
     }
-    out.write("config.ron", &config.to_ron())?;
-    out.write("scenario.ron", &setup.scenario.to_ron())?;
-    write_tables(&result, out)?;
-    let mut report = figures(setup, &result, out)?;
+    meter.phase("write", || -> Result<(), EvalError> {
+        out.write("config.ron", &config.to_ron())?;
+        out.write("scenario.ron", &setup.scenario.to_ron())?;
+        write_tables(&result, out)
+    })?;
+    let mut report = meter.phase("draw", || figures(setup, &result, out))?;
     if let Some(a) = &ablation {
-        let extra = a.write(out)?;
+        let extra = meter.phase("draw", || a.write(out))?;
         report.figures.extend(extra.figure);
         report.headline.extend(extra.headline);
         report.notes.extend(extra.notes);

@@ -8,7 +8,7 @@
 //! Monte-Carlo seeds in three variants: without cross-punishment, with it as dsgrid does it
 //! by default (each cell's punished weight is redistributed in the cell, `Reshape`), and as
 //! the thesis describes it (the punished weight is lost, `Lose`). One simulation per seed
-//! feeds all three trackers.
+//! feeds all three trackers, through one grid (it does not depend on the trackers).
 //!
 //! Measured per condition and variant: the convergence time of every run (the first time
 //! after which that run's velocity error stays below 0.5 m/s; the run's length when it
@@ -18,12 +18,13 @@
 //! hashed candidate search is checked against the exhaustive O(N²) reference on a sample of
 //! particles: the share of truly colliding particles it finds.
 
-use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, HbofParams, PunishMode, Tracker};
+use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, Hbof, HbofParams, PunishMode, Tracker};
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::Scenario;
 use rayon::prelude::*;
 
 use super::tracking::{convergence_time, step_statistics, Sample, TrackingConfig};
+use crate::cost::Meter;
 use crate::dynamic::DynamicMapper;
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
 use crate::plot::{write_panels, LineChart, OffScale, Series, PALETTE};
@@ -171,10 +172,11 @@ fn run_seed(
     hbof: &HbofParams,
     seed: u64,
     recall_at: Option<usize>,
+    meter: &Meter,
 ) -> SeedResult {
     let mut s = c.scenario.clone();
     s.seed = c.scenario.seed.wrapping_add(seed);
-    let sim = dsgrid_sim::Simulator::new(&s);
+    let sim = meter.task("simulate", || dsgrid_sim::Simulator::new(&s));
     let dt = s.frame_period();
     let params = |cp: bool, mode: PunishMode| HbofParams {
         particles: c.particles,
@@ -183,38 +185,45 @@ fn run_seed(
         seed: hbof.seed.wrapping_add(seed),
         ..*hbof
     };
-    let mut mappers = [
-        DynamicMapper::new(pipeline, params(false, PunishMode::Reshape), c.geometry, dt),
-        DynamicMapper::new(pipeline, params(true, PunishMode::Reshape), c.geometry, dt),
-        DynamicMapper::new(pipeline, params(true, PunishMode::Lose), c.geometry, dt),
+    // One grid feeds the three trackers (it does not depend on them).
+    let variants = [
+        params(false, PunishMode::Reshape),
+        params(true, PunishMode::Reshape),
+        params(true, PunishMode::Lose),
     ];
+    let mut mapper = DynamicMapper::with_trackers(pipeline, &variants, c.geometry, dt);
     let mut runs: [VariantRun; 3] = Default::default();
     for r in &mut runs {
         r.samples = vec![Vec::new(); s.movers.len()];
     }
     let mut recall = None;
     for k in 0..sim.frame_count() {
-        let frame = sim.frame(k);
-        let scans = bridge::estimated_scans(&frame);
-        for (mapper, run) in mappers.iter_mut().zip(&mut runs) {
-            mapper.add_frame(&scans);
-            let st = mapper.tracker.stats();
-            run.punishment.push((
-                st.punished as f64,
-                st.punished_cells as f64,
-                if st.particle_weight > 0.0 {
-                    st.punished_weight / st.particle_weight
-                } else {
-                    0.0
-                },
-            ));
-            for (m, truth) in frame.movers.iter().enumerate() {
-                run.samples[m].push(Sample::of(frame.time, truth, &mapper.tracker, &c.geometry));
+        let (frame, scans) = meter.task("simulate", || {
+            let frame = sim.frame(k);
+            let scans = bridge::estimated_scans(&frame);
+            (frame, scans)
+        });
+        mapper.add_frame_metered(&scans, Some(meter));
+        meter.task("score", || {
+            for (tracker, run) in mapper.trackers.iter().zip(&mut runs) {
+                let st = tracker.stats();
+                run.punishment.push((
+                    st.punished as f64,
+                    st.punished_cells as f64,
+                    if st.particle_weight > 0.0 {
+                        st.punished_weight / st.particle_weight
+                    } else {
+                        0.0
+                    },
+                ));
+                for (m, truth) in frame.movers.iter().enumerate() {
+                    run.samples[m].push(Sample::of(frame.time, truth, tracker, &c.geometry));
+                }
             }
-        }
-        if recall_at == Some(k) {
-            recall = Some(hash_recall(&mappers[1], &params(true, PunishMode::Reshape)));
-        }
+            if recall_at == Some(k) {
+                recall = Some(hash_recall(&mapper.trackers[1], &variants[1]));
+            }
+        });
     }
     (runs, recall)
 }
@@ -224,9 +233,9 @@ const RECALL_SAMPLE: usize = 1_000;
 
 /// (particles the hash punishes, particles that collide) among an evenly spaced sample of
 /// the tracker's particles — before this cycle's motion, as they stand after the draw.
-fn hash_recall(mapper: &DynamicMapper, params: &HbofParams) -> (usize, usize) {
-    let p = mapper.tracker.particles();
-    let g = mapper.tracker.geometry();
+fn hash_recall(tracker: &Hbof, params: &HbofParams) -> (usize, usize) {
+    let p = tracker.particles();
+    let g = tracker.geometry();
     let hashed = hashed_gammas(p, g, params);
     let step = (p.len() / RECALL_SAMPLE).max(1);
     let sample: Vec<usize> = (0..p.len()).step_by(step).collect();
@@ -311,16 +320,19 @@ pub fn run(
     (runs, max_particles): (usize, usize),
     out: &OutDir,
     progress: Progress<'_>,
+    meter: &Meter,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
     let conds = conditions(tc, crossing, pipeline.grid.resolution, max_particles)?;
-    let results = run_seeds(&conds, &pipeline, tc, runs, progress);
+    let results = run_seeds(&conds, &pipeline, tc, runs, progress, meter);
     let (table, summary_rows, recall_rows) = tabulate(&conds, &results, runs);
-    write_tables(out, &summary_rows, &recall_rows)?;
-    out.write("tracker.ron", &tc.to_ron())?;
-    out.write("config.ron", &pipeline.to_ron())?;
-    out.write("crossing.ron", &crossing.to_ron())?;
-    write_figure(out, &table)?;
+    meter.phase("write", || -> Result<(), EvalError> {
+        write_tables(out, &summary_rows, &recall_rows)?;
+        out.write("tracker.ron", &tc.to_ron())?;
+        out.write("config.ron", &pipeline.to_ron())?;
+        out.write("crossing.ron", &crossing.to_ron())
+    })?;
+    meter.phase("draw", || write_figure(out, &table))?;
     Ok(report(out, &table, &recall_rows, runs))
 }
 
@@ -332,6 +344,7 @@ fn run_seeds(
     tc: &TrackingConfig,
     runs: usize,
     progress: Progress<'_>,
+    meter: &Meter,
 ) -> Vec<Vec<SeedResult>> {
     let jobs: Vec<(usize, usize)> = (0..conds.len())
         .flat_map(|c| (0..runs).map(move |r| (c, r)))
@@ -346,6 +359,7 @@ fn run_seeds(
                 &tc.hbof,
                 r as u64,
                 (r == 0).then_some(20),
+                meter,
             );
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress("cross_punishment", k, jobs.len() as u64);
@@ -709,7 +723,7 @@ inventory::submit! {
         run: |ctx: &crate::experiments::Context<'_>| {
             let tc = ctx.tracker("step_response")?;
             let (runs, cap) = if ctx.quick { (2, 10_000) } else { (tc.runs, usize::MAX) };
-            run(&ctx.scenario("crossing")?, &ctx.config, &tc, (runs, cap), &ctx.out, ctx.progress)
+            run(&ctx.scenario("crossing")?, &ctx.config, &tc, (runs, cap), &ctx.out, ctx.progress, &ctx.meter)
         },
     }
 }

@@ -26,8 +26,8 @@ use std::path::Path;
 
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
-use rayon::prelude::*;
 
+use crate::cost::{Cost, Meter};
 use crate::output::{ExperimentReport, OutDir, Progress};
 use crate::{scenarios, EvalError};
 
@@ -43,7 +43,8 @@ pub struct Experiment {
     pub runs: &'static str,
     /// Its place in the report: ascending.
     pub order: u32,
-    /// Measures wall time: runs alone, after the others.
+    /// Measures wall time (every experiment runs alone, so this only marks those whose
+    /// numbers are times).
     pub timed: bool,
     /// Runs it.
     pub run: fn(&Context<'_>) -> Result<ExperimentReport, EvalError>,
@@ -87,6 +88,8 @@ pub struct Context<'a> {
     pub out: OutDir,
     /// Progress callback.
     pub progress: Progress<'a>,
+    /// Measures its stages ([`crate::cost`]).
+    pub meter: Meter,
 }
 
 impl Context<'_> {
@@ -113,41 +116,43 @@ impl Context<'_> {
     }
 }
 
-/// Runs one experiment by id into `root/<id>`.
+/// Runs one experiment by id into `root/<id>`; its report and what it cost.
 pub fn run_one(
     id: &str,
     root: &Path,
     opts: &Options,
     progress: Progress<'_>,
-) -> Result<ExperimentReport, EvalError> {
+) -> Result<(ExperimentReport, Cost), EvalError> {
     let e = find(id).ok_or_else(|| EvalError::UnknownExperiment(id.to_string()))?;
     let ctx = Context {
         quick: opts.quick,
         config: opts.config,
         out: OutDir::new(root, id)?,
         progress,
+        meter: Meter::start(),
     };
-    (e.run)(&ctx)
+    let report = (e.run)(&ctx)?;
+    Ok((report, ctx.meter.finish(id)))
 }
 
-/// Runs the experiments `ids` (report order kept): the independent ones in parallel, the
-/// timed ones alone afterwards so nothing disturbs their clocks.
+/// Runs the experiments `ids` one after another in report order, each with every worker
+/// thread (so that each one's wall and CPU time are its own, [`crate::cost`]); their
+/// reports and costs.
 pub fn run_all(
     ids: &[&str],
     root: &Path,
     opts: &Options,
     progress: Progress<'_>,
-) -> Result<Vec<ExperimentReport>, EvalError> {
-    let (timed, parallel): (Vec<&str>, Vec<&str>) =
-        ids.iter().partition(|id| find(id).is_some_and(|e| e.timed));
-    let mut reports: Vec<ExperimentReport> = parallel
-        .par_iter()
-        .map(|id| run_one(id, root, opts, progress))
-        .collect::<Result<_, _>>()?;
-    for id in timed {
-        reports.push(run_one(id, root, opts, progress)?);
-    }
+) -> Result<(Vec<ExperimentReport>, Vec<Cost>), EvalError> {
     let order = self::ids();
-    reports.sort_by_key(|r| order.iter().position(|i| *i == r.id).unwrap_or(usize::MAX));
-    Ok(reports)
+    let mut ids = ids.to_vec();
+    ids.sort_by_key(|id| order.iter().position(|i| i == id).unwrap_or(usize::MAX));
+    let mut reports = Vec::new();
+    let mut costs = Vec::new();
+    for id in ids {
+        let (r, c) = run_one(id, root, opts, progress)?;
+        reports.push(r);
+        costs.push(c);
+    }
+    Ok((reports, costs))
 }

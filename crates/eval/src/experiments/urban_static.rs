@@ -40,5 +40,5 @@ fn run(ctx: &Context<'_>) -> Result<ExperimentReport, EvalError> {
         export_maps: false,
         ablation: true,
     };
-    Ok(mapping::run(&setup, &ctx.out, ctx.progress, None)?.0)
+    Ok(mapping::run(&setup, &ctx.out, ctx.progress, None, &ctx.meter)?.0)
 }

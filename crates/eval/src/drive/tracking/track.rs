@@ -55,21 +55,47 @@ pub fn track(
     frames: Option<usize>,
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
 ) -> TrackRun {
+    let mut runs = track_variants(scenario, pipeline, &[hbof], geometry, frames, visit);
+    runs.swap_remove(0)
+}
+
+/// [`track`] with a tracker per entry of `hbofs` on one simulation and one grid (the grid
+/// does not depend on the trackers): each run is bit for bit what [`track`] gives for its
+/// tracker alone, at the cost of one simulation and one grid.
+pub fn track_variants(
+    scenario: &Scenario,
+    pipeline: &PipelineConfig,
+    hbofs: &[HbofParams],
+    geometry: GridGeometry,
+    frames: Option<usize>,
+    visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
+) -> Vec<TrackRun> {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let dt = scenario.frame_period();
-    let mut mapper = DynamicMapper::new(pipeline, hbof, geometry, dt);
-    let mut samples = vec![Vec::with_capacity(n); scenario.movers.len()];
-    let mut cycle_ms = Vec::with_capacity(n);
+    let mut mapper = DynamicMapper::with_trackers(pipeline, hbofs, geometry, dt);
+    let mut runs: Vec<TrackRun> = hbofs
+        .iter()
+        .map(|_| TrackRun {
+            samples: vec![Vec::with_capacity(n); scenario.movers.len()],
+            cycle_ms: Vec::with_capacity(n),
+        })
+        .collect();
     for k in 0..n {
         let frame = sim.frame(k);
         let scans = bridge::estimated_scans(&frame);
         mapper.add_frame(&scans);
-        cycle_ms.push(mapper.last_step_ms);
-        for (m, truth) in frame.movers.iter().enumerate() {
-            samples[m].push(Sample::of(frame.time, truth, &mapper.tracker, &geometry));
+        for ((run, tracker), ms) in runs
+            .iter_mut()
+            .zip(&mapper.trackers)
+            .zip(&mapper.last_step_ms)
+        {
+            run.cycle_ms.push(*ms);
+            for (m, truth) in frame.movers.iter().enumerate() {
+                run.samples[m].push(Sample::of(frame.time, truth, tracker, &geometry));
+            }
         }
         visit(k, n, &frame, &mapper);
     }
-    TrackRun { samples, cycle_ms }
+    runs
 }

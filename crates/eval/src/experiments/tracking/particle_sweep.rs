@@ -25,12 +25,19 @@ pub fn particle_sweep(
     let mut rows = Vec::new();
     let mut err_pts = Vec::new();
     let mut ms_pts = Vec::new();
-    for (i, &n) in counts.iter().enumerate() {
-        let hbof = HbofParams {
+    // One simulation and one grid feed a tracker per count, stepped one after another
+    // (each cycle timed alone).
+    let hbofs: Vec<HbofParams> = counts
+        .iter()
+        .map(|&n| HbofParams {
             particles: n,
             ..tc.hbof
-        };
-        let run = track(scenario, &pipeline, hbof, g, frames, &mut |_, _, _, _| {});
+        })
+        .collect();
+    let runs = track_variants(scenario, &pipeline, &hbofs, g, frames, &mut |k, n, _, _| {
+        progress("particle_sweep", k as u64 + 1, n as u64)
+    });
+    for (&n, run) in counts.iter().zip(&runs) {
         let err = rms(run
             .samples
             .iter()
@@ -41,7 +48,6 @@ pub fn particle_sweep(
         rows.push(vec![n.to_string(), f(err, 4), f(ms, 3)]);
         err_pts.push((n as f64, err));
         ms_pts.push((n as f64, ms));
-        progress("particle_sweep", i as u64 + 1, counts.len() as u64);
     }
     write_settings(out, &pipeline, tc, None)?;
     out.csv(

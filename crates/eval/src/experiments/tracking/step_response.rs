@@ -102,7 +102,8 @@ fn show(c: Option<f64>) -> String {
 }
 
 /// `runs` seeded runs without, then `runs` with cross-punishment (in parallel); each run's
-/// samples of the object.
+/// samples of the object. A seed's two variants share its simulation and grid
+/// ([`track_variants`]).
 fn run_variants(
     scenario: &Scenario,
     pipeline: &PipelineConfig,
@@ -111,26 +112,37 @@ fn run_variants(
     progress: Progress<'_>,
 ) -> Vec<Vec<Sample>> {
     let g = tc.geometry(pipeline.grid.resolution);
-    let jobs: Vec<(bool, usize)> = [false, true]
-        .iter()
-        .flat_map(|&cp| (0..runs).map(move |r| (cp, r)))
-        .collect();
     let done = std::sync::atomic::AtomicU64::new(0);
-    jobs.par_iter()
-        .map(|&(cp, r)| {
+    let pairs: Vec<[Vec<Sample>; 2]> = (0..runs)
+        .into_par_iter()
+        .map(|r| {
             let mut s = scenario.clone();
             s.seed = scenario.seed.wrapping_add(r as u64);
-            let hbof = HbofParams {
+            let hbof = |cp: bool| HbofParams {
                 cross_punishment: cp,
                 seed: tc.hbof.seed.wrapping_add(r as u64),
                 ..tc.hbof
             };
-            let run = track(&s, pipeline, hbof, g, None, &mut |_, _, _, _| {});
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress("step_response", k, jobs.len() as u64);
-            run.samples.into_iter().next().unwrap_or_default()
+            let mut variants = track_variants(
+                &s,
+                pipeline,
+                &[hbof(false), hbof(true)],
+                g,
+                None,
+                &mut |_, _, _, _| {},
+            )
+            .into_iter()
+            .map(|run| run.samples.into_iter().next().unwrap_or_default());
+            let k = done.fetch_add(2, std::sync::atomic::Ordering::Relaxed) + 2;
+            progress("step_response", k, 2 * runs as u64);
+            [
+                variants.next().unwrap_or_default(),
+                variants.next().unwrap_or_default(),
+            ]
         })
-        .collect()
+        .collect();
+    let (off, on): (Vec<_>, Vec<_>) = pairs.into_iter().map(|[a, b]| (a, b)).unzip();
+    off.into_iter().chain(on).collect()
 }
 
 /// `sigma.csv`: per frame the RMS error, the spread over runs and the particles' spread of
