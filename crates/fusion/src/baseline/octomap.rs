@@ -46,12 +46,14 @@ pub struct OctoMapGrid {
     layers: usize,
     tiles_x: usize,
     tiles: Vec<Option<Tile>>,
-    /// This scan's misses and hits: one bit per layer, `words` words per column (dense,
-    /// so a beam's walk touches memory as a 2-D grid's would).
+    /// This scan's misses and hits: one bit per layer, `words` words per column, the
+    /// columns in tiles of [`TILE`] × [`TILE`] as the voxels are ([`OctoMapGrid::slot`]):
+    /// a beam's walk stays in a few kilobytes for many steps, where a row-major layout
+    /// jumps a grid row (tens of kilobytes on a drive's map) at every step in y.
     miss: Vec<u64>,
     hit: Vec<u64>,
     words: usize,
-    /// The columns marked this scan.
+    /// The columns marked this scan, as slots.
     touched: Vec<u32>,
     hit_step: f32,
     miss_step: f32,
@@ -93,8 +95,8 @@ impl OctoMapGrid {
             layers,
             tiles_x,
             tiles: vec![None; tiles_x * tiles_y],
-            miss: vec![0; geometry.len() * words],
-            hit: vec![0; geometry.len() * words],
+            miss: vec![0; tiles_x * tiles_y * TILE * TILE * words],
+            hit: vec![0; tiles_x * tiles_y * TILE * TILE * words],
             words,
             touched: Vec::new(),
             hit_step: logit(params.p_hit) as f32,
@@ -118,6 +120,22 @@ impl OctoMapGrid {
     pub fn memory_bytes(&self) -> usize {
         let per_tile = TILE * TILE * self.layers * 4;
         self.tiles.iter().flatten().count() * per_tile + (self.miss.len() + self.hit.len()) * 8
+    }
+
+    /// The mask slot of column (ix, iy): its tile's, then its place in the tile.
+    #[inline]
+    fn slot(&self, ix: usize, iy: usize) -> usize {
+        ((iy / TILE) * self.tiles_x + ix / TILE) * (TILE * TILE) + (iy % TILE) * TILE + ix % TILE
+    }
+
+    /// Column (ix, iy) of a mask slot.
+    #[cfg(test)]
+    fn column_of_slot(&self, slot: usize) -> (usize, usize) {
+        let (tile, at) = (slot / (TILE * TILE), slot % (TILE * TILE));
+        (
+            (tile % self.tiles_x) * TILE + at % TILE,
+            (tile / self.tiles_x) * TILE + at / TILE,
+        )
     }
 
     fn column(&self, index: usize) -> Option<&[f32]> {
@@ -167,18 +185,19 @@ impl OctoMapGrid {
             let to = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
             self.beam(from, to);
         }
-        let (w, words, layers) = (self.geometry.width, self.words, self.layers);
+        let (words, layers) = (self.words, self.layers);
         let n = TILE * TILE * layers;
-        for &col in &self.touched {
-            let col = col as usize;
-            let (ix, iy) = (col % w, col / w);
-            let tile =
-                self.tiles[(iy / TILE) * self.tiles_x + ix / TILE].get_or_insert_with(|| Tile {
-                    log_odds: vec![f32::NAN; n].into_boxed_slice(),
-                });
-            let base = ((iy % TILE) * TILE + ix % TILE) * layers;
+        // In slot order the voxels are visited tile by tile, column by column: the order
+        // they lie in memory (each column is updated alone, so any order gives the same).
+        self.touched.sort_unstable();
+        for &slot in &self.touched {
+            let slot = slot as usize;
+            let tile = self.tiles[slot / (TILE * TILE)].get_or_insert_with(|| Tile {
+                log_odds: vec![f32::NAN; n].into_boxed_slice(),
+            });
+            let base = (slot % (TILE * TILE)) * layers;
             for k in 0..words {
-                let m = col * words + k;
+                let m = slot * words + k;
                 let (hits, misses) = (self.hit[m], self.miss[m] & !self.hit[m]);
                 for (mut bits, step) in [(hits, self.hit_step), (misses, self.miss_step)] {
                     while bits != 0 {
@@ -210,13 +229,13 @@ impl OctoMapGrid {
         {
             return;
         }
-        let col = key[1] as usize * g.width + key[0] as usize;
+        let slot = self.slot(key[0] as usize, key[1] as usize);
         let kz = kz as usize;
         let words = &mut [&mut self.miss, &mut self.hit];
-        let first = col * self.words;
+        let first = slot * self.words;
         let fresh = (first..first + self.words).all(|m| words[0][m] | words[1][m] == 0);
         if fresh {
-            self.touched.push(col as u32);
+            self.touched.push(slot as u32);
         }
         words[1][first + kz / WORD] |= 1u64 << (kz % WORD);
     }
@@ -261,13 +280,17 @@ impl OctoMapGrid {
         let (sx, mut tx, dtx) = axis(d[0], ix, a[0]);
         let (sy, mut ty, dty) = axis(d[1], iy, a[1]);
         let top = self.layers as i64 - 1;
-        let mut enter = t0;
+        // The layer where the segment enters the column: where it left the one before (⌊⌋
+        // is monotonic, so ⌊min(za, zb)⌋ = min(⌊za⌋, ⌊zb⌋): one floor per column). The
+        // times are finite or +∞, never NaN: plain comparisons pick the minimum.
+        let mut enter_layer = floor_i64(at(2, t0));
         for _ in 0..=(g.width + g.height) {
-            let leave = tx.min(ty).min(t1);
-            let (za, zb) = (at(2, enter), at(2, leave));
-            let lo = floor_i64(za.min(zb)).clamp(0, top) as usize;
-            let hi = floor_i64(za.max(zb)).clamp(0, top) as usize;
-            self.miss_layers(iy as usize * g.width + ix as usize, lo, hi);
+            let next = if tx < ty { tx } else { ty };
+            let leave = if next < t1 { next } else { t1 };
+            let leave_layer = floor_i64(at(2, leave));
+            let lo = enter_layer.min(leave_layer).clamp(0, top) as usize;
+            let hi = enter_layer.max(leave_layer).clamp(0, top) as usize;
+            self.miss_layers(self.slot(ix as usize, iy as usize), lo, hi);
             if leave >= t1 {
                 return;
             }
@@ -281,16 +304,16 @@ impl OctoMapGrid {
             if ix < 0 || iy < 0 || ix >= g.width as i64 || iy >= g.height as i64 {
                 return;
             }
-            enter = leave;
+            enter_layer = leave_layer;
         }
     }
 
-    /// Marks layers `lo..=hi` of column `col` as missed this scan.
+    /// Marks layers `lo..=hi` of the column at mask slot `slot` as missed this scan.
     #[inline]
-    fn miss_layers(&mut self, col: usize, lo: usize, hi: usize) {
-        let first = col * self.words;
+    fn miss_layers(&mut self, slot: usize, lo: usize, hi: usize) {
+        let first = slot * self.words;
         if (first..first + self.words).all(|m| self.miss[m] | self.hit[m] == 0) {
-            self.touched.push(col as u32);
+            self.touched.push(slot as u32);
         }
         for k in lo / WORD..=hi / WORD {
             let from = if k == lo / WORD { lo % WORD } else { 0 };
@@ -457,16 +480,13 @@ mod tests {
             (to[2] / res).floor() as i64,
         ];
         let mut out = BTreeSet::new();
-        for &col in &m.touched {
-            let col = col as usize;
+        for &slot in &m.touched {
+            let slot = slot as usize;
+            let (ix, iy) = m.column_of_slot(slot);
             for layer in 0..m.layers {
-                let w = col * m.words + layer / WORD;
+                let w = slot * m.words + layer / WORD;
                 if m.miss[w] >> (layer % WORD) & 1 == 1 {
-                    let key = [
-                        (col % m.geometry.width) as i64,
-                        (col / m.geometry.width) as i64,
-                        layer as i64 + m.key0,
-                    ];
+                    let key = [ix as i64, iy as i64, layer as i64 + m.key0];
                     if key != end {
                         out.insert(key);
                     }
