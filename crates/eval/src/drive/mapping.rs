@@ -335,15 +335,33 @@ impl Maps {
         for i in self.zdiff.detect(&refs, &g) {
             zd[i as usize] = CellState::Occupied;
         }
-        let lo: Vec<CellState> = (0..g.len()).map(|i| self.log_odds.state(i)).collect();
-        let om: Vec<CellState> = (0..g.len()).map(|i| self.octomap.state(i)).collect();
-        [
-            ds_states(self.ds_mean.grid()),
-            ds_states(self.ds_pp.grid()),
-            zd,
-            lo,
-            om,
-        ]
+        use rayon::prelude::*;
+        let (log_odds, octomap) = (&self.log_odds, &self.octomap);
+        let ((lo, om), (ds_mean, ds_pp)) = rayon::join(
+            || {
+                rayon::join(
+                    || {
+                        (0..g.len())
+                            .into_par_iter()
+                            .map(|i| log_odds.state(i))
+                            .collect()
+                    },
+                    || {
+                        (0..g.len())
+                            .into_par_iter()
+                            .map(|i| octomap.state(i))
+                            .collect()
+                    },
+                )
+            },
+            || {
+                rayon::join(
+                    || ds_states(self.ds_mean.grid()),
+                    || ds_states(self.ds_pp.grid()),
+                )
+            },
+        );
+        [ds_mean, ds_pp, zd, lo, om]
     }
 
     /// The five maps as nav_msgs values (Z-difference from its `states`).

@@ -137,6 +137,7 @@ pub fn run(
     frames: Option<usize>,
     out: &OutDir,
     progress: Progress<'_>,
+    meter: &crate::cost::Meter,
 ) -> Result<ExperimentReport, EvalError> {
     let variants = variants();
     let mut rows = Vec::new();
@@ -145,7 +146,7 @@ pub fn run(
     let mut map_note = String::new();
     let mut notes = Vec::new();
     for (d, scenario) in drives.iter().enumerate() {
-        let drive = register(scenario, d == 0, config, frames, &variants, progress)?;
+        let drive = register(scenario, d == 0, config, frames, &variants, progress, meter)?;
         let series = score_variants(scenario, &variants, &drive, &mut rows, &mut headline);
         if drive.bare > 0 {
             notes.push(format!(
@@ -225,6 +226,7 @@ fn register(
     frames: Option<usize>,
     variants: &[Variant],
     progress: Progress<'_>,
+    meter: &crate::cost::Meter,
 ) -> Result<Drive, EvalError> {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
@@ -260,13 +262,16 @@ fn register(
         .position(|v| v.sensor.is_none() && v.deskew && v.min_height.is_some())
         .expect("listed");
     for k in 0..n {
-        let frame = sim.frame(k);
-        // Each sensor's cloud and both together, once per frame for all variants.
-        let clouds: Vec<_> = (0..frame.scans.len())
-            .map(Some)
-            .chain([None])
-            .map(|only| crate::poses::base_link_cloud(&frame, only))
-            .collect();
+        let (frame, clouds) = meter.phase("simulate", || {
+            let frame = sim.frame(k);
+            // Each sensor's cloud and both together, once per frame for all variants.
+            let clouds: Vec<_> = (0..frame.scans.len())
+                .map(Some)
+                .chain([None])
+                .map(|only| crate::poses::base_link_cloud(&frame, only))
+                .collect();
+            (frame, clouds)
+        });
         let cloud_of = |sensor: Option<usize>| &clouds[sensor.unwrap_or(frame.scans.len())];
         let above = cloud_of(None)
             .0
@@ -278,17 +283,19 @@ fn register(
         for (v, (odo, t)) in variants.iter().zip(odometries.iter_mut().zip(&mut spent)) {
             let (points, times) = cloud_of(v.sensor);
             let t0 = std::time::Instant::now();
-            odo.register(points, times, period);
+            meter.phase("register", || odo.register(points, times, period));
             *t += t0.elapsed();
         }
         if let Some(maps) = maps.as_mut() {
-            let estimated = (truth[0] * odometries[both].poses()[k]).cast::<f32>();
-            for (m, pose) in maps.iter_mut().zip([frame.ego_true, estimated]) {
-                for (points, origin) in crate::poses::scans_with_pose(&frame, &pose) {
-                    m.add_scan(&points, &origin);
+            meter.phase("fuse", || {
+                let estimated = (truth[0] * odometries[both].poses()[k]).cast::<f32>();
+                for (m, pose) in maps.iter_mut().zip([frame.ego_true, estimated]) {
+                    for (points, origin) in crate::poses::scans_with_pose(&frame, &pose) {
+                        m.add_scan(&points, &origin);
+                    }
+                    m.end_cycle();
                 }
-                m.end_cycle();
-            }
+            });
         }
         progress(&scenario.name, k as u64 + 1, n as u64);
     }
@@ -446,6 +453,7 @@ inventory::submit! {
                 ctx.frames(30),
                 &ctx.out,
                 ctx.progress,
+                &ctx.meter,
             )
         },
     }
