@@ -12,7 +12,10 @@
 //!   CPU the process's over that time; phases must not overlap;
 //! - a **task** ([`Meter::task`]) is one piece of work among many run in parallel (a seed of
 //!   a Monte-Carlo loop): its CPU is the calling thread's, and both times are summed over the
-//!   tasks, so a task's wall column is busy time, not elapsed time.
+//!   tasks, so a task's wall column is busy time, not elapsed time. A thread that waits
+//!   inside a task for work it handed out may run a piece of another task meanwhile (that
+//!   is how the thread pool keeps busy), and that piece counts in the waiting task's stage:
+//!   the split between task stages is approximate; the experiment's total is not.
 //!
 //! Times of several calls of one stage add up.
 

@@ -249,19 +249,41 @@ pub fn mount_from(position: [f32; 3], [roll, pitch, yaw]: [f32; 3]) -> Isometry3
 impl Simulator {
     /// Compiles a validated scenario (see [`Scenario::load`]).
     pub fn new(scenario: &Scenario) -> Simulator {
+        let units = scenario
+            .sensors
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                s.errors
+                    .as_ref()
+                    .map(|e| Unit::draw(e, k, s.model.lasers().len()))
+            })
+            .collect();
+        Simulator::with_units(scenario, units)
+    }
+
+    /// This simulator's scenario with another `seed`: what [`Simulator::new`] makes of it,
+    /// without drawing again what does not depend on the seed (the units' fixed errors come
+    /// from their own `unit_seed`) — for Monte-Carlo runs that differ only in the seed.
+    pub fn reseeded(&self, seed: u64) -> Simulator {
+        let mut scenario = self.scenario.clone();
+        scenario.seed = seed;
+        let units = self.sensors.iter().map(|s| s.unit.clone()).collect();
+        Simulator::with_units(&scenario, units)
+    }
+
+    /// [`Simulator::new`] with each sensor's unit given.
+    fn with_units(scenario: &Scenario, units: Vec<Option<Unit>>) -> Simulator {
         let firing = Firing::new(scenario.rotation_hz());
         let sensors = scenario
             .sensors
             .iter()
-            .enumerate()
-            .map(|(k, s)| SensorRig {
+            .zip(units)
+            .map(|(s, unit)| SensorRig {
                 params: s.clone(),
                 mount: mount_pose(s),
                 firing: Firing::of(s.model, s.rotation_hz),
-                unit: s
-                    .errors
-                    .as_ref()
-                    .map(|e| Unit::draw(e, k, s.model.lasers().len())),
+                unit,
             })
             .collect();
         let movers = scenario

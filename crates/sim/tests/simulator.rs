@@ -413,6 +413,34 @@ fn frames_are_bit_identical_for_any_thread_count() {
 }
 
 #[test]
+fn a_reseeded_simulator_is_the_one_compiled_with_that_seed() {
+    // Everything a seed draws: relief, pose error, body vibration, dropout, the error
+    // model's noise (the units' errors come from their own seed and are kept).
+    let s = scenario(
+        r#"name: "t", duration: 0.2, seed: 7,
+        world: (ground: (relief: Some((rms: 0.02, wavelength: 2))),
+                objects: [(name: "b", shape: Box(center: (6, 2, 1), half_extents: (1, 1, 1)))]),
+        ego: (trajectory: Waypoints(points: [(x: 0, y: 0), (x: 10, y: 0)], speed: 5.0),
+              pose_error: RandomWalk(position_std: 0.1, yaw_std: 0.5),
+              attitude: Suspension((vibration: Some((rms_deg: 0.03, band_hz: (8, 20)))))),
+        sensors: [(name: "sa", position: (1, 0.5, 1.9), pitch: 3, yaw: 20, dropout: 0.1),
+                  (name: "sb", position: (1, -0.5, 1.9), pitch: 3, yaw: -20)]"#,
+    );
+    let sim = Simulator::new(&s);
+    let mut other = s.clone();
+    other.seed = 8;
+    let fresh = Simulator::new(&other);
+    let reseeded = sim.reseeded(8);
+    for k in 0..fresh.frame_count() {
+        assert_eq!(bits(&reseeded.frame(k)), bits(&fresh.frame(k)), "frame {k}");
+        assert_eq!(reseeded.frame(k), fresh.frame(k));
+    }
+    assert_ne!(bits(&reseeded.frame(0)), bits(&sim.frame(0)));
+    // Back to the first seed: the first simulator again.
+    assert_eq!(bits(&reseeded.reseeded(7).frame(1)), bits(&sim.frame(1)));
+}
+
+#[test]
 fn pcd_round_trip_keeps_every_point() {
     let objects = r#"(name: "b", shape: Box(center: (6, 2, 1), half_extents: (1, 1, 1)))"#;
     let s = scenario(&format!(

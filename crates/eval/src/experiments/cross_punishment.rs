@@ -8,7 +8,9 @@
 //! Monte-Carlo seeds in three variants: without cross-punishment, with it as dsgrid does it
 //! by default (each cell's punished weight is redistributed in the cell, `Reshape`), and as
 //! the thesis describes it (the punished weight is lost, `Lose`). One simulation per seed
-//! feeds all three trackers, through one grid (it does not depend on the trackers).
+//! feeds all three trackers, through one grid (it does not depend on the trackers);
+//! the conditions on one scene (the particle counts, and the 0.5 m box at 5 m/s that the
+//! three axes share) run on one simulation and grid per seed, each distinct tracker once.
 //!
 //! Measured per condition and variant: the convergence time of every run (the first time
 //! after which that run's velocity error stays below 0.5 m/s; the run's length when it
@@ -164,39 +166,95 @@ struct VariantRun {
 /// One seed's result: the three variants and the hash recall (found, colliding) if asked.
 type SeedResult = ([VariantRun; 3], Option<(usize, usize)>);
 
-/// One seed of a condition, all variants on one simulation; `recall_at` asks for the hash's
-/// recall on the `on` tracker's particles at that frame.
+/// Conditions that differ at most in their particle count: one scene and one grid. The
+/// particle, speed and size axes all pass through the 0.5 m box at 5 m/s: its scene runs
+/// once per seed for every count, and the conditions that are the same (N = 30,000 at
+/// 5 m/s) share one result.
+struct Group {
+    /// The scene and grid (those of the group's first condition).
+    condition: usize,
+    /// The particle counts run, each once.
+    counts: Vec<usize>,
+    /// Per condition of the group: (condition, index of its count in `counts`).
+    members: Vec<(usize, usize)>,
+}
+
+/// The conditions grouped by scene and grid, in order of first appearance.
+fn groups(conds: &[Condition]) -> Vec<Group> {
+    let mut out: Vec<Group> = Vec::new();
+    for (i, c) in conds.iter().enumerate() {
+        let same = |g: &Group| {
+            let first = &conds[g.condition];
+            first.scenario == c.scenario && first.geometry == c.geometry
+        };
+        let g = match out.iter().position(same) {
+            Some(g) => &mut out[g],
+            None => {
+                out.push(Group {
+                    condition: i,
+                    counts: Vec::new(),
+                    members: Vec::new(),
+                });
+                out.last_mut().expect("pushed")
+            }
+        };
+        let k = match g.counts.iter().position(|&n| n == c.particles) {
+            Some(k) => k,
+            None => {
+                g.counts.push(c.particles);
+                g.counts.len() - 1
+            }
+        };
+        g.members.push((i, k));
+    }
+    out
+}
+
+/// One seed of a group of conditions, every particle count and variant on one simulation
+/// and one grid (it does not depend on the trackers: each tracker is bit for bit what it
+/// would be alone); per count its result. `recall_at` asks for the hash's recall on each
+/// count's `on` tracker's particles at that frame.
 fn run_seed(
-    c: &Condition,
+    conds: &[Condition],
+    (group, base): (&Group, &dsgrid_sim::Simulator),
     pipeline: &PipelineConfig,
     hbof: &HbofParams,
     seed: u64,
     recall_at: Option<usize>,
     meter: &Meter,
-) -> SeedResult {
-    let mut s = c.scenario.clone();
-    s.seed = c.scenario.seed.wrapping_add(seed);
-    let sim = meter.task("simulate", || dsgrid_sim::Simulator::new(&s));
+) -> Vec<SeedResult> {
+    let c = &conds[group.condition];
+    let sim = meter.task("simulate", || {
+        base.reseeded(c.scenario.seed.wrapping_add(seed))
+    });
+    let s = sim.scenario();
     let dt = s.frame_period();
-    let params = |cp: bool, mode: PunishMode| HbofParams {
-        particles: c.particles,
+    let params = |n: usize, cp: bool, mode: PunishMode| HbofParams {
+        particles: n,
         cross_punishment: cp,
         punish_mode: mode,
         seed: hbof.seed.wrapping_add(seed),
         ..*hbof
     };
-    // One grid feeds the three trackers (it does not depend on them).
-    let variants = [
-        params(false, PunishMode::Reshape),
-        params(true, PunishMode::Reshape),
-        params(true, PunishMode::Lose),
-    ];
-    let mut mapper = DynamicMapper::with_trackers(pipeline, &variants, c.geometry, dt);
-    let mut runs: [VariantRun; 3] = Default::default();
-    for r in &mut runs {
-        r.samples = vec![Vec::new(); s.movers.len()];
+    // Per count the three variants: off, reshape, lose.
+    let trackers: Vec<HbofParams> = group
+        .counts
+        .iter()
+        .flat_map(|&n| {
+            [
+                params(n, false, PunishMode::Reshape),
+                params(n, true, PunishMode::Reshape),
+                params(n, true, PunishMode::Lose),
+            ]
+        })
+        .collect();
+    let mut mapper = DynamicMapper::with_trackers(pipeline, &trackers, c.geometry, dt);
+    let mut results: Vec<SeedResult> = group.counts.iter().map(|_| Default::default()).collect();
+    for (runs, _) in &mut results {
+        for r in runs.iter_mut() {
+            r.samples = vec![Vec::new(); s.movers.len()];
+        }
     }
-    let mut recall = None;
     for k in 0..sim.frame_count() {
         let (frame, scans) = meter.task("simulate", || {
             let frame = sim.frame(k);
@@ -205,7 +263,8 @@ fn run_seed(
         });
         mapper.add_frame_metered(&scans, Some(meter));
         meter.task("score", || {
-            for (tracker, run) in mapper.trackers.iter().zip(&mut runs) {
+            for (t, tracker) in mapper.trackers.iter().enumerate() {
+                let run = &mut results[t / 3].0[t % 3];
                 let st = tracker.stats();
                 run.punishment.push((
                     st.punished as f64,
@@ -221,11 +280,14 @@ fn run_seed(
                 }
             }
             if recall_at == Some(k) {
-                recall = Some(hash_recall(&mapper.trackers[1], &variants[1]));
+                for (i, (_, recall)) in results.iter_mut().enumerate() {
+                    let t = 3 * i + 1;
+                    *recall = Some(hash_recall(&mapper.trackers[t], &trackers[t]));
+                }
             }
         });
     }
-    (runs, recall)
+    results
 }
 
 /// Particles sampled for the recall check.
@@ -346,15 +408,22 @@ fn run_seeds(
     progress: Progress<'_>,
     meter: &Meter,
 ) -> Vec<Vec<SeedResult>> {
-    let jobs: Vec<(usize, usize)> = (0..conds.len())
-        .flat_map(|c| (0..runs).map(move |r| (c, r)))
+    let groups = groups(conds);
+    // Each group's scene compiled once; a seed draws again only what it changes.
+    let bases: Vec<dsgrid_sim::Simulator> = groups
+        .iter()
+        .map(|g| dsgrid_sim::Simulator::new(&conds[g.condition].scenario))
+        .collect();
+    let jobs: Vec<(usize, usize)> = (0..groups.len())
+        .flat_map(|g| (0..runs).map(move |r| (g, r)))
         .collect();
     let done = std::sync::atomic::AtomicU64::new(0);
-    let results: Vec<SeedResult> = jobs
+    let results: Vec<Vec<SeedResult>> = jobs
         .par_iter()
-        .map(|&(c, r)| {
+        .map(|&(g, r)| {
             let res = run_seed(
-                &conds[c],
+                conds,
+                (&groups[g], &bases[g]),
                 pipeline,
                 &tc.hbof,
                 r as u64,
@@ -367,8 +436,10 @@ fn run_seeds(
         })
         .collect();
     let mut grouped: Vec<Vec<SeedResult>> = (0..conds.len()).map(|_| Vec::new()).collect();
-    for ((c, _), res) in jobs.into_iter().zip(results) {
-        grouped[c].push(res);
+    for ((g, _), res) in jobs.into_iter().zip(results) {
+        for &(c, k) in &groups[g].members {
+            grouped[c].push(res[k].clone());
+        }
     }
     grouped
 }

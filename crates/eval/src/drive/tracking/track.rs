@@ -71,6 +71,20 @@ pub fn track_variants(
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
 ) -> Vec<TrackRun> {
     let sim = Simulator::new(scenario);
+    track_on(&sim, pipeline, hbofs, geometry, frames, visit)
+}
+
+/// [`track_variants`] on a compiled simulator (a Monte-Carlo loop's
+/// [`Simulator::reseeded`] one).
+pub fn track_on(
+    sim: &Simulator,
+    pipeline: &PipelineConfig,
+    hbofs: &[HbofParams],
+    geometry: GridGeometry,
+    frames: Option<usize>,
+    visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
+) -> Vec<TrackRun> {
+    let scenario = sim.scenario();
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let dt = scenario.frame_period();
     let mut mapper = DynamicMapper::with_trackers(pipeline, hbofs, geometry, dt);

@@ -103,7 +103,7 @@ fn show(c: Option<f64>) -> String {
 
 /// `runs` seeded runs without, then `runs` with cross-punishment (in parallel); each run's
 /// samples of the object. A seed's two variants share its simulation and grid
-/// ([`track_variants`]).
+/// ([`track_on`]).
 fn run_variants(
     scenario: &Scenario,
     pipeline: &PipelineConfig,
@@ -113,18 +113,19 @@ fn run_variants(
 ) -> Vec<Vec<Sample>> {
     let g = tc.geometry(pipeline.grid.resolution);
     let done = std::sync::atomic::AtomicU64::new(0);
+    // Compiled once; each run draws again only what its seed changes.
+    let base = dsgrid_sim::Simulator::new(scenario);
     let pairs: Vec<[Vec<Sample>; 2]> = (0..runs)
         .into_par_iter()
         .map(|r| {
-            let mut s = scenario.clone();
-            s.seed = scenario.seed.wrapping_add(r as u64);
+            let sim = base.reseeded(scenario.seed.wrapping_add(r as u64));
             let hbof = |cp: bool| HbofParams {
                 cross_punishment: cp,
                 seed: tc.hbof.seed.wrapping_add(r as u64),
                 ..tc.hbof
             };
-            let mut variants = track_variants(
-                &s,
+            let mut variants = track_on(
+                &sim,
                 pipeline,
                 &[hbof(false), hbof(true)],
                 g,
