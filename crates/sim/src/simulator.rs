@@ -707,7 +707,7 @@ impl Simulator {
             let mut shots = [Shot::default(); MAX_LASERS];
             // The draws in laser order, whatever the fans.
             for (laser, shot) in shots[..lasers].iter_mut().enumerate() {
-                shot.dir = pose.rotation * direction(step * lasers + laser);
+                shot.dir = pose.rotation * rays.direction(step, laser).cast::<f32>();
                 shot.origin = origin + pose.rotation * lift[laser];
                 shot.lost = p.dropout > 0.0 && rng.random::<f32>() < p.dropout;
                 if model.is_some() {
@@ -905,13 +905,17 @@ impl Simulator {
                 &world_from_sensor
             }
         };
-        // Placed at the reported azimuth: the ray's direction turned about the axis.
+        // Placed at the reported azimuth: the ray's direction turned about the axis (the
+        // turn's sine and cosine once per column).
+        let turns: Vec<(f32, f32)> = (0..steps).map(|c| turn_of(c).sin_cos()).collect();
         let in_sensor = |i: usize| {
             let d = direction(i);
-            let (s, c) = turn_of(i / lasers).sin_cos();
+            let (s, c) = turns[i / lasers];
             let d = Vector3::new(c * d.x - s * d.y, s * d.x + c * d.y, d.z);
             Point3::from(d * ranges[i] + lift[i % lasers])
         };
+        let points_in_sensor: Vec<Point3<f32>> =
+            hits.par_iter().map(|&i| in_sensor(i as usize)).collect();
         let field = |f: &(dyn Fn(usize) -> f32 + Sync)| -> Vec<f32> {
             hits.par_iter().map(|&i| f(i as usize)).collect()
         };
@@ -922,9 +926,10 @@ impl Simulator {
             world_from_sensor_estimated: to_f32(&(ego_est * sensor.mount)),
             points_in_world: hits
                 .par_iter()
-                .map(|&i| pose_of(i as usize) * in_sensor(i as usize))
+                .zip(&points_in_sensor)
+                .map(|(&i, p)| pose_of(i as usize) * p)
                 .collect(),
-            points_in_sensor: hits.par_iter().map(|&i| in_sensor(i as usize)).collect(),
+            points_in_sensor,
             origins_in_world: hits
                 .par_iter()
                 .map(|&i| {
