@@ -55,27 +55,15 @@ pub fn track(
     frames: Option<usize>,
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
 ) -> TrackRun {
-    let mut runs = track_variants(scenario, pipeline, &[hbof], geometry, frames, visit);
+    let sim = Simulator::new(scenario);
+    let mut runs = track_on(&sim, pipeline, &[hbof], geometry, frames, visit);
     runs.swap_remove(0)
 }
 
-/// [`track`] with a tracker per entry of `hbofs` on one simulation and one grid (the grid
-/// does not depend on the trackers): each run is bit for bit what [`track`] gives for its
-/// tracker alone, at the cost of one simulation and one grid.
-pub fn track_variants(
-    scenario: &Scenario,
-    pipeline: &PipelineConfig,
-    hbofs: &[HbofParams],
-    geometry: GridGeometry,
-    frames: Option<usize>,
-    visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
-) -> Vec<TrackRun> {
-    let sim = Simulator::new(scenario);
-    track_on(&sim, pipeline, hbofs, geometry, frames, visit)
-}
-
-/// [`track_variants`] on a compiled simulator (a Monte-Carlo loop's
-/// [`Simulator::reseeded`] one).
+/// [`track`] with a tracker per entry of `hbofs` on one simulation (`sim`: a scenario's
+/// [`Simulator::new`], or a Monte-Carlo loop's [`Simulator::reseeded`] one) and one grid
+/// (the grid does not depend on the trackers): each run is bit for bit what [`track`] gives
+/// for its tracker alone, at the cost of one simulation and one grid.
 pub fn track_on(
     sim: &Simulator,
     pipeline: &PipelineConfig,

@@ -34,7 +34,8 @@ pub fn particle_sweep(
             ..tc.hbof
         })
         .collect();
-    let runs = track_variants(scenario, &pipeline, &hbofs, g, frames, &mut |k, n, _, _| {
+    let sim = dsgrid_sim::Simulator::new(scenario);
+    let runs = track_on(&sim, &pipeline, &hbofs, g, frames, &mut |k, n, _, _| {
         progress("particle_sweep", k as u64 + 1, n as u64)
     });
     for (&n, run) in counts.iter().zip(&runs) {
