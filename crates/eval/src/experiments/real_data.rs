@@ -126,6 +126,10 @@ pub fn real_data_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalE
              nothing measured."
                 .into(),
         );
+        report.headline.push((
+            "real captures (../shared/real or DSGRID_REAL_DATA)".into(),
+            "absent: skipped".into(),
+        ));
         return Ok(report);
     };
     let dir = std::path::absolute(&dir).map_err(|e| EvalError::Recording {
