@@ -26,20 +26,19 @@ pub struct Confusion {
 }
 
 impl Confusion {
-    /// Counts `algorithm` against `truth` (same length, same geometry).
-    pub fn of(truth: &[CellState], algorithm: &[CellState]) -> Confusion {
-        assert_eq!(
-            truth.len(),
-            algorithm.len(),
-            "truth and algorithm rasters differ in size"
-        );
+    /// The counts of `truth` against the state `algorithm(i)` of each cell `i`, computed as
+    /// they are counted (no raster of the algorithm's states is made).
+    pub fn of_states(
+        truth: &[CellState],
+        algorithm: impl Fn(usize) -> CellState + Sync,
+    ) -> Confusion {
         truth
             .par_chunks(1 << 16)
-            .zip(algorithm.par_chunks(1 << 16))
-            .map(|(t, a)| {
+            .enumerate()
+            .map(|(k, t)| {
                 let mut c = Confusion::default();
-                for (t, a) in t.iter().zip(a) {
-                    c.counts[state_index(*t)][state_index(*a)] += 1;
+                for (i, t) in (k << 16..).zip(t) {
+                    c.counts[state_index(*t)][state_index(algorithm(i))] += 1;
                 }
                 c
             })
@@ -51,6 +50,16 @@ impl Confusion {
                 }
                 x
             })
+    }
+
+    /// Counts `algorithm` against `truth` (same length, same geometry).
+    pub fn of(truth: &[CellState], algorithm: &[CellState]) -> Confusion {
+        assert_eq!(
+            truth.len(),
+            algorithm.len(),
+            "truth and algorithm rasters differ in size"
+        );
+        Confusion::of_states(truth, |i| algorithm[i])
     }
 
     /// Cells with truth `t` read as `a`.

@@ -25,7 +25,6 @@
 //! `ds_no_decay_pignistic` against `log_odds` (and `ds_swept_no_decay_pignistic` against
 //! `log_odds_swept`) isolates the algebra: the information is equal.
 
-use std::borrow::Cow;
 
 use dsgrid_fusion::baseline::{LogOddsGrid, LogOddsParams, Misses};
 use dsgrid_fusion::decision::Decision;
@@ -288,34 +287,28 @@ impl Ablation {
 
     /// Scores every variant against `truth` at time `t`.
     pub fn score(&mut self, shared: &Shared<'_>, truth: &[CellState], t: f64) {
-        let n = self.geometry.len();
-        let states = |v: &Variant| -> Cow<'_, [CellState]> {
-            let ds = |g: &EvidentialGrid| -> Cow<'_, [CellState]> {
-                (0..n)
-                    .into_par_iter()
-                    .map(|i| v.decision.state(&g.mass_at(i)))
-                    .collect::<Vec<_>>()
-                    .into()
+        // Each variant's states counted as they are decided (no raster per variant).
+        let score = |v: &Variant| -> Confusion {
+            let ds = |g: &EvidentialGrid| {
+                Confusion::of_states(truth, |i| v.decision.state(&g.mass_at(i)))
             };
             match v.source {
-                Source::Ds if v.decision == Decision::Argmax => shared.ds_states.into(),
+                Source::Ds if v.decision == Decision::Argmax => {
+                    Confusion::of(truth, shared.ds_states)
+                }
                 Source::Ds => ds(shared.ds),
                 Source::DsExtra(k) => ds(self.ds[k].grid()),
-                Source::LogOdds => shared.log_odds.into(),
+                Source::LogOdds => Confusion::of(truth, shared.log_odds),
                 Source::LogOddsExtra(k) => {
                     let g = &self.log_odds[k];
-                    (0..n)
-                        .into_par_iter()
-                        .map(|i| g.state(i))
-                        .collect::<Vec<_>>()
-                        .into()
+                    Confusion::of_states(truth, |i| g.state(i))
                 }
-                Source::OctoMap => shared.octomap.into(),
+                Source::OctoMap => Confusion::of(truth, shared.octomap),
             }
         };
         let mut row = [Confusion::default(); 12];
         for (r, v) in row.iter_mut().zip(&VARIANTS) {
-            *r = Confusion::of(truth, &states(v));
+            *r = score(v);
         }
         self.scores.push(row);
         self.times.push(t);
