@@ -25,7 +25,6 @@
 //! `ds_no_decay_pignistic` against `log_odds` (and `ds_swept_no_decay_pignistic` against
 //! `log_odds_swept`) isolates the algebra: the information is equal.
 
-
 use dsgrid_fusion::baseline::{LogOddsGrid, LogOddsParams, Misses};
 use dsgrid_fusion::decision::Decision;
 use dsgrid_fusion::ground::Label;
