@@ -128,26 +128,29 @@ impl Meter {
 
     /// Runs `f` as (part of) the sequential phase `stage` and returns its result.
     pub fn phase<T>(&self, stage: &'static str, f: impl FnOnce() -> T) -> T {
-        let (wall, cpu) = (Instant::now(), process_cpu());
-        let out = f();
-        self.add(
-            stage,
-            StageKind::Phase,
-            wall.elapsed().as_secs_f64(),
-            (process_cpu() - cpu).max(0.0),
-        );
-        out
+        self.measure(stage, StageKind::Phase, process_cpu, f)
     }
 
     /// Runs `f` as one task of the parallel stage `stage` and returns its result.
     pub fn task<T>(&self, stage: &'static str, f: impl FnOnce() -> T) -> T {
-        let (wall, cpu) = (Instant::now(), thread_cpu());
+        self.measure(stage, StageKind::Task, thread_cpu, f)
+    }
+
+    /// Runs `f`, adding its wall time and the CPU time `cpu` tells to `stage`.
+    fn measure<T>(
+        &self,
+        stage: &'static str,
+        kind: StageKind,
+        cpu: fn() -> f64,
+        f: impl FnOnce() -> T,
+    ) -> T {
+        let (wall, cpu0) = (Instant::now(), cpu());
         let out = f();
         self.add(
             stage,
-            StageKind::Task,
+            kind,
             wall.elapsed().as_secs_f64(),
-            (thread_cpu() - cpu).max(0.0),
+            (cpu() - cpu0).max(0.0),
         );
         out
     }

@@ -33,27 +33,31 @@ fn cost_rows(c: &Cost) -> Vec<(String, String)> {
     rows
 }
 
-/// The Markdown table of what each experiment cost, with the sum.
-fn cost_table(costs: &[Cost]) -> String {
-    let mut md = String::from(
-        "\n## What each experiment cost\n\n| experiment | wall, s | CPU, s | stages: CPU, s |\n|---|---:|---:|---|\n",
-    );
-    for c in costs {
-        let _ = writeln!(
-            md,
-            "| {} | {:.1} | {:.1} | {} |",
-            c.id,
-            c.wall_s,
-            c.cpu_s,
-            crate::cost::stages_summary(c)
-        );
-    }
+/// The rows of the table of what each experiment cost — experiment, wall s, CPU s, stages —
+/// and their sum, for both pages.
+fn cost_table(costs: &[Cost]) -> Vec<[String; 4]> {
+    let mut rows: Vec<[String; 4]> = costs
+        .iter()
+        .map(|c| {
+            [
+                c.id.clone(),
+                format!("{:.1}", c.wall_s),
+                format!("{:.1}", c.cpu_s),
+                crate::cost::stages_summary(c),
+            ]
+        })
+        .collect();
     let (w, u): (f64, f64) = costs
         .iter()
         .map(|c| (c.wall_s, c.cpu_s))
         .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-    let _ = writeln!(md, "| all | {w:.1} | {u:.1} | |");
-    md
+    rows.push([
+        "all".into(),
+        format!("{w:.1}"),
+        format!("{u:.1}"),
+        String::new(),
+    ]);
+    rows
 }
 
 /// Writes `root/report.md`, `root/report.html` and `root/cost.csv` (what each experiment
@@ -87,7 +91,10 @@ pub fn write(
             let _ = writeln!(md, "| {} | {} | {} |", r.id, q, v);
         }
     }
-    md.push_str(&cost_table(costs));
+    md.push_str("\n## What each experiment cost\n\n| experiment | wall, s | CPU, s | stages: CPU, s |\n|---|---:|---:|---|\n");
+    for [id, wall, cpu, stages] in cost_table(costs) {
+        let _ = writeln!(md, "| {id} | {wall} | {cpu} | {stages} |");
+    }
     for r in reports {
         let _ = write!(
             md,
@@ -137,14 +144,12 @@ pub fn write(
         }
     }
     html.push_str("</table>\n<h2>What each experiment cost</h2>\n<table><tr><th>experiment</th><th>wall, s</th><th>CPU, s</th><th>stages: CPU, s</th></tr>\n");
-    for c in costs {
+    for [id, wall, cpu, stages] in cost_table(costs) {
         let _ = writeln!(
             html,
-            "<tr><td>{}</td><td class=\"v\">{:.1}</td><td class=\"v\">{:.1}</td><td>{}</td></tr>",
-            escape(&c.id),
-            c.wall_s,
-            c.cpu_s,
-            escape(&crate::cost::stages_summary(c))
+            "<tr><td>{}</td><td class=\"v\">{wall}</td><td class=\"v\">{cpu}</td><td>{}</td></tr>",
+            escape(&id),
+            escape(&stages)
         );
     }
     html.push_str("</table>\n");

@@ -102,8 +102,59 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     report::write(&root, "test", "quick", &reports, &costs).unwrap();
     let md = std::fs::read_to_string(root.join("report.md")).unwrap();
     let html = std::fs::read_to_string(root.join("report.html")).unwrap();
+    // What each experiment cost: a total row per experiment in cost.csv and both pages, the
+    // long ones' stages, the sum.
+    let (h, rows) = csv(&root.join("cost.csv"));
+    assert_eq!(
+        h,
+        ["experiment", "stage", "kind", "calls", "wall_s", "cpu_s"]
+    );
+    for c in &costs {
+        let total = rows
+            .iter()
+            .find(|r| r[0] == c.id && r[1] == "total")
+            .unwrap_or_else(|| panic!("{}: no total row", c.id));
+        assert_eq!(total[4], format!("{:.3}", c.wall_s));
+        assert!(md.contains(&format!("| {} | {:.1} | {:.1} |", c.id, c.wall_s, c.cpu_s)));
+        assert!(html.contains(&format!(
+            "<tr><td>{}</td><td class=\"v\">{:.1}</td>",
+            c.id, c.wall_s
+        )));
+    }
+    let stages = |id: &str| -> Vec<(String, String, f64)> {
+        rows.iter()
+            .filter(|r| r[0] == id && r[1] != "total")
+            .map(|r| (r[1].clone(), r[2].clone(), r[4].parse().unwrap()))
+            .collect()
+    };
+    let urban = stages("urban_static");
+    for s in ["simulate", "fuse", "truth", "score", "write", "draw"] {
+        assert!(
+            urban.iter().any(|(n, k, _)| n == s && k == "phase"),
+            "urban_static: {s}"
+        );
+    }
+    // Its phases are sequential: they fit in its wall time.
+    let urban_total = costs
+        .iter()
+        .find(|c| c.id == "urban_static")
+        .unwrap()
+        .wall_s;
+    assert!(urban.iter().map(|s| s.2).sum::<f64>() <= urban_total + 1e-3);
+    for s in ["simulate", "grid", "track", "score"] {
+        assert!(
+            stages("cross_punishment")
+                .iter()
+                .any(|(n, k, _)| n == s && k == "task"),
+            "{s}"
+        );
+    }
+    let sum: f64 = costs.iter().map(|c| c.wall_s).sum();
+    assert!(md.contains(&format!("| all | {sum:.1} |")), "no sum row");
+    assert!(html.contains(&format!("<tr><td>all</td><td class=\"v\">{sum:.1}</td>")));
     for r in &reports {
         assert!(!r.headline.is_empty(), "{} has no headline numbers", r.id);
+        assert!(md.contains(&format!("| {} | cost: wall / CPU time, s |", r.id)));
         for fig in &r.figures {
             let png = root.join(&fig.png);
             let (w, h) = png_size(&png);
