@@ -242,7 +242,6 @@ struct Maps {
     zdiff: ZDiffDetector,
     cubic: CubicFilter,
     band: dsgrid_fusion::ground::Band,
-    labels: Vec<dsgrid_fusion::ground::Label>,
     g: GridGeometry,
 }
 
@@ -264,7 +263,6 @@ impl Maps {
                 band: config.ground.band,
             },
             band: config.ground.band,
-            labels: Vec::new(),
             g,
         }
     }
@@ -282,8 +280,9 @@ impl Maps {
         let labels: Vec<Vec<dsgrid_fusion::ground::Label>> = clouds
             .iter()
             .map(|(points, _)| {
-                self.cubic.separate(points, &mut self.labels);
-                self.labels.clone()
+                let mut labels = Vec::new();
+                self.cubic.separate(points, &mut labels);
+                labels
             })
             .collect();
         let scans: Vec<dsgrid_fusion::sensor_model::ScanInput<'_>> = clouds
