@@ -167,6 +167,14 @@ impl Meter {
     }
 }
 
+/// `f` as a task of `stage` of `meter`, or just `f` without a meter.
+pub fn task<T>(meter: Option<&Meter>, stage: &'static str, f: impl FnOnce() -> T) -> T {
+    match meter {
+        Some(m) => m.task(stage, f),
+        None => f(),
+    }
+}
+
 /// Header of `cost.csv`.
 pub const CSV_HEADER: &str = "experiment,stage,kind,calls,wall_s,cpu_s";
 

@@ -107,12 +107,8 @@ impl DynamicMapper {
     /// [`DynamicMapper::add_frame`], its grid's work and its trackers' counted as the tasks
     /// `grid` and `track` of `meter` ([`crate::cost`]).
     pub fn add_frame_metered(&mut self, scans: &[WorldScan], meter: Option<&Meter>) {
-        let task = |stage: &'static str, f: &mut dyn FnMut()| match meter {
-            Some(m) => m.task(stage, f),
-            None => f(),
-        };
         let (mut measurement, mut prior) = (Vec::new(), Vec::new());
-        task("grid", &mut || {
+        crate::cost::task(meter, "grid", || {
             let mut parts = Vec::new();
             for (points, origin) in scans {
                 let mut part = Vec::new();
@@ -130,14 +126,14 @@ impl DynamicMapper {
             prior: &prior,
             dt: self.dt,
         };
-        task("track", &mut || {
+        crate::cost::task(meter, "track", || {
             for (tracker, ms) in self.trackers.iter_mut().zip(&mut self.last_step_ms) {
                 let t0 = std::time::Instant::now();
                 tracker.step(&input);
                 *ms = t0.elapsed().as_secs_f64() * 1e3;
             }
         });
-        task("grid", &mut || {
+        crate::cost::task(meter, "grid", || {
             self.pipeline.fuse(&measurement);
             self.pipeline.end_cycle();
         });

@@ -25,12 +25,11 @@ use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::Scenario;
 use rayon::prelude::*;
 
-use super::tracking::{convergence_time, step_statistics, Sample, TrackingConfig};
+use super::tracking::{convergence_time, step_statistics, track_on, Sample, TrackingConfig};
 use crate::cost::Meter;
-use crate::dynamic::DynamicMapper;
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
 use crate::plot::{write_panels, LineChart, OffScale, Series, PALETTE};
-use crate::{bridge, EvalError};
+use crate::EvalError;
 
 /// The three variants, in table order.
 pub const VARIANTS: [&str; 3] = ["off", "reshape", "lose"];
@@ -227,8 +226,6 @@ fn run_seed(
     let sim = meter.task("simulate", || {
         base.reseeded(c.scenario.seed.wrapping_add(seed))
     });
-    let s = sim.scenario();
-    let dt = s.frame_period();
     let params = |n: usize, cp: bool, mode: PunishMode| HbofParams {
         particles: n,
         cross_punishment: cp,
@@ -248,25 +245,19 @@ fn run_seed(
             ]
         })
         .collect();
-    let mut mapper = DynamicMapper::with_trackers(pipeline, &trackers, c.geometry, dt);
-    let mut results: Vec<SeedResult> = group.counts.iter().map(|_| Default::default()).collect();
-    for (runs, _) in &mut results {
-        for r in runs.iter_mut() {
-            r.samples = vec![Vec::new(); s.movers.len()];
-        }
-    }
-    for k in 0..sim.frame_count() {
-        let (frame, scans) = meter.task("simulate", || {
-            let frame = sim.frame(k);
-            let scans = bridge::estimated_scans(&frame);
-            (frame, scans)
-        });
-        mapper.add_frame_metered(&scans, Some(meter));
-        meter.task("score", || {
-            for (t, tracker) in mapper.trackers.iter().enumerate() {
-                let run = &mut results[t / 3].0[t % 3];
+    // Per tracker and frame: (punished particles, punished cells, weight moved / total).
+    let mut punishment = vec![Vec::new(); trackers.len()];
+    let mut recall = vec![None; group.counts.len()];
+    let runs = track_on(
+        &sim,
+        pipeline,
+        &trackers,
+        c.geometry,
+        None,
+        &mut |k, _, _, mapper| {
+            for (p, tracker) in punishment.iter_mut().zip(&mapper.trackers) {
                 let st = tracker.stats();
-                run.punishment.push((
+                p.push((
                     st.punished as f64,
                     st.punished_cells as f64,
                     if st.particle_weight > 0.0 {
@@ -275,19 +266,30 @@ fn run_seed(
                         0.0
                     },
                 ));
-                for (m, truth) in frame.movers.iter().enumerate() {
-                    run.samples[m].push(Sample::of(frame.time, truth, tracker, &c.geometry));
-                }
             }
             if recall_at == Some(k) {
-                for (i, (_, recall)) in results.iter_mut().enumerate() {
+                for (i, r) in recall.iter_mut().enumerate() {
                     let t = 3 * i + 1;
-                    *recall = Some(hash_recall(&mapper.trackers[t], &trackers[t]));
+                    *r = Some(hash_recall(&mapper.trackers[t], &trackers[t]));
                 }
             }
+        },
+        Some(meter),
+    );
+    let mut variants = runs
+        .into_iter()
+        .zip(punishment)
+        .map(|(run, punishment)| VariantRun {
+            samples: run.samples,
+            punishment,
         });
-    }
-    results
+    recall
+        .into_iter()
+        .map(|r| {
+            let mut next = || variants.next().unwrap_or_default();
+            ([next(), next(), next()], r)
+        })
+        .collect()
 }
 
 /// Particles sampled for the recall check.
@@ -811,6 +813,44 @@ mod tests {
             rms_convergence: None,
             punishment: (0.0, 0.0, 0.0),
         }
+    }
+
+    /// The particle axis, the speed axis at 5 m/s and the size axis at 0.5 m are one scene
+    /// and grid: one group running each count once; every other condition is its own.
+    #[test]
+    fn conditions_on_one_scene_share_a_group_and_equal_ones_a_tracker() {
+        let tc = TrackingConfig::bundled("step_response").unwrap();
+        let crossing = crate::scenarios::bundled("crossing").unwrap().unwrap();
+        let conds = conditions(&tc, &crossing, 0.1, usize::MAX).unwrap();
+        let gs = groups(&conds);
+        assert_eq!(gs.len(), 6);
+        let box5 = &gs[0];
+        assert_eq!(box5.counts, PARTICLES);
+        let label = |&(c, k): &(usize, usize)| (conds[c].label.clone(), box5.counts[k]);
+        let members: Vec<(String, usize)> = box5.members.iter().map(label).collect();
+        assert_eq!(
+            members,
+            [
+                ("N = 5000".to_string(), 5_000),
+                ("N = 15000".to_string(), 15_000),
+                ("N = 30000".to_string(), 30_000),
+                ("N = 100000".to_string(), 100_000),
+                ("5 m/s".to_string(), 30_000),
+                ("0.5 m object".to_string(), 30_000),
+            ]
+        );
+        // Each condition in exactly one group, under its own particle count.
+        let mut seen = vec![0; conds.len()];
+        for g in &gs {
+            for &(c, k) in &g.members {
+                seen[c] += 1;
+                assert_eq!(g.counts[k], conds[c].particles);
+                assert_eq!(conds[c].scenario, conds[g.condition].scenario);
+                assert_eq!(conds[c].geometry, conds[g.condition].geometry);
+            }
+        }
+        assert!(seen.iter().all(|&n| n == 1), "{seen:?}");
+        assert!(gs[1..].iter().all(|g| g.members.len() == 1));
     }
 
     /// A quantile is off scale exactly when its nearest-rank run is one that never

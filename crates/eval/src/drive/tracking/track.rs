@@ -5,6 +5,7 @@ use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Frame, MoverTruth, Scenario, Simulator};
 
 use crate::bridge;
+use crate::cost::{task, Meter};
 use crate::dynamic::{cells_in_polygon, DynamicMapper};
 
 /// One mover in one frame: truth and estimate.
@@ -56,14 +57,15 @@ pub fn track(
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
 ) -> TrackRun {
     let sim = Simulator::new(scenario);
-    let mut runs = track_on(&sim, pipeline, &[hbof], geometry, frames, visit);
+    let mut runs = track_on(&sim, pipeline, &[hbof], geometry, frames, visit, None);
     runs.swap_remove(0)
 }
 
 /// [`track`] with a tracker per entry of `hbofs` on one simulation (`sim`: a scenario's
 /// [`Simulator::new`], or a Monte-Carlo loop's [`Simulator::reseeded`] one) and one grid
 /// (the grid does not depend on the trackers): each run is bit for bit what [`track`] gives
-/// for its tracker alone, at the cost of one simulation and one grid.
+/// for its tracker alone, at the cost of one simulation and one grid. With `meter`, the
+/// run's stages are its tasks: simulate, grid, track, and score (the samples and `visit`).
 pub fn track_on(
     sim: &Simulator,
     pipeline: &PipelineConfig,
@@ -71,6 +73,7 @@ pub fn track_on(
     geometry: GridGeometry,
     frames: Option<usize>,
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
+    meter: Option<&Meter>,
 ) -> Vec<TrackRun> {
     let scenario = sim.scenario();
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
@@ -84,20 +87,25 @@ pub fn track_on(
         })
         .collect();
     for k in 0..n {
-        let frame = sim.frame(k);
-        let scans = bridge::estimated_scans(&frame);
-        mapper.add_frame(&scans);
-        for ((run, tracker), ms) in runs
-            .iter_mut()
-            .zip(&mapper.trackers)
-            .zip(&mapper.last_step_ms)
-        {
-            run.cycle_ms.push(*ms);
-            for (m, truth) in frame.movers.iter().enumerate() {
-                run.samples[m].push(Sample::of(frame.time, truth, tracker, &geometry));
+        let (frame, scans) = task(meter, "simulate", || {
+            let frame = sim.frame(k);
+            let scans = bridge::estimated_scans(&frame);
+            (frame, scans)
+        });
+        mapper.add_frame_metered(&scans, meter);
+        task(meter, "score", || {
+            for ((run, tracker), ms) in runs
+                .iter_mut()
+                .zip(&mapper.trackers)
+                .zip(&mapper.last_step_ms)
+            {
+                run.cycle_ms.push(*ms);
+                for (m, truth) in frame.movers.iter().enumerate() {
+                    run.samples[m].push(Sample::of(frame.time, truth, tracker, &geometry));
+                }
             }
-        }
-        visit(k, n, &frame, &mapper);
+            visit(k, n, &frame, &mapper);
+        });
     }
     runs
 }

@@ -35,9 +35,15 @@ pub fn particle_sweep(
         })
         .collect();
     let sim = dsgrid_sim::Simulator::new(scenario);
-    let runs = track_on(&sim, &pipeline, &hbofs, g, frames, &mut |k, n, _, _| {
-        progress("particle_sweep", k as u64 + 1, n as u64)
-    });
+    let runs = track_on(
+        &sim,
+        &pipeline,
+        &hbofs,
+        g,
+        frames,
+        &mut |k, n, _, _| progress("particle_sweep", k as u64 + 1, n as u64),
+        None,
+    );
     for (&n, run) in counts.iter().zip(&runs) {
         let err = rms(run
             .samples

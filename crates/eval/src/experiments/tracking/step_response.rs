@@ -131,6 +131,7 @@ fn run_variants(
                 g,
                 None,
                 &mut |_, _, _, _| {},
+                None,
             )
             .into_iter()
             .map(|run| run.samples.into_iter().next().unwrap_or_default());
