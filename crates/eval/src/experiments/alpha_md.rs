@@ -78,7 +78,6 @@ inventory::submit! {
         thesis: "Fig. 2.2",
         runs: "the formula of the sensor model at the configured divergence and cell size",
         order: 70,
-        timed: false,
         run: |ctx: &Context<'_>| alpha_md_experiment(&ctx.config, &ctx.out),
     }
 }

@@ -93,7 +93,6 @@ inventory::submit! {
         thesis: "Fig. C.1",
         runs: "the sensor's elevations",
         order: 80,
-        timed: false,
         run: |ctx: &Context<'_>| beam_spacing_experiment(&ctx.out),
     }
 }

@@ -500,7 +500,6 @@ inventory::submit! {
         thesis: "App. B",
         runs: "scenario calibration, Monte-Carlo rigs, and urban_static mapped with the calibrated mounts (10 rigs and 2 s when quick)",
         order: 50,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             run(
                 &ctx.scenario("calibration")?,

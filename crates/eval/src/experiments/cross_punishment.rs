@@ -792,7 +792,6 @@ inventory::submit! {
         thesis: "Fig. 4.11, §3.4",
         runs: "scenario crossing and the step-response object over N, speed and size, 100 runs per condition (2 runs of at most 10,000 particles when quick)",
         order: 120,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             let tc = ctx.tracker("step_response")?;
             let (runs, cap) = if ctx.quick { (2, 10_000) } else { (tc.runs, usize::MAX) };

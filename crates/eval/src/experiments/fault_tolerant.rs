@@ -551,7 +551,6 @@ inventory::submit! {
         thesis: "Fig. 2.3, 2.4",
         runs: "the 1-D grid of METHOD.md §3.3 at three pose errors (60 frames when quick)",
         order: 30,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             run(&ctx.config, if ctx.quick { 60 } else { FRAMES }, &ctx.out)
         },

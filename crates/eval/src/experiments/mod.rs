@@ -43,9 +43,6 @@ pub struct Experiment {
     pub runs: &'static str,
     /// Its place in the report: ascending.
     pub order: u32,
-    /// Measures wall time (every experiment runs alone, so this only marks those whose
-    /// numbers are times).
-    pub timed: bool,
     /// Runs it.
     pub run: fn(&Context<'_>) -> Result<ExperimentReport, EvalError>,
 }

@@ -445,7 +445,6 @@ inventory::submit! {
         thesis: "—",
         runs: "scenarios urban_static and roll_turn (30 frames when quick)",
         order: 60,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             run(
                 &[ctx.scenario("urban_static")?, ctx.scenario("roll_turn")?],

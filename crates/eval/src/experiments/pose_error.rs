@@ -495,7 +495,6 @@ inventory::submit! {
         thesis: "§2.2.3",
         runs: "scenario pose_error (20 frames when quick)",
         order: 40,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             run(&ctx.scenario("pose_error")?, &ctx.config, ctx.frames(20), &ctx.out, ctx.progress)
         },

@@ -554,7 +554,6 @@ inventory::submit! {
         thesis: "—",
         runs: "the captures of ../shared/real: decode, maps, stability, odometry",
         order: 65,
-        timed: false,
         run: real_data_experiment,
     }
 }

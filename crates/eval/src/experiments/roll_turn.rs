@@ -290,7 +290,6 @@ inventory::submit! {
         thesis: "Fig. 4.6",
         runs: "scenario roll_turn (40 frames when quick)",
         order: 20,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             run(&ctx.scenario("roll_turn")?, &ctx.config, ctx.frames(40), &ctx.out, ctx.progress)
         },

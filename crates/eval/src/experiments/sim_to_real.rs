@@ -767,7 +767,6 @@ inventory::submit! {
         thesis: "—",
         runs: "the room sim_to_real at each real capture's rate, with and without the error model, against the captures' statistics",
         order: 66,
-        timed: false,
         run: sim_to_real_experiment,
     }
 }

@@ -12,7 +12,6 @@ inventory::submit! {
         thesis: "—",
         runs: "every bundled scenario (20 frames each when quick)",
         order: 0,
-        timed: false,
         run: |ctx: &Context<'_>| simulation_experiment(ctx, &ctx.out, ctx.quick, ctx.progress),
     }
 }

@@ -359,7 +359,6 @@ inventory::submit! {
         thesis: "Fig. 4.14, 4.15",
         runs: "urban_static on a 1 km × 200 m map at nine resolutions (20 frames when quick)",
         order: 140,
-        timed: true,
         run: |ctx: &crate::experiments::Context<'_>| {
             run(&ctx.scenario("urban_static")?, &ctx.config, ctx.frames(20), &ctx.out, ctx.progress)
         },

@@ -15,7 +15,6 @@ inventory::submit! {
         thesis: "Fig. 4.1, 4.3, ch. 5",
         runs: "scenario urban_static (30 frames when quick)",
         order: 10,
-        timed: false,
         run,
     }
 }

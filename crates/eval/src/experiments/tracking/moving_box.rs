@@ -185,7 +185,6 @@ inventory::submit! {
         thesis: "Fig. 4.7",
         runs: "scenario moving_box with its tracker config (40 frames when quick)",
         order: 90,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             moving_box(
                 &ctx.scenario("moving_box")?,

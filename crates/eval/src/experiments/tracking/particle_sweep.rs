@@ -107,7 +107,6 @@ inventory::submit! {
         thesis: "—",
         runs: "scenario pedestrians at each particle count of its tracker config (2,000 and 10,000, 20 frames, when quick)",
         order: 130,
-        timed: true,
         run: |ctx: &crate::experiments::Context<'_>| {
             let tc = ctx.tracker("pedestrians")?;
             let counts = if ctx.quick { vec![2_000, 10_000] } else { tc.particle_sweep.clone() };

@@ -437,7 +437,6 @@ inventory::submit! {
         thesis: "Fig. 4.8–4.10",
         runs: "scenario pedestrians with its tracker config (30 frames when quick)",
         order: 100,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             pedestrians(
                 &ctx.scenario("pedestrians")?,

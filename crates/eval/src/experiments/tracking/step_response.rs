@@ -323,7 +323,6 @@ inventory::submit! {
         thesis: "Fig. 4.11",
         runs: "scenario step_response, Monte-Carlo runs with and without cross-punishment (4 when quick)",
         order: 110,
-        timed: false,
         run: |ctx: &crate::experiments::Context<'_>| {
             let tc = ctx.tracker("step_response")?;
             let runs = if ctx.quick { 4 } else { tc.runs };
