@@ -128,23 +128,12 @@ pub fn hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Ve
             runs[RUNS] = start.len() - 1;
             let (members, start, pp) = (&members, &start, p);
             runs.par_windows(2).for_each(|run| {
-                // The run's members' positions and velocities in bucket order, gathered
-                // once: the pair tests below then read them in sequence.
-                let first = start[run[0]] as usize;
-                let state: Vec<[f64; 4]> = members[first..start[run[1]] as usize]
-                    .iter()
-                    .map(|&i| {
-                        let i = i as usize;
-                        [pp.x[i], pp.y[i], pp.vx[i], pp.vy[i]].map(f64::from)
-                    })
-                    .collect();
                 for b in run[0]..run[1] {
                     let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
                     if hi - lo < 2 {
                         continue;
                     }
                     let bucket = &members[lo..hi];
-                    let states = &state[lo - first..hi - first];
                     let len = bucket.len();
                     let c = params.punish_candidates.min(len - 1);
                     // Each pair once: a member is tested against the ⌈c/2⌉ members after
@@ -159,23 +148,21 @@ pub fn hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Ve
                         let old = f32::from_bits(gammas[k].load(Relaxed));
                         gammas[k].store(old.min(gm).to_bits(), Relaxed);
                     };
-                    for (pos_in, (&i, a)) in bucket.iter().zip(states).enumerate() {
-                        let (pos, vel) = ([a[0], a[1]], [a[2], a[3]]);
+                    for (pos_in, &i) in bucket.iter().enumerate() {
+                        let i = i as usize;
+                        let pos = [f64::from(pp.x[i]), f64::from(pp.y[i])];
+                        let vel = [f64::from(pp.vx[i]), f64::from(pp.vy[i])];
                         for off in 1..=half {
                             let k = pos_in + off;
-                            let k = if k >= len { k - len } else { k };
-                            let b = &states[k];
-                            if let Some(t) = collision_time(
-                                pos,
-                                vel,
-                                [b[0], b[1]],
-                                [b[2], b[3]],
-                                g.resolution,
-                                params.t_max,
-                            ) {
+                            let j = bucket[if k >= len { k - len } else { k }] as usize;
+                            let q = [f64::from(pp.x[j]), f64::from(pp.y[j])];
+                            let u = [f64::from(pp.vx[j]), f64::from(pp.vy[j])];
+                            if let Some(t) =
+                                collision_time(pos, vel, q, u, g.resolution, params.t_max)
+                            {
                                 let gm = gamma(t.abs(), params.gamma_max, params.t_max) as f32;
-                                punish(i as usize, gm);
-                                punish(bucket[k] as usize, gm);
+                                punish(i, gm);
+                                punish(j, gm);
                             }
                         }
                     }
