@@ -17,6 +17,10 @@
 //!   is how the thread pool keeps busy), and that piece counts in the waiting task's stage:
 //!   the split between task stages is approximate; the experiment's total is not.
 //!
+//! A task may also run inside a phase (a piece of the phase's parallel work measured apart);
+//! its stage is then named `phase: piece` — `fuse: octomap` is the OctoMap baseline's share
+//! of a mapping run's `fuse` — and its time is part of the phase's, not added to it.
+//!
 //! Times of several calls of one stage add up.
 
 use std::sync::Mutex;

@@ -140,7 +140,18 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
         .find(|c| c.id == "urban_static")
         .unwrap()
         .wall_s;
-    assert!(urban.iter().map(|s| s.2).sum::<f64>() <= urban_total + 1e-3);
+    let phases = urban.iter().filter(|s| s.1 == "phase");
+    assert!(phases.map(|s| s.2).sum::<f64>() <= urban_total + 1e-3);
+    // The OctoMap baseline's share of `fuse`: a task inside that phase, within its CPU time.
+    let cpu = |stage: &str| -> f64 {
+        rows.iter()
+            .find(|r| r[0] == "urban_static" && r[1] == stage)
+            .unwrap_or_else(|| panic!("urban_static: no {stage}"))[5]
+            .parse()
+            .unwrap()
+    };
+    let octomap = cpu(dsgrid_eval::drive::mapping::OCTOMAP_STAGE);
+    assert!(octomap > 0.0 && octomap <= cpu("fuse") + 1e-3, "{octomap}");
     for s in ["simulate", "grid", "track", "score"] {
         assert!(
             stages("cross_punishment")

@@ -151,6 +151,10 @@ impl MappingResult {
     }
 }
 
+/// The stage of the OctoMap baseline's updates in a mapping run's cost: a task inside the
+/// `fuse` phase, so `fuse` less it is what the run's maps cost without the baseline.
+pub const OCTOMAP_STAGE: &str = "fuse: octomap";
+
 /// Peak memory of a mapping run per grid cell besides the OctoMap grid's, bytes: measured
 /// as the growth of the peak resident size of `dsgrid run scenarios/urban_static.ron` from
 /// 0.1 m to 0.05 m cells (72 B per cell: two DS grids, the log-odds grid, the truth rasters,
@@ -268,11 +272,13 @@ impl Maps {
     }
 
     /// One frame's scans into every map (and the ablation's); the five maps' cell states
-    /// after it, in [`ALGORITHMS`] order.
+    /// after it, in [`ALGORITHMS`] order. The OctoMap baseline's updates are metered apart
+    /// as the task [`OCTOMAP_STAGE`] (what the baseline costs the run).
     fn add_frame(
         &mut self,
         clouds: &[bridge::WorldScan],
         ablation: Option<&mut crate::drive::ablation::Ablation>,
+        meter: &Meter,
     ) -> [Vec<CellState>; ALGORITHM_COUNT] {
         let (g, band) = (self.g, self.band);
         // Every map takes the frame's scans in order; the maps are independent of each
@@ -310,9 +316,11 @@ impl Maps {
             || {
                 rayon::join(
                     || {
-                        for scan in &scans {
-                            octomap.update(scan);
-                        }
+                        meter.task(OCTOMAP_STAGE, || {
+                            for scan in &scans {
+                                octomap.update(scan);
+                            }
+                        })
                     },
                     || {
                         for scan in &scans {
@@ -424,7 +432,7 @@ pub fn run(
         });
         pose_sse +=
             f64::from((pose.translation.vector - frame.ego_true.translation.vector).norm_squared());
-        let states = meter.phase("fuse", || maps.add_frame(&clouds, ablation.as_mut()));
+        let states = meter.phase("fuse", || maps.add_frame(&clouds, ablation.as_mut(), meter));
         let truths = meter.phase("truth", || {
             [
                 ideal.step(k),

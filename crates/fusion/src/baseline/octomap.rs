@@ -18,6 +18,8 @@
 //! Unlike the 2-D [`super::Misses::Beams`] clearing, a beam that passes over a low obstacle
 //! (a car's roof) does not clear it: it crosses the voxels above.
 
+use rayon::prelude::*;
+
 use super::beam::{axis, clip};
 use super::log_odds::{logit, LogOddsParams};
 use crate::grid::GridGeometry;
@@ -28,8 +30,14 @@ use crate::sensor_model::ScanInput;
 /// Columns per tile side: voxels are stored in tiles of 16 × 16 columns, allocated when a
 /// beam first reaches them.
 const TILE: usize = 16;
+/// Columns per tile.
+const TILE_COLUMNS: usize = TILE * TILE;
 /// Layers per mask word.
 const WORD: usize = 64;
+/// Most parts a scan's beams are walked in, in parallel (each part marks its own masks).
+pub const MAX_PARTS: usize = 2;
+/// Fewest beams a part walks (a smaller scan is walked in fewer parts).
+const MIN_BEAMS_PER_PART: usize = 4096;
 
 #[derive(Debug, Clone)]
 struct Tile {
@@ -37,24 +45,207 @@ struct Tile {
     log_odds: Box<[f32]>,
 }
 
-/// The voxel band and its 2-D projection (see the module docs).
-#[derive(Debug, Clone)]
-pub struct OctoMapGrid {
+/// Where voxels and mask words lie: the grid, the band's layers, the tiling.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
     geometry: GridGeometry,
     /// World z key (z / resolution, floored) of layer 0.
     key0: i64,
     layers: usize,
     tiles_x: usize,
-    tiles: Vec<Option<Tile>>,
-    /// This scan's misses and hits: one bit per layer, `words` words per column, the
-    /// columns in tiles of [`TILE`] × [`TILE`] as the voxels are ([`OctoMapGrid::slot`]):
-    /// a beam's walk stays in a few kilobytes for many steps, where a row-major layout
-    /// jumps a grid row (tens of kilobytes on a drive's map) at every step in y.
+    /// Mask words per column.
+    words: usize,
+}
+
+impl Layout {
+    /// The mask slot of column (ix, iy): its tile's, then its place in the tile. In slot
+    /// order a beam's walk stays in a few kilobytes for many steps, where a row-major
+    /// layout jumps a grid row (tens of kilobytes on a drive's map) at every step in y.
+    #[inline]
+    fn slot(&self, ix: usize, iy: usize) -> usize {
+        ((iy / TILE) * self.tiles_x + ix / TILE) * TILE_COLUMNS + (iy % TILE) * TILE + ix % TILE
+    }
+
+    /// Column (ix, iy) of a mask slot.
+    #[cfg(test)]
+    fn column_of_slot(&self, slot: usize) -> (usize, usize) {
+        let (tile, at) = (slot / TILE_COLUMNS, slot % TILE_COLUMNS);
+        (
+            (tile % self.tiles_x) * TILE + at % TILE,
+            (tile / self.tiles_x) * TILE + at / TILE,
+        )
+    }
+}
+
+/// A scan's misses and hits from some of its beams: one bit per layer, `words` words per
+/// column, in slot order (zero between scans). Each part of a scan's beams marks its own;
+/// the parts' marks are then united (a union: the result does not depend on how the beams
+/// were split).
+#[derive(Debug, Clone)]
+struct Marks {
     miss: Vec<u64>,
     hit: Vec<u64>,
-    words: usize,
     /// The columns marked this scan, as slots.
     touched: Vec<u32>,
+}
+
+impl Marks {
+    fn new(l: &Layout, tiles: usize) -> Marks {
+        let words = tiles * TILE_COLUMNS * l.words;
+        Marks {
+            miss: vec![0; words],
+            hit: vec![0; words],
+            touched: Vec::new(),
+        }
+    }
+
+    /// Bytes held by the masks.
+    fn bytes(&self) -> usize {
+        (self.miss.len() + self.hit.len()) * 8
+    }
+
+    /// The miss and hit words of the column at `slot`; the column is recorded as touched
+    /// when it had no mark yet.
+    #[inline]
+    fn column(&mut self, l: &Layout, slot: usize) -> (&mut [u64], &mut [u64]) {
+        let w = l.words;
+        let at = slot * w;
+        let (miss, hit) = (&mut self.miss[at..at + w], &mut self.hit[at..at + w]);
+        if miss.iter().zip(hit.iter()).all(|(m, h)| m | h == 0) {
+            self.touched.push(slot as u32);
+        }
+        (miss, hit)
+    }
+
+    /// Marks voxel (ix, iy, world z key) as hit this scan, if it lies in the band.
+    #[inline]
+    fn put_hit(&mut self, l: &Layout, key: [i64; 3]) {
+        let g = &l.geometry;
+        let kz = key[2] - l.key0;
+        if key[0] < 0
+            || key[1] < 0
+            || kz < 0
+            || key[0] >= g.width as i64
+            || key[1] >= g.height as i64
+            || kz >= l.layers as i64
+        {
+            return;
+        }
+        let kz = kz as usize;
+        let (_, hit) = self.column(l, l.slot(key[0] as usize, key[1] as usize));
+        hit[kz / WORD] |= 1u64 << (kz % WORD);
+    }
+
+    /// Marks layers `lo..=hi` of the column at mask slot `slot` as missed this scan.
+    #[inline]
+    fn miss_layers(&mut self, l: &Layout, slot: usize, lo: usize, hi: usize) {
+        let (miss, _) = self.column(l, slot);
+        for (k, word) in miss
+            .iter_mut()
+            .enumerate()
+            .take(hi / WORD + 1)
+            .skip(lo / WORD)
+        {
+            let from = if k == lo / WORD { lo % WORD } else { 0 };
+            let to = if k == hi / WORD { hi % WORD } else { WORD - 1 };
+            *word |= (u64::MAX >> (WORD - 1 - to)) & (u64::MAX << from);
+        }
+    }
+
+    /// Adds `other`'s marks to these and clears `other`'s.
+    fn absorb(&mut self, other: &mut Marks, l: &Layout) {
+        let w = l.words;
+        for &slot in &other.touched {
+            let slot = slot as usize;
+            let (miss, hit) = self.column(l, slot);
+            for k in 0..w {
+                miss[k] |= std::mem::take(&mut other.miss[slot * w + k]);
+                hit[k] |= std::mem::take(&mut other.hit[slot * w + k]);
+            }
+        }
+        other.touched.clear();
+    }
+
+    /// One beam from `from` to `to` (world coordinates): the end voxel gets a hit, every
+    /// voxel of the band the segment passes through a miss (the end voxel's miss loses to
+    /// its hit, as in OctoMap's `computeRayKeys`, which leaves the end key out). The
+    /// segment is clipped to the band's box, then walked column by column (the 2-D
+    /// Amanatides–Woo walk); in each column the layers between the heights where the
+    /// segment enters and leaves it are the voxels it crosses — the voxels a 3-D walk
+    /// visits (tested against one), at the cost of a 2-D walk. At most width + height
+    /// steps.
+    fn beam(&mut self, l: &Layout, from: [f64; 3], to: [f64; 3]) {
+        let g = l.geometry;
+        let res = g.resolution;
+        let a = [
+            (from[0] - g.origin_x) / res,
+            (from[1] - g.origin_y) / res,
+            from[2] / res - l.key0 as f64,
+        ];
+        let b = [
+            (to[0] - g.origin_x) / res,
+            (to[1] - g.origin_y) / res,
+            to[2] / res - l.key0 as f64,
+        ];
+        if !a.iter().chain(&b).all(|v| v.is_finite()) {
+            return;
+        }
+        let floor = floor_i64;
+        self.put_hit(l, [floor(b[0]), floor(b[1]), floor(b[2]) + l.key0]);
+        if [floor(a[0]), floor(a[1]), floor(a[2])] == [floor(b[0]), floor(b[1]), floor(b[2])] {
+            return;
+        }
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let size = [g.width as f64, g.height as f64, l.layers as f64];
+        let Some((t0, t1)) = clip(a, d, size) else {
+            return;
+        };
+        let at = |i: usize, t: f64| a[i] + t * d[i];
+        let clamp = |v: f64, n: usize| floor_i64(v).clamp(0, n as i64 - 1);
+        let (mut ix, mut iy) = (clamp(at(0, t0), g.width), clamp(at(1, t0), g.height));
+        let (sx, mut tx, dtx) = axis(d[0], ix, a[0]);
+        let (sy, mut ty, dty) = axis(d[1], iy, a[1]);
+        let top = l.layers as i64 - 1;
+        // The layer where the segment enters the column: where it left the one before (⌊⌋
+        // is monotonic, so ⌊min(za, zb)⌋ = min(⌊za⌋, ⌊zb⌋): one floor per column). The
+        // times are finite or +∞, never NaN: plain comparisons pick the minimum.
+        let mut enter_layer = floor_i64(at(2, t0));
+        for _ in 0..=(g.width + g.height) {
+            let next = if tx < ty { tx } else { ty };
+            let leave = if next < t1 { next } else { t1 };
+            let leave_layer = floor_i64(at(2, leave));
+            let lo = enter_layer.min(leave_layer).clamp(0, top) as usize;
+            let hi = enter_layer.max(leave_layer).clamp(0, top) as usize;
+            self.miss_layers(l, l.slot(ix as usize, iy as usize), lo, hi);
+            if leave >= t1 {
+                return;
+            }
+            if tx < ty || (tx == ty && sx != 0) {
+                ix += sx;
+                tx += dtx;
+            } else {
+                iy += sy;
+                ty += dty;
+            }
+            if ix < 0 || iy < 0 || ix >= g.width as i64 || iy >= g.height as i64 {
+                return;
+            }
+            enter_layer = leave_layer;
+        }
+    }
+}
+
+/// The voxel band and its 2-D projection (see the module docs).
+#[derive(Debug, Clone)]
+pub struct OctoMapGrid {
+    layout: Layout,
+    tiles: Vec<Option<Tile>>,
+    /// Per column in slot order, the largest log-odds of its observed voxels (NaN: none
+    /// observed), kept by [`OctoMapGrid::update`] for the columns it changes: the
+    /// projection reads one number per cell.
+    top: Vec<f32>,
+    /// The scan masks of each part a scan's beams are walked in (grown to the parts used).
+    marks: Vec<Marks>,
     hit_step: f32,
     miss_step: f32,
     min: f32,
@@ -75,11 +266,12 @@ impl OctoMapGrid {
         (key0, (key1 - key0).max(0) as usize)
     }
 
-    /// Bytes per column when every column is observed (the voxels' log-odds and the scan
-    /// masks): what a memory budget reserves.
+    /// Bytes per column when every column is observed (the voxels' log-odds, the column's
+    /// largest one, and the scan masks of [`MAX_PARTS`] parts): what a memory budget
+    /// reserves.
     pub fn bytes_per_column(resolution: f64, band: &Band) -> usize {
         let layers = Self::band_layers(resolution, band).1;
-        4 * layers + 16 * layers.div_ceil(WORD).max(1)
+        4 * layers + 4 + 16 * layers.div_ceil(WORD).max(1) * MAX_PARTS
     }
 
     /// An unobserved map over `geometry`, the layers inside `band`, OctoMap's parameters
@@ -88,17 +280,18 @@ impl OctoMapGrid {
         let (key0, layers) = Self::band_layers(geometry.resolution, band);
         let tiles_x = geometry.width.div_ceil(TILE);
         let tiles_y = geometry.height.div_ceil(TILE);
-        let words = layers.div_ceil(WORD).max(1);
-        OctoMapGrid {
+        let layout = Layout {
             geometry,
             key0,
             layers,
             tiles_x,
+            words: layers.div_ceil(WORD).max(1),
+        };
+        OctoMapGrid {
+            marks: vec![Marks::new(&layout, tiles_x * tiles_y)],
+            layout,
             tiles: vec![None; tiles_x * tiles_y],
-            miss: vec![0; tiles_x * tiles_y * TILE * TILE * words],
-            hit: vec![0; tiles_x * tiles_y * TILE * TILE * words],
-            words,
-            touched: Vec::new(),
+            top: vec![f32::NAN; tiles_x * tiles_y * TILE_COLUMNS],
             hit_step: logit(params.p_hit) as f32,
             miss_step: logit(params.p_miss) as f32,
             min: logit(params.p_min) as f32,
@@ -108,41 +301,28 @@ impl OctoMapGrid {
 
     /// The geometry of the projection.
     pub fn geometry(&self) -> &GridGeometry {
-        &self.geometry
+        &self.layout.geometry
     }
 
     /// The voxel layers: (world z of the lowest layer's floor, how many).
     pub fn layers(&self) -> (f64, usize) {
-        (self.key0 as f64 * self.geometry.resolution, self.layers)
+        let l = &self.layout;
+        (l.key0 as f64 * l.geometry.resolution, l.layers)
     }
 
     /// Bytes held by the voxel tiles and the scan masks.
     pub fn memory_bytes(&self) -> usize {
-        let per_tile = TILE * TILE * self.layers * 4;
-        self.tiles.iter().flatten().count() * per_tile + (self.miss.len() + self.hit.len()) * 8
-    }
-
-    /// The mask slot of column (ix, iy): its tile's, then its place in the tile.
-    #[inline]
-    fn slot(&self, ix: usize, iy: usize) -> usize {
-        ((iy / TILE) * self.tiles_x + ix / TILE) * (TILE * TILE) + (iy % TILE) * TILE + ix % TILE
-    }
-
-    /// Column (ix, iy) of a mask slot.
-    #[cfg(test)]
-    fn column_of_slot(&self, slot: usize) -> (usize, usize) {
-        let (tile, at) = (slot / (TILE * TILE), slot % (TILE * TILE));
-        (
-            (tile % self.tiles_x) * TILE + at % TILE,
-            (tile / self.tiles_x) * TILE + at / TILE,
-        )
+        let per_tile = TILE_COLUMNS * self.layout.layers * 4;
+        let marks: usize = self.marks.iter().map(Marks::bytes).sum();
+        self.tiles.iter().flatten().count() * per_tile + self.top.len() * 4 + marks
     }
 
     fn column(&self, index: usize) -> Option<&[f32]> {
-        let (ix, iy) = self.geometry.cell_of_index(index);
-        let tile = self.tiles[(iy / TILE) * self.tiles_x + ix / TILE].as_ref()?;
-        let c = ((iy % TILE) * TILE + ix % TILE) * self.layers;
-        Some(&tile.log_odds[c..c + self.layers])
+        let l = &self.layout;
+        let (ix, iy) = l.geometry.cell_of_index(index);
+        let tile = self.tiles[(iy / TILE) * l.tiles_x + ix / TILE].as_ref()?;
+        let c = ((iy % TILE) * TILE + ix % TILE) * l.layers;
+        Some(&tile.log_odds[c..c + l.layers])
     }
 
     /// Log-odds of voxel `layer` of column `index` (None unobserved).
@@ -152,11 +332,11 @@ impl OctoMapGrid {
 
     /// The largest log-odds of an observed voxel in the column (None: none observed).
     fn column_max(&self, index: usize) -> Option<f32> {
-        self.column(index)?
-            .iter()
+        let (ix, iy) = self.layout.geometry.cell_of_index(index);
+        self.top
+            .get(self.layout.slot(ix, iy))
             .copied()
             .filter(|l| !l.is_nan())
-            .reduce(f32::max)
     }
 
     /// The projected state (module docs).
@@ -174,153 +354,106 @@ impl OctoMapGrid {
             .map_or(0.5, |l| 1.0 - 1.0 / (1.0 + f64::from(l).exp()))
     }
 
-    /// Integrates one scan: every return's beam from its origin.
+    /// Integrates one scan: every return's beam from its origin. The beams are walked in up
+    /// to [`MAX_PARTS`] parts in parallel, each marking its own masks; the marks are united,
+    /// then every marked voxel is updated once. The result does not depend on the parts.
     pub fn update(&mut self, scan: &ScanInput<'_>) {
-        if self.layers == 0 {
+        let l = self.layout;
+        if l.layers == 0 {
             return;
         }
-        for (i, p) in scan.points.iter().enumerate() {
-            let o = scan.origin(i);
-            let from = [f64::from(o.x), f64::from(o.y), f64::from(o.z)];
-            let to = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
-            self.beam(from, to);
+        let n = scan.points.len();
+        let parts = rayon::current_num_threads()
+            .min(n.div_ceil(MIN_BEAMS_PER_PART))
+            .clamp(1, MAX_PARTS);
+        while self.marks.len() < parts {
+            self.marks.push(Marks::new(&l, self.tiles.len()));
         }
-        let (words, layers) = (self.words, self.layers);
-        let n = TILE * TILE * layers;
-        // In slot order the voxels are visited tile by tile, column by column: the order
-        // they lie in memory (each column is updated alone, so any order gives the same).
-        self.touched.sort_unstable();
-        for &slot in &self.touched {
-            let slot = slot as usize;
-            let tile = self.tiles[slot / (TILE * TILE)].get_or_insert_with(|| Tile {
-                log_odds: vec![f32::NAN; n].into_boxed_slice(),
-            });
-            let base = (slot % (TILE * TILE)) * layers;
-            for k in 0..words {
-                let m = slot * words + k;
-                let (hits, misses) = (self.hit[m], self.miss[m] & !self.hit[m]);
-                for (mut bits, step) in [(hits, self.hit_step), (misses, self.miss_step)] {
-                    while bits != 0 {
-                        let layer = k * WORD + bits.trailing_zeros() as usize;
-                        bits &= bits - 1;
-                        let l = &mut tile.log_odds[base + layer];
-                        let prior = if l.is_nan() { 0.0 } else { *l };
-                        *l = (prior + step).clamp(self.min, self.max);
-                    }
+        let chunk = n.div_ceil(parts);
+        self.marks[..parts]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, marks)| {
+                for i in k * chunk..((k + 1) * chunk).min(n) {
+                    let (o, p) = (scan.origin(i), scan.points[i]);
+                    let from = [f64::from(o.x), f64::from(o.y), f64::from(o.z)];
+                    let to = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
+                    marks.beam(&l, from, to);
                 }
-                self.hit[m] = 0;
-                self.miss[m] = 0;
-            }
+            });
+        let (marks, others) = self.marks.split_at_mut(1);
+        let marks = &mut marks[0];
+        for other in &mut others[..parts - 1] {
+            marks.absorb(other, &l);
         }
-        self.touched.clear();
-    }
-
-    /// Marks voxel (ix, iy, world z key) as hit this scan, if it lies in the band.
-    #[inline]
-    fn put_hit(&mut self, key: [i64; 3]) {
-        let g = &self.geometry;
-        let kz = key[2] - self.key0;
-        if key[0] < 0
-            || key[1] < 0
-            || kz < 0
-            || key[0] >= g.width as i64
-            || key[1] >= g.height as i64
-            || kz >= self.layers as i64
-        {
-            return;
+        let (words, layers) = (l.words, l.layers);
+        let (hit_step, miss_step, min, max) = (self.hit_step, self.miss_step, self.min, self.max);
+        // The marked columns tile by tile (in slot order: the order their voxels lie in
+        // memory); each tile is updated alone, so the tiles run in parallel, and each
+        // column alone, so any order gives the same.
+        marks.touched.sort_unstable();
+        let mut jobs = Vec::new();
+        let (mut tiles, mut miss, mut hit, mut top) = (
+            &mut self.tiles[..],
+            &mut marks.miss[..],
+            &mut marks.hit[..],
+            &mut self.top[..],
+        );
+        let (mut first_tile, mut rest) = (0, &marks.touched[..]);
+        while let Some(&slot) = rest.first() {
+            let t = slot as usize / TILE_COLUMNS;
+            let end = rest.partition_point(|&s| (s as usize) < (t + 1) * TILE_COLUMNS);
+            let (slots, after) = rest.split_at(end);
+            rest = after;
+            let skip = t - first_tile;
+            let cut = |v| (skip + 1) * v;
+            let (a, b) = std::mem::take(&mut tiles).split_at_mut(skip + 1);
+            let (m, n) = std::mem::take(&mut miss).split_at_mut(cut(TILE_COLUMNS * words));
+            let (h, k) = std::mem::take(&mut hit).split_at_mut(cut(TILE_COLUMNS * words));
+            let (o, q) = std::mem::take(&mut top).split_at_mut(cut(TILE_COLUMNS));
+            let at = skip * TILE_COLUMNS;
+            jobs.push((
+                t,
+                slots,
+                &mut a[skip],
+                &mut m[at * words..],
+                &mut h[at * words..],
+                &mut o[at..],
+            ));
+            (tiles, miss, hit, top) = (b, n, k, q);
+            first_tile = t + 1;
         }
-        let slot = self.slot(key[0] as usize, key[1] as usize);
-        let kz = kz as usize;
-        let words = &mut [&mut self.miss, &mut self.hit];
-        let first = slot * self.words;
-        let fresh = (first..first + self.words).all(|m| words[0][m] | words[1][m] == 0);
-        if fresh {
-            self.touched.push(slot as u32);
-        }
-        words[1][first + kz / WORD] |= 1u64 << (kz % WORD);
-    }
-
-    /// One beam from `from` to `to` (world coordinates): the end voxel gets a hit, every
-    /// voxel of the band the segment passes through a miss (the end voxel's miss loses to
-    /// its hit, as in OctoMap's `computeRayKeys`, which leaves the end key out). The
-    /// segment is clipped to the band's box, then walked column by column (the 2-D
-    /// Amanatides–Woo walk); in each column the layers between the heights where the
-    /// segment enters and leaves it are the voxels it crosses — the voxels a 3-D walk
-    /// visits (tested against one), at the cost of a 2-D walk. At most width + height
-    /// steps.
-    fn beam(&mut self, from: [f64; 3], to: [f64; 3]) {
-        let g = self.geometry;
-        let res = g.resolution;
-        let a = [
-            (from[0] - g.origin_x) / res,
-            (from[1] - g.origin_y) / res,
-            from[2] / res - self.key0 as f64,
-        ];
-        let b = [
-            (to[0] - g.origin_x) / res,
-            (to[1] - g.origin_y) / res,
-            to[2] / res - self.key0 as f64,
-        ];
-        if !a.iter().chain(&b).all(|v| v.is_finite()) {
-            return;
-        }
-        let floor = floor_i64;
-        self.put_hit([floor(b[0]), floor(b[1]), floor(b[2]) + self.key0]);
-        if [floor(a[0]), floor(a[1]), floor(a[2])] == [floor(b[0]), floor(b[1]), floor(b[2])] {
-            return;
-        }
-        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let size = [g.width as f64, g.height as f64, self.layers as f64];
-        let Some((t0, t1)) = clip(a, d, size) else {
-            return;
-        };
-        let at = |i: usize, t: f64| a[i] + t * d[i];
-        let clamp = |v: f64, n: usize| floor_i64(v).clamp(0, n as i64 - 1);
-        let (mut ix, mut iy) = (clamp(at(0, t0), g.width), clamp(at(1, t0), g.height));
-        let (sx, mut tx, dtx) = axis(d[0], ix, a[0]);
-        let (sy, mut ty, dty) = axis(d[1], iy, a[1]);
-        let top = self.layers as i64 - 1;
-        // The layer where the segment enters the column: where it left the one before (⌊⌋
-        // is monotonic, so ⌊min(za, zb)⌋ = min(⌊za⌋, ⌊zb⌋): one floor per column). The
-        // times are finite or +∞, never NaN: plain comparisons pick the minimum.
-        let mut enter_layer = floor_i64(at(2, t0));
-        for _ in 0..=(g.width + g.height) {
-            let next = if tx < ty { tx } else { ty };
-            let leave = if next < t1 { next } else { t1 };
-            let leave_layer = floor_i64(at(2, leave));
-            let lo = enter_layer.min(leave_layer).clamp(0, top) as usize;
-            let hi = enter_layer.max(leave_layer).clamp(0, top) as usize;
-            self.miss_layers(self.slot(ix as usize, iy as usize), lo, hi);
-            if leave >= t1 {
-                return;
-            }
-            if tx < ty || (tx == ty && sx != 0) {
-                ix += sx;
-                tx += dtx;
-            } else {
-                iy += sy;
-                ty += dty;
-            }
-            if ix < 0 || iy < 0 || ix >= g.width as i64 || iy >= g.height as i64 {
-                return;
-            }
-            enter_layer = leave_layer;
-        }
-    }
-
-    /// Marks layers `lo..=hi` of the column at mask slot `slot` as missed this scan.
-    #[inline]
-    fn miss_layers(&mut self, slot: usize, lo: usize, hi: usize) {
-        let first = slot * self.words;
-        if (first..first + self.words).all(|m| self.miss[m] | self.hit[m] == 0) {
-            self.touched.push(slot as u32);
-        }
-        for k in lo / WORD..=hi / WORD {
-            let from = if k == lo / WORD { lo % WORD } else { 0 };
-            let to = if k == hi / WORD { hi % WORD } else { WORD - 1 };
-            let bits = (u64::MAX >> (WORD - 1 - to)) & (u64::MAX << from);
-            self.miss[first + k] |= bits;
-        }
+        jobs.into_par_iter()
+            .for_each(|(t, slots, tile, miss, hit, top)| {
+                let tile = tile.get_or_insert_with(|| Tile {
+                    log_odds: vec![f32::NAN; TILE_COLUMNS * layers].into_boxed_slice(),
+                });
+                for &slot in slots {
+                    let c = slot as usize - t * TILE_COLUMNS;
+                    let (at, base) = (c * words, c * layers);
+                    for k in 0..words {
+                        let (hits, misses) = (hit[at + k], miss[at + k] & !hit[at + k]);
+                        for (mut bits, step) in [(hits, hit_step), (misses, miss_step)] {
+                            while bits != 0 {
+                                let layer = k * WORD + bits.trailing_zeros() as usize;
+                                bits &= bits - 1;
+                                let l = &mut tile.log_odds[base + layer];
+                                let prior = if l.is_nan() { 0.0 } else { *l };
+                                *l = (prior + step).clamp(min, max);
+                            }
+                        }
+                        hit[at + k] = 0;
+                        miss[at + k] = 0;
+                    }
+                    top[c] = tile.log_odds[base..base + layers]
+                        .iter()
+                        .copied()
+                        .filter(|l| !l.is_nan())
+                        .reduce(f32::max)
+                        .unwrap_or(f32::NAN);
+                }
+            });
+        marks.touched.clear();
     }
 }
 
@@ -368,13 +501,13 @@ mod tests {
     /// column-by-column walk is tested against): the band voxels before the end voxel.
     fn ray_keys(m: &OctoMapGrid, from: [f64; 3], to: [f64; 3]) -> BTreeSet<[i64; 3]> {
         let mut keys = BTreeSet::new();
-        let g = m.geometry;
+        let g = m.layout.geometry;
         let res = g.resolution;
         let grid = |p: [f64; 3]| {
             [
                 (p[0] - g.origin_x) / res,
                 (p[1] - g.origin_y) / res,
-                p[2] / res - m.key0 as f64,
+                p[2] / res - m.layout.key0 as f64,
             ]
         };
         let (a, b) = (grid(from), grid(to));
@@ -395,7 +528,7 @@ mod tests {
         }
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         // The part t ∈ [t0, t1] of the segment inside the box.
-        let size = [g.width as f64, g.height as f64, m.layers as f64];
+        let size = [g.width as f64, g.height as f64, m.layout.layers as f64];
         let (mut t0, mut t1) = (0.0f64, 1.0f64);
         for i in 0..3 {
             for (p, q) in [(-d[i], a[i]), (d[i], size[i] - a[i])] {
@@ -440,8 +573,8 @@ mod tests {
                 t_delta[i] = -1.0 / d[i];
             }
         }
-        let offset = [0, 0, m.key0];
-        for _ in 0..=(g.width + g.height + m.layers) {
+        let offset = [0, 0, m.layout.key0];
+        for _ in 0..=(g.width + g.height + m.layout.layers) {
             if cur == end {
                 return keys;
             }
@@ -472,31 +605,32 @@ mod tests {
 
     /// The voxels the column walk marks for one beam, the end voxel left out.
     fn marked(m: &mut OctoMapGrid, from: [f64; 3], to: [f64; 3]) -> BTreeSet<[i64; 3]> {
-        m.beam(from, to);
-        let res = m.geometry.resolution;
+        let l = m.layout;
+        let marks = &mut m.marks[0];
+        marks.beam(&l, from, to);
+        let res = l.geometry.resolution;
         let end = [
-            ((to[0] - m.geometry.origin_x) / res).floor() as i64,
-            ((to[1] - m.geometry.origin_y) / res).floor() as i64,
+            ((to[0] - l.geometry.origin_x) / res).floor() as i64,
+            ((to[1] - l.geometry.origin_y) / res).floor() as i64,
             (to[2] / res).floor() as i64,
         ];
         let mut out = BTreeSet::new();
-        for &slot in &m.touched {
+        for &slot in &marks.touched.clone() {
             let slot = slot as usize;
-            let (ix, iy) = m.column_of_slot(slot);
-            for layer in 0..m.layers {
-                let w = slot * m.words + layer / WORD;
-                if m.miss[w] >> (layer % WORD) & 1 == 1 {
-                    let key = [ix as i64, iy as i64, layer as i64 + m.key0];
+            let (ix, iy) = l.column_of_slot(slot);
+            let (miss, _) = marks.column(&l, slot);
+            for layer in 0..l.layers {
+                if miss[layer / WORD] >> (layer % WORD) & 1 == 1 {
+                    let key = [ix as i64, iy as i64, layer as i64 + l.key0];
                     if key != end {
                         out.insert(key);
                     }
                 }
             }
         }
-        for w in m.miss.iter_mut().chain(m.hit.iter_mut()) {
-            *w = 0;
-        }
-        m.touched.clear();
+        marks.miss.fill(0);
+        marks.hit.fill(0);
+        marks.touched.clear();
         out
     }
 
@@ -556,13 +690,69 @@ mod tests {
         assert!((m.layers().0 - 0.2).abs() < 1e-12);
         assert_eq!(
             OctoMapGrid::bytes_per_column(0.1, &Band::default()),
-            4 * 18 + 16
+            4 * 18 + 4 + 16 * MAX_PARTS
         );
         // 0.02 m: 92 layers in two mask words.
         assert_eq!(
             OctoMapGrid::bytes_per_column(0.02, &Band::default()),
-            4 * 92 + 32
+            4 * 92 + 4 + 32 * MAX_PARTS
         );
+    }
+
+    /// The beams of a scan walked in one part or several (one per worker thread, up to
+    /// MAX_PARTS) give the same voxels bit for bit, scan after scan (the second scan finds
+    /// the first's masks cleared in every part), at one and at two mask words.
+    #[test]
+    fn the_voxels_do_not_depend_on_the_parts_the_beams_are_walked_in() {
+        use rand::{Rng, SeedableRng};
+        for (res, half) in [(0.1, 6.0), (0.02, 2.0)] {
+            let g = GridGeometry::centered(0.0, 0.0, 2.0 * half, 1.5 * half, res);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let (x, y) = (half as f32 + 1.0, 0.75 * half as f32 + 1.0);
+            let scans: Vec<Vec<Point3<f32>>> = (0..2)
+                .map(|_| {
+                    (0..2 * MIN_BEAMS_PER_PART * MAX_PARTS)
+                        .map(|_| {
+                            Point3::new(
+                                rng.random_range(-x..x),
+                                rng.random_range(-y..y),
+                                rng.random_range(-0.3..2.4),
+                            )
+                        })
+                        .collect()
+                })
+                .collect();
+            let origin = Point3::new(0.3, -0.2, 1.9);
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let mut m = OctoMapGrid::new(g, &Band::default(), &LogOddsParams::default());
+                    for pts in &scans {
+                        insert(&mut m, pts, origin);
+                    }
+                    assert_eq!(m.marks.len(), threads.min(MAX_PARTS));
+                    assert!(m.marks.iter().all(|k| k.touched.is_empty()));
+                    let layers = m.layers().1;
+                    // The kept column maximum is the voxels' (the projection reads it).
+                    for i in 0..g.len() {
+                        let max = (0..layers).filter_map(|k| m.voxel(i, k)).reduce(f32::max);
+                        assert_eq!(m.column_max(i).map(f32::to_bits), max.map(f32::to_bits));
+                    }
+                    (0..g.len())
+                        .flat_map(|i| (0..layers).map(move |k| (i, k)))
+                        .map(|(i, k)| m.voxel(i, k).map(f32::to_bits))
+                        .collect::<Vec<_>>()
+                })
+            };
+            let one = run(1);
+            assert!(one.iter().filter(|v| v.is_some()).count() > one.len() / 4);
+            for threads in [2, 3, MAX_PARTS + 2] {
+                assert!(run(threads) == one, "{threads} threads at {res} m");
+            }
+        }
     }
 
     /// A beam over a low wall to a high one: the low wall's column keeps its hit, the
