@@ -734,6 +734,12 @@ mod tests {
                         insert(&mut m, pts, origin);
                     }
                     assert_eq!(m.marks.len(), threads.min(MAX_PARTS));
+                    // Memory: the allocated voxel tiles, a maximum per column, the masks of
+                    // each part.
+                    let (slots, l) = (m.tiles.len() * TILE_COLUMNS, m.layout);
+                    let voxels = m.tiles.iter().flatten().count() * TILE_COLUMNS * l.layers * 4;
+                    let masks = m.marks.len() * slots * l.words * 16;
+                    assert_eq!(m.memory_bytes(), voxels + slots * 4 + masks);
                     assert!(m.marks.iter().all(|k| k.touched.is_empty()));
                     let layers = m.layers().1;
                     // The kept column maximum is the voxels' (the projection reads it).
