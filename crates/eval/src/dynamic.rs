@@ -7,21 +7,22 @@
 //! K_App needs the prior); then the grid fuses the measurement and decays.
 
 use dsgrid_fusion::cell_mass::merge_by_cell;
-use dsgrid_fusion::hbof::{Hbof, HbofParams, Tracker, TrackerInput};
+use dsgrid_fusion::hbof::{Hbof, HbofParams};
+use dsgrid_fusion::tracker::{Tracker, TrackerInput};
 use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
 use nalgebra::Point2;
 
 use crate::bridge::WorldScan;
 use crate::cost::Meter;
 
-/// Evidential grid + HBOF trackers. The grid does not depend on the trackers, so several
-/// trackers (variants of one run: with and without cross-punishment, say) can share one
-/// grid: each is fed the same measurement and prior it would get alone, and is bit for bit
-/// the tracker of a mapper of its own.
+/// Evidential grid + cell-level trackers (any [`Tracker`]). The grid does not depend on the
+/// trackers, so several trackers (variants of one run: with and without cross-punishment,
+/// say, or two kinds of tracker) can share one grid: each is fed the same measurement and
+/// prior it would get alone, and is bit for bit the tracker of a mapper of its own.
 pub struct DynamicMapper {
     pipeline: Pipeline,
     /// The trackers, in the order they were given.
-    pub trackers: Vec<Hbof>,
+    pub trackers: Vec<Box<dyn Tracker>>,
     dt: f64,
     /// Wall time of each tracker's last step, milliseconds.
     pub last_step_ms: Vec<f64>,
@@ -64,34 +65,48 @@ pub fn check_budget(
 }
 
 impl DynamicMapper {
-    /// A mapper on `geometry` running at `dt` seconds per frame.
+    /// A mapper on `geometry` running at `dt` seconds per frame, with one HBOF.
     pub fn new(
         config: &PipelineConfig,
         hbof: HbofParams,
         geometry: GridGeometry,
         dt: f64,
     ) -> DynamicMapper {
-        DynamicMapper::with_trackers(config, &[hbof], geometry, dt)
+        DynamicMapper::with_hbofs(config, &[hbof], geometry, dt)
     }
 
-    /// A mapper whose one grid feeds a tracker per entry of `hbofs`.
-    pub fn with_trackers(
+    /// A mapper whose one grid feeds an HBOF per entry of `hbofs`.
+    pub fn with_hbofs(
         config: &PipelineConfig,
         hbofs: &[HbofParams],
         geometry: GridGeometry,
         dt: f64,
     ) -> DynamicMapper {
+        let trackers = hbofs
+            .iter()
+            .map(|&h| Box::new(Hbof::new(geometry, h)) as Box<dyn Tracker>)
+            .collect();
+        DynamicMapper::with_trackers(config, trackers, geometry, dt)
+    }
+
+    /// A mapper whose one grid on `geometry` feeds `trackers` (each on that grid).
+    pub fn with_trackers(
+        config: &PipelineConfig,
+        trackers: Vec<Box<dyn Tracker>>,
+        geometry: GridGeometry,
+        dt: f64,
+    ) -> DynamicMapper {
         DynamicMapper {
             pipeline: Pipeline::new(config, geometry),
-            trackers: hbofs.iter().map(|&h| Hbof::new(geometry, h)).collect(),
+            last_step_ms: vec![0.0; trackers.len()],
+            trackers,
             dt,
-            last_step_ms: vec![0.0; hbofs.len()],
         }
     }
 
     /// The first tracker (the only one of a mapper made by [`DynamicMapper::new`]).
-    pub fn tracker(&self) -> &Hbof {
-        &self.trackers[0]
+    pub fn tracker(&self) -> &dyn Tracker {
+        self.trackers[0].as_ref()
     }
 
     /// The evidential grid.

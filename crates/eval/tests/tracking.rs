@@ -2,7 +2,8 @@
 
 use dsgrid_eval::bridge;
 use dsgrid_eval::dynamic::{cells_in_polygon, DynamicMapper};
-use dsgrid_fusion::hbof::{HbofParams, Tracker};
+use dsgrid_fusion::hbof::{Hbof, HbofParams};
+use dsgrid_fusion::tracker::Tracker;
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
@@ -43,6 +44,11 @@ fn run(threads: usize, params: HbofParams, skew: bool) -> (Vec<Option<[f64; 2]>>
     (estimates, mapper)
 }
 
+/// The HBOF behind a tracker these tests made from HBOF parameters.
+fn hbof(t: &dyn Tracker) -> &Hbof {
+    t.as_hbof().expect("an HBOF")
+}
+
 #[test]
 fn a_box_at_3_mps_is_tracked_within_half_a_metre_per_second_after_one_second() {
     let params = HbofParams {
@@ -64,7 +70,7 @@ fn a_box_at_3_mps_is_tracked_within_half_a_metre_per_second_after_one_second() {
         }
     }
     // The particle total stays N.
-    assert_eq!(mapper.tracker().particles().len(), 40_000);
+    assert_eq!(hbof(mapper.tracker()).particles().len(), 40_000);
     // p_occ0 + p_emp0 + Σw = 1 in every cell.
     let g = *mapper.tracker().geometry();
     for c in 0..g.len() {
@@ -86,7 +92,10 @@ fn tracking_is_identical_for_any_thread_count() {
         let (a, ma) = run(1, params, true);
         let (b, mb) = run(3, params, true);
         assert_eq!(a, b, "cross-punishment {cross_punishment}");
-        assert_eq!(ma.tracker().particles(), mb.tracker().particles());
+        assert_eq!(
+            hbof(ma.tracker()).particles(),
+            hbof(mb.tracker()).particles()
+        );
     }
 }
 
@@ -112,7 +121,7 @@ fn trackers_sharing_one_grid_are_those_run_alone() {
     let sim = Simulator::new(&s);
     let g = GridGeometry::centered(10.0, 0.0, 30.0, 30.0, 0.1);
     let config = PipelineConfig::default();
-    let mut shared = DynamicMapper::with_trackers(&config, &variants, g, 0.1);
+    let mut shared = DynamicMapper::with_hbofs(&config, &variants, g, 0.1);
     let mut alone: Vec<DynamicMapper> = variants
         .iter()
         .map(|&v| DynamicMapper::new(&config, v, g, 0.1))
@@ -125,18 +134,18 @@ fn trackers_sharing_one_grid_are_those_run_alone() {
         }
     }
     for (t, m) in shared.trackers.iter().zip(&alone) {
-        assert_eq!(t.particles(), m.tracker().particles());
-        assert_eq!(t.stats(), m.tracker().stats());
+        assert_eq!(hbof(t.as_ref()).particles(), hbof(m.tracker()).particles());
+        assert_eq!(hbof(t.as_ref()).stats(), hbof(m.tracker()).stats());
         assert_eq!(t.cell_velocities(), m.tracker().cell_velocities());
     }
     // The variants differ (else the comparison proves nothing).
     assert_ne!(
-        shared.trackers[0].particles(),
-        shared.trackers[1].particles()
+        hbof(shared.trackers[0].as_ref()).particles(),
+        hbof(shared.trackers[1].as_ref()).particles()
     );
     assert_ne!(
-        shared.trackers[1].particles(),
-        shared.trackers[2].particles()
+        hbof(shared.trackers[1].as_ref()).particles(),
+        hbof(shared.trackers[2].as_ref()).particles()
     );
     assert!((0..g.len()).all(|i| shared.grid().mass_at(i) == alone[2].grid().mass_at(i)));
 }

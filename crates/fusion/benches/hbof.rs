@@ -20,7 +20,8 @@
 //! Run: `cargo bench -p dsgrid-fusion --bench hbof`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dsgrid_fusion::hbof::{Hbof, HbofParams, StepTimings, Tracker, TrackerInput};
+use dsgrid_fusion::hbof::{Hbof, HbofParams, StepTimings};
+use dsgrid_fusion::tracker::{Tracker, TrackerInput};
 use dsgrid_fusion::{CellMass, GridGeometry, Mass};
 
 struct Scene {

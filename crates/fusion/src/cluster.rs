@@ -3,7 +3,7 @@
 //! static obstacle map (App. D).
 
 use crate::grid::GridGeometry;
-use crate::hbof::CellVelocity;
+use crate::tracker::CellVelocity;
 
 /// Groups cells (row-major indices, any order) into 8-connected components; each component
 /// is sorted, components are ordered by their first cell.

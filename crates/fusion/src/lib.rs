@@ -16,9 +16,10 @@
 //! associating objects: velocity particles carry occupancy from cell to cell, an occupied
 //! measurement where the grid believed free space (the appearing conflict) spawns particles
 //! of unknown velocity, and a fixed number of particles is redrawn every cycle where the
-//! dynamic mass is. [`cluster`] groups dynamic cells into objects afterwards. The tracker
-//! sits behind [`hbof::Tracker`], so a second one (e.g. a random-finite-set grid) can take
-//! its place.
+//! dynamic mass is. [`cluster`] groups dynamic cells into objects afterwards. Trackers
+//! sit behind one interface, [`tracker::Tracker`] (its input, per-cell masses and
+//! velocities), apart from any implementation, so a second one (e.g. a random-finite-set
+//! grid) can take the HBOF's place.
 //!
 //! **Plain inputs.** Everything takes points in the world frame, laser origins and a ground
 //! height — never simulator types — so recorded data flows through unchanged.
@@ -62,6 +63,7 @@ mod pipeline;
 pub mod rng;
 pub mod self_filter;
 pub mod sensor_model;
+pub mod tracker;
 
 pub use cell_mass::CellMass;
 pub use config::PipelineConfig;

@@ -30,9 +30,9 @@ use std::path::{Path, PathBuf};
 
 use dsgrid_formats::ros2;
 use dsgrid_fusion::cluster::Cluster;
-use dsgrid_fusion::hbof::CellVelocity;
+use dsgrid_fusion::tracker::CellVelocity;
 #[cfg(doc)]
-use dsgrid_fusion::hbof::Tracker;
+use dsgrid_fusion::tracker::Tracker;
 use dsgrid_fusion::{EvidentialGrid, GridGeometry};
 use dsgrid_sim::mcap_export::{stamp_ns, McapStream};
 use dsgrid_sim::{Frame, Simulator};

@@ -20,7 +20,8 @@
 //! hashed candidate search is checked against the exhaustive O(N²) reference on a sample of
 //! particles: the share of truly colliding particles it finds.
 
-use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, Hbof, HbofParams, PunishMode, Tracker};
+use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, Hbof, HbofParams, PunishMode};
+use dsgrid_fusion::tracker::Tracker;
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::Scenario;
 use rayon::prelude::*;
@@ -248,6 +249,11 @@ fn run_seed(
     // Per tracker and frame: (punished particles, punished cells, weight moved / total).
     let mut punishment = vec![Vec::new(); trackers.len()];
     let mut recall = vec![None; group.counts.len()];
+    // The trackers track_on makes from HBOF parameters are HBOFs: their cross-punishment
+    // statistics and particles are there to read.
+    fn as_hbof(t: &dyn Tracker) -> &Hbof {
+        t.as_hbof().expect("track_on runs HBOFs")
+    }
     let runs = track_on(
         &sim,
         pipeline,
@@ -256,7 +262,7 @@ fn run_seed(
         None,
         &mut |k, _, _, mapper| {
             for (p, tracker) in punishment.iter_mut().zip(&mapper.trackers) {
-                let st = tracker.stats();
+                let st = as_hbof(tracker.as_ref()).stats();
                 p.push((
                     st.punished as f64,
                     st.punished_cells as f64,
@@ -270,7 +276,10 @@ fn run_seed(
             if recall_at == Some(k) {
                 for (i, r) in recall.iter_mut().enumerate() {
                     let t = 3 * i + 1;
-                    *r = Some(hash_recall(&mapper.trackers[t], &trackers[t]));
+                    *r = Some(hash_recall(
+                        as_hbof(mapper.trackers[t].as_ref()),
+                        &trackers[t],
+                    ));
                 }
             }
         },

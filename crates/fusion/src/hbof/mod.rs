@@ -28,9 +28,8 @@ mod update;
 
 use serde::{Deserialize, Serialize};
 
-use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
-use crate::mass::Mass;
+use crate::tracker::{CellVelocity, Tracker, TrackerInput};
 
 pub use cross_punish::{
     apply_gammas, collision_time, exhaustive_gamma, exhaustive_gammas, gamma, hashed_gammas,
@@ -162,42 +161,6 @@ impl Particles {
         self.w.push(w);
         self.unknown.push(0);
     }
-}
-
-/// Velocity estimate of one dynamic cell.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CellVelocity {
-    /// Row-major cell index.
-    pub index: u32,
-    /// P(occupied, v ≠ 0).
-    pub dynamic_mass: f64,
-    /// Weighted mean velocity (vx, vy), m/s.
-    pub mean: [f64; 2],
-    /// Weighted covariance [[xx, xy], [xy, yy]], (m/s)².
-    pub covariance: [[f64; 2]; 2],
-}
-
-/// One cycle's input: the evidential measurement and the grid's prior at the same cells.
-#[derive(Debug, Clone, Copy)]
-pub struct TrackerInput<'a> {
-    /// The frame's measurement, sorted by cell, one entry per cell.
-    pub measurement: &'a [CellMass],
-    /// The evidential grid's mass at each measured cell before this measurement (after
-    /// decay), aligned with `measurement`.
-    pub prior: &'a [Mass],
-    /// Time since the previous cycle, seconds.
-    pub dt: f64,
-}
-
-/// A cell-level tracker on the evidential grid. HBOF implements it; a second tracker
-/// (e.g. the random-finite-set dynamic grid) can implement the same interface.
-pub trait Tracker {
-    /// One cycle: predict, update with the measurement, resample.
-    fn step(&mut self, input: &TrackerInput<'_>);
-    /// Velocity estimates of the cells whose dynamic mass exceeds the threshold.
-    fn cell_velocities(&self) -> Vec<CellVelocity>;
-    /// The grid the tracker works on.
-    fn geometry(&self) -> &GridGeometry;
 }
 
 /// Statistics of one cycle.
@@ -471,11 +434,41 @@ impl Tracker for Hbof {
     fn geometry(&self) -> &GridGeometry {
         &self.geometry
     }
+
+    fn name(&self) -> &'static str {
+        "hbof"
+    }
+
+    fn cycles(&self) -> u64 {
+        self.cycle
+    }
+
+    fn static_part(&self, index: usize) -> (f64, f64) {
+        Hbof::static_part(self, index)
+    }
+
+    fn dynamic_mass(&self, index: usize) -> f64 {
+        Hbof::dynamic_mass(self, index)
+    }
+
+    fn cell_velocity(&self, index: usize) -> Option<CellVelocity> {
+        Hbof::cell_velocity(self, index)
+    }
+
+    fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
+        Hbof::velocity_of(self, cells)
+    }
+
+    fn as_hbof(&self) -> Option<&Hbof> {
+        Some(self)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cell_mass::CellMass;
+    use crate::mass::Mass;
 
     fn one_cell_appears(scaling: bool) -> Hbof {
         let g = GridGeometry {

@@ -2,9 +2,10 @@
 
 use rayon::prelude::*;
 
-use super::{Hbof, TrackerInput};
+use super::Hbof;
 use crate::cell_mass::CellMass;
 use crate::mass::Mass;
+use crate::tracker::TrackerInput;
 
 /// The outcome of one cell's update.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -329,7 +329,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         if let Some(m) = mapper.as_mut() {
             m.add_frame(&pending);
             pending.clear();
-            let cells = dsgrid_fusion::hbof::Tracker::cell_velocities(m.tracker());
+            let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(m.tracker());
             let tg = *m.grid().geometry();
             let found = dsgrid_fusion::cluster::cluster_velocities(&cells, &tg);
             if let Some(bag) = bag.as_mut() {

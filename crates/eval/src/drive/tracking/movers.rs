@@ -42,7 +42,7 @@ pub fn movers(
             progress("tracking", k as u64 + 1, n as u64);
             if let Some(bag) = bag.as_deref_mut() {
                 if bag_error.is_none() {
-                    let cells = dsgrid_fusion::hbof::Tracker::cell_velocities(mapper.tracker());
+                    let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(mapper.tracker());
                     let clusters = dsgrid_fusion::cluster::cluster_velocities(&cells, &geometry);
                     let layers = bag.map_due(k, n);
                     bag_error = bag

@@ -1,6 +1,7 @@
 //! The tracking loop: simulate, map, track, and sample each mover's estimate per frame.
 
-use dsgrid_fusion::hbof::{Hbof, HbofParams};
+use dsgrid_fusion::hbof::HbofParams;
+use dsgrid_fusion::tracker::Tracker;
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Frame, MoverTruth, Scenario, Simulator};
 
@@ -25,7 +26,12 @@ pub struct Sample {
 
 impl Sample {
     /// The tracker's estimate on a mover's ground-truth footprint at `time`.
-    pub fn of(time: f64, truth: &MoverTruth, tracker: &Hbof, geometry: &GridGeometry) -> Sample {
+    pub fn of(
+        time: f64,
+        truth: &MoverTruth,
+        tracker: &dyn Tracker,
+        geometry: &GridGeometry,
+    ) -> Sample {
         let cells = cells_in_polygon(&truth.footprint, geometry);
         let est = tracker.velocity_of(&cells);
         Sample {
@@ -78,7 +84,7 @@ pub fn track_on(
     let scenario = sim.scenario();
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let dt = scenario.frame_period();
-    let mut mapper = DynamicMapper::with_trackers(pipeline, hbofs, geometry, dt);
+    let mut mapper = DynamicMapper::with_hbofs(pipeline, hbofs, geometry, dt);
     let mut runs: Vec<TrackRun> = hbofs
         .iter()
         .map(|_| TrackRun {
@@ -101,7 +107,7 @@ pub fn track_on(
             {
                 run.cycle_ms.push(*ms);
                 for (m, truth) in frame.movers.iter().enumerate() {
-                    run.samples[m].push(Sample::of(frame.time, truth, tracker, &geometry));
+                    run.samples[m].push(Sample::of(frame.time, truth, tracker.as_ref(), &geometry));
                 }
             }
             visit(k, n, &frame, &mapper);

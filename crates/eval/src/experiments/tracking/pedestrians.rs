@@ -1,7 +1,6 @@
 //! `pedestrians` (thesis Fig. 4.8–4.10): speed and heading of three pedestrians, maps with per-cell and clustered velocity arrows.
 
 use dsgrid_fusion::cluster::{cluster_velocities, connected_components};
-use dsgrid_fusion::hbof::Tracker;
 use dsgrid_fusion::{CellState, PipelineConfig};
 use dsgrid_sim::Scenario;
 

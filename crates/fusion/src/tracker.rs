@@ -1,0 +1,140 @@
+//! The interface every cell-level tracker offers: what it takes each cycle and what it
+//! tells about the cells, apart from any implementation.
+//!
+//! **The concept.** A cell-level (association-free) tracker keeps, per cell of a fixed
+//! grid, how likely the cell is occupied by something static, free, or occupied by
+//! something moving — and for the moving part a velocity distribution. Each cycle it takes
+//! the frame's evidential measurement (a Dempster–Shafer mass per measured cell) with the
+//! static grid's prior at the same cells, predicts its moving mass forward by the time
+//! since the last cycle, and updates. No object is ever segmented: velocities are per cell,
+//! and [`crate::cluster`] groups dynamic cells into objects afterwards.
+//!
+//! What every tracker answers, through [`Tracker`]:
+//! - per cell, the static part (P(occupied, v = 0), P(empty, v = 0)) and the dynamic mass
+//!   P(occupied, v ≠ 0);
+//! - per cell, the velocity estimate with its covariance ([`CellVelocity`]), and the pooled
+//!   estimate over a set of cells (a mover's footprint);
+//! - the cells whose dynamic mass exceeds the tracker's threshold.
+//!
+//! What only one tracker has is asked for by a method that names it: the HBOF's particles
+//! and cross-punishment statistics through [`Tracker::as_hbof`].
+//!
+//! Implementations: [`crate::hbof::Hbof`], the Hybrid Bayesian Occupancy Filter of the
+//! thesis. Code that drives a tracker (the evaluation's mapping, clustering, bags and
+//! recordings) holds a `Box<dyn Tracker>` and works with any of them.
+
+use crate::cell_mass::CellMass;
+use crate::grid::GridGeometry;
+use crate::hbof::Hbof;
+use crate::mass::Mass;
+
+/// Velocity estimate of one dynamic cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellVelocity {
+    /// Row-major cell index.
+    pub index: u32,
+    /// P(occupied, v ≠ 0).
+    pub dynamic_mass: f64,
+    /// Weighted mean velocity (vx, vy), m/s.
+    pub mean: [f64; 2],
+    /// Weighted covariance [[xx, xy], [xy, yy]], (m/s)².
+    pub covariance: [[f64; 2]; 2],
+}
+
+/// One cycle's input: the evidential measurement and the grid's prior at the same cells.
+#[derive(Debug, Clone, Copy)]
+pub struct TrackerInput<'a> {
+    /// The frame's measurement, sorted by cell, one entry per cell.
+    pub measurement: &'a [CellMass],
+    /// The evidential grid's mass at each measured cell before this measurement (after
+    /// decay), aligned with `measurement`.
+    pub prior: &'a [Mass],
+    /// Time since the previous cycle, seconds.
+    pub dt: f64,
+}
+
+/// A cell-level tracker on the evidential grid (module documentation).
+pub trait Tracker: Send + Sync {
+    /// The tracker's name as the configuration and the report write it (`hbof`, …).
+    fn name(&self) -> &'static str;
+    /// One cycle: predict, update with the measurement, resample.
+    fn step(&mut self, input: &TrackerInput<'_>);
+    /// The grid the tracker works on.
+    fn geometry(&self) -> &GridGeometry;
+    /// Cycles run.
+    fn cycles(&self) -> u64;
+    /// Static part (P(occupied, v = 0), P(empty, v = 0)) of cell `index`.
+    fn static_part(&self, index: usize) -> (f64, f64);
+    /// Dynamic mass P(occupied, v ≠ 0) of cell `index`.
+    fn dynamic_mass(&self, index: usize) -> f64;
+    /// Velocity estimate of cell `index` (None where the tracker has no velocity there).
+    fn cell_velocity(&self, index: usize) -> Option<CellVelocity>;
+    /// Pooled velocity estimate over `cells` (indices outside the grid ignored): the
+    /// weighted mean velocity and the weighted spread (RMS distance of the velocity
+    /// distribution from the mean, m/s); None without any velocity there.
+    fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)>;
+    /// Velocity estimates of the cells whose dynamic mass exceeds the tracker's threshold,
+    /// in cell order.
+    fn cell_velocities(&self) -> Vec<CellVelocity>;
+    /// The HBOF behind this tracker, for what only the HBOF has (its particles, its
+    /// cross-punishment statistics); None for any other tracker.
+    fn as_hbof(&self) -> Option<&Hbof> {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hbof::HbofParams;
+
+    /// An HBOF seen through the interface answers as it does itself, names itself, and is
+    /// the HBOF `as_hbof` gives back.
+    #[test]
+    fn an_hbof_behind_the_interface_answers_as_itself() {
+        let g = GridGeometry::centered(0.0, 0.0, 4.0, 4.0, 0.2);
+        let params = HbofParams {
+            particles: 2_000,
+            ..Default::default()
+        };
+        let mut t: Box<dyn Tracker> = Box::new(Hbof::new(g, params));
+        // A block of cells turns occupied where the grid believed it free, twice, moving
+        // one cell between the cycles: births, then velocities.
+        for (cycle, first) in [(1, 40u32), (2, 41)] {
+            let measurement: Vec<CellMass> = (first..first + 3)
+                .map(|index| CellMass {
+                    index,
+                    mass: Mass::occupied(0.9),
+                })
+                .collect();
+            let prior = vec![Mass::free(0.8); measurement.len()];
+            t.step(&TrackerInput {
+                measurement: &measurement,
+                prior: &prior,
+                dt: 0.1,
+            });
+            assert_eq!(t.cycles(), cycle);
+        }
+        assert_eq!(t.name(), "hbof");
+        assert_eq!(t.geometry(), &g);
+        let h = t.as_hbof().expect("an HBOF");
+        assert_eq!(h.particles().len(), 2_000);
+        let cells: Vec<u32> = (0..g.len() as u32).collect();
+        assert!(t.velocity_of(&cells).is_some());
+        assert_eq!(t.velocity_of(&cells), h.velocity_of(&cells));
+        let mut dynamic = 0;
+        for c in 0..g.len() {
+            assert_eq!(t.static_part(c), h.static_part(c));
+            assert_eq!(t.dynamic_mass(c), h.dynamic_mass(c));
+            assert_eq!(t.cell_velocity(c), h.cell_velocity(c));
+            dynamic += usize::from(t.dynamic_mass(c) > 0.0);
+        }
+        assert!(dynamic >= 3, "{dynamic}");
+        let listed = t.cell_velocities();
+        assert!(!listed.is_empty());
+        assert!(listed
+            .iter()
+            .all(|v| v.dynamic_mass > params.dynamic_threshold
+                && Some(*v) == t.cell_velocity(v.index as usize)));
+    }
+}
