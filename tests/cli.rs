@@ -354,7 +354,7 @@ fn hostile_inputs_get_a_clear_error() {
     let dotdot = write("dotdot.ron", &scene(&[("\"hostile\"", "\"../x\"")]));
     let slash = write("slash.ron", &scene(&[("name: \"s\"", "name: \"a/b\"")]));
     let bom = write("bom.ron", &format!("\u{feff}{}", scene(&[])));
-    let big = write("big.ron", "(grid_size: (2000, 2000))");
+    let big = write("big.ron", "(grid: (size_x: 2000, size_y: 2000))");
     let fine = write("fine.ron", "(grid: (resolution: 0.001))");
     let movers = repo("scenarios/step_response.ron");
     let fifo = dir.join("fifo");

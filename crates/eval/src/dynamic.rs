@@ -7,8 +7,7 @@
 //! K_App needs the prior); then the grid fuses the measurement and decays.
 
 use dsgrid_fusion::cell_mass::merge_by_cell;
-use dsgrid_fusion::hbof::{Hbof, HbofParams};
-use dsgrid_fusion::tracker::{Tracker, TrackerInput};
+use dsgrid_fusion::tracker::{Tracker, TrackerInput, TrackerSpec};
 use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
 use nalgebra::Point2;
 
@@ -65,27 +64,24 @@ pub fn check_budget(
 }
 
 impl DynamicMapper {
-    /// A mapper on `geometry` running at `dt` seconds per frame, with one HBOF.
+    /// A mapper on `geometry` running at `dt` seconds per frame, with the tracker `spec`.
     pub fn new(
         config: &PipelineConfig,
-        hbof: HbofParams,
+        spec: TrackerSpec,
         geometry: GridGeometry,
         dt: f64,
     ) -> DynamicMapper {
-        DynamicMapper::with_hbofs(config, &[hbof], geometry, dt)
+        DynamicMapper::from_specs(config, &[spec], geometry, dt)
     }
 
-    /// A mapper whose one grid feeds an HBOF per entry of `hbofs`.
-    pub fn with_hbofs(
+    /// A mapper whose one grid feeds a tracker per entry of `specs`.
+    pub fn from_specs(
         config: &PipelineConfig,
-        hbofs: &[HbofParams],
+        specs: &[TrackerSpec],
         geometry: GridGeometry,
         dt: f64,
     ) -> DynamicMapper {
-        let trackers = hbofs
-            .iter()
-            .map(|&h| Box::new(Hbof::new(geometry, h)) as Box<dyn Tracker>)
-            .collect();
+        let trackers = specs.iter().map(|s| s.build(geometry)).collect();
         DynamicMapper::with_trackers(config, trackers, geometry, dt)
     }
 

@@ -3,7 +3,7 @@
 use dsgrid_eval::bridge;
 use dsgrid_eval::dynamic::{cells_in_polygon, DynamicMapper};
 use dsgrid_fusion::hbof::{Hbof, HbofParams};
-use dsgrid_fusion::tracker::Tracker;
+use dsgrid_fusion::tracker::{Tracker, TrackerSpec};
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
@@ -25,7 +25,7 @@ fn run(threads: usize, params: HbofParams, skew: bool) -> (Vec<Option<[f64; 2]>>
     let g = GridGeometry::centered(10.0, 0.0, 30.0, 30.0, 0.1);
     let mut config = PipelineConfig::default();
     config.sensor_model.free_space = Some(Default::default());
-    let mut mapper = DynamicMapper::new(&config, params, g, 0.1);
+    let mut mapper = DynamicMapper::new(&config, TrackerSpec::Hbof(params), g, 0.1);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -121,8 +121,9 @@ fn trackers_sharing_one_grid_are_those_run_alone() {
     let sim = Simulator::new(&s);
     let g = GridGeometry::centered(10.0, 0.0, 30.0, 30.0, 0.1);
     let config = PipelineConfig::default();
-    let mut shared = DynamicMapper::with_hbofs(&config, &variants, g, 0.1);
-    let mut alone: Vec<DynamicMapper> = variants
+    let specs: Vec<TrackerSpec> = variants.iter().map(|&v| TrackerSpec::Hbof(v)).collect();
+    let mut shared = DynamicMapper::from_specs(&config, &specs, g, 0.1);
+    let mut alone: Vec<DynamicMapper> = specs
         .iter()
         .map(|&v| DynamicMapper::new(&config, v, g, 0.1))
         .collect();
@@ -166,8 +167,29 @@ fn bundled_tracker_configs_parse_and_bad_ones_name_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("hbof.t_max"), "{e}");
-    let e = TrackingConfig::from_str("TrackingConfig(grid_size: (0.0, 10.0))", "x.ron")
+    let e = TrackingConfig::from_str("TrackingConfig(grid: (size_x: 0.0))", "x.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("grid.size_x"), "{e}");
+    // The grid is written as the pipeline's; the old tuples are refused by name.
+    let e = TrackingConfig::from_str("TrackingConfig(grid_size: (20.0, 10.0))", "x.ron")
         .unwrap_err()
         .to_string();
     assert!(e.contains("grid_size"), "{e}");
+    // Which tracker runs, and its section.
+    let c = TrackingConfig::from_str(
+        "TrackingConfig(tracker: Hbof, hbof: (particles: 1234), grid: (resolution: 0.2, size_x: 8.0, size_y: 6.0, center_x: 1.0, center_y: -2.0))",
+        "x.ron",
+    )
+    .unwrap();
+    assert_eq!(c.spec().particles(), 1234);
+    assert_eq!(c.spec().kind(), dsgrid_fusion::tracker::TrackerKind::Hbof);
+    assert_eq!(
+        c.geometry(),
+        GridGeometry::centered(1.0, -2.0, 8.0, 6.0, 0.2)
+    );
+    let e = TrackingConfig::from_str("TrackingConfig(tracker: Kalman)", "x.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("Kalman"), "{e}");
 }

@@ -23,10 +23,59 @@
 //! thesis. Code that drives a tracker (the evaluation's mapping, clustering, bags and
 //! recordings) holds a `Box<dyn Tracker>` and works with any of them.
 
+use serde::{Deserialize, Serialize};
+
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
-use crate::hbof::Hbof;
+use crate::hbof::{Hbof, HbofParams};
 use crate::mass::Mass;
+
+/// Which tracker a tracking run uses (a tracker config's `tracker` field).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum TrackerKind {
+    /// The Hybrid Bayesian Occupancy Filter of the thesis ([`crate::hbof`]).
+    #[default]
+    Hbof,
+}
+
+impl TrackerKind {
+    /// The name [`Tracker::name`] gives.
+    pub fn name(self) -> &'static str {
+        match self {
+            TrackerKind::Hbof => "hbof",
+        }
+    }
+}
+
+/// A tracker to build: its kind with its settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrackerSpec {
+    /// An HBOF with these parameters.
+    Hbof(HbofParams),
+}
+
+impl TrackerSpec {
+    /// The tracker on `geometry`, before its first cycle.
+    pub fn build(&self, geometry: GridGeometry) -> Box<dyn Tracker> {
+        match self {
+            TrackerSpec::Hbof(p) => Box::new(Hbof::new(geometry, *p)),
+        }
+    }
+
+    /// Its kind.
+    pub fn kind(&self) -> TrackerKind {
+        match self {
+            TrackerSpec::Hbof(_) => TrackerKind::Hbof,
+        }
+    }
+
+    /// Particles it keeps (what its memory grows with).
+    pub fn particles(&self) -> usize {
+        match self {
+            TrackerSpec::Hbof(p) => p.particles,
+        }
+    }
+}
 
 /// Velocity estimate of one dynamic cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,6 +165,14 @@ mod tests {
             assert_eq!(t.cycles(), cycle);
         }
         assert_eq!(t.name(), "hbof");
+        assert_eq!(t.name(), TrackerKind::Hbof.name());
+        let spec = TrackerSpec::Hbof(params);
+        assert_eq!((spec.kind(), spec.particles()), (TrackerKind::Hbof, 2_000));
+        let built = spec.build(g);
+        assert_eq!(
+            (built.name(), built.geometry(), built.cycles()),
+            ("hbof", &g, 0)
+        );
         assert_eq!(t.geometry(), &g);
         let h = t.as_hbof().expect("an HBOF");
         assert_eq!(h.particles().len(), 2_000);

@@ -40,15 +40,15 @@ impl UserRun {
         } else {
             let (tc, grid) = match tracker {
                 Some(tc) => {
-                    let g = tc.geometry(config.grid.resolution);
+                    let g = tc.geometry();
                     (tc, g)
                 }
                 None => (TrackingConfig::default(), geometry),
             };
             crate::dynamic::check_budget(
                 &grid,
-                tc.hbof.particles,
-                "grid_size, grid_center and hbof.particles",
+                tc.spec().particles(),
+                "the tracker's grid and particles",
             )?;
             Some((tc, grid))
         };

@@ -21,7 +21,7 @@
 //! particles: the share of truly colliding particles it finds.
 
 use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, Hbof, HbofParams, PunishMode};
-use dsgrid_fusion::tracker::Tracker;
+use dsgrid_fusion::tracker::{Tracker, TrackerSpec};
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::Scenario;
 use rayon::prelude::*;
@@ -149,7 +149,7 @@ pub fn conditions(
         label: "two objects passing".into(),
         scenario: crossing.clone(),
         particles: base_n,
-        geometry: tc.geometry(resolution),
+        geometry: tc.geometry(),
     });
     Ok(out)
 }
@@ -246,6 +246,7 @@ fn run_seed(
             ]
         })
         .collect();
+    let specs: Vec<TrackerSpec> = trackers.iter().map(|&p| TrackerSpec::Hbof(p)).collect();
     // Per tracker and frame: (punished particles, punished cells, weight moved / total).
     let mut punishment = vec![Vec::new(); trackers.len()];
     let mut recall = vec![None; group.counts.len()];
@@ -257,7 +258,7 @@ fn run_seed(
     let runs = track_on(
         &sim,
         pipeline,
-        &trackers,
+        &specs,
         c.geometry,
         None,
         &mut |k, _, _, mapper| {
@@ -396,7 +397,7 @@ pub fn run(
     meter: &Meter,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
-    let conds = conditions(tc, crossing, pipeline.grid.resolution, max_particles)?;
+    let conds = conditions(tc, crossing, tc.grid.resolution, max_particles)?;
     let results = run_seeds(&conds, &pipeline, tc, runs, progress, meter);
     let (table, summary_rows, recall_rows) = tabulate(&conds, &results, runs);
     meter.phase("write", || -> Result<(), EvalError> {

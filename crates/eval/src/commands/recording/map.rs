@@ -261,16 +261,19 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     };
     let mut mapper = match tracker {
         Some(tc) => {
-            let g = tc.geometry(config.grid.resolution);
+            let g = tc.geometry();
             crate::dynamic::check_budget(
                 &g,
-                tc.hbof.particles,
-                "the tracker's grid_size, grid_center and hbof.particles",
+                tc.spec().particles(),
+                "the tracker's grid and particles",
             )?;
             let pipeline = tc.pipeline(config);
             pipeline.validate("the pipeline config with the tracker's free_space")?;
             Some(crate::dynamic::DynamicMapper::new(
-                &pipeline, tc.hbof, g, dt,
+                &pipeline,
+                tc.spec(),
+                g,
+                dt,
             ))
         }
         None => None,

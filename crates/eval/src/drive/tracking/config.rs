@@ -1,22 +1,27 @@
 //! The tracker settings of the dynamic experiments and of `dsgrid run` (`TrackingConfig`, RON).
 
+use dsgrid_fusion::config::GridParams;
 use dsgrid_fusion::hbof::HbofParams;
 use dsgrid_fusion::sensor_model::FreeSpaceParams;
+use dsgrid_fusion::tracker::{TrackerKind, TrackerSpec};
 use dsgrid_fusion::{FusionError, GridGeometry, PipelineConfig};
 use serde::{Deserialize, Serialize};
 
-/// Settings of one dynamic experiment (files `configs/<experiment>.ron`).
+/// Settings of one dynamic experiment or tracking run (files `configs/<experiment>.ron`):
+/// which tracker runs, one section per tracker, and the tracking grid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackingConfig {
-    /// Tracker parameters.
+    /// Which tracker runs (default `Hbof`).
+    pub tracker: TrackerKind,
+    /// The HBOF's parameters.
     pub hbof: HbofParams,
     /// Beam-swept free space given to the sensor model.
     pub free_space: FreeSpaceParams,
-    /// Extent (x, y) of the tracking grid, metres (default (30, 30)).
-    pub grid_size: (f64, f64),
-    /// World (x, y) of the grid centre, metres (default (10, 0)).
-    pub grid_center: (f64, f64),
+    /// The tracking grid, written as the pipeline's grid is (resolution, size_x, size_y,
+    /// center_x, center_y; default 0.1 m, 30 m × 30 m around (10, 0)); fields left out of
+    /// a written `grid` take the pipeline grid's defaults.
+    pub grid: GridParams,
     /// Monte-Carlo runs per variant (step_response; default 100).
     pub runs: usize,
     /// Particle counts of the sweep (particle_sweep).
@@ -26,10 +31,16 @@ pub struct TrackingConfig {
 impl Default for TrackingConfig {
     fn default() -> Self {
         TrackingConfig {
+            tracker: TrackerKind::default(),
             hbof: HbofParams::default(),
             free_space: FreeSpaceParams::default(),
-            grid_size: (30.0, 30.0),
-            grid_center: (10.0, 0.0),
+            grid: GridParams {
+                resolution: 0.1,
+                size_x: 30.0,
+                size_y: 30.0,
+                center_x: 10.0,
+                center_y: 0.0,
+            },
             runs: 100,
             particle_sweep: vec![5_000, 10_000, 20_000, 50_000, 100_000, 200_000],
         }
@@ -58,20 +69,7 @@ impl TrackingConfig {
         let c: TrackingConfig = dsgrid_fusion::config::parse_ron(text, file)?;
         c.hbof.validate(file, "hbof")?;
         let r = dsgrid_fusion::config::Rules { file };
-        let edge_ok = |e: f64| e > 0.0 && e <= 2_000.0;
-        r.check(
-            edge_ok(c.grid_size.0),
-            "grid_size.0",
-            "an extent in (0, 2000] m",
-            c.grid_size.0,
-        )?;
-        r.check(
-            edge_ok(c.grid_size.1),
-            "grid_size.1",
-            "an extent in (0, 2000] m",
-            c.grid_size.1,
-        )?;
-        r.center(c.grid_center.0, c.grid_center.1, "grid_center")?;
+        r.component(&c.grid, "grid")?;
         r.free_space(&c.free_space, "free_space")?;
         r.check(
             (1..=100_000).contains(&c.runs),
@@ -106,15 +104,16 @@ impl TrackingConfig {
             .expect("a config always serialises")
     }
 
-    /// The tracking grid at `resolution`.
-    pub fn geometry(&self, resolution: f64) -> GridGeometry {
-        GridGeometry::centered(
-            self.grid_center.0,
-            self.grid_center.1,
-            self.grid_size.0,
-            self.grid_size.1,
-            resolution,
-        )
+    /// The tracking grid.
+    pub fn geometry(&self) -> GridGeometry {
+        self.grid.geometry()
+    }
+
+    /// The tracker the config names, with its section's settings.
+    pub fn spec(&self) -> TrackerSpec {
+        match self.tracker {
+            TrackerKind::Hbof => TrackerSpec::Hbof(self.hbof),
+        }
     }
 
     /// The pipeline with the free-space sweep switched on.

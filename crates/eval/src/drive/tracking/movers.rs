@@ -25,8 +25,8 @@ pub fn movers(
 ) -> Result<ExperimentReport, EvalError> {
     crate::dynamic::check_budget(
         &geometry,
-        tc.hbof.particles,
-        "grid_size, grid_center and hbof.particles",
+        tc.spec().particles(),
+        "the tracker's grid and particles",
     )?;
     let pipeline = tc.pipeline(base);
     // The merged config passes the same rules as any other.
@@ -35,7 +35,7 @@ pub fn movers(
     let run = track(
         scenario,
         &pipeline,
-        tc.hbof,
+        tc.spec(),
         geometry,
         None,
         &mut |k, n, frame, mapper| {

@@ -1,7 +1,6 @@
 //! The tracking loop: simulate, map, track, and sample each mover's estimate per frame.
 
-use dsgrid_fusion::hbof::HbofParams;
-use dsgrid_fusion::tracker::Tracker;
+use dsgrid_fusion::tracker::{Tracker, TrackerSpec};
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Frame, MoverTruth, Scenario, Simulator};
 
@@ -57,17 +56,17 @@ pub struct TrackRun {
 pub fn track(
     scenario: &Scenario,
     pipeline: &PipelineConfig,
-    hbof: HbofParams,
+    spec: TrackerSpec,
     geometry: GridGeometry,
     frames: Option<usize>,
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
 ) -> TrackRun {
     let sim = Simulator::new(scenario);
-    let mut runs = track_on(&sim, pipeline, &[hbof], geometry, frames, visit, None);
+    let mut runs = track_on(&sim, pipeline, &[spec], geometry, frames, visit, None);
     runs.swap_remove(0)
 }
 
-/// [`track`] with a tracker per entry of `hbofs` on one simulation (`sim`: a scenario's
+/// [`track`] with a tracker per entry of `specs` on one simulation (`sim`: a scenario's
 /// [`Simulator::new`], or a Monte-Carlo loop's [`Simulator::reseeded`] one) and one grid
 /// (the grid does not depend on the trackers): each run is bit for bit what [`track`] gives
 /// for its tracker alone, at the cost of one simulation and one grid. With `meter`, the
@@ -75,7 +74,7 @@ pub fn track(
 pub fn track_on(
     sim: &Simulator,
     pipeline: &PipelineConfig,
-    hbofs: &[HbofParams],
+    specs: &[TrackerSpec],
     geometry: GridGeometry,
     frames: Option<usize>,
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
@@ -84,8 +83,8 @@ pub fn track_on(
     let scenario = sim.scenario();
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let dt = scenario.frame_period();
-    let mut mapper = DynamicMapper::with_hbofs(pipeline, hbofs, geometry, dt);
-    let mut runs: Vec<TrackRun> = hbofs
+    let mut mapper = DynamicMapper::from_specs(pipeline, specs, geometry, dt);
+    let mut runs: Vec<TrackRun> = specs
         .iter()
         .map(|_| TrackRun {
             samples: vec![Vec::with_capacity(n); scenario.movers.len()],

@@ -24,11 +24,11 @@ pub fn moving_box(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
-    let g = tc.geometry(pipeline.grid.resolution);
+    let g = tc.geometry();
     let run = track(
         scenario,
         &pipeline,
-        tc.hbof,
+        tc.spec(),
         g,
         frames,
         &mut |k, n, _, _| {

@@ -1,6 +1,7 @@
 //! `particle_sweep`: velocity error and cycle time against the particle count N.
 
 use dsgrid_fusion::hbof::HbofParams;
+use dsgrid_fusion::tracker::TrackerSpec;
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
 
@@ -21,17 +22,19 @@ pub fn particle_sweep(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
-    let g = tc.geometry(pipeline.grid.resolution);
+    let g = tc.geometry();
     let mut rows = Vec::new();
     let mut err_pts = Vec::new();
     let mut ms_pts = Vec::new();
     // One simulation and one grid feed a tracker per count, stepped one after another
     // (each cycle timed alone).
-    let hbofs: Vec<HbofParams> = counts
+    let hbofs: Vec<TrackerSpec> = counts
         .iter()
-        .map(|&n| HbofParams {
-            particles: n,
-            ..tc.hbof
+        .map(|&n| {
+            TrackerSpec::Hbof(HbofParams {
+                particles: n,
+                ..tc.hbof
+            })
         })
         .collect();
     let sim = dsgrid_sim::Simulator::new(scenario);

@@ -70,7 +70,8 @@ fn other_seed_lags(
                 seed: tc.hbof.seed.wrapping_add(r),
                 ..tc.hbof
             };
-            let run = track(&s, pipeline, hbof, g, frames, &mut |_, _, _, _| {});
+            let spec = dsgrid_fusion::tracker::TrackerSpec::Hbof(hbof);
+            let run = track(&s, pipeline, spec, g, frames, &mut |_, _, _, _| {});
             run.samples
                 .last()
                 .and_then(|m| turn_lag(m, TURN, dt))
@@ -89,7 +90,7 @@ pub fn pedestrians(
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
     let pipeline = tc.pipeline(base);
-    let g = tc.geometry(pipeline.grid.resolution);
+    let g = tc.geometry();
     let (run, images, clusters_rows) =
         track_and_render(scenario, &pipeline, tc, g, frames, progress);
     write_settings(out, &pipeline, tc, Some(scenario))?;
@@ -133,7 +134,7 @@ fn track_and_render(
     let run = track(
         scenario,
         pipeline,
-        tc.hbof,
+        tc.spec(),
         g,
         frames,
         &mut |k, n, frame, mapper| {

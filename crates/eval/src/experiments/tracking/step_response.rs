@@ -3,6 +3,7 @@
 use std::time::Instant;
 
 use dsgrid_fusion::hbof::HbofParams;
+use dsgrid_fusion::tracker::TrackerSpec;
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
 use rayon::prelude::*;
@@ -111,7 +112,7 @@ fn run_variants(
     runs: usize,
     progress: Progress<'_>,
 ) -> Vec<Vec<Sample>> {
-    let g = tc.geometry(pipeline.grid.resolution);
+    let g = tc.geometry();
     let done = std::sync::atomic::AtomicU64::new(0);
     // Compiled once; each run draws again only what its seed changes.
     let base = dsgrid_sim::Simulator::new(scenario);
@@ -119,10 +120,12 @@ fn run_variants(
         .into_par_iter()
         .map(|r| {
             let sim = base.reseeded(scenario.seed.wrapping_add(r as u64));
-            let hbof = |cp: bool| HbofParams {
-                cross_punishment: cp,
-                seed: tc.hbof.seed.wrapping_add(r as u64),
-                ..tc.hbof
+            let hbof = |cp: bool| {
+                TrackerSpec::Hbof(HbofParams {
+                    cross_punishment: cp,
+                    seed: tc.hbof.seed.wrapping_add(r as u64),
+                    ..tc.hbof
+                })
             };
             let mut variants = track_on(
                 &sim,
