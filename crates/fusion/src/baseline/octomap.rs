@@ -614,6 +614,9 @@ mod tests {
             ((to[1] - l.geometry.origin_y) / res).floor() as i64,
             (to[2] / res).floor() as i64,
         ];
+        // Each marked column is listed once (the list is the scan's work).
+        let listed: BTreeSet<u32> = marks.touched.iter().copied().collect();
+        assert_eq!(listed.len(), marks.touched.len(), "a column listed twice");
         let mut out = BTreeSet::new();
         for &slot in &marks.touched.clone() {
             let slot = slot as usize;
@@ -697,6 +700,24 @@ mod tests {
             OctoMapGrid::bytes_per_column(0.02, &Band::default()),
             4 * 92 + 4 + 32 * MAX_PARTS
         );
+    }
+
+    /// A column is listed once per scan however its marks came: a hit of one beam, then
+    /// a miss of another in the same layer (its miss and hit words equal).
+    #[test]
+    fn a_column_marked_by_two_beams_is_listed_once() {
+        let mut m = grid();
+        let l = m.layout;
+        let marks = &mut m.marks[0];
+        // Ends in column (5, 2), layer 0 ([0.5, 1.0) m); then passes it in layer 0 only.
+        marks.beam(&l, [0.25, 1.25, 1.9], [2.75, 1.25, 0.75]);
+        marks.beam(&l, [0.25, 1.25, 0.75], [5.75, 1.25, 0.75]);
+        let slot = l.slot(5, 2);
+        let (miss, hit) = marks.column(&l, slot);
+        assert_eq!((miss[0], hit[0]), (1, 1));
+        let listed: BTreeSet<u32> = marks.touched.iter().copied().collect();
+        assert_eq!(listed.len(), marks.touched.len(), "{:?}", marks.touched);
+        assert!(listed.contains(&(slot as u32)));
     }
 
     /// The beams of a scan walked in one part or several (one per worker thread, up to
