@@ -130,7 +130,6 @@ fn track_and_render(
     };
     let mut images = Vec::new();
     let mut clusters_rows = Vec::new();
-    let threshold = tc.hbof.dynamic_threshold;
     let run = track(
         scenario,
         pipeline,
@@ -162,7 +161,8 @@ fn track_and_render(
                     .collect();
                 let base_img = render::render(mapper.grid(), &points, &view);
                 let mut per_cell = base_img.clone();
-                for c in cells.iter().filter(|c| c.dynamic_mass > threshold) {
+                // The tracker lists the cells above its own dynamic threshold.
+                for c in &cells {
                     let (ix, iy) = g.cell_of_index(c.index as usize);
                     let (x, y) = g.center_of(ix, iy);
                     let to = (x + 0.5 * c.mean[0], y + 0.5 * c.mean[1]);
