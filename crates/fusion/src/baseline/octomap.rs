@@ -392,36 +392,25 @@ impl OctoMapGrid {
         // memory); each tile is updated alone, so the tiles run in parallel, and each
         // column alone, so any order gives the same.
         marks.touched.sort_unstable();
+        // Each marked tile with its voxels, masks and column maxima (disjoint chunks).
+        let mut per_tile = self
+            .tiles
+            .iter_mut()
+            .zip(marks.miss.chunks_mut(TILE_COLUMNS * words))
+            .zip(marks.hit.chunks_mut(TILE_COLUMNS * words))
+            .zip(self.top.chunks_mut(TILE_COLUMNS));
+        let mut next = 0;
         let mut jobs = Vec::new();
-        let (mut tiles, mut miss, mut hit, mut top) = (
-            &mut self.tiles[..],
-            &mut marks.miss[..],
-            &mut marks.hit[..],
-            &mut self.top[..],
-        );
-        let (mut first_tile, mut rest) = (0, &marks.touched[..]);
-        while let Some(&slot) = rest.first() {
-            let t = slot as usize / TILE_COLUMNS;
-            let end = rest.partition_point(|&s| (s as usize) < (t + 1) * TILE_COLUMNS);
-            let (slots, after) = rest.split_at(end);
-            rest = after;
-            let skip = t - first_tile;
-            let cut = |v| (skip + 1) * v;
-            let (a, b) = std::mem::take(&mut tiles).split_at_mut(skip + 1);
-            let (m, n) = std::mem::take(&mut miss).split_at_mut(cut(TILE_COLUMNS * words));
-            let (h, k) = std::mem::take(&mut hit).split_at_mut(cut(TILE_COLUMNS * words));
-            let (o, q) = std::mem::take(&mut top).split_at_mut(cut(TILE_COLUMNS));
-            let at = skip * TILE_COLUMNS;
-            jobs.push((
-                t,
-                slots,
-                &mut a[skip],
-                &mut m[at * words..],
-                &mut h[at * words..],
-                &mut o[at..],
-            ));
-            (tiles, miss, hit, top) = (b, n, k, q);
-            first_tile = t + 1;
+        for slots in marks
+            .touched
+            .chunk_by(|a, b| *a as usize / TILE_COLUMNS == *b as usize / TILE_COLUMNS)
+        {
+            let t = slots[0] as usize / TILE_COLUMNS;
+            let Some((((tile, miss), hit), top)) = per_tile.nth(t - next) else {
+                break;
+            };
+            next = t + 1;
+            jobs.push((t, slots, tile, miss, hit, top));
         }
         jobs.into_par_iter()
             .for_each(|(t, slots, tile, miss, hit, top)| {
