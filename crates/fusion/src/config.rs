@@ -157,12 +157,6 @@ impl Rules<'_> {
         )
     }
 
-    /// A grid centre: both coordinates finite and within ±10⁶ m (`field.0`, `field.1`).
-    pub fn center(&self, x: f64, y: f64, field: &str) -> Result<(), FusionError> {
-        self.coordinate(x, &format!("{field}.0"))?;
-        self.coordinate(y, &format!("{field}.1"))
-    }
-
     /// The free-space sweep's settings (the pipeline's and the tracker's, one rule).
     pub fn free_space(&self, fs: &FreeSpaceParams, field: &str) -> Result<(), FusionError> {
         self.open01(fs.mass, &format!("{field}.mass"))?;
