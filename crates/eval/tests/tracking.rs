@@ -183,7 +183,13 @@ fn bundled_tracker_configs_parse_and_bad_ones_name_the_field() {
     )
     .unwrap();
     assert_eq!(c.spec().particles(), 1234);
-    assert_eq!(c.spec().kind(), dsgrid_fusion::tracker::TrackerKind::Hbof);
+    assert_eq!(
+        c.spec(),
+        TrackerSpec::Hbof(HbofParams {
+            particles: 1234,
+            ..Default::default()
+        })
+    );
     assert_eq!(
         c.geometry(),
         GridGeometry::centered(1.0, -2.0, 8.0, 6.0, 0.2)

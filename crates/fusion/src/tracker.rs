@@ -62,13 +62,6 @@ impl TrackerSpec {
         }
     }
 
-    /// Its kind.
-    pub fn kind(&self) -> TrackerKind {
-        match self {
-            TrackerSpec::Hbof(_) => TrackerKind::Hbof,
-        }
-    }
-
     /// Particles it keeps (what its memory grows with).
     pub fn particles(&self) -> usize {
         match self {
@@ -167,7 +160,7 @@ mod tests {
         assert_eq!(t.name(), "hbof");
         assert_eq!(t.name(), TrackerKind::Hbof.name());
         let spec = TrackerSpec::Hbof(params);
-        assert_eq!((spec.kind(), spec.particles()), (TrackerKind::Hbof, 2_000));
+        assert_eq!(spec.particles(), 2_000);
         let built = spec.build(g);
         assert_eq!(
             (built.name(), built.geometry(), built.cycles()),

@@ -436,7 +436,7 @@ impl Tracker for Hbof {
     }
 
     fn name(&self) -> &'static str {
-        "hbof"
+        crate::tracker::TrackerKind::Hbof.name()
     }
 
     fn cycles(&self) -> u64 {
