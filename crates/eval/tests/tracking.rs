@@ -2,6 +2,7 @@
 
 use dsgrid_eval::bridge;
 use dsgrid_eval::dynamic::{cells_in_polygon, DynamicMapper};
+use dsgrid_fusion::dogm::DogmParams;
 use dsgrid_fusion::hbof::{Hbof, HbofParams};
 use dsgrid_fusion::tracker::{Tracker, TrackerSpec};
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
@@ -198,4 +199,33 @@ fn bundled_tracker_configs_parse_and_bad_ones_name_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("Kalman"), "{e}");
+    // The DS-DOGM: its own section, built as the tracker named, its rules checked.
+    let c = TrackingConfig::from_str(
+        "TrackingConfig(tracker: Dogm, dogm: (particles: 5000, newborn_particles: 500), grid: (resolution: 0.2, size_x: 8.0, size_y: 6.0))",
+        "x.ron",
+    )
+    .unwrap();
+    let dogm = DogmParams {
+        particles: 5000,
+        newborn_particles: 500,
+        ..Default::default()
+    };
+    assert_eq!(c.spec(), TrackerSpec::Dogm(dogm));
+    assert_eq!(c.spec().particles(), 5500);
+    assert_eq!(c.spec().build(c.geometry()).name(), "dogm");
+    for (field, value) in [
+        ("persistence", "0.0"),
+        ("birth_probability", "1.0"),
+        ("free_discount", "NaN"),
+        ("velocity_noise", "-1.0"),
+        ("occupied_threshold", "inf"),
+    ] {
+        let e = TrackingConfig::from_str(
+            &format!("TrackingConfig(tracker: Dogm, dogm: ({field}: {value}))"),
+            "x.ron",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(&format!("dogm.{field}")), "{e}");
+    }
 }

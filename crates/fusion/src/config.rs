@@ -509,6 +509,71 @@ impl Validate for crate::hbof::HbofParams {
     }
 }
 
+impl Validate for crate::dogm::DogmParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let f = |name: &str| format!("{field}.{name}");
+        let count = |v: usize, name: &str| {
+            r.check(
+                (1..=100_000_000).contains(&v),
+                &f(name),
+                "a count in 1..=10⁸",
+                v as f64,
+            )
+        };
+        count(self.particles, "particles")?;
+        count(self.newborn_particles, "newborn_particles")?;
+        r.check(
+            self.persistence > 0.0 && self.persistence <= 1.0,
+            &f("persistence"),
+            "a probability in (0, 1]",
+            self.persistence,
+        )?;
+        r.open01(self.birth_probability, &f("birth_probability"))?;
+        for (v, name, what) in [
+            (
+                self.position_noise,
+                "position_noise",
+                "a distance in [0, 10] m",
+            ),
+            (
+                self.velocity_noise,
+                "velocity_noise",
+                "a speed in [0, 100] m/s",
+            ),
+            (
+                self.newborn_velocity_std,
+                "newborn_velocity_std",
+                "a speed in [0, 100] m/s",
+            ),
+            (
+                self.initial_velocity_max,
+                "initial_velocity_max",
+                "a speed in [0, 100] m/s",
+            ),
+        ] {
+            let limit = if name == "position_noise" {
+                10.0
+            } else {
+                100.0
+            };
+            r.check((0.0..=limit).contains(&v), &f(name), what, v)?;
+        }
+        r.check(
+            self.free_discount > 0.0 && self.free_discount <= 1.0,
+            &f("free_discount"),
+            "a factor per second in (0, 1]",
+            self.free_discount,
+        )?;
+        r.open01(self.occupied_threshold, &f("occupied_threshold"))?;
+        r.check(
+            (0.0..=1e6).contains(&self.mahalanobis_threshold),
+            &f("mahalanobis_threshold"),
+            "a squared distance in [0, 10⁶]",
+            self.mahalanobis_threshold,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

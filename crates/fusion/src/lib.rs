@@ -51,6 +51,7 @@ pub mod cell_mass;
 pub mod cluster;
 pub mod config;
 pub mod decision;
+pub mod dogm;
 mod error;
 pub mod evidential;
 pub mod grid;

@@ -20,12 +20,15 @@
 //! and cross-punishment statistics through [`Tracker::as_hbof`].
 //!
 //! Implementations: [`crate::hbof::Hbof`], the Hybrid Bayesian Occupancy Filter of the
-//! thesis. Code that drives a tracker (the evaluation's mapping, clustering, bags and
+//! thesis, and [`crate::dogm::Dogm`], the Dempster–Shafer dynamic occupancy grid of Nuss et
+//! al. (2018), whose particles carry all occupied mass (it has no static part: its
+//! "static part" is its DS masses less the mass of the cells it counts as dynamic). Code that drives a tracker (the evaluation's mapping, clustering, bags and
 //! recordings) holds a `Box<dyn Tracker>` and works with any of them.
 
 use serde::{Deserialize, Serialize};
 
 use crate::cell_mass::CellMass;
+use crate::dogm::{Dogm, DogmParams};
 use crate::grid::GridGeometry;
 use crate::hbof::{Hbof, HbofParams};
 use crate::mass::Mass;
@@ -36,6 +39,8 @@ pub enum TrackerKind {
     /// The Hybrid Bayesian Occupancy Filter of the thesis ([`crate::hbof`]).
     #[default]
     Hbof,
+    /// The Dempster–Shafer dynamic occupancy grid of Nuss et al. (2018) ([`crate::dogm`]).
+    Dogm,
 }
 
 impl TrackerKind {
@@ -43,6 +48,7 @@ impl TrackerKind {
     pub fn name(self) -> &'static str {
         match self {
             TrackerKind::Hbof => "hbof",
+            TrackerKind::Dogm => "dogm",
         }
     }
 }
@@ -52,6 +58,8 @@ impl TrackerKind {
 pub enum TrackerSpec {
     /// An HBOF with these parameters.
     Hbof(HbofParams),
+    /// A DS-DOGM with these parameters.
+    Dogm(DogmParams),
 }
 
 impl TrackerSpec {
@@ -59,6 +67,7 @@ impl TrackerSpec {
     pub fn build(&self, geometry: GridGeometry) -> Box<dyn Tracker> {
         match self {
             TrackerSpec::Hbof(p) => Box::new(Hbof::new(geometry, *p)),
+            TrackerSpec::Dogm(p) => Box::new(Dogm::new(geometry, *p)),
         }
     }
 
@@ -66,6 +75,7 @@ impl TrackerSpec {
     pub fn particles(&self) -> usize {
         match self {
             TrackerSpec::Hbof(p) => p.particles,
+            TrackerSpec::Dogm(p) => p.particles + p.newborn_particles,
         }
     }
 }

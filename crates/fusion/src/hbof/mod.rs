@@ -21,9 +21,9 @@
 
 mod cross_punish;
 mod draw;
-mod motion;
-mod sort;
-mod storage;
+pub(crate) mod motion;
+pub(crate) mod sort;
+pub(crate) mod storage;
 mod update;
 
 use serde::{Deserialize, Serialize};

@@ -64,7 +64,7 @@ pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut ParticleCells) 
 
 /// Cell index of each position (`u32::MAX` outside the grid), branch-free so it vectorises
 /// (the range test comes first, so the truncating casts are the floor).
-fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
+pub(crate) fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
     let inv_res = 1.0 / g.resolution;
     let (w, h) = (g.width as f64, g.height as f64);
     let width = g.width as u32;

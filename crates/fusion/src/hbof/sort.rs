@@ -7,7 +7,7 @@ use super::storage::{resize, split_at_all, Slots};
 use super::Particles;
 
 /// Particles per random stream of the motion model.
-pub(super) const BLOCK: usize = 4096;
+pub(crate) const BLOCK: usize = 4096;
 /// Buffers reused from cycle to cycle (fresh multi-megabyte allocations cost more in page
 /// faults than the work done in them).
 #[derive(Debug, Clone, Default)]
@@ -53,7 +53,7 @@ impl ParticleCells {
             });
     }
 
-    pub(super) fn resize(&mut self, n: usize) {
+    pub(crate) fn resize(&mut self, n: usize) {
         self.cells.resize(n, 0);
         self.cells.truncate(n);
         self.spans.resize(n.div_ceil(BLOCK), (0, 0));
@@ -62,7 +62,7 @@ impl ParticleCells {
 }
 
 /// (smallest, largest + 1) of the cells in the grid; (u32::MAX, 0) without any.
-pub(super) fn span_of(cells: &[u32]) -> (u32, u32) {
+pub(crate) fn span_of(cells: &[u32]) -> (u32, u32) {
     let lo = cells.iter().copied().min().unwrap_or(u32::MAX);
     // u32::MAX wraps to 0, so it never wins the maximum.
     let hi = cells.iter().map(|c| c.wrapping_add(1)).max().unwrap_or(0);

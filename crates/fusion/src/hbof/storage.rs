@@ -64,7 +64,7 @@ impl<'a> Slots<'a> {
 
 /// Splits `s` into the pieces `[b_k + shift, b_{k+1} + shift)` for consecutive bounds
 /// `b` (each bound clamped to the slice's length).
-pub(super) fn split_at_all<'a, T>(
+pub(crate) fn split_at_all<'a, T>(
     s: &'a mut [T],
     bounds: &[usize],
     shift: usize,

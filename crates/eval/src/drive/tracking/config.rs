@@ -1,6 +1,7 @@
 //! The tracker settings of the dynamic experiments and of `dsgrid run` (`TrackingConfig`, RON).
 
 use dsgrid_fusion::config::GridParams;
+use dsgrid_fusion::dogm::DogmParams;
 use dsgrid_fusion::hbof::HbofParams;
 use dsgrid_fusion::sensor_model::FreeSpaceParams;
 use dsgrid_fusion::tracker::{TrackerKind, TrackerSpec};
@@ -12,10 +13,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackingConfig {
-    /// Which tracker runs (default `Hbof`).
+    /// Which tracker runs (default `Hbof`; `Dogm` for the DS dynamic grid).
     pub tracker: TrackerKind,
     /// The HBOF's parameters.
     pub hbof: HbofParams,
+    /// The DS-DOGM's parameters.
+    pub dogm: DogmParams,
     /// Beam-swept free space given to the sensor model.
     pub free_space: FreeSpaceParams,
     /// The tracking grid, written as the pipeline's grid is (resolution, size_x, size_y,
@@ -33,6 +36,7 @@ impl Default for TrackingConfig {
         TrackingConfig {
             tracker: TrackerKind::default(),
             hbof: HbofParams::default(),
+            dogm: DogmParams::default(),
             free_space: FreeSpaceParams::default(),
             grid: GridParams {
                 resolution: 0.1,
@@ -68,6 +72,7 @@ impl TrackingConfig {
     pub fn from_str(text: &str, file: &str) -> Result<TrackingConfig, FusionError> {
         let c: TrackingConfig = dsgrid_fusion::config::parse_ron(text, file)?;
         c.hbof.validate(file, "hbof")?;
+        c.dogm.validate(file, "dogm")?;
         let r = dsgrid_fusion::config::Rules { file };
         r.component(&c.grid, "grid")?;
         r.free_space(&c.free_space, "free_space")?;
@@ -113,6 +118,7 @@ impl TrackingConfig {
     pub fn spec(&self) -> TrackerSpec {
         match self.tracker {
             TrackerKind::Hbof => TrackerSpec::Hbof(self.hbof),
+            TrackerKind::Dogm => TrackerSpec::Dogm(self.dogm),
         }
     }
 

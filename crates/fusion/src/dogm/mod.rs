@@ -1,0 +1,369 @@
+//! Dempster–Shafer dynamic occupancy grid (DS-DOGM, Nuss et al. 2018): a particle filter
+//! whose particles carry *all* of a cell's occupied mass — static and moving alike — with
+//! the cell's free mass kept beside them, combined with each measurement by Dempster's
+//! rule.
+//!
+//! **The concept.** Every cell holds DS masses m(O), m(F), m(Ω) = 1 − m(O) − m(F). The
+//! occupied mass is represented by particles (position, velocity, weight); the free mass is
+//! one number per cell. A cycle:
+//!
+//! 1. *predict* — each particle moves with its velocity and gains Gaussian noise on
+//!    position and velocity; its weight is multiplied by the persistence probability p_S.
+//!    A cell's predicted occupied mass is the weight of the particles that landed in it
+//!    (capped at 1); its predicted free mass is the old one discounted by α₀^dt, and no
+//!    more than what the occupied mass leaves;
+//! 2. *update* — Dempster's rule with the measurement's mass in the cell;
+//! 3. *split* — the posterior occupied mass is shared between the particles that predicted
+//!    it (persistent, ρ_p) and new-born mass (ρ_b), by the birth probability p_B applied to
+//!    the part the prediction did not explain:
+//!    ρ_b = m(O)·p_B(1 − m_pred)/(m_pred + p_B(1 − m_pred));
+//! 4. *weigh* — a cell's persistent particles are rescaled to sum to ρ_p: the filter learns
+//!    velocity from *which cells* particles land in, not from a likelihood within a cell;
+//! 5. *statistics* — per cell, the weighted mean and covariance of the persistent
+//!    particles' velocities; a cell is *dynamic* when its pignistic P(O) reaches
+//!    `occupied_threshold` and its mean velocity is `mahalanobis_threshold` away from zero
+//!    in its own covariance (v̄ᵀΣ⁻¹v̄);
+//! 6. *birth and resample* — `newborn_particles` births are spread over the cells by ρ_b
+//!    (position uniform in the cell, velocity N(0, σ_B²) per axis), and the joint set of
+//!    persistent and new-born particles is resampled to `particles` equally weighted ones.
+//!
+//! Unlike the HBOF ([`crate::hbof`]) there is no static part: a wall is tracked by
+//! particles of near-zero velocity, and births happen wherever occupied mass is not
+//! explained by the prediction (a wall seen for the first time too), not only where a free
+//! prior conflicts with an occupied measurement.
+//!
+//! **Determinism.** Every random draw comes from a stream identified by (seed, purpose,
+//! cycle, block or cell); sums are taken in cell order; results are bit-identical for any
+//! number of threads.
+//!
+//! **Choices where the sources differ** (the paper, and TheCodez's open CUDA implementation
+//! at commit b30864c): work in metres and m/s (the CUDA code works in cells); the process
+//! noise is per cycle, not scaled by dt (as the CUDA code); new-born and initial particles
+//! are placed uniformly in their cell (as the paper; the code puts them at the centre);
+//! births are allocated and particles resampled *systematically* (one uniform offset per
+//! cycle: lower variance than the code's multinomial draw, same expectation); a particle
+//! leaving the grid is dropped at once rather than kept with weight zero until resampling.
+//! The grid is fixed in the world.
+
+mod predict;
+mod resample;
+mod update;
+
+use serde::{Deserialize, Serialize};
+
+use crate::grid::GridGeometry;
+use crate::hbof::sort::Scratch;
+use crate::hbof::Particles;
+use crate::tracker::{CellVelocity, Tracker, TrackerInput};
+
+/// Parameters of the DS-DOGM (defaults: Nuss et al. / TheCodez's demo, converted to metres
+/// at 0.2 m per cell).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DogmParams {
+    /// Persistent particles ν after each resampling (default 300,000).
+    pub particles: usize,
+    /// Birth particles ν_B spread over the cells each cycle (default 30,000).
+    pub newborn_particles: usize,
+    /// Persistence probability p_S: a particle's weight is multiplied by it each cycle
+    /// (default 0.99).
+    pub persistence: f64,
+    /// Birth probability p_B: the prior share of the unpredicted occupied mass that is
+    /// new-born (default 0.02).
+    pub birth_probability: f64,
+    /// Standard deviation of the position noise per axis and cycle, m (default 0.02).
+    pub position_noise: f64,
+    /// Standard deviation of the velocity noise per axis and cycle, m/s (default 0.2).
+    pub velocity_noise: f64,
+    /// Standard deviation of a new-born particle's velocity per axis, m/s (default 6.0).
+    pub newborn_velocity_std: f64,
+    /// Largest speed per axis of the particles placed on the first measurement, m/s
+    /// (default 6.0).
+    pub initial_velocity_max: f64,
+    /// Free-mass discount α₀ per second: the free mass is multiplied by α₀^dt each cycle
+    /// (default 0.01).
+    pub free_discount: f64,
+    /// Pignistic P(O) a dynamic cell reaches (default 0.7).
+    pub occupied_threshold: f64,
+    /// Squared Mahalanobis distance of the mean velocity from zero, v̄ᵀΣ⁻¹v̄, at which a
+    /// cell counts as dynamic (default 4).
+    pub mahalanobis_threshold: f64,
+    /// Seed of every random draw (default 0).
+    pub seed: u64,
+}
+
+impl Default for DogmParams {
+    fn default() -> Self {
+        DogmParams {
+            particles: 300_000,
+            newborn_particles: 30_000,
+            persistence: 0.99,
+            birth_probability: 0.02,
+            position_noise: 0.02,
+            velocity_noise: 0.2,
+            newborn_velocity_std: 6.0,
+            initial_velocity_max: 6.0,
+            free_discount: 0.01,
+            occupied_threshold: 0.7,
+            mahalanobis_threshold: 4.0,
+            seed: 0,
+        }
+    }
+}
+
+impl DogmParams {
+    /// Checks every range rule ([`crate::config::Validate`]); the error names
+    /// `prefix.field` in `file`.
+    pub fn validate(&self, file: &str, prefix: &str) -> Result<(), crate::FusionError> {
+        crate::config::Rules { file }.component(self, prefix)
+    }
+}
+
+/// A cell holding occupied mass after the last update, with its split and its velocity
+/// statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OccupiedCell {
+    /// Row-major cell index.
+    pub index: u32,
+    /// Predicted occupied mass m_pred (the particles' weight in the cell, capped at 1).
+    pub predicted: f64,
+    /// Persistent part ρ_p of the posterior occupied mass.
+    pub persistent: f64,
+    /// New-born part ρ_b of the posterior occupied mass.
+    pub newborn: f64,
+    /// Weighted mean velocity (vx, vy) of the persistent particles, m/s (zero without).
+    pub mean: [f64; 2],
+    /// Their weighted covariance [[xx, xy], [xy, yy]], (m/s)².
+    pub covariance: [[f64; 2]; 2],
+    /// Whether the cell has persistent particles of positive weight (a velocity).
+    pub has_velocity: bool,
+    /// Whether the cell counts as dynamic (module documentation, step 5).
+    pub dynamic: bool,
+}
+
+/// Statistics of one cycle.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DogmStats {
+    /// Particles after the prediction that stayed in the grid.
+    pub particles_in_grid: usize,
+    /// Σ ρ_p over the cells.
+    pub persistent_mass: f64,
+    /// Σ ρ_b over the cells.
+    pub newborn_mass: f64,
+    /// New-born mass of the cells that received no birth particle (lost to the budget).
+    pub newborn_mass_lost: f64,
+    /// Weight of the joint set that was resampled (the occupied mass carried on).
+    pub resampled_mass: f64,
+    /// Cells counted as dynamic.
+    pub dynamic_cells: usize,
+}
+
+/// Wall-clock time of each phase of the last cycle (profiling only; results never depend
+/// on timing).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DogmTimings {
+    /// Initialisation (first measurement only), motion and the new cell of every particle.
+    pub predict: std::time::Duration,
+    /// Grouping the particles by cell.
+    pub sort: std::time::Duration,
+    /// Mass prediction, Dempster update, split, weights and velocity statistics.
+    pub update: std::time::Duration,
+    /// Births and resampling.
+    pub resample: std::time::Duration,
+}
+
+/// The DS-DOGM tracker (module documentation).
+pub struct Dogm {
+    params: DogmParams,
+    geometry: GridGeometry,
+    /// Posterior m(O) per cell.
+    occupied: Vec<f32>,
+    /// Posterior m(F) per cell (the only per-cell state carried to the next cycle).
+    free: Vec<f32>,
+    particles: Particles,
+    /// Particle index range of each cell: `cell_start[c]..cell_start[c + 1]`.
+    cell_start: Vec<u32>,
+    /// Cells with occupied mass after the last update, in cell order.
+    cells: Vec<OccupiedCell>,
+    cycle: u64,
+    stats: DogmStats,
+    timings: DogmTimings,
+    scratch: Scratch,
+}
+
+impl Dogm {
+    /// A tracker on `geometry` with every cell vacuous and no particles.
+    pub fn new(geometry: GridGeometry, params: DogmParams) -> Dogm {
+        let n = geometry.len();
+        Dogm {
+            params,
+            geometry,
+            occupied: vec![0.0; n],
+            free: vec![0.0; n],
+            particles: Particles::default(),
+            cell_start: vec![0; n + 1],
+            cells: Vec::new(),
+            cycle: 0,
+            stats: DogmStats::default(),
+            timings: DogmTimings::default(),
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &DogmParams {
+        &self.params
+    }
+
+    /// The particles (grouped by cell after each step, equally weighted).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Posterior (m(O), m(F)) of cell `index`.
+    pub fn masses(&self, index: usize) -> (f64, f64) {
+        (f64::from(self.occupied[index]), f64::from(self.free[index]))
+    }
+
+    /// The cells holding occupied mass after the last update, in cell order.
+    pub fn occupied_cells(&self) -> &[OccupiedCell] {
+        &self.cells
+    }
+
+    /// Statistics of the last step.
+    pub fn stats(&self) -> DogmStats {
+        self.stats
+    }
+
+    /// Phase timings of the last step.
+    pub fn timings(&self) -> DogmTimings {
+        self.timings
+    }
+
+    /// The occupied cell `index`, if it holds occupied mass.
+    fn cell(&self, index: usize) -> Option<&OccupiedCell> {
+        let k = self
+            .cells
+            .binary_search_by_key(&(index as u64), |c| u64::from(c.index))
+            .ok()?;
+        Some(&self.cells[k])
+    }
+
+    /// The velocity estimate of an occupied cell with a velocity.
+    fn velocity(c: &OccupiedCell) -> CellVelocity {
+        CellVelocity {
+            index: c.index,
+            dynamic_mass: if c.dynamic { c.persistent } else { 0.0 },
+            mean: c.mean,
+            covariance: c.covariance,
+        }
+    }
+}
+
+impl Tracker for Dogm {
+    /// One cycle (module documentation): on the first measurement with occupied mass the
+    /// particles are placed; then predict, sort, update, births and resampling. The
+    /// `prior` of the input is not used: the DOGM keeps its own posterior masses.
+    fn step(&mut self, input: &TrackerInput<'_>) {
+        self.cycle += 1;
+        let clock = std::time::Instant::now();
+        if self.particles.is_empty() {
+            predict::initialise(self, input.measurement);
+        }
+        predict::predict(self, input.dt);
+        let predicted = clock.elapsed();
+        crate::hbof::sort::counting_sort(
+            &mut self.particles,
+            &mut self.cell_start,
+            &mut self.scratch,
+        );
+        let sorted = clock.elapsed();
+        let particles_in_grid = self.particles.len();
+        self.cells = update::update_cells(self, input.measurement, input.dt);
+        let updated = clock.elapsed();
+        let mut stats = resample::resample(self);
+        stats.particles_in_grid = particles_in_grid;
+        stats.persistent_mass = self.cells.iter().map(|c| c.persistent).sum();
+        stats.newborn_mass = self.cells.iter().map(|c| c.newborn).sum();
+        stats.dynamic_cells = self.cells.iter().filter(|c| c.dynamic).count();
+        self.stats = stats;
+        let done = clock.elapsed();
+        self.timings = DogmTimings {
+            predict: predicted,
+            sort: sorted - predicted,
+            update: updated - sorted,
+            resample: done - updated,
+        };
+    }
+
+    fn name(&self) -> &'static str {
+        crate::tracker::TrackerKind::Dogm.name()
+    }
+
+    fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    fn cycles(&self) -> u64 {
+        self.cycle
+    }
+
+    /// (m(O) less the dynamic mass, m(F)): the DS masses, so the two and the dynamic mass
+    /// leave m(Ω) out.
+    fn static_part(&self, index: usize) -> (f64, f64) {
+        let (o, f) = self.masses(index);
+        (o - self.dynamic_mass(index), f)
+    }
+
+    /// ρ_p of a cell counted as dynamic, else 0.
+    fn dynamic_mass(&self, index: usize) -> f64 {
+        self.cell(index)
+            .filter(|c| c.dynamic)
+            .map_or(0.0, |c| c.persistent)
+    }
+
+    fn cell_velocity(&self, index: usize) -> Option<CellVelocity> {
+        self.cell(index)
+            .filter(|c| c.has_velocity)
+            .map(Dogm::velocity)
+    }
+
+    /// The persistent particles' velocity moments pooled over `cells`: each cell's mean
+    /// and covariance weighted by its ρ_p (the moments of the union of their particles).
+    fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
+        let found: Vec<&OccupiedCell> = cells
+            .iter()
+            .filter_map(|&c| self.cell(c as usize))
+            .filter(|c| c.has_velocity)
+            .collect();
+        let total: f64 = found.iter().map(|c| c.persistent).sum();
+        if total <= 0.0 {
+            return None;
+        }
+        let mut mean = [0.0; 2];
+        for c in &found {
+            mean[0] += c.persistent * c.mean[0] / total;
+            mean[1] += c.persistent * c.mean[1] / total;
+        }
+        let spread2: f64 = found
+            .iter()
+            .map(|c| {
+                let d = [c.mean[0] - mean[0], c.mean[1] - mean[1]];
+                c.persistent / total
+                    * (c.covariance[0][0] + c.covariance[1][1] + d[0] * d[0] + d[1] * d[1])
+            })
+            .sum();
+        Some((mean, spread2.max(0.0).sqrt()))
+    }
+
+    fn cell_velocities(&self) -> Vec<CellVelocity> {
+        self.cells
+            .iter()
+            .filter(|c| c.dynamic)
+            .map(Dogm::velocity)
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests;

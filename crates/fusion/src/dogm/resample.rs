@@ -1,0 +1,252 @@
+//! Births and resampling: the ν_B birth particles spread over the cells by new-born mass,
+//! then the joint set of persistent and new-born particles resampled to ν equally weighted
+//! particles — cells by mass, particles within a cell by weight, both systematically (one
+//! uniform offset per cycle, and one per cell).
+
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::predict::corner;
+use super::{Dogm, DogmStats, OccupiedCell};
+use crate::hbof::storage::{resize, Slots};
+use crate::hbof::Particles;
+use crate::rng::{stream, Ziggurat};
+
+const STREAM_RESAMPLE: u64 = 0x444F_5253;
+
+/// Systematic allocation of `budget` slots over `masses` (total `total` > 0) with offset
+/// `u0` ∈ [0, 1): item i gets ⌊(S_i·budget/total) + u0⌋ − ⌊(S_{i−1}·budget/total) + u0⌋
+/// (S the cumulative sums), so the counts add up to `budget` and each is within one of its
+/// share.
+pub(super) fn systematic_counts(
+    masses: impl Iterator<Item = f64>,
+    total: f64,
+    budget: usize,
+    u0: f64,
+) -> Vec<usize> {
+    let scale = budget as f64 / total;
+    let (mut cum, mut prev) = (0.0f64, 0usize);
+    masses
+        .map(|m| {
+            cum += m;
+            // The argument is ≥ 0, so truncation is the floor.
+            let upto = ((cum * scale + u0) as usize).min(budget);
+            let count = upto.saturating_sub(prev);
+            prev = prev.max(upto);
+            count
+        })
+        .collect()
+}
+
+/// A cell to resample: its update, its birth particles and its share of the ν slots.
+struct Draw<'a> {
+    cell: &'a OccupiedCell,
+    births: usize,
+    /// The mass resampled: ρ_p, plus ρ_b where births were placed.
+    mass: f64,
+    count: usize,
+}
+
+/// Births and resampling (module documentation); the new particles replace the old, in
+/// cell order, each of weight W/ν (W the joint set's weight), and `cell_start` is rebuilt.
+pub(super) fn resample(d: &mut Dogm) -> DogmStats {
+    let (seed, cycle) = (d.params.seed, d.cycle);
+    let mut rng = ChaCha8Rng::seed_from_u64(stream(seed, &[STREAM_RESAMPLE, cycle]));
+    let (u_birth, u_draw): (f64, f64) = (rng.random(), rng.random());
+    let cells = &d.cells;
+    let newborn: f64 = cells.iter().map(|c| c.newborn).sum();
+    let births = if newborn > 0.0 && d.params.newborn_particles > 0 {
+        systematic_counts(
+            cells.iter().map(|c| c.newborn),
+            newborn,
+            d.params.newborn_particles,
+            u_birth,
+        )
+    } else {
+        vec![0; cells.len()]
+    };
+    let mut draws: Vec<Draw<'_>> = cells
+        .iter()
+        .zip(&births)
+        .map(|(cell, &b)| Draw {
+            cell,
+            births: b,
+            mass: if cell.has_velocity {
+                cell.persistent
+            } else {
+                0.0
+            } + if b > 0 { cell.newborn } else { 0.0 },
+            count: 0,
+        })
+        .collect();
+    let lost: f64 = draws
+        .iter()
+        .filter(|d| d.births == 0)
+        .map(|d| d.cell.newborn)
+        .sum();
+    let total: f64 = draws.iter().map(|d| d.mass).sum();
+    let budget = d.params.particles;
+    if total > 0.0 {
+        let counts = systematic_counts(draws.iter().map(|d| d.mass), total, budget, u_draw);
+        for (d, c) in draws.iter_mut().zip(counts) {
+            d.count = c;
+        }
+    }
+    draws.retain(|d| d.count > 0);
+    let placed: usize = draws.iter().map(|d| d.count).sum();
+    let weight = if placed > 0 {
+        (total / placed as f64) as f32
+    } else {
+        0.0
+    };
+    let firsts: Vec<usize> = draws
+        .iter()
+        .scan(0usize, |at, d| {
+            let first = *at;
+            *at += d.count;
+            Some(first)
+        })
+        .collect();
+    let mut next = std::mem::take(&mut d.scratch.spare);
+    resize(&mut next, placed);
+    // Work items: runs of consecutive cells with about equal numbers of new particles
+    // (each cell's own random stream makes the cut irrelevant to the result).
+    const ITEMS: usize = 64;
+    let cuts: Vec<usize> = (0..=ITEMS)
+        .map(|k| firsts.partition_point(|&f| f < placed * k / ITEMS))
+        .collect();
+    let slot_cuts: Vec<usize> = cuts
+        .iter()
+        .map(|&i| firsts.get(i).copied().unwrap_or(placed))
+        .collect();
+    let pieces = Slots::split(&mut next, &slot_cuts);
+    let old = &d.particles;
+    let start = &d.cell_start;
+    let (g, params) = (d.geometry, d.params);
+    let normal = Ziggurat::get();
+    pieces
+        .into_par_iter()
+        .zip(cuts.par_windows(2))
+        .for_each(|(mut slots, range)| {
+            let mut born = Particles::default();
+            for dr in &draws[range[0]..range[1]] {
+                let c = dr.cell.index as usize;
+                let mut rng =
+                    SmallRng::seed_from_u64(stream(seed, &[STREAM_RESAMPLE, cycle, c as u64]));
+                // The cell's birth particles, each of weight ρ_b / ν_b(c).
+                born_in(
+                    &mut born,
+                    dr,
+                    &g,
+                    params.newborn_velocity_std,
+                    normal,
+                    &mut rng,
+                );
+                let persistent = if dr.cell.has_velocity {
+                    start[c] as usize..start[c + 1] as usize
+                } else {
+                    0..0
+                };
+                let out = slots.take(dr.count);
+                draw_cell(dr, old, persistent, &born, weight, &mut rng, out);
+            }
+        });
+    // The new particles are in cell order: rebuild the cell ranges.
+    let n = d.geometry.len();
+    let mut k = 0;
+    for c in 0..n {
+        while k < draws.len() && (draws[k].cell.index as usize) < c {
+            k += 1;
+        }
+        d.cell_start[c] = firsts.get(k).copied().unwrap_or(placed) as u32;
+    }
+    d.cell_start[n] = placed as u32;
+    d.scratch.spare = std::mem::replace(&mut d.particles, next);
+    DogmStats {
+        newborn_mass_lost: lost,
+        resampled_mass: total,
+        ..DogmStats::default()
+    }
+}
+
+/// The birth particles of one cell into `born`: uniform in the cell, velocity N(0, σ²)
+/// per axis, each of weight ρ_b / ν_b.
+fn born_in(
+    born: &mut Particles,
+    dr: &Draw<'_>,
+    g: &crate::grid::GridGeometry,
+    sigma: f64,
+    normal: &Ziggurat,
+    rng: &mut SmallRng,
+) {
+    resize(born, 0);
+    if dr.births == 0 {
+        return;
+    }
+    let (x0, y0) = corner(g, dr.cell.index as usize);
+    let w = (dr.cell.newborn / dr.births as f64) as f32;
+    let sigma = sigma as f32;
+    for _ in 0..dr.births {
+        let x = x0 + rng.random::<f64>() * g.resolution;
+        let y = y0 + rng.random::<f64>() * g.resolution;
+        let (a, b) = normal.sample_pair(rng);
+        born.push(x as f32, y as f32, sigma * a, sigma * b, w);
+    }
+}
+
+/// Draws a cell's `count` new particles into `out` from the joint list of its persistent
+/// particles `old[persistent]` followed by its births, systematically by weight: the k-th
+/// draw sits at (k + u)/count of the cell's mass.
+fn draw_cell(
+    dr: &Draw<'_>,
+    old: &Particles,
+    persistent: std::ops::Range<usize>,
+    born: &Particles,
+    weight: f32,
+    rng: &mut SmallRng,
+    out: Slots<'_>,
+) {
+    let u: f64 = rng.random();
+    let spacing = dr.mass / dr.count as f64;
+    let (a, b) = (persistent.start, persistent.end);
+    let joint = (b - a) + born.len();
+    // Particle j of the joint list: (source, index).
+    let at = |j: usize| -> (&Particles, usize) {
+        if j < b - a {
+            (old, a + j)
+        } else {
+            (born, j - (b - a))
+        }
+    };
+    let (mut j, mut below) = (0usize, 0.0f64);
+    let Slots {
+        x,
+        y,
+        vx,
+        vy,
+        w,
+        unknown,
+    } = out;
+    for k in 0..x.len() {
+        let target = (k as f64 + u) * spacing;
+        loop {
+            let (src, i) = at(j);
+            let wj = f64::from(src.w[i]);
+            if j + 1 < joint && below + wj <= target {
+                below += wj;
+                j += 1;
+            } else {
+                break;
+            }
+        }
+        let (src, i) = at(j);
+        x[k] = src.x[i];
+        y[k] = src.y[i];
+        vx[k] = src.vx[i];
+        vy[k] = src.vy[i];
+        w[k] = weight;
+        unknown[k] = 0;
+    }
+}

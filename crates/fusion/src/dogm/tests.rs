@@ -1,0 +1,373 @@
+use super::resample::systematic_counts;
+use super::update::{mahalanobis2, update_cell, Cell};
+use super::*;
+use crate::cell_mass::CellMass;
+use crate::mass::Mass;
+
+/// 20 m × 10 m at 0.2 m: 100 × 50 cells, origin (0, 0).
+fn grid() -> GridGeometry {
+    GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: 0.2,
+        width: 100,
+        height: 50,
+    }
+}
+
+/// Every cell measured: occupied (0.9) inside the `size`-metre square box centred at
+/// `center`, free (0.6) elsewhere.
+fn scene(g: &GridGeometry, center: [f64; 2], size: f64) -> Vec<CellMass> {
+    (0..g.len() as u32)
+        .map(|index| {
+            let (ix, iy) = g.cell_of_index(index as usize);
+            let (x, y) = g.center_of(ix, iy);
+            let inside = (x - center[0]).abs() < size / 2.0 && (y - center[1]).abs() < size / 2.0;
+            CellMass {
+                index,
+                mass: if inside {
+                    Mass::occupied(0.9)
+                } else {
+                    Mass::free(0.6)
+                },
+            }
+        })
+        .collect()
+}
+
+/// The cells of the box.
+fn box_cells(m: &[CellMass]) -> Vec<u32> {
+    m.iter()
+        .filter(|c| c.mass.occupied > 0.0)
+        .map(|c| c.index)
+        .collect()
+}
+
+fn step(d: &mut Dogm, m: &[CellMass]) {
+    d.step(&TrackerInput {
+        measurement: m,
+        prior: &[],
+        dt: 0.1,
+    });
+}
+
+fn params() -> DogmParams {
+    DogmParams {
+        particles: 60_000,
+        newborn_particles: 6_000,
+        ..DogmParams::default()
+    }
+}
+
+/// A 1 m box moving at (5, 0) m/s from (4, 5): the velocity the DOGM reports over the box
+/// converges to the truth, and the box's cells are counted as dynamic.
+#[test]
+fn a_box_at_constant_velocity_is_tracked_at_its_speed() {
+    let g = grid();
+    let mut d = Dogm::new(g, params());
+    let mut last = None;
+    for k in 0..25 {
+        let m = scene(&g, [4.0 + 0.5 * k as f64, 5.0], 1.0);
+        step(&mut d, &m);
+        last = d.velocity_of(&box_cells(&m));
+    }
+    let (v, spread) = last.expect("a velocity on the box");
+    assert!((v[0] - 5.0).abs() < 0.5 && v[1].abs() < 0.5, "{v:?}");
+    assert!(spread < 2.0, "{spread}");
+    let m = scene(&g, [4.0 + 0.5 * 24.0, 5.0], 1.0);
+    let cells = box_cells(&m);
+    let dynamic = d.cell_velocities();
+    let on_box = dynamic.iter().filter(|c| cells.contains(&c.index)).count();
+    assert!(on_box * 2 >= cells.len(), "{on_box} of {}", cells.len());
+    // Every listed cell answers the same through the per-cell queries.
+    for c in &dynamic {
+        assert_eq!(d.cell_velocity(c.index as usize), Some(*c));
+        assert_eq!(d.dynamic_mass(c.index as usize), c.dynamic_mass);
+        assert!(c.dynamic_mass > 0.0);
+        let (o, f) = d.static_part(c.index as usize);
+        let (mo, mf) = d.masses(c.index as usize);
+        assert!((o + c.dynamic_mass - mo).abs() < 1e-12 && f == mf);
+    }
+    assert_eq!(d.stats().dynamic_cells, dynamic.len());
+    assert_eq!(d.name(), "dogm");
+    assert_eq!(d.cycles(), 25);
+}
+
+/// A box that stands still for 30 cycles is tracked by particles of near-zero velocity:
+/// none of its cells counts as dynamic, and its mean velocity is near zero.
+#[test]
+fn a_standing_box_is_not_dynamic() {
+    let g = grid();
+    let mut d = Dogm::new(g, params());
+    let m = scene(&g, [10.0, 5.0], 1.0);
+    for _ in 0..30 {
+        step(&mut d, &m);
+    }
+    let cells = box_cells(&m);
+    let (v, _) = d.velocity_of(&cells).expect("a velocity on the box");
+    assert!(v[0].hypot(v[1]) < 0.3, "{v:?}");
+    assert!(d.cell_velocities().is_empty(), "{:?}", d.cell_velocities());
+    // Its cells hold the evidence: occupied, with most of the mass persistent.
+    for &c in &cells {
+        let (o, _) = d.masses(c as usize);
+        assert!(o > 0.8, "{o}");
+        let cell = d.occupied_cells().iter().find(|x| x.index == c).unwrap();
+        assert!(
+            cell.persistent > 0.9 * o && cell.newborn < 0.1 * o,
+            "{cell:?}"
+        );
+    }
+}
+
+/// An obstacle in a cell no particle reached is all new-born mass (ρ_b = m(O), ρ_p = 0),
+/// and its births carry it into the resampled set; the resampled weights add up to the
+/// occupied mass that was carried on.
+#[test]
+fn an_appearing_obstacle_is_new_born_and_mass_is_conserved() {
+    let g = grid();
+    let mut d = Dogm::new(g, params());
+    let m = scene(&g, [4.0, 5.0], 1.0);
+    step(&mut d, &m);
+    // A second obstacle far from the first.
+    let mut m2 = m.clone();
+    let far = g.index_of(15.1, 2.1).unwrap();
+    m2[far].mass = Mass::occupied(0.9);
+    step(&mut d, &m2);
+    let cell = *d
+        .occupied_cells()
+        .iter()
+        .find(|c| c.index as usize == far)
+        .unwrap();
+    assert_eq!(cell.predicted, 0.0);
+    assert_eq!(cell.persistent, 0.0);
+    assert!(!cell.has_velocity && !cell.dynamic);
+    assert!((cell.newborn - d.masses(far).0).abs() < 1e-6);
+    // Its free mass of the first cycle, discounted, conflicts with the occupied measurement.
+    let prior = Mass::new(0.0, 0.01f64.powf(0.1) * f64::from(0.6f32));
+    let post = prior.dempster(&Mass::occupied(0.9)).mass;
+    assert!((d.masses(far).0 - post.occupied).abs() < 1e-6);
+    assert!(post.occupied < 0.85);
+    // Its particles after resampling: about ν·m(O)/W, each of weight W/ν.
+    let s = d.stats();
+    let p = d.particles();
+    assert_eq!(p.len(), 60_000);
+    let (a, b) = (d.cell_start[far] as usize, d.cell_start[far + 1] as usize);
+    let expected = 60_000.0 * cell.newborn / s.resampled_mass;
+    assert!(
+        ((b - a) as f64 - expected).abs() <= 1.0,
+        "{} {expected}",
+        b - a
+    );
+    for i in a..b {
+        assert_eq!(g.index_of(f64::from(p.x[i]), f64::from(p.y[i])), Some(far));
+    }
+    let total: f64 = p.w.iter().map(|&w| f64::from(w)).sum();
+    assert!((total - s.resampled_mass).abs() < 1e-3 * s.resampled_mass);
+    let carried: f64 = d
+        .occupied_cells()
+        .iter()
+        .map(|c| c.persistent + c.newborn)
+        .sum();
+    assert!((s.resampled_mass + s.newborn_mass_lost - carried).abs() < 1e-6 * carried);
+    // The cell ranges index the particles by the cell they are in.
+    for c in 0..g.len() {
+        for i in d.cell_start[c] as usize..d.cell_start[c + 1] as usize {
+            assert_eq!(g.index_of(f64::from(p.x[i]), f64::from(p.y[i])), Some(c));
+        }
+    }
+}
+
+/// A cell whose particles predict more than certainty is capped at 1 and has no new-born
+/// mass; its persistent weights add up to its occupied mass.
+#[test]
+fn a_cell_predicted_full_has_no_new_born_mass() {
+    let mut w = vec![0.6f32, 0.5, 0.3];
+    let (vx, vy) = (vec![1.0f32, 2.0, 3.0], vec![0.0f32; 3]);
+    let (post, cell) = update_cell(
+        7,
+        Cell {
+            weights: &mut w,
+            vx: &vx,
+            vy: &vy,
+        },
+        0.0,
+        0.5,
+        Some(Mass::occupied(0.5)),
+        &DogmParams::default(),
+    );
+    let cell = cell.unwrap();
+    assert_eq!(cell.predicted, 1.0);
+    assert_eq!(cell.newborn, 0.0);
+    assert_eq!(post.occupied, 1.0);
+    assert!((cell.persistent - 1.0).abs() < 1e-12);
+    let sum: f64 = w.iter().map(|&x| f64::from(x)).sum();
+    assert!((sum - 1.0).abs() < 1e-6);
+    // Mean velocity weighted 0.6 : 0.5 : 0.3.
+    assert!((cell.mean[0] - (0.6 + 1.0 + 0.9) / 1.4).abs() < 1e-6);
+}
+
+/// The split of a partly predicted cell follows ρ_b = m(O)·p_B(1 − m_pred)/(m_pred +
+/// p_B(1 − m_pred)).
+#[test]
+fn the_split_follows_the_birth_probability() {
+    let mut w = vec![0.1f32, 0.2];
+    let (vx, vy) = (vec![0.0f32; 2], vec![0.0f32; 2]);
+    let params = DogmParams {
+        birth_probability: 0.1,
+        ..DogmParams::default()
+    };
+    let z = Mass::occupied(0.8);
+    let (post, cell) = update_cell(
+        0,
+        Cell {
+            weights: &mut w,
+            vx: &vx,
+            vy: &vy,
+        },
+        0.4,
+        0.5,
+        Some(z),
+        &params,
+    );
+    let cell = cell.unwrap();
+    let pred = 0.1f32 as f64 + 0.2f32 as f64;
+    let prior = Mass::new(pred, 0.2);
+    assert_eq!(post, prior.dempster(&z).mass);
+    let rho_b = post.occupied * 0.1 * (1.0 - pred) / (pred + 0.1 * (1.0 - pred));
+    assert!((cell.newborn - rho_b).abs() < 1e-12);
+    assert!((cell.persistent - (post.occupied - rho_b)).abs() < 1e-12);
+    let sum: f64 = w.iter().map(|&x| f64::from(x)).sum();
+    assert!((sum - cell.persistent).abs() < 1e-6);
+}
+
+/// Total conflict (a cell predicted certainly occupied, measured certainly free) gives
+/// the measurement, and no NaN.
+#[test]
+fn total_conflict_gives_the_measurement() {
+    let mut w = vec![1.0f32];
+    let (vx, vy) = (vec![2.0f32], vec![0.0f32]);
+    let (post, cell) = update_cell(
+        0,
+        Cell {
+            weights: &mut w,
+            vx: &vx,
+            vy: &vy,
+        },
+        0.0,
+        0.5,
+        Some(Mass::free(1.0)),
+        &DogmParams::default(),
+    );
+    assert_eq!(post, Mass::free(1.0));
+    assert!(cell.is_none());
+    assert_eq!(w, vec![0.0]);
+}
+
+/// Without measurement the free mass decays by α₀^dt per cycle, and a cell no particle
+/// reaches keeps no occupied mass.
+#[test]
+fn free_mass_decays_without_measurement() {
+    let g = grid();
+    let mut d = Dogm::new(g, params());
+    let m = scene(&g, [4.0, 5.0], 1.0);
+    step(&mut d, &m);
+    let c = g.index_of(15.1, 8.1).unwrap();
+    let f0 = d.masses(c).1;
+    assert!((f0 - 0.6).abs() < 1e-6, "{f0}");
+    let alpha = 0.01f64.powf(0.1);
+    let mut expected = f0;
+    for _ in 0..3 {
+        step(&mut d, &[]);
+        expected = f64::from((alpha * expected) as f32);
+        assert!((d.masses(c).1 - expected).abs() < 1e-7, "{:?}", d.masses(c));
+        assert_eq!(d.masses(c).0, 0.0);
+    }
+}
+
+/// Systematic allocation: the counts add up to the budget and each is within one of its
+/// share.
+#[test]
+fn systematic_counts_add_up_and_follow_the_shares() {
+    let masses = [0.3, 0.0, 1.2, 0.05, 0.45];
+    let total: f64 = masses.iter().sum();
+    for u0 in [0.0, 0.37, 0.999] {
+        let counts = systematic_counts(masses.iter().copied(), total, 101, u0);
+        assert_eq!(counts.iter().sum::<usize>(), 101);
+        for (&m, &c) in masses.iter().zip(&counts) {
+            let share = m / total * 101.0;
+            assert!((c as f64 - share).abs() < 1.0 + 1e-9, "{c} {share}");
+        }
+        assert_eq!(counts[1], 0);
+    }
+}
+
+#[test]
+fn the_mahalanobis_test_is_the_quadratic_form_and_refuses_a_singular_covariance() {
+    let c = [[4.0, 1.0], [1.0, 2.0]];
+    // Σ⁻¹ = [[2, −1], [−1, 4]] / 7.
+    let v = [1.0, 2.0];
+    let expected = (2.0 * 1.0 - 2.0 * 1.0 * 2.0 + 4.0 * 4.0) / 7.0;
+    assert!((mahalanobis2(v, c).unwrap() - expected).abs() < 1e-12);
+    assert_eq!(mahalanobis2(v, [[1.0, 1.0], [1.0, 1.0]]), None);
+    assert_eq!(mahalanobis2(v, [[0.0; 2]; 2]), None);
+}
+
+/// The same inputs and seed give bit-identical particles and masses for 1, 2 and 3
+/// threads; another seed gives other particles.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let g = grid();
+    let run = |threads: usize, seed: u64| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut d = Dogm::new(
+                g,
+                DogmParams {
+                    particles: 20_000,
+                    newborn_particles: 2_000,
+                    seed,
+                    ..DogmParams::default()
+                },
+            );
+            for k in 0..6 {
+                step(&mut d, &scene(&g, [4.0 + 0.5 * k as f64, 5.0], 1.0));
+            }
+            (
+                d.particles().clone(),
+                d.occupied.clone(),
+                d.free.clone(),
+                d.cells.clone(),
+            )
+        })
+    };
+    let one = run(1, 3);
+    assert_eq!(run(2, 3), one);
+    assert_eq!(run(3, 3), one);
+    assert_ne!(run(2, 4).0, one.0);
+}
+
+/// An empty first scan places nothing; the first scan with occupied mass places the
+/// particles, in proportion to the measured occupied mass.
+#[test]
+fn particles_are_placed_on_the_first_occupied_measurement() {
+    let g = grid();
+    let mut d = Dogm::new(g, params());
+    step(&mut d, &[]);
+    assert!(d.particles().is_empty());
+    let m = scene(&g, [4.0, 5.0], 1.0);
+    step(&mut d, &m);
+    assert_eq!(d.particles().len(), 60_000);
+    // All of them on the box (they were placed there and resampled from there).
+    let cells = box_cells(&m);
+    let p = d.particles();
+    let near = (0..p.len())
+        .filter(|&i| {
+            let c = g.index_of(f64::from(p.x[i]), f64::from(p.y[i])).unwrap() as u32;
+            cells.contains(&c)
+        })
+        .count();
+    assert!(near as f64 > 0.97 * p.len() as f64, "{near}");
+}

@@ -1,0 +1,174 @@
+//! The per-cell part of a cycle: predicted masses, Dempster's rule with the measurement, the
+//! split into persistent and new-born mass, the persistent particles' weights and their
+//! velocity statistics.
+
+use rayon::prelude::*;
+
+use super::{Dogm, DogmParams, OccupiedCell};
+use crate::cell_mass::CellMass;
+use crate::hbof::storage::split_at_all;
+use crate::mass::Mass;
+
+/// Work items the cells are cut into (by cells and by particles, so neither a dense grid
+/// nor a crowded region makes one item the bottleneck; the cut does not change results).
+const ITEMS: usize = 64;
+
+/// Updates every cell (particles grouped by cell in `d.cell_start`) and returns the cells
+/// holding occupied mass afterwards, in cell order. `measurement` is sorted by cell; cells
+/// it does not list keep their predicted masses.
+pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> Vec<OccupiedCell> {
+    let n = d.geometry.len();
+    let start = &d.cell_start;
+    let total = start[n] as usize;
+    let mut cuts: Vec<usize> = (0..=ITEMS)
+        .flat_map(|k| {
+            let by_particles = start.partition_point(|&s| (s as usize) < total * k / ITEMS);
+            [n * k / ITEMS, by_particles.min(n)]
+        })
+        .collect();
+    cuts.sort_unstable();
+    cuts.dedup();
+    let particle_cuts: Vec<usize> = cuts.iter().map(|&c| start[c] as usize).collect();
+    let alpha = d.params.free_discount.powf(dt.max(0.0));
+    let params = d.params;
+    let p = &mut d.particles;
+    let (vx, vy) = (&p.vx, &p.vy);
+    let occupied = split_at_all(&mut d.occupied[..], &cuts, 0);
+    let free = split_at_all(&mut d.free[..], &cuts, 0);
+    let weights = split_at_all(&mut p.w[..], &particle_cuts, 0);
+    let parts: Vec<Vec<OccupiedCell>> = occupied
+        .into_par_iter()
+        .zip(free)
+        .zip(weights)
+        .zip(cuts.par_windows(2))
+        .map(|(((occ, free), w), range)| {
+            let base = start[range[0]] as usize;
+            let mut m = measurement.partition_point(|m| (m.index as usize) < range[0]);
+            let mut out = Vec::new();
+            for (k, c) in (range[0]..range[1]).enumerate() {
+                let measured = if m < measurement.len() && measurement[m].index as usize == c {
+                    m += 1;
+                    Some(measurement[m - 1].mass)
+                } else {
+                    None
+                };
+                let (a, b) = (start[c] as usize - base, start[c + 1] as usize - base);
+                let i = a + base;
+                let cell = Cell {
+                    weights: &mut w[a..b],
+                    vx: &vx[i..i + (b - a)],
+                    vy: &vy[i..i + (b - a)],
+                };
+                let (post, occupied_cell) =
+                    update_cell(c as u32, cell, f64::from(free[k]), alpha, measured, &params);
+                occ[k] = post.occupied as f32;
+                free[k] = post.free as f32;
+                out.extend(occupied_cell);
+            }
+            out
+        })
+        .collect();
+    parts.concat()
+}
+
+/// One cell's particles: weights to rewrite, velocities to read.
+pub(super) struct Cell<'a> {
+    /// Predicted weights (after persistence), rewritten to the persistent weights.
+    pub weights: &'a mut [f32],
+    /// Velocity x, m/s.
+    pub vx: &'a [f32],
+    /// Velocity y, m/s.
+    pub vy: &'a [f32],
+}
+
+/// Updates one cell: returns its posterior masses, and, where it holds occupied mass, its
+/// split and velocity statistics; the particles' weights become the persistent weights
+/// (summing to ρ_p), or zero where nothing persists.
+pub(super) fn update_cell(
+    index: u32,
+    cell: Cell<'_>,
+    free_before: f64,
+    alpha: f64,
+    measured: Option<Mass>,
+    params: &DogmParams,
+) -> (Mass, Option<OccupiedCell>) {
+    let Cell { weights, vx, vy } = cell;
+    let sum: f64 = weights.iter().map(|&w| f64::from(w)).sum();
+    // Many particles in one cell cannot make more than certainty.
+    let predicted = sum.min(1.0);
+    let prior = Mass::new(predicted, (alpha * free_before).min(1.0 - predicted));
+    let post = match measured {
+        Some(m) => prior.dempster(&m).mass,
+        None => prior,
+    };
+    if post.occupied <= 0.0 {
+        weights.fill(0.0);
+        return (post, None);
+    }
+    let pb = params.birth_probability;
+    let unexplained = pb * (1.0 - predicted);
+    let newborn = post.occupied * unexplained / (predicted + unexplained);
+    let persistent = (post.occupied - newborn).max(0.0);
+    let mut out = OccupiedCell {
+        index,
+        predicted,
+        persistent,
+        newborn,
+        mean: [0.0; 2],
+        covariance: [[0.0; 2]; 2],
+        has_velocity: false,
+        dynamic: false,
+    };
+    if sum > 0.0 && persistent > 0.0 {
+        let k = (persistent / sum) as f32;
+        weights.iter_mut().for_each(|w| *w *= k);
+        if let Some((mean, cov)) = moments(weights, vx, vy) {
+            out.mean = mean;
+            out.covariance = cov;
+            out.has_velocity = true;
+            let pignistic = post.occupied + post.unknown / 2.0;
+            out.dynamic = pignistic >= params.occupied_threshold
+                && mahalanobis2(mean, cov).is_some_and(|m| m >= params.mahalanobis_threshold);
+        }
+    } else {
+        weights.fill(0.0);
+    }
+    (post, Some(out))
+}
+
+/// Weighted mean and covariance of the velocities (two passes in f64); None without weight.
+fn moments(w: &[f32], vx: &[f32], vy: &[f32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
+    let (mut sw, mut mx, mut my) = (0.0f64, 0.0f64, 0.0f64);
+    for ((&w, &x), &y) in w.iter().zip(vx).zip(vy) {
+        let w = f64::from(w);
+        sw += w;
+        mx += w * f64::from(x);
+        my += w * f64::from(y);
+    }
+    if sw <= 0.0 {
+        return None;
+    }
+    let mean = [mx / sw, my / sw];
+    let mut c = [[0.0; 2]; 2];
+    for ((&w, &x), &y) in w.iter().zip(vx).zip(vy) {
+        let w = f64::from(w) / sw;
+        let (dx, dy) = (f64::from(x) - mean[0], f64::from(y) - mean[1]);
+        c[0][0] += w * dx * dx;
+        c[0][1] += w * dx * dy;
+        c[1][1] += w * dy * dy;
+    }
+    c[1][0] = c[0][1];
+    Some((mean, c))
+}
+
+/// v̄ᵀΣ⁻¹v̄; None where Σ is singular (a single particle, or no velocity noise).
+pub(super) fn mahalanobis2(v: [f64; 2], c: [[f64; 2]; 2]) -> Option<f64> {
+    let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
+    // Relative to the variances, so that the test does not depend on the units.
+    let scale = c[0][0] * c[1][1];
+    let regular = det > 1e-12 * scale && scale > 0.0;
+    if !regular {
+        return None;
+    }
+    Some((c[1][1] * v[0] * v[0] - 2.0 * c[0][1] * v[0] * v[1] + c[0][0] * v[1] * v[1]) / det)
+}
