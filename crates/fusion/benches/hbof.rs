@@ -7,7 +7,8 @@
 //! each with cross-punishment off, on (K = 4 sample times per sign, the default) and on with
 //! K = 1 (the cheapest space-time hash: two sample times), and `floor_one_keys_pass`, one
 //! streaming pass that reads every particle's position and velocity and writes a bucket key
-//! (the memory-bandwidth floor of one sample time). The scene: 0.5 m × 0.5 m objects (one per 36 m²
+//! (the memory-bandwidth floor of one sample time), and `dogm`, the DS-DOGM at the same
+//! budget (N persistent particles and N/10 births). The scene: 0.5 m × 0.5 m objects (one per 36 m²
 //! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
 //! around that region, seen with dense free space around them — the measurement every cell
 //! in view receives with swept free space on. The tracker runs 20 warm-up cycles first so
@@ -20,6 +21,7 @@
 //! Run: `cargo bench -p dsgrid-fusion --bench hbof`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use dsgrid_fusion::dogm::{Dogm, DogmParams, DogmTimings};
 use dsgrid_fusion::hbof::{Hbof, HbofParams, StepTimings};
 use dsgrid_fusion::tracker::{Tracker, TrackerInput};
 use dsgrid_fusion::{CellMass, GridGeometry, Mass};
@@ -225,7 +227,70 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
             ms(a.motion), ms(a.sort), ms(a.punish), ms(a.update), ms(a.draw)
         );
     }
+    dogm_case(&mut group, &scene, name, particles);
     group.finish();
+}
+
+/// The DS-DOGM on the same scene at the same particle budget (ν = N persistent particles,
+/// ν_B = N/10 births, as Nuss et al.'s 2·10⁶ + 2·10⁵), with its phases printed.
+fn dogm_case(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    scene: &Scene,
+    name: &str,
+    particles: usize,
+) {
+    let params = DogmParams {
+        particles,
+        newborn_particles: particles / 10,
+        seed: 1,
+        ..Default::default()
+    };
+    let mut tracker: Option<(Dogm, Input)> = None;
+    let mut phases = (DogmTimings::default(), 0u32);
+    group.bench_function("dogm", |b| {
+        let (t, input) = tracker.get_or_insert_with(|| {
+            let mut t = Dogm::new(scene.geometry, params);
+            let mut input = scene.input(0);
+            for _ in 0..20 {
+                t.step(&TrackerInput {
+                    measurement: &input.measurement,
+                    prior: &input.prior,
+                    dt: 0.1,
+                });
+                scene.advance(&mut input);
+            }
+            eprintln!(
+                "{name} dogm: {} particles, {} occupied cells, {} dynamic cells",
+                t.particles().len(),
+                t.occupied_cells().len(),
+                t.cell_velocities().len()
+            );
+            (t, input)
+        });
+        b.iter(|| {
+            scene.advance(input);
+            t.step(&TrackerInput {
+                measurement: &input.measurement,
+                prior: &input.prior,
+                dt: 0.1,
+            });
+            let s = t.timings();
+            let a = &mut phases.0;
+            a.predict += s.predict;
+            a.sort += s.sort;
+            a.update += s.update;
+            a.resample += s.resample;
+            phases.1 += 1;
+        })
+    });
+    let (a, n) = phases;
+    if n > 0 {
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / f64::from(n);
+        eprintln!(
+            "{name} dogm: mean phases over {n} cycles: predict {:.1} ms, sort {:.1}, update {:.1}, resample {:.1}",
+            ms(a.predict), ms(a.sort), ms(a.update), ms(a.resample)
+        );
+    }
 }
 
 /// The cheapest pass any collision search makes over the particles: read every particle's

@@ -153,15 +153,24 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
                 draw_cell(dr, old, persistent, &born, weight, &mut rng, out);
             }
         });
-    // The new particles are in cell order: rebuild the cell ranges.
+    // The new particles are in cell order: rebuild the cell ranges, in parallel from each
+    // drawn cell's first slot.
     let n = d.geometry.len();
-    let mut k = 0;
-    for c in 0..n {
-        while k < draws.len() && (draws[k].cell.index as usize) < c {
-            k += 1;
-        }
-        d.cell_start[c] = firsts.get(k).copied().unwrap_or(placed) as u32;
-    }
+    const RANGES: usize = 65_536;
+    d.cell_start[..n]
+        .par_chunks_mut(RANGES)
+        .enumerate()
+        .for_each(|(r, starts)| {
+            let c0 = r * RANGES;
+            let mut k = draws.partition_point(|d| (d.cell.index as usize) < c0);
+            for (c, start) in (c0..).zip(starts.iter_mut()) {
+                // The first slot of the first drawn cell at or after c.
+                while k < draws.len() && (draws[k].cell.index as usize) < c {
+                    k += 1;
+                }
+                *start = firsts.get(k).copied().unwrap_or(placed) as u32;
+            }
+        });
     d.cell_start[n] = placed as u32;
     d.scratch.spare = std::mem::replace(&mut d.particles, next);
     DogmStats {
@@ -198,7 +207,8 @@ fn born_in(
 
 /// Draws a cell's `count` new particles into `out` from the joint list of its persistent
 /// particles `old[persistent]` followed by its births, systematically by weight: the k-th
-/// draw sits at (k + u)/count of the cell's mass.
+/// draw sits at (k + u)/count of the cell's mass. The persistent weights are walked once;
+/// the births, all of one weight, are indexed directly.
 fn draw_cell(
     dr: &Draw<'_>,
     old: &Particles,
@@ -211,16 +221,9 @@ fn draw_cell(
     let u: f64 = rng.random();
     let spacing = dr.mass / dr.count as f64;
     let (a, b) = (persistent.start, persistent.end);
-    let joint = (b - a) + born.len();
-    // Particle j of the joint list: (source, index).
-    let at = |j: usize| -> (&Particles, usize) {
-        if j < b - a {
-            (old, a + j)
-        } else {
-            (born, j - (b - a))
-        }
-    };
-    let (mut j, mut below) = (0usize, 0.0f64);
+    let kept: f64 = old.w[a..b].iter().map(|&w| f64::from(w)).sum();
+    let birth_weight = born.w.first().map_or(0.0, |&w| f64::from(w));
+    let (mut j, mut below) = (a, 0.0f64);
     let Slots {
         x,
         y,
@@ -231,17 +234,17 @@ fn draw_cell(
     } = out;
     for k in 0..x.len() {
         let target = (k as f64 + u) * spacing;
-        loop {
-            let (src, i) = at(j);
-            let wj = f64::from(src.w[i]);
-            if j + 1 < joint && below + wj <= target {
-                below += wj;
+        let (src, i) = if b > a && (target < kept || born.is_empty()) {
+            while j + 1 < b && below + f64::from(old.w[j]) <= target {
+                below += f64::from(old.w[j]);
                 j += 1;
-            } else {
-                break;
             }
-        }
-        let (src, i) = at(j);
+            (old, j)
+        } else {
+            // The argument is ≥ 0, so truncation is the floor.
+            let i = ((target - kept).max(0.0) / birth_weight) as usize;
+            (born, i.min(born.len() - 1))
+        };
         x[k] = src.x[i];
         y[k] = src.y[i];
         vx[k] = src.vx[i];

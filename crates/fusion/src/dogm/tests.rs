@@ -371,3 +371,47 @@ fn particles_are_placed_on_the_first_occupied_measurement() {
         .count();
     assert!(near as f64 > 0.97 * p.len() as f64, "{near}");
 }
+
+/// A cell without particles takes the shortcut for a measurement without occupied mass;
+/// the shortcut gives what Dempster's rule gives, and an occupied measurement still goes
+/// through the rule.
+#[test]
+fn a_cell_without_particles_combines_as_dempsters_rule_does() {
+    let params = DogmParams::default();
+    for (free_before, z) in [
+        (0.7, Some(Mass::free(0.5))),
+        (0.0, Some(Mass::free(0.9))),
+        (0.4, None),
+        (0.6, Some(Mass::occupied(0.8))),
+        (0.3, Some(Mass::new(0.2, 0.5))),
+    ] {
+        let alpha = 0.6;
+        let (post, cell) = update_cell(
+            3,
+            Cell {
+                weights: &mut [],
+                vx: &[],
+                vy: &[],
+            },
+            free_before,
+            alpha,
+            z,
+            &params,
+        );
+        let prior = Mass::new(0.0, alpha * free_before);
+        let expected = z.map_or(prior, |z| prior.dempster(&z).mass);
+        for (a, b) in [
+            (post.occupied, expected.occupied),
+            (post.free, expected.free),
+            (post.unknown, expected.unknown),
+        ] {
+            assert!((a - b).abs() < 1e-12, "{post:?} {expected:?}");
+        }
+        // Occupied mass without particles is all new-born.
+        assert_eq!(cell.is_some(), expected.occupied > 0.0);
+        if let Some(c) = cell {
+            assert_eq!((c.persistent, c.has_velocity), (0.0, false));
+            assert!((c.newborn - expected.occupied).abs() < 1e-12);
+        }
+    }
+}

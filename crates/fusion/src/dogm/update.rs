@@ -93,6 +93,20 @@ pub(super) fn update_cell(
     params: &DogmParams,
 ) -> (Mass, Option<OccupiedCell>) {
     let Cell { weights, vx, vy } = cell;
+    if weights.is_empty() {
+        // No particle: nothing predicted occupied, the free mass discounted; with a
+        // measurement that holds no occupied mass Dempster's rule has no conflict and
+        // keeps m(O) = 0 (the common case: free space), so it is the free masses'
+        // combination f + f_z − f·f_z.
+        let free = alpha * free_before;
+        match measured {
+            None => return (Mass::new(0.0, free), None),
+            Some(m) if m.occupied == 0.0 => {
+                return (Mass::new(0.0, free + m.free - free * m.free), None);
+            }
+            Some(_) => {}
+        }
+    }
     let sum: f64 = weights.iter().map(|&w| f64::from(w)).sum();
     // Many particles in one cell cannot make more than certainty.
     let predicted = sum.min(1.0);
