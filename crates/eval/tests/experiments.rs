@@ -73,6 +73,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
             "pedestrians",
             "step_response",
             "cross_punishment",
+            "dynamic_comparison",
             "particle_sweep",
             "timing"
         ]
@@ -210,6 +211,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     // The quick run (3 s) ends before Back's turn (7.5–9.5 s): no lag claim either way.
     assert!(entry(&reports, "pedestrians").claims.is_empty());
     check_step_and_cross_punishment_claims(&root, &reports);
+    check_dynamic_comparison(&root, &reports);
     check_urban_static_claims(&root, &reports);
     check_calibration(&root, &reports);
     check_odometry(&root, &reports);
@@ -987,4 +989,51 @@ fn check_real_data(root: &Path, reports: &[ExperimentReport]) {
         "{}",
         r.claims[2].measured
     );
+}
+
+/// `dynamic_comparison`: one row per case and tracker; the scores follow from the counts
+/// in the same row; the claim's verdict follows from the paired convergence times.
+fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
+    use dsgrid_eval::verdict::Effect;
+    let (h, rows) = csv(&root.join("dynamic_comparison/comparison.csv"));
+    assert_eq!(rows.len(), 5 * 3);
+    let trackers: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
+    assert_eq!(&trackers[..3], ["hbof", "hbof_cp", "dogm"]);
+    for r in &rows {
+        let (tp, fp, fn_) = (
+            num(&h, r, "true_dynamic_cells"),
+            num(&h, r, "false_dynamic_cells"),
+            num(&h, r, "missed_footprint_cells"),
+        );
+        if tp + fp > 0.0 && tp > 0.0 {
+            let (p, rc) = (tp / (tp + fp), tp / (tp + fn_));
+            assert!((num(&h, r, "precision") - p).abs() < 1e-4, "{r:?}");
+            assert!((num(&h, r, "recall") - rc).abs() < 1e-4, "{r:?}");
+            assert!(
+                (num(&h, r, "f1") - 2.0 * p * rc / (p + rc)).abs() < 1e-4,
+                "{r:?}"
+            );
+        }
+        let (lo, hi) = (num(&h, r, "nees_mean_lo95"), num(&h, r, "nees_mean_hi95"));
+        assert!(lo < 2.0 && 2.0 < hi, "{r:?}");
+        assert!(num(&h, r, "cycle_ms") > 0.0 && num(&h, r, "rmse_mps") >= 0.0);
+    }
+    let (ch, conv) = csv(&root.join("dynamic_comparison/convergence.csv"));
+    let converged = |tracker: &str| -> Vec<f64> {
+        conv.iter()
+            .filter(|r| r[0] == "step_car" && r[1] == tracker)
+            .map(|r| num(&ch, r, "converged"))
+            .collect()
+    };
+    let (hb, dg) = (converged("hbof"), converged("dogm"));
+    assert_eq!(hb.len(), 2);
+    let diffs: Vec<f64> = hb.iter().zip(&dg).map(|(a, b)| b - a).collect();
+    let c = &entry(reports, "dynamic_comparison").claims[0];
+    assert_eq!(
+        c.verdict,
+        Effect::over_seeds(&diffs, 0.1).verdict(),
+        "{}",
+        c.measured
+    );
+    assert_eq!(c.figure, "§5.4");
 }

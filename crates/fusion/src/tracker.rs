@@ -51,6 +51,14 @@ impl TrackerKind {
             TrackerKind::Dogm => "dogm",
         }
     }
+
+    /// The name figures and the report print (`HBOF`, `DS-DOGM`).
+    pub fn title(self) -> &'static str {
+        match self {
+            TrackerKind::Hbof => "HBOF",
+            TrackerKind::Dogm => "DS-DOGM",
+        }
+    }
 }
 
 /// A tracker to build: its kind with its settings.
@@ -121,10 +129,16 @@ pub trait Tracker: Send + Sync {
     fn dynamic_mass(&self, index: usize) -> f64;
     /// Velocity estimate of cell `index` (None where the tracker has no velocity there).
     fn cell_velocity(&self, index: usize) -> Option<CellVelocity>;
-    /// Pooled velocity estimate over `cells` (indices outside the grid ignored): the
-    /// weighted mean velocity and the weighted spread (RMS distance of the velocity
-    /// distribution from the mean, m/s); None without any velocity there.
-    fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)>;
+    /// Pooled velocity distribution over `cells` (indices outside the grid ignored): the
+    /// weighted mean velocity (m/s) and covariance ((m/s)²) of the tracker's velocity
+    /// hypotheses there; None without any velocity there.
+    fn velocity_distribution(&self, cells: &[u32]) -> Option<([f64; 2], [[f64; 2]; 2])>;
+    /// Pooled velocity estimate over `cells`: the mean of [`Tracker::velocity_distribution`]
+    /// and its spread (RMS distance of the distribution from the mean, √(trace Σ), m/s).
+    fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
+        let (mean, cov) = self.velocity_distribution(cells)?;
+        Some((mean, (cov[0][0] + cov[1][1]).max(0.0).sqrt()))
+    }
     /// Velocity estimates of the cells whose dynamic mass exceeds the tracker's threshold,
     /// in cell order.
     fn cell_velocities(&self) -> Vec<CellVelocity>;

@@ -65,7 +65,12 @@ pub struct Condition {
 
 /// A step-response scene: an object of half extents `half` (m) at rest at (4, y), moving
 /// in +x at `speed` from t = 0 for `motion` seconds.
-fn step_scene(speed: f64, half: [f64; 3], y: f64, motion: f64) -> Result<Scenario, EvalError> {
+pub(crate) fn step_scene(
+    speed: f64,
+    half: [f64; 3],
+    y: f64,
+    motion: f64,
+) -> Result<Scenario, EvalError> {
     let text = format!(
         r#"Scenario(
     name: "cross_punishment_step",
@@ -95,7 +100,7 @@ fn step_scene(speed: f64, half: [f64; 3], y: f64, motion: f64) -> Result<Scenari
 }
 
 /// The grid over a step scene's path.
-fn path_grid(speed: f64, motion: f64, y: f64, resolution: f64) -> GridGeometry {
+pub(crate) fn path_grid(speed: f64, motion: f64, y: f64, resolution: f64) -> GridGeometry {
     let x1 = 4.0 + speed * motion + 4.0;
     GridGeometry::centered((1.0 + x1) / 2.0, y, x1 - 1.0, 10.0, resolution)
 }
@@ -328,7 +333,7 @@ fn hash_recall(tracker: &Hbof, params: &HbofParams) -> (usize, usize) {
 
 /// Convergence time of one run's samples (all movers): the first time t ≥ 0 after which
 /// every mover's error stays below [`LIMIT`]; the run's last time + one frame when never.
-fn run_convergence(samples: &[Vec<Sample>]) -> f64 {
+pub(crate) fn run_convergence(samples: &[Vec<Sample>]) -> f64 {
     let frames = samples.iter().map(Vec::len).min().unwrap_or(0);
     let mut since = None;
     let mut last = 0.0;
@@ -352,7 +357,7 @@ fn run_convergence(samples: &[Vec<Sample>]) -> f64 {
 }
 
 /// The `q`-quantile of `v` (sorted copy, nearest rank).
-fn quantile(v: &[f64], q: f64) -> f64 {
+pub(crate) fn quantile(v: &[f64], q: f64) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     if s.is_empty() {

@@ -103,11 +103,14 @@ impl Context<'_> {
         self.quick.then_some(quick)
     }
 
-    /// A bundled tracker config; quick runs track with at most 20,000 particles.
+    /// A bundled tracker config; quick runs track with at most 20,000 particles (2,000 DS-DOGM
+    /// births).
     pub fn tracker(&self, name: &str) -> Result<tracking::TrackingConfig, EvalError> {
         let mut tc = tracking::TrackingConfig::bundled(name)?;
         if self.quick {
             tc.hbof.particles = tc.hbof.particles.min(20_000);
+            tc.dogm.particles = tc.dogm.particles.min(20_000);
+            tc.dogm.newborn_particles = tc.dogm.newborn_particles.min(2_000);
         }
         Ok(tc)
     }

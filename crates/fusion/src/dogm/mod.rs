@@ -329,8 +329,8 @@ impl Tracker for Dogm {
     }
 
     /// The persistent particles' velocity moments pooled over `cells`: each cell's mean
-    /// and covariance weighted by its ρ_p (the moments of the union of their particles).
-    fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
+    /// and covariance weighted by its ρ_p — the moments of the union of their particles.
+    fn velocity_distribution(&self, cells: &[u32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
         let found: Vec<&OccupiedCell> = cells
             .iter()
             .filter_map(|&c| self.cell(c as usize))
@@ -345,15 +345,17 @@ impl Tracker for Dogm {
             mean[0] += c.persistent * c.mean[0] / total;
             mean[1] += c.persistent * c.mean[1] / total;
         }
-        let spread2: f64 = found
-            .iter()
-            .map(|c| {
-                let d = [c.mean[0] - mean[0], c.mean[1] - mean[1]];
-                c.persistent / total
-                    * (c.covariance[0][0] + c.covariance[1][1] + d[0] * d[0] + d[1] * d[1])
-            })
-            .sum();
-        Some((mean, spread2.max(0.0).sqrt()))
+        let mut cov = [[0.0; 2]; 2];
+        for c in &found {
+            let w = c.persistent / total;
+            let d = [c.mean[0] - mean[0], c.mean[1] - mean[1]];
+            for i in 0..2 {
+                for j in 0..2 {
+                    cov[i][j] += w * (c.covariance[i][j] + d[i] * d[j]);
+                }
+            }
+        }
+        Some((mean, cov))
     }
 
     fn cell_velocities(&self) -> Vec<CellVelocity> {

@@ -415,3 +415,33 @@ fn a_cell_without_particles_combines_as_dempsters_rule_does() {
         }
     }
 }
+
+/// The pooled velocity distribution of several cells is the moments of the union of their
+/// persistent particles: cell A's particles at vx 1 and 3 (ρ_p 0.4), cell B's at 5 (0.2)
+/// give mean 3 and variance 8/3.
+#[test]
+fn pooled_velocities_are_the_moments_of_the_union() {
+    let mut d = Dogm::new(grid(), params());
+    let cell = |index, persistent, mean: f64, var| OccupiedCell {
+        index,
+        predicted: persistent,
+        persistent,
+        newborn: 0.0,
+        mean: [mean, 0.5],
+        covariance: [[var, 0.0], [0.0, 0.0]],
+        has_velocity: true,
+        dynamic: false,
+    };
+    d.cells = vec![cell(4, 0.4, 2.0, 1.0), cell(9, 0.2, 5.0, 0.0)];
+    let (mean, cov) = d.velocity_distribution(&[9, 4, 77]).unwrap();
+    assert!((mean[0] - 3.0).abs() < 1e-12 && (mean[1] - 0.5).abs() < 1e-12);
+    assert!((cov[0][0] - 8.0 / 3.0).abs() < 1e-12, "{cov:?}");
+    assert!(cov[1][1].abs() < 1e-12 && cov[0][1].abs() < 1e-12);
+    let (_, spread) = d.velocity_of(&[4, 9]).unwrap();
+    assert!((spread - (8.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    assert_eq!(d.velocity_distribution(&[77]), None);
+    // Not dynamic: no dynamic mass, but a velocity.
+    assert_eq!(d.dynamic_mass(4), 0.0);
+    assert_eq!(d.cell_velocity(4).map(|v| v.mean), Some([2.0, 0.5]));
+    assert!(d.cell_velocities().is_empty());
+}

@@ -455,8 +455,8 @@ impl Tracker for Hbof {
         Hbof::cell_velocity(self, index)
     }
 
-    fn velocity_of(&self, cells: &[u32]) -> Option<([f64; 2], f64)> {
-        Hbof::velocity_of(self, cells)
+    fn velocity_distribution(&self, cells: &[u32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
+        self.weighted_velocity(cells)
     }
 
     fn as_hbof(&self) -> Option<&Hbof> {

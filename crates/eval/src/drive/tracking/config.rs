@@ -65,6 +65,10 @@ pub const BUNDLED_CONFIGS: &[(&str, &str)] = &[
         "step_response",
         include_str!("../../../../../configs/step_response.ron"),
     ),
+    (
+        "dynamic_comparison",
+        include_str!("../../../../../configs/dynamic_comparison.ron"),
+    ),
 ];
 
 impl TrackingConfig {

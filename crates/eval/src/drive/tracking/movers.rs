@@ -62,7 +62,7 @@ pub fn movers(
         &out.stem("speed"),
         (1000, 500),
         &chart(
-            "Mover speed: HBOF estimate against truth",
+            &format!("Mover speed: {} estimate against truth", tc.tracker.title()),
             "speed (m/s)",
             speed_series(&names, &run.samples),
         ),
@@ -79,7 +79,10 @@ pub fn movers(
         figures: vec![out.figure(
             "speed",
             "Fig. 4.9",
-            "Speed of every mover: HBOF estimate (dark) against the scenario's truth (light).",
+            &format!(
+                "Speed of every mover: {} estimate (dark) against the scenario's truth (light).",
+                tc.tracker.title()
+            ),
         )],
         headline,
         notes: vec![format!("Per frame and mover: {}/tracking.csv.", out.id)],

@@ -21,6 +21,9 @@ pub struct Sample {
     pub detected: bool,
     /// Weighted RMS spread of the object's particle velocities, m/s.
     pub spread: f64,
+    /// Weighted covariance of the object's velocity hypotheses, (m/s)² (zero where not
+    /// detected).
+    pub covariance: [[f64; 2]; 2],
 }
 
 impl Sample {
@@ -32,13 +35,15 @@ impl Sample {
         geometry: &GridGeometry,
     ) -> Sample {
         let cells = cells_in_polygon(&truth.footprint, geometry);
-        let est = tracker.velocity_of(&cells);
+        let est = tracker.velocity_distribution(&cells);
+        let covariance = est.map_or([[0.0; 2]; 2], |e| e.1);
         Sample {
             time,
             truth: [f64::from(truth.velocity.x), f64::from(truth.velocity.y)],
             estimate: est.map_or([0.0, 0.0], |e| e.0),
             detected: est.is_some(),
-            spread: est.map_or(0.0, |e| e.1),
+            spread: (covariance[0][0] + covariance[1][1]).max(0.0).sqrt(),
+            covariance,
         }
     }
 }

@@ -7,7 +7,9 @@
 //!   with per-cell and clustered velocity arrows;
 //! - `step_response` (Fig. 4.11): Monte-Carlo runs with and without cross-punishment, the
 //!   RMS error and the run-to-run spread of the estimate over time, convergence times;
-//! - `particle_sweep`: velocity error and cycle time against the particle count N.
+//! - `particle_sweep`: velocity error and cycle time against the particle count N;
+//! - `dynamic_comparison` (§5.4): the HBOF without and with cross-punishment against the
+//!   DS-DOGM — RMSE, lag, convergence, dynamic-cell classification, NEES, cycle time.
 //!
 //! An object's estimate is the weight-averaged velocity of the particles in the cells of its
 //! ground-truth footprint (METHOD.md §5); where those cells hold no particle the tracker has not
@@ -15,12 +17,17 @@
 //! sensor model with beam-swept free space on (see `FreeSpaceParams`): with ground-point
 //! free evidence alone most cells stay unmeasured and wrong velocities are never refuted.
 
+mod dynamic_comparison;
 mod moving_box;
 mod particle_sweep;
 mod pedestrians;
 mod step_response;
 
 pub use crate::drive::tracking::*;
+pub use dynamic_comparison::{
+    convergence_text, nees, nees_bounds, Case, Counts, Row, CAR, CHI2_2DOF_95, SCORED_FROM_S,
+    TRACKERS,
+};
 pub use moving_box::*;
 pub use particle_sweep::*;
 pub use pedestrians::*;

@@ -38,7 +38,7 @@ pub fn moving_box(
     let s = &run.samples[0];
     write_settings(out, &pipeline, tc, Some(scenario))?;
     write_velocity(out, s)?;
-    write_figure(out, s)?;
+    write_figure(out, s, tc.tracker.title())?;
     let errors = [0, 1].map(|axis| AxisErrors::of(s, axis));
     let detected = s.iter().filter(|x| x.detected).count() as f64 / s.len().max(1) as f64;
     Ok(ExperimentReport {
@@ -115,7 +115,7 @@ fn write_velocity(out: &OutDir, s: &[Sample]) -> Result<(), EvalError> {
 }
 
 /// The figure: vx and vy, each estimate against its reference.
-fn write_figure(out: &OutDir, s: &[Sample]) -> Result<(), EvalError> {
+fn write_figure(out: &OutDir, s: &[Sample], tracker: &str) -> Result<(), EvalError> {
     let panels = [0usize, 1].map(|axis| {
         let name = ["vx", "vy"][axis];
         chart(
@@ -128,7 +128,7 @@ fn write_figure(out: &OutDir, s: &[Sample]) -> Result<(), EvalError> {
                     PALETTE[7],
                 ),
                 series(
-                    "HBOF estimate",
+                    &format!("{tracker} estimate"),
                     s.iter().map(|x| (x.time, x.estimate[axis])).collect(),
                     PALETTE[axis],
                 ),

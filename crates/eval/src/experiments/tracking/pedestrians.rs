@@ -472,6 +472,7 @@ mod tests {
                 estimate: truth(k - delay),
                 detected: true,
                 spread: 0.0,
+                covariance: [[0.0; 2]; 2],
             })
             .collect()
     }

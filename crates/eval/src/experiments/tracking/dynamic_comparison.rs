@@ -1,0 +1,854 @@
+//! `dynamic_comparison` (thesis §5.4): does the Dempster–Shafer method make a difference
+//! for dynamic tracking — "evaluated with focus on the converging delay, especially when
+//! the shapes of the objects cover a big connected area"?
+//!
+//! Three trackers at the same particle budget run on one simulation and one grid per run
+//! (each bit for bit what it would be alone): the HBOF without cross-punishment, the HBOF
+//! with it (`Reshape`), and the DS-DOGM. The cases: the moving box (a sine), the three
+//! pedestrians, and step responses — the 0.5 m box at 5 m/s and a 4.5 × 1.8 m car-sized
+//! object at 5 and 15 m/s, `runs` Monte-Carlo runs each. Per tracker and case, against the
+//! simulator's exact truth:
+//!
+//! - velocity RMSE (the magnitude of the velocity error vector, frames from 1 s on);
+//! - the lag of the estimate (moving box and pedestrians): the shift that best aligns
+//!   estimate and truth ([`turn_lag`]);
+//! - the convergence time after a step: the first time after which every mover's error
+//!   stays below [`LIMIT`], its median and 90th percentile over the runs and the runs that
+//!   never converge;
+//! - cell-level dynamic classification: precision, recall and F1 of the cells the tracker
+//!   lists as dynamic against the movers' footprint cells, frames from 1 s on;
+//! - consistency: the NEES (v̂ − v)ᵀΣ⁻¹(v̂ − v) of the object's pooled velocity with the
+//!   pooled covariance of its velocity hypotheses, its mean against the χ² 95 % interval of
+//!   the mean of that many 2-dof samples (which assumes independent frames; consecutive
+//!   frames are not, so the interval is narrower than the truth's), and the share above the
+//!   single-sample 95 % bound 5.99;
+//! - the tracker's mean cycle time;
+//! - the spread of the velocity hypotheses on the object 1 s after the step: what stays
+//!   unrefuted on a big connected area.
+
+use rayon::prelude::*;
+
+use dsgrid_fusion::tracker::{TrackerKind, TrackerSpec};
+use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+
+use crate::cost::Meter;
+use crate::dynamic::cells_in_polygon;
+use crate::experiments::cross_punishment::{
+    path_grid, quantile, run_convergence, step_scene, LIMIT,
+};
+use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
+use crate::plot::{write_figure, LineChart, Series, PALETTE};
+use crate::verdict::Effect;
+use crate::EvalError;
+
+use super::*;
+
+/// The trackers compared, in table order: (id, label).
+pub const TRACKERS: [(&str, &str); 3] = [
+    ("hbof", "HBOF"),
+    ("hbof_cp", "HBOF + cross-punishment"),
+    ("dogm", "DS-DOGM"),
+];
+
+/// The single-sample 95 % bound of a 2-dof χ² variable (−2 ln 0.05).
+pub const CHI2_2DOF_95: f64 = 5.991_464_547_107_979;
+
+/// The trackers of run `r`: every seed offset by `r`, the HBOF's cross-punishment off and
+/// on, the DS-DOGM at the HBOF's particle count.
+fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 3] {
+    let hbof = |cp: bool| {
+        TrackerSpec::Hbof(dsgrid_fusion::hbof::HbofParams {
+            cross_punishment: cp,
+            seed: tc.hbof.seed.wrapping_add(r),
+            ..tc.hbof
+        })
+    };
+    let dogm = TrackerSpec::Dogm(dsgrid_fusion::dogm::DogmParams {
+        particles: tc.hbof.particles,
+        seed: tc.dogm.seed.wrapping_add(r),
+        ..tc.dogm
+    });
+    [hbof(false), hbof(true), dogm]
+}
+
+/// One case of the comparison.
+pub struct Case {
+    /// Id in the CSVs.
+    pub id: &'static str,
+    /// Label in tables and figures.
+    pub label: String,
+    /// The scene.
+    pub scenario: Scenario,
+    /// The tracking grid.
+    pub geometry: GridGeometry,
+    /// Monte-Carlo runs.
+    pub runs: usize,
+    /// Frames tracked (all when None).
+    pub frames: Option<usize>,
+    /// A step response (convergence is measured) rather than a continuous motion (lag is).
+    pub step: bool,
+}
+
+/// The cases: the moving box and the pedestrians once each (their own grids), the three
+/// step responses `runs` times.
+pub fn cases(
+    (moving_box, box_grid): (Scenario, GridGeometry),
+    (pedestrians, walk_grid): (Scenario, GridGeometry),
+    resolution: f64,
+    runs: usize,
+    frames: Option<usize>,
+) -> Result<Vec<Case>, EvalError> {
+    let motion = |v: f64| (40.0 / v).min(3.5);
+    let step = |id, label: &str, speed: f64, half: [f64; 3], y: f64| -> Result<Case, EvalError> {
+        Ok(Case {
+            id,
+            label: label.into(),
+            scenario: step_scene(speed, half, y, motion(speed))?,
+            geometry: path_grid(speed, motion(speed), y, resolution),
+            runs,
+            frames: None,
+            step: true,
+        })
+    };
+    Ok(vec![
+        Case {
+            id: "moving_box",
+            label: "moving box (sine)".into(),
+            scenario: moving_box,
+            geometry: box_grid,
+            runs: 1,
+            frames,
+            step: false,
+        },
+        Case {
+            id: "pedestrians",
+            label: "pedestrians".into(),
+            scenario: pedestrians,
+            geometry: walk_grid,
+            runs: 1,
+            frames,
+            step: false,
+        },
+        step(
+            "step_box",
+            "0.5 m box, 5 m/s step",
+            5.0,
+            [0.25, 0.25, 0.5],
+            2.0,
+        )?,
+        step("step_car", "4.5 × 1.8 m car, 5 m/s step", 5.0, CAR, 3.0)?,
+        step(
+            "step_car_fast",
+            "4.5 × 1.8 m car, 15 m/s step",
+            15.0,
+            CAR,
+            3.0,
+        )?,
+    ])
+}
+
+/// Half extents of the car-sized object, m.
+pub const CAR: [f64; 3] = [2.25, 0.9, 0.75];
+
+/// Dynamic-cell classification counts: (true positives, false positives, false negatives).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Counts {
+    /// Dynamic cells on a mover's footprint.
+    pub tp: u64,
+    /// Dynamic cells off every footprint.
+    pub fp: u64,
+    /// Footprint cells not listed as dynamic.
+    pub fn_: u64,
+}
+
+impl Counts {
+    /// Counts one frame: `dynamic` and `footprint` sorted and deduplicated.
+    pub fn add(&mut self, dynamic: &[u32], footprint: &[u32]) {
+        let hits = dynamic
+            .iter()
+            .filter(|c| footprint.binary_search(c).is_ok())
+            .count() as u64;
+        self.tp += hits;
+        self.fp += dynamic.len() as u64 - hits;
+        self.fn_ += footprint.len() as u64 - hits;
+    }
+
+    /// (precision, recall, F1); NaN where undefined.
+    pub fn scores(&self) -> (f64, f64, f64) {
+        let (tp, fp, fn_) = (self.tp as f64, self.fp as f64, self.fn_ as f64);
+        let p = tp / (tp + fp);
+        let r = tp / (tp + fn_);
+        (p, r, 2.0 * p * r / (p + r))
+    }
+}
+
+/// One tracker's run of one case.
+#[derive(Debug, Clone, Default)]
+struct TrackerRun {
+    samples: Vec<Vec<Sample>>,
+    cycle_ms: Vec<f64>,
+    counts: Counts,
+}
+
+/// Frames from this time on are scored (the trackers start with no particles; a step
+/// starts at t = 0).
+pub const SCORED_FROM_S: f64 = 1.0;
+
+/// Runs case `c`'s run `r`: the three trackers on one simulation.
+fn run_one(
+    c: &Case,
+    base: &Simulator,
+    pipeline: &PipelineConfig,
+    tc: &TrackingConfig,
+    r: usize,
+    meter: &Meter,
+) -> Vec<TrackerRun> {
+    let sim = if r == 0 {
+        None
+    } else {
+        Some(meter.task("simulate", || {
+            base.reseeded(c.scenario.seed.wrapping_add(r as u64))
+        }))
+    };
+    let sim = sim.as_ref().unwrap_or(base);
+    let specs = specs(tc, r as u64);
+    let mut counts = [Counts::default(); 3];
+    let g = c.geometry;
+    let runs = track_on(
+        sim,
+        pipeline,
+        &specs,
+        g,
+        c.frames,
+        &mut |_, _, frame, mapper| {
+            if frame.time < SCORED_FROM_S {
+                return;
+            }
+            let mut footprint: Vec<u32> = frame
+                .movers
+                .iter()
+                .flat_map(|m| cells_in_polygon(&m.footprint, &g))
+                .collect();
+            footprint.sort_unstable();
+            footprint.dedup();
+            for (k, t) in mapper.trackers.iter().enumerate() {
+                let dynamic: Vec<u32> = t.cell_velocities().iter().map(|v| v.index).collect();
+                counts[k].add(&dynamic, &footprint);
+            }
+        },
+        Some(meter),
+    );
+    runs.into_iter()
+        .zip(counts)
+        .map(|(run, counts)| TrackerRun {
+            samples: run.samples,
+            cycle_ms: run.cycle_ms,
+            counts,
+        })
+        .collect()
+}
+
+/// One tracker's numbers on one case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Case id.
+    pub case: &'static str,
+    /// Tracker id.
+    pub tracker: &'static str,
+    /// Runs.
+    pub runs: usize,
+    /// Velocity RMSE, m/s.
+    pub rmse: f64,
+    /// Lag of the estimate, s (continuous cases; the mean over movers).
+    pub lag: Option<f64>,
+    /// Convergence time per run, s (step cases; never-converged runs at the run's end + one
+    /// frame), and whether each converged.
+    pub convergence: Vec<(f64, bool)>,
+    /// Classification counts.
+    pub counts: Counts,
+    /// NEES values of the scored, detected samples with a regular covariance.
+    pub nees: Vec<f64>,
+    /// Mean tracker cycle, ms.
+    pub cycle_ms: f64,
+    /// Median over runs of the velocity spread on the object at 1 s after the start.
+    pub spread_1s: f64,
+}
+
+/// (v̂ − v)ᵀΣ⁻¹(v̂ − v) of a detected sample; None where Σ is singular.
+pub fn nees(s: &Sample) -> Option<f64> {
+    let c = s.covariance;
+    let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
+    if !s.detected || det <= 1e-12 * (c[0][0] * c[1][1]).max(f64::MIN_POSITIVE) || det <= 0.0 {
+        return None;
+    }
+    let e = [s.estimate[0] - s.truth[0], s.estimate[1] - s.truth[1]];
+    Some((c[1][1] * e[0] * e[0] - 2.0 * c[0][1] * e[0] * e[1] + c[0][0] * e[1] * e[1]) / det)
+}
+
+/// The χ² 95 % interval of the mean of `k` independent 2-dof χ² samples: χ²(2k) quantiles
+/// by the Wilson–Hilferty approximation, divided by k.
+pub fn nees_bounds(k: usize) -> (f64, f64) {
+    let dof = 2.0 * k as f64;
+    let q = |z: f64| {
+        let a = 2.0 / (9.0 * dof);
+        dof * (1.0 - a + z * a.sqrt()).powi(3) / k as f64
+    };
+    (q(-1.959_963_984_540_054), q(1.959_963_984_540_054))
+}
+
+impl Row {
+    fn of(c: &Case, tracker: &'static str, runs: &[TrackerRun], dt: f64) -> Row {
+        let scored = || {
+            runs.iter()
+                .flat_map(|r| r.samples.iter().flatten())
+                .filter(|s| s.time >= SCORED_FROM_S)
+        };
+        let rmse =
+            rms(scored().map(|s| (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1])));
+        let lag = (!c.step)
+            .then(|| {
+                let lags: Vec<f64> = runs[0]
+                    .samples
+                    .iter()
+                    .filter_map(|m| {
+                        let end = m.last()?.time;
+                        let margin = pedestrians::MAX_LAG_S + dt;
+                        turn_lag(m, (SCORED_FROM_S + margin, end - margin), dt)
+                    })
+                    .collect();
+                (!lags.is_empty()).then(|| mean(&lags))
+            })
+            .flatten();
+        let convergence = if c.step {
+            runs.iter()
+                .map(|r| {
+                    let t = run_convergence(&r.samples);
+                    let end = r
+                        .samples
+                        .first()
+                        .and_then(|m| m.last())
+                        .map_or(0.0, |s| s.time);
+                    (t, t <= end)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mut counts = Counts::default();
+        for r in runs {
+            counts.tp += r.counts.tp;
+            counts.fp += r.counts.fp;
+            counts.fn_ += r.counts.fn_;
+        }
+        let spreads: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| {
+                let m = r.samples.first()?;
+                m.iter()
+                    .find(|s| s.time >= SCORED_FROM_S - 1e-9)
+                    .map(|s| s.spread)
+            })
+            .collect();
+        let cycles: Vec<f64> = runs
+            .iter()
+            .flat_map(|r| r.cycle_ms.iter().copied())
+            .collect();
+        Row {
+            case: c.id,
+            tracker,
+            runs: runs.len(),
+            rmse,
+            lag,
+            convergence,
+            counts,
+            nees: scored().filter_map(nees).collect(),
+            cycle_ms: mean(&cycles),
+            spread_1s: quantile(&spreads, 0.5),
+        }
+    }
+
+    /// Median convergence time over the runs that converged, s (NaN without).
+    pub fn median_converged(&self) -> f64 {
+        let t: Vec<f64> = self
+            .convergence
+            .iter()
+            .filter(|c| c.1)
+            .map(|c| c.0)
+            .collect();
+        quantile(&t, 0.5)
+    }
+
+    /// Runs that never converged.
+    pub fn never(&self) -> usize {
+        self.convergence.iter().filter(|c| !c.1).count()
+    }
+
+    /// Quantile `q` of the convergence times, never-converged runs counted as their end.
+    pub fn convergence_quantile(&self, q: f64) -> f64 {
+        let t: Vec<f64> = self.convergence.iter().map(|c| c.0).collect();
+        quantile(&t, q)
+    }
+
+    /// Mean NEES (NaN without samples).
+    pub fn nees_mean(&self) -> f64 {
+        if self.nees.is_empty() {
+            f64::NAN
+        } else {
+            mean(&self.nees)
+        }
+    }
+}
+
+/// Runs every case and writes the folder.
+pub fn run(
+    cases: &[Case],
+    base: &PipelineConfig,
+    tc: &TrackingConfig,
+    out: &OutDir,
+    progress: Progress<'_>,
+    meter: &Meter,
+) -> Result<ExperimentReport, EvalError> {
+    let pipeline = tc.pipeline(base);
+    let sims: Vec<Simulator> = meter.phase("simulate", || {
+        cases.iter().map(|c| Simulator::new(&c.scenario)).collect()
+    });
+    let jobs: Vec<(usize, usize)> = cases
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| (0..c.runs).map(move |r| (i, r)))
+        .collect();
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let results: Vec<Vec<TrackerRun>> = jobs
+        .par_iter()
+        .map(|&(i, r)| {
+            let res = run_one(&cases[i], &sims[i], &pipeline, tc, r, meter);
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress("dynamic_comparison", k, jobs.len() as u64);
+            res
+        })
+        .collect();
+    let rows: Vec<Row> = meter.phase("score", || {
+        let mut rows = Vec::new();
+        for (i, c) in cases.iter().enumerate() {
+            let mine: Vec<&Vec<TrackerRun>> = jobs
+                .iter()
+                .zip(&results)
+                .filter(|((j, _), _)| *j == i)
+                .map(|(_, r)| r)
+                .collect();
+            let dt = c.scenario.frame_period();
+            for (t, (id, _)) in TRACKERS.iter().enumerate() {
+                let runs: Vec<TrackerRun> = mine.iter().map(|r| r[t].clone()).collect();
+                rows.push(Row::of(c, id, &runs, dt));
+            }
+        }
+        rows
+    });
+    meter.phase("write", || -> Result<(), EvalError> {
+        write_tables(out, &rows)?;
+        out.write("tracker.ron", &tc.to_ron())?;
+        out.write("config.ron", &pipeline.to_ron())
+    })?;
+    meter.phase("draw", || write_figures(out, cases, &rows))?;
+    Ok(report(out, cases, &rows, tc))
+}
+
+/// `comparison.csv` (one row per case and tracker) and `convergence.csv` (one row per step
+/// run).
+fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
+    let opt = |v: Option<f64>, d: usize| v.map_or(String::new(), |v| f(v, d));
+    let nan_blank = |v: f64, d: usize| {
+        if v.is_finite() {
+            f(v, d)
+        } else {
+            String::new()
+        }
+    };
+    let table: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let (p, rc, f1) = r.counts.scores();
+            let (lo, hi) = nees_bounds(r.nees.len().max(1));
+            let above = r.nees.iter().filter(|&&v| v > CHI2_2DOF_95).count() as f64
+                / r.nees.len().max(1) as f64;
+            let step = !r.convergence.is_empty();
+            vec![
+                r.case.to_string(),
+                r.tracker.to_string(),
+                r.runs.to_string(),
+                f(r.rmse, 4),
+                opt(r.lag, 2),
+                if step {
+                    nan_blank(r.median_converged(), 2)
+                } else {
+                    String::new()
+                },
+                if step {
+                    f(r.convergence_quantile(0.9), 2)
+                } else {
+                    String::new()
+                },
+                if step {
+                    r.never().to_string()
+                } else {
+                    String::new()
+                },
+                nan_blank(p, 4),
+                nan_blank(rc, 4),
+                nan_blank(f1, 4),
+                r.counts.tp.to_string(),
+                r.counts.fp.to_string(),
+                r.counts.fn_.to_string(),
+                nan_blank(r.nees_mean(), 3),
+                f(lo, 3),
+                f(hi, 3),
+                r.nees.len().to_string(),
+                f(above, 4),
+                nan_blank(r.spread_1s, 3),
+                f(r.cycle_ms, 3),
+            ]
+        })
+        .collect();
+    out.csv(
+        "comparison.csv",
+        &[
+            "case",
+            "tracker",
+            "runs",
+            "rmse_mps",
+            "lag_s",
+            "convergence_median_s",
+            "convergence_p90_s",
+            "never_converged",
+            "precision",
+            "recall",
+            "f1",
+            "true_dynamic_cells",
+            "false_dynamic_cells",
+            "missed_footprint_cells",
+            "nees_mean",
+            "nees_mean_lo95",
+            "nees_mean_hi95",
+            "nees_samples",
+            "nees_above_5.99_share",
+            "spread_at_1s_mps",
+            "cycle_ms",
+        ],
+        &table,
+    )?;
+    let conv: Vec<Vec<String>> = rows
+        .iter()
+        .flat_map(|r| {
+            r.convergence.iter().enumerate().map(move |(k, (t, ok))| {
+                vec![
+                    r.case.to_string(),
+                    r.tracker.to_string(),
+                    k.to_string(),
+                    f(*t, 2),
+                    u8::from(*ok).to_string(),
+                ]
+            })
+        })
+        .collect();
+    out.csv(
+        "convergence.csv",
+        &["case", "tracker", "run", "convergence_s", "converged"],
+        &conv,
+    )
+}
+
+/// One figure per quantity: the cases along x (numbered as in the table), one marked
+/// series per tracker.
+fn write_figures(out: &OutDir, cases: &[Case], rows: &[Row]) -> Result<(), EvalError> {
+    type Pick = fn(&Row) -> Option<f64>;
+    let quantities: [(&str, &str, &str, Pick); 6] = [
+        ("rmse", "Velocity RMSE", "RMSE (m/s)", |r| Some(r.rmse)),
+        ("lag", "Lag of the estimate", "lag (s)", |r| r.lag),
+        (
+            "convergence",
+            "Median convergence after the step (converged runs)",
+            "time (s)",
+            |r| Some(r.median_converged()).filter(|v| v.is_finite()),
+        ),
+        ("f1", "Dynamic-cell F1 against the footprints", "F1", |r| {
+            Some(r.counts.scores().2).filter(|v| v.is_finite())
+        }),
+        (
+            "nees",
+            "Mean NEES (2 dof: 2 when consistent)",
+            "mean NEES",
+            |r| Some(r.nees_mean()).filter(|v| v.is_finite() && *v > 0.0),
+        ),
+        (
+            "cycle",
+            "Tracker cycle at the same particle budget",
+            "cycle (ms)",
+            |r| Some(r.cycle_ms),
+        ),
+    ];
+    let x_label = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("{} {}", i + 1, c.id))
+        .collect::<Vec<_>>()
+        .join(", ");
+    for (stem, title, y, pick) in quantities {
+        let series: Vec<Series> = TRACKERS
+            .iter()
+            .enumerate()
+            .map(|(t, (id, label))| Series {
+                label: (*label).into(),
+                points: cases
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, c)| {
+                        let row = rows.iter().find(|r| r.case == c.id && r.tracker == *id)?;
+                        pick(row).map(|v| ((i + 1) as f64, v))
+                    })
+                    .collect(),
+                color: PALETTE[t],
+            })
+            .collect();
+        let chart = LineChart {
+            title: title.into(),
+            x_label: format!("case ({x_label})"),
+            y_label: y.into(),
+            series,
+            markers: true,
+            log_y: stem == "nees",
+            reference_lines: if stem == "nees" {
+                vec![(2.0, "consistent: 2".into())]
+            } else {
+                Vec::new()
+            },
+            ..Default::default()
+        };
+        write_figure(&out.stem(stem), (900, 450), &chart)?;
+    }
+    Ok(())
+}
+
+/// The row of `tracker` on `case`.
+fn row<'a>(rows: &'a [Row], case: &str, tracker: &str) -> Option<&'a Row> {
+    rows.iter().find(|r| r.case == case && r.tracker == tracker)
+}
+
+/// "0.90 s (never in 3 of 30 runs)" or "never in 30 of 30 runs".
+pub fn convergence_text(r: &Row) -> String {
+    let m = r.median_converged();
+    let never = r.never();
+    match (m.is_finite(), never) {
+        (true, 0) => format!("{m:.2} s"),
+        (true, n) => format!("{m:.2} s, never in {n} of {} runs", r.runs),
+        (false, n) => format!("never in {n} of {} runs", r.runs),
+    }
+}
+
+/// The answer to the thesis's question, from the numbers.
+fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
+    let car = |t| row(rows, "step_car", t);
+    let bx = |t| row(rows, "step_box", t);
+    let (h, cp, d) = (car("hbof")?, car("hbof_cp")?, car("dogm")?);
+    let (bh, bd) = (bx("hbof")?, bx("dogm")?);
+    let (ph, pd) = (
+        row(rows, "pedestrians", "hbof")?,
+        row(rows, "pedestrians", "dogm")?,
+    );
+    let recall = |r: &Row| r.counts.scores().1;
+    Some(format!(
+        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {LIMIT} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). That is what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells. The DS-DOGM's dynamic test (v̄ᵀΣ⁻¹v̄ ≥ {}) finds few slow movers: on the pedestrians (0.75 m/s) its dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
+        convergence_text(h),
+        convergence_text(cp),
+        convergence_text(d),
+        convergence_text(bh),
+        convergence_text(bd),
+        h.spread_1s,
+        d.spread_1s,
+        h.spread_1s / bh.spread_1s,
+        d.spread_1s / bd.spread_1s,
+        bh.spread_1s,
+        bd.spread_1s,
+        f(mahalanobis, 1),
+        recall(pd),
+        recall(ph),
+    ))
+}
+
+/// "The DS-DOGM converges on a car-sized object in more runs than the HBOF": per run the
+/// difference of the two trackers' outcomes (1 converged, 0 never; the runs are paired: one
+/// simulation), its mean over the runs against a margin of a tenth of the runs.
+fn claim(rows: &[Row]) -> Option<Claim> {
+    let (h, d) = (
+        row(rows, "step_car", "hbof")?,
+        row(rows, "step_car", "dogm")?,
+    );
+    let diffs: Vec<f64> = h
+        .convergence
+        .iter()
+        .zip(&d.convergence)
+        .map(|(a, b)| f64::from(u8::from(b.1)) - f64::from(u8::from(a.1)))
+        .collect();
+    if diffs.is_empty() {
+        return None;
+    }
+    let effect = Effect::over_seeds(&diffs, CLAIM_MARGIN);
+    Some(Claim {
+        claim: "on a big connected area the DS method changes the converging delay: the DS-DOGM converges on a 4.5 × 1.8 m object in more runs than the HBOF".into(),
+        figure: "§5.4".into(),
+        measured: format!(
+            "within the run after a 5 m/s step: HBOF {}, DS-DOGM {}; paired share of runs converged, DS-DOGM − HBOF: {} (dynamic_comparison/convergence.csv)",
+            convergence_text(h),
+            convergence_text(d),
+            effect.describe("", 2)
+        ),
+        verdict: effect.verdict(),
+    })
+}
+
+/// The margin of the convergence claim: a tenth of the runs.
+pub const CLAIM_MARGIN: f64 = 0.1;
+
+fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> ExperimentReport {
+    let mut headline = Vec::new();
+    for (id, label) in TRACKERS {
+        if let Some(r) = row(rows, "step_car", id) {
+            headline.push((
+                format!("{label}: car 5 m/s step convergence"),
+                convergence_text(r),
+            ));
+        }
+        if let Some(r) = row(rows, "moving_box", id) {
+            headline.push((
+                format!("{label}: moving box RMSE, m/s / lag, s"),
+                format!(
+                    "{} / {}",
+                    f(r.rmse, 3),
+                    r.lag.map_or("—".to_string(), |l| f(l, 2))
+                ),
+            ));
+        }
+        if let Some(r) = row(rows, "pedestrians", id) {
+            headline.push((
+                format!("{label}: pedestrians dynamic-cell F1"),
+                f(r.counts.scores().2, 3),
+            ));
+        }
+    }
+    let mut notes = vec![format!(
+        "All three trackers at N = {} particles (the DS-DOGM with {} births per cycle), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv. The driving-through-traffic case needs the moving grid and is not run yet.",
+        tc.hbof.particles,
+        tc.dogm.newborn_particles,
+        cases.iter().find(|c| c.step).map_or(0, |c| c.runs),
+        cases
+            .iter()
+            .enumerate()
+            .map(|(i, c)| format!("{} {}", i + 1, c.label))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )];
+    notes.extend(answer(rows, tc.dogm.mahalanobis_threshold));
+    let fig = |stem: &str, what: &str| {
+        out.figure(
+            stem,
+            "§5.4",
+            &format!("{what}, per case (x) and tracker (series)."),
+        )
+    };
+    ExperimentReport {
+        id: out.id.clone(),
+        title: format!(
+            "Dynamic trackers compared: {} against {}",
+            TrackerKind::Hbof.title(),
+            TrackerKind::Dogm.title()
+        ),
+        figures: vec![
+            fig("rmse", "Velocity RMSE from 1 s on"),
+            fig("lag", "Lag of the estimate behind the truth"),
+            fig("convergence", "Median convergence time after the step"),
+            fig("f1", "Dynamic-cell F1 against the movers' footprints"),
+            fig("nees", "Mean NEES of the pooled velocity"),
+            fig("cycle", "Mean tracker cycle"),
+        ],
+        headline,
+        notes,
+        claims: claim(rows).into_iter().collect(),
+    }
+}
+
+inventory::submit! {
+    crate::experiments::Experiment {
+        id: "dynamic_comparison",
+        title: "Dynamic trackers compared: HBOF against DS-DOGM",
+        thesis: "§5.4",
+        runs: "HBOF without and with cross-punishment and the DS-DOGM on moving_box, pedestrians and three step responses (0.5 m box, 4.5 × 1.8 m car at 5 and 15 m/s; the config's runs each; 2 runs and 40 frames when quick)",
+        order: 125,
+        run: |ctx: &crate::experiments::Context<'_>| {
+            let tc = ctx.tracker("dynamic_comparison")?;
+            let runs = if ctx.quick { 2 } else { tc.runs };
+            let grid = |name: &str| -> Result<GridGeometry, EvalError> { Ok(ctx.tracker(name)?.geometry()) };
+            let cases = cases(
+                (ctx.scenario("moving_box")?, grid("moving_box")?),
+                (ctx.scenario("pedestrians")?, grid("pedestrians")?),
+                tc.grid.resolution,
+                runs,
+                ctx.frames(40),
+            )?;
+            run(&cases, &ctx.config, &tc, &ctx.out, ctx.progress, &ctx.meter)
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn classification_counts_and_scores() {
+        let mut c = Counts::default();
+        c.add(&[1, 2, 3, 9], &[2, 3, 4]);
+        c.add(&[], &[5]);
+        assert_eq!((c.tp, c.fp, c.fn_), (2, 2, 2));
+        let (p, r, f1) = c.scores();
+        assert!((p - 0.5).abs() < 1e-12 && (r - 0.5).abs() < 1e-12 && (f1 - 0.5).abs() < 1e-12);
+        assert!(Counts::default().scores().0.is_nan());
+    }
+
+    fn sample(e: [f64; 2], cov: [[f64; 2]; 2]) -> Sample {
+        Sample {
+            time: 2.0,
+            truth: [1.0, 0.0],
+            estimate: [1.0 + e[0], e[1]],
+            detected: true,
+            spread: 0.0,
+            covariance: cov,
+        }
+    }
+
+    #[test]
+    fn nees_is_the_quadratic_form_of_the_error() {
+        let s = sample([1.0, 2.0], [[4.0, 1.0], [1.0, 2.0]]);
+        // Σ⁻¹ = [[2, −1], [−1, 4]] / 7.
+        let expected = (2.0 - 4.0 + 16.0) / 7.0;
+        assert!((nees(&s).unwrap() - expected).abs() < 1e-12);
+        assert_eq!(nees(&sample([1.0, 0.0], [[0.0; 2]; 2])), None);
+        let mut undetected = s;
+        undetected.detected = false;
+        assert_eq!(nees(&undetected), None);
+    }
+
+    /// The interval of the mean of k 2-dof χ² samples holds 2 and narrows with k; at k = 1
+    /// it is near the exact 2-dof quantiles (0.0506, 7.38).
+    #[test]
+    fn nees_bounds_bracket_two_and_narrow() {
+        let (lo1, hi1) = nees_bounds(1);
+        assert!((hi1 - 7.378).abs() < 0.35 && lo1 < 0.2, "{lo1} {hi1}");
+        let (lo, hi) = nees_bounds(1000);
+        assert!(lo < 2.0 && hi > 2.0 && hi - lo < 0.4, "{lo} {hi}");
+        // χ²(2000) 95 % interval / 1000: (1.878, 2.126).
+        assert!(
+            (lo - 1.878).abs() < 0.005 && (hi - 2.126).abs() < 0.005,
+            "{lo} {hi}"
+        );
+    }
+}
