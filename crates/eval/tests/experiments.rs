@@ -996,9 +996,12 @@ fn check_real_data(root: &Path, reports: &[ExperimentReport]) {
 fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
     use dsgrid_eval::verdict::Effect;
     let (h, rows) = csv(&root.join("dynamic_comparison/comparison.csv"));
-    assert_eq!(rows.len(), 5 * 3);
+    assert_eq!(rows.len(), 5 * 5);
     let trackers: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
-    assert_eq!(&trackers[..3], ["hbof", "hbof_cp", "dogm"]);
+    assert_eq!(
+        &trackers[..5],
+        ["hbof", "hbof_cp", "hbof_4n", "hbof_2a", "dogm"]
+    );
     for r in &rows {
         let (tp, fp, fn_) = (
             num(&h, r, "true_dynamic_cells"),

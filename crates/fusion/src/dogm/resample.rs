@@ -253,3 +253,71 @@ fn draw_cell(
         unknown[k] = 0;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cell with persistent particles of weights 0.1 and 0.3 and two births of 0.1 each
+    /// (mass 0.6), drawn six times: every draw sits in its own tenth of the mass, so
+    /// whatever the offset the first particle is drawn once, the second three times and
+    /// each birth once, in that order, each with the given weight.
+    #[test]
+    fn a_cell_is_drawn_by_weight_over_its_persistent_particles_then_its_births() {
+        let mut old = Particles::default();
+        old.push(9.0, 9.0, 9.0, 9.0, 0.5); // another cell's particle before this one's
+        old.push(1.0, 0.0, 10.0, 0.0, 0.1);
+        old.push(2.0, 0.0, 20.0, 0.0, 0.3);
+        old.push(9.0, 9.0, 9.0, 9.0, 0.5); // and after
+        let mut born = Particles::default();
+        born.push(3.0, 0.0, 30.0, 0.0, 0.1);
+        born.push(4.0, 0.0, 40.0, 0.0, 0.1);
+        let cell = OccupiedCell {
+            index: 0,
+            predicted: 0.4,
+            persistent: 0.4,
+            newborn: 0.2,
+            mean: [0.0; 2],
+            covariance: [[0.0; 2]; 2],
+            has_velocity: true,
+            dynamic: false,
+        };
+        for seed in 0..20 {
+            let dr = Draw {
+                cell: &cell,
+                births: 2,
+                mass: 0.6,
+                count: 6,
+            };
+            let mut next = Particles::default();
+            resize(&mut next, 6);
+            let out = Slots::split(&mut next, &[0, 6]).pop().unwrap();
+            let mut rng = SmallRng::seed_from_u64(seed);
+            draw_cell(&dr, &old, 1..3, &born, 0.25, &mut rng, out);
+            assert_eq!(next.vx, vec![10.0, 20.0, 20.0, 20.0, 30.0, 40.0], "{seed}");
+            assert_eq!(next.x, vec![1.0, 2.0, 2.0, 2.0, 3.0, 4.0]);
+            assert!(next.w.iter().all(|&w| w == 0.25));
+            assert!(next.unknown.iter().all(|&u| u == 0));
+        }
+        // Births only (no persistent particle): drawn by index, each once.
+        let dr = Draw {
+            cell: &cell,
+            births: 2,
+            mass: 0.2,
+            count: 2,
+        };
+        let mut next = Particles::default();
+        resize(&mut next, 2);
+        let out = Slots::split(&mut next, &[0, 2]).pop().unwrap();
+        draw_cell(
+            &dr,
+            &old,
+            0..0,
+            &born,
+            0.1,
+            &mut SmallRng::seed_from_u64(3),
+            out,
+        );
+        assert_eq!(next.vx, vec![30.0, 40.0]);
+    }
+}

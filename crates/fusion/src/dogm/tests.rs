@@ -445,3 +445,26 @@ fn pooled_velocities_are_the_moments_of_the_union() {
     assert_eq!(d.cell_velocity(4).map(|v| v.mean), Some([2.0, 0.5]));
     assert!(d.cell_velocities().is_empty());
 }
+
+/// The predicted free mass is what the predicted occupied mass leaves at most: 0.8
+/// occupied and a discounted 0.45 free become (0.8, 0.2).
+#[test]
+fn the_predicted_free_mass_is_capped_by_the_occupied() {
+    let mut w = vec![0.5f32, 0.3];
+    let (vx, vy) = (vec![1.0f32, 1.0], vec![0.0f32; 2]);
+    let (post, _) = update_cell(
+        0,
+        Cell {
+            weights: &mut w,
+            vx: &vx,
+            vy: &vy,
+        },
+        0.9,
+        0.5,
+        None,
+        &DogmParams::default(),
+    );
+    let o = f64::from(0.5f32) + f64::from(0.3f32);
+    assert!((post.occupied - o).abs() < 1e-12);
+    assert!((post.free - (1.0 - o)).abs() < 1e-12 && post.unknown.abs() < 1e-12);
+}

@@ -108,9 +108,10 @@ pub(super) fn update_cell(
         }
     }
     let sum: f64 = weights.iter().map(|&w| f64::from(w)).sum();
-    // Many particles in one cell cannot make more than certainty.
+    // Many particles in one cell cannot make more than certainty; the free mass is what
+    // the occupied leaves at most (`Mass::new` caps it there).
     let predicted = sum.min(1.0);
-    let prior = Mass::new(predicted, (alpha * free_before).min(1.0 - predicted));
+    let prior = Mass::new(predicted, alpha * free_before);
     let post = match measured {
         Some(m) => prior.dempster(&m).mass,
         None => prior,

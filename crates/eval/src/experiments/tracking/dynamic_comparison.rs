@@ -2,9 +2,10 @@
 //! for dynamic tracking — "evaluated with focus on the converging delay, especially when
 //! the shapes of the objects cover a big connected area"?
 //!
-//! Three trackers at the same particle budget run on one simulation and one grid per run
-//! (each bit for bit what it would be alone): the HBOF without cross-punishment, the HBOF
-//! with it (`Reshape`), and the DS-DOGM. The cases: the moving box (a sine), the three
+//! The trackers run on one simulation and one grid per run (each bit for bit what it would
+//! be alone): the HBOF without cross-punishment, the HBOF with it (`Reshape`) and the
+//! DS-DOGM at the same particle budget, and two HBOF variants that test the explanations —
+//! four times the particles, twice the acceleration noise. The cases: the moving box (a sine), the three
 //! pedestrians, and step responses — the 0.5 m box at 5 m/s and a 4.5 × 1.8 m car-sized
 //! object at 5 and 15 m/s, `runs` Monte-Carlo runs each. Per tracker and case, against the
 //! simulator's exact truth:
@@ -44,32 +45,55 @@ use crate::EvalError;
 
 use super::*;
 
-/// The trackers compared, in table order: (id, label).
-pub const TRACKERS: [(&str, &str); 3] = [
+/// The trackers compared, in table order: (id, label). Besides the three the thesis's
+/// question asks about, two HBOF variants that test the explanations: four times the
+/// particles (is the budget what a car lacks?) and twice the acceleration noise (is the lag
+/// how fast the velocity hypotheses may change?).
+pub const TRACKERS: [(&str, &str); 5] = [
     ("hbof", "HBOF"),
     ("hbof_cp", "HBOF + cross-punishment"),
+    ("hbof_4n", "HBOF, 4 × N"),
+    ("hbof_2a", "HBOF, 2 × σ_a"),
     ("dogm", "DS-DOGM"),
 ];
 
 /// The single-sample 95 % bound of a 2-dof χ² variable (−2 ln 0.05).
 pub const CHI2_2DOF_95: f64 = 5.991_464_547_107_979;
 
-/// The trackers of run `r`: every seed offset by `r`, the HBOF's cross-punishment off and
-/// on, the DS-DOGM at the HBOF's particle count.
-fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 3] {
-    let hbof = |cp: bool| {
-        TrackerSpec::Hbof(dsgrid_fusion::hbof::HbofParams {
-            cross_punishment: cp,
-            seed: tc.hbof.seed.wrapping_add(r),
-            ..tc.hbof
-        })
+/// The trackers of run `r`, in [`TRACKERS`] order: every seed offset by `r`; the DS-DOGM
+/// at the HBOF's particle count N.
+fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 5] {
+    let h = dsgrid_fusion::hbof::HbofParams {
+        seed: tc.hbof.seed.wrapping_add(r),
+        ..tc.hbof
     };
     let dogm = TrackerSpec::Dogm(dsgrid_fusion::dogm::DogmParams {
         particles: tc.hbof.particles,
         seed: tc.dogm.seed.wrapping_add(r),
         ..tc.dogm
     });
-    [hbof(false), hbof(true), dogm]
+    use dsgrid_fusion::hbof::HbofParams as P;
+    [
+        TrackerSpec::Hbof(P {
+            cross_punishment: false,
+            ..h
+        }),
+        TrackerSpec::Hbof(P {
+            cross_punishment: true,
+            ..h
+        }),
+        TrackerSpec::Hbof(P {
+            cross_punishment: false,
+            particles: 4 * h.particles,
+            ..h
+        }),
+        TrackerSpec::Hbof(P {
+            cross_punishment: false,
+            accel_std: 2.0 * h.accel_std,
+            ..h
+        }),
+        dogm,
+    ]
 }
 
 /// One case of the comparison.
@@ -213,7 +237,7 @@ fn run_one(
     };
     let sim = sim.as_ref().unwrap_or(base);
     let specs = specs(tc, r as u64);
-    let mut counts = [Counts::default(); 3];
+    let mut counts = [Counts::default(); TRACKERS.len()];
     let g = c.geometry;
     let runs = track_on(
         sim,
@@ -645,6 +669,20 @@ pub fn convergence_text(r: &Row) -> String {
     }
 }
 
+/// What a variant changes against `base` in runs converged: "more runs converge" or "no
+/// more runs converge" beyond [`CLAIM_MARGIN`] of the runs, "fewer" the other way.
+fn effect_of(base: &Row, variant: &Row) -> &'static str {
+    let share = |r: &Row| (r.runs - r.never()) as f64 / r.runs.max(1) as f64;
+    let d = share(variant) - share(base);
+    if d >= CLAIM_MARGIN {
+        "more runs converge: it is part of what the car lacks"
+    } else if d <= -CLAIM_MARGIN {
+        "fewer runs converge"
+    } else {
+        "no more runs converge: it is not what the car lacks"
+    }
+}
+
 /// The answer to the thesis's question, from the numbers.
 fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
     let car = |t| row(rows, "step_car", t);
@@ -655,20 +693,34 @@ fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
         row(rows, "pedestrians", "hbof")?,
         row(rows, "pedestrians", "dogm")?,
     );
+    let (h4, h2) = (car("hbof_4n")?, car("hbof_2a")?);
+    let (mh, m2, md) = (
+        row(rows, "moving_box", "hbof")?,
+        row(rows, "moving_box", "hbof_2a")?,
+        row(rows, "moving_box", "dogm")?,
+    );
     let recall = |r: &Row| r.counts.scores().1;
+    let lag = |r: &Row| r.lag.map_or("—".to_string(), |l| format!("{l:.2} s"));
     Some(format!(
-        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {LIMIT} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). That is what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells. The DS-DOGM's dynamic test (v̄ᵀΣ⁻¹v̄ ≥ {}) finds few slow movers: on the pedestrians (0.75 m/s) its dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
+        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {LIMIT} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). The DS-DOGM's dynamic test (v̄ᵀΣ⁻¹v̄ ≥ {}) finds few slow movers: on the pedestrians (0.75 m/s) its dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
         convergence_text(h),
         convergence_text(cp),
         convergence_text(d),
         convergence_text(bh),
         convergence_text(bd),
+        convergence_text(h4),
+        effect_of(h, h4),
+        convergence_text(h2),
+        effect_of(h, h2),
         h.spread_1s,
         d.spread_1s,
         h.spread_1s / bh.spread_1s,
         d.spread_1s / bd.spread_1s,
         bh.spread_1s,
         bd.spread_1s,
+        lag(mh),
+        lag(m2),
+        lag(md),
         f(mahalanobis, 1),
         recall(pd),
         recall(ph),
@@ -711,7 +763,8 @@ pub const CLAIM_MARGIN: f64 = 0.1;
 
 fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> ExperimentReport {
     let mut headline = Vec::new();
-    for (id, label) in TRACKERS {
+    let main = ["hbof", "hbof_cp", "dogm"];
+    for (id, label) in TRACKERS.into_iter().filter(|(id, _)| main.contains(id)) {
         if let Some(r) = row(rows, "step_car", id) {
             headline.push((
                 format!("{label}: car 5 m/s step convergence"),
@@ -736,7 +789,7 @@ fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> Ex
         }
     }
     let mut notes = vec![format!(
-        "All three trackers at N = {} particles (the DS-DOGM with {} births per cycle), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv. The driving-through-traffic case needs the moving grid and is not run yet.",
+        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv. The driving-through-traffic case needs the moving grid and is not run yet.",
         tc.hbof.particles,
         tc.dogm.newborn_particles,
         cases.iter().find(|c| c.step).map_or(0, |c| c.runs),
@@ -781,7 +834,7 @@ inventory::submit! {
         id: "dynamic_comparison",
         title: "Dynamic trackers compared: HBOF against DS-DOGM",
         thesis: "§5.4",
-        runs: "HBOF without and with cross-punishment and the DS-DOGM on moving_box, pedestrians and three step responses (0.5 m box, 4.5 × 1.8 m car at 5 and 15 m/s; the config's runs each; 2 runs and 40 frames when quick)",
+        runs: "HBOF without and with cross-punishment (and at 4 × N, 2 × σ_a) and the DS-DOGM on moving_box, pedestrians and three step responses (0.5 m box, 4.5 × 1.8 m car at 5 and 15 m/s; the config's runs each; 2 runs and 40 frames when quick)",
         order: 125,
         run: |ctx: &crate::experiments::Context<'_>| {
             let tc = ctx.tracker("dynamic_comparison")?;
@@ -802,6 +855,37 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn with_never(never: usize, runs: usize) -> Row {
+        Row {
+            case: "step_car",
+            tracker: "hbof",
+            runs,
+            rmse: 0.0,
+            lag: None,
+            convergence: (0..runs).map(|k| (3.0, k >= never)).collect(),
+            counts: Counts::default(),
+            nees: Vec::new(),
+            cycle_ms: 1.0,
+            spread_1s: 1.0,
+        }
+    }
+
+    /// A variant helps when it converges in at least a tenth more of the runs.
+    #[test]
+    fn a_variant_helps_by_a_tenth_of_the_runs() {
+        let base = with_never(20, 30);
+        assert!(effect_of(&base, &with_never(5, 30)).starts_with("more"));
+        assert!(effect_of(&base, &with_never(18, 30)).starts_with("no more"));
+        assert!(effect_of(&base, &with_never(24, 30)).starts_with("fewer"));
+        assert_eq!(base.never(), 20);
+        assert_eq!(convergence_text(&base), "3.00 s, never in 20 of 30 runs");
+        assert_eq!(
+            convergence_text(&with_never(30, 30)),
+            "never in 30 of 30 runs"
+        );
+        assert_eq!(convergence_text(&with_never(0, 30)), "3.00 s");
+    }
 
     #[test]
     fn classification_counts_and_scores() {
