@@ -1,5 +1,5 @@
 use super::resample::systematic_counts;
-use super::update::{mahalanobis2, update_cell, Cell};
+use super::update::{mahalanobis2, moments, update_cell, Cell};
 use super::*;
 use crate::cell_mass::CellMass;
 use crate::mass::Mass;
@@ -467,4 +467,60 @@ fn the_predicted_free_mass_is_capped_by_the_occupied() {
     let o = f64::from(0.5f32) + f64::from(0.3f32);
     assert!((post.occupied - o).abs() < 1e-12);
     assert!((post.free - (1.0 - o)).abs() < 1e-12 && post.unknown.abs() < 1e-12);
+}
+
+/// Weighted moments: weights 1 and 3 on velocities (1, 2) and (3, −2) give the mean
+/// (2.5, −1) and the covariance [[0.75, −1.5], [−1.5, 3]]; no weight, no moments.
+#[test]
+fn moments_are_the_weighted_mean_and_covariance() {
+    let (mean, c) = moments(&[1.0, 3.0], &[1.0, 3.0], &[2.0, -2.0]).unwrap();
+    assert!(
+        (mean[0] - 2.5).abs() < 1e-12 && (mean[1] + 1.0).abs() < 1e-12,
+        "{mean:?}"
+    );
+    let expected = [[0.75, -1.5], [-1.5, 3.0]];
+    for i in 0..2 {
+        for j in 0..2 {
+            assert!((c[i][j] - expected[i][j]).abs() < 1e-12, "{c:?}");
+        }
+    }
+    assert_eq!(moments(&[0.0, 0.0], &[1.0, 2.0], &[0.0, 0.0]), None);
+    assert_eq!(moments(&[], &[], &[]), None);
+}
+
+/// A covariance is singular for the test when its determinant is below 10⁻¹² of the
+/// variances' product: with variances 10 and a determinant of 5·10⁻¹¹ (a relative 5·10⁻¹³)
+/// there is no distance; at 10⁻⁹ relative there is.
+#[test]
+fn the_singularity_test_is_relative_to_the_variances() {
+    let b = (100.0f64 - 5e-11).sqrt();
+    assert_eq!(mahalanobis2([1.0, 0.0], [[10.0, b], [b, 10.0]]), None);
+    let b = (100.0f64 - 1e-7).sqrt();
+    assert!(mahalanobis2([1.0, 0.0], [[10.0, b], [b, 10.0]]).is_some());
+}
+
+/// A cell counts as dynamic only when its pignistic P(O) = m(O) + m(Ω)/2 reaches the
+/// threshold: three particles of 0.1 at about 5 m/s and no free mass give m(O) = 0.3,
+/// m(Ω) = 0.7, P(O) = 0.65 — dynamic at a threshold of 0.6, not at 0.7.
+#[test]
+fn the_dynamic_test_reads_the_pignistic_occupancy() {
+    let dynamic = |threshold: f64| {
+        let mut w = vec![0.1f32; 3];
+        let (vx, vy) = (vec![5.0f32, 5.2, 4.8], vec![0.1f32, -0.1, 0.05]);
+        let params = DogmParams {
+            occupied_threshold: threshold,
+            ..DogmParams::default()
+        };
+        let cell = Cell {
+            weights: &mut w,
+            vx: &vx,
+            vy: &vy,
+        };
+        update_cell(0, cell, 0.0, 0.5, None, &params)
+            .1
+            .unwrap()
+            .dynamic
+    };
+    assert!(dynamic(0.6));
+    assert!(!dynamic(0.7));
 }

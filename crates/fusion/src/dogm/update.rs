@@ -152,7 +152,7 @@ pub(super) fn update_cell(
 }
 
 /// Weighted mean and covariance of the velocities (two passes in f64); None without weight.
-fn moments(w: &[f32], vx: &[f32], vy: &[f32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
+pub(super) fn moments(w: &[f32], vx: &[f32], vy: &[f32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
     let (mut sw, mut mx, mut my) = (0.0f64, 0.0f64, 0.0f64);
     for ((&w, &x), &y) in w.iter().zip(vx).zip(vy) {
         let w = f64::from(w);
