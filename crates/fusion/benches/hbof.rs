@@ -7,8 +7,9 @@
 //! each with cross-punishment off, on (K = 4 sample times per sign, the default) and on with
 //! K = 1 (the cheapest space-time hash: two sample times), and `floor_one_keys_pass`, one
 //! streaming pass that reads every particle's position and velocity and writes a bucket key
-//! (the memory-bandwidth floor of one sample time), and `dogm`, the DS-DOGM at the same
-//! budget (N persistent particles and N/10 births). The scene: 0.5 m × 0.5 m objects (one per 36 m²
+//! (the memory-bandwidth floor of one sample time), `dogm`, the DS-DOGM at the same
+//! budget (N persistent particles and N/10 births), and `dogm_follow_one_cell`, its moving
+//! grid's shift by one cell on each axis. The scene: 0.5 m × 0.5 m objects (one per 36 m²
 //! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
 //! around that region, seen with dense free space around them — the measurement every cell
 //! in view receives with swept free space on. The tracker runs 20 warm-up cycles first so
@@ -283,6 +284,23 @@ fn dogm_case(
             phases.1 += 1;
         })
     });
+    // The moving grid's shift: one cell in x and one in y, back and forth, on the warm
+    // tracker (the cells that enter are cleared, the occupied cells' list filtered).
+    if let Some((t, _)) = tracker.as_mut() {
+        let g = *t.geometry();
+        let (cx, cy) = (
+            g.origin_x + g.width as f64 * g.resolution / 2.0,
+            g.origin_y + g.height as f64 * g.resolution / 2.0,
+        );
+        let mut k = 0u64;
+        group.bench_function("dogm_follow_one_cell", |b| {
+            b.iter(|| {
+                k += 1;
+                let d = if k % 2 == 1 { g.resolution } else { 0.0 };
+                t.follow(cx + d, cy + d);
+            })
+        });
+    }
     let (a, n) = phases;
     if n > 0 {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / f64::from(n);

@@ -65,6 +65,7 @@ pub mod rng;
 pub mod self_filter;
 pub mod sensor_model;
 pub mod tracker;
+pub mod window;
 
 pub use cell_mass::CellMass;
 pub use config::PipelineConfig;

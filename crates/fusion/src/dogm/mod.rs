@@ -43,7 +43,12 @@
 //! births are allocated and particles resampled *systematically* (one uniform offset per
 //! cycle: lower variance than the code's multinomial draw, same expectation); a particle
 //! leaving the grid is dropped at once rather than kept with weight zero until resampling.
-//! The grid is fixed in the world.
+//! **The moving grid.** [`Dogm::follow`] moves the grid with the vehicle by whole cells
+//! ([`crate::window`]): the grid stays axis-aligned in the world, the per-cell state lives in
+//! a ring buffer (a shift copies nothing; the cells that enter are cleared to vacuous),
+//! particles keep their world positions (those that leave are dropped at the next cycle),
+//! and every index the tracker takes or gives is a cell of [`Tracker::geometry`], the
+//! window now.
 
 mod predict;
 mod resample;
@@ -55,6 +60,7 @@ use crate::grid::GridGeometry;
 use crate::hbof::sort::Scratch;
 use crate::hbof::Particles;
 use crate::tracker::{CellVelocity, Tracker, TrackerInput};
+use crate::window::Window;
 
 /// Parameters of the DS-DOGM (defaults: Nuss et al. / TheCodez's demo, converted to metres
 /// at 0.2 m per cell).
@@ -123,7 +129,8 @@ impl DogmParams {
 /// statistics.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OccupiedCell {
-    /// Row-major cell index.
+    /// The cell's slot in the ring buffer ([`Window::slot`] of its index in the grid; the
+    /// index itself until the grid first moves).
     pub index: u32,
     /// Predicted occupied mass m_pred (the particles' weight in the cell, capped at 1).
     pub predicted: f64,
@@ -175,15 +182,18 @@ pub struct DogmTimings {
 /// The DS-DOGM tracker (module documentation).
 pub struct Dogm {
     params: DogmParams,
+    /// The grid now ([`Window::geometry`]).
     geometry: GridGeometry,
-    /// Posterior m(O) per cell.
+    /// Where the grid is on the world lattice, and its ring-buffer slots.
+    window: Window,
+    /// Posterior m(O) per slot.
     occupied: Vec<f32>,
-    /// Posterior m(F) per cell (the only per-cell state carried to the next cycle).
+    /// Posterior m(F) per slot (the only per-cell state carried to the next cycle).
     free: Vec<f32>,
     particles: Particles,
-    /// Particle index range of each cell: `cell_start[c]..cell_start[c + 1]`.
+    /// Particle index range of each slot: `cell_start[s]..cell_start[s + 1]`.
     cell_start: Vec<u32>,
-    /// Cells with occupied mass after the last update, in cell order.
+    /// Cells with occupied mass after the last update, in slot order.
     cells: Vec<OccupiedCell>,
     cycle: u64,
     stats: DogmStats,
@@ -198,6 +208,7 @@ impl Dogm {
         Dogm {
             params,
             geometry,
+            window: Window::new(geometry),
             occupied: vec![0.0; n],
             free: vec![0.0; n],
             particles: Particles::default(),
@@ -222,10 +233,36 @@ impl Dogm {
 
     /// Posterior (m(O), m(F)) of cell `index`.
     pub fn masses(&self, index: usize) -> (f64, f64) {
-        (f64::from(self.occupied[index]), f64::from(self.free[index]))
+        let s = self.window.slot(index);
+        (f64::from(self.occupied[s]), f64::from(self.free[s]))
     }
 
-    /// The cells holding occupied mass after the last update, in cell order.
+    /// Moves the grid with the vehicle: centres it on the lattice point nearest to
+    /// (`x`, `y`), world metres (module documentation). The cells that enter are vacuous;
+    /// those that leave are forgotten, with the particles in them at the next cycle.
+    pub fn follow(&mut self, x: f64, y: f64) {
+        let entered = self.window.center_on(x, y);
+        if entered.shift == (0, 0) {
+            return;
+        }
+        self.geometry = self.window.geometry();
+        for s in self.window.entered_slots(&entered) {
+            self.occupied[s] = 0.0;
+            self.free[s] = 0.0;
+        }
+        let (w, window) = (self.geometry.width, self.window);
+        self.cells.retain(|c| {
+            let local = window.local(c.index as usize);
+            !(entered.columns.contains(&(local % w)) || entered.rows.contains(&(local / w)))
+        });
+    }
+
+    /// The grid's place on the world lattice and its ring-buffer slots.
+    pub fn window(&self) -> &Window {
+        &self.window
+    }
+
+    /// The cells holding occupied mass after the last update, in slot order.
     pub fn occupied_cells(&self) -> &[OccupiedCell] {
         &self.cells
     }
@@ -240,19 +277,23 @@ impl Dogm {
         self.timings
     }
 
-    /// The occupied cell `index`, if it holds occupied mass.
+    /// The occupied cell `index` (a cell of the grid), if it holds occupied mass.
     fn cell(&self, index: usize) -> Option<&OccupiedCell> {
+        if index >= self.geometry.len() {
+            return None;
+        }
+        let slot = self.window.slot(index) as u64;
         let k = self
             .cells
-            .binary_search_by_key(&(index as u64), |c| u64::from(c.index))
+            .binary_search_by_key(&slot, |c| u64::from(c.index))
             .ok()?;
         Some(&self.cells[k])
     }
 
-    /// The velocity estimate of an occupied cell with a velocity.
-    fn velocity(c: &OccupiedCell) -> CellVelocity {
+    /// The velocity estimate of an occupied cell with a velocity, at its index in the grid.
+    fn velocity(&self, c: &OccupiedCell) -> CellVelocity {
         CellVelocity {
-            index: c.index,
+            index: self.window.local(c.index as usize) as u32,
             dynamic_mass: if c.dynamic { c.persistent } else { 0.0 },
             mean: c.mean,
             covariance: c.covariance,
@@ -325,7 +366,7 @@ impl Tracker for Dogm {
     fn cell_velocity(&self, index: usize) -> Option<CellVelocity> {
         self.cell(index)
             .filter(|c| c.has_velocity)
-            .map(Dogm::velocity)
+            .map(|c| self.velocity(c))
     }
 
     /// The persistent particles' velocity moments pooled over `cells`: each cell's mean
@@ -359,11 +400,15 @@ impl Tracker for Dogm {
     }
 
     fn cell_velocities(&self) -> Vec<CellVelocity> {
-        self.cells
+        let mut out: Vec<CellVelocity> = self
+            .cells
             .iter()
             .filter(|c| c.dynamic)
-            .map(Dogm::velocity)
-            .collect()
+            .map(|c| self.velocity(c))
+            .collect();
+        // Slot order is cell order until the grid moves.
+        out.sort_unstable_by_key(|v| v.index);
+        out
     }
 }
 

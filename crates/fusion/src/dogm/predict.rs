@@ -8,7 +8,6 @@ use rayon::prelude::*;
 
 use super::Dogm;
 use crate::cell_mass::CellMass;
-use crate::hbof::motion::index_block;
 use crate::hbof::sort::{span_of, BLOCK};
 use crate::rng::{stream, Ziggurat};
 
@@ -63,7 +62,7 @@ pub(super) fn corner(g: &crate::grid::GridGeometry, index: usize) -> (f64, f64) 
 }
 
 /// x ← x + v·dt + n_x, v ← v + n_v per axis (n ~ N(0, σ²), σ per cycle), w ← p_S·w; each
-/// particle's new cell (`u32::MAX` outside the grid) into the scratch keys. One random
+/// particle's new slot (`u32::MAX` outside the grid) into the scratch keys. One random
 /// stream per block of particles.
 pub(super) fn predict(d: &mut Dogm, dt: f64) {
     let (sx, sv) = (
@@ -71,7 +70,7 @@ pub(super) fn predict(d: &mut Dogm, dt: f64) {
         d.params.velocity_noise as f32,
     );
     let ps = d.params.persistence as f32;
-    let (seed, cycle, g) = (d.params.seed, d.cycle, d.geometry);
+    let (seed, cycle, window) = (d.params.seed, d.cycle, d.window);
     let normal = Ziggurat::get();
     let dt = dt as f32;
     let p = &mut d.particles;
@@ -101,7 +100,7 @@ pub(super) fn predict(d: &mut Dogm, dt: f64) {
                 *vy += sv * e;
             }
             w.iter_mut().for_each(|w| *w *= ps);
-            index_block(&g, x, y, out);
+            window.slots_of(x, y, out);
             *span = span_of(out);
         });
 }

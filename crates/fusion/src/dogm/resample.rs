@@ -124,7 +124,7 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
     let pieces = Slots::split(&mut next, &slot_cuts);
     let old = &d.particles;
     let start = &d.cell_start;
-    let (g, params) = (d.geometry, d.params);
+    let (g, window, params) = (d.geometry, d.window, d.params);
     let normal = Ziggurat::get();
     pieces
         .into_par_iter()
@@ -139,7 +139,7 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
                 born_in(
                     &mut born,
                     dr,
-                    &g,
+                    (&g, &window),
                     params.newborn_velocity_std,
                     normal,
                     &mut rng,
@@ -185,7 +185,7 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
 fn born_in(
     born: &mut Particles,
     dr: &Draw<'_>,
-    g: &crate::grid::GridGeometry,
+    (g, window): (&crate::grid::GridGeometry, &crate::window::Window),
     sigma: f64,
     normal: &Ziggurat,
     rng: &mut SmallRng,
@@ -194,7 +194,7 @@ fn born_in(
     if dr.births == 0 {
         return;
     }
-    let (x0, y0) = corner(g, dr.cell.index as usize);
+    let (x0, y0) = corner(g, window.local(dr.cell.index as usize));
     let w = (dr.cell.newborn / dr.births as f64) as f32;
     let sigma = sigma as f32;
     for _ in 0..dr.births {

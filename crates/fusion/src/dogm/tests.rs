@@ -524,3 +524,153 @@ fn the_dynamic_test_reads_the_pignistic_occupancy() {
     assert!(dynamic(0.6));
     assert!(!dynamic(0.7));
 }
+
+/// The grid follows a vehicle driving diagonally at 2 m/s (a cell a frame on each axis at
+/// 0.2 m and 10 Hz) for 50 frames past a standing box: the box stays where it is in the
+/// world — its cells occupied, its velocity near zero, none of it dynamic, its particles on
+/// it — and the grid's centre stays within half a cell of the vehicle.
+#[test]
+fn a_standing_box_stays_put_while_the_grid_follows_the_vehicle() {
+    let mut d = Dogm::new(grid(), params());
+    let target = [16.0, 7.0];
+    // A box edge between cell centres, so that no rounding of the moving origin changes
+    // which cells the box covers.
+    const SIZE: f64 = 0.9;
+    for k in 0..50 {
+        let ego = [10.0 + 0.2 * k as f64, 5.0 + 0.1 * k as f64];
+        d.follow(ego[0], ego[1]);
+        let g = *d.geometry();
+        let cx = g.origin_x + g.width as f64 * g.resolution / 2.0;
+        let cy = g.origin_y + g.height as f64 * g.resolution / 2.0;
+        assert!((cx - ego[0]).abs() <= 0.1 + 1e-9 && (cy - ego[1]).abs() <= 0.1 + 1e-9);
+        step(&mut d, &scene(&g, target, SIZE));
+    }
+    let g = *d.geometry();
+    // 49 shifts in x and about half as many in y since the start at (0, 0).
+    assert!(g.origin_x > 9.6 && g.origin_y > 4.6, "{g:?}");
+    let m = scene(&g, target, SIZE);
+    let cells = box_cells(&m);
+    assert_eq!(cells.len(), 16);
+    let (v, _) = d.velocity_of(&cells).expect("a velocity on the box");
+    assert!(v[0].hypot(v[1]) < 0.3, "{v:?}");
+    assert!(d.cell_velocities().is_empty(), "{:?}", d.cell_velocities());
+    for &c in &cells {
+        assert!(d.masses(c as usize).0 > 0.8, "{:?}", d.masses(c as usize));
+    }
+    // The particles sit on the box in the world, as many as on a grid that stands still.
+    let on_box = |d: &Dogm| {
+        let p = d.particles();
+        let near = (0..p.len())
+            .filter(|&i| {
+                let (x, y) = (f64::from(p.x[i]), f64::from(p.y[i]));
+                (x - target[0]).abs() < 0.6 && (y - target[1]).abs() < 0.6
+            })
+            .count();
+        near as f64 / p.len() as f64
+    };
+    let mut fixed = Dogm::new(g, params());
+    for _ in 0..50 {
+        step(&mut fixed, &scene(&g, target, SIZE));
+    }
+    let (moving, still) = (on_box(&d), on_box(&fixed));
+    assert!(
+        moving > 0.9 && (moving - still).abs() < 0.01,
+        "{moving} {still}"
+    );
+}
+
+/// The cells a shift brings in are vacuous, with no velocity; the others keep their
+/// masses, now at their new indices.
+#[test]
+fn cells_that_enter_the_moving_grid_are_vacuous() {
+    let mut d = Dogm::new(grid(), params());
+    let g = *d.geometry();
+    let m = scene(&g, [15.0, 5.0], 1.0);
+    for _ in 0..5 {
+        step(&mut d, &m);
+    }
+    let box_cell = g.index_of(15.1, 5.1).unwrap();
+    let kept = d.masses(box_cell);
+    assert!(kept.0 > 0.5);
+    // 1 m right: five columns enter on the right, the box moves five cells left.
+    d.follow(11.0, 5.0);
+    let h = *d.geometry();
+    assert!((h.origin_x - g.origin_x - 1.0).abs() < 1e-9);
+    assert_eq!(d.masses(h.index_of(15.1, 5.1).unwrap()), kept);
+    for iy in 0..h.height {
+        for ix in h.width - 5..h.width {
+            let c = iy * h.width + ix;
+            assert_eq!(d.masses(c), (0.0, 0.0));
+            assert_eq!(d.cell_velocity(c), None);
+        }
+    }
+    // A cell left of the entering columns kept its free mass.
+    let (_, free) = d.masses(h.index_of(h.origin_x + 18.5, 2.1).unwrap());
+    assert!(free > 0.3, "{free}");
+}
+
+/// The measurement reordered by slot holds every entry once, at its slot, in slot order.
+#[test]
+fn the_measurement_is_taken_in_slot_order() {
+    use super::update::in_slot_order;
+    let mut w = crate::window::Window::new(grid());
+    let sparse: Vec<CellMass> = (0..grid().len() as u32)
+        .filter(|i| i % 7 == 0 || i % 11 == 3)
+        .map(|index| CellMass {
+            index,
+            mass: Mass::occupied(f64::from(index % 13) / 13.0),
+        })
+        .collect();
+    assert!(matches!(
+        in_slot_order(&w, &sparse),
+        std::borrow::Cow::Borrowed(_)
+    ));
+    w.center_on(12.3, 3.1);
+    assert_ne!(w.offsets(), (0, 0));
+    let reordered = in_slot_order(&w, &sparse);
+    assert_eq!(reordered.len(), sparse.len());
+    assert!(reordered.windows(2).all(|p| p[0].index < p[1].index));
+    let mut expected: Vec<(u32, u64)> = sparse
+        .iter()
+        .map(|m| (w.slot(m.index as usize) as u32, m.mass.occupied.to_bits()))
+        .collect();
+    expected.sort_unstable();
+    let got: Vec<(u32, u64)> = reordered
+        .iter()
+        .map(|m| (m.index, m.mass.occupied.to_bits()))
+        .collect();
+    assert_eq!(got, expected);
+}
+
+/// With the grid moving, results are still bit-identical for 1 and 3 threads.
+#[test]
+fn a_moving_grid_gives_the_same_results_for_any_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut d = Dogm::new(
+                grid(),
+                DogmParams {
+                    particles: 20_000,
+                    newborn_particles: 2_000,
+                    ..DogmParams::default()
+                },
+            );
+            for k in 0..8 {
+                d.follow(10.0 + 0.3 * k as f64, 5.0 - 0.2 * k as f64);
+                let g = *d.geometry();
+                step(&mut d, &scene(&g, [12.0 + 0.5 * k as f64, 5.0], 1.0));
+            }
+            (
+                d.particles().clone(),
+                d.occupied.clone(),
+                d.free.clone(),
+                d.cell_velocities(),
+            )
+        })
+    };
+    assert_eq!(run(3), run(1));
+}

@@ -13,10 +13,12 @@ use crate::mass::Mass;
 /// nor a crowded region makes one item the bottleneck; the cut does not change results).
 const ITEMS: usize = 64;
 
-/// Updates every cell (particles grouped by cell in `d.cell_start`) and returns the cells
-/// holding occupied mass afterwards, in cell order. `measurement` is sorted by cell; cells
-/// it does not list keep their predicted masses.
+/// Updates every cell (particles grouped by slot in `d.cell_start`) and returns the cells
+/// holding occupied mass afterwards, in slot order. `measurement` is sorted by cell of the
+/// grid; cells it does not list keep their predicted masses.
 pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> Vec<OccupiedCell> {
+    let measurement = in_slot_order(&d.window, measurement);
+    let measurement = &measurement[..];
     let n = d.geometry.len();
     let start = &d.cell_start;
     let total = start[n] as usize;
@@ -69,6 +71,41 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
         })
         .collect();
     parts.concat()
+}
+
+/// The measurement by slot, in slot order: the grid's rows and columns are rotations of
+/// the slots' ([`crate::window`]), so each row of the measurement is cut in two at the ring
+/// offset and the rows are taken from the offset on. Borrowed unchanged before the grid
+/// first moves.
+pub(super) fn in_slot_order<'a>(
+    window: &crate::window::Window,
+    measurement: &'a [CellMass],
+) -> std::borrow::Cow<'a, [CellMass]> {
+    let (ox, oy) = window.offsets();
+    if (ox, oy) == (0, 0) {
+        return std::borrow::Cow::Borrowed(measurement);
+    }
+    let g = window.geometry();
+    let (w, h) = (g.width, g.height);
+    let row = |iy: usize| {
+        let lo = measurement.partition_point(|m| (m.index as usize) < iy * w);
+        let hi = measurement.partition_point(|m| (m.index as usize) < (iy + 1) * w);
+        &measurement[lo..hi]
+    };
+    let mut out = Vec::with_capacity(measurement.len());
+    for sy in 0..h {
+        // Slot row sy shows local row iy; slot columns 0..ox show local columns w − ox..w.
+        let iy = if sy >= oy { sy - oy } else { sy + h - oy };
+        let cells = row(iy);
+        let cut = cells.partition_point(|m| (m.index as usize) < iy * w + (w - ox));
+        for m in cells[cut..].iter().chain(&cells[..cut]) {
+            out.push(CellMass {
+                index: window.slot(m.index as usize) as u32,
+                mass: m.mass,
+            });
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// One cell's particles: weights to rewrite, velocities to read.
