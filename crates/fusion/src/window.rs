@@ -196,7 +196,7 @@ mod tests {
         }
         w.center_on(1.3, -0.8);
         assert_ne!(w.offsets(), (0, 0));
-        let mut seen = vec![false; 32];
+        let mut seen = [false; 32];
         for i in 0..32 {
             assert_eq!(w.local(w.slot(i)), i);
             assert!(!std::mem::replace(&mut seen[w.slot(i)], true));
