@@ -194,8 +194,9 @@ mod tests {
         for i in 0..32 {
             assert_eq!((w.slot(i), w.local(i)), (i, i));
         }
-        w.center_on(1.3, -0.8);
-        assert_ne!(w.offsets(), (0, 0));
+        // Offsets on both axes that are not multiples of the size.
+        w.center_on(1.3, -0.3);
+        assert_eq!(w.offsets(), (3, 3));
         let mut seen = [false; 32];
         for i in 0..32 {
             assert_eq!(w.local(w.slot(i)), i);
@@ -224,10 +225,14 @@ mod tests {
             assert_eq!(w.slot(local), before as usize, "{g:?}");
             assert_eq!(slot_of(&w), before);
         }
-        // Outside the window: no slot.
+        // Outside the window: no slot; the far edges are outside, the near ones inside.
         let mut out = [0u32];
         w.slots_of(&[100.0], &[0.0], &mut out);
         assert_eq!(out[0], u32::MAX);
+        let fresh = window();
+        let mut out = [0u32; 4];
+        fresh.slots_of(&[2.0, -2.0, 0.0, 0.0], &[0.0, 0.0, 1.0, -1.0], &mut out);
+        assert_eq!(out, [u32::MAX, 2 * 8, u32::MAX, 4]);
     }
 
     /// The window's origin is always on the lattice, and its centre within half a cell of
@@ -277,8 +282,25 @@ mod tests {
             let (ix, iy) = (w.local(s) % 8, w.local(s) / 8);
             assert!(ix >= 6 || iy == 0, "{ix} {iy}");
         }
+        // Two rows up: the top two rows enter.
+        let e = w.center_on(1.0, 0.5);
+        assert_eq!(
+            (e.shift, e.columns.clone(), e.rows.clone()),
+            ((0, 2), 0..0, 2..4)
+        );
+        let mut rows: Vec<usize> = w
+            .entered_slots(&e)
+            .iter()
+            .map(|&s| w.local(s) / 8)
+            .collect();
+        rows.sort_unstable();
+        assert_eq!(rows, [[2usize; 8], [3; 8]].concat());
         let e = w.center_on(100.0, 0.0);
         assert_eq!(w.entered_slots(&e).len(), 32);
+        // Beyond any drive (2⁵³ cells and more): the window stays.
+        let before = w;
+        assert_eq!(w.center_on(1e17, 0.0).shift, (0, 0));
+        assert_eq!(w, before);
         let before = w;
         let e = w.center_on(f64::NAN, f64::INFINITY);
         assert_eq!((w, e.shift), (before, (0, 0)));
