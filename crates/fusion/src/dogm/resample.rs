@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::predict::corner;
 use super::{Dogm, DogmStats, OccupiedCell};
-use crate::hbof::storage::{resize, Slots};
+use crate::hbof::storage::{first_slots, rebuild_cell_start, resize, work_items, Slots};
 use crate::hbof::Particles;
 use crate::rng::{stream, Ziggurat};
 
@@ -101,26 +101,10 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
     } else {
         0.0
     };
-    let firsts: Vec<usize> = draws
-        .iter()
-        .scan(0usize, |at, d| {
-            let first = *at;
-            *at += d.count;
-            Some(first)
-        })
-        .collect();
+    let firsts = first_slots(draws.iter().map(|d| d.count));
     let mut next = std::mem::take(&mut d.scratch.spare);
     resize(&mut next, placed);
-    // Work items: runs of consecutive cells with about equal numbers of new particles
-    // (each cell's own random stream makes the cut irrelevant to the result).
-    const ITEMS: usize = 64;
-    let cuts: Vec<usize> = (0..=ITEMS)
-        .map(|k| firsts.partition_point(|&f| f < placed * k / ITEMS))
-        .collect();
-    let slot_cuts: Vec<usize> = cuts
-        .iter()
-        .map(|&i| firsts.get(i).copied().unwrap_or(placed))
-        .collect();
+    let (cuts, slot_cuts) = work_items(&firsts, placed);
     let pieces = Slots::split(&mut next, &slot_cuts);
     let old = &d.particles;
     let start = &d.cell_start;
@@ -153,25 +137,10 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
                 draw_cell(dr, old, persistent, &born, weight, &mut rng, out);
             }
         });
-    // The new particles are in cell order: rebuild the cell ranges, in parallel from each
-    // drawn cell's first slot.
-    let n = d.geometry.len();
-    const RANGES: usize = 65_536;
-    d.cell_start[..n]
-        .par_chunks_mut(RANGES)
-        .enumerate()
-        .for_each(|(r, starts)| {
-            let c0 = r * RANGES;
-            let mut k = draws.partition_point(|d| (d.cell.index as usize) < c0);
-            for (c, start) in (c0..).zip(starts.iter_mut()) {
-                // The first slot of the first drawn cell at or after c.
-                while k < draws.len() && (draws[k].cell.index as usize) < c {
-                    k += 1;
-                }
-                *start = firsts.get(k).copied().unwrap_or(placed) as u32;
-            }
-        });
-    d.cell_start[n] = placed as u32;
+    // The new particles are in cell order: rebuild the cell ranges.
+    rebuild_cell_start(&mut d.cell_start, &firsts, placed, |k| {
+        draws[k].cell.index as usize
+    });
     d.scratch.spare = std::mem::replace(&mut d.particles, next);
     DogmStats {
         newborn_mass_lost: lost,

@@ -30,7 +30,6 @@ struct CellDraw {
 /// no particle returns its dynamic mass to P(occupied, v = 0), so every cell keeps
 /// p_occ0 + p_emp0 + Σw = 1. Returns the total dynamic mass.
 pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
-    let n = h.geometry.len();
     let start = &h.cell_start;
     let mut cells: Vec<CellDraw> = dynamic
         .iter()
@@ -75,28 +74,11 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         }
     }
     let drawn: Vec<&CellDraw> = cells.iter().filter(|c| c.count > 0).collect();
-    // First slot of each drawn cell.
-    let firsts: Vec<u32> = drawn
-        .iter()
-        .scan(0u32, |at, c| {
-            let first = *at;
-            *at += c.count as u32;
-            Some(first)
-        })
-        .collect();
+    let firsts = super::storage::first_slots(drawn.iter().map(|c| c.count));
     let total_new: usize = drawn.iter().map(|c| c.count).sum();
     let mut next = std::mem::take(&mut h.scratch.spare);
     super::storage::resize(&mut next, total_new);
-    // Work items: runs of consecutive drawn cells with about equal numbers of particles
-    // (the cells' random streams make the split irrelevant to the result).
-    const ITEMS: usize = 64;
-    let cuts: Vec<usize> = (0..=ITEMS)
-        .map(|k| firsts.partition_point(|&f| (f as usize) < total_new * k / ITEMS))
-        .collect();
-    let slot_cuts: Vec<usize> = cuts
-        .iter()
-        .map(|&i| firsts.get(i).map_or(total_new, |&f| f as usize))
-        .collect();
+    let (cuts, slot_cuts) = super::storage::work_items(&firsts, total_new);
     let pieces = Slots::split(&mut next, &slot_cuts);
     // The old particles, grouped by cell.
     let old = &h.particles;
@@ -115,24 +97,10 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
                 draw_cell(c, old, a..b, &g, v_max, &mut rng, out);
             }
         });
-    // The new particles are written in cell order: rebuild the cell ranges, in parallel
-    // from each drawn cell's first slot.
-    const RANGES: usize = 65_536;
-    h.cell_start[..n]
-        .par_chunks_mut(RANGES)
-        .enumerate()
-        .for_each(|(r, starts)| {
-            let c0 = r * RANGES;
-            let mut k = drawn.partition_point(|c| (c.d.cell as usize) < c0);
-            for (c, start) in (c0..).zip(starts.iter_mut()) {
-                // The first slot of the first drawn cell at or after c.
-                while k < drawn.len() && (drawn[k].d.cell as usize) < c {
-                    k += 1;
-                }
-                *start = firsts.get(k).copied().unwrap_or(total_new as u32);
-            }
-        });
-    h.cell_start[n] = total_new as u32;
+    // The new particles are written in cell order: rebuild the cell ranges.
+    super::storage::rebuild_cell_start(&mut h.cell_start, &firsts, total_new, |k| {
+        drawn[k].d.cell as usize
+    });
     h.scratch.spare = std::mem::replace(&mut h.particles, next);
     total
 }

@@ -83,3 +83,68 @@ pub(crate) fn split_at_all<'a, T>(
     }
     out
 }
+
+/// The first slot of each drawn cell, from the cells' particle counts in cell order.
+pub(crate) fn first_slots(counts: impl Iterator<Item = usize>) -> Vec<u32> {
+    counts
+        .scan(0u32, |at, n| {
+            let first = *at;
+            *at += n as u32;
+            Some(first)
+        })
+        .collect()
+}
+
+/// Work items of a draw into `total` slots: runs of consecutive drawn cells with about equal
+/// numbers of new particles — (the cuts into the drawn cells, the first slot at each cut).
+/// Each cell draws from its own random stream, so the cut never changes the result.
+pub(crate) fn work_items(firsts: &[u32], total: usize) -> (Vec<usize>, Vec<usize>) {
+    const ITEMS: usize = 64;
+    let cuts: Vec<usize> = (0..=ITEMS)
+        .map(|k| firsts.partition_point(|&f| (f as usize) < total * k / ITEMS))
+        .collect();
+    let slots = cuts
+        .iter()
+        .map(|&i| firsts.get(i).map_or(total, |&f| f as usize))
+        .collect();
+    (cuts, slots)
+}
+
+/// Rebuilds `cell_start` (one more entry than cells) after a draw written in cell order:
+/// drawn cell k, in cell `cell_of(k)` (ascending), starts at slot `firsts[k]`; `total`
+/// slots in all. In parallel over ranges of cells.
+pub(crate) fn rebuild_cell_start(
+    cell_start: &mut [u32],
+    firsts: &[u32],
+    total: usize,
+    cell_of: impl Fn(usize) -> usize + Sync,
+) {
+    use rayon::prelude::*;
+    const RANGES: usize = 65_536;
+    let n = cell_start.len() - 1;
+    let drawn = firsts.len();
+    cell_start[..n]
+        .par_chunks_mut(RANGES)
+        .enumerate()
+        .for_each(|(r, starts)| {
+            let c0 = r * RANGES;
+            // The first drawn cell at or after c0 (binary search over k).
+            let (mut k, mut hi) = (0, drawn);
+            while k < hi {
+                let mid = (k + hi) / 2;
+                if cell_of(mid) < c0 {
+                    k = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            for (c, start) in (c0..).zip(starts.iter_mut()) {
+                // The first slot of the first drawn cell at or after c.
+                while k < drawn && cell_of(k) < c {
+                    k += 1;
+                }
+                *start = firsts.get(k).copied().unwrap_or(total as u32);
+            }
+        });
+    cell_start[n] = total as u32;
+}
