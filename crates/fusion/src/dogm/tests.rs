@@ -1,8 +1,9 @@
 use super::resample::systematic_counts;
-use super::update::{mahalanobis2, moments, update_cell, Cell};
+use super::update::{moments, update_cell, Cell};
 use super::*;
 use crate::cell_mass::CellMass;
 use crate::mass::Mass;
+use crate::tracker::mahalanobis2;
 
 /// 20 m × 10 m at 0.2 m: 100 × 50 cells, origin (0, 0).
 fn grid() -> GridGeometry {

@@ -8,6 +8,7 @@ use super::{Dogm, DogmParams, OccupiedCell};
 use crate::cell_mass::CellMass;
 use crate::hbof::storage::split_at_all;
 use crate::mass::Mass;
+use crate::tracker::mahalanobis2;
 
 /// Work items the cells are cut into (by cells and by particles, so neither a dense grid
 /// nor a crowded region makes one item the bottleneck; the cut does not change results).
@@ -211,16 +212,4 @@ pub(super) fn moments(w: &[f32], vx: &[f32], vy: &[f32]) -> Option<([f64; 2], [[
     }
     c[1][0] = c[0][1];
     Some((mean, c))
-}
-
-/// v̄ᵀΣ⁻¹v̄; None where Σ is singular (a single particle, or no velocity noise).
-pub(super) fn mahalanobis2(v: [f64; 2], c: [[f64; 2]; 2]) -> Option<f64> {
-    let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
-    // Relative to the variances, so that the test does not depend on the units.
-    let scale = c[0][0] * c[1][1];
-    let regular = det > 1e-12 * scale && scale > 0.0;
-    if !regular {
-        return None;
-    }
-    Some((c[1][1] * v[0] * v[0] - 2.0 * c[0][1] * v[0] * v[1] + c[0][0] * v[1] * v[1]) / det)
 }

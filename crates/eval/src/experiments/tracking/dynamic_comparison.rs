@@ -299,15 +299,14 @@ pub struct Row {
     pub spread_1s: f64,
 }
 
-/// (v̂ − v)ᵀΣ⁻¹(v̂ − v) of a detected sample; None where Σ is singular.
+/// (v̂ − v)ᵀΣ⁻¹(v̂ − v) of a detected sample; None where Σ is singular
+/// ([`dsgrid_fusion::tracker::mahalanobis2`]).
 pub fn nees(s: &Sample) -> Option<f64> {
-    let c = s.covariance;
-    let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
-    if !s.detected || det <= 1e-12 * (c[0][0] * c[1][1]).max(f64::MIN_POSITIVE) || det <= 0.0 {
+    if !s.detected {
         return None;
     }
     let e = [s.estimate[0] - s.truth[0], s.estimate[1] - s.truth[1]];
-    Some((c[1][1] * e[0] * e[0] - 2.0 * c[0][1] * e[0] * e[1] + c[0][0] * e[1] * e[1]) / det)
+    dsgrid_fusion::tracker::mahalanobis2(e, s.covariance)
 }
 
 /// The χ² 95 % interval of the mean of `k` independent 2-dof χ² samples: χ²(2k) quantiles
@@ -818,7 +817,10 @@ fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> Ex
         figures: vec![
             fig("rmse", "Velocity RMSE from 1 s on"),
             fig("lag", "Lag of the estimate behind the truth"),
-            fig("convergence", "Median convergence time after the step"),
+            fig(
+                "convergence",
+                "Median convergence time after the step, over the runs that converged",
+            ),
             fig("f1", "Dynamic-cell F1 against the movers' footprints"),
             fig("nees", "Mean NEES of the pooled velocity"),
             fig("cycle", "Mean tracker cycle"),
