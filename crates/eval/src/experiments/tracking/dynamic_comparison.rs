@@ -857,6 +857,7 @@ inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::verdict::Verdict;
 
     fn with_never(never: usize, runs: usize) -> Row {
         Row {
@@ -887,6 +888,22 @@ mod tests {
             "never in 30 of 30 runs"
         );
         assert_eq!(convergence_text(&with_never(0, 30)), "3.00 s");
+    }
+
+    /// The claim holds when the DS-DOGM converges in more of the paired runs beyond a tenth,
+    /// does not hold when in fewer, and cannot tell when the same runs converge.
+    #[test]
+    fn the_claim_follows_the_paired_runs() {
+        let verdict = |hbof: usize, dogm: usize| {
+            let mut d = with_never(dogm, 30);
+            d.tracker = "dogm";
+            claim(&[with_never(hbof, 30), d]).unwrap().verdict
+        };
+        assert_eq!(verdict(20, 5), Verdict::Holds);
+        assert_eq!(verdict(5, 20), Verdict::DoesNotHold);
+        assert_eq!(verdict(10, 10), Verdict::Undecided);
+        // One run more is within the margin.
+        assert_eq!(verdict(11, 10), Verdict::Undecided);
     }
 
     #[test]
