@@ -11,6 +11,15 @@
 //! cyclic decay step is then O(1) instead of a pass over the whole map — the thesis's main
 //! bottleneck. [`EvidentialGrid::decay_dense`] is the per-cycle pass it replaces, kept as the
 //! reference the tests and benchmarks compare against.
+//!
+//! **A grid that follows the vehicle.** [`EvidentialGrid::follow`] moves the grid by whole
+//! cells over a lattice fixed in the world ([`crate::window`]), axis-aligned. Tiles are
+//! tiles of that lattice, stored in a ring of tile slots one tile larger than the grid on
+//! each axis, so the tiles a grid overlaps always have slots of their own; a shift moves no
+//! cell. The cells that leave are cleared and a tile left without written cells is freed,
+//! so every written cell lies inside the grid, the cells that enter are unknown, and a
+//! drive of any length holds at most the ring's tiles — memory stays flat. Cell indices are
+//! always the grid's as it is now (row-major from its lower-left cell).
 
 use std::path::Path;
 
@@ -19,6 +28,7 @@ use rayon::prelude::*;
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use crate::mass::{CellState, Mass};
+use crate::window::Window;
 use crate::FusionError;
 
 /// Edge length of a storage tile in cells.
@@ -58,11 +68,60 @@ impl Tile {
     }
 }
 
+/// Where a grid's tiles are stored: lattice tiles in a ring of `tw × th` tile slots.
+#[derive(Debug, Clone, Copy)]
+struct Ring {
+    /// The grid's first lattice cell's place inside its tile (column, row).
+    sub: (usize, usize),
+    /// The ring slot (column, row) of the grid's first tile.
+    off: (usize, usize),
+    tw: usize,
+    th: usize,
+}
+
+impl Ring {
+    /// The ring of `tw × th` slots for `window` where it is now.
+    fn of(window: &Window, tw: usize, th: usize) -> Ring {
+        let (fx, fy) = window.first_cell();
+        let t = TILE as i64;
+        Ring {
+            sub: (fx.rem_euclid(t) as usize, fy.rem_euclid(t) as usize),
+            off: (
+                fx.div_euclid(t).rem_euclid(tw as i64) as usize,
+                fy.div_euclid(t).rem_euclid(th as i64) as usize,
+            ),
+            tw,
+            th,
+        }
+    }
+
+    /// The slot of the grid's tile (`rx`, `ry`), counted from its first tile (each less
+    /// than the ring's size).
+    #[inline]
+    fn slot(&self, rx: usize, ry: usize) -> usize {
+        let (tx, ty) = (rx + self.off.0, ry + self.off.1);
+        let tx = if tx >= self.tw { tx - self.tw } else { tx };
+        let ty = if ty >= self.th { ty - self.th } else { ty };
+        ty * self.tw + tx
+    }
+
+    /// The tile slot and the cell inside the tile of the grid's cell (`ix`, `iy`).
+    #[inline]
+    fn locate(&self, ix: usize, iy: usize) -> (usize, usize) {
+        let (lx, ly) = (ix + self.sub.0, iy + self.sub.1);
+        (
+            self.slot(lx / TILE, ly / TILE),
+            (ly % TILE) * TILE + lx % TILE,
+        )
+    }
+}
+
 /// A Dempster–Shafer occupancy grid with tiled storage and lazy decay.
 pub struct EvidentialGrid {
     geometry: GridGeometry,
+    window: Window,
+    ring: Ring,
     beta: f64,
-    tiles_x: usize,
     tiles: Vec<Option<Box<Tile>>>,
     decays: u32,
     pow: Vec<f64>,
@@ -71,17 +130,74 @@ pub struct EvidentialGrid {
 impl EvidentialGrid {
     /// An empty (all unknown) grid with decay factor `beta` (thesis: 0.98).
     pub fn new(geometry: GridGeometry, beta: f64) -> EvidentialGrid {
-        let tiles_x = geometry.width.div_ceil(TILE);
-        let tiles_y = geometry.height.div_ceil(TILE);
+        // One tile more than the grid needs: a grid at any offset on the lattice overlaps
+        // at most ⌈W / TILE⌉ + 1 tiles per axis.
+        let tw = geometry.width.div_ceil(TILE) + 1;
+        let th = geometry.height.div_ceil(TILE) + 1;
+        let window = Window::new(geometry);
         let pow = (0..POW_TABLE).map(|n| beta.powi(n as i32)).collect();
         EvidentialGrid {
             geometry,
+            window,
+            ring: Ring::of(&window, tw, th),
             beta,
-            tiles_x,
-            tiles: (0..tiles_x * tiles_y).map(|_| None).collect(),
+            tiles: (0..tw * th).map(|_| None).collect(),
             decays: 0,
             pow,
         }
+    }
+
+    /// Moves the grid with the vehicle (module documentation): centres it on the lattice
+    /// point nearest to (`x`, `y`), world metres, by whole cells. The cells that leave are
+    /// cleared (and tiles left empty freed); those that enter are unknown. Indices after it
+    /// refer to the moved grid.
+    pub fn follow(&mut self, x: f64, y: f64) {
+        let before = self.ring;
+        let entered = self.window.center_on(x, y);
+        if entered.shift == (0, 0) {
+            return;
+        }
+        let (w, h) = (self.geometry.width, self.geometry.height);
+        // The cells that left, in the grid as it was: the trailing columns and rows.
+        let leaving = |s: i64, n: usize| -> std::ops::Range<usize> {
+            let k = s.unsigned_abs().min(n as u64) as usize;
+            if s > 0 {
+                0..k
+            } else {
+                n - k..n
+            }
+        };
+        let (cols, rows) = (leaving(entered.shift.0, w), leaving(entered.shift.1, h));
+        for iy in 0..h {
+            let xs = if rows.contains(&iy) {
+                0..w
+            } else {
+                cols.clone()
+            };
+            for ix in xs {
+                let (t, c) = before.locate(ix, iy);
+                if let Some(tile) = self.tiles[t].as_mut() {
+                    if tile.stamp[c] != NEVER {
+                        tile.stamp[c] = NEVER;
+                        tile.occupied[c] = 0.0;
+                        tile.free[c] = 0.0;
+                        tile.written -= 1;
+                    }
+                }
+            }
+        }
+        for t in &mut self.tiles {
+            if t.as_ref().is_some_and(|tile| tile.written == 0) {
+                *t = None;
+            }
+        }
+        self.geometry = self.window.geometry();
+        self.ring = Ring::of(&self.window, before.tw, before.th);
+    }
+
+    /// The grid's place on the world lattice.
+    pub fn window(&self) -> &Window {
+        &self.window
     }
 
     /// The grid geometry.
@@ -102,8 +218,7 @@ impl EvidentialGrid {
     #[inline]
     fn locate(&self, index: usize) -> (usize, usize) {
         let (ix, iy) = (index % self.geometry.width, index / self.geometry.width);
-        let tile = (iy / TILE) * self.tiles_x + ix / TILE;
-        (tile, (iy % TILE) * TILE + ix % TILE)
+        self.ring.locate(ix, iy)
     }
 
     #[inline]
@@ -158,10 +273,7 @@ impl EvidentialGrid {
                 row_start = iy * w;
             }
             let ix = index - row_start;
-            let (t, c) = (
-                (iy / TILE) * self.tiles_x + ix / TILE,
-                (iy % TILE) * TILE + ix % TILE,
-            );
+            let (t, c) = self.ring.locate(ix, iy);
             let tile = self.tiles[t].get_or_insert_with(Tile::new);
             let stamp = tile.stamp[c];
             let prior = if stamp == NEVER {
@@ -254,25 +366,32 @@ impl EvidentialGrid {
         mut f: impl FnMut(usize, Mass),
     ) {
         let w = self.geometry.width;
-        let tiles_y = self.tiles.len() / self.tiles_x.max(1);
-        let (tx0, tx1) = (
-            *cols.start() / TILE,
-            (*cols.end() / TILE).min(self.tiles_x - 1),
+        let r = self.ring;
+        let (rx0, rx1) = (
+            (*cols.start() + r.sub.0) / TILE,
+            ((*cols.end() + r.sub.0) / TILE).min(r.tw - 1),
         );
-        let (ty0, ty1) = (
-            *rows.start() / TILE,
-            (*rows.end() / TILE).min(tiles_y.max(1) - 1),
+        let (ry0, ry1) = (
+            (*rows.start() + r.sub.1) / TILE,
+            ((*rows.end() + r.sub.1) / TILE).min(r.th - 1),
         );
-        for ty in ty0..=ty1 {
-            for tx in tx0..=tx1 {
-                let Some(tile) = &self.tiles[ty * self.tiles_x + tx] else {
+        for ry in ry0..=ry1 {
+            for rx in rx0..=rx1 {
+                let Some(tile) = &self.tiles[r.slot(rx, ry)] else {
                     continue;
                 };
                 for c in 0..TILE_CELLS {
-                    let (ix, iy) = (tx * TILE + c % TILE, ty * TILE + c / TILE);
-                    // A written cell lies inside the grid (`fuse` writes only those), so the
-                    // partial tiles' padding is never visited.
-                    if tile.stamp[c] == NEVER || !cols.contains(&ix) || !rows.contains(&iy) {
+                    // A written cell lies inside the grid (`fuse` writes only those, and
+                    // `follow` clears those that leave), so the cells outside it are
+                    // never visited.
+                    if tile.stamp[c] == NEVER {
+                        continue;
+                    }
+                    let (ix, iy) = (
+                        (rx * TILE + c % TILE).wrapping_sub(r.sub.0),
+                        (ry * TILE + c / TILE).wrapping_sub(r.sub.1),
+                    );
+                    if !cols.contains(&ix) || !rows.contains(&iy) {
                         continue;
                     }
                     f(iy * w + ix, self.read(tile, c));
@@ -286,18 +405,21 @@ impl EvidentialGrid {
     /// 100 · m(O) / (m(O) + m(F)), the occupancy of the committed mass, so OCC ⇔ > 50.
     pub fn to_occupancy_grid(&self) -> Vec<i8> {
         let w = self.geometry.width;
+        let r = self.ring;
         let mut out = vec![-1i8; self.geometry.len()];
         out.par_chunks_mut(w).enumerate().for_each(|(iy, row)| {
-            let ty = iy / TILE;
-            let cy = iy % TILE;
-            for tx in 0..self.tiles_x {
-                let Some(tile) = &self.tiles[ty * self.tiles_x + tx] else {
+            let ly = iy + r.sub.1;
+            let (ry, cy) = (ly / TILE, ly % TILE);
+            for rx in 0..r.tw {
+                let Some(tile) = &self.tiles[r.slot(rx, ry)] else {
                     continue;
                 };
-                let x0 = tx * TILE;
-                let x1 = (x0 + TILE).min(w);
+                // The tile's columns in the grid: lattice columns rx·TILE .. +TILE from the
+                // grid's first tile, less the first cell's place in it.
+                let x0 = (rx * TILE).saturating_sub(r.sub.0).min(w);
+                let x1 = ((rx + 1) * TILE).saturating_sub(r.sub.0).min(w);
                 for (ix, v) in (x0..x1).zip(row[x0..x1].iter_mut()) {
-                    let m = self.read(tile, cy * TILE + ix - x0);
+                    let m = self.read(tile, cy * TILE + ix + r.sub.0 - rx * TILE);
                     *v = crate::map_server::occupancy_value(&m);
                 }
             }
@@ -387,7 +509,8 @@ mod tests {
             height: 100,
         };
         let mut grid = EvidentialGrid::new(g, 0.98);
-        let table = 4 * 2 * std::mem::size_of::<Option<Box<Tile>>>();
+        // A 4 × 2-tile grid: a ring of 5 × 3 tile slots.
+        let table = 5 * 3 * std::mem::size_of::<Option<Box<Tile>>>();
         assert_eq!(grid.memory_bytes(), table + POW_TABLE * 8);
         grid.fuse(&[
             CellMass {

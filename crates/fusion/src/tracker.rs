@@ -134,8 +134,13 @@ pub trait Tracker: Send + Sync {
     fn name(&self) -> &'static str;
     /// One cycle: predict, update with the measurement, resample.
     fn step(&mut self, input: &TrackerInput<'_>);
-    /// The grid the tracker works on.
+    /// The grid the tracker works on (where it is now, after [`Tracker::follow`]).
     fn geometry(&self) -> &GridGeometry;
+    /// Moves the grid with the vehicle: centres it on the lattice point nearest to
+    /// (`x`, `y`), world metres, by whole cells ([`crate::window`]). Cells that enter are
+    /// unknown; what was in the cells that leave is forgotten. The measurements and cell
+    /// indices after it refer to the moved grid.
+    fn follow(&mut self, x: f64, y: f64);
     /// Cycles run.
     fn cycles(&self) -> u64;
     /// Static part (P(occupied, v = 0), P(empty, v = 0)) of cell `index`.

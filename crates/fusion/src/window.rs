@@ -69,6 +69,12 @@ impl Window {
         }
     }
 
+    /// The lattice cell (column, row) of the window's lower-left cell; (0, 0) before the
+    /// first shift.
+    pub fn first_cell(&self) -> (i64, i64) {
+        self.first
+    }
+
     /// The ring offsets (first lattice column mod W, first lattice row mod H): local column
     /// `ix` is stored in slot column `(ix + ox) mod W`.
     pub fn offsets(&self) -> (usize, usize) {
@@ -147,6 +153,31 @@ impl Window {
             }
         }
         out
+    }
+
+    /// The cells `indices` (local indices, sorted, each once) in slot order, as (slot,
+    /// position in `indices`) pairs: the window's rows and columns are rotations of the
+    /// slots', so each row is cut in two at the ring offset and the rows are taken from the
+    /// offset on. None before the window first moves (or when it is back at offset zero):
+    /// slot order is then the local order, and every slot its local index.
+    pub fn slot_order(&self, indices: &[u32]) -> Option<Vec<(u32, u32)>> {
+        let (ox, oy) = self.offsets();
+        if (ox, oy) == (0, 0) {
+            return None;
+        }
+        let (w, h) = (self.width, self.height);
+        let below = |c: usize| indices.partition_point(|&i| (i as usize) < c);
+        let mut out = Vec::with_capacity(indices.len());
+        for sy in 0..h {
+            // Slot row sy shows local row iy; slot columns 0..ox show local columns w − ox..w.
+            let iy = if sy >= oy { sy - oy } else { sy + h - oy };
+            let (lo, hi) = (below(iy * w), below((iy + 1) * w));
+            let cut = lo + indices[lo..hi].partition_point(|&i| (i as usize) < iy * w + (w - ox));
+            for k in (cut..hi).chain(lo..cut) {
+                out.push((self.slot(indices[k] as usize) as u32, k as u32));
+            }
+        }
+        Some(out)
     }
 
     /// The slot of every position (`u32::MAX` outside the window), branch-free so it

@@ -43,7 +43,7 @@
 //! births are allocated and particles resampled *systematically* (one uniform offset per
 //! cycle: lower variance than the code's multinomial draw, same expectation); a particle
 //! leaving the grid is dropped at once rather than kept with weight zero until resampling.
-//! **The moving grid.** [`Dogm::follow`] moves the grid with the vehicle by whole cells
+//! **The moving grid.** [`Tracker::follow`](crate::tracker::Tracker::follow) moves the grid with the vehicle by whole cells
 //! ([`crate::window`]): the grid stays axis-aligned in the world, the per-cell state lives in
 //! a ring buffer (a shift copies nothing; the cells that enter are cleared to vacuous),
 //! particles keep their world positions (those that leave are dropped at the next cycle),
@@ -237,26 +237,6 @@ impl Dogm {
         (f64::from(self.occupied[s]), f64::from(self.free[s]))
     }
 
-    /// Moves the grid with the vehicle: centres it on the lattice point nearest to
-    /// (`x`, `y`), world metres (module documentation). The cells that enter are vacuous;
-    /// those that leave are forgotten, with the particles in them at the next cycle.
-    pub fn follow(&mut self, x: f64, y: f64) {
-        let entered = self.window.center_on(x, y);
-        if entered.shift == (0, 0) {
-            return;
-        }
-        self.geometry = self.window.geometry();
-        for s in self.window.entered_slots(&entered) {
-            self.occupied[s] = 0.0;
-            self.free[s] = 0.0;
-        }
-        let (w, window) = (self.geometry.width, self.window);
-        self.cells.retain(|c| {
-            let local = window.local(c.index as usize);
-            !(entered.columns.contains(&(local % w)) || entered.rows.contains(&(local / w)))
-        });
-    }
-
     /// The grid's place on the world lattice and its ring-buffer slots.
     pub fn window(&self) -> &Window {
         &self.window
@@ -335,6 +315,25 @@ impl Tracker for Dogm {
             update: updated - sorted,
             resample: done - updated,
         };
+    }
+
+    /// The cells that enter are vacuous; those that leave are forgotten, with the
+    /// particles in them at the next cycle (module documentation).
+    fn follow(&mut self, x: f64, y: f64) {
+        let entered = self.window.center_on(x, y);
+        if entered.shift == (0, 0) {
+            return;
+        }
+        self.geometry = self.window.geometry();
+        for s in self.window.entered_slots(&entered) {
+            self.occupied[s] = 0.0;
+            self.free[s] = 0.0;
+        }
+        let (w, window) = (self.geometry.width, self.window);
+        self.cells.retain(|c| {
+            let local = window.local(c.index as usize);
+            !(entered.columns.contains(&(local % w)) || entered.rows.contains(&(local / w)))
+        });
     }
 
     fn name(&self) -> &'static str {

@@ -74,39 +74,26 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
     parts.concat()
 }
 
-/// The measurement by slot, in slot order: the grid's rows and columns are rotations of
-/// the slots' ([`crate::window`]), so each row of the measurement is cut in two at the ring
-/// offset and the rows are taken from the offset on. Borrowed unchanged before the grid
-/// first moves.
+/// The measurement by slot, in slot order ([`crate::window::Window::slot_order`]).
+/// Borrowed unchanged before the grid first moves.
 pub(super) fn in_slot_order<'a>(
     window: &crate::window::Window,
     measurement: &'a [CellMass],
 ) -> std::borrow::Cow<'a, [CellMass]> {
-    let (ox, oy) = window.offsets();
-    if (ox, oy) == (0, 0) {
+    if window.offsets() == (0, 0) {
         return std::borrow::Cow::Borrowed(measurement);
     }
-    let g = window.geometry();
-    let (w, h) = (g.width, g.height);
-    let row = |iy: usize| {
-        let lo = measurement.partition_point(|m| (m.index as usize) < iy * w);
-        let hi = measurement.partition_point(|m| (m.index as usize) < (iy + 1) * w);
-        &measurement[lo..hi]
-    };
-    let mut out = Vec::with_capacity(measurement.len());
-    for sy in 0..h {
-        // Slot row sy shows local row iy; slot columns 0..ox show local columns w − ox..w.
-        let iy = if sy >= oy { sy - oy } else { sy + h - oy };
-        let cells = row(iy);
-        let cut = cells.partition_point(|m| (m.index as usize) < iy * w + (w - ox));
-        for m in cells[cut..].iter().chain(&cells[..cut]) {
-            out.push(CellMass {
-                index: window.slot(m.index as usize) as u32,
-                mass: m.mass,
-            });
-        }
+    let indices: Vec<u32> = measurement.iter().map(|m| m.index).collect();
+    match window.slot_order(&indices) {
+        None => std::borrow::Cow::Borrowed(measurement),
+        Some(order) => order
+            .into_iter()
+            .map(|(slot, k)| CellMass {
+                index: slot,
+                mass: measurement[k as usize].mass,
+            })
+            .collect(),
     }
-    std::borrow::Cow::Owned(out)
 }
 
 /// One cell's particles: weights to rewrite, velocities to read.

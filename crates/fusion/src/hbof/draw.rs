@@ -82,7 +82,7 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     let pieces = Slots::split(&mut next, &slot_cuts);
     // The old particles, grouped by cell.
     let old = &h.particles;
-    let g = h.geometry;
+    let (g, window) = (h.geometry, h.window);
     let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
     pieces
         .into_par_iter()
@@ -94,7 +94,9 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
                 let out = slots.take(c.count);
                 let mut rng =
                     SmallRng::seed_from_u64(stream(seed, &[STREAM_DRAW, cycle, c.d.cell.into()]));
-                draw_cell(c, old, a..b, &g, v_max, &mut rng, out);
+                let (x0, y0) = cell_corner(&g, window.local(cell));
+                let square = (x0, y0, g.resolution);
+                draw_cell(c, old, a..b, square, v_max, &mut rng, out);
             }
         });
     // The new particles are written in cell order: rebuild the cell ranges.
@@ -105,7 +107,18 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     total
 }
 
-/// Draws cell `c`'s new particles into `out` from its old particles `old[range]`.
+/// The lower corner of local cell `index`, world metres.
+fn cell_corner(g: &GridGeometry, index: usize) -> (f64, f64) {
+    let (ix, iy) = g.cell_of_index(index);
+    (
+        g.origin_x + ix as f64 * g.resolution,
+        g.origin_y + iy as f64 * g.resolution,
+    )
+}
+
+/// Draws cell `c`'s new particles into `out` from its old particles `old[range]`; new
+/// particles are placed uniformly in the cell `(x0, y0, edge)`: its lower corner and its
+/// edge length.
 ///
 /// Systematic resampling within the cell: the k-th draw sits at (k + u0)/count of the
 /// cell's mass — the newborn mass first (unknown velocity, §3.3.3: anywhere in the cell, v
@@ -114,18 +127,12 @@ fn draw_cell(
     c: &CellDraw,
     old: &Particles,
     range: std::ops::Range<usize>,
-    g: &GridGeometry,
+    (x0, y0, resolution): (f64, f64, f64),
     v_max: f64,
     rng: &mut SmallRng,
     out: Slots<'_>,
 ) {
     let (a, b) = (range.start, range.end);
-    let (ix, iy) = g.cell_of_index(c.d.cell as usize);
-    // The cell's lower corner.
-    let (x0, y0) = (
-        g.origin_x + ix as f64 * g.resolution,
-        g.origin_y + iy as f64 * g.resolution,
-    );
     let u0: f64 = rng.random();
     let spacing = c.d.mass() / c.count as f64;
     let all_new = c.d.existing <= 0.0 || b == a;
@@ -150,8 +157,8 @@ fn draw_cell(
     {
         let u = (k as f64 + u0) * spacing;
         if all_new || u < c.d.newborn {
-            *x = (x0 + rng.random::<f64>() * g.resolution) as f32;
-            *y = (y0 + rng.random::<f64>() * g.resolution) as f32;
+            *x = (x0 + rng.random::<f64>() * resolution) as f32;
+            *y = (y0 + rng.random::<f64>() * resolution) as f32;
             *vx = rng.random_range(-v_max..=v_max) as f32;
             *vy = rng.random_range(-v_max..=v_max) as f32;
             *unknown = 1;
@@ -404,6 +411,11 @@ mod tests {
     /// here the update says the cell holds mass 1 while its particles' stored weights sum
     /// to 0.5, so half the targets lie past them. Every copy is of the cell's own particles
     /// (old[1..3]), the later half of the last one — never of old[3], the next cell's.
+    fn cell_corner_and_edge(g: &GridGeometry, index: usize) -> (f64, f64, f64) {
+        let (x0, y0) = cell_corner(g, index);
+        (x0, y0, g.resolution)
+    }
+
     #[test]
     fn the_walk_stays_within_the_cell_past_its_stored_weights() {
         let old = Particles {
@@ -439,7 +451,7 @@ mod tests {
             &c,
             &old,
             1..3,
-            &g,
+            cell_corner_and_edge(&g, 0),
             1.0,
             &mut SmallRng::seed_from_u64(3),
             out,

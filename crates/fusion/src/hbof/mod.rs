@@ -15,8 +15,14 @@
 //! every random draw comes from a stream identified by (seed, cycle, cell or block), so
 //! results are identical for any number of threads.
 //!
-//! **Limitations.** The grid is fixed in the world (no ego-motion compensation); the
-//! measurement likelihood comes from the evidential measurement through the plausibility
+//! **The moving grid.** [`Tracker::follow`] moves the grid with the vehicle by whole cells
+//! ([`crate::window`]): the grid stays axis-aligned in the world, the per-cell state (the
+//! static part, the particle ranges) lives in ring-buffer slots, so a shift copies nothing,
+//! and the particles keep their world positions. Cells that enter are unknown (½, ½) and
+//! the particles of the cells that leave lose their weight at once and their place at the
+//! next cycle's reallocation. Before the first shift every slot is its cell's index.
+//!
+//! **Limitations.** The measurement likelihood comes from the evidential measurement through the plausibility
 //! (METHOD.md §4, a choice), not from a dedicated sensor model.
 
 mod cross_punish;
@@ -25,11 +31,14 @@ pub(crate) mod motion;
 pub(crate) mod sort;
 pub(crate) mod storage;
 mod update;
+#[cfg(test)]
+mod window_tests;
 
 use serde::{Deserialize, Serialize};
 
 use crate::grid::GridGeometry;
 use crate::tracker::{CellVelocity, Tracker, TrackerInput};
+use crate::window::Window;
 
 pub use cross_punish::{
     apply_gammas, collision_time, exhaustive_gamma, exhaustive_gammas, gamma, hashed_gammas,
@@ -202,12 +211,14 @@ pub struct StepTimings {
 pub struct Hbof {
     params: HbofParams,
     geometry: GridGeometry,
-    /// P(occupied, v = 0) per cell.
+    /// The grid's place on the world lattice; per-cell state is stored by its slot.
+    window: Window,
+    /// P(occupied, v = 0) per slot.
     p_occ0: Vec<f32>,
-    /// P(empty, v = 0) per cell.
+    /// P(empty, v = 0) per slot.
     p_emp0: Vec<f32>,
     particles: Particles,
-    /// Particle index range of each cell after the last draw: `cell_start[c]..cell_start[c+1]`.
+    /// Particle index range of each slot after the last draw: `cell_start[s]..cell_start[s+1]`.
     cell_start: Vec<u32>,
     cycle: u64,
     stats: StepStats,
@@ -223,6 +234,7 @@ impl Hbof {
         Hbof {
             params,
             geometry,
+            window: Window::new(geometry),
             p_occ0: vec![0.5; n],
             p_emp0: vec![0.5; n],
             particles: Particles::default(),
@@ -252,16 +264,24 @@ impl Hbof {
 
     /// Static part (P(occ, 0), P(emp, 0)) of a cell.
     pub fn static_part(&self, index: usize) -> (f64, f64) {
-        (f64::from(self.p_occ0[index]), f64::from(self.p_emp0[index]))
+        let s = self.window.slot(index);
+        (f64::from(self.p_occ0[s]), f64::from(self.p_emp0[s]))
     }
 
     /// Dynamic mass Σw of a cell.
     pub fn dynamic_mass(&self, index: usize) -> f64 {
-        let (a, b) = (
-            self.cell_start[index] as usize,
-            self.cell_start[index + 1] as usize,
-        );
+        self.slot_mass(self.window.slot(index))
+    }
+
+    /// Σw of the particles in slot `s`.
+    fn slot_mass(&self, s: usize) -> f64 {
+        let (a, b) = (self.cell_start[s] as usize, self.cell_start[s + 1] as usize);
         self.particles.w[a..b].iter().map(|&w| f64::from(w)).sum()
+    }
+
+    /// The grid's place on the world lattice and its ring-buffer slots.
+    pub fn window(&self) -> &Window {
+        &self.window
     }
 
     /// Statistics of the last step.
@@ -281,7 +301,7 @@ impl Hbof {
 
     /// Groups particles by cell (counting sort), dropping those outside the grid.
     fn regroup(&mut self) {
-        motion::cell_indices(&self.particles, &self.geometry, &mut self.scratch.cells);
+        motion::cell_indices(&self.particles, &self.window, &mut self.scratch.cells);
         sort::counting_sort(&mut self.particles, &mut self.cell_start, &mut self.scratch);
     }
 
@@ -294,7 +314,8 @@ impl Hbof {
                 .iter()
                 .map(|&c| c as usize)
                 .filter(|&c| c < self.geometry.len())
-                .flat_map(|c| self.cell_start[c] as usize..self.cell_start[c + 1] as usize)
+                .map(|c| self.window.slot(c))
+                .flat_map(|s| self.cell_start[s] as usize..self.cell_start[s + 1] as usize)
                 .filter(|&i| p.unknown[i] == 0)
         };
         let (mut sw, mut mx, mut my) = (0.0, 0.0, 0.0);
@@ -367,7 +388,7 @@ impl Hbof {
             dt,
             &self.params,
             self.cycle,
-            &self.geometry,
+            &self.window,
             &mut self.scratch.cells,
         );
     }
@@ -424,8 +445,12 @@ impl Tracker for Hbof {
 
     fn cell_velocities(&self) -> Vec<CellVelocity> {
         let t = self.params.dynamic_threshold;
+        let start = &self.cell_start;
         (0..self.geometry.len())
-            .filter(|&c| self.cell_start[c + 1] > self.cell_start[c])
+            .filter(|&c| {
+                let s = self.window.slot(c);
+                start[s + 1] > start[s]
+            })
             .filter_map(|c| self.cell_velocity(c))
             .filter(|v| v.dynamic_mass > t)
             .collect()
@@ -433,6 +458,22 @@ impl Tracker for Hbof {
 
     fn geometry(&self) -> &GridGeometry {
         &self.geometry
+    }
+
+    /// Moves the grid with the vehicle (module documentation): the cells that enter become
+    /// unknown, the particles of those that leave lose their weight.
+    fn follow(&mut self, x: f64, y: f64) {
+        let entered = self.window.center_on(x, y);
+        if entered.shift == (0, 0) {
+            return;
+        }
+        self.geometry = self.window.geometry();
+        for s in self.window.entered_slots(&entered) {
+            self.p_occ0[s] = 0.5;
+            self.p_emp0[s] = 0.5;
+            let (a, b) = (self.cell_start[s] as usize, self.cell_start[s + 1] as usize);
+            self.particles.w[a..b].fill(0.0);
+        }
     }
 
     fn name(&self) -> &'static str {

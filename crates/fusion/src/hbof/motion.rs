@@ -7,19 +7,19 @@ use rayon::prelude::*;
 
 use super::sort::{span_of, ParticleCells, BLOCK};
 use super::{HbofParams, Particles};
-use crate::grid::GridGeometry;
 use crate::rng::{stream, Ziggurat};
+use crate::window::Window;
 
 pub(super) const STREAM_MOTION: u64 = 0x4D4F_5449;
 
 /// v ← v + a·dt with a ~ N(0, σ_a²) per axis, then x ← x + v·dt (Eq. 3.8); writes each
-/// particle's new cell (`u32::MAX` outside the grid) into `cells`.
+/// particle's new slot in `window` (`u32::MAX` outside the grid) into `cells`.
 pub fn apply_motion_model(
     p: &mut Particles,
     dt: f64,
     params: &HbofParams,
     cycle: u64,
-    g: &GridGeometry,
+    window: &Window,
     cells: &mut ParticleCells,
 ) {
     let sigma = (params.accel_std * dt) as f32;
@@ -49,40 +49,24 @@ pub fn apply_motion_model(
             }
             x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);
             y.iter_mut().zip(vy.iter()).for_each(|(y, v)| *y += v * dt);
-            index_block(g, x, y, out);
+            window.slots_of(x, y, out);
             *span = span_of(out);
         });
 }
 
-/// Cell index of every particle (`u32::MAX` outside the grid) into `cells`.
-pub fn cell_indices(p: &Particles, g: &GridGeometry, cells: &mut ParticleCells) {
+/// Slot of every particle in `window` (`u32::MAX` outside the grid) into `cells`.
+pub fn cell_indices(p: &Particles, window: &Window, cells: &mut ParticleCells) {
     cells.fill(p.len(), |i0, out| {
         let r = i0..i0 + out.len();
-        index_block(g, &p.x[r.clone()], &p.y[r], out);
+        window.slots_of(&p.x[r.clone()], &p.y[r], out);
     });
-}
-
-/// Cell index of each position (`u32::MAX` outside the grid), branch-free so it vectorises
-/// (the range test comes first, so the truncating casts are the floor).
-pub(crate) fn index_block(g: &GridGeometry, x: &[f32], y: &[f32], out: &mut [u32]) {
-    let inv_res = 1.0 / g.resolution;
-    let (w, h) = (g.width as f64, g.height as f64);
-    let width = g.width as u32;
-    for ((o, &x), &y) in out.iter_mut().zip(x).zip(y) {
-        let fx = (f64::from(x) - g.origin_x) * inv_res;
-        let fy = (f64::from(y) - g.origin_y) * inv_res;
-        let inside = (fx >= 0.0) & (fy >= 0.0) & (fx < w) & (fy < h);
-        let index = (fy as i32 as u32)
-            .wrapping_mul(width)
-            .wrapping_add(fx as i32 as u32);
-        *o = if inside { index } else { u32::MAX };
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::sort::{counting_sort, Scratch};
     use super::*;
+    use crate::grid::GridGeometry;
 
     #[test]
     fn motion_and_reallocation_of_hand_placed_particles() {
@@ -103,12 +87,12 @@ mod tests {
             ..Default::default()
         };
         let mut scratch = Scratch::default();
-        apply_motion_model(&mut p, 1.0, &params, 1, &g, &mut scratch.cells);
+        apply_motion_model(&mut p, 1.0, &params, 1, &Window::new(g), &mut scratch.cells);
         assert_eq!((p.x[0], p.y[0]), (1.5, 0.5));
         assert_eq!((p.x[2], p.y[2]), (1.5, 1.5));
         assert_eq!(scratch.cells.cells, vec![1, u32::MAX, 5, 1]);
         let mut again = ParticleCells::default();
-        cell_indices(&p, &g, &mut again);
+        cell_indices(&p, &Window::new(g), &mut again);
         assert_eq!(again.cells, scratch.cells.cells);
         assert_eq!(again.spans, vec![(1, 6)]);
         let mut start = vec![0u32; g.len() + 1];
@@ -136,7 +120,14 @@ mod tests {
             width: 2,
             height: 2,
         };
-        apply_motion_model(&mut p, 0.1, &params, 3, &g, &mut ParticleCells::default());
+        apply_motion_model(
+            &mut p,
+            0.1,
+            &params,
+            3,
+            &Window::new(g),
+            &mut ParticleCells::default(),
+        );
         let var = p.vx.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>() / p.len() as f64;
         assert!((var.sqrt() - 0.2).abs() < 0.005, "{}", var.sqrt());
     }

@@ -1,5 +1,7 @@
 //! The per-cell update (thesis Eq. 3.7, 3.9–3.11) and dynamics identification (Eq. 3.2).
 
+use std::borrow::Cow;
+
 use rayon::prelude::*;
 
 use super::Hbof;
@@ -165,10 +167,39 @@ pub(crate) fn sum_f64(v: &[f32]) -> f64 {
 const CHUNK: usize = 4096;
 
 /// Updates every cell; returns the cells with particles or newborn mass, sorted by cell.
+/// After the grid has moved, the cells are slots ([`crate::window`]) and the measurement
+/// and prior are taken in slot order.
 pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<DynamicCell> {
     let eps = h.params.epsilon;
-    let z = input.measurement;
-    let prior = input.prior;
+    let indices = || {
+        input
+            .measurement
+            .iter()
+            .map(|m| m.index)
+            .collect::<Vec<u32>>()
+    };
+    let order = match h.window.offsets() {
+        (0, 0) => None,
+        _ => h.window.slot_order(&indices()),
+    };
+    let (z, prior): (Cow<[CellMass]>, Cow<[Mass]>) = match order {
+        None => (input.measurement.into(), input.prior.into()),
+        Some(order) => {
+            let (z, prior): (Vec<CellMass>, Vec<Mass>) = order
+                .into_iter()
+                .map(|(slot, k)| {
+                    let k = k as usize;
+                    let m = CellMass {
+                        index: slot,
+                        mass: input.measurement[k].mass,
+                    };
+                    (m, input.prior.get(k).copied().unwrap_or(Mass::VACUOUS))
+                })
+                .unzip();
+            (z.into(), prior.into())
+        }
+    };
+    let (z, prior) = (&z[..], &prior[..]);
     let start = &h.cell_start;
     let w = &h.particles.w;
     h.p_occ0
