@@ -110,6 +110,26 @@ impl DynamicMapper {
         self.pipeline.grid()
     }
 
+    /// The grid where it is now (the DS map's and every tracker's: they move together).
+    pub fn geometry(&self) -> GridGeometry {
+        *self.pipeline.grid().geometry()
+    }
+
+    /// Moves the DS map and every tracker with the vehicle, by whole cells of one world
+    /// lattice: centred on the lattice point nearest to (`x`, `y`), world metres
+    /// ([`dsgrid_fusion::window`]). Call it before a frame; cell indices after it refer to
+    /// the moved grid.
+    pub fn follow(&mut self, x: f64, y: f64) {
+        self.pipeline.follow(x, y);
+        for t in &mut self.trackers {
+            t.follow(x, y);
+        }
+        debug_assert!(self
+            .trackers
+            .iter()
+            .all(|t| *t.geometry() == *self.pipeline.grid().geometry()));
+    }
+
     /// Processes one frame's scans.
     pub fn add_frame(&mut self, scans: &[WorldScan]) {
         self.add_frame_metered(scans, None);

@@ -26,6 +26,7 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../../scenarios/step_response.ron"),
     ),
     ("crossing", include_str!("../../../scenarios/crossing.ron")),
+    ("traffic", include_str!("../../../scenarios/traffic.ron")),
     (
         "pose_error",
         include_str!("../../../scenarios/pose_error.ron"),

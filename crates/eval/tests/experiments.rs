@@ -996,7 +996,7 @@ fn check_real_data(root: &Path, reports: &[ExperimentReport]) {
 fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
     use dsgrid_eval::verdict::Effect;
     let (h, rows) = csv(&root.join("dynamic_comparison/comparison.csv"));
-    assert_eq!(rows.len(), 5 * 5);
+    assert_eq!(rows.len(), 6 * 5);
     let trackers: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
     assert_eq!(
         &trackers[..5],
@@ -1020,6 +1020,38 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
         let (lo, hi) = (num(&h, r, "nees_mean_lo95"), num(&h, r, "nees_mean_hi95"));
         assert!(lo < 2.0 && 2.0 < hi, "{r:?}");
         assert!(num(&h, r, "cycle_ms") > 0.0 && num(&h, r, "rmse_mps") >= 0.0);
+        // Static structure only in the traffic drive; the share is its counts' ratio.
+        let (cells, fp) = (
+            num(&h, r, "static_structure_cells"),
+            num(&h, r, "false_dynamic_static_cells"),
+        );
+        assert_eq!(cells > 0.0, r[0] == "traffic", "{r:?}");
+        if cells > 0.0 {
+            let share = num(&h, r, "false_dynamic_static_share");
+            assert!((share - fp / cells).abs() < 1e-5, "{r:?}");
+        }
+        let map = num(&h, r, "map_occ_precision");
+        assert!((0.0..=1.0).contains(&map), "{r:?}");
+    }
+    // Driving through traffic on the moving grid: the parked cars and house fronts stay
+    // static for the HBOF (a fraction of a percent of their cells; 0.34 % in the full run),
+    // and the DS map keeps its objects where they are.
+    let traffic = |t: &str| {
+        rows.iter()
+            .find(|r| r[0] == "traffic" && r[1] == t)
+            .unwrap()
+    };
+    assert!(num(&h, traffic("hbof"), "false_dynamic_static_share") < 0.02);
+    assert!(num(&h, traffic("hbof"), "map_occ_precision") > 0.5);
+    // The grid moving by whole cells carries the map exactly; a turning grid aliases.
+    let (ah, alias) = csv(&root.join("dynamic_comparison/aliasing.csv"));
+    let way = |w: &str| alias.iter().find(|r| r[0] == w).unwrap();
+    let aligned = way("axis_aligned_whole_cells");
+    assert!(num(&ah, aligned, "cells_compared") > 10_000.0);
+    assert_eq!(num(&ah, aligned, "mean_abs_occupancy_error"), 0.0);
+    for w in ["rotating_bilinear", "rotating_nearest"] {
+        assert!(num(&ah, way(w), "mean_abs_occupancy_error") > 0.0);
+        assert!(num(&ah, way(w), "occupied_lost_share") > 0.0);
     }
     let (ch, conv) = csv(&root.join("dynamic_comparison/convergence.csv"));
     let converged = |tracker: &str| -> Vec<f64> {

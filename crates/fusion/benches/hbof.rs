@@ -9,7 +9,8 @@
 //! streaming pass that reads every particle's position and velocity and writes a bucket key
 //! (the memory-bandwidth floor of one sample time), `dogm`, the DS-DOGM at the same
 //! budget (N persistent particles and N/10 births), and `dogm_follow_one_cell`, its moving
-//! grid's shift by one cell on each axis. The scene: 0.5 m × 0.5 m objects (one per 36 m²
+//! grid's shift by one cell on each axis (`hbof_follow_one_cell` the HBOF's, after the
+//! cross-punishment-off case). The scene: 0.5 m × 0.5 m objects (one per 36 m²
 //! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
 //! around that region, seen with dense free space around them — the measurement every cell
 //! in view receives with swept free space on. The tracker runs 20 warm-up cycles first so
@@ -216,6 +217,24 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
         if label == "cross_punishment_off" {
             if let Some((t, _)) = &tracker {
                 floor(&mut group, t, &scene.geometry);
+            }
+            // The moving grid's shift on the warm HBOF: one cell in x and one in y, back
+            // and forth (the static parts of the cells that enter reset, the particles of
+            // those that leave unweighted).
+            if let Some((t, _)) = tracker.as_mut() {
+                let g = scene.geometry;
+                let (cx, cy) = (
+                    g.origin_x + g.width as f64 * g.resolution / 2.0,
+                    g.origin_y + g.height as f64 * g.resolution / 2.0,
+                );
+                let mut k = 0u64;
+                group.bench_function("hbof_follow_one_cell", |b| {
+                    b.iter(|| {
+                        k += 1;
+                        let d = if k % 2 == 1 { g.resolution } else { 0.0 };
+                        t.follow(cx + d, cy + d);
+                    })
+                });
             }
         }
         let (a, n) = phases;

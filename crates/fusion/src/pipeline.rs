@@ -113,6 +113,12 @@ impl Pipeline {
         self.grid.fuse(measurement)
     }
 
+    /// Moves the grid with the vehicle ([`EvidentialGrid::follow`]); the scans after it are
+    /// measured on the moved grid.
+    pub fn follow(&mut self, x: f64, y: f64) {
+        self.grid.follow(x, y);
+    }
+
     /// Ends a cycle: the decay step.
     pub fn end_cycle(&mut self) {
         self.grid.decay();

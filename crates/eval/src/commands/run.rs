@@ -4,12 +4,12 @@
 
 use std::path::Path;
 
-use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::cost::Meter;
 use crate::drive::mapping::{self, MappingSetup};
-use crate::experiments::tracking::{self, TrackingConfig};
+use crate::experiments::tracking::{self, TrackingConfig, TrackingGrid};
 use crate::output::{ExperimentReport, OutDir, Progress};
 use crate::{report, EvalError};
 
@@ -17,7 +17,7 @@ use crate::{report, EvalError};
 /// settings and grid.
 pub struct UserRun {
     setup: MappingSetup,
-    tracking: Option<(TrackingConfig, GridGeometry)>,
+    tracking: Option<(TrackingConfig, TrackingGrid)>,
 }
 
 impl UserRun {
@@ -40,13 +40,13 @@ impl UserRun {
         } else {
             let (tc, grid) = match tracker {
                 Some(tc) => {
-                    let g = tc.geometry();
+                    let g = tc.tracking_grid();
                     (tc, g)
                 }
-                None => (TrackingConfig::default(), geometry),
+                None => (TrackingConfig::default(), geometry.into()),
             };
             crate::dynamic::check_budget(
-                &grid,
+                &grid.geometry,
                 tc.spec().particles(),
                 "the tracker's grid and particles",
             )?;

@@ -5,5 +5,6 @@
 //! experiments and the commands: neither depends on the other.
 
 pub mod ablation;
+pub mod aliasing;
 pub mod mapping;
 pub mod tracking;

@@ -593,11 +593,22 @@ fn cells_that_enter_the_moving_grid_are_vacuous() {
     let box_cell = g.index_of(15.1, 5.1).unwrap();
     let kept = d.masses(box_cell);
     assert!(kept.0 > 0.5);
-    // 1 m right: five columns enter on the right, the box moves five cells left.
+    let velocity = |d: &Dogm, c: usize| d.cell_velocity(c).map(|v| (v.mean, v.covariance));
+    let kept_velocity = velocity(&d, box_cell);
+    assert!(kept_velocity.is_some());
+    // 1 m right: five columns enter on the right, the box moves five cells left; then
+    // 0.6 m up: three rows enter at the top.
     d.follow(11.0, 5.0);
     let h = *d.geometry();
     assert!((h.origin_x - g.origin_x - 1.0).abs() < 1e-9);
-    assert_eq!(d.masses(h.index_of(15.1, 5.1).unwrap()), kept);
+    let at = h.index_of(15.1, 5.1).unwrap();
+    assert_eq!(d.masses(at), kept);
+    assert_eq!(velocity(&d, at), kept_velocity);
+    d.follow(11.0, 5.6);
+    let at = d.geometry().index_of(15.1, 5.1).unwrap();
+    assert_eq!(velocity(&d, at), kept_velocity);
+    d.follow(11.0, 5.0);
+    let h = *d.geometry();
     for iy in 0..h.height {
         for ix in h.width - 5..h.width {
             let c = iy * h.width + ix;

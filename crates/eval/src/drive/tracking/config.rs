@@ -25,6 +25,13 @@ pub struct TrackingConfig {
     /// center_x, center_y; default 0.1 m, 30 m × 30 m around (10, 0)); fields left out of
     /// a written `grid` take the pipeline grid's defaults.
     pub grid: GridParams,
+    /// Whether the tracking grid moves with the vehicle (default false: fixed in the
+    /// world). When it does, it stays axis-aligned and moves by whole cells: before each
+    /// frame it is centred on the point (`grid.center_x`, `grid.center_y`) of the vehicle's
+    /// frame (x forward, y left) at its estimated pose, so the centre is read relative to
+    /// the vehicle and the size is the window's; the DS map and the tracker move together,
+    /// the cells that enter are unknown and what leaves is forgotten.
+    pub follow_vehicle: bool,
     /// Monte-Carlo runs per variant (step_response; default 100).
     pub runs: usize,
     /// Particle counts of the sweep (particle_sweep).
@@ -45,6 +52,7 @@ impl Default for TrackingConfig {
                 center_x: 10.0,
                 center_y: 0.0,
             },
+            follow_vehicle: false,
             runs: 100,
             particle_sweep: vec![5_000, 10_000, 20_000, 50_000, 100_000, 200_000],
         }
@@ -68,6 +76,10 @@ pub const BUNDLED_CONFIGS: &[(&str, &str)] = &[
     (
         "dynamic_comparison",
         include_str!("../../../../../configs/dynamic_comparison.ron"),
+    ),
+    (
+        "traffic",
+        include_str!("../../../../../configs/traffic.ron"),
     ),
 ];
 
@@ -113,9 +125,19 @@ impl TrackingConfig {
             .expect("a config always serialises")
     }
 
-    /// The tracking grid.
+    /// The tracking grid (where it starts, when it follows the vehicle).
     pub fn geometry(&self) -> GridGeometry {
         self.grid.geometry()
+    }
+
+    /// The tracking grid, fixed or following the vehicle.
+    pub fn tracking_grid(&self) -> super::track::TrackingGrid {
+        super::track::TrackingGrid {
+            geometry: self.geometry(),
+            follow: self
+                .follow_vehicle
+                .then_some([self.grid.center_x, self.grid.center_y]),
+        }
     }
 
     /// The tracker the config names, with its section's settings.

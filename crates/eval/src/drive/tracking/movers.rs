@@ -1,6 +1,6 @@
 //! Tracking every mover of a user scenario (`dsgrid run`).
 
-use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
 
 use crate::output::{f, ExperimentReport, OutDir, Progress};
@@ -11,20 +11,20 @@ use super::*;
 
 /// Tracks every mover of a user scenario (`dsgrid run`): per frame and mover the true and
 /// estimated velocity into `tracking.csv`, speed over time into `speed.png/svg`, the RMS
-/// velocity error per mover as headline. The grid is `geometry` (the scene's), unless
-/// `tc` was given with its own extent. With `bag`, the tracker's cell velocities, clusters
+/// velocity error per mover as headline. The grid is `grid` (the scene's, unless `tc` was
+/// given with its own extent; fixed, or following the vehicle). With `bag`, the tracker's cell velocities, clusters
 /// and (once per [`crate::commands::run_bag::MAP_PERIOD_S`]) cell layers go into it every frame.
 pub fn movers(
     scenario: &Scenario,
     base: &PipelineConfig,
     tc: &TrackingConfig,
-    geometry: GridGeometry,
+    grid: TrackingGrid,
     out: &OutDir,
     progress: Progress<'_>,
     mut bag: Option<&mut crate::commands::run_bag::RunBag>,
 ) -> Result<ExperimentReport, EvalError> {
     crate::dynamic::check_budget(
-        &geometry,
+        &grid.geometry,
         tc.spec().particles(),
         "the tracker's grid and particles",
     )?;
@@ -36,14 +36,15 @@ pub fn movers(
         scenario,
         &pipeline,
         tc.spec(),
-        geometry,
+        grid,
         None,
         &mut |k, n, frame, mapper| {
             progress("tracking", k as u64 + 1, n as u64);
             if let Some(bag) = bag.as_deref_mut() {
                 if bag_error.is_none() {
                     let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(mapper.tracker());
-                    let clusters = dsgrid_fusion::cluster::cluster_velocities(&cells, &geometry);
+                    let clusters =
+                        dsgrid_fusion::cluster::cluster_velocities(&cells, &mapper.geometry());
                     let layers = bag.map_due(k, n);
                     bag_error = bag
                         .tracking(frame.time, mapper.grid(), &cells, &clusters, layers)
@@ -64,7 +65,7 @@ pub fn movers(
         &chart(
             &format!("Mover speed: {} estimate against truth", tc.tracker.title()),
             "speed (m/s)",
-            speed_series(&names, &run.samples),
+            speed_series(&names, &run.samples, tc.tracker.title()),
         ),
     )?;
     let mut headline: Vec<(String, String)> = names
@@ -106,8 +107,12 @@ fn write_tracking(out: &OutDir, names: &[&str], samples: &[Vec<Sample>]) -> Resu
     out.csv("tracking.csv", &header, &rows)
 }
 
-/// Per mover two speed lines: the reference (light) and the estimate (dark).
-fn speed_series(names: &[&str], samples: &[Vec<Sample>]) -> Vec<crate::plot::Series> {
+/// Per mover two speed lines: the reference (light) and the estimate of `tracker` (dark).
+fn speed_series(
+    names: &[&str],
+    samples: &[Vec<Sample>],
+    tracker: &str,
+) -> Vec<crate::plot::Series> {
     let mut speed = Vec::new();
     for (m, (name, s)) in names.iter().zip(samples).enumerate() {
         let c = PALETTE[m % PALETTE.len()];
@@ -119,7 +124,7 @@ fn speed_series(names: &[&str], samples: &[Vec<Sample>]) -> Vec<crate::plot::Ser
             lighten(c),
         ));
         speed.push(series(
-            &format!("{name} HBOF"),
+            &format!("{name} {tracker}"),
             s.iter()
                 .map(|x| (x.time, x.estimate[0].hypot(x.estimate[1])))
                 .collect(),

@@ -48,6 +48,27 @@ impl Sample {
     }
 }
 
+/// Where a tracking run's grid is: fixed in the world, or following the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingGrid {
+    /// The grid (where it starts, when it follows).
+    pub geometry: GridGeometry,
+    /// When the grid follows the vehicle: its centre in the vehicle's frame (x forward, y
+    /// left, metres) at the vehicle's estimated pose; the grid itself stays axis-aligned
+    /// in the world ([`DynamicMapper::follow`] before each frame).
+    pub follow: Option<[f64; 2]>,
+}
+
+impl From<GridGeometry> for TrackingGrid {
+    /// A grid fixed in the world.
+    fn from(geometry: GridGeometry) -> TrackingGrid {
+        TrackingGrid {
+            geometry,
+            follow: None,
+        }
+    }
+}
+
 /// Result of one tracked run.
 pub struct TrackRun {
     /// `samples[mover][frame]`.
@@ -62,12 +83,12 @@ pub fn track(
     scenario: &Scenario,
     pipeline: &PipelineConfig,
     spec: TrackerSpec,
-    geometry: GridGeometry,
+    grid: impl Into<TrackingGrid>,
     frames: Option<usize>,
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
 ) -> TrackRun {
     let sim = Simulator::new(scenario);
-    let mut runs = track_on(&sim, pipeline, &[spec], geometry, frames, visit, None);
+    let mut runs = track_on(&sim, pipeline, &[spec], grid, frames, visit, None);
     runs.swap_remove(0)
 }
 
@@ -76,11 +97,13 @@ pub fn track(
 /// (the grid does not depend on the trackers): each run is bit for bit what [`track`] gives
 /// for its tracker alone, at the cost of one simulation and one grid. With `meter`, the
 /// run's stages are its tasks: simulate, grid, track, and score (the samples and `visit`).
+/// A grid that follows the vehicle is moved before each frame; `visit` reads where it is
+/// from the mapper ([`DynamicMapper::geometry`]).
 pub fn track_on(
     sim: &Simulator,
     pipeline: &PipelineConfig,
     specs: &[TrackerSpec],
-    geometry: GridGeometry,
+    grid: impl Into<TrackingGrid>,
     frames: Option<usize>,
     visit: &mut dyn FnMut(usize, usize, &Frame, &DynamicMapper),
     meter: Option<&Meter>,
@@ -88,7 +111,8 @@ pub fn track_on(
     let scenario = sim.scenario();
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
     let dt = scenario.frame_period();
-    let mut mapper = DynamicMapper::from_specs(pipeline, specs, geometry, dt);
+    let grid: TrackingGrid = grid.into();
+    let mut mapper = DynamicMapper::from_specs(pipeline, specs, grid.geometry, dt);
     let mut runs: Vec<TrackRun> = specs
         .iter()
         .map(|_| TrackRun {
@@ -102,8 +126,17 @@ pub fn track_on(
             let scans = bridge::estimated_scans(&frame);
             (frame, scans)
         });
+        if let Some([dx, dy]) = grid.follow {
+            let at = frame
+                .ego_estimated
+                .transform_point(&nalgebra::Point3::new(dx as f32, dy as f32, 0.0));
+            task(meter, "grid", || {
+                mapper.follow(f64::from(at.x), f64::from(at.y));
+            });
+        }
         mapper.add_frame_metered(&scans, meter);
         task(meter, "score", || {
+            let geometry = mapper.geometry();
             for ((run, tracker), ms) in runs
                 .iter_mut()
                 .zip(&mapper.trackers)

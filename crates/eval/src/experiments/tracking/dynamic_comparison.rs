@@ -104,8 +104,8 @@ pub struct Case {
     pub label: String,
     /// The scene.
     pub scenario: Scenario,
-    /// The tracking grid.
-    pub geometry: GridGeometry,
+    /// The tracking grid (fixed, or following the vehicle).
+    pub grid: TrackingGrid,
     /// Monte-Carlo runs.
     pub runs: usize,
     /// Frames tracked (all when None).
@@ -115,10 +115,12 @@ pub struct Case {
 }
 
 /// The cases: the moving box and the pedestrians once each (their own grids), the three
-/// step responses `runs` times.
+/// step responses `runs` times, and the drive through traffic once (its grid following the
+/// vehicle).
 pub fn cases(
     (moving_box, box_grid): (Scenario, GridGeometry),
     (pedestrians, walk_grid): (Scenario, GridGeometry),
+    (traffic, traffic_grid): (Scenario, TrackingGrid),
     resolution: f64,
     runs: usize,
     frames: Option<usize>,
@@ -129,7 +131,7 @@ pub fn cases(
             id,
             label: label.into(),
             scenario: step_scene(speed, half, y, motion(speed))?,
-            geometry: path_grid(speed, motion(speed), y, resolution),
+            grid: path_grid(speed, motion(speed), y, resolution).into(),
             runs,
             frames: None,
             step: true,
@@ -140,7 +142,7 @@ pub fn cases(
             id: "moving_box",
             label: "moving box (sine)".into(),
             scenario: moving_box,
-            geometry: box_grid,
+            grid: box_grid.into(),
             runs: 1,
             frames,
             step: false,
@@ -149,7 +151,7 @@ pub fn cases(
             id: "pedestrians",
             label: "pedestrians".into(),
             scenario: pedestrians,
-            geometry: walk_grid,
+            grid: walk_grid.into(),
             runs: 1,
             frames,
             step: false,
@@ -169,6 +171,15 @@ pub fn cases(
             CAR,
             3.0,
         )?,
+        Case {
+            id: "traffic",
+            label: "driving 10 m/s through traffic (grid following the vehicle)".into(),
+            scenario: traffic,
+            grid: traffic_grid,
+            runs: 1,
+            frames,
+            step: false,
+        },
     ])
 }
 
@@ -184,6 +195,10 @@ pub struct Counts {
     pub fp: u64,
     /// Footprint cells not listed as dynamic.
     pub fn_: u64,
+    /// Cells of static structure (under the scene's static objects), summed over frames.
+    pub static_cells: u64,
+    /// Dynamic cells on static structure.
+    pub static_fp: u64,
 }
 
 impl Counts {
@@ -196,6 +211,29 @@ impl Counts {
         self.tp += hits;
         self.fp += dynamic.len() as u64 - hits;
         self.fn_ += footprint.len() as u64 - hits;
+    }
+
+    /// Counts one frame's dynamic cells on static structure (`structure` sorted).
+    pub fn add_static(&mut self, dynamic: &[u32], structure: &[u32]) {
+        self.static_cells += structure.len() as u64;
+        self.static_fp += dynamic
+            .iter()
+            .filter(|c| structure.binary_search(c).is_ok())
+            .count() as u64;
+    }
+
+    /// Share of static-structure cells listed as dynamic (NaN without structure).
+    pub fn static_share(&self) -> f64 {
+        self.static_fp as f64 / self.static_cells as f64
+    }
+
+    /// Adds another run's counts.
+    pub fn merge(&mut self, o: &Counts) {
+        self.tp += o.tp;
+        self.fp += o.fp;
+        self.fn_ += o.fn_;
+        self.static_cells += o.static_cells;
+        self.static_fp += o.static_fp;
     }
 
     /// (precision, recall, F1); NaN where undefined.
@@ -213,6 +251,34 @@ struct TrackerRun {
     samples: Vec<Vec<Sample>>,
     cycle_ms: Vec<f64>,
     counts: Counts,
+    /// The DS map at the last frame (shared by the trackers of a run): its OCC cells within
+    /// one cell of the truth's OCC, and all its OCC cells.
+    map_occ: (u64, u64),
+}
+
+/// The DS map's OCC cells at the end of a run against the analytic truth then (static
+/// objects and movers): (those within one cell of a truth OCC cell, all of them). A map
+/// that smears objects as the vehicle moves has OCC cells where nothing is.
+fn map_occupancy(
+    grid: &dsgrid_fusion::EvidentialGrid,
+    truth: &[dsgrid_fusion::CellState],
+) -> (u64, u64) {
+    use dsgrid_fusion::CellState::Occupied;
+    let g = grid.geometry();
+    let (w, h) = (g.width, g.height);
+    let (mut near, mut all) = (0, 0);
+    for i in 0..g.len() {
+        if grid.state_at(i) != Occupied {
+            continue;
+        }
+        all += 1;
+        let (ix, iy) = (i % w, i / w);
+        let hit = (iy.saturating_sub(1)..=(iy + 1).min(h - 1)).any(|y| {
+            (ix.saturating_sub(1)..=(ix + 1).min(w - 1)).any(|x| truth[y * w + x] == Occupied)
+        });
+        near += u64::from(hit);
+    }
+    (near, all)
 }
 
 /// Frames from this time on are scored (the trackers start with no particles; a step
@@ -238,14 +304,30 @@ fn run_one(
     let sim = sim.as_ref().unwrap_or(base);
     let specs = specs(tc, r as u64);
     let mut counts = [Counts::default(); TRACKERS.len()];
-    let g = c.geometry;
+    let band = pipeline.ground.band;
+    // The static truth where the grid is (recomputed when it moves) and its OCC cells.
+    let mut structure: Option<(GridGeometry, Vec<dsgrid_fusion::CellState>, Vec<u32>)> = None;
+    let mut map_occ = (0, 0);
     let runs = track_on(
         sim,
         pipeline,
         &specs,
-        g,
+        c.grid,
         c.frames,
-        &mut |_, _, frame, mapper| {
+        &mut |k, n, frame, mapper| {
+            let g = mapper.geometry();
+            if structure.as_ref().is_none_or(|s| s.0 != g) {
+                let states = crate::truth::analytic_static(sim, &band, &g);
+                let occ = (0..g.len() as u32)
+                    .filter(|&i| states[i as usize] == dsgrid_fusion::CellState::Occupied)
+                    .collect();
+                structure = Some((g, states, occ));
+            }
+            let (_, states, occ) = structure.as_ref().expect("computed above");
+            if k + 1 == n {
+                let truth = crate::truth::analytic(sim, states, &band, &g, frame.time);
+                map_occ = map_occupancy(mapper.grid(), &truth);
+            }
             if frame.time < SCORED_FROM_S {
                 return;
             }
@@ -259,6 +341,7 @@ fn run_one(
             for (k, t) in mapper.trackers.iter().enumerate() {
                 let dynamic: Vec<u32> = t.cell_velocities().iter().map(|v| v.index).collect();
                 counts[k].add(&dynamic, &footprint);
+                counts[k].add_static(&dynamic, occ);
             }
         },
         Some(meter),
@@ -269,6 +352,7 @@ fn run_one(
             samples: run.samples,
             cycle_ms: run.cycle_ms,
             counts,
+            map_occ,
         })
         .collect()
 }
@@ -297,6 +381,9 @@ pub struct Row {
     pub cycle_ms: f64,
     /// Median over runs of the velocity spread on the object at 1 s after the start.
     pub spread_1s: f64,
+    /// Share of the DS map's OCC cells at each run's end within one cell of the truth's
+    /// (over the runs; NaN without OCC cells).
+    pub map_precision: f64,
 }
 
 /// (v̂ − v)ᵀΣ⁻¹(v̂ − v) of a detected sample; None where Σ is singular
@@ -360,10 +447,11 @@ impl Row {
         };
         let mut counts = Counts::default();
         for r in runs {
-            counts.tp += r.counts.tp;
-            counts.fp += r.counts.fp;
-            counts.fn_ += r.counts.fn_;
+            counts.merge(&r.counts);
         }
+        let (near, all) = runs
+            .iter()
+            .fold((0, 0), |a, r| (a.0 + r.map_occ.0, a.1 + r.map_occ.1));
         let spreads: Vec<f64> = runs
             .iter()
             .filter_map(|r| {
@@ -388,6 +476,7 @@ impl Row {
             nees: scored().filter_map(nees).collect(),
             cycle_ms: mean(&cycles),
             spread_1s: quantile(&spreads, 0.5),
+            map_precision: near as f64 / all as f64,
         }
     }
 
@@ -468,13 +557,95 @@ pub fn run(
         }
         rows
     });
+    // The moving grid's alternative on the same drive: a grid turning with the vehicle.
+    let aliasing = meter.phase("score", || {
+        cases.iter().zip(&sims).find_map(|(c, sim)| {
+            let center = c.grid.follow?;
+            let n = c
+                .frames
+                .map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+            let poses: Vec<_> = (0..n).map(|k| sim.ego_pose(sim.frame_time(k))).collect();
+            Some(crate::drive::aliasing::aliasing(
+                sim.scene().objects(),
+                &pipeline.ground.band,
+                &poses,
+                &c.grid.geometry,
+                center,
+            ))
+        })
+    });
     meter.phase("write", || -> Result<(), EvalError> {
         write_tables(out, &rows)?;
+        if let Some(a) = &aliasing {
+            write_aliasing(out, a)?;
+        }
         out.write("tracker.ron", &tc.to_ron())?;
         out.write("config.ron", &pipeline.to_ron())
     })?;
     meter.phase("draw", || write_figures(out, cases, &rows))?;
-    Ok(report(out, cases, &rows, tc))
+    let mut report = report(out, cases, &rows, tc);
+    report.notes.extend(aliasing.as_ref().map(aliasing_text));
+    Ok(report)
+}
+
+/// `aliasing.csv`: the ways to carry a grid through the traffic drive, against the exact
+/// occupancy at its end.
+fn write_aliasing(out: &OutDir, a: &crate::drive::aliasing::Aliasing) -> Result<(), EvalError> {
+    let nan_blank = |v: f64| {
+        if v.is_finite() {
+            f(v, 5)
+        } else {
+            String::new()
+        }
+    };
+    let rows: Vec<Vec<String>> = [
+        ("axis_aligned_whole_cells", a.aligned),
+        ("rotating_bilinear", a.rotating_bilinear),
+        ("rotating_nearest", a.rotating_nearest),
+    ]
+    .iter()
+    .map(|(way, c)| {
+        vec![
+            (*way).to_string(),
+            a.steps.to_string(),
+            c.cells.to_string(),
+            nan_blank(c.mean_error),
+            nan_blank(c.lost),
+            nan_blank(c.ghosts),
+        ]
+    })
+    .collect();
+    out.csv(
+        "aliasing.csv",
+        &[
+            "grid",
+            "steps",
+            "cells_compared",
+            "mean_abs_occupancy_error",
+            "occupied_lost_share",
+            "free_ghost_share",
+        ],
+        &rows,
+    )
+}
+
+/// The aliasing comparison, from its numbers.
+fn aliasing_text(a: &crate::drive::aliasing::Aliasing) -> String {
+    let pct = |v: f64| format!("{:.2} %", 100.0 * v);
+    format!(
+        "Why the grid stays axis-aligned: carrying the static world's exact occupancy through the traffic drive's {} steps with no measurement, the grid that moves by whole cells arrives with a mean occupancy error of {:.4} over {} cells ({} of the occupied cells lost, {} of the free ones turned occupied); a grid turning with the vehicle and resampled each step arrives with {:.4} ({} lost, {} ghosts) by bilinear and {:.4} ({} lost, {} ghosts) by nearest-neighbour resampling (dynamic_comparison/aliasing.csv).",
+        a.steps,
+        a.aligned.mean_error,
+        a.aligned.cells,
+        pct(a.aligned.lost),
+        pct(a.aligned.ghosts),
+        a.rotating_bilinear.mean_error,
+        pct(a.rotating_bilinear.lost),
+        pct(a.rotating_bilinear.ghosts),
+        a.rotating_nearest.mean_error,
+        pct(a.rotating_nearest.lost),
+        pct(a.rotating_nearest.ghosts),
+    )
 }
 
 /// `comparison.csv` (one row per case and tracker) and `convergence.csv` (one row per step
@@ -529,6 +700,10 @@ fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
                 r.nees.len().to_string(),
                 f(above, 4),
                 nan_blank(r.spread_1s, 3),
+                r.counts.static_cells.to_string(),
+                r.counts.static_fp.to_string(),
+                nan_blank(r.counts.static_share(), 5),
+                nan_blank(r.map_precision, 4),
                 f(r.cycle_ms, 3),
             ]
         })
@@ -556,6 +731,10 @@ fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
             "nees_samples",
             "nees_above_5.99_share",
             "spread_at_1s_mps",
+            "static_structure_cells",
+            "false_dynamic_static_cells",
+            "false_dynamic_static_share",
+            "map_occ_precision",
             "cycle_ms",
         ],
         &table,
@@ -726,6 +905,32 @@ fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
     ))
 }
 
+/// The drive through traffic, from the numbers: static structure called dynamic, the DS
+/// map's smear, the velocity error.
+fn traffic_text(rows: &[Row]) -> Option<String> {
+    let r = |t| row(rows, "traffic", t);
+    let (h, cp, d) = (r("hbof")?, r("hbof_cp")?, r("dogm")?);
+    let share = |x: &Row| {
+        format!(
+            "{:.2} % ({} of {} cell-frames)",
+            100.0 * x.counts.static_share(),
+            x.counts.static_fp,
+            x.counts.static_cells
+        )
+    };
+    Some(format!(
+        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
+        share(h),
+        share(cp),
+        share(d),
+        100.0 * h.map_precision,
+        h.rmse,
+        d.rmse,
+        h.counts.scores().2,
+        d.counts.scores().2,
+    ))
+}
+
 /// "The DS-DOGM converges on a car-sized object in more runs than the HBOF": per run the
 /// difference of the two trackers' outcomes (1 converged, 0 never; the runs are paired: one
 /// simulation), its mean over the runs against a margin of a tenth of the runs.
@@ -788,7 +993,7 @@ fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> Ex
         }
     }
     let mut notes = vec![format!(
-        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv. The driving-through-traffic case needs the moving grid and is not run yet.",
+        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv.",
         tc.hbof.particles,
         tc.dogm.newborn_particles,
         cases.iter().find(|c| c.step).map_or(0, |c| c.runs),
@@ -800,6 +1005,7 @@ fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> Ex
             .join("; ")
     )];
     notes.extend(answer(rows, tc.dogm.mahalanobis_threshold));
+    notes.extend(traffic_text(rows));
     let fig = |stem: &str, what: &str| {
         out.figure(
             stem,
@@ -836,7 +1042,7 @@ inventory::submit! {
         id: "dynamic_comparison",
         title: "Dynamic trackers compared: HBOF against DS-DOGM",
         thesis: "§5.4",
-        runs: "HBOF without and with cross-punishment (and at 4 × N, 2 × σ_a) and the DS-DOGM on moving_box, pedestrians and three step responses (0.5 m box, 4.5 × 1.8 m car at 5 and 15 m/s; the config's runs each; 2 runs and 40 frames when quick)",
+        runs: "HBOF without and with cross-punishment (and at 4 × N, 2 × σ_a) and the DS-DOGM on moving_box, pedestrians, three step responses (0.5 m box, 4.5 × 1.8 m car at 5 and 15 m/s; the config's runs each) and the traffic drive on a grid following the vehicle (2 runs and 40 frames when quick)",
         order: 125,
         run: |ctx: &crate::experiments::Context<'_>| {
             let tc = ctx.tracker("dynamic_comparison")?;
@@ -845,6 +1051,7 @@ inventory::submit! {
             let cases = cases(
                 (ctx.scenario("moving_box")?, grid("moving_box")?),
                 (ctx.scenario("pedestrians")?, grid("pedestrians")?),
+                (ctx.scenario("traffic")?, ctx.tracker("traffic")?.tracking_grid()),
                 tc.grid.resolution,
                 runs,
                 ctx.frames(40),
@@ -871,6 +1078,7 @@ mod tests {
             nees: Vec::new(),
             cycle_ms: 1.0,
             spread_1s: 1.0,
+            map_precision: f64::NAN,
         }
     }
 

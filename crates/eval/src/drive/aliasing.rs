@@ -1,0 +1,327 @@
+//! The moving grid's alternative, measured: a grid that turns with the vehicle.
+//!
+//! A vehicle-centred grid can either stay axis-aligned in the world and move by whole
+//! cells (dsgrid's, [`dsgrid_fusion::window`]) or turn and slide with the vehicle. The
+//! second must resample its cells at every step — each new cell centre falls between four
+//! old ones — and every resampling blurs: the thesis's "aliasing effects occur and have to
+//! be solved for every map update". [`aliasing`] carries the static world's exact
+//! occupancy (1 under an object in the obstacle band, 0 elsewhere) through a drive's poses
+//! both ways, with no measurement on the way, and compares what arrives with the exact
+//! occupancy at the last pose: all the difference is aliasing.
+//!
+//! - *Rotating*: a grid in the vehicle's frame, resampled each step from the previous
+//!   step's grid by bilinear interpolation (nearest-neighbour moves edges by up to half a
+//!   cell a step instead of blurring them; both are measured).
+//! - *Axis-aligned*: an [`EvidentialGrid`] that follows the vehicle ([`EvidentialGrid::follow`]),
+//!   the occupancy written once as masses, no decay.
+//!
+//! Only cells that stayed in view from the first pose to the last are compared.
+
+use dsgrid_fusion::ground::Band;
+use dsgrid_fusion::{CellMass, CellState, EvidentialGrid, GridGeometry, Mass};
+use dsgrid_sim::world::{Placed, Ray};
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// How a grid carried through a drive compares with the exact occupancy at its end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Carried {
+    /// Cells compared (in view all along).
+    pub cells: u64,
+    /// Mean |carried − exact| occupancy over them.
+    pub mean_error: f64,
+    /// Share of the occupied cells (exact) carried below ½: objects blurred away.
+    pub lost: f64,
+    /// Share of the free cells (exact) carried to ½ or more: ghosts.
+    pub ghosts: f64,
+}
+
+/// The comparison of the ways to carry a grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aliasing {
+    /// Steps (poses after the first).
+    pub steps: usize,
+    /// A grid turning with the vehicle, bilinear resampling.
+    pub rotating_bilinear: Carried,
+    /// A grid turning with the vehicle, nearest-neighbour resampling.
+    pub rotating_nearest: Carried,
+    /// The axis-aligned grid moving by whole cells.
+    pub aligned: Carried,
+}
+
+/// 1 where the vertical through (`x`, `y`) meets one of `solids` inside `band`, else 0.
+fn exact(solids: &[Placed], band: &Band, x: f64, y: f64) -> f32 {
+    let (lo, hi) = (
+        band.ground_z + band.ground_max,
+        band.ground_z + band.obstacle_max,
+    );
+    let (xf, yf) = (x as f32, y as f32);
+    let hit = solids.iter().any(|s| {
+        xf >= s.aabb.mins.x
+            && xf <= s.aabb.maxs.x
+            && yf >= s.aabb.mins.y
+            && yf <= s.aabb.maxs.y
+            && s.aabb.maxs.z >= lo
+            && s.aabb.mins.z <= hi
+            && s.cast(&Ray::new(Point3::new(xf, yf, lo), Vector3::z()), hi - lo)
+                .is_some()
+    });
+    f32::from(u8::from(hit))
+}
+
+/// Compares `carried` (NaN where a cell left the view) with `truth`.
+fn compare(carried: &[f32], truth: &[f32]) -> Carried {
+    let (mut cells, mut err, mut occ, mut lost, mut free, mut ghosts) = (0u64, 0.0, 0, 0, 0, 0);
+    for (&c, &t) in carried.iter().zip(truth) {
+        if c.is_nan() {
+            continue;
+        }
+        cells += 1;
+        err += f64::from((c - t).abs());
+        if t >= 0.5 {
+            occ += 1;
+            lost += u64::from(c < 0.5);
+        } else {
+            free += 1;
+            ghosts += u64::from(c >= 0.5);
+        }
+    }
+    let share = |a: u64, b: u64| {
+        if b == 0 {
+            f64::NAN
+        } else {
+            a as f64 / b as f64
+        }
+    };
+    Carried {
+        cells,
+        mean_error: if cells == 0 {
+            f64::NAN
+        } else {
+            err / cells as f64
+        },
+        lost: share(lost, occ),
+        ghosts: share(ghosts, free),
+    }
+}
+
+/// The grid of `width × height` cells of `resolution` centred at `center` of the vehicle's
+/// frame at `pose`: the world point of cell (ix, iy)'s centre.
+fn rotating_centre(
+    pose: &Isometry3<f64>,
+    (width, height, resolution): (usize, usize, f64),
+    center: [f64; 2],
+    ix: usize,
+    iy: usize,
+) -> (f64, f64) {
+    let lx = center[0] + (ix as f64 + 0.5 - width as f64 / 2.0) * resolution;
+    let ly = center[1] + (iy as f64 + 0.5 - height as f64 / 2.0) * resolution;
+    let p = pose.transform_point(&Point3::new(lx, ly, 0.0));
+    (p.x, p.y)
+}
+
+/// One resampling step of the rotating grid: `prev` at pose `from` onto pose `to`.
+fn resample(
+    prev: &[f32],
+    (from, to): (&Isometry3<f64>, &Isometry3<f64>),
+    size: (usize, usize, f64),
+    center: [f64; 2],
+    bilinear: bool,
+) -> Vec<f32> {
+    let (w, h, res) = size;
+    let inv = from.inverse();
+    let mut out = vec![f32::NAN; w * h];
+    for iy in 0..h {
+        for ix in 0..w {
+            let (x, y) = rotating_centre(to, size, center, ix, iy);
+            let l = inv.transform_point(&Point3::new(x, y, 0.0));
+            // Continuous cell coordinates in the previous grid (cell centres at k + ½).
+            let u = (l.x - center[0]) / res + w as f64 / 2.0 - 0.5;
+            let v = (l.y - center[1]) / res + h as f64 / 2.0 - 0.5;
+            let at = |i: i64, j: i64| -> f32 {
+                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 {
+                    f32::NAN
+                } else {
+                    prev[j as usize * w + i as usize]
+                }
+            };
+            out[iy * w + ix] = if bilinear {
+                let (i, j) = (u.floor(), v.floor());
+                let (fx, fy) = (u - i, v - j);
+                let (i, j) = (i as i64, j as i64);
+                // The four neighbours by weight; one of weight zero (a centre on a cell's
+                // row or column) is not read, so the grid's edge stays in view.
+                let mut sum = 0.0f64;
+                for (di, dj, wt) in [
+                    (0, 0, (1.0 - fx) * (1.0 - fy)),
+                    (1, 0, fx * (1.0 - fy)),
+                    (0, 1, (1.0 - fx) * fy),
+                    (1, 1, fx * fy),
+                ] {
+                    if wt > 1e-9 {
+                        sum += wt * f64::from(at(i + di, j + dj));
+                    }
+                }
+                sum as f32
+            } else {
+                at(u.round() as i64, v.round() as i64)
+            };
+        }
+    }
+    out
+}
+
+/// Carries the exact occupancy of `solids` through `poses` (the vehicle's, at least one)
+/// on a `geometry`-sized grid centred at `center` of the vehicle's frame, both ways (module
+/// documentation).
+pub fn aliasing(
+    solids: &[Placed],
+    band: &Band,
+    poses: &[Isometry3<f64>],
+    geometry: &GridGeometry,
+    center: [f64; 2],
+) -> Aliasing {
+    let size = (geometry.width, geometry.height, geometry.resolution);
+    let (w, h, _) = size;
+    let rotating_truth = |pose: &Isometry3<f64>| -> Vec<f32> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = rotating_centre(pose, size, center, i % w, i / w);
+                exact(solids, band, x, y)
+            })
+            .collect()
+    };
+    let first = &poses[0];
+    let last = &poses[poses.len() - 1];
+    let end_truth = rotating_truth(last);
+    let mut carried = [rotating_truth(first), rotating_truth(first)];
+    for pair in poses.windows(2) {
+        for (k, bilinear) in [(0, true), (1, false)] {
+            carried[k] = resample(&carried[k], (&pair[0], &pair[1]), size, center, bilinear);
+        }
+    }
+    // The axis-aligned grid: follows the same centre points by whole cells.
+    let at = |pose: &Isometry3<f64>| {
+        let p = pose.transform_point(&Point3::new(center[0], center[1], 0.0));
+        (p.x, p.y)
+    };
+    let mut grid = EvidentialGrid::new(*geometry, 1.0);
+    let (x0, y0) = at(first);
+    grid.follow(x0, y0);
+    let g = *grid.geometry();
+    let written: Vec<CellMass> = (0..g.len() as u32)
+        .map(|index| {
+            let (ix, iy) = g.cell_of_index(index as usize);
+            let (x, y) = g.center_of(ix, iy);
+            CellMass {
+                index,
+                mass: if exact(solids, band, x, y) > 0.5 {
+                    Mass::occupied(0.9)
+                } else {
+                    Mass::free(0.9)
+                },
+            }
+        })
+        .collect();
+    grid.fuse(&written);
+    for pose in &poses[1..] {
+        let (x, y) = at(pose);
+        grid.follow(x, y);
+    }
+    let g = *grid.geometry();
+    let (mut aligned, mut aligned_truth) = (vec![f32::NAN; g.len()], vec![0.0; g.len()]);
+    for i in 0..g.len() {
+        let (ix, iy) = g.cell_of_index(i);
+        let (x, y) = g.center_of(ix, iy);
+        aligned_truth[i] = exact(solids, band, x, y);
+        aligned[i] = match grid.state_at(i) {
+            CellState::Occupied => 1.0,
+            CellState::Empty => 0.0,
+            CellState::Unknown => f32::NAN,
+        };
+    }
+    Aliasing {
+        steps: poses.len() - 1,
+        rotating_bilinear: compare(&carried[0], &end_truth),
+        rotating_nearest: compare(&carried[1], &end_truth),
+        aligned: compare(&aligned, &aligned_truth),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dsgrid_sim::scenario::Shape;
+
+    fn boxes() -> Vec<Placed> {
+        [
+            (8.0, 3.0, 2.25, 0.9, 0.0),
+            (15.0, -4.0, 0.5, 0.5, 30.0),
+            (20.0, 6.0, 3.0, 0.3, 0.0),
+        ]
+        .iter()
+        .map(|&(x, y, hx, hy, yaw)| {
+            Placed::from_shape(&Shape::Box {
+                center: [x, y, 0.75],
+                half_extents: [hx, hy, 0.75],
+                yaw,
+            })
+        })
+        .collect()
+    }
+
+    fn geometry() -> GridGeometry {
+        GridGeometry::centered(0.0, 0.0, 30.0, 24.0, 0.1)
+    }
+
+    /// A drive of 20 steps, 0.7 m a step, turning left by 3° a step.
+    fn poses() -> Vec<Isometry3<f64>> {
+        let (mut x, mut y, mut yaw) = (0.0f64, 0.0f64, 0.0f64);
+        (0..21)
+            .map(|k| {
+                if k > 0 {
+                    yaw += 3f64.to_radians();
+                    x += 0.7 * yaw.cos();
+                    y += 0.7 * yaw.sin();
+                }
+                Isometry3::new(Vector3::new(x, y, 0.0), Vector3::z() * yaw)
+            })
+            .collect()
+    }
+
+    /// Moving by whole cells carries the map exactly; resampling a turning grid blurs it
+    /// (bilinear) or shifts its edges (nearest), and both lose part of the objects.
+    #[test]
+    fn whole_cells_carry_the_map_exactly_and_a_turning_grid_aliases() {
+        let a = aliasing(
+            &boxes(),
+            &Band::default(),
+            &poses(),
+            &geometry(),
+            [5.0, 0.0],
+        );
+        assert_eq!(a.steps, 20);
+        assert!(a.aligned.cells > 20_000, "{:?}", a.aligned);
+        assert_eq!(
+            (a.aligned.mean_error, a.aligned.lost, a.aligned.ghosts),
+            (0.0, 0.0, 0.0)
+        );
+        for r in [a.rotating_bilinear, a.rotating_nearest] {
+            assert!(r.cells > 20_000, "{r:?}");
+            assert!(r.mean_error > 0.005 && r.lost > 0.02, "{r:?}");
+        }
+    }
+
+    /// A vehicle standing still resamples its grid onto itself: no aliasing either way.
+    #[test]
+    fn a_standing_vehicle_aliases_nothing() {
+        let still = vec![Isometry3::new(Vector3::new(1.0, 2.0, 0.0), Vector3::z() * 0.3); 6];
+        let a = aliasing(&boxes(), &Band::default(), &still, &geometry(), [5.0, 0.0]);
+        for r in [a.rotating_bilinear, a.rotating_nearest, a.aligned] {
+            assert!(
+                r.mean_error < 1e-6 && r.lost == 0.0 && r.ghosts == 0.0,
+                "{r:?}"
+            );
+            assert_eq!(r.cells, geometry().len() as u64);
+        }
+    }
+}
