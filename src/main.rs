@@ -27,7 +27,7 @@ use dsgrid_sim::{export, Scenario, Simulator};
 struct Cli {
     /// Worker threads (default: all cores; at most 4 × the cores). Results do not depend
     /// on it.
-    #[arg(long, global = true, value_name = "N")]
+    #[arg(long, global = true, value_name = "N", allow_negative_numbers = true, value_parser = thread_count)]
     threads: Option<usize>,
     /// Memory budget of a run's largest structures, e.g. 4G (default: half the RAM).
     #[arg(long, global = true, value_name = "SIZE", value_parser = dsgrid_io::budget::parse_size)]
@@ -50,16 +50,17 @@ enum Command {
     /// Validate scenario files; exits non-zero at the first invalid one.
     Check {
         /// Scenario files (RON).
-        #[arg(required = true)]
+        #[arg(required = true, value_parser = path_arg)]
         files: Vec<PathBuf>,
     },
     /// Simulate a scenario: the clouds (PCD per frame and sensor, VLP-16 pcap per sensor,
     /// KITTI folder per sensor), poses.csv, movers.csv.
     Simulate {
         /// Scenario file (RON).
+        #[arg(value_parser = path_arg)]
         file: PathBuf,
         /// Output folder (created if missing).
-        #[arg(long, value_name = "DIR")]
+        #[arg(long, value_name = "DIR", value_parser = path_arg)]
         out: PathBuf,
         /// Comma-separated output formats: pcd, pcap, kitti, mcap.
         #[arg(long, value_name = "LIST", default_value = "pcd")]
@@ -70,9 +71,10 @@ enum Command {
     /// mounts in the scenario's sensor syntax and their errors against the stated mounts.
     Calibrate {
         /// Scenario or recording file (RON) with two sensors.
+        #[arg(value_parser = path_arg)]
         file: PathBuf,
         /// Also write mounts.ron, planes.csv and summary.txt here.
-        #[arg(long, value_name = "DIR")]
+        #[arg(long, value_name = "DIR", value_parser = path_arg)]
         out: Option<PathBuf>,
         /// Frames (revolutions) of each sensor to accumulate.
         #[arg(long, value_name = "N", default_value_t = 5)]
@@ -89,7 +91,7 @@ enum Command {
     /// Run every experiment and write DIR/report.md and DIR/report.html.
     Reproduce {
         /// Output folder.
-        #[arg(long, value_name = "DIR", default_value = "out")]
+        #[arg(long, value_name = "DIR", default_value = "out", value_parser = path_arg)]
         out: PathBuf,
         /// Comma-separated experiment ids to run (default: all).
         #[arg(long, value_name = "ID,…", value_delimiter = ',')]
@@ -98,7 +100,7 @@ enum Command {
         #[arg(long)]
         quick: bool,
         /// Pipeline parameters (RON; default: the thesis values, configs/thesis.ron).
-        #[arg(long, value_name = "CONFIG.ron")]
+        #[arg(long, value_name = "CONFIG.ron", value_parser = path_arg)]
         config: Option<PathBuf>,
     },
     /// Fit the sensor error model to the real VLP-16 captures (experiment sim_to_real):
@@ -106,7 +108,7 @@ enum Command {
     /// sensor in scenario syntax.
     FitErrors {
         /// Folder of the real captures (default: ../shared/real or DSGRID_REAL_DATA).
-        #[arg(long, value_name = "DIR")]
+        #[arg(long, value_name = "DIR", value_parser = path_arg)]
         real: Option<PathBuf>,
         /// Error-model fields to simulate with instead of the defaults, in scenario syntax,
         /// e.g. "gain_range_m: 45, mixing_length_m: 0.8".
@@ -119,18 +121,19 @@ enum Command {
     /// One scenario end to end: simulate, fuse with every algorithm, score, draw.
     Run {
         /// Scenario file (RON).
+        #[arg(value_parser = path_arg)]
         file: PathBuf,
         /// Pipeline parameters (RON; default: the thesis values, for a recording
         /// configs/recording.ron: the thesis values with the swept free space).
-        #[arg(long, value_name = "CONFIG.ron")]
+        #[arg(long, value_name = "CONFIG.ron", value_parser = path_arg)]
         config: Option<PathBuf>,
         /// Tracker settings (RON, the shape of configs/pedestrians.ron) for scenarios with
         /// movers (default: the HBOF defaults on the scene's grid); a recording is tracked
         /// only with them, on their grid.
-        #[arg(long, value_name = "TRACKER.ron")]
+        #[arg(long, value_name = "TRACKER.ron", value_parser = path_arg)]
         tracker: Option<PathBuf>,
         /// Output folder.
-        #[arg(long, value_name = "DIR", default_value = "out/run")]
+        #[arg(long, value_name = "DIR", default_value = "out/run", value_parser = path_arg)]
         out: PathBuf,
         /// Also write the run as a ROS 2 bag, DIR/bag/run.mcap: the simulation's clouds and
         /// poses, every algorithm's map (nav_msgs/OccupancyGrid), the DS cells and the
@@ -143,6 +146,27 @@ enum Command {
         #[arg(long, value_name = "SOURCE", default_value = "estimate")]
         poses: String,
     },
+}
+
+/// A path argument: any non-empty path (clap's own parser answers an empty one with "a
+/// value is required … but none was supplied", which reads as if nothing had been typed).
+fn path_arg(s: &str) -> std::result::Result<PathBuf, String> {
+    if s.is_empty() {
+        Err("an empty path: give a file or folder name (e.g. --out out/run, or scenarios/urban_static.ron)".into())
+    } else {
+        Ok(PathBuf::from(s))
+    }
+}
+
+/// `--threads`: a whole number ≥ 1 (negative numbers are read as a value, so that they get
+/// this message rather than "unexpected argument").
+fn thread_count(s: &str) -> std::result::Result<usize, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n) if n >= 1 => Ok(n as usize),
+        _ => Err(format!(
+            "expected a thread count of at least 1 (leave --threads out to use every core), found {s:?}"
+        )),
+    }
 }
 
 fn progress_bar(len: usize, what: &str) -> ProgressBar {
@@ -389,6 +413,13 @@ fn run_scenario(
         return run_recording(file, config, tracker, out, force, bag);
     }
     let scenario = Scenario::load(file)?;
+    if let (Some(t), true) = (tracker, scenario.movers.is_empty()) {
+        bail!(
+            "--tracker {}: {} has no movers, so there is nothing to track and the tracker would not run; drop --tracker, or add movers to the scenario",
+            t.display(),
+            file.display()
+        );
+    }
     let config = load_config(config)?;
     let tracker = tracker.map(TrackingConfig::load).transpose()?;
     let plan = UserRun::plan(scenario, config, tracker, poses)?;

@@ -24,6 +24,19 @@ pub struct Claimed {
 
 /// Claims `dir` for this run (module documentation).
 pub fn claim(dir: &Path, force: bool) -> Result<Claimed> {
+    if let Ok(meta) = std::fs::metadata(dir) {
+        if !meta.is_dir() {
+            let what = if meta.is_file() {
+                "a file"
+            } else {
+                "a device or other non-folder"
+            };
+            bail!(
+                "{}: not a folder (it is {what}); give --out a folder, new or empty",
+                dir.display()
+            );
+        }
+    }
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
     dsgrid_io::temp::sweep_stale(dir);
     let manifest = dir.join(MANIFEST);

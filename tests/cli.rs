@@ -904,3 +904,149 @@ fn calibrate_reads_a_recording() {
     assert!(rot < 0.1 && tr < 1.0, "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 30: every bad input of the list gets a message that names the field or argument,
+/// the value and the limit or what to do — and no parser jargon that blames the wrong
+/// thing.
+#[test]
+fn bad_inputs_get_messages_that_name_field_value_and_limit() {
+    let dir = temp_dir("messages");
+    let scenario = std::fs::read_to_string(repo("scenarios/pedestrians.ron")).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let out = dir.join("out").display().to_string();
+    let a_file = write("a_file", "not a folder");
+    let nan_fit = write(
+        "nan_fit.ron",
+        "(ground: (method: Ransac, ransac: (fit_max_height: NaN)))",
+    );
+    let late = write(
+        "late.ron",
+        &scenario.replace("seed: 4,", "seed: 4, start_time: 1000000,"),
+    );
+    let reversal = write(
+        "reversal.ron",
+        &scenario.replace(
+            "points: [(x: 6, y: -4), (x: 6, y: 6)], speed: 0.75",
+            "points: [(x: 6, y: -4), (x: 6, y: 6), (x: 6, y: -2)], speed: 0.75, turn_radius: 1",
+        ),
+    );
+    let fraction = write("fraction.ron", &scenario.replace("seed: 4,", "seed: 7.5,"));
+    let negative_zero = write(
+        "negative_zero.ron",
+        &scenario.replace("seed: 4,", "seed: -0.0,"),
+    );
+    let beyond_f32 = write(
+        "beyond_f32.ron",
+        &scenario.replace(
+            "radius: 0.25, height: 1.75),\n            trajectory: Waypoints(points: [(x: 6,",
+            "radius: 1e308, height: 1.75),\n            trajectory: Waypoints(points: [(x: 6,",
+        ),
+    );
+    let unclosed = write(
+        "unclosed.ron",
+        &scenario.replace("name: \"Front\",", "name: \"Front,"),
+    );
+    let open_line = unclosed_line(&std::fs::read_to_string(&unclosed).unwrap());
+    let empty = write(
+        "empty_scene.ron",
+        &std::fs::read_to_string(repo("scenarios/urban_static.ron")).unwrap(),
+    );
+    let ped = repo("scenarios/pedestrians.ron");
+    let tracker = repo("configs/pedestrians.ron");
+    let cases: Vec<(Vec<&str>, Vec<String>)> = vec![
+        (
+            vec!["run", &ped, "--config", &nan_fit, "--out", &out],
+            vec![
+                "ground.ransac.fit_max_height".into(),
+                "NaN".into(),
+                "(0, 10] m".into(),
+            ],
+        ),
+        (
+            vec!["run", &empty, "--tracker", &tracker, "--out", &out],
+            vec![
+                "--tracker".into(),
+                "has no movers".into(),
+                "drop --tracker".into(),
+            ],
+        ),
+        (
+            vec!["check", &late],
+            vec!["start_time".into(), "1000000".into(), "±86400 s".into()],
+        ),
+        (
+            vec!["check", &reversal],
+            vec![
+                "turn_radius".into(),
+                "180°".into(),
+                "no arc of any radius".into(),
+            ],
+        ),
+        (
+            vec!["run", &ped, "--out", "/dev/null"],
+            vec!["/dev/null".into(), "not a folder".into()],
+        ),
+        (
+            vec!["run", &ped, "--out", &a_file],
+            vec!["a_file".into(), "not a folder (it is a file)".into()],
+        ),
+        (
+            vec!["check", &fraction],
+            vec!["fraction.ron:".into(), "whole number".into()],
+        ),
+        (
+            vec!["check", &negative_zero],
+            vec!["negative_zero.ron:".into(), "whole number".into()],
+        ),
+        (
+            vec!["check", &beyond_f32],
+            vec!["radius".into(), "single precision".into(), "1e308".into()],
+        ),
+        (
+            vec!["--threads", "-1", "check", &ped],
+            vec!["--threads".into(), "-1".into(), "at least 1".into()],
+        ),
+        (vec!["check", ""], vec!["an empty path".into()]),
+        (
+            vec!["run", &ped, "--out", ""],
+            vec!["--out".into(), "an empty path".into()],
+        ),
+        (
+            vec!["check", &unclosed],
+            vec![
+                format!("unclosed.ron:{open_line}:"),
+                "not closed on its line".into(),
+            ],
+        ),
+    ];
+    for (args, expected) in cases {
+        let o = dsgrid(&args);
+        let e = stderr(&o);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        for want in &expected {
+            assert!(e.contains(want.as_str()), "{args:?}: {want:?} not in {e}");
+        }
+        for jargon in [
+            "Expected comma:",
+            "unexpected argument",
+            "none was supplied",
+            "os error 17",
+        ] {
+            assert!(!e.contains(jargon), "{args:?}: {jargon:?} in {e}");
+        }
+    }
+    assert!(!Path::new(&out).join("report.md").exists());
+}
+
+/// The 1-based line of the first `"` that has no closing quote on its line.
+fn unclosed_line(text: &str) -> usize {
+    text.lines()
+        .position(|l| l.matches('"').count() % 2 == 1)
+        .expect("an unclosed string")
+        + 1
+}

@@ -115,12 +115,20 @@ fn register_font() {
 /// (`Drawing backend error: ImageError(IoError(Os { … message: "No space left on device" }))`).
 pub(crate) fn err(path: &Path, e: impl std::fmt::Display) -> EvalError {
     let text = e.to_string();
-    let message = match text.split_once("message: \"") {
-        Some((_, rest)) if text.contains("IoError") || text.contains("Os {") => {
-            let os = rest.split('"').next().unwrap_or(rest);
-            format!("cannot write: {os}")
+    // The OS message inside the backend's debug text: `Os { … message: "…" }` or
+    // `Custom { kind: …, error: "…" }`.
+    let io = text.contains("IoError") || text.contains("Os {") || text.contains("Custom {");
+    let os = text
+        .split_once("message: \"")
+        .or_else(|| text.split_once("error: \""))
+        .filter(|_| io)
+        .map(|(_, rest)| rest.split('"').next().unwrap_or(rest).to_string());
+    let message = match os {
+        Some(os) if os.contains("No space left") || os.contains("os error 28") => {
+            format!("cannot write: the disk is full ({os}); free some space or write elsewhere with --out")
         }
-        _ => text,
+        Some(os) => format!("cannot write: {os}"),
+        None => text,
     };
     EvalError::Plot {
         path: path.display().to_string(),
@@ -477,10 +485,23 @@ mod tests {
         let debug = r#"Drawing backend error: ImageError(IoError(Os { code: 28, kind: StorageFull, message: "No space left on device" }))"#;
         let e = err(Path::new("out/a.png"), debug).to_string();
         assert!(
-            e.contains("out/a.png") && e.contains("cannot write: No space left on device"),
+            e.contains("out/a.png")
+                && e.contains("cannot write: the disk is full (No space left on device)"),
             "{e}"
         );
         assert!(!e.contains("ImageError"), "{e}");
+        // The form the issue met: an I/O error wrapped by the image encoder.
+        let debug = r#"Drawing backend error: ImageError(IoError(Custom { kind: Other, error: "No space left on device (os error 28)" }))"#;
+        let e = err(Path::new("out/b.png"), debug).to_string();
+        assert!(
+            e.starts_with("out/b.png: ")
+                && e.contains("the disk is full (No space left on device (os error 28))"),
+            "{e}"
+        );
+        assert!(!e.contains("Custom"), "{e}");
+        let debug = r#"Drawing backend error: ImageError(IoError(Os { code: 13, kind: PermissionDenied, message: "Permission denied" }))"#;
+        let e = err(Path::new("c.png"), debug).to_string();
+        assert!(e.contains("cannot write: Permission denied"), "{e}");
         let e = err(Path::new("a.png"), "no frames").to_string();
         assert!(e.contains("no frames"), "{e}");
     }

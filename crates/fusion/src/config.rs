@@ -336,6 +336,12 @@ impl Validate for GroundParams {
             &f("ransac.max_tilt_deg"),
             "an angle in (0, 90)°",
             rs.max_tilt_deg,
+        )?;
+        r.check(
+            rs.fit_max_height > 0.0 && rs.fit_max_height <= 10.0,
+            &f("ransac.fit_max_height"),
+            "a height in (0, 10] m above the nominal ground",
+            rs.fit_max_height,
         )
     }
 }

@@ -38,17 +38,68 @@ pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Resu
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str(text)
-        .map_err(|e| SyntaxError {
-            file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: explain(
-                text,
-                e.span.start.line,
-                e.span.start.col,
-                &e.code.to_string(),
-            ),
+        .map_err(|e| {
+            let (line, column) = (e.span.start.line, e.span.start.col);
+            if let Some((l, c)) = unclosed_string(text, line, column) {
+                return SyntaxError {
+                    file: file.to_string(),
+                    line: l,
+                    column: c,
+                    message: format!(
+                        "the string opened here is not closed on its line: add the closing quote (the parser read on to {line}:{column}, where it stopped: {})",
+                        e.code
+                    ),
+                };
+            }
+            SyntaxError {
+                file: file.to_string(),
+                line,
+                column,
+                message: explain(text, line, column, &e.code.to_string()),
+            }
         })
+}
+
+/// Where the string literal that ran on past its line before 1-based (`line`, `column`)
+/// opened: the position of its opening quote, when the last string before the error spans
+/// lines (no value of dsgrid's files holds a line break, so a string that does is one
+/// whose closing quote is missing, and the parser's own error comes later, at the next
+/// quote).
+fn unclosed_string(text: &str, line: usize, column: usize) -> Option<(usize, usize)> {
+    let (mut l, mut c) = (1usize, 1usize);
+    let mut open: Option<(usize, usize, bool)> = None; // (line, column, spans lines)
+    let mut last: Option<(usize, usize, bool)> = None;
+    let mut escaped = false;
+    for ch in text.chars() {
+        if (l, c) >= (line, column) {
+            break;
+        }
+        match open.as_mut() {
+            Some(o) => {
+                if escaped {
+                    escaped = false;
+                } else if ch == '\\' {
+                    escaped = true;
+                } else if ch == '"' {
+                    last = open.take();
+                } else if ch == '\n' {
+                    o.2 = true;
+                }
+            }
+            None if ch == '"' => open = Some((l, c, false)),
+            None => {}
+        }
+        if ch == '\n' {
+            l += 1;
+            c = 1;
+        } else {
+            c += 1;
+        }
+    }
+    match open.or(last) {
+        Some((l, c, true)) => Some((l, c)),
+        _ => None,
+    }
 }
 
 /// The parser's `message` for an error at 1-based `line`, `column` of `text`, with a plainer
@@ -63,14 +114,104 @@ pub fn explain(text: &str, line: usize, column: usize, message: &str) -> String 
     let before = at.checked_sub(1).and_then(|i| chars.get(i)).copied();
     let digit_before = before.is_some_and(|c| c.is_ascii_digit());
     if digit_before && matches!(here, Some('.' | 'e' | 'E')) {
-        return format!("{message}: this field takes a whole number, found a fraction or exponent");
+        // The parser read the digits as a whole number and then expected a comma; what is
+        // wrong is the number.
+        return "this field takes a whole number, found a fraction or exponent".to_string();
     }
     message.to_string()
+}
+
+/// A float value of a config's RON text, as pretty RON writes it (one value per line).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FloatField {
+    /// 0-based line.
+    pub line: usize,
+    /// The field it is the value of: `name` for `name: 0.5,`, the enclosing field's name
+    /// for an element of a tuple or list written on a line of its own.
+    pub field: String,
+    /// Byte range of the literal in the line.
+    pub range: std::ops::Range<usize>,
+}
+
+/// Every float value of `text` written one per line, as `ron::ser::to_string_pretty`
+/// writes a config: `name: 0.5,` and, inside a tuple or list, `0.5,`. A literal is a float
+/// when it has a point or an exponent (`1.0`, `1e-6`) or is `inf`/`NaN`; whole numbers are
+/// integers and left out. For tests that feed every float field of a config a value its
+/// rules must refuse.
+pub fn float_fields(text: &str) -> Vec<FloatField> {
+    let is_float = |v: &str| {
+        let t = v.trim_start_matches('-');
+        (t.contains(['.', 'e', 'E']) || t == "inf" || t == "NaN")
+            && t.parse::<f64>().is_ok()
+            && !t.starts_with('.')
+    };
+    let mut out = Vec::new();
+    let mut open: Vec<String> = Vec::new();
+    for (line, l) in text.lines().enumerate() {
+        let body = l.trim_end().trim_end_matches(',');
+        let lead = body.len() - body.trim_start().len();
+        let (field, value, at) = match body.trim_start().split_once(": ") {
+            Some((name, v)) if name.chars().all(|c| c.is_alphanumeric() || c == '_') => {
+                (name.to_string(), v, lead + name.len() + 2)
+            }
+            _ => (
+                open.last().cloned().unwrap_or_default(),
+                body.trim_start(),
+                lead,
+            ),
+        };
+        if value.ends_with('(') || value.ends_with('[') {
+            open.push(field.clone());
+        }
+        let closes = body.trim_start().starts_with([')', ']']);
+        if closes {
+            open.pop();
+        }
+        if is_float(value) {
+            out.push(FloatField {
+                line,
+                field,
+                range: at..at + value.len(),
+            });
+        }
+    }
+    out
+}
+
+/// `text` with the float of `f` replaced by `value`.
+pub fn with_float(text: &str, f: &FloatField, value: &str) -> String {
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == f.line {
+                format!("{}{value}{}", &l[..f.range.start], &l[f.range.end..])
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Floats on their own lines are found with their field; integers and names are not.
+    #[test]
+    fn float_fields_of_pretty_ron() {
+        let t = "(\n    seed: 3,\n    mass: 0.5,\n    big: 1e-6,\n    pos: (\n        1.5,\n        -2.0,\n    ),\n    name: \"a.b\",\n    after: 2.0,\n)";
+        let f = float_fields(t);
+        let names: Vec<&str> = f.iter().map(|f| f.field.as_str()).collect();
+        assert_eq!(names, ["mass", "big", "pos", "pos", "after"]);
+        assert_eq!(
+            &t.lines().nth(f[0].line).unwrap()[f[0].range.clone()],
+            "0.5"
+        );
+        let changed = with_float(t, &f[3], "NaN");
+        assert!(changed.contains("        NaN,"), "{changed}");
+        assert_eq!(float_fields(&changed).len(), 5);
+    }
 
     #[test]
     fn parse_names_file_line_and_column() {
@@ -88,6 +229,16 @@ mod tests {
         assert_eq!((e.file.as_str(), e.line, e.column), ("s.ron", 2, 12));
         assert!(e.to_string().starts_with("s.ron:2:12: "), "{e}");
         assert!(e.message.contains("whole number"), "{e}");
+        assert!(!e.message.contains("Expected comma"), "{e}");
+        // An unclosed string is reported at its opening quote, not where the parser
+        // stopped (the next quote, lines later).
+        let text = "(\n    seed: 3,\n    name: \"a,\n    other: 1,\n    more: \"b\",\n)";
+        let e = parse_ron::<S>(text, "s.ron").unwrap_err();
+        assert_eq!((e.line, e.column), (3, 11), "{e}");
+        assert!(e.message.contains("not closed on its line"), "{e}");
+        // A closed string before an error elsewhere is not blamed.
+        let e = parse_ron::<S>("(\n    name: \"a\",\n    seed: x,\n)", "s.ron").unwrap_err();
+        assert_eq!(e.line, 3, "{e}");
         let e = parse_ron::<S>("(seed: 1, colour: 2)", "s.ron").unwrap_err();
         assert!(e.message.contains("colour"), "{e}");
     }
@@ -97,7 +248,7 @@ mod tests {
         let t = "(\n    seed: 7.5,\n)";
         assert_eq!(
             explain(t, 2, 12, "Expected comma"),
-            "Expected comma: this field takes a whole number, found a fraction or exponent"
+            "this field takes a whole number, found a fraction or exponent"
         );
         assert_eq!(explain(t, 2, 5, "Expected comma"), "Expected comma");
         assert_eq!(explain(t, 9, 1, "Unexpected end"), "Unexpected end");

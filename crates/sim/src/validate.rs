@@ -50,8 +50,34 @@ impl Checker {
         });
     }
 
+    /// A scenario time: finite and within a day of t = 0.
+    fn time(&mut self, path: &str, t: f64) -> bool {
+        let ok = t.is_finite() && t.abs() <= MAX_DURATION_S;
+        if !ok {
+            self.fail(
+                path,
+                format!(
+                    "expected a time within ±{} s (a day) of t = 0, found {}",
+                    num64(MAX_DURATION_S),
+                    num64(t)
+                ),
+            );
+        }
+        ok
+    }
+
     fn finite(&mut self, path: &str, v: f32, bound: f32) -> bool {
-        if !v.is_finite() {
+        if v.is_infinite() {
+            self.fail(
+                path,
+                format!(
+                    "expected a finite number of magnitude at most {}, found {}: this field is single precision, so a number written beyond ±3.4e38 (such as 1e308) reads as infinite",
+                    num(bound),
+                    num(v)
+                ),
+            );
+            false
+        } else if !v.is_finite() {
             self.fail(path, format!("expected a finite number, found {}", num(v)));
             false
         } else if v.abs() > bound {
@@ -287,13 +313,7 @@ impl Checker {
             Profile::Step { t0, before, after } => {
                 let a = speed(self, "before", before);
                 let b = speed(self, "after", after);
-                let c = t0.is_finite() && t0.abs() <= MAX_DURATION_S;
-                if !c {
-                    self.fail(
-                        format!("{path}.t0"),
-                        format!("expected a finite time, found {}", num64(t0)),
-                    );
-                }
+                let c = self.time(&format!("{path}.t0"), t0);
                 a && b && c
             }
         }
@@ -309,13 +329,7 @@ impl Checker {
                 depart,
             } => {
                 let mut ok = self.speed(&format!("{path}.speed"), *speed);
-                if !depart.is_finite() || depart.abs() > MAX_DURATION_S {
-                    self.fail(
-                        format!("{path}.depart"),
-                        format!("expected a finite time, found {}", num64(*depart)),
-                    );
-                    ok = false;
-                }
+                ok &= self.time(&format!("{path}.depart"), *depart);
                 ok &= self.range(
                     &format!("{path}.turn_radius"),
                     *turn_radius,
@@ -358,6 +372,21 @@ impl Checker {
                     return false;
                 }
                 let r = f64::from(*turn_radius);
+                if r > 0.0 {
+                    for i in 1..v.len() - 1 {
+                        let d_in = (v[i] - v[i - 1]).normalize();
+                        let d_out = (v[i + 1] - v[i]).normalize();
+                        if d_in.dot(&d_out) < -1.0 + 1e-9 {
+                            self.fail(
+                                format!("{path}.turn_radius"),
+                                format!(
+                                    "waypoint {i} turns the path straight back (180°): no arc of any radius rounds a reversal; set turn_radius to 0 (a sharp turn) or add a waypoint beside waypoint {i} to turn through"
+                                ),
+                            );
+                            return false;
+                        }
+                    }
+                }
                 let cuts: Vec<f64> = (0..v.len())
                     .map(|i| {
                         if i == 0 || i == v.len() - 1 {
@@ -375,10 +404,10 @@ impl Checker {
                         self.fail(
                             format!("{path}.turn_radius"),
                             format!(
-                                "the arcs rounding waypoints {i} and {} need {:.2} m but the leg between them is {:.2} m long: use a smaller radius or farther waypoints",
+                                "the arcs rounding waypoints {i} and {} need {} m but the leg between them is {} m long: use a smaller radius or farther waypoints",
                                 i + 1,
-                                cuts[i] + cuts[i + 1],
-                                leg
+                                num64(cuts[i] + cuts[i + 1]),
+                                num64(leg)
                             ),
                         );
                         return false;
@@ -433,12 +462,7 @@ pub fn validate(s: &Scenario) -> Vec<FieldError> {
             ),
         );
     }
-    if !(s.start_time.is_finite() && s.start_time.abs() <= MAX_DURATION_S) {
-        c.fail(
-            "start_time",
-            format!("expected a finite time, found {}", num64(s.start_time)),
-        );
-    }
+    c.time("start_time", s.start_time);
     let ground_ok = c.coord("world.ground_height", s.world.ground_height)
         & c.ground("world.ground", &s.world.ground);
     let mut objects_ok = ground_ok;

@@ -230,6 +230,44 @@ fn huge_numbers_nan_and_infinity() {
     assert!(e.starts_with("scene.ron:2:"), "{e}");
 }
 
+/// Issue 30: a finite time beyond the limit says the limit; a reversal says no radius works;
+/// a single-precision field given a number beyond its range says so.
+#[test]
+fn messages_name_the_limit_and_what_to_do() {
+    let e = error(&with(
+        "duration: 1.0,",
+        "duration: 1.0, start_time: 1000000,",
+    ));
+    assert!(
+        e.contains("start_time: expected a time within ±86400 s (a day) of t = 0, found 1000000"),
+        "{e}"
+    );
+    let e = error(&with(
+        "(x: 5, y: -3), (x: 5, y: 3)], speed: 1.0",
+        "(x: 5, y: -3), (x: 5, y: 3)], speed: 1.0, depart: -1e6",
+    ));
+    assert!(
+        e.contains("trajectory.depart: expected a time within ±86400 s") && e.contains("-1000000"),
+        "{e}"
+    );
+    let e = error(&with(
+        "(x: 5, y: -3), (x: 5, y: 3)], speed: 1.0",
+        "(x: 5, y: -3), (x: 5, y: 5), (x: 5, y: -3)], speed: 1.0, turn_radius: 1.0",
+    ));
+    assert!(
+        e.contains("turn_radius: waypoint 1 turns the path straight back (180°): no arc of any radius rounds a reversal"),
+        "{e}"
+    );
+    assert!(!e.contains("e16") && !e.contains("0000000"), "{e}");
+    let e = error(&with("center: (10, 0, 2)", "center: (1e308, 0, 2)"));
+    assert!(
+        e.contains("center.x: expected a finite number of magnitude at most")
+            && e.contains("single precision")
+            && e.contains("1e308"),
+        "{e}"
+    );
+}
+
 #[test]
 fn waypoint_rules() {
     let e = error(&with("(x: 5, y: -3), (x: 5, y: 3)", "(x: 5, y: -3)"));
@@ -338,7 +376,10 @@ fn failed_fields_are_not_reused_and_numbers_read_well() {
             &format!("duration: 1.0, start_time: {start},"),
         );
         let e = error(&text);
-        assert!(e.contains("start_time: expected a finite time"), "{e}");
+        assert!(
+            e.contains("start_time: expected a time within ±86400 s (a day) of t = 0, found"),
+            "{e}"
+        );
         assert_eq!(e.matches("\n  - ").count(), 1, "one error only: {e}");
         assert!(e.len() < 200, "{e}");
     }

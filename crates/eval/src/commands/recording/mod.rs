@@ -229,13 +229,24 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         return Err(bad(path, "sensors: expected at least one".into()));
     }
     for (i, s) in recording.sensors.iter().enumerate() {
-        let finite = s
-            .position
-            .iter()
-            .chain([&s.roll, &s.pitch, &s.yaw])
-            .all(|v| v.is_finite());
-        if !finite {
-            return Err(bad(path, format!("sensors[{i}]: expected a finite mount")));
+        let fields = [
+            ("position[0]", s.position[0], 1.0e3, "m"),
+            ("position[1]", s.position[1], 1.0e3, "m"),
+            ("position[2]", s.position[2], 1.0e3, "m"),
+            ("roll", s.roll, 360.0, "°"),
+            ("pitch", s.pitch, 360.0, "°"),
+            ("yaw", s.yaw, 360.0, "°"),
+        ];
+        for (field, v, limit, unit) in fields {
+            if !(v.is_finite() && v.abs() <= limit) {
+                return Err(bad(
+                    path,
+                    format!(
+                        "sensors[{i}].{field}: expected a finite value within ±{limit} {unit}, found {}",
+                        dsgrid_io::num::readable(f64::from(v))
+                    ),
+                ));
+            }
         }
         if s.pcap.is_some() == s.bag.is_some() {
             return Err(bad(
@@ -303,7 +314,13 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         } => {
             let (pf, tf) = (dir.join(poses), dir.join(times));
             if !start_time.is_finite() {
-                return Err(bad(path, "poses.start_time: expected a finite time".into()));
+                return Err(bad(
+                    path,
+                    format!(
+                        "poses.start_time: expected a finite Unix time in seconds, found {}",
+                        dsgrid_io::num::readable(*start_time)
+                    ),
+                ));
             }
             let p = Poses::kitti(
                 (

@@ -163,3 +163,33 @@ impl TrackingConfig {
         TrackingConfig::from_str(&text, &path.display().to_string())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dsgrid_io::syntax::{float_fields, with_float};
+
+    /// Every float field of a tracker config — the HBOF's, the DS-DOGM's, the free space's,
+    /// the grid's — refuses NaN and ±∞ with an error naming the file and the field.
+    #[test]
+    fn every_float_field_refuses_nan_and_infinities() {
+        let text = TrackingConfig::default().to_ron();
+        let floats = float_fields(&text);
+        assert!(floats.len() >= 20, "{} floats in\n{text}", floats.len());
+        let mut wrong = Vec::new();
+        for f in &floats {
+            for bad in ["NaN", "inf", "-inf"] {
+                match TrackingConfig::from_str(&with_float(&text, f, bad), "t.ron") {
+                    Ok(_) => wrong.push(format!("{}: {bad} accepted", f.field)),
+                    Err(e) => {
+                        let e = e.to_string();
+                        if !(e.contains("t.ron") && e.contains(&f.field)) {
+                            wrong.push(format!("{}: {bad} refused by {e}", f.field));
+                        }
+                    }
+                }
+            }
+        }
+        assert!(wrong.is_empty(), "{wrong:#?}");
+    }
+}
