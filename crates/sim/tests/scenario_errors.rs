@@ -466,3 +466,35 @@ fn an_error_models_field_out_of_bounds_is_named_and_the_rest_keep_their_defaults
     .unwrap();
     assert_eq!(s.sensors[0].errors, None);
 }
+
+/// Issue 30: every float field of a scenario refuses NaN and ±∞ with an error naming it:
+/// bundled scenarios that between them write every kind of field (a static world with
+/// relief and curbs, movers on waypoints and velocity profiles, a sensor error model) are
+/// written out as RON, each float value replaced in turn, and read back.
+#[test]
+fn every_float_field_refuses_nan_and_infinities() {
+    use dsgrid_io::syntax::{float_fields, with_float};
+    let mut wrong = Vec::new();
+    let mut walked = 0;
+    for name in ["urban_static", "traffic", "sim_to_real", "step_response"] {
+        let path = format!("{}/../../scenarios/{name}.ron", env!("CARGO_MANIFEST_DIR"));
+        let s = Scenario::load(std::path::Path::new(&path)).unwrap();
+        let text = ron::ser::to_string_pretty(&s, ron::ser::PrettyConfig::default()).unwrap();
+        assert!(load(&text).is_ok(), "{name} does not read back");
+        for f in float_fields(&text) {
+            walked += 1;
+            for bad in ["NaN", "inf", "-inf"] {
+                match load(&with_float(&text, &f, bad)) {
+                    Ok(_) => wrong.push(format!("{name}: {}: {bad} accepted", f.field)),
+                    Err(e) if !e.to_string().contains(&f.field) => {
+                        wrong.push(format!("{name}: {}: {bad} refused by {e}", f.field))
+                    }
+                    Err(_) => {}
+                }
+            }
+        }
+    }
+    assert!(walked > 200, "{walked}");
+    wrong.dedup();
+    assert!(wrong.is_empty(), "{} cases: {wrong:#?}", wrong.len());
+}
