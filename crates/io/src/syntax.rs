@@ -200,10 +200,11 @@ mod tests {
     /// Floats on their own lines are found with their field; integers and names are not.
     #[test]
     fn float_fields_of_pretty_ron() {
-        let t = "(\n    seed: 3,\n    mass: 0.5,\n    big: 1e-6,\n    pos: (\n        1.5,\n        -2.0,\n    ),\n    name: \"a.b\",\n    after: 2.0,\n)";
+        let t = "(\n    seed: 3,\n    mass: 0.5,\n    big: 1e-6,\n    pos: (\n        1.5,\n        -2.0,\n    ),\n    name: \"a.b\",\n    max_range: 2.0,\n    \"key\": 0.5,\n)";
         let f = float_fields(t);
         let names: Vec<&str> = f.iter().map(|f| f.field.as_str()).collect();
-        assert_eq!(names, ["mass", "big", "pos", "pos", "after"]);
+        // Field names with underscores count; a quoted map key is not a field name.
+        assert_eq!(names, ["mass", "big", "pos", "pos", "max_range"]);
         assert_eq!(
             &t.lines().nth(f[0].line).unwrap()[f[0].range.clone()],
             "0.5"
@@ -211,6 +212,7 @@ mod tests {
         let changed = with_float(t, &f[3], "NaN");
         assert!(changed.contains("        NaN,"), "{changed}");
         assert_eq!(float_fields(&changed).len(), 5);
+        assert!(with_float(t, &f[4], "inf").contains("    max_range: inf,"));
     }
 
     #[test]
@@ -251,6 +253,8 @@ mod tests {
             "this field takes a whole number, found a fraction or exponent"
         );
         assert_eq!(explain(t, 2, 5, "Expected comma"), "Expected comma");
+        // After a digit, only a point or an exponent is a fraction.
+        assert_eq!(explain("    seed: 7x,", 1, 12, "Expected comma"), "Expected comma");
         assert_eq!(explain(t, 9, 1, "Unexpected end"), "Unexpected end");
     }
 }
