@@ -173,6 +173,26 @@ pub fn float_fields(text: &str) -> Vec<FloatField> {
                 field,
                 range: at..at + value.len(),
             });
+        } else if let Some(inner) = value
+            .strip_prefix('(')
+            .and_then(|v| v.strip_suffix(')'))
+            .filter(|v| !v.contains([':', '(', '"']))
+        {
+            // An inline tuple of numbers, `center: (10.0, -5.5, 0.75)`: each float element,
+            // under the tuple's field.
+            let mut from = at + 1;
+            for element in inner.split(',') {
+                let lit = element.trim();
+                let start = from + (element.len() - element.trim_start().len());
+                if is_float(lit) {
+                    out.push(FloatField {
+                        line,
+                        field: field.clone(),
+                        range: start..start + lit.len(),
+                    });
+                }
+                from += element.len() + 1;
+            }
         }
     }
     out
@@ -200,18 +220,27 @@ mod tests {
     /// Floats on their own lines are found with their field; integers and names are not.
     #[test]
     fn float_fields_of_pretty_ron() {
-        let t = "(\n    seed: 3,\n    mass: 0.5,\n    big: 1e-6,\n    pos: (\n        1.5,\n        -2.0,\n    ),\n    name: \"a.b\",\n    max_range: 2.0,\n    \"key\": 0.5,\n)";
+        let t = "(\n    seed: 3,\n    mass: 0.5,\n    big: 1e-6,\n    pos: (\n        1.5,\n        -2.0,\n    ),\n    name: \"a.b\",\n    max_range: 2.0,\n    \"key\": 0.5,\n    at: (1.0, -2.5, 3),\n)";
         let f = float_fields(t);
         let names: Vec<&str> = f.iter().map(|f| f.field.as_str()).collect();
         // Field names with underscores count; a quoted map key is not a field name.
-        assert_eq!(names, ["mass", "big", "pos", "pos", "max_range"]);
+        assert_eq!(
+            names,
+            ["mass", "big", "pos", "pos", "max_range", "at", "at"]
+        );
+        let line = t.lines().nth(f[6].line).unwrap();
+        assert_eq!(
+            (&line[f[5].range.clone()], &line[f[6].range.clone()]),
+            ("1.0", "-2.5")
+        );
         assert_eq!(
             &t.lines().nth(f[0].line).unwrap()[f[0].range.clone()],
             "0.5"
         );
         let changed = with_float(t, &f[3], "NaN");
         assert!(changed.contains("        NaN,"), "{changed}");
-        assert_eq!(float_fields(&changed).len(), 5);
+        assert_eq!(float_fields(&changed).len(), 7);
+        assert!(with_float(t, &f[6], "NaN").contains("    at: (1.0, NaN, 3),"));
         assert!(with_float(t, &f[4], "inf").contains("    max_range: inf,"));
     }
 
@@ -254,7 +283,10 @@ mod tests {
         );
         assert_eq!(explain(t, 2, 5, "Expected comma"), "Expected comma");
         // After a digit, only a point or an exponent is a fraction.
-        assert_eq!(explain("    seed: 7x,", 1, 12, "Expected comma"), "Expected comma");
+        assert_eq!(
+            explain("    seed: 7x,", 1, 12, "Expected comma"),
+            "Expected comma"
+        );
         assert_eq!(explain(t, 9, 1, "Unexpected end"), "Unexpected end");
     }
 }
