@@ -20,11 +20,15 @@
 //! - [`syntax`]: the one RON parse of scenarios and configs ([`syntax::parse_ron`]: a
 //!   syntax error names file, line and column), with plainer words for parser messages that
 //!   mislead ("Expected comma" for `seed: 7.5`).
+//! - [`field_path`]: one field of a resolved scenario or config, named by its path
+//!   (`sensor_model.alpha_fa`, `movers[0].trajectory.vx.after`), set to a new value — what a
+//!   parameter study varies.
 //!
 //! The crate depends on nothing but `std`, `serde` and `ron` (for the one parse), so the
 //! simulator and the fusion library can share it without depending on each other.
 
 pub mod budget;
+pub mod field_path;
 pub mod name;
 pub mod num;
 pub mod read;

@@ -498,3 +498,42 @@ fn every_float_field_refuses_nan_and_infinities() {
     wrong.dedup();
     assert!(wrong.is_empty(), "{} cases: {wrong:#?}", wrong.len());
 }
+
+/// A field path sets one field of a resolved scenario: a mover's velocity step, a sensor's
+/// pitch, a tuple element; a value the rules refuse is the scenario's own error.
+#[test]
+fn a_field_path_sets_one_field_of_a_scenario() {
+    use dsgrid_io::field_path::set;
+    let path = format!(
+        "{}/../../scenarios/crossing.ron",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let s = Scenario::load(std::path::Path::new(&path)).unwrap();
+    let text = ron::ser::to_string_pretty(&s, ron::ser::PrettyConfig::default()).unwrap();
+    let t = set(&text, "movers[0].trajectory.vx.after", "7.5").unwrap();
+    let t = set(&t, "sensors[1].pitch", "2.0").unwrap();
+    let t = set(&t, "sensors[0].position[2]", "1.7").unwrap();
+    let got = load(&t).unwrap();
+    let mut want = s.clone();
+    match &mut want.movers[0].trajectory {
+        dsgrid_sim::scenario::Trajectory::Velocity { vx, .. } => {
+            *vx = dsgrid_sim::scenario::Profile::Step {
+                t0: 0.0,
+                before: 0.0,
+                after: 7.5,
+            }
+        }
+        other => panic!("{other:?}"),
+    }
+    want.sensors[1].pitch = 2.0;
+    want.sensors[0].position[2] = 1.7;
+    assert_eq!(got, want);
+    let e = error(&set(&text, "movers[0].trajectory.vx.after", "1000").unwrap());
+    assert!(e.contains("movers[0].trajectory.vx.after"), "{e}");
+    let e = set(&text, "movers[0].trajectory.vy.after", "1").unwrap_err();
+    assert!(
+        e.message
+            .contains("movers[0].trajectory.vy is Constant(0.0)"),
+        "{e}"
+    );
+}

@@ -192,4 +192,27 @@ mod tests {
         }
         assert!(wrong.is_empty(), "{wrong:#?}");
     }
+
+    /// A field path sets one field of a tracker config; a value of the wrong type or one
+    /// the rules refuse is the config's own error, naming the field.
+    #[test]
+    fn a_field_path_sets_one_field_of_a_tracker_config() {
+        use dsgrid_io::field_path::set;
+        let text = TrackingConfig::default().to_ron();
+        let t = set(&text, "hbof.particles", "1234").unwrap();
+        let t = set(&t, "dogm.persistence", "0.9").unwrap();
+        let c = TrackingConfig::from_str(&t, "t.ron").unwrap();
+        let mut want = TrackingConfig::default();
+        want.hbof.particles = 1234;
+        want.dogm.persistence = 0.9;
+        assert_eq!(c, want);
+        let e = TrackingConfig::from_str(&set(&text, "hbof.particles", "1.5").unwrap(), "t.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("t.ron") && e.contains("whole number"), "{e}");
+        let e = TrackingConfig::from_str(&set(&text, "grid.resolution", "0").unwrap(), "t.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("grid.resolution"), "{e}");
+    }
 }
