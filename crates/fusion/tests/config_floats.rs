@@ -50,3 +50,28 @@ fn every_float_field_refuses_nan_and_infinities() {
     // The fields the issue found accepting NaN are among those walked.
     assert!(fields.contains("fit_max_height"), "{fields:?}");
 }
+
+/// The RANSAC rules' edges: a tilt of 0° or 90° and a fit height of 0 are refused; the
+/// largest fit height, 10 m, is accepted and anything above it refused.
+#[test]
+fn ransac_rules_refuse_their_edges() {
+    let with = |edit: &dyn Fn(&mut PipelineConfig)| {
+        let mut c = PipelineConfig::default();
+        edit(&mut c);
+        c.validate("c.ron").map_err(|e| e.to_string())
+    };
+    for tilt in [0.0, 90.0] {
+        let e = with(&|c| c.ground.ransac.max_tilt_deg = tilt).unwrap_err();
+        assert!(e.contains("ground.ransac.max_tilt_deg"), "{e}");
+    }
+    assert!(with(&|c| c.ground.ransac.max_tilt_deg = 89.9).is_ok());
+    for h in [0.0, 10.01, -1.0] {
+        let e = with(&|c| c.ground.ransac.fit_max_height = h).unwrap_err();
+        assert!(
+            e.contains("ground.ransac.fit_max_height") && e.contains("(0, 10] m"),
+            "{e}"
+        );
+    }
+    assert!(with(&|c| c.ground.ransac.fit_max_height = 10.0).is_ok());
+    assert!(with(&|c| c.ground.ransac.fit_max_height = 0.01).is_ok());
+}
