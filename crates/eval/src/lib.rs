@@ -23,6 +23,7 @@ pub mod poses;
 pub mod scenarios;
 pub mod sensor_stats;
 pub mod simulation;
+pub mod sweep;
 pub mod truth;
 pub mod verdict;
 
@@ -62,6 +63,14 @@ pub enum EvalError {
         /// The file.
         file: String,
         /// What is wrong, with its position.
+        message: String,
+    },
+    /// A sweep file whose axes or values cannot be used.
+    #[error("{file}: {message}")]
+    Sweep {
+        /// The sweep file.
+        file: String,
+        /// What is wrong: the axis, its value, the rule.
         message: String,
     },
     /// An experiment id that does not exist.

@@ -1,0 +1,502 @@
+//! Parameter sweeps: the sweep file, its points, and each item's resolved inputs.
+//!
+//! **The concept.** A sweep asks how a result changes with a parameter: the map with α_FA,
+//! the tracker with N, the estimate with the movers' speed. A sweep file names a base
+//! scenario, a base pipeline config and a base tracker config, and its *axes*: each a field
+//! path into one of the three ([`dsgrid_io::field_path`]: `sensor_model.alpha_fa`,
+//! `hbof.particles`, `movers[0].trajectory.vx.after`, `sensors[0].pitch`) with a list of
+//! values or a range. The axes combine as a full grid (every combination) or a zip (the
+//! k-th value of every axis together); each *point* runs with `seeds` seeds, and a point
+//! with a seed is an *item*.
+//!
+//! A path names its file by its first field (`movers` is the scenario's, `hbof` the
+//! tracker config's, `sensor_model` the pipeline config's); a field both configs have
+//! (`grid`) must say which, `config.grid.resolution` or `tracker.grid.resolution`, and any
+//! path may. Before anything runs, [`Sweep::check`] resolves every point: a wrong path, a
+//! value of the wrong type or a value the rules refuse is an error naming the axis and the
+//! value, in the words the file's own reader uses.
+//!
+//! ```ron
+//! Sweep(
+//!     scenario: "scenarios/moving_box.ron",
+//!     tracker: Some("configs/moving_box.ron"),
+//!     axes: [
+//!         (path: "hbof.particles", values: [10000, 30000, 100000]),
+//!         (path: "hbof.accel_std", range: Some((from: 1.0, to: 4.0, steps: 4))),
+//!     ],
+//!     seeds: 3,
+//! )
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use dsgrid_fusion::PipelineConfig;
+use dsgrid_sim::Scenario;
+use serde::Deserialize;
+
+use crate::experiments::tracking::TrackingConfig;
+use crate::EvalError;
+
+/// A sweep file (module documentation); paths are relative to the file's folder.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scenario.
+    pub scenario: PathBuf,
+    /// The base pipeline config (default: the thesis values).
+    #[serde(default)]
+    pub config: Option<PathBuf>,
+    /// The base tracker config (default: the tracker defaults).
+    #[serde(default)]
+    pub tracker: Option<PathBuf>,
+    /// The axes, at least one.
+    pub axes: Vec<Axis>,
+    /// How the axes combine (default `Grid`).
+    #[serde(default)]
+    pub combine: Combine,
+    /// Seeds per point (default 1): seed s adds s to the scenario's and the trackers' seeds.
+    #[serde(default = "one")]
+    pub seeds: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// One axis: a field path and its values, listed or as a range.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// The field (module documentation).
+    pub path: String,
+    /// The values: numbers, booleans, or RON text in a string (`"Constant(4.0)"`).
+    #[serde(default)]
+    pub values: Vec<ron::Value>,
+    /// Evenly spaced values `from` … `to` (both included), instead of `values`.
+    #[serde(default)]
+    pub range: Option<Range>,
+}
+
+/// `steps` evenly spaced values from `from` to `to`, both included.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Range {
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of values, at least 2.
+    pub steps: usize,
+}
+
+/// How the axes combine into points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+pub enum Combine {
+    /// Every combination of the axes' values (the last axis varies fastest).
+    #[default]
+    Grid,
+    /// The k-th values of all axes together (the axes have equal lengths).
+    Zip,
+}
+
+/// Which of the three files a path is into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// The scenario.
+    Scenario,
+    /// The pipeline config.
+    Config,
+    /// The tracker config.
+    Tracker,
+}
+
+impl Target {
+    /// The word a path may start with to name the file.
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Target::Scenario => "scenario",
+            Target::Config => "config",
+            Target::Tracker => "tracker",
+        }
+    }
+}
+
+/// Most values an axis may list, and most items a sweep may have.
+pub const MAX_ITEMS: usize = 100_000;
+
+/// A loaded sweep: its file, the base files' resolved texts, the axes' values as RON text.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The sweep file as read.
+    pub file: SweepFile,
+    /// Where it was read from (named in errors).
+    pub source: String,
+    /// Per axis: the file it goes into, its path within that file, its values (RON text).
+    pub axes: Vec<(Target, String, Vec<String>)>,
+    base: [String; 3],
+}
+
+/// The inputs of one item.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The pipeline config.
+    pub config: PipelineConfig,
+    /// The tracker config.
+    pub tracker: TrackingConfig,
+}
+
+fn pretty<T: serde::Serialize>(v: &T) -> String {
+    ron::ser::to_string_pretty(v, ron::ser::PrettyConfig::default())
+        .expect("a resolved file always serialises")
+}
+
+/// The top-level field names of pretty RON `text`.
+fn top_fields(text: &str) -> Vec<String> {
+    text.lines()
+        .filter(|l| l.len() - l.trim_start().len() == 4)
+        .filter_map(|l| l.trim_start().split_once(": ").map(|(n, _)| n.to_string()))
+        .collect()
+}
+
+impl Sweep {
+    /// Reads a sweep file and its base files; checks the axes' shape (see
+    /// [`Sweep::check`] for their values).
+    pub fn load(path: &Path) -> Result<Sweep, EvalError> {
+        let source = path.display().to_string();
+        let text = dsgrid_io::read::input_text(path).map_err(dsgrid_fusion::FusionError::from)?;
+        let file: SweepFile = dsgrid_fusion::config::parse_ron(&text, &source)?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let scenario = Scenario::load(&dir.join(&file.scenario))?;
+        let config = match &file.config {
+            Some(p) => PipelineConfig::load(&dir.join(p))?,
+            None => PipelineConfig::default(),
+        };
+        let tracker = match &file.tracker {
+            Some(p) => TrackingConfig::load(&dir.join(p))?,
+            None => TrackingConfig::default(),
+        };
+        Sweep::new(
+            file,
+            source,
+            [pretty(&scenario), pretty(&config), pretty(&tracker)],
+        )
+    }
+
+    /// A sweep of `file` (read from `source`) on the base files' pretty texts (scenario,
+    /// pipeline config, tracker config).
+    pub fn new(file: SweepFile, source: String, base: [String; 3]) -> Result<Sweep, EvalError> {
+        let src = source.clone();
+        let bad = |message: String| EvalError::Sweep {
+            file: src.clone(),
+            message,
+        };
+        if file.axes.is_empty() {
+            return Err(bad("axes: expected at least one axis".into()));
+        }
+        if !(1..=1000).contains(&file.seeds) {
+            return Err(bad(format!(
+                "seeds: expected 1..=1000 seeds per point, found {}",
+                file.seeds
+            )));
+        }
+        let fields = [
+            (Target::Scenario, top_fields(&base[0])),
+            (Target::Config, top_fields(&base[1])),
+            (Target::Tracker, top_fields(&base[2])),
+        ];
+        let mut axes = Vec::new();
+        for (k, a) in file.axes.iter().enumerate() {
+            let at = format!("axes[{k}] ({})", a.path);
+            let first = a.path.split(['.', '[']).next().unwrap_or("");
+            let prefixed = fields
+                .iter()
+                .find(|(t, _)| t.prefix() == first && a.path.len() > first.len())
+                .map(|(t, _)| (*t, a.path[first.len() + 1..].to_string()));
+            let (target, path) = match prefixed {
+                Some(p) => p,
+                None => {
+                    let owners: Vec<Target> = fields
+                        .iter()
+                        .filter(|(_, f)| f.iter().any(|n| n == first))
+                        .map(|(t, _)| *t)
+                        .collect();
+                    match owners[..] {
+                        [t] => (t, a.path.clone()),
+                        [] => {
+                            return Err(bad(format!(
+                                "{at}: {first:?} is a field of none of the scenario, the pipeline config and the tracker config (start the path with one of their fields, or with scenario., config. or tracker.)"
+                            )))
+                        }
+                        _ => {
+                            return Err(bad(format!(
+                                "{at}: {first:?} is a field of {}: write {}",
+                                owners
+                                    .iter()
+                                    .map(|t| format!("the {}", t.prefix()))
+                                    .collect::<Vec<_>>()
+                                    .join(" and of "),
+                                owners
+                                    .iter()
+                                    .map(|t| format!("{}.{}", t.prefix(), a.path))
+                                    .collect::<Vec<_>>()
+                                    .join(" or ")
+                            )))
+                        }
+                    }
+                }
+            };
+            let values: Vec<String> = match (&a.range, a.values.is_empty()) {
+                (Some(_), false) => {
+                    return Err(bad(format!("{at}: give values or range, not both")))
+                }
+                (None, true) => return Err(bad(format!("{at}: expected values or a range"))),
+                (None, false) => a
+                    .values
+                    .iter()
+                    .map(|v| match v {
+                        ron::Value::String(s) => s.clone(),
+                        other => ron::to_string(other).expect("a value always serialises"),
+                    })
+                    .collect(),
+                (Some(r), true) => {
+                    if !(r.from.is_finite()
+                        && r.to.is_finite()
+                        && (2..=MAX_ITEMS).contains(&r.steps))
+                    {
+                        return Err(bad(format!(
+                            "{at}.range: expected finite from and to and 2..={MAX_ITEMS} steps"
+                        )));
+                    }
+                    (0..r.steps)
+                        .map(|i| {
+                            let v = r.from + (r.to - r.from) * i as f64 / (r.steps - 1) as f64;
+                            format!("{v:?}")
+                        })
+                        .collect()
+                }
+            };
+            if values.len() > MAX_ITEMS {
+                return Err(bad(format!("{at}: at most {MAX_ITEMS} values")));
+            }
+            axes.push((target, path, values));
+        }
+        let sweep = Sweep {
+            file,
+            source,
+            axes,
+            base,
+        };
+        if sweep.file.combine == Combine::Zip {
+            let n = sweep.axes[0].2.len();
+            if let Some((k, a)) = sweep.axes.iter().enumerate().find(|(_, a)| a.2.len() != n) {
+                return Err(bad(format!(
+                    "axes[{k}] ({}): zipped axes need equal lengths: {} values, axes[0] has {n}",
+                    sweep.file.axes[k].path,
+                    a.2.len()
+                )));
+            }
+        }
+        let items = sweep.points().saturating_mul(sweep.file.seeds);
+        if items > MAX_ITEMS {
+            return Err(bad(format!(
+                "{items} items (points × seeds): at most {MAX_ITEMS}"
+            )));
+        }
+        Ok(sweep)
+    }
+
+    /// Number of points.
+    pub fn points(&self) -> usize {
+        match self.file.combine {
+            Combine::Grid => self
+                .axes
+                .iter()
+                .map(|a| a.2.len())
+                .fold(1usize, |p, n| p.saturating_mul(n)),
+            Combine::Zip => self.axes[0].2.len(),
+        }
+    }
+
+    /// The value index of every axis at point `p` (< [`Sweep::points`]).
+    pub fn point(&self, p: usize) -> Vec<usize> {
+        match self.file.combine {
+            Combine::Zip => vec![p; self.axes.len()],
+            Combine::Grid => {
+                let mut rest = p;
+                let mut out = vec![0; self.axes.len()];
+                for (k, a) in self.axes.iter().enumerate().rev() {
+                    out[k] = rest % a.2.len();
+                    rest /= a.2.len();
+                }
+                out
+            }
+        }
+    }
+
+    /// The inputs of point `p` with seed `seed`: every axis's value set, the seeds added,
+    /// each file read back through its own rules. The error names the axis and the value.
+    pub fn resolve(&self, p: usize, seed: u64) -> Result<Resolved, EvalError> {
+        let mut texts = self.base.clone();
+        let values = self.point(p);
+        let which = |t: Target| match t {
+            Target::Scenario => 0,
+            Target::Config => 1,
+            Target::Tracker => 2,
+        };
+        let axis_error = |k: usize, message: String| EvalError::Sweep {
+            file: self.source.clone(),
+            message: format!(
+                "axes[{k}] ({}) = {}: {message}",
+                self.file.axes[k].path, self.axes[k].2[values[k]]
+            ),
+        };
+        for (k, (t, path, vals)) in self.axes.iter().enumerate() {
+            let i = which(*t);
+            texts[i] = dsgrid_io::field_path::set(&texts[i], path, &vals[values[k]])
+                .map_err(|e| axis_error(k, e.to_string()))?;
+        }
+        // The first axis whose file does not read back is named (a file with no axis in
+        // it always does: it is the base).
+        let blame = |i: usize| {
+            self.axes
+                .iter()
+                .position(|(t, _, _)| which(*t) == i)
+                .unwrap_or(0)
+        };
+        let mut scenario = Scenario::from_bytes(texts[0].as_bytes(), "the scenario")
+            .map_err(|e| axis_error(blame(0), e.to_string()))?;
+        let config = PipelineConfig::from_str(&texts[1], "the pipeline config")
+            .map_err(|e| axis_error(blame(1), e.to_string()))?;
+        let mut tracker = TrackingConfig::from_str(&texts[2], "the tracker config")
+            .map_err(|e| axis_error(blame(2), e.to_string()))?;
+        scenario.seed = scenario.seed.wrapping_add(seed);
+        tracker.hbof.seed = tracker.hbof.seed.wrapping_add(seed);
+        tracker.dogm.seed = tracker.dogm.seed.wrapping_add(seed);
+        Ok(Resolved {
+            scenario,
+            config,
+            tracker,
+        })
+    }
+
+    /// Resolves every point once (seed 0): the sweep's inputs are all valid, or the error
+    /// of the first that is not — before anything runs.
+    pub fn check(&self) -> Result<(), EvalError> {
+        for p in 0..self.points() {
+            self.resolve(p, 0)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sweep(axes: &str, extra: &str) -> Result<Sweep, EvalError> {
+        let text = format!("(scenario: \"s.ron\", axes: [{axes}], {extra})");
+        let file: SweepFile = dsgrid_fusion::config::parse_ron(&text, "sweep.ron")?;
+        let scenario = crate::scenarios::bundled("moving_box").unwrap().unwrap();
+        Sweep::new(
+            file,
+            "sweep.ron".into(),
+            [
+                pretty(&scenario),
+                pretty(&PipelineConfig::default()),
+                pretty(&TrackingConfig::default()),
+            ],
+        )
+    }
+
+    fn message(r: Result<Sweep, EvalError>) -> String {
+        match r {
+            Ok(s) => s
+                .check()
+                .map(|_| String::new())
+                .unwrap_or_else(|e| e.to_string()),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// A grid of two axes has every combination, the last axis fastest; a zip pairs them;
+    /// each point's files carry its values and the seed.
+    #[test]
+    fn points_combine_the_axes_and_carry_their_values() {
+        let s = sweep(
+            "(path: \"hbof.particles\", values: [1000, 2000]), (path: \"sensor_model.alpha_fa\", range: Some((from: 0.1, to: 0.3, steps: 3)))",
+            "seeds: 2",
+        )
+        .unwrap();
+        assert_eq!(s.points(), 6);
+        assert_eq!(s.point(4), vec![1, 1]);
+        s.check().unwrap();
+        let r = s.resolve(5, 1).unwrap();
+        assert_eq!(r.tracker.hbof.particles, 2000);
+        assert!((r.config.sensor_model.alpha_fa - 0.3).abs() < 1e-12);
+        let base = crate::scenarios::bundled("moving_box").unwrap().unwrap();
+        assert_eq!(r.scenario.seed, base.seed + 1);
+        assert_eq!(r.tracker.hbof.seed, TrackingConfig::default().hbof.seed + 1);
+        let z = sweep(
+            "(path: \"hbof.particles\", values: [1000, 2000]), (path: \"scenario.sensors[0].pitch\", values: [1.0, 2.0])",
+            "combine: Zip",
+        )
+        .unwrap();
+        assert_eq!(z.points(), 2);
+        let r = z.resolve(1, 0).unwrap();
+        assert_eq!(
+            (r.tracker.hbof.particles, r.scenario.sensors[0].pitch),
+            (2000, 2.0)
+        );
+    }
+
+    /// A wrong path, an ambiguous one, a value of the wrong type and one the rules refuse
+    /// are errors that name the axis (and the value), before anything runs.
+    #[test]
+    fn bad_axes_are_named_before_anything_runs() {
+        let e = message(sweep("(path: \"hbof.particlez\", values: [1])", ""));
+        assert!(
+            e.contains("axes[0] (hbof.particlez) = 1") && e.contains("no field \"particlez\""),
+            "{e}"
+        );
+        let e = message(sweep("(path: \"grid.resolution\", values: [0.2])", ""));
+        assert!(
+            e.contains("config.grid.resolution or tracker.grid.resolution"),
+            "{e}"
+        );
+        let e = message(sweep("(path: \"colour\", values: [1])", ""));
+        assert!(e.contains("\"colour\" is a field of none"), "{e}");
+        let e = message(sweep("(path: \"hbof.particles\", values: [1.5])", ""));
+        assert!(
+            e.contains("axes[0] (hbof.particles) = 1.5") && e.contains("whole number"),
+            "{e}"
+        );
+        let e = message(sweep(
+            "(path: \"sensor_model.alpha_fa\", values: [0.2, 1.5])",
+            "",
+        ));
+        assert!(
+            e.contains("axes[0] (sensor_model.alpha_fa) = 1.5") && e.contains("alpha_fa"),
+            "{e}"
+        );
+        let e = message(sweep(
+            "(path: \"movers[0].trajectory.vx\", values: [\"Constant(500.0)\"])",
+            "",
+        ));
+        assert!(
+            e.contains("axes[0] (movers[0].trajectory.vx) = Constant(500.0)"),
+            "{e}"
+        );
+        let e = message(sweep(
+            "(path: \"hbof.particles\", values: [1, 2]), (path: \"hbof.epsilon\", values: [0.1])",
+            "combine: Zip",
+        ));
+        assert!(e.contains("zipped axes need equal lengths"), "{e}");
+        assert!(message(sweep("", "")).contains("at least one axis"));
+        let e = message(sweep("(path: \"hbof.particles\")", ""));
+        assert!(e.contains("expected values or a range"), "{e}");
+        let e = message(sweep("(path: \"hbof.particles\", values: [1])", "seeds: 0"));
+        assert!(e.contains("seeds"), "{e}");
+    }
+}
