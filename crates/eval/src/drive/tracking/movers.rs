@@ -32,6 +32,8 @@ pub fn movers(
     // The merged config passes the same rules as any other.
     pipeline.validate("the pipeline config with the tracker's free_space")?;
     let mut bag_error = None;
+    // The tracking DS map's memory over the run: flat when the grid follows the vehicle.
+    let (mut peak_map, mut end_map) = (0usize, 0usize);
     let run = track(
         scenario,
         &pipeline,
@@ -40,6 +42,8 @@ pub fn movers(
         None,
         &mut |k, n, frame, mapper| {
             progress("tracking", k as u64 + 1, n as u64);
+            end_map = mapper.grid().memory_bytes();
+            peak_map = peak_map.max(end_map);
             if let Some(bag) = bag.as_deref_mut() {
                 if bag_error.is_none() {
                     let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(mapper.tracker());
@@ -74,6 +78,21 @@ pub fn movers(
         .map(|(name, s)| error_after_first_second(name, s))
         .collect();
     headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
+    headline.push((
+        format!(
+            "tracking DS map memory ({}), peak / at the end, MiB",
+            if grid.follow.is_some() {
+                "grid following the vehicle"
+            } else {
+                "fixed grid"
+            }
+        ),
+        format!(
+            "{} / {}",
+            f(peak_map as f64 / 1048576.0, 1),
+            f(end_map as f64 / 1048576.0, 1)
+        ),
+    ));
     Ok(ExperimentReport {
         id: out.id.clone(),
         title: format!("{}: velocity tracking", scenario.name),
