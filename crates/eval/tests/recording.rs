@@ -371,3 +371,30 @@ fn height_auto_finds_the_mount_a_simulated_capture_was_made_with() {
     assert_eq!(given.recording.sensors[0].position[2], 9.9);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 30: every float field of a recording file — a sensor's mount, the KITTI poses'
+/// start time — refuses NaN and ±∞ with an error naming the field, before any capture or
+/// pose file is read.
+#[test]
+fn every_float_field_of_a_recording_refuses_nan_and_infinities() {
+    use dsgrid_io::syntax::{float_fields, with_float};
+    let dir = std::env::temp_dir().join(format!("dsgrid-rec-floats-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("drive.ron");
+    let text = "Recording(\n    name: \"d\",\n    sensors: [\n        (\n            name: \"s\",\n            pcap: \"a.pcap\",\n            position: (0.5, -0.25, 1.75),\n            roll: 0.5,\n            pitch: 1.5,\n            yaw: -2.5,\n        ),\n    ],\n    poses: Kitti(\n        poses: \"p.txt\",\n        times: \"t.txt\",\n        start_time: 0.5,\n    ),\n)";
+    let floats = float_fields(text);
+    assert_eq!(floats.len(), 7, "{floats:?}");
+    for f in &floats {
+        for bad in ["NaN", "inf", "-inf"] {
+            std::fs::write(&file, with_float(text, f, bad)).unwrap();
+            let e = recording::load(&file).err().map(|e| e.to_string());
+            let e = e.unwrap_or_else(|| panic!("{}: {bad} accepted", f.field));
+            assert!(
+                e.contains("drive.ron") && e.contains(&f.field) && e.contains(bad),
+                "{}: {bad}: {e}",
+                f.field
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
