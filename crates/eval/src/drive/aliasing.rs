@@ -7,7 +7,9 @@
 //! be solved for every map update". [`aliasing`] carries the static world's exact
 //! occupancy (1 under an object in the obstacle band, 0 elsewhere) through a drive's poses
 //! both ways, with no measurement on the way, and compares what arrives with the exact
-//! occupancy at the last pose: all the difference is aliasing.
+//! occupancy at the last pose: all the difference is aliasing. A drive longer than the grid
+//! leaves no cell in view throughout, so the drive is cut into stretches of `horizon` steps
+//! and each stretch is carried from its own first pose; the counts add up over stretches.
 //!
 //! - *Rotating*: a grid in the vehicle's frame, resampled each step from the previous
 //!   step's grid by bilinear interpolation (nearest-neighbour moves edges by up to half a
@@ -38,8 +40,10 @@ pub struct Carried {
 /// The comparison of the ways to carry a grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aliasing {
-    /// Steps (poses after the first).
-    pub steps: usize,
+    /// Steps each stretch is carried through (the last may be shorter).
+    pub horizon: usize,
+    /// Stretches of the drive.
+    pub stretches: usize,
     /// A grid turning with the vehicle, bilinear resampling.
     pub rotating_bilinear: Carried,
     /// A grid turning with the vehicle, nearest-neighbour resampling.
@@ -68,39 +72,54 @@ fn exact(solids: &[Placed], band: &Band, x: f64, y: f64) -> f32 {
     f32::from(u8::from(hit))
 }
 
-/// Compares `carried` (NaN where a cell left the view) with `truth`.
-fn compare(carried: &[f32], truth: &[f32]) -> Carried {
-    let (mut cells, mut err, mut occ, mut lost, mut free, mut ghosts) = (0u64, 0.0, 0, 0, 0, 0);
-    for (&c, &t) in carried.iter().zip(truth) {
-        if c.is_nan() {
-            continue;
-        }
-        cells += 1;
-        err += f64::from((c - t).abs());
-        if t >= 0.5 {
-            occ += 1;
-            lost += u64::from(c < 0.5);
-        } else {
-            free += 1;
-            ghosts += u64::from(c >= 0.5);
+/// Counts of a comparison, added over stretches.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    cells: u64,
+    err: f64,
+    occ: u64,
+    lost: u64,
+    free: u64,
+    ghosts: u64,
+}
+
+impl Tally {
+    /// Adds the comparison of `carried` (NaN where a cell left the view) with `truth`.
+    fn add(&mut self, carried: &[f32], truth: &[f32]) {
+        for (&c, &t) in carried.iter().zip(truth) {
+            if c.is_nan() {
+                continue;
+            }
+            self.cells += 1;
+            self.err += f64::from((c - t).abs());
+            if t >= 0.5 {
+                self.occ += 1;
+                self.lost += u64::from(c < 0.5);
+            } else {
+                self.free += 1;
+                self.ghosts += u64::from(c >= 0.5);
+            }
         }
     }
-    let share = |a: u64, b: u64| {
-        if b == 0 {
-            f64::NAN
-        } else {
-            a as f64 / b as f64
+
+    fn carried(&self) -> Carried {
+        let share = |a: u64, b: u64| {
+            if b == 0 {
+                f64::NAN
+            } else {
+                a as f64 / b as f64
+            }
+        };
+        Carried {
+            cells: self.cells,
+            mean_error: if self.cells == 0 {
+                f64::NAN
+            } else {
+                self.err / self.cells as f64
+            },
+            lost: share(self.lost, self.occ),
+            ghosts: share(self.ghosts, self.free),
         }
-    };
-    Carried {
-        cells,
-        mean_error: if cells == 0 {
-            f64::NAN
-        } else {
-            err / cells as f64
-        },
-        lost: share(lost, occ),
-        ghosts: share(ghosts, free),
     }
 }
 
@@ -171,15 +190,50 @@ fn resample(
 }
 
 /// Carries the exact occupancy of `solids` through `poses` (the vehicle's, at least one)
-/// on a `geometry`-sized grid centred at `center` of the vehicle's frame, both ways (module
-/// documentation).
+/// on a `geometry`-sized grid centred at `center` of the vehicle's frame, both ways, in
+/// stretches of `horizon` steps (module documentation).
 pub fn aliasing(
     solids: &[Placed],
     band: &Band,
     poses: &[Isometry3<f64>],
     geometry: &GridGeometry,
     center: [f64; 2],
+    horizon: usize,
 ) -> Aliasing {
+    let horizon = horizon.max(1);
+    let mut tallies = [Tally::default(); 3];
+    let mut stretches = 0;
+    let mut start = 0;
+    loop {
+        let end = (start + horizon).min(poses.len() - 1);
+        let [a, b, c] = stretch(solids, band, &poses[start..=end], geometry, center);
+        tallies[0].add(&a.0, &a.1);
+        tallies[1].add(&b.0, &b.1);
+        tallies[2].add(&c.0, &c.1);
+        stretches += 1;
+        if end + 1 >= poses.len() {
+            break;
+        }
+        start = end;
+    }
+    Aliasing {
+        horizon,
+        stretches,
+        rotating_bilinear: tallies[0].carried(),
+        rotating_nearest: tallies[1].carried(),
+        aligned: tallies[2].carried(),
+    }
+}
+
+/// One stretch: (carried, exact) for the rotating grid by bilinear and by nearest
+/// resampling and for the axis-aligned grid.
+fn stretch(
+    solids: &[Placed],
+    band: &Band,
+    poses: &[Isometry3<f64>],
+    geometry: &GridGeometry,
+    center: [f64; 2],
+) -> [(Vec<f32>, Vec<f32>); 3] {
     let size = (geometry.width, geometry.height, geometry.resolution);
     let (w, h, _) = size;
     let rotating_truth = |pose: &Isometry3<f64>| -> Vec<f32> {
@@ -239,12 +293,12 @@ pub fn aliasing(
             CellState::Unknown => f32::NAN,
         };
     }
-    Aliasing {
-        steps: poses.len() - 1,
-        rotating_bilinear: compare(&carried[0], &end_truth),
-        rotating_nearest: compare(&carried[1], &end_truth),
-        aligned: compare(&aligned, &aligned_truth),
-    }
+    let [bilinear, nearest] = carried;
+    [
+        (bilinear, end_truth.clone()),
+        (nearest, end_truth),
+        (aligned, aligned_truth),
+    ]
 }
 
 #[cfg(test)]
@@ -298,8 +352,9 @@ mod tests {
             &poses(),
             &geometry(),
             [5.0, 0.0],
+            20,
         );
-        assert_eq!(a.steps, 20);
+        assert_eq!((a.horizon, a.stretches), (20, 1));
         assert!(a.aligned.cells > 20_000, "{:?}", a.aligned);
         assert_eq!(
             (a.aligned.mean_error, a.aligned.lost, a.aligned.ghosts),
@@ -311,17 +366,51 @@ mod tests {
         }
     }
 
+    /// Stretches of a drive longer than the grid each compare their own cells: 10-step
+    /// stretches of the 20-step drive add up to more cells than one stretch of 20.
+    #[test]
+    fn stretches_add_their_counts() {
+        let whole = aliasing(
+            &boxes(),
+            &Band::default(),
+            &poses(),
+            &geometry(),
+            [5.0, 0.0],
+            20,
+        );
+        let cut = aliasing(
+            &boxes(),
+            &Band::default(),
+            &poses(),
+            &geometry(),
+            [5.0, 0.0],
+            10,
+        );
+        assert_eq!(cut.stretches, 2);
+        assert!(cut.aligned.cells > whole.aligned.cells);
+        assert_eq!(cut.aligned.mean_error, 0.0);
+        assert!(cut.rotating_bilinear.mean_error > 0.0);
+    }
+
     /// A vehicle standing still resamples its grid onto itself: no aliasing either way.
     #[test]
     fn a_standing_vehicle_aliases_nothing() {
         let still = vec![Isometry3::new(Vector3::new(1.0, 2.0, 0.0), Vector3::z() * 0.3); 6];
-        let a = aliasing(&boxes(), &Band::default(), &still, &geometry(), [5.0, 0.0]);
+        let a = aliasing(
+            &boxes(),
+            &Band::default(),
+            &still,
+            &geometry(),
+            [5.0, 0.0],
+            2,
+        );
+        assert_eq!(a.stretches, 3);
         for r in [a.rotating_bilinear, a.rotating_nearest, a.aligned] {
             assert!(
                 r.mean_error < 1e-6 && r.lost == 0.0 && r.ghosts == 0.0,
                 "{r:?}"
             );
-            assert_eq!(r.cells, geometry().len() as u64);
+            assert_eq!(r.cells, 3 * geometry().len() as u64);
         }
     }
 }

@@ -571,6 +571,7 @@ pub fn run(
                 &poses,
                 &c.grid.geometry,
                 center,
+                ALIASING_HORIZON,
             ))
         })
     });
@@ -588,8 +589,12 @@ pub fn run(
     Ok(report)
 }
 
+/// Steps of each stretch of the traffic drive the aliasing comparison carries a grid
+/// through (2 s at 10 Hz: 20 m at the drive's speed, a third of the grid's length).
+pub const ALIASING_HORIZON: usize = 20;
+
 /// `aliasing.csv`: the ways to carry a grid through the traffic drive, against the exact
-/// occupancy at its end.
+/// occupancy at each stretch's end.
 fn write_aliasing(out: &OutDir, a: &crate::drive::aliasing::Aliasing) -> Result<(), EvalError> {
     let nan_blank = |v: f64| {
         if v.is_finite() {
@@ -607,7 +612,8 @@ fn write_aliasing(out: &OutDir, a: &crate::drive::aliasing::Aliasing) -> Result<
     .map(|(way, c)| {
         vec![
             (*way).to_string(),
-            a.steps.to_string(),
+            a.horizon.to_string(),
+            a.stretches.to_string(),
             c.cells.to_string(),
             nan_blank(c.mean_error),
             nan_blank(c.lost),
@@ -619,7 +625,8 @@ fn write_aliasing(out: &OutDir, a: &crate::drive::aliasing::Aliasing) -> Result<
         "aliasing.csv",
         &[
             "grid",
-            "steps",
+            "steps_per_stretch",
+            "stretches",
             "cells_compared",
             "mean_abs_occupancy_error",
             "occupied_lost_share",
@@ -633,8 +640,9 @@ fn write_aliasing(out: &OutDir, a: &crate::drive::aliasing::Aliasing) -> Result<
 fn aliasing_text(a: &crate::drive::aliasing::Aliasing) -> String {
     let pct = |v: f64| format!("{:.2} %", 100.0 * v);
     format!(
-        "Why the grid stays axis-aligned: carrying the static world's exact occupancy through the traffic drive's {} steps with no measurement, the grid that moves by whole cells arrives with a mean occupancy error of {:.4} over {} cells ({} of the occupied cells lost, {} of the free ones turned occupied); a grid turning with the vehicle and resampled each step arrives with {:.4} ({} lost, {} ghosts) by bilinear and {:.4} ({} lost, {} ghosts) by nearest-neighbour resampling (dynamic_comparison/aliasing.csv).",
-        a.steps,
+        "Why the grid stays axis-aligned: carrying the static world's exact occupancy with no measurement through the traffic drive, in {} stretches of {} steps, the grid that moves by whole cells arrives with a mean occupancy error of {:.4} over {} cells ({} of the occupied cells lost, {} of the free ones turned occupied); a grid turning with the vehicle and resampled each step arrives with {:.4} ({} lost, {} ghosts) by bilinear and {:.4} ({} lost, {} ghosts) by nearest-neighbour resampling (dynamic_comparison/aliasing.csv).",
+        a.stretches,
+        a.horizon,
         a.aligned.mean_error,
         a.aligned.cells,
         pct(a.aligned.lost),
