@@ -16,6 +16,7 @@
 //! [`GridGeometry`] (cell 0 at its lower-left corner, row-major); [`Window::slot`] and
 //! [`Window::local`] convert between its indices and the slots.
 
+use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 
 /// A window of a fixed world lattice, with its ring-buffer slots (module documentation).
@@ -155,26 +156,27 @@ impl Window {
         out
     }
 
-    /// The cells `indices` (local indices, sorted, each once) in slot order, as (slot,
-    /// position in `indices`) pairs: the window's rows and columns are rotations of the
+    /// The cells of `measurement` (sorted by local index, each once) in slot order, as
+    /// (slot, position in `measurement`) pairs: the window's rows and columns are rotations of the
     /// slots', so each row is cut in two at the ring offset and the rows are taken from the
     /// offset on. None before the window first moves (or when it is back at offset zero):
     /// slot order is then the local order, and every slot its local index.
-    pub fn slot_order(&self, indices: &[u32]) -> Option<Vec<(u32, u32)>> {
+    pub fn slot_order(&self, measurement: &[CellMass]) -> Option<Vec<(u32, u32)>> {
         let (ox, oy) = self.offsets();
         if (ox, oy) == (0, 0) {
             return None;
         }
         let (w, h) = (self.width, self.height);
-        let below = |c: usize| indices.partition_point(|&i| (i as usize) < c);
-        let mut out = Vec::with_capacity(indices.len());
+        let below = |c: usize| measurement.partition_point(|m| (m.index as usize) < c);
+        let mut out = Vec::with_capacity(measurement.len());
         for sy in 0..h {
             // Slot row sy shows local row iy; slot columns 0..ox show local columns w − ox..w.
             let iy = if sy >= oy { sy - oy } else { sy + h - oy };
             let (lo, hi) = (below(iy * w), below((iy + 1) * w));
-            let cut = lo + indices[lo..hi].partition_point(|&i| (i as usize) < iy * w + (w - ox));
+            let cut = lo
+                + measurement[lo..hi].partition_point(|m| (m.index as usize) < iy * w + (w - ox));
             for k in (cut..hi).chain(lo..cut) {
-                out.push((self.slot(indices[k] as usize) as u32, k as u32));
+                out.push((self.slot(measurement[k].index as usize) as u32, k as u32));
             }
         }
         Some(out)

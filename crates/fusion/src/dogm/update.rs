@@ -80,11 +80,7 @@ pub(super) fn in_slot_order<'a>(
     window: &crate::window::Window,
     measurement: &'a [CellMass],
 ) -> std::borrow::Cow<'a, [CellMass]> {
-    if window.offsets() == (0, 0) {
-        return std::borrow::Cow::Borrowed(measurement);
-    }
-    let indices: Vec<u32> = measurement.iter().map(|m| m.index).collect();
-    match window.slot_order(&indices) {
+    match window.slot_order(measurement) {
         None => std::borrow::Cow::Borrowed(measurement),
         Some(order) => order
             .into_iter()

@@ -171,18 +171,7 @@ const CHUNK: usize = 4096;
 /// and prior are taken in slot order.
 pub fn update_cells(h: &mut Hbof, input: &TrackerInput<'_>) -> Vec<DynamicCell> {
     let eps = h.params.epsilon;
-    let indices = || {
-        input
-            .measurement
-            .iter()
-            .map(|m| m.index)
-            .collect::<Vec<u32>>()
-    };
-    let order = match h.window.offsets() {
-        (0, 0) => None,
-        _ => h.window.slot_order(&indices()),
-    };
-    let (z, prior): (Cow<[CellMass]>, Cow<[Mass]>) = match order {
+    let (z, prior): (Cow<[CellMass]>, Cow<[Mass]>) = match h.window.slot_order(input.measurement) {
         None => (input.measurement.into(), input.prior.into()),
         Some(order) => {
             let (z, prior): (Vec<CellMass>, Vec<Mass>) = order
