@@ -222,19 +222,7 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
             // and forth (the static parts of the cells that enter reset, the particles of
             // those that leave unweighted).
             if let Some((t, _)) = tracker.as_mut() {
-                let g = scene.geometry;
-                let (cx, cy) = (
-                    g.origin_x + g.width as f64 * g.resolution / 2.0,
-                    g.origin_y + g.height as f64 * g.resolution / 2.0,
-                );
-                let mut k = 0u64;
-                group.bench_function("hbof_follow_one_cell", |b| {
-                    b.iter(|| {
-                        k += 1;
-                        let d = if k % 2 == 1 { g.resolution } else { 0.0 };
-                        t.follow(cx + d, cy + d);
-                    })
-                });
+                follow_case(&mut group, "hbof_follow_one_cell", t);
             }
         }
         let (a, n) = phases;
@@ -306,19 +294,7 @@ fn dogm_case(
     // The moving grid's shift: one cell in x and one in y, back and forth, on the warm
     // tracker (the cells that enter are cleared, the occupied cells' list filtered).
     if let Some((t, _)) = tracker.as_mut() {
-        let g = *t.geometry();
-        let (cx, cy) = (
-            g.origin_x + g.width as f64 * g.resolution / 2.0,
-            g.origin_y + g.height as f64 * g.resolution / 2.0,
-        );
-        let mut k = 0u64;
-        group.bench_function("dogm_follow_one_cell", |b| {
-            b.iter(|| {
-                k += 1;
-                let d = if k % 2 == 1 { g.resolution } else { 0.0 };
-                t.follow(cx + d, cy + d);
-            })
-        });
+        follow_case(group, "dogm_follow_one_cell", t);
     }
     let (a, n) = phases;
     if n > 0 {
@@ -328,6 +304,28 @@ fn dogm_case(
             ms(a.predict), ms(a.sort), ms(a.update), ms(a.resample)
         );
     }
+}
+
+/// Bench `name`: the warm tracker's grid shifted by one cell in x and one in y, back and
+/// forth ([`Tracker::follow`]).
+fn follow_case(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    name: &str,
+    t: &mut dyn Tracker,
+) {
+    let g = *t.geometry();
+    let (cx, cy) = (
+        g.origin_x + g.width as f64 * g.resolution / 2.0,
+        g.origin_y + g.height as f64 * g.resolution / 2.0,
+    );
+    let mut k = 0u64;
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            k += 1;
+            let d = if k % 2 == 1 { g.resolution } else { 0.0 };
+            t.follow(cx + d, cy + d);
+        })
+    });
 }
 
 /// The cheapest pass any collision search makes over the particles: read every particle's

@@ -327,6 +327,18 @@ mod tests {
         GridGeometry::centered(0.0, 0.0, 30.0, 24.0, 0.1)
     }
 
+    /// [`aliasing`] of the test boxes on the test grid, centred 5 m ahead.
+    fn carry(poses: &[Isometry3<f64>], horizon: usize) -> Aliasing {
+        aliasing(
+            &boxes(),
+            &Band::default(),
+            poses,
+            &geometry(),
+            [5.0, 0.0],
+            horizon,
+        )
+    }
+
     /// A drive of 20 steps, 0.7 m a step, turning left by 3° a step.
     fn poses() -> Vec<Isometry3<f64>> {
         let (mut x, mut y, mut yaw) = (0.0f64, 0.0f64, 0.0f64);
@@ -346,14 +358,7 @@ mod tests {
     /// (bilinear) or shifts its edges (nearest), and both lose part of the objects.
     #[test]
     fn whole_cells_carry_the_map_exactly_and_a_turning_grid_aliases() {
-        let a = aliasing(
-            &boxes(),
-            &Band::default(),
-            &poses(),
-            &geometry(),
-            [5.0, 0.0],
-            20,
-        );
+        let a = carry(&poses(), 20);
         assert_eq!((a.horizon, a.stretches), (20, 1));
         assert!(a.aligned.cells > 20_000, "{:?}", a.aligned);
         assert_eq!(
@@ -370,22 +375,8 @@ mod tests {
     /// stretches of the 20-step drive add up to more cells than one stretch of 20.
     #[test]
     fn stretches_add_their_counts() {
-        let whole = aliasing(
-            &boxes(),
-            &Band::default(),
-            &poses(),
-            &geometry(),
-            [5.0, 0.0],
-            20,
-        );
-        let cut = aliasing(
-            &boxes(),
-            &Band::default(),
-            &poses(),
-            &geometry(),
-            [5.0, 0.0],
-            10,
-        );
+        let whole = carry(&poses(), 20);
+        let cut = carry(&poses(), 10);
         assert_eq!(cut.stretches, 2);
         assert!(cut.aligned.cells > whole.aligned.cells);
         assert_eq!(cut.aligned.mean_error, 0.0);
@@ -396,14 +387,7 @@ mod tests {
     #[test]
     fn a_standing_vehicle_aliases_nothing() {
         let still = vec![Isometry3::new(Vector3::new(1.0, 2.0, 0.0), Vector3::z() * 0.3); 6];
-        let a = aliasing(
-            &boxes(),
-            &Band::default(),
-            &still,
-            &geometry(),
-            [5.0, 0.0],
-            2,
-        );
+        let a = carry(&still, 2);
         assert_eq!(a.stretches, 3);
         for r in [a.rotating_bilinear, a.rotating_nearest, a.aligned] {
             assert!(
