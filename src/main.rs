@@ -364,6 +364,12 @@ fn reproduce(
         quick,
         config: load_config(config)?,
     };
+    if opts.config.grid.follow_vehicle {
+        bail!(
+            "--config {}: grid.follow_vehicle: the experiments place their own grids, fixed or following as each measures; a grid that follows the vehicle is for dsgrid run",
+            config.map_or(String::new(), |p| p.display().to_string())
+        );
+    }
     let folder = outdir::claim(out, force)?;
     let start = Instant::now();
     let bars = Bars::new();

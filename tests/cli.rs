@@ -227,6 +227,46 @@ fn run_maps_a_small_scenario_end_to_end() {
     assert_eq!(&npy[..8], b"\x93NUMPY\x01\x00");
 }
 
+/// With `grid.follow_vehicle` the mapping comparison runs on the window: its maps have the
+/// window's size, wherever the scene reaches.
+#[test]
+fn run_maps_on_a_grid_that_follows_the_vehicle() {
+    let dir = temp_dir("run_follow");
+    let config = dir.with_extension("ron");
+    std::fs::write(
+        &config,
+        "PipelineConfig(grid: (size_x: 12.0, size_y: 8.0, center_x: 5.0, follow_vehicle: true))",
+    )
+    .unwrap();
+    let out = dsgrid(&[
+        "run",
+        &repo("tests/data/small_street.ron"),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let yaml = std::fs::read_to_string(dir.join("small_street/maps/octomap.yaml")).unwrap();
+    let pgm = std::fs::read(dir.join("small_street/maps/octomap.pgm")).unwrap();
+    assert!(pgm.starts_with(b"P5\n120 80\n"), "{:?}", &pgm[..16]);
+    // The window at the last frame: 5 m ahead of the vehicle, which has driven 4.5 m.
+    let origin = yaml.lines().find(|l| l.starts_with("origin:")).unwrap();
+    let x: f64 = origin
+        .trim_start_matches("origin: [")
+        .split(',')
+        .next()
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert!((x - (4.5 + 5.0 - 6.0)).abs() < 0.5, "{origin}");
+    let summary = std::fs::read_to_string(dir.join("small_street/summary.csv")).unwrap();
+    assert!(summary.lines().count() > 1, "{summary}");
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&config);
+}
+
 #[test]
 fn run_tracks_the_movers_of_a_dynamic_scenario() {
     let dir = temp_dir("run_dynamic");
@@ -957,7 +997,19 @@ fn bad_inputs_get_messages_that_name_field_value_and_limit() {
     );
     let ped = repo("scenarios/pedestrians.ron");
     let tracker = repo("configs/pedestrians.ron");
+    let following = write(
+        "following.ron",
+        "PipelineConfig(grid: (follow_vehicle: true))",
+    );
     let cases: Vec<(Vec<&str>, Vec<String>)> = vec![
+        (
+            vec!["reproduce", "--config", &following, "--out", &out],
+            vec![
+                "following.ron".into(),
+                "grid.follow_vehicle".into(),
+                "dsgrid run".into(),
+            ],
+        ),
         (
             vec!["run", &ped, "--config", &nan_fit, "--out", &out],
             vec![

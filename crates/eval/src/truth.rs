@@ -108,6 +108,11 @@ impl IdealFusion {
         }
     }
 
+    /// Moves the truth's grid with the vehicle ([`Pipeline::follow`]).
+    pub fn follow(&mut self, x: f64, y: f64) {
+        self.pipeline.follow(x, y);
+    }
+
     /// Adds frame `k` and returns the truth states after it.
     pub fn step(&mut self, k: usize) -> Vec<CellState> {
         for scan in &self.sim.frame(k).scans {

@@ -25,6 +25,13 @@ pub struct GridParams {
     pub center_x: f64,
     /// World y of the grid centre in metres (default 0).
     pub center_y: f64,
+    /// Whether the grid moves with the vehicle (default false: fixed in the world). When it
+    /// does, it stays axis-aligned and moves by whole cells of a lattice fixed in the world:
+    /// before each frame it is centred on the point (`center_x`, `center_y`) of the
+    /// vehicle's frame (x forward, y left) at its pose, so the centre is read relative to
+    /// the vehicle and `size_x` × `size_y` is the window's size; the cells that enter are
+    /// unknown and what leaves is forgotten ([`crate::window`]).
+    pub follow_vehicle: bool,
 }
 
 impl Default for GridParams {
@@ -35,12 +42,13 @@ impl Default for GridParams {
             size_y: 60.0,
             center_x: 0.0,
             center_y: 0.0,
+            follow_vehicle: false,
         }
     }
 }
 
 impl GridParams {
-    /// The grid geometry.
+    /// The grid geometry (where it starts, when it follows the vehicle).
     pub fn geometry(&self) -> crate::grid::GridGeometry {
         crate::grid::GridGeometry::centered(
             self.center_x,
@@ -49,6 +57,13 @@ impl GridParams {
             self.size_y,
             self.resolution,
         )
+    }
+
+    /// When the grid follows the vehicle: its centre in the vehicle's frame (x forward, y
+    /// left), metres; None when it stays fixed in the world.
+    pub fn follow(&self) -> Option<[f64; 2]> {
+        self.follow_vehicle
+            .then_some([self.center_x, self.center_y])
     }
 }
 

@@ -205,6 +205,51 @@ impl Window {
     }
 }
 
+/// Moves a dense row-major `width` × `height` array with a window that shifted by
+/// `shift` whole cells ([`Entered::shift`]): afterwards local cell (ix, iy) holds what local
+/// cell (ix + sx, iy + sy) held, and the cells whose source lay outside the window take
+/// `fill`. This copies the grid (rows with `copy_within`, in the order that reads each row
+/// before it is overwritten); it is for the grids that keep a plain array per cell, where
+/// the copy costs little against a cycle's update (the baselines of the mapping
+/// comparison), where the trackers and the DS map use ring-buffer slots instead.
+pub fn shift_dense<T: Copy>(
+    data: &mut [T],
+    width: usize,
+    height: usize,
+    shift: (i64, i64),
+    fill: T,
+) {
+    assert_eq!(data.len(), width * height, "a width × height array");
+    let (sx, sy) = shift;
+    if sx.unsigned_abs() >= width as u64 || sy.unsigned_abs() >= height as u64 {
+        data.fill(fill);
+        return;
+    }
+    let (sx, sy) = (sx as isize, sy as isize);
+    // The destination columns that have a source, and where that source starts.
+    let (lo, hi) = (
+        (-sx).max(0) as usize,
+        (width as isize - sx).min(width as isize) as usize,
+    );
+    let mut row = |iy: usize| {
+        let at = iy * width;
+        let src = iy as isize + sy;
+        if (0..height as isize).contains(&src) {
+            let from = src as usize * width + (lo as isize + sx) as usize;
+            data.copy_within(from..from + (hi - lo), at + lo);
+            data[at..at + lo].fill(fill);
+            data[at + hi..at + width].fill(fill);
+        } else {
+            data[at..at + width].fill(fill);
+        }
+    };
+    if sy > 0 {
+        (0..height).for_each(&mut row);
+    } else {
+        (0..height).rev().for_each(&mut row);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -337,5 +382,34 @@ mod tests {
         let before = w;
         let e = w.center_on(f64::NAN, f64::INFINITY);
         assert_eq!((w, e.shift), (before, (0, 0)));
+    }
+
+    /// The dense shift equals reading every cell from its source, for shifts on both axes
+    /// in both directions, past the edge and none.
+    #[test]
+    fn a_dense_shift_reads_every_cell_from_its_source() {
+        let (w, h) = (7usize, 5usize);
+        let original: Vec<i32> = (0..(w * h) as i32).collect();
+        for sx in -8i64..=8 {
+            for sy in -6i64..=6 {
+                let mut data = original.clone();
+                shift_dense(&mut data, w, h, (sx, sy), -1);
+                for iy in 0..h {
+                    for ix in 0..w {
+                        let (fx, fy) = (ix as i64 + sx, iy as i64 + sy);
+                        let want = if (0..w as i64).contains(&fx) && (0..h as i64).contains(&fy) {
+                            original[fy as usize * w + fx as usize]
+                        } else {
+                            -1
+                        };
+                        assert_eq!(
+                            data[iy * w + ix],
+                            want,
+                            "shift ({sx}, {sy}) cell ({ix}, {iy})"
+                        );
+                    }
+                }
+            }
+        }
     }
 }

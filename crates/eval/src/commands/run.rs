@@ -21,8 +21,10 @@ pub struct UserRun {
 }
 
 impl UserRun {
-    /// Sizes the grids (the scene's extent at `config.grid.resolution`, or the tracker
-    /// config's own extent) and checks them against the memory budget; the maps are made
+    /// Sizes the grids (the scene's extent at `config.grid.resolution`, or with
+    /// `grid.follow_vehicle` the config's window, `size_x` × `size_y`, following the
+    /// vehicle; the tracker config's own extent for the tracker) and checks them against
+    /// the memory budget; the maps are made
     /// with `poses` (the tracker keeps the estimated poses).
     pub fn plan(
         scenario: Scenario,
@@ -31,8 +33,18 @@ impl UserRun {
         poses: crate::poses::PoseChoice,
     ) -> Result<UserRun, EvalError> {
         let sim = Simulator::new(&scenario);
-        let geometry =
-            mapping::scene_geometry(&sim, config.grid.resolution, mapping::margin::USER_RUN);
+        let geometry = if config.grid.follow_vehicle {
+            // The window's size; where it starts does not matter (it is centred on the
+            // vehicle before the first frame), its cell borders at multiples of the
+            // resolution as the scene-wide grid's are.
+            let mut g = config.grid.geometry();
+            let res = g.resolution;
+            g.origin_x = (g.origin_x / res).floor() * res;
+            g.origin_y = (g.origin_y / res).floor() * res;
+            g
+        } else {
+            mapping::scene_geometry(&sim, config.grid.resolution, mapping::margin::USER_RUN)
+        };
         mapping::check_budget(&geometry, Some(&config.ground.band))?;
         let n = sim.frame_count();
         let tracking = if scenario.movers.is_empty() {

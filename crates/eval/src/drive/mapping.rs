@@ -32,9 +32,10 @@ pub const TRUTHS: [&str; 2] = ["thesis", "analytic"];
 pub struct MappingSetup {
     /// The scenario.
     pub scenario: Scenario,
-    /// Pipeline parameters (the grid is placed by `geometry`).
+    /// Pipeline parameters (the grid is placed by `geometry`; with `grid.follow_vehicle`
+    /// every map and truth follows the vehicle from there, [`Maps::follow`]).
     pub config: PipelineConfig,
-    /// The evaluated map.
+    /// The evaluated map (where it starts, when it follows the vehicle).
     pub geometry: GridGeometry,
     /// Frames to run (all when `None`).
     pub frames: Option<usize>,
@@ -271,6 +272,18 @@ impl Maps {
         }
     }
 
+    /// Moves every map with the vehicle, onto the same window of the same lattice (the DS
+    /// maps by ring-buffer slots, the Bayesian grids by copying their cells along).
+    fn follow(&mut self, x: f64, y: f64) {
+        self.ds_mean.follow(x, y);
+        self.ds_pp.follow(x, y);
+        self.log_odds.follow(x, y);
+        self.octomap.follow(x, y);
+        self.g = *self.ds_mean.grid().geometry();
+        debug_assert_eq!(self.g, *self.log_odds.geometry());
+        debug_assert_eq!(self.g, *self.octomap.geometry());
+    }
+
     /// One frame's scans into every map (and the ablation's); the five maps' cell states
     /// after it, in [`ALGORITHMS`] order. The OctoMap baseline's updates are metered apart
     /// as the task [`OCTOMAP_STAGE`] (what the baseline costs the run).
@@ -394,8 +407,16 @@ pub fn run(
     meter: &Meter,
 ) -> Result<(ExperimentReport, MappingResult), EvalError> {
     check_budget(&setup.geometry, Some(&setup.config.ground.band))?;
+    let follow = setup.config.grid.follow();
+    if follow.is_some() && setup.ablation {
+        return Err(EvalError::Fusion(dsgrid_fusion::FusionError::Config {
+            file: "the pipeline config".into(),
+            field: "grid.follow_vehicle".into(),
+            message: "the DS-against-Bayes ablation runs on a fixed grid: set it to false".into(),
+        }));
+    }
     let sim = Simulator::new(&setup.scenario);
-    let g = setup.geometry;
+    let mut g = setup.geometry;
     let n = setup
         .frames
         .map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
@@ -404,7 +425,7 @@ pub fn run(
     let mut maps = Maps::new(&config, g);
     let band = config.ground.band;
     let mut ideal = IdealFusion::new(&setup.scenario, &config, g);
-    let static_truth = analytic_static(&sim, &band, &g);
+    let mut static_truth = analytic_static(&sim, &band, &g);
     let mut result = MappingResult {
         times: Vec::new(),
         confusion: Vec::new(),
@@ -432,6 +453,19 @@ pub fn run(
         });
         pose_sse +=
             f64::from((pose.translation.vector - frame.ego_true.translation.vector).norm_squared());
+        if let Some([dx, dy]) = follow {
+            // Every map and both truths on the window centred at the mapping pose.
+            meter.phase("truth", || {
+                let at = pose.transform_point(&nalgebra::Point3::new(dx as f32, dy as f32, 0.0));
+                let (x, y) = (f64::from(at.x), f64::from(at.y));
+                maps.follow(x, y);
+                ideal.follow(x, y);
+                if maps.g != g {
+                    g = maps.g;
+                    static_truth = analytic_static(&sim, &band, &g);
+                }
+            });
+        }
         let states = meter.phase("fuse", || maps.add_frame(&clouds, ablation.as_mut(), meter));
         let truths = meter.phase("truth", || {
             [
@@ -809,6 +843,9 @@ pub fn claims(r: &MappingResult) -> Vec<Claim> {
         },
     ]
 }
+
+#[cfg(test)]
+mod follow_tests;
 
 #[cfg(test)]
 mod tests {

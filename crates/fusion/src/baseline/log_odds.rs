@@ -68,6 +68,8 @@ pub(crate) fn logit(p: f64) -> f64 {
 #[derive(Debug, Clone)]
 pub struct LogOddsGrid {
     geometry: GridGeometry,
+    /// Where the grid is on the world lattice ([`LogOddsGrid::follow`]).
+    window: crate::window::Window,
     log_odds: Vec<f32>,
     observed: Vec<bool>,
     hit: f32,
@@ -92,6 +94,7 @@ impl LogOddsGrid {
     pub fn new(geometry: GridGeometry, params: LogOddsParams) -> LogOddsGrid {
         LogOddsGrid {
             geometry,
+            window: crate::window::Window::new(geometry),
             log_odds: vec![0.0; geometry.len()],
             observed: vec![false; geometry.len()],
             hit: logit(params.p_hit) as f32,
@@ -153,6 +156,22 @@ impl LogOddsGrid {
             mark[c] = 0;
         }
         touched.clear();
+    }
+
+    /// Moves the grid with the vehicle as [`crate::EvidentialGrid::follow`] moves the DS
+    /// map (the same window on the same lattice): centred on the lattice point nearest to
+    /// (`x`, `y`), by whole cells; the cells that enter are unobserved and what leaves is
+    /// forgotten. The cells are copied along ([`crate::window::shift_dense`]); indices after
+    /// it refer to the moved grid.
+    pub fn follow(&mut self, x: f64, y: f64) {
+        let shift = self.window.center_on(x, y).shift;
+        if shift == (0, 0) {
+            return;
+        }
+        let (w, h) = (self.geometry.width, self.geometry.height);
+        crate::window::shift_dense(&mut self.log_odds, w, h, shift, 0.0);
+        crate::window::shift_dense(&mut self.observed, w, h, shift, false);
+        self.geometry = self.window.geometry();
     }
 
     /// Ends a cycle: every cell keeps `forgetting` of its log-odds.

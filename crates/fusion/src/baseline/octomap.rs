@@ -239,6 +239,8 @@ impl Marks {
 #[derive(Debug, Clone)]
 pub struct OctoMapGrid {
     layout: Layout,
+    /// Where the grid is on the world lattice ([`OctoMapGrid::follow`]).
+    window: crate::window::Window,
     tiles: Vec<Option<Tile>>,
     /// Per column in slot order, the largest log-odds of its observed voxels (NaN: none
     /// observed), kept by [`OctoMapGrid::update`] for the columns it changes: the
@@ -289,6 +291,7 @@ impl OctoMapGrid {
         };
         OctoMapGrid {
             marks: vec![Marks::new(&layout, tiles_x * tiles_y)],
+            window: crate::window::Window::new(geometry),
             layout,
             tiles: vec![None; tiles_x * tiles_y],
             top: vec![f32::NAN; tiles_x * tiles_y * TILE_COLUMNS],
@@ -302,6 +305,53 @@ impl OctoMapGrid {
     /// The geometry of the projection.
     pub fn geometry(&self) -> &GridGeometry {
         &self.layout.geometry
+    }
+
+    /// Moves the grid with the vehicle as [`crate::EvidentialGrid::follow`] moves the DS
+    /// map (the same window on the same lattice): centred on the lattice point nearest to
+    /// (`x`, `y`), by whole cells; the columns that enter are unobserved and what leaves is
+    /// forgotten. The observed columns are copied into their new tiles; the voxel layers do not move. Indices after it refer to the moved
+    /// grid.
+    pub fn follow(&mut self, x: f64, y: f64) {
+        let (sx, sy) = self.window.center_on(x, y).shift;
+        if (sx, sy) == (0, 0) {
+            return;
+        }
+        let l = self.layout;
+        let (w, h, layers) = (l.geometry.width, l.geometry.height, l.layers);
+        let (tiles, columns) = (self.tiles.len(), self.top.len());
+        let old_tiles = std::mem::replace(&mut self.tiles, vec![None; tiles]);
+        let old_top = std::mem::replace(&mut self.top, vec![f32::NAN; columns]);
+        let tile_of = |ix: usize, iy: usize| (iy / TILE) * l.tiles_x + ix / TILE;
+        let column_of = |ix: usize, iy: usize| ((iy % TILE) * TILE + ix % TILE) * layers;
+        for iy in 0..h {
+            let fy = iy as i64 + sy;
+            if !(0..h as i64).contains(&fy) {
+                continue;
+            }
+            for ix in 0..w {
+                let fx = ix as i64 + sx;
+                if !(0..w as i64).contains(&fx) {
+                    continue;
+                }
+                let (fx, fy) = (fx as usize, fy as usize);
+                // A column with no observed voxel has nothing to carry.
+                let top = old_top[l.slot(fx, fy)];
+                let Some(src) = old_tiles[tile_of(fx, fy)]
+                    .as_ref()
+                    .filter(|_| !top.is_nan())
+                else {
+                    continue;
+                };
+                let dst = self.tiles[tile_of(ix, iy)].get_or_insert_with(|| Tile {
+                    log_odds: vec![f32::NAN; TILE_COLUMNS * layers].into_boxed_slice(),
+                });
+                let (c, d) = (column_of(fx, fy), column_of(ix, iy));
+                dst.log_odds[d..d + layers].copy_from_slice(&src.log_odds[c..c + layers]);
+                self.top[l.slot(ix, iy)] = top;
+            }
+        }
+        self.layout.geometry = self.window.geometry();
     }
 
     /// The voxel layers: (world z of the lowest layer's floor, how many).

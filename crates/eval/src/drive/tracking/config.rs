@@ -22,16 +22,11 @@ pub struct TrackingConfig {
     /// Beam-swept free space given to the sensor model.
     pub free_space: FreeSpaceParams,
     /// The tracking grid, written as the pipeline's grid is (resolution, size_x, size_y,
-    /// center_x, center_y; default 0.1 m, 30 m × 30 m around (10, 0)); fields left out of
-    /// a written `grid` take the pipeline grid's defaults.
+    /// center_x, center_y, follow_vehicle; default 0.1 m, 30 m × 30 m around (10, 0),
+    /// fixed); fields left out of a written `grid` take the pipeline grid's defaults. A
+    /// grid that follows the vehicle ([`GridParams::follow_vehicle`]) is centred each frame
+    /// at the vehicle's estimated pose; the DS map and the tracker move together.
     pub grid: GridParams,
-    /// Whether the tracking grid moves with the vehicle (default false: fixed in the
-    /// world). When it does, it stays axis-aligned and moves by whole cells: before each
-    /// frame it is centred on the point (`grid.center_x`, `grid.center_y`) of the vehicle's
-    /// frame (x forward, y left) at its estimated pose, so the centre is read relative to
-    /// the vehicle and the size is the window's; the DS map and the tracker move together,
-    /// the cells that enter are unknown and what leaves is forgotten.
-    pub follow_vehicle: bool,
     /// Monte-Carlo runs per variant (step_response; default 100).
     pub runs: usize,
     /// Particle counts of the sweep (particle_sweep).
@@ -51,8 +46,8 @@ impl Default for TrackingConfig {
                 size_y: 30.0,
                 center_x: 10.0,
                 center_y: 0.0,
+                follow_vehicle: false,
             },
-            follow_vehicle: false,
             runs: 100,
             particle_sweep: vec![5_000, 10_000, 20_000, 50_000, 100_000, 200_000],
         }
@@ -134,9 +129,7 @@ impl TrackingConfig {
     pub fn tracking_grid(&self) -> super::track::TrackingGrid {
         super::track::TrackingGrid {
             geometry: self.geometry(),
-            follow: self
-                .follow_vehicle
-                .then_some([self.grid.center_x, self.grid.center_y]),
+            follow: self.grid.follow(),
         }
     }
 
