@@ -2,6 +2,7 @@
 //! libraries. No algorithms live here.
 
 mod outdir;
+mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -145,6 +146,16 @@ enum Command {
         /// first pose). Scenarios only.
         #[arg(long, value_name = "SOURCE", default_value = "estimate")]
         poses: String,
+    },
+    /// A parameter sweep (SWEEP.ron: axes over a scenario, a pipeline config and a tracker
+    /// config, seeds per point, metrics): every item in parallel, or one shard of them;
+    /// `dsgrid sweep merge DIR` builds the tables and figures from shards.
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        action: Option<sweep::Action>,
+        #[command(flatten)]
+        args: sweep::Args,
     },
 }
 
@@ -549,6 +560,7 @@ fn run(cli: Cli) -> Result<()> {
             &out,
             (cli.force, bag, &poses),
         ),
+        Command::Sweep { action, args } => sweep::command(action, args, cli.force),
     }
 }
 

@@ -1102,3 +1102,191 @@ fn unclosed_line(text: &str) -> usize {
         .expect("an unclosed string")
         + 1
 }
+
+/// A sweep file over the small street, `alpha` α_FA values × 2 seeds.
+fn small_sweep(path: &Path, alphas: &str) {
+    let text = format!(
+        "Sweep(scenario: {:?}, axes: [(path: \"sensor_model.alpha_fa\", values: [{alphas}])], seeds: 2)",
+        repo("tests/data/small_street.ron")
+    );
+    std::fs::write(path, text).unwrap();
+}
+
+/// A sweep table without its timing columns (`cycle_ms…`, `item_s…`), which depend on the
+/// machine.
+fn without_timing(path: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    let keep: Vec<usize> = (0..rows[0].len())
+        .filter(|&c| !rows[0][c].starts_with("cycle_ms") && !rows[0][c].starts_with("item_s"))
+        .collect();
+    rows.iter()
+        .map(|r| keep.iter().map(|&c| r[c].clone()).collect())
+        .collect()
+}
+
+#[test]
+fn sweep_runs_resumes_shards_and_merges_bit_for_bit() {
+    let dir = temp_dir("sweep");
+    let file = dir.join("sweep.ron");
+    small_sweep(&file, "0.05, 0.15");
+    let (whole, sharded) = (dir.join("whole"), dir.join("sharded"));
+    let run = |extra: &[&str]| {
+        let mut args = vec!["sweep", file.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        dsgrid(&args)
+    };
+    let out = run(&["--out", whole.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(said.contains("4 items run, 0 kept"), "{said}");
+    let results = without_timing(&whole.join("results.csv"));
+    assert_eq!(results.len(), 5, "{results:?}");
+    assert_eq!(
+        results[0][..5],
+        [
+            "item",
+            "point",
+            "seed",
+            "sensor_model.alpha_fa",
+            "occ_occ_cells"
+        ]
+        .map(String::from)
+    );
+    // Every mapping metric is a number; the seeds differ, the points' α_FA are the file's.
+    for (k, r) in results[1..].iter().enumerate() {
+        assert_eq!(r[0], k.to_string());
+        assert_eq!(r[3], ["0.05", "0.15"][k / 2]);
+        let occ: f64 = r[4].parse().unwrap();
+        assert!(occ > 0.0, "{r:?}");
+    }
+    assert_ne!(
+        results[1][4..],
+        results[2][4..],
+        "two seeds gave the same item"
+    );
+    let summary = without_timing(&whole.join("summary.csv"));
+    assert_eq!(summary.len(), 3);
+    assert_eq!(
+        summary[0][..4],
+        [
+            "point",
+            "sensor_model.alpha_fa",
+            "occ_occ_cells_mean",
+            "occ_occ_cells_std"
+        ]
+        .map(String::from)
+    );
+    let mean: f64 = summary[1][2].parse().unwrap();
+    let items: Vec<f64> = results[1..3]
+        .iter()
+        .map(|r| r[4].parse().unwrap())
+        .collect();
+    assert!(
+        (mean - (items[0] + items[1]) / 2.0).abs() < 1e-9,
+        "{mean} vs {items:?}"
+    );
+    let figure = "figures/occ_occ_cells_vs_sensor_model_alpha_fa.svg";
+    assert!(std::fs::read_to_string(whole.join(figure))
+        .unwrap()
+        .contains("<svg"));
+    let report = std::fs::read_to_string(whole.join("report.md")).unwrap();
+    assert!(report.contains(&figure.replace(".svg", ".png")), "{report}");
+
+    // Two shards, in either order, and the merge: the same tables and figures.
+    for k in ["1/2", "0/2"] {
+        let out = run(&["--out", sharded.to_str().unwrap(), "--shard", k]);
+        assert!(out.status.success(), "{k}: {}", stderr(&out));
+        assert!(String::from_utf8_lossy(&out.stdout).contains("2 items run"));
+        assert!(!sharded.join("results.csv").exists());
+    }
+    let out = dsgrid(&["sweep", "merge", sharded.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for table in ["results.csv", "summary.csv"] {
+        assert_eq!(
+            without_timing(&whole.join(table)),
+            without_timing(&sharded.join(table)),
+            "{table}"
+        );
+    }
+    assert_eq!(
+        std::fs::read(whole.join(figure)).unwrap(),
+        std::fs::read(sharded.join(figure)).unwrap()
+    );
+
+    // Taken again without --resume: refused; an item lost: --resume runs only it.
+    let out = run(&["--out", whole.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("pass --resume"), "{}", stderr(&out));
+    let items = whole.join("items");
+    let lost = items.join("2.csv");
+    std::fs::remove_file(&lost).unwrap();
+    let out = run(&["--out", whole.to_str().unwrap(), "--resume"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("1 items run, 3 kept"));
+    assert_eq!(
+        without_timing(&whole.join("results.csv")),
+        without_timing(&sharded.join("results.csv"))
+    );
+
+    // Another sweep: refused in this folder, and its item refused by the merge.
+    let other = dir.join("other.ron");
+    small_sweep(&other, "0.05, 0.3");
+    let out = dsgrid(&[
+        "sweep",
+        other.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("holds another sweep"),
+        "{}",
+        stderr(&out)
+    );
+    let foreign = dir.join("foreign");
+    let out = dsgrid(&[
+        "sweep",
+        other.to_str().unwrap(),
+        "--out",
+        foreign.to_str().unwrap(),
+        "--shard",
+        "0/4",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    std::fs::copy(foreign.join("items/0.csv"), items.join("0.csv")).unwrap();
+    let out = dsgrid(&["sweep", "merge", whole.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("an item of another sweep"),
+        "{}",
+        stderr(&out)
+    );
+    std::fs::remove_file(items.join("0.csv")).unwrap();
+    let out = dsgrid(&["sweep", "merge", whole.to_str().unwrap()]);
+    assert!(
+        stderr(&out).contains("1 of 4 items are missing (first: 0)"),
+        "{}",
+        stderr(&out)
+    );
+
+    // The Slurm script: an array over the items and the merge after it.
+    let out = run(&[
+        "--out",
+        "/shared/sweep",
+        "--emit",
+        "slurm",
+        "--items-per-task",
+        "3",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let script = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(script.contains("--array=0-1"), "{script}");
+    assert!(script.contains("--dependency=afterok:"), "{script}");
+    assert!(script.contains("--shard-from-env"), "{script}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -48,6 +48,17 @@ pub struct LineChart {
     /// Results that have no value on the y axis (a run that never converged): drawn as a
     /// labelled triangle at the top edge, past the data, each in the legend.
     pub off_scale: Vec<OffScale>,
+    /// Shaded intervals (a confidence interval about a series), drawn under the curves.
+    pub bands: Vec<Band>,
+}
+
+/// A shaded interval over x: (x, low, high) in drawing order, in a colour (drawn light).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// (x, low, high) points.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Colour (RGB) of the series it belongs to.
+    pub color: (u8, u8, u8),
 }
 
 /// A result off the chart's y scale at `x`: drawn at the top edge, labelled in the legend
@@ -221,6 +232,17 @@ fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
         .iter()
         .map(|r| r.0)
         .filter(|v| !chart.log_y || *v > 0.0);
+    let band_pts: Vec<(f64, f64)> = chart
+        .bands
+        .iter()
+        .flat_map(|b| b.points.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]))
+        .collect();
+    let pts = pts.chain(band_pts.iter().filter(|p| {
+        p.0.is_finite()
+            && p.1.is_finite()
+            && (!chart.log_y || p.1 > 0.0)
+            && (!chart.log_x || p.0 > 0.0)
+    }));
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in pts {
         x0 = x0.min(p.0);
@@ -309,6 +331,33 @@ fn draw_line_chart<DB: DrawingBackend>(
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(110, 110, 110))
                     });
+            }
+            for band in &chart.bands {
+                let (r, g, b) = band.color;
+                let pts: Vec<(f64, f64, f64)> = band
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| {
+                        p.0.is_finite()
+                            && p.1.is_finite()
+                            && p.2.is_finite()
+                            && (!chart.log_y || p.1 > 0.0)
+                            && (!chart.log_x || p.0 > 0.0)
+                    })
+                    .collect();
+                let outline: Vec<(f64, f64)> = pts
+                    .iter()
+                    .map(|p| (p.0, p.2))
+                    .chain(pts.iter().rev().map(|p| (p.0, p.1)))
+                    .collect();
+                if pts.len() >= 2 {
+                    ctx.draw_series(std::iter::once(Polygon::new(
+                        outline,
+                        RGBColor(r, g, b).mix(0.18).filled(),
+                    )))
+                    .map_err(s)?;
+                }
             }
             for series in &chart.series {
                 let (r, g, b) = series.color;

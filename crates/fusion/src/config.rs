@@ -647,6 +647,20 @@ mod tests {
         assert_ne!(c, PipelineConfig::default());
     }
 
+    /// A grid follows the vehicle only when asked, centred on its own centre read in the
+    /// vehicle's frame.
+    #[test]
+    fn a_grid_follows_at_its_centre_only_when_asked() {
+        let mut g = GridParams {
+            center_x: 15.0,
+            center_y: -2.5,
+            ..GridParams::default()
+        };
+        assert_eq!(g.follow(), None);
+        g.follow_vehicle = true;
+        assert_eq!(g.follow(), Some([15.0, -2.5]));
+    }
+
     #[test]
     fn errors_name_the_field() {
         let err = |t: &str| {

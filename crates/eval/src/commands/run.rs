@@ -34,14 +34,7 @@ impl UserRun {
     ) -> Result<UserRun, EvalError> {
         let sim = Simulator::new(&scenario);
         let geometry = if config.grid.follow_vehicle {
-            // The window's size; where it starts does not matter (it is centred on the
-            // vehicle before the first frame), its cell borders at multiples of the
-            // resolution as the scene-wide grid's are.
-            let mut g = config.grid.geometry();
-            let res = g.resolution;
-            g.origin_x = (g.origin_x / res).floor() * res;
-            g.origin_y = (g.origin_y / res).floor() * res;
-            g
+            mapping::window_geometry(&config.grid)
         } else {
             mapping::scene_geometry(&sim, config.grid.resolution, mapping::margin::USER_RUN)
         };

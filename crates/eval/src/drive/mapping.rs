@@ -237,6 +237,18 @@ pub fn scene_geometry(sim: &Simulator, resolution: f64, margin: f64) -> GridGeom
     g
 }
 
+/// The window of a grid that follows the vehicle (`grid.follow_vehicle`): `grid`'s size at
+/// its resolution, its cell borders at multiples of the resolution as
+/// [`scene_geometry`]'s are; where it starts does not matter (it is centred on the vehicle
+/// before the first frame).
+pub fn window_geometry(grid: &dsgrid_fusion::config::GridParams) -> GridGeometry {
+    let mut g = grid.geometry();
+    let res = g.resolution;
+    g.origin_x = (g.origin_x / res).floor() * res;
+    g.origin_y = (g.origin_y / res).floor() * res;
+    g
+}
+
 /// The five maps of a run (DS with α_MD mean and per point, Z-difference, log-odds,
 /// OctoMap), fed the same scans.
 struct Maps {

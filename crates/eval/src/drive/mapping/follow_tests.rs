@@ -30,9 +30,7 @@ fn a_following_comparison_equals_the_scene_wide_one_in_its_window() {
     let sim = Simulator::new(&scenario);
     let band = config.ground.band;
     let whole = scene_geometry(&sim, 0.125, margin::USER_RUN);
-    let mut window = config.grid.geometry();
-    window.origin_x = (window.origin_x / 0.125).floor() * 0.125;
-    window.origin_y = (window.origin_y / 0.125).floor() * 0.125;
+    let window = window_geometry(&config.grid);
     let (mut moving, mut standing) = (Maps::new(&config, window), Maps::new(&config, whole));
     let mut ideal = (
         IdealFusion::new(&scenario, &config, window),

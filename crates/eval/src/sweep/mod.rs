@@ -37,9 +37,15 @@ use serde::Deserialize;
 use crate::experiments::tracking::TrackingConfig;
 use crate::EvalError;
 
+pub mod folder;
+pub mod item;
+pub mod run;
+pub mod slurm;
+pub mod table;
+
 /// A sweep file (module documentation); paths are relative to the file's folder.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "Sweep")]
 pub struct SweepFile {
     /// The base scenario.
     pub scenario: PathBuf,
@@ -57,6 +63,10 @@ pub struct SweepFile {
     /// Seeds per point (default 1): seed s adds s to the scenario's and the trackers' seeds.
     #[serde(default = "one")]
     pub seeds: usize,
+    /// The metrics to collect, by name ([`item::METRICS`]; default: the mapping metrics,
+    /// and the tracking metrics when the scenario has movers).
+    #[serde(default)]
+    pub metrics: Vec<String>,
 }
 
 fn one() -> usize {
@@ -133,6 +143,8 @@ pub struct Sweep {
     pub source: String,
     /// Per axis: the file it goes into, its path within that file, its values (RON text).
     pub axes: Vec<(Target, String, Vec<String>)>,
+    /// The metrics collected, in column order.
+    pub metrics: Vec<&'static item::Metric>,
     base: [String; 3],
 }
 
@@ -158,6 +170,41 @@ fn top_fields(text: &str) -> Vec<String> {
         .filter(|l| l.len() - l.trim_start().len() == 4)
         .filter_map(|l| l.trim_start().split_once(": ").map(|(n, _)| n.to_string()))
         .collect()
+}
+
+/// The metrics `names` asks for (all that apply when empty), checked against the
+/// catalogue and the base scenario (`scenario`, pretty RON): tracking metrics need movers.
+fn metrics_of(names: &[String], scenario: &str) -> Result<Vec<&'static item::Metric>, String> {
+    let movers = !scenario.contains("movers: [],") && scenario.contains("movers: [");
+    if names.is_empty() {
+        return Ok(item::METRICS
+            .iter()
+            .filter(|m| movers || m.run == item::Run::Mapping)
+            .collect());
+    }
+    let mut out: Vec<&'static item::Metric> = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let Some(m) = item::find(name) else {
+            return Err(format!(
+                "metrics[{k}]: no metric {name:?}; expected one of {}",
+                item::METRICS
+                    .iter()
+                    .map(|m| m.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        };
+        if m.run == item::Run::Tracking && !movers {
+            return Err(format!(
+                "metrics[{k}]: {name} measures the tracker, but the scenario has no movers"
+            ));
+        }
+        if out.contains(&m) {
+            return Err(format!("metrics[{k}]: {name} is listed twice"));
+        }
+        out.push(m);
+    }
+    Ok(out)
 }
 
 impl Sweep {
@@ -282,10 +329,12 @@ impl Sweep {
             }
             axes.push((target, path, values));
         }
+        let metrics = metrics_of(&file.metrics, &base[0]).map_err(&bad)?;
         let sweep = Sweep {
             file,
             source,
             axes,
+            metrics,
             base,
         };
         if sweep.file.combine == Combine::Zip {
@@ -317,6 +366,11 @@ impl Sweep {
                 .fold(1usize, |p, n| p.saturating_mul(n)),
             Combine::Zip => self.axes[0].2.len(),
         }
+    }
+
+    /// Number of items: points × seeds.
+    pub fn items(&self) -> usize {
+        self.points().saturating_mul(self.file.seeds)
     }
 
     /// The value index of every axis at point `p` (< [`Sweep::points`]).
@@ -408,6 +462,29 @@ mod tests {
                 pretty(&TrackingConfig::default()),
             ],
         )
+    }
+
+    /// The sweeps under `sweeps/` read, resolve at every point, and name their metrics.
+    #[test]
+    fn the_bundled_sweeps_load_and_check() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../sweeps");
+        let mut names = Vec::new();
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let path = e.unwrap().path();
+            let sweep = Sweep::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            sweep
+                .check()
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(
+                sweep.items() > sweep.points(),
+                "{}: one seed",
+                path.display()
+            );
+            assert!(!sweep.metrics.is_empty());
+            names.push(path.file_name().unwrap().to_string_lossy().into_owned());
+        }
+        names.sort();
+        assert_eq!(names, ["mapping.ron", "tracking.ron"]);
     }
 
     fn message(r: Result<Sweep, EvalError>) -> String {

@@ -1,0 +1,328 @@
+//! A sweep's output folder: its manifest and one result file per item.
+//!
+//! The folder is shared by every process that works on the sweep — the local run, each
+//! shard of an array job on a cluster's shared filesystem, a resumed run — so it is claimed
+//! by content, not by process:
+//! - `sweep-manifest.txt` holds the dsgrid version, the sweep's hash (of the resolved base
+//!   files, the axes and their values, the seeds and the metrics: not of any path), the
+//!   item count and the columns. The first process writes it; every later one reads it and
+//!   refuses the folder when it describes another sweep (`--force` replaces that sweep).
+//! - `items/<item>.csv` is one item's result (the manifest's hash, the header, one row),
+//!   written under a temporary name and renamed when complete, so a file that is there is
+//!   whole, and an interrupted sweep resumes by running the items whose file is missing.
+//!
+//! A folder that is neither empty nor a sweep's is never touched.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use super::{item, Sweep};
+use crate::EvalError;
+
+/// The manifest's file name.
+pub const MANIFEST: &str = "sweep-manifest.txt";
+/// The folder of the item files.
+pub const ITEMS: &str = "items";
+
+fn err(path: &Path, message: impl Into<String>) -> EvalError {
+    EvalError::Sweep {
+        file: path.display().to_string(),
+        message: message.into(),
+    }
+}
+
+/// 64-bit FNV-1a: a hash that is the same on every machine and build (the standard
+/// library's is not promised to be).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// What a sweep folder's manifest says.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Manifest {
+    /// The dsgrid version that wrote it.
+    pub version: String,
+    /// The sweep's hash (hex).
+    pub hash: String,
+    /// Items (points × seeds).
+    pub items: usize,
+    /// The CSV header of an item row.
+    pub header: String,
+}
+
+impl Manifest {
+    /// The manifest of `sweep` with this build's version.
+    pub fn of(sweep: &Sweep) -> Manifest {
+        let mut text = String::new();
+        for (k, base) in sweep.base.iter().enumerate() {
+            text.push_str(&format!("base {k}\n{base}\n"));
+        }
+        for (t, path, values) in &sweep.axes {
+            text.push_str(&format!(
+                "axis {}.{path}: {}\n",
+                t.prefix(),
+                values.join(" | ")
+            ));
+        }
+        text.push_str(&format!(
+            "combine {:?}\nseeds {}\nmetrics {}\n",
+            sweep.file.combine,
+            sweep.file.seeds,
+            sweep
+                .metrics
+                .iter()
+                .map(|m| m.name)
+                .collect::<Vec<_>>()
+                .join(",")
+        ));
+        let version = env!("CARGO_PKG_VERSION").to_string();
+        Manifest {
+            hash: format!("{:016x}", fnv1a(format!("{version}\n{text}").as_bytes())),
+            version,
+            items: sweep.items(),
+            header: header(sweep),
+        }
+    }
+
+    fn to_text(&self) -> String {
+        format!(
+            "# dsgrid sweep manifest\nversion: {}\nhash: {}\nitems: {}\ncolumns: {}\n",
+            self.version, self.hash, self.items, self.header
+        )
+    }
+
+    fn parse(text: &str, path: &Path) -> Result<Manifest, EvalError> {
+        let field = |name: &str| {
+            text.lines()
+                .find_map(|l| l.strip_prefix(&format!("{name}: ")))
+                .map(str::to_string)
+                .ok_or_else(|| err(path, format!("not a sweep manifest: no {name:?} line")))
+        };
+        let items = field("items")?;
+        Ok(Manifest {
+            version: field("version")?,
+            hash: field("hash")?,
+            items: items
+                .parse()
+                .map_err(|_| err(path, format!("items: expected a count, found {items:?}")))?,
+            header: field("columns")?,
+        })
+    }
+
+    /// Reads the manifest of the sweep folder `dir`.
+    pub fn read(dir: &Path) -> Result<Manifest, EvalError> {
+        let path = dir.join(MANIFEST);
+        let text = dsgrid_io::read::text(&path, 1 << 20).map_err(|e| {
+            err(
+                dir,
+                format!("not a sweep folder: cannot read its {MANIFEST} ({e})"),
+            )
+        })?;
+        Manifest::parse(&text, &path)
+    }
+}
+
+/// An item row's CSV header: `item,point,seed`, the axes' paths, the metrics, `item_s`.
+pub fn header(sweep: &Sweep) -> String {
+    let mut cols = vec!["item".to_string(), "point".into(), "seed".into()];
+    cols.extend(sweep.file.axes.iter().map(|a| csv_field(&a.path)));
+    cols.extend(sweep.metrics.iter().map(|m| m.name.to_string()));
+    cols.push(item::ITEM_SECONDS.into());
+    cols.join(",")
+}
+
+/// `s` as one CSV field (quoted where it holds a comma, a quote or a line break).
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// How a process takes the folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Claim {
+    /// Continue the sweep already there (its finished items are kept).
+    pub resume: bool,
+    /// Replace another sweep (or an earlier run of this one) that is there.
+    pub force: bool,
+}
+
+/// A claimed sweep folder.
+#[derive(Debug, Clone)]
+pub struct Folder {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Its manifest.
+    pub manifest: Manifest,
+}
+
+/// Claims `dir` for `sweep` (module documentation) and returns it with the items whose
+/// files are already there.
+pub fn claim(
+    dir: &Path,
+    sweep: &Sweep,
+    how: Claim,
+) -> Result<(Folder, BTreeSet<usize>), EvalError> {
+    if let Ok(meta) = std::fs::metadata(dir) {
+        if !meta.is_dir() {
+            return Err(err(dir, "not a folder; give --out a folder, new or empty"));
+        }
+    }
+    let io = |e: std::io::Error| err(dir, format!("cannot use the folder: {e}"));
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let want = Manifest::of(sweep);
+    let manifest_path = dir.join(MANIFEST);
+    let listed: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    if !listed.is_empty() {
+        if !manifest_path.is_file() {
+            return Err(err(
+                dir,
+                format!("the folder is not empty and holds no {MANIFEST}, so it is not a sweep's folder; choose a new or empty folder with --out"),
+            ));
+        }
+        let there = Manifest::read(dir)?;
+        let same = there.hash == want.hash;
+        if how.force && !(same && how.resume) {
+            for e in &listed {
+                let r = if e.is_dir() && !e.is_symlink() {
+                    std::fs::remove_dir_all(e)
+                } else {
+                    std::fs::remove_file(e)
+                };
+                r.map_err(|c| err(e, format!("cannot remove the earlier sweep's file: {c}")))?;
+            }
+        } else if !same {
+            return Err(err(
+                dir,
+                format!(
+                    "holds another sweep (manifest {} of dsgrid {}, this one is {} of dsgrid {}): its items cannot be mixed with this sweep's; pass --force to replace it, or choose another --out",
+                    there.hash, there.version, want.hash, want.version
+                ),
+            ));
+        }
+    }
+    if !manifest_path.is_file() {
+        dsgrid_io::temp::write_atomic(&manifest_path, want.to_text().as_bytes())?;
+    }
+    // Two processes starting at once both write the same manifest; one of another sweep
+    // written in between is caught here.
+    let there = Manifest::read(dir)?;
+    if there.hash != want.hash {
+        return Err(err(
+            dir,
+            "another sweep claimed the folder at the same time",
+        ));
+    }
+    let items = dir.join(ITEMS);
+    std::fs::create_dir_all(&items).map_err(io)?;
+    let done = finished(&items, want.items);
+    if !done.is_empty() && !how.resume {
+        return Err(err(
+            dir,
+            format!(
+                "holds {} of this sweep's {} items: pass --resume to run the rest, or --force to start again",
+                done.len(),
+                want.items
+            ),
+        ));
+    }
+    Ok((
+        Folder {
+            dir: dir.to_path_buf(),
+            manifest: want,
+        },
+        done,
+    ))
+}
+
+/// The item indices (below `items`) whose files are in `folder`.
+fn finished(folder: &Path, items: usize) -> BTreeSet<usize> {
+    std::fs::read_dir(folder)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().into_string().ok()?;
+            let k: usize = name.strip_suffix(".csv")?.parse().ok()?;
+            (k < items).then_some(k)
+        })
+        .collect()
+}
+
+impl Folder {
+    /// The file of item `k`.
+    pub fn item_path(&self, k: usize) -> PathBuf {
+        let width = self
+            .manifest
+            .items
+            .saturating_sub(1)
+            .to_string()
+            .len()
+            .max(1);
+        self.dir.join(ITEMS).join(format!("{k:0width$}.csv"))
+    }
+
+    /// Writes item `k`'s row (its fields, already CSV) atomically.
+    pub fn write_item(&self, k: usize, row: &str) -> Result<(), EvalError> {
+        let text = format!(
+            "# dsgrid sweep item, manifest {}\n{}\n{row}\n",
+            self.manifest.hash, self.manifest.header
+        );
+        dsgrid_io::temp::write_atomic(&self.item_path(k), text.as_bytes())?;
+        Ok(())
+    }
+
+    /// Every item's row, in item order, each checked: there once, of this manifest, with
+    /// its header and its own index; the error names what is missing or foreign.
+    pub fn rows(&self) -> Result<Vec<String>, EvalError> {
+        let n = self.manifest.items;
+        let done = finished(&self.dir.join(ITEMS), n);
+        if done.len() < n {
+            let missing: Vec<String> = (0..n)
+                .filter(|k| !done.contains(k))
+                .take(10)
+                .map(|k| k.to_string())
+                .collect();
+            return Err(err(
+                &self.dir,
+                format!(
+                    "{} of {n} items are missing (first: {}); run the sweep again with --resume (or the shards that wrote them), then merge",
+                    n - done.len(),
+                    missing.join(", ")
+                ),
+            ));
+        }
+        (0..n)
+            .map(|k| {
+                let path = self.item_path(k);
+                let text = dsgrid_io::read::text(&path, 1 << 20)
+                    .map_err(|e| err(&path, format!("cannot read: {e}")))?;
+                let mut lines = text.lines();
+                let first = lines.next().unwrap_or("");
+                if first != format!("# dsgrid sweep item, manifest {}", self.manifest.hash) {
+                    return Err(err(
+                        &path,
+                        format!(
+                            "an item of another sweep ({first:?}, this folder's manifest is {})",
+                            self.manifest.hash
+                        ),
+                    ));
+                }
+                if lines.next() != Some(self.manifest.header.as_str()) {
+                    return Err(err(&path, "its columns are not the manifest's"));
+                }
+                let row = lines.next().unwrap_or("");
+                if row.split(',').next() != Some(k.to_string().as_str()) {
+                    return Err(err(&path, format!("expected the row of item {k}")));
+                }
+                Ok(row.to_string())
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,360 @@
+//! One item of a sweep: its resolved inputs run, and the metrics the sweep asks for
+//! measured.
+//!
+//! The metrics are the quantities the experiments compute, each named with its unit, and
+//! fall into two runs that an item makes only when a metric asks for them:
+//! - **mapping**: the DS grid of the item's pipeline config over the scene (or over the
+//!   window that follows the vehicle, with `grid.follow_vehicle`), fed the estimated scans,
+//!   scored every frame against the analytic truth (the thesis's Fig. 4.3 panels);
+//! - **tracking**: the item's tracker config on its grid (`dsgrid run --tracker`), every
+//!   mover's velocity estimate against the truth.
+//!
+//! Timing metrics (`cycle_ms`, and every item's `item_s`) depend on the machine; all
+//! others depend only on the inputs and seeds, bit for bit, whatever the thread count.
+
+use dsgrid_fusion::{Pipeline, PipelineConfig};
+use dsgrid_sim::{Scenario, Simulator};
+
+use crate::bridge;
+use crate::drive::mapping;
+use crate::drive::tracking::track::{track, Sample};
+use crate::experiments::tracking::TrackingConfig;
+use crate::metrics::{ds_states, Confusion};
+use crate::truth::{analytic, analytic_static};
+use dsgrid_fusion::CellState;
+
+/// Which run a metric needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Run {
+    /// The DS map scored against the analytic truth.
+    Mapping,
+    /// The tracker scored against the movers' truth.
+    Tracking,
+}
+
+/// A metric a sweep can collect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Metric {
+    /// Its name, which is its CSV column (with the unit).
+    pub name: &'static str,
+    /// The run it needs.
+    pub run: Run,
+    /// Whether it measures time (machine-dependent; left out of bit-for-bit comparisons).
+    pub timing: bool,
+    /// What it is.
+    pub doc: &'static str,
+}
+
+const fn metric(name: &'static str, run: Run, timing: bool, doc: &'static str) -> Metric {
+    Metric {
+        name,
+        run,
+        timing,
+        doc,
+    }
+}
+
+/// Every metric, in column order.
+pub const METRICS: &[Metric] = &[
+    metric(
+        "occ_occ_cells",
+        Run::Mapping,
+        false,
+        "cells the analytic truth has OCC that the DS map reads OCC, mean over frames",
+    ),
+    metric(
+        "emp_emp_cells",
+        Run::Mapping,
+        false,
+        "cells truth EMP read EMP, mean over frames",
+    ),
+    metric(
+        "occ_emp_cells",
+        Run::Mapping,
+        false,
+        "cells truth OCC read EMP (the dangerous error), mean over frames",
+    ),
+    metric(
+        "emp_occ_cells",
+        Run::Mapping,
+        false,
+        "cells truth EMP read OCC, mean over frames",
+    ),
+    metric(
+        "known_free_m2",
+        Run::Mapping,
+        false,
+        "area the DS map reads EMP, mean over frames",
+    ),
+    metric(
+        "occ_precision",
+        Run::Mapping,
+        false,
+        "share of the cells read OCC that are OCC in the truth, at the last frame",
+    ),
+    metric(
+        "occ_recall",
+        Run::Mapping,
+        false,
+        "share of the truth's OCC cells read OCC, at the last frame",
+    ),
+    metric(
+        "velocity_rmse_mps",
+        Run::Tracking,
+        false,
+        "RMS velocity error over every mover's frames after its first second",
+    ),
+    metric(
+        "convergence_s",
+        Run::Tracking,
+        false,
+        "time after its last velocity step (a change of the true velocity by more than 0.5 m/s between frames; else its first frame) from which a mover's velocity error stays below 0.5 m/s to the end, the slowest mover's (NaN: never)",
+    ),
+    metric("cycle_ms", Run::Tracking, true, "mean tracker cycle"),
+];
+
+/// The column every item adds: its wall time.
+pub const ITEM_SECONDS: &str = "item_s";
+
+/// The velocity error below which a mover counts as converged, m/s (the thesis's 0.5 m/s).
+pub const CONVERGED_MPS: f64 = 0.5;
+
+/// The metric named `name`.
+pub fn find(name: &str) -> Option<&'static Metric> {
+    METRICS.iter().find(|m| m.name == name)
+}
+
+/// Runs one item and returns `metrics`' values in their order, then its wall time.
+pub fn run(
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    tracker: &TrackingConfig,
+    metrics: &[&Metric],
+) -> Vec<f64> {
+    let started = std::time::Instant::now();
+    let needs = |r: Run| metrics.iter().any(|m| m.run == r);
+    let map = needs(Run::Mapping).then(|| map_scores(scenario, config));
+    let tracked = needs(Run::Tracking).then(|| {
+        let run = track(
+            scenario,
+            &tracker.pipeline(config),
+            tracker.spec(),
+            tracker.tracking_grid(),
+            None,
+            &mut |_, _, _, _| {},
+        );
+        TrackScores::of(&run.samples, &run.cycle_ms)
+    });
+    let mut out: Vec<f64> = metrics
+        .iter()
+        .map(|m| match m.run {
+            Run::Mapping => map.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
+            Run::Tracking => tracked.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
+        })
+        .collect();
+    out.push(started.elapsed().as_secs_f64());
+    out
+}
+
+/// The mapping run's scores.
+struct MapScores {
+    /// Per frame.
+    frames: Vec<Confusion>,
+    cell_area: f64,
+}
+
+impl MapScores {
+    fn get(&self, name: &str) -> f64 {
+        use CellState::{Empty, Occupied};
+        let n = self.frames.len().max(1) as f64;
+        let mean = |f: &dyn Fn(&Confusion) -> f64| self.frames.iter().map(f).sum::<f64>() / n;
+        let last = self.frames.last().copied().unwrap_or_default();
+        match name {
+            "occ_occ_cells" => mean(&|c| c.get(Occupied, Occupied) as f64),
+            "emp_emp_cells" => mean(&|c| c.get(Empty, Empty) as f64),
+            "occ_emp_cells" => mean(&|c| c.get(Occupied, Empty) as f64),
+            "emp_occ_cells" => mean(&|c| c.get(Empty, Occupied) as f64),
+            "known_free_m2" => mean(&|c| c.known_free_m2(self.cell_area)),
+            "occ_precision" => last.occ_precision(),
+            "occ_recall" => last.occ_recall(),
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// The DS map of `config` over the scene (or the window following the vehicle), scored
+/// every frame against the analytic truth.
+fn map_scores(scenario: &Scenario, config: &PipelineConfig) -> MapScores {
+    let sim = Simulator::new(scenario);
+    let follow = config.grid.follow();
+    let mut g = match follow {
+        Some(_) => mapping::window_geometry(&config.grid),
+        None => mapping::scene_geometry(&sim, config.grid.resolution, mapping::margin::USER_RUN),
+    };
+    let band = config.ground.band;
+    let mut pipeline = Pipeline::new(config, g);
+    let mut static_truth = analytic_static(&sim, &band, &g);
+    let mut frames = Vec::with_capacity(sim.frame_count());
+    for k in 0..sim.frame_count() {
+        let frame = sim.frame(k);
+        if let Some([dx, dy]) = follow {
+            let at = frame
+                .ego_estimated
+                .transform_point(&nalgebra::Point3::new(dx as f32, dy as f32, 0.0));
+            pipeline.follow(f64::from(at.x), f64::from(at.y));
+            if *pipeline.grid().geometry() != g {
+                g = *pipeline.grid().geometry();
+                static_truth = analytic_static(&sim, &band, &g);
+            }
+        }
+        let clouds = bridge::self_filtered(bridge::estimated_scans(&frame), &config.self_filter);
+        for (points, origin) in &clouds {
+            pipeline.add_scan(points, origin);
+        }
+        pipeline.end_cycle();
+        let truth = analytic(&sim, &static_truth, &band, &g, frame.time);
+        frames.push(Confusion::of(&truth, &ds_states(pipeline.grid())));
+    }
+    MapScores {
+        frames,
+        cell_area: g.cell_area(),
+    }
+}
+
+/// The tracking run's scores.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TrackScores {
+    rmse: f64,
+    convergence: f64,
+    cycle_ms: f64,
+}
+
+impl TrackScores {
+    /// From every mover's samples and the cycle times.
+    fn of(samples: &[Vec<Sample>], cycle_ms: &[f64]) -> TrackScores {
+        let error = |s: &Sample| (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1]);
+        let (mut sum, mut n) = (0.0, 0usize);
+        let mut convergence = 0.0f64;
+        for mover in samples {
+            let Some(first) = mover.first() else {
+                continue;
+            };
+            for s in mover.iter().filter(|s| s.time >= first.time + 1.0) {
+                sum += error(s).powi(2);
+                n += 1;
+            }
+            // Counted from the mover's last velocity step (its first frame if it has none),
+            // to the first frame after the last one at or above the limit.
+            let step = mover
+                .windows(2)
+                .rposition(|w| {
+                    let d = (w[1].truth[0] - w[0].truth[0]).hypot(w[1].truth[1] - w[0].truth[1]);
+                    d > CONVERGED_MPS
+                })
+                .map_or(first.time, |k| mover[k + 1].time);
+            let since = match mover.iter().rposition(|s| error(s) >= CONVERGED_MPS) {
+                None => Some(first.time),
+                Some(k) => mover.get(k + 1).map(|s| s.time),
+            };
+            convergence = match since {
+                Some(t) => convergence.max((t - step).max(0.0)),
+                None => f64::NAN,
+            };
+            if convergence.is_nan() {
+                break;
+            }
+        }
+        TrackScores {
+            rmse: if n == 0 {
+                f64::NAN
+            } else {
+                (sum / n as f64).sqrt()
+            },
+            convergence,
+            cycle_ms: cycle_ms.iter().sum::<f64>() / cycle_ms.len().max(1) as f64,
+        }
+    }
+
+    fn get(&self, name: &str) -> f64 {
+        match name {
+            "velocity_rmse_mps" => self.rmse,
+            "convergence_s" => self.convergence,
+            "cycle_ms" => self.cycle_ms,
+            _ => f64::NAN,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(time: f64, error: f64) -> Sample {
+        Sample {
+            time,
+            truth: [1.0, 0.0],
+            estimate: [1.0 + error, 0.0],
+            detected: true,
+            spread: 0.0,
+            covariance: [[0.0; 2]; 2],
+        }
+    }
+
+    /// RMSE over the frames after each mover's first second; convergence is the slowest
+    /// mover's, from the frame after its last large error; a mover that ends large never
+    /// converged.
+    #[test]
+    fn track_scores_pool_movers_and_take_the_slowest() {
+        let a: Vec<Sample> = (0..30)
+            .map(|k| sample(k as f64 * 0.1, if k < 12 { 2.0 } else { 0.1 }))
+            .collect();
+        let b: Vec<Sample> = (0..30)
+            .map(|k| sample(k as f64 * 0.1, if k < 5 { 1.0 } else { 0.3 }))
+            .collect();
+        let s = TrackScores::of(&[a.clone(), b], &[2.0, 4.0]);
+        // After 1 s: a has frames 10, 11 at 2.0 and 18 at 0.1; b 20 at 0.3.
+        let want = ((2.0 * 4.0 + 18.0 * 0.01 + 20.0 * 0.09) / 40.0f64).sqrt();
+        assert!((s.rmse - want).abs() < 1e-12, "{} vs {want}", s.rmse);
+        assert!((s.convergence - 1.2).abs() < 1e-12, "{}", s.convergence);
+        assert_eq!(s.cycle_ms, 3.0);
+        // A mover whose truth steps at frame 8 counts from there: error large until frame
+        // 14, so converged 0.6 s after the step.
+        let stepped: Vec<Sample> = (0..30)
+            .map(|k| {
+                let mut s = sample(k as f64 * 0.1, if k < 14 { 1.0 } else { 0.2 });
+                s.truth[0] = if k < 8 { 0.0 } else { 5.0 };
+                s.estimate[0] += s.truth[0] - 1.0;
+                s
+            })
+            .collect();
+        let s = TrackScores::of(&[stepped], &[]);
+        assert!((s.convergence - 0.6).abs() < 1e-12, "{}", s.convergence);
+        let mut never = a;
+        never.last_mut().unwrap().estimate[0] = 5.0;
+        assert!(TrackScores::of(&[never], &[]).convergence.is_nan());
+    }
+
+    /// Every metric has a unit in its name and a run; names are unique.
+    #[test]
+    fn the_catalogue_names_units_once() {
+        for (k, m) in METRICS.iter().enumerate() {
+            assert!(
+                [
+                    "_cells",
+                    "_m2",
+                    "_mps",
+                    "_s",
+                    "_ms",
+                    "_precision",
+                    "_recall"
+                ]
+                .iter()
+                .any(|u| m.name.ends_with(u)),
+                "{}",
+                m.name
+            );
+            assert!(METRICS[..k].iter().all(|o| o.name != m.name));
+            assert_eq!(find(m.name), Some(m));
+        }
+    }
+}

@@ -1,0 +1,273 @@
+//! Running a sweep's items: in parallel on the local cores, all of them or one shard's.
+//!
+//! Item k is point ⌊k / seeds⌋ with seed k mod seeds. A shard K of N runs the items with
+//! k mod N = K (so every shard gets points spread over the whole sweep, and the shards'
+//! items are disjoint and cover it). Items run in parallel (each also parallel inside);
+//! each writes its own file when done ([`super::folder`]), so the order they finish in
+//! changes nothing, and a sweep run whole merges at the end into the same tables and
+//! figures `dsgrid sweep merge` builds from shards.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::folder::{self, csv_field, Claim, Folder};
+use super::{item, Sweep};
+use crate::EvalError;
+
+/// One shard of a sweep: the items with index mod `count` = `index`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// K, in 0..count.
+    pub index: usize,
+    /// N, at least 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// `K/N` (`--shard`), 0 ≤ K < N.
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let bad = || format!("expected K/N with 0 ≤ K < N (e.g. 0/4), found {text:?}");
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            k.trim().parse::<usize>().map_err(|_| bad())?,
+            n.trim().parse::<usize>().map_err(|_| bad())?,
+        );
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The shard a job scheduler gives this process, from `env` (the variable's value):
+    /// a Slurm array task (`SLURM_ARRAY_TASK_ID` from `SLURM_ARRAY_TASK_MIN`, of
+    /// `SLURM_ARRAY_TASK_COUNT`), a Kubernetes indexed Job (`JOB_COMPLETION_INDEX`) or a GNU
+    /// parallel job (`PARALLEL_SEQ`, from 1), the last two of `DSGRID_SHARD_COUNT` shards.
+    pub fn from_env(env: impl Fn(&str) -> Option<String>) -> Result<Shard, String> {
+        let number = |name: &str| -> Result<Option<usize>, String> {
+            env(name)
+                .map(|v| {
+                    v.trim()
+                        .parse::<usize>()
+                        .map_err(|_| format!("{name}: expected a whole number, found {v:?}"))
+                })
+                .transpose()
+        };
+        let count_of = |name: &str| -> Result<usize, String> {
+            number("DSGRID_SHARD_COUNT")?.ok_or_else(|| {
+                format!("{name} is set, but not how many shards there are: set DSGRID_SHARD_COUNT (the Job's completions, or the number of jobs)")
+            })
+        };
+        let (index, count, from) = if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
+            let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let count = number("SLURM_ARRAY_TASK_COUNT")?.ok_or(
+                "SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not (Slurm sets both for an array job)",
+            )?;
+            (id.checked_sub(min), count, "SLURM_ARRAY_TASK_ID")
+        } else if let Some(i) = number("JOB_COMPLETION_INDEX")? {
+            (
+                Some(i),
+                count_of("JOB_COMPLETION_INDEX")?,
+                "JOB_COMPLETION_INDEX",
+            )
+        } else if let Some(s) = number("PARALLEL_SEQ")? {
+            (s.checked_sub(1), count_of("PARALLEL_SEQ")?, "PARALLEL_SEQ")
+        } else {
+            return Err("no shard in the environment: none of SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX, PARALLEL_SEQ is set (give --shard K/N instead)".into());
+        };
+        match index {
+            Some(index) if index < count => Ok(Shard { index, count }),
+            _ => Err(format!(
+                "{from}: the shard's index is not below the {count} shards"
+            )),
+        }
+    }
+
+    /// Whether item `k` is this shard's.
+    pub fn owns(&self, k: usize) -> bool {
+        k % self.count == self.index
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Outcome {
+    /// Items run now.
+    pub ran: usize,
+    /// Items of this run (or shard) already there, kept.
+    pub kept: usize,
+    /// Items of the whole sweep.
+    pub items: usize,
+    /// Whether the tables and figures were built (a whole sweep, every item there).
+    pub merged: bool,
+    /// Wall time of the run, s.
+    pub wall_s: f64,
+    /// CPU time of the process over the run, s.
+    pub cpu_s: f64,
+    /// Summed over the items run: their own work (the item's runs), s.
+    pub work_s: f64,
+    /// Summed over the items run: what the sweep adds to each (resolving its inputs from
+    /// the sweep file, writing its result), s.
+    pub overhead_s: f64,
+}
+
+/// Runs `sweep` into `out`: every item (or `shard`'s) not already there, in parallel,
+/// calling `progress(done, total)` as items finish; then, for a whole sweep, merges
+/// ([`super::table::merge`]). Each item's error names it.
+pub fn run(
+    sweep: &Sweep,
+    out: &std::path::Path,
+    claim: Claim,
+    shard: Option<Shard>,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Outcome, EvalError> {
+    sweep.check()?;
+    let started = Instant::now();
+    let cpu0 = cpu_time::ProcessTime::now();
+    // A shard's job may be retried by the scheduler: it always keeps its finished items.
+    let claim = Claim {
+        resume: claim.resume || shard.is_some(),
+        ..claim
+    };
+    let (folder, done) = folder::claim(out, sweep, claim)?;
+    let mine: Vec<usize> = (0..sweep.items())
+        .filter(|&k| shard.is_none_or(|s| s.owns(k)))
+        .collect();
+    let todo: Vec<usize> = mine.iter().copied().filter(|k| !done.contains(k)).collect();
+    let total = todo.len() as u64;
+    let finished = AtomicUsize::new(0);
+    let times = Mutex::new((0.0f64, 0.0f64));
+    progress(0, total);
+    todo.par_iter()
+        .try_for_each(|&k| -> Result<(), EvalError> {
+            let t0 = Instant::now();
+            let row = run_item(sweep, &folder, k, &times, t0)?;
+            let t1 = Instant::now();
+            folder.write_item(k, &row)?;
+            if let Ok(mut t) = times.lock() {
+                t.1 += t1.elapsed().as_secs_f64();
+            }
+            let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(n as u64, total);
+            Ok(())
+        })?;
+    let merged = shard.is_none();
+    if merged {
+        super::table::merge(out)?;
+    }
+    let (work_s, overhead_s) = times.into_inner().unwrap_or_default();
+    Ok(Outcome {
+        ran: todo.len(),
+        kept: mine.len() - todo.len(),
+        items: sweep.items(),
+        merged,
+        wall_s: started.elapsed().as_secs_f64(),
+        cpu_s: cpu0.elapsed().as_secs_f64(),
+        work_s,
+        overhead_s,
+    })
+}
+
+/// Item `k`: its inputs resolved, its runs made; the row (CSV fields). Adds the item's work
+/// and its resolution time to `times` (work, overhead); `t0` is when it started.
+fn run_item(
+    sweep: &Sweep,
+    folder: &Folder,
+    k: usize,
+    times: &Mutex<(f64, f64)>,
+    t0: Instant,
+) -> Result<String, EvalError> {
+    let seeds = sweep.file.seeds;
+    let (point, seed) = (k / seeds, k % seeds);
+    let inputs = sweep.resolve(point, seed as u64)?;
+    let resolved = t0.elapsed().as_secs_f64();
+    let values = item::run(
+        &inputs.scenario,
+        &inputs.config,
+        &inputs.tracker,
+        &sweep.metrics,
+    );
+    let work = *values.last().unwrap_or(&0.0);
+    if let Ok(mut t) = times.lock() {
+        t.0 += work;
+        t.1 += resolved;
+    }
+    let at = sweep.point(point);
+    let mut fields = vec![k.to_string(), point.to_string(), seed.to_string()];
+    fields.extend(
+        sweep
+            .axes
+            .iter()
+            .zip(&at)
+            .map(|((_, _, values), &v)| csv_field(&values[v])),
+    );
+    fields.extend(values.iter().map(|v| format!("{v}")));
+    debug_assert_eq!(
+        fields.len(),
+        folder.manifest.header.split(',').count(),
+        "a row has the header's columns"
+    );
+    Ok(fields.join(","))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_and_cover_the_items_once() {
+        assert_eq!(Shard::parse("2/5"), Ok(Shard { index: 2, count: 5 }));
+        for bad in ["5/5", "1", "a/2", "0/0", "-1/3", ""] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        let shards: Vec<Shard> = (0..3).map(|i| Shard { index: i, count: 3 }).collect();
+        for k in 0..20 {
+            assert_eq!(shards.iter().filter(|s| s.owns(k)).count(), 1);
+        }
+    }
+
+    #[test]
+    fn the_shard_comes_from_the_scheduler() {
+        let env = |vars: &'static [(&'static str, &'static str)]| {
+            move |name: &str| {
+                vars.iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        const SLURM: &[(&str, &str)] = &[
+            ("SLURM_ARRAY_TASK_ID", "7"),
+            ("SLURM_ARRAY_TASK_MIN", "5"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ];
+        assert_eq!(
+            Shard::from_env(env(SLURM)),
+            Ok(Shard { index: 2, count: 4 })
+        );
+        const K8S: &[(&str, &str)] = &[("JOB_COMPLETION_INDEX", "0"), ("DSGRID_SHARD_COUNT", "2")];
+        assert_eq!(Shard::from_env(env(K8S)), Ok(Shard { index: 0, count: 2 }));
+        const PARALLEL: &[(&str, &str)] = &[("PARALLEL_SEQ", "3"), ("DSGRID_SHARD_COUNT", "3")];
+        assert_eq!(
+            Shard::from_env(env(PARALLEL)),
+            Ok(Shard { index: 2, count: 3 })
+        );
+        for (vars, says) in [
+            (&[][..], "no shard in the environment"),
+            (&[("JOB_COMPLETION_INDEX", "1")][..], "DSGRID_SHARD_COUNT"),
+            (
+                &[("SLURM_ARRAY_TASK_ID", "1")][..],
+                "SLURM_ARRAY_TASK_COUNT",
+            ),
+            (
+                &[("PARALLEL_SEQ", "4"), ("DSGRID_SHARD_COUNT", "3")][..],
+                "not below the 3 shards",
+            ),
+            (&[("PARALLEL_SEQ", "x")][..], "expected a whole number"),
+        ] {
+            let e = Shard::from_env(env(vars)).unwrap_err();
+            assert!(e.contains(says), "{vars:?}: {e}");
+        }
+    }
+}

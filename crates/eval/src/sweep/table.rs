@@ -1,0 +1,315 @@
+//! A sweep's results from its item files: the tidy table, the table per point, a figure per
+//! metric and axis, and a report. Built from the folder alone ([`merge`]), so a sweep run
+//! whole and one run as shards and merged give the same files, bit for bit (the timing
+//! columns aside, which measure the machine).
+//!
+//! - `results.csv`: a row per item — `item`, `point`, `seed`, the axes' values (as the
+//!   sweep file gave them), every metric (its unit in its name), `item_s`.
+//! - `summary.csv`: a row per point — the axes' values, then per metric its mean, standard
+//!   deviation (n − 1), count of items with a value (a metric can be NaN: a tracker that
+//!   never converged) and the 95 % confidence interval of the mean (Student's t).
+//! - `figures/<metric>_vs_<axis>.{png,svg}`: the metric's mean against the axis, with its
+//!   95 % interval as a band; with two or more axes a line per value of another axis (the
+//!   first other axis), the rest pooled.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::folder::{Folder, Manifest};
+use super::item;
+use crate::plot::{write_figure, Band, LineChart, Series, PALETTE};
+use crate::EvalError;
+
+/// Two-sided 95 % quantiles of Student's t for 1..=30 degrees of freedom (beyond: 1.96).
+const T95: [f64; 30] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+    2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+    2.052, 2.048, 2.045, 2.042,
+];
+
+/// Most lines a figure draws (a second axis with more values is pooled instead).
+const MAX_LINES: usize = 8;
+
+/// Mean, standard deviation, count and 95 % interval of the finite values of `v`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stats {
+    /// Mean (NaN when no value).
+    pub mean: f64,
+    /// Sample standard deviation (NaN below two values).
+    pub std: f64,
+    /// Values counted.
+    pub n: usize,
+    /// Half-width of the 95 % interval of the mean (NaN below two values).
+    pub ci95: f64,
+}
+
+impl Stats {
+    /// The statistics of the finite values among `values`.
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Stats {
+        let v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+        let n = v.len();
+        let mean = if n == 0 {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / n as f64
+        };
+        let std = if n < 2 {
+            f64::NAN
+        } else {
+            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        };
+        let t = T95.get(n.saturating_sub(2)).copied().unwrap_or(1.96);
+        Stats {
+            mean,
+            std,
+            n,
+            ci95: t * std / (n as f64).sqrt(),
+        }
+    }
+}
+
+/// The item rows split into fields (a field may be quoted, [`super::folder::csv_field`]).
+fn fields(row: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut chars) =
+        (Vec::new(), String::new(), false, row.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// The columns of an item row: the axes (between `seed` and the first metric) and the
+/// metrics (with `item_s`), by position.
+struct Columns {
+    names: Vec<String>,
+    axes: std::ops::Range<usize>,
+    metrics: std::ops::Range<usize>,
+}
+
+impl Columns {
+    fn of(header: &str) -> Columns {
+        let names = fields(header);
+        let first_metric = names
+            .iter()
+            .skip(3)
+            .position(|n| item::find(n).is_some() || n == item::ITEM_SECONDS)
+            .map_or(names.len(), |p| p + 3);
+        Columns {
+            axes: 3..first_metric,
+            metrics: first_metric..names.len(),
+            names,
+        }
+    }
+}
+
+/// Builds `results.csv`, `summary.csv`, the figures and `report.md` in the sweep folder
+/// `dir` from its items; refuses a folder with items missing or of another manifest.
+pub fn merge(dir: &Path) -> Result<Manifest, EvalError> {
+    let manifest = Manifest::read(dir)?;
+    let folder = Folder {
+        dir: dir.to_path_buf(),
+        manifest: manifest.clone(),
+    };
+    let rows = folder.rows()?;
+    let cols = Columns::of(&manifest.header);
+    let table: Vec<Vec<String>> = rows.iter().map(|r| fields(r)).collect();
+    if let Some((k, r)) = table
+        .iter()
+        .enumerate()
+        .find(|(_, r)| r.len() != cols.names.len())
+    {
+        return Err(EvalError::Sweep {
+            file: folder.item_path(k).display().to_string(),
+            message: format!("{} fields, the header has {}", r.len(), cols.names.len()),
+        });
+    }
+    let mut results = manifest.header.clone();
+    for r in &rows {
+        results.push('\n');
+        results.push_str(r);
+    }
+    results.push('\n');
+    dsgrid_io::temp::write_atomic(&dir.join("results.csv"), results.as_bytes())?;
+    let value = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
+    // Rows per point, in point order.
+    let mut points: BTreeMap<usize, Vec<&Vec<String>>> = BTreeMap::new();
+    for r in &table {
+        points.entry(r[1].parse().unwrap_or(0)).or_default().push(r);
+    }
+    let mut head: Vec<String> = vec!["point".into()];
+    head.extend(
+        cols.axes
+            .clone()
+            .map(|c| super::folder::csv_field(&cols.names[c])),
+    );
+    for c in cols.metrics.clone() {
+        let m = &cols.names[c];
+        head.extend(["mean", "std", "n", "ci95_lo", "ci95_hi"].map(|s| format!("{m}_{s}")));
+    }
+    let mut summary = head.join(",");
+    for (p, rs) in &points {
+        let mut line: Vec<String> = vec![p.to_string()];
+        line.extend(
+            cols.axes
+                .clone()
+                .map(|c| super::folder::csv_field(&rs[0][c])),
+        );
+        for c in cols.metrics.clone() {
+            let s = Stats::of(rs.iter().map(|r| value(r, c)));
+            line.extend([
+                format!("{}", s.mean),
+                format!("{}", s.std),
+                s.n.to_string(),
+                format!("{}", s.mean - s.ci95),
+                format!("{}", s.mean + s.ci95),
+            ]);
+        }
+        summary.push('\n');
+        summary.push_str(&line.join(","));
+    }
+    summary.push('\n');
+    dsgrid_io::temp::write_atomic(&dir.join("summary.csv"), summary.as_bytes())?;
+    let figures = figures(dir, &cols, &table)?;
+    let mut report = format!(
+        "# Sweep ({} items, manifest {}, dsgrid {})\n\nTables: `results.csv` (a row per item), `summary.csv` (mean, std, n and 95 % interval per point).\n\n",
+        manifest.items, manifest.hash, manifest.version
+    );
+    for f in figures {
+        report.push_str(&format!("![{f}](figures/{f}.png)\n\n"));
+    }
+    dsgrid_io::temp::write_atomic(&dir.join("report.md"), report.as_bytes())?;
+    Ok(manifest)
+}
+
+/// A file-name part for an axis path.
+fn file_part(path: &str) -> String {
+    path.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+/// A figure per metric and axis (module documentation); returns their stems.
+fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<String>, EvalError> {
+    let folder = dir.join("figures");
+    std::fs::create_dir_all(&folder).map_err(|cause| {
+        EvalError::Output(dsgrid_sim::OutputError::Io {
+            path: folder.display().to_string(),
+            cause,
+        })
+    })?;
+    let distinct = |c: usize| -> Vec<String> {
+        let mut seen: Vec<String> = Vec::new();
+        for r in table {
+            if !seen.contains(&r[c]) {
+                seen.push(r[c].clone());
+            }
+        }
+        seen
+    };
+    let mut stems = Vec::new();
+    for a in cols.axes.clone() {
+        let xs = distinct(a);
+        let numeric: Option<Vec<f64>> = xs.iter().map(|x| x.parse::<f64>().ok()).collect();
+        let x_of = |v: &str| -> f64 {
+            match &numeric {
+                Some(n) => n[xs.iter().position(|x| x == v).unwrap_or(0)],
+                None => xs.iter().position(|x| x == v).unwrap_or(0) as f64,
+            }
+        };
+        let other = cols
+            .axes
+            .clone()
+            .find(|&b| b != a && distinct(b).len() <= MAX_LINES);
+        let lines: Vec<Option<String>> = match other {
+            Some(b) => distinct(b).into_iter().map(Some).collect(),
+            None => vec![None],
+        };
+        for m in cols.metrics.clone() {
+            let name = &cols.names[m];
+            let mut chart = LineChart {
+                title: format!("{name} against {}", cols.names[a]),
+                x_label: if numeric.is_some() {
+                    cols.names[a].clone()
+                } else {
+                    format!("{} (values in order: {})", cols.names[a], xs.join(", "))
+                },
+                y_label: name.clone(),
+                markers: true,
+                ..Default::default()
+            };
+            for (k, line) in lines.iter().enumerate() {
+                let color = PALETTE[k % PALETTE.len()];
+                let mut points = Vec::new();
+                let mut band = Vec::new();
+                for x in &xs {
+                    let s = Stats::of(
+                        table
+                            .iter()
+                            .filter(|r| &r[a] == x)
+                            .filter(|r| {
+                                line.as_ref()
+                                    .is_none_or(|l| other.is_some_and(|b| &r[b] == l))
+                            })
+                            .map(|r| r[m].parse::<f64>().unwrap_or(f64::NAN)),
+                    );
+                    points.push((x_of(x), s.mean));
+                    band.push((x_of(x), s.mean - s.ci95, s.mean + s.ci95));
+                }
+                chart.series.push(Series {
+                    label: match (line, other) {
+                        (Some(l), Some(b)) => format!("{} = {l}", cols.names[b]),
+                        _ => String::new(),
+                    },
+                    points,
+                    color,
+                });
+                chart.bands.push(Band {
+                    points: band,
+                    color,
+                });
+            }
+            let stem = format!("{name}_vs_{}", file_part(&cols.names[a]));
+            write_figure(&folder.join(&stem), (720, 480), &chart)?;
+            stems.push(stem);
+        }
+    }
+    Ok(stems)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_use_the_finite_values_and_students_t() {
+        let s = Stats::of([1.0, 2.0, 3.0, f64::NAN]);
+        assert_eq!((s.mean, s.n), (2.0, 3));
+        assert!((s.std - 1.0).abs() < 1e-12);
+        assert!((s.ci95 - 4.303 / 3f64.sqrt()).abs() < 1e-12);
+        let one = Stats::of([5.0]);
+        assert_eq!((one.mean, one.n), (5.0, 1));
+        assert!(one.std.is_nan() && one.ci95.is_nan());
+        assert!(Stats::of([f64::NAN]).mean.is_nan());
+        let many = Stats::of((0..100).map(f64::from));
+        assert!((many.ci95 - 1.96 * many.std / 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fields_read_quoted_csv() {
+        assert_eq!(
+            fields("1,\"a,b\",\"say \"\"x\"\"\",3"),
+            ["1", "a,b", "say \"x\"", "3"]
+        );
+        let c = Columns::of("item,point,seed,hbof.particles,movers[0].speed,cycle_ms,item_s");
+        assert_eq!((c.axes, c.metrics), (3..5, 5..7));
+    }
+}
