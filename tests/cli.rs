@@ -1196,7 +1196,9 @@ fn sweep_runs_resumes_shards_and_merges_bit_for_bit() {
     let report = std::fs::read_to_string(whole.join("report.md")).unwrap();
     assert!(report.contains(&figure.replace(".svg", ".png")), "{report}");
 
-    // Two shards, in either order, and the merge: the same tables and figures.
+    // Two shards, in either order, and the merge: the same tables and figures. The folder
+    // already holds the scheduler's log folder, as the Slurm script makes it.
+    std::fs::create_dir_all(sharded.join("slurm")).unwrap();
     for k in ["1/2", "0/2"] {
         let out = run(&["--out", sharded.to_str().unwrap(), "--shard", k]);
         assert!(out.status.success(), "{k}: {}", stderr(&out));

@@ -11,7 +11,10 @@
 //!   written under a temporary name and renamed when complete, so a file that is there is
 //!   whole, and an interrupted sweep resumes by running the items whose file is missing.
 //!
-//! A folder that is neither empty nor a sweep's is never touched.
+//! - `slurm/` holds a scheduler's logs: the script `--emit slurm` prints makes it before
+//!   any task runs, so it may be there before the manifest is, and `--force` keeps it.
+//!
+//! A folder that is neither empty (but for `slurm/`) nor a sweep's is never touched.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -23,6 +26,8 @@ use crate::EvalError;
 pub const MANIFEST: &str = "sweep-manifest.txt";
 /// The folder of the item files.
 pub const ITEMS: &str = "items";
+/// The folder of a scheduler's logs (module documentation).
+pub const LOGS: &str = "slurm";
 
 fn err(path: &Path, message: impl Into<String>) -> EvalError {
     EvalError::Sweep {
@@ -179,6 +184,7 @@ pub fn claim(
     let listed: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(io)?
         .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| !(p.is_dir() && p.file_name() == Some(LOGS.as_ref())))
         .collect();
     if !listed.is_empty() {
         if !manifest_path.is_file() {

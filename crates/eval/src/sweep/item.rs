@@ -334,6 +334,31 @@ mod tests {
         assert!(TrackScores::of(&[never], &[]).convergence.is_nan());
     }
 
+    /// The README's table of sweep metrics lists every metric and no other.
+    #[test]
+    fn the_readme_lists_every_metric() {
+        let readme = include_str!("../../../../README.md");
+        let start = readme.find("| metric | what |").expect("the metrics table");
+        let table: String = readme[start..]
+            .lines()
+            .take_while(|l| l.trim_start().starts_with('|'))
+            .collect();
+        let mut listed: Vec<&str> = table.split('`').skip(1).step_by(2).collect();
+        listed.retain(|n| {
+            n.chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+        });
+        listed.retain(|n| n.contains('_') && *n != "occ_emp");
+        let mut want: Vec<&str> = METRICS
+            .iter()
+            .map(|m| m.name)
+            .chain([ITEM_SECONDS])
+            .collect();
+        listed.sort_unstable();
+        want.sort_unstable();
+        assert_eq!(listed, want);
+    }
+
     /// Every metric has a unit in its name and a run; names are unique.
     #[test]
     fn the_catalogue_names_units_once() {

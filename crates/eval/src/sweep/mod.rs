@@ -390,41 +390,30 @@ impl Sweep {
     }
 
     /// The inputs of point `p` with seed `seed`: every axis's value set, the seeds added,
-    /// each file read back through its own rules. The error names the axis and the value.
+    /// each file read back through its own rules. The error names the axes and the values
+    /// ([`Sweep::check`] has already named any single value the rules refuse, so an error
+    /// here is of the combination: it names every axis into that file).
     pub fn resolve(&self, p: usize, seed: u64) -> Result<Resolved, EvalError> {
         let mut texts = self.base.clone();
         let values = self.point(p);
-        let which = |t: Target| match t {
-            Target::Scenario => 0,
-            Target::Config => 1,
-            Target::Tracker => 2,
-        };
-        let axis_error = |k: usize, message: String| EvalError::Sweep {
-            file: self.source.clone(),
-            message: format!(
-                "axes[{k}] ({}) = {}: {message}",
-                self.file.axes[k].path, self.axes[k].2[values[k]]
-            ),
-        };
         for (k, (t, path, vals)) in self.axes.iter().enumerate() {
-            let i = which(*t);
+            let i = file_index(*t);
             texts[i] = dsgrid_io::field_path::set(&texts[i], path, &vals[values[k]])
-                .map_err(|e| axis_error(k, e.to_string()))?;
+                .map_err(|e| self.axis_error(k, values[k], &e.to_string()))?;
         }
-        // The first axis whose file does not read back is named (a file with no axis in
-        // it always does: it is the base).
-        let blame = |i: usize| {
-            self.axes
-                .iter()
-                .position(|(t, _, _)| which(*t) == i)
-                .unwrap_or(0)
+        let combination = |i: usize, message: String| {
+            let named: Vec<String> = (0..self.axes.len())
+                .filter(|&k| file_index(self.axes[k].0) == i)
+                .map(|k| self.axis_value(k, values[k]))
+                .collect();
+            EvalError::Sweep {
+                file: self.source.clone(),
+                message: format!("{}: {message}", named.join(" with ")),
+            }
         };
-        let mut scenario = Scenario::from_bytes(texts[0].as_bytes(), "the scenario")
-            .map_err(|e| axis_error(blame(0), e.to_string()))?;
-        let config = PipelineConfig::from_str(&texts[1], "the pipeline config")
-            .map_err(|e| axis_error(blame(1), e.to_string()))?;
-        let mut tracker = TrackingConfig::from_str(&texts[2], "the tracker config")
-            .map_err(|e| axis_error(blame(2), e.to_string()))?;
+        let mut scenario = parse_scenario(&texts[0]).map_err(|e| combination(0, e))?;
+        let config = parse_config(&texts[1]).map_err(|e| combination(1, e))?;
+        let mut tracker = parse_tracker(&texts[2]).map_err(|e| combination(2, e))?;
         scenario.seed = scenario.seed.wrapping_add(seed);
         tracker.hbof.seed = tracker.hbof.seed.wrapping_add(seed);
         tracker.dogm.seed = tracker.dogm.seed.wrapping_add(seed);
@@ -435,14 +424,88 @@ impl Sweep {
         })
     }
 
-    /// Resolves every point once (seed 0): the sweep's inputs are all valid, or the error
-    /// of the first that is not — before anything runs.
+    /// `axes[k] (PATH) = VALUE`, the value its `v`-th.
+    fn axis_value(&self, k: usize, v: usize) -> String {
+        format!(
+            "axes[{k}] ({}) = {}",
+            self.file.axes[k].path, self.axes[k].2[v]
+        )
+    }
+
+    fn axis_error(&self, k: usize, v: usize, message: &str) -> EvalError {
+        EvalError::Sweep {
+            file: self.source.clone(),
+            message: format!("{}: {message}", self.axis_value(k, v)),
+        }
+    }
+
+    /// Checks every axis value alone on the base files (an error names that axis and
+    /// value), then resolves every point once (seed 0; an error names the combination):
+    /// the sweep's inputs are all valid, or the first error — before anything runs.
     pub fn check(&self) -> Result<(), EvalError> {
+        for (k, (t, path, vals)) in self.axes.iter().enumerate() {
+            let i = file_index(*t);
+            for (v, value) in vals.iter().enumerate() {
+                let text = dsgrid_io::field_path::set(&self.base[i], path, value)
+                    .map_err(|e| self.axis_error(k, v, &e.to_string()))?;
+                let read = match t {
+                    Target::Scenario => parse_scenario(&text).map(drop),
+                    Target::Config => parse_config(&text).map(drop),
+                    Target::Tracker => parse_tracker(&text).map(drop),
+                };
+                read.map_err(|e| self.axis_error(k, v, &e))?;
+            }
+        }
         for p in 0..self.points() {
             self.resolve(p, 0)?;
         }
         Ok(())
     }
+}
+
+/// The index of a target's text in [`Sweep::base`].
+fn file_index(t: Target) -> usize {
+    match t {
+        Target::Scenario => 0,
+        Target::Config => 1,
+        Target::Tracker => 2,
+    }
+}
+
+/// A reader's message without the line and column in the resolved text, which the user
+/// never sees (`the tracker config:4:19: Expected integer` → `the tracker config: Expected
+/// integer`).
+fn unplaced(message: String, source: &str) -> String {
+    let Some(rest) = message
+        .strip_prefix(source)
+        .and_then(|r| r.strip_prefix(':'))
+    else {
+        return message;
+    };
+    let mut parts = rest.splitn(3, ':');
+    match (parts.next(), parts.next(), parts.next()) {
+        (Some(l), Some(c), Some(tail))
+            if l.parse::<usize>().is_ok() && c.parse::<usize>().is_ok() =>
+        {
+            format!("{source}:{tail}")
+        }
+        _ => message,
+    }
+}
+
+fn parse_scenario(text: &str) -> Result<Scenario, String> {
+    const SOURCE: &str = "the scenario";
+    Scenario::from_bytes(text.as_bytes(), SOURCE).map_err(|e| unplaced(e.to_string(), SOURCE))
+}
+
+fn parse_config(text: &str) -> Result<PipelineConfig, String> {
+    const SOURCE: &str = "the pipeline config";
+    PipelineConfig::from_str(text, SOURCE).map_err(|e| unplaced(e.to_string(), SOURCE))
+}
+
+fn parse_tracker(text: &str) -> Result<TrackingConfig, String> {
+    const SOURCE: &str = "the tracker config";
+    TrackingConfig::from_str(text, SOURCE).map_err(|e| unplaced(e.to_string(), SOURCE))
 }
 
 #[cfg(test)]
@@ -544,6 +607,35 @@ mod tests {
         );
         let e = message(sweep("(path: \"colour\", values: [1])", ""));
         assert!(e.contains("\"colour\" is a field of none"), "{e}");
+        // A value refused alone names its own axis, whatever the axes before it; values
+        // fine alone but refused together name every axis into that file; a type error
+        // gives no line and column of the resolved text the user never sees.
+        let e = message(sweep(
+            "(path: \"sensor_model.alpha_fa\", values: [0.1]), (path: \"decay.beta\", values: [1.5])",
+            "",
+        ));
+        assert!(
+            e.starts_with(
+                "sweep.ron: axes[1] (decay.beta) = 1.5: the pipeline config: decay.beta:"
+            ),
+            "{e}"
+        );
+        let e = message(sweep(
+            "(path: \"ground.band.ground_max\", values: [1.5]), (path: \"ground.band.obstacle_max\", values: [1.0])",
+            "",
+        ));
+        assert!(
+            e.contains("axes[0] (ground.band.ground_max) = 1.5 with axes[1] (ground.band.obstacle_max) = 1.0: the pipeline config: ground.band.obstacle_max"),
+            "{e}"
+        );
+        let e = message(sweep("(path: \"hbof.particles\", values: [\"x\"])", ""));
+        assert!(e.contains("= x: the tracker config: "), "{e}");
+        assert!(
+            !e.split("config:")
+                .skip(1)
+                .any(|t| t.starts_with(|c: char| c.is_ascii_digit())),
+            "{e}"
+        );
         let e = message(sweep("(path: \"hbof.particles\", values: [1.5])", ""));
         assert!(
             e.contains("axes[0] (hbof.particles) = 1.5") && e.contains("whole number"),

@@ -47,12 +47,12 @@ impl Script<'_> {
 # The output folder must be on a filesystem every node sees. Resubmitting after a failure
 # runs only the items still missing.
 set -euo pipefail
-mkdir -p {out}/slurm
+mkdir -p {out}/{logs}
 array=$(sbatch --parsable --job-name=dsgrid-sweep --array=0-{last} \
-    --cpus-per-task={cpus} --output={out}/slurm/task_%a.out \
+    --cpus-per-task={cpus} --output={out}/{logs}/task_%a.out \
     --wrap="{program} --threads {cpus} sweep {sweep} --out {out} --shard-from-env")
 merge=$(sbatch --parsable --job-name=dsgrid-sweep-merge --dependency=afterok:"$array" \
-    --output={out}/slurm/merge.out \
+    --output={out}/{logs}/merge.out \
     --wrap="{program} sweep merge {out}")
 echo "submitted array job $array ({tasks} tasks) and merge job $merge; results: {out}/summary.csv"
 "#,
@@ -60,6 +60,7 @@ echo "submitted array job $array ({tasks} tasks) and merge job $merge; results: 
             per = self.items.div_ceil(tasks),
             last = tasks - 1,
             cpus = self.cpus,
+            logs = super::folder::LOGS,
         )
     }
 }
