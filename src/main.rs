@@ -1,8 +1,30 @@
 //! `dsgrid` — the command-line program: parses arguments, shows progress, calls the
 //! libraries. No algorithms live here.
 
+/// `println!` that ends the program quietly (exit 141, as a shell reports a process ended
+/// by SIGPIPE) when standard output is a closed pipe (`dsgrid … | head`), instead of
+/// panicking.
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::say_line(format_args!($($t)*))
+    };
+}
+
 mod outdir;
 mod sweep;
+
+/// The line `say!` writes (see there).
+fn say_line(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(141);
+        }
+        eprintln!("error: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
+}
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -194,7 +216,7 @@ fn progress_bar(len: usize, what: &str) -> ProgressBar {
 fn check(files: &[PathBuf]) -> Result<()> {
     for file in files {
         let s = Scenario::load(file)?;
-        println!(
+        say!(
             "{}: ok — {} objects, {} movers, {} sensors, {} frames at {} Hz",
             file.display(),
             s.world.objects.len(),
@@ -241,7 +263,10 @@ fn fit_errors(real: Option<&Path>, set: Option<&str>, range_noise_std: Option<f3
         replaced.as_bytes(),
         "--set/--range-noise-std on scenarios/sim_to_real.ron",
     )?;
-    print!("{}", sim_to_real::fit_report(&room, &dir)?);
+    say!(
+        "{}",
+        sim_to_real::fit_report(&room, &dir)?.trim_end_matches('\n')
+    );
     Ok(())
 }
 
@@ -277,7 +302,7 @@ fn calibrate(
         run.write(out)?;
         folder.finish("calibrate")?;
     }
-    print!("{}", run.summary());
+    say!("{}", run.summary().trim_end_matches('\n'));
     Ok(())
 }
 
@@ -304,7 +329,7 @@ fn simulate(file: &Path, out: &Path, format: &str, force: bool) -> Result<()> {
     export::write_simulation(&sim, out, &formats, |k| bar.set_position(k as u64))?;
     bar.finish_and_clear();
     folder.finish("simulate")?;
-    println!(
+    say!(
         "{}: {} frames × {} sensors written to {}",
         scenario.name,
         sim.frame_count(),
@@ -403,10 +428,10 @@ fn reproduce(
     folder.finish("reproduce")?;
     for r in &reports {
         for (q, v) in &r.headline {
-            println!("{:<16} {q}: {v}", r.id);
+            say!("{:<16} {q}: {v}", r.id);
         }
     }
-    println!(
+    say!(
         "report: {} ({secs:.0} s)",
         out.join("report.html").display()
     );
@@ -446,9 +471,9 @@ fn run_scenario(
     let reports = plan.run(out, &file.display().to_string(), &progress, bag)?;
     folder.finish("run")?;
     for (q, v) in reports.iter().flat_map(|r| &r.headline) {
-        println!("{q}: {v}");
+        say!("{q}: {v}");
     }
-    println!("report: {}", out.join("report.html").display());
+    say!("report: {}", out.join("report.html").display());
     Ok(())
 }
 
@@ -487,9 +512,9 @@ fn run_recording(
     let headline = dsgrid_eval::commands::recording::write(&loaded, &mapped, out)?;
     folder.finish("run")?;
     for (q, v) in headline {
-        println!("{q}: {v}");
+        say!("{q}: {v}");
     }
-    println!("report: {}", out.join("report.md").display());
+    say!("report: {}", out.join("report.md").display());
     Ok(())
 }
 

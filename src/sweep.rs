@@ -59,7 +59,7 @@ pub struct Args {
 pub fn command(action: Option<Action>, args: Args, force: bool) -> Result<()> {
     if let Some(Action::Merge { dir }) = action {
         let m = dsgrid_eval::sweep::table::merge(&dir)?;
-        println!(
+        say!(
             "{}: {} items merged (manifest {}): results.csv, summary.csv, figures/, report.md",
             dir.display(),
             m.items,
@@ -102,7 +102,7 @@ pub fn command(action: Option<Action>, args: Args, force: bool) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let threads = rayon::current_num_threads() as f64;
-    println!(
+    say!(
         "{}: {} items run, {} kept from before, of {} in the sweep; {:.1} s wall, {:.1} s CPU ({:.0} % of {} threads)",
         args.out.display(),
         outcome.ran,
@@ -114,7 +114,7 @@ pub fn command(action: Option<Action>, args: Args, force: bool) -> Result<()> {
         threads
     );
     if outcome.ran > 0 {
-        println!(
+        say!(
             "per item: {:.3} s of work, {:.2} ms resolving and writing ({:.2} % of the work)",
             outcome.work_s / outcome.ran as f64,
             1e3 * outcome.overhead_s / outcome.ran as f64,
@@ -122,12 +122,12 @@ pub fn command(action: Option<Action>, args: Args, force: bool) -> Result<()> {
         );
     }
     if outcome.merged {
-        println!(
+        say!(
             "results: {} (summary.csv, results.csv, figures/)",
             args.out.join("report.md").display()
         );
     } else {
-        println!(
+        say!(
             "shard done; when every shard is: dsgrid sweep merge {}",
             args.out.display()
         );
@@ -159,6 +159,6 @@ fn emit(scheduler: &str, sweep: &Sweep, file: &Path, args: &Args) -> Result<()> 
         items_per_task: args.items_per_task.unwrap_or(items.div_ceil(100).max(1)),
         cpus: args.cpus_per_task,
     };
-    print!("{}", script.text());
+    crate::say_line(format_args!("{}", script.text().trim_end()));
     Ok(())
 }

@@ -1290,5 +1290,17 @@ fn sweep_runs_resumes_shards_and_merges_bit_for_bit() {
     assert!(script.contains("--array=0-1"), "{script}");
     assert!(script.contains("--dependency=afterok:"), "{script}");
     assert!(script.contains("--shard-from-env"), "{script}");
+    // Printed into a pipe nobody reads (`dsgrid … | head` after head has ended): a quiet
+    // exit 141, as a shell reports SIGPIPE, not a panic.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_dsgrid"))
+        .args(["sweep", file.to_str().unwrap(), "--emit", "slurm"])
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(141), "{}", stderr(&out));
+    assert!(stderr(&out).is_empty(), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }
