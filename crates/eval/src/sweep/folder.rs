@@ -72,9 +72,10 @@ impl Manifest {
             ));
         }
         text.push_str(&format!(
-            "combine {:?}\nseeds {}\nmetrics {}\n",
+            "combine {:?}\nseeds {}\none at a time {}\nmetrics {}\n",
             sweep.file.combine,
             sweep.file.seeds,
+            sweep.file.one_at_a_time,
             sweep
                 .metrics
                 .iter()

@@ -67,10 +67,31 @@ pub struct SweepFile {
     /// and the tracking metrics when the scenario has movers).
     #[serde(default)]
     pub metrics: Vec<String>,
+    /// Run the items one after another, each with every thread (default: as many at once
+    /// as there are threads): for sweeps whose timing metrics are the result, so no item's
+    /// cycles are timed while another item runs.
+    #[serde(default)]
+    pub one_at_a_time: bool,
 }
 
 fn one() -> usize {
     1
+}
+
+impl SweepFile {
+    /// Parses a sweep file's text (`source` names it in errors).
+    pub fn parse(text: &str, source: &str) -> Result<SweepFile, EvalError> {
+        Ok(dsgrid_fusion::config::parse_ron(text, source)?)
+    }
+}
+
+/// The text of a sweep bundled under `sweeps/` (the experiments that are sweeps), by
+/// its file stem.
+pub fn bundled(name: &str) -> Option<&'static str> {
+    match name {
+        "particle_sweep" => Some(include_str!("../../../../sweeps/particle_sweep.ron")),
+        _ => None,
+    }
 }
 
 /// One axis: a field path and its values, listed or as a range.
@@ -213,7 +234,7 @@ impl Sweep {
     pub fn load(path: &Path) -> Result<Sweep, EvalError> {
         let source = path.display().to_string();
         let text = dsgrid_io::read::input_text(path).map_err(dsgrid_fusion::FusionError::from)?;
-        let file: SweepFile = dsgrid_fusion::config::parse_ron(&text, &source)?;
+        let file = SweepFile::parse(&text, &source)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let scenario = Scenario::load(&dir.join(&file.scenario))?;
         let config = match &file.config {
@@ -224,10 +245,22 @@ impl Sweep {
             Some(p) => TrackingConfig::load(&dir.join(p))?,
             None => TrackingConfig::default(),
         };
+        Sweep::on(file, source, &scenario, &config, &tracker)
+    }
+
+    /// A sweep of `file` (read from `source`) on base files given as values: a bundled
+    /// sweep that an experiment runs on its own scenario and configs.
+    pub fn on(
+        file: SweepFile,
+        source: String,
+        scenario: &Scenario,
+        config: &PipelineConfig,
+        tracker: &TrackingConfig,
+    ) -> Result<Sweep, EvalError> {
         Sweep::new(
             file,
             source,
-            [pretty(&scenario), pretty(&config), pretty(&tracker)],
+            [pretty(scenario), pretty(config), pretty(tracker)],
         )
     }
 
@@ -538,16 +571,12 @@ mod tests {
             sweep
                 .check()
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            assert!(
-                sweep.items() > sweep.points(),
-                "{}: one seed",
-                path.display()
-            );
             assert!(!sweep.metrics.is_empty());
             names.push(path.file_name().unwrap().to_string_lossy().into_owned());
         }
         names.sort();
-        assert_eq!(names, ["mapping.ron", "tracking.ron"]);
+        assert_eq!(names, ["mapping.ron", "particle_sweep.ron", "tracking.ron"]);
+        assert!(bundled("particle_sweep").is_some());
     }
 
     fn message(r: Result<Sweep, EvalError>) -> String {

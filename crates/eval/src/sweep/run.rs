@@ -140,19 +140,23 @@ pub fn run(
     let finished = AtomicUsize::new(0);
     let times = Mutex::new((0.0f64, 0.0f64));
     progress(0, total);
-    todo.par_iter()
-        .try_for_each(|&k| -> Result<(), EvalError> {
-            let t0 = Instant::now();
-            let row = run_item(sweep, &folder, k, &times, t0)?;
-            let t1 = Instant::now();
-            folder.write_item(k, &row)?;
-            if let Ok(mut t) = times.lock() {
-                t.1 += t1.elapsed().as_secs_f64();
-            }
-            let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
-            progress(n as u64, total);
-            Ok(())
-        })?;
+    let one = |&k: &usize| -> Result<(), EvalError> {
+        let t0 = Instant::now();
+        let row = run_item(sweep, &folder, k, &times, t0)?;
+        let t1 = Instant::now();
+        folder.write_item(k, &row)?;
+        if let Ok(mut t) = times.lock() {
+            t.1 += t1.elapsed().as_secs_f64();
+        }
+        let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(n as u64, total);
+        Ok(())
+    };
+    if sweep.file.one_at_a_time {
+        todo.iter().try_for_each(one)?;
+    } else {
+        todo.par_iter().try_for_each(one)?;
+    }
     let merged = shard.is_none();
     if merged {
         super::table::merge(out)?;

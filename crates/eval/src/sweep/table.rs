@@ -69,7 +69,7 @@ impl Stats {
 }
 
 /// The item rows split into fields (a field may be quoted, [`super::folder::csv_field`]).
-fn fields(row: &str) -> Vec<String> {
+pub(crate) fn fields(row: &str) -> Vec<String> {
     let (mut out, mut cur, mut quoted, mut chars) =
         (Vec::new(), String::new(), false, row.chars().peekable());
     while let Some(c) = chars.next() {

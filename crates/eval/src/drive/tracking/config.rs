@@ -29,8 +29,6 @@ pub struct TrackingConfig {
     pub grid: GridParams,
     /// Monte-Carlo runs per variant (step_response; default 100).
     pub runs: usize,
-    /// Particle counts of the sweep (particle_sweep).
-    pub particle_sweep: Vec<usize>,
 }
 
 impl Default for TrackingConfig {
@@ -49,7 +47,6 @@ impl Default for TrackingConfig {
                 follow_vehicle: false,
             },
             runs: 100,
-            particle_sweep: vec![5_000, 10_000, 20_000, 50_000, 100_000, 200_000],
         }
     }
 }
@@ -93,14 +90,6 @@ impl TrackingConfig {
             "a count in 1..=100000",
             c.runs as f64,
         )?;
-        for (k, &n) in c.particle_sweep.iter().enumerate() {
-            r.check(
-                (1..=100_000_000).contains(&n),
-                &format!("particle_sweep[{k}]"),
-                "a count in 1..=10⁸",
-                n as f64,
-            )?;
-        }
         Ok(c)
     }
 

@@ -1,63 +1,66 @@
 //! `particle_sweep`: velocity error and cycle time against the particle count N.
 
-use dsgrid_fusion::hbof::HbofParams;
-use dsgrid_fusion::tracker::TrackerSpec;
-use dsgrid_fusion::PipelineConfig;
-use dsgrid_sim::Scenario;
+use std::path::Path;
 
 use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, LineChart, PALETTE};
+use crate::sweep::{folder::Claim, Sweep, SweepFile};
 use crate::EvalError;
 
 use super::*;
 
-/// Velocity error and cycle time against the particle count, on `pedestrians`.
+/// The bundled sweep file this experiment runs (`sweeps/particle_sweep.ron`).
+pub const SWEEP: &str = "particle_sweep";
+
+/// Velocity error and cycle time against the particle count, on `pedestrians`: the
+/// bundled sweep run into `out`'s `sweep/` folder (its items one after another, each cycle
+/// timed alone), then drawn.
 pub fn particle_sweep(
-    scenario: &Scenario,
-    base: &PipelineConfig,
-    tc: &TrackingConfig,
-    counts: &[usize],
-    frames: Option<usize>,
+    sweep: &Sweep,
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
-    let pipeline = tc.pipeline(base);
-    let g = tc.geometry();
+    let dir = out.path("sweep");
+    let claim = Claim {
+        resume: false,
+        force: true,
+    };
+    crate::sweep::run::run(sweep, &dir, claim, None, &|k, n| {
+        progress("particle_sweep", k, n)
+    })?;
+    let resolved = sweep.resolve(0, 0)?;
+    let (pipeline, tc) = (
+        resolved.tracker.pipeline(&resolved.config),
+        &resolved.tracker,
+    );
+    let text =
+        dsgrid_io::read::text(&dir.join("results.csv"), 1 << 24).map_err(|e| EvalError::Sweep {
+            file: dir.join("results.csv").display().to_string(),
+            message: format!("cannot read: {e}"),
+        })?;
+    let mut lines = text.lines().map(crate::sweep::table::fields);
+    let header = lines.next().unwrap_or_default();
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (Some(n_col), Some(e_col), Some(t_col)) = (
+        col("hbof.particles"),
+        col("velocity_rmse_mps"),
+        col("cycle_ms"),
+    ) else {
+        return Err(EvalError::Sweep {
+            file: SWEEP.into(),
+            message: "expected the axis hbof.particles and the metrics velocity_rmse_mps, cycle_ms"
+                .into(),
+        });
+    };
     let mut rows = Vec::new();
     let mut err_pts = Vec::new();
     let mut ms_pts = Vec::new();
-    // One simulation and one grid feed a tracker per count, stepped one after another
-    // (each cycle timed alone).
-    let hbofs: Vec<TrackerSpec> = counts
-        .iter()
-        .map(|&n| {
-            TrackerSpec::Hbof(HbofParams {
-                particles: n,
-                ..tc.hbof
-            })
-        })
-        .collect();
-    let sim = dsgrid_sim::Simulator::new(scenario);
-    let runs = track_on(
-        &sim,
-        &pipeline,
-        &hbofs,
-        g,
-        frames,
-        &mut |k, n, _, _| progress("particle_sweep", k as u64 + 1, n as u64),
-        None,
-    );
-    for (&n, run) in counts.iter().zip(&runs) {
-        let err = rms(run
-            .samples
-            .iter()
-            .flatten()
-            .filter(|x| x.time >= 1.0)
-            .map(|x| (x.estimate[0] - x.truth[0]).hypot(x.estimate[1] - x.truth[1])));
-        let ms = mean(&run.cycle_ms);
-        rows.push(vec![n.to_string(), f(err, 4), f(ms, 3)]);
-        err_pts.push((n as f64, err));
-        ms_pts.push((n as f64, ms));
+    for r in lines {
+        let v = |c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
+        let (n, err, ms) = (v(n_col), v(e_col), v(t_col));
+        rows.push(vec![r[n_col].clone(), f(err, 4), f(ms, 3)]);
+        err_pts.push((n, err));
+        ms_pts.push((n, ms));
     }
     write_settings(out, &pipeline, tc, None)?;
     out.csv(
@@ -108,12 +111,25 @@ inventory::submit! {
         id: "particle_sweep",
         title: "Velocity error and cycle time against the particle count",
         thesis: "—",
-        runs: "scenario pedestrians at each particle count of its tracker config (2,000 and 10,000, 20 frames, when quick)",
+        runs: "the bundled sweep sweeps/particle_sweep.ron: scenario pedestrians at each particle count N, one after another (2,000 and 10,000 on 2 s when quick)",
         order: 130,
         run: |ctx: &crate::experiments::Context<'_>| {
-            let tc = ctx.tracker("pedestrians")?;
-            let counts = if ctx.quick { vec![2_000, 10_000] } else { tc.particle_sweep.clone() };
-            particle_sweep(&ctx.scenario("pedestrians")?, &ctx.config, &tc, &counts, ctx.frames(20), &ctx.out, ctx.progress)
+            let source = format!("sweeps/{SWEEP}.ron");
+            let text = crate::sweep::bundled(SWEEP).ok_or_else(|| EvalError::Sweep {
+                file: source.clone(),
+                message: "not bundled with this dsgrid".into(),
+            })?;
+            let mut file = SweepFile::parse(text, &source)?;
+            let stem = |p: &Path| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let mut scenario = ctx.scenario(&stem(&file.scenario))?;
+            let tc = ctx.tracker(&file.tracker.as_deref().map(stem).unwrap_or_default())?;
+            if ctx.quick {
+                // 20 frames at 10 Hz, two counts.
+                scenario.duration = scenario.duration.min(2.0);
+                file.axes[0].values = vec![ron::Value::from(2_000u32), ron::Value::from(10_000u32)];
+            }
+            let sweep = Sweep::on(file, source, &scenario, &ctx.config, &tc)?;
+            particle_sweep(&sweep, &ctx.out, ctx.progress)
         },
     }
 }
