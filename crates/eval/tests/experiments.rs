@@ -254,6 +254,8 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     let (h, rows) = csv(&root.join("particle_sweep/sweep.csv"));
     assert_eq!(h, ["particles", "rms_velocity_error_mps", "mean_cycle_ms"]);
     assert_eq!(rows.len(), 2);
+    let (_, items) = csv(&root.join("particle_sweep/sweep/results.csv"));
+    assert_eq!(items.len(), 2);
     assert!(root.join("urban_static/run.gif").exists());
     assert!(root.join("urban_static/config.ron").exists());
     // The resolved config reloads to what ran.
@@ -721,6 +723,14 @@ fn check_calibration(root: &Path, reports: &[dsgrid_eval::output::ExperimentRepo
         ]
     );
     assert_eq!(rows.len(), 10);
+    // The Monte-Carlo is the bundled sweep's: its items are the rows.
+    let (sh, srows) = csv(&root.join("calibration/sweep/results.csv"));
+    assert_eq!(srows.len(), 10);
+    let rot = sh.iter().position(|c| c == "calib_rotation_deg").unwrap();
+    for (r, s) in rows.iter().zip(&srows) {
+        let (a, b): (f64, f64) = (r[1].parse().unwrap(), s[rot].parse().unwrap());
+        assert!((a - b).abs() < 1e-4, "{r:?} vs {s:?}");
+    }
     for r in &rows {
         for (rot, tr) in [(&r[1], &r[2]), (&r[3], &r[4])] {
             let (rot, tr): (f64, f64) = (rot.parse().unwrap(), tr.parse().unwrap());

@@ -19,26 +19,20 @@
 use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 use nalgebra::{Isometry3, Point3};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
+
+use crate::sweep::{folder::Claim, MountSpread, Sweep, SweepFile};
 
 use crate::metrics::ds_states;
 use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
 use crate::EvalError;
 
-/// Monte-Carlo runs of the full experiment.
-pub const RUNS: usize = 100;
-/// Frames accumulated per calibration.
-pub const FRAMES: usize = 5;
-/// Mount perturbation: roll and pitch (°), yaw (°), position per axis (m).
-pub const SPREAD: (f32, f32, f32) = (5.0, 20.0, 0.1);
+/// Frames accumulated per calibration (the sweep metrics' own).
+pub const FRAMES: usize = crate::sweep::item::CALIBRATION_FRAMES;
 /// Seconds of urban_static mapped with the calibrated mounts.
 pub const MAP_SECONDS: f64 = 10.0;
-
-/// Stream tag of the drawn mounts.
-const STREAM_MOUNTS: u64 = 41;
+/// The bundled sweep file of the Monte-Carlo (`sweeps/calibration.ron`).
+pub const SWEEP: &str = "calibration";
 
 /// One Monte-Carlo run.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,42 +43,31 @@ pub struct Trial {
     pub translation_cm: Option<f64>,
     /// The same after the ICP refinement.
     pub refined: Option<(f64, f64)>,
-    /// The error message of a failed calibration.
-    pub failure: Option<String>,
 }
 
-/// The scenario with both mounts drawn for run `k`.
-pub fn perturbed(scenario: &Scenario, k: usize) -> Scenario {
-    let mut s = scenario.clone();
-    let mut rng = ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(
-        scenario.seed,
-        &[STREAM_MOUNTS, k as u64],
-    ));
-    let (angle, yaw, offset) = SPREAD;
-    for sensor in &mut s.sensors {
-        sensor.roll += rng.random_range(-angle..=angle);
-        sensor.pitch += rng.random_range(-angle..=angle);
-        sensor.yaw += rng.random_range(-yaw..=yaw);
-        for p in &mut sensor.position {
-            *p += rng.random_range(-offset..=offset);
-        }
+impl Trial {
+    /// Whether the calibration failed.
+    pub fn failed(&self) -> bool {
+        self.rotation_deg.is_none()
     }
-    s
 }
 
-/// Runs the experiment: `runs` Monte-Carlo calibrations, then the map comparison over
-/// `map_seconds` of `urban`.
+/// Runs the experiment: the Monte-Carlo `sweep` (its items' rigs drawn around
+/// `scenario`'s) into `out`'s `sweep/` folder, then the map comparison over `map_seconds`
+/// of `urban`.
 pub fn run(
+    sweep: &Sweep,
     scenario: &Scenario,
     urban: &Scenario,
     config: &PipelineConfig,
-    (runs, map_seconds): (usize, f64),
+    map_seconds: f64,
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
-    let trials = monte_carlo(scenario, runs, progress);
+    let trials = monte_carlo(sweep, out, progress)?;
     write_trials(out, &trials)?;
     let errors = Errors::of(&trials);
+    let runs = trials.len();
     write_cdf(out, &errors, runs)?;
     let bundled =
         crate::commands::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
@@ -92,53 +75,58 @@ pub fn run(
     map.write(out)?;
     out.write("mounts.ron", &bundled.mounts_ron())?;
     out.write("scenario.ron", &scenario.to_ron())?;
+    let spread = sweep.file.perturb_mounts.ok_or_else(|| EvalError::Sweep {
+        file: SWEEP.into(),
+        message: "expected perturb_mounts".into(),
+    })?;
     Ok(report(
         out,
         &trials,
         &errors,
         &bundled,
         &map,
-        (runs, map_seconds),
+        (spread, map_seconds),
     ))
 }
 
-/// `runs` calibrations of rigs drawn around `scenario`'s (in parallel, each from its own
-/// random stream).
-fn monte_carlo(scenario: &Scenario, runs: usize, progress: Progress<'_>) -> Vec<Trial> {
-    let done = std::sync::atomic::AtomicU64::new(0);
-    (0..runs)
-        .into_par_iter()
-        .map(|k| {
-            let s = perturbed(scenario, k);
-            let trial = match crate::commands::calibrate::from_scenario(
-                &s,
-                "calibration",
-                FRAMES,
-                None,
-                None,
-            ) {
-                Ok(r) => {
-                    let (rot, tr) = r.relative_error();
-                    let (rrot, rtr) = r.refined_error();
-                    Trial {
-                        rotation_deg: Some(rot),
-                        translation_cm: Some(100.0 * tr),
-                        refined: Some((rrot, 100.0 * rtr)),
-                        failure: None,
-                    }
-                }
-                Err(e) => Trial {
-                    rotation_deg: None,
-                    translation_cm: None,
-                    refined: None,
-                    failure: Some(e.to_string()),
-                },
-            };
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress("calibration", n, runs as u64);
-            trial
+/// The Monte-Carlo calibrations: the sweep run (in parallel, each item's rig from its
+/// own seed), one trial per item from its results.
+fn monte_carlo(
+    sweep: &Sweep,
+    out: &OutDir,
+    progress: Progress<'_>,
+) -> Result<Vec<Trial>, EvalError> {
+    let dir = out.path("sweep");
+    let claim = Claim {
+        resume: false,
+        force: true,
+    };
+    crate::sweep::run::run(sweep, &dir, claim, None, &|k, n| {
+        progress("calibration", k, n)
+    })?;
+    let table = crate::sweep::table::read(&dir.join("results.csv"))?;
+    let col = |name: &str| {
+        table.column(name).ok_or_else(|| EvalError::Sweep {
+            file: SWEEP.into(),
+            message: format!("expected the metric {name}"),
         })
-        .collect()
+    };
+    let (rot, tr) = (col("calib_rotation_deg")?, col("calib_translation_cm")?);
+    let (rrot, rtr) = (
+        col("calib_refined_rotation_deg")?,
+        col("calib_refined_translation_cm")?,
+    );
+    let finite = |v: f64| v.is_finite().then_some(v);
+    Ok((0..table.rows.len())
+        .map(|k| {
+            let v = |c: usize| table.value(k, c);
+            Trial {
+                rotation_deg: finite(v(rot)),
+                translation_cm: finite(v(tr)),
+                refined: finite(v(rrot)).zip(finite(v(rtr))),
+            }
+        })
+        .collect())
 }
 
 /// `trials.csv`: one row per run.
@@ -153,7 +141,11 @@ fn write_trials(out: &OutDir, trials: &[Trial]) -> Result<(), EvalError> {
                 t.translation_cm.map_or(String::new(), |v| f(v, 3)),
                 t.refined.map_or(String::new(), |v| f(v.0, 4)),
                 t.refined.map_or(String::new(), |v| f(v.1, 3)),
-                t.failure.clone().unwrap_or_default().replace(',', ";"),
+                if t.failed() {
+                    "calibration failed".into()
+                } else {
+                    String::new()
+                },
             ]
         })
         .collect();
@@ -372,10 +364,11 @@ fn report(
     e: &Errors,
     bundled: &crate::commands::calibrate::CalibrationRun,
     map: &MapComparison,
-    (runs, map_seconds): (usize, f64),
+    (spread, map_seconds): (MountSpread, f64),
 ) -> ExperimentReport {
     let (rot, tr, rrot, rtr) = (&e.rot, &e.tr, &e.rrot, &e.rtr);
-    let failures = trials.iter().filter(|t| t.failure.is_some()).count();
+    let runs = trials.len();
+    let failures = trials.iter().filter(|t| t.failed()).count();
     let MapComparison {
         occ_true,
         occ_est,
@@ -441,9 +434,9 @@ fn report(
     ];
     let caption = format!(
         "CDF over {runs} Monte-Carlo rigs (roll/pitch ±{}°, yaw ±{}°, position ±{} cm around the bundled rig; {FRAMES} frames each) of the error of sensor 2's mount in sensor 1's frame recovered by the thesis's plane method: median {} ° and {} cm, 95th percentile {} ° and {} cm; refined by ICP of the clouds: median {} ° and {} cm; {failures} of {runs} calibrations failed.",
-        SPREAD.0,
-        SPREAD.1,
-        SPREAD.2 * 100.0,
+        spread.roll_pitch_deg,
+        spread.yaw_deg,
+        spread.position_m * 100.0,
         f(quantile(rot, 0.5), 3),
         f(quantile(tr, 0.5), 2),
         f(quantile(rot, 0.95), 3),
@@ -498,14 +491,27 @@ inventory::submit! {
         id: "calibration",
         title: "Two-LiDAR calibration from a ground plane and a wall",
         thesis: "App. B",
-        runs: "scenario calibration, Monte-Carlo rigs, and urban_static mapped with the calibrated mounts (10 rigs and 2 s when quick)",
+        runs: "the bundled sweep sweeps/calibration.ron (scenario calibration, 100 Monte-Carlo rigs), and urban_static mapped with the calibrated mounts (10 rigs and 2 s when quick)",
         order: 50,
         run: |ctx: &crate::experiments::Context<'_>| {
+            let source = format!("sweeps/{SWEEP}.ron");
+            let text = crate::sweep::bundled(SWEEP).ok_or_else(|| EvalError::Sweep {
+                file: source.clone(),
+                message: "not bundled with this dsgrid".into(),
+            })?;
+            let mut file = SweepFile::parse(text, &source)?;
+            if ctx.quick {
+                file.seeds = 10;
+            }
+            let scenario = ctx.scenario("calibration")?;
+            let tracker = crate::experiments::tracking::TrackingConfig::default();
+            let sweep = Sweep::on(file, source, &scenario, &ctx.config, &tracker)?;
             run(
-                &ctx.scenario("calibration")?,
+                &sweep,
+                &scenario,
                 &ctx.scenario("urban_static")?,
                 &ctx.config,
-                if ctx.quick { (10, 2.0) } else { (RUNS, MAP_SECONDS) },
+                if ctx.quick { 2.0 } else { MAP_SECONDS },
                 &ctx.out,
                 ctx.progress,
             )

@@ -72,10 +72,11 @@ impl Manifest {
             ));
         }
         text.push_str(&format!(
-            "combine {:?}\nseeds {}\none at a time {}\nmetrics {}\n",
+            "combine {:?}\nseeds {}\none at a time {}\nperturb mounts {:?}\nmetrics {}\n",
             sweep.file.combine,
             sweep.file.seeds,
             sweep.file.one_at_a_time,
+            sweep.file.perturb_mounts,
             sweep
                 .metrics
                 .iter()

@@ -2,12 +2,14 @@
 //! measured.
 //!
 //! The metrics are the quantities the experiments compute, each named with its unit, and
-//! fall into two runs that an item makes only when a metric asks for them:
+//! fall into three runs that an item makes only when a metric asks for them:
 //! - **mapping**: the DS grid of the item's pipeline config over the scene (or over the
 //!   window that follows the vehicle, with `grid.follow_vehicle`), fed the estimated scans,
 //!   scored every frame against the analytic truth (the thesis's Fig. 4.3 panels);
 //! - **tracking**: the item's tracker config on its grid (`dsgrid run --tracker`), every
-//!   mover's velocity estimate against the truth.
+//!   mover's velocity estimate against the truth;
+//! - **calibration**: the thesis's two-LiDAR calibration (`dsgrid calibrate`) of the first
+//!   two sensors from [`CALIBRATION_FRAMES`] frames, against their true relative mount.
 //!
 //! Timing metrics (`cycle_ms`, and every item's `item_s`) depend on the machine; all
 //! others depend only on the inputs and seeds, bit for bit, whatever the thread count.
@@ -30,7 +32,13 @@ pub enum Run {
     Mapping,
     /// The tracker scored against the movers' truth.
     Tracking,
+    /// The thesis's two-LiDAR calibration (App. B, `dsgrid calibrate`) of the item's first
+    /// two sensors from the standing vehicle's ground and a wall, against their mounts.
+    Calibration,
 }
+
+/// Frames a calibration item accumulates.
+pub const CALIBRATION_FRAMES: usize = 5;
 
 /// A metric a sweep can collect.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -111,6 +119,38 @@ pub const METRICS: &[Metric] = &[
         "time after its last velocity step (a change of the true velocity by more than 0.5 m/s between frames; else its first frame) from which a mover's velocity error stays below 0.5 m/s to the end, the slowest mover's (NaN: never)",
     ),
     metric("cycle_ms", Run::Tracking, true, "mean tracker cycle"),
+    metric(
+        "calib_rotation_deg",
+        Run::Calibration,
+        false,
+        "rotation error of sensor 2's mount in sensor 1's frame by the plane method (NaN: the calibration failed)",
+    ),
+    metric(
+        "calib_translation_cm",
+        Run::Calibration,
+        false,
+        "its translation error",
+    ),
+    metric(
+        "calib_refined_rotation_deg",
+        Run::Calibration,
+        false,
+        "rotation error after the ICP refinement of the overlapping clouds",
+    ),
+    metric(
+        "calib_refined_translation_cm",
+        Run::Calibration,
+        false,
+        "its translation error",
+    ),
+];
+
+/// The calibration metrics, in the order of the run's values.
+const CALIBRATION_METRICS: [&str; 4] = [
+    "calib_rotation_deg",
+    "calib_translation_cm",
+    "calib_refined_rotation_deg",
+    "calib_refined_translation_cm",
 ];
 
 /// The column every item adds: its wall time.
@@ -145,11 +185,32 @@ pub fn run(
         );
         TrackScores::of(&run.samples, &run.cycle_ms)
     });
+    let calibrated = needs(Run::Calibration).then(|| {
+        crate::commands::calibrate::from_scenario(
+            scenario,
+            &scenario.name,
+            CALIBRATION_FRAMES,
+            None,
+            None,
+        )
+        .ok()
+        .map(|r| {
+            let ((rot, tr), (rrot, rtr)) = (r.relative_error(), r.refined_error());
+            [rot, 100.0 * tr, rrot, 100.0 * rtr]
+        })
+    });
     let mut out: Vec<f64> = metrics
         .iter()
         .map(|m| match m.run {
             Run::Mapping => map.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
             Run::Tracking => tracked.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
+            Run::Calibration => {
+                let k = CALIBRATION_METRICS.iter().position(|n| *n == m.name);
+                match (calibrated.flatten(), k) {
+                    (Some(v), Some(k)) => v[k],
+                    _ => f64::NAN,
+                }
+            }
         })
         .collect();
     out.push(started.elapsed().as_secs_f64());
@@ -371,7 +432,9 @@ mod tests {
                     "_s",
                     "_ms",
                     "_precision",
-                    "_recall"
+                    "_recall",
+                    "_deg",
+                    "_cm"
                 ]
                 .iter()
                 .any(|u| m.name.ends_with(u)),

@@ -72,6 +72,63 @@ pub struct SweepFile {
     /// cycles are timed while another item runs.
     #[serde(default)]
     pub one_at_a_time: bool,
+    /// Draw every sensor's mount of each item around the scenario's, uniformly, from the
+    /// item's seed (a Monte-Carlo over rigs; default none).
+    #[serde(default)]
+    pub perturb_mounts: Option<MountSpread>,
+}
+
+/// How far [`SweepFile::perturb_mounts`] draws each mount from the scenario's: uniform in
+/// ±`roll_pitch_deg` (roll and pitch), ±`yaw_deg` and ±`position_m` per axis.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountSpread {
+    /// Roll and pitch, degrees (at most 45).
+    pub roll_pitch_deg: f32,
+    /// Yaw, degrees (at most 180).
+    pub yaw_deg: f32,
+    /// Position per axis, metres (at most 1).
+    pub position_m: f32,
+}
+
+/// Stream tag of the drawn mounts.
+const STREAM_MOUNTS: u64 = 41;
+
+impl MountSpread {
+    /// The first field out of its range, as `(field, expected, found)`.
+    fn invalid(&self) -> Option<(&'static str, &'static str, f32)> {
+        [
+            (
+                self.roll_pitch_deg,
+                45.0,
+                "roll_pitch_deg",
+                "an angle in [0, 45]°",
+            ),
+            (self.yaw_deg, 180.0, "yaw_deg", "an angle in [0, 180]°"),
+            (self.position_m, 1.0, "position_m", "an offset in [0, 1] m"),
+        ]
+        .into_iter()
+        .find(|(v, max, _, _)| !(0.0..=*max).contains(v))
+        .map(|(v, _, name, expected)| (name, expected, v))
+    }
+
+    /// Every sensor of `scenario` moved by a draw from its seed's own stream.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(dsgrid_io::seed::stream(
+            scenario.seed,
+            &[STREAM_MOUNTS],
+        ));
+        let (angle, yaw, offset) = (self.roll_pitch_deg, self.yaw_deg, self.position_m);
+        for sensor in &mut scenario.sensors {
+            sensor.roll += rng.random_range(-angle..=angle);
+            sensor.pitch += rng.random_range(-angle..=angle);
+            sensor.yaw += rng.random_range(-yaw..=yaw);
+            for p in &mut sensor.position {
+                *p += rng.random_range(-offset..=offset);
+            }
+        }
+    }
 }
 
 fn one() -> usize {
@@ -90,6 +147,7 @@ impl SweepFile {
 pub fn bundled(name: &str) -> Option<&'static str> {
     match name {
         "particle_sweep" => Some(include_str!("../../../../sweeps/particle_sweep.ron")),
+        "calibration" => Some(include_str!("../../../../sweeps/calibration.ron")),
         _ => None,
     }
 }
@@ -272,8 +330,15 @@ impl Sweep {
             file: src.clone(),
             message,
         };
-        if file.axes.is_empty() {
-            return Err(bad("axes: expected at least one axis".into()));
+        if file.axes.is_empty() && file.seeds < 2 {
+            return Err(bad(
+                "axes: expected at least one axis (or, for a Monte-Carlo over seeds alone, seeds ≥ 2)".into(),
+            ));
+        }
+        if let Some((field, expected, found)) = file.perturb_mounts.and_then(|m| m.invalid()) {
+            return Err(bad(format!(
+                "perturb_mounts.{field}: expected {expected}, found {found}"
+            )));
         }
         if !(1..=1000).contains(&file.seeds) {
             return Err(bad(format!(
@@ -397,7 +462,7 @@ impl Sweep {
                 .iter()
                 .map(|a| a.2.len())
                 .fold(1usize, |p, n| p.saturating_mul(n)),
-            Combine::Zip => self.axes[0].2.len(),
+            Combine::Zip => self.axes.first().map_or(1, |a| a.2.len()),
         }
     }
 
@@ -448,6 +513,9 @@ impl Sweep {
         let config = parse_config(&texts[1]).map_err(|e| combination(1, e))?;
         let mut tracker = parse_tracker(&texts[2]).map_err(|e| combination(2, e))?;
         scenario.seed = scenario.seed.wrapping_add(seed);
+        if let Some(spread) = &self.file.perturb_mounts {
+            spread.apply(&mut scenario);
+        }
         tracker.hbof.seed = tracker.hbof.seed.wrapping_add(seed);
         tracker.dogm.seed = tracker.dogm.seed.wrapping_add(seed);
         Ok(Resolved {
@@ -560,6 +628,44 @@ mod tests {
         )
     }
 
+    /// A sweep of seeds alone is a Monte-Carlo; `perturb_mounts` draws every item's rig
+    /// around the scenario's, within the spread, from the item's seed: the same seed the
+    /// same rig, another seed another.
+    #[test]
+    fn a_monte_carlo_over_rigs_draws_each_items_mounts() {
+        assert!(message(sweep("", "seeds: 1")).contains("at least one axis"));
+        let spread = "perturb_mounts: Some((roll_pitch_deg: 5.0, yaw_deg: 20.0, position_m: 0.1))";
+        let s = sweep("", &format!("seeds: 3, {spread}")).unwrap();
+        assert_eq!((s.points(), s.items()), (1, 3));
+        let base = crate::scenarios::bundled("moving_box").unwrap().unwrap();
+        let rig = |seed: u64| s.resolve(0, seed).unwrap().scenario.sensors;
+        assert_eq!(rig(1), rig(1));
+        assert_ne!(rig(1), rig(2));
+        for seed in 0..3 {
+            for (drawn, was) in rig(seed).iter().zip(&base.sensors) {
+                assert!((drawn.roll - was.roll).abs() <= 5.0 && drawn.roll != was.roll);
+                assert!((drawn.pitch - was.pitch).abs() <= 5.0);
+                assert!((drawn.yaw - was.yaw).abs() <= 20.0);
+                for (p, q) in drawn.position.iter().zip(&was.position) {
+                    assert!((p - q).abs() <= 0.1 + 1e-6);
+                }
+            }
+        }
+        let e = message(sweep(
+            "",
+            "seeds: 2, perturb_mounts: Some((roll_pitch_deg: 5.0, yaw_deg: 200.0, position_m: 0.1))",
+        ));
+        assert!(
+            e.contains("perturb_mounts.yaw_deg: expected an angle in [0, 180]°, found 200"),
+            "{e}"
+        );
+        let e = message(sweep(
+            "",
+            "seeds: 2, perturb_mounts: Some((roll_pitch_deg: NaN, yaw_deg: 2.0, position_m: 0.1))",
+        ));
+        assert!(e.contains("perturb_mounts.roll_pitch_deg"), "{e}");
+    }
+
     /// The sweeps under `sweeps/` read, resolve at every point, and name their metrics.
     #[test]
     fn the_bundled_sweeps_load_and_check() {
@@ -575,7 +681,15 @@ mod tests {
             names.push(path.file_name().unwrap().to_string_lossy().into_owned());
         }
         names.sort();
-        assert_eq!(names, ["mapping.ron", "particle_sweep.ron", "tracking.ron"]);
+        assert_eq!(
+            names,
+            [
+                "calibration.ron",
+                "mapping.ron",
+                "particle_sweep.ron",
+                "tracking.ron"
+            ]
+        );
         assert!(bundled("particle_sweep").is_some());
     }
 

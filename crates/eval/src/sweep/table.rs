@@ -68,8 +68,46 @@ impl Stats {
     }
 }
 
+/// A sweep's `results.csv` read back (what the experiments that are sweeps draw from).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// The column names.
+    pub header: Vec<String>,
+    /// The rows, a field per column.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// The index of the column `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// Row `row`'s value in column `col` as a number (NaN when it is not one).
+    pub fn value(&self, row: usize, col: usize) -> f64 {
+        self.rows
+            .get(row)
+            .and_then(|r| r.get(col))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    }
+}
+
+/// Reads a sweep table (`results.csv` or `summary.csv`).
+pub fn read(path: &Path) -> Result<Table, EvalError> {
+    let text = dsgrid_io::read::text(path, 1 << 26).map_err(|e| EvalError::Sweep {
+        file: path.display().to_string(),
+        message: format!("cannot read: {e}"),
+    })?;
+    let mut lines = text.lines().map(fields);
+    Ok(Table {
+        header: lines.next().unwrap_or_default(),
+        rows: lines.collect(),
+    })
+}
+
 /// The item rows split into fields (a field may be quoted, [`super::folder::csv_field`]).
-pub(crate) fn fields(row: &str) -> Vec<String> {
+fn fields(row: &str) -> Vec<String> {
     let (mut out, mut cur, mut quoted, mut chars) =
         (Vec::new(), String::new(), false, row.chars().peekable());
     while let Some(c) = chars.next() {

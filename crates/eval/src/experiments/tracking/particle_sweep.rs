@@ -33,18 +33,11 @@ pub fn particle_sweep(
         resolved.tracker.pipeline(&resolved.config),
         &resolved.tracker,
     );
-    let text =
-        dsgrid_io::read::text(&dir.join("results.csv"), 1 << 24).map_err(|e| EvalError::Sweep {
-            file: dir.join("results.csv").display().to_string(),
-            message: format!("cannot read: {e}"),
-        })?;
-    let mut lines = text.lines().map(crate::sweep::table::fields);
-    let header = lines.next().unwrap_or_default();
-    let col = |name: &str| header.iter().position(|h| h == name);
+    let table = crate::sweep::table::read(&dir.join("results.csv"))?;
     let (Some(n_col), Some(e_col), Some(t_col)) = (
-        col("hbof.particles"),
-        col("velocity_rmse_mps"),
-        col("cycle_ms"),
+        table.column("hbof.particles"),
+        table.column("velocity_rmse_mps"),
+        table.column("cycle_ms"),
     ) else {
         return Err(EvalError::Sweep {
             file: SWEEP.into(),
@@ -55,9 +48,12 @@ pub fn particle_sweep(
     let mut rows = Vec::new();
     let mut err_pts = Vec::new();
     let mut ms_pts = Vec::new();
-    for r in lines {
-        let v = |c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
-        let (n, err, ms) = (v(n_col), v(e_col), v(t_col));
+    for (k, r) in table.rows.iter().enumerate() {
+        let (n, err, ms) = (
+            table.value(k, n_col),
+            table.value(k, e_col),
+            table.value(k, t_col),
+        );
         rows.push(vec![r[n_col].clone(), f(err, 4), f(ms, 3)]);
         err_pts.push((n, err));
         ms_pts.push((n, ms));
