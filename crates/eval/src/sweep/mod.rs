@@ -258,7 +258,7 @@ fn metrics_of(names: &[String], scenario: &str) -> Result<Vec<&'static item::Met
     if names.is_empty() {
         return Ok(item::METRICS
             .iter()
-            .filter(|m| movers || m.run == item::Run::Mapping)
+            .filter(|m| m.run == item::Run::Mapping || (movers && m.run == item::Run::Tracking))
             .collect());
     }
     let mut out: Vec<&'static item::Metric> = Vec::new();
@@ -634,6 +634,11 @@ mod tests {
     #[test]
     fn a_monte_carlo_over_rigs_draws_each_items_mounts() {
         assert!(message(sweep("", "seeds: 1")).contains("at least one axis"));
+        // Left out, the metrics are the map's and (movers here) the tracker's: never a
+        // calibration.
+        let s = sweep("", "seeds: 2").unwrap();
+        assert!(s.metrics.iter().any(|m| m.run == item::Run::Tracking));
+        assert!(s.metrics.iter().all(|m| m.run != item::Run::Calibration));
         let spread = "perturb_mounts: Some((roll_pitch_deg: 5.0, yaw_deg: 20.0, position_m: 0.1))";
         let s = sweep("", &format!("seeds: 3, {spread}")).unwrap();
         assert_eq!((s.points(), s.items()), (1, 3));
