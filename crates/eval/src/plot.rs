@@ -52,6 +52,13 @@ pub struct LineChart {
     pub bands: Vec<Band>,
 }
 
+impl LineChart {
+    /// Whether the point (x, y) can be drawn: finite, and positive on a log axis.
+    fn drawable(&self, x: f64, y: f64) -> bool {
+        x.is_finite() && y.is_finite() && (!self.log_y || y > 0.0) && (!self.log_x || x > 0.0)
+    }
+}
+
 /// A shaded interval over x: (x, low, high) in drawing order, in a colour (drawn light).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Band {
@@ -217,32 +224,21 @@ pub fn write_panels<T: Figure>(
 }
 
 fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
+    let bands = chart
+        .bands
+        .iter()
+        .flat_map(|b| b.points.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]));
     let pts = chart
         .series
         .iter()
-        .flat_map(|s| s.points.iter())
-        .filter(|p| {
-            p.0.is_finite()
-                && p.1.is_finite()
-                && (!chart.log_y || p.1 > 0.0)
-                && (!chart.log_x || p.0 > 0.0)
-        });
+        .flat_map(|s| s.points.iter().copied())
+        .chain(bands)
+        .filter(|p| chart.drawable(p.0, p.1));
     let refs = chart
         .reference_lines
         .iter()
         .map(|r| r.0)
         .filter(|v| !chart.log_y || *v > 0.0);
-    let band_pts: Vec<(f64, f64)> = chart
-        .bands
-        .iter()
-        .flat_map(|b| b.points.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]))
-        .collect();
-    let pts = pts.chain(band_pts.iter().filter(|p| {
-        p.0.is_finite()
-            && p.1.is_finite()
-            && (!chart.log_y || p.1 > 0.0)
-            && (!chart.log_x || p.0 > 0.0)
-    }));
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in pts {
         x0 = x0.min(p.0);
@@ -338,13 +334,7 @@ fn draw_line_chart<DB: DrawingBackend>(
                     .points
                     .iter()
                     .copied()
-                    .filter(|p| {
-                        p.0.is_finite()
-                            && p.1.is_finite()
-                            && p.2.is_finite()
-                            && (!chart.log_y || p.1 > 0.0)
-                            && (!chart.log_x || p.0 > 0.0)
-                    })
+                    .filter(|p| p.2.is_finite() && chart.drawable(p.0, p.1))
                     .collect();
                 let outline: Vec<(f64, f64)> = pts
                     .iter()
@@ -366,12 +356,7 @@ fn draw_line_chart<DB: DrawingBackend>(
                     .points
                     .iter()
                     .copied()
-                    .filter(|p| {
-                        p.0.is_finite()
-                            && p.1.is_finite()
-                            && (!chart.log_y || p.1 > 0.0)
-                            && (!chart.log_x || p.0 > 0.0)
-                    })
+                    .filter(|p| chart.drawable(p.0, p.1))
                     .collect();
                 let line = !chart.markers || pts.len() >= 3;
                 let markers = if chart.markers {

@@ -20,7 +20,7 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 use nalgebra::{Isometry3, Point3};
 
-use crate::sweep::{folder::Claim, MountSpread, Sweep, SweepFile};
+use crate::sweep::{MountSpread, Sweep};
 
 use crate::metrics::ds_states;
 use crate::output::{f, ExperimentReport, OutDir, Progress};
@@ -96,25 +96,14 @@ fn monte_carlo(
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<Vec<Trial>, EvalError> {
-    let dir = out.path("sweep");
-    let claim = Claim {
-        resume: false,
-        force: true,
-    };
-    crate::sweep::run::run(sweep, &dir, claim, None, &|k, n| {
-        progress("calibration", k, n)
-    })?;
-    let table = crate::sweep::table::read(&dir.join("results.csv"))?;
-    let col = |name: &str| {
-        table.column(name).ok_or_else(|| EvalError::Sweep {
-            file: SWEEP.into(),
-            message: format!("expected the metric {name}"),
-        })
-    };
-    let (rot, tr) = (col("calib_rotation_deg")?, col("calib_translation_cm")?);
+    let table = crate::sweep::run::run_in(sweep, out, progress)?;
+    let (rot, tr) = (
+        table.require("calib_rotation_deg")?,
+        table.require("calib_translation_cm")?,
+    );
     let (rrot, rtr) = (
-        col("calib_refined_rotation_deg")?,
-        col("calib_refined_translation_cm")?,
+        table.require("calib_refined_rotation_deg")?,
+        table.require("calib_refined_translation_cm")?,
     );
     let finite = |v: f64| v.is_finite().then_some(v);
     Ok((0..table.rows.len())
@@ -494,18 +483,11 @@ inventory::submit! {
         runs: "the bundled sweep sweeps/calibration.ron (scenario calibration, 100 Monte-Carlo rigs), and urban_static mapped with the calibrated mounts (10 rigs and 2 s when quick)",
         order: 50,
         run: |ctx: &crate::experiments::Context<'_>| {
-            let source = format!("sweeps/{SWEEP}.ron");
-            let text = crate::sweep::bundled(SWEEP).ok_or_else(|| EvalError::Sweep {
-                file: source.clone(),
-                message: "not bundled with this dsgrid".into(),
+            let (sweep, scenario) = ctx.bundled_sweep(SWEEP, |file, _| {
+                if ctx.quick {
+                    file.seeds = 10;
+                }
             })?;
-            let mut file = SweepFile::parse(text, &source)?;
-            if ctx.quick {
-                file.seeds = 10;
-            }
-            let scenario = ctx.scenario("calibration")?;
-            let tracker = crate::experiments::tracking::TrackingConfig::default();
-            let sweep = Sweep::on(file, source, &scenario, &ctx.config, &tracker)?;
             run(
                 &sweep,
                 &scenario,

@@ -90,6 +90,35 @@ pub struct Context<'a> {
 }
 
 impl Context<'_> {
+    /// The bundled sweep `name` (`sweeps/NAME.ron`) on this run's pipeline config and the
+    /// bundled scenario and tracker config its file names (by file stem), after `edit`
+    /// (what a quick run shortens); also returns the scenario, as edited.
+    pub fn bundled_sweep(
+        &self,
+        name: &str,
+        edit: impl FnOnce(&mut crate::sweep::SweepFile, &mut Scenario),
+    ) -> Result<(crate::sweep::Sweep, Scenario), EvalError> {
+        let source = format!("sweeps/{name}.ron");
+        let text = crate::sweep::bundled(name).ok_or_else(|| EvalError::Sweep {
+            file: source.clone(),
+            message: "not bundled with this dsgrid".into(),
+        })?;
+        let mut file = crate::sweep::SweepFile::parse(text, &source)?;
+        let stem = |p: &Path| {
+            p.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        };
+        let mut scenario = self.scenario(&stem(&file.scenario))?;
+        let tracker = match &file.tracker {
+            Some(p) => self.tracker(&stem(p))?,
+            None => tracking::TrackingConfig::default(),
+        };
+        edit(&mut file, &mut scenario);
+        let sweep = crate::sweep::Sweep::on(file, source, &scenario, &self.config, &tracker)?;
+        Ok((sweep, scenario))
+    }
+
     /// A bundled scenario by name.
     pub fn scenario(&self, name: &str) -> Result<Scenario, EvalError> {
         match scenarios::bundled(name) {

@@ -174,6 +174,23 @@ pub fn run(
     })
 }
 
+/// Runs `sweep` whole into the experiment folder `out`'s `sweep/` (replacing an earlier
+/// run there), reporting progress under the experiment's id, and reads back its
+/// `results.csv`: how an experiment that is a sweep runs it.
+pub fn run_in(
+    sweep: &Sweep,
+    out: &crate::output::OutDir,
+    progress: crate::output::Progress<'_>,
+) -> Result<super::table::Table, EvalError> {
+    let dir = out.path("sweep");
+    let claim = Claim {
+        resume: false,
+        force: true,
+    };
+    run(sweep, &dir, claim, None, &|k, n| progress(&out.id, k, n))?;
+    super::table::read(&dir.join("results.csv"))
+}
+
 /// Item `k`: its inputs resolved, its runs made; the row (CSV fields). Adds the item's work
 /// and its resolution time to `times` (work, overhead); `t0` is when it started.
 fn run_item(

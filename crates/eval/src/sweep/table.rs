@@ -71,6 +71,8 @@ impl Stats {
 /// A sweep's `results.csv` read back (what the experiments that are sweeps draw from).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
+    /// The file it was read from.
+    pub source: String,
     /// The column names.
     pub header: Vec<String>,
     /// The rows, a field per column.
@@ -83,14 +85,26 @@ impl Table {
         self.header.iter().position(|h| h == name)
     }
 
+    /// The index of the column `name`, or an error naming the file and the column.
+    pub fn require(&self, name: &str) -> Result<usize, EvalError> {
+        self.column(name).ok_or_else(|| EvalError::Sweep {
+            file: self.source.clone(),
+            message: format!("expected a column {name}"),
+        })
+    }
+
     /// Row `row`'s value in column `col` as a number (NaN when it is not one).
     pub fn value(&self, row: usize, col: usize) -> f64 {
         self.rows
             .get(row)
             .and_then(|r| r.get(col))
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(f64::NAN)
+            .map_or(f64::NAN, |v| number(v))
     }
+}
+
+/// A field as a number: NaN when it is not one (a metric that could not be measured).
+fn number(field: &str) -> f64 {
+    field.parse().unwrap_or(f64::NAN)
 }
 
 /// Reads a sweep table (`results.csv` or `summary.csv`).
@@ -101,6 +115,7 @@ pub fn read(path: &Path) -> Result<Table, EvalError> {
     })?;
     let mut lines = text.lines().map(fields);
     Ok(Table {
+        source: path.display().to_string(),
         header: lines.next().unwrap_or_default(),
         rows: lines.collect(),
     })
@@ -177,7 +192,6 @@ pub fn merge(dir: &Path) -> Result<Manifest, EvalError> {
     }
     results.push('\n');
     dsgrid_io::temp::write_atomic(&dir.join("results.csv"), results.as_bytes())?;
-    let value = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
     // Rows per point, in point order.
     let mut points: BTreeMap<usize, Vec<&Vec<String>>> = BTreeMap::new();
     for r in &table {
@@ -202,7 +216,7 @@ pub fn merge(dir: &Path) -> Result<Manifest, EvalError> {
                 .map(|c| super::folder::csv_field(&rs[0][c])),
         );
         for c in cols.metrics.clone() {
-            let s = Stats::of(rs.iter().map(|r| value(r, c)));
+            let s = Stats::of(rs.iter().map(|r| number(&r[c])));
             line.extend([
                 format!("{}", s.mean),
                 format!("{}", s.std),
@@ -297,7 +311,7 @@ fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<Stri
                                 line.as_ref()
                                     .is_none_or(|l| other.is_some_and(|b| &r[b] == l))
                             })
-                            .map(|r| r[m].parse::<f64>().unwrap_or(f64::NAN)),
+                            .map(|r| number(&r[m])),
                     );
                     points.push((x_of(x), s.mean));
                     band.push((x_of(x), s.mean - s.ci95, s.mean + s.ci95));

@@ -1,10 +1,8 @@
 //! `particle_sweep`: velocity error and cycle time against the particle count N.
 
-use std::path::Path;
-
 use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, LineChart, PALETTE};
-use crate::sweep::{folder::Claim, Sweep, SweepFile};
+use crate::sweep::Sweep;
 use crate::EvalError;
 
 use super::*;
@@ -20,31 +18,17 @@ pub fn particle_sweep(
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
-    let dir = out.path("sweep");
-    let claim = Claim {
-        resume: false,
-        force: true,
-    };
-    crate::sweep::run::run(sweep, &dir, claim, None, &|k, n| {
-        progress("particle_sweep", k, n)
-    })?;
+    let table = crate::sweep::run::run_in(sweep, out, progress)?;
     let resolved = sweep.resolve(0, 0)?;
     let (pipeline, tc) = (
         resolved.tracker.pipeline(&resolved.config),
         &resolved.tracker,
     );
-    let table = crate::sweep::table::read(&dir.join("results.csv"))?;
-    let (Some(n_col), Some(e_col), Some(t_col)) = (
-        table.column("hbof.particles"),
-        table.column("velocity_rmse_mps"),
-        table.column("cycle_ms"),
-    ) else {
-        return Err(EvalError::Sweep {
-            file: SWEEP.into(),
-            message: "expected the axis hbof.particles and the metrics velocity_rmse_mps, cycle_ms"
-                .into(),
-        });
-    };
+    let (n_col, e_col, t_col) = (
+        table.require("hbof.particles")?,
+        table.require("velocity_rmse_mps")?,
+        table.require("cycle_ms")?,
+    );
     let mut rows = Vec::new();
     let mut err_pts = Vec::new();
     let mut ms_pts = Vec::new();
@@ -110,21 +94,13 @@ inventory::submit! {
         runs: "the bundled sweep sweeps/particle_sweep.ron: scenario pedestrians at each particle count N, one after another (2,000 and 10,000 on 2 s when quick)",
         order: 130,
         run: |ctx: &crate::experiments::Context<'_>| {
-            let source = format!("sweeps/{SWEEP}.ron");
-            let text = crate::sweep::bundled(SWEEP).ok_or_else(|| EvalError::Sweep {
-                file: source.clone(),
-                message: "not bundled with this dsgrid".into(),
+            let (sweep, _) = ctx.bundled_sweep(SWEEP, |file, scenario| {
+                if ctx.quick {
+                    // 20 frames at 10 Hz, two counts.
+                    scenario.duration = scenario.duration.min(2.0);
+                    file.axes[0].values = vec![ron::Value::from(2_000u32), ron::Value::from(10_000u32)];
+                }
             })?;
-            let mut file = SweepFile::parse(text, &source)?;
-            let stem = |p: &Path| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let mut scenario = ctx.scenario(&stem(&file.scenario))?;
-            let tc = ctx.tracker(&file.tracker.as_deref().map(stem).unwrap_or_default())?;
-            if ctx.quick {
-                // 20 frames at 10 Hz, two counts.
-                scenario.duration = scenario.duration.min(2.0);
-                file.axes[0].values = vec![ron::Value::from(2_000u32), ron::Value::from(10_000u32)];
-            }
-            let sweep = Sweep::on(file, source, &scenario, &ctx.config, &tc)?;
             particle_sweep(&sweep, &ctx.out, ctx.progress)
         },
     }
