@@ -642,6 +642,14 @@ mod tests {
         let spread = "perturb_mounts: Some((roll_pitch_deg: 5.0, yaw_deg: 20.0, position_m: 0.1))";
         let s = sweep("", &format!("seeds: 3, {spread}")).unwrap();
         assert_eq!((s.points(), s.items()), (1, 3));
+        // The options are the sweep's: another one is another manifest.
+        let hash = |extra: &str| folder::Manifest::of(&sweep("", extra).unwrap()).hash;
+        assert_eq!(
+            hash(&format!("seeds: 3, {spread}")),
+            folder::Manifest::of(&s).hash
+        );
+        assert_ne!(hash("seeds: 3"), folder::Manifest::of(&s).hash);
+        assert_ne!(hash("seeds: 3"), hash("seeds: 3, one_at_a_time: true"));
         let base = crate::scenarios::bundled("moving_box").unwrap().unwrap();
         let rig = |seed: u64| s.resolve(0, seed).unwrap().scenario.sensors;
         assert_eq!(rig(1), rig(1));

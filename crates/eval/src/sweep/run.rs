@@ -237,6 +237,42 @@ fn run_item(
 mod tests {
     use super::*;
 
+    /// `one_at_a_time` runs every item on the calling thread; otherwise every item runs on
+    /// the pool's workers (a caller outside the pool only waits).
+    #[test]
+    fn one_at_a_time_runs_the_items_on_the_callers_thread() {
+        let mut scenario = crate::scenarios::bundled("urban_static").unwrap().unwrap();
+        scenario.duration = 0.2;
+        let config = dsgrid_fusion::PipelineConfig::default();
+        let tracker = crate::experiments::tracking::TrackingConfig::default();
+        let dir = std::env::temp_dir().join(format!("dsgrid-sweep-threads-{}", std::process::id()));
+        for sequential in [true, false] {
+            let text = format!(
+                "Sweep(scenario: \"s.ron\", axes: [], seeds: 4, metrics: [\"occ_occ_cells\"], one_at_a_time: {sequential})"
+            );
+            let file = super::super::SweepFile::parse(&text, "sweep.ron").unwrap();
+            let sweep = Sweep::on(file, "sweep.ron".into(), &scenario, &config, &tracker).unwrap();
+            let caller = std::thread::current().id();
+            let threads = Mutex::new(Vec::new());
+            let _ = std::fs::remove_dir_all(&dir);
+            let outcome = run(&sweep, &dir, Claim::default(), None, &|_, _| {
+                threads.lock().unwrap().push(std::thread::current().id());
+            })
+            .unwrap();
+            assert_eq!(outcome.ran, 4);
+            let threads = threads.into_inner().unwrap();
+            // The first call (0 of 4) is the caller's; then one per item.
+            assert_eq!(threads.len(), 5);
+            assert_eq!(
+                threads[1..].iter().all(|t| *t == caller),
+                sequential,
+                "one_at_a_time: {sequential}"
+            );
+            assert!(sequential || threads[1..].iter().all(|t| *t != caller));
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn shards_parse_and_cover_the_items_once() {
         assert_eq!(Shard::parse("2/5"), Ok(Shard { index: 2, count: 5 }));
