@@ -45,6 +45,15 @@ struct Tile {
     log_odds: Box<[f32]>,
 }
 
+impl Tile {
+    /// A tile of `layers`-high columns, every voxel unobserved.
+    fn unobserved(layers: usize) -> Tile {
+        Tile {
+            log_odds: vec![f32::NAN; TILE_COLUMNS * layers].into_boxed_slice(),
+        }
+    }
+}
+
 /// Where voxels and mask words lie: the grid, the band's layers, the tiling.
 #[derive(Debug, Clone, Copy)]
 struct Layout {
@@ -64,6 +73,14 @@ impl Layout {
     #[inline]
     fn slot(&self, ix: usize, iy: usize) -> usize {
         ((iy / TILE) * self.tiles_x + ix / TILE) * TILE_COLUMNS + (iy % TILE) * TILE + ix % TILE
+    }
+
+    /// Where column (ix, iy)'s voxels are: its tile, and the offset of its first layer in
+    /// the tile's log-odds (the tiles hold their columns in slot order).
+    #[inline]
+    fn voxels_at(&self, ix: usize, iy: usize) -> (usize, usize) {
+        let slot = self.slot(ix, iy);
+        (slot / TILE_COLUMNS, (slot % TILE_COLUMNS) * self.layers)
     }
 
     /// Column (ix, iy) of a mask slot.
@@ -310,8 +327,8 @@ impl OctoMapGrid {
     /// Moves the grid with the vehicle as [`crate::EvidentialGrid::follow`] moves the DS
     /// map (the same window on the same lattice): centred on the lattice point nearest to
     /// (`x`, `y`), by whole cells; the columns that enter are unobserved and what leaves is
-    /// forgotten. The observed columns are copied into their new tiles; the voxel layers do not move. Indices after it refer to the moved
-    /// grid.
+    /// forgotten. The observed columns are copied into their new tiles; the voxel layers do
+    /// not move. Indices after it refer to the moved grid.
     pub fn follow(&mut self, x: f64, y: f64) {
         let (sx, sy) = self.window.center_on(x, y).shift;
         if (sx, sy) == (0, 0) {
@@ -322,8 +339,6 @@ impl OctoMapGrid {
         let (tiles, columns) = (self.tiles.len(), self.top.len());
         let old_tiles = std::mem::replace(&mut self.tiles, vec![None; tiles]);
         let old_top = std::mem::replace(&mut self.top, vec![f32::NAN; columns]);
-        let tile_of = |ix: usize, iy: usize| (iy / TILE) * l.tiles_x + ix / TILE;
-        let column_of = |ix: usize, iy: usize| ((iy % TILE) * TILE + ix % TILE) * layers;
         for iy in 0..h {
             let fy = iy as i64 + sy;
             if !(0..h as i64).contains(&fy) {
@@ -337,16 +352,11 @@ impl OctoMapGrid {
                 let (fx, fy) = (fx as usize, fy as usize);
                 // A column with no observed voxel has nothing to carry.
                 let top = old_top[l.slot(fx, fy)];
-                let Some(src) = old_tiles[tile_of(fx, fy)]
-                    .as_ref()
-                    .filter(|_| !top.is_nan())
-                else {
+                let ((from_tile, c), (to_tile, d)) = (l.voxels_at(fx, fy), l.voxels_at(ix, iy));
+                let Some(src) = old_tiles[from_tile].as_ref().filter(|_| !top.is_nan()) else {
                     continue;
                 };
-                let dst = self.tiles[tile_of(ix, iy)].get_or_insert_with(|| Tile {
-                    log_odds: vec![f32::NAN; TILE_COLUMNS * layers].into_boxed_slice(),
-                });
-                let (c, d) = (column_of(fx, fy), column_of(ix, iy));
+                let dst = self.tiles[to_tile].get_or_insert_with(|| Tile::unobserved(layers));
                 dst.log_odds[d..d + layers].copy_from_slice(&src.log_odds[c..c + layers]);
                 self.top[l.slot(ix, iy)] = top;
             }
@@ -370,9 +380,8 @@ impl OctoMapGrid {
     fn column(&self, index: usize) -> Option<&[f32]> {
         let l = &self.layout;
         let (ix, iy) = l.geometry.cell_of_index(index);
-        let tile = self.tiles[(iy / TILE) * l.tiles_x + ix / TILE].as_ref()?;
-        let c = ((iy % TILE) * TILE + ix % TILE) * l.layers;
-        Some(&tile.log_odds[c..c + l.layers])
+        let (tile, c) = l.voxels_at(ix, iy);
+        Some(&self.tiles[tile].as_ref()?.log_odds[c..c + l.layers])
     }
 
     /// Log-odds of voxel `layer` of column `index` (None unobserved).
@@ -464,9 +473,7 @@ impl OctoMapGrid {
         }
         jobs.into_par_iter()
             .for_each(|(t, slots, tile, miss, hit, top)| {
-                let tile = tile.get_or_insert_with(|| Tile {
-                    log_odds: vec![f32::NAN; TILE_COLUMNS * layers].into_boxed_slice(),
-                });
+                let tile = tile.get_or_insert_with(|| Tile::unobserved(layers));
                 for &slot in slots {
                     let c = slot as usize - t * TILE_COLUMNS;
                     let (at, base) = (c * words, c * layers);
