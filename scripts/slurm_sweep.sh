@@ -92,7 +92,11 @@ Sweep(
     seeds: 2,
 )
 EOF
+since() { awk -v a="$1" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }'; }
+started=$(date +%s.%N)
 "$dsgrid" sweep "$work/sweep.ron" --out "$work/local" > /dev/null
+local_s=$(since "$started")
+started=$(date +%s.%N)
 "$dsgrid" sweep "$work/sweep.ron" --out "$work/cluster" --emit slurm --items-per-task 3 --cpus-per-task 1 > "$work/submit.sh"
 submitted=$(bash "$work/submit.sh")
 echo "slurm_sweep: $submitted"
@@ -113,6 +117,7 @@ for _ in $(seq 300); do
     echo "$queue" | grep -q DependencyNeverSatisfied && failed "an array task failed, so the merge cannot run"
     sleep 1
 done
+cluster_s=$(since "$started")
 [ -z "$queue" ] || failed "the jobs did not end in 300 s: $queue"
 tasks=$(ls "$work/cluster/slurm" | grep -c '^task_' || true)
 [ -f "$work/cluster/summary.csv" ] || failed "the merge job wrote no summary.csv"
@@ -137,3 +142,4 @@ for f in figures:
 print(f"slurm_sweep: {len(figures)} figures equal byte for byte")
 PY
 echo "slurm_sweep: the array job ($tasks tasks) and its merge give the local sweep's results"
+awk -v c="$cluster_s" -v l="$local_s" 'BEGIN { printf "slurm_sweep: %.1f s from submission to merged, the local run %.1f s (%.1fx)\n", c, l, c / l }'
