@@ -19,7 +19,7 @@ use dsgrid_sim::{Scenario, Simulator};
 
 use crate::bridge;
 use crate::drive::mapping;
-use crate::drive::tracking::track::{track, Sample};
+use crate::drive::tracking::track::{track_on, Sample};
 use crate::experiments::tracking::TrackingConfig;
 use crate::metrics::{ds_states, Confusion};
 use crate::truth::{analytic, analytic_static};
@@ -153,7 +153,7 @@ const CALIBRATION_METRICS: [&str; 4] = [
     "calib_refined_translation_cm",
 ];
 
-/// The column every item adds: its wall time.
+/// The column every item adds: its wall time (items run together share their run's).
 pub const ITEM_SECONDS: &str = "item_s";
 
 /// The velocity error below which a mover counts as converged, m/s (the thesis's 0.5 m/s).
@@ -164,27 +164,53 @@ pub fn find(name: &str) -> Option<&'static Metric> {
     METRICS.iter().find(|m| m.name == name)
 }
 
-/// Runs one item and returns `metrics`' values in their order, then its wall time.
-pub fn run(
+/// Whether two items differ only in their tracker (kind and its section), so that
+/// [`run_group`] can run them on one simulation and one grid.
+pub fn same_but_tracker(a: &TrackingConfig, b: &TrackingConfig) -> bool {
+    let bare = |t: &TrackingConfig| TrackingConfig {
+        tracker: Default::default(),
+        hbof: Default::default(),
+        dogm: Default::default(),
+        ..t.clone()
+    };
+    bare(a) == bare(b)
+}
+
+/// Runs the items of one scenario and pipeline config whose tracker configs differ only
+/// in their tracker ([`same_but_tracker`]): the map and the calibration once, every tracker
+/// on one simulation and one grid, each stepped and timed alone
+/// ([`crate::drive::tracking::track::track_on`], bit for bit what each gives alone). Per
+/// item, `metrics`' values in their order, then its share of the group's wall time.
+pub fn run_group(
     scenario: &Scenario,
     config: &PipelineConfig,
-    tracker: &TrackingConfig,
+    trackers: &[TrackingConfig],
     metrics: &[&Metric],
-) -> Vec<f64> {
+) -> Vec<Vec<f64>> {
     let started = std::time::Instant::now();
+    debug_assert!(trackers.windows(2).all(|w| same_but_tracker(&w[0], &w[1])));
     let needs = |r: Run| metrics.iter().any(|m| m.run == r);
     let map = needs(Run::Mapping).then(|| map_scores(scenario, config));
-    let tracked = needs(Run::Tracking).then(|| {
-        let run = track(
-            scenario,
-            &tracker.pipeline(config),
-            tracker.spec(),
-            tracker.tracking_grid(),
-            None,
-            &mut |_, _, _, _| {},
-        );
-        TrackScores::of(&run.samples, &run.cycle_ms)
-    });
+    let tracked: Option<Vec<TrackScores>> = needs(Run::Tracking)
+        .then(|| trackers.first())
+        .flatten()
+        .map(|first| {
+            let specs: Vec<_> = trackers.iter().map(TrackingConfig::spec).collect();
+            let sim = Simulator::new(scenario);
+            let pipeline = first.pipeline(config);
+            track_on(
+                &sim,
+                &pipeline,
+                &specs,
+                first.tracking_grid(),
+                None,
+                &mut |_, _, _, _| {},
+                None,
+            )
+            .iter()
+            .map(|run| TrackScores::of(&run.samples, &run.cycle_ms))
+            .collect()
+        });
     let calibrated = needs(Run::Calibration).then(|| {
         crate::commands::calibrate::from_scenario(
             scenario,
@@ -199,22 +225,27 @@ pub fn run(
             [rot, 100.0 * tr, rrot, 100.0 * rtr]
         })
     });
-    let mut out: Vec<f64> = metrics
-        .iter()
-        .map(|m| match m.run {
-            Run::Mapping => map.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
-            Run::Tracking => tracked.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
-            Run::Calibration => {
-                let k = CALIBRATION_METRICS.iter().position(|n| *n == m.name);
-                match (calibrated.flatten(), k) {
-                    (Some(v), Some(k)) => v[k],
-                    _ => f64::NAN,
-                }
-            }
+    let share = started.elapsed().as_secs_f64() / trackers.len().max(1) as f64;
+    (0..trackers.len())
+        .map(|k| {
+            let mut out: Vec<f64> = metrics
+                .iter()
+                .map(|m| match m.run {
+                    Run::Mapping => map.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
+                    Run::Tracking => tracked.as_ref().map_or(f64::NAN, |t| t[k].get(m.name)),
+                    Run::Calibration => {
+                        let c = CALIBRATION_METRICS.iter().position(|n| *n == m.name);
+                        match (calibrated.flatten(), c) {
+                            (Some(v), Some(c)) => v[c],
+                            _ => f64::NAN,
+                        }
+                    }
+                })
+                .collect();
+            out.push(share);
+            out
         })
-        .collect();
-    out.push(started.elapsed().as_secs_f64());
-    out
+        .collect()
 }
 
 /// The mapping run's scores.

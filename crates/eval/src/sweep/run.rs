@@ -140,22 +140,25 @@ pub fn run(
     let finished = AtomicUsize::new(0);
     let times = Mutex::new((0.0f64, 0.0f64));
     progress(0, total);
-    let one = |&k: &usize| -> Result<(), EvalError> {
+    let one = |group: &Vec<usize>| -> Result<(), EvalError> {
         let t0 = Instant::now();
-        let row = run_item(sweep, &folder, k, &times, t0)?;
+        let rows = run_group(sweep, &folder, group, &times, t0)?;
         let t1 = Instant::now();
-        folder.write_item(k, &row)?;
+        for (&k, row) in group.iter().zip(&rows) {
+            folder.write_item(k, row)?;
+        }
         if let Ok(mut t) = times.lock() {
             t.1 += t1.elapsed().as_secs_f64();
         }
-        let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
+        let n = finished.fetch_add(group.len(), Ordering::Relaxed) + group.len();
         progress(n as u64, total);
         Ok(())
     };
+    let groups = groups(sweep, &todo);
     if sweep.file.one_at_a_time {
-        todo.iter().try_for_each(one)?;
+        groups.iter().try_for_each(one)?;
     } else {
-        todo.par_iter().try_for_each(one)?;
+        groups.par_iter().try_for_each(one)?;
     }
     let merged = shard.is_none();
     if merged {
@@ -191,46 +194,98 @@ pub fn run_in(
     super::table::read(&dir.join("results.csv"))
 }
 
-/// Item `k`: its inputs resolved, its runs made; the row (CSV fields). Adds the item's work
-/// and its resolution time to `times` (work, overhead); `t0` is when it started.
-fn run_item(
+/// Most items run together on one simulation ([`groups`]).
+pub const GROUP: usize = 8;
+
+/// The items `todo` in groups that differ only in their tracker — their points differ only
+/// on axes into the tracker config's `tracker`, `hbof` or `dogm`, at the same seed — of at
+/// most [`GROUP`] items, in item order within each: [`item::run_group`] runs a group on one
+/// simulation and one grid.
+fn groups(sweep: &Sweep, todo: &[usize]) -> Vec<Vec<usize>> {
+    let tracker_only: Vec<bool> = sweep
+        .axes
+        .iter()
+        .map(|(t, path, _)| {
+            let field = path.split(['.', '[']).next().unwrap_or("");
+            *t == super::Target::Tracker && ["tracker", "hbof", "dogm"].contains(&field)
+        })
+        .collect();
+    let seeds = sweep.file.seeds;
+    let mut open: std::collections::BTreeMap<(usize, Vec<usize>), usize> = Default::default();
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for &k in todo {
+        let (point, seed) = (k / seeds, k % seeds);
+        let rest: Vec<usize> = sweep
+            .point(point)
+            .into_iter()
+            .zip(&tracker_only)
+            .filter(|(_, only)| !**only)
+            .map(|(v, _)| v)
+            .collect();
+        match open.get(&(seed, rest.clone())) {
+            Some(&g) if out[g].len() < GROUP => out[g].push(k),
+            _ => {
+                open.insert((seed, rest), out.len());
+                out.push(vec![k]);
+            }
+        }
+    }
+    out
+}
+
+/// The items `group`: their inputs resolved, their runs made together; their rows (CSV
+/// fields). Adds the work and the resolution time to `times` (work, overhead); `t0` is
+/// when it started.
+fn run_group(
     sweep: &Sweep,
     folder: &Folder,
-    k: usize,
+    group: &[usize],
     times: &Mutex<(f64, f64)>,
     t0: Instant,
-) -> Result<String, EvalError> {
+) -> Result<Vec<String>, EvalError> {
     let seeds = sweep.file.seeds;
-    let (point, seed) = (k / seeds, k % seeds);
-    let inputs = sweep.resolve(point, seed as u64)?;
+    let inputs = group
+        .iter()
+        .map(|&k| sweep.resolve(k / seeds, (k % seeds) as u64))
+        .collect::<Result<Vec<_>, _>>()?;
     let resolved = t0.elapsed().as_secs_f64();
-    let values = item::run(
-        &inputs.scenario,
-        &inputs.config,
-        &inputs.tracker,
+    debug_assert!(inputs
+        .iter()
+        .all(|i| i.scenario == inputs[0].scenario && i.config == inputs[0].config));
+    let trackers: Vec<_> = inputs.iter().map(|i| i.tracker.clone()).collect();
+    let values = item::run_group(
+        &inputs[0].scenario,
+        &inputs[0].config,
+        &trackers,
         &sweep.metrics,
     );
-    let work = *values.last().unwrap_or(&0.0);
+    let work: f64 = values.iter().map(|v| *v.last().unwrap_or(&0.0)).sum();
     if let Ok(mut t) = times.lock() {
         t.0 += work;
         t.1 += resolved;
     }
-    let at = sweep.point(point);
-    let mut fields = vec![k.to_string(), point.to_string(), seed.to_string()];
-    fields.extend(
-        sweep
-            .axes
-            .iter()
-            .zip(&at)
-            .map(|((_, _, values), &v)| csv_field(&values[v])),
-    );
-    fields.extend(values.iter().map(|v| format!("{v}")));
-    debug_assert_eq!(
-        fields.len(),
-        folder.manifest.header.split(',').count(),
-        "a row has the header's columns"
-    );
-    Ok(fields.join(","))
+    Ok(group
+        .iter()
+        .zip(&values)
+        .map(|(&k, values)| {
+            let (point, seed) = (k / seeds, k % seeds);
+            let mut fields = vec![k.to_string(), point.to_string(), seed.to_string()];
+            fields.extend(
+                sweep
+                    .axes
+                    .iter()
+                    .zip(sweep.point(point))
+                    .map(|((_, _, values), v)| csv_field(&values[v])),
+            );
+            fields.extend(values.iter().map(|v| format!("{v}")));
+            debug_assert_eq!(
+                fields.len(),
+                folder.manifest.header.split(',').count(),
+                "a row has the header's columns"
+            );
+            fields.join(",")
+        })
+        .collect())
 }
 
 #[cfg(test)]
@@ -270,6 +325,104 @@ mod tests {
             );
             assert!(sequential || threads[1..].iter().all(|t| *t != caller));
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Items that differ only in their tracker run together on one simulation: the same
+    /// values, bit for bit, as each run alone (one shard each), timing aside; other axes and
+    /// other seeds are not grouped.
+    #[test]
+    fn items_that_differ_only_in_their_tracker_share_a_simulation() {
+        let mut scenario = crate::scenarios::bundled("step_response").unwrap().unwrap();
+        scenario.duration = 1.5;
+        let config = dsgrid_fusion::PipelineConfig::default();
+        let tracker =
+            crate::experiments::tracking::TrackingConfig::bundled("step_response").unwrap();
+        let sweep = |axes: &str| {
+            let text = format!(
+                "Sweep(scenario: \"s.ron\", axes: [{axes}], seeds: 2, metrics: [\"velocity_rmse_mps\", \"convergence_s\", \"cycle_ms\"])"
+            );
+            let file = super::super::SweepFile::parse(&text, "sweep.ron").unwrap();
+            Sweep::on(file, "sweep.ron".into(), &scenario, &config, &tracker).unwrap()
+        };
+        let particles = "(path: \"hbof.particles\", values: [2000, 5000, 8000])";
+        let s = sweep(particles);
+        // Items: point-major, seed fastest; a group per seed.
+        assert_eq!(
+            groups(&s, &(0..6).collect::<Vec<_>>()),
+            [vec![0, 2, 4], vec![1, 3, 5]]
+        );
+        assert_eq!(groups(&s, &[1, 4, 5]), [vec![1, 5], vec![4]]);
+        let other = sweep(&format!(
+            "{particles}, (path: \"free_space.mass\", values: [0.4, 0.5])"
+        ));
+        assert_eq!(groups(&other, &[0, 2, 4]), [vec![0, 4], vec![2]]);
+        let wide = sweep("(path: \"hbof.particles\", values: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10])");
+        let sizes: Vec<usize> = groups(&wide, &(0..20).step_by(2).collect::<Vec<_>>())
+            .iter()
+            .map(Vec::len)
+            .collect();
+        assert_eq!(sizes, [GROUP, 10 - GROUP]);
+
+        let dir = std::env::temp_dir().join(format!("dsgrid-sweep-groups-{}", std::process::id()));
+        let quiet = |_: u64, _: u64| {};
+        let values = |shard: Option<Shard>, name: &str| {
+            let out = dir.join(name);
+            let _ = std::fs::remove_dir_all(&out);
+            run(&s, &out, Claim::default(), shard, &quiet).unwrap();
+            let folder = folder::claim(
+                &out,
+                &s,
+                Claim {
+                    resume: true,
+                    force: false,
+                },
+            )
+            .unwrap()
+            .0;
+            let rows = folder.rows().unwrap();
+            // item, point, seed, the axis, rmse, convergence (cycle_ms and item_s left out).
+            rows.iter()
+                .map(|r| r.split(',').take(6).map(String::from).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        };
+        let together = values(None, "whole");
+        let _ = std::fs::remove_dir_all(dir.join("alone"));
+        for k in 0..6 {
+            // Six shards of one item each: every item alone.
+            let out = dir.join("alone");
+            run(
+                &s,
+                &out,
+                Claim::default(),
+                Some(Shard { index: k, count: 6 }),
+                &quiet,
+            )
+            .unwrap();
+        }
+        let folder = folder::claim(
+            &dir.join("alone"),
+            &s,
+            Claim {
+                resume: true,
+                force: false,
+            },
+        )
+        .unwrap()
+        .0;
+        let alone: Vec<Vec<String>> = folder
+            .rows()
+            .unwrap()
+            .iter()
+            .map(|r| r.split(',').take(6).map(String::from).collect())
+            .collect();
+        assert_eq!(together, alone);
+        assert!(
+            together
+                .iter()
+                .all(|r| r[4].parse::<f64>().unwrap().is_finite()),
+            "{together:?}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 
