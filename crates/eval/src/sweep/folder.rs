@@ -11,6 +11,9 @@
 //!   written under a temporary name and renamed when complete, so a file that is there is
 //!   whole, and an interrupted sweep resumes by running the items whose file is missing.
 //!
+//!   With `series`, the file goes on with the item's tracker samples (a `# series` line,
+//!   [`SERIES_HEADER`], a row per mover and frame), so they are there exactly when the
+//!   row is.
 //! - `slurm/` holds a scheduler's logs: the script `--emit slurm` prints makes it before
 //!   any task runs, so it may be there before the manifest is, and `--force` keeps it.
 //!
@@ -26,6 +29,8 @@ use crate::EvalError;
 pub const MANIFEST: &str = "sweep-manifest.txt";
 /// The folder of the item files.
 pub const ITEMS: &str = "items";
+/// The largest item file read back (a long drive's samples of many movers fit).
+const MAX_ITEM_BYTES: u64 = 1 << 26;
 /// The folder of a scheduler's logs (module documentation).
 pub const LOGS: &str = "slurm";
 
@@ -55,6 +60,48 @@ pub struct Manifest {
     pub items: usize,
     /// The CSV header of an item row.
     pub header: String,
+    /// Whether every item keeps its tracker samples ([`SERIES_HEADER`]).
+    pub series: bool,
+}
+
+/// The columns of a sweep's tracker samples: the item, the mover (its index in the
+/// scenario), the frame time, the true and the estimated velocity, whether particles were
+/// on the mover, their weighted RMS velocity spread and the estimate's covariance.
+pub const SERIES_HEADER: &str = "item,mover,time_s,truth_vx_mps,truth_vy_mps,estimate_vx_mps,estimate_vy_mps,detected,spread_mps,cov_xx_m2ps2,cov_xy_m2ps2,cov_yy_m2ps2";
+
+/// The line that starts an item file's samples.
+const SERIES_MARK: &str = "# series";
+
+/// Item `k`'s samples as [`SERIES_HEADER`] rows (numbers in their shortest exact form).
+pub fn series_rows(k: usize, samples: &[Vec<crate::drive::tracking::track::Sample>]) -> String {
+    let mut out = String::new();
+    for (m, mover) in samples.iter().enumerate() {
+        for s in mover {
+            out.push_str(&format!(
+                "{k},{m},{},{},{},{},{},{},{},{},{},{}\n",
+                s.time,
+                s.truth[0],
+                s.truth[1],
+                s.estimate[0],
+                s.estimate[1],
+                u8::from(s.detected),
+                s.spread,
+                s.covariance[0][0],
+                s.covariance[0][1],
+                s.covariance[1][1],
+            ));
+        }
+    }
+    out
+}
+
+/// One item file read back: its row and, with `series`, its sample rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ItemFile {
+    /// The result row.
+    pub row: String,
+    /// The sample rows, each ending in a line break ([`SERIES_HEADER`]).
+    pub series: String,
 }
 
 impl Manifest {
@@ -72,11 +119,12 @@ impl Manifest {
             ));
         }
         text.push_str(&format!(
-            "combine {:?}\nseeds {}\none at a time {}\nperturb mounts {:?}\nmetrics {}\n",
+            "combine {:?}\nseeds {}\none at a time {}\nperturb mounts {:?}\nseries {}\nmetrics {}\n",
             sweep.file.combine,
             sweep.file.seeds,
             sweep.file.one_at_a_time,
             sweep.file.perturb_mounts,
+            sweep.file.series,
             sweep
                 .metrics
                 .iter()
@@ -90,13 +138,14 @@ impl Manifest {
             version,
             items: sweep.items(),
             header: header(sweep),
+            series: sweep.file.series,
         }
     }
 
     fn to_text(&self) -> String {
         format!(
-            "# dsgrid sweep manifest\nversion: {}\nhash: {}\nitems: {}\ncolumns: {}\n",
-            self.version, self.hash, self.items, self.header
+            "# dsgrid sweep manifest\nversion: {}\nhash: {}\nitems: {}\ncolumns: {}\nseries: {}\n",
+            self.version, self.hash, self.items, self.header, self.series
         )
     }
 
@@ -108,7 +157,18 @@ impl Manifest {
                 .ok_or_else(|| err(path, format!("not a sweep manifest: no {name:?} line")))
         };
         let items = field("items")?;
+        let series = field("series")?;
         Ok(Manifest {
+            series: match series.as_str() {
+                "true" => true,
+                "false" => false,
+                _ => {
+                    return Err(err(
+                        path,
+                        format!("series: expected true or false, found {series:?}"),
+                    ))
+                }
+            },
             version: field("version")?,
             hash: field("hash")?,
             items: items
@@ -276,19 +336,29 @@ impl Folder {
         self.dir.join(ITEMS).join(format!("{k:0width$}.csv"))
     }
 
-    /// Writes item `k`'s row (its fields, already CSV) atomically.
-    pub fn write_item(&self, k: usize, row: &str) -> Result<(), EvalError> {
-        let text = format!(
+    /// Writes item `k`'s row (its fields, already CSV) and, with `series`, its sample
+    /// rows ([`series_rows`]) atomically.
+    pub fn write_item(&self, k: usize, row: &str, series: Option<&str>) -> Result<(), EvalError> {
+        let mut text = format!(
             "# dsgrid sweep item, manifest {}\n{}\n{row}\n",
             self.manifest.hash, self.manifest.header
         );
+        if let Some(rows) = series {
+            text.push_str(&format!("{SERIES_MARK}\n{SERIES_HEADER}\n{rows}"));
+        }
         dsgrid_io::temp::write_atomic(&self.item_path(k), text.as_bytes())?;
         Ok(())
     }
 
-    /// Every item's row, in item order, each checked: there once, of this manifest, with
-    /// its header and its own index; the error names what is missing or foreign.
+    /// Every item's row, in item order ([`Folder::items`]).
     pub fn rows(&self) -> Result<Vec<String>, EvalError> {
+        Ok(self.items()?.into_iter().map(|i| i.row).collect())
+    }
+
+    /// Every item file, in item order, each checked: there once, of this manifest, with
+    /// its header, its own index and, with `series`, its samples; the error names what is
+    /// missing or foreign.
+    pub fn items(&self) -> Result<Vec<ItemFile>, EvalError> {
         let n = self.manifest.items;
         let done = finished(&self.dir.join(ITEMS), n);
         if done.len() < n {
@@ -309,7 +379,7 @@ impl Folder {
         (0..n)
             .map(|k| {
                 let path = self.item_path(k);
-                let text = dsgrid_io::read::text(&path, 1 << 20)
+                let text = dsgrid_io::read::text(&path, MAX_ITEM_BYTES)
                     .map_err(|e| err(&path, format!("cannot read: {e}")))?;
                 let mut lines = text.lines();
                 let first = lines.next().unwrap_or("");
@@ -329,7 +399,39 @@ impl Folder {
                 if row.split(',').next() != Some(k.to_string().as_str()) {
                     return Err(err(&path, format!("expected the row of item {k}")));
                 }
-                Ok(row.to_string())
+                let mut series = String::new();
+                match (lines.next(), self.manifest.series) {
+                    (None, false) => {}
+                    (Some(SERIES_MARK), true) if lines.next() == Some(SERIES_HEADER) => {
+                        let prefix = format!("{k},");
+                        for line in lines {
+                            if !line.starts_with(&prefix) {
+                                return Err(err(
+                                    &path,
+                                    format!("expected sample rows of item {k}, found {line:?}"),
+                                ));
+                            }
+                            series.push_str(line);
+                            series.push('\n');
+                        }
+                    }
+                    (_, true) => {
+                        return Err(err(
+                            &path,
+                            format!("expected its samples ({SERIES_MARK}, then {SERIES_HEADER})"),
+                        ))
+                    }
+                    (Some(extra), false) => {
+                        return Err(err(
+                            &path,
+                            format!("expected one row, found more: {extra:?}"),
+                        ))
+                    }
+                }
+                Ok(ItemFile {
+                    row: row.to_string(),
+                    series,
+                })
             })
             .collect()
     }

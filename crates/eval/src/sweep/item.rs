@@ -120,6 +120,24 @@ pub const METRICS: &[Metric] = &[
     ),
     metric("cycle_ms", Run::Tracking, true, "mean tracker cycle"),
     metric(
+        "punished_particles",
+        Run::Tracking,
+        false,
+        "particles cross-punishment punished, mean per cycle (0 with it off; NaN: a tracker without it)",
+    ),
+    metric(
+        "punished_cells",
+        Run::Tracking,
+        false,
+        "cells whose particles it punished, mean per cycle",
+    ),
+    metric(
+        "punished_weight_share",
+        Run::Tracking,
+        false,
+        "share of the particle weight it moved within the cells (Reshape) or removed (Lose), mean per cycle",
+    ),
+    metric(
         "calib_rotation_deg",
         Run::Calibration,
         false,
@@ -176,40 +194,58 @@ pub fn same_but_tracker(a: &TrackingConfig, b: &TrackingConfig) -> bool {
     bare(a) == bare(b)
 }
 
+/// What one item of a group gives: the metrics' values in their order, then its share of
+/// the group's wall time; and, when asked for, its tracker's samples (`samples[mover][frame]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The metrics' values, then `item_s`.
+    pub values: Vec<f64>,
+    /// The tracker's samples of every mover, frame by frame (with `series`).
+    pub samples: Option<Vec<Vec<Sample>>>,
+}
+
 /// Runs the items of one scenario and pipeline config whose tracker configs differ only
 /// in their tracker ([`same_but_tracker`]): the map and the calibration once, every tracker
 /// on one simulation and one grid, each stepped and timed alone
-/// ([`crate::drive::tracking::track::track_on`], bit for bit what each gives alone). Per
-/// item, `metrics`' values in their order, then its share of the group's wall time.
+/// ([`crate::drive::tracking::track::track_on`], bit for bit what each gives alone). With
+/// `series`, each item also keeps its tracker's samples (the tracking run is made even
+/// when no metric needs it).
 pub fn run_group(
     scenario: &Scenario,
     config: &PipelineConfig,
     trackers: &[TrackingConfig],
     metrics: &[&Metric],
-) -> Vec<Vec<f64>> {
+    series: bool,
+) -> Vec<Outcome> {
     let started = std::time::Instant::now();
     debug_assert!(trackers.windows(2).all(|w| same_but_tracker(&w[0], &w[1])));
     let needs = |r: Run| metrics.iter().any(|m| m.run == r);
     let map = needs(Run::Mapping).then(|| map_scores(scenario, config));
-    let tracked: Option<Vec<TrackScores>> = needs(Run::Tracking)
+    let tracked: Option<Vec<(TrackScores, Vec<Vec<Sample>>)>> = (series || needs(Run::Tracking))
         .then(|| trackers.first())
         .flatten()
         .map(|first| {
             let specs: Vec<_> = trackers.iter().map(TrackingConfig::spec).collect();
             let sim = Simulator::new(scenario);
             let pipeline = first.pipeline(config);
-            track_on(
+            let mut punished = vec![Punished::default(); specs.len()];
+            let runs = track_on(
                 &sim,
                 &pipeline,
                 &specs,
                 first.tracking_grid(),
                 None,
-                &mut |_, _, _, _| {},
+                &mut |_, _, _, mapper| {
+                    for (p, tracker) in punished.iter_mut().zip(&mapper.trackers) {
+                        p.add(tracker.as_ref());
+                    }
+                },
                 None,
-            )
-            .iter()
-            .map(|run| TrackScores::of(&run.samples, &run.cycle_ms))
-            .collect()
+            );
+            runs.into_iter()
+                .zip(&punished)
+                .map(|(run, p)| (TrackScores::of(&run.samples, &run.cycle_ms, p), run.samples))
+                .collect()
         });
     let calibrated = needs(Run::Calibration).then(|| {
         crate::commands::calibrate::from_scenario(
@@ -226,13 +262,15 @@ pub fn run_group(
         })
     });
     let share = started.elapsed().as_secs_f64() / trackers.len().max(1) as f64;
+    let mut tracked = tracked.map(Vec::into_iter);
     (0..trackers.len())
-        .map(|k| {
-            let mut out: Vec<f64> = metrics
+        .map(|_| {
+            let track = tracked.as_mut().and_then(Iterator::next);
+            let mut values: Vec<f64> = metrics
                 .iter()
                 .map(|m| match m.run {
                     Run::Mapping => map.as_ref().map_or(f64::NAN, |s| s.get(m.name)),
-                    Run::Tracking => tracked.as_ref().map_or(f64::NAN, |t| t[k].get(m.name)),
+                    Run::Tracking => track.as_ref().map_or(f64::NAN, |t| t.0.get(m.name)),
                     Run::Calibration => {
                         let c = CALIBRATION_METRICS.iter().position(|n| *n == m.name);
                         match (calibrated.flatten(), c) {
@@ -242,10 +280,52 @@ pub fn run_group(
                     }
                 })
                 .collect();
-            out.push(share);
-            out
+            values.push(share);
+            Outcome {
+                values,
+                samples: if series { track.map(|t| t.1) } else { None },
+            }
         })
         .collect()
+}
+
+/// A tracker's cross-punishment over a run: summed per cycle, and the cycles counted.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Punished {
+    particles: f64,
+    cells: f64,
+    weight_share: f64,
+    cycles: usize,
+    /// Whether the tracker has cross-punishment statistics (the HBOF).
+    has: bool,
+}
+
+impl Punished {
+    /// Adds `tracker`'s last cycle.
+    fn add(&mut self, tracker: &dyn dsgrid_fusion::tracker::Tracker) {
+        let Some(hbof) = tracker.as_hbof() else {
+            return;
+        };
+        let st = hbof.stats();
+        self.has = true;
+        self.particles += st.punished as f64;
+        self.cells += st.punished_cells as f64;
+        self.weight_share += if st.particle_weight > 0.0 {
+            st.punished_weight / st.particle_weight
+        } else {
+            0.0
+        };
+        self.cycles += 1;
+    }
+
+    /// The means per cycle (NaN for a tracker without cross-punishment).
+    fn means(&self) -> [f64; 3] {
+        if !self.has {
+            return [f64::NAN; 3];
+        }
+        let n = self.cycles.max(1) as f64;
+        [self.particles / n, self.cells / n, self.weight_share / n]
+    }
 }
 
 /// The mapping run's scores.
@@ -313,28 +393,49 @@ fn map_scores(scenario: &Scenario, config: &PipelineConfig) -> MapScores {
     }
 }
 
+/// A sample's velocity error, m/s.
+fn error(s: &Sample) -> f64 {
+    (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1])
+}
+
+/// `velocity_rmse_mps` of every mover's samples: the RMS velocity error over each mover's
+/// frames after its first second (NaN when there are none).
+pub fn rmse_of(samples: &[Vec<Sample>]) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for mover in samples {
+        let Some(first) = mover.first() else {
+            continue;
+        };
+        for s in mover.iter().filter(|s| s.time >= first.time + 1.0) {
+            sum += error(s).powi(2);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        (sum / n as f64).sqrt()
+    }
+}
+
 /// The tracking run's scores.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct TrackScores {
     rmse: f64,
     convergence: f64,
     cycle_ms: f64,
+    /// Punished particles, cells, weight share per cycle.
+    punished: [f64; 3],
 }
 
 impl TrackScores {
-    /// From every mover's samples and the cycle times.
-    fn of(samples: &[Vec<Sample>], cycle_ms: &[f64]) -> TrackScores {
-        let error = |s: &Sample| (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1]);
-        let (mut sum, mut n) = (0.0, 0usize);
+    /// From every mover's samples, the cycle times and the cross-punishment.
+    fn of(samples: &[Vec<Sample>], cycle_ms: &[f64], punished: &Punished) -> TrackScores {
         let mut convergence = 0.0f64;
         for mover in samples {
             let Some(first) = mover.first() else {
                 continue;
             };
-            for s in mover.iter().filter(|s| s.time >= first.time + 1.0) {
-                sum += error(s).powi(2);
-                n += 1;
-            }
             // Counted from the mover's last velocity step (its first frame if it has none),
             // to the first frame after the last one at or above the limit.
             let step = mover
@@ -357,13 +458,10 @@ impl TrackScores {
             }
         }
         TrackScores {
-            rmse: if n == 0 {
-                f64::NAN
-            } else {
-                (sum / n as f64).sqrt()
-            },
+            rmse: rmse_of(samples),
             convergence,
             cycle_ms: cycle_ms.iter().sum::<f64>() / cycle_ms.len().max(1) as f64,
+            punished: punished.means(),
         }
     }
 
@@ -372,6 +470,9 @@ impl TrackScores {
             "velocity_rmse_mps" => self.rmse,
             "convergence_s" => self.convergence,
             "cycle_ms" => self.cycle_ms,
+            "punished_particles" => self.punished[0],
+            "punished_cells" => self.punished[1],
+            "punished_weight_share" => self.punished[2],
             _ => f64::NAN,
         }
     }
@@ -403,7 +504,7 @@ mod tests {
         let b: Vec<Sample> = (0..30)
             .map(|k| sample(k as f64 * 0.1, if k < 5 { 1.0 } else { 0.3 }))
             .collect();
-        let s = TrackScores::of(&[a.clone(), b], &[2.0, 4.0]);
+        let s = TrackScores::of(&[a.clone(), b], &[2.0, 4.0], &Punished::default());
         // After 1 s: a has frames 10, 11 at 2.0 and 18 at 0.1; b 20 at 0.3.
         let want = ((2.0 * 4.0 + 18.0 * 0.01 + 20.0 * 0.09) / 40.0f64).sqrt();
         assert!((s.rmse - want).abs() < 1e-12, "{} vs {want}", s.rmse);
@@ -419,11 +520,75 @@ mod tests {
                 s
             })
             .collect();
-        let s = TrackScores::of(&[stepped], &[]);
+        let s = TrackScores::of(&[stepped], &[], &Punished::default());
         assert!((s.convergence - 0.6).abs() < 1e-12, "{}", s.convergence);
         let mut never = a;
         never.last_mut().unwrap().estimate[0] = 5.0;
-        assert!(TrackScores::of(&[never], &[]).convergence.is_nan());
+        assert!(TrackScores::of(&[never.clone()], &[], &Punished::default())
+            .convergence
+            .is_nan());
+        // A mover that never converges still leaves the others in the RMSE.
+        let b: Vec<Sample> = (0..30).map(|k| sample(k as f64 * 0.1, 0.3)).collect();
+        let both = TrackScores::of(&[never.clone(), b.clone()], &[], &Punished::default());
+        assert!(both.convergence.is_nan());
+        assert_eq!(both.rmse, rmse_of(&[never, b]));
+        assert!(both.rmse < TrackScores::of(&[never_only()], &[], &Punished::default()).rmse);
+    }
+
+    /// The first mover of the test above, alone.
+    fn never_only() -> Vec<Sample> {
+        let mut a: Vec<Sample> = (0..30)
+            .map(|k| sample(k as f64 * 0.1, if k < 12 { 2.0 } else { 0.1 }))
+            .collect();
+        a.last_mut().unwrap().estimate[0] = 5.0;
+        a
+    }
+
+    /// The cross-punishment metrics: zero with it off, positive with it on (the step
+    /// response's object is punished as it starts), NaN for the DS-DOGM, which has none; the
+    /// grouped run gives each tracker its own.
+    #[test]
+    fn punishment_is_measured_per_tracker() {
+        let mut scenario = crate::scenarios::bundled("step_response").unwrap().unwrap();
+        scenario.duration = 2.0;
+        let mut tc = TrackingConfig::bundled("step_response").unwrap();
+        tc.hbof.particles = 5_000;
+        tc.dogm.particles = 5_000;
+        use dsgrid_fusion::tracker::TrackerKind;
+        let variants: Vec<TrackingConfig> = [
+            (false, TrackerKind::Hbof),
+            (true, TrackerKind::Hbof),
+            (false, TrackerKind::Dogm),
+        ]
+        .iter()
+        .map(|&(cp, kind)| {
+            let mut t = tc.clone();
+            t.hbof.cross_punishment = cp;
+            t.tracker = kind;
+            t
+        })
+        .collect();
+        let metrics: Vec<&Metric> = [
+            "punished_particles",
+            "punished_cells",
+            "punished_weight_share",
+        ]
+        .iter()
+        .map(|n| find(n).unwrap())
+        .collect();
+        let out = run_group(
+            &scenario,
+            &PipelineConfig::default(),
+            &variants,
+            &metrics,
+            false,
+        );
+        let v: Vec<&[f64]> = out.iter().map(|o| &o.values[..3]).collect();
+        assert_eq!(v[0], [0.0; 3]);
+        assert!(v[1].iter().all(|&x| x > 0.0), "{:?}", v[1]);
+        assert!(v[1][2] < 1.0 && v[1][1] <= v[1][0], "{:?}", v[1]);
+        assert!(v[2].iter().all(|x| x.is_nan()), "{:?}", v[2]);
+        assert!(out.iter().all(|o| o.samples.is_none()));
     }
 
     /// The README's table of sweep metrics lists every metric and no other.
@@ -465,7 +630,9 @@ mod tests {
                     "_precision",
                     "_recall",
                     "_deg",
-                    "_cm"
+                    "_cm",
+                    "_particles",
+                    "_share"
                 ]
                 .iter()
                 .any(|u| m.name.ends_with(u)),

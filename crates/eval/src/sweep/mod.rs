@@ -76,6 +76,11 @@ pub struct SweepFile {
     /// item's seed (a Monte-Carlo over rigs; default none).
     #[serde(default)]
     pub perturb_mounts: Option<MountSpread>,
+    /// Also keep every item's tracker samples, per mover and frame (`series.csv`: the
+    /// time series a Monte-Carlo over seeds aggregates, such as the RMS error over runs
+    /// against time; default false).
+    #[serde(default)]
+    pub series: bool,
 }
 
 /// How far [`SweepFile::perturb_mounts`] draws each mount from the scenario's: uniform in
@@ -148,6 +153,7 @@ pub fn bundled(name: &str) -> Option<&'static str> {
     match name {
         "particle_sweep" => Some(include_str!("../../../../sweeps/particle_sweep.ron")),
         "calibration" => Some(include_str!("../../../../sweeps/calibration.ron")),
+        "step_response" => Some(include_str!("../../../../sweeps/step_response.ron")),
         _ => None,
     }
 }
@@ -700,6 +706,7 @@ mod tests {
                 "calibration.ron",
                 "mapping.ron",
                 "particle_sweep.ron",
+                "step_response.ron",
                 "tracking.ron"
             ]
         );

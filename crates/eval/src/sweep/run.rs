@@ -144,8 +144,8 @@ pub fn run(
         let t0 = Instant::now();
         let rows = run_group(sweep, &folder, group, &times, t0)?;
         let t1 = Instant::now();
-        for (&k, row) in group.iter().zip(&rows) {
-            folder.write_item(k, row)?;
+        for (&k, (row, series)) in group.iter().zip(&rows) {
+            folder.write_item(k, row, series.as_deref())?;
         }
         if let Ok(mut t) = times.lock() {
             t.1 += t1.elapsed().as_secs_f64();
@@ -234,7 +234,7 @@ fn groups(sweep: &Sweep, todo: &[usize]) -> Vec<Vec<usize>> {
 }
 
 /// The items `group`: their inputs resolved, their runs made together; their rows (CSV
-/// fields). Adds the work and the resolution time to `times` (work, overhead); `t0` is
+/// fields) and, with `series`, their sample rows. Adds the work and the resolution time to `times` (work, overhead); `t0` is
 /// when it started.
 fn run_group(
     sweep: &Sweep,
@@ -242,7 +242,7 @@ fn run_group(
     group: &[usize],
     times: &Mutex<(f64, f64)>,
     t0: Instant,
-) -> Result<Vec<String>, EvalError> {
+) -> Result<Vec<(String, Option<String>)>, EvalError> {
     let seeds = sweep.file.seeds;
     let inputs = group
         .iter()
@@ -258,8 +258,12 @@ fn run_group(
         &inputs[0].config,
         &trackers,
         &sweep.metrics,
+        sweep.file.series,
     );
-    let work: f64 = values.iter().map(|v| *v.last().unwrap_or(&0.0)).sum();
+    let work: f64 = values
+        .iter()
+        .map(|v| *v.values.last().unwrap_or(&0.0))
+        .sum();
     if let Ok(mut t) = times.lock() {
         t.0 += work;
         t.1 += resolved;
@@ -267,7 +271,7 @@ fn run_group(
     Ok(group
         .iter()
         .zip(&values)
-        .map(|(&k, values)| {
+        .map(|(&k, outcome)| {
             let (point, seed) = (k / seeds, k % seeds);
             let mut fields = vec![k.to_string(), point.to_string(), seed.to_string()];
             fields.extend(
@@ -277,13 +281,17 @@ fn run_group(
                     .zip(sweep.point(point))
                     .map(|((_, _, values), v)| csv_field(&values[v])),
             );
-            fields.extend(values.iter().map(|v| format!("{v}")));
+            fields.extend(outcome.values.iter().map(|v| format!("{v}")));
             debug_assert_eq!(
                 fields.len(),
                 folder.manifest.header.split(',').count(),
                 "a row has the header's columns"
             );
-            fields.join(",")
+            let series = sweep
+                .file
+                .series
+                .then(|| super::folder::series_rows(k, outcome.samples.as_deref().unwrap_or(&[])));
+            (fields.join(","), series)
         })
         .collect())
 }
@@ -340,7 +348,7 @@ mod tests {
             crate::experiments::tracking::TrackingConfig::bundled("step_response").unwrap();
         let sweep = |axes: &str| {
             let text = format!(
-                "Sweep(scenario: \"s.ron\", axes: [{axes}], seeds: 2, metrics: [\"velocity_rmse_mps\", \"convergence_s\", \"cycle_ms\"])"
+                "Sweep(scenario: \"s.ron\", axes: [{axes}], seeds: 2, metrics: [\"velocity_rmse_mps\", \"convergence_s\", \"cycle_ms\"], series: true)"
             );
             let file = super::super::SweepFile::parse(&text, "sweep.ron").unwrap();
             Sweep::on(file, "sweep.ron".into(), &scenario, &config, &tracker).unwrap()
@@ -387,6 +395,32 @@ mod tests {
                 .collect::<Vec<_>>()
         };
         let together = values(None, "whole");
+        // The samples kept: one mover, every frame, per item; read back exactly (the RMSE
+        // computed again from them is the item's, to the bit).
+        let series = super::super::table::read_series(
+            &dir.join("whole").join(super::super::table::SERIES),
+            s.items(),
+        )
+        .unwrap();
+        assert_eq!(series.len(), 6);
+        for (row, movers) in together.iter().zip(&series) {
+            assert_eq!(movers.len(), 1);
+            assert_eq!(movers[0].len(), 15, "frames of 1.5 s at 10 Hz");
+            let again = item::rmse_of(movers);
+            assert_eq!(format!("{again}"), row[4]);
+        }
+        let whole_items = folder::claim(
+            &dir.join("whole"),
+            &s,
+            Claim {
+                resume: true,
+                force: false,
+            },
+        )
+        .unwrap()
+        .0
+        .items()
+        .unwrap();
         let _ = std::fs::remove_dir_all(dir.join("alone"));
         for k in 0..6 {
             // Six shards of one item each: every item alone.
@@ -417,6 +451,14 @@ mod tests {
             .map(|r| r.split(',').take(6).map(String::from).collect())
             .collect();
         assert_eq!(together, alone);
+        let alone_series: Vec<String> = folder
+            .items()
+            .unwrap()
+            .into_iter()
+            .map(|i| i.series)
+            .collect();
+        let whole_series: Vec<String> = whole_items.into_iter().map(|i| i.series).collect();
+        assert_eq!(whole_series, alone_series);
         assert!(
             together
                 .iter()

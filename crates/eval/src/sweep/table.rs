@@ -17,6 +17,7 @@ use std::path::Path;
 
 use super::folder::{Folder, Manifest};
 use super::item;
+use crate::drive::tracking::track::Sample;
 use crate::plot::{write_figure, Band, LineChart, Series, PALETTE};
 use crate::EvalError;
 
@@ -107,6 +108,59 @@ fn number(field: &str) -> f64 {
     field.parse().unwrap_or(f64::NAN)
 }
 
+/// The file of a sweep's tracker samples ([`super::folder::SERIES_HEADER`]).
+pub const SERIES: &str = "series.csv";
+
+/// Most movers a sample row may name (a bound on what a damaged file can allocate).
+const MAX_MOVERS: usize = 10_000;
+
+/// Reads a sweep's `series.csv`: per item, per mover, its samples frame by frame (an item
+/// without samples has none). The error names the file and the line.
+pub fn read_series(path: &Path, items: usize) -> Result<Vec<Vec<Vec<Sample>>>, EvalError> {
+    let t = read(path)?;
+    // `line` is 1-based: the header is line 1, row l is line l + 2.
+    let bad = |line: usize, message: String| EvalError::Sweep {
+        file: format!("{}:{line}", path.display()),
+        message,
+    };
+    if t.header.join(",") != super::folder::SERIES_HEADER {
+        return Err(bad(
+            1,
+            format!("expected the columns {}", super::folder::SERIES_HEADER),
+        ));
+    }
+    let mut out: Vec<Vec<Vec<Sample>>> = vec![Vec::new(); items];
+    for (l, r) in t.rows.iter().enumerate() {
+        let v: Vec<f64> = r.iter().map(|x| number(x)).collect();
+        let index = |i: usize| r.get(i).and_then(|x| x.parse::<usize>().ok());
+        let (Some(k), Some(m), 12) = (index(0), index(1), v.len()) else {
+            return Err(bad(
+                l + 2,
+                "expected 12 fields, the first two an item and a mover index".into(),
+            ));
+        };
+        if k >= items || m >= MAX_MOVERS {
+            return Err(bad(
+                l + 2,
+                format!("expected an item below {items} and a mover below {MAX_MOVERS}"),
+            ));
+        }
+        let movers = &mut out[k];
+        if movers.len() <= m {
+            movers.resize(m + 1, Vec::new());
+        }
+        movers[m].push(Sample {
+            time: v[2],
+            truth: [v[3], v[4]],
+            estimate: [v[5], v[6]],
+            detected: v[7] != 0.0,
+            spread: v[8],
+            covariance: [[v[9], v[10]], [v[10], v[11]]],
+        });
+    }
+    Ok(out)
+}
+
 /// Reads a sweep table (`results.csv` or `summary.csv`).
 pub fn read(path: &Path) -> Result<Table, EvalError> {
     let text = dsgrid_io::read::text(path, 1 << 26).map_err(|e| EvalError::Sweep {
@@ -172,7 +226,8 @@ pub fn merge(dir: &Path) -> Result<Manifest, EvalError> {
         dir: dir.to_path_buf(),
         manifest: manifest.clone(),
     };
-    let rows = folder.rows()?;
+    let items = folder.items()?;
+    let rows: Vec<String> = items.iter().map(|i| i.row.clone()).collect();
     let cols = Columns::of(&manifest.header);
     let table: Vec<Vec<String>> = rows.iter().map(|r| fields(r)).collect();
     if let Some((k, r)) = table
@@ -192,6 +247,13 @@ pub fn merge(dir: &Path) -> Result<Manifest, EvalError> {
     }
     results.push('\n');
     dsgrid_io::temp::write_atomic(&dir.join("results.csv"), results.as_bytes())?;
+    if manifest.series {
+        let mut series = format!("{}\n", super::folder::SERIES_HEADER);
+        for i in &items {
+            series.push_str(&i.series);
+        }
+        dsgrid_io::temp::write_atomic(&dir.join(SERIES), series.as_bytes())?;
+    }
     // Rows per point, in point order.
     let mut points: BTreeMap<usize, Vec<&Vec<String>>> = BTreeMap::new();
     for r in &table {

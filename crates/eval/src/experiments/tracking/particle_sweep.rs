@@ -8,7 +8,7 @@ use crate::EvalError;
 use super::*;
 
 /// The bundled sweep file this experiment runs (`sweeps/particle_sweep.ron`).
-pub const SWEEP: &str = "particle_sweep";
+const SWEEP: &str = "particle_sweep";
 
 /// Velocity error and cycle time against the particle count, on `pedestrians`: the
 /// bundled sweep run into `out`'s `sweep/` folder (its items one after another, each cycle

@@ -2,14 +2,9 @@
 
 use std::time::Instant;
 
-use dsgrid_fusion::hbof::HbofParams;
-use dsgrid_fusion::tracker::TrackerSpec;
-use dsgrid_fusion::PipelineConfig;
-use dsgrid_sim::Scenario;
-use rayon::prelude::*;
-
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_figure, PALETTE};
+use crate::sweep::Sweep;
 use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
 
@@ -67,22 +62,50 @@ pub fn convergence_time(stats: &[StepSpread], limit: f64) -> Option<f64> {
     since
 }
 
-/// Thesis Fig. 4.11: Monte-Carlo step response with and without cross-punishment.
+/// The bundled sweep this experiment runs (`sweeps/step_response.ron`).
+const SWEEP: &str = "step_response";
+
+/// Thesis Fig. 4.11: Monte-Carlo step response with and without cross-punishment — the
+/// bundled sweep (seeds × the `hbof.cross_punishment` axis, a seed's two trackers on one
+/// simulation and grid, every run's samples kept) run into `out`'s `sweep/` folder, then
+/// aggregated over the runs frame by frame.
 pub fn step_response(
-    scenario: &Scenario,
-    base: &PipelineConfig,
-    tc: &TrackingConfig,
-    runs: usize,
+    sweep: &Sweep,
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
-    let pipeline = tc.pipeline(base);
     let started = Instant::now();
-    let results = run_variants(scenario, &pipeline, tc, runs, progress);
+    let table = crate::sweep::run::run_in(sweep, out, progress)?;
     let seconds = started.elapsed().as_secs_f64();
-    let (off, on) = results.split_at(runs);
-    let stats = [step_statistics(off), step_statistics(on)];
-    write_settings(out, &pipeline, tc, Some(scenario))?;
+    let series = crate::sweep::table::read_series(
+        &out.path("sweep").join(crate::sweep::table::SERIES),
+        sweep.items(),
+    )?;
+    let (item, cp) = (
+        table.require("item")?,
+        table.require("hbof.cross_punishment")?,
+    );
+    // Per variant (off, on) the object's samples of every run, in seed order.
+    let mut runs: [Vec<Vec<Sample>>; 2] = Default::default();
+    for (k, row) in table.rows.iter().enumerate() {
+        let on = usize::from(row[cp] == "true");
+        let object = series
+            .get(table.value(k, item) as usize)
+            .and_then(|movers| movers.first())
+            .cloned()
+            .unwrap_or_default();
+        runs[on].push(object);
+    }
+    let n = runs[0].len();
+    let stats = [step_statistics(&runs[0]), step_statistics(&runs[1])];
+    let resolved = sweep.resolve(0, 0)?;
+    let tc = &resolved.tracker;
+    write_settings(
+        out,
+        &tc.pipeline(&resolved.config),
+        tc,
+        Some(&resolved.scenario),
+    )?;
     write_sigma(out, &stats)?;
     let conv = [
         convergence_time(&stats[0], 0.5),
@@ -92,62 +115,14 @@ pub fn step_response(
         convergence_time(&stats[0], 1.0),
         convergence_time(&stats[1], 1.0),
     ];
-    write_convergence(out, runs, conv, conv1)?;
-    write_figures(out, &stats, runs)?;
-    Ok(report(out, runs, conv, conv1, seconds))
+    write_convergence(out, n, conv, conv1)?;
+    write_figures(out, &stats, n)?;
+    Ok(report(out, n, conv, conv1, seconds))
 }
 
 /// "never" or the time in seconds.
 fn show(c: Option<f64>) -> String {
     c.map_or("never".to_string(), |t| f(t, 2))
-}
-
-/// `runs` seeded runs without, then `runs` with cross-punishment (in parallel); each run's
-/// samples of the object. A seed's two variants share its simulation and grid
-/// ([`track_on`]).
-fn run_variants(
-    scenario: &Scenario,
-    pipeline: &PipelineConfig,
-    tc: &TrackingConfig,
-    runs: usize,
-    progress: Progress<'_>,
-) -> Vec<Vec<Sample>> {
-    let g = tc.geometry();
-    let done = std::sync::atomic::AtomicU64::new(0);
-    // Compiled once; each run draws again only what its seed changes.
-    let base = dsgrid_sim::Simulator::new(scenario);
-    let pairs: Vec<[Vec<Sample>; 2]> = (0..runs)
-        .into_par_iter()
-        .map(|r| {
-            let sim = base.reseeded(scenario.seed.wrapping_add(r as u64));
-            let hbof = |cp: bool| {
-                TrackerSpec::Hbof(HbofParams {
-                    cross_punishment: cp,
-                    seed: tc.hbof.seed.wrapping_add(r as u64),
-                    ..tc.hbof
-                })
-            };
-            let mut variants = track_on(
-                &sim,
-                pipeline,
-                &[hbof(false), hbof(true)],
-                g,
-                None,
-                &mut |_, _, _, _| {},
-                None,
-            )
-            .into_iter()
-            .map(|run| run.samples.into_iter().next().unwrap_or_default());
-            let k = done.fetch_add(2, std::sync::atomic::Ordering::Relaxed) + 2;
-            progress("step_response", k, 2 * runs as u64);
-            [
-                variants.next().unwrap_or_default(),
-                variants.next().unwrap_or_default(),
-            ]
-        })
-        .collect();
-    let (off, on): (Vec<_>, Vec<_>) = pairs.into_iter().map(|[a, b]| (a, b)).unzip();
-    off.into_iter().chain(on).collect()
 }
 
 /// `sigma.csv`: per frame the RMS error, the spread over runs and the particles' spread of
@@ -324,12 +299,15 @@ inventory::submit! {
         id: "step_response",
         title: "Step response with and without cross-punishment",
         thesis: "Fig. 4.11",
-        runs: "scenario step_response, Monte-Carlo runs with and without cross-punishment (4 when quick)",
+        runs: "the bundled sweep sweeps/step_response.ron: scenario step_response, 100 Monte-Carlo runs with and without cross-punishment (4 when quick)",
         order: 110,
         run: |ctx: &crate::experiments::Context<'_>| {
-            let tc = ctx.tracker("step_response")?;
-            let runs = if ctx.quick { 4 } else { tc.runs };
-            step_response(&ctx.scenario("step_response")?, &ctx.config, &tc, runs, &ctx.out, ctx.progress)
+            let (sweep, _) = ctx.bundled_sweep(SWEEP, |file, _| {
+                if ctx.quick {
+                    file.seeds = 4;
+                }
+            })?;
+            step_response(&sweep, &ctx.out, ctx.progress)
         },
     }
 }
