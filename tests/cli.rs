@@ -726,6 +726,120 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
     );
 }
 
+/// Issue 28: on a recording, a pipeline config whose grid follows the vehicle maps a window
+/// that ends centred ahead of the last pose (not the poses' extent), and a tracker config
+/// whose grid follows tracks the walker that the same grid left in place never sees.
+#[test]
+fn run_follows_the_vehicle_on_a_recording() {
+    let dir = temp_dir("recording_follow");
+    let sim = dir.join("sim");
+    let o = dsgrid(&[
+        "simulate",
+        &repo("tests/data/small_street.ron"),
+        "--out",
+        sim.to_str().unwrap(),
+        "--format",
+        "pcap,mcap",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rec = sim.join("r.ron");
+    std::fs::write(
+        &rec,
+        "Recording(name: \"street\", sensors: [\
+         (name: \"front_left\", pcap: \"pcap/front_left.pcap\", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),\
+         (name: \"front_right\", pcap: \"pcap/front_right.pcap\", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20)],\
+         poses: Bag(file: \"bag/simulation.mcap\", topic: \"/tf\"))",
+    )
+    .unwrap();
+    // The walker crosses at x = 12 m; the vehicle drives from x = 0 to 4.5 m.
+    let window = "size_x: 8.0, size_y: 10.0, center_x: 7.5";
+    let run = |name: &str, follow: bool| {
+        let config = dir.join(format!("{name}_config.ron"));
+        let tracker = dir.join(format!("{name}_tracker.ron"));
+        std::fs::write(
+            &config,
+            format!("PipelineConfig(grid: ({window}, follow_vehicle: {follow}))"),
+        )
+        .unwrap();
+        std::fs::write(
+            &tracker,
+            format!("TrackingConfig(hbof: (particles: 30000), grid: ({window}, follow_vehicle: {follow}))"),
+        )
+        .unwrap();
+        let out = dir.join(name);
+        let o = dsgrid(&[
+            "run",
+            rec.to_str().unwrap(),
+            "--config",
+            config.to_str().unwrap(),
+            "--tracker",
+            tracker.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        out
+    };
+    let origin = |out: &std::path::Path| -> (f64, f64, String) {
+        let yaml = std::fs::read_to_string(out.join("map.yaml")).unwrap();
+        let line = yaml.lines().find(|l| l.starts_with("origin:")).unwrap();
+        let v: Vec<f64> = line
+            .trim_start_matches("origin:")
+            .trim()
+            .trim_matches(['[', ']'])
+            .split(',')
+            .map(|x| x.trim().parse().unwrap())
+            .collect();
+        let pgm = std::fs::read(out.join("map.pgm")).unwrap();
+        let size = String::from_utf8_lossy(&pgm[..16])
+            .lines()
+            .nth(1)
+            .unwrap()
+            .to_string();
+        (v[0], v[1], size)
+    };
+    // Frames with a cluster of at least 5 cells within 1 m of the walker, which starts at
+    // (12, 4) at the recording's start (1767225600 s) and walks in −y at 1 m/s.
+    let walker_frames = |out: &std::path::Path| -> usize {
+        let csv = std::fs::read_to_string(out.join("tracking.csv")).unwrap_or_default();
+        csv.lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .filter(|r| {
+                let y = 4.0 - (r[1] - 1_767_225_600.0);
+                (r[3] - 12.0).hypot(r[4] - y) < 1.0 && r[7] >= 5.0
+            })
+            .map(|r| r[0] as usize)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len()
+    };
+    let moved = run("follow", true);
+    let (x, y, size) = origin(&moved);
+    assert_eq!(size, "80 100", "an 8 m × 10 m window at 0.1 m");
+    // The last pose is at x ≈ 4.5 m: the window's centre 7.5 m ahead of it, within a frame.
+    assert!(
+        (x + 4.0 - 12.0).abs() < 0.45 && (y + 5.0).abs() < 0.15,
+        "{x}, {y}"
+    );
+    let fixed = run("fixed", false);
+    let (x0, _, size0) = origin(&fixed);
+    assert_ne!(
+        size0, size,
+        "left in place the map covers the poses' extent"
+    );
+    assert!(x0 < -30.0, "{x0}");
+    let (seen, missed) = (walker_frames(&moved), walker_frames(&fixed));
+    assert!(
+        seen >= 2 && missed == 0,
+        "walker in {seen} frames following, {missed} fixed"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Issue 13: a recording is tracked and written as a bag like a scenario: the crossing box
 /// of tests/data/crossing.ron, recorded as pcaps with the bag's /tf as poses, is found as a
 /// cluster moving at its 2 m/s.

@@ -7,10 +7,12 @@
 //! objects pass each other closely (`scenarios/crossing.ron`). Each condition runs `runs`
 //! Monte-Carlo seeds in three variants: without cross-punishment, with it as dsgrid does it
 //! by default (each cell's punished weight is redistributed in the cell, `Reshape`), and as
-//! the thesis describes it (the punished weight is lost, `Lose`). One simulation per seed
-//! feeds all three trackers, through one grid (it does not depend on the trackers);
-//! the conditions on one scene (the particle counts, and the 0.5 m box at 5 m/s that the
-//! three axes share) run on one simulation and grid per seed, each distinct tracker once.
+//! the thesis describes it (the punished weight is lost, `Lose`). The Monte-Carlo is two
+//! bundled sweep files run through `dsgrid sweep`'s runner (`sweeps/cross_punishment.ron`,
+//! the conditions as one linked axis, and `sweeps/cross_punishment_crossing.ron`), every
+//! run's samples kept: a seed's trackers on one scene (the particle counts at 5 m/s, the
+//! three variants) run on one simulation and grid, and the 0.5 m box at 5 m/s and
+//! N = 30,000 that the three axes share is one condition.
 //!
 //! Measured per condition and variant: the convergence time of every run (the first time
 //! after which that run's velocity error stays below 0.5 m/s; the run's length when it
@@ -20,16 +22,17 @@
 //! hashed candidate search is checked against the exhaustive O(N²) reference on a sample of
 //! particles: the share of truly colliding particles it finds.
 
-use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, Hbof, HbofParams, PunishMode};
-use dsgrid_fusion::tracker::{Tracker, TrackerSpec};
-use dsgrid_fusion::{GridGeometry, PipelineConfig};
+use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, Hbof, HbofParams};
+use dsgrid_fusion::tracker::Tracker;
+use dsgrid_fusion::GridGeometry;
 use dsgrid_sim::Scenario;
 use rayon::prelude::*;
 
-use super::tracking::{convergence_time, step_statistics, track_on, Sample, TrackingConfig};
+use super::tracking::{convergence_time, step_statistics, track_on, Sample};
 use crate::cost::Meter;
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
 use crate::plot::{write_panels, LineChart, OffScale, Series, PALETTE};
+use crate::sweep::Sweep;
 use crate::EvalError;
 
 /// The three variants, in table order.
@@ -41,12 +44,15 @@ pub const PLOTTED: [&str; 3] = ["particles", "speed", "size"];
 /// Convergence limit, m/s.
 pub const LIMIT: f64 = 0.5;
 
-/// Particle counts swept (speed 5 m/s, 0.5 m box).
-pub const PARTICLES: [usize; 4] = [5_000, 15_000, 30_000, 100_000];
-/// Speeds swept, m/s (N = 30,000, 0.5 m box).
-pub const SPEEDS: [f64; 4] = [1.0, 5.0, 10.0, 15.0];
+/// The bundled sweeps this experiment runs: the step-response conditions, the two-object
+/// scene.
+pub const SWEEPS: [&str; 2] = ["cross_punishment", "cross_punishment_crossing"];
 
-/// One condition of the sweep.
+/// The speed (m/s) and object length (m) that the particle axis is run at, and the two
+/// other axes share.
+const REFERENCE: (f64, f64) = (5.0, 0.5);
+
+/// One condition of the sweep: a row of the tables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Condition {
     /// Which axis it belongs to: "particles", "speed", "size" or "crossing".
@@ -55,12 +61,6 @@ pub struct Condition {
     pub value: f64,
     /// Human label.
     pub label: String,
-    /// The scene.
-    pub scenario: Scenario,
-    /// Tracker particles.
-    pub particles: usize,
-    /// The tracking grid.
-    pub geometry: GridGeometry,
 }
 
 /// A step-response scene: an object of half extents `half` (m) at rest at (4, y), moving
@@ -105,206 +105,210 @@ pub(crate) fn path_grid(speed: f64, motion: f64, y: f64, resolution: f64) -> Gri
     GridGeometry::centered((1.0 + x1) / 2.0, y, x1 - 1.0, 10.0, resolution)
 }
 
-/// Every condition of the sweep; `crossing` is the bundled two-object scene; particle
-/// counts above `max_particles` are capped (smoke tests).
-pub fn conditions(
-    tc: &TrackingConfig,
-    crossing: &Scenario,
-    resolution: f64,
-    max_particles: usize,
-) -> Result<Vec<Condition>, EvalError> {
-    let base_n = 30_000usize.min(max_particles);
-    let motion = |v: f64| (40.0 / v).min(3.5);
-    let box_half = [0.25, 0.25, 0.5];
-    let mut out = Vec::new();
-    for n in PARTICLES {
-        let n = n.min(max_particles);
-        out.push(Condition {
-            axis: "particles",
-            value: n as f64,
-            label: format!("N = {n}"),
-            scenario: step_scene(5.0, box_half, 2.0, motion(5.0))?,
-            particles: n,
-            geometry: path_grid(5.0, motion(5.0), 2.0, resolution),
-        });
-    }
-    for v in SPEEDS {
-        out.push(Condition {
-            axis: "speed",
-            value: v,
-            label: format!("{v} m/s"),
-            scenario: step_scene(v, box_half, 2.0, motion(v))?,
-            particles: base_n,
-            geometry: path_grid(v, motion(v), 2.0, resolution),
-        });
-    }
-    for (length, half, y) in [(0.5, box_half, 2.0), (4.5, [2.25, 0.9, 0.75], 3.0)] {
-        out.push(Condition {
-            axis: "size",
-            value: length,
-            label: format!("{length} m object"),
-            scenario: step_scene(5.0, half, y, motion(5.0))?,
-            particles: base_n,
-            geometry: path_grid(5.0, motion(5.0), y, resolution),
-        });
-    }
-    out.push(Condition {
-        axis: "crossing",
-        value: 0.0,
-        label: "two objects passing".into(),
-        scenario: crossing.clone(),
-        particles: base_n,
-        geometry: tc.geometry(),
-    });
-    Ok(out)
-}
-
 /// What one run of one variant gives.
 #[derive(Debug, Clone, Default)]
 struct VariantRun {
     /// `samples[mover][frame]`.
     samples: Vec<Vec<Sample>>,
-    /// Per frame: (punished particles, punished cells, weight moved / total weight).
-    punishment: Vec<(f64, f64, f64)>,
+    /// Mean per cycle: punished particles, punished cells, weight moved / total weight.
+    punishment: [f64; 3],
 }
 
-/// One seed's result: the three variants and the hash recall (found, colliding) if asked.
-type SeedResult = ([VariantRun; 3], Option<(usize, usize)>);
-
-/// Conditions that differ at most in their particle count: one scene and one grid. The
-/// particle, speed and size axes all pass through the 0.5 m box at 5 m/s: its scene runs
-/// once per seed for every count, and the conditions that are the same (N = 30,000 at
-/// 5 m/s) share one result.
-struct Group {
-    /// The scene and grid (those of the group's first condition).
+/// A condition of one sweep: the sweep (index into [`SWEEPS`]), the value index of its
+/// first axis (the crossing sweep has one), and what its resolved inputs are — particles,
+/// speed (m/s) and object length (m) of its first mover.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Point {
+    sweep: usize,
     condition: usize,
-    /// The particle counts run, each once.
-    counts: Vec<usize>,
-    /// Per condition of the group: (condition, index of its count in `counts`).
-    members: Vec<(usize, usize)>,
+    particles: usize,
+    speed: f64,
+    length: f64,
 }
 
-/// The conditions grouped by scene and grid, in order of first appearance.
-fn groups(conds: &[Condition]) -> Vec<Group> {
-    let mut out: Vec<Group> = Vec::new();
-    for (i, c) in conds.iter().enumerate() {
-        let same = |g: &Group| {
-            let first = &conds[g.condition];
-            first.scenario == c.scenario && first.geometry == c.geometry
-        };
-        let g = match out.iter().position(same) {
-            Some(g) => &mut out[g],
-            None => {
-                out.push(Group {
-                    condition: i,
-                    counts: Vec::new(),
-                    members: Vec::new(),
-                });
-                out.last_mut().expect("pushed")
+/// The conditions of the two sweeps, each at its first variant, seed 0.
+fn points(sweeps: &[Sweep; 2]) -> Result<Vec<Point>, EvalError> {
+    let mut out = Vec::new();
+    for (s, sweep) in sweeps.iter().enumerate() {
+        let variants = sweep.length_of(sweep.dims[sweep.dims.len() - 1]);
+        for p in (0..sweep.points()).step_by(variants.max(1)) {
+            let r = sweep.resolve(p, 0)?;
+            let mover = r.scenario.movers.first();
+            let length = match mover.map(|m| &m.shape) {
+                Some(dsgrid_sim::scenario::Shape::Box { half_extents, .. }) => {
+                    2.0 * f64::from(half_extents[0])
+                }
+                _ => f64::NAN,
+            };
+            let speed = match mover.map(|m| &m.trajectory) {
+                Some(dsgrid_sim::scenario::Trajectory::Velocity {
+                    vx: dsgrid_sim::scenario::Profile::Step { after, .. },
+                    ..
+                }) => f64::from(*after),
+                _ => f64::NAN,
+            };
+            out.push(Point {
+                sweep: s,
+                condition: sweep.point(p)[0],
+                particles: r.tracker.hbof.particles,
+                speed,
+                length,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// An axis of the table: its name, which points are on it, and their value on it.
+type AxisRule<'a> = (
+    &'static str,
+    &'a dyn Fn(&Point) -> bool,
+    &'a dyn Fn(&Point) -> f64,
+);
+
+/// The table's conditions from the sweeps' points: per axis one row per value (the first
+/// point with it, in value order) among the points at the other axes' reference (5 m/s,
+/// the 0.5 m box, and the particle count most conditions share), then the crossing scene.
+fn conditions(points: &[Point]) -> Vec<(Condition, Point)> {
+    let (v0, l0) = REFERENCE;
+    let steps: Vec<usize> = points
+        .iter()
+        .filter(|p| p.sweep == 0)
+        .map(|p| p.particles)
+        .collect();
+    let base_n = steps
+        .iter()
+        .copied()
+        .max_by_key(|n| (steps.iter().filter(|m| *m == n).count(), *n))
+        .unwrap_or(0);
+    let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    let mut out: Vec<(Condition, Point)> = Vec::new();
+    let axes: [AxisRule<'_>; 3] = [
+        (
+            "particles",
+            &|p| same(p.speed, v0) && same(p.length, l0),
+            &|p| p.particles as f64,
+        ),
+        (
+            "speed",
+            &|p| p.particles == base_n && same(p.length, l0),
+            &|p| p.speed,
+        ),
+        (
+            "size",
+            &|p| p.particles == base_n && same(p.speed, v0),
+            &|p| p.length,
+        ),
+    ];
+    for (axis, member, value) in axes {
+        let mut rows: Vec<(f64, Point)> = Vec::new();
+        for p in points.iter().filter(|p| p.sweep == 0 && member(p)) {
+            if !rows.iter().any(|(v, _)| same(*v, value(p))) {
+                rows.push((value(p), *p));
             }
-        };
-        let k = match g.counts.iter().position(|&n| n == c.particles) {
-            Some(k) => k,
-            None => {
-                g.counts.push(c.particles);
-                g.counts.len() - 1
-            }
-        };
-        g.members.push((i, k));
+        }
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (v, p) in rows {
+            let label = match axis {
+                "particles" => format!("N = {}", p.particles),
+                "speed" => format!("{v} m/s"),
+                _ => format!("{v} m object"),
+            };
+            out.push((
+                Condition {
+                    axis,
+                    value: v,
+                    label,
+                },
+                p,
+            ));
+        }
+    }
+    for p in points.iter().filter(|p| p.sweep == 1) {
+        out.push((
+            Condition {
+                axis: "crossing",
+                value: 0.0,
+                label: "two objects passing".into(),
+            },
+            *p,
+        ));
     }
     out
 }
 
-/// One seed of a group of conditions, every particle count and variant on one simulation
-/// and one grid (it does not depend on the trackers: each tracker is bit for bit what it
-/// would be alone); per count its result. `recall_at` asks for the hash's recall on each
-/// count's `on` tracker's particles at that frame.
-fn run_seed(
-    conds: &[Condition],
-    (group, base): (&Group, &dsgrid_sim::Simulator),
-    pipeline: &PipelineConfig,
-    hbof: &HbofParams,
-    seed: u64,
-    recall_at: Option<usize>,
-    meter: &Meter,
-) -> Vec<SeedResult> {
-    let c = &conds[group.condition];
-    let sim = meter.task("simulate", || {
-        base.reseeded(c.scenario.seed.wrapping_add(seed))
-    });
-    let params = |n: usize, cp: bool, mode: PunishMode| HbofParams {
-        particles: n,
-        cross_punishment: cp,
-        punish_mode: mode,
-        seed: hbof.seed.wrapping_add(seed),
-        ..*hbof
-    };
-    // Per count the three variants: off, reshape, lose.
-    let trackers: Vec<HbofParams> = group
-        .counts
-        .iter()
-        .flat_map(|&n| {
-            [
-                params(n, false, PunishMode::Reshape),
-                params(n, true, PunishMode::Reshape),
-                params(n, true, PunishMode::Lose),
-            ]
-        })
-        .collect();
-    let specs: Vec<TrackerSpec> = trackers.iter().map(|&p| TrackerSpec::Hbof(p)).collect();
-    // Per tracker and frame: (punished particles, punished cells, weight moved / total).
-    let mut punishment = vec![Vec::new(); trackers.len()];
-    let mut recall = vec![None; group.counts.len()];
-    // The trackers track_on makes from HBOF parameters are HBOFs: their cross-punishment
-    // statistics and particles are there to read.
-    fn as_hbof(t: &dyn Tracker) -> &Hbof {
-        t.as_hbof().expect("track_on runs HBOFs")
+/// Every run of one sweep, per condition and variant, in seed order, from its tables.
+fn runs_of(sweep: &Sweep, dir: &std::path::Path) -> Result<Vec<[Vec<VariantRun>; 3]>, EvalError> {
+    let table = crate::sweep::table::read(&dir.join("results.csv"))?;
+    let series =
+        crate::sweep::table::read_series(&dir.join(crate::sweep::table::SERIES), sweep.items())?;
+    let cols = [
+        table.require("item")?,
+        table.require("point")?,
+        table.require("punished_particles")?,
+        table.require("punished_cells")?,
+        table.require("punished_weight_share")?,
+    ];
+    let conditions = sweep.length_of(0).max(1);
+    let variant_axis = sweep.dims.len() - 1;
+    let mut out: Vec<[Vec<VariantRun>; 3]> = (0..conditions).map(|_| Default::default()).collect();
+    for k in 0..table.rows.len() {
+        let at = sweep.point(table.value(k, cols[1]) as usize);
+        let (c, v) = (
+            if sweep.dims[0] == sweep.dims[variant_axis] {
+                0
+            } else {
+                at[0]
+            },
+            at[variant_axis],
+        );
+        if v >= 3 {
+            continue;
+        }
+        out[c][v].push(VariantRun {
+            samples: series
+                .get(table.value(k, cols[0]) as usize)
+                .cloned()
+                .unwrap_or_default(),
+            punishment: [
+                table.value(k, cols[2]),
+                table.value(k, cols[3]),
+                table.value(k, cols[4]),
+            ],
+        });
     }
-    let runs = track_on(
+    Ok(out)
+}
+
+/// The hash's recall (found, colliding) on the `reshape` tracker of `point`'s condition,
+/// seed 0, 1 s after the step (frame 20): its tracker alone on the condition's scene, bit
+/// for bit the sweep's run of it.
+fn recall_of(sweep: &Sweep, point: &Point, meter: &Meter) -> Result<(usize, usize), EvalError> {
+    let variants = sweep.length_of(sweep.dims[sweep.dims.len() - 1]);
+    let p = if sweep.dims.len() > 1 && sweep.dims[0] != sweep.dims[sweep.dims.len() - 1] {
+        point.condition * variants + 1
+    } else {
+        1
+    };
+    let r = sweep.resolve(p, 0)?;
+    let sim = dsgrid_sim::Simulator::new(&r.scenario);
+    let mut recall = (0, 0);
+    track_on(
         &sim,
-        pipeline,
-        &specs,
-        c.geometry,
-        None,
+        &r.tracker.pipeline(&r.config),
+        &[r.tracker.spec()],
+        r.tracker.tracking_grid(),
+        Some(21),
         &mut |k, _, _, mapper| {
-            for (p, tracker) in punishment.iter_mut().zip(&mapper.trackers) {
-                let st = as_hbof(tracker.as_ref()).stats();
-                p.push((
-                    st.punished as f64,
-                    st.punished_cells as f64,
-                    if st.particle_weight > 0.0 {
-                        st.punished_weight / st.particle_weight
-                    } else {
-                        0.0
-                    },
-                ));
-            }
-            if recall_at == Some(k) {
-                for (i, r) in recall.iter_mut().enumerate() {
-                    let t = 3 * i + 1;
-                    *r = Some(hash_recall(
-                        as_hbof(mapper.trackers[t].as_ref()),
-                        &trackers[t],
-                    ));
+            if k == 20 {
+                if let Some(h) = mapper.trackers[0].as_hbof() {
+                    recall = hash_recall(h, &r.tracker.hbof);
                 }
             }
         },
         Some(meter),
     );
-    let mut variants = runs
-        .into_iter()
-        .zip(punishment)
-        .map(|(run, punishment)| VariantRun {
-            samples: run.samples,
-            punishment,
-        });
-    recall
-        .into_iter()
-        .map(|r| {
-            let mut next = || variants.next().unwrap_or_default();
-            ([next(), next(), next()], r)
-        })
-        .collect()
+    Ok(recall)
 }
 
 /// Particles sampled for the recall check.
@@ -390,109 +394,81 @@ pub struct VariantResult {
     pub punishment: (f64, f64, f64),
 }
 
-/// Runs the sweep (`runs` seeds per condition, particle counts capped at `max_particles`)
-/// and writes its folder.
+/// Runs the two sweeps into `out`'s `sweep/` and `sweep_crossing/` folders, the hash's
+/// recall check on seed 0 of each condition, and writes the experiment's tables, figure
+/// and report.
 pub fn run(
-    crossing: &Scenario,
-    base: &PipelineConfig,
-    tc: &TrackingConfig,
-    (runs, max_particles): (usize, usize),
+    sweeps: &[Sweep; 2],
     out: &OutDir,
     progress: Progress<'_>,
     meter: &Meter,
 ) -> Result<ExperimentReport, EvalError> {
-    let pipeline = tc.pipeline(base);
-    let conds = conditions(tc, crossing, tc.grid.resolution, max_particles)?;
-    let results = run_seeds(&conds, &pipeline, tc, runs, progress, meter);
-    let (table, summary_rows, recall_rows) = tabulate(&conds, &results, runs);
+    let dirs = [out.path("sweep"), out.path("sweep_crossing")];
+    let claim = crate::sweep::folder::Claim {
+        resume: false,
+        force: true,
+    };
+    let total = (sweeps[0].items() + sweeps[1].items()) as u64;
+    let mut runs = Vec::new();
+    let mut before = 0u64;
+    for (sweep, dir) in sweeps.iter().zip(&dirs) {
+        meter.phase("sweep", || {
+            crate::sweep::run::run_metered(
+                sweep,
+                dir,
+                claim,
+                None,
+                &|k, _| progress(&out.id, before + k, total),
+                Some(meter),
+            )
+        })?;
+        runs.push(runs_of(sweep, dir)?);
+        before += sweep.items() as u64;
+    }
+    let points = points(sweeps)?;
+    let conds = conditions(&points);
+    let n = sweeps[0].file.seeds;
+    let mut rows = Vec::new();
+    for (c, p) in conds {
+        let recall = meter.phase("recall", || recall_of(&sweeps[p.sweep], &p, meter))?;
+        rows.push((c, runs[p.sweep][p.condition].clone(), recall));
+    }
+    let (table, summary_rows, recall_rows) = tabulate(&rows, n);
+    // The base files (the crossing sweep's first point is the base tracker config).
+    let base = sweeps[1].resolve(0, 0)?;
     meter.phase("write", || -> Result<(), EvalError> {
         write_tables(out, &summary_rows, &recall_rows)?;
-        out.write("tracker.ron", &tc.to_ron())?;
-        out.write("config.ron", &pipeline.to_ron())?;
-        out.write("crossing.ron", &crossing.to_ron())
+        out.write("tracker.ron", &base.tracker.to_ron())?;
+        out.write("config.ron", &base.tracker.pipeline(&base.config).to_ron())?;
+        out.write("crossing.ron", &base.scenario.to_ron())
     })?;
     meter.phase("draw", || write_figure(out, &table))?;
-    Ok(report(out, &table, &recall_rows, runs))
-}
-
-/// Every condition's `runs` seeds (in parallel), grouped by condition; run 0 of each also
-/// checks the hash's recall 1 s after the step (frame 20).
-fn run_seeds(
-    conds: &[Condition],
-    pipeline: &PipelineConfig,
-    tc: &TrackingConfig,
-    runs: usize,
-    progress: Progress<'_>,
-    meter: &Meter,
-) -> Vec<Vec<SeedResult>> {
-    let groups = groups(conds);
-    // Each group's scene compiled once; a seed draws again only what it changes.
-    let bases: Vec<dsgrid_sim::Simulator> = groups
-        .iter()
-        .map(|g| dsgrid_sim::Simulator::new(&conds[g.condition].scenario))
-        .collect();
-    let jobs: Vec<(usize, usize)> = (0..groups.len())
-        .flat_map(|g| (0..runs).map(move |r| (g, r)))
-        .collect();
-    let done = std::sync::atomic::AtomicU64::new(0);
-    let results: Vec<Vec<SeedResult>> = jobs
-        .par_iter()
-        .map(|&(g, r)| {
-            let res = run_seed(
-                conds,
-                (&groups[g], &bases[g]),
-                pipeline,
-                &tc.hbof,
-                r as u64,
-                (r == 0).then_some(20),
-                meter,
-            );
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress("cross_punishment", k, jobs.len() as u64);
-            res
-        })
-        .collect();
-    let mut grouped: Vec<Vec<SeedResult>> = (0..conds.len()).map(|_| Vec::new()).collect();
-    for ((g, _), res) in jobs.into_iter().zip(results) {
-        for &(c, k) in &groups[g].members {
-            grouped[c].push(res[k].clone());
-        }
-    }
-    grouped
+    Ok(report(out, &table, &recall_rows, n))
 }
 
 /// One variant's numbers over a condition's runs.
-fn summarize_variant(mine: &[SeedResult], v: usize, runs: usize) -> VariantResult {
-    let times: Vec<f64> = mine
-        .iter()
-        .map(|r| run_convergence(&r.0[v].samples))
-        .collect();
+fn summarize_variant(mine: &[VariantRun], runs: usize) -> VariantResult {
+    let times: Vec<f64> = mine.iter().map(|r| run_convergence(&r.samples)).collect();
     let end = mine
         .first()
-        .and_then(|r| r.0[v].samples[0].last())
+        .and_then(|r| r.samples.first())
+        .and_then(|m| m.last())
         .map_or(0.0, |s| s.time + 0.1);
     let never = times.iter().filter(|&&t| t >= end - 1e-9).count();
     // Every mover of every run counts as one sample of the RMS statistics.
     let all: Vec<Vec<Sample>> = mine
         .iter()
-        .flat_map(|r| r.0[v].samples.iter().cloned())
+        .flat_map(|r| r.samples.iter().cloned())
         .collect();
     let rms_convergence = convergence_time(&step_statistics(&all), LIMIT);
-    let frames = mine
-        .iter()
-        .map(|r| r.0[v].punishment.len())
-        .sum::<usize>()
-        .max(1) as f64;
-    let sum = mine
-        .iter()
-        .flat_map(|r| r.0[v].punishment.iter())
-        .fold((0.0, 0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1, a.2 + p.2));
+    let k = mine.len().max(1) as f64;
+    let mean = |i: usize| mine.iter().map(|r| r.punishment[i]).sum::<f64>() / k;
     VariantResult {
         quartiles: QUANTILES.map(|q| quantile(&times, q)),
         never,
         runs,
         rms_convergence,
-        punishment: (sum.0 / frames, sum.1 / frames, sum.2 / frames),
+        punishment: (mean(0), mean(1), mean(2)),
     }
 }
 
@@ -500,8 +476,7 @@ fn summarize_variant(mine: &[SeedResult], v: usize, runs: usize) -> VariantResul
 /// `conditions.csv`, and the rows of `hash_recall.csv`.
 #[allow(clippy::type_complexity)]
 fn tabulate(
-    conds: &[Condition],
-    results: &[Vec<SeedResult>],
+    rows: &[(Condition, [Vec<VariantRun>; 3], (usize, usize))],
     runs: usize,
 ) -> (
     Vec<(Condition, Vec<VariantResult>)>,
@@ -511,11 +486,10 @@ fn tabulate(
     let mut table = Vec::new();
     let mut summary_rows = Vec::new();
     let mut recall_rows = Vec::new();
-    for (c, mine) in conds.iter().zip(results) {
+    for (c, mine, (found, colliding)) in rows {
         let mut per_variant = Vec::new();
         for (v, variant) in VARIANTS.iter().enumerate() {
-            let res = summarize_variant(mine, v, runs);
-            let never = res.never;
+            let res = summarize_variant(&mine[v], runs);
             summary_rows.push(vec![
                 c.axis.to_string(),
                 f(c.value, 2),
@@ -525,7 +499,7 @@ fn tabulate(
                 f(res.quartiles[0], 2),
                 f(res.quartiles[1], 2),
                 f(res.quartiles[2], 2),
-                never.to_string(),
+                res.never.to_string(),
                 res.rms_convergence.map_or("never".into(), |t| f(t, 2)),
                 f(res.punishment.0, 1),
                 f(res.punishment.1, 1),
@@ -533,16 +507,14 @@ fn tabulate(
             ]);
             per_variant.push(res);
         }
-        if let Some((found, colliding)) = mine.first().and_then(|r| r.1) {
-            recall_rows.push(vec![
-                c.axis.to_string(),
-                f(c.value, 2),
-                c.label.clone(),
-                colliding.to_string(),
-                found.to_string(),
-                f(found as f64 / colliding.max(1) as f64, 4),
-            ]);
-        }
+        recall_rows.push(vec![
+            c.axis.to_string(),
+            f(c.value, 2),
+            c.label.clone(),
+            colliding.to_string(),
+            found.to_string(),
+            f(*found as f64 / (*colliding).max(1) as f64, 4),
+        ]);
         table.push((c.clone(), per_variant));
     }
     (table, summary_rows, recall_rows)
@@ -805,12 +777,29 @@ inventory::submit! {
         id: "cross_punishment",
         title: "Cross-punishment: conditions, variants, what it does",
         thesis: "Fig. 4.11, §3.4",
-        runs: "scenario crossing and the step-response object over N, speed and size, 100 runs per condition (2 runs of at most 10,000 particles when quick)",
+        runs: "the bundled sweeps sweeps/cross_punishment.ron (the step-response object over N, speed and size) and sweeps/cross_punishment_crossing.ron (scenario crossing), 100 runs per condition (2 runs at a tenth of the particles when quick)",
         order: 120,
         run: |ctx: &crate::experiments::Context<'_>| {
-            let tc = ctx.tracker("step_response")?;
-            let (runs, cap) = if ctx.quick { (2, 10_000) } else { (tc.runs, usize::MAX) };
-            run(&ctx.scenario("crossing")?, &ctx.config, &tc, (runs, cap), &ctx.out, ctx.progress, &ctx.meter)
+            // Quick: 2 seeds, a tenth of every particle count the conditions set (the
+            // crossing scene runs at the quick tracker config's).
+            let load = |name: &str| {
+                ctx.bundled_sweep(name, |file, _| {
+                    if ctx.quick {
+                        file.seeds = 2;
+                        let first = &mut file.axes[0];
+                        if first.path == "hbof.particles" {
+                            for v in first.values.iter_mut() {
+                                if let Ok(n) = v.clone().into_rust::<u64>() {
+                                    *v = ron::Value::from(n / 10);
+                                }
+                            }
+                        }
+                    }
+                })
+                .map(|(sweep, _)| sweep)
+            };
+            let sweeps = [load(SWEEPS[0])?, load(SWEEPS[1])?];
+            run(&sweeps, &ctx.out, ctx.progress, &ctx.meter)
         },
     }
 }
@@ -829,42 +818,81 @@ mod tests {
         }
     }
 
-    /// The particle axis, the speed axis at 5 m/s and the size axis at 0.5 m are one scene
-    /// and grid: one group running each count once; every other condition is its own.
+    /// The bundled sweep's conditions are the documented ones: each point's scene is the
+    /// step scene of its speed and size (1 s at rest, min(40 m / v, 3.5 s) of motion) on
+    /// the bundled step_response scene, its grid the path's, its variants off, reshape and
+    /// lose; the table takes the 0.5 m box at 5 m/s and N = 30,000 once for all three axes.
     #[test]
-    fn conditions_on_one_scene_share_a_group_and_equal_ones_a_tracker() {
-        let tc = TrackingConfig::bundled("step_response").unwrap();
-        let crossing = crate::scenarios::bundled("crossing").unwrap().unwrap();
-        let conds = conditions(&tc, &crossing, 0.1, usize::MAX).unwrap();
-        let gs = groups(&conds);
-        assert_eq!(gs.len(), 6);
-        let box5 = &gs[0];
-        assert_eq!(box5.counts, PARTICLES);
-        let label = |&(c, k): &(usize, usize)| (conds[c].label.clone(), box5.counts[k]);
-        let members: Vec<(String, usize)> = box5.members.iter().map(label).collect();
-        assert_eq!(
-            members,
-            [
-                ("N = 5000".to_string(), 5_000),
-                ("N = 15000".to_string(), 15_000),
-                ("N = 30000".to_string(), 30_000),
-                ("N = 100000".to_string(), 100_000),
-                ("5 m/s".to_string(), 30_000),
-                ("0.5 m object".to_string(), 30_000),
-            ]
-        );
-        // Each condition in exactly one group, under its own particle count.
-        let mut seen = vec![0; conds.len()];
-        for g in &gs {
-            for &(c, k) in &g.members {
-                seen[c] += 1;
-                assert_eq!(g.counts[k], conds[c].particles);
-                assert_eq!(conds[c].scenario, conds[g.condition].scenario);
-                assert_eq!(conds[c].geometry, conds[g.condition].geometry);
-            }
+    fn the_bundled_conditions_are_the_step_scenes_and_share_the_reference() {
+        use dsgrid_fusion::hbof::PunishMode;
+        let tc = crate::experiments::tracking::TrackingConfig::bundled("step_response").unwrap();
+        let config = dsgrid_fusion::PipelineConfig::default();
+        let load = |name: &str, scenario: &str| {
+            let file =
+                crate::sweep::SweepFile::parse(crate::sweep::bundled(name).unwrap(), name).unwrap();
+            let scenario = crate::scenarios::bundled(scenario).unwrap().unwrap();
+            Sweep::on(file, name.into(), &scenario, &config, &tc).unwrap()
+        };
+        let sweeps = [
+            load(SWEEPS[0], "step_response"),
+            load(SWEEPS[1], "crossing"),
+        ];
+        let motion = |v: f64| (40.0 / v).min(3.5);
+        for p in 0..sweeps[0].points() {
+            let r = sweeps[0].resolve(p, 0).unwrap();
+            let m = &r.scenario.movers[0];
+            let dsgrid_sim::scenario::Shape::Box {
+                half_extents: h, ..
+            } = m.shape
+            else {
+                panic!("a box")
+            };
+            let dsgrid_sim::scenario::Trajectory::Velocity {
+                start,
+                vx: dsgrid_sim::scenario::Profile::Step { after, .. },
+                ..
+            } = &m.trajectory
+            else {
+                panic!("a step")
+            };
+            let (v, y) = (f64::from(*after), f64::from(start.y));
+            let want = step_scene(v, h.map(f64::from), y, motion(v)).unwrap();
+            assert_eq!(r.scenario.duration, want.duration, "point {p}");
+            assert_eq!(r.scenario.movers, want.movers, "point {p}");
+            assert_eq!(r.scenario.sensors, want.sensors, "point {p}");
+            assert_eq!(
+                r.tracker.geometry(),
+                path_grid(v, motion(v), y, 0.1),
+                "point {p}"
+            );
+            let variant = (r.tracker.hbof.cross_punishment, r.tracker.hbof.punish_mode);
+            let want = [
+                (false, PunishMode::Reshape),
+                (true, PunishMode::Reshape),
+                (true, PunishMode::Lose),
+            ][p % 3];
+            assert_eq!(variant, want, "point {p}");
         }
-        assert!(seen.iter().all(|&n| n == 1), "{seen:?}");
-        assert!(gs[1..].iter().all(|g| g.members.len() == 1));
+        let conds = conditions(&points(&sweeps).unwrap());
+        let rows: Vec<(&str, String, usize)> = conds
+            .iter()
+            .map(|(c, p)| (c.axis, c.label.clone(), p.sweep * 100 + p.condition))
+            .collect();
+        let want = [
+            ("particles", "N = 5000", 0),
+            ("particles", "N = 15000", 1),
+            ("particles", "N = 30000", 2),
+            ("particles", "N = 100000", 3),
+            ("speed", "1 m/s", 4),
+            ("speed", "5 m/s", 2),
+            ("speed", "10 m/s", 5),
+            ("speed", "15 m/s", 6),
+            ("size", "0.5 m object", 2),
+            ("size", "4.5 m object", 7),
+            ("crossing", "two objects passing", 100),
+        ]
+        .map(|(a, l, k)| (a, l.to_string(), k));
+        assert_eq!(rows, want);
     }
 
     /// A quantile is off scale exactly when its nearest-rank run is one that never

@@ -62,6 +62,9 @@ pub struct Manifest {
     pub header: String,
     /// Whether every item keeps its tracker samples ([`SERIES_HEADER`]).
     pub series: bool,
+    /// Per axis column of the header: the sweep file's axis it belongs to (a linked
+    /// field's is its axis's).
+    pub dims: Vec<usize>,
 }
 
 /// The columns of a sweep's tracker samples: the item, the mover (its index in the
@@ -111,9 +114,9 @@ impl Manifest {
         for (k, base) in sweep.base.iter().enumerate() {
             text.push_str(&format!("base {k}\n{base}\n"));
         }
-        for (t, path, values) in &sweep.axes {
+        for ((t, path, values), dim) in sweep.axes.iter().zip(&sweep.dims) {
             text.push_str(&format!(
-                "axis {}.{path}: {}\n",
+                "axis {dim} {}.{path}: {}\n",
                 t.prefix(),
                 values.join(" | ")
             ));
@@ -139,13 +142,23 @@ impl Manifest {
             items: sweep.items(),
             header: header(sweep),
             series: sweep.file.series,
+            dims: sweep.dims.clone(),
         }
     }
 
     fn to_text(&self) -> String {
         format!(
-            "# dsgrid sweep manifest\nversion: {}\nhash: {}\nitems: {}\ncolumns: {}\nseries: {}\n",
-            self.version, self.hash, self.items, self.header, self.series
+            "# dsgrid sweep manifest\nversion: {}\nhash: {}\nitems: {}\ncolumns: {}\nseries: {}\naxes: {}\n",
+            self.version,
+            self.hash,
+            self.items,
+            self.header,
+            self.series,
+            self.dims
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(",")
         )
     }
 
@@ -158,7 +171,15 @@ impl Manifest {
         };
         let items = field("items")?;
         let series = field("series")?;
+        let axes = field("axes")?;
+        let dims = axes
+            .split(',')
+            .filter(|d| !d.is_empty())
+            .map(str::parse)
+            .collect::<Result<Vec<usize>, _>>()
+            .map_err(|_| err(path, format!("axes: expected axis indices, found {axes:?}")))?;
         Ok(Manifest {
+            dims,
             series: match series.as_str() {
                 "true" => true,
                 "false" => false,
@@ -194,7 +215,7 @@ impl Manifest {
 /// An item row's CSV header: `item,point,seed`, the axes' paths, the metrics, `item_s`.
 pub fn header(sweep: &Sweep) -> String {
     let mut cols = vec!["item".to_string(), "point".into(), "seed".into()];
-    cols.extend(sweep.file.axes.iter().map(|a| csv_field(&a.path)));
+    cols.extend(sweep.names.iter().map(|n| csv_field(n)));
     cols.extend(sweep.metrics.iter().map(|m| m.name.to_string()));
     cols.push(item::ITEM_SECONDS.into());
     cols.join(",")

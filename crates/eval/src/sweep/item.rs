@@ -209,13 +209,14 @@ pub struct Outcome {
 /// on one simulation and one grid, each stepped and timed alone
 /// ([`crate::drive::tracking::track::track_on`], bit for bit what each gives alone). With
 /// `series`, each item also keeps its tracker's samples (the tracking run is made even
-/// when no metric needs it).
+/// when no metric needs it). With `meter`, the tracking run's stages are its tasks.
 pub fn run_group(
     scenario: &Scenario,
     config: &PipelineConfig,
     trackers: &[TrackingConfig],
     metrics: &[&Metric],
     series: bool,
+    meter: Option<&crate::cost::Meter>,
 ) -> Vec<Outcome> {
     let started = std::time::Instant::now();
     debug_assert!(trackers.windows(2).all(|w| same_but_tracker(&w[0], &w[1])));
@@ -240,7 +241,7 @@ pub fn run_group(
                         p.add(tracker.as_ref());
                     }
                 },
-                None,
+                meter,
             );
             runs.into_iter()
                 .zip(&punished)
@@ -582,6 +583,7 @@ mod tests {
             &variants,
             &metrics,
             false,
+            None,
         );
         let v: Vec<&[f64]> = out.iter().map(|o| &o.values[..3]).collect();
         assert_eq!(v[0], [0.0; 3]);

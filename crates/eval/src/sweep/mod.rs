@@ -7,7 +7,9 @@
 //! `hbof.particles`, `movers[0].trajectory.vx.after`, `sensors[0].pitch`) with a list of
 //! values or a range. The axes combine as a full grid (every combination) or a zip (the
 //! k-th value of every axis together); each *point* runs with `seeds` seeds, and a point
-//! with a seed is an *item*.
+//! with a seed is an *item*. An axis may carry *linked* fields (`with`), set with it value
+//! by value: one axis of conditions that are each several fields (a speed, the run's
+//! length for it and a grid over its path).
 //!
 //! A path names its file by its first field (`movers` is the scenario's, `hbof` the
 //! tracker config's, `sensor_model` the pipeline config's); a field both configs have
@@ -154,6 +156,10 @@ pub fn bundled(name: &str) -> Option<&'static str> {
         "particle_sweep" => Some(include_str!("../../../../sweeps/particle_sweep.ron")),
         "calibration" => Some(include_str!("../../../../sweeps/calibration.ron")),
         "step_response" => Some(include_str!("../../../../sweeps/step_response.ron")),
+        "cross_punishment" => Some(include_str!("../../../../sweeps/cross_punishment.ron")),
+        "cross_punishment_crossing" => Some(include_str!(
+            "../../../../sweeps/cross_punishment_crossing.ron"
+        )),
         _ => None,
     }
 }
@@ -170,6 +176,10 @@ pub struct Axis {
     /// Evenly spaced values `from` … `to` (both included), instead of `values`.
     #[serde(default)]
     pub range: Option<Range>,
+    /// Fields that change with this axis: each with as many values, the k-th set with this
+    /// axis's k-th (a *linked* axis: one condition is several fields; default none).
+    #[serde(default)]
+    pub with: Vec<Axis>,
 }
 
 /// `steps` evenly spaced values from `from` to `to`, both included.
@@ -226,8 +236,15 @@ pub struct Sweep {
     pub file: SweepFile,
     /// Where it was read from (named in errors).
     pub source: String,
-    /// Per axis: the file it goes into, its path within that file, its values (RON text).
+    /// Per axis, linked fields included (each after its axis): the file it goes into, its
+    /// path within that file, its values (RON text).
     pub axes: Vec<(Target, String, Vec<String>)>,
+    /// Per entry of `axes`: its path as the sweep file writes it (its CSV column).
+    pub names: Vec<String>,
+    /// Per entry of `axes`: where the sweep file has it (`axes[1]`, `axes[1].with[0]`).
+    pub places: Vec<String>,
+    /// Per entry of `axes`: the sweep file's axis it belongs to (linked fields share it).
+    pub dims: Vec<usize>,
     /// The metrics collected, in column order.
     pub metrics: Vec<&'static item::Metric>,
     base: [String; 3],
@@ -357,9 +374,23 @@ impl Sweep {
             (Target::Config, top_fields(&base[1])),
             (Target::Tracker, top_fields(&base[2])),
         ];
-        let mut axes = Vec::new();
-        for (k, a) in file.axes.iter().enumerate() {
-            let at = format!("axes[{k}] ({})", a.path);
+        let mut axes: Vec<(Target, String, Vec<String>)> = Vec::new();
+        let (mut names, mut places, mut dims) = (Vec::new(), Vec::new(), Vec::new());
+        let flat = file.axes.iter().enumerate().flat_map(|(k, a)| {
+            std::iter::once((k, format!("axes[{k}]"), a)).chain(
+                a.with
+                    .iter()
+                    .enumerate()
+                    .map(move |(j, w)| (k, format!("axes[{k}].with[{j}]"), w)),
+            )
+        });
+        for (k, place, a) in flat {
+            let at = format!("{place} ({})", a.path);
+            if place.contains(".with[") && !a.with.is_empty() {
+                return Err(bad(format!(
+                    "{at}: a linked field cannot have its own `with` (list every field in the axis's)"
+                )));
+            }
             let first = a.path.split(['.', '[']).next().unwrap_or("");
             let prefixed = fields
                 .iter()
@@ -431,13 +462,28 @@ impl Sweep {
             if values.len() > MAX_ITEMS {
                 return Err(bad(format!("{at}: at most {MAX_ITEMS} values")));
             }
+            if let Some(lead) = dims.iter().position(|&d| d == k) {
+                let n = axes[lead].2.len();
+                if values.len() != n {
+                    return Err(bad(format!(
+                        "{at}: a linked field needs as many values as its axis: {} values, axes[{k}] has {n}",
+                        values.len()
+                    )));
+                }
+            }
             axes.push((target, path, values));
+            names.push(a.path.clone());
+            places.push(place);
+            dims.push(k);
         }
         let metrics = metrics_of(&file.metrics, &base[0]).map_err(&bad)?;
         let sweep = Sweep {
             file,
             source,
             axes,
+            names,
+            places,
+            dims,
             metrics,
             base,
         };
@@ -445,8 +491,9 @@ impl Sweep {
             let n = sweep.axes[0].2.len();
             if let Some((k, a)) = sweep.axes.iter().enumerate().find(|(_, a)| a.2.len() != n) {
                 return Err(bad(format!(
-                    "axes[{k}] ({}): zipped axes need equal lengths: {} values, axes[0] has {n}",
-                    sweep.file.axes[k].path,
+                    "{} ({}): zipped axes need equal lengths: {} values, axes[0] has {n}",
+                    sweep.places[k],
+                    sweep.names[k],
                     a.2.len()
                 )));
             }
@@ -462,14 +509,24 @@ impl Sweep {
 
     /// Number of points.
     pub fn points(&self) -> usize {
+        let lengths = self
+            .file
+            .axes
+            .iter()
+            .enumerate()
+            .map(|(k, _)| self.length_of(k));
         match self.file.combine {
-            Combine::Grid => self
-                .axes
-                .iter()
-                .map(|a| a.2.len())
-                .fold(1usize, |p, n| p.saturating_mul(n)),
+            Combine::Grid => lengths.fold(1usize, |p, n| p.saturating_mul(n)),
             Combine::Zip => self.axes.first().map_or(1, |a| a.2.len()),
         }
+    }
+
+    /// The number of values of the sweep file's axis `k` (1 when there is none).
+    pub fn length_of(&self, k: usize) -> usize {
+        self.dims
+            .iter()
+            .position(|&d| d == k)
+            .map_or(1, |i| self.axes[i].2.len())
     }
 
     /// Number of items: points × seeds.
@@ -477,20 +534,23 @@ impl Sweep {
         self.points().saturating_mul(self.file.seeds)
     }
 
-    /// The value index of every axis at point `p` (< [`Sweep::points`]).
+    /// The value index of every entry of `axes` at point `p` (< [`Sweep::points`]): a
+    /// linked field's is its axis's.
     pub fn point(&self, p: usize) -> Vec<usize> {
-        match self.file.combine {
-            Combine::Zip => vec![p; self.axes.len()],
+        let per_axis = match self.file.combine {
+            Combine::Zip => vec![p; self.file.axes.len()],
             Combine::Grid => {
                 let mut rest = p;
-                let mut out = vec![0; self.axes.len()];
-                for (k, a) in self.axes.iter().enumerate().rev() {
-                    out[k] = rest % a.2.len();
-                    rest /= a.2.len();
+                let mut out = vec![0; self.file.axes.len()];
+                for k in (0..self.file.axes.len()).rev() {
+                    let n = self.length_of(k).max(1);
+                    out[k] = rest % n;
+                    rest /= n;
                 }
                 out
             }
-        }
+        };
+        self.dims.iter().map(|&d| per_axis[d]).collect()
     }
 
     /// The inputs of point `p` with seed `seed`: every axis's value set, the seeds added,
@@ -534,8 +594,8 @@ impl Sweep {
     /// `axes[k] (PATH) = VALUE`, the value its `v`-th.
     fn axis_value(&self, k: usize, v: usize) -> String {
         format!(
-            "axes[{k}] ({}) = {}",
-            self.file.axes[k].path, self.axes[k].2[v]
+            "{} ({}) = {}",
+            self.places[k], self.names[k], self.axes[k].2[v]
         )
     }
 
@@ -704,6 +764,8 @@ mod tests {
             names,
             [
                 "calibration.ron",
+                "cross_punishment.ron",
+                "cross_punishment_crossing.ron",
                 "mapping.ron",
                 "particle_sweep.ron",
                 "step_response.ron",
@@ -752,6 +814,67 @@ mod tests {
             (r.tracker.hbof.particles, r.scenario.sensors[0].pitch),
             (2000, 2.0)
         );
+    }
+
+    /// A linked axis sets its fields together: its values count once in the grid, each
+    /// field has its own column, and a linked field's error names it.
+    #[test]
+    fn linked_fields_move_with_their_axis() {
+        let s = sweep(
+            "(path: \"hbof.particles\", values: [1000, 2000, 3000], with: [(path: \"sensors[0].pitch\", values: [1.0, 2.0, 3.0]), (path: \"sensor_model.alpha_fa\", values: [0.1, 0.2, 0.3])]), (path: \"hbof.cross_punishment\", values: [false, true])",
+            "",
+        )
+        .unwrap();
+        assert_eq!(s.points(), 6);
+        assert_eq!(s.dims, [0, 0, 0, 1]);
+        assert_eq!(
+            s.names,
+            [
+                "hbof.particles",
+                "sensors[0].pitch",
+                "sensor_model.alpha_fa",
+                "hbof.cross_punishment"
+            ]
+        );
+        assert_eq!(s.point(3), vec![1, 1, 1, 1]);
+        assert_eq!(s.point(4), vec![2, 2, 2, 0]);
+        s.check().unwrap();
+        let r = s.resolve(5, 0).unwrap();
+        assert_eq!(
+            (
+                r.tracker.hbof.particles,
+                r.scenario.sensors[0].pitch,
+                r.tracker.hbof.cross_punishment
+            ),
+            (3000, 3.0, true)
+        );
+        assert!((r.config.sensor_model.alpha_fa - 0.3).abs() < 1e-12);
+        let header = folder::header(&s);
+        assert!(
+            header.starts_with("item,point,seed,hbof.particles,sensors[0].pitch,sensor_model.alpha_fa,hbof.cross_punishment,"),
+            "{header}"
+        );
+        let e = message(sweep(
+            "(path: \"hbof.particles\", values: [1000, 2000], with: [(path: \"sensors[0].pitch\", values: [1.0])])",
+            "",
+        ));
+        assert!(
+            e.contains("axes[0].with[0] (sensors[0].pitch): a linked field needs as many values as its axis: 1 values, axes[0] has 2"),
+            "{e}"
+        );
+        let e = message(sweep(
+            "(path: \"hbof.particles\", values: [1000, 2000], with: [(path: \"decay.beta\", values: [0.5, 1.5])])",
+            "",
+        ));
+        assert!(
+            e.contains("axes[0].with[0] (decay.beta) = 1.5: the pipeline config"),
+            "{e}"
+        );
+        let e = message(sweep(
+            "(path: \"hbof.particles\", values: [1], with: [(path: \"decay.beta\", values: [0.5], with: [(path: \"decay.beta\", values: [0.5])])])",
+            "",
+        ));
+        assert!(e.contains("cannot have its own `with`"), "{e}");
     }
 
     /// A wrong path, an ambiguous one, a value of the wrong type and one the rules refuse

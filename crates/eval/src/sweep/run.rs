@@ -123,6 +123,19 @@ pub fn run(
     shard: Option<Shard>,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Outcome, EvalError> {
+    run_metered(sweep, out, claim, shard, progress, None)
+}
+
+/// [`run`], with `meter` taking the items' tracking stages as its tasks (simulate, grid,
+/// track, score: what an experiment that is a sweep reports it cost).
+pub fn run_metered(
+    sweep: &Sweep,
+    out: &std::path::Path,
+    claim: Claim,
+    shard: Option<Shard>,
+    progress: &(dyn Fn(u64, u64) + Sync),
+    meter: Option<&crate::cost::Meter>,
+) -> Result<Outcome, EvalError> {
     sweep.check()?;
     let started = Instant::now();
     let cpu0 = cpu_time::ProcessTime::now();
@@ -142,7 +155,7 @@ pub fn run(
     progress(0, total);
     let one = |group: &Vec<usize>| -> Result<(), EvalError> {
         let t0 = Instant::now();
-        let rows = run_group(sweep, &folder, group, &times, t0)?;
+        let rows = run_group(sweep, &folder, group, (&times, t0), meter)?;
         let t1 = Instant::now();
         for (&k, (row, series)) in group.iter().zip(&rows) {
             folder.write_item(k, row, series.as_deref())?;
@@ -194,8 +207,9 @@ pub fn run_in(
     super::table::read(&dir.join("results.csv"))
 }
 
-/// Most items run together on one simulation ([`groups`]).
-pub const GROUP: usize = 8;
+/// Most items run together on one simulation ([`groups`]): the cross_punishment sweep's
+/// twelve trackers of one scene (four particle counts × three variants) fit.
+pub const GROUP: usize = 16;
 
 /// The items `todo` in groups that differ only in their tracker — their points differ only
 /// on axes into the tracker config's `tracker`, `hbof` or `dogm`, at the same seed — of at
@@ -211,16 +225,19 @@ fn groups(sweep: &Sweep, todo: &[usize]) -> Vec<Vec<usize>> {
         })
         .collect();
     let seeds = sweep.file.seeds;
-    let mut open: std::collections::BTreeMap<(usize, Vec<usize>), usize> = Default::default();
+    let mut open: std::collections::BTreeMap<(usize, Vec<&str>), usize> = Default::default();
     let mut out: Vec<Vec<usize>> = Vec::new();
     for &k in todo {
         let (point, seed) = (k / seeds, k % seeds);
-        let rest: Vec<usize> = sweep
+        // Keyed by the values, not their indices: a linked axis may repeat a scene's
+        // values under another tracker's.
+        let rest: Vec<&str> = sweep
             .point(point)
             .into_iter()
+            .zip(&sweep.axes)
             .zip(&tracker_only)
             .filter(|(_, only)| !**only)
-            .map(|(v, _)| v)
+            .map(|((v, a), _)| a.2[v].as_str())
             .collect();
         match open.get(&(seed, rest.clone())) {
             Some(&g) if out[g].len() < GROUP => out[g].push(k),
@@ -234,14 +251,15 @@ fn groups(sweep: &Sweep, todo: &[usize]) -> Vec<Vec<usize>> {
 }
 
 /// The items `group`: their inputs resolved, their runs made together; their rows (CSV
-/// fields) and, with `series`, their sample rows. Adds the work and the resolution time to `times` (work, overhead); `t0` is
+/// fields) and, with `series`, their sample rows. Adds the work and the resolution time to
+/// `times` (work, overhead); `t0` is
 /// when it started.
 fn run_group(
     sweep: &Sweep,
     folder: &Folder,
     group: &[usize],
-    times: &Mutex<(f64, f64)>,
-    t0: Instant,
+    (times, t0): (&Mutex<(f64, f64)>, Instant),
+    meter: Option<&crate::cost::Meter>,
 ) -> Result<Vec<(String, Option<String>)>, EvalError> {
     let seeds = sweep.file.seeds;
     let inputs = group
@@ -259,6 +277,7 @@ fn run_group(
         &trackers,
         &sweep.metrics,
         sweep.file.series,
+        meter,
     );
     let work: f64 = values
         .iter()
@@ -365,12 +384,25 @@ mod tests {
             "{particles}, (path: \"free_space.mass\", values: [0.4, 0.5])"
         ));
         assert_eq!(groups(&other, &[0, 2, 4]), [vec![0, 4], vec![2]]);
-        let wide = sweep("(path: \"hbof.particles\", values: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10])");
-        let sizes: Vec<usize> = groups(&wide, &(0..20).step_by(2).collect::<Vec<_>>())
+        let counts: Vec<String> = (1..=20).map(|n| n.to_string()).collect();
+        let wide = sweep(&format!(
+            "(path: \"hbof.particles\", values: [{}])",
+            counts.join(", ")
+        ));
+        let sizes: Vec<usize> = groups(&wide, &(0..40).step_by(2).collect::<Vec<_>>())
             .iter()
             .map(Vec::len)
             .collect();
-        assert_eq!(sizes, [GROUP, 10 - GROUP]);
+        assert_eq!(sizes, [GROUP, 20 - GROUP]);
+        // A linked axis that repeats the scene's values under other trackers groups by
+        // the values: points 0 and 2 share the scene (speed 5), point 1 has its own.
+        let linked = sweep(
+            "(path: \"hbof.particles\", values: [2000, 5000, 8000], with: [(path: \"movers[0].trajectory.vx.after\", values: [5.0, 2.0, 5.0])])",
+        );
+        assert_eq!(
+            groups(&linked, &(0..6).collect::<Vec<_>>()),
+            [vec![0, 4], vec![1, 5], vec![2], vec![3]]
+        );
 
         let dir = std::env::temp_dir().join(format!("dsgrid-sweep-groups-{}", std::process::id()));
         let quiet = |_: u64, _: u64| {};

@@ -292,7 +292,7 @@ pub fn merge(dir: &Path) -> Result<Manifest, EvalError> {
     }
     summary.push('\n');
     dsgrid_io::temp::write_atomic(&dir.join("summary.csv"), summary.as_bytes())?;
-    let figures = figures(dir, &cols, &table)?;
+    let figures = figures(dir, &cols, &manifest.dims, &table)?;
     let mut report = format!(
         "# Sweep ({} items, manifest {}, dsgrid {})\n\nTables: `results.csv` (a row per item), `summary.csv` (mean, std, n and 95 % interval per point).\n\n",
         manifest.items, manifest.hash, manifest.version
@@ -311,8 +311,15 @@ fn file_part(path: &str) -> String {
         .collect()
 }
 
-/// A figure per metric and axis (module documentation); returns their stems.
-fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<String>, EvalError> {
+/// A figure per metric and axis (module documentation; `dims`: the sweep file's axis of
+/// each axis column); returns their stems. A linked axis (several fields) is drawn once,
+/// against its values' order, its fields named in the label.
+fn figures(
+    dir: &Path,
+    cols: &Columns,
+    dims: &[usize],
+    table: &[Vec<String>],
+) -> Result<Vec<String>, EvalError> {
     let folder = dir.join("figures");
     std::fs::create_dir_all(&folder).map_err(|cause| {
         EvalError::Output(dsgrid_sim::OutputError::Io {
@@ -320,28 +327,55 @@ fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<Stri
             cause,
         })
     })?;
-    let distinct = |c: usize| -> Vec<String> {
+    // Per sweep-file axis: its columns (the lead first).
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (c, &d) in cols.axes.clone().zip(dims) {
+        match groups
+            .iter_mut()
+            .find(|g| dims[g[0] - cols.axes.start] == d)
+        {
+            Some(g) => g.push(c),
+            None => groups.push(vec![c]),
+        }
+    }
+    // A row's value on an axis: its fields' values together.
+    let key = |r: &Vec<String>, g: &[usize]| -> String {
+        g.iter()
+            .map(|&c| r[c].as_str())
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    let distinct = |g: &[usize]| -> Vec<String> {
         let mut seen: Vec<String> = Vec::new();
         for r in table {
-            if !seen.contains(&r[c]) {
-                seen.push(r[c].clone());
+            let k = key(r, g);
+            if !seen.contains(&k) {
+                seen.push(k);
             }
         }
         seen
     };
+    let title = |g: &[usize]| -> String {
+        match g {
+            [c] => cols.names[*c].clone(),
+            _ => format!("{} (with {} linked fields)", cols.names[g[0]], g.len() - 1),
+        }
+    };
     let mut stems = Vec::new();
-    for a in cols.axes.clone() {
+    for a in &groups {
         let xs = distinct(a);
-        let numeric: Option<Vec<f64>> = xs.iter().map(|x| x.parse::<f64>().ok()).collect();
+        let numeric: Option<Vec<f64>> = match a[..] {
+            [_] => xs.iter().map(|x| x.parse::<f64>().ok()).collect(),
+            _ => None,
+        };
         let x_of = |v: &str| -> f64 {
             match &numeric {
                 Some(n) => n[xs.iter().position(|x| x == v).unwrap_or(0)],
                 None => xs.iter().position(|x| x == v).unwrap_or(0) as f64,
             }
         };
-        let other = cols
-            .axes
-            .clone()
+        let other = groups
+            .iter()
             .find(|&b| b != a && distinct(b).len() <= MAX_LINES);
         let lines: Vec<Option<String>> = match other {
             Some(b) => distinct(b).into_iter().map(Some).collect(),
@@ -350,11 +384,11 @@ fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<Stri
         for m in cols.metrics.clone() {
             let name = &cols.names[m];
             let mut chart = LineChart {
-                title: format!("{name} against {}", cols.names[a]),
+                title: format!("{name} against {}", title(a)),
                 x_label: if numeric.is_some() {
-                    cols.names[a].clone()
+                    title(a)
                 } else {
-                    format!("{} (values in order: {})", cols.names[a], xs.join(", "))
+                    format!("{} (values in order: {})", title(a), xs.join(", "))
                 },
                 y_label: name.clone(),
                 markers: true,
@@ -368,10 +402,10 @@ fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<Stri
                     let s = Stats::of(
                         table
                             .iter()
-                            .filter(|r| &r[a] == x)
+                            .filter(|r| &key(r, a) == x)
                             .filter(|r| {
                                 line.as_ref()
-                                    .is_none_or(|l| other.is_some_and(|b| &r[b] == l))
+                                    .is_none_or(|l| other.is_some_and(|b| &key(r, b) == l))
                             })
                             .map(|r| number(&r[m])),
                     );
@@ -380,7 +414,7 @@ fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<Stri
                 }
                 chart.series.push(Series {
                     label: match (line, other) {
-                        (Some(l), Some(b)) => format!("{} = {l}", cols.names[b]),
+                        (Some(l), Some(b)) => format!("{} = {l}", title(b)),
                         _ => String::new(),
                     },
                     points,
@@ -391,6 +425,7 @@ fn figures(dir: &Path, cols: &Columns, table: &[Vec<String>]) -> Result<Vec<Stri
                     color,
                 });
             }
+            let a = a[0];
             let stem = format!("{name}_vs_{}", file_part(&cols.names[a]));
             write_figure(&folder.join(&stem), (720, 480), &chart)?;
             stems.push(stem);

@@ -230,9 +230,12 @@ pub(super) fn frame_period(scans: &[SensorScan]) -> f64 {
 }
 
 /// Fuses every revolution of every capture, in time order, into a DS grid over the poses'
-/// extent plus the margin; one cycle (decay step) per revolution of the first sensor. With
-/// a tracker, each such frame — the first sensor's revolution with the other sensors' scans
-/// since the last — also steps the HBOF on the tracker's grid.
+/// extent plus the margin — or, with the config's `grid.follow_vehicle`, its window, moved
+/// before each revolution to the point (`center_x`, `center_y`) of the vehicle's frame at
+/// that revolution's pose — with one cycle (decay step) per revolution of the first sensor.
+/// With a tracker, each such frame — the first sensor's revolution with the other sensors'
+/// scans since the last — also steps the tracker on its grid (moved before the frame the
+/// same way when the tracker config's grid follows the vehicle).
 pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError> {
     let MapOptions {
         config,
@@ -240,7 +243,11 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         tracker,
         bag,
     } = options;
-    let geometry = geometry(loaded, config, margin);
+    let follow = config.grid.follow();
+    let geometry = match follow {
+        Some(_) => crate::drive::mapping::window_geometry(&config.grid),
+        None => geometry(loaded, config, margin),
+    };
     crate::drive::mapping::check_budget(&geometry, None)?;
     let (scans, captures) = scans_and_captures(loaded)?;
     let dt = frame_period(&scans);
@@ -259,6 +266,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         }
         None => None,
     };
+    let tracker_follow = tracker.and_then(|tc| tc.grid.follow());
     let mut mapper = match tracker {
         Some(tc) => {
             let g = tc.geometry();
@@ -297,6 +305,20 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
             unposed[*k] += 1;
             continue;
         };
+        // The point a following grid is centred on, in the world, at this pose.
+        let ahead =
+            |offset: Option<[f64; 2]>| offset.map(|[dx, dy]| pose * Point3::new(dx, dy, 0.0));
+        if let Some(at) = ahead(follow) {
+            let before = *pipeline.grid().geometry();
+            pipeline.follow(at.x, at.y);
+            shift_states(&mut states, &before, pipeline.grid().geometry());
+        }
+        if pending.is_empty() {
+            // The first scan of a frame: a following tracker grid moves here.
+            if let (Some(m), Some(at)) = (mapper.as_mut(), ahead(tracker_follow)) {
+                m.follow(at.x, at.y);
+            }
+        }
         let sensor = (pose * mounts[*k]).cast::<f32>();
         let world: Vec<Point3<f32>> = scan.iter().map(|p| sensor * Point3::from(p.xyz)).collect();
         let origin = [Point3::from(sensor.translation.vector)];
@@ -345,7 +367,8 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         }
         if let Some(bag) = bag.as_mut() {
             if bag.map_due(frame, frames_total) {
-                bag.map("ds", *t, &geometry, &pipeline.grid().to_occupancy_grid())?;
+                let g = *pipeline.grid().geometry();
+                bag.map("ds", *t, &g, &pipeline.grid().to_occupancy_grid())?;
                 bag.cells(*t, pipeline.grid())?;
             }
         }
@@ -364,6 +387,30 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         captures,
         revolutions,
     })
+}
+
+/// Moves the per-cell `states` (row-major over `before`) with a grid that followed the
+/// vehicle to `after` (same size and resolution, origin moved by whole cells): a cell still
+/// in the grid keeps its state, one that enters is unknown (2).
+fn shift_states(states: &mut [u8], before: &GridGeometry, after: &GridGeometry) {
+    if before == after {
+        return;
+    }
+    let res = before.resolution;
+    let dc = ((after.origin_x - before.origin_x) / res).round() as i64;
+    let dr = ((after.origin_y - before.origin_y) / res).round() as i64;
+    let (w, h) = (after.width as i64, after.height as i64);
+    let old = states.to_vec();
+    for r in 0..h {
+        for c in 0..w {
+            let (oc, or) = (c + dc, r + dr);
+            states[(r * w + c) as usize] = if (0..w).contains(&oc) && (0..h).contains(&or) {
+                old[(or * w + oc) as usize]
+            } else {
+                2
+            };
+        }
+    }
 }
 
 /// The cells of `grid` by state — occupied, empty, unknown — in the square of half-side
@@ -396,4 +443,33 @@ fn cells_near(
     // Every cell not occupied or empty is unknown, written or not.
     out[2] = area - out[0] - out[1];
     (out, changed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grid moved by (+1, −1) cells: each state moves with its world cell, the cells
+    /// that enter are unknown, and an unmoved grid keeps them all.
+    #[test]
+    fn states_move_with_their_cells() {
+        let before = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 0.5,
+            width: 3,
+            height: 2,
+        };
+        let after = GridGeometry {
+            origin_x: 0.5,
+            origin_y: -0.5,
+            ..before
+        };
+        let mut states = vec![0, 1, 0, 1, 0, 1];
+        shift_states(&mut states, &before, &before);
+        assert_eq!(states, [0, 1, 0, 1, 0, 1]);
+        shift_states(&mut states, &before, &after);
+        // New row 0 is below the old grid; new row 1 is old row 0 shifted by a column.
+        assert_eq!(states, [2, 2, 2, 1, 0, 2]);
+    }
 }

@@ -27,7 +27,7 @@ pub struct TrackingConfig {
     /// grid that follows the vehicle ([`GridParams::follow_vehicle`]) is centred each frame
     /// at the vehicle's estimated pose; the DS map and the tracker move together.
     pub grid: GridParams,
-    /// Monte-Carlo runs per variant (step_response; default 100).
+    /// Monte-Carlo runs per step case (dynamic_comparison; default 100).
     pub runs: usize,
 }
 
