@@ -726,16 +726,14 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
     );
 }
 
-/// Issue 28: on a recording, a pipeline config whose grid follows the vehicle maps a window
-/// that ends centred ahead of the last pose (not the poses' extent), and a tracker config
-/// whose grid follows tracks the walker that the same grid left in place never sees.
-#[test]
-fn run_follows_the_vehicle_on_a_recording() {
-    let dir = temp_dir("recording_follow");
+/// `tests/data/SCENARIO.ron` simulated into `dir/sim` as pcaps and a bag, and the recording
+/// file `dir/sim/r.ron` that reads them back (the bundled two-sensor rig, the bag's /tf as
+/// poses).
+fn recorded(dir: &std::path::Path, scenario: &str) -> std::path::PathBuf {
     let sim = dir.join("sim");
     let o = dsgrid(&[
         "simulate",
-        &repo("tests/data/small_street.ron"),
+        &repo(&format!("tests/data/{scenario}.ron")),
         "--out",
         sim.to_str().unwrap(),
         "--format",
@@ -745,12 +743,22 @@ fn run_follows_the_vehicle_on_a_recording() {
     let rec = sim.join("r.ron");
     std::fs::write(
         &rec,
-        "Recording(name: \"street\", sensors: [\
+        format!("Recording(name: \"{scenario}\", sensors: [\
          (name: \"front_left\", pcap: \"pcap/front_left.pcap\", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),\
          (name: \"front_right\", pcap: \"pcap/front_right.pcap\", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20)],\
-         poses: Bag(file: \"bag/simulation.mcap\", topic: \"/tf\"))",
+         poses: Bag(file: \"bag/simulation.mcap\", topic: \"/tf\"))"),
     )
     .unwrap();
+    rec
+}
+
+/// Issue 28: on a recording, a pipeline config whose grid follows the vehicle maps a window
+/// that ends centred ahead of the last pose (not the poses' extent), and a tracker config
+/// whose grid follows tracks the walker that the same grid left in place never sees.
+#[test]
+fn run_follows_the_vehicle_on_a_recording() {
+    let dir = temp_dir("recording_follow");
+    let rec = recorded(&dir, "small_street");
     // The walker crosses at x = 12 m; the vehicle drives from x = 0 to 4.5 m.
     let window = "size_x: 8.0, size_y: 10.0, center_x: 7.5";
     let run = |name: &str, follow: bool| {
@@ -846,25 +854,7 @@ fn run_follows_the_vehicle_on_a_recording() {
 #[test]
 fn run_tracks_a_recording_and_writes_its_bag() {
     let dir = temp_dir("recording_tracked");
-    let sim = dir.join("sim");
-    let o = dsgrid(&[
-        "simulate",
-        &repo("tests/data/crossing.ron"),
-        "--out",
-        sim.to_str().unwrap(),
-        "--format",
-        "pcap,mcap",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let rec = sim.join("r.ron");
-    std::fs::write(
-        &rec,
-        "Recording(name: \"crossing\", sensors: [\
-         (name: \"front_left\", pcap: \"pcap/front_left.pcap\", position: (1.2, 0.7, 1.9), pitch: 4, yaw: 20),\
-         (name: \"front_right\", pcap: \"pcap/front_right.pcap\", position: (1.2, -0.7, 1.9), pitch: 4, yaw: -20)],\
-         poses: Bag(file: \"bag/simulation.mcap\", topic: \"/tf\"))",
-    )
-    .unwrap();
+    let rec = recorded(&dir, "crossing");
     let out = dir.join("out");
     let o = dsgrid(&[
         "run",
