@@ -589,6 +589,23 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// An error and its causes, each after a colon — less what is said twice: a cause whose
+/// words the message already holds is left out, and a cause that starts with the message
+/// (a file named as context, then by its reader) replaces it.
+fn message(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if c.starts_with(&text) {
+            text = c;
+        } else if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
 fn main() -> ExitCode {
     // SIGINT/SIGTERM: remove this run's temporary files, then exit 130.
     let _ = ctrlc::set_handler(|| {
@@ -599,7 +616,7 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", message(&e));
             ExitCode::FAILURE
         }
     }

@@ -1408,3 +1408,29 @@ fn sweep_runs_resumes_shards_and_merges_bit_for_bit() {
     assert!(stderr(&out).is_empty(), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An error names its file once, whether the file is named as context and again by its
+/// reader (a scenario over the input cap) or by the error alone (a missing file).
+#[test]
+fn errors_name_their_file_once() {
+    let scenario = repo("scenarios/traffic.ron");
+    let dir = temp_dir("named_once");
+    let out = dir.join("out");
+    for (args, expected) in [
+        (
+            vec!["--max-input", "10", "run", scenario.as_str()],
+            "over the input cap of 10 B",
+        ),
+        (vec!["run", "/nonexistent/s.ron"], "No such file"),
+    ] {
+        let mut args = args;
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = dsgrid(&args);
+        assert_eq!(o.status.code(), Some(1));
+        let e = stderr(&o);
+        let file = args[args.len() - 3];
+        assert_eq!(e.matches(file).count(), 1, "{e}");
+        assert!(e.contains(expected), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

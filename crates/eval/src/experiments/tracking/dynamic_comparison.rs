@@ -199,6 +199,10 @@ pub struct Counts {
     pub static_cells: u64,
     /// Dynamic cells on static structure.
     pub static_fp: u64,
+    /// Of those, the ones whose mean velocity points within 45° of the vehicle's heading.
+    pub static_fp_along: u64,
+    /// Summed over those on static structure: their mean speed, m/s.
+    pub static_fp_speed: f64,
 }
 
 impl Counts {
@@ -213,13 +217,36 @@ impl Counts {
         self.fn_ += footprint.len() as u64 - hits;
     }
 
-    /// Counts one frame's dynamic cells on static structure (`structure` sorted).
-    pub fn add_static(&mut self, dynamic: &[u32], structure: &[u32]) {
+    /// Counts one frame's dynamic cells on static structure (`structure` sorted), with the
+    /// direction of each one's velocity against the vehicle's `heading` (a unit vector).
+    pub fn add_static(
+        &mut self,
+        dynamic: &[dsgrid_fusion::tracker::CellVelocity],
+        structure: &[u32],
+        heading: [f64; 2],
+    ) {
         self.static_cells += structure.len() as u64;
-        self.static_fp += dynamic
+        for c in dynamic
             .iter()
-            .filter(|c| structure.binary_search(c).is_ok())
-            .count() as u64;
+            .filter(|c| structure.binary_search(&c.index).is_ok())
+        {
+            let speed = c.mean[0].hypot(c.mean[1]);
+            self.static_fp += 1;
+            self.static_fp_speed += speed;
+            let along = c.mean[0] * heading[0] + c.mean[1] * heading[1];
+            self.static_fp_along += u64::from(along >= speed * std::f64::consts::FRAC_1_SQRT_2);
+        }
+    }
+
+    /// Share of the dynamic cells on static structure whose velocity points within 45° of
+    /// the vehicle's heading (a quarter if the directions were uniform; NaN without any).
+    pub fn static_along_share(&self) -> f64 {
+        self.static_fp_along as f64 / self.static_fp as f64
+    }
+
+    /// Mean speed of the dynamic cells on static structure, m/s (NaN without any).
+    pub fn static_mean_speed(&self) -> f64 {
+        self.static_fp_speed / self.static_fp as f64
     }
 
     /// Share of static-structure cells listed as dynamic (NaN without structure).
@@ -234,6 +261,8 @@ impl Counts {
         self.fn_ += o.fn_;
         self.static_cells += o.static_cells;
         self.static_fp += o.static_fp;
+        self.static_fp_along += o.static_fp_along;
+        self.static_fp_speed += o.static_fp_speed;
     }
 
     /// (precision, recall, F1); NaN where undefined.
@@ -338,10 +367,15 @@ fn run_one(
                 .collect();
             footprint.sort_unstable();
             footprint.dedup();
+            let x = frame.ego_true.rotation * nalgebra::Vector3::x();
+            let heading = [f64::from(x.x), f64::from(x.y)];
+            let norm = heading[0].hypot(heading[1]).max(1e-12);
+            let heading = [heading[0] / norm, heading[1] / norm];
             for (k, t) in mapper.trackers.iter().enumerate() {
-                let dynamic: Vec<u32> = t.cell_velocities().iter().map(|v| v.index).collect();
+                let cells = t.cell_velocities();
+                let dynamic: Vec<u32> = cells.iter().map(|v| v.index).collect();
                 counts[k].add(&dynamic, &footprint);
-                counts[k].add_static(&dynamic, occ);
+                counts[k].add_static(&cells, occ, heading);
             }
         },
         Some(meter),
@@ -711,6 +745,8 @@ fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
                 r.counts.static_cells.to_string(),
                 r.counts.static_fp.to_string(),
                 nan_blank(r.counts.static_share(), 5),
+                nan_blank(r.counts.static_along_share(), 4),
+                nan_blank(r.counts.static_mean_speed(), 3),
                 nan_blank(r.map_precision, 4),
                 f(r.cycle_ms, 3),
             ]
@@ -742,6 +778,8 @@ fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
             "static_structure_cells",
             "false_dynamic_static_cells",
             "false_dynamic_static_share",
+            "false_dynamic_static_along_heading_share",
+            "false_dynamic_static_mean_speed_mps",
             "map_occ_precision",
             "cycle_ms",
         ],
@@ -926,11 +964,20 @@ fn traffic_text(rows: &[Row]) -> Option<String> {
             x.counts.static_cells
         )
     };
+    let direction = |x: &Row| {
+        format!(
+            "{:.0} % within 45° of the heading, mean speed {:.1} m/s",
+            100.0 * x.counts.static_along_share(),
+            x.counts.static_mean_speed()
+        )
+    };
     Some(format!(
-        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
+        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. The static cells listed as dynamic move, by their estimate, {} (HBOF) and {} (DS-DOGM), where a quarter would point within 45° of the heading if the directions were uniform. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
         share(h),
         share(cp),
         share(d),
+        direction(h),
+        direction(d),
         100.0 * h.map_precision,
         h.rmse,
         d.rmse,
