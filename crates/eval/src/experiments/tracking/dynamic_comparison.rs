@@ -1180,6 +1180,38 @@ mod tests {
         assert!(Counts::default().scores().0.is_nan());
     }
 
+    /// Dynamic cells on static structure: counted with their speed and whether they point
+    /// within 45° of the heading; cells off the structure are not.
+    #[test]
+    fn static_false_dynamic_cells_carry_their_direction() {
+        let cell = |index: u32, mean: [f64; 2]| dsgrid_fusion::tracker::CellVelocity {
+            index,
+            dynamic_mass: 0.5,
+            mean,
+            covariance: [[1.0, 0.0], [0.0, 1.0]],
+        };
+        let mut c = Counts::default();
+        // Heading +y: (0, 3) is along it, (3, 3.2) just within 45°, (3, 0) across, (0, −2)
+        // against; cell 7 is off the structure.
+        let cells = [
+            cell(1, [0.0, 3.0]),
+            cell(2, [3.0, 3.2]),
+            cell(4, [3.0, 0.0]),
+            cell(5, [0.0, -2.0]),
+            cell(7, [0.0, 9.0]),
+        ];
+        c.add_static(&cells, &[1, 2, 3, 4, 5], [0.0, 1.0]);
+        assert_eq!((c.static_cells, c.static_fp, c.static_fp_along), (5, 4, 2));
+        assert!((c.static_along_share() - 0.5).abs() < 1e-12);
+        let speed = (3.0 + 3.0f64.hypot(3.2) + 3.0 + 2.0) / 4.0;
+        assert!((c.static_mean_speed() - speed).abs() < 1e-12);
+        let mut m = Counts::default();
+        m.merge(&c);
+        m.merge(&c);
+        assert_eq!((m.static_fp, m.static_fp_along), (8, 4));
+        assert!(Counts::default().static_along_share().is_nan());
+    }
+
     fn sample(e: [f64; 2], cov: [[f64; 2]; 2]) -> Sample {
         Sample {
             time: 2.0,
