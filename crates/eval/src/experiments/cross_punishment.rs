@@ -4,8 +4,8 @@
 //! shows one step response (Fig. 4.11). Here the step response is varied along the axes
 //! on which convergence could be slow enough for it to matter — the particle count N, the
 //! object's speed, its size (the 0.5 m box and a 4.5 m × 1.8 m car) — and a scene where two
-//! objects pass each other closely (`scenarios/crossing.ron`). Each condition runs `runs`
-//! Monte-Carlo seeds in three variants: without cross-punishment, with it as dsgrid does it
+//! objects pass each other closely (`scenarios/crossing.ron`). Each condition runs the
+//! sweep files' Monte-Carlo seeds (100) in three variants: without cross-punishment, with it as dsgrid does it
 //! by default (each cell's punished weight is redistributed in the cell, `Reshape`), and as
 //! the thesis describes it (the punished weight is lost, `Lose`). The Monte-Carlo is two
 //! bundled sweep files run through `dsgrid sweep`'s runner (`sweeps/cross_punishment.ron`,

@@ -203,7 +203,16 @@ pub struct Counts {
     pub static_fp_along: u64,
     /// Summed over those on static structure: their mean speed, m/s.
     pub static_fp_speed: f64,
+    /// Cells of static structure the DS map first read as known at most
+    /// [`YOUNG_FRAMES`] frames before, summed over frames.
+    pub static_young: u64,
+    /// Dynamic cells on static structure among those.
+    pub static_fp_young: u64,
 }
+
+/// How many frames after the DS map first reads a cell as known (occupied or free) the cell
+/// counts as newly seen (0.5 s at 10 Hz).
+pub const YOUNG_FRAMES: usize = 5;
 
 impl Counts {
     /// Counts one frame: `dynamic` and `footprint` sorted and deduplicated.
@@ -222,10 +231,15 @@ impl Counts {
     pub fn add_static(
         &mut self,
         dynamic: &[dsgrid_fusion::tracker::CellVelocity],
-        structure: &[u32],
+        (structure, young): (&[u32], &[u32]),
         heading: [f64; 2],
     ) {
         self.static_cells += structure.len() as u64;
+        self.static_young += young.len() as u64;
+        self.static_fp_young += dynamic
+            .iter()
+            .filter(|c| young.binary_search(&c.index).is_ok())
+            .count() as u64;
         for c in dynamic
             .iter()
             .filter(|c| structure.binary_search(&c.index).is_ok())
@@ -242,6 +256,14 @@ impl Counts {
     /// the vehicle's heading (a quarter if the directions were uniform; NaN without any).
     pub fn static_along_share(&self) -> f64 {
         self.static_fp_along as f64 / self.static_fp as f64
+    }
+
+    /// How much likelier a newly seen cell of static structure is to be called dynamic than
+    /// one of static structure at large: (dynamic among the newly seen / newly seen) over
+    /// (dynamic / all); 1 when age does not matter (NaN without any).
+    pub fn static_young_ratio(&self) -> f64 {
+        (self.static_fp_young as f64 / self.static_young as f64)
+            / (self.static_fp as f64 / self.static_cells as f64)
     }
 
     /// Mean speed of the dynamic cells on static structure, m/s (NaN without any).
@@ -263,6 +285,8 @@ impl Counts {
         self.static_fp += o.static_fp;
         self.static_fp_along += o.static_fp_along;
         self.static_fp_speed += o.static_fp_speed;
+        self.static_young += o.static_young;
+        self.static_fp_young += o.static_fp_young;
     }
 
     /// (precision, recall, F1); NaN where undefined.
@@ -336,6 +360,8 @@ fn run_one(
     let band = pipeline.ground.band;
     // The static truth where the grid is (recomputed when it moves) and its OCC cells.
     let mut structure: Option<(GridGeometry, Vec<dsgrid_fusion::CellState>, Vec<u32>)> = None;
+    // Per world cell of static structure: the frame the DS map first read it as known.
+    let mut first_known: std::collections::HashMap<(i64, i64), usize> = Default::default();
     let mut map_occ = (0, 0);
     let runs = track_on(
         sim,
@@ -357,6 +383,29 @@ fn run_one(
                 let truth = crate::truth::analytic(sim, states, &band, &g, frame.time);
                 map_occ = map_occupancy(mapper.grid(), &truth);
             }
+            let lattice = |v: f64| (v / g.resolution).round() as i64;
+            let (c0, r0) = (lattice(g.origin_x), lattice(g.origin_y));
+            let young: Vec<u32> = occ
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    let key = (
+                        c0 + (i as usize % g.width) as i64,
+                        r0 + (i as usize / g.width) as i64,
+                    );
+                    let known =
+                        mapper.grid().state_at(i as usize) != dsgrid_fusion::CellState::Unknown;
+                    let first = match first_known.get(&key) {
+                        Some(&f) => Some(f),
+                        None if known => {
+                            first_known.insert(key, k);
+                            Some(k)
+                        }
+                        None => None,
+                    };
+                    first.is_some_and(|f| k - f <= YOUNG_FRAMES)
+                })
+                .collect();
             if frame.time < SCORED_FROM_S {
                 return;
             }
@@ -375,7 +424,7 @@ fn run_one(
                 let cells = t.cell_velocities();
                 let dynamic: Vec<u32> = cells.iter().map(|v| v.index).collect();
                 counts[k].add(&dynamic, &footprint);
-                counts[k].add_static(&cells, occ, heading);
+                counts[k].add_static(&cells, (occ, &young), heading);
             }
         },
         Some(meter),
@@ -747,6 +796,7 @@ fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
                 nan_blank(r.counts.static_share(), 5),
                 nan_blank(r.counts.static_along_share(), 4),
                 nan_blank(r.counts.static_mean_speed(), 3),
+                nan_blank(r.counts.static_young_ratio(), 3),
                 nan_blank(r.map_precision, 4),
                 f(r.cycle_ms, 3),
             ]
@@ -780,6 +830,7 @@ fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
             "false_dynamic_static_share",
             "false_dynamic_static_along_heading_share",
             "false_dynamic_static_mean_speed_mps",
+            "false_dynamic_static_newly_seen_ratio",
             "map_occ_precision",
             "cycle_ms",
         ],
@@ -966,9 +1017,10 @@ fn traffic_text(rows: &[Row]) -> Option<String> {
     };
     let direction = |x: &Row| {
         format!(
-            "{:.0} % within 45° of the heading, mean speed {:.1} m/s",
+            "{:.0} % within 45° of the heading, mean speed {:.1} m/s; a cell the DS map first read within the last {YOUNG_FRAMES} frames is {:.1} × as likely to be called dynamic as structure at large",
             100.0 * x.counts.static_along_share(),
-            x.counts.static_mean_speed()
+            x.counts.static_mean_speed(),
+            x.counts.static_young_ratio()
         )
     };
     Some(format!(
@@ -1200,8 +1252,11 @@ mod tests {
             cell(5, [0.0, -2.0]),
             cell(7, [0.0, 9.0]),
         ];
-        c.add_static(&cells, &[1, 2, 3, 4, 5], [0.0, 1.0]);
+        c.add_static(&cells, (&[1, 2, 3, 4, 5], &[1, 3]), [0.0, 1.0]);
         assert_eq!((c.static_cells, c.static_fp, c.static_fp_along), (5, 4, 2));
+        // Newly seen: cells 1 and 3, one of them dynamic: (1/2) / (4/5).
+        assert_eq!((c.static_young, c.static_fp_young), (2, 1));
+        assert!((c.static_young_ratio() - 0.625).abs() < 1e-12);
         assert!((c.static_along_share() - 0.5).abs() < 1e-12);
         let speed = (3.0 + 3.0f64.hypot(3.2) + 3.0 + 2.0) / 4.0;
         assert!((c.static_mean_speed() - speed).abs() < 1e-12);
