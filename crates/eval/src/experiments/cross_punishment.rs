@@ -126,12 +126,29 @@ struct Point {
     length: f64,
 }
 
+/// Point `p` of one of the two sweeps as (condition, variant): the variant is the value
+/// index of the last axis, the condition that of the first when there are two (the
+/// crossing sweep has the variants alone: one condition).
+fn condition_and_variant(sweep: &Sweep, p: usize) -> (usize, usize) {
+    let at = sweep.point(p);
+    let last = sweep.dims.len() - 1;
+    let condition = if sweep.dims[0] == sweep.dims[last] {
+        0
+    } else {
+        at[0]
+    };
+    (condition, at[last])
+}
+
 /// The conditions of the two sweeps, each at its first variant, seed 0.
 fn points(sweeps: &[Sweep; 2]) -> Result<Vec<Point>, EvalError> {
     let mut out = Vec::new();
     for (s, sweep) in sweeps.iter().enumerate() {
-        let variants = sweep.length_of(sweep.dims[sweep.dims.len() - 1]);
-        for p in (0..sweep.points()).step_by(variants.max(1)) {
+        for p in 0..sweep.points() {
+            let (condition, variant) = condition_and_variant(sweep, p);
+            if variant != 0 {
+                continue;
+            }
             let r = sweep.resolve(p, 0)?;
             let mover = r.scenario.movers.first();
             let length = match mover.map(|m| &m.shape) {
@@ -149,7 +166,7 @@ fn points(sweeps: &[Sweep; 2]) -> Result<Vec<Point>, EvalError> {
             };
             out.push(Point {
                 sweep: s,
-                condition: sweep.point(p)[0],
+                condition,
                 particles: r.tracker.hbof.particles,
                 speed,
                 length,
@@ -240,7 +257,7 @@ fn conditions(points: &[Point]) -> Vec<(Condition, Point)> {
 /// Every run of one sweep, per condition and variant, in seed order, from its tables.
 fn runs_of(sweep: &Sweep, dir: &std::path::Path) -> Result<Vec<[Vec<VariantRun>; 3]>, EvalError> {
     let table = crate::sweep::table::read(&dir.join("results.csv"))?;
-    let series =
+    let mut series =
         crate::sweep::table::read_series(&dir.join(crate::sweep::table::SERIES), sweep.items())?;
     let cols = [
         table.require("item")?,
@@ -250,25 +267,16 @@ fn runs_of(sweep: &Sweep, dir: &std::path::Path) -> Result<Vec<[Vec<VariantRun>;
         table.require("punished_weight_share")?,
     ];
     let conditions = sweep.length_of(0).max(1);
-    let variant_axis = sweep.dims.len() - 1;
     let mut out: Vec<[Vec<VariantRun>; 3]> = (0..conditions).map(|_| Default::default()).collect();
     for k in 0..table.rows.len() {
-        let at = sweep.point(table.value(k, cols[1]) as usize);
-        let (c, v) = (
-            if sweep.dims[0] == sweep.dims[variant_axis] {
-                0
-            } else {
-                at[0]
-            },
-            at[variant_axis],
-        );
+        let (c, v) = condition_and_variant(sweep, table.value(k, cols[1]) as usize);
         if v >= 3 {
             continue;
         }
         out[c][v].push(VariantRun {
             samples: series
-                .get(table.value(k, cols[0]) as usize)
-                .cloned()
+                .get_mut(table.value(k, cols[0]) as usize)
+                .map(std::mem::take)
                 .unwrap_or_default(),
             punishment: [
                 table.value(k, cols[2]),
@@ -284,12 +292,9 @@ fn runs_of(sweep: &Sweep, dir: &std::path::Path) -> Result<Vec<[Vec<VariantRun>;
 /// seed 0, 1 s after the step (frame 20): its tracker alone on the condition's scene, bit
 /// for bit the sweep's run of it.
 fn recall_of(sweep: &Sweep, point: &Point, meter: &Meter) -> Result<(usize, usize), EvalError> {
-    let variants = sweep.length_of(sweep.dims[sweep.dims.len() - 1]);
-    let p = if sweep.dims.len() > 1 && sweep.dims[0] != sweep.dims[sweep.dims.len() - 1] {
-        point.condition * variants + 1
-    } else {
-        1
-    };
+    let p = (0..sweep.points())
+        .find(|&p| condition_and_variant(sweep, p) == (point.condition, 1))
+        .unwrap_or(0);
     let r = sweep.resolve(p, 0)?;
     let sim = dsgrid_sim::Simulator::new(&r.scenario);
     let mut recall = (0, 0);
@@ -431,7 +436,7 @@ pub fn run(
     let mut rows = Vec::new();
     for (c, p) in conds {
         let recall = meter.phase("recall", || recall_of(&sweeps[p.sweep], &p, meter))?;
-        rows.push((c, runs[p.sweep][p.condition].clone(), recall));
+        rows.push((c, &runs[p.sweep][p.condition], recall));
     }
     let (table, summary_rows, recall_rows) = tabulate(&rows, n);
     // The base files (the crossing sweep's first point is the base tracker config).
@@ -476,7 +481,7 @@ fn summarize_variant(mine: &[VariantRun], runs: usize) -> VariantResult {
 /// `conditions.csv`, and the rows of `hash_recall.csv`.
 #[allow(clippy::type_complexity)]
 fn tabulate(
-    rows: &[(Condition, [Vec<VariantRun>; 3], (usize, usize))],
+    rows: &[(Condition, &[Vec<VariantRun>; 3], (usize, usize))],
     runs: usize,
 ) -> (
     Vec<(Condition, Vec<VariantResult>)>,

@@ -406,27 +406,29 @@ mod tests {
 
         let dir = std::env::temp_dir().join(format!("dsgrid-sweep-groups-{}", std::process::id()));
         let quiet = |_: u64, _: u64| {};
-        let values = |shard: Option<Shard>, name: &str| {
-            let out = dir.join(name);
-            let _ = std::fs::remove_dir_all(&out);
-            run(&s, &out, Claim::default(), shard, &quiet).unwrap();
-            let folder = folder::claim(
-                &out,
-                &s,
-                Claim {
-                    resume: true,
-                    force: false,
-                },
-            )
-            .unwrap()
-            .0;
-            let rows = folder.rows().unwrap();
-            // item, point, seed, the axis, rmse, convergence (cycle_ms and item_s left out).
-            rows.iter()
-                .map(|r| r.split(',').take(6).map(String::from).collect::<Vec<_>>())
-                .collect::<Vec<_>>()
+        // Every item file of the folder `name`, checked.
+        let items_of = |name: &str| {
+            let resume = Claim {
+                resume: true,
+                force: false,
+            };
+            folder::claim(&dir.join(name), &s, resume)
+                .unwrap()
+                .0
+                .items()
+                .unwrap()
         };
-        let together = values(None, "whole");
+        // item, point, seed, the axis, rmse, convergence (cycle_ms and item_s left out).
+        let head = |items: &[folder::ItemFile]| -> Vec<Vec<String>> {
+            items
+                .iter()
+                .map(|i| i.row.split(',').take(6).map(String::from).collect())
+                .collect()
+        };
+        let _ = std::fs::remove_dir_all(dir.join("whole"));
+        run(&s, &dir.join("whole"), Claim::default(), None, &quiet).unwrap();
+        let whole_items = items_of("whole");
+        let together = head(&whole_items);
         // The samples kept: one mover, every frame, per item; read back exactly (the RMSE
         // computed again from them is the item's, to the bit).
         let series = super::super::table::read_series(
@@ -441,18 +443,6 @@ mod tests {
             let again = item::rmse_of(movers);
             assert_eq!(format!("{again}"), row[4]);
         }
-        let whole_items = folder::claim(
-            &dir.join("whole"),
-            &s,
-            Claim {
-                resume: true,
-                force: false,
-            },
-        )
-        .unwrap()
-        .0
-        .items()
-        .unwrap();
         let _ = std::fs::remove_dir_all(dir.join("alone"));
         for k in 0..6 {
             // Six shards of one item each: every item alone.
@@ -466,31 +456,12 @@ mod tests {
             )
             .unwrap();
         }
-        let folder = folder::claim(
-            &dir.join("alone"),
-            &s,
-            Claim {
-                resume: true,
-                force: false,
-            },
-        )
-        .unwrap()
-        .0;
-        let alone: Vec<Vec<String>> = folder
-            .rows()
-            .unwrap()
-            .iter()
-            .map(|r| r.split(',').take(6).map(String::from).collect())
-            .collect();
-        assert_eq!(together, alone);
-        let alone_series: Vec<String> = folder
-            .items()
-            .unwrap()
-            .into_iter()
-            .map(|i| i.series)
-            .collect();
-        let whole_series: Vec<String> = whole_items.into_iter().map(|i| i.series).collect();
-        assert_eq!(whole_series, alone_series);
+        let alone_items = items_of("alone");
+        assert_eq!(together, head(&alone_items));
+        let series_of = |items: &[folder::ItemFile]| -> Vec<String> {
+            items.iter().map(|i| i.series.clone()).collect()
+        };
+        assert_eq!(series_of(&whole_items), series_of(&alone_items));
         assert!(
             together
                 .iter()

@@ -117,23 +117,32 @@ const MAX_MOVERS: usize = 10_000;
 /// Reads a sweep's `series.csv`: per item, per mover, its samples frame by frame (an item
 /// without samples has none). The error names the file and the line.
 pub fn read_series(path: &Path, items: usize) -> Result<Vec<Vec<Vec<Sample>>>, EvalError> {
-    let t = read(path)?;
-    // `line` is 1-based: the header is line 1, row l is line l + 2.
+    let text = read_text(path)?;
+    // `line` is 1-based: the header is line 1.
     let bad = |line: usize, message: String| EvalError::Sweep {
         file: format!("{}:{line}", path.display()),
         message,
     };
-    if t.header.join(",") != super::folder::SERIES_HEADER {
+    let mut lines = text.lines();
+    if lines.next() != Some(super::folder::SERIES_HEADER) {
         return Err(bad(
             1,
             format!("expected the columns {}", super::folder::SERIES_HEADER),
         ));
     }
     let mut out: Vec<Vec<Vec<Sample>>> = vec![Vec::new(); items];
-    for (l, r) in t.rows.iter().enumerate() {
-        let v: Vec<f64> = r.iter().map(|x| number(x)).collect();
-        let index = |i: usize| r.get(i).and_then(|x| x.parse::<usize>().ok());
-        let (Some(k), Some(m), 12) = (index(0), index(1), v.len()) else {
+    // Every field is a number (no quoting): a row is split where it stands, no table built.
+    for (l, row) in lines.enumerate() {
+        let mut v = [f64::NAN; 12];
+        let mut n = 0;
+        for field in row.split(',') {
+            if n < v.len() {
+                v[n] = number(field);
+            }
+            n += 1;
+        }
+        let index = |x: f64| (x >= 0.0 && x.fract() == 0.0).then_some(x as usize);
+        let (Some(k), Some(m), 12) = (index(v[0]), index(v[1]), n) else {
             return Err(bad(
                 l + 2,
                 "expected 12 fields, the first two an item and a mover index".into(),
@@ -161,12 +170,17 @@ pub fn read_series(path: &Path, items: usize) -> Result<Vec<Vec<Vec<Sample>>>, E
     Ok(out)
 }
 
-/// Reads a sweep table (`results.csv` or `summary.csv`).
-pub fn read(path: &Path) -> Result<Table, EvalError> {
-    let text = dsgrid_io::read::text(path, 1 << 26).map_err(|e| EvalError::Sweep {
+/// A sweep file's text (under the cap on the tables dsgrid reads back); the error names it.
+fn read_text(path: &Path) -> Result<String, EvalError> {
+    dsgrid_io::read::text(path, 1 << 26).map_err(|e| EvalError::Sweep {
         file: path.display().to_string(),
         message: format!("cannot read: {e}"),
-    })?;
+    })
+}
+
+/// Reads a sweep table (`results.csv` or `summary.csv`).
+pub fn read(path: &Path) -> Result<Table, EvalError> {
+    let text = read_text(path)?;
     let mut lines = text.lines().map(fields);
     Ok(Table {
         source: path.display().to_string(),
