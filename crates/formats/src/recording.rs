@@ -13,7 +13,7 @@
 //! scan). With `strict` the first corrupt or
 //! out-of-order packet is an error naming its record number and byte offset in the file.
 
-use crate::pcap::{CaptureFormat, Datagram, PcapError, PcapReader};
+use crate::pcap::{CaptureFormat, Datagram, PcapError, PcapReader, PcapStream};
 use crate::velodyne::detect::{detect, Evidence};
 use crate::velodyne::nmea::{find_rmc, Rmc};
 use crate::velodyne::packet::{DUAL_RETURN, PACKET_BYTES};
@@ -69,7 +69,7 @@ pub struct Skipped {
 }
 
 /// The revolutions of one sensor's capture, and what was read around them.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Capture {
     /// The scans, each the returns of one revolution in firing order. The first and last
     /// may be partial revolutions, and so may those a long gap cuts.
@@ -77,6 +77,10 @@ pub struct Capture {
     /// Per scan, the firing time of its first return in µs after the Unix epoch: the packet
     /// timestamp (µs past the hour) placed in the hour of the packet's capture time.
     pub scan_start_us: Vec<f64>,
+    /// Revolutions read (those in `scans`, or taken one at a time from [`Scans`]).
+    pub revolutions: usize,
+    /// Their returns.
+    pub returns: usize,
     /// The model the packets were decoded as.
     pub model: Model,
     /// Why that model.
@@ -147,8 +151,8 @@ impl Capture {
             ),
             format!(
                 "{} revolutions, {} returns; {} position packets ({} $GPRMC sentences, {} unreadable)",
-                self.scans.len(),
-                self.scans.iter().map(Vec::len).sum::<usize>(),
+                self.revolutions,
+                self.returns,
                 self.position_packets,
                 self.positions.len(),
                 self.bad_sentences
@@ -251,48 +255,77 @@ fn packet_time_us(capture_us: u64, toh_us: u32) -> u64 {
     base + toh
 }
 
-/// Where a capture's datagrams come from: a pcap or pcapng file, or the packets of a bag
-/// (as datagrams to [`DATA_PORT`], numbered over the topic, offsets within the packet).
+/// Where a capture's datagrams come from: a pcap or pcapng file in memory or read as it
+/// goes, or the packets of a bag (as datagrams to [`DATA_PORT`], numbered over the topic,
+/// offsets within the packet).
 enum Datagrams<'a> {
-    File(PcapReader<'a>),
+    Memory(PcapReader<'a>),
+    File(Box<PcapStream<std::fs::File>>),
     Packets(std::slice::Iter<'a, Datagram<'a>>),
 }
 
-impl<'a> Datagrams<'a> {
-    fn next_datagram(&mut self) -> Option<Datagram<'a>> {
+impl Datagrams<'_> {
+    fn next_datagram(&mut self) -> Option<Datagram<'_>> {
         match self {
+            Datagrams::Memory(r) => r.next_datagram(),
             Datagrams::File(r) => r.next_datagram(),
             Datagrams::Packets(p) => p.next().cloned(),
         }
     }
-}
 
-/// What a capture is read from.
-#[derive(Debug, Clone, Copy)]
-enum Input<'a> {
-    File(&'a [u8]),
-    Packets(&'a [Datagram<'a>]),
-}
-
-impl<'a> Input<'a> {
-    fn datagrams(&self) -> Result<Datagrams<'a>, CaptureError> {
-        Ok(match *self {
-            Input::File(bytes) => {
-                Datagrams::File(PcapReader::new(bytes).map_err(CaptureError::Pcap)?)
-            }
-            Input::Packets(p) => Datagrams::Packets(p.iter()),
-        })
+    /// The container format (`None` for a bag's packets).
+    fn format(&self) -> Option<CaptureFormat> {
+        match self {
+            Datagrams::Memory(r) => Some(r.format()),
+            Datagrams::File(r) => Some(r.format()),
+            Datagrams::Packets(_) => None,
+        }
     }
+
+    /// Frames that were not IPv4/UDP, and whether the last record was cut short.
+    fn foreign_and_truncated(&self) -> (usize, bool) {
+        match self {
+            Datagrams::Memory(r) => (r.foreign(), r.truncated()),
+            Datagrams::File(r) => (r.foreign(), r.truncated()),
+            Datagrams::Packets(_) => (0, false),
+        }
+    }
+
+    /// The read error that ended a file early.
+    fn failed(&self) -> Result<(), CaptureError> {
+        match self {
+            Datagrams::File(r) => r
+                .error()
+                .map_or(Ok(()), |e| Err(CaptureError::Pcap(e.clone()))),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// A capture file's datagrams, read from the file as they are taken.
+fn open_file(path: &std::path::Path) -> Result<Datagrams<'static>, CaptureError> {
+    let file = std::fs::File::open(path)
+        .map_err(|e| CaptureError::Pcap(PcapError::Read(e.to_string())))?;
+    let stream = PcapStream::new(file).map_err(CaptureError::Pcap)?;
+    Ok(Datagrams::File(Box::new(stream)))
+}
+
+/// A capture held in memory.
+fn memory(bytes: &[u8]) -> Result<Datagrams<'_>, CaptureError> {
+    let reader = PcapReader::new(bytes).map_err(CaptureError::Pcap)?;
+    Ok(Datagrams::Memory(reader))
 }
 
 /// First pass: the product id and return mode most packets carry, and the median time
 /// between the first [`TIMED_PACKETS`] data packets' timestamps.
 pub fn evidence(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Evidence, CaptureError> {
-    evidence_of(Input::File(bytes), source)
+    evidence_of(memory(bytes)?, source)
 }
 
-fn evidence_of(input: Input<'_>, source: Option<[u8; 4]>) -> Result<Evidence, CaptureError> {
-    let mut reader = input.datagrams()?;
+fn evidence_of(
+    mut reader: Datagrams<'_>,
+    source: Option<[u8; 4]>,
+) -> Result<Evidence, CaptureError> {
     let mut products = [0usize; 256];
     let (mut dual, mut single) = (0usize, 0usize);
     let mut times: Vec<u64> = Vec::new();
@@ -338,6 +371,7 @@ fn evidence_of(input: Input<'_>, source: Option<[u8; 4]>) -> Result<Evidence, Ca
             .collect();
         near.iter().sum::<u64>() as f64 / near.len() as f64
     });
+    reader.failed()?;
     offsets.sort_unstable();
     Ok(Evidence {
         product,
@@ -349,7 +383,7 @@ fn evidence_of(input: Input<'_>, source: Option<[u8; 4]>) -> Result<Evidence, Ca
 
 /// Reads a capture held in memory ([`ReadOptions`] says which packets and returns).
 pub fn read_capture(bytes: &[u8], options: &ReadOptions) -> Result<Capture, CaptureError> {
-    read_input(Input::File(bytes), options)
+    read_all(scans_of(|| memory(bytes), options)?)
 }
 
 /// Reads the data packets of a bag's `VelodyneScan` topic ([`crate::bag::read_sensor_topic`])
@@ -377,7 +411,8 @@ pub fn read_packets(
         bag: bag.clone(),
         ..Capture::default()
     };
-    let mut capture = read_input(Input::Packets(&datagrams), options).map_err(|e| match e {
+    let read = scans_of(|| Ok(Datagrams::Packets(datagrams.iter())), options).and_then(read_all);
+    let mut capture = read.map_err(|e| match e {
         CaptureError::Packet {
             record,
             offset,
@@ -403,8 +438,48 @@ pub fn read_packets(
     Ok(capture)
 }
 
-fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, CaptureError> {
-    let evidence = evidence_of(input, options.source)?;
+/// Reads a capture file a revolution at a time, without holding the file or its
+/// revolutions ([`Scans`]).
+pub fn open_capture(
+    path: &std::path::Path,
+    options: &ReadOptions,
+) -> Result<Scans<'static>, CaptureError> {
+    scans_of(|| open_file(path), options)
+}
+
+/// A capture's revolutions taken one at a time ([`Scans::next_scan`]), as
+/// [`read_capture`] would list them; what was read around them ([`Scans::capture`]) is
+/// complete once the last is taken.
+pub struct Scans<'a> {
+    reader: Datagrams<'a>,
+    options: ReadOptions,
+    /// The product id most data packets carry.
+    product: Option<u8>,
+    decoder: Decoder,
+    /// Each laser's azimuth offset, radians: a return's azimuth less it is the rotation's.
+    offsets: Vec<f32>,
+    /// The time between data packets, µs.
+    period_us: f64,
+    /// The counts so far; completed scans wait in `out.scans` until taken.
+    out: Capture,
+    /// The scan being filled.
+    scan: Vec<Return>,
+    /// The rotation's clockwise azimuth at the last return.
+    previous: Option<f32>,
+    /// The last data packet's time (the sensor's clock, shifted), µs.
+    last_time: Option<u64>,
+    /// The sensor's clock at the last data packet, µs.
+    clock: Option<u64>,
+    /// Whether the datagrams have run out.
+    ended: bool,
+}
+
+/// The two passes over the datagrams `open` gives: the evidence, then the scans.
+fn scans_of<'a>(
+    open: impl Fn() -> Result<Datagrams<'a>, CaptureError>,
+    options: &ReadOptions,
+) -> Result<Scans<'a>, CaptureError> {
+    let evidence = evidence_of(open()?, options.source)?;
     let mut out = Capture::default();
     let detection = if evidence.product.is_none() && options.model.is_none() {
         // No data packet at all: nothing to decode, nothing to detect.
@@ -417,8 +492,6 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
     };
     out.model = detection.model;
     out.model_reason = detection.reason;
-    let decoder = Decoder::new(out.model);
-    // Each laser's azimuth offset, radians: a return's azimuth less it is the rotation's.
     let offsets: Vec<f32> = out
         .model
         .lasers()
@@ -428,46 +501,111 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
     let period_us = evidence
         .period_us
         .unwrap_or_else(|| out.model.packet_us(evidence.dual));
-    let mut reader = input.datagrams()?;
-    if let Datagrams::File(r) = &reader {
-        out.format = Some(r.format());
-    }
-    let mut scan: Vec<Return> = Vec::new();
-    let mut previous: Option<f32> = None;
-    let mut last_time: Option<u64> = None;
-    let mut clock: Option<u64> = None;
+    let reader = open()?;
+    out.format = reader.format();
     out.clock_shift_us = evidence
         .clock_offset_us
         .filter(|o| o.abs() > CLOCK_SYNC_US)
         .unwrap_or(0);
-    while let Some(d) = reader.next_datagram() {
-        if options.source.is_some_and(|s| s != d.source) {
-            out.foreign += 1;
-            continue;
+    Ok(Scans {
+        reader,
+        options: *options,
+        product: evidence.product,
+        decoder: Decoder::new(out.model),
+        offsets,
+        period_us,
+        out,
+        scan: Vec::new(),
+        previous: None,
+        last_time: None,
+        clock: None,
+        ended: false,
+    })
+}
+
+/// Every revolution of `scans`, in one [`Capture`].
+fn read_all(mut scans: Scans<'_>) -> Result<Capture, CaptureError> {
+    let (mut all, mut starts) = (Vec::new(), Vec::new());
+    while let Some((start, scan)) = scans.next_scan()? {
+        starts.push(start);
+        all.push(scan);
+    }
+    let mut capture = scans.capture();
+    capture.scans = all;
+    capture.scan_start_us = starts;
+    Ok(capture)
+}
+
+impl Scans<'_> {
+    /// The model the packets are decoded as.
+    pub fn model(&self) -> Model {
+        self.out.model
+    }
+
+    /// The next revolution: the firing time of its first return (µs after the Unix epoch,
+    /// as [`Capture::scan_start_us`]) and its returns in firing order; `None` after the last.
+    pub fn next_scan(&mut self) -> Result<Option<(f64, Vec<Return>)>, CaptureError> {
+        while self.out.scans.is_empty() && !self.ended {
+            self.step()?;
+        }
+        if self.out.scans.is_empty() {
+            return Ok(None);
+        }
+        let scan = self.out.scans.remove(0);
+        self.out.revolutions += 1;
+        self.out.returns += scan.len();
+        Ok(Some((self.out.scan_start_us.remove(0), scan)))
+    }
+
+    /// What was read around the revolutions taken so far (its `scans` empty): every count
+    /// once [`Scans::next_scan`] has given `None`.
+    pub fn capture(self) -> Capture {
+        let mut out = self.out;
+        out.scans.clear();
+        out.scan_start_us.clear();
+        out
+    }
+
+    /// Reads one datagram into the scans; at the end, closes the last scan.
+    fn step(&mut self) -> Result<(), CaptureError> {
+        let Some(d) = self.reader.next_datagram() else {
+            self.reader.failed()?;
+            if !self.scan.is_empty() {
+                self.out.scans.push(std::mem::take(&mut self.scan));
+            }
+            let (foreign, truncated) = self.reader.foreign_and_truncated();
+            self.out.foreign += foreign;
+            self.out.truncated = truncated;
+            self.ended = true;
+            return Ok(());
+        };
+        if self.options.source.is_some_and(|s| s != d.source) {
+            self.out.foreign += 1;
+            return Ok(());
         }
         match d.port {
             POSITION_PORT => {
-                out.position_packets += 1;
+                self.out.position_packets += 1;
                 match find_rmc(d.payload) {
-                    Some(Ok(rmc)) => out.positions.push(Position {
+                    Some(Ok(rmc)) => self.out.positions.push(Position {
                         capture_us: d.time_us,
                         rmc,
                     }),
-                    Some(Err(_)) => out.bad_sentences += 1,
+                    Some(Err(_)) => self.out.bad_sentences += 1,
                     None => {}
                 }
-                continue;
+                return Ok(());
             }
             DATA_PORT => {}
             _ => {
-                out.foreign += 1;
-                continue;
+                self.out.foreign += 1;
+                return Ok(());
             }
         }
         let payload_at = d.payload_offset;
         let checked = DataPacket::decode(d.payload).and_then(|p| {
-            p.check_mode(out.model)?;
-            match evidence.product {
+            p.check_mode(self.out.model)?;
+            match self.product {
                 Some(b) if b != p.product => Err(PacketError::Product {
                     found: p.product,
                     expected: b,
@@ -485,74 +623,68 @@ fn read_input(input: Input<'_>, options: &ReadOptions) -> Result<Capture, Captur
                     PacketError::ReturnMode(_) => payload_at + PACKET_BYTES - 2,
                     PacketError::Length(_) => payload_at,
                 };
-                if options.strict {
+                if self.options.strict {
                     return Err(CaptureError::Packet {
                         record: d.record,
                         offset,
                         error,
                     });
                 }
-                out.corrupt += 1;
-                keep(&mut out.skipped, d.record, offset, error.to_string());
-                continue;
+                self.out.corrupt += 1;
+                keep(&mut self.out.skipped, d.record, offset, error.to_string());
+                return Ok(());
             }
         };
         // The sensor's clock, unwrapped across the hour from packet to packet (its time past
         // the hour placed nearest the packet before's), then shifted.
         let toh = packet.timestamp_us;
-        let device = packet_time_us(clock.unwrap_or(d.time_us), toh);
-        let time = device.saturating_add_signed(out.clock_shift_us);
-        if let Some(t0) = last_time {
+        let device = packet_time_us(self.clock.unwrap_or(d.time_us), toh);
+        let time = device.saturating_add_signed(self.out.clock_shift_us);
+        if let Some(t0) = self.last_time {
             if time < t0 {
                 let offset = payload_at + 1200;
-                if options.strict {
+                if self.options.strict {
                     return Err(CaptureError::OutOfOrder {
                         record: d.record,
                         offset,
                         earlier_us: t0 - time,
                     });
                 }
-                out.out_of_order += 1;
+                self.out.out_of_order += 1;
                 keep(
-                    &mut out.skipped,
+                    &mut self.out.skipped,
                     d.record,
                     offset,
                     format!("timestamp {} µs earlier than the packet before", t0 - time),
                 );
-                continue;
+                return Ok(());
             }
             let dt = (time - t0) as f64;
-            if dt > 1.5 * period_us {
-                out.gaps += 1;
-                out.missing += ((dt / period_us).round() as usize).saturating_sub(1);
+            if dt > 1.5 * self.period_us {
+                self.out.gaps += 1;
+                self.out.missing += ((dt / self.period_us).round() as usize).saturating_sub(1);
             }
             // A long gap ends the scan: returns on either side are not one sweep.
-            if dt > SCAN_GAP_PERIODS * period_us && !scan.is_empty() {
-                out.scans.push(std::mem::take(&mut scan));
+            if dt > SCAN_GAP_PERIODS * self.period_us && !self.scan.is_empty() {
+                self.out.scans.push(std::mem::take(&mut self.scan));
             }
         }
-        last_time = Some(time);
-        clock = Some(device);
-        out.packets += 1;
+        self.last_time = Some(time);
+        self.clock = Some(device);
+        self.out.packets += 1;
         let base = time - u64::from(packet.timestamp_us);
         // Decoded straight into the scan; the cutter moves what follows a wrap on.
-        let start = scan.len();
-        decoder.returns(&packet, options.choice, &mut scan);
-        out.return_mode.get_or_insert(packet.return_mode);
+        let start = self.scan.len();
+        self.decoder
+            .returns(&packet, self.options.choice, &mut self.scan);
+        self.out.return_mode.get_or_insert(packet.return_mode);
         let cut = Cut {
-            previous: &mut previous,
-            offsets: &offsets,
+            previous: &mut self.previous,
+            offsets: &self.offsets,
         };
-        cut_revolutions(&mut out, &mut scan, start, cut, &packet, base);
+        cut_revolutions(&mut self.out, &mut self.scan, start, cut, &packet, base);
+        Ok(())
     }
-    if !scan.is_empty() {
-        out.scans.push(scan);
-    }
-    if let Datagrams::File(r) = &reader {
-        out.foreign += r.foreign;
-        out.truncated = r.truncated;
-    }
-    Ok(out)
 }
 
 /// The state of the revolution cutter: the rotation's clockwise azimuth at the last return,

@@ -108,6 +108,60 @@ fn every_real_capture_reads_as_its_model_with_its_revolutions() {
     assert!((total as f64 / 29_000.0 - 1.0).abs() < 0.1, "{total}");
 }
 
+/// What a datagram reader gives: (record, offset, payload offset, time, source, port,
+/// payload) of every datagram, the foreign frames and whether the last record was cut.
+type Datagrams = (Vec<(usize, usize, usize, u64, [u8; 4], u16, Vec<u8>)>, usize, bool);
+
+/// The datagrams of a capture read whole.
+fn whole_datagrams(bytes: &[u8]) -> Datagrams {
+    let mut r = dsgrid_formats::pcap::PcapReader::new(bytes).unwrap();
+    let mut out = Vec::new();
+    while let Some(d) = r.next_datagram() {
+        let p = d.payload.to_vec();
+        out.push((d.record, d.offset, d.payload_offset, d.time_us, d.source, d.port, p));
+    }
+    (out, r.foreign(), r.truncated())
+}
+
+/// The datagrams of a capture read `chunk` bytes at a time.
+fn streamed(bytes: &[u8], chunk: usize) -> Datagrams {
+    let mut r = dsgrid_formats::pcap::PcapStream::with_chunk(bytes, chunk).unwrap();
+    let mut out = Vec::new();
+    while let Some(d) = r.next_datagram() {
+        let p = d.payload.to_vec();
+        out.push((d.record, d.offset, d.payload_offset, d.time_us, d.source, d.port, p));
+    }
+    assert!(r.error().is_none());
+    (out, r.foreign(), r.truncated())
+}
+
+#[test]
+fn every_real_capture_read_from_its_file_a_revolution_at_a_time_is_the_capture_read_whole() {
+    let Some(dir) = real() else { return };
+    let mut pcaps = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "pcap") {
+            continue;
+        }
+        let (bytes, whole) = read(&dir, path.file_name().unwrap().to_str().unwrap());
+        let mut scans = dsgrid_formats::recording::open_capture(&path, &ReadOptions::default())
+            .unwrap();
+        let (mut all, mut starts) = (Vec::new(), Vec::new());
+        while let Some((t, scan)) = scans.next_scan().unwrap() {
+            starts.push(t);
+            all.push(scan);
+        }
+        let mut streamed_capture = scans.capture();
+        streamed_capture.scans = all;
+        streamed_capture.scan_start_us = starts;
+        assert!(streamed_capture == whole, "{}", path.display());
+        assert_eq!(streamed(&bytes, 4_096), whole_datagrams(&bytes));
+        pcaps += 1;
+    }
+    assert!(pcaps >= 4, "{pcaps} pcaps in {}", dir.display());
+}
+
 #[test]
 fn damaged_copies_of_a_real_capture_are_read_with_the_damage_counted() {
     let Some(dir) = real() else { return };
@@ -174,6 +228,14 @@ fn damaged_copies_of_a_real_capture_are_read_with_the_damage_counted() {
         }
         read_capture(&noisy, &ReadOptions::default())
             .unwrap_or_else(|e| panic!("a noisy copy refused: {e}"));
+        // Read a chunk at a time, whatever the damage did to the record lengths: the same
+        // datagrams, counts and end as read whole.
+        let chunk = 1 + (next() as usize) % 5_000;
+        assert_eq!(
+            streamed(&noisy, chunk),
+            whole_datagrams(&noisy),
+            "copy {copy_index}, chunk {chunk}"
+        );
     }
 }
 

@@ -24,6 +24,12 @@
 
 use std::io::{self, Write};
 
+mod cursor;
+mod stream;
+
+use cursor::{Cursor, Next, Window};
+pub use stream::PcapStream;
+
 /// Link type of Ethernet frames.
 pub const LINKTYPE_ETHERNET: u32 = 1;
 /// Bytes before the UDP payload in a frame: Ethernet 14 + IPv4 20 + UDP 8.
@@ -135,6 +141,8 @@ pub enum PcapError {
     NotPcap(String),
     /// A link type other than Ethernet.
     LinkType(u32),
+    /// The file could not be read ([`PcapStream`]): where, and the system's reason.
+    Read(String),
 }
 
 impl std::fmt::Display for PcapError {
@@ -144,6 +152,7 @@ impl std::fmt::Display for PcapError {
             PcapError::LinkType(t) => {
                 write!(f, "link type {t}, expected 1 (Ethernet)")
             }
+            PcapError::Read(why) => f.write_str(why),
         }
     }
 }
@@ -159,301 +168,42 @@ pub enum CaptureFormat {
     PcapNg,
 }
 
-/// A pcapng interface: its link type and timestamp units per second.
-#[derive(Debug, Clone, Copy)]
-struct Interface {
-    link: u16,
-    units_per_s: u64,
-}
-
-/// Reads the datagrams of a capture held in memory.
+/// Reads the datagrams of a capture held in memory ([`PcapStream`] reads one from a file
+/// without holding it).
 #[derive(Debug)]
 pub struct PcapReader<'a> {
     bytes: &'a [u8],
-    big_endian: bool,
-    nanoseconds: bool,
-    /// pcapng: the current section's interfaces (`None`: classic pcap).
-    interfaces: Option<Vec<Interface>>,
-    at: usize,
-    record: usize,
-    /// Frames that were not IPv4/UDP (ARP, IPv6, fragments, …), skipped.
-    pub foreign: usize,
-    /// Whether the last record was cut short (a capture stopped mid-write).
-    pub truncated: bool,
+    cursor: Cursor,
 }
 
 impl<'a> PcapReader<'a> {
-    /// Checks the global header.
+    /// Checks the global header (pcap) or the first Section Header Block (pcapng).
     pub fn new(bytes: &'a [u8]) -> Result<PcapReader<'a>, PcapError> {
-        if bytes.len() < 24 {
-            return Err(PcapError::NotPcap(format!(
-                "{} bytes, shorter than the 24-byte header",
-                bytes.len()
-            )));
-        }
-        let magic = [bytes[0], bytes[1], bytes[2], bytes[3]];
-        if magic == [0x0A, 0x0D, 0x0D, 0x0A] {
-            return Self::new_ng(bytes);
-        }
-        let (big_endian, nanoseconds) = match magic {
-            [0xD4, 0xC3, 0xB2, 0xA1] => (false, false),
-            [0xA1, 0xB2, 0xC3, 0xD4] => (true, false),
-            [0x4D, 0x3C, 0xB2, 0xA1] => (false, true),
-            [0xA1, 0xB2, 0x3C, 0x4D] => (true, true),
-            _ => {
-                return Err(PcapError::NotPcap(format!(
-                    "magic number {magic:02X?}, expected a pcap (D4 C3 B2 A1 or 4D 3C B2 A1, either byte order) or pcapng (0A 0D 0D 0A) capture"
-                )))
-            }
-        };
-        let r = PcapReader {
-            bytes,
-            big_endian,
-            nanoseconds,
-            interfaces: None,
-            at: 24,
-            record: 0,
-            foreign: 0,
-            truncated: false,
-        };
-        let link = r.u32(20);
-        if link != LINKTYPE_ETHERNET {
-            return Err(PcapError::LinkType(link));
-        }
-        Ok(r)
-    }
-
-    /// A pcapng capture: checks its first Section Header Block.
-    fn new_ng(bytes: &'a [u8]) -> Result<PcapReader<'a>, PcapError> {
-        let mut r = PcapReader {
-            bytes,
-            big_endian: false,
-            nanoseconds: false,
-            interfaces: Some(Vec::new()),
-            at: 0,
-            record: 0,
-            foreign: 0,
-            truncated: false,
-        };
-        if bytes.len() < 28 {
-            return Err(PcapError::NotPcap(format!(
-                "pcapng of {} bytes, shorter than a 28-byte section header",
-                bytes.len()
-            )));
-        }
-        r.section_byte_order(0)?;
-        Ok(r)
-    }
-
-    /// Takes the byte order of the section whose header block starts at `at`.
-    fn section_byte_order(&mut self, at: usize) -> Result<(), PcapError> {
-        self.big_endian = match self.bytes.get(at + 8..at + 12) {
-            Some([0x4D, 0x3C, 0x2B, 0x1A]) => false,
-            Some([0x1A, 0x2B, 0x3C, 0x4D]) => true,
-            other => {
-                return Err(PcapError::NotPcap(format!(
-                    "pcapng section header at byte {at}: byte-order magic {other:02X?}, expected 4D 3C 2B 1A or 1A 2B 3C 4D"
-                )))
-            }
-        };
-        Ok(())
+        let cursor = Cursor::open(&Window::whole(bytes))?;
+        Ok(PcapReader { bytes, cursor })
     }
 
     /// Which container format the capture is in.
     pub fn format(&self) -> CaptureFormat {
-        if self.interfaces.is_some() {
-            CaptureFormat::PcapNg
-        } else {
-            CaptureFormat::Pcap
-        }
+        self.cursor.format()
     }
 
-    fn u16(&self, at: usize) -> u16 {
-        let b = [self.bytes[at], self.bytes[at + 1]];
-        if self.big_endian {
-            u16::from_be_bytes(b)
-        } else {
-            u16::from_le_bytes(b)
-        }
+    /// Frames that were not IPv4/UDP (ARP, IPv6, fragments, …), skipped so far.
+    pub fn foreign(&self) -> usize {
+        self.cursor.foreign
     }
 
-    fn u32(&self, at: usize) -> u32 {
-        let b = [
-            self.bytes[at],
-            self.bytes[at + 1],
-            self.bytes[at + 2],
-            self.bytes[at + 3],
-        ];
-        if self.big_endian {
-            u32::from_be_bytes(b)
-        } else {
-            u32::from_le_bytes(b)
-        }
+    /// Whether the last record was cut short (a capture stopped mid-write).
+    pub fn truncated(&self) -> bool {
+        self.cursor.truncated
     }
 
     /// The next UDP datagram, or `None` at the end of the file.
     pub fn next_datagram(&mut self) -> Option<Datagram<'a>> {
-        if self.interfaces.is_some() {
-            return self.next_ng_datagram();
+        match self.cursor.next(&Window::whole(self.bytes)) {
+            Next::Found(found) => Some(found.datagram(self.bytes, 0)),
+            Next::End | Next::Starved => None,
         }
-        loop {
-            let at = self.at;
-            if at + 16 > self.bytes.len() {
-                self.truncated |= at < self.bytes.len();
-                return None;
-            }
-            let (s, frac, len) = (self.u32(at), self.u32(at + 4), self.u32(at + 8) as usize);
-            if at + 16 + len > self.bytes.len() {
-                self.truncated = true;
-                self.at = self.bytes.len();
-                return None;
-            }
-            let frame = &self.bytes[at + 16..at + 16 + len];
-            self.at = at + 16 + len;
-            let record = self.record;
-            self.record += 1;
-            let sub = if self.nanoseconds {
-                u64::from(frac) / 1000
-            } else {
-                u64::from(frac)
-            };
-            let time_us = u64::from(s) * 1_000_000 + sub;
-            match udp(frame) {
-                Some((source, port, payload, within)) => {
-                    return Some(Datagram {
-                        record,
-                        offset: at,
-                        payload_offset: at + 16 + within,
-                        time_us,
-                        source,
-                        port,
-                        payload,
-                    })
-                }
-                None => self.foreign += 1,
-            }
-        }
-    }
-
-    /// The next datagram of a pcapng capture: blocks in order, sections and interfaces
-    /// taken as they come, packet blocks of Ethernet interfaces opened.
-    fn next_ng_datagram(&mut self) -> Option<Datagram<'a>> {
-        loop {
-            let at = self.at;
-            if at + 12 > self.bytes.len() {
-                self.truncated |= at < self.bytes.len();
-                return None;
-            }
-            let kind = self.u32(at);
-            if kind == 0x0A0D_0D0A && self.section_byte_order(at).is_err() {
-                // A new section whose byte order cannot be read: nothing after it can be.
-                self.truncated = true;
-                self.at = self.bytes.len();
-                return None;
-            }
-            let len = self.u32(at + 4) as usize;
-            if len < 12 || len % 4 != 0 || at + len > self.bytes.len() {
-                self.truncated = true;
-                self.at = self.bytes.len();
-                return None;
-            }
-            self.at = at + len;
-            let body = at + 8..at + len - 4;
-            match kind {
-                0x0A0D_0D0A => self.interfaces = Some(Vec::new()),
-                1 => {
-                    let interface = self.interface(body);
-                    self.interfaces.get_or_insert_with(Vec::new).push(interface);
-                }
-                3 | 6 => {
-                    let record = self.record;
-                    self.record += 1;
-                    if let Some(d) = self.packet_block(kind, at, body, record) {
-                        return Some(d);
-                    }
-                    self.foreign += 1;
-                }
-                _ => {}
-            }
-        }
-    }
-
-    /// An Interface Description Block's link type and timestamp resolution.
-    fn interface(&self, body: std::ops::Range<usize>) -> Interface {
-        let mut interface = Interface {
-            link: if body.len() >= 8 {
-                self.u16(body.start)
-            } else {
-                0
-            },
-            units_per_s: 1_000_000,
-        };
-        // Options after link type (2), reserved (2), snap length (4): code, length, value.
-        let mut o = body.start + 8;
-        while o + 4 <= body.end {
-            let (code, n) = (self.u16(o), usize::from(self.u16(o + 2)));
-            if code == 0 || o + 4 + n > body.end {
-                break;
-            }
-            if code == 9 && n >= 1 {
-                let v = self.bytes[o + 4];
-                let exp = u32::from(v & 0x7F);
-                let base: u64 = if v & 0x80 == 0 { 10 } else { 2 };
-                if let Some(units) = base.checked_pow(exp) {
-                    interface.units_per_s = units.max(1);
-                }
-            }
-            o += 4 + n.div_ceil(4) * 4;
-        }
-        interface
-    }
-
-    /// The datagram of an Enhanced (6) or Simple (3) Packet Block, if it holds an Ethernet
-    /// frame of IPv4/UDP.
-    fn packet_block(
-        &mut self,
-        kind: u32,
-        at: usize,
-        body: std::ops::Range<usize>,
-        record: usize,
-    ) -> Option<Datagram<'a>> {
-        let (interface, time_units, frame_at, captured) = if kind == 6 {
-            if body.len() < 20 {
-                return None;
-            }
-            let b = body.start;
-            let units = (u64::from(self.u32(b + 4)) << 32) | u64::from(self.u32(b + 8));
-            (
-                self.u32(b) as usize,
-                Some(units),
-                b + 20,
-                self.u32(b + 12) as usize,
-            )
-        } else {
-            if body.len() < 4 {
-                return None;
-            }
-            (0, None, body.start + 4, body.len() - 4)
-        };
-        let captured = captured.min(body.end.saturating_sub(frame_at));
-        let iface = *self.interfaces.as_ref()?.get(interface)?;
-        if u32::from(iface.link) != LINKTYPE_ETHERNET {
-            return None;
-        }
-        let time_us = time_units.map_or(0, |u| {
-            (u128::from(u) * 1_000_000 / u128::from(iface.units_per_s)) as u64
-        });
-        let frame = &self.bytes[frame_at..frame_at + captured];
-        let (source, port, payload, within) = udp(frame)?;
-        Some(Datagram {
-            record,
-            offset: at,
-            payload_offset: frame_at + within,
-            time_us,
-            source,
-            port,
-            payload,
-        })
     }
 }
 
@@ -552,7 +302,7 @@ mod tests {
             (d.source, d.port, d.payload),
             ([192, 168, 1, 201], 2368, &[1u8, 2, 3][..])
         );
-        assert!(r.next_datagram().is_none() && r.truncated);
+        assert!(r.next_datagram().is_none() && r.truncated());
         assert!(PcapReader::new(&b[..10])
             .unwrap_err()
             .to_string()
@@ -631,8 +381,33 @@ mod tests {
                 );
                 out.push((d.time_us, d.source, d.port, d.payload.to_vec()));
             }
-            (out, r.format(), r.truncated)
+            (out, r.format(), r.truncated())
         };
+        // Read a chunk at a time, from a byte to more than the file: the same datagrams,
+        // offsets, format and end.
+        let streamed = |bytes: &[u8], chunk: usize| {
+            let mut r = PcapStream::with_chunk(bytes, chunk).unwrap();
+            let mut out = Vec::new();
+            while let Some(d) = r.next_datagram() {
+                assert_eq!(
+                    &bytes[d.payload_offset..d.payload_offset + d.payload.len()],
+                    d.payload
+                );
+                out.push((d.time_us, d.source, d.port, d.payload.to_vec()));
+            }
+            assert!(r.error().is_none());
+            (out, r.format(), r.truncated())
+        };
+        for bytes in [&classic[..], &ng, &ng[..ng.len() - 10], &classic[..classic.len() - 3]] {
+            for chunk in [1, 5, 64, 4096] {
+                assert_eq!(streamed(bytes, chunk), read(bytes), "chunk {chunk}");
+            }
+        }
+        assert!(PcapStream::new(&classic[..10])
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("24-byte"));
         let (a, fa, _) = read(&classic);
         let (b, fb, truncated) = read(&ng);
         assert_eq!((fa, fb), (CaptureFormat::Pcap, CaptureFormat::PcapNg));

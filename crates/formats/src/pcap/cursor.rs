@@ -1,0 +1,390 @@
+//! The reading position in a capture and what it has learnt on the way (byte order,
+//! timestamp units, the pcapng section's interfaces, records read), stepped over a window of
+//! the file's bytes: the whole file ([`super::PcapReader`]) or the part a
+//! [`super::PcapStream`] holds. Offsets are the file's; a record that runs past a window that
+//! is not the file's end is left unread ([`Next::Starved`]) until the window holds it.
+
+use std::ops::Range;
+
+use super::{udp, CaptureFormat, Datagram, PcapError, LINKTYPE_ETHERNET};
+
+/// Some of a file's bytes: `bytes` starts at byte `base` of the file, and `complete` says
+/// whether it runs to the file's end.
+pub(super) struct Window<'b> {
+    pub bytes: &'b [u8],
+    pub base: usize,
+    pub complete: bool,
+}
+
+impl<'b> Window<'b> {
+    /// A whole file held in memory.
+    pub fn whole(bytes: &'b [u8]) -> Window<'b> {
+        Window {
+            bytes,
+            base: 0,
+            complete: true,
+        }
+    }
+
+    /// The file offset one past the window's last byte.
+    fn end(&self) -> usize {
+        self.base + self.bytes.len()
+    }
+
+    /// The byte at file offset `at` (within the window).
+    fn byte(&self, at: usize) -> u8 {
+        self.bytes[at - self.base]
+    }
+}
+
+/// A datagram found, by its place in the file (no borrow of the window).
+pub(super) struct Found {
+    record: usize,
+    offset: usize,
+    payload: Range<usize>,
+    time_us: u64,
+    source: [u8; 4],
+    port: u16,
+}
+
+impl Found {
+    /// The datagram, its payload taken from `bytes`, which start at file offset `base` and
+    /// hold it.
+    pub fn datagram(self, bytes: &[u8], base: usize) -> Datagram<'_> {
+        Datagram {
+            record: self.record,
+            offset: self.offset,
+            payload_offset: self.payload.start,
+            time_us: self.time_us,
+            source: self.source,
+            port: self.port,
+            payload: &bytes[self.payload.start - base..self.payload.end - base],
+        }
+    }
+}
+
+/// What a step found.
+pub(super) enum Next {
+    /// A datagram.
+    Found(Found),
+    /// The end of the file (or of what can be read of it).
+    End,
+    /// The next record runs past the window, which is not the file's end.
+    Starved,
+}
+
+/// A pcapng interface: its link type and timestamp units per second.
+#[derive(Debug, Clone, Copy)]
+struct Interface {
+    link: u16,
+    units_per_s: u64,
+}
+
+/// The reader's state between records.
+#[derive(Debug, Clone)]
+pub(super) struct Cursor {
+    big_endian: bool,
+    nanoseconds: bool,
+    /// pcapng: the current section's interfaces (`None`: classic pcap).
+    interfaces: Option<Vec<Interface>>,
+    /// File offset of the next record.
+    pub at: usize,
+    record: usize,
+    /// Nothing more can be read: the file ended, or a record could not be framed.
+    finished: bool,
+    /// Frames that were not IPv4/UDP (ARP, IPv6, fragments, …), skipped.
+    pub foreign: usize,
+    /// Whether the last record was cut short (a capture stopped mid-write).
+    pub truncated: bool,
+}
+
+/// Bytes a window must hold (or the whole file, if shorter) for [`Cursor::open`].
+pub(super) const HEADER_BYTES: usize = 28;
+
+impl Cursor {
+    /// Checks the global header (pcap) or the first Section Header Block (pcapng) at the
+    /// window's start, which is the file's and holds [`HEADER_BYTES`] or the whole file.
+    pub fn open(w: &Window<'_>) -> Result<Cursor, PcapError> {
+        let bytes = w.bytes;
+        let mut c = Cursor {
+            big_endian: false,
+            nanoseconds: false,
+            interfaces: None,
+            at: 24,
+            record: 0,
+            finished: false,
+            foreign: 0,
+            truncated: false,
+        };
+        if bytes.len() < 24 {
+            return Err(PcapError::NotPcap(format!(
+                "{} bytes, shorter than the 24-byte header",
+                bytes.len()
+            )));
+        }
+        if bytes[..4] == [0x0A, 0x0D, 0x0D, 0x0A] {
+            if bytes.len() < 28 {
+                return Err(PcapError::NotPcap(format!(
+                    "pcapng of {} bytes, shorter than a 28-byte section header",
+                    bytes.len()
+                )));
+            }
+            c.interfaces = Some(Vec::new());
+            c.at = 0;
+            c.section_byte_order(w, 0)?;
+            return Ok(c);
+        }
+        let magic = [bytes[0], bytes[1], bytes[2], bytes[3]];
+        (c.big_endian, c.nanoseconds) = match magic {
+            [0xD4, 0xC3, 0xB2, 0xA1] => (false, false),
+            [0xA1, 0xB2, 0xC3, 0xD4] => (true, false),
+            [0x4D, 0x3C, 0xB2, 0xA1] => (false, true),
+            [0xA1, 0xB2, 0x3C, 0x4D] => (true, true),
+            _ => {
+                return Err(PcapError::NotPcap(format!(
+                    "magic number {magic:02X?}, expected a pcap (D4 C3 B2 A1 or 4D 3C B2 A1, either byte order) or pcapng (0A 0D 0D 0A) capture"
+                )))
+            }
+        };
+        let link = c.u32(w, 20);
+        if link != LINKTYPE_ETHERNET {
+            return Err(PcapError::LinkType(link));
+        }
+        Ok(c)
+    }
+
+    /// Takes the byte order of the section whose header block starts at `at`.
+    fn section_byte_order(&mut self, w: &Window<'_>, at: usize) -> Result<(), PcapError> {
+        let magic = (at + 12 <= w.end()).then(|| [8, 9, 10, 11].map(|k| w.byte(at + k)));
+        self.big_endian = match magic {
+            Some([0x4D, 0x3C, 0x2B, 0x1A]) => false,
+            Some([0x1A, 0x2B, 0x3C, 0x4D]) => true,
+            other => {
+                return Err(PcapError::NotPcap(format!(
+                    "pcapng section header at byte {at}: byte-order magic {other:02X?}, expected 4D 3C 2B 1A or 1A 2B 3C 4D"
+                )))
+            }
+        };
+        Ok(())
+    }
+
+    /// Which container format the capture is in.
+    pub fn format(&self) -> CaptureFormat {
+        if self.interfaces.is_some() {
+            CaptureFormat::PcapNg
+        } else {
+            CaptureFormat::Pcap
+        }
+    }
+
+    fn u16(&self, w: &Window<'_>, at: usize) -> u16 {
+        let b = [w.byte(at), w.byte(at + 1)];
+        if self.big_endian {
+            u16::from_be_bytes(b)
+        } else {
+            u16::from_le_bytes(b)
+        }
+    }
+
+    fn u32(&self, w: &Window<'_>, at: usize) -> u32 {
+        let b = [0, 1, 2, 3].map(|k| w.byte(at + k));
+        if self.big_endian {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        }
+    }
+
+    /// Ends the reading at a record that is cut short or cannot be framed.
+    fn cut_short(&mut self) -> Next {
+        self.truncated = true;
+        self.finished = true;
+        Next::End
+    }
+
+    /// The next UDP datagram in the window, the end of the file, or that the next record
+    /// needs more of the file than the window holds.
+    pub fn next(&mut self, w: &Window<'_>) -> Next {
+        if self.finished {
+            return Next::End;
+        }
+        if self.interfaces.is_some() {
+            return self.next_ng(w);
+        }
+        loop {
+            let at = self.at;
+            if at + 16 > w.end() {
+                if !w.complete {
+                    return Next::Starved;
+                }
+                self.truncated |= at < w.end();
+                self.finished = true;
+                return Next::End;
+            }
+            let (s, frac) = (self.u32(w, at), self.u32(w, at + 4));
+            let len = self.u32(w, at + 8) as usize;
+            if at + 16 + len > w.end() {
+                return if w.complete {
+                    self.cut_short()
+                } else {
+                    Next::Starved
+                };
+            }
+            let frame = at + 16..at + 16 + len;
+            self.at = frame.end;
+            let record = self.record;
+            self.record += 1;
+            let sub = if self.nanoseconds {
+                u64::from(frac) / 1000
+            } else {
+                u64::from(frac)
+            };
+            let time_us = u64::from(s) * 1_000_000 + sub;
+            match found(w, frame, record, at, time_us) {
+                Some(f) => return Next::Found(f),
+                None => self.foreign += 1,
+            }
+        }
+    }
+
+    /// The next datagram of a pcapng capture: blocks in order, sections and interfaces
+    /// taken as they come, packet blocks of Ethernet interfaces opened.
+    fn next_ng(&mut self, w: &Window<'_>) -> Next {
+        loop {
+            let at = self.at;
+            if at + 12 > w.end() {
+                if !w.complete {
+                    return Next::Starved;
+                }
+                self.truncated |= at < w.end();
+                self.finished = true;
+                return Next::End;
+            }
+            let kind = self.u32(w, at);
+            if kind == 0x0A0D_0D0A && self.section_byte_order(w, at).is_err() {
+                // A new section whose byte order cannot be read: nothing after it can be.
+                return self.cut_short();
+            }
+            let len = self.u32(w, at + 4) as usize;
+            if len < 12 || len % 4 != 0 {
+                return self.cut_short();
+            }
+            if at + len > w.end() {
+                return if w.complete {
+                    self.cut_short()
+                } else {
+                    Next::Starved
+                };
+            }
+            self.at = at + len;
+            let body = at + 8..at + len - 4;
+            match kind {
+                0x0A0D_0D0A => self.interfaces = Some(Vec::new()),
+                1 => {
+                    let interface = self.interface(w, body);
+                    self.interfaces.get_or_insert_with(Vec::new).push(interface);
+                }
+                3 | 6 => {
+                    let record = self.record;
+                    self.record += 1;
+                    if let Some(f) = self.packet_block(w, kind, at, body, record) {
+                        return Next::Found(f);
+                    }
+                    self.foreign += 1;
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// An Interface Description Block's link type and timestamp resolution.
+    fn interface(&self, w: &Window<'_>, body: Range<usize>) -> Interface {
+        let mut interface = Interface {
+            link: if body.len() >= 8 {
+                self.u16(w, body.start)
+            } else {
+                0
+            },
+            units_per_s: 1_000_000,
+        };
+        // Options after link type (2), reserved (2), snap length (4): code, length, value.
+        let mut o = body.start + 8;
+        while o + 4 <= body.end {
+            let (code, n) = (self.u16(w, o), usize::from(self.u16(w, o + 2)));
+            if code == 0 || o + 4 + n > body.end {
+                break;
+            }
+            if code == 9 && n >= 1 {
+                let v = w.byte(o + 4);
+                let exp = u32::from(v & 0x7F);
+                let base: u64 = if v & 0x80 == 0 { 10 } else { 2 };
+                if let Some(units) = base.checked_pow(exp) {
+                    interface.units_per_s = units.max(1);
+                }
+            }
+            o += 4 + n.div_ceil(4) * 4;
+        }
+        interface
+    }
+
+    /// The datagram of an Enhanced (6) or Simple (3) Packet Block, if it holds an Ethernet
+    /// frame of IPv4/UDP.
+    fn packet_block(
+        &self,
+        w: &Window<'_>,
+        kind: u32,
+        at: usize,
+        body: Range<usize>,
+        record: usize,
+    ) -> Option<Found> {
+        let (interface, time_units, frame_at, captured) = if kind == 6 {
+            if body.len() < 20 {
+                return None;
+            }
+            let b = body.start;
+            let units = (u64::from(self.u32(w, b + 4)) << 32) | u64::from(self.u32(w, b + 8));
+            (
+                self.u32(w, b) as usize,
+                Some(units),
+                b + 20,
+                self.u32(w, b + 12) as usize,
+            )
+        } else {
+            if body.len() < 4 {
+                return None;
+            }
+            (0, None, body.start + 4, body.len() - 4)
+        };
+        let captured = captured.min(body.end.saturating_sub(frame_at));
+        let iface = *self.interfaces.as_ref()?.get(interface)?;
+        if u32::from(iface.link) != LINKTYPE_ETHERNET {
+            return None;
+        }
+        let time_us = time_units.map_or(0, |u| {
+            (u128::from(u) * 1_000_000 / u128::from(iface.units_per_s)) as u64
+        });
+        found(w, frame_at..frame_at + captured, record, at, time_us)
+    }
+}
+
+/// The datagram of the frame at `frame` (file offsets, within the window), if it is
+/// IPv4/UDP.
+fn found(
+    w: &Window<'_>,
+    frame: Range<usize>,
+    record: usize,
+    offset: usize,
+    time_us: u64,
+) -> Option<Found> {
+    let bytes = &w.bytes[frame.start - w.base..frame.end - w.base];
+    let (source, port, payload, within) = udp(bytes)?;
+    let start = frame.start + within;
+    Some(Found {
+        record,
+        offset,
+        payload: start..start + payload.len(),
+        time_us,
+        source,
+        port,
+    })
+}

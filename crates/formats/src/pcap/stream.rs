@@ -1,0 +1,136 @@
+//! A capture read from a file (any [`Read`]) a chunk at a time: the same datagrams, offsets
+//! and counts as [`super::PcapReader`] on the whole file, in memory that does not grow with
+//! the file — the bytes from the next record on, in chunks of [`CHUNK_BYTES`] (more only
+//! while one record is longer).
+
+use std::io::{self, Read};
+
+use super::cursor::{Cursor, Next, Window, HEADER_BYTES};
+use super::{CaptureFormat, Datagram, PcapError};
+
+/// Bytes read from the file at a time.
+pub const CHUNK_BYTES: usize = 1 << 20;
+
+/// Reads the datagrams of a capture from a file without holding the file.
+pub struct PcapStream<R: Read> {
+    source: R,
+    /// The file's bytes from offset `base` on, as far as read.
+    buf: Vec<u8>,
+    base: usize,
+    /// Whether `buf` runs to the file's end.
+    complete: bool,
+    cursor: Cursor,
+    chunk: usize,
+    /// The read error that ended the stream, if one did.
+    error: Option<PcapError>,
+}
+
+impl<R: Read> PcapStream<R> {
+    /// Reads and checks the global header (pcap) or first Section Header Block (pcapng).
+    pub fn new(source: R) -> Result<PcapStream<R>, PcapError> {
+        Self::with_chunk(source, CHUNK_BYTES)
+    }
+
+    /// As [`PcapStream::new`], reading `chunk` bytes at a time (at least one).
+    pub fn with_chunk(mut source: R, chunk: usize) -> Result<PcapStream<R>, PcapError> {
+        let chunk = chunk.max(1);
+        let (mut buf, mut complete) = (Vec::new(), false);
+        while buf.len() < HEADER_BYTES && !complete {
+            complete = read_chunk(&mut source, &mut buf, 0, chunk)?;
+        }
+        let cursor = Cursor::open(&Window::whole(&buf))?;
+        Ok(PcapStream {
+            source,
+            buf,
+            base: 0,
+            complete,
+            cursor,
+            chunk,
+            error: None,
+        })
+    }
+
+    /// Which container format the capture is in.
+    pub fn format(&self) -> CaptureFormat {
+        self.cursor.format()
+    }
+
+    /// Frames that were not IPv4/UDP (ARP, IPv6, fragments, …), skipped so far.
+    pub fn foreign(&self) -> usize {
+        self.cursor.foreign
+    }
+
+    /// Whether the last record was cut short (a capture stopped mid-write).
+    pub fn truncated(&self) -> bool {
+        self.cursor.truncated
+    }
+
+    /// The read error that ended the stream early, if one did (then the datagrams stop
+    /// there, as at the end of the file).
+    pub fn error(&self) -> Option<&PcapError> {
+        self.error.as_ref()
+    }
+
+    /// The next UDP datagram, or `None` at the end of the file or a read error
+    /// ([`PcapStream::error`]).
+    pub fn next_datagram(&mut self) -> Option<Datagram<'_>> {
+        loop {
+            let w = Window {
+                bytes: &self.buf,
+                base: self.base,
+                complete: self.complete,
+            };
+            match self.cursor.next(&w) {
+                Next::Found(found) => return Some(found.datagram(&self.buf, self.base)),
+                Next::End => return None,
+                Next::Starved => {
+                    if let Err(e) = self.fill() {
+                        self.error = Some(e);
+                        return None;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Drops the bytes before the next record and reads one more chunk after those held.
+    fn fill(&mut self) -> Result<(), PcapError> {
+        let keep = self.cursor.at.saturating_sub(self.base).min(self.buf.len());
+        self.buf.drain(..keep);
+        self.base += keep;
+        self.complete = read_chunk(&mut self.source, &mut self.buf, self.base, self.chunk)?;
+        Ok(())
+    }
+}
+
+/// Appends up to `chunk` bytes of `source` to `buf` (which holds the file from offset
+/// `base`): whether the file ended.
+fn read_chunk(
+    source: &mut impl Read,
+    buf: &mut Vec<u8>,
+    base: usize,
+    chunk: usize,
+) -> Result<bool, PcapError> {
+    let held = buf.len();
+    buf.resize(held + chunk, 0);
+    let mut got = 0;
+    let ended = loop {
+        if got == chunk {
+            break false;
+        }
+        match source.read(&mut buf[held + got..]) {
+            Ok(0) => break true,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => {
+                buf.truncate(held + got);
+                return Err(PcapError::Read(format!(
+                    "reading byte {}: {e}",
+                    base + held + got
+                )));
+            }
+        }
+    };
+    buf.truncate(held + got);
+    Ok(ended)
+}
