@@ -698,6 +698,52 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
     ]);
     assert!(t.status.success(), "{}", stderr(&t));
     assert!(empty(&o) > 2 * empty(&t), "{} vs {}", empty(&o), empty(&t));
+    // The capture is read from its file as it goes, never held: under an input cap far
+    // below its size (which the small files read whole still meet) the map is the same.
+    let pcap_bytes = std::fs::metadata(sim.join("pcap/s.pcap")).unwrap().len();
+    assert!(pcap_bytes > 500_000, "{pcap_bytes}");
+    let capped = dir.join("capped");
+    let c = dsgrid(&[
+        "--max-input",
+        "100000",
+        "run",
+        rec.to_str().unwrap(),
+        "--out",
+        capped.to_str().unwrap(),
+    ]);
+    assert!(c.status.success(), "{}", stderr(&c));
+    assert_eq!(
+        std::fs::read(capped.join("map.pgm")).unwrap(),
+        std::fs::read(out.join("map.pgm")).unwrap()
+    );
+    // A capture that is a directory or a FIFO: refused before it is opened (a FIFO would
+    // block), naming the file.
+    std::fs::create_dir_all(sim.join("folder.pcap")).unwrap();
+    let mut refused = vec!["folder.pcap"];
+    #[cfg(unix)]
+    {
+        let fifo = sim.join("fifo.pcap");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            refused.push("fifo.pcap");
+        }
+    }
+    for name in refused {
+        std::fs::write(&rec, sensors(name)).unwrap();
+        let o = dsgrid(&[
+            "run",
+            rec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--force",
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{name}");
+        let e = stderr(&o);
+        assert!(
+            e.contains(name) && e.contains("expected a regular file"),
+            "{e}"
+        );
+    }
     // A capture that is not there, or not a pcap.
     std::fs::write(&rec, sensors("pcap/missing.pcap")).unwrap();
     let o = dsgrid(&[

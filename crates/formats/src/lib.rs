@@ -9,8 +9,9 @@
 //!   VLP-32C that turn it into points; which model a capture holds; the `$GPRMC` sentences
 //!   of the position packets.
 //! - [`pcap`]: classic libpcap and pcapng capture files of Ethernet/IPv4/UDP frames, as
-//!   `tcpdump`, Wireshark, VeloView and velodyne_decoder read them; [`recording`] reads a
-//!   Velodyne capture back as revolutions, counting what it skips.
+//!   `tcpdump`, Wireshark, VeloView and velodyne_decoder read them (whole, or from a file a
+//!   chunk at a time); [`recording`] reads a Velodyne capture back as revolutions (all at
+//!   once, or one at a time from its file), counting what it skips.
 //! - [`ros2`]: the ROS 2 messages dsgrid writes, CDR-encoded with their `ros2msg` schemas;
 //!   [`ros2_read`] decodes the ones it reads (point clouds, transforms, odometry), and
 //!   [`bag`] reads them from a ROS 2 bag in MCAP.

@@ -110,7 +110,11 @@ fn every_real_capture_reads_as_its_model_with_its_revolutions() {
 
 /// What a datagram reader gives: (record, offset, payload offset, time, source, port,
 /// payload) of every datagram, the foreign frames and whether the last record was cut.
-type Datagrams = (Vec<(usize, usize, usize, u64, [u8; 4], u16, Vec<u8>)>, usize, bool);
+type Datagrams = (
+    Vec<(usize, usize, usize, u64, [u8; 4], u16, Vec<u8>)>,
+    usize,
+    bool,
+);
 
 /// The datagrams of a capture read whole.
 fn whole_datagrams(bytes: &[u8]) -> Datagrams {
@@ -118,7 +122,15 @@ fn whole_datagrams(bytes: &[u8]) -> Datagrams {
     let mut out = Vec::new();
     while let Some(d) = r.next_datagram() {
         let p = d.payload.to_vec();
-        out.push((d.record, d.offset, d.payload_offset, d.time_us, d.source, d.port, p));
+        out.push((
+            d.record,
+            d.offset,
+            d.payload_offset,
+            d.time_us,
+            d.source,
+            d.port,
+            p,
+        ));
     }
     (out, r.foreign(), r.truncated())
 }
@@ -129,7 +141,15 @@ fn streamed(bytes: &[u8], chunk: usize) -> Datagrams {
     let mut out = Vec::new();
     while let Some(d) = r.next_datagram() {
         let p = d.payload.to_vec();
-        out.push((d.record, d.offset, d.payload_offset, d.time_us, d.source, d.port, p));
+        out.push((
+            d.record,
+            d.offset,
+            d.payload_offset,
+            d.time_us,
+            d.source,
+            d.port,
+            p,
+        ));
     }
     assert!(r.error().is_none());
     (out, r.foreign(), r.truncated())
@@ -145,8 +165,8 @@ fn every_real_capture_read_from_its_file_a_revolution_at_a_time_is_the_capture_r
             continue;
         }
         let (bytes, whole) = read(&dir, path.file_name().unwrap().to_str().unwrap());
-        let mut scans = dsgrid_formats::recording::open_capture(&path, &ReadOptions::default())
-            .unwrap();
+        let mut scans =
+            dsgrid_formats::recording::open_capture(&path, &ReadOptions::default()).unwrap();
         let (mut all, mut starts) = (Vec::new(), Vec::new());
         while let Some((t, scan)) = scans.next_scan().unwrap() {
             starts.push(t);

@@ -91,6 +91,23 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
     "not a regular file"
 }
 
+/// The metadata of the regular file at `path` — checked before a file that is read as a
+/// stream (no size cap: its reader holds a bounded part) is opened, so that a FIFO, which
+/// would block, is never opened.
+pub fn regular(path: &Path) -> Result<std::fs::Metadata, ReadError> {
+    let meta = std::fs::metadata(path).map_err(|cause| ReadError::Io {
+        path: path.display().to_string(),
+        cause,
+    })?;
+    if !meta.is_file() {
+        return Err(ReadError::NotRegular {
+            path: path.display().to_string(),
+            kind: kind_of(&meta),
+        });
+    }
+    Ok(meta)
+}
+
 /// The bytes of the regular file at `path`, at most `cap` of them.
 ///
 /// The type is checked before the file is opened (so a FIFO is never opened, which would
@@ -102,13 +119,7 @@ pub fn bytes(path: &Path, cap: u64) -> Result<Vec<u8>, ReadError> {
         path: name(),
         cause,
     };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        return Err(ReadError::NotRegular {
-            path: name(),
-            kind: kind_of(&meta),
-        });
-    }
+    let meta = regular(path)?;
     if meta.len() > cap {
         return Err(ReadError::TooLarge {
             path: name(),

@@ -679,7 +679,7 @@ fn pcap_read_back(model: Model, errors: &str, jitter_deg: f32) {
         assert_eq!(packet.product, model.product_id());
         decoder.returns(&packet, Default::default(), &mut read);
     }
-    assert!(!reader.truncated && reader.foreign == 0);
+    assert!(!reader.truncated() && reader.foreign() == 0);
     // Scenario time 0 is 2026-01-01 00:00 UTC: the top of an hour.
     assert_eq!(read.len(), written.len(), "{model}");
     assert!(written.len() > 20_000, "{model}: {}", written.len());

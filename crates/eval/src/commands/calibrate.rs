@@ -134,7 +134,11 @@ pub fn from_recording(
     }
     let mut clouds = [Vec::new(), Vec::new()];
     let mut taken = [0usize; 2];
-    for (_, k, scan) in crate::commands::recording::scans(loaded)? {
+    let mut scans = crate::commands::recording::RecordingScans::open(loaded)?;
+    while taken.iter().any(|&n| n < frames) {
+        let Some((_, k, scan)) = scans.next_scan()? else {
+            break;
+        };
         if taken[k] < frames {
             taken[k] += 1;
             clouds[k].extend(scan.iter().map(|p| Point3::from(p.xyz).cast::<f64>()));

@@ -139,11 +139,11 @@ impl RunBag {
             .map_err(|e| error(&self.path, e))
     }
 
-    /// Whether frame `k` of `n` gets maps and cell layers: one per [`MAP_PERIOD_S`] and the
-    /// last.
-    pub fn map_due(&self, k: usize, n: usize) -> bool {
+    /// Whether frame `k` (`last`: the run's last) gets maps and cell layers: one per
+    /// [`MAP_PERIOD_S`] and the last.
+    pub fn map_due(&self, k: usize, last: bool) -> bool {
         let every = (MAP_PERIOD_S / self.frame_period).round().max(1.0) as usize;
-        k % every == 0 || k + 1 == n
+        k % every == 0 || last
     }
 
     fn channel(

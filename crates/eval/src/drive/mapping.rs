@@ -568,7 +568,7 @@ fn export_frame(
 ) -> Result<(), EvalError> {
     let g = maps.g;
     let last = k + 1 == n;
-    let bag_maps = bag.as_deref_mut().is_some_and(|b| b.map_due(k, n));
+    let bag_maps = bag.as_deref_mut().is_some_and(|b| b.map_due(k, last));
     if bag_maps || (last && setup.export_maps) {
         let values = maps.values(states);
         if let Some(bag) = bag.as_deref_mut().filter(|_| bag_maps) {

@@ -341,18 +341,21 @@ fn write_figure(
     mapped: &recording::Mapped,
 ) -> Result<(), EvalError> {
     let g = *mapped.grid.geometry();
-    let scans = recording::scans(loaded)?;
-    // The fullest posed revolution (the first and last may be partial).
-    let (t, _, last) = scans
-        .iter()
-        .rev()
-        .filter(|s| loaded.poses.at(s.0).is_some())
-        .max_by_key(|s| s.2.len())
-        .ok_or_else(|| EvalError::Recording {
-            file: name.to_string(),
-            message: "no revolution within the poses".into(),
-        })?;
-    let sensor = (loaded.poses.at(*t).expect("posed")
+    // The fullest posed revolution (the first and last may be partial; the earliest of
+    // equals).
+    let mut scans = recording::RecordingScans::open(loaded)?;
+    let mut fullest: Option<recording::SensorScan> = None;
+    while let Some(s) = scans.next_scan()? {
+        if loaded.poses.at(s.0).is_some() && fullest.as_ref().is_none_or(|f| s.2.len() > f.2.len())
+        {
+            fullest = Some(s);
+        }
+    }
+    let (t, _, last) = fullest.ok_or_else(|| EvalError::Recording {
+        file: name.to_string(),
+        message: "no revolution within the poses".into(),
+    })?;
+    let sensor = (loaded.poses.at(t).expect("posed")
         * recording::mount(&loaded.recording.sensors[0]))
     .cast::<f32>();
     let points: Vec<Point3<f32>> = last.iter().map(|p| sensor * Point3::from(p.xyz)).collect();

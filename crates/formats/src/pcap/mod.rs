@@ -10,6 +10,7 @@
 //! [`PcapReader`] reads such files back — either byte order, µs or ns timestamps, Ethernet
 //! with or without 802.1Q VLAN tags — and yields the UDP datagrams with their capture time;
 //! frames that are not IPv4/UDP are counted, a truncated last record is counted, not fatal.
+//! [`PcapStream`] reads the same from a file a chunk at a time, holding a bounded part of it.
 //!
 //! It reads pcapng too (Wireshark's default; IETF draft-ietf-opsawg-pcapng): a sequence of
 //! blocks, each `type, total length, body, total length` (32-bit words in the byte order
@@ -398,7 +399,12 @@ mod tests {
             assert!(r.error().is_none());
             (out, r.format(), r.truncated())
         };
-        for bytes in [&classic[..], &ng, &ng[..ng.len() - 10], &classic[..classic.len() - 3]] {
+        for bytes in [
+            &classic[..],
+            &ng,
+            &ng[..ng.len() - 10],
+            &classic[..classic.len() - 3],
+        ] {
             for chunk in [1, 5, 64, 4096] {
                 assert_eq!(streamed(bytes, chunk), read(bytes), "chunk {chunk}");
             }

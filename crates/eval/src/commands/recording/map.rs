@@ -3,127 +3,12 @@
 
 use std::path::Path;
 
-use dsgrid_formats::ros2::VelodynePoint;
 use dsgrid_fusion::{EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
 use nalgebra::{Isometry3, Point3};
 
-use super::{bad, mount, Loaded, RecordedSensor};
+use super::scans::{CaptureInfo, RecordingScans};
+use super::{mount, Loaded};
 use crate::EvalError;
-
-/// A scan's start time (s after the epoch) and its points in the sensor frame (intensity,
-/// ring and the time after the scan's start where the source has them, else 0).
-type TimedScan = (f64, Vec<VelodynePoint>);
-
-/// What a capture held besides its scans: the reader's summary and the GPS sentences.
-#[derive(Debug, Clone)]
-pub struct CaptureInfo {
-    /// The sensor's name.
-    pub sensor: String,
-    /// The reader's summary lines ([`dsgrid_formats::recording::Capture::summary`]).
-    pub summary: Vec<String>,
-    /// The `$GPRMC` sentences of its position packets.
-    pub positions: Vec<dsgrid_formats::recording::Position>,
-}
-
-/// The scans of a recorded sensor: per revolution of a capture (a pcap, or the
-/// `VelodyneScan` packets of a bag topic) or per cloud of a `PointCloud2` topic; of a
-/// capture also what the reader counted.
-pub(super) fn sensor_scans(
-    s: &RecordedSensor,
-    dir: &Path,
-) -> Result<(Vec<TimedScan>, Option<CaptureInfo>), EvalError> {
-    use dsgrid_formats::recording;
-    let read = |file: &Path| {
-        dsgrid_io::read::input_bytes(file)
-            .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))
-    };
-    let options = recording::ReadOptions {
-        source: s.source,
-        choice: s.returns.into(),
-        model: s
-            .model
-            .as_deref()
-            .and_then(dsgrid_formats::velodyne::Model::parse),
-        strict: s.strict,
-    };
-    let (file, capture) = if let Some(pcap) = &s.pcap {
-        let file = dir.join(pcap);
-        let capture = recording::read_capture(&read(&file)?, &options);
-        (file, capture)
-    } else {
-        let bag = s.bag.as_ref().expect("validated: pcap or bag");
-        let file = dir.join(&bag.file);
-        let topic =
-            dsgrid_formats::bag::read_sensor_topic(&super::bag_file::read(&file)?, &bag.topic)
-                .map_err(|e| bad(&file, e.to_string()))?;
-        match topic {
-            dsgrid_formats::bag::SensorTopic::Clouds(clouds) => {
-                if s.model.is_some() {
-                    return Err(bad(
-                        &file,
-                        format!(
-                            "sensor {}: model: declares the model of Velodyne packets, and \
-                             topic {} carries point clouds",
-                            s.name, bag.topic
-                        ),
-                    ));
-                }
-                return Ok((clouds.into_iter().map(cloud_scan).collect(), None));
-            }
-            dsgrid_formats::bag::SensorTopic::Packets(packets) => {
-                let capture = recording::read_packets(&packets, &options);
-                (file, capture)
-            }
-        }
-    };
-    let capture = capture.map_err(|e| bad(&file, e.to_string()))?;
-    let info = CaptureInfo {
-        sensor: s.name.clone(),
-        summary: capture.summary(),
-        positions: capture.positions.clone(),
-    };
-    Ok((capture_scans(capture), Some(info)))
-}
-
-/// A capture's revolutions as timed scans, each point's ring from the model's table.
-fn capture_scans(capture: dsgrid_formats::recording::Capture) -> Vec<TimedScan> {
-    let rings: Vec<u16> = (0..capture.model.lasers().len())
-        .map(|k| capture.model.ring(k))
-        .collect();
-    capture
-        .scans
-        .into_iter()
-        .zip(capture.scan_start_us)
-        .map(|(scan, t)| {
-            let first = scan.first().map_or(0.0, |r| r.time_us);
-            let points = scan
-                .iter()
-                .map(|r| VelodynePoint {
-                    xyz: r.point,
-                    intensity: f32::from(r.reflectivity),
-                    ring: rings[usize::from(r.laser)],
-                    time: ((r.time_us - first) * 1e-6) as f32,
-                })
-                .collect();
-            (t * 1e-6, points)
-        })
-        .collect()
-}
-
-/// A bag's cloud as a timed scan (rings unknown: 0).
-fn cloud_scan(c: dsgrid_formats::ros2_read::Cloud) -> TimedScan {
-    let points = c
-        .points
-        .iter()
-        .map(|p| VelodynePoint {
-            xyz: p.xyz,
-            intensity: p.intensity,
-            ring: 0,
-            time: p.time,
-        })
-        .collect();
-    (c.stamp_ns as f64 * 1e-9, points)
-}
 
 /// One revolution fused: what the ground separation found in it, and the map's cells by
 /// state within the map's reach (the margin) of the sensor after it — why a map is unknown
@@ -192,43 +77,6 @@ pub fn geometry(loaded: &Loaded, config: &PipelineConfig, margin: f64) -> GridGe
     )
 }
 
-/// One revolution of one sensor: (time, sensor, scan).
-pub type SensorScan = (f64, usize, Vec<VelodynePoint>);
-
-/// Every revolution of every sensor, in time order.
-pub fn scans(loaded: &Loaded) -> Result<Vec<SensorScan>, EvalError> {
-    Ok(scans_and_captures(loaded)?.0)
-}
-
-/// Every revolution of every sensor, in time order, and what each capture's reader counted.
-pub fn scans_and_captures(
-    loaded: &Loaded,
-) -> Result<(Vec<SensorScan>, Vec<CaptureInfo>), EvalError> {
-    let mut scans = Vec::new();
-    let mut captures = Vec::new();
-    for (k, s) in loaded.recording.sensors.iter().enumerate() {
-        let (list, info) = sensor_scans(s, &loaded.dir)?;
-        for (t, points) in list {
-            scans.push((t, k, points));
-        }
-        captures.extend(info);
-    }
-    scans.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    Ok((scans, captures))
-}
-
-/// The median time between revolutions of the first sensor (0.1 s with fewer than two).
-pub(super) fn frame_period(scans: &[SensorScan]) -> f64 {
-    let times: Vec<f64> = scans.iter().filter(|s| s.1 == 0).map(|s| s.0).collect();
-    let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-    steps.sort_by(f64::total_cmp);
-    steps
-        .get(steps.len() / 2)
-        .copied()
-        .filter(|d| *d > 0.0)
-        .unwrap_or(0.1)
-}
-
 /// Fuses every revolution of every capture, in time order, into a DS grid over the poses'
 /// extent plus the margin — or, with the config's `grid.follow_vehicle`, its window, moved
 /// before each revolution to the point (`center_x`, `center_y`) of the vehicle's frame at
@@ -249,8 +97,8 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         None => geometry(loaded, config, margin),
     };
     crate::drive::mapping::check_budget(&geometry, None)?;
-    let (scans, captures) = scans_and_captures(loaded)?;
-    let dt = frame_period(&scans);
+    let mut scans = RecordingScans::open(loaded)?;
+    let dt = scans.frame_period()?;
     let mut bag = match bag {
         Some(path) => {
             let sensors: Vec<(String, nalgebra::Isometry3<f32>)> = loaded
@@ -259,7 +107,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
                 .iter()
                 .map(|s| (s.name.clone(), mount(s).cast::<f32>()))
                 .collect();
-            let start = scans.first().map_or(0.0, |s| s.0);
+            let start = scans.next_of_first()?.unwrap_or(0.0);
             Some(crate::commands::run_bag::RunBag::for_sensors(
                 path, &sensors, start, dt,
             )?)
@@ -290,19 +138,15 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     let (mut fused, mut unposed, mut points) = (vec![0; n], vec![0; n], 0);
     let mut pipeline = Pipeline::new(config, geometry);
     let mounts: Vec<Isometry3<f64>> = loaded.recording.sensors.iter().map(mount).collect();
-    let frames_total = scans
-        .iter()
-        .filter(|s| s.1 == 0 && loaded.poses.at(s.0).is_some())
-        .count();
     let mut frame = 0;
     let mut pending: Vec<crate::bridge::WorldScan> = Vec::new();
     let mut clusters = tracker.map(|_| Vec::new());
     let mut revolutions = Vec::new();
     // Every cell's state after the last revolution that reached it (2: unknown).
     let mut states = vec![2u8; geometry.len()];
-    for (t, k, scan) in &scans {
-        let Some(pose) = loaded.poses.at(*t) else {
-            unposed[*k] += 1;
+    while let Some((t, k, scan)) = scans.next_scan()? {
+        let Some(pose) = loaded.poses.at(t) else {
+            unposed[k] += 1;
             continue;
         };
         // The point a following grid is centred on, in the world, at this pose.
@@ -319,7 +163,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
                 m.follow(at.x, at.y);
             }
         }
-        let sensor = (pose * mounts[*k]).cast::<f32>();
+        let sensor = (pose * mounts[k]).cast::<f32>();
         let world: Vec<Point3<f32>> = scan.iter().map(|p| sensor * Point3::from(p.xyz)).collect();
         let origin = [Point3::from(sensor.translation.vector)];
         pipeline.add_scan(&world, &origin);
@@ -327,30 +171,34 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         let labels = pipeline.labels();
         let count = |l| labels.iter().filter(|&&x| x == l).count();
         revolutions.push(Revolution {
-            sensor: *k,
-            time: *t,
+            sensor: k,
+            time: t,
             returns: world.len(),
             ground: count(dsgrid_fusion::ground::Label::Ground),
             obstacle: count(dsgrid_fusion::ground::Label::Obstacle),
             cells,
             changed,
         });
-        fused[*k] += 1;
+        fused[k] += 1;
         points += world.len();
         if let Some(bag) = bag.as_mut() {
-            if *k == 0 {
-                bag.pose(*t, &pose.cast::<f32>())?;
+            if k == 0 {
+                bag.pose(t, &pose.cast::<f32>())?;
             }
-            bag.cloud(*k, *t, &loaded.recording.sensors[*k].name, scan)?;
+            bag.cloud(k, t, &loaded.recording.sensors[k].name, &scan)?;
         }
         if mapper.is_some() {
             pending.push((world, origin));
         }
-        if *k != 0 {
+        if k != 0 {
             continue;
         }
-        // The end of a frame: the first sensor's revolution.
+        // The end of a frame: the first sensor's revolution; the last frame is the one
+        // after which the first sensor has no posed revolution.
         pipeline.end_cycle();
+        let last = scans
+            .next_of_first()?
+            .is_none_or(|next| loaded.poses.at(next).is_none());
         if let Some(m) = mapper.as_mut() {
             m.add_frame(&pending);
             pending.clear();
@@ -358,18 +206,18 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
             let tg = *m.grid().geometry();
             let found = dsgrid_fusion::cluster::cluster_velocities(&cells, &tg);
             if let Some(bag) = bag.as_mut() {
-                let layers = bag.map_due(frame, frames_total);
-                bag.tracking(*t, m.grid(), &cells, &found, layers)?;
+                let layers = bag.map_due(frame, last);
+                bag.tracking(t, m.grid(), &cells, &found, layers)?;
             }
             if let Some(c) = clusters.as_mut() {
-                c.extend(found.into_iter().map(|cl| (frame, *t, cl)));
+                c.extend(found.into_iter().map(|cl| (frame, t, cl)));
             }
         }
         if let Some(bag) = bag.as_mut() {
-            if bag.map_due(frame, frames_total) {
+            if bag.map_due(frame, last) {
                 let g = *pipeline.grid().geometry();
-                bag.map("ds", *t, &g, &pipeline.grid().to_occupancy_grid())?;
-                bag.cells(*t, pipeline.grid())?;
+                bag.map("ds", t, &g, &pipeline.grid().to_occupancy_grid())?;
+                bag.cells(t, pipeline.grid())?;
             }
         }
         frame += 1;
@@ -384,7 +232,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         points,
         frames: frame,
         clusters,
-        captures,
+        captures: scans.captures(),
         revolutions,
     })
 }

@@ -36,13 +36,12 @@ mod bag_file;
 pub mod ground_mount;
 mod map;
 mod poses;
+mod scans;
 mod write;
 
-pub use map::{
-    geometry, map, scans, scans_and_captures, CaptureInfo, MapOptions, Mapped, Revolution,
-    SensorScan,
-};
+pub use map::{geometry, map, MapOptions, Mapped, Revolution};
 pub use poses::Poses;
+pub use scans::{CaptureInfo, RecordingScans, SensorScan, TimedScan, PERIOD_REVOLUTIONS};
 pub use write::write;
 
 use std::path::{Path, PathBuf};
@@ -274,8 +273,15 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
             mounts.push(None);
             continue;
         }
-        let (scans, _) = map::sensor_scans(s, &dir)?;
-        let Some(m) = ground_mount::estimate(scans.iter().map(|(_, p)| p.as_slice())) else {
+        let mut source = scans::SensorScans::open(s, &dir)?;
+        let mut scans = Vec::new();
+        while scans.len() < ground_mount::REVOLUTIONS {
+            let Some((_, points)) = source.next_scan()? else {
+                break;
+            };
+            scans.push(points);
+        }
+        let Some(m) = ground_mount::estimate(scans.iter().map(Vec::as_slice)) else {
             return Err(bad(
                 path,
                 format!(
@@ -284,11 +290,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                      returns of the first {} revolutions; give position's z, roll and pitch",
                     ground_mount::MIN_HEIGHT_M,
                     ground_mount::MIN_INLIERS,
-                    scans
-                        .iter()
-                        .take(ground_mount::REVOLUTIONS)
-                        .map(|(_, p)| p.len())
-                        .sum::<usize>(),
+                    scans.iter().map(Vec::len).sum::<usize>(),
                     ground_mount::REVOLUTIONS
                 ),
             ));

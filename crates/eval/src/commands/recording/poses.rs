@@ -174,15 +174,8 @@ impl Poses {
     /// after it, each point's time counted from the frame's start (so the deskewing places
     /// the other sensors' scans too); above the ground as `dsgrid run --poses odometry`.
     pub fn odometry(loaded: &super::Loaded, file: &Path) -> Result<Poses, EvalError> {
-        let scans = super::scans(loaded)?;
-        let starts: Vec<f64> = scans.iter().filter(|s| s.1 == 0).map(|s| s.0).collect();
-        if starts.is_empty() {
-            return Err(bad(
-                file,
-                "poses: Odometry: the first sensor has no scan".into(),
-            ));
-        }
-        let period = super::map::frame_period(&scans);
+        let mut scans = super::RecordingScans::open(loaded)?;
+        let period = scans.frame_period()?;
         let mounts: Vec<Isometry3<f64>> =
             loaded.recording.sensors.iter().map(super::mount).collect();
         let mut odometry =
@@ -191,9 +184,34 @@ impl Poses {
                 ..Default::default()
             });
         let (mut times, mut poses) = (Vec::new(), Vec::new());
-        for &t0 in &starts {
+        // The scans read and not yet behind every frame to come, in time order; the next
+        // frame's revolution of the first sensor is at or after `from`.
+        let mut window: std::collections::VecDeque<super::SensorScan> = Default::default();
+        let (mut from, mut done) = (0, false);
+        loop {
+            while !done && !window.iter().skip(from).any(|s| s.1 == 0) {
+                match scans.next_scan()? {
+                    Some(s) => window.push_back(s),
+                    None => done = true,
+                }
+            }
+            let Some(mut at) = window.iter().skip(from).position(|s| s.1 == 0) else {
+                break;
+            };
+            at += from;
+            let t0 = window[at].0;
+            while !done && window.back().is_none_or(|s| s.0 < t0 + period) {
+                match scans.next_scan()? {
+                    Some(s) => window.push_back(s),
+                    None => done = true,
+                }
+            }
+            while window.front().is_some_and(|s| s.0 < t0) {
+                window.pop_front();
+                at -= 1;
+            }
             let (mut points, mut stamps) = (Vec::new(), Vec::new());
-            for (t, k, scan) in scans.iter().filter(|s| s.0 >= t0 && s.0 < t0 + period) {
+            for (t, k, scan) in window.iter().filter(|s| s.0 >= t0 && s.0 < t0 + period) {
                 for p in scan {
                     points.push(mounts[*k] * nalgebra::Point3::from(p.xyz).cast::<f64>());
                     stamps.push(t - t0 + f64::from(p.time));
@@ -201,6 +219,13 @@ impl Poses {
             }
             times.push(t0);
             poses.push(odometry.register(&points, &stamps, period));
+            from = at + 1;
+        }
+        if times.is_empty() {
+            return Err(bad(
+                file,
+                "poses: Odometry: the first sensor has no scan".into(),
+            ));
         }
         Ok(Poses { times, poses })
     }

@@ -49,7 +49,7 @@ pub fn movers(
                     let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(mapper.tracker());
                     let clusters =
                         dsgrid_fusion::cluster::cluster_velocities(&cells, &mapper.geometry());
-                    let layers = bag.map_due(k, n);
+                    let layers = bag.map_due(k, k + 1 == n);
                     bag_error = bag
                         .tracking(frame.time, mapper.grid(), &cells, &clusters, layers)
                         .err();
