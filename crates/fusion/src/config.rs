@@ -591,6 +591,12 @@ impl Validate for crate::dogm::DogmParams {
             &f("mahalanobis_threshold"),
             "a squared distance in [0, 10⁶]",
             self.mahalanobis_threshold,
+        )?;
+        r.check(
+            self.young_cycles <= 1_000,
+            &f("young_cycles"),
+            "a number of cycles in 0..=1000",
+            f64::from(self.young_cycles),
         )
     }
 }

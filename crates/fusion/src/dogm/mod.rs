@@ -48,7 +48,15 @@
 //! a ring buffer (a shift copies nothing; the cells that enter are cleared to vacuous),
 //! particles keep their world positions (those that leave are dropped at the next cycle),
 //! and every index the tracker takes or gives is a cell of [`Tracker::geometry`], the
-//! window now.
+//! window now. A cell that enters is *young* for [`DogmParams::young_cycles`] cycles: in
+//! the cycle it enters the particles predicted into it carry no weight, and while young the
+//! occupied mass the prediction does not explain is all new-born. This departs from the
+//! paper and the CUDA code, where nothing flows into the leading edge from the unseen side:
+//! the particles that stay near the edge longest (those moving with the grid) are raised
+//! cycle after cycle, and a wall along the drive takes the vehicle's velocity (on a 0.6 m
+//! wall beside a 20 m grid following at 10 m/s, 95 % of its cell-frames dynamic without
+//! young cells, 0.3 % with them: the test
+//! `structure_along_the_drive_stays_static_while_the_grid_follows`).
 
 mod predict;
 mod resample;
@@ -94,6 +102,15 @@ pub struct DogmParams {
     /// Squared Mahalanobis distance of the mean velocity from zero, v̄ᵀΣ⁻¹v̄, at which a
     /// cell counts as dynamic (default 4).
     pub mahalanobis_threshold: f64,
+    /// Cycles after a cell enters the moving grid during which it is *young* (default 10;
+    /// 0: never, as Nuss et al. and TheCodez's code). In the cycle it enters, the particles
+    /// predicted into it carry no weight (the cell had no state); while young, the part of
+    /// its occupied mass the prediction does not explain is all new-born (p_B = 1) instead
+    /// of raising the weights of the few particles that reached it. Nothing flows into the
+    /// leading edge from the unseen side, so without this the particles that stay near the
+    /// edge longest — those moving with the grid — are raised cycle after cycle, and
+    /// structure along the drive takes the vehicle's velocity.
+    pub young_cycles: u32,
     /// Seed of every random draw (default 0).
     pub seed: u64,
 }
@@ -112,6 +129,7 @@ impl Default for DogmParams {
             free_discount: 0.01,
             occupied_threshold: 0.7,
             mahalanobis_threshold: 4.0,
+            young_cycles: 10,
             seed: 0,
         }
     }
@@ -124,6 +142,9 @@ impl DogmParams {
         crate::config::Rules { file }.component(self, prefix)
     }
 }
+
+/// [`Dogm`]'s mark of a cell that has been in the grid from the start.
+const NEVER_ENTERED: u32 = u32::MAX;
 
 /// A cell holding occupied mass after the last update, with its split and its velocity
 /// statistics.
@@ -195,6 +216,9 @@ pub struct Dogm {
     cell_start: Vec<u32>,
     /// Cells with occupied mass after the last update, in slot order.
     cells: Vec<OccupiedCell>,
+    /// Per slot: the cycle at whose start its cell entered the moving grid
+    /// ([`NEVER_ENTERED`] for the cells of the first grid).
+    entered_at: Vec<u32>,
     cycle: u64,
     stats: DogmStats,
     timings: DogmTimings,
@@ -214,6 +238,7 @@ impl Dogm {
             particles: Particles::default(),
             cell_start: vec![0; n + 1],
             cells: Vec::new(),
+            entered_at: vec![NEVER_ENTERED; n],
             cycle: 0,
             stats: DogmStats::default(),
             timings: DogmTimings::default(),
@@ -328,6 +353,7 @@ impl Tracker for Dogm {
         for s in self.window.entered_slots(&entered) {
             self.occupied[s] = 0.0;
             self.free[s] = 0.0;
+            self.entered_at[s] = (self.cycle + 1) as u32;
         }
         let (w, window) = (self.geometry.width, self.window);
         self.cells.retain(|c| {

@@ -686,3 +686,66 @@ fn a_moving_grid_gives_the_same_results_for_any_thread_count() {
     };
     assert_eq!(run(3), run(1));
 }
+
+/// A static wall along the drive (y ∈ [7.7, 8.3] m, longer than the grid; 300 of the grid's
+/// cells), every cell measured, the grid following the vehicle along it at `v` m/s for 60
+/// frames: the wall's cell-frames counted as dynamic over frames 20–59, and their mean vx.
+fn wall_along_the_drive(v: f64, young_cycles: u32) -> (usize, f64) {
+    let mut d = Dogm::new(
+        grid(),
+        DogmParams {
+            young_cycles,
+            ..params()
+        },
+    );
+    let (mut count, mut sum_vx) = (0usize, 0.0);
+    for k in 0..60 {
+        d.follow(10.0 + v * 0.1 * k as f64, 5.0);
+        let g = *d.geometry();
+        let m: Vec<CellMass> = (0..g.len() as u32)
+            .map(|index| {
+                let (ix, iy) = g.cell_of_index(index as usize);
+                let (_, y) = g.center_of(ix, iy);
+                let mass = if (y - 8.0).abs() < 0.3 {
+                    Mass::occupied(0.9)
+                } else {
+                    Mass::free(0.6)
+                };
+                CellMass { index, mass }
+            })
+            .collect();
+        step(&mut d, &m);
+        if k >= 20 {
+            for c in d.cell_velocities() {
+                count += 1;
+                sum_vx += c.mean[0];
+            }
+        }
+    }
+    (count, sum_vx / count.max(1) as f64)
+}
+
+/// Structure along the drive stays static while the grid follows the vehicle: with young
+/// cells (the default) under 1 % of the wall's 12,000 cell-frames are called dynamic at 2
+/// and 10 m/s; without (`young_cycles: 0`, as the paper's filter) the particles that move
+/// with the grid take the wall over — at 10 m/s most of it, moving forward. Standing
+/// still, neither calls any of it dynamic.
+#[test]
+fn structure_along_the_drive_stays_static_while_the_grid_follows() {
+    let wall = 12_000;
+    for v in [2.0, 10.0] {
+        let (on, _) = wall_along_the_drive(v, 10);
+        let (off, vx) = wall_along_the_drive(v, 0);
+        assert!(on * 100 < wall, "{v} m/s: {on} dynamic cell-frames");
+        assert!(
+            off > 5 * on.max(20),
+            "{v} m/s: {off} without young cells vs {on}"
+        );
+        assert!(vx > 0.2 * v, "{v} m/s: mean vx {vx} without young cells");
+        if v == 10.0 {
+            assert!(off * 2 > wall, "{off}");
+        }
+    }
+    assert_eq!(wall_along_the_drive(0.0, 10).0, 0);
+    assert_eq!(wall_along_the_drive(0.0, 0).0, 0);
+}

@@ -34,6 +34,7 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
     let particle_cuts: Vec<usize> = cuts.iter().map(|&c| start[c] as usize).collect();
     let alpha = d.params.free_discount.powf(dt.max(0.0));
     let params = d.params;
+    let (entered_at, cycle) = (&d.entered_at, d.cycle as u32);
     let p = &mut d.particles;
     let (vx, vy) = (&p.vx, &p.vy);
     let occupied = split_at_all(&mut d.occupied[..], &cuts, 0);
@@ -57,8 +58,31 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                 };
                 let (a, b) = (start[c] as usize - base, start[c + 1] as usize - base);
                 let i = a + base;
+                let weights = &mut w[a..b];
+                // Cycles since the cell entered the moving grid (0: this one).
+                let age = match entered_at[c] {
+                    super::NEVER_ENTERED => u32::MAX,
+                    at => cycle.wrapping_sub(at),
+                };
+                let young = params.young_cycles;
+                if age == 0 && young > 0 {
+                    // A cell new to the grid had no state: the particles predicted into
+                    // it explain nothing there; its occupied mass is all new-born.
+                    weights.fill(0.0);
+                }
+                let params = if age < young {
+                    // Young: nothing flows in from the unseen side, so the particles that
+                    // stay near the edge longest — those moving with the grid — would be
+                    // raised cycle after cycle; the unexplained mass is new-born instead.
+                    DogmParams {
+                        birth_probability: 1.0,
+                        ..params
+                    }
+                } else {
+                    params
+                };
                 let cell = Cell {
-                    weights: &mut w[a..b],
+                    weights,
                     vx: &vx[i..i + (b - a)],
                     vy: &vy[i..i + (b - a)],
                 };
