@@ -48,15 +48,24 @@
 //! a ring buffer (a shift copies nothing; the cells that enter are cleared to vacuous),
 //! particles keep their world positions (those that leave are dropped at the next cycle),
 //! and every index the tracker takes or gives is a cell of [`Tracker::geometry`], the
-//! window now. A cell that enters is *young* for [`DogmParams::young_cycles`] cycles: in
-//! the cycle it enters the particles predicted into it carry no weight, and while young the
-//! occupied mass the prediction does not explain is all new-born. This departs from the
-//! paper and the CUDA code, where nothing flows into the leading edge from the unseen side:
-//! the particles that stay near the edge longest (those moving with the grid) are raised
-//! cycle after cycle, and a wall along the drive takes the vehicle's velocity (on a 0.6 m
-//! wall beside a 20 m grid following at 10 m/s, 95 % of its cell-frames dynamic without
-//! young cells, 0.3 % with them: the test
-//! `structure_along_the_drive_stays_static_while_the_grid_follows`).
+//! window now.
+//!
+//! **Young cells** (a departure from the paper and the CUDA code). A cell that entered the
+//! moving grid is *young* for [`DogmParams::young_cycles`] cycles from its first
+//! measurement since: in that cycle the particles predicted into it carry no weight (the
+//! cell had no state for them to explain), and while young the occupied mass the
+//! prediction does not explain is all new-born (p_B = 1). Without this, nothing flows into
+//! the edge of the measured from the unmeasured side, so the few particles that reach it
+//! are raised cycle after cycle; those that stay at the edge longest move with it, and as
+//! the edge moves with the vehicle — the grid's leading edge, or the sensor's range ahead
+//! — a wall along the drive takes the vehicle's velocity (along its own length its motion
+//! is unobservable). On a 0.6 m wall beside a 20 m grid following at 10 m/s, 11,460 of the
+//! wall's 12,000 cell-frames are dynamic without young cells and 37 with them; measured only
+//! 7 m around the vehicle (7,600 wall cell-frames measured), 8,781 against 28 (test
+//! `structure_along_the_drive_stays_static_while_the_grid_follows`). Cells of the first
+//! grid are never young, so a grid that stands still is the paper's filter. (Making every
+//! cell young after its masses were vacuous — an object's own occluded inside too — stops
+//! the filter following a car that moves into it.)
 
 mod predict;
 mod resample;
@@ -102,14 +111,12 @@ pub struct DogmParams {
     /// Squared Mahalanobis distance of the mean velocity from zero, v̄ᵀΣ⁻¹v̄, at which a
     /// cell counts as dynamic (default 4).
     pub mahalanobis_threshold: f64,
-    /// Cycles after a cell enters the moving grid during which it is *young* (default 10;
-    /// 0: never, as Nuss et al. and TheCodez's code). In the cycle it enters, the particles
-    /// predicted into it carry no weight (the cell had no state); while young, the part of
-    /// its occupied mass the prediction does not explain is all new-born (p_B = 1) instead
-    /// of raising the weights of the few particles that reached it. Nothing flows into the
-    /// leading edge from the unseen side, so without this the particles that stay near the
-    /// edge longest — those moving with the grid — are raised cycle after cycle, and
-    /// structure along the drive takes the vehicle's velocity.
+    /// Cycles a cell that entered the moving grid is *young* for from its first
+    /// measurement since (default 10; 0: never, as Nuss et al. and TheCodez's code; module
+    /// documentation). In that first cycle the particles predicted into it carry no weight;
+    /// while young, the part of its occupied mass the prediction does not explain is all
+    /// new-born (p_B = 1) instead of raising the weights of the few particles that reached
+    /// it.
     pub young_cycles: u32,
     /// Seed of every random draw (default 0).
     pub seed: u64,
@@ -143,8 +150,11 @@ impl DogmParams {
     }
 }
 
-/// [`Dogm`]'s mark of a cell that has been in the grid from the start.
-const NEVER_ENTERED: u32 = u32::MAX;
+/// [`Dogm`]'s mark of a cell not measured since it entered the moving grid (in
+/// `known_since`).
+const UNMEASURED: u32 = u32::MAX;
+/// Its mark of a cell of the first grid: never young.
+const FROM_THE_START: u32 = u32::MAX - 1;
 
 /// A cell holding occupied mass after the last update, with its split and its velocity
 /// statistics.
@@ -216,9 +226,9 @@ pub struct Dogm {
     cell_start: Vec<u32>,
     /// Cells with occupied mass after the last update, in slot order.
     cells: Vec<OccupiedCell>,
-    /// Per slot: the cycle at whose start its cell entered the moving grid
-    /// ([`NEVER_ENTERED`] for the cells of the first grid).
-    entered_at: Vec<u32>,
+    /// Per slot: the cycle its cell was first measured since it entered the moving grid
+    /// ([`UNMEASURED`] until then, [`FROM_THE_START`] for the cells of the first grid).
+    known_since: Vec<u32>,
     cycle: u64,
     stats: DogmStats,
     timings: DogmTimings,
@@ -238,7 +248,7 @@ impl Dogm {
             particles: Particles::default(),
             cell_start: vec![0; n + 1],
             cells: Vec::new(),
-            entered_at: vec![NEVER_ENTERED; n],
+            known_since: vec![FROM_THE_START; n],
             cycle: 0,
             stats: DogmStats::default(),
             timings: DogmTimings::default(),
@@ -353,7 +363,7 @@ impl Tracker for Dogm {
         for s in self.window.entered_slots(&entered) {
             self.occupied[s] = 0.0;
             self.free[s] = 0.0;
-            self.entered_at[s] = (self.cycle + 1) as u32;
+            self.known_since[s] = UNMEASURED;
         }
         let (w, window) = (self.geometry.width, self.window);
         self.cells.retain(|c| {

@@ -688,9 +688,10 @@ fn a_moving_grid_gives_the_same_results_for_any_thread_count() {
 }
 
 /// A static wall along the drive (y ∈ [7.7, 8.3] m, longer than the grid; 300 of the grid's
-/// cells), every cell measured, the grid following the vehicle along it at `v` m/s for 60
-/// frames: the wall's cell-frames counted as dynamic over frames 20–59, and their mean vx.
-fn wall_along_the_drive(v: f64, young_cycles: u32) -> (usize, f64) {
+/// cells), the grid following the vehicle along it at `v` m/s for 60 frames, every cell
+/// within `range` metres of the vehicle measured: the wall's cell-frames counted as dynamic
+/// over frames 20–59, their mean vx, and the wall's measured cell-frames.
+fn wall_along_the_drive(v: f64, young_cycles: u32, range: f64) -> (usize, f64, usize) {
     let mut d = Dogm::new(
         grid(),
         DogmParams {
@@ -698,54 +699,136 @@ fn wall_along_the_drive(v: f64, young_cycles: u32) -> (usize, f64) {
             ..params()
         },
     );
-    let (mut count, mut sum_vx) = (0usize, 0.0);
+    let (mut count, mut sum_vx, mut seen) = (0usize, 0.0, 0usize);
     for k in 0..60 {
-        d.follow(10.0 + v * 0.1 * k as f64, 5.0);
+        let ego = 10.0 + v * 0.1 * k as f64;
+        d.follow(ego, 5.0);
         let g = *d.geometry();
+        let on_wall = |index: usize| {
+            let (ix, iy) = g.cell_of_index(index);
+            let (x, y) = g.center_of(ix, iy);
+            ((y - 8.0).abs() < 0.3, (x - ego).hypot(y - 5.0) <= range)
+        };
         let m: Vec<CellMass> = (0..g.len() as u32)
-            .map(|index| {
-                let (ix, iy) = g.cell_of_index(index as usize);
-                let (_, y) = g.center_of(ix, iy);
-                let mass = if (y - 8.0).abs() < 0.3 {
+            .filter_map(|index| {
+                let (wall, in_range) = on_wall(index as usize);
+                let mass = if wall {
                     Mass::occupied(0.9)
                 } else {
                     Mass::free(0.6)
                 };
-                CellMass { index, mass }
+                in_range.then_some(CellMass { index, mass })
             })
             .collect();
         step(&mut d, &m);
         if k >= 20 {
             for c in d.cell_velocities() {
-                count += 1;
-                sum_vx += c.mean[0];
+                if on_wall(c.index as usize).0 {
+                    count += 1;
+                    sum_vx += c.mean[0];
+                }
             }
+            seen += m.iter().filter(|c| c.mass.occupied > 0.0).count();
         }
     }
-    (count, sum_vx / count.max(1) as f64)
+    (count, sum_vx / count.max(1) as f64, seen)
 }
 
 /// Structure along the drive stays static while the grid follows the vehicle: with young
-/// cells (the default) under 1 % of the wall's 12,000 cell-frames are called dynamic at 2
-/// and 10 m/s; without (`young_cycles: 0`, as the paper's filter) the particles that move
-/// with the grid take the wall over — at 10 m/s most of it, moving forward. Standing
-/// still, neither calls any of it dynamic.
+/// cells (the default) under 1 % of the wall's measured cell-frames are called dynamic at
+/// 2 and 10 m/s, whether the whole grid is measured (the edge of the known is the grid's
+/// leading edge) or only 7 m around the vehicle (the sensor's range); without
+/// (`young_cycles: 0`, as the paper's filter) the particles that move with that edge take
+/// the wall over, moving forward — at 10 m/s most of it. Standing still, no cell enters and
+/// the two are the same filter.
 #[test]
 fn structure_along_the_drive_stays_static_while_the_grid_follows() {
-    let wall = 12_000;
-    for v in [2.0, 10.0] {
-        let (on, _) = wall_along_the_drive(v, 10);
-        let (off, vx) = wall_along_the_drive(v, 0);
-        assert!(on * 100 < wall, "{v} m/s: {on} dynamic cell-frames");
+    for range in [100.0, 7.0] {
+        for v in [2.0, 10.0] {
+            let (on, _, seen) = wall_along_the_drive(v, 10, range);
+            let (off, vx, _) = wall_along_the_drive(v, 0, range);
+            let at = format!("{v} m/s, range {range} m");
+            assert!(on * 100 < seen, "{at}: {on} of {seen} dynamic");
+            assert!(
+                off > 5 * on.max(20),
+                "{at}: {off} without young cells, {on} with"
+            );
+            assert!(vx > 0.2 * v, "{at}: mean vx {vx} without young cells");
+            if v == 10.0 {
+                assert!(off * 2 > seen, "{at}: {off} of {seen}");
+            }
+        }
+        // Standing still no cell enters: the two filters are one, and the wall static.
+        let (on, _, seen) = wall_along_the_drive(0.0, 10, range);
+        assert_eq!(on, wall_along_the_drive(0.0, 0, range).0);
         assert!(
-            off > 5 * on.max(20),
-            "{v} m/s: {off} without young cells vs {on}"
+            on * 100 < seen,
+            "standing, range {range} m: {on} of {seen} dynamic"
         );
-        assert!(vx > 0.2 * v, "{v} m/s: mean vx {vx} without young cells");
-        if v == 10.0 {
-            assert!(off * 2 > wall, "{off}");
+    }
+}
+
+/// A cell that entered the moving grid: at its first measurement (two cycles after it
+/// entered) the particles predicted into it carry nothing and its occupied mass is all
+/// new-born; for `young_cycles` cycles after that the unexplained part is all new-born
+/// (p_B = 1); then the birth probability applies again. With `young_cycles: 0` it is the
+/// paper's split from the first measurement on.
+#[test]
+fn a_cell_is_young_from_its_first_measurement_after_it_enters() {
+    for young in [0u32, 3] {
+        let p = DogmParams {
+            young_cycles: young,
+            ..params()
+        };
+        let mut d = Dogm::new(grid(), p);
+        let g0 = *d.geometry();
+        // A box moving at 5 m/s into the band that will enter, all cells measured.
+        let boxed = |d: &Dogm, k: usize| scene(d.geometry(), [17.0 + 0.5 * k as f64, 5.0], 1.0);
+        for k in 0..5 {
+            let m = boxed(&d, k);
+            step(&mut d, &m);
+        }
+        // One metre on: five columns enter, the box about to reach them.
+        d.follow(g0.origin_x + 11.0, g0.origin_y + 5.0);
+        let g = *d.geometry();
+        assert_eq!(g.origin_x, g0.origin_x + 1.0);
+        let entered = (g.width - 1) + 25 * g.width; // the last column, mid-height
+        let with_cell = |d: &Dogm, k: usize, cell: bool| {
+            let mut m = boxed(d, k);
+            if !cell {
+                m.retain(|c| c.index as usize != entered);
+            }
+            m
+        };
+        // Not measured in the cycle it enters, nor the next: not yet young.
+        for k in 5..7 {
+            let m = with_cell(&d, k, false);
+            step(&mut d, &m);
+        }
+        for (age, k) in (0u32..6).zip(7..) {
+            let mut m = with_cell(&d, k, true);
+            m.iter_mut()
+                .find(|c| c.index as usize == entered)
+                .unwrap()
+                .mass = Mass::occupied(0.9);
+            step(&mut d, &m);
+            let c = *d.cell(entered).expect("occupied");
+            let post = c.persistent + c.newborn;
+            assert!((d.masses(entered).0 - post).abs() < 1e-6, "{c:?}");
+            let pb = if age < young {
+                1.0
+            } else {
+                p.birth_probability
+            };
+            let unexplained = pb * (1.0 - c.predicted);
+            let newborn = post * unexplained / (c.predicted + unexplained);
+            assert!(
+                (c.newborn - newborn).abs() < 1e-9,
+                "young {young}, age {age}: {c:?}"
+            );
+            if age == 0 && young > 0 {
+                assert_eq!((c.predicted, c.persistent), (0.0, 0.0), "{c:?}");
+            }
         }
     }
-    assert_eq!(wall_along_the_drive(0.0, 10).0, 0);
-    assert_eq!(wall_along_the_drive(0.0, 0).0, 0);
 }

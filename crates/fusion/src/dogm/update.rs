@@ -34,18 +34,20 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
     let particle_cuts: Vec<usize> = cuts.iter().map(|&c| start[c] as usize).collect();
     let alpha = d.params.free_discount.powf(dt.max(0.0));
     let params = d.params;
-    let (entered_at, cycle) = (&d.entered_at, d.cycle as u32);
+    let cycle = d.cycle as u32;
     let p = &mut d.particles;
     let (vx, vy) = (&p.vx, &p.vy);
     let occupied = split_at_all(&mut d.occupied[..], &cuts, 0);
     let free = split_at_all(&mut d.free[..], &cuts, 0);
+    let known = split_at_all(&mut d.known_since[..], &cuts, 0);
     let weights = split_at_all(&mut p.w[..], &particle_cuts, 0);
     let parts: Vec<Vec<OccupiedCell>> = occupied
         .into_par_iter()
         .zip(free)
+        .zip(known)
         .zip(weights)
         .zip(cuts.par_windows(2))
-        .map(|(((occ, free), w), range)| {
+        .map(|((((occ, free), known), w), range)| {
             let base = start[range[0]] as usize;
             let mut m = measurement.partition_point(|m| (m.index as usize) < range[0]);
             let mut out = Vec::new();
@@ -59,21 +61,28 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                 let (a, b) = (start[c] as usize - base, start[c + 1] as usize - base);
                 let i = a + base;
                 let weights = &mut w[a..b];
-                // Cycles since the cell entered the moving grid (0: this one).
-                let age = match entered_at[c] {
-                    super::NEVER_ENTERED => u32::MAX,
+                // Cycles since the cell was first measured after it entered the moving
+                // grid (0: this one).
+                let age = match known[k] {
+                    super::UNMEASURED if measured.is_some() => {
+                        known[k] = cycle;
+                        0
+                    }
+                    super::UNMEASURED | super::FROM_THE_START => u32::MAX,
                     at => cycle.wrapping_sub(at),
                 };
                 let young = params.young_cycles;
                 if age == 0 && young > 0 {
-                    // A cell new to the grid had no state: the particles predicted into
-                    // it explain nothing there; its occupied mass is all new-born.
+                    // Measured for the first time since it entered, the cell had no
+                    // state: the particles predicted into it explain nothing there; its
+                    // occupied mass is all new-born.
                     weights.fill(0.0);
                 }
                 let params = if age < young {
-                    // Young: nothing flows in from the unseen side, so the particles that
-                    // stay near the edge longest — those moving with the grid — would be
-                    // raised cycle after cycle; the unexplained mass is new-born instead.
+                    // Young: nothing flows in from the unmeasured side, so the particles
+                    // that stay at the edge of the measured longest — those moving with
+                    // it — would be raised cycle after cycle; the unexplained mass is
+                    // new-born.
                     DogmParams {
                         birth_probability: 1.0,
                         ..params
@@ -90,6 +99,7 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                     update_cell(c as u32, cell, f64::from(free[k]), alpha, measured, &params);
                 occ[k] = post.occupied as f32;
                 free[k] = post.free as f32;
+
                 out.extend(occupied_cell);
             }
             out
