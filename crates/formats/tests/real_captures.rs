@@ -108,29 +108,33 @@ fn every_real_capture_reads_as_its_model_with_its_revolutions() {
     assert!((total as f64 / 29_000.0 - 1.0).abs() < 0.1, "{total}");
 }
 
-/// What a datagram reader gives: (record, offset, payload offset, time, source, port,
-/// payload) of every datagram, the foreign frames and whether the last record was cut.
-type Datagrams = (
-    Vec<(usize, usize, usize, u64, [u8; 4], u16, Vec<u8>)>,
-    usize,
-    bool,
-);
+/// A datagram: (record, offset, payload offset, time, source, port, payload).
+type Row = (usize, usize, usize, u64, [u8; 4], u16, Vec<u8>);
+
+/// What a datagram reader gives: every datagram, the foreign frames and whether the last
+/// record was cut.
+type Datagrams = (Vec<Row>, usize, bool);
+
+/// A datagram's row.
+fn row(d: &dsgrid_formats::pcap::Datagram<'_>) -> Row {
+    let p = d.payload.to_vec();
+    (
+        d.record,
+        d.offset,
+        d.payload_offset,
+        d.time_us,
+        d.source,
+        d.port,
+        p,
+    )
+}
 
 /// The datagrams of a capture read whole.
 fn whole_datagrams(bytes: &[u8]) -> Datagrams {
     let mut r = dsgrid_formats::pcap::PcapReader::new(bytes).unwrap();
     let mut out = Vec::new();
     while let Some(d) = r.next_datagram() {
-        let p = d.payload.to_vec();
-        out.push((
-            d.record,
-            d.offset,
-            d.payload_offset,
-            d.time_us,
-            d.source,
-            d.port,
-            p,
-        ));
+        out.push(row(&d));
     }
     (out, r.foreign(), r.truncated())
 }
@@ -140,16 +144,7 @@ fn streamed(bytes: &[u8], chunk: usize) -> Datagrams {
     let mut r = dsgrid_formats::pcap::PcapStream::with_chunk(bytes, chunk).unwrap();
     let mut out = Vec::new();
     while let Some(d) = r.next_datagram() {
-        let p = d.payload.to_vec();
-        out.push((
-            d.record,
-            d.offset,
-            d.payload_offset,
-            d.time_us,
-            d.source,
-            d.port,
-            p,
-        ));
+        out.push(row(&d));
     }
     assert!(r.error().is_none());
     (out, r.foreign(), r.truncated())

@@ -636,6 +636,156 @@ mod tests {
         c.validate("defaults").unwrap();
     }
 
+    /// Every DS-DOGM field out of its range is refused, naming the field: the edge of each
+    /// range passes, one step past it does not.
+    #[test]
+    fn dogm_params_are_refused_out_of_range_naming_the_field() {
+        use crate::dogm::DogmParams;
+        let d = DogmParams::default();
+        d.validate("t.ron", "dogm").unwrap();
+        let edges = [
+            DogmParams {
+                particles: 1,
+                newborn_particles: 100_000_000,
+                ..d
+            },
+            DogmParams {
+                persistence: 1.0,
+                free_discount: 1.0,
+                ..d
+            },
+            DogmParams {
+                position_noise: 10.0,
+                velocity_noise: 100.0,
+                ..d
+            },
+            DogmParams {
+                newborn_velocity_std: 0.0,
+                initial_velocity_max: 100.0,
+                ..d
+            },
+            DogmParams {
+                mahalanobis_threshold: 1e6,
+                young_cycles: 1_000,
+                ..d
+            },
+            DogmParams {
+                mahalanobis_threshold: 0.0,
+                young_cycles: 0,
+                ..d
+            },
+        ];
+        for e in edges {
+            e.validate("t.ron", "dogm")
+                .unwrap_or_else(|err| panic!("{e:?}: {err}"));
+        }
+        let bad: [(&str, DogmParams); 15] = [
+            ("particles", DogmParams { particles: 0, ..d }),
+            (
+                "newborn_particles",
+                DogmParams {
+                    newborn_particles: 100_000_001,
+                    ..d
+                },
+            ),
+            (
+                "persistence",
+                DogmParams {
+                    persistence: 0.0,
+                    ..d
+                },
+            ),
+            (
+                "persistence",
+                DogmParams {
+                    persistence: 1.01,
+                    ..d
+                },
+            ),
+            (
+                "birth_probability",
+                DogmParams {
+                    birth_probability: 1.0,
+                    ..d
+                },
+            ),
+            (
+                "position_noise",
+                DogmParams {
+                    position_noise: 10.5,
+                    ..d
+                },
+            ),
+            (
+                "velocity_noise",
+                DogmParams {
+                    velocity_noise: -0.1,
+                    ..d
+                },
+            ),
+            (
+                "newborn_velocity_std",
+                DogmParams {
+                    newborn_velocity_std: 101.0,
+                    ..d
+                },
+            ),
+            (
+                "initial_velocity_max",
+                DogmParams {
+                    initial_velocity_max: f64::NAN,
+                    ..d
+                },
+            ),
+            (
+                "free_discount",
+                DogmParams {
+                    free_discount: 0.0,
+                    ..d
+                },
+            ),
+            (
+                "free_discount",
+                DogmParams {
+                    free_discount: 1.5,
+                    ..d
+                },
+            ),
+            (
+                "occupied_threshold",
+                DogmParams {
+                    occupied_threshold: 0.0,
+                    ..d
+                },
+            ),
+            (
+                "mahalanobis_threshold",
+                DogmParams {
+                    mahalanobis_threshold: -1.0,
+                    ..d
+                },
+            ),
+            (
+                "mahalanobis_threshold",
+                DogmParams {
+                    mahalanobis_threshold: 1.1e6,
+                    ..d
+                },
+            ),
+            (
+                "young_cycles",
+                DogmParams {
+                    young_cycles: 1_001,
+                    ..d
+                },
+            ),
+        ];
+        for (field, p) in bad {
+            let e = p.validate("t.ron", "dogm").unwrap_err().to_string();
+            assert!(e.contains(&format!("dogm.{field}")), "{field}: {e}");
+        }
+    }
+
     #[test]
     fn bundled_thesis_config_is_the_defaults() {
         let text = include_str!("../../../configs/thesis.ron");

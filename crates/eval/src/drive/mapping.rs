@@ -33,7 +33,7 @@ pub struct MappingSetup {
     /// The scenario.
     pub scenario: Scenario,
     /// Pipeline parameters (the grid is placed by `geometry`; with `grid.follow_vehicle`
-    /// every map and truth follows the vehicle from there, [`Maps::follow`]).
+    /// every map and truth follows the vehicle from there).
     pub config: PipelineConfig,
     /// The evaluated map (where it starts, when it follows the vehicle).
     pub geometry: GridGeometry,

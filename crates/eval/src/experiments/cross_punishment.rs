@@ -378,7 +378,7 @@ pub(crate) fn quantile(v: &[f64], q: f64) -> f64 {
 /// The quantiles kept per condition and variant, in `quartiles` order.
 const QUANTILES: [f64; 3] = [0.5, 0.25, 0.75];
 
-/// Whether the `q`-quantile of a variant's runs (nearest rank, as [`quantile`]) is a run
+/// Whether the `q`-quantile of a variant's runs (by nearest rank) is a run
 /// that never converged (those sort last: their time is the run's end).
 pub fn quantile_never(r: &VariantResult, q: f64) -> bool {
     r.runs > 0 && ((q * (r.runs - 1) as f64).round() as usize) >= r.runs - r.never

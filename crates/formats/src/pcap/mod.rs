@@ -372,15 +372,19 @@ mod tests {
             epb.extend_from_slice(&f);
             ng.extend(block(6, &epb));
         }
+        // A datagram's fields, its payload checked to sit where it says in the file.
+        let row = |bytes: &[u8], d: &Datagram<'_>| {
+            assert_eq!(
+                &bytes[d.payload_offset..d.payload_offset + d.payload.len()],
+                d.payload
+            );
+            (d.time_us, d.source, d.port, d.payload.to_vec())
+        };
         let read = |bytes: &[u8]| {
             let mut r = PcapReader::new(bytes).unwrap();
             let mut out = Vec::new();
             while let Some(d) = r.next_datagram() {
-                assert_eq!(
-                    &bytes[d.payload_offset..d.payload_offset + d.payload.len()],
-                    d.payload
-                );
-                out.push((d.time_us, d.source, d.port, d.payload.to_vec()));
+                out.push(row(bytes, &d));
             }
             (out, r.format(), r.truncated())
         };
@@ -390,11 +394,7 @@ mod tests {
             let mut r = PcapStream::with_chunk(bytes, chunk).unwrap();
             let mut out = Vec::new();
             while let Some(d) = r.next_datagram() {
-                assert_eq!(
-                    &bytes[d.payload_offset..d.payload_offset + d.payload.len()],
-                    d.payload
-                );
-                out.push((d.time_us, d.source, d.port, d.payload.to_vec()));
+                out.push(row(bytes, &d));
             }
             assert!(r.error().is_none());
             (out, r.format(), r.truncated())

@@ -229,6 +229,9 @@ pub struct Dogm {
     /// Per slot: the cycle its cell was first measured since it entered the moving grid
     /// ([`UNMEASURED`] until then, [`FROM_THE_START`] for the cells of the first grid).
     known_since: Vec<u32>,
+    /// Whether the grid has moved (until then no cell is young, and `known_since` is not
+    /// read).
+    moved: bool,
     cycle: u64,
     stats: DogmStats,
     timings: DogmTimings,
@@ -249,6 +252,7 @@ impl Dogm {
             cell_start: vec![0; n + 1],
             cells: Vec::new(),
             known_since: vec![FROM_THE_START; n],
+            moved: false,
             cycle: 0,
             stats: DogmStats::default(),
             timings: DogmTimings::default(),
@@ -360,6 +364,7 @@ impl Tracker for Dogm {
             return;
         }
         self.geometry = self.window.geometry();
+        self.moved = true;
         for s in self.window.entered_slots(&entered) {
             self.occupied[s] = 0.0;
             self.free[s] = 0.0;

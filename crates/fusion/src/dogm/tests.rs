@@ -804,6 +804,14 @@ fn a_cell_is_young_from_its_first_measurement_after_it_enters() {
         for k in 5..7 {
             let m = with_cell(&d, k, false);
             step(&mut d, &m);
+            if k == 5 {
+                // The box's cells were in the first grid: never young, their particles
+                // carry their mass on across the shift.
+                for c in box_cells(&m) {
+                    let c = *d.cell(c as usize).expect("the box is occupied");
+                    assert!(c.predicted > 0.1 && c.persistent > c.newborn, "{c:?}");
+                }
+            }
         }
         for (age, k) in (0u32..6).zip(7..) {
             let mut m = with_cell(&d, k, true);

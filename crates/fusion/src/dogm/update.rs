@@ -34,7 +34,7 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
     let particle_cuts: Vec<usize> = cuts.iter().map(|&c| start[c] as usize).collect();
     let alpha = d.params.free_discount.powf(dt.max(0.0));
     let params = d.params;
-    let cycle = d.cycle as u32;
+    let (cycle, moved) = (d.cycle as u32, d.moved);
     let p = &mut d.particles;
     let (vx, vy) = (&p.vx, &p.vy);
     let occupied = split_at_all(&mut d.occupied[..], &cuts, 0);
@@ -63,13 +63,17 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                 let weights = &mut w[a..b];
                 // Cycles since the cell was first measured after it entered the moving
                 // grid (0: this one).
-                let age = match known[k] {
-                    super::UNMEASURED if measured.is_some() => {
-                        known[k] = cycle;
-                        0
+                let age = if moved {
+                    match known[k] {
+                        super::UNMEASURED if measured.is_some() => {
+                            known[k] = cycle;
+                            0
+                        }
+                        super::UNMEASURED | super::FROM_THE_START => u32::MAX,
+                        at => cycle.wrapping_sub(at),
                     }
-                    super::UNMEASURED | super::FROM_THE_START => u32::MAX,
-                    at => cycle.wrapping_sub(at),
+                } else {
+                    u32::MAX
                 };
                 let young = params.young_cycles;
                 if age == 0 && young > 0 {

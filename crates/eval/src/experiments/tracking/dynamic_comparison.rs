@@ -204,7 +204,7 @@ pub struct Counts {
     /// Summed over those on static structure: their mean speed, m/s.
     pub static_fp_speed: f64,
     /// Cells of static structure the DS map first read as known at most
-    /// [`YOUNG_FRAMES`] frames before, summed over frames.
+    /// `YOUNG_FRAMES` (5) frames before, summed over frames.
     pub static_young: u64,
     /// Dynamic cells on static structure among those.
     pub static_fp_young: u64,
