@@ -314,6 +314,52 @@ mod tests {
             .contains("magic"));
     }
 
+    /// How a classic capture ends — cleanly, with a few stray bytes, with an empty last
+    /// record — and nanosecond timestamps, read whole and a chunk at a time alike.
+    #[test]
+    fn record_ends_and_nanosecond_timestamps() {
+        let from = Endpoint {
+            mac: [0; 6],
+            ip: [10, 0, 0, 2],
+            port: 2368,
+        };
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        w.write_udp(1_767_225_600_123_456, &from, 2368, &[1, 2, 3])
+            .unwrap();
+        let clean = w.finish().unwrap();
+        // (datagram times, foreign frames, truncated), whole and at a 7-byte chunk.
+        let read = |bytes: &[u8]| {
+            let mut r = PcapReader::new(bytes).unwrap();
+            let mut times = Vec::new();
+            while let Some(d) = r.next_datagram() {
+                times.push(d.time_us);
+            }
+            let whole = (times, r.foreign(), r.truncated());
+            let mut s = PcapStream::with_chunk(bytes, 7).unwrap();
+            let mut times = Vec::new();
+            while let Some(d) = s.next_datagram() {
+                times.push(d.time_us);
+            }
+            assert_eq!((times, s.foreign(), s.truncated()), whole);
+            whole
+        };
+        assert_eq!(read(&clean), (vec![1_767_225_600_123_456], 0, false));
+        let mut stray = clean.clone();
+        stray.extend_from_slice(&[0; 5]);
+        assert_eq!(read(&stray), (vec![1_767_225_600_123_456], 0, true));
+        // An empty last record: a frame, not IPv4/UDP, and the file whole.
+        let mut empty = clean.clone();
+        for v in [1_767_225_601u32, 0, 0, 0] {
+            empty.extend_from_slice(&v.to_le_bytes());
+        }
+        assert_eq!(read(&empty), (vec![1_767_225_600_123_456], 1, false));
+        // Nanosecond resolution (magic 4D 3C B2 A1): 123,456,789 ns is 123,456 µs.
+        let mut ns = clean.clone();
+        ns[..4].copy_from_slice(&[0x4D, 0x3C, 0xB2, 0xA1]);
+        ns[28..32].copy_from_slice(&123_456_789u32.to_le_bytes());
+        assert_eq!(read(&ns), (vec![1_767_225_600_123_456], 0, false));
+    }
+
     /// A pcapng block: type, total length, body padded to 4 bytes, total length.
     fn block(kind: u32, body: &[u8]) -> Vec<u8> {
         let padded = body.len().div_ceil(4) * 4;

@@ -134,3 +134,104 @@ fn read_chunk(
     buf.truncate(held + got);
     Ok(ended)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pcap::{Endpoint, PcapReader, PcapWriter};
+
+    /// A source that is interrupted before every read it serves, and fails for good once
+    /// `fail_at` bytes were served.
+    struct Flaky {
+        data: Vec<u8>,
+        at: usize,
+        interrupted: bool,
+        fail_at: usize,
+    }
+
+    impl Read for Flaky {
+        fn read(&mut self, out: &mut [u8]) -> io::Result<usize> {
+            self.interrupted = !self.interrupted;
+            if self.interrupted {
+                return Err(io::ErrorKind::Interrupted.into());
+            }
+            if self.at >= self.fail_at {
+                return Err(io::Error::other("the disk is gone"));
+            }
+            let n = out
+                .len()
+                .min(self.data.len() - self.at)
+                .min(self.fail_at - self.at);
+            out[..n].copy_from_slice(&self.data[self.at..self.at + n]);
+            self.at += n;
+            Ok(n)
+        }
+    }
+
+    fn capture() -> Vec<u8> {
+        let from = Endpoint {
+            mac: [0; 6],
+            ip: [10, 0, 0, 2],
+            port: 2368,
+        };
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        for k in 0..20u64 {
+            w.write_udp(1_767_225_600_000_000 + k, &from, 2368, &[k as u8; 100])
+                .unwrap();
+        }
+        w.finish().unwrap()
+    }
+
+    /// Interrupted reads are retried: the same datagrams as the file read whole.
+    #[test]
+    fn interrupted_reads_are_retried() {
+        let bytes = capture();
+        let mut whole = PcapReader::new(&bytes).unwrap();
+        let mut expected = Vec::new();
+        while let Some(d) = whole.next_datagram() {
+            expected.push((d.offset, d.payload.to_vec()));
+        }
+        let flaky = Flaky {
+            data: bytes.clone(),
+            at: 0,
+            interrupted: false,
+            fail_at: usize::MAX,
+        };
+        let mut s = PcapStream::with_chunk(flaky, 50).unwrap();
+        let mut got = Vec::new();
+        while let Some(d) = s.next_datagram() {
+            got.push((d.offset, d.payload.to_vec()));
+        }
+        assert!(s.error().is_none(), "{:?}", s.error());
+        assert_eq!((got.len(), got), (20, expected));
+    }
+
+    /// A read error after the header ends the datagrams there, and says at which byte;
+    /// the header itself is read no further than it needs.
+    #[test]
+    fn a_read_error_ends_the_stream_naming_the_byte() {
+        let flaky = Flaky {
+            data: capture(),
+            at: 0,
+            interrupted: false,
+            fail_at: HEADER_BYTES,
+        };
+        let mut s = PcapStream::with_chunk(flaky, HEADER_BYTES).unwrap();
+        assert!(s.next_datagram().is_none());
+        let e = s.error().expect("the read error").to_string();
+        assert!(e.contains("reading byte 28: the disk is gone"), "{e}");
+        // Past the first record: the first datagram comes, then the error at its byte.
+        let first = 24 + 16 + 142;
+        let flaky = Flaky {
+            data: capture(),
+            at: 0,
+            interrupted: false,
+            fail_at: first + 10,
+        };
+        let mut s = PcapStream::with_chunk(flaky, 64).unwrap();
+        assert!(s.next_datagram().is_some());
+        assert!(s.next_datagram().is_none());
+        let e = s.error().expect("the read error").to_string();
+        assert!(e.contains(&format!("reading byte {}:", first + 10)), "{e}");
+    }
+}
