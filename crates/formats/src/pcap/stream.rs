@@ -65,14 +65,14 @@ impl<R: Read> PcapStream<R> {
         self.cursor.truncated
     }
 
-    /// The read error that ended the stream early, if one did (then the datagrams stop
-    /// there, as at the end of the file).
+    /// The last read error, if one stopped the datagrams early (as at the end of the
+    /// file; a later call tries the read again).
     pub fn error(&self) -> Option<&PcapError> {
         self.error.as_ref()
     }
 
-    /// The next UDP datagram, or `None` at the end of the file or a read error
-    /// ([`PcapStream::error`]).
+    /// The next UDP datagram, or `None` at the end of the file or at a read error
+    /// ([`PcapStream::error`]; a later call tries the read again).
     pub fn next_datagram(&mut self) -> Option<Datagram<'_>> {
         loop {
             let w = Window {
@@ -123,6 +123,7 @@ fn read_chunk(
             Ok(n) => got += n,
             Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
             Err(e) => {
+                // What was read stays: a later call reads on from there.
                 buf.truncate(held + got);
                 return Err(PcapError::Read(format!(
                     "reading byte {}: {e}",
@@ -140,13 +141,14 @@ mod tests {
     use super::*;
     use crate::pcap::{Endpoint, PcapReader, PcapWriter};
 
-    /// A source that is interrupted before every read it serves, and fails for good once
-    /// `fail_at` bytes were served.
+    /// A source that is interrupted before every read it serves, and fails once when
+    /// `fail_at` bytes were served (then serves the rest).
     struct Flaky {
         data: Vec<u8>,
         at: usize,
         interrupted: bool,
         fail_at: usize,
+        failed: bool,
     }
 
     impl Read for Flaky {
@@ -155,13 +157,16 @@ mod tests {
             if self.interrupted {
                 return Err(io::ErrorKind::Interrupted.into());
             }
-            if self.at >= self.fail_at {
+            if self.at >= self.fail_at && !self.failed {
+                self.failed = true;
                 return Err(io::Error::other("the disk is gone"));
             }
-            let n = out
-                .len()
-                .min(self.data.len() - self.at)
-                .min(self.fail_at - self.at);
+            let end = if self.failed {
+                self.data.len()
+            } else {
+                self.fail_at.min(self.data.len())
+            };
+            let n = out.len().min(end - self.at);
             out[..n].copy_from_slice(&self.data[self.at..self.at + n]);
             self.at += n;
             Ok(n)
@@ -196,6 +201,7 @@ mod tests {
             at: 0,
             interrupted: false,
             fail_at: usize::MAX,
+            failed: false,
         };
         let mut s = PcapStream::with_chunk(flaky, 50).unwrap();
         let mut got = Vec::new();
@@ -206,15 +212,16 @@ mod tests {
         assert_eq!((got.len(), got), (20, expected));
     }
 
-    /// A read error after the header ends the datagrams there, and says at which byte;
-    /// the header itself is read no further than it needs.
+    /// A read error after the header stops the datagrams there and says at which byte (the
+    /// header itself is read no further than it needs); a later call reads on.
     #[test]
-    fn a_read_error_ends_the_stream_naming_the_byte() {
+    fn a_read_error_stops_the_stream_naming_the_byte_and_a_later_call_reads_on() {
         let flaky = Flaky {
             data: capture(),
             at: 0,
             interrupted: false,
             fail_at: HEADER_BYTES,
+            failed: false,
         };
         let mut s = PcapStream::with_chunk(flaky, HEADER_BYTES).unwrap();
         assert!(s.next_datagram().is_none());
@@ -226,12 +233,21 @@ mod tests {
             data: capture(),
             at: 0,
             interrupted: false,
-            fail_at: first + 10,
+            fail_at: first + 30,
+            failed: false,
         };
         let mut s = PcapStream::with_chunk(flaky, 64).unwrap();
         assert!(s.next_datagram().is_some());
         assert!(s.next_datagram().is_none());
         let e = s.error().expect("the read error").to_string();
-        assert!(e.contains(&format!("reading byte {}:", first + 10)), "{e}");
+        assert!(e.contains(&format!("reading byte {}:", first + 30)), "{e}");
+        // The source goes on after its error: so does the stream, from the byte it
+        // stopped at, to the same datagrams as the file read whole.
+        let mut rest = 1;
+        while let Some(d) = s.next_datagram() {
+            assert_eq!(d.payload, &[rest as u8; 100][..]);
+            rest += 1;
+        }
+        assert_eq!(rest, 20);
     }
 }
