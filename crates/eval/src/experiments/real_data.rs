@@ -342,19 +342,25 @@ fn write_figure(
 ) -> Result<(), EvalError> {
     let g = *mapped.grid.geometry();
     // The fullest posed revolution (the first and last may be partial; the earliest of
-    // equals).
-    let mut scans = recording::RecordingScans::open(loaded)?;
-    let mut fullest: Option<recording::SensorScan> = None;
-    while let Some(s) = scans.next_scan()? {
-        if loaded.poses.at(s.0).is_some() && fullest.as_ref().is_none_or(|f| s.2.len() > f.2.len())
-        {
-            fullest = Some(s);
-        }
-    }
-    let (t, _, last) = fullest.ok_or_else(|| EvalError::Recording {
+    // equals), as the mapping counted it; read again up to it.
+    let no_revolution = || EvalError::Recording {
         file: name.to_string(),
         message: "no revolution within the poses".into(),
-    })?;
+    };
+    let best = mapped
+        .revolutions
+        .iter()
+        .rev()
+        .max_by_key(|r| r.returns)
+        .ok_or_else(no_revolution)?;
+    let mut scans = recording::RecordingScans::open(loaded)?;
+    let (t, _, last) = loop {
+        match scans.next_scan()? {
+            Some(s) if s.0 == best.time && s.1 == best.sensor => break s,
+            Some(_) => {}
+            None => return Err(no_revolution()),
+        }
+    };
     let sensor = (loaded.poses.at(t).expect("posed")
         * recording::mount(&loaded.recording.sensors[0]))
     .cast::<f32>();

@@ -73,8 +73,7 @@ impl SensorScans {
                 .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))?;
             let scans =
                 recording::open_capture(&file, &options).map_err(|e| bad(&file, e.to_string()))?;
-            let model = scans.model();
-            let rings = (0..model.lasers().len()).map(|k| model.ring(k)).collect();
+            let rings = rings(scans.model());
             Source::Capture {
                 scans: Box::new(scans),
                 rings,
@@ -171,9 +170,7 @@ fn listed(
                 summary: capture.summary(),
                 positions: std::mem::take(&mut capture.positions),
             };
-            let rings: Vec<u16> = (0..capture.model.lasers().len())
-                .map(|k| capture.model.ring(k))
-                .collect();
+            let rings = rings(capture.model);
             let list = capture
                 .scans
                 .iter()
@@ -186,6 +183,11 @@ fn listed(
     // Stable: scans of the same time keep their order.
     list.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(Source::Listed(list.into_iter(), info))
+}
+
+/// Each laser's ring in the model's table.
+fn rings(model: dsgrid_formats::velodyne::Model) -> Vec<u16> {
+    (0..model.lasers().len()).map(|k| model.ring(k)).collect()
 }
 
 /// A capture's revolution as a timed scan, each point's ring from the model's table.
