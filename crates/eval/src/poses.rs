@@ -139,18 +139,10 @@ impl PoseChoice {
 }
 
 /// The frame's scans placed with `pose` for base_link at the frame time (each sensor through
-/// its mount; a skewed sweep stays as the sensor measured it, as with any single pose).
+/// its mount), each return at its firing time by the sensor's motion over the revolution.
 pub fn scans_with_pose(frame: &Frame, pose: &Isometry3<f32>) -> Vec<WorldScan> {
     (0..frame.scans.len())
-        .map(|k| {
-            let sensor = pose * mount_of(frame, k);
-            let points = frame.scans[k]
-                .points_in_sensor
-                .iter()
-                .map(|p| sensor * p)
-                .collect();
-            (points, [Point3::from(sensor.translation.vector)])
-        })
+        .map(|k| crate::bridge::placed(&frame.scans[k], pose * mount_of(frame, k)))
         .collect()
 }
 

@@ -22,7 +22,9 @@
 //! grid) can take the HBOF's place.
 //!
 //! **Plain inputs.** Everything takes points in the world frame, laser origins and a ground
-//! height — never simulator types — so recorded data flows through unchanged.
+//! height — never simulator types — so recorded data flows through unchanged. A sweep's
+//! returns are placed in the world each at its own firing time by [`deskew::Sweep`], from
+//! whatever poses the caller has (odometry's motion over the revolution, a trajectory).
 //!
 //! ```
 //! use dsgrid_fusion::{Pipeline, PipelineConfig};
@@ -51,6 +53,7 @@ pub mod cell_mass;
 pub mod cluster;
 pub mod config;
 pub mod decision;
+pub mod deskew;
 pub mod dogm;
 mod error;
 pub mod evidential;

@@ -32,6 +32,15 @@ pub struct Scan {
     pub world_from_sensor: Isometry3<f32>,
     /// Sensor pose the fusion would use: estimated ego pose × mount.
     pub world_from_sensor_estimated: Isometry3<f32>,
+    /// The sensor's true motion over the revolution: its pose at [`PATH_SAMPLES`] even times
+    /// from the frame time to [`Scan::sweep_s`] after it, each in the sensor's own frame at
+    /// the frame time (the first is the identity) — what odometry with an IMU gives to place
+    /// each return at its firing time (`dsgrid_fusion::deskew`). Empty where `skew` is off
+    /// (the world frozen at the frame time).
+    pub sensor_path: Vec<Isometry3<f32>>,
+    /// The revolution's period, s: the time [`Scan::sensor_path`] spans (`time_offset` runs
+    /// from 0 to under it).
+    pub sweep_s: f32,
     /// Return positions in the world frame (true pose of the firing instant).
     pub points_in_world: Vec<Point3<f32>>,
     /// Return positions in the sensor frame.
@@ -143,6 +152,9 @@ pub struct Simulator {
     firing: Firing,
     pose_offsets: Vec<PoseOffset>,
 }
+
+/// Poses of [`Scan::sensor_path`] over a revolution: 3.1 ms apart at 10 Hz, an IMU's rate.
+pub const PATH_SAMPLES: usize = 33;
 
 /// Columns per parallel work item.
 const CHUNK_COLUMNS: usize = 60;
@@ -623,6 +635,19 @@ impl Simulator {
         }
         let rings: Vec<u8> = (0..lasers).map(|l| firing.ring(l)).collect();
         let world_from_sensor = to_f32(&(ego * sensor.mount));
+        let sweep_s = firing.revolution_s();
+        let sensor_path = if p.skew {
+            let start = (ego * sensor.mount).inverse();
+            let dt = sweep_s / (PATH_SAMPLES - 1) as f64;
+            (0..PATH_SAMPLES)
+                .map(|k| match k {
+                    0 => Isometry3::identity(),
+                    _ => to_f32(&(start * self.ego_pose(time + k as f64 * dt) * sensor.mount)),
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let mut ranges = vec![f32::NAN; steps * lasers];
         let mut intensity = vec![0.0f32; steps * lasers];
         let mut poses = vec![world_from_sensor; if p.skew { steps } else { 0 }];
@@ -924,6 +949,8 @@ impl Simulator {
             sensor_name: p.name.clone(),
             world_from_sensor,
             world_from_sensor_estimated: to_f32(&(ego_est * sensor.mount)),
+            sensor_path,
+            sweep_s: sweep_s as f32,
             points_in_world: hits
                 .par_iter()
                 .zip(&points_in_sensor)

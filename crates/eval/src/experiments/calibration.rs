@@ -18,7 +18,7 @@
 
 use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
-use nalgebra::{Isometry3, Point3};
+use nalgebra::Isometry3;
 
 use crate::sweep::{MountSpread, Sweep};
 
@@ -286,10 +286,8 @@ impl MapComparison {
                     .iter_mut()
                     .zip([urban_mounts[i], urban_mounts[i] * offsets[i]])
                 {
-                    let pose = (ego * mount).cast::<f32>();
-                    let world: Vec<Point3<f32>> =
-                        scan.points_in_sensor.iter().map(|p| pose * p).collect();
-                    m.add_scan(&world, &[Point3::from(pose.translation.vector)]);
+                    let (world, origins) = crate::bridge::placed(scan, (ego * mount).cast());
+                    m.add_scan(&world, &origins);
                 }
             }
             for m in &mut maps {

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use dsgrid_fusion::deskew::Sweep;
 use dsgrid_fusion::{EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
 use nalgebra::{Isometry3, Point3};
 
@@ -163,9 +164,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
                 m.follow(at.x, at.y);
             }
         }
-        let sensor = (pose * mounts[k]).cast::<f32>();
-        let world: Vec<Point3<f32>> = scan.iter().map(|p| sensor * Point3::from(p.xyz)).collect();
-        let origin = [Point3::from(sensor.translation.vector)];
+        let (world, origin) = deskewed(loaded, &mounts[k], t, &scan);
         pipeline.add_scan(&world, &origin);
         let (cells, changed) = cells_near(pipeline.grid(), &origin[0], margin, &mut states);
         let labels = pipeline.labels();
@@ -235,6 +234,38 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         captures: scans.captures(),
         revolutions,
     })
+}
+
+/// A revolution's returns in the world, each placed with the sensor's pose at its firing
+/// time (`start` plus the point's time) — the poses interpolated, through the mount — and
+/// their laser origins. A time past the poses' end keeps the last pose they give.
+fn deskewed(
+    loaded: &Loaded,
+    mount: &Isometry3<f64>,
+    start: f64,
+    scan: &[dsgrid_formats::ros2::VelodynePoint],
+) -> crate::bridge::WorldScan {
+    let times: Vec<f32> = scan.iter().map(|p| p.time).collect();
+    let (lo, hi) = times
+        .iter()
+        .filter(|t| t.is_finite())
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    let lo = if lo.is_finite() { lo } else { 0.0 };
+    let mut last = loaded
+        .poses
+        .at(start)
+        .map(|p| (p * mount).cast::<f32>())
+        .unwrap_or_else(Isometry3::identity);
+    let sweep = Sweep::sampled(lo, hi, |s| {
+        if let Some(p) = loaded.poses.at(start + f64::from(s)) {
+            last = (p * mount).cast::<f32>();
+        }
+        last
+    });
+    let points: Vec<Point3<f32>> = scan.iter().map(|p| Point3::from(p.xyz)).collect();
+    sweep.place_all(&points, &times)
 }
 
 /// Moves the per-cell `states` (row-major over `before`) with a grid that followed the

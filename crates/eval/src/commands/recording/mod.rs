@@ -16,9 +16,11 @@
 //! - `Odometry`: LiDAR odometry on the recording's own scans (the map is then the first
 //!   frame's `base_link`).
 //!
-//! Each revolution (pcap) or cloud (bag) is placed with the pose at its first firing or its
-//! stamp (linear in position, spherical in rotation, between the two nearest poses; no
-//! deskew) and fused by the DS pipeline of the config — the simulator is not involved.
+//! Each return of a revolution (pcap) or cloud (bag) is placed with the pose at its firing
+//! time — the first firing or the stamp plus the point's `time` — interpolated (linear in
+//! position, spherical in rotation, between the two nearest poses), so the sweep is
+//! deskewed (`dsgrid_fusion::deskew`), and fused by the DS pipeline of the config — the
+//! simulator is not involved.
 //!
 //! ```ron
 //! Recording(
