@@ -170,8 +170,14 @@ fn a_recorded_drive_maps_as_its_simulation_does() {
         "the same poses (as float32 in the bag) give the same grid: {gb:?} against {g:?}"
     );
     // The bag holds the frame after the last too (for its pose): so does this direct map.
+    // No pose follows that frame's start, so the recording keeps its first pose over its
+    // sweep: placed here with that one pose too.
     let mut direct_after = Pipeline::new(&config, g);
-    for frame in frames.iter().chain([&after]) {
+    let mut last = after.clone();
+    for scan in &mut last.scans {
+        scan.sensor_path.clear();
+    }
+    for frame in frames.iter().chain([&last]) {
         for (points, origin) in bridge::estimated_scans(frame) {
             direct_after.add_scan(&points, &origin);
         }
