@@ -32,6 +32,14 @@
 //! explained by the prediction (a wall seen for the first time too), not only where a free
 //! prior conflicts with an occupied measurement.
 //!
+//! **One weight for all.** Resampling leaves every particle with the same weight W/ν, and
+//! prediction multiplies each by the same p_S, so the particles store only their motion and
+//! the tracker one weight ([`Dogm::particle_weight`]): a cell's predicted mass is its
+//! particle count times p_S times that weight, its persistent particles share ρ_p equally
+//! (the rescaling of step 4 is one number per cell), their moments in step 5 are plain
+//! ones, and step 6 draws them by index. This is the same filter as per-particle weights,
+//! with fewer passes over the particles (the sort moves four arrays, not six).
+//!
 //! **Determinism.** Every random draw comes from a stream identified by (seed, purpose,
 //! cycle, block or cell); sums are taken in cell order; results are bit-identical for any
 //! number of threads.
@@ -221,7 +229,11 @@ pub struct Dogm {
     occupied: Vec<f32>,
     /// Posterior m(F) per slot (the only per-cell state carried to the next cycle).
     free: Vec<f32>,
+    /// Positions and velocities only ([`crate::hbof::storage::resize_motion`]): every
+    /// particle weighs [`Dogm::particle_weight`].
     particles: Particles,
+    /// The weight every particle shares after a resampling, W/ν (1/ν when placed).
+    weight: f32,
     /// Particle index range of each slot: `cell_start[s]..cell_start[s + 1]`.
     cell_start: Vec<u32>,
     /// Cells with occupied mass after the last update, in slot order.
@@ -249,6 +261,7 @@ impl Dogm {
             occupied: vec![0.0; n],
             free: vec![0.0; n],
             particles: Particles::default(),
+            weight: 0.0,
             cell_start: vec![0; n + 1],
             cells: Vec::new(),
             known_since: vec![FROM_THE_START; n],
@@ -265,9 +278,16 @@ impl Dogm {
         &self.params
     }
 
-    /// The particles (grouped by cell after each step, equally weighted).
+    /// The particles (grouped by cell after each step): their positions and velocities,
+    /// without weights or marks — they all weigh [`Dogm::particle_weight`].
     pub fn particles(&self) -> &Particles {
         &self.particles
+    }
+
+    /// The weight every particle shares: W/ν after a resampling (W the occupied mass
+    /// carried on), 1/ν when first placed.
+    pub fn particle_weight(&self) -> f32 {
+        self.weight
     }
 
     /// Posterior (m(O), m(F)) of cell `index`.

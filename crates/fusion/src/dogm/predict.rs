@@ -50,6 +50,10 @@ pub(super) fn initialise(d: &mut Dogm, measurement: &[CellMass]) {
         }
         placed = upto;
     }
+    // One weight for all: the set keeps only motion.
+    d.weight = w;
+    let n = p.len();
+    crate::hbof::storage::resize_motion(p, n);
 }
 
 /// The lower corner (x, y) of cell `index`, metres.
@@ -61,15 +65,15 @@ pub(super) fn corner(g: &crate::grid::GridGeometry, index: usize) -> (f64, f64) 
     )
 }
 
-/// x ← x + v·dt + n_x, v ← v + n_v per axis (n ~ N(0, σ²), σ per cycle), w ← p_S·w; each
-/// particle's new slot (`u32::MAX` outside the grid) into the scratch keys. One random
-/// stream per block of particles.
+/// x ← x + v·dt + n_x, v ← v + n_v per axis (n ~ N(0, σ²), σ per cycle); each particle's
+/// new slot (`u32::MAX` outside the grid) into the scratch keys. One random stream per
+/// block of particles. The persistence w ← p_S·w is the same for every particle, so it is
+/// applied to their shared weight in the update ([`super::update`]).
 pub(super) fn predict(d: &mut Dogm, dt: f64) {
     let (sx, sv) = (
         d.params.position_noise as f32,
         d.params.velocity_noise as f32,
     );
-    let ps = d.params.persistence as f32;
     let (seed, cycle, window) = (d.params.seed, d.cycle, d.window);
     let normal = Ziggurat::get();
     let dt = dt as f32;
@@ -82,9 +86,8 @@ pub(super) fn predict(d: &mut Dogm, dt: f64) {
         .zip(cells.spans.par_iter_mut())
         .zip(p.x.par_chunks_mut(BLOCK).zip(p.y.par_chunks_mut(BLOCK)))
         .zip(p.vx.par_chunks_mut(BLOCK).zip(p.vy.par_chunks_mut(BLOCK)))
-        .zip(p.w.par_chunks_mut(BLOCK))
         .enumerate()
-        .for_each(|(b, ((((out, span), (x, y)), (vx, vy)), w))| {
+        .for_each(|(b, (((out, span), (x, y)), (vx, vy)))| {
             let mut rng = SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
             for (((x, y), vx), vy) in x
                 .iter_mut()
@@ -99,7 +102,6 @@ pub(super) fn predict(d: &mut Dogm, dt: f64) {
                 *vx += sv * c;
                 *vy += sv * e;
             }
-            w.iter_mut().for_each(|w| *w *= ps);
             window.slots_of(x, y, out);
             *span = span_of(out);
         });

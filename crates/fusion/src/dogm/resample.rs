@@ -10,7 +10,9 @@ use rayon::prelude::*;
 
 use super::predict::corner;
 use super::{Dogm, DogmStats, OccupiedCell};
-use crate::hbof::storage::{first_slots, rebuild_cell_start, resize, work_items, Slots};
+use crate::hbof::storage::{
+    first_slots, rebuild_cell_start, resize, resize_motion, work_items, Slots,
+};
 use crate::hbof::Particles;
 use crate::rng::{stream, Ziggurat};
 
@@ -50,7 +52,8 @@ struct Draw<'a> {
 }
 
 /// Births and resampling (module documentation); the new particles replace the old, in
-/// cell order, each of weight W/ν (W the joint set's weight), and `cell_start` is rebuilt.
+/// cell order, all of weight W/ν (W the joint set's weight: the tracker's shared particle
+/// weight), and `cell_start` is rebuilt.
 pub(super) fn resample(d: &mut Dogm) -> DogmStats {
     let (seed, cycle) = (d.params.seed, d.cycle);
     let mut rng = ChaCha8Rng::seed_from_u64(stream(seed, &[STREAM_RESAMPLE, cycle]));
@@ -103,7 +106,7 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
     };
     let firsts = first_slots(draws.iter().map(|d| d.count));
     let mut next = std::mem::take(&mut d.scratch.spare);
-    resize(&mut next, placed);
+    resize_motion(&mut next, placed);
     let (cuts, slot_cuts) = work_items(&firsts, placed);
     let pieces = Slots::split(&mut next, &slot_cuts);
     let old = &d.particles;
@@ -134,7 +137,7 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
                     0..0
                 };
                 let out = slots.take(dr.count);
-                draw_cell(dr, old, persistent, &born, weight, &mut rng, out);
+                draw_cell(dr, old, persistent, &born, &mut rng, out);
             }
         });
     // The new particles are in cell order: rebuild the cell ranges.
@@ -142,6 +145,7 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
         draws[k].cell.index as usize
     });
     d.scratch.spare = std::mem::replace(&mut d.particles, next);
+    d.weight = weight;
     DogmStats {
         newborn_mass_lost: lost,
         resampled_mass: total,
@@ -174,43 +178,31 @@ fn born_in(
     }
 }
 
-/// Draws a cell's `count` new particles into `out` from the joint list of its persistent
-/// particles `old[persistent]` followed by its births, systematically by weight: the k-th
-/// draw sits at (k + u)/count of the cell's mass. The persistent weights are walked once;
-/// the births, all of one weight, are indexed directly.
+/// Draws a cell's `count` new particles into `out` (positions and velocities) from the
+/// joint list of its persistent particles `old[persistent]`, which share ρ_p equally,
+/// followed by its births, all of one weight, systematically by weight: the k-th draw sits
+/// at (k + u)/count of the cell's mass, and both parts are indexed directly.
 fn draw_cell(
     dr: &Draw<'_>,
     old: &Particles,
     persistent: std::ops::Range<usize>,
     born: &Particles,
-    weight: f32,
     rng: &mut SmallRng,
     out: Slots<'_>,
 ) {
     let u: f64 = rng.random();
     let spacing = dr.mass / dr.count as f64;
     let (a, b) = (persistent.start, persistent.end);
-    let kept: f64 = old.w[a..b].iter().map(|&w| f64::from(w)).sum();
+    let kept = if b > a { dr.cell.persistent } else { 0.0 };
+    let each = kept / (b - a).max(1) as f64;
     let birth_weight = born.w.first().map_or(0.0, |&w| f64::from(w));
-    let (mut j, mut below) = (a, 0.0f64);
-    let Slots {
-        x,
-        y,
-        vx,
-        vy,
-        w,
-        unknown,
-    } = out;
+    let Slots { x, y, vx, vy, .. } = out;
     for k in 0..x.len() {
         let target = (k as f64 + u) * spacing;
+        // The arguments are ≥ 0, so truncation is the floor.
         let (src, i) = if b > a && (target < kept || born.is_empty()) {
-            while j + 1 < b && below + f64::from(old.w[j]) <= target {
-                below += f64::from(old.w[j]);
-                j += 1;
-            }
-            (old, j)
+            (old, a + ((target / each) as usize).min(b - a - 1))
         } else {
-            // The argument is ≥ 0, so truncation is the floor.
             let i = ((target - kept).max(0.0) / birth_weight) as usize;
             (born, i.min(born.len() - 1))
         };
@@ -218,8 +210,6 @@ fn draw_cell(
         y[k] = src.y[i];
         vx[k] = src.vx[i];
         vy[k] = src.vy[i];
-        w[k] = weight;
-        unknown[k] = 0;
     }
 }
 
@@ -227,10 +217,9 @@ fn draw_cell(
 mod tests {
     use super::*;
 
-    /// A cell with persistent particles of weights 0.1 and 0.3 and two births of 0.1 each
-    /// (mass 0.6), drawn six times: every draw sits in its own tenth of the mass, so
-    /// whatever the offset the first particle is drawn once, the second three times and
-    /// each birth once, in that order, each with the given weight.
+    /// A cell with two persistent particles sharing 0.4 and two births of 0.1 each (mass
+    /// 0.6), drawn six times: every draw sits in its own tenth of the mass, so whatever the
+    /// offset each persistent particle is drawn twice and each birth once, in that order.
     #[test]
     fn a_cell_is_drawn_by_weight_over_its_persistent_particles_then_its_births() {
         let mut old = Particles::default();
@@ -259,14 +248,13 @@ mod tests {
                 count: 6,
             };
             let mut next = Particles::default();
-            resize(&mut next, 6);
+            resize_motion(&mut next, 6);
             let out = Slots::split(&mut next, &[0, 6]).pop().unwrap();
             let mut rng = SmallRng::seed_from_u64(seed);
-            draw_cell(&dr, &old, 1..3, &born, 0.25, &mut rng, out);
-            assert_eq!(next.vx, vec![10.0, 20.0, 20.0, 20.0, 30.0, 40.0], "{seed}");
-            assert_eq!(next.x, vec![1.0, 2.0, 2.0, 2.0, 3.0, 4.0]);
-            assert!(next.w.iter().all(|&w| w == 0.25));
-            assert!(next.unknown.iter().all(|&u| u == 0));
+            draw_cell(&dr, &old, 1..3, &born, &mut rng, out);
+            assert_eq!(next.vx, vec![10.0, 10.0, 20.0, 20.0, 30.0, 40.0], "{seed}");
+            assert_eq!(next.x, vec![1.0, 1.0, 2.0, 2.0, 3.0, 4.0]);
+            assert!(next.w.is_empty() && next.unknown.is_empty());
         }
         // Births only (no persistent particle): drawn by index, each once.
         let dr = Draw {
@@ -276,17 +264,9 @@ mod tests {
             count: 2,
         };
         let mut next = Particles::default();
-        resize(&mut next, 2);
+        resize_motion(&mut next, 2);
         let out = Slots::split(&mut next, &[0, 2]).pop().unwrap();
-        draw_cell(
-            &dr,
-            &old,
-            0..0,
-            &born,
-            0.1,
-            &mut SmallRng::seed_from_u64(3),
-            out,
-        );
+        draw_cell(&dr, &old, 0..0, &born, &mut SmallRng::seed_from_u64(3), out);
         assert_eq!(next.vx, vec![30.0, 40.0]);
     }
 }

@@ -162,8 +162,9 @@ fn an_appearing_obstacle_is_new_born_and_mass_is_conserved() {
     for i in a..b {
         assert_eq!(g.index_of(f64::from(p.x[i]), f64::from(p.y[i])), Some(far));
     }
-    let total: f64 = p.w.iter().map(|&w| f64::from(w)).sum();
-    assert!((total - s.resampled_mass).abs() < 1e-3 * s.resampled_mass);
+    assert!(p.w.is_empty() && p.unknown.is_empty());
+    let total = p.len() as f64 * f64::from(d.particle_weight());
+    assert!((total - s.resampled_mass).abs() < 1e-6 * s.resampled_mass);
     let carried: f64 = d
         .occupied_cells()
         .iter()
@@ -179,15 +180,14 @@ fn an_appearing_obstacle_is_new_born_and_mass_is_conserved() {
 }
 
 /// A cell whose particles predict more than certainty is capped at 1 and has no new-born
-/// mass; its persistent weights add up to its occupied mass.
+/// mass; its particles all persist.
 #[test]
 fn a_cell_predicted_full_has_no_new_born_mass() {
-    let mut w = vec![0.6f32, 0.5, 0.3];
-    let (vx, vy) = (vec![1.0f32, 2.0, 3.0], vec![0.0f32; 3]);
+    let (vx, vy) = (vec![1.0f32, 2.0, 4.0], vec![0.0f32; 3]);
     let (post, cell) = update_cell(
         7,
         Cell {
-            weights: &mut w,
+            weight: 0.5,
             vx: &vx,
             vy: &vy,
         },
@@ -201,17 +201,14 @@ fn a_cell_predicted_full_has_no_new_born_mass() {
     assert_eq!(cell.newborn, 0.0);
     assert_eq!(post.occupied, 1.0);
     assert!((cell.persistent - 1.0).abs() < 1e-12);
-    let sum: f64 = w.iter().map(|&x| f64::from(x)).sum();
-    assert!((sum - 1.0).abs() < 1e-6);
-    // Mean velocity weighted 0.6 : 0.5 : 0.3.
-    assert!((cell.mean[0] - (0.6 + 1.0 + 0.9) / 1.4).abs() < 1e-6);
+    assert!(cell.has_velocity);
+    assert!((cell.mean[0] - 7.0 / 3.0).abs() < 1e-12);
 }
 
 /// The split of a partly predicted cell follows ρ_b = m(O)·p_B(1 − m_pred)/(m_pred +
 /// p_B(1 − m_pred)).
 #[test]
 fn the_split_follows_the_birth_probability() {
-    let mut w = vec![0.1f32, 0.2];
     let (vx, vy) = (vec![0.0f32; 2], vec![0.0f32; 2]);
     let params = DogmParams {
         birth_probability: 0.1,
@@ -221,7 +218,7 @@ fn the_split_follows_the_birth_probability() {
     let (post, cell) = update_cell(
         0,
         Cell {
-            weights: &mut w,
+            weight: 0.15,
             vx: &vx,
             vy: &vy,
         },
@@ -231,26 +228,23 @@ fn the_split_follows_the_birth_probability() {
         &params,
     );
     let cell = cell.unwrap();
-    let pred = 0.1f32 as f64 + 0.2f32 as f64;
+    let pred = 2.0 * 0.15;
     let prior = Mass::new(pred, 0.2);
     assert_eq!(post, prior.dempster(&z).mass);
     let rho_b = post.occupied * 0.1 * (1.0 - pred) / (pred + 0.1 * (1.0 - pred));
     assert!((cell.newborn - rho_b).abs() < 1e-12);
     assert!((cell.persistent - (post.occupied - rho_b)).abs() < 1e-12);
-    let sum: f64 = w.iter().map(|&x| f64::from(x)).sum();
-    assert!((sum - cell.persistent).abs() < 1e-6);
 }
 
 /// Total conflict (a cell predicted certainly occupied, measured certainly free) gives
 /// the measurement, and no NaN.
 #[test]
 fn total_conflict_gives_the_measurement() {
-    let mut w = vec![1.0f32];
     let (vx, vy) = (vec![2.0f32], vec![0.0f32]);
     let (post, cell) = update_cell(
         0,
         Cell {
-            weights: &mut w,
+            weight: 1.0,
             vx: &vx,
             vy: &vy,
         },
@@ -261,7 +255,6 @@ fn total_conflict_gives_the_measurement() {
     );
     assert_eq!(post, Mass::free(1.0));
     assert!(cell.is_none());
-    assert_eq!(w, vec![0.0]);
 }
 
 /// Without measurement the free mass decays by α₀^dt per cycle, and a cell no particle
@@ -390,7 +383,7 @@ fn a_cell_without_particles_combines_as_dempsters_rule_does() {
         let (post, cell) = update_cell(
             3,
             Cell {
-                weights: &mut [],
+                weight: 0.25,
                 vx: &[],
                 vy: &[],
             },
@@ -451,12 +444,11 @@ fn pooled_velocities_are_the_moments_of_the_union() {
 /// occupied and a discounted 0.45 free become (0.8, 0.2).
 #[test]
 fn the_predicted_free_mass_is_capped_by_the_occupied() {
-    let mut w = vec![0.5f32, 0.3];
     let (vx, vy) = (vec![1.0f32, 1.0], vec![0.0f32; 2]);
     let (post, _) = update_cell(
         0,
         Cell {
-            weights: &mut w,
+            weight: 0.4,
             vx: &vx,
             vy: &vy,
         },
@@ -465,16 +457,16 @@ fn the_predicted_free_mass_is_capped_by_the_occupied() {
         None,
         &DogmParams::default(),
     );
-    let o = f64::from(0.5f32) + f64::from(0.3f32);
+    let o = 0.8;
     assert!((post.occupied - o).abs() < 1e-12);
     assert!((post.free - (1.0 - o)).abs() < 1e-12 && post.unknown.abs() < 1e-12);
 }
 
-/// Weighted moments: weights 1 and 3 on velocities (1, 2) and (3, −2) give the mean
-/// (2.5, −1) and the covariance [[0.75, −1.5], [−1.5, 3]]; no weight, no moments.
+/// Moments of equal weights: (1, 2) once and (3, −2) three times give the mean (2.5, −1)
+/// and the covariance [[0.75, −1.5], [−1.5, 3]]; no particle, no moments.
 #[test]
-fn moments_are_the_weighted_mean_and_covariance() {
-    let (mean, c) = moments(&[1.0, 3.0], &[1.0, 3.0], &[2.0, -2.0]).unwrap();
+fn moments_are_the_mean_and_covariance() {
+    let (mean, c) = moments(&[1.0, 3.0, 3.0, 3.0], &[2.0, -2.0, -2.0, -2.0]).unwrap();
     assert!(
         (mean[0] - 2.5).abs() < 1e-12 && (mean[1] + 1.0).abs() < 1e-12,
         "{mean:?}"
@@ -485,8 +477,7 @@ fn moments_are_the_weighted_mean_and_covariance() {
             assert!((c[i][j] - expected[i][j]).abs() < 1e-12, "{c:?}");
         }
     }
-    assert_eq!(moments(&[0.0, 0.0], &[1.0, 2.0], &[0.0, 0.0]), None);
-    assert_eq!(moments(&[], &[], &[]), None);
+    assert_eq!(moments(&[], &[]), None);
 }
 
 /// A covariance is singular for the test when its determinant is below 10⁻¹² of the
@@ -506,14 +497,13 @@ fn the_singularity_test_is_relative_to_the_variances() {
 #[test]
 fn the_dynamic_test_reads_the_pignistic_occupancy() {
     let dynamic = |threshold: f64| {
-        let mut w = vec![0.1f32; 3];
         let (vx, vy) = (vec![5.0f32, 5.2, 4.8], vec![0.1f32, -0.1, 0.05]);
         let params = DogmParams {
             occupied_threshold: threshold,
             ..DogmParams::default()
         };
         let cell = Cell {
-            weights: &mut w,
+            weight: 0.1,
             vx: &vx,
             vy: &vy,
         };

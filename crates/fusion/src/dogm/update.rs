@@ -1,6 +1,11 @@
 //! The per-cell part of a cycle: predicted masses, Dempster's rule with the measurement, the
 //! split into persistent and new-born mass, the persistent particles' weights and their
 //! velocity statistics.
+//!
+//! Every particle enters the cycle with the weight the last resampling gave them all, so a
+//! cell's predicted mass is its particle count times p_S times that weight, its persistent
+//! particles share ρ_p equally, and their weighted moments are plain ones: the weights are
+//! never stored per particle (the resampling draws by index, [`super::resample`]).
 
 use rayon::prelude::*;
 
@@ -31,24 +36,21 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
         .collect();
     cuts.sort_unstable();
     cuts.dedup();
-    let particle_cuts: Vec<usize> = cuts.iter().map(|&c| start[c] as usize).collect();
     let alpha = d.params.free_discount.powf(dt.max(0.0));
     let params = d.params;
     let (cycle, moved) = (d.cycle as u32, d.moved);
-    let p = &mut d.particles;
-    let (vx, vy) = (&p.vx, &p.vy);
+    // Each particle's predicted weight: p_S times the weight they all share.
+    let weight = params.persistence * f64::from(d.weight);
+    let (vx, vy) = (&d.particles.vx, &d.particles.vy);
     let occupied = split_at_all(&mut d.occupied[..], &cuts, 0);
     let free = split_at_all(&mut d.free[..], &cuts, 0);
     let known = split_at_all(&mut d.known_since[..], &cuts, 0);
-    let weights = split_at_all(&mut p.w[..], &particle_cuts, 0);
     let parts: Vec<Vec<OccupiedCell>> = occupied
         .into_par_iter()
         .zip(free)
         .zip(known)
-        .zip(weights)
         .zip(cuts.par_windows(2))
-        .map(|((((occ, free), known), w), range)| {
-            let base = start[range[0]] as usize;
+        .map(|(((occ, free), known), range)| {
             let mut m = measurement.partition_point(|m| (m.index as usize) < range[0]);
             let mut out = Vec::new();
             for (k, c) in (range[0]..range[1]).enumerate() {
@@ -58,9 +60,7 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                 } else {
                     None
                 };
-                let (a, b) = (start[c] as usize - base, start[c + 1] as usize - base);
-                let i = a + base;
-                let weights = &mut w[a..b];
+                let (mut a, b) = (start[c] as usize, start[c + 1] as usize);
                 // Cycles since the cell was first measured after it entered the moving
                 // grid (0: this one).
                 let age = if moved {
@@ -80,7 +80,7 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                     // Measured for the first time since it entered, the cell had no
                     // state: the particles predicted into it explain nothing there; its
                     // occupied mass is all new-born.
-                    weights.fill(0.0);
+                    a = b;
                 }
                 let params = if age < young {
                     // Young: nothing flows in from the unmeasured side, so the particles
@@ -95,9 +95,9 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                     params
                 };
                 let cell = Cell {
-                    weights,
-                    vx: &vx[i..i + (b - a)],
-                    vy: &vy[i..i + (b - a)],
+                    weight,
+                    vx: &vx[a..b],
+                    vy: &vy[a..b],
                 };
                 let (post, occupied_cell) =
                     update_cell(c as u32, cell, f64::from(free[k]), alpha, measured, &params);
@@ -130,10 +130,10 @@ pub(super) fn in_slot_order<'a>(
     }
 }
 
-/// One cell's particles: weights to rewrite, velocities to read.
+/// One cell's particles: their velocities and the predicted weight of each.
 pub(super) struct Cell<'a> {
-    /// Predicted weights (after persistence), rewritten to the persistent weights.
-    pub weights: &'a mut [f32],
+    /// Predicted weight of each particle (p_S times the weight they share).
+    pub weight: f64,
     /// Velocity x, m/s.
     pub vx: &'a [f32],
     /// Velocity y, m/s.
@@ -141,8 +141,8 @@ pub(super) struct Cell<'a> {
 }
 
 /// Updates one cell: returns its posterior masses, and, where it holds occupied mass, its
-/// split and velocity statistics; the particles' weights become the persistent weights
-/// (summing to ρ_p), or zero where nothing persists.
+/// split and velocity statistics (its particles then share ρ_p equally; nothing persists
+/// where the cell has no velocity).
 pub(super) fn update_cell(
     index: u32,
     cell: Cell<'_>,
@@ -151,8 +151,8 @@ pub(super) fn update_cell(
     measured: Option<Mass>,
     params: &DogmParams,
 ) -> (Mass, Option<OccupiedCell>) {
-    let Cell { weights, vx, vy } = cell;
-    if weights.is_empty() {
+    let Cell { weight, vx, vy } = cell;
+    if vx.is_empty() {
         // No particle: nothing predicted occupied, the free mass discounted; with a
         // measurement that holds no occupied mass Dempster's rule has no conflict and
         // keeps m(O) = 0 (the common case: free space), so it is the free masses'
@@ -166,7 +166,7 @@ pub(super) fn update_cell(
             Some(_) => {}
         }
     }
-    let sum: f64 = weights.iter().map(|&w| f64::from(w)).sum();
+    let sum = vx.len() as f64 * weight;
     // Many particles in one cell cannot make more than certainty; the free mass is what
     // the occupied leaves at most (`Mass::new` caps it there).
     let predicted = sum.min(1.0);
@@ -176,7 +176,6 @@ pub(super) fn update_cell(
         None => prior,
     };
     if post.occupied <= 0.0 {
-        weights.fill(0.0);
         return (post, None);
     }
     let pb = params.birth_probability;
@@ -194,9 +193,7 @@ pub(super) fn update_cell(
         dynamic: false,
     };
     if sum > 0.0 && persistent > 0.0 {
-        let k = (persistent / sum) as f32;
-        weights.iter_mut().for_each(|w| *w *= k);
-        if let Some((mean, cov)) = moments(weights, vx, vy) {
+        if let Some((mean, cov)) = moments(vx, vy) {
             out.mean = mean;
             out.covariance = cov;
             out.has_velocity = true;
@@ -204,33 +201,33 @@ pub(super) fn update_cell(
             out.dynamic = pignistic >= params.occupied_threshold
                 && mahalanobis2(mean, cov).is_some_and(|m| m >= params.mahalanobis_threshold);
         }
-    } else {
-        weights.fill(0.0);
     }
     (post, Some(out))
 }
 
-/// Weighted mean and covariance of the velocities (two passes in f64); None without weight.
-pub(super) fn moments(w: &[f32], vx: &[f32], vy: &[f32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
-    let (mut sw, mut mx, mut my) = (0.0f64, 0.0f64, 0.0f64);
-    for ((&w, &x), &y) in w.iter().zip(vx).zip(vy) {
-        let w = f64::from(w);
-        sw += w;
-        mx += w * f64::from(x);
-        my += w * f64::from(y);
-    }
-    if sw <= 0.0 {
+/// Mean and covariance of equally weighted velocities (two passes in f64); None without
+/// any.
+pub(super) fn moments(vx: &[f32], vy: &[f32]) -> Option<([f64; 2], [[f64; 2]; 2])> {
+    if vx.is_empty() {
         return None;
     }
-    let mean = [mx / sw, my / sw];
-    let mut c = [[0.0; 2]; 2];
-    for ((&w, &x), &y) in w.iter().zip(vx).zip(vy) {
-        let w = f64::from(w) / sw;
-        let (dx, dy) = (f64::from(x) - mean[0], f64::from(y) - mean[1]);
-        c[0][0] += w * dx * dx;
-        c[0][1] += w * dx * dy;
-        c[1][1] += w * dy * dy;
+    let (mut mx, mut my) = (0.0f64, 0.0f64);
+    for (&x, &y) in vx.iter().zip(vy) {
+        mx += f64::from(x);
+        my += f64::from(y);
     }
+    let n = vx.len() as f64;
+    let mean = [mx / n, my / n];
+    let mut c = [[0.0; 2]; 2];
+    for (&x, &y) in vx.iter().zip(vy) {
+        let (dx, dy) = (f64::from(x) - mean[0], f64::from(y) - mean[1]);
+        c[0][0] += dx * dx;
+        c[0][1] += dx * dy;
+        c[1][1] += dy * dy;
+    }
+    c[0][0] /= n;
+    c[0][1] /= n;
+    c[1][1] /= n;
     c[1][0] = c[0][1];
     Some((mean, c))
 }

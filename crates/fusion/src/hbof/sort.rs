@@ -219,7 +219,8 @@ pub fn sort_indices(keys: &ParticleCells, start: &mut [u32], members: &mut Vec<u
 /// are merged. The counters double as placement cursors: counts are kept one position
 /// ahead (`cell_start[c + 2]`), so after the prefix sum `cell_start[c + 1]` is the first
 /// slot of cell c, and after placement it is the first slot of cell c + 1 — the final
-/// array. Each particle is written once, to its slot, in all six arrays (scattered
+/// array. Each particle is written once, to its slot, in all six arrays — the four of its
+/// motion in a set that keeps only motion ([`super::storage::resize_motion`]) — (scattered
 /// writes, sequential reads): the rest of the cycle then reads the particles in cell
 /// order, sequentially. The order is the unique stable one, whatever the number of
 /// threads.
@@ -230,7 +231,12 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
         total,
     } = count_keys(cell_start, &scratch.cells);
     let spare = &mut scratch.spare;
-    resize(spare, total);
+    let motion = super::storage::motion_only(p);
+    if motion {
+        super::storage::resize_motion(spare, total);
+    } else {
+        resize(spare, total);
+    }
     // Placement: part k owns the cursors cell_start[s_k + 1 .. s_{k+1} + 1] and the slots
     // from cell s_k's first slot to cell s_{k+1}'s.
     let dest = Slots::split(spare, &firsts);
@@ -244,6 +250,26 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
             let (coff, soff) = (splits[k] + 1, firsts[k]);
             for (first, block) in scratch.cells.blocks(lo, hi) {
                 let r = first..first + block.len();
+                if motion {
+                    let from = block
+                        .iter()
+                        .zip(&src.x[r.clone()])
+                        .zip(&src.y[r.clone()])
+                        .zip(&src.vx[r.clone()])
+                        .zip(&src.vy[r]);
+                    for ((((&c, &x), &y), &vx), &vy) in from {
+                        if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
+                            let cur = &mut cursors[c as usize + 1 - coff];
+                            let s = *cur as usize - soff;
+                            *cur += 1;
+                            d.x[s] = x;
+                            d.y[s] = y;
+                            d.vx[s] = vx;
+                            d.vy[s] = vy;
+                        }
+                    }
+                    continue;
+                }
                 let from = block
                     .iter()
                     .zip(&src.x[r.clone()])

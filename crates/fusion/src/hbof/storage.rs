@@ -5,15 +5,32 @@ use super::Particles;
 
 /// Resizes every vector of `p` to `n` (contents unspecified), keeping capacity.
 pub fn resize(p: &mut Particles, n: usize) {
-    for v in [&mut p.x, &mut p.y, &mut p.vx, &mut p.vy, &mut p.w] {
-        v.resize(n, 0.0);
-        v.truncate(n);
-    }
+    resize_motion(p, n);
+    p.w.resize(n, 0.0);
+    p.w.truncate(n);
     p.unknown.resize(n, 0);
     p.unknown.truncate(n);
 }
 
-/// One part's destination slots in the six particle arrays.
+/// Resizes the positions and velocities of `p` to `n` (contents unspecified) and empties
+/// the weights and marks: a set whose particles share one weight, held by its owner (the
+/// DS-DOGM's after each resampling), keeps only their motion.
+pub fn resize_motion(p: &mut Particles, n: usize) {
+    for v in [&mut p.x, &mut p.y, &mut p.vx, &mut p.vy] {
+        v.resize(n, 0.0);
+        v.truncate(n);
+    }
+    p.w.clear();
+    p.unknown.clear();
+}
+
+/// Whether `p` holds only motion ([`resize_motion`]): it has particles but no weights.
+pub fn motion_only(p: &Particles) -> bool {
+    p.w.is_empty() && !p.x.is_empty()
+}
+
+/// One part's destination slots in the six particle arrays (the weights and marks empty in
+/// a set that keeps only motion).
 pub(crate) struct Slots<'a> {
     pub x: &'a mut [f32],
     pub y: &'a mut [f32],
@@ -47,6 +64,7 @@ impl<'a> Slots<'a> {
     /// The first `n` slots, leaving the rest in `self`.
     pub fn take(&mut self, n: usize) -> Slots<'a> {
         fn cut<'b, T>(s: &mut &'b mut [T], n: usize) -> &'b mut [T] {
+            let n = n.min(s.len());
             let (head, tail) = std::mem::take(s).split_at_mut(n);
             *s = tail;
             head
