@@ -46,31 +46,40 @@ use crate::EvalError;
 use super::*;
 
 /// The trackers compared, in table order: (id, label). Besides the three the thesis's
-/// question asks about, two HBOF variants that test the explanations: four times the
+/// question asks about, variants that test the explanations: the HBOF with four times the
 /// particles (is the budget what a car lacks?) and twice the acceleration noise (is the lag
-/// how fast the velocity hypotheses may change?).
-pub const TRACKERS: [(&str, &str); 5] = [
+/// how fast the velocity hypotheses may change?), and the DS-DOGM with four times the
+/// particles and births (its particles carry the static mass too: is the budget what makes
+/// it call structure dynamic?).
+pub const TRACKERS: [(&str, &str); 6] = [
     ("hbof", "HBOF"),
     ("hbof_cp", "HBOF + cross-punishment"),
     ("hbof_4n", "HBOF, 4 × N"),
     ("hbof_2a", "HBOF, 2 × σ_a"),
     ("dogm", "DS-DOGM"),
+    ("dogm_4n", "DS-DOGM, 4 × N"),
 ];
 
 /// The single-sample 95 % bound of a 2-dof χ² variable (−2 ln 0.05).
 pub const CHI2_2DOF_95: f64 = 5.991_464_547_107_979;
 
 /// The trackers of run `r`, in [`TRACKERS`] order: every seed offset by `r`; the DS-DOGM
-/// at the HBOF's particle count N.
-fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 5] {
+/// at the HBOF's particle count N (and at 4 × N with 4 × the births).
+fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 6] {
     let h = dsgrid_fusion::hbof::HbofParams {
         seed: tc.hbof.seed.wrapping_add(r),
         ..tc.hbof
     };
-    let dogm = TrackerSpec::Dogm(dsgrid_fusion::dogm::DogmParams {
+    let d = dsgrid_fusion::dogm::DogmParams {
         particles: tc.hbof.particles,
         seed: tc.dogm.seed.wrapping_add(r),
         ..tc.dogm
+    };
+    let dogm = TrackerSpec::Dogm(d);
+    let dogm_4n = TrackerSpec::Dogm(dsgrid_fusion::dogm::DogmParams {
+        particles: 4 * d.particles,
+        newborn_particles: 4 * d.newborn_particles,
+        ..d
     });
     use dsgrid_fusion::hbof::HbofParams as P;
     [
@@ -93,6 +102,7 @@ fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 5] {
             ..h
         }),
         dogm,
+        dogm_4n,
     ]
 }
 
@@ -1004,9 +1014,9 @@ fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
 
 /// The drive through traffic, from the numbers: static structure called dynamic, the DS
 /// map's smear, the velocity error.
-fn traffic_text(rows: &[Row]) -> Option<String> {
+fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
     let r = |t| row(rows, "traffic", t);
-    let (h, cp, d) = (r("hbof")?, r("hbof_cp")?, r("dogm")?);
+    let (h, cp, d, d4) = (r("hbof")?, r("hbof_cp")?, r("dogm")?, r("dogm_4n")?);
     let share = |x: &Row| {
         format!(
             "{:.2} % ({} of {} cell-frames)",
@@ -1023,13 +1033,30 @@ fn traffic_text(rows: &[Row]) -> Option<String> {
             x.counts.static_young_ratio()
         )
     };
+    let ratio = d4.counts.static_share() / d.counts.static_share();
     Some(format!(
-        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. The static cells listed as dynamic move, by their estimate, {} (HBOF) and {} (DS-DOGM), where a quarter would point within 45° of the heading if the directions were uniform. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
+        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. The static cells listed as dynamic move, by their estimate, {} (HBOF) and {} (DS-DOGM), where a quarter would point within 45° of the heading if the directions were uniform. The DS-DOGM's particles carry the static mass too, and at N its window holds {:.3} particles per cell: at 4 × N it lists {} ({:.2} × the share at N: {}), with dynamic-cell F1 {:.3} against {:.3}. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
         share(h),
         share(cp),
         share(d),
         direction(h),
         direction(d),
+        per_cell,
+        share(d4),
+        ratio,
+        if ratio < 0.5 {
+            format!(
+                "the budget is the main cause, 4 × N removes {:.0} % of it",
+                100.0 * (1.0 - ratio)
+            )
+        } else {
+            format!(
+                "the budget is not the main cause, 4 × N removes only {:.0} % of it",
+                100.0 * (1.0 - ratio)
+            )
+        },
+        d4.counts.scores().2,
+        d.counts.scores().2,
         100.0 * h.map_precision,
         h.rmse,
         d.rmse,
@@ -1100,7 +1127,7 @@ fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> Ex
         }
     }
     let mut notes = vec![format!(
-        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv.",
+        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a and the DS-DOGM at 4 × N test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv.",
         tc.hbof.particles,
         tc.dogm.newborn_particles,
         cases.iter().find(|c| c.step).map_or(0, |c| c.runs),
@@ -1112,7 +1139,14 @@ fn report(out: &OutDir, cases: &[Case], rows: &[Row], tc: &TrackingConfig) -> Ex
             .join("; ")
     )];
     notes.extend(answer(rows, tc.dogm.mahalanobis_threshold));
-    notes.extend(traffic_text(rows));
+    let traffic_cells = cases
+        .iter()
+        .find(|c| c.id == "traffic")
+        .map_or(0, |c| c.grid.geometry.len());
+    notes.extend(traffic_text(
+        rows,
+        tc.hbof.particles as f64 / traffic_cells.max(1) as f64,
+    ));
     let fig = |stem: &str, what: &str| {
         out.figure(
             stem,
