@@ -251,6 +251,17 @@ mod tests {
         assert!((s.place(&p, 0.1) - Point3::new(1.0, 4.0, 1.9)).norm() < 1e-5);
         assert!((s.travel() - 4.0).abs() < 1e-5);
         assert!(Sweep::from_knots(0.0, 0.1, knots[..1].to_vec()).is_rigid());
+        // Two knots are a sweep: the start and the end.
+        let two = Sweep::from_knots(0.0, 0.1, vec![knots[0], knots[4]]);
+        assert!(!two.is_rigid());
+        assert!((two.place(&p, 0.025) - Point3::new(1.0, 1.0, 1.9)).norm() < 1e-5);
+        // A clock that does not start at 0 (a recording's, 0.5 s into a revolution):
+        // times are taken from the first knot's.
+        let late = Sweep::from_knots(0.5, 0.6, knots.clone());
+        assert!((late.place(&p, 0.5375) - Point3::new(1.0, 1.5, 1.9)).norm() < 1e-5);
+        assert!((late.place(&p, 0.4) - Point3::new(1.0, 0.0, 1.9)).norm() < 1e-5);
+        let sampled = Sweep::sampled(0.5, 0.6, |t| pose(0.0, 40.0 * (t - 0.5), 0.0));
+        assert!((sampled.place(&p, 0.5375) - Point3::new(1.0, 1.5, 1.9)).norm() < 1e-4);
         assert!(Sweep::from_knots(0.1, 0.1, knots.clone()).is_rigid());
         assert_eq!(
             Sweep::from_knots(0.0, 0.1, Vec::new()).start_pose(),
