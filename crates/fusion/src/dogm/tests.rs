@@ -354,8 +354,23 @@ fn particles_are_placed_on_the_first_occupied_measurement() {
     let m = scene(&g, [4.0, 5.0], 1.0);
     step(&mut d, &m);
     assert_eq!(d.particles().len(), 60_000);
-    // All of them on the box (they were placed there and resampled from there).
+    // They were placed before that cycle's prediction, so they predict the box: every cell
+    // of it has predicted mass and a persistent part (predicted by nothing, all of it
+    // would be new-born), and a third of their weight (1 × p_S) is still on the box after
+    // moving at up to 6 m/s.
     let cells = box_cells(&m);
+    let on_box: Vec<&OccupiedCell> = d
+        .occupied_cells()
+        .iter()
+        .filter(|c| cells.contains(&c.index))
+        .collect();
+    assert_eq!(on_box.len(), cells.len());
+    let predicted: f64 = on_box.iter().map(|c| c.predicted).sum();
+    assert!((0.3..0.99).contains(&predicted), "{predicted}");
+    assert!(on_box
+        .iter()
+        .all(|c| c.predicted > 0.0 && c.persistent > 0.0 && c.has_velocity));
+    // All of them on the box (they were placed there and resampled from there).
     let p = d.particles();
     let near = (0..p.len())
         .filter(|&i| {
