@@ -1006,11 +1006,11 @@ fn check_real_data(root: &Path, reports: &[ExperimentReport]) {
 fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
     use dsgrid_eval::verdict::Effect;
     let (h, rows) = csv(&root.join("dynamic_comparison/comparison.csv"));
-    assert_eq!(rows.len(), 6 * 5);
+    assert_eq!(rows.len(), 6 * 6);
     let trackers: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
     assert_eq!(
-        &trackers[..5],
-        ["hbof", "hbof_cp", "hbof_4n", "hbof_2a", "dogm"]
+        &trackers[..6],
+        ["hbof", "hbof_cp", "hbof_4n", "hbof_2a", "dogm", "dogm_4n"]
     );
     for r in &rows {
         let (tp, fp, fn_) = (
@@ -1081,4 +1081,23 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
         c.measured
     );
     assert_eq!(c.figure, "§5.4");
+    // The traffic paragraph's DS-DOGM at 4 × N is the CSV's row.
+    let traffic = |t: &str| {
+        let r = rows
+            .iter()
+            .find(|r| r[0] == "traffic" && r[1] == t)
+            .unwrap();
+        (
+            num(&h, r, "false_dynamic_static_cells"),
+            num(&h, r, "static_structure_cells"),
+        )
+    };
+    let ((fp4, cells), (fp, _)) = (traffic("dogm_4n"), traffic("dogm"));
+    let said = format!(
+        "at 4 × N it lists {:.2} % ({fp4} of {cells} cell-frames) ({:.2} × the share at N",
+        100.0 * fp4 / cells,
+        fp4 / fp
+    );
+    let notes = entry(reports, "dynamic_comparison").notes.join(" ");
+    assert!(notes.contains(&said), "{said}\n{notes}");
 }

@@ -1049,11 +1049,13 @@ fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
                 "the budget is the main cause, 4 × N removes {:.0} % of it",
                 100.0 * (1.0 - ratio)
             )
-        } else {
+        } else if ratio < 1.0 {
             format!(
                 "the budget is not the main cause, 4 × N removes only {:.0} % of it",
                 100.0 * (1.0 - ratio)
             )
+        } else {
+            "the budget is not the cause, 4 × N removes none of it".to_string()
         },
         d4.counts.scores().2,
         d.counts.scores().2,
