@@ -248,6 +248,15 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
         .for_each(|(k, (cursors, d))| {
             let (lo, hi) = (splits[k] as u32, splits[k + 1] as u32);
             let (coff, soff) = (splits[k] + 1, firsts[k]);
+            // The slot of a particle in cell `c` if the cell is this part's (its cursor
+            // moved on), else None.
+            let mut slot = |c: u32| {
+                (c.wrapping_sub(lo) < hi.wrapping_sub(lo)).then(|| {
+                    let cur = &mut cursors[c as usize + 1 - coff];
+                    *cur += 1;
+                    *cur as usize - 1 - soff
+                })
+            };
             for (first, block) in scratch.cells.blocks(lo, hi) {
                 let r = first..first + block.len();
                 if motion {
@@ -258,10 +267,7 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
                         .zip(&src.vx[r.clone()])
                         .zip(&src.vy[r]);
                     for ((((&c, &x), &y), &vx), &vy) in from {
-                        if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
-                            let cur = &mut cursors[c as usize + 1 - coff];
-                            let s = *cur as usize - soff;
-                            *cur += 1;
+                        if let Some(s) = slot(c) {
                             d.x[s] = x;
                             d.y[s] = y;
                             d.vx[s] = vx;
@@ -279,10 +285,7 @@ pub fn counting_sort(p: &mut Particles, cell_start: &mut [u32], scratch: &mut Sc
                     .zip(&src.w[r.clone()])
                     .zip(&src.unknown[r]);
                 for ((((((&c, &x), &y), &vx), &vy), &w), &u) in from {
-                    if c.wrapping_sub(lo) < hi.wrapping_sub(lo) {
-                        let cur = &mut cursors[c as usize + 1 - coff];
-                        let s = *cur as usize - soff;
-                        *cur += 1;
+                    if let Some(s) = slot(c) {
                         d.x[s] = x;
                         d.y[s] = y;
                         d.vx[s] = vx;
