@@ -13,6 +13,8 @@ use crate::rng::{stream, Ziggurat};
 
 const STREAM_INIT: u64 = 0x444F_494E;
 const STREAM_MOTION: u64 = 0x444F_4D4F;
+/// Particles whose noise is drawn in one [`Ziggurat::fill`].
+const RUN: usize = crate::rng::FILL_RUN / 2;
 
 /// Places the ν particles over the measured cells in proportion to their occupied mass:
 /// with cumulative sums S_c, cell c gets the slots ⌊ν S_{c−1}/S⌋ .. ⌊ν S_c/S⌋, each
@@ -89,18 +91,18 @@ pub(super) fn predict(d: &mut Dogm, dt: f64) {
         .enumerate()
         .for_each(|(b, (((out, span), (x, y)), (vx, vy)))| {
             let mut rng = SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
-            for (((x, y), vx), vy) in x
-                .iter_mut()
-                .zip(y.iter_mut())
-                .zip(vx.iter_mut())
-                .zip(vy.iter_mut())
-            {
-                let (a, b) = normal.sample_pair(&mut rng);
-                let (c, e) = normal.sample_pair(&mut rng);
-                *x += *vx * dt + sx * a;
-                *y += *vy * dt + sx * b;
-                *vx += sv * c;
-                *vy += sv * e;
+            let mut noise = [0f32; 4 * RUN];
+            let runs = x.chunks_mut(RUN).zip(y.chunks_mut(RUN));
+            for ((x, y), (vx, vy)) in runs.zip(vx.chunks_mut(RUN).zip(vy.chunks_mut(RUN))) {
+                let noise = &mut noise[..4 * x.len()];
+                normal.fill(&mut rng, noise);
+                let particles = x.iter_mut().zip(y.iter_mut()).zip(vx.iter_mut().zip(vy));
+                for (((x, y), (vx, vy)), n) in particles.zip(noise.chunks_exact(4)) {
+                    *x += *vx * dt + sx * n[0];
+                    *y += *vy * dt + sx * n[1];
+                    *vx += sv * n[2];
+                    *vy += sv * n[3];
+                }
             }
             window.slots_of(x, y, out);
             *span = span_of(out);

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::sort::{span_of, ParticleCells, BLOCK};
 use super::{HbofParams, Particles};
-use crate::rng::{stream, Ziggurat};
+use crate::rng::{stream, Ziggurat, FILL_RUN};
 use crate::window::Window;
 
 pub(super) const STREAM_MOTION: u64 = 0x4D4F_5449;
@@ -41,10 +41,14 @@ pub fn apply_motion_model(
             if sigma > 0.0 {
                 let mut rng =
                     SmallRng::seed_from_u64(stream(seed, &[STREAM_MOTION, cycle, b as u64]));
-                for (u, v) in vx.iter_mut().zip(vy.iter_mut()) {
-                    let (a, b) = normal.sample_pair(&mut rng);
-                    *u += sigma * a;
-                    *v += sigma * b;
+                let mut noise = [0f32; FILL_RUN];
+                for (vx, vy) in vx.chunks_mut(FILL_RUN / 2).zip(vy.chunks_mut(FILL_RUN / 2)) {
+                    let noise = &mut noise[..2 * vx.len()];
+                    normal.fill(&mut rng, noise);
+                    for ((u, v), n) in vx.iter_mut().zip(vy.iter_mut()).zip(noise.chunks_exact(2)) {
+                        *u += sigma * n[0];
+                        *v += sigma * n[1];
+                    }
                 }
             }
             x.iter_mut().zip(vx.iter()).for_each(|(x, v)| *x += v * dt);
