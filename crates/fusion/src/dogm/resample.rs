@@ -194,16 +194,18 @@ fn draw_cell(
     let spacing = dr.mass / dr.count as f64;
     let (a, b) = (persistent.start, persistent.end);
     let kept = if b > a { dr.cell.persistent } else { 0.0 };
-    let each = kept / (b - a).max(1) as f64;
-    let birth_weight = born.w.first().map_or(0.0, |&w| f64::from(w));
+    // Particles per unit of mass in each part, so a draw's index is one product (a
+    // division per draw was a third of the resampling).
+    let per_kept = (b - a) as f64 / kept;
+    let per_born = born.w.first().map_or(0.0, |&w| 1.0 / f64::from(w));
     let Slots { x, y, vx, vy, .. } = out;
     for k in 0..x.len() {
         let target = (k as f64 + u) * spacing;
         // The arguments are ≥ 0, so truncation is the floor.
         let (src, i) = if b > a && (target < kept || born.is_empty()) {
-            (old, a + ((target / each) as usize).min(b - a - 1))
+            (old, a + ((target * per_kept) as usize).min(b - a - 1))
         } else {
-            let i = ((target - kept).max(0.0) / birth_weight) as usize;
+            let i = ((target - kept).max(0.0) * per_born) as usize;
             (born, i.min(born.len() - 1))
         };
         x[k] = src.x[i];

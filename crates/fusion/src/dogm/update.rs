@@ -38,6 +38,10 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
     cuts.dedup();
     let alpha = d.params.free_discount.powf(dt.max(0.0));
     let params = d.params;
+    let young_params = DogmParams {
+        birth_probability: 1.0,
+        ..params
+    };
     let (cycle, moved) = (d.cycle as u32, d.moved);
     // Each particle's predicted weight: p_S times the weight they all share.
     let weight = params.persistence * f64::from(d.weight);
@@ -82,25 +86,17 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                     // occupied mass is all new-born.
                     a = b;
                 }
-                let params = if age < young {
-                    // Young: nothing flows in from the unmeasured side, so the particles
-                    // that stay at the edge of the measured longest — those moving with
-                    // it — would be raised cycle after cycle; the unexplained mass is
-                    // new-born.
-                    DogmParams {
-                        birth_probability: 1.0,
-                        ..params
-                    }
-                } else {
-                    params
-                };
+                // Young: nothing flows in from the unmeasured side, so the particles that
+                // stay at the edge of the measured longest — those moving with it — would
+                // be raised cycle after cycle; the unexplained mass is new-born.
+                let params = if age < young { &young_params } else { &params };
                 let cell = Cell {
                     weight,
                     vx: &vx[a..b],
                     vy: &vy[a..b],
                 };
                 let (post, occupied_cell) =
-                    update_cell(c as u32, cell, f64::from(free[k]), alpha, measured, &params);
+                    update_cell(c as u32, cell, f64::from(free[k]), alpha, measured, params);
                 occ[k] = post.occupied as f32;
                 free[k] = post.free as f32;
 
