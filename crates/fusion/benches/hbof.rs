@@ -8,8 +8,10 @@
 //! K = 1 (the cheapest space-time hash: two sample times), and `floor_one_keys_pass`, one
 //! streaming pass that reads every particle's position and velocity and writes a bucket key
 //! (the memory-bandwidth floor of one sample time), `dogm`, the DS-DOGM at the same
-//! budget (N persistent particles and N/10 births), and `dogm_follow_one_cell`, its moving
-//! grid's shift by one cell on each axis (`hbof_follow_one_cell` the HBOF's, after the
+//! budget (N persistent particles and N/10 births), `dogm_over_hbof`, the two cycles run in
+//! turn so that each pair sees one load of a shared machine (the ratios' median and
+//! quartiles printed), and `dogm_follow_one_cell`, its moving grid's shift by one cell on
+//! each axis (`hbof_follow_one_cell` the HBOF's, after the
 //! cross-punishment-off case). The scene: 0.5 m × 0.5 m objects (one per 36 m²
 //! of the central third of the grid) moving at 1–10 m/s in all directions and wrapping
 //! around that region, seen with dense free space around them — the measurement every cell
@@ -178,16 +180,7 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
         let mut phases = (StepTimings::default(), 0u32);
         group.bench_function(label, |b| {
             let (t, input) = tracker.get_or_insert_with(|| {
-                let mut t = Hbof::new(scene.geometry, params);
-                let mut input = scene.input(0);
-                for _ in 0..20 {
-                    t.step(&TrackerInput {
-                        measurement: &input.measurement,
-                        prior: &input.prior,
-                        dt: 0.1,
-                    });
-                    scene.advance(&mut input);
-                }
+                let (t, input) = warm(Hbof::new(scene.geometry, params), &scene);
                 eprintln!(
                     "{name}: {} objects, {} cells, {} particles, {} dynamic cells, cross-punishment {cross} (K = {samples})",
                     scene.objects.len(),
@@ -236,7 +229,18 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
         );
     }
     dogm_case(&mut group, &scene, name, particles);
+    interleaved_case(&mut group, &scene, name, particles);
     group.finish();
+}
+
+/// The DS-DOGM at the HBOF's budget N: ν = N persistent particles, ν_B = N/10 births.
+fn dogm_params(particles: usize) -> DogmParams {
+    DogmParams {
+        particles,
+        newborn_particles: particles / 10,
+        seed: 1,
+        ..Default::default()
+    }
 }
 
 /// The DS-DOGM on the same scene at the same particle budget (ν = N persistent particles,
@@ -247,26 +251,12 @@ fn dogm_case(
     name: &str,
     particles: usize,
 ) {
-    let params = DogmParams {
-        particles,
-        newborn_particles: particles / 10,
-        seed: 1,
-        ..Default::default()
-    };
+    let params = dogm_params(particles);
     let mut tracker: Option<(Dogm, Input)> = None;
     let mut phases = (DogmTimings::default(), 0u32);
     group.bench_function("dogm", |b| {
         let (t, input) = tracker.get_or_insert_with(|| {
-            let mut t = Dogm::new(scene.geometry, params);
-            let mut input = scene.input(0);
-            for _ in 0..20 {
-                t.step(&TrackerInput {
-                    measurement: &input.measurement,
-                    prior: &input.prior,
-                    dt: 0.1,
-                });
-                scene.advance(&mut input);
-            }
+            let (t, input) = warm(Dogm::new(scene.geometry, params), scene);
             eprintln!(
                 "{name} dogm: {} particles, {} occupied cells, {} dynamic cells",
                 t.particles().len(),
@@ -304,6 +294,90 @@ fn dogm_case(
             ms(a.predict), ms(a.sort), ms(a.update), ms(a.resample)
         );
     }
+}
+
+/// A warm tracker: 20 cycles on the scene, so the particles sit on the objects.
+fn warm<T: Tracker>(mut t: T, scene: &Scene) -> (T, Input) {
+    let mut input = scene.input(0);
+    for _ in 0..20 {
+        t.step(&TrackerInput {
+            measurement: &input.measurement,
+            prior: &input.prior,
+            dt: 0.1,
+        });
+        scene.advance(&mut input);
+    }
+    (t, input)
+}
+
+/// One timed cycle of a warm tracker on its moved-on measurement.
+fn timed_cycle(t: &mut dyn Tracker, scene: &Scene, input: &mut Input) -> std::time::Duration {
+    scene.advance(input);
+    let clock = std::time::Instant::now();
+    t.step(&TrackerInput {
+        measurement: &input.measurement,
+        prior: &input.prior,
+        dt: 0.1,
+    });
+    clock.elapsed()
+}
+
+/// `dogm_over_hbof`: the DS-DOGM's cycle against the HBOF's (cross-punishment off) at the
+/// same budget, the two run in turn, one cycle each (which goes first alternates), so
+/// that both see the same load of a shared machine; each pair gives a ratio. Criterion
+/// times the pairs; the ratios' median and quartiles are printed. The target (≤ 1.2×) is
+/// this median.
+fn interleaved_case(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    scene: &Scene,
+    name: &str,
+    particles: usize,
+) {
+    let hbof = HbofParams {
+        particles,
+        seed: 1,
+        ..Default::default()
+    };
+    let dogm = dogm_params(particles);
+    let mut trackers = None;
+    let mut ratios = Vec::new();
+    group.bench_function("dogm_over_hbof", |b| {
+        let ((h, hi), (d, di)) = trackers.get_or_insert_with(|| {
+            (
+                warm(Hbof::new(scene.geometry, hbof), scene),
+                warm(Dogm::new(scene.geometry, dogm), scene),
+            )
+        });
+        b.iter_custom(|iters| {
+            let mut total = std::time::Duration::ZERO;
+            for k in 0..iters {
+                let (th, td) = if (ratios.len() as u64 + k) % 2 == 0 {
+                    let th = timed_cycle(h, scene, hi);
+                    (th, timed_cycle(d, scene, di))
+                } else {
+                    let td = timed_cycle(d, scene, di);
+                    (timed_cycle(h, scene, hi), td)
+                };
+                ratios.push(td.as_secs_f64() / th.as_secs_f64());
+                total += th + td;
+            }
+            total
+        })
+    });
+    if ratios.is_empty() {
+        return;
+    }
+    ratios.sort_by(f64::total_cmp);
+    let q = |f: f64| ratios[((ratios.len() - 1) as f64 * f).round() as usize];
+    eprintln!(
+        "{name} dogm_over_hbof: DS-DOGM / HBOF cycle over {} interleaved pairs: median {:.3}, quartiles {:.3}–{:.3}, range {:.3}–{:.3}",
+        ratios.len(),
+        q(0.5),
+        q(0.25),
+        q(0.75),
+        ratios[0],
+        ratios[ratios.len() - 1]
+    );
 }
 
 /// Bench `name`: the warm tracker's grid shifted by one cell in x and one in y, back and
