@@ -316,4 +316,87 @@ mod tests {
         }
         assert!((450..750).contains(&rejected), "{rejected} rejected words");
     }
+
+    /// `fill` over runs of several lengths (odd ones, one longer than a run) against the
+    /// method written out: the run's words first, two samples each (the last odd sample
+    /// from the low half of one more), then each rejected word's continuation in order.
+    #[test]
+    fn fill_is_the_ziggurat_over_a_run_and_its_rejected_words() {
+        let z = Ziggurat::get();
+        let reference = |rng: &mut rand::rngs::SmallRng, n: usize| {
+            let mut out = Vec::new();
+            for run in (0..n).step_by(FILL_RUN).map(|at| FILL_RUN.min(n - at)) {
+                let halves: Vec<u32> = (0..run.div_ceil(2))
+                    .map(|_| rng.next_u64())
+                    .flat_map(|b| [b as u32, (b >> 32) as u32])
+                    .take(run)
+                    .collect();
+                let fast: Vec<Option<f32>> = halves.iter().map(|&h| z.fast(h)).collect();
+                for (h, v) in halves.into_iter().zip(fast) {
+                    out.push(v.unwrap_or_else(|| z.slow(h, rng)));
+                }
+            }
+            out
+        };
+        let mut rejected_beyond_the_first_pair = 0;
+        for seed in 0..300 {
+            for n in [3, 5, 64, 127, 128, 129, 301] {
+                let mut a = rand::rngs::SmallRng::seed_from_u64(seed);
+                let mut b = a.clone();
+                let mut got = vec![f32::NAN; n];
+                z.fill(&mut a, &mut got);
+                let mut probe = b.clone();
+                rejected_beyond_the_first_pair += (0..n.div_ceil(2))
+                    .map(|_| probe.next_u64())
+                    .flat_map(|w| [w as u32, (w >> 32) as u32])
+                    .take(n)
+                    .skip(2)
+                    .filter(|&h| !z.accepts(h))
+                    .count();
+                let want = reference(&mut b, n);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "seed {seed}, {n} samples");
+                assert_eq!(
+                    a.next_u64(),
+                    b.next_u64(),
+                    "seed {seed}, {n}: the same words used"
+                );
+            }
+        }
+        assert!(rejected_beyond_the_first_pair > 1000);
+    }
+
+    /// The tables describe the ziggurat: every layer of width x_i between heights f_i and
+    /// f_{i−1} (f_0 = 1) has the area V of the base strip with its tail, f_i = exp(−x_i²/2),
+    /// and a layer's rectangle test accepts |abscissa| below x_{i−1}/x_i of the range.
+    #[test]
+    fn the_tables_are_layers_of_equal_area_under_the_density() {
+        let z = Ziggurat::get();
+        let m1 = 8_388_608.0f64;
+        let x = |i: usize| f64::from(z.w[i]) * m1;
+        let f = |i: usize| f64::from(z.f[i]);
+        let density = |x: f64| (-0.5 * x * x).exp();
+        assert!((x(LAYERS - 1) - R).abs() < 1e-6 * R);
+        let tail = (std::f64::consts::PI / 2.0).sqrt() * (1.0 - crate::math::erf(R / 2f64.sqrt()));
+        assert!(
+            // erf's own error is below 1.5·10⁻⁷.
+            (R * density(R) + tail - V).abs() < 3e-7,
+            "base strip {}",
+            R * density(R) + tail
+        );
+        for i in 1..LAYERS {
+            assert!(
+                (f(i) - density(x(i))).abs() < 1e-6,
+                "layer {i}: f {} vs {}",
+                f(i),
+                density(x(i))
+            );
+            let area = x(i) * (f(i - 1) - f(i));
+            assert!((area - V).abs() < 3e-4 * V, "layer {i}: area {area} vs {V}");
+            if i >= 2 {
+                let k = f64::from(z.k[i]);
+                assert!((k - x(i - 1) / x(i) * m1).abs() <= 2.0, "layer {i}: k {k}");
+            }
+        }
+    }
 }
