@@ -845,3 +845,72 @@ fn a_cell_is_young_from_its_first_measurement_after_it_enters() {
         }
     }
 }
+
+/// One prediction of 200,000 particles at one state: x moves by v·dt, each coordinate takes
+/// its own N(0, σ²) noise (σ_x on positions, σ_v on velocities), the four uncorrelated, and
+/// each particle's key is its new cell.
+#[test]
+fn the_prediction_moves_at_constant_velocity_with_independent_noise() {
+    let g = grid();
+    let params = DogmParams {
+        position_noise: 0.05,
+        velocity_noise: 0.3,
+        ..params()
+    };
+    let mut d = Dogm::new(g, params);
+    let n = 200_000;
+    for _ in 0..n {
+        d.particles.push(10.0, 5.0, 2.0, -1.0, 1.0);
+    }
+    crate::hbof::storage::resize_motion(&mut d.particles, n);
+    super::predict::predict(&mut d, 0.1);
+    let p = &d.particles;
+    let columns = [
+        (&p.x, 10.2, 0.05),
+        (&p.y, 4.9, 0.05),
+        (&p.vx, 2.0, 0.3),
+        (&p.vy, -1.0, 0.3),
+    ];
+    let nf = n as f64;
+    let mut centred = Vec::new();
+    for (values, mean, sigma) in columns {
+        let m = values.iter().map(|&v| f64::from(v)).sum::<f64>() / nf;
+        let var = values
+            .iter()
+            .map(|&v| (f64::from(v) - m).powi(2))
+            .sum::<f64>()
+            / nf;
+        assert!(
+            (m - mean).abs() < 5.0 * sigma / nf.sqrt(),
+            "mean {m} vs {mean}"
+        );
+        assert!(
+            (var / (sigma * sigma) - 1.0).abs() < 0.02,
+            "variance {var} vs {}",
+            sigma * sigma
+        );
+        centred.push(
+            values
+                .iter()
+                .map(move |&v| (f64::from(v) - m) / sigma)
+                .collect::<Vec<_>>(),
+        );
+    }
+    for a in 0..4 {
+        for b in a + 1..4 {
+            let r: f64 = centred[a]
+                .iter()
+                .zip(&centred[b])
+                .map(|(u, v)| u * v)
+                .sum::<f64>()
+                / nf;
+            assert!(r.abs() < 5.0 / nf.sqrt(), "correlation of {a} and {b}: {r}");
+        }
+    }
+    for i in 0..n {
+        let cell = g
+            .index_of(f64::from(p.x[i]), f64::from(p.y[i]))
+            .map_or(u32::MAX, |c| c as u32);
+        assert_eq!(d.scratch.cells.cells[i], cell, "particle {i}");
+    }
+}
