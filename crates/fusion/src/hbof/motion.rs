@@ -107,11 +107,14 @@ mod tests {
         assert_eq!(p.w, vec![0.1, 0.4, 0.3]);
     }
 
+    /// Each axis takes its own N(0, (σ_a·dt)²) velocity noise, the two uncorrelated, and
+    /// the position moves by the new velocity times dt.
     #[test]
     fn acceleration_noise_has_the_configured_spread() {
         let mut p = Particles::default();
-        for _ in 0..20_000 {
-            p.push(0.0, 0.0, 0.0, 0.0, 1.0);
+        let n = 200_000;
+        for _ in 0..n {
+            p.push(0.0, 0.0, 2.0, -1.0, 1.0);
         }
         let params = HbofParams {
             accel_std: 2.0,
@@ -132,7 +135,28 @@ mod tests {
             &Window::new(g),
             &mut ParticleCells::default(),
         );
-        let var = p.vx.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>() / p.len() as f64;
-        assert!((var.sqrt() - 0.2).abs() < 0.005, "{}", var.sqrt());
+        let nf = n as f64;
+        let mut centred = Vec::new();
+        for (v, mean) in [(&p.vx, 2.0), (&p.vy, -1.0)] {
+            let m = v.iter().map(|&v| f64::from(v)).sum::<f64>() / nf;
+            let var = v.iter().map(|&v| (f64::from(v) - m).powi(2)).sum::<f64>() / nf;
+            assert!(
+                (m - mean).abs() < 5.0 * 0.2 / nf.sqrt(),
+                "mean {m} vs {mean}"
+            );
+            assert!((var.sqrt() - 0.2).abs() < 0.002, "{}", var.sqrt());
+            centred.push(v.iter().map(move |&v| f64::from(v) - m).collect::<Vec<_>>());
+        }
+        let r = centred[0]
+            .iter()
+            .zip(&centred[1])
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            / nf
+            / 0.04;
+        assert!(r.abs() < 5.0 / nf.sqrt(), "correlation {r}");
+        for i in 0..n {
+            assert_eq!((p.x[i], p.y[i]), (p.vx[i] * 0.1, p.vy[i] * 0.1));
+        }
     }
 }
