@@ -26,11 +26,21 @@ work=$(mktemp -d)
 chmod 755 "$work"  # munge must reach its folder
 node=$(hostname -s)
 cleanup() {
+    local pids=()
     for pid in "$work"/*.pid; do
-        [ -f "$pid" ] && kill "$(cat "$pid")" 2> /dev/null || true
+        [ -f "$pid" ] && pids+=("$(cat "$pid")")
     done
-    [ -n "${munged_pid:-}" ] && kill "$munged_pid" 2> /dev/null || true
-    rm -rf "$work"
+    [ -n "${munged_pid:-}" ] && pids+=("$munged_pid")
+    for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
+    # slurmctld writes its state into $work/ctld as it stops: wait for the daemons (up to
+    # 10 s), so the folder is not removed under them, and never fail the run on cleanup.
+    for _ in $(seq 50); do
+        alive=0
+        for pid in "${pids[@]}"; do kill -0 "$pid" 2> /dev/null && alive=1; done
+        [ "$alive" = 0 ] && break
+        sleep 0.2
+    done
+    rm -rf "$work" 2> /dev/null || { sleep 1; rm -rf "$work" 2> /dev/null; } || true
 }
 trap cleanup EXIT
 
