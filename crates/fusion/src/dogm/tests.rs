@@ -871,40 +871,30 @@ fn the_prediction_moves_at_constant_velocity_with_independent_noise() {
         (&p.vx, 2.0, 0.3),
         (&p.vy, -1.0, 0.3),
     ];
+    // Every pair's moments: both means and variances, and their correlation.
     let nf = n as f64;
-    let mut centred = Vec::new();
-    for (values, mean, sigma) in columns {
-        let m = values.iter().map(|&v| f64::from(v)).sum::<f64>() / nf;
-        let var = values
-            .iter()
-            .map(|&v| (f64::from(v) - m).powi(2))
-            .sum::<f64>()
-            / nf;
-        assert!(
-            (m - mean).abs() < 5.0 * sigma / nf.sqrt(),
-            "mean {m} vs {mean}"
-        );
-        assert!(
-            (var / (sigma * sigma) - 1.0).abs() < 0.02,
-            "variance {var} vs {}",
-            sigma * sigma
-        );
-        centred.push(
-            values
-                .iter()
-                .map(move |&v| (f64::from(v) - m) / sigma)
-                .collect::<Vec<_>>(),
-        );
-    }
-    for a in 0..4 {
-        for b in a + 1..4 {
-            let r: f64 = centred[a]
-                .iter()
-                .zip(&centred[b])
-                .map(|(u, v)| u * v)
-                .sum::<f64>()
-                / nf;
-            assert!(r.abs() < 5.0 / nf.sqrt(), "correlation of {a} and {b}: {r}");
+    for (k, &(a, mean_a, sigma_a)) in columns.iter().enumerate() {
+        for &(b, mean_b, sigma_b) in &columns[k + 1..] {
+            let (mean, cov) = moments(a, b).unwrap();
+            for (m, want, var, sigma) in [
+                (mean[0], mean_a, cov[0][0], sigma_a),
+                (mean[1], mean_b, cov[1][1], sigma_b),
+            ] {
+                assert!(
+                    (m - want).abs() < 5.0 * sigma / nf.sqrt(),
+                    "mean {m} vs {want}"
+                );
+                assert!(
+                    (var / (sigma * sigma) - 1.0).abs() < 0.02,
+                    "variance {var} vs {}",
+                    sigma * sigma
+                );
+            }
+            let r = cov[0][1] / (sigma_a * sigma_b);
+            assert!(
+                r.abs() < 5.0 / nf.sqrt(),
+                "correlation {r} ({mean_a}, {mean_b})"
+            );
         }
     }
     for i in 0..n {
