@@ -1014,6 +1014,25 @@ fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
 
 /// The drive through traffic, from the numbers: static structure called dynamic, the DS
 /// map's smear, the velocity error.
+/// Whether the DS-DOGM's particle budget causes its static false-dynamic cells, from
+/// `ratio`, their share at 4 × N over the share at N: the main cause when 4 × N removes more
+/// than half of it.
+fn budget_verdict(ratio: f64) -> String {
+    if ratio < 0.5 {
+        format!(
+            "the budget is the main cause, 4 × N removes {:.0} % of it",
+            100.0 * (1.0 - ratio)
+        )
+    } else if ratio < 1.0 {
+        format!(
+            "the budget is not the main cause, 4 × N removes only {:.0} % of it",
+            100.0 * (1.0 - ratio)
+        )
+    } else {
+        "the budget is not the cause, 4 × N removes none of it".to_string()
+    }
+}
+
 fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
     let r = |t| row(rows, "traffic", t);
     let (h, cp, d, d4) = (r("hbof")?, r("hbof_cp")?, r("dogm")?, r("dogm_4n")?);
@@ -1044,19 +1063,7 @@ fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
         per_cell,
         share(d4),
         ratio,
-        if ratio < 0.5 {
-            format!(
-                "the budget is the main cause, 4 × N removes {:.0} % of it",
-                100.0 * (1.0 - ratio)
-            )
-        } else if ratio < 1.0 {
-            format!(
-                "the budget is not the main cause, 4 × N removes only {:.0} % of it",
-                100.0 * (1.0 - ratio)
-            )
-        } else {
-            "the budget is not the cause, 4 × N removes none of it".to_string()
-        },
+        budget_verdict(ratio),
         d4.counts.scores().2,
         d.counts.scores().2,
         100.0 * h.map_precision,
@@ -1222,6 +1229,30 @@ mod tests {
             cycle_ms: 1.0,
             spread_1s: 1.0,
             map_precision: f64::NAN,
+        }
+    }
+
+    /// The budget is the main cause only when 4 × N removes more than half of the static
+    /// false-dynamic share; at half, or where the share grows, it is not.
+    #[test]
+    fn the_budget_is_the_main_cause_only_beyond_half() {
+        assert_eq!(
+            budget_verdict(0.46),
+            "the budget is the main cause, 4 × N removes 54 % of it"
+        );
+        assert_eq!(
+            budget_verdict(0.5),
+            "the budget is not the main cause, 4 × N removes only 50 % of it"
+        );
+        assert_eq!(
+            budget_verdict(0.9),
+            "the budget is not the main cause, 4 × N removes only 10 % of it"
+        );
+        for grows in [1.0, 1.91] {
+            assert_eq!(
+                budget_verdict(grows),
+                "the budget is not the cause, 4 × N removes none of it"
+            );
         }
     }
 
