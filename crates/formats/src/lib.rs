@@ -11,7 +11,8 @@
 //! - [`pcap`]: classic libpcap and pcapng capture files of Ethernet/IPv4/UDP frames, as
 //!   `tcpdump`, Wireshark, VeloView and velodyne_decoder read them (whole, or from a file a
 //!   chunk at a time); [`recording`] reads a Velodyne capture back as revolutions (all at
-//!   once, or one at a time from its file), counting what it skips.
+//!   once, or one at a time from its file), counting what it skips; [`timeline`] judges
+//!   which packets' timestamps are in line with the packets around them.
 //! - [`ros2`]: the ROS 2 messages dsgrid writes, CDR-encoded with their `ros2msg` schemas;
 //!   [`ros2_read`] decodes the ones it reads (point clouds, transforms, odometry), and
 //!   [`bag`] reads them from a ROS 2 bag in MCAP.
@@ -26,4 +27,5 @@ pub mod pcap;
 pub mod recording;
 pub mod ros2;
 pub mod ros2_read;
+pub mod timeline;
 pub mod velodyne;

@@ -5,15 +5,19 @@
 //!
 //! What a real capture holds besides good data packets is counted, not fatal: position
 //! packets (port 8308; their `$GPRMC` sentences decoded), frames that are not UDP and
-//! datagrams to other ports, a cut-off last record, packets that are corrupt (a block
-//! without its 0xFFEE flag, an azimuth above 36,000, an unknown return mode, another
-//! product id than the capture's other packets, a wrong length) or out of order (earlier
-//! than the packet before: skipped), and gaps where packets were dropped (the time to the
-//! next packet more than 1.5 packet periods; more than [`SCAN_GAP_PERIODS`] also ends the
-//! scan). With `strict` the first corrupt or
-//! out-of-order packet is an error naming its record number and byte offset in the file.
+//! datagrams to other ports, a cut-off last record, damaged record headers (the reading
+//! searches on to the next record: [`crate::pcap::Damage`]), packets that are corrupt (a
+//! block without its 0xFFEE flag, an azimuth above 36,000, an unknown return mode, another
+//! product id than the capture's other packets, a wrong length) or whose timestamps are out
+//! of line with the packets around them (out of order, duplicated, off the capture clock,
+//! ahead of the packets after them: [`crate::timeline`], judged over the whole capture in
+//! the first pass), and gaps where packets were dropped (the time to the next packet more
+//! than 1.5 packet periods; more than [`SCAN_GAP_PERIODS`] also ends the scan). With
+//! `strict` the first of any of these but the gaps is an error naming its record number
+//! and byte offset in the file.
 
-use crate::pcap::{CaptureFormat, Datagram, PcapError, PcapReader, PcapStream};
+use crate::pcap::{CaptureFormat, Damage, Datagram, PcapError, PcapReader, PcapStream};
+use crate::timeline::{Fate, Timeline};
 use crate::velodyne::detect::{detect, Evidence};
 use crate::velodyne::nmea::{find_rmc, Rmc};
 use crate::velodyne::packet::{DUAL_RETURN, PACKET_BYTES};
@@ -44,7 +48,8 @@ pub struct ReadOptions {
     pub choice: ReturnChoice,
     /// The model, where the file says it (default: detected).
     pub model: Option<Model>,
-    /// Refuse the first corrupt or out-of-order packet instead of skipping it.
+    /// Refuse the first damaged record, corrupt packet or packet out of line with the
+    /// others' timestamps instead of skipping it.
     pub strict: bool,
 }
 
@@ -112,6 +117,13 @@ pub struct Capture {
     pub corrupt: usize,
     /// Data packets earlier than the one before, skipped.
     pub out_of_order: usize,
+    /// Data packets repeating the timestamp of the one beside them, skipped.
+    pub duplicated: usize,
+    /// Data packets whose timestamps are off the capture clock's line through the packets
+    /// around them, past the hour, or ahead of the packets after them, skipped.
+    pub implausible_time: usize,
+    /// Where record headers were damaged, and the bytes skipped to the next record.
+    pub damage: Damage,
     /// Places where packets are missing: the time to the next packet over 1.5 periods.
     pub gaps: usize,
     /// Packets missing in those gaps (each gap's time over the period, less one).
@@ -165,15 +177,27 @@ impl Capture {
                 self.clock_shift_us
             ));
         }
-        if self.corrupt + self.out_of_order + self.gaps + self.foreign > 0 || self.truncated {
+        let dropped = self.corrupt + self.out_of_order + self.duplicated + self.implausible_time;
+        if dropped + self.gaps + self.foreign + self.damage.places > 0 || self.truncated {
             lines.push(format!(
-                "skipped: {} corrupt and {} out-of-order data packets, {} other frames{}; {} gaps ({} packets missing)",
+                "skipped: {} data packets ({} corrupt, {} out of order, {} duplicated, {} with implausible timestamps), {} other frames; {} bytes at {} damaged record headers{}; {} gaps ({} packets missing)",
+                dropped,
                 self.corrupt,
                 self.out_of_order,
+                self.duplicated,
+                self.implausible_time,
                 self.foreign,
-                if self.truncated { ", a cut-off last record" } else { "" },
+                self.damage.bytes,
+                self.damage.places,
+                if self.truncated { "; a cut-off last record" } else { "" },
                 self.gaps,
                 self.missing
+            ));
+        }
+        if let Some((record, offset, skipped, why)) = &self.damage.first {
+            lines.push(format!(
+                "  first damaged header: {}: {why}; {skipped} bytes skipped to the next record",
+                self.place(*record, *offset)
             ));
         }
         for s in &self.skipped {
@@ -210,6 +234,26 @@ pub enum CaptureError {
         /// How much earlier than the packet before, µs.
         earlier_us: u64,
     },
+    /// A packet whose timestamp is out of line with the packets around it (strict reading).
+    Timing {
+        /// Record number of the packet in the file, from 0.
+        record: usize,
+        /// Byte offset of its timestamp in the file.
+        offset: usize,
+        /// What is wrong with it.
+        fate: Fate,
+    },
+    /// A damaged record header (strict reading).
+    Damaged {
+        /// Record number of the damaged record, from 0.
+        record: usize,
+        /// Byte offset of its header in the file.
+        offset: usize,
+        /// Bytes to the next record that could be read.
+        skipped: usize,
+        /// What is wrong.
+        why: String,
+    },
     /// The model cannot be told.
     Model(String),
     /// A packet of a bag refused (strict reading): where, and why.
@@ -232,6 +276,20 @@ impl std::fmt::Display for CaptureError {
             } => write!(
                 f,
                 "packet {record} (byte {offset}): timestamp {earlier_us} µs earlier than the packet before"
+            ),
+            CaptureError::Timing {
+                record,
+                offset,
+                fate,
+            } => write!(f, "packet {record} (byte {offset}): {}", fate.reason()),
+            CaptureError::Damaged {
+                record,
+                offset,
+                skipped,
+                why,
+            } => write!(
+                f,
+                "record {record} (byte {offset}): {why}; the next record is {skipped} bytes on (strict: refused)"
             ),
             CaptureError::Model(why) | CaptureError::Bag(why) => f.write_str(why),
         }
@@ -291,6 +349,24 @@ impl Datagrams<'_> {
         }
     }
 
+    /// Where record headers were damaged so far.
+    fn damage(&self) -> Damage {
+        match self {
+            Datagrams::Memory(r) => r.damage().clone(),
+            Datagrams::File(r) => r.damage().clone(),
+            Datagrams::Packets(_) => Damage::default(),
+        }
+    }
+
+    /// Places of damaged record headers so far.
+    fn damaged_places(&self) -> usize {
+        match self {
+            Datagrams::Memory(r) => r.damage().places,
+            Datagrams::File(r) => r.damage().places,
+            Datagrams::Packets(_) => 0,
+        }
+    }
+
     /// The read error that ended a file early.
     fn failed(&self) -> Result<(), CaptureError> {
         match self {
@@ -319,22 +395,29 @@ fn memory(bytes: &[u8]) -> Result<Datagrams<'_>, CaptureError> {
 /// First pass: the product id and return mode most packets carry, and the median time
 /// between the first [`TIMED_PACKETS`] data packets' timestamps.
 pub fn evidence(bytes: &[u8], source: Option<[u8; 4]>) -> Result<Evidence, CaptureError> {
-    evidence_of(memory(bytes)?, source)
+    Ok(evidence_of(memory(bytes)?, source)?.0)
+}
+
+/// Whether a datagram is a data packet of the capture's (the ordinals of the timeline
+/// count these, in both passes).
+fn data_packet(d: &Datagram<'_>, source: Option<[u8; 4]>) -> bool {
+    d.port == DATA_PORT && d.payload.len() == PACKET_BYTES && source.is_none_or(|s| s == d.source)
 }
 
 fn evidence_of(
     mut reader: Datagrams<'_>,
     source: Option<[u8; 4]>,
-) -> Result<Evidence, CaptureError> {
+) -> Result<(Evidence, Timeline), CaptureError> {
     let mut products = [0usize; 256];
     let (mut dual, mut single) = (0usize, 0usize);
     let mut times: Vec<u64> = Vec::new();
     let mut offsets: Vec<i64> = Vec::new();
+    // Every data packet's timestamp (unwrapped from the packet before's), raw time past the
+    // hour and capture time, for the timeline.
+    let (mut device_us, mut toh_us, mut capture_us) = (Vec::new(), Vec::new(), Vec::new());
+    let mut clock: Option<u64> = None;
     while let Some(d) = reader.next_datagram() {
-        if d.port != DATA_PORT
-            || d.payload.len() != PACKET_BYTES
-            || source.is_some_and(|s| s != d.source)
-        {
+        if !data_packet(&d, source) {
             continue;
         }
         let p = d.payload;
@@ -344,13 +427,20 @@ fn evidence_of(
         } else {
             single += 1;
         }
+        let toh = u32::from_le_bytes([p[1200], p[1201], p[1202], p[1203]]);
+        let device = packet_time_us(clock.unwrap_or(d.time_us), toh);
+        if u64::from(toh) < crate::timeline::HOUR_US {
+            clock = Some(device);
+        }
+        device_us.push(device);
+        toh_us.push(toh);
+        capture_us.push(d.time_us);
         if times.len() < TIMED_PACKETS {
-            let toh = u32::from_le_bytes([p[1200], p[1201], p[1202], p[1203]]);
-            let device = packet_time_us(d.time_us, toh);
             times.push(device);
             offsets.push(d.time_us as i64 - device as i64);
         }
     }
+    let timeline = Timeline::judge(device_us, &toh_us, &capture_us);
     let product = (0..256)
         .max_by_key(|&b| (products[b], std::cmp::Reverse(b)))
         .filter(|&b| products[b] > 0)
@@ -373,12 +463,13 @@ fn evidence_of(
     });
     reader.failed()?;
     offsets.sort_unstable();
-    Ok(Evidence {
+    let evidence = Evidence {
         product,
         period_us,
         dual: dual > single,
         clock_offset_us: offsets.get(offsets.len() / 2).copied(),
-    })
+    };
+    Ok((evidence, timeline))
 }
 
 /// Reads a capture held in memory ([`ReadOptions`] says which packets and returns).
@@ -431,6 +522,16 @@ pub fn read_packets(
             packets.topic,
             place.place(record, offset)
         )),
+        CaptureError::Timing {
+            record,
+            offset,
+            fate,
+        } => CaptureError::Bag(format!(
+            "topic {}, {}: {}",
+            packets.topic,
+            place.place(record, offset),
+            fate.reason()
+        )),
         e => e,
     })?;
     capture.format = None;
@@ -468,8 +569,14 @@ pub struct Scans<'a> {
     previous: Option<f32>,
     /// The last data packet's time (the sensor's clock, shifted), µs.
     last_time: Option<u64>,
-    /// The sensor's clock at the last data packet, µs.
-    clock: Option<u64>,
+    /// Every data packet's timestamp and which are dropped (the first pass's judgement).
+    timeline: Timeline,
+    /// Data packets seen so far (the timeline's index of the next).
+    ordinal: usize,
+    /// The next entry of `timeline.dropped` to meet.
+    next_dropped: usize,
+    /// Damaged record headers met so far.
+    damaged: usize,
     /// Whether the datagrams have run out.
     ended: bool,
 }
@@ -479,7 +586,7 @@ fn scans_of<'a>(
     open: impl Fn() -> Result<Datagrams<'a>, CaptureError>,
     options: &ReadOptions,
 ) -> Result<Scans<'a>, CaptureError> {
-    let evidence = evidence_of(open()?, options.source)?;
+    let (evidence, timeline) = evidence_of(open()?, options.source)?;
     let mut out = Capture::default();
     let detection = if evidence.product.is_none() && options.model.is_none() {
         // No data packet at all: nothing to decode, nothing to detect.
@@ -518,7 +625,10 @@ fn scans_of<'a>(
         scan: Vec::new(),
         previous: None,
         last_time: None,
-        clock: None,
+        timeline,
+        ordinal: 0,
+        next_dropped: 0,
+        damaged: 0,
         ended: false,
     })
 }
@@ -566,10 +676,35 @@ impl Scans<'_> {
         out
     }
 
+    /// Refuses (strict) or counts a damaged record header met since the last look.
+    fn look_for_damage(&mut self) -> Result<(), CaptureError> {
+        let places = self.reader.damaged_places();
+        if places == self.damaged {
+            return Ok(());
+        }
+        self.damaged = places;
+        let damage = self.reader.damage();
+        if self.options.strict {
+            if let Some((record, offset, skipped, why)) = damage.first {
+                return Err(CaptureError::Damaged {
+                    record,
+                    offset,
+                    skipped,
+                    why,
+                });
+            }
+        }
+        self.out.damage = damage;
+        Ok(())
+    }
+
     /// Reads one datagram into the scans; at the end, closes the last scan.
     fn step(&mut self) -> Result<(), CaptureError> {
+        // Damage met on the way to the datagram before (a datagram holds the reader).
+        self.look_for_damage()?;
         let Some(d) = self.reader.next_datagram() else {
             self.reader.failed()?;
+            self.look_for_damage()?;
             if !self.scan.is_empty() {
                 self.out.scans.push(std::mem::take(&mut self.scan));
             }
@@ -603,6 +738,21 @@ impl Scans<'_> {
             }
         }
         let payload_at = d.payload_offset;
+        // The timeline's index counts the data packets of the first pass.
+        let ordinal = (d.payload.len() == PACKET_BYTES).then(|| {
+            self.ordinal += 1;
+            self.ordinal - 1
+        });
+        let fate = ordinal.and_then(|o| {
+            let dropped = &self.timeline.dropped;
+            while dropped.get(self.next_dropped).is_some_and(|&(i, _)| i < o) {
+                self.next_dropped += 1;
+            }
+            dropped
+                .get(self.next_dropped)
+                .filter(|&&(i, _)| i == o)
+                .map(|&(_, f)| f)
+        });
         let checked = DataPacket::decode(d.payload).and_then(|p| {
             p.check_mode(self.out.model)?;
             match self.product {
@@ -635,10 +785,28 @@ impl Scans<'_> {
                 return Ok(());
             }
         };
-        // The sensor's clock, unwrapped across the hour from packet to packet (its time past
+        if let Some(fate) = fate {
+            let offset = payload_at + 1200;
+            if self.options.strict {
+                return Err(CaptureError::Timing {
+                    record: d.record,
+                    offset,
+                    fate,
+                });
+            }
+            match fate {
+                Fate::Earlier(_) => self.out.out_of_order += 1,
+                Fate::Duplicated => self.out.duplicated += 1,
+                Fate::PastTheHour | Fate::OffTheClock(_) | Fate::Ahead(_) => {
+                    self.out.implausible_time += 1
+                }
+            }
+            keep(&mut self.out.skipped, d.record, offset, fate.reason());
+            return Ok(());
+        }
+        // The sensor's clock as the first pass unwrapped it across the hour (its time past
         // the hour placed nearest the packet before's), then shifted.
-        let toh = packet.timestamp_us;
-        let device = packet_time_us(self.clock.unwrap_or(d.time_us), toh);
+        let device = ordinal.map_or(0, |o| self.timeline.device_us[o]);
         let time = device.saturating_add_signed(self.out.clock_shift_us);
         if let Some(t0) = self.last_time {
             if time < t0 {
@@ -670,7 +838,6 @@ impl Scans<'_> {
             }
         }
         self.last_time = Some(time);
-        self.clock = Some(device);
         self.out.packets += 1;
         let base = time - u64::from(packet.timestamp_us);
         // Decoded straight into the scan; the cutter moves what follows a wrap on.

@@ -224,7 +224,10 @@ fn damaged_copies_of_a_real_capture_are_read_with_the_damage_counted() {
         let c = read_capture(&copy, &ReadOptions::default())
             .unwrap_or_else(|e| panic!("copy {copy_index} refused: {e}"));
         assert_eq!(
-            (c.corrupt + c.out_of_order, c.packets),
+            (
+                c.corrupt + c.out_of_order + c.duplicated + c.implausible_time,
+                c.packets
+            ),
             (1, whole.packets - 1),
             "copy {copy_index}: {:?}",
             c.summary()
@@ -335,7 +338,7 @@ fn the_ros_drivers_packet_bags_read_as_captures() {
         };
         let c = read_packets(&p, &options).unwrap();
         assert_eq!(c.model, model, "{name}");
-        assert_eq!(c.packets, packets);
+        assert_eq!(c.packets, packets, "{name}: {:?}", c.summary());
         assert_eq!(
             c.scans.iter().map(Vec::len).sum::<usize>(),
             returns,
@@ -397,5 +400,114 @@ fn the_ros_drivers_packet_bags_read_as_captures() {
     for scan in &c.scans {
         let span = scan.last().unwrap().time_us - scan[0].time_us;
         assert!(span < 30_000.0, "a scan across a gap: {span} µs");
+    }
+}
+
+/// The records of a classic pcap: (start of the header, end of the frame).
+fn records(bytes: &[u8]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut at = 24;
+    while at + 16 <= bytes.len() {
+        let len = u32::from_le_bytes(bytes[at + 8..at + 12].try_into().unwrap()) as usize;
+        out.push((at, at + 16 + len));
+        at += 16 + len;
+    }
+    out
+}
+
+/// Damage that used to cost a capture most of its packets: a run of records copied to the
+/// start, one timestamp bit flipped, a record length set to 1, a zeroed run of 1,000
+/// bytes, a record declaring 4 GiB. Each copy keeps ≥ 95 % of the packets, counts what it
+/// dropped, reads the same whole and a chunk at a time, and is refused under `strict`,
+/// naming the record and byte.
+#[test]
+fn damage_costs_the_packets_it_hits_not_the_rest_of_the_capture() {
+    let Some(dir) = real() else { return };
+    let strict = ReadOptions {
+        strict: true,
+        ..Default::default()
+    };
+    for name in [
+        "rust_lidar_utils_hdl32e_driving.pcap",
+        "mrpt_sample_velodyne_vlp16_gps.pcap",
+        "veloview_vlp16_test_90deg_50frames.pcap",
+    ] {
+        let (bytes, whole) = read(&dir, name);
+        assert_eq!(whole.damage.places + whole.implausible_time, 0, "{name}");
+        let recs = records(&bytes);
+        let data: Vec<usize> = (0..recs.len())
+            .filter(|&k| recs[k].1 - recs[k].0 == 16 + 42 + 1206)
+            .collect();
+        let mut cases: Vec<(&str, Vec<u8>)> = Vec::new();
+        // 20 records of the end copied to the start (their timestamps in the future).
+        let mut copy = bytes[..24].to_vec();
+        let n = recs.len();
+        for &(a, b) in &recs[n - 20..] {
+            copy.extend_from_slice(&bytes[a..b]);
+        }
+        copy.extend_from_slice(&bytes[24..]);
+        cases.push(("20 records of the end copied to the start", copy));
+        // The first 20 records repeated.
+        let mut copy = bytes[..recs[20].0].to_vec();
+        copy.extend_from_slice(&bytes[24..]);
+        cases.push(("the first 20 records repeated", copy));
+        // One bit of a packet's timestamp flipped (2^24 µs: 16.8 s in the future).
+        let mut copy = bytes.clone();
+        let p = recs[data[data.len() / 5]].0 + 16 + 42;
+        copy[p + 1203] ^= 0x01;
+        cases.push(("a timestamp bit flipped", copy));
+        // A record's length set to 1.
+        let mut copy = bytes.clone();
+        let r = recs[data[data.len() / 3]].0;
+        copy[r + 8..r + 12].copy_from_slice(&1u32.to_le_bytes());
+        cases.push(("a record length set to 1", copy));
+        // 1,000 bytes zeroed from the middle of a record.
+        let mut copy = bytes.clone();
+        let z = recs[data[data.len() / 2]].0 + 500;
+        copy[z..z + 1000].fill(0);
+        cases.push(("1,000 bytes zeroed", copy));
+        // A record declaring 4 GiB.
+        let mut copy = bytes.clone();
+        let r = recs[data[2 * data.len() / 3]].0;
+        copy[r + 8..r + 16].copy_from_slice(&[0xFF; 8]);
+        cases.push(("a record declaring 4 GiB", copy));
+        for (what, copy) in &cases {
+            let c = read_capture(copy, &ReadOptions::default())
+                .unwrap_or_else(|e| panic!("{name}, {what}: refused: {e}"));
+            let dropped = c.corrupt + c.out_of_order + c.duplicated + c.implausible_time;
+            assert!(
+                c.packets * 100 >= whole.packets * 95 && c.packets <= whole.packets,
+                "{name}, {what}: {} of {} packets: {:?}",
+                c.packets,
+                whole.packets,
+                c.summary()
+            );
+            assert!(
+                dropped + c.damage.places > 0,
+                "{name}, {what}: nothing counted: {:?}",
+                c.summary()
+            );
+            assert!(c.missing < 50, "{name}, {what}: {:?}", c.summary());
+            if what.contains("repeated") || what.contains("copied") {
+                assert!(
+                    c.packets == whole.packets && c.duplicated == dropped && dropped >= 17,
+                    "{name}, {what}: {:?}",
+                    c.summary()
+                );
+            }
+            assert!(c.summary().iter().any(|l| l.starts_with("skipped: ")));
+            assert_eq!(
+                streamed(copy, 4_096),
+                whole_datagrams(copy),
+                "{name}, {what}"
+            );
+            let e = read_capture(copy, &strict)
+                .expect_err(&format!("{name}, {what}: accepted under strict"))
+                .to_string();
+            assert!(
+                (e.starts_with("packet ") || e.starts_with("record ")) && e.contains("(byte "),
+                "{name}, {what}: {e}"
+            );
+        }
     }
 }

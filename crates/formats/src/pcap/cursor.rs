@@ -6,7 +6,28 @@
 
 use std::ops::Range;
 
+use super::resync::{self, Found as Resynced, RecordHeader, Rules, Verdict};
 use super::{udp, CaptureFormat, Datagram, PcapError, LINKTYPE_ETHERNET};
+
+/// Where a capture's records could not be framed and the reading searched on.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Damage {
+    /// Places where a record (pcap) or block (pcapng) header was damaged.
+    pub places: usize,
+    /// Bytes skipped there, from each damaged header to the next record read (or the end).
+    pub bytes: usize,
+    /// The first place: (record number, byte offset of the damaged header, bytes skipped,
+    /// what was wrong).
+    pub first: Option<(usize, usize, usize, String)>,
+}
+
+/// A search under way: from the damaged header at `from` (record `record`), why.
+#[derive(Debug, Clone)]
+struct Search {
+    from: usize,
+    record: usize,
+    why: String,
+}
 
 /// Some of a file's bytes: `bytes` starts at byte `base` of the file, and `complete` says
 /// whether it runs to the file's end.
@@ -27,13 +48,18 @@ impl<'b> Window<'b> {
     }
 
     /// The file offset one past the window's last byte.
-    fn end(&self) -> usize {
+    pub fn end(&self) -> usize {
         self.base + self.bytes.len()
     }
 
     /// The byte at file offset `at` (within the window).
     fn byte(&self, at: usize) -> u8 {
         self.bytes[at - self.base]
+    }
+
+    /// The `n` bytes from file offset `at` (within the window).
+    pub fn slice(&self, at: usize, n: usize) -> &[u8] {
+        &self.bytes[at - self.base..at - self.base + n]
     }
 }
 
@@ -96,6 +122,14 @@ pub(super) struct Cursor {
     pub foreign: usize,
     /// Whether the last record was cut short (a capture stopped mid-write).
     pub truncated: bool,
+    /// Classic pcap: the snap length and sub-second units of the global header.
+    rules: Rules,
+    /// Classic pcap: the last record's seconds.
+    last_secs: Option<u32>,
+    /// The search for the next record after a damaged header, while it goes on.
+    search: Option<Search>,
+    /// Where records could not be framed.
+    pub damage: Damage,
 }
 
 /// Bytes a window must hold (or the whole file, if shorter) for [`Cursor::open`].
@@ -115,6 +149,13 @@ impl Cursor {
             finished: false,
             foreign: 0,
             truncated: false,
+            rules: Rules {
+                snap: 0,
+                units: 1_000_000,
+            },
+            last_secs: None,
+            search: None,
+            damage: Damage::default(),
         };
         if bytes.len() < 24 {
             return Err(PcapError::NotPcap(format!(
@@ -150,6 +191,14 @@ impl Cursor {
         if link != LINKTYPE_ETHERNET {
             return Err(PcapError::LinkType(link));
         }
+        c.rules = Rules {
+            snap: c.u32(w, 16) as usize,
+            units: if c.nanoseconds {
+                1_000_000_000
+            } else {
+                1_000_000
+            },
+        };
         Ok(c)
     }
 
@@ -195,11 +244,67 @@ impl Cursor {
         }
     }
 
-    /// Ends the reading at a record that is cut short or cannot be framed.
+    /// Ends the reading at a record that is cut short.
     fn cut_short(&mut self) -> Next {
         self.truncated = true;
         self.finished = true;
         Next::End
+    }
+
+    /// The classic record header at `at` (the window holds its 16 bytes).
+    fn record_header(&self, w: &Window<'_>, at: usize) -> RecordHeader {
+        RecordHeader {
+            secs: self.u32(w, at),
+            frac: self.u32(w, at + 4),
+            captured: self.u32(w, at + 8) as usize,
+            original: self.u32(w, at + 12) as usize,
+        }
+    }
+
+    /// Starts the search for the next record after the damaged header at `at`.
+    fn damaged(&mut self, at: usize, why: String) {
+        self.search = Some(Search {
+            from: at,
+            record: self.record,
+            why,
+        });
+        self.record += 1;
+    }
+
+    /// Goes on with the search under way: `Some` to return (the window ended, or so did
+    /// the file), `None` when a record was found and the reading goes on from it.
+    fn resync(&mut self, w: &Window<'_>) -> Option<Next> {
+        let search = self.search.as_ref()?;
+        let from = search.from;
+        let start = self.at.max(from + 1);
+        let found = if self.interfaces.is_some() {
+            let word = |w: &Window<'_>, at: usize| self.u32(w, at);
+            resync::search_block(w, start, &word)
+        } else {
+            let header = |w: &Window<'_>, at: usize| self.record_header(w, at);
+            resync::search_record(w, start, &self.rules, &header, self.last_secs)
+        };
+        let until = match found {
+            Resynced::Starved(r) => {
+                self.at = r;
+                return Some(Next::Starved);
+            }
+            Resynced::At(r) => r,
+            Resynced::None => w.end(),
+        };
+        let search = self.search.take()?;
+        let skipped = until - from;
+        self.damage.places += 1;
+        self.damage.bytes += skipped;
+        self.damage
+            .first
+            .get_or_insert((search.record, from, skipped, search.why));
+        self.at = until;
+        if until == w.end() {
+            self.finished = true;
+            return Some(Next::End);
+        }
+        None
     }
 
     /// The next UDP datagram in the window, the end of the file, or that the next record
@@ -212,6 +317,9 @@ impl Cursor {
             return self.next_ng(w);
         }
         loop {
+            if let Some(next) = self.resync(w) {
+                return next;
+            }
             let at = self.at;
             if at + 16 > w.end() {
                 if !w.complete {
@@ -221,25 +329,46 @@ impl Cursor {
                 self.finished = true;
                 return Next::End;
             }
-            let (s, frac) = (self.u32(w, at), self.u32(w, at + 4));
-            let len = self.u32(w, at + 8) as usize;
+            let header = |w: &Window<'_>, at: usize| self.record_header(w, at);
+            match resync::judge_record(w, at, &self.rules, &header) {
+                Verdict::Sound => {}
+                Verdict::Starved => return Next::Starved,
+                Verdict::Damaged(why) => {
+                    self.damaged(at, why);
+                    continue;
+                }
+            }
+            let h = self.record_header(w, at);
+            let len = h.captured;
             if at + 16 + len > w.end() {
-                return if w.complete {
-                    self.cut_short()
-                } else {
-                    Next::Starved
-                };
+                if !w.complete {
+                    return Next::Starved;
+                }
+                // A sound header that runs past the end: the last record cut short, unless
+                // a record follows within it (then its length was damaged).
+                let header = |w: &Window<'_>, at: usize| self.record_header(w, at);
+                match resync::search_record(w, at + 1, &self.rules, &header, self.last_secs) {
+                    Resynced::At(_) => {
+                        self.damaged(
+                            at,
+                            format!("a record header declaring {len} bytes, past the file's end, with records after it"),
+                        );
+                        continue;
+                    }
+                    _ => return self.cut_short(),
+                }
             }
             let frame = at + 16..at + 16 + len;
             self.at = frame.end;
             let record = self.record;
             self.record += 1;
+            self.last_secs = Some(h.secs);
             let sub = if self.nanoseconds {
-                u64::from(frac) / 1000
+                u64::from(h.frac) / 1000
             } else {
-                u64::from(frac)
+                u64::from(h.frac)
             };
-            let time_us = u64::from(s) * 1_000_000 + sub;
+            let time_us = u64::from(h.secs) * 1_000_000 + sub;
             match found(w, frame, record, at, time_us) {
                 Some(f) => return Next::Found(f),
                 None => self.foreign += 1,
@@ -251,6 +380,9 @@ impl Cursor {
     /// taken as they come, packet blocks of Ethernet interfaces opened.
     fn next_ng(&mut self, w: &Window<'_>) -> Next {
         loop {
+            if let Some(next) = self.resync(w) {
+                return next;
+            }
             let at = self.at;
             if at + 12 > w.end() {
                 if !w.complete {
@@ -262,20 +394,35 @@ impl Cursor {
             }
             let kind = self.u32(w, at);
             if kind == 0x0A0D_0D0A && self.section_byte_order(w, at).is_err() {
-                // A new section whose byte order cannot be read: nothing after it can be.
-                return self.cut_short();
+                self.damaged(at, "a section header without a byte-order magic".into());
+                continue;
+            }
+            let word = |w: &Window<'_>, at: usize| self.u32(w, at);
+            match resync::judge_block(w, at, &word) {
+                Verdict::Sound => {}
+                Verdict::Damaged(why) => {
+                    self.damaged(at, why);
+                    continue;
+                }
+                Verdict::Starved if !w.complete => return Next::Starved,
+                Verdict::Starved => {
+                    // Past the end: the last block cut short, unless a block follows.
+                    match resync::search_block(w, at + 1, &word) {
+                        Resynced::At(_) => {
+                            self.damaged(
+                                at,
+                                format!(
+                                    "a block declaring {} bytes, past the file's end, with blocks after it",
+                                    self.u32(w, at + 4)
+                                ),
+                            );
+                            continue;
+                        }
+                        _ => return self.cut_short(),
+                    }
+                }
             }
             let len = self.u32(w, at + 4) as usize;
-            if len < 12 || len % 4 != 0 {
-                return self.cut_short();
-            }
-            if at + len > w.end() {
-                return if w.complete {
-                    self.cut_short()
-                } else {
-                    Next::Starved
-                };
-            }
             self.at = at + len;
             let body = at + 8..at + len - 4;
             match kind {

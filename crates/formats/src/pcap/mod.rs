@@ -9,7 +9,9 @@
 //!
 //! [`PcapReader`] reads such files back — either byte order, µs or ns timestamps, Ethernet
 //! with or without 802.1Q VLAN tags — and yields the UDP datagrams with their capture time;
-//! frames that are not IPv4/UDP are counted, a truncated last record is counted, not fatal.
+//! frames that are not IPv4/UDP are counted, a truncated last record is counted, not fatal;
+//! a damaged record header (a corrupt length, a zeroed run) is skipped by searching forward
+//! for the next record, the bytes skipped counted ([`Damage`]; the rules are in `resync`).
 //! [`PcapStream`] reads the same from a file a chunk at a time, holding a bounded part of it.
 //!
 //! It reads pcapng too (Wireshark's default; IETF draft-ietf-opsawg-pcapng): a sequence of
@@ -26,9 +28,12 @@
 use std::io::{self, Write};
 
 mod cursor;
+mod resync;
 mod stream;
 
+pub use cursor::Damage;
 use cursor::{Cursor, Next, Window};
+pub use resync::{MAX_BLOCK_BYTES, MAX_RECORD_BYTES, RESYNC_CLOCK_S};
 pub use stream::PcapStream;
 
 /// Link type of Ethernet frames.
@@ -197,6 +202,11 @@ impl<'a> PcapReader<'a> {
     /// Whether the last record was cut short (a capture stopped mid-write).
     pub fn truncated(&self) -> bool {
         self.cursor.truncated
+    }
+
+    /// Where record headers were damaged and the reading searched on to the next record.
+    pub fn damage(&self) -> &Damage {
+        &self.cursor.damage
     }
 
     /// The next UDP datagram, or `None` at the end of the file.
@@ -474,5 +484,105 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("byte-order magic"));
+    }
+
+    /// A damaged block or record header costs the records it hides: the reading searches on
+    /// to the next one, whole and a chunk at a time alike, and counts the bytes skipped.
+    #[test]
+    fn a_damaged_header_is_skipped_to_the_next_record() {
+        let from = Endpoint {
+            mac: [0; 6],
+            ip: [10, 0, 0, 2],
+            port: 2368,
+        };
+        let mut w = PcapWriter::new(Vec::new()).unwrap();
+        for k in 0..6u64 {
+            w.write_udp(
+                1_767_225_600_000_000 + 1327 * k,
+                &from,
+                2368,
+                &[k as u8; 60],
+            )
+            .unwrap();
+        }
+        let classic = w.finish().unwrap();
+        let record = 16 + 42 + 60;
+        // pcapng of the same frames: section, interface, six enhanced packet blocks.
+        let mut shb = 0x1A2B_3C4Du32.to_le_bytes().to_vec();
+        shb.extend_from_slice(&[1, 0, 0, 0]);
+        shb.extend_from_slice(&u64::MAX.to_le_bytes());
+        let mut ng = block(0x0A0D_0D0A, &shb);
+        ng.extend(block(1, &[1, 0, 0, 0, 0xFF, 0xFF, 0, 0]));
+        let mut epbs = Vec::new();
+        for k in 0..6 {
+            let at = 24 + k * record;
+            let f = &classic[at + 16..at + record];
+            let mut epb = vec![0u8; 12];
+            epb.extend_from_slice(&(f.len() as u32).to_le_bytes());
+            epb.extend_from_slice(&(f.len() as u32).to_le_bytes());
+            epb.extend_from_slice(f);
+            epbs.push(ng.len());
+            ng.extend(block(6, &epb));
+        }
+        let payloads = |bytes: &[u8], chunk: usize| {
+            let mut r = PcapReader::new(bytes).unwrap();
+            let mut whole = Vec::new();
+            while let Some(d) = r.next_datagram() {
+                whole.push(d.payload[0]);
+            }
+            let mut s = PcapStream::with_chunk(bytes, chunk).unwrap();
+            let mut streamed = Vec::new();
+            while let Some(d) = s.next_datagram() {
+                streamed.push(d.payload[0]);
+            }
+            assert_eq!(s.damage(), r.damage());
+            assert_eq!(streamed, whole, "chunk {chunk}");
+            (whole, r.damage().clone(), r.truncated())
+        };
+        // Classic: record 2's captured length set to 7; record 4's header zeroed.
+        let mut bad = classic.clone();
+        let r2 = 24 + 2 * record;
+        bad[r2 + 8..r2 + 12].copy_from_slice(&7u32.to_le_bytes());
+        let r4 = 24 + 4 * record;
+        bad[r4..r4 + 16].fill(0);
+        for chunk in [1, 40, 4096] {
+            let (got, damage, truncated) = payloads(&bad, chunk);
+            assert_eq!(got, vec![0, 1, 3, 5]);
+            assert_eq!(
+                (damage.places, damage.bytes, truncated),
+                (2, 2 * record, false)
+            );
+            let (rec, at, skipped, why) = damage.first.clone().unwrap();
+            assert_eq!((rec, at, skipped), (2, r2, record));
+            assert!(why.contains("declaring 7 of 102 bytes"), "{why}");
+        }
+        // A record declaring more than a capture holds, as the last: skipped to the end.
+        let mut last = classic.clone();
+        let r5 = 24 + 5 * record;
+        last[r5 + 8..r5 + 16].copy_from_slice(&[0xFF; 8]);
+        let (got, damage, truncated) = payloads(&last, 64);
+        assert_eq!(
+            (got.len(), damage.places, damage.bytes, truncated),
+            (5, 1, record, false)
+        );
+        // A record cut off by the end of the file is a truncated last record, not damage.
+        let (got, damage, truncated) = payloads(&classic[..classic.len() - 9], 64);
+        assert_eq!((got.len(), damage.places, truncated), (5, 0, true));
+        // pcapng: block 1's closing length wrong, block 3's length not a multiple of 4.
+        let mut bad = ng.clone();
+        let b1 = epbs[1];
+        let len = u32::from_le_bytes(bad[b1 + 4..b1 + 8].try_into().unwrap()) as usize;
+        bad[b1 + len - 4] ^= 0x10;
+        let b3 = epbs[3];
+        bad[b3 + 4] ^= 0x01;
+        for chunk in [1, 33, 4096] {
+            let (got, damage, truncated) = payloads(&bad, chunk);
+            assert_eq!(got, vec![0, 2, 4, 5]);
+            assert_eq!(
+                (damage.places, damage.bytes, truncated),
+                (2, 2 * len, false)
+            );
+            assert!(damage.first.unwrap().3.contains("closing length"));
+        }
     }
 }

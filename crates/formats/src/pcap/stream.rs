@@ -65,6 +65,11 @@ impl<R: Read> PcapStream<R> {
         self.cursor.truncated
     }
 
+    /// Where record headers were damaged and the reading searched on to the next record.
+    pub fn damage(&self) -> &super::Damage {
+        &self.cursor.damage
+    }
+
     /// The last read error, if one stopped the datagrams early (as at the end of the
     /// file; a later call tries the read again).
     pub fn error(&self) -> Option<&PcapError> {

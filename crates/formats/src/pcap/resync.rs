@@ -1,0 +1,237 @@
+//! Whether the bytes at a place in a capture are a record (pcap) or block (pcapng) header,
+//! and the search forward for the next one after a header that is not: a damaged length
+//! or a zeroed run then costs the records it hides, not the rest of the file.
+//!
+//! A classic record header is *impossible* when its 16 bytes are all zero, when it declares
+//! more than [`MAX_RECORD_BYTES`] captured or original bytes, or more captured than original
+//! bytes. It is *doubtful* when its captured length is neither the original one nor the
+//! snap length (the only two a capture writes) or its sub-second field is a second or more:
+//! a doubtful header is taken only where the header it leads to is neither (or the file
+//! ends exactly there). A record found by the search must be more: neither impossible nor
+//! doubtful, timed within [`RESYNC_CLOCK_S`] of the last record read, and an Ethernet
+//! frame of IPv4/UDP (the header that follows it is not asked for: it may be damaged too).
+//!
+//! A pcapng block is impossible when its total length is under 12 bytes, not a multiple of
+//! 4, over [`MAX_BLOCK_BYTES`], or differs from the copy that closes the block. The search
+//! takes a block of a known type whose two lengths agree.
+
+use super::cursor::Window;
+
+/// The most bytes a classic record may declare: libpcap's largest snap length.
+pub const MAX_RECORD_BYTES: usize = 262_144;
+/// The most bytes a pcapng block may declare.
+pub const MAX_BLOCK_BYTES: usize = 16 << 20;
+/// How far from the last record read (s) a record found by the search may be timed.
+pub const RESYNC_CLOCK_S: u64 = 3_600;
+
+/// The fields of a classic record header.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RecordHeader {
+    /// Seconds.
+    pub secs: u32,
+    /// Sub-second units (µs or ns).
+    pub frac: u32,
+    /// Captured bytes.
+    pub captured: usize,
+    /// Original bytes.
+    pub original: usize,
+}
+
+/// What a header is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(super) enum Verdict {
+    /// A header to read.
+    Sound,
+    /// Not a header: why.
+    Damaged(String),
+    /// The window must hold more of the file to tell.
+    Starved,
+}
+
+/// What a classic capture's global header says about its records.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Rules {
+    /// The snap length.
+    pub snap: usize,
+    /// Sub-second units per second (10⁶ or 10⁹).
+    pub units: u32,
+}
+
+impl Rules {
+    /// Why a header cannot be one, if it cannot.
+    pub fn impossible(&self, h: &RecordHeader, raw: &[u8]) -> Option<String> {
+        if raw.iter().all(|&b| b == 0) {
+            return Some("a record header of zeros".into());
+        }
+        if h.captured > MAX_RECORD_BYTES || h.original > MAX_RECORD_BYTES {
+            return Some(format!(
+                "a record header declaring {} captured and {} original bytes, more than the {MAX_RECORD_BYTES} a capture holds",
+                h.captured, h.original
+            ));
+        }
+        if h.captured > h.original {
+            return Some(format!(
+                "a record header declaring {} captured bytes of a {}-byte frame",
+                h.captured, h.original
+            ));
+        }
+        None
+    }
+
+    /// Whether a header that is possible needs the next one to confirm it.
+    pub fn doubtful(&self, h: &RecordHeader) -> bool {
+        (h.captured != h.original && h.captured != self.snap) || h.frac >= self.units
+    }
+
+    /// Neither impossible nor doubtful.
+    pub fn clean(&self, h: &RecordHeader, raw: &[u8]) -> bool {
+        self.impossible(h, raw).is_none() && !self.doubtful(h)
+    }
+}
+
+/// Reads the classic record header at file offset `at` (the window holds its 16 bytes).
+pub(super) type ReadHeader<'f> = &'f dyn Fn(&Window<'_>, usize) -> RecordHeader;
+
+/// Whether the record header at `at` is one to read: possible, and, where doubtful,
+/// confirmed by the header its length leads to.
+pub(super) fn judge_record(
+    w: &Window<'_>,
+    at: usize,
+    rules: &Rules,
+    header: ReadHeader<'_>,
+) -> Verdict {
+    let h = header(w, at);
+    if let Some(why) = rules.impossible(&h, w.slice(at, 16)) {
+        return Verdict::Damaged(why);
+    }
+    if !rules.doubtful(&h) {
+        return Verdict::Sound;
+    }
+    let next = at + 16 + h.captured;
+    if next + 16 > w.end() {
+        if !w.complete {
+            return Verdict::Starved;
+        }
+        return if next == w.end() {
+            Verdict::Sound
+        } else {
+            Verdict::Damaged(format!(
+                "a record header declaring {} of {} bytes (sub-second field {}) that leads past the file's end",
+                h.captured, h.original, h.frac
+            ))
+        };
+    }
+    if rules.clean(&header(w, next), w.slice(next, 16)) {
+        Verdict::Sound
+    } else {
+        Verdict::Damaged(format!(
+            "a record header declaring {} of {} bytes (sub-second field {}) whose length leads to no record header at byte {next}",
+            h.captured, h.original, h.frac
+        ))
+    }
+}
+
+/// Where the search stands.
+pub(super) enum Found {
+    /// A record header to read at this file offset.
+    At(usize),
+    /// None in the file from the search's start on.
+    None,
+    /// The window ends before the search could tell: go on from this offset with more.
+    Starved(usize),
+}
+
+/// The first classic record from `from` on that the search takes (see the module's
+/// rules); `last_secs` is the last record read's time.
+pub(super) fn search_record(
+    w: &Window<'_>,
+    from: usize,
+    rules: &Rules,
+    header: ReadHeader<'_>,
+    last_secs: Option<u32>,
+) -> Found {
+    let mut r = from;
+    loop {
+        if r + 16 > w.end() {
+            return if w.complete {
+                Found::None
+            } else {
+                Found::Starved(r)
+            };
+        }
+        let h = header(w, r);
+        let timed = last_secs.is_none_or(|t| u64::from(h.secs.abs_diff(t)) <= RESYNC_CLOCK_S);
+        if timed && h.captured >= super::HEADERS && rules.clean(&h, w.slice(r, 16)) {
+            let next = r + 16 + h.captured;
+            if next > w.end() && !w.complete {
+                return Found::Starved(r);
+            }
+            if next <= w.end() && super::udp(w.slice(r + 16, h.captured)).is_some() {
+                return Found::At(r);
+            }
+        }
+        r += 1;
+    }
+}
+
+/// pcapng block types the search takes: section header, interface description, packet,
+/// simple packet, name resolution, interface statistics, enhanced packet, systemd journal,
+/// decryption secrets, custom.
+const BLOCK_TYPES: [u32; 11] = [
+    0x0A0D_0D0A,
+    1,
+    2,
+    3,
+    4,
+    5,
+    6,
+    9,
+    10,
+    0x0000_0BAD,
+    0x4000_0BAD,
+];
+
+/// Reads a pcapng word at a file offset (the window holds it) in the section's byte order.
+pub(super) type ReadWord<'f> = &'f dyn Fn(&Window<'_>, usize) -> u32;
+
+/// Whether the pcapng block at `at` is one to read (its 12 first bytes are in the window).
+pub(super) fn judge_block(w: &Window<'_>, at: usize, word: ReadWord<'_>) -> Verdict {
+    let len = word(w, at + 4) as usize;
+    if len < 12 || len % 4 != 0 || len > MAX_BLOCK_BYTES {
+        return Verdict::Damaged(format!(
+            "a block declaring {len} bytes (expected a multiple of 4 from 12 to {MAX_BLOCK_BYTES})"
+        ));
+    }
+    if at + len > w.end() {
+        return Verdict::Starved;
+    }
+    let close = word(w, at + len - 4) as usize;
+    if close != len {
+        return Verdict::Damaged(format!(
+            "a block declaring {len} bytes whose closing length says {close}"
+        ));
+    }
+    Verdict::Sound
+}
+
+/// The first pcapng block from `from` on of a known type whose lengths agree.
+pub(super) fn search_block(w: &Window<'_>, from: usize, word: ReadWord<'_>) -> Found {
+    let mut r = from;
+    loop {
+        if r + 12 > w.end() {
+            return if w.complete {
+                Found::None
+            } else {
+                Found::Starved(r)
+            };
+        }
+        if BLOCK_TYPES.contains(&word(w, r)) {
+            match judge_block(w, r, word) {
+                Verdict::Sound => return Found::At(r),
+                Verdict::Starved if !w.complete => return Found::Starved(r),
+                _ => {}
+            }
+        }
+        r += 1;
+    }
+}
