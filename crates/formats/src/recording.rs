@@ -7,7 +7,8 @@
 //! packets (port 8308; their `$GPRMC` sentences decoded), frames that are not UDP and
 //! datagrams to other ports, a cut-off last record, damaged record headers (the reading
 //! searches on to the next record: [`crate::pcap::Damage`]), packets that are corrupt (a
-//! block without its 0xFFEE flag, an azimuth above 36,000, an unknown return mode, another
+//! block without its 0xFFEE flag, an azimuth above 36,000 or out of line with the blocks
+//! around it ([`DataPacket::check_azimuths`]), an unknown return mode, another
 //! product id than the capture's other packets, a wrong length) or whose timestamps are out
 //! of line with the packets around them (out of order, duplicated, off the capture clock,
 //! ahead of the packets after them: [`crate::timeline`], judged over the whole capture in
@@ -755,6 +756,7 @@ impl Scans<'_> {
         });
         let checked = DataPacket::decode(d.payload).and_then(|p| {
             p.check_mode(self.out.model)?;
+            p.check_azimuths(self.out.model)?;
             match self.product {
                 Some(b) if b != p.product => Err(PacketError::Product {
                     found: p.product,
@@ -768,7 +770,8 @@ impl Scans<'_> {
             Err(error) => {
                 let offset = match &error {
                     PacketError::Flag { offset, .. } => payload_at + offset,
-                    PacketError::Azimuth { block, .. } => payload_at + block * 100 + 2,
+                    PacketError::Azimuth { block, .. }
+                    | PacketError::AzimuthOutOfLine { block, .. } => payload_at + block * 100 + 2,
                     PacketError::Product { .. } => payload_at + PACKET_BYTES - 1,
                     PacketError::ReturnMode(_) => payload_at + PACKET_BYTES - 2,
                     PacketError::Length(_) => payload_at,

@@ -416,8 +416,8 @@ fn records(bytes: &[u8]) -> Vec<(usize, usize)> {
 }
 
 /// Damage that used to cost a capture most of its packets: a run of records copied to the
-/// start, one timestamp bit flipped, a record length set to 1, a zeroed run of 1,000
-/// bytes, a record declaring 4 GiB. Each copy keeps ≥ 95 % of the packets, counts what it
+/// start, one timestamp or azimuth bit flipped, a record length set to 1, a zeroed run of
+/// 1,000 bytes, a record declaring 4 GiB. Each copy keeps ≥ 95 % of the packets, counts what it
 /// dropped, reads the same whole and a chunk at a time, and is refused under `strict`,
 /// naming the record and byte.
 #[test]
@@ -456,6 +456,12 @@ fn damage_costs_the_packets_it_hits_not_the_rest_of_the_capture() {
         let p = recs[data[data.len() / 5]].0 + 16 + 42;
         copy[p + 1203] ^= 0x01;
         cases.push(("a timestamp bit flipped", copy));
+        // One bit of an azimuth flipped (2^12: 41°) in block 6, within 0–36,000.
+        let mut copy = bytes.clone();
+        let p = recs[data[data.len() / 4]].0 + 16 + 42;
+        let az = u16::from_le_bytes([copy[p + 602], copy[p + 603]]);
+        copy[p + 602..p + 604].copy_from_slice(&((az ^ (1 << 12)) % 36_000).to_le_bytes());
+        cases.push(("an azimuth bit flipped", copy));
         // A record's length set to 1.
         let mut copy = bytes.clone();
         let r = recs[data[data.len() / 3]].0;
@@ -488,6 +494,9 @@ fn damage_costs_the_packets_it_hits_not_the_rest_of_the_capture() {
                 c.summary()
             );
             assert!(c.missing < 50, "{name}, {what}: {:?}", c.summary());
+            if what.contains("azimuth") {
+                assert_eq!((c.corrupt, dropped), (1, 1), "{name}: {:?}", c.summary());
+            }
             if what.contains("repeated") || what.contains("copied") {
                 assert!(
                     c.packets == whole.packets && c.duplicated == dropped && dropped >= 17,

@@ -109,6 +109,17 @@ pub enum PacketError {
     },
     /// A return-mode byte that is none of 0x37, 0x38, 0x39.
     ReturnMode(u8),
+    /// A block whose azimuth is out of line with the blocks around it (a damaged azimuth
+    /// within 0–36,000): the blocks on either side agree with each other, or, in a
+    /// dual-return packet, the two blocks of one firing differ.
+    AzimuthOutOfLine {
+        /// The block.
+        block: usize,
+        /// The value read.
+        value: u16,
+        /// What the blocks around it say, 0.01°.
+        expected: u16,
+    },
 }
 
 impl std::fmt::Display for PacketError {
@@ -134,6 +145,14 @@ impl std::fmt::Display for PacketError {
             PacketError::ReturnMode(m) => write!(
                 f,
                 "return mode 0x{m:02X}, expected 0x37 (strongest), 0x38 (last) or 0x39 (dual)"
+            ),
+            PacketError::AzimuthOutOfLine {
+                block,
+                value,
+                expected,
+            } => write!(
+                f,
+                "block {block}: azimuth {value} out of line with the blocks around it (about {expected}, 0.01°)"
             ),
         }
     }
@@ -206,6 +225,46 @@ impl DataPacket {
             0 if model == Model::Hdl32e => Ok(()),
             m => Err(PacketError::ReturnMode(m)),
         }
+    }
+}
+
+impl DataPacket {
+    /// Whether every block's azimuth is in line with the blocks around it: in a
+    /// single-return packet, no block whose steps from the block before and to the block
+    /// after are both more than a sensor turns in a block's time (`model`'s, at 1.5 × 20 Hz)
+    /// while the blocks on either side are within two such steps of each other (one jump is
+    /// a splice of revolutions, which a driver or the field of view makes, and is read; two
+    /// that cancel are a damaged azimuth); in a dual-return packet, the two blocks of each
+    /// firing at one azimuth.
+    pub fn check_azimuths(&self, model: Model) -> Result<(), PacketError> {
+        let az = |b: usize| i64::from(self.blocks[b].azimuth);
+        if self.return_mode == DUAL_RETURN {
+            for g in 0..BLOCKS / 2 {
+                if az(2 * g) != az(2 * g + 1) {
+                    return Err(PacketError::AzimuthOutOfLine {
+                        block: 2 * g + 1,
+                        value: self.blocks[2 * g + 1].azimuth,
+                        expected: self.blocks[2 * g].azimuth,
+                    });
+                }
+            }
+            return Ok(());
+        }
+        let max_step = (1.5 * MAX_ROTATION_HZ * model.block_us() * 1e-6 * 36_000.0).ceil() as i64;
+        let step = |a: usize, b: usize| (az(b) - az(a)).rem_euclid(36_000);
+        for b in 1..BLOCKS - 1 {
+            if step(b - 1, b) > max_step
+                && step(b, b + 1) > max_step
+                && step(b - 1, b + 1) <= 2 * max_step
+            {
+                return Err(PacketError::AzimuthOutOfLine {
+                    block: b,
+                    value: self.blocks[b].azimuth,
+                    expected: ((az(b - 1) + step(b - 1, b + 1) / 2) % 36_000) as u16,
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -508,6 +567,74 @@ mod tests {
                 "block {b}: {cw} vs {expected}"
             );
         }
+    }
+
+    #[test]
+    fn a_block_out_of_line_with_its_neighbours_is_refused_a_splice_is_not() {
+        // A VLP-16 at 10 Hz: 40 units (0.01°) per block, across the 0/36000 wrap; a step
+        // of up to 80 units (1.5 × 20 Hz) is plausible.
+        let mut p = DataPacket {
+            return_mode: STRONGEST_RETURN,
+            ..DataPacket::default()
+        };
+        for (b, block) in p.blocks.iter_mut().enumerate() {
+            block.azimuth = ((35_800 + 40 * b) % 36_000) as u16;
+        }
+        assert_eq!(p.check_azimuths(Model::Vlp16), Ok(()));
+        // One jump (a splice of revolutions) is read.
+        let mut splice = p;
+        for b in 6..BLOCKS {
+            splice.blocks[b].azimuth = (9_000 + 40 * b) as u16;
+        }
+        assert_eq!(splice.check_azimuths(Model::Vlp16), Ok(()));
+        // A flipped bit in block 5 (0 → 4096): out of line, named with what it should be.
+        let mut flipped = p;
+        flipped.blocks[5].azimuth ^= 1 << 12;
+        assert_eq!(
+            flipped.check_azimuths(Model::Vlp16),
+            Err(PacketError::AzimuthOutOfLine {
+                block: 5,
+                value: 4_096,
+                expected: 0
+            })
+        );
+        assert!(PacketError::AzimuthOutOfLine {
+            block: 5,
+            value: 4_096,
+            expected: 0
+        }
+        .to_string()
+        .contains("block 5: azimuth 4096 out of line"));
+        // At the limit: a step of 80 each side is a sensor at 30 Hz, read; 81 is not.
+        let mut limit = p;
+        limit.blocks[5].azimuth = (p.blocks[4].azimuth + 80) % 36_000;
+        limit.blocks[6].azimuth = (limit.blocks[5].azimuth + 80) % 36_000;
+        for b in 7..BLOCKS {
+            limit.blocks[b].azimuth = (limit.blocks[b - 1].azimuth + 40) % 36_000;
+        }
+        assert_eq!(limit.check_azimuths(Model::Vlp16), Ok(()));
+        // A block a degree backwards between two in line: out of line.
+        let mut back = p;
+        back.blocks[3].azimuth = ((u32::from(p.blocks[2].azimuth) + 35_900) % 36_000) as u16;
+        assert!(back.check_azimuths(Model::Vlp16).is_err());
+        // Dual return: the two blocks of a firing share an azimuth.
+        let mut dual = DataPacket {
+            return_mode: DUAL_RETURN,
+            ..DataPacket::default()
+        };
+        for (b, block) in dual.blocks.iter_mut().enumerate() {
+            block.azimuth = (1_000 + 80 * (b / 2)) as u16;
+        }
+        assert_eq!(dual.check_azimuths(Model::Vlp16), Ok(()));
+        dual.blocks[7].azimuth += 1;
+        assert_eq!(
+            dual.check_azimuths(Model::Vlp16),
+            Err(PacketError::AzimuthOutOfLine {
+                block: 7,
+                value: 1_241,
+                expected: 1_240
+            })
+        );
     }
 
     #[test]
