@@ -770,6 +770,57 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
         e.contains("fake.pcap") && e.contains("not a pcap capture"),
         "{e}"
     );
+    // A declared model that both the product id and the timing contradict: refused with
+    // both; forced, obeyed with a warning on stderr and the reason in the report.
+    let declared = |model: &str| {
+        format!(
+            "Recording(name: \"r\", sensors: [(name: \"s\", pcap: \"pcap/s.pcap\", model: {model}, position: (1.2, 0.7, 1.9))], poses: Tum(\"poses.tum\"))"
+        )
+    };
+    std::fs::write(&rec, declared("\"HDL-32E\"")).unwrap();
+    let o = dsgrid(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("s.pcap")
+            && e.contains("model: declares HDL-32E")
+            && e.contains("product id 0x22 is the VLP-16's")
+            && e.contains("the VLP-16's period")
+            && e.contains("Force(\"HDL-32E\")"),
+        "{e}"
+    );
+    std::fs::write(&rec, declared("Force(\"HDL-32E\")")).unwrap();
+    let forced = dir.join("forced");
+    let o = dsgrid(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--out",
+        forced.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("warning: ") && e.contains("read as HDL-32E"),
+        "{e}"
+    );
+    let report = std::fs::read_to_string(forced.join("report.md")).unwrap();
+    assert!(report.contains("forced by model: Force(..)"), "{report}");
+    std::fs::write(&rec, declared("Forse(\"HDL-32E\")")).unwrap();
+    let o = dsgrid(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--out",
+        forced.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("Force(\"…\")"), "{}", stderr(&o));
 }
 
 /// `tests/data/SCENARIO.ron` simulated into `dir/sim` as pcaps and a bag, and the recording

@@ -47,8 +47,11 @@ pub struct ReadOptions {
     pub source: Option<[u8; 4]>,
     /// Of dual-return packets, which returns.
     pub choice: ReturnChoice,
-    /// The model, where the file says it (default: detected).
+    /// The model, where the file says it (default: detected). It is refused where both the
+    /// product id and the packets' timing name another model, unless `force_model`.
     pub model: Option<Model>,
+    /// Obey `model` even where the packets contradict it (with [`Capture::model_warning`]).
+    pub force_model: bool,
     /// Refuse the first damaged record, corrupt packet or packet out of line with the
     /// others' timestamps instead of skipping it.
     pub strict: bool,
@@ -91,6 +94,8 @@ pub struct Capture {
     pub model: Model,
     /// Why that model.
     pub model_reason: String,
+    /// Where a forced model was obeyed against the packets: what they say.
+    pub model_warning: Option<String>,
     /// pcap or pcapng (`None` for the packets of a bag).
     pub format: Option<CaptureFormat>,
     /// For the packets of a bag: the topic, and the number of its messages' first packets
@@ -594,12 +599,14 @@ fn scans_of<'a>(
         crate::velodyne::detect::Detection {
             model: Model::default(),
             reason: "no data packets".into(),
+            warning: None,
         }
     } else {
-        detect(options.model, &evidence).map_err(CaptureError::Model)?
+        detect(options.model, options.force_model, &evidence).map_err(CaptureError::Model)?
     };
     out.model = detection.model;
     out.model_reason = detection.reason;
+    out.model_warning = detection.warning;
     let offsets: Vec<f32> = out
         .model
         .lasers()
@@ -651,6 +658,11 @@ impl Scans<'_> {
     /// The model the packets are decoded as.
     pub fn model(&self) -> Model {
         self.out.model
+    }
+
+    /// Where a forced model is obeyed against the packets: what they say.
+    pub fn model_warning(&self) -> Option<&str> {
+        self.out.model_warning.as_deref()
     }
 
     /// The next revolution: the firing time of its first return (µs after the Unix epoch,

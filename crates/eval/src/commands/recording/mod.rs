@@ -75,9 +75,11 @@ pub struct RecordedSensor {
     #[serde(default)]
     pub pcap: Option<PathBuf>,
     /// The capture's Velodyne model, `"VLP-16"`, `"HDL-32E"` or `"VLP-32C"` (default: from
-    /// the packets' product id and timing; the run's report says which and why).
+    /// the packets' product id and timing; the run's report says which and why). Refused
+    /// where both the product id and the timing name another model; `Force("HDL-32E")`
+    /// obeys it all the same, with a warning.
     #[serde(default)]
-    pub model: Option<String>,
+    pub model: Option<DeclaredModel>,
     /// Refuse a capture with a corrupt or out-of-order packet, naming it (default: skip
     /// and count such packets, as VeloView does).
     #[serde(default)]
@@ -110,6 +112,41 @@ pub struct RecordedSensor {
     /// Mount yaw, degrees (default 0).
     #[serde(default)]
     pub yaw: f32,
+}
+
+/// A sensor's model as the recording file declares it: `"VLP-16"`, or `Force("VLP-16")`
+/// to obey it where the packets say otherwise.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "model: expected a model name (\"VLP-16\", \"HDL-32E\" or \"VLP-32C\") or Force(\"…\") of one"
+)]
+pub enum DeclaredModel {
+    /// Declared: refused where both the product id and the timing contradict it.
+    Name(String),
+    /// Forced: obeyed whatever the packets say.
+    Forced(ForcedModel),
+}
+
+/// The forced form of [`DeclaredModel`].
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+pub enum ForcedModel {
+    /// `Force("VLP-16")`.
+    Force(String),
+}
+
+impl DeclaredModel {
+    /// The model's name as written.
+    pub fn name(&self) -> &str {
+        match self {
+            DeclaredModel::Name(n) | DeclaredModel::Forced(ForcedModel::Force(n)) => n,
+        }
+    }
+
+    /// Whether it is forced.
+    pub fn forced(&self) -> bool {
+        matches!(self, DeclaredModel::Forced(_))
+    }
 }
 
 /// Where a recorded sensor's mount height, roll and pitch come from.
@@ -258,7 +295,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                 ),
             ));
         }
-        if let Some(m) = &s.model {
+        if let Some(m) = s.model.as_ref().map(DeclaredModel::name) {
             if dsgrid_formats::velodyne::Model::parse(m).is_none() {
                 return Err(bad(
                     path,

@@ -63,8 +63,9 @@ impl SensorScans {
             choice: s.returns.into(),
             model: s
                 .model
-                .as_deref()
-                .and_then(dsgrid_formats::velodyne::Model::parse),
+                .as_ref()
+                .and_then(|m| dsgrid_formats::velodyne::Model::parse(m.name())),
+            force_model: s.model.as_ref().is_some_and(super::DeclaredModel::forced),
             strict: s.strict,
         };
         let source = if let Some(pcap) = &s.pcap {
@@ -73,6 +74,9 @@ impl SensorScans {
                 .map_err(|e| EvalError::from(dsgrid_fusion::FusionError::Read(e)))?;
             let scans =
                 recording::open_capture(&file, &options).map_err(|e| bad(&file, e.to_string()))?;
+            if let Some(w) = scans.model_warning() {
+                eprintln!("warning: {}: sensor {}: {w}", file.display(), s.name);
+            }
             let rings = rings(scans.model());
             Source::Capture {
                 scans: Box::new(scans),
@@ -165,6 +169,9 @@ fn listed(
         dsgrid_formats::bag::SensorTopic::Packets(packets) => {
             let mut capture = recording::read_packets(&packets, options)
                 .map_err(|e| bad(&file, e.to_string()))?;
+            if let Some(w) = &capture.model_warning {
+                eprintln!("warning: {}: sensor {}: {w}", file.display(), s.name);
+            }
             let info = CaptureInfo {
                 sensor: s.name.clone(),
                 summary: capture.summary(),
