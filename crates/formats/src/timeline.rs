@@ -121,17 +121,12 @@ fn off_the_clock(device_us: &[u64], capture_us: &[u64], fate: &mut [Option<Fate>
         .iter()
         .map(|&i| capture_us[i] as i64 - device_us[i] as i64)
         .collect();
-    let len = (2 * WINDOW + 1).min(m);
-    let mut window = Vec::with_capacity(len);
-    let mut distance: Vec<(i64, u64)> = Vec::with_capacity(m);
-    for k in 0..m {
-        let lo = k.saturating_sub(WINDOW).min(m - len);
-        window.clear();
-        window.extend_from_slice(&offsets[lo..lo + len]);
-        let (_, &mut median, _) = window.select_nth_unstable(len / 2);
-        let off = offsets[k] - median;
-        distance.push((off, off.unsigned_abs()));
-    }
+    let medians = local_medians(&offsets);
+    let distance: Vec<(i64, u64)> = offsets
+        .iter()
+        .zip(&medians)
+        .map(|(&o, &med)| (o - med, (o - med).unsigned_abs()))
+        .collect();
     let mut sorted: Vec<u64> = distance.iter().map(|d| d.1).collect();
     let (_, &mut typical, _) = sorted.select_nth_unstable(m / 2);
     let threshold = OFFSET_FLOOR_US.max(OFFSET_SCALES.saturating_mul(typical));
@@ -156,6 +151,29 @@ fn off_the_clock(device_us: &[u64], capture_us: &[u64], fate: &mut [Option<Fate>
             fate[idx[k]] = Some(Fate::OffTheClock(off));
         }
     }
+}
+
+/// Per value, the median of the window of [`WINDOW`] values either side of it (moved to stay
+/// within the slice at its ends; the whole slice where shorter than a window), the window
+/// slid one value at a time and kept sorted.
+fn local_medians(values: &[i64]) -> Vec<i64> {
+    let m = values.len();
+    let len = (2 * WINDOW + 1).min(m);
+    let mut window: Vec<i64> = values[..len].to_vec();
+    window.sort_unstable();
+    let mut lo = 0;
+    let mut out = Vec::with_capacity(m);
+    for k in 0..m {
+        while lo < k.saturating_sub(WINDOW).min(m - len) {
+            let gone = window.partition_point(|&o| o < values[lo]);
+            window.remove(gone);
+            let new = values[lo + len];
+            window.insert(window.partition_point(|&o| o < new), new);
+            lo += 1;
+        }
+        out.push(window[len / 2]);
+    }
+    out
 }
 
 /// Step 2: keeps the longest strictly rising run of the packets not yet dropped; names
@@ -346,6 +364,31 @@ mod tests {
         let mut c2 = c.clone();
         c2[75] += 50_000;
         assert!(matches!(judged(&d2, &toh, &c2)[..], [(75, Fate::Ahead(_))]));
+    }
+
+    #[test]
+    fn the_sliding_median_is_the_median_of_each_window() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        for m in [1usize, 2, 3, 64, 65, 66, 200] {
+            let values: Vec<i64> = (0..m)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    (state % 1_000) as i64 - 500
+                })
+                .collect();
+            let len = (2 * WINDOW + 1).min(m);
+            let naive: Vec<i64> = (0..m)
+                .map(|k| {
+                    let lo = k.saturating_sub(WINDOW).min(m - len);
+                    let mut w = values[lo..lo + len].to_vec();
+                    w.sort_unstable();
+                    w[len / 2]
+                })
+                .collect();
+            assert_eq!(local_medians(&values), naive, "{m}");
+        }
     }
 
     #[test]

@@ -251,16 +251,24 @@ impl DataPacket {
             return Ok(());
         }
         let max_step = (1.5 * MAX_ROTATION_HZ * model.block_us() * 1e-6 * 36_000.0).ceil() as i64;
-        let step = |a: usize, b: usize| (az(b) - az(a)).rem_euclid(36_000);
+        // Each block's step from the one before, across the 0/36000 wrap.
+        let mut steps = [0i64; BLOCKS];
+        let mut jumps = false;
+        for b in 1..BLOCKS {
+            let d = az(b) - az(b - 1);
+            steps[b] = if d < 0 { d + 36_000 } else { d };
+            jumps |= steps[b] > max_step;
+        }
+        if !jumps {
+            return Ok(());
+        }
         for b in 1..BLOCKS - 1 {
-            if step(b - 1, b) > max_step
-                && step(b, b + 1) > max_step
-                && step(b - 1, b + 1) <= 2 * max_step
-            {
+            let across = (steps[b] + steps[b + 1]) % 36_000;
+            if steps[b] > max_step && steps[b + 1] > max_step && across <= 2 * max_step {
                 return Err(PacketError::AzimuthOutOfLine {
                     block: b,
                     value: self.blocks[b].azimuth,
-                    expected: ((az(b - 1) + step(b - 1, b + 1) / 2) % 36_000) as u16,
+                    expected: ((az(b - 1) + across / 2) % 36_000) as u16,
                 });
             }
         }
