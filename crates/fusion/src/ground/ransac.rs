@@ -61,6 +61,13 @@ impl Plane {
         self.normal.dot(&p.coords) - self.offset
     }
 
+    /// The total-least-squares plane through `points` (the eigenvector of the smallest
+    /// eigenvalue of their covariance, turned up); `None` for fewer than three points or
+    /// points on a line.
+    pub fn least_squares(points: &[&Point3<f32>]) -> Option<Plane> {
+        refine(points)
+    }
+
     /// The horizontal plane z = `z`.
     pub fn horizontal(z: f32) -> Plane {
         Plane {

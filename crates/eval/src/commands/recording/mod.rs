@@ -324,10 +324,11 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
             return Err(bad(
                 path,
                 format!(
-                    "sensors[{i}].height: Auto: no ground plane (near-horizontal, {} m or more \
-                     below the sensor, {} returns within 5 cm) among the lowest of the {} \
-                     returns of the first {} revolutions; give position's z, roll and pitch",
+                    "sensors[{i}].height: Auto: no ground plane (near-horizontal, {}–{} m \
+                     below the sensor, {} returns within 5 cm) among the {} returns of the \
+                     first {} revolutions; give position's z, roll and pitch",
                     ground_mount::MIN_HEIGHT_M,
+                    ground_mount::MAX_HEIGHT_M,
                     ground_mount::MIN_INLIERS,
                     scans.iter().map(Vec::len).sum::<usize>(),
                     ground_mount::REVOLUTIONS
