@@ -254,10 +254,10 @@ impl DataPacket {
         // Each block's step from the one before, across the 0/36000 wrap.
         let mut steps = [0i64; BLOCKS];
         let mut jumps = false;
-        for b in 1..BLOCKS {
+        for (b, step) in steps.iter_mut().enumerate().skip(1) {
             let d = az(b) - az(b - 1);
-            steps[b] = if d < 0 { d + 36_000 } else { d };
-            jumps |= steps[b] > max_step;
+            *step = if d < 0 { d + 36_000 } else { d };
+            jumps |= *step > max_step;
         }
         if !jumps {
             return Ok(());
