@@ -124,12 +124,43 @@ pub struct PipelineConfig {
 
 /// Largest grid-centre coordinate accepted, metres.
 pub const MAX_COORDINATE_M: f64 = 1.0e6;
+/// Highest band limit (`ground_max`, `obstacle_max`) above the ground, metres.
+pub const MAX_BAND_M: f32 = 50.0;
+/// Largest height step or inlier distance of a ground separator (`zdiff.lambda`,
+/// `ransac.inlier_distance`, the Z-difference baseline's `lambda`), metres.
+pub const MAX_STEP_M: f64 = 10.0;
 /// Longest free-space sweep accepted, metres (twice the VLP-16's range).
 pub const MAX_SWEEP_M: f64 = 200.0;
 /// Most RANSAC iterations accepted (a scan takes about 1 ms per 100 at the defaults).
 pub const MAX_RANSAC_ITERATIONS: usize = 100_000;
 /// Finest evaluation grid accepted, metres (the VLP-16 measures range to ±3 cm).
 pub const MIN_RESOLUTION_M: f64 = 0.01;
+
+/// A value as an error prints it: readably, and a single-precision one's infinity explained.
+pub struct Found(String);
+
+impl From<f64> for Found {
+    fn from(v: f64) -> Self {
+        Found(dsgrid_io::num::readable(v))
+    }
+}
+
+impl From<f32> for Found {
+    fn from(v: f32) -> Self {
+        Found(dsgrid_io::num::found32(v))
+    }
+}
+
+macro_rules! found_from_int {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Found {
+            fn from(v: $t) -> Self {
+                Found(dsgrid_io::num::readable(f64::from(v)))
+            }
+        }
+    )*};
+}
+found_from_int!(u8, u16, u32, i8, i16, i32);
 
 /// The range rules of config files, one message form for every config that dsgrid reads
 /// (the pipeline's, the tracker's, the experiments'): each check names the file, the field
@@ -146,7 +177,7 @@ impl Rules<'_> {
         ok: bool,
         field: &str,
         rule: &str,
-        value: impl Into<f64>,
+        value: impl Into<Found>,
     ) -> Result<(), FusionError> {
         if ok {
             Ok(())
@@ -154,10 +185,7 @@ impl Rules<'_> {
             Err(FusionError::Config {
                 file: self.file.to_string(),
                 field: field.to_string(),
-                message: format!(
-                    "expected {rule}, found {}",
-                    dsgrid_io::num::readable(value.into())
-                ),
+                message: format!("expected {rule}, found {}", value.into().0),
             })
         }
     }
@@ -214,17 +242,36 @@ impl Rules<'_> {
         self.check(v > 0.0 && v.is_finite(), field, "a finite value > 0", v)
     }
 
+    /// A finite height > 0 and at most `max` metres (a single-precision field).
+    pub fn height_up_to(&self, v: f32, max: f64, field: &str) -> Result<(), FusionError> {
+        self.check(
+            v > 0.0 && f64::from(v) <= max,
+            field,
+            &format!("a height in (0, {max}] m"),
+            v,
+        )
+    }
+
     fn band(&self, b: &Band, field: &str) -> Result<(), FusionError> {
         self.check(
-            b.ground_z.is_finite(),
+            b.ground_z.is_finite() && f64::from(b.ground_z.abs()) <= MAX_COORDINATE_M,
             &format!("{field}.ground_z"),
-            "a finite height",
+            "a finite coordinate within ±10⁶ m",
             b.ground_z,
         )?;
         self.check(
-            b.ground_max.is_finite() && b.obstacle_max.is_finite() && b.ground_max < b.obstacle_max,
+            (0.0..MAX_BAND_M).contains(&b.ground_max),
+            &format!("{field}.ground_max"),
+            &format!("a height in [0, {MAX_BAND_M}) m above the ground"),
+            b.ground_max,
+        )?;
+        self.check(
+            b.obstacle_max > b.ground_max && b.obstacle_max <= MAX_BAND_M,
             &format!("{field}.obstacle_max"),
-            &format!("a height above ground_max = {}", b.ground_max),
+            &format!(
+                "a height above ground_max = {} and at most {MAX_BAND_M} m",
+                dsgrid_io::num::readable32(b.ground_max)
+            ),
             b.obstacle_max,
         )
     }
@@ -331,7 +378,7 @@ impl Validate for GroundParams {
     fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
         let f = |name: &str| format!("{field}.{name}");
         r.band(&self.band, &f("band"))?;
-        r.positive(f64::from(self.zdiff.lambda), &f("zdiff.lambda"))?;
+        r.height_up_to(self.zdiff.lambda, MAX_STEP_M, &f("zdiff.lambda"))?;
         let rs = &self.ransac;
         r.check(
             (1..=MAX_RANSAC_ITERATIONS).contains(&rs.iterations),
@@ -345,7 +392,7 @@ impl Validate for GroundParams {
             "a count in 3..=10⁶",
             rs.sample_size as f64,
         )?;
-        r.positive(f64::from(rs.inlier_distance), &f("ransac.inlier_distance"))?;
+        r.height_up_to(rs.inlier_distance, MAX_STEP_M, &f("ransac.inlier_distance"))?;
         r.check(
             rs.max_tilt_deg > 0.0 && rs.max_tilt_deg < 90.0,
             &f("ransac.max_tilt_deg"),
@@ -471,7 +518,7 @@ impl Validate for LogOddsParams {
 
 impl Validate for ZDiffDetectorParams {
     fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        r.positive(f64::from(self.lambda), &format!("{field}.lambda"))
+        r.height_up_to(self.lambda, MAX_STEP_M, &format!("{field}.lambda"))
     }
 }
 
@@ -853,6 +900,15 @@ mod tests {
             ("(sensor_model: (free_space: Some((min_range: 50, max_range: 10))))", "sensor_model.free_space.max_range: expected a distance in (min_range = 50, 200] m, found 10"),
             ("(ground: (ransac: (iterations: 7.5)))", "this field takes a whole number"),
             ("\u{feff}(decay: (beta: 2))", "decay.beta: expected a value in (0, 1], found 2"),
+            ("(ground: (band: (ground_z: 1e30)))", "ground.band.ground_z: expected a finite coordinate within ±10⁶ m, found 1e30"),
+            ("(ground: (band: (ground_max: -5, obstacle_max: -4)))", "ground.band.ground_max: expected a height in [0, 50) m above the ground, found -5"),
+            ("(ground: (band: (ground_max: 0.3, obstacle_max: 1e30)))", "ground.band.obstacle_max: expected a height above ground_max = 0.3 and at most 50 m, found 1e30"),
+            ("(ground: (band: (ground_max: 0.3, obstacle_max: 0.2)))", "ground.band.obstacle_max: expected a height above ground_max = 0.3"),
+            ("(ground: (zdiff: (lambda: 1e30)))", "ground.zdiff.lambda: expected a height in (0, 10] m, found 1e30"),
+            ("(ground: (ransac: (inlier_distance: 1e30)))", "ground.ransac.inlier_distance: expected a height in (0, 10] m, found 1e30"),
+            ("(ground: (ransac: (inlier_distance: 0)))", "ground.ransac.inlier_distance: expected a height in (0, 10] m, found 0"),
+            ("(zdiff_detector: (lambda: 11))", "zdiff_detector.lambda: expected a height in (0, 10] m, found 11"),
+            ("(ground: (zdiff: (lambda: 1e308)))", "ground.zdiff.lambda: expected a height in (0, 10] m, found inf (this field is single precision"),
         ] {
             let e = err(text);
             assert!(e.contains(expect), "{text}: {e}");

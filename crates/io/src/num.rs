@@ -25,6 +25,19 @@ pub fn readable32(v: f32) -> String {
     }
 }
 
+/// [`readable32`] of a value found in a single-precision field, with the reason when it is
+/// infinite: a number written beyond ±3.4e38 (such as `1e308`) reads as infinite there.
+pub fn found32(v: f32) -> String {
+    if v.is_infinite() {
+        format!(
+            "{} (this field is single precision: a number written beyond ±3.4e38, such as 1e308, reads as infinite)",
+            readable32(v)
+        )
+    } else {
+        readable32(v)
+    }
+}
+
 /// A byte count in binary units (`4.8 GiB`).
 pub fn bytes(n: u64) -> String {
     const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
@@ -59,6 +72,8 @@ mod tests {
         assert_eq!(readable32(0.1), "0.1");
         assert_eq!(readable32(1e20), "1e20");
         assert_eq!(readable32(f32::INFINITY), "inf");
+        assert_eq!(found32(0.1), "0.1");
+        assert!(found32(f32::NEG_INFINITY).starts_with("-inf (this field is single precision"));
         assert_eq!(bytes(512), "512 B");
         assert_eq!(bytes(5 << 30), "5.0 GiB");
         assert_eq!(bytes(1536), "1.5 KiB");

@@ -22,9 +22,10 @@ pub const MAX_SPEED_MPS: f32 = 100.0;
 /// Longest scenario accepted, seconds (one day).
 pub const MAX_DURATION_S: f64 = 86_400.0;
 
-/// A number as a message prints it (`1e20`, not 21 digits).
+/// A number as a message prints it (`1e20`, not 21 digits; an infinity with the reason:
+/// every scenario number is single precision, where `1e308` reads as infinite).
 fn num(v: f32) -> String {
-    dsgrid_io::num::readable32(v)
+    dsgrid_io::num::found32(v)
 }
 
 /// A time or other f64 as a message prints it: `1e308`, not 309 digits; `1.9`, not
@@ -71,7 +72,7 @@ impl Checker {
             self.fail(
                 path,
                 format!(
-                    "expected a finite number of magnitude at most {}, found {}: this field is single precision, so a number written beyond ±3.4e38 (such as 1e308) reads as infinite",
+                    "expected a finite number of magnitude at most {}, found {}",
                     num(bound),
                     num(v)
                 ),

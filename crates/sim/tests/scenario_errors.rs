@@ -85,6 +85,15 @@ fn rotation_rate_outside_5_to_20_hz() {
         e.contains("sensors[0].rotation_hz: expected a rotation rate in [5, 20] Hz"),
         "{e}"
     );
+    // Beyond single precision: the infinity is explained, as in every scenario field.
+    let e = error(&with(
+        "position: (0, 0, 1.9)",
+        "position: (0, 0, 1.9), rotation_hz: 1e308",
+    ));
+    assert!(
+        e.contains("rotation_hz: expected a rotation rate in [5, 20] Hz (VLP-16), found inf (this field is single precision"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -487,8 +487,8 @@ impl Sweep {
             metrics,
             base,
         };
-        if sweep.file.combine == Combine::Zip {
-            let n = sweep.axes[0].2.len();
+        if let (Combine::Zip, Some(first)) = (sweep.file.combine, sweep.axes.first()) {
+            let n = first.2.len();
             if let Some((k, a)) = sweep.axes.iter().enumerate().find(|(_, a)| a.2.len() != n) {
                 return Err(bad(format!(
                     "{} ({}): zipped axes need equal lengths: {} values, axes[0] has {n}",
@@ -814,6 +814,9 @@ mod tests {
             (r.tracker.hbof.particles, r.scenario.sensors[0].pitch),
             (2000, 2.0)
         );
+        // No axes to zip, two seeds: one point, run twice (was a panic on axes[0]).
+        let seeds = sweep("", "combine: Zip, seeds: 2").unwrap();
+        assert_eq!((seeds.points(), seeds.file.seeds), (1, 2));
     }
 
     /// A linked axis sets its fields together: its values count once in the grid, each

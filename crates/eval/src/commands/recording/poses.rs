@@ -7,6 +7,21 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 use super::bad;
 use crate::EvalError;
+use dsgrid_fusion::config::MAX_COORDINATE_M;
+
+/// Why a pose's translation is out of reach, if it is: a coordinate beyond
+/// ±[`MAX_COORDINATE_M`] (a map's; a georeferenced trajectory is given from a local origin).
+fn out_of_reach(t: [f64; 3]) -> Option<String> {
+    let (axis, v) = ["x", "y", "z"]
+        .into_iter()
+        .zip(t)
+        .find(|(_, v)| v.abs() > MAX_COORDINATE_M)?;
+    Some(format!(
+        "{axis} = {} m, expected within ±{} m of the map's origin (give a georeferenced trajectory from a local origin)",
+        dsgrid_io::num::readable(v),
+        dsgrid_io::num::readable(MAX_COORDINATE_M)
+    ))
+}
 
 /// Timed poses, interpolated.
 #[derive(Debug, Clone, Default)]
@@ -40,6 +55,9 @@ impl Poses {
             }
             if times.last().is_some_and(|&t| v[0] <= t) {
                 return Err(bad(file, format!("line {}: times must increase", k + 1)));
+            }
+            if let Some(why) = out_of_reach([v[1], v[2], v[3]]) {
+                return Err(bad(file, format!("line {}: {why}", k + 1)));
             }
             let q = Quaternion::new(v[7], v[4], v[5], v[6]);
             if (q.norm() - 1.0).abs() > 1e-3 {
@@ -119,6 +137,9 @@ impl Poses {
                     format!("line {}: the 3 × 3 part is not a rotation", kp + 1),
                 ));
             }
+            if let Some(why) = out_of_reach([m[3], m[7], m[11]]) {
+                return Err(bad(poses_file, format!("line {}: {why}", kp + 1)));
+            }
             let rotation = nalgebra::Rotation3::from_matrix_unchecked(r);
             times.push(t);
             poses.push(Isometry3::from_parts(
@@ -154,6 +175,12 @@ impl Poses {
                         "pose {k} ({} → {}): expected a finite translation and a unit quaternion",
                         p.parent, p.child
                     ),
+                ));
+            }
+            if let Some(why) = out_of_reach(p.translation) {
+                return Err(bad(
+                    file,
+                    format!("pose {k} ({} → {}): {why}", p.parent, p.child),
                 ));
             }
             // Repeated stamps (a transform published twice) keep the first.
@@ -275,5 +302,44 @@ impl Poses {
                 (a.min(v.x), b.min(v.y), c.max(v.x), d.max(v.y))
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A pose beyond ±10⁶ m is refused naming the file, line, axis and bound (it used to
+    /// make a map whose origin was 10³⁰ m away and that held no cell).
+    #[test]
+    fn a_pose_out_of_the_maps_reach_is_refused() {
+        let f = Path::new("p.tum");
+        let ok = "0 1 2 3 0 0 0 1\n1 1e6 2 3 0 0 0 1\n";
+        assert_eq!(Poses::tum(ok, f).unwrap().times().len(), 2);
+        let e = Poses::tum("0 1 2 3 0 0 0 1\n1 1e30 2 3 0 0 0 1\n", f)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("p.tum") && e.contains("line 2: x = 1e30 m, expected within ±1000000 m"),
+            "{e}"
+        );
+        let e = Poses::tum("0 1 2 -2e6 0 0 0 1\n", f)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 1: z = -2000000 m"), "{e}");
+        let (pf, tf) = (Path::new("poses.txt"), Path::new("times.txt"));
+        let kitti = |y: &str| {
+            Poses::kitti(
+                (&format!("1 0 0 0 0 1 0 {y} 0 0 1 0\n"), pf),
+                ("0.0\n", tf),
+                0.0,
+            )
+        };
+        assert!(kitti("5").is_ok());
+        let e = kitti("1e7").unwrap_err().to_string();
+        assert!(
+            e.contains("poses.txt") && e.contains("line 1: y = 1e7 m"),
+            "{e}"
+        );
     }
 }
