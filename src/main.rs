@@ -138,7 +138,7 @@ enum Command {
         #[arg(long, value_name = "FIELDS")]
         set: Option<String>,
         /// White range noise to simulate with, metres (default: the sensor's default).
-        #[arg(long, value_name = "M")]
+        #[arg(long, value_name = "M", allow_negative_numbers = true)]
         range_noise_std: Option<f32>,
     },
     /// One scenario end to end: simulate, fuse with every algorithm, score, draw.
@@ -191,13 +191,16 @@ fn path_arg(s: &str) -> std::result::Result<PathBuf, String> {
     }
 }
 
-/// `--threads`: a whole number ≥ 1 (negative numbers are read as a value, so that they get
-/// this message rather than "unexpected argument").
+/// `--threads`: a whole number in 1..=4 × the cores (negative numbers are read as a value,
+/// so that they get this message rather than "unexpected argument").
 fn thread_count(s: &str) -> std::result::Result<usize, String> {
-    match s.trim().parse::<i64>() {
-        Ok(n) if n >= 1 => Ok(n as usize),
+    let cap = dsgrid_io::budget::max_threads();
+    match s.trim().parse::<i128>() {
+        Ok(n) if n >= 1 && n <= cap as i128 => Ok(n as usize),
         _ => Err(format!(
-            "expected a thread count of at least 1 (leave --threads out to use every core), found {s:?}"
+            "expected a thread count in 1..={cap} (at most {} × the {} cores; leave --threads out to use every core), found {s:?}",
+            dsgrid_io::budget::THREADS_PER_CORE,
+            cap / dsgrid_io::budget::THREADS_PER_CORE
         )),
     }
 }
@@ -242,32 +245,50 @@ fn fit_errors(real: Option<&Path>, set: Option<&str>, range_noise_std: Option<f3
         .iter()
         .find(|(n, _)| *n == "sim_to_real")
         .context("the bundled room sim_to_real")?;
-    // The overrides go into the room's sensor and through the scenario's own validation,
-    // so a bad field is named as the scenario names it.
-    let sensor = "(name: \"lidar\", position: (0.0, 0.0, 1.4))";
-    if !text.contains(sensor) {
-        bail!("the bundled room's sensor is not `{sensor}`");
-    }
-    let mut fields = String::new();
+    // The overrides are parsed as the error model's own fields (so text that closes the
+    // structure and adds a field or a sensor is refused, not pasted in), set on the room's
+    // sensor and checked by the scenario's own validation, named as `--set` gave them.
+    let mut room = Scenario::from_bytes(text.as_bytes(), "scenarios/sim_to_real.ron")?;
+    let sensor = room
+        .sensors
+        .first_mut()
+        .context("the bundled room sim_to_real has no sensor")?;
     if let Some(n) = range_noise_std {
-        fields.push_str(&format!(", range_noise_std: {n}"));
+        sensor.range_noise_std = n;
     }
     if let Some(set) = set {
-        fields.push_str(&format!(", errors: Some(({set}))"));
+        sensor.errors = Some(set_fields(set)?);
     }
-    let replaced = text.replace(
-        sensor,
-        &format!("(name: \"lidar\", position: (0.0, 0.0, 1.4){fields})"),
-    );
-    let room = Scenario::from_bytes(
-        replaced.as_bytes(),
-        "--set/--range-noise-std on scenarios/sim_to_real.ron",
-    )?;
+    let errors = dsgrid_sim::validate::validate(&room);
+    if !errors.is_empty() {
+        return Err(dsgrid_sim::ScenarioError::Invalid {
+            file: "--set/--range-noise-std".into(),
+            errors,
+        }
+        .into());
+    }
     say!(
         "{}",
         sim_to_real::fit_report(&room, &dir)?.trim_end_matches('\n')
     );
     Ok(())
+}
+
+/// `--set FIELDS`: the sensor error model's fields (`gain_range_m: 45, …`), parsed as that
+/// structure alone; a syntax error names the column of the text as given.
+fn set_fields(set: &str) -> Result<dsgrid_sim::sensor_errors::SensorErrors> {
+    dsgrid_io::syntax::parse_ron(&format!("({set})"), "--set").map_err(|mut e| {
+        // One column for the opening parenthesis added; an error at the closing one is at
+        // the end of the text.
+        if e.line == 1 {
+            e.column = e.column.saturating_sub(1).clamp(1, set.chars().count().max(1));
+        }
+        anyhow::anyhow!(
+            "--set {set:?}: column {}: {} (expected the error model's fields, e.g. \"gain_range_m: 45, mixing_length_m: 0.8\")",
+            e.column,
+            e.message
+        )
+    })
 }
 
 fn calibrate(
@@ -530,14 +551,6 @@ fn run(cli: Cli) -> Result<()> {
         input: cli.max_input.unwrap_or(defaults.input),
     });
     if let Some(n) = cli.threads {
-        let cap = dsgrid_io::budget::max_threads();
-        if n == 0 || n > cap {
-            bail!(
-                "--threads: expected 1..={cap} ({} × the {} cores), found {n}",
-                dsgrid_io::budget::THREADS_PER_CORE,
-                cap / dsgrid_io::budget::THREADS_PER_CORE
-            );
-        }
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()

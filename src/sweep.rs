@@ -35,7 +35,12 @@ pub struct Args {
     resume: bool,
     /// Run only shard K of N: the items with index mod N = K (no merge; a shard keeps the
     /// items it finished before).
-    #[arg(long, value_name = "K/N", conflicts_with = "shard_from_env")]
+    #[arg(
+        long,
+        value_name = "K/N",
+        allow_hyphen_values = true,
+        conflicts_with = "shard_from_env"
+    )]
     shard: Option<String>,
     /// Take the shard from a scheduler's environment: a Slurm array task, a Kubernetes
     /// indexed Job (JOB_COMPLETION_INDEX, with DSGRID_SHARD_COUNT) or GNU parallel

@@ -455,7 +455,7 @@ fn hostile_inputs_get_a_clear_error() {
                 "check".into(),
                 bom.clone(),
             ],
-            "--threads: expected 1..=",
+            "for '--threads <N>': expected a thread count in 1..=",
         ),
         (
             vec![
@@ -715,6 +715,53 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
     assert_eq!(
         std::fs::read(capped.join("map.pgm")).unwrap(),
         std::fs::read(out.join("map.pgm")).unwrap()
+    );
+    // Poses a year after the capture, or a capture with no packet: refused, saying why no
+    // revolution was fused (was an empty map and exit 0).
+    let refused = |rec: &std::path::Path| {
+        let o = dsgrid(&[
+            "run",
+            rec.to_str().unwrap(),
+            "--out",
+            dir.join("refused").to_str().unwrap(),
+            "--force",
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        stderr(&o)
+    };
+    let year = 365.0 * 86_400.0;
+    std::fs::write(
+        sim.join("late.tum"),
+        format!(
+            "{} 0 0 0 0 0 0 1\n{} 0 0 0 0 0 0 1\n",
+            1767225600.0 + year,
+            1767225700.0 + year
+        ),
+    )
+    .unwrap();
+    let late = sim.join("late.ron");
+    std::fs::write(
+        &late,
+        sensors("pcap/s.pcap").replace("poses.tum", "late.tum"),
+    )
+    .unwrap();
+    let e = refused(&late);
+    assert!(
+        e.contains("late.ron")
+            && e.contains("no revolution to fuse")
+            && e.contains("the poses span 1798761600.000 to 1798761700.000 s")
+            && e.contains("the poses begin 365.0 days after the last revolution"),
+        "{e}"
+    );
+    // A pcap of its global header alone.
+    let header = std::fs::read(sim.join("pcap/s.pcap")).unwrap()[..24].to_vec();
+    std::fs::write(sim.join("empty.pcap"), header).unwrap();
+    let empty_rec = sim.join("empty.ron");
+    std::fs::write(&empty_rec, sensors("empty.pcap")).unwrap();
+    let e = refused(&empty_rec);
+    assert!(
+        e.contains("empty.ron") && e.contains("no revolution to fuse") && e.contains("empty.pcap"),
+        "{e}"
     );
     // A capture that is a directory or a FIFO: refused before it is opened (a FIFO would
     // block), naming the file.
@@ -1197,6 +1244,17 @@ fn bad_inputs_get_messages_that_name_field_value_and_limit() {
         &std::fs::read_to_string(repo("scenarios/urban_static.ron")).unwrap(),
     );
     let ped = repo("scenarios/pedestrians.ron");
+    // fit-errors' arguments are checked before the captures are read: any folder serves.
+    let real_dir = dir.display().to_string();
+    let calibration = repo("sweeps/calibration.ron");
+    let huge_tracker = write(
+        "huge_tracker.ron",
+        "(grid: (resolution: 0.01, size_x: 2000, size_y: 2000))",
+    );
+    let coarse_tracker = write(
+        "coarse_tracker.ron",
+        "(grid: (resolution: 10, size_x: 0.01, size_y: 0.01))",
+    );
     let tracker = repo("configs/pedestrians.ron");
     let following = write(
         "following.ron",
@@ -1261,7 +1319,48 @@ fn bad_inputs_get_messages_that_name_field_value_and_limit() {
         ),
         (
             vec!["--threads", "-1", "check", &ped],
-            vec!["--threads".into(), "-1".into(), "at least 1".into()],
+            vec!["--threads".into(), "-1".into(), "in 1..=".into()],
+        ),
+        (
+            vec!["run", &ped, "--tracker", &huge_tracker, "--out", &out],
+            vec![
+                "huge_tracker.ron: its grid and hbof.particles".into(),
+                "over the budget".into(),
+            ],
+        ),
+        (
+            vec!["run", &ped, "--tracker", &coarse_tracker, "--out", &out],
+            vec!["grid.size_x: expected an extent of at least one cell (resolution = 10 m)".into()],
+        ),
+        (
+            vec!["--threads", "18446744073709551615", "check", &ped],
+            vec!["18446744073709551615".into(), "in 1..=".into()],
+        ),
+        (
+            vec!["sweep", &calibration, "--shard", "-1/2", "--out", &a_file],
+            vec!["--shard: expected K/N with 0 ≤ K < N".into(), "-1/2".into()],
+        ),
+        (
+            vec!["fit-errors", "--real", &real_dir, "--range-noise-std", "-1"],
+            vec!["sensors[0].range_noise_std: expected a noise in [0, 1] m, found -1".into()],
+        ),
+        (
+            vec!["fit-errors", "--real", &real_dir, "--set", "gain_range_m: "],
+            vec!["--set \"gain_range_m: \": column 14".into()],
+        ),
+        (
+            vec![
+                "fit-errors",
+                "--real",
+                &real_dir,
+                "--set",
+                "gain_range_m: 45)], x: (",
+            ],
+            vec!["--set".into(), "column 18".into(), "trailing".into()],
+        ),
+        (
+            vec!["fit-errors", "--real", &real_dir, "--set", "bogus: 1"],
+            vec!["--set".into(), "bogus".into(), "gain_range_m".into()],
         ),
         (vec!["check", ""], vec!["an empty path".into()]),
         (
@@ -1476,6 +1575,20 @@ fn sweep_runs_resumes_shards_and_merges_bit_for_bit() {
         "{}",
         stderr(&out)
     );
+    // A manifest edited to fewer items than the folder holds, or to none: refused.
+    let manifest = whole.join("sweep-manifest.txt");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    assert!(text.contains("\nitems: 4\n"), "{text}");
+    for (items, expect) in [
+        ("items: 0", "items: expected a count ≥ 1"),
+        ("items: 2", "holds item 2 where its manifest counts 2 items"),
+    ] {
+        std::fs::write(&manifest, text.replace("items: 4", items)).unwrap();
+        let out = dsgrid(&["sweep", "merge", whole.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1), "{items}");
+        assert!(stderr(&out).contains(expect), "{items}: {}", stderr(&out));
+    }
+    std::fs::write(&manifest, text).unwrap();
 
     // The Slurm script: an array over the items and the merge after it.
     let out = run(&[

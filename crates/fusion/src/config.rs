@@ -352,9 +352,12 @@ impl Validate for GridParams {
         )?;
         for (v, name) in [(self.size_x, "size_x"), (self.size_y, "size_y")] {
             r.check(
-                v > 0.0 && v <= 2.0 * MAX_COORDINATE_M,
+                v >= self.resolution && v <= 2.0 * MAX_COORDINATE_M,
                 &f(name),
-                "an extent in (0, 2·10⁶] m",
+                &format!(
+                    "an extent of at least one cell (resolution = {} m) and at most 2·10⁶ m",
+                    dsgrid_io::num::readable(self.resolution)
+                ),
                 v,
             )?;
         }
@@ -907,6 +910,8 @@ mod tests {
             ("(ground: (zdiff: (lambda: 1e30)))", "ground.zdiff.lambda: expected a height in (0, 10] m, found 1e30"),
             ("(ground: (ransac: (inlier_distance: 1e30)))", "ground.ransac.inlier_distance: expected a height in (0, 10] m, found 1e30"),
             ("(ground: (ransac: (inlier_distance: 0)))", "ground.ransac.inlier_distance: expected a height in (0, 10] m, found 0"),
+            ("(grid: (resolution: 10, size_x: 0.01))", "grid.size_x: expected an extent of at least one cell (resolution = 10 m) and at most 2·10⁶ m, found 0.01"),
+            ("(grid: (size_y: 3e6))", "grid.size_y: expected an extent of at least one cell (resolution = 0.1 m) and at most 2·10⁶ m, found 3000000"),
             ("(zdiff_detector: (lambda: 11))", "zdiff_detector.lambda: expected a height in (0, 10] m, found 11"),
             ("(ground: (zdiff: (lambda: 1e308)))", "ground.zdiff.lambda: expected a height in (0, 10] m, found inf (this field is single precision"),
         ] {

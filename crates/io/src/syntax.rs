@@ -118,6 +118,63 @@ pub fn explain(text: &str, line: usize, column: usize, message: &str) -> String 
         // wrong is the number.
         return "this field takes a whole number, found a fraction or exponent".to_string();
     }
+    if message == "Integer is out of bounds" {
+        // A whole number the field's integer type cannot hold: the parser names neither
+        // the number nor the range.
+        let start = (0..at.min(chars.len()))
+            .rev()
+            .take_while(|&i| chars[i].is_ascii_digit() || chars[i] == '-')
+            .last()
+            .unwrap_or(at);
+        let number: String = chars[start.min(chars.len())..]
+            .iter()
+            .enumerate()
+            .take_while(|(i, c)| c.is_ascii_digit() || (*i == 0 && **c == '-'))
+            .map(|(_, c)| c)
+            .collect();
+        let field = l[..l.char_indices().nth(start).map_or(l.len(), |(b, _)| b)]
+            .trim_end()
+            .strip_suffix(':')
+            .map(|f| {
+                f.rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+                    .next()
+                    .unwrap_or("")
+                    .to_string()
+            })
+            .filter(|f| !f.is_empty());
+        let field = field.map_or(String::new(), |f| format!("{f}: "));
+        if number.starts_with('-') {
+            return format!(
+                "{field}expected a whole number ≥ 0 (a count or a seed), found {number}"
+            );
+        }
+        // The field's type holds less than the number: the widest unsigned type that does.
+        let max = match number.parse::<u128>() {
+            Ok(n) => [
+                u8::MAX as u128,
+                u16::MAX as u128,
+                u32::MAX as u128,
+                u64::MAX as u128,
+            ]
+            .into_iter()
+            .rev()
+            .find(|&m| m < n)
+            .unwrap_or(u64::MAX as u128),
+            Err(_) => u64::MAX as u128,
+        };
+        return format!("{field}expected a whole number of at most {max}, found {number}");
+    }
+    if message.contains("raw identifier") {
+        // A value where a structure's field name belongs: the structure was written as a
+        // tuple of values, `(30, 30, 30)`, and the parser suggests a Rust raw identifier.
+        let found: String = chars[at.min(chars.len())..]
+            .iter()
+            .take_while(|c| !matches!(c, ',' | ')' | ' '))
+            .collect();
+        return format!(
+            "expected a field name here, found the value {found:?}: write the structure's fields by name, e.g. `(size_x: 30, size_y: 30)`, not as a list of values"
+        );
+    }
     message.to_string()
 }
 
@@ -272,6 +329,21 @@ mod tests {
         assert_eq!(e.line, 3, "{e}");
         let e = parse_ron::<S>("(seed: 1, colour: 2)", "s.ron").unwrap_err();
         assert!(e.message.contains("colour"), "{e}");
+        // A structure written as a tuple of values: no Rust raw identifier suggested.
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        struct Outer {
+            #[allow(dead_code)]
+            inner: S,
+        }
+        let e = parse_ron::<Outer>("(inner: (30, 30, 30))", "g.ron").unwrap_err();
+        assert_eq!((e.line, e.column), (1, 10), "{e}");
+        assert!(
+            e.message
+                .contains("expected a field name here, found the value \"30\"")
+                && !e.message.contains("r#"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -288,5 +360,22 @@ mod tests {
             "Expected comma"
         );
         assert_eq!(explain(t, 9, 1, "Unexpected end"), "Unexpected end");
+        // A negative or too large whole number: the field, the number and the range.
+        let t = "(\n    seed: -1,\n    particles: 99999999999999999999999,\n    young_cycles: 5000000000,\n)";
+        assert_eq!(
+            explain(t, 2, 12, "Integer is out of bounds"),
+            "seed: expected a whole number ≥ 0 (a count or a seed), found -1"
+        );
+        let e = explain(t, 3, 16, "Integer is out of bounds");
+        assert!(
+            e.starts_with("particles: expected a whole number of at most 18446744073709551615")
+                && e.ends_with("found 99999999999999999999999"),
+            "{e}"
+        );
+        // Below 2⁶⁴ the field is narrower: a 32-bit one.
+        assert_eq!(
+            explain(t, 4, 19, "Integer is out of bounds"),
+            "young_cycles: expected a whole number of at most 4294967295, found 5000000000"
+        );
     }
 }

@@ -501,6 +501,14 @@ fn every_float_field_refuses_nan_and_infinities() {
                     Err(_) => {}
                 }
             }
+            // 1e308 is infinite in a single-precision field: wherever a message says
+            // "found inf", it says why (issue 45: 15 fields did not).
+            if let Err(e) = load(&with_float(&text, &f, "1e308")) {
+                let e = e.to_string();
+                if e.contains("found inf") && !e.contains("single precision") {
+                    wrong.push(format!("{name}: {}: 1e308 refused by {e}", f.field));
+                }
+            }
         }
     }
     assert!(walked > 200, "{walked}");

@@ -194,7 +194,16 @@ impl Manifest {
             hash: field("hash")?,
             items: items
                 .parse()
-                .map_err(|_| err(path, format!("items: expected a count, found {items:?}")))?,
+                .ok()
+                .filter(|&n: &usize| n >= 1)
+                .ok_or_else(|| {
+                    err(
+                        path,
+                        format!(
+                            "items: expected a count ≥ 1 (every sweep has an item per point and seed), found {items:?}"
+                        ),
+                    )
+                })?,
             header: field("columns")?,
         })
     }
@@ -381,7 +390,16 @@ impl Folder {
     /// missing or foreign.
     pub fn items(&self) -> Result<Vec<ItemFile>, EvalError> {
         let n = self.manifest.items;
-        let done = finished(&self.dir.join(ITEMS), n);
+        let done = finished(&self.dir.join(ITEMS), usize::MAX);
+        if let Some(extra) = done.iter().find(|&&k| k >= n) {
+            return Err(err(
+                &self.dir,
+                format!(
+                    "holds item {extra} where its manifest counts {n} items (0 to {}): the manifest was edited or the items are another sweep's; run the sweep again with --force",
+                    n - 1
+                ),
+            ));
+        }
         if done.len() < n {
             let missing: Vec<String> = (0..n)
                 .filter(|k| !done.contains(k))

@@ -453,7 +453,14 @@ impl Sweep {
                     }
                     (0..r.steps)
                         .map(|i| {
-                            let v = r.from + (r.to - r.from) * i as f64 / (r.steps - 1) as f64;
+                            let f = i as f64 / (r.steps - 1) as f64;
+                            // The span may overflow (±1e308): then weigh the ends instead.
+                            let span = r.to - r.from;
+                            let v = if span.is_finite() {
+                                r.from + span * f
+                            } else {
+                                r.from * (1.0 - f) + r.to * f
+                            };
                             format!("{v:?}")
                         })
                         .collect()
@@ -951,6 +958,15 @@ mod tests {
             "combine: Zip",
         ));
         assert!(e.contains("zipped axes need equal lengths"), "{e}");
+        // A range whose span overflows: its values are the numbers written, not NaN.
+        let e = message(sweep(
+            "(path: \"sensor_model.alpha_fa\", range: Some((from: -1e308, to: 1e308, steps: 3)))",
+            "",
+        ));
+        assert!(
+            e.contains("axes[0] (sensor_model.alpha_fa) = -1e308") && !e.contains("NaN"),
+            "{e}"
+        );
         assert!(message(sweep("", "")).contains("at least one axis"));
         let e = message(sweep("(path: \"hbof.particles\")", ""));
         assert!(e.contains("expected values or a range"), "{e}");

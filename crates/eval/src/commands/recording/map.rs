@@ -145,7 +145,10 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     let mut revolutions = Vec::new();
     // Every cell's state after the last revolution that reached it (2: unknown).
     let mut states = vec![2u8; geometry.len()];
+    // The first and last revolution's start of any sensor, posed or not.
+    let mut span: Option<(f64, f64)> = None;
     while let Some((t, k, scan)) = scans.next_scan()? {
+        span = Some(span.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
         let Some(pose) = loaded.poses.at(t) else {
             unposed[k] += 1;
             continue;
@@ -221,6 +224,9 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         }
         frame += 1;
     }
+    if frame == 0 {
+        return Err(nothing_fused(loaded, span));
+    }
     if let Some(bag) = bag {
         bag.finish()?;
     }
@@ -234,6 +240,68 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         captures: scans.captures(),
         revolutions,
     })
+}
+
+/// Why a recording fused no frame: its captures hold no revolution, or none of their
+/// revolutions (spanning `span`, Unix seconds) falls within the poses' span.
+fn nothing_fused(loaded: &Loaded, span: Option<(f64, f64)>) -> EvalError {
+    let captures: Vec<String> = loaded
+        .recording
+        .sensors
+        .iter()
+        .map(|s| {
+            s.pcap
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|| format!("{}'s bag topic", s.name))
+        })
+        .collect();
+    let message = match (span, loaded.poses.times()) {
+        (None, _) => format!(
+            "no revolution to fuse: the captures ({}) hold no complete revolution of data packets",
+            captures.join(", ")
+        ),
+        (Some((a, b)), [first, .., last]) | (Some((a, b)), [first @ last]) => {
+            let how = if *first > b {
+                format!(
+                    "the poses begin {} after the last revolution (expected poses on the captures' clock)",
+                    duration(first - b)
+                )
+            } else if *last < a {
+                format!(
+                    "the poses end {} before the first revolution (expected poses on the captures' clock)",
+                    duration(a - last)
+                )
+            } else {
+                "no revolution of the first sensor falls within them".to_string()
+            };
+            format!(
+                "no revolution to fuse: the captures' revolutions start from {} to {} s (Unix time), the poses span {} to {} s: {how}",
+                readable_time(a),
+                readable_time(b),
+                readable_time(*first),
+                readable_time(*last),
+            )
+        }
+        (Some(_), []) => "no revolution to fuse: the poses are empty".to_string(),
+    };
+    super::bad(&loaded.path, message)
+}
+
+/// A Unix time to the millisecond.
+fn readable_time(t: f64) -> String {
+    format!("{t:.3}")
+}
+
+/// A duration in the unit that reads best: seconds, hours or days.
+fn duration(s: f64) -> String {
+    if s < 3600.0 {
+        format!("{s:.1} s")
+    } else if s < 2.0 * 86_400.0 {
+        format!("{:.1} hours", s / 3600.0)
+    } else {
+        format!("{:.1} days", s / 86_400.0)
+    }
 }
 
 /// A revolution's returns in the world, each placed with the sensor's pose at its firing

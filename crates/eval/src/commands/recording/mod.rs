@@ -246,6 +246,8 @@ fn bad(file: &Path, message: String) -> EvalError {
 
 /// A loaded recording: the file, its folder, the poses.
 pub struct Loaded {
+    /// The recording file.
+    pub path: PathBuf,
     /// The recording.
     pub recording: Recording,
     /// The folder its paths are relative to.
@@ -281,7 +283,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                     path,
                     format!(
                         "sensors[{i}].{field}: expected a finite value within ±{limit} {unit}, found {}",
-                        dsgrid_io::num::readable(f64::from(v))
+                        dsgrid_io::num::found32(v)
                     ),
                 ));
             }
@@ -406,6 +408,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         }
         PoseSource::Odometry => {
             let mut loaded = Loaded {
+                path: path.to_path_buf(),
                 recording,
                 dir,
                 poses: Poses::default(),
@@ -416,6 +419,7 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         }
     };
     Ok(Loaded {
+        path: path.to_path_buf(),
         recording,
         dir,
         poses,

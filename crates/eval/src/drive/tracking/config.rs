@@ -140,9 +140,29 @@ impl TrackingConfig {
 
 impl TrackingConfig {
     /// Reads and validates a tracker settings file.
-    pub fn load(path: &std::path::Path) -> Result<TrackingConfig, FusionError> {
+    ///
+    /// A config whose grid and particles would not fit the memory budget is refused here,
+    /// naming the file and the fields.
+    pub fn load(path: &std::path::Path) -> Result<TrackingConfig, crate::EvalError> {
         let text = dsgrid_io::read::input_text(path).map_err(dsgrid_fusion::FusionError::from)?;
-        TrackingConfig::from_str(&text, &path.display().to_string())
+        let file = path.display().to_string();
+        let c = TrackingConfig::from_str(&text, &file)?;
+        c.check_memory(&file)?;
+        Ok(c)
+    }
+
+    /// Whether the tracker's grid and particles fit the memory budget; the refusal names
+    /// `file` and the fields that set the size.
+    pub fn check_memory(&self, file: &str) -> Result<(), crate::EvalError> {
+        let particles = match self.tracker {
+            TrackerKind::Hbof => "hbof.particles",
+            TrackerKind::Dogm => "dogm.particles + dogm.newborn_particles",
+        };
+        crate::dynamic::check_budget(
+            &self.geometry(),
+            self.spec().particles(),
+            &format!("{file}: its grid and {particles}"),
+        )
     }
 }
 
