@@ -191,16 +191,16 @@ fn path_arg(s: &str) -> std::result::Result<PathBuf, String> {
     }
 }
 
-/// `--threads`: a whole number in 1..=4 × the cores (negative numbers are read as a value,
-/// so that they get this message rather than "unexpected argument").
+/// `--threads`: a whole number ≥ 1 (negative numbers are read as a value, so that they get
+/// this message rather than "unexpected argument"); the upper limit is checked with the
+/// command's other arguments.
 fn thread_count(s: &str) -> std::result::Result<usize, String> {
-    let cap = dsgrid_io::budget::max_threads();
-    match s.trim().parse::<i128>() {
-        Ok(n) if n >= 1 && n <= cap as i128 => Ok(n as usize),
+    match s.trim().parse::<i128>().map(usize::try_from) {
+        Ok(Ok(n)) if n >= 1 => Ok(n),
         _ => Err(format!(
-            "expected a thread count in 1..={cap} (at most {} × the {} cores; leave --threads out to use every core), found {s:?}",
+            "expected a thread count in 1..={} (at most {} × the cores; leave --threads out to use every core), found {s:?}",
+            dsgrid_io::budget::max_threads(),
             dsgrid_io::budget::THREADS_PER_CORE,
-            cap / dsgrid_io::budget::THREADS_PER_CORE
         )),
     }
 }
@@ -551,6 +551,14 @@ fn run(cli: Cli) -> Result<()> {
         input: cli.max_input.unwrap_or(defaults.input),
     });
     if let Some(n) = cli.threads {
+        let cap = dsgrid_io::budget::max_threads();
+        if n > cap {
+            bail!(
+                "--threads: expected 1..={cap} ({} × the {} cores), found {n}",
+                dsgrid_io::budget::THREADS_PER_CORE,
+                cap / dsgrid_io::budget::THREADS_PER_CORE
+            );
+        }
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()

@@ -455,7 +455,7 @@ fn hostile_inputs_get_a_clear_error() {
                 "check".into(),
                 bom.clone(),
             ],
-            "for '--threads <N>': expected a thread count in 1..=",
+            "--threads: expected 1..=",
         ),
         (
             vec![
@@ -1334,7 +1334,10 @@ fn bad_inputs_get_messages_that_name_field_value_and_limit() {
         ),
         (
             vec!["--threads", "18446744073709551615", "check", &ped],
-            vec!["18446744073709551615".into(), "in 1..=".into()],
+            vec![
+                "--threads: expected 1..=".into(),
+                "found 18446744073709551615".into(),
+            ],
         ),
         (
             vec!["sweep", &calibration, "--shard", "-1/2", "--out", &a_file],
