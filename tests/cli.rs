@@ -673,6 +673,17 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
         .find_map(|l| l.strip_prefix("revolutions fused: "))
         .unwrap();
     assert_eq!(rows.len().to_string(), fused);
+    // The trajectory the map was made with: one TUM pose per fused revolution, here the
+    // origin the poses give.
+    let tum = std::fs::read_to_string(out.join("poses.tum")).unwrap();
+    let poses: Vec<&str> = tum.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(poses.len().to_string(), fused, "{tum}");
+    assert!(
+        poses.iter().all(|l| l.ends_with(
+            " 0.000000 0.000000 0.000000 0.000000000 0.000000000 0.000000000 1.000000000"
+        )),
+        "{tum}"
+    );
     // The scene is open ground: whole revolutions' returns are nearly all ground (a tail
     // past the front may hold few).
     let n = |r: &Vec<&str>, k: usize| r[k].parse::<usize>().unwrap();

@@ -4,14 +4,23 @@
 //! Per scan, with its points in the vehicle frame and each point's time after the scan's
 //! reference time (the pose being estimated):
 //!
-//! 1. **Prediction**: the constant-velocity model — the last pose times the last motion.
+//! 1. **Prediction**: the constant-velocity model — the last pose times the last motion,
+//!    scaled to the time between the scans' mean firing times (the scans' own times, not a
+//!    nominal period: a partial revolution or a late one is predicted at its time).
 //! 2. **Deskewing** (optional): a point fired τ seconds after the reference time is moved
-//!    by the fraction (τ − τ̄)/Δt of the last motion, τ̄ the scan's mean firing time — into
-//!    the frame of the vehicle at τ̄, as KISS-ICP deskews to the middle of the sweep. (To
-//!    the reference time instead, a motion estimated too long pushes the next scan back by
-//!    half its error, and the poses oscillate: measured on urban_static, worst error 27 %
-//!    of the path against 2 % without deskewing.) The pose registered is the vehicle's at
-//!    τ̄; [`Odometry::poses`] gives it at the reference time, τ̄ of the motion before.
+//!    by the fraction (τ − τ̄)/Δt of the last motion, τ̄ the scan's mean firing time and Δt
+//!    the time the last motion took — into the frame of the vehicle at τ̄, as KISS-ICP
+//!    deskews to the middle of the sweep. (To the reference time instead, a motion
+//!    estimated too long pushes the next scan back by half its error, and the poses
+//!    oscillate: measured on urban_static, worst error 27 % of the path against 2 % without
+//!    deskewing.) The pose registered is the vehicle's at τ̄; [`Odometry::poses`] gives it
+//!    at the reference time, moved back by the last velocity.
+//!
+//!    **Bootstrap**: the second scan, the first with a motion to learn from, is registered
+//!    again up to [`BOOTSTRAP_ROUNDS`] times with both scans deskewed by the velocity the
+//!    last round gave (the map made anew from the first). Without it the first velocity
+//!    comes from two smeared scans and is wrong at speed: on the HDL-32E drive of the real
+//!    captures (GPRMC 14.9 m/s) the first pairs read 21 and 20 m/s, with it 15.2 and 15.2.
 //! 3. **Downsampling**: points within `[min_range, max_range]`, one per voxel of half the
 //!    map's voxel size (what the map gets), and of those one per 1.5 voxel sizes (what is
 //!    registered).
@@ -98,10 +107,18 @@ pub struct Odometry {
     map: VoxelMap,
     /// Poses at each scan's mean firing time (registered, and the motion model's).
     mean_poses: Vec<Isometry3<f64>>,
+    /// Each scan's mean firing time, seconds (the clock of `start`).
+    mean_times: Vec<f64>,
+    /// Each scan's reference time (`start`), seconds.
+    starts: Vec<f64>,
     /// Poses at each scan's reference time.
     poses: Vec<Isometry3<f64>>,
-    /// The first scan's pose at its mean firing time, in the reference-time frame.
+    /// The inverse of the first scan's pose at its reference time, in the frame of its
+    /// mean firing time: what makes the first reference pose the identity.
     first: Isometry3<f64>,
+    /// The first scan's usable points, kept until the second is registered: both are
+    /// deskewed again with the velocity the pair gives ([`BOOTSTRAP_ROUNDS`]).
+    first_scan: Option<Scan>,
     model_sse: f64,
     model_samples: usize,
     /// Gauss–Newton iterations of the last registration.
@@ -112,6 +129,45 @@ pub struct Odometry {
 
 /// Fewest correspondences of a trusted registration (six unknowns, and margin).
 pub const MIN_CORRESPONDENCES: usize = 30;
+
+/// Most registrations of the second scan, each with both scans deskewed by the velocity
+/// the last one gave. Without them the first velocity is the one of two scans that are not
+/// deskewed: of a car at 15 m/s, a partial first revolution matched where the second
+/// revolution fired 77 ms later, not the 60 ms between their mean times (the first pair
+/// 29 % fast, measured on the HDL-32E drive of `../shared/real`).
+pub const BOOTSTRAP_ROUNDS: usize = 5;
+
+/// A bootstrap round that moves the second pose less than this ends the rounds, metres.
+const BOOTSTRAP_CONVERGED_M: f64 = 1e-3;
+
+/// A scan's usable points with their firing times after its mean firing time.
+#[derive(Debug, Clone)]
+struct Scan {
+    points: Vec<Point3<f64>>,
+    /// Seconds after the mean firing time (all 0 for a scan without times).
+    offsets: Vec<f64>,
+    /// Whether the scan had a time per point.
+    timed: bool,
+}
+
+impl Scan {
+    /// The points `deskew`ed by `motion` taken over `took` seconds, each to the frame of
+    /// the vehicle at the mean firing time (or as they are, without times).
+    fn deskewed(&self, motion: &Isometry3<f64>, took: f64) -> Vec<Point3<f64>> {
+        if !self.timed {
+            return self.points.clone();
+        }
+        self.points
+            .iter()
+            .zip(&self.offsets)
+            .map(|(q, &dt)| fraction(motion, dt / took) * q)
+            .collect()
+    }
+}
+
+/// Shortest time between two scans' mean firing times that a velocity is taken over,
+/// seconds (two scans with one time would otherwise divide by zero).
+const MIN_STEP_S: f64 = 1e-4;
 
 /// The rotation of an axis-angle vector and the translation, as an isometry.
 fn exp(dx: &Vector6<f64>) -> Isometry3<f64> {
@@ -141,8 +197,11 @@ impl Odometry {
             params,
             map: VoxelMap::new(params.voxel_size, params.max_points_per_voxel),
             mean_poses: Vec::new(),
+            mean_times: Vec::new(),
+            starts: Vec::new(),
             poses: Vec::new(),
             first: Isometry3::identity(),
+            first_scan: None,
             model_sse: 0.0,
             model_samples: 0,
             last_iterations: 0,
@@ -164,25 +223,38 @@ impl Odometry {
         }
     }
 
-    /// The last motion (pose before last to last), identity before two scans.
-    fn last_motion(&self) -> Isometry3<f64> {
+    /// The last motion (pose before last to last) and the seconds it took; the identity
+    /// over one second before two scans.
+    fn last_motion(&self) -> (Isometry3<f64>, f64) {
         match self.mean_poses.len() {
-            0 | 1 => Isometry3::identity(),
-            n => self.mean_poses[n - 2].inverse() * self.mean_poses[n - 1],
+            0 | 1 => (Isometry3::identity(), 1.0),
+            n => (
+                self.mean_poses[n - 2].inverse() * self.mean_poses[n - 1],
+                (self.mean_times[n - 1] - self.mean_times[n - 2]).max(MIN_STEP_S),
+            ),
         }
     }
 
+    /// The motion over `dt` seconds at the last motion's constant velocity.
+    fn motion_over(&self, dt: f64) -> Isometry3<f64> {
+        let (motion, took) = self.last_motion();
+        fraction(&motion, dt / took)
+    }
+
     /// Registers a scan: `points` in the vehicle frame, `times[i]` the seconds point i was
-    /// fired after the scan's reference time (empty: all at it), `period` the seconds
-    /// between scans. Returns the scan's pose.
+    /// fired after `start`, the scan's reference time (empty: all at it), seconds on any
+    /// clock that increases from scan to scan. Returns the scan's pose at `start`.
+    ///
+    /// The motion model runs on these times, not on a nominal period: a partial first or
+    /// last revolution (a capture that starts or ends mid-turn) or a late one is predicted,
+    /// deskewed and placed at its own times.
     pub fn register(
         &mut self,
         points: &[Point3<f64>],
         times: &[f64],
-        period: f64,
+        start: f64,
     ) -> Isometry3<f64> {
         let p = self.params;
-        let motion = self.last_motion();
         let usable = |q: &Point3<f64>| {
             let r = q.coords.norm();
             r >= p.min_range
@@ -190,26 +262,38 @@ impl Odometry {
                 && r.is_finite()
                 && p.min_height.is_none_or(|h| q.z >= h)
         };
-        let timed = times.len() == points.len() && period > 0.0 && !points.is_empty();
-        let mean_time = if timed {
+        let timed = times.len() == points.len()
+            && !points.is_empty()
+            && times.iter().all(|t| t.is_finite());
+        let mean_offset = if timed {
             times.iter().sum::<f64>() / times.len() as f64
         } else {
             0.0
         };
-        // One pass: the usable points, each deskewed by its share of the last motion.
-        let deskew = p.deskew && timed;
-        let frame: Vec<Point3<f64>> = points
-            .iter()
-            .enumerate()
-            .filter(|(_, q)| usable(q))
-            .map(|(i, q)| {
-                if deskew {
-                    fraction(&motion, (times[i] - mean_time) / period) * q
-                } else {
-                    *q
-                }
-            })
-            .collect();
+        let mean_time = start + mean_offset;
+        let (mut kept_points, mut offsets) = (Vec::new(), Vec::new());
+        for (i, q) in points.iter().enumerate() {
+            if usable(q) {
+                kept_points.push(*q);
+                offsets.push(if timed { times[i] - mean_offset } else { 0.0 });
+            }
+        }
+        let scan = Scan {
+            points: kept_points,
+            offsets,
+            timed,
+        };
+        // The motion from the last scan's mean firing time to this one's.
+        let since = self.mean_times.last().map_or(0.0, |&last| mean_time - last);
+        let motion = self.motion_over(since);
+        // The usable points, each deskewed by the motion between its firing time and the
+        // scan's mean one, at the last velocity.
+        let (last_motion, took) = self.last_motion();
+        let frame = if p.deskew && self.mean_poses.len() >= 2 {
+            scan.deskewed(&last_motion, took)
+        } else {
+            scan.points.clone()
+        };
         let kept = downsample(&frame, 0.5 * p.voxel_size);
         let source = downsample(&kept, 1.5 * p.voxel_size);
         let mut prediction = self
@@ -247,23 +331,81 @@ impl Odometry {
             self.model_sse += error * error;
             self.model_samples += 1;
         }
+        // The second scan: both deskewed again by the velocity the pair gives, until the
+        // pose settles.
+        let (pose, kept) = match (self.first_scan.take(), registered) {
+            (Some(first), Some(pose)) if p.deskew && first.timed && scan.timed => self
+                .bootstrap(&first, &scan, pose, mean_time, sigma)
+                .unwrap_or((pose, kept)),
+            _ => (pose, kept),
+        };
+        if self.mean_poses.is_empty() {
+            self.first_scan = Some(scan);
+        }
         self.map.add(&kept, &pose);
         self.map
             .keep_within(&Point3::from(pose.translation.vector), p.max_range);
         self.mean_poses.push(pose);
-        // Back from the mean firing time to the reference time by the motion now known; the
-        // first scan's reference frame is the odometry's origin.
-        let step = if timed {
-            fraction(&self.last_motion(), -mean_time / period)
-        } else {
-            Isometry3::identity()
+        self.mean_times.push(mean_time);
+        self.starts.push(start);
+        // Back from the mean firing time to the reference time by the velocity now known;
+        // the first scan's reference frame is the odometry's origin, placed once a velocity
+        // is known (the second scan): until then the first pose stands for it.
+        let back = |odo: &Odometry, k: usize| {
+            odo.mean_poses[k] * odo.motion_over(odo.starts[k] - odo.mean_times[k])
         };
-        if self.poses.is_empty() {
-            self.first = step.inverse();
+        if self.poses.len() < 2 {
+            self.first = back(self, 0).inverse();
+            self.poses.clear();
+            for k in 0..self.mean_poses.len() {
+                let at = self.first * back(self, k);
+                self.poses.push(at);
+            }
+        } else {
+            let at = self.first * back(self, self.mean_poses.len() - 1);
+            self.poses.push(at);
         }
-        let at_reference = self.first * pose * step;
-        self.poses.push(at_reference);
-        at_reference
+        *self.poses.last().expect("a pose was just added")
+    }
+
+    /// The second scan registered again, both it and the first (whose points make the map
+    /// anew) deskewed by the velocity of the last registration, up to [`BOOTSTRAP_ROUNDS`]
+    /// times: the pose and the map points of the second scan, or `None` (the map as it
+    /// was) where a round fails to register.
+    fn bootstrap(
+        &mut self,
+        first: &Scan,
+        second: &Scan,
+        mut pose: Isometry3<f64>,
+        mean_time: f64,
+        sigma: f64,
+    ) -> Option<(Isometry3<f64>, Vec<Point3<f64>>)> {
+        let p = self.params;
+        let (origin, t0) = (self.mean_poses[0], self.mean_times[0]);
+        let took = (mean_time - t0).max(MIN_STEP_S);
+        let before = self.map.clone();
+        let mut kept = Vec::new();
+        for _ in 0..BOOTSTRAP_ROUNDS {
+            let motion = origin.inverse() * pose;
+            let mut map = VoxelMap::new(p.voxel_size, p.max_points_per_voxel);
+            map.add(
+                &downsample(&first.deskewed(&motion, took), 0.5 * p.voxel_size),
+                &origin,
+            );
+            self.map = map;
+            kept = downsample(&second.deskewed(&motion, took), 0.5 * p.voxel_size);
+            let source = downsample(&kept, 1.5 * p.voxel_size);
+            let Some(next) = self.align(&source, pose, 3.0 * sigma, sigma / 3.0) else {
+                self.map = before;
+                return None;
+            };
+            let moved = (pose.inverse() * next).translation.vector.norm();
+            pose = next;
+            if moved < BOOTSTRAP_CONVERGED_M {
+                break;
+            }
+        }
+        Some((pose, kept))
     }
 
     /// Point-to-point ICP of `source` (vehicle frame) against the map from `initial`; `None`
@@ -382,7 +524,7 @@ mod tests {
             )
         };
         for k in 0..20 {
-            odo.register(&room(&truth(k)), &[], 0.1);
+            odo.register(&room(&truth(k)), &[], k as f64 * 0.1);
         }
         let first = truth(0).inverse();
         for (k, pose) in odo.poses().iter().enumerate() {
@@ -411,7 +553,7 @@ mod tests {
                     });
                     for k in 0..5 {
                         let pose = Isometry3::translation(0.2 * k as f64, 0.05 * k as f64, 0.0);
-                        odo.register(&room(&pose), &[], 0.1);
+                        odo.register(&room(&pose), &[], k as f64 * 0.1);
                     }
                     odo.poses().to_vec()
                 })

@@ -24,13 +24,14 @@ fn frames(c: &mut Criterion) {
         ..OdometryParams::default()
     });
     let period = scenario.frame_period();
-    for (points, times) in &clouds[..20] {
-        odo.register(points, times, period);
+    for (k, (points, times)) in clouds[..20].iter().enumerate() {
+        odo.register(points, times, k as f64 * period);
     }
     let (points, times) = &clouds[20];
+    let start = 20.0 * period;
     let mut group = c.benchmark_group("odometry");
     group.bench_function("register_two_sensor_frame", |b| {
-        b.iter(|| odo.clone().register(points, times, period))
+        b.iter(|| odo.clone().register(points, times, start))
     });
     group.bench_function("copy_only", |b| b.iter(|| odo.clone()));
     group.finish();

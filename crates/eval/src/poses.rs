@@ -40,7 +40,6 @@ impl PoseSource for EstimatedPoses {
 /// LiDAR odometry on the frames' scans, anchored at the first frame's true pose.
 pub struct OdometryPoses {
     odometry: Odometry,
-    period: f64,
     anchor: Option<Isometry3<f64>>,
 }
 
@@ -49,15 +48,20 @@ pub struct OdometryPoses {
 /// (measured in `cargo test -p dsgrid-eval --test odometry`).
 pub const ODOMETRY_MIN_HEIGHT_M: f64 = 0.3;
 
+impl Default for OdometryPoses {
+    fn default() -> Self {
+        OdometryPoses::new()
+    }
+}
+
 impl OdometryPoses {
-    /// Odometry for frames `period` seconds apart.
-    pub fn new(period: f64) -> OdometryPoses {
+    /// Odometry on the frames at their own times.
+    pub fn new() -> OdometryPoses {
         OdometryPoses {
             odometry: Odometry::new(OdometryParams {
                 min_height: Some(ODOMETRY_MIN_HEIGHT_M),
                 ..OdometryParams::default()
             }),
-            period,
             anchor: None,
         }
     }
@@ -88,7 +92,7 @@ pub fn base_link_cloud(frame: &Frame, only: Option<usize>) -> (Vec<Point3<f64>>,
 impl PoseSource for OdometryPoses {
     fn pose(&mut self, frame: &Frame) -> Isometry3<f32> {
         let (points, times) = base_link_cloud(frame, None);
-        let relative = self.odometry.register(&points, &times, self.period);
+        let relative = self.odometry.register(&points, &times, frame.time);
         let anchor = *self.anchor.get_or_insert(frame.ego_true.cast::<f64>());
         (anchor * relative).cast::<f32>()
     }
@@ -128,12 +132,12 @@ impl PoseChoice {
         }
     }
 
-    /// The source, for frames `period` seconds apart.
-    pub fn source(self, period: f64) -> Box<dyn PoseSource> {
+    /// The source.
+    pub fn source(self) -> Box<dyn PoseSource> {
         match self {
             PoseChoice::Truth => Box::new(TruePoses),
             PoseChoice::Estimate => Box::new(EstimatedPoses),
-            PoseChoice::Odometry => Box::new(OdometryPoses::new(period)),
+            PoseChoice::Odometry => Box::new(OdometryPoses::new()),
         }
     }
 }
@@ -156,7 +160,7 @@ mod tests {
         s.duration = 0.3;
         let sim = dsgrid_sim::Simulator::new(&s);
         let frame = sim.frame(2);
-        let mut source = PoseChoice::Estimate.source(s.frame_period());
+        let mut source = PoseChoice::Estimate.source();
         let mine = scans_with_pose(&frame, &source.pose(&frame));
         let bridge = crate::bridge::estimated_scans(&frame);
         for ((a, oa), (b, ob)) in mine.iter().zip(&bridge) {

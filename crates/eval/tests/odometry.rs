@@ -18,7 +18,7 @@ fn drive(seconds: f64, params: OdometryParams) -> (f64, f64, f64) {
         let frame = sim.frame(k);
         let (points, times) = dsgrid_eval::poses::base_link_cloud(&frame, None);
         let t0 = std::time::Instant::now();
-        odo.register(&points, &times, scenario.frame_period());
+        odo.register(&points, &times, frame.time);
         spent += t0.elapsed();
         truth.push(frame.ego_true.cast::<f64>());
     }

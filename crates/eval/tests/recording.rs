@@ -404,3 +404,85 @@ fn every_float_field_of_a_recording_refuses_nan_and_infinities() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 45: `poses: Odometry` on the real captures. The HDL-32E drive (GPRMC ≈ 15 m/s):
+/// the mean speed over the revolutions within 5 % of the GPRMC mean and no pair of
+/// revolutions, the first (from a partial revolution) included, more than 15 % off it;
+/// the static VeloView VLP-16: a mean drift below KISS-ICP's 0.33 m/s there. The captures'
+/// folder is `../shared/real` (or DSGRID_REAL_DATA); without it the test says so and passes.
+#[test]
+fn odometry_on_real_captures_keeps_pace_with_gprmc_and_stands_still() {
+    let Some(real) = dsgrid_eval::experiments::real_data::folder() else {
+        eprintln!("NOTICE: the real captures are absent: odometry on them not checked");
+        return;
+    };
+    let real = std::fs::canonicalize(real).unwrap();
+    let dir = std::env::temp_dir().join(format!("dsgrid-odometry-real-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let speeds = |capture: &str| -> (Vec<f64>, recording::Loaded) {
+        let file = dir.join(format!("{capture}.ron"));
+        std::fs::write(
+            &file,
+            format!(
+                "Recording(name: \"r\", sensors: [(name: \"lidar\", pcap: \"{}\", position: (0, 0, 1.9), height: Auto)], poses: Odometry)",
+                real.join(capture).display()
+            ),
+        )
+        .unwrap();
+        let loaded = recording::load(&file).unwrap();
+        let (t, p) = (loaded.poses.times(), loaded.poses.poses());
+        let v = (1..t.len())
+            .map(|k| {
+                (p[k].translation.vector - p[k - 1].translation.vector).norm() / (t[k] - t[k - 1])
+            })
+            .collect();
+        (v, loaded)
+    };
+    let (drive, loaded) = speeds("rust_lidar_utils_hdl32e_driving.pcap");
+    // The GPRMC speeds of the capture's position packets.
+    let config = dsgrid_fusion::PipelineConfig::recording();
+    let mapped = recording::map(&loaded, options(&config, 5.0)).unwrap();
+    let gps: Vec<f64> = mapped.captures[0]
+        .positions
+        .iter()
+        .filter(|p| p.rmc.valid)
+        .map(|p| p.rmc.speed_mps)
+        .collect();
+    assert!(gps.len() > 50, "{}", gps.len());
+    let gprmc = gps.iter().sum::<f64>() / gps.len() as f64;
+    assert!((14.8..15.2).contains(&gprmc), "{gprmc}");
+    let mean = drive.iter().sum::<f64>() / drive.len() as f64;
+    assert!(drive.len() >= 5, "{drive:?}");
+    assert!(
+        (mean / gprmc - 1.0).abs() < 0.05,
+        "mean {mean:.2} m/s against GPRMC {gprmc:.2}: {drive:.2?}"
+    );
+    for (k, v) in drive.iter().enumerate() {
+        assert!(
+            (v / gprmc - 1.0).abs() < 0.15,
+            "pair {k}: {v:.2} m/s against GPRMC {gprmc:.2}: {drive:.2?}"
+        );
+    }
+    // The trajectory the run writes is these poses, at the revolutions' starts.
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    recording::write(&loaded, &mapped, &out).unwrap();
+    let tum = recording::Poses::tum(
+        &std::fs::read_to_string(out.join("poses.tum")).unwrap(),
+        &out.join("poses.tum"),
+    )
+    .unwrap();
+    let fused = mapped.revolutions.iter().filter(|r| r.sensor == 0).count();
+    assert_eq!(tum.times().len(), fused);
+    for (t, p) in tum.times().iter().zip(tum.poses()) {
+        let want = loaded.poses.at(*t).unwrap();
+        assert!((p.translation.vector - want.translation.vector).norm() < 1e-5);
+    }
+    let (still, _) = speeds("veloview_vlp16_test_90deg_50frames.pcap");
+    let drift = still.iter().sum::<f64>() / still.len() as f64;
+    assert!(
+        still.len() >= 40 && drift < 0.33,
+        "{drift:.3} m/s: {still:.2?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -447,7 +447,7 @@ pub fn run(
     let mut ablation = setup
         .ablation
         .then(|| crate::drive::ablation::Ablation::new(&config, g));
-    let mut source = setup.poses.source(setup.scenario.frame_period());
+    let mut source = setup.poses.source();
     let mut pose_sse = 0.0;
     for k in 0..n {
         let (frame, clouds, pose) = meter.phase("simulate", || {

@@ -230,7 +230,6 @@ fn register(
 ) -> Result<Drive, EvalError> {
     let sim = Simulator::new(scenario);
     let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
-    let period = scenario.frame_period();
     let names: Vec<String> = scenario.sensors.iter().map(|s| s.name.clone()).collect();
     let mut odometries: Vec<Odometry> = variants
         .iter()
@@ -283,7 +282,7 @@ fn register(
         for (v, (odo, t)) in variants.iter().zip(odometries.iter_mut().zip(&mut spent)) {
             let (points, times) = cloud_of(v.sensor);
             let t0 = std::time::Instant::now();
-            meter.phase("register", || odo.register(points, times, period));
+            meter.phase("register", || odo.register(points, times, frame.time));
             *t += t0.elapsed();
         }
         if let Some(maps) = maps.as_mut() {

@@ -23,6 +23,10 @@ fn out_of_reach(t: [f64; 3]) -> Option<String> {
     ))
 }
 
+/// A first revolution shorter than this share of the period is partial (the capture
+/// started mid-turn); revolutions end where the azimuth wraps, so a whole one lasts a period.
+pub const PARTIAL_REVOLUTION: f64 = 0.9;
+
 /// Timed poses, interpolated.
 #[derive(Debug, Clone, Default)]
 pub struct Poses {
@@ -211,6 +215,8 @@ impl Poses {
                 ..Default::default()
             });
         let (mut times, mut poses) = (Vec::new(), Vec::new());
+        // The start of a partial first revolution, left out of the registration.
+        let mut partial: Option<f64> = None;
         // The scans read and not yet behind every frame to come, in time order; the next
         // frame's revolution of the first sensor is at or after `from`.
         let mut window: std::collections::VecDeque<super::SensorScan> = Default::default();
@@ -227,26 +233,75 @@ impl Poses {
             };
             at += from;
             let t0 = window[at].0;
-            while !done && window.back().is_none_or(|s| s.0 < t0 + period) {
+            // The frame ends where the first sensor's next revolution starts (a period
+            // later at the capture's end): bounded by the next revolution itself, not by
+            // t0 plus the median period, which a revolution a microsecond early would
+            // fall inside, fused twice.
+            while !done && !window.iter().skip(at + 1).any(|s| s.1 == 0) {
                 match scans.next_scan()? {
                     Some(s) => window.push_back(s),
                     None => done = true,
                 }
             }
+            let end = window
+                .iter()
+                .skip(at + 1)
+                .find(|s| s.1 == 0)
+                .map_or(t0 + period, |s| s.0);
             while window.front().is_some_and(|s| s.0 < t0) {
                 window.pop_front();
                 at -= 1;
             }
             let (mut points, mut stamps) = (Vec::new(), Vec::new());
-            for (t, k, scan) in window.iter().filter(|s| s.0 >= t0 && s.0 < t0 + period) {
+            let frame = window
+                .iter()
+                .enumerate()
+                .filter(|(i, s)| *i == at || (s.1 != 0 && s.0 >= t0 && s.0 < end));
+            for (_, (t, k, scan)) in frame {
                 for p in scan {
                     points.push(mounts[*k] * nalgebra::Point3::from(p.xyz).cast::<f64>());
                     stamps.push(t - t0 + f64::from(p.time));
                 }
             }
+            // A capture that starts mid-turn: its first revolution, partial, is a map of
+            // one sector that the next revolution's other sectors match wrongly (a static
+            // VLP-16 indoors moved 0.19 m and turned 3° on it). Its pose is extrapolated
+            // back from the first full revolutions instead.
+            if times.is_empty() && partial.is_none() && end - t0 < PARTIAL_REVOLUTION * period {
+                partial = Some(t0);
+                from = at + 1;
+                continue;
+            }
             times.push(t0);
-            poses.push(odometry.register(&points, &stamps, period));
+            poses.push(odometry.register(&points, &stamps, t0));
             from = at + 1;
+        }
+        if let Some(t) = partial {
+            if times.is_empty() {
+                // Only the partial revolution: it stands at the origin.
+                times.push(t);
+                poses.push(Isometry3::identity());
+            } else {
+                // Back at the first pair's velocity (none with one revolution), and the map
+                // frame moved there, so that the first pose is the origin.
+                let back = match (poses.first(), poses.get(1)) {
+                    (Some(a), Some(b)) => {
+                        let motion: Isometry3<f64> = a.inverse() * b;
+                        let share = (t - times[0]) / (times[1] - times[0]);
+                        *a * Isometry3::from_parts(
+                            Translation3::from(motion.translation.vector * share),
+                            UnitQuaternion::from_scaled_axis(motion.rotation.scaled_axis() * share),
+                        )
+                    }
+                    _ => Isometry3::identity(),
+                };
+                let origin = back.inverse();
+                for p in &mut poses {
+                    *p = origin * *p;
+                }
+                times.insert(0, t);
+                poses.insert(0, Isometry3::identity());
+            }
         }
         if times.is_empty() {
             return Err(bad(

@@ -7,7 +7,8 @@ use super::{Loaded, Mapped};
 use crate::EvalError;
 
 /// Writes the map of a recording into `out`: `map.pgm`/`map.yaml` (ROS map_server), `map.png`,
-/// `summary.csv` and `report.md`. Returns the headline numbers.
+/// `summary.csv`, `poses.tum` (the trajectory the map was made with), `revolutions.csv` and
+/// `report.md`. Returns the headline numbers.
 pub fn write(
     loaded: &Loaded,
     mapped: &Mapped,
@@ -134,6 +135,11 @@ pub fn write(
         report.push_str(&mounts.concat());
     }
     if !mapped.revolutions.is_empty() {
+        let poses = write_poses(&out.join("poses.tum"), loaded, mapped)?;
+        files.push_str(&format!(
+            ", `poses.tum` (the {poses} poses of `base_link` in the map frame the revolutions of {} were placed with, at their start on the capture's clock: TUM, `t x y z qx qy qz qw`)",
+            loaded.recording.sensors[0].name
+        ));
         write_revolutions(&out.join("revolutions.csv"), loaded, mapped)?;
         report.push_str(&revolution_lines(loaded, mapped));
         files.push_str(", `revolutions.csv` (per revolution its returns, those labelled ground and obstacle, and the cells by state within reach of the sensor after it, and how many of them it changed)");
@@ -144,6 +150,29 @@ pub fn write(
     ));
     dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes())?;
     Ok(headline)
+}
+
+/// `poses.tum`: the pose of `base_link` in the map at the start of each fused revolution of
+/// the first sensor (the frames' times), as TUM (`t x y z qx qy qz qw`, seconds on the
+/// capture's clock); returns how many.
+fn write_poses(path: &Path, loaded: &Loaded, mapped: &Mapped) -> Result<usize, EvalError> {
+    let mut tum = String::from(
+        "# dsgrid: base_link in the map frame at each revolution's start (TUM: t x y z qx qy qz qw)\n",
+    );
+    let mut n = 0;
+    for r in mapped.revolutions.iter().filter(|r| r.sensor == 0) {
+        let Some(p) = loaded.poses.at(r.time) else {
+            continue;
+        };
+        let (t, q) = (p.translation.vector, p.rotation.quaternion().coords);
+        tum.push_str(&format!(
+            "{:.6} {:.6} {:.6} {:.6} {:.9} {:.9} {:.9} {:.9}\n",
+            r.time, t.x, t.y, t.z, q.x, q.y, q.z, q.w
+        ));
+        n += 1;
+    }
+    dsgrid_io::temp::write_atomic(path, tum.as_bytes())?;
+    Ok(n)
 }
 
 /// `revolutions.csv`: one row per revolution fused.
