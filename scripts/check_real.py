@@ -48,6 +48,21 @@ POINT = np.dtype({"names": ["x", "y", "z", "intensity", "ring", "time"],
                   "offsets": [0, 4, 8, 12, 16, 18], "itemsize": 22})
 
 
+# Returns at least this far are reported apart (outdoors, where an azimuth's rounding shows).
+FAR_M = 50.0
+
+
+def rounded(p):
+    """A point with its azimuth rounded to 0.01°, as velodyne_decoder rounds each firing's
+    (its frame's azimuth differs from the sensor's by a multiple of 90°, so rounding either
+    is rounding both)."""
+    x, y = float(p[0]), float(p[1])
+    theta = np.degrees(np.arctan2(y, x))
+    d = np.radians(np.round(theta * 100.0) / 100.0 - theta)
+    c, s = np.cos(d), np.sin(d)
+    return np.array([c * x - s * y, s * x + c * y, float(p[2])])
+
+
 def fail(message):
     print(f"FAIL: {message}")
     sys.exit(1)
@@ -155,7 +170,7 @@ def main(real, runs, reference=None):
         compared = np.ones(len(t), bool)
         for start in spliced:
             compared &= ~((t >= start - 1e-6) & (t < start + 0.0007))
-        matched, gaps = 0, []
+        matched, gaps, far, far_rounded = 0, [], [], []
         for r in np.unique(np.concatenate([ring, d_ring])):
             mine = np.flatnonzero(ring == r)
             other = np.flatnonzero(d_ring == r)
@@ -168,7 +183,11 @@ def main(real, runs, reference=None):
                 if near:
                     matched += 1
                     if compared[i]:
-                        gaps.append(min(float(np.linalg.norm(d_xyz[q] - xyz[i])) for q in near))
+                        q = min(near, key=lambda q: float(np.linalg.norm(d_xyz[q] - xyz[i])))
+                        gaps.append(float(np.linalg.norm(d_xyz[q] - xyz[i])))
+                        if np.linalg.norm(xyz[i]) >= FAR_M:
+                            far.append(gaps[-1])
+                            far_rounded.append(float(np.linalg.norm(d_xyz[q] - rounded(xyz[i]))))
         gaps = np.array(gaps) if gaps else np.array([np.inf])
         share = matched / max(len(xyz), len(d_xyz))
         print(
@@ -179,6 +198,16 @@ def main(real, runs, reference=None):
             f"max {gaps.max() * 1000:.2f} mm"
             + (f" ({len(spliced)} spliced packets, {np.sum(~compared)} returns, not compared)" if spliced else "")
         )
+        if far:
+            # Far returns: the difference is velodyne_decoder's rounding of each firing's
+            # azimuth to 0.01° (its sin/cos tables), up to 0.005° × range; dsgrid's own
+            # azimuths rounded the same way agree with its points.
+            print(f"  beyond {FAR_M:.0f} m ({len(far)} returns): p99 {np.quantile(far, 0.99) * 1000:.2f} mm; "
+                  f"dsgrid's azimuths rounded to 0.01° as velodyne_decoder rounds them: p99 "
+                  f"{np.quantile(far_rounded, 0.99) * 1000:.2f} mm")
+            if np.quantile(far_rounded, 0.99) > 0.001:
+                fail(f"{name}: beyond {FAR_M:.0f} m the positions differ by more than "
+                     "velodyne_decoder's rounding of the azimuth explains")
         rows.append(f"{name},{len(xyz)},{len(d_xyz)},{share:.6f},{np.median(gaps) * 1000:.3f},"
                     f"{np.quantile(gaps, 0.99) * 1000:.3f},{gaps.max() * 1000:.3f}")
         if share < 0.999:

@@ -183,7 +183,8 @@ impl Cursor {
             [0xA1, 0xB2, 0x3C, 0x4D] => (true, true),
             _ => {
                 return Err(PcapError::NotPcap(format!(
-                    "magic number {magic:02X?}, expected a pcap (D4 C3 B2 A1 or 4D 3C B2 A1, either byte order) or pcapng (0A 0D 0D 0A) capture"
+                    "magic number {magic:02X?}, expected a pcap (D4 C3 B2 A1 or 4D 3C B2 A1, either byte order) or pcapng (0A 0D 0D 0A) capture{}",
+                    raw_payloads(w)
                 )))
             }
         };
@@ -534,4 +535,24 @@ fn found(
         source,
         port,
     })
+}
+
+/// What a file that is not a capture looks like, where it looks like raw Velodyne data
+/// packets (payloads without pcap records, as some tools dump them): a data block's flag
+/// `FF EE` and an azimuth below 360.00° at its start, and the next block's flag 100 bytes on
+/// where the window holds it. Empty otherwise.
+fn raw_payloads(w: &Window<'_>) -> &'static str {
+    let b = w.bytes;
+    let block = |at: usize| {
+        b.get(at..at + 4)
+            .is_some_and(|h| h[..2] == [0xFF, 0xEE] && u16::from_le_bytes([h[2], h[3]]) <= 36_000)
+    };
+    if block(0) && (b.len() < 104 || block(100)) {
+        "; the bytes look like raw Velodyne data packets (a firing block's flag FF EE and an \
+         azimuth at byte 0) without the pcap records around them: write each 1206-byte \
+         payload as one UDP packet of a pcap (e.g. Python's dpkt.pcap.Writer or scapy's \
+         wrpcap), then read that"
+    } else {
+        ""
+    }
 }

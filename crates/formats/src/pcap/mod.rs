@@ -263,6 +263,42 @@ pub fn ipv4_checksum(header: &[u8; 20]) -> u16 {
 mod tests {
     use super::*;
 
+    /// Raw Velodyne payloads without pcap records: refused, saying what they look like
+    /// (whole in memory and streamed, where the first window holds 28 bytes); other bytes
+    /// are refused without the hint.
+    #[test]
+    fn raw_velodyne_payloads_are_named_as_such() {
+        let mut packet = vec![0u8; 1206];
+        for k in 0..12 {
+            packet[k * 100..k * 100 + 2].copy_from_slice(&[0xFF, 0xEE]);
+            packet[k * 100 + 2..k * 100 + 4].copy_from_slice(&(k as u16 * 40).to_le_bytes());
+        }
+        let raw = packet.repeat(3);
+        let hint = "look like raw Velodyne data packets";
+        let whole = PcapReader::new(&raw).err().unwrap().to_string();
+        assert!(
+            whole.contains("not a pcap capture") && whole.contains(hint),
+            "{whole}"
+        );
+        let streamed = PcapStream::new(std::io::Cursor::new(raw.clone()))
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(streamed.contains(hint), "{streamed}");
+        let mut text = b"not a capture at all, just some words".to_vec();
+        text.resize(300, b' ');
+        let e = PcapReader::new(&text).err().unwrap().to_string();
+        assert!(e.contains("not a pcap capture") && !e.contains(hint), "{e}");
+        // The flag but no block 100 bytes on: not taken for payloads.
+        let mut one = raw.clone();
+        one[100] = 0;
+        assert!(!PcapReader::new(&one)
+            .err()
+            .unwrap()
+            .to_string()
+            .contains(hint));
+    }
+
     #[test]
     fn header_and_record_layout() {
         let mut w = PcapWriter::new(Vec::new()).unwrap();

@@ -368,44 +368,35 @@ impl Decoder {
     /// Appends the returns `choice` selects (a single-return packet gives its one return
     /// whatever the choice), in firing order. Each firing group — a block, or a dual packet's
     /// pair of blocks — fires its channels at the model's times; a channel's azimuth is the
-    /// group's advanced by the share of the step to the next group's its firing time gives
-    /// (the last group's step continued from the one before; VLP-16 manual §9.5; a step no
-    /// sensor turns taken from the nearest plausible one), minus the laser's azimuth offset.
+    /// group's advanced by the share of the packet's mean step between groups its firing
+    /// time gives (VLP-16 manual §9.5 interpolates with the step to the next group; the
+    /// packet's mean, of its plausible steps, is the steadier rate, as velodyne_decoder
+    /// takes it), minus the laser's azimuth offset.
     pub fn returns(&self, packet: &DataPacket, choice: ReturnChoice, out: &mut Vec<Return>) {
         let dual = packet.return_mode == DUAL_RETURN;
         let (groups, stride) = if dual { (BLOCKS / 2, 2) } else { (BLOCKS, 1) };
         let azimuth = |g: usize| f64::from(packet.blocks[g * stride].azimuth);
         let group_us = self.model.block_us();
         let unit = self.model.distance_unit_m();
-        // Hundredths of a degree from each group to the next, across the 0/36000 wrap. A
-        // step no sensor turns in a group's time (above 1.5 × 20 Hz, or backwards: a packet
-        // whose blocks jump, as where a driver or the sensor's field of view splices
-        // revolutions) is replaced by the plausible one before it (or after, at the start).
+        // Hundredths of a degree from each group to the next, across the 0/36000 wrap, and
+        // their mean over the packet: the rotation is steady over a packet, and the mean of
+        // its 11 steps gives the rate to about 0.5 % where one step of whole hundredths
+        // gives it to 5 % (an HDL-32E block turns 0.19° at 11.7 Hz) — the firing azimuths
+        // of the last channels then 0.01° off, 9 mm at 50 m. velodyne_decoder takes the
+        // packet's mean rate too. A step no sensor turns in a group's time (above 1.5 ×
+        // 20 Hz, or backwards: a packet whose blocks jump, as where a driver or the
+        // sensor's field of view splices revolutions) is left out of the mean.
         let max_step = 1.5 * MAX_ROTATION_HZ * group_us * 1e-6 * 36_000.0;
-        let mut steps = [f64::NAN; BLOCKS];
-        for (g, step) in steps.iter_mut().enumerate().take(groups - 1) {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for g in 0..groups - 1 {
             let d = (azimuth(g + 1) - azimuth(g)).rem_euclid(36_000.0);
             if d <= max_step {
-                *step = d;
+                sum += d;
+                n += 1;
             }
         }
-        // The last group continues the step before it; a missing step takes the one before
-        // it, or (at the start) the first one after.
-        let mut last = f64::NAN;
-        for step in steps.iter_mut().take(groups) {
-            if step.is_nan() {
-                *step = last;
-            } else {
-                last = *step;
-            }
-        }
-        let first = steps[..groups].iter().copied().find(|s| !s.is_nan());
-        for step in steps.iter_mut().take(groups) {
-            if step.is_nan() {
-                *step = first.unwrap_or(0.0);
-            }
-        }
-        for (g, &step) in steps.iter().enumerate().take(groups) {
+        let step = if n > 0 { sum / n as f64 } else { 0.0 };
+        for g in 0..groups {
             let az = azimuth(g);
             let blocks: &[usize] = match (dual, choice) {
                 (false, _) => &[g],

@@ -8,7 +8,8 @@
 //! ROS 2 is installed (it has every message type the bag's nodes used), or `rosbags-convert`
 //! (pure Python, `pip install rosbags`), which needs the bag's message definitions: bags of
 //! ROS 2 Iron and later carry them, and it knows the standard ones (`PointCloud2`, `/tf`,
-//! `Odometry`) itself; an older bag of `velodyne_msgs` wants `ros2 bag convert`.
+//! `Odometry`) itself; for an older bag of `velodyne_msgs` the refusal names dsgrid's
+//! `scripts/velodyne_typestore.py`, a typestore with the drivers' two messages.
 
 use std::path::{Path, PathBuf};
 
@@ -33,21 +34,59 @@ pub fn read(file: &Path) -> Result<Vec<u8>, EvalError> {
     Ok(bytes)
 }
 
+/// The folder of dsgrid's scripts (`scripts/velodyne_typestore.py`): the repository's, where
+/// this build's sources still are, else as the repository names it.
+fn scripts_dir() -> PathBuf {
+    let here = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
+    std::fs::canonicalize(&here)
+        .ok()
+        .filter(|d| d.join("velodyne_typestore.py").is_file())
+        .unwrap_or_else(|| PathBuf::from("scripts"))
+}
+
+/// Whether the bag folder's `metadata.yaml` names a `velodyne_msgs` type (read up to 1 MiB).
+fn has_velodyne_msgs(bag: &Path) -> bool {
+    let folder = if bag.is_dir() {
+        Some(bag)
+    } else {
+        bag.parent()
+    };
+    folder
+        .and_then(|f| dsgrid_io::read::text(&f.join("metadata.yaml"), 1 << 20).ok())
+        .is_some_and(|t| t.contains("velodyne_msgs/msg/"))
+}
+
 /// Why a sqlite3 bag (or a folder) is not read, and the commands that convert it.
 fn refusal(bag: &Path) -> String {
     let name = bag
         .file_stem()
         .map_or("bag".into(), |s| s.to_string_lossy().into_owned());
     let out: PathBuf = bag.with_file_name(format!("{name}_mcap"));
+    let velodyne = has_velodyne_msgs(bag);
     let (bag, out) = (bag.display(), out.display());
+    let rosbags = if velodyne {
+        // Bags before Iron carry no definitions, and rosbags knows no velodyne_msgs: the
+        // drivers' two messages come from dsgrid's typestore module.
+        format!(
+            "or without ROS (pip install rosbags; this bag holds velodyne_msgs, whose \
+             definitions dsgrid's scripts/velodyne_typestore.py gives rosbags): \
+             `PYTHONPATH={} rosbags-convert --src {bag} --dst {out} --dst-storage mcap \
+             --src-typestore-ref velodyne_typestore:typestore`",
+            scripts_dir().display()
+        )
+    } else {
+        format!(
+            "or without ROS (pip install rosbags; the bag must carry its message \
+             definitions, as bags of Iron and later do, or use standard messages only): \
+             `rosbags-convert --src {bag} --dst {out} --dst-storage mcap`"
+        )
+    };
     format!(
         "a ROS 2 sqlite3 bag (or a bag folder), and dsgrid reads MCAP bags only (reading \
          sqlite3 needs SQLite's C library, which dsgrid does not build). Convert it once, \
          with ROS 2: `ros2 bag convert -i {bag} -o out.yaml`, out.yaml holding \
-         `output_bags: [{{uri: {out}, storage_id: mcap}}]`; or without ROS (pip install \
-         rosbags; the bag must carry its message definitions, as bags of Iron and later \
-         do, or use standard messages only): `rosbags-convert --src {bag} --dst {out} \
-         --dst-storage mcap`; then name {out}/{name}_mcap.mcap in the recording"
+         `output_bags: [{{uri: {out}, storage_id: mcap}}]`; {rosbags}; then name \
+         {out}/{name}_mcap.mcap in the recording"
     )
 }
 
@@ -80,6 +119,20 @@ mod tests {
             );
             assert!(e.contains(&format!("{b}_mcap/drive_mcap.mcap")), "{e}");
         }
+        // A bag of the Velodyne drivers' packets: the typestore that knows their messages.
+        std::fs::write(
+            bag.join("metadata.yaml"),
+            "rosbag2_bagfile_information:\n  topics_with_message_count:\n    - topic_metadata:\n        type: velodyne_msgs/msg/VelodyneScan\n",
+        )
+        .unwrap();
+        let e = read(&bag).unwrap_err().to_string();
+        assert!(
+            e.contains("rosbags-convert --src")
+                && e.contains("--src-typestore-ref velodyne_typestore:typestore")
+                && e.contains(&format!("PYTHONPATH={}", scripts_dir().display())),
+            "{e}"
+        );
+        assert!(scripts_dir().join("velodyne_typestore.py").is_file());
         // An MCAP bag is read as it is.
         let mcap = dir.join("x.mcap");
         std::fs::write(&mcap, b"\x89MCAP0\r\n").unwrap();
