@@ -101,11 +101,6 @@ impl Timeline {
             .collect();
         Timeline { device_us, dropped }
     }
-
-    /// Packets dropped.
-    pub fn dropped_count(&self) -> usize {
-        self.dropped.len()
-    }
 }
 
 /// Step 1: drops the packets whose offset is off the line of the packets around them.
@@ -389,6 +384,93 @@ mod tests {
                 .collect();
             assert_eq!(local_medians(&values), naive, "{m}");
         }
+    }
+
+    /// The edges of step 1: fewer than three packets are not judged; the threshold is the
+    /// capture's median distance times ten (not its least), taken strictly; a packet
+    /// period is the median step of the rising timestamps (not the least, nor counting
+    /// repeats) and "in line" is within two of them; the last packet is judged too.
+    #[test]
+    fn step_one_at_its_edges() {
+        // Two packets, the second's timestamp 1 s ahead: not judged by step 1.
+        let (mut d, toh, c) = stream(2, 0);
+        d[1] += 1_000_000;
+        assert!(!matches!(
+            judged(&d, &toh, &c)[..],
+            [(_, Fate::OffTheClock(_))]
+        ));
+        // Three are judged: the third's timestamp 30 ms before the first's, the capture
+        // clock rising — off the line through the other two.
+        let (mut d, toh, c) = stream(3, 0);
+        d[2] = d[0] - 30_000;
+        assert!(matches!(
+            judged(&d, &toh, &c)[..],
+            [(2, Fate::OffTheClock(_))]
+        ));
+        // A timestamp exactly the threshold (20 ms, no jitter) ahead: not off the clock
+        // (step 2 drops it as ahead).
+        let (mut d, toh, c) = stream(100, 0);
+        d[40] += OFFSET_FLOOR_US;
+        assert_eq!(
+            judged(&d, &toh, &c),
+            vec![(40, Fate::Ahead(OFFSET_FLOOR_US - 1327))]
+        );
+        // Jitter of 0, 10, 20 and 30 ms in turn: a median distance of about 10 ms, a
+        // threshold of about 100 ms; a timestamp 45 ms ahead is left to step 2.
+        let (mut d, toh, mut c) = stream(200, 0);
+        for (k, t) in c.iter_mut().enumerate() {
+            *t += (k as u64 % 4) * 10_000;
+        }
+        d[101] += 45_000;
+        assert!(matches!(judged(&d, &toh, &c)[..], [(101, Fate::Ahead(_))]));
+        // The last packet 1 s ahead: judged like any other.
+        let (mut d, toh, c) = stream(50, 0);
+        d[49] += 1_000_000;
+        assert!(matches!(
+            judged(&d, &toh, &c)[..],
+            [(49, Fate::OffTheClock(_))]
+        ));
+        // Every packet twice: the period is the step between the pairs, not 0, so a late
+        // capture stamp on a packet in line is still no damage (only the repeats go).
+        let (d, toh, c) = stream(60, 0);
+        let twice = |v: &[u64]| v.iter().flat_map(|&x| [x, x]).collect::<Vec<u64>>();
+        let (d2, mut c2) = (twice(&d), twice(&c));
+        let t2: Vec<u32> = toh.iter().flat_map(|&x| [x, x]).collect();
+        c2[41] += 50_000;
+        let dropped = judged(&d2, &t2, &c2);
+        assert_eq!(dropped.len(), 60, "{dropped:?}");
+        assert!(
+            dropped.iter().all(|&(_, f)| f == Fate::Duplicated),
+            "{dropped:?}"
+        );
+        // A repeated timestamp does not run on from its original: a copy captured 1 s
+        // late is off the clock, not a duplicate.
+        let (mut d, toh, mut c) = stream(100, 0);
+        d[61] = d[60];
+        c[61] += 1_000_000;
+        // (a real gap after it, so that it is not in line with the packet after either)
+        for k in 62..100 {
+            d[k] += 5_000;
+            c[k] += 5_000;
+        }
+        assert!(matches!(
+            judged(&d, &toh, &c)[..],
+            [(61, Fate::OffTheClock(_))]
+        ));
+        // Steps of one and two periods in turn (every third packet lost): the median step
+        // is two periods (2,654 µs), so a packet 4,000 µs on from the one before, its
+        // capture stamp 60 ms late, is in line (within 2 × 2,654), not off the clock.
+        let kept: Vec<usize> = (0..300).filter(|k| k % 3 != 2).collect();
+        let (d, toh, c) = stream(300, 0);
+        let mut d2: Vec<u64> = kept.iter().map(|&k| d[k]).collect();
+        let t2: Vec<u32> = kept.iter().map(|&k| toh[k]).collect();
+        let mut c2: Vec<u64> = kept.iter().map(|&k| c[k]).collect();
+        for k in 101..d2.len() {
+            d2[k] += 4_000 - 1327;
+            c2[k] += 4_000 - 1327;
+        }
+        c2[101] += 60_000;
+        assert_eq!(judged(&d2, &t2, &c2), vec![]);
     }
 
     #[test]
