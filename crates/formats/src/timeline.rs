@@ -458,16 +458,18 @@ mod tests {
             [(61, Fate::OffTheClock(_))]
         ));
         // Steps of one and two periods in turn (every third packet lost): the median step
-        // is two periods (2,654 µs), so a packet 4,000 µs on from the one before, its
-        // capture stamp 60 ms late, is in line (within 2 × 2,654), not off the clock.
+        // is two periods (2,654 µs), so a packet 3,327 µs on from the one before and 4,654
+        // before the one after (2 ms gaps on both sides), its capture stamp 60 ms late, is
+        // in line (within 2 × 2,654; not within 2 + 2,654), not off the clock.
         let kept: Vec<usize> = (0..300).filter(|k| k % 3 != 2).collect();
         let (d, toh, c) = stream(300, 0);
         let mut d2: Vec<u64> = kept.iter().map(|&k| d[k]).collect();
         let t2: Vec<u32> = kept.iter().map(|&k| toh[k]).collect();
         let mut c2: Vec<u64> = kept.iter().map(|&k| c[k]).collect();
         for k in 101..d2.len() {
-            d2[k] += 4_000 - 1327;
-            c2[k] += 4_000 - 1327;
+            let gap = if k == 101 { 2_000 } else { 4_000 };
+            d2[k] += gap;
+            c2[k] += gap;
         }
         c2[101] += 60_000;
         assert_eq!(judged(&d2, &t2, &c2), vec![]);
