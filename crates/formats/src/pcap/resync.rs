@@ -235,3 +235,192 @@ pub(super) fn search_block(w: &Window<'_>, from: usize, word: ReadWord<'_>) -> F
         r += 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A classic little-endian record header.
+    fn header(secs: u32, frac: u32, captured: usize, original: usize) -> Vec<u8> {
+        [secs, frac, captured as u32, original as u32]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect()
+    }
+
+    fn read(w: &Window<'_>, at: usize) -> RecordHeader {
+        let u = |k: usize| u32::from_le_bytes(w.slice(at + k, 4).try_into().unwrap());
+        RecordHeader {
+            secs: u(0),
+            frac: u(4),
+            captured: u(8) as usize,
+            original: u(12) as usize,
+        }
+    }
+
+    /// An Ethernet frame of IPv4/UDP with `n` payload bytes.
+    fn frame(n: usize) -> Vec<u8> {
+        let mut f = vec![0u8; 42 + n];
+        f[12..14].copy_from_slice(&[0x08, 0x00]);
+        f[14] = 0x45;
+        f[16..18].copy_from_slice(&((28 + n) as u16).to_be_bytes());
+        f[23] = 17;
+        f[38..40].copy_from_slice(&((8 + n) as u16).to_be_bytes());
+        f
+    }
+
+    /// A record: its header and frame.
+    fn record(secs: u32, frac: u32, n: usize) -> Vec<u8> {
+        let f = frame(n);
+        let mut r = header(secs, frac, f.len(), f.len());
+        r.extend(f);
+        r
+    }
+
+    const RULES: Rules = Rules {
+        snap: 65_535,
+        units: 1_000_000,
+    };
+
+    fn h(captured: usize, original: usize, frac: u32) -> RecordHeader {
+        RecordHeader {
+            secs: 1,
+            frac,
+            captured,
+            original,
+        }
+    }
+
+    #[test]
+    fn impossible_doubtful_and_clean_headers() {
+        let raw = [1u8; 16];
+        let m = MAX_RECORD_BYTES;
+        assert!(RULES.impossible(&h(0, 0, 0), &[0; 16]).is_some());
+        assert!(RULES.impossible(&h(m, m, 0), &raw).is_none());
+        assert!(RULES.impossible(&h(m + 5, m + 5, 0), &raw).is_some());
+        assert!(RULES.impossible(&h(100, m + 1, 0), &raw).is_some());
+        assert!(RULES.impossible(&h(101, 100, 0), &raw).is_some());
+        assert!(RULES.impossible(&h(100, 100, 0), &raw).is_none());
+        // Captured neither the original nor the snap length, or a sub-second field of a
+        // second: possible, doubtful, not clean.
+        assert!(RULES.doubtful(&h(60, 100, 0)) && !RULES.clean(&h(60, 100, 0), &raw));
+        assert!(!RULES.doubtful(&h(65_535, 70_000, 0)));
+        assert!(RULES.doubtful(&h(100, 100, 1_000_000)));
+        assert!(!RULES.doubtful(&h(100, 100, 999_999)) && RULES.clean(&h(100, 100, 5), &raw));
+    }
+
+    #[test]
+    fn a_doubtful_header_is_judged_by_where_it_leads() {
+        // A record whose sub-second field reads 1.5 s (doubtful), then a sound record.
+        let doubtful = record(10, 1_500_000, 20);
+        let mut file = doubtful.clone();
+        file.extend(record(10, 5, 20));
+        let w = Window::whole(&file);
+        assert_eq!(judge_record(&w, 0, &RULES, &read), Verdict::Sound);
+        // Then garbage where the next header would be.
+        let mut bad = doubtful.clone();
+        bad.extend([0xAB; 40]);
+        let w = Window::whole(&bad);
+        assert!(matches!(
+            judge_record(&w, 0, &RULES, &read),
+            Verdict::Damaged(_)
+        ));
+        // The last record of the file, ending at its end: sound; ending 8 bytes short of
+        // a header: damaged.
+        let w = Window::whole(&doubtful);
+        assert_eq!(judge_record(&w, 0, &RULES, &read), Verdict::Sound);
+        let mut short = doubtful.clone();
+        short.extend([1; 8]);
+        let w = Window::whole(&short);
+        assert!(matches!(
+            judge_record(&w, 0, &RULES, &read),
+            Verdict::Damaged(_)
+        ));
+        // The next header the file's last 16 bytes (a record of no bytes): read, sound.
+        let mut last = doubtful.clone();
+        last.extend(header(10, 6, 0, 0));
+        let w = Window::whole(&last);
+        assert_eq!(judge_record(&w, 0, &RULES, &read), Verdict::Sound);
+        // A window that stops short: more is needed.
+        let w = Window {
+            bytes: &short,
+            base: 0,
+            complete: false,
+        };
+        assert_eq!(judge_record(&w, 0, &RULES, &read), Verdict::Starved);
+    }
+
+    #[test]
+    fn the_search_takes_a_timed_clean_udp_record_within_the_file() {
+        // Damage, then a record two hours away (not within the hour of the last read),
+        // then one within it.
+        let mut file = vec![0xCDu8; 37];
+        let far = file.len();
+        file.extend(record(10 + 7_200, 0, 30));
+        let near = file.len();
+        file.extend(record(11, 0, 30));
+        let w = Window::whole(&file);
+        assert!(matches!(
+            search_record(&w, 0, &RULES, &read, Some(10)),
+            Found::At(r) if r == near
+        ));
+        // No clock to judge by: the first clean one.
+        assert!(matches!(search_record(&w, 0, &RULES, &read, None), Found::At(r) if r == far));
+        // A clean header whose record runs past the end of the file: none.
+        let mut cut = vec![0xCDu8; 37];
+        cut.extend(&record(11, 0, 30)[..60]);
+        let w = Window::whole(&cut);
+        assert!(matches!(
+            search_record(&w, 0, &RULES, &read, Some(10)),
+            Found::None
+        ));
+        // A window that ends where the record ends, more of the file after it: found.
+        let w = Window {
+            bytes: &file[..],
+            base: 0,
+            complete: false,
+        };
+        assert!(matches!(
+            search_record(&w, near, &RULES, &read, Some(10)),
+            Found::At(r) if r == near
+        ));
+        // One that ends inside the record: more is needed.
+        let w = Window {
+            bytes: &file[..near + 30],
+            base: 0,
+            complete: false,
+        };
+        assert!(matches!(
+            search_record(&w, near, &RULES, &read, Some(10)),
+            Found::Starved(r) if r == near
+        ));
+    }
+
+    #[test]
+    fn block_lengths_are_checked() {
+        let le = |w: &Window<'_>, at: usize| u32::from_le_bytes(w.slice(at, 4).try_into().unwrap());
+        let block = |len: u32, close: u32| {
+            let mut b = 6u32.to_le_bytes().to_vec();
+            b.extend(len.to_le_bytes());
+            b.resize(len.max(12) as usize - 4, 0);
+            b.extend(close.to_le_bytes());
+            b
+        };
+        let ok = block(12, 12);
+        assert_eq!(judge_block(&Window::whole(&ok), 0, &le), Verdict::Sound);
+        for (len, close) in [(8, 8), (14, 14), (20, 16)] {
+            let b = block(len, close);
+            assert!(
+                matches!(judge_block(&Window::whole(&b), 0, &le), Verdict::Damaged(_)),
+                "{len}"
+            );
+        }
+        let mut huge = 6u32.to_le_bytes().to_vec();
+        huge.extend(((MAX_BLOCK_BYTES + 4) as u32).to_le_bytes());
+        huge.resize(64, 0);
+        assert!(matches!(
+            judge_block(&Window::whole(&huge), 0, &le),
+            Verdict::Damaged(_)
+        ));
+    }
+}
