@@ -415,6 +415,9 @@ mod tests {
                 "{len}"
             );
         }
+        // The largest block allowed is read.
+        let most = block(MAX_BLOCK_BYTES as u32, MAX_BLOCK_BYTES as u32);
+        assert_eq!(judge_block(&Window::whole(&most), 0, &le), Verdict::Sound);
         let mut huge = 6u32.to_le_bytes().to_vec();
         huge.extend(((MAX_BLOCK_BYTES + 4) as u32).to_le_bytes());
         huge.resize(64, 0);
@@ -422,5 +425,30 @@ mod tests {
             judge_block(&Window::whole(&huge), 0, &le),
             Verdict::Damaged(_)
         ));
+        // The search: a 12-byte block that ends the file is found; a block whose length
+        // runs past the end of a whole file is passed over, and a block inside it found.
+        let mut file = vec![0xEEu8; 9];
+        file.extend(&ok);
+        assert!(matches!(
+            search_block(&Window::whole(&file), 0, &le),
+            Found::At(9)
+        ));
+        let mut file = vec![0xEEu8; 3];
+        file.extend(6u32.to_le_bytes());
+        file.extend(1000u32.to_le_bytes());
+        let inside = file.len();
+        file.extend(&ok);
+        file.extend([0xEE; 20]);
+        assert!(matches!(
+            search_block(&Window::whole(&file), 0, &le),
+            Found::At(r) if r == inside
+        ));
+        // With more of the file to come, the long block may be whole: wait for it.
+        let w = Window {
+            bytes: &file,
+            base: 0,
+            complete: false,
+        };
+        assert!(matches!(search_block(&w, 0, &le), Found::Starved(3)));
     }
 }
