@@ -571,7 +571,7 @@ mod tests {
     #[test]
     fn a_block_out_of_line_with_its_neighbours_is_refused_a_splice_is_not() {
         // A VLP-16 at 10 Hz: 40 units (0.01°) per block, across the 0/36000 wrap; a step
-        // of up to 80 units (1.5 × 20 Hz) is plausible.
+        // of up to 120 units (a block's turn at 1.5 × 20 Hz) is plausible.
         let mut p = DataPacket {
             return_mode: STRONGEST_RETURN,
             ..DataPacket::default()
@@ -604,14 +604,38 @@ mod tests {
         }
         .to_string()
         .contains("block 5: azimuth 4096 out of line"));
-        // At the limit: a step of 80 each side is a sensor at 30 Hz, read; 81 is not.
-        let mut limit = p;
-        limit.blocks[5].azimuth = (p.blocks[4].azimuth + 80) % 36_000;
-        limit.blocks[6].azimuth = (limit.blocks[5].azimuth + 80) % 36_000;
+        // Two steps of 80 (a sensor at 20 Hz) are read.
+        let mut fast = p;
+        fast.blocks[5].azimuth = (p.blocks[4].azimuth + 80) % 36_000;
+        fast.blocks[6].azimuth = (fast.blocks[5].azimuth + 80) % 36_000;
         for b in 7..BLOCKS {
-            limit.blocks[b].azimuth = (limit.blocks[b - 1].azimuth + 40) % 36_000;
+            fast.blocks[b].azimuth = (fast.blocks[b - 1].azimuth + 40) % 36_000;
         }
+        assert_eq!(fast.check_azimuths(Model::Vlp16), Ok(()));
+        // At the limit: a VLP-16 block turns at most 120 units at 1.5 × 20 Hz, so a block
+        // 80 units ahead of its place (a step of 120 to it, then back) is read, 81 is not.
+        let mut limit = p;
+        limit.blocks[5].azimuth = (p.blocks[5].azimuth + 80) % 36_000;
         assert_eq!(limit.check_azimuths(Model::Vlp16), Ok(()));
+        limit.blocks[5].azimuth = (p.blocks[5].azimuth + 81) % 36_000;
+        assert!(limit.check_azimuths(Model::Vlp16).is_err());
+        // And behind its place: 80 units read (a step back, then one of 120), 81 not.
+        limit.blocks[5].azimuth = (p.blocks[5].azimuth + 36_000 - 80) % 36_000;
+        assert_eq!(limit.check_azimuths(Model::Vlp16), Ok(()));
+        limit.blocks[5].azimuth = (p.blocks[5].azimuth + 36_000 - 81) % 36_000;
+        assert!(limit.check_azimuths(Model::Vlp16).is_err());
+        // Every step a jump, the jumps cancelling (azimuths alternating): out of line.
+        let mut alternating = p;
+        for (b, block) in alternating.blocks.iter_mut().enumerate() {
+            block.azimuth = if b % 2 == 0 { 1_000 } else { 6_000 };
+        }
+        assert!(alternating.check_azimuths(Model::Vlp16).is_err());
+        // A sensor that does not turn (every block at one azimuth): no jump, read.
+        let mut still = p;
+        for block in still.blocks.iter_mut() {
+            block.azimuth = 12_345;
+        }
+        assert_eq!(still.check_azimuths(Model::Vlp16), Ok(()));
         // A block a degree backwards between two in line: out of line.
         let mut back = p;
         back.blocks[3].azimuth = ((u32::from(p.blocks[2].azimuth) + 35_900) % 36_000) as u16;
