@@ -518,6 +518,17 @@ mod tests {
         Decoder::new(Model::Vlp16).returns(&p, ReturnChoice::Strongest, &mut out);
         assert_eq!(out.len(), 2);
         let (a, b) = (out[0], out[1]);
+        // Every step implausible (azimuths alternating): no rate to interpolate with, the
+        // block azimuths as they are — finite, never NaN.
+        let mut jumpy = p;
+        for (k, block) in jumpy.blocks.iter_mut().enumerate() {
+            block.azimuth = if k % 2 == 0 { 1_000 } else { 20_000 };
+        }
+        let mut odd = Vec::new();
+        Decoder::new(Model::Vlp16).returns(&jumpy, ReturnChoice::Strongest, &mut odd);
+        assert_eq!(odd.len(), 2);
+        assert!(odd.iter().all(|r| r.point.iter().all(|v| v.is_finite())));
+        assert!((f64::from(odd[1].azimuth).to_degrees() - (360.0 - 200.0)).abs() < 1e-3);
         // Block 0, laser 1: azimuth 359.6° + 0.4°·2.304/110.592 clockwise.
         let cw = 359.6 + 0.4 * 2.304 / 110.592;
         assert!((f64::from(a.azimuth).to_degrees() - (360.0 - cw)).abs() < 1e-4);
