@@ -590,6 +590,39 @@ mod tests {
         }
     }
 
+    /// Turning at 1 rad/s (a wall 10 m off smeared by a metre in a revolution): with the
+    /// deskewing the drive ends nearer where it went than without.
+    #[test]
+    fn deskewing_matters_where_the_vehicle_turns() {
+        let params = OdometryParams {
+            max_range: 30.0,
+            voxel_size: 0.3,
+            ..OdometryParams::default()
+        };
+        let truth = |t: f64| {
+            Isometry3::from_parts(
+                Translation3::new(2.0 * t - 1.0, 0.5 * t, 0.0),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, 1.0 * t),
+            )
+        };
+        let period = 0.1;
+        let end = |deskew: bool| {
+            let mut odo = Odometry::new(OdometryParams { deskew, ..params });
+            for k in 0..6 {
+                let start = k as f64 * period;
+                let (points, times) = swept(&truth, start, period);
+                odo.register(&points, &times, start);
+            }
+            let want = truth(0.0).inverse() * truth(5.0 * period);
+            let got = odo.poses()[5];
+            (got.translation.vector - want.translation.vector).norm()
+                + 10.0 * got.rotation.angle_to(&want.rotation)
+        };
+        // Measured: 0.058 against 0.111 (position error plus 10 m times the heading error).
+        let (with, without) = (end(true), end(false));
+        assert!(with < 0.7 * without, "with {with:.4}, without {without:.4}");
+    }
+
     #[test]
     fn the_same_poses_for_any_thread_count() {
         let run = |threads: usize| {
