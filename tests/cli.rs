@@ -777,16 +777,16 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
     // A capture that is a directory or a FIFO: refused before it is opened (a FIFO would
     // block), naming the file.
     std::fs::create_dir_all(sim.join("folder.pcap")).unwrap();
-    let mut refused = vec!["folder.pcap"];
+    let mut not_files = vec!["folder.pcap"];
     #[cfg(unix)]
     {
         let fifo = sim.join("fifo.pcap");
         let made = std::process::Command::new("mkfifo").arg(&fifo).status();
         if made.is_ok_and(|s| s.success()) {
-            refused.push("fifo.pcap");
+            not_files.push("fifo.pcap");
         }
     }
-    for name in refused {
+    for name in not_files {
         std::fs::write(&rec, sensors(name)).unwrap();
         let o = dsgrid(&[
             "run",
@@ -804,26 +804,11 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
     }
     // A capture that is not there, or not a pcap.
     std::fs::write(&rec, sensors("pcap/missing.pcap")).unwrap();
-    let o = dsgrid(&[
-        "run",
-        rec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--force",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("missing.pcap"), "{}", stderr(&o));
+    let e = refused(&rec);
+    assert!(e.contains("missing.pcap"), "{e}");
     std::fs::write(sim.join("fake.pcap"), "not a capture at all, just text").unwrap();
     std::fs::write(&rec, sensors("fake.pcap")).unwrap();
-    let o = dsgrid(&[
-        "run",
-        rec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--force",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let e = stderr(&o);
+    let e = refused(&rec);
     assert!(
         e.contains("fake.pcap") && e.contains("not a pcap capture"),
         "{e}"
@@ -836,15 +821,7 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
         )
     };
     std::fs::write(&rec, declared("\"HDL-32E\"")).unwrap();
-    let o = dsgrid(&[
-        "run",
-        rec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--force",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let e = stderr(&o);
+    let e = refused(&rec);
     assert!(
         e.contains("s.pcap")
             && e.contains("model: declares HDL-32E")
@@ -870,15 +847,8 @@ fn run_maps_a_recording_and_names_a_bad_capture() {
     let report = std::fs::read_to_string(forced.join("report.md")).unwrap();
     assert!(report.contains("forced by model: Force(..)"), "{report}");
     std::fs::write(&rec, declared("Forse(\"HDL-32E\")")).unwrap();
-    let o = dsgrid(&[
-        "run",
-        rec.to_str().unwrap(),
-        "--out",
-        forced.to_str().unwrap(),
-        "--force",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("Force(\"…\")"), "{}", stderr(&o));
+    let e = refused(&rec);
+    assert!(e.contains("Force(\"…\")"), "{e}");
 }
 
 /// `tests/data/SCENARIO.ron` simulated into `dir/sim` as pcaps and a bag, and the recording

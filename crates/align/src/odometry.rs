@@ -178,8 +178,8 @@ fn exp(dx: &Vector6<f64>) -> Isometry3<f64> {
 }
 
 /// The fraction `s` of a motion: translation scaled, rotation by the same share of its
-/// angle.
-fn fraction(motion: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+/// angle (`s` outside [0, 1] extrapolates at the same constant velocity).
+pub fn fraction(motion: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::from(motion.translation.vector * s),
         UnitQuaternion::from_scaled_axis(motion.rotation.scaled_axis() * s),
@@ -289,12 +289,14 @@ impl Odometry {
         // The usable points, each deskewed by the motion between its firing time and the
         // scan's mean one, at the last velocity.
         let (last_motion, took) = self.last_motion();
-        let frame = if p.deskew && self.mean_poses.len() >= 2 {
-            scan.deskewed(&last_motion, took)
+        let deskewed;
+        let frame: &[Point3<f64>] = if p.deskew && self.mean_poses.len() >= 2 {
+            deskewed = scan.deskewed(&last_motion, took);
+            &deskewed
         } else {
-            scan.points.clone()
+            &scan.points
         };
-        let kept = downsample(&frame, 0.5 * p.voxel_size);
+        let kept = downsample(frame, 0.5 * p.voxel_size);
         let source = downsample(&kept, 1.5 * p.voxel_size);
         let mut prediction = self
             .mean_poses

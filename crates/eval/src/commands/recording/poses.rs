@@ -286,12 +286,8 @@ impl Poses {
                 // frame moved there, so that the first pose is the origin.
                 let back = match (poses.first(), poses.get(1)) {
                     (Some(a), Some(b)) => {
-                        let motion: Isometry3<f64> = a.inverse() * b;
                         let share = (t - times[0]) / (times[1] - times[0]);
-                        *a * Isometry3::from_parts(
-                            Translation3::from(motion.translation.vector * share),
-                            UnitQuaternion::from_scaled_axis(motion.rotation.scaled_axis() * share),
-                        )
+                        a * dsgrid_align::odometry::fraction(&(a.inverse() * b), share)
                     }
                     _ => Isometry3::identity(),
                 };
