@@ -7,7 +7,8 @@
 //! K_App needs the prior); then the grid fuses the measurement and decays.
 
 use dsgrid_fusion::cell_mass::merge_by_cell;
-use dsgrid_fusion::tracker::{Tracker, TrackerInput, TrackerSpec};
+use dsgrid_fusion::tracker::{Tracker, TrackerInput};
+use dsgrid_fusion::trackers::TrackerSpec;
 use dsgrid_fusion::{CellMass, EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
 use nalgebra::Point2;
 

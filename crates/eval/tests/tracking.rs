@@ -4,7 +4,8 @@ use dsgrid_eval::bridge;
 use dsgrid_eval::dynamic::{cells_in_polygon, DynamicMapper};
 use dsgrid_fusion::dogm::DogmParams;
 use dsgrid_fusion::hbof::{Hbof, HbofParams};
-use dsgrid_fusion::tracker::{Tracker, TrackerSpec};
+use dsgrid_fusion::tracker::Tracker;
+use dsgrid_fusion::trackers::TrackerSpec;
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
@@ -47,7 +48,9 @@ fn run(threads: usize, params: HbofParams, skew: bool) -> (Vec<Option<[f64; 2]>>
 
 /// The HBOF behind a tracker these tests made from HBOF parameters.
 fn hbof(t: &dyn Tracker) -> &Hbof {
-    t.as_hbof().expect("an HBOF")
+    t.as_any()
+        .downcast_ref::<dsgrid_fusion::hbof::Hbof>()
+        .expect("an HBOF")
 }
 
 #[test]

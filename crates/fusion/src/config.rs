@@ -8,8 +8,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::baseline::{LogOddsParams, ZDiffDetectorParams};
 use crate::ground::{Band, GroundMethod, RansacParams, ZDiffParams};
-use crate::sensor_model::{AlphaMdMode, FaultTolerantParams, FreeSpaceParams, Vlp16Params};
+use crate::rules::{Rules, Validate};
+#[cfg(test)]
+use crate::sensor_model::AlphaMdMode;
+use crate::sensor_model::{FaultTolerantParams, FreeSpaceParams, Vlp16Params};
 use crate::FusionError;
+
+use crate::rules::{
+    parse_ron, MAX_COORDINATE_M, MAX_RANSAC_ITERATIONS, MAX_STEP_M, MIN_RESOLUTION_M,
+};
 
 /// Size and resolution of the evaluation grid.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -122,167 +129,6 @@ pub struct PipelineConfig {
     pub self_filter: crate::self_filter::SelfFilter,
 }
 
-/// Largest grid-centre coordinate accepted, metres.
-pub const MAX_COORDINATE_M: f64 = 1.0e6;
-/// Highest band limit (`ground_max`, `obstacle_max`) above the ground, metres.
-pub const MAX_BAND_M: f32 = 50.0;
-/// Largest height step or inlier distance of a ground separator (`zdiff.lambda`,
-/// `ransac.inlier_distance`, the Z-difference baseline's `lambda`), metres.
-pub const MAX_STEP_M: f64 = 10.0;
-/// Longest free-space sweep accepted, metres (twice the VLP-16's range).
-pub const MAX_SWEEP_M: f64 = 200.0;
-/// Most RANSAC iterations accepted (a scan takes about 1 ms per 100 at the defaults).
-pub const MAX_RANSAC_ITERATIONS: usize = 100_000;
-/// Finest evaluation grid accepted, metres (the VLP-16 measures range to ±3 cm).
-pub const MIN_RESOLUTION_M: f64 = 0.01;
-
-/// A value as an error prints it: readably, and a single-precision one's infinity explained.
-pub struct Found(String);
-
-impl From<f64> for Found {
-    fn from(v: f64) -> Self {
-        Found(dsgrid_io::num::readable(v))
-    }
-}
-
-impl From<f32> for Found {
-    fn from(v: f32) -> Self {
-        Found(dsgrid_io::num::found32(v))
-    }
-}
-
-macro_rules! found_from_int {
-    ($($t:ty),*) => {$(
-        impl From<$t> for Found {
-            fn from(v: $t) -> Self {
-                Found(dsgrid_io::num::readable(f64::from(v)))
-            }
-        }
-    )*};
-}
-found_from_int!(u8, u16, u32, i8, i16, i32);
-
-/// The range rules of config files, one message form for every config that dsgrid reads
-/// (the pipeline's, the tracker's, the experiments'): each check names the file, the field
-/// and the rule, and prints the value found readably.
-pub struct Rules<'a> {
-    /// The file the values came from, named in every error.
-    pub file: &'a str,
-}
-
-impl Rules<'_> {
-    /// `ok`, or an error saying that `field` expected `rule` and found `value`.
-    pub fn check(
-        &self,
-        ok: bool,
-        field: &str,
-        rule: &str,
-        value: impl Into<Found>,
-    ) -> Result<(), FusionError> {
-        if ok {
-            Ok(())
-        } else {
-            Err(FusionError::Config {
-                file: self.file.to_string(),
-                field: field.to_string(),
-                message: format!("expected {rule}, found {}", value.into().0),
-            })
-        }
-    }
-
-    /// A finite coordinate of magnitude ≤ [`MAX_COORDINATE_M`].
-    pub fn coordinate(&self, v: f64, field: &str) -> Result<(), FusionError> {
-        self.check(
-            v.is_finite() && v.abs() <= MAX_COORDINATE_M,
-            field,
-            "a finite coordinate within ±10⁶ m",
-            v,
-        )
-    }
-
-    /// The free-space sweep's settings (the pipeline's and the tracker's, one rule).
-    pub fn free_space(&self, fs: &FreeSpaceParams, field: &str) -> Result<(), FusionError> {
-        self.open01(fs.mass, &format!("{field}.mass"))?;
-        self.check(
-            (1..=100_000).contains(&fs.azimuth_bins),
-            &format!("{field}.azimuth_bins"),
-            "a count in 1..=100000",
-            fs.azimuth_bins as f64,
-        )?;
-        self.check(
-            fs.margin >= 0.0 && fs.margin <= 10.0,
-            &format!("{field}.margin"),
-            "a distance in [0, 10] m",
-            fs.margin,
-        )?;
-        self.check(
-            fs.min_range >= 0.0 && fs.min_range <= MAX_SWEEP_M,
-            &format!("{field}.min_range"),
-            "a distance in [0, 200] m",
-            fs.min_range,
-        )?;
-        self.check(
-            fs.max_range > fs.min_range && fs.max_range <= MAX_SWEEP_M,
-            &format!("{field}.max_range"),
-            &format!(
-                "a distance in (min_range = {}, 200] m",
-                dsgrid_io::num::readable(fs.min_range)
-            ),
-            fs.max_range,
-        )
-    }
-
-    /// A value strictly between 0 and 1.
-    pub fn open01(&self, v: f64, field: &str) -> Result<(), FusionError> {
-        self.check(v > 0.0 && v < 1.0, field, "a value in (0, 1)", v)
-    }
-
-    /// A finite value > 0.
-    pub fn positive(&self, v: f64, field: &str) -> Result<(), FusionError> {
-        self.check(v > 0.0 && v.is_finite(), field, "a finite value > 0", v)
-    }
-
-    /// A finite height > 0 and at most `max` metres (a single-precision field).
-    pub fn height_up_to(&self, v: f32, max: f64, field: &str) -> Result<(), FusionError> {
-        self.check(
-            v > 0.0 && f64::from(v) <= max,
-            field,
-            &format!("a height in (0, {max}] m"),
-            v,
-        )
-    }
-
-    fn band(&self, b: &Band, field: &str) -> Result<(), FusionError> {
-        self.check(
-            b.ground_z.is_finite() && f64::from(b.ground_z.abs()) <= MAX_COORDINATE_M,
-            &format!("{field}.ground_z"),
-            "a finite coordinate within ±10⁶ m",
-            b.ground_z,
-        )?;
-        self.check(
-            (0.0..MAX_BAND_M).contains(&b.ground_max),
-            &format!("{field}.ground_max"),
-            &format!("a height in [0, {MAX_BAND_M}) m above the ground"),
-            b.ground_max,
-        )?;
-        self.check(
-            b.obstacle_max > b.ground_max && b.obstacle_max <= MAX_BAND_M,
-            &format!("{field}.obstacle_max"),
-            &format!(
-                "a height above ground_max = {} and at most {MAX_BAND_M} m",
-                dsgrid_io::num::readable32(b.ground_max)
-            ),
-            b.obstacle_max,
-        )
-    }
-}
-
-/// Parses RON text into `T`; a syntax error or unknown field names `file`, line and column
-/// ([`dsgrid_io::syntax::parse_ron`], the one RON parse).
-pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, FusionError> {
-    Ok(dsgrid_io::syntax::parse_ron(text, file)?)
-}
-
 impl PipelineConfig {
     /// The defaults of a recording's map (`configs/recording.ron`): the thesis values with
     /// the swept free space ([`FreeSpaceParams`]) on, so that a real capture's floor is
@@ -326,21 +172,6 @@ impl PipelineConfig {
     }
 }
 
-/// The range rules of one component of a config, written the same way for every component
-/// (the pipeline's and the tracker's alike): [`Rules`] names the file, `field` is the
-/// component's path in it (`sensor_model`, `hbof`), and the first rule broken is the error.
-pub trait Validate {
-    /// Checks every range rule of `self`, found at `field` of `r`'s file.
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError>;
-}
-
-impl Rules<'_> {
-    /// The range rules of a component at `field`.
-    pub fn component(&self, c: &impl Validate, field: &str) -> Result<(), FusionError> {
-        c.validate_in(self, field)
-    }
-}
-
 impl Validate for GridParams {
     fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
         let f = |name: &str| format!("{field}.{name}");
@@ -366,21 +197,10 @@ impl Validate for GridParams {
     }
 }
 
-impl Validate for crate::self_filter::SelfFilter {
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        r.check(
-            (0.0..=50.0).contains(&self.min_range),
-            &format!("{field}.min_range"),
-            "a range in [0, 50] m",
-            self.min_range,
-        )
-    }
-}
-
 impl Validate for GroundParams {
     fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
         let f = |name: &str| format!("{field}.{name}");
-        r.band(&self.band, &f("band"))?;
+        r.component(&self.band, &f("band"))?;
         r.height_up_to(self.zdiff.lambda, MAX_STEP_M, &f("zdiff.lambda"))?;
         let rs = &self.ransac;
         r.check(
@@ -411,62 +231,6 @@ impl Validate for GroundParams {
     }
 }
 
-impl Validate for Vlp16Params {
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        let m = self;
-        r.open01(m.alpha_fa, &format!("{field}.alpha_fa"))?;
-        r.check(
-            m.beam_divergence_deg > 0.0 && m.beam_divergence_deg < 10.0,
-            &format!("{field}.beam_divergence_deg"),
-            "an angle in (0, 10)°",
-            m.beam_divergence_deg,
-        )?;
-        if let AlphaMdMode::Mean { from, to } = m.alpha_md {
-            r.check(
-                (0.0..=crate::sensor_model::MAX_RANGE).contains(&from),
-                &format!("{field}.alpha_md.from"),
-                "a distance in [0, 100] m",
-                from,
-            )?;
-            r.check(
-                to > from && to <= crate::sensor_model::MAX_RANGE,
-                &format!("{field}.alpha_md.to"),
-                &format!("a distance in (from = {from}, 100] m"),
-                to,
-            )?;
-        }
-        if let Some(fs) = &m.free_space {
-            r.free_space(fs, &format!("{field}.free_space"))?;
-        }
-        Ok(())
-    }
-}
-
-impl Validate for FaultTolerantParams {
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        let ft = self;
-        let f = |name: &str| format!("{field}.{name}");
-        r.positive(ft.sigma, &f("sigma"))?;
-        r.check(
-            (0.0..=5.0).contains(&ft.heading_sigma_deg),
-            &f("heading_sigma_deg"),
-            "an angle in [0, 5]°",
-            ft.heading_sigma_deg,
-        )?;
-        r.positive(ft.radius_sigmas, &f("radius_sigmas"))?;
-        let radius = ft.radius_sigmas * ft.sigma_at(crate::sensor_model::MAX_RANGE);
-        r.check(
-            radius <= 10.0,
-            &f("radius_sigmas"),
-            &format!(
-                "a kernel radius radius_sigmas·σ(100 m) ≤ 10 m (σ(100 m) = {:.3} m)",
-                ft.sigma_at(crate::sensor_model::MAX_RANGE)
-            ),
-            ft.radius_sigmas,
-        )
-    }
-}
-
 impl Validate for DecayParams {
     fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
         r.check(
@@ -474,179 +238,6 @@ impl Validate for DecayParams {
             &format!("{field}.beta"),
             "a value in (0, 1]",
             self.beta,
-        )
-    }
-}
-
-impl Validate for LogOddsParams {
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        let lo = self;
-        let f = |name: &str| format!("{field}.{name}");
-        r.check(
-            lo.p_hit > 0.5 && lo.p_hit < 1.0,
-            &f("p_hit"),
-            "a probability in (0.5, 1)",
-            lo.p_hit,
-        )?;
-        r.check(
-            lo.p_miss > 0.0 && lo.p_miss < 0.5,
-            &f("p_miss"),
-            "a probability in (0, 0.5)",
-            lo.p_miss,
-        )?;
-        r.check(
-            lo.p_min > 0.0 && lo.p_min < 0.5,
-            &f("p_min"),
-            "a probability in (0, 0.5)",
-            lo.p_min,
-        )?;
-        r.check(
-            lo.p_max > 0.5 && lo.p_max < 1.0,
-            &f("p_max"),
-            "a probability in (0.5, 1)",
-            lo.p_max,
-        )?;
-        r.check(
-            lo.forgetting > 0.0 && lo.forgetting <= 1.0,
-            &f("forgetting"),
-            "a fraction kept per cycle in (0, 1]",
-            lo.forgetting,
-        )?;
-        if let crate::baseline::Misses::Swept(fs) = &lo.misses {
-            r.free_space(fs, &f("misses.Swept"))?;
-        }
-        Ok(())
-    }
-}
-
-impl Validate for ZDiffDetectorParams {
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        r.height_up_to(self.lambda, MAX_STEP_M, &format!("{field}.lambda"))
-    }
-}
-
-impl Validate for crate::hbof::HbofParams {
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        let f = |name: &str| format!("{field}.{name}");
-        r.check(
-            (1..=100_000_000).contains(&self.particles),
-            &f("particles"),
-            "a count in 1..=10⁸",
-            self.particles as f64,
-        )?;
-        r.check(
-            (0.0..0.5).contains(&self.epsilon),
-            &f("epsilon"),
-            "a probability in [0, 0.5)",
-            self.epsilon,
-        )?;
-        r.check(
-            (0.0..=100.0).contains(&self.accel_std),
-            &f("accel_std"),
-            "an acceleration in [0, 100] m/s²",
-            self.accel_std,
-        )?;
-        r.check(
-            self.v_max > 0.0 && self.v_max <= 100.0,
-            &f("v_max"),
-            "a speed in (0, 100] m/s",
-            self.v_max,
-        )?;
-        r.check(
-            self.gamma_max > 0.0 && self.gamma_max <= 1.0,
-            &f("gamma_max"),
-            "a factor in (0, 1]",
-            self.gamma_max,
-        )?;
-        r.check(
-            self.t_max > 0.0 && self.t_max <= 10.0,
-            &f("t_max"),
-            "a time in (0, 10] s",
-            self.t_max,
-        )?;
-        r.check(
-            self.punish_candidates <= 1024,
-            &f("punish_candidates"),
-            "a count ≤ 1024",
-            self.punish_candidates as f64,
-        )?;
-        r.check(
-            (1..=64).contains(&self.punish_samples),
-            &f("punish_samples"),
-            "a count in 1..=64",
-            self.punish_samples as f64,
-        )?;
-        r.open01(self.dynamic_threshold, &f("dynamic_threshold"))
-    }
-}
-
-impl Validate for crate::dogm::DogmParams {
-    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
-        let f = |name: &str| format!("{field}.{name}");
-        let count = |v: usize, name: &str| {
-            r.check(
-                (1..=100_000_000).contains(&v),
-                &f(name),
-                "a count in 1..=10⁸",
-                v as f64,
-            )
-        };
-        count(self.particles, "particles")?;
-        count(self.newborn_particles, "newborn_particles")?;
-        r.check(
-            self.persistence > 0.0 && self.persistence <= 1.0,
-            &f("persistence"),
-            "a probability in (0, 1]",
-            self.persistence,
-        )?;
-        r.open01(self.birth_probability, &f("birth_probability"))?;
-        for (v, name, what) in [
-            (
-                self.position_noise,
-                "position_noise",
-                "a distance in [0, 10] m",
-            ),
-            (
-                self.velocity_noise,
-                "velocity_noise",
-                "a speed in [0, 100] m/s",
-            ),
-            (
-                self.newborn_velocity_std,
-                "newborn_velocity_std",
-                "a speed in [0, 100] m/s",
-            ),
-            (
-                self.initial_velocity_max,
-                "initial_velocity_max",
-                "a speed in [0, 100] m/s",
-            ),
-        ] {
-            let limit = if name == "position_noise" {
-                10.0
-            } else {
-                100.0
-            };
-            r.check((0.0..=limit).contains(&v), &f(name), what, v)?;
-        }
-        r.check(
-            self.free_discount > 0.0 && self.free_discount <= 1.0,
-            &f("free_discount"),
-            "a factor per second in (0, 1]",
-            self.free_discount,
-        )?;
-        r.open01(self.occupied_threshold, &f("occupied_threshold"))?;
-        r.check(
-            (0.0..=1e6).contains(&self.mahalanobis_threshold),
-            &f("mahalanobis_threshold"),
-            "a squared distance in [0, 10⁶]",
-            self.mahalanobis_threshold,
-        )?;
-        r.check(
-            self.young_cycles <= 1_000,
-            &f("young_cycles"),
-            "a number of cycles in 0..=1000",
-            f64::from(self.young_cycles),
         )
     }
 }

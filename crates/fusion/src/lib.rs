@@ -63,11 +63,14 @@ pub mod hbof;
 pub mod map_server;
 pub mod mass;
 pub mod math;
+pub mod particles;
 mod pipeline;
 pub mod rng;
+pub mod rules;
 pub mod self_filter;
 pub mod sensor_model;
 pub mod tracker;
+pub mod trackers;
 pub mod window;
 
 pub use cell_mass::CellMass;

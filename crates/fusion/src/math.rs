@@ -15,6 +15,21 @@ pub fn erf(x: f64) -> f64 {
     }
 }
 
+/// vᵀΣ⁻¹v of a velocity (or a velocity error) against a 2 × 2 covariance: the DS-DOGM's
+/// dynamic test (the mean velocity against its own spread) and the NEES of an estimate.
+/// None where Σ is singular — its determinant below 10⁻¹² of the variances' product
+/// (relative, so the test does not depend on the units), as with a single particle or no
+/// velocity noise.
+pub fn mahalanobis2(v: [f64; 2], c: [[f64; 2]; 2]) -> Option<f64> {
+    let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
+    let scale = c[0][0] * c[1][1];
+    let regular = det > 1e-12 * scale && scale > 0.0;
+    if !regular {
+        return None;
+    }
+    Some((c[1][1] * v[0] * v[0] - 2.0 * c[0][1] * v[0] * v[1] + c[0][0] * v[1] * v[1]) / det)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,6 +4,8 @@
 //! way drivers and recording tools mask a vehicle (a minimum range around the sensor), before
 //! ground separation, so every algorithm sees the same points.
 
+use crate::rules::{Rules, Validate};
+use crate::FusionError;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +49,17 @@ impl SelfFilter {
         if !per_point {
             origins_out.extend(origins.first());
         }
+    }
+}
+
+impl Validate for SelfFilter {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        r.check(
+            (0.0..=50.0).contains(&self.min_range),
+            &format!("{field}.min_range"),
+            "a range in [0, 50] m",
+            self.min_range,
+        )
     }
 }
 

@@ -306,7 +306,7 @@ fn recall_of(sweep: &Sweep, point: &Point, meter: &Meter) -> Result<(usize, usiz
         Some(21),
         &mut |k, _, _, mapper| {
             if k == 20 {
-                if let Some(h) = mapper.trackers[0].as_hbof() {
+                if let Some(h) = mapper.trackers[0].as_any().downcast_ref::<Hbof>() {
                     recall = hash_recall(h, &r.tracker.hbof);
                 }
             }

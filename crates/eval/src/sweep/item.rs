@@ -304,7 +304,7 @@ struct Punished {
 impl Punished {
     /// Adds `tracker`'s last cycle.
     fn add(&mut self, tracker: &dyn dsgrid_fusion::tracker::Tracker) {
-        let Some(hbof) = tracker.as_hbof() else {
+        let Some(hbof) = tracker.as_any().downcast_ref::<dsgrid_fusion::hbof::Hbof>() else {
             return;
         };
         let st = hbof.stats();
@@ -555,7 +555,7 @@ mod tests {
         let mut tc = TrackingConfig::bundled("step_response").unwrap();
         tc.hbof.particles = 5_000;
         tc.dogm.particles = 5_000;
-        use dsgrid_fusion::tracker::TrackerKind;
+        use dsgrid_fusion::trackers::TrackerKind;
         let variants: Vec<TrackingConfig> = [
             (false, TrackerKind::Hbof),
             (true, TrackerKind::Hbof),

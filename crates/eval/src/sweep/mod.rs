@@ -145,7 +145,7 @@ fn one() -> usize {
 impl SweepFile {
     /// Parses a sweep file's text (`source` names it in errors).
     pub fn parse(text: &str, source: &str) -> Result<SweepFile, EvalError> {
-        Ok(dsgrid_fusion::config::parse_ron(text, source)?)
+        Ok(dsgrid_fusion::rules::parse_ron(text, source)?)
     }
 }
 
@@ -688,7 +688,7 @@ mod tests {
 
     fn sweep(axes: &str, extra: &str) -> Result<Sweep, EvalError> {
         let text = format!("(scenario: \"s.ron\", axes: [{axes}], {extra})");
-        let file: SweepFile = dsgrid_fusion::config::parse_ron(&text, "sweep.ron")?;
+        let file: SweepFile = dsgrid_fusion::rules::parse_ron(&text, "sweep.ron")?;
         let scenario = crate::scenarios::bundled("moving_box").unwrap().unwrap();
         Sweep::new(
             file,

@@ -8,7 +8,9 @@ use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use crate::ground::Label;
 use crate::mass::CellState;
+use crate::rules::{Rules, Validate};
 use crate::sensor_model::{sweep_free_space, FreeSpaceParams, ScanInput};
+use crate::FusionError;
 
 /// Parameters of the [`LogOddsGrid`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -197,6 +199,47 @@ impl LogOddsGrid {
         } else {
             CellState::Empty
         }
+    }
+}
+
+impl Validate for LogOddsParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let lo = self;
+        let f = |name: &str| format!("{field}.{name}");
+        r.check(
+            lo.p_hit > 0.5 && lo.p_hit < 1.0,
+            &f("p_hit"),
+            "a probability in (0.5, 1)",
+            lo.p_hit,
+        )?;
+        r.check(
+            lo.p_miss > 0.0 && lo.p_miss < 0.5,
+            &f("p_miss"),
+            "a probability in (0, 0.5)",
+            lo.p_miss,
+        )?;
+        r.check(
+            lo.p_min > 0.0 && lo.p_min < 0.5,
+            &f("p_min"),
+            "a probability in (0, 0.5)",
+            lo.p_min,
+        )?;
+        r.check(
+            lo.p_max > 0.5 && lo.p_max < 1.0,
+            &f("p_max"),
+            "a probability in (0.5, 1)",
+            lo.p_max,
+        )?;
+        r.check(
+            lo.forgetting > 0.0 && lo.forgetting <= 1.0,
+            &f("forgetting"),
+            "a fraction kept per cycle in (0, 1]",
+            lo.forgetting,
+        )?;
+        if let crate::baseline::Misses::Swept(fs) = &lo.misses {
+            r.component(fs, &f("misses.Swept"))?;
+        }
+        Ok(())
     }
 }
 

@@ -5,6 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::grid::GridGeometry;
 use crate::ground::{cell_height_ranges, Band};
+use crate::rules::{Rules, Validate, MAX_STEP_M};
+use crate::FusionError;
 
 /// Parameters of the [`ZDiffDetector`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,6 +68,12 @@ impl ZDiffDetector {
         out.sort_unstable();
         out.dedup();
         out
+    }
+}
+
+impl Validate for ZDiffDetectorParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        r.height_up_to(self.lambda, MAX_STEP_M, &format!("{field}.lambda"))
     }
 }
 

@@ -6,9 +6,9 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-use super::Dogm;
+use super::state::Dogm;
 use crate::cell_mass::CellMass;
-use crate::hbof::sort::{span_of, BLOCK};
+use crate::particles::sort::{span_of, BLOCK};
 use crate::rng::{stream, Ziggurat};
 
 const STREAM_INIT: u64 = 0x444F_494E;
@@ -55,7 +55,7 @@ pub(super) fn initialise(d: &mut Dogm, measurement: &[CellMass]) {
     // One weight for all: the set keeps only motion.
     d.weight = w;
     let n = p.len();
-    crate::hbof::storage::resize_motion(p, n);
+    crate::particles::storage::resize_motion(p, n);
 }
 
 /// The lower corner (x, y) of cell `index`, metres.

@@ -9,11 +9,11 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::predict::corner;
-use super::{Dogm, DogmStats, OccupiedCell};
-use crate::hbof::storage::{
+use super::state::{Dogm, DogmStats, OccupiedCell};
+use crate::particles::storage::{
     first_slots, rebuild_cell_start, resize, resize_motion, work_items, Slots,
 };
-use crate::hbof::Particles;
+use crate::particles::Particles;
 use crate::rng::{stream, Ziggurat};
 
 const STREAM_RESAMPLE: u64 = 0x444F_5253;

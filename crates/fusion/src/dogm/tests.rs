@@ -2,8 +2,10 @@ use super::resample::systematic_counts;
 use super::update::{moments, update_cell, Cell};
 use super::*;
 use crate::cell_mass::CellMass;
+use crate::grid::GridGeometry;
 use crate::mass::Mass;
-use crate::tracker::mahalanobis2;
+use crate::math::mahalanobis2;
+use crate::tracker::{Tracker, TrackerInput};
 
 /// 20 m × 10 m at 0.2 m: 100 × 50 cells, origin (0, 0).
 fn grid() -> GridGeometry {
@@ -862,7 +864,7 @@ fn the_prediction_moves_at_constant_velocity_with_independent_noise() {
     for _ in 0..n {
         d.particles.push(10.0, 5.0, 2.0, -1.0, 1.0);
     }
-    crate::hbof::storage::resize_motion(&mut d.particles, n);
+    crate::particles::storage::resize_motion(&mut d.particles, n);
     super::predict::predict(&mut d, 0.1);
     let p = &d.particles;
     let columns = [

@@ -9,11 +9,12 @@
 
 use rayon::prelude::*;
 
-use super::{Dogm, DogmParams, OccupiedCell};
+use super::params::DogmParams;
+use super::state::{Dogm, OccupiedCell};
 use crate::cell_mass::CellMass;
-use crate::hbof::storage::split_at_all;
 use crate::mass::Mass;
-use crate::tracker::mahalanobis2;
+use crate::math::mahalanobis2;
+use crate::particles::storage::split_at_all;
 
 /// Work items the cells are cut into (by cells and by particles, so neither a dense grid
 /// nor a crowded region makes one item the bottleneck; the cut does not change results).
@@ -69,11 +70,11 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                 // grid (0: this one).
                 let age = if moved {
                     match known[k] {
-                        super::UNMEASURED if measured.is_some() => {
+                        super::state::UNMEASURED if measured.is_some() => {
                             known[k] = cycle;
                             0
                         }
-                        super::UNMEASURED | super::FROM_THE_START => u32::MAX,
+                        super::state::UNMEASURED | super::state::FROM_THE_START => u32::MAX,
                         at => cycle.wrapping_sub(at),
                     }
                 } else {

@@ -2,7 +2,8 @@
 
 use nalgebra::Point3;
 
-use super::{Band, GroundSeparator, Label};
+use super::band::Band;
+use super::separator::{GroundSeparator, Label};
 
 /// Static height thresholds in the world frame (METHOD.md §2). Fast, and wrong whenever the
 /// pose used to transform the points lacks the vehicle's roll or pitch.

@@ -10,7 +10,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{Band, GroundSeparator, Label};
+use super::band::Band;
+use super::separator::{GroundSeparator, Label};
 
 /// Parameters of [`RansacPlane`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -4,7 +4,8 @@
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use super::{Band, GroundSeparator, Label};
+use super::band::Band;
+use super::separator::{GroundSeparator, Label};
 use crate::grid::GridGeometry;
 
 /// Parameters of [`ZDifference`].

@@ -26,9 +26,10 @@ use rayon::prelude::*;
 
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
-use super::sort::{sort_indices, ParticleCells};
-use super::{HbofParams, Particles, PunishMode};
+use super::params::{HbofParams, PunishMode};
 use crate::grid::GridGeometry;
+use crate::particles::sort::{sort_indices, ParticleCells};
+use crate::particles::Particles;
 
 /// γ of a collision at time `t` (|t| ≤ T_max).
 pub fn gamma(t: f64, gamma_max: f64, t_max: f64) -> f64 {

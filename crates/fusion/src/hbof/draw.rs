@@ -5,10 +5,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::storage::Slots;
+use super::state::Hbof;
 use super::update::DynamicCell;
-use super::{Hbof, Particles};
 use crate::grid::GridGeometry;
+use crate::particles::storage::Slots;
+use crate::particles::Particles;
 use crate::rng::stream;
 
 const STREAM_DRAW: u64 = 0x4452_4157;
@@ -74,11 +75,11 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
         }
     }
     let drawn: Vec<&CellDraw> = cells.iter().filter(|c| c.count > 0).collect();
-    let firsts = super::storage::first_slots(drawn.iter().map(|c| c.count));
+    let firsts = crate::particles::storage::first_slots(drawn.iter().map(|c| c.count));
     let total_new: usize = drawn.iter().map(|c| c.count).sum();
     let mut next = std::mem::take(&mut h.scratch.spare);
-    super::storage::resize(&mut next, total_new);
-    let (cuts, slot_cuts) = super::storage::work_items(&firsts, total_new);
+    crate::particles::storage::resize(&mut next, total_new);
+    let (cuts, slot_cuts) = crate::particles::storage::work_items(&firsts, total_new);
     let pieces = Slots::split(&mut next, &slot_cuts);
     // The old particles, grouped by cell.
     let old = &h.particles;
@@ -100,7 +101,7 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
             }
         });
     // The new particles are written in cell order: rebuild the cell ranges.
-    super::storage::rebuild_cell_start(&mut h.cell_start, &firsts, total_new, |k| {
+    crate::particles::storage::rebuild_cell_start(&mut h.cell_start, &firsts, total_new, |k| {
         drawn[k].d.cell as usize
     });
     h.scratch.spare = std::mem::replace(&mut h.particles, next);
@@ -444,7 +445,7 @@ mod tests {
             height: 4,
         };
         let mut next = Particles::default();
-        super::super::storage::resize(&mut next, 8);
+        crate::particles::storage::resize(&mut next, 8);
         let mut pieces = Slots::split(&mut next, &[0, 8]);
         let out = pieces.pop().unwrap();
         draw_cell(

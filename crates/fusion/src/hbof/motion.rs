@@ -5,8 +5,9 @@ use rand::rngs::SmallRng;
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::sort::{span_of, ParticleCells, BLOCK};
-use super::{HbofParams, Particles};
+use super::params::HbofParams;
+use crate::particles::sort::{span_of, ParticleCells, BLOCK};
+use crate::particles::Particles;
 use crate::rng::{stream, Ziggurat, FILL_RUN};
 use crate::window::Window;
 
@@ -68,9 +69,9 @@ pub fn cell_indices(p: &Particles, window: &Window, cells: &mut ParticleCells) {
 
 #[cfg(test)]
 mod tests {
-    use super::super::sort::{counting_sort, Scratch};
     use super::*;
     use crate::grid::GridGeometry;
+    use crate::particles::sort::{counting_sort, Scratch};
 
     #[test]
     fn motion_and_reallocation_of_hand_placed_particles() {

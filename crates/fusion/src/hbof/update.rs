@@ -4,7 +4,7 @@ use std::borrow::Cow;
 
 use rayon::prelude::*;
 
-use super::Hbof;
+use super::state::Hbof;
 use crate::cell_mass::CellMass;
 use crate::mass::Mass;
 use crate::tracker::TrackerInput;
@@ -356,7 +356,8 @@ impl Chunk<'_> {
 mod tests {
     use super::*;
     use crate::grid::GridGeometry;
-    use crate::hbof::{HbofParams, Particles};
+    use crate::hbof::HbofParams;
+    use crate::particles::Particles;
     use rand::{Rng, SeedableRng};
 
     /// Every cell of `update_cells` — dense chunks, sparse chunks, cells with and without

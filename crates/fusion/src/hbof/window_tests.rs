@@ -2,7 +2,9 @@
 
 use super::*;
 use crate::cell_mass::CellMass;
+use crate::grid::GridGeometry;
 use crate::mass::Mass;
+use crate::tracker::{Tracker, TrackerInput};
 
 /// 20 m × 10 m at 0.2 m: 100 × 50 cells, origin (0, 0).
 fn grid() -> GridGeometry {

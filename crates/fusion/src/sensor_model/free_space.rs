@@ -3,10 +3,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Label, ScanInput, Vlp16Params};
+use super::scan::ScanInput;
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
+use crate::ground::Label;
 use crate::mass::Mass;
+use crate::rules::{Rules, Validate, MAX_SWEEP_M};
+use crate::FusionError;
 
 /// Free space between the sensor and its returns — an extension beyond the thesis, whose
 /// model has free evidence only in the cells where ground points land (16 thin rings per
@@ -151,15 +154,16 @@ pub fn sweep_free_space(
     }
 }
 
-/// Adds the swept free space of `params.free_space` (if any) to the point measurement
-/// `out`: cells with obstacle evidence keep it, free masses combine by Dempster's rule.
+/// Adds the swept free space of `free_space` (if any: a sensor model's setting) to the
+/// point measurement `out`: cells with obstacle evidence keep it, free masses combine by
+/// Dempster's rule.
 pub(super) fn add_free_space(
-    params: &Vlp16Params,
+    free_space: Option<&FreeSpaceParams>,
     scan: &ScanInput<'_>,
     geometry: &GridGeometry,
     out: &mut Vec<CellMass>,
 ) {
-    let Some(fs) = &params.free_space else {
+    let Some(fs) = free_space else {
         return;
     };
     let mut free = Vec::new();
@@ -179,9 +183,45 @@ pub(super) fn add_free_space(
     );
 }
 
+/// The free-space sweep's settings (the pipeline's and the tracker's, one rule).
+impl Validate for FreeSpaceParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let fs = self;
+        r.open01(fs.mass, &format!("{field}.mass"))?;
+        r.check(
+            (1..=100_000).contains(&fs.azimuth_bins),
+            &format!("{field}.azimuth_bins"),
+            "a count in 1..=100000",
+            fs.azimuth_bins as f64,
+        )?;
+        r.check(
+            fs.margin >= 0.0 && fs.margin <= 10.0,
+            &format!("{field}.margin"),
+            "a distance in [0, 10] m",
+            fs.margin,
+        )?;
+        r.check(
+            fs.min_range >= 0.0 && fs.min_range <= MAX_SWEEP_M,
+            &format!("{field}.min_range"),
+            "a distance in [0, 200] m",
+            fs.min_range,
+        )?;
+        r.check(
+            fs.max_range > fs.min_range && fs.max_range <= MAX_SWEEP_M,
+            &format!("{field}.max_range"),
+            &format!(
+                "a distance in (min_range = {}, 200] m",
+                dsgrid_io::num::readable(fs.min_range)
+            ),
+            fs.max_range,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sensor_model::Vlp16Params;
     use crate::sensor_model::{SensorModel, Vlp16Model};
     use nalgebra::Point3;
 

@@ -4,10 +4,18 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{FreeSpaceParams, Label, ScanInput, SensorModel};
+use super::free_space::FreeSpaceParams;
+use super::scan::{ScanInput, SensorModel};
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
+use crate::ground::Label;
 use crate::mass::Mass;
+use crate::rules::{Rules, Validate};
+use crate::FusionError;
+
+/// Range up to which σ(r) grows (the VLP-16's maximum range), metres; farther points use
+/// σ(100 m).
+pub const MAX_RANGE: f64 = 100.0;
 
 /// How α_MD enters the free mass.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -220,7 +228,38 @@ impl SensorModel for Vlp16Model {
             mean_ln(&self.params, scan, geometry),
             out,
         );
-        super::free_space::add_free_space(&self.params, scan, geometry, out);
+        super::free_space::add_free_space(self.params.free_space.as_ref(), scan, geometry, out);
+    }
+}
+
+impl Validate for Vlp16Params {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let m = self;
+        r.open01(m.alpha_fa, &format!("{field}.alpha_fa"))?;
+        r.check(
+            m.beam_divergence_deg > 0.0 && m.beam_divergence_deg < 10.0,
+            &format!("{field}.beam_divergence_deg"),
+            "an angle in (0, 10)°",
+            m.beam_divergence_deg,
+        )?;
+        if let AlphaMdMode::Mean { from, to } = m.alpha_md {
+            r.check(
+                (0.0..=MAX_RANGE).contains(&from),
+                &format!("{field}.alpha_md.from"),
+                "a distance in [0, 100] m",
+                from,
+            )?;
+            r.check(
+                to > from && to <= MAX_RANGE,
+                &format!("{field}.alpha_md.to"),
+                &format!("a distance in (from = {from}, 100] m"),
+                to,
+            )?;
+        }
+        if let Some(fs) = &m.free_space {
+            r.component(fs, &format!("{field}.free_space"))?;
+        }
+        Ok(())
     }
 }
 

@@ -263,7 +263,7 @@ pub struct Loaded {
 pub fn load(path: &Path) -> Result<Loaded, EvalError> {
     let text = dsgrid_io::read::input_text(path).map_err(dsgrid_fusion::FusionError::from)?;
     let mut recording: Recording =
-        dsgrid_fusion::config::parse_ron(&text, &path.display().to_string())?;
+        dsgrid_fusion::rules::parse_ron(&text, &path.display().to_string())?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     if recording.sensors.is_empty() {
         return Err(bad(path, "sensors: expected at least one".into()));

@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 use super::bad;
 use crate::EvalError;
-use dsgrid_fusion::config::MAX_COORDINATE_M;
+use dsgrid_fusion::rules::MAX_COORDINATE_M;
 
 /// Why a pose's translation is out of reach, if it is: a coordinate beyond
 /// ±[`MAX_COORDINATE_M`] (a map's; a georeferenced trajectory is given from a local origin).

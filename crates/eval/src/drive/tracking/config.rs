@@ -4,7 +4,7 @@ use dsgrid_fusion::config::GridParams;
 use dsgrid_fusion::dogm::DogmParams;
 use dsgrid_fusion::hbof::HbofParams;
 use dsgrid_fusion::sensor_model::FreeSpaceParams;
-use dsgrid_fusion::tracker::{TrackerKind, TrackerSpec};
+use dsgrid_fusion::trackers::{TrackerKind, TrackerSpec};
 use dsgrid_fusion::{FusionError, GridGeometry, PipelineConfig};
 use serde::{Deserialize, Serialize};
 
@@ -78,12 +78,12 @@ pub const BUNDLED_CONFIGS: &[(&str, &str)] = &[
 impl TrackingConfig {
     /// Parses and validates RON text; `file` names the source in errors.
     pub fn from_str(text: &str, file: &str) -> Result<TrackingConfig, FusionError> {
-        let c: TrackingConfig = dsgrid_fusion::config::parse_ron(text, file)?;
+        let c: TrackingConfig = dsgrid_fusion::rules::parse_ron(text, file)?;
         c.hbof.validate(file, "hbof")?;
         c.dogm.validate(file, "dogm")?;
-        let r = dsgrid_fusion::config::Rules { file };
+        let r = dsgrid_fusion::rules::Rules { file };
         r.component(&c.grid, "grid")?;
-        r.free_space(&c.free_space, "free_space")?;
+        r.component(&c.free_space, "free_space")?;
         r.check(
             (1..=100_000).contains(&c.runs),
             "runs",

@@ -1,6 +1,7 @@
 //! The tracking loop: simulate, map, track, and sample each mover's estimate per frame.
 
-use dsgrid_fusion::tracker::{Tracker, TrackerSpec};
+use dsgrid_fusion::tracker::Tracker;
+use dsgrid_fusion::trackers::TrackerSpec;
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Frame, MoverTruth, Scenario, Simulator};
 

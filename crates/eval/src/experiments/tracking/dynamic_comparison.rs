@@ -29,7 +29,7 @@
 
 use rayon::prelude::*;
 
-use dsgrid_fusion::tracker::{TrackerKind, TrackerSpec};
+use dsgrid_fusion::trackers::{TrackerKind, TrackerSpec};
 use dsgrid_fusion::{GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
@@ -480,13 +480,13 @@ pub struct Row {
 }
 
 /// (v̂ − v)ᵀΣ⁻¹(v̂ − v) of a detected sample; None where Σ is singular
-/// ([`dsgrid_fusion::tracker::mahalanobis2`]).
+/// ([`dsgrid_fusion::math::mahalanobis2`]).
 pub fn nees(s: &Sample) -> Option<f64> {
     if !s.detected {
         return None;
     }
     let e = [s.estimate[0] - s.truth[0], s.estimate[1] - s.truth[1]];
-    dsgrid_fusion::tracker::mahalanobis2(e, s.covariance)
+    dsgrid_fusion::math::mahalanobis2(e, s.covariance)
 }
 
 /// The χ² 95 % interval of the mean of `k` independent 2-dof χ² samples: χ²(2k) quantiles

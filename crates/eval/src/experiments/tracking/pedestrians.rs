@@ -70,7 +70,7 @@ fn other_seed_lags(
                 seed: tc.hbof.seed.wrapping_add(r),
                 ..tc.hbof
             };
-            let spec = dsgrid_fusion::tracker::TrackerSpec::Hbof(hbof);
+            let spec = dsgrid_fusion::trackers::TrackerSpec::Hbof(hbof);
             let run = track(&s, pipeline, spec, g, frames, &mut |_, _, _, _| {});
             run.samples
                 .last()

@@ -3,9 +3,9 @@
 //! read out in cell order.
 
 use super::bpa::combine;
+use super::model::{FaultTolerant, COUNT_CUTOFF, OFFSETS};
 use super::spread::Spread;
 use super::table::AxisKernel;
-use super::{FaultTolerant, COUNT_CUTOFF, OFFSETS};
 use crate::cell_mass::CellMass;
 use crate::mass::Mass;
 

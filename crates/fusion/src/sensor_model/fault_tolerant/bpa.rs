@@ -1,7 +1,7 @@
 //! Counts → mass: a cell's fractional obstacle and ground support combined by Dempster's
 //! rule.
 
-use super::{FaultTolerant, COUNT_CUTOFF};
+use super::model::{FaultTolerant, COUNT_CUTOFF};
 use crate::mass::Mass;
 use crate::sensor_model::Counts;
 

@@ -1,7 +1,7 @@
 //! The exact kernel: the truncated Gaussian over a point's disc of cells, computed per point
 //! without tables — the reference the fast path is tested against.
 
-use super::FaultTolerant;
+use super::model::FaultTolerant;
 use crate::grid::GridGeometry;
 use crate::math::erf;
 

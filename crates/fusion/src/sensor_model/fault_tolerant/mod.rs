@@ -34,50 +34,22 @@
 mod accumulate;
 mod bpa;
 mod exact;
+mod model;
 mod params;
 mod spread;
 mod table;
 #[cfg(test)]
 mod tests;
 
+pub use model::{FaultTolerant, COUNT_CUTOFF, OFFSETS, RANGE_BAND, STRIPE_CELLS};
 pub use params::FaultTolerantParams;
 
+use super::scan::{ScanInput, SensorModel};
 use super::vlp16::mean_ln;
-use super::{ScanInput, SensorModel, Vlp16Params};
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use accumulate::{Accumulation, SCRATCH};
 use table::AxisKernel;
-
-/// Counts (in points) below which a cell's support is no measurement: a cell whose n_O and
-/// n_G are both under 10⁻⁴ of a point is left out (its m(O) would be below 2·10⁻⁴). It
-/// must stay far below the kernel's peak weight per cell, (res / (σ√(2π)))², or a lone
-/// far point with a wide kernel (σ = 0.5 m: 0.6 % of the point in its peak cell at 0.1 m)
-/// would vanish; the kernel's own truncation at `radius_sigmas` bounds its extent.
-pub const COUNT_CUTOFF: f64 = 1e-4;
-
-/// Sub-cell positions per axis at which the kernel weights are tabulated.
-pub const OFFSETS: usize = 64;
-
-/// Width of the range bands in which σ(r) is evaluated (at the band's centre), metres.
-pub const RANGE_BAND: f64 = 0.5;
-
-/// Range up to which σ(r) grows (the VLP-16's maximum range), metres; farther points use
-/// σ(100 m).
-pub const MAX_RANGE: f64 = 100.0;
-
-/// Most accumulator cells held at once; larger bounding boxes are processed in stripes.
-pub const STRIPE_CELLS: usize = 1 << 22;
-
-/// The fault-tolerant model: see the module documentation.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct FaultTolerant {
-    /// The kernel's parameters.
-    pub params: FaultTolerantParams,
-    /// The underlying VLP-16 model (α_FA, α_MD, free space): the pipeline's
-    /// `sensor_model`, so both models always share one set of sensor parameters.
-    pub model: Vlp16Params,
-}
 
 impl SensorModel for FaultTolerant {
     fn measure(&self, scan: &ScanInput<'_>, g: &GridGeometry, out: &mut Vec<CellMass>) {
@@ -85,7 +57,12 @@ impl SensorModel for FaultTolerant {
         let model = &self.model;
         let (kernels, spreads) = self.prepare(scan, g);
         if spreads.is_empty() {
-            crate::sensor_model::free_space::add_free_space(model, scan, g, out);
+            crate::sensor_model::free_space::add_free_space(
+                model.free_space.as_ref(),
+                scan,
+                g,
+                out,
+            );
             return;
         }
         let unit = AxisKernel::unit();
@@ -143,6 +120,6 @@ impl SensorModel for FaultTolerant {
                 out,
             );
         });
-        crate::sensor_model::free_space::add_free_space(model, scan, g, out);
+        crate::sensor_model::free_space::add_free_space(model.free_space.as_ref(), scan, g, out);
     }
 }

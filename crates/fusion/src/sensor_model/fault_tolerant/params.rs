@@ -2,7 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::MAX_RANGE;
+use crate::sensor_model::vlp16::MAX_RANGE;
+
+use crate::rules::{Rules, Validate};
+use crate::FusionError;
 
 /// Parameters of the fault-tolerant model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -32,5 +35,30 @@ impl FaultTolerantParams {
     pub fn sigma_at(&self, r: f64) -> f64 {
         let t = r.clamp(0.0, MAX_RANGE) * self.heading_sigma_deg.to_radians();
         (self.sigma * self.sigma + t * t).sqrt()
+    }
+}
+
+impl Validate for FaultTolerantParams {
+    fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
+        let ft = self;
+        let f = |name: &str| format!("{field}.{name}");
+        r.positive(ft.sigma, &f("sigma"))?;
+        r.check(
+            (0.0..=5.0).contains(&ft.heading_sigma_deg),
+            &f("heading_sigma_deg"),
+            "an angle in [0, 5]°",
+            ft.heading_sigma_deg,
+        )?;
+        r.positive(ft.radius_sigmas, &f("radius_sigmas"))?;
+        let radius = ft.radius_sigmas * ft.sigma_at(crate::sensor_model::MAX_RANGE);
+        r.check(
+            radius <= 10.0,
+            &f("radius_sigmas"),
+            &format!(
+                "a kernel radius radius_sigmas·σ(100 m) ≤ 10 m (σ(100 m) = {:.3} m)",
+                ft.sigma_at(crate::sensor_model::MAX_RANGE)
+            ),
+            ft.radius_sigmas,
+        )
     }
 }

@@ -1,11 +1,11 @@
 //! Points → spreads: each point's cell, sub-cell slot, kernel table and unit counts, for
 //! the points whose kernel reaches the grid.
 
+use super::model::{FaultTolerant, OFFSETS, RANGE_BAND};
 use super::table::{cached_kernel, AxisKernel};
-use super::OFFSETS;
-use super::{FaultTolerant, MAX_RANGE, RANGE_BAND};
 use crate::grid::GridGeometry;
 use crate::sensor_model::vlp16::point_counts;
+use crate::sensor_model::vlp16::MAX_RANGE;
 use crate::sensor_model::{Counts, ScanInput};
 
 /// One point ready for accumulation.

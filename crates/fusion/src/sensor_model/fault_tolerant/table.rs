@@ -3,7 +3,7 @@
 //! kept in a per-thread cache.
 
 use super::exact::axis_weights;
-use super::OFFSETS;
+use super::model::OFFSETS;
 
 /// Weights of a truncated Gaussian along one axis, for the cells `−half..=half` around the
 /// point's cell, tabulated per sub-cell offset, with what the disc truncation needs.

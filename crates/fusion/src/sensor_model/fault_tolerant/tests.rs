@@ -7,8 +7,8 @@ use super::*;
 use crate::ground::Label;
 use crate::math::erf;
 use crate::sensor_model::vlp16::{mean_ln, point_counts};
-use crate::sensor_model::AlphaMdMode;
 use crate::sensor_model::Counts;
+use crate::sensor_model::{AlphaMdMode, ScanInput, SensorModel, Vlp16Params, MAX_RANGE};
 use nalgebra::Point3;
 
 fn grid() -> GridGeometry {

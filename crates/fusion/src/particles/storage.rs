@@ -1,7 +1,7 @@
 //! Particle storage helpers: resizing the struct-of-arrays and splitting it into disjoint
 //! destination slots for parallel writers.
 
-use super::Particles;
+use super::store::Particles;
 
 /// Resizes every vector of `p` to `n` (contents unspecified), keeping capacity.
 pub fn resize(p: &mut Particles, n: usize) {

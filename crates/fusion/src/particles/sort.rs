@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use super::storage::{resize, split_at_all, Slots};
-use super::Particles;
+use super::store::Particles;
 
 /// Particles per random stream of the motion model.
 pub(crate) const BLOCK: usize = 4096;
