@@ -7,7 +7,8 @@
 use std::ops::Range;
 
 use super::resync::{self, Found as Resynced, RecordHeader, Rules, Verdict};
-use super::{udp, CaptureFormat, Datagram, PcapError, LINKTYPE_ETHERNET};
+use super::frame::{udp, CaptureFormat, Datagram, PcapError, LINKTYPE_ETHERNET};
+use super::window::Window;
 
 /// Where a capture's records could not be framed and the reading searched on.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -27,40 +28,6 @@ struct Search {
     from: usize,
     record: usize,
     why: String,
-}
-
-/// Some of a file's bytes: `bytes` starts at byte `base` of the file, and `complete` says
-/// whether it runs to the file's end.
-pub(super) struct Window<'b> {
-    pub bytes: &'b [u8],
-    pub base: usize,
-    pub complete: bool,
-}
-
-impl<'b> Window<'b> {
-    /// A whole file held in memory.
-    pub fn whole(bytes: &'b [u8]) -> Window<'b> {
-        Window {
-            bytes,
-            base: 0,
-            complete: true,
-        }
-    }
-
-    /// The file offset one past the window's last byte.
-    pub fn end(&self) -> usize {
-        self.base + self.bytes.len()
-    }
-
-    /// The byte at file offset `at` (within the window).
-    fn byte(&self, at: usize) -> u8 {
-        self.bytes[at - self.base]
-    }
-
-    /// The `n` bytes from file offset `at` (within the window).
-    pub fn slice(&self, at: usize, n: usize) -> &[u8] {
-        &self.bytes[at - self.base..at - self.base + n]
-    }
 }
 
 /// A datagram found, by its place in the file (no borrow of the window).

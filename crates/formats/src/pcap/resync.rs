@@ -15,7 +15,8 @@
 //! 4, over [`MAX_BLOCK_BYTES`], or differs from the copy that closes the block. The search
 //! takes a block of a known type whose two lengths agree.
 
-use super::cursor::Window;
+use super::frame::{udp, HEADERS};
+use super::window::Window;
 
 /// The most bytes a classic record may declare: libpcap's largest snap length.
 pub const MAX_RECORD_BYTES: usize = 262_144;
@@ -161,12 +162,12 @@ pub(super) fn search_record(
         }
         let h = header(w, r);
         let timed = last_secs.is_none_or(|t| u64::from(h.secs.abs_diff(t)) <= RESYNC_CLOCK_S);
-        if timed && h.captured >= super::HEADERS && rules.clean(&h, w.slice(r, 16)) {
+        if timed && h.captured >= HEADERS && rules.clean(&h, w.slice(r, 16)) {
             let next = r + 16 + h.captured;
             if next > w.end() && !w.complete {
                 return Found::Starved(r);
             }
-            if next <= w.end() && super::udp(w.slice(r + 16, h.captured)).is_some() {
+            if next <= w.end() && udp(w.slice(r + 16, h.captured)).is_some() {
                 return Found::At(r);
             }
         }

@@ -5,8 +5,9 @@
 
 use std::io::{self, Read};
 
-use super::cursor::{Cursor, Next, Window, HEADER_BYTES};
-use super::{CaptureFormat, Datagram, PcapError};
+use super::cursor::{Cursor, Damage, Next, HEADER_BYTES};
+use super::frame::{CaptureFormat, Datagram, PcapError};
+use super::window::Window;
 
 /// Bytes read from the file at a time.
 pub const CHUNK_BYTES: usize = 1 << 20;
@@ -66,7 +67,7 @@ impl<R: Read> PcapStream<R> {
     }
 
     /// Where record headers were damaged and the reading searched on to the next record.
-    pub fn damage(&self) -> &super::Damage {
+    pub fn damage(&self) -> &Damage {
         &self.cursor.damage
     }
 
