@@ -6,25 +6,14 @@
 /// panicking.
 macro_rules! say {
     ($($t:tt)*) => {
-        $crate::say_line(format_args!($($t)*))
+        $crate::say::say_line(format_args!($($t)*))
     };
 }
 
+mod args;
 mod outdir;
+mod say;
 mod sweep;
-
-/// The line `say!` writes (see there).
-fn say_line(line: std::fmt::Arguments<'_>) {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
-        if e.kind() == std::io::ErrorKind::BrokenPipe {
-            std::process::exit(141);
-        }
-        eprintln!("error: cannot write to standard output: {e}");
-        std::process::exit(1);
-    }
-}
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -73,17 +62,17 @@ enum Command {
     /// Validate scenario files; exits non-zero at the first invalid one.
     Check {
         /// Scenario files (RON).
-        #[arg(required = true, value_parser = path_arg)]
+        #[arg(required = true, value_parser = args::path_arg)]
         files: Vec<PathBuf>,
     },
     /// Simulate a scenario: the clouds (PCD per frame and sensor, VLP-16 pcap per sensor,
     /// KITTI folder per sensor), poses.csv, movers.csv.
     Simulate {
         /// Scenario file (RON).
-        #[arg(value_parser = path_arg)]
+        #[arg(value_parser = args::path_arg)]
         file: PathBuf,
         /// Output folder (created if missing).
-        #[arg(long, value_name = "DIR", value_parser = path_arg)]
+        #[arg(long, value_name = "DIR", value_parser = args::path_arg)]
         out: PathBuf,
         /// Comma-separated output formats: pcd, pcap, kitti, mcap.
         #[arg(long, value_name = "LIST", default_value = "pcd")]
@@ -94,10 +83,10 @@ enum Command {
     /// mounts in the scenario's sensor syntax and their errors against the stated mounts.
     Calibrate {
         /// Scenario or recording file (RON) with two sensors.
-        #[arg(value_parser = path_arg)]
+        #[arg(value_parser = args::path_arg)]
         file: PathBuf,
         /// Also write mounts.ron, planes.csv and summary.txt here.
-        #[arg(long, value_name = "DIR", value_parser = path_arg)]
+        #[arg(long, value_name = "DIR", value_parser = args::path_arg)]
         out: Option<PathBuf>,
         /// Frames (revolutions) of each sensor to accumulate.
         #[arg(long, value_name = "N", default_value_t = 5)]
@@ -114,7 +103,7 @@ enum Command {
     /// Run every experiment and write DIR/report.md and DIR/report.html.
     Reproduce {
         /// Output folder.
-        #[arg(long, value_name = "DIR", default_value = "out", value_parser = path_arg)]
+        #[arg(long, value_name = "DIR", default_value = "out", value_parser = args::path_arg)]
         out: PathBuf,
         /// Comma-separated experiment ids to run (default: all).
         #[arg(long, value_name = "ID,…", value_delimiter = ',')]
@@ -123,7 +112,7 @@ enum Command {
         #[arg(long)]
         quick: bool,
         /// Pipeline parameters (RON; default: the thesis values, configs/thesis.ron).
-        #[arg(long, value_name = "CONFIG.ron", value_parser = path_arg)]
+        #[arg(long, value_name = "CONFIG.ron", value_parser = args::path_arg)]
         config: Option<PathBuf>,
     },
     /// Fit the sensor error model to the real VLP-16 captures (experiment sim_to_real):
@@ -131,7 +120,7 @@ enum Command {
     /// sensor in scenario syntax.
     FitErrors {
         /// Folder of the real captures (default: ../shared/real or DSGRID_REAL_DATA).
-        #[arg(long, value_name = "DIR", value_parser = path_arg)]
+        #[arg(long, value_name = "DIR", value_parser = args::path_arg)]
         real: Option<PathBuf>,
         /// Error-model fields to simulate with instead of the defaults, in scenario syntax,
         /// e.g. "gain_range_m: 45, mixing_length_m: 0.8".
@@ -144,19 +133,19 @@ enum Command {
     /// One scenario end to end: simulate, fuse with every algorithm, score, draw.
     Run {
         /// Scenario file (RON).
-        #[arg(value_parser = path_arg)]
+        #[arg(value_parser = args::path_arg)]
         file: PathBuf,
         /// Pipeline parameters (RON; default: the thesis values, for a recording
         /// configs/recording.ron: the thesis values with the swept free space).
-        #[arg(long, value_name = "CONFIG.ron", value_parser = path_arg)]
+        #[arg(long, value_name = "CONFIG.ron", value_parser = args::path_arg)]
         config: Option<PathBuf>,
         /// Tracker settings (RON, the shape of configs/pedestrians.ron) for scenarios with
         /// movers (default: the HBOF defaults on the scene's grid); a recording is tracked
         /// only with them, on their grid.
-        #[arg(long, value_name = "TRACKER.ron", value_parser = path_arg)]
+        #[arg(long, value_name = "TRACKER.ron", value_parser = args::path_arg)]
         tracker: Option<PathBuf>,
         /// Output folder.
-        #[arg(long, value_name = "DIR", default_value = "out/run", value_parser = path_arg)]
+        #[arg(long, value_name = "DIR", default_value = "out/run", value_parser = args::path_arg)]
         out: PathBuf,
         /// Also write the run as a ROS 2 bag, DIR/bag/run.mcap: the simulation's clouds and
         /// poses, every algorithm's map (nav_msgs/OccupancyGrid), the DS cells and the
@@ -179,16 +168,6 @@ enum Command {
         #[command(flatten)]
         args: sweep::Args,
     },
-}
-
-/// A path argument: any non-empty path (clap's own parser answers an empty one with "a
-/// value is required … but none was supplied", which reads as if nothing had been typed).
-fn path_arg(s: &str) -> std::result::Result<PathBuf, String> {
-    if s.is_empty() {
-        Err("an empty path: give a file or folder name (e.g. --out out/run, or scenarios/urban_static.ron)".into())
-    } else {
-        Ok(PathBuf::from(s))
-    }
 }
 
 /// `--threads`: a whole number ≥ 1 (negative numbers are read as a value, so that they get

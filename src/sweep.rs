@@ -16,7 +16,7 @@ pub enum Action {
     /// its tables, figures and report (what a whole run builds at its end).
     Merge {
         /// The sweep's output folder.
-        #[arg(value_parser = crate::path_arg)]
+        #[arg(value_parser = crate::args::path_arg)]
         dir: PathBuf,
     },
 }
@@ -25,10 +25,10 @@ pub enum Action {
 #[derive(clap::Args)]
 pub struct Args {
     /// Sweep file (RON; the README's "Parameter sweeps" and sweeps/ show its fields).
-    #[arg(value_parser = crate::path_arg)]
+    #[arg(value_parser = crate::args::path_arg)]
     file: Option<PathBuf>,
     /// Output folder (shared by all shards).
-    #[arg(long, value_name = "DIR", default_value = "out/sweep", value_parser = crate::path_arg)]
+    #[arg(long, value_name = "DIR", default_value = "out/sweep", value_parser = crate::args::path_arg)]
     out: PathBuf,
     /// Continue a sweep already in DIR: run only the items not there yet.
     #[arg(long)]
@@ -164,6 +164,6 @@ fn emit(scheduler: &str, sweep: &Sweep, file: &Path, args: &Args) -> Result<()> 
         items_per_task: args.items_per_task.unwrap_or(items.div_ceil(100).max(1)),
         cpus: args.cpus_per_task,
     };
-    crate::say_line(format_args!("{}", script.text().trim_end()));
+    crate::say::say_line(format_args!("{}", script.text().trim_end()));
     Ok(())
 }

@@ -123,7 +123,14 @@ impl Context<'_> {
     pub fn scenario(&self, name: &str) -> Result<Scenario, EvalError> {
         match scenarios::bundled(name) {
             Some(s) => Ok(s?),
-            None => Err(EvalError::UnknownScenario(name.to_string())),
+            None => Err(EvalError::UnknownScenario {
+                name: name.to_string(),
+                bundled: scenarios::BUNDLED
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            }),
         }
     }
 
@@ -152,7 +159,10 @@ pub fn run_one(
     opts: &Options,
     progress: Progress<'_>,
 ) -> Result<(ExperimentReport, Cost), EvalError> {
-    let e = find(id).ok_or_else(|| EvalError::UnknownExperiment(id.to_string()))?;
+    let e = find(id).ok_or_else(|| EvalError::UnknownExperiment {
+        id: id.to_string(),
+        known: ids().join(", "),
+    })?;
     let ctx = Context {
         quick: opts.quick,
         config: opts.config,

@@ -13,7 +13,6 @@
 
 use std::path::{Path, PathBuf};
 
-use super::bad;
 use crate::EvalError;
 
 /// The first bytes of an SQLite database.
@@ -88,6 +87,15 @@ fn refusal(bag: &Path) -> String {
          `output_bags: [{{uri: {out}, storage_id: mcap}}]`; {rosbags}; then name \
          {out}/{name}_mcap.mcap in the recording"
     )
+}
+
+
+/// A recording error naming `file`.
+fn bad(file: &Path, message: String) -> EvalError {
+    EvalError::Recording {
+        file: file.display().to_string(),
+        message,
+    }
 }
 
 #[cfg(test)]

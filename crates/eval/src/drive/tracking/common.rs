@@ -7,7 +7,9 @@ use crate::output::{f, OutDir};
 use crate::plot::{LineChart, Series};
 use crate::EvalError;
 
-use super::*;
+use super::config::TrackingConfig;
+use super::track::Sample;
+
 
 /// Writes the resolved settings next to a result: `config.ron` (pipeline), `tracker.ron`
 /// and, where given, `scenario.ron`.
