@@ -12,6 +12,7 @@ macro_rules! say {
 
 mod args;
 mod outdir;
+mod run;
 mod say;
 mod sweep;
 
@@ -26,12 +27,12 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use dsgrid_eval::commands::run::UserRun;
+use dsgrid_eval::drive::tracking::TrackingConfig;
 use dsgrid_eval::experiments;
-use dsgrid_eval::experiments::tracking::TrackingConfig;
 use dsgrid_eval::report;
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::{export, Scenario, Simulator};
+use run::UserRun;
 
 /// LiDAR perception research toolkit: VLP-16 simulator, Dempster–Shafer grids, HBOF tracking.
 #[derive(Parser)]
@@ -290,12 +291,12 @@ fn calibrate(
     }
     let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
     let input = file.display().to_string();
-    let run = if dsgrid_eval::commands::recording::is_recording(&text) {
-        let loaded = dsgrid_eval::commands::recording::load(file)?;
-        dsgrid_eval::commands::calibrate::from_recording(&loaded, &input, frames, baseline, side)?
+    let run = if dsgrid_eval::drive::recording::is_recording(&text) {
+        let loaded = dsgrid_eval::drive::recording::load(file)?;
+        dsgrid_eval::drive::calibrate::from_recording(&loaded, &input, frames, baseline, side)?
     } else {
         let scenario = Scenario::load(file)?;
-        dsgrid_eval::commands::calibrate::from_scenario(&scenario, &input, frames, baseline, side)?
+        dsgrid_eval::drive::calibrate::from_scenario(&scenario, &input, frames, baseline, side)?
     };
     if let Some(out) = out {
         let folder = outdir::claim(out, force)?;
@@ -448,7 +449,7 @@ fn run_scenario(
     let poses = dsgrid_eval::poses::PoseChoice::parse(poses)
         .map_err(|e| anyhow::anyhow!("--poses: {e}"))?;
     let text = dsgrid_io::read::input_text(file).with_context(|| file.display().to_string())?;
-    if dsgrid_eval::commands::recording::is_recording(&text) {
+    if dsgrid_eval::drive::recording::is_recording(&text) {
         if poses != dsgrid_eval::poses::PoseChoice::Estimate {
             bail!("--poses: a recording's poses come from its file (its poses: entry)");
         }
@@ -487,7 +488,7 @@ fn run_recording(
     force: bool,
     bag: bool,
 ) -> Result<()> {
-    let loaded = dsgrid_eval::commands::recording::load(file)?;
+    let loaded = dsgrid_eval::drive::recording::load(file)?;
     // A recording's default: the thesis values with the swept free space.
     let config = match config {
         Some(p) => PipelineConfig::load(p)?,
@@ -500,16 +501,16 @@ fn run_recording(
         std::fs::create_dir_all(out.join("bag"))
             .with_context(|| out.join("bag").display().to_string())?;
     }
-    let mapped = dsgrid_eval::commands::recording::map(
+    let mapped = dsgrid_eval::drive::recording::map(
         &loaded,
-        dsgrid_eval::commands::recording::MapOptions {
+        dsgrid_eval::drive::recording::MapOptions {
             config: &config,
             margin: RECORDING_MARGIN_M,
             tracker: tracker.as_ref(),
             bag: bag.then_some(bag_path.as_path()),
         },
     )?;
-    let headline = dsgrid_eval::commands::recording::write(&loaded, &mapped, out)?;
+    let headline = dsgrid_eval::drive::recording::write(&loaded, &mapped, out)?;
     folder.finish("run")?;
     for (q, v) in headline {
         say!("{q}: {v}");

@@ -11,12 +11,12 @@
 //! algorithm, track it, score it, export it); [`experiments`] are the thesis's experiments
 //! and dsgrid's own, each declaring itself in one file; [`commands`] are `dsgrid run` and
 //! `dsgrid calibrate`. Experiments and commands both use `drive`, never each other.
+pub mod bag_sink;
 pub mod bridge;
-pub mod commands;
 pub mod cost;
 pub mod drive;
-mod error;
 pub mod dynamic;
+mod error;
 pub mod experiments;
 pub mod metrics;
 pub mod output;

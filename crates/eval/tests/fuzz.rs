@@ -10,7 +10,7 @@
 
 use std::time::{Duration, Instant};
 
-use dsgrid_eval::experiments::tracking::TrackingConfig;
+use dsgrid_eval::drive::tracking::TrackingConfig;
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::{PcdCloud, Scenario, Simulator};
 use proptest::prelude::*;
@@ -160,7 +160,7 @@ proptest! {
 
     #[test]
     fn tracker_configs(which in 0usize..3, ops in ops()) {
-        let base = dsgrid_eval::experiments::tracking::BUNDLED_CONFIGS[which].1;
+        let base = dsgrid_eval::drive::tracking::BUNDLED_CONFIGS[which].1;
         let bytes = mutate(base.as_bytes(), &ops);
         let text = String::from_utf8_lossy(&bytes);
         if let Err(e) = quick("TrackingConfig", || TrackingConfig::from_str(&text, "fuzz.ron")) {

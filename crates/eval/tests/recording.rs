@@ -4,7 +4,7 @@
 
 use std::io::Write;
 
-use dsgrid_eval::commands::recording;
+use dsgrid_eval::drive::recording;
 use dsgrid_eval::{bridge, scenarios};
 use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::pcap_export::{PcapStream, EPOCH_S};

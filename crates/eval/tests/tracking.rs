@@ -157,7 +157,7 @@ fn trackers_sharing_one_grid_are_those_run_alone() {
 
 #[test]
 fn bundled_tracker_configs_parse_and_bad_ones_name_the_field() {
-    use dsgrid_eval::experiments::tracking::{TrackingConfig, BUNDLED_CONFIGS};
+    use dsgrid_eval::drive::tracking::{TrackingConfig, BUNDLED_CONFIGS};
     for (id, _) in BUNDLED_CONFIGS {
         let c = TrackingConfig::bundled(id).unwrap();
         assert!(c.hbof.particles >= 10_000, "{id}");

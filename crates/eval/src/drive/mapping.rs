@@ -409,13 +409,13 @@ impl Maps {
 
 /// Runs the comparison and writes its folder: `confusion.csv`, `summary.csv`, the four
 /// panels of Fig. 4.3 per truth, map renderings, `config.ron`, `scenario.ron`.
-/// With `bag`, every frame and, once per [`crate::commands::run_bag::MAP_PERIOD_S`], every
+/// With `bag`, every frame and, once per [`crate::bag_sink::MAP_PERIOD_S`], every
 /// algorithm's map and the DS grid's cells go into it too.
 pub fn run(
     setup: &MappingSetup,
     out: &OutDir,
     progress: Progress<'_>,
-    mut bag: Option<&mut crate::commands::run_bag::RunBag>,
+    mut bag: Option<&mut crate::bag_sink::RunBag>,
     meter: &Meter,
 ) -> Result<(ExperimentReport, MappingResult), EvalError> {
     check_budget(&setup.geometry, Some(&setup.config.ground.band))?;
@@ -562,7 +562,7 @@ fn export_frame(
     out: &OutDir,
     maps: &Maps,
     states: &[Vec<CellState>; ALGORITHM_COUNT],
-    mut bag: Option<&mut crate::commands::run_bag::RunBag>,
+    mut bag: Option<&mut crate::bag_sink::RunBag>,
     frame: &dsgrid_sim::Frame,
     (k, n): (usize, usize),
 ) -> Result<(), EvalError> {

@@ -20,6 +20,7 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 use nalgebra::Isometry3;
 
+use crate::drive::tracking::quantile;
 use crate::sweep::{MountSpread, Sweep};
 
 use crate::metrics::ds_states;
@@ -70,7 +71,7 @@ pub fn run(
     let runs = trials.len();
     write_cdf(out, &errors, runs)?;
     let bundled =
-        crate::commands::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
+        crate::drive::calibrate::from_scenario(scenario, "calibration", FRAMES, None, None)?;
     let map = MapComparison::run(&bundled, urban, config, map_seconds)?;
     map.write(out)?;
     out.write("mounts.ron", &bundled.mounts_ron())?;
@@ -177,15 +178,6 @@ impl Errors {
     }
 }
 
-/// The `q`-quantile of sorted `v` (nearest rank; NaN for none).
-fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v[((v.len() - 1) as f64 * q).round() as usize]
-    }
-}
-
 /// The CDF figure of both methods' errors.
 fn write_cdf(out: &OutDir, e: &Errors, runs: usize) -> Result<(), EvalError> {
     let (rot, tr, rrot, rtr) = (&e.rot, &e.tr, &e.rrot, &e.rtr);
@@ -248,7 +240,7 @@ struct MapComparison {
 
 impl MapComparison {
     fn run(
-        bundled: &crate::commands::calibrate::CalibrationRun,
+        bundled: &crate::drive::calibrate::CalibrationRun,
         urban: &Scenario,
         config: &PipelineConfig,
         map_seconds: f64,
@@ -349,7 +341,7 @@ fn report(
     out: &OutDir,
     trials: &[Trial],
     e: &Errors,
-    bundled: &crate::commands::calibrate::CalibrationRun,
+    bundled: &crate::drive::calibrate::CalibrationRun,
     map: &MapComparison,
     (spread, map_seconds): (MountSpread, f64),
 ) -> ExperimentReport {

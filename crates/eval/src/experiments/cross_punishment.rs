@@ -24,12 +24,12 @@
 
 use dsgrid_fusion::hbof::{exhaustive_gamma, hashed_gammas, Hbof, HbofParams};
 use dsgrid_fusion::tracker::Tracker;
-use dsgrid_fusion::GridGeometry;
-use dsgrid_sim::Scenario;
 use rayon::prelude::*;
 
-use super::tracking::{convergence_time, step_statistics, track_on, Sample};
 use crate::cost::Meter;
+use crate::drive::tracking::{
+    quantile, run_convergence, step_statistics, track_on, Sample, CONVERGED_MPS,
+};
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress, Verdict};
 use crate::plot::{write_panels, LineChart, OffScale, Series, PALETTE};
 use crate::sweep::Sweep;
@@ -40,9 +40,6 @@ pub const VARIANTS: [&str; 3] = ["off", "reshape", "lose"];
 
 /// The axes the figure plots, one panel each.
 pub const PLOTTED: [&str; 3] = ["particles", "speed", "size"];
-
-/// Convergence limit, m/s.
-pub const LIMIT: f64 = 0.5;
 
 /// The bundled sweeps this experiment runs: the step-response conditions, the two-object
 /// scene.
@@ -61,48 +58,6 @@ pub struct Condition {
     pub value: f64,
     /// Human label.
     pub label: String,
-}
-
-/// A step-response scene: an object of half extents `half` (m) at rest at (4, y), moving
-/// in +x at `speed` from t = 0 for `motion` seconds.
-pub(crate) fn step_scene(
-    speed: f64,
-    half: [f64; 3],
-    y: f64,
-    motion: f64,
-) -> Result<Scenario, EvalError> {
-    let text = format!(
-        r#"Scenario(
-    name: "cross_punishment_step",
-    duration: {duration},
-    start_time: -1.0,
-    seed: 5,
-    movers: [(
-        name: "object",
-        shape: Box(center: (0, 0, {hz}), half_extents: ({hx}, {hy}, {hz})),
-        trajectory: Velocity(start: (x: 4.0, y: {y}), vx: Step(t0: 0.0, after: {speed}), vy: Constant(0.0)),
-    )],
-    ego: (trajectory: Stationary((x: 0, y: 0))),
-    sensors: [
-        (name: "front_left", position: (1.2, 0.7, 1.9), pitch: 4.0, yaw: 20.0),
-        (name: "front_right", position: (1.2, -0.7, 1.9), pitch: 4.0, yaw: -20.0),
-    ],
-)"#,
-        duration = 1.0 + motion,
-        hx = half[0],
-        hy = half[1],
-        hz = half[2],
-    );
-    Ok(Scenario::from_bytes(
-        text.as_bytes(),
-        "cross_punishment step scene",
-    )?)
-}
-
-/// The grid over a step scene's path.
-pub(crate) fn path_grid(speed: f64, motion: f64, y: f64, resolution: f64) -> GridGeometry {
-    let x1 = 4.0 + speed * motion + 4.0;
-    GridGeometry::centered((1.0 + x1) / 2.0, y, x1 - 1.0, 10.0, resolution)
 }
 
 /// What one run of one variant gives.
@@ -340,41 +295,6 @@ fn hash_recall(tracker: &Hbof, params: &HbofParams) -> (usize, usize) {
     (found, colliding)
 }
 
-/// Convergence time of one run's samples (all movers): the first time t ≥ 0 after which
-/// every mover's error stays below [`LIMIT`]; the run's last time + one frame when never.
-pub(crate) fn run_convergence(samples: &[Vec<Sample>]) -> f64 {
-    let frames = samples.iter().map(Vec::len).min().unwrap_or(0);
-    let mut since = None;
-    let mut last = 0.0;
-    for k in 0..frames {
-        let t = samples[0][k].time;
-        if t < 0.0 {
-            continue;
-        }
-        last = t;
-        let ok = samples.iter().all(|m| {
-            let s = &m[k];
-            (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1]) < LIMIT
-        });
-        if ok {
-            since.get_or_insert(t);
-        } else {
-            since = None;
-        }
-    }
-    since.unwrap_or(last + 0.1)
-}
-
-/// The `q`-quantile of `v` (sorted copy, nearest rank).
-pub(crate) fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    if s.is_empty() {
-        return f64::NAN;
-    }
-    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
-}
-
 /// The quantiles kept per condition and variant, in `quartiles` order.
 const QUANTILES: [f64; 3] = [0.5, 0.25, 0.75];
 
@@ -465,7 +385,8 @@ fn summarize_variant(mine: &[VariantRun], runs: usize) -> VariantResult {
         .iter()
         .flat_map(|r| r.samples.iter().cloned())
         .collect();
-    let rms_convergence = convergence_time(&step_statistics(&all), LIMIT);
+    let rms_convergence =
+        crate::drive::tracking::rms_convergence(&step_statistics(&all), CONVERGED_MPS);
     let k = mine.len().max(1) as f64;
     let mean = |i: usize| mine.iter().map(|r| r.punishment[i]).sum::<f64>() / k;
     VariantResult {
@@ -593,12 +514,12 @@ fn write_figure(out: &OutDir, table: &[(Condition, Vec<VariantResult>)]) -> Resu
             series.push(Series {
                 label: format!("{name}: quartiles"),
                 points: pts(1),
-                color: super::tracking::lighten(PALETTE[v]),
+                color: crate::drive::tracking::lighten(PALETTE[v]),
             });
             series.push(Series {
                 label: String::new(),
                 points: pts(2),
-                color: super::tracking::lighten(PALETTE[v]),
+                color: crate::drive::tracking::lighten(PALETTE[v]),
             });
             for (c, r) in rows.iter().filter(|(_, r)| quantile_never(&r[v], 0.5)) {
                 off_scale.push(OffScale {
@@ -612,7 +533,7 @@ fn write_figure(out: &OutDir, table: &[(Condition, Vec<VariantResult>)]) -> Resu
             }
         }
         charts.push(LineChart {
-            title: format!("convergence time to {LIMIT} m/s against {axis}"),
+            title: format!("convergence time to {CONVERGED_MPS} m/s against {axis}"),
             x_label: x_label.into(),
             y_label: "s".into(),
             series,
@@ -662,7 +583,7 @@ fn report(
         figures: vec![out.figure(
             "conditions",
             "Fig. 4.11 (extended)",
-            &format!("Per-run convergence time to {LIMIT} m/s ({runs} runs per point): median (dark) and quartiles (light) of the runs that converged, without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); a condition whose median run never converges is a triangle at the top edge, its count in the legend. {}", sentences.join(" ")),
+            &format!("Per-run convergence time to {CONVERGED_MPS} m/s ({runs} runs per point): median (dark) and quartiles (light) of the runs that converged, without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); a condition whose median run never converges is a triangle at the top edge, its count in the legend. {}", sentences.join(" ")),
         )],
         headline,
         notes: vec![
@@ -829,8 +750,9 @@ mod tests {
     /// lose; the table takes the 0.5 m box at 5 m/s and N = 30,000 once for all three axes.
     #[test]
     fn the_bundled_conditions_are_the_step_scenes_and_share_the_reference() {
+        use crate::drive::tracking::{path_grid, step_scene};
         use dsgrid_fusion::hbof::PunishMode;
-        let tc = crate::experiments::tracking::TrackingConfig::bundled("step_response").unwrap();
+        let tc = crate::drive::tracking::TrackingConfig::bundled("step_response").unwrap();
         let config = dsgrid_fusion::PipelineConfig::default();
         let load = |name: &str, scenario: &str| {
             let file =

@@ -112,7 +112,7 @@ impl Context<'_> {
         let mut scenario = self.scenario(&stem(&file.scenario))?;
         let tracker = match &file.tracker {
             Some(p) => self.tracker(&stem(p))?,
-            None => tracking::TrackingConfig::default(),
+            None => crate::drive::tracking::TrackingConfig::default(),
         };
         edit(&mut file, &mut scenario);
         let sweep = crate::sweep::Sweep::on(file, source, &scenario, &self.config, &tracker)?;
@@ -141,8 +141,8 @@ impl Context<'_> {
 
     /// A bundled tracker config; quick runs track with at most 20,000 particles (2,000 DS-DOGM
     /// births).
-    pub fn tracker(&self, name: &str) -> Result<tracking::TrackingConfig, EvalError> {
-        let mut tc = tracking::TrackingConfig::bundled(name)?;
+    pub fn tracker(&self, name: &str) -> Result<crate::drive::tracking::TrackingConfig, EvalError> {
+        let mut tc = crate::drive::tracking::TrackingConfig::bundled(name)?;
         if self.quick {
             tc.hbof.particles = tc.hbof.particles.min(20_000);
             tc.dogm.particles = tc.dogm.particles.min(20_000);

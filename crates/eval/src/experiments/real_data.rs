@@ -17,7 +17,7 @@ use dsgrid_fusion::{CellState, EvidentialGrid, PipelineConfig};
 use nalgebra::Point3;
 
 use super::{Context, Experiment};
-use crate::commands::recording;
+use crate::drive::recording;
 use crate::output::{f, Claim, ExperimentReport, OutDir, Verdict};
 use crate::verdict::Effect;
 use crate::EvalError;

@@ -19,8 +19,9 @@ use dsgrid_sim::{Scenario, Simulator};
 
 use crate::bridge;
 use crate::drive::mapping;
+use crate::drive::tracking::metrics::{rmse_of, step_convergence};
 use crate::drive::tracking::track::{track_on, Sample};
-use crate::experiments::tracking::TrackingConfig;
+use crate::drive::tracking::TrackingConfig;
 use crate::metrics::{ds_states, Confusion};
 use crate::truth::{analytic, analytic_static};
 use dsgrid_fusion::CellState;
@@ -174,9 +175,6 @@ const CALIBRATION_METRICS: [&str; 4] = [
 /// The column every item adds: its wall time (items run together share their run's).
 pub const ITEM_SECONDS: &str = "item_s";
 
-/// The velocity error below which a mover counts as converged, m/s (the thesis's 0.5 m/s).
-pub const CONVERGED_MPS: f64 = 0.5;
-
 /// The metric named `name`.
 pub fn find(name: &str) -> Option<&'static Metric> {
     METRICS.iter().find(|m| m.name == name)
@@ -249,7 +247,7 @@ pub fn run_group(
                 .collect()
         });
     let calibrated = needs(Run::Calibration).then(|| {
-        crate::commands::calibrate::from_scenario(
+        crate::drive::calibrate::from_scenario(
             scenario,
             &scenario.name,
             CALIBRATION_FRAMES,
@@ -394,31 +392,6 @@ fn map_scores(scenario: &Scenario, config: &PipelineConfig) -> MapScores {
     }
 }
 
-/// A sample's velocity error, m/s.
-fn error(s: &Sample) -> f64 {
-    (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1])
-}
-
-/// `velocity_rmse_mps` of every mover's samples: the RMS velocity error over each mover's
-/// frames after its first second (NaN when there are none).
-pub fn rmse_of(samples: &[Vec<Sample>]) -> f64 {
-    let (mut sum, mut n) = (0.0, 0usize);
-    for mover in samples {
-        let Some(first) = mover.first() else {
-            continue;
-        };
-        for s in mover.iter().filter(|s| s.time >= first.time + 1.0) {
-            sum += error(s).powi(2);
-            n += 1;
-        }
-    }
-    if n == 0 {
-        f64::NAN
-    } else {
-        (sum / n as f64).sqrt()
-    }
-}
-
 /// The tracking run's scores.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct TrackScores {
@@ -432,35 +405,9 @@ struct TrackScores {
 impl TrackScores {
     /// From every mover's samples, the cycle times and the cross-punishment.
     fn of(samples: &[Vec<Sample>], cycle_ms: &[f64], punished: &Punished) -> TrackScores {
-        let mut convergence = 0.0f64;
-        for mover in samples {
-            let Some(first) = mover.first() else {
-                continue;
-            };
-            // Counted from the mover's last velocity step (its first frame if it has none),
-            // to the first frame after the last one at or above the limit.
-            let step = mover
-                .windows(2)
-                .rposition(|w| {
-                    let d = (w[1].truth[0] - w[0].truth[0]).hypot(w[1].truth[1] - w[0].truth[1]);
-                    d > CONVERGED_MPS
-                })
-                .map_or(first.time, |k| mover[k + 1].time);
-            let since = match mover.iter().rposition(|s| error(s) >= CONVERGED_MPS) {
-                None => Some(first.time),
-                Some(k) => mover.get(k + 1).map(|s| s.time),
-            };
-            convergence = match since {
-                Some(t) => convergence.max((t - step).max(0.0)),
-                None => f64::NAN,
-            };
-            if convergence.is_nan() {
-                break;
-            }
-        }
         TrackScores {
             rmse: rmse_of(samples),
-            convergence,
+            convergence: step_convergence(samples),
             cycle_ms: cycle_ms.iter().sum::<f64>() / cycle_ms.len().max(1) as f64,
             punished: punished.means(),
         }

@@ -36,7 +36,7 @@ use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
 use serde::Deserialize;
 
-use crate::experiments::tracking::TrackingConfig;
+use crate::drive::tracking::TrackingConfig;
 use crate::EvalError;
 
 pub mod folder;

@@ -326,7 +326,7 @@ mod tests {
         let mut scenario = crate::scenarios::bundled("urban_static").unwrap().unwrap();
         scenario.duration = 0.2;
         let config = dsgrid_fusion::PipelineConfig::default();
-        let tracker = crate::experiments::tracking::TrackingConfig::default();
+        let tracker = crate::drive::tracking::TrackingConfig::default();
         let dir = std::env::temp_dir().join(format!("dsgrid-sweep-threads-{}", std::process::id()));
         for sequential in [true, false] {
             let text = format!(
@@ -363,8 +363,7 @@ mod tests {
         let mut scenario = crate::scenarios::bundled("step_response").unwrap().unwrap();
         scenario.duration = 1.5;
         let config = dsgrid_fusion::PipelineConfig::default();
-        let tracker =
-            crate::experiments::tracking::TrackingConfig::bundled("step_response").unwrap();
+        let tracker = crate::drive::tracking::TrackingConfig::bundled("step_response").unwrap();
         let sweep = |axes: &str| {
             let text = format!(
                 "Sweep(scenario: \"s.ron\", axes: [{axes}], seeds: 2, metrics: [\"velocity_rmse_mps\", \"convergence_s\", \"cycle_ms\"], series: true)"
@@ -440,7 +439,7 @@ mod tests {
         for (row, movers) in together.iter().zip(&series) {
             assert_eq!(movers.len(), 1);
             assert_eq!(movers[0].len(), 15, "frames of 1.5 s at 10 Hz");
-            let again = item::rmse_of(movers);
+            let again = crate::drive::tracking::metrics::rmse_of(movers);
             assert_eq!(format!("{again}"), row[4]);
         }
         let _ = std::fs::remove_dir_all(dir.join("alone"));

@@ -6,8 +6,8 @@
 
 use std::ops::Range;
 
-use super::resync::{self, Found as Resynced, RecordHeader, Rules, Verdict};
 use super::frame::{udp, CaptureFormat, Datagram, PcapError, LINKTYPE_ETHERNET};
+use super::resync::{self, Found as Resynced, RecordHeader, Rules, Verdict};
 use super::window::Window;
 
 /// Where a capture's records could not be framed and the reading searched on.

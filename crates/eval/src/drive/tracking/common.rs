@@ -10,7 +10,6 @@ use crate::EvalError;
 use super::config::TrackingConfig;
 use super::track::Sample;
 
-
 /// Writes the resolved settings next to a result: `config.ron` (pipeline), `tracker.ron`
 /// and, where given, `scenario.ron`.
 pub(crate) fn write_settings(
@@ -49,19 +48,6 @@ pub(crate) fn velocity_cells(x: &Sample) -> [String; 6] {
     ]
 }
 
-pub(crate) fn rms(values: impl Iterator<Item = f64>) -> f64 {
-    let (mut s, mut n) = (0.0, 0usize);
-    for v in values {
-        s += v * v;
-        n += 1;
-    }
-    if n == 0 {
-        f64::NAN
-    } else {
-        (s / n as f64).sqrt()
-    }
-}
-
 pub(crate) fn series(label: &str, points: Vec<(f64, f64)>, color: (u8, u8, u8)) -> Series {
     Series {
         label: label.into(),
@@ -80,10 +66,6 @@ pub(crate) fn chart(title: &str, y: &str, series: Vec<Series>) -> LineChart {
     }
 }
 
-pub(crate) fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len().max(1) as f64
-}
-
 pub(crate) fn heading_deg(v: [f64; 2]) -> f64 {
     v[1].atan2(v[0]).to_degrees()
 }
@@ -96,9 +78,4 @@ pub(crate) fn angle_diff_deg(a: f64, b: f64) -> f64 {
 pub fn lighten(c: (u8, u8, u8)) -> (u8, u8, u8) {
     let l = |x: u8| x + (255 - x) / 2;
     (l(c.0), l(c.1), l(c.2))
-}
-
-pub(crate) fn std_dev(v: &[f64]) -> f64 {
-    let m = mean(v);
-    (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }

@@ -9,10 +9,14 @@
 
 pub mod common;
 pub mod config;
+pub mod metrics;
 pub mod movers;
+pub mod step_scene;
 pub mod track;
 
 pub use common::*;
 pub use config::*;
+pub use metrics::*;
 pub use movers::*;
+pub use step_scene::*;
 pub use track::*;

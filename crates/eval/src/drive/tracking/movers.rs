@@ -13,7 +13,7 @@ use super::*;
 /// estimated velocity into `tracking.csv`, speed over time into `speed.png/svg`, the RMS
 /// velocity error per mover as headline. The grid is `grid` (the scene's, unless `tc` was
 /// given with its own extent; fixed, or following the vehicle). With `bag`, the tracker's cell velocities, clusters
-/// and (once per [`crate::commands::run_bag::MAP_PERIOD_S`]) cell layers go into it every frame.
+/// and (once per [`crate::bag_sink::MAP_PERIOD_S`]) cell layers go into it every frame.
 pub fn movers(
     scenario: &Scenario,
     base: &PipelineConfig,
@@ -21,7 +21,7 @@ pub fn movers(
     grid: TrackingGrid,
     out: &OutDir,
     progress: Progress<'_>,
-    mut bag: Option<&mut crate::commands::run_bag::RunBag>,
+    mut bag: Option<&mut crate::bag_sink::RunBag>,
 ) -> Result<ExperimentReport, EvalError> {
     crate::dynamic::check_budget(
         &grid.geometry,

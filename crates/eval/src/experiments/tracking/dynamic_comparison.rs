@@ -14,7 +14,7 @@
 //! - the lag of the estimate (moving box and pedestrians): the shift that best aligns
 //!   estimate and truth ([`turn_lag`]);
 //! - the convergence time after a step: the first time after which every mover's error
-//!   stays below [`LIMIT`], its median and 90th percentile over the runs and the runs that
+//!   stays below [`CONVERGED_MPS`], its median and 90th percentile over the runs and the runs that
 //!   never converge;
 //! - cell-level dynamic classification: precision, recall and F1 of the cells the tracker
 //!   lists as dynamic against the movers' footprint cells, frames from 1 s on;
@@ -35,15 +35,12 @@ use dsgrid_sim::{Scenario, Simulator};
 
 use crate::cost::Meter;
 use crate::dynamic::cells_in_polygon;
-use crate::experiments::cross_punishment::{
-    path_grid, quantile, run_convergence, step_scene, LIMIT,
-};
 use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_figure, LineChart, Series, PALETTE};
 use crate::verdict::Effect;
 use crate::EvalError;
 
-use super::*;
+use crate::drive::tracking::*;
 
 /// The trackers compared, in table order: (id, label). Besides the three the thesis's
 /// question asks about, variants that test the explanations: the HBOF with four times the
@@ -59,9 +56,6 @@ pub const TRACKERS: [(&str, &str); 6] = [
     ("dogm", "DS-DOGM"),
     ("dogm_4n", "DS-DOGM, 4 × N"),
 ];
-
-/// The single-sample 95 % bound of a 2-dof χ² variable (−2 ln 0.05).
-pub const CHI2_2DOF_95: f64 = 5.991_464_547_107_979;
 
 /// The trackers of run `r`, in [`TRACKERS`] order: every seed offset by `r`; the DS-DOGM
 /// at the HBOF's particle count N (and at 4 × N with 4 × the births).
@@ -479,27 +473,6 @@ pub struct Row {
     pub map_precision: f64,
 }
 
-/// (v̂ − v)ᵀΣ⁻¹(v̂ − v) of a detected sample; None where Σ is singular
-/// ([`dsgrid_fusion::math::mahalanobis2`]).
-pub fn nees(s: &Sample) -> Option<f64> {
-    if !s.detected {
-        return None;
-    }
-    let e = [s.estimate[0] - s.truth[0], s.estimate[1] - s.truth[1]];
-    dsgrid_fusion::math::mahalanobis2(e, s.covariance)
-}
-
-/// The χ² 95 % interval of the mean of `k` independent 2-dof χ² samples: χ²(2k) quantiles
-/// by the Wilson–Hilferty approximation, divided by k.
-pub fn nees_bounds(k: usize) -> (f64, f64) {
-    let dof = 2.0 * k as f64;
-    let q = |z: f64| {
-        let a = 2.0 / (9.0 * dof);
-        dof * (1.0 - a + z * a.sqrt()).powi(3) / k as f64
-    };
-    (q(-1.959_963_984_540_054), q(1.959_963_984_540_054))
-}
-
 impl Row {
     fn of(c: &Case, tracker: &'static str, runs: &[TrackerRun], dt: f64) -> Row {
         let scored = || {
@@ -516,7 +489,7 @@ impl Row {
                     .iter()
                     .filter_map(|m| {
                         let end = m.last()?.time;
-                        let margin = pedestrians::MAX_LAG_S + dt;
+                        let margin = MAX_LAG_S + dt;
                         turn_lag(m, (SCORED_FROM_S + margin, end - margin), dt)
                     })
                     .collect();
@@ -987,7 +960,7 @@ fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
     let recall = |r: &Row| r.counts.scores().1;
     let lag = |r: &Row| r.lag.map_or("—".to_string(), |l| format!("{l:.2} s"));
     Some(format!(
-        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {LIMIT} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). The DS-DOGM's dynamic test (v̄ᵀΣ⁻¹v̄ ≥ {}) finds few slow movers: on the pedestrians (0.75 m/s) its dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
+        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {CONVERGED_MPS} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). The DS-DOGM's dynamic test (v̄ᵀΣ⁻¹v̄ ≥ {}) finds few slow movers: on the pedestrians (0.75 m/s) its dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
         convergence_text(h),
         convergence_text(cp),
         convergence_text(d),

@@ -23,11 +23,7 @@ mod particle_sweep;
 mod pedestrians;
 mod step_response;
 
-pub use crate::drive::tracking::*;
-pub use dynamic_comparison::{
-    convergence_text, nees, nees_bounds, Case, Counts, Row, CAR, CHI2_2DOF_95, SCORED_FROM_S,
-    TRACKERS,
-};
+pub use dynamic_comparison::{convergence_text, Case, Counts, Row, CAR, SCORED_FROM_S, TRACKERS};
 pub use moving_box::*;
 pub use particle_sweep::*;
 pub use pedestrians::*;

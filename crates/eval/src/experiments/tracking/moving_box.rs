@@ -8,7 +8,7 @@ use crate::plot::{write_panels, PALETTE};
 use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
 
-use super::*;
+use crate::drive::tracking::*;
 
 /// The share by which the error away from zero velocity must be below the error near it
 /// for "worst near zero" (20 %).

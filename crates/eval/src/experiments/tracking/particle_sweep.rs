@@ -5,7 +5,7 @@ use crate::plot::{write_panels, LineChart, PALETTE};
 use crate::sweep::Sweep;
 use crate::EvalError;
 
-use super::*;
+use crate::drive::tracking::*;
 
 /// The bundled sweep file this experiment runs (`sweeps/particle_sweep.ron`).
 const SWEEP: &str = "particle_sweep";

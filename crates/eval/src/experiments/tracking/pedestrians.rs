@@ -10,41 +10,10 @@ use crate::render::{self, View};
 use crate::verdict::Effect;
 use crate::{bridge, EvalError};
 
-use super::*;
+use crate::drive::tracking::*;
 
 /// The window around Back's turn in `pedestrians`, seconds.
 pub const TURN: (f64, f64) = (7.5, 9.5);
-
-/// Largest lag tried, seconds either way.
-pub const MAX_LAG_S: f64 = 1.5;
-
-/// The lag of the velocity estimate behind the reference within `window` (seconds): the
-/// shift τ, a whole number of frames in ±[`MAX_LAG_S`], that minimises the mean squared
-/// difference between the estimate at t and the reference at t − τ over the window's
-/// frames (positive: the estimate follows late). `None` when the window holds no frame
-/// with a reference τ earlier.
-pub fn turn_lag(samples: &[Sample], window: (f64, f64), dt: f64) -> Option<f64> {
-    let max = (MAX_LAG_S / dt).round() as i64;
-    let inside: Vec<usize> = (0..samples.len())
-        .filter(|&k| (window.0..=window.1).contains(&samples[k].time))
-        .collect();
-    let cost = |tau: i64| -> Option<f64> {
-        let pairs: Vec<f64> = inside
-            .iter()
-            .filter_map(|&k| {
-                let j = usize::try_from(k as i64 - tau).ok()?;
-                let (e, t) = (samples[k].estimate, samples.get(j)?.truth);
-                Some((e[0] - t[0]).powi(2) + (e[1] - t[1]).powi(2))
-            })
-            .collect();
-        (pairs.len() == inside.len() && !pairs.is_empty())
-            .then(|| pairs.iter().sum::<f64>() / pairs.len() as f64)
-    };
-    (-max..=max)
-        .filter_map(|tau| cost(tau).map(|c| (tau, c)))
-        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.abs().cmp(&b.0.abs())))
-        .map(|(tau, _)| tau as f64 * dt)
-}
 
 /// Runs behind the lag claim: the experiment's own and `LAG_SEEDS − 1` more.
 pub const LAG_SEEDS: usize = 5;

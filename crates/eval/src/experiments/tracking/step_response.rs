@@ -8,59 +8,7 @@ use crate::sweep::Sweep;
 use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
 
-use super::*;
-
-/// Per-frame statistics over the runs of one step-response variant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepSpread {
-    /// Frame time, s.
-    pub time: f64,
-    /// RMS over runs of the vx error, m/s.
-    pub rms_vx: f64,
-    /// RMS over runs of the vy error, m/s.
-    pub rms_vy: f64,
-    /// Standard deviation over runs of the vx estimate, m/s.
-    pub std_vx: f64,
-    /// Standard deviation over runs of the vy estimate, m/s.
-    pub std_vy: f64,
-    /// Mean particle spread, m/s.
-    pub spread: f64,
-}
-
-/// Aggregates runs (`runs[r][frame]`) frame by frame.
-pub fn step_statistics(runs: &[Vec<Sample>]) -> Vec<StepSpread> {
-    let frames = runs.iter().map(Vec::len).min().unwrap_or(0);
-    (0..frames)
-        .map(|k| {
-            let at: Vec<&Sample> = runs.iter().map(|r| &r[k]).collect();
-            let ex: Vec<f64> = at.iter().map(|s| s.estimate[0]).collect();
-            let ey: Vec<f64> = at.iter().map(|s| s.estimate[1]).collect();
-            StepSpread {
-                time: at[0].time,
-                rms_vx: rms(at.iter().map(|s| s.estimate[0] - s.truth[0])),
-                rms_vy: rms(at.iter().map(|s| s.estimate[1] - s.truth[1])),
-                std_vx: std_dev(&ex),
-                std_vy: std_dev(&ey),
-                spread: mean(&at.iter().map(|s| s.spread).collect::<Vec<_>>()),
-            }
-        })
-        .collect()
-}
-
-/// First time t ≥ 0 after which the RMS velocity error stays below `limit` (None if it
-/// never settles).
-pub fn convergence_time(stats: &[StepSpread], limit: f64) -> Option<f64> {
-    let ok = |s: &StepSpread| s.rms_vx.hypot(s.rms_vy) < limit;
-    let mut since = None;
-    for s in stats.iter().filter(|s| s.time >= 0.0) {
-        if ok(s) {
-            since.get_or_insert(s.time);
-        } else {
-            since = None;
-        }
-    }
-    since
-}
+use crate::drive::tracking::*;
 
 /// The bundled sweep this experiment runs (`sweeps/step_response.ron`).
 const SWEEP: &str = "step_response";
@@ -108,12 +56,12 @@ pub fn step_response(
     )?;
     write_sigma(out, &stats)?;
     let conv = [
-        convergence_time(&stats[0], 0.5),
-        convergence_time(&stats[1], 0.5),
+        rms_convergence(&stats[0], CONVERGED_MPS),
+        rms_convergence(&stats[1], CONVERGED_MPS),
     ];
     let conv1 = [
-        convergence_time(&stats[0], 1.0),
-        convergence_time(&stats[1], 1.0),
+        rms_convergence(&stats[0], 1.0),
+        rms_convergence(&stats[1], 1.0),
     ];
     write_convergence(out, n, conv, conv1)?;
     write_figures(out, &stats, n)?;

@@ -62,7 +62,7 @@ pub struct MapOptions<'a> {
     /// Tracker settings: the HBOF runs on their grid, frame by frame.
     pub tracker: Option<&'a crate::drive::tracking::TrackingConfig>,
     /// Where to write the run's bag (its folder must exist): clouds, poses, the map and
-    /// cells once a second, tracker markers ([`crate::commands::run_bag`]).
+    /// cells once a second, tracker markers ([`crate::bag_sink`]).
     pub bag: Option<&'a Path>,
 }
 
@@ -109,7 +109,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
                 .map(|s| (s.name.clone(), mount(s).cast::<f32>()))
                 .collect();
             let start = scans.next_of_first()?.unwrap_or(0.0);
-            Some(crate::commands::run_bag::RunBag::for_sensors(
+            Some(crate::bag_sink::RunBag::for_sensors(
                 path, &sensors, start, dt,
             )?)
         }

@@ -119,7 +119,7 @@ pub fn from_scenario(
 
 /// The first `frames` revolutions (or clouds) of each sensor of a two-sensor recording.
 pub fn from_recording(
-    loaded: &crate::commands::recording::Loaded,
+    loaded: &crate::drive::recording::Loaded,
     input: &str,
     frames: usize,
     baseline: Option<f64>,
@@ -134,7 +134,7 @@ pub fn from_recording(
     }
     let mut clouds = [Vec::new(), Vec::new()];
     let mut taken = [0usize; 2];
-    let mut scans = crate::commands::recording::RecordingScans::open(loaded)?;
+    let mut scans = crate::drive::recording::RecordingScans::open(loaded)?;
     while taken.iter().any(|&n| n < frames) {
         let Some((_, k, scan)) = scans.next_scan()? else {
             break;
@@ -149,8 +149,8 @@ pub fn from_recording(
         [sensors[0].name.clone(), sensors[1].name.clone()],
         clouds,
         [
-            crate::commands::recording::mount(&sensors[0]),
-            crate::commands::recording::mount(&sensors[1]),
+            crate::drive::recording::mount(&sensors[0]),
+            crate::drive::recording::mount(&sensors[1]),
         ],
         baseline,
         side,

@@ -89,7 +89,6 @@ fn refusal(bag: &Path) -> String {
     )
 }
 
-
 /// A recording error naming `file`.
 fn bad(file: &Path, message: String) -> EvalError {
     EvalError::Recording {

@@ -7,11 +7,11 @@ use std::path::Path;
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::{Scenario, Simulator};
 
-use crate::cost::Meter;
-use crate::drive::mapping::{self, MappingSetup};
-use crate::experiments::tracking::{self, TrackingConfig, TrackingGrid};
-use crate::output::{ExperimentReport, OutDir, Progress};
-use crate::{report, EvalError};
+use dsgrid_eval::cost::Meter;
+use dsgrid_eval::drive::mapping::{self, MappingSetup};
+use dsgrid_eval::drive::tracking::{self, TrackingConfig, TrackingGrid};
+use dsgrid_eval::output::{ExperimentReport, OutDir, Progress};
+use dsgrid_eval::{report, EvalError};
 
 /// A planned `dsgrid run`: its mapping setup and, for scenarios with movers, the tracker's
 /// settings and grid.
@@ -30,7 +30,7 @@ impl UserRun {
         scenario: Scenario,
         config: PipelineConfig,
         tracker: Option<TrackingConfig>,
-        poses: crate::poses::PoseChoice,
+        poses: dsgrid_eval::poses::PoseChoice,
     ) -> Result<UserRun, EvalError> {
         let sim = Simulator::new(&scenario);
         let geometry = if config.grid.follow_vehicle {
@@ -50,7 +50,7 @@ impl UserRun {
                 }
                 None => (TrackingConfig::default(), geometry.into()),
             };
-            crate::dynamic::check_budget(
+            dsgrid_eval::dynamic::check_budget(
                 &grid.geometry,
                 tc.spec().particles(),
                 "the tracker's grid and particles",
@@ -75,7 +75,7 @@ impl UserRun {
 
     /// Runs it into `out` (`<name>/` for the maps, `<name>_tracking/` for the tracker, the
     /// report at the top); `source` names the scenario in the report. With `bag`, the run's
-    /// ROS 2 bag goes to `bag/run.mcap` ([`crate::commands::run_bag`]).
+    /// ROS 2 bag goes to `bag/run.mcap` ([`dsgrid_eval::bag_sink`]).
     pub fn run(
         &self,
         out: &Path,
@@ -94,7 +94,7 @@ impl UserRun {
                 })
             })?;
             let sim = dsgrid_sim::Simulator::new(scenario);
-            Some(crate::commands::run_bag::RunBag::create(
+            Some(dsgrid_eval::bag_sink::RunBag::create(
                 &folder.join("run.mcap"),
                 &sim,
             )?)
