@@ -213,11 +213,11 @@ fn check(files: &[PathBuf]) -> Result<()> {
 }
 
 fn fit_errors(real: Option<&Path>, set: Option<&str>, range_noise_std: Option<f32>) -> Result<()> {
-    use dsgrid_eval::experiments::{real_data, sim_to_real};
+    use dsgrid_eval::experiments::sim_to_real;
     let dir = match real {
         Some(d) if d.is_dir() => d.to_path_buf(),
         Some(d) => bail!("--real {}: not a folder", d.display()),
-        None => real_data::folder().context(
+        None => dsgrid_eval::drive::recording::shared_captures().context(
             "no folder of real captures: ../shared/real is absent and DSGRID_REAL_DATA unset (give --real DIR)",
         )?,
     };

@@ -467,6 +467,41 @@ fn imports_form_no_circle_between_files_or_rooms() {
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
+/// Every file under `experiments/` that is not a folder's own file is one experiment.
+fn is_experiment(m: &[String]) -> bool {
+    m.first().is_some_and(|s| s == "experiments") && m.len() > 1
+}
+
+#[test]
+fn no_experiment_imports_another() {
+    let (src, lib) = crates()
+        .into_iter()
+        .find(|(s, _)| s.ends_with("eval/src"))
+        .expect("the eval crate");
+    let c = read_crate(&src, &lib);
+    let halls: BTreeSet<&Vec<String>> = c
+        .modules
+        .iter()
+        .filter(|(_, f)| f.ends_with("mod.rs"))
+        .map(|(m, _)| m)
+        .collect();
+    let experiments = c
+        .modules
+        .keys()
+        .filter(|m| is_experiment(m) && !halls.contains(m))
+        .count();
+    assert!(experiments >= 15, "only {experiments} experiments found");
+    let problems: Vec<String> = c
+        .edges()
+        .into_iter()
+        .filter(|(a, b)| {
+            is_experiment(a) && is_experiment(b) && !halls.contains(a) && !halls.contains(b)
+        })
+        .map(|(a, b)| format!("{} imports {}", show(&a), show(&b)))
+        .collect();
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
 #[test]
 fn no_file_or_function_too_long() {
     let mut problems = Vec::new();

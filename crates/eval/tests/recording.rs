@@ -412,7 +412,7 @@ fn every_float_field_of_a_recording_refuses_nan_and_infinities() {
 /// folder is `../shared/real` (or DSGRID_REAL_DATA); without it the test says so and passes.
 #[test]
 fn odometry_on_real_captures_keeps_pace_with_gprmc_and_stands_still() {
-    let Some(real) = dsgrid_eval::experiments::real_data::folder() else {
+    let Some(real) = dsgrid_eval::drive::recording::shared_captures() else {
         eprintln!("NOTICE: the real captures are absent: odometry on them not checked");
         return;
     };

@@ -134,7 +134,7 @@ pub fn from_recording(
     }
     let mut clouds = [Vec::new(), Vec::new()];
     let mut taken = [0usize; 2];
-    let mut scans = crate::drive::recording::RecordingScans::open(loaded)?;
+    let mut scans = crate::drive::recording::RecordingScans::open(&loaded.recording, &loaded.dir)?;
     while taken.iter().any(|&n| n < frames) {
         let Some((_, k, scan)) = scans.next_scan()? else {
             break;

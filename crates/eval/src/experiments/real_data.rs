@@ -11,7 +11,7 @@
 //! the `$GPRMC` sentences' — and a figure of each map beside its last revolution's cloud.
 //! Each capture's recording file is written next to its results, so `dsgrid run` repeats it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use dsgrid_fusion::{CellState, EvidentialGrid, PipelineConfig};
 use nalgebra::Point3;
@@ -77,19 +77,6 @@ const STILL_DEG: (f64, f64) = (0.5, 0.1);
 /// The HDL-32E drive's odometry speed against the GPS's: within 10 % (margin 2 %).
 const SPEED_SHARE: (f64, f64) = (0.10, 0.02);
 
-/// The folder of real captures, if present.
-pub fn folder() -> Option<PathBuf> {
-    if let Some(d) = std::env::var_os("DSGRID_REAL_DATA") {
-        return Some(PathBuf::from(d)).filter(|d| d.is_dir());
-    }
-    [
-        PathBuf::from("../shared/real"),
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/real"),
-    ]
-    .into_iter()
-    .find(|d| d.is_dir())
-}
-
 /// What one capture gave.
 struct Measured {
     name: &'static str,
@@ -120,7 +107,7 @@ pub fn real_data_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalE
         title: "Real captures".into(),
         ..ExperimentReport::default()
     };
-    let Some(dir) = folder() else {
+    let Some(dir) = crate::drive::recording::shared_captures() else {
         report.notes.push(
             "The folder of real captures (../shared/real, or DSGRID_REAL_DATA) is absent: \
              nothing measured."
@@ -353,7 +340,7 @@ fn write_figure(
         .rev()
         .max_by_key(|r| r.returns)
         .ok_or_else(no_revolution)?;
-    let mut scans = recording::RecordingScans::open(loaded)?;
+    let mut scans = recording::RecordingScans::open(&loaded.recording, &loaded.dir)?;
     let (t, _, last) = loop {
         match scans.next_scan()? {
             Some(s) if s.0 == best.time && s.1 == best.sensor => break s,

@@ -27,7 +27,7 @@ use dsgrid_sim::sensor_errors::SensorErrors;
 use dsgrid_sim::{Scenario, Simulator};
 use rayon::prelude::*;
 
-use super::{real_data, Context, Experiment};
+use super::{Context, Experiment};
 use crate::output::{f, Claim, ExperimentReport};
 use crate::sensor_stats::{measure, SensorStats};
 use crate::verdict::{Effect, Verdict};
@@ -551,7 +551,7 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
         title: "Simulated errors against real VLP-16 captures".into(),
         ..ExperimentReport::default()
     };
-    let Some(dir) = real_data::folder() else {
+    let Some(dir) = crate::drive::recording::shared_captures() else {
         report.notes.push(
             "The folder of real captures (../shared/real, or DSGRID_REAL_DATA) is absent: \
              nothing compared."

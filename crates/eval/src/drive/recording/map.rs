@@ -7,8 +7,9 @@ use dsgrid_fusion::deskew::Sweep;
 use dsgrid_fusion::{EvidentialGrid, GridGeometry, Pipeline, PipelineConfig};
 use nalgebra::{Isometry3, Point3};
 
+use super::load::Loaded;
 use super::scans::{CaptureInfo, RecordingScans};
-use super::{mount, Loaded};
+use super::schema::{bad, mount};
 use crate::EvalError;
 
 /// One revolution fused: what the ground separation found in it, and the map's cells by
@@ -98,7 +99,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         None => geometry(loaded, config, margin),
     };
     crate::drive::mapping::check_budget(&geometry, None)?;
-    let mut scans = RecordingScans::open(loaded)?;
+    let mut scans = RecordingScans::open(&loaded.recording, &loaded.dir)?;
     let dt = scans.frame_period()?;
     let mut bag = match bag {
         Some(path) => {
@@ -285,7 +286,7 @@ fn nothing_fused(loaded: &Loaded, span: Option<(f64, f64)>) -> EvalError {
         }
         (Some(_), []) => "no revolution to fuse: the poses are empty".to_string(),
     };
-    super::bad(&loaded.path, message)
+    bad(&loaded.path, message)
 }
 
 /// A Unix time to the millisecond.

@@ -5,7 +5,8 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
-use super::bad;
+use super::scans::{RecordingScans, SensorScan};
+use super::schema::{bad, mount, Recording};
 use crate::EvalError;
 use dsgrid_fusion::rules::MAX_COORDINATE_M;
 
@@ -204,11 +205,10 @@ impl Poses {
     /// first sensor, holding every sensor's scans that start within one revolution period
     /// after it, each point's time counted from the frame's start (so the deskewing places
     /// the other sensors' scans too); above the ground as `dsgrid run --poses odometry`.
-    pub fn odometry(loaded: &super::Loaded, file: &Path) -> Result<Poses, EvalError> {
-        let mut scans = super::RecordingScans::open(loaded)?;
+    pub fn odometry(recording: &Recording, dir: &Path, file: &Path) -> Result<Poses, EvalError> {
+        let mut scans = RecordingScans::open(recording, dir)?;
         let period = scans.frame_period()?;
-        let mounts: Vec<Isometry3<f64>> =
-            loaded.recording.sensors.iter().map(super::mount).collect();
+        let mounts: Vec<Isometry3<f64>> = recording.sensors.iter().map(mount).collect();
         let mut odometry =
             dsgrid_align::odometry::Odometry::new(dsgrid_align::odometry::OdometryParams {
                 min_height: Some(crate::poses::ODOMETRY_MIN_HEIGHT_M),
@@ -219,7 +219,7 @@ impl Poses {
         let mut partial: Option<f64> = None;
         // The scans read and not yet behind every frame to come, in time order; the next
         // frame's revolution of the first sensor is at or after `from`.
-        let mut window: std::collections::VecDeque<super::SensorScan> = Default::default();
+        let mut window: std::collections::VecDeque<SensorScan> = Default::default();
         let (mut from, mut done) = (0, false);
         loop {
             while !done && !window.iter().skip(from).any(|s| s.1 == 0) {

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use dsgrid_formats::recording::{self, Scans};
 use dsgrid_formats::ros2::VelodynePoint;
 
-use super::{bad, Loaded, RecordedSensor};
+use super::schema::{bad, DeclaredModel, RecordedSensor, Recording};
 use crate::EvalError;
 
 /// A scan's start time (s after the epoch) and its points in the sensor frame (intensity,
@@ -65,7 +65,7 @@ impl SensorScans {
                 .model
                 .as_ref()
                 .and_then(|m| dsgrid_formats::velodyne::Model::parse(m.name())),
-            force_model: s.model.as_ref().is_some_and(super::DeclaredModel::forced),
+            force_model: s.model.as_ref().is_some_and(DeclaredModel::forced),
             strict: s.strict,
         };
         let source = if let Some(pcap) = &s.pcap {
@@ -238,13 +238,12 @@ pub struct RecordingScans {
 }
 
 impl RecordingScans {
-    /// Opens every sensor of a loaded recording.
-    pub fn open(loaded: &Loaded) -> Result<RecordingScans, EvalError> {
-        let sensors = loaded
-            .recording
+    /// Opens every sensor of a recording whose paths are relative to `dir`.
+    pub fn open(recording: &Recording, dir: &Path) -> Result<RecordingScans, EvalError> {
+        let sensors = recording
             .sensors
             .iter()
-            .map(|s| SensorScans::open(s, &loaded.dir))
+            .map(|s| SensorScans::open(s, dir))
             .collect::<Result<_, _>>()?;
         Ok(RecordingScans { sensors })
     }

@@ -3,7 +3,9 @@
 
 use std::path::Path;
 
-use super::{Loaded, Mapped};
+use super::load::Loaded;
+use super::map::{Mapped, Revolution};
+use super::scans::CaptureInfo;
 use crate::EvalError;
 
 /// Writes the map of a recording into `out`: `map.pgm`/`map.yaml` (ROS map_server), `map.png`,
@@ -202,7 +204,7 @@ fn write_revolutions(path: &Path, loaded: &Loaded, mapped: &Mapped) -> Result<()
 fn revolution_lines(loaded: &Loaded, mapped: &Mapped) -> String {
     let mut text = String::from("\n## Revolutions\n\n");
     for (k, s) in loaded.recording.sensors.iter().enumerate() {
-        let revs: Vec<&super::Revolution> = mapped
+        let revs: Vec<&Revolution> = mapped
             .revolutions
             .iter()
             .filter(|r| r.sensor == k)
@@ -231,7 +233,7 @@ fn revolution_lines(loaded: &Loaded, mapped: &Mapped) -> String {
 }
 
 /// `gps.csv`: per position packet its capture time and its sentence's fields.
-fn write_gps(path: &Path, captures: &[super::CaptureInfo]) -> Result<(), EvalError> {
+fn write_gps(path: &Path, captures: &[CaptureInfo]) -> Result<(), EvalError> {
     let mut csv = String::from(
         "sensor,capture_time_s,utc_time_of_day_s,fix,latitude_deg,longitude_deg,speed_mps,course_deg\n",
     );

@@ -7,7 +7,10 @@ use crate::output::{f, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_figure, PALETTE};
 use crate::EvalError;
 
-use super::*;
+use super::common::{chart, lighten, series, velocity_cells, write_settings, VELOCITY_COLUMNS};
+use super::config::TrackingConfig;
+use super::metrics::{mean, rms};
+use super::track::{track, Sample, TrackingGrid};
 
 /// Tracks every mover of a user scenario (`dsgrid run`): per frame and mover the true and
 /// estimated velocity into `tracking.csv`, speed over time into `speed.png/svg`, the RMS
