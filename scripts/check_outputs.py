@@ -4,7 +4,7 @@
 A change that is meant to leave dsgrid's results alone (a redesign, a speed-up) must leave
 every number of `dsgrid reproduce` as it was, to the last digit. This script reads every
 CSV under an output folder, drops what measures time rather than results (columns named
-`*_ms*`, `item_s*`, `wall_s`, `cpu_s`; the `timing` experiment's folder and `cost.csv`
+`*_ms*`, `item_s*`, `wall_s`, `cpu_s`, `real_time_factor`; the `timing` experiment's folder and `cost.csv`
 whole) and hashes the rest, row by row, in file order.
 
     check_outputs.py hash OUT > MANIFEST       one `sha256  path` line per CSV
@@ -20,7 +20,7 @@ import re
 import sys
 from pathlib import Path
 
-TIMING = re.compile(r"(_ms($|_))|(^item_s($|_))|(^(wall|cpu)_s$)")
+TIMING = re.compile(r"(_ms($|_))|(^item_s($|_))|(^(wall|cpu)_s$)|(^real_time_factor$)")
 SKIPPED_DIRS = {"timing"}
 SKIPPED_FILES = {"cost.csv"}
 
