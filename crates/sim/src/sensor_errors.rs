@@ -42,24 +42,24 @@ pub struct SensorErrors {
     /// Seed of the unit's fixed errors — its "calibration": two sensors with the same seed
     /// (and index in the scenario) are the same unit whatever the scenario's seed (default 1).
     pub unit_seed: u64,
-    /// Standard deviation over the lasers of their fixed range bias, metres (default 0.005).
+    /// Standard deviation over the lasers of their fixed range bias, metres (default 0.0088).
     pub laser_bias_m: f32,
-    /// Standard deviation of the logarithm of the lasers' intensity gains (default 0.12: one
-    /// laser in sixteen reads about 25 % brighter or darker than the median).
+    /// Standard deviation of the logarithm of the lasers' intensity gains (default 0.20: one
+    /// laser in sixteen reads about 45 % brighter or darker than the median).
     pub laser_gain: f32,
     /// Growth of the white range noise with range, metres per metre: its standard deviation
-    /// at range r is `range_noise_std + noise_per_m · r` (default 0.0008).
+    /// at range r is `range_noise_std + noise_per_m · r` (default 0.00125).
     pub noise_per_m: f32,
     /// Growth of the white range noise with the incidence angle θ: it is multiplied by
     /// √(1 + (k · tan θ)²) (default 0.4: × 1.8 at 75°, a floor's grazing beams).
     pub incidence_noise: f32,
     /// Standard deviation of the range error that varies along the azimuth and repeats every
-    /// revolution, per laser, metres (default 0.010).
+    /// revolution, per laser, metres (default 0.0075).
     pub pattern_m: f32,
     /// Its correlation length along the azimuth, degrees: the σ of the Gaussian kernel that
-    /// smooths it (default 0.3°: neighbours 0.2° apart correlate at 0.9).
+    /// smooths it (default 1.0°: neighbours 0.2° apart correlate at 0.99).
     pub pattern_scale_deg: f32,
-    /// Standard deviation of the encoder's repeating azimuth error, degrees (default 0.038).
+    /// Standard deviation of the encoder's repeating azimuth error, degrees (default 0.0136).
     pub azimuth_error_deg: f32,
     /// Its correlation length, degrees (default 10).
     pub azimuth_error_scale_deg: f32,
@@ -72,7 +72,7 @@ pub struct SensorErrors {
     /// then detected (22 m), at −3° not (36 m).
     pub detection_power: f32,
     /// Range up to which the receiver's gain ramps, metres: an echo from nearer is detected
-    /// as if from there (default 1).
+    /// as if from there (default 30).
     pub gain_range_m: f32,
     /// Spread of the detection threshold from shot to shot, as the standard deviation of its
     /// natural logarithm (default 0.3): near the threshold returns come and go.
@@ -83,10 +83,10 @@ pub struct SensorErrors {
     /// VLP-16 manual's 12.7 mm).
     pub beam_aperture_m: f32,
     /// Echoes of one beam closer in range than this merge into one return at their
-    /// power-weighted range — a mixed point (default 1.5 m: the VLP-16's ~ 6 ns pulse plus its
-    /// detector's response); farther apart, the strongest is reported.
+    /// power-weighted range — a mixed point (default 0.9 m, the fit: the VLP-16's
+    /// ~ 6 ns pulse); farther apart, the strongest is reported.
     pub mixing_length_m: f32,
-    /// Standard deviation of the intensity reading's noise, in reading units (default 3.5).
+    /// Standard deviation of the intensity reading's noise, in reading units (default 3.9).
     pub intensity_noise: f32,
 }
 

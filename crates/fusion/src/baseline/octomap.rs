@@ -575,26 +575,9 @@ mod tests {
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         // The part t ∈ [t0, t1] of the segment inside the box.
         let size = [g.width as f64, g.height as f64, m.layout.layers as f64];
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for i in 0..3 {
-            for (p, q) in [(-d[i], a[i]), (d[i], size[i] - a[i])] {
-                if p == 0.0 {
-                    if q < 0.0 {
-                        return keys;
-                    }
-                } else {
-                    let r = q / p;
-                    if p < 0.0 {
-                        t0 = t0.max(r);
-                    } else {
-                        t1 = t1.min(r);
-                    }
-                }
-            }
-        }
-        if t0 > t1 {
+        let Some((t0, _)) = clip(a, d, size) else {
             return keys;
-        }
+        };
         // Start where the segment enters the box (the origin's voxel when inside).
         let mut cur = if t0 == 0.0 {
             start
@@ -609,15 +592,7 @@ mod tests {
         let mut t_max = [f64::INFINITY; 3];
         let mut t_delta = [f64::INFINITY; 3];
         for i in 0..3 {
-            if d[i] > 0.0 {
-                step[i] = 1;
-                t_max[i] = (cur[i] as f64 + 1.0 - a[i]) / d[i];
-                t_delta[i] = 1.0 / d[i];
-            } else if d[i] < 0.0 {
-                step[i] = -1;
-                t_max[i] = (cur[i] as f64 - a[i]) / d[i];
-                t_delta[i] = -1.0 / d[i];
-            }
+            (step[i], t_max[i], t_delta[i]) = axis(d[i], cur[i], a[i]);
         }
         let offset = [0, 0, m.layout.key0];
         for _ in 0..=(g.width + g.height + m.layout.layers) {
