@@ -13,6 +13,7 @@
 //! `dsgrid calibrate`. Experiments and commands both use `drive`, never each other.
 pub mod bag_sink;
 pub mod bridge;
+pub mod bundled;
 pub mod cost;
 pub mod drive;
 pub mod dynamic;

@@ -11,6 +11,30 @@ use dsgrid_fusion::ground::Band;
 use dsgrid_fusion::{CellState, GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
+/// The ids the experiment files under `dir` declare (`id: "…"` in `inventory::submit!`).
+fn declared_ids(dir: &Path) -> Vec<&'static str> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            out.extend(declared_ids(&path));
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let Some(at) = text.find("inventory::submit!") else {
+            continue;
+        };
+        let rest = &text[at..];
+        let id = rest
+            .split("id: \"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .unwrap_or_else(|| panic!("{}: no id", path.display()));
+        out.push(&*Box::leak(id.to_string().into_boxed_str()));
+    }
+    out
+}
+
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dsgrid-eval-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -54,30 +78,17 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
         config: PipelineConfig::default(),
     };
     let ids = experiments::ids();
-    // Every experiment found without a list, once each, in the report's order.
-    assert_eq!(
-        ids,
-        [
-            "simulation",
-            "urban_static",
-            "roll_turn",
-            "fault_tolerant",
-            "pose_error",
-            "calibration",
-            "odometry",
-            "real_data",
-            "sim_to_real",
-            "alpha_md",
-            "beam_spacing",
-            "moving_box",
-            "pedestrians",
-            "step_response",
-            "cross_punishment",
-            "dynamic_comparison",
-            "particle_sweep",
-            "timing"
-        ]
-    );
+    // Every experiment found without a list: one per file of src/experiments/, once each,
+    // in the report's order.
+    let mut declared = declared_ids(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src/experiments"));
+    declared.sort();
+    let mut found = ids.clone();
+    found.sort();
+    assert_eq!(found, declared);
+    assert!(declared.len() >= 18, "{declared:?}");
+    let keys: Vec<(u32, &str)> = experiments::all().iter().map(|e| (e.order, e.id)).collect();
+    assert!(keys.windows(2).all(|w| w[0] < w[1]), "{keys:?}");
+    assert_eq!(keys.iter().map(|k| k.1).collect::<Vec<_>>(), ids);
     let (reports, costs) = experiments::run_all(&ids, &root, &opts, &quiet).unwrap();
     assert_eq!(costs.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(), ids);
     assert!(costs.iter().all(|c| c.wall_s > 0.0 && c.cpu_s >= 0.0));

@@ -4,23 +4,11 @@
 //! [`all`]: there is no list to keep. Each receives one [`Context`] (the configs, quick or
 //! full, its output folder, progress), writes its own folder (resolved config, CSVs with
 //! units in the column names, PNG and SVG figures) and returns what the report shows.
-//! Adding an experiment costs one file (and its `mod` line below).
+//! Adding an experiment costs one file: the build finds it.
 
-pub mod alpha_md;
-pub mod beam_spacing;
-pub mod calibration;
-pub mod cross_punishment;
-pub mod fault_tolerant;
-
-pub mod odometry;
-pub mod pose_error;
-pub mod real_data;
-pub mod roll_turn;
-pub mod sim_to_real;
-pub mod simulation;
-pub mod timing;
-pub mod tracking;
-pub mod urban_static;
+// One module per file of this folder, found by the build (`build.rs`): an experiment is
+// its file alone.
+include!(concat!(env!("OUT_DIR"), "/experiments.rs"));
 
 use std::path::Path;
 
@@ -125,11 +113,7 @@ impl Context<'_> {
             Some(s) => Ok(s?),
             None => Err(EvalError::UnknownScenario {
                 name: name.to_string(),
-                bundled: scenarios::BUNDLED
-                    .iter()
-                    .map(|(n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                bundled: crate::bundled::names(scenarios::BUNDLED),
             }),
         }
     }

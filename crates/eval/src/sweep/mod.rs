@@ -149,19 +149,10 @@ impl SweepFile {
     }
 }
 
-/// The text of a sweep bundled under `sweeps/` (the experiments that are sweeps), by
-/// its file stem.
+/// The text of a sweep bundled under `sweeps/` ([`crate::bundled::SWEEPS`]), by its file
+/// stem.
 pub fn bundled(name: &str) -> Option<&'static str> {
-    match name {
-        "particle_sweep" => Some(include_str!("../../../../sweeps/particle_sweep.ron")),
-        "calibration" => Some(include_str!("../../../../sweeps/calibration.ron")),
-        "step_response" => Some(include_str!("../../../../sweeps/step_response.ron")),
-        "cross_punishment" => Some(include_str!("../../../../sweeps/cross_punishment.ron")),
-        "cross_punishment_crossing" => Some(include_str!(
-            "../../../../sweeps/cross_punishment_crossing.ron"
-        )),
-        _ => None,
-    }
+    crate::bundled::find(crate::bundled::SWEEPS, name)
 }
 
 /// One axis: a field path and its values, listed or as a range.

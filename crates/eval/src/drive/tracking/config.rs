@@ -51,29 +51,9 @@ impl Default for TrackingConfig {
     }
 }
 
-/// The bundled tracker settings: (experiment, RON text).
-pub const BUNDLED_CONFIGS: &[(&str, &str)] = &[
-    (
-        "moving_box",
-        include_str!("../../../../../configs/moving_box.ron"),
-    ),
-    (
-        "pedestrians",
-        include_str!("../../../../../configs/pedestrians.ron"),
-    ),
-    (
-        "step_response",
-        include_str!("../../../../../configs/step_response.ron"),
-    ),
-    (
-        "dynamic_comparison",
-        include_str!("../../../../../configs/dynamic_comparison.ron"),
-    ),
-    (
-        "traffic",
-        include_str!("../../../../../configs/traffic.ron"),
-    ),
-];
+/// The bundled tracker settings: (name, RON text), every `TrackingConfig(…)` of `configs/`
+/// ([`crate::bundled::TRACKER_CONFIGS`]).
+pub const BUNDLED_CONFIGS: &[(&str, &str)] = crate::bundled::TRACKER_CONFIGS;
 
 impl TrackingConfig {
     /// Parses and validates RON text; `file` names the source in errors.

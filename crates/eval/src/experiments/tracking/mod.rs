@@ -17,11 +17,8 @@
 //! sensor model with beam-swept free space on (see `FreeSpaceParams`): with ground-point
 //! free evidence alone most cells stay unmeasured and wrong velocities are never refuted.
 
-mod dynamic_comparison;
-mod moving_box;
-mod particle_sweep;
-mod pedestrians;
-mod step_response;
+// One module per file of this folder, found by the build (`build.rs`).
+include!(concat!(env!("OUT_DIR"), "/tracking_experiments.rs"));
 
 pub use dynamic_comparison::{convergence_text, Case, Counts, Row, CAR, SCORED_FROM_S, TRACKERS};
 pub use moving_box::*;
