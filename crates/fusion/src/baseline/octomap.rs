@@ -575,7 +575,7 @@ mod tests {
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         // The part t ∈ [t0, t1] of the segment inside the box.
         let size = [g.width as f64, g.height as f64, m.layout.layers as f64];
-        let Some((t0, _)) = clip(a, d, size) else {
+        let Some((t0, t1)) = clip(a, d, size) else {
             return keys;
         };
         // Start where the segment enters the box (the origin's voxel when inside).
