@@ -241,19 +241,9 @@ impl Odometry {
         fraction(&motion, dt / took)
     }
 
-    /// Registers a scan: `points` in the vehicle frame, `times[i]` the seconds point i was
-    /// fired after `start`, the scan's reference time (empty: all at it), seconds on any
-    /// clock that increases from scan to scan. Returns the scan's pose at `start`.
-    ///
-    /// The motion model runs on these times, not on a nominal period: a partial first or
-    /// last revolution (a capture that starts or ends mid-turn) or a late one is predicted,
-    /// deskewed and placed at its own times.
-    pub fn register(
-        &mut self,
-        points: &[Point3<f64>],
-        times: &[f64],
-        start: f64,
-    ) -> Isometry3<f64> {
+    /// The scan's usable points (within range, above `min_height`), each with its firing
+    /// time less the scan's mean, and that mean firing time (`start` plus the mean offset).
+    fn usable_scan(&self, points: &[Point3<f64>], times: &[f64], start: f64) -> (Scan, f64) {
         let p = self.params;
         let usable = |q: &Point3<f64>| {
             let r = q.coords.norm();
@@ -283,6 +273,24 @@ impl Odometry {
             offsets,
             timed,
         };
+        (scan, mean_time)
+    }
+
+    /// Registers a scan: `points` in the vehicle frame, `times[i]` the seconds point i was
+    /// fired after `start`, the scan's reference time (empty: all at it), seconds on any
+    /// clock that increases from scan to scan. Returns the scan's pose at `start`.
+    ///
+    /// The motion model runs on these times, not on a nominal period: a partial first or
+    /// last revolution (a capture that starts or ends mid-turn) or a late one is predicted,
+    /// deskewed and placed at its own times.
+    pub fn register(
+        &mut self,
+        points: &[Point3<f64>],
+        times: &[f64],
+        start: f64,
+    ) -> Isometry3<f64> {
+        let p = self.params;
+        let (scan, mean_time) = self.usable_scan(points, times, start);
         // The motion from the last scan's mean firing time to this one's.
         let since = self.mean_times.last().map_or(0.0, |&last| mean_time - last);
         let motion = self.motion_over(since);

@@ -292,6 +292,112 @@ impl Figure for LineChart {
     }
 }
 
+/// Everything of a line chart inside its mesh: reference lines, bands, series, off-scale
+/// markers and the legend, on linear or logarithmic axes alike.
+fn draw_contents<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>>(
+    ctx: &mut ChartContext<'a, DB, CT>,
+    chart: &LineChart,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+) -> Result<(), String> {
+    let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    for (v, label) in &chart.reference_lines {
+        let style = ShapeStyle::from(&RGBColor(110, 110, 110)).stroke_width(1);
+        ctx.draw_series(DashedLineSeries::new(vec![(x0, *v), (x1, *v)], 6, 4, style))
+            .map_err(s)?
+            .label(label.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(110, 110, 110))
+            });
+    }
+    for band in &chart.bands {
+        let (r, g, b) = band.color;
+        let pts: Vec<(f64, f64, f64)> = band
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.2.is_finite() && chart.drawable(p.0, p.1))
+            .collect();
+        let outline: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|p| (p.0, p.2))
+            .chain(pts.iter().rev().map(|p| (p.0, p.1)))
+            .collect();
+        if pts.len() >= 2 {
+            ctx.draw_series(std::iter::once(Polygon::new(
+                outline,
+                RGBColor(r, g, b).mix(0.18).filled(),
+            )))
+            .map_err(s)?;
+        }
+    }
+    for series in &chart.series {
+        let (r, g, b) = series.color;
+        let color = RGBColor(r, g, b);
+        let pts: Vec<(f64, f64)> = series
+            .points
+            .iter()
+            .copied()
+            .filter(|p| chart.drawable(p.0, p.1))
+            .collect();
+        let line = !chart.markers || pts.len() >= 3;
+        let markers = if chart.markers {
+            pts.clone()
+        } else {
+            Vec::new()
+        };
+        let drawn = ctx
+            .draw_series(LineSeries::new(
+                if line { pts } else { Vec::new() },
+                color.stroke_width(2),
+            ))
+            .map_err(s)?;
+        // A series without a label stays out of the legend.
+        if !series.label.is_empty() {
+            drawn.label(series.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+        }
+        ctx.draw_series(
+            markers
+                .into_iter()
+                .map(|p| Circle::new(p, 4, color.filled())),
+        )
+        .map_err(s)?;
+    }
+    // Off-scale results: a triangle at the top edge, each labelled.
+    for (k, o) in chart.off_scale.iter().enumerate() {
+        let (r, g, b) = o.color;
+        let color = RGBColor(r, g, b);
+        // Results at the same x stack downwards from the top edge.
+        let below = chart.off_scale[..k].iter().filter(|p| p.x == o.x).count() as f64;
+        let top = if chart.log_y {
+            y1 / 1.15f64.powf(1.0 + below)
+        } else {
+            y1 - (0.03 + 0.05 * below) * (y1 - y0)
+        };
+        ctx.draw_series(std::iter::once(TriangleMarker::new(
+            (o.x, top),
+            7,
+            color.filled(),
+        )))
+        .map_err(s)?
+        .label(o.label.as_str())
+        .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 5, color.filled()));
+    }
+    if chart.series.len() + chart.reference_lines.len() + chart.off_scale.len() > 1
+        || chart.series.iter().any(|x| !x.label.is_empty())
+    {
+        ctx.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font((FONT, 13))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(s)?;
+    }
+    Ok(())
+}
+
 fn draw_line_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &LineChart,
@@ -319,101 +425,7 @@ fn draw_line_chart<DB: DrawingBackend>(
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(s)?;
-            for (v, label) in &chart.reference_lines {
-                let style = ShapeStyle::from(&RGBColor(110, 110, 110)).stroke_width(1);
-                ctx.draw_series(DashedLineSeries::new(vec![(x0, *v), (x1, *v)], 6, 4, style))
-                    .map_err(s)?
-                    .label(label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(110, 110, 110))
-                    });
-            }
-            for band in &chart.bands {
-                let (r, g, b) = band.color;
-                let pts: Vec<(f64, f64, f64)> = band
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|p| p.2.is_finite() && chart.drawable(p.0, p.1))
-                    .collect();
-                let outline: Vec<(f64, f64)> = pts
-                    .iter()
-                    .map(|p| (p.0, p.2))
-                    .chain(pts.iter().rev().map(|p| (p.0, p.1)))
-                    .collect();
-                if pts.len() >= 2 {
-                    ctx.draw_series(std::iter::once(Polygon::new(
-                        outline,
-                        RGBColor(r, g, b).mix(0.18).filled(),
-                    )))
-                    .map_err(s)?;
-                }
-            }
-            for series in &chart.series {
-                let (r, g, b) = series.color;
-                let color = RGBColor(r, g, b);
-                let pts: Vec<(f64, f64)> = series
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|p| chart.drawable(p.0, p.1))
-                    .collect();
-                let line = !chart.markers || pts.len() >= 3;
-                let markers = if chart.markers {
-                    pts.clone()
-                } else {
-                    Vec::new()
-                };
-                let drawn = ctx
-                    .draw_series(LineSeries::new(
-                        if line { pts } else { Vec::new() },
-                        color.stroke_width(2),
-                    ))
-                    .map_err(s)?;
-                // A series without a label stays out of the legend.
-                if !series.label.is_empty() {
-                    drawn.label(series.label.as_str()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                    });
-                }
-                ctx.draw_series(
-                    markers
-                        .into_iter()
-                        .map(|p| Circle::new(p, 4, color.filled())),
-                )
-                .map_err(s)?;
-            }
-            // Off-scale results: a triangle at the top edge, each labelled.
-            for (k, o) in chart.off_scale.iter().enumerate() {
-                let (r, g, b) = o.color;
-                let color = RGBColor(r, g, b);
-                // Results at the same x stack downwards from the top edge.
-                let below = chart.off_scale[..k].iter().filter(|p| p.x == o.x).count() as f64;
-                let top = if chart.log_y {
-                    y1 / 1.15f64.powf(1.0 + below)
-                } else {
-                    y1 - (0.03 + 0.05 * below) * (y1 - y0)
-                };
-                ctx.draw_series(std::iter::once(TriangleMarker::new(
-                    (o.x, top),
-                    7,
-                    color.filled(),
-                )))
-                .map_err(s)?
-                .label(o.label.as_str())
-                .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 5, color.filled()));
-            }
-            if chart.series.len() + chart.reference_lines.len() + chart.off_scale.len() > 1
-                || chart.series.iter().any(|x| !x.label.is_empty())
-            {
-                ctx.configure_series_labels()
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(RGBColor(180, 180, 180))
-                    .label_font((FONT, 13))
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(s)?;
-            }
+            draw_contents(&mut ctx, chart, ((x0, x1), (y0, y1)))?;
         }};
     }
     match (chart.log_x, chart.log_y) {

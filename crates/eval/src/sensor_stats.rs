@@ -232,28 +232,7 @@ pub fn measure(scans: &[Vec<Return>], lasers: usize) -> Option<SensorStats> {
     }
     let share = |n: usize, of: usize| n as f64 / of.max(1) as f64;
     // Intensity: per laser its median; along each ring of each revolution the noise.
-    let mut laser_medians = Vec::new();
-    let mut ring_noise = Vec::new();
-    for laser in 0..lasers {
-        let all: Vec<f64> = (0..revs)
-            .flat_map(|k| (0..bins).map(move |b| (k, b)))
-            .filter_map(|(k, b)| image.at(k, laser, b).map(|c| f64::from(c.1)))
-            .collect();
-        if let Some(m) = median(all) {
-            laser_medians.push(m);
-        }
-        for k in 0..revs {
-            let diffs: Vec<f64> = (0..bins)
-                .filter_map(|b| {
-                    let (a, c) = (image.at(k, laser, b)?, image.at(k, laser, (b + 1) % bins)?);
-                    Some((f64::from(a.1) - f64::from(c.1)) / std::f64::consts::SQRT_2)
-                })
-                .collect();
-            if diffs.len() >= 10 {
-                ring_noise.push(std_dev(&diffs));
-            }
-        }
-    }
+    let (laser_medians, ring_noise) = intensity(&image, revs);
     let surface = surface(&image, revs);
     let bias = laser_bias(&image, revs);
     let edges = edges(&image, revs);
@@ -285,6 +264,35 @@ pub fn measure(scans: &[Vec<Return>], lasers: usize) -> Option<SensorStats> {
         intensity_ring_noise: median(ring_noise).unwrap_or(0.0),
         min_range_m: min_range,
     })
+}
+
+/// Per laser the median intensity; per ring of each revolution the intensity noise
+/// between neighbouring bins (rings with at least ten pairs).
+fn intensity(image: &Image, revs: usize) -> (Vec<f64>, Vec<f64>) {
+    let (lasers, bins) = (image.lasers, image.bins);
+    let mut laser_medians = Vec::new();
+    let mut ring_noise = Vec::new();
+    for laser in 0..lasers {
+        let all: Vec<f64> = (0..revs)
+            .flat_map(|k| (0..bins).map(move |b| (k, b)))
+            .filter_map(|(k, b)| image.at(k, laser, b).map(|c| f64::from(c.1)))
+            .collect();
+        if let Some(m) = median(all) {
+            laser_medians.push(m);
+        }
+        for k in 0..revs {
+            let diffs: Vec<f64> = (0..bins)
+                .filter_map(|b| {
+                    let (a, c) = (image.at(k, laser, b)?, image.at(k, laser, (b + 1) % bins)?);
+                    Some((f64::from(a.1) - f64::from(c.1)) / std::f64::consts::SQRT_2)
+                })
+                .collect();
+            if diffs.len() >= 10 {
+                ring_noise.push(std_dev(&diffs));
+            }
+        }
+    }
+    (laser_medians, ring_noise)
 }
 
 /// Per cell (laser, bin), its mean range over the revolutions it is present in (at least

@@ -208,30 +208,7 @@ pub fn set(text: &str, path: &str, value: &str) -> Result<String, PathError> {
                 }
             }
             (Step::Index(k), Place::Inline { line, range }) => {
-                let v = &lines[line][range.0..range.1];
-                let inner = v
-                    .strip_prefix('(')
-                    .or_else(|| v.strip_prefix('['))
-                    .and_then(|v| v.strip_suffix([')', ']']))
-                    .filter(|v| !v.contains(['(', '[', ':']))
-                    .ok_or_else(|| fail(format!("{here} is {v}, not a list or tuple")))?;
-                let parts: Vec<&str> = if inner.trim().is_empty() {
-                    Vec::new()
-                } else {
-                    inner.split(',').collect()
-                };
-                let Some(part) = parts.get(*k) else {
-                    return Err(fail(format!(
-                        "{here} has {} elements, so [{k}] is beyond its end",
-                        parts.len()
-                    )));
-                };
-                let before: usize = parts[..*k].iter().map(|p| p.len() + 1).sum();
-                let start = range.0 + 1 + before + (part.len() - part.trim_start().len());
-                Place::Inline {
-                    line,
-                    range: (start, start + part.trim().len()),
-                }
+                inline_element(&lines, line, range, *k, &here).map_err(fail)?
             }
             (Step::Field(name), Place::Inline { line, range }) => {
                 return Err(fail(format!(
@@ -246,6 +223,46 @@ pub fn set(text: &str, path: &str, value: &str) -> Result<String, PathError> {
             Step::Index(k) => format!("[{k}]"),
         });
     }
+    Ok(replaced(&lines, place, value))
+}
+
+/// Element `k` of the inline list or tuple at `range` of line `line` (`here` names it in
+/// the error).
+fn inline_element(
+    lines: &[&str],
+    line: usize,
+    range: (usize, usize),
+    k: usize,
+    here: &str,
+) -> Result<Place, String> {
+    let v = &lines[line][range.0..range.1];
+    let inner = v
+        .strip_prefix('(')
+        .or_else(|| v.strip_prefix('['))
+        .and_then(|v| v.strip_suffix([')', ']']))
+        .filter(|v| !v.contains(['(', '[', ':']))
+        .ok_or_else(|| format!("{here} is {v}, not a list or tuple"))?;
+    let parts: Vec<&str> = if inner.trim().is_empty() {
+        Vec::new()
+    } else {
+        inner.split(',').collect()
+    };
+    let Some(part) = parts.get(k) else {
+        return Err(format!(
+            "{here} has {} elements, so [{k}] is beyond its end",
+            parts.len()
+        ));
+    };
+    let before: usize = parts[..k].iter().map(|p| p.len() + 1).sum();
+    let start = range.0 + 1 + before + (part.len() - part.trim_start().len());
+    Ok(Place::Inline {
+        line,
+        range: (start, start + part.trim().len()),
+    })
+}
+
+/// `lines` with what `place` holds replaced by `value`, joined.
+fn replaced(lines: &[&str], place: Place, value: &str) -> String {
     let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
     match place {
         Place::Inline { line, range } => {
@@ -265,7 +282,7 @@ pub fn set(text: &str, path: &str, value: &str) -> Result<String, PathError> {
             out.drain(first + 1..=last);
         }
     }
-    Ok(out.join("\n"))
+    out.join("\n")
 }
 
 #[cfg(test)]

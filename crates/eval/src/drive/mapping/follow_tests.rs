@@ -4,6 +4,8 @@
 //! what the scene-wide maps saw of it from outside the window).
 
 use super::*;
+use dsgrid_fusion::PipelineConfig;
+use dsgrid_sim::Scenario;
 
 /// `tests/data/small_street.ron` (4.5 m of driving) at 0.125 m cells (binary-exact, so a
 /// point falls in the same lattice cell whichever grid's origin it is measured from), the

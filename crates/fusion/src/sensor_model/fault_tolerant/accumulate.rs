@@ -136,35 +136,56 @@ impl FaultTolerant {
                 }
             }
             // Read the touched part of each row out in cell order, and clear it.
-            for (row, t) in touched.iter_mut().enumerate().take((sy1 - sy0) as usize) {
-                let (lo, hi) = *t;
-                if lo >= hi {
+            self.read_out(
+                a,
+                (sy0, sy1),
+                [&mut *obstacle, &mut *ground, &mut *ln_md],
+                touched,
+                out,
+            );
+            sy0 = sy1;
+        }
+    }
+
+    /// Reads the touched part of each row of stripe `sy0..sy1` out into `out` in cell order,
+    /// and clears it.
+    fn read_out(
+        &self,
+        a: &Accumulation<'_>,
+        (sy0, sy1): (i64, i64),
+        [obstacle, ground, ln_md]: [&mut [f32]; 3],
+        touched: &mut [(usize, usize)],
+        out: &mut Vec<CellMass>,
+    ) {
+        let bw = (a.bbox.1 - a.bbox.0) as usize;
+        let (x0, per_point) = (a.bbox.0, a.per_point);
+        for (row, t) in touched.iter_mut().enumerate().take((sy1 - sy0) as usize) {
+            let (lo, hi) = *t;
+            if lo >= hi {
+                continue;
+            }
+            let base = row * bw;
+            let gy = (sy0 as usize + row) * a.row_width + x0 as usize;
+            let cut = COUNT_CUTOFF as f32;
+            for col in lo..hi {
+                let k = base + col;
+                let (o, gr) = (obstacle[k], ground[k]);
+                if o < cut && gr < cut {
                     continue;
                 }
-                let base = row * bw;
-                let gy = (sy0 as usize + row) * a.row_width + x0 as usize;
-                let cut = COUNT_CUTOFF as f32;
-                for col in lo..hi {
-                    let k = base + col;
-                    let (o, gr) = (obstacle[k], ground[k]);
-                    if o < cut && gr < cut {
-                        continue;
-                    }
-                    let ln = if per_point { ln_md[k] } else { 0.0 };
-                    let mass = self.bpa_fast(f64::from(o), f64::from(gr), f64::from(ln), a);
-                    out.push(CellMass {
-                        index: (gy + col) as u32,
-                        mass,
-                    });
-                }
-                obstacle[base + lo..base + hi].fill(0.0);
-                ground[base + lo..base + hi].fill(0.0);
-                if per_point {
-                    ln_md[base + lo..base + hi].fill(0.0);
-                }
-                *t = (usize::MAX, 0);
+                let ln = if per_point { ln_md[k] } else { 0.0 };
+                let mass = self.bpa_fast(f64::from(o), f64::from(gr), f64::from(ln), a);
+                out.push(CellMass {
+                    index: (gy + col) as u32,
+                    mass,
+                });
             }
-            sy0 = sy1;
+            obstacle[base + lo..base + hi].fill(0.0);
+            ground[base + lo..base + hi].fill(0.0);
+            if per_point {
+                ln_md[base + lo..base + hi].fill(0.0);
+            }
+            *t = (usize::MAX, 0);
         }
     }
 
