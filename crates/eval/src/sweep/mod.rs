@@ -155,6 +155,89 @@ pub fn bundled(name: &str) -> Option<&'static str> {
     crate::bundled::find(crate::bundled::SWEEPS, name)
 }
 
+/// Which file an axis's path belongs to (its prefix, or the one file with its first field)
+/// and the path within it; `at` names the axis in the error.
+fn axis_target(
+    fields: &[(Target, Vec<String>); 3],
+    a: &Axis,
+    at: &str,
+) -> Result<(Target, String), String> {
+    let first = a.path.split(['.', '[']).next().unwrap_or("");
+    let prefixed = fields
+        .iter()
+        .find(|(t, _)| t.prefix() == first && a.path.len() > first.len())
+        .map(|(t, _)| (*t, a.path[first.len() + 1..].to_string()));
+    Ok(match prefixed {
+        Some(p) => p,
+        None => {
+            let owners: Vec<Target> = fields
+                .iter()
+                .filter(|(_, f)| f.iter().any(|n| n == first))
+                .map(|(t, _)| *t)
+                .collect();
+            match owners[..] {
+                [t] => (t, a.path.clone()),
+                [] => {
+                    return Err(format!(
+                        "{at}: {first:?} is a field of none of the scenario, the pipeline config and the tracker config (start the path with one of their fields, or with scenario., config. or tracker.)"
+                    ))
+                }
+                _ => {
+                    return Err(format!(
+                        "{at}: {first:?} is a field of {}: write {}",
+                        owners
+                            .iter()
+                            .map(|t| format!("the {}", t.prefix()))
+                            .collect::<Vec<_>>()
+                            .join(" and of "),
+                        owners
+                            .iter()
+                            .map(|t| format!("{}.{}", t.prefix(), a.path))
+                            .collect::<Vec<_>>()
+                            .join(" or ")
+                    ))
+                }
+            }
+        }
+    })
+}
+
+/// An axis's values as RON text: listed, or `steps` evenly spaced over its range.
+fn axis_values(a: &Axis, at: &str) -> Result<Vec<String>, String> {
+    Ok(match (&a.range, a.values.is_empty()) {
+        (Some(_), false) => return Err(format!("{at}: give values or range, not both")),
+        (None, true) => return Err(format!("{at}: expected values or a range")),
+        (None, false) => a
+            .values
+            .iter()
+            .map(|v| match v {
+                ron::Value::String(s) => s.clone(),
+                other => ron::to_string(other).expect("a value always serialises"),
+            })
+            .collect(),
+        (Some(r), true) => {
+            if !(r.from.is_finite() && r.to.is_finite() && (2..=MAX_ITEMS).contains(&r.steps)) {
+                return Err(format!(
+                    "{at}.range: expected finite from and to and 2..={MAX_ITEMS} steps"
+                ));
+            }
+            (0..r.steps)
+                .map(|i| {
+                    let f = i as f64 / (r.steps - 1) as f64;
+                    // The span may overflow (±1e308): then weigh the ends instead.
+                    let span = r.to - r.from;
+                    let v = if span.is_finite() {
+                        r.from + span * f
+                    } else {
+                        r.from * (1.0 - f) + r.to * f
+                    };
+                    format!("{v:?}")
+                })
+                .collect()
+        }
+    })
+}
+
 /// One axis: a field path and its values, listed or as a range.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -382,81 +465,8 @@ impl Sweep {
                     "{at}: a linked field cannot have its own `with` (list every field in the axis's)"
                 )));
             }
-            let first = a.path.split(['.', '[']).next().unwrap_or("");
-            let prefixed = fields
-                .iter()
-                .find(|(t, _)| t.prefix() == first && a.path.len() > first.len())
-                .map(|(t, _)| (*t, a.path[first.len() + 1..].to_string()));
-            let (target, path) = match prefixed {
-                Some(p) => p,
-                None => {
-                    let owners: Vec<Target> = fields
-                        .iter()
-                        .filter(|(_, f)| f.iter().any(|n| n == first))
-                        .map(|(t, _)| *t)
-                        .collect();
-                    match owners[..] {
-                        [t] => (t, a.path.clone()),
-                        [] => {
-                            return Err(bad(format!(
-                                "{at}: {first:?} is a field of none of the scenario, the pipeline config and the tracker config (start the path with one of their fields, or with scenario., config. or tracker.)"
-                            )))
-                        }
-                        _ => {
-                            return Err(bad(format!(
-                                "{at}: {first:?} is a field of {}: write {}",
-                                owners
-                                    .iter()
-                                    .map(|t| format!("the {}", t.prefix()))
-                                    .collect::<Vec<_>>()
-                                    .join(" and of "),
-                                owners
-                                    .iter()
-                                    .map(|t| format!("{}.{}", t.prefix(), a.path))
-                                    .collect::<Vec<_>>()
-                                    .join(" or ")
-                            )))
-                        }
-                    }
-                }
-            };
-            let values: Vec<String> = match (&a.range, a.values.is_empty()) {
-                (Some(_), false) => {
-                    return Err(bad(format!("{at}: give values or range, not both")))
-                }
-                (None, true) => return Err(bad(format!("{at}: expected values or a range"))),
-                (None, false) => a
-                    .values
-                    .iter()
-                    .map(|v| match v {
-                        ron::Value::String(s) => s.clone(),
-                        other => ron::to_string(other).expect("a value always serialises"),
-                    })
-                    .collect(),
-                (Some(r), true) => {
-                    if !(r.from.is_finite()
-                        && r.to.is_finite()
-                        && (2..=MAX_ITEMS).contains(&r.steps))
-                    {
-                        return Err(bad(format!(
-                            "{at}.range: expected finite from and to and 2..={MAX_ITEMS} steps"
-                        )));
-                    }
-                    (0..r.steps)
-                        .map(|i| {
-                            let f = i as f64 / (r.steps - 1) as f64;
-                            // The span may overflow (±1e308): then weigh the ends instead.
-                            let span = r.to - r.from;
-                            let v = if span.is_finite() {
-                                r.from + span * f
-                            } else {
-                                r.from * (1.0 - f) + r.to * f
-                            };
-                            format!("{v:?}")
-                        })
-                        .collect()
-                }
-            };
+            let (target, path) = axis_target(&fields, a, &at).map_err(&bad)?;
+            let values = axis_values(a, &at).map_err(&bad)?;
             if values.len() > MAX_ITEMS {
                 return Err(bad(format!("{at}: at most {MAX_ITEMS} values")));
             }

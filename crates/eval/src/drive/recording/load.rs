@@ -32,6 +32,20 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
     if recording.sensors.is_empty() {
         return Err(bad(path, "sensors: expected at least one".into()));
     }
+    check_sensors(path, &recording)?;
+    let mounts = ground_mounts(path, &mut recording, &dir)?;
+    let poses = read_poses(path, &recording, &dir)?;
+    Ok(Loaded {
+        path: path.to_path_buf(),
+        recording,
+        dir,
+        poses,
+        mounts,
+    })
+}
+
+/// Each sensor's mount within bounds, one source of data, a known model.
+fn check_sensors(path: &Path, recording: &Recording) -> Result<(), EvalError> {
     for (i, s) in recording.sensors.iter().enumerate() {
         let fields = [
             ("position[0]", s.position[0], 1.0e3, "m"),
@@ -72,13 +86,23 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
             }
         }
     }
+    Ok(())
+}
+
+/// Per sensor with `height: Auto`, the mount its own ground gives, written into its
+/// position's z, roll and pitch.
+fn ground_mounts(
+    path: &Path,
+    recording: &mut Recording,
+    dir: &Path,
+) -> Result<Vec<Option<ground_mount::GroundMount>>, EvalError> {
     let mut mounts = Vec::new();
     for (i, s) in recording.sensors.iter_mut().enumerate() {
         if s.height != Height::Auto {
             mounts.push(None);
             continue;
         }
-        let mut source = super::scans::SensorScans::open(s, &dir)?;
+        let mut source = super::scans::SensorScans::open(s, dir)?;
         let mut scans = Vec::new();
         while scans.len() < ground_mount::REVOLUTIONS {
             let Some((_, points)) = source.next_scan()? else {
@@ -106,7 +130,12 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
         s.pitch = m.pitch_deg;
         mounts.push(Some(m));
     }
-    let poses = match &recording.poses {
+    Ok(mounts)
+}
+
+/// The poses of `base_link` from the recording's source.
+fn read_poses(path: &Path, recording: &Recording, dir: &Path) -> Result<Poses, EvalError> {
+    Ok(match &recording.poses {
         PoseSource::Tum(file) => {
             let file = dir.join(file);
             Poses::tum(
@@ -170,23 +199,6 @@ pub fn load(path: &Path) -> Result<Loaded, EvalError> {
                 .map_err(|e| bad(&file, e.to_string()))?;
             Poses::stamped(&list, &file)?
         }
-        PoseSource::Odometry => {
-            let mut loaded = Loaded {
-                path: path.to_path_buf(),
-                recording,
-                dir,
-                poses: Poses::default(),
-                mounts,
-            };
-            loaded.poses = Poses::odometry(&loaded.recording, &loaded.dir, path)?;
-            return Ok(loaded);
-        }
-    };
-    Ok(Loaded {
-        path: path.to_path_buf(),
-        recording,
-        dir,
-        poses,
-        mounts,
+        PoseSource::Odometry => Poses::odometry(recording, dir, path)?,
     })
 }

@@ -101,41 +101,9 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     crate::drive::mapping::check_budget(&geometry, None)?;
     let mut scans = RecordingScans::open(&loaded.recording, &loaded.dir)?;
     let dt = scans.frame_period()?;
-    let mut bag = match bag {
-        Some(path) => {
-            let sensors: Vec<(String, nalgebra::Isometry3<f32>)> = loaded
-                .recording
-                .sensors
-                .iter()
-                .map(|s| (s.name.clone(), mount(s).cast::<f32>()))
-                .collect();
-            let start = scans.next_of_first()?.unwrap_or(0.0);
-            Some(crate::bag_sink::RunBag::for_sensors(
-                path, &sensors, start, dt,
-            )?)
-        }
-        None => None,
-    };
+    let mut bag = open_bag(loaded, bag, &mut scans, dt)?;
     let tracker_follow = tracker.and_then(|tc| tc.grid.follow());
-    let mut mapper = match tracker {
-        Some(tc) => {
-            let g = tc.geometry();
-            crate::dynamic::check_budget(
-                &g,
-                tc.spec().particles(),
-                "the tracker's grid and particles",
-            )?;
-            let pipeline = tc.pipeline(config);
-            pipeline.validate("the pipeline config with the tracker's free_space")?;
-            Some(crate::dynamic::DynamicMapper::new(
-                &pipeline,
-                tc.spec(),
-                g,
-                dt,
-            ))
-        }
-        None => None,
-    };
+    let mut mapper = tracker_mapper(tracker, config, dt)?;
     let n = loaded.recording.sensors.len();
     let (mut fused, mut unposed, mut points) = (vec![0; n], vec![0; n], 0);
     let mut pipeline = Pipeline::new(config, geometry);
@@ -203,15 +171,7 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
             .next_of_first()?
             .is_none_or(|next| loaded.poses.at(next).is_none());
         if let Some(m) = mapper.as_mut() {
-            m.add_frame(&pending);
-            pending.clear();
-            let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(m.tracker());
-            let tg = *m.grid().geometry();
-            let found = dsgrid_fusion::cluster::cluster_velocities(&cells, &tg);
-            if let Some(bag) = bag.as_mut() {
-                let layers = bag.map_due(frame, last);
-                bag.tracking(t, m.grid(), &cells, &found, layers)?;
-            }
+            let found = track_frame(m, &mut pending, bag.as_mut(), (frame, t, last))?;
             if let Some(c) = clusters.as_mut() {
                 c.extend(found.into_iter().map(|cl| (frame, t, cl)));
             }
@@ -240,6 +200,77 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
         clusters,
         captures: scans.captures(),
         revolutions,
+    })
+}
+
+/// The tracker stepped with a frame's scans (`pending`, emptied): its dynamic cells'
+/// clusters, with the cells and clusters in the bag.
+fn track_frame(
+    m: &mut crate::dynamic::DynamicMapper,
+    pending: &mut Vec<crate::bridge::WorldScan>,
+    bag: Option<&mut crate::bag_sink::RunBag>,
+    (frame, t, last): (usize, f64, bool),
+) -> Result<Vec<dsgrid_fusion::cluster::Cluster>, EvalError> {
+    m.add_frame(pending);
+    pending.clear();
+    let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(m.tracker());
+    let tg = *m.grid().geometry();
+    let found = dsgrid_fusion::cluster::cluster_velocities(&cells, &tg);
+    if let Some(bag) = bag {
+        let layers = bag.map_due(frame, last);
+        bag.tracking(t, m.grid(), &cells, &found, layers)?;
+    }
+    Ok(found)
+}
+
+/// The run's bag at `path`, if any: the sensors' mounts, from the first revolution on.
+fn open_bag(
+    loaded: &Loaded,
+    bag: Option<&Path>,
+    scans: &mut RecordingScans,
+    dt: f64,
+) -> Result<Option<crate::bag_sink::RunBag>, EvalError> {
+    Ok(match bag {
+        Some(path) => {
+            let sensors: Vec<(String, nalgebra::Isometry3<f32>)> = loaded
+                .recording
+                .sensors
+                .iter()
+                .map(|s| (s.name.clone(), mount(s).cast::<f32>()))
+                .collect();
+            let start = scans.next_of_first()?.unwrap_or(0.0);
+            Some(crate::bag_sink::RunBag::for_sensors(
+                path, &sensors, start, dt,
+            )?)
+        }
+        None => None,
+    })
+}
+
+/// The tracker's mapper on its own grid, if a tracker is given, its budget checked.
+fn tracker_mapper(
+    tracker: Option<&crate::drive::tracking::TrackingConfig>,
+    config: &dsgrid_fusion::PipelineConfig,
+    dt: f64,
+) -> Result<Option<crate::dynamic::DynamicMapper>, EvalError> {
+    Ok(match tracker {
+        Some(tc) => {
+            let g = tc.geometry();
+            crate::dynamic::check_budget(
+                &g,
+                tc.spec().particles(),
+                "the tracker's grid and particles",
+            )?;
+            let pipeline = tc.pipeline(config);
+            pipeline.validate("the pipeline config with the tracker's free_space")?;
+            Some(crate::dynamic::DynamicMapper::new(
+                &pipeline,
+                tc.spec(),
+                g,
+                dt,
+            ))
+        }
+        None => None,
     })
 }
 

@@ -51,27 +51,7 @@ pub fn write(
     let mut files = String::from("`map.pgm`/`map.yaml` (ROS map_server), `map.png`, `summary.csv`");
     let mut tracked = None;
     if let Some(clusters) = &mapped.clusters {
-        let mut csv =
-            String::from("frame,time_s,cluster,x_m,y_m,vx_mps,vy_mps,cells,dynamic_mass\n");
-        let mut k_in_frame = (usize::MAX, 0);
-        for (frame, t, c) in clusters {
-            if k_in_frame.0 != *frame {
-                k_in_frame = (*frame, 0);
-            }
-            csv.push_str(&format!(
-                "{frame},{t:.6},{},{:.3},{:.3},{:.3},{:.3},{},{:.4}\n",
-                k_in_frame.1,
-                c.centroid[0],
-                c.centroid[1],
-                c.velocity[0],
-                c.velocity[1],
-                c.cells.len(),
-                c.mass
-            ));
-            k_in_frame.1 += 1;
-        }
-        let path = out.join("tracking.csv");
-        dsgrid_io::temp::write_atomic(&path, csv.as_bytes())?;
+        write_tracking(&out.join("tracking.csv"), clusters)?;
         files.push_str(", `tracking.csv` (per frame the clusters of dynamic cells the HBOF found: centroid, mean velocity, cells, dynamic mass)");
         tracked = Some(clusters.len() as f64 / mapped.frames.max(1) as f64);
     }
@@ -112,26 +92,7 @@ pub fn write(
             files.push_str(", `gps.csv` (the `$GPRMC` sentences of the position packets: time, fix, position, speed and course over ground)");
         }
     }
-    let mounts: Vec<String> = loaded
-        .recording
-        .sensors
-        .iter()
-        .zip(&loaded.mounts)
-        .filter_map(|(s, m)| m.map(|m| (s, m)))
-        .map(|(s, m)| {
-            format!(
-                "- **{}** (`height: Auto`): {:.3} m above its ground plane, roll {:.2}°, pitch \
-                 {:.2}° — {} of {} low returns within 5 cm of the plane, RMS {:.1} mm\n",
-                s.name,
-                m.height,
-                m.roll_deg,
-                m.pitch_deg,
-                m.inliers,
-                m.candidates,
-                m.rms * 1e3
-            )
-        })
-        .collect();
+    let mounts = mount_lines(loaded);
     if !mounts.is_empty() {
         report.push_str("\n## Mounts from the ground\n\n");
         report.push_str(&mounts.concat());
@@ -152,6 +113,58 @@ pub fn write(
     ));
     dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes())?;
     Ok(headline)
+}
+
+/// `tracking.csv`: per frame the clusters of dynamic cells (centroid, mean velocity,
+/// cells, dynamic mass).
+fn write_tracking(
+    path: &Path,
+    clusters: &[(usize, f64, dsgrid_fusion::cluster::Cluster)],
+) -> Result<(), EvalError> {
+    let mut csv = String::from("frame,time_s,cluster,x_m,y_m,vx_mps,vy_mps,cells,dynamic_mass\n");
+    let mut k_in_frame = (usize::MAX, 0);
+    for (frame, t, c) in clusters {
+        if k_in_frame.0 != *frame {
+            k_in_frame = (*frame, 0);
+        }
+        csv.push_str(&format!(
+            "{frame},{t:.6},{},{:.3},{:.3},{:.3},{:.3},{},{:.4}\n",
+            k_in_frame.1,
+            c.centroid[0],
+            c.centroid[1],
+            c.velocity[0],
+            c.velocity[1],
+            c.cells.len(),
+            c.mass
+        ));
+        k_in_frame.1 += 1;
+    }
+    dsgrid_io::temp::write_atomic(path, csv.as_bytes())?;
+    Ok(())
+}
+
+/// The report's line for each sensor whose mount its ground gave (`height: Auto`).
+fn mount_lines(loaded: &Loaded) -> Vec<String> {
+    loaded
+        .recording
+        .sensors
+        .iter()
+        .zip(&loaded.mounts)
+        .filter_map(|(s, m)| m.map(|m| (s, m)))
+        .map(|(s, m)| {
+            format!(
+                "- **{}** (`height: Auto`): {:.3} m above its ground plane, roll {:.2}°, pitch \
+                 {:.2}° — {} of {} low returns within 5 cm of the plane, RMS {:.1} mm\n",
+                s.name,
+                m.height,
+                m.roll_deg,
+                m.pitch_deg,
+                m.inliers,
+                m.candidates,
+                m.rms * 1e3
+            )
+        })
+        .collect()
 }
 
 /// `poses.tum`: the pose of `base_link` in the map at the start of each fused revolution of
