@@ -467,9 +467,19 @@ fn imports_form_no_circle_between_files_or_rooms() {
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
-/// Every file under `experiments/` that is not a folder's own file is one experiment.
-fn is_experiment(m: &[String]) -> bool {
-    m.first().is_some_and(|s| s == "experiments") && m.len() > 1
+/// The experiment module `m` belongs to: a file of `experiments/` or
+/// `experiments/tracking/`, or a folder there (an experiment in several files); None for
+/// the registries themselves (`experiments`, `experiments::tracking`).
+fn experiment_of(m: &[String]) -> Option<&[String]> {
+    if m.first().is_none_or(|s| s != "experiments") {
+        return None;
+    }
+    let depth = if m.get(1).is_some_and(|s| s == "tracking") {
+        3
+    } else {
+        2
+    };
+    (m.len() >= depth).then(|| &m[..depth])
 }
 
 #[test]
@@ -479,23 +489,19 @@ fn no_experiment_imports_another() {
         .find(|(s, _)| s.ends_with("eval/src"))
         .expect("the eval crate");
     let c = read_crate(&src, &lib);
-    let halls: BTreeSet<&Vec<String>> = c
-        .modules
-        .iter()
-        .filter(|(_, f)| f.ends_with("mod.rs"))
-        .map(|(m, _)| m)
-        .collect();
-    let experiments = c
-        .modules
-        .keys()
-        .filter(|m| is_experiment(m) && !halls.contains(m))
-        .count();
-    assert!(experiments >= 15, "only {experiments} experiments found");
+    let experiments: BTreeSet<&[String]> =
+        c.modules.keys().filter_map(|m| experiment_of(m)).collect();
+    assert!(
+        experiments.len() >= 18,
+        "only {} experiments found",
+        experiments.len()
+    );
     let problems: Vec<String> = c
         .edges()
         .into_iter()
-        .filter(|(a, b)| {
-            is_experiment(a) && is_experiment(b) && !halls.contains(a) && !halls.contains(b)
+        .filter(|(a, b)| match (experiment_of(a), experiment_of(b)) {
+            (Some(x), Some(y)) => x != y,
+            _ => false,
         })
         .map(|(a, b)| format!("{} imports {}", show(&a), show(&b)))
         .collect();

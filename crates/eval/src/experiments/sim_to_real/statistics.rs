@@ -1,21 +1,5 @@
-//! `sim_to_real` — do simulated scans have a real VLP-16's errors? The statistics of
-//! [`crate::sensor_stats`] on the real VLP-16 captures of `../shared/real` (or the folder
-//! `DSGRID_REAL_DATA` names; skipped with a notice where absent) against the same statistics
-//! of the bundled room `sim_to_real` simulated at each capture's rotation rate, with the
-//! sensor's error model on (the defaults, three seeds) and as dsgrid simulated it before the
-//! model (white noise of 15 mm, 0.4 m minimum range, no error model; the same seeds). Both go the
-//! same way: packets in a pcap, read back by dsgrid's reader.
-//!
-//! Each statistic has a *tolerance*, a factor k: the simulated value agrees when it lies in
-//! the real captures' range [lo, hi] widened to [lo / k, k · hi]. The effect is
-//! ln k − d, d the log-distance outside the range (0 inside), over the seeds against a
-//! margin of ln 1.1 (10 %); a value of zero where the real one is not is infinitely far. A
-//! correlation has an absolute tolerance t instead ([lo − t, hi + t], margin t / 4).
-//!
-//! The fit: for the parameters that scale a statistic, the default times the real median
-//! over the simulated mean (`fit.csv`, and the `errors:` block in `fitted_errors.ron`) — the
-//! defaults of [`dsgrid_sim::sensor_errors::SensorErrors`] are a fixed point of it, up to
-//! the rounding of a default. `dsgrid fit-errors` prints the same fit.
+//! What is compared: the real captures, the simulated variants of each, the statistics of
+//! both and whether they agree.
 
 use std::path::Path;
 
@@ -27,10 +11,8 @@ use dsgrid_sim::sensor_errors::SensorErrors;
 use dsgrid_sim::{Scenario, Simulator};
 use rayon::prelude::*;
 
-use super::{Context, Experiment};
-use crate::output::{f, Claim, ExperimentReport};
 use crate::sensor_stats::{measure, SensorStats};
-use crate::verdict::{Effect, Verdict};
+use crate::verdict::Effect;
 use crate::EvalError;
 
 /// The real VLP-16 captures with several revolutions: file and, for a bag, its topic.
@@ -41,9 +23,9 @@ pub const CAPTURES: [(&str, Option<&str>); 3] = [
 ];
 
 /// Seeds of the simulated runs, with the error model and as before.
-const SEEDS: [u64; 3] = [26, 27, 28];
+pub(super) const SEEDS: [u64; 3] = [26, 27, 28];
 /// Margin of every verdict: 10 % in log terms.
-const MARGIN: f64 = 0.095_310_179_804_324_86; // ln 1.1
+pub(super) const MARGIN: f64 = 0.095_310_179_804_324_86; // ln 1.1
 
 /// One statistic: its name in the tables, unit, how it is read and scaled for display, the
 /// tolerance.
@@ -134,7 +116,11 @@ pub const STATISTICS: [Statistic; 18] = [
 ];
 
 /// A statistic with a tolerance factor.
-const fn within(name: &'static str, get: fn(&SensorStats) -> Option<f64>, k: f64) -> Statistic {
+pub(super) const fn within(
+    name: &'static str,
+    get: fn(&SensorStats) -> Option<f64>,
+    k: f64,
+) -> Statistic {
     Statistic {
         name,
         get,
@@ -144,7 +130,11 @@ const fn within(name: &'static str, get: fn(&SensorStats) -> Option<f64>, k: f64
 }
 
 /// A statistic with an absolute tolerance.
-const fn plus_minus(name: &'static str, get: fn(&SensorStats) -> Option<f64>, t: f64) -> Statistic {
+pub(super) const fn plus_minus(
+    name: &'static str,
+    get: fn(&SensorStats) -> Option<f64>,
+    t: f64,
+) -> Statistic {
     Statistic {
         name,
         get,
@@ -160,17 +150,17 @@ const fn plus_minus(name: &'static str, get: fn(&SensorStats) -> Option<f64>, t:
 /// gives the ±3 cm at 20 m), the detection, footprint and mixing (chosen by the statistics
 /// of misses and mixed points with `dsgrid fit-errors --set`, not scaled), the pattern's
 /// and the encoder error's correlation lengths and the jitter.
-struct Fitted {
-    name: &'static str,
-    statistic: &'static str,
-    get: fn(&Vlp16) -> f64,
+pub(super) struct Fitted {
+    pub(super) name: &'static str,
+    pub(super) statistic: &'static str,
+    pub(super) get: fn(&Vlp16) -> f64,
 }
 
-fn errors_of(s: &Vlp16) -> SensorErrors {
+pub(super) fn errors_of(s: &Vlp16) -> SensorErrors {
     s.errors.clone().unwrap_or_default()
 }
 
-const FITTED: [Fitted; 6] = [
+pub(super) const FITTED: [Fitted; 6] = [
     Fitted {
         name: "range_noise_std",
         statistic: "range_spread_under_4m_mm",
@@ -222,7 +212,7 @@ impl Real {
     }
 }
 
-fn recording_error(file: &Path, message: String) -> EvalError {
+pub(super) fn recording_error(file: &Path, message: String) -> EvalError {
     EvalError::Recording {
         file: file.display().to_string(),
         message,
@@ -230,7 +220,7 @@ fn recording_error(file: &Path, message: String) -> EvalError {
 }
 
 /// Rotation rate from the scans' start times (the median period), Hz.
-fn rotation_hz(capture: &Capture) -> f64 {
+pub(super) fn rotation_hz(capture: &Capture) -> f64 {
     let mut periods: Vec<f64> = capture
         .scan_start_us
         .windows(2)
@@ -322,7 +312,7 @@ pub fn simulated(
 
 /// Log-distance of `x` outside [lo, hi] (0 inside; infinite for a non-positive value where
 /// the range is positive).
-fn outside(x: f64, lo: f64, hi: f64) -> f64 {
+pub(super) fn outside(x: f64, lo: f64, hi: f64) -> f64 {
     if x >= lo && x <= hi {
         0.0
     } else if x <= 0.0 {
@@ -461,312 +451,4 @@ pub fn verdicts(row: &Row) -> Option<(Effect, Effect)> {
         agreement(&row.errors, lo, hi, row.statistic),
         agreement(&row.before, lo, hi, row.statistic),
     ))
-}
-
-/// The fit: per fitted parameter, (name, value simulated, fitted value) with `sensor` the
-/// sensor simulated.
-pub fn fit(table: &[Row], sensor: &Vlp16) -> Vec<(&'static str, f64, f64)> {
-    FITTED
-        .iter()
-        .filter_map(|p| {
-            let row = table.iter().find(|r| r.statistic.name == p.statistic)?;
-            let (_, _, real) = row.real?;
-            let sim = row.errors.iter().sum::<f64>() / row.errors.len().max(1) as f64;
-            let d = (p.get)(sensor);
-            (sim > 0.0).then(|| (p.name, d, d * real / sim))
-        })
-        .collect()
-}
-
-/// The fit as a sensor's fields in a scenario file: `range_noise_std` and its `errors:`
-/// entry (the fitted fields; the others keep their defaults).
-pub fn fit_ron(fit: &[(&str, f64, f64)]) -> String {
-    let value = |(name, _, v): &(&str, f64, f64)| format!("{name}: {}", f(*v, 5));
-    let base: Vec<String> = fit
-        .iter()
-        .filter(|p| p.0 == "range_noise_std")
-        .map(value)
-        .collect();
-    let fields: Vec<String> = fit
-        .iter()
-        .filter(|p| p.0 != "range_noise_std")
-        .map(value)
-        .collect();
-    format!(
-        "{}, errors: Some(({}))\n",
-        base.join(", "),
-        fields.join(", ")
-    )
-}
-
-/// `dsgrid fit-errors`: the comparison and the fit as text — a table of every statistic
-/// (real range, simulated mean over the seeds, verdict) and the fitted fields.
-pub fn fit_report(room: &Scenario, dir: &Path) -> Result<String, EvalError> {
-    let m = run(room, dir)?;
-    let table = rows(&m);
-    let mut text = String::new();
-    for r in &m.real {
-        text.push_str(&format!(
-            "# {}: {} Hz, {}\n",
-            r.name,
-            r.hz,
-            r.stats
-                .as_ref()
-                .map_or("too few revolutions".to_string(), |s| format!(
-                    "{} whole revolutions",
-                    s.revolutions
-                ))
-        ));
-    }
-    text.push_str(&format!(
-        "{:34} {:>11} {:>11} {:>11}  verdict\n",
-        "statistic", "real_lo", "real_hi", "simulated"
-    ));
-    for row in &table {
-        let mean = row.errors.iter().sum::<f64>() / row.errors.len().max(1) as f64;
-        let (lo, hi) = row.real.map_or((f64::NAN, f64::NAN), |r| (r.0, r.1));
-        let verdict = verdicts(row).map_or("—", |v| v.0.verdict().as_str());
-        text.push_str(&format!(
-            "{:34} {lo:>11.5} {hi:>11.5} {mean:>11.5}  {verdict}\n",
-            row.statistic.name
-        ));
-    }
-    let fitted = fit(&table, &room.sensors[0]);
-    for (n, d, v) in &fitted {
-        text.push_str(&format!(
-            "# fit {n}: {} -> {} (x{})\n",
-            f(*d, 5),
-            f(*v, 5),
-            f(v / d, 3)
-        ));
-    }
-    text.push_str(&fit_ron(&fitted));
-    Ok(text)
-}
-
-fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalError> {
-    let out = &ctx.out;
-    let mut report = ExperimentReport {
-        id: out.id.clone(),
-        title: "Simulated errors against real VLP-16 captures".into(),
-        ..ExperimentReport::default()
-    };
-    let Some(dir) = crate::drive::recording::shared_captures() else {
-        report.notes.push(
-            "The folder of real captures (../shared/real, or DSGRID_REAL_DATA) is absent: \
-             nothing compared."
-                .into(),
-        );
-        report.headline.push(("captures".into(), "absent".into()));
-        return Ok(report);
-    };
-    (ctx.progress)("sim_to_real", 0, 1);
-    let room = ctx.scenario("sim_to_real")?;
-    let m = run(&room, &dir)?;
-    let table = rows(&m);
-    let fitted = fit(&table, &room.sensors[0]);
-    write_tables(out, &m, &table, &fitted)?;
-    let (mut after_ok, mut before_ok, mut decided) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut after_parts, mut before_parts) = (Vec::new(), Vec::new());
-    let mut differs = Vec::new();
-    for row in &table {
-        if let Some((a, b)) = verdicts(row) {
-            decided.push(row.statistic.name);
-            after_parts.push(a.verdict());
-            before_parts.push(b.verdict());
-            if a.verdict() == Verdict::Holds {
-                after_ok.push(row.statistic.name);
-            } else {
-                differs.push(describe(row, &a));
-            }
-            if b.verdict() == Verdict::Holds {
-                before_ok.push(row.statistic.name);
-            }
-        }
-    }
-    report.headline = vec![
-        (
-            "real captures measured".into(),
-            m.real
-                .iter()
-                .map(|r| {
-                    format!(
-                        "{} ({} Hz{})",
-                        r.name,
-                        r.hz,
-                        if r.stats.is_some() {
-                            ""
-                        } else {
-                            ", too few revolutions"
-                        }
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join(", "),
-        ),
-        (
-            "statistics within tolerance: error model / before".into(),
-            format!(
-                "{} / {} of {}",
-                after_ok.len(),
-                before_ok.len(),
-                decided.len()
-            ),
-        ),
-        (
-            "the fit against the defaults (largest departure)".into(),
-            fitted
-                .iter()
-                .max_by(|a, b| (a.2 / a.1 - 1.0).abs().total_cmp(&(b.2 / b.1 - 1.0).abs()))
-                .map_or("—".into(), |(n, d, v)| {
-                    format!(
-                        "{n}: {} fitted, {} default (×{})",
-                        f(*v, 5),
-                        f(*d, 5),
-                        f(v / d, 3)
-                    )
-                }),
-        ),
-    ];
-    report.claims.push(Claim {
-        claim: "With the error model on (the defaults), every statistic of a simulated scan falls within the real VLP-16 captures' range widened by its tolerance".into(),
-        figure: "—".into(),
-        measured: format!(
-            "{} of {} within over {} seeds; still different: {}",
-            after_ok.len(),
-            decided.len(),
-            SEEDS.len(),
-            if differs.is_empty() { "none".into() } else { differs.join("; ") }
-        ),
-        verdict: Verdict::all(&after_parts),
-    });
-    report.claims.push(Claim {
-        claim: "Without it (white noise of 15 mm, as before), every statistic falls within the real range".into(),
-        figure: "—".into(),
-        measured: format!("{} of {} within: {}", before_ok.len(), decided.len(), before_ok.join(", ")),
-        verdict: Verdict::all(&before_parts),
-    });
-    report.notes.push(
-        "Each capture compared with the room `sim_to_real` simulated at its rotation rate for as many whole revolutions (8 to 50), read back from pcap by dsgrid's reader; tolerances and values in sim_to_real.csv, the fit in fit.csv and fitted_errors.ron."
-            .into(),
-    );
-    report.notes.push(
-        "Not compared: the floor's residual at grazing incidence and the intensity's correlation with cos θ (both need the scene's normals, which a real capture does not carry)."
-            .into(),
-    );
-    Ok(report)
-}
-
-/// "name 1.23 vs real 2.00–3.00 (effect …)".
-fn describe(row: &Row, e: &Effect) -> String {
-    let (lo, hi, _) = row.real.expect("decided");
-    let mean = row.errors.iter().sum::<f64>() / row.errors.len().max(1) as f64;
-    format!(
-        "{} {} vs real {}–{} ({}{} tolerance; {})",
-        row.statistic.name,
-        f(mean, 4),
-        f(lo, 4),
-        f(hi, 4),
-        if row.statistic.absolute { "±" } else { "×" },
-        row.statistic.tolerance,
-        e.describe("", 3)
-    )
-}
-
-fn write_tables(
-    out: &crate::output::OutDir,
-    m: &Measured,
-    table: &[Row],
-    fitted: &[(&str, f64, f64)],
-) -> Result<(), EvalError> {
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| f(v, 5));
-    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-    let mut rows = Vec::new();
-    for row in table {
-        let mut r = vec![
-            row.statistic.name.to_string(),
-            f(row.statistic.tolerance, 2),
-            row.statistic.absolute.to_string(),
-        ];
-        for real in &m.real {
-            r.push(opt(real.stats.as_ref().and_then(row.statistic.get)));
-        }
-        r.push(opt(row.real.map(|x| x.0)));
-        r.push(opt(row.real.map(|x| x.1)));
-        r.push(opt(mean(&row.errors)));
-        r.push(opt(row.errors.iter().copied().reduce(f64::min)));
-        r.push(opt(row.errors.iter().copied().reduce(f64::max)));
-        r.push(opt(mean(&row.before)));
-        match verdicts(row) {
-            Some((a, b)) => {
-                r.push(a.verdict().as_str().into());
-                r.push(b.verdict().as_str().into());
-            }
-            None => r.extend([String::new(), String::new()]),
-        }
-        rows.push(r);
-    }
-    let mut header = vec![
-        "statistic".to_string(),
-        "tolerance".to_string(),
-        "tolerance_absolute".to_string(),
-    ];
-    header.extend(m.real.iter().map(|r| format!("real_{}", r.name)));
-    header.extend(
-        [
-            "real_lo",
-            "real_hi",
-            "sim_errors_mean",
-            "sim_errors_min",
-            "sim_errors_max",
-            "sim_before",
-            "verdict_errors",
-            "verdict_before",
-        ]
-        .map(String::from),
-    );
-    let header: Vec<&str> = header.iter().map(String::as_str).collect();
-    out.csv("sim_to_real.csv", &header, &rows)?;
-    let run_rows: Vec<Vec<String>> = m
-        .runs
-        .iter()
-        .map(|(c, hz, seed, variant, st)| {
-            let mut r = vec![
-                c.to_string(),
-                f(*hz, 1),
-                seed.to_string(),
-                match variant {
-                    Variant::Errors => "errors",
-                    Variant::Before => "before",
-                }
-                .to_string(),
-            ];
-            r.extend(STATISTICS.iter().map(|x| opt((x.get)(st))));
-            r
-        })
-        .collect();
-    let mut run_header = vec!["capture", "rotation_hz", "seed", "variant"];
-    run_header.extend(STATISTICS.iter().map(|x| x.name));
-    out.csv("runs.csv", &run_header, &run_rows)?;
-    let fit_rows: Vec<Vec<String>> = fitted
-        .iter()
-        .map(|(n, d, v)| vec![n.to_string(), f(*d, 6), f(*v, 6), f(v / d, 3)])
-        .collect();
-    out.csv(
-        "fit.csv",
-        &["parameter", "default", "fitted", "fitted_over_default"],
-        &fit_rows,
-    )?;
-    out.write("fitted_errors.ron", &fit_ron(fitted))
-}
-
-inventory::submit! {
-    Experiment {
-        id: "sim_to_real",
-        title: "Simulated errors against real VLP-16 captures",
-        thesis: "—",
-        runs: "the room sim_to_real at each real capture's rate, with and without the error model, against the captures' statistics",
-        order: 66,
-        run: sim_to_real_experiment,
-    }
 }

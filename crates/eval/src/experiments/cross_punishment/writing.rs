@@ -1,0 +1,262 @@
+//! The experiment's tables, figure, report and claims.
+
+use super::conditions::*;
+use crate::drive::tracking::CONVERGED_MPS;
+use crate::output::{Claim, ExperimentReport, OutDir, Verdict};
+use crate::plot::{write_panels, LineChart, OffScale, Series, PALETTE};
+use crate::EvalError;
+
+/// `conditions.csv` and `hash_recall.csv`.
+pub(super) fn write_tables(
+    out: &OutDir,
+    summary_rows: &[Vec<String>],
+    recall_rows: &[Vec<String>],
+) -> Result<(), EvalError> {
+    out.csv(
+        "conditions.csv",
+        &[
+            "axis",
+            "value",
+            "condition",
+            "variant",
+            "runs",
+            "median_convergence_s",
+            "q25_convergence_s",
+            "q75_convergence_s",
+            "runs_never_converged",
+            "rms_convergence_s",
+            "mean_punished_particles",
+            "mean_punished_cells",
+            "mean_weight_share_moved",
+        ],
+        summary_rows,
+    )?;
+    out.csv(
+        "hash_recall.csv",
+        &[
+            "axis",
+            "value",
+            "condition",
+            "colliding_particles_in_sample",
+            "found_by_hash",
+            "recall",
+        ],
+        recall_rows,
+    )
+}
+
+/// The conditions figure: convergence time against each swept axis.
+pub(super) fn write_figure(
+    out: &OutDir,
+    table: &[(Condition, Vec<VariantResult>)],
+) -> Result<(), EvalError> {
+    // One figure: median convergence time (quartiles as thin lines) per swept axis.
+    let mut charts = Vec::new();
+    for (&axis, (x_label, log_x)) in PLOTTED.iter().zip([
+        ("particles N", true),
+        ("speed (m/s)", false),
+        ("object length (m)", false),
+    ]) {
+        let rows: Vec<&(Condition, Vec<VariantResult>)> =
+            table.iter().filter(|(c, _)| c.axis == axis).collect();
+        let mut series = Vec::new();
+        let mut off_scale = Vec::new();
+        for (v, name) in VARIANTS.iter().enumerate() {
+            // Only quantiles of runs that converged are times; the others are off scale.
+            let pts = |q: usize| -> Vec<(f64, f64)> {
+                rows.iter()
+                    .filter(|(_, r)| !quantile_never(&r[v], QUANTILES[q]))
+                    .map(|(c, r)| (c.value, r[v].quartiles[q]))
+                    .collect()
+            };
+            series.push(Series {
+                label: format!("{name}: median"),
+                points: pts(0),
+                color: PALETTE[v],
+            });
+            series.push(Series {
+                label: format!("{name}: quartiles"),
+                points: pts(1),
+                color: crate::drive::tracking::lighten(PALETTE[v]),
+            });
+            series.push(Series {
+                label: String::new(),
+                points: pts(2),
+                color: crate::drive::tracking::lighten(PALETTE[v]),
+            });
+            for (c, r) in rows.iter().filter(|(_, r)| quantile_never(&r[v], 0.5)) {
+                off_scale.push(OffScale {
+                    x: c.value,
+                    label: format!(
+                        "{name}, {}: never converged in {} of {} runs",
+                        c.label, r[v].never, r[v].runs
+                    ),
+                    color: PALETTE[v],
+                });
+            }
+        }
+        charts.push(LineChart {
+            title: format!("convergence time to {CONVERGED_MPS} m/s against {axis}"),
+            x_label: x_label.into(),
+            y_label: "s".into(),
+            series,
+            log_x,
+            markers: true,
+            off_scale,
+            ..Default::default()
+        });
+    }
+    write_panels(&out.stem("conditions"), &charts, 3, (520, 400))
+}
+
+/// The report entry: the caption's findings, headline, notes and claims.
+pub(super) fn report(
+    out: &OutDir,
+    table: &[(Condition, Vec<VariantResult>)],
+    recall_rows: &[Vec<String>],
+    runs: usize,
+) -> ExperimentReport {
+    // The figure plots the swept axes; the two-object scene is a single point, in the notes.
+    let (plotted, single): (Vec<_>, Vec<_>) = findings(table)
+        .into_iter()
+        .zip(table)
+        .partition(|(_, (c, _))| PLOTTED.contains(&c.axis));
+    let sentences: Vec<String> = plotted.into_iter().map(|(s, _)| s).collect();
+    let single: Vec<String> = single.into_iter().map(|(s, _)| s).collect();
+    let recall_text = recall_rows
+        .iter()
+        .map(|r| format!("{}: {} of {}", r[2], r[4], r[3]))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut headline = Vec::new();
+    for (c, r) in table {
+        headline.push((
+            format!("{}: median convergence off / reshape / lose", c.label),
+            format!(
+                "{} / {} / {}",
+                median_text(&r[0]),
+                median_text(&r[1]),
+                median_text(&r[2])
+            ),
+        ));
+    }
+    ExperimentReport {
+        id: out.id.clone(),
+        title: "Cross-punishment: conditions, variants, what it does".into(),
+        figures: vec![out.figure(
+            "conditions",
+            "Fig. 4.11 (extended)",
+            &format!("Per-run convergence time to {CONVERGED_MPS} m/s ({runs} runs per point): median (dark) and quartiles (light) of the runs that converged, without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); a condition whose median run never converges is a triangle at the top edge, its count in the legend. {}", sentences.join(" ")),
+        )],
+        headline,
+        notes: vec![
+            format!("The hashed candidate search against the exhaustive reference, on {RECALL_SAMPLE} sampled particles 1 s after the step in run 0 (colliding particles found by the hash): {recall_text}."),
+            colliding_sentence(recall_rows),
+            format!("Not in the figure: {}", single.join(" ")),
+            "The thesis multiplies the weights of colliding particles by γ (Eq. 3.16) and normalises each cell afterwards (Eq. 3.12): the punished weight is lost to the cell's static part. That is the `lose` variant; dsgrid's default `reshape` keeps each cell's dynamic mass. Per cycle: conditions.csv (particles punished, cells, share of the weight moved).".into(),
+        ],
+        claims: claims(table),
+    }
+}
+
+/// How selective the collision criterion is, from the recall rows (sample size, colliding).
+pub(super) fn colliding_sentence(rows: &[Vec<String>]) -> String {
+    let shares: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r[3].parse::<f64>().ok())
+        .map(|c| c / RECALL_SAMPLE as f64)
+        .collect();
+    if shares.is_empty() {
+        return String::new();
+    }
+    let lo = shares.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = shares.iter().copied().fold(0.0, f64::max);
+    let reading = if lo >= 0.9 {
+        "nearly every particle crosses some other (the unknown-velocity particles of a new object spread uniformly over ±v_max), so Eq. 3.16 does not single out the wrong velocities: it lowers almost all of them alike"
+    } else {
+        "the criterion separates colliding from non-colliding particles"
+    };
+    format!(
+        "By the exhaustive test, {:.0}–{:.0} % of the sampled particles are on a collision course with at least one other particle within T_max: {reading}.",
+        100.0 * lo,
+        100.0 * hi
+    )
+}
+
+/// The median convergence time in words: "never in k of n runs" when more than half of the
+/// runs never converge (the median is then the run's end, not a time).
+pub fn median_text(v: &VariantResult) -> String {
+    if 2 * v.never > v.runs {
+        format!("never in {} of {} runs", v.never, v.runs)
+    } else {
+        format!("{:.2} s", v.quartiles[0])
+    }
+}
+
+/// One sentence per condition, from its numbers.
+pub fn findings(table: &[(Condition, Vec<VariantResult>)]) -> Vec<String> {
+    table
+        .iter()
+        .map(|(c, r)| {
+            let (off, on, lose) = (r[0].quartiles[0], r[1].quartiles[0], r[2].quartiles[0]);
+            let verdict = |x: f64| {
+                if x < off - 0.05 {
+                    "faster"
+                } else if x > off + 0.05 {
+                    "slower"
+                } else {
+                    "no different"
+                }
+            };
+            let time = median_text;
+            format!(
+                "{}: {} without, {} reshaping ({}), {} losing weight ({}).",
+                c.label,
+                time(&r[0]),
+                time(&r[1]),
+                verdict(on),
+                time(&r[2]),
+                verdict(lose)
+            )
+        })
+        .collect()
+}
+
+/// The thesis's claim (Fig. 4.11: cross-punishment improves the convergence time), checked
+/// in every condition: holds if the median is shorter by at least one frame (0.1 s; medians
+/// are whole frames or halves, so the comparison allows for rounding)
+/// everywhere with either variant, partly if somewhere, otherwise not.
+pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
+    let better = |r: &[VariantResult]| {
+        let off = r[0].quartiles[0];
+        let frame = 0.1 - 1e-9;
+        r[1].quartiles[0] <= off - frame || r[2].quartiles[0] <= off - frame
+    };
+    let n = table.iter().filter(|(_, r)| better(r)).count();
+    let verdict = if n == table.len() && n > 0 {
+        Verdict::Holds
+    } else if n > 0 {
+        Verdict::Partly
+    } else {
+        Verdict::DoesNotHold
+    };
+    let which = table
+        .iter()
+        .filter(|(_, r)| better(r))
+        .map(|(c, _)| c.label.clone())
+        .collect::<Vec<_>>();
+    vec![Claim {
+        claim: "cross-punishment improves the convergence time".into(),
+        figure: "Fig. 4.11".into(),
+        measured: format!(
+            "median convergence shorter by at least one frame in {n} of {} conditions{}",
+            table.len(),
+            if which.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", which.join(", "))
+            }
+        ),
+        verdict,
+    }]
+}

@@ -1,0 +1,269 @@
+//! The comparison's tables and figures: comparison.csv, convergence.csv, aliasing.csv.
+
+use crate::output::{f, OutDir};
+use crate::plot::{write_figure, LineChart, Series, PALETTE};
+use crate::EvalError;
+
+use super::cases::*;
+use super::rows::*;
+use crate::drive::tracking::*;
+
+/// `aliasing.csv`: the ways to carry a grid through the traffic drive, against the exact
+/// occupancy at each stretch's end.
+pub(super) fn write_aliasing(
+    out: &OutDir,
+    a: &crate::drive::aliasing::Aliasing,
+) -> Result<(), EvalError> {
+    let nan_blank = |v: f64| {
+        if v.is_finite() {
+            f(v, 5)
+        } else {
+            String::new()
+        }
+    };
+    let rows: Vec<Vec<String>> = [
+        ("axis_aligned_whole_cells", a.aligned),
+        ("rotating_bilinear", a.rotating_bilinear),
+        ("rotating_nearest", a.rotating_nearest),
+    ]
+    .iter()
+    .map(|(way, c)| {
+        vec![
+            (*way).to_string(),
+            a.horizon.to_string(),
+            a.stretches.to_string(),
+            c.cells.to_string(),
+            nan_blank(c.mean_error),
+            nan_blank(c.lost),
+            nan_blank(c.ghosts),
+        ]
+    })
+    .collect();
+    out.csv(
+        "aliasing.csv",
+        &[
+            "grid",
+            "steps_per_stretch",
+            "stretches",
+            "cells_compared",
+            "mean_abs_occupancy_error",
+            "occupied_lost_share",
+            "free_ghost_share",
+        ],
+        &rows,
+    )
+}
+
+/// The aliasing comparison, from its numbers.
+pub(super) fn aliasing_text(a: &crate::drive::aliasing::Aliasing) -> String {
+    let pct = |v: f64| format!("{:.2} %", 100.0 * v);
+    format!(
+        "Why the grid stays axis-aligned: carrying the static world's exact occupancy with no measurement through the traffic drive, in {} stretches of {} steps, the grid that moves by whole cells arrives with a mean occupancy error of {:.4} over {} cells ({} of the occupied cells lost, {} of the free ones turned occupied); a grid turning with the vehicle and resampled each step arrives with {:.4} ({} lost, {} ghosts) by bilinear and {:.4} ({} lost, {} ghosts) by nearest-neighbour resampling (dynamic_comparison/aliasing.csv).",
+        a.stretches,
+        a.horizon,
+        a.aligned.mean_error,
+        a.aligned.cells,
+        pct(a.aligned.lost),
+        pct(a.aligned.ghosts),
+        a.rotating_bilinear.mean_error,
+        pct(a.rotating_bilinear.lost),
+        pct(a.rotating_bilinear.ghosts),
+        a.rotating_nearest.mean_error,
+        pct(a.rotating_nearest.lost),
+        pct(a.rotating_nearest.ghosts),
+    )
+}
+
+/// `comparison.csv` (one row per case and tracker) and `convergence.csv` (one row per step
+/// run).
+pub(super) fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
+    let opt = |v: Option<f64>, d: usize| v.map_or(String::new(), |v| f(v, d));
+    let nan_blank = |v: f64, d: usize| {
+        if v.is_finite() {
+            f(v, d)
+        } else {
+            String::new()
+        }
+    };
+    let table: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let (p, rc, f1) = r.counts.scores();
+            let (lo, hi) = nees_bounds(r.nees.len().max(1));
+            let above = r.nees.iter().filter(|&&v| v > CHI2_2DOF_95).count() as f64
+                / r.nees.len().max(1) as f64;
+            let step = !r.convergence.is_empty();
+            vec![
+                r.case.to_string(),
+                r.tracker.to_string(),
+                r.runs.to_string(),
+                f(r.rmse, 4),
+                opt(r.lag, 2),
+                if step {
+                    nan_blank(r.median_converged(), 2)
+                } else {
+                    String::new()
+                },
+                if step {
+                    f(r.convergence_quantile(0.9), 2)
+                } else {
+                    String::new()
+                },
+                if step {
+                    r.never().to_string()
+                } else {
+                    String::new()
+                },
+                nan_blank(p, 4),
+                nan_blank(rc, 4),
+                nan_blank(f1, 4),
+                r.counts.tp.to_string(),
+                r.counts.fp.to_string(),
+                r.counts.fn_.to_string(),
+                nan_blank(r.nees_mean(), 3),
+                f(lo, 3),
+                f(hi, 3),
+                r.nees.len().to_string(),
+                f(above, 4),
+                nan_blank(r.spread_1s, 3),
+                r.counts.static_cells.to_string(),
+                r.counts.static_fp.to_string(),
+                nan_blank(r.counts.static_share(), 5),
+                nan_blank(r.counts.static_along_share(), 4),
+                nan_blank(r.counts.static_mean_speed(), 3),
+                nan_blank(r.counts.static_young_ratio(), 3),
+                nan_blank(r.map_precision, 4),
+                f(r.cycle_ms, 3),
+            ]
+        })
+        .collect();
+    out.csv(
+        "comparison.csv",
+        &[
+            "case",
+            "tracker",
+            "runs",
+            "rmse_mps",
+            "lag_s",
+            "convergence_median_s",
+            "convergence_p90_s",
+            "never_converged",
+            "precision",
+            "recall",
+            "f1",
+            "true_dynamic_cells",
+            "false_dynamic_cells",
+            "missed_footprint_cells",
+            "nees_mean",
+            "nees_mean_lo95",
+            "nees_mean_hi95",
+            "nees_samples",
+            "nees_above_5.99_share",
+            "spread_at_1s_mps",
+            "static_structure_cells",
+            "false_dynamic_static_cells",
+            "false_dynamic_static_share",
+            "false_dynamic_static_along_heading_share",
+            "false_dynamic_static_mean_speed_mps",
+            "false_dynamic_static_newly_seen_ratio",
+            "map_occ_precision",
+            "cycle_ms",
+        ],
+        &table,
+    )?;
+    let conv: Vec<Vec<String>> = rows
+        .iter()
+        .flat_map(|r| {
+            r.convergence.iter().enumerate().map(move |(k, (t, ok))| {
+                vec![
+                    r.case.to_string(),
+                    r.tracker.to_string(),
+                    k.to_string(),
+                    f(*t, 2),
+                    u8::from(*ok).to_string(),
+                ]
+            })
+        })
+        .collect();
+    out.csv(
+        "convergence.csv",
+        &["case", "tracker", "run", "convergence_s", "converged"],
+        &conv,
+    )
+}
+
+/// One figure per quantity: the cases along x (numbered as in the table), one marked
+/// series per tracker.
+pub(super) fn write_figures(out: &OutDir, cases: &[Case], rows: &[Row]) -> Result<(), EvalError> {
+    type Pick = fn(&Row) -> Option<f64>;
+    let quantities: [(&str, &str, &str, Pick); 6] = [
+        ("rmse", "Velocity RMSE", "RMSE (m/s)", |r| Some(r.rmse)),
+        ("lag", "Lag of the estimate", "lag (s)", |r| r.lag),
+        (
+            "convergence",
+            "Median convergence after the step (converged runs)",
+            "time (s)",
+            |r| Some(r.median_converged()).filter(|v| v.is_finite()),
+        ),
+        ("f1", "Dynamic-cell F1 against the footprints", "F1", |r| {
+            Some(r.counts.scores().2).filter(|v| v.is_finite())
+        }),
+        (
+            "nees",
+            "Mean NEES (2 dof: 2 when consistent)",
+            "mean NEES",
+            |r| Some(r.nees_mean()).filter(|v| v.is_finite() && *v > 0.0),
+        ),
+        (
+            "cycle",
+            "Tracker cycle at the same particle budget",
+            "cycle (ms)",
+            |r| Some(r.cycle_ms),
+        ),
+    ];
+    let x_label = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("{} {}", i + 1, c.id))
+        .collect::<Vec<_>>()
+        .join(", ");
+    for (stem, title, y, pick) in quantities {
+        let series: Vec<Series> = TRACKERS
+            .iter()
+            .enumerate()
+            .map(|(t, (id, label))| Series {
+                label: (*label).into(),
+                points: cases
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, c)| {
+                        let row = rows.iter().find(|r| r.case == c.id && r.tracker == *id)?;
+                        pick(row).map(|v| ((i + 1) as f64, v))
+                    })
+                    .collect(),
+                color: PALETTE[t],
+            })
+            .collect();
+        let chart = LineChart {
+            title: title.into(),
+            x_label: format!("case ({x_label})"),
+            y_label: y.into(),
+            series,
+            markers: true,
+            log_y: stem == "nees",
+            reference_lines: if stem == "nees" {
+                vec![(2.0, "consistent: 2".into())]
+            } else {
+                Vec::new()
+            },
+            ..Default::default()
+        };
+        write_figure(&out.stem(stem), (900, 450), &chart)?;
+    }
+    Ok(())
+}
+
+/// The row of `tracker` on `case`.
+pub(super) fn row<'a>(rows: &'a [Row], case: &str, tracker: &str) -> Option<&'a Row> {
+    rows.iter().find(|r| r.case == case && r.tracker == tracker)
+}

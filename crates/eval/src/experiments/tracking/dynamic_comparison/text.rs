@@ -1,0 +1,257 @@
+//! The comparison's report: its findings, generated from the rows, and its claims.
+
+use dsgrid_fusion::trackers::TrackerKind;
+
+use crate::output::{f, Claim, ExperimentReport, OutDir};
+use crate::verdict::Effect;
+
+use super::cases::*;
+use super::rows::*;
+use super::tables::*;
+use crate::drive::tracking::*;
+
+/// "0.90 s (never in 3 of 30 runs)" or "never in 30 of 30 runs".
+pub fn convergence_text(r: &Row) -> String {
+    let m = r.median_converged();
+    let never = r.never();
+    match (m.is_finite(), never) {
+        (true, 0) => format!("{m:.2} s"),
+        (true, n) => format!("{m:.2} s, never in {n} of {} runs", r.runs),
+        (false, n) => format!("never in {n} of {} runs", r.runs),
+    }
+}
+
+/// What a variant changes against `base` in runs converged: "more runs converge" or "no
+/// more runs converge" beyond [`CLAIM_MARGIN`] of the runs, "fewer" the other way.
+pub(super) fn effect_of(base: &Row, variant: &Row) -> &'static str {
+    let share = |r: &Row| (r.runs - r.never()) as f64 / r.runs.max(1) as f64;
+    let d = share(variant) - share(base);
+    if d >= CLAIM_MARGIN {
+        "more runs converge: it is part of what the car lacks"
+    } else if d <= -CLAIM_MARGIN {
+        "fewer runs converge"
+    } else {
+        "no more runs converge: it is not what the car lacks"
+    }
+}
+
+/// The answer to the thesis's question, from the numbers.
+pub(super) fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
+    let car = |t| row(rows, "step_car", t);
+    let bx = |t| row(rows, "step_box", t);
+    let (h, cp, d) = (car("hbof")?, car("hbof_cp")?, car("dogm")?);
+    let (bh, bd) = (bx("hbof")?, bx("dogm")?);
+    let (ph, pd) = (
+        row(rows, "pedestrians", "hbof")?,
+        row(rows, "pedestrians", "dogm")?,
+    );
+    let (h4, h2) = (car("hbof_4n")?, car("hbof_2a")?);
+    let (mh, m2, md) = (
+        row(rows, "moving_box", "hbof")?,
+        row(rows, "moving_box", "hbof_2a")?,
+        row(rows, "moving_box", "dogm")?,
+    );
+    let recall = |r: &Row| r.counts.scores().1;
+    let lag = |r: &Row| r.lag.map_or("—".to_string(), |l| format!("{l:.2} s"));
+    Some(format!(
+        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {CONVERGED_MPS} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). The DS-DOGM's dynamic test (v̄ᵀΣ⁻¹v̄ ≥ {}) finds few slow movers: on the pedestrians (0.75 m/s) its dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
+        convergence_text(h),
+        convergence_text(cp),
+        convergence_text(d),
+        convergence_text(bh),
+        convergence_text(bd),
+        convergence_text(h4),
+        effect_of(h, h4),
+        convergence_text(h2),
+        effect_of(h, h2),
+        h.spread_1s,
+        d.spread_1s,
+        h.spread_1s / bh.spread_1s,
+        d.spread_1s / bd.spread_1s,
+        bh.spread_1s,
+        bd.spread_1s,
+        lag(mh),
+        lag(m2),
+        lag(md),
+        f(mahalanobis, 1),
+        recall(pd),
+        recall(ph),
+    ))
+}
+
+/// The drive through traffic, from the numbers: static structure called dynamic, the DS
+/// map's smear, the velocity error.
+/// Whether the DS-DOGM's particle budget causes its static false-dynamic cells, from
+/// `ratio`, their share at 4 × N over the share at N: the main cause when 4 × N removes more
+/// than half of it.
+pub(super) fn budget_verdict(ratio: f64) -> String {
+    if ratio < 0.5 {
+        format!(
+            "the budget is the main cause, 4 × N removes {:.0} % of it",
+            100.0 * (1.0 - ratio)
+        )
+    } else if ratio < 1.0 {
+        format!(
+            "the budget is not the main cause, 4 × N removes only {:.0} % of it",
+            100.0 * (1.0 - ratio)
+        )
+    } else {
+        "the budget is not the cause, 4 × N removes none of it".to_string()
+    }
+}
+
+pub(super) fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
+    let r = |t| row(rows, "traffic", t);
+    let (h, cp, d, d4) = (r("hbof")?, r("hbof_cp")?, r("dogm")?, r("dogm_4n")?);
+    let share = |x: &Row| {
+        format!(
+            "{:.2} % ({} of {} cell-frames)",
+            100.0 * x.counts.static_share(),
+            x.counts.static_fp,
+            x.counts.static_cells
+        )
+    };
+    let direction = |x: &Row| {
+        format!(
+            "{:.0} % within 45° of the heading, mean speed {:.1} m/s; a cell the DS map first read within the last {YOUNG_FRAMES} frames is {:.1} × as likely to be called dynamic as structure at large",
+            100.0 * x.counts.static_along_share(),
+            x.counts.static_mean_speed(),
+            x.counts.static_young_ratio()
+        )
+    };
+    let ratio = d4.counts.static_share() / d.counts.static_share();
+    Some(format!(
+        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. The static cells listed as dynamic move, by their estimate, {} (HBOF) and {} (DS-DOGM), where a quarter would point within 45° of the heading if the directions were uniform. The DS-DOGM's particles carry the static mass too, and at N its window holds {:.3} particles per cell: at 4 × N it lists {} ({:.2} × the share at N: {}), with dynamic-cell F1 {:.3} against {:.3}. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
+        share(h),
+        share(cp),
+        share(d),
+        direction(h),
+        direction(d),
+        per_cell,
+        share(d4),
+        ratio,
+        budget_verdict(ratio),
+        d4.counts.scores().2,
+        d.counts.scores().2,
+        100.0 * h.map_precision,
+        h.rmse,
+        d.rmse,
+        h.counts.scores().2,
+        d.counts.scores().2,
+    ))
+}
+
+/// "The DS-DOGM converges on a car-sized object in more runs than the HBOF": per run the
+/// difference of the two trackers' outcomes (1 converged, 0 never; the runs are paired: one
+/// simulation), its mean over the runs against a margin of a tenth of the runs.
+pub(super) fn claim(rows: &[Row]) -> Option<Claim> {
+    let (h, d) = (
+        row(rows, "step_car", "hbof")?,
+        row(rows, "step_car", "dogm")?,
+    );
+    let diffs: Vec<f64> = h
+        .convergence
+        .iter()
+        .zip(&d.convergence)
+        .map(|(a, b)| f64::from(u8::from(b.1)) - f64::from(u8::from(a.1)))
+        .collect();
+    if diffs.is_empty() {
+        return None;
+    }
+    let effect = Effect::over_seeds(&diffs, CLAIM_MARGIN);
+    Some(Claim {
+        claim: "on a big connected area the DS method changes the converging delay: the DS-DOGM converges on a 4.5 × 1.8 m object in more runs than the HBOF".into(),
+        figure: "§5.4".into(),
+        measured: format!(
+            "within the run after a 5 m/s step: HBOF {}, DS-DOGM {}; paired share of runs converged, DS-DOGM − HBOF: {} (dynamic_comparison/convergence.csv)",
+            convergence_text(h),
+            convergence_text(d),
+            effect.describe("", 2)
+        ),
+        verdict: effect.verdict(),
+    })
+}
+
+pub(super) fn report(
+    out: &OutDir,
+    cases: &[Case],
+    rows: &[Row],
+    tc: &TrackingConfig,
+) -> ExperimentReport {
+    let mut headline = Vec::new();
+    let main = ["hbof", "hbof_cp", "dogm"];
+    for (id, label) in TRACKERS.into_iter().filter(|(id, _)| main.contains(id)) {
+        if let Some(r) = row(rows, "step_car", id) {
+            headline.push((
+                format!("{label}: car 5 m/s step convergence"),
+                convergence_text(r),
+            ));
+        }
+        if let Some(r) = row(rows, "moving_box", id) {
+            headline.push((
+                format!("{label}: moving box RMSE, m/s / lag, s"),
+                format!(
+                    "{} / {}",
+                    f(r.rmse, 3),
+                    r.lag.map_or("—".to_string(), |l| f(l, 2))
+                ),
+            ));
+        }
+        if let Some(r) = row(rows, "pedestrians", id) {
+            headline.push((
+                format!("{label}: pedestrians dynamic-cell F1"),
+                f(r.counts.scores().2, 3),
+            ));
+        }
+    }
+    let mut notes = vec![format!(
+        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a and the DS-DOGM at 4 × N test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv.",
+        tc.hbof.particles,
+        tc.dogm.newborn_particles,
+        cases.iter().find(|c| c.step).map_or(0, |c| c.runs),
+        cases
+            .iter()
+            .enumerate()
+            .map(|(i, c)| format!("{} {}", i + 1, c.label))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )];
+    notes.extend(answer(rows, tc.dogm.mahalanobis_threshold));
+    let traffic_cells = cases
+        .iter()
+        .find(|c| c.id == "traffic")
+        .map_or(0, |c| c.grid.geometry.len());
+    notes.extend(traffic_text(
+        rows,
+        tc.hbof.particles as f64 / traffic_cells.max(1) as f64,
+    ));
+    let fig = |stem: &str, what: &str| {
+        out.figure(
+            stem,
+            "§5.4",
+            &format!("{what}, per case (x) and tracker (series)."),
+        )
+    };
+    ExperimentReport {
+        id: out.id.clone(),
+        title: format!(
+            "Dynamic trackers compared: {} against {}",
+            TrackerKind::Hbof.title(),
+            TrackerKind::Dogm.title()
+        ),
+        figures: vec![
+            fig("rmse", "Velocity RMSE from 1 s on"),
+            fig("lag", "Lag of the estimate behind the truth"),
+            fig(
+                "convergence",
+                "Median convergence time after the step, over the runs that converged",
+            ),
+            fig("f1", "Dynamic-cell F1 against the movers' footprints"),
+            fig("nees", "Mean NEES of the pooled velocity"),
+            fig("cycle", "Mean tracker cycle"),
+        ],
+        headline,
+        notes,
+        claims: claim(rows).into_iter().collect(),
+    }
+}
