@@ -12,7 +12,7 @@ use crate::rules::{Rules, Validate};
 #[cfg(test)]
 use crate::sensor_model::AlphaMdMode;
 use crate::sensor_model::{FaultTolerantParams, FreeSpaceParams, Vlp16Params};
-use crate::FusionError;
+use crate::error::FusionError;
 
 use crate::rules::{
     parse_ron, MAX_COORDINATE_M, MAX_RANSAC_ITERATIONS, MAX_STEP_M, MIN_RESOLUTION_M,

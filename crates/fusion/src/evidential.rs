@@ -29,7 +29,7 @@ use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
 use crate::mass::{CellState, Mass};
 use crate::window::Window;
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// Edge length of a storage tile in cells.
 pub const TILE: usize = 64;

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use crate::grid::GridGeometry;
 use crate::mass::{CellState, Mass};
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// nav_msgs/OccupancyGrid value of a mass: −1 when UNK, else 100 · m(O) / (m(O) + m(F))
 /// rounded, kept on its state's side of [`state_of_value`]'s threshold: an OCC cell is at

@@ -8,7 +8,8 @@ use crate::evidential::{EvidentialGrid, FuseStats};
 use crate::ground::{CubicFilter, GroundMethod, GroundSeparator, Label, RansacPlane, ZDifference};
 use crate::self_filter::SelfFilter;
 use crate::sensor_model::{FaultTolerant, ScanInput, SensorModel, Vlp16Model};
-use crate::{GridGeometry, PipelineConfig};
+use crate::config::PipelineConfig;
+use crate::grid::GridGeometry;
 
 /// The ground separator a config selects.
 pub fn separator(config: &PipelineConfig, geometry: &GridGeometry) -> Box<dyn GroundSeparator> {

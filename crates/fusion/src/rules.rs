@@ -7,7 +7,7 @@
 //! value found, printed readably ([`Found`]). The limits shared by several components
 //! live here, once.
 
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// Largest grid-centre coordinate accepted, metres.
 pub const MAX_COORDINATE_M: f64 = 1.0e6;

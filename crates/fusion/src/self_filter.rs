@@ -5,7 +5,7 @@
 //! ground separation, so every algorithm sees the same points.
 
 use crate::rules::{Rules, Validate};
-use crate::FusionError;
+use crate::error::FusionError;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 

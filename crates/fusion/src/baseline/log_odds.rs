@@ -10,7 +10,7 @@ use crate::ground::Label;
 use crate::mass::CellState;
 use crate::rules::{Rules, Validate};
 use crate::sensor_model::{sweep_free_space, FreeSpaceParams, ScanInput};
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// Parameters of the [`LogOddsGrid`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::rules::{Rules, Validate};
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// Parameters of the DS-DOGM (defaults: Nuss et al. / TheCodez's demo, converted to metres
 /// at 0.2 m per cell).

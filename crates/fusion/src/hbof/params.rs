@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::rules::{Rules, Validate};
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// Parameters of the HBOF tracker.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -9,7 +9,7 @@ use crate::grid::GridGeometry;
 use crate::ground::Label;
 use crate::mass::Mass;
 use crate::rules::{Rules, Validate, MAX_SWEEP_M};
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// Free space between the sensor and its returns — an extension beyond the thesis, whose
 /// model has free evidence only in the cells where ground points land (16 thin rings per

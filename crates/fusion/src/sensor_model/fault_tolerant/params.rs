@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::sensor_model::vlp16::MAX_RANGE;
 
 use crate::rules::{Rules, Validate};
-use crate::FusionError;
+use crate::error::FusionError;
 
 /// Parameters of the fault-tolerant model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
