@@ -7,12 +7,12 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::baseline::{LogOddsParams, ZDiffDetectorParams};
+use crate::error::FusionError;
 use crate::ground::{Band, GroundMethod, RansacParams, ZDiffParams};
 use crate::rules::{Rules, Validate};
 #[cfg(test)]
 use crate::sensor_model::AlphaMdMode;
 use crate::sensor_model::{FaultTolerantParams, FreeSpaceParams, Vlp16Params};
-use crate::error::FusionError;
 
 use crate::rules::{
     parse_ron, MAX_COORDINATE_M, MAX_RANSAC_ITERATIONS, MAX_STEP_M, MIN_RESOLUTION_M,
@@ -296,13 +296,13 @@ mod tests {
                 ..d
             },
             DogmParams {
-                position_noise: 10.0,
-                velocity_noise: 100.0,
+                position_noise_m: 10.0,
+                velocity_noise_mps: 100.0,
                 ..d
             },
             DogmParams {
-                newborn_velocity_std: 0.0,
-                initial_velocity_max: 100.0,
+                newborn_velocity_std_mps: 0.0,
+                initial_velocity_max_mps: 100.0,
                 ..d
             },
             DogmParams {
@@ -351,30 +351,30 @@ mod tests {
                 },
             ),
             (
-                "position_noise",
+                "position_noise_m",
                 DogmParams {
-                    position_noise: 10.5,
+                    position_noise_m: 10.5,
                     ..d
                 },
             ),
             (
-                "velocity_noise",
+                "velocity_noise_mps",
                 DogmParams {
-                    velocity_noise: -0.1,
+                    velocity_noise_mps: -0.1,
                     ..d
                 },
             ),
             (
-                "newborn_velocity_std",
+                "newborn_velocity_std_mps",
                 DogmParams {
-                    newborn_velocity_std: 101.0,
+                    newborn_velocity_std_mps: 101.0,
                     ..d
                 },
             ),
             (
-                "initial_velocity_max",
+                "initial_velocity_max_mps",
                 DogmParams {
-                    initial_velocity_max: f64::NAN,
+                    initial_velocity_max_mps: f64::NAN,
                     ..d
                 },
             ),

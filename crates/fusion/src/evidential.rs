@@ -26,10 +26,10 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use crate::cell_mass::CellMass;
+use crate::error::FusionError;
 use crate::grid::GridGeometry;
 use crate::mass::{CellState, Mass};
 use crate::window::Window;
-use crate::error::FusionError;
 
 /// Edge length of a storage tile in cells.
 pub const TILE: usize = 64;

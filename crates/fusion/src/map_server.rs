@@ -4,9 +4,9 @@
 use std::io::Write as _;
 use std::path::Path;
 
+use crate::error::FusionError;
 use crate::grid::GridGeometry;
 use crate::mass::{CellState, Mass};
-use crate::error::FusionError;
 
 /// nav_msgs/OccupancyGrid value of a mass: −1 when UNK, else 100 · m(O) / (m(O) + m(F))
 /// rounded, kept on its state's side of [`state_of_value`]'s threshold: an OCC cell is at

@@ -4,12 +4,12 @@
 use nalgebra::Point3;
 
 use crate::cell_mass::CellMass;
+use crate::config::PipelineConfig;
 use crate::evidential::{EvidentialGrid, FuseStats};
+use crate::grid::GridGeometry;
 use crate::ground::{CubicFilter, GroundMethod, GroundSeparator, Label, RansacPlane, ZDifference};
 use crate::self_filter::SelfFilter;
 use crate::sensor_model::{FaultTolerant, ScanInput, SensorModel, Vlp16Model};
-use crate::config::PipelineConfig;
-use crate::grid::GridGeometry;
 
 /// The ground separator a config selects.
 pub fn separator(config: &PipelineConfig, geometry: &GridGeometry) -> Box<dyn GroundSeparator> {

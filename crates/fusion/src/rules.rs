@@ -128,3 +128,79 @@ impl Rules<'_> {
         c.validate_in(self, field)
     }
 }
+
+/// Fields renamed to carry their units, (old name, new name): files that use an old name
+/// still load (a serde alias on each field), and so do sweep paths ([`current_path`]).
+pub const RENAMED: [(&str, &str); 10] = [
+    ("accel_std", "accel_std_mps2"),
+    ("v_max", "v_max_mps"),
+    ("t_max", "t_max_s"),
+    ("position_noise", "position_noise_m"),
+    ("velocity_noise", "velocity_noise_mps"),
+    ("newborn_velocity_std", "newborn_velocity_std_mps"),
+    ("initial_velocity_max", "initial_velocity_max_mps"),
+    ("margin", "margin_m"),
+    ("min_range", "min_range_m"),
+    ("max_range", "max_range_m"),
+];
+
+/// A field path into a pipeline or tracker config (`hbof.accel_std`,
+/// `free_space.min_range`) with every renamed field under its current name
+/// (`hbof.accel_std_mps2`); the other fields as they are.
+pub fn current_path(path: &str) -> String {
+    path.split('.')
+        .map(|segment| {
+            let (name, index) = segment.split_at(segment.find('[').unwrap_or(segment.len()));
+            match RENAMED.iter().find(|(old, _)| *old == name) {
+                Some((_, new)) => format!("{new}{index}"),
+                None => segment.to_string(),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renamed_fields_are_read_under_their_old_names() {
+        assert_eq!(current_path("hbof.accel_std"), "hbof.accel_std_mps2");
+        assert_eq!(
+            current_path("free_space.min_range"),
+            "free_space.min_range_m"
+        );
+        assert_eq!(current_path("hbof.particles"), "hbof.particles");
+        assert_eq!(current_path("a[2].margin"), "a[2].margin_m");
+        assert_eq!(current_path("v_max[1]"), "v_max_mps[1]");
+        let old: crate::hbof::HbofParams =
+            parse_ron("(accel_std: 3.5, v_max: 9.0, t_max: 2.0)", "x").unwrap();
+        assert_eq!(
+            (old.accel_std_mps2, old.v_max_mps, old.t_max_s),
+            (3.5, 9.0, 2.0)
+        );
+        let fs: crate::sensor_model::FreeSpaceParams =
+            parse_ron("(margin: 0.2, min_range: 2.0, max_range: 30.0)", "x").unwrap();
+        assert_eq!(
+            (fs.margin_m, fs.min_range_m, fs.max_range_m),
+            (0.2, 2.0, 30.0)
+        );
+        let d: crate::dogm::DogmParams = parse_ron(
+            "(position_noise: 0.1, velocity_noise: 0.3, newborn_velocity_std: 4.0, initial_velocity_max: 5.0)",
+            "x",
+        )
+        .unwrap();
+        assert_eq!(
+            (
+                d.position_noise_m,
+                d.velocity_noise_mps,
+                d.newborn_velocity_std_mps,
+                d.initial_velocity_max_mps
+            ),
+            (0.1, 0.3, 4.0, 5.0)
+        );
+        let sf: crate::self_filter::SelfFilter = parse_ron("(min_range: 1.5)", "x").unwrap();
+        assert_eq!(sf.min_range_m, 1.5);
+    }
+}

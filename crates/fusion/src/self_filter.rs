@@ -4,8 +4,8 @@
 //! way drivers and recording tools mask a vehicle (a minimum range around the sensor), before
 //! ground separation, so every algorithm sees the same points.
 
-use crate::rules::{Rules, Validate};
 use crate::error::FusionError;
+use crate::rules::{Rules, Validate};
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
@@ -14,13 +14,14 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields, default)]
 pub struct SelfFilter {
     /// Smallest range kept, metres (0–50; default 0: the filter is off).
-    pub min_range: f64,
+    #[serde(alias = "min_range")]
+    pub min_range_m: f64,
 }
 
 impl SelfFilter {
     /// Whether the filter drops nothing.
     pub fn is_off(&self) -> bool {
-        self.min_range <= 0.0
+        self.min_range_m <= 0.0
     }
 
     /// The points of a scan (and their origins: one per point, or one for all) that are at
@@ -36,7 +37,7 @@ impl SelfFilter {
         points_out.clear();
         origins_out.clear();
         let per_point = origins.len() == points.len() && points.len() != 1;
-        let min2 = (self.min_range * self.min_range) as f32;
+        let min2 = (self.min_range_m * self.min_range_m) as f32;
         for (i, p) in points.iter().enumerate() {
             let o = if per_point { &origins[i] } else { &origins[0] };
             if (p - o).norm_squared() >= min2 {
@@ -55,10 +56,10 @@ impl SelfFilter {
 impl Validate for SelfFilter {
     fn validate_in(&self, r: &Rules<'_>, field: &str) -> Result<(), FusionError> {
         r.check(
-            (0.0..=50.0).contains(&self.min_range),
-            &format!("{field}.min_range"),
+            (0.0..=50.0).contains(&self.min_range_m),
+            &format!("{field}.min_range_m"),
             "a range in [0, 50] m",
-            self.min_range,
+            self.min_range_m,
         )
     }
 }
@@ -69,7 +70,7 @@ mod tests {
 
     #[test]
     fn drops_the_returns_within_range_of_their_origin() {
-        let f = SelfFilter { min_range: 2.0 };
+        let f = SelfFilter { min_range_m: 2.0 };
         let points = [
             Point3::new(1.0f32, 0.5, 1.5),
             Point3::new(2.5, 0.0, 1.9),

@@ -119,7 +119,7 @@ fn scene() -> impl Strategy<Value = (GridGeometry, Particles, f64, f64)> {
 
 fn params(t_max: f64, gamma_max: f64) -> HbofParams {
     HbofParams {
-        t_max,
+        t_max_s: t_max,
         gamma_max,
         punish_candidates: 8,
         punish_samples: 6,
@@ -273,7 +273,7 @@ fn two_particles() {
     p.push(-1.0, 6.0, 0.0, 2.5, 1.0);
     p.push(-1.0, 8.0, 0.0, -2.5, 1.0);
     let hp = HbofParams {
-        t_max: 2.0,
+        t_max_s: 2.0,
         gamma_max: 0.3,
         punish_candidates: 1,
         // Sample times ±0.4·k: the hash sees the pair in one bucket at τ = 0.4.
@@ -314,7 +314,7 @@ fn meetings_outside_the_grid_are_not_hashed() {
         height: 80,
     };
     let hp = HbofParams {
-        t_max: 1.0,
+        t_max_s: 1.0,
         gamma_max: 0.5,
         punish_candidates: 2,
         punish_samples: 2,

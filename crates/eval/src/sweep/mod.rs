@@ -466,6 +466,11 @@ impl Sweep {
                 )));
             }
             let (target, path) = axis_target(&fields, a, &at).map_err(&bad)?;
+            // A renamed field of a config is found under its old name too.
+            let path = match target {
+                Target::Scenario => path,
+                Target::Config | Target::Tracker => dsgrid_fusion::rules::current_path(&path),
+            };
             let values = axis_values(a, &at).map_err(&bad)?;
             if values.len() > MAX_ITEMS {
                 return Err(bad(format!("{at}: at most {MAX_ITEMS} values")));
@@ -825,6 +830,23 @@ mod tests {
         // No axes to zip, two seeds: one point, run twice (was a panic on axes[0]).
         let seeds = sweep("", "combine: Zip, seeds: 2").unwrap();
         assert_eq!((seeds.points(), seeds.file.seeds), (1, 2));
+    }
+
+    /// A field renamed with its unit is found by its old name in a sweep's path; the column
+    /// keeps the path as written, and a scenario's own `min_range` is not renamed.
+    #[test]
+    fn renamed_fields_are_swept_by_their_old_names() {
+        let s = sweep(
+            "(path: \"hbof.accel_std\", values: [3.0]), (path: \"free_space.max_range\", values: [30.0]), (path: \"sensors[0].min_range\", values: [0.5])",
+            "",
+        )
+        .unwrap();
+        s.check().unwrap();
+        let r = s.resolve(0, 0).unwrap();
+        assert_eq!(r.tracker.hbof.accel_std_mps2, 3.0);
+        assert_eq!(r.tracker.free_space.max_range_m, 30.0);
+        assert_eq!(r.scenario.sensors[0].min_range, 0.5);
+        assert_eq!(s.names[0], "hbof.accel_std");
     }
 
     /// A linked axis sets its fields together: its values count once in the grid, each

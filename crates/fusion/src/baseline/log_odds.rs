@@ -5,12 +5,12 @@ use serde::{Deserialize, Serialize};
 
 use super::beam::cells_before;
 use crate::cell_mass::CellMass;
+use crate::error::FusionError;
 use crate::grid::GridGeometry;
 use crate::ground::Label;
 use crate::mass::CellState;
 use crate::rules::{Rules, Validate};
 use crate::sensor_model::{sweep_free_space, FreeSpaceParams, ScanInput};
-use crate::error::FusionError;
 
 /// Parameters of the [`LogOddsGrid`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

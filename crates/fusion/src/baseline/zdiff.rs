@@ -3,10 +3,10 @@
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
+use crate::error::FusionError;
 use crate::grid::GridGeometry;
 use crate::ground::{cell_height_ranges, Band};
 use crate::rules::{Rules, Validate, MAX_STEP_M};
-use crate::error::FusionError;
 
 /// Parameters of the [`ZDiffDetector`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

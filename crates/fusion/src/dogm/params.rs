@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::rules::{Rules, Validate};
 use crate::error::FusionError;
+use crate::rules::{Rules, Validate};
 
 /// Parameters of the DS-DOGM (defaults: Nuss et al. / TheCodez's demo, converted to metres
 /// at 0.2 m per cell).
@@ -21,14 +21,18 @@ pub struct DogmParams {
     /// new-born (default 0.02).
     pub birth_probability: f64,
     /// Standard deviation of the position noise per axis and cycle, m (default 0.02).
-    pub position_noise: f64,
+    #[serde(alias = "position_noise")]
+    pub position_noise_m: f64,
     /// Standard deviation of the velocity noise per axis and cycle, m/s (default 0.2).
-    pub velocity_noise: f64,
+    #[serde(alias = "velocity_noise")]
+    pub velocity_noise_mps: f64,
     /// Standard deviation of a new-born particle's velocity per axis, m/s (default 6.0).
-    pub newborn_velocity_std: f64,
+    #[serde(alias = "newborn_velocity_std")]
+    pub newborn_velocity_std_mps: f64,
     /// Largest speed per axis of the particles placed on the first measurement, m/s
     /// (default 6.0).
-    pub initial_velocity_max: f64,
+    #[serde(alias = "initial_velocity_max")]
+    pub initial_velocity_max_mps: f64,
     /// Free-mass discount α₀ per second: the free mass is multiplied by α₀^dt each cycle
     /// (default 0.01).
     pub free_discount: f64,
@@ -55,10 +59,10 @@ impl Default for DogmParams {
             newborn_particles: 30_000,
             persistence: 0.99,
             birth_probability: 0.02,
-            position_noise: 0.02,
-            velocity_noise: 0.2,
-            newborn_velocity_std: 6.0,
-            initial_velocity_max: 6.0,
+            position_noise_m: 0.02,
+            velocity_noise_mps: 0.2,
+            newborn_velocity_std_mps: 6.0,
+            initial_velocity_max_mps: 6.0,
             free_discount: 0.01,
             occupied_threshold: 0.7,
             mahalanobis_threshold: 4.0,
@@ -97,27 +101,27 @@ impl Validate for DogmParams {
         r.open01(self.birth_probability, &f("birth_probability"))?;
         for (v, name, what) in [
             (
-                self.position_noise,
-                "position_noise",
+                self.position_noise_m,
+                "position_noise_m",
                 "a distance in [0, 10] m",
             ),
             (
-                self.velocity_noise,
-                "velocity_noise",
+                self.velocity_noise_mps,
+                "velocity_noise_mps",
                 "a speed in [0, 100] m/s",
             ),
             (
-                self.newborn_velocity_std,
-                "newborn_velocity_std",
+                self.newborn_velocity_std_mps,
+                "newborn_velocity_std_mps",
                 "a speed in [0, 100] m/s",
             ),
             (
-                self.initial_velocity_max,
-                "initial_velocity_max",
+                self.initial_velocity_max_mps,
+                "initial_velocity_max_mps",
                 "a speed in [0, 100] m/s",
             ),
         ] {
-            let limit = if name == "position_noise" {
+            let limit = if name == "position_noise_m" {
                 10.0
             } else {
                 100.0

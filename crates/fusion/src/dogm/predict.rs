@@ -27,7 +27,7 @@ pub(super) fn initialise(d: &mut Dogm, measurement: &[CellMass]) {
         return;
     }
     let g = d.geometry;
-    let v0 = d.params.initial_velocity_max;
+    let v0 = d.params.initial_velocity_max_mps;
     let w = (1.0 / n as f64) as f32;
     let p = &mut d.particles;
     let (mut cum, mut placed) = (0.0f64, 0usize);
@@ -73,8 +73,8 @@ pub(super) fn corner(g: &crate::grid::GridGeometry, index: usize) -> (f64, f64) 
 /// applied to their shared weight in the update ([`super::update`]).
 pub(super) fn predict(d: &mut Dogm, dt: f64) {
     let (sx, sv) = (
-        d.params.position_noise as f32,
-        d.params.velocity_noise as f32,
+        d.params.position_noise_m as f32,
+        d.params.velocity_noise_mps as f32,
     );
     let (seed, cycle, window) = (d.params.seed, d.cycle, d.window);
     let normal = Ziggurat::get();

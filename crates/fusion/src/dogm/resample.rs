@@ -127,7 +127,7 @@ pub(super) fn resample(d: &mut Dogm) -> DogmStats {
                     &mut born,
                     dr,
                     (&g, &window),
-                    params.newborn_velocity_std,
+                    params.newborn_velocity_std_mps,
                     normal,
                     &mut rng,
                 );

@@ -855,8 +855,8 @@ fn a_cell_is_young_from_its_first_measurement_after_it_enters() {
 fn the_prediction_moves_at_constant_velocity_with_independent_noise() {
     let g = grid();
     let params = DogmParams {
-        position_noise: 0.05,
-        velocity_noise: 0.3,
+        position_noise_m: 0.05,
+        velocity_noise_mps: 0.3,
         ..params()
     };
     let mut d = Dogm::new(g, params);

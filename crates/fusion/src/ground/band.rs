@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::separator::Label;
-use crate::rules::{Rules, Validate, MAX_BAND_M, MAX_COORDINATE_M};
 use crate::error::FusionError;
+use crate::rules::{Rules, Validate, MAX_BAND_M, MAX_COORDINATE_M};
 
 /// Heights shared by all separators: the obstacle band above the ground.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

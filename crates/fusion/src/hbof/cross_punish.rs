@@ -97,7 +97,7 @@ pub fn hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Ve
     let samples = params.punish_samples.max(1);
     for k in 1..=samples {
         for sign in [-1.0, 1.0] {
-            let tau = sign * params.t_max * k as f64 / samples as f64;
+            let tau = sign * params.t_max_s * k as f64 / samples as f64;
             let tau32 = tau as f32;
             // Bucket of every particle's position at τ (u32::MAX outside the grid).
             keys.fill(n, |i0, out| {
@@ -159,9 +159,9 @@ pub fn hashed_gammas(p: &Particles, g: &GridGeometry, params: &HbofParams) -> Ve
                             let q = [f64::from(pp.x[j]), f64::from(pp.y[j])];
                             let u = [f64::from(pp.vx[j]), f64::from(pp.vy[j])];
                             if let Some(t) =
-                                collision_time(pos, vel, q, u, g.resolution, params.t_max)
+                                collision_time(pos, vel, q, u, g.resolution, params.t_max_s)
                             {
-                                let gm = gamma(t.abs(), params.gamma_max, params.t_max) as f32;
+                                let gm = gamma(t.abs(), params.gamma_max, params.t_max_s) as f32;
                                 punish(i, gm);
                                 punish(j, gm);
                             }
@@ -185,11 +185,13 @@ pub fn exhaustive_gamma(p: &Particles, i: usize, g: &GridGeometry, params: &Hbof
     let vel = |i: usize| [f64::from(p.vx[i]), f64::from(p.vy[i])];
     let earliest = (0..p.len())
         .filter(|&j| j != i)
-        .filter_map(|j| collision_time(pos(i), vel(i), pos(j), vel(j), g.resolution, params.t_max))
+        .filter_map(|j| {
+            collision_time(pos(i), vel(i), pos(j), vel(j), g.resolution, params.t_max_s)
+        })
         .map(f64::abs)
         .fold(f64::INFINITY, f64::min);
     if earliest.is_finite() {
-        gamma(earliest, params.gamma_max, params.t_max) as f32
+        gamma(earliest, params.gamma_max, params.t_max_s) as f32
     } else {
         1.0
     }
@@ -381,7 +383,7 @@ mod tests {
             let params = HbofParams {
                 punish_candidates: candidates,
                 cross_punishment: true,
-                t_max: 0.7,
+                t_max_s: 0.7,
                 ..Default::default()
             };
             let hashed = hashed_gammas(&p, &g, &params);
@@ -408,7 +410,7 @@ mod tests {
     fn exhaustive_gammas_of_hand_computed_pairs() {
         let g = field();
         let params = HbofParams {
-            t_max: 1.0,
+            t_max_s: 1.0,
             gamma_max: 0.5,
             ..Default::default()
         };
@@ -505,7 +507,7 @@ mod tests {
         let samples = params.punish_samples;
         for k in 1..=samples {
             for sign in [-1.0, 1.0] {
-                let tau32 = (sign * params.t_max * k as f64 / samples as f64) as f32;
+                let tau32 = (sign * params.t_max_s * k as f64 / samples as f64) as f32;
                 let mut buckets = std::collections::BTreeMap::<usize, Vec<usize>>::new();
                 for i in 0..n {
                     let x = (f64::from(p.x[i] + p.vx[i] * tau32) - g.origin_x) / size;
@@ -534,10 +536,10 @@ mod tests {
                                 [f64::from(p.x[j]), f64::from(p.y[j])],
                                 [f64::from(p.vx[j]), f64::from(p.vy[j])],
                                 g.resolution,
-                                params.t_max,
+                                params.t_max_s,
                             );
                             if let Some(t) = t {
-                                let gm = gamma(t.abs(), params.gamma_max, params.t_max) as f32;
+                                let gm = gamma(t.abs(), params.gamma_max, params.t_max_s) as f32;
                                 out[i] = out[i].min(gm);
                             }
                         }
@@ -576,7 +578,7 @@ mod tests {
             let params = HbofParams {
                 punish_candidates: candidates,
                 punish_samples: samples,
-                t_max,
+                t_max_s: t_max,
                 ..Default::default()
             };
             let hashed = hashed_gammas(&p, &g, &params);

@@ -84,7 +84,7 @@ pub fn draw_particles(h: &mut Hbof, dynamic: &[DynamicCell]) -> f64 {
     // The old particles, grouped by cell.
     let old = &h.particles;
     let (g, window) = (h.geometry, h.window);
-    let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max);
+    let (seed, cycle, v_max) = (h.params.seed, h.cycle, h.params.v_max_mps);
     pieces
         .into_par_iter()
         .zip(cuts.par_windows(2))
@@ -202,7 +202,7 @@ mod tests {
         let params = HbofParams {
             particles: 1000,
             thesis_weight_scaling: false,
-            v_max: 4.0,
+            v_max_mps: 4.0,
             ..HbofParams::default()
         };
         let mut h = Hbof::new(g, params);
@@ -337,7 +337,7 @@ mod tests {
         let params = HbofParams {
             particles: 4000,
             thesis_weight_scaling: false,
-            v_max,
+            v_max_mps: v_max,
             ..HbofParams::default()
         };
         let mut h = Hbof::new(g, params);

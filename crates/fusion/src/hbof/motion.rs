@@ -23,7 +23,7 @@ pub fn apply_motion_model(
     window: &Window,
     cells: &mut ParticleCells,
 ) {
-    let sigma = (params.accel_std * dt) as f32;
+    let sigma = (params.accel_std_mps2 * dt) as f32;
     let seed = params.seed;
     let normal = Ziggurat::get();
     let dt = dt as f32;
@@ -88,7 +88,7 @@ mod tests {
         p.push(2.5, 0.5, -1.0, 1.0, 0.3); // → (1.5, 1.5): cell 5
         p.push(1.2, 0.2, 0.0, 0.0, 0.4); // stays in cell 1
         let params = HbofParams {
-            accel_std: 0.0,
+            accel_std_mps2: 0.0,
             ..Default::default()
         };
         let mut scratch = Scratch::default();
@@ -118,7 +118,7 @@ mod tests {
             p.push(0.0, 0.0, 2.0, -1.0, 1.0);
         }
         let params = HbofParams {
-            accel_std: 2.0,
+            accel_std_mps2: 2.0,
             ..Default::default()
         };
         let g = GridGeometry {

@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::rules::{Rules, Validate};
 use crate::error::FusionError;
+use crate::rules::{Rules, Validate};
 
 /// Parameters of the HBOF tracker.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -15,9 +15,11 @@ pub struct HbofParams {
     /// thesis uses 0.01–0.05).
     pub epsilon: f64,
     /// Standard deviation of the Gaussian acceleration per axis, m/s² (default 2.0).
-    pub accel_std: f64,
+    #[serde(alias = "accel_std")]
+    pub accel_std_mps2: f64,
     /// Largest speed per axis of new particles, m/s (default 15 [1.1.3]).
-    pub v_max: f64,
+    #[serde(alias = "v_max")]
+    pub v_max_mps: f64,
     /// Punish particles on a collision course (Eq. 3.16; default false).
     pub cross_punishment: bool,
     /// What happens to the weight cross-punishment takes away (default `Reshape`).
@@ -25,7 +27,8 @@ pub struct HbofParams {
     /// Weight factor of a collision at t = 0, in (0, 1] (default 0.5).
     pub gamma_max: f64,
     /// Collision horizon T_max in seconds (default 1.0).
-    pub t_max: f64,
+    #[serde(alias = "t_max")]
+    pub t_max_s: f64,
     /// Neighbours in the space-time hash bucket each particle is tested against, per
     /// sample time, in the cross-punishment search (default 4: the two before and the two
     /// after; an odd count acts as the next even one).
@@ -60,12 +63,12 @@ impl Default for HbofParams {
         HbofParams {
             particles: 200_000,
             epsilon: 0.02,
-            accel_std: 2.0,
-            v_max: 15.0,
+            accel_std_mps2: 2.0,
+            v_max_mps: 15.0,
             cross_punishment: false,
             punish_mode: PunishMode::Reshape,
             gamma_max: 0.5,
-            t_max: 1.0,
+            t_max_s: 1.0,
             punish_candidates: 4,
             punish_samples: 4,
             dynamic_threshold: 0.3,
@@ -102,16 +105,16 @@ impl Validate for HbofParams {
             self.epsilon,
         )?;
         r.check(
-            (0.0..=100.0).contains(&self.accel_std),
-            &f("accel_std"),
+            (0.0..=100.0).contains(&self.accel_std_mps2),
+            &f("accel_std_mps2"),
             "an acceleration in [0, 100] m/s²",
-            self.accel_std,
+            self.accel_std_mps2,
         )?;
         r.check(
-            self.v_max > 0.0 && self.v_max <= 100.0,
-            &f("v_max"),
+            self.v_max_mps > 0.0 && self.v_max_mps <= 100.0,
+            &f("v_max_mps"),
             "a speed in (0, 100] m/s",
-            self.v_max,
+            self.v_max_mps,
         )?;
         r.check(
             self.gamma_max > 0.0 && self.gamma_max <= 1.0,
@@ -120,10 +123,10 @@ impl Validate for HbofParams {
             self.gamma_max,
         )?;
         r.check(
-            self.t_max > 0.0 && self.t_max <= 10.0,
-            &f("t_max"),
+            self.t_max_s > 0.0 && self.t_max_s <= 10.0,
+            &f("t_max_s"),
             "a time in (0, 10] s",
-            self.t_max,
+            self.t_max_s,
         )?;
         r.check(
             self.punish_candidates <= 1024,

@@ -79,7 +79,7 @@ fn the_draw_follows_the_updated_weights_within_a_cell() {
     };
     let params = HbofParams {
         particles: 400,
-        accel_std: 0.0,
+        accel_std_mps2: 0.0,
         ..Default::default()
     };
     let mut h = Hbof::new(g, params);

@@ -5,11 +5,11 @@ use serde::{Deserialize, Serialize};
 
 use super::scan::ScanInput;
 use crate::cell_mass::CellMass;
+use crate::error::FusionError;
 use crate::grid::GridGeometry;
 use crate::ground::Label;
 use crate::mass::Mass;
 use crate::rules::{Rules, Validate, MAX_SWEEP_M};
-use crate::error::FusionError;
 
 /// Free space between the sensor and its returns — an extension beyond the thesis, whose
 /// model has free evidence only in the cells where ground points land (16 thin rings per
@@ -29,11 +29,14 @@ pub struct FreeSpaceParams {
     /// Azimuth columns per revolution (default [`VLP16_COLUMNS`]).
     pub azimuth_bins: usize,
     /// Distance kept before the first obstacle return, metres (default 0.3).
-    pub margin: f64,
+    #[serde(alias = "margin")]
+    pub margin_m: f64,
     /// Cells closer to the sensor than this are not swept, metres (default 1.0: the vehicle).
-    pub min_range: f64,
+    #[serde(alias = "min_range")]
+    pub min_range_m: f64,
     /// Cells farther than this are not swept, metres (default 40).
-    pub max_range: f64,
+    #[serde(alias = "max_range")]
+    pub max_range_m: f64,
 }
 
 impl Default for FreeSpaceParams {
@@ -41,9 +44,9 @@ impl Default for FreeSpaceParams {
         FreeSpaceParams {
             mass: 0.5,
             azimuth_bins: VLP16_COLUMNS,
-            margin: 0.3,
-            min_range: 1.0,
-            max_range: 40.0,
+            margin_m: 0.3,
+            min_range_m: 1.0,
+            max_range_m: 40.0,
         }
     }
 }
@@ -116,15 +119,15 @@ pub fn sweep_free_space(
             Label::Dropped => {}
         }
     }
-    let max_range = params.max_range as f32;
-    let margin = params.margin as f32;
+    let max_range = params.max_range_m as f32;
+    let margin = params.margin_m as f32;
     let extent: Vec<f32> = obstacle
         .iter()
         .zip(&ground)
         .map(|(&ob, &gr)| if ob.is_finite() { ob - margin } else { gr }.min(max_range))
         .collect();
     let reach = extent.iter().copied().fold(0.0f32, f32::max);
-    if reach <= params.min_range as f32 {
+    if reach <= params.min_range_m as f32 {
         return;
     }
     let res = geometry.resolution;
@@ -133,7 +136,7 @@ pub fn sweep_free_space(
     let Some((cols, rows)) = geometry.cell_span(ox - r, oy - r, ox + r, oy + r) else {
         return;
     };
-    let min2 = (params.min_range * params.min_range) as f32;
+    let min2 = (params.min_range_m * params.min_range_m) as f32;
     let free = Mass::free(params.mass);
     for iy in rows {
         let dy = (geometry.origin_y + (iy as f64 + 0.5) * res - oy) as f32;
@@ -195,25 +198,25 @@ impl Validate for FreeSpaceParams {
             fs.azimuth_bins as f64,
         )?;
         r.check(
-            fs.margin >= 0.0 && fs.margin <= 10.0,
-            &format!("{field}.margin"),
+            fs.margin_m >= 0.0 && fs.margin_m <= 10.0,
+            &format!("{field}.margin_m"),
             "a distance in [0, 10] m",
-            fs.margin,
+            fs.margin_m,
         )?;
         r.check(
-            fs.min_range >= 0.0 && fs.min_range <= MAX_SWEEP_M,
-            &format!("{field}.min_range"),
+            fs.min_range_m >= 0.0 && fs.min_range_m <= MAX_SWEEP_M,
+            &format!("{field}.min_range_m"),
             "a distance in [0, 200] m",
-            fs.min_range,
+            fs.min_range_m,
         )?;
         r.check(
-            fs.max_range > fs.min_range && fs.max_range <= MAX_SWEEP_M,
-            &format!("{field}.max_range"),
+            fs.max_range_m > fs.min_range_m && fs.max_range_m <= MAX_SWEEP_M,
+            &format!("{field}.max_range_m"),
             &format!(
-                "a distance in (min_range = {}, 200] m",
-                dsgrid_io::num::readable(fs.min_range)
+                "a distance in (min_range_m = {}, 200] m",
+                dsgrid_io::num::readable(fs.min_range_m)
             ),
-            fs.max_range,
+            fs.max_range_m,
         )
     }
 }
@@ -289,9 +292,9 @@ mod tests {
             };
             let params = FreeSpaceParams {
                 azimuth_bins: 900,
-                margin: 0.3,
-                min_range,
-                max_range: 10.0,
+                margin_m: 0.3,
+                min_range_m: min_range,
+                max_range_m: 10.0,
                 mass: 0.4,
             };
             let mut swept = Vec::new();

@@ -7,11 +7,11 @@ use serde::{Deserialize, Serialize};
 use super::free_space::FreeSpaceParams;
 use super::scan::{ScanInput, SensorModel};
 use crate::cell_mass::CellMass;
+use crate::error::FusionError;
 use crate::grid::GridGeometry;
 use crate::ground::Label;
 use crate::mass::Mass;
 use crate::rules::{Rules, Validate};
-use crate::error::FusionError;
 
 /// Range up to which σ(r) grows (the VLP-16's maximum range), metres; farther points use
 /// σ(100 m).

@@ -4,8 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::sensor_model::vlp16::MAX_RANGE;
 
-use crate::rules::{Rules, Validate};
 use crate::error::FusionError;
+use crate::rules::{Rules, Validate};
 
 /// Parameters of the fault-tolerant model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -58,7 +58,7 @@ pub(super) fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 6] {
         }),
         TrackerSpec::Hbof(P {
             cross_punishment: false,
-            accel_std: 2.0 * h.accel_std,
+            accel_std_mps2: 2.0 * h.accel_std_mps2,
             ..h
         }),
         dogm,
