@@ -7,10 +7,12 @@
 //! renderings in the thesis's colours ([`render`]) — and one report ([`report`]) that puts
 //! every figure next to the thesis figure it reproduces.
 //!
-//! Three layers: [`drive`] is the machinery (map a scenario or recording with every
-//! algorithm, track it, score it, export it); [`experiments`] are the thesis's experiments
-//! and dsgrid's own, each declaring itself in one file; [`commands`] are `dsgrid run` and
-//! `dsgrid calibrate`. Experiments and commands both use `drive`, never each other.
+//! Three floors: at the bottom the shared pieces (the bundled files, metrics, truths,
+//! figures, the run's bag as an output sink); [`drive`] is the machinery (map a scenario
+//! or recording with every algorithm, track it, score it, export it, calibrate); on top
+//! [`experiments`] — the thesis's and dsgrid's own, each declaring itself in one file or
+//! folder, none importing another — and [`sweep`]. The `dsgrid` program's commands use
+//! `drive` and the experiments; the library knows nothing of them.
 pub mod bag_sink;
 pub mod bridge;
 pub mod bundled;
