@@ -21,7 +21,7 @@ fn declared_ids(dir: &Path) -> Vec<&'static str> {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        let Some(at) = text.find("inventory::submit!") else {
+        let Some(at) = text.find("\ninventory::submit! {") else {
             continue;
         };
         let rest = &text[at..];
