@@ -56,21 +56,11 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 /// `velocity_rmse_mps` of every mover's samples: the RMS velocity error over each mover's
 /// frames after its first second (NaN when there are none).
 pub fn rmse_of(samples: &[Vec<Sample>]) -> f64 {
-    let (mut sum, mut n) = (0.0, 0usize);
-    for mover in samples {
-        let Some(first) = mover.first() else {
-            continue;
-        };
-        for s in mover.iter().filter(|s| s.time >= first.time + 1.0) {
-            sum += velocity_error(s).powi(2);
-            n += 1;
-        }
-    }
-    if n == 0 {
-        f64::NAN
-    } else {
-        (sum / n as f64).sqrt()
-    }
+    rms(samples
+        .iter()
+        .filter_map(|mover| Some((mover.first()?.time, mover)))
+        .flat_map(|(first, mover)| mover.iter().filter(move |s| s.time >= first + 1.0))
+        .map(velocity_error))
 }
 
 /// **Convergence of each mover from its own last step**, seconds (the sweep's
@@ -125,7 +115,7 @@ pub fn run_convergence(samples: &[Vec<Sample>]) -> f64 {
         last = t;
         let ok = samples.iter().all(|m| {
             let s = &m[k];
-            (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1]) < CONVERGED_MPS
+            velocity_error(s) < CONVERGED_MPS
         });
         if ok {
             since.get_or_insert(t);

@@ -40,8 +40,7 @@ impl Row {
                 .flat_map(|r| r.samples.iter().flatten())
                 .filter(|s| s.time >= SCORED_FROM_S)
         };
-        let rmse =
-            rms(scored().map(|s| (s.estimate[0] - s.truth[0]).hypot(s.estimate[1] - s.truth[1])));
+        let rmse = rms(scored().map(velocity_error));
         let lag = (!c.step)
             .then(|| {
                 let lags: Vec<f64> = runs[0]
