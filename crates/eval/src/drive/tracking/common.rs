@@ -1,4 +1,4 @@
-//! Helpers shared by the tracking experiments: settings files, RMS, chart series.
+//! Helpers shared by the tracking experiments: settings files, sample columns, chart series.
 
 use dsgrid_fusion::PipelineConfig;
 use dsgrid_sim::Scenario;
