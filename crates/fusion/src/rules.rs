@@ -164,6 +164,33 @@ pub fn current_path(path: &str) -> String {
 mod tests {
     use super::*;
 
+    /// Each rule at its bounds: in, at, beyond, and not a number.
+    #[test]
+    fn the_rules_accept_their_ranges_and_nothing_else() {
+        let r = Rules { file: "f.ron" };
+        assert!(r.positive(1.0, "x").is_ok());
+        for v in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+            assert!(r.positive(v, "x").is_err(), "{v}");
+        }
+        assert!(r.open01(0.5, "x").is_ok());
+        for v in [0.0, 1.0, f64::NAN] {
+            assert!(r.open01(v, "x").is_err(), "{v}");
+        }
+        assert!(r.height_up_to(10.0, 10.0, "x").is_ok());
+        for v in [0.0, 10.5, f32::NAN] {
+            assert!(r.height_up_to(v, 10.0, "x").is_err(), "{v}");
+        }
+        assert!(r.coordinate(MAX_COORDINATE_M, "x").is_ok());
+        for v in [1.5e6, -1.5e6, f64::NAN, f64::INFINITY] {
+            assert!(r.coordinate(v, "x").is_err(), "{v}");
+        }
+        let e = r.positive(-2.0, "a.b").unwrap_err().to_string();
+        assert!(
+            e.contains("f.ron") && e.contains("a.b") && e.contains("found -2"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn renamed_fields_are_read_under_their_old_names() {
         assert_eq!(current_path("hbof.accel_std"), "hbof.accel_std_mps2");
