@@ -67,6 +67,30 @@ impl TrackerSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The names the configs and the report use, and the particles each spec keeps.
+    #[test]
+    fn kinds_name_themselves_and_specs_count_their_particles() {
+        assert_eq!(
+            (TrackerKind::Hbof.name(), TrackerKind::Hbof.title()),
+            ("hbof", "HBOF")
+        );
+        assert_eq!(
+            (TrackerKind::Dogm.name(), TrackerKind::Dogm.title()),
+            ("dogm", "DS-DOGM")
+        );
+        let dogm = DogmParams {
+            particles: 300,
+            newborn_particles: 30,
+            ..DogmParams::default()
+        };
+        assert_eq!(TrackerSpec::Dogm(dogm).particles(), 330);
+        let hbof = HbofParams {
+            particles: 1234,
+            ..HbofParams::default()
+        };
+        assert_eq!(TrackerSpec::Hbof(hbof).particles(), 1234);
+    }
     use crate::cell_mass::CellMass;
     use crate::hbof::HbofParams;
     use crate::mass::Mass;

@@ -68,3 +68,28 @@ impl Validate for Band {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The band's obstacle limit must lie above its ground limit: equal is refused.
+    #[test]
+    fn the_obstacle_limit_lies_above_the_ground_limit() {
+        let r = Rules { file: "b.ron" };
+        let band = |ground_max: f32, obstacle_max: f32| Band {
+            ground_z: 0.0,
+            ground_max,
+            obstacle_max,
+        };
+        assert!(r.component(&band(0.15, 2.0), "band").is_ok());
+        assert!(r.component(&band(0.15, MAX_BAND_M), "band").is_ok());
+        for (g, o) in [(0.5, 0.5), (0.5, 0.4), (0.15, MAX_BAND_M + 1.0)] {
+            let e = r.component(&band(g, o), "band").unwrap_err().to_string();
+            assert!(e.contains("band.obstacle_max"), "{e}");
+        }
+        assert_eq!(band(0.15, 2.0).label(0.1), Label::Ground);
+        assert_eq!(band(0.15, 2.0).label(1.0), Label::Obstacle);
+        assert_eq!(band(0.15, 2.0).label(2.5), Label::Dropped);
+    }
+}
