@@ -15,7 +15,7 @@ pub struct Scan {
     pub world_from_sensor: Isometry3<f32>,
     /// Sensor pose the fusion would use: estimated ego pose × mount.
     pub world_from_sensor_estimated: Isometry3<f32>,
-    /// The sensor's true motion over the revolution: its pose at [`PATH_SAMPLES`] even times
+    /// The sensor's true motion over the revolution: its pose at [`PATH_SAMPLES`](crate::simulator::PATH_SAMPLES) even times
     /// from the frame time to [`Scan::sweep_s`] after it, each in the sensor's own frame at
     /// the frame time (the first is the identity) — what odometry with an IMU gives to place
     /// each return at its firing time (`dsgrid_fusion::deskew`). Empty where `skew` is off

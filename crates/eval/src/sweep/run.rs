@@ -207,7 +207,7 @@ pub fn run_in(
     super::table::read(&dir.join("results.csv"))
 }
 
-/// Most items run together on one simulation ([`groups`]): the cross_punishment sweep's
+/// Most items run together on one simulation (`groups`): the cross_punishment sweep's
 /// twelve trackers of one scene (four particle counts × three variants) fit.
 pub const GROUP: usize = 16;
 

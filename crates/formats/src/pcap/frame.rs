@@ -33,7 +33,7 @@ pub enum PcapError {
     NotPcap(String),
     /// A link type other than Ethernet.
     LinkType(u32),
-    /// The file could not be read ([`PcapStream`]): where, and the system's reason.
+    /// The file could not be read ([`PcapStream`](crate::pcap::PcapStream)): where, and the system's reason.
     Read(String),
 }
 

@@ -4,7 +4,7 @@ use super::cursor::{Cursor, Damage, Next};
 use super::frame::{CaptureFormat, Datagram, PcapError};
 use super::window::Window;
 
-/// Reads the datagrams of a capture held in memory ([`PcapStream`] reads one from a file
+/// Reads the datagrams of a capture held in memory ([`PcapStream`](crate::pcap::PcapStream) reads one from a file
 /// without holding it).
 #[derive(Debug)]
 pub struct PcapReader<'a> {

@@ -68,7 +68,7 @@ pub struct Capture {
     /// Per scan, the firing time of its first return in µs after the Unix epoch: the packet
     /// timestamp (µs past the hour) placed in the hour of the packet's capture time.
     pub scan_start_us: Vec<f64>,
-    /// Revolutions read (those in `scans`, or taken one at a time from [`Scans`]).
+    /// Revolutions read (those in `scans`, or taken one at a time from [`Scans`](crate::recording::Scans)).
     pub revolutions: usize,
     /// Their returns.
     pub returns: usize,

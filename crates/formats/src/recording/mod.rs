@@ -8,7 +8,7 @@
 //! datagrams to other ports, a cut-off last record, damaged record headers (the reading
 //! searches on to the next record: [`crate::pcap::Damage`]), packets that are corrupt (a
 //! block without its 0xFFEE flag, an azimuth above 36,000 or out of line with the blocks
-//! around it ([`DataPacket::check_azimuths`]), an unknown return mode, another
+//! around it ([`DataPacket::check_azimuths`](crate::velodyne::DataPacket::check_azimuths)), an unknown return mode, another
 //! product id than the capture's other packets, a wrong length) or whose timestamps are out
 //! of line with the packets around them (out of order, duplicated, off the capture clock,
 //! ahead of the packets after them: [`crate::timeline`], judged over the whole capture in

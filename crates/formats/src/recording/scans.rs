@@ -12,7 +12,7 @@ use crate::velodyne::packet::PACKET_BYTES;
 use crate::velodyne::{DataPacket, Decoder, Model, PacketError, Return};
 
 /// A capture's revolutions taken one at a time ([`Scans::next_scan`]), as
-/// [`read_capture`] would list them; what was read around them ([`Scans::capture`]) is
+/// [`read_capture`](crate::recording::read_capture) would list them; what was read around them ([`Scans::capture`]) is
 /// complete once the last is taken.
 pub struct Scans<'a> {
     reader: Datagrams<'a>,

@@ -55,7 +55,7 @@
 //! ([`crate::window`]): the grid stays axis-aligned in the world, the per-cell state lives in
 //! a ring buffer (a shift copies nothing; the cells that enter are cleared to vacuous),
 //! particles keep their world positions (those that leave are dropped at the next cycle),
-//! and every index the tracker takes or gives is a cell of [`Tracker::geometry`], the
+//! and every index the tracker takes or gives is a cell of [`Tracker::geometry`](crate::tracker::Tracker::geometry), the
 //! window now.
 //!
 //! **Young cells** (a departure from the paper and the CUDA code). A cell that entered the

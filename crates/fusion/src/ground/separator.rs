@@ -26,11 +26,11 @@ pub trait GroundSeparator: Send + Sync {
 /// Which separator a pipeline uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum GroundMethod {
-    /// [`CubicFilter`].
+    /// [`CubicFilter`](crate::ground::CubicFilter).
     #[default]
     Cubic,
-    /// [`ZDifference`].
+    /// [`ZDifference`](crate::ground::ZDifference).
     ZDifference,
-    /// [`RansacPlane`].
+    /// [`RansacPlane`](crate::ground::RansacPlane).
     Ransac,
 }

@@ -10,12 +10,12 @@
 //! the cost per cycle is constant. No object is ever segmented or associated: velocities
 //! are per cell, and [`crate::cluster`] groups dynamic cells into objects afterwards.
 //!
-//! [`Hbof::step`] reads as thesis Algorithm 1. Particles are stored struct-of-arrays and
+//! [`Tracker::step`](crate::tracker::Tracker::step) of [`Hbof`] reads as thesis Algorithm 1. Particles are stored struct-of-arrays and
 //! grouped by cell every cycle with a counting sort; cells are processed in parallel, and
 //! every random draw comes from a stream identified by (seed, cycle, cell or block), so
 //! results are identical for any number of threads.
 //!
-//! **The moving grid.** [`Tracker::follow`] moves the grid with the vehicle by whole cells
+//! **The moving grid.** [`Tracker::follow`](crate::tracker::Tracker::follow) moves the grid with the vehicle by whole cells
 //! ([`crate::window`]): the grid stays axis-aligned in the world, the per-cell state (the
 //! static part, the particle ranges) lives in ring-buffer slots, so a shift copies nothing,
 //! and the particles keep their world positions. Cells that enter are unknown (½, ½) and

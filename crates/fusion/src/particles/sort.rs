@@ -18,7 +18,7 @@ pub struct Scratch {
     pub cells: ParticleCells,
 }
 
-/// The cell of every particle (`u32::MAX` outside the grid) and, per block of [`BLOCK`]
+/// The cell of every particle (`u32::MAX` outside the grid) and, per block of `BLOCK` (4096)
 /// particles, the range of cells they are in — particles arrive grouped by their previous
 /// cell and move a few cells, so a block's range is narrow and the counting sort skips
 /// the blocks that cannot hold a thread's cells.

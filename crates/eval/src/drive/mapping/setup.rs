@@ -35,7 +35,7 @@ pub struct MappingSetup {
     pub gif_every: usize,
     /// Where the vehicle poses come from (default: the scenario's estimated poses).
     pub poses: crate::poses::PoseChoice,
-    /// Write every algorithm's final map into `maps/` ([`export_maps`]).
+    /// Write every algorithm's final map into `maps/` ([`export_maps`](crate::drive::mapping::export_maps)).
     pub export_maps: bool,
     /// Run the DS-against-Bayes ablation alongside ([`crate::drive::ablation`]).
     pub ablation: bool,

@@ -54,7 +54,7 @@ pub struct RecordedSensor {
     /// Mount position in `base_link`, metres.
     pub position: [f32; 3],
     /// `Auto`: the height (position's z), roll and pitch estimated from the sensor's own
-    /// ground plane ([`ground_mount`]), the report saying what was found (default `Given`:
+    /// ground plane ([`ground_mount`](crate::drive::recording::ground_mount)), the report saying what was found (default `Given`:
     /// as written).
     #[serde(default)]
     pub height: Height,
