@@ -107,7 +107,6 @@ fn read_crate(src: &Path, lib: &Path) -> Crate {
         }
         modules.insert(parts, f);
     }
-    // Only modules that a parent declares (a stray file is no module).
     let text = modules
         .iter()
         .map(|(m, f)| (m.clone(), strip(&std::fs::read_to_string(f).unwrap())))
@@ -277,7 +276,7 @@ impl Crate {
             Some(first) if self.children(m).contains(first) => {}
             _ => return None, // another crate, or std
         }
-        for (k, s) in segs.iter().enumerate() {
+        for s in segs {
             let mut next = at.clone();
             next.push(s.clone());
             if self.modules.contains_key(&next) {
@@ -290,7 +289,6 @@ impl Crate {
                     return Some(target);
                 }
             }
-            let _ = k;
             return Some(at);
         }
         Some(at)
@@ -358,7 +356,7 @@ impl Crate {
     }
 }
 
-/// A circle in the graph `edges` over `nodes`, if any (as the nodes on it).
+/// A circle in the graph `edges`, if any (as the nodes on it).
 fn circle<N: Ord + Clone>(edges: &BTreeSet<(N, N)>) -> Option<Vec<N>> {
     let mut next: BTreeMap<&N, Vec<&N>> = BTreeMap::new();
     for (a, b) in edges {
