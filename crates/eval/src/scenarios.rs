@@ -8,10 +8,8 @@ pub const BUNDLED: &[(&str, &str)] = crate::bundled::SCENARIOS;
 
 /// Parses a bundled scenario by name.
 pub fn bundled(name: &str) -> Option<Result<Scenario, ScenarioError>> {
-    BUNDLED
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(n, text)| Scenario::from_bytes(text.as_bytes(), &format!("scenarios/{n}.ron")))
+    crate::bundled::find(BUNDLED, name)
+        .map(|text| Scenario::from_bytes(text.as_bytes(), &format!("scenarios/{name}.ron")))
 }
 
 #[cfg(test)]

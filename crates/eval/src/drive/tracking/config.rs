@@ -75,11 +75,7 @@ impl TrackingConfig {
 
     /// The bundled settings of an experiment.
     pub fn bundled(experiment: &str) -> Result<TrackingConfig, FusionError> {
-        let (_, text) = BUNDLED_CONFIGS
-            .iter()
-            .find(|(id, _)| *id == experiment)
-            .copied()
-            .unwrap_or(("", ""));
+        let text = crate::bundled::find(BUNDLED_CONFIGS, experiment).unwrap_or("");
         TrackingConfig::from_str(text, &format!("configs/{experiment}.ron"))
     }
 
