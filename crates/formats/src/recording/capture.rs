@@ -248,28 +248,39 @@ pub enum CaptureError {
     Bag(String),
 }
 
-impl std::fmt::Display for CaptureError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl CaptureError {
+    /// A packet's fault (corrupt, out of order, timing): its record, its byte offset and
+    /// what is wrong; None for the other errors.
+    pub fn packet_fault(&self) -> Option<(usize, usize, String)> {
         match self {
-            CaptureError::Pcap(e) => e.fmt(f),
             CaptureError::Packet {
                 record,
                 offset,
                 error,
-            } => write!(f, "packet {record} (byte {offset}): {error}"),
+            } => Some((*record, *offset, error.to_string())),
             CaptureError::OutOfOrder {
                 record,
                 offset,
                 earlier_us,
-            } => write!(
-                f,
-                "packet {record} (byte {offset}): timestamp {earlier_us} µs earlier than the packet before"
-            ),
+            } => Some((
+                *record,
+                *offset,
+                format!("timestamp {earlier_us} µs earlier than the packet before"),
+            )),
             CaptureError::Timing {
                 record,
                 offset,
                 fate,
-            } => write!(f, "packet {record} (byte {offset}): {}", fate.reason()),
+            } => Some((*record, *offset, fate.reason())),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for CaptureError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CaptureError::Pcap(e) => e.fmt(f),
             CaptureError::Damaged {
                 record,
                 offset,
@@ -280,6 +291,12 @@ impl std::fmt::Display for CaptureError {
                 "record {record} (byte {offset}): {why}; the next record is {skipped} bytes on (strict: refused)"
             ),
             CaptureError::Model(why) | CaptureError::Bag(why) => f.write_str(why),
+            CaptureError::Packet { .. }
+            | CaptureError::OutOfOrder { .. }
+            | CaptureError::Timing { .. } => {
+                let (record, offset, why) = self.packet_fault().unwrap_or_default();
+                write!(f, "packet {record} (byte {offset}): {why}")
+            }
         }
     }
 }

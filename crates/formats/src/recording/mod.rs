@@ -61,36 +61,13 @@ pub fn read_packets(
         ..Capture::default()
     };
     let read = scans_of(|| Ok(Datagrams::Packets(datagrams.iter())), options).and_then(read_all);
-    let mut capture = read.map_err(|e| match e {
-        CaptureError::Packet {
-            record,
-            offset,
-            error,
-        } => CaptureError::Bag(format!(
-            "topic {}, {}: {error}",
+    let mut capture = read.map_err(|e| match e.packet_fault() {
+        Some((record, offset, why)) => CaptureError::Bag(format!(
+            "topic {}, {}: {why}",
             packets.topic,
             place.place(record, offset)
         )),
-        CaptureError::OutOfOrder {
-            record,
-            offset,
-            earlier_us,
-        } => CaptureError::Bag(format!(
-            "topic {}, {}: timestamp {earlier_us} µs earlier than the packet before",
-            packets.topic,
-            place.place(record, offset)
-        )),
-        CaptureError::Timing {
-            record,
-            offset,
-            fate,
-        } => CaptureError::Bag(format!(
-            "topic {}, {}: {}",
-            packets.topic,
-            place.place(record, offset),
-            fate.reason()
-        )),
-        e => e,
+        None => e,
     })?;
     capture.format = None;
     capture.bag = bag;
