@@ -26,7 +26,7 @@ impl ScanJob<'_> {
         sensor_path: Vec<Isometry3<f32>>,
         sweep_s: f64,
     ) -> Scan {
-        let (p, lasers, rays) = (self.p, self.lasers, self.rays);
+        let (p, lasers, rays) = (self.rig.params, self.lasers, self.rays);
         let (ranges, intensity, poses) = (&b.ranges, &b.intensity, &b.poses);
         let rings: Vec<u8> = (0..lasers).map(|l| self.rig.firing.ring(l)).collect();
         let hits: Vec<u32> = (0..ranges.len() as u32)

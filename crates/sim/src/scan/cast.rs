@@ -22,7 +22,7 @@ impl ScanJob<'_> {
         movers_now: &mut Vec<Placed>,
         candidates: &mut Vec<u32>,
     ) -> ([Shot; MAX_LASERS], Isometry3<f32>) {
-        let (p, rays, lasers) = (self.p, self.rays, self.lasers);
+        let (p, rays, lasers) = (self.rig.params, self.rays, self.lasers);
         let tag = [
             STREAM_RAYS,
             self.frame as u64,
@@ -110,7 +110,7 @@ impl ScanJob<'_> {
         let mut prev: Option<(usize, [Shot; MAX_LASERS], [[Part; 2]; MAX_LASERS])> = None;
         for step in cast {
             let (shots, pose) = self.column(step, &mut movers_now, &mut candidates);
-            if self.p.skew && inner.contains(&step) {
+            if self.rig.params.skew && inner.contains(&step) {
                 poses[step - first] = pose;
             }
             let mut parts = [[NO_PART; 2]; MAX_LASERS];

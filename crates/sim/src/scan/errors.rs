@@ -14,6 +14,7 @@ pub const CALIBRATED_RANGE_M: f32 = 50.0;
 /// The calibrated reflectivity the sensor reports for `hit` at measured range `range`
 /// (`Intensity::Reflectivity`): 100 · ρ · |cos θ| · min(1, (50 m / r)²), rounded, for a
 /// diffuse surface; 100 · ρ up to 255 for a retroreflector (ρ > 1).
+#[inline]
 pub fn reflectivity_reading(hit: &Hit, range: f32) -> f32 {
     let rho = hit.reflectivity;
     if rho > 1.0 {
@@ -27,8 +28,9 @@ pub fn reflectivity_reading(hit: &Hit, range: f32) -> f32 {
 
 impl ScanJob<'_> {
     /// The reading the sensor reports for `hit` at range `range`, by its intensity mode.
+    #[inline]
     pub fn reading_at(&self, hit: &Hit, range: f32) -> f32 {
-        match self.p.intensity {
+        match self.rig.params.intensity {
             Intensity::Reflectivity => reflectivity_reading(hit, range),
             Intensity::Constant(v) => v,
             Intensity::Incidence => 255.0 * hit.cos_incidence,
@@ -36,6 +38,7 @@ impl ScanJob<'_> {
     }
 
     /// The echo of a beam on `hit`.
+    #[inline]
     pub fn echo_of(&self, hit: &Hit) -> Echo {
         Echo {
             range: hit.range,
@@ -60,7 +63,7 @@ impl ScanJob<'_> {
         ranges: &mut [f32],
         intensity: &mut [f32],
     ) {
-        let (p, lasers) = (self.p, self.lasers);
+        let (p, lasers) = (self.rig.params, self.lasers);
         for laser in 0..lasers {
             let shot = &shots[laser];
             if shot.lost {

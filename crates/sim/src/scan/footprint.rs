@@ -12,11 +12,16 @@ impl ScanJob<'_> {
     /// somewhere between them (at a seeded uniform share `u` of the angle between them —
     /// the firing azimuths drift against the scene from one revolution to the next), and
     /// each beam's footprint reaching past it falls on what the other beam hit.
+    #[inline]
     pub fn split(&self, e: &SensorErrors, a: &Shot, b: &Shot, u: f32) -> (Part, Part) {
         let step = a.dir.angle(&b.dir);
         let edge = u * step;
         let width = |s: &Shot, other: &Shot| {
-            e.footprint_rad(s.hit.or(other.hit).map_or(self.p.max_range, |h| h.range))
+            e.footprint_rad(
+                s.hit
+                    .or(other.hit)
+                    .map_or(self.rig.params.max_range, |h| h.range),
+            )
         };
         let (wa, wb) = (width(a, b), width(b, a));
         let fa = ((0.5 * wa - edge) / wa).clamp(0.0, 0.5);

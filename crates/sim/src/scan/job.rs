@@ -40,6 +40,7 @@ pub(super) const NO_PART: Part = Part {
 
 /// Whether neighbouring shots `a` and `b` of one laser straddle a depth edge: both hit, more
 /// than [`EDGE_M`] apart, or only one hit (a lost shot is no evidence either way).
+#[inline]
 pub(super) fn is_edge(a: &Shot, b: &Shot) -> bool {
     if a.lost || b.lost {
         return false;
@@ -52,6 +53,7 @@ pub(super) fn is_edge(a: &Shot, b: &Shot) -> bool {
 }
 
 /// A standard normal value from a 64-bit hash (Box–Muller on its two 32-bit halves).
+#[inline]
 pub(super) fn standard_normal(h: u64) -> f32 {
     let u1 = ((h >> 32) as f64 + 0.5) / 4_294_967_296.0;
     let u2 = ((h & 0xFFFF_FFFF) as f64 + 0.5) / 4_294_967_296.0;
@@ -89,7 +91,6 @@ pub(crate) struct Rig<'a> {
 pub(super) struct ScanJob<'a> {
     pub world: &'a World<'a>,
     pub rig: &'a Rig<'a>,
-    pub p: &'a Vlp16,
     pub frame: usize,
     pub time: f64,
     pub sensor_index: usize,
@@ -116,6 +117,7 @@ pub(super) struct ScanJob<'a> {
     pub gain_range: f32,
 }
 
+#[inline]
 pub(crate) fn to_f32(iso: &Isometry3<f64>) -> Isometry3<f32> {
     iso.cast::<f32>()
 }
@@ -161,7 +163,6 @@ impl<'a> ScanJob<'a> {
         let mut job = ScanJob {
             world,
             rig,
-            p,
             frame,
             time,
             sensor_index,
@@ -221,11 +222,13 @@ impl<'a> ScanJob<'a> {
     }
 
     /// Column `c`'s reported azimuth error (0 without the error model).
+    #[inline]
     pub fn turn_of(&self, c: usize) -> f32 {
         self.turned.get(c).copied().unwrap_or(0.0)
     }
 
     /// The shot's direction of ray `i` (column-major) in the sensor frame.
+    #[inline]
     pub fn direction(&self, i: usize) -> Vector3<f32> {
         self.rays
             .direction(i / self.lasers, i % self.lasers)
