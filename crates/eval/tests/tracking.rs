@@ -141,7 +141,7 @@ fn trackers_sharing_one_grid_are_those_run_alone() {
     for (t, m) in shared.trackers.iter().zip(&alone) {
         assert_eq!(hbof(t.as_ref()).particles(), hbof(m.tracker()).particles());
         assert_eq!(hbof(t.as_ref()).stats(), hbof(m.tracker()).stats());
-        assert_eq!(t.cell_velocities(), m.tracker().cell_velocities());
+        assert_eq!(t.moving_cells(), m.tracker().moving_cells());
     }
     // The variants differ (else the comparison proves nothing).
     assert_ne!(
@@ -221,7 +221,7 @@ fn bundled_tracker_configs_parse_and_bad_ones_name_the_field() {
         ("birth_probability", "1.0"),
         ("free_discount", "NaN"),
         ("velocity_noise", "-1.0"),
-        ("occupied_threshold", "inf"),
+        ("static_discount", "inf"),
     ] {
         let e = TrackingConfig::from_str(
             &format!("TrackingConfig(tracker: Dogm, dogm: ({field}: {value}))"),

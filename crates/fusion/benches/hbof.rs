@@ -186,7 +186,7 @@ fn bench_case(c: &mut Criterion, name: &str, size: f64, particles: usize) {
                     scene.objects.len(),
                     scene.geometry.len(),
                     t.particles().len(),
-                    t.cell_velocities().len()
+                    t.moving_cells().len()
                 );
                 (t, input)
             });
@@ -261,7 +261,7 @@ fn dogm_case(
                 "{name} dogm: {} particles, {} occupied cells, {} dynamic cells",
                 t.particles().len(),
                 t.occupied_cells().len(),
-                t.cell_velocities().len()
+                t.moving_cells().len()
             );
             (t, input)
         });

@@ -306,12 +306,12 @@ mod tests {
                 ..d
             },
             DogmParams {
-                mahalanobis_threshold: 1e6,
+                static_discount: 1.0,
                 young_cycles: 1_000,
                 ..d
             },
             DogmParams {
-                mahalanobis_threshold: 0.0,
+                static_discount: 1e-9,
                 young_cycles: 0,
                 ..d
             },
@@ -320,7 +320,7 @@ mod tests {
             e.validate("t.ron", "dogm")
                 .unwrap_or_else(|err| panic!("{e:?}: {err}"));
         }
-        let bad: [(&str, DogmParams); 15] = [
+        let bad: [(&str, DogmParams); 14] = [
             ("particles", DogmParams { particles: 0, ..d }),
             (
                 "newborn_particles",
@@ -393,23 +393,16 @@ mod tests {
                 },
             ),
             (
-                "occupied_threshold",
+                "static_discount",
                 DogmParams {
-                    occupied_threshold: 0.0,
+                    static_discount: 0.0,
                     ..d
                 },
             ),
             (
-                "mahalanobis_threshold",
+                "static_discount",
                 DogmParams {
-                    mahalanobis_threshold: -1.0,
-                    ..d
-                },
-            ),
-            (
-                "mahalanobis_threshold",
-                DogmParams {
-                    mahalanobis_threshold: 1.1e6,
+                    static_discount: 1.5,
                     ..d
                 },
             ),

@@ -60,6 +60,7 @@ pub mod evidential;
 pub mod grid;
 pub mod ground;
 pub mod hbof;
+pub mod label;
 pub mod map_server;
 pub mod mass;
 pub mod math;

@@ -14,7 +14,9 @@
 //!   P(occupied, v ≠ 0);
 //! - per cell, the velocity estimate with its covariance ([`CellVelocity`]), and the pooled
 //!   estimate over a set of cells (a mover's footprint);
-//! - the cells whose dynamic mass exceeds the tracker's threshold.
+//! - every cell where it holds moving mass with a velocity ([`Tracker::moving_cells`]);
+//!   which of them are dynamic is decided outside the trackers, by one rule for all
+//!   ([`crate::label::LabelRule`]).
 //!
 //! What only one tracker has (the HBOF's particles and cross-punishment statistics) is
 //! reached by downcasting [`Tracker::as_any`]; the interface names no implementation.
@@ -22,12 +24,13 @@
 //!
 //! Implementations: [`crate::hbof::Hbof`], the Hybrid Bayesian Occupancy Filter of the
 //! thesis, and [`crate::dogm::Dogm`], the Dempster–Shafer dynamic occupancy grid of Nuss et
-//! al. (2018), whose particles carry all occupied mass (it has no static part: its
-//! "static part" is its DS masses less the mass of the cells it counts as dynamic). Code that drives a tracker (the evaluation's mapping, clustering, bags and
-//! recordings) holds a `Box<dyn Tracker>` and works with any of them.
+//! al. (2018) with a static layer (per-cell static and free mass beside particles that carry
+//! only moving mass). Code that drives a tracker (the evaluation's mapping, clustering,
+//! bags and recordings) holds a `Box<dyn Tracker>` and works with any of them.
 
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
+use crate::label::LabelRule;
 use crate::mass::Mass;
 
 /// Velocity estimate of one dynamic cell.
@@ -35,7 +38,8 @@ use crate::mass::Mass;
 pub struct CellVelocity {
     /// Row-major cell index.
     pub index: u32,
-    /// P(occupied, v ≠ 0).
+    /// The tracker's moving occupied mass in the cell, P(occupied, v ≠ 0) (the HBOF's
+    /// dynamic occupancy, the DS-DOGM's persistent dynamic mass ρ_p).
     pub dynamic_mass: f64,
     /// Weighted mean velocity (vx, vy), m/s.
     pub mean: [f64; 2],
@@ -86,9 +90,15 @@ pub trait Tracker: Send + Sync {
         let (mean, cov) = self.velocity_distribution(cells)?;
         Some((mean, (cov[0][0] + cov[1][1]).max(0.0).sqrt()))
     }
-    /// Velocity estimates of the cells whose dynamic mass exceeds the tracker's threshold,
-    /// in cell order.
-    fn cell_velocities(&self) -> Vec<CellVelocity>;
+    /// Every cell where the tracker holds moving occupied mass with a velocity, in cell
+    /// order, with that mass as `dynamic_mass`: the candidates that the labelling rule
+    /// decides on ([`Tracker::dynamic_cells`]).
+    fn moving_cells(&self) -> Vec<CellVelocity>;
+    /// The cells `rule` calls dynamic, in cell order: [`LabelRule::select`] of
+    /// [`Tracker::moving_cells`], the same decision for every tracker.
+    fn dynamic_cells(&self, rule: &LabelRule) -> Vec<CellVelocity> {
+        rule.select(self.moving_cells())
+    }
     /// The tracker as [`std::any::Any`], for what only one implementation has (the HBOF's
     /// particles and cross-punishment statistics): `t.as_any().downcast_ref::<Hbof>()`.
     fn as_any(&self) -> &dyn std::any::Any;

@@ -146,11 +146,16 @@ mod tests {
             dynamic += usize::from(t.dynamic_mass(c) > 0.0);
         }
         assert!(dynamic >= 3, "{dynamic}");
-        let listed = t.cell_velocities();
-        assert!(!listed.is_empty());
+        let listed = t.moving_cells();
+        assert_eq!(listed.len(), dynamic);
         assert!(listed
             .iter()
-            .all(|v| v.dynamic_mass > params.dynamic_threshold
-                && Some(*v) == t.cell_velocity(v.index as usize)));
+            .all(|v| v.dynamic_mass > 0.0 && Some(*v) == t.cell_velocity(v.index as usize)));
+        let rule = crate::label::LabelRule::default();
+        let labelled = t.dynamic_cells(&rule);
+        assert!(labelled.len() < listed.len());
+        assert!(labelled
+            .iter()
+            .all(|v| rule.is_dynamic(v) && listed.contains(v)));
     }
 }

@@ -13,7 +13,7 @@ impl Tracker for Dogm {
     fn step(&mut self, input: &TrackerInput<'_>) {
         self.cycle += 1;
         let clock = std::time::Instant::now();
-        if self.particles.is_empty() {
+        if self.particles.is_empty() && !self.params.static_layer {
             predict::initialise(self, input.measurement);
         }
         predict::predict(self, input.dt);
@@ -31,7 +31,7 @@ impl Tracker for Dogm {
         stats.particles_in_grid = particles_in_grid;
         stats.persistent_mass = self.cells.iter().map(|c| c.persistent).sum();
         stats.newborn_mass = self.cells.iter().map(|c| c.newborn).sum();
-        stats.dynamic_cells = self.cells.iter().filter(|c| c.dynamic).count();
+        stats.static_mass = self.static_mass.iter().map(|&m| f64::from(m)).sum();
         self.stats = stats;
         let done = clock.elapsed();
         self.timings = DogmTimings {
@@ -54,6 +54,7 @@ impl Tracker for Dogm {
         for s in self.window.entered_slots(&entered) {
             self.occupied[s] = 0.0;
             self.free[s] = 0.0;
+            self.static_mass[s] = 0.0;
             self.known_since[s] = UNMEASURED;
         }
         let (w, window) = (self.geometry.width, self.window);
@@ -75,17 +76,18 @@ impl Tracker for Dogm {
         self.cycle
     }
 
-    /// (m(O) less the dynamic mass, m(F)): the DS masses, so the two and the dynamic mass
-    /// leave m(Ω) out.
+    /// (m(O) less the persistent dynamic mass ρ_p, m(F)): the DS masses, so the two and the
+    /// dynamic mass leave m(Ω) out. With the static layer m(O) − ρ_p is the static mass and
+    /// the new-born mass (of unknown velocity yet).
     fn static_part(&self, index: usize) -> (f64, f64) {
         let (o, f) = self.masses(index);
         (o - self.dynamic_mass(index), f)
     }
 
-    /// ρ_p of a cell counted as dynamic, else 0.
+    /// ρ_p of a cell with persistent particles, else 0.
     fn dynamic_mass(&self, index: usize) -> f64 {
         self.cell(index)
-            .filter(|c| c.dynamic)
+            .filter(|c| c.has_velocity)
             .map_or(0.0, |c| c.persistent)
     }
 
@@ -125,11 +127,12 @@ impl Tracker for Dogm {
         Some((mean, cov))
     }
 
-    fn cell_velocities(&self) -> Vec<CellVelocity> {
+    /// The cells with persistent particles, ρ_p their moving mass.
+    fn moving_cells(&self) -> Vec<CellVelocity> {
         let mut out: Vec<CellVelocity> = self
             .cells
             .iter()
-            .filter(|c| c.dynamic)
+            .filter(|c| c.has_velocity)
             .map(|c| self.velocity(c))
             .collect();
         // Slot order is cell order until the grid moves.

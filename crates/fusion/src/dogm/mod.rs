@@ -76,6 +76,7 @@
 //! the filter following a car that moves into it.)
 
 mod cycle;
+mod layer;
 mod params;
 mod predict;
 mod resample;
@@ -85,5 +86,7 @@ mod update;
 pub use params::DogmParams;
 pub use state::{Dogm, DogmStats, DogmTimings, OccupiedCell};
 
+#[cfg(test)]
+mod layer_tests;
 #[cfg(test)]
 mod tests;

@@ -36,14 +36,18 @@ pub struct DogmParams {
     /// Free-mass discount α₀ per second: the free mass is multiplied by α₀^dt each cycle
     /// (default 0.01).
     pub free_discount: f64,
-    /// Pignistic P(O) a dynamic cell reaches (default 0.7).
-    pub occupied_threshold: f64,
-    /// Squared Mahalanobis distance of the mean velocity from zero, v̄ᵀΣ⁻¹v̄, at which a
-    /// cell counts as dynamic (default 4).
-    pub mahalanobis_threshold: f64,
+    /// Keep static occupied mass per cell as grid state beside the particles, which then
+    /// carry only moving mass, with births only where an occupied measurement conflicts
+    /// with predicted free space (default true; false: the paper's filter, every occupied
+    /// mass on particles, births wherever the prediction does not explain it; module
+    /// documentation).
+    pub static_layer: bool,
+    /// Static-mass discount β₀ per second of the static layer: a cell's static mass is
+    /// multiplied by β₀^dt each cycle before the measurement (default 0.5).
+    pub static_discount: f64,
     /// Cycles a cell that entered the moving grid is *young* for from its first
-    /// measurement since (default 10; 0: never, as Nuss et al. and TheCodez's code; module
-    /// documentation). In that first cycle the particles predicted into it carry no weight;
+    /// measurement since, without the static layer (default 10; 0: never, as Nuss et al.
+    /// and TheCodez's code; module documentation). In that first cycle the particles predicted into it carry no weight;
     /// while young, the part of its occupied mass the prediction does not explain is all
     /// new-born (p_B = 1) instead of raising the weights of the few particles that reached
     /// it.
@@ -64,8 +68,8 @@ impl Default for DogmParams {
             newborn_velocity_std_mps: 6.0,
             initial_velocity_max_mps: 6.0,
             free_discount: 0.01,
-            occupied_threshold: 0.7,
-            mahalanobis_threshold: 4.0,
+            static_layer: true,
+            static_discount: 0.5,
             young_cycles: 10,
             seed: 0,
         }
@@ -134,12 +138,11 @@ impl Validate for DogmParams {
             "a factor per second in (0, 1]",
             self.free_discount,
         )?;
-        r.open01(self.occupied_threshold, &f("occupied_threshold"))?;
         r.check(
-            (0.0..=1e6).contains(&self.mahalanobis_threshold),
-            &f("mahalanobis_threshold"),
-            "a squared distance in [0, 10⁶]",
-            self.mahalanobis_threshold,
+            self.static_discount > 0.0 && self.static_discount <= 1.0,
+            &f("static_discount"),
+            "a factor per second in (0, 1]",
+            self.static_discount,
         )?;
         r.check(
             self.young_cycles <= 1_000,

@@ -240,7 +240,6 @@ mod tests {
             mean: [0.0; 2],
             covariance: [[0.0; 2]; 2],
             has_velocity: true,
-            dynamic: false,
         };
         for seed in 0..20 {
             let dr = Draw {

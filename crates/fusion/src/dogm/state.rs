@@ -33,8 +33,6 @@ pub struct OccupiedCell {
     pub covariance: [[f64; 2]; 2],
     /// Whether the cell has persistent particles of positive weight (a velocity).
     pub has_velocity: bool,
-    /// Whether the cell counts as dynamic (module documentation, step 5).
-    pub dynamic: bool,
 }
 
 /// Statistics of one cycle.
@@ -50,8 +48,8 @@ pub struct DogmStats {
     pub newborn_mass_lost: f64,
     /// Weight of the joint set that was resampled (the occupied mass carried on).
     pub resampled_mass: f64,
-    /// Cells counted as dynamic.
-    pub dynamic_cells: usize,
+    /// Σ of the static layer's static mass over the cells (0 without the layer).
+    pub static_mass: f64,
 }
 
 /// Wall-clock time of each phase of the last cycle (profiling only; results never depend
@@ -77,8 +75,11 @@ pub struct Dogm {
     pub(super) window: Window,
     /// Posterior m(O) per slot.
     pub(super) occupied: Vec<f32>,
-    /// Posterior m(F) per slot (the only per-cell state carried to the next cycle).
+    /// Posterior m(F) per slot (carried to the next cycle).
     pub(super) free: Vec<f32>,
+    /// The static layer's static occupied mass per slot (carried to the next cycle; zero
+    /// without the layer).
+    pub(super) static_mass: Vec<f32>,
     /// Positions and velocities only ([`crate::particles::storage::resize_motion`]): every
     /// particle weighs [`Dogm::particle_weight`].
     pub(super) particles: Particles,
@@ -110,6 +111,7 @@ impl Dogm {
             window: Window::new(geometry),
             occupied: vec![0.0; n],
             free: vec![0.0; n],
+            static_mass: vec![0.0; n],
             particles: Particles::default(),
             weight: 0.0,
             cell_start: vec![0; n + 1],
@@ -140,10 +142,16 @@ impl Dogm {
         self.weight
     }
 
-    /// Posterior (m(O), m(F)) of cell `index`.
+    /// Posterior (m(O), m(F)) of cell `index` (m(O) all occupied mass: static, persistent
+    /// and new-born).
     pub fn masses(&self, index: usize) -> (f64, f64) {
         let s = self.window.slot(index);
         (f64::from(self.occupied[s]), f64::from(self.free[s]))
+    }
+
+    /// The static layer's static occupied mass of cell `index` (0 without the layer).
+    pub fn static_mass(&self, index: usize) -> f64 {
+        f64::from(self.static_mass[self.window.slot(index)])
     }
 
     /// The grid's place on the world lattice and its ring-buffer slots.
@@ -183,7 +191,7 @@ impl Dogm {
     pub(super) fn velocity(&self, c: &OccupiedCell) -> CellVelocity {
         CellVelocity {
             index: self.window.local(c.index as usize) as u32,
-            dynamic_mass: if c.dynamic { c.persistent } else { 0.0 },
+            dynamic_mass: c.persistent,
             mean: c.mean,
             covariance: c.covariance,
         }

@@ -3,12 +3,13 @@ use super::update::{moments, update_cell, Cell};
 use super::*;
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
+use crate::label::LabelRule;
 use crate::mass::Mass;
 use crate::math::mahalanobis2;
 use crate::tracker::{Tracker, TrackerInput};
 
 /// 20 m × 10 m at 0.2 m: 100 × 50 cells, origin (0, 0).
-fn grid() -> GridGeometry {
+pub(super) fn grid() -> GridGeometry {
     GridGeometry {
         origin_x: 0.0,
         origin_y: 0.0,
@@ -20,7 +21,7 @@ fn grid() -> GridGeometry {
 
 /// Every cell measured: occupied (0.9) inside the `size`-metre square box centred at
 /// `center`, free (0.6) elsewhere.
-fn scene(g: &GridGeometry, center: [f64; 2], size: f64) -> Vec<CellMass> {
+pub(super) fn scene(g: &GridGeometry, center: [f64; 2], size: f64) -> Vec<CellMass> {
     (0..g.len() as u32)
         .map(|index| {
             let (ix, iy) = g.cell_of_index(index as usize);
@@ -39,14 +40,14 @@ fn scene(g: &GridGeometry, center: [f64; 2], size: f64) -> Vec<CellMass> {
 }
 
 /// The cells of the box.
-fn box_cells(m: &[CellMass]) -> Vec<u32> {
+pub(super) fn box_cells(m: &[CellMass]) -> Vec<u32> {
     m.iter()
         .filter(|c| c.mass.occupied > 0.0)
         .map(|c| c.index)
         .collect()
 }
 
-fn step(d: &mut Dogm, m: &[CellMass]) {
+pub(super) fn step(d: &mut Dogm, m: &[CellMass]) {
     d.step(&TrackerInput {
         measurement: m,
         prior: &[],
@@ -54,12 +55,19 @@ fn step(d: &mut Dogm, m: &[CellMass]) {
     });
 }
 
+/// The paper's filter (no static layer), as most tests here test it.
 fn params() -> DogmParams {
     DogmParams {
         particles: 60_000,
         newborn_particles: 6_000,
+        static_layer: false,
         ..DogmParams::default()
     }
+}
+
+/// The cells the default labelling rule calls dynamic.
+pub(super) fn dynamic_cells(d: &Dogm) -> Vec<crate::tracker::CellVelocity> {
+    d.dynamic_cells(&LabelRule::default())
 }
 
 /// A 1 m box moving at (5, 0) m/s from (4, 5): the velocity the DOGM reports over the box
@@ -79,7 +87,7 @@ fn a_box_at_constant_velocity_is_tracked_at_its_speed() {
     assert!(spread < 2.0, "{spread}");
     let m = scene(&g, [4.0 + 0.5 * 24.0, 5.0], 1.0);
     let cells = box_cells(&m);
-    let dynamic = d.cell_velocities();
+    let dynamic = dynamic_cells(&d);
     let on_box = dynamic.iter().filter(|c| cells.contains(&c.index)).count();
     assert!(on_box * 2 >= cells.len(), "{on_box} of {}", cells.len());
     // Every listed cell answers the same through the per-cell queries.
@@ -91,7 +99,6 @@ fn a_box_at_constant_velocity_is_tracked_at_its_speed() {
         let (mo, mf) = d.masses(c.index as usize);
         assert!((o + c.dynamic_mass - mo).abs() < 1e-12 && f == mf);
     }
-    assert_eq!(d.stats().dynamic_cells, dynamic.len());
     assert_eq!(d.name(), "dogm");
     assert_eq!(d.cycles(), 25);
 }
@@ -109,7 +116,7 @@ fn a_standing_box_is_not_dynamic() {
     let cells = box_cells(&m);
     let (v, _) = d.velocity_of(&cells).expect("a velocity on the box");
     assert!(v[0].hypot(v[1]) < 0.3, "{v:?}");
-    assert!(d.cell_velocities().is_empty(), "{:?}", d.cell_velocities());
+    assert!(dynamic_cells(&d).is_empty(), "{:?}", dynamic_cells(&d));
     // Its cells hold the evidence: occupied, with most of the mass persistent.
     for &c in &cells {
         let (o, _) = d.masses(c as usize);
@@ -143,7 +150,7 @@ fn an_appearing_obstacle_is_new_born_and_mass_is_conserved() {
         .unwrap();
     assert_eq!(cell.predicted, 0.0);
     assert_eq!(cell.persistent, 0.0);
-    assert!(!cell.has_velocity && !cell.dynamic);
+    assert!(!cell.has_velocity);
     assert!((cell.newborn - d.masses(far).0).abs() < 1e-6);
     // Its free mass of the first cycle, discounted, conflicts with the occupied measurement.
     let prior = Mass::new(0.0, 0.01f64.powf(0.1) * f64::from(0.6f32));
@@ -335,6 +342,7 @@ fn results_do_not_depend_on_the_thread_count() {
                 d.particles().clone(),
                 d.occupied.clone(),
                 d.free.clone(),
+                d.static_mass.clone(),
                 d.cells.clone(),
             )
         })
@@ -441,7 +449,6 @@ fn pooled_velocities_are_the_moments_of_the_union() {
         mean: [mean, 0.5],
         covariance: [[var, 0.0], [0.0, 0.0]],
         has_velocity: true,
-        dynamic: false,
     };
     d.cells = vec![cell(4, 0.4, 2.0, 1.0), cell(9, 0.2, 5.0, 0.0)];
     let (mean, cov) = d.velocity_distribution(&[9, 4, 77]).unwrap();
@@ -451,10 +458,16 @@ fn pooled_velocities_are_the_moments_of_the_union() {
     let (_, spread) = d.velocity_of(&[4, 9]).unwrap();
     assert!((spread - (8.0f64 / 3.0).sqrt()).abs() < 1e-12);
     assert_eq!(d.velocity_distribution(&[77]), None);
-    // Not dynamic: no dynamic mass, but a velocity.
-    assert_eq!(d.dynamic_mass(4), 0.0);
+    // Moving mass ρ_p and a velocity; dynamic only where the labelling rule says so.
+    assert_eq!(d.dynamic_mass(4), 0.4);
     assert_eq!(d.cell_velocity(4).map(|v| v.mean), Some([2.0, 0.5]));
-    assert!(d.cell_velocities().is_empty());
+    assert_eq!(d.moving_cells().len(), 2);
+    // Neither is dynamic: both covariances are singular (no spread in vy).
+    assert!(dynamic_cells(&d).is_empty());
+    d.cells[0].covariance[1][1] = 0.25;
+    // Cell 4 now: 2.06 m/s, distance ≥ 2 along x alone, mass 0.4.
+    let dynamic: Vec<u32> = dynamic_cells(&d).iter().map(|c| c.index).collect();
+    assert_eq!(dynamic, vec![4]);
 }
 
 /// The predicted free mass is what the predicted occupied mass leaves at most: 0.8
@@ -508,31 +521,6 @@ fn the_singularity_test_is_relative_to_the_variances() {
     assert!(mahalanobis2([1.0, 0.0], [[10.0, b], [b, 10.0]]).is_some());
 }
 
-/// A cell counts as dynamic only when its pignistic P(O) = m(O) + m(Ω)/2 reaches the
-/// threshold: three particles of 0.1 at about 5 m/s and no free mass give m(O) = 0.3,
-/// m(Ω) = 0.7, P(O) = 0.65 — dynamic at a threshold of 0.6, not at 0.7.
-#[test]
-fn the_dynamic_test_reads_the_pignistic_occupancy() {
-    let dynamic = |threshold: f64| {
-        let (vx, vy) = (vec![5.0f32, 5.2, 4.8], vec![0.1f32, -0.1, 0.05]);
-        let params = DogmParams {
-            occupied_threshold: threshold,
-            ..DogmParams::default()
-        };
-        let cell = Cell {
-            weight: 0.1,
-            vx: &vx,
-            vy: &vy,
-        };
-        update_cell(0, cell, 0.0, 0.5, None, &params)
-            .1
-            .unwrap()
-            .dynamic
-    };
-    assert!(dynamic(0.6));
-    assert!(!dynamic(0.7));
-}
-
 /// The grid follows a vehicle driving diagonally at 2 m/s (a cell a frame on each axis at
 /// 0.2 m and 10 Hz) for 50 frames past a standing box: the box stays where it is in the
 /// world — its cells occupied, its velocity near zero, none of it dynamic, its particles on
@@ -561,7 +549,7 @@ fn a_standing_box_stays_put_while_the_grid_follows_the_vehicle() {
     assert_eq!(cells.len(), 16);
     let (v, _) = d.velocity_of(&cells).expect("a velocity on the box");
     assert!(v[0].hypot(v[1]) < 0.3, "{v:?}");
-    assert!(d.cell_velocities().is_empty(), "{:?}", d.cell_velocities());
+    assert!(dynamic_cells(&d).is_empty(), "{:?}", dynamic_cells(&d));
     for &c in &cells {
         assert!(d.masses(c as usize).0 > 0.8, "{:?}", d.masses(c as usize));
     }
@@ -687,7 +675,8 @@ fn a_moving_grid_gives_the_same_results_for_any_thread_count() {
                 d.particles().clone(),
                 d.occupied.clone(),
                 d.free.clone(),
-                d.cell_velocities(),
+                d.static_mass.clone(),
+                dynamic_cells(&d),
             )
         })
     };
@@ -699,13 +688,16 @@ fn a_moving_grid_gives_the_same_results_for_any_thread_count() {
 /// within `range` metres of the vehicle measured: the wall's cell-frames counted as dynamic
 /// over frames 20–59, their mean vx, and the wall's measured cell-frames.
 fn wall_along_the_drive(v: f64, young_cycles: u32, range: f64) -> (usize, f64, usize) {
-    let mut d = Dogm::new(
-        grid(),
-        DogmParams {
-            young_cycles,
-            ..params()
-        },
-    );
+    let p = DogmParams {
+        young_cycles,
+        ..params()
+    };
+    wall_with(p, v, range)
+}
+
+/// [`wall_along_the_drive`] with the tracker's parameters `p`.
+pub(super) fn wall_with(p: DogmParams, v: f64, range: f64) -> (usize, f64, usize) {
+    let mut d = Dogm::new(grid(), p);
     let (mut count, mut sum_vx, mut seen) = (0usize, 0.0, 0usize);
     for k in 0..60 {
         let ego = 10.0 + v * 0.1 * k as f64;
@@ -729,7 +721,7 @@ fn wall_along_the_drive(v: f64, young_cycles: u32, range: f64) -> (usize, f64, u
             .collect();
         step(&mut d, &m);
         if k >= 20 {
-            for c in d.cell_velocities() {
+            for c in dynamic_cells(&d) {
                 if on_wall(c.index as usize).0 {
                     count += 1;
                     sum_vx += c.mean[0];

@@ -13,7 +13,6 @@ use super::params::DogmParams;
 use super::state::{Dogm, OccupiedCell};
 use crate::cell_mass::CellMass;
 use crate::mass::Mass;
-use crate::math::mahalanobis2;
 use crate::particles::storage::split_at_all;
 
 /// Work items the cells are cut into (by cells and by particles, so neither a dense grid
@@ -38,6 +37,7 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
     cuts.sort_unstable();
     cuts.dedup();
     let alpha = d.params.free_discount.powf(dt.max(0.0));
+    let beta = d.params.static_discount.powf(dt.max(0.0));
     let params = d.params;
     let young_params = DogmParams {
         birth_probability: 1.0,
@@ -49,13 +49,15 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
     let (vx, vy) = (&d.particles.vx, &d.particles.vy);
     let occupied = split_at_all(&mut d.occupied[..], &cuts, 0);
     let free = split_at_all(&mut d.free[..], &cuts, 0);
+    let statics = split_at_all(&mut d.static_mass[..], &cuts, 0);
     let known = split_at_all(&mut d.known_since[..], &cuts, 0);
+    let layered = params.static_layer;
     let parts: Vec<Vec<OccupiedCell>> = occupied
         .into_par_iter()
-        .zip(free)
+        .zip(free.into_par_iter().zip(statics))
         .zip(known)
         .zip(cuts.par_windows(2))
-        .map(|(((occ, free), known), range)| {
+        .map(|(((occ, (free, statics)), known), range)| {
             let mut m = measurement.partition_point(|m| (m.index as usize) < range[0]);
             let mut out = Vec::new();
             for (k, c) in (range[0]..range[1]).enumerate() {
@@ -80,7 +82,8 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                 } else {
                     u32::MAX
                 };
-                let young = params.young_cycles;
+                // The static layer has no young cells: what a cell first shows is static.
+                let young = if layered { 0 } else { params.young_cycles };
                 if age == 0 && young > 0 {
                     // Measured for the first time since it entered, the cell had no
                     // state: the particles predicted into it explain nothing there; its
@@ -96,8 +99,16 @@ pub(super) fn update_cells(d: &mut Dogm, measurement: &[CellMass], dt: f64) -> V
                     vx: &vx[a..b],
                     vy: &vy[a..b],
                 };
-                let (post, occupied_cell) =
-                    update_cell(c as u32, cell, f64::from(free[k]), alpha, measured, params);
+                let (post, occupied_cell) = if layered {
+                    let before = (f64::from(statics[k]), f64::from(free[k]));
+                    let pb = params.birth_probability;
+                    let (post, stat, cell) =
+                        update_layered(c as u32, cell, before, (beta, alpha), measured, pb);
+                    statics[k] = stat as f32;
+                    (post, cell)
+                } else {
+                    update_cell(c as u32, cell, f64::from(free[k]), alpha, measured, params)
+                };
                 occ[k] = post.occupied as f32;
                 free[k] = post.free as f32;
 
@@ -179,6 +190,42 @@ pub(super) fn update_cell(
     let unexplained = pb * (1.0 - predicted);
     let newborn = post.occupied * unexplained / (predicted + unexplained);
     let persistent = (post.occupied - newborn).max(0.0);
+    let split = (predicted, persistent, newborn);
+    (post, Some(occupied_cell(index, split, (vx, vy), sum)))
+}
+
+/// Updates one cell with the static layer ([`super::layer`]): `before` its (static, free)
+/// masses, `discounts` (β, α), `pb` the birth probability p_B. Returns its posterior masses, its static mass, and where it
+/// holds dynamic mass its split and velocity statistics.
+pub(super) fn update_layered(
+    index: u32,
+    cell: Cell<'_>,
+    before: (f64, f64),
+    discounts: (f64, f64),
+    measured: Option<Mass>,
+    pb: f64,
+) -> (Mass, f64, Option<OccupiedCell>) {
+    let Cell { weight, vx, vy } = cell;
+    let sum = vx.len() as f64 * weight;
+    let predicted = sum.min(1.0);
+    let l = super::layer::combine(pb, predicted, before, discounts, measured);
+    let post = l.mass();
+    if l.persistent <= 0.0 && l.newborn <= 0.0 {
+        return (post, l.static_mass, None);
+    }
+    let split = (predicted, l.persistent, l.newborn);
+    let out = occupied_cell(index, split, (vx, vy), sum);
+    (post, l.static_mass, Some(out))
+}
+
+/// The occupied cell of a split (predicted, ρ_p, ρ_b), with the velocity moments of its
+/// particles where the persistent part has weight (`sum` the particles' predicted weight).
+fn occupied_cell(
+    index: u32,
+    (predicted, persistent, newborn): (f64, f64, f64),
+    (vx, vy): (&[f32], &[f32]),
+    sum: f64,
+) -> OccupiedCell {
     let mut out = OccupiedCell {
         index,
         predicted,
@@ -187,19 +234,15 @@ pub(super) fn update_cell(
         mean: [0.0; 2],
         covariance: [[0.0; 2]; 2],
         has_velocity: false,
-        dynamic: false,
     };
     if sum > 0.0 && persistent > 0.0 {
         if let Some((mean, cov)) = moments(vx, vy) {
             out.mean = mean;
             out.covariance = cov;
             out.has_velocity = true;
-            let pignistic = post.occupied + post.unknown / 2.0;
-            out.dynamic = pignistic >= params.occupied_threshold
-                && mahalanobis2(mean, cov).is_some_and(|m| m >= params.mahalanobis_threshold);
         }
     }
-    (post, Some(out))
+    out
 }
 
 /// Mean and covariance of equally weighted velocities (two passes in f64); None without

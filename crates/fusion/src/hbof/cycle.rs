@@ -89,8 +89,8 @@ impl Tracker for Hbof {
         self.timings = timings;
     }
 
-    fn cell_velocities(&self) -> Vec<CellVelocity> {
-        let t = self.params.dynamic_threshold;
+    /// The cells holding particles of known velocity, their dynamic mass counting all.
+    fn moving_cells(&self) -> Vec<CellVelocity> {
         let start = &self.cell_start;
         (0..self.geometry.len())
             .filter(|&c| {
@@ -98,7 +98,6 @@ impl Tracker for Hbof {
                 start[s + 1] > start[s]
             })
             .filter_map(|c| self.cell_velocity(c))
-            .filter(|v| v.dynamic_mass > t)
             .collect()
     }
 

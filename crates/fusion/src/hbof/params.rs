@@ -37,9 +37,6 @@ pub struct HbofParams {
     /// (default 4). Fewer is cheaper and finds fewer collisions: each sample time costs
     /// one pass that buckets every particle and one of pair tests.
     pub punish_samples: usize,
-    /// Dynamic mass above which a cell counts as dynamic for outputs and clusters
-    /// (default 0.3).
-    pub dynamic_threshold: f64,
     /// The thesis's weight scaling before normalisation (§3.3.2): a cell's new particles
     /// get raw weights summing to count / 3 (each 1/N scaled by N/3) and the cell is then
     /// normalised with its static part, so a cell that drew ≥ 3 particles becomes mostly
@@ -71,7 +68,6 @@ impl Default for HbofParams {
             t_max_s: 1.0,
             punish_candidates: 4,
             punish_samples: 4,
-            dynamic_threshold: 0.3,
             thesis_weight_scaling: false,
             seed: 0,
         }
@@ -139,7 +135,6 @@ impl Validate for HbofParams {
             &f("punish_samples"),
             "a count in 1..=64",
             self.punish_samples as f64,
-        )?;
-        r.open01(self.dynamic_threshold, &f("dynamic_threshold"))
+        )
     }
 }

@@ -110,7 +110,7 @@ fn a_moving_box_is_tracked_in_the_world_while_the_grid_follows_the_vehicle() {
         "{v:?} {w:?}"
     );
     // The box is dynamic; the cells far from it are not.
-    let dynamic = moving.cell_velocities();
+    let dynamic = moving.dynamic_cells(&crate::label::LabelRule::default());
     assert!(dynamic.iter().any(|c| cells.contains(&c.index)));
     for c in &dynamic {
         let (ix, iy) = g.cell_of_index(c.index as usize);
@@ -183,7 +183,9 @@ fn cells_that_enter_the_moving_grid_are_unknown() {
         (0..p.len()).all(|i| g.index_of(f64::from(p.x[i]), f64::from(p.y[i])).is_some()),
         "a particle outside the grid"
     );
-    assert!(h.cell_velocities().is_empty());
+    assert!(h
+        .dynamic_cells(&crate::label::LabelRule::default())
+        .is_empty());
 }
 
 /// Before the grid first moves, following the point it is centred on changes nothing:
@@ -220,7 +222,7 @@ fn a_moving_grid_gives_the_same_results_for_any_thread_count() {
                 h.particles().clone(),
                 h.p_occ0.clone(),
                 h.p_emp0.clone(),
-                h.cell_velocities(),
+                h.moving_cells(),
             )
         })
     };

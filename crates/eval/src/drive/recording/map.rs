@@ -171,7 +171,8 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
             .next_of_first()?
             .is_none_or(|next| loaded.poses.at(next).is_none());
         if let Some(m) = mapper.as_mut() {
-            let found = track_frame(m, &mut pending, bag.as_mut(), (frame, t, last))?;
+            let rule = tracker.map(|tc| tc.label).unwrap_or_default();
+            let found = track_frame(m, &rule, &mut pending, bag.as_mut(), (frame, t, last))?;
             if let Some(c) = clusters.as_mut() {
                 c.extend(found.into_iter().map(|cl| (frame, t, cl)));
             }
@@ -203,17 +204,18 @@ pub fn map(loaded: &Loaded, options: MapOptions<'_>) -> Result<Mapped, EvalError
     })
 }
 
-/// The tracker stepped with a frame's scans (`pending`, emptied): its dynamic cells'
-/// clusters, with the cells and clusters in the bag.
+/// The tracker stepped with a frame's scans (`pending`, emptied): the clusters of the cells
+/// `rule` calls dynamic, with the cells and clusters in the bag.
 fn track_frame(
     m: &mut crate::dynamic::DynamicMapper,
+    rule: &dsgrid_fusion::label::LabelRule,
     pending: &mut Vec<crate::bridge::WorldScan>,
     bag: Option<&mut crate::bag_sink::RunBag>,
     (frame, t, last): (usize, f64, bool),
 ) -> Result<Vec<dsgrid_fusion::cluster::Cluster>, EvalError> {
     m.add_frame(pending);
     pending.clear();
-    let cells = dsgrid_fusion::tracker::Tracker::cell_velocities(m.tracker());
+    let cells = m.tracker().dynamic_cells(rule);
     let tg = *m.grid().geometry();
     let found = dsgrid_fusion::cluster::cluster_velocities(&cells, &tg);
     if let Some(bag) = bag {

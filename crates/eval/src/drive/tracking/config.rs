@@ -3,6 +3,7 @@
 use dsgrid_fusion::config::GridParams;
 use dsgrid_fusion::dogm::DogmParams;
 use dsgrid_fusion::hbof::HbofParams;
+use dsgrid_fusion::label::LabelRule;
 use dsgrid_fusion::sensor_model::FreeSpaceParams;
 use dsgrid_fusion::trackers::{TrackerKind, TrackerSpec};
 use dsgrid_fusion::{FusionError, GridGeometry, PipelineConfig};
@@ -19,6 +20,9 @@ pub struct TrackingConfig {
     pub hbof: HbofParams,
     /// The DS-DOGM's parameters.
     pub dogm: DogmParams,
+    /// Which cells are dynamic: the one labelling rule, for every tracker (moving mass ≥
+    /// τ, Mahalanobis distance ≥ d, speed ≥ v_min; [`LabelRule`]).
+    pub label: LabelRule,
     /// Beam-swept free space given to the sensor model.
     pub free_space: FreeSpaceParams,
     /// The tracking grid, written as the pipeline's grid is (resolution, size_x, size_y,
@@ -37,6 +41,7 @@ impl Default for TrackingConfig {
             tracker: TrackerKind::default(),
             hbof: HbofParams::default(),
             dogm: DogmParams::default(),
+            label: LabelRule::default(),
             free_space: FreeSpaceParams::default(),
             grid: GridParams {
                 resolution: 0.1,
@@ -61,6 +66,7 @@ impl TrackingConfig {
         let c: TrackingConfig = dsgrid_fusion::rules::parse_ron(text, file)?;
         c.hbof.validate(file, "hbof")?;
         c.dogm.validate(file, "dogm")?;
+        c.label.validate(file, "label")?;
         let r = dsgrid_fusion::rules::Rules { file };
         r.component(&c.grid, "grid")?;
         r.component(&c.free_space, "free_space")?;

@@ -11,20 +11,20 @@ use crate::drive::tracking::*;
 /// The trackers compared, in table order: (id, label). Besides the three the thesis's
 /// question asks about, variants that test the explanations: the HBOF with four times the
 /// particles (is the budget what a car lacks?) and twice the acceleration noise (is the lag
-/// how fast the velocity hypotheses may change?), and the DS-DOGM with four times the
-/// particles and births (its particles carry the static mass too: is the budget what makes
-/// it call structure dynamic?).
+/// how fast the velocity hypotheses may change?), and the DS-DOGM without its static layer
+/// (the paper's filter, whose particles carry the static mass too: is that what makes it
+/// call structure dynamic?).
 pub const TRACKERS: [(&str, &str); 6] = [
     ("hbof", "HBOF"),
     ("hbof_cp", "HBOF + cross-punishment"),
     ("hbof_4n", "HBOF, 4 × N"),
     ("hbof_2a", "HBOF, 2 × σ_a"),
     ("dogm", "DS-DOGM"),
-    ("dogm_4n", "DS-DOGM, 4 × N"),
+    ("dogm_paper", "DS-DOGM without static layer"),
 ];
 
 /// The trackers of run `r`, in [`TRACKERS`] order: every seed offset by `r`; the DS-DOGM
-/// at the HBOF's particle count N (and at 4 × N with 4 × the births).
+/// at the HBOF's particle count N, with and without its static layer.
 pub(super) fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 6] {
     let h = dsgrid_fusion::hbof::HbofParams {
         seed: tc.hbof.seed.wrapping_add(r),
@@ -36,9 +36,8 @@ pub(super) fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 6] {
         ..tc.dogm
     };
     let dogm = TrackerSpec::Dogm(d);
-    let dogm_4n = TrackerSpec::Dogm(dsgrid_fusion::dogm::DogmParams {
-        particles: 4 * d.particles,
-        newborn_particles: 4 * d.newborn_particles,
+    let dogm_paper = TrackerSpec::Dogm(dsgrid_fusion::dogm::DogmParams {
+        static_layer: false,
         ..d
     });
     use dsgrid_fusion::hbof::HbofParams as P;
@@ -62,7 +61,7 @@ pub(super) fn specs(tc: &TrackingConfig, r: u64) -> [TrackerSpec; 6] {
             ..h
         }),
         dogm,
-        dogm_4n,
+        dogm_paper,
     ]
 }
 

@@ -131,7 +131,7 @@ inventory::submit! {
         id: "dynamic_comparison",
         title: "Dynamic trackers compared: HBOF against DS-DOGM",
         thesis: "§5.4",
-        runs: "HBOF without and with cross-punishment (and at 4 × N, 2 × σ_a) and the DS-DOGM on moving_box, pedestrians, three step responses (0.5 m box, 4.5 × 1.8 m car at 5 and 15 m/s; the config's runs each) and the traffic drive on a grid following the vehicle (2 runs and 40 frames when quick)",
+        runs: "HBOF without and with cross-punishment (and at 4 × N, 2 × σ_a) and the DS-DOGM (with and without its static layer) on moving_box, pedestrians, three step responses (0.5 m box, 4.5 × 1.8 m car at 5 and 15 m/s; the config's runs each) and the traffic drive on a grid following the vehicle (2 runs and 40 frames when quick)",
         order: 125,
         run: |ctx: &crate::experiments::Context<'_>| {
             let tc = ctx.tracker("dynamic_comparison")?;
@@ -171,28 +171,17 @@ mod tests {
         }
     }
 
-    /// The budget is the main cause only when 4 × N removes more than half of the static
-    /// false-dynamic share; at half, or where the share grows, it is not.
+    /// The layer's effect is the share it removes; none where the share grows.
     #[test]
-    fn the_budget_is_the_main_cause_only_beyond_half() {
+    fn the_layer_verdict_is_the_share_it_removes() {
         assert_eq!(
-            budget_verdict(0.46),
-            "the budget is the main cause, 4 × N removes 54 % of it"
+            layer_verdict(0.004),
+            "the static layer removes 99.6 % of it"
         );
         assert_eq!(
-            budget_verdict(0.5),
-            "the budget is not the main cause, 4 × N removes only 50 % of it"
+            layer_verdict(1.5),
+            "the static layer removes none of it (1.50 × the share without)"
         );
-        assert_eq!(
-            budget_verdict(0.9),
-            "the budget is not the main cause, 4 × N removes only 10 % of it"
-        );
-        for grows in [1.0, 1.91] {
-            assert_eq!(
-                budget_verdict(grows),
-                "the budget is not the cause, 4 × N removes none of it"
-            );
-        }
     }
 
     /// A variant helps when it converges in at least a tenth more of the runs.

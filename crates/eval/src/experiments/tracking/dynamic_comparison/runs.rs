@@ -237,7 +237,7 @@ pub(super) fn run_one(
             let norm = heading[0].hypot(heading[1]).max(1e-12);
             let heading = [heading[0] / norm, heading[1] / norm];
             for (k, t) in mapper.trackers.iter().enumerate() {
-                let cells = t.cell_velocities();
+                let cells = t.dynamic_cells(&tc.label);
                 let dynamic: Vec<u32> = cells.iter().map(|v| v.index).collect();
                 counts[k].add(&dynamic, &footprint);
                 counts[k].add_static(&cells, (occ, &young), heading);

@@ -54,7 +54,7 @@ pub(super) fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
     let recall = |r: &Row| r.counts.scores().1;
     let lag = |r: &Row| r.lag.map_or("—".to_string(), |l| format!("{l:.2} s"));
     Some(format!(
-        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {CONVERGED_MPS} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). The DS-DOGM's dynamic test (v̄ᵀΣ⁻¹v̄ ≥ {}) finds few slow movers: on the pedestrians (0.75 m/s) its dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
+        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {CONVERGED_MPS} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). Under the one labelling rule (Mahalanobis distance ≥ {}) on the pedestrians (0.75 m/s) the DS-DOGM's dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
         convergence_text(h),
         convergence_text(cp),
         convergence_text(d),
@@ -79,30 +79,19 @@ pub(super) fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
     ))
 }
 
-/// The drive through traffic, from the numbers: static structure called dynamic, the DS
-/// map's smear, the velocity error.
-/// Whether the DS-DOGM's particle budget causes its static false-dynamic cells, from
-/// `ratio`, their share at 4 × N over the share at N: the main cause when 4 × N removes more
-/// than half of it.
-pub(super) fn budget_verdict(ratio: f64) -> String {
-    if ratio < 0.5 {
-        format!(
-            "the budget is the main cause, 4 × N removes {:.0} % of it",
-            100.0 * (1.0 - ratio)
-        )
-    } else if ratio < 1.0 {
-        format!(
-            "the budget is not the main cause, 4 × N removes only {:.0} % of it",
-            100.0 * (1.0 - ratio)
-        )
+/// What the static layer does to the DS-DOGM's static cells called dynamic: `ratio`, their
+/// share with the layer over the share without it.
+pub(super) fn layer_verdict(ratio: f64) -> String {
+    if ratio < 1.0 {
+        format!("the static layer removes {:.1} % of it", 100.0 * (1.0 - ratio))
     } else {
-        "the budget is not the cause, 4 × N removes none of it".to_string()
+        format!("the static layer removes none of it ({ratio:.2} × the share without)")
     }
 }
 
 pub(super) fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
     let r = |t| row(rows, "traffic", t);
-    let (h, cp, d, d4) = (r("hbof")?, r("hbof_cp")?, r("dogm")?, r("dogm_4n")?);
+    let (h, cp, d, dp) = (r("hbof")?, r("hbof_cp")?, r("dogm")?, r("dogm_paper")?);
     let share = |x: &Row| {
         format!(
             "{:.2} % ({} of {} cell-frames)",
@@ -119,19 +108,19 @@ pub(super) fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
             x.counts.static_young_ratio()
         )
     };
-    let ratio = d4.counts.static_share() / d.counts.static_share();
+    let ratio = d.counts.static_share() / dp.counts.static_share();
     Some(format!(
-        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. The static cells listed as dynamic move, by their estimate, {} (HBOF) and {} (DS-DOGM), where a quarter would point within 45° of the heading if the directions were uniform. The DS-DOGM's particles carry the static mass too, and at N its window holds {:.3} particles per cell: at 4 × N it lists {} ({:.2} × the share at N: {}), with dynamic-cell F1 {:.3} against {:.3}. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
+        "Driving 10 m/s through traffic on a grid that follows the vehicle (axis-aligned, whole cells): of the cells under static structure — parked cars, house fronts, poles — the HBOF lists {} as dynamic, with cross-punishment {}, the DS-DOGM {}. The static cells listed as dynamic move, by their estimate, {} (HBOF) and {} (DS-DOGM), where a quarter would point within 45° of the heading if the directions were uniform. Its window holds {:.3} particles per cell at N. Without its static layer (the paper's filter, whose particles carry the static mass too) the DS-DOGM lists {} ({:.3} × that share with the layer: {}), with dynamic-cell F1 {:.3} against {:.3}. At the end of the drive {:.1} % of the DS map's OCC cells lie within one cell of an object (static or moving) where the analytic truth has it. Velocity RMSE over the six movers from 1 s on: HBOF {:.2} m/s, DS-DOGM {:.2} m/s; dynamic-cell F1 {:.3} and {:.3}.",
         share(h),
         share(cp),
         share(d),
         direction(h),
         direction(d),
         per_cell,
-        share(d4),
+        share(dp),
         ratio,
-        budget_verdict(ratio),
-        d4.counts.scores().2,
+        layer_verdict(ratio),
+        dp.counts.scores().2,
         d.counts.scores().2,
         100.0 * h.map_precision,
         h.rmse,
@@ -205,7 +194,7 @@ pub(super) fn report(
         }
     }
     let mut notes = vec![format!(
-        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a and the DS-DOGM at 4 × N test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv.",
+        "The trackers at N = {} particles (the DS-DOGM with {} births per cycle; the HBOF variants at 4 × N and at 2 × σ_a and the DS-DOGM without its static layer test the explanations), on one simulation and grid per run; step cases {} runs each. Cases: {}. Per case and tracker: dynamic_comparison/comparison.csv; per run: convergence.csv.",
         tc.hbof.particles,
         tc.dogm.newborn_particles,
         cases.iter().find(|c| c.step).map_or(0, |c| c.runs),
@@ -216,7 +205,7 @@ pub(super) fn report(
             .collect::<Vec<_>>()
             .join("; ")
     )];
-    notes.extend(answer(rows, tc.dogm.mahalanobis_threshold));
+    notes.extend(answer(rows, tc.label.min_mahalanobis));
     let traffic_cells = cases
         .iter()
         .find(|c| c.id == "traffic")
