@@ -130,13 +130,19 @@ fn stated_defaults_are_the_defaults() {
         "crates/fusion/src/hbof/params.rs",
         "HbofParams",
         &dsgrid_fusion::hbof::HbofParams::default(),
-        10,
+        9,
     );
     check(
         "crates/fusion/src/dogm/params.rs",
         "DogmParams",
         &dsgrid_fusion::dogm::DogmParams::default(),
         10,
+    );
+    check(
+        "crates/fusion/src/label.rs",
+        "LabelRule",
+        &dsgrid_fusion::label::LabelRule::default(),
+        3,
     );
     check(
         "crates/fusion/src/sensor_model/vlp16.rs",

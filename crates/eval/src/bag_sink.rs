@@ -12,8 +12,7 @@
 //! and, for a scenario with movers, what the tracker estimated:
 //!
 //! - `/tracking/velocities`: a `visualization_msgs/msg/MarkerArray` arrow per dynamic cell
-//!   (dynamic mass above the tracker's threshold, as [`Tracker::cell_velocities`] gives
-//!   them), from the cell centre along its mean velocity over one second;
+//!   (the cells the labelling rule calls dynamic, [`LabelRule::dynamic_cells`](dsgrid_fusion::label::LabelRule::dynamic_cells)), from the cell centre along its mean velocity over one second;
 //! - `/tracking/clusters`: per cluster of dynamic cells its axis-aligned footprint (a line
 //!   strip) and its mean velocity (an arrow from the centroid);
 //! - `/tracking/cells`: the tracker grid's cells with evidence or a velocity (x y z
@@ -280,7 +279,7 @@ impl RunBag {
     }
 
     /// The tracker's estimate at `time`: arrows per dynamic cell (`cells`, from
-    /// [`Tracker::cell_velocities`]), clusters, and, when `layers` (once per
+    /// [`LabelRule::dynamic_cells`](dsgrid_fusion::label::LabelRule::dynamic_cells)), clusters, and, when `layers` (once per
     /// [`MAP_PERIOD_S`]), its cell layers.
     pub fn tracking(
         &mut self,

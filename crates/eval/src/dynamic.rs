@@ -26,6 +26,8 @@ pub struct DynamicMapper {
     dt: f64,
     /// Wall time of each tracker's last step, milliseconds.
     pub last_step_ms: Vec<f64>,
+    /// The last frame's measurement, sorted by cell of the grid then (what the sensor saw).
+    last_measurement: Vec<CellMass>,
 }
 
 /// Combines per-scan measurements (each sorted by cell) into one, Dempster per cell: a
@@ -96,6 +98,7 @@ impl DynamicMapper {
         DynamicMapper {
             pipeline: Pipeline::new(config, geometry),
             last_step_ms: vec![0.0; trackers.len()],
+            last_measurement: Vec::new(),
             trackers,
             dt,
         }
@@ -169,6 +172,13 @@ impl DynamicMapper {
             self.pipeline.fuse(&measurement);
             self.pipeline.end_cycle();
         });
+        self.last_measurement = measurement;
+    }
+
+    /// The last frame's measurement: one mass per measured cell, sorted by cell (the
+    /// cells a return or a beam's free space reached in that frame).
+    pub fn last_measurement(&self) -> &[CellMass] {
+        &self.last_measurement
     }
 }
 

@@ -17,7 +17,7 @@
 //! 3. the speed |v̄| is at least [`LabelRule::min_speed_mps`] v_min.
 //!
 //! The trackers offer every cell with moving mass and a velocity
-//! ([`crate::tracker::Tracker::moving_cells`]); [`LabelRule::select`] keeps the dynamic ones.
+//! ([`Tracker::moving_cells`]); [`LabelRule::dynamic_cells`] keeps the dynamic ones.
 //! Sweeping τ with d and v_min fixed gives a tracker's precision–recall curve.
 
 use serde::{Deserialize, Serialize};
@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::FusionError;
 use crate::math::mahalanobis2;
 use crate::rules::{Rules, Validate};
-use crate::tracker::CellVelocity;
+use crate::tracker::{CellVelocity, Tracker};
 
 /// Which cells are dynamic (module documentation). Defaults: τ = 0.3, d = 2 (the squared
 /// distance 4 of Nuss et al.'s demonstration), v_min = 0.5 m/s.
@@ -65,6 +65,12 @@ impl LabelRule {
     pub fn select(&self, mut cells: Vec<CellVelocity>) -> Vec<CellVelocity> {
         cells.retain(|c| self.is_dynamic(c));
         cells
+    }
+
+    /// The cells of `tracker` the rule calls dynamic, in cell order: [`LabelRule::select`]
+    /// of its [`Tracker::moving_cells`], the same decision for every tracker.
+    pub fn dynamic_cells(&self, tracker: &dyn Tracker) -> Vec<CellVelocity> {
+        self.select(tracker.moving_cells())
     }
 
     /// Checks the ranges ([`Validate`]); the error names `prefix.field` in `file`.

@@ -16,7 +16,7 @@
 //!   estimate over a set of cells (a mover's footprint);
 //! - every cell where it holds moving mass with a velocity ([`Tracker::moving_cells`]);
 //!   which of them are dynamic is decided outside the trackers, by one rule for all
-//!   ([`crate::label::LabelRule`]).
+//!   (`dsgrid_fusion::label`, which builds on this interface).
 //!
 //! What only one tracker has (the HBOF's particles and cross-punishment statistics) is
 //! reached by downcasting [`Tracker::as_any`]; the interface names no implementation.
@@ -30,7 +30,6 @@
 
 use crate::cell_mass::CellMass;
 use crate::grid::GridGeometry;
-use crate::label::LabelRule;
 use crate::mass::Mass;
 
 /// Velocity estimate of one dynamic cell.
@@ -92,13 +91,8 @@ pub trait Tracker: Send + Sync {
     }
     /// Every cell where the tracker holds moving occupied mass with a velocity, in cell
     /// order, with that mass as `dynamic_mass`: the candidates that the labelling rule
-    /// decides on ([`Tracker::dynamic_cells`]).
+    /// decides on (`label::LabelRule::dynamic_cells`).
     fn moving_cells(&self) -> Vec<CellVelocity>;
-    /// The cells `rule` calls dynamic, in cell order: [`LabelRule::select`] of
-    /// [`Tracker::moving_cells`], the same decision for every tracker.
-    fn dynamic_cells(&self, rule: &LabelRule) -> Vec<CellVelocity> {
-        rule.select(self.moving_cells())
-    }
     /// The tracker as [`std::any::Any`], for what only one implementation has (the HBOF's
     /// particles and cross-punishment statistics): `t.as_any().downcast_ref::<Hbof>()`.
     fn as_any(&self) -> &dyn std::any::Any;

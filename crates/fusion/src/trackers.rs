@@ -152,7 +152,7 @@ mod tests {
             .iter()
             .all(|v| v.dynamic_mass > 0.0 && Some(*v) == t.cell_velocity(v.index as usize)));
         let rule = crate::label::LabelRule::default();
-        let labelled = t.dynamic_cells(&rule);
+        let labelled = rule.dynamic_cells(t.as_ref());
         assert!(labelled.len() < listed.len());
         assert!(labelled
             .iter()

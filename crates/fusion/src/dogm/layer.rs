@@ -94,7 +94,11 @@ pub(super) fn combine(
         };
     }
     let inv = 1.0 / norm;
-    let q = if d > 0.0 { d / (d + pb * (1.0 - d)) } else { 0.0 };
+    let q = if d > 0.0 {
+        d / (d + pb * (1.0 - d))
+    } else {
+        0.0
+    };
     let r = if d > 0.0 { d / (d + s + u) } else { 0.0 };
     let (appearing, first_seen) = (f * zo, u * zo);
     Layered {
@@ -132,7 +136,10 @@ mod tests {
         // S⁻ = 0.3, F⁻ = min(0.5, 0.1) = 0.1, Ω⁻ = 0: D* = 0.6, S* = 0.3, K_App = 0.08, of
         // which q = 0.6/(0.6 + 0.02·0.4) raises the particles, the rest is new-born.
         let q = 0.6 / 0.608;
-        assert!((moving.persistent - (0.6 + q * 0.08)).abs() < 1e-12, "{moving:?}");
+        assert!(
+            (moving.persistent - (0.6 + q * 0.08)).abs() < 1e-12,
+            "{moving:?}"
+        );
         assert!((moving.static_mass - 0.3).abs() < 1e-12);
         assert!((moving.newborn - (1.0 - q) * 0.08).abs() < 1e-12);
         // Particles predicted into an unknown cell take the share r = D⁻/(D⁻ + S⁻ + Ω⁻)
@@ -142,7 +149,12 @@ mod tests {
         assert!((into_unknown.static_mass - 0.8 * 0.64).abs() < 1e-12);
         assert_eq!(into_unknown.newborn, 0.0);
         // With the unknown Ω⁻·z_Ω (no disappearing conflict here) the masses sum to one.
-        for (l, rest) in [(unknown, 0.2), (free, 0.02), (moving, 0.0), (into_unknown, 0.16)] {
+        for (l, rest) in [
+            (unknown, 0.2),
+            (free, 0.02),
+            (moving, 0.0),
+            (into_unknown, 0.16),
+        ] {
             assert!((sum(&l) + rest - 1.0).abs() < 1e-12, "{l:?}");
         }
     }

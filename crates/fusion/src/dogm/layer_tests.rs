@@ -95,7 +95,11 @@ fn static_mass_is_refuted_by_free_space_and_decays_unmeasured() {
     // S⁻ = 0.9β², K_Dis = 0.9·S⁻: S = 0.1·S⁻/(1 − K_Dis).
     let s = 0.9 * beta * beta;
     let expected = 0.1 * s / (1.0 - 0.9 * s);
-    assert!((d.static_mass(7) - expected).abs() < 1e-6, "{}", d.static_mass(7));
+    assert!(
+        (d.static_mass(7) - expected).abs() < 1e-6,
+        "{}",
+        d.static_mass(7)
+    );
     let (_, f) = d.masses(7);
     assert!((f - 0.9 * (1.0 - s) / (1.0 - 0.9 * s)).abs() < 1e-6, "{f}");
     assert!(d.particles().is_empty());

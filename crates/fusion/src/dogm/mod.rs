@@ -1,36 +1,40 @@
-//! Dempster–Shafer dynamic occupancy grid (DS-DOGM, Nuss et al. 2018): a particle filter
-//! whose particles carry *all* of a cell's occupied mass — static and moving alike — with
-//! the cell's free mass kept beside them, combined with each measurement by Dempster's
-//! rule.
+//! Dempster–Shafer dynamic occupancy grid (DS-DOGM, Nuss et al. 2018) with a static layer:
+//! per cell a static occupied mass and a free mass kept as grid state, and a particle filter
+//! whose particles carry only the *moving* occupied mass, all combined with each
+//! measurement on the frame {static, dynamic, free}.
 //!
-//! **The concept.** Every cell holds DS masses m(O), m(F), m(Ω) = 1 − m(O) − m(F). The
-//! occupied mass is represented by particles (position, velocity, weight); the free mass is
-//! one number per cell. A cycle:
+//! **The concept.** Every cell holds DS masses m(O) = S + ρ_p + ρ_b (static, persistent
+//! dynamic, new-born dynamic), m(F) and m(Ω). A cycle:
 //!
 //! 1. *predict* — each particle moves with its velocity and gains Gaussian noise on
 //!    position and velocity; its weight is multiplied by the persistence probability p_S.
-//!    A cell's predicted occupied mass is the weight of the particles that landed in it
-//!    (capped at 1); its predicted free mass is the old one discounted by α₀^dt, and no
-//!    more than what the occupied mass leaves;
-//! 2. *update* — Dempster's rule with the measurement's mass in the cell;
-//! 3. *split* — the posterior occupied mass is shared between the particles that predicted
-//!    it (persistent, ρ_p) and new-born mass (ρ_b), by the birth probability p_B applied to
-//!    the part the prediction did not explain:
-//!    ρ_b = m(O)·p_B(1 − m_pred)/(m_pred + p_B(1 − m_pred));
-//! 4. *weigh* — a cell's persistent particles are rescaled to sum to ρ_p: the filter learns
+//!    A cell's predicted dynamic mass is the weight of the particles that landed in it
+//!    (capped at 1); its static and free masses are the old ones discounted by β₀^dt and
+//!    α₀^dt, each no more than what the others leave;
+//! 2. *update* — the measurement's occupied mass supports {static, dynamic}, its free mass
+//!    {free} (METHOD.md §4.1 has the equations): occupied evidence where free space was
+//!    predicted (the *appearing conflict*, the HBOF's K_App) is dynamic mass — raising the
+//!    particles that predicted the cell, the rest new-born; occupied evidence on the
+//!    unknown is shared between the particles and the static mass in proportion to their
+//!    predicted masses, so a cell seen for the first time is static until a conflict shows
+//!    motion; free evidence on occupied mass is normalised away as Dempster's rule does;
+//! 3. *weigh* — a cell's persistent particles are rescaled to sum to ρ_p: the filter learns
 //!    velocity from *which cells* particles land in, not from a likelihood within a cell;
-//! 5. *statistics* — per cell, the weighted mean and covariance of the persistent
-//!    particles' velocities; a cell is *dynamic* when its pignistic P(O) reaches
-//!    `occupied_threshold` and its mean velocity is `mahalanobis_threshold` away from zero
-//!    in its own covariance (v̄ᵀΣ⁻¹v̄);
-//! 6. *birth and resample* — `newborn_particles` births are spread over the cells by ρ_b
+//! 4. *statistics* — per cell, the weighted mean and covariance of the persistent
+//!    particles' velocities ([`crate::tracker::Tracker::moving_cells`]); which cells are
+//!    dynamic is the one labelling rule's ([`crate::label`]), not the filter's;
+//! 5. *birth and resample* — `newborn_particles` births are spread over the cells by ρ_b
 //!    (position uniform in the cell, velocity N(0, σ_B²) per axis), and the joint set of
 //!    persistent and new-born particles is resampled to `particles` equally weighted ones.
 //!
-//! Unlike the HBOF ([`crate::hbof`]) there is no static part: a wall is tracked by
-//! particles of near-zero velocity, and births happen wherever occupied mass is not
-//! explained by the prediction (a wall seen for the first time too), not only where a free
-//! prior conflicts with an occupied measurement.
+//! **The paper's filter** (`static_layer: false`): no static mass; the particles carry all
+//! occupied mass, walls included (tracked by particles of near-zero velocity), and the
+//! posterior occupied mass is split into persistent and new-born by the birth probability
+//! p_B applied to the part the prediction did not explain,
+//! ρ_b = m(O)·p_B(1 − m_pred)/(m_pred + p_B(1 − m_pred)) — births wherever occupied mass is
+//! not explained, a wall seen for the first time too. Driving through traffic that calls
+//! several per cent of the structure's cells dynamic (particles sliding along a wall keep
+//! landing in occupied cells); the static layer is dsgrid's answer, METHOD.md §4.1.
 //!
 //! **One weight for all.** Resampling leaves every particle with the same weight W/ν, and
 //! prediction multiplies each by the same p_S, so the particles store only their motion and
@@ -58,7 +62,8 @@
 //! and every index the tracker takes or gives is a cell of [`Tracker::geometry`](crate::tracker::Tracker::geometry), the
 //! window now.
 //!
-//! **Young cells** (a departure from the paper and the CUDA code). A cell that entered the
+//! **Young cells** (a departure from the paper and the CUDA code, for the paper's filter
+//! only: with the static layer a newly seen cell is static anyway). A cell that entered the
 //! moving grid is *young* for [`DogmParams::young_cycles`] cycles from its first
 //! measurement since: in that cycle the particles predicted into it carry no weight (the
 //! cell had no state for them to explain), and while young the occupied mass the

@@ -67,7 +67,7 @@ fn params() -> DogmParams {
 
 /// The cells the default labelling rule calls dynamic.
 pub(super) fn dynamic_cells(d: &Dogm) -> Vec<crate::tracker::CellVelocity> {
-    d.dynamic_cells(&LabelRule::default())
+    LabelRule::default().dynamic_cells(d)
 }
 
 /// A 1 m box moving at (5, 0) m/s from (4, 5): the velocity the DOGM reports over the box

@@ -110,7 +110,7 @@ fn a_moving_box_is_tracked_in_the_world_while_the_grid_follows_the_vehicle() {
         "{v:?} {w:?}"
     );
     // The box is dynamic; the cells far from it are not.
-    let dynamic = moving.dynamic_cells(&crate::label::LabelRule::default());
+    let dynamic = crate::label::LabelRule::default().dynamic_cells(&moving);
     assert!(dynamic.iter().any(|c| cells.contains(&c.index)));
     for c in &dynamic {
         let (ix, iy) = g.cell_of_index(c.index as usize);
@@ -183,8 +183,8 @@ fn cells_that_enter_the_moving_grid_are_unknown() {
         (0..p.len()).all(|i| g.index_of(f64::from(p.x[i]), f64::from(p.y[i])).is_some()),
         "a particle outside the grid"
     );
-    assert!(h
-        .dynamic_cells(&crate::label::LabelRule::default())
+    assert!(crate::label::LabelRule::default()
+        .dynamic_cells(&h)
         .is_empty());
 }
 

@@ -215,7 +215,7 @@ fn track_frame(
 ) -> Result<Vec<dsgrid_fusion::cluster::Cluster>, EvalError> {
     m.add_frame(pending);
     pending.clear();
-    let cells = m.tracker().dynamic_cells(rule);
+    let cells = rule.dynamic_cells(m.tracker());
     let tg = *m.grid().geometry();
     let found = dsgrid_fusion::cluster::cluster_velocities(&cells, &tg);
     if let Some(bag) = bag {

@@ -49,7 +49,7 @@ pub fn movers(
             peak_map = peak_map.max(end_map);
             if let Some(bag) = bag.as_deref_mut() {
                 if bag_error.is_none() {
-                    let cells = mapper.tracker().dynamic_cells(&tc.label);
+                    let cells = tc.label.dynamic_cells(mapper.tracker());
                     let clusters =
                         dsgrid_fusion::cluster::cluster_velocities(&cells, &mapper.geometry());
                     let layers = bag.map_due(k, k + 1 == n);

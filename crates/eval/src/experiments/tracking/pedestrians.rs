@@ -106,7 +106,7 @@ fn track_and_render(
         g,
         frames,
         &mut |k, n, frame, mapper| {
-            let cells = mapper.tracker().dynamic_cells(&tc.label);
+            let cells = tc.label.dynamic_cells(mapper.tracker());
             let clusters = cluster_velocities(&cells, &g);
             let occupied: Vec<u32> = crate::metrics::ds_states(mapper.grid())
                 .iter()

@@ -30,6 +30,9 @@
 mod cases;
 mod rows;
 mod runs;
+mod score_tables;
+mod scores;
+mod seen;
 mod tables;
 mod text;
 
@@ -46,6 +49,7 @@ use crate::drive::tracking::*;
 pub use cases::*;
 pub use rows::*;
 pub use runs::*;
+pub use scores::*;
 use tables::*;
 pub use text::*;
 
@@ -114,6 +118,7 @@ pub fn run(
     });
     meter.phase("write", || -> Result<(), EvalError> {
         write_tables(out, &rows)?;
+        score_tables::write_score_tables(out, &rows, tc.label.min_moving_mass)?;
         if let Some(a) = &aliasing {
             write_aliasing(out, a)?;
         }
@@ -164,6 +169,7 @@ mod tests {
             lag: None,
             convergence: (0..runs).map(|k| (3.0, k >= never)).collect(),
             counts: Counts::default(),
+            scores: Scores::default(),
             nees: Vec::new(),
             cycle_ms: 1.0,
             spread_1s: 1.0,

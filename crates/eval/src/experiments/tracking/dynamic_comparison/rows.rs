@@ -22,6 +22,8 @@ pub struct Row {
     pub convergence: Vec<(f64, bool)>,
     /// Classification counts.
     pub counts: Counts,
+    /// Scores against what the sensor saw, and per object (the `scores` module).
+    pub scores: super::scores::Scores,
     /// NEES values of the scored, detected samples with a regular covariance.
     pub nees: Vec<f64>,
     /// Mean tracker cycle, ms.
@@ -71,8 +73,10 @@ impl Row {
             Vec::new()
         };
         let mut counts = Counts::default();
+        let mut scores = super::scores::Scores::default();
         for r in runs {
             counts.merge(&r.counts);
+            scores.merge(&r.scores);
         }
         let (near, all) = runs
             .iter()
@@ -98,6 +102,7 @@ impl Row {
             lag,
             convergence,
             counts,
+            scores,
             nees: scored().filter_map(nees).collect(),
             cycle_ms: mean(&cycles),
             spread_1s: quantile(&spreads, 0.5),
@@ -114,6 +119,15 @@ impl Row {
             .map(|c| c.0)
             .collect();
         quantile(&t, 0.5)
+    }
+
+    /// Runs that converged within `within` seconds of the step (and stayed so to the run's
+    /// end, [`run_convergence`]).
+    pub fn converged_within(&self, within: f64) -> usize {
+        self.convergence
+            .iter()
+            .filter(|c| c.1 && c.0 <= within + 1e-9)
+            .count()
     }
 
     /// Runs that never converged.

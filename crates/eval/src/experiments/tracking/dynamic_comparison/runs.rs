@@ -8,6 +8,8 @@ use crate::cost::Meter;
 use crate::dynamic::cells_in_polygon;
 
 use super::cases::*;
+use super::scores::*;
+use super::seen::Seen;
 use crate::drive::tracking::*;
 
 /// Dynamic-cell classification counts: (true positives, false positives, false negatives).
@@ -124,6 +126,8 @@ pub(super) struct TrackerRun {
     pub(super) samples: Vec<Vec<Sample>>,
     pub(super) cycle_ms: Vec<f64>,
     pub(super) counts: Counts,
+    /// The scores against what the sensor saw, and per object (the `scores` module).
+    pub(super) scores: Scores,
     /// The DS map at the last frame (shared by the trackers of a run): its OCC cells within
     /// one cell of the truth's OCC, and all its OCC cells.
     pub(super) map_occ: (u64, u64),
@@ -179,6 +183,7 @@ pub(super) fn run_one(
     // Per world cell of static structure: the frame the DS map first read it as known.
     let mut first_known: std::collections::HashMap<(i64, i64), usize> = Default::default();
     let mut map_occ = (0, 0);
+    let mut seen = Seen::new(sim, &tc.label, TRACKERS.len());
     let runs = track_on(
         sim,
         pipeline,
@@ -222,6 +227,7 @@ pub(super) fn run_one(
                     first.is_some_and(|f| k - f <= YOUNG_FRAMES)
                 })
                 .collect();
+            let per_tracker = seen.frame(k, frame, mapper, (occ, (c0, r0)), &tc.label);
             if frame.time < SCORED_FROM_S {
                 return;
             }
@@ -232,25 +238,27 @@ pub(super) fn run_one(
                 .collect();
             footprint.sort_unstable();
             footprint.dedup();
+            seen.cells(&per_tracker, &footprint, occ);
             let x = frame.ego_true.rotation * nalgebra::Vector3::x();
             let heading = [f64::from(x.x), f64::from(x.y)];
             let norm = heading[0].hypot(heading[1]).max(1e-12);
             let heading = [heading[0] / norm, heading[1] / norm];
-            for (k, t) in mapper.trackers.iter().enumerate() {
-                let cells = t.dynamic_cells(&tc.label);
-                let dynamic: Vec<u32> = cells.iter().map(|v| v.index).collect();
+            for (k, cells) in per_tracker.iter().enumerate() {
+                let dynamic: Vec<u32> = cells.dynamic.iter().map(|v| v.index).collect();
                 counts[k].add(&dynamic, &footprint);
-                counts[k].add_static(&cells, (occ, &young), heading);
+                counts[k].add_static(&cells.dynamic, (occ, &young), heading);
             }
         },
         Some(meter),
     );
     runs.into_iter()
         .zip(counts)
-        .map(|(run, counts)| TrackerRun {
+        .zip(seen.scores)
+        .map(|((run, counts), scores)| TrackerRun {
             samples: run.samples,
             cycle_ms: run.cycle_ms,
             counts,
+            scores,
             map_occ,
         })
         .collect()

@@ -79,11 +79,66 @@ pub(super) fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
     ))
 }
 
+/// The scores against what the sensor saw and per object, from their numbers.
+pub(super) fn seen_text(rows: &[Row], label: &dsgrid_fusion::label::LabelRule) -> Option<String> {
+    use super::score_tables::{delay_median, velocity_rmse, CONVERGED_WITHIN_S};
+    let r = |t| row(rows, "traffic", t);
+    let (h, d, dp) = (r("hbof")?, r("dogm")?, r("dogm_paper")?);
+    let pct = |x: &Row| format!("{:.3} %", 100.0 * x.scores.static_dynamic_share());
+    let secs = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.2} s")
+        } else {
+            "never (over half not detected)".to_string()
+        }
+    };
+    let steps = |t: &str| {
+        ["step_box", "step_car", "step_car_fast"]
+            .iter()
+            .filter_map(|c| row(rows, c, t))
+            .map(|x| {
+                format!(
+                    "{} {} of {}",
+                    x.case,
+                    x.converged_within(CONVERGED_WITHIN_S),
+                    x.runs
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    Some(format!(
+        "Against what the sensor saw, on the traffic drive, under one labelling rule (moving mass ≥ {}, Mahalanobis distance ≥ {}, speed ≥ {} m/s): of the structure cell-frames the DS map measured in the last second ({:.1} % of all structure cell-frames were never observed and are not counted), the HBOF calls {} dynamic, the DS-DOGM {} ({} without its static layer). Average precision of the dynamic cells against the movers' visible footprints over the mass threshold: HBOF {:.3}, DS-DOGM {:.3}; F1 at the configured threshold {:.3} and {:.3}. As objects: median detection delay {} (HBOF) and {} (DS-DOGM), car velocity RMSE after detection {:.2} and {:.2} m/s, false moving objects per frame {:.2} and {:.2}. Step runs converged within {CONVERGED_WITHIN_S} s of the step — HBOF: {}; DS-DOGM: {}. Tables: traffic_scores.csv, objects.csv, precision_recall.csv, step_convergence.csv.",
+        label.min_moving_mass,
+        label.min_mahalanobis,
+        label.min_speed_mps,
+        100.0 * h.scores.never_observed_share(),
+        pct(h),
+        pct(d),
+        pct(dp),
+        h.scores.average_precision(0),
+        d.scores.average_precision(0),
+        h.scores.f1(0, label.min_moving_mass),
+        d.scores.f1(0, label.min_moving_mass),
+        secs(delay_median(&h.scores, None)),
+        secs(delay_median(&d.scores, None)),
+        velocity_rmse(&h.scores, Some("car")),
+        velocity_rmse(&d.scores, Some("car")),
+        h.scores.false_objects_per_frame(),
+        d.scores.false_objects_per_frame(),
+        steps("hbof"),
+        steps("dogm"),
+    ))
+}
+
 /// What the static layer does to the DS-DOGM's static cells called dynamic: `ratio`, their
 /// share with the layer over the share without it.
 pub(super) fn layer_verdict(ratio: f64) -> String {
     if ratio < 1.0 {
-        format!("the static layer removes {:.1} % of it", 100.0 * (1.0 - ratio))
+        format!(
+            "the static layer removes {:.1} % of it",
+            100.0 * (1.0 - ratio)
+        )
     } else {
         format!("the static layer removes none of it ({ratio:.2} × the share without)")
     }
@@ -214,6 +269,7 @@ pub(super) fn report(
         rows,
         tc.hbof.particles as f64 / traffic_cells.max(1) as f64,
     ));
+    notes.extend(seen_text(rows, &tc.label));
     let fig = |stem: &str, what: &str| {
         out.figure(
             stem,
