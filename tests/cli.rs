@@ -896,7 +896,8 @@ fn run_follows_the_vehicle_on_a_recording() {
         .unwrap();
         std::fs::write(
             &tracker,
-            format!("TrackingConfig(hbof: (particles: 30000), grid: ({window}, follow_vehicle: {follow}))"),
+            // Labelled by moving mass alone: the window, not the rule, is under test.
+            format!("TrackingConfig(hbof: (particles: 30000), label: (min_mahalanobis: 0.0, min_speed_mps: 0.0), grid: ({window}, follow_vehicle: {follow}))"),
         )
         .unwrap();
         let out = dir.join(name);

@@ -1021,7 +1021,14 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
     let trackers: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
     assert_eq!(
         &trackers[..6],
-        ["hbof", "hbof_cp", "hbof_4n", "hbof_2a", "dogm", "dogm_4n"]
+        [
+            "hbof",
+            "hbof_cp",
+            "hbof_4n",
+            "hbof_2a",
+            "dogm",
+            "dogm_paper"
+        ]
     );
     for r in &rows {
         let (tp, fp, fn_) = (
@@ -1064,6 +1071,51 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
     };
     assert!(num(&h, traffic("hbof"), "false_dynamic_static_share") < 0.02);
     assert!(num(&h, traffic("hbof"), "map_occ_precision") > 0.5);
+    // Against what the sensor saw: one row per tracker, each share its counts' ratio; the
+    // static layer's DS-DOGM calls less observed structure dynamic than the paper's filter.
+    let (th, ts) = csv(&root.join("dynamic_comparison/traffic_scores.csv"));
+    let names: Vec<&str> = ts.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(names, &trackers[..6]);
+    for r in &ts {
+        let observed = num(&th, r, "observed_structure_cell_frames");
+        assert!(observed > 1_000.0, "{r:?}");
+        let pct = 100.0 * num(&th, r, "static_dynamic_cell_frames") / observed;
+        assert!(
+            (num(&th, r, "static_dynamic_pct") - pct).abs() < 1e-4,
+            "{r:?}"
+        );
+        let never = num(&th, r, "never_observed_pct");
+        assert!((0.0..100.0).contains(&never), "{r:?}");
+        let visible = num(&th, r, "visible_footprint_cell_frames");
+        assert!(
+            visible > 0.0 && visible < num(&th, r, "footprint_cell_frames"),
+            "{r:?}"
+        );
+        let ap = num(&th, r, "average_precision_visible");
+        assert!((0.0..=1.0).contains(&ap), "{r:?}");
+        assert!(num(&th, r, "movers_detected") <= num(&th, r, "movers_seen"));
+    }
+    let score = |t: &str, col: &str| num(&th, ts.iter().find(|r| r[0] == t).unwrap(), col);
+    assert!(score("dogm", "static_dynamic_pct") < score("dogm_paper", "static_dynamic_pct"));
+    // The curves: 20 thresholds per case, tracker and rule, recall falling as τ rises.
+    let (ph, pr) = csv(&root.join("dynamic_comparison/precision_recall.csv"));
+    assert_eq!(pr.len(), 6 * 6 * 3 * 20);
+    let curve: Vec<f64> = pr
+        .iter()
+        .filter(|r| r[0] == "traffic" && r[1] == "hbof" && r[2] == "configured")
+        .map(|r| num(&ph, r, "recall"))
+        .collect();
+    assert_eq!(curve.len(), 20);
+    assert!(curve.windows(2).all(|w| w[1] <= w[0]), "{curve:?}");
+    let (oh, objects) = csv(&root.join("dynamic_comparison/objects.csv"));
+    assert!(objects
+        .iter()
+        .any(|r| r[0] == "traffic" && r[2] == "car" && num(&oh, r, "movers_seen") == 3.0));
+    let (sh, steps) = csv(&root.join("dynamic_comparison/step_convergence.csv"));
+    assert_eq!(steps.len(), 6 * 3);
+    assert!(steps
+        .iter()
+        .all(|r| num(&sh, r, "converged_runs") <= num(&sh, r, "runs")));
     // The grid moving by whole cells carries the map exactly; a turning grid aliases.
     let (ah, alias) = csv(&root.join("dynamic_comparison/aliasing.csv"));
     let way = |w: &str| alias.iter().find(|r| r[0] == w).unwrap();
@@ -1092,7 +1144,7 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
         c.measured
     );
     assert_eq!(c.figure, "§5.4");
-    // The traffic paragraph's DS-DOGM at 4 × N is the CSV's row.
+    // The traffic paragraph's DS-DOGM without its static layer is the CSV's row.
     let traffic = |t: &str| {
         let r = rows
             .iter()
@@ -1103,12 +1155,26 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
             num(&h, r, "static_structure_cells"),
         )
     };
-    let ((fp4, cells), (fp, _)) = (traffic("dogm_4n"), traffic("dogm"));
+    let ((fpp, cells), (fp, _)) = (traffic("dogm_paper"), traffic("dogm"));
     let said = format!(
-        "at 4 × N it lists {:.2} % ({fp4} of {cells} cell-frames) ({:.2} × the share at N",
-        100.0 * fp4 / cells,
-        fp4 / fp
+        "the DS-DOGM lists {:.2} % ({fpp} of {cells} cell-frames) ({:.3} × that share with the layer",
+        100.0 * fpp / cells,
+        fp / fpp
     );
     let notes = entry(reports, "dynamic_comparison").notes.join(" ");
+    assert!(notes.contains(&said), "{said}\n{notes}");
+    // The paragraph against what the sensor saw states the table's numbers.
+    let said = format!(
+        "the HBOF calls {:.3} % dynamic, the DS-DOGM {:.3} % ({:.3} % without its static layer)",
+        score("hbof", "static_dynamic_pct"),
+        score("dogm", "static_dynamic_pct"),
+        score("dogm_paper", "static_dynamic_pct")
+    );
+    assert!(notes.contains(&said), "{said}\n{notes}");
+    let said = format!(
+        "HBOF {:.3}, DS-DOGM {:.3}; F1",
+        score("hbof", "average_precision_visible"),
+        score("dogm", "average_precision_visible")
+    );
     assert!(notes.contains(&said), "{said}\n{notes}");
 }

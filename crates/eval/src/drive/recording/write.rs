@@ -51,7 +51,7 @@ pub fn write(
     let mut files = String::from("`map.pgm`/`map.yaml` (ROS map_server), `map.png`, `summary.csv`");
     let mut tracked = None;
     if let Some(clusters) = &mapped.clusters {
-        write_tracking(&out.join("tracking.csv"), clusters)?;
+        crate::drive::tracking::write_objects(&out.join("tracking.csv"), clusters)?;
         files.push_str(", `tracking.csv` (per frame the clusters of dynamic cells the HBOF found: centroid, mean velocity, cells, dynamic mass)");
         tracked = Some(clusters.len() as f64 / mapped.frames.max(1) as f64);
     }
@@ -113,34 +113,6 @@ pub fn write(
     ));
     dsgrid_io::temp::write_atomic(&out.join("report.md"), report.as_bytes())?;
     Ok(headline)
-}
-
-/// `tracking.csv`: per frame the clusters of dynamic cells (centroid, mean velocity,
-/// cells, dynamic mass).
-fn write_tracking(
-    path: &Path,
-    clusters: &[(usize, f64, dsgrid_fusion::cluster::Cluster)],
-) -> Result<(), EvalError> {
-    let mut csv = String::from("frame,time_s,cluster,x_m,y_m,vx_mps,vy_mps,cells,dynamic_mass\n");
-    let mut k_in_frame = (usize::MAX, 0);
-    for (frame, t, c) in clusters {
-        if k_in_frame.0 != *frame {
-            k_in_frame = (*frame, 0);
-        }
-        csv.push_str(&format!(
-            "{frame},{t:.6},{},{:.3},{:.3},{:.3},{:.3},{},{:.4}\n",
-            k_in_frame.1,
-            c.centroid[0],
-            c.centroid[1],
-            c.velocity[0],
-            c.velocity[1],
-            c.cells.len(),
-            c.mass
-        ));
-        k_in_frame.1 += 1;
-    }
-    dsgrid_io::temp::write_atomic(path, csv.as_bytes())?;
-    Ok(())
 }
 
 /// The report's line for each sensor whose mount its ground gave (`height: Auto`).

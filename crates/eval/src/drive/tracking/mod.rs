@@ -13,6 +13,7 @@ pub mod common;
 pub mod config;
 pub mod metrics;
 pub mod movers;
+pub mod objects;
 pub mod step_scene;
 pub mod track;
 
@@ -20,5 +21,6 @@ pub use common::*;
 pub use config::*;
 pub use metrics::*;
 pub use movers::*;
+pub use objects::*;
 pub use step_scene::*;
 pub use track::*;

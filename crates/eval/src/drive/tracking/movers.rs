@@ -37,6 +37,8 @@ pub fn movers(
     let mut bag_error = None;
     // The tracking DS map's memory over the run: flat when the grid follows the vehicle.
     let (mut peak_map, mut end_map) = (0usize, 0usize);
+    // Per frame the clusters of the cells the labelling rule calls dynamic.
+    let mut objects = Vec::new();
     let run = track(
         scenario,
         &pipeline,
@@ -47,17 +49,17 @@ pub fn movers(
             progress("tracking", k as u64 + 1, n as u64);
             end_map = mapper.grid().memory_bytes();
             peak_map = peak_map.max(end_map);
+            let cells = tc.label.dynamic_cells(mapper.tracker());
+            let clusters = dsgrid_fusion::cluster::cluster_velocities(&cells, &mapper.geometry());
             if let Some(bag) = bag.as_deref_mut() {
                 if bag_error.is_none() {
-                    let cells = tc.label.dynamic_cells(mapper.tracker());
-                    let clusters =
-                        dsgrid_fusion::cluster::cluster_velocities(&cells, &mapper.geometry());
                     let layers = bag.map_due(k, k + 1 == n);
                     bag_error = bag
                         .tracking(frame.time, mapper.grid(), &cells, &clusters, layers)
                         .err();
                 }
             }
+            objects.extend(clusters.into_iter().map(|c| (k, frame.time, c)));
         },
     );
     if let Some(e) = bag_error {
@@ -66,6 +68,7 @@ pub fn movers(
     write_settings(out, &pipeline, tc, None)?;
     let names: Vec<&str> = scenario.movers.iter().map(|m| m.name.as_str()).collect();
     write_tracking(out, &names, &run.samples)?;
+    super::objects::write_objects(&out.path("objects.csv"), &objects)?;
     write_figure(
         &out.stem("speed"),
         (1000, 500),
@@ -108,7 +111,10 @@ pub fn movers(
             ),
         )],
         headline,
-        notes: vec![format!("Per frame and mover: {}/tracking.csv.", out.id)],
+        notes: vec![format!(
+            "Per frame and mover: {id}/tracking.csv; per frame the objects found (clusters of the cells the labelling rule calls dynamic: centroid, velocity, cells, dynamic mass): {id}/objects.csv.",
+            id = out.id
+        )],
         claims: Vec::new(),
     })
 }

@@ -227,7 +227,7 @@ pub(super) fn run_one(
                     first.is_some_and(|f| k - f <= YOUNG_FRAMES)
                 })
                 .collect();
-            let per_tracker = seen.frame(k, frame, mapper, (occ, (c0, r0)), &tc.label);
+            let per_tracker = seen.frame((k, sim), frame, mapper, (occ, (c0, r0)), &tc.label);
             if frame.time < SCORED_FROM_S {
                 return;
             }
@@ -238,7 +238,7 @@ pub(super) fn run_one(
                 .collect();
             footprint.sort_unstable();
             footprint.dedup();
-            seen.cells(&per_tracker, &footprint, occ);
+            seen.cells(&per_tracker, occ);
             let x = frame.ego_true.rotation * nalgebra::Vector3::x();
             let heading = [f64::from(x.x), f64::from(x.y)];
             let norm = heading[0].hypot(heading[1]).max(1e-12);

@@ -221,13 +221,15 @@ mod tests {
     /// never-seen are left out; the RMSE pools the errors after detection.
     #[test]
     fn the_delay_median_counts_the_undetected_as_never() {
-        let mut s = Scores::default();
-        s.movers = vec![
-            seen(Some(0.5), vec![3.0]),
-            seen(Some(1.5), vec![4.0]),
-            seen(None, Vec::new()),
-            MoverScore::default(),
-        ];
+        let mut s = Scores {
+            movers: vec![
+                seen(Some(0.5), vec![3.0]),
+                seen(Some(1.5), vec![4.0]),
+                seen(None, Vec::new()),
+                MoverScore::default(),
+            ],
+            ..Scores::default()
+        };
         assert!((delay_median(&s, None) - 1.5).abs() < 1e-12);
         s.movers.push(seen(None, Vec::new()));
         assert_eq!(delay_median(&s, Some("car")), f64::INFINITY);

@@ -4,10 +4,15 @@
 //! observed in the last second; and the movers found as objects — how soon, how well their
 //! velocity was known, and how many objects were found where nothing moves.
 //!
-//! - A mover's **visible footprint** in a frame: the cells of its footprint that a return
-//!   hit in that frame, or in the last [`VISIBLE_MEMORY_FRAMES`] frames at the same place
-//!   on the mover (kept in the mover's own frame), while a return hits it now. Cells of a
-//!   footprint that are not visible are neither a hit nor a false alarm.
+//! - A mover's **footprint** in a frame: the cells it covered while the frame's revolution
+//!   was taken (its outline at the frame's time, half a period and a period later — a car
+//!   at 10 m/s moves 1 m in one revolution), grown by one cell (a return on its surface
+//!   falls in a cell whose centre may lie just outside the outline).
+//! - Its **visible footprint**: the cells of its footprint that a return hit in that frame,
+//!   or in the last [`VISIBLE_MEMORY_FRAMES`] frames at the same place on the mover (kept in
+//!   the mover's own frame), while a return hits it now. Cells of a footprint that are not
+//!   visible are neither a hit nor a false alarm; a dynamic cell off every footprint is a
+//!   false alarm.
 //! - **Observed structure**: cells of static structure the frame's measurement reached
 //!   (occupied or free) within the last [`OBSERVED_FRAMES`] frames; those never reached
 //!   are counted apart (never observed).

@@ -20,8 +20,8 @@ pub(super) struct Seen {
     /// Per mover: the last frame a return hit each place on it (its frame, in cells).
     hits: Vec<HashMap<(i64, i64), usize>>,
     /// This frame: the structure cells observed (sorted), the count never observed, the
-    /// visible footprint cells (sorted).
-    frame: (Vec<u32>, u64, Vec<u32>),
+    /// visible and the swept footprint cells (sorted).
+    frame: (Vec<u32>, u64, Vec<u32>, Vec<u32>),
     /// Per tracker, in the mapper's order.
     pub(super) scores: Vec<Scores>,
 }
@@ -46,7 +46,7 @@ impl Seen {
             rules: rules(label),
             last_measured: HashMap::new(),
             hits: vec![HashMap::new(); classes.len()],
-            frame: (Vec::new(), 0, Vec::new()),
+            frame: (Vec::new(), 0, Vec::new(), Vec::new()),
             scores: (0..trackers)
                 .map(|_| Scores {
                     movers: movers.clone(),
@@ -62,7 +62,7 @@ impl Seen {
     /// tracker's cells of the frame.
     pub(super) fn frame(
         &mut self,
-        k: usize,
+        (k, sim): (usize, &Simulator),
         frame: &dsgrid_sim::Frame,
         mapper: &DynamicMapper,
         (occ, corner): (&[u32], (i64, i64)),
@@ -87,7 +87,13 @@ impl Seen {
                 None => never += 1,
             }
         }
-        let (visible, hit_now) = visible_footprints(frame, &g, measured, &mut self.hits, k);
+        let period = sim.scenario().frame_period();
+        let later: Vec<Vec<dsgrid_sim::MoverTruth>> = [0.5, 1.0]
+            .iter()
+            .map(|&f| sim.mover_truth(frame.time + f * period))
+            .collect();
+        let (visible, swept, hit_now) =
+            visible_footprints((frame, &later), &g, measured, &mut self.hits, k);
         let cells: Vec<FrameCells> = mapper
             .trackers
             .iter()
@@ -103,17 +109,17 @@ impl Seen {
             );
             s.frames += 1;
         }
-        self.frame = (observed, never, visible);
+        self.frame = (observed, never, visible, swept);
         cells
     }
 
     /// Scores this frame's cells (after [`Seen::frame`]): the τ sweep against the visible
-    /// and whole `footprint` (sorted), and the rule's dynamic cells on observed structure
-    /// (`occ`, the structure cells, sorted).
-    pub(super) fn cells(&mut self, cells: &[FrameCells], footprint: &[u32], occ: &[u32]) {
-        let (observed, never, visible) = &self.frame;
+    /// and the swept footprints, and the rule's dynamic cells on observed structure (`occ`,
+    /// the structure cells, sorted).
+    pub(super) fn cells(&mut self, cells: &[FrameCells], occ: &[u32]) {
+        let (observed, never, visible, swept) = &self.frame;
         for (s, c) in self.scores.iter_mut().zip(cells) {
-            s.add_cells(&c.moving, &self.rules, (visible, footprint));
+            s.add_cells(&c.moving, &self.rules, (visible, swept));
             s.structure_observed += observed.len() as u64;
             s.structure_never += never;
             s.structure_all += occ.len() as u64;
@@ -126,24 +132,55 @@ impl Seen {
     }
 }
 
-/// The frame's visible footprint cells (sorted, all movers) and whether a return hit each
-/// mover now (the `scores` module): `hits` keeps, per mover, the last frame each place on it
-/// (its own frame, in cells of `g`) was hit.
+/// The cells a mover covered while the frame's revolution was taken: its footprint at the
+/// frame's time, half a frame period later and a frame period later (`later`, the same
+/// movers in order), each grown by one cell (a return on its surface falls in a cell whose
+/// centre may lie just outside its outline). Sorted.
+pub(super) fn swept_cells(
+    g: &GridGeometry,
+    now: &dsgrid_sim::MoverTruth,
+    later: &[&dsgrid_sim::MoverTruth],
+) -> Vec<u32> {
+    let mut cells: Vec<u32> = std::iter::once(now)
+        .chain(later.iter().copied())
+        .flat_map(|m| cells_in_polygon(&m.footprint, g))
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    let (w, h) = (g.width as i64, g.height as i64);
+    let mut grown: Vec<u32> = cells
+        .iter()
+        .flat_map(|&i| {
+            let (x, y) = ((i as usize % g.width) as i64, (i as usize / g.width) as i64);
+            (-1..=1).flat_map(move |dy| (-1..=1).map(move |dx| (x + dx, y + dy)))
+        })
+        .filter(|&(x, y)| (0..w).contains(&x) && (0..h).contains(&y))
+        .map(|(x, y)| (y * w + x) as u32)
+        .collect();
+    grown.sort_unstable();
+    grown.dedup();
+    grown
+}
+
+/// The frame's visible footprint cells (sorted, all movers), its swept footprint cells
+/// ([`swept_cells`], sorted, all movers) and whether a return hit each mover now: `hits`
+/// keeps, per mover, the last frame each place on it (its frame at the frame's time, in
+/// cells of `g`) was hit.
 fn visible_footprints(
-    frame: &dsgrid_sim::Frame,
+    (frame, later): (&dsgrid_sim::Frame, &[Vec<dsgrid_sim::MoverTruth>]),
     g: &GridGeometry,
     measured: &[dsgrid_fusion::CellMass],
-    hits: &mut [std::collections::HashMap<(i64, i64), usize>],
+    hits: &mut [HashMap<(i64, i64), usize>],
     k: usize,
-) -> (Vec<u32>, Vec<bool>) {
+) -> (Vec<u32>, Vec<u32>, Vec<bool>) {
     let occupied = |i: u32| {
         measured
             .binary_search_by_key(&i, |m| m.index)
             .is_ok_and(|j| measured[j].mass.occupied > 0.0)
     };
-    let mut visible = Vec::new();
+    let (mut visible, mut swept) = (Vec::new(), Vec::new());
     let mut hit_now = Vec::with_capacity(frame.movers.len());
-    for m in &frame.movers {
+    for (j, m) in frame.movers.iter().enumerate() {
         let on_it = |i: u32| {
             let (ix, iy) = g.cell_of_index(i as usize);
             let (x, y) = g.center_of(ix, iy);
@@ -153,7 +190,8 @@ fn visible_footprints(
             let q = |v: f32| (f64::from(v) / g.resolution).round() as i64;
             (q(p.x), q(p.y))
         };
-        let cells = cells_in_polygon(&m.footprint, g);
+        let after: Vec<&dsgrid_sim::MoverTruth> = later.iter().filter_map(|l| l.get(j)).collect();
+        let cells = swept_cells(g, m, &after);
         let memory = &mut hits[m.id];
         let mut hit = false;
         for &i in &cells {
@@ -169,9 +207,12 @@ fn visible_footprints(
                     .is_some_and(|&f| k - f < VISIBLE_MEMORY_FRAMES)
             }));
         }
+        swept.extend(cells);
         hit_now.push(hit);
     }
-    visible.sort_unstable();
-    visible.dedup();
-    (visible, hit_now)
+    for v in [&mut visible, &mut swept] {
+        v.sort_unstable();
+        v.dedup();
+    }
+    (visible, swept, hit_now)
 }
