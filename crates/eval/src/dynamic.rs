@@ -43,9 +43,11 @@ pub fn combine_measurements(parts: &[Vec<CellMass>]) -> Vec<CellMass> {
 }
 
 /// Memory of the dynamic pipeline per grid cell, bytes, from its structures: the DS grid
-/// (24), the tracker's static probabilities and cell index (12), the measurement and prior
-/// of a cycle (52), its cell updates (32).
-pub const BYTES_PER_CELL: u64 = 120;
+/// (24), the tracker's per-cell state (20, the larger of the two: the DS-DOGM's occupied,
+/// free and static-layer masses, its particle index and first-measured cycle; the HBOF's
+/// static probabilities and particle index, 12), the measurement and prior of a cycle
+/// (52), its cell updates (32).
+pub const BYTES_PER_CELL: u64 = 128;
 /// Memory per particle, bytes: five f32 arrays, double-buffered (40), its cell (4), the
 /// draw's and the cross-punishment's scratch (12).
 pub const BYTES_PER_PARTICLE: u64 = 56;

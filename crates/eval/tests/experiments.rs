@@ -1115,7 +1115,8 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
     assert_eq!(steps.len(), 6 * 3);
     assert!(steps
         .iter()
-        .all(|r| num(&sh, r, "converged_runs") <= num(&sh, r, "runs")));
+        .all(|r| num(&sh, r, "converged_runs") <= num(&sh, r, "runs")
+            && num(&sh, r, "object_converged_runs") <= num(&sh, r, "runs")));
     // The grid moving by whole cells carries the map exactly; a turning grid aliases.
     let (ah, alias) = csv(&root.join("dynamic_comparison/aliasing.csv"));
     let way = |w: &str| alias.iter().find(|r| r[0] == w).unwrap();

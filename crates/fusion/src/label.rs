@@ -123,6 +123,14 @@ mod tests {
         assert!(!rule.is_dynamic(&cell(0.9, [0.0, 0.49], 0.0025)));
         assert!(rule.is_dynamic(&cell(0.9, [0.0, 0.5], 0.0025)));
         assert!(!rule.is_dynamic(&cell(0.9, [3.0, 0.0], 0.0)));
+        // d is a distance: at d = 3 the squared bound is 9 (1 m/s at σ² 0.1 passes, at σ
+        // 0.35 not).
+        let three = LabelRule {
+            min_mahalanobis: 3.0,
+            ..rule
+        };
+        assert!(three.is_dynamic(&cell(0.9, [1.0, 0.0], 0.1)));
+        assert!(!three.is_dynamic(&cell(0.9, [1.0, 0.0], 0.1225)));
         let no_distance = LabelRule {
             min_mahalanobis: 0.0,
             ..rule

@@ -84,6 +84,17 @@ pub(super) fn combine(
     };
     let u = (1.0 - d - s - f).max(0.0);
     let (zo, zf, zu) = (z.occupied, z.free, z.unknown);
+    if s + d == 0.0 {
+        // Nothing occupied predicted (most cells): no disappearing conflict, nothing to
+        // normalise, no particle to share with — the general case's numbers without its
+        // division.
+        return Layered {
+            static_mass: u * zo,
+            persistent: 0.0,
+            newborn: f * zo,
+            free: f * (zf + zu) + u * zf,
+        };
+    }
     let norm = 1.0 - (s + d) * zf;
     if norm <= 1e-12 {
         return Layered {
@@ -94,12 +105,10 @@ pub(super) fn combine(
         };
     }
     let inv = 1.0 / norm;
-    let q = if d > 0.0 {
-        d / (d + pb * (1.0 - d))
-    } else {
-        0.0
-    };
-    let r = if d > 0.0 { d / (d + s + u) } else { 0.0 };
+    // s + d > 0 here, so r never divides by zero; q's floor keeps a p_B of 0 (which the
+    // rules refuse) from 0/0 where d = 0.
+    let q = d / (d + pb * (1.0 - d)).max(f64::MIN_POSITIVE);
+    let r = d / (d + s + u);
     let (appearing, first_seen) = (f * zo, u * zo);
     Layered {
         static_mass: (s * (zo + zu) + (1.0 - r) * first_seen) * inv,
@@ -148,12 +157,24 @@ mod tests {
         assert!((into_unknown.persistent - (0.2 + 0.2 * 0.64)).abs() < 1e-12);
         assert!((into_unknown.static_mass - 0.8 * 0.64).abs() < 1e-12);
         assert_eq!(into_unknown.newborn, 0.0);
+        // All four predicted: D⁻ 0.2, S⁻ 0.3, F⁻ 0.1, Ω⁻ 0.4; q = 0.2/0.216 of K_App = 0.08,
+        // r = 0.2/0.9 of Ω⁻·z_O = 0.32.
+        let mixed = combine(PB, 0.2, (0.3, 0.1), (1.0, 1.0), z);
+        let (q, r) = (0.2 / 0.216, 0.2 / 0.9);
+        assert!(
+            (mixed.persistent - (0.2 + q * 0.08 + r * 0.32)).abs() < 1e-12,
+            "{mixed:?}"
+        );
+        assert!((mixed.static_mass - (0.3 + (1.0 - r) * 0.32)).abs() < 1e-12);
+        assert!((mixed.newborn - (1.0 - q) * 0.08).abs() < 1e-12);
+        assert!((mixed.free - 0.1 * 0.2).abs() < 1e-12);
         // With the unknown Ω⁻·z_Ω (no disappearing conflict here) the masses sum to one.
         for (l, rest) in [
             (unknown, 0.2),
             (free, 0.02),
             (moving, 0.0),
             (into_unknown, 0.16),
+            (mixed, 0.08),
         ] {
             assert!((sum(&l) + rest - 1.0).abs() < 1e-12, "{l:?}");
         }
@@ -201,5 +222,14 @@ mod tests {
         assert!((capped.static_mass - 0.1).abs() < 1e-12 && capped.free == 0.0);
         let mass = combine(PB, 0.25, (0.5, 0.8), (0.5, 0.5), None).mass();
         assert!((mass.occupied - 0.5).abs() < 1e-12 && (mass.free - 0.4).abs() < 1e-12);
+        // m(O) is all three occupied parts.
+        let parts = Layered {
+            static_mass: 0.1,
+            persistent: 0.2,
+            newborn: 0.3,
+            free: 0.25,
+        };
+        let m = parts.mass();
+        assert!((m.occupied - 0.6).abs() < 1e-12 && (m.unknown - 0.15).abs() < 1e-12);
     }
 }

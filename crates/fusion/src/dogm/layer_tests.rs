@@ -63,6 +63,12 @@ fn a_moving_box_is_born_from_the_appearing_conflict_and_tracked() {
     }
     let (v, _) = last.expect("a velocity on the box");
     assert!((v[0] - 5.0).abs() < 0.5 && v[1].abs() < 0.5, "{v:?}");
+    // Inside the box, where nothing appears, the particles carry the mass on: cells with
+    // persistent mass and no births.
+    assert!(d
+        .occupied_cells()
+        .iter()
+        .any(|c| c.newborn == 0.0 && c.persistent > 0.3 && c.has_velocity));
     let m = scene(&g, [4.0 + 0.5 * 24.0, 5.0], 1.0);
     let cells = box_cells(&m);
     let dynamic = dynamic_cells(&d);

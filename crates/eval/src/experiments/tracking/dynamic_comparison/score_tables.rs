@@ -6,6 +6,8 @@ use crate::EvalError;
 
 use super::rows::*;
 use super::scores::*;
+#[cfg(doc)]
+use crate::drive::tracking::run_convergence;
 
 /// A step run converges when it does within this time of the step (the runs last 3.5 s, so
 /// at least a second observes that it stays).
@@ -183,23 +185,38 @@ fn write_precision_recall(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
     )
 }
 
-/// `step_convergence.csv`: per tracker and step object, the runs converged in time.
+/// `step_convergence.csv`: per tracker and step object, the runs converged in time — by
+/// the pooled velocity of the hypotheses on the footprint ([`run_convergence`], the
+/// thesis's estimate) and by the velocity of the object found ([`MoverScore::converged_by`]).
 fn write_steps(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
     let steps: Vec<Vec<String>> = rows
         .iter()
         .filter(|r| !r.convergence.is_empty())
         .map(|r| {
+            let objects = r
+                .scores
+                .movers
+                .iter()
+                .filter(|m| m.converged_by(CONVERGED_WITHIN_S))
+                .count();
             vec![
                 r.tracker.to_string(),
                 r.case.to_string(),
                 r.runs.to_string(),
                 r.converged_within(CONVERGED_WITHIN_S).to_string(),
+                objects.to_string(),
             ]
         })
         .collect();
     out.csv(
         "step_convergence.csv",
-        &["tracker", "object", "runs", "converged_runs"],
+        &[
+            "tracker",
+            "object",
+            "runs",
+            "converged_runs",
+            "object_converged_runs",
+        ],
         &steps,
     )
 }

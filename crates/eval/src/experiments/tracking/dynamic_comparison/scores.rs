@@ -29,6 +29,8 @@ use dsgrid_fusion::tracker::{CellVelocity, Tracker};
 use dsgrid_fusion::GridGeometry;
 use dsgrid_sim::MoverTruth;
 
+use crate::drive::tracking::CONVERGED_MPS;
+
 /// Frames a hit keeps a footprint cell visible (0.5 s at 10 Hz).
 pub const VISIBLE_MEMORY_FRAMES: usize = 5;
 /// Frames a measurement keeps a structure cell observed (1 s at 10 Hz).
@@ -64,6 +66,9 @@ pub struct MoverScore {
     /// The velocity error of its object in every frame after its detection that it had
     /// one, m/s.
     pub errors: Vec<f64>,
+    /// The last frame its object's velocity was not within [`CONVERGED_MPS`] of the truth
+    /// (or it had no object), s; None while it always was.
+    pub last_off: Option<f64>,
 }
 
 impl MoverScore {
@@ -71,6 +76,12 @@ impl MoverScore {
     pub fn delay(&self) -> Option<f64> {
         let seen = self.first_visible?;
         Some(self.detected.map_or(f64::INFINITY, |d| d - seen))
+    }
+
+    /// Whether its object converged by `by` (s): from the frame after `last_off` on, every
+    /// frame to the run's end had an object within [`CONVERGED_MPS`] of the truth.
+    pub fn converged_by(&self, by: f64) -> bool {
+        self.last_off.is_none_or(|t| t < by - 1e-9)
     }
 }
 
@@ -295,9 +306,15 @@ pub fn add_objects(
         if hit && s.first_visible.is_none() {
             s.first_visible = Some(time);
         }
-        let Some(c) = found else { continue };
+        let Some(c) = found else {
+            s.last_off = Some(time);
+            continue;
+        };
         let v = [f64::from(m.velocity.x), f64::from(m.velocity.y)];
         let error = (c.velocity[0] - v[0]).hypot(c.velocity[1] - v[1]);
+        if error >= CONVERGED_MPS {
+            s.last_off = Some(time);
+        }
         if s.detected.is_none()
             && s.first_visible.is_some()
             && error <= DETECTION_MPS.max(DETECTION_SHARE * v[0].hypot(v[1]))
@@ -454,6 +471,19 @@ mod tests {
         assert_eq!(s[0].detected, Some(0.3));
         assert!((s[0].delay().unwrap() - 0.2).abs() < 1e-12);
         assert_eq!(s[0].errors, vec![2.5]);
+        // Off by 2.5 m/s at 0.3 s; within 0.5 from 0.4 s on: converged by 0.5, not by 0.3.
+        add_objects(
+            &mut s,
+            &mut false_objects,
+            &[cluster(0.5, 9.7, 1.0)],
+            (&m, &[true]),
+            0.4,
+        );
+        assert_eq!(s[0].last_off, Some(0.3));
+        assert!(s[0].converged_by(0.4) && !s[0].converged_by(0.3));
+        // A frame without an object is off too.
+        add_objects(&mut s, &mut false_objects, &[], (&m, &[true]), 0.5);
+        assert!(!s[0].converged_by(0.5) && s[0].converged_by(0.6));
         assert_eq!(false_objects, 1);
         assert_eq!(MoverScore::default().delay(), None);
     }

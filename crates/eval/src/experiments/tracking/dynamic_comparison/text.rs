@@ -97,18 +97,25 @@ pub(super) fn seen_text(rows: &[Row], label: &dsgrid_fusion::label::LabelRule) -
             .iter()
             .filter_map(|c| row(rows, c, t))
             .map(|x| {
+                let objects = x
+                    .scores
+                    .movers
+                    .iter()
+                    .filter(|m| m.converged_by(CONVERGED_WITHIN_S))
+                    .count();
                 format!(
-                    "{} {} of {}",
+                    "{} {} of {} (its object's velocity: {})",
                     x.case,
                     x.converged_within(CONVERGED_WITHIN_S),
-                    x.runs
+                    x.runs,
+                    objects
                 )
             })
             .collect::<Vec<_>>()
             .join(", ")
     };
     Some(format!(
-        "Against what the sensor saw, on the traffic drive, under one labelling rule (moving mass ≥ {}, Mahalanobis distance ≥ {}, speed ≥ {} m/s): of the structure cell-frames the DS map measured in the last second ({:.1} % of all structure cell-frames were never observed and are not counted), the HBOF calls {} dynamic, the DS-DOGM {} ({} without its static layer). Average precision of the dynamic cells against the movers' visible footprints over the mass threshold: HBOF {:.3}, DS-DOGM {:.3}; F1 at the configured threshold {:.3} and {:.3}. As objects: median detection delay {} (HBOF) and {} (DS-DOGM), car velocity RMSE after detection {:.2} and {:.2} m/s, false moving objects per frame {:.2} and {:.2}. Step runs converged within {CONVERGED_WITHIN_S} s of the step — HBOF: {}; DS-DOGM: {}. Tables: traffic_scores.csv, objects.csv, precision_recall.csv, step_convergence.csv.",
+        "Against what the sensor saw, on the traffic drive, under one labelling rule (moving mass ≥ {}, Mahalanobis distance ≥ {}, speed ≥ {} m/s): of the structure cell-frames the DS map measured in the last second ({:.1} % of all structure cell-frames were never observed and are not counted), the HBOF calls {} dynamic, the DS-DOGM {} ({} without its static layer). Average precision of the dynamic cells against the movers' visible footprints over the mass threshold: HBOF {:.3}, DS-DOGM {:.3}; F1 at the configured threshold {:.3} and {:.3}. As objects: median detection delay {} (HBOF) and {} (DS-DOGM), car velocity RMSE after detection {:.2} and {:.2} m/s, false moving objects per frame {:.2} and {:.2}. Step runs converged within {CONVERGED_WITHIN_S} s of the step (the pooled velocity of the hypotheses on the footprint below {CONVERGED_MPS} m/s error to the run's end; in brackets the object found) — HBOF: {}; DS-DOGM: {}. Tables: traffic_scores.csv, objects.csv, precision_recall.csv, step_convergence.csv.",
         label.min_moving_mass,
         label.min_mahalanobis,
         label.min_speed_mps,
@@ -216,6 +223,46 @@ pub(super) fn claim(rows: &[Row]) -> Option<Claim> {
     })
 }
 
+/// The thesis's question asked of the objects found: on the 4.5 × 1.8 m object stepping to
+/// 5 m/s, does the DS-DOGM find it (its object's velocity within max(1 m/s, 30 %) of the
+/// truth) sooner than the HBOF? Paired per run (one simulation for both), a run's delay
+/// counted as its end where never detected; margin one frame.
+pub(super) fn detection_claim(rows: &[Row]) -> Option<Claim> {
+    let (h, d) = (
+        row(rows, "step_car", "hbof")?,
+        row(rows, "step_car", "dogm")?,
+    );
+    let end = |r: &Row| r.convergence.iter().map(|c| c.0).fold(0.0f64, f64::max);
+    let delay = |r: &Row| -> Vec<f64> {
+        let cap = end(r);
+        r.scores
+            .movers
+            .iter()
+            .map(|m| m.delay().unwrap_or(f64::INFINITY).min(cap))
+            .collect()
+    };
+    let (dh, dd) = (delay(h), delay(d));
+    if dh.is_empty() || dh.len() != dd.len() {
+        return None;
+    }
+    let diffs: Vec<f64> = dh.iter().zip(&dd).map(|(a, b)| a - b).collect();
+    let frame = 0.1;
+    let effect = Effect::over_seeds(&diffs, frame);
+    let median = |v: &[f64]| quantile(v, 0.5);
+    Some(Claim {
+        claim: "on a big connected area the DS method finds the moving object sooner: the DS-DOGM detects a 4.5 × 1.8 m object stepping to 5 m/s (its object's velocity within 1 m/s or 30 %) sooner than the HBOF".into(),
+        figure: "§5.4".into(),
+        measured: format!(
+            "median detection delay HBOF {:.2} s, DS-DOGM {:.2} s over {} paired runs; HBOF − DS-DOGM: {} (margin one frame; dynamic_comparison/objects.csv)",
+            median(&dh),
+            median(&dd),
+            dh.len(),
+            effect.describe(" s", 2)
+        ),
+        verdict: effect.verdict(),
+    })
+}
+
 pub(super) fn report(
     out: &OutDir,
     cases: &[Case],
@@ -297,6 +344,9 @@ pub(super) fn report(
         ],
         headline,
         notes,
-        claims: claim(rows).into_iter().collect(),
+        claims: claim(rows)
+            .into_iter()
+            .chain(detection_claim(rows))
+            .collect(),
     }
 }
