@@ -231,6 +231,7 @@ mod tests {
             first_visible: Some(1.0),
             detected: delay.map(|d| 1.0 + d),
             errors,
+            last_off: None,
         }
     }
 
