@@ -257,7 +257,7 @@ pub(super) fn detection_claim(rows: &[Row]) -> Option<Claim> {
             median(&dh),
             median(&dd),
             dh.len(),
-            effect.describe(" s", 2)
+            effect.describe("s", 2)
         ),
         verdict: effect.verdict(),
     })
