@@ -31,7 +31,6 @@ impl Tracker for Dogm {
         stats.particles_in_grid = particles_in_grid;
         stats.persistent_mass = self.cells.iter().map(|c| c.persistent).sum();
         stats.newborn_mass = self.cells.iter().map(|c| c.newborn).sum();
-        stats.static_mass = self.static_mass.iter().map(|&m| f64::from(m)).sum();
         self.stats = stats;
         let done = clock.elapsed();
         self.timings = DogmTimings {

@@ -38,7 +38,8 @@ fn a_standing_box_is_static_mass_without_particles() {
     // Free space is free mass: 0.6 measured each cycle onto α·F.
     let (o, f) = d.masses(0);
     assert!(o == 0.0 && f > 0.6, "{o} {f}");
-    assert!(d.stats().static_mass > 15.0);
+    let total: f64 = (0..g.len()).map(|c| d.static_mass(c)).sum();
+    assert!(total > 15.0);
 }
 
 /// A box moving at (5, 0) m/s from (4, 5): first seen it is static; where it moves into

@@ -48,8 +48,6 @@ pub struct DogmStats {
     pub newborn_mass_lost: f64,
     /// Weight of the joint set that was resampled (the occupied mass carried on).
     pub resampled_mass: f64,
-    /// Σ of the static layer's static mass over the cells (0 without the layer).
-    pub static_mass: f64,
 }
 
 /// Wall-clock time of each phase of the last cycle (profiling only; results never depend

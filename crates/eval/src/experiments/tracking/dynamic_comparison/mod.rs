@@ -177,6 +177,21 @@ mod tests {
         }
     }
 
+    /// A run's object converged by 2.5 s when it was last off before then (or never).
+    #[test]
+    fn object_convergence_counts_the_runs_last_off_before_the_bound() {
+        let mut r = with_never(0, 3);
+        r.scores.movers = [None, Some(2.4), Some(2.5)]
+            .into_iter()
+            .map(|last_off| MoverScore {
+                last_off,
+                ..MoverScore::default()
+            })
+            .collect();
+        assert_eq!(r.object_converged_within(2.5), 2);
+        assert_eq!(r.object_converged_within(2.4), 1);
+    }
+
     /// The layer's effect is the share it removes; none where the share grows.
     #[test]
     fn the_layer_verdict_is_the_share_it_removes() {

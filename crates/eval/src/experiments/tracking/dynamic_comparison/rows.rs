@@ -130,6 +130,16 @@ impl Row {
             .count()
     }
 
+    /// Runs whose object found converged within `within` seconds of the step (and stayed
+    /// so to the run's end, [`super::scores::MoverScore::converged_by`]).
+    pub fn object_converged_within(&self, within: f64) -> usize {
+        self.scores
+            .movers
+            .iter()
+            .filter(|m| m.converged_by(within))
+            .count()
+    }
+
     /// Runs that never converged.
     pub fn never(&self) -> usize {
         self.convergence.iter().filter(|c| !c.1).count()

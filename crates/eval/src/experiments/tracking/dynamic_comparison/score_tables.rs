@@ -187,24 +187,18 @@ fn write_precision_recall(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
 
 /// `step_convergence.csv`: per tracker and step object, the runs converged in time — by
 /// the pooled velocity of the hypotheses on the footprint ([`run_convergence`], the
-/// thesis's estimate) and by the velocity of the object found ([`MoverScore::converged_by`]).
+/// thesis's estimate) and by the velocity of the object found ([`Row::object_converged_within`]).
 fn write_steps(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
     let steps: Vec<Vec<String>> = rows
         .iter()
         .filter(|r| !r.convergence.is_empty())
         .map(|r| {
-            let objects = r
-                .scores
-                .movers
-                .iter()
-                .filter(|m| m.converged_by(CONVERGED_WITHIN_S))
-                .count();
             vec![
                 r.tracker.to_string(),
                 r.case.to_string(),
                 r.runs.to_string(),
                 r.converged_within(CONVERGED_WITHIN_S).to_string(),
-                objects.to_string(),
+                r.object_converged_within(CONVERGED_WITHIN_S).to_string(),
             ]
         })
         .collect();

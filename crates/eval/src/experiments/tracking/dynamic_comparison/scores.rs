@@ -341,7 +341,11 @@ pub fn rules(label: &LabelRule) -> Vec<LabelRule> {
 /// One tracker's frame: candidates, the rule's dynamic cells and their clusters.
 pub fn frame_objects(t: &dyn Tracker, label: &LabelRule, g: &GridGeometry) -> FrameCells {
     let moving = t.moving_cells();
-    let dynamic = label.select(moving.clone());
+    let dynamic: Vec<CellVelocity> = moving
+        .iter()
+        .filter(|c| label.is_dynamic(c))
+        .copied()
+        .collect();
     let clusters = cluster_velocities(&dynamic, g);
     FrameCells {
         moving,

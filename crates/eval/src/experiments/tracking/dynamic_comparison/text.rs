@@ -97,18 +97,12 @@ pub(super) fn seen_text(rows: &[Row], label: &dsgrid_fusion::label::LabelRule) -
             .iter()
             .filter_map(|c| row(rows, c, t))
             .map(|x| {
-                let objects = x
-                    .scores
-                    .movers
-                    .iter()
-                    .filter(|m| m.converged_by(CONVERGED_WITHIN_S))
-                    .count();
                 format!(
                     "{} {} of {} (its object's velocity: {})",
                     x.case,
                     x.converged_within(CONVERGED_WITHIN_S),
                     x.runs,
-                    objects
+                    x.object_converged_within(CONVERGED_WITHIN_S)
                 )
             })
             .collect::<Vec<_>>()
