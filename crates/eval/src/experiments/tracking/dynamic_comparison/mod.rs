@@ -177,6 +177,39 @@ mod tests {
         }
     }
 
+    /// The detection claim holds when the DS-DOGM finds the car sooner by more than a frame
+    /// over the paired runs, does not hold when later, and is undecided within a frame; a
+    /// run never detected counts as its end.
+    #[test]
+    fn the_detection_claim_follows_the_paired_delays() {
+        let with_delays = |tracker: &'static str, delays: &[Option<f64>]| {
+            let mut r = with_never(0, delays.len());
+            r.tracker = tracker;
+            r.scores.movers = delays
+                .iter()
+                .map(|&d| MoverScore {
+                    first_visible: Some(0.0),
+                    detected: d,
+                    ..MoverScore::default()
+                })
+                .collect();
+            r
+        };
+        let verdict = |h: &[Option<f64>], d: &[Option<f64>]| {
+            detection_claim(&[with_delays("hbof", h), with_delays("dogm", d)])
+                .unwrap()
+                .verdict
+        };
+        let slow: Vec<Option<f64>> = (0..20).map(|k| Some(1.5 + 0.01 * k as f64)).collect();
+        let fast: Vec<Option<f64>> = (0..20).map(|k| Some(1.0 + 0.01 * k as f64)).collect();
+        assert_eq!(verdict(&slow, &fast), Verdict::Holds);
+        assert_eq!(verdict(&fast, &slow), Verdict::DoesNotHold);
+        assert_eq!(verdict(&fast, &fast), Verdict::Undecided);
+        // Never detected: the run's end (3 s), 1.5 s later than 1.5 s.
+        let never = vec![None; 20];
+        assert_eq!(verdict(&never, &slow), Verdict::Holds);
+    }
+
     /// A run's object converged by 2.5 s when it was last off before then (or never).
     #[test]
     fn object_convergence_counts_the_runs_last_off_before_the_bound() {
