@@ -1117,6 +1117,15 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
         .iter()
         .all(|r| num(&sh, r, "converged_runs") <= num(&sh, r, "runs")
             && num(&sh, r, "object_converged_runs") <= num(&sh, r, "runs")));
+    // The bound: 2.5 s, or a second before a shorter run's end (the 15 m/s car's 2.67 s).
+    let within = |object: &str| {
+        num(
+            &sh,
+            steps.iter().find(|r| r[1] == object).unwrap(),
+            "within_s",
+        )
+    };
+    assert_eq!((within("step_car"), within("step_car_fast")), (2.5, 1.67));
     // The grid moving by whole cells carries the map exactly; a turning grid aliases.
     let (ah, alias) = csv(&root.join("dynamic_comparison/aliasing.csv"));
     let way = |w: &str| alias.iter().find(|r| r[0] == w).unwrap();
@@ -1131,11 +1140,22 @@ fn check_dynamic_comparison(root: &Path, reports: &[ExperimentReport]) {
     let converged = |tracker: &str| -> Vec<f64> {
         conv.iter()
             .filter(|r| r[0] == "step_car" && r[1] == tracker)
-            .map(|r| num(&ch, r, "converged"))
+            .map(|r| num(&ch, r, "object_converged"))
             .collect()
     };
     let (hb, dg) = (converged("hbof"), converged("dogm"));
     assert_eq!(hb.len(), 2);
+    // The table's count is the runs' flags summed.
+    for (t, runs) in [("hbof", &hb), ("dogm", &dg)] {
+        let r = steps
+            .iter()
+            .find(|r| r[0] == t && r[1] == "step_car")
+            .unwrap();
+        assert_eq!(
+            num(&sh, r, "object_converged_runs"),
+            runs.iter().sum::<f64>()
+        );
+    }
     let diffs: Vec<f64> = hb.iter().zip(&dg).map(|(a, b)| b - a).collect();
     let c = &entry(reports, "dynamic_comparison").claims[0];
     assert_eq!(

@@ -81,6 +81,10 @@ pub struct Case {
     pub frames: Option<usize>,
     /// A step response (convergence is measured) rather than a continuous motion (lag is).
     pub step: bool,
+    /// A step run converges when it does within this time of the step, s: at most
+    /// [`CONVERGED_WITHIN_S`], and [`OBSERVED_FOR_S`] before the run's end (0 for
+    /// continuous motion).
+    pub within_s: f64,
 }
 
 /// The cases: the moving box and the pedestrians once each (their own grids), the three
@@ -104,6 +108,7 @@ pub fn cases(
             runs,
             frames: None,
             step: true,
+            within_s: CONVERGED_WITHIN_S.min(motion(speed) - OBSERVED_FOR_S),
         })
     };
     Ok(vec![
@@ -115,6 +120,7 @@ pub fn cases(
             runs: 1,
             frames,
             step: false,
+            within_s: 0.0,
         },
         Case {
             id: "pedestrians",
@@ -124,6 +130,7 @@ pub fn cases(
             runs: 1,
             frames,
             step: false,
+            within_s: 0.0,
         },
         step(
             "step_box",
@@ -148,6 +155,7 @@ pub fn cases(
             runs: 1,
             frames,
             step: false,
+            within_s: 0.0,
         },
     ])
 }
@@ -166,6 +174,15 @@ pub const YOUNG_FRAMES: usize = 5;
 /// Steps of each stretch of the traffic drive the aliasing comparison carries a grid
 /// through (2 s at 10 Hz: 20 m at the drive's speed, a third of the grid's length).
 pub const ALIASING_HORIZON: usize = 20;
+
+/// A step run converges when it does within this time of the step and stays so to the run's
+/// end: the one rule of `comparison.csv`, `convergence.csv`, `step_convergence.csv` and the
+/// claims. A run of 3.5 s of motion observes for a second that it stays; a shorter one (the
+/// 15 m/s car's 2.7 s, its path kept to 40 m) is judged [`OBSERVED_FOR_S`] before its end.
+pub const CONVERGED_WITHIN_S: f64 = 2.5;
+
+/// How long a step run observes that a converged estimate stays converged, s.
+pub const OBSERVED_FOR_S: f64 = 1.0;
 
 /// The margin of the convergence claim: a tenth of the runs.
 pub const CLAIM_MARGIN: f64 = 0.1;

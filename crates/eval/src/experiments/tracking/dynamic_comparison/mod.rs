@@ -168,6 +168,7 @@ mod tests {
             rmse: 0.0,
             lag: None,
             convergence: (0..runs).map(|k| (3.0, k >= never)).collect(),
+            within_s: CONVERGED_WITHIN_S,
             counts: Counts::default(),
             scores: Scores::default(),
             nees: Vec::new(),
@@ -221,8 +222,10 @@ mod tests {
                 ..MoverScore::default()
             })
             .collect();
-        assert_eq!(r.object_converged_within(2.5), 2);
-        assert_eq!(r.object_converged_within(2.4), 1);
+        r.within_s = 2.5;
+        assert_eq!(r.object_converged(), 2);
+        r.within_s = 2.4;
+        assert_eq!(r.object_converged(), 1);
     }
 
     /// The layer's effect is the share it removes; none where the share grows.
@@ -258,16 +261,35 @@ mod tests {
     /// does not hold when in fewer, and cannot tell when the same runs converge.
     #[test]
     fn the_claim_follows_the_paired_runs() {
+        let with_objects = |tracker: &'static str, never: usize| {
+            let mut r = with_never(0, 30);
+            r.tracker = tracker;
+            // The first `never` runs' objects were last off after the bound.
+            r.scores.movers = (0..30)
+                .map(|k| MoverScore {
+                    last_off: (k < never).then_some(CONVERGED_WITHIN_S + 0.1),
+                    ..MoverScore::default()
+                })
+                .collect();
+            r
+        };
         let verdict = |hbof: usize, dogm: usize| {
-            let mut d = with_never(dogm, 30);
-            d.tracker = "dogm";
-            claim(&[with_never(hbof, 30), d]).unwrap().verdict
+            claim(&[with_objects("hbof", hbof), with_objects("dogm", dogm)])
+                .unwrap()
+                .verdict
         };
         assert_eq!(verdict(20, 5), Verdict::Holds);
         assert_eq!(verdict(5, 20), Verdict::DoesNotHold);
         assert_eq!(verdict(10, 10), Verdict::Undecided);
         // One run more is within the margin.
         assert_eq!(verdict(11, 10), Verdict::Undecided);
+        // The pooled estimate's convergence does not decide it.
+        let mut pooled = with_objects("dogm", 20);
+        pooled.convergence = (0..30).map(|_| (1.0, true)).collect();
+        assert_eq!(
+            claim(&[with_objects("hbof", 20), pooled]).unwrap().verdict,
+            Verdict::Undecided
+        );
     }
 
     #[test]

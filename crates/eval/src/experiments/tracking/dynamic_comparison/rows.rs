@@ -17,11 +17,14 @@ pub struct Row {
     pub rmse: f64,
     /// Lag of the estimate, s (continuous cases; the mean over movers).
     pub lag: Option<f64>,
-    /// Convergence time per run, s (step cases; never-converged runs at the run's end + one
-    /// frame), and whether each converged.
+    /// Convergence time per run, s (step cases; [`run_convergence`]: the first time after
+    /// which the error stays below [`CONVERGED_MPS`], the run's end + one frame where it never
+    /// does), and whether each converged: within [`Case::within_s`] of the step.
     pub convergence: Vec<(f64, bool)>,
     /// Classification counts.
     pub counts: Counts,
+    /// The case's convergence bound, s ([`Case::within_s`]).
+    pub within_s: f64,
     /// Scores against what the sensor saw, and per object (the `scores` module).
     pub scores: super::scores::Scores,
     /// NEES values of the scored, detected samples with a regular covariance.
@@ -66,7 +69,7 @@ impl Row {
                         .first()
                         .and_then(|m| m.last())
                         .map_or(0.0, |s| s.time);
-                    (t, t <= end)
+                    (t, t <= end && t <= c.within_s + 1e-9)
                 })
                 .collect()
         } else {
@@ -101,6 +104,7 @@ impl Row {
             rmse,
             lag,
             convergence,
+            within_s: c.within_s,
             counts,
             scores,
             nees: scored().filter_map(nees).collect(),
@@ -121,26 +125,22 @@ impl Row {
         quantile(&t, 0.5)
     }
 
-    /// Runs that converged within `within` seconds of the step (and stayed so to the run's
-    /// end, [`run_convergence`]).
-    pub fn converged_within(&self, within: f64) -> usize {
-        self.convergence
-            .iter()
-            .filter(|c| c.1 && c.0 <= within + 1e-9)
-            .count()
+    /// Runs that converged (within [`Row::within_s`] of the step, staying so).
+    pub fn converged(&self) -> usize {
+        self.runs - self.never()
     }
 
-    /// Runs whose object found converged within `within` seconds of the step (and stayed
+    /// Runs whose object found converged within [`Row::within_s`] of the step (and stayed
     /// so to the run's end, [`super::scores::MoverScore::converged_by`]).
-    pub fn object_converged_within(&self, within: f64) -> usize {
+    pub fn object_converged(&self) -> usize {
         self.scores
             .movers
             .iter()
-            .filter(|m| m.converged_by(within))
+            .filter(|m| m.converged_by(self.within_s))
             .count()
     }
 
-    /// Runs that never converged.
+    /// Runs that did not converge within [`Row::within_s`] of the step.
     pub fn never(&self) -> usize {
         self.convergence.iter().filter(|c| !c.1).count()
     }

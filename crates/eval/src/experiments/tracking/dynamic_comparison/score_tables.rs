@@ -9,10 +9,6 @@ use super::scores::*;
 #[cfg(doc)]
 use crate::drive::tracking::run_convergence;
 
-/// A step run converges when it does within this time of the step (the runs last 3.5 s, so
-/// at least a second observes that it stays).
-pub const CONVERGED_WITHIN_S: f64 = 2.5;
-
 /// Written with `d` digits, blank where not finite ("inf" for +∞).
 fn num(v: f64, d: usize) -> String {
     if v.is_finite() {
@@ -185,9 +181,10 @@ fn write_precision_recall(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
     )
 }
 
-/// `step_convergence.csv`: per tracker and step object, the runs converged in time — by
+/// `step_convergence.csv`: per tracker and step object, the runs converged within
+/// `within_s` of the step ([`Row::within_s`]) and staying so to the run's end — by
 /// the pooled velocity of the hypotheses on the footprint ([`run_convergence`], the
-/// thesis's estimate) and by the velocity of the object found ([`Row::object_converged_within`]).
+/// thesis's estimate) and by the velocity of the object found ([`Row::object_converged`]).
 fn write_steps(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
     let steps: Vec<Vec<String>> = rows
         .iter()
@@ -197,8 +194,9 @@ fn write_steps(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
                 r.tracker.to_string(),
                 r.case.to_string(),
                 r.runs.to_string(),
-                r.converged_within(CONVERGED_WITHIN_S).to_string(),
-                r.object_converged_within(CONVERGED_WITHIN_S).to_string(),
+                r.converged().to_string(),
+                r.object_converged().to_string(),
+                f(r.within_s, 2),
             ]
         })
         .collect();
@@ -210,6 +208,7 @@ fn write_steps(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
             "runs",
             "converged_runs",
             "object_converged_runs",
+            "within_s",
         ],
         &steps,
     )

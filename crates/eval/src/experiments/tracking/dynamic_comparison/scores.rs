@@ -21,7 +21,8 @@
 //!   mover's footprint diagonal plus [`GATE_MARGIN_M`]), else it is a false object. A mover
 //!   is *detected* at the first frame its largest cluster's velocity is within
 //!   max([`DETECTION_MPS`], [`DETECTION_SHARE`] × its speed) of the truth; its *delay*
-//!   runs from the first frame a return hit it.
+//!   runs from the first frame a return hit it while it moved (a step object standing
+//!   before its step is not yet a moving object to find).
 
 use dsgrid_fusion::cluster::{cluster_velocities, Cluster};
 use dsgrid_fusion::label::LabelRule;
@@ -59,7 +60,7 @@ pub struct MoverScore {
     /// Its class: pedestrian (a cylinder), box (a box under 2 m²), car (under 15 m²),
     /// truck.
     pub class: &'static str,
-    /// The first time a return hit it, s.
+    /// The first time a return hit it while it moved, s.
     pub first_visible: Option<f64>,
     /// The time it was detected, s.
     pub detected: Option<f64>,
@@ -303,7 +304,8 @@ pub fn add_objects(
         }
     }
     for ((s, m), (&hit, found)) in scores.iter_mut().zip(movers).zip(hit.iter().zip(best)) {
-        if hit && s.first_visible.is_none() {
+        let moving = m.velocity.x != 0.0 || m.velocity.y != 0.0;
+        if hit && moving && s.first_visible.is_none() {
             s.first_visible = Some(time);
         }
         let Some(c) = found else {
@@ -454,6 +456,15 @@ mod tests {
     fn objects_are_matched_in_the_gate_and_detected_within_the_tolerance() {
         let mut s = vec![MoverScore::default()];
         let mut false_objects = 0;
+        // Hit while standing: not yet a moving object.
+        add_objects(
+            &mut s,
+            &mut false_objects,
+            &[],
+            (&[mover(0.0, 0.0)], &[true]),
+            -0.1,
+        );
+        assert_eq!(s[0].first_visible, None);
         let m = [mover(0.0, 10.0)];
         add_objects(&mut s, &mut false_objects, &[], (&m, &[false]), 0.0);
         assert_eq!(s[0].first_visible, None);

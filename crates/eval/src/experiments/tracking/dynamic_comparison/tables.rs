@@ -171,23 +171,42 @@ pub(super) fn write_tables(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> 
         ],
         &table,
     )?;
+    write_convergence(out, rows)
+}
+
+/// `convergence.csv`: per step run the pooled estimate's convergence time, whether it
+/// converged within the case's bound, and whether the object found did.
+fn write_convergence(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
     let conv: Vec<Vec<String>> = rows
         .iter()
         .flat_map(|r| {
             r.convergence.iter().enumerate().map(move |(k, (t, ok))| {
+                let object = r
+                    .scores
+                    .movers
+                    .get(k)
+                    .is_some_and(|m| m.converged_by(r.within_s));
                 vec![
                     r.case.to_string(),
                     r.tracker.to_string(),
                     k.to_string(),
                     f(*t, 2),
                     u8::from(*ok).to_string(),
+                    u8::from(object).to_string(),
                 ]
             })
         })
         .collect();
     out.csv(
         "convergence.csv",
-        &["case", "tracker", "run", "convergence_s", "converged"],
+        &[
+            "case",
+            "tracker",
+            "run",
+            "convergence_s",
+            "converged",
+            "object_converged",
+        ],
         &conv,
     )
 }

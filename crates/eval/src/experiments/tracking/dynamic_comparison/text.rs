@@ -54,7 +54,7 @@ pub(super) fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
     let recall = |r: &Row| r.counts.scores().1;
     let lag = |r: &Row| r.lag.map_or("—".to_string(), |l| format!("{l:.2} s"));
     Some(format!(
-        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {CONVERGED_MPS} m/s (converged runs) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). Under the one labelling rule (Mahalanobis distance ≥ {}) on the pedestrians (0.75 m/s) the DS-DOGM's dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
+        "The thesis asks (§5.4) whether the DS fusion method makes a difference to tracking's converging delay on objects that cover a big connected area. On the 4.5 × 1.8 m object stepping to 5 m/s the median convergence below {CONVERGED_MPS} m/s (over the runs converged within {CONVERGED_WITHIN_S} s of the step, staying so) is {} for the HBOF, {} with cross-punishment and {} for the DS-DOGM; on the 0.5 m box {} and {}. What the HBOF lacks on the car: with 4 × N particles it converges {} ({}), with twice the acceleration noise {} ({}). One second after the step the velocity hypotheses on the car still spread {:.2} m/s (HBOF) and {:.2} m/s (DS-DOGM), {:.1}× and {:.1}× their spread on the box ({:.2} and {:.2} m/s). Both are what a tracker that refutes a velocity only where it carries mass into cells measured free should show: inside a big connected area a wrong velocity keeps landing on occupied cells, so the hypotheses of the cells that were static when the step began are not weeded out but must drift to the new speed through the motion model's noise. The moving box's estimate lags its sine by {} (HBOF), {} with twice the acceleration noise and {} (DS-DOGM). Under the one labelling rule (Mahalanobis distance ≥ {}) on the pedestrians (0.75 m/s) the DS-DOGM's dynamic-cell recall is {:.3} against the HBOF's {:.3}.",
         convergence_text(h),
         convergence_text(cp),
         convergence_text(d),
@@ -81,7 +81,7 @@ pub(super) fn answer(rows: &[Row], mahalanobis: f64) -> Option<String> {
 
 /// The scores against what the sensor saw and per object, from their numbers.
 pub(super) fn seen_text(rows: &[Row], label: &dsgrid_fusion::label::LabelRule) -> Option<String> {
-    use super::score_tables::{delay_median, velocity_rmse, CONVERGED_WITHIN_S};
+    use super::score_tables::{delay_median, velocity_rmse};
     let r = |t| row(rows, "traffic", t);
     let (h, d, dp) = (r("hbof")?, r("dogm")?, r("dogm_paper")?);
     let pct = |x: &Row| format!("{:.3} %", 100.0 * x.scores.static_dynamic_share());
@@ -98,18 +98,19 @@ pub(super) fn seen_text(rows: &[Row], label: &dsgrid_fusion::label::LabelRule) -
             .filter_map(|c| row(rows, c, t))
             .map(|x| {
                 format!(
-                    "{} {} of {} (its object's velocity: {})",
+                    "{} {} of {} within {} s (its object's velocity: {})",
                     x.case,
-                    x.converged_within(CONVERGED_WITHIN_S),
+                    x.converged(),
                     x.runs,
-                    x.object_converged_within(CONVERGED_WITHIN_S)
+                    f(x.within_s, 2),
+                    x.object_converged()
                 )
             })
             .collect::<Vec<_>>()
             .join(", ")
     };
     Some(format!(
-        "Against what the sensor saw, on the traffic drive, under one labelling rule (moving mass ≥ {}, Mahalanobis distance ≥ {}, speed ≥ {} m/s): of the structure cell-frames the DS map measured in the last second ({:.1} % of all structure cell-frames were never observed and are not counted), the HBOF calls {} dynamic, the DS-DOGM {} ({} without its static layer). Average precision of the dynamic cells against the movers' visible footprints over the mass threshold: HBOF {:.3}, DS-DOGM {:.3}; F1 at the configured threshold {:.3} and {:.3}. As objects: median detection delay {} (HBOF) and {} (DS-DOGM), car velocity RMSE after detection {:.2} and {:.2} m/s, false moving objects per frame {:.2} and {:.2}. Step runs converged within {CONVERGED_WITHIN_S} s of the step (the pooled velocity of the hypotheses on the footprint below {CONVERGED_MPS} m/s error to the run's end; in brackets the object found) — HBOF: {}; DS-DOGM: {}. Tables: traffic_scores.csv, objects.csv, precision_recall.csv, step_convergence.csv.",
+        "Against what the sensor saw, on the traffic drive, under one labelling rule (moving mass ≥ {}, Mahalanobis distance ≥ {}, speed ≥ {} m/s): of the structure cell-frames the DS map measured in the last second ({:.1} % of all structure cell-frames were never observed and are not counted), the HBOF calls {} dynamic, the DS-DOGM {} ({} without its static layer). Average precision of the dynamic cells against the movers' visible footprints over the mass threshold: HBOF {:.3}, DS-DOGM {:.3}; F1 at the configured threshold {:.3} and {:.3}. As objects: median detection delay {} (HBOF) and {} (DS-DOGM), car velocity RMSE after detection {:.2} and {:.2} m/s, false moving objects per frame {:.2} and {:.2}. Step runs converged within {CONVERGED_WITHIN_S} s of the step, or a second before a shorter run's end (the pooled velocity of the hypotheses on the footprint below {CONVERGED_MPS} m/s error to the run's end; in brackets the object found) — HBOF: {}; DS-DOGM: {}. Tables: traffic_scores.csv, objects.csv, precision_recall.csv, step_convergence.csv.",
         label.min_moving_mass,
         label.min_mahalanobis,
         label.min_speed_mps,
@@ -186,31 +187,40 @@ pub(super) fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
     ))
 }
 
-/// "The DS-DOGM converges on a car-sized object in more runs than the HBOF": per run the
-/// difference of the two trackers' outcomes (1 converged, 0 never; the runs are paired: one
-/// simulation), its mean over the runs against a margin of a tenth of the runs.
+/// The thesis's question as one verdict: "the DS-DOGM converges on a car-sized object in
+/// more runs than the HBOF" — per run (the runs are paired: one simulation for both) the
+/// difference of the two trackers' outcomes, 1 where the object it found converged within
+/// [`CONVERGED_WITHIN_S`] of the 5 m/s step and stayed so to the run's end, 0 where not; the
+/// mean over the runs against a margin of a tenth of the runs. The thesis's own estimate
+/// (the pooled hypotheses on the true footprint) is given beside it.
 pub(super) fn claim(rows: &[Row]) -> Option<Claim> {
     let (h, d) = (
         row(rows, "step_car", "hbof")?,
         row(rows, "step_car", "dogm")?,
     );
-    let diffs: Vec<f64> = h
-        .convergence
-        .iter()
-        .zip(&d.convergence)
-        .map(|(a, b)| f64::from(u8::from(b.1)) - f64::from(u8::from(a.1)))
-        .collect();
-    if diffs.is_empty() {
+    if h.scores.movers.is_empty() || h.scores.movers.len() != d.scores.movers.len() {
         return None;
     }
+    let ok =
+        |m: &super::scores::MoverScore| f64::from(u8::from(m.converged_by(CONVERGED_WITHIN_S)));
+    let diffs: Vec<f64> = h
+        .scores
+        .movers
+        .iter()
+        .zip(&d.scores.movers)
+        .map(|(a, b)| ok(b) - ok(a))
+        .collect();
     let effect = Effect::over_seeds(&diffs, CLAIM_MARGIN);
     Some(Claim {
-        claim: "on a big connected area the DS method changes the converging delay: the DS-DOGM converges on a 4.5 × 1.8 m object in more runs than the HBOF".into(),
+        claim: format!("on a big connected area the DS method changes the converging delay: the DS-DOGM's object converges on a 4.5 × 1.8 m object within {} s of a 5 m/s step in more runs than the HBOF's", f(h.within_s, 1)),
         figure: "§5.4".into(),
         measured: format!(
-            "within the run after a 5 m/s step: HBOF {}, DS-DOGM {}; paired share of runs converged, DS-DOGM − HBOF: {} (dynamic_comparison/convergence.csv)",
-            convergence_text(h),
-            convergence_text(d),
+            "the object found converged (velocity within {CONVERGED_MPS} m/s to the run's end, a second after the bound) in {} (HBOF) and {} (DS-DOGM) of {} paired runs; by the thesis's pooled footprint estimate in {} and {}; paired share of runs, DS-DOGM − HBOF: {} (dynamic_comparison/step_convergence.csv)",
+            h.object_converged(),
+            d.object_converged(),
+            diffs.len(),
+            h.converged(),
+            d.converged(),
             effect.describe("", 2)
         ),
         verdict: effect.verdict(),
@@ -247,7 +257,7 @@ pub(super) fn detection_claim(rows: &[Row]) -> Option<Claim> {
         claim: "on a big connected area the DS method finds the moving object sooner: the DS-DOGM detects a 4.5 × 1.8 m object stepping to 5 m/s (its object's velocity within 1 m/s or 30 %) sooner than the HBOF".into(),
         figure: "§5.4".into(),
         measured: format!(
-            "median detection delay HBOF {:.2} s, DS-DOGM {:.2} s over {} paired runs; HBOF − DS-DOGM: {} (margin one frame; dynamic_comparison/objects.csv)",
+            "median detection delay HBOF {:.2} s, DS-DOGM {:.2} s over {} paired runs (a margin of one frame); HBOF − DS-DOGM: {} (dynamic_comparison/objects.csv)",
             median(&dh),
             median(&dd),
             dh.len(),
@@ -330,7 +340,7 @@ pub(super) fn report(
             fig("lag", "Lag of the estimate behind the truth"),
             fig(
                 "convergence",
-                "Median convergence time after the step, over the runs that converged",
+                &format!("Median convergence time after the step, over the runs converged within {CONVERGED_WITHIN_S} s"),
             ),
             fig("f1", "Dynamic-cell F1 against the movers' footprints"),
             fig("nees", "Mean NEES of the pooled velocity"),
