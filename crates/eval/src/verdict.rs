@@ -5,13 +5,16 @@
 //! dsgrid decides it from an *effect*: the measured difference, signed so that a positive
 //! value is the claim's direction, in the claim's own unit. The effect is compared with a
 //! *margin* — the smallest difference the experiment can tell from chance (its run-to-run
-//! spread) or the smallest that matters. Beyond +margin the claim holds; beyond −margin the
-//! opposite is seen and it does not hold; within ±margin the run cannot tell, and the verdict
-//! says so instead of reading a coin toss as a result.
+//! spread) or the smallest that matters. Four outcomes: the effect's interval wholly beyond
+//! +margin, the claim **holds**; wholly beyond −margin, the opposite is seen and it **does
+//! not hold**; wholly inside ±margin, the two sides are **no different** (a result: any
+//! difference is smaller than what matters); straddling a margin, the run cannot tell and
+//! the claim is **undecided** — the verdict says so instead of reading a coin toss as a
+//! result.
 //!
 //! Where the effect is near the run-to-run spread it is measured over several seeds
-//! ([`Effect::over_seeds`]): then the whole 95 % interval of the mean must lie beyond the
-//! margin. Each claim's text states the effect, its interval and the margin
+//! ([`Effect::over_seeds`]): then its 95 % interval is the mean's; one run's interval is its
+//! value alone. Each claim's text states the effect, its interval and the margin
 //! ([`Effect::describe`]), so a reader sees why the verdict is what it is.
 
 /// How a claim of the thesis fares in dsgrid's measurement.
@@ -23,7 +26,10 @@ pub enum Verdict {
     Partly,
     /// The measured numbers contradict the claim, beyond the margin.
     DoesNotHold,
-    /// The effect lies within its margin: this run cannot tell either way.
+    /// The effect's interval lies wholly within ±margin: the difference the claim names is
+    /// smaller than what matters.
+    NoDifferent,
+    /// The effect's interval straddles a margin: this run cannot tell.
     Undecided,
 }
 
@@ -34,7 +40,8 @@ impl Verdict {
             Verdict::Holds => "holds",
             Verdict::Partly => "partly",
             Verdict::DoesNotHold => "does not hold",
-            Verdict::Undecided => "undecided (within the margin)",
+            Verdict::NoDifferent => "no different (within the margin)",
+            Verdict::Undecided => "undecided (the interval straddles the margin)",
         }
     }
 
@@ -48,20 +55,25 @@ impl Verdict {
         }
     }
 
-    /// The verdict of a claim made of several parts: all holding holds, none holding
-    /// (all contradicted) does not hold, all undecided is undecided, a mix is partly.
+    /// The verdict of a claim made of several parts: all holding holds; some holding (or
+    /// partly) is partly; otherwise all no different is no different, any undecided is
+    /// undecided, and the rest — contradicted, or contradicted and no different — does not
+    /// hold (the claim is borne out nowhere).
     pub fn all(parts: &[Verdict]) -> Verdict {
         let every = |v: Verdict| parts.iter().all(|&p| p == v);
+        let any = |v: Verdict| parts.contains(&v);
         if parts.is_empty() {
             Verdict::Undecided
         } else if every(Verdict::Holds) {
             Verdict::Holds
-        } else if every(Verdict::DoesNotHold) {
-            Verdict::DoesNotHold
-        } else if every(Verdict::Undecided) {
+        } else if any(Verdict::Holds) || any(Verdict::Partly) {
+            Verdict::Partly
+        } else if every(Verdict::NoDifferent) {
+            Verdict::NoDifferent
+        } else if any(Verdict::Undecided) {
             Verdict::Undecided
         } else {
-            Verdict::Partly
+            Verdict::DoesNotHold
         }
     }
 }
@@ -118,8 +130,9 @@ impl Effect {
         }
     }
 
-    /// Holds when the interval lies wholly above +margin, does not hold when wholly below
-    /// −margin, undecided otherwise (and when the effect is not a number).
+    /// Holds when the interval lies wholly at or above +margin, does not hold when wholly
+    /// at or below −margin, no different when wholly inside (−margin, +margin), undecided
+    /// when it straddles a margin (and when the effect is not a number).
     pub fn verdict(&self) -> Verdict {
         let (lo, hi) = (self.value - self.half_width, self.value + self.half_width);
         if !(lo.is_finite() && hi.is_finite()) {
@@ -128,6 +141,8 @@ impl Effect {
             Verdict::Holds
         } else if hi <= -self.margin {
             Verdict::DoesNotHold
+        } else if lo > -self.margin && hi < self.margin {
+            Verdict::NoDifferent
         } else {
             Verdict::Undecided
         }
@@ -188,8 +203,8 @@ mod tests {
     fn a_single_run_is_decided_by_its_margin() {
         assert_eq!(Effect::single(0.3, 0.2).verdict(), Verdict::Holds);
         assert_eq!(Effect::single(0.2, 0.2).verdict(), Verdict::Holds);
-        assert_eq!(Effect::single(0.19, 0.2).verdict(), Verdict::Undecided);
-        assert_eq!(Effect::single(-0.19, 0.2).verdict(), Verdict::Undecided);
+        assert_eq!(Effect::single(0.19, 0.2).verdict(), Verdict::NoDifferent);
+        assert_eq!(Effect::single(-0.19, 0.2).verdict(), Verdict::NoDifferent);
         assert_eq!(Effect::single(-0.2, 0.2).verdict(), Verdict::DoesNotHold);
         assert_eq!(Effect::single(f64::NAN, 0.2).verdict(), Verdict::Undecided);
         assert_eq!(Effect::single(0.0, 0.0).verdict(), Verdict::Holds);
@@ -204,6 +219,11 @@ mod tests {
         assert_eq!(e.verdict(), Verdict::Holds);
         // The same spread around 0.6: the interval reaches below the margin.
         let e = Effect::over_seeds(&[0.4, 0.5, 0.6, 0.7, 0.8], 0.5);
+        assert_eq!(e.verdict(), Verdict::Undecided);
+        // Around 0 it lies wholly inside ±0.5: no different; around −0.6 it straddles −0.5.
+        let e = Effect::over_seeds(&[-0.2, -0.1, 0.0, 0.1, 0.2], 0.5);
+        assert_eq!(e.verdict(), Verdict::NoDifferent);
+        let e = Effect::over_seeds(&[-0.4, -0.5, -0.6, -0.7, -0.8], 0.5);
         assert_eq!(e.verdict(), Verdict::Undecided);
         let e = Effect::over_seeds(&[-0.8, -0.9, -1.0, -1.1, -1.2], 0.5);
         assert_eq!(e.verdict(), Verdict::DoesNotHold);
@@ -221,13 +241,13 @@ mod tests {
         assert_eq!(Effect::lower(75.0, 100.0, 0.2).verdict(), Verdict::Holds);
         assert_eq!(
             Effect::lower(90.0, 100.0, 0.2).verdict(),
-            Verdict::Undecided
+            Verdict::NoDifferent
         );
         assert_eq!(
             Effect::lower(130.0, 100.0, 0.2).verdict(),
             Verdict::DoesNotHold
         );
-        assert_eq!(Effect::lower(0.0, 0.0, 0.2).verdict(), Verdict::Undecided);
+        assert_eq!(Effect::lower(0.0, 0.0, 0.2).verdict(), Verdict::NoDifferent);
         assert_eq!(
             Effect::lower(75.0, 100.0, 0.2).describe_share(),
             "25.0 % lower (margin 20 %)"
@@ -244,6 +264,10 @@ mod tests {
         assert_eq!(Verdict::all(&[Holds, Holds]), Holds);
         assert_eq!(Verdict::all(&[DoesNotHold, DoesNotHold]), DoesNotHold);
         assert_eq!(Verdict::all(&[Undecided, Undecided]), Undecided);
+        assert_eq!(Verdict::all(&[NoDifferent, NoDifferent]), NoDifferent);
+        assert_eq!(Verdict::all(&[NoDifferent, Undecided]), Undecided);
+        assert_eq!(Verdict::all(&[NoDifferent, DoesNotHold]), DoesNotHold);
+        assert_eq!(Verdict::all(&[Partly, DoesNotHold]), Partly);
         assert_eq!(Verdict::all(&[Holds, Undecided]), Partly);
         assert_eq!(Verdict::all(&[Holds, DoesNotHold]), Partly);
         assert_eq!(Verdict::all(&[]), Undecided);

@@ -412,14 +412,21 @@ fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
     let far_false = num(&h, row("fault_tolerant", "50"), "mean_false_obstacle_cells")
         - num(&h, row("plain", "50"), "mean_false_obstacle_cells");
     let margin = pose_error::GAIN_MARGIN;
-    let expected = if far <= -margin {
+    // Over the whole range: a far gain that pays and is not matched near holds (partly
+    // where it is matched or does not pay); a far loss, or a gain near but not far, does
+    // not hold; no gain beyond the margin in either band is no different.
+    let expected = if far >= margin {
+        if far_found > far_false && 2.0 * near < far {
+            Verdict::Holds
+        } else {
+            Verdict::Partly
+        }
+    } else if far <= -margin || near >= margin {
         Verdict::DoesNotHold
-    } else if far < margin {
-        Verdict::Undecided
-    } else if far_found > far_false && 2.0 * near < far {
-        Verdict::Holds
+    } else if near > -margin {
+        Verdict::NoDifferent
     } else {
-        Verdict::Partly
+        Verdict::Undecided
     };
     let report = entry(reports, "pose_error");
     assert_eq!(report.claims.len(), 1);
@@ -439,7 +446,7 @@ fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
 }
 
 /// The verdict of "a is lower than b by at least `share` of b", written out: holds at or
-/// beyond the share, does not hold when a exceeds b by the share, undecided between.
+/// beyond the share, does not hold when a exceeds b by the share, no different between.
 fn lower_by(a: f64, b: f64, share: f64) -> Verdict {
     let (holds, contradicted) = if b > 0.0 {
         (a <= b * (1.0 - share), a >= b * (1.0 + share))
@@ -451,29 +458,40 @@ fn lower_by(a: f64, b: f64, share: f64) -> Verdict {
     } else if contradicted {
         Verdict::DoesNotHold
     } else {
-        Verdict::Undecided
+        Verdict::NoDifferent
     }
 }
 
-/// Parts into one verdict, written out.
+/// Parts into one verdict, written out: all alike is that; a part holding makes it partly;
+/// else an undecided part leaves it undecided, and contradicted with no different parts do
+/// not hold.
 fn combined(parts: &[Verdict]) -> Verdict {
+    let any = |v: Verdict| parts.contains(&v);
     if parts.iter().all(|&v| v == parts[0]) {
         parts[0]
-    } else {
+    } else if any(Verdict::Holds) || any(Verdict::Partly) {
         Verdict::Partly
+    } else if any(Verdict::Undecided) {
+        Verdict::Undecided
+    } else {
+        Verdict::DoesNotHold
     }
 }
 
 #[test]
 fn the_tests_rules_fail_where_they_must() {
     assert_eq!(lower_by(79.0, 100.0, 0.2), Verdict::Holds);
-    assert_eq!(lower_by(81.0, 100.0, 0.2), Verdict::Undecided);
+    assert_eq!(lower_by(81.0, 100.0, 0.2), Verdict::NoDifferent);
     assert_eq!(lower_by(121.0, 100.0, 0.2), Verdict::DoesNotHold);
     assert_eq!(
         combined(&[Verdict::Holds, Verdict::Undecided]),
         Verdict::Partly
     );
     assert_eq!(combined(&[Verdict::DoesNotHold; 2]), Verdict::DoesNotHold);
+    assert_eq!(
+        combined(&[Verdict::NoDifferent, Verdict::DoesNotHold]),
+        Verdict::DoesNotHold
+    );
 }
 
 /// A numbered column of a CSV row.
@@ -569,37 +587,73 @@ fn check_step_and_cross_punishment_claims(root: &Path, reports: &[ExperimentRepo
         .ok()
     };
     // Shorter by at least a frame holds, longer by at least a frame does not, within a
-    // frame undecided; only one variant converging decides for it.
+    // frame no different; only one variant converging decides for it, neither cannot.
     let expected = match (conv(&rows[0]), conv(&rows[1])) {
         (Some(off), Some(on)) if on <= off - 0.1 + 1e-6 => Verdict::Holds,
         (Some(off), Some(on)) if on >= off + 0.1 - 1e-6 => Verdict::DoesNotHold,
-        (Some(_), Some(_)) | (None, None) => Verdict::Undecided,
+        (Some(_), Some(_)) => Verdict::NoDifferent,
+        (None, None) => Verdict::Undecided,
         (None, Some(_)) => Verdict::Holds,
         (Some(_), None) => Verdict::DoesNotHold,
     };
     assert_eq!(entry(reports, "step_response").claims[0].verdict, expected);
     let (h, rows) = csv(&root.join("cross_punishment/conditions.csv"));
     assert_eq!(rows.len(), 3 * 11);
-    let median = |i: usize| num(&h, &rows[i], "median_convergence_s");
-    let better = (0..rows.len() / 3)
-        .filter(|c| {
-            let off = median(3 * c);
-            median(3 * c + 1) <= off - 0.1 + 1e-6 || median(3 * c + 2) <= off - 0.1 + 1e-6
-        })
-        .count();
-    let expected = match better {
-        11 => Verdict::Holds,
-        0 => Verdict::DoesNotHold,
-        _ => Verdict::Partly,
-    };
+    // Distinct conditions by the runs they read; per (condition, variant with
+    // cross-punishment) the paired time saved against one frame; combined as Verdict::all.
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let mut seen = Vec::new();
+    let mut parts = Vec::new();
+    for r in &rows {
+        let key = (r[col("sweep_condition")].clone(), r[col("variant")].clone());
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let (mean, half) = (
+            num(&h, r, "time_saved_mean_s"),
+            num(&h, r, "time_saved_half_width_s"),
+        );
+        if r[col("variant")] == "off" {
+            assert_eq!((mean, half), (0.0, 0.0), "{r:?}");
+            continue;
+        }
+        // The CSV's 3 decimals: a value within rounding of a margin is not asserted.
+        let m = 0.1;
+        let (lo, hi) = (mean - half, mean + half);
+        if [lo - m, lo + m, hi - m, hi + m]
+            .iter()
+            .any(|x| x.abs() < 2e-3)
+        {
+            continue;
+        }
+        let v = if lo >= m {
+            Verdict::Holds
+        } else if hi <= -m {
+            Verdict::DoesNotHold
+        } else if lo > -m && hi < m {
+            Verdict::NoDifferent
+        } else {
+            Verdict::Undecided
+        };
+        assert_eq!(v.as_str(), r[col("time_saved_verdict")], "{r:?}");
+        parts.push(v);
+    }
+    assert_eq!(
+        seen.len(),
+        3 * 9,
+        "the reference box at 5 m/s is one condition"
+    );
     let c = &entry(reports, "cross_punishment").claims[0];
-    assert_eq!(c.verdict, expected);
+    if parts.len() == 2 * 9 {
+        assert_eq!(c.verdict, combined(&parts), "{}", c.measured);
+    }
     assert!(
-        c.measured
-            .contains(&format!("in {better} of 11 conditions")),
+        c.measured.starts_with("over 9 distinct conditions"),
         "{}",
         c.measured
     );
+
     // Without cross-punishment nothing is punished; with it something is.
     for (i, r) in rows.iter().enumerate() {
         let punished = num(&h, r, "mean_punished_particles");
@@ -879,6 +933,8 @@ fn check_sim_to_real(root: &Path, reports: &[ExperimentReport]) {
             Verdict::Holds
         } else if mean + half <= -margin {
             Verdict::DoesNotHold
+        } else if mean - half > -margin && mean + half < margin {
+            Verdict::NoDifferent
         } else {
             Verdict::Undecided
         }
@@ -964,7 +1020,7 @@ fn check_real_data(root: &Path, reports: &[ExperimentReport]) {
         } else if x <= claim / margin {
             Verdict::DoesNotHold
         } else {
-            Verdict::Undecided
+            Verdict::NoDifferent
         }
     };
     assert_eq!(r.claims[0].verdict, by_factor(ratio, 2.0, 2f64.sqrt()));
@@ -982,7 +1038,7 @@ fn check_real_data(root: &Path, reports: &[ExperimentReport]) {
         } else if x >= bound + margin {
             Verdict::DoesNotHold
         } else {
-            Verdict::Undecided
+            Verdict::NoDifferent
         }
     };
     let parts = [

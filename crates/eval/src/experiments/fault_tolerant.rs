@@ -584,11 +584,16 @@ mod tests {
             verdicts(plain, summary(Some(20), 0.8, 15.0)),
             (Verdict::Holds, Verdict::Holds)
         );
-        // Settles at 40: later than plain but not ~20; 5 % steadier (within the margin),
-        // 50 % more false cells.
+        // Settles at 40: later than plain but not ~20; 5 % steadier (within the margin: no
+        // different) and 50 % more false cells: more uniform nowhere, so it does not hold.
         assert_eq!(
             verdicts(plain, summary(Some(40), 0.95, 30.0)),
-            (Verdict::Partly, Verdict::Partly)
+            (Verdict::Partly, Verdict::DoesNotHold)
+        );
+        // Steadier by a fifth, as many false cells: partly.
+        assert_eq!(
+            verdicts(plain, summary(Some(20), 0.8, 20.0)).1,
+            Verdict::Partly
         );
         // Never settles; less steady and more false cells beyond the margin.
         assert_eq!(

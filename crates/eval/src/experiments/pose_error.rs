@@ -443,13 +443,15 @@ fn report(
 /// The smallest gain in the share of truly occupied cells found that counts: 2 points.
 pub const GAIN_MARGIN: f64 = 0.02;
 
-/// The thesis's claim, checked from the band scores. It holds when, in the farthest band,
-/// the fault-tolerant model finds a larger share of the truly occupied cells than the
-/// plain one by at least [`GAIN_MARGIN`] *and* the cells it gains there outnumber the false
-/// obstacle cells it adds there, while its gain in the nearest band is less than half of
-/// the farthest's ("pays only at large distances"). A far gain within the margin is
-/// undecided, one below −margin does not hold; a real far gain with a near gain as large,
-/// or paid for with more false cells than it finds, holds partly.
+/// The thesis's claim, checked from the band scores over the whole range it speaks of. It
+/// holds when, in the farthest band, the fault-tolerant model finds a larger share of the
+/// truly occupied cells than the plain one by at least [`GAIN_MARGIN`] *and* the cells it
+/// gains there outnumber the false obstacle cells it adds there, while its gain in the
+/// nearest band is less than half of the farthest's ("pays only at large distances"); a
+/// real far gain with a near gain as large, or paid for with more false cells than it
+/// finds, holds partly. It does not hold where the far share falls by the margin, or where
+/// the model gains by the margin near but not far (it pays, and not at large distances);
+/// with both gains inside ±margin the two models are no different; undecided otherwise.
 pub fn claims(scores: &[[BandScore; BANDS.len()]; 2]) -> Vec<Claim> {
     let gain = |b: usize| scores[1][b].recall() - scores[0][b].recall();
     let cost = |b: usize| scores[1][b].false_occ - scores[0][b].false_occ;
@@ -457,12 +459,15 @@ pub fn claims(scores: &[[BandScore; BANDS.len()]; 2]) -> Vec<Claim> {
     // Cells gained per frame in the far band against the false cells added there.
     let gained = gain(far) * scores[0][far].truth_occ as f64;
     let far_effect = Effect::single(gain(far), GAIN_MARGIN);
+    let near_effect = Effect::single(gain(near), GAIN_MARGIN);
     let pays = gained > cost(far);
     let only_far = gain(near) < 0.5 * gain(far);
-    let verdict = match far_effect.verdict() {
-        Verdict::Holds if pays && only_far => Verdict::Holds,
-        Verdict::Holds => Verdict::Partly,
-        v => v,
+    let verdict = match (far_effect.verdict(), near_effect.verdict()) {
+        (Verdict::Holds, _) if pays && only_far => Verdict::Holds,
+        (Verdict::Holds, _) => Verdict::Partly,
+        (Verdict::DoesNotHold, _) | (_, Verdict::Holds) => Verdict::DoesNotHold,
+        (Verdict::NoDifferent, Verdict::NoDifferent) => Verdict::NoDifferent,
+        _ => Verdict::Undecided,
     };
     vec![Claim {
         claim: "the fault-tolerant model pays only at large distances (heading errors)".into(),
@@ -550,10 +555,15 @@ mod tests {
             v([[0.5, 0.3], [0.58, 0.4]], [[5.0, 5.0], [6.0, 25.0]]),
             Verdict::Partly
         );
-        // +1.5 far: within the margin.
+        // +1.5 far, nothing near: both within the margin, no different.
         assert_eq!(
             v([[0.5, 0.3], [0.5, 0.315]], [[5.0, 5.0], [5.0, 5.0]]),
-            Verdict::Undecided
+            Verdict::NoDifferent
+        );
+        // +8.1 near, +0.5 far (the run): it pays near, not far — does not hold.
+        assert_eq!(
+            v([[0.5, 0.3], [0.581, 0.305]], [[5.0, 5.0], [5.0, 5.0]]),
+            Verdict::DoesNotHold
         );
     }
 }

@@ -11,6 +11,7 @@ use crate::drive::tracking::{
 };
 use crate::output::f;
 use crate::sweep::Sweep;
+use crate::verdict::Effect;
 use crate::EvalError;
 
 /// The three variants, in table order.
@@ -36,6 +37,9 @@ pub struct Condition {
     pub value: f64,
     /// Human label.
     pub label: String,
+    /// The runs it reads: (sweep, condition of that sweep). Conditions of several axes
+    /// that share it (the 0.5 m box at 5 m/s and the reference N) are one condition.
+    pub runs_of: (usize, usize),
 }
 
 /// What one run of one variant gives.
@@ -169,6 +173,7 @@ pub(super) fn conditions(points: &[Point]) -> Vec<(Condition, Point)> {
                     axis,
                     value: v,
                     label,
+                    runs_of: (p.sweep, p.condition),
                 },
                 p,
             ));
@@ -180,6 +185,7 @@ pub(super) fn conditions(points: &[Point]) -> Vec<(Condition, Point)> {
                 axis: "crossing",
                 value: 0.0,
                 label: "two objects passing".into(),
+                runs_of: (p.sweep, p.condition),
             },
             *p,
         ));
@@ -302,11 +308,26 @@ pub struct VariantResult {
     pub rms_convergence: Option<f64>,
     /// Mean per cycle of particles punished, cells touched, weight share moved.
     pub punishment: (f64, f64, f64),
+    /// The convergence time it saves against the variant without cross-punishment, paired
+    /// per run (one simulation for the three): the mean of `off − this` over the runs, a run
+    /// that never converges counted at its end + one frame, with its 95 % interval, against
+    /// a margin of one frame ([`SAVED_MARGIN_S`]). Zero for `off` itself.
+    pub saved: Effect,
 }
 
-/// One variant's numbers over a condition's runs.
-pub(super) fn summarize_variant(mine: &[VariantRun], runs: usize) -> VariantResult {
-    let times: Vec<f64> = mine.iter().map(|r| run_convergence(&r.samples)).collect();
+/// The margin of the time saved: one frame, s (less is no difference on frame times).
+pub const SAVED_MARGIN_S: f64 = 0.1 - 1e-9;
+
+/// Per-run convergence times of one variant, s (the run's end + one frame where never).
+pub(super) fn run_times(mine: &[VariantRun]) -> Vec<f64> {
+    mine.iter().map(|r| run_convergence(&r.samples)).collect()
+}
+
+/// One variant's numbers over a condition's runs; `off`: the per-run times without
+/// cross-punishment, paired with these runs.
+pub(super) fn summarize_variant(mine: &[VariantRun], runs: usize, off: &[f64]) -> VariantResult {
+    let times = run_times(mine);
+    let saved: Vec<f64> = off.iter().zip(&times).map(|(a, b)| a - b).collect();
     let end = mine
         .first()
         .and_then(|r| r.samples.first())
@@ -328,6 +349,7 @@ pub(super) fn summarize_variant(mine: &[VariantRun], runs: usize) -> VariantResu
         runs,
         rms_convergence,
         punishment: (mean(0), mean(1), mean(2)),
+        saved: Effect::over_seeds(&saved, SAVED_MARGIN_S),
     }
 }
 
@@ -347,8 +369,9 @@ pub(super) fn tabulate(
     let mut recall_rows = Vec::new();
     for (c, mine, (found, colliding)) in rows {
         let mut per_variant = Vec::new();
+        let off = run_times(&mine[0]);
         for (v, variant) in VARIANTS.iter().enumerate() {
-            let res = summarize_variant(&mine[v], runs);
+            let res = summarize_variant(&mine[v], runs, &off);
             summary_rows.push(vec![
                 c.axis.to_string(),
                 f(c.value, 2),
@@ -363,6 +386,10 @@ pub(super) fn tabulate(
                 f(res.punishment.0, 1),
                 f(res.punishment.1, 1),
                 f(res.punishment.2, 5),
+                f(res.saved.value, 3),
+                f(res.saved.half_width, 3),
+                res.saved.verdict().as_str().into(),
+                format!("{}:{}", SWEEPS[c.runs_of.0], c.runs_of.1),
             ]);
             per_variant.push(res);
         }

@@ -127,7 +127,91 @@ mod tests {
             runs,
             rms_convergence: None,
             punishment: (0.0, 0.0, 0.0),
+            saved: crate::verdict::Effect::single(0.0, SAVED_MARGIN_S),
         }
+    }
+
+    /// A condition whose variants save `reshape` and `lose` seconds per run (a spread of
+    /// ±0.02 s over 20 paired runs), read from `runs_of`.
+    fn condition(
+        label: &str,
+        runs_of: (usize, usize),
+        saves: [f64; 2],
+    ) -> (Condition, Vec<VariantResult>) {
+        let with = |s: f64| VariantResult {
+            saved: crate::verdict::Effect::over_seeds(
+                &(0..20)
+                    .map(|k| s + 0.02 * f64::from(k % 3) - 0.02)
+                    .collect::<Vec<_>>(),
+                SAVED_MARGIN_S,
+            ),
+            ..result(20, 0)
+        };
+        (
+            Condition {
+                axis: "speed",
+                value: 0.0,
+                label: label.into(),
+                runs_of,
+            },
+            vec![result(20, 0), with(saves[0]), with(saves[1])],
+        )
+    }
+
+    /// The share of colliding particles as a range, one number where both ends round alike.
+    #[test]
+    fn the_colliding_share_is_one_number_when_its_ends_agree() {
+        let row = |colliding: usize| {
+            vec![
+                String::new(),
+                String::new(),
+                String::new(),
+                colliding.to_string(),
+            ]
+        };
+        let all = colliding_sentence(&[row(RECALL_SAMPLE), row(RECALL_SAMPLE)]);
+        assert!(all.contains("By the exhaustive test, 100 % of"), "{all}");
+        let half = colliding_sentence(&[row(RECALL_SAMPLE / 2), row(RECALL_SAMPLE)]);
+        assert!(half.contains("50–100 %"), "{half}");
+    }
+
+    /// The claim counts each distinct condition once, decides each variant per condition
+    /// by the paired time saved against one frame, and has all outcomes: faster everywhere
+    /// holds, slower everywhere does not hold, within a frame everywhere is no different,
+    /// a mix with a faster part is partly.
+    #[test]
+    fn the_claim_counts_distinct_conditions_and_says_slower() {
+        use crate::verdict::Verdict;
+        let verdict = |t: &[(Condition, Vec<VariantResult>)]| claims(t)[0].verdict;
+        let faster = [
+            condition("a", (0, 0), [0.3, 0.3]),
+            condition("b", (0, 1), [0.2, 0.4]),
+        ];
+        assert_eq!(verdict(&faster), Verdict::Holds);
+        let slower = [
+            condition("a", (0, 0), [-0.3, -0.3]),
+            condition("b", (0, 1), [-0.2, -0.4]),
+        ];
+        assert_eq!(verdict(&slower), Verdict::DoesNotHold);
+        assert!(claims(&slower)[0].measured.contains("slower in 2 (a, b)"));
+        let same = [condition("a", (0, 0), [0.0, 0.01])];
+        assert_eq!(verdict(&same), Verdict::NoDifferent);
+        // Lose faster in one condition, reshape no different, lose slower in another.
+        let mixed = [
+            condition("a", (0, 0), [0.0, 0.3]),
+            condition("b", (0, 1), [0.0, -0.3]),
+        ];
+        assert_eq!(verdict(&mixed), Verdict::Partly);
+        // The same runs under three axes: one condition.
+        let shared = [
+            condition("a", (0, 4), [0.3, 0.3]),
+            condition("a again", (0, 4), [0.3, 0.3]),
+            condition("b", (0, 1), [0.3, 0.3]),
+        ];
+        assert_eq!(distinct(&shared).len(), 2);
+        assert!(claims(&shared)[0]
+            .measured
+            .starts_with("over 2 distinct conditions"));
     }
 
     /// The bundled sweep's conditions are the documented ones: each point's scene is the

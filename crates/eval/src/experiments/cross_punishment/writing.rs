@@ -28,6 +28,10 @@ pub(super) fn write_tables(
             "mean_punished_particles",
             "mean_punished_cells",
             "mean_weight_share_moved",
+            "time_saved_mean_s",
+            "time_saved_half_width_s",
+            "time_saved_verdict",
+            "sweep_condition",
         ],
         summary_rows,
     )?;
@@ -146,7 +150,7 @@ pub(super) fn report(
         figures: vec![out.figure(
             "conditions",
             "Fig. 4.11 (extended)",
-            &format!("Per-run convergence time to {CONVERGED_MPS} m/s ({runs} runs per point): median (dark) and quartiles (light) of the runs that converged, without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); a condition whose median run never converges is a triangle at the top edge, its count in the legend. {}", sentences.join(" ")),
+            &format!("Per-run convergence time to {CONVERGED_MPS} m/s ({runs} runs per point): median (dark) and quartiles (light) over all runs, a run that never converges ranked last (a quantile that falls on such runs is not a time and is not drawn), without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); a condition whose median run never converges is a triangle at the top edge, its count in the legend. {}", sentences.join(" ")),
         )],
         headline,
         notes: vec![
@@ -176,10 +180,10 @@ pub(super) fn colliding_sentence(rows: &[Vec<String>]) -> String {
     } else {
         "the criterion separates colliding from non-colliding particles"
     };
+    let (lo, hi) = (format!("{:.0}", 100.0 * lo), format!("{:.0}", 100.0 * hi));
+    let range = if lo == hi { lo } else { format!("{lo}–{hi}") };
     format!(
-        "By the exhaustive test, {:.0}–{:.0} % of the sampled particles are on a collision course with at least one other particle within T_max: {reading}.",
-        100.0 * lo,
-        100.0 * hi
+        "By the exhaustive test, {range} % of the sampled particles are on a collision course with at least one other particle within T_max: {reading}."
     )
 }
 
@@ -193,69 +197,97 @@ pub fn median_text(v: &VariantResult) -> String {
     }
 }
 
+/// A variant's time saved in words: "faster", "slower", "no different" or "undecided".
+pub fn saved_word(v: &VariantResult) -> &'static str {
+    match v.saved.verdict() {
+        Verdict::Holds => "faster",
+        Verdict::DoesNotHold => "slower",
+        Verdict::NoDifferent => "no different",
+        Verdict::Partly | Verdict::Undecided => "undecided",
+    }
+}
+
 /// One sentence per condition, from its numbers.
 pub fn findings(table: &[(Condition, Vec<VariantResult>)]) -> Vec<String> {
     table
         .iter()
         .map(|(c, r)| {
-            let (off, on, lose) = (r[0].quartiles[0], r[1].quartiles[0], r[2].quartiles[0]);
-            let verdict = |x: f64| {
-                if x < off - 0.05 {
-                    "faster"
-                } else if x > off + 0.05 {
-                    "slower"
-                } else {
-                    "no different"
-                }
-            };
             let time = median_text;
             format!(
-                "{}: {} without, {} reshaping ({}), {} losing weight ({}).",
+                "{}: {} without, {} reshaping ({}, {}), {} losing weight ({}, {}).",
                 c.label,
                 time(&r[0]),
                 time(&r[1]),
-                verdict(on),
+                saved_word(&r[1]),
+                r[1].saved.describe("s", 2),
                 time(&r[2]),
-                verdict(lose)
+                saved_word(&r[2]),
+                r[2].saved.describe("s", 2)
             )
         })
         .collect()
 }
 
-/// The thesis's claim (Fig. 4.11: cross-punishment improves the convergence time), checked
-/// in every condition: holds if the median is shorter by at least one frame (0.1 s; medians
-/// are whole frames or halves, so the comparison allows for rounding)
-/// everywhere with either variant, partly if somewhere, otherwise not.
-pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
-    let better = |r: &[VariantResult]| {
-        let off = r[0].quartiles[0];
-        let frame = 0.1 - 1e-9;
-        r[1].quartiles[0] <= off - frame || r[2].quartiles[0] <= off - frame
-    };
-    let n = table.iter().filter(|(_, r)| better(r)).count();
-    let verdict = if n == table.len() && n > 0 {
-        Verdict::Holds
-    } else if n > 0 {
-        Verdict::Partly
-    } else {
-        Verdict::DoesNotHold
-    };
-    let which = table
+/// The distinct conditions of the table: a condition whose runs another row already read
+/// (the reference box at 5 m/s on every axis) is counted once.
+pub fn distinct(
+    table: &[(Condition, Vec<VariantResult>)],
+) -> Vec<&(Condition, Vec<VariantResult>)> {
+    let mut seen = Vec::new();
+    table
         .iter()
-        .filter(|(_, r)| better(r))
-        .map(|(c, _)| c.label.clone())
-        .collect::<Vec<_>>();
+        .filter(|(c, _)| {
+            let new = !seen.contains(&c.runs_of);
+            seen.push(c.runs_of);
+            new
+        })
+        .collect()
+}
+
+/// The thesis's claim (Fig. 4.11: cross-punishment improves the convergence time), checked
+/// in every distinct condition and both variants (reshape, dsgrid's default; lose, the
+/// thesis's): per (condition, variant) the time saved, paired per run, against one frame —
+/// faster (holds), slower (does not hold), no different, undecided; the claim's verdict
+/// combines them ([`Verdict::all`]: holds where every part does, partly where some part
+/// does, else does not hold, no different or undecided).
+pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
+    let rows = distinct(table);
+    let mut parts = Vec::new();
+    let mut said = Vec::new();
+    for (v, variant) in VARIANTS.iter().enumerate().skip(1) {
+        let verdicts: Vec<Verdict> = rows.iter().map(|(_, r)| r[v].saved.verdict()).collect();
+        parts.extend(&verdicts);
+        let count = |w: &str| rows.iter().filter(|(_, r)| saved_word(&r[v]) == w).count();
+        let named = |w: &str| {
+            let names: Vec<&str> = rows
+                .iter()
+                .filter(|(_, r)| saved_word(&r[v]) == w)
+                .map(|(c, _)| c.label.as_str())
+                .collect();
+            if names.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", names.join(", "))
+            }
+        };
+        said.push(format!(
+            "{variant}: faster in {}{}, slower in {}{}, no different in {}, undecided in {}",
+            count("faster"),
+            named("faster"),
+            count("slower"),
+            named("slower"),
+            count("no different"),
+            count("undecided")
+        ));
+    }
+    let verdict = Verdict::all(&parts);
     vec![Claim {
         claim: "cross-punishment improves the convergence time".into(),
         figure: "Fig. 4.11".into(),
         measured: format!(
-            "median convergence shorter by at least one frame in {n} of {} conditions{}",
-            table.len(),
-            if which.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", which.join(", "))
-            }
+            "over {} distinct conditions, the convergence time saved per run against no cross-punishment (paired runs, 95 % interval, margin one frame): {} (cross_punishment/conditions.csv)",
+            rows.len(),
+            said.join("; ")
         ),
         verdict,
     }]

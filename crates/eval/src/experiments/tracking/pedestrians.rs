@@ -455,7 +455,7 @@ mod tests {
         // Holds from one frame of lag; an estimate on time or ahead does not.
         let verdict = |d| Effect::single(turn_lag(&delayed(d), TURN, 0.1).unwrap(), 0.1).verdict();
         assert_eq!(verdict(2), crate::verdict::Verdict::Holds);
-        assert_eq!(verdict(0), crate::verdict::Verdict::Undecided);
+        assert_eq!(verdict(0), crate::verdict::Verdict::NoDifferent);
         assert_eq!(verdict(-2), crate::verdict::Verdict::DoesNotHold);
         // A run that ends before the window: no lag.
         assert_eq!(turn_lag(&delayed(0)[..60], TURN, 0.1), None);

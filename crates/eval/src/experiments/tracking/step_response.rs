@@ -264,18 +264,18 @@ inventory::submit! {
 mod tests {
     use super::*;
 
-    /// A frame faster holds, equal is undecided, a frame slower does not hold; never
-    /// converging loses.
+    /// A frame faster holds, equal is no different, a frame slower does not hold; never
+    /// converging loses; neither converging is undecided.
     #[test]
     fn convergence_is_decided_by_one_frame() {
         assert_eq!(convergence_verdict([Some(1.2), Some(1.1)]), Verdict::Holds);
         assert_eq!(
             convergence_verdict([Some(1.2), Some(1.2)]),
-            Verdict::Undecided
+            Verdict::NoDifferent
         );
         assert_eq!(
             convergence_verdict([Some(1.2), Some(1.15)]),
-            Verdict::Undecided
+            Verdict::NoDifferent
         );
         assert_eq!(
             convergence_verdict([Some(1.1), Some(1.2)]),

@@ -179,7 +179,7 @@ mod tests {
     }
 
     /// The detection claim holds when the DS-DOGM finds the car sooner by more than a frame
-    /// over the paired runs, does not hold when later, and is undecided within a frame; a
+    /// over the paired runs, does not hold when later, is no different within a frame and undecided where its interval straddles one; a
     /// run never detected counts as its end.
     #[test]
     fn the_detection_claim_follows_the_paired_delays() {
@@ -205,7 +205,12 @@ mod tests {
         let fast: Vec<Option<f64>> = (0..20).map(|k| Some(1.0 + 0.01 * k as f64)).collect();
         assert_eq!(verdict(&slow, &fast), Verdict::Holds);
         assert_eq!(verdict(&fast, &slow), Verdict::DoesNotHold);
-        assert_eq!(verdict(&fast, &fast), Verdict::Undecided);
+        assert_eq!(verdict(&fast, &fast), Verdict::NoDifferent);
+        // Sooner by a frame on average, half the runs by two: the interval straddles it.
+        let mixed: Vec<Option<f64>> = (0..20)
+            .map(|k| Some(1.0 + 0.01 * k as f64 + 0.2 * (k % 2) as f64))
+            .collect();
+        assert_eq!(verdict(&mixed, &fast), Verdict::Undecided);
         // Never detected: the run's end (3 s), 1.5 s later than 1.5 s.
         let never = vec![None; 20];
         assert_eq!(verdict(&never, &slow), Verdict::Holds);
@@ -280,15 +285,15 @@ mod tests {
         };
         assert_eq!(verdict(20, 5), Verdict::Holds);
         assert_eq!(verdict(5, 20), Verdict::DoesNotHold);
-        assert_eq!(verdict(10, 10), Verdict::Undecided);
-        // One run more is within the margin.
+        assert_eq!(verdict(10, 10), Verdict::NoDifferent);
+        // One run more: the interval reaches past the margin.
         assert_eq!(verdict(11, 10), Verdict::Undecided);
         // The pooled estimate's convergence does not decide it.
         let mut pooled = with_objects("dogm", 20);
         pooled.convergence = (0..30).map(|_| (1.0, true)).collect();
         assert_eq!(
             claim(&[with_objects("hbof", 20), pooled]).unwrap().verdict,
-            Verdict::Undecided
+            Verdict::NoDifferent
         );
     }
 
