@@ -58,6 +58,11 @@ pub struct Args {
     /// With --emit: CPUs per task (default 2).
     #[arg(long, value_name = "N", default_value_t = 2)]
     cpus_per_task: usize,
+    /// With --emit: a further sbatch argument for both jobs, repeatable (e.g.
+    /// --sbatch-arg=--time=2:00:00 --sbatch-arg=--mem=8G --sbatch-arg=--account=lab
+    /// --sbatch-arg=--partition=cpu).
+    #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
+    sbatch_args: Vec<String>,
 }
 
 /// Runs `dsgrid sweep`.
@@ -163,6 +168,7 @@ fn emit(scheduler: &str, sweep: &Sweep, file: &Path, args: &Args) -> Result<()> 
         items,
         items_per_task: args.items_per_task.unwrap_or(items.div_ceil(100).max(1)),
         cpus: args.cpus_per_task,
+        extra: &args.sbatch_args,
     };
     crate::say::say_line(format_args!("{}", script.text().trim_end()));
     Ok(())

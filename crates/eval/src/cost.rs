@@ -17,9 +17,11 @@
 //!   is how the thread pool keeps busy), and that piece counts in the waiting task's stage:
 //!   the split between task stages is approximate; the experiment's total is not.
 //!
-//! A task may also run inside a phase (a piece of the phase's parallel work measured apart);
-//! its stage is then named `phase: piece` — `fuse: octomap` is the OctoMap baseline's share
-//! of a mapping run's `fuse` — and its time is part of the phase's, not added to it.
+//! A task may also run inside a phase (a piece of the phase's parallel work measured apart):
+//! it is recorded *within* that phase (`cost.csv`'s `within` column) and its time is part of
+//! the phase's, not added to it — the report lists it in brackets after its phase, so the
+//! top-level stages add up to at most the experiment's total. (`fuse: octomap`, the OctoMap
+//! baseline's share of a mapping run's `fuse`, is such a task.)
 //!
 //! Times of several calls of one stage add up.
 
@@ -60,6 +62,8 @@ pub struct StageCost {
     pub cpu_s: f64,
     /// Calls measured.
     pub calls: u64,
+    /// The phase it ran within (a task run while a phase was under way), if any.
+    pub within: Option<&'static str>,
 }
 
 /// What one experiment cost.
@@ -91,6 +95,8 @@ pub struct Meter {
     wall: Instant,
     cpu: f64,
     stages: Mutex<Vec<StageCost>>,
+    /// The phase under way, if any (phases are sequential).
+    current: Mutex<Option<&'static str>>,
 }
 
 impl Default for Meter {
@@ -106,14 +112,21 @@ impl Meter {
             wall: Instant::now(),
             cpu: process_cpu(),
             stages: Mutex::new(Vec::new()),
+            current: Mutex::new(None),
         }
     }
 
-    fn add(&self, stage: &'static str, kind: StageKind, wall_s: f64, cpu_s: f64) {
+    fn add(
+        &self,
+        stage: &'static str,
+        kind: StageKind,
+        within: Option<&'static str>,
+        (wall_s, cpu_s): (f64, f64),
+    ) {
         let mut stages = self.stages.lock().unwrap_or_else(|e| e.into_inner());
         match stages
             .iter_mut()
-            .find(|s| s.stage == stage && s.kind == kind)
+            .find(|s| s.stage == stage && s.kind == kind && s.within == within)
         {
             Some(s) => {
                 s.wall_s += wall_s;
@@ -126,18 +139,24 @@ impl Meter {
                 wall_s,
                 cpu_s,
                 calls: 1,
+                within,
             }),
         }
     }
 
     /// Runs `f` as (part of) the sequential phase `stage` and returns its result.
     pub fn phase<T>(&self, stage: &'static str, f: impl FnOnce() -> T) -> T {
-        self.measure(stage, StageKind::Phase, process_cpu, f)
+        let set = |v| *self.current.lock().unwrap_or_else(|e| e.into_inner()) = v;
+        set(Some(stage));
+        let out = self.measure(stage, StageKind::Phase, None, process_cpu, f);
+        set(None);
+        out
     }
 
     /// Runs `f` as one task of the parallel stage `stage` and returns its result.
     pub fn task<T>(&self, stage: &'static str, f: impl FnOnce() -> T) -> T {
-        self.measure(stage, StageKind::Task, thread_cpu, f)
+        let within = *self.current.lock().unwrap_or_else(|e| e.into_inner());
+        self.measure(stage, StageKind::Task, within, thread_cpu, f)
     }
 
     /// Runs `f`, adding its wall time and the CPU time `cpu` tells to `stage`.
@@ -145,6 +164,7 @@ impl Meter {
         &self,
         stage: &'static str,
         kind: StageKind,
+        within: Option<&'static str>,
         cpu: fn() -> f64,
         f: impl FnOnce() -> T,
     ) -> T {
@@ -153,8 +173,8 @@ impl Meter {
         self.add(
             stage,
             kind,
-            wall.elapsed().as_secs_f64(),
-            (cpu() - cpu0).max(0.0),
+            within,
+            (wall.elapsed().as_secs_f64(), (cpu() - cpu0).max(0.0)),
         );
         out
     }
@@ -180,22 +200,23 @@ pub fn task<T>(meter: Option<&Meter>, stage: &'static str, f: impl FnOnce() -> T
 }
 
 /// Header of `cost.csv`.
-pub const CSV_HEADER: &str = "experiment,stage,kind,calls,wall_s,cpu_s";
+pub const CSV_HEADER: &str = "experiment,stage,kind,within,calls,wall_s,cpu_s";
 
 /// `cost.csv`: per experiment a row `total` and a row per stage.
 pub fn csv(costs: &[Cost]) -> String {
     let mut s = format!("{CSV_HEADER}\n");
     for c in costs {
         s.push_str(&format!(
-            "{},total,experiment,1,{:.3},{:.3}\n",
+            "{},total,experiment,,1,{:.3},{:.3}\n",
             c.id, c.wall_s, c.cpu_s
         ));
         for st in &c.stages {
             s.push_str(&format!(
-                "{},{},{},{},{:.3},{:.3}\n",
+                "{},{},{},{},{},{:.3},{:.3}\n",
                 c.id,
                 st.stage,
                 st.kind.as_str(),
+                st.within.unwrap_or(""),
                 st.calls,
                 st.wall_s,
                 st.cpu_s
@@ -205,13 +226,39 @@ pub fn csv(costs: &[Cost]) -> String {
     s
 }
 
-/// The stages of `c` in a few words: "simulate 12.1 s, fuse 30.2 s" (CPU seconds, the
-/// largest first).
+/// The stages of `c` in a few words: "fuse 30.2 s (octomap 11.0 s), simulate 12.1 s" (CPU
+/// seconds, the largest first; the tasks run within a phase in brackets after it, part of
+/// its time), so the top-level stages add up to at most the total.
 pub fn stages_summary(c: &Cost) -> String {
-    let mut st: Vec<&StageCost> = c.stages.iter().collect();
-    st.sort_by(|a, b| b.cpu_s.total_cmp(&a.cpu_s));
-    st.iter()
-        .map(|s| format!("{} {:.1} s", s.stage, s.cpu_s))
+    fn by_cpu(mut st: Vec<&StageCost>) -> Vec<&StageCost> {
+        st.sort_by(|a, b| b.cpu_s.total_cmp(&a.cpu_s));
+        st
+    }
+    by_cpu(c.stages.iter().filter(|s| s.within.is_none()).collect())
+        .iter()
+        .map(|s| {
+            let inner = by_cpu(
+                c.stages
+                    .iter()
+                    .filter(|t| s.kind == StageKind::Phase && t.within == Some(s.stage))
+                    .collect(),
+            );
+            let mut text = format!("{} {:.1} s", s.stage, s.cpu_s);
+            if !inner.is_empty() {
+                let parts: Vec<String> = inner
+                    .iter()
+                    .map(|t| {
+                        format!(
+                            "{} {:.1} s",
+                            t.stage.rsplit(": ").next().unwrap_or(t.stage),
+                            t.cpu_s
+                        )
+                    })
+                    .collect();
+                text.push_str(&format!(" ({})", parts.join(", ")));
+            }
+            text
+        })
         .collect::<Vec<_>>()
         .join(", ")
 }
@@ -267,14 +314,47 @@ mod tests {
         let table = csv(std::slice::from_ref(&c));
         let lines: Vec<&str> = table.lines().collect();
         assert_eq!(lines[0], CSV_HEADER);
-        assert!(lines[1].starts_with("x,total,experiment,1,"));
-        assert!(lines[2].starts_with("x,simulate,phase,2,"));
-        assert!(lines[4].starts_with("x,track,task,4,"));
+        assert!(lines[1].starts_with("x,total,experiment,,1,"));
+        assert!(lines[2].starts_with("x,simulate,phase,,2,"));
+        assert!(lines[4].starts_with("x,track,task,,4,"));
         assert_eq!(lines.len(), 5);
         let summary = stages_summary(&c);
         assert!(
             summary.contains("simulate") && summary.contains("track"),
             "{summary}"
         );
+    }
+
+    /// A task run while a phase is under way is recorded within it and listed in brackets
+    /// after it, not beside it: the top-level stages do not count it twice.
+    #[test]
+    fn tasks_within_a_phase_are_part_of_it() {
+        let m = Meter::start();
+        m.phase("track", || {
+            m.task("simulate", || spin(10));
+            m.task("track", || spin(10))
+        });
+        m.task("score", || spin(5));
+        let c = m.finish("x");
+        let within: Vec<(&str, Option<&str>)> =
+            c.stages.iter().map(|s| (s.stage, s.within)).collect();
+        assert_eq!(
+            within,
+            [
+                ("simulate", Some("track")),
+                ("track", Some("track")),
+                ("track", None),
+                ("score", None)
+            ]
+        );
+        let summary = stages_summary(&c);
+        assert!(summary.starts_with("track "), "{summary}");
+        assert!(
+            summary.contains(" s (") && summary.matches("simulate").count() == 1,
+            "{summary}"
+        );
+        assert!(summary.ends_with(" s"), "{summary}");
+        let lines = csv(std::slice::from_ref(&c));
+        assert!(lines.contains("x,simulate,task,track,1,"), "{lines}");
     }
 }

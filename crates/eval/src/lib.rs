@@ -31,6 +31,7 @@ pub mod sweep;
 pub mod truth;
 pub mod verdict;
 
+pub mod map_figure;
 pub mod plot;
 pub mod render;
 pub mod report;

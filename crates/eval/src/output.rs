@@ -56,6 +56,9 @@ pub struct ExperimentReport {
     pub notes: Vec<String>,
     /// The thesis's claims this experiment checks.
     pub claims: Vec<Claim>,
+    /// Why nothing was measured and how to get what it needs, where it was skipped (the
+    /// real captures absent).
+    pub skipped: Option<String>,
 }
 
 /// An experiment's output folder.
@@ -120,7 +123,45 @@ impl OutDir {
     }
 }
 
+/// A number for a sentence: at most 4 significant digits, no trailing zeros ("0.05" for the
+/// f32 0.05 that reads 0.05000000074505806 as f64, "1235" for 1234.5678).
+pub fn sig(v: f64) -> String {
+    significant(v, 4)
+}
+
+/// `v` with at most `digits` significant digits, no trailing zeros; a table's statistics
+/// take 12, which drops the float noise of a mean (0.9249999999999999 is 0.925) and keeps
+/// what a measurement carries.
+pub fn significant(v: f64, digits: usize) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let p = digits.max(1) - 1;
+    let rounded: f64 = format!("{v:.p$e}").parse().unwrap_or(v);
+    format!("{rounded}")
+}
+
 /// Formats a float for CSV with `digits` decimals.
 pub fn f(v: f64, digits: usize) -> String {
     format!("{v:.digits$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Four significant digits at most, trailing zeros and float noise gone.
+    #[test]
+    fn numbers_in_sentences_carry_four_significant_digits() {
+        assert_eq!(sig(f64::from(0.05f32)), "0.05");
+        assert_eq!(sig(0.9000000000000001), "0.9");
+        assert_eq!(sig(1234.5678), "1235");
+        assert_eq!(sig(30000.0), "30000");
+        assert_eq!(sig(-0.012345), "-0.01235");
+        assert_eq!(sig(0.0), "0");
+        assert_eq!(sig(f64::NAN), "NaN");
+        assert_eq!(significant(0.9249999999999999, 12), "0.925");
+        assert_eq!(significant(1.0045499999999998, 12), "1.00455");
+        assert_eq!(significant(0.09574271077563384, 12), "0.0957427107756");
+    }
 }

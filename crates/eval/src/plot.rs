@@ -113,7 +113,8 @@ pub const PALETTE: [(u8, u8, u8); 8] = [
 
 const FONT: &str = "sans-serif";
 
-fn register_font() {
+/// Registers the bundled font for the figures' text (once).
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         for style in [

@@ -55,6 +55,15 @@ impl Image {
         }
     }
 
+    /// An image of one colour.
+    pub fn filled(width: u32, height: u32, c: (u8, u8, u8)) -> Image {
+        let mut img = Image::new(width, height);
+        for px in img.rgb.chunks_exact_mut(3) {
+            px.copy_from_slice(&[c.0, c.1, c.2]);
+        }
+        img
+    }
+
     /// Colour of a pixel.
     pub fn get(&self, x: u32, y: u32) -> (u8, u8, u8) {
         let i = ((y * self.width + x) * 3) as usize;

@@ -119,14 +119,34 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     let (h, rows) = csv(&root.join("cost.csv"));
     assert_eq!(
         h,
-        ["experiment", "stage", "kind", "calls", "wall_s", "cpu_s"]
+        [
+            "experiment",
+            "stage",
+            "kind",
+            "within",
+            "calls",
+            "wall_s",
+            "cpu_s"
+        ]
     );
     for c in &costs {
         let total = rows
             .iter()
             .find(|r| r[0] == c.id && r[1] == "total")
             .unwrap_or_else(|| panic!("{}: no total row", c.id));
-        assert_eq!(total[4], format!("{:.3}", c.wall_s));
+        assert_eq!(total[5], format!("{:.3}", c.wall_s));
+        // The stages that are not within a phase add up to no more than the total.
+        let top: f64 = rows
+            .iter()
+            .filter(|r| r[0] == c.id && r[1] != "total" && r[3].is_empty())
+            .map(|r| r[6].parse::<f64>().unwrap())
+            .sum();
+        assert!(
+            top <= 1.02 * c.cpu_s + 0.1,
+            "{}: stages {top} s, total {} s",
+            c.id,
+            c.cpu_s
+        );
         assert!(md.contains(&format!("| {} | {:.1} | {:.1} |", c.id, c.wall_s, c.cpu_s)));
         assert!(html.contains(&format!(
             "<tr><td>{}</td><td class=\"v\">{:.1}</td>",
@@ -136,7 +156,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     let stages = |id: &str| -> Vec<(String, String, f64)> {
         rows.iter()
             .filter(|r| r[0] == id && r[1] != "total")
-            .map(|r| (r[1].clone(), r[2].clone(), r[4].parse().unwrap()))
+            .map(|r| (r[1].clone(), r[2].clone(), r[5].parse().unwrap()))
             .collect()
     };
     let urban = stages("urban_static");
@@ -158,7 +178,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     let cpu = |stage: &str| -> f64 {
         rows.iter()
             .find(|r| r[0] == "urban_static" && r[1] == stage)
-            .unwrap_or_else(|| panic!("urban_static: no {stage}"))[5]
+            .unwrap_or_else(|| panic!("urban_static: no {stage}"))[6]
             .parse()
             .unwrap()
     };

@@ -68,6 +68,7 @@ pub fn alpha_md_experiment(
         ],
         notes: vec![],
         claims: Vec::new(),
+        skipped: None,
     })
 }
 

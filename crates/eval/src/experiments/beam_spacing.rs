@@ -83,6 +83,7 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
         ],
         notes: vec![],
         claims: Vec::new(),
+        skipped: None,
     })
 }
 

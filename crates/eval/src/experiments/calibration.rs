@@ -440,6 +440,7 @@ fn report(
             ),
         ],
         claims: Vec::new(),
+        skipped: None,
     }
 }
 

@@ -475,6 +475,7 @@ fn report(
             config.fault_tolerant.radius_sigmas
         )],
         claims: claims(summaries),
+        skipped: None,
     }
 }
 

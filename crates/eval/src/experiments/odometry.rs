@@ -197,6 +197,7 @@ pub fn run(
         headline,
         notes: std::iter::once(map_note).chain(notes).collect(),
         claims: Vec::new(),
+        skipped: None,
     })
 }
 

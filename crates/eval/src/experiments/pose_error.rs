@@ -16,7 +16,7 @@ use dsgrid_fusion::{CellState, Pipeline, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
 use crate::metrics::ds_states;
-use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
+use crate::output::{f, sig, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
 use crate::render::{self, View};
 use crate::truth::{analytic_static, IdealFusion};
@@ -83,10 +83,10 @@ pub fn run(
     let (scores, per_frame, last_points) =
         score_frames(scenario, &sim, &mut pipelines, &truth, n, progress);
     write_tables(out, &ft_config, &scores, &per_frame)?;
-    let far_range = write_figures(out, &sim, &scores, &pipelines, &last_points, truth.ego)?;
+    let view = write_figures(out, &sim, &scores, &pipelines, &last_points, truth.ego)?;
     out.write("config.ron", &ft_config.to_ron())?;
     out.write("scenario.ron", &scenario.to_ron())?;
-    Ok(report(out, scenario, n, &ft_config, &scores, far_range))
+    Ok(report(out, scenario, n, &ft_config, &scores, view))
 }
 
 /// The plain and the fault-tolerant pipeline: both on cubic-filtered points, the second
@@ -299,7 +299,7 @@ fn write_figures(
     pipelines: &[Pipeline; 2],
     last_points: &[nalgebra::Point3<f32>],
     ego: nalgebra::Vector3<f64>,
-) -> Result<f64, EvalError> {
+) -> Result<(f64, usize), EvalError> {
     let centres: Vec<f64> = BANDS.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
     let series = |q: &dyn Fn(&BandScore) -> f64| -> Vec<Series> {
         MODELS
@@ -357,9 +357,20 @@ fn write_figures(
     };
     for (m, name) in MODELS.iter().enumerate() {
         let img = render::render(pipelines[m].grid(), last_points, &view);
-        render::write_png(&out.path(&format!("map_{name}.png")), &img)?;
+        let resolution = pipelines[m].grid().geometry().resolution;
+        crate::map_figure::write_maps(
+            &out.path(&format!("map_{name}.png")),
+            &[(name, &img)],
+            (&view, resolution),
+            &[],
+        )?;
     }
-    Ok(far_range)
+    let half = view.size_m / 2.0;
+    let in_view = last_points
+        .iter()
+        .filter(|p| (f64::from(p.x) - fx).abs() <= half && (f64::from(p.y) - fy).abs() <= half)
+        .count();
+    Ok((far_range, in_view))
 }
 
 /// The report entry: captions, headline numbers and the claim from the scores.
@@ -369,7 +380,7 @@ fn report(
     n: usize,
     ft_config: &PipelineConfig,
     scores: &[[BandScore; BANDS.len()]; 2],
-    far_range: f64,
+    (far_range, in_view): (f64, usize),
 ) -> ExperimentReport {
     let (sigma0, sigma_yaw) = pose_sigmas(scenario);
     let centres: Vec<f64> = BANDS.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
@@ -415,7 +426,9 @@ fn report(
                 "bands",
                 "—",
                 &format!(
-                    "Pose error σ₀ = {sigma0} m, σ_θ = {sigma_yaw}° per frame; plain / fault-tolerant (kernel σ(r) = √(σ₀² + (r·σ_θ)²), {:.2}–{:.2} m over the bands) by range band: {all_bands}.",
+                    "Pose error σ₀ = {} m, σ_θ = {}° per frame; plain / fault-tolerant (kernel σ(r) = √(σ₀² + (r·σ_θ)²), {:.2}–{:.2} m over the bands) by range band: {all_bands}.",
+                    sig(sigma0),
+                    sig(sigma_yaw),
                     ft_config.fault_tolerant.sigma_at(centres[0]),
                     ft_config.fault_tolerant.sigma_at(centres[BANDS.len() - 1])
                 ),
@@ -423,7 +436,7 @@ fn report(
             out.figure(
                 "map_plain",
                 "—",
-                &format!("Final plain DS map, 8 m around the farthest object ({far_range:.1} m away), the last frame's points in green."),
+                &format!("Final plain DS map, 8 m around the farthest object ({far_range:.1} m away); the last frame's {in_view} points in the view in green."),
             ),
             out.figure(
                 "map_fault_tolerant",
@@ -437,6 +450,7 @@ fn report(
             scenario.name, n
         )],
         claims: claims(scores),
+        skipped: None,
     }
 }
 

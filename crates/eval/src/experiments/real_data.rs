@@ -108,11 +108,7 @@ pub fn real_data_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalE
         ..ExperimentReport::default()
     };
     let Some(dir) = crate::drive::recording::shared_captures() else {
-        report.notes.push(
-            "The folder of real captures (../shared/real, or DSGRID_REAL_DATA) is absent: \
-             nothing measured."
-                .into(),
-        );
+        report.skipped = Some(crate::drive::recording::absent_notice(&out.id));
         report.headline.push((
             "real captures (../shared/real or DSGRID_REAL_DATA)".into(),
             "absent: skipped".into(),

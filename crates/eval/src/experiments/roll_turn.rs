@@ -177,8 +177,13 @@ impl Drive {
             .iter()
             .map(|p| render::render(p.grid(), &[], &view))
             .collect();
-        render::write_png(&out.path("final_maps.png"), &side_by_side(&imgs))?;
-        Ok(())
+        let maps: Vec<(&str, &Image)> = METHODS
+            .iter()
+            .zip(&imgs)
+            .map(|((name, _), img)| (*name, img))
+            .collect();
+        let resolution = self.pipelines[0].grid().geometry().resolution;
+        crate::map_figure::write_maps(&out.path("final_maps.png"), &maps, (&view, resolution), &[])
     }
 
     /// The report entry: captions from the rolled/level split, the headline and the claim.
@@ -188,6 +193,23 @@ impl Drive {
         let max_roll = self.roll.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
         let split = split_by_roll(&self.roll, &self.series);
         let [[cubic_rolled, cubic_level], [ransac_rolled, ransac_level]] = split;
+        let last = |i: usize| self.series[i].last().map_or(0.0, |p| p.1);
+        let (a, b) = (self.pipelines[0].grid(), self.pipelines[1].grid());
+        let cells = a.geometry().len();
+        let differ = (0..cells)
+            .filter(|&i| a.state_at(i) != b.state_at(i))
+            .count();
+        let final_caption = format!(
+            "Final DS maps around the vehicle, cubic filter (left) and RANSAC (right). At the last frame the cubic filter has {:.0} false obstacle cells, RANSAC {:.0}; the two grids' cell states differ in {differ} of {cells} cells ({:.2} %){}.",
+            last(0),
+            last(1),
+            100.0 * differ as f64 / cells.max(1) as f64,
+            if last(0) == 0.0 && last(1) == 0.0 {
+                ": the false obstacles of the rolled frames (the first figure) are gone from both final maps"
+            } else {
+                ""
+            }
+        );
         ExperimentReport {
             id: out.id.clone(),
             title: "Ground separation under roll".into(),
@@ -197,7 +219,7 @@ impl Drive {
                 crate::output::FigureEntry {
                     png: format!("{}/final_maps.png", out.id),
                     thesis: "Fig. 4.6".into(),
-                    caption: "Final DS maps around the vehicle, cubic filter (left) and RANSAC (right): red-yellow cells are false obstacles.".into(),
+                    caption: final_caption,
                 },
             ],
             headline: vec![
@@ -207,6 +229,7 @@ impl Drive {
             ],
             notes: vec![],
             claims: claims(&split),
+            skipped: None,
         }
     }
 }

@@ -58,5 +58,6 @@ fn simulation_experiment(
         headline,
         notes: vec!["Frames, points per scan and simulation time per frame of every bundled scenario: simulation/summary.csv.".into()],
         claims: Vec::new(),
+        skipped: None,
     })
 }

@@ -299,6 +299,7 @@ fn report(out: &OutDir, times: &[TaskTimes]) -> ExperimentReport {
         ],
         notes: vec![],
         claims: Vec::new(),
+        skipped: None,
     }
 }
 

@@ -17,7 +17,10 @@ use super::folder::{self, csv_field, Claim, Folder};
 use super::{item, Sweep};
 use crate::EvalError;
 
-/// One shard of a sweep: the items with index mod `count` = `index`.
+/// One shard of a sweep: of the groups of items that share one simulation (a seed's
+/// points that differ only in the tracker, in item order, at most a few items each), those
+/// with group number mod `count` = `index` — so a shard never splits what one simulation
+/// serves ([`Shard::items`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
     /// K, in 0..count.
@@ -85,9 +88,17 @@ impl Shard {
         }
     }
 
-    /// Whether item `k` is this shard's.
-    pub fn owns(&self, k: usize) -> bool {
-        k % self.count == self.index
+    /// This shard's items of `sweep`, in item order.
+    pub fn items(&self, sweep: &Sweep) -> Vec<usize> {
+        let all: Vec<usize> = (0..sweep.items()).collect();
+        let mut mine: Vec<usize> = groups(sweep, &all)
+            .into_iter()
+            .enumerate()
+            .filter(|(g, _)| g % self.count == self.index)
+            .flat_map(|(_, items)| items)
+            .collect();
+        mine.sort_unstable();
+        mine
     }
 }
 
@@ -145,9 +156,10 @@ pub fn run_metered(
         ..claim
     };
     let (folder, done) = folder::claim(out, sweep, claim)?;
-    let mine: Vec<usize> = (0..sweep.items())
-        .filter(|&k| shard.is_none_or(|s| s.owns(k)))
-        .collect();
+    let mine: Vec<usize> = match shard {
+        Some(s) => s.items(sweep),
+        None => (0..sweep.items()).collect(),
+    };
     let todo: Vec<usize> = mine.iter().copied().filter(|k| !done.contains(k)).collect();
     let total = todo.len() as u64;
     let finished = AtomicUsize::new(0);
@@ -402,6 +414,14 @@ mod tests {
             groups(&linked, &(0..6).collect::<Vec<_>>()),
             [vec![0, 4], vec![1, 5], vec![2], vec![3]]
         );
+        // Shards take whole groups, round robin: every item once, no group split.
+        let shard = |index, count| Shard { index, count }.items(&linked);
+        assert_eq!((shard(0, 2), shard(1, 2)), (vec![0, 2, 4], vec![1, 3, 5]));
+        assert_eq!(shard(0, 3), [0, 3, 4]);
+        let mut all: Vec<usize> = (0..3).flat_map(|i| shard(i, 3)).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..6).collect::<Vec<_>>());
+        assert!(shard(3, 4).contains(&3) && shard(4, 5).is_empty());
 
         let dir = std::env::temp_dir().join(format!("dsgrid-sweep-groups-{}", std::process::id()));
         let quiet = |_: u64, _: u64| {};
@@ -471,14 +491,10 @@ mod tests {
     }
 
     #[test]
-    fn shards_parse_and_cover_the_items_once() {
+    fn shards_parse() {
         assert_eq!(Shard::parse("2/5"), Ok(Shard { index: 2, count: 5 }));
         for bad in ["5/5", "1", "a/2", "0/0", "-1/3", ""] {
             assert!(Shard::parse(bad).is_err(), "{bad}");
-        }
-        let shards: Vec<Shard> = (0..3).map(|i| Shard { index: i, count: 3 }).collect();
-        for k in 0..20 {
-            assert_eq!(shards.iter().filter(|s| s.owns(k)).count(), 1);
         }
     }
 

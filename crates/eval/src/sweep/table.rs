@@ -293,12 +293,13 @@ pub fn merge(dir: &Path) -> Result<Manifest, EvalError> {
         );
         for c in cols.metrics.clone() {
             let s = Stats::of(rs.iter().map(|r| number(&r[c])));
+            let g = |v: f64| crate::output::significant(v, 12);
             line.extend([
-                format!("{}", s.mean),
-                format!("{}", s.std),
+                g(s.mean),
+                g(s.std),
                 s.n.to_string(),
-                format!("{}", s.mean - s.ci95),
-                format!("{}", s.mean + s.ci95),
+                g(s.mean - s.ci95),
+                g(s.mean + s.ci95),
             ]);
         }
         summary.push('\n');

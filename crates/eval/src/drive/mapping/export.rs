@@ -101,7 +101,12 @@ pub(super) fn render_frame(
             scale: 2,
         };
         let img = render::render(maps.ds_mean.grid(), &all_points, &view);
-        render::write_png(&out.path(&format!("map_{k:04}.png")), &img)?;
+        crate::map_figure::write_maps(
+            &out.path(&format!("map_{k:04}.png")),
+            &[(&format!("DS map, frame {k}"), &img)],
+            (&view, maps.ds_mean.grid().geometry().resolution),
+            &[],
+        )?;
     }
     if setup.gif_every > 0 && k % setup.gif_every == 0 {
         let view = View {

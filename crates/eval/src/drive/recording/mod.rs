@@ -52,5 +52,5 @@ pub use schema::{
     is_recording, mount, BagTopic, DeclaredModel, ForcedModel, Height, PoseSource, RecordedSensor,
     Recording, Returns,
 };
-pub use shared::shared_captures;
+pub use shared::{absent_notice, shared_captures};
 pub use write::write;

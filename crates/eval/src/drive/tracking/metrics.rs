@@ -89,8 +89,9 @@ pub fn step_convergence(samples: &[Vec<Sample>]) -> f64 {
             None => Some(first.time),
             Some(k) => mover.get(k + 1).map(|s| s.time),
         };
+        // To the nanosecond: frame times are sums of floats (0.9000000000000001 is 0.9).
         convergence = match since {
-            Some(t) => convergence.max((t - step).max(0.0)),
+            Some(t) => convergence.max(((t - step).max(0.0) * 1e9).round() / 1e9),
             None => f64::NAN,
         };
         if convergence.is_nan() {

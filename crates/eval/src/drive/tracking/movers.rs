@@ -116,6 +116,7 @@ pub fn movers(
             id = out.id
         )],
         claims: Vec::new(),
+        skipped: None,
     })
 }
 

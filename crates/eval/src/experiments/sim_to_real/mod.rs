@@ -37,12 +37,10 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
         ..ExperimentReport::default()
     };
     let Some(dir) = crate::drive::recording::shared_captures() else {
-        report.notes.push(
-            "The folder of real captures (../shared/real, or DSGRID_REAL_DATA) is absent: \
-             nothing compared."
-                .into(),
-        );
-        report.headline.push(("captures".into(), "absent".into()));
+        report.skipped = Some(crate::drive::recording::absent_notice(&out.id));
+        report
+            .headline
+            .push(("captures".into(), "absent: skipped".into()));
         return Ok(report);
     };
     (ctx.progress)("sim_to_real", 0, 1);

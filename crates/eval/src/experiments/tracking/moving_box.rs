@@ -64,6 +64,7 @@ pub fn moving_box(
         ],
         notes: vec![],
         claims: claim(&errors).into_iter().collect(),
+        skipped: None,
     })
 }
 

@@ -83,6 +83,7 @@ pub fn particle_sweep(
         headline: vec![("error and cycle time per N".into(), best)],
         notes: vec![],
         claims: Vec::new(),
+        skipped: None,
     })
 }
 

@@ -68,7 +68,7 @@ pub fn pedestrians(
     let mut headline = write_speed_heading(out, &run, &names)?;
     let (rise, turn_text, claims) =
         turn_findings(scenario, &pipeline, tc, g, frames, out, &run, &names)?;
-    let figures = write_figures(out, &names, &rise, &turn_text, &images)?;
+    let figures = write_figures(out, &names, &rise, &turn_text, (&images, g.resolution))?;
     headline.push(("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)));
     Ok(ExperimentReport {
         id: out.id.clone(),
@@ -77,6 +77,7 @@ pub fn pedestrians(
         headline,
         notes: vec!["Per-frame cluster counts (dynamic clusters and objects on the static obstacle map): pedestrians/clusters.csv.".into()],
         claims,
+        skipped: None,
     })
 }
 
@@ -91,12 +92,7 @@ fn track_and_render(
     frames: Option<usize>,
     progress: Progress<'_>,
 ) -> (TrackRun, Vec<render::Image>, Vec<Vec<String>>) {
-    let view = View {
-        center_x: 10.0,
-        center_y: 0.0,
-        size_m: 16.0,
-        scale: 4,
-    };
+    let view = MAP_VIEW;
     let mut images = Vec::new();
     let mut clusters_rows = Vec::new();
     let run = track(
@@ -370,21 +366,48 @@ fn turn_findings(
     Ok((rise, turn_text, claims))
 }
 
+/// The window of the two mid-run maps.
+const MAP_VIEW: View = View {
+    center_x: 10.0,
+    center_y: 0.0,
+    size_m: 16.0,
+    scale: 4,
+};
+
 /// The figure entries: speed, heading, and the two mid-run maps (written here).
 fn write_figures(
     out: &OutDir,
     names: &[String],
     rise: &[String],
     turn_text: &str,
-    images: &[render::Image],
+    (images, resolution): (&[render::Image], f64),
 ) -> Result<Vec<FigureEntry>, EvalError> {
     let mut figures = vec![
         out.figure("speed", "Fig. 4.9", &format!("Speed of {}: estimate (dark) against reference (light). The estimates first reach 80 % of the reference at: {}.{turn_text}", names.join(", "), rise.join(", "))),
         out.figure("heading", "Fig. 4.9", "Heading of the three pedestrians (estimate only where particles sit on the pedestrian): Front walks +y (90°), Middle −y (−90°), Back turns."),
     ];
     if images.len() == 2 {
-        render::write_png(&out.path("cell_velocities.png"), &images[0])?;
-        render::write_png(&out.path("clustered_velocities.png"), &images[1])?;
+        for (name, title, arrow, img) in [
+            (
+                "cell_velocities.png",
+                "dynamic cells' velocities",
+                "velocity (0.5 s of motion)",
+                &images[0],
+            ),
+            (
+                "clustered_velocities.png",
+                "objects' velocities",
+                "velocity (2 s of motion)",
+                &images[1],
+            ),
+        ] {
+            crate::map_figure::write_maps(
+                &out.path(name),
+                &[(title, img)],
+                (&MAP_VIEW, resolution),
+                &[(arrow, render::ARROW)],
+            )?;
+        }
         figures.push(FigureEntry {
             png: format!("{}/cell_velocities.png", out.id),
             thesis: "Fig. 4.8".into(),

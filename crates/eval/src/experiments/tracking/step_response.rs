@@ -161,8 +161,8 @@ fn write_figures(out: &OutDir, stats: &[Vec<StepSpread>; 2], runs: usize) -> Res
                 .collect()
         };
         let mut c = chart(
-            &format!("Step response: σ_{name} over {runs} runs"),
-            &format!("σ_{name} (m/s)"),
+            &format!("Step response: {name} error (RMS) and spread (std) over {runs} runs"),
+            &format!("{name}: RMS error, std (m/s)"),
             vec![
                 series(
                     "RMS error, without cross-punishment",
@@ -212,7 +212,7 @@ fn report(
     seconds: f64,
 ) -> ExperimentReport {
     let caption = |name: &str| {
-        format!("σ_{name}(t) after the object starts at 5 m/s in +x, {runs} runs per variant: dark curves are the RMS error of the estimate against the truth over the runs, light curves the standard deviation of the estimate over the runs (the spread Fig. 4.11 plots); the dashed line is the 0.5 m/s convergence limit.")
+        format!("The {name} error after the object starts at 5 m/s in +x, {runs} runs per variant: dark curves are the RMS error of the estimate against the truth over the runs, light curves the standard deviation of the estimate over the runs (the spread Fig. 4.11 plots); the dashed line is the 0.5 m/s convergence limit.")
     };
     ExperimentReport {
         id: out.id.clone(),
@@ -239,6 +239,7 @@ fn report(
             ),
             verdict: convergence_verdict(conv),
         }],
+        skipped: None,
     }
 }
 

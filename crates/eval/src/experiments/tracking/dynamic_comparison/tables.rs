@@ -235,7 +235,7 @@ pub(super) fn write_figures(out: &OutDir, cases: &[Case], rows: &[Row]) -> Resul
         ),
         (
             "cycle",
-            "Tracker cycle at the same particle budget",
+            "Mean tracker cycle (N particles each; hbof_4n 4 × N)",
             "cycle (ms)",
             |r| Some(r.cycle_ms),
         ),

@@ -352,5 +352,6 @@ pub(super) fn report(
             .into_iter()
             .chain(detection_claim(rows))
             .collect(),
+        skipped: None,
     }
 }
