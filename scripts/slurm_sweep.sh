@@ -2,7 +2,9 @@
 # `dsgrid sweep` on a real Slurm: installs Debian's single-node Slurm (slurmctld, slurmd and
 # munge on this machine), submits a small sweep as the array job `dsgrid sweep --emit slurm`
 # prints, waits for it and its dependent merge, and compares the merged tables and figures
-# with the same sweep run locally: equal bit for bit but for the timing columns.
+# with the same sweep run locally: equal bit for bit but for the timing columns; then makes
+# one array task fail once and checks that Slurm cancels the merge (nothing left pending),
+# that the failed task keeps its log, and that resubmitting that index alone finishes it.
 #
 #   scripts/slurm_sweep.sh [DSGRID]     (DSGRID: the dsgrid program, default target/debug/dsgrid)
 #
@@ -121,14 +123,20 @@ failed() {
     tail -20 "$work/slurmd.log" >&2 || true
     exit 1
 }
-for _ in $(seq 300); do
-    queue=$(squeue -h -j "$array,$merge" -o '%i %T %r' 2> /dev/null || true)
-    [ -z "$queue" ] && break
-    echo "$queue" | grep -q DependencyNeverSatisfied && failed "an array task failed, so the merge cannot run"
-    sleep 1
-done
+# Waits until the jobs given have left the queue (at most 300 s); a merge left pending on a
+# failed dependency is a failure (the script has Slurm cancel it instead).
+wait_jobs() {
+    local queue=""
+    for _ in $(seq 300); do
+        queue=$(squeue -h -j "$(IFS=,; echo "$*")" -o '%i %T %r' 2> /dev/null || true)
+        [ -z "$queue" ] && return 0
+        echo "$queue" | grep -q DependencyNeverSatisfied && failed "a merge waits forever on a failed task: $queue"
+        sleep 1
+    done
+    failed "the jobs did not end in 300 s: $queue"
+}
+wait_jobs "$array" "$merge"
 cluster_s=$(since "$started")
-[ -z "$queue" ] || failed "the jobs did not end in 300 s: $queue"
 tasks=$(ls "$work/cluster/slurm" | grep -c '^task_' || true)
 [ -f "$work/cluster/summary.csv" ] || failed "the merge job wrote no summary.csv"
 
@@ -152,4 +160,44 @@ for f in figures:
 print(f"slurm_sweep: {len(figures)} figures equal byte for byte")
 PY
 echo "slurm_sweep: the array job ($tasks tasks) and its merge give the local sweep's results"
+
+# A failed task and its resubmission: array index 1 fails on its first run (a stand-in for
+# the program that exits 1 once), Slurm cancels the merge instead of leaving it pending, and
+# resubmitting index 1 alone (bash SCRIPT 1) runs that shard again and merges.
+cat > "$work/flaky" <<FLAKY
+#!/bin/bash
+if [ "\${SLURM_ARRAY_TASK_ID:-}" = 1 ] && [ ! -e "$work/failed_once" ]; then
+    touch "$work/failed_once"; echo "flaky: task 1 fails once" >&2; exit 1
+fi
+exec "$dsgrid" "\$@"
+FLAKY
+chmod +x "$work/flaky"
+"$dsgrid" sweep "$work/sweep.ron" --out "$work/retry" --emit slurm --items-per-task 3 --cpus-per-task 1 \
+    | sed "s|$dsgrid|$work/flaky|g" > "$work/retry.sh"
+ids() { echo "$1" | sed -n 's/^submitted array job \([0-9]*\) .* and merge job \([0-9]*\);.*/\1 \2/p'; }
+first=$(bash "$work/retry.sh")
+echo "slurm_sweep: $first"
+read -r array merge <<< "$(ids "$first")"
+[ -n "${merge:-}" ] || failed "no job ids in: $first"
+wait_jobs "$array" "$merge"
+[ ! -f "$work/retry/summary.csv" ] || failed "the merge ran although task 1 failed"
+grep -q "flaky: task 1 fails once" "$work/retry/slurm/task_${array}_1.out" || failed "no log of the failed task in task_${array}_1.out"
+again=$(bash "$work/retry.sh" 1)
+echo "slurm_sweep: $again"
+read -r array2 merge2 <<< "$(ids "$again")"
+[ -n "${merge2:-}" ] || failed "no job ids in: $again"
+wait_jobs "$array2" "$merge2"
+[ -f "$work/retry/summary.csv" ] || failed "the resubmitted task's merge wrote no summary.csv"
+[ -f "$work/retry/slurm/task_${array}_1.out" ] || failed "the failed task's log was overwritten"
+python3 - "$work/local" "$work/retry" <<'PY'
+import csv, pathlib, sys
+local, retry = map(pathlib.Path, sys.argv[1:])
+timing = ("cycle_ms", "item_s")
+def rows(folder):
+    r = list(csv.reader(open(folder / "results.csv", newline="")))
+    keep = [c for c, name in enumerate(r[0]) if not name.startswith(timing)]
+    return [[row[c] for c in keep] for row in r]
+assert rows(local) == rows(retry), "the resubmitted sweep differs from the local one"
+PY
+echo "slurm_sweep: a failed task cancelled its merge; resubmitting index 1 alone finished the sweep, equal to the local run"
 awk -v c="$cluster_s" -v l="$local_s" 'BEGIN { printf "slurm_sweep: %.1f s from submission to merged, the local run %.1f s (%.1fx)\n", c, l, c / l }'
