@@ -225,6 +225,16 @@ mod tests {
         assert_eq!(e.verdict(), Verdict::NoDifferent);
         let e = Effect::over_seeds(&[-0.4, -0.5, -0.6, -0.7, -0.8], 0.5);
         assert_eq!(e.verdict(), Verdict::Undecided);
+        // An interval that reaches a margin exactly is not inside it.
+        let touching = |value: f64| Effect {
+            value,
+            half_width: 0.25,
+            seeds: 5,
+            margin: 0.5,
+        };
+        assert_eq!(touching(-0.25).verdict(), Verdict::Undecided);
+        assert_eq!(touching(0.25).verdict(), Verdict::Undecided);
+        assert_eq!(touching(0.0).verdict(), Verdict::NoDifferent);
         let e = Effect::over_seeds(&[-0.8, -0.9, -1.0, -1.1, -1.2], 0.5);
         assert_eq!(e.verdict(), Verdict::DoesNotHold);
         assert_eq!(Effect::over_seeds(&[2.0], 0.5).verdict(), Verdict::Holds);
