@@ -1586,9 +1586,14 @@ fn sweep_runs_resumes_shards_and_merges_bit_for_bit() {
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let script = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(script.contains("--array=0-1"), "{script}");
+    assert!(script.contains("indices=${1:-0-1}"), "{script}");
+    assert!(script.contains("--array=\"$indices\""), "{script}");
     assert!(script.contains("--dependency=afterok:"), "{script}");
-    assert!(script.contains("--shard-from-env"), "{script}");
+    assert!(script.contains("--kill-on-invalid-dep=yes"), "{script}");
+    assert!(
+        script.contains("--shard \"$SLURM_ARRAY_TASK_ID\"/2"),
+        "{script}"
+    );
     // Printed into a pipe nobody reads (`dsgrid … | head` after head has ended): a quiet
     // exit 141, as a shell reports SIGPIPE, not a panic.
     let (reader, writer) = std::io::pipe().unwrap();

@@ -524,11 +524,26 @@ fn num(h: &[String], r: &[String], name: &str) -> f64 {
 /// The roll claim from `roll_turn/false_obstacles.csv`.
 fn check_roll_claim(root: &Path, reports: &[ExperimentReport]) {
     let (h, rows) = csv(&root.join("roll_turn/false_obstacles.csv"));
+    // Rolled: |roll| ≥ 1°; level: below, and more than 1 s after the last rolled frame.
+    let mut last = f64::NEG_INFINITY;
+    let class: Vec<Option<bool>> = rows
+        .iter()
+        .map(|r| {
+            let (t, roll) = (num(&h, r, "time_s"), num(&h, r, "roll_deg"));
+            if roll.abs() >= 1.0 {
+                last = t;
+                Some(true)
+            } else {
+                (t - last > 1.0 + 1e-9).then_some(false)
+            }
+        })
+        .collect();
     let mean = |col: &str, rolled: bool| {
         let v: Vec<f64> = rows
             .iter()
-            .filter(|r| (num(&h, r, "roll_deg").abs() >= 1.0) == rolled)
-            .map(|r| num(&h, r, col))
+            .zip(&class)
+            .filter(|(_, c)| **c == Some(rolled))
+            .map(|(r, _)| num(&h, r, col))
             .collect();
         v.iter().sum::<f64>() / v.len().max(1) as f64
     };
@@ -703,12 +718,17 @@ fn check_urban_static_claims(root: &Path, reports: &[ExperimentReport]) {
             share,
         )
     });
+    // Occupied read as empty at a lower rate: of the area each calls EMP, the truly occupied
+    // share (cells over m²: the cell area cancels in the comparison).
     let fewer = per_truth(&|t| {
-        lower_by(
-            v(t, "ds_mean", "mean_occ_read_emp_cells"),
-            v(t, "zdiff", "mean_occ_read_emp_cells"),
-            share,
-        )
+        let rate =
+            |algo: &str| v(t, algo, "mean_occ_read_emp_cells") / v(t, algo, "mean_known_free_m2");
+        let (ds, zd) = (rate("ds_mean"), rate("zdiff"));
+        if ds.is_finite() && zd.is_finite() {
+            lower_by(ds, zd, share)
+        } else {
+            Verdict::Undecided
+        }
     });
     let claims = &entry(reports, "urban_static").claims;
     assert_eq!(claims[0].verdict, more);

@@ -214,7 +214,7 @@ impl Drive {
             id: out.id.clone(),
             title: "Ground separation under roll".into(),
             figures: vec![
-                out.figure("false_obstacles", "Fig. 4.6", &format!("False obstacle cells over time: in frames with the body rolled by ≥ {ROLLED_DEG}° the cubic filter reads {cubic_rolled:.1} cells of open ground as obstacles on average ({cubic_level:.1} in frames rolled < {ROLLED_DEG}°); RANSAC {ransac_rolled:.1} and {ransac_level:.1}.")),
+                out.figure("false_obstacles", "Fig. 4.6", &format!("False obstacle cells over time: in frames with the body rolled by ≥ {ROLLED_DEG}° the cubic filter reads {cubic_rolled:.1} cells of open ground as obstacles on average ({cubic_level:.1} in level frames: rolled < {ROLLED_DEG}° and more than {SETTLE_S} s after a rolled frame, while the map still holds what the roll put there); RANSAC {ransac_rolled:.1} and {ransac_level:.1}.")),
                 out.figure("roll", "Fig. 4.6", "The true roll of the body (the planar pose estimate reports zero)."),
                 crate::output::FigureEntry {
                     png: format!("{}/final_maps.png", out.id),
@@ -259,16 +259,41 @@ pub fn side_by_side(imgs: &[Image]) -> Image {
 /// Roll (°) from which a frame counts as rolled.
 pub const ROLLED_DEG: f64 = 1.0;
 
-/// Mean false obstacle cells per method in rolled and level frames:
+/// How long after a rolled frame a level frame still counts as neither: the map keeps the
+/// rolled frames' false obstacles for a while (s).
+pub const SETTLE_S: f64 = 1.0;
+
+/// Whether each frame is rolled (`Some(true)`), level (`Some(false)`: rolled < [`ROLLED_DEG`]
+/// and no rolled frame in the [`SETTLE_S`] before it) or settling (`None`); `roll`: (time,
+/// roll in °) per frame.
+pub fn roll_classes(roll: &[(f64, f64)]) -> Vec<Option<bool>> {
+    let mut last_rolled = f64::NEG_INFINITY;
+    roll.iter()
+        .map(|&(t, r)| {
+            if r.abs() >= ROLLED_DEG {
+                last_rolled = t;
+                Some(true)
+            } else if t - last_rolled > SETTLE_S + 1e-9 {
+                Some(false)
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// Mean false obstacle cells per method in rolled and level frames ([`roll_classes`]; the
+/// settling frames after a roll in neither):
 /// `[[cubic rolled, cubic level], [ransac rolled, ransac level]]`.
 pub fn split_by_roll(roll: &[(f64, f64)], series: &[Vec<(f64, f64)>]) -> [[f64; 2]; 2] {
     let mut out = [[0.0; 2]; 2];
+    let classes = roll_classes(roll);
     for (m, s) in series.iter().take(2).enumerate() {
         for (k, rolled) in [true, false].into_iter().enumerate() {
             let v: Vec<f64> = s
                 .iter()
-                .zip(roll)
-                .filter(|(_, r)| (r.1.abs() >= ROLLED_DEG) == rolled)
+                .zip(&classes)
+                .filter(|(_, c)| **c == Some(rolled))
                 .map(|(p, _)| p.1)
                 .collect();
             out[m][k] = if v.is_empty() {
@@ -326,6 +351,20 @@ mod tests {
     /// [[cubic rolled, cubic level], [RANSAC rolled, RANSAC level]] → the verdict.
     fn verdict(split: [[f64; 2]; 2]) -> Verdict {
         claims(&split)[0].verdict
+    }
+
+    #[test]
+    fn frames_settle_for_a_second_after_a_roll() {
+        let roll: Vec<(f64, f64)> = [0.0, 2.0, 0.5, 0.0, 0.0]
+            .iter()
+            .enumerate()
+            .map(|(k, &r)| (0.5 * k as f64, r))
+            .collect();
+        // Rolled at 0.5 s; 1.0 and 1.5 s are within a second of it; 2.0 s is not.
+        assert_eq!(
+            roll_classes(&roll),
+            [Some(false), Some(true), None, None, Some(false)]
+        );
     }
 
     #[test]

@@ -197,14 +197,20 @@ pub(super) fn figures(
 pub const MAPPING_MARGIN: f64 = 0.05;
 
 /// Thesis §4.1.2, checked against both truths: the DS grid (α_MD mean) finds more truly
-/// occupied cells than the Z-difference detector and reads fewer occupied cells as empty,
-/// each by at least [`MAPPING_MARGIN`] of the other's count; per truth a part, both parts
-/// holding holds.
+/// occupied cells than the Z-difference detector, by at least [`MAPPING_MARGIN`] of the
+/// other's count; and it reads occupied cells as empty at a lower *rate* — the share of
+/// the cells it calls EMP that are truly occupied, lower by [`MAPPING_MARGIN`] of the
+/// other's — not merely fewer of them: a map that calls almost nothing empty makes few such
+/// errors by calling little, so the count would hold trivially (the area each calls EMP is
+/// given beside it). Per truth a part, both parts holding holds.
 pub fn claims(r: &MappingResult) -> Vec<Claim> {
     use CellState::*;
     let (ds, zd) = (0, 2);
     let occ = |t: usize, a: usize| r.mean(t, a, |c| c.get(Occupied, Occupied) as f64);
     let missed = |t: usize, a: usize| r.mean(t, a, |c| c.get(Occupied, Empty) as f64);
+    let called_empty = |t: usize, a: usize| r.mean(t, a, |c| c.known_free_m2(1.0));
+    // Of the cells called EMP (summed over frames), the truly occupied share.
+    let false_empty = |t: usize, a: usize| missed(t, a) / called_empty(t, a);
     let text = |q: &dyn Fn(usize, usize) -> f64| {
         TRUTHS
             .iter()
@@ -236,10 +242,33 @@ pub fn claims(r: &MappingResult) -> Vec<Claim> {
                 .into(),
             figure: "Fig. 4.3".into(),
             measured: format!(
-                "mean OCC read as EMP, DS vs Z-difference: {}",
-                text(&missed)
+                "share of the cells called EMP that are truly occupied, DS vs Z-difference: {} (margin {:.0} % of the other's share); mean OCC read as EMP {}; mean area called EMP {}",
+                TRUTHS
+                    .iter()
+                    .enumerate()
+                    .map(|(t, name)| format!(
+                        "{:.2} % vs {:.2} % ({name} truth)",
+                        100.0 * false_empty(t, ds),
+                        100.0 * false_empty(t, zd)
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                100.0 * MAPPING_MARGIN,
+                text(&missed),
+                TRUTHS
+                    .iter()
+                    .enumerate()
+                    .map(|(t, name)| format!(
+                        "{:.0} vs {:.0} m² ({name} truth)",
+                        called_empty(t, ds) * r.cell_area,
+                        called_empty(t, zd) * r.cell_area
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
-            verdict: verdict(&|t| Effect::lower(missed(t, ds), missed(t, zd), MAPPING_MARGIN)),
+            verdict: verdict(&|t| {
+                Effect::lower(false_empty(t, ds), false_empty(t, zd), MAPPING_MARGIN)
+            }),
         },
     ]
 }
