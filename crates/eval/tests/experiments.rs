@@ -573,13 +573,24 @@ fn check_roll_claim(root: &Path, reports: &[ExperimentReport]) {
 /// The zero-crossing claim from `moving_box/velocity.csv`.
 fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
     let (h, rows) = csv(&root.join("moving_box/velocity.csv"));
-    let rms = |axis: &str, near: bool| {
-        let v: Vec<f64> = rows
-            .iter()
-            .filter(|r| num(&h, r, "time_s") >= 1.0)
-            .filter(|r| (num(&h, r, &format!("true_{axis}_mps")).abs() <= 0.5) == near)
-            .map(|r| {
-                num(&h, r, &format!("est_{axis}_mps")) - num(&h, r, &format!("true_{axis}_mps"))
+    let report = entry(reports, "moving_box");
+    // The claim is judged with the estimate's lag (the headline's) removed: the estimate of
+    // frame k against the reference of frame k − lag/dt.
+    let lag: Option<f64> = report
+        .headline
+        .iter()
+        .find(|(q, _)| q == dsgrid_eval::experiments::tracking::LAG_HEADLINE)
+        .and_then(|(_, v)| v.parse().ok());
+    let dt = num(&h, &rows[1], "time_s") - num(&h, &rows[0], "time_s");
+    let shift = lag.map_or(0, |l| (l / dt).round() as i64);
+    let rms = |axis: &str, near: bool, shift: i64| {
+        let v: Vec<f64> = (0..rows.len())
+            .filter_map(|k| {
+                let j = usize::try_from(k as i64 - shift).ok()?;
+                let (now, then) = (&rows[k], rows.get(j)?);
+                let truth = num(&h, then, &format!("true_{axis}_mps"));
+                (num(&h, now, "time_s") >= 1.0 && (truth.abs() <= 0.5) == near)
+                    .then(|| num(&h, now, &format!("est_{axis}_mps")) - truth)
             })
             .collect();
         (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
@@ -587,12 +598,11 @@ fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
     let share = dsgrid_eval::experiments::tracking::NEAR_ZERO_MARGIN;
     let parts: Vec<Verdict> = ["vx", "vy"]
         .iter()
-        .map(|a| lower_by(rms(a, false), rms(a, true), share))
+        .map(|a| lower_by(rms(a, false, shift), rms(a, true, shift), share))
         .collect();
-    let report = entry(reports, "moving_box");
     let measured = ["vx", "vy"]
         .iter()
-        .all(|a| rms(a, true).is_finite() && rms(a, false).is_finite());
+        .all(|a| rms(a, true, shift).is_finite() && rms(a, false, shift).is_finite());
     if !measured {
         // Too short to cross zero on both axes: no claim either way.
         assert!(report.claims.is_empty());
@@ -600,12 +610,12 @@ fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
     }
     assert_eq!(report.claims[0].verdict, combined(&parts));
     // The CSV has 4 decimals; the caption 3.
-    let quoted = format!("{:.3} m/s (vx)", rms("vx", true));
+    let quoted = format!("{:.3} m/s (vx)", rms("vx", true, 0));
     let caption = &report.figures[0].caption;
     let close = (-1..=1).any(|d| {
         caption.contains(&format!(
             "{:.3} m/s (vx)",
-            rms("vx", true) + f64::from(d) * 1e-3
+            rms("vx", true, 0) + f64::from(d) * 1e-3
         ))
     });
     assert!(close, "{quoted} not in {caption}");

@@ -39,12 +39,19 @@ pub fn moving_box(
     write_settings(out, &pipeline, tc, Some(scenario))?;
     write_velocity(out, s)?;
     write_figure(out, s, tc.tracker.title())?;
-    let errors = [0, 1].map(|axis| AxisErrors::of(s, axis));
+    let errors = [0, 1].map(|axis| AxisErrors::of(s, axis, 0));
+    // The estimate follows the sine late; "worst near zero" is judged with that lag removed
+    // (the estimate at t against the reference at t − lag), or a lag alone would read as it.
+    let dt = s.get(1).map_or(0.1, |b| b.time - s[0].time);
+    let end = s.last().map_or(0.0, |x| x.time);
+    let lag = turn_lag(s, (1.0 + MAX_LAG_S + dt, end - MAX_LAG_S - dt), dt);
+    let shift = lag.map_or(0, |l| (l / dt).round() as i64);
+    let lagged = [0, 1].map(|axis| AxisErrors::of(s, axis, shift));
     let detected = s.iter().filter(|x| x.detected).count() as f64 / s.len().max(1) as f64;
     Ok(ExperimentReport {
         id: out.id.clone(),
         title: "Moving box: velocity tracking".into(),
-        figures: vec![out.figure("velocity", "Fig. 4.7", &caption(&errors))],
+        figures: vec![out.figure("velocity", "Fig. 4.7", &caption(&errors, lag, &lagged))],
         headline: vec![
             ("RMSE vx after 1 s, m/s".into(), f(errors[0].all, 3)),
             ("RMSE vy after 1 s, m/s".into(), f(errors[1].all, 3)),
@@ -60,17 +67,25 @@ pub fn moving_box(
                 "frames with particles on the box".into(),
                 f(100.0 * detected, 1) + " %",
             ),
+            (
+                LAG_HEADLINE.into(),
+                lag.map_or("not measured (run too short)".into(), |l| f(l, 2)),
+            ),
             ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
         ],
         notes: vec![],
-        claims: claim(&errors).into_iter().collect(),
+        claims: claim(&lagged, lag).into_iter().collect(),
         skipped: None,
     })
 }
 
+/// The headline row of the estimate's lag, s (the tests read it).
+pub const LAG_HEADLINE: &str = "lag of the estimate behind the reference, s";
+
 /// One axis's RMS velocity errors after the first second (the tracker starts with no
 /// particles): over all samples, within ±0.5 m/s of zero true velocity (where the cells
-/// tend to the static state, thesis §4.3.1), and elsewhere.
+/// tend to the static state, thesis §4.3.1), and elsewhere — the estimate of frame k
+/// against the reference of frame k − `shift` (0: no lag removed).
 struct AxisErrors {
     all: f64,
     near: f64,
@@ -78,13 +93,16 @@ struct AxisErrors {
 }
 
 impl AxisErrors {
-    fn of(s: &[Sample], axis: usize) -> Self {
-        let settled = || s.iter().filter(|x| x.time >= 1.0);
-        let rms_of = |keep: &dyn Fn(f64) -> bool| {
-            rms(settled()
-                .filter(|x| keep(x.truth[axis]))
-                .map(|x| x.estimate[axis] - x.truth[axis]))
+    fn of(s: &[Sample], axis: usize, shift: i64) -> Self {
+        let pairs = || {
+            (0..s.len()).filter_map(move |k| {
+                let j = usize::try_from(k as i64 - shift).ok()?;
+                let reference = s.get(j)?.truth[axis];
+                (s[k].time >= 1.0).then_some((s[k].estimate[axis], reference))
+            })
         };
+        let rms_of =
+            |keep: &dyn Fn(f64) -> bool| rms(pairs().filter(|p| keep(p.1)).map(|(e, t)| e - t));
         Self {
             all: rms_of(&|_| true),
             near: rms_of(&|v| v.abs() <= 0.5),
@@ -140,8 +158,9 @@ fn write_figure(out: &OutDir, s: &[Sample], tracker: &str) -> Result<(), EvalErr
     Ok(())
 }
 
-/// The caption, with the errors near and away from zero where the run measured both.
-fn caption(e: &[AxisErrors; 2]) -> String {
+/// The caption, with the errors near and away from zero where the run measured both, as
+/// measured and with the lag removed.
+fn caption(e: &[AxisErrors; 2], lag: Option<f64>, lagged: &[AxisErrors; 2]) -> String {
     let mut text =
         "Tracked vx (top) and vy (bottom) of the 0.5 m box against the sine/cosine references."
             .to_string();
@@ -150,13 +169,22 @@ fn caption(e: &[AxisErrors; 2]) -> String {
             " After 1 s the RMS error is {:.3} m/s (vx) and {:.3} m/s (vy) within ±0.5 m/s of the zero crossings, {:.3} and {:.3} m/s elsewhere.",
             e[0].near, e[1].near, e[0].elsewhere, e[1].elsewhere
         );
+        if let Some(l) = lag.filter(|_| lagged.iter().all(AxisErrors::measured)) {
+            text += &format!(
+                " The estimate lags the reference by {l:.2} s; with the lag removed, {:.3} and {:.3} m/s near zero, {:.3} and {:.3} m/s elsewhere.",
+                lagged[0].near, lagged[1].near, lagged[0].elsewhere, lagged[1].elsewhere
+            );
+        }
     }
     text
 }
 
-/// "Worst near zero": on each axis the error elsewhere at least [`NEAR_ZERO_MARGIN`] lower
-/// than near zero. A run too short to cross zero on both axes says nothing either way.
-fn claim(e: &[AxisErrors; 2]) -> Option<Claim> {
+/// "Worst near zero": on each axis, with the estimate's lag removed (the errors `e` of the
+/// estimate against the reference `lag` earlier), the error elsewhere at least
+/// [`NEAR_ZERO_MARGIN`] lower than near zero — a lag alone makes the error largest where
+/// the reference changes fastest, at the zero crossings of a sine. A run too short to
+/// cross zero on both axes says nothing either way.
+fn claim(e: &[AxisErrors; 2], lag: Option<f64>) -> Option<Claim> {
     if !e.iter().all(AxisErrors::measured) {
         return None;
     }
@@ -167,7 +195,8 @@ fn claim(e: &[AxisErrors; 2]) -> Option<Claim> {
         claim: "velocity estimates are worst near zero velocity (the cells turn static)".into(),
         figure: "Fig. 4.7".into(),
         measured: format!(
-            "RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s (elsewhere {}), vy {:.3} / {:.3} m/s ({})",
+            "with the estimate's lag ({}) removed, RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s (elsewhere {}), vy {:.3} / {:.3} m/s ({})",
+            lag.map_or("not measured".to_string(), |l| format!("{l:.2} s")),
             e[0].near,
             e[0].elsewhere,
             effects[0].describe_share(),
@@ -196,5 +225,53 @@ inventory::submit! {
                 ctx.progress,
             )
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sine and its estimate `delay` frames late, plus `bump` m/s of error where the
+    /// reference is within 0.5 m/s of zero.
+    fn samples(delay: usize, bump: f64) -> Vec<Sample> {
+        let truth = |k: usize| {
+            let t = 0.1 * k as f64;
+            [2.0 * (0.5 * t).sin(), 2.0 * (0.5 * t).cos()]
+        };
+        (0..300usize)
+            .map(|k| {
+                let late = truth(k.saturating_sub(delay));
+                let near = |v: f64| if v.abs() <= 0.5 { bump } else { 0.0 };
+                Sample {
+                    time: 0.1 * k as f64,
+                    truth: truth(k),
+                    estimate: [late[0] + near(late[0]), late[1] + near(late[1])],
+                    detected: true,
+                    spread: 0.0,
+                    covariance: [[0.0; 2]; 2],
+                }
+            })
+            .collect()
+    }
+
+    fn verdict(s: &[Sample]) -> Verdict {
+        let lag = turn_lag(s, (1.0 + MAX_LAG_S + 0.1, 29.9 - MAX_LAG_S - 0.1), 0.1);
+        let shift = lag.map_or(0, |l| (l / 0.1).round() as i64);
+        claim(&[0, 1].map(|a| AxisErrors::of(s, a, shift)), lag)
+            .unwrap()
+            .verdict
+    }
+
+    /// A lag alone makes the raw error largest near the zero crossings, yet with the lag
+    /// removed the errors are equal: the claim is no different, not "holds"; an error that
+    /// is really larger near zero holds.
+    #[test]
+    fn a_lag_alone_does_not_make_the_estimate_worst_near_zero() {
+        let lagged = samples(7, 0.0);
+        let raw = [0, 1].map(|a| AxisErrors::of(&lagged, a, 0));
+        assert!(raw.iter().all(|e| e.near > 1.2 * e.elsewhere));
+        assert_eq!(verdict(&lagged), Verdict::NoDifferent);
+        assert_eq!(verdict(&samples(7, 0.4)), Verdict::Holds);
     }
 }
