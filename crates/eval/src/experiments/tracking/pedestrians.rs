@@ -281,7 +281,20 @@ fn write_speed_heading(
     Ok(headline)
 }
 
-/// Around Back's turn: each pedestrian's rise time, the turn's RMS speed error (as caption
+/// The time from which a mover's speed estimate stays within 20 % of its reference to the
+/// run's end (frames where it stands are not judged); None when its last frame is off.
+pub fn settled_from(s: &[Sample]) -> Option<f64> {
+    let off = |x: &Sample| {
+        let ts = x.truth[0].hypot(x.truth[1]);
+        ts > 0.0 && (x.estimate[0].hypot(x.estimate[1]) - ts).abs() > 0.2 * ts
+    };
+    match s.iter().rposition(off) {
+        None => s.first().map(|x| x.time),
+        Some(k) => s.get(k + 1).map(|x| x.time),
+    }
+}
+
+/// Around Back's turn: each pedestrian's settling time ([`settled_from`]), the turn's RMS speed error (as caption
 /// text), and the lag claim over `LAG_SEEDS` runs.
 #[allow(clippy::too_many_arguments)]
 fn turn_findings(
@@ -294,19 +307,14 @@ fn turn_findings(
     run: &TrackRun,
     names: &[String],
 ) -> Result<(Vec<String>, String, Vec<Claim>), EvalError> {
-    // Rise time: the first time the speed estimate reaches 80 % of the reference.
+    // Settling time: from when on the speed estimate stays within 20 % of the reference (a
+    // start-up overshoot above it is not "reaching" it).
     let rise: Vec<String> = run
         .samples
         .iter()
         .zip(names)
         .map(|(s, name)| {
-            let t = s
-                .iter()
-                .find(|x| {
-                    let ts = x.truth[0].hypot(x.truth[1]);
-                    ts > 0.0 && x.estimate[0].hypot(x.estimate[1]) >= 0.8 * ts
-                })
-                .map_or("never".to_string(), |x| format!("{:.1} s", x.time));
+            let t = settled_from(s).map_or("never".to_string(), |t| format!("{t:.1} s"));
             format!("{name} {t}")
         })
         .collect();
@@ -383,7 +391,7 @@ fn write_figures(
     (images, resolution): (&[render::Image], f64),
 ) -> Result<Vec<FigureEntry>, EvalError> {
     let mut figures = vec![
-        out.figure("speed", "Fig. 4.9", &format!("Speed of {}: estimate (dark) against reference (light). The estimates first reach 80 % of the reference at: {}.{turn_text}", names.join(", "), rise.join(", "))),
+        out.figure("speed", "Fig. 4.9", &format!("Speed of {}: estimate (dark) against reference (light). The speed estimates stay within 20 % of the reference from: {}.{turn_text}", names.join(", "), rise.join(", "))),
         out.figure("heading", "Fig. 4.9", "Heading of the three pedestrians (estimate only where particles sit on the pedestrian): Front walks +y (90°), Middle −y (−90°), Back turns."),
     ];
     if images.len() == 2 {
@@ -467,6 +475,30 @@ mod tests {
                 covariance: [[0.0; 2]; 2],
             })
             .collect()
+    }
+
+    /// A start-up overshoot is not settling: the estimate settles where it stays within 20 %.
+    #[test]
+    fn speed_settles_where_it_stays_within_a_fifth() {
+        let at = |time: f64, est: f64| Sample {
+            time,
+            truth: [0.75, 0.0],
+            estimate: [est, 0.0],
+            detected: true,
+            spread: 0.0,
+            covariance: [[0.0; 2]; 2],
+        };
+        // An overshoot to 2.5 m/s at 0.2 s, off again at 0.4 s, within a fifth from 0.6 s.
+        let s = [
+            at(0.0, 0.0),
+            at(0.2, 2.5),
+            at(0.4, 0.3),
+            at(0.6, 0.8),
+            at(0.8, 0.7),
+        ];
+        assert_eq!(settled_from(&s), Some(0.6));
+        assert_eq!(settled_from(&s[3..]), Some(0.6));
+        assert_eq!(settled_from(&[at(0.0, 0.75), at(0.1, 2.0)]), None);
     }
 
     #[test]
