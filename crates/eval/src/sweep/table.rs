@@ -326,7 +326,7 @@ fn file_part(path: &str) -> String {
         .collect()
 }
 
-/// A figure per metric and axis (module documentation; `dims`: the sweep file's axis of
+/// A figure per metric and axis of two values or more (module documentation; `dims`: the sweep file's axis of
 /// each axis column); returns their stems. A linked axis (several fields) is drawn once,
 /// against its values' order, its fields named in the label.
 fn figures(
@@ -379,6 +379,10 @@ fn figures(
     let mut stems = Vec::new();
     for a in &groups {
         let xs = distinct(a);
+        // An axis with one value has nothing to draw along it.
+        if xs.len() < 2 {
+            continue;
+        }
         let numeric: Option<Vec<f64>> = match a[..] {
             [_] => xs.iter().map(|x| x.parse::<f64>().ok()).collect(),
             _ => None,
