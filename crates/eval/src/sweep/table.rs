@@ -377,12 +377,9 @@ fn figures(
         }
     };
     let mut stems = Vec::new();
-    for a in &groups {
+    // An axis with one value has nothing to draw along it.
+    for a in groups.iter().filter(|g| distinct(g).len() > 1) {
         let xs = distinct(a);
-        // An axis with one value has nothing to draw along it.
-        if xs.len() < 2 {
-            continue;
-        }
         let numeric: Option<Vec<f64>> = match a[..] {
             [_] => xs.iter().map(|x| x.parse::<f64>().ok()).collect(),
             _ => None,
