@@ -59,24 +59,37 @@ pub fn write_maps(
     extra: &[(&str, (u8, u8, u8))],
 ) -> Result<(), EvalError> {
     crate::plot::register_font();
+    let tmp = TempFile::new(path);
+    {
+        let root = BitMapBackend::new(tmp.path(), size(maps)).into_drawing_area();
+        draw_maps(&root, maps, (view, resolution), extra).map_err(|e| err(path, e))?;
+        root.present().map_err(|e| err(path, e))?;
+    }
+    tmp.commit().map_err(|e| err(path, e))
+}
+
+/// The figure's size for `maps`, px: a panel per map and the legend column.
+fn size(maps: &[(&str, &Image)]) -> (u32, u32) {
     let (w, h) = maps
         .iter()
         .fold((0, 0), |a, (_, m)| (a.0.max(m.width), a.1.max(m.height)));
     let panel = (LEFT + w + RIGHT, TOP + h + BOTTOM);
-    let size = (panel.0 * maps.len() as u32 + LEGEND, panel.1.max(330));
-    let tmp = TempFile::new(path);
-    {
-        let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(path, e))?;
-        let (left, legend) = root.split_horizontally(panel.0 * maps.len() as u32);
-        let panels = left.split_evenly((1, maps.len().max(1)));
-        for (area, (title, img)) in panels.iter().zip(maps) {
-            draw_map(area, title, img, view, resolution).map_err(|e| err(path, e))?;
-        }
-        draw_legend(&legend, extra).map_err(|e| err(path, e))?;
-        root.present().map_err(|e| err(path, e))?;
+    (panel.0 * maps.len() as u32 + LEGEND, panel.1.max(330))
+}
+
+/// The maps side by side and the legend on `root` (of [`size`]).
+fn draw_maps<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    maps: &[(&str, &Image)],
+    (view, resolution): (&View, f64),
+    extra: &[(&str, (u8, u8, u8))],
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (left, legend) = root.split_horizontally(size(maps).0 - LEGEND);
+    for (area, (title, img)) in left.split_evenly((1, maps.len().max(1))).iter().zip(maps) {
+        draw_map(area, title, img, view, resolution)?;
     }
-    tmp.commit().map_err(|e| err(path, e))
+    draw_legend(&legend, extra)
 }
 
 /// One map on metre axes with its scale bar.
@@ -215,9 +228,46 @@ mod tests {
         assert!((scale_bar_m(3.0) - 0.5).abs() < 1e-12);
     }
 
-    /// The map is drawn pixel for pixel inside its axes, with the legend beside it.
+    /// The map is drawn pixel for pixel inside each panel's axes, white around, the
+    /// legend's colour bar beside.
     #[test]
-    fn a_map_keeps_its_pixels_and_gains_axes_and_a_legend() {
+    fn the_map_pixels_land_inside_the_axes() {
+        crate::plot::register_font();
+        let view = View {
+            center_x: 5.0,
+            center_y: -2.0,
+            size_m: 8.0,
+            scale: 2,
+        };
+        let mut img = Image::filled(160, 160, (10, 20, 30));
+        img.rgb[..3].copy_from_slice(&[250, 0, 250]);
+        let maps = [("a", &img), ("b", &img)];
+        let (w, h) = size(&maps);
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            draw_maps(&root, &maps, (&view, 0.1), &[]).unwrap();
+            root.present().unwrap();
+        }
+        let px = |x: u32, y: u32| {
+            let i = ((y * w + x) * 3) as usize;
+            (buf[i], buf[i + 1], buf[i + 2])
+        };
+        // Each panel's plotting area starts LEFT px in and TOP px down.
+        let panel = LEFT + 160 + RIGHT;
+        for x0 in [LEFT, panel + LEFT] {
+            assert_eq!(px(x0, TOP), (250, 0, 250));
+            assert_eq!(px(x0 + 100, TOP + 20), (10, 20, 30));
+            assert_eq!(px(x0 + 159, TOP + 60), (10, 20, 30));
+        }
+        assert_eq!(px(2, 2), (255, 255, 255));
+        // The legend's empty colour bar starts orange (its second column, inside the frame).
+        assert_eq!(px(2 * panel + 9, TOP + 25), empty_color(1.0 / 199.0));
+    }
+
+    /// The file has the size of its panels and legend.
+    #[test]
+    fn a_map_file_has_the_size_of_its_panels_and_legend() {
         let view = View {
             center_x: 5.0,
             center_y: -2.0,

@@ -55,18 +55,18 @@ fn thesis(t: &str) -> &str {
     }
 }
 
-/// The files and folders an experiment wrote (its folder's entries, sorted), as paths
-/// relative to the report.
-fn outputs(root: &Path, id: &str) -> Vec<String> {
+/// The files and folders an experiment wrote (its folder's entries, sorted): (the path
+/// relative to the report, the name shown — a folder's with a trailing `/`).
+fn outputs(root: &Path, id: &str) -> Vec<(String, String)> {
     let mut names: Vec<String> = std::fs::read_dir(root.join(id))
         .map(|d| {
             d.filter_map(Result::ok)
                 .map(|e| {
                     let name = e.file_name().to_string_lossy().into_owned();
                     if e.path().is_dir() {
-                        format!("{id}/{name}/")
+                        format!("{name}/")
                     } else {
-                        format!("{id}/{name}")
+                        name
                     }
                 })
                 .collect()
@@ -74,6 +74,14 @@ fn outputs(root: &Path, id: &str) -> Vec<String> {
         .unwrap_or_default();
     names.sort();
     names
+        .into_iter()
+        .map(|n| (format!("{id}/{n}"), n))
+        .collect()
+}
+
+/// A figure's image alt text: its caption's first clause.
+fn alt(caption: &str) -> &str {
+    caption.split(':').next().unwrap_or("figure")
 }
 
 /// The headline rows of each experiment's cost: (quantity, value).
@@ -204,7 +212,7 @@ fn markdown(
                 md,
                 "{lead}{}\n\n![{}]({})\n\n",
                 fig.caption,
-                fig.caption.split(':').next().unwrap_or("figure"),
+                alt(&fig.caption),
                 fig.png
             );
         }
@@ -212,7 +220,7 @@ fn markdown(
         if !files.is_empty() {
             let links: Vec<String> = files
                 .iter()
-                .map(|f| format!("[{}]({f})", f.trim_start_matches(&format!("{}/", r.id))))
+                .map(|(path, name)| format!("[{name}]({path})"))
                 .collect();
             let _ = writeln!(md, "Outputs: {}\n", links.join(", "));
         }
@@ -303,7 +311,7 @@ fn html(
                 html,
                 "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{lead}{}</figcaption></figure>",
                 escape(&fig.png),
-                escape(fig.caption.split(':').next().unwrap_or("figure")),
+                escape(alt(&fig.caption)),
                 inline(&fig.caption)
             );
         }
@@ -311,13 +319,7 @@ fn html(
         if !files.is_empty() {
             let links: Vec<String> = files
                 .iter()
-                .map(|f| {
-                    format!(
-                        "<a href=\"{}\">{}</a>",
-                        escape(f),
-                        escape(f.trim_start_matches(&format!("{}/", r.id)))
-                    )
-                })
+                .map(|(path, name)| format!("<a href=\"{}\">{}</a>", escape(path), escape(name)))
                 .collect();
             let _ = writeln!(html, "<p>Outputs: {}</p>", links.join(", "));
         }

@@ -663,7 +663,19 @@ fn check_step_and_cross_punishment_claims(root: &Path, reports: &[ExperimentRepo
             assert_eq!((mean, half), (0.0, 0.0), "{r:?}");
             continue;
         }
-        // The CSV's 3 decimals: a value within rounding of a margin is not asserted.
+        let word = r[col("time_saved_verdict")].as_str();
+        let said = [
+            Verdict::Holds,
+            Verdict::DoesNotHold,
+            Verdict::NoDifferent,
+            Verdict::Undecided,
+        ]
+        .into_iter()
+        .find(|v| v.as_str() == word)
+        .unwrap_or_else(|| panic!("{word}"));
+        parts.push(said);
+        // The row's word from its numbers; the CSV's 3 decimals: a value within rounding
+        // of a margin is not recomputed.
         let m = 0.1;
         let (lo, hi) = (mean - half, mean + half);
         if [lo - m, lo + m, hi - m, hi + m]
@@ -681,18 +693,16 @@ fn check_step_and_cross_punishment_claims(root: &Path, reports: &[ExperimentRepo
         } else {
             Verdict::Undecided
         };
-        assert_eq!(v.as_str(), r[col("time_saved_verdict")], "{r:?}");
-        parts.push(v);
+        assert_eq!(v, said, "{r:?}");
     }
     assert_eq!(
         seen.len(),
         3 * 9,
         "the reference box at 5 m/s is one condition"
     );
+    assert_eq!(parts.len(), 2 * 9);
     let c = &entry(reports, "cross_punishment").claims[0];
-    if parts.len() == 2 * 9 {
-        assert_eq!(c.verdict, combined(&parts), "{}", c.measured);
-    }
+    assert_eq!(c.verdict, combined(&parts), "{}", c.measured);
     assert!(
         c.measured.starts_with("over 9 distinct conditions"),
         "{}",

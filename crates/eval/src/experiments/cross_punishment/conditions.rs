@@ -323,11 +323,14 @@ pub(super) fn run_times(mine: &[VariantRun]) -> Vec<f64> {
     mine.iter().map(|r| run_convergence(&r.samples)).collect()
 }
 
-/// One variant's numbers over a condition's runs; `off`: the per-run times without
-/// cross-punishment, paired with these runs.
-pub(super) fn summarize_variant(mine: &[VariantRun], runs: usize, off: &[f64]) -> VariantResult {
-    let times = run_times(mine);
-    let saved: Vec<f64> = off.iter().zip(&times).map(|(a, b)| a - b).collect();
+/// One variant's numbers over a condition's runs, `times` their convergence times
+/// ([`run_times`]); `off`: the per-run times without cross-punishment, paired with these.
+pub(super) fn summarize_variant(
+    mine: &[VariantRun],
+    (times, off): (&[f64], &[f64]),
+    runs: usize,
+) -> VariantResult {
+    let saved: Vec<f64> = off.iter().zip(times).map(|(a, b)| a - b).collect();
     let end = mine
         .first()
         .and_then(|r| r.samples.first())
@@ -344,7 +347,7 @@ pub(super) fn summarize_variant(mine: &[VariantRun], runs: usize, off: &[f64]) -
     let k = mine.len().max(1) as f64;
     let mean = |i: usize| mine.iter().map(|r| r.punishment[i]).sum::<f64>() / k;
     VariantResult {
-        quartiles: QUANTILES.map(|q| quantile(&times, q)),
+        quartiles: QUANTILES.map(|q| quantile(times, q)),
         never,
         runs,
         rms_convergence,
@@ -369,9 +372,9 @@ pub(super) fn tabulate(
     let mut recall_rows = Vec::new();
     for (c, mine, (found, colliding)) in rows {
         let mut per_variant = Vec::new();
-        let off = run_times(&mine[0]);
+        let times = mine.each_ref().map(|m| run_times(m));
         for (v, variant) in VARIANTS.iter().enumerate() {
-            let res = summarize_variant(&mine[v], runs, &off);
+            let res = summarize_variant(&mine[v], (&times[v], &times[0]), runs);
             summary_rows.push(vec![
                 c.axis.to_string(),
                 f(c.value, 2),

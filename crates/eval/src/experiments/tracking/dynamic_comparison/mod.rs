@@ -288,6 +288,18 @@ mod tests {
         assert_eq!(verdict(10, 10), Verdict::NoDifferent);
         // One run more: the interval reaches past the margin.
         assert_eq!(verdict(11, 10), Verdict::Undecided);
+        // The case's own bound decides: last off at 2.6 s is converged by 2.7 s, not by 2.5.
+        let late = |tracker: &'static str, within_s: f64| {
+            let mut r = with_objects(tracker, 0);
+            r.within_s = within_s;
+            for (k, m) in r.scores.movers.iter_mut().enumerate() {
+                m.last_off = (tracker == "dogm" && k < 20).then_some(2.6);
+            }
+            r
+        };
+        let bound = |w: f64| claim(&[late("hbof", w), late("dogm", w)]).unwrap().verdict;
+        assert_eq!(bound(2.5), Verdict::DoesNotHold);
+        assert_eq!(bound(2.7), Verdict::NoDifferent);
         // The pooled estimate's convergence does not decide it.
         let mut pooled = with_objects("dogm", 20);
         pooled.convergence = (0..30).map(|_| (1.0, true)).collect();

@@ -190,7 +190,7 @@ pub(super) fn traffic_text(rows: &[Row], per_cell: f64) -> Option<String> {
 /// The thesis's question as one verdict: "the DS-DOGM converges on a car-sized object in
 /// more runs than the HBOF" — per run (the runs are paired: one simulation for both) the
 /// difference of the two trackers' outcomes, 1 where the object it found converged within
-/// [`CONVERGED_WITHIN_S`] of the 5 m/s step and stayed so to the run's end, 0 where not; the
+/// the case's bound ([`Row::within_s`], [`CONVERGED_WITHIN_S`]) of the 5 m/s step and stayed so to the run's end, 0 where not; the
 /// mean over the runs against a margin of a tenth of the runs. The thesis's own estimate
 /// (the pooled hypotheses on the true footprint) is given beside it.
 pub(super) fn claim(rows: &[Row]) -> Option<Claim> {
@@ -201,8 +201,7 @@ pub(super) fn claim(rows: &[Row]) -> Option<Claim> {
     if h.scores.movers.is_empty() || h.scores.movers.len() != d.scores.movers.len() {
         return None;
     }
-    let ok =
-        |m: &super::scores::MoverScore| f64::from(u8::from(m.converged_by(CONVERGED_WITHIN_S)));
+    let ok = |m: &super::scores::MoverScore| f64::from(u8::from(m.converged_by(h.within_s)));
     let diffs: Vec<f64> = h
         .scores
         .movers
@@ -340,7 +339,15 @@ pub(super) fn report(
             fig("lag", "Lag of the estimate behind the truth"),
             fig(
                 "convergence",
-                &format!("Median convergence time after the step, over the runs converged within {CONVERGED_WITHIN_S} s"),
+                &format!(
+                    "Median convergence time after the step, over the runs converged within each case's bound ({})",
+                    cases
+                        .iter()
+                        .filter(|c| c.step)
+                        .map(|c| format!("{} {} s", c.id, f(c.within_s, 2)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
             ),
             fig("f1", "Dynamic-cell F1 against the movers' footprints"),
             fig("nees", "Mean NEES of the pooled velocity"),
