@@ -115,6 +115,11 @@ enum Command {
         /// Pipeline parameters (RON; default: the thesis values, configs/thesis.ron).
         #[arg(long, value_name = "CONFIG.ron", value_parser = args::path_arg)]
         config: Option<PathBuf>,
+        /// Add K to the seed of every bundled scenario the experiments load (other sensor
+        /// noise and scene relief): a single-run claim's run-to-run spread, run by run
+        /// (scripts/seed_spread.py; claims.csv holds each run's effects).
+        #[arg(long, value_name = "K", default_value_t = 0)]
+        seed_offset: u64,
     },
     /// Fit the sensor error model to the real VLP-16 captures (experiment sim_to_real):
     /// prints each statistic, real against the simulated room, and the fitted fields of the
@@ -379,7 +384,7 @@ fn load_config(path: Option<&Path>) -> Result<PipelineConfig> {
 fn reproduce(
     out: &Path,
     only: &[String],
-    quick: bool,
+    (quick, seed_offset): (bool, u64),
     config: Option<&Path>,
     force: bool,
 ) -> Result<()> {
@@ -400,6 +405,7 @@ fn reproduce(
     let opts = experiments::Options {
         quick,
         config: load_config(config)?,
+        seed_offset,
     };
     if opts.config.grid.follow_vehicle {
         bail!(
@@ -424,7 +430,11 @@ fn reproduce(
         } else {
             ""
         }
-    );
+    ) + &if seed_offset > 0 {
+        format!(" Every bundled scenario's seed + {seed_offset} (--seed-offset).")
+    } else {
+        String::new()
+    };
     report::write(out, "dsgrid reproduce", &preface, &reports, &costs)?;
     folder.finish("reproduce")?;
     for r in &reports {
@@ -566,7 +576,14 @@ fn run(cli: Cli) -> Result<()> {
             only,
             quick,
             config,
-        } => reproduce(&out, &only, quick, config.as_deref(), cli.force),
+            seed_offset,
+        } => reproduce(
+            &out,
+            &only,
+            (quick, seed_offset),
+            config.as_deref(),
+            cli.force,
+        ),
         Command::FitErrors {
             real,
             set,

@@ -25,12 +25,16 @@ pub mod metrics;
 pub mod output;
 pub mod poses;
 pub mod scenarios;
+pub mod seed_spread;
 pub mod sensor_stats;
 pub mod simulation;
 pub mod sweep;
 pub mod truth;
 pub mod verdict;
 
+pub mod category_chart;
+pub mod claims_csv;
+pub(crate) mod legend;
 pub mod map_figure;
 pub mod plot;
 pub mod render;

@@ -39,6 +39,9 @@ pub struct Claim {
     pub measured: String,
     /// Whether the numbers bear the claim out.
     pub verdict: Verdict,
+    /// The effects the verdict was decided on, each named (one per part of a claim of
+    /// parts; empty where a verdict rests on no effect): `claims.csv` lists them.
+    pub effects: Vec<(String, crate::verdict::Effect)>,
 }
 
 /// What one experiment contributes to the report.

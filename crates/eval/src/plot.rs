@@ -12,6 +12,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use crate::legend::{self, Entry, Mark};
 use crate::EvalError;
 
 /// One curve of a line chart.
@@ -23,6 +24,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Colour (RGB).
     pub color: (u8, u8, u8),
+    /// Drawn dashed, so that a curve under it shows through (two methods that nearly agree).
+    pub dashed: bool,
 }
 
 /// A line chart.
@@ -46,7 +49,8 @@ pub struct LineChart {
     /// line (a line through two measured points would invent the values between them).
     pub markers: bool,
     /// Results that have no value on the y axis (a run that never converged): drawn as a
-    /// labelled triangle at the top edge, past the data, each in the legend.
+    /// labelled triangle in a band above the data (stacked where several share an x), each
+    /// in the legend.
     pub off_scale: Vec<OffScale>,
     /// Shaded intervals (a confidence interval about a series), drawn under the curves.
     pub bands: Vec<Band>,
@@ -97,7 +101,13 @@ pub struct HeatMap {
     pub values: Vec<Vec<f64>>,
     /// Value mapped to the lowest and highest colour.
     pub value_range: (f64, f64),
+    /// What the colour stands for, with its unit: the title of the colour bar drawn beside
+    /// the map (empty: no colour bar).
+    pub value_label: String,
 }
+
+/// Width of a heat map's colour bar column, px.
+const COLOUR_BAR_PX: u32 = 92;
 
 /// Colours used across figures, one per algorithm or variant.
 pub const PALETTE: [(u8, u8, u8); 8] = [
@@ -224,7 +234,20 @@ pub fn write_panels<T: Figure>(
     )
 }
 
-fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
+/// How many off-scale results share the x that has most of them (stacked in the band).
+fn off_scale_stack(chart: &LineChart) -> usize {
+    chart
+        .off_scale
+        .iter()
+        .map(|o| chart.off_scale.iter().filter(|p| p.x == o.x).count())
+        .max()
+        .unwrap_or(0)
+}
+
+/// The chart's ranges: the data's, padded so that no marker sits on the frame, with a band
+/// above the data for the off-scale results; and the top of the data (where that band
+/// starts).
+fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64), f64) {
     let bands = chart
         .bands
         .iter()
@@ -268,13 +291,25 @@ fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
     if x1 - x0 < 1e-12 {
         x1 = x0 + 1.0;
     }
+    let edge_marks = chart.markers || !chart.off_scale.is_empty();
     if chart.log_x {
         (x0, x1) = (x0 / 1.2, x1 * 1.2);
+    } else if edge_marks {
+        // A marker at the end of the range stays whole.
+        let pad = (x1 - x0) * 0.03;
+        (x0, x1) = (x0 - pad, x1 + pad);
     }
+    let stack = off_scale_stack(chart) as f64;
+    let top;
     if chart.log_y {
         (y0, y1) = (y0 / 2.0, y1 * 2.0);
+        top = y1;
+        if stack > 0.0 {
+            y1 = top * 1.5f64.powf(stack);
+        }
     } else {
         let pad = ((y1 - y0) * 0.05).max(1e-9);
+        let span = y1 - y0 + 2.0 * pad;
         (y0, y1) = (
             if y0 >= 0.0 {
                 0.0f64.max(y0 - pad)
@@ -283,8 +318,51 @@ fn bounds(chart: &LineChart) -> ((f64, f64), (f64, f64)) {
             },
             y1 + pad,
         );
+        top = y1;
+        if stack > 0.0 {
+            y1 = top + span * 0.08 * stack;
+        }
     }
-    ((x0, x1), (y0, y1))
+    ((x0, x1), (y0, y1), top)
+}
+
+/// The legend's entries of a line chart, in drawing order: reference lines, labelled
+/// series, off-scale results.
+fn legend_entries(chart: &LineChart) -> Vec<Entry> {
+    let grey = (110, 110, 110);
+    let refs = chart.reference_lines.iter().map(|(_, label)| Entry {
+        mark: Mark::Line {
+            color: grey,
+            dashed: true,
+        },
+        label: label.clone(),
+    });
+    let series = chart
+        .series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .map(|s| Entry {
+            mark: if chart.markers && s.points.len() < 3 {
+                Mark::Point(s.color)
+            } else {
+                Mark::Line {
+                    color: s.color,
+                    dashed: s.dashed,
+                }
+            },
+            label: s.label.clone(),
+        });
+    let off = chart.off_scale.iter().map(|o| Entry {
+        mark: Mark::Triangle(o.color),
+        label: o.label.clone(),
+    });
+    let entries: Vec<Entry> = refs.chain(series).chain(off).collect();
+    // A single unlabelled curve needs no legend.
+    if entries.is_empty() {
+        Vec::new()
+    } else {
+        entries
+    }
 }
 
 impl Figure for LineChart {
@@ -293,22 +371,18 @@ impl Figure for LineChart {
     }
 }
 
-/// Everything of a line chart inside its mesh: reference lines, bands, series, off-scale
-/// markers and the legend, on linear or logarithmic axes alike.
+/// Everything of a line chart inside its mesh: reference lines, bands, series and the
+/// off-scale band, on linear or logarithmic axes alike.
 fn draw_contents<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>>(
     ctx: &mut ChartContext<'a, DB, CT>,
     chart: &LineChart,
-    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    ((x0, x1), (_, y1), top): ((f64, f64), (f64, f64), f64),
 ) -> Result<(), String> {
     let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    for (v, label) in &chart.reference_lines {
+    for (v, _) in &chart.reference_lines {
         let style = ShapeStyle::from(&RGBColor(110, 110, 110)).stroke_width(1);
         ctx.draw_series(DashedLineSeries::new(vec![(x0, *v), (x1, *v)], 6, 4, style))
-            .map_err(s)?
-            .label(label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(110, 110, 110))
-            });
+            .map_err(s)?;
     }
     for band in &chart.bands {
         let (r, g, b) = band.color;
@@ -346,17 +420,16 @@ fn draw_contents<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f6
         } else {
             Vec::new()
         };
-        let drawn = ctx
-            .draw_series(LineSeries::new(
-                if line { pts } else { Vec::new() },
-                color.stroke_width(2),
-            ))
-            .map_err(s)?;
-        // A series without a label stays out of the legend.
-        if !series.label.is_empty() {
-            drawn.label(series.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
+        let stroke = color.stroke_width(2);
+        match (line, series.dashed) {
+            (false, _) => {}
+            (true, false) => {
+                ctx.draw_series(LineSeries::new(pts, stroke)).map_err(s)?;
+            }
+            (true, true) => {
+                ctx.draw_series(DashedLineSeries::new(pts, 7, 5, stroke))
+                    .map_err(s)?;
+            }
         }
         ctx.draw_series(
             markers
@@ -365,36 +438,33 @@ fn draw_contents<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f6
         )
         .map_err(s)?;
     }
-    // Off-scale results: a triangle at the top edge, each labelled.
+    if chart.off_scale.is_empty() {
+        return Ok(());
+    }
+    // Off-scale results: a band above the data, under a grey line; results at the same x
+    // stack upwards from it.
+    let rule = ShapeStyle::from(&RGBColor(150, 150, 150)).stroke_width(1);
+    ctx.draw_series(std::iter::once(PathElement::new(
+        vec![(x0, top), (x1, top)],
+        rule,
+    )))
+    .map_err(s)?;
     for (k, o) in chart.off_scale.iter().enumerate() {
         let (r, g, b) = o.color;
-        let color = RGBColor(r, g, b);
-        // Results at the same x stack downwards from the top edge.
         let below = chart.off_scale[..k].iter().filter(|p| p.x == o.x).count() as f64;
-        let top = if chart.log_y {
-            y1 / 1.15f64.powf(1.0 + below)
+        // Evenly in the band: the middle of its share of it.
+        let share = (below + 0.5) / off_scale_stack(chart) as f64;
+        let y = if chart.log_y {
+            top * (y1 / top).powf(share)
         } else {
-            y1 - (0.03 + 0.05 * below) * (y1 - y0)
+            top + (y1 - top) * share
         };
         ctx.draw_series(std::iter::once(TriangleMarker::new(
-            (o.x, top),
+            (o.x, y),
             7,
-            color.filled(),
+            RGBColor(r, g, b).filled(),
         )))
-        .map_err(s)?
-        .label(o.label.as_str())
-        .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 5, color.filled()));
-    }
-    if chart.series.len() + chart.reference_lines.len() + chart.off_scale.len() > 1
-        || chart.series.iter().any(|x| !x.label.is_empty())
-    {
-        ctx.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font((FONT, 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(s)?;
+        .map_err(s)?;
     }
     Ok(())
 }
@@ -403,9 +473,15 @@ fn draw_line_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &LineChart,
 ) -> Result<(), String> {
-    let ((x0, x1), (y0, y1)) = bounds(chart);
+    let ranges = bounds(chart);
+    let ((x0, x1), (y0, y1), _) = ranges;
     let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let mut builder = ChartBuilder::on(area);
+    let entries = legend_entries(chart);
+    let (plot_area, legend_area) = legend::split(area, &entries);
+    if let Some(legend_area) = &legend_area {
+        legend::draw(legend_area, &entries)?;
+    }
+    let mut builder = ChartBuilder::on(&plot_area);
     builder
         .caption(&chart.title, (FONT, 18))
         .margin(12)
@@ -420,13 +496,20 @@ fn draw_line_chart<DB: DrawingBackend>(
                 .x_desc(&chart.x_label)
                 .y_desc(&chart.y_label)
                 .x_label_formatter(&|v: &f64| tick(*v, x_span, chart.log_x))
-                .y_label_formatter(&|v: &f64| tick(*v, y_span, chart.log_y))
+                .y_label_formatter(&|v: &f64| {
+                    // No tick in the off-scale band: it has no values.
+                    if *v > ranges.2 * (1.0 + 1e-9) && !chart.off_scale.is_empty() {
+                        String::new()
+                    } else {
+                        tick(*v, y_span, chart.log_y)
+                    }
+                })
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 14))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(s)?;
-            draw_contents(&mut ctx, chart, ((x0, x1), (y0, y1)))?;
+            draw_contents(&mut ctx, chart, ranges)?;
         }};
     }
     match (chart.log_x, chart.log_y) {
@@ -487,9 +570,17 @@ fn draw_heat_map<DB: DrawingBackend>(
     map: &HeatMap,
 ) -> Result<(), String> {
     let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (w, _) = area.dim_in_pixel();
+    let area = if map.value_label.is_empty() || w <= 2 * COLOUR_BAR_PX {
+        area.clone()
+    } else {
+        let (plot, bar) = area.split_horizontally(w - COLOUR_BAR_PX);
+        draw_colour_bar(&bar, map)?;
+        plot
+    };
     let (x0, x1) = map.x_range;
     let (y0, y1) = map.y_range;
-    let mut ctx = ChartBuilder::on(area)
+    let mut ctx = ChartBuilder::on(&area)
         .caption(&map.title, (FONT, 16))
         .margin(10)
         .x_label_area_size(38)
@@ -518,6 +609,50 @@ fn draw_heat_map<DB: DrawingBackend>(
             let b = (a.0 + dx, a.1 + dy);
             Rectangle::new([a, b], color.filled())
         }))
+        .map_err(s)?;
+    }
+    Ok(())
+}
+
+/// A heat map's colour bar: the ramp from its lowest value (bottom) to its highest (top),
+/// the two ends and the middle labelled, under the map's `value_label`.
+fn draw_colour_bar<DB: DrawingBackend>(
+    bar: &DrawingArea<DB, Shift>,
+    map: &HeatMap,
+) -> Result<(), String> {
+    let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (_, h) = bar.dim_in_pixel();
+    let (top, bottom) = (44i32, h as i32 - 48);
+    if bottom <= top {
+        return Ok(());
+    }
+    let style = (FONT, 12).into_font().color(&BLACK);
+    bar.draw(&Text::new(
+        map.value_label.clone(),
+        (4, top - 18),
+        style.clone(),
+    ))
+    .map_err(s)?;
+    let x = (8, 26);
+    let steps = (bottom - top).max(1);
+    for k in 0..steps {
+        let t = 1.0 - f64::from(k) / f64::from(steps - 1).max(1.0);
+        bar.draw(&Rectangle::new(
+            [(x.0, top + k), (x.1, top + k + 1)],
+            ViridisRGB::get_color(t).filled(),
+        ))
+        .map_err(s)?;
+    }
+    let (lo, hi) = map.value_range;
+    for (t, v) in [(0.0, lo), (0.5, 0.5 * (lo + hi)), (1.0, hi)] {
+        let y = bottom - (t * f64::from(bottom - top)) as i32;
+        bar.draw(&PathElement::new(vec![(x.1, y), (x.1 + 4, y)], BLACK))
+            .map_err(s)?;
+        bar.draw(&Text::new(
+            crate::output::sig(v),
+            (x.1 + 7, y - 6),
+            style.clone(),
+        ))
         .map_err(s)?;
     }
     Ok(())

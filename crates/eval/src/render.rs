@@ -92,6 +92,10 @@ fn lerp(a: (u8, u8, u8), b: (u8, u8, u8), t: f64) -> (u8, u8, u8) {
     (m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
 }
 
+/// The colours of a map in words, for captions: what [`empty_color`], [`occupied_color`],
+/// [`UNKNOWN`] and [`POINT`] draw (tested against them).
+pub const COLOURS: &str = "belief of empty orange → yellow, belief of occupied blue → red → turquoise → magenta, unknown dark grey, LiDAR points green, grid lines every metre";
+
 /// Colour of unknown cells.
 pub const UNKNOWN: (u8, u8, u8) = (64, 64, 64);
 /// Colour of LiDAR points.
@@ -260,6 +264,36 @@ pub fn write_gif(path: &Path, frames: &[Image], delay_ms: u32) -> Result<(), Eva
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_colours_in_words_are_the_colours_drawn() {
+        let named = |c: (u8, u8, u8)| match c {
+            (255, 140, 0) => "orange",
+            (255, 255, 0) => "yellow",
+            (0, 0, 255) => "blue",
+            (255, 0, 0) => "red",
+            (64, 224, 208) => "turquoise",
+            (255, 0, 255) => "magenta",
+            (64, 64, 64) => "dark grey",
+            (0, 200, 0) => "green",
+            _ => "?",
+        };
+        let empty = format!("{} → {}", named(empty_color(0.0)), named(empty_color(1.0)));
+        let occupied: Vec<&str> = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]
+            .iter()
+            .map(|m| named(occupied_color(*m)))
+            .collect();
+        for part in [
+            format!("belief of empty {empty}"),
+            format!("belief of occupied {}", occupied.join(" → ")),
+            format!("unknown {}", named(UNKNOWN)),
+            format!("LiDAR points {}", named(POINT)),
+        ] {
+            assert!(COLOURS.contains(&part), "{part} not in {COLOURS}");
+        }
+        // The two scales share no colour.
+        assert_ne!(empty_color(1.0), occupied_color(1.0));
+    }
     use dsgrid_fusion::{CellMass, GridGeometry, Mass};
 
     /// No belief of empty looks like any belief of occupied: every pair of the two scales

@@ -130,8 +130,9 @@ fn cost_table(costs: &[Cost], skipped: &[&str]) -> Vec<[String; 4]> {
     rows
 }
 
-/// Writes `root/report.md`, `root/report.html` and `root/cost.csv` (what each experiment
-/// cost, [`crate::cost`]; its rows also in the headline table).
+/// Writes `root/report.md`, `root/report.html`, `root/cost.csv` (what each experiment
+/// cost, [`crate::cost`]; its rows also in the headline table) and `root/claims.csv` (the
+/// claims and the effects they were decided on, [`crate::claims_csv`]).
 pub fn write(
     root: &Path,
     title: &str,
@@ -144,6 +145,10 @@ pub fn write(
     write_atomic(&root.join("report.md"), md.as_bytes())?;
     write_atomic(&root.join("report.html"), html.as_bytes())?;
     write_atomic(&root.join("cost.csv"), crate::cost::csv(costs).as_bytes())?;
+    write_atomic(
+        &root.join("claims.csv"),
+        crate::claims_csv::csv(reports).as_bytes(),
+    )?;
     Ok(())
 }
 
@@ -364,6 +369,7 @@ mod tests {
                 figure: "—".into(),
                 measured: "m".into(),
                 verdict: Verdict::NoDifferent,
+                effects: Vec::new(),
             }],
             ..ExperimentReport::default()
         };

@@ -12,6 +12,8 @@ use dsgrid_fusion::{CellState, GridGeometry, PipelineConfig};
 use dsgrid_sim::{Scenario, Simulator};
 
 /// The ids the experiment files under `dir` declare (`id: "…"` in `inventory::submit!`).
+mod caption_numbers;
+
 fn declared_ids(dir: &Path) -> Vec<&'static str> {
     let mut out = Vec::new();
     for entry in std::fs::read_dir(dir).unwrap() {
@@ -76,6 +78,7 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     let opts = Options {
         quick: true,
         config: PipelineConfig::default(),
+        seed_offset: 0,
     };
     let ids = experiments::ids();
     // Every experiment found without a list: one per file of src/experiments/, once each,
@@ -235,6 +238,27 @@ fn quick_run_of_every_experiment_writes_parsable_files() {
     assert_eq!(rows.len(), 501);
     let (h, _) = csv(&root.join("beam_spacing/beam_spacing.csv"));
     assert_eq!(h.len(), 1 + 8);
+    caption_numbers::check(&root, &reports);
+    // Every effect decided on one run has its run-to-run spread measured
+    // (tests/data/seed_spread.csv, scripts/seed_spread.py), and claims.csv lists it.
+    let claims_csv = std::fs::read_to_string(root.join("claims.csv")).unwrap();
+    assert!(claims_csv.starts_with(dsgrid_eval::claims_csv::HEADER));
+    let mut single = 0;
+    for r in &reports {
+        for c in &r.claims {
+            assert!(claims_csv.contains(&format!("{},", r.id)), "{}", r.id);
+            for (part, e) in c.effects.iter().filter(|(_, e)| e.seeds == 1) {
+                single += 1;
+                assert!(
+                    dsgrid_eval::seed_spread::of(&r.id, part).is_some(),
+                    "{} / {part}: decided on one run, its spread over seeds not measured (scripts/seed_spread.py)",
+                    r.id
+                );
+                assert!(claims_csv.contains(part.as_str()) && e.margin > 0.0);
+            }
+        }
+    }
+    assert!(single >= 4, "{single} single-run effects");
     check_fault_tolerant_claims(&root, &reports);
     check_pose_error_claims(&root, &reports);
     check_roll_claim(&root, &reports);
@@ -416,34 +440,60 @@ fn check_fault_tolerant_claims(root: &Path, reports: &[ExperimentReport]) {
 fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
     let (h, rows) = csv(&root.join("pose_error/bands.csv"));
     assert_eq!(rows.len(), 2 * pose_error::BANDS.len());
-    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
-    let recall = |model: &str, from: &str| -> f64 {
-        rows.iter().find(|r| r[0] == model && r[1] == from).unwrap()[col("occ_recall")]
-            .parse()
-            .unwrap()
+    let truth_occ = |from: &str| -> f64 {
+        let r = rows
+            .iter()
+            .find(|r| r[0] == "plain" && r[1] == from)
+            .unwrap();
+        num(&h, r, "truth_occ_cells")
     };
-    let row =
-        |model: &str, from: &str| rows.iter().find(|r| r[0] == model && r[1] == from).unwrap();
-    let gain = |from: &str| recall("fault_tolerant", from) - recall("plain", from);
-    let (near, far) = (gain("10"), gain("50"));
-    // Cells found and false cells added per frame in the far band, from the CSV's counts.
-    let far_found = num(&h, row("fault_tolerant", "50"), "mean_occ_occ_cells")
-        - num(&h, row("plain", "50"), "mean_occ_occ_cells");
-    let far_false = num(&h, row("fault_tolerant", "50"), "mean_false_obstacle_cells")
-        - num(&h, row("plain", "50"), "mean_false_obstacle_cells");
+    // The claim is decided over the seeds of seeds.csv (the first is bands.csv's run).
+    let (hs, seeds) = csv(&root.join("pose_error/seeds.csv"));
+    let per_seed = |from: &str, column: &str| -> Vec<f64> {
+        seeds
+            .iter()
+            .filter(|r| r[1] == from)
+            .map(|r| num(&hs, r, column))
+            .collect()
+    };
+    let (near, far) = (per_seed("10", "recall_gain"), per_seed("50", "recall_gain"));
+    assert_eq!(near.len() as u64, pose_error::SEEDS);
+    let first_far = rows
+        .iter()
+        .find(|r| r[0] == "fault_tolerant" && r[1] == "50")
+        .map(|r| num(&h, r, "occ_recall"))
+        .unwrap()
+        - rows
+            .iter()
+            .find(|r| r[0] == "plain" && r[1] == "50")
+            .map(|r| num(&h, r, "occ_recall"))
+            .unwrap();
+    assert!((first_far - far[0]).abs() < 2e-4, "{first_far} {far:?}");
+    // Mean and Student's t 95 % half-width over the seeds (t(4) = 2.776).
+    let stat = |v: &[f64]| {
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        (m, 2.776 * sd / n.sqrt())
+    };
+    let ((near_m, near_h), (far_m, far_h)) = (stat(&near), stat(&far));
+    let mean = |v: Vec<f64>| v.iter().sum::<f64>() / v.len() as f64;
+    let far_found = mean(far.iter().map(|g| g * truth_occ("50")).collect());
+    let far_false = mean(per_seed("50", "false_obstacle_cells_added"));
     let margin = pose_error::GAIN_MARGIN;
     // Over the whole range: a far gain that pays and is not matched near holds (partly
     // where it is matched or does not pay); a far loss, or a gain near but not far, does
     // not hold; no gain beyond the margin in either band is no different.
-    let expected = if far >= margin {
-        if far_found > far_false && 2.0 * near < far {
+    let inside = |m: f64, hw: f64| m - hw > -margin && m + hw < margin;
+    let expected = if far_m - far_h >= margin {
+        if far_found > far_false && 2.0 * near_m < far_m {
             Verdict::Holds
         } else {
             Verdict::Partly
         }
-    } else if far <= -margin || near >= margin {
+    } else if far_m + far_h <= -margin || near_m - near_h >= margin {
         Verdict::DoesNotHold
-    } else if near > -margin {
+    } else if inside(far_m, far_h) && inside(near_m, near_h) {
         Verdict::NoDifferent
     } else {
         Verdict::Undecided
@@ -451,18 +501,26 @@ fn check_pose_error_claims(root: &Path, reports: &[ExperimentReport]) {
     let report = entry(reports, "pose_error");
     assert_eq!(report.claims.len(), 1);
     assert_eq!(report.claims[0].verdict, expected);
-    // The claim quotes the gains (to 0.1 point; the CSV's shares have 4 decimals).
+    // The claim quotes the mean gains and their intervals (to 0.1 point; the CSV's shares
+    // have 4 decimals).
     let m = &report.claims[0].measured;
-    let quoted = |unit: &str| -> f64 {
+    let quoted = |unit: &str| -> (f64, f64) {
         let end = m.find(unit).unwrap_or_else(|| panic!("{unit} not in {m}"));
-        let start = m[..end].trim_end().rfind(' ').unwrap();
-        m[start..end].trim().parse().unwrap()
+        let text = m[..end].trim_end();
+        let (value, hw) = text.rsplit_once(" ± ").unwrap();
+        let value = value.rsplit(' ').next().unwrap();
+        (value.parse().unwrap(), hw.parse().unwrap())
     };
+    let (qn, qnh) = quoted(" points at 10–20 m");
+    let (qf, qfh) = quoted(" at 50–60 m");
     assert!(
-        (quoted(" points at 10–20 m") - 100.0 * near).abs() <= 0.06,
+        (qn - 100.0 * near_m).abs() <= 0.06 && (qnh - 100.0 * near_h).abs() <= 0.06,
         "{m}"
     );
-    assert!((quoted(" at 50–60 m") - 100.0 * far).abs() <= 0.06, "{m}");
+    assert!(
+        (qf - 100.0 * far_m).abs() <= 0.06 && (qfh - 100.0 * far_h).abs() <= 0.06,
+        "{m}"
+    );
 }
 
 /// The verdict of "a is lower than b by at least `share` of b", written out: holds at or
@@ -596,10 +654,6 @@ fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
         (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
     };
     let share = dsgrid_eval::experiments::tracking::NEAR_ZERO_MARGIN;
-    let parts: Vec<Verdict> = ["vx", "vy"]
-        .iter()
-        .map(|a| lower_by(rms(a, false, shift), rms(a, true, shift), share))
-        .collect();
     let measured = ["vx", "vy"]
         .iter()
         .all(|a| rms(a, true, shift).is_finite() && rms(a, false, shift).is_finite());
@@ -608,7 +662,43 @@ fn check_moving_box_claim(root: &Path, reports: &[ExperimentReport]) {
         assert!(report.claims.is_empty());
         return;
     }
-    assert_eq!(report.claims[0].verdict, combined(&parts));
+    // The first seed of seeds.csv is velocity.csv's run.
+    let (hs, seeds) = csv(&root.join("moving_box/seeds.csv"));
+    for (axis, r) in ["vx", "vy"].iter().zip(&seeds) {
+        assert!((num(&hs, r, "near_zero_rmse_mps") - rms(axis, true, shift)).abs() < 2e-4);
+        assert!((num(&hs, r, "elsewhere_rmse_mps") - rms(axis, false, shift)).abs() < 2e-4);
+    }
+    // The verdict over the seeds: per axis the mean share with Student's t interval.
+    let t95 = [12.706, 4.303, 3.182, 2.776, 2.571];
+    let over: Vec<Verdict> = ["vx", "vy"]
+        .iter()
+        .map(|a| {
+            let v: Vec<f64> = seeds
+                .iter()
+                .filter(|r| r[1] == *a)
+                .map(|r| num(&hs, r, "elsewhere_lower_share"))
+                .filter(|x| x.is_finite())
+                .collect();
+            let n = v.len() as f64;
+            let m = v.iter().sum::<f64>() / n;
+            let hw = if v.len() > 1 {
+                let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+                t95[v.len() - 2] * sd / n.sqrt()
+            } else {
+                0.0
+            };
+            if m - hw >= share {
+                Verdict::Holds
+            } else if m + hw <= -share {
+                Verdict::DoesNotHold
+            } else if m - hw > -share && m + hw < share {
+                Verdict::NoDifferent
+            } else {
+                Verdict::Undecided
+            }
+        })
+        .collect();
+    assert_eq!(report.claims[0].verdict, combined(&over));
     // The CSV has 4 decimals; the caption 3.
     let quoted = format!("{:.3} m/s (vx)", rms("vx", true, 0));
     let caption = &report.figures[0].caption;

@@ -36,6 +36,7 @@ use rayon::prelude::*;
 use crate::metrics::Confusion;
 use crate::output::{f, Claim, OutDir, Verdict};
 use crate::plot::{write_panels, LineChart, Series, PALETTE};
+use crate::verdict::Effect;
 use crate::EvalError;
 
 /// The belief a state needs under the `ds_belief_0.25` rule.
@@ -212,6 +213,9 @@ pub struct Shared<'a> {
     /// OctoMap: its states.
     pub octomap: &'a [CellState],
 }
+
+/// The share by which DS must beat log-odds on a measure to count as an advantage (5 %).
+pub const ADVANTAGE_MARGIN: f64 = 0.05;
 
 impl Ablation {
     /// The extra grids of `config` (cubic ground separation) on `geometry`.
@@ -407,7 +411,9 @@ impl Ablation {
         Ok(report)
     }
 
-    /// Per measure: with equal information and the same decision, does DS beat log-odds?
+    /// Per measure: with equal information and the same decision, does DS beat log-odds by
+    /// more than [`ADVANTAGE_MARGIN`]? Holds where it does in neither pair (the ground cells
+    /// alone, the swept free space), partly in one, does not hold in both.
     /// The thesis (ch. 5): "no advantage compared to the Bayesian theory in log-odds form".
     fn claims(&self) -> Vec<Claim> {
         let pairs = [
@@ -422,30 +428,14 @@ impl Ablation {
             .iter()
             .enumerate()
             .map(|(m, (name, higher))| {
-                let mut ds_wins = 0;
-                let parts: Vec<String> = pairs
-                    .iter()
-                    .map(|(info, d, l)| {
-                        let (a, b) = (self.mean(Self::index(d), m), self.mean(Self::index(l), m));
-                        let better = if *higher { a > b * 1.05 } else { a < b * 0.95 };
-                        let worse = if *higher { b > a * 1.05 } else { b < a * 0.95 };
-                        if better {
-                            ds_wins += 1;
-                        }
-                        let who = if better { "DS wins" } else if worse { "log-odds wins" } else { "within 5 %" };
-                        format!("{info}: DS {} vs log-odds {} ({who})", f(a, 2), f(b, 2))
-                    })
-                    .collect();
-                Claim {
-                    claim: format!("with equal information and decision the DS grid has no advantage over log-odds ({name})"),
-                    figure: "ch. 5".into(),
-                    measured: parts.join("; "),
-                    verdict: match ds_wins {
-                        0 => Verdict::Holds,
-                        1 => Verdict::Partly,
-                        _ => Verdict::DoesNotHold,
-                    },
-                }
+                let values = pairs.map(|(info, d, l)| {
+                    (
+                        info,
+                        self.mean(Self::index(d), m),
+                        self.mean(Self::index(l), m),
+                    )
+                });
+                advantage_claim(name, *higher, &values)
             })
             .collect()
     }
@@ -487,6 +477,7 @@ impl Ablation {
                             .map(|(t, r)| (*t, measure(&r[Self::index(name)], m, area)))
                             .collect(),
                         color: PALETTE[k % PALETTE.len()],
+                        dashed: false,
                     })
                     .collect(),
                 ..Default::default()
@@ -498,6 +489,97 @@ impl Ablation {
             "ch. 5",
             "DS against log-odds one change at a time (analytic truth): log_odds → ds_no_decay_pignistic changes the algebra, → ds_no_decay the decision, → ds the decay; ds_swept, log_odds_swept and octomap add the beams' free space. Numbers in ablation.csv and decomposition.csv.",
         ))
+    }
+}
+
+/// The claim "with equal information and decision DS has no advantage over log-odds" on
+/// measure `name` (`higher`: more is better) from per pair (information, DS's value,
+/// log-odds's value): per pair DS's advantage as a share — how much more (or, where lower
+/// is better, less) DS has than log-odds — against [`ADVANTAGE_MARGIN`]. Holds where DS wins
+/// in no pair, partly in one, does not hold in more.
+pub fn advantage_claim(name: &str, higher: bool, values: &[(&str, f64, f64)]) -> Claim {
+    let effects: Vec<(String, Effect)> = values
+        .iter()
+        .map(|&(info, a, b)| {
+            let advantage = if higher {
+                Effect::single(a / b.abs().max(f64::MIN_POSITIVE) - 1.0, ADVANTAGE_MARGIN)
+            } else {
+                Effect::lower(a, b, ADVANTAGE_MARGIN)
+            };
+            (
+                format!("DS advantage over log-odds, {info}, {name}, share"),
+                advantage,
+            )
+        })
+        .collect();
+    let parts: Vec<String> = values
+        .iter()
+        .zip(&effects)
+        .map(|(&(info, a, b), (part, e))| {
+            let who = match e.verdict() {
+                Verdict::Holds => "DS wins",
+                Verdict::DoesNotHold => "log-odds wins",
+                _ => "within 5 %",
+            };
+            format!(
+                "{info}: DS {} vs log-odds {} ({who}); {}",
+                f(a, 2),
+                f(b, 2),
+                crate::seed_spread::describe("urban_static", part)
+            )
+        })
+        .collect();
+    let ds_wins = effects
+        .iter()
+        .filter(|e| e.1.verdict() == Verdict::Holds)
+        .count();
+    Claim {
+        claim: format!(
+            "with equal information and decision the DS grid has no advantage over log-odds ({name})"
+        ),
+        figure: "ch. 5".into(),
+        measured: parts.join("; "),
+        verdict: match ds_wins {
+            0 => Verdict::Holds,
+            1 => Verdict::Partly,
+            _ => Verdict::DoesNotHold,
+        },
+        effects,
+    }
+}
+
+#[cfg(test)]
+mod claim_tests {
+    use super::*;
+
+    #[test]
+    fn an_advantage_beyond_the_margin_in_both_pairs_does_not_hold() {
+        let v = |a: f64, b: f64| [("ground", a, b), ("swept", a, b)];
+        // More is better: DS 10 % ahead in both pairs.
+        assert_eq!(
+            advantage_claim("m", true, &v(110.0, 100.0)).verdict,
+            Verdict::DoesNotHold
+        );
+        // Less is better: DS 10 % lower in both.
+        assert_eq!(
+            advantage_claim("m", false, &v(90.0, 100.0)).verdict,
+            Verdict::DoesNotHold
+        );
+        // Within the margin, or log-odds ahead: no advantage.
+        assert_eq!(
+            advantage_claim("m", true, &v(103.0, 100.0)).verdict,
+            Verdict::Holds
+        );
+        assert_eq!(
+            advantage_claim("m", false, &v(120.0, 100.0)).verdict,
+            Verdict::Holds
+        );
+        let one = [("ground", 110.0, 100.0), ("swept", 100.0, 100.0)];
+        let c = advantage_claim("m", true, &one);
+        assert_eq!(c.verdict, Verdict::Partly);
+        assert_eq!(c.effects.len(), 2);
+        assert!((c.effects[0].1.value - 0.1).abs() < 1e-12);
+        assert!(c.measured.contains("DS wins") && c.measured.contains("within 5 %"));
     }
 }
 

@@ -45,6 +45,7 @@ pub fn alpha_md_experiment(
             label: "α_MD = 1 − A_beam / A_cell".into(),
             points: pts.clone(),
             color: PALETTE[0],
+            dashed: false,
         }],
         reference_lines: vec![(mean, format!("mean over 2–30 m = {mean:.4}"))],
         ..Default::default()

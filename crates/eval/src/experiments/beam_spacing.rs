@@ -29,6 +29,7 @@ pub fn beam_spacing_experiment(out: &OutDir) -> Result<ExperimentReport, EvalErr
                 })
                 .collect(),
             color: PALETTE[i % PALETTE.len()],
+            dashed: false,
         })
         .collect();
     let header: Vec<String> = std::iter::once("distance_m".to_string())

@@ -197,11 +197,13 @@ fn write_cdf(out: &OutDir, e: &Errors, runs: usize) -> Result<(), EvalError> {
                     label: "planes (App. B)".into(),
                     points: cdf(rot),
                     color: PALETTE[0],
+                    dashed: false,
                 },
                 Series {
                     label: "planes + ICP".into(),
                     points: cdf(rrot),
                     color: PALETTE[1],
+                    dashed: false,
                 },
             ],
             ..Default::default()
@@ -215,11 +217,13 @@ fn write_cdf(out: &OutDir, e: &Errors, runs: usize) -> Result<(), EvalError> {
                     label: "planes (App. B)".into(),
                     points: cdf(tr),
                     color: PALETTE[0],
+                    dashed: false,
                 },
                 Series {
                     label: "planes + ICP".into(),
                     points: cdf(rtr),
                     color: PALETTE[1],
+                    dashed: false,
                 },
             ],
             ..Default::default()
@@ -412,7 +416,7 @@ fn report(
         ),
     ];
     let caption = format!(
-        "CDF over {runs} Monte-Carlo rigs (roll/pitch ±{}°, yaw ±{}°, position ±{} cm around the bundled rig; {FRAMES} frames each) of the error of sensor 2's mount in sensor 1's frame recovered by the thesis's plane method: median {} ° and {} cm, 95th percentile {} ° and {} cm; refined by ICP of the clouds: median {} ° and {} cm; {failures} of {runs} calibrations failed.",
+        "CDF over {runs} Monte-Carlo rigs (roll/pitch ±{}°, yaw ±{}°, position ±{} cm around the bundled rig; {FRAMES} frames each) of the error of sensor 2's mount in sensor 1's frame recovered by the thesis's plane method: median {} ° and {} cm, 95th percentile {} ° and {} cm; refined by ICP of the clouds: median {} ° and {} cm; {failures} of {runs} calibrations failed. The baseline (the distance between the two sensors, which App. B measures by hand) is taken exactly from the drawn mounts: the translation error is the method's alone, without the error of that measurement, which adds to it along the direction the ground and the wall leave unobserved.",
         spread.roll_pitch_deg,
         spread.yaw_deg,
         spread.position_m * 100.0,

@@ -274,6 +274,7 @@ fn write_maps(out: &OutDir, figure_runs: &[Run], frames: usize) -> Result<(), Ev
             y_range: (0.0, 5.0),
             values: transpose(&run.occupied),
             value_range: (0.0, 1.0),
+            value_label: "m(O)".into(),
         });
         let occ: Vec<Vec<f64>> = run
             .states
@@ -292,6 +293,7 @@ fn write_maps(out: &OutDir, figure_runs: &[Run], frames: usize) -> Result<(), Ev
             y_range: (0.0, 5.0),
             values: transpose(&occ),
             value_range: (0.0, 1.0),
+            value_label: "1: OCC, 0: not".into(),
         });
     }
     write_panels(&out.stem("fault_tolerant"), &maps, 2, (560, 420))
@@ -349,6 +351,7 @@ fn write_sweep(
                     .filter_map(|(s, v)| q(&v[m]).map(|y| (*s, y)))
                     .collect(),
                 color: PALETTE[m],
+                dashed: false,
             })
             .collect()
     };
@@ -524,8 +527,7 @@ pub fn claims(summaries: &[(f64, [Summary; 2])]) -> Vec<Claim> {
                 THESIS_DELAY.0,
                 THESIS_DELAY.1
             ),
-            verdict: delay_verdict,
-        },
+            verdict: delay_verdict, effects: Vec::new(), },
         Claim {
             claim: "the fault-tolerant model gives a more uniform distribution".into(),
             figure: "Fig. 2.3".into(),
@@ -540,8 +542,7 @@ pub fn claims(summaries: &[(f64, [Summary; 2])]) -> Vec<Claim> {
                 ft.occ_width_m,
                 plain.occ_width_m
             ),
-            verdict: uniform_verdict,
-        },
+            verdict: uniform_verdict, effects: Vec::new(), },
     ]
 }
 

@@ -61,6 +61,10 @@ pub struct Options {
     pub quick: bool,
     /// Pipeline parameters.
     pub config: PipelineConfig,
+    /// Added to the seed of every bundled scenario an experiment loads ([`Context::scenario`]):
+    /// the same experiment on other sensor noise and scene relief, to measure a single-run
+    /// claim's run-to-run spread (0: the scenarios' own seeds).
+    pub seed_offset: u64,
 }
 
 /// What one experiment receives.
@@ -69,6 +73,8 @@ pub struct Context<'a> {
     pub quick: bool,
     /// Pipeline parameters.
     pub config: PipelineConfig,
+    /// Added to each bundled scenario's seed ([`Options::seed_offset`]).
+    pub seed_offset: u64,
     /// Its output folder.
     pub out: OutDir,
     /// Progress callback.
@@ -110,7 +116,11 @@ impl Context<'_> {
     /// A bundled scenario by name.
     pub fn scenario(&self, name: &str) -> Result<Scenario, EvalError> {
         match scenarios::bundled(name) {
-            Some(s) => Ok(s?),
+            Some(s) => {
+                let mut s = s?;
+                s.seed = s.seed.wrapping_add(self.seed_offset);
+                Ok(s)
+            }
             None => Err(EvalError::UnknownScenario {
                 name: name.to_string(),
                 bundled: crate::bundled::names(scenarios::BUNDLED),
@@ -150,6 +160,7 @@ pub fn run_one(
     let ctx = Context {
         quick: opts.quick,
         config: opts.config,
+        seed_offset: opts.seed_offset,
         out: OutDir::new(root, id)?,
         progress,
         meter: Meter::start(),

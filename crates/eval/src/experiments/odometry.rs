@@ -330,6 +330,7 @@ fn score_variants(
             .map(|p| (p.translation.x, p.translation.y))
             .collect(),
         color: (60, 60, 60),
+        dashed: false,
     }];
     for (i, (v, odo)) in variants.iter().zip(&drive.odometries).enumerate() {
         let poses: Vec<Isometry3<f64>> = odo.poses().iter().map(|p| truth[0] * p).collect();
@@ -373,6 +374,7 @@ fn score_variants(
                     .map(|p| (p.translation.x, p.translation.y))
                     .collect(),
                 color: PALETTE[(i + 1) % PALETTE.len()],
+                dashed: false,
             });
         }
     }

@@ -128,8 +128,9 @@ pub fn real_data_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalE
             source.name,
             "—",
             &format!(
-                "{}: its fullest revolution's returns (left, green) and the map with a recording's defaults (right: yellow empty, magenta occupied, grey unknown).",
-                source.name
+                "{}: its fullest revolution's returns (left, green) and the map with a recording's defaults (right: {}).",
+                source.name,
+                crate::render::COLOURS
             ),
         ));
     }
@@ -485,8 +486,7 @@ fn claims(m: &[Measured]) -> Vec<Claim> {
             "EMP cells default / thesis, lowest ratio {worst:.1}× (claim: ≥ 2×; effect log₂ ratio − 1 = {})",
             effect.describe("", 2)
         ),
-        verdict: effect.verdict(),
-    });
+        verdict: effect.verdict(), effects: Vec::new(), });
     // Static captures: odometry stands still.
     let still: Vec<&Measured> = m.iter().filter(|c| c.still && c.revolutions >= 4).collect();
     let cm = still
@@ -515,8 +515,7 @@ fn claims(m: &[Measured]) -> Vec<Claim> {
             e_cm.describe("cm", 2),
             e_deg.describe("°", 3)
         ),
-        verdict: Verdict::all(&[e_cm.verdict(), e_deg.verdict()]),
-    });
+        verdict: Verdict::all(&[e_cm.verdict(), e_deg.verdict()]), effects: Vec::new(), });
     if let Some((c, (odo, gps, turn, course))) = m.iter().find_map(|c| c.gps.map(|g| (c, g))) {
         let steps: Vec<String> = c.speeds.iter().map(|v| format!("{v:.1}")).collect();
         let share = (odo - gps).abs() / gps.max(1e-9);
@@ -533,8 +532,7 @@ fn claims(m: &[Measured]) -> Vec<Claim> {
                 e.describe("", 3),
                 steps.join(", ")
             ),
-            verdict: e.verdict(),
-        });
+            verdict: e.verdict(), effects: Vec::new(), });
     }
     claims
 }

@@ -38,6 +38,7 @@ pub fn run(
     out.write("config.ron", &config.to_ron())?;
     out.write("scenario.ron", &scenario.to_ron())?;
     drive.write_table(out)?;
+    drive.write_summary(out)?;
     drive.write_charts(out)?;
     drive.write_final_maps(out, &sim, n)?;
     Ok(drive.report(out))
@@ -130,6 +131,56 @@ impl Drive {
         )
     }
 
+    /// The final grids' cells and how many of them differ in state between the two separators.
+    fn final_difference(&self) -> (usize, usize) {
+        let (a, b) = (self.pipelines[0].grid(), self.pipelines[1].grid());
+        let cells = a.geometry().len();
+        let differ = (0..cells)
+            .filter(|&i| a.state_at(i) != b.state_at(i))
+            .count();
+        (differ, cells)
+    }
+
+    /// `summary.csv`: per separator the numbers the captions and the claim quote — mean false
+    /// obstacle cells over all, rolled and level frames ([`split_by_roll`]), at the last
+    /// frame, and how many of the final grids' cells differ between the two separators.
+    fn write_summary(&self, out: &OutDir) -> Result<(), EvalError> {
+        let frames = self.roll.len().max(1) as f64;
+        let split = split_by_roll(&self.roll, &self.series);
+        let (differ, cells) = self.final_difference();
+        let rows: Vec<Vec<String>> = ["cubic", "ransac"]
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let mean = self.series[i].iter().map(|p| p.1).sum::<f64>() / frames;
+                vec![
+                    name.to_string(),
+                    f(mean, 1),
+                    f(split[i][0], 1),
+                    f(split[i][1], 1),
+                    f(self.series[i].last().map_or(0.0, |p| p.1), 0),
+                    differ.to_string(),
+                    cells.to_string(),
+                    f(100.0 * differ as f64 / cells.max(1) as f64, 2),
+                ]
+            })
+            .collect();
+        out.csv(
+            "summary.csv",
+            &[
+                "separator",
+                "mean_false_obstacle_cells",
+                "rolled_mean_false_obstacle_cells",
+                "level_mean_false_obstacle_cells",
+                "final_false_obstacle_cells",
+                "final_cells_differing",
+                "grid_cells",
+                "final_differing_pct",
+            ],
+            &rows,
+        )
+    }
+
     /// The false obstacle cells over time and the roll over time.
     fn write_charts(&self, out: &OutDir) -> Result<(), EvalError> {
         let chart = LineChart {
@@ -143,6 +194,7 @@ impl Drive {
                     label: format!("{name} ground separation"),
                     points: self.series[i].clone(),
                     color: PALETTE[i],
+                    dashed: false,
                 })
                 .collect(),
             ..Default::default()
@@ -156,6 +208,7 @@ impl Drive {
                 label: "true roll".into(),
                 points: self.roll.clone(),
                 color: PALETTE[3],
+                dashed: false,
             }],
             ..Default::default()
         };
@@ -194,11 +247,7 @@ impl Drive {
         let split = split_by_roll(&self.roll, &self.series);
         let [[cubic_rolled, cubic_level], [ransac_rolled, ransac_level]] = split;
         let last = |i: usize| self.series[i].last().map_or(0.0, |p| p.1);
-        let (a, b) = (self.pipelines[0].grid(), self.pipelines[1].grid());
-        let cells = a.geometry().len();
-        let differ = (0..cells)
-            .filter(|&i| a.state_at(i) != b.state_at(i))
-            .count();
+        let (differ, cells) = self.final_difference();
         let final_caption = format!(
             "Final DS maps around the vehicle, cubic filter (left) and RANSAC (right). At the last frame the cubic filter has {:.0} false obstacle cells, RANSAC {:.0}; the two grids' cell states differ in {differ} of {cells} cells ({:.2} %){}.",
             last(0),
@@ -315,6 +364,7 @@ pub const ROLL_MARGIN: f64 = 1.0 / 3.0;
 /// false cells than its rolled frames (so roll hurts beyond the frame-to-frame spread), and
 /// RANSAC's rolled frames fewer than a tenth of the cubic filter's (an order of magnitude).
 pub fn claims(split: &[[f64; 2]; 2]) -> Vec<Claim> {
+    const PART: &str = "cubic: level frames fewer false cells than rolled, share";
     let [[cr, cl], [rr, _]] = *split;
     let roll_hurts = Effect::lower(cl, cr, ROLL_MARGIN);
     let ransac_fixes = Verdict::of(rr < 0.1 * cr);
@@ -323,11 +373,13 @@ pub fn claims(split: &[[f64; 2]; 2]) -> Vec<Claim> {
         claim: "roll makes the cubic filter see false obstacles; RANSAC removes them".into(),
         figure: "Fig. 4.6".into(),
         measured: format!(
-            "false obstacle cells per rolled frame: cubic {cr:.1} (level frames {cl:.1}: {}), RANSAC {rr:.1} (needs < {:.1})",
+            "false obstacle cells per rolled frame: cubic {cr:.1} (level frames {cl:.1}: {}), RANSAC {rr:.1} (needs < {:.1}); {}",
             roll_hurts.describe_share(),
-            0.1 * cr
+            0.1 * cr,
+            crate::seed_spread::describe("roll_turn", PART)
         ),
         verdict,
+        effects: vec![(PART.into(), roll_hurts)],
     }]
 }
 

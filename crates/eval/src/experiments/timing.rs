@@ -189,6 +189,7 @@ fn write_table(out: &OutDir, times: &[TaskTimes]) -> Result<(), EvalError> {
                 t.cells.to_string(),
                 f(t.ground_cubic_ms, 4),
                 f(t.ground_ransac_ms, 4),
+                f(t.ground_ransac_ms - t.ground_cubic_ms, 4),
                 f(t.sensor_model_ms, 4),
                 f(t.fusion_ms, 4),
                 format!("{:.6}", t.decay_lazy_ms),
@@ -205,6 +206,7 @@ fn write_table(out: &OutDir, times: &[TaskTimes]) -> Result<(), EvalError> {
             "cells",
             "ground_cubic_ms",
             "ground_ransac_ms",
+            "ransac_extra_ms",
             "sensor_model_ms",
             "fusion_ms",
             "decay_lazy_ms",
@@ -222,6 +224,7 @@ fn write_figures(out: &OutDir, times: &[TaskTimes]) -> Result<(), EvalError> {
         label: label.into(),
         points: times.iter().map(|t| (t.resolution, q(t))).collect(),
         color: PALETTE[i],
+        dashed: false,
     };
     let budget = vec![(100.0, "100 ms real-time budget".to_string())];
     write_figure(
@@ -333,23 +336,25 @@ pub fn cyclic_caption(times: &[TaskTimes]) -> String {
 }
 
 /// Fig. 4.15's caption from the run's times: the sensor model at the finest and coarsest
-/// resolution, and what RANSAC adds over the cubic filter on average over the resolutions.
+/// resolution, and the least and most RANSAC adds over the cubic filter (`ransac_extra_ms`).
 pub fn sensor_caption(times: &[TaskTimes]) -> String {
     let (Some(fine), Some(coarse)) = (times.first(), times.last()) else {
         return "Sensor tasks per scan against resolution.".into();
     };
-    let extra = times
+    let extra: Vec<f64> = times
         .iter()
         .map(|t| t.ground_ransac_ms - t.ground_cubic_ms)
-        .sum::<f64>()
-        / times.len() as f64;
+        .collect();
+    let lo = extra.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = extra.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     format!(
-        "Sensor tasks per scan against resolution. The sensor model takes {} ms at {} m and {} ms at {} m; RANSAC takes {} ms more than the cubic filter per scan on average over the resolutions.",
+        "Sensor tasks per scan against resolution. The sensor model takes {} ms at {} m and {} ms at {} m; RANSAC takes {}–{} ms more than the cubic filter per scan (ransac_extra_ms in timing.csv).",
         f(fine.sensor_model_ms, 3),
         f(fine.resolution, 2),
         f(coarse.sensor_model_ms, 3),
         f(coarse.resolution, 2),
-        f(extra, 3),
+        f(lo, 3),
+        f(hi, 3),
     )
 }
 

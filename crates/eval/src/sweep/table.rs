@@ -326,6 +326,18 @@ fn file_part(path: &str) -> String {
         .collect()
 }
 
+/// `DIR/figures`, created.
+fn figures_dir(dir: &Path) -> Result<std::path::PathBuf, EvalError> {
+    let folder = dir.join("figures");
+    std::fs::create_dir_all(&folder).map_err(|cause| {
+        EvalError::Output(dsgrid_sim::OutputError::Io {
+            path: folder.display().to_string(),
+            cause,
+        })
+    })?;
+    Ok(folder)
+}
+
 /// A figure per metric and axis of two values or more (module documentation; `dims`: the sweep file's axis of
 /// each axis column); returns their stems. A linked axis (several fields) is drawn once,
 /// against its values' order, its fields named in the label.
@@ -335,13 +347,7 @@ fn figures(
     dims: &[usize],
     table: &[Vec<String>],
 ) -> Result<Vec<String>, EvalError> {
-    let folder = dir.join("figures");
-    std::fs::create_dir_all(&folder).map_err(|cause| {
-        EvalError::Output(dsgrid_sim::OutputError::Io {
-            path: folder.display().to_string(),
-            cause,
-        })
-    })?;
+    let folder = figures_dir(dir)?;
     // Per sweep-file axis: its columns (the lead first).
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (c, &d) in cols.axes.clone().zip(dims) {
@@ -435,6 +441,7 @@ fn figures(
                     },
                     points,
                     color,
+                    dashed: false,
                 });
                 chart.bands.push(Band {
                     points: band,

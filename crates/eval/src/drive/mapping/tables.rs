@@ -138,6 +138,8 @@ pub(super) fn figures(
                             .map(|(t0, c)| (*t0, c[t][a].get(*ts, *als) as f64))
                             .collect(),
                         color: PALETTE[a],
+                        // DS per point nearly equals DS mean: dashed over it, both show.
+                        dashed: ALGORITHMS[a] == "ds_per_point",
                     })
                     .collect(),
                 ..Default::default()
@@ -159,8 +161,9 @@ pub(super) fn figures(
                 png: format!("{}/map_{k:04}.png", out.id),
                 thesis: "Fig. 4.1/4.4".into(),
                 caption: format!(
-                    "DS map (α_MD mean) at t = {:.1} s: orange→yellow belief of empty, blue→red→turquoise→yellow belief of occupied, grey unknown, green points, 1 m grid.",
-                    r.times[*k]
+                    "DS map (α_MD mean) at t = {:.1} s: {}.",
+                    r.times[*k],
+                    crate::render::COLOURS
                 ),
             });
         }
@@ -188,7 +191,7 @@ pub(super) fn figures(
             f(r.mean(1, a, |c| c.known_free_m2(r.cell_area)), 0),
         ));
     }
-    report.claims = claims(r);
+    report.claims = claims(r, &report.id);
     Ok(report)
 }
 
@@ -202,8 +205,9 @@ pub const MAPPING_MARGIN: f64 = 0.05;
 /// the cells it calls EMP that are truly occupied, lower by [`MAPPING_MARGIN`] of the
 /// other's — not merely fewer of them: a map that calls almost nothing empty makes few such
 /// errors by calling little, so the count would hold trivially (the area each calls EMP is
-/// given beside it). Per truth a part, both parts holding holds.
-pub fn claims(r: &MappingResult) -> Vec<Claim> {
+/// given beside it). Per truth a part, both parts holding holds. `experiment`: whose
+/// measured run-to-run spread the text quotes ([`crate::seed_spread`]).
+pub fn claims(r: &MappingResult, experiment: &str) -> Vec<Claim> {
     use CellState::*;
     let (ds, zd) = (0, 2);
     let occ = |t: usize, a: usize| r.mean(t, a, |c| c.get(Occupied, Occupied) as f64);
@@ -223,26 +227,49 @@ pub fn claims(r: &MappingResult) -> Vec<Claim> {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let verdict = |effect: &dyn Fn(usize) -> Effect| {
-        Verdict::all(
-            &(0..TRUTHS.len())
-                .map(|t| effect(t).verdict())
-                .collect::<Vec<_>>(),
-        )
+    // Per truth the effect, named.
+    let per_truth = |what: &str, effect: &dyn Fn(usize) -> Effect| -> Vec<(String, Effect)> {
+        TRUTHS
+            .iter()
+            .enumerate()
+            .map(|(t, name)| (format!("{what} ({name} truth)"), effect(t)))
+            .collect()
     };
+    let verdict = |effects: &[(String, Effect)]| {
+        Verdict::all(&effects.iter().map(|e| e.1.verdict()).collect::<Vec<_>>())
+    };
+    // The experiment's single-run effects' measured spread over seeds.
+    let spread = |effects: &[(String, Effect)]| {
+        effects
+            .iter()
+            .map(|(part, _)| crate::seed_spread::describe(experiment, part))
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let finds = per_truth("DS finds more OCC/OCC cells, share", &|t| {
+        Effect::lower(occ(t, zd), occ(t, ds), MAPPING_MARGIN)
+    });
+    let fewer = per_truth("DS's false-empty rate lower, share", &|t| {
+        Effect::lower(false_empty(t, ds), false_empty(t, zd), MAPPING_MARGIN)
+    });
     vec![
         Claim {
             claim: "fusion finds more of the occupied cells than the Z-difference detector".into(),
             figure: "Fig. 4.3".into(),
-            measured: format!("mean OCC/OCC cells, DS vs Z-difference: {}", text(&occ)),
-            verdict: verdict(&|t| Effect::lower(occ(t, zd), occ(t, ds), MAPPING_MARGIN)),
+            measured: format!(
+                "mean OCC/OCC cells, DS vs Z-difference: {}; {}",
+                text(&occ),
+                spread(&finds)
+            ),
+            verdict: verdict(&finds),
+            effects: finds,
         },
         Claim {
             claim: "fusion reads fewer occupied cells as empty than the Z-difference detector"
                 .into(),
             figure: "Fig. 4.3".into(),
             measured: format!(
-                "share of the cells called EMP that are truly occupied, DS vs Z-difference: {} (margin {:.0} % of the other's share); mean OCC read as EMP {}; mean area called EMP {}",
+                "share of the cells called EMP that are truly occupied, DS vs Z-difference: {} (margin {:.0} % of the other's share); mean OCC read as EMP {}; mean area called EMP {}; {}",
                 TRUTHS
                     .iter()
                     .enumerate()
@@ -264,11 +291,11 @@ pub fn claims(r: &MappingResult) -> Vec<Claim> {
                         called_empty(t, zd) * r.cell_area
                     ))
                     .collect::<Vec<_>>()
-                    .join(", ")
+                    .join(", "),
+                spread(&fewer)
             ),
-            verdict: verdict(&|t| {
-                Effect::lower(false_empty(t, ds), false_empty(t, zd), MAPPING_MARGIN)
-            }),
+            verdict: verdict(&fewer),
+            effects: fewer,
         },
     ]
 }

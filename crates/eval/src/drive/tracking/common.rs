@@ -53,6 +53,7 @@ pub(crate) fn series(label: &str, points: Vec<(f64, f64)>, color: (u8, u8, u8)) 
         label: label.into(),
         points,
         color,
+        dashed: false,
     }
 }
 

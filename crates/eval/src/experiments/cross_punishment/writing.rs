@@ -1,6 +1,7 @@
 //! The experiment's tables, figure, report and claims.
 
 use super::conditions::*;
+use crate::category_chart::{CategoryChart, CategorySeries};
 use crate::drive::tracking::CONVERGED_MPS;
 use crate::output::{Claim, ExperimentReport, OutDir, Verdict};
 use crate::plot::{write_panels, LineChart, OffScale, Series, PALETTE};
@@ -65,32 +66,48 @@ pub(super) fn write_figure(
             table.iter().filter(|(c, _)| c.axis == axis).collect();
         let mut series = Vec::new();
         let mut off_scale = Vec::new();
+        // The variants side by side about each measured value, so equal times stay visible.
+        let span = rows
+            .iter()
+            .map(|(c, _)| c.value)
+            .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+        let dodge = |x: f64, v: usize| {
+            let k = v as f64 - 1.0;
+            if log_x {
+                x * 1.06f64.powf(k)
+            } else {
+                x + k * 0.025 * (span.1 - span.0)
+            }
+        };
         for (v, name) in VARIANTS.iter().enumerate() {
             // Only quantiles of runs that converged are times; the others are off scale.
             let pts = |q: usize| -> Vec<(f64, f64)> {
                 rows.iter()
                     .filter(|(_, r)| !quantile_never(&r[v], QUANTILES[q]))
-                    .map(|(c, r)| (c.value, r[v].quartiles[q]))
+                    .map(|(c, r)| (dodge(c.value, v), r[v].quartiles[q]))
                     .collect()
             };
             series.push(Series {
                 label: format!("{name}: median"),
                 points: pts(0),
                 color: PALETTE[v],
+                dashed: false,
             });
             series.push(Series {
                 label: format!("{name}: quartiles"),
                 points: pts(1),
                 color: crate::drive::tracking::lighten(PALETTE[v]),
+                dashed: false,
             });
             series.push(Series {
                 label: String::new(),
                 points: pts(2),
                 color: crate::drive::tracking::lighten(PALETTE[v]),
+                dashed: false,
             });
             for (c, r) in rows.iter().filter(|(_, r)| quantile_never(&r[v], 0.5)) {
                 off_scale.push(OffScale {
-                    x: c.value,
+                    x: dodge(c.value, v),
                     label: format!(
                         "{name}, {}: never converged in {} of {} runs",
                         c.label, r[v].never, r[v].runs
@@ -110,7 +127,41 @@ pub(super) fn write_figure(
             ..Default::default()
         });
     }
-    write_panels(&out.stem("conditions"), &charts, 3, (520, 400))
+    write_panels(&out.stem("conditions"), &charts, 3, (620, 420))?;
+    write_saved(out, table)
+}
+
+/// `time_saved.png`: what the claim rests on — per distinct condition (the crossing scene
+/// included) and variant, the convergence time cross-punishment saves per run, with its 95 %
+/// interval, against the margin of one frame either side.
+fn write_saved(out: &OutDir, table: &[(Condition, Vec<VariantResult>)]) -> Result<(), EvalError> {
+    let rows = distinct(table);
+    let chart = CategoryChart {
+        title: "Convergence time saved by cross-punishment, paired per run".into(),
+        x_label: "condition".into(),
+        y_label: "time saved (s; > 0: faster)".into(),
+        categories: rows.iter().map(|(c, _)| c.label.clone()).collect(),
+        series: (1..VARIANTS.len())
+            .map(|v| CategorySeries {
+                label: VARIANTS[v].into(),
+                values: rows.iter().map(|(_, r)| r[v].saved.value).collect(),
+                intervals: rows
+                    .iter()
+                    .map(|(_, r)| {
+                        let e = &r[v].saved;
+                        (e.value - e.half_width, e.value + e.half_width)
+                    })
+                    .collect(),
+                color: PALETTE[v],
+            })
+            .collect(),
+        reference_lines: vec![
+            (SAVED_MARGIN_S, "margin: ± one frame".into()),
+            (-SAVED_MARGIN_S, String::new()),
+        ],
+        ..Default::default()
+    };
+    crate::plot::write_figure(&out.stem("time_saved"), (1300, 450), &chart)
 }
 
 /// The report entry: the caption's findings, headline, notes and claims.
@@ -150,8 +201,8 @@ pub(super) fn report(
         figures: vec![out.figure(
             "conditions",
             "Fig. 4.11 (extended)",
-            &format!("Per-run convergence time to {CONVERGED_MPS} m/s ({runs} runs per point): median (dark) and quartiles (light) over all runs, a run that never converges ranked last (a quantile that falls on such runs is not a time and is not drawn), without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); a condition whose median run never converges is a triangle at the top edge, its count in the legend. {}", sentences.join(" ")),
-        )],
+            &format!("Per-run convergence time to {CONVERGED_MPS} m/s ({runs} runs per point): median (dark) and quartiles (light) over all runs, a run that never converges ranked last (a quantile that falls on such runs is not a time and is not drawn), without cross-punishment, with it reshaping each cell (dsgrid) and with the punished weight lost (thesis); markers are the measured conditions (no line through fewer than three); the variants sit side by side about each measured value; a condition whose median run never converges is a triangle in the band above the data, its count in the legend. {}", sentences.join(" ")),
+        ), out.figure("time_saved", "Fig. 4.11 (extended)", &saved_caption(table))],
         headline,
         notes: vec![
             format!("The hashed candidate search against the exhaustive reference, on {RECALL_SAMPLE} sampled particles 1 s after the step in run 0 (colliding particles found by the hash): {recall_text}."),
@@ -162,6 +213,42 @@ pub(super) fn report(
         claims: claims(table),
         skipped: None,
     }
+}
+
+/// The caption of `time_saved.png`, from the numbers it draws: where each variant is faster,
+/// slower or no different than without cross-punishment.
+pub fn saved_caption(table: &[(Condition, Vec<VariantResult>)]) -> String {
+    let rows = distinct(table);
+    let per_variant: Vec<String> = (1..VARIANTS.len())
+        .map(|v| {
+            let of = |word: &str| {
+                let names: Vec<&str> = rows
+                    .iter()
+                    .filter(|(_, r)| saved_word(&r[v]) == word)
+                    .map(|(c, _)| c.label.as_str())
+                    .collect();
+                if names.is_empty() {
+                    format!("{word} in none")
+                } else {
+                    format!("{word} in {} ({})", names.len(), names.join(", "))
+                }
+            };
+            format!(
+                "{}: {}, {}, {}, {}",
+                VARIANTS[v],
+                of("faster"),
+                of("slower"),
+                of("no different"),
+                of("undecided")
+            )
+        })
+        .collect();
+    format!(
+        "The convergence time cross-punishment saves per run, paired (one simulation for the three variants; a run that never converges counted at its end + one frame), mean and 95 % interval, per distinct condition ({} of them, the crossing scene included), against the margin of one frame ({} s) either side. {}.",
+        rows.len(),
+        crate::output::sig(SAVED_MARGIN_S),
+        per_variant.join("; ")
+    )
 }
 
 /// How selective the collision criterion is, from the recall rows (sample size, colliding).
@@ -290,6 +377,5 @@ pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
             rows.len(),
             said.join("; ")
         ),
-        verdict,
-    }]
+        verdict, effects: Vec::new(), }]
 }

@@ -121,14 +121,12 @@ fn sim_to_real_experiment(ctx: &Context<'_>) -> Result<ExperimentReport, EvalErr
             SEEDS.len(),
             if differs.is_empty() { "none".into() } else { differs.join("; ") }
         ),
-        verdict: Verdict::all(&after_parts),
-    });
+        verdict: Verdict::all(&after_parts), effects: Vec::new(), });
     report.claims.push(Claim {
         claim: "Without it (white noise of 15 mm, as before), every statistic falls within the real range".into(),
         figure: "—".into(),
         measured: format!("{} of {} within: {}", before_ok.len(), decided.len(), before_ok.join(", ")),
-        verdict: Verdict::all(&before_parts),
-    });
+        verdict: Verdict::all(&before_parts), effects: Vec::new(), });
     report.notes.push(
         "Each capture compared with the room `sim_to_real` simulated at its rotation rate for as many whole revolutions (8 to 50), read back from pcap by dsgrid's reader; tolerances and values in sim_to_real.csv, the fit in fit.csv and fitted_errors.ron."
             .into(),

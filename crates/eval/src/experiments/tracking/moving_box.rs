@@ -7,6 +7,7 @@ use crate::output::{f, Claim, ExperimentReport, OutDir, Progress};
 use crate::plot::{write_panels, PALETTE};
 use crate::verdict::{Effect, Verdict};
 use crate::EvalError;
+use rayon::prelude::*;
 
 use crate::drive::tracking::*;
 
@@ -40,13 +41,20 @@ pub fn moving_box(
     write_velocity(out, s)?;
     write_figure(out, s, tc.tracker.title())?;
     let errors = [0, 1].map(|axis| AxisErrors::of(s, axis, 0));
-    // The estimate follows the sine late; "worst near zero" is judged with that lag removed
-    // (the estimate at t against the reference at t − lag), or a lag alone would read as it.
-    let dt = s.get(1).map_or(0.1, |b| b.time - s[0].time);
-    let end = s.last().map_or(0.0, |x| x.time);
-    let lag = turn_lag(s, (1.0 + MAX_LAG_S + dt, end - MAX_LAG_S - dt), dt);
-    let shift = lag.map_or(0, |l| (l / dt).round() as i64);
-    let lagged = [0, 1].map(|axis| AxisErrors::of(s, axis, shift));
+    let (lagged, lag) = lag_removed(s);
+    // The claim over the scene's next seeds too, each tracked on its own (in parallel).
+    let others: Vec<[AxisErrors; 2]> = (1..SEEDS)
+        .into_par_iter()
+        .map(|k| {
+            let mut sc = scenario.clone();
+            sc.seed = sc.seed.wrapping_add(k);
+            let run = track(&sc, &pipeline, tc.spec(), g, frames, &mut |_, _, _, _| {});
+            lag_removed(&run.samples[0]).0
+        })
+        .collect();
+    let per_seed: Vec<[AxisErrors; 2]> = std::iter::once(lagged).chain(others).collect();
+    write_seeds(out, scenario.seed, &per_seed)?;
+    let lagged = per_seed[0];
     let detected = s.iter().filter(|x| x.detected).count() as f64 / s.len().max(1) as f64;
     Ok(ExperimentReport {
         id: out.id.clone(),
@@ -74,9 +82,57 @@ pub fn moving_box(
             ("mean tracker cycle, ms".into(), f(mean(&run.cycle_ms), 2)),
         ],
         notes: vec![],
-        claims: claim(&lagged, lag).into_iter().collect(),
+        claims: claim(&per_seed, lag).into_iter().collect(),
         skipped: None,
     })
+}
+
+/// The seeds the claim is decided over: the scene with its own seed and the next four (other
+/// sensor noise and particles). Measured by `scripts/seed_spread.py` when it was decided on
+/// one run: over five seeds vx's share is 0.32 ± 0.06 (mean ± std) against a margin of 0.2,
+/// 2.2 std — too near for one run to decide.
+pub const SEEDS: u64 = 5;
+
+/// One run's errors with the estimate's lag removed, and the lag: the estimate follows the
+/// sine late, and "worst near zero" is judged with that lag removed (the estimate at t
+/// against the reference at t − lag), or a lag alone would read as it.
+fn lag_removed(s: &[Sample]) -> ([AxisErrors; 2], Option<f64>) {
+    let dt = s.get(1).map_or(0.1, |b| b.time - s[0].time);
+    let end = s.last().map_or(0.0, |x| x.time);
+    let lag = turn_lag(s, (1.0 + MAX_LAG_S + dt, end - MAX_LAG_S - dt), dt);
+    let shift = lag.map_or(0, |l| (l / dt).round() as i64);
+    ([0, 1].map(|axis| AxisErrors::of(s, axis, shift)), lag)
+}
+
+/// `seeds.csv`: per seed and axis the lag-removed RMS errors near zero and elsewhere, and the
+/// share by which the error elsewhere is lower (the claim's effect per seed).
+fn write_seeds(out: &OutDir, first: u64, per_seed: &[[AxisErrors; 2]]) -> Result<(), EvalError> {
+    let rows: Vec<Vec<String>> = per_seed
+        .iter()
+        .enumerate()
+        .flat_map(|(k, e)| {
+            e.iter().enumerate().map(move |(axis, a)| {
+                vec![
+                    first.wrapping_add(k as u64).to_string(),
+                    ["vx", "vy"][axis].to_string(),
+                    f(a.near, 4),
+                    f(a.elsewhere, 4),
+                    f(a.share(), 4),
+                ]
+            })
+        })
+        .collect();
+    out.csv(
+        "seeds.csv",
+        &[
+            "seed",
+            "axis",
+            "near_zero_rmse_mps",
+            "elsewhere_rmse_mps",
+            "elsewhere_lower_share",
+        ],
+        &rows,
+    )
 }
 
 /// The headline row of the estimate's lag, s (the tests read it).
@@ -86,6 +142,7 @@ pub const LAG_HEADLINE: &str = "lag of the estimate behind the reference, s";
 /// particles): over all samples, within ±0.5 m/s of zero true velocity (where the cells
 /// tend to the static state, thesis §4.3.1), and elsewhere — the estimate of frame k
 /// against the reference of frame k − `shift` (0: no lag removed).
+#[derive(Debug, Clone, Copy)]
 struct AxisErrors {
     all: f64,
     near: f64,
@@ -108,6 +165,11 @@ impl AxisErrors {
             near: rms_of(&|v| v.abs() <= 0.5),
             elsewhere: rms_of(&|v| v.abs() > 0.5),
         }
+    }
+
+    /// The share by which the error elsewhere is below the error near zero.
+    fn share(&self) -> f64 {
+        Effect::lower(self.elsewhere, self.near, NEAR_ZERO_MARGIN).value
     }
 
     /// Whether the run crossed zero on this axis and also left it (a short run may not).
@@ -179,32 +241,50 @@ fn caption(e: &[AxisErrors; 2], lag: Option<f64>, lagged: &[AxisErrors; 2]) -> S
     text
 }
 
-/// "Worst near zero": on each axis, with the estimate's lag removed (the errors `e` of the
+/// "Worst near zero": on each axis, with the estimate's lag removed (the errors of the
 /// estimate against the reference `lag` earlier), the error elsewhere at least
-/// [`NEAR_ZERO_MARGIN`] lower than near zero — a lag alone makes the error largest where
-/// the reference changes fastest, at the zero crossings of a sine. A run too short to
-/// cross zero on both axes says nothing either way.
-fn claim(e: &[AxisErrors; 2], lag: Option<f64>) -> Option<Claim> {
-    if !e.iter().all(AxisErrors::measured) {
-        return None;
-    }
-    let effects = e
-        .each_ref()
-        .map(|a| Effect::lower(a.elsewhere, a.near, NEAR_ZERO_MARGIN));
+/// [`NEAR_ZERO_MARGIN`] lower than near zero, over the seeds (`per_seed`, the first the run
+/// drawn) — a lag alone makes the error largest where the reference changes fastest, at
+/// the zero crossings of a sine. A run too short to cross zero on both axes says nothing
+/// either way.
+fn claim(per_seed: &[[AxisErrors; 2]], lag: Option<f64>) -> Option<Claim> {
+    let measured: Vec<&[AxisErrors; 2]> = per_seed
+        .iter()
+        .filter(|e| e.iter().all(AxisErrors::measured))
+        .collect();
+    let e = measured.first()?;
+    let effects = [0, 1].map(|axis| {
+        let shares: Vec<f64> = measured.iter().map(|e| e[axis].share()).collect();
+        Effect::over_seeds(&shares, NEAR_ZERO_MARGIN)
+    });
+    const PARTS: [&str; 2] = [
+        "vx: error elsewhere lower than near zero, share",
+        "vy: error elsewhere lower than near zero, share",
+    ];
+    let share = |e: &Effect| {
+        format!(
+            "{:.1} ± {:.1} % lower over {} seeds (margin {:.0} %)",
+            100.0 * e.value,
+            100.0 * e.half_width,
+            e.seeds,
+            100.0 * e.margin
+        )
+    };
     Some(Claim {
         claim: "velocity estimates are worst near zero velocity (the cells turn static)".into(),
         figure: "Fig. 4.7".into(),
         measured: format!(
-            "with the estimate's lag ({}) removed, RMS error within ±0.5 m/s of zero / elsewhere after 1 s: vx {:.3} / {:.3} m/s (elsewhere {}), vy {:.3} / {:.3} m/s ({})",
+            "with the estimate's lag ({}) removed, RMS error within ±0.5 m/s of zero / elsewhere after 1 s in the first run: vx {:.3} / {:.3} m/s, vy {:.3} / {:.3} m/s; elsewhere, over the seeds (seeds.csv): vx {}, vy {}",
             lag.map_or("not measured".to_string(), |l| format!("{l:.2} s")),
             e[0].near,
             e[0].elsewhere,
-            effects[0].describe_share(),
             e[1].near,
             e[1].elsewhere,
-            effects[1].describe_share()
+            share(&effects[0]),
+            share(&effects[1])
         ),
         verdict: Verdict::all(&[effects[0].verdict(), effects[1].verdict()]),
+        effects: vec![(PARTS[0].into(), effects[0]), (PARTS[1].into(), effects[1])],
     })
 }
 
@@ -258,7 +338,7 @@ mod tests {
     fn verdict(s: &[Sample]) -> Verdict {
         let lag = turn_lag(s, (1.0 + MAX_LAG_S + 0.1, 29.9 - MAX_LAG_S - 0.1), 0.1);
         let shift = lag.map_or(0, |l| (l / 0.1).round() as i64);
-        claim(&[0, 1].map(|a| AxisErrors::of(s, a, shift)), lag)
+        claim(&[[0, 1].map(|a| AxisErrors::of(s, a, shift))], lag)
             .unwrap()
             .verdict
     }
@@ -273,5 +353,29 @@ mod tests {
         assert!(raw.iter().all(|e| e.near > 1.2 * e.elsewhere));
         assert_eq!(verdict(&lagged), Verdict::NoDifferent);
         assert_eq!(verdict(&samples(7, 0.4)), Verdict::Holds);
+    }
+
+    /// Over seeds: the same near-zero error in every seed holds; seeds that disagree (a
+    /// near-zero error in some, none in others) leave the claim undecided.
+    #[test]
+    fn the_claim_is_decided_over_the_seeds() {
+        let errors = |bump: f64| {
+            let s = samples(7, bump);
+            lag_removed(&s).0
+        };
+        let all = [errors(0.4); 5];
+        assert_eq!(claim(&all, Some(0.7)).unwrap().verdict, Verdict::Holds);
+        assert_eq!(claim(&all, Some(0.7)).unwrap().effects[0].1.seeds, 5);
+        let mixed = [
+            errors(0.4),
+            errors(0.0),
+            errors(0.4),
+            errors(0.0),
+            errors(0.2),
+        ];
+        assert_eq!(
+            claim(&mixed, Some(0.7)).unwrap().verdict,
+            Verdict::Undecided
+        );
     }
 }

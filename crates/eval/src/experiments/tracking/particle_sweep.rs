@@ -54,6 +54,7 @@ pub fn particle_sweep(
         y_label: "RMS velocity error (m/s)".into(),
         series: vec![series("three pedestrians, after 1 s", err_pts, PALETTE[0])],
         log_x: true,
+        markers: true,
         ..Default::default()
     };
     e.reference_lines = vec![];
@@ -63,6 +64,9 @@ pub fn particle_sweep(
         y_label: "cycle time (ms)".into(),
         series: vec![series("HBOF step", ms_pts, PALETTE[1])],
         log_x: true,
+        // On a log scale the cycle times stay apart from the 100 ms frame budget.
+        log_y: true,
+        markers: true,
         reference_lines: vec![(100.0, "100 ms (10 Hz)".into())],
         ..Default::default()
     };

@@ -368,8 +368,7 @@ fn turn_findings(
                 TURN.1,
                 effect.describe("s", 2),
             ),
-            verdict: effect.verdict(),
-        });
+            verdict: effect.verdict(), effects: Vec::new(), });
     }
     Ok((rise, turn_text, claims))
 }

@@ -237,8 +237,7 @@ fn report(
                 show(conv[0]),
                 show(conv[1])
             ),
-            verdict: convergence_verdict(conv),
-        }],
+            verdict: convergence_verdict(conv), effects: Vec::new(), }],
         skipped: None,
     }
 }

@@ -1,7 +1,8 @@
 //! The comparison's tables and figures: comparison.csv, convergence.csv, aliasing.csv.
 
+use crate::category_chart::{CategoryChart, CategorySeries};
 use crate::output::{f, OutDir};
-use crate::plot::{write_figure, LineChart, Series, PALETTE};
+use crate::plot::{write_figure, write_panels, PALETTE};
 use crate::EvalError;
 
 use super::cases::*;
@@ -211,8 +212,9 @@ fn write_convergence(out: &OutDir, rows: &[Row]) -> Result<(), EvalError> {
     )
 }
 
-/// One figure per quantity: the cases along x (numbered as in the table), one marked
-/// series per tracker.
+/// One figure per quantity: the cases as named categories, a point per tracker (no line
+/// between cases: they have no order); and `converged.png`, the counts the convergence claim
+/// rests on, as bars.
 pub(super) fn write_figures(out: &OutDir, cases: &[Case], rows: &[Row]) -> Result<(), EvalError> {
     type Pick = fn(&Row) -> Option<f64>;
     let quantities: [(&str, &str, &str, Pick); 6] = [
@@ -240,35 +242,27 @@ pub(super) fn write_figures(out: &OutDir, cases: &[Case], rows: &[Row]) -> Resul
             |r| Some(r.cycle_ms),
         ),
     ];
-    let x_label = cases
-        .iter()
-        .enumerate()
-        .map(|(i, c)| format!("{} {}", i + 1, c.id))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let names: Vec<String> = cases.iter().map(|c| c.id.to_string()).collect();
     for (stem, title, y, pick) in quantities {
-        let series: Vec<Series> = TRACKERS
+        let series: Vec<CategorySeries> = TRACKERS
             .iter()
             .enumerate()
-            .map(|(t, (id, label))| Series {
+            .map(|(t, (id, label))| CategorySeries {
                 label: (*label).into(),
-                points: cases
+                values: cases
                     .iter()
-                    .enumerate()
-                    .filter_map(|(i, c)| {
-                        let row = rows.iter().find(|r| r.case == c.id && r.tracker == *id)?;
-                        pick(row).map(|v| ((i + 1) as f64, v))
-                    })
+                    .map(|c| row(rows, c.id, id).and_then(pick).unwrap_or(f64::NAN))
                     .collect(),
+                intervals: Vec::new(),
                 color: PALETTE[t],
             })
             .collect();
-        let chart = LineChart {
+        let chart = CategoryChart {
             title: title.into(),
-            x_label: format!("case ({x_label})"),
+            x_label: "case".into(),
             y_label: y.into(),
+            categories: names.clone(),
             series,
-            markers: true,
             log_y: stem == "nees",
             reference_lines: if stem == "nees" {
                 vec![(2.0, "consistent: 2".into())]
@@ -277,9 +271,60 @@ pub(super) fn write_figures(out: &OutDir, cases: &[Case], rows: &[Row]) -> Resul
             },
             ..Default::default()
         };
-        write_figure(&out.stem(stem), (900, 450), &chart)?;
+        write_figure(&out.stem(stem), (1000, 450), &chart)?;
     }
-    Ok(())
+    write_converged(out, cases, rows)
+}
+
+/// `converged.png`: per step case and tracker, how many runs converged within the case's
+/// bound — the pooled estimate and the object found — the counts behind the convergence claim.
+fn write_converged(out: &OutDir, cases: &[Case], rows: &[Row]) -> Result<(), EvalError> {
+    let steps: Vec<&Case> = cases
+        .iter()
+        .filter(|c| {
+            rows.iter()
+                .any(|r| r.case == c.id && !r.convergence.is_empty())
+        })
+        .collect();
+    if steps.is_empty() {
+        return Ok(());
+    }
+    let runs = rows
+        .iter()
+        .filter(|r| !r.convergence.is_empty())
+        .map(|r| r.runs)
+        .max()
+        .unwrap_or(0);
+    type Count = fn(&Row) -> usize;
+    let panels: [(&str, Count); 2] = [
+        ("pooled estimate", Row::converged),
+        ("object found", Row::object_converged),
+    ];
+    let charts: Vec<CategoryChart> = panels
+        .iter()
+        .map(|(what, count)| CategoryChart {
+            title: format!("Step runs whose {what} converged (of {runs})"),
+            x_label: "step case".into(),
+            y_label: "runs".into(),
+            categories: steps.iter().map(|c| c.id.to_string()).collect(),
+            series: TRACKERS
+                .iter()
+                .enumerate()
+                .map(|(t, (id, label))| CategorySeries {
+                    label: (*label).into(),
+                    values: steps
+                        .iter()
+                        .map(|c| row(rows, c.id, id).map_or(f64::NAN, |r| count(r) as f64))
+                        .collect(),
+                    intervals: Vec::new(),
+                    color: PALETTE[t],
+                })
+                .collect(),
+            bars: true,
+            ..Default::default()
+        })
+        .collect();
+    write_panels(&out.stem("converged"), &charts, 1, (1000, 400))
 }
 
 /// The row of `tracker` on `case`.

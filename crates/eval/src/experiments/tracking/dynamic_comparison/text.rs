@@ -222,8 +222,7 @@ pub(super) fn claim(rows: &[Row]) -> Option<Claim> {
             d.converged(),
             effect.describe("", 2)
         ),
-        verdict: effect.verdict(),
-    })
+        verdict: effect.verdict(), effects: Vec::new(), })
 }
 
 /// The thesis's question asked of the objects found: on the 4.5 × 1.8 m object stepping to
@@ -262,8 +261,7 @@ pub(super) fn detection_claim(rows: &[Row]) -> Option<Claim> {
             dh.len(),
             effect.describe("s", 2)
         ),
-        verdict: effect.verdict(),
-    })
+        verdict: effect.verdict(), effects: Vec::new(), })
 }
 
 pub(super) fn report(
@@ -352,6 +350,7 @@ pub(super) fn report(
             fig("f1", "Dynamic-cell F1 against the movers' footprints"),
             fig("nees", "Mean NEES of the pooled velocity"),
             fig("cycle", "Mean tracker cycle"),
+            out.figure("converged", "§5.4", &converged_caption(cases, rows)),
         ],
         headline,
         notes,
@@ -361,4 +360,32 @@ pub(super) fn report(
             .collect(),
         skipped: None,
     }
+}
+
+/// The caption of `converged.png`: per step case the HBOF's and the DS-DOGM's counts of runs
+/// converged within the case's bound, pooled estimate (object found), as `convergence.csv`
+/// has them.
+pub(super) fn converged_caption(cases: &[Case], rows: &[Row]) -> String {
+    let per_case: Vec<String> = cases
+        .iter()
+        .filter(|c| c.step)
+        .map(|c| {
+            let counts = |t: &str| {
+                super::tables::row(rows, c.id, t).map_or("—".to_string(), |r| {
+                    format!("{} ({}) of {}", r.converged(), r.object_converged(), r.runs)
+                })
+            };
+            format!(
+                "{} (within {} s): HBOF {}, DS-DOGM {}",
+                c.id,
+                f(c.within_s, 2),
+                counts("hbof"),
+                counts("dogm")
+            )
+        })
+        .collect();
+    format!(
+        "Step runs converged within each case's bound, per tracker: the pooled estimate (top) and the object found (bottom), the counts the convergence claim rests on — {}.",
+        per_case.join("; ")
+    )
 }

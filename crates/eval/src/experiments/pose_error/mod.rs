@@ -22,36 +22,11 @@ use crate::render::{self, View};
 use crate::truth::{analytic_static, IdealFusion};
 use crate::verdict::{Effect, Verdict};
 use crate::{bridge, EvalError};
+use rayon::prelude::*;
 
-/// Range bands scored, metres from the vehicle: [10, 20), …, [50, 60].
-pub const BANDS: [(f64, f64); 5] = [
-    (10.0, 20.0),
-    (20.0, 30.0),
-    (30.0, 40.0),
-    (40.0, 50.0),
-    (50.0, 60.0),
-];
-
-/// The two pipelines, in table order.
-pub const MODELS: [&str; 2] = ["plain", "fault_tolerant"];
-
-/// Per band and model, what was measured.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct BandScore {
-    /// Cells of the band that the noise-free, exact-pose fusion sees OCC.
-    pub truth_occ: u64,
-    /// Mean over frames of truly occupied cells read as OCC.
-    pub occ_occ: f64,
-    /// Mean over frames of truly empty cells read as OCC.
-    pub false_occ: f64,
-}
-
-impl BandScore {
-    /// OCC/OCC as a share of the truly occupied cells.
-    pub fn recall(&self) -> f64 {
-        self.occ_occ / self.truth_occ.max(1) as f64
-    }
-}
+mod bands;
+use bands::write_seeds;
+pub use bands::{BandScore, Scores, BANDS, MODELS};
 
 /// The pose error of the scenario as (σ₀ in m, σ_θ in °).
 pub fn pose_sigmas(scenario: &Scenario) -> (f64, f64) {
@@ -86,7 +61,40 @@ pub fn run(
     let view = write_figures(out, &sim, &scores, &pipelines, &last_points, truth.ego)?;
     out.write("config.ron", &ft_config.to_ron())?;
     out.write("scenario.ron", &scenario.to_ron())?;
-    Ok(report(out, scenario, n, &ft_config, &scores, view))
+    // The claim over the scene's next seeds too (in parallel; each run its own).
+    let others: Vec<Scores> = (1..SEEDS)
+        .into_par_iter()
+        .map(|k| {
+            let mut s = scenario.clone();
+            s.seed = s.seed.wrapping_add(k);
+            scores_of(&s, config, frames)
+        })
+        .collect::<Result<_, _>>()?;
+    let per_seed: Vec<Scores> = std::iter::once(scores).chain(others).collect();
+    write_seeds(out, scenario.seed, &per_seed)?;
+    Ok(report(out, scenario, n, &ft_config, &per_seed, view))
+}
+
+/// The band scores of one run of `scenario` (no tables, no figures).
+fn scores_of(
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    frames: Option<usize>,
+) -> Result<Scores, EvalError> {
+    let sim = Simulator::new(scenario);
+    let g = crate::drive::mapping::scene_geometry(
+        &sim,
+        config.grid.resolution,
+        crate::drive::mapping::margin::POSE_ERROR,
+    );
+    let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
+    let (plain_config, ft_config) = model_configs(scenario, config, g.resolution)?;
+    let mut pipelines = [
+        Pipeline::new(&plain_config, g),
+        Pipeline::new(&ft_config, g),
+    ];
+    let truth = BandTruth::new(scenario, &sim, &plain_config, g, n);
+    Ok(score_frames(scenario, &sim, &mut pipelines, &truth, n, &|_, _, _| {}).0)
 }
 
 /// The plain and the fault-tolerant pipeline: both on cubic-filtered points, the second
@@ -313,6 +321,7 @@ fn write_figures(
                     .map(|(c, s)| (*c, q(s)))
                     .collect(),
                 color: PALETTE[m],
+                dashed: false,
             })
             .collect()
     };
@@ -370,6 +379,23 @@ fn write_figures(
         .iter()
         .filter(|p| (f64::from(p.x) - fx).abs() <= half && (f64::from(p.y) - fy).abs() <= half)
         .count();
+    out.csv(
+        "map_view.csv",
+        &[
+            "center_x_m",
+            "center_y_m",
+            "size_m",
+            "range_from_vehicle_m",
+            "last_frame_points_in_view",
+        ],
+        &[vec![
+            f(fx, 2),
+            f(fy, 2),
+            f(view.size_m, 1),
+            f(far_range, 1),
+            in_view.to_string(),
+        ]],
+    )?;
     Ok((far_range, in_view))
 }
 
@@ -379,9 +405,10 @@ fn report(
     scenario: &Scenario,
     n: usize,
     ft_config: &PipelineConfig,
-    scores: &[[BandScore; BANDS.len()]; 2],
+    per_seed: &[Scores],
     (far_range, in_view): (f64, usize),
 ) -> ExperimentReport {
+    let scores = &per_seed[0];
     let (sigma0, sigma_yaw) = pose_sigmas(scenario);
     let centres: Vec<f64> = BANDS.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
     let band_text = |b: usize| {
@@ -436,7 +463,7 @@ fn report(
             out.figure(
                 "map_plain",
                 "—",
-                &format!("Final plain DS map, 8 m around the farthest object ({far_range:.1} m away); the last frame's {in_view} points in the view in green."),
+                &format!("Final plain DS map, 8 m around the farthest object ({far_range:.1} m away); the last frame's {in_view} points in the view in green (map_view.csv)."),
             ),
             out.figure(
                 "map_fault_tolerant",
@@ -449,10 +476,25 @@ fn report(
             "Scene: {} ({} frames). Occupied truth: what a noise-free sensor with the exact pose sees occupied; false obstacles: OCC where that truth is not and no object stands. Bands by distance from the vehicle.",
             scenario.name, n
         )],
-        claims: claims(scores),
+        claims: claims(per_seed),
         skipped: None,
     }
 }
+
+/// An effect on a share in points: "+8.1 ± 1.2".
+fn points(e: &Effect) -> String {
+    if e.seeds > 1 {
+        format!("{:+.1} ± {:.1}", 100.0 * e.value, 100.0 * e.half_width)
+    } else {
+        format!("{:+.1}", 100.0 * e.value)
+    }
+}
+
+/// The seeds the claim is decided over: the scene with its own seed and the next four (other
+/// pose errors, sensor noise and relief). Measured by `scripts/seed_spread.py` when the claim
+/// was decided on one run: over five seeds the far band's gain is 2.2 ± 1.8 points (mean ±
+/// std) against a margin of 2 — one run cannot decide it.
+pub const SEEDS: u64 = 5;
 
 /// The smallest gain in the share of truly occupied cells found that counts: 2 points.
 pub const GAIN_MARGIN: f64 = 0.02;
@@ -466,16 +508,22 @@ pub const GAIN_MARGIN: f64 = 0.02;
 /// finds, holds partly. It does not hold where the far share falls by the margin, or where
 /// the model gains by the margin near but not far (it pays, and not at large distances);
 /// with both gains inside ±margin the two models are no different; undecided otherwise.
-pub fn claims(scores: &[[BandScore; BANDS.len()]; 2]) -> Vec<Claim> {
-    let gain = |b: usize| scores[1][b].recall() - scores[0][b].recall();
-    let cost = |b: usize| scores[1][b].false_occ - scores[0][b].false_occ;
+pub fn claims(per_seed: &[Scores]) -> Vec<Claim> {
     let (near, far) = (0, BANDS.len() - 1);
+    let over = |q: &dyn Fn(&Scores) -> f64| -> Vec<f64> { per_seed.iter().map(q).collect() };
+    let gain_of = |s: &Scores, b: usize| s[1][b].recall() - s[0][b].recall();
+    let cost_of = |s: &Scores, b: usize| s[1][b].false_occ - s[0][b].false_occ;
+    let mean = |v: Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let gain = |b: usize| mean(over(&|s| gain_of(s, b)));
+    let cost = |b: usize| mean(over(&|s| cost_of(s, b)));
     // Cells gained per frame in the far band against the false cells added there.
-    let gained = gain(far) * scores[0][far].truth_occ as f64;
-    let far_effect = Effect::single(gain(far), GAIN_MARGIN);
-    let near_effect = Effect::single(gain(near), GAIN_MARGIN);
+    let gained = mean(over(&|s| gain_of(s, far) * s[0][far].truth_occ as f64));
+    let far_effect = Effect::over_seeds(&over(&|s| gain_of(s, far)), GAIN_MARGIN);
+    let near_effect = Effect::over_seeds(&over(&|s| gain_of(s, near)), GAIN_MARGIN);
     let pays = gained > cost(far);
     let only_far = gain(near) < 0.5 * gain(far);
+    let parts =
+        [near, far].map(|b| format!("share found gained at {}–{} m", BANDS[b].0, BANDS[b].1));
     let verdict = match (far_effect.verdict(), near_effect.verdict()) {
         (Verdict::Holds, _) if pays && only_far => Verdict::Holds,
         (Verdict::Holds, _) => Verdict::Partly,
@@ -487,11 +535,12 @@ pub fn claims(scores: &[[BandScore; BANDS.len()]; 2]) -> Vec<Claim> {
         claim: "the fault-tolerant model pays only at large distances (heading errors)".into(),
         figure: "§2.2.3".into(),
         measured: format!(
-            "share of occupied cells found, fault-tolerant minus plain: {:+.1} points at {}–{} m, {:+.1} at {}–{} m (margin {:.0}); at {}–{} m {:+.1} cells found against {:+.1} false obstacle cells per frame ({:+.1} at {}–{} m)",
-            100.0 * gain(near),
+            "share of occupied cells found, fault-tolerant minus plain, over {} seeds of the scene (95 % interval): {} points at {}–{} m, {} at {}–{} m (margin {:.0}); at {}–{} m {:+.1} cells found against {:+.1} false obstacle cells per frame ({:+.1} at {}–{} m)",
+            per_seed.len(),
+            points(&near_effect),
             BANDS[near].0,
             BANDS[near].1,
-            100.0 * gain(far),
+            points(&far_effect),
             BANDS[far].0,
             BANDS[far].1,
             100.0 * GAIN_MARGIN,
@@ -504,6 +553,10 @@ pub fn claims(scores: &[[BandScore; BANDS.len()]; 2]) -> Vec<Claim> {
             BANDS[near].1,
         ),
         verdict,
+        effects: vec![
+            (parts[0].clone(), near_effect),
+            (parts[1].clone(), far_effect),
+        ],
     }]
 }
 
@@ -542,7 +595,7 @@ mod tests {
 
     #[test]
     fn the_rule_needs_a_real_far_gain_that_pays_for_its_false_cells() {
-        let v = |r, c| claims(&scores(r, c))[0].verdict;
+        let v = |r, c| claims(&[scores(r, c)])[0].verdict;
         // Near +1 point, far +10 (100 cells), 20 false cells more far: holds.
         assert_eq!(
             v([[0.5, 0.3], [0.51, 0.4]], [[5.0, 5.0], [6.0, 25.0]]),
@@ -574,6 +627,14 @@ mod tests {
             v([[0.5, 0.3], [0.5, 0.315]], [[5.0, 5.0], [5.0, 5.0]]),
             Verdict::NoDifferent
         );
+        // Over seeds: far gains 0, +4, 0, +4, +2 points (mean +2, its interval straddling
+        // the margin), nothing near: undecided.
+        let far = |g: f64| scores([[0.5, 0.3], [0.5, 0.3 + g]], [[5.0, 5.0], [5.0, 5.0]]);
+        let spread: Vec<Scores> = [0.0, 0.04, 0.0, 0.04, 0.02].map(far).to_vec();
+        assert_eq!(claims(&spread)[0].verdict, Verdict::Undecided);
+        assert_eq!(claims(&spread)[0].effects[1].1.seeds, 5);
+        // The same five seeds all at +4 far, no near gain, 40 cells found for 0 false: holds.
+        assert_eq!(claims(&[far(0.04); 5])[0].verdict, Verdict::Holds);
         // +8.1 near, +0.5 far (the run): it pays near, not far — does not hold.
         assert_eq!(
             v([[0.5, 0.3], [0.581, 0.305]], [[5.0, 5.0], [5.0, 5.0]]),
