@@ -77,9 +77,6 @@ impl CategoryChart {
             .chain(refs)
             .filter(|v| self.drawable(*v))
             .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-        if self.bars {
-            lo = lo.min(0.0);
-        }
         if lo > hi {
             (lo, hi) = (if self.log_y { 0.1 } else { 0.0 }, 1.0);
         }

@@ -154,5 +154,6 @@ mod tests {
         assert_eq!(rows[0].margin_distance_std, 20.0);
         assert!(rows[1].margin_distance_std.is_infinite());
         assert_eq!(fields("a,\"b,c\",d"), vec!["a", "b,c", "d"]);
+        assert_eq!(fields("x,\"a \"\"b\"\"\",y"), vec!["x", "a \"b\"", "y"]);
     }
 }

@@ -366,6 +366,29 @@ mod tests {
         let all = [errors(0.4); 5];
         assert_eq!(claim(&all, Some(0.7)).unwrap().verdict, Verdict::Holds);
         assert_eq!(claim(&all, Some(0.7)).unwrap().effects[0].1.seeds, 5);
+        // Both axes must hold: vx worst near zero, vy not (no different) is partly.
+        let axes = |vy_near: f64| {
+            [
+                AxisErrors {
+                    all: 0.7,
+                    near: 1.0,
+                    elsewhere: 0.5,
+                },
+                AxisErrors {
+                    all: 0.7,
+                    near: vy_near,
+                    elsewhere: 0.5,
+                },
+            ]
+        };
+        assert_eq!(
+            claim(&[axes(1.0); 5], None).unwrap().verdict,
+            Verdict::Holds
+        );
+        assert_eq!(
+            claim(&[axes(0.5); 5], None).unwrap().verdict,
+            Verdict::Partly
+        );
         let mixed = [
             errors(0.4),
             errors(0.0),
