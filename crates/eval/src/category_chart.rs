@@ -141,7 +141,9 @@ impl Figure for CategoryChart {
                     .disable_x_mesh()
                     .x_labels(4 * n + 4)
                     .x_label_formatter(&|v: &f64| self.category_at(*v))
-                    .y_label_formatter(&|v: &f64| crate::output::sig(*v))
+                    .y_label_formatter(&|v: &f64| {
+                        crate::plot::tick(*v, (y1 - y0).abs(), self.log_y)
+                    })
                     .x_desc(&self.x_label)
                     .y_desc(&self.y_label)
                     .label_style((FONT, 13))

@@ -531,7 +531,7 @@ fn draw_line_chart<DB: DrawingBackend>(
 /// Tick label: on a log axis only the 1-2-3-5 values are labelled (the minor ticks stay
 /// unlabelled so labels never overlap); on a linear axis one more decimal than the span
 /// needs.
-fn tick(v: f64, span: f64, log: bool) -> String {
+pub(crate) fn tick(v: f64, span: f64, log: bool) -> String {
     if log {
         if v <= 0.0 {
             return String::new();
@@ -555,7 +555,12 @@ fn tick(v: f64, span: f64, log: bool) -> String {
         } else {
             3
         };
-        format!("{v:.decimals$}")
+        let text = format!("{v:.decimals$}");
+        // A zero off by rounding reads as zero, not "-0.0".
+        match text.strip_prefix('-') {
+            Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+            _ => text,
+        }
     }
 }
 
@@ -661,6 +666,16 @@ fn draw_colour_bar<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ticks_carry_the_digits_their_span_needs_and_zero_reads_as_zero() {
+        assert_eq!(tick(-2.2e-17, 1.6, false), "0.0");
+        assert_eq!(tick(0.25, 1.6, false), "0.2");
+        assert_eq!(tick(-0.4, 1.6, false), "-0.4");
+        assert_eq!(tick(1234.0, 5000.0, false), "1234");
+        assert_eq!(tick(20.0, 100.0, true), "20");
+        assert_eq!(tick(30.0, 100.0, true), "");
+    }
 
     #[test]
     fn a_full_disk_reads_as_the_os_message() {

@@ -342,7 +342,14 @@ pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
     let rows = distinct(table);
     let mut parts = Vec::new();
     let mut said = Vec::new();
+    let mut effects = Vec::new();
     for (v, variant) in VARIANTS.iter().enumerate().skip(1) {
+        effects.extend(rows.iter().map(|(c, r)| {
+            (
+                format!("{variant}, {}: time saved per run, s", c.label),
+                r[v].saved,
+            )
+        }));
         let verdicts: Vec<Verdict> = rows.iter().map(|(_, r)| r[v].saved.verdict()).collect();
         parts.extend(&verdicts);
         let count = |w: &str| rows.iter().filter(|(_, r)| saved_word(&r[v]) == w).count();
@@ -377,5 +384,7 @@ pub fn claims(table: &[(Condition, Vec<VariantResult>)]) -> Vec<Claim> {
             rows.len(),
             said.join("; ")
         ),
-        verdict, effects: Vec::new(), }]
+        verdict,
+        effects,
+    }]
 }

@@ -222,7 +222,11 @@ pub(super) fn claim(rows: &[Row]) -> Option<Claim> {
             d.converged(),
             effect.describe("", 2)
         ),
-        verdict: effect.verdict(), effects: Vec::new(), })
+        verdict: effect.verdict(), effects: vec![(
+            "DS-DOGM − HBOF, objects converged, share of paired runs".into(),
+            effect,
+        )],
+    })
 }
 
 /// The thesis's question asked of the objects found: on the 4.5 × 1.8 m object stepping to
@@ -261,7 +265,11 @@ pub(super) fn detection_claim(rows: &[Row]) -> Option<Claim> {
             dh.len(),
             effect.describe("s", 2)
         ),
-        verdict: effect.verdict(), effects: Vec::new(), })
+        verdict: effect.verdict(), effects: vec![(
+            "HBOF − DS-DOGM, detection delay, s".into(),
+            effect,
+        )],
+    })
 }
 
 pub(super) fn report(
