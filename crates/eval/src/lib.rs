@@ -27,6 +27,7 @@ pub mod poses;
 pub mod scenarios;
 pub mod seed_spread;
 pub mod sensor_stats;
+pub mod sequential;
 pub mod simulation;
 pub mod sweep;
 pub mod truth;
