@@ -67,8 +67,18 @@ pub fn run(
     let conds = conditions(&points);
     let n = sweeps[0].file.seeds;
     let mut rows = Vec::new();
+    // A condition that reads the same runs as one before it (the reference box on every
+    // axis) has that one's recall: the same point, computed once.
+    let mut recalls: Vec<((usize, usize), (usize, usize))> = Vec::new();
     for (c, p) in conds {
-        let recall = meter.phase("recall", || recall_of(&sweeps[p.sweep], &p, meter))?;
+        let recall = match recalls.iter().find(|(of, _)| *of == c.runs_of) {
+            Some((_, r)) => *r,
+            None => {
+                let r = meter.phase("recall", || recall_of(&sweeps[p.sweep], &p, meter))?;
+                recalls.push((c.runs_of, r));
+                r
+            }
+        };
         rows.push((c, &runs[p.sweep][p.condition], recall));
     }
     let (table, summary_rows, recall_rows) = tabulate(&rows, n);
