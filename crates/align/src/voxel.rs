@@ -6,12 +6,20 @@
 //! nearest-neighbour query looks through the 27 voxels around the query's, so it is exact
 //! within `size` and a lower bound of the distance beyond.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
+
+use foldhash::fast::FixedState;
 
 use nalgebra::{Isometry3, Point3};
 
 /// Integer voxel coordinates.
 type Key = (i32, i32, i32);
+
+/// The voxels' hash: foldhash with a fixed seed. A query looks up 27 voxels, and the
+/// standard library's SipHash was most of `nearest`'s time; nothing iterates the voxels in
+/// hash order where it could change a result (`len` sums, `keep_within` only removes), so
+/// the map's results do not depend on the hash.
+type Hash = FixedState;
 
 fn key(p: &Point3<f64>, size: f64) -> Key {
     (
@@ -23,7 +31,7 @@ fn key(p: &Point3<f64>, size: f64) -> Key {
 
 /// One point per voxel of side `size`: the first of each, in input order (deterministic).
 pub fn downsample(points: &[Point3<f64>], size: f64) -> Vec<Point3<f64>> {
-    let mut seen = std::collections::HashSet::with_capacity(points.len() / 4);
+    let mut seen = HashSet::with_capacity_and_hasher(points.len() / 4, Hash::default());
     points
         .iter()
         .filter(|p| seen.insert(key(p, size)))
@@ -36,7 +44,7 @@ pub fn downsample(points: &[Point3<f64>], size: f64) -> Vec<Point3<f64>> {
 pub struct VoxelMap {
     size: f64,
     max_points: usize,
-    voxels: HashMap<Key, Vec<Point3<f64>>>,
+    voxels: HashMap<Key, Vec<Point3<f64>>, Hash>,
 }
 
 impl VoxelMap {
@@ -45,7 +53,7 @@ impl VoxelMap {
         VoxelMap {
             size,
             max_points,
-            voxels: HashMap::new(),
+            voxels: HashMap::default(),
         }
     }
 
@@ -78,8 +86,53 @@ impl VoxelMap {
     }
 
     /// The nearest held point to `q` among the 27 voxels around it, with its squared
-    /// distance.
+    /// distance; of points at the same distance, the first in the order of the search
+    /// without pruning (the voxels by offset −1, 0, 1 in x, then y, then z; a voxel's
+    /// points in arrival order).
+    ///
+    /// The query's own voxel is searched first; a neighbour is then skipped where even its
+    /// nearest face is farther than the best point so far (with a slack far above rounding,
+    /// so that no point it holds could have been nearer) — exactly what the search of all 27
+    /// finds, in a fraction of the distance tests.
     pub fn nearest(&self, q: &Point3<f64>) -> Option<(Point3<f64>, f64)> {
+        let (kx, ky, kz) = key(q, self.size);
+        // Per axis, the squared distance from q to the voxel at offset −1, 0, +1.
+        let face = |c: f64, k: i32| {
+            let lo = c - f64::from(k) * self.size;
+            let hi = self.size - lo;
+            [lo.max(0.0).powi(2), 0.0, hi.max(0.0).powi(2)]
+        };
+        let (fx, fy, fz) = (face(q.x, kx), face(q.y, ky), face(q.z, kz));
+        // (distance², offset index, index in the voxel, point)
+        let mut best: Option<(f64, usize, usize, Point3<f64>)> = None;
+        let search = |offset: usize, best: &mut Option<(f64, usize, usize, Point3<f64>)>| {
+            let (dx, dy, dz) = (offset / 9, offset / 3 % 3, offset % 3);
+            let bound = fx[dx] + fy[dy] + fz[dz];
+            if best.is_some_and(|b| bound > b.0 + 1e-9 * (1.0 + b.0)) {
+                return;
+            }
+            let k = (kx + dx as i32 - 1, ky + dy as i32 - 1, kz + dz as i32 - 1);
+            let Some(v) = self.voxels.get(&k) else {
+                return;
+            };
+            for (j, p) in v.iter().enumerate() {
+                let d = (p - q).norm_squared();
+                if best.is_none_or(|b| d < b.0 || (d == b.0 && (offset, j) < (b.1, b.2))) {
+                    *best = Some((d, offset, j, *p));
+                }
+            }
+        };
+        // The own voxel (offset 13) first, then the others in order.
+        search(13, &mut best);
+        for offset in (0..27).filter(|&o| o != 13) {
+            search(offset, &mut best);
+        }
+        best.map(|(d, _, _, p)| (p, d))
+    }
+
+    /// [`VoxelMap::nearest`] without pruning: all 27 voxels in order (the reference the
+    /// tests and the benchmark hold it to).
+    pub fn nearest_exhaustive(&self, q: &Point3<f64>) -> Option<(Point3<f64>, f64)> {
         let (kx, ky, kz) = key(q, self.size);
         let mut best: Option<(Point3<f64>, f64)> = None;
         for dx in -1..=1 {
@@ -106,6 +159,47 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_pruned_search_finds_what_the_exhaustive_one_does() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for (size, max) in [(1.0, 20), (0.5, 3), (2.0, 1)] {
+            let mut m = VoxelMap::new(size, max);
+            // Clustered points (a surface's), some on a lattice (exact ties), some scattered.
+            let pts: Vec<Point3<f64>> = (0..3000)
+                .map(|i| match i % 3 {
+                    0 => Point3::new(
+                        f64::from(rng.random_range(-8..8)) * 0.25,
+                        f64::from(rng.random_range(-8..8)) * 0.25,
+                        0.0,
+                    ),
+                    _ => Point3::new(
+                        rng.random_range(-5.0..5.0),
+                        rng.random_range(-5.0..5.0),
+                        rng.random_range(-1.0..1.0),
+                    ),
+                })
+                .collect();
+            m.add(&pts, &Isometry3::identity());
+            for i in 0..4000 {
+                let q = if i % 4 == 0 {
+                    Point3::new(
+                        f64::from(rng.random_range(-8..8)) * 0.125,
+                        f64::from(rng.random_range(-8..8)) * 0.125,
+                        0.125,
+                    )
+                } else {
+                    Point3::new(
+                        rng.random_range(-6.0..6.0),
+                        rng.random_range(-6.0..6.0),
+                        rng.random_range(-2.0..2.0),
+                    )
+                };
+                assert_eq!(m.nearest(&q), m.nearest_exhaustive(&q), "{q:?} size {size}");
+            }
+        }
+    }
+
+    #[test]
     fn nearest_neighbours_and_limits() {
         let mut m = VoxelMap::new(1.0, 2);
         let pts = [
@@ -128,6 +222,21 @@ mod tests {
         assert!(n.nearest(&Point3::new(-1.9, -0.5, -0.5)).is_some());
         assert!(n.nearest(&Point3::new(-2.1, -0.5, -0.5)).is_none());
         m.keep_within(&Point3::origin(), 2.0);
+        // Pruned and exhaustive searches agree, ties included.
+        let mut t = VoxelMap::new(1.0, 20);
+        let ties = [
+            Point3::new(1.5, 0.5, 0.5),
+            Point3::new(-0.5, 0.5, 0.5),
+            Point3::new(0.5, 1.5, 0.5),
+        ];
+        t.add(&ties, &Isometry3::identity());
+        let q = Point3::new(0.5, 0.5, 0.5);
+        assert_eq!(t.nearest(&q), t.nearest_exhaustive(&q));
+        assert_eq!(
+            t.nearest(&q).unwrap().0,
+            ties[1],
+            "the first in search order"
+        );
         assert_eq!(m.len(), 2);
         assert_eq!(
             downsample(&pts, 1.0),

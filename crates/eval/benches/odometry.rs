@@ -3,10 +3,14 @@
 //! `dsgrid run --poses odometry` does) against the local map of the 20 frames before it.
 //! Target: ≤ 15 ms per frame on a 2-core machine. Each iteration registers a copy of the
 //! odometry's state; `copy_only` measures that copy alone, the baseline to subtract.
+//! `nearest` queries a voxel map of those 20 frames with the next frame's points, pruned
+//! (`VoxelMap::nearest`) against the exhaustive search of all 27 voxels it replaced
+//! (`nearest_exhaustive`, the same answers) in the same run.
 //! Run: `cargo bench -p dsgrid-eval --bench odometry`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dsgrid_align::odometry::{Odometry, OdometryParams};
+use dsgrid_align::voxel::VoxelMap;
 use dsgrid_sim::Simulator;
 use nalgebra::Point3;
 
@@ -34,6 +38,24 @@ fn frames(c: &mut Criterion) {
         b.iter(|| odo.clone().register(points, times, start))
     });
     group.bench_function("copy_only", |b| b.iter(|| odo.clone()));
+    group.finish();
+    let params = OdometryParams::default();
+    let mut map = VoxelMap::new(params.voxel_size, params.max_points_per_voxel);
+    for (points, _) in &clouds[..20] {
+        map.add(points, &nalgebra::Isometry3::identity());
+    }
+    let mut group = c.benchmark_group("nearest");
+    group.bench_function("pruned", |b| {
+        b.iter(|| points.iter().filter_map(|q| map.nearest(q)).count())
+    });
+    group.bench_function("exhaustive", |b| {
+        b.iter(|| {
+            points
+                .iter()
+                .filter_map(|q| map.nearest_exhaustive(q))
+                .count()
+        })
+    });
     group.finish();
 }
 
