@@ -11,6 +11,8 @@
 //! [`FAR`] standard deviations of the mean (the claim must then be decided over seeds), and
 //! the quick run's test fails where a single-run effect has no row.
 
+use dsgrid_sim::export::csv_fields as fields;
+
 /// How many standard deviations of the run-to-run spread a fixed margin must be from the
 /// effect's mean.
 pub const FAR: f64 = 3.0;
@@ -35,25 +37,6 @@ pub struct Spread {
     pub std: f64,
     /// Distance of the nearer margin from the mean, in standard deviations (∞ without spread).
     pub margin_distance_std: f64,
-}
-
-/// Splits one CSV line into fields (double quotes, `""` inside).
-fn fields(line: &str) -> Vec<String> {
-    let mut out = vec![String::new()];
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                chars.next();
-                out.last_mut().unwrap().push('"');
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(String::new()),
-            _ => out.last_mut().unwrap().push(c),
-        }
-    }
-    out
 }
 
 /// Every row of the bundled table.

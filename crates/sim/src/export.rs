@@ -29,6 +29,26 @@ pub fn csv_field(s: &str) -> String {
     }
 }
 
+/// Splits a CSV row into its fields: the inverse of [`csv_field`] (a quoted field may hold
+/// commas, `""` is a quote inside it).
+pub fn csv_fields(row: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut chars) =
+        (Vec::new(), String::new(), false, row.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
 /// Header of `poses.csv`.
 pub const POSES_HEADER: &str = "frame,time_s,true_x_m,true_y_m,true_z_m,true_roll_deg,true_pitch_deg,true_yaw_deg,est_x_m,est_y_m,est_z_m,est_roll_deg,est_pitch_deg,est_yaw_deg";
 

@@ -15,6 +15,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use dsgrid_sim::export::csv_fields as fields;
+
 use super::folder::{Folder, Manifest};
 use super::item;
 use crate::drive::tracking::track::Sample;
@@ -187,25 +189,6 @@ pub fn read(path: &Path) -> Result<Table, EvalError> {
         header: lines.next().unwrap_or_default(),
         rows: lines.collect(),
     })
-}
-
-/// The item rows split into fields (a field may be quoted, [`super::folder::csv_field`]).
-fn fields(row: &str) -> Vec<String> {
-    let (mut out, mut cur, mut quoted, mut chars) =
-        (Vec::new(), String::new(), false, row.chars().peekable());
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            _ => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
 }
 
 /// The columns of an item row: the axes (between `seed` and the first metric) and the
