@@ -46,21 +46,8 @@ impl Sequential {
     /// The effect of `values` against `margin` with its interval at this plan's corrected
     /// level (1 − 0.05 / looks, two-sided).
     pub fn effect(&self, values: &[f64], margin: f64) -> Effect {
-        let n = values.len();
-        let mean = values.iter().sum::<f64>() / n.max(1) as f64;
-        let half_width = if n < 2 {
-            0.0
-        } else {
-            let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-            let p = 1.0 - 0.025 / self.looks().max(1) as f64;
-            t_quantile(p, (n - 1) as f64) * (var / n as f64).sqrt()
-        };
-        Effect {
-            value: mean,
-            half_width,
-            seeds: n,
-            margin,
-        }
+        let p = 1.0 - 0.025 / self.looks().max(1) as f64;
+        Effect::over_seeds_at(values, margin, |df| t_quantile(p, df as f64))
     }
 
     /// Draws batches of per-seed effects — `draw(seeds)` returns one value per seed index of

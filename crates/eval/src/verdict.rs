@@ -114,13 +114,19 @@ impl Effect {
 
     /// The mean of `values` (one per seed) with Student's t 95 % interval.
     pub fn over_seeds(values: &[f64], margin: f64) -> Effect {
+        Effect::over_seeds_at(values, margin, t95)
+    }
+
+    /// The mean of `values` with the interval `t(df)` standard errors wide either side (`t`:
+    /// the quantile of the level wanted at `df` degrees of freedom; no interval for one value).
+    pub fn over_seeds_at(values: &[f64], margin: f64, t: impl Fn(usize) -> f64) -> Effect {
         let n = values.len();
         let mean = values.iter().sum::<f64>() / n.max(1) as f64;
         let half_width = if n < 2 {
             0.0
         } else {
             let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-            t95(n - 1) * (var / n as f64).sqrt()
+            t(n - 1) * (var / n as f64).sqrt()
         };
         Effect {
             value: mean,
