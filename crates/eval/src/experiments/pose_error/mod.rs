@@ -42,6 +42,53 @@ pub fn run(
     out: &OutDir,
     progress: Progress<'_>,
 ) -> Result<ExperimentReport, EvalError> {
+    let m = map_both(scenario, config, frames, progress)?;
+    write_tables(out, &m.ft_config, &m.scores, &m.per_frame)?;
+    let view = write_figures(
+        out,
+        &m.sim,
+        &m.scores,
+        &m.pipelines,
+        &m.last_points,
+        m.truth.ego,
+    )?;
+    out.write("config.ron", &m.ft_config.to_ron())?;
+    out.write("scenario.ron", &scenario.to_ron())?;
+    // The claim over the scene's next seeds too (in parallel; each run its own).
+    let others: Vec<Scores> = (1..SEEDS)
+        .into_par_iter()
+        .map(|k| {
+            let mut s = scenario.clone();
+            s.seed = s.seed.wrapping_add(k);
+            map_both(&s, config, frames, &|_, _, _| {}).map(|o| o.scores)
+        })
+        .collect::<Result<_, _>>()?;
+    let per_seed: Vec<Scores> = std::iter::once(m.scores).chain(others).collect();
+    write_seeds(out, scenario.seed, &per_seed)?;
+    Ok(report(out, scenario, m.n, &m.ft_config, &per_seed, view))
+}
+
+/// One run of both pipelines over a scenario, scored: what [`run`] writes and draws, and
+/// what each of the claim's seeds contributes.
+struct Mapped {
+    sim: Simulator,
+    n: usize,
+    ft_config: PipelineConfig,
+    pipelines: [Pipeline; 2],
+    truth: BandTruth,
+    scores: Scores,
+    per_frame: Rows,
+    last_points: Vec<nalgebra::Point3<f32>>,
+}
+
+/// Simulates `scenario` and runs the plain and the fault-tolerant pipeline over `frames`
+/// frames (all when `None`), scoring every frame.
+fn map_both(
+    scenario: &Scenario,
+    config: &PipelineConfig,
+    frames: Option<usize>,
+    progress: Progress<'_>,
+) -> Result<Mapped, EvalError> {
     let sim = Simulator::new(scenario);
     let g = crate::drive::mapping::scene_geometry(
         &sim,
@@ -57,44 +104,16 @@ pub fn run(
     let truth = BandTruth::new(scenario, &sim, &plain_config, g, n);
     let (scores, per_frame, last_points) =
         score_frames(scenario, &sim, &mut pipelines, &truth, n, progress);
-    write_tables(out, &ft_config, &scores, &per_frame)?;
-    let view = write_figures(out, &sim, &scores, &pipelines, &last_points, truth.ego)?;
-    out.write("config.ron", &ft_config.to_ron())?;
-    out.write("scenario.ron", &scenario.to_ron())?;
-    // The claim over the scene's next seeds too (in parallel; each run its own).
-    let others: Vec<Scores> = (1..SEEDS)
-        .into_par_iter()
-        .map(|k| {
-            let mut s = scenario.clone();
-            s.seed = s.seed.wrapping_add(k);
-            scores_of(&s, config, frames)
-        })
-        .collect::<Result<_, _>>()?;
-    let per_seed: Vec<Scores> = std::iter::once(scores).chain(others).collect();
-    write_seeds(out, scenario.seed, &per_seed)?;
-    Ok(report(out, scenario, n, &ft_config, &per_seed, view))
-}
-
-/// The band scores of one run of `scenario` (no tables, no figures).
-fn scores_of(
-    scenario: &Scenario,
-    config: &PipelineConfig,
-    frames: Option<usize>,
-) -> Result<Scores, EvalError> {
-    let sim = Simulator::new(scenario);
-    let g = crate::drive::mapping::scene_geometry(
-        &sim,
-        config.grid.resolution,
-        crate::drive::mapping::margin::POSE_ERROR,
-    );
-    let n = frames.map_or(sim.frame_count(), |k| k.min(sim.frame_count()));
-    let (plain_config, ft_config) = model_configs(scenario, config, g.resolution)?;
-    let mut pipelines = [
-        Pipeline::new(&plain_config, g),
-        Pipeline::new(&ft_config, g),
-    ];
-    let truth = BandTruth::new(scenario, &sim, &plain_config, g, n);
-    Ok(score_frames(scenario, &sim, &mut pipelines, &truth, n, &|_, _, _| {}).0)
+    Ok(Mapped {
+        sim,
+        n,
+        ft_config,
+        pipelines,
+        truth,
+        scores,
+        per_frame,
+        last_points,
+    })
 }
 
 /// The plain and the fault-tolerant pipeline: both on cubic-filtered points, the second
@@ -185,11 +204,7 @@ fn score_frames(
     truth: &BandTruth,
     n: usize,
     progress: Progress<'_>,
-) -> (
-    [[BandScore; BANDS.len()]; 2],
-    Rows,
-    Vec<nalgebra::Point3<f32>>,
-) {
+) -> (Scores, Rows, Vec<nalgebra::Point3<f32>>) {
     let (truth, cell_band) = (&truth.states, &truth.band);
     let mut scores = [[BandScore::default(); BANDS.len()]; 2];
     for (i, b) in cell_band.iter().enumerate() {
