@@ -356,13 +356,8 @@ fn legend_entries(chart: &LineChart) -> Vec<Entry> {
         mark: Mark::Triangle(o.color),
         label: o.label.clone(),
     });
-    let entries: Vec<Entry> = refs.chain(series).chain(off).collect();
-    // A single unlabelled curve needs no legend.
-    if entries.is_empty() {
-        Vec::new()
-    } else {
-        entries
-    }
+    // A single unlabelled curve has no entry: no legend.
+    refs.chain(series).chain(off).collect()
 }
 
 impl Figure for LineChart {
@@ -449,11 +444,12 @@ fn draw_contents<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f6
         rule,
     )))
     .map_err(s)?;
+    let stack = off_scale_stack(chart) as f64;
     for (k, o) in chart.off_scale.iter().enumerate() {
         let (r, g, b) = o.color;
         let below = chart.off_scale[..k].iter().filter(|p| p.x == o.x).count() as f64;
         // Evenly in the band: the middle of its share of it.
-        let share = (below + 0.5) / off_scale_stack(chart) as f64;
+        let share = (below + 0.5) / stack;
         let y = if chart.log_y {
             top * (y1 / top).powf(share)
         } else {
