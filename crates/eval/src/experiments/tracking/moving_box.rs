@@ -389,6 +389,16 @@ mod tests {
             claim(&[axes(0.5); 5], None).unwrap().verdict,
             Verdict::Partly
         );
+        // The error higher away from zero than near it on both axes: does not hold.
+        let better_near = AxisErrors {
+            all: 0.4,
+            near: 0.25,
+            elsewhere: 0.5,
+        };
+        assert_eq!(
+            claim(&[[better_near; 2]; 5], None).unwrap().verdict,
+            Verdict::DoesNotHold
+        );
         let mixed = [
             errors(0.4),
             errors(0.0),
